@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.25)
+project(sae VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Every program (tools, tests, benchmarks) lands in build/<preset>/bin.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(SAE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SAE_BUILD_FUZZERS "Build libFuzzer harnesses (needs clang)" OFF)
+option(SAE_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(SAE_BUILD_BENCHMARKS "Build the benchmark programs" ON)
+
+# Replayed code must give the same bits on x86 and AArch64: no fused multiply-add, no fast-math.
+add_library(sae_build_flags INTERFACE)
+target_compile_options(sae_build_flags INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror
+  -ffp-contract=off -fno-fast-math)
+target_include_directories(sae_build_flags INTERFACE ${PROJECT_SOURCE_DIR})
+if(SAE_SANITIZE)
+  target_compile_options(sae_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=all)
+  target_link_options(sae_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
+
+add_subdirectory(hal)
+add_subdirectory(algos)
+add_subdirectory(fsm)
+add_subdirectory(engine)
+add_subdirectory(platform)
+add_subdirectory(tools)
+if(SAE_BUILD_TESTS)
+  find_package(Catch2 2 REQUIRED)
+  include(CTest)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+add_subdirectory(fuzz)

@@ -1,0 +1,76 @@
+#include "algos/mapping/occupancy_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sae::algos {
+
+Status OccupancyOptions::validate() const {
+  ValidationReport report("occupancy grid");
+  report.require_range("resolution_m", resolution_m, 0.005, 1.0, "m");
+  report.require_range("width_m", width_m, 1.0, 500.0, "m");
+  report.require_range("height_m", height_m, 1.0, 500.0, "m");
+  report.require_range("log_odds_hit", log_odds_hit, 0.01, 10.0, "log-odds");
+  report.require_range("log_odds_miss", log_odds_miss, -10.0, -0.01, "log-odds");
+  report.require_range("log_odds_min", log_odds_min, -50.0, -0.01, "log-odds");
+  report.require_range("log_odds_max", log_odds_max, 0.01, 50.0, "log-odds");
+  report.require(free_threshold < 0.0 && free_threshold > log_odds_min,
+                 "free_threshold must lie in (log_odds_min, 0)");
+  report.require(occupied_threshold > 0.0 && occupied_threshold < log_odds_max,
+                 "occupied_threshold must lie in (0, log_odds_max)");
+  report.require(log_odds_miss < free_threshold,
+                 "log_odds_miss must be below free_threshold so that one clear pass marks a cell free");
+  return report.status();
+}
+
+std::size_t OccupancyGrid::bytes_required(const OccupancyOptions& options) {
+  const auto w = static_cast<std::size_t>(std::ceil(options.width_m / options.resolution_m));
+  const auto h = static_cast<std::size_t>(std::ceil(options.height_m / options.resolution_m));
+  return w * h * sizeof(float);
+}
+
+Status OccupancyGrid::reserve(const OccupancyOptions& options) {
+  const Status valid = options.validate();
+  if (!valid) return valid;
+  const int w = static_cast<int>(std::ceil(options.width_m / options.resolution_m));
+  const int h = static_cast<int>(std::ceil(options.height_m / options.resolution_m));
+  // The start pose (map origin) sits at the centre of the grid.
+  return reserve(options, w, h,
+                 Point2{-0.5 * w * options.resolution_m, -0.5 * h * options.resolution_m});
+}
+
+Status OccupancyGrid::reserve(const OccupancyOptions& options, int width_cells, int height_cells,
+                              Point2 origin) {
+  const Status valid = options.validate();
+  if (!valid) return valid;
+  if (width_cells <= 0 || height_cells <= 0)
+    return Status::error("occupancy grid: width and height must be positive cell counts");
+  options_ = options;
+  width_ = width_cells;
+  height_ = height_cells;
+  origin_ = origin;
+  free_threshold_ = static_cast<float>(options.free_threshold);
+  occupied_threshold_ = static_cast<float>(options.occupied_threshold);
+  log_odds_min_ = static_cast<float>(options.log_odds_min);
+  log_odds_max_ = static_cast<float>(options.log_odds_max);
+  cells_.assign(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_), 0.0f);
+  return Status::ok();
+}
+
+CellIndex OccupancyGrid::cell_at(Point2 p) const {
+  return {static_cast<int>(std::floor((p.x - origin_.x) / options_.resolution_m)),
+          static_cast<int>(std::floor((p.y - origin_.y) / options_.resolution_m))};
+}
+
+Point2 OccupancyGrid::center_of(CellIndex c) const {
+  return {origin_.x + (c.x + 0.5) * options_.resolution_m,
+          origin_.y + (c.y + 0.5) * options_.resolution_m};
+}
+
+void OccupancyGrid::clear() { std::fill(cells_.begin(), cells_.end(), 0.0f); }
+
+void OccupancyGrid::copy_cells_from(const OccupancyGrid& other) {
+  std::copy(other.cells_.begin(), other.cells_.end(), cells_.begin());
+}
+
+}  // namespace sae::algos

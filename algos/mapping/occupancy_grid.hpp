@@ -1,0 +1,113 @@
+#pragma once
+// Log-odds occupancy grid in the map frame (anchored at the start pose). A cell holds the log odds
+// of being occupied; 0 means "never observed". Free, occupied and unknown are read only through the
+// explicit thresholds of OccupancyOptions (a probabilistic map read with exact 0/100 tests finds no
+// frontiers: m-explore #28, #42).
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "hal/core/pose2.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::algos {
+
+enum class CellState : std::uint8_t { unknown = 0, free = 1, occupied = 2 };
+
+struct OccupancyOptions {
+  double resolution_m = 0.05;        // cell edge length
+  double width_m = 40.0;             // extent along x; the start pose sits at the centre
+  double height_m = 40.0;            // extent along y
+  double log_odds_hit = 0.85;        // added to the cell a beam ends in
+  double log_odds_miss = -0.40;      // added to each cell a beam passes through
+  double log_odds_min = -4.0;        // clamp, keeps the map able to change its mind
+  double log_odds_max = 4.0;         // clamp
+  double free_threshold = -0.30;     // log odds below this: free (one clear pass suffices)
+  double occupied_threshold = 0.30;  // log odds above this: occupied (one hit suffices)
+
+  Status validate() const;
+};
+
+struct CellIndex {
+  int x = 0;
+  int y = 0;
+  bool operator==(const CellIndex& o) const { return x == o.x && y == o.y; }
+  bool operator!=(const CellIndex& o) const { return !(*this == o); }
+};
+
+class OccupancyGrid {
+ public:
+  OccupancyGrid() = default;
+
+  // Bytes reserve() will take for these options (for the memory budget).
+  static std::size_t bytes_required(const OccupancyOptions& options);
+  // Start-up: sizes the grid, all cells unknown. Options must be valid.
+  Status reserve(const OccupancyOptions& options);
+  // Explicit geometry (tests, loaded maps): origin is the map-frame position of the outer corner
+  // of cell (0, 0).
+  Status reserve(const OccupancyOptions& options, int width_cells, int height_cells,
+                 Point2 origin);
+
+  const OccupancyOptions& options() const { return options_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
+  double resolution_m() const { return options_.resolution_m; }
+  Point2 origin() const { return origin_; }
+  std::size_t cell_count() const { return cells_.size(); }
+
+  bool contains(CellIndex c) const { return c.x >= 0 && c.y >= 0 && c.x < width_ && c.y < height_; }
+  std::size_t index(CellIndex c) const {
+    return static_cast<std::size_t>(c.y) * static_cast<std::size_t>(width_) +
+           static_cast<std::size_t>(c.x);
+  }
+  CellIndex cell_of_index(std::size_t i) const {
+    return {static_cast<int>(i % static_cast<std::size_t>(width_)),
+            static_cast<int>(i / static_cast<std::size_t>(width_))};
+  }
+  // Cell containing a map-frame point (may lie outside the grid: check contains()).
+  CellIndex cell_at(Point2 p) const;
+  // Map-frame centre of a cell.
+  Point2 center_of(CellIndex c) const;
+
+  float log_odds(CellIndex c) const { return cells_[index(c)]; }
+  float log_odds_at(std::size_t i) const { return cells_[i]; }
+  void set_log_odds(CellIndex c, float value) { cells_[index(c)] = value; }
+  CellState state(CellIndex c) const { return classify(cells_[index(c)]); }
+  CellState state_at(std::size_t i) const { return classify(cells_[i]); }
+  // Outside the grid reads as unknown.
+  CellState state_or_unknown(CellIndex c) const {
+    return contains(c) ? state(c) : CellState::unknown;
+  }
+  CellState classify(float log_odds) const {
+    if (log_odds > occupied_threshold_) return CellState::occupied;
+    if (log_odds < free_threshold_) return CellState::free;
+    return CellState::unknown;
+  }
+
+  // Bayesian update of one cell (log-odds addition with clamping).
+  void add_log_odds(std::size_t i, float delta) {
+    float v = cells_[i] + delta;
+    if (v > log_odds_max_) v = log_odds_max_;
+    if (v < log_odds_min_) v = log_odds_min_;
+    cells_[i] = v;
+  }
+  void clear();  // every cell back to unknown
+
+  // Copies cells from a grid of identical geometry (the world snapshot). No allocation.
+  void copy_cells_from(const OccupancyGrid& other);
+
+  const std::vector<float>& cells() const { return cells_; }
+
+ private:
+  OccupancyOptions options_;
+  int width_ = 0;
+  int height_ = 0;
+  Point2 origin_;
+  float free_threshold_ = 0.0f;
+  float occupied_threshold_ = 0.0f;
+  float log_odds_min_ = 0.0f;
+  float log_odds_max_ = 0.0f;
+  std::vector<float> cells_;
+};
+
+}  // namespace sae::algos

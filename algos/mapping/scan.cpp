@@ -1,0 +1,122 @@
+#include "algos/mapping/scan.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+namespace sae::algos {
+
+Status ScanOptions::validate() const {
+  ValidationReport report("scan");
+  report.require(band_rows >= 1 && band_rows <= 64, "band_rows must be within [1, 64]");
+  report.require_range("min_range_m", min_range_m, 0.0, 10.0, "m");
+  report.require_range("max_range_m", max_range_m, 0.1, 30.0, "m");
+  report.require(min_range_m < max_range_m, "min_range_m must be below max_range_m");
+  return report.status();
+}
+
+Status ScanGeometry::configure(const hal::DepthSensorInfo& sensor, const ScanOptions& options) {
+  const Status valid = options.validate();
+  if (!valid) return valid;
+  const auto& k = sensor.intrinsics;
+  if (k.width_px <= 0 || k.height_px <= 0 || !(k.fx_px > 0.0))
+    return Status::error("scan: depth sensor intrinsics invalid (width, height and fx must be > 0)");
+  options_ = options;
+  options_.min_range_m = std::max(options.min_range_m, sensor.min_range_m);
+  options_.max_range_m = std::min(options.max_range_m, sensor.max_range_m);
+  intrinsics_ = k;
+  mount_ = sensor.mount;
+  const auto beams = static_cast<std::size_t>(k.width_px);
+  bearing_rad_.reserve_capacity(beams);
+  inverse_cos_.reserve_capacity(beams);
+  for (int u = 0; u < k.width_px; ++u) {
+    // Image columns grow to the right, which is -y in the sensor frame.
+    const double bearing = std::atan2(k.cx_px - (u + 0.5), k.fx_px);
+    bearing_rad_.push_back(bearing);
+    inverse_cos_.push_back(1.0 / std::cos(bearing));
+  }
+  return Status::ok();
+}
+
+Status ScanExtractor::reserve(const ScanGeometry& geometry) {
+  column_values_.reserve_capacity(static_cast<std::size_t>(geometry.options().band_rows));
+  return Status::ok();
+}
+
+std::size_t ScanExtractor::extract(const ScanGeometry& geometry, const hal::DepthFrame& frame,
+                                   float* ranges_m) {
+  const std::size_t beams = geometry.beam_count();
+  std::size_t valid = 0;
+  if (frame.width_px != static_cast<int>(beams) || frame.height_px <= 0) {
+    for (std::size_t b = 0; b < beams; ++b) ranges_m[b] = 0.0f;
+    return 0;
+  }
+  const int band = std::min(geometry.options().band_rows, frame.height_px);
+  const int centre = std::clamp(static_cast<int>(geometry.intrinsics().cy_px), 0, frame.height_px - 1);
+  int first_row = std::clamp(centre - band / 2, 0, frame.height_px - band);
+  const double min_r = geometry.options().min_range_m;
+  const double max_r = geometry.options().max_range_m;
+  for (std::size_t b = 0; b < beams; ++b) {
+    column_values_.clear();
+    for (int row = first_row; row < first_row + band; ++row) {
+      const float z = frame.at(row, static_cast<int>(b));
+      if (std::isfinite(z) && z > 0.0f) column_values_.push_back(z);
+    }
+    float range = 0.0f;
+    // A beam needs a majority of valid pixels in its band; the median rejects single outliers.
+    if (column_values_.size() * 2 > static_cast<std::size_t>(band)) {
+      auto mid = column_values_.begin() + static_cast<std::ptrdiff_t>(column_values_.size() / 2);
+      std::nth_element(column_values_.begin(), mid, column_values_.end());
+      const double r = static_cast<double>(*mid) * geometry.inverse_cos_[b];
+      if (r >= min_r && r <= max_r) {
+        range = static_cast<float>(r);
+        ++valid;
+      }
+    }
+    ranges_m[b] = range;
+  }
+  return valid;
+}
+
+std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry, const Pose2& base_pose,
+                           const float* ranges_m) {
+  const Pose2 sensor = base_pose.compose(geometry.mount());
+  const CellIndex start = grid.cell_at(sensor.position());
+  const float miss = static_cast<float>(grid.options().log_odds_miss);
+  const float hit = static_cast<float>(grid.options().log_odds_hit);
+  std::size_t updated = 0;
+  for (std::size_t b = 0; b < geometry.beam_count(); ++b) {
+    const double range = ranges_m[b];
+    if (!(range > 0.0)) continue;
+    const double angle = sensor.yaw + geometry.bearing_rad(b);
+    const Point2 end_point{sensor.x + range * std::cos(angle), sensor.y + range * std::sin(angle)};
+    const CellIndex end = grid.cell_at(end_point);
+    // Bresenham from the sensor cell to the end cell; every cell before the end is a miss.
+    int x = start.x, y = start.y;
+    const int dx = std::abs(end.x - x), dy = -std::abs(end.y - y);
+    const int sx = x < end.x ? 1 : -1, sy = y < end.y ? 1 : -1;
+    int err = dx + dy;
+    while (!(x == end.x && y == end.y)) {
+      const CellIndex c{x, y};
+      if (!grid.contains(c)) break;
+      grid.add_log_odds(grid.index(c), miss);
+      ++updated;
+      const int e2 = 2 * err;
+      if (e2 >= dy) {
+        err += dy;
+        x += sx;
+      }
+      if (e2 <= dx) {
+        err += dx;
+        y += sy;
+      }
+    }
+    if (x == end.x && y == end.y && grid.contains(end)) {
+      grid.add_log_odds(grid.index(end), hit);
+      ++updated;
+    }
+  }
+  return updated;
+}
+
+}  // namespace sae::algos

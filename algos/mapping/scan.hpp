@@ -1,0 +1,57 @@
+#pragma once
+// A planar range scan extracted from a depth image, and its integration into the occupancy grid
+// with the standard beam model: cells a beam passes through get a miss, the cell it ends in a hit.
+// Beams without a return are skipped (a narrow-FoV depth camera reports "no return" both for far
+// surfaces and for grazing angles, so it is no evidence of free space).
+#include <cstddef>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "hal/core/fixed_vector.hpp"
+#include "hal/depth_sensor.hpp"
+
+namespace sae::algos {
+
+struct ScanOptions {
+  int band_rows = 5;           // rows around the principal point whose median gives each beam
+  double min_range_m = 0.2;    // returns closer than this are ignored
+  double max_range_m = 4.0;    // returns farther than this are ignored
+
+  Status validate() const;
+};
+
+// Bearings of the beams (one per image column) and the sensor's mount. Computed once at start-up.
+class ScanGeometry {
+ public:
+  Status configure(const hal::DepthSensorInfo& sensor, const ScanOptions& options);
+  std::size_t beam_count() const { return bearing_rad_.size(); }
+  double bearing_rad(std::size_t beam) const { return bearing_rad_[beam]; }
+  const Pose2& mount() const { return mount_; }
+  const ScanOptions& options() const { return options_; }
+  const hal::DepthIntrinsics& intrinsics() const { return intrinsics_; }
+
+ private:
+  FixedVector<double> bearing_rad_;
+  FixedVector<double> inverse_cos_;
+  Pose2 mount_;
+  ScanOptions options_;
+  hal::DepthIntrinsics intrinsics_;
+  friend class ScanExtractor;
+};
+
+// Depth image to ranges (metres along each beam, 0 = no valid return), without allocating.
+class ScanExtractor {
+ public:
+  Status reserve(const ScanGeometry& geometry);
+  // Fills ranges_m (beam_count() values). Returns the number of valid beams.
+  std::size_t extract(const ScanGeometry& geometry, const hal::DepthFrame& frame, float* ranges_m);
+
+ private:
+  FixedVector<float> column_values_;
+};
+
+// Integrates one scan taken from `base_pose` (map frame). Returns the number of cells updated (the
+// work unit of mapping); beams leaving the grid are clipped at its border.
+std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry, const Pose2& base_pose,
+                           const float* ranges_m);
+
+}  // namespace sae::algos

@@ -1,0 +1,3 @@
+# Sources are added here as the module grows; until then the target is header-only.
+add_library(sae_algos_slam INTERFACE)
+target_link_libraries(sae_algos_slam INTERFACE sae_hal Eigen3::Eigen)

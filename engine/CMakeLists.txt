@@ -1,0 +1,6 @@
+add_library(sae_engine STATIC allocation_counter.cpp)
+target_link_libraries(sae_engine PUBLIC sae_fsm sae_algos sae_hal)
+
+# Counting global operator new for tests and benchmarks only (never linked into products).
+add_library(sae_counting_new STATIC counting_new.cpp)
+target_link_libraries(sae_counting_new PUBLIC sae_build_flags)

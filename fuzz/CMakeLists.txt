@@ -1,0 +1,17 @@
+# Each fuzz/fuzz_*.cpp defines LLVMFuzzerTestOneInput. With SAE_BUILD_FUZZERS (clang) it becomes a
+# libFuzzer binary; otherwise (gcc, tests on) it links replay_main.cpp and replays its seed corpus
+# fuzz/corpus/<name>/ as a ctest test.
+file(GLOB SAE_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+foreach(src ${SAE_FUZZ_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  if(SAE_BUILD_FUZZERS)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE sae_all)
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  elseif(SAE_BUILD_TESTS)
+    add_executable(${name}_replay ${src} replay_main.cpp)
+    target_link_libraries(${name}_replay PRIVATE sae_all)
+    add_test(NAME ${name}_replay COMMAND ${name}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+  endif()
+endforeach()

@@ -1,0 +1,61 @@
+#pragma once
+// A narrow field-of-view depth camera. Depth is the distance along the optical axis (z), in metres,
+// per pixel; 0 marks a pixel without a valid return.
+#include <cstdint>
+#include <vector>
+
+#include "hal/clock.hpp"
+#include "hal/core/pose2.hpp"
+#include "hal/device.hpp"
+
+namespace sae::hal {
+
+struct DepthIntrinsics {
+  int width_px = 0;
+  int height_px = 0;
+  double fx_px = 0.0;
+  double fy_px = 0.0;
+  double cx_px = 0.0;
+  double cy_px = 0.0;
+};
+
+struct DepthSensorInfo {
+  DepthIntrinsics intrinsics;
+  double min_range_m = 0.0;
+  double max_range_m = 0.0;
+  // Mounting pose of the optical centre in the base frame (x forward, y left); the optical axis
+  // points along the mount yaw.
+  Pose2 mount;
+  double frame_rate_hz = 0.0;
+};
+
+struct DepthFrame {
+  TimeNs stamp_ns = 0;
+  std::uint32_t sequence = 0;
+  int width_px = 0;
+  int height_px = 0;
+  // Row-major, width_px * height_px values; storage reserved once by allocate().
+  std::vector<float> depth_m;
+
+  void allocate(const DepthIntrinsics& intrinsics) {
+    depth_m.assign(static_cast<std::size_t>(intrinsics.width_px) *
+                       static_cast<std::size_t>(intrinsics.height_px),
+                   0.0f);
+    width_px = intrinsics.width_px;
+    height_px = intrinsics.height_px;
+  }
+  float at(int row, int column) const {
+    return depth_m[static_cast<std::size_t>(row) * static_cast<std::size_t>(width_px) +
+                   static_cast<std::size_t>(column)];
+  }
+};
+
+class DepthSensor {
+ public:
+  virtual ~DepthSensor() = default;
+  virtual DepthSensorInfo info() const = 0;
+  // Fills `frame` (already allocated for info().intrinsics) with the newest frame.
+  virtual ReadResult read(DepthFrame& frame) = 0;
+};
+
+}  // namespace sae::hal

@@ -1,0 +1,54 @@
+#pragma once
+// A synchronised grayscale stereo pair (rectified), with intrinsics and baseline.
+#include <cstdint>
+#include <vector>
+
+#include "hal/clock.hpp"
+#include "hal/core/pose2.hpp"
+#include "hal/device.hpp"
+
+namespace sae::hal {
+
+struct CameraIntrinsics {
+  int width_px = 0;
+  int height_px = 0;
+  double fx_px = 0.0;
+  double fy_px = 0.0;
+  double cx_px = 0.0;
+  double cy_px = 0.0;
+};
+
+struct StereoCameraInfo {
+  CameraIntrinsics intrinsics;  // of each rectified image
+  double baseline_m = 0.0;
+  Pose2 mount;  // of the left camera in the base frame
+  double frame_rate_hz = 0.0;
+};
+
+struct StereoFrame {
+  TimeNs stamp_ns = 0;
+  std::uint32_t sequence = 0;
+  int width_px = 0;
+  int height_px = 0;
+  double exposure = 1.0;  // relative exposure the frame was taken with
+  std::vector<std::uint8_t> left;   // row-major width_px * height_px
+  std::vector<std::uint8_t> right;  // same size as left
+
+  void allocate(const CameraIntrinsics& intrinsics) {
+    const auto pixels = static_cast<std::size_t>(intrinsics.width_px) *
+                        static_cast<std::size_t>(intrinsics.height_px);
+    left.assign(pixels, 0);
+    right.assign(pixels, 0);
+    width_px = intrinsics.width_px;
+    height_px = intrinsics.height_px;
+  }
+};
+
+class StereoCamera {
+ public:
+  virtual ~StereoCamera() = default;
+  virtual StereoCameraInfo info() const = 0;
+  virtual ReadResult read(StereoFrame& frame) = 0;
+};
+
+}  // namespace sae::hal

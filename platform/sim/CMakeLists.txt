@@ -1,0 +1,2 @@
+add_library(sae_platform_sim INTERFACE)
+target_link_libraries(sae_platform_sim INTERFACE sae_hal sae_algos_geometry)

@@ -1,0 +1,28 @@
+# Every tests/test_*.cpp is one Catch2 executable and one ctest test. Tests that read
+# ../shared/data skip with a message when it is absent.
+add_library(sae_catch_main STATIC catch_main.cpp support.cpp)
+target_link_libraries(sae_catch_main PUBLIC Catch2::Catch2 sae_all)
+target_compile_definitions(sae_catch_main PUBLIC
+  SAE_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+  SAE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SAE_TOOLS_DIR="${PROJECT_BINARY_DIR}/bin")
+
+file(GLOB SAE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${SAE_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE sae_catch_main)
+  add_test(NAME ${name} COMMAND ${name})
+endforeach()
+
+# The allocation-counting tests replace the global operator new; malloc interposers fight
+# AddressSanitizer, so they are built only without sanitizers.
+if(NOT SAE_SANITIZE)
+  file(GLOB SAE_ALLOC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/alloc/alloc_*.cpp)
+  foreach(src ${SAE_ALLOC_TEST_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE sae_catch_main sae_counting_new)
+    add_test(NAME ${name} COMMAND ${name})
+  endforeach()
+endif()

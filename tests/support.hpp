@@ -1,0 +1,16 @@
+#pragma once
+// Helpers shared by the tests: where the shared datasets and the built tools are.
+#include <string>
+
+namespace sae::test {
+
+// ../shared/data, or $SAE_SHARED_DATA when set.
+std::string shared_data_dir();
+// True when `relative` exists under shared_data_dir(); otherwise prints why the caller skips.
+bool shared_data_available(const std::string& relative);
+std::string source_dir();
+std::string tools_dir();
+// A fresh empty folder under the build tree for one test's outputs.
+std::string temporary_dir(const std::string& name);
+
+}  // namespace sae::test

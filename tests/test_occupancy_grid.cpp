@@ -1,0 +1,97 @@
+#include <catch2/catch.hpp>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/mapping/scan.hpp"
+
+using namespace sae;
+using namespace sae::algos;
+
+TEST_CASE("grid geometry: start pose at the centre, cell lookups by hand") {
+  OccupancyOptions o;
+  o.resolution_m = 0.5;
+  o.width_m = 4.0;
+  o.height_m = 2.0;
+  OccupancyGrid g;
+  REQUIRE(g.reserve(o));
+  REQUIRE(g.width() == 8);
+  REQUIRE(g.height() == 4);
+  CHECK(g.origin().x == Approx(-2.0));
+  CHECK(g.origin().y == Approx(-1.0));
+  CHECK(g.cell_at({0.0, 0.0}) == CellIndex{4, 2});
+  CHECK(g.cell_at({-0.01, -0.01}) == CellIndex{3, 1});
+  CHECK(g.center_of({0, 0}).x == Approx(-1.75));
+  CHECK(g.center_of({0, 0}).y == Approx(-0.75));
+  CHECK(g.state({0, 0}) == CellState::unknown);
+  CHECK(OccupancyGrid::bytes_required(o) == 32 * sizeof(float));
+}
+
+TEST_CASE("log-odds updates clamp and classify through the thresholds") {
+  OccupancyOptions o;
+  o.width_m = 1.0;
+  o.height_m = 1.0;
+  OccupancyGrid g;
+  REQUIRE(g.reserve(o));
+  const std::size_t i = g.index({3, 3});
+  g.add_log_odds(i, -0.4f);
+  CHECK(g.state_at(i) == CellState::free);
+  g.add_log_odds(i, 0.85f);  // -0.4 + 0.85 = 0.45 > 0.3
+  CHECK(g.state_at(i) == CellState::occupied);
+  for (int k = 0; k < 20; ++k) g.add_log_odds(i, 0.85f);
+  CHECK(g.log_odds_at(i) == Approx(4.0));
+  g.add_log_odds(i, -4.0f);  // back to 0: never-observed value reads unknown
+  CHECK(g.state_at(i) == CellState::unknown);
+}
+
+TEST_CASE("options validation names the field, value and range") {
+  OccupancyOptions o;
+  o.resolution_m = -1.0;
+  o.width_m = 1e6;
+  const Status s = o.validate();
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("resolution_m = -1 m") != std::string::npos);
+  CHECK(s.message().find("width_m = 1e+06 m") != std::string::npos);
+  OccupancyGrid g;
+  CHECK_FALSE(g.reserve(o));
+}
+
+TEST_CASE("a scan straight ahead frees the cells before the wall and marks the wall") {
+  OccupancyOptions o;
+  o.resolution_m = 0.1;
+  o.width_m = 4.0;
+  o.height_m = 4.0;
+  OccupancyGrid g;
+  REQUIRE(g.reserve(o));
+
+  hal::DepthSensorInfo info;
+  info.intrinsics = {3, 1, 1.0, 1.0, 1.5, 0.0};  // three columns, bearings atan(1), 0, -atan(1)
+  info.min_range_m = 0.1;
+  info.max_range_m = 3.0;
+  ScanOptions so;
+  so.band_rows = 1;
+  so.min_range_m = 0.1;
+  so.max_range_m = 3.0;
+  ScanGeometry geometry;
+  REQUIRE(geometry.configure(info, so));
+  REQUIRE(geometry.beam_count() == 3);
+  CHECK(geometry.bearing_rad(0) == Approx(std::atan(1.0)));
+  CHECK(geometry.bearing_rad(1) == Approx(0.0));
+  CHECK(geometry.bearing_rad(2) == Approx(-std::atan(1.0)));
+
+  hal::DepthFrame frame;
+  frame.allocate(info.intrinsics);
+  frame.depth_m = {0.0f, 1.0f, 0.0f};  // only the centre column sees a wall 1 m ahead
+  ScanExtractor extractor;
+  REQUIRE(extractor.reserve(geometry));
+  float ranges[3];
+  REQUIRE(extractor.extract(geometry, frame, ranges) == 1);
+  CHECK(ranges[1] == Approx(1.0f));
+
+  // Robot at (0.05, 0.05), the centre of cell (20, 20), looking along +x.
+  const std::size_t updated = integrate_scan(g, geometry, Pose2{0.05, 0.05, 0.0}, ranges);
+  // Hit at x = 1.05 -> cell floor(30.5) = 30; cells 20..29 are misses (10) plus one hit.
+  CHECK(updated == 11);
+  for (int x = 20; x <= 29; ++x) CHECK(g.state({x, 20}) == CellState::free);
+  CHECK(g.state({30, 20}) == CellState::occupied);
+  CHECK(g.state({31, 20}) == CellState::unknown);
+  CHECK(g.state({25, 21}) == CellState::unknown);
+}

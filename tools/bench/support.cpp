@@ -1,0 +1,49 @@
+#include "tools/bench/support.hpp"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <numeric>
+
+namespace sae::bench {
+
+Summary summarize(std::vector<double> values) {
+  Summary s;
+  if (values.empty()) return s;
+  std::sort(values.begin(), values.end());
+  s.samples = values.size();
+  s.min = values.front();
+  s.max = values.back();
+  s.median = values[values.size() / 2];
+  const auto p99_index = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(values.size()))) - 1;
+  s.p99 = values[std::min(p99_index, values.size() - 1)];
+  s.mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
+  return s;
+}
+
+std::uint64_t peak_memory_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024u;
+}
+
+void print_row(const std::string& name, const Summary& s, const std::string& unit) {
+  std::printf("%-44s n=%-6zu median=%-10.4g p99=%-10.4g max=%-10.4g %s\n", name.c_str(), s.samples,
+              s.median, s.p99, s.max, unit.c_str());
+}
+
+double host_time_ms() {
+  using clock = std::chrono::steady_clock;
+  return std::chrono::duration<double, std::milli>(clock::now().time_since_epoch()).count();
+}
+
+std::string shared_data_dir() {
+  if (const char* env = std::getenv("SAE_SHARED_DATA")) return env;
+  return SAE_SHARED_DATA_DIR;
+}
+
+}  // namespace sae::bench

@@ -1,0 +1,28 @@
+#pragma once
+// Shared by the benchmark programs: sample statistics, peak memory, allocation counts, and one
+// printed row per measurement. Benchmarks print figures; they never assert on time.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sae::bench {
+
+struct Summary {
+  std::size_t samples = 0;
+  double min = 0.0, median = 0.0, p99 = 0.0, max = 0.0, mean = 0.0;
+};
+Summary summarize(std::vector<double> values);
+
+// Peak resident set size of this process so far (bytes).
+std::uint64_t peak_memory_bytes();
+
+// Prints "name: n=.. median=.. p99=.. max=.. unit" in one line.
+void print_row(const std::string& name, const Summary& s, const std::string& unit);
+
+// Monotonic host time in milliseconds (benchmarks only: never in engine decisions).
+double host_time_ms();
+
+std::string shared_data_dir();
+
+}  // namespace sae::bench
