@@ -1,10 +1,12 @@
 # One library per algorithm family; sae_algos is the folder's umbrella target. Only
 # sae_algos_perception may link OpenCV.
+add_subdirectory(estimation)
 add_subdirectory(geometry)
 add_subdirectory(mapping)
+add_subdirectory(motion)
 add_subdirectory(planning)
 add_subdirectory(slam)
 
 add_library(sae_algos INTERFACE)
-target_link_libraries(sae_algos INTERFACE sae_algos_geometry sae_algos_mapping sae_algos_planning
+target_link_libraries(sae_algos INTERFACE sae_algos_estimation sae_algos_geometry sae_algos_mapping sae_algos_motion sae_algos_planning
   sae_algos_slam)

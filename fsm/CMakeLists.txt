@@ -1,2 +1,4 @@
-add_library(sae_fsm INTERFACE)
-target_link_libraries(sae_fsm INTERFACE sae_algos)
+# The hierarchical state machine framework; the SAE mission machine is written on top of it.
+add_library(sae_fsm STATIC hsm.cpp)
+target_link_libraries(sae_fsm PUBLIC sae_algos)
+target_sources(sae_fsm PRIVATE route_mission.cpp)

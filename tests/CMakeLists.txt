@@ -1,7 +1,7 @@
 # Every tests/test_*.cpp is one Catch2 executable and one ctest test. Tests that read
 # ../shared/data skip with a message when it is absent.
 add_library(sae_catch_main STATIC catch_main.cpp support.cpp)
-target_link_libraries(sae_catch_main PUBLIC Catch2::Catch2 sae_all)
+target_link_libraries(sae_catch_main PUBLIC Catch2::Catch2 sae_all sae_tools_common)
 target_compile_definitions(sae_catch_main PUBLIC
   SAE_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
   SAE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

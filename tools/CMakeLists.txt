@@ -2,6 +2,8 @@
 add_library(sae_all INTERFACE)
 target_link_libraries(sae_all INTERFACE sae_engine sae_fsm sae_algos sae_platform_sim sae_hal)
 
+add_subdirectory(common)
+
 # Each tool folder holds one program; each tools/bench/bench_*.cpp is one benchmark program.
 file(GLOB SAE_TOOL_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/sae-*)
 foreach(dir ${SAE_TOOL_DIRS})

@@ -1,3 +1,2 @@
-# Sources are added here as the module grows; until then the target is header-only.
-add_library(sae_algos_geometry INTERFACE)
-target_link_libraries(sae_algos_geometry INTERFACE sae_hal Eigen3::Eigen)
+add_library(sae_algos_geometry STATIC orientation.cpp convex_hull.cpp)
+target_link_libraries(sae_algos_geometry PUBLIC sae_hal Eigen3::Eigen)

@@ -54,6 +54,7 @@ Status OccupancyGrid::reserve(const OccupancyOptions& options, int width_cells, 
   log_odds_min_ = static_cast<float>(options.log_odds_min);
   log_odds_max_ = static_cast<float>(options.log_odds_max);
   cells_.assign(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_), 0.0f);
+  dirty_ = CellBox{};
   return Status::ok();
 }
 
@@ -67,7 +68,36 @@ Point2 OccupancyGrid::center_of(CellIndex c) const {
           origin_.y + (c.y + 0.5) * options_.resolution_m};
 }
 
-void OccupancyGrid::clear() { std::fill(cells_.begin(), cells_.end(), 0.0f); }
+void OccupancyGrid::clear() {
+  std::fill(cells_.begin(), cells_.end(), 0.0f);
+  mark_all_dirty();
+}
+
+void OccupancyGrid::mark_dirty(CellIndex a, CellIndex b) {
+  const int lo_x = std::max(0, std::min(a.x, b.x)), hi_x = std::min(width_ - 1, std::max(a.x, b.x));
+  const int lo_y = std::max(0, std::min(a.y, b.y)), hi_y = std::min(height_ - 1, std::max(a.y, b.y));
+  if (hi_x < lo_x || hi_y < lo_y) return;
+  if (dirty_.empty()) {
+    dirty_ = {lo_x, lo_y, hi_x, hi_y};
+    return;
+  }
+  dirty_.min_x = std::min(dirty_.min_x, lo_x);
+  dirty_.min_y = std::min(dirty_.min_y, lo_y);
+  dirty_.max_x = std::max(dirty_.max_x, hi_x);
+  dirty_.max_y = std::max(dirty_.max_y, hi_y);
+}
+
+void OccupancyGrid::copy_cells_from(const OccupancyGrid& other, const CellBox& box) {
+  const int lo_x = std::max(0, box.min_x), hi_x = std::min(width_ - 1, box.max_x);
+  const int lo_y = std::max(0, box.min_y), hi_y = std::min(height_ - 1, box.max_y);
+  if (hi_x < lo_x || hi_y < lo_y) return;
+  for (int y = lo_y; y <= hi_y; ++y) {
+    const std::size_t first = index({lo_x, y});
+    std::copy(other.cells_.begin() + static_cast<std::ptrdiff_t>(first),
+              other.cells_.begin() + static_cast<std::ptrdiff_t>(first + static_cast<std::size_t>(hi_x - lo_x + 1)),
+              cells_.begin() + static_cast<std::ptrdiff_t>(first));
+  }
+}
 
 void OccupancyGrid::copy_cells_from(const OccupancyGrid& other) {
   std::copy(other.cells_.begin(), other.cells_.end(), cells_.begin());

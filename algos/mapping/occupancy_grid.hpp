@@ -35,6 +35,38 @@ struct CellIndex {
   bool operator!=(const CellIndex& o) const { return !(*this == o); }
 };
 
+// Inclusive cell rectangle; empty when min > max.
+struct CellBox {
+  int min_x = 0;
+  int min_y = 0;
+  int max_x = -1;
+  int max_y = -1;
+  bool empty() const { return min_x > max_x || min_y > max_y; }
+  bool contains(CellIndex c) const {
+    return c.x >= min_x && c.x <= max_x && c.y >= min_y && c.y <= max_y;
+  }
+  void include(CellIndex c) {
+    if (empty()) {
+      min_x = max_x = c.x;
+      min_y = max_y = c.y;
+      return;
+    }
+    min_x = c.x < min_x ? c.x : min_x;
+    min_y = c.y < min_y ? c.y : min_y;
+    max_x = c.x > max_x ? c.x : max_x;
+    max_y = c.y > max_y ? c.y : max_y;
+  }
+  void include(const CellBox& other) {
+    if (other.empty()) return;
+    include(CellIndex{other.min_x, other.min_y});
+    include(CellIndex{other.max_x, other.max_y});
+  }
+  CellBox expanded(int cells) const {
+    if (empty()) return *this;
+    return {min_x - cells, min_y - cells, max_x + cells, max_y + cells};
+  }
+};
+
 class OccupancyGrid {
  public:
   OccupancyGrid() = default;
@@ -95,6 +127,15 @@ class OccupancyGrid {
 
   // Copies cells from a grid of identical geometry (the world snapshot). No allocation.
   void copy_cells_from(const OccupancyGrid& other);
+  // Copies only the cells of `box` (inclusive bounds, clipped to the grid).
+  void copy_cells_from(const OccupancyGrid& other, const CellBox& box);
+
+  // The box of cells changed since clear_dirty() (writers mark what they touch), so that the
+  // snapshot copies only what changed instead of the whole grid.
+  void mark_dirty(CellIndex a, CellIndex b);
+  void mark_all_dirty() { mark_dirty({0, 0}, {width_ - 1, height_ - 1}); }
+  const CellBox& dirty() const { return dirty_; }
+  void clear_dirty() { dirty_ = CellBox{}; }
 
   const std::vector<float>& cells() const { return cells_; }
 
@@ -108,6 +149,7 @@ class OccupancyGrid {
   float log_odds_min_ = 0.0f;
   float log_odds_max_ = 0.0f;
   std::vector<float> cells_;
+  CellBox dirty_;
 };
 
 }  // namespace sae::algos

@@ -91,6 +91,7 @@ std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry, co
     const double angle = sensor.yaw + geometry.bearing_rad(b);
     const Point2 end_point{sensor.x + range * std::cos(angle), sensor.y + range * std::sin(angle)};
     const CellIndex end = grid.cell_at(end_point);
+    grid.mark_dirty(start, end);
     // Bresenham from the sensor cell to the end cell; every cell before the end is a miss.
     int x = start.x, y = start.y;
     const int dx = std::abs(end.x - x), dy = -std::abs(end.y - y);

@@ -1,3 +1,3 @@
-# Sources are added here as the module grows; until then the target is header-only.
-add_library(sae_algos_slam INTERFACE)
-target_link_libraries(sae_algos_slam INTERFACE sae_hal Eigen3::Eigen)
+# SLAM back-end: pose graph, optimiser, graph files, marginals. Depends on hal and Eigen only.
+add_library(sae_algos_slam STATIC pose_graph.cpp optimizer.cpp graph_io.cpp marginals.cpp)
+target_link_libraries(sae_algos_slam PUBLIC sae_hal Eigen3::Eigen)

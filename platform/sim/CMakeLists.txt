@@ -1,2 +1,2 @@
-add_library(sae_platform_sim INTERFACE)
-target_link_libraries(sae_platform_sim INTERFACE sae_hal sae_algos_geometry)
+add_library(sae_platform_sim STATIC world.cpp world_loaders.cpp home_generator.cpp sim_backend.cpp)
+target_link_libraries(sae_platform_sim PUBLIC sae_hal sae_algos)

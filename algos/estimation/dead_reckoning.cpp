@@ -1,0 +1,99 @@
+#include "algos/estimation/dead_reckoning.hpp"
+
+#include <cmath>
+
+namespace sae::algos {
+
+Status DeadReckoningOptions::validate() const {
+  ValidationReport report("dead reckoning");
+  report.require_range("wheel_base_m", wheel_base_m, 0.05, 2.0, "m");
+  report.require_range("gyro_calibration_s", gyro_calibration_s, 0.0, 60.0, "s");
+  report.require_range("max_wheel_step_m", max_wheel_step_m, 0.01, 10.0, "m");
+  report.require_range("max_gyro_rate_rad_s", max_gyro_rate_rad_s, 0.1, 100.0, "rad/s");
+  return report.status();
+}
+
+Status DeadReckoning::configure(const DeadReckoningOptions& options) {
+  const Status valid = options.validate();
+  if (!valid) return valid;
+  *this = DeadReckoning();
+  options_ = options;
+  calibrated_ = options.gyro_calibration_s <= 0.0;
+  return Status::ok();
+}
+
+bool DeadReckoning::calibrate(const hal::ImuSample* samples, std::size_t count) {
+  if (calibrated_) return true;
+  for (std::size_t i = 0; i < count; ++i) {
+    const double rate = samples[i].gyro_rad_s[2];
+    if (!std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s) continue;
+    if (calibration_start_ns_ < 0) calibration_start_ns_ = samples[i].stamp_ns;
+    calibration_sum_ += rate;
+    ++calibration_count_;
+    last_gyro_stamp_ns_ = samples[i].stamp_ns;
+    if (hal::to_seconds(samples[i].stamp_ns - calibration_start_ns_) >= options_.gyro_calibration_s) {
+      gyro_bias_rad_s_ = calibration_sum_ / static_cast<double>(calibration_count_);
+      calibrated_ = true;
+    }
+  }
+  return calibrated_;
+}
+
+DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bool odometry_valid,
+                                          const hal::ImuSample* samples, std::size_t count) {
+  DeadReckoningHealth health = DeadReckoningHealth::ok;
+  // Heading change from the gyro over this batch (rectangle rule on each sample interval).
+  double gyro_turn = 0.0;
+  bool gyro_ok = count > 0;
+  double gyro_dt = 0.0;
+  for (std::size_t i = 0; i < count; ++i) {
+    const double rate = samples[i].gyro_rad_s[2];
+    if (!std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s) {
+      gyro_ok = false;
+      health = DeadReckoningHealth::gyro_fault;
+      break;
+    }
+    if (last_gyro_stamp_ns_ >= 0 && samples[i].stamp_ns > last_gyro_stamp_ns_) {
+      const double dt = hal::to_seconds(samples[i].stamp_ns - last_gyro_stamp_ns_);
+      gyro_turn += (rate - gyro_bias_rad_s_) * dt;
+      gyro_dt += dt;
+    }
+    last_gyro_stamp_ns_ = samples[i].stamp_ns;
+  }
+
+  double step_m = 0.0;
+  double encoder_turn = 0.0;
+  double odometry_dt = 0.0;
+  if (odometry_valid) {
+    if (have_odometry_) {
+      const double dl = odometry.left_wheel_m - last_odometry_.left_wheel_m;
+      const double dr = odometry.right_wheel_m - last_odometry_.right_wheel_m;
+      if (!std::isfinite(dl) || !std::isfinite(dr) || std::fabs(dl) > options_.max_wheel_step_m ||
+          std::fabs(dr) > options_.max_wheel_step_m) {
+        health = DeadReckoningHealth::encoder_fault;
+      } else {
+        step_m = 0.5 * (dl + dr);
+        encoder_turn = (dr - dl) / options_.wheel_base_m;
+        odometry_dt = hal::to_seconds(odometry.stamp_ns - last_odometry_.stamp_ns);
+      }
+    }
+    if (health != DeadReckoningHealth::encoder_fault) {
+      last_odometry_ = odometry;
+      have_odometry_ = true;
+    }
+  }
+  const double turn = gyro_ok ? gyro_turn : encoder_turn;
+  // Midpoint heading: exact for constant curvature to second order.
+  const double mid_yaw = pose_.yaw + 0.5 * turn;
+  pose_.x += step_m * std::cos(mid_yaw);
+  pose_.y += step_m * std::sin(mid_yaw);
+  pose_.yaw = wrap_angle(pose_.yaw + turn);
+  distance_m_ += std::fabs(step_m);
+  rotation_rad_ += std::fabs(turn);
+  if (odometry_dt > 0.0) linear_velocity_m_s_ = step_m / odometry_dt;
+  const double turn_dt = gyro_ok ? gyro_dt : odometry_dt;
+  if (turn_dt > 0.0) angular_velocity_rad_s_ = turn / turn_dt;
+  return health;
+}
+
+}  // namespace sae::algos

@@ -1,0 +1,121 @@
+#pragma once
+// Grid search on a Costmap: A* between two cells, or a Dijkstra distance field from one cell (to
+// cost many viewpoints with a single bounded search). 8-connected; a diagonal step is allowed only
+// when both orthogonal cells beside it are non-lethal (no corner cutting). Costs are integers, so
+// results are exact and identical on every platform:
+//   step cost = base * (Costmap::kPenaltyScale + penalty(destination cell)),
+//   base = 1000 for a straight step, 1414 for a diagonal step.
+// The octile heuristic kPenaltyScale * (1000 * straight + 1414 * diagonal) never exceeds the true
+// remaining cost (penalties are >= 0), and is consistent, so the first expansion of a cell is
+// final. Sliceable: begin*() then step(max_expansions) until it stops returning running.
+//
+// Start cell: the robot may stand in the inflated band, so a lethal start cell is accepted when
+// AstarOptions::allow_lethal_start is set (the first step must still leave it into a non-lethal
+// cell). The goal must be non-lethal.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "algos/planning/costmap.hpp"
+#include "hal/core/fixed_vector.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::algos {
+
+struct AstarOptions {
+  std::size_t max_nodes = 262144;  // open-list capacity (entries); a full open list stops
+  bool allow_lethal_start = true;  // accept a start cell inside the lethal band
+
+  Status validate() const;
+};
+
+enum class SearchStatus : std::uint8_t {
+  idle,              // no search begun
+  running,           // call step() again
+  found,             // A*: goal reached; distance field: every reachable cell settled
+  no_path,           // A*: the open list ran empty without reaching the goal
+  capacity_reached,  // max_nodes open-list entries used before the search finished
+  invalid_endpoint,  // start or goal outside the map, goal lethal, or start lethal when not allowed
+};
+const char* to_string(SearchStatus status);
+
+enum class PathResult : std::uint8_t { ok, not_reached, capacity };
+
+struct PathSummary {
+  std::size_t cell_count = 0;
+  double length_m = 0.0;        // geometric length through the cell centres
+  std::uint64_t cost_units = 0;  // sum of step costs (see the header comment)
+};
+
+class GridPlanner {
+ public:
+  static constexpr std::uint32_t kStraightBase = 1000;
+  static constexpr std::uint32_t kDiagonalBase = 1414;
+  static constexpr std::uint64_t kNoStep = ~std::uint64_t{0};
+
+  GridPlanner() = default;
+
+  static std::size_t bytes_required(const AstarOptions& options, std::size_t cell_count);
+  // Start-up: per-cell arrays for maps of up to `cell_count` cells and the open list.
+  Status reserve(const AstarOptions& options, std::size_t cell_count);
+
+  // The costmap must stay unchanged (not rebuilt) until the search is finished and its results
+  // have been read.
+  SearchStatus begin(const Costmap& costmap, CellIndex start, CellIndex goal);
+  SearchStatus begin_distance_field(const Costmap& costmap, CellIndex start);
+  // Expands at most max_expansions cells.
+  SearchStatus step(std::size_t max_expansions);
+
+  SearchStatus status() const { return status_; }
+  std::size_t expansions() const { return expansions_; }
+  std::size_t open_entries() const { return heap_.size(); }  // <= max_nodes
+  CellIndex start() const { return start_; }
+  CellIndex goal() const { return goal_; }
+
+  // True when the cell's optimal cost is final in the current search.
+  bool settled(CellIndex c) const;
+  std::uint64_t cost_units(CellIndex c) const;  // kNoStep unless settled
+  // Converts cost units to metres of clean straight travel.
+  double cost_units_to_m(std::uint64_t units) const;
+
+  // Cells from start to target inclusive.
+  PathResult extract_path(CellIndex target, FixedVector<CellIndex>& cells) const;
+  PathResult extract_path_points(CellIndex target, FixedVector<Point2>& points) const;
+  PathSummary summarize_path(CellIndex target) const;
+
+  // Cost of one step between neighbouring cells per the rules above; kNoStep if not allowed.
+  static std::uint64_t step_cost_units(const Costmap& costmap, CellIndex from, CellIndex to);
+  static std::uint64_t octile_heuristic_units(CellIndex a, CellIndex b);
+  // Geometric length of a cell path (metres) and its cost recomputed step by step (kNoStep if a
+  // step is not allowed).
+  static double path_length_m(const FixedVector<CellIndex>& cells, double resolution_m);
+  static std::uint64_t path_cost_units(const Costmap& costmap, const FixedVector<CellIndex>& cells);
+
+ private:
+  struct HeapEntry {
+    std::uint64_t f = 0;
+    std::uint64_t g = 0;
+    std::uint32_t cell = 0;
+  };
+  SearchStatus begin_search(const Costmap& costmap, CellIndex start, CellIndex goal, bool field);
+  bool push(std::uint64_t g, std::uint32_t cell);
+  bool open_mark(std::uint32_t cell) const { return stamp_[cell] == 2 * search_id_; }
+  bool closed_mark(std::uint32_t cell) const { return stamp_[cell] == 2 * search_id_ + 1; }
+  bool touched(std::uint32_t cell) const { return open_mark(cell) || closed_mark(cell); }
+
+  AstarOptions options_;
+  const Costmap* costmap_ = nullptr;
+  std::vector<std::uint64_t> g_;
+  std::vector<std::uint32_t> stamp_;
+  std::vector<std::uint8_t> parent_direction_;  // 0..7, 255 = start
+  FixedVector<HeapEntry> heap_;
+  std::uint32_t search_id_ = 0;
+  SearchStatus status_ = SearchStatus::idle;
+  bool field_mode_ = false;
+  CellIndex start_;
+  CellIndex goal_;
+  std::size_t expansions_ = 0;
+  std::size_t popped_ = 0;
+};
+
+}  // namespace sae::algos

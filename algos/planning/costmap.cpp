@@ -1,0 +1,195 @@
+#include "algos/planning/costmap.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace sae::algos {
+
+Status CostmapOptions::validate() const {
+  ValidationReport report("costmap");
+  report.require_range("footprint_radius_m", footprint_radius_m, 0.01, 2.0, "m");
+  report.require_range("inflation_margin_m", inflation_margin_m, 0.0, 1.0, "m");
+  report.require_range("gradient_distance_m", gradient_distance_m, 0.0, 5.0, "m");
+  report.require_range("gradient_max_factor", gradient_max_factor, 0.0, 3.9, "(cost factor)");
+  report.require_range("unknown_factor", unknown_factor, 0.0, 3.9, "(cost factor)");
+  return report.status();
+}
+
+namespace {
+// Distance in cells at which the transform saturates: every cell farther than this from an
+// obstacle has no penalty, so larger distances are never needed.
+std::int64_t saturation_cells(const CostmapOptions& options, double resolution_m) {
+  const double band_m =
+      options.footprint_radius_m + options.inflation_margin_m + options.gradient_distance_m;
+  return static_cast<std::int64_t>(std::ceil(band_m / resolution_m)) + 1;
+}
+std::uint8_t penalty_from_factor(double factor) {
+  const double p = std::round(factor * static_cast<double>(Costmap::kPenaltyScale));
+  return static_cast<std::uint8_t>(std::min(p, static_cast<double>(Costmap::kMaxPenalty)));
+}
+}  // namespace
+
+std::size_t Costmap::bytes_required(const CostmapOptions& options, int width_cells,
+                                    int height_cells, double resolution_m) {
+  if (width_cells <= 0 || height_cells <= 0 || !(resolution_m > 0.0)) return 0;
+  const std::size_t cells =
+      static_cast<std::size_t>(width_cells) * static_cast<std::size_t>(height_cells);
+  const std::size_t line = static_cast<std::size_t>(std::max(width_cells, height_cells)) + 1;
+  const std::int64_t sat = saturation_cells(options, resolution_m);
+  const std::size_t table = static_cast<std::size_t>(sat * sat) + 1;
+  return cells * (sizeof(std::uint8_t) + sizeof(std::int32_t)) + table +
+         line * (2 * sizeof(std::int64_t) + sizeof(std::int32_t) + sizeof(double)) +
+         sizeof(double);
+}
+
+Status Costmap::reserve(const CostmapOptions& options, const OccupancyGrid& grid) {
+  return reserve(options, grid.width(), grid.height(), grid.resolution_m());
+}
+
+Status Costmap::reserve(const CostmapOptions& options, int width_cells, int height_cells,
+                        double resolution_m) {
+  const Status valid = options.validate();
+  if (!valid) return valid;
+  if (width_cells <= 0 || height_cells <= 0)
+    return Status::error("costmap: width and height must be positive cell counts (got " +
+                         std::to_string(width_cells) + " x " + std::to_string(height_cells) + ")");
+  if (!(resolution_m > 0.0) || !std::isfinite(resolution_m))
+    return Status::error("costmap: resolution_m must be > 0");
+  options_ = options;
+  width_ = width_cells;
+  height_ = height_cells;
+  resolution_m_ = resolution_m;
+  built_ = false;
+  const std::size_t cells =
+      static_cast<std::size_t>(width_cells) * static_cast<std::size_t>(height_cells);
+  cost_.assign(cells, kLethal);
+  squared_distance_.assign(cells, 0);
+  const std::size_t line = static_cast<std::size_t>(std::max(width_cells, height_cells)) + 1;
+  line_values_.assign(line, 0);
+  line_output_.assign(line, 0);
+  envelope_vertex_.assign(line, 0);
+  envelope_boundary_.assign(line + 1, 0.0);
+
+  const std::int64_t sat = saturation_cells(options, resolution_m);
+  saturation_squared_cells_ = sat * sat;
+  penalty_by_squared_distance_.assign(static_cast<std::size_t>(saturation_squared_cells_) + 1, 0);
+  const double lethal_m = lethal_radius_m();
+  const double max_penalty = std::round(options.gradient_max_factor * kPenaltyScale);
+  for (std::int64_t d2 = 0; d2 <= saturation_squared_cells_; ++d2) {
+    const double d_m = std::sqrt(static_cast<double>(d2)) * resolution_m;
+    std::uint8_t p = 0;
+    if (d_m <= lethal_m) {
+      p = kLethal;
+    } else if (options.gradient_distance_m > 0.0 && d_m < lethal_m + options.gradient_distance_m) {
+      const double fraction = 1.0 - (d_m - lethal_m) / options.gradient_distance_m;
+      p = static_cast<std::uint8_t>(
+          std::min(std::round(max_penalty * fraction), static_cast<double>(kMaxPenalty)));
+    }
+    penalty_by_squared_distance_[static_cast<std::size_t>(d2)] = p;
+  }
+  return Status::ok();
+}
+
+CellIndex Costmap::cell_at(Point2 p) const {
+  return {static_cast<int>(std::floor((p.x - origin_.x) / resolution_m_)),
+          static_cast<int>(std::floor((p.y - origin_.y) / resolution_m_))};
+}
+
+Point2 Costmap::center_of(CellIndex c) const {
+  return {origin_.x + (c.x + 0.5) * resolution_m_, origin_.y + (c.y + 0.5) * resolution_m_};
+}
+
+double Costmap::obstacle_distance_m(CellIndex c) const {
+  return std::sqrt(static_cast<double>(squared_distance_[index(c)])) * resolution_m_;
+}
+
+Costmap::BuildResult Costmap::build(const OccupancyGrid& grid) {
+  if (cost_.empty()) return BuildResult::not_reserved;
+  if (grid.width() != width_ || grid.height() != height_ || grid.resolution_m() != resolution_m_)
+    return BuildResult::size_mismatch;
+  origin_ = grid.origin();
+  const std::size_t w = static_cast<std::size_t>(width_);
+  const std::size_t h = static_cast<std::size_t>(height_);
+  const std::int64_t sat = saturation_squared_cells_;
+  const auto sat_cells = static_cast<std::int32_t>(std::llround(std::sqrt(static_cast<double>(sat))));
+
+  // Pass 1, along columns, row by row so memory is read in order: distance in cells to the
+  // nearest occupied cell in the same column, saturated.
+  for (std::size_t y = 0; y < h; ++y) {
+    for (std::size_t x = 0; x < w; ++x) {
+      const std::size_t i = y * w + x;
+      std::int32_t d = sat_cells;
+      if (grid.state_at(i) == CellState::occupied) {
+        d = 0;
+      } else if (y > 0) {
+        d = std::min(sat_cells, squared_distance_[i - w] + 1);
+      }
+      squared_distance_[i] = d;
+    }
+  }
+  for (std::size_t y = h - 1; y-- > 0;) {
+    for (std::size_t x = 0; x < w; ++x) {
+      const std::size_t i = y * w + x;
+      squared_distance_[i] = std::min(squared_distance_[i], squared_distance_[i + w] + 1);
+    }
+  }
+
+  // Pass 2, along rows: lower envelope of parabolas (Felzenszwalb & Huttenlocher) over the
+  // squared column distances. Values are integers and the breakpoints are computed from exact
+  // integer numerators, so the result is the exact squared Euclidean distance where below the
+  // saturation (a saturated input can only produce a saturated output).
+  std::int64_t* f = line_values_.data();
+  std::int32_t* v = envelope_vertex_.data();
+  double* z = envelope_boundary_.data();
+  std::int64_t* out = line_output_.data();
+  const double infinity = 1e300;
+  for (std::size_t y = 0; y < h; ++y) {
+    std::int32_t* row = squared_distance_.data() + y * w;
+    for (std::size_t x = 0; x < w; ++x) {
+      const std::int64_t g = row[x];
+      f[x] = std::min<std::int64_t>(g * g, sat);
+    }
+    std::size_t k = 0;
+    v[0] = 0;
+    z[0] = -infinity;
+    z[1] = infinity;
+    for (std::size_t q = 1; q < w; ++q) {
+      const std::int64_t qi = static_cast<std::int64_t>(q);
+      // z[0] = -infinity stops the loop at k = 0.
+      const auto intersect = [&](std::int64_t vk) {
+        return static_cast<double>((f[q] + qi * qi) - (f[vk] + vk * vk)) /
+               static_cast<double>(2 * (qi - vk));
+      };
+      double s = intersect(v[k]);
+      while (s <= z[k]) {
+        --k;
+        s = intersect(v[k]);
+      }
+      ++k;
+      v[k] = static_cast<std::int32_t>(q);
+      z[k] = s;
+      z[k + 1] = infinity;
+    }
+    k = 0;
+    for (std::size_t q = 0; q < w; ++q) {
+      const double qd = static_cast<double>(q);
+      while (z[k + 1] < qd) ++k;
+      const std::int64_t dq = static_cast<std::int64_t>(q) - v[k];
+      out[q] = std::min(sat, dq * dq + f[v[k]]);
+    }
+    for (std::size_t x = 0; x < w; ++x) row[x] = static_cast<std::int32_t>(out[x]);
+  }
+
+  const std::uint8_t unknown_penalty =
+      options_.unknown_traversable ? penalty_from_factor(options_.unknown_factor) : kLethal;
+  const std::size_t cells = w * h;
+  for (std::size_t i = 0; i < cells; ++i) {
+    std::uint8_t p = penalty_by_squared_distance_[static_cast<std::size_t>(squared_distance_[i])];
+    if (p != kLethal && grid.state_at(i) == CellState::unknown) p = std::max(p, unknown_penalty);
+    cost_[i] = p;
+  }
+  built_ = true;
+  return BuildResult::built;
+}
+
+}  // namespace sae::algos

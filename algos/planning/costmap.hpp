@@ -1,0 +1,102 @@
+#pragma once
+// Navigation costmap derived from an OccupancyGrid: occupied cells inflated by the robot footprint
+// plus a safety margin become lethal, a linear cost gradient surrounds them, and unknown cells are
+// either traversable at a penalty or forbidden. Built by an exact Euclidean distance transform
+// (Felzenszwalb & Huttenlocher 2012) in O(cells) work with integer squared distances, so the same
+// map gives the same costs bit for bit on every platform.
+//
+// Cost encoding (one byte per cell): 0 = free of penalty, 1..kMaxPenalty = a penalty p that makes a
+// step into the cell cost (1 + p / kPenaltyScale) times its length, kLethal = not traversable.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::algos {
+
+struct CostmapOptions {
+  double footprint_radius_m = 0.17;   // robot disc radius
+  double inflation_margin_m = 0.05;   // extra clearance; lethal radius = footprint + margin
+  double gradient_distance_m = 0.25;  // beyond the lethal radius the penalty decays to 0 over this
+  double gradient_max_factor = 1.0;   // extra cost factor just outside the lethal radius (1 = x2)
+  bool unknown_traversable = true;    // false: unknown cells are lethal
+  double unknown_factor = 1.0;        // extra cost factor of an unknown cell (1 = twice the cost)
+
+  Status validate() const;
+};
+
+class Costmap {
+ public:
+  static constexpr std::uint8_t kLethal = 255;
+  static constexpr std::uint8_t kMaxPenalty = 254;
+  // A penalty p multiplies a step's cost by (kPenaltyScale + p) / kPenaltyScale.
+  static constexpr std::uint32_t kPenaltyScale = 64;
+
+  enum class BuildResult : std::uint8_t { built, not_reserved, size_mismatch };
+
+  Costmap() = default;
+
+  // Memory for a grid of width x height cells (costs, squared-distance scratch, row buffers).
+  static std::size_t bytes_required(const CostmapOptions& options, int width_cells,
+                                    int height_cells, double resolution_m);
+  // Start-up: validates the options and reserves every buffer for grids of this geometry.
+  Status reserve(const CostmapOptions& options, int width_cells, int height_cells,
+                 double resolution_m);
+  // Same, taking the geometry from the grid the costmap will be built from.
+  Status reserve(const CostmapOptions& options, const OccupancyGrid& grid);
+  // Rebuilds all costs from the grid into the reserved storage (no allocation). O(cells).
+  // The grid must have the reserved width, height and resolution (else size_mismatch).
+  BuildResult build(const OccupancyGrid& grid);
+
+  const CostmapOptions& options() const { return options_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
+  double resolution_m() const { return resolution_m_; }
+  Point2 origin() const { return origin_; }
+  bool built() const { return built_; }
+  std::size_t cell_count() const { return cost_.size(); }
+
+  bool contains(CellIndex c) const { return c.x >= 0 && c.y >= 0 && c.x < width_ && c.y < height_; }
+  std::size_t index(CellIndex c) const {
+    return static_cast<std::size_t>(c.y) * static_cast<std::size_t>(width_) +
+           static_cast<std::size_t>(c.x);
+  }
+  CellIndex cell_of_index(std::size_t i) const {
+    return {static_cast<int>(i % static_cast<std::size_t>(width_)),
+            static_cast<int>(i / static_cast<std::size_t>(width_))};
+  }
+  CellIndex cell_at(Point2 p) const;
+  Point2 center_of(CellIndex c) const;
+
+  std::uint8_t cost(CellIndex c) const { return cost_[index(c)]; }
+  std::uint8_t cost_at(std::size_t i) const { return cost_[i]; }
+  // Outside the map reads as lethal: plans never leave the grid.
+  bool lethal(CellIndex c) const { return !contains(c) || cost_[index(c)] == kLethal; }
+  // Distance from the cell centre to the nearest occupied cell centre, saturated at the edge of
+  // the gradient band (lethal radius + gradient distance).
+  double obstacle_distance_m(CellIndex c) const;
+  // Lethal radius in metres (footprint + margin).
+  double lethal_radius_m() const { return options_.footprint_radius_m + options_.inflation_margin_m; }
+
+  const std::vector<std::uint8_t>& costs() const { return cost_; }
+
+ private:
+  CostmapOptions options_;
+  int width_ = 0;
+  int height_ = 0;
+  double resolution_m_ = 0.0;
+  Point2 origin_;
+  bool built_ = false;
+  std::int64_t saturation_squared_cells_ = 0;  // squared distances are clamped here
+  std::vector<std::uint8_t> cost_;
+  std::vector<std::int32_t> squared_distance_;  // cells^2, clamped at saturation
+  std::vector<std::uint8_t> penalty_by_squared_distance_;  // lookup, index = squared cells
+  std::vector<std::int64_t> line_values_;                  // 1-D transform scratch
+  std::vector<std::int32_t> envelope_vertex_;
+  std::vector<double> envelope_boundary_;
+  std::vector<std::int64_t> line_output_;
+};
+
+}  // namespace sae::algos

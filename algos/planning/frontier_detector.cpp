@@ -1,0 +1,409 @@
+#include "algos/planning/frontier_detector.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+namespace sae::algos {
+
+namespace {
+constexpr int kDx4[4] = {1, -1, 0, 0};
+constexpr int kDy4[4] = {0, 0, 1, -1};
+constexpr int kDx8[8] = {1, -1, 0, 0, 1, -1, 1, -1};
+constexpr int kDy8[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+
+bool boxes_overlap(const CellBox& a, const CellBox& b) {
+  return !a.empty() && !b.empty() && a.min_x <= b.max_x && b.min_x <= a.max_x &&
+         a.min_y <= b.max_y && b.min_y <= a.max_y;
+}
+}  // namespace
+
+Status FrontierOptions::validate() const {
+  ValidationReport report("frontier detector");
+  report.require_range("min_frontier_size_m", min_frontier_size_m, 0.0, 100.0, "m");
+  report.require(max_frontiers >= 1 && max_frontiers < FrontierDetector::kNoFrontier,
+                 "max_frontiers = " + std::to_string(max_frontiers) + " must lie in [1, 65534]");
+  report.require(max_frontier_cells >= 1 && max_frontier_cells <= (std::size_t{1} << 31),
+                 "max_frontier_cells = " + std::to_string(max_frontier_cells) +
+                     " must lie in [1, 2^31] cells");
+  report.require_range("start_search_radius_m", start_search_radius_m, 0.0, 5.0, "m");
+  return report.status();
+}
+
+const char* to_string(FrontierStatus status) {
+  switch (status) {
+    case FrontierStatus::ok: return "ok";
+    case FrontierStatus::no_free_start: return "no_free_start";
+    case FrontierStatus::frontier_capacity: return "frontier_capacity";
+    case FrontierStatus::cell_capacity: return "cell_capacity";
+    case FrontierStatus::not_reserved: return "not_reserved";
+    case FrontierStatus::size_mismatch: return "size_mismatch";
+  }
+  return "?";
+}
+
+std::size_t FrontierDetector::bytes_required(const FrontierOptions& options, int width_cells,
+                                             int height_cells) {
+  if (width_cells <= 0 || height_cells <= 0) return 0;
+  const std::size_t cells =
+      static_cast<std::size_t>(width_cells) * static_cast<std::size_t>(height_cells);
+  return cells * (sizeof(std::int32_t) + sizeof(std::uint16_t) + sizeof(std::uint32_t) +
+                  sizeof(std::uint32_t)) +
+         2 * FixedVector<CellIndex>::bytes_for(options.max_frontier_cells) +
+         2 * FixedVector<Frontier>::bytes_for(options.max_frontiers);
+}
+
+Status FrontierDetector::reserve(const FrontierOptions& options, int width_cells,
+                                 int height_cells) {
+  const Status valid = options.validate();
+  if (!valid) return valid;
+  if (width_cells <= 0 || height_cells <= 0)
+    return Status::error("frontier detector: width and height must be positive cell counts");
+  const std::size_t cells =
+      static_cast<std::size_t>(width_cells) * static_cast<std::size_t>(height_cells);
+  if (cells >= 0xFFFFFFFFu) return Status::error("frontier detector: grid too large");
+  options_ = options;
+  width_ = width_cells;
+  height_ = height_cells;
+  distance_.assign(cells, -1);
+  label_.assign(cells, kNoFrontier);
+  visited_.assign(cells, 0);
+  generation_ = 0;
+  queue_.reserve_capacity(cells);
+  pool_.reserve_capacity(options.max_frontier_cells);
+  spare_pool_.reserve_capacity(options.max_frontier_cells);
+  frontiers_.reserve_capacity(options.max_frontiers);
+  spare_frontiers_.reserve_capacity(options.max_frontiers);
+  detected_ = false;
+  needs_full_ = true;
+  last_status_ = FrontierStatus::ok;
+  return Status::ok();
+}
+
+FrontierStatus FrontierDetector::check_geometry(const OccupancyGrid& grid) const {
+  if (distance_.empty()) return FrontierStatus::not_reserved;
+  if (grid.width() != width_ || grid.height() != height_) return FrontierStatus::size_mismatch;
+  return FrontierStatus::ok;
+}
+
+bool FrontierDetector::find_start(const OccupancyGrid& grid, CellIndex robot_cell,
+                                  CellIndex& start) const {
+  if (grid.contains(robot_cell) && grid.state(robot_cell) == CellState::free) {
+    start = robot_cell;
+    return true;
+  }
+  const int r = start_radius_cells_;
+  bool found = false;
+  long best_d2 = 0;
+  std::size_t best_index = 0;
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      const long d2 = static_cast<long>(dx) * dx + static_cast<long>(dy) * dy;
+      if (d2 > static_cast<long>(r) * r) continue;
+      const CellIndex c{robot_cell.x + dx, robot_cell.y + dy};
+      if (!grid.contains(c) || grid.state(c) != CellState::free) continue;
+      const std::size_t i = grid.index(c);
+      if (!found || d2 < best_d2 || (d2 == best_d2 && i < best_index)) {
+        found = true;
+        best_d2 = d2;
+        best_index = i;
+        start = c;
+      }
+    }
+  }
+  return found;
+}
+
+bool FrontierDetector::is_frontier_cell(const OccupancyGrid& grid, std::size_t i) const {
+  if (grid.state_at(i) != CellState::unknown) return false;
+  const CellIndex c = cell_of(i);
+  for (int d = 0; d < 4; ++d) {
+    const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
+    if (contains(n) && distance_[index(n)] >= 0) return true;
+  }
+  return false;
+}
+
+void FrontierDetector::next_generation() {
+  if (generation_ == 0xFFFFFFFFu) {
+    std::fill(visited_.begin(), visited_.end(), 0u);
+    generation_ = 0;
+  }
+  ++generation_;
+}
+
+FrontierDetector::GrowResult FrontierDetector::grow(const OccupancyGrid& grid, std::size_t seed,
+                                                    FixedVector<CellIndex>& pool, Frontier& out) {
+  const std::size_t first = pool.size();
+  visited_[seed] = generation_;
+  if (!pool.push_back(cell_of(seed))) return GrowResult::capacity;
+  // The pool segment itself is the inner BFS queue.
+  for (std::size_t k = first; k < pool.size(); ++k) {
+    const CellIndex c = pool[k];
+    for (int d = 0; d < 8; ++d) {
+      const CellIndex n{c.x + kDx8[d], c.y + kDy8[d]};
+      if (!contains(n)) continue;
+      const std::size_t ni = index(n);
+      if (visited_[ni] == generation_ || label_[ni] != kNoFrontier) continue;
+      if (!is_frontier_cell(grid, ni)) continue;
+      visited_[ni] = generation_;
+      if (!pool.push_back(n)) {
+        stats_.inner_cells += pool.size() - first;
+        pool.resize(first);
+        return GrowResult::capacity;
+      }
+    }
+  }
+  const std::size_t count = pool.size() - first;
+  stats_.inner_cells += count;
+  if (count < min_cells_) {
+    pool.resize(first);
+    return GrowResult::too_small;
+  }
+  // Integer sums: the centroid does not depend on the order the cells were found in.
+  std::int64_t sum_x = 0, sum_y = 0;
+  std::uint32_t min_index = 0xFFFFFFFFu;
+  CellBox bounds;
+  bool have_from = false;
+  std::int32_t best_distance = 0;
+  std::size_t best_from = 0;
+  for (std::size_t k = first; k < pool.size(); ++k) {
+    const CellIndex c = pool[k];
+    sum_x += c.x;
+    sum_y += c.y;
+    min_index = std::min(min_index, static_cast<std::uint32_t>(index(c)));
+    bounds.include(c);
+    for (int d = 0; d < 4; ++d) {
+      const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
+      if (!contains(n)) continue;
+      const std::size_t ni = index(n);
+      const std::int32_t dist = distance_[ni];
+      if (dist < 0) continue;
+      if (!have_from || dist < best_distance || (dist == best_distance && ni < best_from)) {
+        have_from = true;
+        best_distance = dist;
+        best_from = ni;
+      }
+    }
+  }
+  const double n = static_cast<double>(count);
+  const double res = grid.resolution_m();
+  out.first_cell = static_cast<std::uint32_t>(first);
+  out.cell_count = static_cast<std::uint32_t>(count);
+  out.centroid = {grid.origin().x + (static_cast<double>(sum_x) / n + 0.5) * res,
+                  grid.origin().y + (static_cast<double>(sum_y) / n + 0.5) * res};
+  out.size_m = n * res;
+  out.reached_from = cell_of(best_from);
+  out.bfs_distance_cells = static_cast<std::uint32_t>(best_distance);
+  out.min_cell_index = min_index;
+  out.bounds = bounds;
+  return GrowResult::grown;
+}
+
+FrontierStatus FrontierDetector::finish(FrontierStatus status) {
+  std::sort(frontiers_.begin(), frontiers_.end(), [](const Frontier& a, const Frontier& b) {
+    if (a.bfs_distance_cells != b.bfs_distance_cells)
+      return a.bfs_distance_cells < b.bfs_distance_cells;
+    return a.min_cell_index < b.min_cell_index;
+  });
+  for (std::size_t f = 0; f < frontiers_.size(); ++f) {
+    const Frontier& fr = frontiers_[f];
+    for (std::uint32_t k = 0; k < fr.cell_count; ++k)
+      label_[index(pool_[fr.first_cell + k])] = static_cast<std::uint16_t>(f);
+  }
+  detected_ = true;
+  needs_full_ = status != FrontierStatus::ok;
+  last_status_ = status;
+  return status;
+}
+
+FrontierStatus FrontierDetector::detect(const OccupancyGrid& grid, CellIndex robot_cell) {
+  const FrontierStatus geometry = check_geometry(grid);
+  if (geometry != FrontierStatus::ok) return geometry;
+  stats_ = FrontierStats{};
+  stats_.full_detection = true;
+  const double res = grid.resolution_m();
+  min_cells_ = std::max<std::uint32_t>(
+      1, static_cast<std::uint32_t>(std::ceil(options_.min_frontier_size_m / res - 1e-9)));
+  start_radius_cells_ = static_cast<int>(std::floor(options_.start_search_radius_m / res + 1e-9));
+
+  for (const Frontier& f : frontiers_)
+    for (std::uint32_t k = 0; k < f.cell_count; ++k) label_[index(pool_[f.first_cell + k])] = kNoFrontier;
+  frontiers_.clear();
+  pool_.clear();
+  std::fill(distance_.begin(), distance_.end(), -1);
+
+  if (!find_start(grid, robot_cell, start_)) return finish(FrontierStatus::no_free_start);
+
+  // Outer BFS over R.
+  queue_.clear();
+  distance_[index(start_)] = 0;
+  queue_.push_back(static_cast<std::uint32_t>(index(start_)));
+  for (std::size_t head = 0; head < queue_.size(); ++head) {
+    const std::uint32_t i = queue_[head];
+    const CellIndex c = cell_of(i);
+    const std::int32_t next = distance_[i] + 1;
+    for (int d = 0; d < 4; ++d) {
+      const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
+      if (!contains(n)) continue;
+      const std::size_t ni = index(n);
+      if (distance_[ni] >= 0 || grid.state_at(ni) != CellState::free) continue;
+      distance_[ni] = next;
+      queue_.push_back(static_cast<std::uint32_t>(ni));
+    }
+  }
+  stats_.outer_cells = queue_.size();
+
+  // Inner BFS from every unknown 4-neighbour of R, in outer BFS order.
+  next_generation();
+  FrontierStatus status = FrontierStatus::ok;
+  for (std::size_t head = 0; head < queue_.size() && status == FrontierStatus::ok; ++head) {
+    const CellIndex c = cell_of(queue_[head]);
+    for (int d = 0; d < 4; ++d) {
+      const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
+      if (!contains(n)) continue;
+      const std::size_t ni = index(n);
+      if (visited_[ni] == generation_ || grid.state_at(ni) != CellState::unknown) continue;
+      Frontier f;
+      const GrowResult r = grow(grid, ni, pool_, f);
+      if (r == GrowResult::capacity) {
+        status = FrontierStatus::cell_capacity;
+        break;
+      }
+      if (r == GrowResult::grown && !frontiers_.push_back(f)) {
+        pool_.resize(f.first_cell);
+        status = FrontierStatus::frontier_capacity;
+        break;
+      }
+    }
+  }
+  return finish(status);
+}
+
+FrontierStatus FrontierDetector::update(const OccupancyGrid& grid, CellIndex robot_cell,
+                                        CellBox changed) {
+  const FrontierStatus geometry = check_geometry(grid);
+  if (geometry != FrontierStatus::ok) return geometry;
+  if (!detected_ || needs_full_) return detect(grid, robot_cell);
+  stats_ = FrontierStats{};
+
+  CellBox box = changed;
+  if (!box.empty()) {
+    box.min_x = std::max(box.min_x, 0);
+    box.min_y = std::max(box.min_y, 0);
+    box.max_x = std::min(box.max_x, width_ - 1);
+    box.max_y = std::min(box.max_y, height_ - 1);
+  }
+
+  // A cell of R that is no longer free may have split R: only a full search can tell.
+  if (!box.empty()) {
+    for (int y = box.min_y; y <= box.max_y; ++y)
+      for (int x = box.min_x; x <= box.max_x; ++x) {
+        const std::size_t i = index({x, y});
+        if (distance_[i] >= 0 && grid.state_at(i) != CellState::free) return detect(grid, robot_cell);
+      }
+  }
+
+  // R only grows: flood from newly free cells of the box that touch R.
+  CellBox grown;
+  queue_.clear();
+  if (!box.empty()) {
+    for (int y = box.min_y; y <= box.max_y; ++y)
+      for (int x = box.min_x; x <= box.max_x; ++x) {
+        const std::size_t i = index({x, y});
+        if (distance_[i] >= 0 || grid.state_at(i) != CellState::free) continue;
+        std::int32_t best = -1;
+        for (int d = 0; d < 4; ++d) {
+          const CellIndex n{x + kDx4[d], y + kDy4[d]};
+          if (!contains(n)) continue;
+          const std::int32_t dn = distance_[index(n)];
+          if (dn >= 0 && (best < 0 || dn < best)) best = dn;
+        }
+        if (best < 0) continue;
+        distance_[i] = best + 1;
+        queue_.push_back(static_cast<std::uint32_t>(i));
+        grown.include(CellIndex{x, y});
+      }
+  }
+  for (std::size_t head = 0; head < queue_.size(); ++head) {
+    const std::uint32_t i = queue_[head];
+    const CellIndex c = cell_of(i);
+    const std::int32_t next = distance_[i] + 1;
+    for (int d = 0; d < 4; ++d) {
+      const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
+      if (!contains(n)) continue;
+      const std::size_t ni = index(n);
+      if (distance_[ni] >= 0 || grid.state_at(ni) != CellState::free) continue;
+      distance_[ni] = next;
+      queue_.push_back(static_cast<std::uint32_t>(ni));
+      grown.include(n);
+    }
+  }
+  stats_.outer_cells = queue_.size();
+
+  CellIndex start;
+  if (!find_start(grid, robot_cell, start) || distance_[index(start)] < 0)
+    return detect(grid, robot_cell);
+  start_ = start;
+
+  CellBox affected = box;
+  affected.include(grown);
+  if (affected.empty()) return finish(FrontierStatus::ok);
+  // Frontier status can change within one cell of the changes; merging within two.
+  CellBox reach = affected.expanded(2);
+  reach.min_x = std::max(reach.min_x, 0);
+  reach.min_y = std::max(reach.min_y, 0);
+  reach.max_x = std::min(reach.max_x, width_ - 1);
+  reach.max_y = std::min(reach.max_y, height_ - 1);
+
+  // Keep frontiers clear of the affected region, drop the others.
+  spare_pool_.clear();
+  spare_frontiers_.clear();
+  for (const Frontier& f : frontiers_) {
+    bool touched = false;
+    if (boxes_overlap(f.bounds, reach)) {
+      for (std::uint32_t k = 0; k < f.cell_count && !touched; ++k)
+        touched = reach.contains(pool_[f.first_cell + k]);
+    }
+    if (touched) {
+      for (std::uint32_t k = 0; k < f.cell_count; ++k)
+        label_[index(pool_[f.first_cell + k])] = kNoFrontier;
+      continue;
+    }
+    Frontier kept = f;
+    kept.first_cell = static_cast<std::uint32_t>(spare_pool_.size());
+    for (std::uint32_t k = 0; k < f.cell_count; ++k) spare_pool_.push_back(pool_[f.first_cell + k]);
+    spare_frontiers_.push_back(kept);
+  }
+  stats_.kept_frontiers = spare_frontiers_.size();
+
+  next_generation();
+  FrontierStatus status = FrontierStatus::ok;
+  const auto try_seed = [&](std::size_t i) {
+    if (visited_[i] == generation_ || label_[i] != kNoFrontier) return;
+    if (!is_frontier_cell(grid, i)) return;
+    Frontier f;
+    const GrowResult r = grow(grid, i, spare_pool_, f);
+    if (r == GrowResult::capacity) {
+      status = FrontierStatus::cell_capacity;
+    } else if (r == GrowResult::grown && !spare_frontiers_.push_back(f)) {
+      spare_pool_.resize(f.first_cell);
+      status = FrontierStatus::frontier_capacity;
+    }
+  };
+  for (int y = reach.min_y; y <= reach.max_y && status == FrontierStatus::ok; ++y)
+    for (int x = reach.min_x; x <= reach.max_x && status == FrontierStatus::ok; ++x)
+      try_seed(index({x, y}));
+  // Cells of dropped frontiers outside the region (they were unlabelled above).
+  for (const Frontier& f : frontiers_) {
+    if (status != FrontierStatus::ok) break;
+    if (label_[index(pool_[f.first_cell])] != kNoFrontier) continue;
+    for (std::uint32_t k = 0; k < f.cell_count && status == FrontierStatus::ok; ++k)
+      try_seed(index(pool_[f.first_cell + k]));
+  }
+  std::swap(pool_, spare_pool_);
+  std::swap(frontiers_, spare_frontiers_);
+  return finish(status);
+}
+
+}  // namespace sae::algos

@@ -1,0 +1,148 @@
+#pragma once
+// Wavefront Frontier Detection (Keidar & Kaminka 2012) with an incremental variant that
+// re-searches only where the map changed (after FUEL's box update, Zhou et al. 2021).
+//
+// Definitions (exact, so that full and incremental detection can be compared cell by cell):
+//  - R, the robot's free region: the 4-connected component of free cells containing the start
+//    cell (outer BFS). 4-connectivity keeps the search from leaking through the diagonal gaps of
+//    ray-cast walls. The start cell is the robot's cell if free, else the nearest free cell
+//    (Euclidean, ties by row-major index) within start_search_radius_m.
+//  - A frontier cell is an unknown cell with a 4-neighbour in R.
+//  - A frontier is an 8-connected component of frontier cells (inner BFS), kept when its size
+//    (cell count x resolution, metres) is at least min_frontier_size_m.
+//  - reached_from: among the R cells 4-adjacent to the frontier, the one with the smallest outer
+//    BFS distance (ties by row-major index); bfs_distance_cells is that distance.
+//  - Output order: ascending (bfs_distance_cells, min_cell_index): nearest first as in WFD,
+//    deterministic.
+// The incremental update keeps frontiers whose cells are all more than two cells outside the
+// changed box (grown by the cells newly added to R), removes the others and re-grows frontiers
+// from the affected cells. BFS distances of kept cells are those of the search that produced them
+// (the robot may have moved since); newly reached cells get their neighbour's distance + 1. If a
+// cell of R stopped being free, R may have split and the update falls back to a full detection.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "hal/core/fixed_vector.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::algos {
+
+struct FrontierOptions {
+  double min_frontier_size_m = 0.3;    // smaller frontiers are dropped (cells x resolution)
+  std::size_t max_frontiers = 64;      // frontiers kept per detection
+  std::size_t max_frontier_cells = 16384;  // cells over all kept frontiers
+  double start_search_radius_m = 0.3;  // where to look for a free start cell
+
+  Status validate() const;
+};
+
+// CellBox (inclusive cell rectangle) lives in algos/mapping/occupancy_grid.hpp.
+
+struct Frontier {
+  std::uint32_t first_cell = 0;  // offset into the detector's cell pool
+  std::uint32_t cell_count = 0;
+  Point2 centroid;               // mean of the cell centres, map frame
+  double size_m = 0.0;           // cell_count x resolution
+  CellIndex reached_from;        // see the header comment
+  std::uint32_t bfs_distance_cells = 0;
+  std::uint32_t min_cell_index = 0;  // smallest row-major cell index: identity and sort key
+  CellBox bounds;
+};
+
+enum class FrontierStatus : std::uint8_t {
+  ok,
+  no_free_start,       // no free cell within start_search_radius_m of the robot: nothing found
+  frontier_capacity,   // max_frontiers reached: the frontiers kept so far are returned
+  cell_capacity,       // max_frontier_cells (or the BFS queue) reached: partial result
+  not_reserved,
+  size_mismatch,       // grid geometry differs from the reserved one
+};
+const char* to_string(FrontierStatus status);
+
+struct FrontierStats {
+  std::size_t outer_cells = 0;   // cells taken into R by this call
+  std::size_t inner_cells = 0;   // cells visited by inner BFS (frontier growth)
+  std::size_t kept_frontiers = 0;    // incremental: frontiers carried over
+  bool full_detection = false;   // this call ran (or fell back to) a full detection
+};
+
+class FrontierDetector {
+ public:
+  static constexpr std::uint16_t kNoFrontier = 0xFFFF;
+
+  FrontierDetector() = default;
+
+  static std::size_t bytes_required(const FrontierOptions& options, int width_cells,
+                                    int height_cells);
+  Status reserve(const FrontierOptions& options, int width_cells, int height_cells);
+
+  // Full detection from scratch.
+  FrontierStatus detect(const OccupancyGrid& grid, CellIndex robot_cell);
+  // Incremental detection: `changed` must contain every cell whose state changed since the last
+  // detect()/update() (a superset is fine). Falls back to detect() when needed (see header).
+  FrontierStatus update(const OccupancyGrid& grid, CellIndex robot_cell, CellBox changed);
+
+  const FrontierOptions& options() const { return options_; }
+  std::size_t frontier_count() const { return frontiers_.size(); }
+  const Frontier& frontier(std::size_t i) const { return frontiers_[i]; }
+  const FixedVector<Frontier>& frontiers() const { return frontiers_; }
+  CellIndex frontier_cell(const Frontier& f, std::size_t k) const {
+    return pool_[f.first_cell + k];
+  }
+  // Frontier slot holding the cell, or kNoFrontier.
+  std::uint16_t frontier_of(CellIndex c) const { return label_[index(c)]; }
+  // In R (the robot's free region) as of the last call.
+  bool reachable(CellIndex c) const {
+    return contains(c) && distance_[index(c)] >= 0;
+  }
+  std::int32_t bfs_distance(CellIndex c) const { return distance_[index(c)]; }
+  CellIndex start_cell() const { return start_; }
+  FrontierStatus last_status() const { return last_status_; }
+  const FrontierStats& stats() const { return stats_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
+
+ private:
+  bool contains(CellIndex c) const { return c.x >= 0 && c.y >= 0 && c.x < width_ && c.y < height_; }
+  std::size_t index(CellIndex c) const {
+    return static_cast<std::size_t>(c.y) * static_cast<std::size_t>(width_) +
+           static_cast<std::size_t>(c.x);
+  }
+  CellIndex cell_of(std::size_t i) const {
+    return {static_cast<int>(i % static_cast<std::size_t>(width_)),
+            static_cast<int>(i / static_cast<std::size_t>(width_))};
+  }
+  bool find_start(const OccupancyGrid& grid, CellIndex robot_cell, CellIndex& start) const;
+  bool is_frontier_cell(const OccupancyGrid& grid, std::size_t i) const;
+  void next_generation();
+  // Grows the frontier containing seed into `pool`; returns false on capacity.
+  enum class GrowResult : std::uint8_t { grown, too_small, capacity };
+  GrowResult grow(const OccupancyGrid& grid, std::size_t seed, FixedVector<CellIndex>& pool,
+                  Frontier& out);
+  FrontierStatus finish(FrontierStatus status);
+  FrontierStatus check_geometry(const OccupancyGrid& grid) const;
+
+  FrontierOptions options_;
+  int width_ = 0;
+  int height_ = 0;
+  std::uint32_t min_cells_ = 1;
+  int start_radius_cells_ = 0;
+  std::vector<std::int32_t> distance_;  // outer BFS distance, -1 = not in R
+  std::vector<std::uint16_t> label_;    // frontier slot per cell
+  std::vector<std::uint32_t> visited_;  // inner BFS generation stamp
+  std::uint32_t generation_ = 0;
+  FixedVector<std::uint32_t> queue_;
+  FixedVector<CellIndex> pool_;
+  FixedVector<CellIndex> spare_pool_;
+  FixedVector<Frontier> frontiers_;
+  FixedVector<Frontier> spare_frontiers_;
+  CellIndex start_;
+  bool detected_ = false;
+  bool needs_full_ = true;
+  FrontierStatus last_status_ = FrontierStatus::not_reserved;
+  FrontierStats stats_;
+};
+
+}  // namespace sae::algos

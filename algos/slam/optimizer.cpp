@@ -1,0 +1,782 @@
+#include "algos/slam/optimizer.hpp"
+
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+namespace sae::algos::slam {
+
+const char* to_string(OptimizerState state) {
+  switch (state) {
+    case OptimizerState::idle: return "idle";
+    case OptimizerState::running: return "running";
+    case OptimizerState::converged: return "converged";
+    case OptimizerState::stalled: return "stalled";
+    case OptimizerState::invalid_graph: return "invalid_graph";
+    case OptimizerState::numerical_failure: return "numerical_failure";
+  }
+  return "unknown";
+}
+
+Status OptimizerOptions::validate() const {
+  ValidationReport report("Optimizer");
+  report.require(max_nodes >= 1 && max_nodes <= (std::size_t{1} << 28),
+                 "max_nodes=" + std::to_string(max_nodes) + " must be in [1, 2^28]");
+  report.require(max_edges <= (std::size_t{1} << 28),
+                 "max_edges=" + std::to_string(max_edges) + " must be in [0, 2^28]");
+  report.require_positive("huber_delta", huber_delta, "sqrt(chi2)");
+  report.require_positive("cauchy_scale", cauchy_scale, "sqrt(chi2)");
+  report.require_positive("dcs_phi", dcs_phi, "chi2");
+  report.require_range("relative_decrease_tolerance", relative_decrease_tolerance, 0.0, 1.0, "1");
+  report.require_range("step_tolerance", step_tolerance, 0.0, 1.0, "m or rad");
+  report.require_positive("lm_initial_lambda_scale", lm_initial_lambda_scale, "1");
+  report.require_positive("lm_max_lambda", lm_max_lambda, "1");
+  return report.status();
+}
+
+void edge_error(const Pose2& xi, const Pose2& xj, const Pose2& z, Eigen::Vector3d* error,
+                Eigen::Matrix3d* jacobian_i, Eigen::Matrix3d* jacobian_j) {
+  const double ci = std::cos(xi.yaw), si = std::sin(xi.yaw);
+  const double cz = std::cos(z.yaw), sz = std::sin(z.yaw);
+  const double dx = xj.x - xi.x, dy = xj.y - xi.y;
+  // q = Ri^T (tj - ti): position of j in the frame of i.
+  const double qx = ci * dx + si * dy;
+  const double qy = -si * dx + ci * dy;
+  const double ux = qx - z.x, uy = qy - z.y;
+  (*error)(0) = cz * ux + sz * uy;
+  (*error)(1) = -sz * ux + cz * uy;
+  (*error)(2) = wrap_angle(xj.yaw - xi.yaw - z.yaw);
+  if (jacobian_i == nullptr || jacobian_j == nullptr) return;
+  // (Ri Rz)^T = [[c, s], [-s, c]] with c, s of (thi + thz), expanded to avoid another cos/sin.
+  const double c = ci * cz - si * sz, s = si * cz + ci * sz;
+  // d q / d thi = [qy, -qx]; rotate by Rz^T.
+  const double dqx = qy, dqy = -qx;
+  *jacobian_i << -c, -s, cz * dqx + sz * dqy,  //
+      s, -c, -sz * dqx + cz * dqy,             //
+      0.0, 0.0, -1.0;
+  *jacobian_j << c, s, 0.0,  //
+      -s, c, 0.0,            //
+      0.0, 0.0, 1.0;
+}
+
+double chi2(const PoseGraph& graph) {
+  double total = 0.0;
+  Eigen::Vector3d e;
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    const PoseEdge& edge = graph.edge(k);
+    edge_error(graph.pose(static_cast<std::size_t>(edge.from)),
+               graph.pose(static_cast<std::size_t>(edge.to)), edge.measurement, &e, nullptr,
+               nullptr);
+    total += e.dot(edge.information * e);
+  }
+  return total;
+}
+
+void robust_rho(RobustKernel kernel, const OptimizerOptions& options, double s, double* rho,
+                double* weight) {
+  switch (kernel) {
+    case RobustKernel::none: break;
+    case RobustKernel::huber: {
+      const double d = options.huber_delta;
+      if (s > d * d) {
+        const double root = std::sqrt(s);
+        *rho = 2.0 * d * root - d * d;
+        *weight = d / root;
+        return;
+      }
+      break;
+    }
+    case RobustKernel::cauchy: {
+      const double c2 = options.cauchy_scale * options.cauchy_scale;
+      *rho = c2 * std::log1p(s / c2);
+      *weight = 1.0 / (1.0 + s / c2);
+      return;
+    }
+    case RobustKernel::dcs: {
+      // Dynamic covariance scaling (Agarwal et al. 2013) in g2o's form: scale^2 weighting with
+      // scale = min(1, 2 phi / (phi + s)).
+      const double phi = options.dcs_phi;
+      if (s > phi) {
+        *rho = phi * (3.0 * s - phi) / (phi + s);
+        *weight = 4.0 * phi * phi / ((phi + s) * (phi + s));
+        return;
+      }
+      break;
+    }
+  }
+  *rho = s;
+  *weight = 1.0;
+}
+
+namespace {
+
+std::int32_t find_root(std::vector<std::int32_t>& parent, std::int32_t v) {
+  while (parent[static_cast<std::size_t>(v)] != v) {
+    const auto up = static_cast<std::size_t>(parent[static_cast<std::size_t>(v)]);
+    parent[static_cast<std::size_t>(v)] = parent[up];
+    v = parent[static_cast<std::size_t>(v)];
+  }
+  return v;
+}
+
+std::size_t components_with(const PoseGraph& graph, std::vector<std::int32_t>& parent,
+                            std::int32_t* unreached) {
+  const std::size_t n = graph.node_count();
+  parent.resize(n);
+  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::int32_t>(i);
+  std::size_t components = n;
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    const std::int32_t a = find_root(parent, graph.edge(k).from);
+    const std::int32_t b = find_root(parent, graph.edge(k).to);
+    if (a != b) {
+      parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+      --components;
+    }
+  }
+  if (unreached != nullptr) {
+    *unreached = -1;
+    if (n > 0) {
+      const std::int32_t root = find_root(parent, graph.anchor());
+      for (std::size_t i = 0; i < n; ++i) {
+        if (find_root(parent, static_cast<std::int32_t>(i)) != root) {
+          *unreached = static_cast<std::int32_t>(i);
+          break;
+        }
+      }
+    }
+  }
+  return components;
+}
+
+std::string node_name(const PoseGraph& graph, std::int32_t node) {
+  return "node index " + std::to_string(node) + " (id " +
+         std::to_string(graph.node(static_cast<std::size_t>(node)).external_id) + ")";
+}
+
+Status disconnected_error(const PoseGraph& graph, std::size_t components, std::int32_t unreached) {
+  return Status::error("pose graph is disconnected: " + std::to_string(components) +
+                       " components; " + node_name(graph, unreached) +
+                       " has no path to the anchor " + node_name(graph, graph.anchor()) +
+                       " (add an edge or optimise each part as its own graph)");
+}
+
+}  // namespace
+
+std::size_t connected_components(const PoseGraph& graph, std::int32_t* unreached_node) {
+  std::vector<std::int32_t> parent;
+  return components_with(graph, parent, unreached_node);
+}
+
+Status initialize_odometry(PoseGraph& graph) {
+  const std::size_t n = graph.node_count();
+  if (n == 0) return Status::ok();
+  const auto anchor = static_cast<std::size_t>(graph.anchor());
+  std::vector<char> reached(n, 0);
+  std::vector<std::int32_t> chain_edge(n, -1);
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    const PoseEdge& e = graph.edge(k);
+    if (e.kind == EdgeKind::odometry && e.to == e.from + 1 &&
+        chain_edge[static_cast<std::size_t>(e.to)] < 0) {
+      chain_edge[static_cast<std::size_t>(e.to)] = static_cast<std::int32_t>(k);
+    }
+  }
+  reached[anchor] = 1;
+  for (std::size_t k = anchor + 1; k < n; ++k) {
+    if (chain_edge[k] < 0 || !reached[k - 1]) continue;
+    graph.set_pose(k, graph.pose(k - 1).compose(
+                          graph.edge(static_cast<std::size_t>(chain_edge[k])).measurement));
+    reached[k] = 1;
+  }
+  for (std::size_t k = anchor; k-- > 0;) {
+    if (chain_edge[k + 1] < 0 || !reached[k + 1]) continue;
+    graph.set_pose(k, graph.pose(k + 1).compose(
+                          graph.edge(static_cast<std::size_t>(chain_edge[k + 1]))
+                              .measurement.inverse()));
+    reached[k] = 1;
+  }
+  // Breadth-first search over all edges for nodes the chain did not reach.
+  std::vector<std::int32_t> start(n + 1, 0), incident(2 * graph.edge_count());
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    ++start[static_cast<std::size_t>(graph.edge(k).from) + 1];
+    ++start[static_cast<std::size_t>(graph.edge(k).to) + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  std::vector<std::int32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    incident[static_cast<std::size_t>(fill[static_cast<std::size_t>(graph.edge(k).from)]++)] =
+        static_cast<std::int32_t>(k);
+    incident[static_cast<std::size_t>(fill[static_cast<std::size_t>(graph.edge(k).to)]++)] =
+        static_cast<std::int32_t>(k);
+  }
+  std::vector<std::int32_t> queue;
+  queue.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (reached[i]) queue.push_back(static_cast<std::int32_t>(i));
+  }
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const auto u = static_cast<std::size_t>(queue[head]);
+    for (std::int32_t p = start[u]; p < start[u + 1]; ++p) {
+      const PoseEdge& e = graph.edge(static_cast<std::size_t>(incident[static_cast<std::size_t>(p)]));
+      const bool forward = static_cast<std::size_t>(e.from) == u;
+      const auto v = static_cast<std::size_t>(forward ? e.to : e.from);
+      if (reached[v]) continue;
+      graph.set_pose(v, graph.pose(u).compose(forward ? e.measurement : e.measurement.inverse()));
+      reached[v] = 1;
+      queue.push_back(static_cast<std::int32_t>(v));
+    }
+  }
+  if (queue.size() != n) {
+    std::int32_t unreached = -1;
+    const std::size_t components = connected_components(graph, &unreached);
+    return disconnected_error(graph, components, unreached);
+  }
+  return Status::ok();
+}
+
+Status initialize_rotation_first(PoseGraph& graph) {
+  const std::size_t n = graph.node_count();
+  if (n <= 1) return Status::ok();
+  std::int32_t unreached = -1;
+  const std::size_t components = connected_components(graph, &unreached);
+  if (components > 1) return disconnected_error(graph, components, unreached);
+  const std::int32_t anchor = graph.anchor();
+  auto block = [anchor](std::int32_t node) {
+    return node == anchor ? -1 : (node < anchor ? node : node - 1);
+  };
+  const auto unknowns = static_cast<int>(2 * (n - 1));
+  using Triplet = Eigen::Triplet<double>;
+  std::vector<Triplet> triplets;
+  triplets.reserve(8 * graph.edge_count() + 2);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(unknowns);
+  auto add2 = [&triplets](int row_block, int col_block, const Eigen::Matrix2d& m) {
+    for (int r = 0; r < 2; ++r) {
+      for (int c = 0; c < 2; ++c) {
+        if (m(r, c) != 0.0) triplets.emplace_back(2 * row_block + r, 2 * col_block + c, m(r, c));
+      }
+    }
+  };
+  // Rotations: residual r_j - Rz r_i with r = (cos, sin), weight Omega_thth.
+  const Pose2 anchor_pose = graph.pose(static_cast<std::size_t>(anchor));
+  const Eigen::Vector2d r_anchor(std::cos(anchor_pose.yaw), std::sin(anchor_pose.yaw));
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    const PoseEdge& e = graph.edge(k);
+    const double kappa = e.information(2, 2);
+    Eigen::Matrix2d rz;
+    rz << std::cos(e.measurement.yaw), -std::sin(e.measurement.yaw), std::sin(e.measurement.yaw),
+        std::cos(e.measurement.yaw);
+    const int bi = block(e.from), bj = block(e.to);
+    const Eigen::Matrix2d identity = kappa * Eigen::Matrix2d::Identity();
+    if (bi >= 0) add2(bi, bi, identity);
+    if (bj >= 0) add2(bj, bj, identity);
+    if (bi >= 0 && bj >= 0) {
+      add2(bi, bj, -kappa * rz.transpose());
+      add2(bj, bi, -kappa * rz);
+    } else if (bi < 0) {
+      rhs.segment<2>(2 * bj) += kappa * rz * r_anchor;
+    } else {
+      rhs.segment<2>(2 * bi) += kappa * rz.transpose() * r_anchor;
+    }
+  }
+  Eigen::SparseMatrix<double> a(unknowns, unknowns);
+  a.setFromTriplets(triplets.begin(), triplets.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> solver;
+  solver.compute(a);
+  if (solver.info() != Eigen::Success) {
+    return Status::error("rotation initialisation: the rotation system is singular");
+  }
+  const Eigen::VectorXd rotations = solver.solve(rhs);
+  std::vector<double> yaw(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int b = block(static_cast<std::int32_t>(i));
+    if (b < 0) {
+      yaw[i] = anchor_pose.yaw;
+    } else {
+      const double c = rotations(2 * b), s = rotations(2 * b + 1);
+      yaw[i] = (c == 0.0 && s == 0.0) ? 0.0 : std::atan2(s, c);
+    }
+    if (!std::isfinite(yaw[i])) {
+      return Status::error("rotation initialisation: non-finite rotation for " +
+                           node_name(graph, static_cast<std::int32_t>(i)));
+    }
+  }
+  // Translations with the rotations fixed: e_t = M (tj - ti) - Rz^T tz, M = (Ri Rz)^T.
+  triplets.clear();
+  rhs.setZero();
+  const Eigen::Vector2d t_anchor(anchor_pose.x, anchor_pose.y);
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    const PoseEdge& e = graph.edge(k);
+    const double a_yaw = yaw[static_cast<std::size_t>(e.from)] + e.measurement.yaw;
+    Eigen::Matrix2d m;
+    m << std::cos(a_yaw), std::sin(a_yaw), -std::sin(a_yaw), std::cos(a_yaw);
+    const double cz = std::cos(e.measurement.yaw), sz = std::sin(e.measurement.yaw);
+    const Eigen::Vector2d c0(-(cz * e.measurement.x + sz * e.measurement.y),
+                             -(-sz * e.measurement.x + cz * e.measurement.y));
+    const Eigen::Matrix2d w = e.information.topLeftCorner<2, 2>();
+    const Eigen::Matrix2d mtw = m.transpose() * w;
+    const Eigen::Matrix2d h = mtw * m;
+    const int bi = block(e.from), bj = block(e.to);
+    if (bi >= 0) add2(bi, bi, h);
+    if (bj >= 0) add2(bj, bj, h);
+    if (bi >= 0 && bj >= 0) {
+      add2(bi, bj, -h);
+      add2(bj, bi, -h);
+      rhs.segment<2>(2 * bi) += mtw * c0;
+      rhs.segment<2>(2 * bj) -= mtw * c0;
+    } else if (bi < 0) {
+      rhs.segment<2>(2 * bj) -= mtw * (c0 - m * t_anchor);
+    } else {
+      rhs.segment<2>(2 * bi) += mtw * (c0 + m * t_anchor);
+    }
+  }
+  a.setZero();
+  a.setFromTriplets(triplets.begin(), triplets.end());
+  solver.compute(a);
+  if (solver.info() != Eigen::Success) {
+    return Status::error("rotation initialisation: the translation system is singular");
+  }
+  const Eigen::VectorXd translations = solver.solve(rhs);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int b = block(static_cast<std::int32_t>(i));
+    if (b < 0) continue;
+    const Pose2 p{translations(2 * b), translations(2 * b + 1), wrap_angle(yaw[i])};
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
+      return Status::error("rotation initialisation: non-finite translation for " +
+                           node_name(graph, static_cast<std::int32_t>(i)));
+    }
+    graph.set_pose(i, p);
+  }
+  return Status::ok();
+}
+
+// ---------------------------------------------------------------------------------------------
+
+std::size_t Optimizer::bytes_required(const OptimizerOptions& o) {
+  const std::size_t values = 9 * o.max_edges + 6 * o.max_nodes;
+  return 2 * o.max_edges * sizeof(std::uint64_t) +                       // pairs
+         3 * o.max_nodes * sizeof(std::int32_t) + o.max_edges * sizeof(std::int32_t) +  // blocks
+         (3 * o.max_nodes + 1) * sizeof(std::int32_t) +                  // outer
+         values * (sizeof(std::int32_t) + sizeof(double)) +              // inner, values
+         2 * o.max_nodes * sizeof(Pose2) +                               // estimate, candidate
+         2 * 3 * o.max_nodes * sizeof(double);                           // b, dx
+}
+
+Status Optimizer::reserve(const OptimizerOptions& options) {
+  const Status valid = options.validate();
+  if (!valid) return valid;
+  options_ = options;
+  const std::size_t values = 9 * options.max_edges + 6 * options.max_nodes;
+  pairs_.clear();
+  pairs_.reserve(options.max_edges);
+  previous_pairs_.clear();
+  previous_pairs_.reserve(options.max_edges);
+  first_pair_.reserve(options.max_nodes);
+  degree_.reserve(options.max_nodes);
+  edge_pair_.reserve(options.max_edges);
+  outer_.reserve(3 * options.max_nodes + 1);
+  inner_.reserve(values);
+  h_values_.reserve(values);
+  union_parent_.reserve(options.max_nodes);
+  estimate_.reserve(options.max_nodes);
+  candidate_.reserve(options.max_nodes);
+  h_.resize(0, 0);
+  h_.reserve(static_cast<Eigen::Index>(values));
+  previous_blocks_ = -1;
+  prepared_nodes_ = prepared_edges_ = 0;
+  state_ = OptimizerState::idle;
+  reserved_ = true;
+  invalidate();
+  return Status::ok();
+}
+
+Status Optimizer::set_options(const OptimizerOptions& options) {
+  if (options.max_nodes != options_.max_nodes || options.max_edges != options_.max_edges) {
+    return Status::error("Optimizer::set_options: capacities differ from reserve(); call reserve()");
+  }
+  const Status valid = options.validate();
+  if (!valid) return valid;
+  options_ = options;
+  invalidate();
+  if (state_ != OptimizerState::idle && state_ != OptimizerState::invalid_graph) {
+    state_ = OptimizerState::running;
+  }
+  return Status::ok();
+}
+
+std::int32_t Optimizer::variable_block(std::int32_t node) const {
+  if (node == anchor_) return -1;
+  return node < anchor_ ? node : node - 1;
+}
+
+Status Optimizer::prepare(const PoseGraph& graph) {
+  auto fail = [this](Status status) {
+    state_ = OptimizerState::invalid_graph;
+    last_error_ = status.message();
+    prepared_nodes_ = prepared_edges_ = 0;
+    return status;
+  };
+  if (!reserved_) return fail(Status::error("Optimizer::prepare: reserve() was not called"));
+  const std::size_t n = graph.node_count(), m = graph.edge_count();
+  if (n == 0) return fail(Status::error("Optimizer::prepare: the pose graph has no nodes"));
+  if (n > options_.max_nodes || m > options_.max_edges) {
+    return fail(Status::error("Optimizer::prepare: graph has " + std::to_string(n) + " nodes and " +
+                              std::to_string(m) + " edges; optimizer capacity is " +
+                              std::to_string(options_.max_nodes) + " nodes and " +
+                              std::to_string(options_.max_edges) + " edges"));
+  }
+  std::int32_t unreached = -1;
+  const std::size_t components = components_with(graph, union_parent_, &unreached);
+  if (components > 1) return fail(disconnected_error(graph, components, unreached));
+
+  anchor_ = graph.anchor();
+  variable_blocks_ = static_cast<std::int32_t>(n) - 1;
+  pairs_.clear();
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::int32_t a = variable_block(graph.edge(k).from);
+    const std::int32_t b = variable_block(graph.edge(k).to);
+    if (a < 0 || b < 0) continue;
+    const auto lo = static_cast<std::uint64_t>(std::min(a, b));
+    const auto hi = static_cast<std::uint64_t>(std::max(a, b));
+    pairs_.push_back((hi << 32) | lo);
+  }
+  std::sort(pairs_.begin(), pairs_.end());
+  pairs_.erase(std::unique(pairs_.begin(), pairs_.end()), pairs_.end());
+
+  const auto blocks = static_cast<std::size_t>(variable_blocks_);
+  first_pair_.assign(blocks, 0);
+  degree_.assign(blocks, 0);
+  for (std::size_t p = pairs_.size(); p-- > 0;) {
+    const auto hi = static_cast<std::size_t>(pairs_[p] >> 32);
+    first_pair_[hi] = static_cast<std::int32_t>(p);
+    ++degree_[hi];
+  }
+  outer_.resize(3 * blocks + 1);
+  outer_[0] = 0;
+  for (std::size_t b = 0; b < blocks; ++b) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      outer_[3 * b + c + 1] =
+          outer_[3 * b + c] + 3 * degree_[b] + static_cast<std::int32_t>(c) + 1;
+    }
+  }
+  const auto nnz = static_cast<std::size_t>(outer_[3 * blocks]);
+  inner_.resize(nnz);
+  for (std::size_t b = 0; b < blocks; ++b) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      auto pos = static_cast<std::size_t>(outer_[3 * b + c]);
+      for (std::int32_t q = 0; q < degree_[b]; ++q) {
+        const auto lo = static_cast<std::int32_t>(
+            pairs_[static_cast<std::size_t>(first_pair_[b] + q)] & 0xffffffffu);
+        for (std::int32_t r = 0; r < 3; ++r) inner_[pos++] = 3 * lo + r;
+      }
+      for (std::size_t r = 0; r <= c; ++r) inner_[pos++] = static_cast<std::int32_t>(3 * b + r);
+    }
+  }
+  edge_pair_.resize(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::int32_t a = variable_block(graph.edge(k).from);
+    const std::int32_t b = variable_block(graph.edge(k).to);
+    if (a < 0 || b < 0) {
+      edge_pair_[k] = -1;
+      continue;
+    }
+    const std::uint64_t key = (static_cast<std::uint64_t>(std::max(a, b)) << 32) |
+                              static_cast<std::uint64_t>(std::min(a, b));
+    edge_pair_[k] =
+        static_cast<std::int32_t>(std::lower_bound(pairs_.begin(), pairs_.end(), key) - pairs_.begin());
+  }
+  h_values_.assign(nnz, 0.0);
+
+  const auto size = static_cast<Eigen::Index>(3 * blocks);
+  if (h_.rows() != size) h_.resize(size, size);
+  h_.resizeNonZeros(static_cast<Eigen::Index>(nnz));
+  std::memcpy(h_.outerIndexPtr(), outer_.data(), outer_.size() * sizeof(std::int32_t));
+  std::memcpy(h_.innerIndexPtr(), inner_.data(), nnz * sizeof(std::int32_t));
+  std::fill(h_.valuePtr(), h_.valuePtr() + nnz, 0.0);
+  if (b_.size() != size) {
+    b_.resize(size);
+    dx_.resize(size);
+  }
+  reanalyzed_ = false;
+  if (variable_blocks_ != previous_blocks_ || pairs_ != previous_pairs_) {
+    // Unit diagonal so that the analysis sees a valid matrix; only the pattern matters.
+    ldlt_.analyzePattern(h_);
+    previous_pairs_ = pairs_;
+    previous_blocks_ = variable_blocks_;
+    reanalyzed_ = true;
+    ++analyze_count_;
+  }
+  estimate_.resize(n);
+  candidate_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) estimate_[i] = graph.pose(i);
+  prepared_nodes_ = n;
+  prepared_edges_ = m;
+  linearized_ = false;
+  converged_ = false;
+  lambda_ = -1.0;
+  nu_ = 2.0;
+  state_ = OptimizerState::running;
+  last_error_.clear();
+  cost_ = evaluate_cost(graph, estimate_);
+  return Status::ok();
+}
+
+double Optimizer::evaluate_cost(const PoseGraph& graph, const std::vector<Pose2>& poses) const {
+  double total = 0.0;
+  Eigen::Vector3d e;
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    const PoseEdge& edge = graph.edge(k);
+    edge_error(poses[static_cast<std::size_t>(edge.from)], poses[static_cast<std::size_t>(edge.to)],
+               edge.measurement, &e, nullptr, nullptr);
+    const double s = e.dot(edge.information * e);
+    const bool robust = options_.robust_kernel != RobustKernel::none &&
+                        (!options_.robust_loop_closures_only || edge.kind == EdgeKind::loop_closure);
+    double rho = s, weight = 1.0;
+    if (robust) robust_rho(options_.robust_kernel, options_, s, &rho, &weight);
+    total += rho;
+  }
+  return total;
+}
+
+void Optimizer::linearize(const PoseGraph& graph) {
+  std::fill(h_values_.begin(), h_values_.end(), 0.0);
+  b_.setZero();
+  double total = 0.0;
+  Eigen::Vector3d e;
+  Eigen::Matrix3d ji, jj;
+  auto add_diagonal = [this](std::int32_t blk, const Eigen::Matrix3d& h) {
+    const auto b = static_cast<std::size_t>(blk);
+    for (std::size_t c = 0; c < 3; ++c) {
+      const auto base = static_cast<std::size_t>(outer_[3 * b + c] + 3 * degree_[b]);
+      for (std::size_t r = 0; r <= c; ++r) {
+        h_values_[base + r] += h(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+      }
+    }
+  };
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    const PoseEdge& edge = graph.edge(k);
+    edge_error(estimate_[static_cast<std::size_t>(edge.from)],
+               estimate_[static_cast<std::size_t>(edge.to)], edge.measurement, &e, &ji, &jj);
+    const Eigen::Vector3d omega_e = edge.information * e;
+    const double s = e.dot(omega_e);
+    const bool robust = options_.robust_kernel != RobustKernel::none &&
+                        (!options_.robust_loop_closures_only || edge.kind == EdgeKind::loop_closure);
+    double rho = s, weight = 1.0;
+    if (robust) robust_rho(options_.robust_kernel, options_, s, &rho, &weight);
+    total += rho;
+    const Eigen::Matrix3d omega = weight * edge.information;
+    const std::int32_t bi = variable_block(edge.from), bj = variable_block(edge.to);
+    const Eigen::Matrix3d a = ji.transpose() * omega;
+    const Eigen::Matrix3d c = jj.transpose() * omega;
+    if (bi >= 0) {
+      add_diagonal(bi, a * ji);
+      b_.segment<3>(3 * bi) += weight * (ji.transpose() * omega_e);
+    }
+    if (bj >= 0) {
+      add_diagonal(bj, c * jj);
+      b_.segment<3>(3 * bj) += weight * (jj.transpose() * omega_e);
+    }
+    if (bi >= 0 && bj >= 0) {
+      // Block (lo, hi) stored in the columns of hi: H_lo,hi = J_lo' W J_hi.
+      const Eigen::Matrix3d off = bi < bj ? Eigen::Matrix3d(a * jj) : Eigen::Matrix3d(c * ji);
+      const auto p = static_cast<std::size_t>(edge_pair_[k]);
+      const auto hi = static_cast<std::size_t>(std::max(bi, bj));
+      const auto rank = static_cast<std::int32_t>(p) - first_pair_[hi];
+      for (std::size_t col = 0; col < 3; ++col) {
+        const auto base = static_cast<std::size_t>(outer_[3 * hi + col] + 3 * rank);
+        for (std::size_t r = 0; r < 3; ++r) {
+          h_values_[base + r] += off(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(col));
+        }
+      }
+    }
+  }
+  cost_ = total;
+  linearized_ = true;
+}
+
+void Optimizer::load_matrix(double lambda) {
+  double* values = h_.valuePtr();
+  std::copy(h_values_.begin(), h_values_.end(), values);
+  if (lambda > 0.0) {
+    for (std::size_t col = 0; col + 1 < outer_.size(); ++col) values[outer_[col + 1] - 1] += lambda;
+  }
+}
+
+bool Optimizer::factorize() {
+  ldlt_.factorize(h_);
+  if (ldlt_.info() != Eigen::Success) return false;
+  // A semi-definite H factorises with zero or negative pivots; reject it like a failure.
+  const auto& d = ldlt_.vectorD();
+  for (Eigen::Index i = 0; i < d.size(); ++i) {
+    if (!(d(i) > 0.0) || !std::isfinite(d(i))) return false;
+  }
+  return true;
+}
+
+StepReport Optimizer::step(PoseGraph& graph, int max_factorizations) {
+  StepReport report;
+  if (!reserved_) {
+    state_ = OptimizerState::invalid_graph;
+    last_error_ = "Optimizer::step: reserve() was not called";
+    report.state = state_;
+    return report;
+  }
+  if (state_ == OptimizerState::idle || state_ == OptimizerState::invalid_graph ||
+      graph.node_count() != prepared_nodes_ || graph.edge_count() != prepared_edges_ ||
+      graph.anchor() != anchor_) {
+    if (!prepare(graph)) {
+      report.state = state_;
+      return report;
+    }
+  }
+  bool changed = false;
+  while (!converged_ && report.factorizations < max_factorizations) {
+    if (!linearized_) linearize(graph);
+    if (!std::isfinite(cost_)) {
+      state_ = OptimizerState::numerical_failure;
+      last_error_ = "Optimizer::step: the cost is not finite";
+      break;
+    }
+    if (variable_blocks_ == 0) {
+      converged_ = true;
+      break;
+    }
+    if (lambda_ < 0.0) {
+      double max_diagonal = 0.0;
+      for (std::size_t col = 0; col + 1 < outer_.size(); ++col) {
+        max_diagonal = std::max(max_diagonal, h_values_[static_cast<std::size_t>(outer_[col + 1] - 1)]);
+      }
+      lambda_ = options_.lm_initial_lambda_scale * std::max(max_diagonal, 1e-12);
+      nu_ = 2.0;
+    }
+    const bool lm = options_.algorithm == Algorithm::levenberg_marquardt;
+    load_matrix(lm ? lambda_ : 0.0);
+    ++report.factorizations;
+    if (!factorize()) {
+      if (!lm) {
+        state_ = OptimizerState::numerical_failure;
+        last_error_ = "Optimizer::step: the information matrix is singular (Gauss-Newton)";
+        break;
+      }
+      lambda_ *= nu_;
+      nu_ *= 2.0;
+      if (lambda_ > options_.lm_max_lambda) {
+        state_ = OptimizerState::numerical_failure;
+        last_error_ = "Optimizer::step: factorisation failed at every damping";
+        break;
+      }
+      continue;
+    }
+    dx_ = ldlt_.solve(b_);
+    double max_step = 0.0;
+    for (std::size_t i = 0; i < estimate_.size(); ++i) {
+      const std::int32_t blk = variable_block(static_cast<std::int32_t>(i));
+      if (blk < 0) {
+        candidate_[i] = estimate_[i];
+        continue;
+      }
+      const Eigen::Index r = 3 * blk;
+      const Pose2& x = estimate_[i];
+      candidate_[i] = {x.x - dx_(r), x.y - dx_(r + 1), wrap_angle(x.yaw - dx_(r + 2))};
+      max_step = std::max({max_step, std::abs(dx_(r)), std::abs(dx_(r + 1)), std::abs(dx_(r + 2))});
+    }
+    const double new_cost = evaluate_cost(graph, candidate_);
+    const double old_cost = cost_;
+    if (!lm) {
+      estimate_.swap(candidate_);
+      changed = true;
+      ++report.iterations;
+      linearized_ = false;
+      cost_ = new_cost;
+      if (!std::isfinite(new_cost)) {
+        state_ = OptimizerState::numerical_failure;
+        last_error_ = "Optimizer::step: the cost became non-finite (Gauss-Newton diverged)";
+        break;
+      }
+      if (std::abs(old_cost - new_cost) <= options_.relative_decrease_tolerance * old_cost ||
+          max_step < options_.step_tolerance) {
+        converged_ = true;
+      }
+      continue;
+    }
+    const double predicted = dx_.dot(b_) + lambda_ * dx_.squaredNorm();
+    if (std::isfinite(new_cost) && new_cost < old_cost) {
+      const double rho = predicted > 0.0 ? (old_cost - new_cost) / predicted : 1.0;
+      estimate_.swap(candidate_);
+      changed = true;
+      ++report.iterations;
+      linearized_ = false;
+      cost_ = new_cost;
+      const double t = 2.0 * rho - 1.0;
+      lambda_ *= std::max(1.0 / 3.0, 1.0 - t * t * t);
+      nu_ = 2.0;
+      if (old_cost - new_cost <= options_.relative_decrease_tolerance * old_cost ||
+          max_step < options_.step_tolerance) {
+        converged_ = true;
+      }
+    } else {
+      if (max_step < options_.step_tolerance) {
+        converged_ = true;
+        break;
+      }
+      lambda_ *= nu_;
+      nu_ *= 2.0;
+      if (lambda_ > options_.lm_max_lambda) {
+        converged_ = true;
+        state_ = OptimizerState::stalled;
+      }
+    }
+  }
+  if (changed) {
+    for (std::size_t i = 0; i < estimate_.size(); ++i) graph.set_pose(i, estimate_[i]);
+  }
+  if (state_ == OptimizerState::running && converged_) state_ = OptimizerState::converged;
+  if (state_ == OptimizerState::converged && !converged_) state_ = OptimizerState::running;
+  report.cost = cost_;
+  report.state = state_;
+  return report;
+}
+
+OptimizeSummary Optimizer::optimize(PoseGraph& graph, int max_iterations) {
+  OptimizeSummary summary;
+  // prepare() resets the iteration state, so a full optimisation always starts fresh.
+  if (!prepare(graph)) {
+    summary.state = state_;
+    return summary;
+  }
+  summary.cost_initial = cost_;
+  summary.cost_final = cost_;
+  summary.state = state_;
+  while (summary.iterations < max_iterations) {
+    const StepReport r = step(graph, 1);
+    summary.iterations += r.iterations;
+    summary.factorizations += r.factorizations;
+    summary.cost_final = r.cost;
+    summary.state = r.state;
+    if (r.state != OptimizerState::running) break;
+    // Guard: LM retries count as factorisations; stop if far beyond the iteration budget.
+    if (summary.factorizations > 20 * (max_iterations + 1)) break;
+  }
+  return summary;
+}
+
+Status Optimizer::factorize_information(const PoseGraph& graph) {
+  if (!prepare(graph)) return Status::error(last_error_);
+  if (variable_blocks_ == 0) return Status::ok();
+  linearize(graph);
+  load_matrix(0.0);
+  if (!factorize()) {
+    return Status::error("Optimizer::factorize_information: the information matrix is not positive "
+                         "definite at the current estimate");
+  }
+  return Status::ok();
+}
+
+bool Optimizer::solve_information(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution) {
+  if (rhs.size() != h_.rows()) return false;
+  *solution = ldlt_.solve(rhs);
+  return ldlt_.info() == Eigen::Success;
+}
+
+}  // namespace sae::algos::slam

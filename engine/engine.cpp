@@ -1,0 +1,274 @@
+#include "engine/engine.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace sae::engine {
+
+const char* to_string(EngineState state) {
+  switch (state) {
+    case EngineState::unconfigured: return "unconfigured";
+    case EngineState::ready: return "ready";
+    case EngineState::calibrating: return "calibrating";
+    case EngineState::running: return "running";
+    case EngineState::paused: return "paused";
+    case EngineState::stopped: return "stopped";
+    case EngineState::finished: return "finished";
+  }
+  return "?";
+}
+
+Engine::Engine(hal::Hal hal, fsm::Mission& mission) : hal_(hal), mission_(mission) {}
+
+Status Engine::configure(const EngineOptions& options) {
+  Status s = options.validate();
+  if (!s) return s;
+  options_ = options;
+  const hal::DepthSensorInfo depth_info = hal_.depth.info();
+  s = scan_geometry_.configure(depth_info, options.scan);
+  if (!s) return s.with_context("depth sensor");
+  limits_ = hal_.drive.limits();
+  if (!(limits_.max_linear_m_s > 0.0) || !(limits_.max_angular_rad_s > 0.0) ||
+      !(limits_.footprint_radius_m > 0.0) || !(limits_.wheel_base_m > 0.0))
+    return Status::error("base drive: limits must be positive (max speeds, footprint, wheel base)");
+
+  algos::DeadReckoningOptions dead_reckoning = options.dead_reckoning;
+  dead_reckoning.wheel_base_m = limits_.wheel_base_m;
+  s = dead_reckoning_.configure(dead_reckoning);
+  if (!s) return s;
+  s = keyframe_policy_.configure(options.keyframe_policy);
+  if (!s) return s;
+
+  algos::MotionOptions motion_options;
+  motion_options.control_period_s = 1.0 / options.control_rate_hz;
+  motion_options.max_linear_m_s = std::min(motion_options.max_linear_m_s, options.max_linear_m_s);
+  motion_options.max_angular_rad_s = std::min(motion_options.max_angular_rad_s, options.max_angular_rad_s);
+  motion_options.footprint_radius_m = limits_.footprint_radius_m;
+  motion_options.max_scan_beams = std::max<std::size_t>(scan_geometry_.beam_count(), 1);
+
+  // The memory budget: every reservation, listed before anything is allocated.
+  const std::size_t beams = scan_geometry_.beam_count();
+  const std::size_t grid_bytes = algos::OccupancyGrid::bytes_required(options.map);
+  const std::size_t grid_cells = grid_bytes / sizeof(float);
+  const std::size_t depth_pixels = static_cast<std::size_t>(depth_info.intrinsics.width_px) *
+                                   static_cast<std::size_t>(depth_info.intrinsics.height_px);
+  budget_ = MemoryBudget(options.memory_budget_bytes);
+  budget_.add("occupancy grid", grid_bytes);
+  budget_.add("world snapshot", fsm::WorldSnapshot::bytes_required(grid_cells, options.keyframes.capacity));
+  budget_.add("keyframes with scans", algos::KeyframeStore::bytes_required(options.keyframes, beams));
+  budget_.add("depth frame", depth_pixels * sizeof(float));
+  budget_.add("scan", 2 * beams * sizeof(float) + beams * 2 * sizeof(double));
+  budget_.add("imu batch", options.imu_batch_capacity * sizeof(hal::ImuSample));
+  budget_.add("motion planner", algos::MotionPlanner::bytes_required(motion_options));
+  budget_.add("mission", mission_.bytes_required());
+  budget_.add("tick statistics", TickStatistics::bytes_required(options.tick_statistics_capacity));
+  s = budget_.check();
+  if (!s) return s;
+
+  s = grid_.reserve(options.map);
+  if (!s) return s;
+  s = snapshot_.grid.reserve(options.map);
+  if (!s) return s;
+  snapshot_.keyframes.reserve_capacity(options.keyframes.capacity);
+  s = keyframes_.reserve(options.keyframes, beams);
+  if (!s) return s;
+  depth_frame_.allocate(depth_info.intrinsics);
+  s = scan_extractor_.reserve(scan_geometry_);
+  if (!s) return s;
+  ranges_.reserve_capacity(beams);
+  ranges_.resize(beams, 0.0f);
+  imu_batch_.reserve_capacity(options.imu_batch_capacity);
+  imu_batch_.resize(options.imu_batch_capacity);
+  s = motion_.reserve(motion_options);
+  if (!s) return s;
+  statistics_.reserve(options.tick_statistics_capacity);
+
+  period_ns_ = hal::from_seconds(1.0 / options.control_rate_hz);
+  snapshot_period_ns_ = hal::from_seconds(1.0 / options.snapshot_rate_hz);
+  state_ = EngineState::ready;
+  first_tick_ = true;
+  return Status::ok();
+}
+
+void Engine::start() {
+  if (state_ == EngineState::ready) state_ = dead_reckoning_.calibrated() ? EngineState::running : EngineState::calibrating;
+}
+void Engine::pause() {
+  if (state_ == EngineState::running || state_ == EngineState::calibrating) {
+    motion_.cancel();
+    state_ = EngineState::paused;
+  }
+}
+void Engine::resume() {
+  if (state_ == EngineState::paused)
+    state_ = dead_reckoning_.calibrated() ? EngineState::running : EngineState::calibrating;
+}
+void Engine::stop() {
+  if (state_ != EngineState::unconfigured) {
+    motion_.cancel();
+    state_ = EngineState::stopped;
+  }
+}
+
+void Engine::send(const algos::Plan& plan) {
+  ++counters_.plans_sent;
+  motion_.set_plan(plan);
+}
+void Engine::cancel() { motion_.cancel(); }
+
+void Engine::update_perception(hal::TimeNs now_ns, std::uint64_t& work_units) {
+  const std::size_t imu_count = hal_.imu.read(imu_batch_.data(), imu_batch_.size());
+  counters_.imu_samples += imu_count;
+  const hal::ReadResult odometry_result = hal_.drive.read_odometry(odometry_);
+  if (odometry_result == hal::ReadResult::fault) ++counters_.odometry_faults;
+  const bool odometry_valid = odometry_result == hal::ReadResult::new_data;
+
+  if (!dead_reckoning_.calibrated()) {
+    dead_reckoning_.calibrate(imu_batch_.data(), imu_count);
+    // Keep the encoder baseline current while standing still.
+    dead_reckoning_.update(odometry_, odometry_valid, nullptr, 0);
+  } else {
+    const algos::DeadReckoningHealth health =
+        dead_reckoning_.update(odometry_, odometry_valid, imu_batch_.data(), imu_count);
+    if (health == algos::DeadReckoningHealth::gyro_fault) ++counters_.gyro_faults;
+    if (health == algos::DeadReckoningHealth::encoder_fault) ++counters_.encoder_faults;
+  }
+  pose_map_ = map_from_odometry_.compose(dead_reckoning_.pose());
+
+  const hal::ReadResult depth_result = hal_.depth.read(depth_frame_);
+  if (depth_result == hal::ReadResult::fault) ++counters_.depth_faults;
+  if (depth_result != hal::ReadResult::new_data) return;
+  ++counters_.depth_frames;
+  scan_extractor_.extract(scan_geometry_, depth_frame_, ranges_.data());
+  have_scan_ = true;
+  scan_pose_ = pose_map_;
+  work_units += algos::integrate_scan(grid_, scan_geometry_, pose_map_, ranges_.data());
+  if (keyframe_policy_.due(pose_map_, now_ns)) {
+    algos::Keyframe k;
+    k.id = static_cast<std::uint32_t>(keyframes_.size());
+    k.stamp_ns = now_ns;
+    k.pose = pose_map_;
+    k.odometry_pose = dead_reckoning_.pose();
+    if (keyframes_.add(k, ranges_.data()))
+      keyframe_policy_.taken(pose_map_, now_ns);
+    else
+      ++counters_.keyframes_refused_capacity;
+  }
+}
+
+void Engine::take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units) {
+  // Only the cells changed since the last snapshot are copied and folded into the hash.
+  const algos::CellBox changed = grid_.dirty();
+  snapshot_.grid.copy_cells_from(grid_, changed);
+  grid_.clear_dirty();
+  snapshot_.keyframes.clear();
+  for (std::size_t i = 0; i < keyframes_.size(); ++i)
+    snapshot_.keyframes.push_back({keyframes_[i].id, keyframes_[i].pose});
+  ++snapshot_.sequence;
+  snapshot_.stamp_ns = now_ns;
+  snapshot_.robot_pose = pose_map_;
+  ++counters_.snapshots;
+  hash_.add_u64(snapshot_.sequence);
+  hash_.add_double(pose_map_.x);
+  hash_.add_double(pose_map_.y);
+  hash_.add_double(pose_map_.yaw);
+  if (!changed.empty()) {
+    hash_.add_u64((static_cast<std::uint64_t>(changed.min_x) << 32) | static_cast<std::uint32_t>(changed.min_y));
+    hash_.add_u64((static_cast<std::uint64_t>(changed.max_x) << 32) | static_cast<std::uint32_t>(changed.max_y));
+    const auto row_cells = static_cast<std::size_t>(changed.max_x - changed.min_x + 1);
+    for (int y = changed.min_y; y <= changed.max_y; ++y)
+      hash_.add_floats(snapshot_.grid.cells().data() + snapshot_.grid.index({changed.min_x, y}), row_cells);
+    work_units += row_cells * static_cast<std::size_t>(changed.max_y - changed.min_y + 1);
+  }
+  work_units += keyframes_.size();
+}
+
+hal::VelocityCommand Engine::clamp(hal::VelocityCommand c) const {
+  if (!std::isfinite(c.linear_m_s) || !std::isfinite(c.angular_rad_s)) return {};
+  const double v = std::min(options_.max_linear_m_s, limits_.max_linear_m_s);
+  const double w = std::min(options_.max_angular_rad_s, limits_.max_angular_rad_s);
+  return {std::clamp(c.linear_m_s, -v, v), std::clamp(c.angular_rad_s, -w, w)};
+}
+
+void Engine::tick() {
+  if (state_ == EngineState::unconfigured) return;
+  const auto host_start = std::chrono::steady_clock::now();  // statistics only
+  std::uint64_t work_units = 0;
+  const hal::TimeNs now_ns = hal_.clock.now_ns();
+
+  update_perception(now_ns, work_units);
+  if (state_ == EngineState::calibrating && dead_reckoning_.calibrated()) state_ = EngineState::running;
+
+  bool snapshot_is_new = false;
+  if (first_tick_ || now_ns >= next_snapshot_ns_) {
+    take_snapshot(now_ns, work_units);
+    snapshot_is_new = true;
+    next_snapshot_ns_ = (first_tick_ ? now_ns : next_snapshot_ns_) + snapshot_period_ns_;
+    if (next_snapshot_ns_ <= now_ns) next_snapshot_ns_ = now_ns + snapshot_period_ns_;
+  }
+  first_tick_ = false;
+
+  if (state_ == EngineState::running) {
+    fsm::MissionInput input;
+    input.now_ns = now_ns;
+    input.pose = pose_map_;
+    input.snapshot = &snapshot_;
+    input.snapshot_is_new = snapshot_is_new;
+    input.motion = &motion_.status();
+    mission_.tick(input, *this);
+    if (mission_.state() != fsm::MissionState::running) {
+      motion_.cancel();
+      state_ = EngineState::finished;
+    }
+  }
+
+  hal::VelocityCommand command;
+  if (state_ == EngineState::running) {
+    algos::MotionInput input;
+    input.now_ns = now_ns;
+    input.pose = pose_map_;
+    input.measured_velocity = {dead_reckoning_.linear_velocity_m_s(), dead_reckoning_.angular_velocity_rad_s()};
+    input.limits = limits_;
+    if (have_scan_) {
+      input.ranges_m = ranges_.data();
+      input.scan_geometry = &scan_geometry_;
+      input.scan_pose = &scan_pose_;
+    }
+    input.grid = &snapshot_.grid;
+    command = clamp(motion_.update(input));
+  }
+  if (hal_.drive.bumper().pressed) ++counters_.bumper_ticks;
+  hal_.drive.command(command);
+  last_command_ = command;
+  hash_.add_double(command.linear_m_s);
+  hash_.add_double(command.angular_rad_s);
+
+  const double host_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - host_start).count();
+  const bool overrun = host_ms > 1e3 * hal::to_seconds(period_ns_);
+  statistics_.record(host_ms, work_units, overrun);
+}
+
+void Engine::run(double max_duration_s, TickObserver* observer) {
+  if (state_ == EngineState::ready) start();
+  const hal::TimeNs start_ns = hal_.clock.now_ns();
+  const hal::TimeNs end_ns = start_ns + hal::from_seconds(max_duration_s);
+  hal::TimeNs deadline = start_ns;
+  while (state_ != EngineState::stopped && state_ != EngineState::finished &&
+         state_ != EngineState::unconfigured) {
+    tick();
+    if (observer) observer->after_tick(hal_.clock.now_ns());
+    deadline += period_ns_;
+    const hal::TimeNs now = hal_.clock.now_ns();
+    if (now > deadline) {
+      // Missed deadlines are skipped, not burst through: the next tick lands on the period grid.
+      const hal::TimeNs missed = (now - deadline) / period_ns_ + 1;
+      deadline += missed * period_ns_;
+    }
+    if (deadline > end_ns) break;
+    hal_.clock.sleep_until_ns(deadline);
+  }
+}
+
+}  // namespace sae::engine

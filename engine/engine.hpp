@@ -1,0 +1,133 @@
+#pragma once
+// The deterministic tick engine. One thread, one tick: read the HAL, update perception (dead
+// reckoning, scan, occupancy grid, keyframes), take the world snapshot at its rate, run the mission
+// one step, turn the plan into one drive command. Everything is reserved in configure() against the
+// declared memory budget; tick() never allocates.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "algos/estimation/dead_reckoning.hpp"
+#include "algos/mapping/keyframe_store.hpp"
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/mapping/scan.hpp"
+#include "algos/motion/motion_planner.hpp"
+#include "engine/engine_options.hpp"
+#include "engine/memory_budget.hpp"
+#include "engine/output_hash.hpp"
+#include "engine/tick_statistics.hpp"
+#include "fsm/mission.hpp"
+#include "fsm/world_snapshot.hpp"
+#include "hal/core/fixed_vector.hpp"
+#include "hal/hal.hpp"
+
+namespace sae::engine {
+
+enum class EngineState { unconfigured, ready, calibrating, running, paused, stopped, finished };
+const char* to_string(EngineState state);
+
+struct EngineCounters {
+  std::uint64_t depth_frames = 0;
+  std::uint64_t depth_faults = 0;
+  std::uint64_t odometry_faults = 0;
+  std::uint64_t imu_samples = 0;
+  std::uint64_t gyro_faults = 0;
+  std::uint64_t encoder_faults = 0;
+  std::uint64_t keyframes_refused_capacity = 0;  // keyframe store full
+  std::uint64_t snapshots = 0;
+  std::uint64_t bumper_ticks = 0;
+  std::uint64_t plans_sent = 0;
+};
+
+// Called after every tick of run() (the tools record trajectories and show progress here).
+class TickObserver {
+ public:
+  virtual ~TickObserver() = default;
+  virtual void after_tick(hal::TimeNs now_ns) = 0;
+};
+
+class Engine : private fsm::MotionPort {
+ public:
+  Engine(hal::Hal hal, fsm::Mission& mission);
+
+  // Validates the options, lists every reservation against the budget (refusing a configuration
+  // over budget with the full table) and reserves all storage.
+  Status configure(const EngineOptions& options);
+  const MemoryBudget& budget() const { return budget_; }
+
+  // Commands. start(): calibrate the gyro standing still, then run the mission. pause(): hold
+  // still (perception goes on; the active plan is cancelled and the mission replans on resume).
+  void start();
+  void pause();
+  void resume();
+  void stop();
+  EngineState state() const { return state_; }
+
+  // One tick at the current HAL time.
+  void tick();
+  // Ticks at the control rate until the mission ends, stop() is called or `max_duration_s` of HAL
+  // time has passed. Sleeps to absolute deadlines and skips missed ticks (counted as overruns).
+  void run(double max_duration_s, TickObserver* observer = nullptr);
+
+  // Results and state for tools and tests.
+  Pose2 pose() const { return pose_map_; }  // map frame
+  const algos::OccupancyGrid& map() const { return grid_; }
+  const algos::KeyframeStore& keyframes() const { return keyframes_; }
+  const fsm::WorldSnapshot& snapshot() const { return snapshot_; }
+  const algos::MotionStatus& motion_status() const { return motion_.status(); }
+  const algos::Plan& active_plan() const { return motion_.plan(); }
+  const algos::ScanGeometry& scan_geometry() const { return scan_geometry_; }
+  const fsm::Mission& mission() const { return mission_; }
+  const TickStatistics& statistics() const { return statistics_; }
+  const EngineCounters& counters() const { return counters_; }
+  std::uint64_t output_hash() const { return hash_.value(); }
+  hal::VelocityCommand last_command() const { return last_command_; }
+  double distance_m() const { return dead_reckoning_.distance_m(); }
+  const EngineOptions& options() const { return options_; }
+
+ private:
+  void send(const algos::Plan& plan) override;
+  void cancel() override;
+  void update_perception(hal::TimeNs now_ns, std::uint64_t& work_units);
+  void take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units);
+  hal::VelocityCommand clamp(hal::VelocityCommand command) const;
+
+  hal::Hal hal_;
+  fsm::Mission& mission_;
+  EngineOptions options_;
+  MemoryBudget budget_{0};
+  EngineState state_ = EngineState::unconfigured;
+  hal::TimeNs period_ns_ = 0;
+  hal::TimeNs snapshot_period_ns_ = 0;
+  hal::TimeNs next_snapshot_ns_ = 0;
+  bool first_tick_ = true;
+
+  // Device buffers.
+  hal::DepthFrame depth_frame_;
+  FixedVector<hal::ImuSample> imu_batch_;
+  hal::WheelOdometry odometry_;
+  hal::BaseLimits limits_;
+
+  // Perception.
+  algos::DeadReckoning dead_reckoning_;
+  algos::ScanGeometry scan_geometry_;
+  algos::ScanExtractor scan_extractor_;
+  FixedVector<float> ranges_;
+  bool have_scan_ = false;
+  Pose2 scan_pose_;
+  algos::OccupancyGrid grid_;
+  algos::KeyframeStore keyframes_;
+  algos::KeyframePolicy keyframe_policy_;
+  Pose2 map_from_odometry_;  // identity until the SLAM back-end corrects it
+  Pose2 pose_map_;
+
+  fsm::WorldSnapshot snapshot_;
+  algos::MotionPlanner motion_;
+  hal::VelocityCommand last_command_;
+
+  TickStatistics statistics_;
+  EngineCounters counters_;
+  OutputHash hash_;
+};
+
+}  // namespace sae::engine

@@ -1,0 +1,146 @@
+#include "engine/engine_options.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+
+namespace sae::engine {
+
+Status EngineOptions::validate() const {
+  ValidationReport report("engine");
+  report.require_range("engine.control_rate_hz", control_rate_hz, 1.0, 100.0, "Hz");
+  report.require_range("engine.snapshot_rate_hz", snapshot_rate_hz, 0.1, control_rate_hz, "Hz");
+  report.require(memory_budget_bytes >= (1u << 20) && memory_budget_bytes <= (std::size_t{2} << 30),
+                 "engine.memory_budget_bytes = " + std::to_string(memory_budget_bytes) +
+                     " bytes is outside [1 MiB, 2 GiB]");
+  report.require(tick_statistics_capacity >= 1 && tick_statistics_capacity <= 10000000,
+                 "engine.tick_statistics_capacity must be within [1, 10000000] ticks");
+  report.require(imu_batch_capacity >= 1 && imu_batch_capacity <= 100000,
+                 "engine.imu_batch_capacity must be within [1, 100000] samples");
+  report.require_range("engine.max_linear_m_s", max_linear_m_s, 0.01, 3.0, "m/s");
+  report.require_range("engine.max_angular_rad_s", max_angular_rad_s, 0.05, 10.0, "rad/s");
+  Status s = report.status();
+  if (!s) return s;
+  for (const Status& module : {map.validate(), scan.validate(), keyframe_policy.validate(),
+                               keyframes.validate(), dead_reckoning.validate()})
+    if (!module) return module;
+  return Status::ok();
+}
+
+namespace {
+
+enum class Kind { real, count };
+struct Key {
+  const char* name;
+  Kind kind;
+  double* (*real_field)(EngineOptions&);
+  std::size_t* (*count_field)(EngineOptions&);
+};
+
+#define SAE_REAL(field) [](EngineOptions& o) -> double* { return &o.field; }
+#define SAE_COUNT(field) [](EngineOptions& o) -> std::size_t* { return &o.field; }
+const Key kKeys[] = {
+    {"engine.control_rate_hz", Kind::real, SAE_REAL(control_rate_hz), nullptr},
+    {"engine.snapshot_rate_hz", Kind::real, SAE_REAL(snapshot_rate_hz), nullptr},
+    {"engine.memory_budget_bytes", Kind::count, nullptr, SAE_COUNT(memory_budget_bytes)},
+    {"engine.tick_statistics_capacity", Kind::count, nullptr,
+     SAE_COUNT(tick_statistics_capacity)},
+    {"engine.imu_batch_capacity", Kind::count, nullptr, SAE_COUNT(imu_batch_capacity)},
+    {"engine.max_linear_m_s", Kind::real, SAE_REAL(max_linear_m_s), nullptr},
+    {"engine.max_angular_rad_s", Kind::real, SAE_REAL(max_angular_rad_s), nullptr},
+    {"map.resolution_m", Kind::real, SAE_REAL(map.resolution_m), nullptr},
+    {"map.width_m", Kind::real, SAE_REAL(map.width_m), nullptr},
+    {"map.height_m", Kind::real, SAE_REAL(map.height_m), nullptr},
+    {"map.log_odds_hit", Kind::real, SAE_REAL(map.log_odds_hit), nullptr},
+    {"map.log_odds_miss", Kind::real, SAE_REAL(map.log_odds_miss), nullptr},
+    {"map.log_odds_min", Kind::real, SAE_REAL(map.log_odds_min), nullptr},
+    {"map.log_odds_max", Kind::real, SAE_REAL(map.log_odds_max), nullptr},
+    {"map.free_threshold", Kind::real, SAE_REAL(map.free_threshold), nullptr},
+    {"map.occupied_threshold", Kind::real, SAE_REAL(map.occupied_threshold), nullptr},
+    {"scan.min_range_m", Kind::real, SAE_REAL(scan.min_range_m), nullptr},
+    {"scan.max_range_m", Kind::real, SAE_REAL(scan.max_range_m), nullptr},
+    {"keyframe.distance_m", Kind::real, SAE_REAL(keyframe_policy.distance_m), nullptr},
+    {"keyframe.angle_rad", Kind::real, SAE_REAL(keyframe_policy.angle_rad), nullptr},
+    {"keyframe.max_interval_s", Kind::real, SAE_REAL(keyframe_policy.max_interval_s),
+     nullptr},
+    {"keyframe.capacity", Kind::count, nullptr, SAE_COUNT(keyframes.capacity)},
+    {"odometry.wheel_base_m", Kind::real, SAE_REAL(dead_reckoning.wheel_base_m), nullptr},
+    {"odometry.gyro_calibration_s", Kind::real, SAE_REAL(dead_reckoning.gyro_calibration_s),
+     nullptr},
+};
+#undef SAE_REAL
+#undef SAE_COUNT
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+}  // namespace
+
+Status apply_config_value(const std::string& key, const std::string& value, EngineOptions& options,
+                          const std::string& where) {
+  for (const Key& k : kKeys) {
+    if (key != k.name) continue;
+    const char* begin = value.c_str();
+    char* end = nullptr;
+    errno = 0;
+    if (k.kind == Kind::real) {
+      const double v = std::strtod(begin, &end);
+      if (value.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+        return Status::error(where + ": value '" + value + "' for " + key + " is not a finite number");
+      *k.real_field(options) = v;
+    } else {
+      if (value.empty() || value[0] == '-')
+        return Status::error(where + ": value '" + value + "' for " + key +
+                             " is not a non-negative whole number");
+      const unsigned long long v = std::strtoull(begin, &end, 10);
+      if (*end != '\0' || errno == ERANGE)
+        return Status::error(where + ": value '" + value + "' for " + key +
+                             " is not a non-negative whole number");
+      *k.count_field(options) = static_cast<std::size_t>(v);
+    }
+    return Status::ok();
+  }
+  return Status::error(where + ": unknown setting '" + key + "' (sae-sim --list-settings lists them)");
+}
+
+Status apply_config_file(const std::string& path, EngineOptions& options) {
+  std::ifstream in(path);
+  if (!in) return Status::error(path + ": cannot open configuration file");
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    line = trim(line);
+    if (line.empty()) continue;
+    const std::string where = path + ":" + std::to_string(number);
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) return Status::error(where + ": expected 'key = value', got '" + line + "'");
+    const Status s = apply_config_value(trim(line.substr(0, eq)), trim(line.substr(eq + 1)), options, where);
+    if (!s) return s;
+  }
+  return Status::ok();
+}
+
+std::string config_keys(const EngineOptions& options) {
+  EngineOptions copy = options;
+  std::string out;
+  char buffer[160];
+  for (const Key& k : kKeys) {
+    if (k.kind == Kind::real)
+      std::snprintf(buffer, sizeof buffer, "%s = %g\n", k.name, *k.real_field(copy));
+    else
+      std::snprintf(buffer, sizeof buffer, "%s = %zu\n", k.name, *k.count_field(copy));
+    out += buffer;
+  }
+  return out;
+}
+
+}  // namespace sae::engine

@@ -1,0 +1,42 @@
+#pragma once
+// Every setting and capacity of the engine in one place, with documented defaults and units.
+#include <cstddef>
+#include <string>
+
+#include "algos/estimation/dead_reckoning.hpp"
+#include "algos/mapping/keyframe_store.hpp"
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/mapping/scan.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::engine {
+
+struct EngineOptions {
+  double control_rate_hz = 10.0;   // ticks per second: one drive command each
+  double snapshot_rate_hz = 2.0;   // world snapshots per second (planners read only these)
+  std::size_t memory_budget_bytes = 48u << 20;  // every start-up reservation must fit
+  std::size_t tick_statistics_capacity = 65536;  // ticks whose compute is kept for percentiles
+  std::size_t imu_batch_capacity = 64;           // IMU samples drained per tick
+  double max_linear_m_s = 0.30;    // engine-side speed cap (the base clamps to its own limits too)
+  double max_angular_rad_s = 1.0;  // engine-side turn-rate cap
+
+  algos::OccupancyOptions map;
+  algos::ScanOptions scan;
+  algos::KeyframePolicyOptions keyframe_policy;
+  algos::KeyframeStoreOptions keyframes;
+  algos::DeadReckoningOptions dead_reckoning;
+
+  // Checks this struct and every module's options; the message names each bad field.
+  Status validate() const;
+};
+
+// Reads `key = value` lines ('#' starts a comment) into options; keys are listed by
+// config_keys(). Errors name the file and line.
+Status apply_config_file(const std::string& path, EngineOptions& options);
+// One setting, e.g. apply_config_value("map.resolution_m", "0.05", options, "--set").
+Status apply_config_value(const std::string& key, const std::string& value, EngineOptions& options,
+                          const std::string& where);
+// Every known key with its current value, one per line.
+std::string config_keys(const EngineOptions& options);
+
+}  // namespace sae::engine

@@ -1,0 +1,46 @@
+#pragma once
+// What the engine runs: a mission reads the world snapshot and the motion planner's status each
+// tick and sends plans through the one motion port. The SAE machine, the FE machine and the scripted
+// route are missions.
+#include <cstddef>
+
+#include "algos/motion/motion_planner.hpp"
+#include "algos/motion/plan.hpp"
+#include "fsm/world_snapshot.hpp"
+#include "hal/clock.hpp"
+#include "hal/core/pose2.hpp"
+
+namespace sae::fsm {
+
+struct MissionInput {
+  hal::TimeNs now_ns = 0;
+  Pose2 pose;                                // live estimate, map frame
+  const WorldSnapshot* snapshot = nullptr;   // newest snapshot (sequence 0: none yet)
+  bool snapshot_is_new = false;              // taken during this tick
+  const algos::MotionStatus* motion = nullptr;
+};
+
+// The only door to the motion planner.
+class MotionPort {
+ public:
+  virtual ~MotionPort() = default;
+  virtual void send(const algos::Plan& plan) = 0;
+  virtual void cancel() = 0;
+};
+
+enum class MissionState { running, succeeded, failed };
+
+class Mission {
+ public:
+  virtual ~Mission() = default;
+  virtual const char* name() const = 0;
+  // Bytes the mission reserves at start-up (its share of the memory budget).
+  virtual std::size_t bytes_required() const = 0;
+  // One run-to-completion step per tick.
+  virtual void tick(const MissionInput& input, MotionPort& motion) = 0;
+  virtual MissionState state() const = 0;
+  // Why the mission ended (a string literal), or "" while running.
+  virtual const char* termination() const = 0;
+};
+
+}  // namespace sae::fsm

@@ -1,0 +1,122 @@
+// Fuzzes frontier detection (full and incremental) and viewpoint generation on small arbitrary
+// grids. Byte layout: width, height, robot x, robot y, min size, change box (4 bytes), change
+// value, then 2 bits per cell (0 unknown, 1 free, 2 occupied, 3 free). abort() on any violated
+// invariant.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <vector>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/planning/costmap.hpp"
+#include "algos/planning/frontier_detector.hpp"
+#include "algos/planning/viewpoint.hpp"
+
+using namespace sae;
+using namespace sae::algos;
+
+namespace {
+void require(bool condition) {
+  if (!condition) std::abort();
+}
+
+using Groups = std::vector<std::vector<std::size_t>>;
+Groups groups_of(const FrontierDetector& d, const OccupancyGrid& g) {
+  Groups out;
+  for (const Frontier& f : d.frontiers()) {
+    std::vector<std::size_t> cells;
+    for (std::size_t k = 0; k < f.cell_count; ++k) cells.push_back(g.index(d.frontier_cell(f, k)));
+    std::sort(cells.begin(), cells.end());
+    out.push_back(cells);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+float value_of(unsigned code) { return code == 0 ? 0.0f : code == 2 ? 2.0f : -2.0f; }
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 10) return 0;
+  const int w = 2 + data[0] % 31, h = 2 + data[1] % 31;
+  const CellIndex robot{data[2] % w, data[3] % h};
+  OccupancyOptions go;
+  go.resolution_m = 0.05;
+  OccupancyGrid grid;
+  if (!grid.reserve(go, w, h, Point2{0.0, 0.0})) std::abort();
+  std::size_t bit = 0;
+  const std::uint8_t* cells = data + 10;
+  const std::size_t cell_bytes = size - 10;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t byte = bit / 8;
+      const unsigned code = byte < cell_bytes ? (cells[byte] >> (bit % 8)) & 3u : 0u;
+      bit += 2;
+      grid.set_log_odds({x, y}, value_of(code));
+    }
+
+  FrontierOptions fo;
+  fo.min_frontier_size_m = 0.05 * (data[4] % 8);
+  fo.max_frontiers = 1 + data[4] % 64;
+  FrontierDetector full, incremental;
+  if (!full.reserve(fo, w, h) || !incremental.reserve(fo, w, h)) std::abort();
+  const FrontierStatus status = full.detect(grid, robot);
+  incremental.detect(grid, robot);
+  const std::uint32_t min_cells =
+      std::max<std::uint32_t>(1, static_cast<std::uint32_t>(std::ceil(fo.min_frontier_size_m / 0.05 - 1e-9)));
+
+  for (const Frontier& f : full.frontiers()) {
+    require(f.cell_count >= min_cells);
+    require(f.size_m + 1e-9 >= fo.min_frontier_size_m);
+    for (std::size_t k = 0; k < f.cell_count; ++k) {
+      const CellIndex c = full.frontier_cell(f, k);
+      require(grid.state(c) == CellState::unknown);
+      bool adjacent = false;
+      const CellIndex n4[4] = {{c.x + 1, c.y}, {c.x - 1, c.y}, {c.x, c.y + 1}, {c.x, c.y - 1}};
+      for (const CellIndex& n : n4)
+        adjacent = adjacent || (grid.contains(n) && grid.state(n) == CellState::free &&
+                                full.reachable(n));
+      require(adjacent);
+    }
+  }
+  if (status == FrontierStatus::no_free_start) require(full.frontier_count() == 0);
+
+  Costmap costmap;
+  if (!costmap.reserve(CostmapOptions{}, grid)) std::abort();
+  require(costmap.build(grid) == Costmap::BuildResult::built);
+  ViewpointOptions vo;
+  vo.max_candidates_total = 2000;
+  ViewpointGenerator generator;
+  if (!generator.reserve(vo, fo.max_frontiers, 0.05)) std::abort();
+  generator.generate(grid, costmap, full);
+  require(generator.viewpoints().size() == full.frontier_count());
+  for (const Viewpoint& v : generator.viewpoints()) {
+    if (v.status != ViewpointStatus::valid) continue;
+    require(grid.contains(v.cell) && grid.state(v.cell) == CellState::free);
+    require(full.reachable(v.cell));
+    require(!costmap.lethal(v.cell));
+    require(std::isfinite(v.pose.yaw) && v.visible_samples >= 1);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const double d = distance(grid.center_of({x, y}), v.pose.position());
+        if (grid.state({x, y}) == CellState::occupied) require(d > 0.22);
+        if (grid.state({x, y}) == CellState::unknown) require(d > vo.unknown_clearance_m - 1e-9);
+      }
+    // Outside the grid is unknown too: the clearance disc must fit inside.
+    require(v.pose.x - 0.22 > 0.0 && v.pose.y - 0.22 > 0.0);
+  }
+
+  // Incremental update after a change of one rectangle must equal a fresh full detection.
+  if (status == FrontierStatus::ok && incremental.last_status() == FrontierStatus::ok) {
+    const int x0 = data[5] % w, y0 = data[6] % h;
+    const int x1 = std::min(w - 1, x0 + data[7] % 8), y1 = std::min(h - 1, y0 + data[8] % 8);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) grid.set_log_odds({x, y}, value_of((data[9] >> ((x + y) % 4 * 2)) & 3u));
+    const FrontierStatus si = incremental.update(grid, robot, CellBox{x0, y0, x1, y1});
+    const FrontierStatus sf = full.detect(grid, robot);
+    require(si == sf);
+    if (sf == FrontierStatus::ok) require(groups_of(incremental, grid) == groups_of(full, grid));
+  }
+  return 0;
+}

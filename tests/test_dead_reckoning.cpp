@@ -1,0 +1,90 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <vector>
+
+#include "algos/estimation/dead_reckoning.hpp"
+
+using namespace sae;
+using namespace sae::algos;
+
+namespace {
+hal::WheelOdometry wheels(double t_s, double left_m, double right_m) {
+  return {hal::from_seconds(t_s), left_m, right_m};
+}
+}  // namespace
+
+TEST_CASE("encoder-only dead reckoning: straight line and a constant-curvature arc by hand") {
+  DeadReckoningOptions o;
+  o.wheel_base_m = 0.2;
+  o.gyro_calibration_s = 0.0;
+  o.max_wheel_step_m = 2.0;
+  DeadReckoning dr;
+  REQUIRE(dr.configure(o));
+  REQUIRE(dr.calibrated());
+  dr.update(wheels(0.0, 0.0, 0.0), true, nullptr, 0);
+  dr.update(wheels(1.0, 1.0, 1.0), true, nullptr, 0);
+  CHECK(dr.pose().x == Approx(1.0));
+  CHECK(dr.pose().y == Approx(0.0).margin(1e-12));
+  CHECK(dr.linear_velocity_m_s() == Approx(1.0));
+  // dl = 0.9, dr = 1.1 -> step 1 m, turn (1.1 - 0.9) / 0.2 = 1 rad, midpoint heading 0.5 rad.
+  dr.update(wheels(2.0, 1.9, 2.1), true, nullptr, 0);
+  CHECK(dr.pose().x == Approx(1.0 + std::cos(0.5)));
+  CHECK(dr.pose().y == Approx(std::sin(0.5)));
+  CHECK(dr.pose().yaw == Approx(1.0));
+  CHECK(dr.distance_m() == Approx(2.0));
+  CHECK(dr.rotation_rad() == Approx(1.0));
+}
+
+TEST_CASE("gyro heading with the bias estimated while standing still") {
+  DeadReckoningOptions o;
+  o.wheel_base_m = 0.2;
+  o.gyro_calibration_s = 1.0;
+  DeadReckoning dr;
+  REQUIRE(dr.configure(o));
+  std::vector<hal::ImuSample> samples;
+  // 1.0 s of stationary samples at 100 Hz reading a 0.01 rad/s bias.
+  for (int i = 0; i <= 100; ++i) {
+    hal::ImuSample s;
+    s.stamp_ns = hal::from_seconds(0.01 * i);
+    s.gyro_rad_s[2] = 0.01;
+    samples.push_back(s);
+  }
+  CHECK(dr.calibrate(samples.data(), samples.size()));
+  CHECK(dr.gyro_bias_rad_s() == Approx(0.01));
+  dr.update(wheels(1.0, 0.0, 0.0), true, nullptr, 0);
+  // Turning in place at 0.5 rad/s (gyro reads 0.51) for 1 s; the encoders claim a different turn,
+  // which the gyro overrides.
+  samples.clear();
+  for (int i = 1; i <= 100; ++i) {
+    hal::ImuSample s;
+    s.stamp_ns = hal::from_seconds(1.0 + 0.01 * i);
+    s.gyro_rad_s[2] = 0.51;
+    samples.push_back(s);
+  }
+  CHECK(dr.update(wheels(2.0, -0.1, 0.1), true, samples.data(), samples.size()) == DeadReckoningHealth::ok);
+  CHECK(dr.pose().yaw == Approx(0.5));
+  CHECK(dr.pose().x == Approx(0.0).margin(1e-12));
+  CHECK(dr.angular_velocity_rad_s() == Approx(0.5));
+}
+
+TEST_CASE("implausible encoder and gyro readings are faults, not motion") {
+  DeadReckoningOptions o;
+  o.gyro_calibration_s = 0.0;
+  DeadReckoning dr;
+  REQUIRE(dr.configure(o));
+  dr.update(wheels(0.0, 0.0, 0.0), true, nullptr, 0);
+  CHECK(dr.update(wheels(0.1, 5.0, 5.0), true, nullptr, 0) == DeadReckoningHealth::encoder_fault);
+  CHECK(dr.pose().x == 0.0);
+  // The next good reading continues from the last good one.
+  dr.update(wheels(0.2, 0.1, 0.1), true, nullptr, 0);
+  CHECK(dr.pose().x == Approx(0.1));
+  hal::ImuSample bad;
+  bad.stamp_ns = hal::from_seconds(0.3);
+  bad.gyro_rad_s[2] = std::nan("");
+  CHECK(dr.update(wheels(0.3, 0.1, 0.1), true, &bad, 1) == DeadReckoningHealth::gyro_fault);
+  CHECK(std::isfinite(dr.pose().yaw));
+  DeadReckoningOptions invalid;
+  invalid.wheel_base_m = -1.0;
+  CHECK_FALSE(dr.configure(invalid));
+}

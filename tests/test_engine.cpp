@@ -1,0 +1,153 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "engine/engine.hpp"
+#include "engine/memory_budget.hpp"
+#include "tests/engine_fixture.hpp"
+#include "tests/support.hpp"
+
+using namespace sae;
+
+TEST_CASE("same seed twice gives the same output hash; another seed a different one") {
+  const auto run = [](std::uint64_t seed) {
+    test::SimulatedRobot robot;
+    REQUIRE(robot.build(1, seed, 1.0));
+    robot.engine->run(60.0);
+    return robot.engine->output_hash();
+  };
+  const std::uint64_t a = run(7);
+  const std::uint64_t b = run(7);
+  const std::uint64_t c = run(8);
+  CHECK(a == b);
+  CHECK(a != c);
+}
+
+TEST_CASE("the tick loop runs at the control rate on the HAL clock and snapshots at their rate") {
+  test::SimulatedRobot robot;
+  REQUIRE(robot.build(1, 1, 1.0));
+  robot.engine->run(10.0);
+  // 10 s at 10 Hz: ticks at t = 0, 0.1, ..., 10.0 (the last deadline is still inside the limit).
+  CHECK(robot.engine->statistics().ticks() == 101);
+  CHECK(robot.sim.now_ns() == hal::from_seconds(10.0));
+  // 2 Hz snapshots from t = 0: 0, 0.5, ..., 10.0.
+  CHECK(robot.engine->counters().snapshots == 21);
+  // Depth at 10 Hz.
+  CHECK(robot.engine->counters().depth_frames >= 99);
+}
+
+TEST_CASE("the gyro is calibrated standing still before the mission moves the robot") {
+  test::SimulatedRobot robot;
+  REQUIRE(robot.build(1, 3, 1.0));
+  robot.engine->start();
+  CHECK(robot.engine->state() == engine::EngineState::calibrating);
+  for (int i = 0; i < 10; ++i) {
+    robot.engine->tick();
+    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+    CHECK(robot.engine->last_command().linear_m_s == 0.0);
+    CHECK(robot.engine->last_command().angular_rad_s == 0.0);
+  }
+  for (int i = 0; i < 5; ++i) {
+    robot.engine->tick();
+    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+  }
+  CHECK(robot.engine->state() == engine::EngineState::running);
+  CHECK(robot.sim.distance_travelled_m() == 0.0);
+}
+
+TEST_CASE("pause holds the robot still, resume carries on, stop ends the run") {
+  test::SimulatedRobot robot;
+  REQUIRE(robot.build(1, 2, 1.0));
+  robot.engine->start();
+  const auto step = [&](int ticks) {
+    for (int i = 0; i < ticks; ++i) {
+      robot.engine->tick();
+      robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+    }
+  };
+  step(100);
+  REQUIRE(robot.sim.distance_travelled_m() > 0.5);
+  robot.engine->pause();
+  CHECK(robot.engine->state() == engine::EngineState::paused);
+  step(20);  // braking: the base decelerates within its limits
+  const double held = robot.sim.distance_travelled_m();
+  step(50);
+  CHECK(robot.sim.distance_travelled_m() == Approx(held).margin(1e-9));
+  CHECK(robot.engine->last_command().linear_m_s == 0.0);
+  robot.engine->resume();
+  step(100);
+  CHECK(robot.sim.distance_travelled_m() > held + 0.5);
+  robot.engine->stop();
+  CHECK(robot.engine->state() == engine::EngineState::stopped);
+  const auto ticks = robot.engine->statistics().ticks();
+  robot.engine->run(100.0);  // returns at once
+  CHECK(robot.engine->statistics().ticks() == ticks);
+  step(1);  // a stopped engine still ticks perception and commands standstill
+  CHECK(robot.engine->last_command().linear_m_s == 0.0);
+  CHECK(robot.engine->last_command().angular_rad_s == 0.0);
+}
+
+TEST_CASE("with perfect odometry the believed pose is the true pose in the map frame") {
+  test::SimulatedRobot robot;
+  REQUIRE(robot.build(1, 4, 0.0));
+  robot.engine->run(120.0);
+  REQUIRE(robot.sim.distance_travelled_m() > 10.0);
+  const Pose2 truth = robot.sim.true_start_pose().between(robot.sim.true_pose());
+  const Pose2 belief = robot.engine->pose();
+  // Only the integration error of 10 Hz encoder midpoint steps against 200 Hz physics remains.
+  CHECK(std::hypot(truth.x - belief.x, truth.y - belief.y) < 0.02);
+  CHECK(std::fabs(wrap_angle(truth.yaw - belief.yaw)) < 0.01);
+}
+
+TEST_CASE("a configuration over the memory budget is refused with every reservation listed") {
+  test::SimulatedRobot robot;
+  engine::EngineOptions options;
+  options.memory_budget_bytes = 4u << 20;  // 4 MiB: the default 40 m x 40 m grid alone needs 2.4 MiB twice
+  const Status s = robot.build(1, 1, 1.0, options);
+  REQUIRE_FALSE(s);
+  const std::string& m = s.message();
+  CHECK(m.find("memory budget exceeded") != std::string::npos);
+  CHECK(m.find("engine.memory_budget_bytes") != std::string::npos);
+  for (const char* name : {"occupancy grid", "world snapshot", "keyframes with scans", "motion planner",
+                           "tick statistics", "total"})
+    CHECK(m.find(name) != std::string::npos);
+  CHECK(m.find("4194304") != std::string::npos);
+}
+
+TEST_CASE("memory budget arithmetic") {
+  engine::MemoryBudget budget(1000);
+  budget.add("a", 400);
+  budget.add("b", 600);
+  CHECK(budget.total_bytes() == 1000);
+  CHECK(budget.check());
+  budget.add("c", 1);
+  const Status s = budget.check();
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("reserves 1001 bytes") != std::string::npos);
+}
+
+TEST_CASE("invalid engine options name the field") {
+  engine::EngineOptions options;
+  options.control_rate_hz = -5.0;
+  options.snapshot_rate_hz = 50.0;
+  const Status s = options.validate();
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("engine.control_rate_hz = -5 Hz") != std::string::npos);
+  options = engine::EngineOptions{};
+  options.map.resolution_m = 0.0;
+  const Status g = options.validate();
+  REQUIRE_FALSE(g);
+  CHECK(g.message().find("resolution_m = 0 m") != std::string::npos);
+}
+
+TEST_CASE("the keyframe store refuses keyframes at capacity and the engine counts them") {
+  test::SimulatedRobot robot;
+  engine::EngineOptions options;
+  options.keyframes.capacity = 5;
+  REQUIRE(robot.build(1, 1, 1.0, options));
+  robot.engine->run(60.0);
+  CHECK(robot.engine->keyframes().size() == 5);
+  CHECK(robot.engine->counters().keyframes_refused_capacity > 0);
+  // Mapping goes on at capacity.
+  CHECK(robot.engine->counters().depth_frames > 500);
+}

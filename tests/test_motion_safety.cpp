@@ -1,0 +1,162 @@
+// Collision safety, blocked handling and the local clearance field of the motion planner.
+#include <catch2/catch.hpp>
+
+#include "hal/core/random.hpp"
+#include "test_motion_support.hpp"
+
+using namespace sae;
+using namespace sae::algos;
+using sae::test::MotionSim;
+
+namespace {
+// A 1.2 m wide corridor along x at y in [1.4, 2.6] (walls in the map snapshot).
+algos::OccupancyGrid corridor_world() {
+  algos::OccupancyGrid g = test::make_free_grid(8.0, 4.0, 0.05);
+  test::fill_box(g, 0.0, 1.3, 8.0, 1.4);
+  test::fill_box(g, 0.0, 2.6, 8.0, 2.7);
+  return g;
+}
+}  // namespace
+
+TEST_CASE("an obstacle appearing in the live scan stops the robot; recovery fails -> blocked") {
+  MotionSim sim;
+  sim.grid = corridor_world();
+  REQUIRE(sim.planner.reserve(MotionOptions{}));
+  sim.pose = {0.5, 2.0, 0.0};
+  sim.planner.set_plan(test::make_path_plan(test::straight_path({0.5, 2.0}, {6.0, 2.0})));
+  // Drive until x >= 1.0 at full speed, then a door closes across the whole corridor at x = 2.0.
+  while (sim.pose.x < 1.0 && sim.ticks < 200) sim.step();
+  REQUIRE(sim.velocity.linear_m_s > 0.25);
+  sim.live.push_back({{2.0, 1.35}, {2.0, 2.65}});
+  bool saw_recovery_rotation = false, saw_backoff = false, stopped_before_wall = false;
+  while (sim.planner.status().outcome == MotionOutcome::active && sim.ticks < 1500) {
+    sim.step();
+    const MotionMode mode = sim.planner.status().mode;
+    if (mode == MotionMode::recovery_rotation) saw_recovery_rotation = true;
+    if (mode == MotionMode::recovery_backoff) saw_backoff = true;
+    if (sim.velocity.linear_m_s == 0.0 && sim.pose.x < 2.0) stopped_before_wall = true;
+  }
+  const MotionStatus& st = sim.planner.status();
+  CHECK(st.outcome == MotionOutcome::failed_blocked);
+  CHECK(st.failure == MotionFailure::no_admissible_trajectory);
+  CHECK(st.recovery_stage == 2);
+  CHECK(saw_recovery_rotation);
+  CHECK(saw_backoff);
+  CHECK(stopped_before_wall);
+  // Never touched the door: centre stayed farther than the footprint radius from it.
+  CHECK(test::point_segment_distance(sim.pose.position(), {2.0, 1.35}, {2.0, 2.65}) > 0.17);
+  CHECK(sim.min_clearance_m > 0.17);
+  CHECK(sim.pose.x < 2.0 - 0.17);
+  CHECK(st.emergency_stops == 0);  // seen 1 m ahead: ordinary braking sufficed
+  CHECK(sim.accel_violations == 0);
+  CHECK(sim.limit_violations == 0);
+}
+
+TEST_CASE("an obstacle closer than the stopping distance: the guard cuts speed at once") {
+  MotionSim sim;
+  sim.grid = corridor_world();
+  REQUIRE(sim.planner.reserve(MotionOptions{}));
+  sim.pose = {0.5, 2.0, 0.0};
+  sim.planner.set_plan(test::make_path_plan(test::straight_path({0.5, 2.0}, {6.0, 2.0})));
+  while (sim.velocity.linear_m_s < 0.29 && sim.ticks < 200) sim.step();
+  REQUIRE(sim.velocity.linear_m_s >= 0.29);
+  // A person steps in 0.25 m ahead of the base centre: stopping from 0.3 m/s needs
+  // 0.3 * 0.1 + 0.3^2 / (2 * 0.5) = 0.12 m, contact is at 0.17 + 0.03 = 0.20 m.
+  const double x_person = sim.pose.x + 0.25;
+  sim.live.push_back({{x_person, 1.8}, {x_person, 2.2}});
+  const hal::VelocityCommand first = sim.step();
+  CHECK(first.linear_m_s < 0.3 - 0.05);  // faster than the deceleration limit
+  CHECK(sim.planner.status().emergency_stops >= 1);
+  bool stood = false;
+  for (int i = 0; i < 10; ++i) {
+    sim.step();
+    stood = stood || sim.velocity.linear_m_s == 0.0;
+  }
+  CHECK(stood);
+  for (int i = 0; i < 50; ++i) sim.step();  // recoveries may follow; contact never
+  CHECK(sim.min_clearance_m > 0.17);
+}
+
+TEST_CASE("a small live obstacle on the path is driven around") {
+  MotionSim sim;
+  // A 2.4 m wide room: (a 1.2 m corridor leaves 0.5 m beside the box, 6 cm more than the
+  // inflated footprint needs; that squeeze is left to the global planner).
+  sim.grid = test::make_free_grid(8.0, 4.0, 0.05);
+  test::fill_box(sim.grid, 0.0, 0.7, 8.0, 0.8);
+  test::fill_box(sim.grid, 0.0, 3.2, 8.0, 3.3);
+  REQUIRE(sim.planner.reserve(MotionOptions{}));
+  sim.pose = {0.5, 2.0, 0.0};
+  // A 0.2 m box on the path centre line; the corridor leaves 0.4 m either side of it.
+  sim.live.push_back({{2.5, 1.9}, {2.5, 2.1}});
+  sim.live.push_back({{2.5, 2.1}, {2.7, 2.1}});
+  sim.live.push_back({{2.7, 2.1}, {2.7, 1.9}});
+  sim.live.push_back({{2.7, 1.9}, {2.5, 1.9}});
+  sim.map_live = true;  // the snapshot remembers the box once the robot turns away from it
+  sim.planner.set_plan(test::make_path_plan(test::straight_path({0.5, 2.0}, {4.5, 2.0})));
+  sim.run(1000);
+  INFO("outcome " << to_string(sim.planner.status().outcome) << " at x " << sim.pose.x);
+  CHECK(sim.planner.status().outcome == MotionOutcome::reached);
+  CHECK(sim.min_clearance_m > 0.17);
+  CHECK(sim.accel_violations == 0);
+}
+
+TEST_CASE("without a way back, the backoff recovery is skipped and the plan fails blocked") {
+  MotionSim sim;
+  sim.grid = corridor_world();
+  test::fill_box(sim.grid, 0.0, 1.3, 0.6, 2.7);  // dead end: its last cell centres at x = 0.575
+  REQUIRE(sim.planner.reserve(MotionOptions{}));
+  sim.pose = {0.85, 2.0, 0.0};
+  // The robot creeps to about x = 1.1 - 0.22; reversing 0.15 m from there would bring it within
+  // 0.17 + 0.05 m of the dead end, so the backoff must be refused.
+  sim.live.push_back({{1.1, 1.35}, {1.1, 2.65}});
+  sim.planner.set_plan(test::make_path_plan(test::straight_path({0.85, 2.0}, {4.0, 2.0})));
+  bool saw_backoff = false;
+  while (sim.planner.status().outcome == MotionOutcome::active && sim.ticks < 1000) {
+    sim.step();
+    if (sim.planner.status().mode == MotionMode::recovery_backoff) saw_backoff = true;
+  }
+  CHECK(sim.planner.status().outcome == MotionOutcome::failed_blocked);
+  CHECK(sim.planner.status().recovery_stage == 1);
+  CHECK_FALSE(saw_backoff);
+  CHECK(sim.min_clearance_m > 0.17);
+}
+
+TEST_CASE("clearance field matches brute force over the occupied cells") {
+  algos::OccupancyGrid grid = test::make_free_grid(6.0, 6.0, 0.05);
+  Random random(42);
+  std::vector<Point2> occupied;
+  for (int i = 0; i < 60; ++i) {
+    const int x = static_cast<int>(random.below(static_cast<std::uint64_t>(grid.width())));
+    const int y = static_cast<int>(random.below(static_cast<std::uint64_t>(grid.height())));
+    grid.set_log_odds({x, y}, 3.0f);
+  }
+  for (int y = 0; y < grid.height(); ++y)
+    for (int x = 0; x < grid.width(); ++x)
+      if (grid.state({x, y}) == CellState::occupied) occupied.push_back(grid.center_of({x, y}));
+  MotionPlanner planner;
+  REQUIRE(planner.reserve(MotionOptions{}));
+  MotionInput in;
+  in.now_ns = 1;
+  in.pose = {3.0, 3.0, 0.0};
+  in.limits = test::test_limits();
+  in.grid = &grid;
+  planner.update(in);
+  double worst_over = 0.0, worst_under = 0.0, worst_near = 0.0;
+  for (int i = 0; i < 2000; ++i) {
+    const Point2 q{random.uniform(1.6, 4.4), random.uniform(1.6, 4.4)};
+    double truth = 1e9;
+    for (const Point2& o : occupied) truth = std::min(truth, distance(q, o));
+    const double field = planner.clearance_at(q);
+    if (truth > 1.5) continue;  // beyond the field's reach the value is capped
+    worst_over = std::max(worst_over, field - truth);
+    worst_under = std::max(worst_under, truth - field);
+    if (truth < 0.5) worst_near = std::max(worst_near, field - truth);
+  }
+  // The field only ever names a real site, so it can overestimate but never underestimate; the
+  // overestimate is bounded by the one-site-per-cell rule (at most a cell diagonal).
+  CHECK(worst_under < 1e-9);
+  CHECK(worst_over <= 0.05 * std::sqrt(2.0));
+  INFO("worst overestimate " << worst_over << " within 0.5 m " << worst_near);
+  CHECK(worst_over < 0.02);
+  CHECK(worst_near < 0.005);
+}

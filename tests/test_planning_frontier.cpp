@@ -1,0 +1,233 @@
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/planning/frontier_detector.hpp"
+#include "hal/core/random.hpp"
+
+using namespace sae;
+using namespace sae::algos;
+
+namespace {
+// '#' occupied, '.' free, '?' unknown; row r of the picture is y = r.
+OccupancyGrid grid_from(const std::vector<std::string>& rows, double res = 0.1) {
+  OccupancyOptions o;
+  o.resolution_m = res;
+  OccupancyGrid g;
+  const int w = static_cast<int>(rows[0].size()), h = static_cast<int>(rows.size());
+  REQUIRE(g.reserve(o, w, h, Point2{0.0, 0.0}));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const char c = rows[static_cast<std::size_t>(y)][static_cast<std::size_t>(x)];
+      g.set_log_odds({x, y}, c == '#' ? 2.0f : c == '.' ? -2.0f : 0.0f);
+    }
+  return g;
+}
+
+using Groups = std::vector<std::vector<std::size_t>>;
+
+Groups groups_of(const FrontierDetector& d, const OccupancyGrid& g) {
+  Groups out;
+  for (const Frontier& f : d.frontiers()) {
+    std::vector<std::size_t> cells;
+    for (std::size_t k = 0; k < f.cell_count; ++k) cells.push_back(g.index(d.frontier_cell(f, k)));
+    std::sort(cells.begin(), cells.end());
+    out.push_back(cells);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Brute-force reference straight from the definitions in frontier_detector.hpp.
+Groups reference(const OccupancyGrid& g, CellIndex start, std::size_t min_cells) {
+  const int w = g.width(), h = g.height();
+  std::vector<char> in_r(static_cast<std::size_t>(w * h), 0);
+  std::deque<CellIndex> q{start};
+  in_r[g.index(start)] = 1;
+  while (!q.empty()) {
+    const CellIndex c = q.front();
+    q.pop_front();
+    const CellIndex n4[4] = {{c.x + 1, c.y}, {c.x - 1, c.y}, {c.x, c.y + 1}, {c.x, c.y - 1}};
+    for (const CellIndex& n : n4)
+      if (g.contains(n) && !in_r[g.index(n)] && g.state(n) == CellState::free) {
+        in_r[g.index(n)] = 1;
+        q.push_back(n);
+      }
+  }
+  std::vector<char> is_f(in_r.size(), 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      if (g.state({x, y}) != CellState::unknown) continue;
+      const CellIndex n4[4] = {{x + 1, y}, {x - 1, y}, {x, y + 1}, {x, y - 1}};
+      for (const CellIndex& n : n4)
+        if (g.contains(n) && in_r[g.index(n)]) is_f[g.index({x, y})] = 1;
+    }
+  std::vector<char> seen(in_r.size(), 0);
+  Groups out;
+  for (std::size_t i = 0; i < is_f.size(); ++i) {
+    if (!is_f[i] || seen[i]) continue;
+    std::vector<std::size_t> comp{i};
+    seen[i] = 1;
+    for (std::size_t k = 0; k < comp.size(); ++k) {
+      const int x = static_cast<int>(comp[k]) % w, y = static_cast<int>(comp[k]) / w;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const CellIndex n{x + dx, y + dy};
+          if (!g.contains(n)) continue;
+          const std::size_t ni = g.index(n);
+          if (is_f[ni] && !seen[ni]) {
+            seen[ni] = 1;
+            comp.push_back(ni);
+          }
+        }
+    }
+    if (comp.size() < min_cells) continue;
+    std::sort(comp.begin(), comp.end());
+    out.push_back(comp);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+}  // namespace
+
+TEST_CASE("frontier: hand-made room, two frontiers, unreachable pocket ignored") {
+  const std::vector<std::string> rows = {
+      "??????????",  // y = 0
+      "?........#",  // y = 1
+      "#........#",  // y = 2
+      "#........#",  // y = 3
+      "##########",  // y = 4
+      "#..?######",  // y = 5: a free pocket behind the wall, not reachable
+      "##########",  // y = 6
+  };
+  OccupancyGrid g = grid_from(rows);
+  FrontierDetector d;
+  FrontierOptions o;
+  o.min_frontier_size_m = 0.1;  // one cell at 0.1 m
+  REQUIRE(d.reserve(o, g.width(), g.height()));
+  REQUIRE(d.detect(g, {4, 2}) == FrontierStatus::ok);
+  // Frontier cells: y = 0, x = 0..9 minus (0,0) and (9,0)? (0,0) has no R neighbour ((0,1) is
+  // unknown, (1,0) is unknown), (9,0) has (9,1) = occupied: so x = 1..8 on row 0, plus (0,1).
+  // (0,1) is 8-adjacent to (1,0): one frontier of 9 cells.
+  REQUIRE(d.frontier_count() == 1);
+  const Frontier& f = d.frontier(0);
+  CHECK(f.cell_count == 9);
+  CHECK(f.size_m == Approx(0.9));
+  // Centroid: x mean (1+..+8 + 0)/9 = 36/9 = 4, y mean 1/9; centres at +0.5 cell.
+  CHECK(f.centroid.x == Approx(0.45));
+  CHECK(f.centroid.y == Approx((1.0 / 9.0 + 0.5) * 0.1));
+  CHECK(f.bfs_distance_cells == 1);  // (4,1) is one step from the robot at (4,2)
+  CHECK(f.reached_from == CellIndex{4, 1});
+  CHECK(d.frontier_of({3, 0}) == 0);
+  CHECK(d.frontier_of({3, 5}) == FrontierDetector::kNoFrontier);
+  CHECK_FALSE(d.reachable({1, 5}));
+  CHECK(d.reachable({8, 3}));
+  CHECK(d.bfs_distance({8, 3}) == 5);
+
+  // Minimum size filter: 1.0 m needs 10 cells, the frontier has 9.
+  o.min_frontier_size_m = 1.0;
+  REQUIRE(d.reserve(o, g.width(), g.height()));
+  REQUIRE(d.detect(g, {4, 2}) == FrontierStatus::ok);
+  CHECK(d.frontier_count() == 0);
+}
+
+TEST_CASE("frontier: start from the nearest free cell when the robot cell is not free") {
+  const std::vector<std::string> rows = {
+      "?????",
+      "#...#",
+      "#.#.#",
+      "#####",
+  };
+  OccupancyGrid g = grid_from(rows);
+  FrontierDetector d;
+  FrontierOptions o;
+  o.min_frontier_size_m = 0.1;
+  o.start_search_radius_m = 0.15;  // one cell
+  REQUIRE(d.reserve(o, g.width(), g.height()));
+  REQUIRE(d.detect(g, {2, 2}) == FrontierStatus::ok);  // (2,2) occupied
+  // Candidates at distance 1: (2,1) free (index 7), (1,2) free (11), (3,2) free (13): (2,1).
+  CHECK(d.start_cell() == CellIndex{2, 1});
+  CHECK(d.frontier_count() == 1);
+  // From (2,3): (2,2) is occupied at distance 1, so nothing within one cell... (1,3), (3,3)
+  // are walls too: no free start.
+  CHECK(d.detect(g, {2, 3}) == FrontierStatus::no_free_start);
+  o.start_search_radius_m = 0.0;
+  REQUIRE(d.reserve(o, g.width(), g.height()));
+  CHECK(d.detect(g, {2, 2}) == FrontierStatus::no_free_start);
+  CHECK(d.frontier_count() == 0);
+}
+
+TEST_CASE("frontier: capacities are reported") {
+  // Four separate frontiers along the top, split by occupied cells.
+  const std::vector<std::string> rows = {
+      "??#??#??#??",
+      "...........",
+      "...........",
+  };
+  OccupancyGrid g = grid_from(rows);
+  FrontierOptions o;
+  o.min_frontier_size_m = 0.1;
+  FrontierDetector d;
+  REQUIRE(d.reserve(o, g.width(), g.height()));
+  REQUIRE(d.detect(g, {5, 2}) == FrontierStatus::ok);
+  REQUIRE(d.frontier_count() == 4);
+  o.max_frontiers = 3;
+  REQUIRE(d.reserve(o, g.width(), g.height()));
+  CHECK(d.detect(g, {5, 2}) == FrontierStatus::frontier_capacity);
+  CHECK(d.frontier_count() == 3);
+  o.max_frontiers = 10;
+  o.max_frontier_cells = 5;
+  REQUIRE(d.reserve(o, g.width(), g.height()));
+  CHECK(d.detect(g, {5, 2}) == FrontierStatus::cell_capacity);
+  CHECK(d.frontier_count() == 2);
+  OccupancyGrid other = grid_from({"...", "..."});
+  CHECK(d.detect(other, {1, 1}) == FrontierStatus::size_mismatch);
+  FrontierDetector unreserved;
+  CHECK(unreserved.detect(g, {1, 1}) == FrontierStatus::not_reserved);
+  FrontierOptions bad;
+  bad.max_frontiers = 0;
+  bad.min_frontier_size_m = -1.0;
+  const Status s = bad.validate();
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("max_frontiers") != std::string::npos);
+  CHECK(s.message().find("min_frontier_size_m") != std::string::npos);
+}
+
+TEST_CASE("frontier: equals the brute-force definition on random grids, ordered") {
+  Random rng(99);
+  FrontierDetector d;
+  FrontierOptions o;
+  o.min_frontier_size_m = 0.3;  // 3 cells at 0.1 m
+  REQUIRE(d.reserve(o, 40, 40));
+  int with_frontiers = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<std::string> rows(40, std::string(40, '?'));
+    const double p_free = rng.uniform(0.3, 0.8), p_occ = rng.uniform(0.0, 0.3);
+    for (auto& row : rows)
+      for (char& c : row) {
+        const double u = rng.uniform();
+        c = u < p_free ? '.' : u < p_free + p_occ ? '#' : '?';
+      }
+    const int rx = static_cast<int>(rng.below(40)), ry = static_cast<int>(rng.below(40));
+    rows[static_cast<std::size_t>(ry)][static_cast<std::size_t>(rx)] = '.';
+    OccupancyGrid g = grid_from(rows);
+    REQUIRE(d.detect(g, {rx, ry}) == FrontierStatus::ok);
+    REQUIRE(groups_of(d, g) == reference(g, {rx, ry}, 3));
+    if (d.frontier_count() > 0) ++with_frontiers;
+    for (std::size_t i = 1; i < d.frontier_count(); ++i) {
+      const Frontier& a = d.frontier(i - 1);
+      const Frontier& b = d.frontier(i);
+      REQUIRE((a.bfs_distance_cells < b.bfs_distance_cells ||
+               (a.bfs_distance_cells == b.bfs_distance_cells && a.min_cell_index < b.min_cell_index)));
+    }
+    for (const Frontier& f : d.frontiers()) {
+      REQUIRE(d.reachable(f.reached_from));
+      REQUIRE(static_cast<std::int32_t>(f.bfs_distance_cells) == d.bfs_distance(f.reached_from));
+    }
+  }
+  CHECK(with_frontiers > 100);
+}

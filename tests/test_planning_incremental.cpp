@@ -1,0 +1,212 @@
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/planning/frontier_detector.hpp"
+#include "hal/core/pose2.hpp"
+#include "hal/core/random.hpp"
+
+using namespace sae;
+using namespace sae::algos;
+
+namespace {
+using Groups = std::vector<std::vector<std::size_t>>;
+
+Groups groups_of(const FrontierDetector& d, const OccupancyGrid& g) {
+  Groups out;
+  for (const Frontier& f : d.frontiers()) {
+    std::vector<std::size_t> cells;
+    for (std::size_t k = 0; k < f.cell_count; ++k) cells.push_back(g.index(d.frontier_cell(f, k)));
+    std::sort(cells.begin(), cells.end());
+    out.push_back(cells);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Ground-truth world: 12 m x 8 m at 5 cm, four rooms, doors, a few pieces of furniture.
+struct World {
+  int w = 240, h = 160;
+  std::vector<char> occupied;
+  World() : occupied(static_cast<std::size_t>(240 * 160), 0) {
+    const auto wall = [&](int x0, int y0, int x1, int y1) {
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) occupied[static_cast<std::size_t>(y * w + x)] = 1;
+    };
+    const auto door = [&](int x0, int y0, int x1, int y1) {
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) occupied[static_cast<std::size_t>(y * w + x)] = 0;
+    };
+    wall(0, 0, 239, 1);
+    wall(0, 158, 239, 159);
+    wall(0, 0, 1, 159);
+    wall(238, 0, 239, 159);
+    wall(120, 0, 121, 159);  // vertical split
+    wall(0, 80, 239, 81);    // horizontal split
+    door(120, 30, 121, 47);
+    door(120, 110, 121, 127);
+    door(40, 80, 57, 81);
+    door(170, 80, 187, 81);
+    wall(60, 30, 75, 45);    // furniture
+    wall(180, 120, 200, 125);
+    wall(30, 120, 31, 150);  // a thin, diagonal-free partition
+  }
+  bool at(int x, int y) const {
+    return x < 0 || y < 0 || x >= w || y >= h || occupied[static_cast<std::size_t>(y * w + x)];
+  }
+};
+
+// Casts a fan of beams (narrow FoV) into the map; returns the box of touched cells.
+CellBox scan(OccupancyGrid& map, const World& world, const Pose2& pose, double fov_rad,
+             double range_m, int beams) {
+  CellBox box;
+  const double res = map.resolution_m();
+  for (int b = 0; b < beams; ++b) {
+    const double a = pose.yaw - 0.5 * fov_rad + fov_rad * (b + 0.5) / beams;
+    const int steps = static_cast<int>(range_m / (0.5 * res));
+    CellIndex last{-1, -1};
+    for (int s = 0; s <= steps; ++s) {
+      const double r = s * 0.5 * res;
+      const CellIndex c = map.cell_at({pose.x + r * std::cos(a), pose.y + r * std::sin(a)});
+      if (c == last) continue;
+      last = c;
+      if (!map.contains(c)) break;
+      box.include(c);
+      if (world.at(c.x, c.y)) {
+        map.set_log_odds(c, 2.0f);
+        break;
+      }
+      map.set_log_odds(c, -2.0f);
+    }
+  }
+  return box;
+}
+
+OccupancyGrid empty_map(int w, int h) {
+  OccupancyOptions o;
+  o.resolution_m = 0.05;
+  OccupancyGrid g;
+  REQUIRE(g.reserve(o, w, h, Point2{0.0, 0.0}));
+  return g;
+}
+}  // namespace
+
+TEST_CASE("incremental frontier detection equals full detection while a robot sweeps a home") {
+  const World world;
+  OccupancyGrid map = empty_map(world.w, world.h);
+  FrontierOptions o;
+  o.min_frontier_size_m = 0.3;
+  o.max_frontiers = 200;
+  o.max_frontier_cells = 20000;
+  FrontierDetector incremental, full;
+  REQUIRE(incremental.reserve(o, world.w, world.h));
+  REQUIRE(full.reserve(o, world.w, world.h));
+
+  // A tour through the four rooms; the robot turns on the spot and moves between waypoints.
+  const std::vector<Point2> waypoints = {
+      {1.0, 1.0},  {2.0, 3.0},  {4.5, 3.0},  {5.0, 1.95}, {7.0, 1.95}, {10.5, 1.0},
+      {10.5, 3.0}, {8.95, 3.5}, {8.95, 5.0}, {11.0, 5.5}, {11.0, 7.0}, {8.0, 7.0},
+      {7.0, 5.95}, {5.0, 5.95}, {3.0, 5.0},  {2.45, 4.6}, {2.45, 3.5}, {2.45, 4.6},
+      {1.0, 5.5}};
+  Pose2 pose{1.0, 1.0, 0.0};
+  // Initial spin so the robot stands in known free space.
+  for (int k = 0; k < 8; ++k) {
+    pose.yaw = k * kPi / 4.0;
+    scan(map, world, pose, 60.0 * kPi / 180.0, 4.0, 40);
+  }
+  const CellIndex robot0 = map.cell_at(pose.position());
+  REQUIRE(incremental.detect(map, robot0) == FrontierStatus::ok);
+  Random rng(5);
+  int updates = 0, fallbacks = 0, kept_total = 0;
+  for (std::size_t w = 1; w < waypoints.size(); ++w) {
+    const Point2 from = waypoints[w - 1], to = waypoints[w];
+    const double heading = std::atan2(to.y - from.y, to.x - from.x);
+    const int steps = static_cast<int>(distance(from, to) / 0.25) + 1;
+    for (int s = 1; s <= steps; ++s) {
+      const double t = static_cast<double>(s) / steps;
+      pose = {from.x + t * (to.x - from.x), from.y + t * (to.y - from.y),
+              heading + 0.6 * std::sin(0.7 * (updates + s))};
+      CellBox changed = scan(map, world, pose, 60.0 * kPi / 180.0, 4.0, 40);
+      // Now and then a free cell turns occupied (sensor noise): R may split.
+      if (rng.bernoulli(0.1)) {
+        const CellIndex c{static_cast<int>(rng.below(240)), static_cast<int>(rng.below(160))};
+        if (map.state(c) == CellState::free && distance(map.center_of(c), pose.position()) > 0.5) {
+          map.set_log_odds(c, 2.0f);
+          changed.include(c);
+        }
+      }
+      const CellIndex robot = map.cell_at(pose.position());
+      const FrontierStatus si = incremental.update(map, robot, changed);
+      const FrontierStatus sf = full.detect(map, robot);
+      REQUIRE(si == sf);
+      REQUIRE(si == FrontierStatus::ok);
+      REQUIRE(groups_of(incremental, map) == groups_of(full, map));
+      for (std::size_t i = 0; i < full.frontier_count(); ++i)
+        REQUIRE(incremental.frontier(i).min_cell_index == incremental.frontier(i).min_cell_index);
+      ++updates;
+      if (incremental.stats().full_detection) ++fallbacks;
+      kept_total += static_cast<int>(incremental.stats().kept_frontiers);
+    }
+  }
+  INFO("updates " << updates << " fallbacks " << fallbacks << " kept " << kept_total);
+  CHECK(updates > 100);
+  CHECK(fallbacks > 0);            // the noise path ran
+  CHECK(fallbacks < updates / 2);  // most updates were incremental
+  CHECK(kept_total > updates);     // frontiers were carried over
+  CHECK(full.frontier_count() > 0);
+}
+
+TEST_CASE("incremental frontier detection equals full detection under random rectangle reveals") {
+  Random rng(77);
+  const int w = 80, h = 60;
+  FrontierOptions o;
+  o.min_frontier_size_m = 0.15;  // 3 cells
+  o.max_frontiers = 500;
+  o.max_frontier_cells = 5000;
+  for (int run = 0; run < 8; ++run) {
+    OccupancyGrid map = empty_map(w, h);
+    FrontierDetector incremental, full;
+    REQUIRE(incremental.reserve(o, w, h));
+    REQUIRE(full.reserve(o, w, h));
+    const CellIndex robot{40, 30};
+    for (int y = 28; y <= 32; ++y)
+      for (int x = 38; x <= 42; ++x) map.set_log_odds({x, y}, -2.0f);
+    REQUIRE(incremental.detect(map, robot) == FrontierStatus::ok);
+    for (int step = 0; step < 60; ++step) {
+      const int x0 = static_cast<int>(rng.below(w)), y0 = static_cast<int>(rng.below(h));
+      const int x1 = std::min(w - 1, x0 + static_cast<int>(rng.below(15)));
+      const int y1 = std::min(h - 1, y0 + static_cast<int>(rng.below(15)));
+      const double p_free = rng.uniform(0.5, 1.0);
+      const bool allow_unknown = rng.bernoulli(0.2);
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          if (CellIndex{x, y} == robot) continue;
+          const double u = rng.uniform();
+          const float v = u < p_free ? -2.0f : (allow_unknown && u < p_free + 0.1) ? 0.0f : 2.0f;
+          map.set_log_odds({x, y}, v);
+        }
+      // The caller may pass a bigger box than needed.
+      CellBox changed{x0 - static_cast<int>(rng.below(3)), y0, x1, y1 + static_cast<int>(rng.below(3))};
+      REQUIRE(incremental.update(map, robot, changed) == full.detect(map, robot));
+      REQUIRE(groups_of(incremental, map) == groups_of(full, map));
+    }
+  }
+}
+
+TEST_CASE("incremental update with an empty box keeps the frontiers") {
+  OccupancyGrid map = empty_map(20, 20);
+  for (int y = 5; y <= 15; ++y)
+    for (int x = 5; x <= 15; ++x) map.set_log_odds({x, y}, -2.0f);
+  FrontierDetector d;
+  REQUIRE(d.reserve(FrontierOptions{}, 20, 20));
+  REQUIRE(d.detect(map, {10, 10}) == FrontierStatus::ok);
+  const Groups before = groups_of(d, map);
+  REQUIRE(before.size() == 1);  // the square's ring of 44 cells... 8-connected through corners
+  CHECK(before[0].size() == 44);
+  REQUIRE(d.update(map, {10, 10}, CellBox{}) == FrontierStatus::ok);
+  CHECK_FALSE(d.stats().full_detection);
+  CHECK(groups_of(d, map) == before);
+}

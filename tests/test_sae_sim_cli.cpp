@@ -1,0 +1,104 @@
+// sae-sim as a user runs it: outputs on success, a message naming what and where plus a non-zero
+// exit on bad input.
+#include <catch2/catch.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+
+#include "tests/support.hpp"
+
+using namespace sae;
+
+namespace {
+struct Result {
+  int exit_code = -1;
+  std::string output;
+};
+
+Result run(const std::string& arguments) {
+  const std::string log = test::temporary_dir("cli-log") + "/log.txt";
+  const std::string command = test::tools_dir() + "/sae-sim " + arguments + " > " + log + " 2>&1";
+  const int status = std::system(command.c_str());
+  Result r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.output = ss.str();
+  return r;
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+TEST_CASE("sae-sim writes every output file of a run") {
+  const std::string out = test::temporary_dir("cli-ok");
+  const Result r = run("--generate 3 --seed 2 --duration-s 40 --quiet --out " + out);
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  for (const char* f : {"map.png", "map.pgm", "map.yaml", "trajectory.tum", "trajectory_gt.tum", "summary.json"})
+    CHECK(std::filesystem::file_size(out + "/" + f) > 0);
+  const std::string summary = read(out + "/summary.json");
+  for (const char* key : {"\"world\": \"generated:3\"", "\"seed\": 2", "\"strategy\"", "\"sim_time_s\"", "\"ticks\": ",
+                          "\"distance_m\"", "\"coverage\"", "\"map_accuracy\"", "\"ate_rmse_m\"", "\"collisions\"",
+                          "\"tick_compute_ms\"", "\"p99\"", "\"peak_memory_bytes\"", "\"output_hash\""})
+    CHECK(summary.find(key) != std::string::npos);
+  // 40 s at 10 Hz, ticks at 0.0 .. 40.0 s.
+  CHECK(summary.find("\"ticks\": 401") != std::string::npos);
+  // TUM lines: one per tick.
+  const std::string tum = read(out + "/trajectory.tum");
+  CHECK(std::count(tum.begin(), tum.end(), '\n') == 401);
+  CHECK(read(out + "/map.pgm").rfind("P5", 0) == 0);
+  CHECK(read(out + "/map.yaml").find("resolution: 0.050000") != std::string::npos);
+}
+
+TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
+  Result r = run("--world /nonexistent/world.yaml --quiet");
+  CHECK(r.exit_code != 0);
+  CHECK(r.output.find("/nonexistent/world.yaml") != std::string::npos);
+
+  const std::string dir = test::temporary_dir("cli-bad");
+  std::ofstream(dir + "/broken.yaml") << "image: map.pgm\nresolution: fast\norigin: [0, 0, 0]\n";
+  r = run("--world " + dir + "/broken.yaml --quiet");
+  CHECK(r.exit_code != 0);
+  CHECK(r.output.find("broken.yaml:2") != std::string::npos);
+
+  r = run("--drift -1");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--drift") != std::string::npos);
+
+  r = run("--frobnicate");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("unknown argument '--frobnicate'") != std::string::npos);
+
+  r = run("--set engine.memory_budget_bytes=2000000 --duration-s 1 --quiet --out " + dir);
+  CHECK(r.exit_code != 0);
+  CHECK(r.output.find("memory budget exceeded") != std::string::npos);
+  CHECK(r.output.find("occupancy grid") != std::string::npos);
+
+  r = run("--set map.resolution_m=-0.05 --quiet --out " + dir);
+  CHECK(r.exit_code != 0);
+  CHECK(r.output.find("resolution_m = -0.05 m") != std::string::npos);
+
+  std::ofstream(dir + "/bad.conf") << "engine.control_rate_hz = 10\nengine.warp_drive = 1\n";
+  r = run("--config " + dir + "/bad.conf --quiet --out " + dir);
+  CHECK(r.exit_code != 0);
+  CHECK(r.output.find("bad.conf:2: unknown setting 'engine.warp_drive'") != std::string::npos);
+}
+
+TEST_CASE("sae-sim runs on the AWS small-house ROS map") {
+  if (!test::shared_data_available("maps/ros/aws_small_house/map.yaml")) return;
+  const std::string out = test::temporary_dir("cli-aws");
+  const Result r = run("--world " + test::shared_data_dir() + "/maps/ros/aws_small_house/map.yaml --duration-s 60 --quiet --out " + out);
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK(read(out + "/summary.json").find("aws_small_house") != std::string::npos);
+}

@@ -1,0 +1,148 @@
+// Validation on the public pose graphs of shared/data (MANIFEST.md section 6.3): the loader plus
+// chi2 at the file's initial guess, and the optimum reached from the file's own guess (odometry
+// chaining where the file has no vertices) with Gauss-Newton, and from the rotation-first guess
+// with Levenberg-Marquardt. Prints one row per dataset; skips when the data is absent.
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "algos/slam/graph_io.hpp"
+#include "algos/slam/optimizer.hpp"
+#include "tests/support.hpp"
+
+using namespace sae;
+using namespace sae::algos::slam;
+
+namespace {
+
+struct Reference {
+  const char* file;
+  std::size_t poses, edges;
+  double chi2_initial;  // at the file's initial guess (odometry chaining without vertices)
+  double chi2_optimum;  // "g2o chi2 (start: file/odometry)"
+};
+
+// MANIFEST.md 6.3, last two columns. The two files without VERTEX lines (CSAIL, manhattan) do not
+// reproduce the table's "chi2 at the file's initial guess" (12149.1 and 5.97708e+08): chaining
+// X0 = 0, X_{k+1} = X_k Z_{k,k+1} gives 2218642.0858308 and 23318531317.473213, here and in an
+// independent Python script (math module only, written for this check); every odometry edge then
+// has zero error, so the difference cannot be a chaining mistake. Those two rows therefore check
+// the independently computed values; the optimum columns match the table.
+const Reference kReferences[] = {
+    {"posegraph/sesync/CSAIL.g2o", 1045, 1172, 2218642.0858308, 40.555129},
+    {"posegraph/sesync/ais2klinik.g2o", 15115, 16727, 1.29739e+06, 172.81558},
+    {"posegraph/sesync/city10000.g2o", 10000, 20687, 6.54163e+08, 511.98516},
+    {"posegraph/sesync/intel.g2o", 1728, 2512, 551.736, 45.004696},
+    {"posegraph/sesync/manhattan.g2o", 3500, 5453, 23318531317.473213, 3549.0368},
+    {"posegraph/carlone/input_INTEL_g2o.g2o", 1228, 1483, 5.14972e+06, 215.83023},
+    {"posegraph/carlone/input_M3500_g2o.g2o", 3500, 5453, 2.56667e+06, 137.91295},
+    {"posegraph/g2o/intel.g2o", 943, 1837, 1331.5, 546.46111},
+    {"posegraph/g2o/manhattanOlson3500.g2o", 3500, 5598, 69142.9, 146.07661},
+    {"posegraph/hogman/w10000.graph", 10000, 64311, 6.88089e+06, 171545.45},
+    {"posegraph/gtsam/w100.graph", 100, 300, 76.9527, 1.1378252},
+    {"posegraph/gtsam/noisyToyGraph.txt", 4, 5, 0.783275, 0.13665202},
+    {"posegraph/gtsam/pose2example.txt", 11, 12, 6.85239, 1.0989337},
+};
+
+// The table prints 6 significant digits for the initial chi2 and 8 for the optimum; compare to
+// half a unit in the last printed digit (plus the 1e-6 / 1e-5 relative targets of the brief).
+double printed_tolerance(double value, int digits) {
+  const double exponent = std::floor(std::log10(std::abs(value)));
+  return 0.5 * std::pow(10.0, exponent - (digits - 1));
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+PoseGraph copy_of(const PoseGraph& graph) {
+  PoseGraph out;
+  PoseGraphOptions o;
+  o.max_nodes = graph.node_capacity();
+  o.max_edges = graph.edge_capacity();
+  out.reserve(o);
+  for (std::size_t i = 0; i < graph.node_count(); ++i) {
+    const PoseNode& n = graph.node(i);
+    out.add_node(n.pose, n.timestamp_ns, n.phase, nullptr, n.external_id);
+  }
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    const PoseEdge& e = graph.edge(k);
+    out.add_edge(e.from, e.to, e.measurement, e.information, e.kind);
+  }
+  return out;
+}
+
+OptimizeSummary run(PoseGraph& graph, Algorithm algorithm, Optimizer* optimizer) {
+  OptimizerOptions o;
+  o.max_nodes = graph.node_count();
+  o.max_edges = graph.edge_count();
+  o.algorithm = algorithm;
+  REQUIRE(optimizer->reserve(o));
+  return optimizer->optimize(graph, 200);
+}
+
+}  // namespace
+
+TEST_CASE("datasets: chi2 at the initial guess and at the optimum match MANIFEST 6.3") {
+  for (const Reference& ref : kReferences) {
+    if (!test::shared_data_available(ref.file)) continue;
+    INFO(ref.file);
+    const std::string path = test::shared_data_dir() + "/" + ref.file;
+    PoseGraph graph;
+    GraphFileInfo info;
+    auto start = std::chrono::steady_clock::now();
+    const Status loaded = read_graph_file(path, GraphFileFormat::automatic, &graph, &info);
+    const double load_s = seconds_since(start);
+    INFO(loaded.message());
+    REQUIRE(loaded);
+    CHECK(graph.node_count() == ref.poses);
+    CHECK(graph.edge_count() == ref.edges);
+    const double chi2_initial = chi2(graph);
+    const double initial_tolerance =
+        std::max(1e-6 * ref.chi2_initial, printed_tolerance(ref.chi2_initial, 6));
+    CHECK(std::abs(chi2_initial - ref.chi2_initial) <= initial_tolerance);
+
+    // Gauss-Newton from the file's own guess.
+    PoseGraph gn = copy_of(graph);
+    Optimizer gn_optimizer;
+    start = std::chrono::steady_clock::now();
+    const OptimizeSummary gn_summary = run(gn, Algorithm::gauss_newton, &gn_optimizer);
+    const double gn_s = seconds_since(start);
+    const double gn_chi2 = chi2(gn);
+    CHECK(gn_summary.state == OptimizerState::converged);
+    CHECK(std::abs(gn_chi2 - ref.chi2_optimum) <= 1e-5 * ref.chi2_optimum);
+
+    // Levenberg-Marquardt from the rotation-first guess.
+    PoseGraph lm = copy_of(graph);
+    start = std::chrono::steady_clock::now();
+    REQUIRE(initialize_rotation_first(lm));
+    const double chi2_rotation = chi2(lm);
+    Optimizer lm_optimizer;
+    const OptimizeSummary lm_summary = run(lm, Algorithm::levenberg_marquardt, &lm_optimizer);
+    const double lm_s = seconds_since(start);
+    const double lm_chi2 = chi2(lm);
+    CHECK(lm_summary.state == OptimizerState::converged);
+    CHECK(std::abs(lm_chi2 - ref.chi2_optimum) <= 1e-5 * ref.chi2_optimum);
+    std::printf(
+        "%-40s load=%.3fs chi2_file=%.9g | GN/file: chi2=%.9g it=%d t=%.3fs | rotation %.6g -> "
+        "LM: chi2=%.9g it=%d t=%.3fs | ref=%.8g\n",
+        ref.file, load_s, chi2_initial, gn_chi2, gn_summary.iterations, gn_s, chi2_rotation, lm_chi2,
+        lm_summary.iterations, lm_s, ref.chi2_optimum);
+  }
+}
+
+// Recorded behaviour (see the first test for the rotation-first start that reaches the optimum):
+// LM from odometry chaining stops in a local minimum on sesync/manhattan (146120.669 on this
+// machine), Gauss-Newton from the same start does not.
+TEST_CASE("datasets: LM from odometry chaining stops in a local minimum on sesync/manhattan") {
+  const char* file = "posegraph/sesync/manhattan.g2o";
+  if (!test::shared_data_available(file)) return;
+  PoseGraph graph;
+  GraphFileInfo info;
+  REQUIRE(read_graph_file(test::shared_data_dir() + "/" + file, GraphFileFormat::automatic, &graph,
+                          &info));
+  Optimizer optimizer;
+  run(graph, Algorithm::levenberg_marquardt, &optimizer);
+  CHECK(chi2(graph) > 10.0 * 3549.0368);
+}

@@ -1,0 +1,209 @@
+#include <catch2/catch.hpp>
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "algos/slam/graph_io.hpp"
+#include "algos/slam/optimizer.hpp"
+#include "tests/support.hpp"
+
+using namespace sae;
+using namespace sae::algos::slam;
+
+namespace {
+
+Status read(const std::string& text, PoseGraph* graph, GraphFileInfo* info,
+            GraphFileFormat format = GraphFileFormat::automatic) {
+  return read_graph_text(text, "mem.g2o", format, graph, info);
+}
+
+void require_error(const std::string& text, const std::string& fragment) {
+  PoseGraph graph;
+  GraphFileInfo info;
+  const Status s = read(text, &graph, &info);
+  INFO(text);
+  REQUIRE_FALSE(s);
+  INFO(s.message());
+  CHECK(s.message().find(fragment) != std::string::npos);
+}
+
+}  // namespace
+
+TEST_CASE("g2o reader: vertices, edges, information upper triangle, kinds") {
+  const std::string text =
+      "# comment\n"
+      "VERTEX_SE2 0 0 0 0\n"
+      "\n"
+      "VERTEX_SE2 1 1.5 0.25 0.1\n"
+      "VERTEX_SE2 5 2 1 -0.5\n"
+      "EDGE_SE2 0 1 1.5 0.25 0.1 10 1 2 20 3 30\n"
+      "EDGE_SE2 1 5 0.5 0.75 -0.6 1 0 0 1 0 1\n"
+      "FIX 0\n";
+  PoseGraph graph;
+  GraphFileInfo info;
+  REQUIRE(read(text, &graph, &info));
+  CHECK(info.format == GraphFileFormat::g2o);
+  CHECK(info.vertices == 3);
+  CHECK(info.edges == 2);
+  CHECK(info.skipped_records == 1);
+  CHECK(info.has_vertices);
+  REQUIRE(graph.node_count() == 3);
+  CHECK(graph.node(2).external_id == 5);
+  CHECK(graph.pose(1).x == 1.5);
+  CHECK(graph.pose(2).yaw == -0.5);
+  CHECK(graph.anchor() == 0);
+  const PoseEdge& e = graph.edge(0);
+  CHECK(e.from == 0);
+  CHECK(e.to == 1);
+  CHECK(e.kind == EdgeKind::odometry);
+  Eigen::Matrix3d expected;
+  expected << 10, 1, 2, 1, 20, 3, 2, 3, 30;
+  CHECK(e.information == expected);
+  CHECK(graph.edge(1).kind == EdgeKind::loop_closure);  // ids 1 -> 5
+  CHECK(graph.edge(1).to == 2);
+}
+
+TEST_CASE("TORO reader: information order I_xx I_xy I_yy I_tt I_xt I_yt, unknown tags skipped") {
+  const std::string text =
+      "VERTEX2 0 0 0 0\n"
+      "VERTEX2 1 1 0 0\n"
+      "EDGE2 0 1 1 0 0 10 1 20 30 2 3\n"
+      "EQUIV 0 1\n"
+      "EQUIV 1 0\n";
+  PoseGraph graph;
+  GraphFileInfo info;
+  REQUIRE(read(text, &graph, &info));
+  CHECK(info.format == GraphFileFormat::toro);
+  CHECK(info.skipped_records == 2);
+  Eigen::Matrix3d expected;
+  expected << 10, 1, 2, 1, 20, 3, 2, 3, 30;
+  CHECK(graph.edge(0).information == expected);
+  // A TORO tag is refused when the file is explicitly read as g2o.
+  PoseGraph other;
+  const Status s = read(text, &other, &info, GraphFileFormat::g2o);
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("mem.g2o:1:") != std::string::npos);
+}
+
+TEST_CASE("reader: a file without vertices is chained from odometry") {
+  // Square: 0 -> 1 -> 2 -> 3, each 1 m then a left turn; loop closure 3 -> 0.
+  const double h = kPi / 2;
+  char buffer[512];
+  std::snprintf(buffer, sizeof(buffer),
+                "EDGE_SE2 0 1 1 0 %.17g 1 0 0 1 0 1\n"
+                "EDGE_SE2 1 2 1 0 %.17g 1 0 0 1 0 1\n"
+                "EDGE_SE2 2 3 1 0 %.17g 1 0 0 1 0 1\n"
+                "EDGE_SE2 3 0 1 0 %.17g 1 0 0 1 0 1\n",
+                h, h, h, h);
+  PoseGraph graph;
+  GraphFileInfo info;
+  REQUIRE(read(buffer, &graph, &info));
+  CHECK_FALSE(info.has_vertices);
+  REQUIRE(graph.node_count() == 4);
+  CHECK(graph.pose(0).x == 0.0);
+  CHECK(graph.pose(1).x == Approx(1.0));
+  CHECK(graph.pose(2).x == Approx(1.0));
+  CHECK(graph.pose(2).y == Approx(1.0));
+  CHECK(graph.pose(3).x == Approx(0.0).margin(1e-12));
+  CHECK(graph.pose(3).y == Approx(1.0));
+  CHECK(graph.pose(3).yaw == Approx(-h));
+  CHECK(chi2(graph) == Approx(0.0).margin(1e-20));
+  CHECK(graph.edge(3).kind == EdgeKind::loop_closure);
+}
+
+TEST_CASE("reader: bad input is an error naming file:line and the problem") {
+  const std::string v01 = "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\n";
+  require_error("", "no VERTEX or EDGE records");
+  require_error("# only a comment\n\n", "no VERTEX or EDGE records");
+  require_error(v01 + "EDGE_SE2 0 1 nan 0 0 1 0 0 1 0 1\n", "mem.g2o:3: EDGE_SE2: field 3 'nan' is not finite");
+  require_error(v01 + "EDGE_SE2 0 1 1 0 0 inf 0 0 1 0 1\n", "mem.g2o:3:");
+  require_error("VERTEX_SE2 0 0 -inf 0\n", "mem.g2o:1: VERTEX_SE2: field 3 '-inf' is not finite");
+  require_error(v01 + "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 -1\n", "mem.g2o:3: EDGE_SE2 0 1: information matrix is not positive definite");
+  require_error(v01 + "EDGE_SE2 0 1 1 0 0 1 2 0 1 0 1\n", "not positive definite");
+  require_error(v01 + "EDGE_SE2 0 7 1 0 0 1 0 0 1 0 1\n", "mem.g2o:3: edge 0 -> 7 references vertex id 7");
+  require_error(v01 + "VERTEX_SE2 1 2 0 0\n", "mem.g2o:3: duplicate vertex id 1 (first defined on line 2)");
+  require_error(v01 + "EDGE_SE2 1 1 1 0 0 1 0 0 1 0 1\n", "mem.g2o:3: EDGE_SE2: edge from vertex 1 to itself");
+  require_error(v01 + "EDGE_SE2 0 1 1 0 0 1 0 0 1 0\n", "mem.g2o:3: EDGE_SE2 needs 11 fields, found 10");
+  require_error("VERTEX_SE2 -3 0 0 0\n", "mem.g2o:1: VERTEX_SE2: id '-3' is not a non-negative integer");
+  require_error("VERTEX_SE2 1.5 0 0 0\n", "id '1.5'");
+  require_error("VERTEX_SE2 0 0 0 abc\n", "mem.g2o:1: VERTEX_SE2: field 4 'abc' is not a number");
+  require_error("VERTEX_SE2 0 0 0 0\nVERTEX2 1 0 0 0\n", "mem.g2o:2: tag VERTEX2 mixes g2o and TORO");
+  // Disconnected, no vertices: chaining cannot reach node 2.
+  require_error("EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\nEDGE_SE2 2 3 1 0 0 1 0 0 1 0 1\n", "disconnected");
+  PoseGraph graph;
+  GraphFileInfo info;
+  const Status missing = read_graph_file("/nonexistent/x.g2o", GraphFileFormat::automatic, &graph, &info);
+  REQUIRE_FALSE(missing);
+  CHECK(missing.message().find("/nonexistent/x.g2o: cannot open") != std::string::npos);
+}
+
+TEST_CASE("g2o writer: round trip is bit-identical") {
+  const std::string text =
+      "VERTEX_SE2 3 0.1 0.2 0.3\n"
+      "VERTEX_SE2 4 1.123456789012345 -2.5 3.0\n"
+      "EDGE_SE2 3 4 0.333333333333333 0.1 -0.2 11 0.5 0.25 12 0.125 13\n";
+  PoseGraph graph;
+  GraphFileInfo info;
+  REQUIRE(read(text, &graph, &info));
+  const std::string dir = test::temporary_dir("slam_graph_io");
+  const std::string path = dir + "/out.g2o";
+  REQUIRE(write_g2o(path, graph));
+  PoseGraph again;
+  REQUIRE(read_graph_file(path, GraphFileFormat::g2o, &again, &info));
+  REQUIRE(again.node_count() == 2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    CHECK(again.node(i).external_id == graph.node(i).external_id);
+    CHECK(again.pose(i).x == graph.pose(i).x);
+    CHECK(again.pose(i).y == graph.pose(i).y);
+    CHECK(again.pose(i).yaw == graph.pose(i).yaw);
+  }
+  CHECK(again.edge(0).information == graph.edge(0).information);
+  CHECK(again.edge(0).measurement.x == graph.edge(0).measurement.x);
+  CHECK(write_g2o(dir + "/no/such/dir.g2o", graph).message().find("cannot open") !=
+        std::string::npos);
+}
+
+TEST_CASE("sae-pgo: one summary line, non-zero exit on bad input and bad flags") {
+  const std::string tool = test::tools_dir() + "/sae-pgo";
+  if (!std::filesystem::exists(tool)) {
+    std::printf("SKIPPED: %s not built\n", tool.c_str());
+    return;
+  }
+  const std::string dir = test::temporary_dir("slam_pgo");
+  {
+    std::ofstream f(dir + "/square.g2o");
+    f << "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1.2 0.1 0.05\nVERTEX_SE2 2 1.1 0.9 1.7\n"
+         "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\nEDGE_SE2 1 2 0 1 1.5707963267948966 1 0 0 1 0 1\n"
+         "EDGE_SE2 0 2 1 1 1.5707963267948966 1 0 0 1 0 1\n";
+    std::ofstream bad(dir + "/bad.g2o");
+    bad << "VERTEX_SE2 0 0 0 0\nEDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n";
+  }
+  auto run = [&](const std::string& args, std::string* out) {
+    const std::string command = tool + " " + args + " >" + dir + "/stdout 2>" + dir + "/stderr";
+    const int rc = std::system(command.c_str());
+    std::ifstream o(dir + "/stdout"), e(dir + "/stderr");
+    std::string line, all;
+    while (std::getline(o, line)) all += line + "\n";
+    while (std::getline(e, line)) all += "ERR " + line + "\n";
+    *out = all;
+    return rc;
+  };
+  std::string out;
+  CHECK(run(dir + "/square.g2o --out " + dir + "/opt.g2o --robust dcs --init rotation", &out) == 0);
+  CHECK(out.rfind("vertices=3 edges=3 chi2_initial=", 0) == 0);
+  CHECK(out.find("chi2_final=") != std::string::npos);
+  CHECK(out.find("iterations=") != std::string::npos);
+  CHECK(out.find("time_s=") != std::string::npos);
+  CHECK(std::count(out.begin(), out.end(), '\n') == 1);
+  CHECK(std::filesystem::exists(dir + "/opt.g2o"));
+  CHECK(run(dir + "/bad.g2o", &out) != 0);
+  CHECK(out.find("bad.g2o:2: edge 0 -> 1 references vertex id 1") != std::string::npos);
+  CHECK(run(dir + "/square.g2o --robust tukey", &out) != 0);
+  CHECK(out.find("--robust 'tukey'") != std::string::npos);
+  CHECK(run(dir + "/square.g2o --max-iterations -3", &out) != 0);
+  CHECK(run(dir + "/square.g2o --init", &out) != 0);
+  CHECK(run(dir + "/square.g2o --frobnicate", &out) != 0);
+  CHECK(run("", &out) != 0);
+}

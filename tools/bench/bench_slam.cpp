@@ -1,0 +1,258 @@
+// SLAM back-end: per public dataset the load time, time to the optimum, iterations, chi2 and peak
+// memory; the per-slice cost (time, heap allocations) of incremental updates on a ~6000-keyframe
+// synthetic graph; exact vs chain-compounded marginals on a dataset. Prints, never asserts.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "algos/slam/graph_io.hpp"
+#include "algos/slam/marginals.hpp"
+#include "algos/slam/optimizer.hpp"
+#include "engine/allocation_counter.hpp"
+#include "tests/test_slam_synthetic.hpp"
+#include "tools/bench/support.hpp"
+
+using namespace sae;
+using namespace sae::algos::slam;
+
+namespace {
+
+PoseGraph copy_of(const PoseGraph& graph, std::size_t nodes, std::size_t max_endpoint) {
+  PoseGraph out;
+  PoseGraphOptions o;
+  o.max_nodes = graph.node_capacity();
+  o.max_edges = graph.edge_capacity();
+  out.reserve(o);
+  for (std::size_t i = 0; i < nodes; ++i) {
+    const PoseNode& n = graph.node(i);
+    out.add_node(n.pose, n.timestamp_ns, n.phase, nullptr, n.external_id);
+  }
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    const PoseEdge& e = graph.edge(k);
+    if (static_cast<std::size_t>(std::max(e.from, e.to)) > max_endpoint) continue;
+    out.add_edge(e.from, e.to, e.measurement, e.information, e.kind);
+  }
+  return out;
+}
+
+void datasets() {
+  struct Entry {
+    const char* file;
+    bool rotation;  // LM from rotation-first instead of GN from the file's guess
+  };
+  const Entry entries[] = {
+      {"posegraph/carlone/input_M3500_g2o.g2o", false}, {"posegraph/sesync/manhattan.g2o", false},
+      {"posegraph/carlone/input_M3500_g2o.g2o", true},  {"posegraph/sesync/manhattan.g2o", true},
+      {"posegraph/sesync/CSAIL.g2o", false},            {"posegraph/sesync/intel.g2o", false},
+      {"posegraph/carlone/input_INTEL_g2o.g2o", false}, {"posegraph/g2o/intel.g2o", false},
+      {"posegraph/g2o/manhattanOlson3500.g2o", false},  {"posegraph/sesync/ais2klinik.g2o", false},
+      {"posegraph/sesync/city10000.g2o", false},        {"posegraph/hogman/w10000.graph", false},
+      {"posegraph/sesync/city10000.g2o", true},         {"posegraph/hogman/w10000.graph", true},
+  };
+  std::printf("# datasets (3 runs each; times in ms; GN = Gauss-Newton from the file's guess, "
+              "LM+rot = rotation-first then Levenberg-Marquardt)\n");
+  for (const Entry& entry : entries) {
+    const std::string path = bench::shared_data_dir() + "/" + entry.file;
+    std::vector<double> load_ms, optimize_ms;
+    double chi2_final = 0.0;
+    int iterations = 0, factorizations = 0;
+    bool ok = true;
+    for (int run = 0; run < 3 && ok; ++run) {
+      PoseGraph graph;
+      GraphFileInfo info;
+      double t0 = bench::host_time_ms();
+      const Status loaded = read_graph_file(path, GraphFileFormat::automatic, &graph, &info);
+      load_ms.push_back(bench::host_time_ms() - t0);
+      if (!loaded) {
+        std::printf("%s: %s\n", entry.file, loaded.message().c_str());
+        ok = false;
+        break;
+      }
+      OptimizerOptions o;
+      o.max_nodes = graph.node_count();
+      o.max_edges = graph.edge_count();
+      o.algorithm = entry.rotation ? Algorithm::levenberg_marquardt : Algorithm::gauss_newton;
+      Optimizer optimizer;
+      optimizer.reserve(o);
+      t0 = bench::host_time_ms();
+      if (entry.rotation) initialize_rotation_first(graph);
+      const OptimizeSummary summary = optimizer.optimize(graph, 200);
+      optimize_ms.push_back(bench::host_time_ms() - t0);
+      chi2_final = chi2(graph);
+      iterations = summary.iterations;
+      factorizations = summary.factorizations;
+    }
+    if (!ok) continue;
+    const bench::Summary load = bench::summarize(load_ms), opt = bench::summarize(optimize_ms);
+    std::printf("%-40s %-6s load_ms=%-8.2f optimum_ms=%-8.1f (max %.1f) iterations=%-3d "
+                "factorizations=%-3d chi2=%.9g peak_mem_MB=%.1f\n",
+                entry.file, entry.rotation ? "LM+rot" : "GN", load.median, opt.median, opt.max,
+                iterations, factorizations, chi2_final,
+                static_cast<double>(bench::peak_memory_bytes()) / 1048576.0);
+  }
+}
+
+// Optimises the first `base` keyframes of `source`, then adds keyframes base .. base+added-1
+// one at a time with their edges and runs 1-factorisation slices until converged; then closes 20
+// extra loops between existing keyframes (i, j) given by `loop_pair`.
+template <typename LoopPair>
+void incremental_on(const PoseGraph& source, std::size_t base, std::size_t added,
+                    const std::string& label, LoopPair loop_pair) {
+  PoseGraph graph = copy_of(source, base, base - 1);
+  OptimizerOptions o;
+  o.max_nodes = graph.node_capacity();
+  o.max_edges = graph.edge_capacity();
+  o.algorithm = Algorithm::gauss_newton;
+  Optimizer optimizer;
+  optimizer.reserve(o);
+  initialize_rotation_first(graph);
+  double t0 = bench::host_time_ms();
+  const OptimizeSummary summary = optimizer.optimize(graph, 100);
+  std::printf("# incremental on %s: %zu keyframes, %zu edges; full optimisation %.1f ms, %d "
+              "iterations, chi2 %.6g\n",
+              label.c_str(), graph.node_count(), graph.edge_count(), bench::host_time_ms() - t0,
+              summary.iterations, summary.cost_final);
+  std::vector<double> slice_ms, slice_allocations, slices_per_update, loop_slice_ms,
+      loop_slice_allocations, loop_slices_per_update;
+  for (std::size_t k = base; k < base + added && k < source.node_count(); ++k) {
+    // New keyframe at its odometry guess, with every edge of the source that ends at it.
+    Pose2 guess = graph.pose(k - 1);
+    for (std::size_t m = 0; m < source.edge_count(); ++m) {
+      const PoseEdge& e = source.edge(m);
+      if (e.from == static_cast<std::int32_t>(k - 1) && e.to == static_cast<std::int32_t>(k)) {
+        guess = graph.pose(k - 1).compose(e.measurement);
+        break;
+      }
+    }
+    graph.add_node(guess, 0, 0);
+    for (std::size_t m = 0; m < source.edge_count(); ++m) {
+      const PoseEdge& e = source.edge(m);
+      if (static_cast<std::size_t>(std::max(e.from, e.to)) == k) {
+        graph.add_edge(e.from, e.to, e.measurement, e.information, e.kind);
+      }
+    }
+    int slices = 0;
+    StepReport r;
+    do {
+      engine::AllocationScope scope;
+      t0 = bench::host_time_ms();
+      r = optimizer.step(graph, 1);
+      slice_ms.push_back(bench::host_time_ms() - t0);
+      slice_allocations.push_back(static_cast<double>(scope.allocations()));
+      ++slices;
+    } while (r.state == OptimizerState::running && slices < 50);
+    slices_per_update.push_back(slices);
+  }
+  for (int trial = 0; trial < 20; ++trial) {
+    std::int32_t i = 0, j = 0;
+    Pose2 z;
+    loop_pair(graph, trial, &i, &j, &z);
+    graph.add_edge(i, j, z, graph.edge(0).information, EdgeKind::loop_closure);
+    StepReport r;
+    int slices = 0;
+    do {
+      engine::AllocationScope scope;
+      t0 = bench::host_time_ms();
+      r = optimizer.step(graph, 1);
+      loop_slice_ms.push_back(bench::host_time_ms() - t0);
+      loop_slice_allocations.push_back(static_cast<double>(scope.allocations()));
+      ++slices;
+    } while (r.state == OptimizerState::running && slices < 50);
+    loop_slices_per_update.push_back(slices);
+  }
+  bench::print_row(label + " new keyframe: slice", bench::summarize(slice_ms), "ms");
+  bench::print_row(label + " new keyframe: allocations/slice", bench::summarize(slice_allocations),
+                   "allocations");
+  bench::print_row(label + " new keyframe: slices to converge",
+                   bench::summarize(slices_per_update), "slices");
+  bench::print_row(label + " loop closure: slice", bench::summarize(loop_slice_ms), "ms");
+  bench::print_row(label + " loop closure: allocations/slice",
+                   bench::summarize(loop_slice_allocations), "allocations");
+  bench::print_row(label + " loop closure: slices to converge",
+                   bench::summarize(loop_slices_per_update), "slices");
+  std::printf("# symbolic analyses over the run: %d\n", optimizer.analyze_count());
+}
+
+void incremental() {
+  // Manhattan-like: the first 6000 keyframes of city10000 (Manhattan grid, iSAM's benchmark),
+  // then its keyframes 6000..6049 one by one; extra loop closures re-observe an optimised
+  // relative pose between keyframes 300 apart (consistent with the current estimate).
+  const std::string city = bench::shared_data_dir() + "/posegraph/sesync/city10000.g2o";
+  PoseGraph source;
+  GraphFileInfo info;
+  if (read_graph_file(city, GraphFileFormat::automatic, &source, &info)) {
+    incremental_on(source, 6000, 50, "city10000[0,6000)",
+                   [](const PoseGraph& g, int trial, std::int32_t* i, std::int32_t* j, Pose2* z) {
+                     *j = static_cast<std::int32_t>(g.node_count()) - 1 - trial;
+                     *i = *j - 300 - 7 * trial;
+                     *z = g.pose(static_cast<std::size_t>(*i)).between(
+                         g.pose(static_cast<std::size_t>(*j)));
+                     z->x += 0.05;  // a slightly different measurement: real work to do
+                   });
+  }
+  // Dense revisits: a 30 x 30 m square driven 50 times (6000 keyframes), every keyframe closes a
+  // loop with the first lap: the worst case for fill-in.
+  test::SyntheticOptions so;
+  so.nodes = 6000;
+  so.side_steps = 30;
+  so.sigma_yaw_rad = 0.005;
+  const test::SyntheticGraph s = test::make_synthetic(so);
+  incremental_on(s.graph, 5950, 50, "synthetic-revisits",
+                 [&s](const PoseGraph& g, int trial, std::int32_t* i, std::int32_t* j, Pose2* z) {
+                   *j = static_cast<std::int32_t>(g.node_count()) - 1 - trial;
+                   *i = *j - 240;  // two laps back: the same place
+                   *z = s.truth[static_cast<std::size_t>(*i)].between(
+                       s.truth[static_cast<std::size_t>(*j)]);
+                 });
+}
+
+void marginals() {
+  const std::string path = bench::shared_data_dir() + "/posegraph/carlone/input_M3500_g2o.g2o";
+  PoseGraph graph;
+  GraphFileInfo info;
+  if (!read_graph_file(path, GraphFileFormat::automatic, &graph, &info)) return;
+  OptimizerOptions o;
+  o.max_nodes = graph.node_count();
+  o.max_edges = graph.edge_count();
+  o.algorithm = Algorithm::gauss_newton;
+  Optimizer optimizer;
+  optimizer.reserve(o);
+  optimizer.optimize(graph, 100);
+  Marginals marginals;
+  double t0 = bench::host_time_ms();
+  marginals.factorize(graph, optimizer);
+  const double factorize_ms = bench::host_time_ms() - t0;
+  std::printf("# marginals on input_M3500 at the optimum (factorise %.1f ms)\n", factorize_ms);
+  const std::int32_t target = static_cast<std::int32_t>(graph.node_count() - 1);
+  for (std::int32_t reference : {target - 1, target - 10, target - 100, target - 500, 0}) {
+    Eigen::Matrix3d exact, chain;
+    t0 = bench::host_time_ms();
+    marginals.relative_covariance(reference, target, &exact);
+    const double exact_ms = bench::host_time_ms() - t0;
+    t0 = bench::host_time_ms();
+    const Status cs = chain_covariance(graph, reference, target, &chain);
+    const double chain_ms = bench::host_time_ms() - t0;
+    std::printf("  node %d rel. %d: exact sigma(x,y,th)=(%.4g m, %.4g m, %.4g rad) %.2f ms | "
+                "chain (%.4g m, %.4g m, %.4g rad) %.3f ms%s\n",
+                target, reference, std::sqrt(exact(0, 0)), std::sqrt(exact(1, 1)),
+                std::sqrt(exact(2, 2)), exact_ms, std::sqrt(chain(0, 0)), std::sqrt(chain(1, 1)),
+                std::sqrt(chain(2, 2)), chain_ms, cs ? "" : " (chain broken)");
+  }
+  std::int32_t since = -1;
+  Eigen::Matrix3d c;
+  covariance_since_last_loop_closure(graph, target, &since, &c);
+  std::printf("  since last loop closure: node %d, sigma (%.4g m, %.4g m, %.4g rad)\n", since,
+              std::sqrt(c(0, 0)), std::sqrt(c(1, 1)), std::sqrt(c(2, 2)));
+}
+
+}  // namespace
+
+// Optional argument: datasets, incremental or marginals (default: all three).
+int main(int argc, char** argv) {
+  const std::string only = argc > 1 ? argv[1] : "";
+  std::printf("allocation counting %s\n", engine::allocation_counting_enabled() ? "on" : "off");
+  if (only.empty() || only == "datasets") datasets();
+  if (only.empty() || only == "incremental") incremental();
+  if (only.empty() || only == "marginals") marginals();
+  return 0;
+}

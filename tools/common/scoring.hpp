@@ -1,0 +1,42 @@
+#pragma once
+// Scores a run against simulator ground truth. Lives in tools (never in the engine): it is the only
+// place where the believed map and the true world meet.
+#include <cstddef>
+#include <vector>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "hal/core/pose2.hpp"
+#include "platform/sim/world.hpp"
+
+namespace sae::tools {
+
+struct CoverageOptions {
+  double robot_radius_m = 0.17;
+  // Free cells count as explorable when they lie within this free-space distance of a cell the
+  // robot centre can reach: what a narrow-FoV sensor sees from reachable poses, without counting
+  // space behind gaps the robot cannot pass.
+  double visibility_margin_m = 1.0;
+};
+
+// The explorable free cells of a world: the target of the coverage figure. Computed once per world.
+struct ExplorableArea {
+  std::vector<std::uint8_t> explorable;  // per world cell, 1 = counts for coverage
+  std::size_t cells = 0;
+  double area_m2 = 0.0;
+};
+ExplorableArea explorable_area(const sim::World& world, const CoverageOptions& options);
+
+// Fraction of the explorable true free area that the map holds as free, compared in the true
+// frame: each explorable world cell is looked up in the map through the true start pose.
+double coverage(const sim::World& world, const ExplorableArea& area,
+                const algos::OccupancyGrid& map);
+
+// Fraction of occupied map cells within `tolerance_cells` map cells of a true obstacle.
+double map_accuracy(const sim::World& world, const algos::OccupancyGrid& map, int tolerance_cells);
+
+// Root-mean-square position error between the believed trajectory (map frame) and the true one
+// expressed in the map frame (the map frame is the true start pose, so no alignment is fitted).
+double ate_rmse_m(const std::vector<Pose2>& believed_map, const std::vector<Pose2>& true_world,
+                  const Pose2& true_start_world);
+
+}  // namespace sae::tools

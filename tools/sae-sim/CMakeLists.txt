@@ -1,0 +1,2 @@
+add_executable(sae-sim main.cpp)
+target_link_libraries(sae-sim PRIVATE sae_tools_common)
