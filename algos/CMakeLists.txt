@@ -4,9 +4,10 @@ add_subdirectory(estimation)
 add_subdirectory(geometry)
 add_subdirectory(mapping)
 add_subdirectory(motion)
+add_subdirectory(perception)
 add_subdirectory(planning)
 add_subdirectory(slam)
 
 add_library(sae_algos INTERFACE)
-target_link_libraries(sae_algos INTERFACE sae_algos_estimation sae_algos_geometry sae_algos_mapping sae_algos_motion sae_algos_planning
+target_link_libraries(sae_algos INTERFACE sae_algos_estimation sae_algos_geometry sae_algos_mapping sae_algos_motion sae_algos_perception sae_algos_planning
   sae_algos_slam)

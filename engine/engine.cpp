@@ -1,8 +1,10 @@
 #include "engine/engine.hpp"
 
+#include "engine/host_timer.hpp"
+
 #include <algorithm>
-#include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace sae::engine {
 
@@ -116,6 +118,7 @@ void Engine::send(const algos::Plan& plan) {
   motion_.set_plan(plan);
 }
 void Engine::cancel() { motion_.cancel(); }
+void Engine::set_uncertainty_reference(std::uint32_t keyframe_id) { uncertainty_reference_id_ = keyframe_id; }
 
 void Engine::update_perception(hal::TimeNs now_ns, std::uint64_t& work_units) {
   const std::size_t imu_count = hal_.imu.read(imu_batch_.data(), imu_batch_.size());
@@ -167,6 +170,9 @@ void Engine::take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units) {
     snapshot_.keyframes.push_back({keyframes_[i].id, keyframes_[i].pose});
   ++snapshot_.sequence;
   snapshot_.stamp_ns = now_ns;
+  snapshot_.uncertainty_reference_id = uncertainty_reference_id_;
+  // Filled by the SLAM back-end once it runs in the engine; unknown until then.
+  snapshot_.relative_position_variance_m2 = std::numeric_limits<double>::quiet_NaN();
   snapshot_.robot_pose = pose_map_;
   ++counters_.snapshots;
   hash_.add_u64(snapshot_.sequence);
@@ -193,7 +199,7 @@ hal::VelocityCommand Engine::clamp(hal::VelocityCommand c) const {
 
 void Engine::tick() {
   if (state_ == EngineState::unconfigured) return;
-  const auto host_start = std::chrono::steady_clock::now();  // statistics only
+  const double host_start_ms = thread_cpu_time_ms();  // statistics only
   std::uint64_t work_units = 0;
   const hal::TimeNs now_ns = hal_.clock.now_ns();
 
@@ -244,9 +250,9 @@ void Engine::tick() {
   hash_.add_double(command.linear_m_s);
   hash_.add_double(command.angular_rad_s);
 
-  const double host_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - host_start).count();
-  const bool overrun = host_ms > 1e3 * hal::to_seconds(period_ns_);
+  const double host_ms = thread_cpu_time_ms() - host_start_ms;
+  // A tick that ends after the next deadline on the HAL clock is an overrun.
+  const bool overrun = hal_.clock.now_ns() > now_ns + period_ns_;
   statistics_.record(host_ms, work_units, overrun);
 }
 

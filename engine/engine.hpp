@@ -88,6 +88,7 @@ class Engine : private fsm::MotionPort {
  private:
   void send(const algos::Plan& plan) override;
   void cancel() override;
+  void set_uncertainty_reference(std::uint32_t keyframe_id) override;
   void update_perception(hal::TimeNs now_ns, std::uint64_t& work_units);
   void take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units);
   hal::VelocityCommand clamp(hal::VelocityCommand command) const;
@@ -119,6 +120,7 @@ class Engine : private fsm::MotionPort {
   algos::KeyframeStore keyframes_;
   algos::KeyframePolicy keyframe_policy_;
   Pose2 map_from_odometry_;  // identity until the SLAM back-end corrects it
+  std::uint32_t uncertainty_reference_id_ = 0;
   Pose2 pose_map_;
 
   fsm::WorldSnapshot snapshot_;

@@ -2,3 +2,5 @@
 add_library(sae_fsm STATIC hsm.cpp)
 target_link_libraries(sae_fsm PUBLIC sae_algos)
 target_sources(sae_fsm PRIVATE route_mission.cpp)
+target_sources(sae_fsm PRIVATE frontier_explorer.cpp)
+target_sources(sae_fsm PRIVATE fe_mission.cpp)

@@ -3,6 +3,7 @@
 // tick and sends plans through the one motion port. The SAE machine, the FE machine and the scripted
 // route are missions.
 #include <cstddef>
+#include <cstdint>
 
 #include "algos/motion/motion_planner.hpp"
 #include "algos/motion/plan.hpp"
@@ -20,12 +21,15 @@ struct MissionInput {
   const algos::MotionStatus* motion = nullptr;
 };
 
-// The only door to the motion planner.
+// The mission's door to the engine: plans go to the one motion planner; the uncertainty reference
+// names the keyframe (a lighthouse) against which the engine reports the latest keyframe's
+// relative uncertainty in the snapshot.
 class MotionPort {
  public:
   virtual ~MotionPort() = default;
   virtual void send(const algos::Plan& plan) = 0;
   virtual void cancel() = 0;
+  virtual void set_uncertainty_reference(std::uint32_t keyframe_id) = 0;
 };
 
 enum class MissionState { running, succeeded, failed };

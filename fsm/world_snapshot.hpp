@@ -4,6 +4,7 @@
 // within a tick and every planner sees the same world (the paper's system design).
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "hal/clock.hpp"
@@ -15,6 +16,9 @@ namespace sae::fsm {
 struct SnapshotKeyframe {
   std::uint32_t id = 0;
   Pose2 pose;  // map frame, current estimate
+  // Number of features detected in the keyframe's image (the paper's view score); -1 while the
+  // visual front-end has not scored it.
+  std::int32_t view_score = -1;
 };
 
 struct WorldSnapshot {
@@ -24,6 +28,11 @@ struct WorldSnapshot {
   algos::OccupancyGrid grid;   // same geometry as the live grid
   FixedVector<SnapshotKeyframe> keyframes;
   std::uint64_t loop_closures = 0;
+  // Uncertainty of the latest keyframe relative to the keyframe the mission named with
+  // MotionPort::set_uncertainty_reference() (e.g. the nearest lighthouse): the trace of the
+  // relative position covariance, m^2. NaN while unknown (no reference, or no SLAM back-end).
+  double relative_position_variance_m2 = std::numeric_limits<double>::quiet_NaN();
+  std::uint32_t uncertainty_reference_id = 0;
 
   static std::size_t bytes_required(std::size_t grid_cells, std::size_t keyframe_capacity) {
     return grid_cells * sizeof(float) + keyframe_capacity * sizeof(SnapshotKeyframe);

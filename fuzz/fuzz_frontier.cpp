@@ -63,8 +63,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!full.reserve(fo, w, h) || !incremental.reserve(fo, w, h)) std::abort();
   const FrontierStatus status = full.detect(grid, robot);
   incremental.detect(grid, robot);
-  const std::uint32_t min_cells =
-      std::max<std::uint32_t>(1, static_cast<std::uint32_t>(std::ceil(fo.min_frontier_size_m / 0.05 - 1e-9)));
+  const std::uint32_t min_cells = std::max<std::uint32_t>(
+      1, static_cast<std::uint32_t>(std::ceil(fo.min_frontier_size_m / 0.05 - 1e-9)));
 
   for (const Frontier& f : full.frontiers()) {
     require(f.cell_count >= min_cells);
@@ -75,8 +75,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       bool adjacent = false;
       const CellIndex n4[4] = {{c.x + 1, c.y}, {c.x - 1, c.y}, {c.x, c.y + 1}, {c.x, c.y - 1}};
       for (const CellIndex& n : n4)
-        adjacent = adjacent || (grid.contains(n) && grid.state(n) == CellState::free &&
-                                full.reachable(n));
+        adjacent =
+            adjacent || (grid.contains(n) && grid.state(n) == CellState::free && full.reachable(n));
       require(adjacent);
     }
   }
@@ -112,7 +112,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const int x0 = data[5] % w, y0 = data[6] % h;
     const int x1 = std::min(w - 1, x0 + data[7] % 8), y1 = std::min(h - 1, y0 + data[8] % 8);
     for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) grid.set_log_odds({x, y}, value_of((data[9] >> ((x + y) % 4 * 2)) & 3u));
+      for (int x = x0; x <= x1; ++x)
+        grid.set_log_odds({x, y}, value_of((data[9] >> ((x + y) % 4 * 2)) & 3u));
     const FrontierStatus si = incremental.update(grid, robot, CellBox{x0, y0, x1, y1});
     const FrontierStatus sf = full.detect(grid, robot);
     require(si == sf);

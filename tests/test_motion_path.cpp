@@ -87,15 +87,16 @@ TEST_CASE("straight path with a final yaw: turns in place to it at the rotation 
 }
 
 namespace {
-// Two rooms split by a wall at x in [2.0, 2.1] with a 0.8 m door at y in [2.6, 3.4]; outer walls.
-algos::OccupancyGrid doorway_world() {
+// Two rooms split by a wall at x in [2.0, 2.1] with a door centred at y = 3 (0.8 m: y in
+// [2.6, 3.4]); outer walls.
+algos::OccupancyGrid doorway_world(double door_m = 0.8) {
   algos::OccupancyGrid g = test::make_free_grid(5.0, 5.0, 0.05);
   test::fill_box(g, 0.0, 0.0, 5.0, 0.1);
   test::fill_box(g, 0.0, 4.9, 5.0, 5.0);
   test::fill_box(g, 0.0, 0.0, 0.1, 5.0);
   test::fill_box(g, 4.9, 0.0, 5.0, 5.0);
-  test::fill_box(g, 2.0, 0.0, 2.1, 2.6);
-  test::fill_box(g, 2.0, 3.4, 2.1, 5.0);
+  test::fill_box(g, 2.0, 0.0, 2.1, 3.0 - 0.5 * door_m);
+  test::fill_box(g, 2.0, 3.0 + 0.5 * door_m, 2.1, 5.0);
   return g;
 }
 
@@ -108,8 +109,11 @@ std::vector<Point2> l_path() {
 }  // namespace
 
 TEST_CASE("L-shaped path through a doorway: reached without touching occupied cells") {
+  // 0.8 m door, and 0.6 m (0.08 m either side of the inflated 0.44 m footprint).
+  const double door_m = GENERATE(0.8, 0.6);
+  INFO("door " << door_m << " m");
   MotionSim sim;
-  sim.grid = doorway_world();
+  sim.grid = doorway_world(door_m);
   REQUIRE(sim.planner.reserve(MotionOptions{}));
   sim.pose = {1.0, 1.0, 0.5 * kPi};
   sim.planner.set_plan(test::make_path_plan(l_path()));

@@ -160,3 +160,44 @@ TEST_CASE("clearance field matches brute force over the occupied cells") {
   CHECK(worst_over < 0.02);
   CHECK(worst_near < 0.005);
 }
+
+TEST_CASE("scan endpoints are placed from the scan pose and the sensor mount") {
+  const ScanGeometry geometry = test::test_geometry();
+  std::vector<float> ranges(geometry.beam_count(), 0.0f);
+  const std::size_t beam = 79;  // next to the optical axis
+  ranges[beam] = 1.0f;
+  MotionPlanner planner;
+  REQUIRE(planner.reserve(MotionOptions{}));
+  const Pose2 scan_pose{1.0, 0.0, 0.5 * kPi};  // the robot has moved on since the scan
+  MotionInput in;
+  in.now_ns = 1;
+  in.pose = {0.0, 0.0, 0.0};
+  in.limits = test::test_limits();
+  in.ranges_m = ranges.data();
+  in.scan_geometry = &geometry;
+  in.scan_pose = &scan_pose;
+  planner.update(in);
+  // By hand: mount 0.1 m ahead, beam ~along the axis, 1 m: ~1.1 m along +y from (1, 0).
+  const double b = geometry.bearing_rad(beam);
+  const Point2 expected = scan_pose.transform({0.1 + std::cos(b), std::sin(b)});
+  CHECK(expected.x == Approx(1.0 - std::sin(b)));
+  CHECK(expected.y == Approx(1.1).margin(1e-4));
+  CHECK(planner.clearance_at(expected) < 1e-9);
+  // Placed from the current pose instead, it would sit near (1.1, 0).
+  CHECK(planner.clearance_at({1.1, 0.0}) > 1.0);
+}
+
+TEST_CASE("without a plan the planner is idle and brakes whatever the base does") {
+  MotionSim sim;
+  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
+  REQUIRE(sim.planner.reserve(MotionOptions{}));
+  sim.pose = {1.0, 2.0, 0.0};
+  sim.velocity = {0.2, -0.3};
+  CHECK(sim.planner.status().outcome == MotionOutcome::idle);
+  for (int i = 0; i < 6; ++i) sim.step();
+  CHECK(sim.velocity.linear_m_s == 0.0);
+  CHECK(sim.velocity.angular_rad_s == 0.0);
+  CHECK(sim.planner.status().outcome == MotionOutcome::idle);
+  CHECK(sim.planner.status().mode == MotionMode::idle);
+  CHECK(sim.accel_violations == 0);
+}

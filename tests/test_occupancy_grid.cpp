@@ -70,6 +70,7 @@ TEST_CASE("a scan straight ahead frees the cells before the wall and marks the w
   so.band_rows = 1;
   so.min_range_m = 0.1;
   so.max_range_m = 3.0;
+  so.no_return_free_m = 0.0;  // no-return beams are tested below
   ScanGeometry geometry;
   REQUIRE(geometry.configure(info, so));
   REQUIRE(geometry.beam_count() == 3);
@@ -94,4 +95,45 @@ TEST_CASE("a scan straight ahead frees the cells before the wall and marks the w
   CHECK(g.state({30, 20}) == CellState::occupied);
   CHECK(g.state({31, 20}) == CellState::unknown);
   CHECK(g.state({25, 21}) == CellState::unknown);
+}
+
+TEST_CASE("a beam without a return clears only up to where its neighbours see an obstacle") {
+  OccupancyOptions o;
+  o.resolution_m = 0.1;
+  o.width_m = 10.0;
+  o.height_m = 10.0;
+  OccupancyGrid g;
+  REQUIRE(g.reserve(o));
+  hal::DepthSensorInfo info;
+  // Nine beams over a narrow fan; fx large so all bearings are within 0.5 degrees of the axis.
+  info.intrinsics = {9, 1, 1000.0, 1000.0, 4.5, 0.0};
+  info.min_range_m = 0.1;
+  info.max_range_m = 4.0;
+  ScanOptions so;
+  so.band_rows = 1;
+  so.no_return_free_m = 2.5;
+  so.no_return_neighbours = 3;
+  ScanGeometry geometry;
+  REQUIRE(geometry.configure(info, so));
+  // All nine without a return: open space, cleared 2.5 m ahead (cells 50..74 from x = 0.05).
+  float open[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  integrate_scan(g, geometry, Pose2{0.05, 0.05, 0.0}, open);
+  CHECK(g.state(g.cell_at({2.45, 0.05})) == CellState::free);
+  CHECK(g.state(g.cell_at({2.65, 0.05})) == CellState::unknown);
+  // One beam sees a wall 1.5 m ahead and every beam is its neighbour (window 8): the others clear
+  // up to one cell short of 1.5 m, so the wall cell keeps only its hit.
+  so.no_return_neighbours = 8;
+  REQUIRE(geometry.configure(info, so));
+  g.clear();
+  float wall[9] = {0, 0, 0, 1.5f, 0, 0, 0, 0, 0};
+  integrate_scan(g, geometry, Pose2{0.05, 0.05, 0.0}, wall);
+  CHECK(g.state(g.cell_at({1.25, 0.05})) == CellState::free);
+  CHECK(g.state(g.cell_at({1.55, 0.05})) == CellState::occupied);
+  CHECK(g.state(g.cell_at({1.75, 0.05})) == CellState::unknown);
+  // Clearing switched off: no-return beams leave the map alone.
+  so.no_return_free_m = 0.0;
+  REQUIRE(geometry.configure(info, so));
+  g.clear();
+  integrate_scan(g, geometry, Pose2{0.05, 0.05, 0.0}, open);
+  CHECK(g.state(g.cell_at({1.05, 0.05})) == CellState::unknown);
 }

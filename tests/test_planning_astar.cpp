@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -146,8 +145,10 @@ TEST_CASE("astar and distance field are optimal against a plain Dijkstra on rand
     const double density = rng.uniform(0.0, 0.4);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
-        if (rng.bernoulli(density)) g.set_log_odds({x, y}, 2.0f);
-        else if (rng.bernoulli(0.25)) g.set_log_odds({x, y}, 0.0f);
+        if (rng.bernoulli(density))
+          g.set_log_odds({x, y}, 2.0f);
+        else if (rng.bernoulli(0.25))
+          g.set_log_odds({x, y}, 0.0f);
       }
     CostmapOptions co;
     co.footprint_radius_m = 0.01;
@@ -171,8 +172,10 @@ TEST_CASE("astar and distance field are optimal against a plain Dijkstra on rand
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         const std::uint64_t r = ref[cm.index({x, y})];
-        if (r == ~std::uint64_t{0}) REQUIRE_FALSE(field.settled({x, y}));
-        else REQUIRE(field.cost_units({x, y}) == r);
+        if (r == ~std::uint64_t{0})
+          REQUIRE_FALSE(field.settled({x, y}));
+        else
+          REQUIRE(field.cost_units({x, y}) == r);
       }
     if (cm.lethal(t)) {
       CHECK(astar.begin(cm, s, t) == SearchStatus::invalid_endpoint);

@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "algos/mapping/occupancy_grid.hpp"
@@ -121,7 +120,8 @@ TEST_CASE("frontier cost: the previous goal is kept unless a switch saves more t
   Scene t(false, co);
   t.add_two();
   g.viewpoint = {50.0, 50.0};
-  g.frontier_centroid = t.detector.frontier(t.viewpoints[1].frontier_index).centroid;  // by frontier
+  g.frontier_centroid =
+      t.detector.frontier(t.viewpoints[1].frontier_index).centroid;  // by frontier
   sel = t.run(g);
   CHECK(t.selector.costs()[1].switch_indicator == 0);
   CHECK(sel.viewpoint_index == 1);
@@ -188,4 +188,21 @@ TEST_CASE("frontier cost: turn formula and options") {
   REQUIRE_FALSE(s);
   CHECK(s.message().find("beta_m_per_rad") != std::string::npos);
   CHECK(s.message().find("zeta_m") != std::string::npos);
+}
+
+TEST_CASE("frontier cost: sliced selection equals the one-call selection") {
+  Scene s;
+  s.add_two();
+  const Selection whole = s.run();
+  const double cost0 = s.selector.costs()[0].cost_m, cost1 = s.selector.costs()[1].cost_m;
+  s.selector.begin(s.costmap, s.planner, s.robot, s.viewpoints, s.detector, PreviousGoal{},
+                   s.blacklist);
+  int slices = 0;
+  while (!s.selector.step(200)) ++slices;
+  CHECK(slices > 5);  // the field needs a few thousand expansions
+  CHECK(s.selector.done());
+  CHECK(s.selector.result().outcome == whole.outcome);
+  CHECK(s.selector.result().viewpoint_index == whole.viewpoint_index);
+  CHECK(s.selector.costs()[0].cost_m == cost0);
+  CHECK(s.selector.costs()[1].cost_m == cost1);
 }

@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <string>
 #include <vector>
@@ -81,7 +80,9 @@ TEST_CASE("costmap: distance transform equals brute force on random grids") {
         if (d <= lethal) {
           expected = 255;
         } else {
-          expected = d < lethal + band ? static_cast<int>(std::round(64.0 * (1.0 - (d - lethal) / band))) : 0;
+          expected = d < lethal + band
+                         ? static_cast<int>(std::round(64.0 * (1.0 - (d - lethal) / band)))
+                         : 0;
           if (g.state({x, y}) == CellState::unknown) expected = std::max(expected, 32);
         }
         REQUIRE(static_cast<int>(cm.cost({x, y})) == expected);

@@ -1,6 +1,5 @@
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <deque>
 #include <string>
 #include <vector>
@@ -221,8 +220,9 @@ TEST_CASE("frontier: equals the brute-force definition on random grids, ordered"
     for (std::size_t i = 1; i < d.frontier_count(); ++i) {
       const Frontier& a = d.frontier(i - 1);
       const Frontier& b = d.frontier(i);
-      REQUIRE((a.bfs_distance_cells < b.bfs_distance_cells ||
-               (a.bfs_distance_cells == b.bfs_distance_cells && a.min_cell_index < b.min_cell_index)));
+      REQUIRE(
+          (a.bfs_distance_cells < b.bfs_distance_cells ||
+           (a.bfs_distance_cells == b.bfs_distance_cells && a.min_cell_index < b.min_cell_index)));
     }
     for (const Frontier& f : d.frontiers()) {
       REQUIRE(d.reachable(f.reached_from));

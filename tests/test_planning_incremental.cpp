@@ -1,6 +1,5 @@
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <vector>
 
@@ -50,7 +49,7 @@ struct World {
     door(120, 110, 121, 127);
     door(40, 80, 57, 81);
     door(170, 80, 187, 81);
-    wall(60, 30, 75, 45);    // furniture
+    wall(60, 30, 75, 45);  // furniture
     wall(180, 120, 200, 125);
     wall(30, 120, 31, 150);  // a thin, diagonal-free partition
   }
@@ -107,10 +106,9 @@ TEST_CASE("incremental frontier detection equals full detection while a robot sw
 
   // A tour through the four rooms; the robot turns on the spot and moves between waypoints.
   const std::vector<Point2> waypoints = {
-      {1.0, 1.0},  {2.0, 3.0},  {4.5, 3.0},  {5.0, 1.95}, {7.0, 1.95}, {10.5, 1.0},
-      {10.5, 3.0}, {8.95, 3.5}, {8.95, 5.0}, {11.0, 5.5}, {11.0, 7.0}, {8.0, 7.0},
-      {7.0, 5.95}, {5.0, 5.95}, {3.0, 5.0},  {2.45, 4.6}, {2.45, 3.5}, {2.45, 4.6},
-      {1.0, 5.5}};
+      {1.0, 1.0},  {2.0, 3.0},  {4.5, 3.0},  {5.0, 1.95}, {7.0, 1.95}, {10.5, 1.0}, {10.5, 3.0},
+      {8.95, 3.5}, {8.95, 5.0}, {11.0, 5.5}, {11.0, 7.0}, {8.0, 7.0},  {7.0, 5.95}, {5.0, 5.95},
+      {3.0, 5.0},  {2.45, 4.6}, {2.45, 3.5}, {2.45, 4.6}, {1.0, 5.5}};
   Pose2 pose{1.0, 1.0, 0.0};
   // Initial spin so the robot stands in known free space.
   for (int k = 0; k < 8; ++k) {
@@ -189,7 +187,8 @@ TEST_CASE("incremental frontier detection equals full detection under random rec
           map.set_log_odds({x, y}, v);
         }
       // The caller may pass a bigger box than needed.
-      CellBox changed{x0 - static_cast<int>(rng.below(3)), y0, x1, y1 + static_cast<int>(rng.below(3))};
+      CellBox changed{x0 - static_cast<int>(rng.below(3)), y0, x1,
+                      y1 + static_cast<int>(rng.below(3))};
       REQUIRE(incremental.update(map, robot, changed) == full.detect(map, robot));
       REQUIRE(groups_of(incremental, map) == groups_of(full, map));
     }
@@ -209,4 +208,28 @@ TEST_CASE("incremental update with an empty box keeps the frontiers") {
   REQUIRE(d.update(map, {10, 10}, CellBox{}) == FrontierStatus::ok);
   CHECK_FALSE(d.stats().full_detection);
   CHECK(groups_of(d, map) == before);
+}
+
+TEST_CASE("incremental update after a capacity outcome falls back to a full detection") {
+  OccupancyGrid map = empty_map(40, 40);
+  for (int y = 15; y <= 25; ++y)
+    for (int x = 15; x <= 25; ++x) map.set_log_odds({x, y}, -2.0f);
+  FrontierOptions o;
+  o.max_frontier_cells = 50;  // the 11 x 11 square has a 44-cell ring of frontier cells
+  FrontierDetector d, reference;
+  REQUIRE(d.reserve(o, 40, 40));
+  REQUIRE(reference.reserve(o, 40, 40));
+  REQUIRE(d.detect(map, {20, 20}) == FrontierStatus::ok);
+  // Grow the square to 15 x 15: a 60-cell ring does not fit.
+  for (int y = 13; y <= 27; ++y)
+    for (int x = 13; x <= 27; ++x) map.set_log_odds({x, y}, -2.0f);
+  CHECK(d.update(map, {20, 20}, CellBox{13, 13, 27, 27}) == FrontierStatus::cell_capacity);
+  // Shrink the known area again (cells back to unknown): the next update must start afresh.
+  for (int y = 13; y <= 27; ++y)
+    for (int x = 13; x <= 27; ++x)
+      if (x < 15 || x > 25 || y < 15 || y > 25) map.set_log_odds({x, y}, 0.0f);
+  REQUIRE(d.update(map, {20, 20}, CellBox{13, 13, 27, 27}) == FrontierStatus::ok);
+  CHECK(d.stats().full_detection);
+  REQUIRE(reference.detect(map, {20, 20}) == FrontierStatus::ok);
+  CHECK(groups_of(d, map) == groups_of(reference, map));
 }

@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <functional>
 
@@ -30,7 +29,8 @@ struct Pipeline {
   FrontierDetector detector;
   Costmap costmap;
   ViewpointGenerator generator;
-  void run(const OccupancyGrid& g, CellIndex robot, const ViewpointOptions& vo = ViewpointOptions{}) {
+  void run(const OccupancyGrid& g, CellIndex robot,
+           const ViewpointOptions& vo = ViewpointOptions{}) {
     REQUIRE(detector.reserve(FrontierOptions{}, g.width(), g.height()));
     REQUIRE(costmap.reserve(CostmapOptions{}, g));
     REQUIRE(costmap.build(g) == Costmap::BuildResult::built);
@@ -140,6 +140,31 @@ TEST_CASE("viewpoint: reasons when no candidate is valid") {
     CHECK(p.generator.viewpoints()[0].status == ViewpointStatus::capacity);
     CHECK(p.generator.candidates_evaluated() == 3);
   }
+}
+
+TEST_CASE("viewpoint: fallback rings beyond the preferred band when the band has no valid pose") {
+  // Wide hall (x < 106), then a corridor 8 cells wide (lethal everywhere) up to the frontier at
+  // x = 150: every band candidate (<= 2 m from the centroid) lies in the corridor.
+  const OccupancyGrid g = paint(200, 40, [](int x, int y) {
+    if (x >= 150) return (y >= 16 && y <= 23) ? 'u' : 'o';
+    if (x >= 106) return (y >= 16 && y <= 23) ? 'f' : 'o';
+    return (y >= 5 && y <= 35 && x >= 1) ? 'f' : 'o';
+  });
+  Pipeline p;
+  p.run(g, {50, 20});
+  REQUIRE(p.detector.frontier_count() == 1);
+  const Viewpoint& v = p.generator.viewpoints()[0];
+  REQUIRE(v.status == ViewpointStatus::valid);
+  CHECK(v.distance_to_centroid_m > 2.0);
+  CHECK(v.distance_to_centroid_m <= 3.5 + 0.05);
+  CHECK(v.cell.x < 106);
+  CHECK(std::fabs(v.pose.yaw) < 0.2);  // looking down the corridor (+x)
+  // Without fallback rings the same frontier has no clear pose.
+  ViewpointOptions band_only;
+  band_only.fallback_max_distance_m = band_only.max_distance_m;
+  Pipeline q;
+  q.run(g, {50, 20}, band_only);
+  CHECK(q.generator.viewpoints()[0].status == ViewpointStatus::no_clearance);
 }
 
 TEST_CASE("viewpoint: line of sight over known free cells only") {

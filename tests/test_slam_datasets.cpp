@@ -127,22 +127,36 @@ TEST_CASE("datasets: chi2 at the initial guess and at the optimum match MANIFEST
     std::printf(
         "%-40s load=%.3fs chi2_file=%.9g | GN/file: chi2=%.9g it=%d t=%.3fs | rotation %.6g -> "
         "LM: chi2=%.9g it=%d t=%.3fs | ref=%.8g\n",
-        ref.file, load_s, chi2_initial, gn_chi2, gn_summary.iterations, gn_s, chi2_rotation, lm_chi2,
-        lm_summary.iterations, lm_s, ref.chi2_optimum);
+        ref.file, load_s, chi2_initial, gn_chi2, gn_summary.iterations, gn_s, chi2_rotation,
+        lm_chi2, lm_summary.iterations, lm_s, ref.chi2_optimum);
   }
 }
 
-// Recorded behaviour (see the first test for the rotation-first start that reaches the optimum):
-// LM from odometry chaining stops in a local minimum on sesync/manhattan (146120.669 on this
-// machine), Gauss-Newton from the same start does not.
-TEST_CASE("datasets: LM from odometry chaining stops in a local minimum on sesync/manhattan") {
+// Levenberg-Marquardt from odometry chaining on sesync/manhattan: with g2o-style identity damping
+// (lambda0 = 1e-5 max diag H) it stops in a local minimum (146120.669 on this machine); with the
+// default Marquardt damping (D = diag H) it reaches the optimum of MANIFEST 6.3.
+TEST_CASE("datasets: LM damping on sesync/manhattan from odometry chaining") {
   const char* file = "posegraph/sesync/manhattan.g2o";
   if (!test::shared_data_available(file)) return;
-  PoseGraph graph;
+  PoseGraph loaded;
   GraphFileInfo info;
-  REQUIRE(read_graph_file(test::shared_data_dir() + "/" + file, GraphFileFormat::automatic, &graph,
+  REQUIRE(read_graph_file(test::shared_data_dir() + "/" + file, GraphFileFormat::automatic, &loaded,
                           &info));
-  Optimizer optimizer;
-  run(graph, Algorithm::levenberg_marquardt, &optimizer);
-  CHECK(chi2(graph) > 10.0 * 3549.0368);
+  for (bool marquardt : {false, true}) {
+    PoseGraph graph = copy_of(loaded);
+    OptimizerOptions o;
+    o.max_nodes = graph.node_count();
+    o.max_edges = graph.edge_count();
+    o.lm_marquardt_scaling = marquardt;
+    o.lm_initial_lambda_scale = marquardt ? 1e-8 : 1e-5;
+    Optimizer optimizer;
+    REQUIRE(optimizer.reserve(o));
+    const OptimizeSummary summary = optimizer.optimize(graph, 200);
+    CHECK(summary.state == OptimizerState::converged);
+    if (marquardt) {
+      CHECK(std::abs(chi2(graph) - 3549.0368) <= 1e-5 * 3549.0368);
+    } else {
+      CHECK(chi2(graph) > 10.0 * 3549.0368);
+    }
+  }
 }

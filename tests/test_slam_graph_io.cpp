@@ -1,5 +1,6 @@
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -7,6 +8,7 @@
 
 #include "algos/slam/graph_io.hpp"
 #include "algos/slam/optimizer.hpp"
+#include "hal/core/random.hpp"
 #include "tests/support.hpp"
 
 using namespace sae;
@@ -117,24 +119,33 @@ TEST_CASE("reader: bad input is an error naming file:line and the problem") {
   const std::string v01 = "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\n";
   require_error("", "no VERTEX or EDGE records");
   require_error("# only a comment\n\n", "no VERTEX or EDGE records");
-  require_error(v01 + "EDGE_SE2 0 1 nan 0 0 1 0 0 1 0 1\n", "mem.g2o:3: EDGE_SE2: field 3 'nan' is not finite");
+  require_error(v01 + "EDGE_SE2 0 1 nan 0 0 1 0 0 1 0 1\n",
+                "mem.g2o:3: EDGE_SE2: field 3 'nan' is not finite");
   require_error(v01 + "EDGE_SE2 0 1 1 0 0 inf 0 0 1 0 1\n", "mem.g2o:3:");
   require_error("VERTEX_SE2 0 0 -inf 0\n", "mem.g2o:1: VERTEX_SE2: field 3 '-inf' is not finite");
-  require_error(v01 + "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 -1\n", "mem.g2o:3: EDGE_SE2 0 1: information matrix is not positive definite");
+  require_error(v01 + "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 -1\n",
+                "mem.g2o:3: EDGE_SE2 0 1: information matrix is not positive definite");
   require_error(v01 + "EDGE_SE2 0 1 1 0 0 1 2 0 1 0 1\n", "not positive definite");
-  require_error(v01 + "EDGE_SE2 0 7 1 0 0 1 0 0 1 0 1\n", "mem.g2o:3: edge 0 -> 7 references vertex id 7");
-  require_error(v01 + "VERTEX_SE2 1 2 0 0\n", "mem.g2o:3: duplicate vertex id 1 (first defined on line 2)");
-  require_error(v01 + "EDGE_SE2 1 1 1 0 0 1 0 0 1 0 1\n", "mem.g2o:3: EDGE_SE2: edge from vertex 1 to itself");
-  require_error(v01 + "EDGE_SE2 0 1 1 0 0 1 0 0 1 0\n", "mem.g2o:3: EDGE_SE2 needs 11 fields, found 10");
-  require_error("VERTEX_SE2 -3 0 0 0\n", "mem.g2o:1: VERTEX_SE2: id '-3' is not a non-negative integer");
+  require_error(v01 + "EDGE_SE2 0 7 1 0 0 1 0 0 1 0 1\n",
+                "mem.g2o:3: edge 0 -> 7 references vertex id 7");
+  require_error(v01 + "VERTEX_SE2 1 2 0 0\n",
+                "mem.g2o:3: duplicate vertex id 1 (first defined on line 2)");
+  require_error(v01 + "EDGE_SE2 1 1 1 0 0 1 0 0 1 0 1\n",
+                "mem.g2o:3: EDGE_SE2: edge from vertex 1 to itself");
+  require_error(v01 + "EDGE_SE2 0 1 1 0 0 1 0 0 1 0\n",
+                "mem.g2o:3: EDGE_SE2 needs 11 fields, found 10");
+  require_error("VERTEX_SE2 -3 0 0 0\n",
+                "mem.g2o:1: VERTEX_SE2: id '-3' is not a non-negative integer");
   require_error("VERTEX_SE2 1.5 0 0 0\n", "id '1.5'");
   require_error("VERTEX_SE2 0 0 0 abc\n", "mem.g2o:1: VERTEX_SE2: field 4 'abc' is not a number");
-  require_error("VERTEX_SE2 0 0 0 0\nVERTEX2 1 0 0 0\n", "mem.g2o:2: tag VERTEX2 mixes g2o and TORO");
+  require_error("VERTEX_SE2 0 0 0 0\nVERTEX2 1 0 0 0\n",
+                "mem.g2o:2: tag VERTEX2 mixes g2o and TORO");
   // Disconnected, no vertices: chaining cannot reach node 2.
   require_error("EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\nEDGE_SE2 2 3 1 0 0 1 0 0 1 0 1\n", "disconnected");
   PoseGraph graph;
   GraphFileInfo info;
-  const Status missing = read_graph_file("/nonexistent/x.g2o", GraphFileFormat::automatic, &graph, &info);
+  const Status missing =
+      read_graph_file("/nonexistent/x.g2o", GraphFileFormat::automatic, &graph, &info);
   REQUIRE_FALSE(missing);
   CHECK(missing.message().find("/nonexistent/x.g2o: cannot open") != std::string::npos);
 }
@@ -206,4 +217,50 @@ TEST_CASE("sae-pgo: one summary line, non-zero exit on bad input and bad flags")
   CHECK(run(dir + "/square.g2o --init", &out) != 0);
   CHECK(run(dir + "/square.g2o --frobnicate", &out) != 0);
   CHECK(run("", &out) != 0);
+}
+
+TEST_CASE("reader: mutated files never crash; every failure names the file") {
+  const std::string valid =
+      "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0.1\nVERTEX_SE2 2 2 0.5 0.2\n"
+      "EDGE_SE2 0 1 1 0 0.1 10 0 0 10 0 20\nEDGE_SE2 1 2 1 0.5 0.1 10 1 0 10 0 20\n"
+      "EDGE_SE2 0 2 2 0.5 0.2 5 0 0 5 0 8\n";
+  const char alphabet[] = "0123456789 .-+eE\nnaifVERTEX_SE2EDG#";
+  Random random(17);
+  int accepted = 0, rejected = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    std::string text = valid;
+    const int mutations = 1 + static_cast<int>(random.below(4));
+    for (int m = 0; m < mutations; ++m) {
+      const std::size_t at = random.below(text.size());
+      switch (random.below(3)) {
+        case 0:
+          text[at] = alphabet[random.below(sizeof(alphabet) - 1)];
+          break;
+        case 1:
+          text.erase(at, 1 + random.below(8));
+          break;
+        default:
+          text.insert(at, 1, alphabet[random.below(sizeof(alphabet) - 1)]);
+          break;
+      }
+      if (text.empty()) text = "\n";
+    }
+    PoseGraph graph;
+    GraphFileInfo info;
+    const Status s = read(text, &graph, &info);
+    if (s) {
+      ++accepted;
+      // Whatever was accepted is a well-formed graph: finite poses, valid edges.
+      for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+        REQUIRE(information_is_valid(graph.edge(k).information));
+        REQUIRE(graph.edge(k).from != graph.edge(k).to);
+      }
+      for (std::size_t i = 0; i < graph.node_count(); ++i) REQUIRE(std::isfinite(graph.pose(i).x));
+    } else {
+      ++rejected;
+      REQUIRE(s.message().rfind("mem.g2o", 0) == 0);
+    }
+  }
+  CHECK(accepted > 0);
+  CHECK(rejected > 0);
 }

@@ -121,15 +121,15 @@ TEST_CASE("optimiser: a noise-free graph is recovered exactly from a perturbed s
   Random random(11);
   for (std::size_t i = 0; i < s.truth.size(); ++i) {
     const Pose2 t = s.truth[i];
-    const Pose2 start =
-        i == 0 ? t : Pose2{t.x + 0.2 * random.normal(), t.y + 0.2 * random.normal(),
-                           t.yaw + 0.1 * random.normal()};
+    const Pose2 start = i == 0 ? t
+                               : Pose2{t.x + 0.2 * random.normal(), t.y + 0.2 * random.normal(),
+                                       t.yaw + 0.1 * random.normal()};
     REQUIRE(exact.add_node(start, 0, 0) == GraphStatus::ok);
   }
   for (std::size_t k = 0; k < s.graph.edge_count(); ++k) {
     const PoseEdge& e = s.graph.edge(k);
-    const Pose2 z = s.truth[static_cast<std::size_t>(e.from)].between(
-        s.truth[static_cast<std::size_t>(e.to)]);
+    const Pose2 z =
+        s.truth[static_cast<std::size_t>(e.from)].between(s.truth[static_cast<std::size_t>(e.to)]);
     REQUIRE(exact.add_edge(e.from, e.to, z, e.information, e.kind) == GraphStatus::ok);
   }
   for (Algorithm algorithm : {Algorithm::gauss_newton, Algorithm::levenberg_marquardt}) {
@@ -179,9 +179,17 @@ TEST_CASE("optimiser: anytime slices give bit-identical results to one full run"
   // A converged optimiser spends no work until the graph changes.
   CHECK(b.step(sliced, 5).factorizations == 0);
   CHECK(b.analyze_count() == 1);
+  // A pose moved by the caller is picked up by the next step (the graph is the source of truth).
+  const Pose2 optimum = sliced.pose(30);
+  sliced.set_pose(30, {optimum.x + 1.0, optimum.y, optimum.yaw});
+  const StepReport resumed = b.step(sliced, 20);
+  CHECK(resumed.factorizations >= 1);
+  CHECK(resumed.state == OptimizerState::converged);
+  CHECK(std::abs(sliced.pose(30).x - optimum.x) < 1e-6);
 }
 
-TEST_CASE("optimiser: warm start after a new loop closure, symbolic analysis reused when possible") {
+TEST_CASE(
+    "optimiser: warm start after a new loop closure, symbolic analysis reused when possible") {
   test::SyntheticOptions so;
   so.nodes = 60;
   so.loop_closures = false;
@@ -247,7 +255,8 @@ TEST_CASE("optimiser: a grossly wrong loop closure is neutralised by DCS and Cau
   };
   const PoseGraph reference = solve(clean, RobustKernel::none);
   const double rmse_clean = test::position_rmse(reference, s.truth);
-  const double rmse_plain = test::position_rmse(solve(copy_of(s.graph), RobustKernel::none), s.truth);
+  const double rmse_plain =
+      test::position_rmse(solve(copy_of(s.graph), RobustKernel::none), s.truth);
   const double rmse_dcs = test::position_rmse(solve(copy_of(s.graph), RobustKernel::dcs), s.truth);
   const double rmse_cauchy =
       test::position_rmse(solve(copy_of(s.graph), RobustKernel::cauchy), s.truth);
@@ -284,8 +293,8 @@ TEST_CASE("initial guesses: rotation-first reaches the optimum where GN from odo
                           3.0 * static_cast<double>(s.graph.node_count() - 1);
   const double chi2_odometry_gn = run(from_odometry, Algorithm::gauss_newton);
   const double chi2_rotation_gn = run(from_rotation, Algorithm::gauss_newton);
-  WARN("chi2 GN from odometry " << chi2_odometry_gn << ", from rotation-first "
-                                << chi2_rotation_gn << ", 3m-3n " << expected);
+  WARN("chi2 GN from odometry " << chi2_odometry_gn << ", from rotation-first " << chi2_rotation_gn
+                                << ", 3m-3n " << expected);
   CHECK(chi2_rotation_gn < 3.0 * expected);
   CHECK(chi2_odometry_gn > 10.0 * chi2_rotation_gn);
 }
@@ -342,4 +351,34 @@ TEST_CASE("optimiser: same inputs give bit-identical outputs") {
     CHECK(s1.graph.pose(i).x == s2.graph.pose(i).x);
     CHECK(s1.graph.pose(i).yaw == s2.graph.pose(i).yaw);
   }
+}
+
+TEST_CASE("optimiser: degenerate sizes and a non-zero anchor") {
+  PoseGraph graph;
+  REQUIRE(graph.reserve({}));
+  graph.add_node({1, 2, 0.5}, 0, 0);
+  Optimizer optimizer;
+  OptimizerOptions o;
+  o.max_nodes = 8;
+  o.max_edges = 8;
+  REQUIRE(optimizer.reserve(o));
+  const OptimizeSummary single = optimizer.optimize(graph, 10);
+  CHECK(single.state == OptimizerState::converged);
+  CHECK(single.cost_final == 0.0);
+  CHECK(graph.pose(0).x == 1.0);
+  // Anchor at node 1: node 0 moves to satisfy the edge, node 1 stays.
+  graph.add_node({5, 5, 0}, 0, 0);
+  graph.add_edge(0, 1, {1, 0, 0}, Eigen::Matrix3d::Identity(), EdgeKind::odometry);
+  REQUIRE(graph.set_anchor(1) == GraphStatus::ok);
+  const OptimizeSummary two = optimizer.optimize(graph, 20);
+  CHECK(two.state == OptimizerState::converged);
+  CHECK(two.cost_final < 1e-20);
+  CHECK(graph.pose(1).x == 5.0);
+  CHECK(graph.pose(0).x == Approx(4.0));
+  CHECK(graph.pose(0).y == Approx(5.0));
+  PoseGraph empty;
+  REQUIRE(empty.reserve({}));
+  const Status s = optimizer.prepare(empty);
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("no nodes") != std::string::npos);
 }

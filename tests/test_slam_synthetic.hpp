@@ -18,8 +18,8 @@ struct SyntheticGraph {
 
 struct SyntheticOptions {
   int nodes = 60;
-  int side_steps = 5;           // steps per side of the rectangle
-  double sigma_xy_m = 0.05;     // odometry and loop-closure noise
+  int side_steps = 5;        // steps per side of the rectangle
+  double sigma_xy_m = 0.05;  // odometry and loop-closure noise
   double sigma_yaw_rad = 0.01;
   double heading_bias_rad = 0.0;  // added to every odometry rotation (drift)
   bool loop_closures = true;      // revisits of the same corner cell

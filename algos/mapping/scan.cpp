@@ -12,6 +12,9 @@ Status ScanOptions::validate() const {
   report.require_range("min_range_m", min_range_m, 0.0, 10.0, "m");
   report.require_range("max_range_m", max_range_m, 0.1, 30.0, "m");
   report.require(min_range_m < max_range_m, "min_range_m must be below max_range_m");
+  report.require_range("no_return_free_m", no_return_free_m, 0.0, 30.0, "m");
+  report.require(no_return_neighbours >= 0 && no_return_neighbours <= 64,
+                 "no_return_neighbours must be within [0, 64] beams");
   return report.status();
 }
 
@@ -85,9 +88,23 @@ std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry, co
   const float miss = static_cast<float>(grid.options().log_odds_miss);
   const float hit = static_cast<float>(grid.options().log_odds_hit);
   std::size_t updated = 0;
-  for (std::size_t b = 0; b < geometry.beam_count(); ++b) {
-    const double range = ranges_m[b];
-    if (!(range > 0.0)) continue;
+  const std::size_t beams = geometry.beam_count();
+  const double no_return_free_m = geometry.options().no_return_free_m;
+  const auto window = static_cast<std::size_t>(geometry.options().no_return_neighbours);
+  for (std::size_t b = 0; b < beams; ++b) {
+    double range = ranges_m[b];
+    bool hit_at_end = true;
+    if (!(range > 0.0)) {
+      if (!(no_return_free_m > 0.0)) continue;
+      // Free only up to where the neighbours see the first obstacle.
+      range = no_return_free_m;
+      const std::size_t lo = b >= window ? b - window : 0;
+      const std::size_t hi = std::min(beams - 1, b + window);
+      for (std::size_t n = lo; n <= hi; ++n)
+        if (ranges_m[n] > 0.0f) range = std::min(range, static_cast<double>(ranges_m[n]) - grid.resolution_m());
+      if (range <= grid.resolution_m()) continue;
+      hit_at_end = false;
+    }
     const double angle = sensor.yaw + geometry.bearing_rad(b);
     const Point2 end_point{sensor.x + range * std::cos(angle), sensor.y + range * std::sin(angle)};
     const CellIndex end = grid.cell_at(end_point);
@@ -113,7 +130,7 @@ std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry, co
       }
     }
     if (x == end.x && y == end.y && grid.contains(end)) {
-      grid.add_log_odds(grid.index(end), hit);
+      grid.add_log_odds(grid.index(end), hit_at_end ? hit : miss);
       ++updated;
     }
   }

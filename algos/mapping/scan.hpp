@@ -1,8 +1,11 @@
 #pragma once
 // A planar range scan extracted from a depth image, and its integration into the occupancy grid
 // with the standard beam model: cells a beam passes through get a miss, the cell it ends in a hit.
-// Beams without a return are skipped (a narrow-FoV depth camera reports "no return" both for far
-// surfaces and for grazing angles, so it is no evidence of free space).
+// A beam without a return is weak evidence: a narrow-FoV depth camera reports "no return" for
+// surfaces beyond its range (open space: free) and for grazing or dark surfaces (not free). Such a
+// beam marks free space only up to the nearest valid return among its neighbouring beams (where an
+// obstacle is known to start), and never farther than no_return_free_m; without that, a room wider
+// than the sensor range could never be explored.
 #include <cstddef>
 
 #include "algos/mapping/occupancy_grid.hpp"
@@ -15,6 +18,8 @@ struct ScanOptions {
   int band_rows = 5;           // rows around the principal point whose median gives each beam
   double min_range_m = 0.2;    // returns closer than this are ignored
   double max_range_m = 4.0;    // returns farther than this are ignored
+  double no_return_free_m = 2.5;  // a beam without a return clears at most this far (0: never)
+  int no_return_neighbours = 3;   // beams each side whose returns bound that clearing
 
   Status validate() const;
 };

@@ -699,7 +699,8 @@ Point2 MotionPlanner::detour_carrot(Point2 position, Point2 carrot, double carro
   const Point2 behind = point_at_arc_length(std::max(0.0, carrot_s - step_m));
   const double tx = ahead.x - behind.x, ty = ahead.y - behind.y;
   const double norm = std::hypot(tx, ty);
-  if (clearance_at(carrot) >= wanted_m && line_is_clear(carrot)) return carrot;
+  // The carrot itself, if the straight way there is open (the path only bends around something).
+  if (clearance_at(carrot) >= inflated_m && line_is_clear(carrot)) return carrot;
   if (options_.detour_max_m > 0.0 && norm > 1e-9) {
     const Point2 normal{-ty / norm, tx / norm};
     for (double offset = step_m; offset <= options_.detour_max_m + 1e-9; offset += step_m) {
@@ -772,8 +773,8 @@ hal::VelocityCommand MotionPlanner::follow_path(const MotionInput& input) {
 
   const double carrot_s = std::min(total_m, projection_s_m_ + options_.lookahead_m);
   Point2 carrot = point_at_arc_length(carrot_s);
-  // A carrot inside an obstacle the map or scan shows on the path moves on to the first free
-  // point behind it, so the robot aims past the obstacle instead of at it.
+  // An obstacle the scan or snapshot shows on the path before the carrot: aim beside or past it
+  // instead of at it (detour_carrot).
   bool path_obstructed = false;
   const double inflated_m = limits_.radius_m + options_.safety_margin_m;
   for (double s = projection_s_m_; s <= carrot_s + 1e-9; s += options_.local_resolution_m) {

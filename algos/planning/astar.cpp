@@ -12,14 +12,16 @@ constexpr int kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
 constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
 constexpr std::uint8_t kNoParent = 255;
 
-// Min-heap order: smaller f first, then larger g (deeper, fewer re-expansions on ties), then the
-// smaller cell index. Total order, so pops are deterministic.
-bool heap_after(std::uint64_t fa, std::uint64_t ga, std::uint32_t ca, std::uint64_t fb,
-                std::uint64_t gb, std::uint32_t cb) {
-  if (fa != fb) return fa > fb;
-  if (ga != gb) return ga < gb;
-  return ca > cb;
+// Min-heap order: smaller f first, then smaller h (deeper nodes first: fewer expansions on the
+// many ties of an open floor), then the smaller cell index. A total order, so pops are
+// deterministic.
+template <typename Entry>
+bool heap_after(const Entry& a, const Entry& b) {
+  if (a.f != b.f) return a.f > b.f;
+  if (a.h_tie != b.h_tie) return a.h_tie > b.h_tie;
+  return a.cell > b.cell;
 }
+constexpr std::size_t kArity = 4;  // 4-ary heap: half the depth of a binary heap
 }  // namespace
 
 Status AstarOptions::validate() const {
@@ -31,12 +33,18 @@ Status AstarOptions::validate() const {
 
 const char* to_string(SearchStatus status) {
   switch (status) {
-    case SearchStatus::idle: return "idle";
-    case SearchStatus::running: return "running";
-    case SearchStatus::found: return "found";
-    case SearchStatus::no_path: return "no_path";
-    case SearchStatus::capacity_reached: return "capacity_reached";
-    case SearchStatus::invalid_endpoint: return "invalid_endpoint";
+    case SearchStatus::idle:
+      return "idle";
+    case SearchStatus::running:
+      return "running";
+    case SearchStatus::found:
+      return "found";
+    case SearchStatus::no_path:
+      return "no_path";
+    case SearchStatus::capacity_reached:
+      return "capacity_reached";
+    case SearchStatus::invalid_endpoint:
+      return "invalid_endpoint";
   }
   return "?";
 }
@@ -115,24 +123,23 @@ SearchStatus GridPlanner::begin_search(const Costmap& costmap, CellIndex start, 
   ++search_id_;
   const auto s = static_cast<std::uint32_t>(costmap.index(start));
   parent_direction_[s] = kNoParent;
-  push(0, s);
+  push(0, s, start);
   status_ = SearchStatus::running;
   return status_;
 }
 
-bool GridPlanner::push(std::uint64_t g, std::uint32_t cell) {
-  const CellIndex c = costmap_->cell_of_index(cell);
+bool GridPlanner::push(std::uint64_t g, std::uint32_t cell, CellIndex c) {
   const std::uint64_t h = field_mode_ ? 0 : octile_heuristic_units(c, goal_);
-  HeapEntry e{g + h, g, cell};
+  HeapEntry e{g + h, static_cast<std::uint32_t>(std::min<std::uint64_t>(h >> 6, 0xFFFFFFFFu)),
+              cell};
   if (!heap_.push_back(e)) return false;
   g_[cell] = g;
   stamp_[cell] = 2 * search_id_;
-  // Sift up.
   std::size_t i = heap_.size() - 1;
   while (i > 0) {
-    const std::size_t parent = (i - 1) / 2;
+    const std::size_t parent = (i - 1) / kArity;
     const HeapEntry& p = heap_[parent];
-    if (!heap_after(p.f, p.g, p.cell, e.f, e.g, e.cell)) break;
+    if (!heap_after(p, e)) break;
     heap_[i] = p;
     i = parent;
   }
@@ -144,6 +151,10 @@ SearchStatus GridPlanner::step(std::size_t max_expansions) {
   if (status_ != SearchStatus::running) return status_;
   const Costmap& map = *costmap_;
   const std::uint32_t goal_cell = static_cast<std::uint32_t>(map.index(goal_));
+  const int width = map.width(), height = map.height();
+  const std::uint8_t* cost = map.costs().data();
+  std::ptrdiff_t offset[8];
+  for (int d = 0; d < 8; ++d) offset[d] = kDx[d] + static_cast<std::ptrdiff_t>(kDy[d]) * width;
   std::size_t budget = max_expansions;
   while (budget > 0) {
     if (heap_.empty()) {
@@ -159,22 +170,22 @@ SearchStatus GridPlanner::step(std::size_t max_expansions) {
       std::size_t i = 0;
       const std::size_t n = heap_.size();
       for (;;) {
-        std::size_t child = 2 * i + 1;
-        if (child >= n) break;
-        if (child + 1 < n &&
-            heap_after(heap_[child].f, heap_[child].g, heap_[child].cell, heap_[child + 1].f,
-                       heap_[child + 1].g, heap_[child + 1].cell))
-          ++child;
-        if (!heap_after(last.f, last.g, last.cell, heap_[child].f, heap_[child].g,
-                        heap_[child].cell))
-          break;
-        heap_[i] = heap_[child];
-        i = child;
+        const std::size_t first = kArity * i + 1;
+        if (first >= n) break;
+        std::size_t best = first;
+        const std::size_t end = std::min(first + kArity, n);
+        for (std::size_t k = first + 1; k < end; ++k)
+          if (heap_after(heap_[best], heap_[k])) best = k;
+        if (!heap_after(last, heap_[best])) break;
+        heap_[i] = heap_[best];
+        i = best;
       }
       heap_[i] = last;
     }
-    // Stale duplicate (a cheaper entry was pushed later, or the cell is already closed).
-    if (closed_mark(top.cell) || top.g != g_[top.cell]) continue;
+    // h is fixed per cell, so a cell's first pop carries its smallest g; later entries for it
+    // are stale duplicates.
+    if (closed_mark(top.cell)) continue;
+    const std::uint64_t top_g = g_[top.cell];
     stamp_[top.cell] = 2 * search_id_ + 1;
     ++expansions_;
     --budget;
@@ -183,23 +194,34 @@ SearchStatus GridPlanner::step(std::size_t max_expansions) {
       return status_;
     }
     const CellIndex c = map.cell_of_index(top.cell);
+    const bool interior = c.x > 0 && c.y > 0 && c.x < width - 1 && c.y < height - 1;
     for (std::uint8_t d = 0; d < 8; ++d) {
       const CellIndex n{c.x + kDx[d], c.y + kDy[d]};
-      const std::uint64_t step_cost = step_cost_units(map, c, n);
-      if (step_cost == kNoStep) continue;
-      const auto ni = static_cast<std::uint32_t>(map.index(n));
+      std::uint64_t step_cost;
+      std::uint32_t ni;
+      if (interior) {
+        // Fast path: all eight neighbours exist; read the cost bytes directly.
+        ni = static_cast<std::uint32_t>(static_cast<std::ptrdiff_t>(top.cell) + offset[d]);
+        const std::uint8_t cn = cost[ni];
+        if (cn == Costmap::kLethal) continue;
+        if (d >= 4 &&
+            (cost[static_cast<std::ptrdiff_t>(top.cell) + kDx[d]] == Costmap::kLethal ||
+             cost[static_cast<std::ptrdiff_t>(top.cell) + kDy[d] * width] == Costmap::kLethal))
+          continue;
+        step_cost = (d < 4 ? std::uint64_t{kStraightBase} : std::uint64_t{kDiagonalBase}) *
+                    (Costmap::kPenaltyScale + cn);
+      } else {
+        step_cost = step_cost_units(map, c, n);
+        if (step_cost == kNoStep) continue;
+        ni = static_cast<std::uint32_t>(map.index(n));
+      }
       if (closed_mark(ni)) continue;
-      const std::uint64_t g = top.g + step_cost;
+      const std::uint64_t g = top_g + step_cost;
       if (open_mark(ni) && g_[ni] <= g) continue;
       const std::uint8_t previous_direction = parent_direction_[ni];
-      const bool was_open = open_mark(ni);
-      const std::uint64_t previous_g = g_[ni];
       parent_direction_[ni] = d;
-      if (!push(g, ni)) {
-        if (was_open) {
-          parent_direction_[ni] = previous_direction;
-          g_[ni] = previous_g;
-        }
+      if (!push(g, ni, n)) {
+        parent_direction_[ni] = previous_direction;
         status_ = SearchStatus::capacity_reached;
         return status_;
       }
@@ -234,7 +256,10 @@ PathSummary GridPlanner::summarize_path(CellIndex target) const {
   std::uint32_t cell = static_cast<std::uint32_t>(map.index(target));
   while (parent_direction_[cell] != kNoParent) {
     const std::uint8_t d = parent_direction_[cell];
-    if (d < 4) ++straight; else ++diagonal;
+    if (d < 4)
+      ++straight;
+    else
+      ++diagonal;
     const CellIndex c = map.cell_of_index(cell);
     cell = static_cast<std::uint32_t>(map.index({c.x - kDx[d], c.y - kDy[d]}));
     ++count;
@@ -284,9 +309,13 @@ double GridPlanner::path_length_m(const FixedVector<CellIndex>& cells, double re
   std::size_t straight = 0, diagonal = 0;
   for (std::size_t k = 1; k < cells.size(); ++k) {
     const bool diag = cells[k].x != cells[k - 1].x && cells[k].y != cells[k - 1].y;
-    if (diag) ++diagonal; else ++straight;
+    if (diag)
+      ++diagonal;
+    else
+      ++straight;
   }
-  return resolution_m * (static_cast<double>(straight) + std::sqrt(2.0) * static_cast<double>(diagonal));
+  return resolution_m *
+         (static_cast<double>(straight) + std::sqrt(2.0) * static_cast<double>(diagonal));
 }
 
 std::uint64_t GridPlanner::path_cost_units(const Costmap& costmap,

@@ -43,7 +43,7 @@ enum class PathResult : std::uint8_t { ok, not_reached, capacity };
 
 struct PathSummary {
   std::size_t cell_count = 0;
-  double length_m = 0.0;        // geometric length through the cell centres
+  double length_m = 0.0;         // geometric length through the cell centres
   std::uint64_t cost_units = 0;  // sum of step costs (see the header comment)
 };
 
@@ -94,11 +94,11 @@ class GridPlanner {
  private:
   struct HeapEntry {
     std::uint64_t f = 0;
-    std::uint64_t g = 0;
+    std::uint32_t h_tie = 0;  // h / 64, saturated: tie-break only
     std::uint32_t cell = 0;
   };
   SearchStatus begin_search(const Costmap& costmap, CellIndex start, CellIndex goal, bool field);
-  bool push(std::uint64_t g, std::uint32_t cell);
+  bool push(std::uint64_t g, std::uint32_t cell, CellIndex c);
   bool open_mark(std::uint32_t cell) const { return stamp_[cell] == 2 * search_id_; }
   bool closed_mark(std::uint32_t cell) const { return stamp_[cell] == 2 * search_id_ + 1; }
   bool touched(std::uint32_t cell) const { return open_mark(cell) || closed_mark(cell); }

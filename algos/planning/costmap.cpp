@@ -38,8 +38,7 @@ std::size_t Costmap::bytes_required(const CostmapOptions& options, int width_cel
   const std::int64_t sat = saturation_cells(options, resolution_m);
   const std::size_t table = static_cast<std::size_t>(sat * sat) + 1;
   return cells * (sizeof(std::uint8_t) + sizeof(std::int32_t)) + table +
-         line * (2 * sizeof(std::int64_t) + sizeof(std::int32_t) + sizeof(double)) +
-         sizeof(double);
+         line * (2 * sizeof(std::int64_t) + sizeof(std::int32_t) + sizeof(double)) + sizeof(double);
 }
 
 Status Costmap::reserve(const CostmapOptions& options, const OccupancyGrid& grid) {
@@ -111,7 +110,8 @@ Costmap::BuildResult Costmap::build(const OccupancyGrid& grid) {
   const std::size_t w = static_cast<std::size_t>(width_);
   const std::size_t h = static_cast<std::size_t>(height_);
   const std::int64_t sat = saturation_squared_cells_;
-  const auto sat_cells = static_cast<std::int32_t>(std::llround(std::sqrt(static_cast<double>(sat))));
+  const auto sat_cells =
+      static_cast<std::int32_t>(std::llround(std::sqrt(static_cast<double>(sat))));
 
   // Pass 1, along columns, row by row so memory is read in order: distance in cells to the
   // nearest occupied cell in the same column, saturated.

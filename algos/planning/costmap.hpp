@@ -78,7 +78,9 @@ class Costmap {
   // the gradient band (lethal radius + gradient distance).
   double obstacle_distance_m(CellIndex c) const;
   // Lethal radius in metres (footprint + margin).
-  double lethal_radius_m() const { return options_.footprint_radius_m + options_.inflation_margin_m; }
+  double lethal_radius_m() const {
+    return options_.footprint_radius_m + options_.inflation_margin_m;
+  }
 
   const std::vector<std::uint8_t>& costs() const { return cost_; }
 
@@ -91,7 +93,7 @@ class Costmap {
   bool built_ = false;
   std::int64_t saturation_squared_cells_ = 0;  // squared distances are clamped here
   std::vector<std::uint8_t> cost_;
-  std::vector<std::int32_t> squared_distance_;  // cells^2, clamped at saturation
+  std::vector<std::int32_t> squared_distance_;             // cells^2, clamped at saturation
   std::vector<std::uint8_t> penalty_by_squared_distance_;  // lookup, index = squared cells
   std::vector<std::int64_t> line_values_;                  // 1-D transform scratch
   std::vector<std::int32_t> envelope_vertex_;

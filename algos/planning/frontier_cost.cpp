@@ -18,24 +18,36 @@ Status FrontierCostOptions::validate() const {
 
 const char* to_string(CandidateOutcome outcome) {
   switch (outcome) {
-    case CandidateOutcome::selectable: return "selectable";
-    case CandidateOutcome::no_viewpoint: return "no_viewpoint";
-    case CandidateOutcome::blacklisted: return "blacklisted";
-    case CandidateOutcome::no_path: return "no_path";
-    case CandidateOutcome::capacity_reached: return "capacity_reached";
+    case CandidateOutcome::selectable:
+      return "selectable";
+    case CandidateOutcome::no_viewpoint:
+      return "no_viewpoint";
+    case CandidateOutcome::blacklisted:
+      return "blacklisted";
+    case CandidateOutcome::no_path:
+      return "no_path";
+    case CandidateOutcome::capacity_reached:
+      return "capacity_reached";
   }
   return "?";
 }
 
 const char* to_string(SelectionOutcome outcome) {
   switch (outcome) {
-    case SelectionOutcome::selected: return "selected";
-    case SelectionOutcome::no_frontier: return "no_frontier";
-    case SelectionOutcome::no_valid_viewpoint: return "no_valid_viewpoint";
-    case SelectionOutcome::all_blacklisted: return "all_blacklisted";
-    case SelectionOutcome::no_path: return "no_path";
-    case SelectionOutcome::capacity_reached: return "capacity_reached";
-    case SelectionOutcome::invalid_robot: return "invalid_robot";
+    case SelectionOutcome::selected:
+      return "selected";
+    case SelectionOutcome::no_frontier:
+      return "no_frontier";
+    case SelectionOutcome::no_valid_viewpoint:
+      return "no_valid_viewpoint";
+    case SelectionOutcome::all_blacklisted:
+      return "all_blacklisted";
+    case SelectionOutcome::no_path:
+      return "no_path";
+    case SelectionOutcome::capacity_reached:
+      return "capacity_reached";
+    case SelectionOutcome::invalid_robot:
+      return "invalid_robot";
   }
   return "?";
 }
@@ -75,44 +87,82 @@ bool FrontierSelector::matches_previous(const PreviousGoal& previous, const View
          distance(frontier.centroid, previous.frontier_centroid) <= tol;
 }
 
-Selection FrontierSelector::select(const Costmap& costmap, GridPlanner& planner,
-                                   const Pose2& robot, const FixedVector<Viewpoint>& viewpoints,
+Selection FrontierSelector::select(const Costmap& costmap, GridPlanner& planner, const Pose2& robot,
+                                   const FixedVector<Viewpoint>& viewpoints,
                                    const FrontierDetector& detector,
-                                   const PreviousGoal& previous_goal,
-                                   const Blacklist& blacklist) {
+                                   const PreviousGoal& previous_goal, const Blacklist& blacklist) {
+  begin(costmap, planner, robot, viewpoints, detector, previous_goal, blacklist);
+  while (!step(options_.max_expansions)) {
+  }
+  return result_;
+}
+
+bool FrontierSelector::wanted(const Viewpoint& v) const {
+  return v.status == ViewpointStatus::valid && !blacklist_->contains(v.pose.position()) &&
+         !blacklist_->contains(detector_->frontier(v.frontier_index).centroid);
+}
+
+bool FrontierSelector::all_wanted_settled() const {
+  for (const Viewpoint& v : *viewpoints_)
+    if (wanted(v) && !planner_->settled(v.cell)) return false;
+  return true;
+}
+
+void FrontierSelector::begin(const Costmap& costmap, GridPlanner& planner, const Pose2& robot,
+                             const FixedVector<Viewpoint>& viewpoints,
+                             const FrontierDetector& detector, const PreviousGoal& previous_goal,
+                             const Blacklist& blacklist) {
   costs_.clear();
-  Selection result;
+  costmap_ = &costmap;
+  planner_ = &planner;
+  robot_ = robot;
+  viewpoints_ = &viewpoints;
+  detector_ = &detector;
+  previous_ = previous_goal;
+  blacklist_ = &blacklist;
+  remaining_ = options_.max_expansions;
+  result_ = Selection{};
+  done_ = false;
   if (viewpoints.empty()) {
-    result.outcome = SelectionOutcome::no_frontier;
-    return result;
+    result_.outcome = SelectionOutcome::no_frontier;
+    done_ = true;
+    return;
   }
   const CellIndex robot_cell = costmap.cell_at(robot.position());
   if (!std::isfinite(robot.x) || !std::isfinite(robot.y) || !std::isfinite(robot.yaw) ||
       !costmap.contains(robot_cell) ||
       planner.begin_distance_field(costmap, robot_cell) != SearchStatus::running) {
-    result.outcome = SelectionOutcome::invalid_robot;
-    return result;
+    result_.outcome = SelectionOutcome::invalid_robot;
+    done_ = true;
   }
+}
 
-  const auto wanted = [&](const Viewpoint& v) {
-    return v.status == ViewpointStatus::valid && !blacklist.contains(v.pose.position()) &&
-           !blacklist.contains(detector.frontier(v.frontier_index).centroid);
-  };
+bool FrontierSelector::step(std::size_t max_expansions) {
+  if (done_) return true;
   // One Dijkstra field for all viewpoints, in slices, until every wanted viewpoint is settled.
-  std::size_t remaining = options_.max_expansions;
   const std::size_t slice = 4096;
-  while (planner.status() == SearchStatus::running && remaining > 0) {
-    const std::size_t n = std::min(slice, remaining);
-    planner.step(n);
-    remaining -= n;
-    bool all = true;
-    for (const Viewpoint& v : viewpoints)
-      if (wanted(v) && !planner.settled(v.cell)) {
-        all = false;
-        break;
-      }
-    if (all) break;
+  std::size_t budget = max_expansions;
+  while (planner_->status() == SearchStatus::running && remaining_ > 0) {
+    if (all_wanted_settled()) break;
+    if (budget == 0) return false;
+    const std::size_t n = std::min(std::min(slice, remaining_), budget);
+    planner_->step(n);
+    remaining_ -= n;
+    budget -= n;
   }
+  finish();
+  return true;
+}
+
+void FrontierSelector::finish() {
+  const Costmap& costmap = *costmap_;
+  GridPlanner& planner = *planner_;
+  const Pose2& robot = robot_;
+  const FixedVector<Viewpoint>& viewpoints = *viewpoints_;
+  const FrontierDetector& detector = *detector_;
+  const PreviousGoal& previous_goal = previous_;
+  Selection& result = result_;
+  done_ = true;
   const bool search_complete = planner.status() == SearchStatus::found;
 
   bool any_valid = false, any_unblocked = false, any_capacity = false, any_selectable = false;
@@ -131,7 +181,8 @@ Selection FrontierSelector::select(const Costmap& costmap, GridPlanner& planner,
     } else {
       any_valid = any_unblocked = true;
       if (!planner.settled(v.cell)) {
-        c.outcome = search_complete ? CandidateOutcome::no_path : CandidateOutcome::capacity_reached;
+        c.outcome =
+            search_complete ? CandidateOutcome::no_path : CandidateOutcome::capacity_reached;
       } else if (planner.extract_path(v.cell, path_) != PathResult::ok) {
         c.outcome = CandidateOutcome::capacity_reached;
       } else {
@@ -190,7 +241,6 @@ Selection FrontierSelector::select(const Costmap& costmap, GridPlanner& planner,
   } else {
     result.outcome = SelectionOutcome::no_path;
   }
-  return result;
 }
 
 }  // namespace sae::algos

@@ -31,10 +31,10 @@
 namespace sae::algos {
 
 struct FrontierCostOptions {
-  double beta_m_per_rad = 0.5;         // metres of path worth one radian of turning
-  double zeta_m = 1.0;                 // metres a goal switch must save
-  double goal_match_tolerance_m = 0.5; // previous-goal identity tolerance
-  double heading_lookahead_m = 0.4;    // see A above
+  double beta_m_per_rad = 0.5;           // metres of path worth one radian of turning
+  double zeta_m = 1.0;                   // metres a goal switch must save
+  double goal_match_tolerance_m = 0.5;   // previous-goal identity tolerance
+  double heading_lookahead_m = 0.4;      // see A above
   std::size_t max_expansions = 1000000;  // Dijkstra work per select() call
   std::size_t max_path_cells = 8192;     // path extraction scratch
 
@@ -49,7 +49,7 @@ struct PreviousGoal {
 
 enum class CandidateOutcome : std::uint8_t {
   selectable,
-  no_viewpoint,      // the frontier has no valid viewpoint
+  no_viewpoint,  // the frontier has no valid viewpoint
   blacklisted,
   no_path,           // Dijkstra finished without reaching the viewpoint
   capacity_reached,  // search or path capacity ran out before the viewpoint was settled
@@ -58,12 +58,12 @@ const char* to_string(CandidateOutcome outcome);
 
 enum class SelectionOutcome : std::uint8_t {
   selected,
-  no_frontier,          // no viewpoints given
-  no_valid_viewpoint,   // frontiers exist but none has a valid viewpoint
-  all_blacklisted,      // every valid viewpoint is blacklisted
-  no_path,              // the rest: none reachable on the costmap
-  capacity_reached,     // the rest: some could not be costed for lack of capacity
-  invalid_robot,        // robot outside the costmap / planner not reserved
+  no_frontier,         // no viewpoints given
+  no_valid_viewpoint,  // frontiers exist but none has a valid viewpoint
+  all_blacklisted,     // every valid viewpoint is blacklisted
+  no_path,             // the rest: none reachable on the costmap
+  capacity_reached,    // the rest: some could not be costed for lack of capacity
+  invalid_robot,       // robot outside the costmap / planner not reserved
 };
 const char* to_string(SelectionOutcome outcome);
 
@@ -86,16 +86,25 @@ struct Selection {
 
 class FrontierSelector {
  public:
-  static std::size_t bytes_required(const FrontierCostOptions& options,
-                                    std::size_t max_viewpoints);
+  static std::size_t bytes_required(const FrontierCostOptions& options, std::size_t max_viewpoints);
   Status reserve(const FrontierCostOptions& options, std::size_t max_viewpoints);
 
   // Costs every viewpoint and picks the cheapest selectable one. `planner` must be reserved for
   // the costmap's cell count; its distance field is left in place for path extraction to the
-  // chosen viewpoint.
+  // chosen viewpoint. Runs the whole bounded search (max_expansions) in one call.
   Selection select(const Costmap& costmap, GridPlanner& planner, const Pose2& robot,
                    const FixedVector<Viewpoint>& viewpoints, const FrontierDetector& detector,
                    const PreviousGoal& previous_goal, const Blacklist& blacklist);
+
+  // The same, sliced over ticks: begin(), then step(expansions this tick) until it returns true,
+  // then result(). Every input must stay unchanged until then (they are held by reference).
+  // The total work is still bounded by max_expansions.
+  void begin(const Costmap& costmap, GridPlanner& planner, const Pose2& robot,
+             const FixedVector<Viewpoint>& viewpoints, const FrontierDetector& detector,
+             const PreviousGoal& previous_goal, const Blacklist& blacklist);
+  bool step(std::size_t max_expansions);
+  bool done() const { return done_; }
+  const Selection& result() const { return result_; }
 
   const FixedVector<CandidateCost>& costs() const { return costs_; }
   const FrontierCostOptions& options() const { return options_; }
@@ -109,9 +118,23 @@ class FrontierSelector {
                         const Frontier& frontier) const;
 
  private:
+  bool wanted(const Viewpoint& v) const;
+  bool all_wanted_settled() const;
+  void finish();
+
   FrontierCostOptions options_;
   FixedVector<CandidateCost> costs_;
   FixedVector<CellIndex> path_;
+  const Costmap* costmap_ = nullptr;
+  GridPlanner* planner_ = nullptr;
+  Pose2 robot_;
+  const FixedVector<Viewpoint>* viewpoints_ = nullptr;
+  const FrontierDetector* detector_ = nullptr;
+  PreviousGoal previous_;
+  const Blacklist* blacklist_ = nullptr;
+  std::size_t remaining_ = 0;
+  bool done_ = true;
+  Selection result_;
 };
 
 }  // namespace sae::algos

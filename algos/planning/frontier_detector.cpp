@@ -32,12 +32,18 @@ Status FrontierOptions::validate() const {
 
 const char* to_string(FrontierStatus status) {
   switch (status) {
-    case FrontierStatus::ok: return "ok";
-    case FrontierStatus::no_free_start: return "no_free_start";
-    case FrontierStatus::frontier_capacity: return "frontier_capacity";
-    case FrontierStatus::cell_capacity: return "cell_capacity";
-    case FrontierStatus::not_reserved: return "not_reserved";
-    case FrontierStatus::size_mismatch: return "size_mismatch";
+    case FrontierStatus::ok:
+      return "ok";
+    case FrontierStatus::no_free_start:
+      return "no_free_start";
+    case FrontierStatus::frontier_capacity:
+      return "frontier_capacity";
+    case FrontierStatus::cell_capacity:
+      return "cell_capacity";
+    case FrontierStatus::not_reserved:
+      return "not_reserved";
+    case FrontierStatus::size_mismatch:
+      return "size_mismatch";
   }
   return "?";
 }
@@ -228,7 +234,8 @@ FrontierStatus FrontierDetector::detect(const OccupancyGrid& grid, CellIndex rob
   start_radius_cells_ = static_cast<int>(std::floor(options_.start_search_radius_m / res + 1e-9));
 
   for (const Frontier& f : frontiers_)
-    for (std::uint32_t k = 0; k < f.cell_count; ++k) label_[index(pool_[f.first_cell + k])] = kNoFrontier;
+    for (std::uint32_t k = 0; k < f.cell_count; ++k)
+      label_[index(pool_[f.first_cell + k])] = kNoFrontier;
   frontiers_.clear();
   pool_.clear();
   std::fill(distance_.begin(), distance_.end(), -1);
@@ -300,7 +307,8 @@ FrontierStatus FrontierDetector::update(const OccupancyGrid& grid, CellIndex rob
     for (int y = box.min_y; y <= box.max_y; ++y)
       for (int x = box.min_x; x <= box.max_x; ++x) {
         const std::size_t i = index({x, y});
-        if (distance_[i] >= 0 && grid.state_at(i) != CellState::free) return detect(grid, robot_cell);
+        if (distance_[i] >= 0 && grid.state_at(i) != CellState::free)
+          return detect(grid, robot_cell);
       }
   }
 

@@ -30,10 +30,10 @@
 namespace sae::algos {
 
 struct FrontierOptions {
-  double min_frontier_size_m = 0.3;    // smaller frontiers are dropped (cells x resolution)
-  std::size_t max_frontiers = 64;      // frontiers kept per detection
+  double min_frontier_size_m = 0.3;        // smaller frontiers are dropped (cells x resolution)
+  std::size_t max_frontiers = 64;          // frontiers kept per detection
   std::size_t max_frontier_cells = 16384;  // cells over all kept frontiers
-  double start_search_radius_m = 0.3;  // where to look for a free start cell
+  double start_search_radius_m = 0.3;      // where to look for a free start cell
 
   Status validate() const;
 };
@@ -43,9 +43,9 @@ struct FrontierOptions {
 struct Frontier {
   std::uint32_t first_cell = 0;  // offset into the detector's cell pool
   std::uint32_t cell_count = 0;
-  Point2 centroid;               // mean of the cell centres, map frame
-  double size_m = 0.0;           // cell_count x resolution
-  CellIndex reached_from;        // see the header comment
+  Point2 centroid;         // mean of the cell centres, map frame
+  double size_m = 0.0;     // cell_count x resolution
+  CellIndex reached_from;  // see the header comment
   std::uint32_t bfs_distance_cells = 0;
   std::uint32_t min_cell_index = 0;  // smallest row-major cell index: identity and sort key
   CellBox bounds;
@@ -53,19 +53,19 @@ struct Frontier {
 
 enum class FrontierStatus : std::uint8_t {
   ok,
-  no_free_start,       // no free cell within start_search_radius_m of the robot: nothing found
-  frontier_capacity,   // max_frontiers reached: the frontiers kept so far are returned
-  cell_capacity,       // max_frontier_cells (or the BFS queue) reached: partial result
+  no_free_start,      // no free cell within start_search_radius_m of the robot: nothing found
+  frontier_capacity,  // max_frontiers reached: the frontiers kept so far are returned
+  cell_capacity,      // max_frontier_cells (or the BFS queue) reached: partial result
   not_reserved,
-  size_mismatch,       // grid geometry differs from the reserved one
+  size_mismatch,  // grid geometry differs from the reserved one
 };
 const char* to_string(FrontierStatus status);
 
 struct FrontierStats {
-  std::size_t outer_cells = 0;   // cells taken into R by this call
-  std::size_t inner_cells = 0;   // cells visited by inner BFS (frontier growth)
-  std::size_t kept_frontiers = 0;    // incremental: frontiers carried over
-  bool full_detection = false;   // this call ran (or fell back to) a full detection
+  std::size_t outer_cells = 0;     // cells taken into R by this call
+  std::size_t inner_cells = 0;     // cells visited by inner BFS (frontier growth)
+  std::size_t kept_frontiers = 0;  // incremental: frontiers carried over
+  bool full_detection = false;     // this call ran (or fell back to) a full detection
 };
 
 class FrontierDetector {
@@ -94,9 +94,7 @@ class FrontierDetector {
   // Frontier slot holding the cell, or kNoFrontier.
   std::uint16_t frontier_of(CellIndex c) const { return label_[index(c)]; }
   // In R (the robot's free region) as of the last call.
-  bool reachable(CellIndex c) const {
-    return contains(c) && distance_[index(c)] >= 0;
-  }
+  bool reachable(CellIndex c) const { return contains(c) && distance_[index(c)] >= 0; }
   std::int32_t bfs_distance(CellIndex c) const { return distance_[index(c)]; }
   CellIndex start_cell() const { return start_; }
   FrontierStatus last_status() const { return last_status_; }

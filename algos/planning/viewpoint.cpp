@@ -31,20 +31,27 @@ Status ViewpointOptions::validate() const {
 
 const char* to_string(ViewpointStatus status) {
   switch (status) {
-    case ViewpointStatus::valid: return "valid";
-    case ViewpointStatus::not_reachable: return "not_reachable";
-    case ViewpointStatus::no_clearance: return "no_clearance";
-    case ViewpointStatus::out_of_range: return "out_of_range";
-    case ViewpointStatus::no_line_of_sight: return "no_line_of_sight";
-    case ViewpointStatus::capacity: return "capacity";
+    case ViewpointStatus::valid:
+      return "valid";
+    case ViewpointStatus::not_reachable:
+      return "not_reachable";
+    case ViewpointStatus::no_clearance:
+      return "no_clearance";
+    case ViewpointStatus::out_of_range:
+      return "out_of_range";
+    case ViewpointStatus::no_line_of_sight:
+      return "no_line_of_sight";
+    case ViewpointStatus::capacity:
+      return "capacity";
   }
   return "?";
 }
 
 namespace {
 std::size_t ring_count(const ViewpointOptions& o) {
-  return static_cast<std::size_t>(std::floor((o.max_distance_m - o.min_distance_m) / o.ring_step_m +
-                                             1e-9)) + 1;
+  return static_cast<std::size_t>(
+             std::floor((o.max_distance_m - o.min_distance_m) / o.ring_step_m + 1e-9)) +
+         1;
 }
 std::size_t fallback_ring_count(const ViewpointOptions& o) {
   const double span = o.fallback_max_distance_m - o.max_distance_m;
@@ -61,8 +68,10 @@ std::size_t ViewpointGenerator::bytes_required(const ViewpointOptions& options,
   const std::size_t rings = ring_count(options) + fallback_ring_count(options);
   const int r = resolution_m > 0.0 ? disc_radius_cells(options, resolution_m) : 0;
   const std::size_t disc = static_cast<std::size_t>((2 * r + 1) * (2 * r + 1));
-  return FixedVector<Candidate>::bytes_for(rings * static_cast<std::size_t>(options.angles_per_ring)) +
-         FixedVector<CellIndex>::bytes_for(disc) + FixedVector<Viewpoint>::bytes_for(max_viewpoints);
+  return FixedVector<Candidate>::bytes_for(rings *
+                                           static_cast<std::size_t>(options.angles_per_ring)) +
+         FixedVector<CellIndex>::bytes_for(disc) +
+         FixedVector<Viewpoint>::bytes_for(max_viewpoints);
 }
 
 Status ViewpointGenerator::reserve(const ViewpointOptions& options, std::size_t max_viewpoints,
@@ -111,7 +120,8 @@ Status ViewpointGenerator::reserve(const ViewpointOptions& options, std::size_t 
   const double limit = options.unknown_clearance_m / resolution_m;
   for (int dy = -r; dy <= r; ++dy)
     for (int dx = -r; dx <= r; ++dx)
-      if (std::sqrt(static_cast<double>(dx * dx + dy * dy)) <= limit + 1e-9) disc_.push_back({dx, dy});
+      if (std::sqrt(static_cast<double>(dx * dx + dy * dy)) <= limit + 1e-9)
+        disc_.push_back({dx, dy});
   viewpoints_.reserve_capacity(max_viewpoints);
   return Status::ok();
 }
@@ -148,8 +158,8 @@ bool ViewpointGenerator::clear_of_unknown(const OccupancyGrid& grid, CellIndex c
 }
 
 Viewpoint ViewpointGenerator::evaluate(const OccupancyGrid& grid, const Costmap& costmap,
-                                       const FrontierDetector& detector,
-                                       std::size_t frontier_index, std::size_t& budget) {
+                                       const FrontierDetector& detector, std::size_t frontier_index,
+                                       std::size_t& budget) {
   const Frontier& f = detector.frontier(frontier_index);
   Viewpoint best;
   best.frontier_index = static_cast<std::uint16_t>(frontier_index);
@@ -193,6 +203,8 @@ Viewpoint ViewpointGenerator::evaluate(const OccupancyGrid& grid, const Costmap&
       best.visible_samples = score;
       best.evaluated_samples = static_cast<int>(samples);
       best.distance_to_centroid_m = distance(p, f.centroid);
+      // Nothing can beat seeing every sample (a later candidate must score strictly more).
+      if (score == static_cast<int>(samples)) break;
     }
   }
   if (best_score > 0) {

@@ -26,16 +26,16 @@
 namespace sae::algos {
 
 struct ViewpointOptions {
-  double sensor_range_m = 4.0;       // frontier cells farther than this are not seen
-  double min_distance_m = 0.5;       // innermost candidate ring around the centroid
-  double max_distance_m = 2.0;       // outermost ring of the preferred band
-  double preferred_distance_m = 1.5; // rings closest to this are tried first
+  double sensor_range_m = 4.0;           // frontier cells farther than this are not seen
+  double min_distance_m = 0.5;           // innermost candidate ring around the centroid
+  double max_distance_m = 2.0;           // outermost ring of the preferred band
+  double preferred_distance_m = 1.5;     // rings closest to this are tried first
   double fallback_max_distance_m = 3.5;  // outer rings, used when the band has no valid pose
   double ring_step_m = 0.25;
   int angles_per_ring = 16;
-  double fov_rad = 60.0 * kPi / 180.0;  // full horizontal field of view
-  double unknown_clearance_m = 0.22;    // 0 disables the unknown-cell clearance test
-  int max_visibility_samples = 16;      // frontier cells scored per candidate
+  double fov_rad = 60.0 * kPi / 180.0;      // full horizontal field of view
+  double unknown_clearance_m = 0.22;        // 0 disables the unknown-cell clearance test
+  int max_visibility_samples = 16;          // frontier cells scored per candidate
   std::size_t max_candidates_total = 4096;  // work budget per generate() call, all frontiers
 
   Status validate() const;
@@ -54,7 +54,7 @@ const char* to_string(ViewpointStatus status);
 struct Viewpoint {
   std::uint16_t frontier_index = 0;
   ViewpointStatus status = ViewpointStatus::capacity;
-  Pose2 pose;              // map frame; yaw faces the frontier centroid
+  Pose2 pose;  // map frame; yaw faces the frontier centroid
   CellIndex cell;
   int visible_samples = 0;
   int evaluated_samples = 0;

@@ -1,3 +1,3 @@
 # SLAM back-end: pose graph, optimiser, graph files, marginals. Depends on hal and Eigen only.
-add_library(sae_algos_slam STATIC pose_graph.cpp optimizer.cpp graph_io.cpp marginals.cpp)
+add_library(sae_algos_slam STATIC pose_graph.cpp optimizer.cpp graph_io.cpp marginals.cpp block_ldlt.cpp)
 target_link_libraries(sae_algos_slam PUBLIC sae_hal Eigen3::Eigen)

@@ -132,8 +132,8 @@ Status read_graph_text(const std::string& text, const std::string& name, GraphFi
       continue;
     }
     if (id_a == id_b) return error(tag + ": edge from vertex " + tokens[1] + " to itself");
-    EdgeRecord record{id_a, id_b, {values[0], values[1], values[2]}, Eigen::Matrix3d::Zero(),
-                      line_number};
+    EdgeRecord record{
+        id_a, id_b, {values[0], values[1], values[2]}, Eigen::Matrix3d::Zero(), line_number};
     Eigen::Matrix3d& m = record.information;
     const double* in = values + 3;
     if (g2o_tag) {  // I11 I12 I13 I22 I23 I33
@@ -165,18 +165,16 @@ Status read_graph_text(const std::string& text, const std::string& name, GraphFi
   if (local.has_vertices) {
     for (std::size_t i = 1; i < vertices.size(); ++i) {
       if (vertices[i].id == vertices[i - 1].id) {
-        return LineError(name, vertices[i].line)("duplicate vertex id " +
-                                                 std::to_string(vertices[i].id) +
-                                                 " (first defined on line " +
-                                                 std::to_string(vertices[i - 1].line) + ")");
+        return LineError(name, vertices[i].line)(
+            "duplicate vertex id " + std::to_string(vertices[i].id) + " (first defined on line " +
+            std::to_string(vertices[i - 1].line) + ")");
       }
     }
   } else {
-    vertices.erase(std::unique(vertices.begin(), vertices.end(),
-                               [](const VertexRecord& a, const VertexRecord& b) {
-                                 return a.id == b.id;
-                               }),
-                   vertices.end());
+    vertices.erase(
+        std::unique(vertices.begin(), vertices.end(),
+                    [](const VertexRecord& a, const VertexRecord& b) { return a.id == b.id; }),
+        vertices.end());
   }
 
   PoseGraphOptions options = minimum;
@@ -187,14 +185,14 @@ Status read_graph_text(const std::string& text, const std::string& name, GraphFi
   for (const VertexRecord& v : vertices) {
     const GraphStatus s = graph->add_node(v.pose, 0, 0, nullptr, v.id);
     if (s != GraphStatus::ok) {
-      return LineError(name, v.line)(std::string("vertex ") + std::to_string(v.id) + ": " +
-                                     to_string(s));
+      return LineError(name,
+                       v.line)(std::string("vertex ") + std::to_string(v.id) + ": " + to_string(s));
     }
   }
   auto index_of = [&vertices](long long id) -> std::int32_t {
-    const auto it = std::lower_bound(
-        vertices.begin(), vertices.end(), id,
-        [](const VertexRecord& v, long long value) { return v.id < value; });
+    const auto it =
+        std::lower_bound(vertices.begin(), vertices.end(), id,
+                         [](const VertexRecord& v, long long value) { return v.id < value; });
     if (it == vertices.end() || it->id != id) return -1;
     return static_cast<std::int32_t>(it - vertices.begin());
   };
@@ -244,12 +242,12 @@ Status write_g2o(const std::string& path, const PoseGraph& graph) {
   for (std::size_t k = 0; k < graph.edge_count() && ok; ++k) {
     const PoseEdge& e = graph.edge(k);
     const Eigen::Matrix3d& m = e.information;
-    ok = std::fprintf(file,
-                      "EDGE_SE2 %lld %lld %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
-                      static_cast<long long>(graph.node(static_cast<std::size_t>(e.from)).external_id),
-                      static_cast<long long>(graph.node(static_cast<std::size_t>(e.to)).external_id),
-                      e.measurement.x, e.measurement.y, e.measurement.yaw, m(0, 0), m(0, 1),
-                      m(0, 2), m(1, 1), m(1, 2), m(2, 2)) > 0;
+    ok = std::fprintf(
+             file, "EDGE_SE2 %lld %lld %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
+             static_cast<long long>(graph.node(static_cast<std::size_t>(e.from)).external_id),
+             static_cast<long long>(graph.node(static_cast<std::size_t>(e.to)).external_id),
+             e.measurement.x, e.measurement.y, e.measurement.yaw, m(0, 0), m(0, 1), m(0, 2),
+             m(1, 1), m(1, 2), m(2, 2)) > 0;
   }
   ok = (std::fclose(file) == 0) && ok;
   if (!ok) return Status::error(path + ": write error");

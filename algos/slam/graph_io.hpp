@@ -27,10 +27,10 @@ enum class GraphFileFormat : unsigned char { automatic, g2o, toro };
 
 struct GraphFileInfo {
   GraphFileFormat format = GraphFileFormat::automatic;  // the format actually found
-  std::size_t vertices = 0;         // VERTEX records read
-  std::size_t edges = 0;            // EDGE records read
-  std::size_t skipped_records = 0;  // unknown tags skipped
-  bool has_vertices = false;        // false: the initial guess came from odometry chaining
+  std::size_t vertices = 0;                             // VERTEX records read
+  std::size_t edges = 0;                                // EDGE records read
+  std::size_t skipped_records = 0;                      // unknown tags skipped
+  bool has_vertices = false;  // false: the initial guess came from odometry chaining
 };
 
 // Reads `path` into `graph` (reserved here with max(minimum capacities, file counts)).

@@ -116,7 +116,7 @@ Status chain_covariance(const PoseGraph& graph, std::int32_t reference, std::int
     const double ca = std::cos(delta.yaw), sa = std::sin(delta.yaw);
     Eigen::Matrix3d ja, jb;
     ja << 1.0, 0.0, -sa * z.x - ca * z.y,  //
-        0.0, 1.0, ca * z.x - sa * z.y,      //
+        0.0, 1.0, ca * z.x - sa * z.y,     //
         0.0, 0.0, 1.0;
     jb << ca, -sa, 0.0, sa, ca, 0.0, 0.0, 0.0, 1.0;
     const Eigen::Matrix3d jbg = jb * g;

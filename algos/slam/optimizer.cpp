@@ -11,12 +11,18 @@ namespace sae::algos::slam {
 
 const char* to_string(OptimizerState state) {
   switch (state) {
-    case OptimizerState::idle: return "idle";
-    case OptimizerState::running: return "running";
-    case OptimizerState::converged: return "converged";
-    case OptimizerState::stalled: return "stalled";
-    case OptimizerState::invalid_graph: return "invalid_graph";
-    case OptimizerState::numerical_failure: return "numerical_failure";
+    case OptimizerState::idle:
+      return "idle";
+    case OptimizerState::running:
+      return "running";
+    case OptimizerState::converged:
+      return "converged";
+    case OptimizerState::stalled:
+      return "stalled";
+    case OptimizerState::invalid_graph:
+      return "invalid_graph";
+    case OptimizerState::numerical_failure:
+      return "numerical_failure";
   }
   return "unknown";
 }
@@ -78,7 +84,8 @@ double chi2(const PoseGraph& graph) {
 void robust_rho(RobustKernel kernel, const OptimizerOptions& options, double s, double* rho,
                 double* weight) {
   switch (kernel) {
-    case RobustKernel::none: break;
+    case RobustKernel::none:
+      break;
     case RobustKernel::huber: {
       const double d = options.huber_delta;
       if (s > d * d) {
@@ -192,9 +199,9 @@ Status initialize_odometry(PoseGraph& graph) {
   }
   for (std::size_t k = anchor; k-- > 0;) {
     if (chain_edge[k + 1] < 0 || !reached[k + 1]) continue;
-    graph.set_pose(k, graph.pose(k + 1).compose(
-                          graph.edge(static_cast<std::size_t>(chain_edge[k + 1]))
-                              .measurement.inverse()));
+    graph.set_pose(
+        k, graph.pose(k + 1).compose(
+               graph.edge(static_cast<std::size_t>(chain_edge[k + 1])).measurement.inverse()));
     reached[k] = 1;
   }
   // Breadth-first search over all edges for nodes the chain did not reach.
@@ -219,7 +226,8 @@ Status initialize_odometry(PoseGraph& graph) {
   for (std::size_t head = 0; head < queue.size(); ++head) {
     const auto u = static_cast<std::size_t>(queue[head]);
     for (std::int32_t p = start[u]; p < start[u + 1]; ++p) {
-      const PoseEdge& e = graph.edge(static_cast<std::size_t>(incident[static_cast<std::size_t>(p)]));
+      const PoseEdge& e =
+          graph.edge(static_cast<std::size_t>(incident[static_cast<std::size_t>(p)]));
       const bool forward = static_cast<std::size_t>(e.from) == u;
       const auto v = static_cast<std::size_t>(forward ? e.to : e.from);
       if (reached[v]) continue;
@@ -355,12 +363,12 @@ Status initialize_rotation_first(PoseGraph& graph) {
 
 std::size_t Optimizer::bytes_required(const OptimizerOptions& o) {
   const std::size_t values = 9 * o.max_edges + 6 * o.max_nodes;
-  return 2 * o.max_edges * sizeof(std::uint64_t) +                       // pairs
+  return 2 * o.max_edges * sizeof(std::uint64_t) +                                      // pairs
          3 * o.max_nodes * sizeof(std::int32_t) + o.max_edges * sizeof(std::int32_t) +  // blocks
-         (3 * o.max_nodes + 1) * sizeof(std::int32_t) +                  // outer
-         values * (sizeof(std::int32_t) + sizeof(double)) +              // inner, values
-         2 * o.max_nodes * sizeof(Pose2) +                               // estimate, candidate
-         2 * 3 * o.max_nodes * sizeof(double);                           // b, dx
+         (3 * o.max_nodes + 1) * sizeof(std::int32_t) +                                 // outer
+         values * (sizeof(std::int32_t) + sizeof(double)) +  // inner, values
+         2 * o.max_nodes * sizeof(Pose2) +                   // estimate, candidate
+         2 * 3 * o.max_nodes * sizeof(double);               // b, dx
 }
 
 Status Optimizer::reserve(const OptimizerOptions& options) {
@@ -393,10 +401,15 @@ Status Optimizer::reserve(const OptimizerOptions& options) {
 
 Status Optimizer::set_options(const OptimizerOptions& options) {
   if (options.max_nodes != options_.max_nodes || options.max_edges != options_.max_edges) {
-    return Status::error("Optimizer::set_options: capacities differ from reserve(); call reserve()");
+    return Status::error(
+        "Optimizer::set_options: capacities differ from reserve(); call reserve()");
   }
   const Status valid = options.validate();
   if (!valid) return valid;
+  if (options.linear_solver != options_.linear_solver) {
+    prepared_nodes_ = 0;  // the next step() prepares and analyses again
+    previous_blocks_ = -1;
+  }
   options_ = options;
   invalidate();
   if (state_ != OptimizerState::idle && state_ != OptimizerState::invalid_graph) {
@@ -456,8 +469,7 @@ Status Optimizer::prepare(const PoseGraph& graph) {
   outer_[0] = 0;
   for (std::size_t b = 0; b < blocks; ++b) {
     for (std::size_t c = 0; c < 3; ++c) {
-      outer_[3 * b + c + 1] =
-          outer_[3 * b + c] + 3 * degree_[b] + static_cast<std::int32_t>(c) + 1;
+      outer_[3 * b + c + 1] = outer_[3 * b + c] + 3 * degree_[b] + static_cast<std::int32_t>(c) + 1;
     }
   }
   const auto nnz = static_cast<std::size_t>(outer_[3 * blocks]);
@@ -483,8 +495,8 @@ Status Optimizer::prepare(const PoseGraph& graph) {
     }
     const std::uint64_t key = (static_cast<std::uint64_t>(std::max(a, b)) << 32) |
                               static_cast<std::uint64_t>(std::min(a, b));
-    edge_pair_[k] =
-        static_cast<std::int32_t>(std::lower_bound(pairs_.begin(), pairs_.end(), key) - pairs_.begin());
+    edge_pair_[k] = static_cast<std::int32_t>(std::lower_bound(pairs_.begin(), pairs_.end(), key) -
+                                              pairs_.begin());
   }
   h_values_.assign(nnz, 0.0);
 
@@ -499,9 +511,14 @@ Status Optimizer::prepare(const PoseGraph& graph) {
     dx_.resize(size);
   }
   reanalyzed_ = false;
-  if (variable_blocks_ != previous_blocks_ || pairs_ != previous_pairs_) {
-    // Unit diagonal so that the analysis sees a valid matrix; only the pattern matters.
-    ldlt_.analyzePattern(h_);
+  if (variable_blocks_ != previous_blocks_ || pairs_ != previous_pairs_ ||
+      analyzed_solver_ != options_.linear_solver) {
+    if (options_.linear_solver == LinearSolver::block_ldlt) {
+      block_.analyze(variable_blocks_, pairs_);
+    } else {
+      ldlt_.analyzePattern(h_);
+    }
+    analyzed_solver_ = options_.linear_solver;
     previous_pairs_ = pairs_;
     previous_blocks_ = variable_blocks_;
     reanalyzed_ = true;
@@ -530,8 +547,9 @@ double Optimizer::evaluate_cost(const PoseGraph& graph, const std::vector<Pose2>
     edge_error(poses[static_cast<std::size_t>(edge.from)], poses[static_cast<std::size_t>(edge.to)],
                edge.measurement, &e, nullptr, nullptr);
     const double s = e.dot(edge.information * e);
-    const bool robust = options_.robust_kernel != RobustKernel::none &&
-                        (!options_.robust_loop_closures_only || edge.kind == EdgeKind::loop_closure);
+    const bool robust =
+        options_.robust_kernel != RobustKernel::none &&
+        (!options_.robust_loop_closures_only || edge.kind == EdgeKind::loop_closure);
     double rho = s, weight = 1.0;
     if (robust) robust_rho(options_.robust_kernel, options_, s, &rho, &weight);
     total += rho;
@@ -560,8 +578,9 @@ void Optimizer::linearize(const PoseGraph& graph) {
                estimate_[static_cast<std::size_t>(edge.to)], edge.measurement, &e, &ji, &jj);
     const Eigen::Vector3d omega_e = edge.information * e;
     const double s = e.dot(omega_e);
-    const bool robust = options_.robust_kernel != RobustKernel::none &&
-                        (!options_.robust_loop_closures_only || edge.kind == EdgeKind::loop_closure);
+    const bool robust =
+        options_.robust_kernel != RobustKernel::none &&
+        (!options_.robust_loop_closures_only || edge.kind == EdgeKind::loop_closure);
     double rho = s, weight = 1.0;
     if (robust) robust_rho(options_.robust_kernel, options_, s, &rho, &weight);
     total += rho;
@@ -595,15 +614,46 @@ void Optimizer::linearize(const PoseGraph& graph) {
   linearized_ = true;
 }
 
+double Optimizer::damping_scale(double diagonal) const {
+  // Marquardt: damp each variable in proportion to its own curvature (scale invariant across
+  // metres and radians and across very different information magnitudes); else identity.
+  return options_.lm_marquardt_scaling ? std::max(diagonal, 1e-12) : 1.0;
+}
+
 void Optimizer::load_matrix(double lambda) {
   double* values = h_.valuePtr();
   std::copy(h_values_.begin(), h_values_.end(), values);
   if (lambda > 0.0) {
-    for (std::size_t col = 0; col + 1 < outer_.size(); ++col) values[outer_[col + 1] - 1] += lambda;
+    for (std::size_t col = 0; col + 1 < outer_.size(); ++col) {
+      const auto diagonal = static_cast<std::size_t>(outer_[col + 1] - 1);
+      values[diagonal] += lambda * damping_scale(h_values_[diagonal]);
+    }
+  }
+}
+
+void Optimizer::solve_linear(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution) {
+  if (options_.linear_solver == LinearSolver::block_ldlt) {
+    block_.solve(rhs, solution);
+  } else {
+    *solution = ldlt_.solve(rhs);
   }
 }
 
 bool Optimizer::factorize() {
+  if (options_.linear_solver == LinearSolver::block_ldlt) {
+    const double* values = h_.valuePtr();
+    const auto off_diagonal = [this, values](std::int32_t pair, int r, int c) {
+      const auto p = static_cast<std::size_t>(pair);
+      const auto hi = static_cast<std::size_t>(pairs_[p] >> 32);
+      const std::int32_t rank = pair - first_pair_[hi];
+      return values[outer_[3 * hi + static_cast<std::size_t>(c)] + 3 * rank + r];
+    };
+    const auto diagonal = [this, values](std::int32_t blk, int r, int c) {
+      const auto b = static_cast<std::size_t>(blk);
+      return values[outer_[3 * b + static_cast<std::size_t>(c)] + 3 * degree_[b] + r];
+    };
+    return block_.factorize(off_diagonal, diagonal);
+  }
   ldlt_.factorize(h_);
   if (ldlt_.info() != Eigen::Success) return false;
   // A semi-definite H factorises with zero or negative pivots; reject it like a failure.
@@ -630,6 +680,23 @@ StepReport Optimizer::step(PoseGraph& graph, int max_factorizations) {
       return report;
     }
   }
+  // A failed factorisation is retried on the next call (the caller may have fixed the graph).
+  if (state_ == OptimizerState::numerical_failure) state_ = OptimizerState::running;
+  // The graph is the single source of truth: poses changed by the caller since the last call
+  // (a re-initialisation, a relocalisation) restart the iteration from them.
+  for (std::size_t i = 0; i < estimate_.size(); ++i) {
+    const Pose2& p = graph.pose(i);
+    const Pose2& q = estimate_[i];
+    if (p.x != q.x || p.y != q.y || p.yaw != q.yaw) {
+      estimate_[i] = p;
+      linearized_ = false;
+      converged_ = false;
+      lambda_ = -1.0;
+    }
+  }
+  if (!converged_ && (state_ == OptimizerState::converged || state_ == OptimizerState::stalled)) {
+    state_ = OptimizerState::running;
+  }
   bool changed = false;
   while (!converged_ && report.factorizations < max_factorizations) {
     if (!linearized_) linearize(graph);
@@ -645,9 +712,11 @@ StepReport Optimizer::step(PoseGraph& graph, int max_factorizations) {
     if (lambda_ < 0.0) {
       double max_diagonal = 0.0;
       for (std::size_t col = 0; col + 1 < outer_.size(); ++col) {
-        max_diagonal = std::max(max_diagonal, h_values_[static_cast<std::size_t>(outer_[col + 1] - 1)]);
+        max_diagonal =
+            std::max(max_diagonal, h_values_[static_cast<std::size_t>(outer_[col + 1] - 1)]);
       }
-      lambda_ = options_.lm_initial_lambda_scale * std::max(max_diagonal, 1e-12);
+      lambda_ = options_.lm_initial_lambda_scale *
+                (options_.lm_marquardt_scaling ? 1.0 : std::max(max_diagonal, 1e-12));
       nu_ = 2.0;
     }
     const bool lm = options_.algorithm == Algorithm::levenberg_marquardt;
@@ -668,7 +737,7 @@ StepReport Optimizer::step(PoseGraph& graph, int max_factorizations) {
       }
       continue;
     }
-    dx_ = ldlt_.solve(b_);
+    solve_linear(b_, &dx_);
     double max_step = 0.0;
     for (std::size_t i = 0; i < estimate_.size(); ++i) {
       const std::int32_t blk = variable_block(static_cast<std::int32_t>(i));
@@ -700,7 +769,13 @@ StepReport Optimizer::step(PoseGraph& graph, int max_factorizations) {
       }
       continue;
     }
-    const double predicted = dx_.dot(b_) + lambda_ * dx_.squaredNorm();
+    double damping_norm = 0.0;  // dx' D dx
+    for (std::size_t col = 0; col + 1 < outer_.size(); ++col) {
+      const auto diagonal = static_cast<std::size_t>(outer_[col + 1] - 1);
+      const double d = dx_(static_cast<Eigen::Index>(col));
+      damping_norm += damping_scale(h_values_[diagonal]) * d * d;
+    }
+    const double predicted = dx_.dot(b_) + lambda_ * damping_norm;
     if (std::isfinite(new_cost) && new_cost < old_cost) {
       const double rho = predicted > 0.0 ? (old_cost - new_cost) / predicted : 1.0;
       estimate_.swap(candidate_);
@@ -767,16 +842,17 @@ Status Optimizer::factorize_information(const PoseGraph& graph) {
   linearize(graph);
   load_matrix(0.0);
   if (!factorize()) {
-    return Status::error("Optimizer::factorize_information: the information matrix is not positive "
-                         "definite at the current estimate");
+    return Status::error(
+        "Optimizer::factorize_information: the information matrix is not positive "
+        "definite at the current estimate");
   }
   return Status::ok();
 }
 
 bool Optimizer::solve_information(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution) {
   if (rhs.size() != h_.rows()) return false;
-  *solution = ldlt_.solve(rhs);
-  return ldlt_.info() == Eigen::Success;
+  solve_linear(rhs, solution);
+  return solution->allFinite();
 }
 
 }  // namespace sae::algos::slam

@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "algos/slam/block_ldlt.hpp"
 #include "algos/slam/pose_graph.hpp"
 #include "hal/core/status.hpp"
 
@@ -62,11 +63,15 @@ struct BlockAmdOrdering {
 
 enum class Algorithm : std::uint8_t { gauss_newton, levenberg_marquardt };
 enum class RobustKernel : std::uint8_t { none, huber, cauchy, dcs };
+// block_ldlt: the 3x3-block factorisation of block_ldlt.hpp (faster); eigen_ldlt: Eigen's
+// SimplicialLDLT with block AMD (reference implementation).
+enum class LinearSolver : std::uint8_t { block_ldlt, eigen_ldlt };
 
 struct OptimizerOptions {
-  std::size_t max_nodes = 8192;  // workspace capacity (keyframes)
+  std::size_t max_nodes = 8192;   // workspace capacity (keyframes)
   std::size_t max_edges = 32768;  // workspace capacity (edges)
   Algorithm algorithm = Algorithm::levenberg_marquardt;
+  LinearSolver linear_solver = LinearSolver::block_ldlt;
   RobustKernel robust_kernel = RobustKernel::none;
   bool robust_loop_closures_only = true;  // odometry edges stay quadratic (they are trusted)
   double huber_delta = 2.7955;  // sqrt(chi2), = sqrt(7.815): the 95% quantile of chi2 with 3 dof
@@ -76,17 +81,20 @@ struct OptimizerOptions {
   // largest update component falls below step_tolerance (m or rad).
   double relative_decrease_tolerance = 1e-12;
   double step_tolerance = 1e-12;
-  double lm_initial_lambda_scale = 1e-5;  // lambda0 = scale * max diag(H)
+  // Damping D: diag(H) (Marquardt, default) or the identity. lambda0 = scale (Marquardt) or
+  // scale * max diag(H) (identity, g2o's choice).
+  bool lm_marquardt_scaling = true;
+  double lm_initial_lambda_scale = 1e-8;
   double lm_max_lambda = 1e16;  // LM gives up (reports converged, no progress) past this
   Status validate() const;
 };
 
 enum class OptimizerState : std::uint8_t {
-  idle,            // not prepared yet
-  running,         // more work would lower the cost
-  converged,       // relative decrease / step below tolerance
-  stalled,         // LM damping exceeded lm_max_lambda without a cost decrease
-  invalid_graph,   // prepare() refused the graph (see last_error())
+  idle,               // not prepared yet
+  running,            // more work would lower the cost
+  converged,          // relative decrease / step below tolerance
+  stalled,            // LM damping exceeded lm_max_lambda without a cost decrease
+  invalid_graph,      // prepare() refused the graph (see last_error())
   numerical_failure,  // factorisation failed or the cost became non-finite
 };
 const char* to_string(OptimizerState state);
@@ -94,7 +102,7 @@ const char* to_string(OptimizerState state);
 struct StepReport {
   int factorizations = 0;  // work units spent in this call
   int iterations = 0;      // accepted steps in this call
-  double cost = 0.0;       // robust cost (= chi2 without kernel) at the graph's poses after the call
+  double cost = 0.0;  // robust cost (= chi2 without kernel) at the graph's poses after the call
   OptimizerState state = OptimizerState::idle;
 };
 
@@ -145,8 +153,13 @@ class Optimizer {
   StepReport step(PoseGraph& graph, int max_factorizations);
   // Runs step() until converged/stalled/failed or max_iterations accepted steps.
   OptimizeSummary optimize(PoseGraph& graph, int max_iterations);
-  // Call after changing the graph's poses by hand (forces a relinearisation and resets LM).
-  void invalidate() { linearized_ = false; converged_ = false; lambda_ = -1.0; }
+  // Forces a relinearisation and resets LM (e.g. after set_options). Poses changed in the graph
+  // are detected by step() itself (it compares them with its own copy, O(n)).
+  void invalidate() {
+    linearized_ = false;
+    converged_ = false;
+    lambda_ = -1.0;
+  }
 
   OptimizerState state() const { return state_; }
   const std::string& last_error() const { return last_error_; }
@@ -156,6 +169,7 @@ class Optimizer {
   int analyze_count() const { return analyze_count_; }
   // Non-zeros of the factor L (fill-in measure; 0 before the first factorisation).
   std::size_t factor_nonzeros() const {
+    if (options_.linear_solver == LinearSolver::block_ldlt) return 9 * block_.factor_blocks();
     return static_cast<std::size_t>(ldlt_.matrixL().nestedExpression().nonZeros());
   }
 
@@ -171,7 +185,9 @@ class Optimizer {
   double evaluate_cost(const PoseGraph& graph, const std::vector<Pose2>& poses) const;
   void linearize(const PoseGraph& graph);
   void load_matrix(double lambda);
+  double damping_scale(double diagonal) const;
   bool factorize();
+  void solve_linear(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution);
 
   OptimizerOptions options_;
   bool reserved_ = false;
@@ -195,6 +211,8 @@ class Optimizer {
   Eigen::VectorXd b_, dx_;
   Eigen::SparseMatrix<double> h_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, BlockAmdOrdering> ldlt_;
+  BlockLdlt block_;
+  LinearSolver analyzed_solver_ = LinearSolver::block_ldlt;
   bool reanalyzed_ = false;
   int analyze_count_ = 0;
 

@@ -17,13 +17,13 @@ enum class EdgeKind : std::uint8_t { odometry = 0, loop_closure = 1 };
 
 enum class GraphStatus : std::uint8_t {
   ok = 0,
-  nodes_full,           // node capacity reached; nothing added
-  edges_full,           // edge capacity reached; nothing added
-  missing_node,         // edge endpoint is not a node index of this graph
-  self_loop,            // edge from a node to itself
-  non_finite,           // NaN or infinity in a pose, measurement or information entry
+  nodes_full,             // node capacity reached; nothing added
+  edges_full,             // edge capacity reached; nothing added
+  missing_node,           // edge endpoint is not a node index of this graph
+  self_loop,              // edge from a node to itself
+  non_finite,             // NaN or infinity in a pose, measurement or information entry
   not_positive_definite,  // information matrix not symmetric positive definite
-  not_reserved,         // reserve() was not called
+  not_reserved,           // reserve() was not called
 };
 const char* to_string(GraphStatus status);
 
@@ -34,16 +34,16 @@ struct PoseGraphOptions {
 };
 
 struct PoseNode {
-  Pose2 pose;                    // current estimate in the map frame (m, m, rad)
+  Pose2 pose;                     // current estimate in the map frame (m, m, rad)
   std::int64_t timestamp_ns = 0;  // keyframe time
   std::int64_t external_id = 0;   // id in a file, or the caller's id; not used by the solver
   std::uint8_t phase = 0;         // small caller-defined tag (exploration phase, session, ...)
 };
 
 struct PoseEdge {
-  std::int32_t from = 0;  // node index i
-  std::int32_t to = 0;    // node index j
-  Pose2 measurement;      // Z_ij: pose of j in the frame of i
+  std::int32_t from = 0;                                      // node index i
+  std::int32_t to = 0;                                        // node index j
+  Pose2 measurement;                                          // Z_ij: pose of j in the frame of i
   Eigen::Matrix3d information = Eigen::Matrix3d::Identity();  // (x, y, theta) order
   EdgeKind kind = EdgeKind::odometry;
 };

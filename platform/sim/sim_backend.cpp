@@ -344,8 +344,8 @@ void SimBackend::physics_step(double dt_s) {
   const DriveLimitOptions& l = options_.limits;
   linear_m_s_ += clamp(target_.linear_m_s - linear_m_s_, -l.max_linear_accel_m_s2 * dt_s,
                        l.max_linear_accel_m_s2 * dt_s);
-  angular_rad_s_ += clamp(target_.angular_rad_s - angular_rad_s_, -l.max_angular_accel_rad_s2 * dt_s,
-                        l.max_angular_accel_rad_s2 * dt_s);
+  angular_rad_s_ += clamp(target_.angular_rad_s - angular_rad_s_,
+                          -l.max_angular_accel_rad_s2 * dt_s, l.max_angular_accel_rad_s2 * dt_s);
   double linear_m = linear_m_s_ * dt_s;
   double angle_rad = angular_rad_s_ * dt_s;
   bool blocked = false;
@@ -482,6 +482,7 @@ double SimBackend::cast_ray(const Point2& from, double angle_rad, double max_ran
 
 void SimBackend::render_noiseless(const Pose2& sensor_pose, float* depth_z_m) const {
   const DepthSimOptions& d = options_.depth;
+  if (!initialised_) return;  // the ray table exists only after init()
   for (int c = 0; c < d.width_px; ++c) {
     const double relative = depth_ray_angle_[c];
     const double cos_relative = std::cos(relative);

@@ -48,9 +48,10 @@ struct DriveLimitOptions {
 };
 
 // Wheel-encoder error model. Defaults at drift_scale 1 (1-sigma):
-//  distance error ~1.1 % of distance travelled (per-run scale 1 %, per-wheel 0.2 %, slip
-//  5 mm/sqrt(m)); encoder-only heading error ~0.01 rad per radian turned plus ~0.03 rad per metre
-//  from the wheel difference and slip.
+//  distance error ~1.0 % of distance travelled (per-run scale 1 %, per-wheel 0.2 %, slip
+//  5 mm/sqrt(m)); encoder-only heading error ~0.01 rad per radian turned, and over d metres
+//  straight sqrt((0.012 d)^2 + 0.031^2 d) rad from the wheel difference and slip.
+//  (test_sim_physics measures 0.95 % per metre and 0.96 % per radian over 40 seeds.)
 struct OdometryNoiseOptions {
   double scale_error_sigma = 0.01;         // per-run common wheel-radius error (fraction)
   double wheel_scale_error_sigma = 0.002;  // per-run independent error of each wheel (fraction)
@@ -225,7 +226,8 @@ class SimBackend {
   double gyro_bias_rad_s() const { return gyro_bias_rad_s_; }
 
   // Renders one planar depth scan (no noise) from a world-frame pose into ranges_m (width_px
-  // entries of depth z, 0 beyond range or grazing). For tests; allocation-free.
+  // entries of depth z, 0 beyond range or grazing). For tests; allocation-free; does nothing
+  // before a successful init().
   void render_noiseless(const Pose2& sensor_pose, float* depth_z_m) const;
 
   static std::size_t bytes_required(const SimOptions& options, const World& world);

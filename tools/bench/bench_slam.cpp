@@ -1,6 +1,8 @@
 // SLAM back-end: per public dataset the load time, time to the optimum, iterations, chi2 and peak
 // memory; the per-slice cost (time, heap allocations) of incremental updates on a ~6000-keyframe
 // synthetic graph; exact vs chain-compounded marginals on a dataset. Prints, never asserts.
+#include <time.h>
+
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -16,6 +18,14 @@ using namespace sae;
 using namespace sae::algos::slam;
 
 namespace {
+
+// Thread CPU time: the machine is shared, so wall time per slice is inflated by other processes;
+// both are printed.
+double cpu_time_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
 
 PoseGraph copy_of(const PoseGraph& graph, std::size_t nodes, std::size_t max_endpoint) {
   PoseGraph out;
@@ -41,19 +51,27 @@ void datasets() {
     bool rotation;  // LM from rotation-first instead of GN from the file's guess
   };
   const Entry entries[] = {
-      {"posegraph/carlone/input_M3500_g2o.g2o", false}, {"posegraph/sesync/manhattan.g2o", false},
-      {"posegraph/carlone/input_M3500_g2o.g2o", true},  {"posegraph/sesync/manhattan.g2o", true},
-      {"posegraph/sesync/CSAIL.g2o", false},            {"posegraph/sesync/intel.g2o", false},
-      {"posegraph/carlone/input_INTEL_g2o.g2o", false}, {"posegraph/g2o/intel.g2o", false},
-      {"posegraph/g2o/manhattanOlson3500.g2o", false},  {"posegraph/sesync/ais2klinik.g2o", false},
-      {"posegraph/sesync/city10000.g2o", false},        {"posegraph/hogman/w10000.graph", false},
-      {"posegraph/sesync/city10000.g2o", true},         {"posegraph/hogman/w10000.graph", true},
+      {"posegraph/carlone/input_M3500_g2o.g2o", false},
+      {"posegraph/sesync/manhattan.g2o", false},
+      {"posegraph/carlone/input_M3500_g2o.g2o", true},
+      {"posegraph/sesync/manhattan.g2o", true},
+      {"posegraph/sesync/CSAIL.g2o", false},
+      {"posegraph/sesync/intel.g2o", false},
+      {"posegraph/carlone/input_INTEL_g2o.g2o", false},
+      {"posegraph/g2o/intel.g2o", false},
+      {"posegraph/g2o/manhattanOlson3500.g2o", false},
+      {"posegraph/sesync/ais2klinik.g2o", false},
+      {"posegraph/sesync/city10000.g2o", false},
+      {"posegraph/hogman/w10000.graph", false},
+      {"posegraph/sesync/city10000.g2o", true},
+      {"posegraph/hogman/w10000.graph", true},
   };
-  std::printf("# datasets (3 runs each; times in ms; GN = Gauss-Newton from the file's guess, "
-              "LM+rot = rotation-first then Levenberg-Marquardt)\n");
+  std::printf(
+      "# datasets (3 runs each; times in ms; GN = Gauss-Newton from the file's guess, "
+      "LM+rot = rotation-first then Levenberg-Marquardt)\n");
   for (const Entry& entry : entries) {
     const std::string path = bench::shared_data_dir() + "/" + entry.file;
-    std::vector<double> load_ms, optimize_ms;
+    std::vector<double> load_ms, optimize_ms, optimize_cpu_ms;
     double chi2_final = 0.0;
     int iterations = 0, factorizations = 0;
     bool ok = true;
@@ -75,8 +93,10 @@ void datasets() {
       Optimizer optimizer;
       optimizer.reserve(o);
       t0 = bench::host_time_ms();
+      const double c0 = cpu_time_ms();
       if (entry.rotation) initialize_rotation_first(graph);
       const OptimizeSummary summary = optimizer.optimize(graph, 200);
+      optimize_cpu_ms.push_back(cpu_time_ms() - c0);
       optimize_ms.push_back(bench::host_time_ms() - t0);
       chi2_final = chi2(graph);
       iterations = summary.iterations;
@@ -84,11 +104,13 @@ void datasets() {
     }
     if (!ok) continue;
     const bench::Summary load = bench::summarize(load_ms), opt = bench::summarize(optimize_ms);
-    std::printf("%-40s %-6s load_ms=%-8.2f optimum_ms=%-8.1f (max %.1f) iterations=%-3d "
-                "factorizations=%-3d chi2=%.9g peak_mem_MB=%.1f\n",
-                entry.file, entry.rotation ? "LM+rot" : "GN", load.median, opt.median, opt.max,
-                iterations, factorizations, chi2_final,
-                static_cast<double>(bench::peak_memory_bytes()) / 1048576.0);
+    const bench::Summary cpu = bench::summarize(optimize_cpu_ms);
+    std::printf(
+        "%-40s %-6s load_ms=%-8.2f optimum_ms=%-8.1f (max %.1f, cpu %.1f) iterations=%-3d "
+        "factorizations=%-3d chi2=%.9g peak_mem_MB=%.1f\n",
+        entry.file, entry.rotation ? "LM+rot" : "GN", load.median, opt.median, opt.max, cpu.median,
+        iterations, factorizations, chi2_final,
+        static_cast<double>(bench::peak_memory_bytes()) / 1048576.0);
   }
 }
 
@@ -108,12 +130,13 @@ void incremental_on(const PoseGraph& source, std::size_t base, std::size_t added
   initialize_rotation_first(graph);
   double t0 = bench::host_time_ms();
   const OptimizeSummary summary = optimizer.optimize(graph, 100);
-  std::printf("# incremental on %s: %zu keyframes, %zu edges; full optimisation %.1f ms, %d "
-              "iterations, chi2 %.6g\n",
-              label.c_str(), graph.node_count(), graph.edge_count(), bench::host_time_ms() - t0,
-              summary.iterations, summary.cost_final);
+  std::printf(
+      "# incremental on %s: %zu keyframes, %zu edges; full optimisation %.1f ms, %d "
+      "iterations, chi2 %.6g\n",
+      label.c_str(), graph.node_count(), graph.edge_count(), bench::host_time_ms() - t0,
+      summary.iterations, summary.cost_final);
   std::vector<double> slice_ms, slice_allocations, slices_per_update, loop_slice_ms,
-      loop_slice_allocations, loop_slices_per_update;
+      loop_slice_allocations, loop_slices_per_update, slice_cpu_ms, loop_slice_cpu_ms;
   for (std::size_t k = base; k < base + added && k < source.node_count(); ++k) {
     // New keyframe at its odometry guess, with every edge of the source that ends at it.
     Pose2 guess = graph.pose(k - 1);
@@ -136,7 +159,9 @@ void incremental_on(const PoseGraph& source, std::size_t base, std::size_t added
     do {
       engine::AllocationScope scope;
       t0 = bench::host_time_ms();
+      const double c0 = cpu_time_ms();
       r = optimizer.step(graph, 1);
+      slice_cpu_ms.push_back(cpu_time_ms() - c0);
       slice_ms.push_back(bench::host_time_ms() - t0);
       slice_allocations.push_back(static_cast<double>(scope.allocations()));
       ++slices;
@@ -153,7 +178,9 @@ void incremental_on(const PoseGraph& source, std::size_t base, std::size_t added
     do {
       engine::AllocationScope scope;
       t0 = bench::host_time_ms();
+      const double c0 = cpu_time_ms();
       r = optimizer.step(graph, 1);
+      loop_slice_cpu_ms.push_back(cpu_time_ms() - c0);
       loop_slice_ms.push_back(bench::host_time_ms() - t0);
       loop_slice_allocations.push_back(static_cast<double>(scope.allocations()));
       ++slices;
@@ -161,11 +188,13 @@ void incremental_on(const PoseGraph& source, std::size_t base, std::size_t added
     loop_slices_per_update.push_back(slices);
   }
   bench::print_row(label + " new keyframe: slice", bench::summarize(slice_ms), "ms");
+  bench::print_row(label + " new keyframe: slice CPU", bench::summarize(slice_cpu_ms), "ms");
   bench::print_row(label + " new keyframe: allocations/slice", bench::summarize(slice_allocations),
                    "allocations");
-  bench::print_row(label + " new keyframe: slices to converge",
-                   bench::summarize(slices_per_update), "slices");
+  bench::print_row(label + " new keyframe: slices to converge", bench::summarize(slices_per_update),
+                   "slices");
   bench::print_row(label + " loop closure: slice", bench::summarize(loop_slice_ms), "ms");
+  bench::print_row(label + " loop closure: slice CPU", bench::summarize(loop_slice_cpu_ms), "ms");
   bench::print_row(label + " loop closure: allocations/slice",
                    bench::summarize(loop_slice_allocations), "allocations");
   bench::print_row(label + " loop closure: slices to converge",
@@ -181,14 +210,14 @@ void incremental() {
   PoseGraph source;
   GraphFileInfo info;
   if (read_graph_file(city, GraphFileFormat::automatic, &source, &info)) {
-    incremental_on(source, 6000, 50, "city10000[0,6000)",
-                   [](const PoseGraph& g, int trial, std::int32_t* i, std::int32_t* j, Pose2* z) {
-                     *j = static_cast<std::int32_t>(g.node_count()) - 1 - trial;
-                     *i = *j - 300 - 7 * trial;
-                     *z = g.pose(static_cast<std::size_t>(*i)).between(
-                         g.pose(static_cast<std::size_t>(*j)));
-                     z->x += 0.05;  // a slightly different measurement: real work to do
-                   });
+    incremental_on(
+        source, 6000, 50, "city10000[0,6000)",
+        [](const PoseGraph& g, int trial, std::int32_t* i, std::int32_t* j, Pose2* z) {
+          *j = static_cast<std::int32_t>(g.node_count()) - 1 - trial;
+          *i = *j - 300 - 7 * trial;
+          *z = g.pose(static_cast<std::size_t>(*i)).between(g.pose(static_cast<std::size_t>(*j)));
+          z->x += 0.05;  // a slightly different measurement: real work to do
+        });
   }
   // Dense revisits: a 30 x 30 m square driven 50 times (6000 keyframes), every keyframe closes a
   // loop with the first lap: the worst case for fill-in.
@@ -197,13 +226,13 @@ void incremental() {
   so.side_steps = 30;
   so.sigma_yaw_rad = 0.005;
   const test::SyntheticGraph s = test::make_synthetic(so);
-  incremental_on(s.graph, 5950, 50, "synthetic-revisits",
-                 [&s](const PoseGraph& g, int trial, std::int32_t* i, std::int32_t* j, Pose2* z) {
-                   *j = static_cast<std::int32_t>(g.node_count()) - 1 - trial;
-                   *i = *j - 240;  // two laps back: the same place
-                   *z = s.truth[static_cast<std::size_t>(*i)].between(
-                       s.truth[static_cast<std::size_t>(*j)]);
-                 });
+  incremental_on(
+      s.graph, 5950, 50, "synthetic-revisits",
+      [&s](const PoseGraph& g, int trial, std::int32_t* i, std::int32_t* j, Pose2* z) {
+        *j = static_cast<std::int32_t>(g.node_count()) - 1 - trial;
+        *i = *j - 240;  // two laps back: the same place
+        *z = s.truth[static_cast<std::size_t>(*i)].between(s.truth[static_cast<std::size_t>(*j)]);
+      });
 }
 
 void marginals() {
@@ -232,17 +261,27 @@ void marginals() {
     t0 = bench::host_time_ms();
     const Status cs = chain_covariance(graph, reference, target, &chain);
     const double chain_ms = bench::host_time_ms() - t0;
-    std::printf("  node %d rel. %d: exact sigma(x,y,th)=(%.4g m, %.4g m, %.4g rad) %.2f ms | "
-                "chain (%.4g m, %.4g m, %.4g rad) %.3f ms%s\n",
-                target, reference, std::sqrt(exact(0, 0)), std::sqrt(exact(1, 1)),
-                std::sqrt(exact(2, 2)), exact_ms, std::sqrt(chain(0, 0)), std::sqrt(chain(1, 1)),
-                std::sqrt(chain(2, 2)), chain_ms, cs ? "" : " (chain broken)");
+    std::printf(
+        "  node %d rel. %d: exact sigma(x,y,th)=(%.4g m, %.4g m, %.4g rad) %.2f ms | "
+        "chain (%.4g m, %.4g m, %.4g rad) %.3f ms%s\n",
+        target, reference, std::sqrt(exact(0, 0)), std::sqrt(exact(1, 1)), std::sqrt(exact(2, 2)),
+        exact_ms, std::sqrt(chain(0, 0)), std::sqrt(chain(1, 1)), std::sqrt(chain(2, 2)), chain_ms,
+        cs ? "" : " (chain broken)");
   }
-  std::int32_t since = -1;
-  Eigen::Matrix3d c;
-  covariance_since_last_loop_closure(graph, target, &since, &c);
-  std::printf("  since last loop closure: node %d, sigma (%.4g m, %.4g m, %.4g rad)\n", since,
-              std::sqrt(c(0, 0)), std::sqrt(c(1, 1)), std::sqrt(c(2, 2)));
+  // The latest keyframe at least 5 keyframes after its last loop closure.
+  for (std::int32_t node = target; node > target - 300; --node) {
+    std::int32_t since = -1;
+    Eigen::Matrix3d c, exact;
+    covariance_since_last_loop_closure(graph, node, &since, &c);
+    if (since > node - 5) continue;
+    marginals.relative_covariance(since, node, &exact);
+    std::printf(
+        "  node %d since its last loop closure (node %d): chain sigma (%.4g m, %.4g m, "
+        "%.4g rad), exact (%.4g m, %.4g m, %.4g rad)\n",
+        node, since, std::sqrt(c(0, 0)), std::sqrt(c(1, 1)), std::sqrt(c(2, 2)),
+        std::sqrt(exact(0, 0)), std::sqrt(exact(1, 1)), std::sqrt(exact(2, 2)));
+    break;
+  }
 }
 
 }  // namespace

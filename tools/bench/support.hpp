@@ -22,6 +22,9 @@ void print_row(const std::string& name, const Summary& s, const std::string& uni
 
 // Monotonic host time in milliseconds (benchmarks only: never in engine decisions).
 double host_time_ms();
+// CPU time of the calling thread in milliseconds: unlike wall time it does not count the time the
+// thread was preempted, so figures stay comparable on a loaded machine.
+double thread_cpu_time_ms();
 
 std::string shared_data_dir();
 

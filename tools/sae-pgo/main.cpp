@@ -112,8 +112,8 @@ int main(int argc, char** argv) {
     const sae::Status written = write_g2o(output, graph);
     if (!written) return fail(written.message());
   }
-  std::printf("vertices=%zu edges=%zu chi2_initial=%.9g chi2_final=%.9g iterations=%d time_s=%.3f\n",
-              graph.node_count(), graph.edge_count(), chi2_initial, chi2_final, summary.iterations,
-              time_s);
+  std::printf(
+      "vertices=%zu edges=%zu chi2_initial=%.9g chi2_final=%.9g iterations=%d time_s=%.3f\n",
+      graph.node_count(), graph.edge_count(), chi2_initial, chi2_final, summary.iterations, time_s);
   return 0;
 }

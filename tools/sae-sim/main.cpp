@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine/engine.hpp"
+#include "fsm/fe_mission.hpp"
 #include "fsm/route_mission.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
@@ -26,7 +27,7 @@ using namespace sae;
 
 const char* kUsage =
     "usage: sae-sim [--world FILE | --generate SEED] [--seed N] [--drift SCALE] [--duration-s S]\n"
-    "               [--strategy route] [--config FILE] [--set KEY=VALUE]... [--out DIR] [--quiet]\n"
+    "               [--strategy fe|route] [--config FILE] [--set KEY=VALUE]... [--out DIR] [--quiet]\n"
     "       sae-sim --list-settings\n"
     "  --world FILE     ROS map_server YAML or HouseExpo JSON (default: the generated home, seed 1)\n"
     "  --generate SEED  a procedurally generated home\n"
@@ -42,7 +43,7 @@ struct Arguments {
   std::uint64_t seed = 1;
   double drift = 1.0;
   double duration_s = 1800.0;
-  std::string strategy = "route";
+  std::string strategy = "fe";
   std::string config;
   std::vector<std::string> settings;
   std::string out = "out/sim";
@@ -92,7 +93,8 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       const char* v = need("NAME");
       if (!v) return Status::error("--strategy needs a name");
       a.strategy = v;
-      if (a.strategy != "route") return Status::error("--strategy '" + a.strategy + "' is unknown (known: route)");
+      if (a.strategy != "route" && a.strategy != "fe")
+        return Status::error("--strategy '" + a.strategy + "' is unknown (known: fe, route)");
     } else if (flag == "--config") {
       const char* v = need("FILE");
       if (!v) return Status::error("--config needs a file");
@@ -204,15 +206,32 @@ int main(int argc, char** argv) {
   s = sim.init(world, sim_options, args.seed);
   if (!s) return fail(s.with_context("simulator"));
 
+  // The mission: frontier exploration, or a scripted tour of the true world.
   fsm::RouteMission route;
-  s = route.reserve(fsm::RouteOptions{});
-  if (!s) return fail(s);
-  const std::vector<Point2> tour = tools::scripted_tour(sim.world(), tools::TourOptions{});
-  if (tour.size() < 2) return fail(Status::error("world " + world_name + ": no route from the start pose"));
-  s = route.set_route(tour.data(), tour.size());
-  if (!s) return fail(s);
+  fsm::FeMission fe;
+  fsm::Mission* mission = nullptr;
+  std::vector<Point2> tour;
+  if (args.strategy == "route") {
+    s = route.reserve(fsm::RouteOptions{});
+    if (!s) return fail(s);
+    tour = tools::scripted_tour(sim.world(), tools::TourOptions{});
+    if (tour.size() < 2) return fail(Status::error("world " + world_name + ": no route from the start pose"));
+    s = route.set_route(tour.data(), tour.size());
+    if (!s) return fail(s);
+    mission = &route;
+  } else {
+    algos::OccupancyGrid geometry;  // start-up only: the snapshot geometry the planners size for
+    s = geometry.reserve(options.map);
+    if (!s) return fail(s.with_context("engine configuration"));
+    fsm::FeMissionOptions fe_options;
+    fe_options.explorer.costmap.footprint_radius_m = sim_options.robot.footprint_radius_m;
+    fe_options.max_exploration_s = args.duration_s;
+    s = fe.reserve(fe_options, geometry);
+    if (!s) return fail(s.with_context("fe mission"));
+    mission = &fe;
+  }
 
-  engine::Engine engine(sim.hal(), route);
+  engine::Engine engine(sim.hal(), *mission);
   s = engine.configure(options);
   if (!s) return fail(s.with_context("engine configuration"));
 
@@ -236,6 +255,17 @@ int main(int argc, char** argv) {
   tools::MapOverlay overlay;
   for (std::size_t i = 0; i < engine.keyframes().size(); ++i) overlay.keyframes.push_back(engine.keyframes()[i].pose.position());
   for (const auto& p : tour) overlay.planned_path.push_back(p);
+  if (args.strategy == "fe") {
+    const auto& detector = fe.explorer().detector();
+    for (std::size_t f = 0; f < detector.frontier_count(); ++f)
+      for (std::size_t k = 0; k < detector.frontier(f).cell_count; ++k)
+        overlay.frontier_cells.push_back(engine.map().center_of(detector.frontier_cell(detector.frontier(f), k)));
+    for (const auto& v : fe.explorer().viewpoints().viewpoints())
+      if (v.status == algos::ViewpointStatus::valid) overlay.viewpoints.push_back(v.pose);
+    overlay.has_goal = fe.has_goal();
+    overlay.goal = fe.goal().pose;
+    for (const auto& p : engine.active_plan().path) overlay.planned_path.push_back(p);
+  }
   for (const Status& w : {tools::write_map_png(dir + "map.png", engine.map(), recorder.believed, sim.world(),
                                                recorder.truth, overlay),
                           tools::write_ros_map(engine.map(), dir + "map.pgm", dir + "map.yaml"),
@@ -253,7 +283,14 @@ int main(int argc, char** argv) {
   const auto work = engine.statistics().work_units();
   char hash[32];
   std::snprintf(hash, sizeof hash, "%016" PRIx64, engine.output_hash());
-  const bool succeeded = engine.mission().state() == fsm::MissionState::succeeded;
+  bool succeeded = engine.mission().state() == fsm::MissionState::succeeded;
+  std::string termination = engine.mission().termination()[0] ? engine.mission().termination() : "time limit";
+  if (args.strategy == "fe") {
+    const std::string end = fe.exploration_end();
+    succeeded = succeeded && end.rfind("exploration complete", 0) == 0;
+    termination = (end.empty() ? std::string("time limit during exploration") : end) + "; " + termination;
+  }
+  const Pose2 home_error = sim.true_start_pose().between(sim.true_pose());
   tools::JsonWriter json;
   json.begin_object()
       .value("world", world_name)
@@ -261,7 +298,7 @@ int main(int argc, char** argv) {
       .value("strategy", args.strategy)
       .value("drift", args.drift)
       .value("success", succeeded)
-      .value("termination", engine.mission().termination()[0] ? engine.mission().termination() : "time limit")
+      .value("termination", termination)
       .value("sim_time_s", hal::to_seconds(sim.now_ns()))
       .value("ticks", static_cast<std::uint64_t>(engine.statistics().ticks()))
       .value("distance_m", sim.distance_travelled_m())
@@ -270,8 +307,22 @@ int main(int argc, char** argv) {
       .value("map_accuracy", accuracy)
       .value("ate_rmse_m", ate)
       .value("collisions", sim.collisions())
+      .value("path_length_m", sim.distance_travelled_m())
+      .value("return_home_error_m", std::hypot(home_error.x, home_error.y))
+      .value("return_home_yaw_error_rad", std::fabs(home_error.yaw))
       .value("keyframes", static_cast<std::uint64_t>(engine.keyframes().size()))
-      .begin_object("tick_compute_ms")
+      ;
+  if (args.strategy == "fe") {
+    const auto& st = fe.statistics();
+    json.value("exploration_time_s", st.exploration_time_s)
+        .value("goals", st.goals)
+        .value("goal_switches", st.goal_switches)
+        .value("goals_reached", st.goals_reached)
+        .value("goals_failed", st.goals_failed)
+        .value("blacklisted", st.blacklisted)
+        .value("evaluations", st.evaluations);
+  }
+  json.begin_object("tick_compute_ms")
       .value("median", host.median)
       .value("p99", host.p99)
       .value("max", host.max)

@@ -1,0 +1,79 @@
+#pragma once
+// The visual content of one keyframe: ORB keypoints and descriptors of the left image, and for
+// each feature the 3D point triangulated from the stereo pair when one was found. Fixed capacity
+// (reserve() at start-up); filling and copying never allocate.
+#include <cstddef>
+#include <cstdint>
+
+#include "hal/core/fixed_vector.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::algos {
+
+constexpr std::size_t kDescriptorBytes = 32;  // ORB: 256 bits
+
+struct Descriptor {
+  std::uint8_t bytes[kDescriptorBytes] = {};
+};
+
+struct Keypoint {
+  float u_px = 0.0f;  // left image column
+  float v_px = 0.0f;  // left image row
+  float response = 0.0f;
+  std::int16_t octave = 0;
+  float angle_deg = 0.0f;
+};
+
+// Camera frame of the left optical centre: x forward (along the optical axis), y left, z up.
+struct CameraPoint {
+  float x_m = 0.0f;
+  float y_m = 0.0f;
+  float z_m = 0.0f;
+  float disparity_px = 0.0f;
+  bool valid = false;  // false: no stereo match for this feature
+};
+
+// Why a frame produced no features (defined outcomes of bad input, never a crash).
+enum class FrameCheck : std::uint8_t {
+  ok = 0,
+  not_configured,
+  empty_image,    // zero size or missing pixels
+  size_mismatch,  // left/right sizes differ, or differ from the configured camera
+  no_contrast,    // black, saturated or flat: max - min below the configured contrast
+};
+const char* to_string(FrameCheck check);
+
+class KeyframeFeatures {
+ public:
+  static std::size_t bytes_required(std::size_t max_features);
+  void reserve(std::size_t max_features);
+
+  void clear();
+  // Adds one feature (point invalid); false at capacity.
+  bool add(const Keypoint& keypoint, const Descriptor& descriptor);
+  // Copies `other` into this one's reserved storage; false (and clears) when it does not fit.
+  bool copy_from(const KeyframeFeatures& other);
+
+  std::size_t size() const { return keypoints_.size(); }
+  std::size_t capacity() const { return keypoints_.capacity(); }
+  // The paper's view score: the number of features detected in the keyframe.
+  std::size_t view_score() const { return keypoints_.size(); }
+  std::size_t valid_points() const;
+
+  const Keypoint& keypoint(std::size_t i) const { return keypoints_[i]; }
+  const Descriptor& descriptor(std::size_t i) const { return descriptors_[i]; }
+  const CameraPoint& point(std::size_t i) const { return points_[i]; }
+  CameraPoint& point(std::size_t i) { return points_[i]; }
+
+  FrameCheck check = FrameCheck::ok;  // outcome of the extraction that filled this
+
+ private:
+  FixedVector<Keypoint> keypoints_;
+  FixedVector<Descriptor> descriptors_;
+  FixedVector<CameraPoint> points_;
+};
+
+// Hamming distance of two ORB descriptors.
+int hamming_distance(const Descriptor& a, const Descriptor& b);
+
+}  // namespace sae::algos

@@ -1,0 +1,155 @@
+#pragma once
+// Vision-only loop-closure verification between two keyframes, and loop-candidate selection.
+//
+// Verification: descriptors of features with a 3D point are matched (Hamming, Lowe ratio test,
+// mutual best), then RANSAC over 2-point minimal sets (seeded sae::Random, fresh per call, so a
+// pair always gives the same answer) estimates the rigid SE(2) transform between the ground-plane
+// projections (x forward, y left) of the matched points; the inliers are refined by closed-form
+// least squares. The covariance is sigma^2 (J^T J)^-1 with sigma^2 the residual variance of the
+// inliers (floored). Work per call: |a| x |b| descriptor comparisons + ransac_iterations x
+// matches residuals.
+//
+// Candidate selection: keyframes whose pose estimate is within a Mahalanobis gate of the current
+// pose estimate (current covariance plus a "shares a view" spread) are ranked by distance; the
+// nearest max_appearance_checks are matched by appearance and kept when they have enough matches.
+// The gate is what stops perceptual aliasing (the same texture in two places): appearance alone
+// cannot tell those apart.
+#include <cstddef>
+#include <cstdint>
+
+#include "algos/perception/feature_store.hpp"
+#include "algos/perception/keyframe_features.hpp"
+#include "hal/core/fixed_vector.hpp"
+#include "hal/core/pose2.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::algos {
+
+struct LoopClosureOptions {
+  double ratio_test = 0.8;           // best < ratio * second-best Hamming distance
+  int max_hamming_distance = 64;     // of 256 bits
+  bool mutual_check = true;          // a's best in b must have a as its best in a
+  int ransac_iterations = 256;       // minimal sets tried
+  double inlier_threshold_m = 0.08;  // ground-plane residual of a 2-point hypothesis
+  // Stereo point model (covariance of each ground-plane point, used for the inlier test after
+  // RANSAC, the weighted refinement and the output covariance): disparity and bearing noise.
+  double sigma_disparity_px = 0.2;
+  double sigma_bearing_rad = 0.003;  // about 0.7 px at fx = 228 px
+  double min_point_sigma_m = 0.01;   // floor added to every point
+  double inlier_chi2 = 9.21;         // 2 degrees of freedom, 99 %
+  int refinement_iterations = 5;     // Gauss-Newton steps on the weighted inliers
+  int min_inliers = 25;
+  double max_point_range_m = 6.0;      // points farther along x are not used (depth noise ~ z^2)
+  double min_pair_separation_m = 0.2;  // minimal-set points closer than this are skipped
+  double min_sigma_xy_m = 0.01;        // covariance floor
+  double min_sigma_yaw_rad = 0.005;
+  std::uint64_t seed = 1;
+
+  Status validate() const;
+};
+
+enum class LoopClosureOutcome : std::uint8_t {
+  accepted = 0,
+  too_few_points,   // fewer than min_inliers features with a 3D point in one keyframe
+  too_few_matches,  // fewer than min_inliers descriptor matches
+  too_few_inliers,  // no transform explains min_inliers matches
+  not_configured,
+};
+const char* to_string(LoopClosureOutcome outcome);
+
+struct LoopClosureResult {
+  LoopClosureOutcome outcome = LoopClosureOutcome::not_configured;
+  // Pose of keyframe b's camera in keyframe a's camera frame (p_a = relative * p_b), i.e.
+  // camera_a.between(camera_b).
+  Pose2 relative;
+  double covariance[3][3] = {};  // of (x, y, yaw) of `relative`: m^2, m*rad, rad^2
+  std::size_t matches = 0;
+  std::size_t inliers = 0;
+  double rms_m = 0.0;  // inlier residual
+  bool accepted() const { return outcome == LoopClosureOutcome::accepted; }
+};
+
+struct FeatureMatch {
+  std::uint16_t a = 0;
+  std::uint16_t b = 0;
+  std::uint16_t distance = 0;
+};
+
+class LoopClosureVerifier {
+ public:
+  Status configure(const LoopClosureOptions& options, std::size_t max_features);
+  static std::size_t bytes_required(const LoopClosureOptions& options, std::size_t max_features);
+
+  // Descriptor matches between features that have 3D points (stored in matches()).
+  std::size_t match(const KeyframeFeatures& a, const KeyframeFeatures& b);
+  LoopClosureResult verify(const KeyframeFeatures& a, const KeyframeFeatures& b);
+
+  const FixedVector<FeatureMatch>& matches() const { return matches_; }
+  const LoopClosureOptions& options() const { return options_; }
+
+ private:
+  LoopClosureOptions options_;
+  bool configured_ = false;
+  FixedVector<FeatureMatch> matches_;
+  FixedVector<std::int32_t> best_a_of_b_;  // per b feature: best a
+  FixedVector<std::int32_t> best_distance_of_b_;
+  FixedVector<std::uint8_t> inlier_;
+  struct MatchGeometry {
+    double ax, ay, bx, by;    // ground-plane points
+    double a_xx, a_xy, a_yy;  // their covariances
+    double b_xx, b_xy, b_yy;
+  };
+  FixedVector<MatchGeometry> geometry_;
+};
+
+struct LoopCandidateOptions {
+  double gate_chi2 = 11.34;     // 3 degrees of freedom, 99 %
+  double view_radius_m = 1.0;   // added as a 1-sigma spread: poses this far apart can share a view
+  double view_angle_rad = 0.5;  // same for heading (about 29 degrees)
+  std::size_t max_appearance_checks = 16;  // work bound: keyframes matched per call
+  std::size_t min_matches = 30;
+  std::size_t max_candidates = 4;
+
+  Status validate() const;
+};
+
+struct LoopCandidate {
+  std::size_t slot = 0;  // FeatureStore slot
+  double mahalanobis2 = 0.0;
+  std::size_t matches = 0;
+};
+
+enum class CandidateOutcome : std::uint8_t {
+  found = 0,
+  none_in_gate,        // no stored keyframe is plausible given the pose uncertainty
+  none_by_appearance,  // some are, but none has enough matches
+  bad_covariance,      // not symmetric positive definite or not finite
+  not_configured,
+};
+
+class LoopCandidateSelector {
+ public:
+  Status configure(const LoopCandidateOptions& candidates, const LoopClosureOptions& matching,
+                   std::size_t max_features);
+
+  // current_pose / covariance (x, y, yaw): the current keyframe's estimate in the map frame;
+  // slot_poses[i]: the estimate of store slot i's keyframe (slot_count <= store.size()).
+  // Candidates are written to `out` (cleared; best first: most matches, then lowest slot).
+  CandidateOutcome select(const Pose2& current_pose, const double covariance[3][3],
+                          const KeyframeFeatures& current, const FeatureStore& store,
+                          const Pose2* slot_poses, std::size_t slot_count,
+                          FixedVector<LoopCandidate>& out);
+
+  // Squared Mahalanobis distance of `other` from `current_pose` under covariance + view spread;
+  // negative when the matrix is not positive definite.
+  double mahalanobis2(const Pose2& current_pose, const double covariance[3][3],
+                      const Pose2& other) const;
+
+ private:
+  LoopCandidateOptions options_;
+  bool configured_ = false;
+  LoopClosureVerifier verifier_;
+  FixedVector<LoopCandidate> gated_;
+};
+
+}  // namespace sae::algos

@@ -1,0 +1,285 @@
+#include "fsm/fe_mission.hpp"
+
+#include <cmath>
+
+namespace sae::fsm {
+
+namespace {
+constexpr Signal kTick = kFirstUserSignal;
+constexpr std::uint32_t kFrontierPlanner = 2;
+constexpr std::uint32_t kHomePlanner = 3;
+}  // namespace
+
+const StateSpec FeMission::kStates[kStateCount] = {
+    {"discovery", kTop, kLookAround, &member_handler<&FeMission::discovery>},
+    {"look_around", kDiscovery, kNoInitial, &member_handler<&FeMission::look_around>},
+    {"exploring", kDiscovery, kNoInitial, &member_handler<&FeMission::exploring>},
+    {"return_home", kTop, kNoInitial, &member_handler<&FeMission::return_home>},
+    {"done", kTop, kNoInitial, &member_handler<&FeMission::done>},
+    {"failed", kTop, kNoInitial, &member_handler<&FeMission::failed>},
+};
+
+Status FeMissionOptions::validate() const {
+  Status s = explorer.validate();
+  if (!s) return s;
+  ValidationReport report("fe mission");
+  report.require_range("reevaluation_period_s", reevaluation_period_s, 0.05, 60.0, "s");
+  report.require_range("max_exploration_s", max_exploration_s, 1.0, 1e6, "s");
+  report.require(unreachable_evaluations_to_end >= 1 && unreachable_evaluations_to_end <= 1000,
+                 "unreachable_evaluations_to_end must be within [1, 1000]");
+  report.require_range("home_position_tolerance_m", home_position_tolerance_m, 0.01, 2.0, "m");
+  report.require_range("home_yaw_tolerance_rad", home_yaw_tolerance_rad, 0.01, kPi, "rad");
+  report.require(max_home_attempts >= 1 && max_home_attempts <= 100, "max_home_attempts must be within [1, 100]");
+  report.require_range("goal_position_tolerance_m", goal_position_tolerance_m, 0.01, 2.0, "m");
+  return report.status();
+}
+
+FeMission::FeMission() : machine_(kStates, kStateCount, kDiscovery, this) {}
+
+Status FeMission::reserve(const FeMissionOptions& options, const algos::OccupancyGrid& geometry) {
+  Status s = options.validate();
+  if (!s) return s;
+  options_ = options;
+  s = explorer_.reserve(options.explorer, geometry);
+  if (!s) return s;
+  plan_.reserve(options.explorer.max_path_points);
+  bytes_ = FrontierExplorer::bytes_required(options.explorer, geometry) +
+           algos::Plan::bytes_required(options.explorer.max_path_points) + Hsm::bytes_required(HsmOptions{});
+  return machine_.start();
+}
+
+std::size_t FeMission::bytes_required() const { return bytes_; }
+
+MissionState FeMission::state() const {
+  if (machine_.is_in(kDone)) return MissionState::succeeded;
+  if (machine_.is_in(kFailed)) return MissionState::failed;
+  return MissionState::running;
+}
+
+void FeMission::tick(const MissionInput& input, MotionPort& motion) {
+  input_ = &input;
+  motion_ = &motion;
+  if (start_s_ < 0.0) start_s_ = hal::to_seconds(input.now_ns);
+  machine_.dispatch(Event::of(kTick));
+  input_ = nullptr;
+  motion_ = nullptr;
+}
+
+void FeMission::send_path(std::uint32_t planner_id, bool final_yaw, double yaw, double tolerance_m,
+                          double yaw_tolerance) {
+  plan_.kind = algos::PlanKind::follow_path;
+  plan_.path.clear();
+  for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
+  if (final_yaw)
+    plan_.final_yaw_rad = yaw;
+  else
+    plan_.final_yaw_rad.reset();
+  plan_.position_tolerance_m = tolerance_m;
+  plan_.yaw_tolerance_rad = yaw_tolerance;
+  plan_.timeout_s = 0.0;
+  plan_.plan_id = next_plan_id_++;
+  plan_.planner_id = planner_id;
+  active_plan_id_ = plan_.plan_id;
+  motion_->send(plan_);
+}
+
+bool FeMission::plan_ended(algos::MotionOutcome& outcome) const {
+  const algos::MotionStatus& m = *input_->motion;
+  if (active_plan_id_ == 0 || active_plan_id_ == handled_plan_id_) return false;
+  if (m.plan_id == active_plan_id_) {
+    outcome = m.outcome;
+    return outcome != algos::MotionOutcome::active && outcome != algos::MotionOutcome::idle;
+  }
+  if (m.previous.plan_id == active_plan_id_) {
+    outcome = m.previous.outcome;
+    return true;
+  }
+  return false;
+}
+
+Reply FeMission::discovery(const Event& e) {
+  if (e.signal == kSignalExit) statistics_.exploration_time_s = hal::to_seconds(input_->now_ns) - start_s_;
+  return Reply::unhandled();
+}
+
+Reply FeMission::look_around(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    sent_look_around_ = false;
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  if (!options_.initial_look_around && statistics_.look_arounds == 0 && look_arounds_ == 0)
+    return Reply::transition_to(kExploring, "look-around disabled");
+  if (!sent_look_around_) {
+    plan_.kind = algos::PlanKind::rotate_full_turn;
+    plan_.path.clear();
+    plan_.final_yaw_rad.reset();
+    plan_.rotation_rad = 2.0 * kPi;
+    plan_.rotation_rate_rad_s = 0.0;
+    plan_.yaw_tolerance_rad = 0.1;
+    plan_.timeout_s = 0.0;
+    plan_.plan_id = next_plan_id_++;
+    plan_.planner_id = kFrontierPlanner;
+    active_plan_id_ = plan_.plan_id;
+    motion_->send(plan_);
+    sent_look_around_ = true;
+    ++statistics_.look_arounds;
+    return Reply::handled();
+  }
+  algos::MotionOutcome outcome;
+  if (plan_ended(outcome)) {
+    handled_plan_id_ = active_plan_id_;
+    next_evaluation_s_ = hal::to_seconds(input_->now_ns);
+    return Reply::transition_to(kExploring, "looked around");
+  }
+  return Reply::handled();
+}
+
+Reply FeMission::exploring(const Event& e) {
+  if (e.signal != kTick) return Reply::unhandled();
+  const double now_s = hal::to_seconds(input_->now_ns);
+  if (now_s - start_s_ >= options_.max_exploration_s) {
+    exploration_end_ = "exploration time limit";
+    return Reply::transition_to(kReturnHome, exploration_end_);
+  }
+
+  bool evaluate_now = now_s >= next_evaluation_s_;
+  algos::MotionOutcome outcome;
+  if (plan_ended(outcome)) {
+    handled_plan_id_ = active_plan_id_;
+    has_goal_ = false;
+    evaluate_now = true;
+    switch (outcome) {
+      case algos::MotionOutcome::reached:
+        ++statistics_.goals_reached;
+        reached_goal_ = true;
+        reached_position_ = explorer_.goal().pose.position();
+        previous_.valid = false;
+        break;
+      case algos::MotionOutcome::failed_blocked:
+      case algos::MotionOutcome::failed_timeout:
+      case algos::MotionOutcome::failed_no_progress:
+      case algos::MotionOutcome::rejected:
+        // A real failure: blacklist the goal until the map around it changes.
+        ++statistics_.goals_failed;
+        if (explorer_.blacklist_goal(input_->snapshot->grid, explorer_.goal().pose.position(), now_s) ==
+            algos::BlacklistAddResult::added)
+          ++statistics_.blacklisted;
+        previous_.valid = false;
+        break;
+      default:  // preempted or cancelled: not a failure
+        previous_.valid = false;
+        break;
+    }
+  }
+  if (!evaluate_now || input_->snapshot == nullptr || input_->snapshot->sequence == 0) return Reply::handled();
+  next_evaluation_s_ = now_s + options_.reevaluation_period_s;
+  ++statistics_.evaluations;
+  const ExplorerOutcome result =
+      explorer_.evaluate(input_->snapshot->grid, input_->pose, previous_, now_s, work_units_);
+  switch (result) {
+    case ExplorerOutcome::selected: {
+      unreachable_count_ = 0;
+      look_arounds_ = 0;
+      // The goal just reached is chosen again: its frontier cannot be seen from there (out of
+      // range behind clutter, dark surfaces). Give it up until the map around it changes.
+      if (reached_goal_ && !has_goal_ &&
+          distance(reached_position_, explorer_.goal().pose.position()) <= options_.explorer.cost.goal_match_tolerance_m) {
+        reached_goal_ = false;
+        if (explorer_.blacklist_goal(input_->snapshot->grid, explorer_.goal().pose.position(), now_s) ==
+            algos::BlacklistAddResult::added)
+          ++statistics_.blacklisted;
+        next_evaluation_s_ = now_s;  // choose again on the next tick
+        return Reply::handled();
+      }
+      reached_goal_ = false;
+      // The same goal as the active one (the zeta term's identity): keep the plan running.
+      const bool same = has_goal_ && previous_.valid &&
+                        distance(previous_.viewpoint, explorer_.goal().pose.position()) <=
+                            options_.explorer.cost.goal_match_tolerance_m;
+      if (same) return Reply::handled();
+      if (has_goal_) ++statistics_.goal_switches;
+      ++statistics_.goals;
+      send_path(kFrontierPlanner, true, explorer_.goal().pose.yaw, options_.goal_position_tolerance_m, 0.3);
+      has_goal_ = true;
+      previous_.valid = true;
+      previous_.viewpoint = explorer_.goal().pose.position();
+      previous_.frontier_centroid = explorer_.goal_frontier().centroid;
+      return Reply::handled();
+    }
+    case ExplorerOutcome::no_frontier:
+      if (has_goal_) return Reply::handled();  // finish the current goal first
+      exploration_end_ = "exploration complete: no reachable frontier";
+      return Reply::transition_to(kReturnHome, exploration_end_);
+    case ExplorerOutcome::unreachable:
+      if (has_goal_) return Reply::handled();
+      if (++unreachable_count_ >= options_.unreachable_evaluations_to_end &&
+          look_arounds_ < options_.look_arounds_before_giving_up) {
+        ++look_arounds_;
+        unreachable_count_ = 0;
+        return Reply::transition_to(kLookAround, "no usable frontier: look around");
+      }
+      if (unreachable_count_ >= options_.unreachable_evaluations_to_end) {
+        exploration_end_ = "exploration complete: remaining frontiers unreachable";
+        return Reply::transition_to(kReturnHome, exploration_end_);
+      }
+      return Reply::handled();
+    case ExplorerOutcome::not_ready:
+      return Reply::handled();
+  }
+  return Reply::handled();
+}
+
+Reply FeMission::return_home(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    home_plan_needed_ = true;
+    has_goal_ = false;
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  algos::MotionOutcome outcome;
+  if (plan_ended(outcome)) {
+    handled_plan_id_ = active_plan_id_;
+    if (outcome == algos::MotionOutcome::reached) return Reply::transition_to(kDone, "returned home");
+    home_plan_needed_ = true;
+  }
+  if (!home_plan_needed_) return Reply::handled();
+  // Plan on a fresh snapshot only: the same map gives the same answer.
+  if (input_->snapshot == nullptr || input_->snapshot->sequence == 0 ||
+      input_->snapshot->sequence == home_snapshot_) return Reply::handled();
+  home_snapshot_ = input_->snapshot->sequence;
+  if (++statistics_.home_attempts > static_cast<std::uint64_t>(options_.max_home_attempts)) {
+    termination_ = last_home_failure_;
+    return Reply::transition_to(kFailed, termination_);
+  }
+  const algos::SearchStatus s = explorer_.plan_to(input_->snapshot->grid, input_->pose, Point2{0.0, 0.0}, work_units_);
+  if (s != algos::SearchStatus::found) {
+    last_home_failure_ = s == algos::SearchStatus::invalid_endpoint ? "return home failed: home or robot cell not traversable"
+                         : s == algos::SearchStatus::capacity_reached ? "return home failed: search capacity reached"
+                                                                       : "return home failed: no path home";
+    return Reply::handled();
+  }
+  last_home_failure_ = "return home failed: the motion planner could not follow the path home";
+  home_plan_needed_ = false;
+  send_path(kHomePlanner, true, 0.0, options_.home_position_tolerance_m, options_.home_yaw_tolerance_rad);
+  return Reply::handled();
+}
+
+Reply FeMission::done(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    termination_ = "returned home";
+    if (input_) statistics_.finished_time_s = hal::to_seconds(input_->now_ns) - start_s_;
+    return Reply::handled();
+  }
+  return e.signal == kTick ? Reply::handled() : Reply::unhandled();
+}
+
+Reply FeMission::failed(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    if (input_) statistics_.finished_time_s = hal::to_seconds(input_->now_ns) - start_s_;
+    return Reply::handled();
+  }
+  return e.signal == kTick ? Reply::handled() : Reply::unhandled();
+}
+
+}  // namespace sae::fsm

@@ -1,0 +1,106 @@
+#pragma once
+// Frontier exploration as a mission: Discovery{Exploring} -> ReturnHome -> Done, or Failed with the
+// reason. The FE baseline of the paper, and the FE half of SAE. Goals are re-evaluated at a fixed
+// rate on the latest snapshot; only a real motion failure blacklists a goal (a goal replaced by a
+// better one is preempted, not failed: m-explore-ros2 #51).
+#include <cstddef>
+#include <cstdint>
+
+#include "fsm/frontier_explorer.hpp"
+#include "fsm/hsm.hpp"
+#include "fsm/mission.hpp"
+
+namespace sae::fsm {
+
+struct FeMissionOptions {
+  FrontierExplorerOptions explorer;
+  double reevaluation_period_s = 1.0;     // frontiers re-evaluated at this period
+  double max_exploration_s = 3600.0;      // discovery ends (returning home) after this
+  int unreachable_evaluations_to_end = 3; // consecutive evaluations with frontiers but no usable goal
+  // A narrow field of view sees little of its surroundings: discovery starts with a full turn in
+  // place, and a turn is tried again before giving up on frontiers without a usable viewpoint.
+  bool initial_look_around = true;
+  int look_arounds_before_giving_up = 1;
+  double home_position_tolerance_m = 0.20;  // inside the 0.3 m the issue asks for
+  double home_yaw_tolerance_rad = 0.20;     // inside 15 degrees
+  int max_home_attempts = 8;  // path plans toward home (each on a fresh snapshot)
+  double goal_position_tolerance_m = 0.25;
+
+  Status validate() const;
+};
+
+struct FeStatistics {
+  std::uint64_t evaluations = 0;
+  std::uint64_t goals = 0;          // plans sent toward a frontier viewpoint
+  std::uint64_t goal_switches = 0;  // a new goal replaced an active one
+  std::uint64_t goals_reached = 0;
+  std::uint64_t goals_failed = 0;
+  std::uint64_t blacklisted = 0;
+  std::uint64_t home_attempts = 0;
+  std::uint64_t look_arounds = 0;
+  double exploration_time_s = 0.0;  // start to the end of discovery
+  double finished_time_s = 0.0;
+};
+
+class FeMission final : public Mission {
+ public:
+  enum State : StateId { kDiscovery = 0, kLookAround, kExploring, kReturnHome, kDone, kFailed, kStateCount };
+
+  FeMission();
+  Status reserve(const FeMissionOptions& options, const algos::OccupancyGrid& geometry);
+
+  const char* name() const override { return "fe"; }
+  std::size_t bytes_required() const override;
+  void tick(const MissionInput& input, MotionPort& motion) override;
+  MissionState state() const override;
+  const char* termination() const override { return termination_; }
+  // Why discovery ended ("" while exploring).
+  const char* exploration_end() const { return exploration_end_; }
+
+  const FeStatistics& statistics() const { return statistics_; }
+  const FrontierExplorer& explorer() const { return explorer_; }
+  const Hsm& machine() const { return machine_; }
+  bool has_goal() const { return has_goal_; }
+  const algos::Viewpoint& goal() const { return explorer_.goal(); }
+
+ private:
+  Reply discovery(const Event& e);
+  Reply look_around(const Event& e);
+  Reply exploring(const Event& e);
+  Reply return_home(const Event& e);
+  Reply done(const Event& e);
+  Reply failed(const Event& e);
+
+  void send_path(std::uint32_t planner_id, bool final_yaw, double yaw, double tolerance_m, double yaw_tolerance);
+  bool plan_ended(algos::MotionOutcome& outcome) const;
+
+  static const StateSpec kStates[kStateCount];
+  FeMissionOptions options_;
+  FrontierExplorer explorer_;
+  Hsm machine_;
+  algos::Plan plan_;
+  const MissionInput* input_ = nullptr;
+  MotionPort* motion_ = nullptr;
+  std::uint32_t next_plan_id_ = 1;
+  std::uint32_t active_plan_id_ = 0;
+  std::uint32_t handled_plan_id_ = 0;
+  bool has_goal_ = false;
+  bool reached_goal_ = false;
+  Point2 reached_position_;
+  algos::PreviousGoal previous_;
+  double next_evaluation_s_ = 0.0;
+  double start_s_ = -1.0;
+  int unreachable_count_ = 0;
+  int look_arounds_ = 0;
+  bool home_plan_needed_ = false;
+  bool sent_look_around_ = false;
+  std::uint64_t home_snapshot_ = 0;
+  const char* last_home_failure_ = "return home failed";
+  const char* termination_ = "";
+  const char* exploration_end_ = "";
+  std::uint64_t work_units_ = 0;
+  std::size_t bytes_ = 0;
+  FeStatistics statistics_;
+};
+
+}  // namespace sae::fsm

@@ -1,0 +1,93 @@
+#pragma once
+// The frontier-exploration planner (FE): from one world snapshot, wavefront frontiers, one
+// viewpoint per frontier, the paper's cost C(V;R,G) = L + beta*A + zeta*[V != G] with L from one
+// Dijkstra field over the inflated costmap, greedy choice, and the path to the chosen viewpoint.
+// Also plans the path home. Pure composition of the algos/planning modules; all storage reserved
+// in reserve().
+#include <cstddef>
+#include <cstdint>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/planning/astar.hpp"
+#include "algos/planning/blacklist.hpp"
+#include "algos/planning/costmap.hpp"
+#include "algos/planning/frontier_cost.hpp"
+#include "algos/planning/frontier_detector.hpp"
+#include "algos/planning/viewpoint.hpp"
+#include "hal/core/fixed_vector.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::fsm {
+
+struct FrontierExplorerOptions {
+  algos::CostmapOptions costmap;
+  algos::FrontierOptions frontiers;
+  algos::ViewpointOptions viewpoints;
+  algos::FrontierCostOptions cost;
+  algos::BlacklistOptions blacklist;
+  algos::AstarOptions search;
+  double blacklist_radius_m = 0.5;   // a failed viewpoint blocks candidates this close
+  double path_spacing_m = 0.15;      // waypoint spacing of plans sent to the motion planner
+  std::size_t max_path_points = 4096;
+
+  Status validate() const;
+};
+
+enum class ExplorerOutcome : std::uint8_t {
+  selected,        // goal and path ready
+  no_frontier,     // exploration complete: no reachable frontier remains
+  unreachable,     // frontiers remain but none can be used (reason in selection())
+  not_ready,       // no snapshot yet, or the robot is outside the map
+};
+const char* to_string(ExplorerOutcome outcome);
+
+class FrontierExplorer {
+ public:
+  static std::size_t bytes_required(const FrontierExplorerOptions& options,
+                                    const algos::OccupancyGrid& geometry);
+  // Start-up, for grids of the geometry of `geometry` (the snapshot grid).
+  Status reserve(const FrontierExplorerOptions& options, const algos::OccupancyGrid& geometry);
+
+  // One evaluation on `grid` (a snapshot) from the robot pose. Work units are added.
+  ExplorerOutcome evaluate(const algos::OccupancyGrid& grid, const Pose2& robot,
+                           const algos::PreviousGoal& previous, double now_s,
+                           std::uint64_t& work_units);
+  // The goal chosen by the last evaluate() (when it returned selected).
+  const algos::Viewpoint& goal() const { return goal_; }
+  const algos::Frontier& goal_frontier() const { return goal_frontier_; }
+  const algos::Selection& selection() const { return selection_; }
+  // Map-frame waypoints from the robot to the goal, resampled at path_spacing_m.
+  const FixedVector<Point2>& path() const { return path_; }
+  double path_length_m() const { return path_length_m_; }
+
+  // Path from the robot to `target` on the costmap of the last evaluate() (A*, full search).
+  algos::SearchStatus plan_to(const algos::OccupancyGrid& grid, const Pose2& robot, Point2 target,
+                              std::uint64_t& work_units);
+
+  // Records a real failure at the goal (never for preempted or cancelled plans).
+  algos::BlacklistAddResult blacklist_goal(const algos::OccupancyGrid& grid, Point2 where, double now_s);
+  const algos::Blacklist& blacklist() const { return blacklist_; }
+  const algos::FrontierDetector& detector() const { return detector_; }
+  const algos::ViewpointGenerator& viewpoints() const { return viewpoint_generator_; }
+  const algos::Costmap& costmap() const { return costmap_; }
+  const FrontierExplorerOptions& options() const { return options_; }
+
+ private:
+  void resample_path();
+
+  FrontierExplorerOptions options_;
+  algos::Costmap costmap_;
+  algos::FrontierDetector detector_;
+  algos::ViewpointGenerator viewpoint_generator_;
+  algos::GridPlanner planner_;
+  algos::FrontierSelector selector_;
+  algos::Blacklist blacklist_;
+  FixedVector<algos::CellIndex> cells_;
+  FixedVector<Point2> path_;
+  algos::Viewpoint goal_;
+  algos::Frontier goal_frontier_;
+  algos::Selection selection_;
+  double path_length_m_ = 0.0;
+};
+
+}  // namespace sae::fsm
