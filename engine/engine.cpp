@@ -1,22 +1,29 @@
 #include "engine/engine.hpp"
 
-#include "engine/host_timer.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include "engine/host_timer.hpp"
 
 namespace sae::engine {
 
 const char* to_string(EngineState state) {
   switch (state) {
-    case EngineState::unconfigured: return "unconfigured";
-    case EngineState::ready: return "ready";
-    case EngineState::calibrating: return "calibrating";
-    case EngineState::running: return "running";
-    case EngineState::paused: return "paused";
-    case EngineState::stopped: return "stopped";
-    case EngineState::finished: return "finished";
+    case EngineState::unconfigured:
+      return "unconfigured";
+    case EngineState::ready:
+      return "ready";
+    case EngineState::calibrating:
+      return "calibrating";
+    case EngineState::running:
+      return "running";
+    case EngineState::paused:
+      return "paused";
+    case EngineState::stopped:
+      return "stopped";
+    case EngineState::finished:
+      return "finished";
   }
   return "?";
 }
@@ -45,7 +52,8 @@ Status Engine::configure(const EngineOptions& options) {
   algos::MotionOptions motion_options;
   motion_options.control_period_s = 1.0 / options.control_rate_hz;
   motion_options.max_linear_m_s = std::min(motion_options.max_linear_m_s, options.max_linear_m_s);
-  motion_options.max_angular_rad_s = std::min(motion_options.max_angular_rad_s, options.max_angular_rad_s);
+  motion_options.max_angular_rad_s =
+      std::min(motion_options.max_angular_rad_s, options.max_angular_rad_s);
   motion_options.footprint_radius_m = limits_.footprint_radius_m;
   motion_options.max_scan_beams = std::max<std::size_t>(scan_geometry_.beam_count(), 1);
 
@@ -57,8 +65,10 @@ Status Engine::configure(const EngineOptions& options) {
                                    static_cast<std::size_t>(depth_info.intrinsics.height_px);
   budget_ = MemoryBudget(options.memory_budget_bytes);
   budget_.add("occupancy grid", grid_bytes);
-  budget_.add("world snapshot", fsm::WorldSnapshot::bytes_required(grid_cells, options.keyframes.capacity));
-  budget_.add("keyframes with scans", algos::KeyframeStore::bytes_required(options.keyframes, beams));
+  budget_.add("world snapshot",
+              fsm::WorldSnapshot::bytes_required(grid_cells, options.keyframes.capacity));
+  budget_.add("keyframes with scans",
+              algos::KeyframeStore::bytes_required(options.keyframes, beams));
   budget_.add("depth frame", depth_pixels * sizeof(float));
   budget_.add("scan", 2 * beams * sizeof(float) + beams * 2 * sizeof(double));
   budget_.add("imu batch", options.imu_batch_capacity * sizeof(hal::ImuSample));
@@ -94,7 +104,8 @@ Status Engine::configure(const EngineOptions& options) {
 }
 
 void Engine::start() {
-  if (state_ == EngineState::ready) state_ = dead_reckoning_.calibrated() ? EngineState::running : EngineState::calibrating;
+  if (state_ == EngineState::ready)
+    state_ = dead_reckoning_.calibrated() ? EngineState::running : EngineState::calibrating;
 }
 void Engine::pause() {
   if (state_ == EngineState::running || state_ == EngineState::calibrating) {
@@ -118,7 +129,9 @@ void Engine::send(const algos::Plan& plan) {
   motion_.set_plan(plan);
 }
 void Engine::cancel() { motion_.cancel(); }
-void Engine::set_uncertainty_reference(std::uint32_t keyframe_id) { uncertainty_reference_id_ = keyframe_id; }
+void Engine::set_uncertainty_reference(std::uint32_t keyframe_id) {
+  uncertainty_reference_id_ = keyframe_id;
+}
 
 void Engine::update_perception(hal::TimeNs now_ns, std::uint64_t& work_units) {
   const std::size_t imu_count = hal_.imu.read(imu_batch_.data(), imu_batch_.size());
@@ -180,11 +193,14 @@ void Engine::take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units) {
   hash_.add_double(pose_map_.y);
   hash_.add_double(pose_map_.yaw);
   if (!changed.empty()) {
-    hash_.add_u64((static_cast<std::uint64_t>(changed.min_x) << 32) | static_cast<std::uint32_t>(changed.min_y));
-    hash_.add_u64((static_cast<std::uint64_t>(changed.max_x) << 32) | static_cast<std::uint32_t>(changed.max_y));
+    hash_.add_u64((static_cast<std::uint64_t>(changed.min_x) << 32) |
+                  static_cast<std::uint32_t>(changed.min_y));
+    hash_.add_u64((static_cast<std::uint64_t>(changed.max_x) << 32) |
+                  static_cast<std::uint32_t>(changed.max_y));
     const auto row_cells = static_cast<std::size_t>(changed.max_x - changed.min_x + 1);
     for (int y = changed.min_y; y <= changed.max_y; ++y)
-      hash_.add_floats(snapshot_.grid.cells().data() + snapshot_.grid.index({changed.min_x, y}), row_cells);
+      hash_.add_floats(snapshot_.grid.cells().data() + snapshot_.grid.index({changed.min_x, y}),
+                       row_cells);
     work_units += row_cells * static_cast<std::size_t>(changed.max_y - changed.min_y + 1);
   }
   work_units += keyframes_.size();
@@ -204,7 +220,8 @@ void Engine::tick() {
   const hal::TimeNs now_ns = hal_.clock.now_ns();
 
   update_perception(now_ns, work_units);
-  if (state_ == EngineState::calibrating && dead_reckoning_.calibrated()) state_ = EngineState::running;
+  if (state_ == EngineState::calibrating && dead_reckoning_.calibrated())
+    state_ = EngineState::running;
 
   bool snapshot_is_new = false;
   if (first_tick_ || now_ns >= next_snapshot_ns_) {
@@ -234,7 +251,8 @@ void Engine::tick() {
     algos::MotionInput input;
     input.now_ns = now_ns;
     input.pose = pose_map_;
-    input.measured_velocity = {dead_reckoning_.linear_velocity_m_s(), dead_reckoning_.angular_velocity_rad_s()};
+    input.measured_velocity = {dead_reckoning_.linear_velocity_m_s(),
+                               dead_reckoning_.angular_velocity_rad_s()};
     input.limits = limits_;
     if (have_scan_) {
       input.ranges_m = ranges_.data();

@@ -45,8 +45,7 @@ const Key kKeys[] = {
     {"engine.control_rate_hz", Kind::real, SAE_REAL(control_rate_hz), nullptr},
     {"engine.snapshot_rate_hz", Kind::real, SAE_REAL(snapshot_rate_hz), nullptr},
     {"engine.memory_budget_bytes", Kind::count, nullptr, SAE_COUNT(memory_budget_bytes)},
-    {"engine.tick_statistics_capacity", Kind::count, nullptr,
-     SAE_COUNT(tick_statistics_capacity)},
+    {"engine.tick_statistics_capacity", Kind::count, nullptr, SAE_COUNT(tick_statistics_capacity)},
     {"engine.imu_batch_capacity", Kind::count, nullptr, SAE_COUNT(imu_batch_capacity)},
     {"engine.max_linear_m_s", Kind::real, SAE_REAL(max_linear_m_s), nullptr},
     {"engine.max_angular_rad_s", Kind::real, SAE_REAL(max_angular_rad_s), nullptr},
@@ -63,8 +62,7 @@ const Key kKeys[] = {
     {"scan.max_range_m", Kind::real, SAE_REAL(scan.max_range_m), nullptr},
     {"keyframe.distance_m", Kind::real, SAE_REAL(keyframe_policy.distance_m), nullptr},
     {"keyframe.angle_rad", Kind::real, SAE_REAL(keyframe_policy.angle_rad), nullptr},
-    {"keyframe.max_interval_s", Kind::real, SAE_REAL(keyframe_policy.max_interval_s),
-     nullptr},
+    {"keyframe.max_interval_s", Kind::real, SAE_REAL(keyframe_policy.max_interval_s), nullptr},
     {"keyframe.capacity", Kind::count, nullptr, SAE_COUNT(keyframes.capacity)},
     {"odometry.wheel_base_m", Kind::real, SAE_REAL(dead_reckoning.wheel_base_m), nullptr},
     {"odometry.gyro_calibration_s", Kind::real, SAE_REAL(dead_reckoning.gyro_calibration_s),
@@ -92,7 +90,8 @@ Status apply_config_value(const std::string& key, const std::string& value, Engi
     if (k.kind == Kind::real) {
       const double v = std::strtod(begin, &end);
       if (value.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
-        return Status::error(where + ": value '" + value + "' for " + key + " is not a finite number");
+        return Status::error(where + ": value '" + value + "' for " + key +
+                             " is not a finite number");
       *k.real_field(options) = v;
     } else {
       if (value.empty() || value[0] == '-')
@@ -106,7 +105,8 @@ Status apply_config_value(const std::string& key, const std::string& value, Engi
     }
     return Status::ok();
   }
-  return Status::error(where + ": unknown setting '" + key + "' (sae-sim --list-settings lists them)");
+  return Status::error(where + ": unknown setting '" + key +
+                       "' (sae-sim --list-settings lists them)");
 }
 
 Status apply_config_file(const std::string& path, EngineOptions& options) {
@@ -122,8 +122,10 @@ Status apply_config_file(const std::string& path, EngineOptions& options) {
     if (line.empty()) continue;
     const std::string where = path + ":" + std::to_string(number);
     const auto eq = line.find('=');
-    if (eq == std::string::npos) return Status::error(where + ": expected 'key = value', got '" + line + "'");
-    const Status s = apply_config_value(trim(line.substr(0, eq)), trim(line.substr(eq + 1)), options, where);
+    if (eq == std::string::npos)
+      return Status::error(where + ": expected 'key = value', got '" + line + "'");
+    const Status s =
+        apply_config_value(trim(line.substr(0, eq)), trim(line.substr(eq + 1)), options, where);
     if (!s) return s;
   }
   return Status::ok();

@@ -17,7 +17,9 @@ class MemoryBudget {
   };
 
   explicit MemoryBudget(std::size_t budget_bytes) : budget_bytes_(budget_bytes) {}
-  void add(std::string name, std::size_t bytes) { reservations_.push_back({std::move(name), bytes}); }
+  void add(std::string name, std::size_t bytes) {
+    reservations_.push_back({std::move(name), bytes});
+  }
   std::size_t total_bytes() const;
   std::size_t budget_bytes() const { return budget_bytes_; }
   const std::vector<Reservation>& reservations() const { return reservations_; }

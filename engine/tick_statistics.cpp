@@ -18,7 +18,8 @@ void TickStatistics::record(double host_ms, std::uint64_t work_units, bool overr
   ++ticks_;
   if (overrun) ++overruns_;
   host_ms_.push_back(static_cast<float>(host_ms));
-  work_units_.push_back(static_cast<std::uint32_t>(std::min<std::uint64_t>(work_units, UINT32_MAX)));
+  work_units_.push_back(
+      static_cast<std::uint32_t>(std::min<std::uint64_t>(work_units, UINT32_MAX)));
 }
 
 namespace {
@@ -38,9 +39,12 @@ TickSummary summarize(const FixedVector<T>& samples, std::uint64_t ticks, double
 }
 }  // namespace
 
-TickSummary TickStatistics::host_ms() const { return summarize(host_ms_, ticks_, host_min_, host_max_); }
+TickSummary TickStatistics::host_ms() const {
+  return summarize(host_ms_, ticks_, host_min_, host_max_);
+}
 TickSummary TickStatistics::work_units() const {
-  return summarize(work_units_, ticks_, static_cast<double>(work_min_), static_cast<double>(work_max_));
+  return summarize(work_units_, ticks_, static_cast<double>(work_min_),
+                   static_cast<double>(work_max_));
 }
 
 }  // namespace sae::engine

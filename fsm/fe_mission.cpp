@@ -29,7 +29,8 @@ Status FeMissionOptions::validate() const {
                  "unreachable_evaluations_to_end must be within [1, 1000]");
   report.require_range("home_position_tolerance_m", home_position_tolerance_m, 0.01, 2.0, "m");
   report.require_range("home_yaw_tolerance_rad", home_yaw_tolerance_rad, 0.01, kPi, "rad");
-  report.require(max_home_attempts >= 1 && max_home_attempts <= 100, "max_home_attempts must be within [1, 100]");
+  report.require(max_home_attempts >= 1 && max_home_attempts <= 100,
+                 "max_home_attempts must be within [1, 100]");
   report.require_range("goal_position_tolerance_m", goal_position_tolerance_m, 0.01, 2.0, "m");
   return report.status();
 }
@@ -44,7 +45,8 @@ Status FeMission::reserve(const FeMissionOptions& options, const algos::Occupanc
   if (!s) return s;
   plan_.reserve(options.explorer.max_path_points);
   bytes_ = FrontierExplorer::bytes_required(options.explorer, geometry) +
-           algos::Plan::bytes_required(options.explorer.max_path_points) + Hsm::bytes_required(HsmOptions{});
+           algos::Plan::bytes_required(options.explorer.max_path_points) +
+           Hsm::bytes_required(HsmOptions{});
   return machine_.start();
 }
 
@@ -98,7 +100,8 @@ bool FeMission::plan_ended(algos::MotionOutcome& outcome) const {
 }
 
 Reply FeMission::discovery(const Event& e) {
-  if (e.signal == kSignalExit) statistics_.exploration_time_s = hal::to_seconds(input_->now_ns) - start_s_;
+  if (e.signal == kSignalExit)
+    statistics_.exploration_time_s = hal::to_seconds(input_->now_ns) - start_s_;
   return Reply::unhandled();
 }
 
@@ -162,8 +165,8 @@ Reply FeMission::exploring(const Event& e) {
       case algos::MotionOutcome::rejected:
         // A real failure: blacklist the goal until the map around it changes.
         ++statistics_.goals_failed;
-        if (explorer_.blacklist_goal(input_->snapshot->grid, explorer_.goal().pose.position(), now_s) ==
-            algos::BlacklistAddResult::added)
+        if (explorer_.blacklist_goal(input_->snapshot->grid, explorer_.goal().pose.position(),
+                                     now_s) == algos::BlacklistAddResult::added)
           ++statistics_.blacklisted;
         previous_.valid = false;
         break;
@@ -172,7 +175,8 @@ Reply FeMission::exploring(const Event& e) {
         break;
     }
   }
-  if (!evaluate_now || input_->snapshot == nullptr || input_->snapshot->sequence == 0) return Reply::handled();
+  if (!evaluate_now || input_->snapshot == nullptr || input_->snapshot->sequence == 0)
+    return Reply::handled();
   next_evaluation_s_ = now_s + options_.reevaluation_period_s;
   ++statistics_.evaluations;
   const ExplorerOutcome result =
@@ -184,10 +188,11 @@ Reply FeMission::exploring(const Event& e) {
       // The goal just reached is chosen again: its frontier cannot be seen from there (out of
       // range behind clutter, dark surfaces). Give it up until the map around it changes.
       if (reached_goal_ && !has_goal_ &&
-          distance(reached_position_, explorer_.goal().pose.position()) <= options_.explorer.cost.goal_match_tolerance_m) {
+          distance(reached_position_, explorer_.goal().pose.position()) <=
+              options_.explorer.cost.goal_match_tolerance_m) {
         reached_goal_ = false;
-        if (explorer_.blacklist_goal(input_->snapshot->grid, explorer_.goal().pose.position(), now_s) ==
-            algos::BlacklistAddResult::added)
+        if (explorer_.blacklist_goal(input_->snapshot->grid, explorer_.goal().pose.position(),
+                                     now_s) == algos::BlacklistAddResult::added)
           ++statistics_.blacklisted;
         next_evaluation_s_ = now_s;  // choose again on the next tick
         return Reply::handled();
@@ -200,7 +205,8 @@ Reply FeMission::exploring(const Event& e) {
       if (same) return Reply::handled();
       if (has_goal_) ++statistics_.goal_switches;
       ++statistics_.goals;
-      send_path(kFrontierPlanner, true, explorer_.goal().pose.yaw, options_.goal_position_tolerance_m, 0.3);
+      send_path(kFrontierPlanner, true, explorer_.goal().pose.yaw,
+                options_.goal_position_tolerance_m, 0.3);
       has_goal_ = true;
       previous_.valid = true;
       previous_.viewpoint = explorer_.goal().pose.position();
@@ -240,28 +246,34 @@ Reply FeMission::return_home(const Event& e) {
   algos::MotionOutcome outcome;
   if (plan_ended(outcome)) {
     handled_plan_id_ = active_plan_id_;
-    if (outcome == algos::MotionOutcome::reached) return Reply::transition_to(kDone, "returned home");
+    if (outcome == algos::MotionOutcome::reached)
+      return Reply::transition_to(kDone, "returned home");
     home_plan_needed_ = true;
   }
   if (!home_plan_needed_) return Reply::handled();
   // Plan on a fresh snapshot only: the same map gives the same answer.
   if (input_->snapshot == nullptr || input_->snapshot->sequence == 0 ||
-      input_->snapshot->sequence == home_snapshot_) return Reply::handled();
+      input_->snapshot->sequence == home_snapshot_)
+    return Reply::handled();
   home_snapshot_ = input_->snapshot->sequence;
   if (++statistics_.home_attempts > static_cast<std::uint64_t>(options_.max_home_attempts)) {
     termination_ = last_home_failure_;
     return Reply::transition_to(kFailed, termination_);
   }
-  const algos::SearchStatus s = explorer_.plan_to(input_->snapshot->grid, input_->pose, Point2{0.0, 0.0}, work_units_);
+  const algos::SearchStatus s =
+      explorer_.plan_to(input_->snapshot->grid, input_->pose, Point2{0.0, 0.0}, work_units_);
   if (s != algos::SearchStatus::found) {
-    last_home_failure_ = s == algos::SearchStatus::invalid_endpoint ? "return home failed: home or robot cell not traversable"
-                         : s == algos::SearchStatus::capacity_reached ? "return home failed: search capacity reached"
-                                                                       : "return home failed: no path home";
+    last_home_failure_ = s == algos::SearchStatus::invalid_endpoint
+                             ? "return home failed: home or robot cell not traversable"
+                         : s == algos::SearchStatus::capacity_reached
+                             ? "return home failed: search capacity reached"
+                             : "return home failed: no path home";
     return Reply::handled();
   }
   last_home_failure_ = "return home failed: the motion planner could not follow the path home";
   home_plan_needed_ = false;
-  send_path(kHomePlanner, true, 0.0, options_.home_position_tolerance_m, options_.home_yaw_tolerance_rad);
+  send_path(kHomePlanner, true, 0.0, options_.home_position_tolerance_m,
+            options_.home_yaw_tolerance_rad);
   return Reply::handled();
 }
 

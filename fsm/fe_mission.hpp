@@ -14,16 +14,17 @@ namespace sae::fsm {
 
 struct FeMissionOptions {
   FrontierExplorerOptions explorer;
-  double reevaluation_period_s = 1.0;     // frontiers re-evaluated at this period
-  double max_exploration_s = 3600.0;      // discovery ends (returning home) after this
-  int unreachable_evaluations_to_end = 3; // consecutive evaluations with frontiers but no usable goal
+  double reevaluation_period_s = 1.0;  // frontiers re-evaluated at this period
+  double max_exploration_s = 3600.0;   // discovery ends (returning home) after this
+  int unreachable_evaluations_to_end =
+      3;  // consecutive evaluations with frontiers but no usable goal
   // A narrow field of view sees little of its surroundings: discovery starts with a full turn in
   // place, and a turn is tried again before giving up on frontiers without a usable viewpoint.
   bool initial_look_around = true;
   int look_arounds_before_giving_up = 1;
   double home_position_tolerance_m = 0.20;  // inside the 0.3 m the issue asks for
   double home_yaw_tolerance_rad = 0.20;     // inside 15 degrees
-  int max_home_attempts = 8;  // path plans toward home (each on a fresh snapshot)
+  int max_home_attempts = 8;                // path plans toward home (each on a fresh snapshot)
   double goal_position_tolerance_m = 0.25;
 
   Status validate() const;
@@ -44,7 +45,15 @@ struct FeStatistics {
 
 class FeMission final : public Mission {
  public:
-  enum State : StateId { kDiscovery = 0, kLookAround, kExploring, kReturnHome, kDone, kFailed, kStateCount };
+  enum State : StateId {
+    kDiscovery = 0,
+    kLookAround,
+    kExploring,
+    kReturnHome,
+    kDone,
+    kFailed,
+    kStateCount
+  };
 
   FeMission();
   Status reserve(const FeMissionOptions& options, const algos::OccupancyGrid& geometry);
@@ -71,7 +80,8 @@ class FeMission final : public Mission {
   Reply done(const Event& e);
   Reply failed(const Event& e);
 
-  void send_path(std::uint32_t planner_id, bool final_yaw, double yaw, double tolerance_m, double yaw_tolerance);
+  void send_path(std::uint32_t planner_id, bool final_yaw, double yaw, double tolerance_m,
+                 double yaw_tolerance);
   bool plan_ended(algos::MotionOutcome& outcome) const;
 
   static const StateSpec kStates[kStateCount];

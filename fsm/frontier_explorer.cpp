@@ -6,17 +6,21 @@ namespace sae::fsm {
 
 const char* to_string(ExplorerOutcome outcome) {
   switch (outcome) {
-    case ExplorerOutcome::selected: return "selected";
-    case ExplorerOutcome::no_frontier: return "no_frontier";
-    case ExplorerOutcome::unreachable: return "unreachable";
-    case ExplorerOutcome::not_ready: return "not_ready";
+    case ExplorerOutcome::selected:
+      return "selected";
+    case ExplorerOutcome::no_frontier:
+      return "no_frontier";
+    case ExplorerOutcome::unreachable:
+      return "unreachable";
+    case ExplorerOutcome::not_ready:
+      return "not_ready";
   }
   return "?";
 }
 
 Status FrontierExplorerOptions::validate() const {
-  for (const Status& s : {costmap.validate(), frontiers.validate(), viewpoints.validate(), cost.validate(),
-                          blacklist.validate(), search.validate()})
+  for (const Status& s : {costmap.validate(), frontiers.validate(), viewpoints.validate(),
+                          cost.validate(), blacklist.validate(), search.validate()})
     if (!s) return s.with_context("frontier explorer");
   ValidationReport report("frontier explorer");
   report.require_range("blacklist_radius_m", blacklist_radius_m, 0.05, 5.0, "m");
@@ -26,11 +30,13 @@ Status FrontierExplorerOptions::validate() const {
   return report.status();
 }
 
-std::size_t FrontierExplorer::bytes_required(const FrontierExplorerOptions& o, const algos::OccupancyGrid& g) {
+std::size_t FrontierExplorer::bytes_required(const FrontierExplorerOptions& o,
+                                             const algos::OccupancyGrid& g) {
   const std::size_t cells = g.cell_count();
   return algos::Costmap::bytes_required(o.costmap, g.width(), g.height(), g.resolution_m()) +
          algos::FrontierDetector::bytes_required(o.frontiers, g.width(), g.height()) +
-         algos::ViewpointGenerator::bytes_required(o.viewpoints, o.frontiers.max_frontiers, g.resolution_m()) +
+         algos::ViewpointGenerator::bytes_required(o.viewpoints, o.frontiers.max_frontiers,
+                                                   g.resolution_m()) +
          algos::GridPlanner::bytes_required(o.search, cells) +
          algos::FrontierSelector::bytes_required(o.cost, o.frontiers.max_frontiers) +
          algos::Blacklist::bytes_required(o.blacklist) +
@@ -44,8 +50,8 @@ Status FrontierExplorer::reserve(const FrontierExplorerOptions& o, const algos::
   for (const Status& r :
        {costmap_.reserve(o.costmap, g), detector_.reserve(o.frontiers, g.width(), g.height()),
         viewpoint_generator_.reserve(o.viewpoints, o.frontiers.max_frontiers, g.resolution_m()),
-        planner_.reserve(o.search, g.cell_count()), selector_.reserve(o.cost, o.frontiers.max_frontiers),
-        blacklist_.reserve(o.blacklist)})
+        planner_.reserve(o.search, g.cell_count()),
+        selector_.reserve(o.cost, o.frontiers.max_frontiers), blacklist_.reserve(o.blacklist)})
     if (!r) return r.with_context("frontier explorer");
   cells_.reserve_capacity(o.cost.max_path_cells);
   path_.reserve_capacity(o.max_path_points);
@@ -81,29 +87,34 @@ ExplorerOutcome FrontierExplorer::evaluate(const algos::OccupancyGrid& grid, con
   blacklist_.expire(grid, now_s);
   const algos::FrontierStatus detected = detector_.detect(grid, robot_cell);
   work_units += detector_.stats().outer_cells + detector_.stats().inner_cells;
-  if (detected == algos::FrontierStatus::no_free_start || detected == algos::FrontierStatus::not_reserved ||
+  if (detected == algos::FrontierStatus::no_free_start ||
+      detected == algos::FrontierStatus::not_reserved ||
       detected == algos::FrontierStatus::size_mismatch)
     return ExplorerOutcome::not_ready;
   if (detector_.frontier_count() == 0) return ExplorerOutcome::no_frontier;
   viewpoint_generator_.generate(grid, costmap_, detector_);
   work_units += viewpoint_generator_.candidates_evaluated();
-  selection_ = selector_.select(costmap_, planner_, robot, viewpoint_generator_.viewpoints(), detector_,
-                                previous, blacklist_);
+  selection_ = selector_.select(costmap_, planner_, robot, viewpoint_generator_.viewpoints(),
+                                detector_, previous, blacklist_);
   work_units += planner_.expansions();
   if (selection_.outcome != algos::SelectionOutcome::selected) return ExplorerOutcome::unreachable;
   goal_ = viewpoint_generator_.viewpoints()[selection_.viewpoint_index];
   goal_frontier_ = detector_.frontier(goal_.frontier_index);
-  if (planner_.extract_path(goal_.cell, cells_) != algos::PathResult::ok) return ExplorerOutcome::unreachable;
+  if (planner_.extract_path(goal_.cell, cells_) != algos::PathResult::ok)
+    return ExplorerOutcome::unreachable;
   resample_path();
   return ExplorerOutcome::selected;
 }
 
 algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid, const Pose2& robot,
                                               Point2 target, std::uint64_t& work_units) {
-  if (costmap_.build(grid) != algos::Costmap::BuildResult::built) return algos::SearchStatus::invalid_endpoint;
+  if (costmap_.build(grid) != algos::Costmap::BuildResult::built)
+    return algos::SearchStatus::invalid_endpoint;
   work_units += grid.cell_count() / 8;
-  algos::SearchStatus status = planner_.begin(costmap_, grid.cell_at(robot.position()), grid.cell_at(target));
-  while (status == algos::SearchStatus::running) status = planner_.step(options_.cost.max_expansions);
+  algos::SearchStatus status =
+      planner_.begin(costmap_, grid.cell_at(robot.position()), grid.cell_at(target));
+  while (status == algos::SearchStatus::running)
+    status = planner_.step(options_.cost.max_expansions);
   work_units += planner_.expansions();
   if (status != algos::SearchStatus::found) return status;
   if (planner_.extract_path(grid.cell_at(target), cells_) != algos::PathResult::ok)
@@ -112,8 +123,8 @@ algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid, 
   return status;
 }
 
-algos::BlacklistAddResult FrontierExplorer::blacklist_goal(const algos::OccupancyGrid& grid, Point2 where,
-                                                           double now_s) {
+algos::BlacklistAddResult FrontierExplorer::blacklist_goal(const algos::OccupancyGrid& grid,
+                                                           Point2 where, double now_s) {
   return blacklist_.add(grid, where, options_.blacklist_radius_m, now_s);
 }
 

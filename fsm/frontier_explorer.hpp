@@ -26,18 +26,18 @@ struct FrontierExplorerOptions {
   algos::FrontierCostOptions cost;
   algos::BlacklistOptions blacklist;
   algos::AstarOptions search;
-  double blacklist_radius_m = 0.5;   // a failed viewpoint blocks candidates this close
-  double path_spacing_m = 0.15;      // waypoint spacing of plans sent to the motion planner
+  double blacklist_radius_m = 0.5;  // a failed viewpoint blocks candidates this close
+  double path_spacing_m = 0.15;     // waypoint spacing of plans sent to the motion planner
   std::size_t max_path_points = 4096;
 
   Status validate() const;
 };
 
 enum class ExplorerOutcome : std::uint8_t {
-  selected,        // goal and path ready
-  no_frontier,     // exploration complete: no reachable frontier remains
-  unreachable,     // frontiers remain but none can be used (reason in selection())
-  not_ready,       // no snapshot yet, or the robot is outside the map
+  selected,     // goal and path ready
+  no_frontier,  // exploration complete: no reachable frontier remains
+  unreachable,  // frontiers remain but none can be used (reason in selection())
+  not_ready,    // no snapshot yet, or the robot is outside the map
 };
 const char* to_string(ExplorerOutcome outcome);
 
@@ -65,7 +65,8 @@ class FrontierExplorer {
                               std::uint64_t& work_units);
 
   // Records a real failure at the goal (never for preempted or cancelled plans).
-  algos::BlacklistAddResult blacklist_goal(const algos::OccupancyGrid& grid, Point2 where, double now_s);
+  algos::BlacklistAddResult blacklist_goal(const algos::OccupancyGrid& grid, Point2 where,
+                                           double now_s);
   const algos::Blacklist& blacklist() const { return blacklist_; }
   const algos::FrontierDetector& detector() const { return detector_; }
   const algos::ViewpointGenerator& viewpoints() const { return viewpoint_generator_; }

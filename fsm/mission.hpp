@@ -1,7 +1,7 @@
 #pragma once
 // What the engine runs: a mission reads the world snapshot and the motion planner's status each
-// tick and sends plans through the one motion port. The SAE machine, the FE machine and the scripted
-// route are missions.
+// tick and sends plans through the one motion port. The SAE machine, the FE machine and the
+// scripted route are missions.
 #include <cstddef>
 #include <cstdint>
 
@@ -15,9 +15,9 @@ namespace sae::fsm {
 
 struct MissionInput {
   hal::TimeNs now_ns = 0;
-  Pose2 pose;                                // live estimate, map frame
-  const WorldSnapshot* snapshot = nullptr;   // newest snapshot (sequence 0: none yet)
-  bool snapshot_is_new = false;              // taken during this tick
+  Pose2 pose;                               // live estimate, map frame
+  const WorldSnapshot* snapshot = nullptr;  // newest snapshot (sequence 0: none yet)
+  bool snapshot_is_new = false;             // taken during this tick
   const algos::MotionStatus* motion = nullptr;
 };
 

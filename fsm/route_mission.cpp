@@ -7,7 +7,8 @@ namespace sae::fsm {
 
 Status RouteOptions::validate() const {
   ValidationReport report("route");
-  report.require(capacity >= 1 && capacity <= 1000000, "capacity must be within [1, 1000000] waypoints");
+  report.require(capacity >= 1 && capacity <= 1000000,
+                 "capacity must be within [1, 1000000] waypoints");
   report.require(max_retries >= 0 && max_retries <= 100, "max_retries must be within [0, 100]");
   report.require_range("goal_tolerance_m", goal_tolerance_m, 0.01, 5.0, "m");
   return report.status();
@@ -23,7 +24,8 @@ Status RouteMission::reserve(const RouteOptions& options) {
 }
 
 std::size_t RouteMission::bytes_required() const {
-  return FixedVector<Point2>::bytes_for(options_.capacity) + algos::Plan::bytes_required(options_.capacity);
+  return FixedVector<Point2>::bytes_for(options_.capacity) +
+         algos::Plan::bytes_required(options_.capacity);
 }
 
 Status RouteMission::set_route(const Point2* waypoints, std::size_t count) {

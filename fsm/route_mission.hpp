@@ -10,9 +10,9 @@
 namespace sae::fsm {
 
 struct RouteOptions {
-  std::size_t capacity = 4096;      // waypoints
-  int max_retries = 3;              // failed legs retried before the route fails
-  double goal_tolerance_m = 0.25;   // last waypoint reached within this
+  std::size_t capacity = 4096;     // waypoints
+  int max_retries = 3;             // failed legs retried before the route fails
+  double goal_tolerance_m = 0.25;  // last waypoint reached within this
 
   Status validate() const;
 };

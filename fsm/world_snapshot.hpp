@@ -24,8 +24,8 @@ struct SnapshotKeyframe {
 struct WorldSnapshot {
   std::uint64_t sequence = 0;  // 0: no snapshot taken yet
   hal::TimeNs stamp_ns = 0;
-  Pose2 robot_pose;            // map frame, at the snapshot time
-  algos::OccupancyGrid grid;   // same geometry as the live grid
+  Pose2 robot_pose;           // map frame, at the snapshot time
+  algos::OccupancyGrid grid;  // same geometry as the live grid
   FixedVector<SnapshotKeyframe> keyframes;
   std::uint64_t loop_closures = 0;
   // Uncertainty of the latest keyframe relative to the keyframe the mission named with

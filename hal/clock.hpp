@@ -10,7 +10,9 @@ using TimeNs = std::int64_t;
 constexpr TimeNs kNsPerSecond = 1'000'000'000;
 
 inline double to_seconds(TimeNs t) { return static_cast<double>(t) * 1e-9; }
-inline TimeNs from_seconds(double s) { return static_cast<TimeNs>(s * 1e9 + (s >= 0 ? 0.5 : -0.5)); }
+inline TimeNs from_seconds(double s) {
+  return static_cast<TimeNs>(s * 1e9 + (s >= 0 ? 0.5 : -0.5));
+}
 
 class Clock {
  public:

@@ -30,7 +30,7 @@ struct StereoFrame {
   std::uint32_t sequence = 0;
   int width_px = 0;
   int height_px = 0;
-  double exposure = 1.0;  // relative exposure the frame was taken with
+  double exposure = 1.0;            // relative exposure the frame was taken with
   std::vector<std::uint8_t> left;   // row-major width_px * height_px
   std::vector<std::uint8_t> right;  // same size as left
 

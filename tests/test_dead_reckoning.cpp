@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <vector>
 
@@ -62,7 +61,8 @@ TEST_CASE("gyro heading with the bias estimated while standing still") {
     s.gyro_rad_s[2] = 0.51;
     samples.push_back(s);
   }
-  CHECK(dr.update(wheels(2.0, -0.1, 0.1), true, samples.data(), samples.size()) == DeadReckoningHealth::ok);
+  CHECK(dr.update(wheels(2.0, -0.1, 0.1), true, samples.data(), samples.size()) ==
+        DeadReckoningHealth::ok);
   CHECK(dr.pose().yaw == Approx(0.5));
   CHECK(dr.pose().x == Approx(0.0).margin(1e-12));
   CHECK(dr.angular_velocity_rad_s() == Approx(0.5));

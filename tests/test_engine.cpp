@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "engine/engine.hpp"
@@ -102,14 +101,15 @@ TEST_CASE("with perfect odometry the believed pose is the true pose in the map f
 TEST_CASE("a configuration over the memory budget is refused with every reservation listed") {
   test::SimulatedRobot robot;
   engine::EngineOptions options;
-  options.memory_budget_bytes = 4u << 20;  // 4 MiB: the default 40 m x 40 m grid alone needs 2.4 MiB twice
+  options.memory_budget_bytes =
+      4u << 20;  // 4 MiB: the default 40 m x 40 m grid alone needs 2.4 MiB twice
   const Status s = robot.build(1, 1, 1.0, options);
   REQUIRE_FALSE(s);
   const std::string& m = s.message();
   CHECK(m.find("memory budget exceeded") != std::string::npos);
   CHECK(m.find("engine.memory_budget_bytes") != std::string::npos);
-  for (const char* name : {"occupancy grid", "world snapshot", "keyframes with scans", "motion planner",
-                           "tick statistics", "total"})
+  for (const char* name : {"occupancy grid", "world snapshot", "keyframes with scans",
+                           "motion planner", "tick statistics", "total"})
     CHECK(m.find(name) != std::string::npos);
   CHECK(m.find("4194304") != std::string::npos);
 }

@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <fstream>
 
 #include "engine/engine_options.hpp"
@@ -31,17 +30,20 @@ TEST_CASE("a configuration file sets values and ignores comments") {
 
 TEST_CASE("configuration errors name the file and line") {
   engine::EngineOptions o;
-  Status s = engine::apply_config_file(write_file("a.conf", "engine.control_rate_hz = 10\nbogus.key = 1\n"), o);
+  Status s = engine::apply_config_file(
+      write_file("a.conf", "engine.control_rate_hz = 10\nbogus.key = 1\n"), o);
   REQUIRE_FALSE(s);
   CHECK(s.message().find("a.conf:2: unknown setting 'bogus.key'") != std::string::npos);
 
   s = engine::apply_config_file(write_file("b.conf", "map.resolution_m = fast\n"), o);
   REQUIRE_FALSE(s);
-  CHECK(s.message().find("b.conf:1: value 'fast' for map.resolution_m is not a finite number") != std::string::npos);
+  CHECK(s.message().find("b.conf:1: value 'fast' for map.resolution_m is not a finite number") !=
+        std::string::npos);
 
   s = engine::apply_config_file(write_file("c.conf", "keyframe.capacity = -3\n"), o);
   REQUIRE_FALSE(s);
-  CHECK(s.message().find("c.conf:1: value '-3' for keyframe.capacity is not a non-negative whole number") !=
+  CHECK(s.message().find(
+            "c.conf:1: value '-3' for keyframe.capacity is not a non-negative whole number") !=
         std::string::npos);
 
   s = engine::apply_config_file(write_file("d.conf", "just words\n"), o);

@@ -1,12 +1,12 @@
 // sae-sim as a user runs it: outputs on success, a message naming what and where plus a non-zero
 // exit on bad input.
-#include <catch2/catch.hpp>
+#include <sys/wait.h>
 
+#include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <sys/wait.h>
 
 #include "tests/support.hpp"
 
@@ -44,12 +44,15 @@ TEST_CASE("sae-sim writes every output file of a run") {
   const Result r = run("--generate 3 --seed 2 --duration-s 40 --quiet --out " + out);
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
-  for (const char* f : {"map.png", "map.pgm", "map.yaml", "trajectory.tum", "trajectory_gt.tum", "summary.json"})
+  for (const char* f :
+       {"map.png", "map.pgm", "map.yaml", "trajectory.tum", "trajectory_gt.tum", "summary.json"})
     CHECK(std::filesystem::file_size(out + "/" + f) > 0);
   const std::string summary = read(out + "/summary.json");
-  for (const char* key : {"\"world\": \"generated:3\"", "\"seed\": 2", "\"strategy\"", "\"sim_time_s\"", "\"ticks\": ",
-                          "\"distance_m\"", "\"coverage\"", "\"map_accuracy\"", "\"ate_rmse_m\"", "\"collisions\"",
-                          "\"tick_compute_ms\"", "\"p99\"", "\"peak_memory_bytes\"", "\"output_hash\""})
+  for (const char* key :
+       {"\"world\": \"generated:3\"", "\"seed\": 2", "\"strategy\"", "\"sim_time_s\"",
+        "\"ticks\": ", "\"distance_m\"", "\"coverage\"", "\"map_accuracy\"", "\"ate_rmse_m\"",
+        "\"collisions\"", "\"tick_compute_ms\"", "\"p99\"", "\"peak_memory_bytes\"",
+        "\"output_hash\""})
     CHECK(summary.find(key) != std::string::npos);
   // 40 s at 10 Hz, ticks at 0.0 .. 40.0 s.
   CHECK(summary.find("\"ticks\": 401") != std::string::npos);
@@ -97,7 +100,8 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
 TEST_CASE("sae-sim runs on the AWS small-house ROS map") {
   if (!test::shared_data_available("maps/ros/aws_small_house/map.yaml")) return;
   const std::string out = test::temporary_dir("cli-aws");
-  const Result r = run("--world " + test::shared_data_dir() + "/maps/ros/aws_small_house/map.yaml --duration-s 60 --quiet --out " + out);
+  const Result r = run("--world " + test::shared_data_dir() +
+                       "/maps/ros/aws_small_house/map.yaml --duration-s 60 --quiet --out " + out);
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   CHECK(read(out + "/summary.json").find("aws_small_house") != std::string::npos);

@@ -382,3 +382,42 @@ TEST_CASE("optimiser: degenerate sizes and a non-zero anchor") {
   REQUIRE_FALSE(s);
   CHECK(s.message().find("no nodes") != std::string::npos);
 }
+
+TEST_CASE("linear solvers: 3x3-block LDL' and Eigen's simplicial LDL' agree") {
+  test::SyntheticOptions so;
+  so.nodes = 120;
+  so.sigma_yaw_rad = 0.02;
+  test::SyntheticGraph s = test::make_synthetic(so);
+  PoseGraph block = copy_of(s.graph), eigen = copy_of(s.graph);
+  for (auto [graph, solver] :
+       {std::pair<PoseGraph*, LinearSolver>{&block, LinearSolver::block_ldlt},
+        std::pair<PoseGraph*, LinearSolver>{&eigen, LinearSolver::eigen_ldlt}}) {
+    OptimizerOptions o = options_for(*graph);
+    o.linear_solver = solver;
+    o.algorithm = Algorithm::gauss_newton;
+    Optimizer optimizer;
+    REQUIRE(optimizer.reserve(o));
+    REQUIRE(optimizer.optimize(*graph, 50).state == OptimizerState::converged);
+  }
+  for (std::size_t i = 0; i < block.node_count(); ++i) {
+    CHECK(std::abs(block.pose(i).x - eigen.pose(i).x) < 1e-9);
+    CHECK(std::abs(block.pose(i).y - eigen.pose(i).y) < 1e-9);
+    CHECK(std::abs(wrap_angle(block.pose(i).yaw - eigen.pose(i).yaw)) < 1e-9);
+  }
+  // Both solve H x = e_k to the same columns (the marginals' building block).
+  Optimizer a, b;
+  OptimizerOptions oa = options_for(block), ob = options_for(block);
+  oa.linear_solver = LinearSolver::block_ldlt;
+  ob.linear_solver = LinearSolver::eigen_ldlt;
+  REQUIRE(a.reserve(oa));
+  REQUIRE(b.reserve(ob));
+  REQUIRE(a.factorize_information(block));
+  REQUIRE(b.factorize_information(block));
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(a.variable_count()));
+  rhs(100) = 1.0;
+  rhs(7) = -2.0;
+  Eigen::VectorXd xa, xb;
+  REQUIRE(a.solve_information(rhs, &xa));
+  REQUIRE(b.solve_information(rhs, &xb));
+  CHECK((xa - xb).cwiseAbs().maxCoeff() < 1e-9 * xb.cwiseAbs().maxCoeff());
+}

@@ -31,7 +31,8 @@ bool DeadReckoning::calibrate(const hal::ImuSample* samples, std::size_t count) 
     calibration_sum_ += rate;
     ++calibration_count_;
     last_gyro_stamp_ns_ = samples[i].stamp_ns;
-    if (hal::to_seconds(samples[i].stamp_ns - calibration_start_ns_) >= options_.gyro_calibration_s) {
+    if (hal::to_seconds(samples[i].stamp_ns - calibration_start_ns_) >=
+        options_.gyro_calibration_s) {
       gyro_bias_rad_s_ = calibration_sum_ / static_cast<double>(calibration_count_);
       calibrated_ = true;
     }

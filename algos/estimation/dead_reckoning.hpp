@@ -13,10 +13,10 @@
 namespace sae::algos {
 
 struct DeadReckoningOptions {
-  double wheel_base_m = 0.23;           // distance between the wheels
-  double gyro_calibration_s = 1.0;      // stationary time averaged for the gyro bias (0: none)
-  double max_wheel_step_m = 0.5;        // a larger encoder jump in one update is a fault
-  double max_gyro_rate_rad_s = 10.0;    // a larger gyro reading is a fault
+  double wheel_base_m = 0.23;         // distance between the wheels
+  double gyro_calibration_s = 1.0;    // stationary time averaged for the gyro bias (0: none)
+  double max_wheel_step_m = 0.5;      // a larger encoder jump in one update is a fault
+  double max_gyro_rate_rad_s = 10.0;  // a larger gyro reading is a fault
 
   Status validate() const;
 };

@@ -1,7 +1,7 @@
 #pragma once
-// Keyframes with the scan each was taken with, in fixed-capacity storage, so that the occupancy grid
-// can be rebuilt from corrected poses after a loop closure (the grid itself is never corrected in
-// place). A keyframe policy decides when the robot has moved or turned enough for a new one.
+// Keyframes with the scan each was taken with, in fixed-capacity storage, so that the occupancy
+// grid can be rebuilt from corrected poses after a loop closure (the grid itself is never corrected
+// in place). A keyframe policy decides when the robot has moved or turned enough for a new one.
 #include <cstddef>
 #include <cstdint>
 
@@ -13,8 +13,8 @@
 namespace sae::algos {
 
 struct KeyframePolicyOptions {
-  double distance_m = 0.30;  // travel since the last keyframe that makes a new one
-  double angle_rad = 0.26;   // turn since the last keyframe that makes a new one (15 degrees)
+  double distance_m = 0.30;     // travel since the last keyframe that makes a new one
+  double angle_rad = 0.26;      // turn since the last keyframe that makes a new one (15 degrees)
   double max_interval_s = 0.0;  // 0: no time-based keyframes
 
   Status validate() const;

@@ -18,8 +18,9 @@ Status OccupancyOptions::validate() const {
                  "free_threshold must lie in (log_odds_min, 0)");
   report.require(occupied_threshold > 0.0 && occupied_threshold < log_odds_max,
                  "occupied_threshold must lie in (0, log_odds_max)");
-  report.require(log_odds_miss < free_threshold,
-                 "log_odds_miss must be below free_threshold so that one clear pass marks a cell free");
+  report.require(
+      log_odds_miss < free_threshold,
+      "log_odds_miss must be below free_threshold so that one clear pass marks a cell free");
   return report.status();
 }
 
@@ -75,7 +76,8 @@ void OccupancyGrid::clear() {
 
 void OccupancyGrid::mark_dirty(CellIndex a, CellIndex b) {
   const int lo_x = std::max(0, std::min(a.x, b.x)), hi_x = std::min(width_ - 1, std::max(a.x, b.x));
-  const int lo_y = std::max(0, std::min(a.y, b.y)), hi_y = std::min(height_ - 1, std::max(a.y, b.y));
+  const int lo_y = std::max(0, std::min(a.y, b.y)),
+            hi_y = std::min(height_ - 1, std::max(a.y, b.y));
   if (hi_x < lo_x || hi_y < lo_y) return;
   if (dirty_.empty()) {
     dirty_ = {lo_x, lo_y, hi_x, hi_y};
@@ -94,7 +96,8 @@ void OccupancyGrid::copy_cells_from(const OccupancyGrid& other, const CellBox& b
   for (int y = lo_y; y <= hi_y; ++y) {
     const std::size_t first = index({lo_x, y});
     std::copy(other.cells_.begin() + static_cast<std::ptrdiff_t>(first),
-              other.cells_.begin() + static_cast<std::ptrdiff_t>(first + static_cast<std::size_t>(hi_x - lo_x + 1)),
+              other.cells_.begin() +
+                  static_cast<std::ptrdiff_t>(first + static_cast<std::size_t>(hi_x - lo_x + 1)),
               cells_.begin() + static_cast<std::ptrdiff_t>(first));
   }
 }

@@ -77,8 +77,7 @@ class OccupancyGrid {
   Status reserve(const OccupancyOptions& options);
   // Explicit geometry (tests, loaded maps): origin is the map-frame position of the outer corner
   // of cell (0, 0).
-  Status reserve(const OccupancyOptions& options, int width_cells, int height_cells,
-                 Point2 origin);
+  Status reserve(const OccupancyOptions& options, int width_cells, int height_cells, Point2 origin);
 
   const OccupancyOptions& options() const { return options_; }
   int width() const { return width_; }

@@ -23,7 +23,8 @@ Status ScanGeometry::configure(const hal::DepthSensorInfo& sensor, const ScanOpt
   if (!valid) return valid;
   const auto& k = sensor.intrinsics;
   if (k.width_px <= 0 || k.height_px <= 0 || !(k.fx_px > 0.0))
-    return Status::error("scan: depth sensor intrinsics invalid (width, height and fx must be > 0)");
+    return Status::error(
+        "scan: depth sensor intrinsics invalid (width, height and fx must be > 0)");
   options_ = options;
   options_.min_range_m = std::max(options.min_range_m, sensor.min_range_m);
   options_.max_range_m = std::min(options.max_range_m, sensor.max_range_m);
@@ -55,7 +56,8 @@ std::size_t ScanExtractor::extract(const ScanGeometry& geometry, const hal::Dept
     return 0;
   }
   const int band = std::min(geometry.options().band_rows, frame.height_px);
-  const int centre = std::clamp(static_cast<int>(geometry.intrinsics().cy_px), 0, frame.height_px - 1);
+  const int centre =
+      std::clamp(static_cast<int>(geometry.intrinsics().cy_px), 0, frame.height_px - 1);
   int first_row = std::clamp(centre - band / 2, 0, frame.height_px - band);
   const double min_r = geometry.options().min_range_m;
   const double max_r = geometry.options().max_range_m;
@@ -81,8 +83,8 @@ std::size_t ScanExtractor::extract(const ScanGeometry& geometry, const hal::Dept
   return valid;
 }
 
-std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry, const Pose2& base_pose,
-                           const float* ranges_m) {
+std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry,
+                           const Pose2& base_pose, const float* ranges_m) {
   const Pose2 sensor = base_pose.compose(geometry.mount());
   const CellIndex start = grid.cell_at(sensor.position());
   const float miss = static_cast<float>(grid.options().log_odds_miss);
@@ -101,7 +103,8 @@ std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry, co
       const std::size_t lo = b >= window ? b - window : 0;
       const std::size_t hi = std::min(beams - 1, b + window);
       for (std::size_t n = lo; n <= hi; ++n)
-        if (ranges_m[n] > 0.0f) range = std::min(range, static_cast<double>(ranges_m[n]) - grid.resolution_m());
+        if (ranges_m[n] > 0.0f)
+          range = std::min(range, static_cast<double>(ranges_m[n]) - grid.resolution_m());
       if (range <= grid.resolution_m()) continue;
       hit_at_end = false;
     }

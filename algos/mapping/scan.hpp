@@ -15,9 +15,9 @@
 namespace sae::algos {
 
 struct ScanOptions {
-  int band_rows = 5;           // rows around the principal point whose median gives each beam
-  double min_range_m = 0.2;    // returns closer than this are ignored
-  double max_range_m = 4.0;    // returns farther than this are ignored
+  int band_rows = 5;              // rows around the principal point whose median gives each beam
+  double min_range_m = 0.2;       // returns closer than this are ignored
+  double max_range_m = 4.0;       // returns farther than this are ignored
   double no_return_free_m = 2.5;  // a beam without a return clears at most this far (0: never)
   int no_return_neighbours = 3;   // beams each side whose returns bound that clearing
 
@@ -56,7 +56,7 @@ class ScanExtractor {
 
 // Integrates one scan taken from `base_pose` (map frame). Returns the number of cells updated (the
 // work unit of mapping); beams leaving the grid are clipped at its border.
-std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry, const Pose2& base_pose,
-                           const float* ranges_m);
+std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry,
+                           const Pose2& base_pose, const float* ranges_m);
 
 }  // namespace sae::algos

@@ -419,4 +419,37 @@ CandidateOutcome LoopCandidateSelector::select(const Pose2& current_pose,
   return out.empty() ? CandidateOutcome::none_by_appearance : CandidateOutcome::found;
 }
 
+Status Relocaliser::configure(const LoopCandidateOptions& candidates,
+                              const LoopClosureOptions& matching, std::size_t max_features) {
+  configured_ = false;
+  if (Status s = candidates.validate(); !s) return s;
+  if (Status s = verifier_.configure(matching, max_features); !s) return s;
+  options_ = candidates;
+  configured_ = true;
+  return Status::ok();
+}
+
+RelocalisationResult Relocaliser::relocalise(const KeyframeFeatures& current,
+                                             const FeatureStore& store, std::size_t first_slot) {
+  RelocalisationResult result;
+  if (!configured_ || first_slot >= store.size()) return result;
+  const std::size_t last = std::min(store.size(), first_slot + options_.max_appearance_checks);
+  result.next_slot = last >= store.size() ? 0 : last;
+  std::size_t best_matches = 0, best_slot = 0;
+  for (std::size_t slot = first_slot; slot < last; ++slot) {
+    const std::size_t matches = verifier_.match(current, store.features(slot));
+    if (matches > best_matches) {
+      best_matches = matches;
+      best_slot = slot;
+    }
+  }
+  if (best_matches < options_.min_matches) return result;
+  // verify(a, b) gives b in a's frame: the current camera in the stored keyframe's frame.
+  result.closure = verifier_.verify(store.features(best_slot), current);
+  result.slot = best_slot;
+  result.matches = best_matches;
+  result.found = result.closure.accepted();
+  return result;
+}
+
 }  // namespace sae::algos

@@ -152,4 +152,28 @@ class LoopCandidateSelector {
   FixedVector<LoopCandidate> gated_;
 };
 
+// Relocalisation against a saved map (no pose prior): a window of store slots is matched by
+// appearance, the best one with enough matches is verified. Work per call: max_appearance_checks
+// slots; call again with next_slot to scan a larger map over several calls.
+struct RelocalisationResult {
+  bool found = false;
+  std::size_t slot = 0;
+  std::size_t matches = 0;
+  LoopClosureResult closure;  // pose of the current camera in the slot keyframe's camera frame
+  std::size_t next_slot = 0;  // where the next call continues (0 after the last slot)
+};
+
+class Relocaliser {
+ public:
+  Status configure(const LoopCandidateOptions& candidates, const LoopClosureOptions& matching,
+                   std::size_t max_features);
+  RelocalisationResult relocalise(const KeyframeFeatures& current, const FeatureStore& store,
+                                  std::size_t first_slot);
+
+ private:
+  LoopCandidateOptions options_;
+  LoopClosureVerifier verifier_;
+  bool configured_ = false;
+};
+
 }  // namespace sae::algos

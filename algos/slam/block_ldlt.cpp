@@ -72,9 +72,9 @@ void BlockLdlt::analyze(std::int32_t blocks, const std::vector<std::uint64_t>& p
   lp_.assign(n + 1, 0);
   for (std::size_t k = 0; k < n; ++k) lp_[k + 1] = lp_[k] + lnz_[k];
   const auto total = static_cast<std::size_t>(lp_[n]);
-  li_.assign(total, 0);
-  lx_.assign(total, Eigen::Matrix3d::Zero());
-  d_inverse_.assign(n, Eigen::Matrix3d::Zero());
+  li_.resize(total);
+  lx_.resize(total);  // written before read by factorize()
+  d_cholesky_.resize(n);
   y_.assign(n, Eigen::Matrix3d::Zero());
   pattern_.assign(n, 0);
   flag_.assign(n, -1);
@@ -88,7 +88,7 @@ bool BlockLdlt::finish_column(std::int32_t k, const Eigen::Matrix3d& d) {
   for (int i = 0; i < 3; ++i) {
     if (!(l(i, i) > 0.0) || !std::isfinite(l(i, i))) return false;
   }
-  d_inverse_[static_cast<std::size_t>(k)] = llt.solve(Eigen::Matrix3d::Identity());
+  d_cholesky_[static_cast<std::size_t>(k)] = l;
   return true;
 }
 
@@ -108,7 +108,10 @@ void BlockLdlt::solve(const Eigen::VectorXd& b, Eigen::VectorXd* x) {
   }
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d zi = work_.segment<3>(static_cast<Eigen::Index>(3 * i));
-    work_.segment<3>(static_cast<Eigen::Index>(3 * i)) = d_inverse_[i] * zi;
+    const Eigen::Matrix3d& c = d_cholesky_[i];
+    const Eigen::Vector3d half = c.triangularView<Eigen::Lower>().solve(zi);
+    work_.segment<3>(static_cast<Eigen::Index>(3 * i)) =
+        c.transpose().triangularView<Eigen::Upper>().solve(half);
   }
   // L' x = z.
   for (std::size_t i = n; i-- > 0;) {

@@ -1,8 +1,8 @@
 #pragma once
 // Sparse LDL' factorisation on 3x3 blocks (one block per pose), up-looking like CSparse's ldl but
 // with dense 3x3 block arithmetic: a ninth of the index work of a scalar factorisation and
-// fixed-size products the compiler unrolls. D is block diagonal (3x3 SPD blocks, stored
-// inverted). Ordering: approximate minimum degree on the block pattern (Eigen's AMD).
+// fixed-size products the compiler unrolls. D is block diagonal (3x3 SPD blocks, kept as their
+// Cholesky factors). Ordering: approximate minimum degree on the block pattern (Eigen's AMD).
 // analyze() allocates (pattern, factor storage); factorize() and solve() do not.
 #include <Eigen/Core>
 #include <cstddef>
@@ -32,7 +32,7 @@ class BlockLdlt {
   std::vector<std::int32_t> col_start_, col_row_, col_pair_;  // permuted upper pattern
   std::vector<char> col_transposed_;
   std::vector<std::int32_t> parent_, lp_, lnz_, li_, flag_, pattern_;
-  std::vector<Eigen::Matrix3d> lx_, d_inverse_, y_;
+  std::vector<Eigen::Matrix3d> lx_, d_cholesky_, y_;  // d_cholesky_: lower factor of D_k
   Eigen::VectorXd work_;
 };
 
@@ -78,8 +78,14 @@ bool BlockLdlt::factorize(OffDiagonal block_of_pair, Diagonal diagonal) {
       for (std::size_t p = begin; p < end; ++p) {
         y_[static_cast<std::size_t>(li_[p])].noalias() -= lx_[p] * yi;
       }
-      const Eigen::Matrix3d l_ki = yi.transpose() * d_inverse_[i];
-      d.noalias() -= l_ki * yi;
+      // With D_i = C C' (Cholesky of the pivot): w = C^-1 y_i, L(k, i) = (C'^-1 w)' and
+      // D_k -= w' w. No explicit inverse, and the update is symmetric by construction (an
+      // inverted ill-conditioned pivot wrecked carlone/input_INTEL).
+      const Eigen::Matrix3d& c = d_cholesky_[i];
+      const Eigen::Matrix3d w = c.triangularView<Eigen::Lower>().solve(yi);
+      const Eigen::Matrix3d l_ki =
+          c.transpose().triangularView<Eigen::Upper>().solve(w).transpose();
+      d.noalias() -= w.transpose() * w;
       li_[end] = k;
       lx_[end] = l_ki;
       ++lnz_[i];

@@ -35,7 +35,9 @@ class FixedVector {
     data_.resize(size, value);
     return true;
   }
-  void erase_at(std::size_t index) { data_.erase(data_.begin() + static_cast<std::ptrdiff_t>(index)); }
+  void erase_at(std::size_t index) {
+    data_.erase(data_.begin() + static_cast<std::ptrdiff_t>(index));
+  }
 
   std::size_t size() const { return data_.size(); }
   std::size_t capacity() const { return capacity_; }

@@ -42,6 +42,8 @@ struct Pose2 {
   Point2 position() const { return {x, y}; }
 };
 
-inline double distance(const Point2& a, const Point2& b) { return std::hypot(a.x - b.x, a.y - b.y); }
+inline double distance(const Point2& a, const Point2& b) {
+  return std::hypot(a.x - b.x, a.y - b.y);
+}
 
 }  // namespace sae

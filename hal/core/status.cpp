@@ -16,9 +16,8 @@ std::string format_double(double value) {
 void ValidationReport::require_range(const char* field, double value, double lo, double hi,
                                      const char* unit) {
   const bool inside = std::isfinite(value) && value >= lo && value <= hi;
-  require(inside, std::string(field) + " = " + format_double(value) + " " + unit +
-                      " is outside [" + format_double(lo) + ", " + format_double(hi) + "] " +
-                      unit);
+  require(inside, std::string(field) + " = " + format_double(value) + " " + unit + " is outside [" +
+                      format_double(lo) + ", " + format_double(hi) + "] " + unit);
 }
 
 void ValidationReport::require_positive(const char* field, double value, const char* unit) {

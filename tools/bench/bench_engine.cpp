@@ -38,8 +38,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_engine: %s\n", s.message().c_str());
     return 1;
   }
-  std::printf("world: generated home, %.0f m2 free, %d x %d cells at %.2f m\n", sim.world().free_area_m2(),
-              sim.world().width, sim.world().height, sim.world().resolution_m);
+  std::printf("world: generated home, %.0f m2 free, %d x %d cells at %.2f m\n",
+              sim.world().free_area_m2(), sim.world().width, sim.world().height,
+              sim.world().resolution_m);
   std::printf("%s", engine.budget().table().c_str());
 
   std::vector<double> tick_ms, tick_cpu_ms;
@@ -63,13 +64,16 @@ int main(int argc, char** argv) {
   bench::print_row("engine tick (thread CPU)", bench::summarize(tick_cpu_ms), "ms");
   bench::print_row("engine tick (wall clock)", bench::summarize(tick_ms), "ms");
   const auto work = engine.statistics().work_units();
-  std::printf("%-44s n=%-6zu median=%-10.4g p99=%-10.4g max=%-10.4g work units\n", "engine tick (work)", work.ticks,
-              work.median, work.p99, work.max);
-  std::printf("distance %.1f m, keyframes %zu, mission %s (%s)\n", sim.distance_travelled_m(), engine.keyframes().size(),
-              engine.mission().state() == fsm::MissionState::succeeded ? "succeeded" : "not finished",
-              engine.mission().termination());
+  std::printf("%-44s n=%-6zu median=%-10.4g p99=%-10.4g max=%-10.4g work units\n",
+              "engine tick (work)", work.ticks, work.median, work.p99, work.max);
+  std::printf(
+      "distance %.1f m, keyframes %zu, mission %s (%s)\n", sim.distance_travelled_m(),
+      engine.keyframes().size(),
+      engine.mission().state() == fsm::MissionState::succeeded ? "succeeded" : "not finished",
+      engine.mission().termination());
   std::printf("allocations in ticks after warm-up: %" PRIu64 "\n", tick_allocations);
-  std::printf("reserved %zu bytes of a %zu byte budget; peak memory %" PRIu64 " bytes\n", engine.budget().total_bytes(),
-              engine.budget().budget_bytes(), bench::peak_memory_bytes());
+  std::printf("reserved %zu bytes of a %zu byte budget; peak memory %" PRIu64 " bytes\n",
+              engine.budget().total_bytes(), engine.budget().budget_bytes(),
+              bench::peak_memory_bytes());
   return 0;
 }

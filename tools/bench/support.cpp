@@ -20,7 +20,8 @@ Summary summarize(std::vector<double> values) {
   s.min = values.front();
   s.max = values.back();
   s.median = values[values.size() / 2];
-  const auto p99_index = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(values.size()))) - 1;
+  const auto p99_index =
+      static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(values.size()))) - 1;
   s.p99 = values[std::min(p99_index, values.size() - 1)];
   s.mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
   return s;

@@ -1,12 +1,12 @@
 #include "tools/common/outputs.hpp"
 
-#include "tools/common/png.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <opencv2/imgproc.hpp>
+
+#include "tools/common/png.hpp"
 
 namespace sae::tools {
 
@@ -98,7 +98,8 @@ Status write_map_png(const std::string& path, const algos::OccupancyGrid& map,
   if (min_x > max_x) min_x = min_y = -1.0, max_x = max_y = 1.0;
   const double margin = 0.5;
   Panel left;
-  left.scale = kPanelPixels / std::max({max_x - min_x + 2 * margin, max_y - min_y + 2 * margin, 1.0});
+  left.scale =
+      kPanelPixels / std::max({max_x - min_x + 2 * margin, max_y - min_y + 2 * margin, 1.0});
   left.x0 = min_x - margin;
   left.y1 = max_y + margin;
   left.image = cv::Mat(kPanelPixels, kPanelPixels, CV_8UC3, cv::Scalar(160, 160, 160));
@@ -122,8 +123,10 @@ Status write_map_png(const std::string& path, const algos::OccupancyGrid& map,
       }
     }
 
-  for (const auto& k : overlay.keyframes) cv::circle(left.image, left.pixel(k), 2, cv::Scalar(0, 200, 255), -1);
-  for (const auto& f : overlay.frontier_cells) cv::circle(left.image, left.pixel(f), 1, cv::Scalar(255, 80, 0), -1);
+  for (const auto& k : overlay.keyframes)
+    cv::circle(left.image, left.pixel(k), 2, cv::Scalar(0, 200, 255), -1);
+  for (const auto& f : overlay.frontier_cells)
+    cv::circle(left.image, left.pixel(f), 1, cv::Scalar(255, 80, 0), -1);
   if (overlay.planned_path.size() >= 2) {
     std::vector<cv::Point> pts;
     for (const auto& p : overlay.planned_path) pts.push_back(left.pixel(p));
@@ -135,7 +138,8 @@ Status write_map_png(const std::string& path, const algos::OccupancyGrid& map,
     cv::arrowedLine(left.image, left.pixel(v.position()), left.pixel(tip), cv::Scalar(0, 170, 0), 2,
                     cv::LINE_AA, 0, 0.3);
   }
-  if (overlay.has_goal) cv::circle(left.image, left.pixel(overlay.goal.position()), 8, cv::Scalar(0, 0, 255), 2);
+  if (overlay.has_goal)
+    cv::circle(left.image, left.pixel(overlay.goal.position()), 8, cv::Scalar(0, 0, 255), 2);
 
   std::vector<Pose2> truth_map;
   truth_map.reserve(true_world.size());
@@ -145,7 +149,8 @@ Status write_map_png(const std::string& path, const algos::OccupancyGrid& map,
   cv::Mat both;
   cv::hconcat(left.image, right.image, both);
   cv::line(both, {kPanelPixels, 0}, {kPanelPixels, kPanelPixels - 1}, cv::Scalar(60, 60, 60), 2);
-  cv::putText(both, "believed map + trajectory", {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(40, 40, 40), 2);
+  cv::putText(both, "believed map + trajectory", {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.7,
+              cv::Scalar(40, 40, 40), 2);
   cv::putText(both, "ground truth + true trajectory (map frame)", {kPanelPixels + 10, 24},
               cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(40, 40, 40), 2);
   cv::Mat rgb;
@@ -157,10 +162,18 @@ std::string json_escape(const std::string& s) {
   std::string out;
   for (const char ch : s) {
     switch (ch) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(ch) < 0x20) {
           char buffer[8];

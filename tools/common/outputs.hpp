@@ -23,8 +23,8 @@ Status write_tum(const std::string& path, const std::vector<hal::TimeNs>& stamps
 
 // Overlays drawn on the believed-map panel.
 struct MapOverlay {
-  std::vector<Point2> frontier_cells;          // map frame
-  std::vector<Pose2> viewpoints;               // arrows
+  std::vector<Point2> frontier_cells;  // map frame
+  std::vector<Pose2> viewpoints;       // arrows
   bool has_goal = false;
   Pose2 goal;
   std::vector<Point2> planned_path;

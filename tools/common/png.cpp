@@ -14,7 +14,8 @@ void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
   out.push_back(static_cast<std::uint8_t>(v >> 8));
   out.push_back(static_cast<std::uint8_t>(v));
 }
-void put_chunk(std::vector<std::uint8_t>& out, const char type[4], const std::vector<std::uint8_t>& data) {
+void put_chunk(std::vector<std::uint8_t>& out, const char type[4],
+               const std::vector<std::uint8_t>& data) {
   put_u32(out, static_cast<std::uint32_t>(data.size()));
   const std::size_t start = out.size();
   out.insert(out.end(), type, type + 4);
@@ -31,7 +32,8 @@ Status write_png_rgb(const std::string& path, const std::uint8_t* rgb, int width
   raw.reserve((stride + 1) * static_cast<std::size_t>(height));
   for (int y = 0; y < height; ++y) {
     raw.push_back(0);  // filter: none
-    raw.insert(raw.end(), rgb + static_cast<std::size_t>(y) * stride, rgb + static_cast<std::size_t>(y + 1) * stride);
+    raw.insert(raw.end(), rgb + static_cast<std::size_t>(y) * stride,
+               rgb + static_cast<std::size_t>(y + 1) * stride);
   }
   uLongf packed_size = compressBound(static_cast<uLong>(raw.size()));
   std::vector<std::uint8_t> packed(packed_size);

@@ -77,15 +77,18 @@ std::vector<Point2> scripted_tour(const sim::World& world, const TourOptions& op
   };
   for (const auto& room : world.rooms) {
     if (static_cast<int>(targets.size()) >= options.max_targets) break;
-    const long t = nearest_reachable({0.5 * (room.min.x + room.max.x), 0.5 * (room.min.y + room.max.y)});
-    if (t >= 0 && static_cast<std::size_t>(t) != start) targets.push_back(static_cast<std::size_t>(t));
+    const long t =
+        nearest_reachable({0.5 * (room.min.x + room.max.x), 0.5 * (room.min.y + room.max.y)});
+    if (t >= 0 && static_cast<std::size_t>(t) != start)
+      targets.push_back(static_cast<std::size_t>(t));
   }
   if (targets.empty()) {
     // Farthest-point sampling over reachable cells (by path cost).
     std::vector<double> nearest(world.occupied.size(), std::numeric_limits<double>::infinity());
     std::vector<std::size_t> chosen{start};
     for (int k = 0; k < options.max_targets; ++k) {
-      const Search& last = k == 0 ? from_start : dijkstra(world, chosen.back(), options.clearance_m);
+      const Search& last =
+          k == 0 ? from_start : dijkstra(world, chosen.back(), options.clearance_m);
       std::size_t best = start;
       double best_d = 1.0;  // at least a metre from every chosen cell
       for (std::size_t i = 0; i < nearest.size(); ++i) {
@@ -128,8 +131,9 @@ std::vector<Point2> scripted_tour(const sim::World& world, const TourOptions& op
       leg.push_back(static_cast<std::size_t>(i));
     std::reverse(leg.begin(), leg.end());
     for (const std::size_t i : leg)
-      cells_world.push_back(world.center_of(static_cast<int>(i % static_cast<std::size_t>(world.width)),
-                                            static_cast<int>(i / static_cast<std::size_t>(world.width))));
+      cells_world.push_back(
+          world.center_of(static_cast<int>(i % static_cast<std::size_t>(world.width)),
+                          static_cast<int>(i / static_cast<std::size_t>(world.width))));
     here = goal;
   }
   // Resample at the waypoint spacing, in the map frame.

@@ -10,9 +10,9 @@
 namespace sae::tools {
 
 struct TourOptions {
-  double clearance_m = 0.30;       // the route keeps at least this from obstacles (radius + margin)
-  double spacing_m = 0.25;         // waypoint spacing
-  int max_targets = 10;            // places visited (rooms, or spread-out reachable cells)
+  double clearance_m = 0.30;  // the route keeps at least this from obstacles (radius + margin)
+  double spacing_m = 0.25;    // waypoint spacing
+  int max_targets = 10;       // places visited (rooms, or spread-out reachable cells)
 };
 
 // Start -> each target -> start, as map-frame waypoints (the map frame is the true start pose).

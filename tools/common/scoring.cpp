@@ -7,7 +7,8 @@ namespace sae::tools {
 
 ExplorableArea explorable_area(const sim::World& world, const CoverageOptions& options) {
   ExplorableArea out;
-  const std::size_t n = static_cast<std::size_t>(world.width) * static_cast<std::size_t>(world.height);
+  const std::size_t n =
+      static_cast<std::size_t>(world.width) * static_cast<std::size_t>(world.height);
   out.explorable.assign(n, 0);
   if (n == 0 || world.clearance_m.size() != n) return out;
   // 1. Cells the robot centre can reach: clearance >= radius, 8-connected to the start.
@@ -39,7 +40,8 @@ ExplorableArea explorable_area(const sim::World& world, const CoverageOptions& o
   }
   // 2. Free cells within the visibility margin of the reachable set, through free space
   //    (breadth-first, 4-connected, depth in cells).
-  const int max_depth = static_cast<int>(std::ceil(options.visibility_margin_m / world.resolution_m));
+  const int max_depth =
+      static_cast<int>(std::ceil(options.visibility_margin_m / world.resolution_m));
   std::vector<int> depth(n, -1);
   for (std::size_t i = 0; i < n; ++i)
     if (reach[i]) {
@@ -68,7 +70,8 @@ ExplorableArea explorable_area(const sim::World& world, const CoverageOptions& o
   return out;
 }
 
-double coverage(const sim::World& world, const ExplorableArea& area, const algos::OccupancyGrid& map) {
+double coverage(const sim::World& world, const ExplorableArea& area,
+                const algos::OccupancyGrid& map) {
   if (area.cells == 0) return 0.0;
   const Pose2 world_to_map = world.start.inverse();
   std::size_t covered = 0;
@@ -89,7 +92,8 @@ double map_accuracy(const sim::World& world, const algos::OccupancyGrid& map, in
     ++occupied;
     const Point2 p = world.start.transform(map.center_of(map.cell_of_index(i)));
     // Distance from the map cell centre to the nearest true obstacle cell (as a square).
-    if (world.distance_to_obstacle_m(p, tolerance_m + world.resolution_m) <= tolerance_m) ++near_truth;
+    if (world.distance_to_obstacle_m(p, tolerance_m + world.resolution_m) <= tolerance_m)
+      ++near_truth;
   }
   return occupied == 0 ? 1.0 : static_cast<double>(near_truth) / static_cast<double>(occupied);
 }

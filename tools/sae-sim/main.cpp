@@ -27,11 +27,14 @@ using namespace sae;
 
 const char* kUsage =
     "usage: sae-sim [--world FILE | --generate SEED] [--seed N] [--drift SCALE] [--duration-s S]\n"
-    "               [--strategy fe|route] [--config FILE] [--set KEY=VALUE]... [--out DIR] [--quiet]\n"
+    "               [--strategy fe|route] [--config FILE] [--set KEY=VALUE]... [--out DIR] "
+    "[--quiet]\n"
     "       sae-sim --list-settings\n"
-    "  --world FILE     ROS map_server YAML or HouseExpo JSON (default: the generated home, seed 1)\n"
+    "  --world FILE     ROS map_server YAML or HouseExpo JSON (default: the generated home, seed "
+    "1)\n"
     "  --generate SEED  a procedurally generated home\n"
-    "  --seed N         run seed: every random source of the simulation derives from it (default 1)\n"
+    "  --seed N         run seed: every random source of the simulation derives from it (default "
+    "1)\n"
     "  --drift SCALE    multiplies every odometry and gyro noise (0 = perfect, 1 = default)\n"
     "  --duration-s S   simulated time limit (default 1800)\n"
     "  --out DIR        output folder (default out/sim)\n";
@@ -79,10 +82,12 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       if (!v) return Status::error("--world needs a file");
       a.world = v;
     } else if (flag == "--generate") {
-      if (!parse_u64(need("SEED"), a.generate_seed)) return Status::error("--generate needs a non-negative whole number");
+      if (!parse_u64(need("SEED"), a.generate_seed))
+        return Status::error("--generate needs a non-negative whole number");
       a.generate = true;
     } else if (flag == "--seed") {
-      if (!parse_u64(need("N"), a.seed)) return Status::error("--seed needs a non-negative whole number");
+      if (!parse_u64(need("N"), a.seed))
+        return Status::error("--seed needs a non-negative whole number");
     } else if (flag == "--drift") {
       if (!parse_double(need("SCALE"), a.drift) || a.drift < 0.0 || a.drift > 100.0)
         return Status::error("--drift needs a number in [0, 100]");
@@ -118,7 +123,8 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       return Status::error("unknown argument '" + flag + "'");
     }
   }
-  if (a.generate && !a.world.empty()) return Status::error("give either --world or --generate, not both");
+  if (a.generate && !a.world.empty())
+    return Status::error("give either --world or --generate, not both");
   return Status::ok();
 }
 
@@ -143,8 +149,11 @@ class Recorder final : public engine::TickObserver {
     truth.push_back(sim_.true_pose());
     const double t = hal::to_seconds(now_ns);
     if (!quiet_ && t >= next_report_s_) {
-      std::fprintf(stderr, "[sae-sim] t=%6.0f s of at most %.0f s  distance=%6.1f m  keyframes=%zu  collisions=%" PRIu64 "\n",
-                   t, duration_s_, sim_.distance_travelled_m(), engine_.keyframes().size(), sim_.collisions());
+      std::fprintf(stderr,
+                   "[sae-sim] t=%6.0f s of at most %.0f s  distance=%6.1f m  keyframes=%zu  "
+                   "collisions=%" PRIu64 "\n",
+                   t, duration_s_, sim_.distance_travelled_m(), engine_.keyframes().size(),
+                   sim_.collisions());
       next_report_s_ += 60.0;
     }
   }
@@ -215,7 +224,8 @@ int main(int argc, char** argv) {
     s = route.reserve(fsm::RouteOptions{});
     if (!s) return fail(s);
     tour = tools::scripted_tour(sim.world(), tools::TourOptions{});
-    if (tour.size() < 2) return fail(Status::error("world " + world_name + ": no route from the start pose"));
+    if (tour.size() < 2)
+      return fail(Status::error("world " + world_name + ": no route from the start pose"));
     s = route.set_route(tour.data(), tour.size());
     if (!s) return fail(s);
     mission = &route;
@@ -240,8 +250,10 @@ int main(int argc, char** argv) {
   if (ec) return fail(Status::error(args.out + ": cannot create output folder: " + ec.message()));
 
   if (!args.quiet)
-    std::fprintf(stderr, "[sae-sim] world %s (%.0f m2 free), seed %" PRIu64 ", drift %.2f, strategy %s\n",
-                 world_name.c_str(), sim.world().free_area_m2(), args.seed, args.drift, args.strategy.c_str());
+    std::fprintf(stderr,
+                 "[sae-sim] world %s (%.0f m2 free), seed %" PRIu64 ", drift %.2f, strategy %s\n",
+                 world_name.c_str(), sim.world().free_area_m2(), args.seed, args.drift,
+                 args.strategy.c_str());
   Recorder recorder(engine, sim, args.duration_s, args.quiet);
   engine.start();
   engine.run(args.duration_s, &recorder);
@@ -253,29 +265,33 @@ int main(int argc, char** argv) {
 
   const std::string dir = args.out + "/";
   tools::MapOverlay overlay;
-  for (std::size_t i = 0; i < engine.keyframes().size(); ++i) overlay.keyframes.push_back(engine.keyframes()[i].pose.position());
+  for (std::size_t i = 0; i < engine.keyframes().size(); ++i)
+    overlay.keyframes.push_back(engine.keyframes()[i].pose.position());
   for (const auto& p : tour) overlay.planned_path.push_back(p);
   if (args.strategy == "fe") {
     const auto& detector = fe.explorer().detector();
     for (std::size_t f = 0; f < detector.frontier_count(); ++f)
       for (std::size_t k = 0; k < detector.frontier(f).cell_count; ++k)
-        overlay.frontier_cells.push_back(engine.map().center_of(detector.frontier_cell(detector.frontier(f), k)));
+        overlay.frontier_cells.push_back(
+            engine.map().center_of(detector.frontier_cell(detector.frontier(f), k)));
     for (const auto& v : fe.explorer().viewpoints().viewpoints())
       if (v.status == algos::ViewpointStatus::valid) overlay.viewpoints.push_back(v.pose);
     overlay.has_goal = fe.has_goal();
     overlay.goal = fe.goal().pose;
     for (const auto& p : engine.active_plan().path) overlay.planned_path.push_back(p);
   }
-  for (const Status& w : {tools::write_map_png(dir + "map.png", engine.map(), recorder.believed, sim.world(),
-                                               recorder.truth, overlay),
-                          tools::write_ros_map(engine.map(), dir + "map.pgm", dir + "map.yaml"),
-                          tools::write_tum(dir + "trajectory.tum", recorder.stamps, recorder.believed)}) {
+  for (const Status& w :
+       {tools::write_map_png(dir + "map.png", engine.map(), recorder.believed, sim.world(),
+                             recorder.truth, overlay),
+        tools::write_ros_map(engine.map(), dir + "map.pgm", dir + "map.yaml"),
+        tools::write_tum(dir + "trajectory.tum", recorder.stamps, recorder.believed)}) {
     if (!w) return fail(w);
   }
   // The true trajectory in the map frame (the true start pose), so both files compare directly.
   std::vector<Pose2> truth_map;
   truth_map.reserve(recorder.truth.size());
-  for (const auto& p : recorder.truth) truth_map.push_back(sim.true_start_pose().inverse().compose(p));
+  for (const auto& p : recorder.truth)
+    truth_map.push_back(sim.true_start_pose().inverse().compose(p));
   s = tools::write_tum(dir + "trajectory_gt.tum", recorder.stamps, truth_map);
   if (!s) return fail(s);
 
@@ -284,11 +300,13 @@ int main(int argc, char** argv) {
   char hash[32];
   std::snprintf(hash, sizeof hash, "%016" PRIx64, engine.output_hash());
   bool succeeded = engine.mission().state() == fsm::MissionState::succeeded;
-  std::string termination = engine.mission().termination()[0] ? engine.mission().termination() : "time limit";
+  std::string termination =
+      engine.mission().termination()[0] ? engine.mission().termination() : "time limit";
   if (args.strategy == "fe") {
     const std::string end = fe.exploration_end();
     succeeded = succeeded && end.rfind("exploration complete", 0) == 0;
-    termination = (end.empty() ? std::string("time limit during exploration") : end) + "; " + termination;
+    termination =
+        (end.empty() ? std::string("time limit during exploration") : end) + "; " + termination;
   }
   const Pose2 home_error = sim.true_start_pose().between(sim.true_pose());
   tools::JsonWriter json;
@@ -310,8 +328,7 @@ int main(int argc, char** argv) {
       .value("path_length_m", sim.distance_travelled_m())
       .value("return_home_error_m", std::hypot(home_error.x, home_error.y))
       .value("return_home_yaw_error_rad", std::fabs(home_error.yaw))
-      .value("keyframes", static_cast<std::uint64_t>(engine.keyframes().size()))
-      ;
+      .value("keyframes", static_cast<std::uint64_t>(engine.keyframes().size()));
   if (args.strategy == "fe") {
     const auto& st = fe.statistics();
     json.value("exploration_time_s", st.exploration_time_s)

@@ -1,0 +1,241 @@
+#include "fsm/ggs_planner.hpp"
+
+#include <cmath>
+
+namespace sae::fsm {
+
+using algos::CellIndex;
+using algos::Costmap;
+
+const char* to_string(GgsOutcome outcome) {
+  switch (outcome) {
+    case GgsOutcome::planned: return "planned";
+    case GgsOutcome::not_reserved: return "not_reserved";
+    case GgsOutcome::no_keyframes: return "no_keyframes";
+    case GgsOutcome::hull_failed: return "hull_failed";
+    case GgsOutcome::robot_outside: return "robot_outside";
+    case GgsOutcome::no_reachable_vertex: return "no_reachable_vertex";
+  }
+  return "?";
+}
+
+const char* to_string(GgsVertexStatus status) {
+  switch (status) {
+    case GgsVertexStatus::kept: return "kept";
+    case GgsVertexStatus::skipped_close: return "skipped_close";
+    case GgsVertexStatus::unreachable: return "unreachable";
+    case GgsVertexStatus::capacity: return "capacity";
+  }
+  return "?";
+}
+
+std::size_t ReachableCells::bytes_required(std::size_t cell_count) {
+  return 2 * FixedVector<std::uint32_t>::bytes_for(cell_count);
+}
+
+Status ReachableCells::reserve(std::size_t cell_count) {
+  if (cell_count == 0) return Status::error("reachable cells: cell_count must be > 0");
+  capacity_ = cell_count;
+  stamp_.reserve_capacity(cell_count);
+  stamp_.resize(cell_count, 0u);
+  queue_.reserve_capacity(cell_count);
+  epoch_ = 0;
+  costmap_ = nullptr;
+  return Status::ok();
+}
+
+ReachableCells::FloodResult ReachableCells::flood(const Costmap& costmap, CellIndex start,
+                                                  std::uint64_t& work_units) {
+  costmap_ = nullptr;
+  reachable_count_ = 0;
+  if (capacity_ == 0) return FloodResult::not_reserved;
+  if (costmap.cell_count() != capacity_) return FloodResult::size_mismatch;
+  if (!costmap.contains(start)) return FloodResult::start_outside;
+  if (++epoch_ == 0) {  // wrapped: stale stamps could alias the new epoch
+    for (std::uint32_t& s : stamp_) s = 0;
+    epoch_ = 1;
+  }
+  costmap_ = &costmap;
+  queue_.clear();
+  const auto index = [&costmap](CellIndex c) { return static_cast<std::uint32_t>(costmap.index(c)); };
+  stamp_[index(start)] = epoch_;
+  queue_.push_back(index(start));
+  if (!costmap.lethal(start)) ++reachable_count_;
+  static const int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+  static const int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  for (std::size_t head = 0; head < queue_.size(); ++head) {
+    const CellIndex c = costmap.cell_of_index(queue_[head]);
+    ++work_units;
+    for (int d = 0; d < 8; ++d) {
+      const CellIndex n{c.x + kDx[d], c.y + kDy[d]};
+      if (costmap.lethal(n)) continue;
+      if (d >= 4 && (costmap.lethal({c.x + kDx[d], c.y}) || costmap.lethal({c.x, c.y + kDy[d]})))
+        continue;
+      const std::uint32_t i = index(n);
+      if (stamp_[i] == epoch_) continue;
+      stamp_[i] = epoch_;
+      queue_.push_back(i);  // each cell at most once: the queue holds cell_count entries
+      ++reachable_count_;
+    }
+  }
+  return FloodResult::flooded;
+}
+
+bool ReachableCells::reachable(CellIndex c) const {
+  if (costmap_ == nullptr || !costmap_->contains(c)) return false;
+  return stamp_[costmap_->index(c)] == epoch_ && !costmap_->lethal(c);
+}
+
+bool ReachableCells::nearest(Point2 p, double radius_m, CellIndex& out,
+                             std::uint64_t& work_units) const {
+  if (costmap_ == nullptr || !std::isfinite(p.x) || !std::isfinite(p.y)) return false;
+  const double res = costmap_->resolution_m();
+  const CellIndex centre = costmap_->cell_at(p);
+  const int r = static_cast<int>(std::ceil(radius_m / res)) + 1;
+  bool found = false;
+  double best = 0.0;
+  for (int y = centre.y - r; y <= centre.y + r; ++y)
+    for (int x = centre.x - r; x <= centre.x + r; ++x) {
+      const CellIndex c{x, y};
+      ++work_units;
+      if (!reachable(c)) continue;
+      const double d = distance(costmap_->center_of(c), p);
+      if (d > radius_m + 0.5 * res * std::sqrt(2.0)) continue;
+      if (!found || d < best) {
+        found = true;
+        best = d;
+        out = c;
+      }
+    }
+  return found;
+}
+
+Status GgsOptions::validate() const {
+  ValidationReport r("ggs planner");
+  r.require_range("vertex_skip_distance_m", vertex_skip_distance_m, 0.0, 100.0, "m");
+  r.require_range("snap_radius_m", snap_radius_m, 0.0, 20.0, "m");
+  r.require(max_points >= 1 && max_points <= 16777216, "max_points must be within [1, 16777216]");
+  r.require(max_vertices >= 1 && max_vertices <= 65536, "max_vertices must be within [1, 65536]");
+  return r.status();
+}
+
+std::size_t GgsPlanner::bytes_required(const GgsOptions& o, std::size_t cell_count) {
+  algos::ConvexHullOptions h;
+  h.max_points = o.max_points;
+  return algos::ConvexHull::bytes_required(h) + ReachableCells::bytes_required(cell_count) +
+         FixedVector<Point2>::bytes_for(o.max_points) +
+         FixedVector<std::uint32_t>::bytes_for(o.max_points) +
+         FixedVector<GgsVertex>::bytes_for(o.max_vertices) +
+         FixedVector<std::uint32_t>::bytes_for(o.max_vertices) +
+         FixedVector<Point2>::bytes_for(2 * o.max_vertices + 1);
+}
+
+Status GgsPlanner::reserve(const GgsOptions& o, std::size_t cell_count) {
+  Status s = o.validate();
+  if (!s) return s;
+  options_ = o;
+  algos::ConvexHullOptions h;
+  h.max_points = o.max_points;
+  s = hull_.reserve(h);
+  if (!s) return s.with_context("ggs planner");
+  s = reachable_.reserve(cell_count);
+  if (!s) return s.with_context("ggs planner");
+  points_.reserve_capacity(o.max_points);
+  point_keyframe_.reserve_capacity(o.max_points);
+  vertices_.reserve_capacity(o.max_vertices);
+  kept_.reserve_capacity(o.max_vertices);
+  route_.reserve_capacity(2 * o.max_vertices + 1);
+  reserved_ = true;
+  return Status::ok();
+}
+
+GgsOutcome GgsPlanner::plan(const Costmap& costmap, const FixedVector<SnapshotKeyframe>& keyframes,
+                            Point2 robot, std::uint64_t& work_units) {
+  vertices_.clear();
+  kept_.clear();
+  route_.clear();
+  clockwise_points_ = 0;
+  keyframes_truncated_ = 0;
+  if (!reserved_) return GgsOutcome::not_reserved;
+
+  points_.clear();
+  point_keyframe_.clear();
+  for (std::size_t i = 0; i < keyframes.size(); ++i) {
+    const Pose2& p = keyframes[i].pose;
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || std::fabs(p.x) > 1e6 || std::fabs(p.y) > 1e6)
+      continue;
+    if (!points_.push_back(p.position())) {
+      ++keyframes_truncated_;
+      continue;
+    }
+    point_keyframe_.push_back(static_cast<std::uint32_t>(i));
+  }
+  work_units += keyframes.size();
+  if (points_.empty()) return GgsOutcome::no_keyframes;
+  if (hull_.compute(points_) != algos::HullOutcome::ok) return GgsOutcome::hull_failed;
+  work_units += points_.size();
+
+  const CellIndex robot_cell = costmap.cell_at(robot);
+  if (reachable_.flood(costmap, robot_cell, work_units) != ReachableCells::FloodResult::flooded)
+    return GgsOutcome::robot_outside;
+
+  // Map each vertex (counter-clockwise order) to its reachable goal.
+  bool any = false;
+  std::size_t start = 0;
+  double start_distance = 0.0;
+  for (std::size_t i = 0; i < hull_.size(); ++i) {
+    GgsVertex v;
+    v.hull_point = hull_.vertex(i);
+    v.keyframe_index = point_keyframe_[hull_.index(i)];
+    if (vertices_.full()) break;  // vertices beyond max_vertices are not considered
+    CellIndex cell;
+    if (reachable_.nearest(v.hull_point, options_.snap_radius_m, cell, work_units)) {
+      v.goal = costmap.center_of(cell);
+      v.status = GgsVertexStatus::kept;  // provisional: the skip pass below decides
+      const double d = distance(v.goal, robot);
+      if (!any || d < start_distance) {
+        any = true;
+        start = vertices_.size();
+        start_distance = d;
+      }
+    } else {
+      v.goal = v.hull_point;
+      v.status = GgsVertexStatus::unreachable;
+    }
+    vertices_.push_back(v);
+  }
+  if (!any) return GgsOutcome::no_reachable_vertex;
+
+  // Clockwise from the start vertex: decreasing counter-clockwise index.
+  const std::size_t n = vertices_.size();
+  for (std::size_t step = 0; step < n; ++step) {
+    const std::size_t i = (start + n - step) % n;
+    GgsVertex& v = vertices_[i];
+    if (v.status != GgsVertexStatus::kept) continue;
+    bool close = false;
+    for (std::uint32_t k : kept_)
+      close = close || distance(vertices_[k].goal, v.goal) < options_.vertex_skip_distance_m;
+    if (close) {
+      v.status = GgsVertexStatus::skipped_close;
+      continue;
+    }
+    kept_.push_back(static_cast<std::uint32_t>(i));
+  }
+
+  const std::size_t m = kept_.size();
+  for (std::size_t k = 0; k < m; ++k) route_.push_back(vertices_[kept_[k]].goal);
+  if (m == 2) {
+    route_.push_back(vertices_[kept_[0]].goal);
+    clockwise_points_ = 2;
+  } else if (m >= 3) {
+    route_.push_back(vertices_[kept_[0]].goal);
+    clockwise_points_ = m + 1;
+    for (std::size_t k = m - 1; k >= 1; --k) route_.push_back(vertices_[kept_[k]].goal);
+    route_.push_back(vertices_[kept_[0]].goal);
+  } else {
+    clockwise_points_ = 1;
+  }
+  return GgsOutcome::planned;
+}
+
+}  // namespace sae::fsm

@@ -1,0 +1,113 @@
+#pragma once
+// Global graph stabilisation (paper III.D): QuickHull over the snapshot's keyframe positions; each
+// hull vertex mapped to the nearest reachable non-lethal costmap cell (within ggs_snap_radius_m);
+// vertices closer than ggs_vertex_skip_distance_m to an already-kept vertex skipped; a route that
+// starts at the kept vertex nearest the robot, tours the kept vertices clockwise back to the start,
+// then anticlockwise back to the start, so every hull edge is driven in both directions.
+//   n kept:  route
+//   0        (empty)
+//   1        k0
+//   2        k0 k1 k0
+//   n >= 3   k0 k1 .. k(n-1) k0 | k(n-1) .. k1 k0      (clockwise part | anticlockwise part)
+// The mission drives each route point with an A* follow_path leg.
+#include <cstddef>
+#include <cstdint>
+
+#include "algos/geometry/convex_hull.hpp"
+#include "algos/planning/costmap.hpp"
+#include "fsm/world_snapshot.hpp"
+#include "hal/core/fixed_vector.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::fsm {
+
+// Cells reachable from a start cell over non-lethal cells (8-connected, no corner cutting: the
+// GridPlanner's rule), and nearest-reachable-cell queries. A lethal start cell is accepted (the
+// robot may stand in the inflated band) but never reported reachable itself.
+class ReachableCells {
+ public:
+  enum class FloodResult : std::uint8_t { flooded, start_outside, not_reserved, size_mismatch };
+
+  static std::size_t bytes_required(std::size_t cell_count);
+  Status reserve(std::size_t cell_count);
+  // Work: one unit per cell visited.
+  FloodResult flood(const algos::Costmap& costmap, algos::CellIndex start, std::uint64_t& work_units);
+  bool reachable(algos::CellIndex c) const;
+  // The reachable cell whose centre is nearest to `p` within radius_m (ties: lower row, then
+  // lower column). False when there is none.
+  bool nearest(Point2 p, double radius_m, algos::CellIndex& out, std::uint64_t& work_units) const;
+  std::size_t reachable_count() const { return reachable_count_; }
+
+ private:
+  const algos::Costmap* costmap_ = nullptr;
+  std::size_t capacity_ = 0;
+  FixedVector<std::uint32_t> stamp_;
+  FixedVector<std::uint32_t> queue_;
+  std::uint32_t epoch_ = 0;
+  std::size_t reachable_count_ = 0;
+};
+
+struct GgsOptions {
+  double vertex_skip_distance_m = 1.0;
+  double snap_radius_m = 1.5;
+  std::size_t max_points = 8192;   // keyframes given to the hull
+  std::size_t max_vertices = 256;  // hull vertices considered (the rest: status capacity)
+
+  Status validate() const;
+};
+
+enum class GgsOutcome : std::uint8_t {
+  planned,              // route() holds at least one point
+  not_reserved,
+  no_keyframes,         // no finite keyframe position
+  hull_failed,          // QuickHull refused the input
+  robot_outside,        // the robot cell is outside the costmap
+  no_reachable_vertex,  // no hull vertex maps to a reachable cell
+};
+const char* to_string(GgsOutcome outcome);
+
+enum class GgsVertexStatus : std::uint8_t { kept, skipped_close, unreachable, capacity };
+const char* to_string(GgsVertexStatus status);
+
+struct GgsVertex {
+  Point2 hull_point;  // the keyframe position on the hull
+  Point2 goal;        // centre of the reachable cell it maps to
+  std::uint32_t keyframe_index = 0;  // into the snapshot's keyframe list
+  GgsVertexStatus status = GgsVertexStatus::unreachable;
+};
+
+class GgsPlanner {
+ public:
+  static std::size_t bytes_required(const GgsOptions& options, std::size_t cell_count);
+  Status reserve(const GgsOptions& options, std::size_t cell_count);
+
+  // `costmap` must be built from the snapshot grid. Work units are added.
+  GgsOutcome plan(const algos::Costmap& costmap, const FixedVector<SnapshotKeyframe>& keyframes,
+                  Point2 robot, std::uint64_t& work_units);
+
+  // Hull vertices counter-clockwise from the lowest, with what became of each.
+  const FixedVector<GgsVertex>& vertices() const { return vertices_; }
+  // Indices into vertices(): the kept ones in clockwise order from the start vertex.
+  const FixedVector<std::uint32_t>& kept() const { return kept_; }
+  const FixedVector<Point2>& route() const { return route_; }
+  // route()[0 .. clockwise_points()) is the clockwise part; the rest is anticlockwise.
+  std::size_t clockwise_points() const { return clockwise_points_; }
+  std::size_t keyframes_truncated() const { return keyframes_truncated_; }
+  const ReachableCells& reachable() const { return reachable_; }
+  ReachableCells& reachable() { return reachable_; }
+
+ private:
+  GgsOptions options_;
+  bool reserved_ = false;
+  algos::ConvexHull hull_;
+  ReachableCells reachable_;
+  FixedVector<Point2> points_;
+  FixedVector<std::uint32_t> point_keyframe_;
+  FixedVector<GgsVertex> vertices_;
+  FixedVector<std::uint32_t> kept_;
+  FixedVector<Point2> route_;
+  std::size_t clockwise_points_ = 0;
+  std::size_t keyframes_truncated_ = 0;
+};
+
+}  // namespace sae::fsm

@@ -1,0 +1,67 @@
+#pragma once
+// Every parameter of the SAE mission (paper sections III.B-E), with the paper's names and units.
+// Defaults and the reason for each are in fsm/README.md ("SAE parameters").
+#include <cstddef>
+#include <cstdint>
+
+#include "fsm/frontier_explorer.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::fsm {
+
+struct SaeOptions {
+  // FE (section III.A): beta is explorer.cost.beta_m_per_rad, zeta is explorer.cost.zeta_m.
+  FrontierExplorerOptions explorer;
+  double reevaluation_period_s = 1.0;      // frontiers re-evaluated at this period
+  double max_discovery_s = 3600.0;         // discovery ends (return home) after this
+  int unreachable_evaluations_to_end = 3;  // consecutive evaluations without a usable goal
+  double goal_position_tolerance_m = 0.25;
+  double goal_yaw_tolerance_rad = 0.30;
+
+  // Lighthouses (III.B).
+  std::int32_t view_score_threshold = 300;  // features; a keyframe scoring above it qualifies
+  double lighthouse_spacing_m = 3.0;        // no new lighthouse within this of an existing one
+  std::size_t max_lighthouses = 64;
+  std::size_t max_keyframes_per_lighthouse = 64;
+  int lighthouse_turns = 1;        // full in-place turns that make (or revisit) a lighthouse
+  int home_extra_turns = 1;        // extra full turns at the home lighthouse (2 turns in all)
+  double rotation_rate_rad_s = 0.5;  // in-place turn rate of every lighthouse rotation
+  double rotation_yaw_tolerance_rad = 0.10;
+  double lighthouse_position_tolerance_m = 0.30;  // arrival at a lighthouse
+  double snapshot_wait_s = 2.0;  // wait this long for a snapshot taken after a rotation ended
+
+  // LH-ALC (III.C).
+  double T0_s = 120.0;  // first timer interval
+  double gamma = 1.5;   // interval k is gamma^k * T0, measured from the previous ALC trigger
+  double uncertainty_threshold_m2 = 0.25;  // relative position variance that triggers a revisit
+  double min_uncertainty_interval_s = 30.0;  // uncertainty triggers at most this often
+  double loop_closure_window_s = 10.0;  // a loop closure this soon after a revisit rotation counts
+
+  // GGS (III.D).
+  double ggs_vertex_skip_distance_m = 1.0;  // hull vertices closer than this to a kept one skipped
+  double ggs_snap_radius_m = 1.5;  // a vertex maps to a reachable cell at most this far away
+  std::size_t ggs_max_vertices = 256;
+  double ggs_position_tolerance_m = 0.30;
+
+  // Home.
+  double home_position_tolerance_m = 0.20;
+  double home_yaw_tolerance_rad = 0.20;
+  int max_home_attempts = 8;  // path plans toward home before the mission faults
+
+  // Failures and input.
+  int max_step_attempts = 3;                // plans per step (travel leg, rotation) before skipping it
+  int max_consecutive_motion_failures = 8;  // failed plans in a row (any planner) -> SafeStop
+  int max_consecutive_invalid_inputs = 5;   // invalid ticks in a row -> SafeStop
+
+  // Capacities and work.
+  std::size_t max_keyframes = 8192;  // snapshot keyframe capacity (the hull input bound)
+  std::size_t transition_log_capacity = 256;
+  int max_steps_per_tick = 4;  // tick events dispatched per tick when a step ends without a plan
+
+  Status validate() const;
+  // Rotation of the home lighthouse: (lighthouse_turns + home_extra_turns) full turns.
+  double home_rotation_rad() const;
+  double lighthouse_rotation_rad() const;
+};
+
+}  // namespace sae::fsm
