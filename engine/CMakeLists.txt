@@ -1,4 +1,4 @@
-add_library(sae_engine STATIC allocation_counter.cpp engine.cpp engine_options.cpp memory_budget.cpp
+add_library(sae_engine STATIC allocation_counter.cpp engine.cpp engine_options.cpp memory_budget.cpp slam_backend.cpp
   tick_statistics.cpp)
 target_link_libraries(sae_engine PUBLIC sae_fsm sae_algos sae_hal)
 

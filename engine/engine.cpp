@@ -75,6 +75,8 @@ Status Engine::configure(const EngineOptions& options) {
   budget_.add("motion planner", algos::MotionPlanner::bytes_required(motion_options));
   budget_.add("mission", mission_.bytes_required());
   budget_.add("tick statistics", TickStatistics::bytes_required(options.tick_statistics_capacity));
+  budget_.add("slam back-end (graph, optimiser, rebuild grid)",
+              SlamBackend::bytes_required(options.slam, options.keyframes.capacity, grid_cells));
   s = budget_.check();
   if (!s) return s;
 
@@ -93,6 +95,8 @@ Status Engine::configure(const EngineOptions& options) {
   imu_batch_.reserve_capacity(options.imu_batch_capacity);
   imu_batch_.resize(options.imu_batch_capacity);
   s = motion_.reserve(motion_options);
+  if (!s) return s;
+  s = slam_.reserve(options.slam, options.keyframes.capacity, options.map);
   if (!s) return s;
   statistics_.reserve(options.tick_statistics_capacity);
 
@@ -129,6 +133,11 @@ void Engine::send(const algos::Plan& plan) {
   motion_.set_plan(plan);
 }
 void Engine::cancel() { motion_.cancel(); }
+LoopClosureResult Engine::add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
+                                          const Eigen::Matrix3d& information) {
+  return slam_.add_loop_closure(from, to, measurement, information);
+}
+
 void Engine::set_uncertainty_reference(std::uint32_t keyframe_id) {
   uncertainty_reference_id_ = keyframe_id;
 }
@@ -150,7 +159,7 @@ void Engine::update_perception(hal::TimeNs now_ns, std::uint64_t& work_units) {
     if (health == algos::DeadReckoningHealth::gyro_fault) ++counters_.gyro_faults;
     if (health == algos::DeadReckoningHealth::encoder_fault) ++counters_.encoder_faults;
   }
-  pose_map_ = map_from_odometry_.compose(dead_reckoning_.pose());
+  pose_map_ = slam_.map_from_odometry().compose(dead_reckoning_.pose());
 
   const hal::ReadResult depth_result = hal_.depth.read(depth_frame_);
   if (depth_result == hal::ReadResult::fault) ++counters_.depth_faults;
@@ -160,15 +169,17 @@ void Engine::update_perception(hal::TimeNs now_ns, std::uint64_t& work_units) {
   have_scan_ = true;
   scan_pose_ = pose_map_;
   work_units += algos::integrate_scan(grid_, scan_geometry_, pose_map_, ranges_.data());
+  slam_.integrate_scan_into_rebuild(scan_geometry_, pose_map_, ranges_.data());
   if (keyframe_policy_.due(pose_map_, now_ns)) {
     algos::Keyframe k;
     k.id = static_cast<std::uint32_t>(keyframes_.size());
     k.stamp_ns = now_ns;
     k.pose = pose_map_;
     k.odometry_pose = dead_reckoning_.pose();
-    if (keyframes_.add(k, ranges_.data()))
+    if (keyframes_.add(k, ranges_.data())) {
       keyframe_policy_.taken(pose_map_, now_ns);
-    else
+      if (options_.slam.enabled) slam_.add_keyframe(keyframes_, keyframes_.size() - 1);
+    } else
       ++counters_.keyframes_refused_capacity;
   }
 }
@@ -184,8 +195,11 @@ void Engine::take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units) {
   ++snapshot_.sequence;
   snapshot_.stamp_ns = now_ns;
   snapshot_.uncertainty_reference_id = uncertainty_reference_id_;
-  // Filled by the SLAM back-end once it runs in the engine; unknown until then.
-  snapshot_.relative_position_variance_m2 = std::numeric_limits<double>::quiet_NaN();
+  snapshot_.relative_position_variance_m2 =
+      keyframes_.size() == 0
+          ? std::numeric_limits<double>::quiet_NaN()
+          : slam_.relative_position_variance_m2(uncertainty_reference_id_, keyframes_.size() - 1);
+  snapshot_.loop_closures = slam_.loop_closures();
   snapshot_.robot_pose = pose_map_;
   ++counters_.snapshots;
   hash_.add_u64(snapshot_.sequence);
@@ -220,6 +234,7 @@ void Engine::tick() {
   const hal::TimeNs now_ns = hal_.clock.now_ns();
 
   update_perception(now_ns, work_units);
+  if (options_.slam.enabled) slam_.step(keyframes_, scan_geometry_, grid_, work_units);
   if (state_ == EngineState::calibrating && dead_reckoning_.calibrated())
     state_ = EngineState::running;
 

@@ -15,6 +15,7 @@
 #include "engine/engine_options.hpp"
 #include "engine/memory_budget.hpp"
 #include "engine/output_hash.hpp"
+#include "engine/slam_backend.hpp"
 #include "engine/tick_statistics.hpp"
 #include "fsm/mission.hpp"
 #include "fsm/world_snapshot.hpp"
@@ -82,6 +83,11 @@ class Engine : private fsm::MotionPort {
   const EngineCounters& counters() const { return counters_; }
   std::uint64_t output_hash() const { return hash_.value(); }
   hal::VelocityCommand last_command() const { return last_command_; }
+  const SlamBackend& slam() const { return slam_; }
+  // A verified loop closure between two keyframes (indices into keyframes()): the pose of `to` in
+  // the frame of `from`. The visual front-end calls this; tests may inject closures.
+  LoopClosureResult add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
+                                     const Eigen::Matrix3d& information);
   double distance_m() const { return dead_reckoning_.distance_m(); }
   const EngineOptions& options() const { return options_; }
 
@@ -119,7 +125,7 @@ class Engine : private fsm::MotionPort {
   algos::OccupancyGrid grid_;
   algos::KeyframeStore keyframes_;
   algos::KeyframePolicy keyframe_policy_;
-  Pose2 map_from_odometry_;  // identity until the SLAM back-end corrects it
+  SlamBackend slam_;
   std::uint32_t uncertainty_reference_id_ = 0;
   Pose2 pose_map_;
 

@@ -24,7 +24,7 @@ Status EngineOptions::validate() const {
   Status s = report.status();
   if (!s) return s;
   for (const Status& module : {map.validate(), scan.validate(), keyframe_policy.validate(),
-                               keyframes.validate(), dead_reckoning.validate()})
+                               keyframes.validate(), dead_reckoning.validate(), slam.validate()})
     if (!module) return module;
   return Status::ok();
 }
@@ -64,6 +64,11 @@ const Key kKeys[] = {
     {"keyframe.angle_rad", Kind::real, SAE_REAL(keyframe_policy.angle_rad), nullptr},
     {"keyframe.max_interval_s", Kind::real, SAE_REAL(keyframe_policy.max_interval_s), nullptr},
     {"keyframe.capacity", Kind::count, nullptr, SAE_COUNT(keyframes.capacity)},
+    {"slam.translation_sigma_per_m", Kind::real, SAE_REAL(slam.translation_sigma_per_m), nullptr},
+    {"slam.heading_sigma_per_rad", Kind::real, SAE_REAL(slam.heading_sigma_per_rad), nullptr},
+    {"slam.heading_sigma_per_m", Kind::real, SAE_REAL(slam.heading_sigma_per_m), nullptr},
+    {"slam.max_edges", Kind::count, nullptr, SAE_COUNT(slam.max_edges)},
+    {"slam.rebuild_keyframes_per_tick", Kind::count, nullptr, SAE_COUNT(slam.rebuild_keyframes_per_tick)},
     {"odometry.wheel_base_m", Kind::real, SAE_REAL(dead_reckoning.wheel_base_m), nullptr},
     {"odometry.gyro_calibration_s", Kind::real, SAE_REAL(dead_reckoning.gyro_calibration_s),
      nullptr},

@@ -7,6 +7,7 @@
 #include "algos/mapping/keyframe_store.hpp"
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
+#include "engine/slam_backend.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::engine {
@@ -25,6 +26,7 @@ struct EngineOptions {
   algos::KeyframePolicyOptions keyframe_policy;
   algos::KeyframeStoreOptions keyframes;
   algos::DeadReckoningOptions dead_reckoning;
+  SlamOptions slam;
 
   // Checks this struct and every module's options; the message names each bad field.
   Status validate() const;

@@ -144,7 +144,7 @@ class SaeMission final : public Mission {
   enum Signals : Signal { kTick = kFirstUserSignal, kPause, kResume, kFaultSignal };
 
   Reply discovery(const Event& e);
-  Reply lh_alc(const Event& e);
+  Reply lh_alc_state(const Event& e);
   Reply home_lighthouse(const Event& e);
   Reply new_lighthouse(const Event& e);
   Reply connect_travel(const Event& e);

@@ -225,6 +225,16 @@ TEST_CASE("candidates inside the gate are ranked by appearance; bad covariances 
   CHECK(candidates[1].slot == 0);
   CHECK(candidates[0].matches > candidates[1].matches);
 
+  // The caller's capacity bounds the output too.
+  FixedVector<algos::LoopCandidate> single(1);
+  REQUIRE(selector.select(here, covariance, current, store, slot_poses, 4, single) ==
+          algos::CandidateOutcome::found);
+  REQUIRE(single.size() == 1);
+  CHECK(single[0].slot == 2);
+  FixedVector<algos::LoopCandidate> none;
+  CHECK(selector.select(here, covariance, current, store, slot_poses, 4, none) ==
+        algos::CandidateOutcome::none_by_appearance);
+
   const double nan = std::nan("");
   const double bad[3][3] = {{nan, 0.0, 0.0}, {0.0, 0.04, 0.0}, {0.0, 0.0, 0.01}};
   CHECK(selector.select(here, bad, current, store, slot_poses, 4, candidates) ==

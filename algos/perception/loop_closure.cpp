@@ -400,6 +400,7 @@ CandidateOutcome LoopCandidateSelector::select(const Pose2& current_pose,
     gated_[at] = candidate;
   }
   if (gated_.empty()) return CandidateOutcome::none_in_gate;
+  const std::size_t limit = std::min(options_.max_candidates, out.capacity());
   for (std::size_t k = 0; k < gated_.size(); ++k) {
     LoopCandidate candidate = gated_[k];
     candidate.matches = verifier_.match(current, store.features(candidate.slot));
@@ -410,8 +411,8 @@ CandidateOutcome LoopCandidateSelector::select(const Pose2& current_pose,
            (out[at - 1].matches < candidate.matches ||
             (out[at - 1].matches == candidate.matches && out[at - 1].slot > candidate.slot)))
       --at;
-    if (at >= options_.max_candidates) continue;
-    if (out.size() >= options_.max_candidates || out.full()) out.pop_back();
+    if (at >= limit) continue;
+    if (out.size() >= limit) out.pop_back();
     if (!out.push_back(candidate)) continue;
     for (std::size_t i = out.size() - 1; i > at; --i) out[i] = out[i - 1];
     out[at] = candidate;

@@ -57,7 +57,7 @@ std::size_t StereoMatcher::triangulate(const hal::StereoFrame& frame,
   const double fb = k.fx_px * camera_.baseline_m;
   const std::uint8_t* left = frame.left.data();
   const std::uint8_t* right = frame.right.data();
-  constexpr int kMaxDisparities = 1025;
+  constexpr int kMaxDisparities = 1024 + 3;  // [min - 1, max + 1]
   int costs[kMaxDisparities];
   std::size_t valid = 0;
   for (std::size_t i = 0; i < features.size(); ++i) {

@@ -1,6 +1,7 @@
 #pragma once
 // Sparse nonlinear least squares on a PoseGraph: Gauss-Newton or Levenberg-Marquardt on the normal
-// equations H dx = -b (H = sum J' W J, upper triangle, Eigen::SimplicialLDLT with AMD ordering).
+// equations H dx = -b (H = sum J' W J, upper triangle; 3x3-block LDL' or Eigen::SimplicialLDLT,
+// both with AMD ordering on the block pattern).
 // g2o's convention: e = t2v(Z^-1 (Xi^-1 Xj)), chi2 = sum e' Omega e (no 1/2); the anchor node is
 // held fixed; increments are additive on (x, y, theta).
 //
@@ -11,11 +12,11 @@
 // reused while the block sparsity pattern is unchanged (e.g. another edge between already linked
 // keyframes); only a new block pattern triggers analyzePattern again.
 //
-// Memory: reserve() sizes every optimizer-owned buffer for max_nodes/max_edges. Eigen's sparse
-// LDLT allocates internally (the factor L and permuted copies of H in analyzePattern and
-// factorize); this is accepted for the optimiser as long as the object is reused (Eigen keeps and
-// reuses its buffers when the size does not change). bench_slam measures the allocations per
-// incremental step.
+// Memory: reserve() sizes every optimizer-owned buffer for max_nodes/max_edges. The linear solver
+// allocates in its symbolic analysis (new block pattern: a new keyframe or a new pair of linked
+// keyframes); LinearSolver::eigen_ldlt (Eigen's SimplicialLDLT) also allocates a permuted copy of
+// H in every factorisation. This is accepted for the optimiser as long as the object is reused;
+// bench_slam measures the allocations per incremental step.
 #include <Eigen/Core>
 #include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>

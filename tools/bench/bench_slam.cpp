@@ -48,7 +48,8 @@ PoseGraph copy_of(const PoseGraph& graph, std::size_t nodes, std::size_t max_end
 void datasets() {
   struct Entry {
     const char* file;
-    bool rotation;  // LM from rotation-first instead of GN from the file's guess
+    bool rotation;       // LM from rotation-first instead of GN from the file's guess
+    bool eigen = false;  // LinearSolver::eigen_ldlt instead of the block LDL'
   };
   const Entry entries[] = {
       {"posegraph/carlone/input_M3500_g2o.g2o", false},
@@ -68,7 +69,7 @@ void datasets() {
   };
   std::printf(
       "# datasets (3 runs each; times in ms; GN = Gauss-Newton from the file's guess, "
-      "LM+rot = rotation-first then Levenberg-Marquardt)\n");
+      "LM+rot = rotation-first then Levenberg-Marquardt, GN/eig = GN with Eigen SimplicialLDLT)\n");
   for (const Entry& entry : entries) {
     const std::string path = bench::shared_data_dir() + "/" + entry.file;
     std::vector<double> load_ms, optimize_ms, optimize_cpu_ms;
@@ -90,6 +91,7 @@ void datasets() {
       o.max_nodes = graph.node_count();
       o.max_edges = graph.edge_count();
       o.algorithm = entry.rotation ? Algorithm::levenberg_marquardt : Algorithm::gauss_newton;
+      o.linear_solver = entry.eigen ? LinearSolver::eigen_ldlt : LinearSolver::block_ldlt;
       Optimizer optimizer;
       optimizer.reserve(o);
       t0 = bench::host_time_ms();
@@ -108,8 +110,8 @@ void datasets() {
     std::printf(
         "%-40s %-6s load_ms=%-8.2f optimum_ms=%-8.1f (max %.1f, cpu %.1f) iterations=%-3d "
         "factorizations=%-3d chi2=%.9g peak_mem_MB=%.1f\n",
-        entry.file, entry.rotation ? "LM+rot" : "GN", load.median, opt.median, opt.max, cpu.median,
-        iterations, factorizations, chi2_final,
+        entry.file, entry.rotation ? "LM+rot" : (entry.eigen ? "GN/eig" : "GN"), load.median,
+        opt.median, opt.max, cpu.median, iterations, factorizations, chi2_final,
         static_cast<double>(bench::peak_memory_bytes()) / 1048576.0);
   }
 }

@@ -1,0 +1,171 @@
+#include "engine/slam_backend.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "algos/slam/marginals.hpp"
+
+namespace sae::engine {
+
+Status SlamOptions::validate() const {
+  ValidationReport report("slam");
+  report.require_range("slam.translation_sigma_per_m", translation_sigma_per_m, 1e-5, 1.0, "m/m");
+  report.require_range("slam.heading_sigma_per_rad", heading_sigma_per_rad, 1e-5, 1.0, "rad/rad");
+  report.require_range("slam.heading_sigma_per_m", heading_sigma_per_m, 0.0, 1.0, "rad/m");
+  report.require_range("slam.translation_sigma_floor_m", translation_sigma_floor_m, 1e-6, 1.0, "m");
+  report.require_range("slam.heading_sigma_floor_rad", heading_sigma_floor_rad, 1e-6, 1.0, "rad");
+  report.require(factorizations_per_tick >= 1 && factorizations_per_tick <= 100,
+                 "slam.factorizations_per_tick must be within [1, 100]");
+  report.require(rebuild_keyframes_per_tick >= 1 && rebuild_keyframes_per_tick <= 100000,
+                 "slam.rebuild_keyframes_per_tick must be within [1, 100000]");
+  report.require_range("slam.dcs_phi", dcs_phi, 1e-3, 1e9, "chi2");
+  report.require(max_edges >= 1 && max_edges <= 10000000, "slam.max_edges must be within [1, 10000000]");
+  return report.status();
+}
+
+std::size_t SlamBackend::bytes_required(const SlamOptions& options, std::size_t keyframe_capacity,
+                                        std::size_t grid_cells) {
+  algos::slam::PoseGraphOptions graph;
+  graph.max_nodes = keyframe_capacity;
+  graph.max_edges = options.max_edges;
+  algos::slam::OptimizerOptions optimizer;
+  optimizer.max_nodes = keyframe_capacity;
+  optimizer.max_edges = options.max_edges;
+  return algos::slam::PoseGraph::bytes_required(graph) + algos::slam::Optimizer::bytes_required(optimizer) +
+         grid_cells * sizeof(float);
+}
+
+Status SlamBackend::reserve(const SlamOptions& options, std::size_t keyframe_capacity,
+                            const algos::OccupancyOptions& map) {
+  Status s = options.validate();
+  if (!s) return s;
+  options_ = options;
+  algos::slam::PoseGraphOptions graph;
+  graph.max_nodes = keyframe_capacity;
+  graph.max_edges = options.max_edges;
+  s = graph_.reserve(graph);
+  if (!s) return s;
+  algos::slam::OptimizerOptions optimizer;
+  optimizer.max_nodes = keyframe_capacity;
+  optimizer.max_edges = options.max_edges;
+  optimizer.robust_kernel = options.loop_closure_kernel;
+  optimizer.dcs_phi = options.dcs_phi;
+  optimizer.robust_loop_closures_only = true;
+  optimizer.relative_decrease_tolerance = 1e-9;
+  s = optimizer_.reserve(optimizer);
+  if (!s) return s;
+  return rebuild_.reserve(map);
+}
+
+Eigen::Matrix3d SlamBackend::odometry_information(const Pose2& delta) const {
+  const double d = std::hypot(delta.x, delta.y);
+  const double turn = std::fabs(delta.yaw);
+  const double sigma_t = options_.translation_sigma_floor_m + options_.translation_sigma_per_m * d;
+  const double sigma_r =
+      options_.heading_sigma_floor_rad + options_.heading_sigma_per_rad * turn + options_.heading_sigma_per_m * d;
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  information(0, 0) = information(1, 1) = 1.0 / (sigma_t * sigma_t);
+  information(2, 2) = 1.0 / (sigma_r * sigma_r);
+  return information;
+}
+
+void SlamBackend::add_keyframe(const algos::KeyframeStore& keyframes, std::size_t keyframe) {
+  const algos::Keyframe& k = keyframes[keyframe];
+  std::int32_t index = -1;
+  if (graph_.add_node(k.pose, k.stamp_ns, k.phase, &index, k.id) != algos::slam::GraphStatus::ok) {
+    ++refused_edges_;
+    return;
+  }
+  if (index > 0) {
+    const algos::Keyframe& previous = keyframes[keyframe - 1];
+    const Pose2 delta = previous.odometry_pose.between(k.odometry_pose);
+    if (graph_.add_edge(index - 1, index, delta, odometry_information(delta), algos::slam::EdgeKind::odometry) !=
+        algos::slam::GraphStatus::ok)
+      ++refused_edges_;
+  }
+}
+
+LoopClosureResult SlamBackend::add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
+                                                const Eigen::Matrix3d& information) {
+  if (!options_.enabled) return LoopClosureResult::disabled;
+  if (from >= graph_.node_count() || to >= graph_.node_count() || from == to) return LoopClosureResult::unknown_keyframe;
+  const algos::slam::GraphStatus s = graph_.add_edge(static_cast<std::int32_t>(from), static_cast<std::int32_t>(to),
+                                                     measurement, information, algos::slam::EdgeKind::loop_closure);
+  if (s == algos::slam::GraphStatus::edges_full) {
+    ++refused_edges_;
+    return LoopClosureResult::graph_full;
+  }
+  if (s != algos::slam::GraphStatus::ok) return LoopClosureResult::rejected;
+  ++loop_closures_;
+  if (optimising_ || rebuilding_)
+    pending_ = true;
+  else
+    optimising_ = true;
+  return LoopClosureResult::added;
+}
+
+bool SlamBackend::step(algos::KeyframeStore& keyframes, const algos::ScanGeometry& geometry, algos::OccupancyGrid& live,
+                       std::uint64_t& work_units) {
+  if (optimising_) {
+    const algos::slam::StepReport report = optimizer_.step(graph_, options_.factorizations_per_tick);
+    work_units += static_cast<std::uint64_t>(report.factorizations) * graph_.node_count();
+    if (report.state == algos::slam::OptimizerState::running) return false;
+    optimising_ = false;
+    ++optimisations_;
+    if (report.state != algos::slam::OptimizerState::converged && report.state != algos::slam::OptimizerState::stalled)
+      return false;  // a failed optimisation leaves the keyframes as they were
+    // Correct the keyframes (the graph may trail the store by keyframes added meanwhile: those are
+    // carried along with the correction of the last optimised one).
+    const std::size_t optimised = std::min(graph_.node_count(), keyframes.size());
+    for (std::size_t i = 0; i < optimised; ++i) keyframes[i].pose = graph_.pose(i);
+    if (optimised > 0) {
+      const algos::Keyframe& last = keyframes[optimised - 1];
+      map_from_odometry_ = last.pose.compose(last.odometry_pose.inverse());
+      for (std::size_t i = optimised; i < keyframes.size(); ++i)
+        keyframes[i].pose = map_from_odometry_.compose(keyframes[i].odometry_pose);
+    }
+    rebuilder_.begin(rebuild_);
+    rebuilding_ = true;
+    return false;
+  }
+  if (rebuilding_) {
+    std::size_t cells = 0;
+    const bool done = rebuilder_.step(rebuild_, keyframes, geometry, options_.rebuild_keyframes_per_tick, cells);
+    work_units += cells;
+    if (!done) return false;
+    live.copy_cells_from(rebuild_);
+    live.mark_all_dirty();
+    rebuilding_ = false;
+    ++rebuilds_;
+    if (pending_) {
+      pending_ = false;
+      optimising_ = true;
+    }
+    return true;
+  }
+  return false;
+}
+
+void SlamBackend::integrate_scan_into_rebuild(const algos::ScanGeometry& geometry, const Pose2& pose,
+                                              const float* ranges) {
+  if (rebuilding_) algos::integrate_scan(rebuild_, geometry, pose, ranges);
+}
+
+double SlamBackend::relative_position_variance_m2(std::size_t reference, std::size_t target) const {
+  if (reference >= graph_.node_count() || target >= graph_.node_count() || reference > target)
+    return std::numeric_limits<double>::quiet_NaN();
+  if (reference == target) return 0.0;
+  std::int32_t since = 0;
+  Eigen::Matrix3d covariance;
+  if (!algos::slam::covariance_since_last_loop_closure(graph_, static_cast<std::int32_t>(target), &since, &covariance))
+    return std::numeric_limits<double>::quiet_NaN();
+  if (since < static_cast<std::int32_t>(reference)) {
+    if (!algos::slam::chain_covariance(graph_, static_cast<std::int32_t>(reference), static_cast<std::int32_t>(target),
+                                       &covariance))
+      return std::numeric_limits<double>::quiet_NaN();
+  }
+  return covariance(0, 0) + covariance(1, 1);
+}
+
+}  // namespace sae::engine

@@ -1,0 +1,97 @@
+#pragma once
+// The SLAM back-end as the engine runs it: every keyframe becomes a pose-graph node joined to the
+// previous one by an odometry edge (covariance from the odometry error model); loop closures are
+// added as they are verified; the optimiser runs a bounded number of factorisations per tick; once
+// it converges the keyframe poses are corrected and the occupancy grid is rebuilt from the
+// keyframe scans a slice of keyframes per tick into a second grid, which then replaces the live
+// one, so a snapshot always shows one consistent map.
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+
+#include "algos/mapping/keyframe_store.hpp"
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/mapping/scan.hpp"
+#include "algos/slam/optimizer.hpp"
+#include "algos/slam/pose_graph.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::engine {
+
+struct SlamOptions {
+  bool enabled = true;
+  // Odometry edge standard deviations (1 sigma), grown with the motion between keyframes.
+  double translation_sigma_per_m = 0.02;   // m per m travelled
+  double heading_sigma_per_rad = 0.02;     // rad per rad turned
+  double heading_sigma_per_m = 0.01;       // rad per m travelled
+  double translation_sigma_floor_m = 0.005;
+  double heading_sigma_floor_rad = 0.002;
+  int factorizations_per_tick = 1;         // optimiser work per tick
+  std::size_t rebuild_keyframes_per_tick = 40;  // grid rebuild work per tick
+  std::size_t max_edges = 32768;
+  // Robust kernel on loop closures, so one false closure cannot wreck the map. DCS with a phi
+  // large enough that a true closure against accumulated drift (chi2 in the hundreds) keeps its
+  // weight; phi = 1 (Agarwal et al.'s default for their information scale) discarded true closures
+  // here.
+  algos::slam::RobustKernel loop_closure_kernel = algos::slam::RobustKernel::dcs;
+  double dcs_phi = 100.0;
+
+  Status validate() const;
+};
+
+enum class LoopClosureResult : std::uint8_t { added, unknown_keyframe, rejected, graph_full, disabled };
+
+class SlamBackend {
+ public:
+  static std::size_t bytes_required(const SlamOptions& options, std::size_t keyframe_capacity,
+                                    std::size_t grid_cells);
+  Status reserve(const SlamOptions& options, std::size_t keyframe_capacity,
+                 const algos::OccupancyOptions& map);
+
+  // A new keyframe (already in the store at index `keyframe`).
+  void add_keyframe(const algos::KeyframeStore& keyframes, std::size_t keyframe);
+  // A verified loop closure: pose of keyframe `to` in the frame of keyframe `from`.
+  LoopClosureResult add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
+                                     const Eigen::Matrix3d& information);
+
+  // One tick of work: optimise, then correct keyframes and rebuild the grid. Returns true on the
+  // tick the rebuilt grid replaced `live` (the caller marks it changed). Work units added.
+  bool step(algos::KeyframeStore& keyframes, const algos::ScanGeometry& geometry, algos::OccupancyGrid& live,
+            std::uint64_t& work_units);
+  // While a rebuild runs, new scans go into it too (so the swap loses none).
+  void integrate_scan_into_rebuild(const algos::ScanGeometry& geometry, const Pose2& pose, const float* ranges);
+
+  // Map frame <- odometry frame: the correction the latest optimisation implies for the live pose.
+  const Pose2& map_from_odometry() const { return map_from_odometry_; }
+
+  // Trace of the position covariance of keyframe `target` relative to `reference` (m^2),
+  // propagated along the odometry chain since the later of `reference` and the last loop closure
+  // before `target`. NaN when either is unknown.
+  double relative_position_variance_m2(std::size_t reference, std::size_t target) const;
+
+  std::uint64_t loop_closures() const { return loop_closures_; }
+  std::uint64_t optimisations() const { return optimisations_; }
+  std::uint64_t rebuilds() const { return rebuilds_; }
+  std::uint64_t refused_edges() const { return refused_edges_; }
+  bool busy() const { return optimising_ || rebuilding_; }
+  const algos::slam::PoseGraph& graph() const { return graph_; }
+
+ private:
+  Eigen::Matrix3d odometry_information(const Pose2& delta) const;
+
+  SlamOptions options_;
+  algos::slam::PoseGraph graph_;
+  algos::slam::Optimizer optimizer_;
+  algos::OccupancyGrid rebuild_;
+  algos::GridRebuilder rebuilder_;
+  Pose2 map_from_odometry_;
+  bool optimising_ = false;
+  bool rebuilding_ = false;
+  bool pending_ = false;  // a loop closure arrived during the current optimisation or rebuild
+  std::uint64_t loop_closures_ = 0;
+  std::uint64_t optimisations_ = 0;
+  std::uint64_t rebuilds_ = 0;
+  std::uint64_t refused_edges_ = 0;
+};
+
+}  // namespace sae::engine

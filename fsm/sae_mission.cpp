@@ -1,0 +1,863 @@
+#include "fsm/sae_mission.hpp"
+
+#include <cmath>
+
+namespace sae::fsm {
+
+namespace {
+using algos::MotionOutcome;
+using algos::PlanKind;
+
+bool is_failure(MotionOutcome o) {
+  return o == MotionOutcome::failed_blocked || o == MotionOutcome::failed_timeout ||
+         o == MotionOutcome::failed_no_progress || o == MotionOutcome::rejected;
+}
+
+HsmOptions machine_options() {
+  HsmOptions o;
+  o.max_nesting_depth = 4;
+  o.event_queue_capacity = 4;
+  return o;
+}
+}  // namespace
+
+const StateSpec SaeMission::kStates[kStateCount] = {
+    {"discovery", kTop, kLhAlc, &member_handler<&SaeMission::discovery>},
+    {"lh_alc", kDiscovery, kHomeLighthouse, &member_handler<&SaeMission::lh_alc_state>},
+    {"home_lighthouse", kLhAlc, kNoInitial, &member_handler<&SaeMission::home_lighthouse>},
+    {"new_lighthouse", kLhAlc, kNoInitial, &member_handler<&SaeMission::new_lighthouse>},
+    {"connect_travel", kLhAlc, kNoInitial, &member_handler<&SaeMission::connect_travel>},
+    {"connect_rotate", kLhAlc, kNoInitial, &member_handler<&SaeMission::connect_rotate>},
+    {"revisit_travel", kLhAlc, kNoInitial, &member_handler<&SaeMission::revisit_travel>},
+    {"revisit_rotate", kLhAlc, kNoInitial, &member_handler<&SaeMission::revisit_rotate>},
+    {"fe", kDiscovery, kExploring, &member_handler<&SaeMission::fe>},
+    {"exploring", kFe, kNoInitial, &member_handler<&SaeMission::exploring>},
+    {"return_home", kTop, kReturnHomeTravel, &member_handler<&SaeMission::return_home>},
+    {"return_home_travel", kReturnHome, kNoInitial, &member_handler<&SaeMission::return_home_travel>},
+    {"return_home_rotate", kReturnHome, kNoInitial, &member_handler<&SaeMission::return_home_rotate>},
+    {"refinement", kTop, kGgsClockwise, &member_handler<&SaeMission::refinement>},
+    {"ggs_clockwise", kRefinement, kNoInitial, &member_handler<&SaeMission::ggs_tour>},
+    {"ggs_anticlockwise", kRefinement, kNoInitial, &member_handler<&SaeMission::ggs_tour>},
+    {"final_return", kTop, kFinalReturnTravel, &member_handler<&SaeMission::final_return>},
+    {"final_return_travel", kFinalReturn, kNoInitial, &member_handler<&SaeMission::final_return_travel>},
+    {"final_return_rotate", kFinalReturn, kNoInitial, &member_handler<&SaeMission::final_return_rotate>},
+    {"done", kTop, kNoInitial, &member_handler<&SaeMission::done>},
+    {"paused", kTop, kNoInitial, &member_handler<&SaeMission::paused>},
+    {"fault", kTop, kSafeStop, &member_handler<&SaeMission::fault>},
+    {"safe_stop", kFault, kNoInitial, &member_handler<&SaeMission::safe_stop>},
+};
+
+SaeMission::SaeMission() : machine_(kStates, kStateCount, kDiscovery, this, machine_options()) {}
+
+std::size_t SaeMission::bytes_required(const SaeOptions& o, const algos::OccupancyGrid& g) {
+  GgsOptions go;
+  go.max_points = o.max_keyframes;
+  go.max_vertices = o.ggs_max_vertices;
+  LighthouseOptions lo;
+  lo.max_lighthouses = o.max_lighthouses;
+  lo.max_keyframes_per_lighthouse = o.max_keyframes_per_lighthouse;
+  lo.max_connections = 2 * o.max_lighthouses;
+  return FrontierExplorer::bytes_required(o.explorer, g) +
+         algos::Costmap::bytes_required(o.explorer.costmap, g.width(), g.height(), g.resolution_m()) +
+         GgsPlanner::bytes_required(go, g.cell_count()) + LighthouseRegistry::bytes_required(lo) +
+         Hsm::bytes_required(machine_options()) + algos::Plan::bytes_required(o.explorer.max_path_points) +
+         FixedVector<SaeTransition>::bytes_for(o.transition_log_capacity);
+}
+
+Status SaeMission::reserve(const SaeOptions& options, const algos::OccupancyGrid& geometry) {
+  Status s = options.validate();
+  if (!s) return s;
+  if (geometry.cell_count() == 0) return Status::error("sae mission: the snapshot geometry grid is empty");
+  if (machine_.started()) return Status::error("sae mission: reserve() called twice");
+  options_ = options;
+  grid_width_ = geometry.width();
+  grid_height_ = geometry.height();
+  grid_resolution_m_ = geometry.resolution_m();
+  grid_origin_ = geometry.origin();
+  s = explorer_.reserve(options.explorer, geometry);
+  if (!s) return s.with_context("sae mission");
+  s = nav_costmap_.reserve(options.explorer.costmap, geometry);
+  if (!s) return s.with_context("sae mission");
+  GgsOptions go;
+  go.vertex_skip_distance_m = options.ggs_vertex_skip_distance_m;
+  go.snap_radius_m = options.ggs_snap_radius_m;
+  go.max_points = options.max_keyframes;
+  go.max_vertices = options.ggs_max_vertices;
+  s = ggs_.reserve(go, geometry.cell_count());
+  if (!s) return s.with_context("sae mission");
+  LighthouseOptions lo;
+  lo.max_lighthouses = options.max_lighthouses;
+  lo.max_keyframes_per_lighthouse = options.max_keyframes_per_lighthouse;
+  lo.max_connections = 2 * options.max_lighthouses;
+  s = lighthouses_.reserve(lo);
+  if (!s) return s.with_context("sae mission");
+  alc_.configure(options);
+  plan_.reserve(options.explorer.max_path_points);
+  log_.reserve_capacity(options.transition_log_capacity);
+  bytes_ = bytes_required(options, geometry);
+  machine_.set_trace_hook(&SaeMission::trace_hook, this);
+  s = machine_.start();
+  if (!s) return s.with_context("sae mission");
+  SaeTransition t;
+  t.signal = kSignalInit;
+  t.to = machine_.current_state();
+  t.reason = "start";
+  log_.push_back(t);
+  return Status::ok();
+}
+
+MissionState SaeMission::state() const {
+  if (machine_.is_in(kDone)) return MissionState::succeeded;
+  if (machine_.is_in(kFault)) return MissionState::failed;
+  return MissionState::running;
+}
+
+double SaeMission::now_s() const { return input_ ? hal::to_seconds(input_->now_ns) : 0.0; }
+
+void SaeMission::trace_hook(void* context, const TraceRecord& record) {
+  auto* self = static_cast<SaeMission*>(context);
+  if (record.kind != TraceKind::transition) return;
+  SaeTransition t;
+  t.time_ns = self->input_ ? self->input_->now_ns : 0;
+  t.signal = record.signal;
+  t.source = record.state;
+  t.from = self->machine_.current_state();
+  t.to = record.target;
+  t.reason = record.reason;
+  if (!self->log_.push_back(t)) ++self->log_dropped_;
+}
+
+void SaeMission::dispatch(const Event& e) {
+  const std::size_t before = log_.size();
+  const std::uint64_t transitions = machine_.transition_count();
+  machine_.dispatch(e);
+  // The hook saw the target; the innermost state after the initial drills is known only now.
+  if (machine_.transition_count() != transitions && log_.size() > before)
+    log_.back().to = machine_.current_state();
+}
+
+bool SaeMission::input_ok(const char*& why) const {
+  const MissionInput& in = *input_;
+  if (in.motion == nullptr) {
+    why = "invalid input: no motion status";
+    return false;
+  }
+  if (in.snapshot == nullptr) {
+    why = "invalid input: no world snapshot";
+    return false;
+  }
+  if (!std::isfinite(in.pose.x) || !std::isfinite(in.pose.y) || !std::isfinite(in.pose.yaw)) {
+    why = "invalid input: non-finite robot pose";
+    return false;
+  }
+  if (started_ && in.now_ns < last_now_ns_) {
+    why = "invalid input: time went backwards";
+    return false;
+  }
+  const algos::OccupancyGrid& g = in.snapshot->grid;
+  if (g.width() != grid_width_ || g.height() != grid_height_ ||
+      g.resolution_m() != grid_resolution_m_ || g.origin().x != grid_origin_.x ||
+      g.origin().y != grid_origin_.y) {
+    why = "invalid input: snapshot grid geometry differs from the one given to reserve()";
+    return false;
+  }
+  return true;
+}
+
+void SaeMission::tick(const MissionInput& input, MotionPort& motion) {
+  input_ = &input;
+  motion_ = &motion;
+  plans_this_tick_ = 0;
+  const bool terminal = state() != MissionState::running;
+  const char* why = "";
+  if (!input_ok(why)) {
+    ++statistics_.invalid_input_ticks;
+    if (!terminal && ++invalid_ticks_ >= options_.max_consecutive_invalid_inputs) {
+      fault_reason_ = why;
+      dispatch(Event::of(kFaultSignal));
+    }
+    input_ = nullptr;
+    motion_ = nullptr;
+    return;
+  }
+  invalid_ticks_ = 0;
+  last_now_ns_ = input.now_ns;
+  const double now = now_s();
+  if (!started_) {
+    started_ = true;
+    start_s_ = now;
+    alc_.start(now);
+  }
+  const WorldSnapshot& snap = *input.snapshot;
+  if (snap.sequence != 0 && !statistics_.discovery.started) start_phase(statistics_.discovery);
+  if (snap.sequence != 0 && snap.sequence != last_sequence_) {
+    last_sequence_ = snap.sequence;
+    statistics_.work_units += lighthouses_.refresh(snap.keyframes);
+    if (machine_.is_in(kDiscovery)) update_reference();
+  }
+  alc_.update_watch(snap.loop_closures, now, lighthouses_);
+
+  if (pending_pause_) {
+    pending_pause_ = false;
+    dispatch(Event::of(kPause));
+  }
+  if (pending_resume_) {
+    pending_resume_ = false;
+    resuming_ = true;
+    dispatch(Event::of(kResume));
+    resuming_ = false;
+  }
+  if (machine_.is_in(kPaused)) ++statistics_.paused_ticks;
+  for (int step = 0; step < options_.max_steps_per_tick; ++step) {
+    const std::uint64_t before = machine_.transition_count();
+    dispatch(Event::of(kTick));
+    if (machine_.transition_count() == before || plans_this_tick_ > 0 ||
+        state() != MissionState::running)
+      break;
+  }
+  if (statistics_.discovery.started && !statistics_.discovery.ended) update_phase(statistics_.discovery, false);
+  if (statistics_.refinement.started && !statistics_.refinement.ended)
+    update_phase(statistics_.refinement, false);
+  input_ = nullptr;
+  motion_ = nullptr;
+}
+
+void SaeMission::start_phase(SaePhaseStatistics& p) {
+  const WorldSnapshot& snap = *input_->snapshot;
+  p.started = true;
+  p.start_keyframes = snap.keyframes.size();
+  p.start_loop_closures = snap.loop_closures;
+  p.start_s = now_s();
+}
+
+void SaeMission::update_phase(SaePhaseStatistics& p, bool end) {
+  if (input_ == nullptr || input_->snapshot == nullptr) return;
+  const WorldSnapshot& snap = *input_->snapshot;
+  p.keyframes = snap.keyframes.size() > p.start_keyframes ? snap.keyframes.size() - p.start_keyframes : 0;
+  p.loop_closures =
+      snap.loop_closures > p.start_loop_closures ? snap.loop_closures - p.start_loop_closures : 0;
+  p.time_s = now_s() - p.start_s;
+  if (end) p.ended = true;
+}
+
+void SaeMission::update_reference() {
+  const NearestLighthouse n = lighthouses_.nearest(input_->pose.position());
+  std::uint32_t id = 0;
+  if (!n.found || !lighthouses_.reference_keyframe(n.index, id)) return;
+  if (reference_valid_ && id == reference_id_) return;
+  reference_valid_ = true;
+  reference_id_ = id;
+  motion_->set_uncertainty_reference(id);
+}
+
+// --- steps -------------------------------------------------------------------------------------
+
+void SaeMission::begin_step() {
+  active_plan_id_ = 0;
+  need_plan_ = true;
+  step_failures_ = 0;
+  plan_snapshot_ = 0;
+  rotation_done_ = false;
+}
+
+bool SaeMission::on_entry(const Event& e) {
+  if (e.signal != kSignalEntry) return false;
+  if (resuming_) {
+    // Back from Paused: the plan was cancelled; the step keeps its progress and re-plans.
+    active_plan_id_ = 0;
+    need_plan_ = true;
+  } else {
+    begin_step();
+  }
+  return true;
+}
+
+bool SaeMission::plan_ended(MotionOutcome& outcome) {
+  const algos::MotionStatus& m = *input_->motion;
+  if (active_plan_id_ == 0) return false;
+  if (m.plan_id == active_plan_id_) {
+    outcome = m.outcome;
+    if (outcome == MotionOutcome::active || outcome == MotionOutcome::idle) return false;
+  } else if (m.previous.plan_id == active_plan_id_) {
+    outcome = m.previous.outcome;
+  } else {
+    return false;
+  }
+  active_plan_id_ = 0;
+  return true;
+}
+
+bool SaeMission::path_clear() {
+  // Leading waypoints in occupied cells (the robot stands in one) are dropped; any other one
+  // refuses the plan: no plan enters an occupied cell of the snapshot.
+  const algos::OccupancyGrid& g = input_->snapshot->grid;
+  std::size_t first = 0;
+  while (first < plan_.path.size() && g.state_or_unknown(g.cell_at(plan_.path[first])) ==
+                                          algos::CellState::occupied)
+    ++first;
+  if (first == plan_.path.size()) return false;
+  for (std::size_t i = first; i < plan_.path.size(); ++i)
+    if (g.state_or_unknown(g.cell_at(plan_.path[i])) == algos::CellState::occupied) return false;
+  if (first > 0) {
+    for (std::size_t i = first; i < plan_.path.size(); ++i) plan_.path[i - first] = plan_.path[i];
+    plan_.path.resize(plan_.path.size() - first);
+  }
+  return true;
+}
+
+bool SaeMission::send_plan() {
+  if (plans_this_tick_ > 0) return false;
+  if (plan_.kind == PlanKind::follow_path && !path_clear()) return false;
+  plan_.plan_id = next_plan_id_++;
+  active_plan_id_ = plan_.plan_id;
+  ++plans_this_tick_;
+  ++statistics_.plans_sent;
+  motion_->send(plan_);
+  return true;
+}
+
+bool SaeMission::plan_path_to(Point2 target) {
+  const WorldSnapshot& snap = *input_->snapshot;
+  if (nav_costmap_.build(snap.grid) != algos::Costmap::BuildResult::built) return false;
+  statistics_.work_units += snap.grid.cell_count() / 8;
+  ReachableCells& reach = ggs_.reachable();
+  if (reach.flood(nav_costmap_, nav_costmap_.cell_at(input_->pose.position()), statistics_.work_units) !=
+      ReachableCells::FloodResult::flooded)
+    return false;
+  algos::CellIndex cell;
+  if (!reach.nearest(target, options_.ggs_snap_radius_m, cell, statistics_.work_units)) return false;
+  if (explorer_.plan_to(snap.grid, input_->pose, nav_costmap_.center_of(cell), statistics_.work_units) !=
+      algos::SearchStatus::found)
+    return false;
+  plan_.path.clear();
+  for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
+  return !plan_.path.empty();
+}
+
+SaeMission::StepResult SaeMission::on_plan_failure(int max_attempts) {
+  need_plan_ = true;
+  if (++step_failures_ >= max_attempts) {
+    ++statistics_.steps_abandoned;
+    return StepResult::abandoned;
+  }
+  return StepResult::running;
+}
+
+SaeMission::StepResult SaeMission::drive_rotation(double rotation_rad) {
+  MotionOutcome outcome;
+  if (plan_ended(outcome)) {
+    if (outcome == MotionOutcome::reached) {
+      consecutive_failures_ = 0;
+      return StepResult::done;
+    }
+    if (is_failure(outcome)) {
+      ++statistics_.motion_failures;
+      ++consecutive_failures_;
+      return on_plan_failure(options_.max_step_attempts);
+    }
+    need_plan_ = true;  // preempted or cancelled by someone else: not a failure, re-issue
+  }
+  if (!need_plan_) return StepResult::running;
+  plan_.kind = PlanKind::rotate_full_turn;
+  plan_.path.clear();
+  plan_.final_yaw_rad.reset();
+  plan_.rotation_rad = rotation_rad;
+  plan_.rotation_rate_rad_s = options_.rotation_rate_rad_s;
+  plan_.yaw_tolerance_rad = options_.rotation_yaw_tolerance_rad;
+  plan_.position_tolerance_m = 0.1;
+  plan_.timeout_s = 0.0;
+  plan_.planner_id = kSaePlannerLighthouse;
+  if (send_plan()) need_plan_ = false;
+  return StepResult::running;
+}
+
+SaeMission::StepResult SaeMission::drive_travel(Point2 target, bool final_yaw, double yaw_rad,
+                                                double tolerance_m, std::uint32_t planner_id,
+                                                int max_attempts) {
+  MotionOutcome outcome;
+  if (plan_ended(outcome)) {
+    if (outcome == MotionOutcome::reached) {
+      consecutive_failures_ = 0;
+      return StepResult::done;
+    }
+    if (is_failure(outcome)) {
+      ++statistics_.motion_failures;
+      ++consecutive_failures_;
+      const StepResult r = on_plan_failure(max_attempts);
+      if (r != StepResult::running) return r;
+    } else {
+      need_plan_ = true;
+    }
+  }
+  if (!need_plan_ || plans_this_tick_ > 0) return StepResult::running;
+  const WorldSnapshot& snap = *input_->snapshot;
+  if (snap.sequence == 0 || snap.sequence == plan_snapshot_) return StepResult::running;
+  if (!plan_path_to(target)) {
+    // The same snapshot gives the same answer: retry on the next one.
+    plan_snapshot_ = snap.sequence;
+    ++statistics_.planning_failures;
+    if (active_plan_id_ == 0) motion_->cancel();
+    return on_plan_failure(max_attempts);
+  }
+  plan_.kind = PlanKind::follow_path;
+  if (final_yaw)
+    plan_.final_yaw_rad = yaw_rad;
+  else
+    plan_.final_yaw_rad.reset();
+  plan_.rotation_rad = 0.0;
+  plan_.rotation_rate_rad_s = 0.0;
+  plan_.position_tolerance_m = tolerance_m;
+  plan_.yaw_tolerance_rad = options_.home_yaw_tolerance_rad;
+  plan_.timeout_s = 0.0;
+  plan_.planner_id = planner_id;
+  if (send_plan()) {
+    need_plan_ = false;
+  } else {
+    plan_snapshot_ = snap.sequence;
+    ++statistics_.planning_failures;
+    return on_plan_failure(max_attempts);
+  }
+  return StepResult::running;
+}
+
+void SaeMission::rotation_finished() {
+  rotation_done_ = true;
+  rotation_end_ns_ = input_->now_ns;
+}
+
+bool SaeMission::rotation_snapshot_ready() const {
+  // The last rotation keyframes reach the snapshot only with the next snapshot after the end.
+  return input_->snapshot->stamp_ns >= rotation_end_ns_ ||
+         hal::to_seconds(input_->now_ns - rotation_end_ns_) >= options_.snapshot_wait_s;
+}
+
+std::int64_t SaeMission::newest_keyframe_id() const {
+  std::int64_t newest = -1;
+  if (input_ == nullptr || input_->snapshot == nullptr) return newest;
+  for (const SnapshotKeyframe& k : input_->snapshot->keyframes)
+    if (static_cast<std::int64_t>(k.id) > newest) newest = k.id;
+  return newest;
+}
+
+Point2 SaeMission::home_position() const {
+  return lighthouses_.empty() ? Point2{0.0, 0.0} : lighthouses_[0].position;
+}
+
+// --- common handlers ---------------------------------------------------------------------------
+
+Reply SaeMission::to_fault(const char* reason) {
+  fault_reason_ = reason;
+  return Reply::transition_to(kFault, reason);
+}
+
+Reply SaeMission::active_common(const Event& e) {
+  if (e.signal == kPause) {
+    saved_leaf_ = machine_.current_state();
+    return Reply::transition_to(kPaused, "pause command");
+  }
+  if (e.signal == kFaultSignal) return Reply::transition_to(kFault, fault_reason_);
+  return Reply::unhandled();
+}
+
+// --- Discovery ---------------------------------------------------------------------------------
+
+Reply SaeMission::discovery(const Event& e) { return active_common(e); }
+Reply SaeMission::lh_alc_state(const Event&) { return Reply::unhandled(); }
+Reply SaeMission::fe(const Event&) { return Reply::unhandled(); }
+
+Reply SaeMission::home_lighthouse(const Event& e) {
+  if (on_entry(e)) return Reply::handled();
+  if (e.signal != kTick) return Reply::unhandled();
+  if (input_->snapshot->sequence == 0) return Reply::handled();
+  if (!rotation_done_) {
+    const StepResult r = drive_rotation(options_.home_rotation_rad());
+    if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+      return to_fault("repeated motion failures");
+    if (r == StepResult::running) return Reply::handled();
+    rotation_finished();
+    if (r == StepResult::abandoned) {
+      // Home must exist for the returns: made of whatever keyframes exist.
+      if (lighthouses_.add(input_->snapshot->keyframes, -1, input_->pose.position(), now_s()) ==
+          LighthouseAddResult::added_fallback)
+        ++statistics_.lighthouses_without_keyframes;
+      return Reply::transition_to(kExploring, "home rotation failed: home lighthouse from the keyframes so far");
+    }
+  }
+  if (!rotation_snapshot_ready()) return Reply::handled();
+  if (lighthouses_.add(input_->snapshot->keyframes, -1, input_->pose.position(), now_s()) ==
+      LighthouseAddResult::added_fallback)
+    ++statistics_.lighthouses_without_keyframes;
+  update_reference();
+  return Reply::transition_to(kExploring, "home lighthouse created: LH-ALC yields to FE");
+}
+
+Reply SaeMission::new_lighthouse(const Event& e) {
+  if (on_entry(e)) {
+    if (!resuming_) keyframe_marker_ = newest_keyframe_id();
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  if (!rotation_done_) {
+    const StepResult r = drive_rotation(options_.lighthouse_rotation_rad());
+    if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+      return to_fault("repeated motion failures");
+    if (r == StepResult::running) return Reply::handled();
+    if (r == StepResult::abandoned) return Reply::transition_to(kExploring, "lighthouse rotation failed: FE resumes");
+    rotation_finished();
+  }
+  if (!rotation_snapshot_ready()) return Reply::handled();
+  std::size_t index = 0;
+  const LighthouseAddResult added = lighthouses_.add(input_->snapshot->keyframes, keyframe_marker_,
+                                                     input_->pose.position(), now_s(), &index);
+  if (added == LighthouseAddResult::capacity_reached)
+    return Reply::transition_to(kExploring, "lighthouse registry full: FE resumes");
+  if (added == LighthouseAddResult::added_fallback) ++statistics_.lighthouses_without_keyframes;
+  const NearestLighthouse n = lighthouses_.nearest(lighthouses_[index].position, index);
+  if (!n.found) return Reply::transition_to(kExploring, "lighthouse created: FE resumes");
+  connect_from_ = index;
+  connect_to_ = n.index;
+  return Reply::transition_to(kConnectTravel, "lighthouse created: connect to the nearest earlier lighthouse");
+}
+
+Reply SaeMission::connect_travel(const Event& e) {
+  if (on_entry(e)) return Reply::handled();
+  if (e.signal != kTick) return Reply::unhandled();
+  const StepResult r = drive_travel(lighthouses_[connect_to_].position, false, 0.0,
+                                    options_.lighthouse_position_tolerance_m, kSaePlannerLighthouse,
+                                    options_.max_step_attempts);
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+    return to_fault("repeated motion failures");
+  if (r == StepResult::abandoned) return Reply::transition_to(kExploring, "connect travel failed: FE resumes");
+  if (r == StepResult::done) return Reply::transition_to(kConnectRotate, "at the earlier lighthouse: rotate to connect");
+  return Reply::handled();
+}
+
+Reply SaeMission::connect_rotate(const Event& e) {
+  if (on_entry(e)) {
+    if (!resuming_ && input_ != nullptr)
+      alc_.begin_watch(VisitKind::connect, connect_to_, input_->snapshot->loop_closures, lighthouses_);
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  const StepResult r = drive_rotation(options_.lighthouse_rotation_rad());
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+    return to_fault("repeated motion failures");
+  if (r == StepResult::running) return Reply::handled();
+  alc_.end_watch_rotation(now_s());
+  if (r == StepResult::abandoned) return Reply::transition_to(kExploring, "connect rotation failed: FE resumes");
+  lighthouses_.connect(connect_from_, connect_to_, now_s());
+  return Reply::transition_to(kExploring, "lighthouses connected: FE resumes");
+}
+
+Reply SaeMission::revisit_travel(const Event& e) {
+  if (on_entry(e)) return Reply::handled();
+  if (e.signal != kTick) return Reply::unhandled();
+  const StepResult r = drive_travel(lighthouses_[revisit_target_].position, false, 0.0,
+                                    options_.lighthouse_position_tolerance_m, kSaePlannerLighthouse,
+                                    options_.max_step_attempts);
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+    return to_fault("repeated motion failures");
+  if (r == StepResult::abandoned) return Reply::transition_to(kExploring, "revisit travel failed: FE resumes");
+  if (r == StepResult::done) return Reply::transition_to(kRevisitRotate, "at the lighthouse: rotate for a loop closure");
+  return Reply::handled();
+}
+
+Reply SaeMission::revisit_rotate(const Event& e) {
+  if (on_entry(e)) {
+    if (!resuming_ && input_ != nullptr)
+      alc_.begin_watch(revisit_kind_, revisit_target_, input_->snapshot->loop_closures, lighthouses_);
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  const StepResult r = drive_rotation(options_.lighthouse_rotation_rad());
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+    return to_fault("repeated motion failures");
+  if (r == StepResult::running) return Reply::handled();
+  alc_.end_watch_rotation(now_s());
+  if (r == StepResult::abandoned) return Reply::transition_to(kExploring, "revisit rotation failed: FE resumes");
+  return Reply::transition_to(kExploring, "revisit done: FE resumes");
+}
+
+Reply SaeMission::exploring(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    active_plan_id_ = 0;
+    has_goal_ = false;  // the goal plan was preempted (or cancelled by the pause)
+    next_evaluation_s_ = now_s();
+    if (input_ != nullptr && input_->snapshot != nullptr) alc_.mark_seen(*input_->snapshot);
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  const double now = now_s();
+  const WorldSnapshot& snap = *input_->snapshot;
+  if (now - start_s_ >= options_.max_discovery_s) return Reply::transition_to(kReturnHome, "discovery time limit");
+
+  if (snap.sequence != 0) {
+    const AlcDecision d = alc_.evaluate(snap, now, lighthouses_, reference_valid_, reference_id_);
+    if (d.trigger == AlcTrigger::view_score)
+      return Reply::transition_to(kNewLighthouse, "view score above threshold, no lighthouse within spacing: create one");
+    if (d.trigger == AlcTrigger::uncertainty || d.trigger == AlcTrigger::timer) {
+      const NearestLighthouse n = lighthouses_.nearest(input_->pose.position());
+      if (n.found) {
+        alc_.accept(d.trigger, now);
+        revisit_target_ = n.index;
+        revisit_kind_ = d.trigger == AlcTrigger::timer ? VisitKind::alc_timer : VisitKind::alc_uncertainty;
+        return Reply::transition_to(kRevisitTravel, d.trigger == AlcTrigger::timer
+                                                        ? "ALC timer: revisit the closest lighthouse"
+                                                        : "relative uncertainty above threshold: revisit the closest lighthouse");
+      }
+    }
+  }
+
+  bool evaluate_now = now >= next_evaluation_s_;
+  MotionOutcome outcome;
+  if (plan_ended(outcome)) {
+    has_goal_ = false;
+    evaluate_now = true;
+    previous_.valid = false;
+    if (outcome == MotionOutcome::reached) {
+      consecutive_failures_ = 0;
+      ++statistics_.goals_reached;
+      reached_goal_ = true;
+      reached_position_ = explorer_.goal().pose.position();
+    } else if (is_failure(outcome)) {
+      ++statistics_.goals_failed;
+      ++statistics_.motion_failures;
+      if (++consecutive_failures_ >= options_.max_consecutive_motion_failures)
+        return to_fault("repeated motion failures");
+      if (explorer_.blacklist_goal(snap.grid, explorer_.goal().pose.position(), now) ==
+          algos::BlacklistAddResult::added)
+        ++statistics_.blacklisted;
+    }
+  }
+  if (!evaluate_now || snap.sequence == 0 || plans_this_tick_ > 0) return Reply::handled();
+  next_evaluation_s_ = now + options_.reevaluation_period_s;
+  ++statistics_.evaluations;
+  const ExplorerOutcome result = explorer_.evaluate(snap.grid, input_->pose, previous_, now, statistics_.work_units);
+  switch (result) {
+    case ExplorerOutcome::selected: {
+      unreachable_count_ = 0;
+      const double match = options_.explorer.cost.goal_match_tolerance_m;
+      if (reached_goal_ && !has_goal_ && distance(reached_position_, explorer_.goal().pose.position()) <= match) {
+        // Chosen again right after reaching it: its frontier cannot be seen from there.
+        reached_goal_ = false;
+        if (explorer_.blacklist_goal(snap.grid, explorer_.goal().pose.position(), now) ==
+            algos::BlacklistAddResult::added)
+          ++statistics_.blacklisted;
+        next_evaluation_s_ = now;
+        return Reply::handled();
+      }
+      reached_goal_ = false;
+      if (has_goal_ && previous_.valid && distance(previous_.viewpoint, explorer_.goal().pose.position()) <= match)
+        return Reply::handled();  // the same goal: keep the running plan
+      plan_.kind = PlanKind::follow_path;
+      plan_.path.clear();
+      for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
+      plan_.final_yaw_rad = explorer_.goal().pose.yaw;
+      plan_.rotation_rad = 0.0;
+      plan_.rotation_rate_rad_s = 0.0;
+      plan_.position_tolerance_m = options_.goal_position_tolerance_m;
+      plan_.yaw_tolerance_rad = options_.goal_yaw_tolerance_rad;
+      plan_.timeout_s = 0.0;
+      plan_.planner_id = kSaePlannerFrontier;
+      if (!send_plan()) {
+        ++statistics_.planning_failures;
+        if (explorer_.blacklist_goal(snap.grid, explorer_.goal().pose.position(), now) ==
+            algos::BlacklistAddResult::added)
+          ++statistics_.blacklisted;
+        return Reply::handled();
+      }
+      if (has_goal_) ++statistics_.goal_switches;
+      ++statistics_.goals;
+      has_goal_ = true;
+      previous_.valid = true;
+      previous_.viewpoint = explorer_.goal().pose.position();
+      previous_.frontier_centroid = explorer_.goal_frontier().centroid;
+      return Reply::handled();
+    }
+    case ExplorerOutcome::no_frontier:
+      if (has_goal_) return Reply::handled();
+      return Reply::transition_to(kReturnHome, "exploration complete: no reachable frontier");
+    case ExplorerOutcome::unreachable:
+      if (has_goal_) return Reply::handled();
+      if (++unreachable_count_ >= options_.unreachable_evaluations_to_end)
+        return Reply::transition_to(kReturnHome, "exploration complete: remaining frontiers unreachable");
+      return Reply::handled();
+    case ExplorerOutcome::not_ready:
+      return Reply::handled();
+  }
+  return Reply::handled();
+}
+
+// --- ReturnHome --------------------------------------------------------------------------------
+
+Reply SaeMission::return_home(const Event& e) { return active_common(e); }
+
+Reply SaeMission::return_home_travel(const Event& e) {
+  if (on_entry(e)) return Reply::handled();
+  if (e.signal != kTick) return Reply::unhandled();
+  const StepResult r = drive_travel(home_position(), false, 0.0, options_.home_position_tolerance_m,
+                                    kSaePlannerHome, options_.max_home_attempts);
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+    return to_fault("repeated motion failures");
+  if (r == StepResult::abandoned) return to_fault("return home failed");
+  if (r == StepResult::done) return Reply::transition_to(kReturnHomeRotate, "home reached: rotate at the home lighthouse");
+  return Reply::handled();
+}
+
+Reply SaeMission::return_home_rotate(const Event& e) {
+  if (on_entry(e)) {
+    if (!resuming_ && input_ != nullptr)
+      alc_.begin_watch(VisitKind::home_return, 0, input_->snapshot->loop_closures, lighthouses_);
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  const StepResult r = drive_rotation(options_.lighthouse_rotation_rad());
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+    return to_fault("repeated motion failures");
+  if (r == StepResult::running) return Reply::handled();
+  alc_.end_watch_rotation(now_s());
+  return Reply::transition_to(kRefinement, r == StepResult::done ? "at the home lighthouse: refinement starts"
+                                                                  : "home rotation failed: refinement starts");
+}
+
+// --- Refinement --------------------------------------------------------------------------------
+
+Reply SaeMission::refinement(const Event& e) {
+  if (e.signal == kSignalEntry && !resuming_) {
+    route_planned_ = false;
+    leg_ = 0;
+    if (input_ != nullptr && input_->snapshot != nullptr) {
+      update_phase(statistics_.discovery, true);
+      start_phase(statistics_.refinement);
+      statistics_.exploration_time_without_ggs_s = now_s() - start_s_;
+    }
+    return Reply::handled();
+  }
+  return active_common(e);
+}
+
+Reply SaeMission::ggs_tour(const Event& e) {
+  if (on_entry(e)) return Reply::handled();
+  if (e.signal != kTick) return Reply::unhandled();
+  const bool clockwise = machine_.current_state() == kGgsClockwise;
+  if (!route_planned_) {
+    const WorldSnapshot& snap = *input_->snapshot;
+    if (snap.sequence == 0) return Reply::handled();
+    route_planned_ = true;
+    GgsOutcome outcome = GgsOutcome::robot_outside;
+    if (nav_costmap_.build(snap.grid) == algos::Costmap::BuildResult::built)
+      outcome = ggs_.plan(nav_costmap_, snap.keyframes, input_->pose.position(), statistics_.work_units);
+    if (outcome != GgsOutcome::planned) return Reply::transition_to(kFinalReturn, "GGS: no route");
+  }
+  const std::size_t end = clockwise ? ggs_.clockwise_points() : ggs_.route().size();
+  if (leg_ >= end) {
+    if (clockwise) return Reply::transition_to(kGgsAnticlockwise, "GGS clockwise tour done: anticlockwise");
+    return Reply::transition_to(kFinalReturn, "GGS tour done: final return home");
+  }
+  const StepResult r = drive_travel(ggs_.route()[leg_], false, 0.0, options_.ggs_position_tolerance_m,
+                                    kSaePlannerGgs, options_.max_step_attempts);
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+    return to_fault("repeated motion failures");
+  if (r == StepResult::running) return Reply::handled();
+  if (r == StepResult::done)
+    ++statistics_.ggs_legs;
+  else
+    ++statistics_.ggs_legs_skipped;
+  ++leg_;
+  begin_step();
+  if (leg_ >= end) {
+    if (clockwise) return Reply::transition_to(kGgsAnticlockwise, "GGS clockwise tour done: anticlockwise");
+    return Reply::transition_to(kFinalReturn, "GGS tour done: final return home");
+  }
+  return Reply::handled();
+}
+
+// --- FinalReturn, Done, Paused, Fault ----------------------------------------------------------
+
+Reply SaeMission::final_return(const Event& e) { return active_common(e); }
+
+Reply SaeMission::final_return_travel(const Event& e) {
+  if (on_entry(e)) return Reply::handled();
+  if (e.signal != kTick) return Reply::unhandled();
+  const StepResult r = drive_travel(home_position(), true, 0.0, options_.home_position_tolerance_m,
+                                    kSaePlannerHome, options_.max_home_attempts);
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+    return to_fault("repeated motion failures");
+  if (r == StepResult::abandoned) return to_fault("final return home failed");
+  if (r == StepResult::done) return Reply::transition_to(kFinalReturnRotate, "home reached: final rotation");
+  return Reply::handled();
+}
+
+Reply SaeMission::final_return_rotate(const Event& e) {
+  if (on_entry(e)) {
+    if (!resuming_ && input_ != nullptr)
+      alc_.begin_watch(VisitKind::final_return, 0, input_->snapshot->loop_closures, lighthouses_);
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  const StepResult r = drive_rotation(options_.lighthouse_rotation_rad());
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+    return to_fault("repeated motion failures");
+  if (r == StepResult::running) return Reply::handled();
+  alc_.end_watch_rotation(now_s());
+  return Reply::transition_to(kDone, r == StepResult::done ? "final global correction at home"
+                                                            : "final rotation failed: done at home");
+}
+
+Reply SaeMission::done(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    termination_ = "mission complete";
+    if (input_ != nullptr && input_->snapshot != nullptr) {
+      alc_.flush_watch(input_->snapshot->loop_closures, lighthouses_);
+      update_phase(statistics_.refinement, true);
+      statistics_.exploration_time_with_ggs_s = now_s() - start_s_;
+    }
+    return Reply::handled();
+  }
+  return e.signal == kTick ? Reply::handled() : Reply::unhandled();
+}
+
+Reply SaeMission::paused(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    if (motion_ != nullptr) motion_->cancel();
+    active_plan_id_ = 0;
+    return Reply::handled();
+  }
+  if (e.signal == kResume) {
+    const StateId target = saved_leaf_;
+    return Reply::transition_to(target, "resume command");
+  }
+  if (e.signal == kFaultSignal) return Reply::transition_to(kFault, fault_reason_);
+  return e.signal == kTick || e.signal == kPause ? Reply::handled() : Reply::unhandled();
+}
+
+Reply SaeMission::fault(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    termination_ = fault_reason_;
+    if (motion_ != nullptr) motion_->cancel();
+    active_plan_id_ = 0;
+    stop_sent_ = false;
+    if (input_ != nullptr && input_->snapshot != nullptr) {
+      if (statistics_.discovery.started && !statistics_.discovery.ended) update_phase(statistics_.discovery, true);
+      if (statistics_.refinement.started && !statistics_.refinement.ended) update_phase(statistics_.refinement, true);
+    }
+    return Reply::handled();
+  }
+  return e.signal == kTick || e.signal == kPause || e.signal == kResume || e.signal == kFaultSignal
+             ? Reply::handled()
+             : Reply::unhandled();
+}
+
+Reply SaeMission::safe_stop(const Event& e) {
+  if (e.signal != kTick) return Reply::unhandled();
+  if (!stop_sent_ && input_ != nullptr) {
+    plan_.kind = PlanKind::stop;
+    plan_.path.clear();
+    plan_.final_yaw_rad.reset();
+    plan_.planner_id = kSaePlannerSafety;
+    if (send_plan()) stop_sent_ = true;
+  }
+  return Reply::handled();
+}
+
+}  // namespace sae::fsm

@@ -1,0 +1,99 @@
+// The SLAM back-end inside the engine: loop closures computed from simulator ground truth (with
+// noise) are injected here, in the test only, to check that they correct the trajectory and the
+// map. sae-sim never does this: its closures come from the visual front-end.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <vector>
+
+#include "hal/core/random.hpp"
+#include "tests/engine_fixture.hpp"
+
+using namespace sae;
+
+namespace {
+
+struct Outcome {
+  double ate_rmse_m = 0.0;
+  double final_error_m = 0.0;
+  std::uint64_t closures = 0;
+  std::uint64_t rebuilds = 0;
+};
+
+// Drives the scripted tour for `duration_s`; with `close_loops`, whenever the newest keyframe is
+// truly within 0.8 m of a keyframe at least 40 keyframes older, adds the true relative pose
+// (plus noise) as a loop closure.
+Outcome drive(bool close_loops, double duration_s) {
+  test::SimulatedRobot robot;
+  engine::EngineOptions options;
+  REQUIRE(robot.build(1, 21, 2.0, options));
+  robot.engine->start();
+  std::vector<Pose2> true_keyframes;
+  Random noise(99);
+  double sum_sq = 0.0;
+  std::size_t samples = 0;
+  std::size_t last_checked = 0;
+  for (int tick = 0; tick < static_cast<int>(duration_s * 10); ++tick) {
+    robot.engine->tick();
+    const auto& keyframes = robot.engine->keyframes();
+    while (true_keyframes.size() < keyframes.size()) true_keyframes.push_back(robot.sim.true_pose());
+    if (close_loops && keyframes.size() > last_checked + 5) {
+      last_checked = keyframes.size();
+      const std::size_t j = keyframes.size() - 1;
+      for (std::size_t i = 0; i + 40 < j; i += 3) {
+        if (distance(true_keyframes[i].position(), true_keyframes[j].position()) > 0.8) continue;
+        Pose2 z = true_keyframes[i].between(true_keyframes[j]);
+        z.x += noise.normal(0.0, 0.02);
+        z.y += noise.normal(0.0, 0.02);
+        z.yaw += noise.normal(0.0, 0.01);
+        Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+        information(0, 0) = information(1, 1) = 1.0 / (0.03 * 0.03);
+        information(2, 2) = 1.0 / (0.015 * 0.015);
+        robot.engine->add_loop_closure(i, j, z, information);
+        break;
+      }
+    }
+    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+    const Pose2 truth = robot.sim.true_start_pose().between(robot.sim.true_pose());
+    const Pose2 belief = robot.engine->pose();
+    sum_sq += (truth.x - belief.x) * (truth.x - belief.x) + (truth.y - belief.y) * (truth.y - belief.y);
+    ++samples;
+  }
+  Outcome out;
+  out.ate_rmse_m = std::sqrt(sum_sq / static_cast<double>(samples));
+  const Pose2 truth = robot.sim.true_start_pose().between(robot.sim.true_pose());
+  out.final_error_m = std::hypot(truth.x - robot.engine->pose().x, truth.y - robot.engine->pose().y);
+  out.closures = robot.engine->slam().loop_closures();
+  out.rebuilds = robot.engine->slam().rebuilds();
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("loop closures from ground truth lower the trajectory error and rebuild the map") {
+  const Outcome open_loop = drive(false, 400.0);
+  const Outcome closed = drive(true, 400.0);
+  INFO("open loop ATE " << open_loop.ate_rmse_m << " m, with closures " << closed.ate_rmse_m << " m ("
+                        << closed.closures << " closures, " << closed.rebuilds << " rebuilds)");
+  CHECK(open_loop.closures == 0);
+  CHECK(closed.closures >= 5);
+  CHECK(closed.rebuilds >= 1);
+  CHECK(closed.ate_rmse_m < 0.7 * open_loop.ate_rmse_m);
+  CHECK(closed.final_error_m < open_loop.final_error_m);
+}
+
+TEST_CASE("a loop closure to an unknown keyframe is refused") {
+  test::SimulatedRobot robot;
+  REQUIRE(robot.build(1, 1, 1.0));
+  robot.engine->run(20.0);
+  const std::size_t n = robot.engine->keyframes().size();
+  REQUIRE(n >= 2);
+  const Eigen::Matrix3d information = Eigen::Matrix3d::Identity();
+  CHECK(robot.engine->add_loop_closure(0, n + 10, Pose2{}, information) ==
+        engine::LoopClosureResult::unknown_keyframe);
+  CHECK(robot.engine->add_loop_closure(1, 1, Pose2{}, information) == engine::LoopClosureResult::unknown_keyframe);
+  Eigen::Matrix3d not_positive = Eigen::Matrix3d::Identity();
+  not_positive(2, 2) = -1.0;
+  CHECK(robot.engine->add_loop_closure(0, 1, Pose2{}, not_positive) == engine::LoopClosureResult::rejected);
+  CHECK(robot.engine->slam().loop_closures() == 0);
+}

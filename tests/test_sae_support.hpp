@@ -1,0 +1,118 @@
+#pragma once
+// Scripted world for the SAE mission tests: a hand-built snapshot (6 m x 6 m grid at 0.05 m,
+// walls on the border, optionally an unknown band x > 1.5 m so that FE has a frontier), a keyframe
+// list the test scripts, and a fake motion port that records plans and lets the test decide how
+// each plan ends.
+#include <cmath>
+#include <vector>
+
+#include "fsm/sae_mission.hpp"
+
+namespace sae::test {
+
+struct FakePort : fsm::MotionPort {
+  algos::MotionStatus status;
+  std::vector<algos::Plan> plans;
+  std::vector<std::uint32_t> references;
+  int cancels = 0;
+
+  void send(const algos::Plan& plan) override {
+    if (status.outcome == algos::MotionOutcome::active) end(algos::MotionOutcome::preempted);
+    status.plan_id = plan.plan_id;
+    status.planner_id = plan.planner_id;
+    status.kind = plan.kind;
+    status.outcome = algos::MotionOutcome::active;
+    plans.push_back(plan);
+  }
+  void cancel() override {
+    ++cancels;
+    if (status.outcome == algos::MotionOutcome::active) end(algos::MotionOutcome::cancelled);
+  }
+  void set_uncertainty_reference(std::uint32_t id) override { references.push_back(id); }
+  // The current plan ends with `outcome`.
+  void end(algos::MotionOutcome outcome) {
+    status.outcome = outcome;
+    status.previous.plan_id = status.plan_id;
+    status.previous.planner_id = status.planner_id;
+    status.previous.kind = status.kind;
+    status.previous.outcome = outcome;
+  }
+  const algos::Plan& last() const { return plans.back(); }
+};
+
+struct SaeRig {
+  algos::OccupancyGrid geometry;
+  fsm::WorldSnapshot snap;
+  fsm::SaeMission mission;
+  FakePort port;
+  fsm::MissionInput input;
+  Pose2 pose;
+  double t_s = 0.0;
+  std::uint32_t next_keyframe = 0;
+  std::size_t plans_before_tick = 0;
+
+  static fsm::SaeOptions test_options() {
+    fsm::SaeOptions o;
+    o.lighthouse_spacing_m = 1.0;
+    o.T0_s = 100.0;
+    o.gamma = 1.5;
+    o.max_keyframes = 256;
+    return o;
+  }
+
+  explicit SaeRig(bool unknown_band = true, const fsm::SaeOptions& options = test_options()) {
+    algos::OccupancyOptions go;
+    go.resolution_m = 0.05;
+    if (!geometry.reserve(go, 120, 120, Point2{-3.0, -3.0})) throw 1;
+    if (!snap.grid.reserve(go, 120, 120, Point2{-3.0, -3.0})) throw 2;
+    snap.keyframes.reserve_capacity(options.max_keyframes);
+    for (int y = 0; y < 120; ++y)
+      for (int x = 0; x < 120; ++x) {
+        const bool wall = x == 0 || y == 0 || x == 119 || y == 119;
+        snap.grid.set_log_odds({x, y}, wall ? 2.0f : -2.0f);
+      }
+    if (unknown_band) set_band_unknown(true);
+    if (!mission.reserve(options, geometry)) throw 3;
+  }
+  // Cells with x > 1.5 m (inside the walls) unknown, or all free.
+  void set_band_unknown(bool unknown) {
+    for (int y = 1; y < 119; ++y)
+      for (int x = 90; x < 119; ++x) snap.grid.set_log_odds({x, y}, unknown ? 0.0f : -2.0f);
+  }
+  void add_keyframe(double x, double y, std::int32_t score = -1) {
+    fsm::SnapshotKeyframe k;
+    k.id = next_keyframe++;
+    k.pose = {x, y, 0.0};
+    k.view_score = score;
+    snap.keyframes.push_back(k);
+  }
+  // One 0.1 s tick with a fresh snapshot.
+  void tick(double dt_s = 0.1) {
+    t_s += dt_s;
+    ++snap.sequence;
+    snap.stamp_ns = hal::from_seconds(t_s);
+    snap.robot_pose = pose;
+    input.now_ns = snap.stamp_ns;
+    input.pose = pose;
+    input.snapshot = &snap;
+    input.snapshot_is_new = true;
+    input.motion = &port.status;
+    plans_before_tick = port.plans.size();
+    mission.tick(input, port);
+  }
+  std::size_t plans_this_tick() const { return port.plans.size() - plans_before_tick; }
+  // The current plan is reached; a follow_path puts the robot at its last waypoint.
+  void reach() {
+    if (port.status.kind == algos::PlanKind::follow_path && !port.last().path.empty()) {
+      const Point2 p = port.last().path.back();
+      pose.x = p.x;
+      pose.y = p.y;
+      if (port.last().final_yaw_rad) pose.yaw = *port.last().final_yaw_rad;
+    }
+    port.end(algos::MotionOutcome::reached);
+  }
+  fsm::StateId state() const { return mission.current_state(); }
+  const char* name() const { return mission.state_name(mission.current_state()); }
+};
+
+}  // namespace sae::test
