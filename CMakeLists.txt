@@ -26,6 +26,11 @@ if(SAE_SANITIZE)
   target_compile_options(sae_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=all)
   target_link_options(sae_build_flags INTERFACE -fsanitize=address,undefined)
+  # gcc's flow analysis under the sanitizers reports maybe-uninitialized inside libstdc++'s <regex>
+  # (pulled in by Catch2): a known false positive, not an error in our code.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(sae_build_flags INTERFACE -Wno-maybe-uninitialized)
+  endif()
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

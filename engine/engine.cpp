@@ -188,6 +188,7 @@ void Engine::take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units) {
   // Only the cells changed since the last snapshot are copied and folded into the hash.
   const algos::CellBox changed = grid_.dirty();
   snapshot_.grid.copy_cells_from(grid_, changed);
+  snapshot_.changed = changed;
   grid_.clear_dirty();
   snapshot_.keyframes.clear();
   for (std::size_t i = 0; i < keyframes_.size(); ++i)

@@ -15,7 +15,9 @@ namespace sae::engine {
 struct EngineOptions {
   double control_rate_hz = 10.0;  // ticks per second: one drive command each
   double snapshot_rate_hz = 2.0;  // world snapshots per second (planners read only these)
-  std::size_t memory_budget_bytes = 48u << 20;   // every start-up reservation must fit
+  // Every start-up reservation must fit. The default covers a 40 m x 40 m map at 5 cm with the
+  // frontier planners (~28 MB at that size) and the SLAM back-end for 8192 keyframes (~28 MB).
+  std::size_t memory_budget_bytes = 96u << 20;
   std::size_t tick_statistics_capacity = 65536;  // ticks whose compute is kept for percentiles
   std::size_t imu_batch_capacity = 64;           // IMU samples drained per tick
   double max_linear_m_s = 0.30;    // engine-side speed cap (the base clamps to its own limits too)

@@ -113,8 +113,12 @@ bool SlamBackend::step(algos::KeyframeStore& keyframes, const algos::ScanGeometr
     if (report.state == algos::slam::OptimizerState::running) return false;
     optimising_ = false;
     ++optimisations_;
-    if (report.state != algos::slam::OptimizerState::converged && report.state != algos::slam::OptimizerState::stalled)
-      return false;  // a failed optimisation leaves the keyframes as they were
+    if (report.state != algos::slam::OptimizerState::converged && report.state != algos::slam::OptimizerState::stalled) {
+      // A failed optimisation (numerical failure, factor capacity reached) leaves the keyframes
+      // and the map as they were; it is counted and the next loop closure tries again.
+      ++failed_optimisations_;
+      return false;
+    }
     // Correct the keyframes (the graph may trail the store by keyframes added meanwhile: those are
     // carried along with the correction of the last optimised one).
     const std::size_t optimised = std::min(graph_.node_count(), keyframes.size());

@@ -73,6 +73,7 @@ class SlamBackend {
   std::uint64_t optimisations() const { return optimisations_; }
   std::uint64_t rebuilds() const { return rebuilds_; }
   std::uint64_t refused_edges() const { return refused_edges_; }
+  std::uint64_t failed_optimisations() const { return failed_optimisations_; }
   bool busy() const { return optimising_ || rebuilding_; }
   const algos::slam::PoseGraph& graph() const { return graph_; }
 
@@ -92,6 +93,7 @@ class SlamBackend {
   std::uint64_t optimisations_ = 0;
   std::uint64_t rebuilds_ = 0;
   std::uint64_t refused_edges_ = 0;
+  std::uint64_t failed_optimisations_ = 0;
 };
 
 }  // namespace sae::engine

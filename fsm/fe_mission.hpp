@@ -14,6 +14,8 @@ namespace sae::fsm {
 
 struct FeMissionOptions {
   FrontierExplorerOptions explorer;
+  // Work limit of the goal search per tick (cells expanded); an evaluation spans ticks.
+  std::size_t search_expansions_per_tick = 15000;
   double reevaluation_period_s = 1.0;  // frontiers re-evaluated at this period
   double max_exploration_s = 3600.0;   // discovery ends (returning home) after this
   int unreachable_evaluations_to_end =
@@ -109,6 +111,7 @@ class FeMission final : public Mission {
   const char* termination_ = "";
   const char* exploration_end_ = "";
   std::uint64_t work_units_ = 0;
+  algos::CellBox pending_changes_;  // snapshot changes not yet given to the planners
   std::size_t bytes_ = 0;
   FeStatistics statistics_;
 };

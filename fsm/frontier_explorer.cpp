@@ -77,40 +77,102 @@ void FrontierExplorer::resample_path() {
   }
 }
 
-ExplorerOutcome FrontierExplorer::evaluate(const algos::OccupancyGrid& grid, const Pose2& robot,
-                                           const algos::PreviousGoal& previous, double now_s,
-                                           std::uint64_t& work_units) {
-  if (costmap_.build(grid) != algos::Costmap::BuildResult::built) return ExplorerOutcome::not_ready;
-  work_units += grid.cell_count() / 8;
+bool FrontierExplorer::begin_evaluation(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
+                                        const Pose2& robot, const algos::PreviousGoal& previous, double now_s,
+                                        std::uint64_t& work_units, ExplorerOutcome& outcome) {
+  outcome = begin(grid, changed, robot, previous, now_s, work_units);
+  return !evaluating_;
+}
+
+ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
+                                        const Pose2& robot, const algos::PreviousGoal& previous, double now_s,
+                                        std::uint64_t& work_units) {
+  evaluating_ = false;
+  if (costmap_.update(grid, changed) != algos::Costmap::BuildResult::built) return ExplorerOutcome::not_ready;
+  work_units += changed.empty() ? 0
+                                : static_cast<std::uint64_t>(changed.max_x - changed.min_x + 1) *
+                                      static_cast<std::uint64_t>(changed.max_y - changed.min_y + 1);
+  frontier_changes_.include(changed);
   const algos::CellIndex robot_cell = grid.cell_at(robot.position());
   if (!grid.contains(robot_cell)) return ExplorerOutcome::not_ready;
   blacklist_.expire(grid, now_s);
-  const algos::FrontierStatus detected = detector_.detect(grid, robot_cell);
+  const algos::FrontierStatus detected = detected_once_ ? detector_.update(grid, robot_cell, frontier_changes_)
+                                                        : detector_.detect(grid, robot_cell);
+  frontier_changes_ = algos::CellBox{};
+  detected_once_ = true;
   work_units += detector_.stats().outer_cells + detector_.stats().inner_cells;
-  if (detected == algos::FrontierStatus::no_free_start ||
-      detected == algos::FrontierStatus::not_reserved ||
+  if (detected == algos::FrontierStatus::no_free_start || detected == algos::FrontierStatus::not_reserved ||
       detected == algos::FrontierStatus::size_mismatch)
     return ExplorerOutcome::not_ready;
   if (detector_.frontier_count() == 0) return ExplorerOutcome::no_frontier;
   viewpoint_generator_.generate(grid, costmap_, detector_);
   work_units += viewpoint_generator_.candidates_evaluated();
-  selection_ = selector_.select(costmap_, planner_, robot, viewpoint_generator_.viewpoints(),
-                                detector_, previous, blacklist_);
-  work_units += planner_.expansions();
+  // The search reads these members by reference until it finishes.
+  robot_ = robot;
+  previous_ = previous;
+  expansions_before_ = 0;
+  selector_.begin(costmap_, planner_, robot_, viewpoint_generator_.viewpoints(), detector_, previous_, blacklist_);
+  evaluating_ = true;
+  return ExplorerOutcome::not_ready;
+}
+
+bool FrontierExplorer::continue_evaluation(std::size_t max_expansions, std::uint64_t& work_units,
+                                           ExplorerOutcome& outcome) {
+  if (!evaluating_) {
+    outcome = ExplorerOutcome::not_ready;
+    return true;
+  }
+  const bool done = selector_.step(max_expansions);
+  work_units += planner_.expansions() - expansions_before_;
+  expansions_before_ = planner_.expansions();
+  if (!done) return false;
+  evaluating_ = false;
+  outcome = finish();
+  return true;
+}
+
+ExplorerOutcome FrontierExplorer::finish() {
+  selection_ = selector_.result();
   if (selection_.outcome != algos::SelectionOutcome::selected) return ExplorerOutcome::unreachable;
   goal_ = viewpoint_generator_.viewpoints()[selection_.viewpoint_index];
   goal_frontier_ = detector_.frontier(goal_.frontier_index);
-  if (planner_.extract_path(goal_.cell, cells_) != algos::PathResult::ok)
-    return ExplorerOutcome::unreachable;
+  if (planner_.extract_path(goal_.cell, cells_) != algos::PathResult::ok) return ExplorerOutcome::unreachable;
   resample_path();
   return ExplorerOutcome::selected;
 }
 
-algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid, const Pose2& robot,
-                                              Point2 target, std::uint64_t& work_units) {
-  if (costmap_.build(grid) != algos::Costmap::BuildResult::built)
+ExplorerOutcome FrontierExplorer::evaluate(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
+                                           const Pose2& robot, const algos::PreviousGoal& previous, double now_s,
+                                           std::uint64_t& work_units) {
+  ExplorerOutcome outcome = ExplorerOutcome::not_ready;
+  if (begin_evaluation(grid, changed, robot, previous, now_s, work_units, outcome)) return outcome;
+  while (!continue_evaluation(options_.cost.max_expansions, work_units, outcome)) {
+  }
+  return outcome;
+}
+
+namespace {
+algos::CellBox whole(const algos::OccupancyGrid& grid) {
+  return algos::CellBox{0, 0, grid.width() - 1, grid.height() - 1};
+}
+}  // namespace
+
+ExplorerOutcome FrontierExplorer::evaluate(const algos::OccupancyGrid& grid, const Pose2& robot,
+                                           const algos::PreviousGoal& previous, double now_s,
+                                           std::uint64_t& work_units) {
+  return evaluate(grid, whole(grid), robot, previous, now_s, work_units);
+}
+
+algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid, const Pose2& robot, Point2 target,
+                                              std::uint64_t& work_units) {
+  return plan_to(grid, whole(grid), robot, target, work_units);
+}
+
+algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
+                                              const Pose2& robot, Point2 target, std::uint64_t& work_units) {
+  if (costmap_.update(grid, changed) != algos::Costmap::BuildResult::built)
     return algos::SearchStatus::invalid_endpoint;
-  work_units += grid.cell_count() / 8;
+  frontier_changes_.include(changed);
   algos::SearchStatus status =
       planner_.begin(costmap_, grid.cell_at(robot.position()), grid.cell_at(target));
   while (status == algos::SearchStatus::running)

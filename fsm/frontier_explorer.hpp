@@ -49,9 +49,29 @@ class FrontierExplorer {
   Status reserve(const FrontierExplorerOptions& options, const algos::OccupancyGrid& geometry);
 
   // One evaluation on `grid` (a snapshot) from the robot pose. Work units are added.
-  ExplorerOutcome evaluate(const algos::OccupancyGrid& grid, const Pose2& robot,
+  // Without a changed box: everything is rebuilt (simple, O(grid)).
+  ExplorerOutcome evaluate(const algos::OccupancyGrid& grid, const Pose2& robot, const algos::PreviousGoal& previous,
+                           double now_s, std::uint64_t& work_units);
+  algos::SearchStatus plan_to(const algos::OccupancyGrid& grid, const Pose2& robot, Point2 target,
+                              std::uint64_t& work_units);
+  // `changed` holds every cell changed since the previous evaluate()/plan_to() (the costmap and
+  // the frontiers are updated only there); an empty box with a first call builds everything.
+  ExplorerOutcome evaluate(const algos::OccupancyGrid& grid, const algos::CellBox& changed, const Pose2& robot,
                            const algos::PreviousGoal& previous, double now_s,
                            std::uint64_t& work_units);
+  // The same evaluation sliced over ticks: begin_evaluation() does the incremental map work
+  // (costmap, frontiers, viewpoints: a few thousand cells after a scan) and starts the cost
+  // search; continue_evaluation() advances the search by at most `max_expansions` per call and
+  // returns running until the outcome is known.
+  // Both return true once `outcome` holds the result (false: call continue_evaluation() again).
+  bool begin_evaluation(const algos::OccupancyGrid& grid, const algos::CellBox& changed, const Pose2& robot,
+                        const algos::PreviousGoal& previous, double now_s, std::uint64_t& work_units,
+                        ExplorerOutcome& outcome);
+  bool continue_evaluation(std::size_t max_expansions, std::uint64_t& work_units, ExplorerOutcome& outcome);
+  bool evaluating() const { return evaluating_; }
+  // Drops a sliced evaluation in progress (its inputs went stale); map work already done stays.
+  void abandon_evaluation() { evaluating_ = false; }
+
   // The goal chosen by the last evaluate() (when it returned selected).
   const algos::Viewpoint& goal() const { return goal_; }
   const algos::Frontier& goal_frontier() const { return goal_frontier_; }
@@ -61,8 +81,8 @@ class FrontierExplorer {
   double path_length_m() const { return path_length_m_; }
 
   // Path from the robot to `target` on the costmap of the last evaluate() (A*, full search).
-  algos::SearchStatus plan_to(const algos::OccupancyGrid& grid, const Pose2& robot, Point2 target,
-                              std::uint64_t& work_units);
+  algos::SearchStatus plan_to(const algos::OccupancyGrid& grid, const algos::CellBox& changed, const Pose2& robot,
+                              Point2 target, std::uint64_t& work_units);
 
   // Records a real failure at the goal (never for preempted or cancelled plans).
   algos::BlacklistAddResult blacklist_goal(const algos::OccupancyGrid& grid, Point2 where,
@@ -75,6 +95,9 @@ class FrontierExplorer {
 
  private:
   void resample_path();
+  ExplorerOutcome begin(const algos::OccupancyGrid& grid, const algos::CellBox& changed, const Pose2& robot,
+                        const algos::PreviousGoal& previous, double now_s, std::uint64_t& work_units);
+  ExplorerOutcome finish();
 
   FrontierExplorerOptions options_;
   algos::Costmap costmap_;
@@ -89,6 +112,12 @@ class FrontierExplorer {
   algos::Frontier goal_frontier_;
   algos::Selection selection_;
   double path_length_m_ = 0.0;
+  bool detected_once_ = false;
+  bool evaluating_ = false;
+  Pose2 robot_;
+  algos::PreviousGoal previous_;
+  std::size_t expansions_before_ = 0;
+  algos::CellBox frontier_changes_;  // changes the frontier detector has not seen yet
 };
 
 }  // namespace sae::fsm

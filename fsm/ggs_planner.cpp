@@ -9,37 +9,47 @@ using algos::Costmap;
 
 const char* to_string(GgsOutcome outcome) {
   switch (outcome) {
-    case GgsOutcome::planned: return "planned";
-    case GgsOutcome::not_reserved: return "not_reserved";
-    case GgsOutcome::no_keyframes: return "no_keyframes";
-    case GgsOutcome::hull_failed: return "hull_failed";
-    case GgsOutcome::robot_outside: return "robot_outside";
-    case GgsOutcome::no_reachable_vertex: return "no_reachable_vertex";
+    case GgsOutcome::planned:
+      return "planned";
+    case GgsOutcome::not_reserved:
+      return "not_reserved";
+    case GgsOutcome::no_keyframes:
+      return "no_keyframes";
+    case GgsOutcome::hull_failed:
+      return "hull_failed";
+    case GgsOutcome::robot_outside:
+      return "robot_outside";
+    case GgsOutcome::no_reachable_vertex:
+      return "no_reachable_vertex";
   }
   return "?";
 }
 
 const char* to_string(GgsVertexStatus status) {
   switch (status) {
-    case GgsVertexStatus::kept: return "kept";
-    case GgsVertexStatus::skipped_close: return "skipped_close";
-    case GgsVertexStatus::unreachable: return "unreachable";
-    case GgsVertexStatus::capacity: return "capacity";
+    case GgsVertexStatus::kept:
+      return "kept";
+    case GgsVertexStatus::skipped_close:
+      return "skipped_close";
+    case GgsVertexStatus::unreachable:
+      return "unreachable";
+    case GgsVertexStatus::capacity:
+      return "capacity";
   }
   return "?";
 }
 
 std::size_t ReachableCells::bytes_required(std::size_t cell_count) {
-  return 2 * FixedVector<std::uint32_t>::bytes_for(cell_count);
+  return FixedVector<std::uint8_t>::bytes_for((cell_count + 7) / 8) +
+         FixedVector<std::uint32_t>::bytes_for(cell_count);
 }
 
 Status ReachableCells::reserve(std::size_t cell_count) {
   if (cell_count == 0) return Status::error("reachable cells: cell_count must be > 0");
   capacity_ = cell_count;
-  stamp_.reserve_capacity(cell_count);
-  stamp_.resize(cell_count, 0u);
+  visited_.reserve_capacity((cell_count + 7) / 8);
+  visited_.resize((cell_count + 7) / 8, 0u);
   queue_.reserve_capacity(cell_count);
-  epoch_ = 0;
   costmap_ = nullptr;
   return Status::ok();
 }
@@ -51,14 +61,17 @@ ReachableCells::FloodResult ReachableCells::flood(const Costmap& costmap, CellIn
   if (capacity_ == 0) return FloodResult::not_reserved;
   if (costmap.cell_count() != capacity_) return FloodResult::size_mismatch;
   if (!costmap.contains(start)) return FloodResult::start_outside;
-  if (++epoch_ == 0) {  // wrapped: stale stamps could alias the new epoch
-    for (std::uint32_t& s : stamp_) s = 0;
-    epoch_ = 1;
-  }
+  for (std::uint8_t& bits : visited_) bits = 0;
+  work_units += visited_.size();
   costmap_ = &costmap;
   queue_.clear();
-  const auto index = [&costmap](CellIndex c) { return static_cast<std::uint32_t>(costmap.index(c)); };
-  stamp_[index(start)] = epoch_;
+  const auto index = [&costmap](CellIndex c) {
+    return static_cast<std::uint32_t>(costmap.index(c));
+  };
+  const auto visit = [this](std::uint32_t i) {
+    visited_[i >> 3] = static_cast<std::uint8_t>(visited_[i >> 3] | (1u << (i & 7u)));
+  };
+  visit(index(start));
   queue_.push_back(index(start));
   if (!costmap.lethal(start)) ++reachable_count_;
   static const int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
@@ -72,8 +85,8 @@ ReachableCells::FloodResult ReachableCells::flood(const Costmap& costmap, CellIn
       if (d >= 4 && (costmap.lethal({c.x + kDx[d], c.y}) || costmap.lethal({c.x, c.y + kDy[d]})))
         continue;
       const std::uint32_t i = index(n);
-      if (stamp_[i] == epoch_) continue;
-      stamp_[i] = epoch_;
+      if ((visited_[i >> 3] >> (i & 7u)) & 1u) continue;
+      visit(i);
       queue_.push_back(i);  // each cell at most once: the queue holds cell_count entries
       ++reachable_count_;
     }
@@ -83,11 +96,12 @@ ReachableCells::FloodResult ReachableCells::flood(const Costmap& costmap, CellIn
 
 bool ReachableCells::reachable(CellIndex c) const {
   if (costmap_ == nullptr || !costmap_->contains(c)) return false;
-  return stamp_[costmap_->index(c)] == epoch_ && !costmap_->lethal(c);
+  const std::size_t i = costmap_->index(c);
+  return ((visited_[i >> 3] >> (i & 7u)) & 1u) != 0 && !costmap_->lethal(c);
 }
 
-bool ReachableCells::nearest(Point2 p, double radius_m, CellIndex& out,
-                             std::uint64_t& work_units) const {
+bool ReachableCells::nearest(Point2 p, double radius_m, CellIndex& out, std::uint64_t& work_units,
+                             std::uint8_t max_cost) const {
   if (costmap_ == nullptr || !std::isfinite(p.x) || !std::isfinite(p.y)) return false;
   const double res = costmap_->resolution_m();
   const CellIndex centre = costmap_->cell_at(p);
@@ -98,7 +112,7 @@ bool ReachableCells::nearest(Point2 p, double radius_m, CellIndex& out,
     for (int x = centre.x - r; x <= centre.x + r; ++x) {
       const CellIndex c{x, y};
       ++work_units;
-      if (!reachable(c)) continue;
+      if (!reachable(c) || costmap_->cost(c) > max_cost) continue;
       const double d = distance(costmap_->center_of(c), p);
       if (d > radius_m + 0.5 * res * std::sqrt(2.0)) continue;
       if (!found || d < best) {
@@ -114,6 +128,8 @@ Status GgsOptions::validate() const {
   ValidationReport r("ggs planner");
   r.require_range("vertex_skip_distance_m", vertex_skip_distance_m, 0.0, 100.0, "m");
   r.require_range("snap_radius_m", snap_radius_m, 0.0, 20.0, "m");
+  r.require(preferred_max_penalty <= algos::Costmap::kMaxPenalty,
+            "preferred_max_penalty must be within [0, 254] costmap penalty units");
   r.require(max_points >= 1 && max_points <= 16777216, "max_points must be within [1, 16777216]");
   r.require(max_vertices >= 1 && max_vertices <= 65536, "max_vertices must be within [1, 65536]");
   return r.status();
@@ -189,7 +205,10 @@ GgsOutcome GgsPlanner::plan(const Costmap& costmap, const FixedVector<SnapshotKe
     v.keyframe_index = point_keyframe_[hull_.index(i)];
     if (vertices_.full()) break;  // vertices beyond max_vertices are not considered
     CellIndex cell;
-    if (reachable_.nearest(v.hull_point, options_.snap_radius_m, cell, work_units)) {
+    // Prefer a cell with some clearance (the goal is driven to and from); else any reachable one.
+    if (reachable_.nearest(v.hull_point, options_.snap_radius_m, cell, work_units,
+                           options_.preferred_max_penalty) ||
+        reachable_.nearest(v.hull_point, options_.snap_radius_m, cell, work_units)) {
       v.goal = costmap.center_of(cell);
       v.status = GgsVertexStatus::kept;  // provisional: the skip pass below decides
       const double d = distance(v.goal, robot);

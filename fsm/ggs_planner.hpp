@@ -31,25 +31,30 @@ class ReachableCells {
   static std::size_t bytes_required(std::size_t cell_count);
   Status reserve(std::size_t cell_count);
   // Work: one unit per cell visited.
-  FloodResult flood(const algos::Costmap& costmap, algos::CellIndex start, std::uint64_t& work_units);
+  FloodResult flood(const algos::Costmap& costmap, algos::CellIndex start,
+                    std::uint64_t& work_units);
   bool reachable(algos::CellIndex c) const;
   // The reachable cell whose centre is nearest to `p` within radius_m (ties: lower row, then
   // lower column). False when there is none.
-  bool nearest(Point2 p, double radius_m, algos::CellIndex& out, std::uint64_t& work_units) const;
+  // Only cells whose costmap value is at most max_cost count (default: any non-lethal cell).
+  bool nearest(Point2 p, double radius_m, algos::CellIndex& out, std::uint64_t& work_units,
+               std::uint8_t max_cost = algos::Costmap::kMaxPenalty) const;
   std::size_t reachable_count() const { return reachable_count_; }
 
  private:
   const algos::Costmap* costmap_ = nullptr;
   std::size_t capacity_ = 0;
-  FixedVector<std::uint32_t> stamp_;
+  FixedVector<std::uint8_t> visited_;  // one bit per cell
   FixedVector<std::uint32_t> queue_;
-  std::uint32_t epoch_ = 0;
   std::size_t reachable_count_ = 0;
 };
 
 struct GgsOptions {
   double vertex_skip_distance_m = 1.0;
   double snap_radius_m = 1.5;
+  // A vertex maps to the nearest reachable cell whose costmap penalty is at most this (32 of the
+  // 64 at the lethal edge: half the gradient band of clearance), else to the nearest reachable.
+  std::uint8_t preferred_max_penalty = 32;
   std::size_t max_points = 8192;   // keyframes given to the hull
   std::size_t max_vertices = 256;  // hull vertices considered (the rest: status capacity)
 
@@ -57,7 +62,7 @@ struct GgsOptions {
 };
 
 enum class GgsOutcome : std::uint8_t {
-  planned,              // route() holds at least one point
+  planned,  // route() holds at least one point
   not_reserved,
   no_keyframes,         // no finite keyframe position
   hull_failed,          // QuickHull refused the input
@@ -70,8 +75,8 @@ enum class GgsVertexStatus : std::uint8_t { kept, skipped_close, unreachable, ca
 const char* to_string(GgsVertexStatus status);
 
 struct GgsVertex {
-  Point2 hull_point;  // the keyframe position on the hull
-  Point2 goal;        // centre of the reachable cell it maps to
+  Point2 hull_point;                 // the keyframe position on the hull
+  Point2 goal;                       // centre of the reachable cell it maps to
   std::uint32_t keyframe_index = 0;  // into the snapshot's keyframe list
   GgsVertexStatus status = GgsVertexStatus::unreachable;
 };

@@ -6,10 +6,14 @@ namespace sae::fsm {
 
 const char* to_string(AlcTrigger trigger) {
   switch (trigger) {
-    case AlcTrigger::none: return "none";
-    case AlcTrigger::view_score: return "view_score";
-    case AlcTrigger::uncertainty: return "uncertainty";
-    case AlcTrigger::timer: return "timer";
+    case AlcTrigger::none:
+      return "none";
+    case AlcTrigger::view_score:
+      return "view_score";
+    case AlcTrigger::uncertainty:
+      return "uncertainty";
+    case AlcTrigger::timer:
+      return "timer";
   }
   return "?";
 }
@@ -63,8 +67,15 @@ AlcDecision LhAlcPlanner::evaluate(const WorldSnapshot& snapshot, double now_s,
   if (lighthouses.empty()) return decision;  // nothing to revisit
   // 2. Relative uncertainty against the reference this planner asked for.
   const double variance = snapshot.relative_position_variance_m2;
-  if (reference_valid && snapshot.uncertainty_reference_id == reference_id &&
-      std::isfinite(variance) && variance > options_.uncertainty_threshold_m2 &&
+  const bool measured = reference_valid && snapshot.uncertainty_reference_id == reference_id &&
+                        std::isfinite(variance) && variance >= 0.0;
+  // Re-armed only once the variance has fallen to uncertainty_rearm_fraction of the threshold (a
+  // loop closure or the revisit lowered it): a revisit that brought no closure leaves it high, and
+  // re-triggering then would only shuttle the robot between the frontier and the lighthouse.
+  if (measured &&
+      variance <= options_.uncertainty_rearm_fraction * options_.uncertainty_threshold_m2)
+    uncertainty_armed_ = true;
+  if (measured && uncertainty_armed_ && variance > options_.uncertainty_threshold_m2 &&
       (!uncertainty_fired_ || now_s - last_uncertainty_s_ >= options_.min_uncertainty_interval_s)) {
     decision.trigger = AlcTrigger::uncertainty;
     return decision;
@@ -81,6 +92,7 @@ void LhAlcPlanner::accept(AlcTrigger trigger, double now_s) {
   if (trigger == AlcTrigger::uncertainty) {
     ++statistics_.uncertainty;
     uncertainty_fired_ = true;
+    uncertainty_armed_ = false;
     last_uncertainty_s_ = now_s;
   }
   interval_s_ *= options_.gamma;
@@ -97,11 +109,17 @@ void LhAlcPlanner::begin_watch(VisitKind kind, std::size_t lighthouse, std::uint
   watch_rotation_ended_ = false;
   if (lighthouse < registry.size()) registry.record_revisit(lighthouse);
   switch (kind) {
-    case VisitKind::connect: ++statistics_.connect_visits; break;
+    case VisitKind::connect:
+      ++statistics_.connect_visits;
+      break;
     case VisitKind::alc_timer:
-    case VisitKind::alc_uncertainty: ++statistics_.revisits_completed; break;
+    case VisitKind::alc_uncertainty:
+      ++statistics_.revisits_completed;
+      break;
     case VisitKind::home_return:
-    case VisitKind::final_return: ++statistics_.home_visits; break;
+    case VisitKind::final_return:
+      ++statistics_.home_visits;
+      break;
   }
 }
 
@@ -129,11 +147,17 @@ void LhAlcPlanner::resolve(bool followed, LighthouseRegistry& registry) {
   if (!followed) return;
   if (watch_lighthouse_ < registry.size()) registry.record_revisit_loop_closure(watch_lighthouse_);
   switch (watch_kind_) {
-    case VisitKind::connect: ++statistics_.connect_with_loop_closure; break;
+    case VisitKind::connect:
+      ++statistics_.connect_with_loop_closure;
+      break;
     case VisitKind::alc_timer:
-    case VisitKind::alc_uncertainty: ++statistics_.with_loop_closure; break;
+    case VisitKind::alc_uncertainty:
+      ++statistics_.with_loop_closure;
+      break;
     case VisitKind::home_return:
-    case VisitKind::final_return: ++statistics_.home_with_loop_closure; break;
+    case VisitKind::final_return:
+      ++statistics_.home_with_loop_closure;
+      break;
   }
 }
 

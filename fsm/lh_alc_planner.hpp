@@ -10,8 +10,9 @@
 //     snapshot's view_score = -1 (no visual front-end) this never fires: only home exists.
 //  2. uncertainty: the snapshot's relative_position_variance_m2, measured against the reference
 //     keyframe this planner asked for (uncertainty_reference_id must match), exceeds
-//     uncertainty_threshold_m2. NaN (no SLAM back-end) never triggers. Rate-limited by
-//     min_uncertainty_interval_s since the previous uncertainty trigger.
+//     uncertainty_threshold_m2. NaN (no SLAM back-end) never triggers. After a trigger it is
+//     re-armed only when a snapshot shows the variance at or below uncertainty_rearm_fraction of
+//     the threshold (hysteresis), and fires at most once per min_uncertainty_interval_s.
 //  3. timer: the k-th ALC interval is gamma^k * T0 (k = ALC triggers so far), measured from the
 //     mission start for k = 0 and from the previous ALC trigger (timer or uncertainty) after.
 //     A deadline that passes while LH-ALC is busy fires on the next FE tick.
@@ -33,12 +34,18 @@ struct AlcDecision {
 };
 
 // What a rotation at a lighthouse was for (the loop-closure books are kept per kind).
-enum class VisitKind : std::uint8_t { connect, alc_timer, alc_uncertainty, home_return, final_return };
+enum class VisitKind : std::uint8_t {
+  connect,
+  alc_timer,
+  alc_uncertainty,
+  home_return,
+  final_return
+};
 
 struct AlcStatistics {
-  std::uint64_t timer = 0;        // revisits triggered by the timer
-  std::uint64_t uncertainty = 0;  // revisits triggered by relative uncertainty
-  std::uint64_t with_loop_closure = 0;  // ALC revisits followed by a loop closure
+  std::uint64_t timer = 0;               // revisits triggered by the timer
+  std::uint64_t uncertainty = 0;         // revisits triggered by relative uncertainty
+  std::uint64_t with_loop_closure = 0;   // ALC revisits followed by a loop closure
   std::uint64_t revisits_completed = 0;  // ALC revisits whose rotation finished
   std::uint64_t view_score_triggers = 0;
   std::uint64_t suppressed_by_spacing = 0;  // qualifying keyframes with a lighthouse too close
@@ -90,6 +97,7 @@ class LhAlcPlanner {
   double interval_s_ = 0.0;
   std::uint64_t triggers_ = 0;
   bool uncertainty_fired_ = false;
+  bool uncertainty_armed_ = true;
   double last_uncertainty_s_ = 0.0;
 
   bool watch_active_ = false;

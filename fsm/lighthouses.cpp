@@ -10,20 +10,26 @@ bool finite(const Pose2& p) { return std::isfinite(p.x) && std::isfinite(p.y); }
 
 const char* to_string(LighthouseAddResult result) {
   switch (result) {
-    case LighthouseAddResult::added: return "added";
-    case LighthouseAddResult::added_fallback: return "added_fallback";
-    case LighthouseAddResult::capacity_reached: return "capacity_reached";
-    case LighthouseAddResult::not_reserved: return "not_reserved";
+    case LighthouseAddResult::added:
+      return "added";
+    case LighthouseAddResult::added_fallback:
+      return "added_fallback";
+    case LighthouseAddResult::capacity_reached:
+      return "capacity_reached";
+    case LighthouseAddResult::not_reserved:
+      return "not_reserved";
   }
   return "?";
 }
 
 Status LighthouseOptions::validate() const {
   ValidationReport r("lighthouses");
-  r.require(max_lighthouses >= 1 && max_lighthouses <= 4096, "max_lighthouses must be within [1, 4096]");
+  r.require(max_lighthouses >= 1 && max_lighthouses <= 4096,
+            "max_lighthouses must be within [1, 4096]");
   r.require(max_keyframes_per_lighthouse >= 1 && max_keyframes_per_lighthouse <= 4096,
             "max_keyframes_per_lighthouse must be within [1, 4096]");
-  r.require(max_connections >= 1 && max_connections <= 65536, "max_connections must be within [1, 65536]");
+  r.require(max_connections >= 1 && max_connections <= 65536,
+            "max_connections must be within [1, 65536]");
   return r.status();
 }
 
@@ -77,7 +83,8 @@ LighthouseAddResult LighthouseRegistry::add(const FixedVector<SnapshotKeyframe>&
     sy += k.pose.y;
   }
   if (l.keyframe_count > 0) {
-    l.position = {sx / static_cast<double>(l.keyframe_count), sy / static_cast<double>(l.keyframe_count)};
+    l.position = {sx / static_cast<double>(l.keyframe_count),
+                  sy / static_cast<double>(l.keyframe_count)};
   } else {
     l.position = fallback_position;
   }
@@ -150,7 +157,8 @@ bool LighthouseRegistry::connect(std::size_t from, std::size_t to, double now_s)
 }
 
 bool LighthouseRegistry::reference_keyframe(std::size_t lighthouse, std::uint32_t& id) const {
-  if (lighthouse >= lighthouses_.size() || lighthouses_[lighthouse].keyframe_count == 0) return false;
+  if (lighthouse >= lighthouses_.size() || lighthouses_[lighthouse].keyframe_count == 0)
+    return false;
   id = keyframe_ids_[lighthouses_[lighthouse].first_keyframe];
   return true;
 }

@@ -23,8 +23,8 @@ struct LighthouseOptions {
 };
 
 struct Lighthouse {
-  std::uint32_t id = 0;         // 0 = home (the first one), then 1, 2, ...
-  Point2 position;              // mean of its keyframes' current poses (or the fallback)
+  std::uint32_t id = 0;            // 0 = home (the first one), then 1, 2, ...
+  Point2 position;                 // mean of its keyframes' current poses (or the fallback)
   std::size_t first_keyframe = 0;  // into the registry's keyframe id pool
   std::size_t keyframe_count = 0;
   std::size_t keyframes_dropped = 0;  // rotation keyframes beyond max_keyframes_per_lighthouse
@@ -40,9 +40,9 @@ struct LighthouseConnection {
 };
 
 enum class LighthouseAddResult : std::uint8_t {
-  added,            // with at least one keyframe
-  added_fallback,   // no keyframe was taken during the rotation: placed at the fallback position
-  capacity_reached, // max_lighthouses reached; nothing added
+  added,             // with at least one keyframe
+  added_fallback,    // no keyframe was taken during the rotation: placed at the fallback position
+  capacity_reached,  // max_lighthouses reached; nothing added
   not_reserved,
 };
 const char* to_string(LighthouseAddResult result);

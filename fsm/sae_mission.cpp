@@ -33,14 +33,18 @@ const StateSpec SaeMission::kStates[kStateCount] = {
     {"fe", kDiscovery, kExploring, &member_handler<&SaeMission::fe>},
     {"exploring", kFe, kNoInitial, &member_handler<&SaeMission::exploring>},
     {"return_home", kTop, kReturnHomeTravel, &member_handler<&SaeMission::return_home>},
-    {"return_home_travel", kReturnHome, kNoInitial, &member_handler<&SaeMission::return_home_travel>},
-    {"return_home_rotate", kReturnHome, kNoInitial, &member_handler<&SaeMission::return_home_rotate>},
+    {"return_home_travel", kReturnHome, kNoInitial,
+     &member_handler<&SaeMission::return_home_travel>},
+    {"return_home_rotate", kReturnHome, kNoInitial,
+     &member_handler<&SaeMission::return_home_rotate>},
     {"refinement", kTop, kGgsClockwise, &member_handler<&SaeMission::refinement>},
     {"ggs_clockwise", kRefinement, kNoInitial, &member_handler<&SaeMission::ggs_tour>},
     {"ggs_anticlockwise", kRefinement, kNoInitial, &member_handler<&SaeMission::ggs_tour>},
     {"final_return", kTop, kFinalReturnTravel, &member_handler<&SaeMission::final_return>},
-    {"final_return_travel", kFinalReturn, kNoInitial, &member_handler<&SaeMission::final_return_travel>},
-    {"final_return_rotate", kFinalReturn, kNoInitial, &member_handler<&SaeMission::final_return_rotate>},
+    {"final_return_travel", kFinalReturn, kNoInitial,
+     &member_handler<&SaeMission::final_return_travel>},
+    {"final_return_rotate", kFinalReturn, kNoInitial,
+     &member_handler<&SaeMission::final_return_rotate>},
     {"done", kTop, kNoInitial, &member_handler<&SaeMission::done>},
     {"paused", kTop, kNoInitial, &member_handler<&SaeMission::paused>},
     {"fault", kTop, kSafeStop, &member_handler<&SaeMission::fault>},
@@ -58,16 +62,17 @@ std::size_t SaeMission::bytes_required(const SaeOptions& o, const algos::Occupan
   lo.max_keyframes_per_lighthouse = o.max_keyframes_per_lighthouse;
   lo.max_connections = 2 * o.max_lighthouses;
   return FrontierExplorer::bytes_required(o.explorer, g) +
-         algos::Costmap::bytes_required(o.explorer.costmap, g.width(), g.height(), g.resolution_m()) +
          GgsPlanner::bytes_required(go, g.cell_count()) + LighthouseRegistry::bytes_required(lo) +
-         Hsm::bytes_required(machine_options()) + algos::Plan::bytes_required(o.explorer.max_path_points) +
+         Hsm::bytes_required(machine_options()) +
+         algos::Plan::bytes_required(o.explorer.max_path_points) +
          FixedVector<SaeTransition>::bytes_for(o.transition_log_capacity);
 }
 
 Status SaeMission::reserve(const SaeOptions& options, const algos::OccupancyGrid& geometry) {
   Status s = options.validate();
   if (!s) return s;
-  if (geometry.cell_count() == 0) return Status::error("sae mission: the snapshot geometry grid is empty");
+  if (geometry.cell_count() == 0)
+    return Status::error("sae mission: the snapshot geometry grid is empty");
   if (machine_.started()) return Status::error("sae mission: reserve() called twice");
   options_ = options;
   grid_width_ = geometry.width();
@@ -75,8 +80,6 @@ Status SaeMission::reserve(const SaeOptions& options, const algos::OccupancyGrid
   grid_resolution_m_ = geometry.resolution_m();
   grid_origin_ = geometry.origin();
   s = explorer_.reserve(options.explorer, geometry);
-  if (!s) return s.with_context("sae mission");
-  s = nav_costmap_.reserve(options.explorer.costmap, geometry);
   if (!s) return s.with_context("sae mission");
   GgsOptions go;
   go.vertex_skip_distance_m = options.ggs_vertex_skip_distance_m;
@@ -215,7 +218,8 @@ void SaeMission::tick(const MissionInput& input, MotionPort& motion) {
         state() != MissionState::running)
       break;
   }
-  if (statistics_.discovery.started && !statistics_.discovery.ended) update_phase(statistics_.discovery, false);
+  if (statistics_.discovery.started && !statistics_.discovery.ended)
+    update_phase(statistics_.discovery, false);
   if (statistics_.refinement.started && !statistics_.refinement.ended)
     update_phase(statistics_.refinement, false);
   input_ = nullptr;
@@ -233,7 +237,8 @@ void SaeMission::start_phase(SaePhaseStatistics& p) {
 void SaeMission::update_phase(SaePhaseStatistics& p, bool end) {
   if (input_ == nullptr || input_->snapshot == nullptr) return;
   const WorldSnapshot& snap = *input_->snapshot;
-  p.keyframes = snap.keyframes.size() > p.start_keyframes ? snap.keyframes.size() - p.start_keyframes : 0;
+  p.keyframes =
+      snap.keyframes.size() > p.start_keyframes ? snap.keyframes.size() - p.start_keyframes : 0;
   p.loop_closures =
       snap.loop_closures > p.start_loop_closures ? snap.loop_closures - p.start_loop_closures : 0;
   p.time_s = now_s() - p.start_s;
@@ -292,8 +297,8 @@ bool SaeMission::path_clear() {
   // refuses the plan: no plan enters an occupied cell of the snapshot.
   const algos::OccupancyGrid& g = input_->snapshot->grid;
   std::size_t first = 0;
-  while (first < plan_.path.size() && g.state_or_unknown(g.cell_at(plan_.path[first])) ==
-                                          algos::CellState::occupied)
+  while (first < plan_.path.size() &&
+         g.state_or_unknown(g.cell_at(plan_.path[first])) == algos::CellState::occupied)
     ++first;
   if (first == plan_.path.size()) return false;
   for (std::size_t i = first; i < plan_.path.size(); ++i)
@@ -317,18 +322,25 @@ bool SaeMission::send_plan() {
 }
 
 bool SaeMission::plan_path_to(Point2 target) {
+  // The explorer's costmap serves both: plan_to() builds it from this snapshot's grid, then a
+  // target that is lethal or unreachable is snapped to the nearest reachable cell on it.
   const WorldSnapshot& snap = *input_->snapshot;
-  if (nav_costmap_.build(snap.grid) != algos::Costmap::BuildResult::built) return false;
-  statistics_.work_units += snap.grid.cell_count() / 8;
-  ReachableCells& reach = ggs_.reachable();
-  if (reach.flood(nav_costmap_, nav_costmap_.cell_at(input_->pose.position()), statistics_.work_units) !=
-      ReachableCells::FloodResult::flooded)
-    return false;
-  algos::CellIndex cell;
-  if (!reach.nearest(target, options_.ggs_snap_radius_m, cell, statistics_.work_units)) return false;
-  if (explorer_.plan_to(snap.grid, input_->pose, nav_costmap_.center_of(cell), statistics_.work_units) !=
-      algos::SearchStatus::found)
-    return false;
+  algos::SearchStatus status =
+      explorer_.plan_to(snap.grid, input_->pose, target, statistics_.work_units);
+  if (status != algos::SearchStatus::found) {
+    const algos::Costmap& costmap = explorer_.costmap();
+    if (!costmap.built()) return false;
+    ReachableCells& reach = ggs_.reachable();
+    if (reach.flood(costmap, costmap.cell_at(input_->pose.position()), statistics_.work_units) !=
+        ReachableCells::FloodResult::flooded)
+      return false;
+    algos::CellIndex cell;
+    if (!reach.nearest(target, options_.ggs_snap_radius_m, cell, statistics_.work_units))
+      return false;
+    status =
+        explorer_.plan_to(snap.grid, input_->pose, costmap.center_of(cell), statistics_.work_units);
+    if (status != algos::SearchStatus::found) return false;
+  }
   plan_.path.clear();
   for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
   return !plan_.path.empty();
@@ -353,9 +365,10 @@ SaeMission::StepResult SaeMission::drive_rotation(double rotation_rad) {
     if (is_failure(outcome)) {
       ++statistics_.motion_failures;
       ++consecutive_failures_;
-      return on_plan_failure(options_.max_step_attempts);
+      const StepResult r = on_plan_failure(options_.max_step_attempts);
+      if (r != StepResult::running) return r;
     }
-    need_plan_ = true;  // preempted or cancelled by someone else: not a failure, re-issue
+    need_plan_ = true;  // a retry, or preempted/cancelled by someone else (not a failure)
   }
   if (!need_plan_) return StepResult::running;
   plan_.kind = PlanKind::rotate_full_turn;
@@ -480,7 +493,8 @@ Reply SaeMission::home_lighthouse(const Event& e) {
       if (lighthouses_.add(input_->snapshot->keyframes, -1, input_->pose.position(), now_s()) ==
           LighthouseAddResult::added_fallback)
         ++statistics_.lighthouses_without_keyframes;
-      return Reply::transition_to(kExploring, "home rotation failed: home lighthouse from the keyframes so far");
+      return Reply::transition_to(
+          kExploring, "home rotation failed: home lighthouse from the keyframes so far");
     }
   }
   if (!rotation_snapshot_ready()) return Reply::handled();
@@ -502,7 +516,8 @@ Reply SaeMission::new_lighthouse(const Event& e) {
     if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
       return to_fault("repeated motion failures");
     if (r == StepResult::running) return Reply::handled();
-    if (r == StepResult::abandoned) return Reply::transition_to(kExploring, "lighthouse rotation failed: FE resumes");
+    if (r == StepResult::abandoned)
+      return Reply::transition_to(kExploring, "lighthouse rotation failed: FE resumes");
     rotation_finished();
   }
   if (!rotation_snapshot_ready()) return Reply::handled();
@@ -516,7 +531,8 @@ Reply SaeMission::new_lighthouse(const Event& e) {
   if (!n.found) return Reply::transition_to(kExploring, "lighthouse created: FE resumes");
   connect_from_ = index;
   connect_to_ = n.index;
-  return Reply::transition_to(kConnectTravel, "lighthouse created: connect to the nearest earlier lighthouse");
+  return Reply::transition_to(kConnectTravel,
+                              "lighthouse created: connect to the nearest earlier lighthouse");
 }
 
 Reply SaeMission::connect_travel(const Event& e) {
@@ -527,15 +543,18 @@ Reply SaeMission::connect_travel(const Event& e) {
                                     options_.max_step_attempts);
   if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
     return to_fault("repeated motion failures");
-  if (r == StepResult::abandoned) return Reply::transition_to(kExploring, "connect travel failed: FE resumes");
-  if (r == StepResult::done) return Reply::transition_to(kConnectRotate, "at the earlier lighthouse: rotate to connect");
+  if (r == StepResult::abandoned)
+    return Reply::transition_to(kExploring, "connect travel failed: FE resumes");
+  if (r == StepResult::done)
+    return Reply::transition_to(kConnectRotate, "at the earlier lighthouse: rotate to connect");
   return Reply::handled();
 }
 
 Reply SaeMission::connect_rotate(const Event& e) {
   if (on_entry(e)) {
     if (!resuming_ && input_ != nullptr)
-      alc_.begin_watch(VisitKind::connect, connect_to_, input_->snapshot->loop_closures, lighthouses_);
+      alc_.begin_watch(VisitKind::connect, connect_to_, input_->snapshot->loop_closures,
+                       lighthouses_);
     return Reply::handled();
   }
   if (e.signal != kTick) return Reply::unhandled();
@@ -544,7 +563,8 @@ Reply SaeMission::connect_rotate(const Event& e) {
     return to_fault("repeated motion failures");
   if (r == StepResult::running) return Reply::handled();
   alc_.end_watch_rotation(now_s());
-  if (r == StepResult::abandoned) return Reply::transition_to(kExploring, "connect rotation failed: FE resumes");
+  if (r == StepResult::abandoned)
+    return Reply::transition_to(kExploring, "connect rotation failed: FE resumes");
   lighthouses_.connect(connect_from_, connect_to_, now_s());
   return Reply::transition_to(kExploring, "lighthouses connected: FE resumes");
 }
@@ -557,15 +577,18 @@ Reply SaeMission::revisit_travel(const Event& e) {
                                     options_.max_step_attempts);
   if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
     return to_fault("repeated motion failures");
-  if (r == StepResult::abandoned) return Reply::transition_to(kExploring, "revisit travel failed: FE resumes");
-  if (r == StepResult::done) return Reply::transition_to(kRevisitRotate, "at the lighthouse: rotate for a loop closure");
+  if (r == StepResult::abandoned)
+    return Reply::transition_to(kExploring, "revisit travel failed: FE resumes");
+  if (r == StepResult::done)
+    return Reply::transition_to(kRevisitRotate, "at the lighthouse: rotate for a loop closure");
   return Reply::handled();
 }
 
 Reply SaeMission::revisit_rotate(const Event& e) {
   if (on_entry(e)) {
     if (!resuming_ && input_ != nullptr)
-      alc_.begin_watch(revisit_kind_, revisit_target_, input_->snapshot->loop_closures, lighthouses_);
+      alc_.begin_watch(revisit_kind_, revisit_target_, input_->snapshot->loop_closures,
+                       lighthouses_);
     return Reply::handled();
   }
   if (e.signal != kTick) return Reply::unhandled();
@@ -574,7 +597,8 @@ Reply SaeMission::revisit_rotate(const Event& e) {
     return to_fault("repeated motion failures");
   if (r == StepResult::running) return Reply::handled();
   alc_.end_watch_rotation(now_s());
-  if (r == StepResult::abandoned) return Reply::transition_to(kExploring, "revisit rotation failed: FE resumes");
+  if (r == StepResult::abandoned)
+    return Reply::transition_to(kExploring, "revisit rotation failed: FE resumes");
   return Reply::transition_to(kExploring, "revisit done: FE resumes");
 }
 
@@ -589,21 +613,26 @@ Reply SaeMission::exploring(const Event& e) {
   if (e.signal != kTick) return Reply::unhandled();
   const double now = now_s();
   const WorldSnapshot& snap = *input_->snapshot;
-  if (now - start_s_ >= options_.max_discovery_s) return Reply::transition_to(kReturnHome, "discovery time limit");
+  if (now - start_s_ >= options_.max_discovery_s)
+    return Reply::transition_to(kReturnHome, "discovery time limit");
 
   if (snap.sequence != 0) {
     const AlcDecision d = alc_.evaluate(snap, now, lighthouses_, reference_valid_, reference_id_);
     if (d.trigger == AlcTrigger::view_score)
-      return Reply::transition_to(kNewLighthouse, "view score above threshold, no lighthouse within spacing: create one");
+      return Reply::transition_to(
+          kNewLighthouse, "view score above threshold, no lighthouse within spacing: create one");
     if (d.trigger == AlcTrigger::uncertainty || d.trigger == AlcTrigger::timer) {
       const NearestLighthouse n = lighthouses_.nearest(input_->pose.position());
       if (n.found) {
         alc_.accept(d.trigger, now);
         revisit_target_ = n.index;
-        revisit_kind_ = d.trigger == AlcTrigger::timer ? VisitKind::alc_timer : VisitKind::alc_uncertainty;
-        return Reply::transition_to(kRevisitTravel, d.trigger == AlcTrigger::timer
-                                                        ? "ALC timer: revisit the closest lighthouse"
-                                                        : "relative uncertainty above threshold: revisit the closest lighthouse");
+        revisit_kind_ =
+            d.trigger == AlcTrigger::timer ? VisitKind::alc_timer : VisitKind::alc_uncertainty;
+        return Reply::transition_to(
+            kRevisitTravel,
+            d.trigger == AlcTrigger::timer
+                ? "ALC timer: revisit the closest lighthouse"
+                : "relative uncertainty above threshold: revisit the closest lighthouse");
       }
     }
   }
@@ -632,12 +661,14 @@ Reply SaeMission::exploring(const Event& e) {
   if (!evaluate_now || snap.sequence == 0 || plans_this_tick_ > 0) return Reply::handled();
   next_evaluation_s_ = now + options_.reevaluation_period_s;
   ++statistics_.evaluations;
-  const ExplorerOutcome result = explorer_.evaluate(snap.grid, input_->pose, previous_, now, statistics_.work_units);
+  const ExplorerOutcome result =
+      explorer_.evaluate(snap.grid, input_->pose, previous_, now, statistics_.work_units);
   switch (result) {
     case ExplorerOutcome::selected: {
       unreachable_count_ = 0;
       const double match = options_.explorer.cost.goal_match_tolerance_m;
-      if (reached_goal_ && !has_goal_ && distance(reached_position_, explorer_.goal().pose.position()) <= match) {
+      if (reached_goal_ && !has_goal_ &&
+          distance(reached_position_, explorer_.goal().pose.position()) <= match) {
         // Chosen again right after reaching it: its frontier cannot be seen from there.
         reached_goal_ = false;
         if (explorer_.blacklist_goal(snap.grid, explorer_.goal().pose.position(), now) ==
@@ -647,7 +678,8 @@ Reply SaeMission::exploring(const Event& e) {
         return Reply::handled();
       }
       reached_goal_ = false;
-      if (has_goal_ && previous_.valid && distance(previous_.viewpoint, explorer_.goal().pose.position()) <= match)
+      if (has_goal_ && previous_.valid &&
+          distance(previous_.viewpoint, explorer_.goal().pose.position()) <= match)
         return Reply::handled();  // the same goal: keep the running plan
       plan_.kind = PlanKind::follow_path;
       plan_.path.clear();
@@ -680,9 +712,10 @@ Reply SaeMission::exploring(const Event& e) {
     case ExplorerOutcome::unreachable:
       if (has_goal_) return Reply::handled();
       if (++unreachable_count_ >= options_.unreachable_evaluations_to_end)
-        return Reply::transition_to(kReturnHome, "exploration complete: remaining frontiers unreachable");
+        return Reply::transition_to(kReturnHome,
+                                    "exploration complete: remaining frontiers unreachable");
       return Reply::handled();
-    case ExplorerOutcome::not_ready:
+    default:  // not_ready (and any in-progress value a sliced evaluation may add)
       return Reply::handled();
   }
   return Reply::handled();
@@ -700,7 +733,8 @@ Reply SaeMission::return_home_travel(const Event& e) {
   if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
     return to_fault("repeated motion failures");
   if (r == StepResult::abandoned) return to_fault("return home failed");
-  if (r == StepResult::done) return Reply::transition_to(kReturnHomeRotate, "home reached: rotate at the home lighthouse");
+  if (r == StepResult::done)
+    return Reply::transition_to(kReturnHomeRotate, "home reached: rotate at the home lighthouse");
   return Reply::handled();
 }
 
@@ -716,8 +750,9 @@ Reply SaeMission::return_home_rotate(const Event& e) {
     return to_fault("repeated motion failures");
   if (r == StepResult::running) return Reply::handled();
   alc_.end_watch_rotation(now_s());
-  return Reply::transition_to(kRefinement, r == StepResult::done ? "at the home lighthouse: refinement starts"
-                                                                  : "home rotation failed: refinement starts");
+  return Reply::transition_to(kRefinement, r == StepResult::done
+                                               ? "at the home lighthouse: refinement starts"
+                                               : "home rotation failed: refinement starts");
 }
 
 // --- Refinement --------------------------------------------------------------------------------
@@ -744,32 +779,42 @@ Reply SaeMission::ggs_tour(const Event& e) {
     const WorldSnapshot& snap = *input_->snapshot;
     if (snap.sequence == 0) return Reply::handled();
     route_planned_ = true;
+    // Builds the explorer's costmap from this snapshot (a trivial search to the robot itself).
+    explorer_.plan_to(snap.grid, input_->pose, input_->pose.position(), statistics_.work_units);
     GgsOutcome outcome = GgsOutcome::robot_outside;
-    if (nav_costmap_.build(snap.grid) == algos::Costmap::BuildResult::built)
-      outcome = ggs_.plan(nav_costmap_, snap.keyframes, input_->pose.position(), statistics_.work_units);
+    if (explorer_.costmap().built())
+      outcome = ggs_.plan(explorer_.costmap(), snap.keyframes, input_->pose.position(),
+                          statistics_.work_units);
     if (outcome != GgsOutcome::planned) return Reply::transition_to(kFinalReturn, "GGS: no route");
   }
   const std::size_t end = clockwise ? ggs_.clockwise_points() : ggs_.route().size();
   if (leg_ >= end) {
-    if (clockwise) return Reply::transition_to(kGgsAnticlockwise, "GGS clockwise tour done: anticlockwise");
+    if (clockwise)
+      return Reply::transition_to(kGgsAnticlockwise, "GGS clockwise tour done: anticlockwise");
     return Reply::transition_to(kFinalReturn, "GGS tour done: final return home");
   }
-  const StepResult r = drive_travel(ggs_.route()[leg_], false, 0.0, options_.ggs_position_tolerance_m,
-                                    kSaePlannerGgs, options_.max_step_attempts);
-  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
-    return to_fault("repeated motion failures");
-  if (r == StepResult::running) return Reply::handled();
-  if (r == StepResult::done)
-    ++statistics_.ggs_legs;
-  else
-    ++statistics_.ggs_legs_skipped;
-  ++leg_;
-  begin_step();
-  if (leg_ >= end) {
-    if (clockwise) return Reply::transition_to(kGgsAnticlockwise, "GGS clockwise tour done: anticlockwise");
-    return Reply::transition_to(kFinalReturn, "GGS tour done: final return home");
+  // A leg that ends lets the next one start in the same tick.
+  while (leg_ < end) {
+    const StepResult r =
+        drive_travel(ggs_.route()[leg_], false, 0.0, options_.ggs_position_tolerance_m,
+                     kSaePlannerGgs, options_.max_step_attempts);
+    if (consecutive_failures_ >= options_.max_consecutive_motion_failures) {
+      // GGS is a refinement: give it up and still try the final return (which faults if it
+      // fails too) rather than stopping away from home.
+      consecutive_failures_ = 0;
+      return Reply::transition_to(kFinalReturn, "GGS abandoned after repeated motion failures");
+    }
+    if (r == StepResult::running) return Reply::handled();
+    if (r == StepResult::done)
+      ++statistics_.ggs_legs;
+    else
+      ++statistics_.ggs_legs_skipped;
+    ++leg_;
+    begin_step();
   }
-  return Reply::handled();
+  if (clockwise)
+    return Reply::transition_to(kGgsAnticlockwise, "GGS clockwise tour done: anticlockwise");
+  return Reply::transition_to(kFinalReturn, "GGS tour done: final return home");
 }
 
 // --- FinalReturn, Done, Paused, Fault ----------------------------------------------------------
@@ -784,7 +829,8 @@ Reply SaeMission::final_return_travel(const Event& e) {
   if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
     return to_fault("repeated motion failures");
   if (r == StepResult::abandoned) return to_fault("final return home failed");
-  if (r == StepResult::done) return Reply::transition_to(kFinalReturnRotate, "home reached: final rotation");
+  if (r == StepResult::done)
+    return Reply::transition_to(kFinalReturnRotate, "home reached: final rotation");
   return Reply::handled();
 }
 
@@ -801,7 +847,7 @@ Reply SaeMission::final_return_rotate(const Event& e) {
   if (r == StepResult::running) return Reply::handled();
   alc_.end_watch_rotation(now_s());
   return Reply::transition_to(kDone, r == StepResult::done ? "final global correction at home"
-                                                            : "final rotation failed: done at home");
+                                                           : "final rotation failed: done at home");
 }
 
 Reply SaeMission::done(const Event& e) {
@@ -838,8 +884,10 @@ Reply SaeMission::fault(const Event& e) {
     active_plan_id_ = 0;
     stop_sent_ = false;
     if (input_ != nullptr && input_->snapshot != nullptr) {
-      if (statistics_.discovery.started && !statistics_.discovery.ended) update_phase(statistics_.discovery, true);
-      if (statistics_.refinement.started && !statistics_.refinement.ended) update_phase(statistics_.refinement, true);
+      if (statistics_.discovery.started && !statistics_.discovery.ended)
+        update_phase(statistics_.discovery, true);
+      if (statistics_.refinement.started && !statistics_.refinement.ended)
+        update_phase(statistics_.refinement, true);
     }
     return Reply::handled();
   }

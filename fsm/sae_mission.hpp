@@ -11,7 +11,6 @@
 #include <cstdint>
 
 #include "algos/motion/plan.hpp"
-#include "algos/planning/costmap.hpp"
 #include "fsm/frontier_explorer.hpp"
 #include "fsm/ggs_planner.hpp"
 #include "fsm/hsm.hpp"
@@ -111,7 +110,8 @@ class SaeMission final : public Mission {
 
   const char* name() const override { return "sae"; }
   std::size_t bytes_required() const override { return bytes_; }
-  static std::size_t bytes_required(const SaeOptions& options, const algos::OccupancyGrid& geometry);
+  static std::size_t bytes_required(const SaeOptions& options,
+                                    const algos::OccupancyGrid& geometry);
   void tick(const MissionInput& input, MotionPort& motion) override;
   MissionState state() const override;
   const char* termination() const override { return termination_; }
@@ -196,7 +196,6 @@ class SaeMission final : public Mission {
   static const StateSpec kStates[kStateCount];
   SaeOptions options_;
   FrontierExplorer explorer_;
-  algos::Costmap nav_costmap_;
   GgsPlanner ggs_;
   LighthouseRegistry lighthouses_;
   LhAlcPlanner alc_;

@@ -14,8 +14,9 @@ Status SaeOptions::validate() const {
             "unreachable_evaluations_to_end must be within [1, 1000] evaluations");
   r.require_range("goal_position_tolerance_m", goal_position_tolerance_m, 0.01, 2.0, "m");
   r.require_range("goal_yaw_tolerance_rad", goal_yaw_tolerance_rad, 0.01, kPi, "rad");
-  r.require(view_score_threshold >= 0, "view_score_threshold must be >= 0 features (-1 is the "
-                                       "'not scored' marker of the snapshot)");
+  r.require(view_score_threshold >= 0,
+            "view_score_threshold must be >= 0 features (-1 is the "
+            "'not scored' marker of the snapshot)");
   r.require_range("lighthouse_spacing_m", lighthouse_spacing_m, 0.1, 100.0, "m");
   r.require(max_lighthouses >= 1 && max_lighthouses <= 4096,
             "max_lighthouses must be within [1, 4096]");
@@ -34,6 +35,7 @@ Status SaeOptions::validate() const {
   r.require_range("gamma", gamma, 1.0, 10.0, "(factor)");
   r.require(std::isfinite(uncertainty_threshold_m2) && uncertainty_threshold_m2 > 0.0,
             "uncertainty_threshold_m2 must be finite and > 0 m^2");
+  r.require_range("uncertainty_rearm_fraction", uncertainty_rearm_fraction, 0.0, 1.0, "(fraction)");
   r.require_range("min_uncertainty_interval_s", min_uncertainty_interval_s, 0.0, 1e6, "s");
   r.require_range("loop_closure_window_s", loop_closure_window_s, 0.0, 600.0, "s");
   r.require_range("ggs_vertex_skip_distance_m", ggs_vertex_skip_distance_m, 0.0, 100.0, "m");

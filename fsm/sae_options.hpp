@@ -23,8 +23,8 @@ struct SaeOptions {
   double lighthouse_spacing_m = 3.0;        // no new lighthouse within this of an existing one
   std::size_t max_lighthouses = 64;
   std::size_t max_keyframes_per_lighthouse = 64;
-  int lighthouse_turns = 1;        // full in-place turns that make (or revisit) a lighthouse
-  int home_extra_turns = 1;        // extra full turns at the home lighthouse (2 turns in all)
+  int lighthouse_turns = 1;          // full in-place turns that make (or revisit) a lighthouse
+  int home_extra_turns = 1;          // extra full turns at the home lighthouse (2 turns in all)
   double rotation_rate_rad_s = 0.5;  // in-place turn rate of every lighthouse rotation
   double rotation_yaw_tolerance_rad = 0.10;
   double lighthouse_position_tolerance_m = 0.30;  // arrival at a lighthouse
@@ -33,8 +33,10 @@ struct SaeOptions {
   // LH-ALC (III.C).
   double T0_s = 120.0;  // first timer interval
   double gamma = 1.5;   // interval k is gamma^k * T0, measured from the previous ALC trigger
-  double uncertainty_threshold_m2 = 0.25;  // relative position variance that triggers a revisit
-  double min_uncertainty_interval_s = 30.0;  // uncertainty triggers at most this often
+  double uncertainty_threshold_m2 = 0.5;  // relative position variance that triggers a revisit
+  // After a trigger, re-armed once the variance falls to this fraction of the threshold.
+  double uncertainty_rearm_fraction = 0.5;
+  double min_uncertainty_interval_s = 60.0;  // uncertainty triggers at most this often
   double loop_closure_window_s = 10.0;  // a loop closure this soon after a revisit rotation counts
 
   // GGS (III.D).
@@ -49,7 +51,7 @@ struct SaeOptions {
   int max_home_attempts = 8;  // path plans toward home before the mission faults
 
   // Failures and input.
-  int max_step_attempts = 3;                // plans per step (travel leg, rotation) before skipping it
+  int max_step_attempts = 3;  // plans per step (travel leg, rotation) before skipping it
   int max_consecutive_motion_failures = 8;  // failed plans in a row (any planner) -> SafeStop
   int max_consecutive_invalid_inputs = 5;   // invalid ticks in a row -> SafeStop
 

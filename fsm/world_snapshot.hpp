@@ -26,6 +26,9 @@ struct WorldSnapshot {
   hal::TimeNs stamp_ns = 0;
   Pose2 robot_pose;           // map frame, at the snapshot time
   algos::OccupancyGrid grid;  // same geometry as the live grid
+  // Cells changed since the previous snapshot (the whole grid after a map rebuild), so planners
+  // can update incrementally; a planner that skips snapshots accumulates these boxes.
+  algos::CellBox changed;
   FixedVector<SnapshotKeyframe> keyframes;
   std::uint64_t loop_closures = 0;
   // Uncertainty of the latest keyframe relative to the keyframe the mission named with

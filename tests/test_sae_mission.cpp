@@ -20,13 +20,10 @@ std::string log_text(const SaeMission& m) {
   std::string out;
   for (std::size_t i = 0; i < m.transition_count(); ++i) {
     const SaeTransition& t = m.transition(i);
-    out += std::string(m.state_name(t.from)) + " -> " + m.state_name(t.to) + " : " + t.reason + "\n";
+    out +=
+        std::string(m.state_name(t.from)) + " -> " + m.state_name(t.to) + " : " + t.reason + "\n";
   }
   return out;
-}
-// Ticks until the mission leaves `state` (or gives up after `limit` ticks).
-void tick_until_not(SaeRig& rig, StateId state, int limit = 50) {
-  for (int i = 0; i < limit && rig.state() == state; ++i) rig.tick();
 }
 }  // namespace
 
@@ -73,6 +70,8 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   // Lighthouse 1 = keyframes 5, 6 (those taken during the rotation); connect to home.
   REQUIRE(rig.mission.lighthouses().size() == 2);
   CHECK(rig.mission.lighthouses()[1].keyframe_count == 2);
+  CHECK(rig.mission.lighthouses().keyframe_id(1, 0) == 5);
+  CHECK(rig.mission.lighthouses().keyframe_id(1, 1) == 6);
   CHECK(rig.mission.lighthouses()[1].position.x == Approx(1.2));
   CHECK(rig.mission.lighthouses()[1].position.y == Approx(0.5));
   CHECK(rig.state() == SaeMission::kConnectTravel);
@@ -98,12 +97,12 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   CHECK(rig.mission.alc_statistics().suppressed_by_spacing == 1);
   CHECK(rig.mission.lighthouses().size() == 2);
 
-  // The ALC timer: T0 = 100 s from the start. Just before: nothing.
-  rig.tick(99.0 - rig.t_s);
+  // The ALC timer: T0 = 100 s from the start (the first tick, t = 0.1 s). Just before: nothing.
+  rig.tick(100.05 - rig.t_s);
   CHECK(rig.state() == SaeMission::kExploring);
-  rig.tick(100.0 - rig.t_s);
+  rig.tick(100.1 - rig.t_s);
   CHECK(rig.state() == SaeMission::kRevisitTravel);
-  CHECK(rig.mission.lh_alc().next_timer_deadline_s() == Approx(100.0 + 150.0));
+  CHECK(rig.mission.lh_alc().next_timer_deadline_s() == Approx(100.1 + 150.0));
   // The closest lighthouse to (1.3, 0.6) is lighthouse 1 at (1.2, 0.5).
   CHECK(distance(rig.port.last().path.back(), {1.2, 0.5}) < 0.05);
   rig.reach();
@@ -128,10 +127,10 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   CHECK(rig.port.last().planner_id == kSaePlannerHome);
   CHECK(distance(rig.port.last().path.back(), rig.mission.lighthouses()[0].position) < 0.05);
   // Keyframes at the corners of a 4 m square make the hull GGS tours.
-  rig.add_keyframe(-2.0, -2.0);
-  rig.add_keyframe(2.0, -2.0);
-  rig.add_keyframe(2.0, 2.0);
-  rig.add_keyframe(-2.0, 2.0);
+  rig.add_keyframe(-1.8, -1.8);
+  rig.add_keyframe(2.2, -1.8);
+  rig.add_keyframe(2.2, 2.2);
+  rig.add_keyframe(-1.8, 2.2);
   rig.reach();
   rig.tick();
   CHECK(rig.state() == SaeMission::kReturnHomeRotate);
@@ -143,10 +142,11 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   CHECK(rig.mission.statistics().discovery.loop_closures == 1);
   CHECK(rig.mission.statistics().exploration_time_without_ggs_s > 100.0);
 
-  // GGS: start at the vertex nearest home: (-2,-2) (cell centre (-1.975,-1.975) is the closest);
-  // clockwise (-2,-2) (-2,2) (2,2) (2,-2) (-2,-2), then anticlockwise (2,-2) (2,2) (-2,2) (-2,-2).
-  const double expected[9][2] = {{-2, -2}, {-2, 2}, {2, 2}, {2, -2}, {-2, -2},
-                                 {2, -2},  {2, 2},  {-2, 2}, {-2, -2}};
+  // GGS: start at the vertex nearest home (0, 0): (-1.8, -1.8), 2.55 m away (the others are
+  // 2.86 m and 3.11 m); clockwise (-1.8,-1.8) (-1.8,2.2) (2.2,2.2) (2.2,-1.8) (-1.8,-1.8), then
+  // anticlockwise (2.2,-1.8) (2.2,2.2) (-1.8,2.2) (-1.8,-1.8).
+  const double expected[9][2] = {{-1.8, -1.8}, {-1.8, 2.2}, {2.2, 2.2},  {2.2, -1.8}, {-1.8, -1.8},
+                                 {2.2, -1.8},  {2.2, 2.2},  {-1.8, 2.2}, {-1.8, -1.8}};
   for (int leg = 0; leg < 9; ++leg) {
     INFO("GGS leg " << leg);
     CHECK(rig.state() == (leg < 5 ? SaeMission::kGgsClockwise : SaeMission::kGgsAnticlockwise));
@@ -176,8 +176,10 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   const std::string golden =
       "top -> home_lighthouse : start\n"
       "home_lighthouse -> exploring : home lighthouse created: LH-ALC yields to FE\n"
-      "exploring -> new_lighthouse : view score above threshold, no lighthouse within spacing: create one\n"
-      "new_lighthouse -> connect_travel : lighthouse created: connect to the nearest earlier lighthouse\n"
+      "exploring -> new_lighthouse : view score above threshold, no lighthouse within spacing: "
+      "create one\n"
+      "new_lighthouse -> connect_travel : lighthouse created: connect to the nearest earlier "
+      "lighthouse\n"
       "connect_travel -> connect_rotate : at the earlier lighthouse: rotate to connect\n"
       "connect_rotate -> exploring : lighthouses connected: FE resumes\n"
       "exploring -> revisit_travel : ALC timer: revisit the closest lighthouse\n"
@@ -200,14 +202,16 @@ TEST_CASE("SAE: at most one plan per tick across a whole run") {
   for (int i = 0; i < 400 && rig.mission.state() == MissionState::running; ++i) {
     if (i == 100) rig.set_band_unknown(false);
     if (rig.port.status.outcome == MotionOutcome::active) rig.reach();
-    rig.tick(i == 50 ? 120.0 : 0.1);
+    rig.tick(i == 5 ? 120.0 : 0.1);
     REQUIRE(rig.plans_this_tick() <= 1);
   }
+  INFO(log_text(rig.mission));
   CHECK(rig.mission.state() == MissionState::succeeded);
   CHECK(rig.mission.alc_statistics().timer == 1);
 }
 
-TEST_CASE("SAE: with view_score = -1 and NaN uncertainty only home exists and the timer drives ALC") {
+TEST_CASE(
+    "SAE: with view_score = -1 and NaN uncertainty only home exists and the timer drives ALC") {
   SaeRig rig;
   rig.add_keyframe(0, 0);
   rig.tick();
@@ -223,7 +227,7 @@ TEST_CASE("SAE: with view_score = -1 and NaN uncertainty only home exists and th
   }
   CHECK(rig.state() == SaeMission::kExploring);
   CHECK(rig.mission.lighthouses().size() == 1);
-  rig.tick(100.0 - rig.t_s);
+  rig.tick(100.1 - rig.t_s);
   CHECK(rig.state() == SaeMission::kRevisitTravel);
 }
 

@@ -126,6 +126,7 @@ TEST_CASE("LH-ALC timer fires at T0, then gamma*T0 after the previous trigger") 
 TEST_CASE("LH-ALC uncertainty: above threshold against the requested reference; NaN never") {
   SaeOptions o;
   o.uncertainty_threshold_m2 = 0.25;
+  o.uncertainty_rearm_fraction = 0.5;
   o.min_uncertainty_interval_s = 30.0;
   LhAlcPlanner p;
   p.configure(o);
@@ -146,6 +147,15 @@ TEST_CASE("LH-ALC uncertainty: above threshold against the requested reference; 
   CHECK(p.evaluate(s, 10.0, r, true, 7).trigger == AlcTrigger::none);   // another reference
   CHECK(p.evaluate(s, 10.0, r, true, 0).trigger == AlcTrigger::uncertainty);
   p.accept(AlcTrigger::uncertainty, 10.0);
+  // Still high after the revisit (no loop closure): not re-armed, however long it stays high.
+  CHECK(p.evaluate(s, 100.0, r, true, 0).trigger == AlcTrigger::none);
+  s.relative_position_variance_m2 = 0.13;  // above half the threshold: still not re-armed
+  CHECK(p.evaluate(s, 15.0, r, true, 0).trigger == AlcTrigger::none);
+  s.relative_position_variance_m2 = 0.3;
+  CHECK(p.evaluate(s, 100.0, r, true, 0).trigger == AlcTrigger::none);
+  s.relative_position_variance_m2 = 0.125;  // half the threshold: re-armed
+  CHECK(p.evaluate(s, 20.0, r, true, 0).trigger == AlcTrigger::none);
+  s.relative_position_variance_m2 = 0.3;
   CHECK(p.evaluate(s, 39.9, r, true, 0).trigger == AlcTrigger::none);  // rate limit
   CHECK(p.evaluate(s, 40.0, r, true, 0).trigger == AlcTrigger::uncertainty);
   s.relative_position_variance_m2 = std::numeric_limits<double>::infinity();
@@ -220,7 +230,8 @@ struct GgsRig {
     algos::OccupancyOptions go;
     go.resolution_m = 0.1;
     REQUIRE(grid.reserve(go, 100, 100, Point2{-2.05, -2.05}));
-    for (std::size_t i = 0; i < grid.cell_count(); ++i) grid.set_log_odds(grid.cell_of_index(i), -2.0f);
+    for (std::size_t i = 0; i < grid.cell_count(); ++i)
+      grid.set_log_odds(grid.cell_of_index(i), -2.0f);
     REQUIRE(costmap.reserve(algos::CostmapOptions{}, grid));
     GgsOptions o;
     o.vertex_skip_distance_m = 1.0;
@@ -238,22 +249,23 @@ void check_point(const Point2& p, double x, double y) {
 }
 }  // namespace
 
-TEST_CASE("GGS: hull vertices, skip, clockwise then anticlockwise from the vertex nearest the robot") {
+TEST_CASE(
+    "GGS: hull vertices, skip, clockwise then anticlockwise from the vertex nearest the robot") {
   GgsRig rig;
   REQUIRE(rig.costmap.build(rig.grid) == algos::Costmap::BuildResult::built);
   std::uint64_t work = 0;
   REQUIRE(rig.planner.plan(rig.costmap, rig.keyframes, {0.5, 0.5}, work) == GgsOutcome::planned);
   const auto& v = rig.planner.vertices();
   REQUIRE(v.size() == 6);
-  check_point(v[0].hull_point, 2, -0.5);  // E
-  check_point(v[2].hull_point, 4.3, 3.6);  // F
+  check_point(v[0].hull_point, 2, -0.5);                 // E
+  check_point(v[2].hull_point, 4.3, 3.6);                // F
   CHECK(v[2].status == GgsVertexStatus::skipped_close);  // 0.5 m from C, kept before it
   CHECK(v[3].status == GgsVertexStatus::kept);
   // Start A (nearest to (0.5, 0.5)); clockwise A D C (F skipped) B E.
   const auto& route = rig.planner.route();
   REQUIRE(route.size() == 11);
   CHECK(rig.planner.clockwise_points() == 6);
-  const double expected[11][2] = {{0, 0}, {0, 4}, {4, 4}, {4, 0}, {2, -0.5}, {0, 0},
+  const double expected[11][2] = {{0, 0},    {0, 4}, {4, 4}, {4, 0}, {2, -0.5}, {0, 0},
                                   {2, -0.5}, {4, 0}, {4, 4}, {0, 4}, {0, 0}};
   for (std::size_t i = 0; i < 11; ++i) check_point(route[i], expected[i][0], expected[i][1]);
   CHECK(work > 0);
@@ -276,9 +288,12 @@ TEST_CASE("GGS: an unreachable vertex is left out; a vertex in an obstacle maps 
   const auto& v = rig.planner.vertices();
   CHECK(v[4].status == GgsVertexStatus::unreachable);  // D
   CHECK(v[1].status == GgsVertexStatus::kept);         // B
-  const double lethal = rig.costmap.lethal_radius_m();
-  CHECK(distance(v[1].goal, {4, 0}) >= lethal - 0.05);
-  CHECK(distance(v[1].goal, {4, 0}) <= lethal + 0.1);
+  // B maps to the nearest reachable cell with penalty <= 32 (half the 0.25 m gradient band past
+  // the 0.22 m lethal radius: >= 0.345 m from the obstacle centre): on the 0.1 m grid the
+  // nearest such centre is 0.1 * hypot(3, 2) = 0.3606 m away (hypot(3, 1) = 0.316 is too close).
+  CHECK(distance(v[1].goal, {4, 0}) == Approx(0.1 * std::hypot(3.0, 2.0)).margin(1e-9));
+  CHECK(rig.costmap.cost(rig.costmap.cell_at(v[1].goal)) <= 32);
+  CHECK(rig.costmap.cost(rig.costmap.cell_at({4.3, 0.1})) > 32);
   CHECK_FALSE(rig.costmap.lethal(rig.costmap.cell_at(v[1].goal)));
   // A C B E A | E B C A
   const auto& route = rig.planner.route();

@@ -74,6 +74,18 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
   CHECK(r.exit_code != 0);
   CHECK(r.output.find("broken.yaml:2") != std::string::npos);
 
+  std::ofstream(dir + "/plan.json") << "{\"verts\": [[0, 0], [4, 0], [4, 3]\n";  // unterminated
+  r = run("--world " + dir + "/plan.json --quiet");
+  CHECK(r.exit_code != 0);
+  CHECK(r.output.find("plan.json:") != std::string::npos);
+
+  std::ofstream(dir + "/cut.yaml") << "image: cut.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\n"
+                                      "occupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  std::ofstream(dir + "/cut.pgm", std::ios::binary) << "P5\n10 10\n255\n" << std::string(20, '\xfe');  // truncated
+  r = run("--world " + dir + "/cut.yaml --quiet");
+  CHECK(r.exit_code != 0);
+  CHECK(r.output.find("cut.pgm") != std::string::npos);
+
   r = run("--drift -1");
   CHECK(r.exit_code == 2);
   CHECK(r.output.find("--drift") != std::string::npos);

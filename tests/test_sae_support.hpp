@@ -57,6 +57,7 @@ struct SaeRig {
     o.T0_s = 100.0;
     o.gamma = 1.5;
     o.max_keyframes = 256;
+    o.uncertainty_threshold_m2 = 0.25;
     return o;
   }
 

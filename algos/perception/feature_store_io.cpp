@@ -12,7 +12,9 @@ namespace {
 
 constexpr char kMagic[8] = {'S', 'A', 'E', 'F', 'E', 'A', 'T', '1'};
 constexpr std::uint32_t kVersion = 1;
+// Bytes of one feature record in the file (keypoint, octave, descriptor, point, flags).
 constexpr std::size_t kFeatureBytes = 4 * 4 + 2 + kDescriptorBytes + 4 * 4 + 1;
+static_assert(kFeatureBytes == 35 + kDescriptorBytes, "feature record layout changed: bump kVersion");
 
 class Writer {
  public:

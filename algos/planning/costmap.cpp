@@ -37,7 +37,7 @@ std::size_t Costmap::bytes_required(const CostmapOptions& options, int width_cel
   const std::size_t line = static_cast<std::size_t>(std::max(width_cells, height_cells)) + 1;
   const std::int64_t sat = saturation_cells(options, resolution_m);
   const std::size_t table = static_cast<std::size_t>(sat * sat) + 1;
-  return cells * (sizeof(std::uint8_t) + sizeof(std::int32_t)) + table +
+  return cells * (sizeof(std::uint8_t) + 2 * sizeof(std::int32_t)) + table +
          line * (2 * sizeof(std::int64_t) + sizeof(std::int32_t) + sizeof(double)) + sizeof(double);
 }
 
@@ -63,6 +63,7 @@ Status Costmap::reserve(const CostmapOptions& options, int width_cells, int heig
       static_cast<std::size_t>(width_cells) * static_cast<std::size_t>(height_cells);
   cost_.assign(cells, kLethal);
   squared_distance_.assign(cells, 0);
+  column_distance_.assign(cells, 0);
   const std::size_t line = static_cast<std::size_t>(std::max(width_cells, height_cells)) + 1;
   line_values_.assign(line, 0);
   line_output_.assign(line, 0);
@@ -189,6 +190,92 @@ Costmap::BuildResult Costmap::build(const OccupancyGrid& grid) {
     cost_[i] = p;
   }
   built_ = true;
+  return BuildResult::built;
+}
+
+Costmap::BuildResult Costmap::update(const OccupancyGrid& grid, const CellBox& changed) {
+  if (cost_.empty()) return BuildResult::not_reserved;
+  if (grid.width() != width_ || grid.height() != height_ || grid.resolution_m() != resolution_m_)
+    return BuildResult::size_mismatch;
+  if (!built_) return build(grid);
+  if (changed.empty()) return BuildResult::built;
+  origin_ = grid.origin();
+  const std::int64_t sat = saturation_squared_cells_;
+  const auto sat_cells = static_cast<std::int32_t>(std::llround(std::sqrt(static_cast<double>(sat))));
+  // R: cells whose distance (and so cost) can change; I: cells whose obstacles can reach R.
+  const auto clip = [&](CellBox b) {
+    return CellBox{std::max(0, b.min_x), std::max(0, b.min_y), std::min(width_ - 1, b.max_x),
+                   std::min(height_ - 1, b.max_y)};
+  };
+  const CellBox r = clip(changed.expanded(sat_cells));
+  const CellBox in = clip(changed.expanded(2 * sat_cells));
+  if (r.empty()) return BuildResult::built;
+  const std::size_t w = static_cast<std::size_t>(width_);
+
+  // Pass 1 over I, column distances into scratch (the final distances outside R must survive).
+  for (int y = in.min_y; y <= in.max_y; ++y)
+    for (int x = in.min_x; x <= in.max_x; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
+      std::int32_t d = sat_cells;
+      if (grid.state_at(i) == CellState::occupied)
+        d = 0;
+      else if (y > in.min_y)
+        d = std::min(sat_cells, column_distance_[i - w] + 1);
+      column_distance_[i] = d;
+    }
+  for (int y = in.max_y - 1; y >= in.min_y; --y)
+    for (int x = in.min_x; x <= in.max_x; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
+      column_distance_[i] = std::min(column_distance_[i], column_distance_[i + w] + 1);
+    }
+
+  // Pass 2 on the rows of R over the columns of I; results written for R only.
+  std::int64_t* f = line_values_.data();
+  std::int32_t* v = envelope_vertex_.data();
+  double* z = envelope_boundary_.data();
+  const double infinity = 1e300;
+  const std::uint8_t unknown_penalty =
+      options_.unknown_traversable ? penalty_from_factor(options_.unknown_factor) : kLethal;
+  const std::size_t span = static_cast<std::size_t>(in.max_x - in.min_x + 1);
+  for (int y = r.min_y; y <= r.max_y; ++y) {
+    const std::int32_t* column = column_distance_.data() + static_cast<std::size_t>(y) * w + in.min_x;
+    for (std::size_t x = 0; x < span; ++x) {
+      const std::int64_t g = column[x];
+      f[x] = std::min<std::int64_t>(g * g, sat);
+    }
+    std::size_t k = 0;
+    v[0] = 0;
+    z[0] = -infinity;
+    z[1] = infinity;
+    for (std::size_t q = 1; q < span; ++q) {
+      const std::int64_t qi = static_cast<std::int64_t>(q);
+      const auto intersect = [&](std::int64_t vk) {
+        return static_cast<double>((f[q] + qi * qi) - (f[vk] + vk * vk)) / static_cast<double>(2 * (qi - vk));
+      };
+      double s = intersect(v[k]);
+      while (s <= z[k]) {
+        --k;
+        s = intersect(v[k]);
+      }
+      ++k;
+      v[k] = static_cast<std::int32_t>(q);
+      z[k] = s;
+      z[k + 1] = infinity;
+    }
+    k = 0;
+    for (std::size_t q = 0; q < span; ++q) {
+      const double qd = static_cast<double>(q);
+      while (z[k + 1] < qd) ++k;
+      const int x = in.min_x + static_cast<int>(q);
+      if (x < r.min_x || x > r.max_x) continue;
+      const std::int64_t dq = static_cast<std::int64_t>(q) - v[k];
+      const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
+      squared_distance_[i] = static_cast<std::int32_t>(std::min(sat, dq * dq + f[v[k]]));
+      std::uint8_t p = penalty_by_squared_distance_[static_cast<std::size_t>(squared_distance_[i])];
+      if (p != kLethal && grid.state_at(i) == CellState::unknown) p = std::max(p, unknown_penalty);
+      cost_[i] = p;
+    }
+  }
   return BuildResult::built;
 }
 

@@ -49,6 +49,11 @@ class Costmap {
   // Rebuilds all costs from the grid into the reserved storage (no allocation). O(cells).
   // The grid must have the reserved width, height and resolution (else size_mismatch).
   BuildResult build(const OccupancyGrid& grid);
+  // Recomputes only the costs the cells of `changed` can affect (the box grown by the distance
+  // band), exactly as build() would: O(area of the grown box), so a scan update costs a few
+  // thousand cells instead of the whole grid. `changed` must contain every cell whose state
+  // changed since the last build()/update(); the first call after reserve() builds everything.
+  BuildResult update(const OccupancyGrid& grid, const CellBox& changed);
 
   const CostmapOptions& options() const { return options_; }
   int width() const { return width_; }
@@ -99,6 +104,7 @@ class Costmap {
   std::vector<std::int32_t> envelope_vertex_;
   std::vector<double> envelope_boundary_;
   std::vector<std::int64_t> line_output_;
+  std::vector<std::int32_t> column_distance_;  // update(): column pass scratch, per cell
 };
 
 }  // namespace sae::algos

@@ -3,6 +3,7 @@
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -23,6 +24,8 @@ const char* to_string(OptimizerState state) {
       return "invalid_graph";
     case OptimizerState::numerical_failure:
       return "numerical_failure";
+    case OptimizerState::capacity_reached:
+      return "capacity_reached";
   }
   return "unknown";
 }
@@ -33,6 +36,9 @@ Status OptimizerOptions::validate() const {
                  "max_nodes=" + std::to_string(max_nodes) + " must be in [1, 2^28]");
   report.require(max_edges <= (std::size_t{1} << 28),
                  "max_edges=" + std::to_string(max_edges) + " must be in [0, 2^28]");
+  report.require(max_factor_blocks <= (std::size_t{1} << 31) - 1,
+                 "max_factor_blocks=" + std::to_string(max_factor_blocks) +
+                     " must be in [0, 2^31 - 1] (0: 16 x max_nodes)");
   report.require_positive("huber_delta", huber_delta, "sqrt(chi2)");
   report.require_positive("cauchy_scale", cauchy_scale, "sqrt(chi2)");
   report.require_positive("dcs_phi", dcs_phi, "chi2");
@@ -361,14 +367,36 @@ Status initialize_rotation_first(PoseGraph& graph) {
 
 // ---------------------------------------------------------------------------------------------
 
+namespace {
+// last_error_ is reserved for this many characters, so tick-path messages do not allocate.
+constexpr std::size_t kErrorCapacity = 512;
+}  // namespace
+
+std::size_t factor_block_capacity_of(const OptimizerOptions& options) {
+  if (options.max_factor_blocks > 0) return options.max_factor_blocks;
+  // Every linked pair of blocks is a block of L, hence at least max_edges.
+  return std::min<std::size_t>(
+      std::max(kFactorBlocksPerNode * options.max_nodes, options.max_edges),
+      (std::size_t{1} << 31) - 1);
+}
+
 std::size_t Optimizer::bytes_required(const OptimizerOptions& o) {
   const std::size_t values = 9 * o.max_edges + 6 * o.max_nodes;
-  return 2 * o.max_edges * sizeof(std::uint64_t) +                                      // pairs
-         3 * o.max_nodes * sizeof(std::int32_t) + o.max_edges * sizeof(std::int32_t) +  // blocks
-         (3 * o.max_nodes + 1) * sizeof(std::int32_t) +                                 // outer
-         values * (sizeof(std::int32_t) + sizeof(double)) +  // inner, values
-         2 * o.max_nodes * sizeof(Pose2) +                   // estimate, candidate
-         2 * 3 * o.max_nodes * sizeof(double);               // b, dx
+  std::size_t bytes =
+      2 * o.max_edges * sizeof(std::uint64_t) +               // pairs, previous
+      3 * o.max_nodes * sizeof(std::int32_t) +                // first, degree, union
+      o.max_edges * sizeof(std::int32_t) +                    // edge -> pair
+      (3 * o.max_nodes + 1) * sizeof(std::int32_t) +          // outer
+      values * (sizeof(std::int32_t) + 2 * sizeof(double)) +  // inner, H, damped
+      2 * o.max_nodes * sizeof(Pose2) +                       // estimate, candidate
+      2 * 3 * o.max_nodes * sizeof(double) +                  // b, dx
+      kErrorCapacity +
+      BlockLdlt::bytes_required(o.max_nodes, o.max_edges, factor_block_capacity_of(o));
+  if (o.linear_solver == LinearSolver::eigen_ldlt) {
+    bytes += values * (sizeof(std::int32_t) + sizeof(double)) +  // Eigen's copy of H
+             (3 * o.max_nodes + 1) * sizeof(std::int32_t);
+  }
+  return bytes;
 }
 
 Status Optimizer::reserve(const OptimizerOptions& options) {
@@ -386,11 +414,20 @@ Status Optimizer::reserve(const OptimizerOptions& options) {
   outer_.reserve(3 * options.max_nodes + 1);
   inner_.reserve(values);
   h_values_.reserve(values);
+  damped_values_.assign(values, 0.0);
   union_parent_.reserve(options.max_nodes);
   estimate_.reserve(options.max_nodes);
   candidate_.reserve(options.max_nodes);
+  const auto max_variables = static_cast<Eigen::Index>(3 * options.max_nodes);
+  b_ = Eigen::VectorXd::Zero(max_variables);
+  dx_ = Eigen::VectorXd::Zero(max_variables);
+  last_error_.reserve(kErrorCapacity);
+  block_.reserve(options.max_nodes, options.max_edges, factor_block_capacity_of(options));
   h_.resize(0, 0);
-  h_.reserve(static_cast<Eigen::Index>(values));
+  h_.data().squeeze();
+  if (options.linear_solver == LinearSolver::eigen_ldlt) {
+    h_.reserve(static_cast<Eigen::Index>(values));
+  }
   previous_blocks_ = -1;
   prepared_nodes_ = prepared_edges_ = 0;
   state_ = OptimizerState::idle;
@@ -400,7 +437,8 @@ Status Optimizer::reserve(const OptimizerOptions& options) {
 }
 
 Status Optimizer::set_options(const OptimizerOptions& options) {
-  if (options.max_nodes != options_.max_nodes || options.max_edges != options_.max_edges) {
+  if (options.max_nodes != options_.max_nodes || options.max_edges != options_.max_edges ||
+      factor_block_capacity_of(options) != factor_block_capacity_of(options_)) {
     return Status::error(
         "Optimizer::set_options: capacities differ from reserve(); call reserve()");
   }
@@ -412,7 +450,8 @@ Status Optimizer::set_options(const OptimizerOptions& options) {
   }
   options_ = options;
   invalidate();
-  if (state_ != OptimizerState::idle && state_ != OptimizerState::invalid_graph) {
+  if (state_ != OptimizerState::idle && state_ != OptimizerState::invalid_graph &&
+      state_ != OptimizerState::capacity_reached) {
     state_ = OptimizerState::running;
   }
   return Status::ok();
@@ -424,24 +463,42 @@ std::int32_t Optimizer::variable_block(std::int32_t node) const {
 }
 
 Status Optimizer::prepare(const PoseGraph& graph) {
-  auto fail = [this](Status status) {
-    state_ = OptimizerState::invalid_graph;
-    last_error_ = status.message();
-    prepared_nodes_ = prepared_edges_ = 0;
-    return status;
-  };
-  if (!reserved_) return fail(Status::error("Optimizer::prepare: reserve() was not called"));
+  if (prepare_structure(graph)) return Status::ok();
+  return Status::error(last_error_);
+}
+
+bool Optimizer::fail(OptimizerState state) {
+  state_ = state;
+  prepared_nodes_ = prepared_edges_ = 0;
+  return false;
+}
+
+bool Optimizer::prepare_structure(const PoseGraph& graph) {
+  if (!reserved_) {
+    last_error_ = "Optimizer::prepare: reserve() was not called";
+    return fail(OptimizerState::invalid_graph);
+  }
   const std::size_t n = graph.node_count(), m = graph.edge_count();
-  if (n == 0) return fail(Status::error("Optimizer::prepare: the pose graph has no nodes"));
+  if (n == 0) {
+    last_error_ = "Optimizer::prepare: the pose graph has no nodes";
+    return fail(OptimizerState::invalid_graph);
+  }
+  // Messages on this path are formatted into the reserved last_error_ (no allocation).
+  char message[kErrorCapacity];
   if (n > options_.max_nodes || m > options_.max_edges) {
-    return fail(Status::error("Optimizer::prepare: graph has " + std::to_string(n) + " nodes and " +
-                              std::to_string(m) + " edges; optimizer capacity is " +
-                              std::to_string(options_.max_nodes) + " nodes and " +
-                              std::to_string(options_.max_edges) + " edges"));
+    std::snprintf(message, sizeof message,
+                  "Optimizer::prepare: graph has %zu nodes and %zu edges; optimizer capacity is "
+                  "%zu nodes and %zu edges",
+                  n, m, options_.max_nodes, options_.max_edges);
+    last_error_ = message;
+    return fail(OptimizerState::capacity_reached);
   }
   std::int32_t unreached = -1;
   const std::size_t components = components_with(graph, union_parent_, &unreached);
-  if (components > 1) return fail(disconnected_error(graph, components, unreached));
+  if (components > 1) {
+    last_error_ = disconnected_error(graph, components, unreached).message();
+    return fail(OptimizerState::invalid_graph);
+  }
 
   anchor_ = graph.anchor();
   variable_blocks_ = static_cast<std::int32_t>(n) - 1;
@@ -500,21 +557,27 @@ Status Optimizer::prepare(const PoseGraph& graph) {
   }
   h_values_.assign(nnz, 0.0);
 
-  const auto size = static_cast<Eigen::Index>(3 * blocks);
-  if (h_.rows() != size) h_.resize(size, size);
-  h_.resizeNonZeros(static_cast<Eigen::Index>(nnz));
-  std::memcpy(h_.outerIndexPtr(), outer_.data(), outer_.size() * sizeof(std::int32_t));
-  std::memcpy(h_.innerIndexPtr(), inner_.data(), nnz * sizeof(std::int32_t));
-  std::fill(h_.valuePtr(), h_.valuePtr() + nnz, 0.0);
-  if (b_.size() != size) {
-    b_.resize(size);
-    dx_.resize(size);
+  if (options_.linear_solver == LinearSolver::eigen_ldlt) {
+    const auto size = static_cast<Eigen::Index>(3 * blocks);
+    if (h_.rows() != size) h_.resize(size, size);
+    h_.resizeNonZeros(static_cast<Eigen::Index>(nnz));
+    std::memcpy(h_.outerIndexPtr(), outer_.data(), outer_.size() * sizeof(std::int32_t));
+    std::memcpy(h_.innerIndexPtr(), inner_.data(), nnz * sizeof(std::int32_t));
+    std::fill(h_.valuePtr(), h_.valuePtr() + nnz, 0.0);
   }
   reanalyzed_ = false;
   if (variable_blocks_ != previous_blocks_ || pairs_ != previous_pairs_ ||
       analyzed_solver_ != options_.linear_solver) {
     if (options_.linear_solver == LinearSolver::block_ldlt) {
-      block_.analyze(variable_blocks_, pairs_);
+      if (block_.analyze(variable_blocks_, pairs_) != AnalyzeResult::ok) {
+        std::snprintf(message, sizeof message,
+                      "Optimizer::prepare: the factor of this graph (%zu nodes, %zu edges) needs "
+                      "%zu off-diagonal 3x3 blocks; max_factor_blocks is %zu",
+                      n, m, block_.factor_blocks(), block_.factor_block_capacity());
+        last_error_ = message;
+        previous_blocks_ = -1;  // the analysis is gone: redo it next time
+        return fail(OptimizerState::capacity_reached);
+      }
     } else {
       ldlt_.analyzePattern(h_);
     }
@@ -536,7 +599,7 @@ Status Optimizer::prepare(const PoseGraph& graph) {
   state_ = OptimizerState::running;
   last_error_.clear();
   cost_ = evaluate_cost(graph, estimate_);
-  return Status::ok();
+  return true;
 }
 
 double Optimizer::evaluate_cost(const PoseGraph& graph, const std::vector<Pose2>& poses) const {
@@ -559,7 +622,7 @@ double Optimizer::evaluate_cost(const PoseGraph& graph, const std::vector<Pose2>
 
 void Optimizer::linearize(const PoseGraph& graph) {
   std::fill(h_values_.begin(), h_values_.end(), 0.0);
-  b_.setZero();
+  b_.head(3 * variable_blocks_).setZero();
   double total = 0.0;
   Eigen::Vector3d e;
   Eigen::Matrix3d ji, jj;
@@ -621,7 +684,8 @@ double Optimizer::damping_scale(double diagonal) const {
 }
 
 void Optimizer::load_matrix(double lambda) {
-  double* values = h_.valuePtr();
+  double* values =
+      options_.linear_solver == LinearSolver::block_ldlt ? damped_values_.data() : h_.valuePtr();
   std::copy(h_values_.begin(), h_values_.end(), values);
   if (lambda > 0.0) {
     for (std::size_t col = 0; col + 1 < outer_.size(); ++col) {
@@ -631,17 +695,18 @@ void Optimizer::load_matrix(double lambda) {
   }
 }
 
-void Optimizer::solve_linear(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution) {
+void Optimizer::solve_linear() {
   if (options_.linear_solver == LinearSolver::block_ldlt) {
-    block_.solve(rhs, solution);
+    block_.solve(b_.data(), dx_.data());
   } else {
-    *solution = ldlt_.solve(rhs);
+    const Eigen::Index size = 3 * variable_blocks_;
+    dx_.head(size) = ldlt_.solve(b_.head(size));
   }
 }
 
 bool Optimizer::factorize() {
   if (options_.linear_solver == LinearSolver::block_ldlt) {
-    const double* values = h_.valuePtr();
+    const double* values = damped_values_.data();
     const auto off_diagonal = [this, values](std::int32_t pair, int r, int c) {
       const auto p = static_cast<std::size_t>(pair);
       const auto hi = static_cast<std::size_t>(pairs_[p] >> 32);
@@ -675,8 +740,9 @@ StepReport Optimizer::step(PoseGraph& graph, int max_factorizations) {
   if (state_ == OptimizerState::idle || state_ == OptimizerState::invalid_graph ||
       graph.node_count() != prepared_nodes_ || graph.edge_count() != prepared_edges_ ||
       graph.anchor() != anchor_) {
-    if (!prepare(graph)) {
+    if (!prepare_structure(graph)) {
       report.state = state_;
+      report.cost = cost_;
       return report;
     }
   }
@@ -737,7 +803,7 @@ StepReport Optimizer::step(PoseGraph& graph, int max_factorizations) {
       }
       continue;
     }
-    solve_linear(b_, &dx_);
+    solve_linear();
     double max_step = 0.0;
     for (std::size_t i = 0; i < estimate_.size(); ++i) {
       const std::int32_t blk = variable_block(static_cast<std::int32_t>(i));
@@ -775,7 +841,8 @@ StepReport Optimizer::step(PoseGraph& graph, int max_factorizations) {
       const double d = dx_(static_cast<Eigen::Index>(col));
       damping_norm += damping_scale(h_values_[diagonal]) * d * d;
     }
-    const double predicted = dx_.dot(b_) + lambda_ * damping_norm;
+    const Eigen::Index size = 3 * variable_blocks_;
+    const double predicted = dx_.head(size).dot(b_.head(size)) + lambda_ * damping_norm;
     if (std::isfinite(new_cost) && new_cost < old_cost) {
       const double rho = predicted > 0.0 ? (old_cost - new_cost) / predicted : 1.0;
       estimate_.swap(candidate_);
@@ -816,7 +883,7 @@ StepReport Optimizer::step(PoseGraph& graph, int max_factorizations) {
 OptimizeSummary Optimizer::optimize(PoseGraph& graph, int max_iterations) {
   OptimizeSummary summary;
   // prepare() resets the iteration state, so a full optimisation always starts fresh.
-  if (!prepare(graph)) {
+  if (!prepare_structure(graph)) {
     summary.state = state_;
     return summary;
   }
@@ -850,8 +917,14 @@ Status Optimizer::factorize_information(const PoseGraph& graph) {
 }
 
 bool Optimizer::solve_information(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution) {
-  if (rhs.size() != h_.rows()) return false;
-  solve_linear(rhs, solution);
+  const Eigen::Index size = 3 * variable_blocks_;
+  if (rhs.size() != size || prepared_nodes_ == 0) return false;
+  if (solution->size() != size) solution->resize(size);  // the caller's vector, once per size
+  if (options_.linear_solver == LinearSolver::block_ldlt) {
+    block_.solve(rhs.data(), solution->data());
+  } else {
+    *solution = ldlt_.solve(rhs);
+  }
   return solution->allFinite();
 }
 

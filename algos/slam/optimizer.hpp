@@ -12,11 +12,13 @@
 // reused while the block sparsity pattern is unchanged (e.g. another edge between already linked
 // keyframes); only a new block pattern triggers analyzePattern again.
 //
-// Memory: reserve() sizes every optimizer-owned buffer for max_nodes/max_edges. The linear solver
-// allocates in its symbolic analysis (new block pattern: a new keyframe or a new pair of linked
-// keyframes); LinearSolver::eigen_ldlt (Eigen's SimplicialLDLT) also allocates a permuted copy of
-// H in every factorisation. This is accepted for the optimiser as long as the object is reused;
-// bench_slam measures the allocations per incremental step.
+// Memory: with the default LinearSolver::block_ldlt, reserve() sizes every buffer (block pattern,
+// ordering workspace, elimination tree, factor storage for max_factor_blocks, permutation, rhs)
+// and step()/prepare() never allocate afterwards, also when new keyframes or loop closures change
+// the block pattern. A pattern whose factor would need more than max_factor_blocks is refused with
+// OptimizerState::capacity_reached, leaving the graph's poses unchanged. LinearSolver::eigen_ldlt
+// (Eigen's SimplicialLDLT) is the reference solver only: it allocates in its symbolic analysis
+// and in every factorisation.
 #include <Eigen/Core>
 #include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
@@ -32,7 +34,8 @@
 
 namespace sae::algos::slam {
 
-// Approximate minimum degree on the 3x3 block pattern, expanded to the scalars. The three scalars
+// Approximate minimum degree on the 3x3 block pattern, expanded to the scalars (eigen_ldlt path
+// only; it allocates). The three scalars
 // of a pose share one pattern, so this is the same kind of ordering as scalar AMD at about a
 // ninth of the cost (scalar AMD dominated the re-analysis after a new loop closure).
 struct BlockAmdOrdering {
@@ -71,6 +74,11 @@ enum class LinearSolver : std::uint8_t { block_ldlt, eigen_ldlt };
 struct OptimizerOptions {
   std::size_t max_nodes = 8192;   // workspace capacity (keyframes)
   std::size_t max_edges = 32768;  // workspace capacity (edges)
+  // Off-diagonal 3x3 blocks of the factor L the block solver may hold (76 bytes each); 0 means
+  // max(kFactorBlocksPerNode x max_nodes, max_edges). Fill after AMD on the public datasets is
+  // 2.7-13.5 blocks per node (w10000 the most; bench_slam "fill_blocks"), so 16 per node covers
+  // them; a graph that needs more is refused with OptimizerState::capacity_reached.
+  std::size_t max_factor_blocks = 0;
   Algorithm algorithm = Algorithm::levenberg_marquardt;
   LinearSolver linear_solver = LinearSolver::block_ldlt;
   RobustKernel robust_kernel = RobustKernel::none;
@@ -97,6 +105,7 @@ enum class OptimizerState : std::uint8_t {
   stalled,            // LM damping exceeded lm_max_lambda without a cost decrease
   invalid_graph,      // prepare() refused the graph (see last_error())
   numerical_failure,  // factorisation failed or the cost became non-finite
+  capacity_reached,   // graph or factor beyond the reserved capacity; the poses are unchanged
 };
 const char* to_string(OptimizerState state);
 
@@ -137,8 +146,15 @@ Status initialize_rotation_first(PoseGraph& graph);
 // connected to the anchor (or -1).
 std::size_t connected_components(const PoseGraph& graph, std::int32_t* unreached_node);
 
+// Default factor capacity per node when OptimizerOptions::max_factor_blocks is 0.
+constexpr std::size_t kFactorBlocksPerNode = 16;
+// The factor-block capacity the options resolve to.
+std::size_t factor_block_capacity_of(const OptimizerOptions& options);
+
 class Optimizer {
  public:
+  // Every buffer reserve() makes, including the block solver's factor storage (and the Eigen
+  // matrix when reserve() is called with linear_solver = eigen_ldlt).
   static std::size_t bytes_required(const OptimizerOptions& options);
   Status reserve(const OptimizerOptions& options);
   const OptimizerOptions& options() const { return options_; }
@@ -148,7 +164,7 @@ class Optimizer {
   // (Re)builds the problem structure for the graph: checks it (capacities, connectivity: a graph
   // with more than one component is refused with a message naming an unreachable node), builds
   // the block pattern and, if it changed, runs the symbolic analysis. Called by step() whenever
-  // the graph's node or edge count changed.
+  // the graph's node or edge count changed. Capacities exceeded: state() == capacity_reached.
   Status prepare(const PoseGraph& graph);
   // Performs at most max_factorizations factorisations, writes the improved poses into the graph.
   StepReport step(PoseGraph& graph, int max_factorizations);
@@ -173,6 +189,10 @@ class Optimizer {
     if (options_.linear_solver == LinearSolver::block_ldlt) return 9 * block_.factor_blocks();
     return static_cast<std::size_t>(ldlt_.matrixL().nestedExpression().nonZeros());
   }
+  // Block solver: off-diagonal blocks of L of the last analysis (or the number a refused pattern
+  // needed), and the reserved capacity.
+  std::size_t factor_blocks() const { return block_.factor_blocks(); }
+  std::size_t factor_block_capacity() const { return block_.factor_block_capacity(); }
 
   // For marginals: linearises at the graph's poses and factorises the undamped information matrix
   // (with the current kernel's weights). Then solve_information() solves H x = rhs.
@@ -183,12 +203,14 @@ class Optimizer {
   std::size_t variable_count() const { return static_cast<std::size_t>(3 * variable_blocks_); }
 
  private:
+  bool prepare_structure(const PoseGraph& graph);
+  bool fail(OptimizerState state);
   double evaluate_cost(const PoseGraph& graph, const std::vector<Pose2>& poses) const;
   void linearize(const PoseGraph& graph);
   void load_matrix(double lambda);
   double damping_scale(double diagonal) const;
   bool factorize();
-  void solve_linear(const Eigen::VectorXd& rhs, Eigen::VectorXd* solution);
+  void solve_linear();
 
   OptimizerOptions options_;
   bool reserved_ = false;
@@ -208,9 +230,10 @@ class Optimizer {
   std::vector<std::int32_t> outer_;       // CSC column starts (upper triangle)
   std::vector<std::int32_t> inner_;       // CSC row indices
   std::vector<std::int32_t> union_parent_;
-  std::vector<double> h_values_;  // undamped H values in CSC order
-  Eigen::VectorXd b_, dx_;
-  Eigen::SparseMatrix<double> h_;
+  std::vector<double> h_values_;       // undamped H values in CSC order
+  std::vector<double> damped_values_;  // what the block solver factorises
+  Eigen::VectorXd b_, dx_;             // 3 * max_nodes; the first variable_count() are in use
+  Eigen::SparseMatrix<double> h_;      // eigen_ldlt only
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, BlockAmdOrdering> ldlt_;
   BlockLdlt block_;
   LinearSolver analyzed_solver_ = LinearSolver::block_ldlt;

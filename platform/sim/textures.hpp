@@ -32,6 +32,7 @@ class TextureSampler {
  public:
   TextureSampler(TextureClass texture_class, std::uint64_t face_key, double along_m);
   float albedo(double height_m);
+  std::uint64_t face_key() const { return key_; }
 
  private:
   struct Layer {  // one grid of optional rectangles, at a fixed column of cells
@@ -52,7 +53,7 @@ class TextureSampler {
   float medium(double height_m);
 
   TextureClass class_;
-  std::uint64_t key_;
+  std::uint64_t key_;  // the face this texture belongs to
   double along_m_;
   Layer fine_, coarse_;
   float base_ = 0.0f;  // rich: panel tone; medium/bare: paint tone

@@ -3,6 +3,7 @@
 // synthetic graph; exact vs chain-compounded marginals on a dataset. Prints, never asserts.
 #include <time.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -66,6 +67,9 @@ void datasets() {
       {"posegraph/hogman/w10000.graph", false},
       {"posegraph/sesync/city10000.g2o", true},
       {"posegraph/hogman/w10000.graph", true},
+      {"posegraph/carlone/input_M3500_g2o.g2o", false, true},
+      {"posegraph/sesync/city10000.g2o", false, true},
+      {"posegraph/hogman/w10000.graph", false, true},
   };
   std::printf(
       "# datasets (3 runs each; times in ms; GN = Gauss-Newton from the file's guess, "
@@ -75,6 +79,7 @@ void datasets() {
     std::vector<double> load_ms, optimize_ms, optimize_cpu_ms;
     double chi2_final = 0.0;
     int iterations = 0, factorizations = 0;
+    std::size_t factor_blocks = 0, edges = 0;
     bool ok = true;
     for (int run = 0; run < 3 && ok; ++run) {
       PoseGraph graph;
@@ -103,15 +108,19 @@ void datasets() {
       chi2_final = chi2(graph);
       iterations = summary.iterations;
       factorizations = summary.factorizations;
+      // Off-diagonal 3x3 blocks of L (scalar factor: its non-zeros / 9, diagonal blocks included).
+      factor_blocks = entry.eigen ? optimizer.factor_nonzeros() / 9 : optimizer.factor_blocks();
+      edges = graph.edge_count();
     }
     if (!ok) continue;
     const bench::Summary load = bench::summarize(load_ms), opt = bench::summarize(optimize_ms);
     const bench::Summary cpu = bench::summarize(optimize_cpu_ms);
     std::printf(
         "%-40s %-6s load_ms=%-8.2f optimum_ms=%-8.1f (max %.1f, cpu %.1f) iterations=%-3d "
-        "factorizations=%-3d chi2=%.9g peak_mem_MB=%.1f\n",
+        "factorizations=%-3d chi2=%.9g fill_blocks=%zu (%.2f per edge) peak_mem_MB=%.1f\n",
         entry.file, entry.rotation ? "LM+rot" : (entry.eigen ? "GN/eig" : "GN"), load.median,
-        opt.median, opt.max, cpu.median, iterations, factorizations, chi2_final,
+        opt.median, opt.max, cpu.median, iterations, factorizations, chi2_final, factor_blocks,
+        static_cast<double>(factor_blocks) / static_cast<double>(std::max<std::size_t>(edges, 1)),
         static_cast<double>(bench::peak_memory_bytes()) / 1048576.0);
   }
 }
@@ -163,9 +172,12 @@ void incremental_on(const PoseGraph& source, std::size_t base, std::size_t added
       t0 = bench::host_time_ms();
       const double c0 = cpu_time_ms();
       r = optimizer.step(graph, 1);
-      slice_cpu_ms.push_back(cpu_time_ms() - c0);
-      slice_ms.push_back(bench::host_time_ms() - t0);
-      slice_allocations.push_back(static_cast<double>(scope.allocations()));
+      const double cpu_ms = cpu_time_ms() - c0, wall_ms = bench::host_time_ms() - t0;
+      // Read before the bookkeeping below grows its own vectors.
+      const auto allocations = static_cast<double>(scope.allocations());
+      slice_cpu_ms.push_back(cpu_ms);
+      slice_ms.push_back(wall_ms);
+      slice_allocations.push_back(allocations);
       ++slices;
     } while (r.state == OptimizerState::running && slices < 50);
     slices_per_update.push_back(slices);
@@ -182,9 +194,12 @@ void incremental_on(const PoseGraph& source, std::size_t base, std::size_t added
       t0 = bench::host_time_ms();
       const double c0 = cpu_time_ms();
       r = optimizer.step(graph, 1);
-      loop_slice_cpu_ms.push_back(cpu_time_ms() - c0);
-      loop_slice_ms.push_back(bench::host_time_ms() - t0);
-      loop_slice_allocations.push_back(static_cast<double>(scope.allocations()));
+      const double cpu_ms = cpu_time_ms() - c0, wall_ms = bench::host_time_ms() - t0;
+      // Read before the bookkeeping below grows its own vectors.
+      const auto allocations = static_cast<double>(scope.allocations());
+      loop_slice_cpu_ms.push_back(cpu_ms);
+      loop_slice_ms.push_back(wall_ms);
+      loop_slice_allocations.push_back(allocations);
       ++slices;
     } while (r.state == OptimizerState::running && slices < 50);
     loop_slices_per_update.push_back(slices);
@@ -201,7 +216,11 @@ void incremental_on(const PoseGraph& source, std::size_t base, std::size_t added
                    bench::summarize(loop_slice_allocations), "allocations");
   bench::print_row(label + " loop closure: slices to converge",
                    bench::summarize(loop_slices_per_update), "slices");
-  std::printf("# symbolic analyses over the run: %d\n", optimizer.analyze_count());
+  std::printf(
+      "# symbolic analyses over the run: %d; factor %zu blocks (%.2f per edge) of %zu reserved\n",
+      optimizer.analyze_count(), optimizer.factor_blocks(),
+      static_cast<double>(optimizer.factor_blocks()) / static_cast<double>(graph.edge_count()),
+      optimizer.factor_block_capacity());
 }
 
 void incremental() {

@@ -102,7 +102,8 @@ int main(int argc, char** argv) {
   const double chi2_initial = chi2(graph);
   const OptimizeSummary summary = optimizer.optimize(graph, static_cast<int>(max_iterations));
   if (summary.state == OptimizerState::invalid_graph ||
-      summary.state == OptimizerState::numerical_failure) {
+      summary.state == OptimizerState::numerical_failure ||
+      summary.state == OptimizerState::capacity_reached) {
     return fail(input + ": " + optimizer.last_error());
   }
   const double chi2_final = chi2(graph);

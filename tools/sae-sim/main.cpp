@@ -328,7 +328,9 @@ int main(int argc, char** argv) {
       .value("path_length_m", sim.distance_travelled_m())
       .value("return_home_error_m", std::hypot(home_error.x, home_error.y))
       .value("return_home_yaw_error_rad", std::fabs(home_error.yaw))
-      .value("keyframes", static_cast<std::uint64_t>(engine.keyframes().size()));
+      .value("keyframes", static_cast<std::uint64_t>(engine.keyframes().size()))
+      .value("loop_closures", engine.slam().loop_closures())
+      .value("map_rebuilds", engine.slam().rebuilds());
   if (args.strategy == "fe") {
     const auto& st = fe.statistics();
     json.value("exploration_time_s", st.exploration_time_s)

@@ -1,0 +1,144 @@
+// Proves that the SLAM back-end allocates nothing after start-up, also when loop closures and new
+// keyframes change the block sparsity pattern (new ordering, elimination tree and factor layout):
+// the global operator new is replaced by a counter in this executable.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "algos/slam/optimizer.hpp"
+#include "algos/slam/pose_graph.hpp"
+#include "engine/allocation_counter.hpp"
+#include "hal/core/random.hpp"
+#include "tests/engine_fixture.hpp"
+
+using namespace sae;
+
+TEST_CASE("loop closures, optimisation and map rebuild inside the tick loop allocate nothing") {
+  test::SimulatedRobot robot;
+  REQUIRE(robot.build(1, 6, 1.0));
+  robot.engine->start();
+  const auto step = [&] {
+    robot.engine->tick();
+    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+  };
+  for (int i = 0; i < 600; ++i) step();
+  REQUIRE(robot.engine->keyframes().size() > 60);
+  Eigen::Matrix3d information = Eigen::Matrix3d::Identity() * 400.0;
+  // Warm-up closure: the optimiser sizes its workspace for the graph's pattern.
+  robot.engine->add_loop_closure(0, robot.engine->keyframes().size() - 1, Pose2{}, information);
+  for (int i = 0; i < 300; ++i) step();
+  REQUIRE(robot.engine->slam().rebuilds() == 1);
+  engine::AllocationScope scope;
+  for (int k = 0; k < 3; ++k) {
+    const std::size_t n = robot.engine->keyframes().size();
+    robot.engine->add_loop_closure(n / 2, n - 1, Pose2{}, information);
+    for (int i = 0; i < 200; ++i) step();
+  }
+  CHECK(robot.engine->slam().rebuilds() == 4);
+  CHECK(scope.allocations() == 0);
+}
+
+namespace {
+
+using namespace sae::algos::slam;
+
+// A robot driving laps of a 10 x 10 m square in 1 m steps; odometry = truth + noise.
+struct Lap {
+  Random random{17};
+  std::vector<Pose2> truth;
+  Eigen::Matrix3d information = Eigen::Vector3d(400.0, 400.0, 2500.0).asDiagonal();
+
+  Pose2 truth_at(std::size_t k) const {
+    Pose2 pose;
+    for (std::size_t i = 0; i < k; ++i)
+      pose = pose.compose({1.0, 0.0, (i + 1) % 10 == 0 ? kPi / 2 : 0.0});
+    return pose;
+  }
+  // Appends keyframe k at its odometry guess with its odometry edge.
+  void add_keyframe(PoseGraph& graph) {
+    const std::size_t k = graph.node_count();
+    truth.push_back(truth_at(k));
+    if (k == 0) {
+      REQUIRE(graph.add_node(truth[0], 0, 0) == GraphStatus::ok);
+      return;
+    }
+    const Pose2 exact = truth[k - 1].between(truth[k]);
+    const Pose2 z{exact.x + 0.05 * random.normal(), exact.y + 0.05 * random.normal(),
+                  exact.yaw + 0.02 * random.normal()};
+    REQUIRE(graph.add_node(graph.pose(k - 1).compose(z), static_cast<std::int64_t>(k), 0) ==
+            GraphStatus::ok);
+    REQUIRE(graph.add_edge(static_cast<std::int32_t>(k - 1), static_cast<std::int32_t>(k), z,
+                           information, EdgeKind::odometry) == GraphStatus::ok);
+  }
+  void close_loop(PoseGraph& graph, std::size_t i, std::size_t j) {
+    REQUIRE(graph.add_edge(static_cast<std::int32_t>(i), static_cast<std::int32_t>(j),
+                           truth[i].between(truth[j]), information,
+                           EdgeKind::loop_closure) == GraphStatus::ok);
+  }
+};
+
+StepReport run_to_convergence(Optimizer& optimizer, PoseGraph& graph) {
+  StepReport r;
+  for (int slice = 0; slice < 100; ++slice) {
+    r = optimizer.step(graph, 1);
+    if (r.state != OptimizerState::running) break;
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("optimiser: new loop closures and keyframes change the pattern without allocating") {
+  REQUIRE(engine::allocation_counting_enabled());
+  PoseGraphOptions graph_options;
+  graph_options.max_nodes = 400;
+  graph_options.max_edges = 1600;
+  PoseGraph graph;
+  REQUIRE(graph.reserve(graph_options));
+  OptimizerOptions options;
+  options.max_nodes = graph_options.max_nodes;
+  options.max_edges = graph_options.max_edges;
+  options.robust_kernel = RobustKernel::dcs;
+  options.dcs_phi = 100.0;
+  Optimizer optimizer;
+  REQUIRE(optimizer.reserve(options));
+  // A tight optimiser on the same graph: its capacity outcome must not allocate either.
+  OptimizerOptions tight_options = options;
+  tight_options.max_factor_blocks = 150;
+  Optimizer tight;
+  REQUIRE(tight.reserve(tight_options));
+
+  Lap lap;
+  lap.truth.reserve(graph_options.max_nodes);
+  for (int k = 0; k < 100; ++k) lap.add_keyframe(graph);  // two and a half laps of odometry
+  lap.close_loop(graph, 0, 40);                           // warm-up closure
+  REQUIRE(run_to_convergence(optimizer, graph).state == OptimizerState::converged);
+  const int analyses = optimizer.analyze_count();
+  const double error_before = distance(graph.pose(99).position(), lap.truth[99].position());
+
+  engine::AllocationScope scope;
+  for (int round = 0; round < 6; ++round) {
+    for (int k = 0; k < 10; ++k) lap.add_keyframe(graph);
+    const std::size_t last = graph.node_count() - 1;
+    lap.close_loop(graph, last - 40, last);  // the same place one lap earlier
+    lap.close_loop(graph, last - 80, last - 5);
+    CHECK(run_to_convergence(optimizer, graph).state == OptimizerState::converged);
+  }
+  const StepReport refused = tight.step(graph, 1);
+  const std::uint64_t allocations = scope.allocations();
+  CHECK(allocations == 0);
+  CHECK(scope.bytes() == 0);
+  // The pattern really changed every round, and the closures did their work.
+  CHECK(optimizer.analyze_count() >= analyses + 6);
+  CHECK(refused.state == OptimizerState::capacity_reached);
+  CHECK(tight.last_error().find("max_factor_blocks is 150") != std::string::npos);
+  const double error_after = distance(graph.pose(99).position(), lap.truth[99].position());
+  WARN("keyframe 99 position error " << error_before << " m -> " << error_after << " m, factor "
+                                     << optimizer.factor_blocks() << " blocks");
+  CHECK(graph.node_count() == 160);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < graph.node_count(); ++i) {
+    const double d = distance(graph.pose(i).position(), lap.truth[i].position());
+    sum += d * d;
+  }
+  CHECK(std::sqrt(sum / static_cast<double>(graph.node_count())) < 0.3);
+}

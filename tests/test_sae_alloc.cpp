@@ -1,0 +1,137 @@
+// No heap allocation in SaeMission::tick() after reserve(): a counting global operator new (the
+// EASTL test-allocator approach) around every tick of a full scripted run (home lighthouse, FE,
+// a lighthouse with a connect visit, a timer revisit, return home, GGS both ways, final return,
+// pause/resume and SafeStop). Skipped under AddressSanitizer, whose allocator this would fight.
+#include <catch2/catch.hpp>
+
+#if defined(__SANITIZE_ADDRESS__)
+#define SAE_ALLOC_COUNTING 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SAE_ALLOC_COUNTING 0
+#endif
+#endif
+#ifndef SAE_ALLOC_COUNTING
+#define SAE_ALLOC_COUNTING 1
+#endif
+
+#include <cstdlib>
+#include <new>
+
+#include "fsm/sae_mission.hpp"
+
+namespace {
+std::uint64_t g_allocations = 0;
+}  // namespace
+
+#if SAE_ALLOC_COUNTING
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#endif
+
+using namespace sae;
+using namespace sae::fsm;
+
+namespace {
+// A port that never allocates: it keeps only the last plan (assign_from into reserved storage).
+struct QuietPort : MotionPort {
+  algos::MotionStatus status;
+  algos::Plan last;
+  void send(const algos::Plan& plan) override {
+    last.assign_from(plan);
+    status.plan_id = plan.plan_id;
+    status.kind = plan.kind;
+    status.outcome = algos::MotionOutcome::active;
+  }
+  void cancel() override {
+    if (status.outcome == algos::MotionOutcome::active) end(algos::MotionOutcome::cancelled);
+  }
+  void set_uncertainty_reference(std::uint32_t) override {}
+  void end(algos::MotionOutcome o) {
+    status.outcome = o;
+    status.previous.plan_id = status.plan_id;
+    status.previous.outcome = o;
+  }
+};
+}  // namespace
+
+TEST_CASE("SaeMission::tick does not allocate after reserve") {
+#if !SAE_ALLOC_COUNTING
+  WARN("skipped: built with AddressSanitizer");
+  return;
+#else
+  algos::OccupancyOptions go;
+  go.resolution_m = 0.05;
+  algos::OccupancyGrid geometry;
+  WorldSnapshot snap;
+  REQUIRE(geometry.reserve(go, 120, 120, Point2{-3.0, -3.0}));
+  REQUIRE(snap.grid.reserve(go, 120, 120, Point2{-3.0, -3.0}));
+  for (int y = 0; y < 120; ++y)
+    for (int x = 0; x < 120; ++x)
+      snap.grid.set_log_odds({x, y}, (x == 0 || y == 0 || x == 119 || y == 119) ? 2.0f
+                                     : x >= 90                                  ? 0.0f
+                                                                                : -2.0f);
+  snap.keyframes.reserve_capacity(256);
+  SaeOptions o;
+  o.lighthouse_spacing_m = 1.0;
+  o.T0_s = 30.0;
+  o.max_keyframes = 256;
+  o.max_discovery_s = 150.0;  // discovery ends on time (the scripted map never changes)
+  o.unreachable_evaluations_to_end = 1000;
+  SaeMission mission;
+  REQUIRE(mission.reserve(o, geometry));
+  QuietPort port;
+  port.last.reserve(o.explorer.max_path_points);
+  MissionInput input;
+  Pose2 pose;
+  std::uint32_t id = 0;
+  double t_s = 0.0;
+  std::uint64_t allocations = 0;
+  int ticks = 0;
+  const double corners[4][2] = {{-2, -2}, {2, -2}, {2, 2}, {-2, 2}};
+  for (; ticks < 3000 && mission.state() == MissionState::running; ++ticks) {
+    if (ticks % 3 == 0 && snap.keyframes.size() < 200) {
+      SnapshotKeyframe k;
+      k.id = id++;
+      k.pose = pose;
+      k.view_score = (ticks == 30) ? 400 : -1;
+      if (ticks == 30) k.pose = {-2.0, 0.5, 0.0};  // 2 m from home: a new lighthouse
+      if (ticks > 250 && ticks < 262) k.pose = {corners[ticks % 4][0], corners[ticks % 4][1], 0.0};
+      snap.keyframes.push_back(k);
+    }
+    if (ticks % 4 == 3 && port.status.outcome == algos::MotionOutcome::active) {
+      if (port.status.kind == algos::PlanKind::follow_path && !port.last.path.empty()) {
+        pose.x = port.last.path.back().x;
+        pose.y = port.last.path.back().y;
+      }
+      port.end(algos::MotionOutcome::reached);
+    }
+    if (ticks == 60) mission.pause();
+    if (ticks == 70) mission.resume();
+    if (ticks % 50 == 0) ++snap.loop_closures;
+    t_s += 0.5;
+    ++snap.sequence;
+    snap.stamp_ns = hal::from_seconds(t_s);
+    input.now_ns = snap.stamp_ns;
+    input.pose = pose;
+    input.snapshot = &snap;
+    input.motion = &port.status;
+    const std::uint64_t before = g_allocations;
+    mission.tick(input, port);
+    allocations += g_allocations - before;
+  }
+  INFO("ticks " << ticks << ", final state " << mission.state_name(mission.current_state()));
+  CHECK(mission.state() == MissionState::succeeded);
+  CHECK(mission.statistics().ggs_legs > 0);
+  CHECK(mission.lighthouses().size() == 2);
+  CHECK(allocations == 0);
+#endif
+}
