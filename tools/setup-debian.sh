@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs everything sae needs to build and test on Debian 12 (run as root, or with sudo present).
 set -euo pipefail
-packages=(cmake ninja-build g++ clang-14 libclang-rt-14-dev libeigen3-dev libopencv-dev zlib1g-dev catch2)
+packages=(cmake ninja-build g++ clang clang-14 libclang-rt-14-dev libeigen3-dev libopencv-dev zlib1g-dev catch2)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -23,6 +23,41 @@ std::int64_t saturation_cells(const CostmapOptions& options, double resolution_m
       options.footprint_radius_m + options.inflation_margin_m + options.gradient_distance_m;
   return static_cast<std::int64_t>(std::ceil(band_m / resolution_m)) + 1;
 }
+// Lower envelope of the parabolas (q - i)^2 + f[i] over one line (Felzenszwalb & Huttenlocher):
+// out[q] = min_i (q - i)^2 + f[i], saturated. Breakpoints come from exact integer numerators, so
+// the squared distances are exact below the saturation.
+void lower_envelope(const std::int64_t* f, std::size_t n, std::int64_t sat, std::int32_t* v, double* z,
+                    std::int64_t* out) {
+  const double infinity = 1e300;
+  std::size_t k = 0;
+  v[0] = 0;
+  z[0] = -infinity;
+  z[1] = infinity;
+  for (std::size_t q = 1; q < n; ++q) {
+    const std::int64_t qi = static_cast<std::int64_t>(q);
+    // z[0] = -infinity stops the loop at k = 0.
+    const auto intersect = [&](std::int64_t vk) {
+      return static_cast<double>((f[q] + qi * qi) - (f[vk] + vk * vk)) / static_cast<double>(2 * (qi - vk));
+    };
+    double s = intersect(v[k]);
+    while (s <= z[k]) {
+      --k;
+      s = intersect(v[k]);
+    }
+    ++k;
+    v[k] = static_cast<std::int32_t>(q);
+    z[k] = s;
+    z[k + 1] = infinity;
+  }
+  k = 0;
+  for (std::size_t q = 0; q < n; ++q) {
+    const double qd = static_cast<double>(q);
+    while (z[k + 1] < qd) ++k;
+    const std::int64_t dq = static_cast<std::int64_t>(q) - v[k];
+    out[q] = std::min(sat, dq * dq + f[v[k]]);
+  }
+}
+
 std::uint8_t penalty_from_factor(double factor) {
   const double p = std::round(factor * static_cast<double>(Costmap::kPenaltyScale));
   return static_cast<std::uint8_t>(std::min(p, static_cast<double>(Costmap::kMaxPenalty)));
@@ -143,41 +178,13 @@ Costmap::BuildResult Costmap::build(const OccupancyGrid& grid) {
   std::int32_t* v = envelope_vertex_.data();
   double* z = envelope_boundary_.data();
   std::int64_t* out = line_output_.data();
-  const double infinity = 1e300;
   for (std::size_t y = 0; y < h; ++y) {
     std::int32_t* row = squared_distance_.data() + y * w;
     for (std::size_t x = 0; x < w; ++x) {
       const std::int64_t g = row[x];
       f[x] = std::min<std::int64_t>(g * g, sat);
     }
-    std::size_t k = 0;
-    v[0] = 0;
-    z[0] = -infinity;
-    z[1] = infinity;
-    for (std::size_t q = 1; q < w; ++q) {
-      const std::int64_t qi = static_cast<std::int64_t>(q);
-      // z[0] = -infinity stops the loop at k = 0.
-      const auto intersect = [&](std::int64_t vk) {
-        return static_cast<double>((f[q] + qi * qi) - (f[vk] + vk * vk)) /
-               static_cast<double>(2 * (qi - vk));
-      };
-      double s = intersect(v[k]);
-      while (s <= z[k]) {
-        --k;
-        s = intersect(v[k]);
-      }
-      ++k;
-      v[k] = static_cast<std::int32_t>(q);
-      z[k] = s;
-      z[k + 1] = infinity;
-    }
-    k = 0;
-    for (std::size_t q = 0; q < w; ++q) {
-      const double qd = static_cast<double>(q);
-      while (z[k + 1] < qd) ++k;
-      const std::int64_t dq = static_cast<std::int64_t>(q) - v[k];
-      out[q] = std::min(sat, dq * dq + f[v[k]]);
-    }
+    lower_envelope(f, w, sat, v, z, out);
     for (std::size_t x = 0; x < w; ++x) row[x] = static_cast<std::int32_t>(out[x]);
   }
 
@@ -233,7 +240,7 @@ Costmap::BuildResult Costmap::update(const OccupancyGrid& grid, const CellBox& c
   std::int64_t* f = line_values_.data();
   std::int32_t* v = envelope_vertex_.data();
   double* z = envelope_boundary_.data();
-  const double infinity = 1e300;
+  std::int64_t* out = line_output_.data();
   const std::uint8_t unknown_penalty =
       options_.unknown_traversable ? penalty_from_factor(options_.unknown_factor) : kLethal;
   const std::size_t span = static_cast<std::size_t>(in.max_x - in.min_x + 1);
@@ -243,34 +250,10 @@ Costmap::BuildResult Costmap::update(const OccupancyGrid& grid, const CellBox& c
       const std::int64_t g = column[x];
       f[x] = std::min<std::int64_t>(g * g, sat);
     }
-    std::size_t k = 0;
-    v[0] = 0;
-    z[0] = -infinity;
-    z[1] = infinity;
-    for (std::size_t q = 1; q < span; ++q) {
-      const std::int64_t qi = static_cast<std::int64_t>(q);
-      const auto intersect = [&](std::int64_t vk) {
-        return static_cast<double>((f[q] + qi * qi) - (f[vk] + vk * vk)) / static_cast<double>(2 * (qi - vk));
-      };
-      double s = intersect(v[k]);
-      while (s <= z[k]) {
-        --k;
-        s = intersect(v[k]);
-      }
-      ++k;
-      v[k] = static_cast<std::int32_t>(q);
-      z[k] = s;
-      z[k + 1] = infinity;
-    }
-    k = 0;
-    for (std::size_t q = 0; q < span; ++q) {
-      const double qd = static_cast<double>(q);
-      while (z[k + 1] < qd) ++k;
-      const int x = in.min_x + static_cast<int>(q);
-      if (x < r.min_x || x > r.max_x) continue;
-      const std::int64_t dq = static_cast<std::int64_t>(q) - v[k];
+    lower_envelope(f, span, sat, v, z, out);
+    for (int x = r.min_x; x <= r.max_x; ++x) {
       const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
-      squared_distance_[i] = static_cast<std::int32_t>(std::min(sat, dq * dq + f[v[k]]));
+      squared_distance_[i] = static_cast<std::int32_t>(out[x - in.min_x]);
       std::uint8_t p = penalty_by_squared_distance_[static_cast<std::size_t>(squared_distance_[i])];
       if (p != kLethal && grid.state_at(i) == CellState::unknown) p = std::max(p, unknown_penalty);
       cost_[i] = p;

@@ -1,41 +1,11 @@
 // No heap allocation in SaeMission::tick() after reserve(): a counting global operator new (the
 // EASTL test-allocator approach) around every tick of a full scripted run (home lighthouse, FE,
 // a lighthouse with a connect visit, a timer revisit, return home, GGS both ways, final return,
-// pause/resume and SafeStop). Skipped under AddressSanitizer, whose allocator this would fight.
+// pause/resume and SafeStop). Built only without sanitizers (tests/alloc/), with sae_counting_new.
 #include <catch2/catch.hpp>
 
-#if defined(__SANITIZE_ADDRESS__)
-#define SAE_ALLOC_COUNTING 0
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define SAE_ALLOC_COUNTING 0
-#endif
-#endif
-#ifndef SAE_ALLOC_COUNTING
-#define SAE_ALLOC_COUNTING 1
-#endif
-
-#include <cstdlib>
-#include <new>
-
+#include "engine/allocation_counter.hpp"
 #include "fsm/sae_mission.hpp"
-
-namespace {
-std::uint64_t g_allocations = 0;
-}  // namespace
-
-#if SAE_ALLOC_COUNTING
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-#endif
 
 using namespace sae;
 using namespace sae::fsm;
@@ -64,10 +34,7 @@ struct QuietPort : MotionPort {
 }  // namespace
 
 TEST_CASE("SaeMission::tick does not allocate after reserve") {
-#if !SAE_ALLOC_COUNTING
-  WARN("skipped: built with AddressSanitizer");
-  return;
-#else
+  REQUIRE(sae::engine::allocation_counting_enabled());
   algos::OccupancyOptions go;
   go.resolution_m = 0.05;
   algos::OccupancyGrid geometry;
@@ -124,14 +91,13 @@ TEST_CASE("SaeMission::tick does not allocate after reserve") {
     input.pose = pose;
     input.snapshot = &snap;
     input.motion = &port.status;
-    const std::uint64_t before = g_allocations;
+    const std::uint64_t before = sae::engine::allocation_counts().allocations;
     mission.tick(input, port);
-    allocations += g_allocations - before;
+    allocations += sae::engine::allocation_counts().allocations - before;
   }
   INFO("ticks " << ticks << ", final state " << mission.state_name(mission.current_state()));
   CHECK(mission.state() == MissionState::succeeded);
   CHECK(mission.statistics().ggs_legs > 0);
   CHECK(mission.lighthouses().size() == 2);
   CHECK(allocations == 0);
-#endif
 }

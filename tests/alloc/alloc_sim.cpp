@@ -1,33 +1,24 @@
 // The simulation runs inside the engine's zero-allocation tick: after init(), every hal call
 // (command, reads, bumper, sleep_until_ns) must stay off the heap. This executable counts
-// operator new itself (tests do not link sae_counting_new).
+// operator new through sae_counting_new (tests/alloc/ executables link it; built without
+// sanitizers only).
 #include <atomic>
 #include <catch2/catch.hpp>
 #include <cstdlib>
 #include <memory>
 #include <new>
 
+#include "engine/allocation_counter.hpp"
 #include "platform/sim/sim_backend.hpp"
 
 namespace {
-std::atomic<std::uint64_t> g_allocations{0};
-}
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+std::uint64_t allocations_so_far() { return sae::engine::allocation_counts().allocations; }
+}  // namespace
 
 TEST_CASE("the counter sees an allocation") {
-  const std::uint64_t before = g_allocations.load();
+  const std::uint64_t before = allocations_so_far();
   auto p = std::make_unique<int>(3);
-  CHECK(g_allocations.load() == before + 1);
+  CHECK(allocations_so_far() == before + 1);
 }
 
 TEST_CASE("no heap allocation in hal calls after init, through collisions and faults") {
@@ -49,7 +40,7 @@ TEST_CASE("no heap allocation in hal calls after init, through collisions and fa
   sae::hal::ImuSample samples[4];
   sae::hal::WheelOdometry odometry;
   std::uint64_t new_data = 0;
-  const std::uint64_t before = g_allocations.load();
+  const std::uint64_t before = allocations_so_far();
   for (int tick = 0; tick < 600; ++tick) {
     const bool bumped = hal.drive.bumper().pressed;
     hal.drive.command({bumped ? 0.0 : 0.3, bumped ? 1.0 : 0.3 * ((tick / 30) % 3 - 1)});
@@ -61,7 +52,7 @@ TEST_CASE("no heap allocation in hal calls after init, through collisions and fa
     (void)hal.depth.info();
     (void)hal.drive.limits();
   }
-  const std::uint64_t allocations = g_allocations.load() - before;
+  const std::uint64_t allocations = allocations_so_far() - before;
   CHECK(allocations == 0u);
   CHECK(new_data > 600u * 5u);
   CHECK(sim.collisions() > 0u);  // the contact path ran
