@@ -725,23 +725,27 @@ Reply SaeMission::exploring(const Event& e) {
 
 Reply SaeMission::return_home(const Event& e) { return active_common(e); }
 
-Reply SaeMission::return_home_travel(const Event& e) {
+// Travel home and rotate there: shared by ReturnHome and FinalReturn, which differ only in the
+// final yaw, the visit kind recorded for the loop-closure watch and where they go next.
+Reply SaeMission::home_travel(const Event& e, bool final_yaw, const char* failure,
+                              StateId rotate_state, const char* reached_reason) {
   if (on_entry(e)) return Reply::handled();
   if (e.signal != kTick) return Reply::unhandled();
-  const StepResult r = drive_travel(home_position(), false, 0.0, options_.home_position_tolerance_m,
-                                    kSaePlannerHome, options_.max_home_attempts);
+  const StepResult r =
+      drive_travel(home_position(), final_yaw, 0.0, options_.home_position_tolerance_m,
+                   kSaePlannerHome, options_.max_home_attempts);
   if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
     return to_fault("repeated motion failures");
-  if (r == StepResult::abandoned) return to_fault("return home failed");
-  if (r == StepResult::done)
-    return Reply::transition_to(kReturnHomeRotate, "home reached: rotate at the home lighthouse");
+  if (r == StepResult::abandoned) return to_fault(failure);
+  if (r == StepResult::done) return Reply::transition_to(rotate_state, reached_reason);
   return Reply::handled();
 }
 
-Reply SaeMission::return_home_rotate(const Event& e) {
+Reply SaeMission::home_rotate(const Event& e, VisitKind visit, StateId next_state,
+                              const char* done_reason, const char* failed_reason) {
   if (on_entry(e)) {
     if (!resuming_ && input_ != nullptr)
-      alc_.begin_watch(VisitKind::home_return, 0, input_->snapshot->loop_closures, lighthouses_);
+      alc_.begin_watch(visit, 0, input_->snapshot->loop_closures, lighthouses_);
     return Reply::handled();
   }
   if (e.signal != kTick) return Reply::unhandled();
@@ -750,9 +754,18 @@ Reply SaeMission::return_home_rotate(const Event& e) {
     return to_fault("repeated motion failures");
   if (r == StepResult::running) return Reply::handled();
   alc_.end_watch_rotation(now_s());
-  return Reply::transition_to(kRefinement, r == StepResult::done
-                                               ? "at the home lighthouse: refinement starts"
-                                               : "home rotation failed: refinement starts");
+  return Reply::transition_to(next_state, r == StepResult::done ? done_reason : failed_reason);
+}
+
+Reply SaeMission::return_home_travel(const Event& e) {
+  return home_travel(e, false, "return home failed", kReturnHomeRotate,
+                     "home reached: rotate at the home lighthouse");
+}
+
+Reply SaeMission::return_home_rotate(const Event& e) {
+  return home_rotate(e, VisitKind::home_return, kRefinement,
+                     "at the home lighthouse: refinement starts",
+                     "home rotation failed: refinement starts");
 }
 
 // --- Refinement --------------------------------------------------------------------------------
@@ -822,32 +835,13 @@ Reply SaeMission::ggs_tour(const Event& e) {
 Reply SaeMission::final_return(const Event& e) { return active_common(e); }
 
 Reply SaeMission::final_return_travel(const Event& e) {
-  if (on_entry(e)) return Reply::handled();
-  if (e.signal != kTick) return Reply::unhandled();
-  const StepResult r = drive_travel(home_position(), true, 0.0, options_.home_position_tolerance_m,
-                                    kSaePlannerHome, options_.max_home_attempts);
-  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
-    return to_fault("repeated motion failures");
-  if (r == StepResult::abandoned) return to_fault("final return home failed");
-  if (r == StepResult::done)
-    return Reply::transition_to(kFinalReturnRotate, "home reached: final rotation");
-  return Reply::handled();
+  return home_travel(e, true, "final return home failed", kFinalReturnRotate,
+                     "home reached: final rotation");
 }
 
 Reply SaeMission::final_return_rotate(const Event& e) {
-  if (on_entry(e)) {
-    if (!resuming_ && input_ != nullptr)
-      alc_.begin_watch(VisitKind::final_return, 0, input_->snapshot->loop_closures, lighthouses_);
-    return Reply::handled();
-  }
-  if (e.signal != kTick) return Reply::unhandled();
-  const StepResult r = drive_rotation(options_.lighthouse_rotation_rad());
-  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
-    return to_fault("repeated motion failures");
-  if (r == StepResult::running) return Reply::handled();
-  alc_.end_watch_rotation(now_s());
-  return Reply::transition_to(kDone, r == StepResult::done ? "final global correction at home"
-                                                           : "final rotation failed: done at home");
+  return home_rotate(e, VisitKind::final_return, kDone, "final global correction at home",
+                     "final rotation failed: done at home");
 }
 
 Reply SaeMission::done(const Event& e) {

@@ -154,6 +154,10 @@ class SaeMission final : public Mission {
   Reply fe(const Event& e);
   Reply exploring(const Event& e);
   Reply return_home(const Event& e);
+  Reply home_travel(const Event& e, bool final_yaw, const char* failure, StateId rotate_state,
+                    const char* reached_reason);
+  Reply home_rotate(const Event& e, VisitKind visit, StateId next_state, const char* done_reason,
+                    const char* failed_reason);
   Reply return_home_travel(const Event& e);
   Reply return_home_rotate(const Event& e);
   Reply refinement(const Event& e);
