@@ -1,11 +1,11 @@
 // Frontier exploration end to end, as a user runs it: with perfect odometry, FE must explore the
 // world to coverage >= 0.97 (scored against simulator ground truth) and return home.
-#include <catch2/catch.hpp>
+#include <sys/wait.h>
 
+#include <catch2/catch.hpp>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
-#include <sys/wait.h>
 
 #include "tests/support.hpp"
 
@@ -21,8 +21,8 @@ double number_after(const std::string& json, const std::string& key) {
 std::string explore(const std::string& world_arguments, const std::string& name) {
   const std::string out = test::temporary_dir("fe-" + name);
   const std::string command = test::tools_dir() + "/sae-sim " + world_arguments +
-                              " --strategy fe --drift 0 --duration-s 3000 --quiet --out " + out + " > " + out +
-                              "/log.txt 2>&1";
+                              " --strategy fe --drift 0 --duration-s 3000 --quiet --out " + out +
+                              " > " + out + "/log.txt 2>&1";
   const int status = std::system(command.c_str());
   REQUIRE(WIFEXITED(status));
   REQUIRE(WEXITSTATUS(status) == 0);
@@ -49,5 +49,6 @@ TEST_CASE("FE explores the default world with perfect odometry and returns home"
 
 TEST_CASE("FE explores the AWS small house with perfect odometry and returns home") {
   if (!test::shared_data_available("maps/ros/aws_small_house/map.yaml")) return;
-  check_explored(explore("--world " + test::shared_data_dir() + "/maps/ros/aws_small_house/map.yaml", "aws"));
+  check_explored(
+      explore("--world " + test::shared_data_dir() + "/maps/ros/aws_small_house/map.yaml", "aws"));
 }

@@ -202,3 +202,54 @@ TEST_CASE("astar and distance field are optimal against a plain Dijkstra on rand
   CHECK(found > 100);
   CHECK(no_path > 10);
 }
+
+TEST_CASE("astar: max_nodes counts open cells; each cell is in the open list at most once") {
+  // A distance field from the centre of an open n x n grid (no inflation, no penalties): the open
+  // list peaks when the wavefront is the outer ring, 4 (n - 1) cells (worked out by hand: every
+  // ring-k cell is first reached from ring k - 1 with its final cost, so no cell is open twice).
+  for (int n : {5, 9, 11}) {
+    OccupancyGrid g = make_grid(n, n);
+    Costmap cm;
+    REQUIRE(cm.reserve(bare_options(), g));
+    REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+    const std::size_t ring = static_cast<std::size_t>(4 * (n - 1));
+    for (std::size_t capacity : {ring - 1, ring}) {
+      AstarOptions o;
+      o.max_nodes = capacity;
+      GridPlanner p;
+      REQUIRE(p.reserve(o, cm.cell_count()));
+      SearchStatus s = p.begin_distance_field(cm, {n / 2, n / 2});
+      while (s == SearchStatus::running) s = p.step(7);
+      INFO("n = " << n << ", max_nodes = " << capacity);
+      CHECK(s == (capacity == ring ? SearchStatus::found : SearchStatus::capacity_reached));
+    }
+  }
+  // With cost gradients a cell is often reached again on a cheaper path; its key is decreased in
+  // place, so the open list never holds more entries than there are unsettled traversable cells.
+  Random rng(3);
+  for (int trial = 0; trial < 30; ++trial) {
+    const int w = 12, h = 10;
+    OccupancyGrid g = make_grid(w, h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        if (rng.uniform(0.0, 1.0) < 0.12) g.set_log_odds({x, y}, 3.0f);
+    CostmapOptions co = bare_options();
+    co.gradient_distance_m = 0.15;
+    Costmap cm;
+    REQUIRE(cm.reserve(co, g));
+    REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+    GridPlanner p;
+    REQUIRE(p.reserve(AstarOptions{}, cm.cell_count()));
+    const CellIndex start{static_cast<int>(rng.uniform(0.0, w)),
+                          static_cast<int>(rng.uniform(0.0, h))};
+    SearchStatus s = p.begin_distance_field(cm, start);
+    while (s == SearchStatus::running) {
+      s = p.step(1);
+      std::size_t unsettled = 0;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) unsettled += !p.settled({x, y}) && !cm.lethal({x, y});
+      REQUIRE(p.open_entries() <= unsettled);
+    }
+    CHECK(s == SearchStatus::found);
+  }
+}

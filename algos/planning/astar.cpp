@@ -6,22 +6,30 @@
 namespace sae::algos {
 
 namespace {
-// Neighbour order: 4 straight then 4 diagonal. parent_direction_ stores the index of the step
+// Neighbour order: 4 straight then 4 diagonal. Node::parent_direction stores the index of the step
 // that led into a cell, so the predecessor is cell - step.
 constexpr int kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
 constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
 constexpr std::uint8_t kNoParent = 255;
 
 // Min-heap order: smaller f first, then smaller h (deeper nodes first: fewer expansions on the
-// many ties of an open floor), then the smaller cell index. A total order, so pops are
-// deterministic.
+// many ties of an open floor), then the smaller cell index, as one 128-bit key. A total order
+// with distinct keys (a cell is pushed again only with a smaller g), so every correct priority
+// queue pops the same sequence: the search is deterministic.
+__extension__ typedef unsigned __int128 HeapKey;
 template <typename Entry>
-bool heap_after(const Entry& a, const Entry& b) {
-  if (a.f != b.f) return a.f > b.f;
-  if (a.h_tie != b.h_tie) return a.h_tie > b.h_tie;
-  return a.cell > b.cell;
+HeapKey heap_key(const Entry& e) {
+  return (static_cast<HeapKey>(e.f) << 64) | e.order;
 }
 constexpr std::size_t kArity = 4;  // 4-ary heap: half the depth of a binary heap
+
+std::uint64_t octile_units(int dx, int dy) {
+  const std::uint64_t ax = static_cast<std::uint64_t>(dx < 0 ? -dx : dx);
+  const std::uint64_t ay = static_cast<std::uint64_t>(dy < 0 ? -dy : dy);
+  const std::uint64_t lo = ax < ay ? ax : ay, hi = ax < ay ? ay : ax;
+  return Costmap::kPenaltyScale *
+         (GridPlanner::kStraightBase * (hi - lo) + GridPlanner::kDiagonalBase * lo);
+}
 }  // namespace
 
 Status AstarOptions::validate() const {
@@ -50,7 +58,7 @@ const char* to_string(SearchStatus status) {
 }
 
 std::size_t GridPlanner::bytes_required(const AstarOptions& options, std::size_t cell_count) {
-  return cell_count * (sizeof(std::uint64_t) + sizeof(std::uint32_t) + sizeof(std::uint8_t)) +
+  return cell_count * (sizeof(Node) + sizeof(std::uint32_t)) +
          FixedVector<HeapEntry>::bytes_for(options.max_nodes);
 }
 
@@ -61,9 +69,8 @@ Status GridPlanner::reserve(const AstarOptions& options, std::size_t cell_count)
     return Status::error("astar: cell_count = " + std::to_string(cell_count) +
                          " must lie in [1, 2^32 - 2]");
   options_ = options;
-  g_.assign(cell_count, 0);
-  stamp_.assign(cell_count, 0);
-  parent_direction_.assign(cell_count, kNoParent);
+  nodes_.assign(cell_count, Node{});
+  heap_position_.assign(cell_count, 0);
   heap_.reserve_capacity(options.max_nodes);
   search_id_ = 0;
   status_ = SearchStatus::idle;
@@ -72,10 +79,7 @@ Status GridPlanner::reserve(const AstarOptions& options, std::size_t cell_count)
 }
 
 std::uint64_t GridPlanner::octile_heuristic_units(CellIndex a, CellIndex b) {
-  const std::uint64_t dx = static_cast<std::uint64_t>(std::abs(a.x - b.x));
-  const std::uint64_t dy = static_cast<std::uint64_t>(std::abs(a.y - b.y));
-  const std::uint64_t lo = std::min(dx, dy), hi = std::max(dx, dy);
-  return Costmap::kPenaltyScale * (kStraightBase * (hi - lo) + kDiagonalBase * lo);
+  return octile_units(a.x - b.x, a.y - b.y);
 }
 
 std::uint64_t GridPlanner::step_cost_units(const Costmap& costmap, CellIndex from, CellIndex to) {
@@ -106,7 +110,7 @@ SearchStatus GridPlanner::begin_search(const Costmap& costmap, CellIndex start, 
   expansions_ = 0;
   popped_ = 0;
   heap_.clear();
-  if (g_.empty() || !costmap.built() || costmap.cell_count() > g_.size()) {
+  if (nodes_.empty() || !costmap.built() || costmap.cell_count() > nodes_.size()) {
     status_ = SearchStatus::invalid_endpoint;
     return status_;
   }
@@ -117,33 +121,45 @@ SearchStatus GridPlanner::begin_search(const Costmap& costmap, CellIndex start, 
   }
   // Two stamps per search (open, closed); restart the stamps before they wrap.
   if (search_id_ >= 0x7FFFFFFEu) {
-    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    for (Node& n : nodes_) n.stamp = 0;
     search_id_ = 0;
   }
   ++search_id_;
   const auto s = static_cast<std::uint32_t>(costmap.index(start));
-  parent_direction_[s] = kNoParent;
-  push(0, s, start);
+  nodes_[s].parent_direction = kNoParent;
+  push(0, s, start.x, start.y);
   status_ = SearchStatus::running;
   return status_;
 }
 
-bool GridPlanner::push(std::uint64_t g, std::uint32_t cell, CellIndex c) {
-  const std::uint64_t h = field_mode_ ? 0 : octile_heuristic_units(c, goal_);
-  HeapEntry e{g + h, static_cast<std::uint32_t>(std::min<std::uint64_t>(h >> 6, 0xFFFFFFFFu)),
-              cell};
-  if (!heap_.push_back(e)) return false;
-  g_[cell] = g;
-  stamp_[cell] = 2 * search_id_;
-  std::size_t i = heap_.size() - 1;
+inline void GridPlanner::place(std::size_t i, const HeapEntry& e) {
+  heap_[i] = e;
+  heap_position_[static_cast<std::uint32_t>(e.order)] = static_cast<std::uint32_t>(i);
+}
+
+inline bool GridPlanner::push(std::uint64_t g, std::uint32_t cell, int x, int y) {
+  const std::uint64_t h = field_mode_ ? 0 : octile_units(x - goal_.x, y - goal_.y);
+  const std::uint64_t h_tie = std::min<std::uint64_t>(h >> 6, 0xFFFFFFFFu);
+  const HeapEntry e{g + h, (h_tie << 32) | cell};
+  Node& node = nodes_[cell];
+  std::size_t i;
+  if (node.stamp == 2 * search_id_) {
+    // Already open with a larger g: decrease its key in place (a smaller key only moves up).
+    i = heap_position_[cell];
+  } else {
+    if (!heap_.push_back(e)) return false;
+    i = heap_.size() - 1;
+  }
+  node.g = g;
+  node.stamp = 2 * search_id_;
+  const HeapKey key = heap_key(e);
   while (i > 0) {
     const std::size_t parent = (i - 1) / kArity;
-    const HeapEntry& p = heap_[parent];
-    if (!heap_after(p, e)) break;
-    heap_[i] = p;
+    if (!(key < heap_key(heap_[parent]))) break;
+    place(i, heap_[parent]);
     i = parent;
   }
-  heap_[i] = e;
+  place(i, e);
   return true;
 }
 
@@ -153,6 +169,8 @@ SearchStatus GridPlanner::step(std::size_t max_expansions) {
   const std::uint32_t goal_cell = static_cast<std::uint32_t>(map.index(goal_));
   const int width = map.width(), height = map.height();
   const std::uint8_t* cost = map.costs().data();
+  Node* nodes = nodes_.data();
+  const std::uint32_t closed_stamp = 2 * search_id_ + 1;
   std::ptrdiff_t offset[8];
   for (int d = 0; d < 8; ++d) offset[d] = kDx[d] + static_cast<std::ptrdiff_t>(kDy[d]) * width;
   std::size_t budget = max_expansions;
@@ -161,67 +179,111 @@ SearchStatus GridPlanner::step(std::size_t max_expansions) {
       status_ = field_mode_ ? SearchStatus::found : SearchStatus::no_path;
       return status_;
     }
-    // Pop the minimum.
-    const HeapEntry top = heap_[0];
-    const HeapEntry last = heap_.back();
+    // Pop the minimum (Floyd's bottom-up variant): move the hole at the root down to a leaf
+    // along the smallest children, chosen branch-free (an open list's comparisons are
+    // unpredictable), then put the last entry into the hole and sift it up, which is usually at
+    // most a level since the last entry is among the largest.
+    HeapEntry* heap = heap_.data();
+    const HeapEntry top = heap[0];
+    const HeapEntry last = heap[heap_.size() - 1];
     heap_.pop_back();
     ++popped_;
-    if (!heap_.empty()) {
+    const std::size_t n = heap_.size();
+    if (n > 0) {
       std::size_t i = 0;
-      const std::size_t n = heap_.size();
       for (;;) {
         const std::size_t first = kArity * i + 1;
-        if (first >= n) break;
-        std::size_t best = first;
-        const std::size_t end = std::min(first + kArity, n);
-        for (std::size_t k = first + 1; k < end; ++k)
-          if (heap_after(heap_[best], heap_[k])) best = k;
-        if (!heap_after(last, heap_[best])) break;
-        heap_[i] = heap_[best];
+        if (first + kArity > n) break;
+        const HeapKey k0 = heap_key(heap[first]), k1 = heap_key(heap[first + 1]);
+        const HeapKey k2 = heap_key(heap[first + 2]), k3 = heap_key(heap[first + 3]);
+        const bool b01 = k1 < k0, b23 = k3 < k2;
+        const std::size_t i01 = first + (b01 ? 1 : 0), i23 = first + (b23 ? 3 : 2);
+        const HeapKey m01 = b01 ? k1 : k0, m23 = b23 ? k3 : k2;
+        const std::size_t best = m23 < m01 ? i23 : i01;
+        place(i, heap[best]);
         i = best;
       }
-      heap_[i] = last;
+      // A last, partly filled group of children (the heap's final entries).
+      const std::size_t first = kArity * i + 1;
+      if (first < n) {
+        std::size_t best = first;
+        HeapKey best_key = heap_key(heap[first]);
+        for (std::size_t k = first + 1; k < n; ++k) {
+          const HeapKey key = heap_key(heap[k]);
+          if (key < best_key) {
+            best_key = key;
+            best = k;
+          }
+        }
+        place(i, heap[best]);
+        i = best;
+      }
+      const HeapKey last_key = heap_key(last);
+      while (i > 0) {
+        const std::size_t parent = (i - 1) / kArity;
+        if (!(last_key < heap_key(heap[parent]))) break;
+        place(i, heap[parent]);
+        i = parent;
+      }
+      place(i, last);
     }
-    // h is fixed per cell, so a cell's first pop carries its smallest g; later entries for it
-    // are stale duplicates.
-    if (closed_mark(top.cell)) continue;
-    const std::uint64_t top_g = g_[top.cell];
-    stamp_[top.cell] = 2 * search_id_ + 1;
+    const std::uint32_t top_cell = static_cast<std::uint32_t>(top.order);
+    if (n > 0) {
+      // The next top is most often the next cell expanded: start loading its neighbourhood
+      // (three rows of nodes) while this one is worked on.
+      const std::size_t next = static_cast<std::uint32_t>(heap[0].order);
+      if (next >= static_cast<std::size_t>(width) + 1 &&
+          next + static_cast<std::size_t>(width) + 1 < nodes_.size()) {
+        __builtin_prefetch(&nodes[next - static_cast<std::size_t>(width) - 1]);
+        __builtin_prefetch(&nodes[next - 1]);
+        __builtin_prefetch(&nodes[next + static_cast<std::size_t>(width) - 1]);
+      }
+    }
+    Node& top_node = nodes[top_cell];
+    // Every open cell has exactly one entry (keys are decreased in place), so the top is never
+    // a closed cell.
+    const std::uint64_t top_g = top_node.g;
+    top_node.stamp = closed_stamp;
     ++expansions_;
     --budget;
-    if (!field_mode_ && top.cell == goal_cell) {
+    if (!field_mode_ && top_cell == goal_cell) {
       status_ = SearchStatus::found;
       return status_;
     }
-    const CellIndex c = map.cell_of_index(top.cell);
+    const CellIndex c = map.cell_of_index(top_cell);
     const bool interior = c.x > 0 && c.y > 0 && c.x < width - 1 && c.y < height - 1;
+    // Lethal flags of the four straight neighbours: the diagonal steps' corner test reads them.
+    bool straight_lethal[4] = {false, false, false, false};
+    if (interior)
+      for (int d = 0; d < 4; ++d)
+        straight_lethal[d] =
+            cost[static_cast<std::ptrdiff_t>(top_cell) + offset[d]] == Costmap::kLethal;
     for (std::uint8_t d = 0; d < 8; ++d) {
-      const CellIndex n{c.x + kDx[d], c.y + kDy[d]};
+      const int nx = c.x + kDx[d], ny = c.y + kDy[d];
       std::uint64_t step_cost;
       std::uint32_t ni;
       if (interior) {
         // Fast path: all eight neighbours exist; read the cost bytes directly.
-        ni = static_cast<std::uint32_t>(static_cast<std::ptrdiff_t>(top.cell) + offset[d]);
+        ni = static_cast<std::uint32_t>(static_cast<std::ptrdiff_t>(top_cell) + offset[d]);
         const std::uint8_t cn = cost[ni];
         if (cn == Costmap::kLethal) continue;
-        if (d >= 4 &&
-            (cost[static_cast<std::ptrdiff_t>(top.cell) + kDx[d]] == Costmap::kLethal ||
-             cost[static_cast<std::ptrdiff_t>(top.cell) + kDy[d] * width] == Costmap::kLethal))
+        if (d >= 4 && (straight_lethal[kDx[d] > 0 ? 0 : 1] || straight_lethal[kDy[d] > 0 ? 2 : 3]))
           continue;
         step_cost = (d < 4 ? std::uint64_t{kStraightBase} : std::uint64_t{kDiagonalBase}) *
                     (Costmap::kPenaltyScale + cn);
       } else {
-        step_cost = step_cost_units(map, c, n);
+        step_cost = step_cost_units(map, c, {nx, ny});
         if (step_cost == kNoStep) continue;
-        ni = static_cast<std::uint32_t>(map.index(n));
+        ni = static_cast<std::uint32_t>(map.index({nx, ny}));
       }
-      if (closed_mark(ni)) continue;
+      Node& neighbour = nodes[ni];
+      if (neighbour.stamp == closed_stamp) continue;
       const std::uint64_t g = top_g + step_cost;
-      if (open_mark(ni) && g_[ni] <= g) continue;
-      const std::uint8_t previous_direction = parent_direction_[ni];
-      parent_direction_[ni] = d;
-      if (!push(g, ni, n)) {
-        parent_direction_[ni] = previous_direction;
+      if (neighbour.stamp == closed_stamp - 1 && neighbour.g <= g) continue;
+      const std::uint8_t previous_direction = neighbour.parent_direction;
+      neighbour.parent_direction = d;
+      if (!push(g, ni, nx, ny)) {
+        neighbour.parent_direction = previous_direction;
         status_ = SearchStatus::capacity_reached;
         return status_;
       }
@@ -239,7 +301,7 @@ bool GridPlanner::settled(CellIndex c) const {
 
 std::uint64_t GridPlanner::cost_units(CellIndex c) const {
   if (!settled(c)) return kNoStep;
-  return g_[costmap_->index(c)];
+  return nodes_[costmap_->index(c)].g;
 }
 
 double GridPlanner::cost_units_to_m(std::uint64_t units) const {
@@ -254,8 +316,8 @@ PathSummary GridPlanner::summarize_path(CellIndex target) const {
   const Costmap& map = *costmap_;
   std::size_t straight = 0, diagonal = 0, count = 1;
   std::uint32_t cell = static_cast<std::uint32_t>(map.index(target));
-  while (parent_direction_[cell] != kNoParent) {
-    const std::uint8_t d = parent_direction_[cell];
+  while (nodes_[cell].parent_direction != kNoParent) {
+    const std::uint8_t d = nodes_[cell].parent_direction;
     if (d < 4)
       ++straight;
     else
@@ -267,7 +329,7 @@ PathSummary GridPlanner::summarize_path(CellIndex target) const {
   summary.cell_count = count;
   summary.length_m = map.resolution_m() * (static_cast<double>(straight) +
                                            std::sqrt(2.0) * static_cast<double>(diagonal));
-  summary.cost_units = g_[map.index(target)];
+  summary.cost_units = nodes_[map.index(target)].g;
   return summary;
 }
 
@@ -281,7 +343,7 @@ PathResult GridPlanner::extract_path(CellIndex target, FixedVector<CellIndex>& c
   for (std::size_t k = count; k-- > 0;) {
     const CellIndex c = map.cell_of_index(cell);
     cells[k] = c;
-    const std::uint8_t d = parent_direction_[cell];
+    const std::uint8_t d = nodes_[cell].parent_direction;
     if (d == kNoParent) break;
     cell = static_cast<std::uint32_t>(map.index({c.x - kDx[d], c.y - kDy[d]}));
   }
@@ -298,7 +360,7 @@ PathResult GridPlanner::extract_path_points(CellIndex target, FixedVector<Point2
   for (std::size_t k = count; k-- > 0;) {
     const CellIndex c = map.cell_of_index(cell);
     points[k] = map.center_of(c);
-    const std::uint8_t d = parent_direction_[cell];
+    const std::uint8_t d = nodes_[cell].parent_direction;
     if (d == kNoParent) break;
     cell = static_cast<std::uint32_t>(map.index({c.x - kDx[d], c.y - kDy[d]}));
   }

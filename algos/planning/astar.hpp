@@ -23,7 +23,9 @@
 namespace sae::algos {
 
 struct AstarOptions {
-  std::size_t max_nodes = 262144;  // open-list capacity (entries); a full open list stops
+  // Open-list capacity in cells (a cell is in the open list at most once: a better path to an open
+  // cell decreases its key in place); a full open list stops the search.
+  std::size_t max_nodes = 262144;
   bool allow_lethal_start = true;  // accept a start cell inside the lethal band
 
   Status validate() const;
@@ -92,22 +94,29 @@ class GridPlanner {
   static std::uint64_t path_cost_units(const Costmap& costmap, const FixedVector<CellIndex>& cells);
 
  private:
+  // Everything a search reads or writes per cell, in one 16-byte record: a neighbour visit touches
+  // one cache line instead of one per array.
+  struct Node {
+    std::uint64_t g = 0;
+    std::uint32_t stamp = 0;  // 2 * search_id_: open, 2 * search_id_ + 1: closed, else untouched
+    std::uint8_t parent_direction = 255;  // 0..7, 255 = start
+  };
+  // Heap order: smaller f, then smaller h_tie, then smaller cell. `order` packs h_tie (high half)
+  // and the cell (low half) so that the whole order is one 128-bit comparison (branch-free).
   struct HeapEntry {
     std::uint64_t f = 0;
-    std::uint32_t h_tie = 0;  // h / 64, saturated: tie-break only
-    std::uint32_t cell = 0;
+    std::uint64_t order = 0;  // (h / 64, saturated) << 32 | cell
   };
   SearchStatus begin_search(const Costmap& costmap, CellIndex start, CellIndex goal, bool field);
-  bool push(std::uint64_t g, std::uint32_t cell, CellIndex c);
-  bool open_mark(std::uint32_t cell) const { return stamp_[cell] == 2 * search_id_; }
-  bool closed_mark(std::uint32_t cell) const { return stamp_[cell] == 2 * search_id_ + 1; }
-  bool touched(std::uint32_t cell) const { return open_mark(cell) || closed_mark(cell); }
+  bool push(std::uint64_t g, std::uint32_t cell, int x, int y);
+  void place(std::size_t heap_index, const HeapEntry& entry);  // stores and records the position
+  bool open_mark(std::uint32_t cell) const { return nodes_[cell].stamp == 2 * search_id_; }
+  bool closed_mark(std::uint32_t cell) const { return nodes_[cell].stamp == 2 * search_id_ + 1; }
 
   AstarOptions options_;
   const Costmap* costmap_ = nullptr;
-  std::vector<std::uint64_t> g_;
-  std::vector<std::uint32_t> stamp_;
-  std::vector<std::uint8_t> parent_direction_;  // 0..7, 255 = start
+  std::vector<Node> nodes_;
+  std::vector<std::uint32_t> heap_position_;  // per open cell: its index in heap_
   FixedVector<HeapEntry> heap_;
   std::uint32_t search_id_ = 0;
   SearchStatus status_ = SearchStatus::idle;

@@ -79,7 +79,21 @@ double coverage(const sim::World& world, const ExplorableArea& area,
     for (int c = 0; c < world.width; ++c) {
       if (!area.explorable[world.index(c, r)]) continue;
       const Point2 p = world_to_map.transform(world.center_of(c, r));
-      if (map.state_or_unknown(map.cell_at(p)) == algos::CellState::free) ++covered;
+      const algos::CellIndex cell = map.cell_at(p);
+      const algos::CellState state = map.state_or_unknown(cell);
+      if (state == algos::CellState::free) {
+        ++covered;
+      } else if (state == algos::CellState::occupied) {
+        // The map grid is not aligned with the truth raster (it is anchored at the start pose,
+        // half a cell off and possibly rotated), so the map cell holding a free truth cell next
+        // to a wall straddles the wall: occupied is the correct state of that map cell. It counts
+        // as explored when it truly overlaps an obstacle, i.e. its centre lies within half a cell
+        // diagonal of a true obstacle cell (measured as a square).
+        const Point2 centre_world = world.start.transform(map.center_of(cell));
+        const double half_diagonal_m = 0.5 * std::sqrt(2.0) * map.resolution_m() + 1e-9;
+        if (world.distance_to_obstacle_m(centre_world, 2.0 * half_diagonal_m) <= half_diagonal_m)
+          ++covered;
+      }
     }
   return static_cast<double>(covered) / static_cast<double>(area.cells);
 }

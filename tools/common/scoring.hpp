@@ -26,8 +26,11 @@ struct ExplorableArea {
 };
 ExplorableArea explorable_area(const sim::World& world, const CoverageOptions& options);
 
-// Fraction of the explorable true free area that the map holds as free, compared in the true
-// frame: each explorable world cell is looked up in the map through the true start pose.
+// Fraction of the explorable true free area that the map has explored correctly, compared in the
+// true frame: each explorable world cell is looked up in the map through the true start pose and
+// counts when the map cell there is free, or occupied while that map cell overlaps a true obstacle
+// (a free truth cell beside a wall falls into a map cell that straddles the wall, because the map
+// grid is anchored at the start pose, not at the truth raster). Unknown never counts.
 double coverage(const sim::World& world, const ExplorableArea& area,
                 const algos::OccupancyGrid& map);
 
