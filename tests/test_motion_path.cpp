@@ -24,9 +24,10 @@ TEST_CASE("motion options: validation names the field, reserve refuses, bytes by
   small.local_window_m = 1.0;  // arcs would leave the field
   CHECK(small.validate().message().find("local_window_m must be at least") != std::string::npos);
 
-  // 4096 waypoints * (16 + 8) bytes + 80 * 80 cells * (4 + 16) bytes + 640 beams * 16 bytes.
+  // 4096 waypoints * (16 + 8) bytes + two fields (obstacles, unobserved cells) of 80 * 80 cells
+  // * (4 + 16) bytes + 640 beams * 16 bytes.
   MotionOptions d;
-  CHECK(MotionPlanner::bytes_required(d) == 4096u * 24u + 6400u * 20u + 640u * 16u);
+  CHECK(MotionPlanner::bytes_required(d) == 4096u * 24u + 2u * 6400u * 20u + 640u * 16u);
 }
 
 TEST_CASE("straight path: reached within tolerance, limits held on every tick") {

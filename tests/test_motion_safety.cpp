@@ -121,6 +121,103 @@ TEST_CASE("without a way back, the backoff recovery is skipped and the plan fail
   CHECK(sim.min_clearance_m > 0.17);
 }
 
+namespace {
+// The turtlebot3_world contact (sae issue 3) on a hand-built grid: the robot stands south-west of
+// a 0.375 x 0.325 m pillar whose cells nobody has looked at (unknown in the snapshot; only the
+// live scan can see the pillar, and only inside its 60-degree field of view). The path bends
+// left around the pillar's south-east corner 0.255 m from its east face, so following the path
+// exactly keeps 0.085 m of clearance. Returns the run's smallest clearance between the base
+// centre and the pillar.
+struct PillarRun {
+  double min_clearance_m = 0.0;
+  MotionOutcome outcome = MotionOutcome::idle;
+  std::size_t unobserved_stop_ticks = 0;
+};
+PillarRun run_past_unseen_pillar(double unobserved_margin_m) {
+  MotionSim sim;
+  sim.grid = test::make_free_grid(4.0, 3.0, 0.05);
+  // The unknown patch: the pillar and 0.075 m around it (beyond that the cells were seen free).
+  for (int y = 0; y < sim.grid.height(); ++y)
+    for (int x = 0; x < sim.grid.width(); ++x) {
+      const Point2 c = sim.grid.center_of({x, y});
+      if (c.x > 1.625 && c.x < 2.15 && c.y > 0.8 && c.y < 1.275)
+        sim.grid.set_log_odds({x, y}, 0.0f);
+    }
+  const Point2 a{1.7, 0.875}, b{2.075, 0.875}, c{2.075, 1.2}, d{1.7, 1.2};
+  sim.live = {{a, b}, {b, c}, {c, d}, {d, a}};
+  sim.map_live = true;  // what the scan sees enters the snapshot, as the engine's mapping does
+  MotionOptions options;
+  options.unobserved_margin_m = unobserved_margin_m;
+  REQUIRE(sim.planner.reserve(options));
+  // Heading 0.7 rad: the pillar's south-east corner lies 55 degrees to the left, outside the view.
+  sim.pose = {1.98, 0.53, 0.7};
+  std::vector<Point2> path = test::straight_path({1.98, 0.53}, {2.33, 0.76});
+  for (const std::vector<Point2>& leg : {test::straight_path({2.33, 0.76}, {2.33, 1.46}),
+                                         test::straight_path({2.33, 1.46}, {2.4, 2.2})})
+    path.insert(path.end(), leg.begin() + 1, leg.end());
+  sim.planner.set_plan(test::make_path_plan(path));
+  PillarRun result;
+  while (sim.planner.status().outcome == MotionOutcome::active && sim.ticks < 600) {
+    sim.step();
+    if (sim.planner.status().unobserved_stops > 0) ++result.unobserved_stop_ticks;
+  }
+  result.min_clearance_m = sim.min_clearance_m;
+  result.outcome = sim.planner.status().outcome;
+  return result;
+}
+}  // namespace
+
+TEST_CASE("an arc never sweeps the footprint into unobserved space beside the robot") {
+  // Without the unobserved-space check (the old planner) the arc toward the carrot cuts the corner
+  // and brushes the unseen pillar: this is the reproduction.
+  const PillarRun unchecked = run_past_unseen_pillar(-1.0);
+  CHECK(unchecked.min_clearance_m < 0.17);
+  CHECK(unchecked.unobserved_stop_ticks == 0);
+  // With it, arcs that would move the footprint into the unknown patch stop short of it, so the
+  // robot keeps off the pillar (centre farther than the 0.17 m radius) and still gets there.
+  const PillarRun checked = run_past_unseen_pillar(0.0);
+  INFO("outcome " << to_string(checked.outcome));
+  CHECK(checked.outcome == MotionOutcome::reached);
+  CHECK(checked.min_clearance_m > 0.17);
+  CHECK(checked.unobserved_stop_ticks > 0);
+}
+
+TEST_CASE(
+    "unobserved clearance: nothing behind is cleared, the live view clears beyond its blind "
+    "range") {
+  MotionSim sim;
+  sim.grid = test::make_free_grid(4.0, 4.0, 0.05);
+  // Unknown everywhere but a 0.4 m wide free strip along y = 2 (cell squares from y = 2.2 up and
+  // from 1.8 down are unknown), plus one unknown cell in the strip just ahead of the robot.
+  for (int y = 0; y < sim.grid.height(); ++y)
+    for (int x = 0; x < sim.grid.width(); ++x)
+      if (std::fabs(sim.grid.center_of({x, y}).y - 2.0) > 0.2) sim.grid.set_log_odds({x, y}, 0.0f);
+  sim.grid.set_log_odds(sim.grid.cell_at({1.175, 2.025}), 0.0f);
+  MotionOptions checked;
+  checked.unobserved_margin_m = 0.0;  // the check is off by default
+  REQUIRE(sim.planner.reserve(checked));
+  sim.pose = {0.97, 2.0, 0.0};  // sensor at (1.07, 2.0), 60 degree view, blind below 0.1 m
+  sim.step();                   // no plan: builds the fields only; open view, no returns
+  // Behind the robot nothing clears the strip's edge.
+  CHECK(sim.planner.unobserved_clearance_at({0.6, 2.0}) == Approx(0.2).margin(1e-9));
+  // The cell [1.15, 1.2] x [2.0, 2.05] is 0.18 m from the base centre (outside the footprint) and
+  // 0.08 m from the sensor: in the view but in its blind range, so still unobserved.
+  CHECK(sim.planner.unobserved_clearance_at({1.175, 2.025}) == 0.0);
+  // The edge cell [1.55, 1.6] x [2.2, 2.25] lies wholly inside the view (its corner (1.55, 2.25)
+  // is at 27.5 deg, the outermost beam at 29.85 deg) and beyond the blind range: the open view (no
+  // return within [0.1, 4] m) clears it. The nearest unobserved square to (1.575, 2.0) is then its
+  // neighbour [1.5, 1.55] x [2.2, 2.25], whose corner (1.5, 2.25) is at 30.2 deg: hypot(0.025,
+  // 0.2).
+  CHECK(sim.planner.unobserved_clearance_at({1.575, 2.0}) ==
+        Approx(std::hypot(0.025, 0.2)).margin(1e-9));
+  // A wall 0.38 m ahead of the sensor hides everything behind it: the edge above is unobserved
+  // again.
+  sim.live.push_back({{1.45, 0.0}, {1.45, 4.0}});
+  sim.step();
+  CHECK(sim.planner.unobserved_clearance_at({1.575, 2.0}) == Approx(0.2).margin(1e-9));
+  CHECK(sim.planner.unobserved_clearance_at({0.6, 2.0}) == Approx(0.2).margin(1e-9));
+}
+
 TEST_CASE("clearance field matches brute force over the occupied cells") {
   algos::OccupancyGrid grid = test::make_free_grid(6.0, 6.0, 0.05);
   Random random(42);

@@ -125,6 +125,8 @@ Status MotionOptions::validate() const {
   r.require_range("safety_margin_m", safety_margin_m, 0.0, 1.0, "m");
   r.require_range("stop_margin_m", stop_margin_m, 0.0, 0.5, "m");
   r.require_range("clearance_cap_m", clearance_cap_m, 0.01, 2.0, "m");
+  r.require(finite(unobserved_margin_m) && unobserved_margin_m <= 0.5,
+            "unobserved_margin_m must be a finite number of metres at most 0.5 (negative: off)");
   r.require_range("lookahead_m", lookahead_m, 0.05, 5.0, "m");
   r.require_range("projection_search_m", projection_search_m, 0.1, 20.0, "m");
   r.require_range("rotate_in_place_enter_rad", rotate_in_place_enter_rad, 0.1, kPi, "rad");
@@ -184,8 +186,8 @@ std::size_t MotionPlanner::bytes_required(const MotionOptions& options) {
   const std::size_t side = field_cells_per_side(options);
   return Plan::bytes_required(options.path_capacity) +
          FixedVector<double>::bytes_for(options.path_capacity) +
-         FixedVector<std::int32_t>::bytes_for(side * side) +
-         FixedVector<Point2>::bytes_for(side * side) +
+         2 * FixedVector<std::int32_t>::bytes_for(side * side) +
+         2 * FixedVector<Point2>::bytes_for(side * side) +
          FixedVector<Point2>::bytes_for(options.max_scan_beams);
 }
 
@@ -201,6 +203,9 @@ Status MotionPlanner::reserve(const MotionOptions& options) {
   field_site_.reserve_capacity(side * side);
   field_site_.resize(side * side, -1);
   sites_.reserve_capacity(side * side);
+  unobserved_field_site_.reserve_capacity(side * side);
+  unobserved_field_site_.resize(side * side, -1);
+  unobserved_sites_.reserve_capacity(side * side);
   scan_points_.reserve_capacity(options.max_scan_beams);
   status_ = MotionStatus{};
   have_last_time_ = false;
@@ -386,32 +391,39 @@ void MotionPlanner::build_local_field(const MotionInput& input) {
     }
   }
 
+  propagate_sites(field_site_, sites_);
+  add_unobserved_sites(input);
+}
+
+void MotionPlanner::propagate_sites(FixedVector<std::int32_t>& field,
+                                    const FixedVector<Point2>& sites) const {
+  const int side = field_cells_;
+  const double resolution = options_.local_resolution_m;
   // Nearest-site propagation (Danielsson-style two-pass sweep): each cell ends with (nearly) its
   // nearest site, and clearances are exact distances to that site, not chamfer approximations.
   auto centre = [this, resolution](int x, int y) {
     return Point2{field_origin_.x + (x + 0.5) * resolution,
                   field_origin_.y + (y + 0.5) * resolution};
   };
-  auto relax = [this, side](int x, int y, int nx, int ny, Point2 at, double& best_d2) {
+  auto relax = [&field, &sites, side](int x, int y, int nx, int ny, Point2 at, double& best_d2) {
     if (nx < 0 || ny < 0 || nx >= side || ny >= side) return;
     const std::int32_t candidate =
-        field_site_[static_cast<std::size_t>(ny) * static_cast<std::size_t>(side) +
-                    static_cast<std::size_t>(nx)];
+        field[static_cast<std::size_t>(ny) * static_cast<std::size_t>(side) +
+              static_cast<std::size_t>(nx)];
     if (candidate < 0) return;
-    const double d2 = squared_distance(at, sites_[static_cast<std::size_t>(candidate)]);
+    const double d2 = squared_distance(at, sites[static_cast<std::size_t>(candidate)]);
     if (d2 < best_d2) {
       best_d2 = d2;
-      field_site_[static_cast<std::size_t>(y) * static_cast<std::size_t>(side) +
-                  static_cast<std::size_t>(x)] = candidate;
+      field[static_cast<std::size_t>(y) * static_cast<std::size_t>(side) +
+            static_cast<std::size_t>(x)] = candidate;
     }
   };
-  auto current_d2 = [this, side](int x, int y, Point2 at) {
-    const std::int32_t s =
-        field_site_[static_cast<std::size_t>(y) * static_cast<std::size_t>(side) +
-                    static_cast<std::size_t>(x)];
-    return s < 0 ? kInfinity : squared_distance(at, sites_[static_cast<std::size_t>(s)]);
+  auto current_d2 = [&field, &sites, side](int x, int y, Point2 at) {
+    const std::int32_t s = field[static_cast<std::size_t>(y) * static_cast<std::size_t>(side) +
+                                 static_cast<std::size_t>(x)];
+    return s < 0 ? kInfinity : squared_distance(at, sites[static_cast<std::size_t>(s)]);
   };
-  if (sites_.empty()) return;
+  if (sites.empty()) return;
   for (int y = 0; y < side; ++y) {
     for (int x = 0; x < side; ++x) {
       const Point2 at = centre(x, y);
@@ -444,9 +456,96 @@ void MotionPlanner::build_local_field(const MotionInput& input) {
   }
 }
 
-double MotionPlanner::clearance_at(Point2 point) const {
+void MotionPlanner::add_unobserved_sites(const MotionInput& input) {
+  std::fill(unobserved_field_site_.begin(), unobserved_field_site_.end(), -1);
+  unobserved_sites_.clear();
+  if (options_.unobserved_margin_m < 0.0 || input.grid == nullptr || input.grid->cell_count() == 0)
+    return;
+  const OccupancyGrid& grid = *input.grid;
+  const int side = field_cells_;
+  const double resolution = options_.local_resolution_m;
+  const double half_cell_m = 0.5 * grid.resolution_m();
+  unobserved_half_cell_m_ = half_cell_m;
+  const double footprint_m = limits_.radius_m + options_.unobserved_margin_m;
+  // Only cells a rollout or the backoff can reach matter; farther ones would only cost work.
+  const double reach_m =
+      std::max(limits_.max_linear_m_s * options_.horizon_s, options_.backoff_distance_m) +
+      footprint_m + 2.0 * half_cell_m;
+  const Point2 position = input.pose.position();
+  const CellIndex low = grid.cell_at({position.x - reach_m, position.y - reach_m});
+  const CellIndex high = grid.cell_at({position.x + reach_m, position.y + reach_m});
+  const int x0 = std::max(low.x, 0), y0 = std::max(low.y, 0);
+  const int x1 = std::min(high.x, grid.width() - 1), y1 = std::min(high.y, grid.height() - 1);
+  for (int y = y0; y <= y1; ++y) {
+    for (int x = x0; x <= x1; ++x) {
+      if (grid.state({x, y}) != CellState::unknown) continue;
+      const Point2 c = grid.center_of({x, y});
+      const double dx = std::max(0.0, std::fabs(c.x - position.x) - half_cell_m);
+      const double dy = std::max(0.0, std::fabs(c.y - position.y) - half_cell_m);
+      const double square_m = std::hypot(dx, dy);
+      // Under the footprint now: the robot stands there, so it is free whatever the map says.
+      if (square_m < footprint_m || square_m > reach_m) continue;
+      if (scan_clears(input, c)) continue;
+      const double fx = std::floor((c.x - field_origin_.x) / resolution);
+      const double fy = std::floor((c.y - field_origin_.y) / resolution);
+      if (fx < 0.0 || fy < 0.0 || fx >= side || fy >= side) continue;
+      const std::size_t cell = static_cast<std::size_t>(fy) * static_cast<std::size_t>(side) +
+                               static_cast<std::size_t>(fx);
+      if (unobserved_field_site_[cell] >= 0) continue;
+      if (!unobserved_sites_.push_back(c)) continue;
+      unobserved_field_site_[cell] = static_cast<std::int32_t>(unobserved_sites_.size() - 1);
+    }
+  }
+  propagate_sites(unobserved_field_site_, unobserved_sites_);
+}
+
+bool MotionPlanner::scan_clears(const MotionInput& input, Point2 point) const {
+  // The live frame looks at the whole cell now: it lies inside the field of view, beyond the
+  // sensor's blind near range, and every beam across its bearing span either returned beyond its
+  // farthest corner or returned nothing (an obstacle within [min, max] range would have returned).
+  // A cell any part of which is nearer than the minimum range is never cleared: an obstacle there
+  // gives no return at all.
+  if (input.ranges_m == nullptr || input.scan_geometry == nullptr) return false;
+  const ScanGeometry& geometry = *input.scan_geometry;
+  const std::size_t beams = geometry.beam_count();
+  if (beams == 0) return false;
+  const Pose2 scan_pose = input.scan_pose != nullptr ? *input.scan_pose : input.pose;
+  const Pose2 sensor = scan_pose.compose(geometry.mount());
+  const Pose2 to_sensor = sensor.inverse();
+  const double h = unobserved_half_cell_m_;
+  const double near_dx = std::max(0.0, std::fabs(point.x - sensor.x) - h);
+  const double near_dy = std::max(0.0, std::fabs(point.y - sensor.y) - h);
+  if (std::hypot(near_dx, near_dy) < geometry.options().min_range_m) return false;
+  // Bearings fall with the beam index (image columns grow to the right).
+  const double left_rad = geometry.bearing_rad(0), right_rad = geometry.bearing_rad(beams - 1);
+  double lo_rad = kInfinity, hi_rad = -kInfinity, far_m = 0.0;
+  for (const Point2 corner : {Point2{point.x - h, point.y - h}, Point2{point.x + h, point.y - h},
+                              Point2{point.x - h, point.y + h}, Point2{point.x + h, point.y + h}}) {
+    const Point2 local = to_sensor.transform(corner);
+    if (!(local.x > 0.0)) return false;
+    const double bearing = std::atan2(local.y, local.x);
+    if (bearing > left_rad || bearing < right_rad) return false;
+    lo_rad = std::min(lo_rad, bearing);
+    hi_rad = std::max(hi_rad, bearing);
+    far_m = std::max(far_m, std::hypot(local.x, local.y));
+  }
+  if (far_m > geometry.options().max_range_m) return false;
+  for (std::size_t beam = 0; beam < beams; ++beam) {
+    const double bearing = geometry.bearing_rad(beam);
+    if (bearing > hi_rad) continue;
+    if (bearing < lo_rad) break;
+    const double range = static_cast<double>(input.ranges_m[beam]);
+    if (!finite(range) || range < 0.0) return false;
+    if (range > 0.0 && !(range > far_m)) return false;
+  }
+  return true;
+}
+
+double MotionPlanner::nearest_site_m(const FixedVector<std::int32_t>& field,
+                                     const FixedVector<Point2>& sites, Point2 point,
+                                     double half_cell_m) const {
   const double far_m = 0.5 * options_.local_window_m;
-  if (field_cells_ <= 0) return far_m;
+  if (field_cells_ <= 0 || sites.empty()) return far_m;
   const double resolution = options_.local_resolution_m;
   const double fx = std::floor((point.x - field_origin_.x) / resolution);
   const double fy = std::floor((point.y - field_origin_.y) / resolution);
@@ -459,14 +558,30 @@ double MotionPlanner::clearance_at(Point2 point) const {
   for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, field_cells_ - 1); ++y) {
     for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, field_cells_ - 1); ++x) {
       const std::int32_t site =
-          field_site_[static_cast<std::size_t>(y) * static_cast<std::size_t>(field_cells_) +
-                      static_cast<std::size_t>(x)];
-      if (site >= 0)
-        best_d2 =
-            std::min(best_d2, squared_distance(point, sites_[static_cast<std::size_t>(site)]));
+          field[static_cast<std::size_t>(y) * static_cast<std::size_t>(field_cells_) +
+                static_cast<std::size_t>(x)];
+      if (site < 0) continue;
+      const Point2 q = sites[static_cast<std::size_t>(site)];
+      // Sites stand for points (scan endpoints, cell centres) or, with half_cell_m > 0, squares.
+      const double dx = std::max(0.0, std::fabs(point.x - q.x) - half_cell_m);
+      const double dy = std::max(0.0, std::fabs(point.y - q.y) - half_cell_m);
+      best_d2 = std::min(best_d2, dx * dx + dy * dy);
     }
   }
   return best_d2 == kInfinity ? far_m : std::min(far_m, std::sqrt(best_d2));
+}
+
+double MotionPlanner::clearance_at(Point2 point) const {
+  return nearest_site_m(field_site_, sites_, point, 0.0);
+}
+
+double MotionPlanner::unobserved_clearance_at(Point2 point) const {
+  return nearest_site_m(unobserved_field_site_, unobserved_sites_, point, unobserved_half_cell_m_);
+}
+
+bool MotionPlanner::footprint_unobserved(Point2 centre) const {
+  if (unobserved_sites_.empty()) return false;
+  return unobserved_clearance_at(centre) < limits_.radius_m + options_.unobserved_margin_m;
 }
 
 void MotionPlanner::update_path_projection(Point2 position) {
@@ -555,7 +670,8 @@ bool MotionPlanner::reverse_is_clear(const Pose2& pose) const {
   const double needed_m = limits_.radius_m + options_.safety_margin_m;
   const double step_m = 0.5 * options_.local_resolution_m;
   for (double s = step_m; s <= options_.backoff_distance_m + 1e-9; s += step_m) {
-    if (clearance_at(pose.transform({-s, 0.0})) < needed_m) return false;
+    const Point2 p = pose.transform({-s, 0.0});
+    if (clearance_at(p) < needed_m || footprint_unobserved(p)) return false;
   }
   return true;
 }
@@ -591,7 +707,7 @@ hal::VelocityCommand MotionPlanner::dynamic_window(const MotionInput& input, Poi
   // An obstructed path must not pull the robot back into the obstacle it is going around.
   const double path_weight = path_obstructed ? 0.0 : options_.weight_path_m;
 
-  std::size_t admissible = 0, forward = 0;
+  std::size_t admissible = 0, forward = 0, unobserved_stops = 0;
   double best_cost = kInfinity;
   best_target_linear_m_s_ = 0.0;
   hal::VelocityCommand best = brake(input);
@@ -630,6 +746,11 @@ hal::VelocityCommand MotionPlanner::dynamic_window(const MotionInput& input, Poi
         const double c = clearance_at({x, y});
         if (c < threshold_m) {
           collided = true;
+          break;
+        }
+        if (footprint_unobserved({x, y})) {
+          collided = true;
+          ++unobserved_stops;
           break;
         }
         travelled_m += std::fabs(v) * step_s;
@@ -671,6 +792,7 @@ hal::VelocityCommand MotionPlanner::dynamic_window(const MotionInput& input, Poi
   }
   status_.admissible_candidates = admissible;
   status_.forward_candidates = forward;
+  status_.unobserved_stops = unobserved_stops;
   return best;
 }
 

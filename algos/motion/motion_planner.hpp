@@ -55,6 +55,16 @@ struct MotionOptions {
   double safety_margin_m = 0.05;  // arcs must keep radius + margin from obstacles
   double stop_margin_m = 0.03;    // the collision guard keeps radius + this from scan endpoints
   double clearance_cap_m = 0.30;  // clearance beyond radius + this earns no more score
+  // Unobserved space: rollouts (and the backoff) never move the footprint disc, grown by this
+  // margin, into a snapshot cell that is not free (unknown or only half cleared) unless the
+  // live scan clears it this tick. The narrow depth field of view leaves the space beside the
+  // robot unseen, so an arc can otherwise brush an obstacle nobody has looked at. Such space
+  // stops a rollout like an obstacle does (the robot may drive up to it while it can stop, and
+  // looking ahead clears it); cells under the current footprint are exempt (the robot stands on
+  // them). Negative: unobserved space is ignored. Off by default for now: it removed the
+  // turtlebot3_world contact but changed the FE runs on the larger worlds for the worse (aws seed
+  // 1 no longer finished, default seed 2 got pinned where the map is wrongly free); see README.
+  double unobserved_margin_m = -1.0;
 
   // Path following.
   double lookahead_m = 0.60;         // carrot distance ahead of the projection on the path
@@ -193,6 +203,7 @@ struct MotionStatus {
   int recovery_stage = 0;                 // 0 none used, 1 turned, 2 backed off
   std::size_t admissible_candidates = 0;  // last dynamic-window tick
   std::size_t forward_candidates = 0;     // admissible with v >= blocked_speed_m_s
+  std::size_t unobserved_stops = 0;       // rollouts stopped by unobserved space, last tick
   // Counters since reserve().
   std::uint64_t ticks = 0;
   std::uint64_t emergency_stops = 0;      // collision guard cut speed faster than the decel limit
@@ -224,6 +235,9 @@ class MotionPlanner {
   // Clearance (m) from a map-frame point to the nearest obstacle of the last tick's local field
   // (scan endpoints and occupied cells); local_window_m / 2 when none is near. For tests and logs.
   double clearance_at(Point2 point) const;
+  // Distance (m) from a map-frame point to the nearest unobserved cell (as a square) of the last
+  // tick's field; local_window_m / 2 when none is near. For tests and logs.
+  double unobserved_clearance_at(Point2 point) const;
 
  private:
   struct Limits {
@@ -242,6 +256,12 @@ class MotionPlanner {
   void start_plan_clock(const MotionInput& input);
   void track_rotation(const MotionInput& input, double dt_s);
   void build_local_field(const MotionInput& input);
+  void add_unobserved_sites(const MotionInput& input);
+  bool scan_clears(const MotionInput& input, Point2 point) const;
+  void propagate_sites(FixedVector<std::int32_t>& field, const FixedVector<Point2>& sites) const;
+  double nearest_site_m(const FixedVector<std::int32_t>& field, const FixedVector<Point2>& sites,
+                        Point2 point, double half_cell_m) const;
+  bool footprint_unobserved(Point2 centre) const;
   void update_path_projection(Point2 position);
   Point2 point_at_arc_length(double s_m) const;
   double distance_to_path_near(Point2 point, double s_until_m) const;
@@ -295,6 +315,10 @@ class MotionPlanner {
   FixedVector<std::int32_t> field_site_;
   FixedVector<Point2> sites_;        // map frame
   FixedVector<Point2> scan_points_;  // base frame of the current pose, for the collision guard
+  // Unobserved snapshot cells (their centres) in the same layout; half their cell size.
+  FixedVector<std::int32_t> unobserved_field_site_;
+  FixedVector<Point2> unobserved_sites_;
+  double unobserved_half_cell_m_ = 0.0;
 };
 
 }  // namespace sae::algos
