@@ -1,5 +1,6 @@
 #include "engine/engine.hpp"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -77,6 +78,22 @@ Status Engine::configure(const EngineOptions& options) {
   budget_.add("tick statistics", TickStatistics::bytes_required(options.tick_statistics_capacity));
   budget_.add("slam back-end (graph, optimiser, rebuild grid)",
               SlamBackend::bytes_required(options.slam, options.keyframes.capacity, grid_cells));
+  const hal::StereoCameraInfo camera = hal_.stereo.info();
+  const std::size_t stereo_pixels =
+      static_cast<std::size_t>(std::max(0, camera.intrinsics.width_px)) *
+      static_cast<std::size_t>(std::max(0, camera.intrinsics.height_px));
+  budget_.add("stereo frame", options.visual.enabled ? 2 * stereo_pixels : 0);
+  budget_.add("visual front-end (ORB, feature store, loop closure)",
+              VisualFrontEnd::bytes_required(options.visual, camera, options.keyframes.capacity));
+  if (saved_map_ != nullptr) {
+    budget_.add("saved map (held by the caller)",
+                LoadedMap::bytes_required(saved_map_->capacities()));
+    budget_.add("relocalisation",
+                MapRelocaliser::bytes_required(
+                    options.relocalisation,
+                    static_cast<std::size_t>(options.visual.perception.features.max_features)) +
+                    saved_map_->features().size() * sizeof(Pose2));
+  }
   s = budget_.check();
   if (!s) return s;
 
@@ -98,6 +115,13 @@ Status Engine::configure(const EngineOptions& options) {
   if (!s) return s;
   s = slam_.reserve(options.slam, options.keyframes.capacity, options.map);
   if (!s) return s;
+  s = visual_.reserve(options.visual, camera, options.keyframes.capacity);
+  if (!s) return s.with_context("stereo camera");
+  if (options.visual.enabled) stereo_frame_.allocate(camera.intrinsics);
+  if (saved_map_ != nullptr) {
+    s = configure_saved_map(options, camera);
+    if (!s) return s;
+  }
   statistics_.reserve(options.tick_statistics_capacity);
 
   period_ns_ = hal::from_seconds(1.0 / options.control_rate_hz);
@@ -105,6 +129,44 @@ Status Engine::configure(const EngineOptions& options) {
   state_ = EngineState::ready;
   first_tick_ = true;
   return Status::ok();
+}
+
+Status Engine::configure_saved_map(const EngineOptions& options,
+                                   const hal::StereoCameraInfo& camera) {
+  const LoadedMap& map = *saved_map_;
+  if (!map.loaded()) return Status::error("saved map: nothing loaded");
+  const algos::OccupancyGrid& saved = map.grid();
+  if (saved.width() != grid_.width() || saved.height() != grid_.height() ||
+      saved.options().resolution_m != grid_.options().resolution_m ||
+      saved.origin().x != grid_.origin().x || saved.origin().y != grid_.origin().y)
+    return Status::error("saved map: its grid (" + std::to_string(saved.width()) + " x " +
+                         std::to_string(saved.height()) + " cells at " +
+                         std::to_string(saved.options().resolution_m) +
+                         " m) differs from this configuration's map (" +
+                         std::to_string(grid_.width()) + " x " + std::to_string(grid_.height()) +
+                         " cells at " + std::to_string(grid_.options().resolution_m) +
+                         " m); use the same map.* settings");
+  grid_.copy_cells_from(saved);
+  grid_.mark_all_dirty();
+  saved_poses_.reserve_capacity(map.features().size());
+  for (std::size_t slot = 0; slot < map.features().size(); ++slot) {
+    const std::uint32_t id = map.features().keyframe_id(slot);
+    Pose2 pose;
+    bool found = false;
+    for (const MapKeyframe& k : map.keyframes())
+      if (k.id == id) {
+        pose = k.pose;
+        found = true;
+        break;
+      }
+    if (!found)
+      return Status::error("saved map: features of keyframe " + std::to_string(id) +
+                           " have no keyframe pose");
+    saved_poses_.push_back(pose);
+  }
+  return relocaliser_.reserve(
+      options.relocalisation, options.visual.closure,
+      static_cast<std::size_t>(options.visual.perception.features.max_features), camera.mount);
 }
 
 void Engine::start() {
@@ -133,9 +195,16 @@ void Engine::send(const algos::Plan& plan) {
   motion_.set_plan(plan);
 }
 void Engine::cancel() { motion_.cancel(); }
-LoopClosureResult Engine::add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
-                                          const Eigen::Matrix3d& information) {
+LoopClosureResult Engine::add_loop_closure(std::size_t from, std::size_t to,
+                                           const Pose2& measurement,
+                                           const Eigen::Matrix3d& information) {
   return slam_.add_loop_closure(from, to, measurement, information);
+}
+
+bool Engine::add_visual_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
+                                     const Eigen::Matrix3d& information) {
+  return options_.slam.enabled &&
+         slam_.add_loop_closure(from, to, measurement, information) == LoopClosureResult::added;
 }
 
 void Engine::set_uncertainty_reference(std::uint32_t keyframe_id) {
@@ -178,10 +247,44 @@ void Engine::update_perception(hal::TimeNs now_ns, std::uint64_t& work_units) {
     k.odometry_pose = dead_reckoning_.pose();
     if (keyframes_.add(k, ranges_.data())) {
       keyframe_policy_.taken(pose_map_, now_ns);
-      if (options_.slam.enabled) slam_.add_keyframe(keyframes_, keyframes_.size() - 1);
+      add_keyframe(work_units);
     } else
       ++counters_.keyframes_refused_capacity;
   }
+}
+
+void Engine::add_keyframe(std::uint64_t& work_units) {
+  const std::size_t index = keyframes_.size() - 1;
+  // The camera is read only on keyframes: the view score, visual odometry and loop closures need
+  // no other frames, and the simulated camera renders only what is read.
+  const hal::ReadResult stereo_result =
+      options_.visual.enabled ? hal_.stereo.read(stereo_frame_) : hal::ReadResult::no_new_data;
+  if (stereo_result == hal::ReadResult::fault) ++counters_.stereo_faults;
+  work_units +=
+      visual_.perceive(index, stereo_result == hal::ReadResult::new_data ? &stereo_frame_ : nullptr,
+                       dead_reckoning_.distance_m());
+  if (index == 0) {
+    if (options_.slam.enabled) slam_.add_keyframe(keyframes_, index);
+  } else {
+    algos::Keyframe& keyframe = keyframes_[index];
+    const algos::Keyframe& previous = keyframes_[index - 1];
+    const Pose2 wheel_delta = previous.odometry_pose.between(keyframe.odometry_pose);
+    const VisualOdometry odometry =
+        visual_.odometry(index, wheel_delta, slam_.odometry_covariance(wheel_delta));
+    if (odometry.fused()) {
+      // The keyframe (and with it the live pose) moves to where the fused odometry puts it.
+      keyframe.pose = previous.pose.compose(odometry.delta);
+      slam_.set_map_from_odometry(keyframe.pose.compose(keyframe.odometry_pose.inverse()));
+      pose_map_ = keyframe.pose;
+    }
+    if (options_.slam.enabled) {
+      const Eigen::Matrix3d information = odometry.covariance.inverse();
+      slam_.add_keyframe(keyframes_, index, odometry.delta, information);
+    }
+  }
+  work_units += visual_.close_and_store(index, keyframes_, slam_.graph(), *this);
+  if (saved_map_ != nullptr && visual_.has_features() && !relocaliser_.busy())
+    relocaliser_.begin(static_cast<std::uint32_t>(index), visual_.latest_features());
 }
 
 void Engine::take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units) {
@@ -192,7 +295,7 @@ void Engine::take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units) {
   grid_.clear_dirty();
   snapshot_.keyframes.clear();
   for (std::size_t i = 0; i < keyframes_.size(); ++i)
-    snapshot_.keyframes.push_back({keyframes_[i].id, keyframes_[i].pose});
+    snapshot_.keyframes.push_back({keyframes_[i].id, keyframes_[i].pose, visual_.view_score(i)});
   ++snapshot_.sequence;
   snapshot_.stamp_ns = now_ns;
   snapshot_.uncertainty_reference_id = uncertainty_reference_id_;
@@ -236,6 +339,8 @@ void Engine::tick() {
 
   update_perception(now_ns, work_units);
   if (options_.slam.enabled) slam_.step(keyframes_, scan_geometry_, grid_, work_units);
+  if (saved_map_ != nullptr)
+    work_units += relocaliser_.step(saved_map_->features(), saved_poses_.data());
   if (state_ == EngineState::calibrating && dead_reckoning_.calibrated())
     state_ = EngineState::running;
 

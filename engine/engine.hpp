@@ -13,10 +13,13 @@
 #include "algos/mapping/scan.hpp"
 #include "algos/motion/motion_planner.hpp"
 #include "engine/engine_options.hpp"
+#include "engine/map_relocaliser.hpp"
 #include "engine/memory_budget.hpp"
 #include "engine/output_hash.hpp"
+#include "engine/saved_map.hpp"
 #include "engine/slam_backend.hpp"
 #include "engine/tick_statistics.hpp"
+#include "engine/visual_frontend.hpp"
 #include "fsm/mission.hpp"
 #include "fsm/world_snapshot.hpp"
 #include "hal/core/fixed_vector.hpp"
@@ -38,6 +41,7 @@ struct EngineCounters {
   std::uint64_t snapshots = 0;
   std::uint64_t bumper_ticks = 0;
   std::uint64_t plans_sent = 0;
+  std::uint64_t stereo_faults = 0;
 };
 
 // Called after every tick of run() (the tools record trajectories and show progress here).
@@ -47,10 +51,15 @@ class TickObserver {
   virtual void after_tick(hal::TimeNs now_ns) = 0;
 };
 
-class Engine : private fsm::MotionPort {
+class Engine : private fsm::MotionPort, private LoopClosureSink {
  public:
   Engine(hal::Hal hal, fsm::Mission& mission);
 
+  // A saved map to localise in (before configure(); nullptr: none). The run starts in its frame
+  // (saved maps are anchored at the home start pose, where runs start), the live grid starts as
+  // its grid, and every keyframe is relocalised against its keyframes by appearance alone (a
+  // window per tick), which is counted. The map must outlive the engine.
+  void set_saved_map(const LoadedMap* map) { saved_map_ = map; }
   // Validates the options, lists every reservation against the budget (refusing a configuration
   // over budget with the full table) and reserves all storage.
   Status configure(const EngineOptions& options);
@@ -84,19 +93,26 @@ class Engine : private fsm::MotionPort {
   std::uint64_t output_hash() const { return hash_.value(); }
   hal::VelocityCommand last_command() const { return last_command_; }
   const SlamBackend& slam() const { return slam_; }
+  const VisualFrontEnd& visual() const { return visual_; }
+  const MapRelocaliser& relocaliser() const { return relocaliser_; }
   // A verified loop closure between two keyframes (indices into keyframes()): the pose of `to` in
   // the frame of `from`. The visual front-end calls this; tests may inject closures.
   LoopClosureResult add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
                                      const Eigen::Matrix3d& information);
   double distance_m() const { return dead_reckoning_.distance_m(); }
+  const algos::DeadReckoning& dead_reckoning() const { return dead_reckoning_; }
   const EngineOptions& options() const { return options_; }
 
  private:
   void send(const algos::Plan& plan) override;
   void cancel() override;
   void set_uncertainty_reference(std::uint32_t keyframe_id) override;
+  bool add_visual_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
+                               const Eigen::Matrix3d& information) override;
   void update_perception(hal::TimeNs now_ns, std::uint64_t& work_units);
   void take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units);
+  void add_keyframe(std::uint64_t& work_units);
+  Status configure_saved_map(const EngineOptions& options, const hal::StereoCameraInfo& camera);
   hal::VelocityCommand clamp(hal::VelocityCommand command) const;
 
   hal::Hal hal_;
@@ -126,6 +142,11 @@ class Engine : private fsm::MotionPort {
   algos::KeyframeStore keyframes_;
   algos::KeyframePolicy keyframe_policy_;
   SlamBackend slam_;
+  VisualFrontEnd visual_;
+  const LoadedMap* saved_map_ = nullptr;
+  MapRelocaliser relocaliser_;
+  FixedVector<Pose2> saved_poses_;  // per saved feature slot: its keyframe's map pose
+  hal::StereoFrame stereo_frame_;
   std::uint32_t uncertainty_reference_id_ = 0;
   Pose2 pose_map_;
 

@@ -23,24 +23,27 @@ Status EngineOptions::validate() const {
   report.require_range("engine.max_angular_rad_s", max_angular_rad_s, 0.05, 10.0, "rad/s");
   Status s = report.status();
   if (!s) return s;
-  for (const Status& module : {map.validate(), scan.validate(), keyframe_policy.validate(),
-                               keyframes.validate(), dead_reckoning.validate(), slam.validate()})
+  for (const Status& module :
+       {map.validate(), scan.validate(), keyframe_policy.validate(), keyframes.validate(),
+        dead_reckoning.validate(), slam.validate(), visual.validate(), relocalisation.validate()})
     if (!module) return module;
   return Status::ok();
 }
 
 namespace {
 
-enum class Kind { real, count };
+enum class Kind { real, count, flag };
 struct Key {
   const char* name;
   Kind kind;
   double* (*real_field)(EngineOptions&);
   std::size_t* (*count_field)(EngineOptions&);
+  bool* (*flag_field)(EngineOptions&) = nullptr;
 };
 
 #define SAE_REAL(field) [](EngineOptions& o) -> double* { return &o.field; }
 #define SAE_COUNT(field) [](EngineOptions& o) -> std::size_t* { return &o.field; }
+#define SAE_FLAG(field) nullptr, nullptr, [](EngineOptions& o) -> bool* { return &o.field; }
 const Key kKeys[] = {
     {"engine.control_rate_hz", Kind::real, SAE_REAL(control_rate_hz), nullptr},
     {"engine.snapshot_rate_hz", Kind::real, SAE_REAL(snapshot_rate_hz), nullptr},
@@ -68,13 +71,39 @@ const Key kKeys[] = {
     {"slam.heading_sigma_per_rad", Kind::real, SAE_REAL(slam.heading_sigma_per_rad), nullptr},
     {"slam.heading_sigma_per_m", Kind::real, SAE_REAL(slam.heading_sigma_per_m), nullptr},
     {"slam.max_edges", Kind::count, nullptr, SAE_COUNT(slam.max_edges)},
-    {"slam.rebuild_keyframes_per_tick", Kind::count, nullptr, SAE_COUNT(slam.rebuild_keyframes_per_tick)},
+    {"slam.rebuild_keyframes_per_tick", Kind::count, nullptr,
+     SAE_COUNT(slam.rebuild_keyframes_per_tick)},
+    {"slam.enabled", Kind::flag, SAE_FLAG(slam.enabled)},
+    {"visual.enabled", Kind::flag, SAE_FLAG(visual.enabled)},
+    {"visual.loop_closure_enabled", Kind::flag, SAE_FLAG(visual.loop_closure_enabled)},
+    {"visual.visual_odometry_enabled", Kind::flag, SAE_FLAG(visual.visual_odometry_enabled)},
+    {"visual.odometry_covariance_scale", Kind::real, SAE_REAL(visual.odometry_covariance_scale),
+     nullptr},
+    {"visual.stored_features", Kind::count, nullptr, SAE_COUNT(visual.stored_features)},
+    {"visual.store_capacity_keyframes", Kind::count, nullptr,
+     SAE_COUNT(visual.store_capacity_keyframes)},
+    {"visual.min_points_to_store", Kind::count, nullptr, SAE_COUNT(visual.min_points_to_store)},
+    {"visual.min_path_separation_m", Kind::real, SAE_REAL(visual.min_path_separation_m), nullptr},
+    {"visual.max_verifications", Kind::count, nullptr, SAE_COUNT(visual.max_verifications)},
+    {"visual.consistency_chi2", Kind::real, SAE_REAL(visual.consistency_chi2), nullptr},
+    {"visual.keyframes_between_closures", Kind::count, nullptr,
+     SAE_COUNT(visual.keyframes_between_closures)},
+    {"visual.max_closure_sigma_m", Kind::real, SAE_REAL(visual.max_closure_sigma_m), nullptr},
+    {"visual.max_closure_sigma_rad", Kind::real, SAE_REAL(visual.max_closure_sigma_rad), nullptr},
+    {"visual.gate_chi2", Kind::real, SAE_REAL(visual.candidates.gate_chi2), nullptr},
+    {"visual.max_appearance_checks", Kind::count, nullptr,
+     SAE_COUNT(visual.candidates.max_appearance_checks)},
+    {"visual.min_matches", Kind::count, nullptr, SAE_COUNT(visual.candidates.min_matches)},
+    {"relocalisation.saved_keyframes_per_tick", Kind::count, nullptr,
+     SAE_COUNT(relocalisation.saved_keyframes_per_tick)},
+    {"relocalisation.min_matches", Kind::count, nullptr, SAE_COUNT(relocalisation.min_matches)},
     {"odometry.wheel_base_m", Kind::real, SAE_REAL(dead_reckoning.wheel_base_m), nullptr},
     {"odometry.gyro_calibration_s", Kind::real, SAE_REAL(dead_reckoning.gyro_calibration_s),
      nullptr},
 };
 #undef SAE_REAL
 #undef SAE_COUNT
+#undef SAE_FLAG
 
 std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t\r");
@@ -98,6 +127,14 @@ Status apply_config_value(const std::string& key, const std::string& value, Engi
         return Status::error(where + ": value '" + value + "' for " + key +
                              " is not a finite number");
       *k.real_field(options) = v;
+    } else if (k.kind == Kind::flag) {
+      if (value == "true" || value == "1")
+        *k.flag_field(options) = true;
+      else if (value == "false" || value == "0")
+        *k.flag_field(options) = false;
+      else
+        return Status::error(where + ": value '" + value + "' for " + key +
+                             " is not true or false");
     } else {
       if (value.empty() || value[0] == '-')
         return Status::error(where + ": value '" + value + "' for " + key +
@@ -143,6 +180,9 @@ std::string config_keys(const EngineOptions& options) {
   for (const Key& k : kKeys) {
     if (k.kind == Kind::real)
       std::snprintf(buffer, sizeof buffer, "%s = %g\n", k.name, *k.real_field(copy));
+    else if (k.kind == Kind::flag)
+      std::snprintf(buffer, sizeof buffer, "%s = %s\n", k.name,
+                    *k.flag_field(copy) ? "true" : "false");
     else
       std::snprintf(buffer, sizeof buffer, "%s = %zu\n", k.name, *k.count_field(copy));
     out += buffer;

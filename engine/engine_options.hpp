@@ -7,7 +7,9 @@
 #include "algos/mapping/keyframe_store.hpp"
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
+#include "engine/map_relocaliser.hpp"
 #include "engine/slam_backend.hpp"
+#include "engine/visual_frontend.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::engine {
@@ -16,8 +18,10 @@ struct EngineOptions {
   double control_rate_hz = 10.0;  // ticks per second: one drive command each
   double snapshot_rate_hz = 2.0;  // world snapshots per second (planners read only these)
   // Every start-up reservation must fit. The default covers a 40 m x 40 m map at 5 cm with the
-  // frontier planners (~28 MB at that size) and the SLAM back-end for 8192 keyframes (~28 MB).
-  std::size_t memory_budget_bytes = 96u << 20;
+  // frontier planners (~32 MB at that size), the SLAM back-end for 8192 keyframes (~28 MB), the
+  // visual front-end with 2048 stored keyframes (~24 MB) and a saved map to relocalise in
+  // (~31 MB): about 122 MiB at most, a sixteenth of the target's 2 GB.
+  std::size_t memory_budget_bytes = 128u << 20;
   std::size_t tick_statistics_capacity = 65536;  // ticks whose compute is kept for percentiles
   std::size_t imu_batch_capacity = 64;           // IMU samples drained per tick
   double max_linear_m_s = 0.30;    // engine-side speed cap (the base clamps to its own limits too)
@@ -29,6 +33,8 @@ struct EngineOptions {
   algos::KeyframeStoreOptions keyframes;
   algos::DeadReckoningOptions dead_reckoning;
   SlamOptions slam;
+  VisualOptions visual;
+  RelocalisationOptions relocalisation;
 
   // Checks this struct and every module's options; the message names each bad field.
   Status validate() const;

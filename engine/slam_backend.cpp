@@ -20,7 +20,8 @@ Status SlamOptions::validate() const {
   report.require(rebuild_keyframes_per_tick >= 1 && rebuild_keyframes_per_tick <= 100000,
                  "slam.rebuild_keyframes_per_tick must be within [1, 100000]");
   report.require_range("slam.dcs_phi", dcs_phi, 1e-3, 1e9, "chi2");
-  report.require(max_edges >= 1 && max_edges <= 10000000, "slam.max_edges must be within [1, 10000000]");
+  report.require(max_edges >= 1 && max_edges <= 10000000,
+                 "slam.max_edges must be within [1, 10000000]");
   return report.status();
 }
 
@@ -32,8 +33,8 @@ std::size_t SlamBackend::bytes_required(const SlamOptions& options, std::size_t 
   algos::slam::OptimizerOptions optimizer;
   optimizer.max_nodes = keyframe_capacity;
   optimizer.max_edges = options.max_edges;
-  return algos::slam::PoseGraph::bytes_required(graph) + algos::slam::Optimizer::bytes_required(optimizer) +
-         grid_cells * sizeof(float);
+  return algos::slam::PoseGraph::bytes_required(graph) +
+         algos::slam::Optimizer::bytes_required(optimizer) + grid_cells * sizeof(float);
 }
 
 Status SlamBackend::reserve(const SlamOptions& options, std::size_t keyframe_capacity,
@@ -62,15 +63,33 @@ Eigen::Matrix3d SlamBackend::odometry_information(const Pose2& delta) const {
   const double d = std::hypot(delta.x, delta.y);
   const double turn = std::fabs(delta.yaw);
   const double sigma_t = options_.translation_sigma_floor_m + options_.translation_sigma_per_m * d;
-  const double sigma_r =
-      options_.heading_sigma_floor_rad + options_.heading_sigma_per_rad * turn + options_.heading_sigma_per_m * d;
+  const double sigma_r = options_.heading_sigma_floor_rad + options_.heading_sigma_per_rad * turn +
+                         options_.heading_sigma_per_m * d;
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
   information(0, 0) = information(1, 1) = 1.0 / (sigma_t * sigma_t);
   information(2, 2) = 1.0 / (sigma_r * sigma_r);
   return information;
 }
 
+Eigen::Matrix3d SlamBackend::odometry_covariance(const Pose2& delta) const {
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  const Eigen::Matrix3d information = odometry_information(delta);
+  for (int i = 0; i < 3; ++i) covariance(i, i) = 1.0 / information(i, i);
+  return covariance;
+}
+
 void SlamBackend::add_keyframe(const algos::KeyframeStore& keyframes, std::size_t keyframe) {
+  if (keyframe == 0) {
+    add_keyframe(keyframes, keyframe, Pose2{}, Eigen::Matrix3d::Identity());
+    return;
+  }
+  const Pose2 delta =
+      keyframes[keyframe - 1].odometry_pose.between(keyframes[keyframe].odometry_pose);
+  add_keyframe(keyframes, keyframe, delta, odometry_information(delta));
+}
+
+void SlamBackend::add_keyframe(const algos::KeyframeStore& keyframes, std::size_t keyframe,
+                               const Pose2& delta, const Eigen::Matrix3d& information) {
   const algos::Keyframe& k = keyframes[keyframe];
   std::int32_t index = -1;
   if (graph_.add_node(k.pose, k.stamp_ns, k.phase, &index, k.id) != algos::slam::GraphStatus::ok) {
@@ -78,20 +97,21 @@ void SlamBackend::add_keyframe(const algos::KeyframeStore& keyframes, std::size_
     return;
   }
   if (index > 0) {
-    const algos::Keyframe& previous = keyframes[keyframe - 1];
-    const Pose2 delta = previous.odometry_pose.between(k.odometry_pose);
-    if (graph_.add_edge(index - 1, index, delta, odometry_information(delta), algos::slam::EdgeKind::odometry) !=
+    if (graph_.add_edge(index - 1, index, delta, information, algos::slam::EdgeKind::odometry) !=
         algos::slam::GraphStatus::ok)
       ++refused_edges_;
   }
 }
 
-LoopClosureResult SlamBackend::add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
+LoopClosureResult SlamBackend::add_loop_closure(std::size_t from, std::size_t to,
+                                                const Pose2& measurement,
                                                 const Eigen::Matrix3d& information) {
   if (!options_.enabled) return LoopClosureResult::disabled;
-  if (from >= graph_.node_count() || to >= graph_.node_count() || from == to) return LoopClosureResult::unknown_keyframe;
-  const algos::slam::GraphStatus s = graph_.add_edge(static_cast<std::int32_t>(from), static_cast<std::int32_t>(to),
-                                                     measurement, information, algos::slam::EdgeKind::loop_closure);
+  if (from >= graph_.node_count() || to >= graph_.node_count() || from == to)
+    return LoopClosureResult::unknown_keyframe;
+  const algos::slam::GraphStatus s =
+      graph_.add_edge(static_cast<std::int32_t>(from), static_cast<std::int32_t>(to), measurement,
+                      information, algos::slam::EdgeKind::loop_closure);
   if (s == algos::slam::GraphStatus::edges_full) {
     ++refused_edges_;
     return LoopClosureResult::graph_full;
@@ -105,15 +125,17 @@ LoopClosureResult SlamBackend::add_loop_closure(std::size_t from, std::size_t to
   return LoopClosureResult::added;
 }
 
-bool SlamBackend::step(algos::KeyframeStore& keyframes, const algos::ScanGeometry& geometry, algos::OccupancyGrid& live,
-                       std::uint64_t& work_units) {
+bool SlamBackend::step(algos::KeyframeStore& keyframes, const algos::ScanGeometry& geometry,
+                       algos::OccupancyGrid& live, std::uint64_t& work_units) {
   if (optimising_) {
-    const algos::slam::StepReport report = optimizer_.step(graph_, options_.factorizations_per_tick);
+    const algos::slam::StepReport report =
+        optimizer_.step(graph_, options_.factorizations_per_tick);
     work_units += static_cast<std::uint64_t>(report.factorizations) * graph_.node_count();
     if (report.state == algos::slam::OptimizerState::running) return false;
     optimising_ = false;
     ++optimisations_;
-    if (report.state != algos::slam::OptimizerState::converged && report.state != algos::slam::OptimizerState::stalled) {
+    if (report.state != algos::slam::OptimizerState::converged &&
+        report.state != algos::slam::OptimizerState::stalled) {
       // A failed optimisation (numerical failure, factor capacity reached) leaves the keyframes
       // and the map as they were; it is counted and the next loop closure tries again.
       ++failed_optimisations_;
@@ -121,13 +143,17 @@ bool SlamBackend::step(algos::KeyframeStore& keyframes, const algos::ScanGeometr
     }
     // Correct the keyframes (the graph may trail the store by keyframes added meanwhile: those are
     // carried along with the correction of the last optimised one).
+    // The tail moves rigidly with the last optimised keyframe (its poses may carry visual
+    // odometry corrections that the odometry frame does not know, so they are not recomputed
+    // from it), and so does the live pose.
     const std::size_t optimised = std::min(graph_.node_count(), keyframes.size());
-    for (std::size_t i = 0; i < optimised; ++i) keyframes[i].pose = graph_.pose(i);
     if (optimised > 0) {
-      const algos::Keyframe& last = keyframes[optimised - 1];
-      map_from_odometry_ = last.pose.compose(last.odometry_pose.inverse());
+      const Pose2 old_last = keyframes[optimised - 1].pose;
+      for (std::size_t i = 0; i < optimised; ++i) keyframes[i].pose = graph_.pose(i);
+      const Pose2 correction = keyframes[optimised - 1].pose.compose(old_last.inverse());
       for (std::size_t i = optimised; i < keyframes.size(); ++i)
-        keyframes[i].pose = map_from_odometry_.compose(keyframes[i].odometry_pose);
+        keyframes[i].pose = correction.compose(keyframes[i].pose);
+      map_from_odometry_ = correction.compose(map_from_odometry_);
     }
     rebuilder_.begin(rebuild_);
     rebuilding_ = true;
@@ -135,7 +161,8 @@ bool SlamBackend::step(algos::KeyframeStore& keyframes, const algos::ScanGeometr
   }
   if (rebuilding_) {
     std::size_t cells = 0;
-    const bool done = rebuilder_.step(rebuild_, keyframes, geometry, options_.rebuild_keyframes_per_tick, cells);
+    const bool done =
+        rebuilder_.step(rebuild_, keyframes, geometry, options_.rebuild_keyframes_per_tick, cells);
     work_units += cells;
     if (!done) return false;
     live.copy_cells_from(rebuild_);
@@ -151,8 +178,8 @@ bool SlamBackend::step(algos::KeyframeStore& keyframes, const algos::ScanGeometr
   return false;
 }
 
-void SlamBackend::integrate_scan_into_rebuild(const algos::ScanGeometry& geometry, const Pose2& pose,
-                                              const float* ranges) {
+void SlamBackend::integrate_scan_into_rebuild(const algos::ScanGeometry& geometry,
+                                              const Pose2& pose, const float* ranges) {
   if (rebuilding_) algos::integrate_scan(rebuild_, geometry, pose, ranges);
 }
 
@@ -162,11 +189,12 @@ double SlamBackend::relative_position_variance_m2(std::size_t reference, std::si
   if (reference == target) return 0.0;
   std::int32_t since = 0;
   Eigen::Matrix3d covariance;
-  if (!algos::slam::covariance_since_last_loop_closure(graph_, static_cast<std::int32_t>(target), &since, &covariance))
+  if (!algos::slam::covariance_since_last_loop_closure(graph_, static_cast<std::int32_t>(target),
+                                                       &since, &covariance))
     return std::numeric_limits<double>::quiet_NaN();
   if (since < static_cast<std::int32_t>(reference)) {
-    if (!algos::slam::chain_covariance(graph_, static_cast<std::int32_t>(reference), static_cast<std::int32_t>(target),
-                                       &covariance))
+    if (!algos::slam::chain_covariance(graph_, static_cast<std::int32_t>(reference),
+                                       static_cast<std::int32_t>(target), &covariance))
       return std::numeric_limits<double>::quiet_NaN();
   }
   return covariance(0, 0) + covariance(1, 1);

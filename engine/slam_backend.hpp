@@ -21,12 +21,12 @@ namespace sae::engine {
 struct SlamOptions {
   bool enabled = true;
   // Odometry edge standard deviations (1 sigma), grown with the motion between keyframes.
-  double translation_sigma_per_m = 0.02;   // m per m travelled
-  double heading_sigma_per_rad = 0.02;     // rad per rad turned
-  double heading_sigma_per_m = 0.01;       // rad per m travelled
+  double translation_sigma_per_m = 0.02;  // m per m travelled
+  double heading_sigma_per_rad = 0.02;    // rad per rad turned
+  double heading_sigma_per_m = 0.01;      // rad per m travelled
   double translation_sigma_floor_m = 0.005;
   double heading_sigma_floor_rad = 0.002;
-  int factorizations_per_tick = 1;         // optimiser work per tick
+  int factorizations_per_tick = 1;              // optimiser work per tick
   std::size_t rebuild_keyframes_per_tick = 40;  // grid rebuild work per tick
   std::size_t max_edges = 32768;
   // Robust kernel on loop closures, so one false closure cannot wreck the map. DCS with a phi
@@ -39,7 +39,13 @@ struct SlamOptions {
   Status validate() const;
 };
 
-enum class LoopClosureResult : std::uint8_t { added, unknown_keyframe, rejected, graph_full, disabled };
+enum class LoopClosureResult : std::uint8_t {
+  added,
+  unknown_keyframe,
+  rejected,
+  graph_full,
+  disabled
+};
 
 class SlamBackend {
  public:
@@ -48,18 +54,30 @@ class SlamBackend {
   Status reserve(const SlamOptions& options, std::size_t keyframe_capacity,
                  const algos::OccupancyOptions& map);
 
-  // A new keyframe (already in the store at index `keyframe`).
+  // A new keyframe (already in the store at index `keyframe`), joined to the previous one by its
+  // wheel odometry.
   void add_keyframe(const algos::KeyframeStore& keyframes, std::size_t keyframe);
+  // The same with the odometry edge given (wheel odometry fused with visual odometry): `delta` is
+  // the pose of this keyframe in the previous one's frame.
+  void add_keyframe(const algos::KeyframeStore& keyframes, std::size_t keyframe, const Pose2& delta,
+                    const Eigen::Matrix3d& information);
+  // The odometry error model: covariance of a wheel-odometry delta (x, y, yaw).
+  Eigen::Matrix3d odometry_covariance(const Pose2& delta) const;
+  // The live pose was corrected outside the optimiser (visual odometry): the new correction.
+  void set_map_from_odometry(const Pose2& map_from_odometry) {
+    map_from_odometry_ = map_from_odometry;
+  }
   // A verified loop closure: pose of keyframe `to` in the frame of keyframe `from`.
   LoopClosureResult add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
                                      const Eigen::Matrix3d& information);
 
   // One tick of work: optimise, then correct keyframes and rebuild the grid. Returns true on the
   // tick the rebuilt grid replaced `live` (the caller marks it changed). Work units added.
-  bool step(algos::KeyframeStore& keyframes, const algos::ScanGeometry& geometry, algos::OccupancyGrid& live,
-            std::uint64_t& work_units);
+  bool step(algos::KeyframeStore& keyframes, const algos::ScanGeometry& geometry,
+            algos::OccupancyGrid& live, std::uint64_t& work_units);
   // While a rebuild runs, new scans go into it too (so the swap loses none).
-  void integrate_scan_into_rebuild(const algos::ScanGeometry& geometry, const Pose2& pose, const float* ranges);
+  void integrate_scan_into_rebuild(const algos::ScanGeometry& geometry, const Pose2& pose,
+                                   const float* ranges);
 
   // Map frame <- odometry frame: the correction the latest optimisation implies for the live pose.
   const Pose2& map_from_odometry() const { return map_from_odometry_; }

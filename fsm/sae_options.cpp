@@ -1,6 +1,9 @@
 #include "fsm/sae_options.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace sae::fsm {
 
@@ -67,6 +70,84 @@ double SaeOptions::home_rotation_rad() const {
 }
 double SaeOptions::lighthouse_rotation_rad() const {
   return 2.0 * kPi * static_cast<double>(lighthouse_turns);
+}
+
+namespace {
+
+struct SaeKey {
+  const char* name;
+  double* (*real)(SaeOptions&);
+  std::int32_t* (*integer)(SaeOptions&);
+};
+#define SAE_REAL_KEY(key, field)                                    \
+  {                                                                 \
+    key, [](SaeOptions& o) -> double* { return &o.field; }, nullptr \
+  }
+#define SAE_INT_KEY(key, field)                                           \
+  {                                                                       \
+    key, nullptr, [](SaeOptions& o) -> std::int32_t* { return &o.field; } \
+  }
+const SaeKey kSaeKeys[] = {
+    SAE_REAL_KEY("sae.beta", explorer.cost.beta_m_per_rad),
+    SAE_REAL_KEY("sae.zeta", explorer.cost.zeta_m),
+    SAE_REAL_KEY("sae.reevaluation_period_s", reevaluation_period_s),
+    SAE_REAL_KEY("sae.max_discovery_s", max_discovery_s),
+    SAE_INT_KEY("sae.view_score_threshold", view_score_threshold),
+    SAE_REAL_KEY("sae.lighthouse_spacing_m", lighthouse_spacing_m),
+    SAE_INT_KEY("sae.lighthouse_turns", lighthouse_turns),
+    SAE_INT_KEY("sae.home_extra_turns", home_extra_turns),
+    SAE_REAL_KEY("sae.rotation_rate_rad_s", rotation_rate_rad_s),
+    SAE_REAL_KEY("sae.T0_s", T0_s),
+    SAE_REAL_KEY("sae.gamma", gamma),
+    SAE_REAL_KEY("sae.uncertainty_threshold_m2", uncertainty_threshold_m2),
+    SAE_REAL_KEY("sae.min_uncertainty_interval_s", min_uncertainty_interval_s),
+    SAE_REAL_KEY("sae.loop_closure_window_s", loop_closure_window_s),
+    SAE_REAL_KEY("sae.ggs_vertex_skip_distance_m", ggs_vertex_skip_distance_m),
+    SAE_REAL_KEY("sae.ggs_snap_radius_m", ggs_snap_radius_m),
+    SAE_REAL_KEY("sae.home_position_tolerance_m", home_position_tolerance_m),
+};
+#undef SAE_REAL_KEY
+#undef SAE_INT_KEY
+
+}  // namespace
+
+Status apply_sae_setting(const std::string& key, const std::string& value, SaeOptions& options,
+                         const std::string& where) {
+  for (const SaeKey& k : kSaeKeys) {
+    if (key != k.name) continue;
+    char* end = nullptr;
+    errno = 0;
+    if (k.real != nullptr) {
+      const double v = std::strtod(value.c_str(), &end);
+      if (value.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+        return Status::error(where + ": value '" + value + "' for " + key +
+                             " is not a finite number");
+      *k.real(options) = v;
+    } else {
+      const long v = std::strtol(value.c_str(), &end, 10);
+      if (value.empty() || *end != '\0' || errno == ERANGE || v < -2147483647L || v > 2147483647L)
+        return Status::error(where + ": value '" + value + "' for " + key +
+                             " is not a whole number");
+      *k.integer(options) = static_cast<std::int32_t>(v);
+    }
+    return Status::ok();
+  }
+  return Status::error(where + ": unknown setting '" + key +
+                       "' (sae-sim --list-settings lists them)");
+}
+
+std::string sae_setting_keys(const SaeOptions& options) {
+  SaeOptions copy = options;
+  std::string out;
+  char buffer[160];
+  for (const SaeKey& k : kSaeKeys) {
+    if (k.real != nullptr)
+      std::snprintf(buffer, sizeof buffer, "%s = %g\n", k.name, *k.real(copy));
+    else
+      std::snprintf(buffer, sizeof buffer, "%s = %d\n", k.name, *k.integer(copy));
+    out += buffer;
+  }
+  return out;
 }
 
 }  // namespace sae::fsm

@@ -3,6 +3,7 @@
 // Defaults and the reason for each are in fsm/README.md ("SAE parameters").
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
 #include "fsm/frontier_explorer.hpp"
 #include "hal/core/status.hpp"
@@ -19,8 +20,8 @@ struct SaeOptions {
   double goal_yaw_tolerance_rad = 0.30;
 
   // Lighthouses (III.B).
-  std::int32_t view_score_threshold = 300;  // features; a keyframe scoring above it qualifies
-  double lighthouse_spacing_m = 3.0;        // no new lighthouse within this of an existing one
+  std::int32_t view_score_threshold = 450;  // features; a keyframe scoring above it qualifies
+  double lighthouse_spacing_m = 5.0;        // no new lighthouse within this of an existing one
   std::size_t max_lighthouses = 64;
   std::size_t max_keyframes_per_lighthouse = 64;
   int lighthouse_turns = 1;          // full in-place turns that make (or revisit) a lighthouse
@@ -65,5 +66,14 @@ struct SaeOptions {
   double home_rotation_rad() const;
   double lighthouse_rotation_rad() const;
 };
+
+// `sae.<name> = value` settings with the paper's names (sae.beta, sae.zeta,
+// sae.view_score_threshold, sae.T0_s, sae.gamma, sae.uncertainty_threshold_m2,
+// sae.lighthouse_spacing_m, sae.rotation_rate_rad_s, ...). Errors name `where` and the key; values
+// are checked later by validate().
+Status apply_sae_setting(const std::string& key, const std::string& value, SaeOptions& options,
+                         const std::string& where);
+// Every sae.* key with its current value, one per line.
+std::string sae_setting_keys(const SaeOptions& options);
 
 }  // namespace sae::fsm

@@ -13,6 +13,11 @@ foreach(src ${SAE_TEST_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE sae_catch_main)
   add_test(NAME ${name} COMMAND ${name})
+  # Whole explorations (test_*_integration): minutes of simulated time each, run in the release
+  # build; the sanitizer build leaves them out (ctest -LE integration) to stay within CI time.
+  if(name MATCHES "_integration$")
+    set_tests_properties(${name} PROPERTIES LABELS integration)
+  endif()
 endforeach()
 
 # The allocation-counting tests replace the global operator new; malloc interposers fight

@@ -88,3 +88,65 @@ TEST_CASE("implausible encoder and gyro readings are faults, not motion") {
   invalid.wheel_base_m = -1.0;
   CHECK_FALSE(dr.configure(invalid));
 }
+
+TEST_CASE("zero-velocity update: the bias is re-estimated while the base stands still later") {
+  DeadReckoningOptions o;
+  o.wheel_base_m = 0.2;
+  o.gyro_calibration_s = 1.0;
+  o.stationary_settle_s = 0.3;
+  o.stationary_min_s = 0.5;
+  DeadReckoning dr;
+  REQUIRE(dr.configure(o));
+  const auto batch = [](double from_s, double to_s, double rate) {
+    std::vector<hal::ImuSample> samples;
+    for (double t = from_s; t <= to_s + 1e-9; t += 0.01) {
+      hal::ImuSample s;
+      s.stamp_ns = hal::from_seconds(t);
+      s.gyro_rad_s[2] = rate;
+      samples.push_back(s);
+    }
+    return samples;
+  };
+  auto samples = batch(0.0, 1.0, 0.01);
+  REQUIRE(dr.calibrate(samples.data(), samples.size()));
+  REQUIRE(dr.gyro_bias_rad_s() == Approx(0.01));
+  dr.update(wheels(1.0, 0.0, 0.0), true, nullptr, 0);
+  // The bias wanders to 0.02 rad/s; the base moves for 1 s (no update may happen while moving).
+  samples = batch(1.01, 2.0, 0.02);
+  dr.update(wheels(2.0, 0.5, 0.5), true, samples.data(), samples.size());
+  CHECK(dr.gyro_bias_rad_s() == Approx(0.01));
+  CHECK(dr.bias_updates() == 0);
+  // Standing still, 0.1 s per update: the encoders read no motion from t = 2.1 s. Samples before
+  // the settle time (2.1 + 0.3 s) are ignored; once the rest span 0.5 s the bias is their mean.
+  double t = 2.0;
+  for (int i = 0; i < 6; ++i) {
+    samples = batch(t + 0.01, t + 0.1, 0.02);
+    t += 0.1;
+    dr.update(wheels(t, 0.5, 0.5), true, samples.data(), samples.size());
+  }
+  CHECK(dr.gyro_bias_rad_s() == Approx(0.01));  // only 0.2 s settled so far (2.4 .. 2.6)
+  for (int i = 0; i < 4; ++i) {
+    samples = batch(t + 0.01, t + 0.1, 0.02);
+    t += 0.1;
+    dr.update(wheels(t, 0.5, 0.5), true, samples.data(), samples.size());
+  }
+  CHECK(dr.gyro_bias_rad_s() == Approx(0.02));
+  CHECK(dr.bias_updates() == 1);
+  // Standing still with the corrected bias, the heading no longer drifts.
+  const double yaw = dr.pose().yaw;
+  samples = batch(t + 0.01, t + 1.0, 0.02);
+  dr.update(wheels(t + 1.0, 0.5, 0.5), true, samples.data(), samples.size());
+  CHECK(dr.pose().yaw == Approx(yaw).margin(1e-12));
+  // stationary_min_s = 0 switches zero-velocity updates off.
+  o.stationary_min_s = 0.0;
+  DeadReckoning off;
+  REQUIRE(off.configure(o));
+  samples = batch(0.0, 1.0, 0.01);
+  REQUIRE(off.calibrate(samples.data(), samples.size()));
+  off.update(wheels(1.0, 0.0, 0.0), true, nullptr, 0);
+  for (double s = 1.0; s < 3.0; s += 0.1) {
+    samples = batch(s + 0.01, s + 0.1, 0.03);
+    off.update(wheels(s + 0.1, 0.0, 0.0), true, samples.data(), samples.size());
+  }
+  CHECK(off.gyro_bias_rad_s() == Approx(0.01));
+}

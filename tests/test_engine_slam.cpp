@@ -2,7 +2,6 @@
 // noise) are injected here, in the test only, to check that they correct the trajectory and the
 // map. sae-sim never does this: its closures come from the visual front-end.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <vector>
 
@@ -26,6 +25,8 @@ struct Outcome {
 Outcome drive(bool close_loops, double duration_s) {
   test::SimulatedRobot robot;
   engine::EngineOptions options;
+  // Only the closures this test adds: the visual front-end's own would blur the comparison.
+  options.visual.loop_closure_enabled = false;
   REQUIRE(robot.build(1, 21, 2.0, options));
   robot.engine->start();
   std::vector<Pose2> true_keyframes;
@@ -36,7 +37,8 @@ Outcome drive(bool close_loops, double duration_s) {
   for (int tick = 0; tick < static_cast<int>(duration_s * 10); ++tick) {
     robot.engine->tick();
     const auto& keyframes = robot.engine->keyframes();
-    while (true_keyframes.size() < keyframes.size()) true_keyframes.push_back(robot.sim.true_pose());
+    while (true_keyframes.size() < keyframes.size())
+      true_keyframes.push_back(robot.sim.true_pose());
     if (close_loops && keyframes.size() > last_checked + 5) {
       last_checked = keyframes.size();
       const std::size_t j = keyframes.size() - 1;
@@ -56,13 +58,15 @@ Outcome drive(bool close_loops, double duration_s) {
     robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
     const Pose2 truth = robot.sim.true_start_pose().between(robot.sim.true_pose());
     const Pose2 belief = robot.engine->pose();
-    sum_sq += (truth.x - belief.x) * (truth.x - belief.x) + (truth.y - belief.y) * (truth.y - belief.y);
+    sum_sq +=
+        (truth.x - belief.x) * (truth.x - belief.x) + (truth.y - belief.y) * (truth.y - belief.y);
     ++samples;
   }
   Outcome out;
   out.ate_rmse_m = std::sqrt(sum_sq / static_cast<double>(samples));
   const Pose2 truth = robot.sim.true_start_pose().between(robot.sim.true_pose());
-  out.final_error_m = std::hypot(truth.x - robot.engine->pose().x, truth.y - robot.engine->pose().y);
+  out.final_error_m =
+      std::hypot(truth.x - robot.engine->pose().x, truth.y - robot.engine->pose().y);
   out.closures = robot.engine->slam().loop_closures();
   out.rebuilds = robot.engine->slam().rebuilds();
   return out;
@@ -73,8 +77,9 @@ Outcome drive(bool close_loops, double duration_s) {
 TEST_CASE("loop closures from ground truth lower the trajectory error and rebuild the map") {
   const Outcome open_loop = drive(false, 400.0);
   const Outcome closed = drive(true, 400.0);
-  INFO("open loop ATE " << open_loop.ate_rmse_m << " m, with closures " << closed.ate_rmse_m << " m ("
-                        << closed.closures << " closures, " << closed.rebuilds << " rebuilds)");
+  INFO("open loop ATE " << open_loop.ate_rmse_m << " m, with closures " << closed.ate_rmse_m
+                        << " m (" << closed.closures << " closures, " << closed.rebuilds
+                        << " rebuilds)");
   CHECK(open_loop.closures == 0);
   CHECK(closed.closures >= 5);
   CHECK(closed.rebuilds >= 1);
@@ -91,9 +96,11 @@ TEST_CASE("a loop closure to an unknown keyframe is refused") {
   const Eigen::Matrix3d information = Eigen::Matrix3d::Identity();
   CHECK(robot.engine->add_loop_closure(0, n + 10, Pose2{}, information) ==
         engine::LoopClosureResult::unknown_keyframe);
-  CHECK(robot.engine->add_loop_closure(1, 1, Pose2{}, information) == engine::LoopClosureResult::unknown_keyframe);
+  CHECK(robot.engine->add_loop_closure(1, 1, Pose2{}, information) ==
+        engine::LoopClosureResult::unknown_keyframe);
   Eigen::Matrix3d not_positive = Eigen::Matrix3d::Identity();
   not_positive(2, 2) = -1.0;
-  CHECK(robot.engine->add_loop_closure(0, 1, Pose2{}, not_positive) == engine::LoopClosureResult::rejected);
+  CHECK(robot.engine->add_loop_closure(0, 1, Pose2{}, not_positive) ==
+        engine::LoopClosureResult::rejected);
   CHECK(robot.engine->slam().loop_closures() == 0);
 }

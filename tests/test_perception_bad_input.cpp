@@ -4,23 +4,15 @@
 
 #include "algos/perception/keyframe_perception.hpp"
 #include "algos/perception/loop_closure.hpp"
+#include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
 
 using namespace sae;
 
 namespace {
 
-hal::StereoCameraInfo default_camera() {
-  hal::StereoCameraInfo camera;
-  camera.intrinsics.width_px = 320;
-  camera.intrinsics.height_px = 240;
-  camera.intrinsics.fx_px = 160.0 / std::tan(35.0 * kPi / 180.0);
-  camera.intrinsics.fy_px = camera.intrinsics.fx_px;
-  camera.intrinsics.cx_px = 159.5;
-  camera.intrinsics.cy_px = 119.5;
-  camera.baseline_m = 0.06;
-  return camera;
-}
+// The simulator's default camera: 320 x 240 px, 70 degrees, 6 cm baseline.
+hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
 
 struct Fixture {
   hal::StereoCameraInfo camera = default_camera();

@@ -60,7 +60,7 @@ TEST_CASE("a lighthouse rotation is re-acquired from a nearby pose") {
     REQUIRE(renderer.render(truth, 1.0, frame) == sim::RenderResult::rendered);
     perception.process(frame, features);
     if (selector.select(estimate, covariance, features, store, lighthouse, views, candidates) !=
-        algos::CandidateOutcome::found)
+        algos::LoopCandidateOutcome::found)
       continue;
     const std::size_t slot = candidates[0].slot;
     const algos::LoopClosureResult result = verifier.verify(store.features(slot), features);

@@ -7,23 +7,15 @@
 #include "algos/perception/feature_store.hpp"
 #include "algos/perception/keyframe_perception.hpp"
 #include "algos/perception/loop_closure.hpp"
+#include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
 
 using namespace sae;
 
 namespace {
 
-hal::StereoCameraInfo default_camera() {
-  hal::StereoCameraInfo camera;
-  camera.intrinsics.width_px = 320;
-  camera.intrinsics.height_px = 240;
-  camera.intrinsics.fx_px = 160.0 / std::tan(35.0 * kPi / 180.0);
-  camera.intrinsics.fy_px = camera.intrinsics.fx_px;
-  camera.intrinsics.cx_px = 159.5;
-  camera.intrinsics.cy_px = 119.5;
-  camera.baseline_m = 0.06;
-  return camera;
-}
+// The simulator's default camera: 320 x 240 px, 70 degrees, 6 cm baseline.
+hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
 
 // Renders views of one world and turns them into keyframe features.
 struct Viewer {
@@ -171,9 +163,9 @@ TEST_CASE("a repeated texture fools appearance; the Mahalanobis gate stops the f
   REQUIRE(selector.configure({}, {}, 500));
   FixedVector<algos::LoopCandidate> candidates(4);
   CHECK(selector.mahalanobis2(here, covariance, elsewhere) > 80.0);  // 10^2 / (0.09 + 1)
-  const algos::CandidateOutcome outcome =
+  const algos::LoopCandidateOutcome outcome =
       selector.select(here, covariance, current, store, slot_poses, 2, candidates);
-  REQUIRE(outcome == algos::CandidateOutcome::found);
+  REQUIRE(outcome == algos::LoopCandidateOutcome::found);
   REQUIRE(candidates.size() == 1);
   CHECK(candidates[0].slot == 1);  // the true neighbour, not the twin
   CHECK(candidates[0].matches >= 30);
@@ -187,13 +179,13 @@ TEST_CASE("a repeated texture fools appearance; the Mahalanobis gate stops the f
   REQUIRE(twin_only.reserve({4, 500}));
   REQUIRE(twin_only.add(10, twin) == algos::StoreResult::stored);
   CHECK(selector.select(here, covariance, current, twin_only, slot_poses, 1, candidates) ==
-        algos::CandidateOutcome::none_in_gate);
+        algos::LoopCandidateOutcome::none_in_gate);
   CHECK(candidates.empty());
   // A huge uncertainty (5 m) would let the twin through: the gate is only as good as the
   // covariance it is given.
   const double lost[3][3] = {{25.0, 0.0, 0.0}, {0.0, 25.0, 0.0}, {0.0, 0.0, 1.0}};
   CHECK(selector.select(here, lost, current, twin_only, slot_poses, 1, candidates) ==
-        algos::CandidateOutcome::found);
+        algos::LoopCandidateOutcome::found);
 }
 
 TEST_CASE("candidates inside the gate are ranked by appearance; bad covariances are refused") {
@@ -219,7 +211,7 @@ TEST_CASE("candidates inside the gate are ranked by appearance; bad covariances 
   const double covariance[3][3] = {{0.04, 0.0, 0.0}, {0.0, 0.04, 0.0}, {0.0, 0.0, 0.01}};
   FixedVector<algos::LoopCandidate> candidates(4);
   REQUIRE(selector.select(here, covariance, current, store, slot_poses, 4, candidates) ==
-          algos::CandidateOutcome::found);
+          algos::LoopCandidateOutcome::found);
   REQUIRE(candidates.size() == 2);
   CHECK(candidates[0].slot == 2);  // the closer view matches more
   CHECK(candidates[1].slot == 0);
@@ -228,23 +220,23 @@ TEST_CASE("candidates inside the gate are ranked by appearance; bad covariances 
   // The caller's capacity bounds the output too.
   FixedVector<algos::LoopCandidate> single(1);
   REQUIRE(selector.select(here, covariance, current, store, slot_poses, 4, single) ==
-          algos::CandidateOutcome::found);
+          algos::LoopCandidateOutcome::found);
   REQUIRE(single.size() == 1);
   CHECK(single[0].slot == 2);
   FixedVector<algos::LoopCandidate> none;
   CHECK(selector.select(here, covariance, current, store, slot_poses, 4, none) ==
-        algos::CandidateOutcome::none_by_appearance);
+        algos::LoopCandidateOutcome::none_by_appearance);
 
   const double nan = std::nan("");
   const double bad[3][3] = {{nan, 0.0, 0.0}, {0.0, 0.04, 0.0}, {0.0, 0.0, 0.01}};
   CHECK(selector.select(here, bad, current, store, slot_poses, 4, candidates) ==
-        algos::CandidateOutcome::bad_covariance);
+        algos::LoopCandidateOutcome::bad_covariance);
   const double indefinite[3][3] = {{-5.0, 0.0, 0.0}, {0.0, 0.04, 0.0}, {0.0, 0.0, 0.01}};
   CHECK(selector.select(here, indefinite, current, store, slot_poses, 4, candidates) ==
-        algos::CandidateOutcome::bad_covariance);
+        algos::LoopCandidateOutcome::bad_covariance);
   algos::LoopCandidateSelector unconfigured;
   CHECK(unconfigured.select(here, covariance, current, store, slot_poses, 4, candidates) ==
-        algos::CandidateOutcome::not_configured);
+        algos::LoopCandidateOutcome::not_configured);
 
   // The appearance work bound: with one check allowed only the nearest gated keyframe is matched.
   algos::LoopCandidateOptions one;
@@ -252,7 +244,7 @@ TEST_CASE("candidates inside the gate are ranked by appearance; bad covariances 
   one.max_candidates = 1;
   REQUIRE(selector.configure(one, {}, 500));
   REQUIRE(selector.select(here, covariance, current, store, slot_poses, 4, candidates) ==
-          algos::CandidateOutcome::found);
+          algos::LoopCandidateOutcome::found);
   CHECK(candidates.size() == 1);
   CHECK(candidates[0].slot == 2);
 }

@@ -79,9 +79,11 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
   CHECK(r.exit_code != 0);
   CHECK(r.output.find("plan.json:") != std::string::npos);
 
-  std::ofstream(dir + "/cut.yaml") << "image: cut.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\n"
-                                      "occupied_thresh: 0.65\nfree_thresh: 0.196\n";
-  std::ofstream(dir + "/cut.pgm", std::ios::binary) << "P5\n10 10\n255\n" << std::string(20, '\xfe');  // truncated
+  std::ofstream(dir + "/cut.yaml")
+      << "image: cut.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\n"
+         "occupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  std::ofstream(dir + "/cut.pgm", std::ios::binary) << "P5\n10 10\n255\n"
+                                                    << std::string(20, '\xfe');  // truncated
   r = run("--world " + dir + "/cut.yaml --quiet");
   CHECK(r.exit_code != 0);
   CHECK(r.output.find("cut.pgm") != std::string::npos);
@@ -107,6 +109,34 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
   r = run("--config " + dir + "/bad.conf --quiet --out " + dir);
   CHECK(r.exit_code != 0);
   CHECK(r.output.find("bad.conf:2: unknown setting 'engine.warp_drive'") != std::string::npos);
+
+  // Saved maps: not a map, and a map cut short, are refused with what and where.
+  std::ofstream(dir + "/notamap.saemap") << "hello, I am a text file\n";
+  r = run("--load-map " + dir + "/notamap.saemap --duration-s 1 --quiet --out " + dir);
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("notamap.saemap") != std::string::npos);
+  CHECK(r.output.find("byte 0: not a saved map") != std::string::npos);
+  r = run("--duration-s 5 --quiet --save-map " + dir + "/whole.saemap --out " + dir);
+  REQUIRE(r.exit_code == 0);
+  const std::string whole = read(dir + "/whole.saemap");
+  REQUIRE(whole.size() > 1000);
+  std::ofstream(dir + "/cut.saemap", std::ios::binary) << whole.substr(0, whole.size() / 2);
+  r = run("--load-map " + dir + "/cut.saemap --duration-s 1 --quiet --out " + dir);
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("cut.saemap") != std::string::npos);
+  r = run("--load-map " + dir + "/whole.saemap --duration-s 5 --quiet --out " + dir);
+  CHECK(r.exit_code == 0);
+  CHECK(read(dir + "/summary.json").find("\"map_loaded\": true") != std::string::npos);
+
+  r = run("--textures plaid");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--textures") != std::string::npos);
+  r = run("--set visual.loop_closure_enabled=sometimes --quiet --out " + dir);
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("is not true or false") != std::string::npos);
+  r = run("--set sae.gamma=fast --quiet --out " + dir);
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("sae.gamma") != std::string::npos);
 }
 
 TEST_CASE("sae-sim runs on the AWS small-house ROS map") {

@@ -53,6 +53,7 @@ struct SaeRig {
 
   static fsm::SaeOptions test_options() {
     fsm::SaeOptions o;
+    o.view_score_threshold = 300;  // the scripted keyframes score 400 and 500 to qualify
     o.lighthouse_spacing_m = 1.0;
     o.T0_s = 100.0;
     o.gamma = 1.5;

@@ -10,6 +10,8 @@
 using sae::Pose2;
 using sae::hal::kNsPerSecond;
 using sae::hal::TimeNs;
+using sae::sim::generate_home;
+using sae::sim::HomeGeneratorOptions;
 using sae::sim::SimBackend;
 using sae::sim::SimOptions;
 using sae::sim::World;
@@ -324,7 +326,7 @@ TEST_CASE("IMU: 100 Hz samples, fixed queue drops the oldest and counts overflow
   CHECK(z / static_cast<double>(n) == Approx(9.80665).margin(0.01));
 }
 
-TEST_CASE("faults: gyro stuck, IMU dropout, odometry fault; stereo is info-only") {
+TEST_CASE("faults: gyro stuck, IMU dropout, odometry fault; stereo camera info") {
   SimBackend sim;
   SimOptions options;
   options.faults.gyro_stuck = {1.0, 2.0};
@@ -358,9 +360,59 @@ TEST_CASE("faults: gyro stuck, IMU dropout, odometry fault; stereo is info-only"
   CHECK(info.frame_rate_hz == 10.0);
   // fx = 160 / tan(35 deg) = 228.5 px
   CHECK(info.intrinsics.fx_px == Approx(160.0 / std::tan(35.0 * sae::kPi / 180.0)));
+}
+
+TEST_CASE(
+    "stereo camera: a new pair per capture period, exposure within its range, faults, "
+    "deterministic for a seed") {
+  World world;
+  REQUIRE(generate_home(1, HomeGeneratorOptions{}, world));
+  SimOptions options;
+  options.faults.stereo_fault = {2.0, 2.5};
+  const auto capture = [&](std::uint64_t seed, double at_s, sae::hal::StereoFrame& frame) {
+    SimBackend sim;
+    REQUIRE(sim.init(world, options, seed));
+    sae::hal::Hal hal = sim.hal();
+    frame.allocate(hal.stereo.info().intrinsics);
+    hal.clock.sleep_until_ns(sae::hal::from_seconds(at_s));
+    return hal.stereo.read(frame);
+  };
+  SimBackend sim;
+  REQUIRE(sim.init(world, options, 5));
+  sae::hal::Hal hal = sim.hal();
   sae::hal::StereoFrame frame;
-  frame.allocate(info.intrinsics);
+  frame.allocate(hal.stereo.info().intrinsics);
+  hal.clock.sleep_until_ns(kNsPerSecond * 13 / 10);
+  REQUIRE(hal.stereo.read(frame) == sae::hal::ReadResult::new_data);
+  CHECK(frame.stamp_ns == kNsPerSecond * 13 / 10);
+  CHECK(frame.exposure >= 0.75);
+  CHECK(frame.exposure <= 1.25);
+  CHECK(frame.left != frame.right);  // the right camera sits 6 cm to the right
+  // The next capture is 0.1 s later (10 Hz): nothing new before it.
   CHECK(hal.stereo.read(frame) == sae::hal::ReadResult::no_new_data);
+  hal.clock.sleep_until_ns(kNsPerSecond * 135 / 100);
+  CHECK(hal.stereo.read(frame) == sae::hal::ReadResult::no_new_data);
+  hal.clock.sleep_until_ns(kNsPerSecond * 14 / 10);
+  CHECK(hal.stereo.read(frame) == sae::hal::ReadResult::new_data);
+  CHECK(sim.stereo_frames_rendered() == 2);
+  hal.clock.sleep_until_ns(kNsPerSecond * 22 / 10);
+  CHECK(hal.stereo.read(frame) == sae::hal::ReadResult::fault);
+  // A frame not allocated to the camera size is refused (a driver error, not a crash).
+  sae::hal::StereoFrame wrong;
+  hal.clock.sleep_until_ns(kNsPerSecond * 3);
+  CHECK(hal.stereo.read(wrong) == sae::hal::ReadResult::fault);
+
+  sae::hal::StereoFrame a, b, c;
+  REQUIRE(capture(7, 1.0, a) == sae::hal::ReadResult::new_data);
+  REQUIRE(capture(7, 1.0, b) == sae::hal::ReadResult::new_data);
+  REQUIRE(capture(8, 1.0, c) == sae::hal::ReadResult::new_data);
+  CHECK(a.left == b.left);
+  CHECK(a.right == b.right);
+  CHECK(a.left != c.left);  // another seed: other sensor noise and exposure
+
+  options.stereo.enabled = false;
+  sae::hal::StereoFrame off;
+  CHECK(capture(7, 1.0, off) == sae::hal::ReadResult::no_new_data);
 }
 
 TEST_CASE("init and options: bad values are reported by name") {

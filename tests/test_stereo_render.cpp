@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "algos/perception/feature_extractor.hpp"
+#include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
 #include "tests/support.hpp"
 
@@ -16,18 +17,8 @@ using namespace sae;
 
 namespace {
 
-hal::StereoCameraInfo default_camera() {
-  // What SimBackend reports: 320 x 240, 70 degrees horizontal, 6 cm baseline.
-  hal::StereoCameraInfo camera;
-  camera.intrinsics.width_px = 320;
-  camera.intrinsics.height_px = 240;
-  camera.intrinsics.fx_px = 160.0 / std::tan(35.0 * kPi / 180.0);
-  camera.intrinsics.fy_px = camera.intrinsics.fx_px;
-  camera.intrinsics.cx_px = 159.5;
-  camera.intrinsics.cy_px = 119.5;
-  camera.baseline_m = 0.06;
-  return camera;
-}
+// The simulator's default camera: 320 x 240 px, 70 degrees, 6 cm baseline.
+hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
 
 std::vector<std::uint8_t> noiseless(sim::StereoRenderer& renderer, const Pose2& pose) {
   std::vector<std::uint8_t> image(320 * 240);
@@ -149,7 +140,7 @@ TEST_CASE("rendering is deterministic for a seed and allocation-free sized") {
     CHECK(fa.right == fb.right);
     CHECK(fa.sequence == static_cast<std::uint32_t>(k));
     CHECK(fa.exposure == Approx(1.0 + 0.1 * k));
-    CHECK(fa.left != fc.left);  // another seed: other noise, other furniture and texture draws
+    CHECK(fa.left != fc.left);  // another run seed: other sensor noise
   }
   hal::StereoFrame wrong;
   CHECK(a.render(home.start, 1.0, wrong) == sim::RenderResult::wrong_frame_size);
@@ -381,4 +372,31 @@ TEST_CASE("maps without rooms get a seeded mix of texture classes per face segme
   // 48 m of wall in 2 m segments, drawn 35 % rich / 35 % medium / 30 % bare.
   INFO("rich " << counts[0] << ", medium " << counts[1] << ", bare " << counts[2]);
   for (const int count : counts) CHECK(count > 100);
+}
+
+TEST_CASE("the appearance belongs to the world: the same for every run seed, another when asked") {
+  const hal::StereoCameraInfo camera = default_camera();
+  sim::World home;
+  REQUIRE(sim::generate_home(2, {}, home));
+  sim::StereoRenderer a, b, c;
+  REQUIRE(a.init(home, camera, {}, 11));
+  REQUIRE(b.init(home, camera, {}, 12));
+  sim::StereoRendererOptions other;
+  other.appearance_seed = 77;
+  REQUIRE(c.init(home, camera, other, 11));
+  const std::size_t pixels = static_cast<std::size_t>(camera.intrinsics.width_px) *
+                             static_cast<std::size_t>(camera.intrinsics.height_px);
+  std::vector<std::uint8_t> ia(pixels), ib(pixels), ic(pixels);
+  bool any_difference = false;
+  for (int k = 0; k < 4; ++k) {
+    Pose2 pose = home.start;
+    pose.yaw = wrap_angle(pose.yaw + 1.5 * k);
+    REQUIRE(a.render_noiseless(pose, ia.data()) == sim::RenderResult::rendered);
+    REQUIRE(b.render_noiseless(pose, ib.data()) == sim::RenderResult::rendered);
+    REQUIRE(c.render_noiseless(pose, ic.data()) == sim::RenderResult::rendered);
+    CHECK(ia == ib);
+    any_difference = any_difference || ia != ic;
+  }
+  CHECK(any_difference);
+  CHECK(sim::world_appearance_seed(home) != 0);
 }

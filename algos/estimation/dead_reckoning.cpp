@@ -10,6 +10,8 @@ Status DeadReckoningOptions::validate() const {
   report.require_range("gyro_calibration_s", gyro_calibration_s, 0.0, 60.0, "s");
   report.require_range("max_wheel_step_m", max_wheel_step_m, 0.01, 10.0, "m");
   report.require_range("max_gyro_rate_rad_s", max_gyro_rate_rad_s, 0.1, 100.0, "rad/s");
+  report.require_range("stationary_settle_s", stationary_settle_s, 0.0, 60.0, "s");
+  report.require_range("stationary_min_s", stationary_min_s, 0.0, 600.0, "s");
   return report.status();
 }
 
@@ -38,6 +40,35 @@ bool DeadReckoning::calibrate(const hal::ImuSample* samples, std::size_t count) 
     }
   }
   return calibrated_;
+}
+
+void DeadReckoning::update_bias(const hal::WheelOdometry& odometry, bool stationary,
+                                const hal::ImuSample* samples, std::size_t count) {
+  if (!(options_.stationary_min_s > 0.0) || !calibrated_) return;
+  if (!stationary) {
+    stationary_since_ns_ = -1;
+    stationary_sum_ = 0.0;
+    stationary_count_ = 0;
+    stationary_first_sample_ns_ = -1;
+    stationary_updated_ = false;
+    return;
+  }
+  if (stationary_since_ns_ < 0) stationary_since_ns_ = odometry.stamp_ns;
+  const hal::TimeNs settled_ns =
+      stationary_since_ns_ + hal::from_seconds(options_.stationary_settle_s);
+  for (std::size_t i = 0; i < count; ++i) {
+    if (samples[i].stamp_ns < settled_ns) continue;
+    if (stationary_first_sample_ns_ < 0) stationary_first_sample_ns_ = samples[i].stamp_ns;
+    stationary_sum_ += samples[i].gyro_rad_s[2];
+    ++stationary_count_;
+  }
+  if (stationary_count_ > 0 && count > 0 &&
+      hal::to_seconds(samples[count - 1].stamp_ns - stationary_first_sample_ns_) >=
+          options_.stationary_min_s) {
+    gyro_bias_rad_s_ = stationary_sum_ / static_cast<double>(stationary_count_);
+    if (!stationary_updated_) ++bias_updates_;
+    stationary_updated_ = true;
+  }
 }
 
 DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bool odometry_valid,
@@ -83,6 +114,10 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
       have_odometry_ = true;
     }
   }
+  update_bias(odometry,
+              odometry_valid && health != DeadReckoningHealth::encoder_fault && have_odometry_ &&
+                  step_m == 0.0 && encoder_turn == 0.0,
+              gyro_ok ? samples : nullptr, gyro_ok ? count : 0);
   const double turn = gyro_ok ? gyro_turn : encoder_turn;
   // Midpoint heading: exact for constant curvature to second order.
   const double mid_yaw = pose_.yaw + 0.5 * turn;

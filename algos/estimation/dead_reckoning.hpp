@@ -2,7 +2,8 @@
 // Dead reckoning of a differential-drive base: translation from the wheel encoders, heading from
 // the gyro (encoders slip in turns; a calibrated gyro does not), falling back to the encoder
 // differential when the IMU gives nothing. The gyro bias is estimated while the base stands still
-// at start-up, as home-robot firmware does.
+// at start-up, and again whenever it stands still later (zero-velocity update: the encoders read
+// exactly no motion), because a MEMS gyro's bias wanders during a run.
 #include <cstddef>
 
 #include "hal/base_drive.hpp"
@@ -17,6 +18,11 @@ struct DeadReckoningOptions {
   double gyro_calibration_s = 1.0;    // stationary time averaged for the gyro bias (0: none)
   double max_wheel_step_m = 0.5;      // a larger encoder jump in one update is a fault
   double max_gyro_rate_rad_s = 10.0;  // a larger gyro reading is a fault
+  // Zero-velocity updates: after the encoders have read no motion for stationary_settle_s (the
+  // base has stopped rocking), the bias is re-estimated as the mean gyro rate of the stationary
+  // samples once they span stationary_min_s. 0 disables.
+  double stationary_settle_s = 0.3;
+  double stationary_min_s = 0.5;
 
   Status validate() const;
 };
@@ -31,6 +37,7 @@ class DeadReckoning {
   bool calibrate(const hal::ImuSample* samples, std::size_t count);
   bool calibrated() const { return calibrated_; }
   double gyro_bias_rad_s() const { return gyro_bias_rad_s_; }
+  std::size_t bias_updates() const { return bias_updates_; }  // zero-velocity updates made
 
   // One update with this tick's encoder reading and IMU batch. `odometry_valid` false means the
   // encoders gave nothing new (the pose then only turns with the gyro).
@@ -46,6 +53,9 @@ class DeadReckoning {
   double angular_velocity_rad_s() const { return angular_velocity_rad_s_; }
 
  private:
+  void update_bias(const hal::WheelOdometry& odometry, bool stationary,
+                   const hal::ImuSample* samples, std::size_t count);
+
   DeadReckoningOptions options_;
   Pose2 pose_;
   bool have_odometry_ = false;
@@ -56,6 +66,12 @@ class DeadReckoning {
   hal::TimeNs calibration_start_ns_ = -1;
   double gyro_bias_rad_s_ = 0.0;
   hal::TimeNs last_gyro_stamp_ns_ = -1;
+  hal::TimeNs stationary_since_ns_ = -1;  // encoders first read no motion (-1: moving)
+  double stationary_sum_ = 0.0;
+  std::size_t stationary_count_ = 0;
+  hal::TimeNs stationary_first_sample_ns_ = -1;
+  bool stationary_updated_ = false;
+  std::size_t bias_updates_ = 0;
   double distance_m_ = 0.0;
   double rotation_rad_ = 0.0;
   double linear_velocity_m_s_ = 0.0;

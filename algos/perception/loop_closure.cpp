@@ -372,16 +372,16 @@ double LoopCandidateSelector::mahalanobis2(const Pose2& current_pose, const doub
   return e.dot(llt.solve(e));
 }
 
-CandidateOutcome LoopCandidateSelector::select(const Pose2& current_pose,
-                                               const double covariance[3][3],
-                                               const KeyframeFeatures& current,
-                                               const FeatureStore& store, const Pose2* slot_poses,
-                                               std::size_t slot_count,
-                                               FixedVector<LoopCandidate>& out) {
+LoopCandidateOutcome LoopCandidateSelector::select(const Pose2& current_pose,
+                                                   const double covariance[3][3],
+                                                   const KeyframeFeatures& current,
+                                                   const FeatureStore& store,
+                                                   const Pose2* slot_poses, std::size_t slot_count,
+                                                   FixedVector<LoopCandidate>& out) {
   out.clear();
-  if (!configured_) return CandidateOutcome::not_configured;
+  if (!configured_) return LoopCandidateOutcome::not_configured;
   if (mahalanobis2(current_pose, covariance, current_pose) < 0.0)
-    return CandidateOutcome::bad_covariance;
+    return LoopCandidateOutcome::bad_covariance;
   slot_count = std::min(slot_count, store.size());
   // Keep the max_appearance_checks smallest distances (sorted insertion, ties by slot).
   gated_.clear();
@@ -399,7 +399,7 @@ CandidateOutcome LoopCandidateSelector::select(const Pose2& current_pose,
     for (std::size_t k = gated_.size() - 1; k > at; --k) gated_[k] = gated_[k - 1];
     gated_[at] = candidate;
   }
-  if (gated_.empty()) return CandidateOutcome::none_in_gate;
+  if (gated_.empty()) return LoopCandidateOutcome::none_in_gate;
   const std::size_t limit = std::min(options_.max_candidates, out.capacity());
   for (std::size_t k = 0; k < gated_.size(); ++k) {
     LoopCandidate candidate = gated_[k];
@@ -417,7 +417,7 @@ CandidateOutcome LoopCandidateSelector::select(const Pose2& current_pose,
     for (std::size_t i = out.size() - 1; i > at; --i) out[i] = out[i - 1];
     out[at] = candidate;
   }
-  return out.empty() ? CandidateOutcome::none_by_appearance : CandidateOutcome::found;
+  return out.empty() ? LoopCandidateOutcome::none_by_appearance : LoopCandidateOutcome::found;
 }
 
 Status Relocaliser::configure(const LoopCandidateOptions& candidates,

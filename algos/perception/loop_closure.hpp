@@ -119,7 +119,7 @@ struct LoopCandidate {
   std::size_t matches = 0;
 };
 
-enum class CandidateOutcome : std::uint8_t {
+enum class LoopCandidateOutcome : std::uint8_t {
   found = 0,
   none_in_gate,        // no stored keyframe is plausible given the pose uncertainty
   none_by_appearance,  // some are, but none has enough matches
@@ -135,10 +135,10 @@ class LoopCandidateSelector {
   // current_pose / covariance (x, y, yaw): the current keyframe's estimate in the map frame;
   // slot_poses[i]: the estimate of store slot i's keyframe (slot_count <= store.size()).
   // Candidates are written to `out` (cleared; best first: most matches, then lowest slot).
-  CandidateOutcome select(const Pose2& current_pose, const double covariance[3][3],
-                          const KeyframeFeatures& current, const FeatureStore& store,
-                          const Pose2* slot_poses, std::size_t slot_count,
-                          FixedVector<LoopCandidate>& out);
+  LoopCandidateOutcome select(const Pose2& current_pose, const double covariance[3][3],
+                              const KeyframeFeatures& current, const FeatureStore& store,
+                              const Pose2* slot_poses, std::size_t slot_count,
+                              FixedVector<LoopCandidate>& out);
 
   // Squared Mahalanobis distance of `other` from `current_pose` under covariance + view spread;
   // negative when the matrix is not positive definite.

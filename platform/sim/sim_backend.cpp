@@ -73,6 +73,11 @@ Status SimOptions::validate() const {
   report.require_range("stereo.horizontal_fov_rad", stereo.horizontal_fov_rad, 0.01, 3.0, "rad");
   report.require_range("stereo.baseline_m", stereo.baseline_m, 0.001, 1.0, "m");
   report.require_range("stereo.frame_rate_hz", stereo.frame_rate_hz, 0.1, 1000.0, "Hz");
+  report.require_range("stereo.exposure_step_sigma", stereo.exposure_step_sigma, 0.0, 1.0, "");
+  report.require_range("stereo.exposure_min", stereo.exposure_min, 0.05, 10.0, "");
+  report.require_range("stereo.exposure_max", stereo.exposure_max, stereo.exposure_min, 10.0, "");
+  if (Status r = stereo.renderer.validate(); !r)
+    report.require(false, "stereo.renderer: " + r.message());
   report.require_range("physics_rate_hz", physics_rate_hz, 10.0, 10000.0, "Hz");
   require_window(report, "faults.depth_blackout", faults.depth_blackout);
   require_window(report, "faults.depth_fault", faults.depth_fault);
@@ -158,10 +163,21 @@ hal::BumperState SimDrive::bumper() const {
 }
 
 hal::StereoCameraInfo SimStereo::info() const { return backend_.stereo_info_; }
-hal::ReadResult SimStereo::read(hal::StereoFrame&) {
-  if (backend_.options_.faults.stereo_fault.contains(backend_.now_ns_))
-    return hal::ReadResult::fault;
-  return hal::ReadResult::no_new_data;  // renderer not implemented yet
+hal::ReadResult SimStereo::read(hal::StereoFrame& frame) {
+  SimBackend& b = backend_;
+  if (!b.initialised_ || !b.options_.stereo.enabled) return hal::ReadResult::no_new_data;
+  if (b.options_.faults.stereo_fault.contains(b.now_ns_)) return hal::ReadResult::fault;
+  if (b.now_ns_ < b.next_stereo_ns_) return hal::ReadResult::no_new_data;
+  const StereoSimOptions& s = b.options_.stereo;
+  b.exposure_ = std::clamp(b.exposure_ + s.exposure_step_sigma * b.exposure_random_.normal(),
+                           s.exposure_min, s.exposure_max);
+  const Pose2 camera_pose = b.pose_.compose(s.mount);
+  if (b.stereo_renderer_.render(camera_pose, b.exposure_, frame) != RenderResult::rendered)
+    return hal::ReadResult::fault;  // frame not allocated to the camera size
+  frame.stamp_ns = b.now_ns_;
+  // The next capture is the first frame-grid time after now.
+  b.next_stereo_ns_ = (b.now_ns_ / b.stereo_period_ns_ + 1) * b.stereo_period_ns_;
+  return hal::ReadResult::new_data;
 }
 
 }  // namespace detail
@@ -173,13 +189,32 @@ SimBackend::SimBackend()
 
 hal::Hal SimBackend::hal() { return hal::Hal{clock_, depth_, imu_, drive_, stereo_}; }
 
+hal::StereoCameraInfo stereo_camera_info(const StereoSimOptions& s) {
+  hal::StereoCameraInfo info;
+  // The same pinhole model as the depth sensor's (pixel centres at integer coordinates).
+  info.intrinsics.width_px = s.width_px;
+  info.intrinsics.height_px = s.height_px;
+  info.intrinsics.fx_px = 0.5 * s.width_px / std::tan(0.5 * s.horizontal_fov_rad);
+  info.intrinsics.fy_px = info.intrinsics.fx_px;
+  info.intrinsics.cx_px = 0.5 * (s.width_px - 1);
+  info.intrinsics.cy_px = 0.5 * (s.height_px - 1);
+  info.baseline_m = s.baseline_m;
+  info.mount = s.mount;
+  info.frame_rate_hz = s.frame_rate_hz;
+  return info;
+}
+
 std::size_t SimBackend::bytes_required(const SimOptions& options, const World& world) {
   const std::size_t cells = static_cast<std::size_t>(std::max(0, world.width)) *
                             static_cast<std::size_t>(std::max(0, world.height));
   const std::size_t pixels = static_cast<std::size_t>(std::max(0, options.depth.width_px)) *
                              static_cast<std::size_t>(std::max(0, options.depth.height_px));
   const std::size_t columns = static_cast<std::size_t>(std::max(0, options.depth.width_px));
-  return sizeof(SimBackend) + cells * (sizeof(std::uint8_t) + sizeof(float)) +
+  const std::size_t stereo = options.stereo.enabled ? StereoRenderer::bytes_required(
+                                                          world, stereo_camera_info(options.stereo),
+                                                          options.stereo.renderer)
+                                                    : 0;
+  return sizeof(SimBackend) + stereo + cells * (sizeof(std::uint8_t) + sizeof(float)) +
          options.imu.queue_capacity * sizeof(hal::ImuSample) + pixels * sizeof(float) +
          columns * (sizeof(float) + 2 * sizeof(double));
 }
@@ -266,16 +301,17 @@ Status SimBackend::init(const World& world, const SimOptions& options, std::uint
   depth_sequence_ = depth_read_sequence_ = 0;
 
   const StereoSimOptions& s = options.stereo;
-  stereo_info_ = hal::StereoCameraInfo{};
-  stereo_info_.intrinsics.width_px = s.width_px;
-  stereo_info_.intrinsics.height_px = s.height_px;
-  stereo_info_.intrinsics.fx_px = 0.5 * s.width_px / std::tan(0.5 * s.horizontal_fov_rad);
-  stereo_info_.intrinsics.fy_px = stereo_info_.intrinsics.fx_px;
-  stereo_info_.intrinsics.cx_px = 0.5 * (s.width_px - 1);
-  stereo_info_.intrinsics.cy_px = 0.5 * (s.height_px - 1);
-  stereo_info_.baseline_m = s.baseline_m;
-  stereo_info_.mount = s.mount;
-  stereo_info_.frame_rate_hz = s.frame_rate_hz;
+  stereo_info_ = stereo_camera_info(s);
+  stereo_period_ns_ = period_ns(s.frame_rate_hz);
+  next_stereo_ns_ = 0;
+  exposure_ = 1.0;
+  exposure_random_.reseed(derive_seed(seed, static_cast<std::uint64_t>(SimStream::exposure)));
+  if (s.enabled) {
+    status =
+        stereo_renderer_.init(world_, stereo_info_, s.renderer,
+                              derive_seed(seed, static_cast<std::uint64_t>(SimStream::stereo)));
+    if (!status) return status.with_context("SimBackend::init: stereo camera");
+  }
 
   initialised_ = true;
   render_depth(0);  // the first frame exists at t = 0

@@ -18,6 +18,7 @@
 #include "hal/core/random.hpp"
 #include "hal/core/status.hpp"
 #include "hal/hal.hpp"
+#include "platform/sim/stereo_renderer.hpp"
 #include "platform/sim/world.hpp"
 
 namespace sae::sim {
@@ -91,12 +92,19 @@ struct ImuSimOptions {
 };
 
 struct StereoSimOptions {
+  bool enabled = true;  // false: read() never delivers a frame (info() stays complete)
   int width_px = 320;
   int height_px = 240;
   double horizontal_fov_rad = 70.0 * kPi / 180.0;
   double baseline_m = 0.06;
   double frame_rate_hz = 10.0;
   Pose2 mount;
+  // Auto-exposure: the relative exposure follows a seeded random walk (sigma per frame) kept in
+  // [min, max], so images change brightness like a real camera's.
+  double exposure_step_sigma = 0.02;
+  double exposure_min = 0.75;
+  double exposure_max = 1.25;
+  StereoRendererOptions renderer;
 };
 
 struct FaultOptions {
@@ -132,9 +140,13 @@ enum class SimStream : std::uint64_t {
   accel = 4,
   depth = 5,
   stereo = 6,
+  exposure = 7,
 };
 
 class SimBackend;
+
+// The camera model StereoSimOptions describe (pixel centres at integer coordinates).
+hal::StereoCameraInfo stereo_camera_info(const StereoSimOptions& stereo);
 
 namespace detail {
 class SimClock final : public hal::Clock {
@@ -175,8 +187,10 @@ class SimDrive final : public hal::BaseDrive {
  private:
   SimBackend& backend_;
 };
-// The stereo renderer comes with a later issue: read() returns no_new_data (fault inside
-// FaultOptions::stereo_fault); info() is complete.
+// A camera that captures at frame_rate_hz: read() delivers a new pair when a capture time has
+// passed since the last read (rendered then, at the current truth pose, so an engine that reads
+// only on keyframes pays only for those), else no_new_data; fault inside
+// FaultOptions::stereo_fault.
 class SimStereo final : public hal::StereoCamera {
  public:
   explicit SimStereo(SimBackend& backend) : backend_(backend) {}
@@ -220,6 +234,8 @@ class SimBackend {
   const SimOptions& options() const { return options_; }
   std::uint64_t imu_overflow_count() const { return imu_overflow_; }
   std::uint64_t depth_frames_rendered() const { return depth_sequence_; }
+  std::uint32_t stereo_frames_rendered() const { return stereo_renderer_.frames_rendered(); }
+  const StereoRenderer& stereo_renderer() const { return stereo_renderer_; }
   // Per-run calibration errors actually drawn (for tests of the noise model).
   double left_wheel_scale() const { return left_scale_; }
   double right_wheel_scale() const { return right_scale_; }
@@ -311,6 +327,11 @@ class SimBackend {
   std::uint32_t depth_sequence_ = 0;
   std::uint32_t depth_read_sequence_ = 0;
   hal::StereoCameraInfo stereo_info_;
+  StereoRenderer stereo_renderer_;
+  Random exposure_random_;
+  double exposure_ = 1.0;
+  hal::TimeNs stereo_period_ns_ = 0;
+  hal::TimeNs next_stereo_ns_ = 0;
 };
 
 }  // namespace sae::sim

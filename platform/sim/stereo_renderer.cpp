@@ -73,6 +73,18 @@ std::size_t StereoRenderer::bytes_required(const World& world, const hal::Stereo
          world.rooms.size() * sizeof(RoomClass);
 }
 
+std::uint64_t world_appearance_seed(const World& world) {
+  std::uint64_t h = hash_combine(static_cast<std::uint64_t>(world.width),
+                                 static_cast<std::uint64_t>(world.height));
+  for (std::size_t i = 0; i < world.occupied.size(); i += 64) {
+    std::uint64_t word = 0;
+    for (std::size_t b = 0; b < 64 && i + b < world.occupied.size(); ++b)
+      word |= static_cast<std::uint64_t>(world.occupied[i + b] != 0) << b;
+    h = hash_combine(h, word);
+  }
+  return h;
+}
+
 Status StereoRenderer::init(const World& world, const hal::StereoCameraInfo& camera,
                             const StereoRendererOptions& options, std::uint64_t seed) {
   initialised_ = false;
@@ -91,7 +103,9 @@ Status StereoRenderer::init(const World& world, const hal::StereoCameraInfo& cam
     return Status::error("StereoRenderer: world raster is empty or its size does not match");
   options_ = options;
   camera_ = camera;
-  seed_ = seed;
+  // Appearance (furniture heights and classes, texture classes and patterns) belongs to the world,
+  // so every run in the same home sees the same walls; only the sensor noise follows the run seed.
+  seed_ = options.appearance_seed != 0 ? options.appearance_seed : world_appearance_seed(world);
   world_ = World{};
   world_.name = world.name;
   world_.resolution_m = world.resolution_m;
@@ -108,7 +122,7 @@ Status StereoRenderer::init(const World& world, const hal::StereoCameraInfo& cam
     const TextureClass c = class_of_room(room.kind, known);
     if (known) room_classes_.push_back({room.min, room.max, c});
   }
-  derive_heights(seed);
+  derive_heights(seed_);
 
   Random table_random(derive_seed(seed, 2));
   noise_table_.assign(kNoiseTableSize, 0.0f);

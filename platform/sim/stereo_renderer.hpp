@@ -15,7 +15,9 @@
 // forces one class everywhere. The floor and the ceiling are smooth shades (no features). Then
 // contrast falls with range, the exposure scales the image, and every pixel gets sensor noise.
 //
-// Deterministic for a seed; render() allocates nothing (pgm_directory aside, see below).
+// Deterministic: the appearance is a function of the world (or options.appearance_seed), the
+// sensor noise of the run seed given to init(); render() allocates nothing (pgm_directory aside,
+// see below).
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -61,6 +63,9 @@ struct StereoRendererOptions {
   // > 0: textures (not geometry) repeat with this period along world x, so two places look the
   // same. Only for tests of perceptual aliasing.
   double texture_period_x_m = 0.0;
+  // Seed of the world's appearance (furniture, texture classes and patterns); 0: derived from the
+  // world raster (world_appearance_seed), so it is the same for every run in that world.
+  std::uint64_t appearance_seed = 0;
   // Non-empty: render() also writes <dir>/left_<n>.pgm and right_<n>.pgm (binary PGM). This is a
   // debugging aid that opens files (the C library allocates a FILE buffer).
   std::string pgm_directory;
@@ -135,6 +140,9 @@ class StereoRenderer {
   mutable std::vector<Layer> layers_;  // max_layers_per_ray
   std::uint32_t sequence_ = 0;
 };
+
+// A hash of the world's raster: the default appearance seed.
+std::uint64_t world_appearance_seed(const World& world);
 
 // Writes a binary (P5) 8-bit PGM. Errors name the path.
 Status write_pgm(const char* path, int width_px, int height_px, const std::uint8_t* pixels);

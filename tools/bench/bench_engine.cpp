@@ -12,6 +12,25 @@
 #include "tools/bench/support.hpp"
 #include "tools/common/route.hpp"
 
+namespace {
+// Passes the simulated camera through and measures its read(), where the simulator renders.
+class TimedCamera final : public sae::hal::StereoCamera {
+ public:
+  explicit TimedCamera(sae::hal::StereoCamera& camera) : camera_(camera) {}
+  sae::hal::StereoCameraInfo info() const override { return camera_.info(); }
+  sae::hal::ReadResult read(sae::hal::StereoFrame& frame) override {
+    const double start = sae::bench::thread_cpu_time_ms();
+    const sae::hal::ReadResult result = camera_.read(frame);
+    render_ms += sae::bench::thread_cpu_time_ms() - start;
+    return result;
+  }
+  double render_ms = 0.0;
+
+ private:
+  sae::hal::StereoCamera& camera_;
+};
+}  // namespace
+
 using namespace sae;
 
 int main(int argc, char** argv) {
@@ -33,7 +52,10 @@ int main(int argc, char** argv) {
   route.reserve(fsm::RouteOptions{});
   const auto tour = tools::scripted_tour(sim.world(), tools::TourOptions{});
   route.set_route(tour.data(), tour.size());
-  engine::Engine engine(sim.hal(), route);
+  const hal::Hal devices = sim.hal();
+  TimedCamera camera(devices.stereo);
+  engine::Engine engine(hal::Hal{devices.clock, devices.depth, devices.imu, devices.drive, camera},
+                        route);
   if (Status s = engine.configure(engine::EngineOptions{}); !s) {
     std::fprintf(stderr, "bench_engine: %s\n", s.message().c_str());
     return 1;
@@ -43,7 +65,7 @@ int main(int argc, char** argv) {
               sim.world().resolution_m);
   std::printf("%s", engine.budget().table().c_str());
 
-  std::vector<double> tick_ms, tick_cpu_ms;
+  std::vector<double> tick_ms, tick_cpu_ms, keyframe_cpu_ms, plain_cpu_ms;
   tick_ms.reserve(static_cast<std::size_t>(duration_s * 10) + 10);
   tick_cpu_ms.reserve(static_cast<std::size_t>(duration_s * 10) + 10);
   engine.start();
@@ -53,9 +75,15 @@ int main(int argc, char** argv) {
     const double start = bench::host_time_ms();
     const double cpu_start = bench::thread_cpu_time_ms();
     engine::AllocationScope scope;
+    const std::size_t keyframes_before = engine.keyframes().size();
+    camera.render_ms = 0.0;
     engine.tick();
     const std::uint64_t allocations = scope.allocations();
-    tick_cpu_ms.push_back(bench::thread_cpu_time_ms() - cpu_start);
+    const double cpu_ms = bench::thread_cpu_time_ms() - cpu_start;
+    tick_cpu_ms.push_back(cpu_ms);
+    // The simulated camera renders inside read(); a real driver hands over a buffer.
+    (engine.keyframes().size() > keyframes_before ? keyframe_cpu_ms : plain_cpu_ms)
+        .push_back(cpu_ms - camera.render_ms);
     tick_ms.push_back(bench::host_time_ms() - start);
     if (t > hal::from_seconds(5.0)) tick_allocations += allocations;
     sim.advance_to(t + period);
@@ -63,6 +91,8 @@ int main(int argc, char** argv) {
   }
   bench::print_row("engine tick (thread CPU)", bench::summarize(tick_cpu_ms), "ms");
   bench::print_row("engine tick (wall clock)", bench::summarize(tick_ms), "ms");
+  bench::print_row("ticks without a keyframe (thread CPU)", bench::summarize(plain_cpu_ms), "ms");
+  bench::print_row("keyframe ticks minus camera render", bench::summarize(keyframe_cpu_ms), "ms");
   const auto work = engine.statistics().work_units();
   std::printf("%-44s n=%-6zu median=%-10.4g p99=%-10.4g max=%-10.4g work units\n",
               "engine tick (work)", work.ticks, work.median, work.p99, work.max);

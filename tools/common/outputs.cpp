@@ -140,6 +140,25 @@ Status write_map_png(const std::string& path, const algos::OccupancyGrid& map,
   }
   if (overlay.has_goal)
     cv::circle(left.image, left.pixel(overlay.goal.position()), 8, cv::Scalar(0, 0, 255), 2);
+  if (overlay.hull.size() >= 3) {
+    std::vector<cv::Point> pts;
+    for (const auto& p : overlay.hull) pts.push_back(left.pixel(p));
+    cv::polylines(left.image, pts, true, cv::Scalar(120, 120, 120), 1, cv::LINE_AA);
+  }
+  if (overlay.ggs_route.size() >= 2) {
+    std::vector<cv::Point> pts;
+    for (const auto& p : overlay.ggs_route) pts.push_back(left.pixel(p));
+    cv::polylines(left.image, pts, false, cv::Scalar(0, 140, 255), 2, cv::LINE_AA);
+  }
+  for (const auto& c : overlay.lighthouse_connections)
+    if (c.first < overlay.lighthouses.size() && c.second < overlay.lighthouses.size())
+      cv::line(left.image, left.pixel(overlay.lighthouses[c.first]),
+               left.pixel(overlay.lighthouses[c.second]), cv::Scalar(0, 200, 200), 2, cv::LINE_AA);
+  for (std::size_t i = 0; i < overlay.lighthouses.size(); ++i) {
+    const cv::Point at = left.pixel(overlay.lighthouses[i]);
+    cv::circle(left.image, at, i == 0 ? 9 : 7, cv::Scalar(0, 215, 255), -1, cv::LINE_AA);
+    cv::circle(left.image, at, i == 0 ? 9 : 7, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
 
   std::vector<Pose2> truth_map;
   truth_map.reserve(true_world.size());

@@ -3,6 +3,7 @@
 // writer for summaries (keys in insertion order, so output is byte-stable).
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "algos/mapping/occupancy_grid.hpp"
@@ -29,6 +30,12 @@ struct MapOverlay {
   Pose2 goal;
   std::vector<Point2> planned_path;
   std::vector<Point2> keyframes;
+  // SAE: lighthouses (home first), their connections (index pairs), the keyframe hull and the
+  // GGS route.
+  std::vector<Point2> lighthouses;
+  std::vector<std::pair<std::size_t, std::size_t>> lighthouse_connections;
+  std::vector<Point2> hull;
+  std::vector<Point2> ggs_route;
 };
 
 // Two panels side by side: the believed map with the believed trajectory (left) and the true map

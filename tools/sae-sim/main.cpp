@@ -2,6 +2,7 @@
 // the ROS map, both trajectories and summary.json.
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cinttypes>
 #include <cmath>
@@ -9,15 +10,18 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "engine/engine.hpp"
 #include "fsm/fe_mission.hpp"
 #include "fsm/route_mission.hpp"
+#include "fsm/sae_mission.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
 #include "tools/common/outputs.hpp"
+#include "tools/common/png.hpp"
 #include "tools/common/route.hpp"
 #include "tools/common/scoring.hpp"
 
@@ -27,7 +31,7 @@ using namespace sae;
 
 const char* kUsage =
     "usage: sae-sim [--world FILE | --generate SEED] [--seed N] [--drift SCALE] [--duration-s S]\n"
-    "               [--strategy fe|route] [--config FILE] [--set KEY=VALUE]... [--out DIR] "
+    "               [--strategy sae|fe|route] [--config FILE] [--set KEY=VALUE]... [--out DIR] "
     "[--quiet]\n"
     "       sae-sim --list-settings\n"
     "  --world FILE     ROS map_server YAML or HouseExpo JSON (default: the generated home, seed "
@@ -37,7 +41,12 @@ const char* kUsage =
     "1)\n"
     "  --drift SCALE    multiplies every odometry and gyro noise (0 = perfect, 1 = default)\n"
     "  --duration-s S   simulated time limit (default 1800)\n"
-    "  --out DIR        output folder (default out/sim)\n";
+    "  --out DIR        output folder (default out/sim)\n"
+    "  --save-map FILE  write the finished map (grid, keyframes, pose graph, features) to FILE\n"
+    "  --load-map FILE  start localised in a saved map and relocalise every keyframe against it\n"
+    "  --save-frames DIR  write every stereo pair the engine reads (one per keyframe) as PNG\n"
+    "  --textures KIND  wall textures: automatic (rooms of generated homes, else seeded per wall\n"
+    "                   segment; default), seeded, rich, medium or bare everywhere\n";
 
 struct Arguments {
   std::string world;
@@ -50,6 +59,10 @@ struct Arguments {
   std::string config;
   std::vector<std::string> settings;
   std::string out = "out/sim";
+  std::string save_map;
+  std::string save_frames;
+  sim::TextureAssignment textures = sim::TextureAssignment::automatic;
+  std::string load_map;
   bool quiet = false;
   bool list_settings = false;
 };
@@ -98,8 +111,35 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       const char* v = need("NAME");
       if (!v) return Status::error("--strategy needs a name");
       a.strategy = v;
-      if (a.strategy != "route" && a.strategy != "fe")
-        return Status::error("--strategy '" + a.strategy + "' is unknown (known: fe, route)");
+      if (a.strategy != "route" && a.strategy != "fe" && a.strategy != "sae")
+        return Status::error("--strategy '" + a.strategy + "' is unknown (known: sae, fe, route)");
+    } else if (flag == "--save-map") {
+      const char* v = need("FILE");
+      if (!v) return Status::error("--save-map needs a file");
+      a.save_map = v;
+    } else if (flag == "--save-frames") {
+      const char* v = need("DIR");
+      if (!v) return Status::error("--save-frames needs a folder");
+      a.save_frames = v;
+    } else if (flag == "--textures") {
+      const char* v = need("KIND");
+      const std::string kind = v ? v : "";
+      if (kind == "automatic")
+        a.textures = sim::TextureAssignment::automatic;
+      else if (kind == "seeded")
+        a.textures = sim::TextureAssignment::seeded;
+      else if (kind == "rich")
+        a.textures = sim::TextureAssignment::all_rich;
+      else if (kind == "medium")
+        a.textures = sim::TextureAssignment::all_medium;
+      else if (kind == "bare")
+        a.textures = sim::TextureAssignment::all_bare;
+      else
+        return Status::error("--textures needs automatic, seeded, rich, medium or bare");
+    } else if (flag == "--load-map") {
+      const char* v = need("FILE");
+      if (!v) return Status::error("--load-map needs a file");
+      a.load_map = v;
     } else if (flag == "--config") {
       const char* v = need("FILE");
       if (!v) return Status::error("--config needs a file");
@@ -134,6 +174,38 @@ std::uint64_t peak_memory_bytes() {
   return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024u;
 }
 
+// A camera between the engine and the simulated one that also writes each delivered pair to
+// <dir>/left_NNNNNN.png and right_NNNNNN.png (a debugging aid of the tool, outside the engine).
+class FrameRecorder final : public hal::StereoCamera {
+ public:
+  FrameRecorder(hal::StereoCamera& camera, std::string dir)
+      : camera_(camera), dir_(std::move(dir)) {}
+  hal::StereoCameraInfo info() const override { return camera_.info(); }
+  hal::ReadResult read(hal::StereoFrame& frame) override {
+    const hal::ReadResult result = camera_.read(frame);
+    if (result != hal::ReadResult::new_data || !status) return result;
+    char name[64];
+    for (int side = 0; side < 2; ++side) {
+      const std::vector<std::uint8_t>& grey = side == 0 ? frame.left : frame.right;
+      rgb_.resize(grey.size() * 3);
+      for (std::size_t i = 0; i < grey.size(); ++i)
+        rgb_[3 * i] = rgb_[3 * i + 1] = rgb_[3 * i + 2] = grey[i];
+      std::snprintf(name, sizeof name, "/%s_%06u.png", side == 0 ? "left" : "right", frames_);
+      status = tools::write_png_rgb(dir_ + name, rgb_.data(), frame.width_px, frame.height_px);
+      if (!status) return result;
+    }
+    ++frames_;
+    return result;
+  }
+  Status status = Status::ok();  // the first write error, reported after the run
+
+ private:
+  hal::StereoCamera& camera_;
+  std::string dir_;
+  std::vector<std::uint8_t> rgb_;
+  std::uint32_t frames_ = 0;
+};
+
 class Recorder final : public engine::TickObserver {
  public:
   Recorder(const engine::Engine& engine, const sim::SimBackend& sim, double duration_s, bool quiet)
@@ -147,6 +219,11 @@ class Recorder final : public engine::TickObserver {
     stamps.push_back(now_ns);
     believed.push_back(engine_.pose());
     truth.push_back(sim_.true_pose());
+    // Keyframes are taken inside the tick, at this tick's truth pose.
+    while (keyframe_truth.size() < engine_.keyframes().size()) {
+      keyframe_truth.push_back(sim_.true_start_pose().inverse().compose(sim_.true_pose()));
+      keyframe_distance_m.push_back(engine_.distance_m());
+    }
     const double t = hal::to_seconds(now_ns);
     if (!quiet_ && t >= next_report_s_) {
       std::fprintf(stderr,
@@ -160,6 +237,8 @@ class Recorder final : public engine::TickObserver {
   std::vector<hal::TimeNs> stamps;
   std::vector<Pose2> believed;
   std::vector<Pose2> truth;
+  std::vector<Pose2> keyframe_truth;  // map frame (the true start pose)
+  std::vector<double> keyframe_distance_m;
 
  private:
   const engine::Engine& engine_;
@@ -168,6 +247,202 @@ class Recorder final : public engine::TickObserver {
   bool quiet_;
   double next_report_s_ = 0.0;
 };
+
+// Loop-closure quality against ground truth: an accepted closure is false when its relative
+// pose is off from the true one by more than 0.3 m or 10 degrees. Recall: of the keyframes that
+// truly revisit an earlier, verifiable view (within 0.5 m and 20 degrees, at least the front-end's
+// path separation back), the share that closed a loop (closures are spaced by
+// keyframes_between_closures, so recall counts attempts, not every keyframe).
+void write_visual_summary(tools::JsonWriter& json, const engine::Engine& engine,
+                          const std::vector<Pose2>& truth, const std::vector<double>& distance_m) {
+  const engine::VisualFrontEnd& visual = engine.visual();
+  const engine::VisualCounters& c = visual.counters();
+  std::uint64_t false_closures = 0;
+  double worst_m = 0.0, worst_rad = 0.0;
+  std::vector<char> closed(truth.size(), 0);
+  for (const engine::VisualLoopClosure& closure : visual.closures()) {
+    if (closure.from >= truth.size() || closure.to >= truth.size()) continue;
+    const Pose2 error = truth[closure.from].between(truth[closure.to]).between(closure.measurement);
+    const double e_m = std::hypot(error.x, error.y), e_rad = std::fabs(wrap_angle(error.yaw));
+    worst_m = std::max(worst_m, e_m);
+    worst_rad = std::max(worst_rad, e_rad);
+    if (e_m > 0.3 || e_rad > 10.0 * kPi / 180.0) ++false_closures;
+    closed[closure.to] = 1;
+  }
+  std::vector<char> stored(truth.size(), 0);
+  for (std::size_t slot = 0; slot < visual.store().size(); ++slot)
+    if (visual.slot_keyframe(slot) < stored.size()) stored[visual.slot_keyframe(slot)] = 1;
+  std::uint64_t revisits = 0, revisits_closed = 0;
+  const double separation_m = visual.options().min_path_separation_m;
+  for (std::size_t k = 0; k < truth.size() && k < distance_m.size(); ++k) {
+    if (!stored[k]) continue;
+    bool revisit = false;
+    for (std::size_t j = 0; j < k && !revisit; ++j) {
+      if (!stored[j] || distance_m[k] - distance_m[j] < separation_m) continue;
+      const Pose2 d = truth[j].between(truth[k]);
+      revisit = std::hypot(d.x, d.y) <= 0.5 && std::fabs(wrap_angle(d.yaw)) <= 20.0 * kPi / 180.0;
+    }
+    if (!revisit) continue;
+    ++revisits;
+    revisits_closed += closed[k] ? 1 : 0;
+  }
+  // Odometry edges (wheel, fused with visual odometry where it verified) against the true
+  // relative motion: the bias shows as a mean, the noise as an RMS.
+  double yaw_sum = 0.0, yaw_sq = 0.0, along_sum = 0.0, along_sq = 0.0;
+  std::uint64_t edges = 0;
+  const auto& graph = engine.slam().graph();
+  for (std::size_t e = 0; e < graph.edge_count(); ++e) {
+    const auto& edge = graph.edge(e);
+    if (edge.kind != algos::slam::EdgeKind::odometry) continue;
+    const auto from = static_cast<std::size_t>(edge.from), to = static_cast<std::size_t>(edge.to);
+    if (from >= truth.size() || to >= truth.size()) continue;
+    const Pose2 t = truth[from].between(truth[to]);
+    const double yaw_error = wrap_angle(edge.measurement.yaw - t.yaw);
+    const double along_error =
+        std::hypot(edge.measurement.x, edge.measurement.y) - std::hypot(t.x, t.y);
+    yaw_sum += yaw_error;
+    yaw_sq += yaw_error * yaw_error;
+    along_sum += along_error;
+    along_sq += along_error * along_error;
+    ++edges;
+  }
+  const double n_edges = std::max<double>(1.0, static_cast<double>(edges));
+  std::vector<double> scores;
+  for (std::size_t k = 0; k < engine.keyframes().size(); ++k)
+    if (visual.view_score(k) >= 0) scores.push_back(visual.view_score(k));
+  std::sort(scores.begin(), scores.end());
+  const auto quantile = [&scores](double q) {
+    return scores.empty() ? 0.0 : scores[static_cast<std::size_t>(q * (scores.size() - 1))];
+  };
+  json.value("loop_closures_visual", c.accepted)
+      .value("loop_closures_false", false_closures)
+      .value("loop_closure_worst_error_m", worst_m)
+      .value("loop_closure_worst_error_deg", worst_rad * 180.0 / kPi)
+      .value("loop_closure_revisit_keyframes", revisits)
+      .value("loop_closure_revisit_keyframes_closed", revisits_closed)
+      .value("loop_closure_recall",
+             revisits == 0 ? 0.0 : static_cast<double>(revisits_closed) / revisits)
+      .begin_object("odometry_edge_error")
+      .value("edges", edges)
+      .value("yaw_mean_deg", yaw_sum / n_edges * 180.0 / kPi)
+      .value("yaw_rms_deg", std::sqrt(yaw_sq / n_edges) * 180.0 / kPi)
+      .value("length_mean_m", along_sum / n_edges)
+      .value("length_rms_m", std::sqrt(along_sq / n_edges))
+      .end_object()
+      .begin_object("view_score")
+      .value("keyframes_scored", static_cast<std::uint64_t>(scores.size()))
+      .value("min", quantile(0.0))
+      .value("median", quantile(0.5))
+      .value("p90", quantile(0.9))
+      .value("max", quantile(1.0))
+      .end_object()
+      .begin_object("visual")
+      .value("frames", c.frames)
+      .value("missing_frames", c.missing_frames)
+      .value("bad_frames", c.bad_frames)
+      .value("stored_keyframes", c.stored)
+      .value("store_full", c.store_full)
+      .value("attempts", c.attempts)
+      .value("candidates_found", c.candidates_found)
+      .value("verifications", c.verifications)
+      .value("rejected_geometry", c.rejected_geometry)
+      .value("rejected_consistency", c.rejected_consistency)
+      .value("rejected_uncertain", c.rejected_uncertain)
+      .value("accepted", c.accepted)
+      .value("odometry_fused", c.odometry_fused)
+      .value("odometry_not_verified", c.odometry_not_verified)
+      .value("odometry_inconsistent", c.odometry_inconsistent)
+      .end_object();
+}
+
+// Relocalisations against a loaded map: a relocalisation is false when the pose it gives is off
+// from the truth (both in the map frame anchored at the home start) by more than 0.3 m or 10
+// degrees.
+void write_relocalisation_summary(tools::JsonWriter& json, const engine::Engine& engine,
+                                  const std::vector<Pose2>& truth, bool map_loaded) {
+  const engine::MapRelocaliser& r = engine.relocaliser();
+  std::uint64_t false_relocalisations = 0;
+  for (const engine::RelocalisationEvent& event : r.events()) {
+    if (event.keyframe >= truth.size()) continue;
+    const Pose2 error = truth[event.keyframe].between(event.pose);
+    if (std::hypot(error.x, error.y) > 0.3 || std::fabs(wrap_angle(error.yaw)) > 10.0 * kPi / 180.0)
+      ++false_relocalisations;
+  }
+  json.value("map_loaded", map_loaded)
+      .value("relocalisations", r.counters().relocalised)
+      .value("relocalisations_false", false_relocalisations)
+      .value("relocalisation_queries", r.counters().queries)
+      .value("relocalisation_failures", r.counters().failed);
+}
+
+void write_phase(tools::JsonWriter& json, const char* name, const fsm::SaePhaseStatistics& phase) {
+  json.begin_object(name)
+      .value("keyframes", phase.keyframes)
+      .value("loop_closures", phase.loop_closures)
+      .value("time_s", phase.time_s)
+      .value("ended", phase.ended)
+      .end_object();
+}
+
+void write_sae_summary(tools::JsonWriter& json, const fsm::SaeMission& sae) {
+  const fsm::SaeStatistics& st = sae.statistics();
+  const fsm::AlcStatistics& alc = sae.alc_statistics();
+  const fsm::LighthouseRegistry& lighthouses = sae.lighthouses();
+  json.value("exploration_time_s", st.exploration_time_with_ggs_s)
+      .value("exploration_time_without_ggs_s", st.exploration_time_without_ggs_s)
+      .value("goals", st.goals)
+      .value("goal_switches", st.goal_switches)
+      .value("goals_reached", st.goals_reached)
+      .value("goals_failed", st.goals_failed)
+      .value("blacklisted", st.blacklisted)
+      .value("evaluations", st.evaluations)
+      .value("ggs_legs", st.ggs_legs)
+      .value("ggs_legs_skipped", st.ggs_legs_skipped)
+      .value("steps_abandoned", st.steps_abandoned)
+      .value("final_state", std::string(sae.state_name(sae.current_state())))
+      .value("lighthouse_count", static_cast<std::uint64_t>(lighthouses.size()));
+  json.begin_array("lighthouses");
+  for (std::size_t i = 0; i < lighthouses.size(); ++i) {
+    const fsm::Lighthouse& l = lighthouses[i];
+    json.begin_object()
+        .value("id", static_cast<std::uint64_t>(l.id))
+        .value("x_m", l.position.x)
+        .value("y_m", l.position.y)
+        .value("keyframes", static_cast<std::uint64_t>(l.keyframe_count))
+        .value("revisits", static_cast<std::uint64_t>(l.revisits))
+        .value("revisits_with_loop_closure",
+               static_cast<std::uint64_t>(l.revisits_with_loop_closure));
+    json.begin_array("connections");
+    for (const auto& c : lighthouses.connections())
+      if (c.from == l.id || c.to == l.id)
+        json.value(nullptr, static_cast<std::uint64_t>(c.from == l.id ? c.to : c.from));
+    json.end_array().end_object();
+  }
+  json.end_array();
+  json.begin_object("alc")
+      .value("timer", alc.timer)
+      .value("uncertainty", alc.uncertainty)
+      .value("with_loop_closure", alc.with_loop_closure)
+      .value("revisits_completed", alc.revisits_completed)
+      .value("view_score_triggers", alc.view_score_triggers)
+      .value("connect_visits", alc.connect_visits)
+      .value("connect_with_loop_closure", alc.connect_with_loop_closure)
+      .end_object();
+  json.begin_array("transitions");
+  for (std::size_t i = 0; i < sae.transition_count(); ++i) {
+    const fsm::SaeTransition& t = sae.transition(i);
+    char line[256];
+    std::snprintf(line, sizeof line, "%.1f s %s -> %s: %s", hal::to_seconds(t.time_ns),
+                  sae.state_name(t.from), sae.state_name(t.to), t.reason);
+    json.value(nullptr, std::string(line));
+  }
+  json.end_array();
+  json.value("transitions_dropped", sae.transitions_dropped());
+  json.begin_object("phases");
+  write_phase(json, "discovery", st.discovery);
+  write_phase(json, "refinement", st.refinement);
+  json.end_object();
+}
 
 int fail(const Status& s) {
   std::fprintf(stderr, "sae-sim: %s\n", s.message().c_str());
@@ -188,13 +463,18 @@ int main(int argc, char** argv) {
     s = engine::apply_config_file(args.config, options);
     if (!s) return fail(s);
   }
+  fsm::SaeOptions sae_options;
   for (const auto& kv : args.settings) {
     const auto eq = kv.find('=');
-    s = engine::apply_config_value(kv.substr(0, eq), kv.substr(eq + 1), options, "--set " + kv);
+    const std::string key = kv.substr(0, eq);
+    s = key.rfind("sae.", 0) == 0
+            ? fsm::apply_sae_setting(key, kv.substr(eq + 1), sae_options, "--set " + kv)
+            : engine::apply_config_value(key, kv.substr(eq + 1), options, "--set " + kv);
     if (!s) return fail(s);
   }
   if (args.list_settings) {
     std::fputs(engine::config_keys(options).c_str(), stdout);
+    std::fputs(fsm::sae_setting_keys(sae_options).c_str(), stdout);
     return 0;
   }
 
@@ -211,6 +491,7 @@ int main(int argc, char** argv) {
 
   sim::SimOptions sim_options;
   sim_options.drift_scale = args.drift;
+  sim_options.stereo.renderer.texture_assignment = args.textures;
   sim::SimBackend sim;
   s = sim.init(world, sim_options, args.seed);
   if (!s) return fail(s.with_context("simulator"));
@@ -218,6 +499,7 @@ int main(int argc, char** argv) {
   // The mission: frontier exploration, or a scripted tour of the true world.
   fsm::RouteMission route;
   fsm::FeMission fe;
+  fsm::SaeMission sae_mission;
   fsm::Mission* mission = nullptr;
   std::vector<Point2> tour;
   if (args.strategy == "route") {
@@ -229,6 +511,15 @@ int main(int argc, char** argv) {
     s = route.set_route(tour.data(), tour.size());
     if (!s) return fail(s);
     mission = &route;
+  } else if (args.strategy == "sae") {
+    algos::OccupancyGrid geometry;  // start-up only: the snapshot geometry the planners size for
+    s = geometry.reserve(options.map);
+    if (!s) return fail(s.with_context("engine configuration"));
+    sae_options.explorer.costmap.footprint_radius_m = sim_options.robot.footprint_radius_m;
+    sae_options.max_discovery_s = std::min(sae_options.max_discovery_s, args.duration_s);
+    s = sae_mission.reserve(sae_options, geometry);
+    if (!s) return fail(s.with_context("sae mission"));
+    mission = &sae_mission;
   } else {
     algos::OccupancyGrid geometry;  // start-up only: the snapshot geometry the planners size for
     s = geometry.reserve(options.map);
@@ -241,7 +532,28 @@ int main(int argc, char** argv) {
     mission = &fe;
   }
 
-  engine::Engine engine(sim.hal(), *mission);
+  hal::Hal devices = sim.hal();
+  std::unique_ptr<FrameRecorder> frame_recorder;
+  if (!args.save_frames.empty()) {
+    std::error_code made;
+    std::filesystem::create_directories(args.save_frames, made);
+    if (made)
+      return fail(Status::error(args.save_frames + ": cannot create folder: " + made.message()));
+    frame_recorder = std::make_unique<FrameRecorder>(devices.stereo, args.save_frames);
+  }
+  engine::Engine engine(frame_recorder ? hal::Hal{devices.clock, devices.depth, devices.imu,
+                                                  devices.drive, *frame_recorder}
+                                       : devices,
+                        *mission);
+  // The saved map lives as long as the engine (start-up: reserved and read before the run).
+  engine::LoadedMap saved_map;
+  if (!args.load_map.empty()) {
+    s = saved_map.reserve(engine::loaded_map_capacities(options));
+    if (!s) return fail(s.with_context("--load-map"));
+    s = engine::load_map(args.load_map, saved_map);
+    if (!s) return fail(s.with_context("--load-map"));
+    engine.set_saved_map(&saved_map);
+  }
   s = engine.configure(options);
   if (!s) return fail(s.with_context("engine configuration"));
 
@@ -261,7 +573,14 @@ int main(int argc, char** argv) {
   const tools::ExplorableArea area = tools::explorable_area(sim.world(), tools::CoverageOptions{});
   const double coverage = tools::coverage(sim.world(), area, engine.map());
   const double accuracy = tools::map_accuracy(sim.world(), engine.map(), 2);
-  const double ate = tools::ate_rmse_m(recorder.believed, recorder.truth, sim.true_start_pose());
+  // ATE of the final estimate (the keyframe poses after every correction) against the truth;
+  // the online error is what the robot believed while it drove.
+  std::vector<Pose2> keyframe_estimate;
+  for (std::size_t i = 0; i < engine.keyframes().size(); ++i)
+    keyframe_estimate.push_back(engine.keyframes()[i].pose);
+  const double ate = tools::ate_rmse_m(keyframe_estimate, recorder.keyframe_truth, Pose2{});
+  const double online_error =
+      tools::ate_rmse_m(recorder.believed, recorder.truth, sim.true_start_pose());
 
   const std::string dir = args.out + "/";
   tools::MapOverlay overlay;
@@ -280,6 +599,21 @@ int main(int argc, char** argv) {
     overlay.goal = fe.goal().pose;
     for (const auto& p : engine.active_plan().path) overlay.planned_path.push_back(p);
   }
+  if (args.strategy == "sae") {
+    const auto& lighthouses = sae_mission.lighthouses();
+    for (std::size_t i = 0; i < lighthouses.size(); ++i)
+      overlay.lighthouses.push_back(lighthouses[i].position);
+    for (const auto& c : lighthouses.connections())
+      overlay.lighthouse_connections.push_back({c.from, c.to});
+    for (const auto& v : sae_mission.ggs().vertices()) overlay.hull.push_back(v.hull_point);
+    for (const auto& p : sae_mission.ggs().route()) overlay.ggs_route.push_back(p);
+    const auto& detector = sae_mission.explorer().detector();
+    for (std::size_t f = 0; f < detector.frontier_count(); ++f)
+      for (std::size_t k = 0; k < detector.frontier(f).cell_count; ++k)
+        overlay.frontier_cells.push_back(
+            engine.map().center_of(detector.frontier_cell(detector.frontier(f), k)));
+    for (const auto& p : engine.active_plan().path) overlay.planned_path.push_back(p);
+  }
   for (const Status& w :
        {tools::write_map_png(dir + "map.png", engine.map(), recorder.believed, sim.world(),
                              recorder.truth, overlay),
@@ -295,6 +629,17 @@ int main(int argc, char** argv) {
   s = tools::write_tum(dir + "trajectory_gt.tum", recorder.stamps, truth_map);
   if (!s) return fail(s);
 
+  if (frame_recorder && !frame_recorder->status)
+    return fail(frame_recorder->status.with_context("--save-frames"));
+  if (!args.save_map.empty()) {
+    engine::SavedMapView view;
+    view.grid = &engine.map();
+    view.keyframes = &engine.keyframes();
+    view.graph = &engine.slam().graph();
+    view.features = &engine.visual().store();
+    s = engine::save_map(view, args.save_map);
+    if (!s) return fail(s.with_context("--save-map"));
+  }
   const auto host = engine.statistics().host_ms();
   const auto work = engine.statistics().work_units();
   char hash[32];
@@ -307,6 +652,9 @@ int main(int argc, char** argv) {
     succeeded = succeeded && end.rfind("exploration complete", 0) == 0;
     termination =
         (end.empty() ? std::string("time limit during exploration") : end) + "; " + termination;
+  }
+  if (args.strategy == "sae") {
+    succeeded = succeeded && sae_mission.statistics().refinement.ended;
   }
   const Pose2 home_error = sim.true_start_pose().between(sim.true_pose());
   tools::JsonWriter json;
@@ -324,13 +672,18 @@ int main(int argc, char** argv) {
       .value("coverage", coverage)
       .value("map_accuracy", accuracy)
       .value("ate_rmse_m", ate)
+      .value("online_pose_rmse_m", online_error)
       .value("collisions", sim.collisions())
       .value("path_length_m", sim.distance_travelled_m())
       .value("return_home_error_m", std::hypot(home_error.x, home_error.y))
       .value("return_home_yaw_error_rad", std::fabs(home_error.yaw))
       .value("keyframes", static_cast<std::uint64_t>(engine.keyframes().size()))
       .value("loop_closures", engine.slam().loop_closures())
-      .value("map_rebuilds", engine.slam().rebuilds());
+      .value("map_rebuilds", engine.slam().rebuilds())
+      .value("gyro_bias_updates",
+             static_cast<std::uint64_t>(engine.dead_reckoning().bias_updates()));
+  write_visual_summary(json, engine, recorder.keyframe_truth, recorder.keyframe_distance_m);
+  write_relocalisation_summary(json, engine, recorder.keyframe_truth, !args.load_map.empty());
   if (args.strategy == "fe") {
     const auto& st = fe.statistics();
     json.value("exploration_time_s", st.exploration_time_s)
@@ -341,6 +694,7 @@ int main(int argc, char** argv) {
         .value("blacklisted", st.blacklisted)
         .value("evaluations", st.evaluations);
   }
+  if (args.strategy == "sae") write_sae_summary(json, sae_mission);
   json.begin_object("tick_compute_ms")
       .value("median", host.median)
       .value("p99", host.p99)

@@ -1,0 +1,594 @@
+#include "engine/saved_map.hpp"
+
+#include <algorithm>
+#include <array>
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <vector>
+
+#include "algos/perception/feature_store_io.hpp"
+#include "hal/core/byte_stream.hpp"
+
+namespace sae::engine {
+
+namespace {
+
+constexpr char kMagic[6] = {'S', 'A', 'E', 'M', 'A', 'P'};
+constexpr std::size_t kFileHeaderBytes = 6 + 4 + 4;  // magic, version, section count
+constexpr std::size_t kSectionHeaderBytes = 4 + 8;   // tag, payload length
+constexpr std::size_t kSectionTrailerBytes = 4;      // CRC-32
+constexpr std::size_t kGridHeaderBytes = 9 * 8 + 2 * 4 + 2 * 8;
+constexpr std::size_t kKeyframeBytes = 4 + 8 + 1 + 3 * 8;
+constexpr std::size_t kNodeBytes = 3 * 8 + 8 + 8 + 1;
+constexpr std::size_t kEdgeBytes = 2 * 4 + 3 * 8 + 6 * 8 + 1;
+
+constexpr std::uint32_t make_tag(char a, char b, char c, char d) {
+  return static_cast<std::uint32_t>(static_cast<unsigned char>(a)) |
+         static_cast<std::uint32_t>(static_cast<unsigned char>(b)) << 8 |
+         static_cast<std::uint32_t>(static_cast<unsigned char>(c)) << 16 |
+         static_cast<std::uint32_t>(static_cast<unsigned char>(d)) << 24;
+}
+constexpr std::uint32_t kGridTag = make_tag('G', 'R', 'I', 'D');
+constexpr std::uint32_t kKeyframesTag = make_tag('K', 'E', 'Y', 'F');
+constexpr std::uint32_t kGraphTag = make_tag('G', 'R', 'P', 'H');
+constexpr std::uint32_t kFeaturesTag = make_tag('F', 'E', 'A', 'T');
+// The required sections in file order.
+constexpr std::array<std::uint32_t, 4> kSectionOrder = {kGridTag, kKeyframesTag, kGraphTag,
+                                                        kFeaturesTag};
+
+constexpr std::array<std::uint32_t, 256> make_crc_table() {
+  std::array<std::uint32_t, 256> table{};
+  for (std::uint32_t n = 0; n < 256; ++n) {
+    std::uint32_t c = n;
+    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    table[n] = c;
+  }
+  return table;
+}
+constexpr std::array<std::uint32_t, 256> kCrcTable = make_crc_table();
+
+// "GRID", or the tag in hex when it is not four printable characters.
+std::string tag_name(std::uint32_t tag) {
+  std::string name;
+  for (int i = 0; i < 4; ++i) {
+    const char c = static_cast<char>((tag >> (8 * i)) & 0xFFu);
+    if (c < 0x21 || c > 0x7E) {
+      char hex[16];
+      std::snprintf(hex, sizeof hex, "0x%08X", static_cast<unsigned>(tag));
+      return hex;
+    }
+    name += c;
+  }
+  return name;
+}
+
+std::string hex32(std::uint32_t v) {
+  char hex[16];
+  std::snprintf(hex, sizeof hex, "0x%08X", static_cast<unsigned>(v));
+  return hex;
+}
+
+bool finite_pose(const Pose2& p) {
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.yaw);
+}
+
+// --- writing ---------------------------------------------------------------------------------
+
+// Starts a section; returns the offset of its header for end_section().
+std::size_t begin_section(ByteWriter& w, std::uint32_t tag) {
+  const std::size_t start = w.size();
+  w.u32(tag);
+  w.u64(0);  // payload length, patched by end_section()
+  return start;
+}
+
+void end_section(ByteWriter& w, std::vector<std::uint8_t>& data, std::size_t start) {
+  w.patch_u64(start + 4, w.size() - start - kSectionHeaderBytes);
+  w.u32(crc32(data.data() + start, w.size() - start));
+}
+
+Status write_grid(const algos::OccupancyGrid& grid, ByteWriter& w) {
+  if (grid.width() <= 0 || grid.height() <= 0)
+    return Status::error("the occupancy grid is not reserved (no cells)");
+  const algos::OccupancyOptions& o = grid.options();
+  for (double v : {o.resolution_m, o.width_m, o.height_m, o.log_odds_hit, o.log_odds_miss,
+                   o.log_odds_min, o.log_odds_max, o.free_threshold, o.occupied_threshold})
+    w.f64(v);
+  w.u32(static_cast<std::uint32_t>(grid.width()));
+  w.u32(static_cast<std::uint32_t>(grid.height()));
+  if (!std::isfinite(grid.origin().x) || !std::isfinite(grid.origin().y))
+    return Status::error("the occupancy grid origin is not finite");
+  w.f64(grid.origin().x);
+  w.f64(grid.origin().y);
+  for (std::size_t i = 0; i < grid.cell_count(); ++i) {
+    const float v = grid.log_odds_at(i);
+    if (!std::isfinite(v)) {
+      const algos::CellIndex c = grid.cell_of_index(i);
+      return Status::error("occupancy grid cell (" + std::to_string(c.x) + ", " +
+                           std::to_string(c.y) + ") log odds is not finite");
+    }
+    w.f32(v);
+  }
+  return Status::ok();
+}
+
+Status write_keyframes(const algos::KeyframeStore& keyframes, ByteWriter& w) {
+  w.u64(keyframes.size());
+  for (std::size_t i = 0; i < keyframes.size(); ++i) {
+    const algos::Keyframe& k = keyframes[i];
+    if (!finite_pose(k.pose))
+      return Status::error("keyframe " + std::to_string(i) + " (id " + std::to_string(k.id) +
+                           ") pose is not finite");
+    w.u32(k.id);
+    w.i64(k.stamp_ns);
+    w.u8(k.phase);
+    w.f64(k.pose.x);
+    w.f64(k.pose.y);
+    w.f64(k.pose.yaw);
+  }
+  return Status::ok();
+}
+
+Status write_graph(const algos::slam::PoseGraph* graph, ByteWriter& w) {
+  const std::size_t nodes = graph ? graph->node_count() : 0;
+  const std::size_t edges = graph ? graph->edge_count() : 0;
+  w.u64(nodes);
+  w.u64(edges);
+  w.i32(graph ? graph->anchor() : 0);
+  for (std::size_t i = 0; i < nodes; ++i) {
+    const algos::slam::PoseNode& n = graph->node(i);
+    if (!finite_pose(n.pose))
+      return Status::error("pose graph node " + std::to_string(i) + " pose is not finite");
+    w.f64(n.pose.x);
+    w.f64(n.pose.y);
+    w.f64(n.pose.yaw);
+    w.i64(n.timestamp_ns);
+    w.i64(n.external_id);
+    w.u8(n.phase);
+  }
+  for (std::size_t i = 0; i < edges; ++i) {
+    const algos::slam::PoseEdge& e = graph->edge(i);
+    w.i32(e.from);
+    w.i32(e.to);
+    w.f64(e.measurement.x);
+    w.f64(e.measurement.y);
+    w.f64(e.measurement.yaw);
+    const Eigen::Matrix3d& m = e.information;
+    for (double v : {m(0, 0), m(0, 1), m(0, 2), m(1, 1), m(1, 2), m(2, 2)}) w.f64(v);
+    w.u8(static_cast<std::uint8_t>(e.kind));
+  }
+  return Status::ok();
+}
+
+Status write_features(const algos::FeatureStore* store, ByteWriter& w,
+                      std::vector<std::uint8_t>& data) {
+  const std::size_t keyframes = store ? store->size() : 0;
+  w.u64(keyframes);
+  std::size_t max_features = 0;
+  for (std::size_t i = 0; i < keyframes; ++i)
+    max_features = std::max(max_features, store->features(i).size());
+  // Each record is read back as load_map() will read it, so that a map that saves also loads.
+  algos::KeyframeFeatures check;
+  check.reserve(max_features);
+  for (std::size_t i = 0; i < keyframes; ++i) {
+    const std::size_t start = w.size();
+    algos::write_keyframe_record(store->keyframe_id(i), store->features(i), w);
+    ByteReader r(data.data(), data.size(), start);
+    std::uint32_t id = 0;
+    const Status read = algos::read_keyframe_record(r, "feature store slot " + std::to_string(i),
+                                                    "the largest keyframe", id, check);
+    if (!read) return Status::error(read.message().substr(read.message().find(": ") + 2));
+  }
+  return Status::ok();
+}
+
+// --- reading ---------------------------------------------------------------------------------
+
+// Reads one section's payload; errors name the byte offset and the section.
+class SectionReader {
+ public:
+  SectionReader(const std::uint8_t* data, std::size_t payload_begin, std::size_t payload_end,
+                std::uint32_t tag)
+      : in(data, payload_end, payload_begin), tag_(tag) {}
+
+  Status error_at(std::size_t offset, const std::string& what) const {
+    return Status::error("byte " + std::to_string(offset) + ": section " + tag_name(tag_) + ": " +
+                         what);
+  }
+  Status error(const std::string& what) const { return error_at(in.offset(), what); }
+  // The payload must hold exactly `bytes` more bytes.
+  Status expect_remaining(std::size_t bytes, const std::string& what) const {
+    if (in.remaining() == bytes) return Status::ok();
+    return error(what + " need " + std::to_string(bytes) + " bytes, the section holds " +
+                 std::to_string(in.remaining()));
+  }
+  std::string section() const { return "section " + tag_name(tag_); }
+
+  ByteReader in;
+
+ private:
+  std::uint32_t tag_;
+};
+
+Status capacity_error(const SectionReader& s, std::size_t offset, std::uint64_t count,
+                      const char* what, const char* capacity_name, std::size_t capacity) {
+  return s.error_at(offset, std::to_string(count) + " " + what + " exceed the capacity " +
+                                capacity_name + " (" + std::to_string(capacity) + ")");
+}
+
+Status read_grid(SectionReader& s, const LoadedMapCapacities& caps, algos::OccupancyGrid& grid) {
+  if (s.in.remaining() < kGridHeaderBytes)
+    return s.error("grid header needs " + std::to_string(kGridHeaderBytes) +
+                   " bytes, the section holds " + std::to_string(s.in.remaining()));
+  algos::OccupancyOptions o;
+  for (double* v : {&o.resolution_m, &o.width_m, &o.height_m, &o.log_odds_hit, &o.log_odds_miss,
+                    &o.log_odds_min, &o.log_odds_max, &o.free_threshold, &o.occupied_threshold})
+    s.in.f64(*v);
+  if (const Status valid = o.validate(); !valid)
+    return s.error_at(s.in.offset() - 72, valid.message());
+  std::uint32_t width = 0, height = 0;
+  Point2 origin;
+  const std::size_t size_offset = s.in.offset();
+  s.in.u32(width);
+  s.in.u32(height);
+  s.in.f64(origin.x);
+  s.in.f64(origin.y);
+  if (width == 0 || height == 0)
+    return s.error_at(size_offset, "grid of " + std::to_string(width) + " x " +
+                                       std::to_string(height) + " cells has no cells");
+  const std::uint64_t cells = std::uint64_t{width} * height;
+  if (cells > caps.max_grid_cells)
+    return s.error_at(size_offset, std::to_string(cells) + " cells (" + std::to_string(width) +
+                                       " x " + std::to_string(height) +
+                                       ") exceed the capacity max_grid_cells (" +
+                                       std::to_string(caps.max_grid_cells) + ")");
+  if (!std::isfinite(origin.x) || !std::isfinite(origin.y))
+    return s.error_at(size_offset + 8, "grid origin is not finite");
+  if (const Status st = s.expect_remaining(cells * 4, std::to_string(cells) + " cells"); !st)
+    return st;
+  // Within the reserved capacity (checked above), so the cell storage is reused, not regrown.
+  if (const Status st = grid.reserve(o, static_cast<int>(width), static_cast<int>(height), origin);
+      !st)
+    return s.error_at(size_offset, st.message());
+  for (std::size_t i = 0; i < cells; ++i) {
+    float v = 0.0f;
+    s.in.f32(v);
+    const algos::CellIndex c = grid.cell_of_index(i);
+    if (!std::isfinite(v))
+      return s.error_at(s.in.offset() - 4, "cell (" + std::to_string(c.x) + ", " +
+                                               std::to_string(c.y) + ") log odds is not finite");
+    grid.set_log_odds(c, v);
+  }
+  return Status::ok();
+}
+
+Status read_keyframes(SectionReader& s, const LoadedMapCapacities& caps,
+                      FixedVector<MapKeyframe>& keyframes) {
+  std::uint64_t count = 0;
+  if (!s.in.u64(count)) return s.error("keyframe count truncated");
+  if (count > caps.max_keyframes)
+    return capacity_error(s, s.in.offset() - 8, count, "keyframes", "max_keyframes",
+                          caps.max_keyframes);
+  if (const Status st =
+          s.expect_remaining(count * kKeyframeBytes, std::to_string(count) + " keyframes");
+      !st)
+    return st;
+  for (std::uint64_t i = 0; i < count; ++i) {
+    const std::size_t start = s.in.offset();
+    MapKeyframe k;
+    s.in.u32(k.id);
+    s.in.i64(k.stamp_ns);
+    s.in.u8(k.phase);
+    s.in.f64(k.pose.x);
+    s.in.f64(k.pose.y);
+    s.in.f64(k.pose.yaw);
+    if (!finite_pose(k.pose))
+      return s.error_at(start, "keyframe " + std::to_string(i) + " (id " + std::to_string(k.id) +
+                                   ") pose is not finite");
+    keyframes.push_back(k);  // within capacity: count was checked
+  }
+  return Status::ok();
+}
+
+Status read_graph(SectionReader& s, const LoadedMapCapacities& caps,
+                  algos::slam::PoseGraph& graph) {
+  std::uint64_t nodes = 0, edges = 0;
+  std::int32_t anchor = 0;
+  const std::size_t start = s.in.offset();
+  if (!s.in.u64(nodes) || !s.in.u64(edges) || !s.in.i32(anchor))
+    return s.error("graph header truncated");
+  if (nodes > caps.graph.max_nodes)
+    return capacity_error(s, start, nodes, "pose graph nodes", "graph.max_nodes",
+                          caps.graph.max_nodes);
+  if (edges > caps.graph.max_edges)
+    return capacity_error(s, start + 8, edges, "pose graph edges", "graph.max_edges",
+                          caps.graph.max_edges);
+  if (const Status st = s.expect_remaining(
+          nodes * kNodeBytes + edges * kEdgeBytes,
+          std::to_string(nodes) + " nodes and " + std::to_string(edges) + " edges");
+      !st)
+    return st;
+  for (std::uint64_t i = 0; i < nodes; ++i) {
+    const std::size_t at = s.in.offset();
+    Pose2 pose;
+    std::int64_t timestamp_ns = 0, external_id = 0;
+    std::uint8_t phase = 0;
+    s.in.f64(pose.x);
+    s.in.f64(pose.y);
+    s.in.f64(pose.yaw);
+    s.in.i64(timestamp_ns);
+    s.in.i64(external_id);
+    s.in.u8(phase);
+    const algos::slam::GraphStatus added =
+        graph.add_node(pose, timestamp_ns, phase, nullptr, external_id);
+    if (added != algos::slam::GraphStatus::ok)
+      return s.error_at(at, "node " + std::to_string(i) + ": " + algos::slam::to_string(added));
+    // add_node wraps the heading; the saved value is restored bit for bit.
+    graph.set_pose(i, pose);
+  }
+  for (std::uint64_t i = 0; i < edges; ++i) {
+    const std::size_t at = s.in.offset();
+    std::int32_t from = 0, to = 0;
+    Pose2 z;
+    double v[6] = {};
+    std::uint8_t kind = 0;
+    s.in.i32(from);
+    s.in.i32(to);
+    s.in.f64(z.x);
+    s.in.f64(z.y);
+    s.in.f64(z.yaw);
+    for (double& x : v) s.in.f64(x);
+    s.in.u8(kind);
+    if (kind > 1)
+      return s.error_at(at + kEdgeBytes - 1, "edge " + std::to_string(i) + ": kind " +
+                                                 std::to_string(kind) +
+                                                 " is neither odometry (0) nor loop closure (1)");
+    Eigen::Matrix3d information;
+    information << v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5];
+    const algos::slam::GraphStatus added =
+        graph.add_edge(from, to, z, information, static_cast<algos::slam::EdgeKind>(kind));
+    if (added != algos::slam::GraphStatus::ok)
+      return s.error_at(at, "edge " + std::to_string(i) + " (" + std::to_string(from) + " -> " +
+                                std::to_string(to) + "): " + algos::slam::to_string(added));
+  }
+  if (nodes > 0 || anchor != 0) {
+    if (graph.set_anchor(anchor) != algos::slam::GraphStatus::ok)
+      return s.error_at(start + 16, "anchor " + std::to_string(anchor) + " is not a node");
+  }
+  return Status::ok();
+}
+
+Status read_features(SectionReader& s, const LoadedMapCapacities& caps, algos::FeatureStore& store,
+                     algos::KeyframeFeatures& scratch) {
+  std::uint64_t keyframes = 0;
+  if (!s.in.u64(keyframes)) return s.error("keyframe count truncated");
+  if (keyframes > caps.features.capacity_keyframes)
+    return capacity_error(s, s.in.offset() - 8, keyframes, "keyframes with features",
+                          "features.capacity_keyframes", caps.features.capacity_keyframes);
+  for (std::uint64_t i = 0; i < keyframes; ++i) {
+    std::uint32_t id = 0;
+    const Status read =
+        algos::read_keyframe_record(s.in, s.section() + ": keyframe " + std::to_string(i),
+                                    "the capacity features.max_features", id, scratch);
+    if (!read) return read;
+    if (store.add(id, scratch) != algos::StoreResult::stored)  // capacities match: cannot happen
+      return s.error("keyframe " + std::to_string(i) + ": the feature store refused it");
+  }
+  if (s.in.remaining() != 0)
+    return s.error(std::to_string(s.in.remaining()) + " bytes after the last keyframe record");
+  return Status::ok();
+}
+
+Status load_sections(const std::uint8_t* data, std::size_t size, const LoadedMapCapacities& caps,
+                     algos::OccupancyGrid& grid, FixedVector<MapKeyframe>& keyframes,
+                     algos::slam::PoseGraph& graph, algos::FeatureStore& features,
+                     algos::KeyframeFeatures& scratch) {
+  const auto error_at = [](std::size_t offset, const std::string& what) {
+    return Status::error("byte " + std::to_string(offset) + ": " + what);
+  };
+  const std::size_t magic_bytes = size < sizeof kMagic ? size : sizeof kMagic;
+  if (std::memcmp(data, kMagic, magic_bytes) != 0)
+    return error_at(0, "not a saved map (magic \"SAEMAP\" expected)");
+  if (size < kFileHeaderBytes)
+    return error_at(size, "truncated header (" + std::to_string(kFileHeaderBytes) +
+                              " bytes needed, the file has " + std::to_string(size) + ")");
+  ByteReader r(data, size, sizeof kMagic);
+  std::uint32_t version = 0, sections = 0;
+  r.u32(version);
+  if (version != kSavedMapFormatVersion)
+    return error_at(6, "format version " + std::to_string(version) + ", this build reads " +
+                           std::to_string(kSavedMapFormatVersion));
+  r.u32(sections);
+  std::size_t next_required = 0;
+  for (std::uint32_t i = 0; i < sections; ++i) {
+    const std::size_t start = r.offset();
+    std::uint32_t tag = 0;
+    std::uint64_t length = 0;
+    if (!r.u32(tag) || !r.u64(length))
+      return error_at(start, "truncated: section " + std::to_string(i) + " of " +
+                                 std::to_string(sections) + " needs a " +
+                                 std::to_string(kSectionHeaderBytes) + "-byte header, " +
+                                 std::to_string(size - start) + " bytes remain");
+    const std::string name = "section " + tag_name(tag);
+    if (length > r.remaining() || r.remaining() - length < kSectionTrailerBytes)
+      return error_at(start, "truncated: " + name + " declares " + std::to_string(length) +
+                                 " payload bytes and a 4-byte CRC, " +
+                                 std::to_string(r.remaining()) + " bytes remain");
+    const std::size_t payload_end = r.offset() + static_cast<std::size_t>(length);
+    ByteReader trailer(data, size, payload_end);
+    std::uint32_t stored_crc = 0;
+    trailer.u32(stored_crc);
+    const std::uint32_t computed_crc = crc32(data + start, payload_end - start);
+    if (stored_crc != computed_crc)
+      return error_at(start, name + ": CRC mismatch (stored " + hex32(stored_crc) + ", computed " +
+                                 hex32(computed_crc) + "): the file is corrupt");
+    const bool known =
+        std::find(kSectionOrder.begin(), kSectionOrder.end(), tag) != kSectionOrder.end();
+    if (known) {
+      if (next_required >= kSectionOrder.size() || tag != kSectionOrder[next_required])
+        return error_at(start, name + " is repeated or out of order (expected " +
+                                   (next_required < kSectionOrder.size()
+                                        ? "section " + tag_name(kSectionOrder[next_required])
+                                        : std::string("no more required sections")) +
+                                   ")");
+      ++next_required;
+      SectionReader s(data, r.offset(), payload_end, tag);
+      Status st;
+      if (tag == kGridTag) st = read_grid(s, caps, grid);
+      if (tag == kKeyframesTag) st = read_keyframes(s, caps, keyframes);
+      if (tag == kGraphTag) st = read_graph(s, caps, graph);
+      if (tag == kFeaturesTag) st = read_features(s, caps, features, scratch);
+      if (!st) return st;
+      if (s.in.remaining() != 0)
+        return s.error(std::to_string(s.in.remaining()) + " unread bytes at the end");
+    }
+    r.skip(static_cast<std::size_t>(length) + kSectionTrailerBytes);
+  }
+  if (next_required < kSectionOrder.size())
+    return error_at(r.offset(), "section " + tag_name(kSectionOrder[next_required]) +
+                                    " is missing (the file has " + std::to_string(sections) +
+                                    " sections)");
+  if (r.remaining() != 0)
+    return error_at(r.offset(),
+                    std::to_string(r.remaining()) + " trailing bytes after the last section");
+  return Status::ok();
+}
+
+}  // namespace
+
+std::uint32_t crc32(const std::uint8_t* data, std::size_t size, std::uint32_t crc) {
+  crc = ~crc;
+  for (std::size_t i = 0; i < size; ++i) crc = kCrcTable[(crc ^ data[i]) & 0xFFu] ^ (crc >> 8);
+  return ~crc;
+}
+
+Status LoadedMapCapacities::validate() const {
+  ValidationReport report("loaded map");
+  report.require(max_grid_cells >= 1 && max_grid_cells <= static_cast<std::size_t>(INT_MAX),
+                 "max_grid_cells = " + std::to_string(max_grid_cells) + " cells is outside [1, " +
+                     std::to_string(INT_MAX) + "]");
+  report.require(max_keyframes <= 1000000, "max_keyframes = " + std::to_string(max_keyframes) +
+                                               " keyframes is outside [0, 1000000]");
+  if (const Status s = graph.validate(); !s) report.require(false, s.message());
+  if (const Status s = features.validate(); !s) report.require(false, s.message());
+  return report.status();
+}
+
+std::size_t LoadedMap::bytes_required(const LoadedMapCapacities& capacities) {
+  return capacities.max_grid_cells * sizeof(float) +
+         FixedVector<MapKeyframe>::bytes_for(capacities.max_keyframes) +
+         algos::slam::PoseGraph::bytes_required(capacities.graph) +
+         algos::FeatureStore::bytes_required(capacities.features) +
+         algos::KeyframeFeatures::bytes_required(capacities.features.max_features);
+}
+
+Status LoadedMap::reserve(const LoadedMapCapacities& capacities) {
+  if (const Status s = capacities.validate(); !s) return s;
+  // The grid's geometry comes from the file; reserving it as one long row of the full capacity
+  // sizes its storage, and a later reshape within that size reuses the storage.
+  if (const Status s = grid_.reserve(algos::OccupancyOptions{},
+                                     static_cast<int>(capacities.max_grid_cells), 1, Point2{});
+      !s)
+    return s;
+  keyframes_.reserve_capacity(capacities.max_keyframes);
+  if (const Status s = graph_.reserve(capacities.graph); !s) return s;
+  if (const Status s = features_.reserve(capacities.features); !s) return s;
+  scratch_.reserve(capacities.features.max_features);
+  capacities_ = capacities;
+  reserved_ = true;
+  loaded_ = false;
+  return Status::ok();
+}
+
+void LoadedMap::clear() {
+  grid_.clear();
+  grid_.clear_dirty();
+  keyframes_.clear();
+  graph_.clear();
+  features_.clear();
+  scratch_.clear();
+  loaded_ = false;
+}
+
+Status save_map(const SavedMapView& map, const std::string& path) {
+  const auto fail = [&](const Status& s) { return s.with_context(path + ": not saved"); };
+  if (map.grid == nullptr) return fail(Status::error("no occupancy grid given"));
+  if (map.keyframes == nullptr) return fail(Status::error("no keyframe store given"));
+  std::vector<std::uint8_t> data;
+  ByteWriter w(data);
+  w.bytes(kMagic, sizeof kMagic);
+  w.u32(kSavedMapFormatVersion);
+  w.u32(static_cast<std::uint32_t>(kSectionOrder.size()));
+  std::size_t start = begin_section(w, kGridTag);
+  if (const Status s = write_grid(*map.grid, w); !s) return fail(s);
+  end_section(w, data, start);
+  start = begin_section(w, kKeyframesTag);
+  if (const Status s = write_keyframes(*map.keyframes, w); !s) return fail(s);
+  end_section(w, data, start);
+  start = begin_section(w, kGraphTag);
+  if (const Status s = write_graph(map.graph, w); !s) return fail(s);
+  end_section(w, data, start);
+  start = begin_section(w, kFeaturesTag);
+  if (const Status s = write_features(map.features, w, data); !s) return fail(s);
+  end_section(w, data, start);
+
+  const std::string temporary = path + ".tmp";
+  {
+    std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
+    if (!file) return Status::error(temporary + ": cannot open for writing");
+    file.write(reinterpret_cast<const char*>(data.data()),
+               static_cast<std::streamsize>(data.size()));
+    file.close();
+    if (!file) {
+      std::remove(temporary.c_str());
+      return Status::error(temporary + ": write failed");
+    }
+  }
+  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+    std::remove(temporary.c_str());
+    return Status::error(path + ": cannot replace with " + temporary);
+  }
+  return Status::ok();
+}
+
+Status load_map_bytes(const std::uint8_t* data, std::size_t size, const std::string& name,
+                      LoadedMap& out) {
+  if (!out.reserved_)
+    return Status::error(name + ": the loaded map storage is not reserved (call reserve())");
+  out.clear();
+  static const std::uint8_t kEmpty[1] = {0};
+  const Status s = load_sections(size > 0 ? data : kEmpty, size, out.capacities_, out.grid_,
+                                 out.keyframes_, out.graph_, out.features_, out.scratch_);
+  if (!s) {
+    out.clear();
+    return s.with_context(name);
+  }
+  out.loaded_ = true;
+  return Status::ok();
+}
+
+Status load_map(const std::string& path, LoadedMap& out) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) return Status::error(path + ": cannot open for reading");
+  const std::vector<std::uint8_t> data((std::istreambuf_iterator<char>(file)),
+                                       std::istreambuf_iterator<char>());
+  if (file.bad()) return Status::error(path + ": read failed");
+  return load_map_bytes(data.data(), data.size(), path, out);
+}
+
+LoadedMapCapacities loaded_map_capacities(const EngineOptions& options) {
+  LoadedMapCapacities c;
+  c.max_grid_cells = algos::OccupancyGrid::bytes_required(options.map) / sizeof(float);
+  c.max_keyframes = options.keyframes.capacity;
+  c.graph.max_nodes = options.keyframes.capacity;
+  c.graph.max_edges = options.slam.max_edges;
+  c.features.capacity_keyframes = options.visual.store_capacity_keyframes;
+  c.features.max_features = options.visual.stored_features;
+  return c;
+}
+
+}  // namespace sae::engine

@@ -1,0 +1,118 @@
+#pragma once
+// The saved-map file: a finished map written at the end of a run and loaded at the start of a
+// later one, so that the robot can relocalise against it. It holds the occupancy grid (options,
+// geometry and log-odds cells), the keyframes' map-frame poses and ids (not their scans), the pose
+// graph (nodes, edges with kind and information, anchor) and the keyframe features.
+//
+// Format version 1, every value little-endian and written field by field:
+//   "SAEMAP" | u32 format version | u32 section count | sections
+//   section: u32 tag | u64 payload bytes | payload | u32 CRC-32 (zlib polynomial) of tag, length
+//            and payload
+// Sections (each exactly once, in this order; a section with an unknown tag is checked and
+// skipped, so that a later writer may add one without breaking this reader):
+//   "GRID": f64 resolution_m, width_m, height_m, log_odds_hit, log_odds_miss, log_odds_min,
+//           log_odds_max, free_threshold, occupied_threshold | u32 width_cells |
+//           u32 height_cells | f64 origin x, y | f32 log odds per cell, row by row
+//   "KEYF": u64 count | per keyframe: u32 id | i64 stamp_ns | u8 phase | f64 x, y, yaw
+//   "GRPH": u64 nodes | u64 edges | i32 anchor | per node: f64 x, y, yaw | i64 timestamp_ns |
+//           i64 external_id | u8 phase | per edge: i32 from, to | f64 x, y, yaw |
+//           f64 information I00 I01 I02 I11 I12 I22 (symmetric, (x, y, theta) order) | u8 kind
+//   "FEAT": u64 keyframes | keyframe records of algos/perception/feature_store_io.hpp
+//
+// Saving and loading are start-up/shutdown operations (they allocate a file-sized buffer and
+// messages). Loading fills storage the caller reserved from LoadedMapCapacities: a file with more
+// than that is refused with a message naming what exceeds which capacity. Every error names the
+// file and the byte offset (and the section), never a crash.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "algos/mapping/keyframe_store.hpp"
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/perception/feature_store.hpp"
+#include "algos/slam/pose_graph.hpp"
+#include "engine/engine_options.hpp"
+#include "hal/core/fixed_vector.hpp"
+#include "hal/core/pose2.hpp"
+#include "hal/core/status.hpp"
+
+namespace sae::engine {
+
+constexpr std::uint32_t kSavedMapFormatVersion = 1;
+
+// What save_map() writes, borrowed from the running engine. `grid` and `keyframes` are required;
+// a null `graph` or `features` is written as an empty section (a run without SLAM or camera).
+struct SavedMapView {
+  const algos::OccupancyGrid* grid = nullptr;
+  const algos::KeyframeStore* keyframes = nullptr;
+  const algos::slam::PoseGraph* graph = nullptr;
+  const algos::FeatureStore* features = nullptr;
+};
+
+// Writes `map` to `path` (through `path`.tmp and a rename, so that a failed save leaves an older
+// map intact). Refuses non-finite cells or poses: such a map could not be loaded again.
+Status save_map(const SavedMapView& map, const std::string& path);
+
+struct LoadedMapCapacities {
+  std::size_t max_grid_cells = 800 * 800;  // cells (the default 40 m x 40 m grid at 0.05 m)
+  std::size_t max_keyframes = 8192;        // keyframe poses
+  algos::slam::PoseGraphOptions graph;     // nodes and edges of the pose graph
+  algos::FeatureStoreOptions features;     // keyframes with features, features per keyframe
+
+  Status validate() const;
+};
+
+// One keyframe of a loaded map: what relocalisation needs, without the scan.
+struct MapKeyframe {
+  std::uint32_t id = 0;
+  std::int64_t stamp_ns = 0;
+  Pose2 pose;  // map frame
+  std::uint8_t phase = 0;
+};
+
+// The storage a saved map is loaded into, reserved once at start-up.
+class LoadedMap {
+ public:
+  static std::size_t bytes_required(const LoadedMapCapacities& capacities);
+  // Start-up: reserves every capacity; the map is empty (loaded() false) until load_map().
+  Status reserve(const LoadedMapCapacities& capacities);
+  // Forgets the loaded map (keeps the storage).
+  void clear();
+
+  bool reserved() const { return reserved_; }
+  bool loaded() const { return loaded_; }
+  const LoadedMapCapacities& capacities() const { return capacities_; }
+  const algos::OccupancyGrid& grid() const { return grid_; }
+  const FixedVector<MapKeyframe>& keyframes() const { return keyframes_; }
+  const algos::slam::PoseGraph& graph() const { return graph_; }
+  const algos::FeatureStore& features() const { return features_; }
+
+ private:
+  friend Status load_map(const std::string& path, LoadedMap& out);
+  friend Status load_map_bytes(const std::uint8_t* data, std::size_t size, const std::string& name,
+                               LoadedMap& out);
+  LoadedMapCapacities capacities_;
+  algos::OccupancyGrid grid_;
+  FixedVector<MapKeyframe> keyframes_;
+  algos::slam::PoseGraph graph_;
+  algos::FeatureStore features_;
+  algos::KeyframeFeatures scratch_;  // one keyframe's features on their way into features_
+  bool reserved_ = false;
+  bool loaded_ = false;
+};
+
+// The capacities a map saved by an engine configured with `options` needs (its grid, keyframe and
+// edge capacities and its feature store).
+LoadedMapCapacities loaded_map_capacities(const EngineOptions& options);
+
+// Loads the saved map at `path` into `out` (reserved by the caller). On error `out` holds no map
+// (loaded() false) and the message names the file, the byte offset and what is wrong.
+Status load_map(const std::string& path, LoadedMap& out);
+// The same on bytes already in memory; `name` stands for the file name in messages.
+Status load_map_bytes(const std::uint8_t* data, std::size_t size, const std::string& name,
+                      LoadedMap& out);
+
+// CRC-32 as zlib's crc32() computes it (reflected polynomial 0xEDB88320), continuing from `crc`.
+std::uint32_t crc32(const std::uint8_t* data, std::size_t size, std::uint32_t crc = 0);
+
+}  // namespace sae::engine

@@ -1,0 +1,144 @@
+// The visual front-end inside the engine, scored against simulator ground truth: view scores
+// reach the snapshot, visual loop closures are true and lower the final trajectory error, a saved
+// map loads into a new run that relocalises against it, and bad saved maps are refused.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <vector>
+
+#include "engine/saved_map.hpp"
+#include "tests/engine_fixture.hpp"
+#include "tests/support.hpp"
+
+using namespace sae;
+
+namespace {
+
+struct Run {
+  std::vector<Pose2> keyframe_truth;  // map frame
+  double final_ate_m = 0.0;
+  std::size_t closures = 0;
+  std::size_t false_closures = 0;
+  std::size_t scored_keyframes = 0;
+};
+
+void drive(test::SimulatedRobot& robot, double duration_s, Run& run) {
+  robot.engine->start();
+  for (int tick = 0; tick < static_cast<int>(duration_s * 10); ++tick) {
+    robot.engine->tick();
+    while (run.keyframe_truth.size() < robot.engine->keyframes().size())
+      run.keyframe_truth.push_back(robot.sim.true_start_pose().between(robot.sim.true_pose()));
+    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+  }
+}
+
+Run tour(bool loop_closure, double duration_s) {
+  test::SimulatedRobot robot;
+  engine::EngineOptions options;
+  options.visual.loop_closure_enabled = loop_closure;
+  REQUIRE(robot.build(1, 3, 1.5, options));
+  // The tour twice: the second lap sees the same places from the same directions (a view seen
+  // from the opposite direction shows other features and cannot close a loop).
+  std::vector<Point2> laps = robot.tour;
+  laps.insert(laps.end(), robot.tour.begin(), robot.tour.end());
+  REQUIRE(robot.route.set_route(laps.data(), laps.size()));
+  Run run;
+  drive(robot, duration_s, run);
+  const auto& keyframes = robot.engine->keyframes();
+  double sum = 0.0;
+  for (std::size_t i = 0; i < keyframes.size(); ++i) {
+    sum += std::pow(keyframes[i].pose.x - run.keyframe_truth[i].x, 2) +
+           std::pow(keyframes[i].pose.y - run.keyframe_truth[i].y, 2);
+    if (robot.engine->visual().view_score(i) >= 0) ++run.scored_keyframes;
+  }
+  run.final_ate_m = std::sqrt(sum / static_cast<double>(keyframes.size()));
+  for (const auto& closure : robot.engine->visual().closures()) {
+    ++run.closures;
+    const Pose2 truth = run.keyframe_truth[closure.from].between(run.keyframe_truth[closure.to]);
+    const Pose2 error = truth.between(closure.measurement);
+    if (std::hypot(error.x, error.y) > 0.3 || std::fabs(wrap_angle(error.yaw)) > 10.0 * kPi / 180.0)
+      ++run.false_closures;
+  }
+  // The snapshot carries the view scores the SAE planners read.
+  const auto& snapshot = robot.engine->snapshot();
+  std::size_t scored = 0;
+  for (std::size_t i = 0; i < snapshot.keyframes.size(); ++i)
+    if (snapshot.keyframes[i].view_score >= 0) ++scored;
+  CHECK(scored + 8 >= snapshot.keyframes.size());  // the last few may postdate the snapshot
+  return run;
+}
+
+}  // namespace
+
+TEST_CASE("visual loop closures on a scripted tour are true and lower the final trajectory error") {
+  const Run open_loop = tour(false, 700.0);
+  const Run closed = tour(true, 700.0);
+  INFO("open loop ATE " << open_loop.final_ate_m << " m; with visual closures "
+                        << closed.final_ate_m << " m (" << closed.closures << " closures, "
+                        << closed.false_closures << " false)");
+  CHECK(open_loop.closures == 0);
+  CHECK(closed.closures >= 3);
+  CHECK(closed.false_closures == 0);
+  CHECK(closed.final_ate_m < open_loop.final_ate_m);
+  CHECK(closed.scored_keyframes == closed.keyframe_truth.size());
+}
+
+TEST_CASE("a saved map loads into a new run, which relocalises against it correctly") {
+  const std::string path = test::temporary_dir("saved-map") + "/home.saemap";
+  engine::EngineOptions options;
+  {
+    test::SimulatedRobot robot;
+    REQUIRE(robot.build(1, 4, 1.0, options));
+    Run run;
+    drive(robot, 300.0, run);
+    engine::SavedMapView view;
+    view.grid = &robot.engine->map();
+    view.keyframes = &robot.engine->keyframes();
+    view.graph = &robot.engine->slam().graph();
+    view.features = &robot.engine->visual().store();
+    REQUIRE(robot.engine->visual().store().size() > 50);
+    REQUIRE(engine::save_map(view, path));
+  }
+  engine::LoadedMap map;
+  REQUIRE(map.reserve(engine::loaded_map_capacities(options)));
+  REQUIRE(engine::load_map(path, map));
+
+  // Another run seed (other sensor noise and drift), the same home: every relocalisation must give
+  // the true pose in the saved map's frame (anchored at the same home start).
+  test::SimulatedRobot robot;
+  robot.engine.reset();
+  REQUIRE(robot.build(1, 9, 1.0, options));
+  engine::Engine relocalising(robot.sim.hal(), robot.route);
+  relocalising.set_saved_map(&map);
+  REQUIRE(relocalising.configure(options));
+  // The live grid starts as the saved one.
+  CHECK(relocalising.map().cells() == map.grid().cells());
+  relocalising.start();
+  std::vector<Pose2> truth;
+  for (int tick = 0; tick < 2000; ++tick) {
+    relocalising.tick();
+    while (truth.size() < relocalising.keyframes().size())
+      truth.push_back(robot.sim.true_start_pose().between(robot.sim.true_pose()));
+    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+  }
+  const auto& r = relocalising.relocaliser();
+  INFO(r.counters().queries << " queries, " << r.counters().relocalised << " relocalised, "
+                            << r.counters().failed << " failed");
+  CHECK(r.counters().relocalised >= 5);
+  for (const auto& event : r.events()) {
+    const Pose2 error = truth[event.keyframe].between(event.pose);
+    CHECK(std::hypot(error.x, error.y) <= 0.3);
+    CHECK(std::fabs(wrap_angle(error.yaw)) <= 10.0 * kPi / 180.0);
+  }
+
+  // A map saved at another resolution does not fit this configuration: refused by name.
+  engine::EngineOptions other = options;
+  other.map.resolution_m = 0.1;
+  test::SimulatedRobot robot2;
+  REQUIRE(robot2.build(1, 9, 1.0, options));
+  engine::Engine mismatched(robot2.sim.hal(), robot2.route);
+  mismatched.set_saved_map(&map);
+  const Status refused = mismatched.configure(other);
+  REQUIRE_FALSE(refused);
+  CHECK(refused.message().find("saved map") != std::string::npos);
+  CHECK(refused.message().find("map.* settings") != std::string::npos);
+}
