@@ -399,6 +399,9 @@ void write_sae_summary(tools::JsonWriter& json, const fsm::SaeMission& sae) {
       .value("ggs_legs", st.ggs_legs)
       .value("ggs_legs_skipped", st.ggs_legs_skipped)
       .value("steps_abandoned", st.steps_abandoned)
+      .value("plans_sent", st.plans_sent)
+      .value("motion_failures", st.motion_failures)
+      .value("planning_failures", st.planning_failures)
       .value("final_state", std::string(sae.state_name(sae.current_state())))
       .value("lighthouse_count", static_cast<std::uint64_t>(lighthouses.size()));
   json.begin_array("lighthouses");
