@@ -1,8 +1,13 @@
 #include "tests/support.hpp"
 
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 namespace sae::test {
 
@@ -26,6 +31,25 @@ std::string temporary_dir(const std::string& name) {
   std::filesystem::remove_all(path);
   std::filesystem::create_directories(path);
   return path.string();
+}
+
+std::string run_sae_sim_summary(const std::string& arguments, const std::string& name) {
+  const std::string out = temporary_dir(name);
+  const std::string command = tools_dir() + "/sae-sim " + arguments + " --quiet --out " + out +
+                              " > " + out + "/log.txt 2>&1";
+  const int status = std::system(command.c_str());
+  REQUIRE(WIFEXITED(status));
+  REQUIRE(WEXITSTATUS(status) == 0);
+  std::ifstream in(out + "/summary.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+double number_after(const std::string& json, const std::string& key) {
+  const auto at = json.find("\"" + key + "\": ");
+  if (at == std::string::npos) return -1.0;
+  return std::atof(json.c_str() + at + key.size() + 4);
 }
 
 }  // namespace sae::test

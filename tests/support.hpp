@@ -12,5 +12,10 @@ std::string source_dir();
 std::string tools_dir();
 // A fresh empty folder under the build tree for one test's outputs.
 std::string temporary_dir(const std::string& name);
+// Runs `sae-sim <arguments> --quiet --out <fresh folder named name>`; requires exit 0 (Catch
+// REQUIRE) and returns summary.json's text.
+std::string run_sae_sim_summary(const std::string& arguments, const std::string& name);
+// The number after "key": in a summary.json text, or -1 when the key is absent.
+double number_after(const std::string& json, const std::string& key);
 
 }  // namespace sae::test

@@ -8,6 +8,7 @@
 #include "engine/saved_map.hpp"
 #include "tests/engine_fixture.hpp"
 #include "tests/support.hpp"
+#include "tools/common/scoring.hpp"
 
 using namespace sae;
 
@@ -54,9 +55,7 @@ Run tour(bool loop_closure, double duration_s) {
   for (const auto& closure : robot.engine->visual().closures()) {
     ++run.closures;
     const Pose2 truth = run.keyframe_truth[closure.from].between(run.keyframe_truth[closure.to]);
-    const Pose2 error = truth.between(closure.measurement);
-    if (std::hypot(error.x, error.y) > 0.3 || std::fabs(wrap_angle(error.yaw)) > 10.0 * kPi / 180.0)
-      ++run.false_closures;
+    if (tools::pose_is_wrong(closure.measurement, truth)) ++run.false_closures;
   }
   // The snapshot carries the view scores the SAE planners read.
   const auto& snapshot = robot.engine->snapshot();

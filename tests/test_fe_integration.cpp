@@ -1,35 +1,17 @@
 // Frontier exploration end to end, as a user runs it: with perfect odometry, FE must explore the
 // world to coverage >= 0.97 (scored against simulator ground truth) and return home.
-#include <sys/wait.h>
-
 #include <catch2/catch.hpp>
-#include <cstdlib>
-#include <fstream>
-#include <sstream>
 
 #include "tests/support.hpp"
 
 using namespace sae;
 
 namespace {
-double number_after(const std::string& json, const std::string& key) {
-  const auto at = json.find("\"" + key + "\": ");
-  if (at == std::string::npos) return -1.0;
-  return std::atof(json.c_str() + at + key.size() + 4);
-}
+using test::number_after;
 
 std::string explore(const std::string& world_arguments, const std::string& name) {
-  const std::string out = test::temporary_dir("fe-" + name);
-  const std::string command = test::tools_dir() + "/sae-sim " + world_arguments +
-                              " --strategy fe --drift 0 --duration-s 3000 --quiet --out " + out +
-                              " > " + out + "/log.txt 2>&1";
-  const int status = std::system(command.c_str());
-  REQUIRE(WIFEXITED(status));
-  REQUIRE(WEXITSTATUS(status) == 0);
-  std::ifstream in(out + "/summary.json");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  return test::run_sae_sim_summary(world_arguments + " --strategy fe --drift 0 --duration-s 3000",
+                                   "fe-" + name);
 }
 
 void check_explored(const std::string& summary) {

@@ -126,4 +126,10 @@ double ate_rmse_m(const std::vector<Pose2>& believed_map, const std::vector<Pose
   return std::sqrt(sum / static_cast<double>(n));
 }
 
+bool pose_is_wrong(const Pose2& estimate, const Pose2& truth) {
+  const Pose2 error = truth.between(estimate);
+  return std::hypot(error.x, error.y) > kWrongPoseM ||
+         std::fabs(wrap_angle(error.yaw)) > kWrongPoseRad;
+}
+
 }  // namespace sae::tools

@@ -42,4 +42,10 @@ double map_accuracy(const sim::World& world, const algos::OccupancyGrid& map, in
 double ate_rmse_m(const std::vector<Pose2>& believed_map, const std::vector<Pose2>& true_world,
                   const Pose2& true_start_world);
 
+// A pose estimate (a loop-closure measurement, a relocalisation) is wrong when it is off from the
+// truth by more than 0.3 m or 10 degrees (the criterion for false closures).
+constexpr double kWrongPoseM = 0.3;
+constexpr double kWrongPoseRad = 10.0 * kPi / 180.0;
+bool pose_is_wrong(const Pose2& estimate, const Pose2& truth);
+
 }  // namespace sae::tools

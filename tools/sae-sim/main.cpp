@@ -266,7 +266,8 @@ void write_visual_summary(tools::JsonWriter& json, const engine::Engine& engine,
     const double e_m = std::hypot(error.x, error.y), e_rad = std::fabs(wrap_angle(error.yaw));
     worst_m = std::max(worst_m, e_m);
     worst_rad = std::max(worst_rad, e_rad);
-    if (e_m > 0.3 || e_rad > 10.0 * kPi / 180.0) ++false_closures;
+    if (tools::pose_is_wrong(closure.measurement, truth[closure.from].between(truth[closure.to])))
+      ++false_closures;
     closed[closure.to] = 1;
   }
   std::vector<char> stored(truth.size(), 0);
@@ -364,9 +365,7 @@ void write_relocalisation_summary(tools::JsonWriter& json, const engine::Engine&
   std::uint64_t false_relocalisations = 0;
   for (const engine::RelocalisationEvent& event : r.events()) {
     if (event.keyframe >= truth.size()) continue;
-    const Pose2 error = truth[event.keyframe].between(event.pose);
-    if (std::hypot(error.x, error.y) > 0.3 || std::fabs(wrap_angle(error.yaw)) > 10.0 * kPi / 180.0)
-      ++false_relocalisations;
+    if (tools::pose_is_wrong(event.pose, truth[event.keyframe])) ++false_relocalisations;
   }
   json.value("map_loaded", map_loaded)
       .value("relocalisations", r.counters().relocalised)
