@@ -23,6 +23,8 @@ const char* to_string(EngineState state) {
       return "paused";
     case EngineState::stopped:
       return "stopped";
+    case EngineState::finishing:
+      return "finishing";
     case EngineState::finished:
       return "finished";
   }
@@ -50,7 +52,7 @@ Status Engine::configure(const EngineOptions& options) {
   s = keyframe_policy_.configure(options.keyframe_policy);
   if (!s) return s;
 
-  algos::MotionOptions motion_options;
+  algos::MotionOptions motion_options = options.motion;
   motion_options.control_period_s = 1.0 / options.control_rate_hz;
   motion_options.max_linear_m_s = std::min(motion_options.max_linear_m_s, options.max_linear_m_s);
   motion_options.max_angular_rad_s =
@@ -363,9 +365,14 @@ void Engine::tick() {
     mission_.tick(input, *this);
     if (mission_.state() != fsm::MissionState::running) {
       motion_.cancel();
-      state_ = EngineState::finished;
+      state_ = EngineState::finishing;
+      finishing_since_ns_ = now_ns;
     }
   }
+  if (state_ == EngineState::finishing &&
+      (!slam_.busy() ||
+       now_ns - finishing_since_ns_ >= hal::from_seconds(options_.finish_timeout_s)))
+    state_ = EngineState::finished;
 
   hal::VelocityCommand command;
   if (state_ == EngineState::running) {

@@ -27,7 +27,19 @@
 
 namespace sae::engine {
 
-enum class EngineState { unconfigured, ready, calibrating, running, paused, stopped, finished };
+// finishing: the mission has ended and the base is held still while the SLAM back-end completes
+// the optimisation and map rebuild it has in hand (bounded by EngineOptions::finish_timeout_s), so
+// the map handed over agrees with the final pose graph.
+enum class EngineState {
+  unconfigured,
+  ready,
+  calibrating,
+  running,
+  paused,
+  stopped,
+  finishing,
+  finished
+};
 const char* to_string(EngineState state);
 
 struct EngineCounters {
@@ -120,6 +132,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   EngineOptions options_;
   MemoryBudget budget_{0};
   EngineState state_ = EngineState::unconfigured;
+  hal::TimeNs finishing_since_ns_ = 0;
   hal::TimeNs period_ns_ = 0;
   hal::TimeNs snapshot_period_ns_ = 0;
   hal::TimeNs next_snapshot_ns_ = 0;

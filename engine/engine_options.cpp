@@ -21,11 +21,12 @@ Status EngineOptions::validate() const {
                  "engine.imu_batch_capacity must be within [1, 100000] samples");
   report.require_range("engine.max_linear_m_s", max_linear_m_s, 0.01, 3.0, "m/s");
   report.require_range("engine.max_angular_rad_s", max_angular_rad_s, 0.05, 10.0, "rad/s");
+  report.require_range("engine.finish_timeout_s", finish_timeout_s, 0.0, 3600.0, "s");
   Status s = report.status();
   if (!s) return s;
-  for (const Status& module :
-       {map.validate(), scan.validate(), keyframe_policy.validate(), keyframes.validate(),
-        dead_reckoning.validate(), slam.validate(), visual.validate(), relocalisation.validate()})
+  for (const Status& module : {map.validate(), scan.validate(), keyframe_policy.validate(),
+                               keyframes.validate(), dead_reckoning.validate(), slam.validate(),
+                               visual.validate(), relocalisation.validate(), motion.validate()})
     if (!module) return module;
   return Status::ok();
 }
@@ -52,6 +53,7 @@ const Key kKeys[] = {
     {"engine.imu_batch_capacity", Kind::count, nullptr, SAE_COUNT(imu_batch_capacity)},
     {"engine.max_linear_m_s", Kind::real, SAE_REAL(max_linear_m_s), nullptr},
     {"engine.max_angular_rad_s", Kind::real, SAE_REAL(max_angular_rad_s), nullptr},
+    {"engine.finish_timeout_s", Kind::real, SAE_REAL(finish_timeout_s), nullptr},
     {"map.resolution_m", Kind::real, SAE_REAL(map.resolution_m), nullptr},
     {"map.width_m", Kind::real, SAE_REAL(map.width_m), nullptr},
     {"map.height_m", Kind::real, SAE_REAL(map.height_m), nullptr},
@@ -97,6 +99,9 @@ const Key kKeys[] = {
     {"relocalisation.saved_keyframes_per_tick", Kind::count, nullptr,
      SAE_COUNT(relocalisation.saved_keyframes_per_tick)},
     {"relocalisation.min_matches", Kind::count, nullptr, SAE_COUNT(relocalisation.min_matches)},
+    {"motion.safety_margin_m", Kind::real, SAE_REAL(motion.safety_margin_m), nullptr},
+    {"motion.unobserved_margin_m", Kind::real, SAE_REAL(motion.unobserved_margin_m), nullptr},
+    {"motion.lookahead_m", Kind::real, SAE_REAL(motion.lookahead_m), nullptr},
     {"odometry.wheel_base_m", Kind::real, SAE_REAL(dead_reckoning.wheel_base_m), nullptr},
     {"odometry.gyro_calibration_s", Kind::real, SAE_REAL(dead_reckoning.gyro_calibration_s),
      nullptr},

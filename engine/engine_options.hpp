@@ -7,6 +7,7 @@
 #include "algos/mapping/keyframe_store.hpp"
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
+#include "algos/motion/motion_planner.hpp"
 #include "engine/map_relocaliser.hpp"
 #include "engine/slam_backend.hpp"
 #include "engine/visual_frontend.hpp"
@@ -26,6 +27,9 @@ struct EngineOptions {
   std::size_t imu_batch_capacity = 64;           // IMU samples drained per tick
   double max_linear_m_s = 0.30;    // engine-side speed cap (the base clamps to its own limits too)
   double max_angular_rad_s = 1.0;  // engine-side turn-rate cap
+  // After the mission ends, the base stands still for at most this long while the SLAM back-end
+  // finishes its optimisation and map rebuild (the final global correction reaches the map).
+  double finish_timeout_s = 120.0;
 
   algos::OccupancyOptions map;
   algos::ScanOptions scan;
@@ -35,6 +39,10 @@ struct EngineOptions {
   SlamOptions slam;
   VisualOptions visual;
   RelocalisationOptions relocalisation;
+  // The local planner. The engine overrides the control period, the speed caps (the smaller of
+  // these and max_linear_m_s / max_angular_rad_s above), the footprint (from the base drive) and
+  // the scan capacity (from the depth sensor); every other field is used as given.
+  algos::MotionOptions motion;
 
   // Checks this struct and every module's options; the message names each bad field.
   Status validate() const;

@@ -63,7 +63,8 @@ void FeMission::tick(const MissionInput& input, MotionPort& motion) {
   motion_ = &motion;
   if (start_s_ < 0.0) start_s_ = hal::to_seconds(input.now_ns);
   // Every snapshot's changes reach the planners, whichever tick they evaluate on.
-  if (input.snapshot_is_new && input.snapshot != nullptr) pending_changes_.include(input.snapshot->changed);
+  if (input.snapshot_is_new && input.snapshot != nullptr)
+    pending_changes_.include(input.snapshot->changed);
   machine_.dispatch(Event::of(kTick));
   input_ = nullptr;
   motion_ = nullptr;
@@ -179,19 +180,24 @@ Reply FeMission::exploring(const Event& e) {
         break;
     }
   }
+  if (has_goal_ && !explorer_.evaluating() && explorer_.committed(input_->pose, previous_))
+    return Reply::handled();  // see the goal through
   ExplorerOutcome result = ExplorerOutcome::not_ready;
   if (explorer_.evaluating()) {
     // A sliced evaluation in progress: its search advances by a bounded amount per tick.
     if (!explorer_.continue_evaluation(options_.search_expansions_per_tick, work_units_, result))
       return Reply::handled();
   } else {
-    if (!evaluate_now || input_->snapshot == nullptr || input_->snapshot->sequence == 0) return Reply::handled();
+    if (!evaluate_now || input_->snapshot == nullptr || input_->snapshot->sequence == 0)
+      return Reply::handled();
     next_evaluation_s_ = now_s + options_.reevaluation_period_s;
     ++statistics_.evaluations;
-    const bool finished = explorer_.begin_evaluation(input_->snapshot->grid, pending_changes_, input_->pose,
-                                                     previous_, now_s, work_units_, result);
+    const bool finished =
+        explorer_.begin_evaluation(input_->snapshot->grid, pending_changes_, input_->pose,
+                                   previous_, now_s, work_units_, result);
     pending_changes_ = algos::CellBox{};
-    if (!finished && !explorer_.continue_evaluation(options_.search_expansions_per_tick, work_units_, result))
+    if (!finished &&
+        !explorer_.continue_evaluation(options_.search_expansions_per_tick, work_units_, result))
       return Reply::handled();
   }
   switch (result) {

@@ -25,6 +25,7 @@ Status FrontierExplorerOptions::validate() const {
   ValidationReport report("frontier explorer");
   report.require_range("blacklist_radius_m", blacklist_radius_m, 0.05, 5.0, "m");
   report.require_range("path_spacing_m", path_spacing_m, 0.01, 2.0, "m");
+  report.require_range("commit_distance_m", commit_distance_m, 0.0, 10.0, "m");
   report.require(max_path_points >= 2 && max_path_points <= 1000000,
                  "max_path_points must be within [2, 1000000]");
   return report.status();
@@ -77,18 +78,21 @@ void FrontierExplorer::resample_path() {
   }
 }
 
-bool FrontierExplorer::begin_evaluation(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
-                                        const Pose2& robot, const algos::PreviousGoal& previous, double now_s,
+bool FrontierExplorer::begin_evaluation(const algos::OccupancyGrid& grid,
+                                        const algos::CellBox& changed, const Pose2& robot,
+                                        const algos::PreviousGoal& previous, double now_s,
                                         std::uint64_t& work_units, ExplorerOutcome& outcome) {
   outcome = begin(grid, changed, robot, previous, now_s, work_units);
   return !evaluating_;
 }
 
-ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
-                                        const Pose2& robot, const algos::PreviousGoal& previous, double now_s,
+ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid,
+                                        const algos::CellBox& changed, const Pose2& robot,
+                                        const algos::PreviousGoal& previous, double now_s,
                                         std::uint64_t& work_units) {
   evaluating_ = false;
-  if (costmap_.update(grid, changed) != algos::Costmap::BuildResult::built) return ExplorerOutcome::not_ready;
+  if (costmap_.update(grid, changed) != algos::Costmap::BuildResult::built)
+    return ExplorerOutcome::not_ready;
   work_units += changed.empty() ? 0
                                 : static_cast<std::uint64_t>(changed.max_x - changed.min_x + 1) *
                                       static_cast<std::uint64_t>(changed.max_y - changed.min_y + 1);
@@ -96,12 +100,14 @@ ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid, const 
   const algos::CellIndex robot_cell = grid.cell_at(robot.position());
   if (!grid.contains(robot_cell)) return ExplorerOutcome::not_ready;
   blacklist_.expire(grid, now_s);
-  const algos::FrontierStatus detected = detected_once_ ? detector_.update(grid, robot_cell, frontier_changes_)
-                                                        : detector_.detect(grid, robot_cell);
+  const algos::FrontierStatus detected = detected_once_
+                                             ? detector_.update(grid, robot_cell, frontier_changes_)
+                                             : detector_.detect(grid, robot_cell);
   frontier_changes_ = algos::CellBox{};
   detected_once_ = true;
   work_units += detector_.stats().outer_cells + detector_.stats().inner_cells;
-  if (detected == algos::FrontierStatus::no_free_start || detected == algos::FrontierStatus::not_reserved ||
+  if (detected == algos::FrontierStatus::no_free_start ||
+      detected == algos::FrontierStatus::not_reserved ||
       detected == algos::FrontierStatus::size_mismatch)
     return ExplorerOutcome::not_ready;
   if (detector_.frontier_count() == 0) return ExplorerOutcome::no_frontier;
@@ -111,7 +117,8 @@ ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid, const 
   robot_ = robot;
   previous_ = previous;
   expansions_before_ = 0;
-  selector_.begin(costmap_, planner_, robot_, viewpoint_generator_.viewpoints(), detector_, previous_, blacklist_);
+  selector_.begin(costmap_, planner_, robot_, viewpoint_generator_.viewpoints(), detector_,
+                  previous_, blacklist_);
   evaluating_ = true;
   return ExplorerOutcome::not_ready;
 }
@@ -136,13 +143,15 @@ ExplorerOutcome FrontierExplorer::finish() {
   if (selection_.outcome != algos::SelectionOutcome::selected) return ExplorerOutcome::unreachable;
   goal_ = viewpoint_generator_.viewpoints()[selection_.viewpoint_index];
   goal_frontier_ = detector_.frontier(goal_.frontier_index);
-  if (planner_.extract_path(goal_.cell, cells_) != algos::PathResult::ok) return ExplorerOutcome::unreachable;
+  if (planner_.extract_path(goal_.cell, cells_) != algos::PathResult::ok)
+    return ExplorerOutcome::unreachable;
   resample_path();
   return ExplorerOutcome::selected;
 }
 
-ExplorerOutcome FrontierExplorer::evaluate(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
-                                           const Pose2& robot, const algos::PreviousGoal& previous, double now_s,
+ExplorerOutcome FrontierExplorer::evaluate(const algos::OccupancyGrid& grid,
+                                           const algos::CellBox& changed, const Pose2& robot,
+                                           const algos::PreviousGoal& previous, double now_s,
                                            std::uint64_t& work_units) {
   ExplorerOutcome outcome = ExplorerOutcome::not_ready;
   if (begin_evaluation(grid, changed, robot, previous, now_s, work_units, outcome)) return outcome;
@@ -163,13 +172,14 @@ ExplorerOutcome FrontierExplorer::evaluate(const algos::OccupancyGrid& grid, con
   return evaluate(grid, whole(grid), robot, previous, now_s, work_units);
 }
 
-algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid, const Pose2& robot, Point2 target,
-                                              std::uint64_t& work_units) {
+algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid, const Pose2& robot,
+                                              Point2 target, std::uint64_t& work_units) {
   return plan_to(grid, whole(grid), robot, target, work_units);
 }
 
-algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
-                                              const Pose2& robot, Point2 target, std::uint64_t& work_units) {
+algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid,
+                                              const algos::CellBox& changed, const Pose2& robot,
+                                              Point2 target, std::uint64_t& work_units) {
   if (costmap_.update(grid, changed) != algos::Costmap::BuildResult::built)
     return algos::SearchStatus::invalid_endpoint;
   frontier_changes_.include(changed);

@@ -29,6 +29,12 @@ struct FrontierExplorerOptions {
   double blacklist_radius_m = 0.5;  // a failed viewpoint blocks candidates this close
   double path_spacing_m = 0.15;     // waypoint spacing of plans sent to the motion planner
   std::size_t max_path_points = 4096;
+  // A goal whose viewpoint is this close (straight line) is kept until it is reached or fails:
+  // re-evaluation does not preempt it. Near a cluster of small frontiers (chair legs) two
+  // viewpoints beside the robot can otherwise take turns as the view changes, and the robot
+  // turns back and forth for ever (a 2-cycle seen on aws_small_house: 585 goal switches, stuck
+  // from 690 s). 0: never commit.
+  double commit_distance_m = 1.0;
 
   Status validate() const;
 };
@@ -43,6 +49,11 @@ const char* to_string(ExplorerOutcome outcome);
 
 class FrontierExplorer {
  public:
+  // True when the active goal `goal` is within commit_distance_m of the robot: the mission then
+  // skips re-evaluation and lets the plan finish.
+  bool committed(const Pose2& robot, const algos::PreviousGoal& goal) const {
+    return goal.valid && distance(robot.position(), goal.viewpoint) <= options_.commit_distance_m;
+  }
   static std::size_t bytes_required(const FrontierExplorerOptions& options,
                                     const algos::OccupancyGrid& geometry);
   // Start-up, for grids of the geometry of `geometry` (the snapshot grid).
@@ -50,24 +61,26 @@ class FrontierExplorer {
 
   // One evaluation on `grid` (a snapshot) from the robot pose. Work units are added.
   // Without a changed box: everything is rebuilt (simple, O(grid)).
-  ExplorerOutcome evaluate(const algos::OccupancyGrid& grid, const Pose2& robot, const algos::PreviousGoal& previous,
-                           double now_s, std::uint64_t& work_units);
+  ExplorerOutcome evaluate(const algos::OccupancyGrid& grid, const Pose2& robot,
+                           const algos::PreviousGoal& previous, double now_s,
+                           std::uint64_t& work_units);
   algos::SearchStatus plan_to(const algos::OccupancyGrid& grid, const Pose2& robot, Point2 target,
                               std::uint64_t& work_units);
   // `changed` holds every cell changed since the previous evaluate()/plan_to() (the costmap and
   // the frontiers are updated only there); an empty box with a first call builds everything.
-  ExplorerOutcome evaluate(const algos::OccupancyGrid& grid, const algos::CellBox& changed, const Pose2& robot,
-                           const algos::PreviousGoal& previous, double now_s,
+  ExplorerOutcome evaluate(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
+                           const Pose2& robot, const algos::PreviousGoal& previous, double now_s,
                            std::uint64_t& work_units);
   // The same evaluation sliced over ticks: begin_evaluation() does the incremental map work
   // (costmap, frontiers, viewpoints: a few thousand cells after a scan) and starts the cost
   // search; continue_evaluation() advances the search by at most `max_expansions` per call and
   // returns running until the outcome is known.
   // Both return true once `outcome` holds the result (false: call continue_evaluation() again).
-  bool begin_evaluation(const algos::OccupancyGrid& grid, const algos::CellBox& changed, const Pose2& robot,
-                        const algos::PreviousGoal& previous, double now_s, std::uint64_t& work_units,
-                        ExplorerOutcome& outcome);
-  bool continue_evaluation(std::size_t max_expansions, std::uint64_t& work_units, ExplorerOutcome& outcome);
+  bool begin_evaluation(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
+                        const Pose2& robot, const algos::PreviousGoal& previous, double now_s,
+                        std::uint64_t& work_units, ExplorerOutcome& outcome);
+  bool continue_evaluation(std::size_t max_expansions, std::uint64_t& work_units,
+                           ExplorerOutcome& outcome);
   bool evaluating() const { return evaluating_; }
   // Drops a sliced evaluation in progress (its inputs went stale); map work already done stays.
   void abandon_evaluation() { evaluating_ = false; }
@@ -81,8 +94,8 @@ class FrontierExplorer {
   double path_length_m() const { return path_length_m_; }
 
   // Path from the robot to `target` on the costmap of the last evaluate() (A*, full search).
-  algos::SearchStatus plan_to(const algos::OccupancyGrid& grid, const algos::CellBox& changed, const Pose2& robot,
-                              Point2 target, std::uint64_t& work_units);
+  algos::SearchStatus plan_to(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
+                              const Pose2& robot, Point2 target, std::uint64_t& work_units);
 
   // Records a real failure at the goal (never for preempted or cancelled plans).
   algos::BlacklistAddResult blacklist_goal(const algos::OccupancyGrid& grid, Point2 where,
@@ -95,8 +108,9 @@ class FrontierExplorer {
 
  private:
   void resample_path();
-  ExplorerOutcome begin(const algos::OccupancyGrid& grid, const algos::CellBox& changed, const Pose2& robot,
-                        const algos::PreviousGoal& previous, double now_s, std::uint64_t& work_units);
+  ExplorerOutcome begin(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
+                        const Pose2& robot, const algos::PreviousGoal& previous, double now_s,
+                        std::uint64_t& work_units);
   ExplorerOutcome finish();
 
   FrontierExplorerOptions options_;

@@ -659,6 +659,7 @@ Reply SaeMission::exploring(const Event& e) {
     }
   }
   if (!evaluate_now || snap.sequence == 0 || plans_this_tick_ > 0) return Reply::handled();
+  if (has_goal_ && explorer_.committed(input_->pose, previous_)) return Reply::handled();
   next_evaluation_s_ = now + options_.reevaluation_period_s;
   ++statistics_.evaluations;
   const ExplorerOutcome result =

@@ -64,7 +64,9 @@ TEST_CASE("pause holds the robot still, resume carries on, stop ends the run") {
       robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
     }
   };
-  step(100);
+  // 15 s: long enough to be under way (the start is slow: the unobserved-space check holds the
+  // robot back until it has looked at the cells beside it).
+  step(150);
   REQUIRE(robot.sim.distance_travelled_m() > 0.5);
   robot.engine->pause();
   CHECK(robot.engine->state() == engine::EngineState::paused);

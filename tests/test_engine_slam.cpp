@@ -27,6 +27,10 @@ Outcome drive(bool close_loops, double duration_s) {
   engine::EngineOptions options;
   // Only the closures this test adds: the visual front-end's own would blur the comparison.
   options.visual.loop_closure_enabled = false;
+  // The route as it was driven when this test was written: with the motion planner's
+  // unobserved-space check the path changes, and on that path this seed's drift happens to stay
+  // small (open-loop ATE 0.18 m instead of 0.46 m), which leaves closures little to correct.
+  options.motion.unobserved_margin_m = -1.0;
   REQUIRE(robot.build(1, 21, 2.0, options));
   robot.engine->start();
   std::vector<Pose2> true_keyframes;
@@ -103,4 +107,89 @@ TEST_CASE("a loop closure to an unknown keyframe is refused") {
   CHECK(robot.engine->add_loop_closure(0, 1, Pose2{}, not_positive) ==
         engine::LoopClosureResult::rejected);
   CHECK(robot.engine->slam().loop_closures() == 0);
+}
+
+namespace {
+// Turns in place (keyframes every 15 degrees) until told to end.
+class SpinMission final : public fsm::Mission {
+ public:
+  SpinMission() { plan_.reserve(4); }
+  const char* name() const override { return "spin"; }
+  std::size_t bytes_required() const override { return 0; }
+  void tick(const fsm::MissionInput&, fsm::MotionPort& motion) override {
+    if (!sent_) {
+      plan_.kind = algos::PlanKind::rotate_full_turn;
+      plan_.rotation_rad = 20.0 * kPi;
+      motion.send(plan_);
+      sent_ = true;
+    }
+  }
+  fsm::MissionState state() const override {
+    return done ? fsm::MissionState::succeeded : fsm::MissionState::running;
+  }
+  const char* termination() const override { return done ? "told to end" : ""; }
+  bool done = false;
+
+ private:
+  algos::Plan plan_;
+  bool sent_ = false;
+};
+
+struct FinishRun {
+  std::uint64_t rebuilds_when_ended = 0, rebuilds_at_finish = 0;
+  int finishing_ticks = 0;
+  bool still_while_finishing = true;
+  bool busy_at_finish = true;
+};
+
+// Spins until 30 keyframes exist, adds a loop closure (the true relative pose), ends the mission
+// on the same tick and ticks until the engine reports finished.
+FinishRun end_with_a_correction_pending(double finish_timeout_s) {
+  sim::World world;
+  REQUIRE(sim::generate_home(1, sim::HomeGeneratorOptions{}, world));
+  sim::SimBackend backend;
+  REQUIRE(backend.init(world, sim::SimOptions{}, 5));
+  SpinMission mission;
+  engine::EngineOptions options;
+  options.visual.loop_closure_enabled = false;
+  options.finish_timeout_s = finish_timeout_s;
+  engine::Engine engine(backend.hal(), mission);
+  REQUIRE(engine.configure(options));
+  engine.start();
+  std::vector<Pose2> truth;
+  FinishRun run;
+  for (int tick = 0; tick < 6000 && engine.state() != engine::EngineState::finished; ++tick) {
+    engine.tick();
+    while (truth.size() < engine.keyframes().size()) truth.push_back(backend.true_pose());
+    if (!mission.done && engine.keyframes().size() >= 30) {
+      Eigen::Matrix3d information = Eigen::Matrix3d::Identity() * 1e4;
+      REQUIRE(engine.add_loop_closure(0, 29, truth[0].between(truth[29]), information) ==
+              engine::LoopClosureResult::added);
+      mission.done = true;
+      run.rebuilds_when_ended = engine.slam().rebuilds();
+    } else if (engine.state() == engine::EngineState::finishing) {
+      ++run.finishing_ticks;
+      const hal::VelocityCommand c = engine.last_command();
+      if (c.linear_m_s != 0.0 || c.angular_rad_s != 0.0) run.still_while_finishing = false;
+    }
+    backend.advance_to(backend.now_ns() + hal::from_seconds(0.1));
+  }
+  REQUIRE(engine.state() == engine::EngineState::finished);
+  run.rebuilds_at_finish = engine.slam().rebuilds();
+  run.busy_at_finish = engine.slam().busy();
+  return run;
+}
+}  // namespace
+
+TEST_CASE("when the mission ends the engine holds still until the pending correction is mapped") {
+  const FinishRun waited = end_with_a_correction_pending(120.0);
+  CHECK(waited.finishing_ticks >= 1);
+  CHECK(waited.still_while_finishing);
+  CHECK_FALSE(waited.busy_at_finish);
+  CHECK(waited.rebuilds_at_finish == waited.rebuilds_when_ended + 1);
+  // With no time allowed the engine finishes at once and the rebuild never lands.
+  const FinishRun hurried = end_with_a_correction_pending(0.0);
+  CHECK(hurried.finishing_ticks == 0);
+  CHECK(hurried.busy_at_finish);
+  CHECK(hurried.rebuilds_at_finish == hurried.rebuilds_when_ended);
 }

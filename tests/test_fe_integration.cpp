@@ -34,3 +34,12 @@ TEST_CASE("FE explores the AWS small house with perfect odometry and returns hom
   check_explored(
       explore("--world " + test::shared_data_dir() + "/maps/ros/aws_small_house/map.yaml", "aws"));
 }
+
+TEST_CASE("FE explores turtlebot3_world among its pillars with perfect odometry, without contact") {
+  // The pillars' far sides stay unseen until the robot is beside them: this world caught the arc
+  // that brushed an unobserved pillar corner and the no-return beams that erased a pillar face
+  // seen nearer than the depth sensor's minimum range.
+  if (!test::shared_data_available("maps/ros/turtlebot3_world/map.yaml")) return;
+  check_explored(
+      explore("--world " + test::shared_data_dir() + "/maps/ros/turtlebot3_world/map.yaml", "tb3"));
+}

@@ -194,7 +194,7 @@ TEST_CASE(
       if (std::fabs(sim.grid.center_of({x, y}).y - 2.0) > 0.2) sim.grid.set_log_odds({x, y}, 0.0f);
   sim.grid.set_log_odds(sim.grid.cell_at({1.175, 2.025}), 0.0f);
   MotionOptions checked;
-  checked.unobserved_margin_m = 0.0;  // the check is off by default
+  checked.unobserved_margin_m = 0.0;  // the default, set here so the test states it
   REQUIRE(sim.planner.reserve(checked));
   sim.pose = {0.97, 2.0, 0.0};  // sensor at (1.07, 2.0), 60 degree view, blind below 0.1 m
   sim.step();                   // no plan: builds the fields only; open view, no returns

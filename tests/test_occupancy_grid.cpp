@@ -137,3 +137,38 @@ TEST_CASE("a beam without a return clears only up to where its neighbours see an
   integrate_scan(g, geometry, Pose2{0.05, 0.05, 0.0}, open);
   CHECK(g.state(g.cell_at({1.05, 0.05})) == CellState::unknown);
 }
+
+TEST_CASE("a beam without a return never erases an obstacle the map holds (too near to range)") {
+  OccupancyOptions o;
+  o.resolution_m = 0.1;
+  o.width_m = 10.0;
+  o.height_m = 10.0;
+  OccupancyGrid g;
+  REQUIRE(g.reserve(o));
+  hal::DepthSensorInfo info;
+  info.intrinsics = {9, 1, 1000.0, 1000.0, 4.5, 0.0};
+  info.min_range_m = 0.2;
+  info.max_range_m = 4.0;
+  ScanOptions so;
+  so.band_rows = 1;
+  so.no_return_free_m = 2.5;
+  so.no_return_neighbours = 3;
+  ScanGeometry geometry;
+  REQUIRE(geometry.configure(info, so));
+  // Seen from 1 m away, a pillar face at x = 1.05 m (cell 10) is mapped as occupied.
+  float far_view[9] = {1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f};
+  integrate_scan(g, geometry, Pose2{0.05, 0.05, 0.0}, far_view);
+  REQUIRE(g.state(g.cell_at({1.05, 0.05})) == CellState::occupied);
+  // Right up against it, nearer than the 0.2 m minimum range, every beam reads zero. Many such
+  // scans must leave the face occupied and the cells behind it unknown, while the free space in
+  // front of it (x = 0.95 m) stays free.
+  float too_near[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  for (int i = 0; i < 20; ++i) integrate_scan(g, geometry, Pose2{0.90, 0.05, 0.0}, too_near);
+  CHECK(g.state(g.cell_at({1.05, 0.05})) == CellState::occupied);
+  CHECK(g.state(g.cell_at({1.55, 0.05})) == CellState::unknown);
+  CHECK(g.state(g.cell_at({0.95, 0.05})) == CellState::free);
+  // A real return beyond the face is direct evidence and may still clear it (a moved obstacle).
+  float through[9] = {2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f};
+  for (int i = 0; i < 20; ++i) integrate_scan(g, geometry, Pose2{0.05, 0.05, 0.0}, through);
+  CHECK(g.state(g.cell_at({1.05, 0.05})) == CellState::free);
+}

@@ -117,9 +117,17 @@ std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry,
     const int dx = std::abs(end.x - x), dy = -std::abs(end.y - y);
     const int sx = x < end.x ? 1 : -1, sy = y < end.y ? 1 : -1;
     int err = dx + dy;
+    bool stopped = false;
     while (!(x == end.x && y == end.y)) {
       const CellIndex c{x, y};
       if (!grid.contains(c)) break;
+      // A zero reading is also what the sensor gives for a surface nearer than its minimum range,
+      // so a no-return beam must never erase an obstacle the map already holds: it stops at the
+      // first cell with net hit evidence. Only a real return can clear such a cell.
+      if (!hit_at_end && grid.log_odds_at(grid.index(c)) > 0.0f) {
+        stopped = true;
+        break;
+      }
       grid.add_log_odds(grid.index(c), miss);
       ++updated;
       const int e2 = 2 * err;
@@ -132,7 +140,8 @@ std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry,
         y += sy;
       }
     }
-    if (x == end.x && y == end.y && grid.contains(end)) {
+    if (!stopped && x == end.x && y == end.y && grid.contains(end) &&
+        (hit_at_end || grid.log_odds_at(grid.index(end)) <= 0.0f)) {
       grid.add_log_odds(grid.index(end), hit_at_end ? hit : miss);
       ++updated;
     }

@@ -5,7 +5,9 @@
 // surfaces beyond its range (open space: free) and for grazing or dark surfaces (not free). Such a
 // beam marks free space only up to the nearest valid return among its neighbouring beams (where an
 // obstacle is known to start), and never farther than no_return_free_m; without that, a room wider
-// than the sensor range could never be explored.
+// than the sensor range could never be explored. The same zero is what the sensor reports for a
+// surface nearer than its minimum range, so a no-return beam never clears a cell that already
+// holds hit evidence: driving up close to a mapped pillar must not erase it.
 #include <cstddef>
 
 #include "algos/mapping/occupancy_grid.hpp"

@@ -61,10 +61,10 @@ struct MotionOptions {
   // robot unseen, so an arc can otherwise brush an obstacle nobody has looked at. Such space
   // stops a rollout like an obstacle does (the robot may drive up to it while it can stop, and
   // looking ahead clears it); cells under the current footprint are exempt (the robot stands on
-  // them). Negative: unobserved space is ignored. Off by default for now: it removed the
-  // turtlebot3_world contact but changed the FE runs on the larger worlds for the worse (aws seed
-  // 1 no longer finished, default seed 2 got pinned where the map is wrongly free); see README.
-  double unobserved_margin_m = -1.0;
+  // them). Negative: unobserved space is ignored. On (0: the bare footprint) since the map no
+  // longer erases obstacles seen nearer than the sensor's minimum range, which had left wrongly
+  // free cells for it to get pinned on.
+  double unobserved_margin_m = 0.0;
 
   // Path following.
   double lookahead_m = 0.60;         // carrot distance ahead of the projection on the path

@@ -71,7 +71,9 @@ std::size_t ViewpointGenerator::bytes_required(const ViewpointOptions& options,
   return FixedVector<Candidate>::bytes_for(rings *
                                            static_cast<std::size_t>(options.angles_per_ring)) +
          FixedVector<CellIndex>::bytes_for(disc) +
-         FixedVector<Viewpoint>::bytes_for(max_viewpoints);
+         FixedVector<Viewpoint>::bytes_for(max_viewpoints) +
+         FixedVector<CellIndex>::bytes_for(
+             static_cast<std::size_t>(options.max_visibility_samples));
 }
 
 Status ViewpointGenerator::reserve(const ViewpointOptions& options, std::size_t max_viewpoints,
@@ -123,6 +125,7 @@ Status ViewpointGenerator::reserve(const ViewpointOptions& options, std::size_t 
       if (std::sqrt(static_cast<double>(dx * dx + dy * dy)) <= limit + 1e-9)
         disc_.push_back({dx, dy});
   viewpoints_.reserve_capacity(max_viewpoints);
+  in_view_.reserve_capacity(static_cast<std::size_t>(options.max_visibility_samples));
   return Status::ok();
 }
 
@@ -187,13 +190,23 @@ Viewpoint ViewpointGenerator::evaluate(const OccupancyGrid& grid, const Costmap&
     any_clear = true;
     const Point2 p = grid.center_of(cell);
     const double yaw = std::atan2(f.centroid.y - p.y, f.centroid.x - p.x);
-    int score = 0;
+    // Samples in range and field of view first (cheap): their count bounds the score, and only
+    // a strictly higher score replaces the best, so lines of sight are traced only while the
+    // candidate can still win. The result is the same as tracing every one.
+    in_view_.clear();
     for (std::size_t s = 0; s < samples; ++s) {
       const CellIndex target = detector.frontier_cell(f, (s * count) / samples);
       const Point2 q = grid.center_of(target);
       if (distance(p, q) > options_.sensor_range_m) continue;
       if (std::fabs(wrap_angle(std::atan2(q.y - p.y, q.x - p.x) - yaw)) > half_fov) continue;
-      any_in_view = true;
+      in_view_.push_back(target);
+    }
+    if (!in_view_.empty()) any_in_view = true;
+    int score = 0;
+    int remaining = static_cast<int>(in_view_.size());
+    for (const CellIndex& target : in_view_) {
+      if (score + remaining <= best_score) break;
+      --remaining;
       if (line_of_sight(grid, cell, target)) ++score;
     }
     if (score > best_score) {

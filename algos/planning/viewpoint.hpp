@@ -97,6 +97,7 @@ class ViewpointGenerator {
   double resolution_m_ = 0.0;
   FixedVector<Candidate> pattern_;
   FixedVector<CellIndex> disc_;
+  FixedVector<CellIndex> in_view_;  // frontier samples in range and field of view (scratch)
   FixedVector<Viewpoint> viewpoints_;
   std::size_t candidates_evaluated_ = 0;
 };
