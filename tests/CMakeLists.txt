@@ -12,6 +12,10 @@ foreach(src ${SAE_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE sae_catch_main)
+  if(name STREQUAL "test_sae_eval")
+    target_link_libraries(${name} PRIVATE sae_eval_core)
+    add_dependencies(${name} sae-eval sae-sim)
+  endif()
   add_test(NAME ${name} COMMAND ${name})
   # Whole explorations (test_*_integration): minutes of simulated time each, run in the release
   # build; the sanitizer build leaves them out (ctest -LE integration) to stay within CI time.

@@ -127,6 +127,8 @@ Status write_map_png(const std::string& path, const algos::OccupancyGrid& map,
     cv::circle(left.image, left.pixel(k), 2, cv::Scalar(0, 200, 255), -1);
   for (const auto& f : overlay.frontier_cells)
     cv::circle(left.image, left.pixel(f), 1, cv::Scalar(255, 80, 0), -1);
+  for (const auto& f : overlay.false_occupied)
+    cv::circle(left.image, left.pixel(f), 2, cv::Scalar(0, 0, 255), -1);
   if (overlay.planned_path.size() >= 2) {
     std::vector<cv::Point> pts;
     for (const auto& p : overlay.planned_path) pts.push_back(left.pixel(p));

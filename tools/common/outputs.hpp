@@ -36,6 +36,8 @@ struct MapOverlay {
   std::vector<std::pair<std::size_t, std::size_t>> lighthouse_connections;
   std::vector<Point2> hull;
   std::vector<Point2> ggs_route;
+  // Occupied map cells with no true obstacle nearby (what map_accuracy counts against the map).
+  std::vector<Point2> false_occupied;
 };
 
 // Two panels side by side: the believed map with the believed trajectory (left) and the true map

@@ -112,6 +112,20 @@ double map_accuracy(const sim::World& world, const algos::OccupancyGrid& map, in
   return occupied == 0 ? 1.0 : static_cast<double>(near_truth) / static_cast<double>(occupied);
 }
 
+std::vector<Point2> false_occupied_cells(const sim::World& world, const algos::OccupancyGrid& map,
+                                         int tolerance_cells) {
+  std::vector<Point2> out;
+  const double tolerance_m = tolerance_cells * map.resolution_m();
+  for (std::size_t i = 0; i < map.cell_count(); ++i) {
+    if (map.state_at(i) != algos::CellState::occupied) continue;
+    const Point2 c = map.center_of(map.cell_of_index(i));
+    if (world.distance_to_obstacle_m(world.start.transform(c), tolerance_m + world.resolution_m) >
+        tolerance_m)
+      out.push_back(c);
+  }
+  return out;
+}
+
 double ate_rmse_m(const std::vector<Pose2>& believed_map, const std::vector<Pose2>& true_world,
                   const Pose2& true_start_world) {
   const std::size_t n = std::min(believed_map.size(), true_world.size());

@@ -36,6 +36,9 @@ double coverage(const sim::World& world, const ExplorableArea& area,
 
 // Fraction of occupied map cells within `tolerance_cells` map cells of a true obstacle.
 double map_accuracy(const sim::World& world, const algos::OccupancyGrid& map, int tolerance_cells);
+// The occupied map cells (centres, map frame) that map_accuracy counts as wrong.
+std::vector<Point2> false_occupied_cells(const sim::World& world, const algos::OccupancyGrid& map,
+                                         int tolerance_cells);
 
 // Root-mean-square position error between the believed trajectory (map frame) and the true one
 // expressed in the map frame (the map frame is the true start pose, so no alignment is fitted).

@@ -214,6 +214,7 @@ class Recorder final : public engine::TickObserver {
     stamps.reserve(ticks);
     believed.reserve(ticks);
     truth.reserve(ticks);
+    collision_events.reserve(kCollisionEventsKept);
   }
   void after_tick(hal::TimeNs now_ns) override {
     stamps.push_back(now_ns);
@@ -225,6 +226,15 @@ class Recorder final : public engine::TickObserver {
       keyframe_distance_m.push_back(engine_.distance_m());
     }
     const double t = hal::to_seconds(now_ns);
+    // Each new contact is kept with where it happened, so that a collision can be found on the
+    // map and classified without rerunning.
+    if (sim_.collisions() > collisions_seen_) {
+      collisions_seen_ = sim_.collisions();
+      if (collision_events.size() < kCollisionEventsKept) {
+        const Pose2 truth_in_map = sim_.true_start_pose().inverse().compose(sim_.true_pose());
+        collision_events.push_back({t, truth_in_map, engine_.pose()});
+      }
+    }
     if (!quiet_ && t >= next_report_s_) {
       std::fprintf(stderr,
                    "[sae-sim] t=%6.0f s of at most %.0f s  distance=%6.1f m  keyframes=%zu  "
@@ -234,6 +244,13 @@ class Recorder final : public engine::TickObserver {
       next_report_s_ += 60.0;
     }
   }
+  struct CollisionEvent {
+    double time_s;
+    Pose2 truth;     // map frame
+    Pose2 believed;  // what the engine thought at that tick
+  };
+  static constexpr std::size_t kCollisionEventsKept = 16;
+  std::vector<CollisionEvent> collision_events;
   std::vector<hal::TimeNs> stamps;
   std::vector<Pose2> believed;
   std::vector<Pose2> truth;
@@ -246,6 +263,7 @@ class Recorder final : public engine::TickObserver {
   double duration_s_;
   bool quiet_;
   double next_report_s_ = 0.0;
+  std::uint64_t collisions_seen_ = 0;
 };
 
 // Loop-closure quality against ground truth: an accepted closure is false when its relative
@@ -586,6 +604,7 @@ int main(int argc, char** argv) {
 
   const std::string dir = args.out + "/";
   tools::MapOverlay overlay;
+  overlay.false_occupied = tools::false_occupied_cells(sim.world(), engine.map(), 2);
   for (std::size_t i = 0; i < engine.keyframes().size(); ++i)
     overlay.keyframes.push_back(engine.keyframes()[i].pose.position());
   for (const auto& p : tour) overlay.planned_path.push_back(p);
@@ -667,6 +686,9 @@ int main(int argc, char** argv) {
       .value("drift", args.drift)
       .value("success", succeeded)
       .value("termination", termination)
+      .value("world_start_x_m", sim.true_start_pose().x)
+      .value("world_start_y_m", sim.true_start_pose().y)
+      .value("world_start_yaw_rad", sim.true_start_pose().yaw)
       .value("sim_time_s", hal::to_seconds(sim.now_ns()))
       .value("ticks", static_cast<std::uint64_t>(engine.statistics().ticks()))
       .value("distance_m", sim.distance_travelled_m())
@@ -675,7 +697,18 @@ int main(int argc, char** argv) {
       .value("map_accuracy", accuracy)
       .value("ate_rmse_m", ate)
       .value("online_pose_rmse_m", online_error)
-      .value("collisions", sim.collisions())
+      .value("collisions", sim.collisions());
+  json.begin_array("collision_events");
+  for (const auto& c : recorder.collision_events)
+    json.begin_object()
+        .value("time_s", c.time_s)
+        .value("x_m", c.truth.x)
+        .value("y_m", c.truth.y)
+        .value("yaw_rad", c.truth.yaw)
+        .value("believed_x_m", c.believed.x)
+        .value("believed_y_m", c.believed.y)
+        .end_object();
+  json.end_array()
       .value("path_length_m", sim.distance_travelled_m())
       .value("return_home_error_m", std::hypot(home_error.x, home_error.y))
       .value("return_home_yaw_error_rad", std::fabs(home_error.yaw))

@@ -1,0 +1,271 @@
+// sae-eval: the episode list and shards, the results file (resume, cut-off lines), the paper's
+// success rule and failure classes on hand-made summaries, the aggregate against hand-computed
+// figures, and the program itself driving a stand-in simulator that succeeds, fails, crashes and
+// hangs, so every path is exercised in seconds.
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "tests/support.hpp"
+#include "tools/common/json_reader.hpp"
+#include "tools/sae-eval/episodes.hpp"
+
+using namespace sae;
+using namespace sae::tools;
+using namespace sae::tools::eval;
+
+namespace {
+JsonValue parse(const std::string& text) {
+  JsonValue v;
+  const Status s = parse_json(text, v, "test");
+  INFO(s.message());
+  REQUIRE(s);
+  return v;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::size_t count_lines(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(in, line))
+    if (!line.empty()) ++n;
+  return n;
+}
+
+int run(const std::string& command) {
+  const int status = std::system(command.c_str());
+  REQUIRE(WIFEXITED(status));
+  return WEXITSTATUS(status);
+}
+}  // namespace
+
+TEST_CASE("the JSON reader reads what sae-sim writes and names the place of an error") {
+  const JsonValue v =
+      parse(R"({"a": 1.5, "b": [true, false, null], "c": {"d": "x\"y\u00e9"}, "e": -2e3})");
+  CHECK(v.number("a", 0) == 1.5);
+  CHECK(v.find("b")->items().size() == 3);
+  CHECK(v.find("c")->string("d", "") == "x\"y\xc3\xa9");
+  CHECK(v.number("e", 0) == -2000.0);
+  CHECK(v.number("missing", 7.0) == 7.0);
+
+  JsonValue bad;
+  Status s = parse_json("{\"a\": 1,\n \"b\": tru}", bad, "f.json");
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("f.json") != std::string::npos);
+  CHECK(s.message().find("line 2") != std::string::npos);
+  CHECK_FALSE(parse_json("{\"a\": 1", bad, "cut"));
+  CHECK_FALSE(parse_json("[1, 2] 3", bad, "trailing"));
+  CHECK_FALSE(parse_json("1e999", bad, "overflow"));
+  // Nesting is bounded: a hostile file cannot exhaust the stack.
+  CHECK_FALSE(parse_json(std::string(100000, '['), bad, "deep"));
+  CHECK(parse_json(std::string(60, '[') + std::string(60, ']'), bad, "shallow"));
+}
+
+TEST_CASE("episodes: worlds x seeds x drifts x strategies, and shards partition them") {
+  const std::vector<WorldSpec> worlds = {{"a", "a.yaml", 0}, {"generated-1", "", 1}};
+  const auto all = make_episodes(worlds, 3, {0.0, 1.0}, {"fe", "sae"});
+  REQUIRE(all.size() == 2 * 3 * 2 * 2);
+  CHECK(all[0].key() == "a|1|0|fe");
+  CHECK(all[1].key() == "a|1|0|sae");
+  CHECK(all[2].key() == "a|1|1|fe");
+  CHECK(all.back().key() == "generated-1|3|1|sae");
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < 5; ++i)
+    for (const Episode& e : shard(all, i, 5)) CHECK(seen.insert(e.key()).second);
+  CHECK(seen.size() == all.size());
+}
+
+TEST_CASE("results.jsonl: records round-trip, a cut-off line is skipped, the latest wins") {
+  const Episode e{{"w", "w.yaml", 0}, 2, 0.5, "sae"};
+  const std::string line = result_line(e, true, "", 1.25, "{\n  \"success\": true\n}");
+  CHECK(line.find('\n') == std::string::npos);
+  EpisodeResult r;
+  REQUIRE(parse_result_line(line, "x", r));
+  CHECK(r.key() == "w|2|0.5|sae");
+  CHECK(r.ok);
+  CHECK(r.summary.boolean("success", false));
+
+  const std::string dir = test::temporary_dir("eval-results");
+  const std::string path = dir + "/results.jsonl";
+  {
+    std::ofstream out(path);
+    out << result_line(e, false, "crashed", 1.0, "") << "\n";
+    out << result_line(e, true, "", 2.0, "{\"success\": false}") << "\n";
+    out << "{\"world\": \"w\", \"seed\": 3, \"dri";  // interrupted mid-write
+  }
+  std::vector<EpisodeResult> results;
+  std::vector<std::string> warnings;
+  REQUIRE(read_results(path, results, warnings));
+  REQUIRE(results.size() == 1);
+  CHECK(results[0].ok);  // the later record of the same episode
+  REQUIRE(warnings.size() == 1);
+  CHECK(warnings[0].find("line 3") != std::string::npos);
+  // A missing file is an empty set, not an error.
+  REQUIRE(read_results(dir + "/none.jsonl", results, warnings));
+  CHECK(results.empty());
+}
+
+TEST_CASE("the paper's success rule and the failure classes") {
+  const SuccessRule rule;
+  const std::string good =
+      R"({"success": true, "return_home_error_m": 0.2, "coverage": 0.95, "map_accuracy": 0.97,
+          "collisions": 0, "termination": "exploration complete", "ate_rmse_m": 0.05})";
+  CHECK(episode_succeeded(parse(good), rule));
+  // Each condition on its own makes a failure.
+  CHECK_FALSE(episode_succeeded(
+      parse(
+          R"({"success": true, "return_home_error_m": 0.6, "coverage": 0.95, "map_accuracy": 0.97})"),
+      rule));
+  CHECK_FALSE(episode_succeeded(
+      parse(
+          R"({"success": true, "return_home_error_m": 0.2, "coverage": 0.89, "map_accuracy": 0.97})"),
+      rule));
+  CHECK_FALSE(episode_succeeded(
+      parse(
+          R"({"success": true, "return_home_error_m": 0.2, "coverage": 0.95, "map_accuracy": 0.85})"),
+      rule));
+  CHECK_FALSE(episode_succeeded(
+      parse(
+          R"({"success": false, "return_home_error_m": 0.2, "coverage": 0.95, "map_accuracy": 0.97})"),
+      rule));
+
+  CHECK(failure_class(parse(R"({"termination": "keyframe capacity reached", "collisions": 2})"),
+                      rule) == "capacity");
+  CHECK(failure_class(parse(R"({"termination": "time limit", "collisions": 1})"), rule) ==
+        "collision");
+  CHECK(failure_class(parse(R"({"termination": "time limit", "online_pose_rmse_m": 0.8})"), rule) ==
+        "drift-blocked");
+  CHECK(failure_class(parse(R"({"termination": "done", "map_accuracy": 0.6})"), rule) ==
+        "drift-blocked");
+  CHECK(failure_class(parse(R"({"termination": "time limit during exploration; time limit"})"),
+                      rule) == "timeout");
+  CHECK(failure_class(parse(R"({"termination": "return home failed"})"), rule) == "stuck");
+}
+
+TEST_CASE("the aggregate: success rates, failure classes, the time ratio and Table I sums") {
+  auto record = [](const std::string& world, int seed, const std::string& strategy,
+                   const std::string& summary) {
+    EpisodeResult r;
+    REQUIRE(parse_result_line(
+        result_line({{world, "", 1}, static_cast<std::uint64_t>(seed), 1.0, strategy}, true, "",
+                    1.0, summary),
+        "t", r));
+    return r;
+  };
+  const std::string ok_fe =
+      R"({"success": true, "return_home_error_m": 0.1, "coverage": 0.95, "map_accuracy": 0.95,
+          "exploration_time_s": 100, "ate_rmse_m": 0.2})";
+  const std::string ok_sae =
+      R"({"success": true, "return_home_error_m": 0.1, "coverage": 0.95, "map_accuracy": 0.95,
+          "exploration_time_s": 150, "ate_rmse_m": 0.1,
+          "phases": {"discovery": {"keyframes": 200, "loop_closures": 6},
+                     "refinement": {"keyframes": 100, "loop_closures": 4}}})";
+  const std::string timeout =
+      R"({"success": false, "termination": "time limit", "ate_rmse_m": 0.1})";
+  std::vector<EpisodeResult> results = {record("a", 1, "fe", ok_fe), record("a", 1, "sae", ok_sae),
+                                        record("a", 2, "fe", timeout),
+                                        record("a", 2, "sae", ok_sae)};
+  EpisodeResult error;
+  error.world = "b";
+  error.seed = 1;
+  error.drift = 1.0;
+  error.strategy = "fe";
+  error.message = "crashed with signal 11";
+  results.push_back(error);
+  const Aggregate a = aggregate(results, SuccessRule{});
+  const StrategyFigures& fe = a.by_strategy.at("fe");
+  const StrategyFigures& sae = a.by_strategy.at("sae");
+  CHECK(fe.episodes == 2);
+  CHECK(fe.errors == 1);
+  CHECK(fe.successes == 1);
+  CHECK(fe.success_rate() == Approx(1.0 / 3.0));  // an error is a failure
+  CHECK(fe.failures.at("timeout") == 1);
+  CHECK(sae.success_rate() == 1.0);
+  CHECK(fe.mean_ate_rmse_m == Approx(0.15));
+  // Only world a seed 1 has both strategies succeeding: 150 / 100.
+  CHECK(a.time_pairs == 1);
+  CHECK(a.time_ratio == Approx(1.5));
+  CHECK(a.discovery_keyframes == 400);
+  CHECK(a.refinement_loop_closures == 8);
+  REQUIRE(a.errors.size() == 1);
+  CHECK(a.errors[0].find("b|1|1|fe: crashed") == 0);
+}
+
+TEST_CASE("sae-eval runs, records every outcome, resumes, shards and merges") {
+  const std::string dir = test::temporary_dir("eval-cli");
+  // A stand-in for sae-sim: seed 1 succeeds, 2 fails to load its world, 3 crashes, 4 hangs;
+  // every start is counted in calls.txt.
+  const std::string fake = dir + "/fake-sim.sh";
+  {
+    std::ofstream out(fake);
+    out << "#!/bin/sh\n"
+           "seed=0; out=.\n"
+           "while [ $# -gt 0 ]; do\n"
+           "  case \"$1\" in --seed) seed=$2; shift;; --out) out=$2; shift;; esac; shift\n"
+           "done\n"
+           "echo \"$seed\" >> "
+        << dir
+        << "/calls.txt\n"
+           "case $seed in\n"
+           "  1) printf '{\"success\": true, \"return_home_error_m\": 0.1, \"coverage\": 0.95, "
+           "\"map_accuracy\": 0.99, \"exploration_time_s\": 50}' > \"$out/summary.json\";;\n"
+           "  2) echo 'sae-sim: world.yaml: cannot open' >&2; exit 1;;\n"
+           "  3) kill -SEGV $$;;\n"
+           "  4) sleep 30;;\n"
+           "esac\n";
+  }
+  REQUIRE(::chmod(fake.c_str(), 0755) == 0);
+  const std::string eval = test::tools_dir() + "/sae-eval --sim " + fake +
+                           " --strategies fe --seeds 4 --episode-timeout-s 1 -j 2";
+  const std::string out = dir + "/run";
+  CHECK(run(eval + " --out " + out + " > " + dir + "/log.txt 2>&1") == 2);  // errors recorded
+  INFO(read_text(dir + "/log.txt"));
+  CHECK(count_lines(out + "/results.jsonl") == 4);
+  CHECK(count_lines(dir + "/calls.txt") == 4);
+  const std::string results = read_text(out + "/results.jsonl");
+  CHECK(results.find("cannot open") != std::string::npos);
+  CHECK(results.find("crashed with signal 11") != std::string::npos);
+  CHECK(results.find("hung: killed") != std::string::npos);
+  const std::string summary = read_text(out + "/summary.json");
+  CHECK(test::number_after(summary, "success_rate") == Approx(0.25));
+  CHECK(std::filesystem::exists(out + "/report.md"));
+  CHECK(std::filesystem::exists(out + "/success_by_world.png"));
+
+  // A rerun finds every episode recorded and starts nothing; --retry-errors reruns the three.
+  CHECK(run(eval + " --out " + out + " > /dev/null 2>&1") == 2);
+  CHECK(count_lines(dir + "/calls.txt") == 4);
+  CHECK(run(eval + " --retry-errors --out " + out + " > /dev/null 2>&1") == 2);
+  CHECK(count_lines(dir + "/calls.txt") == 7);
+  CHECK(count_lines(out + "/results.jsonl") == 7);
+
+  // Two shards cover the set between them; the merge reports the same success rate.
+  CHECK(run(eval + " --shard 0/2 --out " + dir + "/s0 > /dev/null 2>&1") == 2);
+  CHECK(run(eval + " --shard 1/2 --out " + dir + "/s1 > /dev/null 2>&1") == 2);
+  CHECK(count_lines(dir + "/s0/results.jsonl") == 2);
+  CHECK(count_lines(dir + "/s1/results.jsonl") == 2);
+  CHECK(run(test::tools_dir() + "/sae-eval --merge --out " + dir + "/merged " + dir + "/s0 " + dir +
+            "/s1 > /dev/null 2>&1") == 2);
+  CHECK(count_lines(dir + "/merged/results.jsonl") == 4);
+  CHECK(test::number_after(read_text(dir + "/merged/summary.json"), "success_rate") ==
+        Approx(0.25));
+
+  // Bad input: a missing worlds folder is a note and the rest runs; no world at all is refused.
+  CHECK(run(eval + " --worlds " + dir + "/nowhere --generate 1 --seeds 1 --out " + dir +
+            "/partial > /dev/null 2>&1") == 0);
+  CHECK(read_text(dir + "/partial/report.md").find("nowhere: no such folder") != std::string::npos);
+  CHECK(run(eval + " --worlds " + dir + "/nowhere --out " + dir + "/none > /dev/null 2>&1") == 1);
+  CHECK(run(test::tools_dir() + "/sae-eval --seeds x --out " + dir + "/bad > /dev/null 2>&1") == 1);
+}

@@ -1,0 +1,251 @@
+#include "tools/sae-eval/episodes.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <system_error>
+
+#include "tools/common/outputs.hpp"
+
+namespace sae::tools::eval {
+
+namespace {
+std::string drift_text(double drift) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", drift);
+  return text;
+}
+std::string make_key(const std::string& world, std::uint64_t seed, double drift,
+                     const std::string& strategy) {
+  return world + "|" + std::to_string(seed) + "|" + drift_text(drift) + "|" + strategy;
+}
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+}  // namespace
+
+std::string Episode::key() const { return make_key(world.name, seed, drift, strategy); }
+std::string EpisodeResult::key() const { return make_key(world, seed, drift, strategy); }
+
+std::vector<Episode> make_episodes(const std::vector<WorldSpec>& worlds, std::uint64_t seeds,
+                                   const std::vector<double>& drifts,
+                                   const std::vector<std::string>& strategies) {
+  std::vector<Episode> out;
+  for (const WorldSpec& w : worlds)
+    for (std::uint64_t s = 1; s <= seeds; ++s)
+      for (const double d : drifts)
+        for (const std::string& strategy : strategies) out.push_back({w, s, d, strategy});
+  return out;
+}
+
+std::vector<Episode> shard(const std::vector<Episode>& all, std::size_t index, std::size_t count) {
+  std::vector<Episode> out;
+  for (std::size_t i = index; i < all.size(); i += count) out.push_back(all[i]);
+  return out;
+}
+
+Status find_worlds(const std::string& dir, std::vector<WorldSpec>& out) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return Status::error(dir + ": no such folder");
+  std::vector<std::string> paths;
+  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (!it->is_regular_file(ec)) continue;
+    const std::string p = it->path().string();
+    if (ends_with(p, ".yaml") || ends_with(p, ".json")) paths.push_back(p);
+  }
+  if (ec) return Status::error(dir + ": cannot list (" + ec.message() + ")");
+  if (paths.empty()) return Status::error(dir + ": no map (*.yaml or *.json) under this folder");
+  std::sort(paths.begin(), paths.end());
+  for (const std::string& p : paths) {
+    const fs::path path(p);
+    // ROS maps are usually <name>/map.yaml: the folder names the world.
+    std::string name = path.stem().string();
+    if (name == "map" && path.has_parent_path()) name = path.parent_path().filename().string();
+    std::string unique = name;
+    for (int k = 2;
+         std::any_of(out.begin(), out.end(), [&](const WorldSpec& w) { return w.name == unique; });
+         ++k)
+      unique = name + "-" + std::to_string(k);
+    out.push_back({unique, p, 0});
+  }
+  return Status::ok();
+}
+
+std::string result_line(const Episode& episode, bool ok, const std::string& message, double wall_s,
+                        const std::string& summary_json) {
+  std::ostringstream line;
+  char wall[32];
+  std::snprintf(wall, sizeof wall, "%.3f", wall_s);
+  line << "{\"world\": \"" << json_escape(episode.world.name) << "\", \"seed\": " << episode.seed
+       << ", \"drift\": " << drift_text(episode.drift) << ", \"strategy\": \""
+       << json_escape(episode.strategy) << "\", \"status\": \"" << (ok ? "ok" : "error")
+       << "\", \"message\": \"" << json_escape(message) << "\", \"wall_s\": " << wall;
+  if (ok) {
+    // One record per line: JSON strings cannot hold a raw newline, so every newline of the
+    // summary is white space and may become a blank.
+    std::string flat = summary_json;
+    std::replace(flat.begin(), flat.end(), '\n', ' ');
+    std::replace(flat.begin(), flat.end(), '\r', ' ');
+    line << ", \"summary\": " << flat;
+  }
+  line << "}";
+  return line.str();
+}
+
+Status parse_result_line(const std::string& line, const std::string& where, EpisodeResult& out) {
+  JsonValue v;
+  Status s = parse_json(line, v, where);
+  if (!s) return s;
+  if (!v.is_object()) return Status::error(where + ": a record must be a JSON object");
+  const JsonValue* world = v.find("world");
+  const JsonValue* seed = v.find("seed");
+  const JsonValue* drift = v.find("drift");
+  const JsonValue* strategy = v.find("strategy");
+  const JsonValue* status = v.find("status");
+  if (world == nullptr || !world->is_string() || seed == nullptr || !seed->is_number() ||
+      drift == nullptr || !drift->is_number() || strategy == nullptr || !strategy->is_string() ||
+      status == nullptr || !status->is_string())
+    return Status::error(where + ": a record needs world, seed, drift, strategy and status fields");
+  out = EpisodeResult{};
+  out.world = world->as_string();
+  const double seed_value = seed->as_number();
+  if (!(seed_value >= 0.0 && seed_value < 1e15 && std::floor(seed_value) == seed_value))
+    return Status::error(where + ": seed must be a non-negative integer");
+  out.seed = static_cast<std::uint64_t>(seed_value);
+  out.drift = drift->as_number();
+  out.strategy = strategy->as_string();
+  out.ok = status->as_string() == "ok";
+  out.message = v.string("message", "");
+  out.wall_s = v.number("wall_s", 0.0);
+  if (out.ok) {
+    const JsonValue* summary = v.find("summary");
+    if (summary == nullptr || !summary->is_object())
+      return Status::error(where + ": an ok record needs a summary object");
+    out.summary = *summary;
+  }
+  return Status::ok();
+}
+
+Status read_results(const std::string& path, std::vector<EpisodeResult>& out,
+                    std::vector<std::string>& warnings) {
+  out.clear();
+  std::ifstream in(path);
+  if (!in) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) return Status::ok();
+    return Status::error(path + ": cannot open");
+  }
+  std::map<std::string, std::size_t> index;
+  std::string line;
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    EpisodeResult r;
+    const Status s = parse_result_line(line, path + " line " + std::to_string(number), r);
+    if (!s) {
+      warnings.push_back(s.message() + " (the episode will be run again)");
+      continue;
+    }
+    const auto found = index.find(r.key());
+    if (found != index.end()) {
+      out[found->second] = std::move(r);
+    } else {
+      index.emplace(r.key(), out.size());
+      out.push_back(std::move(r));
+    }
+  }
+  if (in.bad()) return Status::error(path + ": read error");
+  return Status::ok();
+}
+
+bool episode_succeeded(const JsonValue& summary, const SuccessRule& rule) {
+  return summary.boolean("success", false) &&
+         summary.number("return_home_error_m", 1e9) <= rule.max_home_error_m &&
+         summary.number("coverage", 0.0) >= rule.min_coverage &&
+         summary.number("map_accuracy", 0.0) >= rule.min_map_accuracy;
+}
+
+std::string failure_class(const JsonValue& summary, const SuccessRule& rule) {
+  const std::string termination = summary.string("termination", "");
+  if (termination.find("capacity") != std::string::npos) return "capacity";
+  if (summary.number("collisions", 0.0) > 0.0) return "collision";
+  const bool pose_off = summary.number("online_pose_rmse_m", 0.0) > rule.drift_pose_error_m ||
+                        summary.number("ate_rmse_m", 0.0) > rule.drift_pose_error_m;
+  if (pose_off || summary.number("map_accuracy", 1.0) < rule.min_map_accuracy)
+    return "drift-blocked";
+  if (termination.find("time limit") != std::string::npos) return "timeout";
+  return "stuck";
+}
+
+namespace {
+void add(StrategyFigures& f, const EpisodeResult& r, const SuccessRule& rule) {
+  if (!r.ok) {
+    ++f.errors;
+    return;
+  }
+  ++f.episodes;
+  const JsonValue& s = r.summary;
+  const double n = static_cast<double>(f.episodes);
+  f.mean_ate_rmse_m += (s.number("ate_rmse_m", 0.0) - f.mean_ate_rmse_m) / n;
+  f.mean_coverage += (s.number("coverage", 0.0) - f.mean_coverage) / n;
+  f.collisions += static_cast<std::size_t>(std::max(0.0, s.number("collisions", 0.0)));
+  f.relocalisations += s.number("relocalisations", 0.0);
+  if (episode_succeeded(s, rule)) {
+    ++f.successes;
+    f.mean_exploration_time_s += (s.number("exploration_time_s", 0.0) - f.mean_exploration_time_s) /
+                                 static_cast<double>(f.successes);
+  } else {
+    ++f.failures[failure_class(s, rule)];
+  }
+}
+double phase_number(const JsonValue& summary, const char* phase, const char* field) {
+  const JsonValue* phases = summary.find("phases");
+  if (phases == nullptr) return 0.0;
+  const JsonValue* p = phases->find(phase);
+  return p == nullptr ? 0.0 : p->number(field, 0.0);
+}
+}  // namespace
+
+Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule& rule) {
+  Aggregate a;
+  std::map<std::string, std::pair<double, double>> pair_times;  // world|seed|drift -> (fe, sae)
+  std::map<std::string, int> pair_flags;
+  for (const EpisodeResult& r : results) {
+    add(a.by_strategy[r.strategy], r, rule);
+    add(a.by_world[r.world][r.strategy], r, rule);
+    add(a.by_drift[r.drift][r.strategy], r, rule);
+    if (!r.ok) {
+      a.errors.push_back(r.key() + ": " + r.message);
+      continue;
+    }
+    if (!episode_succeeded(r.summary, rule)) continue;
+    const std::string pair = make_key(r.world, r.seed, r.drift, "");
+    const double t = r.summary.number("exploration_time_s", 0.0);
+    if (r.strategy == "fe") {
+      pair_times[pair].first = t;
+      pair_flags[pair] |= 1;
+    } else if (r.strategy == "sae") {
+      pair_times[pair].second = t;
+      pair_flags[pair] |= 2;
+      a.discovery_keyframes += phase_number(r.summary, "discovery", "keyframes");
+      a.refinement_keyframes += phase_number(r.summary, "refinement", "keyframes");
+      a.discovery_loop_closures += phase_number(r.summary, "discovery", "loop_closures");
+      a.refinement_loop_closures += phase_number(r.summary, "refinement", "loop_closures");
+    }
+  }
+  double fe_total = 0.0, sae_total = 0.0;
+  for (const auto& [pair, flags] : pair_flags) {
+    if (flags != 3) continue;
+    ++a.time_pairs;
+    fe_total += pair_times[pair].first;
+    sae_total += pair_times[pair].second;
+  }
+  a.time_ratio = fe_total > 0.0 ? sae_total / fe_total : 0.0;
+  return a;
+}
+
+}  // namespace sae::tools::eval

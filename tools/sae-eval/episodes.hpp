@@ -1,0 +1,113 @@
+#pragma once
+// The pieces of sae-eval that are pure functions of their inputs (and so unit-tested): the
+// episode list, sharding, the results file, the paper's success rule, failure classes and the
+// aggregate figures. Process handling and drawing live in main.cpp and report.cpp.
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "hal/core/status.hpp"
+#include "tools/common/json_reader.hpp"
+
+namespace sae::tools::eval {
+
+// One world of the set: a map file, or a generated home (its seed).
+struct WorldSpec {
+  std::string name;  // short, unique: the map's folder name or "generated-<seed>"
+  std::string path;  // map file; empty for a generated home
+  std::uint64_t generate_seed = 0;
+};
+
+struct Episode {
+  WorldSpec world;
+  std::uint64_t seed = 1;
+  double drift = 1.0;
+  std::string strategy;
+  std::string key() const;  // "world|seed|drift|strategy": the resume identity
+};
+
+// Every world x seed x drift x strategy, in that nesting order (stable across runs, so shards of
+// the same arguments partition the same list).
+std::vector<Episode> make_episodes(const std::vector<WorldSpec>& worlds, std::uint64_t seeds,
+                                   const std::vector<double>& drifts,
+                                   const std::vector<std::string>& strategies);
+// Shard `index` of `count` (0 <= index < count): every count-th episode from index.
+std::vector<Episode> shard(const std::vector<Episode>& all, std::size_t index, std::size_t count);
+
+// Map files under `dir` (recursively): ROS map_server *.yaml and HouseExpo *.json, sorted by path.
+// A missing or unreadable folder, or one with no map, is an error naming it.
+Status find_worlds(const std::string& dir, std::vector<WorldSpec>& out);
+
+// One line of results.jsonl.
+struct EpisodeResult {
+  std::string world;
+  std::uint64_t seed = 0;
+  double drift = 0.0;
+  std::string strategy;
+  bool ok = false;      // the simulator ran and wrote a summary
+  std::string message;  // why not, when !ok
+  double wall_s = 0.0;
+  JsonValue summary;  // sae-sim's summary.json (when ok)
+  std::string key() const;
+};
+
+std::string result_line(const Episode& episode, bool ok, const std::string& message, double wall_s,
+                        const std::string& summary_json);
+Status parse_result_line(const std::string& line, const std::string& where, EpisodeResult& out);
+
+// Reads results.jsonl. Lines that do not parse (a run cut off mid-write) are skipped and each is
+// described in `warnings`; the latest line for a key wins. A missing file is an empty result.
+Status read_results(const std::string& path, std::vector<EpisodeResult>& out,
+                    std::vector<std::string>& warnings);
+
+// The paper's success, against ground truth: exploration completed (the mission ended by
+// itself, not by the time limit), back within 0.5 m of home, coverage >= 0.90, map accuracy >=
+// 0.90.
+struct SuccessRule {
+  double max_home_error_m = 0.5;
+  double min_coverage = 0.90;
+  double min_map_accuracy = 0.90;
+  // A failure counts as drift-blocked when the pose the robot acted on was this far off.
+  double drift_pose_error_m = 0.30;
+};
+bool episode_succeeded(const JsonValue& summary, const SuccessRule& rule);
+// For a failed episode: capacity, collision, drift-blocked, timeout or stuck.
+std::string failure_class(const JsonValue& summary, const SuccessRule& rule);
+
+struct StrategyFigures {
+  std::size_t episodes = 0;  // with a summary
+  std::size_t errors = 0;    // crashed, hung or failed to start
+  std::size_t successes = 0;
+  std::map<std::string, std::size_t> failures;  // by class
+  double mean_exploration_time_s = 0.0;         // over successful episodes
+  double mean_ate_rmse_m = 0.0;                 // over episodes with a summary
+  double mean_coverage = 0.0;
+  std::size_t collisions = 0;
+  double relocalisations = 0.0;  // sum over episodes that ran against a saved map
+  double success_rate() const {
+    return episodes + errors == 0
+               ? 0.0
+               : static_cast<double>(successes) / static_cast<double>(episodes + errors);
+  }
+};
+
+struct Aggregate {
+  std::map<std::string, StrategyFigures> by_strategy;
+  // world -> strategy -> figures
+  std::map<std::string, std::map<std::string, StrategyFigures>> by_world;
+  // drift -> strategy -> figures
+  std::map<double, std::map<std::string, StrategyFigures>> by_drift;
+  // SAE time / FE time over the (world, seed, drift) pairs where both succeeded.
+  std::size_t time_pairs = 0;
+  double time_ratio = 0.0;
+  // The paper's Table I: SAE keyframes and loop closures per phase, summed over successful runs.
+  double discovery_keyframes = 0.0, refinement_keyframes = 0.0;
+  double discovery_loop_closures = 0.0, refinement_loop_closures = 0.0;
+  std::vector<std::string> errors;  // "key: message"
+};
+
+Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule& rule);
+
+}  // namespace sae::tools::eval

@@ -1,0 +1,533 @@
+// sae-eval: runs worlds x seeds x drift levels x strategies through sae-sim in parallel processes,
+// one results.jsonl line per episode (resumable, shardable), then writes summary.json, report.md
+// and the plots. The episodes themselves are deterministic; only this scheduler looks at the wall
+// clock (progress, the per-episode time limit), and nothing it measures enters a result.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tools/sae-eval/episodes.hpp"
+#include "tools/sae-eval/report.hpp"
+
+using namespace sae;
+using namespace sae::tools::eval;
+
+namespace {
+
+const char* const kUsage =
+    "usage: sae-eval [--worlds DIR]... [--generate COUNT] [--seeds K] [--drift SCALE[,SCALE...]]\n"
+    "                [--strategies fe,sae] [--duration-s S] [--episode-timeout-s S] [-j N]\n"
+    "                [--shard I/N] [--sim PATH] [--set KEY=VALUE]... [--retry-errors] --out DIR\n"
+    "       sae-eval --merge --out DIR SHARD_DIR...   combine shards' results, then report\n"
+    "       sae-eval --report --out DIR               report again from DIR/results.jsonl\n"
+    "  --worlds DIR        every map under DIR (ROS map_server *.yaml, HouseExpo *.json)\n"
+    "  --generate COUNT    generated homes 1..COUNT as well\n"
+    "  --seeds K           run seeds 1..K per world (default 1)\n"
+    "  --drift LIST        odometry drift levels; several make a drift sweep (default 1)\n"
+    "  --strategies LIST   default fe,sae\n"
+    "  --duration-s S      simulated time limit per episode (default 3600)\n"
+    "  --episode-timeout-s host seconds before a hung episode is killed (default 1800)\n"
+    "  -j N                episodes at once (default 2)\n"
+    "  --shard I/N         run only episodes I, I+N, I+2N, ... (0 <= I < N), for job arrays\n"
+    "  --sim PATH          the sae-sim program (default: beside this program)\n"
+    "  --set KEY=VALUE     passed to every sae-sim run\n"
+    "  --retry-errors      run again episodes recorded as errors (default: keep them)\n"
+    "Exit status: 0 when every episode ran (failures included), 2 when some are errors, 1 on bad\n"
+    "arguments.\n";
+
+struct Arguments {
+  std::vector<std::string> world_dirs;
+  std::uint64_t generate = 0;
+  std::uint64_t seeds = 1;
+  std::vector<double> drifts{1.0};
+  std::vector<std::string> strategies{"fe", "sae"};
+  double duration_s = 3600.0;
+  double episode_timeout_s = 1800.0;
+  std::size_t jobs = 2;
+  std::size_t shard_index = 0, shard_count = 1;
+  std::string sim;
+  std::vector<std::string> settings;
+  bool retry_errors = false;
+  bool merge = false;
+  bool report_only = false;
+  std::vector<std::string> merge_dirs;
+  std::string out;
+};
+
+bool parse_u64(const std::string& text, std::uint64_t& out) {
+  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) return false;
+  errno = 0;
+  out = std::strtoull(text.c_str(), nullptr, 10);
+  return errno == 0;
+}
+bool parse_double(const std::string& text, double& out) {
+  char* end = nullptr;
+  errno = 0;
+  out = std::strtod(text.c_str(), &end);
+  return !text.empty() && end == text.c_str() + text.size() && errno == 0 && std::isfinite(out);
+}
+std::vector<std::string> split(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  std::string item;
+  std::istringstream in(text);
+  while (std::getline(in, item, sep)) out.push_back(item);
+  return out;
+}
+
+Status parse_arguments(int argc, char** argv, Arguments& a) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    auto need = [&](const char* what) -> std::string {
+      if (i + 1 >= argc) return std::string();
+      (void)what;
+      return argv[++i];
+    };
+    auto missing = [&](const char* what) { return Status::error(flag + " needs " + what); };
+    if (flag == "--worlds") {
+      const std::string v = need("DIR");
+      if (v.empty()) return missing("a folder");
+      a.world_dirs.push_back(v);
+    } else if (flag == "--generate") {
+      if (!parse_u64(need("COUNT"), a.generate) || a.generate > 100000)
+        return missing("a count of homes in [0, 100000]");
+    } else if (flag == "--seeds") {
+      if (!parse_u64(need("K"), a.seeds) || a.seeds < 1 || a.seeds > 100000)
+        return missing("a seed count in [1, 100000]");
+    } else if (flag == "--drift") {
+      const std::string v = need("LIST");
+      a.drifts.clear();
+      for (const std::string& item : split(v, ',')) {
+        double d = 0.0;
+        if (!parse_double(item, d) || d < 0.0 || d > 100.0)
+          return Status::error("--drift: '" + item + "' is not a drift scale in [0, 100]");
+        a.drifts.push_back(d);
+      }
+      if (a.drifts.empty()) return missing("at least one drift scale");
+    } else if (flag == "--strategies") {
+      a.strategies = split(need("LIST"), ',');
+      if (a.strategies.empty()) return missing("at least one strategy");
+      for (const std::string& s : a.strategies)
+        if (s != "fe" && s != "sae" && s != "route")
+          return Status::error("--strategies: unknown strategy '" + s + "' (fe, sae, route)");
+    } else if (flag == "--duration-s") {
+      if (!parse_double(need("S"), a.duration_s) || a.duration_s <= 0.0 || a.duration_s > 1e6)
+        return missing("a duration in (0, 1e6] s");
+    } else if (flag == "--episode-timeout-s") {
+      if (!parse_double(need("S"), a.episode_timeout_s) || a.episode_timeout_s <= 0.0)
+        return missing("a positive number of seconds");
+    } else if (flag == "-j") {
+      std::uint64_t j = 0;
+      if (!parse_u64(need("N"), j) || j < 1 || j > 256) return missing("a job count in [1, 256]");
+      a.jobs = static_cast<std::size_t>(j);
+    } else if (flag == "--shard") {
+      const std::vector<std::string> parts = split(need("I/N"), '/');
+      std::uint64_t index = 0, count = 0;
+      if (parts.size() != 2 || !parse_u64(parts[0], index) || !parse_u64(parts[1], count) ||
+          count < 1 || index >= count)
+        return missing("I/N with 0 <= I < N");
+      a.shard_index = static_cast<std::size_t>(index);
+      a.shard_count = static_cast<std::size_t>(count);
+    } else if (flag == "--sim") {
+      a.sim = need("PATH");
+      if (a.sim.empty()) return missing("a program path");
+    } else if (flag == "--set") {
+      const std::string v = need("KEY=VALUE");
+      if (v.find('=') == std::string::npos) return missing("KEY=VALUE");
+      a.settings.push_back(v);
+    } else if (flag == "--retry-errors") {
+      a.retry_errors = true;
+    } else if (flag == "--merge") {
+      a.merge = true;
+    } else if (flag == "--report") {
+      a.report_only = true;
+    } else if (flag == "--out") {
+      a.out = need("DIR");
+      if (a.out.empty()) return missing("a folder");
+    } else if (flag == "-h" || flag == "--help") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    } else if (a.merge && !flag.empty() && flag[0] != '-') {
+      a.merge_dirs.push_back(flag);
+    } else {
+      return Status::error("unknown argument '" + flag + "'");
+    }
+  }
+  if (a.out.empty()) return Status::error("--out DIR is required");
+  if (a.merge && a.merge_dirs.empty()) return Status::error("--merge needs shard folders");
+  return Status::ok();
+}
+
+std::string self_dir(const char* argv0) {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::canonical("/proc/self/exe", ec);
+  if (!ec) return self.parent_path().string();
+  return std::filesystem::path(argv0).parent_path().string();
+}
+
+std::string safe_name(const std::string& key) {
+  std::string out;
+  for (const char c : key)
+    out +=
+        (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_') ? c : '_';
+  return out;
+}
+
+std::string last_line_of(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  return last;
+}
+
+// Appends one record and makes it durable before the next episode is reported, so an
+// interrupted run loses at most the episodes still running.
+class ResultsFile {
+ public:
+  Status open(const std::string& path) {
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd_ < 0)
+      return Status::error(path + ": cannot open for appending (" + std::strerror(errno) + ")");
+    path_ = path;
+    // A run cut off mid-line leaves a fragment: start the next record on a line of its own.
+    struct stat st {};
+    if (::fstat(fd_, &st) == 0 && st.st_size > 0) {
+      const int rd = ::open(path.c_str(), O_RDONLY);
+      char last = '\n';
+      if (rd >= 0) {
+        if (::pread(rd, &last, 1, st.st_size - 1) != 1) last = '\n';
+        ::close(rd);
+      }
+      if (last != '\n') return append_raw("\n");
+    }
+    return Status::ok();
+  }
+  Status append(const std::string& line) { return append_raw(line + "\n"); }
+  ~ResultsFile() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+
+ private:
+  Status append_raw(const std::string& text) {
+    std::size_t done = 0;
+    while (done < text.size()) {
+      const ssize_t n = ::write(fd_, text.data() + done, text.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) return Status::error(path_ + ": write failed (" + std::strerror(errno) + ")");
+      done += static_cast<std::size_t>(n);
+    }
+    ::fsync(fd_);
+    return Status::ok();
+  }
+  int fd_ = -1;
+  std::string path_;
+};
+
+struct Running {
+  pid_t pid = -1;
+  Episode episode;
+  std::string dir;
+  std::chrono::steady_clock::time_point start;
+  bool killed = false;
+  bool interrupted = false;  // killed because the run was interrupted: not recorded
+};
+
+volatile sig_atomic_t g_interrupted = 0;
+void on_signal(int) { g_interrupted = 1; }
+
+pid_t launch(const Arguments& a, const Episode& e, const std::string& dir) {
+  std::vector<std::string> args = {a.sim};
+  if (e.world.path.empty()) {
+    args.insert(args.end(), {"--generate", std::to_string(e.world.generate_seed)});
+  } else {
+    args.insert(args.end(), {"--world", e.world.path});
+  }
+  char drift[32], duration[32];
+  std::snprintf(drift, sizeof drift, "%g", e.drift);
+  std::snprintf(duration, sizeof duration, "%g", a.duration_s);
+  args.insert(args.end(), {"--seed", std::to_string(e.seed), "--drift", drift, "--strategy",
+                           e.strategy, "--duration-s", duration, "--out", dir, "--quiet"});
+  for (const std::string& s : a.settings) args.insert(args.end(), {"--set", s});
+  const pid_t pid = ::fork();
+  if (pid != 0) return pid;
+  // Child: its own process group (so a kill reaches anything it starts), output to log.txt.
+  ::setpgid(0, 0);
+  const int log = ::open((dir + "/log.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (log >= 0) {
+    ::dup2(log, 1);
+    ::dup2(log, 2);
+    ::close(log);
+  }
+  std::vector<char*> argv;
+  for (std::string& s : args) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  ::execv(a.sim.c_str(), argv.data());
+  std::fprintf(stderr, "cannot start %s: %s\n", a.sim.c_str(), std::strerror(errno));
+  std::_Exit(127);
+}
+
+// Runs `todo` with up to a.jobs at once; each finished episode is appended to `results`.
+std::size_t run_episodes(const Arguments& a, const std::vector<Episode>& todo,
+                         ResultsFile& results) {
+  using clock = std::chrono::steady_clock;
+  const auto begin = clock::now();
+  std::vector<Running> running;
+  std::size_t next = 0, finished = 0, errors = 0;
+  double episode_seconds = 0.0;
+  auto seconds_since = [](clock::time_point t) {
+    return std::chrono::duration<double>(clock::now() - t).count();
+  };
+  while ((next < todo.size() && !g_interrupted) || !running.empty()) {
+    while (!g_interrupted && next < todo.size() && running.size() < a.jobs) {
+      const Episode& e = todo[next++];
+      const std::string dir = a.out + "/episodes/" + safe_name(e.key());
+      std::error_code ec;
+      std::filesystem::create_directories(dir, ec);
+      std::filesystem::remove(dir + "/summary.json", ec);
+      const pid_t pid = launch(a, e, dir);
+      if (pid < 0) {
+        results.append(
+            result_line(e, false, std::string("cannot fork: ") + std::strerror(errno), 0.0, ""));
+        ++finished;
+        ++errors;
+        continue;
+      }
+      running.push_back({pid, e, dir, clock::now(), false});
+    }
+    bool any = false;
+    for (std::size_t k = 0; k < running.size();) {
+      Running& r = running[k];
+      int status = 0;
+      const pid_t done = ::waitpid(r.pid, &status, WNOHANG);
+      if (done == 0) {
+        if (!r.killed && g_interrupted) {
+          ::kill(-r.pid, SIGKILL);
+          ::kill(r.pid, SIGKILL);
+          r.killed = true;
+          r.interrupted = true;
+        } else if (!r.killed && seconds_since(r.start) > a.episode_timeout_s) {
+          ::kill(-r.pid, SIGKILL);
+          ::kill(r.pid, SIGKILL);
+          r.killed = true;
+        }
+        ++k;
+        continue;
+      }
+      any = true;
+      if (r.interrupted) {
+        running.erase(running.begin() + static_cast<std::ptrdiff_t>(k));
+        continue;
+      }
+      const double wall = seconds_since(r.start);
+      episode_seconds += wall;
+      bool ok = false;
+      std::string message, summary;
+      if (done < 0) {
+        message = std::string("lost the episode process: ") + std::strerror(errno);
+      } else if (r.killed) {
+        char text[96];
+        std::snprintf(text, sizeof text, "hung: killed after the %.0f s episode time limit",
+                      a.episode_timeout_s);
+        message = text;
+      } else if (WIFSIGNALED(status)) {
+        message = "crashed with signal " + std::to_string(WTERMSIG(status)) + " (" +
+                  strsignal(WTERMSIG(status)) + "); log: " + r.dir + "/log.txt";
+      } else if (WEXITSTATUS(status) != 0) {
+        message = "sae-sim exited with status " + std::to_string(WEXITSTATUS(status)) + ": " +
+                  last_line_of(r.dir + "/log.txt");
+      } else {
+        tools::JsonValue parsed;
+        std::ifstream in(r.dir + "/summary.json");
+        std::ostringstream text;
+        text << in.rdbuf();
+        summary = text.str();
+        const Status s = tools::parse_json(summary, parsed, r.dir + "/summary.json");
+        if (!s) {
+          message = s.message();
+        } else if (!parsed.is_object()) {
+          message = r.dir + "/summary.json: not a JSON object";
+        } else {
+          ok = true;
+        }
+      }
+      const Status w = results.append(result_line(r.episode, ok, message, wall, ok ? summary : ""));
+      if (!w) std::fprintf(stderr, "sae-eval: %s\n", w.message().c_str());
+      ++finished;
+      if (!ok) {
+        ++errors;
+        std::fprintf(stderr, "sae-eval: %s: %s\n", r.episode.key().c_str(), message.c_str());
+      }
+      const double per_episode = episode_seconds / static_cast<double>(finished);
+      const double left =
+          per_episode * static_cast<double>(todo.size() - finished) / static_cast<double>(a.jobs);
+      std::fprintf(stderr,
+                   "[sae-eval] %zu/%zu episodes done (%zu errors), %.0f s elapsed, about %.0f s "
+                   "left\n",
+                   finished, todo.size(), errors, seconds_since(begin), left);
+      running.erase(running.begin() + static_cast<std::ptrdiff_t>(k));
+    }
+    if (!any) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return errors;
+}
+
+int report(const Arguments& a, const std::vector<std::string>& notes_in,
+           const std::string& command) {
+  std::vector<EpisodeResult> results;
+  std::vector<std::string> notes = notes_in;
+  const Status s = read_results(a.out + "/results.jsonl", results, notes);
+  if (!s) {
+    std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
+    return 1;
+  }
+  const SuccessRule rule;
+  const Aggregate agg = aggregate(results, rule);
+  ReportInputs in;
+  in.aggregate = &agg;
+  in.rule = &rule;
+  in.notes = notes;
+  in.command = command;
+  for (const Status& w : {write_summary_json(in, a.out + "/summary.json"), write_report(in, a.out)})
+    if (!w) {
+      std::fprintf(stderr, "sae-eval: %s\n", w.message().c_str());
+      return 1;
+    }
+  for (const auto& [name, f] : agg.by_strategy)
+    std::printf("%-6s episodes %zu  success %.3f  errors %zu\n", name.c_str(),
+                f.episodes + f.errors, f.success_rate(), f.errors);
+  if (agg.time_pairs > 0)
+    std::printf("time ratio sae/fe %.3f over %zu pairs\n", agg.time_ratio, agg.time_pairs);
+  std::printf("wrote %s/summary.json and %s/report.md\n", a.out.c_str(), a.out.c_str());
+  return agg.errors.empty() ? 0 : 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Arguments a;
+  Status s = parse_arguments(argc, argv, a);
+  if (!s) {
+    std::fprintf(stderr, "sae-eval: %s\n%s", s.message().c_str(), kUsage);
+    return 1;
+  }
+  std::string command = "sae-eval";
+  for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (ec) {
+    std::fprintf(stderr, "sae-eval: %s: cannot create (%s)\n", a.out.c_str(), ec.message().c_str());
+    return 1;
+  }
+  if (a.report_only) return report(a, {}, "");
+  if (a.merge) {
+    // Every shard's records, latest per episode, into one results.jsonl.
+    std::vector<std::string> notes;
+    std::map<std::string, std::string> lines;
+    std::vector<std::string> order;
+    for (const std::string& dir : a.merge_dirs) {
+      std::ifstream in(dir + "/results.jsonl");
+      if (!in) {
+        notes.push_back(dir + "/results.jsonl: cannot open (shard left out)");
+        continue;
+      }
+      std::string line;
+      for (std::size_t n = 1; std::getline(in, line); ++n) {
+        EpisodeResult r;
+        const Status p =
+            parse_result_line(line, dir + "/results.jsonl line " + std::to_string(n), r);
+        if (!p) {
+          if (line.find_first_not_of(" \t\r") != std::string::npos) notes.push_back(p.message());
+          continue;
+        }
+        if (lines.find(r.key()) == lines.end()) order.push_back(r.key());
+        lines[r.key()] = line;
+      }
+    }
+    std::ofstream out(a.out + "/results.jsonl", std::ios::trunc);
+    for (const std::string& k : order) out << lines[k] << "\n";
+    out.close();
+    if (!out) {
+      std::fprintf(stderr, "sae-eval: %s/results.jsonl: cannot write\n", a.out.c_str());
+      return 1;
+    }
+    for (const std::string& n : notes) std::fprintf(stderr, "sae-eval: %s\n", n.c_str());
+    return report(a, notes, command);
+  }
+
+  if (a.sim.empty()) a.sim = self_dir(argv[0]) + "/sae-sim";
+  if (::access(a.sim.c_str(), X_OK) != 0) {
+    std::fprintf(stderr, "sae-eval: %s: not an executable sae-sim (use --sim PATH)\n",
+                 a.sim.c_str());
+    return 1;
+  }
+  std::vector<std::string> notes;
+  std::vector<WorldSpec> worlds;
+  for (const std::string& dir : a.world_dirs) {
+    const Status w = find_worlds(dir, worlds);
+    if (!w) {
+      notes.push_back("--worlds " + w.message());
+      std::fprintf(stderr, "sae-eval: --worlds %s\n", w.message().c_str());
+    }
+  }
+  for (std::uint64_t g = 1; g <= a.generate; ++g)
+    worlds.push_back({"generated-" + std::to_string(g), "", g});
+  if (a.world_dirs.empty() && a.generate == 0) worlds.push_back({"generated-1", "", 1});
+  if (worlds.empty()) {
+    std::fprintf(stderr, "sae-eval: no world to run (every --worlds folder failed)\n");
+    return 1;
+  }
+  const std::vector<Episode> all =
+      shard(make_episodes(worlds, a.seeds, a.drifts, a.strategies), a.shard_index, a.shard_count);
+
+  std::vector<EpisodeResult> previous;
+  std::vector<std::string> warnings;
+  s = read_results(a.out + "/results.jsonl", previous, warnings);
+  if (!s) {
+    std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
+    return 1;
+  }
+  for (const std::string& w : warnings) std::fprintf(stderr, "sae-eval: %s\n", w.c_str());
+  std::set<std::string> done;
+  for (const EpisodeResult& r : previous)
+    if (r.ok || !a.retry_errors) done.insert(r.key());
+  std::vector<Episode> todo;
+  for (const Episode& e : all)
+    if (done.count(e.key()) == 0) todo.push_back(e);
+  std::fprintf(stderr, "[sae-eval] %zu episodes in this shard, %zu already recorded, %zu to run\n",
+               all.size(), all.size() - todo.size(), todo.size());
+
+  ResultsFile results;
+  s = results.open(a.out + "/results.jsonl");
+  if (!s) {
+    std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
+    return 1;
+  }
+  struct sigaction action {};
+  action.sa_handler = on_signal;
+  ::sigaction(SIGINT, &action, nullptr);
+  ::sigaction(SIGTERM, &action, nullptr);
+  run_episodes(a, todo, results);
+  if (g_interrupted) {
+    std::fprintf(stderr, "sae-eval: interrupted; finished episodes are in %s/results.jsonl\n",
+                 a.out.c_str());
+    return 130;
+  }
+  return report(a, notes, command);
+}
