@@ -241,7 +241,8 @@ void Engine::update_perception(hal::TimeNs now_ns, std::uint64_t& work_units) {
   scan_pose_ = pose_map_;
   work_units += algos::integrate_scan(grid_, scan_geometry_, pose_map_, ranges_.data());
   slam_.integrate_scan_into_rebuild(scan_geometry_, pose_map_, ranges_.data());
-  if (keyframe_policy_.due(pose_map_, now_ns)) {
+  if (keyframe_requested_ || keyframe_policy_.due(pose_map_, now_ns)) {
+    keyframe_requested_ = false;
     algos::Keyframe k;
     k.id = static_cast<std::uint32_t>(keyframes_.size());
     k.stamp_ns = now_ns;

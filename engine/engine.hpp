@@ -107,6 +107,9 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   const SlamBackend& slam() const { return slam_; }
   const VisualFrontEnd& visual() const { return visual_; }
   const MapRelocaliser& relocaliser() const { return relocaliser_; }
+  // The next depth frame becomes a keyframe whatever the keyframe policy says (a tool that sets
+  // the robot down somewhere and asks where it is; with a loaded map the keyframe is relocalised).
+  void request_keyframe() { keyframe_requested_ = true; }
   // A verified loop closure between two keyframes (indices into keyframes()): the pose of `to` in
   // the frame of `from`. The visual front-end calls this; tests may inject closures.
   LoopClosureResult add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
@@ -133,6 +136,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   MemoryBudget budget_{0};
   EngineState state_ = EngineState::unconfigured;
   hal::TimeNs finishing_since_ns_ = 0;
+  bool keyframe_requested_ = false;
   hal::TimeNs period_ns_ = 0;
   hal::TimeNs snapshot_period_ns_ = 0;
   hal::TimeNs next_snapshot_ns_ = 0;

@@ -153,3 +153,25 @@ TEST_CASE("the keyframe store refuses keyframes at capacity and the engine count
   // Mapping goes on at capacity.
   CHECK(robot.engine->counters().depth_frames > 500);
 }
+
+TEST_CASE("a requested keyframe is taken on the next depth frame, standing still") {
+  test::SimulatedRobot robot;
+  REQUIRE(robot.build(1, 2, 0.0));
+  robot.engine->start();
+  const auto step = [&](int ticks) {
+    for (int i = 0; i < ticks; ++i) {
+      robot.engine->tick();
+      robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+    }
+  };
+  robot.engine->pause();  // stands still: the keyframe policy never fires after the first
+  step(30);
+  const std::size_t before = robot.engine->keyframes().size();
+  step(10);
+  CHECK(robot.engine->keyframes().size() == before);
+  robot.engine->request_keyframe();
+  step(2);
+  CHECK(robot.engine->keyframes().size() == before + 1);
+  step(10);
+  CHECK(robot.engine->keyframes().size() == before + 1);  // one request, one keyframe
+}

@@ -89,7 +89,7 @@ TEST_CASE("episodes: worlds x seeds x drifts x strategies, and shards partition 
 }
 
 TEST_CASE("results.jsonl: records round-trip, a cut-off line is skipped, the latest wins") {
-  const Episode e{{"w", "w.yaml", 0}, 2, 0.5, "sae"};
+  const Episode e{{"w", "w.yaml", 0}, 2, 0.5, "sae", "", 0};
   const std::string line = result_line(e, true, "", 1.25, "{\n  \"success\": true\n}");
   CHECK(line.find('\n') == std::string::npos);
   EpisodeResult r;
@@ -160,8 +160,8 @@ TEST_CASE("the aggregate: success rates, failure classes, the time ratio and Tab
                    const std::string& summary) {
     EpisodeResult r;
     REQUIRE(parse_result_line(
-        result_line({{world, "", 1}, static_cast<std::uint64_t>(seed), 1.0, strategy}, true, "",
-                    1.0, summary),
+        result_line({{world, "", 1}, static_cast<std::uint64_t>(seed), 1.0, strategy, "", 0}, true,
+                    "", 1.0, summary),
         "t", r));
     return r;
   };
@@ -185,10 +185,18 @@ TEST_CASE("the aggregate: success rates, failure classes, the time ratio and Tab
   error.strategy = "fe";
   error.message = "crashed with signal 11";
   results.push_back(error);
+  results.push_back(record("a", 1, "reloc-sae",
+                           R"({"relocalisation_test": {"poses": 50, "correct": 31, "wrong": 2}})"));
+  results.push_back(record("a", 1, "reloc-fe",
+                           R"({"relocalisation_test": {"poses": 50, "correct": 12, "wrong": 0}})"));
   const Aggregate a = aggregate(results, SuccessRule{});
   const StrategyFigures& fe = a.by_strategy.at("fe");
   const StrategyFigures& sae = a.by_strategy.at("sae");
-  CHECK(fe.episodes == 2);
+  CHECK(fe.episodes == 2);  // the relocalisation tests are not explorations
+  CHECK(fe.relocalisations == 12);
+  CHECK(sae.relocalisations == 31);
+  CHECK(sae.relocalisations_wrong == 2);
+  CHECK(sae.relocalisation_poses == 50);
   CHECK(fe.errors == 1);
   CHECK(fe.successes == 1);
   CHECK(fe.success_rate() == Approx(1.0 / 3.0));  // an error is a failure
@@ -212,16 +220,22 @@ TEST_CASE("sae-eval runs, records every outcome, resumes, shards and merges") {
   {
     std::ofstream out(fake);
     out << "#!/bin/sh\n"
-           "seed=0; out=.\n"
+           "seed=0; out=.; save=; load=\n"
            "while [ $# -gt 0 ]; do\n"
-           "  case \"$1\" in --seed) seed=$2; shift;; --out) out=$2; shift;; esac; shift\n"
+           "  case \"$1\" in --seed) seed=$2; shift;; --out) out=$2; shift;;\n"
+           "    --save-map) save=$2; shift;; --load-map) load=$2; shift;; esac; shift\n"
            "done\n"
            "echo \"$seed\" >> "
         << dir
         << "/calls.txt\n"
+           "if [ -n \"$load\" ]; then\n"
+           "  printf '{\"relocalisation_test\": {\"poses\": 50, \"correct\": 20, \"wrong\": 1}}'"
+           " > \"$out/summary.json\"; exit 0\n"
+           "fi\n"
            "case $seed in\n"
            "  1) printf '{\"success\": true, \"return_home_error_m\": 0.1, \"coverage\": 0.95, "
-           "\"map_accuracy\": 0.99, \"exploration_time_s\": 50}' > \"$out/summary.json\";;\n"
+           "\"map_accuracy\": 0.99, \"exploration_time_s\": 50}' > \"$out/summary.json\"\n"
+           "     touch \"$save\";;\n"
            "  2) echo 'sae-sim: world.yaml: cannot open' >&2; exit 1;;\n"
            "  3) kill -SEGV $$;;\n"
            "  4) sleep 30;;\n"
@@ -233,32 +247,36 @@ TEST_CASE("sae-eval runs, records every outcome, resumes, shards and merges") {
   const std::string out = dir + "/run";
   CHECK(run(eval + " --out " + out + " > " + dir + "/log.txt 2>&1") == 2);  // errors recorded
   INFO(read_text(dir + "/log.txt"));
-  CHECK(count_lines(out + "/results.jsonl") == 4);
-  CHECK(count_lines(dir + "/calls.txt") == 4);
+  // Four explorations, then the relocalisation test of the one that saved a map.
+  CHECK(count_lines(out + "/results.jsonl") == 5);
+  CHECK(count_lines(dir + "/calls.txt") == 5);
+  CHECK(read_text(dir + "/calls.txt").find("1001") != std::string::npos);  // its own run seed
   const std::string results = read_text(out + "/results.jsonl");
   CHECK(results.find("cannot open") != std::string::npos);
   CHECK(results.find("crashed with signal 11") != std::string::npos);
   CHECK(results.find("hung: killed") != std::string::npos);
   const std::string summary = read_text(out + "/summary.json");
   CHECK(test::number_after(summary, "success_rate") == Approx(0.25));
+  CHECK(test::number_after(summary, "relocalisations") == 20);
+  CHECK(test::number_after(summary, "relocalisations_wrong") == 1);
   CHECK(std::filesystem::exists(out + "/report.md"));
   CHECK(std::filesystem::exists(out + "/success_by_world.png"));
 
   // A rerun finds every episode recorded and starts nothing; --retry-errors reruns the three.
   CHECK(run(eval + " --out " + out + " > /dev/null 2>&1") == 2);
-  CHECK(count_lines(dir + "/calls.txt") == 4);
+  CHECK(count_lines(dir + "/calls.txt") == 5);
   CHECK(run(eval + " --retry-errors --out " + out + " > /dev/null 2>&1") == 2);
-  CHECK(count_lines(dir + "/calls.txt") == 7);
-  CHECK(count_lines(out + "/results.jsonl") == 7);
+  CHECK(count_lines(dir + "/calls.txt") == 8);
+  CHECK(count_lines(out + "/results.jsonl") == 8);
 
   // Two shards cover the set between them; the merge reports the same success rate.
   CHECK(run(eval + " --shard 0/2 --out " + dir + "/s0 > /dev/null 2>&1") == 2);
   CHECK(run(eval + " --shard 1/2 --out " + dir + "/s1 > /dev/null 2>&1") == 2);
-  CHECK(count_lines(dir + "/s0/results.jsonl") == 2);
+  CHECK(count_lines(dir + "/s0/results.jsonl") == 3);  // seeds 1 and 3, and seed 1's test
   CHECK(count_lines(dir + "/s1/results.jsonl") == 2);
   CHECK(run(test::tools_dir() + "/sae-eval --merge --out " + dir + "/merged " + dir + "/s0 " + dir +
             "/s1 > /dev/null 2>&1") == 2);
-  CHECK(count_lines(dir + "/merged/results.jsonl") == 4);
+  CHECK(count_lines(dir + "/merged/results.jsonl") == 5);
   CHECK(test::number_after(read_text(dir + "/merged/summary.json"), "success_rate") ==
         Approx(0.25));
 

@@ -148,3 +148,38 @@ TEST_CASE("sae-sim runs on the AWS small-house ROS map") {
   REQUIRE(r.exit_code == 0);
   CHECK(read(out + "/summary.json").find("aws_small_house") != std::string::npos);
 }
+
+TEST_CASE("sae-sim relocalises at the world's fixed poses in a saved map") {
+  CHECK(run("--relocalise-poses 5 --quiet").output.find("needs --load-map") != std::string::npos);
+  if (!test::shared_data_available("maps/ros/turtlebot3_world/map.yaml")) return;
+  const std::string world =
+      "--world " + test::shared_data_dir() + "/maps/ros/turtlebot3_world/map.yaml";
+  const std::string dir = test::temporary_dir("cli-reloc");
+  Result r = run(world + " --strategy fe --drift 0 --duration-s 600 --quiet --save-map " + dir +
+                 "/map.saemap --out " + dir + "/explore");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  // Two tests of the same map with other run seeds: the poses belong to the world, so both
+  // place the robot at the same ten places.
+  std::string outcomes[2];
+  for (int k = 0; k < 2; ++k) {
+    const std::string out = dir + "/reloc" + std::to_string(k);
+    r = run(world + " --load-map " + dir + "/map.saemap --relocalise-poses 10 --seed " +
+            std::to_string(7 + k) + " --quiet --out " + out);
+    REQUIRE(r.exit_code == 0);
+    const std::string summary = read(out + "/summary.json");
+    INFO(summary);
+    CHECK(test::number_after(summary, "poses") == 10);
+    CHECK(test::number_after(summary, "correct") >= 1);  // tb3 gave 15 of 50
+    CHECK(test::number_after(summary, "wrong") == 0);
+    CHECK(std::filesystem::exists(out + "/relocalisation.png"));
+    const auto at = summary.find("\"outcomes\"");
+    REQUIRE(at != std::string::npos);
+    std::string places;
+    for (auto p = summary.find("\"x_m\"", at); p != std::string::npos;
+         p = summary.find("\"x_m\"", p + 1))
+      places += summary.substr(p, 24);
+    outcomes[k] = places;
+  }
+  CHECK(outcomes[0] == outcomes[1]);
+}

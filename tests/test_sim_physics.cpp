@@ -439,3 +439,28 @@ TEST_CASE("init and options: bad values are reported by name") {
   CHECK(fresh.hal().drive.read_odometry(odometry) == sae::hal::ReadResult::fault);
   CHECK(SimBackend::bytes_required(SimOptions{}, world) > 0u);
 }
+
+TEST_CASE("teleport: the robot is set down at rest where asked, unseen by the encoders") {
+  SimBackend sim;
+  // Interior 4 x 4 m with its lower-left inner corner at (0, 0); start (2, 2).
+  REQUIRE(
+      sim.init(sae::sim::make_rectangle_room(4.0, 4.0, 0.05, 0.1), instant_options(), 1).is_ok());
+  auto hal = sim.hal();
+  drive(sim, 0.3, 0.0, 1.0);
+  sae::hal::WheelOdometry before;
+  REQUIRE(hal.drive.read_odometry(before) == sae::hal::ReadResult::new_data);
+  REQUIRE(sim.teleport({1.0, 3.0, 4.0}).is_ok());
+  CHECK(sim.true_pose().x == 1.0);
+  CHECK(sim.true_pose().y == 3.0);
+  CHECK(sim.true_pose().yaw == Approx(4.0 - 2.0 * sae::kPi));  // wrapped
+  CHECK(sim.true_speed_m_s() == 0.0);
+  sim.advance_to(sim.now_ns() + sae::hal::from_seconds(0.1));
+  sae::hal::WheelOdometry after;
+  REQUIRE(hal.drive.read_odometry(after) == sae::hal::ReadResult::new_data);
+  CHECK(after.left_wheel_m == before.left_wheel_m);  // a kidnapping: no wheel turned
+  CHECK(after.right_wheel_m == before.right_wheel_m);
+  // Into the wall (footprint 0.17 m from x = 0), or not a number: refused, pose unchanged.
+  CHECK_FALSE(sim.teleport({0.1, 2.0, 0.0}).is_ok());
+  CHECK_FALSE(sim.teleport({std::nan(""), 2.0, 0.0}).is_ok());
+  CHECK(sim.true_pose().x == 1.0);
+}

@@ -478,6 +478,24 @@ void SimBackend::sample_imu(hal::TimeNs t_ns) {
   ++imu_count_;
 }
 
+Status SimBackend::teleport(const Pose2& pose) {
+  if (!initialised_) return Status::error("sim: teleport before init()");
+  if (!std::isfinite(pose.x) || !std::isfinite(pose.y) || !std::isfinite(pose.yaw))
+    return Status::error("sim: teleport to a non-finite pose");
+  Pose2 target = pose;
+  target.yaw = wrap_angle(target.yaw);
+  if (!footprint_free(target))
+    return Status::error("sim: teleport target (" + std::to_string(pose.x) + ", " +
+                         std::to_string(pose.y) + ") is not free for the footprint");
+  pose_ = target;
+  yaw_unwrapped_rad_ = target.yaw;
+  linear_m_s_ = angular_rad_s_ = 0.0;
+  target_ = hal::VelocityCommand{};  // set down at rest: the next command starts it again
+  imu_last_linear_m_s_ = 0.0;
+  in_contact_ = false;
+  return Status::ok();
+}
+
 double SimBackend::cast_ray(const Point2& from, double angle_rad, double max_range_m,
                             double& incidence_rad) const {
   // Amanatides-Woo traversal in cell units.

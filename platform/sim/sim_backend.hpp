@@ -220,6 +220,11 @@ class SimBackend {
 
   // Ground truth, for scoring by tools/tests only:
   Pose2 true_pose() const { return pose_; }  // world frame
+  // Kidnaps the robot: puts the base at `pose` (world frame) at rest. The encoders and the gyro
+  // do not see the move, as with a robot picked up and set down; used by evaluation tools
+  // (relocalisation from fixed poses), never by the engine. Refused where the footprint is not
+  // free.
+  Status teleport(const Pose2& pose);
   Pose2 true_start_pose() const { return world_.start; }
   std::uint64_t collisions() const { return collisions_; }
   double distance_travelled_m() const { return distance_travelled_m_; }

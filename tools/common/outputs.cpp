@@ -162,6 +162,18 @@ Status write_map_png(const std::string& path, const algos::OccupancyGrid& map,
     cv::circle(left.image, at, i == 0 ? 9 : 7, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
 
+  for (const auto& [pose, outcome] : overlay.test_poses) {
+    const cv::Scalar colour = outcome == MapOverlay::PoseOutcome::correct ? cv::Scalar(0, 190, 0)
+                              : outcome == MapOverlay::PoseOutcome::wrong ? cv::Scalar(0, 140, 255)
+                                                                          : cv::Scalar(0, 0, 230);
+    const Point2 tip{pose.x + 0.35 * std::cos(pose.yaw), pose.y + 0.35 * std::sin(pose.yaw)};
+    for (Panel* panel : {&left, &right}) {
+      cv::circle(panel->image, panel->pixel(pose.position()), 5, colour, -1, cv::LINE_AA);
+      cv::line(panel->image, panel->pixel(pose.position()), panel->pixel(tip), colour, 2,
+               cv::LINE_AA);
+    }
+  }
+
   std::vector<Pose2> truth_map;
   truth_map.reserve(true_world.size());
   for (const auto& p : true_world) truth_map.push_back(world_to_map.compose(p));

@@ -38,6 +38,10 @@ struct MapOverlay {
   std::vector<Point2> ggs_route;
   // Occupied map cells with no true obstacle nearby (what map_accuracy counts against the map).
   std::vector<Point2> false_occupied;
+  // Relocalisation test poses (map frame), drawn on both panels: green relocalised correctly,
+  // orange relocalised to a wrong pose, red not relocalised.
+  enum class PoseOutcome { correct, wrong, failed };
+  std::vector<std::pair<Pose2, PoseOutcome>> test_poses;
 };
 
 // Two panels side by side: the believed map with the believed trajectory (left) and the true map

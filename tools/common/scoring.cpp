@@ -3,6 +3,9 @@
 #include <cmath>
 #include <deque>
 
+#include "hal/core/random.hpp"
+#include "platform/sim/stereo_renderer.hpp"
+
 namespace sae::tools {
 
 ExplorableArea explorable_area(const sim::World& world, const CoverageOptions& options) {
@@ -110,6 +113,33 @@ double map_accuracy(const sim::World& world, const algos::OccupancyGrid& map, in
       ++near_truth;
   }
   return occupied == 0 ? 1.0 : static_cast<double>(near_truth) / static_cast<double>(occupied);
+}
+
+std::vector<Pose2> fixed_test_poses(const sim::World& world, const ExplorableArea& area,
+                                    std::size_t count, double clearance_m) {
+  std::vector<std::size_t> candidates;
+  for (int row = 0; row < world.height; ++row)
+    for (int column = 0; column < world.width; ++column) {
+      const std::size_t i = world.index(column, row);
+      if (i >= area.explorable.size() || area.explorable[i] == 0) continue;
+      if (world.distance_to_obstacle_m(world.center_of(column, row),
+                                       clearance_m + world.resolution_m) < clearance_m)
+        continue;
+      candidates.push_back(i);
+    }
+  Random random(sim::world_appearance_seed(world) ^ 0x72656c6f63ull);  // "reloc"
+  std::vector<Pose2> out;
+  while (out.size() < count && !candidates.empty()) {
+    const std::size_t pick = static_cast<std::size_t>(random.below(candidates.size()));
+    const std::size_t cell = candidates[pick];
+    candidates[pick] = candidates.back();
+    candidates.pop_back();
+    const int column = static_cast<int>(cell % static_cast<std::size_t>(world.width));
+    const int row = static_cast<int>(cell / static_cast<std::size_t>(world.width));
+    const Point2 p = world.center_of(column, row);
+    out.push_back({p.x, p.y, random.uniform(-kPi, kPi)});
+  }
+  return out;
 }
 
 std::vector<Point2> false_occupied_cells(const sim::World& world, const algos::OccupancyGrid& map,

@@ -36,6 +36,12 @@ double coverage(const sim::World& world, const ExplorableArea& area,
 
 // Fraction of occupied map cells within `tolerance_cells` map cells of a true obstacle.
 double map_accuracy(const sim::World& world, const algos::OccupancyGrid& map, int tolerance_cells);
+// `count` test poses (world frame) for post-exploration relocalisation, fixed by the world alone
+// (seeded from its raster, like its appearance) so every map of that world is tested at the same
+// places: explorable cells with at least `clearance_m` to the nearest obstacle, drawn without
+// repetition, each with a drawn heading. Fewer when the world has fewer such cells.
+std::vector<Pose2> fixed_test_poses(const sim::World& world, const ExplorableArea& area,
+                                    std::size_t count, double clearance_m);
 // The occupied map cells (centres, map frame) that map_accuracy counts as wrong.
 std::vector<Point2> false_occupied_cells(const sim::World& world, const algos::OccupancyGrid& map,
                                          int tolerance_cells);

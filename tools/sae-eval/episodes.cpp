@@ -31,6 +31,17 @@ bool ends_with(const std::string& s, const std::string& suffix) {
 std::string Episode::key() const { return make_key(world.name, seed, drift, strategy); }
 std::string EpisodeResult::key() const { return make_key(world, seed, drift, strategy); }
 
+bool is_relocalisation(const std::string& strategy) { return strategy.rfind("reloc-", 0) == 0; }
+
+Episode relocalisation_of(const Episode& exploration, const std::string& map_path,
+                          std::size_t poses) {
+  Episode e = exploration;
+  e.strategy = "reloc-" + exploration.strategy;
+  e.load_map = map_path;
+  e.relocalise_poses = poses;
+  return e;
+}
+
 std::vector<Episode> make_episodes(const std::vector<WorldSpec>& worlds, std::uint64_t seeds,
                                    const std::vector<double>& drifts,
                                    const std::vector<std::string>& strategies) {
@@ -38,7 +49,7 @@ std::vector<Episode> make_episodes(const std::vector<WorldSpec>& worlds, std::ui
   for (const WorldSpec& w : worlds)
     for (std::uint64_t s = 1; s <= seeds; ++s)
       for (const double d : drifts)
-        for (const std::string& strategy : strategies) out.push_back({w, s, d, strategy});
+        for (const std::string& strategy : strategies) out.push_back({w, s, d, strategy, "", 0});
   return out;
 }
 
@@ -182,6 +193,16 @@ std::string failure_class(const JsonValue& summary, const SuccessRule& rule) {
 }
 
 namespace {
+void add_relocalisation(StrategyFigures& f, const EpisodeResult& r) {
+  if (!r.ok) return;  // listed with the errors; exploration figures stay as they are
+  const JsonValue* test = r.summary.find("relocalisation_test");
+  if (test == nullptr) return;
+  ++f.relocalisation_tests;
+  f.relocalisations += test->number("correct", 0.0);
+  f.relocalisations_wrong += test->number("wrong", 0.0);
+  f.relocalisation_poses += test->number("poses", 0.0);
+}
+
 void add(StrategyFigures& f, const EpisodeResult& r, const SuccessRule& rule) {
   if (!r.ok) {
     ++f.errors;
@@ -193,7 +214,6 @@ void add(StrategyFigures& f, const EpisodeResult& r, const SuccessRule& rule) {
   f.mean_ate_rmse_m += (s.number("ate_rmse_m", 0.0) - f.mean_ate_rmse_m) / n;
   f.mean_coverage += (s.number("coverage", 0.0) - f.mean_coverage) / n;
   f.collisions += static_cast<std::size_t>(std::max(0.0, s.number("collisions", 0.0)));
-  f.relocalisations += s.number("relocalisations", 0.0);
   if (episode_succeeded(s, rule)) {
     ++f.successes;
     f.mean_exploration_time_s += (s.number("exploration_time_s", 0.0) - f.mean_exploration_time_s) /
@@ -215,6 +235,14 @@ Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule
   std::map<std::string, std::pair<double, double>> pair_times;  // world|seed|drift -> (fe, sae)
   std::map<std::string, int> pair_flags;
   for (const EpisodeResult& r : results) {
+    if (is_relocalisation(r.strategy)) {
+      const std::string base = r.strategy.substr(6);
+      add_relocalisation(a.by_strategy[base], r);
+      add_relocalisation(a.by_world[r.world][base], r);
+      add_relocalisation(a.by_drift[r.drift][base], r);
+      if (!r.ok) a.errors.push_back(r.key() + ": " + r.message);
+      continue;
+    }
     add(a.by_strategy[r.strategy], r, rule);
     add(a.by_world[r.world][r.strategy], r, rule);
     add(a.by_drift[r.drift][r.strategy], r, rule);

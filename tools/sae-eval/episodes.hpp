@@ -24,9 +24,17 @@ struct Episode {
   WorldSpec world;
   std::uint64_t seed = 1;
   double drift = 1.0;
-  std::string strategy;
+  std::string strategy;  // fe, sae, route; "reloc-<strategy>" for a relocalisation test
+  // A relocalisation test: the saved map of the exploration episode, and the pose count.
+  std::string load_map;
+  std::size_t relocalise_poses = 0;
   std::string key() const;  // "world|seed|drift|strategy": the resume identity
 };
+
+// The relocalisation test of an exploration episode (its map saved at `map_path`).
+Episode relocalisation_of(const Episode& exploration, const std::string& map_path,
+                          std::size_t poses);
+bool is_relocalisation(const std::string& strategy);
 
 // Every world x seed x drift x strategy, in that nesting order (stable across runs, so shards of
 // the same arguments partition the same list).
@@ -85,7 +93,12 @@ struct StrategyFigures {
   double mean_ate_rmse_m = 0.0;                 // over episodes with a summary
   double mean_coverage = 0.0;
   std::size_t collisions = 0;
-  double relocalisations = 0.0;  // sum over episodes that ran against a saved map
+  // Post-exploration relocalisation on this strategy's saved maps: correct relocalisations and
+  // poses tried, summed over the relocalisation tests.
+  double relocalisations = 0.0;
+  double relocalisation_poses = 0.0;
+  double relocalisations_wrong = 0.0;
+  std::size_t relocalisation_tests = 0;
   double success_rate() const {
     return episodes + errors == 0
                ? 0.0

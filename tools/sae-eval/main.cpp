@@ -34,7 +34,8 @@ namespace {
 const char* const kUsage =
     "usage: sae-eval [--worlds DIR]... [--generate COUNT] [--seeds K] [--drift SCALE[,SCALE...]]\n"
     "                [--strategies fe,sae] [--duration-s S] [--episode-timeout-s S] [-j N]\n"
-    "                [--shard I/N] [--sim PATH] [--set KEY=VALUE]... [--retry-errors] --out DIR\n"
+    "                [--shard I/N] [--sim PATH] [--set KEY=VALUE]... [--relocalisation-poses N]\n"
+    "                [--retry-errors] --out DIR\n"
     "       sae-eval --merge --out DIR SHARD_DIR...   combine shards' results, then report\n"
     "       sae-eval --report --out DIR               report again from DIR/results.jsonl\n"
     "  --worlds DIR        every map under DIR (ROS map_server *.yaml, HouseExpo *.json)\n"
@@ -48,6 +49,8 @@ const char* const kUsage =
     "  --shard I/N         run only episodes I, I+N, I+2N, ... (0 <= I < N), for job arrays\n"
     "  --sim PATH          the sae-sim program (default: beside this program)\n"
     "  --set KEY=VALUE     passed to every sae-sim run\n"
+    "  --relocalisation-poses N  after each exploration, load its saved map in a new run and\n"
+    "                      relocalise at the world's N fixed poses (default 50; 0: off)\n"
     "  --retry-errors      run again episodes recorded as errors (default: keep them)\n"
     "Exit status: 0 when every episode ran (failures included), 2 when some are errors, 1 on bad\n"
     "arguments.\n";
@@ -65,6 +68,7 @@ struct Arguments {
   std::string sim;
   std::vector<std::string> settings;
   bool retry_errors = false;
+  std::size_t relocalise_poses = 50;
   bool merge = false;
   bool report_only = false;
   std::vector<std::string> merge_dirs;
@@ -151,6 +155,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       const std::string v = need("KEY=VALUE");
       if (v.find('=') == std::string::npos) return missing("KEY=VALUE");
       a.settings.push_back(v);
+    } else if (flag == "--relocalisation-poses") {
+      std::uint64_t n = 0;
+      if (!parse_u64(need("N"), n) || n > 10000) return missing("a pose count in [0, 10000]");
+      a.relocalise_poses = static_cast<std::size_t>(n);
     } else if (flag == "--retry-errors") {
       a.retry_errors = true;
     } else if (flag == "--merge") {
@@ -262,8 +270,19 @@ pid_t launch(const Arguments& a, const Episode& e, const std::string& dir) {
   char drift[32], duration[32];
   std::snprintf(drift, sizeof drift, "%g", e.drift);
   std::snprintf(duration, sizeof duration, "%g", a.duration_s);
-  args.insert(args.end(), {"--seed", std::to_string(e.seed), "--drift", drift, "--strategy",
-                           e.strategy, "--duration-s", duration, "--out", dir, "--quiet"});
+  // A relocalisation test is another run of the same world: other sensor noise than the run
+  // that made the map.
+  const bool relocalisation = is_relocalisation(e.strategy);
+  const std::uint64_t run_seed = relocalisation ? e.seed + 1000 : e.seed;
+  args.insert(args.end(), {"--seed", std::to_string(run_seed), "--drift", drift, "--duration-s",
+                           duration, "--out", dir, "--quiet"});
+  if (relocalisation) {
+    args.insert(args.end(), {"--load-map", e.load_map, "--relocalise-poses",
+                             std::to_string(e.relocalise_poses)});
+  } else {
+    args.insert(args.end(), {"--strategy", e.strategy});
+    if (a.relocalise_poses > 0) args.insert(args.end(), {"--save-map", dir + "/map.saemap"});
+  }
   for (const std::string& s : a.settings) args.insert(args.end(), {"--set", s});
   const pid_t pid = ::fork();
   if (pid != 0) return pid;
@@ -524,6 +543,33 @@ int main(int argc, char** argv) {
   ::sigaction(SIGINT, &action, nullptr);
   ::sigaction(SIGTERM, &action, nullptr);
   run_episodes(a, todo, results);
+  if (!g_interrupted && a.relocalise_poses > 0) {
+    // Second phase: the relocalisation test of every exploration that saved its map.
+    std::vector<EpisodeResult> recorded;
+    std::vector<std::string> ignored;
+    s = read_results(a.out + "/results.jsonl", recorded, ignored);
+    if (!s) {
+      std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
+      return 1;
+    }
+    std::set<std::string> explored, tested;
+    for (const EpisodeResult& r : recorded) {
+      if (r.ok && !is_relocalisation(r.strategy)) explored.insert(r.key());
+      if (is_relocalisation(r.strategy) && (r.ok || !a.retry_errors)) tested.insert(r.key());
+    }
+    std::vector<Episode> tests;
+    for (const Episode& e : all) {
+      if (is_relocalisation(e.strategy) || explored.count(e.key()) == 0) continue;
+      const std::string map = a.out + "/episodes/" + safe_name(e.key()) + "/map.saemap";
+      const Episode t = relocalisation_of(e, map, a.relocalise_poses);
+      if (tested.count(t.key()) != 0) continue;
+      std::error_code exists;
+      if (!std::filesystem::exists(map, exists)) continue;  // an older run that saved no map
+      tests.push_back(t);
+    }
+    std::fprintf(stderr, "[sae-eval] %zu relocalisation tests to run\n", tests.size());
+    run_episodes(a, tests, results);
+  }
   if (g_interrupted) {
     std::fprintf(stderr, "sae-eval: interrupted; finished episodes are in %s/results.jsonl\n",
                  a.out.c_str());

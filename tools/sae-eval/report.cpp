@@ -31,7 +31,10 @@ void write_figures(JsonWriter& json, const char* key, const StrategyFigures& f) 
       .value("mean_ate_rmse_m", f.mean_ate_rmse_m)
       .value("mean_coverage", f.mean_coverage)
       .value("collisions", static_cast<std::uint64_t>(f.collisions))
-      .value("relocalisations", f.relocalisations);
+      .value("relocalisations", f.relocalisations)
+      .value("relocalisations_wrong", f.relocalisations_wrong)
+      .value("relocalisation_poses", f.relocalisation_poses)
+      .value("relocalisation_tests", static_cast<std::uint64_t>(f.relocalisation_tests));
   json.begin_object("failures");
   for (const char* c : kClasses) {
     const auto it = f.failures.find(c);
@@ -225,6 +228,24 @@ Status write_report(const ReportInputs& in, const std::string& dir) {
      << fixed(kf_total > 0 ? 100.0 * a.refinement_keyframes / kf_total : 0.0, 1) << "%) | "
      << fixed(a.refinement_loop_closures, 0) << " ("
      << fixed(lc_total > 0 ? 100.0 * a.refinement_loop_closures / lc_total : 0.0, 1) << "%) |\n";
+
+  md << "\n## Post-exploration relocalisation (paper Fig. 7)\n\nEach saved map is loaded in a new "
+        "run and the robot is set down at the world's fixed test poses; a relocalisation is "
+        "correct when it lands within 0.3 m and 10 degrees of the truth. Each test's "
+        "`relocalisation.png` (in its episode folder) colours the poses: green correct, orange "
+        "wrong, red none.\n\n| strategy | tests | poses | correct | wrong "
+        "|\n|---|---|---|---|---|\n";
+  for (const std::string& st : strategies) {
+    const StrategyFigures& f = a.by_strategy.at(st);
+    md << "| " << st << " | " << f.relocalisation_tests << " | " << fixed(f.relocalisation_poses, 0)
+       << " | " << fixed(f.relocalisations, 0) << " | " << fixed(f.relocalisations_wrong, 0)
+       << " |\n";
+  }
+  if (a.by_strategy.count("fe") != 0 && a.by_strategy.count("sae") != 0 &&
+      a.by_strategy.at("fe").relocalisations > 0)
+    md << "\nSAE / FE correct relocalisations: **"
+       << fixed(a.by_strategy.at("sae").relocalisations / a.by_strategy.at("fe").relocalisations, 2)
+       << "**\n";
 
   if (a.by_drift.size() > 1) {
     md << "\n## Success against odometry drift\n\n![success by drift](success_by_drift.png)\n\n"

@@ -46,7 +46,10 @@ const char* kUsage =
     "  --load-map FILE  start localised in a saved map and relocalise every keyframe against it\n"
     "  --save-frames DIR  write every stereo pair the engine reads (one per keyframe) as PNG\n"
     "  --textures KIND  wall textures: automatic (rooms of generated homes, else seeded per wall\n"
-    "                   segment; default), seeded, rich, medium or bare everywhere\n";
+    "                   segment; default), seeded, rich, medium or bare everywhere\n"
+    "  --relocalise-poses N  with --load-map: instead of exploring, set the robot down at N\n"
+    "                   poses fixed by the world and count the relocalisations "
+    "(relocalisation.png)\n";
 
 struct Arguments {
   std::string world;
@@ -63,6 +66,7 @@ struct Arguments {
   std::string save_frames;
   sim::TextureAssignment textures = sim::TextureAssignment::automatic;
   std::string load_map;
+  std::uint64_t relocalise_poses = 0;
   bool quiet = false;
   bool list_settings = false;
 };
@@ -140,6 +144,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       const char* v = need("FILE");
       if (!v) return Status::error("--load-map needs a file");
       a.load_map = v;
+    } else if (flag == "--relocalise-poses") {
+      if (!parse_u64(need("N"), a.relocalise_poses) || a.relocalise_poses < 1 ||
+          a.relocalise_poses > 10000)
+        return Status::error("--relocalise-poses needs a pose count in [1, 10000]");
     } else if (flag == "--config") {
       const char* v = need("FILE");
       if (!v) return Status::error("--config needs a file");
@@ -165,6 +173,8 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
   }
   if (a.generate && !a.world.empty())
     return Status::error("give either --world or --generate, not both");
+  if (a.relocalise_poses > 0 && a.load_map.empty())
+    return Status::error("--relocalise-poses needs --load-map (the map to relocalise in)");
   return Status::ok();
 }
 
@@ -264,6 +274,108 @@ class Recorder final : public engine::TickObserver {
   bool quiet_;
   double next_report_s_ = 0.0;
   std::uint64_t collisions_seen_ = 0;
+};
+
+// The relocalisation test's mission: the robot stands where it is put (no plan, zero commands).
+class HoldMission final : public fsm::Mission {
+ public:
+  const char* name() const override { return "hold"; }
+  std::size_t bytes_required() const override { return 0; }
+  void tick(const fsm::MissionInput&, fsm::MotionPort&) override {}
+  fsm::MissionState state() const override { return fsm::MissionState::running; }
+  const char* termination() const override { return ""; }
+};
+
+// Post-exploration relocalisation (the paper's Fig. 7): sets the robot down at each test pose in
+// turn (a kidnapping on the simulator: the engine's odometry does not see it), asks the engine for
+// a keyframe there and waits for that keyframe's query against the loaded map to end, then stops
+// the engine after the last pose. Only the simulator is moved; the engine relocalises by itself.
+class RelocalisationProbe final : public engine::TickObserver {
+ public:
+  struct Outcome {
+    Pose2 truth;  // map frame
+    bool queried = false;
+    bool relocalised = false;
+    bool wrong = false;
+    Pose2 estimate;
+    std::string note;
+  };
+  RelocalisationProbe(engine::Engine& engine, sim::SimBackend& sim, Recorder& recorder,
+                      const std::vector<Pose2>& poses_world)
+      : engine_(engine), sim_(sim), recorder_(recorder), poses_(poses_world) {
+    outcomes.resize(poses_.size());
+  }
+  void after_tick(hal::TimeNs now_ns) override {
+    recorder_.after_tick(now_ns);
+    if (engine_.state() != engine::EngineState::running) return;  // calibrating first
+    const engine::MapRelocaliser& relocaliser = engine_.relocaliser();
+    switch (phase_) {
+      case Phase::place: {
+        if (next_ >= poses_.size()) {
+          engine_.stop();
+          return;
+        }
+        const Status s = sim_.teleport(poses_[next_]);
+        outcomes[next_].truth = sim_.true_start_pose().inverse().compose(poses_[next_]);
+        if (!s) {
+          outcomes[next_].note = s.message();
+          ++next_;
+          return;
+        }
+        phase_ = Phase::settle;
+        ticks_ = 0;
+        return;
+      }
+      case Phase::settle:
+        // Fresh depth and camera frames at the new place before the keyframe.
+        if (++ticks_ < kSettleTicks) return;
+        keyframes_before_ = engine_.keyframes().size();
+        queries_before_ = relocaliser.counters().queries;
+        events_before_ = relocaliser.events().size();
+        engine_.request_keyframe();
+        phase_ = Phase::query;
+        ticks_ = 0;
+        return;
+      case Phase::query: {
+        ++ticks_;
+        Outcome& o = outcomes[next_];
+        const bool keyframe_taken = engine_.keyframes().size() > keyframes_before_;
+        const bool started = relocaliser.counters().queries > queries_before_;
+        if (keyframe_taken && !started && ticks_ > kSettleTicks) {
+          o.note = "no query: the keyframe had too few stereo features";
+        } else if (started && !relocaliser.busy()) {
+          o.queried = true;
+          if (relocaliser.events().size() > events_before_) {
+            o.relocalised = true;
+            o.estimate = relocaliser.events()[relocaliser.events().size() - 1].pose;
+            o.wrong = tools::pose_is_wrong(o.estimate, o.truth);
+          }
+        } else if (ticks_ < kQueryTimeoutTicks) {
+          return;
+        } else {
+          o.note = "query did not end in time";
+        }
+        ++next_;
+        phase_ = Phase::place;
+        return;
+      }
+    }
+  }
+  std::vector<Outcome> outcomes;
+
+ private:
+  enum class Phase { place, settle, query };
+  static constexpr int kSettleTicks = 5;
+  static constexpr int kQueryTimeoutTicks = 20000;
+  engine::Engine& engine_;
+  sim::SimBackend& sim_;
+  Recorder& recorder_;
+  std::vector<Pose2> poses_;
+  Phase phase_ = Phase::place;
+  std::size_t next_ = 0;
+  int ticks_ = 0;
+  std::size_t keyframes_before_ = 0, events_before_ = 0;
+  std::uint64_t queries_before_ = 0;
 };
 
 // Loop-closure quality against ground truth: an accepted closure is false when its relative
@@ -520,9 +632,16 @@ int main(int argc, char** argv) {
   fsm::RouteMission route;
   fsm::FeMission fe;
   fsm::SaeMission sae_mission;
+  HoldMission hold;
   fsm::Mission* mission = nullptr;
   std::vector<Point2> tour;
-  if (args.strategy == "route") {
+  if (args.relocalise_poses > 0) {
+    // The robot only stands where it is set down; closures between teleported keyframes would
+    // join places the odometry never connected.
+    mission = &hold;
+    options.visual.loop_closure_enabled = false;
+    args.strategy = "relocalise";
+  } else if (args.strategy == "route") {
     s = route.reserve(fsm::RouteOptions{});
     if (!s) return fail(s);
     tour = tools::scripted_tour(sim.world(), tools::TourOptions{});
@@ -588,7 +707,25 @@ int main(int argc, char** argv) {
                  args.strategy.c_str());
   Recorder recorder(engine, sim, args.duration_s, args.quiet);
   engine.start();
-  engine.run(args.duration_s, &recorder);
+  std::unique_ptr<RelocalisationProbe> probe;
+  if (args.relocalise_poses > 0) {
+    const std::vector<Pose2> poses = tools::fixed_test_poses(
+        sim.world(), tools::explorable_area(sim.world(), tools::CoverageOptions{}),
+        static_cast<std::size_t>(args.relocalise_poses),
+        sim_options.robot.footprint_radius_m + 0.15);
+    probe = std::make_unique<RelocalisationProbe>(engine, sim, recorder, poses);
+    // Enough simulated time for every query to see the whole saved map (one window per tick),
+    // whatever --duration-s says.
+    const double per_pose_s =
+        0.1 * (static_cast<double>(
+                   saved_map.features().size() /
+                       std::max<std::size_t>(options.relocalisation.saved_keyframes_per_tick, 1) +
+                   1) +
+               40.0);
+    engine.run(30.0 + per_pose_s * static_cast<double>(poses.size()), probe.get());
+  } else {
+    engine.run(args.duration_s, &recorder);
+  }
 
   const tools::ExplorableArea area = tools::explorable_area(sim.world(), tools::CoverageOptions{});
   const double coverage = tools::coverage(sim.world(), area, engine.map());
@@ -634,6 +771,18 @@ int main(int argc, char** argv) {
         overlay.frontier_cells.push_back(
             engine.map().center_of(detector.frontier_cell(detector.frontier(f), k)));
     for (const auto& p : engine.active_plan().path) overlay.planned_path.push_back(p);
+  }
+  if (probe) {
+    // The relocalisation picture: the saved map (left) and the truth (right) with every test pose
+    // coloured by its outcome. The teleported robot's own trajectory means nothing here.
+    tools::MapOverlay poses;
+    for (const auto& o : probe->outcomes)
+      poses.test_poses.push_back({o.truth, !o.relocalised ? tools::MapOverlay::PoseOutcome::failed
+                                           : o.wrong      ? tools::MapOverlay::PoseOutcome::wrong
+                                                     : tools::MapOverlay::PoseOutcome::correct});
+    s = tools::write_map_png(dir + "relocalisation.png", saved_map.grid(), {}, sim.world(), {},
+                             poses);
+    if (!s) return fail(s);
   }
   for (const Status& w :
        {tools::write_map_png(dir + "map.png", engine.map(), recorder.believed, sim.world(),
@@ -719,6 +868,38 @@ int main(int argc, char** argv) {
              static_cast<std::uint64_t>(engine.dead_reckoning().bias_updates()));
   write_visual_summary(json, engine, recorder.keyframe_truth, recorder.keyframe_distance_m);
   write_relocalisation_summary(json, engine, recorder.keyframe_truth, !args.load_map.empty());
+  if (probe) {
+    std::uint64_t correct = 0, wrong = 0, failed = 0, no_query = 0;
+    for (const auto& o : probe->outcomes) {
+      if (!o.queried) ++no_query;
+      if (o.relocalised && !o.wrong) ++correct;
+      if (o.relocalised && o.wrong) ++wrong;
+      if (!o.relocalised) ++failed;
+    }
+    json.begin_object("relocalisation_test")
+        .value("poses", static_cast<std::uint64_t>(probe->outcomes.size()))
+        .value("correct", correct)
+        .value("wrong", wrong)
+        .value("failed", failed)
+        .value("without_query", no_query);
+    json.begin_array("outcomes");
+    for (const auto& o : probe->outcomes) {
+      json.begin_object()
+          .value("x_m", o.truth.x)
+          .value("y_m", o.truth.y)
+          .value("yaw_rad", o.truth.yaw)
+          .value("outcome", !o.relocalised ? "failed"
+                            : o.wrong      ? "wrong"
+                                           : "correct");
+      if (o.relocalised)
+        json.value("estimate_x_m", o.estimate.x)
+            .value("estimate_y_m", o.estimate.y)
+            .value("estimate_yaw_rad", o.estimate.yaw);
+      if (!o.note.empty()) json.value("note", o.note);
+      json.end_object();
+    }
+    json.end_array().end_object();
+  }
   if (args.strategy == "fe") {
     const auto& st = fe.statistics();
     json.value("exploration_time_s", st.exploration_time_s)
