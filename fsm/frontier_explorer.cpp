@@ -1,6 +1,8 @@
 #include "fsm/frontier_explorer.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 namespace sae::fsm {
 
@@ -26,10 +28,24 @@ Status FrontierExplorerOptions::validate() const {
   report.require_range("blacklist_radius_m", blacklist_radius_m, 0.05, 5.0, "m");
   report.require_range("path_spacing_m", path_spacing_m, 0.01, 2.0, "m");
   report.require_range("commit_distance_m", commit_distance_m, 0.0, 10.0, "m");
+  report.require_range("escape_radius_m", escape_radius_m, 0.0, 3.0, "m");
   report.require(max_path_points >= 2 && max_path_points <= 1000000,
                  "max_path_points must be within [2, 1000000]");
   return report.status();
 }
+
+namespace {
+int escape_half_window(const FrontierExplorerOptions& o, double resolution_m) {
+  return resolution_m > 0.0 ? static_cast<int>(std::ceil(o.escape_radius_m / resolution_m)) : 0;
+}
+std::size_t escape_bytes(const FrontierExplorerOptions& o, double resolution_m) {
+  const auto side = static_cast<std::size_t>(2 * escape_half_window(o, resolution_m) + 1);
+  const std::size_t cells = side * side;
+  return cells * (sizeof(std::int8_t) + sizeof(std::uint32_t) + sizeof(algos::CellIndex));
+}
+constexpr int kEscapeDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
+constexpr int kEscapeDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+}  // namespace
 
 std::size_t FrontierExplorer::bytes_required(const FrontierExplorerOptions& o,
                                              const algos::OccupancyGrid& g) {
@@ -41,7 +57,8 @@ std::size_t FrontierExplorer::bytes_required(const FrontierExplorerOptions& o,
          algos::GridPlanner::bytes_required(o.search, cells) +
          algos::FrontierSelector::bytes_required(o.cost, o.frontiers.max_frontiers) +
          algos::Blacklist::bytes_required(o.blacklist) +
-         o.cost.max_path_cells * sizeof(algos::CellIndex) + o.max_path_points * sizeof(Point2);
+         o.cost.max_path_cells * sizeof(algos::CellIndex) + o.max_path_points * sizeof(Point2) +
+         escape_bytes(o, g.resolution_m());
 }
 
 Status FrontierExplorer::reserve(const FrontierExplorerOptions& o, const algos::OccupancyGrid& g) {
@@ -56,7 +73,82 @@ Status FrontierExplorer::reserve(const FrontierExplorerOptions& o, const algos::
     if (!r) return r.with_context("frontier explorer");
   cells_.reserve_capacity(o.cost.max_path_cells);
   path_.reserve_capacity(o.max_path_points);
+  const int side = 2 * escape_half_window(o, g.resolution_m()) + 1;
+  const auto window = static_cast<std::size_t>(side) * static_cast<std::size_t>(side);
+  escape_parent_.reserve_capacity(window);
+  escape_queue_.reserve_capacity(window);
+  escape_cells_.reserve_capacity(window);
   return Status::ok();
+}
+
+int FrontierExplorer::escape_window_cells() const {
+  return 2 * escape_half_window(options_, costmap_.resolution_m()) + 1;
+}
+
+algos::CellIndex FrontierExplorer::search_start(algos::CellIndex robot_cell) {
+  escape_cells_.clear();
+  if (options_.escape_radius_m <= 0.0 || !costmap_.contains(robot_cell) ||
+      !costmap_.lethal(robot_cell))
+    return robot_cell;
+  for (int d = 0; d < 8; ++d)
+    if (!costmap_.lethal({robot_cell.x + kEscapeDx[d], robot_cell.y + kEscapeDy[d]}))
+      return robot_cell;  // A* steps out by itself
+  // Breadth-first over the window: the first non-lethal cell is the nearest way out in steps.
+  const int half = escape_half_window(options_, costmap_.resolution_m());
+  const int side = 2 * half + 1;
+  escape_parent_.clear();
+  escape_parent_.resize(static_cast<std::size_t>(side) * static_cast<std::size_t>(side), -1);
+  escape_queue_.clear();
+  const auto local = [&](algos::CellIndex c) {
+    return static_cast<std::uint32_t>((c.y - robot_cell.y + half) * side +
+                                      (c.x - robot_cell.x + half));
+  };
+  const auto cell_of = [&](std::uint32_t i) {
+    return algos::CellIndex{
+        robot_cell.x - half + static_cast<int>(i % static_cast<std::uint32_t>(side)),
+        robot_cell.y - half + static_cast<int>(i / static_cast<std::uint32_t>(side))};
+  };
+  const double fits_m = options_.costmap.footprint_radius_m;
+  escape_parent_[local(robot_cell)] = 8;  // the root
+  escape_queue_.push_back(local(robot_cell));
+  for (std::size_t head = 0; head < escape_queue_.size(); ++head) {
+    const algos::CellIndex c = cell_of(escape_queue_[head]);
+    for (int d = 0; d < 8; ++d) {
+      const algos::CellIndex n{c.x + kEscapeDx[d], c.y + kEscapeDy[d]};
+      if (std::abs(n.x - robot_cell.x) > half || std::abs(n.y - robot_cell.y) > half ||
+          !costmap_.contains(n))
+        continue;
+      const std::uint32_t ni = local(n);
+      if (escape_parent_[ni] != -1) continue;
+      if (costmap_.lethal(n) && costmap_.obstacle_distance_m(n) < fits_m) continue;
+      escape_parent_[ni] = static_cast<std::int8_t>(d);
+      if (!costmap_.lethal(n)) {
+        // Walk back to the robot: the way out, robot cell first, n excluded.
+        algos::CellIndex at = c;
+        while (!(at == robot_cell)) {
+          escape_cells_.push_back(at);
+          const int back = escape_parent_[local(at)];
+          at = {at.x - kEscapeDx[back], at.y - kEscapeDy[back]};
+        }
+        escape_cells_.push_back(robot_cell);
+        std::reverse(escape_cells_.begin(), escape_cells_.end());
+        ++escapes_;
+        return n;
+      }
+      escape_queue_.push_back(ni);
+    }
+  }
+  return robot_cell;  // no way out: the search fails as before
+}
+
+bool FrontierExplorer::prepend_escape() {
+  const std::size_t k = escape_cells_.size();
+  if (k == 0) return true;
+  const std::size_t n = cells_.size();
+  if (!cells_.resize(n + k)) return false;
+  for (std::size_t i = n; i-- > 0;) cells_[i + k] = cells_[i];
+  for (std::size_t i = 0; i < k; ++i) cells_[i] = escape_cells_[i];
+  return true;
 }
 
 void FrontierExplorer::resample_path() {
@@ -115,6 +207,12 @@ ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid,
   work_units += viewpoint_generator_.candidates_evaluated();
   // The search reads these members by reference until it finishes.
   robot_ = robot;
+  const algos::CellIndex start = search_start(costmap_.cell_at(robot.position()));
+  if (!escape_cells_.empty()) {
+    const Point2 p = costmap_.center_of(start);
+    robot_.x = p.x;
+    robot_.y = p.y;
+  }
   previous_ = previous;
   expansions_before_ = 0;
   selector_.begin(costmap_, planner_, robot_, viewpoint_generator_.viewpoints(), detector_,
@@ -143,7 +241,7 @@ ExplorerOutcome FrontierExplorer::finish() {
   if (selection_.outcome != algos::SelectionOutcome::selected) return ExplorerOutcome::unreachable;
   goal_ = viewpoint_generator_.viewpoints()[selection_.viewpoint_index];
   goal_frontier_ = detector_.frontier(goal_.frontier_index);
-  if (planner_.extract_path(goal_.cell, cells_) != algos::PathResult::ok)
+  if (planner_.extract_path(goal_.cell, cells_) != algos::PathResult::ok || !prepend_escape())
     return ExplorerOutcome::unreachable;
   resample_path();
   return ExplorerOutcome::selected;
@@ -183,13 +281,14 @@ algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid,
   if (costmap_.update(grid, changed) != algos::Costmap::BuildResult::built)
     return algos::SearchStatus::invalid_endpoint;
   frontier_changes_.include(changed);
-  algos::SearchStatus status =
-      planner_.begin(costmap_, grid.cell_at(robot.position()), grid.cell_at(target));
+  const algos::CellIndex start = search_start(grid.cell_at(robot.position()));
+  algos::SearchStatus status = planner_.begin(costmap_, start, grid.cell_at(target));
   while (status == algos::SearchStatus::running)
     status = planner_.step(options_.cost.max_expansions);
-  work_units += planner_.expansions();
+  work_units += planner_.expansions() + escape_queue_.size();
   if (status != algos::SearchStatus::found) return status;
-  if (planner_.extract_path(grid.cell_at(target), cells_) != algos::PathResult::ok)
+  if (planner_.extract_path(grid.cell_at(target), cells_) != algos::PathResult::ok ||
+      !prepend_escape())
     return algos::SearchStatus::capacity_reached;
   resample_path();
   return status;

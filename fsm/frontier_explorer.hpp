@@ -35,6 +35,11 @@ struct FrontierExplorerOptions {
   // turns back and forth for ever (a 2-cycle seen on aws_small_house: 585 goal switches, stuck
   // from 690 s). 0: never commit.
   double commit_distance_m = 1.0;
+  // A robot inside the lethal band with no step out of it (the map closed in around it: a tight
+  // spot, or walls a loop correction moved) would get no path at all; searches then start from
+  // the nearest non-lethal cell within this radius reachable through cells the bare footprint
+  // fits in (obstacle distance >= footprint radius), and plans begin with that way out. 0: off.
+  double escape_radius_m = 1.0;
 
   Status validate() const;
 };
@@ -114,12 +119,28 @@ class FrontierExplorer {
   ExplorerOutcome finish();
 
   FrontierExplorerOptions options_;
+  std::uint64_t escapes_ = 0;
+
+ public:
+  // Searches that had to start from a way out of the lethal band.
+  std::uint64_t escapes() const { return escapes_; }
+
+ private:
   algos::Costmap costmap_;
   algos::FrontierDetector detector_;
   algos::ViewpointGenerator viewpoint_generator_;
   algos::GridPlanner planner_;
   algos::FrontierSelector selector_;
   algos::Blacklist blacklist_;
+  // Where searches start (the robot's cell, or the end of the way out of the lethal band) and
+  // the way out itself (robot cell first, start cell excluded), found by a breadth-first search
+  // over a square window around the robot.
+  algos::CellIndex search_start(algos::CellIndex robot_cell);
+  bool prepend_escape();
+  int escape_window_cells() const;
+  FixedVector<algos::CellIndex> escape_cells_;
+  FixedVector<std::int8_t> escape_parent_;  // per window cell: direction to its parent, -1 unseen
+  FixedVector<std::uint32_t> escape_queue_;
   FixedVector<algos::CellIndex> cells_;
   FixedVector<Point2> path_;
   algos::Viewpoint goal_;

@@ -253,6 +253,7 @@ Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule
     if (!episode_succeeded(r.summary, rule)) continue;
     const std::string pair = make_key(r.world, r.seed, r.drift, "");
     const double t = r.summary.number("exploration_time_s", 0.0);
+    if (!(t > 0.0)) continue;  // a success always has a time; anything else is not a measurement
     if (r.strategy == "fe") {
       pair_times[pair].first = t;
       pair_flags[pair] |= 1;

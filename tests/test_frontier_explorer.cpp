@@ -1,0 +1,77 @@
+// The frontier explorer's own rules on hand-drawn grids: the way out of the lethal band when the
+// robot stands where the inflated map leaves it no step (a tight spot, or walls a correction moved
+// in around it).
+#include <catch2/catch.hpp>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/planning/costmap.hpp"
+#include "fsm/frontier_explorer.hpp"
+
+using namespace sae;
+
+namespace {
+// 4 m x 2 m at 5 cm, all free, with a channel between two wall rows from x = 1.5 m to 2.5 m.
+// `lower_row` and `upper_row` are the wall rows (cell centres at y = 0.025 + 0.05 * row).
+algos::OccupancyGrid channel(int lower_row, int upper_row) {
+  algos::OccupancyOptions o;
+  o.resolution_m = 0.05;
+  algos::OccupancyGrid g;
+  REQUIRE(g.reserve(o, 80, 40, Point2{0.0, 0.0}));
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 80; ++x) {
+      const bool wall = (y == lower_row || y == upper_row) && x >= 30 && x < 50;
+      g.set_log_odds({x, y}, wall ? 2.0f : -2.0f);
+    }
+  return g;
+}
+
+struct Plan {
+  algos::SearchStatus status;
+  std::vector<Point2> path;
+  std::uint64_t escapes;
+};
+
+Plan plan(const algos::OccupancyGrid& g, double escape_radius_m) {
+  fsm::FrontierExplorerOptions options;
+  options.escape_radius_m = escape_radius_m;
+  fsm::FrontierExplorer explorer;
+  REQUIRE(explorer.reserve(options, g));
+  std::uint64_t work = 0;
+  // The robot in the channel nearer its left end; the goal 1.7 m to its left in the open.
+  Plan p;
+  p.status = explorer.plan_to(g, Pose2{1.8, 1.0, 0.0}, Point2{0.1, 1.0}, work);
+  for (const Point2& q : explorer.path()) p.path.push_back(q);
+  p.escapes = explorer.escapes();
+  return p;
+}
+}  // namespace
+
+TEST_CASE("a robot inside the lethal band with no step out leaves through where it fits") {
+  // Walls at rows 15 and 24 (y = 0.775 and 1.225 m): the channel's centre cells are 0.2 m from a
+  // wall, inside the 0.22 m lethal radius (footprint 0.17 + margin 0.05) but wide enough for the
+  // 0.17 m footprint itself; every neighbour of the robot's cell is lethal too.
+  const algos::OccupancyGrid g = channel(15, 24);
+  const Plan stuck = plan(g, 0.0);
+  CHECK(stuck.status != algos::SearchStatus::found);  // the old behaviour: no path at all
+  const Plan out = plan(g, 1.0);
+  REQUIRE(out.status == algos::SearchStatus::found);
+  CHECK(out.escapes == 1);
+  REQUIRE(out.path.size() >= 2);
+  CHECK(distance(out.path.front(), Point2{1.8, 1.0}) < 0.05);  // starts at the robot
+  CHECK(distance(out.path.back(), Point2{0.1, 1.0}) < 0.05);
+  // Inside the channel the path keeps to the cells the footprint fits in (y within 0.025 m of
+  // the centre line) and leaves by the end nearer in steps (x = 1.5 m; the way out is the
+  // nearest, whatever the goal).
+  for (const Point2& q : out.path) {
+    if (q.x > 1.5 && q.x < 2.5) CHECK(std::fabs(q.y - 1.0) <= 0.026);
+    CHECK(q.x <= 1.85);
+  }
+}
+
+TEST_CASE("no way out where the footprint itself does not fit") {
+  // Walls at rows 16 and 23: the channel's best cells are 0.15 m from a wall, less than the
+  // footprint radius: nothing to escape through, and the search fails as before.
+  const Plan p = plan(channel(16, 23), 1.0);
+  CHECK(p.status != algos::SearchStatus::found);
+  CHECK(p.escapes == 0);
+}
