@@ -29,6 +29,8 @@ Status FrontierExplorerOptions::validate() const {
   report.require_range("path_spacing_m", path_spacing_m, 0.01, 2.0, "m");
   report.require_range("commit_distance_m", commit_distance_m, 0.0, 10.0, "m");
   report.require_range("escape_radius_m", escape_radius_m, 0.0, 3.0, "m");
+  report.require(std::isfinite(relaxed_margin_m) && relaxed_margin_m <= costmap.inflation_margin_m,
+                 "relaxed_margin_m must be at most costmap.inflation_margin_m (negative: off)");
   report.require(max_path_points >= 2 && max_path_points <= 1000000,
                  "max_path_points must be within [2, 1000000]");
   return report.status();
@@ -281,6 +283,28 @@ algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid,
   if (costmap_.update(grid, changed) != algos::Costmap::BuildResult::built)
     return algos::SearchStatus::invalid_endpoint;
   frontier_changes_.include(changed);
+  algos::SearchStatus status = search_to(grid, robot, target, work_units);
+  if (status == algos::SearchStatus::no_path && options_.relaxed_margin_m >= 0.0 &&
+      options_.relaxed_margin_m < options_.costmap.inflation_margin_m) {
+    // Recovery: the same search with the inflation margin shrunk (the bare footprint at 0). A
+    // gap a loop correction narrowed, or a spot the robot was driven into, can be passable for
+    // the footprint although the margin closes it. The motion planner still checks the live
+    // scan. The costmap is rebuilt twice (O(cells)); only a failed plan pays it.
+    if (costmap_.set_inflation_margin_m(options_.relaxed_margin_m) &&
+        costmap_.build(grid) == algos::Costmap::BuildResult::built) {
+      status = search_to(grid, robot, target, work_units);
+      if (status == algos::SearchStatus::found) ++relaxed_plans_;
+      work_units += 2 * costmap_.cell_count();
+    }
+    costmap_.set_inflation_margin_m(options_.costmap.inflation_margin_m);
+    costmap_.build(grid);
+  }
+  return status;
+}
+
+algos::SearchStatus FrontierExplorer::search_to(const algos::OccupancyGrid& grid,
+                                                const Pose2& robot, Point2 target,
+                                                std::uint64_t& work_units) {
   const algos::CellIndex start = search_start(grid.cell_at(robot.position()));
   algos::SearchStatus status = planner_.begin(costmap_, start, grid.cell_at(target));
   while (status == algos::SearchStatus::running)

@@ -40,6 +40,10 @@ struct FrontierExplorerOptions {
   // the nearest non-lethal cell within this radius reachable through cells the bare footprint
   // fits in (obstacle distance >= footprint radius), and plans begin with that way out. 0: off.
   double escape_radius_m = 1.0;
+  // A plan_to() that finds no path is tried again on the costmap inflated by this margin only
+  // (0: the bare footprint). Negative: off. Frontier selection never relaxes (an unreachable
+  // frontier is left, not squeezed towards).
+  double relaxed_margin_m = 0.0;
 
   Status validate() const;
 };
@@ -120,10 +124,13 @@ class FrontierExplorer {
 
   FrontierExplorerOptions options_;
   std::uint64_t escapes_ = 0;
+  std::uint64_t relaxed_plans_ = 0;
 
  public:
   // Searches that had to start from a way out of the lethal band.
   std::uint64_t escapes() const { return escapes_; }
+  // plan_to() calls that found a path only with the relaxed margin.
+  std::uint64_t relaxed_plans() const { return relaxed_plans_; }
 
  private:
   algos::Costmap costmap_;
@@ -137,6 +144,8 @@ class FrontierExplorer {
   // over a square window around the robot.
   algos::CellIndex search_start(algos::CellIndex robot_cell);
   bool prepend_escape();
+  algos::SearchStatus search_to(const algos::OccupancyGrid& grid, const Pose2& robot, Point2 target,
+                                std::uint64_t& work_units);
   int escape_window_cells() const;
   FixedVector<algos::CellIndex> escape_cells_;
   FixedVector<std::int8_t> escape_parent_;  // per window cell: direction to its parent, -1 unseen

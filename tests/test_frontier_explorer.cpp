@@ -34,6 +34,7 @@ struct Plan {
 Plan plan(const algos::OccupancyGrid& g, double escape_radius_m) {
   fsm::FrontierExplorerOptions options;
   options.escape_radius_m = escape_radius_m;
+  options.relaxed_margin_m = -1.0;  // the escape alone (the relaxed retry is tested below)
   fsm::FrontierExplorer explorer;
   REQUIRE(explorer.reserve(options, g));
   std::uint64_t work = 0;
@@ -74,4 +75,37 @@ TEST_CASE("no way out where the footprint itself does not fit") {
   const Plan p = plan(channel(16, 23), 1.0);
   CHECK(p.status != algos::SearchStatus::found);
   CHECK(p.escapes == 0);
+}
+
+TEST_CASE(
+    "a plan the margin closes is tried again on the bare footprint, then the margin returns") {
+  // A wall across x = 2.0 m with a 0.4 m door (rows 16-23): the door's centre cells are 0.2 m
+  // from the jambs, lethal with the 0.05 m margin, passable for the 0.17 m footprint.
+  algos::OccupancyOptions o;
+  algos::OccupancyGrid g;
+  REQUIRE(g.reserve(o, 80, 40, Point2{0.0, 0.0}));
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 80; ++x)
+      g.set_log_odds({x, y}, x == 40 && (y < 16 || y > 23) ? 2.0f : -2.0f);
+  for (const double relaxed : {-1.0, 0.0}) {
+    fsm::FrontierExplorerOptions options;
+    options.relaxed_margin_m = relaxed;
+    fsm::FrontierExplorer explorer;
+    REQUIRE(explorer.reserve(options, g));
+    std::uint64_t work = 0;
+    const auto status = explorer.plan_to(g, Pose2{1.0, 1.0, 0.0}, Point2{3.0, 1.0}, work);
+    if (relaxed < 0.0) {
+      CHECK(status == algos::SearchStatus::no_path);
+      CHECK(explorer.relaxed_plans() == 0);
+    } else {
+      REQUIRE(status == algos::SearchStatus::found);
+      CHECK(explorer.relaxed_plans() == 1);
+      bool through_door = false;
+      for (const Point2& q : explorer.path())
+        through_door = through_door || (std::fabs(q.x - 2.0) < 0.1 && std::fabs(q.y - 1.0) < 0.05);
+      CHECK(through_door);
+    }
+    // Either way the costmap is back to the configured margin: the door centre is lethal again.
+    CHECK(explorer.costmap().lethal(explorer.costmap().cell_at({2.025, 1.0})));
+  }
 }

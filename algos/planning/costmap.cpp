@@ -26,8 +26,8 @@ std::int64_t saturation_cells(const CostmapOptions& options, double resolution_m
 // Lower envelope of the parabolas (q - i)^2 + f[i] over one line (Felzenszwalb & Huttenlocher):
 // out[q] = min_i (q - i)^2 + f[i], saturated. Breakpoints come from exact integer numerators, so
 // the squared distances are exact below the saturation.
-void lower_envelope(const std::int64_t* f, std::size_t n, std::int64_t sat, std::int32_t* v, double* z,
-                    std::int64_t* out) {
+void lower_envelope(const std::int64_t* f, std::size_t n, std::int64_t sat, std::int32_t* v,
+                    double* z, std::int64_t* out) {
   const double infinity = 1e300;
   std::size_t k = 0;
   v[0] = 0;
@@ -37,7 +37,8 @@ void lower_envelope(const std::int64_t* f, std::size_t n, std::int64_t sat, std:
     const std::int64_t qi = static_cast<std::int64_t>(q);
     // z[0] = -infinity stops the loop at k = 0.
     const auto intersect = [&](std::int64_t vk) {
-      return static_cast<double>((f[q] + qi * qi) - (f[vk] + vk * vk)) / static_cast<double>(2 * (qi - vk));
+      return static_cast<double>((f[q] + qi * qi) - (f[vk] + vk * vk)) /
+             static_cast<double>(2 * (qi - vk));
     };
     double s = intersect(v[k]);
     while (s <= z[k]) {
@@ -105,24 +106,42 @@ Status Costmap::reserve(const CostmapOptions& options, int width_cells, int heig
   envelope_vertex_.assign(line, 0);
   envelope_boundary_.assign(line + 1, 0.0);
 
-  const std::int64_t sat = saturation_cells(options, resolution_m);
+  reserved_margin_m_ = options.inflation_margin_m;
+  penalty_by_squared_distance_.reserve(static_cast<std::size_t>(
+      saturation_cells(options, resolution_m) * saturation_cells(options, resolution_m) + 1));
+  compute_penalties();
+  return Status::ok();
+}
+
+void Costmap::compute_penalties() {
+  const std::int64_t sat = saturation_cells(options_, resolution_m_);
   saturation_squared_cells_ = sat * sat;
+  // Never above the size reserved at start-up (a smaller margin needs a smaller table).
   penalty_by_squared_distance_.assign(static_cast<std::size_t>(saturation_squared_cells_) + 1, 0);
   const double lethal_m = lethal_radius_m();
-  const double max_penalty = std::round(options.gradient_max_factor * kPenaltyScale);
+  const double max_penalty = std::round(options_.gradient_max_factor * kPenaltyScale);
   for (std::int64_t d2 = 0; d2 <= saturation_squared_cells_; ++d2) {
-    const double d_m = std::sqrt(static_cast<double>(d2)) * resolution_m;
+    const double d_m = std::sqrt(static_cast<double>(d2)) * resolution_m_;
     std::uint8_t p = 0;
     if (d_m <= lethal_m) {
       p = kLethal;
-    } else if (options.gradient_distance_m > 0.0 && d_m < lethal_m + options.gradient_distance_m) {
-      const double fraction = 1.0 - (d_m - lethal_m) / options.gradient_distance_m;
+    } else if (options_.gradient_distance_m > 0.0 &&
+               d_m < lethal_m + options_.gradient_distance_m) {
+      const double fraction = 1.0 - (d_m - lethal_m) / options_.gradient_distance_m;
       p = static_cast<std::uint8_t>(
           std::min(std::round(max_penalty * fraction), static_cast<double>(kMaxPenalty)));
     }
     penalty_by_squared_distance_[static_cast<std::size_t>(d2)] = p;
   }
-  return Status::ok();
+}
+
+bool Costmap::set_inflation_margin_m(double margin_m) {
+  if (cost_.empty() || !(margin_m >= 0.0) || margin_m > reserved_margin_m_) return false;
+  if (margin_m == options_.inflation_margin_m) return true;
+  options_.inflation_margin_m = margin_m;
+  compute_penalties();
+  built_ = false;  // the next update() rebuilds every cell
+  return true;
 }
 
 CellIndex Costmap::cell_at(Point2 p) const {
@@ -208,7 +227,8 @@ Costmap::BuildResult Costmap::update(const OccupancyGrid& grid, const CellBox& c
   if (changed.empty()) return BuildResult::built;
   origin_ = grid.origin();
   const std::int64_t sat = saturation_squared_cells_;
-  const auto sat_cells = static_cast<std::int32_t>(std::llround(std::sqrt(static_cast<double>(sat))));
+  const auto sat_cells =
+      static_cast<std::int32_t>(std::llround(std::sqrt(static_cast<double>(sat))));
   // R: cells whose distance (and so cost) can change; I: cells whose obstacles can reach R.
   const auto clip = [&](CellBox b) {
     return CellBox{std::max(0, b.min_x), std::max(0, b.min_y), std::min(width_ - 1, b.max_x),
@@ -245,7 +265,8 @@ Costmap::BuildResult Costmap::update(const OccupancyGrid& grid, const CellBox& c
       options_.unknown_traversable ? penalty_from_factor(options_.unknown_factor) : kLethal;
   const std::size_t span = static_cast<std::size_t>(in.max_x - in.min_x + 1);
   for (int y = r.min_y; y <= r.max_y; ++y) {
-    const std::int32_t* column = column_distance_.data() + static_cast<std::size_t>(y) * w + in.min_x;
+    const std::int32_t* column =
+        column_distance_.data() + static_cast<std::size_t>(y) * w + in.min_x;
     for (std::size_t x = 0; x < span; ++x) {
       const std::int64_t g = column[x];
       f[x] = std::min<std::int64_t>(g * g, sat);

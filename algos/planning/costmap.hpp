@@ -88,6 +88,10 @@ class Costmap {
   }
 
   const std::vector<std::uint8_t>& costs() const { return cost_; }
+  // Recovery: a smaller inflation margin (0 = the bare footprint), at most the one reserved with.
+  // The costs are stale until the next build()/update(), which then rebuilds every cell. False
+  // (nothing changed) for a margin outside [0, reserved margin].
+  bool set_inflation_margin_m(double margin_m);
 
  private:
   CostmapOptions options_;
@@ -96,6 +100,8 @@ class Costmap {
   double resolution_m_ = 0.0;
   Point2 origin_;
   bool built_ = false;
+  void compute_penalties();
+  double reserved_margin_m_ = 0.0;
   std::int64_t saturation_squared_cells_ = 0;  // squared distances are clamped here
   std::vector<std::uint8_t> cost_;
   std::vector<std::int32_t> squared_distance_;             // cells^2, clamped at saturation

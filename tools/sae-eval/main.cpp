@@ -43,7 +43,7 @@ const char* const kUsage =
     "  --seeds K           run seeds 1..K per world (default 1)\n"
     "  --drift LIST        odometry drift levels; several make a drift sweep (default 1)\n"
     "  --strategies LIST   default fe,sae\n"
-    "  --duration-s S      simulated time limit per episode (default 3600)\n"
+    "  --duration-s S      simulated time limit per episode (default 7200)\n"
     "  --episode-timeout-s host seconds before a hung episode is killed (default 1800)\n"
     "  -j N                episodes at once (default 2)\n"
     "  --shard I/N         run only episodes I, I+N, I+2N, ... (0 <= I < N), for job arrays\n"
@@ -61,7 +61,7 @@ struct Arguments {
   std::uint64_t seeds = 1;
   std::vector<double> drifts{1.0};
   std::vector<std::string> strategies{"fe", "sae"};
-  double duration_s = 3600.0;
+  double duration_s = 7200.0;
   double episode_timeout_s = 1800.0;
   std::size_t jobs = 2;
   std::size_t shard_index = 0, shard_count = 1;

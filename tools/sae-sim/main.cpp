@@ -40,7 +40,7 @@ const char* kUsage =
     "  --seed N         run seed: every random source of the simulation derives from it (default "
     "1)\n"
     "  --drift SCALE    multiplies every odometry and gyro noise (0 = perfect, 1 = default)\n"
-    "  --duration-s S   simulated time limit (default 1800)\n"
+    "  --duration-s S   simulated time limit (default 7200)\n"
     "  --out DIR        output folder (default out/sim)\n"
     "  --save-map FILE  write the finished map (grid, keyframes, pose graph, features) to FILE\n"
     "  --load-map FILE  start localised in a saved map and relocalise every keyframe against it\n"
@@ -57,8 +57,8 @@ struct Arguments {
   std::uint64_t generate_seed = 1;
   std::uint64_t seed = 1;
   double drift = 1.0;
-  double duration_s = 1800.0;
-  std::string strategy = "fe";
+  double duration_s = 7200.0;
+  std::string strategy = "sae";
   std::string config;
   std::vector<std::string> settings;
   std::string out = "out/sim";
