@@ -97,24 +97,37 @@ TEST_CASE("a scan straight ahead frees the cells before the wall and marks the w
   CHECK(g.state({25, 21}) == CellState::unknown);
 }
 
-TEST_CASE("a beam without a return clears only up to where its neighbours see an obstacle") {
-  OccupancyOptions o;
-  o.resolution_m = 0.1;
-  o.width_m = 10.0;
-  o.height_m = 10.0;
+namespace {
+// A 10 m x 10 m grid at 0.1 m and nine beams over a narrow fan (fx large: every bearing within
+// 0.5 degrees of the axis), no-return clearing 2.5 m bounded by 3 neighbours each side.
+struct NarrowFan {
   OccupancyGrid g;
-  REQUIRE(g.reserve(o));
   hal::DepthSensorInfo info;
-  // Nine beams over a narrow fan; fx large so all bearings are within 0.5 degrees of the axis.
-  info.intrinsics = {9, 1, 1000.0, 1000.0, 4.5, 0.0};
-  info.min_range_m = 0.1;
-  info.max_range_m = 4.0;
   ScanOptions so;
-  so.band_rows = 1;
-  so.no_return_free_m = 2.5;
-  so.no_return_neighbours = 3;
   ScanGeometry geometry;
-  REQUIRE(geometry.configure(info, so));
+  explicit NarrowFan(double min_range_m) {
+    OccupancyOptions o;
+    o.resolution_m = 0.1;
+    o.width_m = 10.0;
+    o.height_m = 10.0;
+    REQUIRE(g.reserve(o));
+    info.intrinsics = {9, 1, 1000.0, 1000.0, 4.5, 0.0};
+    info.min_range_m = min_range_m;
+    info.max_range_m = 4.0;
+    so.band_rows = 1;
+    so.no_return_free_m = 2.5;
+    so.no_return_neighbours = 3;
+    REQUIRE(geometry.configure(info, so));
+  }
+};
+}  // namespace
+
+TEST_CASE("a beam without a return clears only up to where its neighbours see an obstacle") {
+  NarrowFan fan(0.1);
+  OccupancyGrid& g = fan.g;
+  ScanOptions& so = fan.so;
+  ScanGeometry& geometry = fan.geometry;
+  const hal::DepthSensorInfo& info = fan.info;
   // All nine without a return: open space, cleared 2.5 m ahead (cells 50..74 from x = 0.05).
   float open[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   integrate_scan(g, geometry, Pose2{0.05, 0.05, 0.0}, open);
@@ -139,22 +152,9 @@ TEST_CASE("a beam without a return clears only up to where its neighbours see an
 }
 
 TEST_CASE("a beam without a return never erases an obstacle the map holds (too near to range)") {
-  OccupancyOptions o;
-  o.resolution_m = 0.1;
-  o.width_m = 10.0;
-  o.height_m = 10.0;
-  OccupancyGrid g;
-  REQUIRE(g.reserve(o));
-  hal::DepthSensorInfo info;
-  info.intrinsics = {9, 1, 1000.0, 1000.0, 4.5, 0.0};
-  info.min_range_m = 0.2;
-  info.max_range_m = 4.0;
-  ScanOptions so;
-  so.band_rows = 1;
-  so.no_return_free_m = 2.5;
-  so.no_return_neighbours = 3;
-  ScanGeometry geometry;
-  REQUIRE(geometry.configure(info, so));
+  NarrowFan fan(0.2);
+  OccupancyGrid& g = fan.g;
+  const ScanGeometry& geometry = fan.geometry;
   // Seen from 1 m away, a pillar face at x = 1.05 m (cell 10) is mapped as occupied.
   float far_view[9] = {1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f};
   integrate_scan(g, geometry, Pose2{0.05, 0.05, 0.0}, far_view);
