@@ -33,6 +33,15 @@ if(SAE_SANITIZE)
   endif()
 endif()
 
+if(SAE_BUILD_FUZZERS)
+  # Every library is built with libFuzzer's coverage instrumentation (the harnesses alone link
+  # the fuzzer runtime), so the fuzzers are guided by the code under test, not only by their own
+  # few lines; and with the sanitizers, so a bad access in a library stops the run.
+  target_compile_options(sae_build_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+    -fno-omit-frame-pointer)
+  target_link_options(sae_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
 
