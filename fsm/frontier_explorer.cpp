@@ -83,12 +83,9 @@ Status FrontierExplorer::reserve(const FrontierExplorerOptions& o, const algos::
   return Status::ok();
 }
 
-int FrontierExplorer::escape_window_cells() const {
-  return 2 * escape_half_window(options_, costmap_.resolution_m()) + 1;
-}
-
 algos::CellIndex FrontierExplorer::search_start(algos::CellIndex robot_cell) {
   escape_cells_.clear();
+  escape_queue_.clear();  // its size is the work of this call
   if (options_.escape_radius_m <= 0.0 || !costmap_.contains(robot_cell) ||
       !costmap_.lethal(robot_cell))
     return robot_cell;
@@ -210,6 +207,7 @@ ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid,
   // The search reads these members by reference until it finishes.
   robot_ = robot;
   const algos::CellIndex start = search_start(costmap_.cell_at(robot.position()));
+  work_units += escape_queue_.size();
   if (!escape_cells_.empty()) {
     const Point2 p = costmap_.center_of(start);
     robot_.x = p.x;

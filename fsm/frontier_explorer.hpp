@@ -146,7 +146,6 @@ class FrontierExplorer {
   bool prepend_escape();
   algos::SearchStatus search_to(const algos::OccupancyGrid& grid, const Pose2& robot, Point2 target,
                                 std::uint64_t& work_units);
-  int escape_window_cells() const;
   FixedVector<algos::CellIndex> escape_cells_;
   FixedVector<std::int8_t> escape_parent_;  // per window cell: direction to its parent, -1 unseen
   FixedVector<std::uint32_t> escape_queue_;

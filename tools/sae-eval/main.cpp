@@ -98,24 +98,20 @@ std::vector<std::string> split(const std::string& text, char sep) {
 Status parse_arguments(int argc, char** argv, Arguments& a) {
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
-    auto need = [&](const char* what) -> std::string {
-      if (i + 1 >= argc) return std::string();
-      (void)what;
-      return argv[++i];
-    };
+    auto need = [&]() -> std::string { return i + 1 < argc ? argv[++i] : std::string(); };
     auto missing = [&](const char* what) { return Status::error(flag + " needs " + what); };
     if (flag == "--worlds") {
-      const std::string v = need("DIR");
+      const std::string v = need();
       if (v.empty()) return missing("a folder");
       a.world_dirs.push_back(v);
     } else if (flag == "--generate") {
-      if (!parse_u64(need("COUNT"), a.generate) || a.generate > 100000)
+      if (!parse_u64(need(), a.generate) || a.generate > 100000)
         return missing("a count of homes in [0, 100000]");
     } else if (flag == "--seeds") {
-      if (!parse_u64(need("K"), a.seeds) || a.seeds < 1 || a.seeds > 100000)
+      if (!parse_u64(need(), a.seeds) || a.seeds < 1 || a.seeds > 100000)
         return missing("a seed count in [1, 100000]");
     } else if (flag == "--drift") {
-      const std::string v = need("LIST");
+      const std::string v = need();
       a.drifts.clear();
       for (const std::string& item : split(v, ',')) {
         double d = 0.0;
@@ -125,23 +121,23 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       }
       if (a.drifts.empty()) return missing("at least one drift scale");
     } else if (flag == "--strategies") {
-      a.strategies = split(need("LIST"), ',');
+      a.strategies = split(need(), ',');
       if (a.strategies.empty()) return missing("at least one strategy");
       for (const std::string& s : a.strategies)
         if (s != "fe" && s != "sae" && s != "route")
           return Status::error("--strategies: unknown strategy '" + s + "' (fe, sae, route)");
     } else if (flag == "--duration-s") {
-      if (!parse_double(need("S"), a.duration_s) || a.duration_s <= 0.0 || a.duration_s > 1e6)
+      if (!parse_double(need(), a.duration_s) || a.duration_s <= 0.0 || a.duration_s > 1e6)
         return missing("a duration in (0, 1e6] s");
     } else if (flag == "--episode-timeout-s") {
-      if (!parse_double(need("S"), a.episode_timeout_s) || a.episode_timeout_s <= 0.0)
+      if (!parse_double(need(), a.episode_timeout_s) || a.episode_timeout_s <= 0.0)
         return missing("a positive number of seconds");
     } else if (flag == "-j") {
       std::uint64_t j = 0;
-      if (!parse_u64(need("N"), j) || j < 1 || j > 256) return missing("a job count in [1, 256]");
+      if (!parse_u64(need(), j) || j < 1 || j > 256) return missing("a job count in [1, 256]");
       a.jobs = static_cast<std::size_t>(j);
     } else if (flag == "--shard") {
-      const std::vector<std::string> parts = split(need("I/N"), '/');
+      const std::vector<std::string> parts = split(need(), '/');
       std::uint64_t index = 0, count = 0;
       if (parts.size() != 2 || !parse_u64(parts[0], index) || !parse_u64(parts[1], count) ||
           count < 1 || index >= count)
@@ -149,15 +145,15 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       a.shard_index = static_cast<std::size_t>(index);
       a.shard_count = static_cast<std::size_t>(count);
     } else if (flag == "--sim") {
-      a.sim = need("PATH");
+      a.sim = need();
       if (a.sim.empty()) return missing("a program path");
     } else if (flag == "--set") {
-      const std::string v = need("KEY=VALUE");
+      const std::string v = need();
       if (v.find('=') == std::string::npos) return missing("KEY=VALUE");
       a.settings.push_back(v);
     } else if (flag == "--relocalisation-poses") {
       std::uint64_t n = 0;
-      if (!parse_u64(need("N"), n) || n > 10000) return missing("a pose count in [0, 10000]");
+      if (!parse_u64(need(), n) || n > 10000) return missing("a pose count in [0, 10000]");
       a.relocalise_poses = static_cast<std::size_t>(n);
     } else if (flag == "--retry-errors") {
       a.retry_errors = true;
@@ -166,7 +162,7 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
     } else if (flag == "--report") {
       a.report_only = true;
     } else if (flag == "--out") {
-      a.out = need("DIR");
+      a.out = need();
       if (a.out.empty()) return missing("a folder");
     } else if (flag == "-h" || flag == "--help") {
       std::fputs(kUsage, stdout);

@@ -707,12 +707,13 @@ int main(int argc, char** argv) {
                  args.strategy.c_str());
   Recorder recorder(engine, sim, args.duration_s, args.quiet);
   engine.start();
+  // The true explorable area: scoring after the run, and the relocalisation test's poses.
+  const tools::ExplorableArea area = tools::explorable_area(sim.world(), tools::CoverageOptions{});
   std::unique_ptr<RelocalisationProbe> probe;
   if (args.relocalise_poses > 0) {
-    const std::vector<Pose2> poses = tools::fixed_test_poses(
-        sim.world(), tools::explorable_area(sim.world(), tools::CoverageOptions{}),
-        static_cast<std::size_t>(args.relocalise_poses),
-        sim_options.robot.footprint_radius_m + 0.15);
+    const std::vector<Pose2> poses =
+        tools::fixed_test_poses(sim.world(), area, static_cast<std::size_t>(args.relocalise_poses),
+                                sim_options.robot.footprint_radius_m + 0.15);
     probe = std::make_unique<RelocalisationProbe>(engine, sim, recorder, poses);
     // Enough simulated time for every query to see the whole saved map (one window per tick),
     // whatever --duration-s says.
@@ -727,7 +728,6 @@ int main(int argc, char** argv) {
     engine.run(args.duration_s, &recorder);
   }
 
-  const tools::ExplorableArea area = tools::explorable_area(sim.world(), tools::CoverageOptions{});
   const double coverage = tools::coverage(sim.world(), area, engine.map());
   const double accuracy = tools::map_accuracy(sim.world(), engine.map(), 2);
   // ATE of the final estimate (the keyframe poses after every correction) against the truth;
