@@ -88,6 +88,36 @@ TEST_CASE("episodes: worlds x seeds x drifts x strategies, and shards partition 
   CHECK(seen.size() == all.size());
 }
 
+TEST_CASE("worlds: maps are found, images without a map_server YAML are listed as not run") {
+  namespace fs = std::filesystem;
+  const std::string dir = test::temporary_dir("eval-worlds");
+  fs::create_directories(dir + "/ros/house");
+  fs::create_directories(dir + "/stage");
+  std::ofstream(dir + "/ros/house/map.yaml") << "image: map.pgm\n";
+  std::ofstream(dir + "/ros/house/map.pgm") << "P5\n";
+  std::ofstream(dir + "/stage/cave.png") << "";
+  std::ofstream(dir + "/stage/notes.txt") << "";
+  std::ofstream(dir + "/lone.pgm") << "";
+  std::vector<WorldSpec> worlds;
+  std::vector<std::string> skipped;
+  REQUIRE(find_worlds(dir, worlds, skipped));
+  REQUIRE(worlds.size() == 1);
+  CHECK(worlds[0].name == "house");
+  REQUIRE(skipped.size() == 2);  // sorted by path; the PGM beside map.yaml is that map's image
+  CHECK(skipped[0].rfind(dir + "/lone.pgm: not run:", 0) == 0);
+  CHECK(skipped[1].rfind(dir + "/stage/cave.png: not run:", 0) == 0);
+  CHECK(skipped[1].find("no map_server *.yaml") != std::string::npos);
+
+  // A folder with only images: no world, an error naming the folder, and the images still listed.
+  std::vector<WorldSpec> none;
+  std::vector<std::string> stage_skipped;
+  const Status s = find_worlds(dir + "/stage", none, stage_skipped);
+  CHECK_FALSE(s);
+  CHECK(s.message().find(dir + "/stage: no map") == 0);
+  CHECK(none.empty());
+  CHECK(stage_skipped.size() == 1);
+}
+
 TEST_CASE("results.jsonl: records round-trip, a cut-off line is skipped, the latest wins") {
   const Episode e{{"w", "w.yaml", 0}, 2, 0.5, "sae", "", 0};
   const std::string line = result_line(e, true, "", 1.25, "{\n  \"success\": true\n}");

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <system_error>
 
@@ -59,17 +60,27 @@ std::vector<Episode> shard(const std::vector<Episode>& all, std::size_t index, s
   return out;
 }
 
-Status find_worlds(const std::string& dir, std::vector<WorldSpec>& out) {
+Status find_worlds(const std::string& dir, std::vector<WorldSpec>& out,
+                   std::vector<std::string>& skipped) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) return Status::error(dir + ": no such folder");
-  std::vector<std::string> paths;
+  std::vector<std::string> paths, images;
+  std::set<std::string> folders_with_yaml;
   for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     if (!it->is_regular_file(ec)) continue;
     const std::string p = it->path().string();
     if (ends_with(p, ".yaml") || ends_with(p, ".json")) paths.push_back(p);
+    if (ends_with(p, ".yaml")) folders_with_yaml.insert(it->path().parent_path().string());
+    if (ends_with(p, ".pgm") || ends_with(p, ".png")) images.push_back(p);
   }
   if (ec) return Status::error(dir + ": cannot list (" + ec.message() + ")");
+  std::sort(images.begin(), images.end());
+  for (const std::string& p : images)
+    if (folders_with_yaml.count(fs::path(p).parent_path().string()) == 0)
+      skipped.push_back(p +
+                        ": not run: an occupancy image with no map_server *.yaml beside it "
+                        "(its metric scale and origin are unknown)");
   if (paths.empty()) return Status::error(dir + ": no map (*.yaml or *.json) under this folder");
   std::sort(paths.begin(), paths.end());
   for (const std::string& p : paths) {

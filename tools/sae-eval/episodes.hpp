@@ -45,8 +45,11 @@ std::vector<Episode> make_episodes(const std::vector<WorldSpec>& worlds, std::ui
 std::vector<Episode> shard(const std::vector<Episode>& all, std::size_t index, std::size_t count);
 
 // Map files under `dir` (recursively): ROS map_server *.yaml and HouseExpo *.json, sorted by path.
-// A missing or unreadable folder, or one with no map, is an error naming it.
-Status find_worlds(const std::string& dir, std::vector<WorldSpec>& out);
+// A missing or unreadable folder, or one with no map, is an error naming it. Occupancy images
+// (*.pgm, *.png) with no *.yaml beside them are not run, since nothing gives their metric scale
+// (Stage bitmaps, the Willow Garage PGMs): each is listed in `skipped`, with its path and why.
+Status find_worlds(const std::string& dir, std::vector<WorldSpec>& out,
+                   std::vector<std::string>& skipped);
 
 // One line of results.jsonl.
 struct EpisodeResult {

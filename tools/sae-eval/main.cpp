@@ -495,10 +495,15 @@ int main(int argc, char** argv) {
   std::vector<std::string> notes;
   std::vector<WorldSpec> worlds;
   for (const std::string& dir : a.world_dirs) {
-    const Status w = find_worlds(dir, worlds);
+    std::vector<std::string> skipped;
+    const Status w = find_worlds(dir, worlds, skipped);
     if (!w) {
       notes.push_back("--worlds " + w.message());
       std::fprintf(stderr, "sae-eval: --worlds %s\n", w.message().c_str());
+    }
+    for (const std::string& k : skipped) {
+      notes.push_back("--worlds " + k);
+      std::fprintf(stderr, "sae-eval: --worlds %s\n", k.c_str());
     }
   }
   for (std::uint64_t g = 1; g <= a.generate; ++g)
