@@ -119,6 +119,9 @@ TEST_CASE("frontier: hand-made room, two frontiers, unreachable pocket ignored")
   // Centroid: x mean (1+..+8 + 0)/9 = 36/9 = 4, y mean 1/9; centres at +0.5 cell.
   CHECK(f.centroid.x == Approx(0.45));
   CHECK(f.centroid.y == Approx((1.0 / 9.0 + 0.5) * 0.1));
+  // Anchor: the cell nearest the centroid (4, 1/9) is (4,0), on the frontier row.
+  CHECK(f.anchor.x == Approx(0.45));
+  CHECK(f.anchor.y == Approx(0.05));
   CHECK(f.bfs_distance_cells == 1);  // (4,1) is one step from the robot at (4,2)
   CHECK(f.reached_from == CellIndex{4, 1});
   CHECK(d.frontier_of({3, 0}) == 0);
@@ -132,6 +135,31 @@ TEST_CASE("frontier: hand-made room, two frontiers, unreachable pocket ignored")
   REQUIRE(d.reserve(o, g.width(), g.height()));
   REQUIRE(d.detect(g, {4, 2}) == FrontierStatus::ok);
   CHECK(d.frontier_count() == 0);
+}
+
+TEST_CASE("frontier: the anchor of a ring round an open space lies on the ring") {
+  // A free square seen from inside, unknown all round: one ring frontier whose centroid is the
+  // square's middle, 3 cells inside the ring.
+  const std::vector<std::string> rows = {
+      "?????????", "?????????", "??.....??", "??.....??", "??.....??",
+      "??.....??", "??.....??", "?????????", "?????????",
+  };
+  OccupancyGrid g = grid_from(rows);
+  FrontierDetector d;
+  FrontierOptions o;
+  o.min_frontier_size_m = 0.1;
+  REQUIRE(d.reserve(o, g.width(), g.height()));
+  REQUIRE(d.detect(g, {4, 4}) == FrontierStatus::ok);
+  REQUIRE(d.frontier_count() == 1);
+  const Frontier& f = d.frontier(0);
+  // The 7 x 7 border minus its 4 corners (no free 4-neighbour): 20 cells, centroid (4, 4).
+  CHECK(f.cell_count == 20);
+  CHECK(f.centroid.x == Approx(0.45));
+  CHECK(f.centroid.y == Approx(0.45));
+  // (4,1), (1,4), (7,4) and (4,7) are 3 cells from the centroid; the smallest index, (4,1), wins.
+  CHECK(f.anchor.x == Approx(0.45));
+  CHECK(f.anchor.y == Approx(0.15));
+  CHECK(d.frontier_of({4, 1}) == 0);
 }
 
 TEST_CASE("frontier: start from the nearest free cell when the robot cell is not free") {

@@ -65,7 +65,9 @@ TEST_CASE("viewpoint: open side of a room, valid pose facing the frontier") {
     for (int x = 0; x < g.width(); ++x)
       if (g.state({x, y}) == CellState::unknown)
         REQUIRE(distance(g.center_of({x, y}), v.pose.position()) > 0.22 - 1e-9);
-  CHECK(v.pose.yaw == std::atan2(f.centroid.y - v.pose.y, f.centroid.x - v.pose.x));
+  CHECK(v.pose.yaw == std::atan2(f.anchor.y - v.pose.y, f.anchor.x - v.pose.x));
+  // A straight frontier's anchor is its middle cell: (60, 29) or (60, 30) for y = 1..58.
+  CHECK(f.anchor.x == Approx(60.5 * 0.05));
   CHECK(v.distance_to_centroid_m >= 0.5 - 0.05);
   CHECK(v.distance_to_centroid_m <= 2.0 + 0.05);  // inside the preferred band
   CHECK(v.visible_samples >= 1);
@@ -99,7 +101,9 @@ TEST_CASE("viewpoint: reasons when no candidate is valid") {
     REQUIRE(p.detector.frontier_count() == 1);
     CHECK(p.generator.viewpoints()[0].status == ViewpointStatus::no_clearance);
   }
-  SECTION("out of range: a circular frontier farther than the sensor range from every ring") {
+  SECTION("no longer out of range: the ring round an open disc, seen from its middle") {
+    // Rings around the centroid (the disc's middle) would all be farther than the 1 m sensor
+    // range from the ring 2.5 m away; rings around the anchor, a ring cell, reach it.
     const OccupancyGrid g = paint(140, 140, [](int x, int y) {
       const double dx = x - 70, dy = y - 70;
       return std::sqrt(dx * dx + dy * dy) <= 50.0 ? 'f' : 'u';  // 2.5 m disc
@@ -113,7 +117,13 @@ TEST_CASE("viewpoint: reasons when no candidate is valid") {
     Pipeline p;
     p.run(g, {70, 70}, vo);
     REQUIRE(p.detector.frontier_count() == 1);
-    CHECK(p.generator.viewpoints()[0].status == ViewpointStatus::out_of_range);
+    const Frontier& f = p.detector.frontier(0);
+    const Point2 middle = g.center_of({70, 70});
+    CHECK(distance(f.centroid, middle) < 0.1);
+    CHECK(distance(f.anchor, middle) == Approx(2.5).margin(0.1));
+    const Viewpoint& v = p.generator.viewpoints()[0];
+    REQUIRE(v.status == ViewpointStatus::valid);
+    CHECK(distance(v.pose.position(), f.anchor) <= 1.0 + 0.05);
   }
   SECTION("no line of sight: an opening hidden behind a plate") {
     const OccupancyGrid g = paint(120, 80, [](int x, int y) {

@@ -198,6 +198,28 @@ FrontierDetector::GrowResult FrontierDetector::grow(const OccupancyGrid& grid, s
   out.cell_count = static_cast<std::uint32_t>(count);
   out.centroid = {grid.origin().x + (static_cast<double>(sum_x) / n + 0.5) * res,
                   grid.origin().y + (static_cast<double>(sum_y) / n + 0.5) * res};
+  // The cell nearest the centroid, in integer half-cell units (the mean rounded down to one), so
+  // no rounding of doubles decides it; ties go to the smaller cell index, independent of the
+  // order the cells were found in.
+  const std::int64_t twice_mean_x = (2 * sum_x) / static_cast<std::int64_t>(count);
+  const std::int64_t twice_mean_y = (2 * sum_y) / static_cast<std::int64_t>(count);
+  std::int64_t best_anchor_d2 = -1;
+  std::size_t anchor_index = 0;
+  CellIndex anchor_cell{};
+  for (std::size_t k = first; k < pool.size(); ++k) {
+    const CellIndex c = pool[k];
+    const std::int64_t dx = 2 * static_cast<std::int64_t>(c.x) - twice_mean_x;
+    const std::int64_t dy = 2 * static_cast<std::int64_t>(c.y) - twice_mean_y;
+    const std::int64_t d2 = dx * dx + dy * dy;
+    const std::size_t ci = index(c);
+    if (best_anchor_d2 < 0 || d2 < best_anchor_d2 || (d2 == best_anchor_d2 && ci < anchor_index)) {
+      best_anchor_d2 = d2;
+      anchor_index = ci;
+      anchor_cell = c;
+    }
+  }
+  out.anchor = {grid.origin().x + (anchor_cell.x + 0.5) * res,
+                grid.origin().y + (anchor_cell.y + 0.5) * res};
   out.size_m = n * res;
   out.reached_from = cell_of(best_from);
   out.bfs_distance_cells = static_cast<std::uint32_t>(best_distance);

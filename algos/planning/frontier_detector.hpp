@@ -43,7 +43,11 @@ struct FrontierOptions {
 struct Frontier {
   std::uint32_t first_cell = 0;  // offset into the detector's cell pool
   std::uint32_t cell_count = 0;
-  Point2 centroid;         // mean of the cell centres, map frame
+  Point2 centroid;  // mean of the cell centres, map frame
+  // The frontier cell nearest the centroid (map frame, cell centre): where viewpoints look. The
+  // centroid of a curved frontier lies off it; of the ring round an open space seen from inside,
+  // near the robot, from where the ring is out of the sensor's reach.
+  Point2 anchor;
   double size_m = 0.0;     // cell_count x resolution
   CellIndex reached_from;  // see the header comment
   std::uint32_t bfs_distance_cells = 0;

@@ -181,7 +181,7 @@ Viewpoint ViewpointGenerator::evaluate(const OccupancyGrid& grid, const Costmap&
     }
     --budget;
     ++candidates_evaluated_;
-    const CellIndex cell = grid.cell_at({f.centroid.x + cand.dx_m, f.centroid.y + cand.dy_m});
+    const CellIndex cell = grid.cell_at({f.anchor.x + cand.dx_m, f.anchor.y + cand.dy_m});
     if (!grid.contains(cell) || grid.state(cell) != CellState::free || !detector.reachable(cell))
       continue;
     any_reachable = true;
@@ -189,7 +189,7 @@ Viewpoint ViewpointGenerator::evaluate(const OccupancyGrid& grid, const Costmap&
     if (options_.unknown_clearance_m > 0.0 && !clear_of_unknown(grid, cell)) continue;
     any_clear = true;
     const Point2 p = grid.center_of(cell);
-    const double yaw = std::atan2(f.centroid.y - p.y, f.centroid.x - p.x);
+    const double yaw = std::atan2(f.anchor.y - p.y, f.anchor.x - p.x);
     // Samples in range and field of view first (cheap): their count bounds the score, and only
     // a strictly higher score replaces the best, so lines of sight are traced only while the
     // candidate can still win. The result is the same as tracing every one.

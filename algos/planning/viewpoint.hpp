@@ -1,6 +1,7 @@
 #pragma once
 // One viewpoint per frontier: a pose from which the narrow-FoV depth sensor sees the frontier.
-// Candidates lie on rings around the frontier centroid, angles_per_ring directions each, radii in
+// Candidates lie on rings around the frontier's anchor (its cell nearest the centroid: see
+// Frontier::anchor), angles_per_ring directions each, radii in
 // ring_step_m steps: first the preferred band min_distance_m..max_distance_m (rings ordered by
 // closeness to preferred_distance_m), then, only if the band gave no valid viewpoint, the fallback
 // rings beyond max_distance_m up to fallback_max_distance_m (ascending). A candidate is valid
@@ -9,7 +10,7 @@
 //   - clear: non-lethal in the costmap (no occupied cell within footprint + margin) and, when
 //     unknown_clearance_m > 0, no unknown cell within that radius,
 //   - seeing: at least one sampled frontier cell lies within sensor_range_m, inside the FoV
-//     (fov_rad, centred on the yaw toward the centroid) and in line of sight (every cell strictly
+//     (fov_rad, centred on the yaw toward the anchor) and in line of sight (every cell strictly
 //     between, on a Bresenham line, is known free).
 // Score = number of visible sampled frontier cells (up to max_visibility_samples cells, spread
 // evenly over the frontier). The first candidate with the highest score wins: deterministic.
@@ -27,7 +28,7 @@ namespace sae::algos {
 
 struct ViewpointOptions {
   double sensor_range_m = 4.0;           // frontier cells farther than this are not seen
-  double min_distance_m = 0.5;           // innermost candidate ring around the centroid
+  double min_distance_m = 0.5;           // innermost candidate ring around the anchor
   double max_distance_m = 2.0;           // outermost ring of the preferred band
   double preferred_distance_m = 1.5;     // rings closest to this are tried first
   double fallback_max_distance_m = 3.5;  // outer rings, used when the band has no valid pose
@@ -54,7 +55,7 @@ const char* to_string(ViewpointStatus status);
 struct Viewpoint {
   std::uint16_t frontier_index = 0;
   ViewpointStatus status = ViewpointStatus::capacity;
-  Pose2 pose;  // map frame; yaw faces the frontier centroid
+  Pose2 pose;  // map frame; yaw faces the frontier's anchor
   CellIndex cell;
   int visible_samples = 0;
   int evaluated_samples = 0;
