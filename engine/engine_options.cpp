@@ -98,6 +98,8 @@ const Key kKeys[] = {
     {"visual.min_matches", Kind::count, nullptr, SAE_COUNT(visual.candidates.min_matches)},
     {"relocalisation.saved_keyframes_per_tick", Kind::count, nullptr,
      SAE_COUNT(relocalisation.saved_keyframes_per_tick)},
+    {"relocalisation.max_sigma_m", Kind::real, SAE_REAL(relocalisation.max_sigma_m), nullptr},
+    {"relocalisation.max_sigma_rad", Kind::real, SAE_REAL(relocalisation.max_sigma_rad), nullptr},
     {"relocalisation.min_matches", Kind::count, nullptr, SAE_COUNT(relocalisation.min_matches)},
     {"motion.safety_margin_m", Kind::real, SAE_REAL(motion.safety_margin_m), nullptr},
     {"motion.unobserved_margin_m", Kind::real, SAE_REAL(motion.unobserved_margin_m), nullptr},

@@ -1,5 +1,10 @@
 #include "engine/map_relocaliser.hpp"
 
+#include <Eigen/Core>
+#include <cmath>
+
+#include "engine/visual_frontend.hpp"
+
 namespace sae::engine {
 
 Status RelocalisationOptions::validate() const {
@@ -7,6 +12,8 @@ Status RelocalisationOptions::validate() const {
   report.require(saved_keyframes_per_tick >= 1 && saved_keyframes_per_tick <= 4096,
                  "relocalisation.saved_keyframes_per_tick must be in [1, 4096]");
   report.require(min_matches >= 3, "relocalisation.min_matches must be >= 3");
+  report.require_range("relocalisation.max_sigma_m", max_sigma_m, 1e-4, 10.0, "m");
+  report.require_range("relocalisation.max_sigma_rad", max_sigma_rad, 1e-4, 3.2, "rad");
   report.require(event_log_capacity >= 1 && event_log_capacity <= 1000000,
                  "relocalisation.event_log_capacity must be in [1, 1000000]");
   return report.status();
@@ -57,7 +64,18 @@ std::uint64_t MapRelocaliser::step(const algos::FeatureStore& saved, const Pose2
   }
   const algos::RelocalisationResult result = relocaliser_.relocalise(query_, saved, next_slot_);
   const std::uint64_t work = options_.saved_keyframes_per_tick * query_.size();
-  if (result.found) {
+  bool usable = result.found;
+  if (usable) {
+    Eigen::Matrix3d covariance;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) covariance(r, c) = result.closure.covariance[r][c];
+    const Eigen::Matrix3d adjoint = mount_adjoint(mount_);
+    covariance = adjoint * covariance * adjoint.transpose();
+    usable = std::sqrt(covariance(0, 0) + covariance(1, 1)) <= options_.max_sigma_m &&
+             std::sqrt(covariance(2, 2)) <= options_.max_sigma_rad;
+    if (!usable) ++counters_.rejected_uncertain;
+  }
+  if (usable) {
     // Saved keyframe base -> its camera -> the query camera -> the query base.
     RelocalisationEvent event;
     event.keyframe = keyframe_;

@@ -19,7 +19,13 @@ namespace sae::engine {
 struct RelocalisationOptions {
   std::size_t saved_keyframes_per_tick = 8;  // appearance work per tick (one window)
   std::size_t min_matches = 30;              // a window's best match must have this many
-  std::size_t event_log_capacity = 4096;     // relocalisations kept for reports
+  // A verified transform this uncertain (1 sigma, base frame) is not used and the query goes on
+  // to the next window. On aws_small_house (saved FE / SAE maps, 50 poses): no bound gave 12 / 16
+  // correct and 2 / 1 wrong; this bound 13 / 14 correct and none wrong; the loop closures' own
+  // bound (0.06 m, 0.03 rad) 10 / 11 correct and none wrong.
+  double max_sigma_m = 0.10;
+  double max_sigma_rad = 0.05;
+  std::size_t event_log_capacity = 4096;  // relocalisations kept for reports
 
   Status validate() const;
 };
@@ -35,6 +41,7 @@ struct RelocalisationCounters {
   std::uint64_t queries = 0;
   std::uint64_t relocalised = 0;
   std::uint64_t failed = 0;
+  std::uint64_t rejected_uncertain = 0;  // verified matches too uncertain to use (query went on)
   std::uint64_t log_full = 0;
 };
 

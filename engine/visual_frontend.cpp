@@ -116,19 +116,12 @@ void VisualFrontEnd::keep_best_points(const algos::KeyframeFeatures& in,
   out.check = in.check;
 }
 
-namespace {
-
-// Covariance of (x, y, yaw) after the frame change z' = m * z * m^-1 (z a relative pose of the
-// camera, m the camera mount in the base frame): z' = m * z * m^-1 is linear in the error of z
-// through the adjoint of m.
 Eigen::Matrix3d mount_adjoint(const Pose2& mount) {
   const double c = std::cos(mount.yaw), s = std::sin(mount.yaw);
   Eigen::Matrix3d adjoint;
   adjoint << c, -s, mount.y, s, c, -mount.x, 0.0, 0.0, 1.0;
   return adjoint;
 }
-
-}  // namespace
 
 std::uint64_t VisualFrontEnd::perceive(std::size_t index, const hal::StereoFrame* frame,
                                        double path_distance_m) {

@@ -94,6 +94,11 @@ struct VisualOdometry {
   bool fused() const { return outcome == VisualOdometryOutcome::fused; }
 };
 
+// Covariance of (x, y, yaw) after the frame change z' = m * z * m^-1 (z a relative pose of the
+// camera, m the camera mount in the base frame): z' is linear in the error of z through the
+// adjoint of m.
+Eigen::Matrix3d mount_adjoint(const Pose2& mount);
+
 struct VisualCounters {
   std::uint64_t frames = 0;                // keyframes with a stereo pair
   std::uint64_t missing_frames = 0;        // keyframes without one (no new frame or a fault)

@@ -129,6 +129,27 @@ TEST_CASE("a saved map loads into a new run, which relocalises against it correc
     CHECK(std::fabs(wrap_angle(error.yaw)) <= 10.0 * kPi / 180.0);
   }
 
+  // The same run with an uncertainty bound no verified transform meets (0.1 mm): every match is
+  // refused as too uncertain, the queries go on through the whole map and fail, none relocalises.
+  {
+    engine::EngineOptions strict = options;
+    strict.relocalisation.max_sigma_m = 1e-4;
+    test::SimulatedRobot robot3;
+    REQUIRE(robot3.build(1, 9, 1.0, options));
+    engine::Engine refusing(robot3.sim.hal(), robot3.route);
+    refusing.set_saved_map(&map);
+    REQUIRE(refusing.configure(strict));
+    refusing.start();
+    for (int tick = 0; tick < 2000; ++tick) {
+      refusing.tick();
+      robot3.sim.advance_to(robot3.sim.now_ns() + hal::from_seconds(0.1));
+    }
+    const auto& c = refusing.relocaliser().counters();
+    CHECK(c.relocalised == 0);
+    CHECK(c.rejected_uncertain > 0);
+    CHECK(c.failed + 1 >= c.queries);  // the last query may still be running
+  }
+
   // A map saved at another resolution does not fit this configuration: refused by name.
   engine::EngineOptions other = options;
   other.map.resolution_m = 0.1;

@@ -501,7 +501,8 @@ void write_relocalisation_summary(tools::JsonWriter& json, const engine::Engine&
       .value("relocalisations", r.counters().relocalised)
       .value("relocalisations_false", false_relocalisations)
       .value("relocalisation_queries", r.counters().queries)
-      .value("relocalisation_failures", r.counters().failed);
+      .value("relocalisation_failures", r.counters().failed)
+      .value("relocalisation_rejected_uncertain", r.counters().rejected_uncertain);
 }
 
 void write_phase(tools::JsonWriter& json, const char* name, const fsm::SaePhaseStatistics& phase) {
