@@ -360,13 +360,17 @@ SaeMission::StepResult SaeMission::drive_rotation(double rotation_rad) {
   if (plan_ended(outcome)) {
     if (outcome == MotionOutcome::reached) {
       consecutive_failures_ = 0;
+      rotation_sign_ = -rotation_sign_;
       return StepResult::done;
     }
     if (is_failure(outcome)) {
       ++statistics_.motion_failures;
       ++consecutive_failures_;
       const StepResult r = on_plan_failure(options_.max_step_attempts);
-      if (r != StepResult::running) return r;
+      if (r != StepResult::running) {
+        rotation_sign_ = -rotation_sign_;
+        return r;
+      }
     }
     need_plan_ = true;  // a retry, or preempted/cancelled by someone else (not a failure)
   }
@@ -374,7 +378,11 @@ SaeMission::StepResult SaeMission::drive_rotation(double rotation_rad) {
   plan_.kind = PlanKind::rotate_full_turn;
   plan_.path.clear();
   plan_.final_yaw_rad.reset();
-  plan_.rotation_rad = rotation_rad;
+  // Turns alternate in direction (the home lighthouse's anticlockwise, the next clockwise, ...):
+  // the heading error a gyro's scale error makes is proportional to the signed turn, so each
+  // turn undoes the last one's instead of adding to it. 40 turns one way at the simulated 0.2 %
+  // (1 sigma) would put 0.5 rad into the heading.
+  plan_.rotation_rad = rotation_sign_ * rotation_rad;
   plan_.rotation_rate_rad_s = options_.rotation_rate_rad_s;
   plan_.yaw_tolerance_rad = options_.rotation_yaw_tolerance_rad;
   plan_.position_tolerance_m = 0.1;

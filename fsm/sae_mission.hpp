@@ -233,6 +233,7 @@ class SaeMission final : public Mission {
   std::uint32_t next_plan_id_ = 1;
   std::uint32_t active_plan_id_ = 0;
   bool need_plan_ = true;
+  double rotation_sign_ = 1.0;  // the direction of the next in-place turn (+1 anticlockwise)
   int step_failures_ = 0;
   std::uint64_t plan_snapshot_ = 0;  // sequence of the last planning failure (retry on a new one)
   bool rotation_done_ = false;

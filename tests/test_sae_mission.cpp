@@ -62,7 +62,8 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   rig.tick();
   CHECK(rig.state() == SaeMission::kNewLighthouse);
   CHECK(rig.port.last().kind == PlanKind::rotate_full_turn);
-  CHECK(rig.port.last().rotation_rad == Approx(2.0 * kPi));
+  // Turns alternate in direction: home's anticlockwise, this one clockwise.
+  CHECK(rig.port.last().rotation_rad == Approx(-2.0 * kPi));
   rig.add_keyframe(1.25, 0.5);
   rig.add_keyframe(1.15, 0.5);
   rig.reach();
@@ -81,6 +82,7 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   rig.tick();
   CHECK(rig.state() == SaeMission::kConnectRotate);
   CHECK(rig.port.last().kind == PlanKind::rotate_full_turn);
+  CHECK(rig.port.last().rotation_rad == Approx(2.0 * kPi));
   rig.reach();
   rig.tick();
   CHECK(rig.state() == SaeMission::kExploring);
