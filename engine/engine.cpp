@@ -334,6 +334,44 @@ hal::VelocityCommand Engine::clamp(hal::VelocityCommand c) const {
   return {std::clamp(c.linear_m_s, -v, v), std::clamp(c.angular_rad_s, -w, w)};
 }
 
+hal::VelocityCommand Engine::brake() const {
+  const double dt_s = hal::to_seconds(period_ns_);
+  const auto toward_zero = [](double value, double step) {
+    return value > step ? value - step : value < -step ? value + step : 0.0;
+  };
+  return {toward_zero(last_command_.linear_m_s, limits_.max_linear_accel_m_s2 * dt_s),
+          toward_zero(last_command_.angular_rad_s, limits_.max_angular_accel_rad_s2 * dt_s)};
+}
+
+void Engine::update_zero_velocity_hold(hal::TimeNs now_ns) {
+  if (state_ != EngineState::running) {
+    if (zero_velocity_holding_) motion_.hold_clock(now_ns - zero_velocity_hold_start_ns_);
+    zero_velocity_holding_ = false;
+    return;
+  }
+  const std::size_t updates = dead_reckoning_.bias_updates();
+  const bool updated = updates != bias_updates_seen_;
+  bias_updates_seen_ = updates;
+  if (last_bias_update_ns_ < 0 || updated) last_bias_update_ns_ = now_ns;
+  if (zero_velocity_holding_) {
+    const bool timed_out = now_ns - zero_velocity_hold_start_ns_ >=
+                           hal::from_seconds(options_.zero_velocity_hold_max_s);
+    if (!updated && !timed_out) return;
+    if (!updated) {
+      ++counters_.zero_velocity_holds_timed_out;
+      last_bias_update_ns_ = now_ns;  // try again a period later, not on every tick
+    }
+    motion_.hold_clock(now_ns - zero_velocity_hold_start_ns_);
+    zero_velocity_holding_ = false;
+    return;
+  }
+  if (now_ns - last_bias_update_ns_ >= hal::from_seconds(options_.zero_velocity_period_s)) {
+    zero_velocity_holding_ = true;
+    zero_velocity_hold_start_ns_ = now_ns;
+    ++counters_.zero_velocity_holds;
+  }
+}
+
 void Engine::tick() {
   if (state_ == EngineState::unconfigured) return;
   const double host_start_ms = thread_cpu_time_ms();  // statistics only
@@ -375,8 +413,11 @@ void Engine::tick() {
        now_ns - finishing_since_ns_ >= hal::from_seconds(options_.finish_timeout_s)))
     state_ = EngineState::finished;
 
+  if (options_.zero_velocity_period_s > 0.0) update_zero_velocity_hold(now_ns);
   hal::VelocityCommand command;
-  if (state_ == EngineState::running) {
+  if (state_ == EngineState::running && zero_velocity_holding_) {
+    command = brake();
+  } else if (state_ == EngineState::running) {
     algos::MotionInput input;
     input.now_ns = now_ns;
     input.pose = pose_map_;

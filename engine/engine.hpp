@@ -54,6 +54,8 @@ struct EngineCounters {
   std::uint64_t bumper_ticks = 0;
   std::uint64_t plans_sent = 0;
   std::uint64_t stereo_faults = 0;
+  std::uint64_t zero_velocity_holds = 0;            // scheduled stops for a gyro bias update
+  std::uint64_t zero_velocity_holds_timed_out = 0;  // of those, ended without one
 };
 
 // Called after every tick of run() (the tools record trajectories and show progress here).
@@ -129,6 +131,10 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   void add_keyframe(std::uint64_t& work_units);
   Status configure_saved_map(const EngineOptions& options, const hal::StereoCameraInfo& camera);
   hal::VelocityCommand clamp(hal::VelocityCommand command) const;
+  // The scheduled zero-velocity hold (engine.zero_velocity_period_s): starts and ends it.
+  void update_zero_velocity_hold(hal::TimeNs now_ns);
+  // One tick of braking toward standstill inside the base's acceleration limits.
+  hal::VelocityCommand brake() const;
 
   hal::Hal hal_;
   fsm::Mission& mission_;
@@ -136,6 +142,10 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   MemoryBudget budget_{0};
   EngineState state_ = EngineState::unconfigured;
   hal::TimeNs finishing_since_ns_ = 0;
+  bool zero_velocity_holding_ = false;
+  hal::TimeNs zero_velocity_hold_start_ns_ = 0;
+  hal::TimeNs last_bias_update_ns_ = -1;  // -1: not running yet
+  std::size_t bias_updates_seen_ = 0;
   bool keyframe_requested_ = false;
   hal::TimeNs period_ns_ = 0;
   hal::TimeNs snapshot_period_ns_ = 0;

@@ -22,6 +22,8 @@ Status EngineOptions::validate() const {
   report.require_range("engine.max_linear_m_s", max_linear_m_s, 0.01, 3.0, "m/s");
   report.require_range("engine.max_angular_rad_s", max_angular_rad_s, 0.05, 10.0, "rad/s");
   report.require_range("engine.finish_timeout_s", finish_timeout_s, 0.0, 3600.0, "s");
+  report.require_range("engine.zero_velocity_period_s", zero_velocity_period_s, 0.0, 86400.0, "s");
+  report.require_range("engine.zero_velocity_hold_max_s", zero_velocity_hold_max_s, 0.1, 60.0, "s");
   Status s = report.status();
   if (!s) return s;
   for (const Status& module : {map.validate(), scan.validate(), keyframe_policy.validate(),
@@ -54,6 +56,8 @@ const Key kKeys[] = {
     {"engine.max_linear_m_s", Kind::real, SAE_REAL(max_linear_m_s), nullptr},
     {"engine.max_angular_rad_s", Kind::real, SAE_REAL(max_angular_rad_s), nullptr},
     {"engine.finish_timeout_s", Kind::real, SAE_REAL(finish_timeout_s), nullptr},
+    {"engine.zero_velocity_period_s", Kind::real, SAE_REAL(zero_velocity_period_s), nullptr},
+    {"engine.zero_velocity_hold_max_s", Kind::real, SAE_REAL(zero_velocity_hold_max_s), nullptr},
     {"map.resolution_m", Kind::real, SAE_REAL(map.resolution_m), nullptr},
     {"map.width_m", Kind::real, SAE_REAL(map.width_m), nullptr},
     {"map.height_m", Kind::real, SAE_REAL(map.height_m), nullptr},
@@ -91,6 +95,8 @@ const Key kKeys[] = {
     {"visual.keyframes_between_closures", Kind::count, nullptr,
      SAE_COUNT(visual.keyframes_between_closures)},
     {"visual.max_closure_sigma_m", Kind::real, SAE_REAL(visual.max_closure_sigma_m), nullptr},
+    {"visual.closure_covariance_scale", Kind::real, SAE_REAL(visual.closure_covariance_scale),
+     nullptr},
     {"visual.max_closure_sigma_rad", Kind::real, SAE_REAL(visual.max_closure_sigma_rad), nullptr},
     {"visual.gate_chi2", Kind::real, SAE_REAL(visual.candidates.gate_chi2), nullptr},
     {"visual.max_appearance_checks", Kind::count, nullptr,

@@ -30,6 +30,15 @@ struct EngineOptions {
   // After the mission ends, the base stands still for at most this long while the SLAM back-end
   // finishes its optimisation and map rebuild (the final global correction reaches the map).
   double finish_timeout_s = 120.0;
+  // Zero-velocity updates on a schedule. The dead reckoning re-estimates the gyro bias whenever
+  // the base stands still, but exploring it rarely does (3 times in 2400 s on aws_bookstore), and
+  // a MEMS gyro's bias wanders: on generated home 16 at drift 1 the heading drifted 40 degrees in
+  // 500 s of travel. When the bias has not been re-estimated for zero_velocity_period_s while
+  // running, the engine brakes and holds the base still until one is made (about 1.5 s: braking,
+  // then dead_reckoning.stationary_settle_s + stationary_min_s at rest), for at most
+  // zero_velocity_hold_max_s. The motion planner's clocks skip the hold. 0: never hold.
+  double zero_velocity_period_s = 60.0;
+  double zero_velocity_hold_max_s = 4.0;
 
   algos::OccupancyOptions map;
   algos::ScanOptions scan;

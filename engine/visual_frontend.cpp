@@ -24,6 +24,7 @@ Status VisualOptions::validate() const {
   report.require_range("visual.odometry_covariance_scale", odometry_covariance_scale, 1e-3, 1e6,
                        "");
   report.require_range("visual.max_closure_sigma_m", max_closure_sigma_m, 1e-4, 10.0, "m");
+  report.require_range("visual.closure_covariance_scale", closure_covariance_scale, 1e-3, 1e6, "");
   report.require_range("visual.max_closure_sigma_rad", max_closure_sigma_rad, 1e-4, 3.2, "rad");
   report.require_range("visual.consistency_floor_m", consistency_floor_m, 0.0, 100.0, "m");
   report.require_range("visual.consistency_floor_rad", consistency_floor_rad, 0.0, 10.0, "rad");
@@ -301,7 +302,8 @@ std::uint64_t VisualFrontEnd::search_closure(std::size_t index,
       ++counters_.rejected_consistency;
       continue;
     }
-    const Eigen::LDLT<Eigen::Matrix3d> ldlt(measurement_covariance);
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(options_.closure_covariance_scale *
+                                            measurement_covariance);
     if (ldlt.info() != Eigen::Success) continue;
     const Eigen::Matrix3d information = ldlt.solve(Eigen::Matrix3d::Identity());
     VisualLoopClosure closure;

@@ -58,6 +58,13 @@ struct VisualOptions {
   // on few or distant points, and such transforms were the ones off by 0.3-0.4 m.
   double max_closure_sigma_m = 0.06;
   double max_closure_sigma_rad = 0.03;
+  // The closure's covariance goes into the pose graph scaled by this: as for visual odometry
+  // (odometry_covariance_scale), the verifier's covariance assumes independent point errors and is
+  // optimistic. With perfect odometry (drift 0, FE, default world) closures were the only error
+  // left: final ATE 0.089 m and map accuracy 0.944 at scale 1; 0.036 m and 0.999 at 4; 0.013 m
+  // and 1.000 at 16. At drift 1 (SAE, generated homes 1, 14, 16) scales 1, 4 and 16 differed by
+  // less than one run's spread; 4 matches the visual odometry's.
+  double closure_covariance_scale = 4.0;
   // A keyframe after an accepted closure waits this many keyframes before the next attempt, so a
   // revisit adds a few strong edges instead of one per keyframe.
   std::size_t keyframes_between_closures = 3;

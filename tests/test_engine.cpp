@@ -175,3 +175,68 @@ TEST_CASE("a requested keyframe is taken on the next depth frame, standing still
   step(10);
   CHECK(robot.engine->keyframes().size() == before + 1);  // one request, one keyframe
 }
+
+TEST_CASE(
+    "scheduled zero-velocity holds: the base brakes within its limits, stands still until "
+    "the gyro bias is re-estimated, then the route carries on") {
+  engine::EngineOptions options;
+  options.zero_velocity_period_s = 20.0;
+  test::SimulatedRobot robot;
+  REQUIRE(robot.build(1, 2, 1.0, options));
+  robot.engine->start();
+  const hal::BaseLimits limits = robot.sim.hal().drive.limits();
+  const double dt_s = 0.1;
+  std::uint64_t holds_seen = 0;
+  int hold_ticks = 0, longest_hold_ticks = 0;
+  double previous_linear = 0.0, previous_angular = 0.0;
+  for (int tick = 0; tick < 1200; ++tick) {  // 120 s
+    const std::size_t updates_before = robot.engine->dead_reckoning().bias_updates();
+    robot.engine->tick();
+    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(dt_s));
+    const hal::VelocityCommand c = robot.engine->last_command();
+    const std::uint64_t holds = robot.engine->counters().zero_velocity_holds;
+    // A hold ends in the tick its bias update is made; that tick's command drives on.
+    const bool updated = robot.engine->dead_reckoning().bias_updates() > updates_before;
+    if ((holds != holds_seen || hold_ticks > 0) && !updated) {
+      // Inside a hold: braking never asks for more than the acceleration limits allow.
+      CHECK(std::fabs(c.linear_m_s) <= std::fabs(previous_linear) + 1e-12);
+      CHECK(std::fabs(c.angular_rad_s) <= std::fabs(previous_angular) + 1e-12);
+      CHECK(std::fabs(c.linear_m_s - previous_linear) <=
+            limits.max_linear_accel_m_s2 * dt_s + 1e-9);
+      CHECK(std::fabs(c.angular_rad_s - previous_angular) <=
+            limits.max_angular_accel_rad_s2 * dt_s + 1e-9);
+      ++hold_ticks;
+    } else if (hold_ticks > 0) {
+      longest_hold_ticks = std::max(longest_hold_ticks, hold_ticks);
+      hold_ticks = 0;
+    }
+    holds_seen = holds;
+    previous_linear = c.linear_m_s;
+    previous_angular = c.angular_rad_s;
+  }
+  const engine::EngineCounters& counters = robot.engine->counters();
+  INFO(counters.zero_velocity_holds << " holds, " << robot.engine->dead_reckoning().bias_updates()
+                                    << " bias updates");
+  // 120 s less the 1 s calibration, a hold about every 20 s of running without an update.
+  CHECK(counters.zero_velocity_holds >= 4);
+  CHECK(counters.zero_velocity_holds <= 6);
+  CHECK(counters.zero_velocity_holds_timed_out == 0);
+  CHECK(robot.engine->dead_reckoning().bias_updates() >= counters.zero_velocity_holds);
+  // Braking from 0.3 m/s at 0.5 m/s^2 (0.6 s), then 0.3 s settle + 0.5 s at rest: about 1.5 s.
+  CHECK(longest_hold_ticks >= 12);
+  CHECK(longest_hold_ticks <= 25);
+  CHECK(robot.sim.distance_travelled_m() > 10.0);  // the route went on after each hold
+  CHECK(robot.route.state() == fsm::MissionState::running);
+
+  // Off: no hold in the same run.
+  engine::EngineOptions off;
+  off.zero_velocity_period_s = 0.0;
+  test::SimulatedRobot other;
+  REQUIRE(other.build(1, 2, 1.0, off));
+  other.engine->start();
+  for (int tick = 0; tick < 600; ++tick) {
+    other.engine->tick();
+    other.sim.advance_to(other.sim.now_ns() + hal::from_seconds(dt_s));
+  }
+  CHECK(other.engine->counters().zero_velocity_holds == 0);
+}

@@ -226,6 +226,26 @@ TEST_CASE("stuck wheels on a path: no progress after the window, not a timeout")
   CHECK(st.elapsed_s == Approx(15.1));
 }
 
+TEST_CASE("a hold by the engine is not counted against the plan's progress window or timeout") {
+  MotionSim sim;
+  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
+  REQUIRE(sim.planner.reserve(MotionOptions{}));
+  sim.pose = {1.0, 2.0, 0.0};
+  sim.stuck = true;
+  sim.planner.set_plan(test::make_path_plan(test::straight_path({1.0, 2.0}, {5.0, 2.0})));
+  sim.run(100);  // 10 s without progress
+  REQUIRE(sim.planner.status().outcome == MotionOutcome::active);
+  // The engine held the base for 30 s without calling update() (a zero-velocity hold).
+  sim.now_ns += hal::from_seconds(30.0);
+  sim.planner.hold_clock(hal::from_seconds(30.0));
+  sim.run(2000);
+  const MotionStatus& st = sim.planner.status();
+  CHECK(st.outcome == MotionOutcome::failed_no_progress);
+  // 15 s of the window ran outside the hold: the first tick past it is 15.1 s of planner time,
+  // 45.1 s of clock time after the start, and elapsed_s counts only the planner's time.
+  CHECK(st.elapsed_s == Approx(15.1));
+}
+
 TEST_CASE("new plan while active: the old one ends preempted, never failed; cancel -> cancelled") {
   MotionSim sim;
   sim.grid = test::make_free_grid(6.0, 4.0, 0.05);

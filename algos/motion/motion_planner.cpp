@@ -1024,6 +1024,12 @@ bool MotionPlanner::check_progress() {
   return last_time_ns_ - progress_window_start_ns_ <= hal::from_seconds(options_.progress_window_s);
 }
 
+void MotionPlanner::hold_clock(hal::TimeNs held_ns) {
+  if (!plan_started_ || held_ns <= 0) return;
+  plan_start_ns_ += held_ns;
+  progress_window_start_ns_ += held_ns;
+}
+
 void MotionPlanner::start_plan_clock(const MotionInput& input) {
   plan_started_ = true;
   plan_start_ns_ = input.now_ns;

@@ -224,6 +224,10 @@ class MotionPlanner {
   void set_plan(const Plan& plan);
   // Ends the active plan as `cancelled`; the next ticks brake to standstill.
   void cancel();
+  // The base was held still by someone else for `held_ns` without update() being called (the
+  // engine's zero-velocity hold): the active plan's timeout and progress window move on by as
+  // much, so the hold is not counted against it.
+  void hold_clock(hal::TimeNs held_ns);
   // One control tick: exactly one command, inside the speed limits and (except for a collision
   // guard stop, counted in status().emergency_stops) the acceleration limits.
   hal::VelocityCommand update(const MotionInput& input);

@@ -866,7 +866,9 @@ int main(int argc, char** argv) {
       .value("loop_closures", engine.slam().loop_closures())
       .value("map_rebuilds", engine.slam().rebuilds())
       .value("gyro_bias_updates",
-             static_cast<std::uint64_t>(engine.dead_reckoning().bias_updates()));
+             static_cast<std::uint64_t>(engine.dead_reckoning().bias_updates()))
+      .value("zero_velocity_holds", engine.counters().zero_velocity_holds)
+      .value("zero_velocity_holds_timed_out", engine.counters().zero_velocity_holds_timed_out);
   write_visual_summary(json, engine, recorder.keyframe_truth, recorder.keyframe_distance_m);
   write_relocalisation_summary(json, engine, recorder.keyframe_truth, !args.load_map.empty());
   if (probe) {
