@@ -211,13 +211,20 @@ TEST_CASE("an explicit plan timeout wins over the automatic one") {
   CHECK(sim.planner.status().elapsed_s == Approx(3.1));
 }
 
-TEST_CASE("stuck wheels on a path: no progress after the window, not a timeout") {
-  MotionSim sim;
+namespace {
+// Wheels that do not turn, on a 4 m straight plan from (1, 2) in a free 6 m x 4 m room.
+void start_stuck_on_straight_path(MotionSim& sim) {
   sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
   REQUIRE(sim.planner.reserve(MotionOptions{}));
   sim.pose = {1.0, 2.0, 0.0};
   sim.stuck = true;
   sim.planner.set_plan(test::make_path_plan(test::straight_path({1.0, 2.0}, {5.0, 2.0})));
+}
+}  // namespace
+
+TEST_CASE("stuck wheels on a path: no progress after the window, not a timeout") {
+  MotionSim sim;
+  start_stuck_on_straight_path(sim);
   sim.run(2000);
   const MotionStatus& st = sim.planner.status();
   CHECK(st.outcome == MotionOutcome::failed_no_progress);
@@ -228,11 +235,7 @@ TEST_CASE("stuck wheels on a path: no progress after the window, not a timeout")
 
 TEST_CASE("a hold by the engine is not counted against the plan's progress window or timeout") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {1.0, 2.0, 0.0};
-  sim.stuck = true;
-  sim.planner.set_plan(test::make_path_plan(test::straight_path({1.0, 2.0}, {5.0, 2.0})));
+  start_stuck_on_straight_path(sim);
   sim.run(100);  // 10 s without progress
   REQUIRE(sim.planner.status().outcome == MotionOutcome::active);
   // The engine held the base for 30 s without calling update() (a zero-velocity hold).
