@@ -200,7 +200,7 @@ TEST_CASE("the aggregate: success rates, failure classes, the time ratio and Tab
           "exploration_time_s": 100, "ate_rmse_m": 0.2})";
   const std::string ok_sae =
       R"({"success": true, "return_home_error_m": 0.1, "coverage": 0.95, "map_accuracy": 0.95,
-          "exploration_time_s": 150, "ate_rmse_m": 0.1,
+          "exploration_time_s": 150, "exploration_time_without_ggs_s": 120, "ate_rmse_m": 0.1,
           "phases": {"discovery": {"keyframes": 200, "loop_closures": 6},
                      "refinement": {"keyframes": 100, "loop_closures": 4}}})";
   const std::string timeout =
@@ -236,6 +236,7 @@ TEST_CASE("the aggregate: success rates, failure classes, the time ratio and Tab
   // Only world a seed 1 has both strategies succeeding: 150 / 100.
   CHECK(a.time_pairs == 1);
   CHECK(a.time_ratio == Approx(1.5));
+  CHECK(a.time_ratio_without_ggs == Approx(1.2));  // 120 / 100
   CHECK(a.discovery_keyframes == 400);
   CHECK(a.refinement_loop_closures == 8);
   REQUIRE(a.errors.size() == 1);

@@ -245,6 +245,7 @@ Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule
   Aggregate a;
   std::map<std::string, std::pair<double, double>> pair_times;  // world|seed|drift -> (fe, sae)
   std::map<std::string, int> pair_flags;
+  std::map<std::string, double> discovery_times;  // world|seed|drift -> SAE time without GGS
   for (const EpisodeResult& r : results) {
     if (is_relocalisation(r.strategy)) {
       const std::string base = r.strategy.substr(6);
@@ -270,6 +271,7 @@ Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule
       pair_flags[pair] |= 1;
     } else if (r.strategy == "sae") {
       pair_times[pair].second = t;
+      discovery_times[pair] = r.summary.number("exploration_time_without_ggs_s", 0.0);
       pair_flags[pair] |= 2;
       a.discovery_keyframes += phase_number(r.summary, "discovery", "keyframes");
       a.refinement_keyframes += phase_number(r.summary, "refinement", "keyframes");
@@ -277,14 +279,20 @@ Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule
       a.refinement_loop_closures += phase_number(r.summary, "refinement", "loop_closures");
     }
   }
-  double fe_total = 0.0, sae_total = 0.0;
+  double fe_total = 0.0, sae_total = 0.0, discovery_total = 0.0;
+  bool every_discovery_time = true;
   for (const auto& [pair, flags] : pair_flags) {
     if (flags != 3) continue;
     ++a.time_pairs;
     fe_total += pair_times[pair].first;
     sae_total += pair_times[pair].second;
+    const double discovery_s = discovery_times[pair];
+    if (!(discovery_s > 0.0)) every_discovery_time = false;
+    discovery_total += discovery_s;
   }
   a.time_ratio = fe_total > 0.0 ? sae_total / fe_total : 0.0;
+  a.time_ratio_without_ggs =
+      fe_total > 0.0 && every_discovery_time ? discovery_total / fe_total : 0.0;
   return a;
 }
 

@@ -115,9 +115,12 @@ struct Aggregate {
   std::map<std::string, std::map<std::string, StrategyFigures>> by_world;
   // drift -> strategy -> figures
   std::map<double, std::map<std::string, StrategyFigures>> by_drift;
-  // SAE time / FE time over the (world, seed, drift) pairs where both succeeded.
+  // SAE time / FE time over the (world, seed, drift) pairs where both succeeded: the whole SAE
+  // mission, and its discovery alone (without GGS, as the paper's 1.75x is measured). The second
+  // is 0 when a pair's SAE summary has no exploration_time_without_ggs_s.
   std::size_t time_pairs = 0;
   double time_ratio = 0.0;
+  double time_ratio_without_ggs = 0.0;
   // The paper's Table I: SAE keyframes and loop closures per phase, summed over successful runs.
   double discovery_keyframes = 0.0, refinement_keyframes = 0.0;
   double discovery_loop_closures = 0.0, refinement_loop_closures = 0.0;

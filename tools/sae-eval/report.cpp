@@ -110,6 +110,7 @@ Status write_summary_json(const ReportInputs& in, const std::string& path) {
   for (const auto& [name, figures] : a.by_strategy) write_figures(json, name.c_str(), figures);
   json.end_object();
   json.value("time_ratio", a.time_ratio)
+      .value("time_ratio_without_ggs", a.time_ratio_without_ggs)
       .value("time_ratio_pairs", static_cast<std::uint64_t>(a.time_pairs));
   json.begin_object("sae_phases")
       .value("discovery_keyframes", a.discovery_keyframes)
@@ -166,7 +167,10 @@ Status write_report(const ReportInputs& in, const std::string& dir) {
   }
   md << "\nTime ratio SAE / FE (sum of exploration times over the " << a.time_pairs
      << " world-seed-drift pairs where both succeeded): **"
-     << (a.time_pairs > 0 ? fixed(a.time_ratio, 2) : std::string("n/a")) << "**\n\n";
+     << (a.time_pairs > 0 ? fixed(a.time_ratio, 2) : std::string("n/a"))
+     << "** for the whole SAE mission; **"
+     << (a.time_ratio_without_ggs > 0.0 ? fixed(a.time_ratio_without_ggs, 2) : std::string("n/a"))
+     << "** for its discovery phase alone, without GGS (how the paper's 1.75x is measured)\n\n";
 
   md << "## Failures by class\n\n| strategy |";
   for (const char* c : kClasses) md << " " << c << " |";
