@@ -243,9 +243,11 @@ double phase_number(const JsonValue& summary, const char* phase, const char* fie
 
 Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule& rule) {
   Aggregate a;
-  std::map<std::string, std::pair<double, double>> pair_times;  // world|seed|drift -> (fe, sae)
-  std::map<std::string, int> pair_flags;
-  std::map<std::string, double> discovery_times;  // world|seed|drift -> SAE time without GGS
+  // world|seed|drift -> the successful runs' exploration times; 0 where that run did not succeed.
+  struct PairTimes {
+    double fe_s = 0.0, sae_s = 0.0, sae_without_ggs_s = 0.0;
+  };
+  std::map<std::string, PairTimes> pair_times;
   for (const EpisodeResult& r : results) {
     if (is_relocalisation(r.strategy)) {
       const std::string base = r.strategy.substr(6);
@@ -267,12 +269,10 @@ Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule
     const double t = r.summary.number("exploration_time_s", 0.0);
     if (!(t > 0.0)) continue;  // a success always has a time; anything else is not a measurement
     if (r.strategy == "fe") {
-      pair_times[pair].first = t;
-      pair_flags[pair] |= 1;
+      pair_times[pair].fe_s = t;
     } else if (r.strategy == "sae") {
-      pair_times[pair].second = t;
-      discovery_times[pair] = r.summary.number("exploration_time_without_ggs_s", 0.0);
-      pair_flags[pair] |= 2;
+      pair_times[pair].sae_s = t;
+      pair_times[pair].sae_without_ggs_s = r.summary.number("exploration_time_without_ggs_s", 0.0);
       a.discovery_keyframes += phase_number(r.summary, "discovery", "keyframes");
       a.refinement_keyframes += phase_number(r.summary, "refinement", "keyframes");
       a.discovery_loop_closures += phase_number(r.summary, "discovery", "loop_closures");
@@ -281,14 +281,13 @@ Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule
   }
   double fe_total = 0.0, sae_total = 0.0, discovery_total = 0.0;
   bool every_discovery_time = true;
-  for (const auto& [pair, flags] : pair_flags) {
-    if (flags != 3) continue;
+  for (const auto& [pair, times] : pair_times) {
+    if (!(times.fe_s > 0.0 && times.sae_s > 0.0)) continue;  // not both succeeded
     ++a.time_pairs;
-    fe_total += pair_times[pair].first;
-    sae_total += pair_times[pair].second;
-    const double discovery_s = discovery_times[pair];
-    if (!(discovery_s > 0.0)) every_discovery_time = false;
-    discovery_total += discovery_s;
+    fe_total += times.fe_s;
+    sae_total += times.sae_s;
+    if (!(times.sae_without_ggs_s > 0.0)) every_discovery_time = false;
+    discovery_total += times.sae_without_ggs_s;
   }
   a.time_ratio = fe_total > 0.0 ? sae_total / fe_total : 0.0;
   a.time_ratio_without_ggs =

@@ -428,8 +428,10 @@ int report(const Arguments& a, const std::vector<std::string>& notes_in,
     std::printf("%-6s episodes %zu  success %.3f  errors %zu\n", name.c_str(),
                 f.episodes + f.errors, f.success_rate(), f.errors);
   if (agg.time_pairs > 0)
-    std::printf("time ratio sae/fe %.3f (without GGS %.3f) over %zu pairs\n", agg.time_ratio,
-                agg.time_ratio_without_ggs, agg.time_pairs);
+    std::printf(
+        "time ratio sae/fe %.3f (without GGS %.3f; 0: not in the summaries) over %zu "
+        "pairs\n",
+        agg.time_ratio, agg.time_ratio_without_ggs, agg.time_pairs);
   std::printf("wrote %s/summary.json and %s/report.md\n", a.out.c_str(), a.out.c_str());
   return agg.errors.empty() ? 0 : 2;
 }
