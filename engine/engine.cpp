@@ -77,7 +77,7 @@ Status Engine::configure(const EngineOptions& options) {
   budget_.add("imu batch", options.imu_batch_capacity * sizeof(hal::ImuSample));
   budget_.add("motion planner", algos::MotionPlanner::bytes_required(motion_options));
   budget_.add("mission", mission_.bytes_required());
-  budget_.add("tick statistics", TickStatistics::bytes_required(options.tick_statistics_capacity));
+  budget_.add("tick statistics", TickStatistics::bytes_required());
   budget_.add("slam back-end (graph, optimiser, rebuild grid)",
               SlamBackend::bytes_required(options.slam, options.keyframes.capacity, grid_cells));
   const hal::StereoCameraInfo camera = hal_.stereo.info();
@@ -124,7 +124,8 @@ Status Engine::configure(const EngineOptions& options) {
     s = configure_saved_map(options, camera);
     if (!s) return s;
   }
-  statistics_.reserve(options.tick_statistics_capacity);
+  s = statistics_.reserve();
+  if (!s) return s;
 
   period_ns_ = hal::from_seconds(1.0 / options.control_rate_hz);
   snapshot_period_ns_ = hal::from_seconds(1.0 / options.snapshot_rate_hz);
@@ -213,10 +214,29 @@ void Engine::set_uncertainty_reference(std::uint32_t keyframe_id) {
   uncertainty_reference_id_ = keyframe_id;
 }
 
-void Engine::update_perception(hal::TimeNs now_ns, std::uint64_t& work_units) {
-  const std::size_t imu_count = hal_.imu.read(imu_batch_.data(), imu_batch_.size());
+Engine::Mark Engine::mark() const { return {thread_cpu_time_ms(), cost_.hal_read_ms}; }
+
+Engine::Mark Engine::charge(TickStage stage, const Mark& from) {
+  const Mark now = mark();
+  cost_.ms(stage) += (now.cpu_ms - from.cpu_ms) - (now.hal_read_ms - from.hal_read_ms);
+  return now;
+}
+
+template <typename Read>
+auto Engine::timed_read(Read&& read) -> decltype(read()) {
+  const double start_ms = thread_cpu_time_ms();
+  auto result = read();
+  cost_.hal_read_ms += thread_cpu_time_ms() - start_ms;
+  return result;
+}
+
+void Engine::update_perception(hal::TimeNs now_ns) {
+  std::uint64_t& work_units = cost_.work(TickStage::perception);
+  const std::size_t imu_count =
+      timed_read([this] { return hal_.imu.read(imu_batch_.data(), imu_batch_.size()); });
   counters_.imu_samples += imu_count;
-  const hal::ReadResult odometry_result = hal_.drive.read_odometry(odometry_);
+  const hal::ReadResult odometry_result =
+      timed_read([this] { return hal_.drive.read_odometry(odometry_); });
   if (odometry_result == hal::ReadResult::fault) ++counters_.odometry_faults;
   const bool odometry_valid = odometry_result == hal::ReadResult::new_data;
 
@@ -232,11 +252,12 @@ void Engine::update_perception(hal::TimeNs now_ns, std::uint64_t& work_units) {
   }
   pose_map_ = slam_.map_from_odometry().compose(dead_reckoning_.pose());
 
-  const hal::ReadResult depth_result = hal_.depth.read(depth_frame_);
+  const hal::ReadResult depth_result = timed_read([this] { return hal_.depth.read(depth_frame_); });
   if (depth_result == hal::ReadResult::fault) ++counters_.depth_faults;
   if (depth_result != hal::ReadResult::new_data) return;
   ++counters_.depth_frames;
   scan_extractor_.extract(scan_geometry_, depth_frame_, ranges_.data());
+  work_units += depth_frame_.depth_m.size();
   have_scan_ = true;
   scan_pose_ = pose_map_;
   work_units += algos::integrate_scan(grid_, scan_geometry_, pose_map_, ranges_.data());
@@ -250,22 +271,27 @@ void Engine::update_perception(hal::TimeNs now_ns, std::uint64_t& work_units) {
     k.odometry_pose = dead_reckoning_.pose();
     if (keyframes_.add(k, ranges_.data())) {
       keyframe_policy_.taken(pose_map_, now_ns);
-      add_keyframe(work_units);
+      add_keyframe();
     } else
       ++counters_.keyframes_refused_capacity;
   }
 }
 
-void Engine::add_keyframe(std::uint64_t& work_units) {
+void Engine::add_keyframe() {
+  // Visual work is charged to its own stage, out of the perception stage around it.
+  Mark start = mark();
+  std::uint64_t& work_units = cost_.work(TickStage::visual);
   const std::size_t index = keyframes_.size() - 1;
   // The camera is read only on keyframes: the view score, visual odometry and loop closures need
   // no other frames, and the simulated camera renders only what is read.
   const hal::ReadResult stereo_result =
-      options_.visual.enabled ? hal_.stereo.read(stereo_frame_) : hal::ReadResult::no_new_data;
+      options_.visual.enabled ? timed_read([this] { return hal_.stereo.read(stereo_frame_); })
+                              : hal::ReadResult::no_new_data;
   if (stereo_result == hal::ReadResult::fault) ++counters_.stereo_faults;
   work_units +=
       visual_.perceive(index, stereo_result == hal::ReadResult::new_data ? &stereo_frame_ : nullptr,
                        dead_reckoning_.distance_m());
+  start = charge(TickStage::visual, start);
   if (index == 0) {
     if (options_.slam.enabled) slam_.add_keyframe(keyframes_, index);
   } else {
@@ -285,7 +311,9 @@ void Engine::add_keyframe(std::uint64_t& work_units) {
       slam_.add_keyframe(keyframes_, index, odometry.delta, information);
     }
   }
+  start = charge(TickStage::slam, start);
   work_units += visual_.close_and_store(index, keyframes_, slam_.graph(), *this);
+  charge(TickStage::visual, start);
   if (saved_map_ != nullptr && visual_.has_features() && !relocaliser_.busy())
     relocaliser_.begin(static_cast<std::uint32_t>(index), visual_.latest_features());
 }
@@ -374,25 +402,35 @@ void Engine::update_zero_velocity_hold(hal::TimeNs now_ns) {
 
 void Engine::tick() {
   if (state_ == EngineState::unconfigured) return;
-  const double host_start_ms = thread_cpu_time_ms();  // statistics only
-  std::uint64_t work_units = 0;
-  const hal::TimeNs now_ns = hal_.clock.now_ns();
+  cost_ = TickCost{};
+  const Mark tick_start = mark();
+  const hal::TimeNs now_ns = timed_read([this] { return hal_.clock.now_ns(); });
 
-  update_perception(now_ns, work_units);
-  if (options_.slam.enabled) slam_.step(keyframes_, scan_geometry_, grid_, work_units);
+  Mark start = mark();
+  update_perception(now_ns);
+  // The visual and SLAM work of a keyframe is charged to their stages inside update_perception.
+  const double nested_ms = cost_.ms(TickStage::visual) + cost_.ms(TickStage::slam);
+  start = charge(TickStage::perception, start);
+  cost_.ms(TickStage::perception) -= nested_ms;
+  if (options_.slam.enabled)
+    slam_.step(keyframes_, scan_geometry_, grid_, cost_.work(TickStage::slam));
+  start = charge(TickStage::slam, start);
   if (saved_map_ != nullptr)
-    work_units += relocaliser_.step(saved_map_->features(), saved_poses_.data());
+    cost_.work(TickStage::relocaliser) +=
+        relocaliser_.step(saved_map_->features(), saved_poses_.data());
+  start = charge(TickStage::relocaliser, start);
   if (state_ == EngineState::calibrating && dead_reckoning_.calibrated())
     state_ = EngineState::running;
 
   bool snapshot_is_new = false;
   if (first_tick_ || now_ns >= next_snapshot_ns_) {
-    take_snapshot(now_ns, work_units);
+    take_snapshot(now_ns, cost_.work(TickStage::snapshot));
     snapshot_is_new = true;
     next_snapshot_ns_ = (first_tick_ ? now_ns : next_snapshot_ns_) + snapshot_period_ns_;
     if (next_snapshot_ns_ <= now_ns) next_snapshot_ns_ = now_ns + snapshot_period_ns_;
   }
   first_tick_ = false;
+  start = charge(TickStage::snapshot, start);
 
   if (state_ == EngineState::running) {
     fsm::MissionInput input;
@@ -401,7 +439,9 @@ void Engine::tick() {
     input.snapshot = &snapshot_;
     input.snapshot_is_new = snapshot_is_new;
     input.motion = &motion_.status();
+    const std::uint64_t mission_work_before = mission_.work_units();
     mission_.tick(input, *this);
+    cost_.work(TickStage::mission) += mission_.work_units() - mission_work_before;
     if (mission_.state() != fsm::MissionState::running) {
       motion_.cancel();
       state_ = EngineState::finishing;
@@ -412,6 +452,7 @@ void Engine::tick() {
       (!slam_.busy() ||
        now_ns - finishing_since_ns_ >= hal::from_seconds(options_.finish_timeout_s)))
     state_ = EngineState::finished;
+  start = charge(TickStage::mission, start);
 
   if (options_.zero_velocity_period_s > 0.0) update_zero_velocity_hold(now_ns);
   hal::VelocityCommand command;
@@ -430,18 +471,22 @@ void Engine::tick() {
       input.scan_pose = &scan_pose_;
     }
     input.grid = &snapshot_.grid;
+    const std::uint64_t motion_work_before = motion_.status().work_units;
     command = clamp(motion_.update(input));
+    cost_.work(TickStage::motion) += motion_.status().work_units - motion_work_before;
   }
-  if (hal_.drive.bumper().pressed) ++counters_.bumper_ticks;
+  if (timed_read([this] { return hal_.drive.bumper(); }).pressed) ++counters_.bumper_ticks;
   hal_.drive.command(command);
   last_command_ = command;
   hash_.add_double(command.linear_m_s);
   hash_.add_double(command.angular_rad_s);
+  charge(TickStage::motion, start);
 
-  const double host_ms = thread_cpu_time_ms() - host_start_ms;
   // A tick that ends after the next deadline on the HAL clock is an overrun.
-  const bool overrun = hal_.clock.now_ns() > now_ns + period_ns_;
-  statistics_.record(host_ms, work_units, overrun);
+  cost_.overrun = timed_read([this] { return hal_.clock.now_ns(); }) > now_ns + period_ns_;
+  const Mark tick_end = mark();
+  cost_.compute_ms = (tick_end.cpu_ms - tick_start.cpu_ms) - cost_.hal_read_ms;
+  statistics_.record(cost_);
 }
 
 void Engine::run(double max_duration_s, TickObserver* observer) {

@@ -126,9 +126,21 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   void set_uncertainty_reference(std::uint32_t keyframe_id) override;
   bool add_visual_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
                                const Eigen::Matrix3d& information) override;
-  void update_perception(hal::TimeNs now_ns, std::uint64_t& work_units);
+  void update_perception(hal::TimeNs now_ns);
   void take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units);
-  void add_keyframe(std::uint64_t& work_units);
+  void add_keyframe();
+  // Thread CPU time now, and the time this tick has spent inside HAL reads so far: a stage's own
+  // time is the difference of two such marks less the HAL time between them.
+  struct Mark {
+    double cpu_ms = 0.0;
+    double hal_read_ms = 0.0;
+  };
+  Mark mark() const;
+  // Charges the time since `from` (less the HAL reads) to `stage` and returns a new mark.
+  Mark charge(TickStage stage, const Mark& from);
+  // Runs a HAL read and books its time to the tick's HAL figure.
+  template <typename Read>
+  auto timed_read(Read&& read) -> decltype(read());
   Status configure_saved_map(const EngineOptions& options, const hal::StereoCameraInfo& camera);
   hal::VelocityCommand clamp(hal::VelocityCommand command) const;
   // The scheduled zero-velocity hold (engine.zero_velocity_period_s): starts and ends it.
@@ -182,6 +194,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   hal::VelocityCommand last_command_;
 
   TickStatistics statistics_;
+  TickCost cost_;  // the tick in progress
   EngineCounters counters_;
   OutputHash hash_;
 };

@@ -15,8 +15,6 @@ Status EngineOptions::validate() const {
   report.require(memory_budget_bytes >= (1u << 20) && memory_budget_bytes <= (std::size_t{2} << 30),
                  "engine.memory_budget_bytes = " + std::to_string(memory_budget_bytes) +
                      " bytes is outside [1 MiB, 2 GiB]");
-  report.require(tick_statistics_capacity >= 1 && tick_statistics_capacity <= 10000000,
-                 "engine.tick_statistics_capacity must be within [1, 10000000] ticks");
   report.require(imu_batch_capacity >= 1 && imu_batch_capacity <= 100000,
                  "engine.imu_batch_capacity must be within [1, 100000] samples");
   report.require_range("engine.max_linear_m_s", max_linear_m_s, 0.01, 3.0, "m/s");
@@ -51,7 +49,6 @@ const Key kKeys[] = {
     {"engine.control_rate_hz", Kind::real, SAE_REAL(control_rate_hz), nullptr},
     {"engine.snapshot_rate_hz", Kind::real, SAE_REAL(snapshot_rate_hz), nullptr},
     {"engine.memory_budget_bytes", Kind::count, nullptr, SAE_COUNT(memory_budget_bytes)},
-    {"engine.tick_statistics_capacity", Kind::count, nullptr, SAE_COUNT(tick_statistics_capacity)},
     {"engine.imu_batch_capacity", Kind::count, nullptr, SAE_COUNT(imu_batch_capacity)},
     {"engine.max_linear_m_s", Kind::real, SAE_REAL(max_linear_m_s), nullptr},
     {"engine.max_angular_rad_s", Kind::real, SAE_REAL(max_angular_rad_s), nullptr},

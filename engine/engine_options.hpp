@@ -23,8 +23,7 @@ struct EngineOptions {
   // visual front-end with 2048 stored keyframes (~24 MB) and a saved map to relocalise in
   // (~31 MB): about 122 MiB at most, a sixteenth of the target's 2 GB.
   std::size_t memory_budget_bytes = 128u << 20;
-  std::size_t tick_statistics_capacity = 65536;  // ticks whose compute is kept for percentiles
-  std::size_t imu_batch_capacity = 64;           // IMU samples drained per tick
+  std::size_t imu_batch_capacity = 64;  // IMU samples drained per tick
   double max_linear_m_s = 0.30;    // engine-side speed cap (the base clamps to its own limits too)
   double max_angular_rad_s = 1.0;  // engine-side turn-rate cap
   // After the mission ends, the base stands still for at most this long while the SLAM back-end

@@ -1,50 +1,81 @@
 #include "engine/tick_statistics.hpp"
 
 #include <algorithm>
-#include <cmath>
-#include <vector>
 
 namespace sae::engine {
 
-void TickStatistics::record(double host_ms, std::uint64_t work_units, bool overrun) {
-  if (ticks_ == 0) {
-    host_min_ = host_max_ = host_ms;
-    work_min_ = work_max_ = work_units;
+const char* to_string(TickStage stage) {
+  switch (stage) {
+    case TickStage::perception:
+      return "perception";
+    case TickStage::visual:
+      return "visual";
+    case TickStage::slam:
+      return "slam";
+    case TickStage::relocaliser:
+      return "relocaliser";
+    case TickStage::snapshot:
+      return "snapshot";
+    case TickStage::mission:
+      return "mission";
+    case TickStage::motion:
+      return "motion";
   }
-  host_min_ = std::min(host_min_, host_ms);
-  host_max_ = std::max(host_max_, host_ms);
-  work_min_ = std::min(work_min_, work_units);
-  work_max_ = std::max(work_max_, work_units);
+  return "?";
+}
+
+std::uint64_t TickCost::work_units() const {
+  std::uint64_t sum = 0;
+  for (std::uint64_t w : stage_work_units) sum += w;
+  return sum;
+}
+
+// Milliseconds from 1 us to 100 s; work units from 1 to 1e12, both at 1 %.
+LogHistogramOptions TickStatistics::ms_options() {
+  LogHistogramOptions o;
+  o.smallest_value = 1e-3;
+  o.largest_value = 1e5;
+  return o;
+}
+LogHistogramOptions TickStatistics::work_options() {
+  LogHistogramOptions o;
+  o.smallest_value = 1.0;
+  o.largest_value = 1e12;
+  return o;
+}
+
+std::size_t TickStatistics::bytes_required() {
+  return (2 + kTickStageCount) * LogHistogram::bytes_required(ms_options()) +
+         (1 + kTickStageCount) * LogHistogram::bytes_required(work_options());
+}
+
+Status TickStatistics::reserve() {
+  for (LogHistogram* h : {&compute_ms_, &hal_read_ms_})
+    if (Status s = h->reserve(ms_options()); !s) return s;
+  if (Status s = work_units_.reserve(work_options()); !s) return s;
+  for (std::size_t i = 0; i < kTickStageCount; ++i) {
+    if (Status s = stage_ms_[i].reserve(ms_options()); !s) return s;
+    if (Status s = stage_work_units_[i].reserve(work_options()); !s) return s;
+  }
+  max_stage_work_units_.fill(0);
+  max_work_units_ = 0;
+  ticks_ = overruns_ = 0;
+  return Status::ok();
+}
+
+void TickStatistics::record(const TickCost& cost) {
   ++ticks_;
-  if (overrun) ++overruns_;
-  host_ms_.push_back(static_cast<float>(host_ms));
-  work_units_.push_back(
-      static_cast<std::uint32_t>(std::min<std::uint64_t>(work_units, UINT32_MAX)));
-}
-
-namespace {
-template <typename T>
-TickSummary summarize(const FixedVector<T>& samples, std::uint64_t ticks, double lo, double hi) {
-  TickSummary s;
-  s.ticks = static_cast<std::size_t>(ticks);
-  s.min = lo;
-  s.max = hi;
-  if (samples.empty()) return s;
-  std::vector<double> sorted(samples.begin(), samples.end());
-  std::sort(sorted.begin(), sorted.end());
-  s.median = sorted[sorted.size() / 2];
-  const auto p99 = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(sorted.size())));
-  s.p99 = sorted[std::min(sorted.size() - 1, p99 == 0 ? 0 : p99 - 1)];
-  return s;
-}
-}  // namespace
-
-TickSummary TickStatistics::host_ms() const {
-  return summarize(host_ms_, ticks_, host_min_, host_max_);
-}
-TickSummary TickStatistics::work_units() const {
-  return summarize(work_units_, ticks_, static_cast<double>(work_min_),
-                   static_cast<double>(work_max_));
+  if (cost.overrun) ++overruns_;
+  compute_ms_.record(cost.compute_ms);
+  hal_read_ms_.record(cost.hal_read_ms);
+  const std::uint64_t work = cost.work_units();
+  work_units_.record(static_cast<double>(work));
+  max_work_units_ = std::max(max_work_units_, work);
+  for (std::size_t i = 0; i < kTickStageCount; ++i) {
+    stage_ms_[i].record(cost.stage_ms[i]);
+    stage_work_units_[i].record(static_cast<double>(cost.stage_work_units[i]));
+    max_stage_work_units_[i] = std::max(max_stage_work_units_[i], cost.stage_work_units[i]);
+  }
 }
 
 }  // namespace sae::engine

@@ -1,43 +1,76 @@
 #pragma once
-// Per-tick compute, in work units (deterministic) and host time (measured for reporting only; never
-// read by a decision). Samples go into storage reserved at start-up; a run longer than the capacity
-// keeps exact min/max/overruns and the first `capacity` samples for the percentiles.
+// What each tick cost, for reports and benchmarks: the engine's own compute per stage, in work
+// units (deterministic) and thread CPU time (measured for reporting only; never read by a
+// decision), the time spent inside HAL reads apart (on the device a frame read is a buffer
+// dequeue, in the simulator it is ray casting and rendering: the backend's cost, not the
+// engine's), and deadline overruns. Fixed memory whatever the run's length (log histograms).
+#include <array>
 #include <cstddef>
 #include <cstdint>
 
-#include "hal/core/fixed_vector.hpp"
+#include "engine/log_histogram.hpp"
 
 namespace sae::engine {
 
-struct TickSummary {
-  std::size_t ticks = 0;
-  double min = 0.0, median = 0.0, p99 = 0.0, max = 0.0;
+// The stages of one tick, in the order they run.
+enum class TickStage : std::uint8_t {
+  perception,   // dead reckoning, scan extraction, grid update, keyframe decision
+  visual,       // ORB, stereo points, loop-closure search and verification
+  slam,         // pose-graph optimisation, keyframe correction, grid rebuild
+  relocaliser,  // matching against a loaded map
+  snapshot,     // the world snapshot
+  mission,      // the state machine and its planners
+  motion,       // the local planner's command
+};
+constexpr std::size_t kTickStageCount = 7;
+const char* to_string(TickStage stage);
+
+// One tick's figures, filled by the engine as the stages run.
+struct TickCost {
+  std::array<double, kTickStageCount> stage_ms{};
+  std::array<std::uint64_t, kTickStageCount> stage_work_units{};
+  double hal_read_ms = 0.0;
+  double compute_ms = 0.0;  // the engine's own: the whole tick less hal_read_ms
+  bool overrun = false;
+
+  std::uint64_t work_units() const;
+  double& ms(TickStage stage) { return stage_ms[static_cast<std::size_t>(stage)]; }
+  std::uint64_t& work(TickStage stage) { return stage_work_units[static_cast<std::size_t>(stage)]; }
 };
 
 class TickStatistics {
  public:
-  static std::size_t bytes_required(std::size_t capacity) {
-    return capacity * (sizeof(float) + sizeof(std::uint32_t));
-  }
-  void reserve(std::size_t capacity) {
-    host_ms_.reserve_capacity(capacity);
-    work_units_.reserve_capacity(capacity);
-  }
-  void record(double host_ms, std::uint64_t work_units, bool overrun);
+  static std::size_t bytes_required();
+  Status reserve();
+  void record(const TickCost& cost);
 
   std::uint64_t ticks() const { return ticks_; }
   std::uint64_t overruns() const { return overruns_; }
-  // Summaries sort a copy: call them after the run, not from the tick loop.
-  TickSummary host_ms() const;
-  TickSummary work_units() const;
+  // The largest work units of any one tick, per stage and in all (exact).
+  std::uint64_t max_work_units() const { return max_work_units_; }
+  std::uint64_t max_stage_work_units(TickStage stage) const {
+    return max_stage_work_units_[static_cast<std::size_t>(stage)];
+  }
+  HistogramSummary compute_ms() const { return compute_ms_.summary(); }
+  HistogramSummary hal_read_ms() const { return hal_read_ms_.summary(); }
+  HistogramSummary work_units() const { return work_units_.summary(); }
+  HistogramSummary stage_ms(TickStage stage) const {
+    return stage_ms_[static_cast<std::size_t>(stage)].summary();
+  }
+  HistogramSummary stage_work_units(TickStage stage) const {
+    return stage_work_units_[static_cast<std::size_t>(stage)].summary();
+  }
 
  private:
-  FixedVector<float> host_ms_;
-  FixedVector<std::uint32_t> work_units_;
+  static LogHistogramOptions ms_options();
+  static LogHistogramOptions work_options();
+
+  LogHistogram compute_ms_, hal_read_ms_, work_units_;
+  std::array<LogHistogram, kTickStageCount> stage_ms_, stage_work_units_;
+  std::array<std::uint64_t, kTickStageCount> max_stage_work_units_{};
+  std::uint64_t max_work_units_ = 0;
   std::uint64_t ticks_ = 0;
   std::uint64_t overruns_ = 0;
-  double host_min_ = 0.0, host_max_ = 0.0;
-  std::uint64_t work_min_ = 0, work_max_ = 0;
 };
 
 }  // namespace sae::engine

@@ -61,6 +61,7 @@ class FeMission final : public Mission {
   Status reserve(const FeMissionOptions& options, const algos::OccupancyGrid& geometry);
 
   const char* name() const override { return "fe"; }
+  std::uint64_t work_units() const override { return work_units_; }
   std::size_t bytes_required() const override;
   void tick(const MissionInput& input, MotionPort& motion) override;
   MissionState state() const override;

@@ -45,6 +45,10 @@ class Mission {
   virtual MissionState state() const = 0;
   // Why the mission ended (a string literal), or "" while running.
   virtual const char* termination() const = 0;
+  // Work units done since reserve() (searches, costmap cells, ...): the engine charges each
+  // tick's growth to the mission stage of its tick accounting. A mission whose steps are O(1)
+  // may keep the default.
+  virtual std::uint64_t work_units() const { return 0; }
 };
 
 }  // namespace sae::fsm

@@ -109,6 +109,7 @@ class SaeMission final : public Mission {
   Status reserve(const SaeOptions& options, const algos::OccupancyGrid& geometry);
 
   const char* name() const override { return "sae"; }
+  std::uint64_t work_units() const override { return statistics_.work_units; }
   std::size_t bytes_required() const override { return bytes_; }
   static std::size_t bytes_required(const SaeOptions& options,
                                     const algos::OccupancyGrid& geometry);

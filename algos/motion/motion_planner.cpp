@@ -393,6 +393,8 @@ void MotionPlanner::build_local_field(const MotionInput& input) {
 
   propagate_sites(field_site_, sites_);
   add_unobserved_sites(input);
+  // The field is cleared, swept twice and filled from the window of grid cells.
+  status_.work_units += 4 * static_cast<std::uint64_t>(side) * static_cast<std::uint64_t>(side);
 }
 
 void MotionPlanner::propagate_sites(FixedVector<std::int32_t>& field,
@@ -712,6 +714,8 @@ hal::VelocityCommand MotionPlanner::dynamic_window(const MotionInput& input, Poi
   best_target_linear_m_s_ = 0.0;
   hal::VelocityCommand best = brake(input);
   const int nv = options_.linear_samples, nw = options_.angular_samples;
+  status_.work_units += static_cast<std::uint64_t>(nv) * static_cast<std::uint64_t>(nw) *
+                        static_cast<std::uint64_t>(steps);
   for (int i = 0; i < nv; ++i) {
     const double v_target = window.linear_lo + (window.linear_hi - window.linear_lo) * i / (nv - 1);
     for (int j = 0; j < nw; ++j) {

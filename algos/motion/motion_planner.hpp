@@ -209,6 +209,8 @@ struct MotionStatus {
   std::uint64_t emergency_stops = 0;      // collision guard cut speed faster than the decel limit
   std::uint64_t invalid_input_ticks = 0;  // NaN pose/velocity, bad limits, too many beams
   std::uint64_t plans_ended = 0;
+  // Work done (cells of the local field, rollout steps): the engine's tick accounting.
+  std::uint64_t work_units = 0;
   // The last plan that ended (reached, failed, preempted, cancelled or rejected).
   PlanRecord previous;
 };

@@ -94,8 +94,9 @@ int main(int argc, char** argv) {
   bench::print_row("ticks without a keyframe (thread CPU)", bench::summarize(plain_cpu_ms), "ms");
   bench::print_row("keyframe ticks minus camera render", bench::summarize(keyframe_cpu_ms), "ms");
   const auto work = engine.statistics().work_units();
-  std::printf("%-44s n=%-6zu median=%-10.4g p99=%-10.4g max=%-10.4g work units\n",
-              "engine tick (work)", work.ticks, work.median, work.p99, work.max);
+  std::printf("%-44s n=%-6llu median=%-10.4g p99=%-10.4g max=%-10.4g work units\n",
+              "engine tick (work)", static_cast<unsigned long long>(work.count), work.median,
+              work.p99, work.max);
   std::printf(
       "distance %.1f m, keyframes %zu, mission %s (%s)\n", sim.distance_travelled_m(),
       engine.keyframes().size(),

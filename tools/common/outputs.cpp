@@ -293,4 +293,31 @@ Status JsonWriter::write(const std::string& path) const {
   return out ? Status::ok() : Status::error(path + ": write failed");
 }
 
+namespace {
+void write_summary(JsonWriter& json, const char* key, const engine::HistogramSummary& s) {
+  json.begin_object(key)
+      .value("median", s.median)
+      .value("p99", s.p99)
+      .value("max", s.max)
+      .end_object();
+}
+}  // namespace
+
+void write_tick_statistics(JsonWriter& json, const engine::TickStatistics& statistics) {
+  write_summary(json, "tick_compute_ms", statistics.compute_ms());
+  write_summary(json, "hal_read_ms", statistics.hal_read_ms());
+  write_summary(json, "tick_work_units", statistics.work_units());
+  json.begin_object("tick_stage_ms");
+  for (std::size_t i = 0; i < engine::kTickStageCount; ++i) {
+    const auto stage = static_cast<engine::TickStage>(i);
+    write_summary(json, engine::to_string(stage), statistics.stage_ms(stage));
+  }
+  json.end_object().begin_object("tick_stage_work_units");
+  for (std::size_t i = 0; i < engine::kTickStageCount; ++i) {
+    const auto stage = static_cast<engine::TickStage>(i);
+    write_summary(json, engine::to_string(stage), statistics.stage_work_units(stage));
+  }
+  json.end_object();
+}
+
 }  // namespace sae::tools

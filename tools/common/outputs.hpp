@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "algos/mapping/occupancy_grid.hpp"
+#include "engine/tick_statistics.hpp"
 #include "hal/clock.hpp"
 #include "hal/core/pose2.hpp"
 #include "hal/core/status.hpp"
@@ -73,5 +74,10 @@ class JsonWriter {
 };
 
 std::string json_escape(const std::string& s);
+
+// The engine's tick figures into `json`: tick_compute_ms (the engine's own work, HAL reads
+// excluded), hal_read_ms, tick_work_units (median / p99 / max each), and per stage
+// tick_stage_ms and tick_stage_work_units.
+void write_tick_statistics(JsonWriter& json, const engine::TickStatistics& statistics);
 
 }  // namespace sae::tools

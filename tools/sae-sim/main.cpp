@@ -811,8 +811,6 @@ int main(int argc, char** argv) {
     s = engine::save_map(view, args.save_map);
     if (!s) return fail(s.with_context("--save-map"));
   }
-  const auto host = engine.statistics().host_ms();
-  const auto work = engine.statistics().work_units();
   char hash[32];
   std::snprintf(hash, sizeof hash, "%016" PRIx64, engine.output_hash());
   bool succeeded = engine.mission().state() == fsm::MissionState::succeeded;
@@ -914,17 +912,8 @@ int main(int argc, char** argv) {
         .value("evaluations", st.evaluations);
   }
   if (args.strategy == "sae") write_sae_summary(json, sae_mission);
-  json.begin_object("tick_compute_ms")
-      .value("median", host.median)
-      .value("p99", host.p99)
-      .value("max", host.max)
-      .end_object()
-      .begin_object("tick_work_units")
-      .value("median", work.median)
-      .value("p99", work.p99)
-      .value("max", work.max)
-      .end_object()
-      .value("tick_overruns", engine.statistics().overruns())
+  tools::write_tick_statistics(json, engine.statistics());
+  json.value("tick_overruns", engine.statistics().overruns())
       .value("memory_reserved_bytes", static_cast<std::uint64_t>(engine.budget().total_bytes()))
       .value("memory_budget_bytes", static_cast<std::uint64_t>(engine.budget().budget_bytes()))
       .value("peak_memory_bytes", peak_memory_bytes())
