@@ -22,6 +22,11 @@ target_compile_options(sae_build_flags INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror
   -ffp-contract=off -fno-fast-math)
 target_include_directories(sae_build_flags INTERFACE ${PROJECT_SOURCE_DIR})
+# Descriptor matching is popcount-bound; every x86-64 CPU since 2008 has POPCNT (AArch64 has CNT
+# in its base ISA). Integer only, so the results are the same bits either way.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  target_compile_options(sae_build_flags INTERFACE -mpopcnt)
+endif()
 if(SAE_SANITIZE)
   target_compile_options(sae_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=all)

@@ -81,11 +81,7 @@ Status Engine::configure(const EngineOptions& options) {
   budget_.add("slam back-end (graph, optimiser, rebuild grid)",
               SlamBackend::bytes_required(options.slam, options.keyframes.capacity, grid_cells));
   const hal::StereoCameraInfo camera = hal_.stereo.info();
-  const std::size_t stereo_pixels =
-      static_cast<std::size_t>(std::max(0, camera.intrinsics.width_px)) *
-      static_cast<std::size_t>(std::max(0, camera.intrinsics.height_px));
-  budget_.add("stereo frame", options.visual.enabled ? 2 * stereo_pixels : 0);
-  budget_.add("visual front-end (ORB, feature store, loop closure)",
+  budget_.add("visual front-end (capture slots, ORB, feature store, loop closure)",
               VisualFrontEnd::bytes_required(options.visual, camera, options.keyframes.capacity));
   if (saved_map_ != nullptr) {
     budget_.add("saved map (held by the caller)",
@@ -119,7 +115,6 @@ Status Engine::configure(const EngineOptions& options) {
   if (!s) return s;
   s = visual_.reserve(options.visual, camera, options.keyframes.capacity);
   if (!s) return s.with_context("stereo camera");
-  if (options.visual.enabled) stereo_frame_.allocate(camera.intrinsics);
   if (saved_map_ != nullptr) {
     s = configure_saved_map(options, camera);
     if (!s) return s;
@@ -278,44 +273,18 @@ void Engine::update_perception(hal::TimeNs now_ns) {
 }
 
 void Engine::add_keyframe() {
-  // Visual work is charged to its own stage, out of the perception stage around it.
-  Mark start = mark();
-  std::uint64_t& work_units = cost_.work(TickStage::visual);
   const std::size_t index = keyframes_.size() - 1;
-  // The camera is read only on keyframes: the view score, visual odometry and loop closures need
-  // no other frames, and the simulated camera renders only what is read.
+  // The camera is read only on keyframes (the view score and loop closures need no other frames,
+  // and the simulated camera renders only what is read), straight into the visual pipeline's
+  // capture slot; its features follow a slice per tick in VisualFrontEnd::step().
+  hal::StereoFrame* slot = options_.visual.enabled ? visual_.capture_slot() : nullptr;
   const hal::ReadResult stereo_result =
-      options_.visual.enabled ? timed_read([this] { return hal_.stereo.read(stereo_frame_); })
-                              : hal::ReadResult::no_new_data;
+      slot != nullptr ? timed_read([this, slot] { return hal_.stereo.read(*slot); })
+                      : hal::ReadResult::no_new_data;
   if (stereo_result == hal::ReadResult::fault) ++counters_.stereo_faults;
-  work_units +=
-      visual_.perceive(index, stereo_result == hal::ReadResult::new_data ? &stereo_frame_ : nullptr,
-                       dead_reckoning_.distance_m());
-  start = charge(TickStage::visual, start);
-  if (index == 0) {
-    if (options_.slam.enabled) slam_.add_keyframe(keyframes_, index);
-  } else {
-    algos::Keyframe& keyframe = keyframes_[index];
-    const algos::Keyframe& previous = keyframes_[index - 1];
-    const Pose2 wheel_delta = previous.odometry_pose.between(keyframe.odometry_pose);
-    const VisualOdometry odometry =
-        visual_.odometry(index, wheel_delta, slam_.odometry_covariance(wheel_delta));
-    if (odometry.fused()) {
-      // The keyframe (and with it the live pose) moves to where the fused odometry puts it.
-      keyframe.pose = previous.pose.compose(odometry.delta);
-      slam_.set_map_from_odometry(keyframe.pose.compose(keyframe.odometry_pose.inverse()));
-      pose_map_ = keyframe.pose;
-    }
-    if (options_.slam.enabled) {
-      const Eigen::Matrix3d information = odometry.covariance.inverse();
-      slam_.add_keyframe(keyframes_, index, odometry.delta, information);
-    }
-  }
-  start = charge(TickStage::slam, start);
-  work_units += visual_.close_and_store(index, keyframes_, slam_.graph(), *this);
-  charge(TickStage::visual, start);
-  if (saved_map_ != nullptr && visual_.has_features() && !relocaliser_.busy())
-    relocaliser_.begin(static_cast<std::uint32_t>(index), visual_.latest_features());
+  visual_.keyframe_taken(index, stereo_result == hal::ReadResult::new_data,
+                         dead_reckoning_.distance_m());
+  if (options_.slam.enabled) slam_.add_keyframe(keyframes_, index);
 }
 
 void Engine::take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units) {
@@ -408,10 +377,12 @@ void Engine::tick() {
 
   Mark start = mark();
   update_perception(now_ns);
-  // The visual and SLAM work of a keyframe is charged to their stages inside update_perception.
-  const double nested_ms = cost_.ms(TickStage::visual) + cost_.ms(TickStage::slam);
   start = charge(TickStage::perception, start);
-  cost_.ms(TickStage::perception) -= nested_ms;
+  cost_.work(TickStage::visual) += visual_.step(keyframes_, slam_.graph(), *this);
+  std::size_t ready = 0;
+  if (saved_map_ != nullptr && visual_.features_ready(&ready) && !relocaliser_.busy())
+    relocaliser_.begin(static_cast<std::uint32_t>(ready), visual_.latest_features());
+  start = charge(TickStage::visual, start);
   if (options_.slam.enabled)
     slam_.step(keyframes_, scan_geometry_, grid_, cost_.work(TickStage::slam));
   start = charge(TickStage::slam, start);
@@ -449,7 +420,7 @@ void Engine::tick() {
     }
   }
   if (state_ == EngineState::finishing &&
-      (!slam_.busy() ||
+      ((!slam_.busy() && !visual_.busy()) ||
        now_ns - finishing_since_ns_ >= hal::from_seconds(options_.finish_timeout_s)))
     state_ = EngineState::finished;
   start = charge(TickStage::mission, start);

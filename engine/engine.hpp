@@ -185,7 +185,6 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   const LoadedMap* saved_map_ = nullptr;
   MapRelocaliser relocaliser_;
   FixedVector<Pose2> saved_poses_;  // per saved feature slot: its keyframe's map pose
-  hal::StereoFrame stereo_frame_;
   std::uint32_t uncertainty_reference_id_ = 0;
   Pose2 pose_map_;
 

@@ -20,9 +20,6 @@ Status VisualOptions::validate() const {
   report.require(max_verifications >= 1 && max_verifications <= 64,
                  "visual.max_verifications must be in [1, 64]");
   report.require_range("visual.consistency_chi2", consistency_chi2, 0.1, 1e6, "");
-  report.require_range("visual.odometry_consistency_chi2", odometry_consistency_chi2, 0.1, 1e6, "");
-  report.require_range("visual.odometry_covariance_scale", odometry_covariance_scale, 1e-3, 1e6,
-                       "");
   report.require_range("visual.max_closure_sigma_m", max_closure_sigma_m, 1e-4, 10.0, "m");
   report.require_range("visual.closure_covariance_scale", closure_covariance_scale, 1e-3, 1e6, "");
   report.require_range("visual.max_closure_sigma_rad", max_closure_sigma_rad, 1e-4, 3.2, "rad");
@@ -33,6 +30,12 @@ Status VisualOptions::validate() const {
   report.require(closure_log_capacity >= 1 && closure_log_capacity <= 1000000,
                  "visual.closure_log_capacity must be in [1, 1000000]");
   report.require(stored_features <= 65535, "visual.stored_features must fit 16 bits");
+  report.require(work_units_per_tick >= 1000 && work_units_per_tick <= 1000000000000ull,
+                 "visual.work_units_per_tick must be in [1000, 1e12]");
+  report.require(capture_slots >= 1 && capture_slots <= 64,
+                 "visual.capture_slots must be in [1, 64]");
+  report.require(ransac_iterations_per_slice >= 1 && ransac_iterations_per_slice <= 100000,
+                 "visual.ransac_iterations_per_slice must be in [1, 100000]");
   Status s = report.status();
   if (!s) return s;
   for (const Status& module : {perception.validate(), candidates.validate(), closure.validate()})
@@ -42,6 +45,19 @@ Status VisualOptions::validate() const {
   return Status::ok();
 }
 
+namespace {
+// Work units approximate nanoseconds on the reference machine (see VisualOptions): each kind of
+// slice was timed over an 800 s default-world SAE run (thread CPU time per unit: begin 0.81,
+// extract 0.82, gate 1.1, appearance 0.98, verification matching 1.1, RANSAC 0.76, refinement
+// 0.96, store 0.87 ns).
+constexpr std::uint64_t kPerceptionUnitScale = 1;  // KeyframePerception's own units
+constexpr std::uint64_t kUnitsPerDescriptorPair = 2;
+constexpr std::uint64_t kUnitsPerHypothesisMatch = 4;
+constexpr std::uint64_t kUnitsPerRefinementMatch = 24;
+constexpr std::uint64_t kUnitsPerGatedSlot = 80;
+constexpr std::uint64_t kUnitsPerStoredFeature = 100;
+}  // namespace
+
 std::size_t VisualFrontEnd::bytes_required(const VisualOptions& options,
                                            const hal::StereoCameraInfo& camera,
                                            std::size_t keyframe_capacity) {
@@ -50,15 +66,18 @@ std::size_t VisualFrontEnd::bytes_required(const VisualOptions& options,
   algos::FeatureStoreOptions store;
   store.capacity_keyframes = options.store_capacity_keyframes;
   store.max_features = options.stored_features;
+  const std::size_t pixels = static_cast<std::size_t>(std::max(0, camera.intrinsics.width_px)) *
+                             static_cast<std::size_t>(std::max(0, camera.intrinsics.height_px));
   return algos::KeyframePerception::bytes_required(options.perception, camera) +
-         3 * algos::KeyframeFeatures::bytes_required(max_features) +
+         2 * algos::KeyframeFeatures::bytes_required(max_features) +
          algos::FeatureStore::bytes_required(store) +
          2 * algos::LoopClosureVerifier::bytes_required(options.closure, max_features) +
          options.store_capacity_keyframes * (sizeof(std::uint32_t) + sizeof(Pose2)) +
          keyframe_capacity * (sizeof(std::int32_t) + sizeof(double)) +
          max_features * sizeof(std::uint16_t) +
          options.closure_log_capacity * sizeof(VisualLoopClosure) +
-         options.candidates.max_candidates * sizeof(algos::LoopCandidate);
+         options.candidates.max_candidates * sizeof(algos::LoopCandidate) +
+         (options.enabled ? options.capture_slots * (2 * pixels + sizeof(Capture)) : 0);
 }
 
 Status VisualFrontEnd::reserve(const VisualOptions& options, const hal::StereoCameraInfo& camera,
@@ -71,11 +90,23 @@ Status VisualFrontEnd::reserve(const VisualOptions& options, const hal::StereoCa
   if (options.enabled) {
     if (Status s = perception_.configure(options.perception, camera); !s)
       return s.with_context("visual front-end");
+    // Every slice must fit the per-tick budget, or the budget could not hold.
+    const std::uint64_t largest = std::max(
+        {kPerceptionUnitScale * perception_.max_step_work_units(),
+         kUnitsPerDescriptorPair * max_features * options.stored_features,
+         kUnitsPerHypothesisMatch * options.ransac_iterations_per_slice * max_features,
+         kUnitsPerRefinementMatch *
+             static_cast<std::uint64_t>(options.closure.refinement_iterations + 1) * max_features,
+         kUnitsPerGatedSlot * options.store_capacity_keyframes});
+    if (largest > options.work_units_per_tick)
+      return Status::error(
+          "visual: visual.work_units_per_tick = " + std::to_string(options.work_units_per_tick) +
+          " is below the largest pipeline slice of this configuration (" + std::to_string(largest) +
+          " work units); raise it or make the slices smaller "
+          "(perception.stereo_features_per_step, ransac_iterations_per_slice)");
   }
   current_.reserve(max_features);
   compact_.reserve(std::min(max_features, options.stored_features));
-  previous_.reserve(std::min(max_features, options.stored_features));
-  have_previous_ = false;
   algos::FeatureStoreOptions store;
   store.capacity_keyframes = options.store_capacity_keyframes;
   store.max_features = options.stored_features;
@@ -91,7 +122,16 @@ Status VisualFrontEnd::reserve(const VisualOptions& options, const hal::StereoCa
   path_distance_m_.reserve_capacity(keyframe_capacity);
   order_.reserve_capacity(max_features);
   closures_.reserve_capacity(options.closure_log_capacity);
-  keyframes_since_closure_ = options.keyframes_between_closures;
+  captures_.clear();
+  if (options.enabled) {
+    captures_.resize(options.capture_slots);
+    for (Capture& c : captures_) c.frame.allocate(camera.intrinsics);
+  }
+  head_ = queued_ = 0;
+  tick_ = 0;
+  stage_ = Stage::begin;
+  last_closure_index_ = -1;
+  ready_index_ = -1;
   counters_ = VisualCounters{};
   configured_ = true;
   return Status::ok();
@@ -124,100 +164,154 @@ Eigen::Matrix3d mount_adjoint(const Pose2& mount) {
   return adjoint;
 }
 
-std::uint64_t VisualFrontEnd::perceive(std::size_t index, const hal::StereoFrame* frame,
-                                       double path_distance_m) {
-  have_features_ = false;
-  if (!configured_ || index != view_scores_.size()) return 0;
+hal::StereoFrame* VisualFrontEnd::capture_slot() {
+  if (!configured_ || !options_.enabled || queued_ >= captures_.size()) return nullptr;
+  return &captures_[(head_ + queued_) % captures_.size()].frame;
+}
+
+void VisualFrontEnd::keyframe_taken(std::size_t index, bool captured, double path_distance_m) {
+  if (!configured_ || index != view_scores_.size()) return;
   path_distance_m_.push_back(path_distance_m);
-  ++keyframes_since_closure_;
-  if (!options_.enabled || frame == nullptr) {
-    ++counters_.missing_frames;
+  if (!captured || capture_slot() == nullptr) {
+    if (options_.enabled && queued_ >= captures_.size())
+      ++counters_.skipped_busy;
+    else
+      ++counters_.missing_frames;
     view_scores_.push_back(-1);
-    return 0;
+    return;
   }
+  Capture& capture = captures_[(head_ + queued_) % captures_.size()];
+  capture.keyframe = static_cast<std::uint32_t>(index);
+  capture.taken_tick = tick_;
+  ++queued_;
   ++counters_.frames;
-  const std::size_t view_score = perception_.process(*frame, current_);
-  if (current_.check != algos::FrameCheck::ok) ++counters_.bad_frames;
-  view_scores_.push_back(static_cast<std::int32_t>(view_score));
-  have_features_ = current_.valid_points() >= options_.min_points_to_store;
-  return static_cast<std::uint64_t>(frame->width_px) *
-         static_cast<std::uint64_t>(std::max(0, frame->height_px));
+  view_scores_.push_back(fsm::kViewScorePending);
 }
 
-VisualOdometry VisualFrontEnd::odometry(std::size_t index, const Pose2& wheel_delta,
-                                        const Eigen::Matrix3d& wheel_covariance) {
-  VisualOdometry out;
-  out.delta = wheel_delta;
-  out.covariance = wheel_covariance;
-  if (!configured_ || !options_.visual_odometry_enabled) return out;
-  out.outcome = VisualOdometryOutcome::no_previous;
-  if (!have_features_ || !have_previous_ || previous_index_ + 1 != index) return out;
-  const algos::LoopClosureResult result = verifier_.verify(previous_, current_);
-  if (!result.accepted()) {
-    out.outcome = VisualOdometryOutcome::not_verified;
-    ++counters_.odometry_not_verified;
-    return out;
+std::uint64_t VisualFrontEnd::step(const algos::KeyframeStore& keyframes,
+                                   const algos::slam::PoseGraph& graph, LoopClosureSink& sink) {
+  ++tick_;
+  ready_index_ = -1;
+  std::uint64_t spent = 0;
+  while (queued_ > 0) {
+    const std::uint64_t next = next_slice_work_units(keyframes);
+    // reserve() checked that every slice fits the budget by itself.
+    if (spent + next > options_.work_units_per_tick) break;
+    spent += next;
+    ++counters_.slices;
+    if (run_slice(keyframes, graph, sink)) {
+      const Capture& done = captures_[head_];
+      counters_.max_latency_ticks = std::max(counters_.max_latency_ticks, tick_ - done.taken_tick);
+      head_ = (head_ + 1) % captures_.size();
+      --queued_;
+      stage_ = Stage::begin;
+    }
   }
-  const Pose2& mount = camera_.mount;
-  const Pose2 visual = mount.compose(result.relative).compose(mount.inverse());
-  const Eigen::Matrix3d adjoint = mount_adjoint(mount);
-  Eigen::Matrix3d visual_covariance;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) visual_covariance(r, c) = result.covariance[r][c];
-  visual_covariance =
-      options_.odometry_covariance_scale * (adjoint * visual_covariance * adjoint.transpose());
-  // Fusion in the parameters (x, y, yaw) of the delta: both are small motions measured in the
-  // previous keyframe's frame, so the linear update is accurate.
-  const Eigen::Vector3d wheel(wheel_delta.x, wheel_delta.y, wheel_delta.yaw);
-  const Eigen::Vector3d difference(visual.x - wheel_delta.x, visual.y - wheel_delta.y,
-                                   wrap_angle(visual.yaw - wheel_delta.yaw));
-  const Eigen::Matrix3d sum = wheel_covariance + visual_covariance;
-  const Eigen::LDLT<Eigen::Matrix3d> sum_ldlt(sum);
-  if (sum_ldlt.info() != Eigen::Success) return out;
-  out.chi2 = difference.dot(sum_ldlt.solve(difference));
-  if (!(out.chi2 <= options_.odometry_consistency_chi2)) {
-    out.outcome = VisualOdometryOutcome::inconsistent;
-    ++counters_.odometry_inconsistent;
-    return out;
-  }
-  const Eigen::Matrix3d gain = wheel_covariance * sum_ldlt.solve(Eigen::Matrix3d::Identity());
-  const Eigen::Vector3d fused = wheel + gain * difference;
-  out.delta = Pose2{fused.x(), fused.y(), wrap_angle(fused.z())};
-  const Eigen::Matrix3d covariance = (Eigen::Matrix3d::Identity() - gain) * wheel_covariance;
-  out.covariance = 0.5 * (covariance + covariance.transpose());
-  out.outcome = VisualOdometryOutcome::fused;
-  ++counters_.odometry_fused;
-  return out;
+  return spent;
 }
 
-std::uint64_t VisualFrontEnd::close_and_store(std::size_t index,
-                                              const algos::KeyframeStore& keyframes,
-                                              const algos::slam::PoseGraph& graph,
-                                              LoopClosureSink& sink) {
-  if (!configured_ || !have_features_ || index + 1 != view_scores_.size()) return 0;
-  std::uint64_t work = 0;
-  if (options_.loop_closure_enabled && index < graph.node_count())
-    work += search_closure(index, keyframes, graph, sink);
-  keep_best_points(current_, compact_);
-  have_previous_ = previous_.copy_from(compact_);
-  previous_index_ = index;
-  if (store_.full()) {
-    ++counters_.store_full;
-    return work;
+std::uint64_t VisualFrontEnd::next_slice_work_units(const algos::KeyframeStore& keyframes) const {
+  (void)keyframes;
+  const std::size_t features = current_.size();
+  switch (stage_) {
+    case Stage::begin:
+      return kPerceptionUnitScale * perception_.begin_work_units();
+    case Stage::extract:
+      return kPerceptionUnitScale * perception_.next_step_work_units(current_);
+    case Stage::gate:
+      return kUnitsPerGatedSlot * slot_keyframe_.size();
+    case Stage::appearance:
+    case Stage::verify_begin:
+      return kUnitsPerDescriptorPair * features * options_.stored_features;
+    case Stage::verify_ransac:
+      return kUnitsPerHypothesisMatch * options_.ransac_iterations_per_slice *
+             verifier_.staged_matches();
+    case Stage::verify_finish:
+      return kUnitsPerRefinementMatch *
+             static_cast<std::uint64_t>(options_.closure.refinement_iterations + 1) *
+             verifier_.staged_matches();
+    case Stage::store:
+      return kUnitsPerStoredFeature * features;
   }
-  if (store_.add(static_cast<std::uint32_t>(index), compact_) == algos::StoreResult::stored) {
-    slot_keyframe_.push_back(static_cast<std::uint32_t>(index));
-    slot_poses_.push_back(Pose2{});
-    ++counters_.stored;
-  }
-  return work;
+  return 0;
 }
 
-std::uint64_t VisualFrontEnd::search_closure(std::size_t index,
-                                             const algos::KeyframeStore& keyframes,
-                                             const algos::slam::PoseGraph& graph,
-                                             LoopClosureSink& sink) {
-  if (keyframes_since_closure_ <= options_.keyframes_between_closures) return 0;
+bool VisualFrontEnd::run_slice(const algos::KeyframeStore& keyframes,
+                               const algos::slam::PoseGraph& graph, LoopClosureSink& sink) {
+  const Capture& capture = captures_[head_];
+  const std::size_t index = capture.keyframe;
+  switch (stage_) {
+    case Stage::begin:
+      if (!perception_.begin(capture.frame, current_)) {
+        ++counters_.bad_frames;
+        view_scores_[index] = 0;
+        return true;
+      }
+      stage_ = Stage::extract;
+      return false;
+    case Stage::extract: {
+      if (!perception_.step(current_)) return false;
+      if (current_.check != algos::FrameCheck::ok) ++counters_.bad_frames;
+      view_scores_[index] = static_cast<std::int32_t>(current_.view_score());
+      if (current_.valid_points() < options_.min_points_to_store) return true;
+      ready_index_ = static_cast<std::int64_t>(index);
+      // Behind (every capture slot holds a keyframe, so the next would get no image): this one
+      // is stored without a closure search, which costs more than its features.
+      if (queued_ >= captures_.size()) {
+        ++counters_.searches_skipped_behind;
+        stage_ = Stage::store;
+        return false;
+      }
+      stage_ = begin_search(index, keyframes, graph) ? Stage::gate : Stage::store;
+      return false;
+    }
+    case Stage::gate: {
+      const algos::LoopCandidateOutcome outcome =
+          selector_.gate(keyframes[index].pose, covariance_, store_, slot_poses_.data(),
+                         slot_poses_.size(), candidates_);
+      appearance_next_ = 0;
+      stage_ = outcome == algos::LoopCandidateOutcome::found ? Stage::appearance : Stage::store;
+      return false;
+    }
+    case Stage::appearance:
+      selector_.check_appearance(appearance_next_++, current_, store_, candidates_);
+      if (appearance_next_ < selector_.gated_count()) return false;
+      if (candidates_.empty()) {
+        stage_ = Stage::store;
+        return false;
+      }
+      ++counters_.candidates_found;
+      verification_ = 0;
+      stage_ = Stage::verify_begin;
+      return false;
+    case Stage::verify_begin:
+      ++counters_.verifications;
+      if (verifier_.begin(store_.features(candidates_[verification_].slot), current_)) {
+        stage_ = Stage::verify_ransac;
+        return false;
+      }
+      finish_verification(index, verifier_.staged_result(), keyframes, sink);
+      return false;
+    case Stage::verify_ransac:
+      if (verifier_.ransac(options_.ransac_iterations_per_slice)) stage_ = Stage::verify_finish;
+      return false;
+    case Stage::verify_finish:
+      finish_verification(index, verifier_.finish(), keyframes, sink);
+      return false;
+    case Stage::store:
+      store_current(index);
+      return true;
+  }
+  return true;
+}
+
+bool VisualFrontEnd::begin_search(std::size_t index, const algos::KeyframeStore& keyframes,
+                                  const algos::slam::PoseGraph& graph) {
+  if (!options_.loop_closure_enabled || index >= graph.node_count()) return false;
+  if (last_closure_index_ >= 0 &&
+      static_cast<std::int64_t>(index) - last_closure_index_ <=
+          static_cast<std::int64_t>(options_.keyframes_between_closures))
+    return false;
   // Slots are in keyframe order, so the eligible ones (far enough back along the path) are a
   // prefix.
   const double here_m = path_distance_m_[index];
@@ -225,7 +319,7 @@ std::uint64_t VisualFrontEnd::search_closure(std::size_t index,
   while (eligible < slot_keyframe_.size() &&
          here_m - path_distance_m_[slot_keyframe_[eligible]] >= options_.min_path_separation_m)
     ++eligible;
-  if (eligible == 0) return 0;
+  if (eligible == 0) return false;
   ++counters_.attempts;
 
   // Uncertainty of this keyframe: the odometry chain since the last loop closure, rotated from
@@ -234,91 +328,107 @@ std::uint64_t VisualFrontEnd::search_closure(std::size_t index,
   Eigen::Matrix3d local;
   if (!algos::slam::covariance_since_last_loop_closure(graph, static_cast<std::int32_t>(index),
                                                        &reference, &local))
-    return 0;
+    return false;
   const double reference_yaw = keyframes[static_cast<std::size_t>(reference)].pose.yaw;
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
   rotation.topLeftCorner<2, 2>() << std::cos(reference_yaw), -std::sin(reference_yaw),
       std::sin(reference_yaw), std::cos(reference_yaw);
   const Eigen::Matrix3d map_covariance = rotation * local * rotation.transpose();
-  double covariance[3][3];
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c)
-      covariance[r][c] = 0.5 * (map_covariance(r, c) + map_covariance(c, r));
-
+      covariance_[r][c] = 0.5 * (map_covariance(r, c) + map_covariance(c, r));
+  slot_poses_.clear();
   for (std::size_t slot = 0; slot < eligible; ++slot)
-    slot_poses_[slot] = keyframes[slot_keyframe_[slot]].pose;
-  const Pose2 here = keyframes[index].pose;
-  const algos::LoopCandidateOutcome outcome = selector_.select(
-      here, covariance, current_, store_, slot_poses_.data(), eligible, candidates_);
-  std::uint64_t work = eligible + options_.candidates.max_appearance_checks * current_.size() *
-                                      options_.stored_features;
-  if (outcome != algos::LoopCandidateOutcome::found) return work;
-  ++counters_.candidates_found;
+    slot_poses_.push_back(keyframes[slot_keyframe_[slot]].pose);
+  return true;
+}
 
+void VisualFrontEnd::finish_verification(std::size_t index, const algos::LoopClosureResult& result,
+                                         const algos::KeyframeStore& keyframes,
+                                         LoopClosureSink& sink) {
+  const std::uint32_t from = slot_keyframe_[candidates_[verification_].slot];
+  const auto next_candidate = [this] {
+    ++verification_;
+    stage_ = verification_ < std::min(candidates_.size(), options_.max_verifications)
+                 ? Stage::verify_begin
+                 : Stage::store;
+  };
+  if (!result.accepted()) {
+    ++counters_.rejected_geometry;
+    next_candidate();
+    return;
+  }
+  // camera_from.between(camera_to) -> base_from.between(base_to).
   const Pose2& mount = camera_.mount;
   const Eigen::Matrix3d adjoint = mount_adjoint(mount);
-  const std::size_t tries = std::min(candidates_.size(), options_.max_verifications);
-  for (std::size_t k = 0; k < tries; ++k) {
-    const std::size_t slot = candidates_[k].slot;
-    const std::uint32_t from = slot_keyframe_[slot];
-    ++counters_.verifications;
-    const algos::LoopClosureResult result = verifier_.verify(store_.features(slot), current_);
-    work += static_cast<std::uint64_t>(options_.closure.ransac_iterations) * result.matches;
-    if (!result.accepted()) {
-      ++counters_.rejected_geometry;
-      continue;
-    }
-    // camera_from.between(camera_to) -> base_from.between(base_to).
-    const Pose2 measurement = mount.compose(result.relative).compose(mount.inverse());
-    Eigen::Matrix3d measurement_covariance;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) measurement_covariance(r, c) = result.covariance[r][c];
-    measurement_covariance = adjoint * measurement_covariance * adjoint.transpose();
-    if (!(std::sqrt(measurement_covariance(0, 0) + measurement_covariance(1, 1)) <=
-          options_.max_closure_sigma_m) ||
-        !(std::sqrt(measurement_covariance(2, 2)) <= options_.max_closure_sigma_rad)) {
-      ++counters_.rejected_uncertain;
-      continue;
-    }
-
-    // Consistency with the estimate: the prediction error, in the frame of `from`, under the
-    // chain covariance (rotated into that frame) plus the measurement's.
-    const Pose2 predicted = keyframes[from].pose.between(here);
-    const Pose2 error = predicted.between(measurement);
-    const double from_yaw = keyframes[from].pose.yaw;
-    Eigen::Matrix3d to_from = Eigen::Matrix3d::Identity();
-    to_from.topLeftCorner<2, 2>() << std::cos(from_yaw), std::sin(from_yaw), -std::sin(from_yaw),
-        std::cos(from_yaw);
-    Eigen::Matrix3d spread =
-        to_from * map_covariance * to_from.transpose() + measurement_covariance;
-    spread = 0.5 * (spread + spread.transpose());
-    spread(0, 0) += options_.consistency_floor_m * options_.consistency_floor_m;
-    spread(1, 1) += options_.consistency_floor_m * options_.consistency_floor_m;
-    spread(2, 2) += options_.consistency_floor_rad * options_.consistency_floor_rad;
-    const Eigen::Vector3d e(error.x, error.y, wrap_angle(error.yaw));
-    const Eigen::LDLT<Eigen::Matrix3d> spread_ldlt(spread);
-    const double chi2 = spread_ldlt.info() == Eigen::Success ? e.dot(spread_ldlt.solve(e)) : 1e300;
-    if (!(chi2 <= options_.consistency_chi2)) {
-      ++counters_.rejected_consistency;
-      continue;
-    }
-    const Eigen::LDLT<Eigen::Matrix3d> ldlt(options_.closure_covariance_scale *
-                                            measurement_covariance);
-    if (ldlt.info() != Eigen::Success) continue;
-    const Eigen::Matrix3d information = ldlt.solve(Eigen::Matrix3d::Identity());
-    VisualLoopClosure closure;
-    closure.from = from;
-    closure.to = static_cast<std::uint32_t>(index);
-    closure.measurement = measurement;
-    closure.matches = static_cast<std::uint32_t>(result.matches);
-    closure.inliers = static_cast<std::uint32_t>(result.inliers);
-    closure.added = sink.add_visual_loop_closure(from, index, measurement, information);
-    ++counters_.accepted;
-    if (!closures_.push_back(closure)) ++counters_.log_full;
-    keyframes_since_closure_ = 0;
-    break;
+  const Pose2 measurement = mount.compose(result.relative).compose(mount.inverse());
+  Eigen::Matrix3d measurement_covariance;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) measurement_covariance(r, c) = result.covariance[r][c];
+  measurement_covariance = adjoint * measurement_covariance * adjoint.transpose();
+  if (!(std::sqrt(measurement_covariance(0, 0) + measurement_covariance(1, 1)) <=
+        options_.max_closure_sigma_m) ||
+      !(std::sqrt(measurement_covariance(2, 2)) <= options_.max_closure_sigma_rad)) {
+    ++counters_.rejected_uncertain;
+    next_candidate();
+    return;
   }
-  return work;
+
+  // Consistency with the estimate: the prediction error, in the frame of `from`, under the
+  // chain covariance (rotated into that frame) plus the measurement's.
+  Eigen::Matrix3d map_covariance;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) map_covariance(r, c) = covariance_[r][c];
+  const Pose2 here = keyframes[index].pose;
+  const Pose2 predicted = keyframes[from].pose.between(here);
+  const Pose2 error = predicted.between(measurement);
+  const double from_yaw = keyframes[from].pose.yaw;
+  Eigen::Matrix3d to_from = Eigen::Matrix3d::Identity();
+  to_from.topLeftCorner<2, 2>() << std::cos(from_yaw), std::sin(from_yaw), -std::sin(from_yaw),
+      std::cos(from_yaw);
+  Eigen::Matrix3d spread = to_from * map_covariance * to_from.transpose() + measurement_covariance;
+  spread = 0.5 * (spread + spread.transpose());
+  spread(0, 0) += options_.consistency_floor_m * options_.consistency_floor_m;
+  spread(1, 1) += options_.consistency_floor_m * options_.consistency_floor_m;
+  spread(2, 2) += options_.consistency_floor_rad * options_.consistency_floor_rad;
+  const Eigen::Vector3d e(error.x, error.y, wrap_angle(error.yaw));
+  const Eigen::LDLT<Eigen::Matrix3d> spread_ldlt(spread);
+  const double chi2 = spread_ldlt.info() == Eigen::Success ? e.dot(spread_ldlt.solve(e)) : 1e300;
+  if (!(chi2 <= options_.consistency_chi2)) {
+    ++counters_.rejected_consistency;
+    next_candidate();
+    return;
+  }
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(options_.closure_covariance_scale *
+                                          measurement_covariance);
+  if (ldlt.info() != Eigen::Success) {
+    next_candidate();
+    return;
+  }
+  const Eigen::Matrix3d information = ldlt.solve(Eigen::Matrix3d::Identity());
+  VisualLoopClosure closure;
+  closure.from = from;
+  closure.to = static_cast<std::uint32_t>(index);
+  closure.measurement = measurement;
+  closure.matches = static_cast<std::uint32_t>(result.matches);
+  closure.inliers = static_cast<std::uint32_t>(result.inliers);
+  closure.added = sink.add_visual_loop_closure(from, index, measurement, information);
+  ++counters_.accepted;
+  if (!closures_.push_back(closure)) ++counters_.log_full;
+  last_closure_index_ = static_cast<std::int64_t>(index);
+  stage_ = Stage::store;
+}
+
+void VisualFrontEnd::store_current(std::size_t index) {
+  keep_best_points(current_, compact_);
+  if (store_.full()) {
+    ++counters_.store_full;
+    return;
+  }
+  if (store_.add(static_cast<std::uint32_t>(index), compact_) == algos::StoreResult::stored) {
+    slot_keyframe_.push_back(static_cast<std::uint32_t>(index));
+    ++counters_.stored;
+  }
 }
 
 }  // namespace sae::engine

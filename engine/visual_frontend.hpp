@@ -1,7 +1,13 @@
 #pragma once
-// The visual front-end as the engine runs it, once per keyframe: read the stereo pair, extract
-// ORB features (the keyframe's view score) and their stereo points, look for a loop closure among
-// older keyframes, and keep the keyframe's best features for later closures and relocalisation.
+// The visual front-end as the engine runs it: on each keyframe the stereo pair is captured; then,
+// as a pipeline of bounded slices spread over the following ticks, ORB features (the keyframe's
+// view score) are extracted a pyramid level at a time, their stereo points are block-matched a
+// batch of features at a time, a loop closure is looked for among older keyframes (gating, one
+// appearance check per slice, each verification's RANSAC in batches) and the keyframe's best
+// features are stored for later closures and relocalisation. A tick does slices until the next
+// would pass visual.work_units_per_tick; the largest slice is checked against that budget at
+// start-up, so no tick's visual work exceeds it. Results arrive a few ticks after the keyframe:
+// its view score reads fsm::kViewScorePending until then, and nothing waits for it.
 //
 // A loop closure needs three things to agree: the pose estimate (the candidate lies inside a
 // Mahalanobis gate grown with the odometry uncertainty since the last closure), appearance (enough
@@ -9,17 +15,21 @@
 // consistent with both covariances). Keyframes close along the path are never candidates: they
 // match trivially and add nothing odometry does not already know.
 //
-// Work per keyframe is bounded: one ORB extraction and stereo match, up to
-// candidates.max_appearance_checks descriptor matchings and max_verifications RANSAC runs.
+// Stereo visual odometry between consecutive keyframes (fused into the odometry edges) was
+// removed with the pipeline: an edge is added on the keyframe's own tick, before its features
+// exist, and when it was on (default world, drift 1) it made the final ATE worse (0.22 -> 0.44 m)
+// than gyro + encoders with zero-velocity bias updates.
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "algos/mapping/keyframe_store.hpp"
 #include "algos/perception/feature_store.hpp"
 #include "algos/perception/keyframe_perception.hpp"
 #include "algos/perception/loop_closure.hpp"
 #include "algos/slam/pose_graph.hpp"
+#include "fsm/world_snapshot.hpp"
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/status.hpp"
 #include "hal/stereo_camera.hpp"
@@ -29,15 +39,6 @@ namespace sae::engine {
 struct VisualOptions {
   bool enabled = true;               // read the camera on keyframes (view scores)
   bool loop_closure_enabled = true;  // look for and add visual loop closures
-  // Stereo visual odometry between consecutive keyframes, fused with the wheel odometry. Off by
-  // default: on the default world at drift 1 (3000 s) it verified on a third of the keyframes and
-  // made the final ATE worse (1.05 -> 1.35 m without loop closure, 0.22 -> 0.44 m with it) than
-  // gyro + encoders with zero-velocity bias updates; its small yaw bias accumulates.
-  bool visual_odometry_enabled = false;
-  double odometry_consistency_chi2 = 16.27;  // visual vs wheel delta, 3 dof, 99.9 %
-  // The verifier's covariance assumes independent point errors; correlated stereo errors make it
-  // optimistic, so it is inflated by this factor before fusion.
-  double odometry_covariance_scale = 4.0;
   algos::KeyframePerceptionOptions perception;
   // Features kept per stored keyframe: only those with a stereo point (the only ones loop closure
   // and relocalisation use), best ORB response first. 160 keeps a verifiable set (min_inliers 25)
@@ -58,12 +59,11 @@ struct VisualOptions {
   // on few or distant points, and such transforms were the ones off by 0.3-0.4 m.
   double max_closure_sigma_m = 0.06;
   double max_closure_sigma_rad = 0.03;
-  // The closure's covariance goes into the pose graph scaled by this: as for visual odometry
-  // (odometry_covariance_scale), the verifier's covariance assumes independent point errors and is
-  // optimistic. With perfect odometry (drift 0, FE, default world) closures were the only error
-  // left: final ATE 0.089 m and map accuracy 0.944 at scale 1; 0.036 m and 0.999 at 4; 0.013 m
-  // and 1.000 at 16. At drift 1 (SAE, generated homes 1, 14, 16) scales 1, 4 and 16 differed by
-  // less than one run's spread; 4 matches the visual odometry's.
+  // The closure's covariance goes into the pose graph scaled by this: the verifier's covariance
+  // assumes independent point errors and is optimistic. With perfect odometry (drift 0, FE,
+  // default world) closures were the only error left: final ATE 0.089 m and map accuracy 0.944 at
+  // scale 1; 0.036 m and 0.999 at 4; 0.013 m and 1.000 at 16. At drift 1 (SAE, generated homes 1,
+  // 14, 16) scales 1, 4 and 16 differed by less than one run's spread.
   double closure_covariance_scale = 4.0;
   // A keyframe after an accepted closure waits this many keyframes before the next attempt, so a
   // revisit adds a few strong edges instead of one per keyframe.
@@ -71,6 +71,16 @@ struct VisualOptions {
   algos::LoopCandidateOptions candidates;
   algos::LoopClosureOptions closure;
   std::size_t closure_log_capacity = 4096;  // accepted closures kept for reports
+  // The pipeline. Work units approximate nanoseconds of this stage on the reference machine (a
+  // desktop x86 core; an A75 takes about twice as long): 2 M keeps a tick's visual work near 2 ms
+  // there. A keyframe costs about 4.5 M for its features and up to 3 M more for its closure
+  // search, so 2-4 ticks; lighthouse spins make one every 5 ticks (15 degrees at 0.5 rad/s),
+  // faster turns every 3. The capture slots absorb the bursts; when all are taken the keyframe
+  // in progress skips its closure search (searches_skipped_behind), and a keyframe taken while
+  // every slot waits gets no image (skipped_busy).
+  std::size_t work_units_per_tick = 2000000;
+  std::size_t capture_slots = 6;
+  std::size_t ransac_iterations_per_slice = 128;
 
   Status validate() const;
 };
@@ -85,44 +95,29 @@ struct VisualLoopClosure {
   bool added = false;  // the back-end took it (not full, not rejected)
 };
 
-enum class VisualOdometryOutcome : std::uint8_t {
-  fused = 0,
-  no_previous,   // the previous keyframe has no stored features (no image, too few points)
-  not_verified,  // RANSAC found no transform with enough inliers
-  inconsistent,  // verified, but too far from the wheel odometry
-  disabled,
-};
-
-struct VisualOdometry {
-  VisualOdometryOutcome outcome = VisualOdometryOutcome::disabled;
-  Pose2 delta;                 // fused: pose of this keyframe in the previous one
-  Eigen::Matrix3d covariance;  // of (x, y, yaw) of delta
-  double chi2 = 0.0;           // of the visual-wheel disagreement
-  bool fused() const { return outcome == VisualOdometryOutcome::fused; }
-};
-
 // Covariance of (x, y, yaw) after the frame change z' = m * z * m^-1 (z a relative pose of the
 // camera, m the camera mount in the base frame): z' is linear in the error of z through the
 // adjoint of m.
 Eigen::Matrix3d mount_adjoint(const Pose2& mount);
 
 struct VisualCounters {
-  std::uint64_t frames = 0;                // keyframes with a stereo pair
-  std::uint64_t missing_frames = 0;        // keyframes without one (no new frame or a fault)
-  std::uint64_t bad_frames = 0;            // black, saturated, flat or wrongly sized
-  std::uint64_t stored = 0;                // keyframes kept in the feature store
-  std::uint64_t store_full = 0;            // keyframes not kept: store at capacity
-  std::uint64_t attempts = 0;              // keyframes searched for a closure
-  std::uint64_t candidates_found = 0;      // of those, with an appearance candidate
-  std::uint64_t verifications = 0;         // RANSAC runs
-  std::uint64_t rejected_geometry = 0;     // too few inliers
-  std::uint64_t rejected_consistency = 0;  // verified, but disagrees with the pose estimate
-  std::uint64_t rejected_uncertain = 0;    // verified, but too uncertain to use
+  std::uint64_t frames = 0;                   // keyframes with a stereo pair
+  std::uint64_t missing_frames = 0;           // keyframes without one (no new frame or a fault)
+  std::uint64_t skipped_busy = 0;             // keyframes not captured: every capture slot waited
+  std::uint64_t searches_skipped_behind = 0;  // stored without a closure search: slots full
+  std::uint64_t bad_frames = 0;               // black, saturated, flat or wrongly sized
+  std::uint64_t stored = 0;                   // keyframes kept in the feature store
+  std::uint64_t store_full = 0;               // keyframes not kept: store at capacity
+  std::uint64_t attempts = 0;                 // keyframes searched for a closure
+  std::uint64_t candidates_found = 0;         // of those, with an appearance candidate
+  std::uint64_t verifications = 0;            // RANSAC runs
+  std::uint64_t rejected_geometry = 0;        // too few inliers
+  std::uint64_t rejected_consistency = 0;     // verified, but disagrees with the pose estimate
+  std::uint64_t rejected_uncertain = 0;       // verified, but too uncertain to use
   std::uint64_t accepted = 0;
-  std::uint64_t log_full = 0;  // accepted closures not kept in the log
-  std::uint64_t odometry_fused = 0;
-  std::uint64_t odometry_not_verified = 0;
-  std::uint64_t odometry_inconsistent = 0;
+  std::uint64_t log_full = 0;           // accepted closures not kept in the log
+  std::uint64_t slices = 0;             // pipeline slices run
+  std::uint64_t max_latency_ticks = 0;  // keyframe taken -> its pipeline done, worst case
 };
 
 // What the front-end asks of the back-end (the engine implements it).
@@ -142,20 +137,26 @@ class VisualFrontEnd {
   Status reserve(const VisualOptions& options, const hal::StereoCameraInfo& camera,
                  std::size_t keyframe_capacity);
 
-  // Three steps per keyframe, in this order.
-  // 1. Keyframe `index` was just taken: features of `frame` (the stereo pair read on this tick, or
-  //    nullptr). path_distance_m: odometry distance travelled so far. Returns work units.
-  std::uint64_t perceive(std::size_t index, const hal::StereoFrame* frame, double path_distance_m);
-  // 2. Visual odometry against the previous keyframe, fused with the wheel delta (pose of this
-  //    keyframe in the previous one, with its covariance).
-  VisualOdometry odometry(std::size_t index, const Pose2& wheel_delta,
-                          const Eigen::Matrix3d& wheel_covariance);
-  // 3. Once the keyframe is in `keyframes` and `graph` with its final pose: search a loop closure
-  //    among older keyframes, then keep this one's best features. Returns work units.
-  std::uint64_t close_and_store(std::size_t index, const algos::KeyframeStore& keyframes,
-                                const algos::slam::PoseGraph& graph, LoopClosureSink& sink);
+  // The keyframe tick. capture_slot(): where to read the keyframe's stereo pair (nullptr: the
+  // camera is off or every slot still waits). Then keyframe_taken() with whether the slot now
+  // holds the pair; path_distance_m is the odometry distance travelled so far.
+  hal::StereoFrame* capture_slot();
+  void keyframe_taken(std::size_t index, bool captured, double path_distance_m);
+  // One tick of pipeline work, at most options().work_units_per_tick. Returns the work units.
+  std::uint64_t step(const algos::KeyframeStore& keyframes, const algos::slam::PoseGraph& graph,
+                     LoopClosureSink& sink);
+  // Keyframes waiting or in progress.
+  bool busy() const { return queued_ > 0; }
+  // The keyframe whose features became ready during the last step() (for relocalisation
+  // queries; its features are latest_features() until the next step()).
+  bool features_ready(std::size_t* index) const {
+    if (ready_index_ < 0) return false;
+    *index = static_cast<std::size_t>(ready_index_);
+    return true;
+  }
 
-  // The paper's view score of keyframe `index`: features detected, or -1 without an image.
+  // The paper's view score of keyframe `index`: features detected, -1 without an image,
+  // fsm::kViewScorePending while it is being extracted.
   int view_score(std::size_t index) const {
     return index < view_scores_.size() ? view_scores_[index] : -1;
   }
@@ -166,23 +167,40 @@ class VisualFrontEnd {
   const VisualCounters& counters() const { return counters_; }
   const VisualOptions& options() const { return options_; }
   const algos::KeyframeFeatures& latest_features() const { return current_; }
-  // The latest keyframe has enough stereo points for closures and relocalisation.
-  bool has_features() const { return have_features_; }
 
  private:
+  enum class Stage : std::uint8_t {
+    begin,          // check the frame, build the pyramid
+    extract,        // one pyramid level, then stereo batches
+    gate,           // plausible stored keyframes by the pose estimate
+    appearance,     // one gated keyframe's descriptor matching
+    verify_begin,   // matches and geometry of one candidate
+    verify_ransac,  // a batch of hypotheses
+    verify_finish,  // refinement, checks, the closure
+    store,          // keep the best points
+  };
+  struct Capture {
+    hal::StereoFrame frame;
+    std::uint32_t keyframe = 0;
+    std::uint64_t taken_tick = 0;
+  };
+  std::uint64_t next_slice_work_units(const algos::KeyframeStore& keyframes) const;
+  // Runs the next slice of the head capture; true when its keyframe is done.
+  bool run_slice(const algos::KeyframeStore& keyframes, const algos::slam::PoseGraph& graph,
+                 LoopClosureSink& sink);
+  bool begin_search(std::size_t index, const algos::KeyframeStore& keyframes,
+                    const algos::slam::PoseGraph& graph);
+  void finish_verification(std::size_t index, const algos::LoopClosureResult& result,
+                           const algos::KeyframeStore& keyframes, LoopClosureSink& sink);
   void keep_best_points(const algos::KeyframeFeatures& in, algos::KeyframeFeatures& out);
-  std::uint64_t search_closure(std::size_t index, const algos::KeyframeStore& keyframes,
-                               const algos::slam::PoseGraph& graph, LoopClosureSink& sink);
+  void store_current(std::size_t index);
 
   VisualOptions options_;
   hal::StereoCameraInfo camera_;
   bool configured_ = false;
   algos::KeyframePerception perception_;
-  algos::KeyframeFeatures current_;   // all features of the latest keyframe
-  algos::KeyframeFeatures compact_;   // its best points, as stored
-  algos::KeyframeFeatures previous_;  // the previous keyframe's best points (visual odometry)
-  std::size_t previous_index_ = 0;
-  bool have_previous_ = false;
+  algos::KeyframeFeatures current_;  // all features of the keyframe in progress
+  algos::KeyframeFeatures compact_;  // its best points, as stored
   algos::FeatureStore store_;
   algos::LoopCandidateSelector selector_;
   algos::LoopClosureVerifier verifier_;
@@ -193,8 +211,18 @@ class VisualFrontEnd {
   FixedVector<double> path_distance_m_;    // per keyframe index
   FixedVector<std::uint16_t> order_;       // scratch for keep_best_points
   FixedVector<VisualLoopClosure> closures_;
-  std::size_t keyframes_since_closure_ = 0;
-  bool have_features_ = false;  // the latest keyframe has enough stereo points to be used
+  // Capture ring: queued_ keyframes from head_ on.
+  std::vector<Capture> captures_;  // sized once in reserve()
+  std::size_t head_ = 0;
+  std::size_t queued_ = 0;
+  std::uint64_t tick_ = 0;
+  // The head keyframe's progress.
+  Stage stage_ = Stage::begin;
+  std::size_t appearance_next_ = 0;
+  std::size_t verification_ = 0;          // candidate being verified
+  double covariance_[3][3] = {};          // map-frame covariance of the head keyframe (search)
+  std::int64_t last_closure_index_ = -1;  // keyframe of the last accepted closure
+  std::int64_t ready_index_ = -1;
   VisualCounters counters_;
 };
 

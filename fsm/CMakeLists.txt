@@ -2,6 +2,6 @@
 add_library(sae_fsm STATIC hsm.cpp)
 target_link_libraries(sae_fsm PUBLIC sae_algos)
 target_sources(sae_fsm PRIVATE route_mission.cpp)
-target_sources(sae_fsm PRIVATE frontier_explorer.cpp)
+target_sources(sae_fsm PRIVATE frontier_explorer.cpp frontier_goal_loop.cpp)
 target_sources(sae_fsm PRIVATE fe_mission.cpp)
 target_sources(sae_fsm PRIVATE sae_options.cpp lighthouses.cpp lh_alc_planner.cpp ggs_planner.cpp sae_mission.cpp)

@@ -22,11 +22,10 @@ const StateSpec FeMission::kStates[kStateCount] = {
 Status FeMissionOptions::validate() const {
   Status s = explorer.validate();
   if (!s) return s;
+  s = goal_loop.validate();
+  if (!s) return s;
   ValidationReport report("fe mission");
-  report.require_range("reevaluation_period_s", reevaluation_period_s, 0.05, 60.0, "s");
   report.require_range("max_exploration_s", max_exploration_s, 1.0, 1e6, "s");
-  report.require(unreachable_evaluations_to_end >= 1 && unreachable_evaluations_to_end <= 1000,
-                 "unreachable_evaluations_to_end must be within [1, 1000]");
   report.require_range("home_position_tolerance_m", home_position_tolerance_m, 0.01, 2.0, "m");
   report.require_range("home_yaw_tolerance_rad", home_yaw_tolerance_rad, 0.01, kPi, "rad");
   report.require(max_home_attempts >= 1 && max_home_attempts <= 100,
@@ -42,6 +41,8 @@ Status FeMission::reserve(const FeMissionOptions& options, const algos::Occupanc
   if (!s) return s;
   options_ = options;
   s = explorer_.reserve(options.explorer, geometry);
+  if (!s) return s;
+  s = goal_loop_.configure(options.goal_loop);
   if (!s) return s;
   plan_.reserve(options.explorer.max_path_points);
   bytes_ = FrontierExplorer::bytes_required(options.explorer, geometry) +
@@ -64,7 +65,7 @@ void FeMission::tick(const MissionInput& input, MotionPort& motion) {
   if (start_s_ < 0.0) start_s_ = hal::to_seconds(input.now_ns);
   // Every snapshot's changes reach the planners, whichever tick they evaluate on.
   if (input.snapshot_is_new && input.snapshot != nullptr)
-    pending_changes_.include(input.snapshot->changed);
+    explorer_.note_changes(input.snapshot->changed);
   machine_.dispatch(Event::of(kTick));
   input_ = nullptr;
   motion_ = nullptr;
@@ -135,7 +136,7 @@ Reply FeMission::look_around(const Event& e) {
   algos::MotionOutcome outcome;
   if (plan_ended(outcome)) {
     handled_plan_id_ = active_plan_id_;
-    next_evaluation_s_ = hal::to_seconds(input_->now_ns);
+    goal_loop_.enter(explorer_, hal::to_seconds(input_->now_ns));
     return Reply::transition_to(kExploring, "looked around");
   }
   return Reply::handled();
@@ -148,109 +149,36 @@ Reply FeMission::exploring(const Event& e) {
     exploration_end_ = "exploration time limit";
     return Reply::transition_to(kReturnHome, exploration_end_);
   }
-
-  bool evaluate_now = now_s >= next_evaluation_s_;
   algos::MotionOutcome outcome;
   if (plan_ended(outcome)) {
     handled_plan_id_ = active_plan_id_;
-    has_goal_ = false;
-    evaluate_now = true;
-    // A search begun before the plan ended costs goals against a stale goal: start afresh.
-    explorer_.abandon_evaluation();
-    switch (outcome) {
-      case algos::MotionOutcome::reached:
-        ++statistics_.goals_reached;
-        reached_goal_ = true;
-        reached_position_ = explorer_.goal().pose.position();
-        previous_.valid = false;
-        break;
-      case algos::MotionOutcome::failed_blocked:
-      case algos::MotionOutcome::failed_timeout:
-      case algos::MotionOutcome::failed_no_progress:
-      case algos::MotionOutcome::rejected:
-        // A real failure: blacklist the goal until the map around it changes.
-        ++statistics_.goals_failed;
-        if (explorer_.blacklist_goal(input_->snapshot->grid, explorer_.goal().pose.position(),
-                                     now_s) == algos::BlacklistAddResult::added)
-          ++statistics_.blacklisted;
-        previous_.valid = false;
-        break;
-      default:  // preempted or cancelled: not a failure
-        previous_.valid = false;
-        break;
-    }
+    goal_loop_.plan_ended(outcome, explorer_, input_->snapshot->grid, now_s);
   }
-  if (has_goal_ && !explorer_.evaluating() && explorer_.committed(input_->pose, previous_))
-    return Reply::handled();  // see the goal through
-  ExplorerOutcome result = ExplorerOutcome::not_ready;
-  if (explorer_.evaluating()) {
-    // A sliced evaluation in progress: its search advances by a bounded amount per tick.
-    if (!explorer_.continue_evaluation(options_.search_expansions_per_tick, work_units_, result))
+  const bool may_plan = input_->snapshot != nullptr && input_->snapshot->sequence != 0;
+  switch (goal_loop_.tick(explorer_, input_->snapshot->grid, input_->pose, now_s, may_plan,
+                          work_units_)) {
+    case GoalLoopAction::none:
       return Reply::handled();
-  } else {
-    if (!evaluate_now || input_->snapshot == nullptr || input_->snapshot->sequence == 0)
-      return Reply::handled();
-    next_evaluation_s_ = now_s + options_.reevaluation_period_s;
-    ++statistics_.evaluations;
-    const bool finished =
-        explorer_.begin_evaluation(input_->snapshot->grid, pending_changes_, input_->pose,
-                                   previous_, now_s, work_units_, result);
-    pending_changes_ = algos::CellBox{};
-    if (!finished &&
-        !explorer_.continue_evaluation(options_.search_expansions_per_tick, work_units_, result))
-      return Reply::handled();
-  }
-  switch (result) {
-    case ExplorerOutcome::selected: {
-      unreachable_count_ = 0;
+    case GoalLoopAction::goal_kept:
       look_arounds_ = 0;
-      // The goal just reached is chosen again: its frontier cannot be seen from there (out of
-      // range behind clutter, dark surfaces). Give it up until the map around it changes.
-      if (reached_goal_ && !has_goal_ &&
-          distance(reached_position_, explorer_.goal().pose.position()) <=
-              options_.explorer.cost.goal_match_tolerance_m) {
-        reached_goal_ = false;
-        if (explorer_.blacklist_goal(input_->snapshot->grid, explorer_.goal().pose.position(),
-                                     now_s) == algos::BlacklistAddResult::added)
-          ++statistics_.blacklisted;
-        next_evaluation_s_ = now_s;  // choose again on the next tick
-        return Reply::handled();
-      }
-      reached_goal_ = false;
-      // The same goal as the active one (the zeta term's identity): keep the plan running.
-      const bool same = has_goal_ && previous_.valid &&
-                        distance(previous_.viewpoint, explorer_.goal().pose.position()) <=
-                            options_.explorer.cost.goal_match_tolerance_m;
-      if (same) return Reply::handled();
-      if (has_goal_) ++statistics_.goal_switches;
-      ++statistics_.goals;
+      return Reply::handled();
+    case GoalLoopAction::send_goal:
+      look_arounds_ = 0;
       send_path(kFrontierPlanner, true, explorer_.goal().pose.yaw,
                 options_.goal_position_tolerance_m, 0.3);
-      has_goal_ = true;
-      previous_.valid = true;
-      previous_.viewpoint = explorer_.goal().pose.position();
-      previous_.frontier_centroid = explorer_.goal_frontier().centroid;
+      goal_loop_.goal_sent(explorer_);
       return Reply::handled();
-    }
-    case ExplorerOutcome::no_frontier:
-      if (has_goal_) return Reply::handled();  // finish the current goal first
+    case GoalLoopAction::exploration_complete:
       exploration_end_ = "exploration complete: no reachable frontier";
       return Reply::transition_to(kReturnHome, exploration_end_);
-    case ExplorerOutcome::unreachable:
-      if (has_goal_) return Reply::handled();
-      if (++unreachable_count_ >= options_.unreachable_evaluations_to_end &&
-          look_arounds_ < options_.look_arounds_before_giving_up) {
+    case GoalLoopAction::frontiers_unreachable:
+      if (look_arounds_ < options_.look_arounds_before_giving_up) {
         ++look_arounds_;
-        unreachable_count_ = 0;
+        goal_loop_.reset_unreachable();
         return Reply::transition_to(kLookAround, "no usable frontier: look around");
       }
-      if (unreachable_count_ >= options_.unreachable_evaluations_to_end) {
-        exploration_end_ = "exploration complete: remaining frontiers unreachable";
-        return Reply::transition_to(kReturnHome, exploration_end_);
-      }
-      return Reply::handled();
-    case ExplorerOutcome::not_ready:
-      return Reply::handled();
+      exploration_end_ = "exploration complete: remaining frontiers unreachable";
+      return Reply::transition_to(kReturnHome, exploration_end_);
   }
   return Reply::handled();
 }
@@ -258,7 +186,7 @@ Reply FeMission::exploring(const Event& e) {
 Reply FeMission::return_home(const Event& e) {
   if (e.signal == kSignalEntry) {
     home_plan_needed_ = true;
-    has_goal_ = false;
+    goal_loop_.enter(explorer_, hal::to_seconds(input_->now_ns));
     return Reply::handled();
   }
   if (e.signal != kTick) return Reply::unhandled();
@@ -280,7 +208,7 @@ Reply FeMission::return_home(const Event& e) {
     return Reply::transition_to(kFailed, termination_);
   }
   const algos::SearchStatus s =
-      explorer_.plan_to(input_->snapshot->grid, input_->pose, Point2{0.0, 0.0}, work_units_);
+      explorer_.plan_to_noted(input_->snapshot->grid, input_->pose, Point2{0.0, 0.0}, work_units_);
   if (s != algos::SearchStatus::found) {
     last_home_failure_ = s == algos::SearchStatus::invalid_endpoint
                              ? "return home failed: home or robot cell not traversable"

@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "fsm/frontier_explorer.hpp"
+#include "fsm/frontier_goal_loop.hpp"
 #include "fsm/hsm.hpp"
 #include "fsm/mission.hpp"
 
@@ -14,12 +15,8 @@ namespace sae::fsm {
 
 struct FeMissionOptions {
   FrontierExplorerOptions explorer;
-  // Work limit of the goal search per tick (cells expanded); an evaluation spans ticks.
-  std::size_t search_expansions_per_tick = 15000;
-  double reevaluation_period_s = 1.0;  // frontiers re-evaluated at this period
-  double max_exploration_s = 3600.0;   // discovery ends (returning home) after this
-  int unreachable_evaluations_to_end =
-      3;  // consecutive evaluations with frontiers but no usable goal
+  GoalLoopOptions goal_loop;          // re-evaluation period, search slice, when to give up
+  double max_exploration_s = 3600.0;  // discovery ends (returning home) after this
   // A narrow field of view sees little of its surroundings: discovery starts with a full turn in
   // place, and a turn is tried again before giving up on frontiers without a usable viewpoint.
   bool initial_look_around = true;
@@ -33,12 +30,6 @@ struct FeMissionOptions {
 };
 
 struct FeStatistics {
-  std::uint64_t evaluations = 0;
-  std::uint64_t goals = 0;          // plans sent toward a frontier viewpoint
-  std::uint64_t goal_switches = 0;  // a new goal replaced an active one
-  std::uint64_t goals_reached = 0;
-  std::uint64_t goals_failed = 0;
-  std::uint64_t blacklisted = 0;
   std::uint64_t home_attempts = 0;
   std::uint64_t look_arounds = 0;
   double exploration_time_s = 0.0;  // start to the end of discovery
@@ -70,9 +61,10 @@ class FeMission final : public Mission {
   const char* exploration_end() const { return exploration_end_; }
 
   const FeStatistics& statistics() const { return statistics_; }
+  const GoalLoopStatistics& goal_statistics() const { return goal_loop_.statistics(); }
   const FrontierExplorer& explorer() const { return explorer_; }
   const Hsm& machine() const { return machine_; }
-  bool has_goal() const { return has_goal_; }
+  bool has_goal() const { return goal_loop_.has_goal(); }
   const algos::Viewpoint& goal() const { return explorer_.goal(); }
 
  private:
@@ -97,13 +89,8 @@ class FeMission final : public Mission {
   std::uint32_t next_plan_id_ = 1;
   std::uint32_t active_plan_id_ = 0;
   std::uint32_t handled_plan_id_ = 0;
-  bool has_goal_ = false;
-  bool reached_goal_ = false;
-  Point2 reached_position_;
-  algos::PreviousGoal previous_;
-  double next_evaluation_s_ = 0.0;
+  FrontierGoalLoop goal_loop_;
   double start_s_ = -1.0;
-  int unreachable_count_ = 0;
   int look_arounds_ = 0;
   bool home_plan_needed_ = false;
   bool sent_look_around_ = false;
@@ -112,7 +99,6 @@ class FeMission final : public Mission {
   const char* termination_ = "";
   const char* exploration_end_ = "";
   std::uint64_t work_units_ = 0;
-  algos::CellBox pending_changes_;  // snapshot changes not yet given to the planners
   std::size_t bytes_ = 0;
   FeStatistics statistics_;
 };

@@ -177,6 +177,22 @@ bool FrontierExplorer::begin_evaluation(const algos::OccupancyGrid& grid,
   return !evaluating_;
 }
 
+bool FrontierExplorer::begin_evaluation(const algos::OccupancyGrid& grid, const Pose2& robot,
+                                        const algos::PreviousGoal& previous, double now_s,
+                                        std::uint64_t& work_units, ExplorerOutcome& outcome) {
+  const algos::CellBox changed = noted_changes_;
+  noted_changes_ = algos::CellBox{};
+  return begin_evaluation(grid, changed, robot, previous, now_s, work_units, outcome);
+}
+
+algos::SearchStatus FrontierExplorer::plan_to_noted(const algos::OccupancyGrid& grid,
+                                                    const Pose2& robot, Point2 target,
+                                                    std::uint64_t& work_units) {
+  const algos::CellBox changed = noted_changes_;
+  noted_changes_ = algos::CellBox{};
+  return plan_to(grid, changed, robot, target, work_units);
+}
+
 ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid,
                                         const algos::CellBox& changed, const Pose2& robot,
                                         const algos::PreviousGoal& previous, double now_s,

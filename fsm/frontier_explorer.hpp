@@ -90,6 +90,15 @@ class FrontierExplorer {
                         std::uint64_t& work_units, ExplorerOutcome& outcome);
   bool continue_evaluation(std::size_t max_expansions, std::uint64_t& work_units,
                            ExplorerOutcome& outcome);
+  // Missions hand the explorer every snapshot's changed box; the two calls below then update
+  // the costmap and frontiers only where the map changed since their last update (a snapshot
+  // after a map rebuild marks the whole grid).
+  void note_changes(const algos::CellBox& changed) { noted_changes_.include(changed); }
+  bool begin_evaluation(const algos::OccupancyGrid& grid, const Pose2& robot,
+                        const algos::PreviousGoal& previous, double now_s,
+                        std::uint64_t& work_units, ExplorerOutcome& outcome);
+  algos::SearchStatus plan_to_noted(const algos::OccupancyGrid& grid, const Pose2& robot,
+                                    Point2 target, std::uint64_t& work_units);
   bool evaluating() const { return evaluating_; }
   // Drops a sliced evaluation in progress (its inputs went stale); map work already done stays.
   void abandon_evaluation() { evaluating_ = false; }
@@ -161,6 +170,7 @@ class FrontierExplorer {
   algos::PreviousGoal previous_;
   std::size_t expansions_before_ = 0;
   algos::CellBox frontier_changes_;  // changes the frontier detector has not seen yet
+  algos::CellBox noted_changes_;     // changes the costmap has not seen yet (note_changes())
 };
 
 }  // namespace sae::fsm

@@ -44,6 +44,9 @@ AlcDecision LhAlcPlanner::evaluate(const WorldSnapshot& snapshot, double now_s,
   bool qualified = false;
   for (const SnapshotKeyframe& k : snapshot.keyframes) {
     if (seen_any_ && k.id <= newest_seen_) continue;
+    // Scores arrive in keyframe order a few ticks late: this one and the later ones are looked
+    // at on a later snapshot.
+    if (k.view_score == kViewScorePending) break;
     seen_any_ = true;
     newest_seen_ = k.id;
     if (qualified || k.view_score <= options_.view_score_threshold) continue;

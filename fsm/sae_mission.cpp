@@ -81,6 +81,8 @@ Status SaeMission::reserve(const SaeOptions& options, const algos::OccupancyGrid
   grid_origin_ = geometry.origin();
   s = explorer_.reserve(options.explorer, geometry);
   if (!s) return s.with_context("sae mission");
+  s = goal_loop_.configure(options.goal_loop);
+  if (!s) return s.with_context("sae mission");
   GgsOptions go;
   go.vertex_skip_distance_m = options.ggs_vertex_skip_distance_m;
   go.snap_radius_m = options.ggs_snap_radius_m;
@@ -171,6 +173,9 @@ void SaeMission::tick(const MissionInput& input, MotionPort& motion) {
   input_ = &input;
   motion_ = &motion;
   plans_this_tick_ = 0;
+  // Every snapshot's changes reach the planners' costmap, whichever tick they plan on.
+  if (input.snapshot_is_new && input.snapshot != nullptr)
+    explorer_.note_changes(input.snapshot->changed);
   const bool terminal = state() != MissionState::running;
   const char* why = "";
   if (!input_ok(why)) {
@@ -326,7 +331,7 @@ bool SaeMission::plan_path_to(Point2 target) {
   // target that is lethal or unreachable is snapped to the nearest reachable cell on it.
   const WorldSnapshot& snap = *input_->snapshot;
   algos::SearchStatus status =
-      explorer_.plan_to(snap.grid, input_->pose, target, statistics_.work_units);
+      explorer_.plan_to_noted(snap.grid, input_->pose, target, statistics_.work_units);
   if (status != algos::SearchStatus::found) {
     const algos::Costmap& costmap = explorer_.costmap();
     if (!costmap.built()) return false;
@@ -337,8 +342,8 @@ bool SaeMission::plan_path_to(Point2 target) {
     algos::CellIndex cell;
     if (!reach.nearest(target, options_.ggs_snap_radius_m, cell, statistics_.work_units))
       return false;
-    status =
-        explorer_.plan_to(snap.grid, input_->pose, costmap.center_of(cell), statistics_.work_units);
+    status = explorer_.plan_to_noted(snap.grid, input_->pose, costmap.center_of(cell),
+                                     statistics_.work_units);
     if (status != algos::SearchStatus::found) return false;
   }
   plan_.path.clear();
@@ -613,9 +618,14 @@ Reply SaeMission::revisit_rotate(const Event& e) {
 Reply SaeMission::exploring(const Event& e) {
   if (e.signal == kSignalEntry) {
     active_plan_id_ = 0;
-    has_goal_ = false;  // the goal plan was preempted (or cancelled by the pause)
-    next_evaluation_s_ = now_s();
+    // The goal plan was preempted (or cancelled by the pause): the loop starts afresh.
+    goal_loop_.enter(explorer_, now_s());
     if (input_ != nullptr && input_->snapshot != nullptr) alc_.mark_seen(*input_->snapshot);
+    return Reply::handled();
+  }
+  if (e.signal == kSignalExit) {
+    // The travel steps plan on the same costmap and search: a sliced evaluation cannot go on.
+    explorer_.abandon_evaluation();
     return Reply::handled();
   }
   if (e.signal != kTick) return Reply::unhandled();
@@ -645,51 +655,22 @@ Reply SaeMission::exploring(const Event& e) {
     }
   }
 
-  bool evaluate_now = now >= next_evaluation_s_;
   MotionOutcome outcome;
   if (plan_ended(outcome)) {
-    has_goal_ = false;
-    evaluate_now = true;
-    previous_.valid = false;
-    if (outcome == MotionOutcome::reached) {
-      consecutive_failures_ = 0;
-      ++statistics_.goals_reached;
-      reached_goal_ = true;
-      reached_position_ = explorer_.goal().pose.position();
-    } else if (is_failure(outcome)) {
-      ++statistics_.goals_failed;
+    if (outcome == MotionOutcome::reached) consecutive_failures_ = 0;
+    if (goal_loop_.plan_ended(outcome, explorer_, snap.grid, now)) {
       ++statistics_.motion_failures;
       if (++consecutive_failures_ >= options_.max_consecutive_motion_failures)
         return to_fault("repeated motion failures");
-      if (explorer_.blacklist_goal(snap.grid, explorer_.goal().pose.position(), now) ==
-          algos::BlacklistAddResult::added)
-        ++statistics_.blacklisted;
     }
   }
-  if (!evaluate_now || snap.sequence == 0 || plans_this_tick_ > 0) return Reply::handled();
-  if (has_goal_ && explorer_.committed(input_->pose, previous_)) return Reply::handled();
-  next_evaluation_s_ = now + options_.reevaluation_period_s;
-  ++statistics_.evaluations;
-  const ExplorerOutcome result =
-      explorer_.evaluate(snap.grid, input_->pose, previous_, now, statistics_.work_units);
-  switch (result) {
-    case ExplorerOutcome::selected: {
-      unreachable_count_ = 0;
-      const double match = options_.explorer.cost.goal_match_tolerance_m;
-      if (reached_goal_ && !has_goal_ &&
-          distance(reached_position_, explorer_.goal().pose.position()) <= match) {
-        // Chosen again right after reaching it: its frontier cannot be seen from there.
-        reached_goal_ = false;
-        if (explorer_.blacklist_goal(snap.grid, explorer_.goal().pose.position(), now) ==
-            algos::BlacklistAddResult::added)
-          ++statistics_.blacklisted;
-        next_evaluation_s_ = now;
-        return Reply::handled();
-      }
-      reached_goal_ = false;
-      if (has_goal_ && previous_.valid &&
-          distance(previous_.viewpoint, explorer_.goal().pose.position()) <= match)
-        return Reply::handled();  // the same goal: keep the running plan
+  const bool may_plan = snap.sequence != 0 && plans_this_tick_ == 0;
+  switch (
+      goal_loop_.tick(explorer_, snap.grid, input_->pose, now, may_plan, statistics_.work_units)) {
+    case GoalLoopAction::none:
+    case GoalLoopAction::goal_kept:
+      return Reply::handled();
+    case GoalLoopAction::send_goal:
       plan_.kind = PlanKind::follow_path;
       plan_.path.clear();
       for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
@@ -702,30 +683,16 @@ Reply SaeMission::exploring(const Event& e) {
       plan_.planner_id = kSaePlannerFrontier;
       if (!send_plan()) {
         ++statistics_.planning_failures;
-        if (explorer_.blacklist_goal(snap.grid, explorer_.goal().pose.position(), now) ==
-            algos::BlacklistAddResult::added)
-          ++statistics_.blacklisted;
+        goal_loop_.goal_refused(explorer_, snap.grid, now);
         return Reply::handled();
       }
-      if (has_goal_) ++statistics_.goal_switches;
-      ++statistics_.goals;
-      has_goal_ = true;
-      previous_.valid = true;
-      previous_.viewpoint = explorer_.goal().pose.position();
-      previous_.frontier_centroid = explorer_.goal_frontier().centroid;
+      goal_loop_.goal_sent(explorer_);
       return Reply::handled();
-    }
-    case ExplorerOutcome::no_frontier:
-      if (has_goal_) return Reply::handled();
+    case GoalLoopAction::exploration_complete:
       return Reply::transition_to(kReturnHome, "exploration complete: no reachable frontier");
-    case ExplorerOutcome::unreachable:
-      if (has_goal_) return Reply::handled();
-      if (++unreachable_count_ >= options_.unreachable_evaluations_to_end)
-        return Reply::transition_to(kReturnHome,
-                                    "exploration complete: remaining frontiers unreachable");
-      return Reply::handled();
-    default:  // not_ready (and any in-progress value a sliced evaluation may add)
-      return Reply::handled();
+    case GoalLoopAction::frontiers_unreachable:
+      return Reply::transition_to(kReturnHome,
+                                  "exploration complete: remaining frontiers unreachable");
   }
   return Reply::handled();
 }
@@ -802,7 +769,8 @@ Reply SaeMission::ggs_tour(const Event& e) {
     if (snap.sequence == 0) return Reply::handled();
     route_planned_ = true;
     // Builds the explorer's costmap from this snapshot (a trivial search to the robot itself).
-    explorer_.plan_to(snap.grid, input_->pose, input_->pose.position(), statistics_.work_units);
+    explorer_.plan_to_noted(snap.grid, input_->pose, input_->pose.position(),
+                            statistics_.work_units);
     GgsOutcome outcome = GgsOutcome::robot_outside;
     if (explorer_.costmap().built())
       outcome = ggs_.plan(explorer_.costmap(), snap.keyframes, input_->pose.position(),

@@ -12,6 +12,7 @@
 
 #include "algos/motion/plan.hpp"
 #include "fsm/frontier_explorer.hpp"
+#include "fsm/frontier_goal_loop.hpp"
 #include "fsm/ggs_planner.hpp"
 #include "fsm/hsm.hpp"
 #include "fsm/lh_alc_planner.hpp"
@@ -50,14 +51,7 @@ struct SaePhaseStatistics {
 };
 
 struct SaeStatistics {
-  // FE.
-  std::uint64_t evaluations = 0;
-  std::uint64_t goals = 0;
-  std::uint64_t goal_switches = 0;
-  std::uint64_t goals_reached = 0;
-  std::uint64_t goals_failed = 0;
-  std::uint64_t blacklisted = 0;
-  // Steps.
+  // Steps (FE's goals are counted by the goal loop: SaeMission::goal_statistics()).
   std::uint64_t plans_sent = 0;
   std::uint64_t motion_failures = 0;
   std::uint64_t planning_failures = 0;  // no path / no reachable cell / path through an obstacle
@@ -138,7 +132,8 @@ class SaeMission final : public Mission {
   const SaeStatistics& statistics() const { return statistics_; }
   const SaeOptions& options() const { return options_; }
   const char* fault_reason() const { return fault_reason_; }
-  bool has_goal() const { return has_goal_; }
+  bool has_goal() const { return goal_loop_.has_goal(); }
+  const GoalLoopStatistics& goal_statistics() const { return goal_loop_.statistics(); }
 
  private:
   enum class StepResult : std::uint8_t { running, done, abandoned };
@@ -248,12 +243,7 @@ class SaeMission final : public Mission {
   bool stop_sent_ = false;
 
   // FE.
-  bool has_goal_ = false;
-  bool reached_goal_ = false;
-  Point2 reached_position_;
-  algos::PreviousGoal previous_;
-  double next_evaluation_s_ = 0.0;
-  int unreachable_count_ = 0;
+  FrontierGoalLoop goal_loop_;
 
   // GGS.
   bool route_planned_ = false;

@@ -10,11 +10,10 @@ namespace sae::fsm {
 Status SaeOptions::validate() const {
   const Status e = explorer.validate();
   if (!e) return e.with_context("sae");
+  const Status g = goal_loop.validate();
+  if (!g) return g.with_context("sae");
   ValidationReport r("sae mission");
-  r.require_range("reevaluation_period_s", reevaluation_period_s, 0.05, 60.0, "s");
   r.require_range("max_discovery_s", max_discovery_s, 1.0, 1e6, "s");
-  r.require(unreachable_evaluations_to_end >= 1 && unreachable_evaluations_to_end <= 1000,
-            "unreachable_evaluations_to_end must be within [1, 1000] evaluations");
   r.require_range("goal_position_tolerance_m", goal_position_tolerance_m, 0.01, 2.0, "m");
   r.require_range("goal_yaw_tolerance_rad", goal_yaw_tolerance_rad, 0.01, kPi, "rad");
   r.require(view_score_threshold >= 0,
@@ -90,7 +89,7 @@ struct SaeKey {
 const SaeKey kSaeKeys[] = {
     SAE_REAL_KEY("sae.beta", explorer.cost.beta_m_per_rad),
     SAE_REAL_KEY("sae.zeta", explorer.cost.zeta_m),
-    SAE_REAL_KEY("sae.reevaluation_period_s", reevaluation_period_s),
+    SAE_REAL_KEY("sae.reevaluation_period_s", goal_loop.reevaluation_period_s),
     SAE_REAL_KEY("sae.max_discovery_s", max_discovery_s),
     SAE_INT_KEY("sae.view_score_threshold", view_score_threshold),
     SAE_REAL_KEY("sae.lighthouse_spacing_m", lighthouse_spacing_m),

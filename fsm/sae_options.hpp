@@ -6,6 +6,7 @@
 #include <string>
 
 #include "fsm/frontier_explorer.hpp"
+#include "fsm/frontier_goal_loop.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::fsm {
@@ -13,9 +14,8 @@ namespace sae::fsm {
 struct SaeOptions {
   // FE (section III.A): beta is explorer.cost.beta_m_per_rad, zeta is explorer.cost.zeta_m.
   FrontierExplorerOptions explorer;
-  double reevaluation_period_s = 1.0;      // frontiers re-evaluated at this period
-  double max_discovery_s = 3600.0;         // discovery ends (return home) after this
-  int unreachable_evaluations_to_end = 3;  // consecutive evaluations without a usable goal
+  GoalLoopOptions goal_loop;        // FE's re-evaluation period, search slice, when to give up
+  double max_discovery_s = 3600.0;  // discovery ends (return home) after this
   double goal_position_tolerance_m = 0.25;
   double goal_yaw_tolerance_rad = 0.30;
 

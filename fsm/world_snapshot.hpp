@@ -16,10 +16,12 @@ namespace sae::fsm {
 struct SnapshotKeyframe {
   std::uint32_t id = 0;
   Pose2 pose;  // map frame, current estimate
-  // Number of features detected in the keyframe's image (the paper's view score); -1 while the
-  // visual front-end has not scored it.
+  // Number of features detected in the keyframe's image (the paper's view score); -1 when it
+  // has none (no image, no camera), kViewScorePending while the visual pipeline still works on it
+  // (a few ticks after the keyframe).
   std::int32_t view_score = -1;
 };
+constexpr std::int32_t kViewScorePending = -2;
 
 struct WorldSnapshot {
   std::uint64_t sequence = 0;  // 0: no snapshot taken yet

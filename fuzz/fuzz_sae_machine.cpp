@@ -118,6 +118,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const int cell = f % (kSide * kSide);
       const algos::CellIndex ci{cell % kSide, cell / kSide};
       snap.grid.set_log_odds(ci, snap.grid.log_odds(ci) > 0.0f ? -2.0f : 2.0f);
+      snap.changed.include(ci);  // the snapshot contract: changed cells are reported
     }
     snap.relative_position_variance_m2 =
         (f & 128) ? std::numeric_limits<double>::quiet_NaN() : (f & 127) / 100.0;
@@ -135,6 +136,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     port.sent.clear();
 
     mission.tick(input, port);
+    snap.changed = algos::CellBox{};
 
     const StateId s = mission.current_state();
     require(s < SaeMission::kStateCount);

@@ -20,6 +20,7 @@ struct Run {
   std::size_t closures = 0;
   std::size_t false_closures = 0;
   std::size_t scored_keyframes = 0;
+  std::size_t pending_keyframes = 0;  // still in the visual pipeline when the run stopped
 };
 
 void drive(test::SimulatedRobot& robot, double duration_s, Run& run) {
@@ -50,6 +51,7 @@ Run tour(bool loop_closure, double duration_s) {
     sum += std::pow(keyframes[i].pose.x - run.keyframe_truth[i].x, 2) +
            std::pow(keyframes[i].pose.y - run.keyframe_truth[i].y, 2);
     if (robot.engine->visual().view_score(i) >= 0) ++run.scored_keyframes;
+    if (robot.engine->visual().view_score(i) == fsm::kViewScorePending) ++run.pending_keyframes;
   }
   run.final_ate_m = std::sqrt(sum / static_cast<double>(keyframes.size()));
   for (const auto& closure : robot.engine->visual().closures()) {
@@ -78,7 +80,10 @@ TEST_CASE("visual loop closures on a scripted tour are true and lower the final 
   CHECK(closed.closures >= 3);
   CHECK(closed.false_closures == 0);
   CHECK(closed.final_ate_m < open_loop.final_ate_m);
-  CHECK(closed.scored_keyframes == closed.keyframe_truth.size());
+  // Every keyframe is scored but those the pipeline still held when the run stopped: at most
+  // one per capture slot, the newest ones.
+  CHECK(closed.scored_keyframes + closed.pending_keyframes == closed.keyframe_truth.size());
+  CHECK(closed.pending_keyframes <= engine::VisualOptions{}.capture_slots);
 }
 
 TEST_CASE("a saved map loads into a new run, which relocalises against it correctly") {

@@ -92,6 +92,8 @@ struct SaeRig {
   void tick(double dt_s = 0.1) {
     t_s += dt_s;
     ++snap.sequence;
+    // The rig edits the grid without tracking which cells: each snapshot says all changed.
+    snap.changed = algos::CellBox{0, 0, 119, 119};
     snap.stamp_ns = hal::from_seconds(t_s);
     snap.robot_pose = pose;
     input.now_ns = snap.stamp_ns;

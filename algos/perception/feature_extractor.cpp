@@ -427,64 +427,87 @@ void FeatureExtractor::smooth(const Level& level) {
   }
 }
 
+std::size_t FeatureExtractor::level_pixels(int level) const {
+  if (level < 0 || level >= levels_) return 0;
+  return static_cast<std::size_t>(level_[level].width_px) *
+         static_cast<std::size_t>(level_[level].height_px);
+}
+
 std::size_t FeatureExtractor::extract(const std::uint8_t* image, int width_px, int height_px,
                                       KeyframeFeatures& out) {
+  if (!begin(image, width_px, height_px, out)) return 0;
+  while (!extract_level(out)) {
+  }
+  return out.size();
+}
+
+bool FeatureExtractor::begin(const std::uint8_t* image, int width_px, int height_px,
+                             KeyframeFeatures& out) {
   out.clear();
+  next_level_ = levels_;
   if (!configured_) {
     out.check = FrameCheck::not_configured;
-    return 0;
+    return false;
   }
   if (image == nullptr || width_px < 1 || height_px < 1) {
     out.check = FrameCheck::empty_image;
-    return 0;
+    return false;
   }
   if (width_px != width_px_ || height_px != height_px_) {
     out.check = FrameCheck::size_mismatch;
-    return 0;
+    return false;
   }
   const std::size_t pixels =
       static_cast<std::size_t>(width_px) * static_cast<std::size_t>(height_px);
   if (!has_contrast(image, pixels, options_.min_contrast_dn)) {
     out.check = FrameCheck::no_contrast;
-    return 0;
+    return false;
   }
   out.check = FrameCheck::ok;
   build_pyramid(image);
+  next_level_ = 0;
+  carried_ = 0;
+  return true;
+}
+
+bool FeatureExtractor::extract_level(KeyframeFeatures& out) {
+  if (next_level_ >= levels_) return true;
+  const int l = next_level_++;
   const int border = detection_border(options_);
-  int carried = 0;  // quota a level could not fill passes to the next (coarser) one
-  for (int l = 0; l < levels_; ++l) {
-    const Level& level = level_[l];
-    const int wanted = level.quota + carried;
-    detect(level, border);
-    Candidate* first = candidates_.data();
-    std::size_t n = candidates_.size();
-    // FAST is a weak ranking: keep twice the quota by FAST score, then rank by Harris (as ORB).
-    const std::size_t pre = std::min(n, 2 * static_cast<std::size_t>(wanted));
-    if (pre < n) std::nth_element(first, first + pre, first + n, stronger<Candidate>);
-    n = pre;
-    const std::uint8_t* level_image = pyramid_.data() + level.offset;
-    for (std::size_t i = 0; i < n; ++i)
-      first[i].score = harris_response(level_image, level.width_px, first[i].u, first[i].v);
-    const std::size_t keep = std::min(n, static_cast<std::size_t>(wanted));
-    if (keep < n) std::nth_element(first, first + keep, first + n, stronger<Candidate>);
-    std::sort(first, first + keep, stronger<Candidate>);
-    carried = wanted - static_cast<int>(keep);
-    if (keep == 0) continue;
-    smooth(level);
-    for (std::size_t i = 0; i < keep; ++i) {
-      const Candidate& candidate = first[i];
-      Keypoint keypoint;
-      keypoint.u_px = static_cast<float>((candidate.u + 0.5) * level.ratio_u - 0.5);
-      keypoint.v_px = static_cast<float>((candidate.v + 0.5) * level.ratio_v - 0.5);
-      keypoint.response = candidate.score;
-      keypoint.octave = static_cast<std::int16_t>(l);
-      keypoint.angle_deg = orientation_deg(level_image, level.width_px, candidate.u, candidate.v);
-      Descriptor descriptor;
-      describe(level.width_px, candidate.u, candidate.v, keypoint.angle_deg, descriptor);
-      if (!out.add(keypoint, descriptor)) return out.size();
+  const Level& level = level_[l];
+  const int wanted = level.quota + carried_;
+  detect(level, border);
+  Candidate* first = candidates_.data();
+  std::size_t n = candidates_.size();
+  // FAST is a weak ranking: keep twice the quota by FAST score, then rank by Harris (as ORB).
+  const std::size_t pre = std::min(n, 2 * static_cast<std::size_t>(wanted));
+  if (pre < n) std::nth_element(first, first + pre, first + n, stronger<Candidate>);
+  n = pre;
+  const std::uint8_t* level_image = pyramid_.data() + level.offset;
+  for (std::size_t i = 0; i < n; ++i)
+    first[i].score = harris_response(level_image, level.width_px, first[i].u, first[i].v);
+  const std::size_t keep = std::min(n, static_cast<std::size_t>(wanted));
+  if (keep < n) std::nth_element(first, first + keep, first + n, stronger<Candidate>);
+  std::sort(first, first + keep, stronger<Candidate>);
+  carried_ = wanted - static_cast<int>(keep);
+  if (keep == 0) return next_level_ >= levels_;
+  smooth(level);
+  for (std::size_t i = 0; i < keep; ++i) {
+    const Candidate& candidate = first[i];
+    Keypoint keypoint;
+    keypoint.u_px = static_cast<float>((candidate.u + 0.5) * level.ratio_u - 0.5);
+    keypoint.v_px = static_cast<float>((candidate.v + 0.5) * level.ratio_v - 0.5);
+    keypoint.response = candidate.score;
+    keypoint.octave = static_cast<std::int16_t>(l);
+    keypoint.angle_deg = orientation_deg(level_image, level.width_px, candidate.u, candidate.v);
+    Descriptor descriptor;
+    describe(level.width_px, candidate.u, candidate.v, keypoint.angle_deg, descriptor);
+    if (!out.add(keypoint, descriptor)) {
+      next_level_ = levels_;  // full: the remaining levels add nothing
+      return true;
     }
   }
-  return out.size();
+  return next_level_ >= levels_;
 }
 
 }  // namespace sae::algos

@@ -54,6 +54,16 @@ class FeatureExtractor {
   // Returns the number of features (the view score). Never allocates.
   std::size_t extract(const std::uint8_t* image, int width_px, int height_px,
                       KeyframeFeatures& out);
+  // The same extraction spread over calls, one pyramid level each, so that a tick does a bounded
+  // slice: begin() checks the image and builds the pyramid (false: rejected, reason in
+  // out.check, nothing more to do); then extract_level() until it returns true. The output is
+  // the one extract() gives. `out` must stay untouched in between.
+  bool begin(const std::uint8_t* image, int width_px, int height_px, KeyframeFeatures& out);
+  bool extract_level(KeyframeFeatures& out);
+  // The level extract_level() does next, and its pixels (for work estimates).
+  int next_level() const { return next_level_; }
+  std::size_t level_pixels(int level) const;
+  int levels() const { return levels_; }
 
   const FeatureExtractorOptions& options() const { return options_; }
 
@@ -95,6 +105,8 @@ class FeatureExtractor {
   int levels_ = 0;
   bool configured_ = false;
   Level level_[kMaxLevels];
+  int next_level_ = 0;  // of a staged extraction; levels_: done
+  int carried_ = 0;     // quota a level could not fill passes to the next (coarser) one
   std::vector<std::uint8_t> pyramid_;      // all levels, row-major, back to back
   std::vector<std::uint16_t> fast_score_;  // per pixel of the current level, 0 = no corner
   std::vector<std::uint16_t> box_rows_;    // horizontal 5-tap sums of the current level

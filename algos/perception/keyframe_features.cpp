@@ -66,15 +66,4 @@ std::size_t KeyframeFeatures::valid_points() const {
   return n;
 }
 
-int hamming_distance(const Descriptor& a, const Descriptor& b) {
-  int distance = 0;
-  for (std::size_t w = 0; w < kDescriptorBytes; w += 8) {
-    std::uint64_t x = 0, y = 0;
-    std::memcpy(&x, a.bytes + w, 8);
-    std::memcpy(&y, b.bytes + w, 8);
-    distance += __builtin_popcountll(x ^ y);
-  }
-  return distance;
-}
-
 }  // namespace sae::algos

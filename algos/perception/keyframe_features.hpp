@@ -4,6 +4,7 @@
 // (reserve() at start-up); filling and copying never allocate.
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/status.hpp"
@@ -74,6 +75,17 @@ class KeyframeFeatures {
 };
 
 // Hamming distance of two ORB descriptors.
-int hamming_distance(const Descriptor& a, const Descriptor& b);
+// Inline: descriptor matching calls it ~10^5 times per keyframe. With the hardware popcount
+// (x86-64 builds add -mpopcnt; AArch64 has CNT) each call is a few instructions.
+inline int hamming_distance(const Descriptor& a, const Descriptor& b) {
+  int distance = 0;
+  for (std::size_t w = 0; w < kDescriptorBytes; w += 8) {
+    std::uint64_t x = 0, y = 0;
+    std::memcpy(&x, a.bytes + w, 8);
+    std::memcpy(&y, b.bytes + w, 8);
+    distance += __builtin_popcountll(x ^ y);
+  }
+  return distance;
+}
 
 }  // namespace sae::algos

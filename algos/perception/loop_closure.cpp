@@ -11,14 +11,6 @@ namespace sae::algos {
 
 namespace {
 
-struct Rigid2 {
-  double c = 1.0, s = 0.0, tx = 0.0, ty = 0.0;
-  void apply(double x, double y, double& ox, double& oy) const {
-    ox = c * x - s * y + tx;
-    oy = s * x + c * y + ty;
-  }
-};
-
 bool usable(const CameraPoint& p, double max_range_m) {
   return p.valid && std::isfinite(p.x_m) && std::isfinite(p.y_m) && p.x_m > 0.0f &&
          p.x_m <= max_range_m;
@@ -69,7 +61,7 @@ std::size_t LoopClosureVerifier::bytes_required(const LoopClosureOptions&,
   return FixedVector<FeatureMatch>::bytes_for(max_features) +
          FixedVector<MatchGeometry>::bytes_for(max_features) +
          2 * FixedVector<std::int32_t>::bytes_for(max_features) +
-         FixedVector<std::uint8_t>::bytes_for(max_features);
+         2 * FixedVector<std::uint8_t>::bytes_for(max_features);
 }
 
 Status LoopClosureVerifier::configure(const LoopClosureOptions& options, std::size_t max_features) {
@@ -82,6 +74,7 @@ Status LoopClosureVerifier::configure(const LoopClosureOptions& options, std::si
   best_a_of_b_.reserve_capacity(max_features);
   best_distance_of_b_.reserve_capacity(max_features);
   inlier_.reserve_capacity(max_features);
+  usable_b_.reserve_capacity(max_features);
   geometry_.reserve_capacity(max_features);
   configured_ = true;
   return Status::ok();
@@ -95,6 +88,7 @@ std::size_t LoopClosureVerifier::match(const KeyframeFeatures& a, const Keyframe
   const double range = options_.max_point_range_m;
   best_a_of_b_.resize(nb, -1);
   best_distance_of_b_.resize(nb, std::numeric_limits<std::int32_t>::max());
+  usable_b_.resize(nb, 0);
   for (std::size_t j = 0; j < nb; ++j) {
     best_a_of_b_[j] = -1;
     best_distance_of_b_[j] = std::numeric_limits<std::int32_t>::max();
@@ -104,11 +98,13 @@ std::size_t LoopClosureVerifier::match(const KeyframeFeatures& a, const Keyframe
     int first = std::numeric_limits<int>::max(), second = std::numeric_limits<int>::max();
     std::int32_t index = -1;
   };
+  // b's usable points once, not once per pair.
+  for (std::size_t j = 0; j < nb; ++j) usable_b_[j] = usable(b.point(j), range) ? 1 : 0;
   for (std::size_t i = 0; i < na; ++i) {
     if (!usable(a.point(i), range)) continue;
     Best best;
     for (std::size_t j = 0; j < nb; ++j) {
-      if (!usable(b.point(j), range)) continue;
+      if (!usable_b_[j]) continue;
       const int d = hamming_distance(a.descriptor(i), b.descriptor(j));
       if (d < best.first) {
         best.second = best.first;
@@ -144,8 +140,16 @@ std::size_t LoopClosureVerifier::match(const KeyframeFeatures& a, const Keyframe
 
 LoopClosureResult LoopClosureVerifier::verify(const KeyframeFeatures& a,
                                               const KeyframeFeatures& b) {
-  LoopClosureResult result;
-  if (!configured_) return result;
+  if (!begin(a, b)) return staged_;
+  ransac(static_cast<std::size_t>(options_.ransac_iterations));
+  return finish();
+}
+
+bool LoopClosureVerifier::begin(const KeyframeFeatures& a, const KeyframeFeatures& b) {
+  staged_ = LoopClosureResult{};
+  staged_n_ = 0;
+  iteration_ = options_.ransac_iterations;
+  if (!configured_) return false;
   const std::size_t min_inliers = static_cast<std::size_t>(options_.min_inliers);
   std::size_t points_a = 0, points_b = 0;
   for (std::size_t i = 0; i < a.size(); ++i)
@@ -153,14 +157,14 @@ LoopClosureResult LoopClosureVerifier::verify(const KeyframeFeatures& a,
   for (std::size_t j = 0; j < b.size(); ++j)
     points_b += usable(b.point(j), options_.max_point_range_m);
   if (points_a < min_inliers || points_b < min_inliers) {
-    result.outcome = LoopClosureOutcome::too_few_points;
-    return result;
+    staged_.outcome = LoopClosureOutcome::too_few_points;
+    return false;
   }
   const std::size_t n = match(a, b);
-  result.matches = n;
+  staged_.matches = n;
   if (n < min_inliers) {
-    result.outcome = LoopClosureOutcome::too_few_matches;
-    return result;
+    staged_.outcome = LoopClosureOutcome::too_few_matches;
+    return false;
   }
   // Ground-plane points and their stereo covariances.
   const auto point_covariance = [&](const CameraPoint& p, double& xx, double& xy, double& yy) {
@@ -186,56 +190,67 @@ LoopClosureResult LoopClosureVerifier::verify(const KeyframeFeatures& a,
     point_covariance(q, g.b_xx, g.b_xy, g.b_yy);
     geometry_.push_back(g);
   }
-  // Squared Mahalanobis residual of match k under t (b's covariance rotated into a's frame).
-  const auto mahalanobis = [&](const Rigid2& t, std::size_t k, double& rx, double& ry, double& wxx,
-                               double& wxy, double& wyy) {
+  inlier_.resize(n, 0);
+  staged_n_ = n;
+  random_.reseed(options_.seed);
+  best_ = Rigid2{};
+  best_count_ = 0;
+  iteration_ = 0;
+  return true;
+}
+
+// Squared Mahalanobis residual of match k under t (b's covariance rotated into a's frame).
+double LoopClosureVerifier::mahalanobis(const Rigid2& t, std::size_t k, double& rx, double& ry,
+                                        double& wxx, double& wxy, double& wyy) const {
+  const MatchGeometry& g = geometry_[k];
+  double tx, ty;
+  t.apply(g.bx, g.by, tx, ty);
+  rx = tx - g.ax;
+  ry = ty - g.ay;
+  // R S R^T for S = [[b_xx, b_xy], [b_xy, b_yy]].
+  const double c = t.c, s = t.s;
+  const double sxx = c * c * g.b_xx - 2 * c * s * g.b_xy + s * s * g.b_yy;
+  const double syy = s * s * g.b_xx + 2 * c * s * g.b_xy + c * c * g.b_yy;
+  const double sxy = c * s * (g.b_xx - g.b_yy) + (c * c - s * s) * g.b_xy;
+  const double cxx = sxx + g.a_xx, cxy = sxy + g.a_xy, cyy = syy + g.a_yy;
+  const double det = cxx * cyy - cxy * cxy;
+  wxx = cyy / det;
+  wxy = -cxy / det;
+  wyy = cxx / det;
+  return rx * rx * wxx + 2 * rx * ry * wxy + ry * ry * wyy;
+}
+
+std::size_t LoopClosureVerifier::count_hypothesis(const Rigid2& t) const {
+  const double threshold2 = options_.inlier_threshold_m * options_.inlier_threshold_m;
+  std::size_t count = 0;
+  for (std::size_t k = 0; k < staged_n_; ++k) {
     const MatchGeometry& g = geometry_[k];
     double tx, ty;
     t.apply(g.bx, g.by, tx, ty);
-    rx = tx - g.ax;
-    ry = ty - g.ay;
-    // R S R^T for S = [[b_xx, b_xy], [b_xy, b_yy]].
-    const double c = t.c, s = t.s;
-    const double sxx = c * c * g.b_xx - 2 * c * s * g.b_xy + s * s * g.b_yy;
-    const double syy = s * s * g.b_xx + 2 * c * s * g.b_xy + c * c * g.b_yy;
-    const double sxy = c * s * (g.b_xx - g.b_yy) + (c * c - s * s) * g.b_xy;
-    const double cxx = sxx + g.a_xx, cxy = sxy + g.a_xy, cyy = syy + g.a_yy;
-    const double det = cxx * cyy - cxy * cxy;
-    wxx = cyy / det;
-    wxy = -cxy / det;
-    wyy = cxx / det;
-    return rx * rx * wxx + 2 * rx * ry * wxy + ry * ry * wyy;
-  };
-  const double threshold2 = options_.inlier_threshold_m * options_.inlier_threshold_m;
-  const auto count_hypothesis = [&](const Rigid2& t) {
-    std::size_t count = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const MatchGeometry& g = geometry_[k];
-      double tx, ty;
-      t.apply(g.bx, g.by, tx, ty);
-      count += (tx - g.ax) * (tx - g.ax) + (ty - g.ay) * (ty - g.ay) <= threshold2 ? 1 : 0;
-    }
-    return count;
-  };
-  const auto mark_inliers = [&](const Rigid2& t) {
-    std::size_t count = 0;
-    double rx, ry, wxx, wxy, wyy;
-    for (std::size_t k = 0; k < n; ++k) {
-      const bool in = mahalanobis(t, k, rx, ry, wxx, wxy, wyy) <= options_.inlier_chi2;
-      inlier_[k] = in ? 1 : 0;
-      count += in ? 1 : 0;
-    }
-    return count;
-  };
+    count += (tx - g.ax) * (tx - g.ax) + (ty - g.ay) * (ty - g.ay) <= threshold2 ? 1 : 0;
+  }
+  return count;
+}
 
-  inlier_.resize(n, 0);
-  Random random(options_.seed);
-  Rigid2 best;
-  std::size_t best_count = 0;
+std::size_t LoopClosureVerifier::mark_inliers(const Rigid2& t) {
+  std::size_t count = 0;
+  double rx, ry, wxx, wxy, wyy;
+  for (std::size_t k = 0; k < staged_n_; ++k) {
+    const bool in = mahalanobis(t, k, rx, ry, wxx, wxy, wyy) <= options_.inlier_chi2;
+    inlier_[k] = in ? 1 : 0;
+    count += in ? 1 : 0;
+  }
+  return count;
+}
+
+bool LoopClosureVerifier::ransac(std::size_t max_iterations) {
+  const std::size_t n = staged_n_;
+  if (n < 2) return true;
   const double separation2 = options_.min_pair_separation_m * options_.min_pair_separation_m;
-  for (int iteration = 0; iteration < options_.ransac_iterations; ++iteration) {
-    const std::size_t i = static_cast<std::size_t>(random.below(n));
-    std::size_t j = static_cast<std::size_t>(random.below(n - 1));
+  for (std::size_t tried = 0; tried < max_iterations && iteration_ < options_.ransac_iterations;
+       ++tried, ++iteration_) {
+    const std::size_t i = static_cast<std::size_t>(random_.below(n));
+    std::size_t j = static_cast<std::size_t>(random_.below(n - 1));
     if (j >= i) ++j;
     const MatchGeometry& gi = geometry_[i];
     const MatchGeometry& gj = geometry_[j];
@@ -253,22 +268,32 @@ LoopClosureResult LoopClosureVerifier::verify(const KeyframeFeatures& a,
     t.tx = mx - (t.c * bx - t.s * by);
     t.ty = my - (t.s * bx + t.c * by);
     const std::size_t count = count_hypothesis(t);
-    if (count > best_count) {
-      best_count = count;
-      best = t;
+    if (count > best_count_) {
+      best_count_ = count;
+      best_ = t;
     }
   }
-  if (best_count < min_inliers) {
-    result.inliers = best_count;
+  return iteration_ >= options_.ransac_iterations;
+}
+
+LoopClosureResult LoopClosureVerifier::finish() {
+  LoopClosureResult result = staged_;
+  if (staged_n_ == 0) return result;
+  const std::size_t n = staged_n_;
+  const std::size_t min_inliers = static_cast<std::size_t>(options_.min_inliers);
+  staged_n_ = 0;
+  if (best_count_ < min_inliers) {
+    result.inliers = best_count_;
     result.outcome = LoopClosureOutcome::too_few_inliers;
     return result;
   }
   // Weighted Gauss-Newton on the Mahalanobis inliers; the inlier set is re-selected each step.
-  double theta = std::atan2(best.s, best.c);
-  Rigid2 refined = best;
+  double theta = std::atan2(best_.s, best_.c);
+  Rigid2 refined = best_;
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
   double chi2 = 0.0;
   std::size_t m = 0;
+  staged_n_ = n;  // mark_inliers and mahalanobis read the staged matches
   for (int iteration = 0; iteration <= options_.refinement_iterations; ++iteration) {
     m = mark_inliers(refined);
     if (m < min_inliers) break;
@@ -298,6 +323,7 @@ LoopClosureResult LoopClosureVerifier::verify(const KeyframeFeatures& a,
     refined.c = std::cos(theta);
     refined.s = std::sin(theta);
   }
+  staged_n_ = 0;
   result.inliers = m;
   if (m < min_inliers) {
     result.outcome = LoopClosureOutcome::too_few_inliers;
@@ -378,13 +404,25 @@ LoopCandidateOutcome LoopCandidateSelector::select(const Pose2& current_pose,
                                                    const FeatureStore& store,
                                                    const Pose2* slot_poses, std::size_t slot_count,
                                                    FixedVector<LoopCandidate>& out) {
+  const LoopCandidateOutcome gated =
+      gate(current_pose, covariance, store, slot_poses, slot_count, out);
+  if (gated != LoopCandidateOutcome::found) return gated;
+  for (std::size_t k = 0; k < gated_.size(); ++k) check_appearance(k, current, store, out);
+  return outcome(out);
+}
+
+LoopCandidateOutcome LoopCandidateSelector::gate(const Pose2& current_pose,
+                                                 const double covariance[3][3],
+                                                 const FeatureStore& store, const Pose2* slot_poses,
+                                                 std::size_t slot_count,
+                                                 FixedVector<LoopCandidate>& out) {
   out.clear();
+  gated_.clear();
   if (!configured_) return LoopCandidateOutcome::not_configured;
   if (mahalanobis2(current_pose, covariance, current_pose) < 0.0)
     return LoopCandidateOutcome::bad_covariance;
   slot_count = std::min(slot_count, store.size());
   // Keep the max_appearance_checks smallest distances (sorted insertion, ties by slot).
-  gated_.clear();
   for (std::size_t slot = 0; slot < slot_count; ++slot) {
     const double d2 = mahalanobis2(current_pose, covariance, slot_poses[slot]);
     if (!(d2 >= 0.0) || d2 > options_.gate_chi2) continue;
@@ -399,25 +437,28 @@ LoopCandidateOutcome LoopCandidateSelector::select(const Pose2& current_pose,
     for (std::size_t k = gated_.size() - 1; k > at; --k) gated_[k] = gated_[k - 1];
     gated_[at] = candidate;
   }
-  if (gated_.empty()) return LoopCandidateOutcome::none_in_gate;
+  return gated_.empty() ? LoopCandidateOutcome::none_in_gate : LoopCandidateOutcome::found;
+}
+
+void LoopCandidateSelector::check_appearance(std::size_t k, const KeyframeFeatures& current,
+                                             const FeatureStore& store,
+                                             FixedVector<LoopCandidate>& out) {
+  if (k >= gated_.size()) return;
   const std::size_t limit = std::min(options_.max_candidates, out.capacity());
-  for (std::size_t k = 0; k < gated_.size(); ++k) {
-    LoopCandidate candidate = gated_[k];
-    candidate.matches = verifier_.match(current, store.features(candidate.slot));
-    if (candidate.matches < options_.min_matches) continue;
-    // Insert by matches (descending), then slot (ascending).
-    std::size_t at = out.size();
-    while (at > 0 &&
-           (out[at - 1].matches < candidate.matches ||
-            (out[at - 1].matches == candidate.matches && out[at - 1].slot > candidate.slot)))
-      --at;
-    if (at >= limit) continue;
-    if (out.size() >= limit) out.pop_back();
-    if (!out.push_back(candidate)) continue;
-    for (std::size_t i = out.size() - 1; i > at; --i) out[i] = out[i - 1];
-    out[at] = candidate;
-  }
-  return out.empty() ? LoopCandidateOutcome::none_by_appearance : LoopCandidateOutcome::found;
+  LoopCandidate candidate = gated_[k];
+  candidate.matches = verifier_.match(current, store.features(candidate.slot));
+  if (candidate.matches < options_.min_matches) return;
+  // Insert by matches (descending), then slot (ascending).
+  std::size_t at = out.size();
+  while (at > 0 &&
+         (out[at - 1].matches < candidate.matches ||
+          (out[at - 1].matches == candidate.matches && out[at - 1].slot > candidate.slot)))
+    --at;
+  if (at >= limit) return;
+  if (out.size() >= limit) out.pop_back();
+  if (!out.push_back(candidate)) return;
+  for (std::size_t i = out.size() - 1; i > at; --i) out[i] = out[i - 1];
+  out[at] = candidate;
 }
 
 Status Relocaliser::configure(const LoopCandidateOptions& candidates,

@@ -21,6 +21,7 @@
 #include "algos/perception/keyframe_features.hpp"
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/pose2.hpp"
+#include "hal/core/random.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::algos {
@@ -83,23 +84,53 @@ class LoopClosureVerifier {
   // Descriptor matches between features that have 3D points (stored in matches()).
   std::size_t match(const KeyframeFeatures& a, const KeyframeFeatures& b);
   LoopClosureResult verify(const KeyframeFeatures& a, const KeyframeFeatures& b);
+  // verify() in stages, so that a tick does a bounded slice: begin() counts usable points,
+  // matches descriptors and prepares the match geometry (false: the outcome is decided, see
+  // staged_result()); ransac() tries up to `max_iterations` hypotheses per call and returns true
+  // once all ransac_iterations are done; finish() refines and gives what verify() gives.
+  bool begin(const KeyframeFeatures& a, const KeyframeFeatures& b);
+  bool ransac(std::size_t max_iterations);
+  LoopClosureResult finish();
+  const LoopClosureResult& staged_result() const { return staged_; }
+  // Matches of the staged verification (hypotheses cost one residual per match each).
+  std::size_t staged_matches() const { return staged_n_; }
 
   const FixedVector<FeatureMatch>& matches() const { return matches_; }
   const LoopClosureOptions& options() const { return options_; }
 
  private:
+  struct Rigid2 {
+    double c = 1.0, s = 0.0, tx = 0.0, ty = 0.0;
+    void apply(double x, double y, double& ox, double& oy) const {
+      ox = c * x - s * y + tx;
+      oy = s * x + c * y + ty;
+    }
+  };
+  double mahalanobis(const Rigid2& t, std::size_t k, double& rx, double& ry, double& wxx,
+                     double& wxy, double& wyy) const;
+  std::size_t count_hypothesis(const Rigid2& t) const;
+  std::size_t mark_inliers(const Rigid2& t);
+
   LoopClosureOptions options_;
   bool configured_ = false;
   FixedVector<FeatureMatch> matches_;
   FixedVector<std::int32_t> best_a_of_b_;  // per b feature: best a
   FixedVector<std::int32_t> best_distance_of_b_;
   FixedVector<std::uint8_t> inlier_;
+  FixedVector<std::uint8_t> usable_b_;  // match(): per b feature, has a usable point
   struct MatchGeometry {
     double ax, ay, bx, by;    // ground-plane points
     double a_xx, a_xy, a_yy;  // their covariances
     double b_xx, b_xy, b_yy;
   };
   FixedVector<MatchGeometry> geometry_;
+  // State of a staged verification.
+  LoopClosureResult staged_;
+  std::size_t staged_n_ = 0;
+  Random random_{1};
+  Rigid2 best_;
+  std::size_t best_count_ = 0;
+  int iteration_ = 0;
 };
 
 struct LoopCandidateOptions {
@@ -139,6 +170,19 @@ class LoopCandidateSelector {
                               const KeyframeFeatures& current, const FeatureStore& store,
                               const Pose2* slot_poses, std::size_t slot_count,
                               FixedVector<LoopCandidate>& out);
+  // select() in stages for a per-tick budget: gate() keeps the plausible slots (cheap: one
+  // Mahalanobis distance per slot), then check_appearance(k, ...) matches gated slot k against
+  // the current features (the expensive part: one descriptor matching each) and inserts it into
+  // `out` when it has enough matches; outcome() after the last. `out` is cleared by gate().
+  LoopCandidateOutcome gate(const Pose2& current_pose, const double covariance[3][3],
+                            const FeatureStore& store, const Pose2* slot_poses,
+                            std::size_t slot_count, FixedVector<LoopCandidate>& out);
+  std::size_t gated_count() const { return gated_.size(); }
+  void check_appearance(std::size_t k, const KeyframeFeatures& current, const FeatureStore& store,
+                        FixedVector<LoopCandidate>& out);
+  static LoopCandidateOutcome outcome(const FixedVector<LoopCandidate>& out) {
+    return out.empty() ? LoopCandidateOutcome::none_by_appearance : LoopCandidateOutcome::found;
+  }
 
   // Squared Mahalanobis distance of `other` from `current_pose` under covariance + view spread;
   // negative when the matrix is not positive definite.

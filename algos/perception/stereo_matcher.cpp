@@ -36,9 +36,24 @@ Status StereoMatcher::configure(const StereoMatcherOptions& options,
   return Status::ok();
 }
 
+void StereoMatcher::clear_points(KeyframeFeatures& features) {
+  for (std::size_t i = 0; i < features.size(); ++i) features.point(i) = CameraPoint{};
+}
+
+std::uint64_t StereoMatcher::work_units_per_feature() const {
+  const int block = (2 * options_.block_radius_px + 1) * (2 * options_.block_radius_px + 1);
+  return static_cast<std::uint64_t>(options_.max_disparity_px - options_.min_disparity_px + 3) *
+         static_cast<std::uint64_t>(block);
+}
+
 std::size_t StereoMatcher::triangulate(const hal::StereoFrame& frame,
                                        KeyframeFeatures& features) const {
-  for (std::size_t i = 0; i < features.size(); ++i) features.point(i) = CameraPoint{};
+  clear_points(features);
+  return triangulate(frame, features, 0, features.size());
+}
+
+std::size_t StereoMatcher::triangulate(const hal::StereoFrame& frame, KeyframeFeatures& features,
+                                       std::size_t first, std::size_t last) const {
   if (!configured_) return 0;
   const hal::CameraIntrinsics& k = camera_.intrinsics;
   const int w = k.width_px, h = k.height_px;
@@ -60,7 +75,8 @@ std::size_t StereoMatcher::triangulate(const hal::StereoFrame& frame,
   constexpr int kMaxDisparities = 1024 + 3;  // [min - 1, max + 1]
   int costs[kMaxDisparities];
   std::size_t valid = 0;
-  for (std::size_t i = 0; i < features.size(); ++i) {
+  last = std::min(last, features.size());
+  for (std::size_t i = first; i < last; ++i) {
     const Keypoint& key = features.keypoint(i);
     const int u = static_cast<int>(std::lround(key.u_px));
     const int v = static_cast<int>(std::lround(key.v_px));

@@ -34,6 +34,13 @@ class StereoMatcher {
   // Returns the number of valid points; 0 when the frame does not match the configured camera
   // (features.check is then set to size_mismatch or empty_image).
   std::size_t triangulate(const hal::StereoFrame& frame, KeyframeFeatures& features) const;
+  // The same for features [first, last) only, leaving the others' points as they are (a staged
+  // caller clears them with clear_points() first). Returns the valid points among them.
+  std::size_t triangulate(const hal::StereoFrame& frame, KeyframeFeatures& features,
+                          std::size_t first, std::size_t last) const;
+  static void clear_points(KeyframeFeatures& features);
+  // Block-matching work of one feature: disparities searched x block pixels.
+  std::uint64_t work_units_per_feature() const;
 
   const StereoMatcherOptions& options() const { return options_; }
 

@@ -53,7 +53,7 @@ TEST_CASE("SaeMission::tick does not allocate after reserve") {
   o.T0_s = 30.0;
   o.max_keyframes = 256;
   o.max_discovery_s = 150.0;  // discovery ends on time (the scripted map never changes)
-  o.unreachable_evaluations_to_end = 1000;
+  o.goal_loop.unreachable_evaluations_to_end = 1000;
   SaeMission mission;
   REQUIRE(mission.reserve(o, geometry));
   QuietPort port;

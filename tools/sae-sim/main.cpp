@@ -480,9 +480,10 @@ void write_visual_summary(tools::JsonWriter& json, const engine::Engine& engine,
       .value("rejected_consistency", c.rejected_consistency)
       .value("rejected_uncertain", c.rejected_uncertain)
       .value("accepted", c.accepted)
-      .value("odometry_fused", c.odometry_fused)
-      .value("odometry_not_verified", c.odometry_not_verified)
-      .value("odometry_inconsistent", c.odometry_inconsistent)
+      .value("skipped_busy", c.skipped_busy)
+      .value("searches_skipped_behind", c.searches_skipped_behind)
+      .value("pipeline_slices", c.slices)
+      .value("max_latency_ticks", c.max_latency_ticks)
       .end_object();
 }
 
@@ -514,19 +515,23 @@ void write_phase(tools::JsonWriter& json, const char* name, const fsm::SaePhaseS
       .end_object();
 }
 
+void write_goal_statistics(tools::JsonWriter& json, const fsm::GoalLoopStatistics& st) {
+  json.value("goals", st.goals)
+      .value("goal_switches", st.goal_switches)
+      .value("goals_reached", st.goals_reached)
+      .value("goals_failed", st.goals_failed)
+      .value("blacklisted", st.blacklisted)
+      .value("evaluations", st.evaluations);
+}
+
 void write_sae_summary(tools::JsonWriter& json, const fsm::SaeMission& sae) {
   const fsm::SaeStatistics& st = sae.statistics();
   const fsm::AlcStatistics& alc = sae.alc_statistics();
   const fsm::LighthouseRegistry& lighthouses = sae.lighthouses();
   json.value("exploration_time_s", st.exploration_time_with_ggs_s)
-      .value("exploration_time_without_ggs_s", st.exploration_time_without_ggs_s)
-      .value("goals", st.goals)
-      .value("goal_switches", st.goal_switches)
-      .value("goals_reached", st.goals_reached)
-      .value("goals_failed", st.goals_failed)
-      .value("blacklisted", st.blacklisted)
-      .value("evaluations", st.evaluations)
-      .value("ggs_legs", st.ggs_legs)
+      .value("exploration_time_without_ggs_s", st.exploration_time_without_ggs_s);
+  write_goal_statistics(json, sae.goal_statistics());
+  json.value("ggs_legs", st.ggs_legs)
       .value("ggs_legs_skipped", st.ggs_legs_skipped)
       .value("steps_abandoned", st.steps_abandoned)
       .value("plans_sent", st.plans_sent)
@@ -902,14 +907,8 @@ int main(int argc, char** argv) {
     json.end_array().end_object();
   }
   if (args.strategy == "fe") {
-    const auto& st = fe.statistics();
-    json.value("exploration_time_s", st.exploration_time_s)
-        .value("goals", st.goals)
-        .value("goal_switches", st.goal_switches)
-        .value("goals_reached", st.goals_reached)
-        .value("goals_failed", st.goals_failed)
-        .value("blacklisted", st.blacklisted)
-        .value("evaluations", st.evaluations);
+    json.value("exploration_time_s", fe.statistics().exploration_time_s);
+    write_goal_statistics(json, fe.goal_statistics());
   }
   if (args.strategy == "sae") write_sae_summary(json, sae_mission);
   tools::write_tick_statistics(json, engine.statistics());
