@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -50,6 +51,17 @@ double number_after(const std::string& json, const std::string& key) {
   const auto at = json.find("\"" + key + "\": ");
   if (at == std::string::npos) return -1.0;
   return std::atof(json.c_str() + at + key.size() + 4);
+}
+
+double number_at(const std::string& json, std::initializer_list<const char*> path) {
+  std::size_t at = 0;
+  for (const char* key : path) {
+    const std::string quoted = std::string("\"") + key + "\": ";
+    at = json.find(quoted, at);
+    if (at == std::string::npos) return std::nan("");
+    at += quoted.size();
+  }
+  return std::atof(json.c_str() + at);
 }
 
 }  // namespace sae::test

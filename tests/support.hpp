@@ -1,5 +1,6 @@
 #pragma once
 // Helpers shared by the tests: where the shared datasets and the built tools are.
+#include <initializer_list>
 #include <string>
 
 namespace sae::test {
@@ -17,5 +18,8 @@ std::string temporary_dir(const std::string& name);
 std::string run_sae_sim_summary(const std::string& arguments, const std::string& name);
 // The number after "key": in a summary.json text, or -1 when the key is absent.
 double number_after(const std::string& json, const std::string& key);
+// The number at a path of nested keys ({"tick_stage_work_units", "visual", "max"}): each key is
+// looked for after the previous one. NaN when any is absent, so every comparison fails.
+double number_at(const std::string& json, std::initializer_list<const char*> path);
 
 }  // namespace sae::test

@@ -287,3 +287,51 @@ TEST_CASE("an exposure change between the two views does not stop the loop closu
   CHECK(std::hypot(result.relative.x - truth.x, result.relative.y - truth.y) < 0.05);
   CHECK(degrees(std::abs(wrap_angle(result.relative.yaw - truth.yaw))) < 2.0);
 }
+
+TEST_CASE("staged extraction and verification give the same bits whatever the slice size") {
+  // The visual pipeline spreads ORB levels, stereo batches and RANSAC over ticks; slicing must
+  // not change a single bit of the result. One-shot calls are the reference.
+  sim::StereoRendererOptions options;
+  options.texture_assignment = sim::TextureAssignment::all_rich;
+  Viewer viewer(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), options, 21);
+  algos::KeyframePerceptionOptions fine;
+  fine.stereo_features_per_step = 7;  // many small stereo batches
+  algos::KeyframePerception staged;
+  REQUIRE(staged.configure(fine, viewer.camera));
+  const Pose2 pose_a{7.5, 5.0, 0.0};
+  const Pose2 pose_b = pose_a.compose({-0.2, 0.22, 10.0 * kPi / 180.0});
+  algos::KeyframeFeatures a = reserved(), b = reserved(), staged_b = reserved();
+  viewer.view(pose_a, a);
+  viewer.view(pose_b, b);  // the frame now holds view b
+  REQUIRE(staged.begin(viewer.frame, staged_b));
+  int steps = 1;
+  while (!staged.step(staged_b)) ++steps;
+  CHECK(steps > 4);  // levels, then more than one stereo batch
+  REQUIRE(staged_b.size() == b.size());
+  REQUIRE(staged_b.view_score() == b.view_score());
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    CHECK(staged_b.keypoint(i).u_px == b.keypoint(i).u_px);
+    CHECK(staged_b.point(i).valid == b.point(i).valid);
+    CHECK(staged_b.point(i).x_m == b.point(i).x_m);
+    CHECK(staged_b.point(i).y_m == b.point(i).y_m);
+  }
+  algos::LoopClosureVerifier verifier;
+  REQUIRE(verifier.configure({}, 500));
+  const algos::LoopClosureResult once = verifier.verify(a, b);
+  REQUIRE(once.accepted());
+  for (std::size_t slice : {std::size_t{1}, std::size_t{13}, std::size_t{100000}}) {
+    REQUIRE(verifier.begin(a, b));
+    CHECK(verifier.staged_matches() == once.matches);
+    std::size_t calls = 1;
+    while (!verifier.ransac(slice)) ++calls;
+    CHECK(calls ==
+          (static_cast<std::size_t>(verifier.options().ransac_iterations) + slice - 1) / slice);
+    const algos::LoopClosureResult result = verifier.finish();
+    CHECK(result.outcome == once.outcome);
+    CHECK(result.relative.x == once.relative.x);
+    CHECK(result.relative.y == once.relative.y);
+    CHECK(result.relative.yaw == once.relative.yaw);
+    CHECK(result.inliers == once.inliers);
+    CHECK(result.covariance[0][0] == once.covariance[0][0]);
+  }
+}

@@ -3,6 +3,7 @@
 // the final return home and ends Done; the map is scored against simulator ground truth.
 #include <catch2/catch.hpp>
 
+#include "engine/visual_frontend.hpp"
 #include "tests/support.hpp"
 
 using namespace sae;
@@ -26,6 +27,11 @@ TEST_CASE(
   CHECK(number_after(summary, "map_accuracy") >= 0.95);
   CHECK(number_after(summary, "return_home_error_m") <= 0.3);
   CHECK(number_after(summary, "collisions") == 0);
+  // Real time (counted, not timed): no tick's visual work passes its per-tick budget
+  // (visual.work_units_per_tick), however many keyframes a lighthouse spin makes.
+  CHECK(test::number_at(summary, {"tick_stage_work_units", "visual", "max"}) <=
+        static_cast<double>(engine::VisualOptions{}.work_units_per_tick));
+  CHECK(test::number_at(summary, {"visual", "skipped_busy"}) == 0);
   // GGS adds keyframes and loop closures after discovery (the paper's Table I).
   CHECK(number_after(summary, "exploration_time_s") >
         number_after(summary, "exploration_time_without_ggs_s"));

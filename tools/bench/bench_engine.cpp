@@ -1,12 +1,22 @@
-// Engine tick cost on a 280 m2 generated home at 5 cm: the whole tick (HAL reads, dead reckoning,
-// scan extraction, occupancy update, keyframes, snapshot, mission, motion planner), its work units,
-// allocations in the tick loop, and peak memory. Prints figures; asserts nothing.
+// Engine tick cost, two modes; both print figures and assert nothing.
+//   bench_engine [DURATION_S]: a scripted route on a 280 m2 generated home at 5 cm: the whole tick
+//     (HAL reads, dead reckoning, scan extraction, occupancy update, keyframes, snapshot, mission,
+//     motion planner), its work units, allocations in the tick loop, and peak memory.
+//   bench_engine mission [--strategy sae|fe] [--world FILE | --generate N | --large] [--seed N]
+//     [--drift X] [--duration-s S]: a whole exploration mission (default: SAE on the default
+//     world, generated home 1, at drift 1): per stage of the tick, thread CPU ms and work units
+//     (median, p99, max), the time inside HAL reads apart, allocations per tick after warm-up,
+//     reserved and peak memory.
 #include <cinttypes>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 
 #include "engine/allocation_counter.hpp"
 #include "engine/engine.hpp"
+#include "fsm/fe_mission.hpp"
 #include "fsm/route_mission.hpp"
+#include "fsm/sae_mission.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
 #include "tools/bench/support.hpp"
@@ -33,7 +43,144 @@ class TimedCamera final : public sae::hal::StereoCamera {
 
 using namespace sae;
 
+namespace {
+
+void print_histogram(const char* name, const engine::HistogramSummary& s, const char* unit) {
+  std::printf("%-44s n=%-6llu median=%-10.4g p99=%-10.4g max=%-10.4g %s\n", name,
+              static_cast<unsigned long long>(s.count), s.median, s.p99, s.max, unit);
+}
+
+int run_mission(int argc, char** argv) {
+  std::string strategy = "sae", world_path;
+  std::uint64_t generate = 1, seed = 1;
+  bool large = false;
+  double drift = 1.0, duration_s = 7200.0;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (a == "--strategy" && has_value)
+      strategy = argv[++i];
+    else if (a == "--world" && has_value)
+      world_path = argv[++i];
+    else if (a == "--generate" && has_value)
+      generate = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--large")
+      large = true;
+    else if (a == "--seed" && has_value)
+      seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--drift" && has_value)
+      drift = std::atof(argv[++i]);
+    else if (a == "--duration-s" && has_value)
+      duration_s = std::atof(argv[++i]);
+    else {
+      std::fprintf(stderr, "bench_engine mission: unknown or incomplete argument '%s'\n",
+                   a.c_str());
+      return 2;
+    }
+  }
+  if (strategy != "sae" && strategy != "fe") {
+    std::fprintf(stderr, "bench_engine mission: --strategy must be sae or fe\n");
+    return 2;
+  }
+  sim::World world;
+  Status s;
+  if (!world_path.empty()) {
+    s = sim::load_world(world_path, world);
+  } else if (large) {
+    sim::HomeGeneratorOptions home;  // the route mode's home: 250-280 m2
+    home.min_area_m2 = 250.0;
+    home.max_area_m2 = 280.0;
+    s = sim::generate_home(11, home, world);
+  } else {
+    s = sim::generate_home(generate, sim::HomeGeneratorOptions{}, world);
+  }
+  if (!s) {
+    std::fprintf(stderr, "bench_engine: world: %s\n", s.message().c_str());
+    return 1;
+  }
+  sim::SimOptions sim_options;
+  sim_options.drift_scale = drift;
+  sim::SimBackend sim;
+  if (s = sim.init(world, sim_options, seed); !s) {
+    std::fprintf(stderr, "bench_engine: %s\n", s.message().c_str());
+    return 1;
+  }
+  const engine::EngineOptions options;
+  algos::OccupancyGrid geometry;  // start-up only: the snapshot geometry the planners size for
+  if (s = geometry.reserve(options.map); !s) {
+    std::fprintf(stderr, "bench_engine: %s\n", s.message().c_str());
+    return 1;
+  }
+  fsm::SaeMission sae;
+  fsm::FeMission fe;
+  fsm::Mission* mission = nullptr;
+  if (strategy == "sae") {
+    fsm::SaeOptions o;
+    o.explorer.costmap.footprint_radius_m = sim_options.robot.footprint_radius_m;
+    o.max_discovery_s = std::min(o.max_discovery_s, duration_s);
+    s = sae.reserve(o, geometry);
+    mission = &sae;
+  } else {
+    fsm::FeMissionOptions o;
+    o.explorer.costmap.footprint_radius_m = sim_options.robot.footprint_radius_m;
+    o.max_exploration_s = duration_s;
+    s = fe.reserve(o, geometry);
+    mission = &fe;
+  }
+  if (!s) {
+    std::fprintf(stderr, "bench_engine: mission: %s\n", s.message().c_str());
+    return 1;
+  }
+  engine::Engine engine(sim.hal(), *mission);
+  if (s = engine.configure(options); !s) {
+    std::fprintf(stderr, "bench_engine: %s\n", s.message().c_str());
+    return 1;
+  }
+  std::printf("mission %s, world %s (%.0f m2 free), seed %llu, drift %.2f\n", strategy.c_str(),
+              !world_path.empty() ? world_path.c_str()
+              : large             ? "generated:11 (250-280 m2)"
+                                  : ("generated:" + std::to_string(generate)).c_str(),
+              sim.world().free_area_m2(), static_cast<unsigned long long>(seed), drift);
+  // The engine's run() loop, with allocations counted inside each tick only (the simulator's own
+  // stepping between ticks is not the engine's).
+  std::uint64_t tick_allocations = 0;
+  engine.start();
+  const hal::TimeNs period = hal::from_seconds(1.0 / options.control_rate_hz);
+  for (hal::TimeNs t = 0; t <= hal::from_seconds(duration_s); t += period) {
+    const engine::AllocationScope scope;
+    engine.tick();
+    if (t > hal::from_seconds(5.0)) tick_allocations += scope.allocations();
+    if (engine.state() == engine::EngineState::finished) break;
+    sim.advance_to(t + period);
+  }
+  const engine::TickStatistics& st = engine.statistics();
+  print_histogram("tick, engine's own work (thread CPU)", st.compute_ms(), "ms");
+  print_histogram("HAL reads (simulator: ray casts, render)", st.hal_read_ms(), "ms");
+  print_histogram("tick work", st.work_units(), "work units");
+  for (std::size_t i = 0; i < engine::kTickStageCount; ++i) {
+    const auto stage = static_cast<engine::TickStage>(i);
+    const std::string name = std::string("  ") + engine::to_string(stage);
+    print_histogram((name + " (thread CPU)").c_str(), st.stage_ms(stage), "ms");
+    print_histogram((name + " (work)").c_str(), st.stage_work_units(stage), "work units");
+  }
+  std::printf(
+      "ticks %llu, overruns %llu, mission %s (%s), %.0f s simulated\n",
+      static_cast<unsigned long long>(st.ticks()), static_cast<unsigned long long>(st.overruns()),
+      engine.mission().state() == fsm::MissionState::succeeded ? "succeeded" : "not succeeded",
+      engine.mission().termination(), hal::to_seconds(sim.now_ns()));
+  std::printf("allocations in ticks after warm-up: %llu\n",
+              static_cast<unsigned long long>(tick_allocations));
+  std::printf("reserved %zu bytes of a %zu byte budget; peak memory %llu bytes\n",
+              engine.budget().total_bytes(), engine.budget().budget_bytes(),
+              static_cast<unsigned long long>(bench::peak_memory_bytes()));
+  std::printf("%s", engine.budget().table().c_str());
+  return 0;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "mission") return run_mission(argc, argv);
   const double duration_s = argc > 1 ? std::atof(argv[1]) : 600.0;
   sim::HomeGeneratorOptions home;
   home.min_area_m2 = 250.0;
