@@ -31,6 +31,8 @@ Status FrontierExplorerOptions::validate() const {
   report.require_range("escape_radius_m", escape_radius_m, 0.0, 3.0, "m");
   report.require(std::isfinite(relaxed_margin_m) && relaxed_margin_m <= costmap.inflation_margin_m,
                  "relaxed_margin_m must be at most costmap.inflation_margin_m (negative: off)");
+  report.require(costmap_cells_per_step >= 1000 && costmap_cells_per_step <= 1000000000,
+                 "costmap_cells_per_step must be within [1000, 1e9] cells");
   report.require(max_path_points >= 2 && max_path_points <= 1000000,
                  "max_path_points must be within [2, 1000000]");
   return report.status();
@@ -180,33 +182,54 @@ bool FrontierExplorer::begin_evaluation(const algos::OccupancyGrid& grid,
 bool FrontierExplorer::begin_evaluation(const algos::OccupancyGrid& grid, const Pose2& robot,
                                         const algos::PreviousGoal& previous, double now_s,
                                         std::uint64_t& work_units, ExplorerOutcome& outcome) {
-  const algos::CellBox changed = noted_changes_;
-  noted_changes_ = algos::CellBox{};
-  return begin_evaluation(grid, changed, robot, previous, now_s, work_units, outcome);
+  return begin_evaluation(grid, algos::CellBox{}, robot, previous, now_s, work_units, outcome);
 }
 
 algos::SearchStatus FrontierExplorer::plan_to_noted(const algos::OccupancyGrid& grid,
                                                     const Pose2& robot, Point2 target,
                                                     std::uint64_t& work_units) {
-  const algos::CellBox changed = noted_changes_;
-  noted_changes_ = algos::CellBox{};
-  return plan_to(grid, changed, robot, target, work_units);
+  return plan_to(grid, algos::CellBox{}, robot, target, work_units);
 }
 
 ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid,
-                                        const algos::CellBox& changed, const Pose2& robot,
+                                        const algos::CellBox& given, const Pose2& robot,
                                         const algos::PreviousGoal& previous, double now_s,
                                         std::uint64_t& work_units) {
-  evaluating_ = false;
-  if (costmap_.update(grid, changed) != algos::Costmap::BuildResult::built)
+  abandon_evaluation();  // a new evaluation replaces one in progress
+  algos::CellBox changed = given;
+  changed.include(noted_changes_);
+  noted_changes_ = algos::CellBox{};
+  if (costmap_.begin_update(grid, changed) != algos::Costmap::BuildResult::built)
     return ExplorerOutcome::not_ready;
-  work_units += changed.empty() ? 0
-                                : static_cast<std::uint64_t>(changed.max_x - changed.min_x + 1) *
-                                      static_cast<std::uint64_t>(changed.max_y - changed.min_y + 1);
   frontier_changes_.include(changed);
-  const algos::CellIndex robot_cell = grid.cell_at(robot.position());
+  // The inputs are kept for the stages after the costmap (the grid is the snapshot's, which
+  // outlives the evaluation; changes made to it meanwhile reach the next one).
+  grid_ = &grid;
+  evaluation_changes_ = changed;
+  robot_ = robot;
+  previous_ = previous;
+  evaluation_now_s_ = now_s;
+  evaluating_ = true;
+  searching_ = false;
+  if (!costmap_.step_update(grid, options_.costmap_cells_per_step, work_units))
+    return ExplorerOutcome::not_ready;
+  return after_costmap(work_units);
+}
+
+void FrontierExplorer::abandon_evaluation() {
+  // A costmap update left half done: its box goes back to the noted changes, so the next update
+  // (of an evaluation or a plan) recomputes every cost it reaches.
+  if (evaluating_ && !searching_) noted_changes_.include(evaluation_changes_);
+  evaluating_ = false;
+  searching_ = false;
+}
+
+ExplorerOutcome FrontierExplorer::after_costmap(std::uint64_t& work_units) {
+  const algos::OccupancyGrid& grid = *grid_;
+  evaluating_ = false;
+  const algos::CellIndex robot_cell = grid.cell_at(robot_.position());
   if (!grid.contains(robot_cell)) return ExplorerOutcome::not_ready;
-  blacklist_.expire(grid, now_s);
+  blacklist_.expire(grid, evaluation_now_s_);
   const algos::FrontierStatus detected = detected_once_
                                              ? detector_.update(grid, robot_cell, frontier_changes_)
                                              : detector_.detect(grid, robot_cell);
@@ -221,19 +244,18 @@ ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid,
   viewpoint_generator_.generate(grid, costmap_, detector_);
   work_units += viewpoint_generator_.candidates_evaluated();
   // The search reads these members by reference until it finishes.
-  robot_ = robot;
-  const algos::CellIndex start = search_start(costmap_.cell_at(robot.position()));
+  const algos::CellIndex start = search_start(costmap_.cell_at(robot_.position()));
   work_units += escape_queue_.size();
   if (!escape_cells_.empty()) {
     const Point2 p = costmap_.center_of(start);
     robot_.x = p.x;
     robot_.y = p.y;
   }
-  previous_ = previous;
   expansions_before_ = 0;
   selector_.begin(costmap_, planner_, robot_, viewpoint_generator_.viewpoints(), detector_,
                   previous_, blacklist_);
   evaluating_ = true;
+  searching_ = true;
   return ExplorerOutcome::not_ready;
 }
 
@@ -242,6 +264,12 @@ bool FrontierExplorer::continue_evaluation(std::size_t max_expansions, std::uint
   if (!evaluating_) {
     outcome = ExplorerOutcome::not_ready;
     return true;
+  }
+  if (!searching_) {
+    // The costmap update is still running: one slice of it is this call's work.
+    if (!costmap_.step_update(*grid_, options_.costmap_cells_per_step, work_units)) return false;
+    outcome = after_costmap(work_units);
+    return !evaluating_;
   }
   const bool done = selector_.step(max_expansions);
   work_units += planner_.expansions() - expansions_before_;
@@ -292,8 +320,13 @@ algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid, 
 }
 
 algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid,
-                                              const algos::CellBox& changed, const Pose2& robot,
+                                              const algos::CellBox& given, const Pose2& robot,
                                               Point2 target, std::uint64_t& work_units) {
+  // A plan preempts an evaluation in progress; every update takes all the noted changes.
+  abandon_evaluation();
+  algos::CellBox changed = given;
+  changed.include(noted_changes_);
+  noted_changes_ = algos::CellBox{};
   if (costmap_.update(grid, changed) != algos::Costmap::BuildResult::built)
     return algos::SearchStatus::invalid_endpoint;
   frontier_changes_.include(changed);

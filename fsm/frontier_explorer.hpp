@@ -44,6 +44,9 @@ struct FrontierExplorerOptions {
   // (0: the bare footprint). Negative: off. Frontier selection never relaxes (an unreachable
   // frontier is left, not squeezed towards).
   double relaxed_margin_m = 0.0;
+  // A sliced evaluation updates the costmap this many cells per call (a map rebuild changes the
+  // whole 640 k-cell grid: about 8 slices of ~1 ms here instead of one of ~8 ms).
+  std::size_t costmap_cells_per_step = 80000;
 
   Status validate() const;
 };
@@ -100,8 +103,9 @@ class FrontierExplorer {
   algos::SearchStatus plan_to_noted(const algos::OccupancyGrid& grid, const Pose2& robot,
                                     Point2 target, std::uint64_t& work_units);
   bool evaluating() const { return evaluating_; }
-  // Drops a sliced evaluation in progress (its inputs went stale); map work already done stays.
-  void abandon_evaluation() { evaluating_ = false; }
+  // Drops a sliced evaluation in progress (its inputs went stale); map work already done stays,
+  // and a costmap update under way is finished first (the costmap must stay consistent).
+  void abandon_evaluation();
 
   // The goal chosen by the last evaluate() (when it returned selected).
   const algos::Viewpoint& goal() const { return goal_; }
@@ -126,10 +130,12 @@ class FrontierExplorer {
 
  private:
   void resample_path();
-  ExplorerOutcome begin(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
+  ExplorerOutcome begin(const algos::OccupancyGrid& grid, const algos::CellBox& given,
                         const Pose2& robot, const algos::PreviousGoal& previous, double now_s,
                         std::uint64_t& work_units);
   ExplorerOutcome finish();
+  // The evaluation's stages after the costmap update: frontiers, viewpoints, the search's start.
+  ExplorerOutcome after_costmap(std::uint64_t& work_units);
 
   FrontierExplorerOptions options_;
   std::uint64_t escapes_ = 0;
@@ -166,6 +172,10 @@ class FrontierExplorer {
   double path_length_m_ = 0.0;
   bool detected_once_ = false;
   bool evaluating_ = false;
+  bool searching_ = false;  // the evaluation's cost search runs (its costmap update is done)
+  const algos::OccupancyGrid* grid_ = nullptr;
+  algos::CellBox evaluation_changes_;  // the box of the evaluation's costmap update
+  double evaluation_now_s_ = 0.0;
   Pose2 robot_;
   algos::PreviousGoal previous_;
   std::size_t expansions_before_ = 0;

@@ -41,3 +41,40 @@ TEST_CASE("incremental costmap update equals a full rebuild after random changes
         REQUIRE(incremental.obstacle_distance_m({x, y}) == full.obstacle_distance_m({x, y}));
   }
 }
+
+TEST_CASE("a costmap update in slices of rows gives the costs of one update, for any slice size") {
+  OccupancyOptions o;
+  o.resolution_m = 0.05;
+  o.width_m = 5.0;
+  o.height_m = 3.0;
+  OccupancyGrid grid;
+  REQUIRE(grid.reserve(o));
+  CostmapOptions co;
+  Costmap sliced, whole;
+  REQUIRE(sliced.reserve(co, grid));
+  REQUIRE(whole.reserve(co, grid));
+  Random random(11);
+  for (int round = 0; round < 30; ++round) {
+    const int x0 = static_cast<int>(random.below(static_cast<std::uint64_t>(grid.width())));
+    const int y0 = static_cast<int>(random.below(static_cast<std::uint64_t>(grid.height())));
+    CellBox changed;
+    for (int y = y0; y <= std::min(grid.height() - 1, y0 + 20); ++y)
+      for (int x = x0; x <= std::min(grid.width() - 1, x0 + 30); ++x) {
+        const double u = random.uniform();
+        grid.set_log_odds({x, y}, u < 0.6 ? -1.0f : (u < 0.8 ? 1.0f : 0.0f));
+        changed.include(CellIndex{x, y});
+      }
+    // The first round builds everything: a staged update before any build covers the grid.
+    REQUIRE(sliced.begin_update(grid, changed) == Costmap::BuildResult::built);
+    const std::size_t slice = 1 + random.below(2000);  // from one row per call to many
+    std::uint64_t work = 0;
+    int calls = 1;
+    while (!sliced.step_update(grid, slice, work)) ++calls;
+    CHECK(sliced.built());
+    REQUIRE(whole.build(grid) == Costmap::BuildResult::built);
+    REQUIRE(sliced.costs() == whole.costs());
+    // Each call does whole rows up to the slice: the work of one is bounded by slice + a row.
+    CHECK(work <= static_cast<std::uint64_t>(calls) *
+                      (slice + 2 * static_cast<std::uint64_t>(grid.width())));
+  }
+}

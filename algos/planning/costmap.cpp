@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace sae::algos {
 
@@ -220,11 +221,19 @@ Costmap::BuildResult Costmap::build(const OccupancyGrid& grid) {
 }
 
 Costmap::BuildResult Costmap::update(const OccupancyGrid& grid, const CellBox& changed) {
+  if (!built_) return build(grid);
+  const BuildResult result = begin_update(grid, changed);
+  if (result != BuildResult::built) return result;
+  std::uint64_t work_units = 0;
+  step_update(grid, std::numeric_limits<std::size_t>::max(), work_units);
+  return BuildResult::built;
+}
+
+Costmap::BuildResult Costmap::begin_update(const OccupancyGrid& grid, const CellBox& changed) {
+  stage_ = UpdateStage::idle;
   if (cost_.empty()) return BuildResult::not_reserved;
   if (grid.width() != width_ || grid.height() != height_ || grid.resolution_m() != resolution_m_)
     return BuildResult::size_mismatch;
-  if (!built_) return build(grid);
-  if (changed.empty()) return BuildResult::built;
   origin_ = grid.origin();
   const std::int64_t sat = saturation_squared_cells_;
   const auto sat_cells =
@@ -234,53 +243,93 @@ Costmap::BuildResult Costmap::update(const OccupancyGrid& grid, const CellBox& c
     return CellBox{std::max(0, b.min_x), std::max(0, b.min_y), std::min(width_ - 1, b.max_x),
                    std::min(height_ - 1, b.max_y)};
   };
-  const CellBox r = clip(changed.expanded(sat_cells));
-  const CellBox in = clip(changed.expanded(2 * sat_cells));
-  if (r.empty()) return BuildResult::built;
+  const CellBox box = built_ ? changed : CellBox{0, 0, width_ - 1, height_ - 1};
+  if (box.empty()) return BuildResult::built;
+  update_r_ = clip(box.expanded(sat_cells));
+  update_in_ = clip(box.expanded(2 * sat_cells));
+  if (update_r_.empty()) return BuildResult::built;
+  stage_ = UpdateStage::columns_down;
+  next_row_ = update_in_.min_y;
+  return BuildResult::built;
+}
+
+bool Costmap::step_update(const OccupancyGrid& grid, std::size_t max_cells,
+                          std::uint64_t& work_units) {
+  if (stage_ == UpdateStage::idle) return true;
+  const std::int64_t sat = saturation_squared_cells_;
+  const auto sat_cells =
+      static_cast<std::int32_t>(std::llround(std::sqrt(static_cast<double>(sat))));
   const std::size_t w = static_cast<std::size_t>(width_);
-
-  // Pass 1 over I, column distances into scratch (the final distances outside R must survive).
-  for (int y = in.min_y; y <= in.max_y; ++y)
-    for (int x = in.min_x; x <= in.max_x; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
-      std::int32_t d = sat_cells;
-      if (grid.state_at(i) == CellState::occupied)
-        d = 0;
-      else if (y > in.min_y)
-        d = std::min(sat_cells, column_distance_[i - w] + 1);
-      column_distance_[i] = d;
-    }
-  for (int y = in.max_y - 1; y >= in.min_y; --y)
-    for (int x = in.min_x; x <= in.max_x; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
-      column_distance_[i] = std::min(column_distance_[i], column_distance_[i + w] + 1);
-    }
-
-  // Pass 2 on the rows of R over the columns of I; results written for R only.
-  std::int64_t* f = line_values_.data();
-  std::int32_t* v = envelope_vertex_.data();
-  double* z = envelope_boundary_.data();
-  std::int64_t* out = line_output_.data();
-  const std::uint8_t unknown_penalty =
-      options_.unknown_traversable ? penalty_from_factor(options_.unknown_factor) : kLethal;
-  const std::size_t span = static_cast<std::size_t>(in.max_x - in.min_x + 1);
-  for (int y = r.min_y; y <= r.max_y; ++y) {
-    const std::int32_t* column =
-        column_distance_.data() + static_cast<std::size_t>(y) * w + in.min_x;
-    for (std::size_t x = 0; x < span; ++x) {
-      const std::int64_t g = column[x];
-      f[x] = std::min<std::int64_t>(g * g, sat);
-    }
-    lower_envelope(f, span, sat, v, z, out);
-    for (int x = r.min_x; x <= r.max_x; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
-      squared_distance_[i] = static_cast<std::int32_t>(out[x - in.min_x]);
-      std::uint8_t p = penalty_by_squared_distance_[static_cast<std::size_t>(squared_distance_[i])];
-      if (p != kLethal && grid.state_at(i) == CellState::unknown) p = std::max(p, unknown_penalty);
-      cost_[i] = p;
+  const CellBox& r = update_r_;
+  const CellBox& in = update_in_;
+  const std::size_t in_span = static_cast<std::size_t>(in.max_x - in.min_x + 1);
+  std::size_t done = 0;
+  // Whole rows: at least one per call, then more while the slice has room.
+  while (stage_ != UpdateStage::idle && (done == 0 || done < max_cells)) {
+    const int y = next_row_;
+    if (stage_ == UpdateStage::columns_down) {
+      // Pass 1 over I, column distances into scratch (the final distances outside R must
+      // survive): downward...
+      for (int x = in.min_x; x <= in.max_x; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
+        std::int32_t d = sat_cells;
+        if (grid.state_at(i) == CellState::occupied)
+          d = 0;
+        else if (y > in.min_y)
+          d = std::min(sat_cells, column_distance_[i - w] + 1);
+        column_distance_[i] = d;
+      }
+      done += in_span;
+      if (++next_row_ > in.max_y) {
+        stage_ = UpdateStage::columns_up;
+        next_row_ = in.max_y - 1;
+      }
+    } else if (stage_ == UpdateStage::columns_up) {
+      // ... then upward.
+      if (y >= in.min_y) {
+        for (int x = in.min_x; x <= in.max_x; ++x) {
+          const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
+          column_distance_[i] = std::min(column_distance_[i], column_distance_[i + w] + 1);
+        }
+        done += in_span;
+      }
+      if (--next_row_ < in.min_y) {
+        stage_ = UpdateStage::rows;
+        next_row_ = r.min_y;
+      }
+    } else {
+      // Pass 2 on the rows of R over the columns of I; results written for R only.
+      std::int64_t* f = line_values_.data();
+      std::int32_t* v = envelope_vertex_.data();
+      double* z = envelope_boundary_.data();
+      std::int64_t* out = line_output_.data();
+      const std::uint8_t unknown_penalty =
+          options_.unknown_traversable ? penalty_from_factor(options_.unknown_factor) : kLethal;
+      const std::int32_t* column =
+          column_distance_.data() + static_cast<std::size_t>(y) * w + in.min_x;
+      for (std::size_t x = 0; x < in_span; ++x) {
+        const std::int64_t g = column[x];
+        f[x] = std::min<std::int64_t>(g * g, sat);
+      }
+      lower_envelope(f, in_span, sat, v, z, out);
+      for (int x = r.min_x; x <= r.max_x; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
+        squared_distance_[i] = static_cast<std::int32_t>(out[x - in.min_x]);
+        std::uint8_t p =
+            penalty_by_squared_distance_[static_cast<std::size_t>(squared_distance_[i])];
+        if (p != kLethal && grid.state_at(i) == CellState::unknown)
+          p = std::max(p, unknown_penalty);
+        cost_[i] = p;
+      }
+      done += 2 * in_span;
+      if (++next_row_ > r.max_y) {
+        stage_ = UpdateStage::idle;
+        built_ = true;
+      }
     }
   }
-  return BuildResult::built;
+  work_units += done;
+  return stage_ == UpdateStage::idle;
 }
 
 }  // namespace sae::algos

@@ -54,6 +54,14 @@ class Costmap {
   // thousand cells instead of the whole grid. `changed` must contain every cell whose state
   // changed since the last build()/update(); the first call after reserve() builds everything.
   BuildResult update(const OccupancyGrid& grid, const CellBox& changed);
+  // update() spread over calls, so that a tick does a bounded slice: begin_update() takes the box
+  // (the whole grid before the first build), then step_update() processes whole rows until at
+  // least `max_cells` cells are done and returns true once the costs are current. Costs must not
+  // be read in between. A grid that changes between steps is fine when those changes are given
+  // to a later update, which recomputes every cost they can reach.
+  BuildResult begin_update(const OccupancyGrid& grid, const CellBox& changed);
+  bool step_update(const OccupancyGrid& grid, std::size_t max_cells, std::uint64_t& work_units);
+  bool updating() const { return stage_ != UpdateStage::idle; }
 
   const CostmapOptions& options() const { return options_; }
   int width() const { return width_; }
@@ -101,6 +109,11 @@ class Costmap {
   Point2 origin_;
   bool built_ = false;
   void compute_penalties();
+  enum class UpdateStage : std::uint8_t { idle, columns_down, columns_up, rows };
+  UpdateStage stage_ = UpdateStage::idle;
+  CellBox update_r_;   // cells whose costs the staged update recomputes
+  CellBox update_in_;  // cells whose obstacles can reach them
+  int next_row_ = 0;
   double reserved_margin_m_ = 0.0;
   std::int64_t saturation_squared_cells_ = 0;  // squared distances are clamped here
   std::vector<std::uint8_t> cost_;
