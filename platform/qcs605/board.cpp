@@ -265,7 +265,8 @@ std::string board_keys(const BoardConfig& board) {
         for (const double v : copy.imu.mount) value += (value.empty() ? "" : " ") + format_real(v);
         break;
     }
-    out += std::string(k.name) + " = " + value;
+    // A text key not set is printed commented out, so the listing loads back as a board file.
+    out += std::string(value.empty() ? "# " : "") + k.name + " = " + value;
     if (k.unit[0]) out += "  # " + std::string(k.unit);
     out += "\n";
   }

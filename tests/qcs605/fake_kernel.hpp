@@ -12,7 +12,6 @@
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
-#include <deque>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -35,8 +34,11 @@ struct FakeV4l2Device {
   // State the test may inspect.
   std::uint32_t width = 0, height = 0, pixel_format = 0, stride = 0;
   std::vector<std::vector<std::uint8_t>> buffers;
-  std::deque<std::uint32_t> queued;  // buffers the driver may fill
-  std::deque<v4l2_buffer> done;      // filled, waiting for DQBUF
+  // Buffers the driver may fill, and filled ones waiting for DQBUF, oldest first. Vectors with
+  // room reserved rather than deques, so that queueing allocates nothing (the allocation tests
+  // count the driver's allocations, not the fake's).
+  std::vector<std::uint32_t> queued;
+  std::vector<v4l2_buffer> done;
   bool streaming = false;
   int unmapped = 0;
   std::uint64_t frames_lost_no_buffer = 0;
@@ -54,7 +56,7 @@ struct FakeV4l2Device {
       return;
     }
     const std::uint32_t index = queued.front();
-    queued.pop_front();
+    queued.erase(queued.begin());
     std::vector<std::uint8_t>& b = buffers[index];
     const std::size_t row = pixels.size() / (height ? height : 1);
     for (std::uint32_t r = 0; r < height && (r + 1) * row <= pixels.size(); ++r)
@@ -102,6 +104,8 @@ struct FakeV4l2Device {
         buffers.assign(r->count, std::vector<std::uint8_t>(frame_bytes(), 0));
         queued.clear();
         done.clear();
+        queued.reserve(64);
+        done.reserve(64);
         return 0;
       }
       case VIDIOC_QUERYBUF: {
@@ -123,7 +127,7 @@ struct FakeV4l2Device {
         if (!streaming) return -EINVAL;
         if (done.empty()) return -EAGAIN;
         *static_cast<v4l2_buffer*>(argument) = done.front();
-        done.pop_front();
+        done.erase(done.begin());
         return 0;
       }
       case VIDIOC_STREAMON:

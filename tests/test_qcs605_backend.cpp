@@ -1,0 +1,270 @@
+// The QCS605 board file, the clock, the real-time set-up and the backend as a whole (every device
+// faked: V4L2 nodes in the fake kernel, the IMU in a sysfs tree with a FIFO, the MCU on a pty).
+#include <fcntl.h>
+#include <stdlib.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <fstream>
+
+#include "platform/qcs605/backend.hpp"
+#include "platform/qcs605/board.hpp"
+#include "platform/qcs605/clock.hpp"
+#include "platform/qcs605/realtime.hpp"
+#include "tests/qcs605/fake_kernel.hpp"
+
+using namespace sae;
+
+#ifndef SAE_SOURCE_DIR
+#define SAE_SOURCE_DIR "."
+#endif
+
+namespace {
+
+std::string write_board(const test::TemporaryFolder& folder, const std::string& text) {
+  folder.write("test.board", text);
+  return folder.path() + "/test.board";
+}
+
+std::string example_board() {
+  std::ifstream in(std::string(SAE_SOURCE_DIR) + "/platform/qcs605/boards/qcs605-devkit.board");
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+}  // namespace
+
+TEST_CASE("the example board file loads and sets what it says") {
+  test::TemporaryFolder folder;
+  const std::string text = example_board();
+  REQUIRE_FALSE(text.empty());
+  qcs605::BoardConfig board;
+  const Status s = qcs605::load_board_file(write_board(folder, text), board);
+  REQUIRE(s);
+  CHECK(board.depth.device == "/dev/video2");
+  CHECK(board.depth.info.intrinsics.width_px == 224);
+  CHECK(board.stereo.info.baseline_m == 0.06);
+  CHECK(board.realtime.cpus == std::vector<int>{6, 7});
+  CHECK(board.base.baud == 921600);
+  CHECK(board.imu.device_name == "bmi160");
+  // board_keys() prints values that load back to the same configuration.
+  qcs605::BoardConfig again;
+  REQUIRE(qcs605::load_board_file(write_board(folder, qcs605::board_keys(board)), again));
+  CHECK(qcs605::board_keys(again) == qcs605::board_keys(board));
+}
+
+TEST_CASE("board file errors name the file, the line and the key") {
+  test::TemporaryFolder folder;
+  qcs605::BoardConfig board;
+  Status s = qcs605::load_board_file(write_board(folder, "# c\n\ndepth.width_px = wide\n"), board);
+  REQUIRE_FALSE(s);
+  CHECK_THAT(s.message(), Catch::Contains("test.board:3: key 'depth.width_px': 'wide'"));
+  s = qcs605::load_board_file(write_board(folder, "depth.devise = /dev/video0\n"), board);
+  REQUIRE_FALSE(s);
+  CHECK_THAT(s.message(), Catch::Contains("test.board:1: unknown key 'depth.devise'"));
+  s = qcs605::load_board_file(write_board(folder, "realtime.policy = maybe\n"), board);
+  REQUIRE_FALSE(s);
+  CHECK_THAT(s.message(), Catch::Contains("test.board:1: key 'realtime.policy'"));
+  s = qcs605::load_board_file(write_board(folder, "imu.mount_matrix = 1 0 0 0 1 0 0 0\n"), board);
+  REQUIRE_FALSE(s);
+  CHECK_THAT(s.message(), Catch::Contains("9 numbers"));
+  s = qcs605::load_board_file(write_board(folder, "base.device\n"), board);
+  REQUIRE_FALSE(s);
+  CHECK_THAT(s.message(), Catch::Contains("test.board:1: expected 'key = value'"));
+  s = qcs605::load_board_file(folder.path() + "/absent.board", board);
+  REQUIRE_FALSE(s);
+  CHECK_THAT(s.message(), Catch::Contains("absent.board: cannot open"));
+}
+
+TEST_CASE("a board without its devices is refused with every missing key") {
+  test::TemporaryFolder folder;
+  std::string text = example_board();
+  for (const char* key : {"depth.device", "stereo.right_device", "base.device"}) {
+    const auto at = text.find(key);
+    REQUIRE(at != std::string::npos);
+    text.insert(at, "# ");
+  }
+  qcs605::BoardConfig board;
+  const Status s = qcs605::load_board_file(write_board(folder, text), board);
+  REQUIRE_FALSE(s);
+  CHECK_THAT(s.message(), Catch::Contains("depth.device is not set") &&
+                              Catch::Contains("stereo.right_device is not set") &&
+                              Catch::Contains("base.device is empty"));
+}
+
+TEST_CASE("the clock reads CLOCK_MONOTONIC in ns and resumes a sleep interrupted by a signal") {
+  test::FakeKernel kernel;
+  kernel.fake_now_ns = 5 * hal::kNsPerSecond + 123;
+  qcs605::MonotonicClock clock(kernel);
+  CHECK(clock.now_ns() == 5'000'000'123);
+  kernel.nanosleep_results = {EINTR, EINTR};
+  clock.sleep_until_ns(7'250'000'001);
+  REQUIRE(kernel.nanosleep_deadlines.size() == 3);
+  for (const timespec& t : kernel.nanosleep_deadlines) {
+    CHECK(t.tv_sec == 7);
+    CHECK(t.tv_nsec == 250'000'001);
+  }
+  CHECK(clock.interrupted_sleeps() == 2);
+  CHECK(clock.now_ns() == 7'250'000'001);
+
+  // The real kernel: monotonic, and a sleep to a past deadline returns at once.
+  qcs605::LinuxKernel linux_kernel;
+  qcs605::MonotonicClock real(linux_kernel);
+  const hal::TimeNs a = real.now_ns();
+  real.sleep_until_ns(a - 1);
+  real.sleep_until_ns(a + 1'000'000);
+  CHECK(real.now_ns() >= a + 1'000'000);
+}
+
+TEST_CASE("real-time set-up: each step reported; required refuses a failure, best effort not") {
+  test::FakeKernel kernel;
+  qcs605::RealtimeOptions options;
+  options.cpus = {6, 7};
+  options.fifo_priority = 40;
+  options.prefault_stack_bytes = 64 * 1024;
+  qcs605::RealtimeReport report;
+
+  options.policy = qcs605::RealtimePolicy::required;
+  REQUIRE(qcs605::apply_realtime(kernel, options, report));
+  CHECK(kernel.mlockall_calls == 1);
+  CHECK(kernel.sched_policy == SCHED_FIFO);
+  CHECK(kernel.sched_priority == 40);
+  CHECK(CPU_COUNT(&kernel.affinity) == 2);
+  CHECK(CPU_ISSET(6, &kernel.affinity));
+  CHECK(CPU_ISSET(7, &kernel.affinity));
+  CHECK_THAT(report.text(), Catch::Contains("mlockall: ok") &&
+                                Catch::Contains("prefault_stack: ok (65536 bytes)") &&
+                                Catch::Contains("sched_fifo: ok (priority 40)") &&
+                                Catch::Contains("cpu_affinity: ok (CPUs 6,7)"));
+
+  kernel.setscheduler_result = -EPERM;
+  Status s = qcs605::apply_realtime(kernel, options, report);
+  REQUIRE_FALSE(s);
+  CHECK_THAT(s.message(), Catch::Contains("sched_fifo") && Catch::Contains("EPERM"));
+
+  options.policy = qcs605::RealtimePolicy::best_effort;
+  REQUIRE(qcs605::apply_realtime(kernel, options, report));
+  CHECK_THAT(report.text(),
+             Catch::Contains("sched_fifo: FAILED (EPERM") && Catch::Contains("cpu_affinity: ok"));
+
+  // A board that names CPUs the machine does not have.
+  kernel.setscheduler_result = 0;
+  kernel.online_cpus = 4;
+  options.policy = qcs605::RealtimePolicy::required;
+  s = qcs605::apply_realtime(kernel, options, report);
+  REQUIRE_FALSE(s);
+  CHECK_THAT(s.message(), Catch::Contains("CPU 7 is not online (4 CPUs online)"));
+
+  const int calls = kernel.mlockall_calls;
+  options.policy = qcs605::RealtimePolicy::off;
+  REQUIRE(qcs605::apply_realtime(kernel, options, report));
+  CHECK(kernel.mlockall_calls == calls);
+  CHECK_THAT(report.text(), Catch::Contains("mlockall: not tried"));
+}
+
+namespace {
+
+// Every device of a small board, faked.
+struct FakeBoard {
+  test::TemporaryFolder folder;
+  test::FakeKernel kernel{folder.path() + "/sys"};
+  qcs605::BoardConfig board;
+  int master = -1;
+
+  FakeBoard() {
+    const std::string d = "sys/bus/iio/devices/iio:device0";
+    folder.write(d + "/name", "bmi160\n");
+    folder.write(d + "/buffer/enable", "0\n");
+    folder.write(d + "/buffer/length", "2\n");
+    folder.write(d + "/current_timestamp_clock", "realtime\n");
+    folder.write(d + "/in_anglvel_scale", "0.001\n");
+    folder.write(d + "/in_accel_scale", "0.01\n");
+    const char* names[] = {"anglvel_x", "anglvel_y", "anglvel_z", "accel_x",
+                           "accel_y",   "accel_z",   "timestamp"};
+    for (int i = 0; i < 7; ++i) {
+      const std::string e = d + "/scan_elements/in_" + names[i];
+      folder.write(e + "_en", "0\n");
+      folder.write(e + "_index", std::to_string(i) + "\n");
+      folder.write(e + "_type", i < 6 ? "le:s16/16>>0\n" : "le:s64/64>>0\n");
+    }
+    mkdir((folder.path() + "/dev").c_str(), 0755);
+    REQUIRE(mkfifo((folder.path() + "/dev/iio:device0").c_str(), 0600) == 0);
+    kernel.add_v4l2("/fake/video2");
+    kernel.add_v4l2("/fake/video4");
+    kernel.add_v4l2("/fake/video5");
+    master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
+    REQUIRE(master >= 0);
+    REQUIRE(grantpt(master) == 0);
+    REQUIRE(unlockpt(master) == 0);
+
+    board.name = "fake";
+    board.sysfs_root = folder.path() + "/sys";
+    board.depth.device = "/fake/video2";
+    board.depth.info.intrinsics = {4, 2, 2.0, 2.0, 2.0, 1.0};
+    board.depth.info.max_range_m = 4.0;
+    board.depth.info.frame_rate_hz = 15.0;
+    board.stereo.left_device = "/fake/video4";
+    board.stereo.right_device = "/fake/video5";
+    board.stereo.info.intrinsics = {4, 2, 2.0, 2.0, 2.0, 1.0};
+    board.stereo.info.baseline_m = 0.06;
+    board.stereo.info.frame_rate_hz = 10.0;
+    board.imu.device_name = "bmi160";
+    board.imu.dev_dir = folder.path() + "/dev";
+    board.base = {
+        ptsname(master), 115200, 0.0001, 0.0001, 0.3, 0.25, {0.5, 2.0, 1.0, 4.0, 0.23, 0.17}};
+    board.base_startup_timeout_s = 0.2;
+  }
+  ~FakeBoard() { ::close(master); }
+};
+
+}  // namespace
+
+TEST_CASE("the backend opens every device of the board and hands out a HAL") {
+  FakeBoard fake;
+  // The MCU's first status message is already waiting on the line.
+  std::uint8_t frame[qcs605::mcu::kMaxFrameBytes];
+  const std::size_t n = qcs605::mcu::encode_status({1, 0, 0, 0}, frame);
+  REQUIRE(::write(fake.master, frame, n) == static_cast<ssize_t>(n));
+  qcs605::Qcs605Backend backend(fake.kernel);
+  const Status s = backend.open(fake.board);
+  INFO(s.message());
+  REQUIRE(s);
+  hal::Hal hal = backend.hal();
+  CHECK(hal.depth.info().intrinsics.width_px == 4);
+  CHECK(hal.stereo.info().baseline_m == 0.06);
+  CHECK(hal.drive.limits().max_linear_m_s == 0.5);
+  CHECK(hal.clock.now_ns() > 0);
+  backend.close();
+  // Closing stopped the base: the last frame on the line is a zero command with no time to live.
+  std::uint8_t bytes[256];
+  const ssize_t got = ::read(fake.master, bytes, sizeof bytes);
+  REQUIRE(got >= 14);
+  qcs605::mcu::FrameParser parser;
+  parser.feed(bytes, static_cast<std::size_t>(got));
+  qcs605::mcu::FrameParser::Frame f;
+  qcs605::mcu::VelocityCommandMessage last;
+  bool any = false;
+  while (parser.next(f)) any = qcs605::mcu::decode_velocity(f.payload, f.length, last) || any;
+  REQUIRE(any);
+  CHECK(last.linear_mm_s == 0);
+  CHECK(last.angular_mrad_s == 0);
+  CHECK(last.time_to_live_ms == 0);
+}
+
+TEST_CASE("the backend refuses to start with every missing device named") {
+  FakeBoard fake;
+  fake.board.depth.device = "/fake/absent-depth";
+  fake.board.imu.device_name = "bmi088";
+  qcs605::Qcs605Backend backend(fake.kernel);
+  // Nothing on the serial line: the MCU is not heard within the start-up timeout.
+  const Status s = backend.open(fake.board);
+  REQUIRE_FALSE(s);
+  CHECK_THAT(s.message(), Catch::Contains("depth: /fake/absent-depth: cannot open: ENOENT") &&
+                              Catch::Contains("imu: no IIO device named 'bmi088'") &&
+                              Catch::Contains("no valid frame from the motor MCU within 0.20 s"));
+  CHECK_THAT(s.message(), !Catch::Contains("stereo left:"));
+  REQUIRE(backend.devices().size() == 5);
+  CHECK(backend.devices()[1].status.is_ok());  // stereo left
+  CHECK_FALSE(backend.is_open());
+}
