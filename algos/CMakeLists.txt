@@ -1,5 +1,5 @@
-# One library per algorithm family; sae_algos is the folder's umbrella target. Only
-# sae_algos_perception may link OpenCV.
+# One library per algorithm family; sae_algos is the folder's umbrella target. None links
+# OpenCV (the engine side cross-builds with Eigen and the standard library only).
 add_subdirectory(estimation)
 add_subdirectory(geometry)
 add_subdirectory(mapping)

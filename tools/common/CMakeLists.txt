@@ -1,7 +1,14 @@
-# Shared by the tools: scoring against simulator ground truth and the output files of a run.
-# Only OpenCV's core and imgproc (drawing); PNG files are written with zlib directly, because
+# Shared by the tools. sae_tools_run: what every tool that runs the engine needs, simulated or on
+# the device (settings, output files, JSON); standard library only, so the device tool links no
+# OpenCV. sae_tools_common: scoring against simulator ground truth and the map picture; only
+# OpenCV's core and imgproc (drawing); PNG files are written with zlib directly, because
 # OpenCV's image codecs pull in ~140 shared libraries and ~50 MB of resident memory.
+add_library(sae_tools_run STATIC settings.cpp run_files.cpp)
+target_link_libraries(sae_tools_run PUBLIC sae_engine sae_fsm sae_algos sae_hal)
+if(SAE_ENGINE_ONLY)
+  return()
+endif()
 find_package(ZLIB REQUIRED)
 add_library(sae_tools_common STATIC scoring.cpp outputs.cpp route.cpp png.cpp json_reader.cpp)
-target_link_libraries(sae_tools_common PUBLIC sae_all opencv_core opencv_imgproc ZLIB::ZLIB)
+target_link_libraries(sae_tools_common PUBLIC sae_tools_run sae_all opencv_core opencv_imgproc ZLIB::ZLIB)
 target_include_directories(sae_tools_common SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

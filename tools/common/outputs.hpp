@@ -1,6 +1,6 @@
 #pragma once
-// Files a run writes: ROS map_server map, TUM trajectories, the map picture, and a small JSON
-// writer for summaries (keys in insertion order, so output is byte-stable).
+// The map picture of a simulated run (OpenCV drawing); the files every run writes (ROS map, TUM,
+// JSON) are in run_files.hpp, included here.
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -11,16 +11,9 @@
 #include "hal/core/pose2.hpp"
 #include "hal/core/status.hpp"
 #include "platform/sim/world.hpp"
+#include "tools/common/run_files.hpp"
 
 namespace sae::tools {
-
-// map.pgm (P5: 254 free, 0 occupied, 205 unknown, row 0 at the top) and map.yaml beside it.
-Status write_ros_map(const algos::OccupancyGrid& grid, const std::string& pgm_path,
-                     const std::string& yaml_path);
-
-// TUM trajectory format: "timestamp tx ty tz qx qy qz qw" per line.
-Status write_tum(const std::string& path, const std::vector<hal::TimeNs>& stamps,
-                 const std::vector<Pose2>& poses);
 
 // Overlays drawn on the believed-map panel.
 struct MapOverlay {
@@ -49,29 +42,5 @@ struct MapOverlay {
 Status write_map_png(const std::string& path, const algos::OccupancyGrid& map,
                      const std::vector<Pose2>& believed_map, const sim::World& world,
                      const std::vector<Pose2>& true_world, const MapOverlay& overlay);
-
-class JsonWriter {
- public:
-  JsonWriter& begin_object(const char* key = nullptr);
-  JsonWriter& end_object();
-  JsonWriter& begin_array(const char* key = nullptr);
-  JsonWriter& end_array();
-  JsonWriter& value(const char* key, double v);
-  JsonWriter& value(const char* key, std::uint64_t v);
-  JsonWriter& value(const char* key, std::int64_t v);
-  JsonWriter& value(const char* key, int v) { return value(key, static_cast<std::int64_t>(v)); }
-  JsonWriter& value(const char* key, bool v);
-  JsonWriter& value(const char* key, const std::string& v);
-  JsonWriter& value(const char* key, const char* v) { return value(key, std::string(v)); }
-  const std::string& text() const { return text_; }
-  Status write(const std::string& path) const;
-
- private:
-  void key(const char* k);
-  std::string text_;
-  std::vector<bool> first_;
-};
-
-std::string json_escape(const std::string& s);
 
 }  // namespace sae::tools

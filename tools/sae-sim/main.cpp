@@ -24,6 +24,7 @@
 #include "tools/common/png.hpp"
 #include "tools/common/route.hpp"
 #include "tools/common/scoring.hpp"
+#include "tools/common/settings.hpp"
 
 namespace {
 
@@ -592,22 +593,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   engine::EngineOptions options;
-  if (!args.config.empty()) {
-    s = engine::apply_config_file(args.config, options);
-    if (!s) return fail(s);
-  }
   fsm::SaeOptions sae_options;
-  for (const auto& kv : args.settings) {
-    const auto eq = kv.find('=');
-    const std::string key = kv.substr(0, eq);
-    s = key.rfind("sae.", 0) == 0
-            ? fsm::apply_sae_setting(key, kv.substr(eq + 1), sae_options, "--set " + kv)
-            : engine::apply_config_value(key, kv.substr(eq + 1), options, "--set " + kv);
-    if (!s) return fail(s);
-  }
+  s = tools::apply_run_settings(args.config, args.settings, options, sae_options);
+  if (!s) return fail(s);
   if (args.list_settings) {
-    std::fputs(engine::config_keys(options).c_str(), stdout);
-    std::fputs(fsm::sae_setting_keys(sae_options).c_str(), stdout);
+    std::fputs(tools::run_setting_keys(options, sae_options).c_str(), stdout);
     return 0;
   }
 

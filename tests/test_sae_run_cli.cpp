@@ -1,0 +1,83 @@
+// sae-run as a user runs it without the hardware: --probe lists every device with what is
+// missing and exits non-zero; bad arguments and bad board files are refused with what and where.
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "tests/qcs605/fake_kernel.hpp"
+#include "tests/support.hpp"
+
+using namespace sae;
+
+namespace {
+struct Result {
+  int exit_code = -1;
+  std::string output;
+};
+
+Result run(const std::string& arguments) {
+  const std::string log = test::temporary_dir("sae-run-cli") + "/log.txt";
+  const std::string command = test::tools_dir() + "/sae-run " + arguments + " > " + log + " 2>&1";
+  const int status = std::system(command.c_str());
+  Result r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.output = ss.str();
+  return r;
+}
+
+std::string example_board() {
+  return test::source_dir() + "/platform/qcs605/boards/qcs605-devkit.board";
+}
+}  // namespace
+
+TEST_CASE("sae-run --probe lists each device of the board and exits 1 when one is missing") {
+  // A board whose every device path points into an empty folder.
+  test::TemporaryFolder folder;
+  std::ifstream in(example_board());
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string board = text.str();
+  for (const std::string node : {"/dev/video2", "/dev/video4", "/dev/video5", "/dev/ttyHS1"})
+    board.replace(board.find(node), node.size(), folder.path() + node);
+  board += "sysfs_root = " + folder.path() + "/sys\n";
+  folder.write("probe.board", board);
+  folder.write("sys/bus/iio/devices/iio:device0/name", "ak8975\n");
+
+  const Result r = run("--board " + folder.path() + "/probe.board --probe");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Catch::Contains("board qcs605-devkit") &&
+                           Catch::Contains(folder.path() + "/dev/video2: cannot open: ENOENT") &&
+                           Catch::Contains("no IIO device named 'bmi160'") &&
+                           Catch::Contains("iio:device0 'ak8975'") &&
+                           Catch::Contains(folder.path() + "/dev/ttyHS1") &&
+                           Catch::Contains("5 of 5 devices missing or wrong"));
+}
+
+TEST_CASE("sae-run refuses bad arguments (exit 2) and bad board files (exit 1) by name") {
+  Result r = run("");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("--board FILE is required"));
+  r = run("--board x --frobnicate");
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Catch::Contains("unknown argument '--frobnicate'"));
+
+  test::TemporaryFolder folder;
+  folder.write("bad.board", "board.name = x\n\ndepth.width_px = -3\n");
+  r = run("--board " + folder.path() + "/bad.board --probe");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Catch::Contains("bad.board:3: key 'depth.width_px': '-3'"));
+
+  r = run("--board " + example_board() + " --set engine.no_such_key=1");
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Catch::Contains("--set engine.no_such_key=1"));
+
+  r = run("--list-board-keys");
+  CHECK(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("base.command_time_to_live_s = 0.3  # s"));
+}
