@@ -15,6 +15,9 @@ option(SAE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(SAE_BUILD_FUZZERS "Build libFuzzer harnesses (needs clang)" OFF)
 option(SAE_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(SAE_BUILD_BENCHMARKS "Build the benchmark programs" ON)
+# The engine side only (hal, algos, fsm, engine, platform/qcs605, sae-run) and the tests that need
+# nothing else: no OpenCV, no simulator. The cross-aarch64 preset builds this.
+option(SAE_ENGINE_ONLY "Build only the engine side and its tests (no OpenCV, no simulator)" OFF)
 
 # Replayed code must give the same bits on x86 and AArch64: no fused multiply-add, no fast-math.
 add_library(sae_build_flags INTERFACE)
@@ -43,7 +46,9 @@ if(SAE_BUILD_FUZZERS)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
+if(NOT SAE_ENGINE_ONLY)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
+endif()
 
 add_subdirectory(hal)
 add_subdirectory(algos)
@@ -57,4 +62,6 @@ if(SAE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-add_subdirectory(fuzz)
+if(NOT SAE_ENGINE_ONLY)
+  add_subdirectory(fuzz)
+endif()

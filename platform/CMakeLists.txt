@@ -1,2 +1,4 @@
-add_subdirectory(sim)
+if(NOT SAE_ENGINE_ONLY)
+  add_subdirectory(sim)
+endif()
 add_subdirectory(qcs605)

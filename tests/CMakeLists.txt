@@ -1,3 +1,40 @@
+# The engine-side build (SAE_ENGINE_ONLY, e.g. the cross-aarch64 preset under qemu): the tests
+# whose sources use no simulator, no tool library and no OpenCV, with a Catch2 main of their own.
+# Catch2 is reached through a folder holding only its headers: its package points at /usr/include,
+# which must not come before a cross compiler's own system headers.
+if(SAE_ENGINE_ONLY)
+  get_target_property(catch_include Catch2::Catch2 INTERFACE_INCLUDE_DIRECTORIES)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/catch2-include)
+  file(CREATE_LINK ${catch_include}/catch2 ${CMAKE_CURRENT_BINARY_DIR}/catch2-include/catch2
+       SYMBOLIC)
+  add_library(sae_catch_main_engine STATIC catch_main.cpp)
+  target_include_directories(sae_catch_main_engine SYSTEM PUBLIC
+    ${CMAKE_CURRENT_BINARY_DIR}/catch2-include)
+  target_link_libraries(sae_catch_main_engine PUBLIC sae_engine sae_fsm sae_algos
+    sae_platform_qcs605 sae_hal)
+  target_compile_definitions(sae_catch_main_engine PUBLIC SAE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  file(GLOB SAE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+  set(SAE_ALLOC_TEST_SOURCES "")
+  if(NOT SAE_SANITIZE)
+    file(GLOB SAE_ALLOC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/alloc/alloc_*.cpp)
+  endif()
+  foreach(src ${SAE_TEST_SOURCES} ${SAE_ALLOC_TEST_SOURCES})
+    file(STRINGS ${src} off_engine_side
+      REGEX "#include [<\"](platform/sim/|tools/|tests/support|tests/engine_fixture|opencv)")
+    if(off_engine_side)
+      continue()
+    endif()
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE sae_catch_main_engine)
+    if(name MATCHES "^alloc_")
+      target_link_libraries(${name} PRIVATE sae_counting_new)
+    endif()
+    add_test(NAME ${name} COMMAND ${name})
+  endforeach()
+  return()
+endif()
+
 # Every tests/test_*.cpp is one Catch2 executable and one ctest test. Tests that read
 # ../shared/data skip with a message when it is absent.
 add_library(sae_catch_main STATIC catch_main.cpp support.cpp)

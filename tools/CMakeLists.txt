@@ -1,3 +1,9 @@
+if(SAE_ENGINE_ONLY)
+  # The engine side: the device program and the OpenCV-free part of common only.
+  add_subdirectory(common)
+  add_subdirectory(sae-run)
+  return()
+endif()
 # Everything, for tools, tests and benchmarks.
 add_library(sae_all INTERFACE)
 target_link_libraries(sae_all INTERFACE sae_engine sae_fsm sae_algos sae_platform_sim sae_platform_qcs605
