@@ -108,8 +108,8 @@ void Qcs605Backend::close() {
   depth_capture_.close();
   stereo_left_capture_.close();
   stereo_right_capture_.close();
-  depth_.reset();
-  stereo_.reset();
+  // The depth and stereo drivers stay (without their sources open) so their counters can be
+  // reported after the run; open() makes new ones.
   open_ = false;
 }
 

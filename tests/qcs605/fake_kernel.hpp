@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -165,6 +166,10 @@ class FakeKernel final : public qcs605::Kernel {
   int sched_policy = -1, sched_priority = -1;
   cpu_set_t affinity{};
   std::int64_t fake_now_ns = -1;  // >= 0: clock_gettime returns it (and sleeps advance it)
+  // When set, the clock is someone else's (a simulator's): clock_gettime asks now_source and
+  // clock_nanosleep calls sleep_to with the deadline.
+  std::function<std::int64_t()> now_source;
+  std::function<void(std::int64_t)> sleep_to;
 
   int open(const char* path, int flags) override {
     auto it = devices_.find(path);
@@ -222,18 +227,26 @@ class FakeKernel final : public qcs605::Kernel {
   }
   std::string sysfs_root() const override { return real_.sysfs_root(); }
   int clock_gettime(clockid_t clock, timespec& now) override {
+    if (now_source) {
+      const std::int64_t t = now_source();
+      now.tv_sec = t / 1000000000;
+      now.tv_nsec = t % 1000000000;
+      return 0;
+    }
     if (fake_now_ns < 0) return real_.clock_gettime(clock, now);
     now.tv_sec = fake_now_ns / 1000000000;
     now.tv_nsec = fake_now_ns % 1000000000;
     return 0;
   }
   int clock_nanosleep(clockid_t, int, const timespec& deadline) override {
-    nanosleep_deadlines.push_back(deadline);
+    if (!sleep_to) nanosleep_deadlines.push_back(deadline);
     if (!nanosleep_results.empty()) {
       const int r = nanosleep_results.front();
       nanosleep_results.erase(nanosleep_results.begin());
       if (r != 0) return r;
     }
+    if (sleep_to)
+      sleep_to(static_cast<std::int64_t>(deadline.tv_sec) * 1000000000 + deadline.tv_nsec);
     if (fake_now_ns >= 0)
       fake_now_ns = static_cast<std::int64_t>(deadline.tv_sec) * 1000000000 + deadline.tv_nsec;
     return 0;

@@ -1,0 +1,47 @@
+// The engine's tick on the QCS605 backend (V4L2, IIO and serial drivers reading the simulator
+// through the fake devices) allocates nothing after warm-up. Only the tick is counted: the fake
+// devices and the simulator behind them are the test's, not the product's.
+#include <catch2/catch.hpp>
+
+#include "engine/allocation_counter.hpp"
+#include "engine/engine.hpp"
+#include "fsm/fe_mission.hpp"
+#include "platform/qcs605/backend.hpp"
+#include "platform/sim/sim_backend.hpp"
+#include "platform/sim/world.hpp"
+#include "tests/qcs605/simulated_board.hpp"
+
+using namespace sae;
+
+TEST_CASE("zero heap allocations per tick on the QCS605 backend") {
+  REQUIRE(engine::allocation_counting_enabled());
+  sim::World world;
+  REQUIRE(sim::generate_home(1, sim::HomeGeneratorOptions{}, world));
+  sim::SimBackend sim;
+  REQUIRE(sim.init(world, sim::SimOptions{}, 3));
+  test::SimulatedBoard simulated(sim);
+  qcs605::Qcs605Backend backend(simulated.kernel);
+  REQUIRE(backend.open(simulated.board));
+  engine::EngineOptions options;
+  algos::OccupancyGrid geometry;
+  REQUIRE(geometry.reserve(options.map));
+  fsm::FeMissionOptions fe_options;
+  fe_options.explorer.costmap.footprint_radius_m = simulated.board.base.limits.footprint_radius_m;
+  fsm::FeMission mission;
+  REQUIRE(mission.reserve(fe_options, geometry));
+  engine::Engine engine(backend.hal(), mission);
+  REQUIRE(engine.configure(options));
+  engine.start();
+  hal::Clock& clock = backend.clock();
+  std::uint64_t allocations = 0;
+  for (int i = 0; i < 650; ++i) {
+    engine::AllocationScope scope;
+    engine.tick();
+    if (i >= 50) allocations += scope.allocations();  // after calibration and the first plans
+    clock.sleep_until_ns(clock.now_ns() + hal::from_seconds(0.1));
+  }
+  CHECK(sim.distance_travelled_m() > 3.0);
+  CHECK(engine.keyframes().size() > 5);
+  CHECK(engine.counters().depth_frames > 500);
+  CHECK(allocations == 0);
+}

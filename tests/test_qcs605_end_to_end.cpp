@@ -1,0 +1,84 @@
+// End to end: the simulator drives the QCS605 backend's fake devices (Z16 depth and GREY stereo
+// on fake V4L2 nodes, IMU scans through an IIO FIFO, the motor MCU on a pty), the backend reads
+// them, and the engine explores on it. With perfect odometry (drift 0) the engine's pose must
+// follow the truth and its map must sit on the true walls: a wrong unit, sign, frame or stamp in
+// any driver would show here.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "engine/engine.hpp"
+#include "fsm/fe_mission.hpp"
+#include "platform/qcs605/backend.hpp"
+#include "platform/sim/sim_backend.hpp"
+#include "platform/sim/world.hpp"
+#include "tests/qcs605/simulated_board.hpp"
+#include "tools/common/scoring.hpp"
+
+using namespace sae;
+
+TEST_CASE("the engine explores on the QCS605 backend fed by the simulator") {
+  sim::World world;
+  REQUIRE(sim::generate_home(1, sim::HomeGeneratorOptions{}, world));
+  sim::SimOptions sim_options;
+  sim_options.drift_scale = 0.0;
+  sim::SimBackend sim;
+  REQUIRE(sim.init(world, sim_options, 1));
+  test::SimulatedBoard simulated(sim);
+
+  qcs605::Qcs605Backend backend(simulated.kernel);
+  const Status opened = backend.open(simulated.board);
+  INFO(opened.message());
+  REQUIRE(opened);
+
+  engine::EngineOptions options;
+  algos::OccupancyGrid geometry;
+  REQUIRE(geometry.reserve(options.map));
+  fsm::FeMissionOptions fe_options;
+  fe_options.explorer.costmap.footprint_radius_m = simulated.board.base.limits.footprint_radius_m;
+  fsm::FeMission mission;
+  REQUIRE(mission.reserve(fe_options, geometry));
+  engine::Engine engine(backend.hal(), mission);
+  REQUIRE(engine.configure(options));
+  engine.start();
+  const double duration_s = 90.0;
+  engine.run(duration_s);
+  backend.close();
+
+  // The devices delivered without loss or fault.
+  INFO("depth delivered " << backend.depth_counters().delivered << ", stereo pairs "
+                          << backend.stereo_counters().pairs << ", commands "
+                          << simulated.commands_executed);
+  CHECK(engine.counters().depth_faults == 0);
+  CHECK(engine.counters().odometry_faults == 0);
+  CHECK(engine.counters().stereo_faults == 0);
+  CHECK(engine.counters().gyro_faults == 0);
+  CHECK(engine.counters().depth_frames >
+        0.8 * duration_s * simulated.board.depth.info.frame_rate_hz);
+  CHECK(engine.counters().imu_samples > 0.9 * duration_s * simulated.board.imu.sample_rate_hz);
+  CHECK(backend.depth_counters().dropped == 0);
+  // The engine asks for a stereo pair only when it needs one (keyframes), so pairs delivered
+  // count its reads, not the camera's frames.
+  CHECK(backend.stereo_counters().pairs > 0);
+  CHECK(backend.stereo_counters().worst_skew_ns == 0);
+  CHECK(backend.stereo_counters().skew_rejected == 0);
+  CHECK(backend.imu().counters().dropped_overflow == 0);
+  CHECK(backend.drive().counters().silences == 0);
+  CHECK(simulated.imu_write_failures == 0);
+  CHECK(simulated.mcu_write_failures == 0);
+  CHECK(simulated.commands_executed > 0.9 * duration_s * 10.0);
+
+  // The robot moved, and the engine knows where it is: the map frame is the true start pose.
+  CHECK(sim.distance_travelled_m() > 3.0);
+  const Pose2 truth = sim.true_start_pose().inverse().compose(sim.true_pose());
+  const Pose2 believed = engine.pose();
+  INFO("truth " << truth.x << " " << truth.y << " " << truth.yaw << ", believed " << believed.x
+                << " " << believed.y << " " << believed.yaw);
+  CHECK(std::hypot(truth.x - believed.x, truth.y - believed.y) < 0.10);
+  CHECK(std::fabs(wrap_angle(truth.yaw - believed.yaw)) < 2.0 * kPi / 180.0);
+  CHECK(engine.keyframes().size() >= 3);
+  CHECK(engine.visual().counters().frames > 0);
+  // Depth in metres along the right axis, mounted where the board says: the map's walls are on
+  // the true walls.
+  CHECK(tools::map_accuracy(sim.world(), engine.map(), 2) > 0.9);
+  CHECK(sim.collisions() == 0);
+}
