@@ -1,2 +1,4 @@
 add_library(sae_hal STATIC core/status.cpp)
-target_link_libraries(sae_hal PUBLIC sae_build_flags)
+# The warning and determinism flags for this tree only (cmake/install.cmake: installed targets
+# carry no warning flags).
+target_link_libraries(sae_hal PUBLIC $<BUILD_INTERFACE:sae_build_flags>)
