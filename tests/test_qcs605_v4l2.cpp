@@ -83,7 +83,7 @@ TEST_CASE("a driver that changes the format is refused with what it gave") {
   CHECK_THAT(s.message(), Catch::Contains("the driver gave 320x240 YUYV"));
 }
 
-TEST_CASE("a node that is missing, not a capture node or multi-planar is refused by name") {
+TEST_CASE("a node that is missing, not a capture node or not streaming is refused by name") {
   test::FakeKernel kernel;
   V4l2Capture capture(kernel);
   Status s = capture.open(grey_options("/nonexistent/video9", 8, 4));
@@ -91,15 +91,40 @@ TEST_CASE("a node that is missing, not a capture node or multi-planar is refused
   CHECK_THAT(s.message(), Catch::Contains("/nonexistent/video9: cannot open: ENOENT"));
 
   test::FakeV4l2Device& node = kernel.add_v4l2("/dev/video1");
-  node.capabilities = V4L2_CAP_VIDEO_CAPTURE_MPLANE | V4L2_CAP_STREAMING;
+  node.capabilities = V4L2_CAP_VIDEO_OUTPUT | V4L2_CAP_STREAMING;
   s = capture.open(grey_options("/dev/video1", 8, 4));
   REQUIRE_FALSE(s);
-  CHECK_THAT(s.message(), Catch::Contains("multi-planar"));
+  CHECK_THAT(s.message(), Catch::Contains("/dev/video1: not a video capture node"));
 
   node.capabilities = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_READWRITE;
   s = capture.open(grey_options("/dev/video1", 8, 4));
   REQUIRE_FALSE(s);
   CHECK_THAT(s.message(), Catch::Contains("streaming"));
+}
+
+TEST_CASE("a multi-planar node (one plane, as Qualcomm's camss) streams like a single-planar one") {
+  test::FakeKernel kernel;
+  test::FakeV4l2Device& node = kernel.add_v4l2("/dev/video3");
+  node.capabilities = V4L2_CAP_VIDEO_CAPTURE_MPLANE | V4L2_CAP_STREAMING;
+  node.extra_stride_bytes = 8;
+  V4l2Capture capture(kernel);
+  REQUIRE(capture.open(grey_options("/dev/video3", 8, 4)));
+  CHECK(node.stride == 16);
+  CHECK(capture.stride_bytes() == 16);
+  CHECK(node.queued.size() == 4);
+  FrameView frame;
+  CHECK(capture.latest(frame) == hal::ReadResult::no_new_data);
+  node.capture(0, 10 * kMs, filled(32, 4));
+  node.capture(1, 20 * kMs, filled(32, 5));
+  REQUIRE(capture.latest(frame) == hal::ReadResult::new_data);
+  CHECK(frame.sequence == 1);
+  CHECK(frame.data[0] == 5);
+  CHECK(frame.bytes == 64);
+  node.capture(2, 30 * kMs, filled(32, 6), V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC, 20);  // short
+  CHECK(capture.latest(frame) == hal::ReadResult::no_new_data);
+  CHECK(capture.counters().short_frames == 1);
+  capture.close();
+  CHECK(node.unmapped == 4);
 }
 
 TEST_CASE("each read keeps the newest frame and gives every older one back") {

@@ -60,34 +60,56 @@ Status V4l2Capture::open(const V4l2CaptureOptions& options) {
   const std::uint32_t caps = (capability.capabilities & V4L2_CAP_DEVICE_CAPS)
                                  ? capability.device_caps
                                  : capability.capabilities;
-  if (!(caps & V4L2_CAP_VIDEO_CAPTURE)) {
-    const bool multiplanar = caps & V4L2_CAP_VIDEO_CAPTURE_MPLANE;
-    return fail(std::string("not a single-planar video capture node") +
-                (multiplanar ? " (it is multi-planar, which this backend does not read yet)" : ""));
-  }
+  // Qualcomm's camss and many MIPI receivers expose only the multi-planar API; the formats read
+  // here have one plane, so both APIs give the same frames.
+  multiplanar_ = !(caps & V4L2_CAP_VIDEO_CAPTURE) && (caps & V4L2_CAP_VIDEO_CAPTURE_MPLANE);
+  if (!(caps & V4L2_CAP_VIDEO_CAPTURE) && !multiplanar_) return fail("not a video capture node");
   if (!(caps & V4L2_CAP_STREAMING)) return fail("does not support streaming I/O");
+  buffer_type_ = multiplanar_ ? V4L2_BUF_TYPE_VIDEO_CAPTURE_MPLANE : V4L2_BUF_TYPE_VIDEO_CAPTURE;
 
   v4l2_format format{};
-  format.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  format.fmt.pix.width = static_cast<std::uint32_t>(options.width_px);
-  format.fmt.pix.height = static_cast<std::uint32_t>(options.height_px);
-  format.fmt.pix.pixelformat = options.pixel_format;
-  format.fmt.pix.field = V4L2_FIELD_NONE;
+  format.type = buffer_type_;
+  std::uint32_t width = 0, height = 0, pixel_format = 0, bytes_per_line = 0;
+  if (multiplanar_) {
+    format.fmt.pix_mp.width = static_cast<std::uint32_t>(options.width_px);
+    format.fmt.pix_mp.height = static_cast<std::uint32_t>(options.height_px);
+    format.fmt.pix_mp.pixelformat = options.pixel_format;
+    format.fmt.pix_mp.field = V4L2_FIELD_NONE;
+    format.fmt.pix_mp.num_planes = 1;
+  } else {
+    format.fmt.pix.width = static_cast<std::uint32_t>(options.width_px);
+    format.fmt.pix.height = static_cast<std::uint32_t>(options.height_px);
+    format.fmt.pix.pixelformat = options.pixel_format;
+    format.fmt.pix.field = V4L2_FIELD_NONE;
+  }
   r = kernel_.ioctl(fd_, VIDIOC_S_FMT, &format);
   if (r < 0) return fail("VIDIOC_S_FMT refused: " + errno_text(r));
+  if (multiplanar_) {
+    if (format.fmt.pix_mp.num_planes != 1)
+      return fail("the driver gave " + std::to_string(format.fmt.pix_mp.num_planes) +
+                  " planes, one is read");
+    width = format.fmt.pix_mp.width;
+    height = format.fmt.pix_mp.height;
+    pixel_format = format.fmt.pix_mp.pixelformat;
+    bytes_per_line = format.fmt.pix_mp.plane_fmt[0].bytesperline;
+  } else {
+    width = format.fmt.pix.width;
+    height = format.fmt.pix.height;
+    pixel_format = format.fmt.pix.pixelformat;
+    bytes_per_line = format.fmt.pix.bytesperline;
+  }
   // The driver may adjust what it was asked for; the board file describes what the engine's
   // calibration was made for, so anything else is refused rather than silently rescaled.
-  if (format.fmt.pix.pixelformat != options.pixel_format ||
-      format.fmt.pix.width != static_cast<std::uint32_t>(options.width_px) ||
-      format.fmt.pix.height != static_cast<std::uint32_t>(options.height_px))
+  if (pixel_format != options.pixel_format ||
+      width != static_cast<std::uint32_t>(options.width_px) ||
+      height != static_cast<std::uint32_t>(options.height_px))
     return fail("asked for " + std::to_string(options.width_px) + "x" +
                 std::to_string(options.height_px) + " " + fourcc_text(options.pixel_format) +
-                ", the driver gave " + std::to_string(format.fmt.pix.width) + "x" +
-                std::to_string(format.fmt.pix.height) + " " +
-                fourcc_text(format.fmt.pix.pixelformat));
+                ", the driver gave " + std::to_string(width) + "x" + std::to_string(height) + " " +
+                fourcc_text(pixel_format));
   const std::size_t row_bytes =
       static_cast<std::size_t>(options.width_px) * bytes_per_pixel(options.pixel_format);
-  stride_bytes_ = format.fmt.pix.bytesperline != 0 ? format.fmt.pix.bytesperline : row_bytes;
+  stride_bytes_ = bytes_per_line != 0 ? bytes_per_line : row_bytes;
   if (stride_bytes_ < row_bytes)
     return fail("bytesperline " + std::to_string(stride_bytes_) + " is less than a row (" +
                 std::to_string(row_bytes) + " bytes)");
@@ -95,7 +117,7 @@ Status V4l2Capture::open(const V4l2CaptureOptions& options) {
 
   v4l2_requestbuffers request{};
   request.count = options.buffers;
-  request.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  request.type = buffer_type_;
   request.memory = V4L2_MEMORY_MMAP;
   r = kernel_.ioctl(fd_, VIDIOC_REQBUFS, &request);
   if (r < 0) return fail("VIDIOC_REQBUFS (mmap) refused: " + errno_text(r));
@@ -107,22 +129,23 @@ Status V4l2Capture::open(const V4l2CaptureOptions& options) {
 
   for (std::uint32_t i = 0; i < buffer_count_; ++i) {
     v4l2_buffer buffer{};
-    buffer.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    buffer.memory = V4L2_MEMORY_MMAP;
-    buffer.index = i;
+    v4l2_plane plane{};
+    prepare(buffer, plane, i);
     r = kernel_.ioctl(fd_, VIDIOC_QUERYBUF, &buffer);
     if (r < 0) return fail("VIDIOC_QUERYBUF " + std::to_string(i) + ": " + errno_text(r));
-    if (buffer.length < frame_bytes_)
-      return fail("buffer " + std::to_string(i) + " holds " + std::to_string(buffer.length) +
+    const std::size_t length = multiplanar_ ? plane.length : buffer.length;
+    const std::uint32_t offset = multiplanar_ ? plane.m.mem_offset : buffer.m.offset;
+    if (length < frame_bytes_)
+      return fail("buffer " + std::to_string(i) + " holds " + std::to_string(length) +
                   " bytes, a frame needs " + std::to_string(frame_bytes_));
     int error = 0;
-    void* address = kernel_.mmap(buffer.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_,
-                                 static_cast<off_t>(buffer.m.offset), error);
+    void* address = kernel_.mmap(length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_,
+                                 static_cast<off_t>(offset), error);
     if (!address) return fail("mmap of buffer " + std::to_string(i) + ": " + errno_text(error));
-    mappings_[i] = {address, buffer.length};
+    mappings_[i] = {address, length};
     if (!queue(i)) return fail("VIDIOC_QBUF " + std::to_string(i) + " refused");
   }
-  int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  int type = static_cast<int>(buffer_type_);
   r = kernel_.ioctl(fd_, VIDIOC_STREAMON, &type);
   if (r < 0) return fail("VIDIOC_STREAMON: " + errno_text(r));
   streaming_ = true;
@@ -132,7 +155,7 @@ Status V4l2Capture::open(const V4l2CaptureOptions& options) {
 void V4l2Capture::close() {
   if (fd_ < 0) return;
   if (streaming_) {
-    int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    int type = static_cast<int>(buffer_type_);
     kernel_.ioctl(fd_, VIDIOC_STREAMOFF, &type);
     streaming_ = false;
   }
@@ -142,7 +165,7 @@ void V4l2Capture::close() {
   }
   if (buffer_count_ > 0) {
     v4l2_requestbuffers release{};
-    release.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    release.type = buffer_type_;
     release.memory = V4L2_MEMORY_MMAP;
     kernel_.ioctl(fd_, VIDIOC_REQBUFS, &release);
   }
@@ -153,11 +176,22 @@ void V4l2Capture::close() {
   have_sequence_ = have_stamp_ = false;
 }
 
-bool V4l2Capture::queue(std::uint32_t index) {
-  v4l2_buffer buffer{};
-  buffer.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+void V4l2Capture::prepare(v4l2_buffer& buffer, v4l2_plane& plane, std::uint32_t index) const {
+  buffer = v4l2_buffer{};
+  buffer.type = buffer_type_;
   buffer.memory = V4L2_MEMORY_MMAP;
   buffer.index = index;
+  if (multiplanar_) {
+    plane = v4l2_plane{};
+    buffer.m.planes = &plane;
+    buffer.length = 1;
+  }
+}
+
+bool V4l2Capture::queue(std::uint32_t index) {
+  v4l2_buffer buffer{};
+  v4l2_plane plane{};
+  prepare(buffer, plane, index);
   if (kernel_.ioctl(fd_, VIDIOC_QBUF, &buffer) < 0) {
     ++counters_.io_errors;
     return false;
@@ -172,12 +206,14 @@ hal::ReadResult V4l2Capture::latest(FrameView& frame) {
     held_ = -1;
   }
   bool failed = false;
-  v4l2_buffer newest{};
+  struct Newest {
+    std::uint32_t index = 0, sequence = 0, bytes = 0;
+  } newest;
   bool have_newest = false;
   for (;;) {
     v4l2_buffer buffer{};
-    buffer.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    buffer.memory = V4L2_MEMORY_MMAP;
+    v4l2_plane plane{};
+    prepare(buffer, plane, 0);
     const int r = kernel_.ioctl(fd_, VIDIOC_DQBUF, &buffer);
     if (r == -EAGAIN) break;
     if (r < 0 || buffer.index >= buffer_count_) {
@@ -201,7 +237,7 @@ hal::ReadResult V4l2Capture::latest(FrameView& frame) {
       ++counters_.clock_faults;
       failed = true;
       usable = false;
-    } else if (buffer.bytesused < frame_bytes_) {
+    } else if ((multiplanar_ ? plane.bytesused : buffer.bytesused) < frame_bytes_) {
       ++counters_.short_frames;
       usable = false;
     }
@@ -226,7 +262,7 @@ hal::ReadResult V4l2Capture::latest(FrameView& frame) {
       queue(newest.index);
       ++counters_.skipped_for_newer;
     }
-    newest = buffer;
+    newest = {buffer.index, buffer.sequence, multiplanar_ ? plane.bytesused : buffer.bytesused};
     have_newest = true;
   }
   if (failed) {
@@ -238,7 +274,7 @@ hal::ReadResult V4l2Capture::latest(FrameView& frame) {
   if (!have_newest) return hal::ReadResult::no_new_data;
   held_ = static_cast<int>(newest.index);
   frame.data = static_cast<const std::uint8_t*>(mappings_[newest.index].address);
-  frame.bytes = newest.bytesused;
+  frame.bytes = newest.bytes;
   frame.width_px = options_.width_px;
   frame.height_px = options_.height_px;
   frame.stride_bytes = stride_bytes_;

@@ -1,5 +1,6 @@
 #pragma once
-// V4L2 streaming capture from one single-planar capture node: memory-mapped buffers, the newest
+// V4L2 streaming capture from one capture node (single-planar, or multi-planar with one plane as
+// Qualcomm's camss exposes): memory-mapped buffers, the newest
 // frame kept on each read (DQBUF until EAGAIN, every older one handed straight back), drops
 // counted from sequence gaps, frames the driver flags as corrupted skipped, and CLOCK_MONOTONIC
 // timestamps required (the engine's clock; a stream stamped otherwise is refused).
@@ -58,11 +59,15 @@ class V4l2Capture final : public FrameSource {
     std::size_t length = 0;
   };
   Status fail(const std::string& what);
+  // A buffer description for `index` of this node's type (with its one plane when multi-planar).
+  void prepare(v4l2_buffer& buffer, v4l2_plane& plane, std::uint32_t index) const;
   bool queue(std::uint32_t index);
 
   Kernel& kernel_;
   V4l2CaptureOptions options_;
   int fd_ = -1;
+  bool multiplanar_ = false;
+  std::uint32_t buffer_type_ = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   bool streaming_ = false;
   std::array<Mapping, kMaxBuffers> mappings_{};
   std::uint32_t buffer_count_ = 0;

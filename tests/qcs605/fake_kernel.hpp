@@ -45,6 +45,10 @@ struct FakeV4l2Device {
   std::uint64_t frames_lost_no_buffer = 0;
 
   std::size_t frame_bytes() const { return static_cast<std::size_t>(stride) * height; }
+  bool multiplanar() const { return !(capabilities & V4L2_CAP_VIDEO_CAPTURE); }
+  std::uint32_t buffer_type() const {
+    return multiplanar() ? V4L2_BUF_TYPE_VIDEO_CAPTURE_MPLANE : V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  }
 
   // Fills the oldest queued buffer with `pixels` (row-major, width * bytes-per-pixel per row,
   // copied into the padded rows) and marks it done. With no buffer queued the frame is lost, as
@@ -85,12 +89,24 @@ struct FakeV4l2Device {
       }
       case VIDIOC_S_FMT: {
         auto* f = static_cast<v4l2_format*>(argument);
-        if (f->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return -EINVAL;
-        width = give_width ? give_width : f->fmt.pix.width;
-        height = give_height ? give_height : f->fmt.pix.height;
-        pixel_format = give_pixel_format ? give_pixel_format : f->fmt.pix.pixelformat;
+        if (f->type != buffer_type()) return -EINVAL;
+        const bool mp = f->type == V4L2_BUF_TYPE_VIDEO_CAPTURE_MPLANE;
+        width = give_width ? give_width : (mp ? f->fmt.pix_mp.width : f->fmt.pix.width);
+        height = give_height ? give_height : (mp ? f->fmt.pix_mp.height : f->fmt.pix.height);
+        pixel_format = give_pixel_format
+                           ? give_pixel_format
+                           : (mp ? f->fmt.pix_mp.pixelformat : f->fmt.pix.pixelformat);
         const std::uint32_t bpp = pixel_format == V4L2_PIX_FMT_Z16 ? 2 : 1;
         stride = width * bpp + extra_stride_bytes;
+        if (mp) {
+          f->fmt.pix_mp.width = width;
+          f->fmt.pix_mp.height = height;
+          f->fmt.pix_mp.pixelformat = pixel_format;
+          f->fmt.pix_mp.num_planes = 1;
+          f->fmt.pix_mp.plane_fmt[0].bytesperline = stride;
+          f->fmt.pix_mp.plane_fmt[0].sizeimage = stride * height;
+          return 0;
+        }
         f->fmt.pix.width = width;
         f->fmt.pix.height = height;
         f->fmt.pix.pixelformat = pixel_format;
@@ -100,7 +116,7 @@ struct FakeV4l2Device {
       }
       case VIDIOC_REQBUFS: {
         auto* r = static_cast<v4l2_requestbuffers*>(argument);
-        if (r->memory != V4L2_MEMORY_MMAP) return -EINVAL;
+        if (r->memory != V4L2_MEMORY_MMAP || r->type != buffer_type()) return -EINVAL;
         r->count = r->count < max_buffers ? r->count : max_buffers;
         buffers.assign(r->count, std::vector<std::uint8_t>(frame_bytes(), 0));
         queued.clear();
@@ -111,7 +127,13 @@ struct FakeV4l2Device {
       }
       case VIDIOC_QUERYBUF: {
         auto* b = static_cast<v4l2_buffer*>(argument);
-        if (b->index >= buffers.size()) return -EINVAL;
+        if (b->index >= buffers.size() || b->type != buffer_type()) return -EINVAL;
+        if (multiplanar()) {
+          if (b->length < 1 || !b->m.planes) return -EINVAL;
+          b->m.planes[0].length = static_cast<std::uint32_t>(buffers[b->index].size());
+          b->m.planes[0].m.mem_offset = b->index * 4096u;
+          return 0;
+        }
         b->length = static_cast<std::uint32_t>(buffers[b->index].size());
         b->m.offset = b->index * 4096u;
         return 0;
@@ -125,10 +147,19 @@ struct FakeV4l2Device {
         return 0;
       }
       case VIDIOC_DQBUF: {
-        if (!streaming) return -EINVAL;
+        auto* b = static_cast<v4l2_buffer*>(argument);
+        if (!streaming || b->type != buffer_type()) return -EINVAL;
         if (done.empty()) return -EAGAIN;
-        *static_cast<v4l2_buffer*>(argument) = done.front();
+        v4l2_plane* planes = b->m.planes;
+        *b = done.front();
         done.erase(done.begin());
+        if (multiplanar()) {
+          if (!planes) return -EINVAL;
+          planes[0].bytesused = b->bytesused;
+          b->bytesused = 0;
+          b->m.planes = planes;
+          b->length = 1;
+        }
         return 0;
       }
       case VIDIOC_STREAMON:
