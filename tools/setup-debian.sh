@@ -2,6 +2,10 @@
 # Installs everything sae needs to build and test on Debian 12 (run as root, or with sudo present).
 set -euo pipefail
 packages=(cmake ninja-build g++ clang clang-14 libclang-rt-14-dev libeigen3-dev libopencv-dev zlib1g-dev catch2)
+# --cross-aarch64: also the aarch64 cross compiler and qemu-user, for the cross-aarch64 preset.
+if [ "${1:-}" = "--cross-aarch64" ]; then
+  packages+=(g++-aarch64-linux-gnu qemu-user)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
