@@ -96,6 +96,8 @@ Status Engine::configure(const EngineOptions& options) {
                     static_cast<std::size_t>(options.visual.perception.features.max_features)) +
                     saved_map_->features().size() * sizeof(Pose2));
   }
+  if (external_reservation_bytes_ > 0)
+    budget_.add(external_reservation_name_, external_reservation_bytes_);
   s = budget_.check();
   if (!s) return s;
 
@@ -442,6 +444,7 @@ void Engine::tick() {
   // A tick that ends after the next deadline on the HAL clock is an overrun.
   const bool overrun = hal_.clock.now_ns() > now_ns + period_ns_;
   statistics_.record(host_ms, work_units, overrun);
+  record_tick_end(now_ns, command);
 }
 
 void Engine::run(double max_duration_s, TickObserver* observer) {

@@ -18,6 +18,7 @@
 #include "engine/output_hash.hpp"
 #include "engine/saved_map.hpp"
 #include "engine/slam_backend.hpp"
+#include "engine/tick_record.hpp"
 #include "engine/tick_statistics.hpp"
 #include "engine/visual_frontend.hpp"
 #include "fsm/mission.hpp"
@@ -77,6 +78,12 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   // Validates the options, lists every reservation against the budget (refusing a configuration
   // over budget with the full table) and reserves all storage.
   Status configure(const EngineOptions& options);
+  // A reservation made outside the engine for it (before configure(); e.g. a recording HAL's
+  // ring), listed and checked in the engine's memory budget with the engine's own.
+  void add_external_reservation(const char* name, std::size_t bytes) {
+    external_reservation_name_ = name;
+    external_reservation_bytes_ = bytes;
+  }
   const MemoryBudget& budget() const { return budget_; }
 
   // Commands. start(): calibrate the gyro standing still, then run the mission. pause(): hold
@@ -105,6 +112,8 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   const TickStatistics& statistics() const { return statistics_; }
   const EngineCounters& counters() const { return counters_; }
   std::uint64_t output_hash() const { return hash_.value(); }
+  // The last tick's end: its number, states, command, output hash and sub-hashes (tick_record.hpp).
+  const TickEnd& tick_end() const { return tick_end_; }
   hal::VelocityCommand last_command() const { return last_command_; }
   const SlamBackend& slam() const { return slam_; }
   const VisualFrontEnd& visual() const { return visual_; }
@@ -135,6 +144,8 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   void update_zero_velocity_hold(hal::TimeNs now_ns);
   // One tick of braking toward standstill inside the base's acceleration limits.
   hal::VelocityCommand brake() const;
+  // End of every tick: folds the sub-hashes and fills tick_end_ (tick_record.cpp).
+  void record_tick_end(hal::TimeNs now_ns, hal::VelocityCommand command);
 
   hal::Hal hal_;
   fsm::Mission& mission_;
@@ -184,6 +195,15 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   TickStatistics statistics_;
   EngineCounters counters_;
   OutputHash hash_;
+
+  // Record and replay (tick_record.cpp): sub-hashes and what they last saw.
+  const char* external_reservation_name_ = "";
+  std::size_t external_reservation_bytes_ = 0;
+  TickEnd tick_end_;
+  OutputHash perception_hash_, grid_hash_, slam_hash_, mission_hash_, motion_hash_;
+  std::uint64_t hashed_depth_frames_ = 0;
+  std::uint64_t hashed_snapshot_sequence_ = 0;
+  std::uint64_t hashed_plans_sent_ = 0;
 };
 
 }  // namespace sae::engine

@@ -186,13 +186,14 @@ Status apply_config_file(const std::string& path, EngineOptions& options) {
   return Status::ok();
 }
 
-std::string config_keys(const EngineOptions& options) {
+namespace {
+std::string key_lines(const EngineOptions& options, const char* real_format) {
   EngineOptions copy = options;
   std::string out;
   char buffer[160];
   for (const Key& k : kKeys) {
     if (k.kind == Kind::real)
-      std::snprintf(buffer, sizeof buffer, "%s = %g\n", k.name, *k.real_field(copy));
+      std::snprintf(buffer, sizeof buffer, real_format, k.name, *k.real_field(copy));
     else if (k.kind == Kind::flag)
       std::snprintf(buffer, sizeof buffer, "%s = %s\n", k.name,
                     *k.flag_field(copy) ? "true" : "false");
@@ -202,5 +203,11 @@ std::string config_keys(const EngineOptions& options) {
   }
   return out;
 }
+
+}  // namespace
+
+std::string config_keys(const EngineOptions& options) { return key_lines(options, "%s = %g\n"); }
+// 17 significant digits: strtod gives back the same double.
+std::string config_text(const EngineOptions& options) { return key_lines(options, "%s = %.17g\n"); }
 
 }  // namespace sae::engine

@@ -65,5 +65,8 @@ Status apply_config_value(const std::string& key, const std::string& value, Engi
                           const std::string& where);
 // Every known key with its current value, one per line.
 std::string config_keys(const EngineOptions& options);
+// The same lines with every number exact (17 significant digits), so apply_config_value() on them
+// rebuilds these options bit for bit (what a replay log records).
+std::string config_text(const EngineOptions& options);
 
 }  // namespace sae::engine

@@ -136,18 +136,26 @@ Status apply_sae_setting(const std::string& key, const std::string& value, SaeOp
                        "' (sae-sim --list-settings lists them)");
 }
 
-std::string sae_setting_keys(const SaeOptions& options) {
+namespace {
+std::string sae_lines(const SaeOptions& options, const char* real_format) {
   SaeOptions copy = options;
   std::string out;
   char buffer[160];
   for (const SaeKey& k : kSaeKeys) {
     if (k.real != nullptr)
-      std::snprintf(buffer, sizeof buffer, "%s = %g\n", k.name, *k.real(copy));
+      std::snprintf(buffer, sizeof buffer, real_format, k.name, *k.real(copy));
     else
       std::snprintf(buffer, sizeof buffer, "%s = %d\n", k.name, *k.integer(copy));
     out += buffer;
   }
   return out;
+}
+
+}  // namespace
+
+std::string sae_setting_keys(const SaeOptions& options) { return sae_lines(options, "%s = %g\n"); }
+std::string sae_setting_text(const SaeOptions& options) {
+  return sae_lines(options, "%s = %.17g\n");
 }
 
 }  // namespace sae::fsm

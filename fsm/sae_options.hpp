@@ -75,5 +75,7 @@ Status apply_sae_setting(const std::string& key, const std::string& value, SaeOp
                          const std::string& where);
 // Every sae.* key with its current value, one per line.
 std::string sae_setting_keys(const SaeOptions& options);
+// The same lines with every number exact (17 significant digits), for replay logs.
+std::string sae_setting_text(const SaeOptions& options);
 
 }  // namespace sae::fsm
