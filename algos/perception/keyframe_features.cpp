@@ -66,13 +66,24 @@ std::size_t KeyframeFeatures::valid_points() const {
   return n;
 }
 
+namespace {
+// Bit count by parallel sums: without -mpopcnt (the portable x86 build) __builtin_popcountll is a
+// call into libgcc's table loop, which took an eighth of a replay's time; this is exact anywhere.
+int bit_count(std::uint64_t x) {
+  x = x - ((x >> 1) & 0x5555555555555555ull);
+  x = (x & 0x3333333333333333ull) + ((x >> 2) & 0x3333333333333333ull);
+  x = (x + (x >> 4)) & 0x0F0F0F0F0F0F0F0Full;
+  return static_cast<int>((x * 0x0101010101010101ull) >> 56);
+}
+}  // namespace
+
 int hamming_distance(const Descriptor& a, const Descriptor& b) {
   int distance = 0;
   for (std::size_t w = 0; w < kDescriptorBytes; w += 8) {
     std::uint64_t x = 0, y = 0;
     std::memcpy(&x, a.bytes + w, 8);
     std::memcpy(&y, b.bytes + w, 8);
-    distance += __builtin_popcountll(x ^ y);
+    distance += bit_count(x ^ y);
   }
   return distance;
 }
