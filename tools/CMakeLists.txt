@@ -1,6 +1,7 @@
 # Everything, for tools, tests and benchmarks.
 add_library(sae_all INTERFACE)
-target_link_libraries(sae_all INTERFACE sae_engine sae_fsm sae_algos sae_platform_sim sae_hal)
+target_link_libraries(sae_all INTERFACE sae_engine sae_fsm sae_algos sae_platform_sim sae_platform_replay
+  sae_hal)
 
 add_subdirectory(common)
 

@@ -18,6 +18,7 @@
 #include "fsm/fe_mission.hpp"
 #include "fsm/route_mission.hpp"
 #include "fsm/sae_mission.hpp"
+#include "platform/replay/recording_hal.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
 #include "tools/common/outputs.hpp"
@@ -49,7 +50,8 @@ const char* kUsage =
     "                   segment; default), seeded, rich, medium or bare everywhere\n"
     "  --relocalise-poses N  with --load-map: instead of exploring, set the robot down at N\n"
     "                   poses fixed by the world and count the relocalisations "
-    "(relocalisation.png)\n";
+    "(relocalisation.png)\n"
+    "  --record FILE    write every HAL read and each tick's end to a replay log (sae-replay)\n";
 
 struct Arguments {
   std::string world;
@@ -66,6 +68,7 @@ struct Arguments {
   std::string save_frames;
   sim::TextureAssignment textures = sim::TextureAssignment::automatic;
   std::string load_map;
+  std::string record;
   std::uint64_t relocalise_poses = 0;
   bool quiet = false;
   bool list_settings = false;
@@ -148,6 +151,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       if (!parse_u64(need("N"), a.relocalise_poses) || a.relocalise_poses < 1 ||
           a.relocalise_poses > 10000)
         return Status::error("--relocalise-poses needs a pose count in [1, 10000]");
+    } else if (flag == "--record") {
+      const char* v = need("FILE");
+      if (!v) return Status::error("--record needs a file");
+      a.record = v;
     } else if (flag == "--config") {
       const char* v = need("FILE");
       if (!v) return Status::error("--config needs a file");
@@ -173,6 +180,9 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
   }
   if (a.generate && !a.world.empty())
     return Status::error("give either --world or --generate, not both");
+  if (!a.record.empty() && !a.load_map.empty())
+    return Status::error(
+        "--record cannot record a run with --load-map (the log does not hold the map)");
   if (a.relocalise_poses > 0 && a.load_map.empty())
     return Status::error("--relocalise-poses needs --load-map (the map to relocalise in)");
   return Status::ok();
@@ -681,10 +691,19 @@ int main(int argc, char** argv) {
       return fail(Status::error(args.save_frames + ": cannot create folder: " + made.message()));
     frame_recorder = std::make_unique<FrameRecorder>(devices.stereo, args.save_frames);
   }
-  engine::Engine engine(frame_recorder ? hal::Hal{devices.clock, devices.depth, devices.imu,
-                                                  devices.drive, *frame_recorder}
-                                       : devices,
-                        *mission);
+  const hal::Hal tool_devices = frame_recorder ? hal::Hal{devices.clock, devices.depth, devices.imu,
+                                                          devices.drive, *frame_recorder}
+                                               : devices;
+  // --record: every HAL call goes through the recorder's ring (in the engine's memory budget).
+  std::unique_ptr<replay::RecordingHal> recording;
+  if (!args.record.empty()) {
+    recording = std::make_unique<replay::RecordingHal>(tool_devices);
+    s = recording->reserve(replay::RecordingOptions{});
+    if (!s) return fail(s.with_context("--record"));
+  }
+  engine::Engine engine(recording ? recording->hal() : tool_devices, *mission);
+  if (recording)
+    engine.add_external_reservation("recording ring", recording->ring().capacity_bytes());
   // The saved map lives as long as the engine (start-up: reserved and read before the run).
   engine::LoadedMap saved_map;
   if (!args.load_map.empty()) {
@@ -696,6 +715,23 @@ int main(int argc, char** argv) {
   }
   s = engine.configure(options);
   if (!s) return fail(s.with_context("engine configuration"));
+  if (recording) {
+    replay::LogMetadata metadata;
+    metadata.build = replay::this_build();
+    metadata.config.engine_config = engine::config_text(options);
+    metadata.mission.strategy = args.strategy;
+    if (args.strategy == "sae") metadata.mission.settings = fsm::sae_setting_text(sae_options);
+    metadata.mission.footprint_radius_m = sim_options.robot.footprint_radius_m;
+    metadata.mission.time_limit_s = args.duration_s;
+    metadata.mission.waypoints = tour;
+    metadata.run.seed = args.seed;
+    metadata.run.world = world_name;
+    metadata.run.backend = "sim";
+    metadata.run.drift = args.drift;
+    metadata.run.duration_s = args.duration_s;
+    s = recording->open(args.record, metadata);
+    if (!s) return fail(s.with_context("--record"));
+  }
 
   std::error_code ec;
   std::filesystem::create_directories(args.out, ec);
@@ -725,6 +761,12 @@ int main(int argc, char** argv) {
                    1) +
                40.0);
     engine.run(30.0 + per_pose_s * static_cast<double>(poses.size()), probe.get());
+  } else if (recording) {
+    replay::RecordingObserver recording_observer(*recording, engine, &recorder);
+    engine.run(args.duration_s, &recording_observer);
+    s = recording_observer.status;
+    if (s) s = recording->close();
+    if (!s) return fail(s.with_context("--record"));
   } else {
     engine.run(args.duration_s, &recorder);
   }
