@@ -35,3 +35,16 @@ if(NOT SAE_SANITIZE)
     add_test(NAME ${name} COMMAND ${name})
   endforeach()
 endif()
+
+# Golden logs (tests/golden/): each replayed bit-exactly by sae-replay against its blessed line;
+# tests/golden/bless.sh re-records them when a change of behaviour is meant.
+file(GLOB SAE_GOLDEN_LOGS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/golden/*.log.tar.xz)
+foreach(archive ${SAE_GOLDEN_LOGS})
+  get_filename_component(file ${archive} NAME)
+  string(REPLACE ".log.tar.xz" "" name ${file})
+  add_test(NAME golden_${name} COMMAND ${CMAKE_COMMAND} -DREPLAY=$<TARGET_FILE:sae-replay>
+    -DARCHIVE=${archive} -DNAME=${name} -DEXPECTED=${CMAKE_CURRENT_SOURCE_DIR}/golden/${name}.expected
+    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/golden/${name} "-DEMULATOR=${CMAKE_CROSSCOMPILING_EMULATOR}"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/golden/replay_golden.cmake)
+  set_tests_properties(golden_${name} PROPERTIES LABELS golden)
+endforeach()

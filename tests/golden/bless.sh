@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Re-blesses every golden log: builds sae-sim and sae-replay (release preset), records each run of
+# runs.txt, checks the new log replays, and replaces <name>.log.tar.xz and <name>.expected. Run it
+# only when a change of behaviour is meant, and commit the new files with that change:
+#   tests/golden/bless.sh            (from the repository root; BUILD_PRESET=... for another build)
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+preset=${BUILD_PRESET:-release}
+cd "$root"
+cmake --preset "$preset" > /dev/null
+cmake --build --preset "$preset" --target sae-sim sae-replay
+bin="$root/build/$preset/bin"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+while IFS='|' read -r name args; do
+  [[ "$name" =~ ^[[:space:]]*(#|$) ]] && continue
+  name=$(echo "$name" | tr -d '[:space:]')
+  echo "== $name: sae-sim $args"
+  # shellcheck disable=SC2086  # the arguments are words
+  "$bin/sae-sim" $args --quiet --out "$work/$name" --record "$work/$name.log"
+  summary="$work/$name/summary.json"
+  hash=$(sed -n 's/.*"output_hash": "\([0-9a-f]*\)".*/\1/p' "$summary")
+  ticks=$(sed -n 's/.*"ticks": \([0-9]*\).*/\1/p' "$summary")
+  expected="OK $ticks ticks, output_hash $hash"
+  got=$("$bin/sae-replay" "$work/$name.log" --quiet)
+  if [[ "$got" != "$expected" ]]; then
+    echo "bless.sh: $name: the new log does not replay: '$got' (want '$expected')" >&2
+    exit 1
+  fi
+  (cd "$work" && cmake -E tar cJf "$here/$name.log.tar.xz" "$name.log")
+  echo "$expected" > "$here/$name.expected"
+  echo "   $expected; $(du -h "$here/$name.log.tar.xz" | cut -f1) packed"
+done < "$here/runs.txt"
