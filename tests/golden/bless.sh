@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Re-blesses every golden log: builds sae-sim and sae-replay (release preset), records each run of
-# runs.txt, checks the new log replays, and replaces <name>.log.tar.xz and <name>.expected. Run it
+# Re-blesses the golden logs: builds sae-sim and sae-replay (release preset), records again each
+# run of runs.txt whose log no longer replays (every run with BLESS_ALL=1), checks the new log
+# replays, and replaces <name>.log.tar.xz and <name>.expected. Run it
 # only when a change of behaviour is meant, and commit the new files with that change:
 #   tests/golden/bless.sh            (from the repository root; BUILD_PRESET=... for another build)
 set -euo pipefail
@@ -11,11 +12,24 @@ cd "$root"
 cmake --preset "$preset" > /dev/null
 cmake --build --preset "$preset" --target sae-sim sae-replay
 bin="$root/build/$preset/bin"
+# glibc picks FMA variants of sin, cos, sincos, atan2, log and pow by CPU at load time, and they
+# give other last bits (engine/libm.md): record and replay with its baseline variants, so the
+# golden bits do not depend on which x86 CPU blessed or replays them. replay_golden.cmake sets
+# the same.
+export GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-FMA4
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 while IFS='|' read -r name args; do
   [[ "$name" =~ ^[[:space:]]*(#|$) ]] && continue
   name=$(echo "$name" | tr -d '[:space:]')
+  # A golden log that still replays to its blessed line is kept (no churn in the repository).
+  if [[ -f "$here/$name.log.tar.xz" && -f "$here/$name.expected" && -z "${BLESS_ALL:-}" ]]; then
+    (cd "$work" && cmake -E tar xf "$here/$name.log.tar.xz")
+    if [[ "$("$bin/sae-replay" "$work/$name.log" --quiet 2> /dev/null)" == "$(cat "$here/$name.expected")" ]]; then
+      echo "== $name: still replays, kept (BLESS_ALL=1 records it again anyway)"
+      continue
+    fi
+  fi
   echo "== $name: sae-sim $args"
   # shellcheck disable=SC2086  # the arguments are words
   "$bin/sae-sim" $args --quiet --out "$work/$name" --record "$work/$name.log"
