@@ -60,7 +60,7 @@ Status SlamBackend::reserve(const SlamOptions& options, std::size_t keyframe_cap
 }
 
 Eigen::Matrix3d SlamBackend::odometry_information(const Pose2& delta) const {
-  const double d = std::hypot(delta.x, delta.y);
+  const double d = sae::length(delta.x, delta.y);
   const double turn = std::fabs(delta.yaw);
   const double sigma_t = options_.translation_sigma_floor_m + options_.translation_sigma_per_m * d;
   const double sigma_r = options_.heading_sigma_floor_rad + options_.heading_sigma_per_rad * turn +

@@ -51,7 +51,7 @@ Status KeyframePolicy::configure(const KeyframePolicyOptions& options) {
 
 bool KeyframePolicy::due(const Pose2& pose, hal::TimeNs now_ns) const {
   if (!have_last_) return true;
-  if (std::hypot(pose.x - last_pose_.x, pose.y - last_pose_.y) >= options_.distance_m) return true;
+  if (sae::length(pose.x - last_pose_.x, pose.y - last_pose_.y) >= options_.distance_m) return true;
   if (std::fabs(wrap_angle(pose.yaw - last_pose_.yaw)) >= options_.angle_rad) return true;
   if (options_.max_interval_s > 0.0 &&
       hal::to_seconds(now_ns - last_ns_) >= options_.max_interval_s)

@@ -25,7 +25,7 @@ double point_segment_distance(Point2 p, Point2 a, Point2 b) {
   double t = 0.0;
   if (length_squared > 1e-18)
     t = clamp(((p.x - a.x) * ex + (p.y - a.y) * ey) / length_squared, 0.0, 1.0);
-  return std::hypot(p.x - (a.x + t * ex), p.y - (a.y + t * ey));
+  return sae::length(p.x - (a.x + t * ex), p.y - (a.y + t * ey));
 }
 
 // Moves `value` toward `target` by at most `step`.
@@ -482,7 +482,7 @@ void MotionPlanner::add_unobserved_sites(const MotionInput& input) {
       const Point2 c = grid.center_of({x, y});
       const double dx = std::max(0.0, std::fabs(c.x - position.x) - half_cell_m);
       const double dy = std::max(0.0, std::fabs(c.y - position.y) - half_cell_m);
-      const double square_m = std::hypot(dx, dy);
+      const double square_m = sae::length(dx, dy);
       // Under the footprint now: the robot stands there, so it is free whatever the map says.
       if (square_m < footprint_m || square_m > reach_m) continue;
       if (scan_clears(input, c)) continue;
@@ -515,7 +515,7 @@ bool MotionPlanner::scan_clears(const MotionInput& input, Point2 point) const {
   const double h = unobserved_half_cell_m_;
   const double near_dx = std::max(0.0, std::fabs(point.x - sensor.x) - h);
   const double near_dy = std::max(0.0, std::fabs(point.y - sensor.y) - h);
-  if (std::hypot(near_dx, near_dy) < geometry.options().min_range_m) return false;
+  if (sae::length(near_dx, near_dy) < geometry.options().min_range_m) return false;
   // Bearings fall with the beam index (image columns grow to the right).
   const double left_rad = geometry.bearing_rad(0), right_rad = geometry.bearing_rad(beams - 1);
   double lo_rad = kInfinity, hi_rad = -kInfinity, far_m = 0.0;
@@ -527,7 +527,7 @@ bool MotionPlanner::scan_clears(const MotionInput& input, Point2 point) const {
     if (bearing > left_rad || bearing < right_rad) return false;
     lo_rad = std::min(lo_rad, bearing);
     hi_rad = std::max(hi_rad, bearing);
-    far_m = std::max(far_m, std::hypot(local.x, local.y));
+    far_m = std::max(far_m, sae::length(local.x, local.y));
   }
   if (far_m > geometry.options().max_range_m) return false;
   for (std::size_t beam = 0; beam < beams; ++beam) {
@@ -610,7 +610,7 @@ void MotionPlanner::update_path_projection(Point2 position) {
           ((position.x - a.x) * (b.x - a.x) + (position.y - a.y) * (b.y - a.y)) / (length * length),
           0.0, 1.0);
     const double d =
-        std::hypot(position.x - (a.x + t * (b.x - a.x)), position.y - (a.y + t * (b.y - a.y)));
+        sae::length(position.x - (a.x + t * (b.x - a.x)), position.y - (a.y + t * (b.y - a.y)));
     if (d < best_d) {
       best_d = d;
       best_segment = seg;
@@ -820,7 +820,7 @@ Point2 MotionPlanner::detour_carrot(Point2 position, Point2 carrot, double carro
   const Point2 ahead = point_at_arc_length(std::min(total_m, carrot_s + step_m));
   const Point2 behind = point_at_arc_length(std::max(0.0, carrot_s - step_m));
   const double tx = ahead.x - behind.x, ty = ahead.y - behind.y;
-  const double norm = std::hypot(tx, ty);
+  const double norm = sae::length(tx, ty);
   // The carrot itself, if the straight way there is open (the path only bends around something).
   if (clearance_at(carrot) >= inflated_m && line_is_clear(carrot)) return carrot;
   if (options_.detour_max_m > 0.0 && norm > 1e-9) {

@@ -42,8 +42,11 @@ struct Pose2 {
   Point2 position() const { return {x, y}; }
 };
 
-inline double distance(const Point2& a, const Point2& b) {
-  return std::hypot(a.x - b.x, a.y - b.y);
-}
+// sqrt(x^2 + y^2) from IEEE 754 operations only (sqrt is correctly rounded everywhere): glibc's
+// hypot gives other last bits on aarch64 than on x86, which broke replays across the two
+// (engine/libm.md). The engine's lengths are metres, far from overflow and underflow.
+inline double length(double x, double y) { return std::sqrt(x * x + y * y); }
+
+inline double distance(const Point2& a, const Point2& b) { return length(a.x - b.x, a.y - b.y); }
 
 }  // namespace sae

@@ -12,11 +12,6 @@ cd "$root"
 cmake --preset "$preset" > /dev/null
 cmake --build --preset "$preset" --target sae-sim sae-replay
 bin="$root/build/$preset/bin"
-# glibc picks FMA variants of sin, cos, sincos, atan2, log and pow by CPU at load time, and they
-# give other last bits (engine/libm.md): record and replay with its baseline variants, so the
-# golden bits do not depend on which x86 CPU blessed or replays them. replay_golden.cmake sets
-# the same.
-export GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-FMA4
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 while IFS='|' read -r name args; do

@@ -8,9 +8,7 @@ execute_process(COMMAND "${CMAKE_COMMAND}" -E tar xf "${ARCHIVE}" WORKING_DIRECT
 if(NOT unpacked EQUAL 0)
   message(FATAL_ERROR "${ARCHIVE}: cannot unpack (${unpacked})")
 endif()
-# glibc's baseline math variants, as bless.sh records with (engine/libm.md).
-execute_process(COMMAND "${CMAKE_COMMAND}" -E env GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-FMA4
-  ${EMULATOR} "${REPLAY}" "${WORK}/${NAME}.log"
+execute_process(COMMAND ${EMULATOR} "${REPLAY}" "${WORK}/${NAME}.log"
   OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE replayed)
 file(READ "${EXPECTED}" expected)
 file(REMOVE_RECURSE "${WORK}")
