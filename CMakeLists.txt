@@ -22,6 +22,11 @@ target_compile_options(sae_build_flags INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Werror
   -ffp-contract=off -fno-fast-math)
 target_include_directories(sae_build_flags INTERFACE ${PROJECT_SOURCE_DIR})
+# Eigen's vectorised code is not the same arithmetic everywhere: its NEON multiply-add is fused and
+# its packet reductions sum in another order, so aarch64 and x86 disagreed in the last bits of the
+# pose-graph optimiser (engine/libm.md). Scalar Eigen gives the same bits on both. Every target
+# gets it (it changes Eigen's alignment, so all code must agree).
+target_compile_definitions(sae_build_flags INTERFACE EIGEN_DONT_VECTORIZE)
 if(SAE_SANITIZE)
   target_compile_options(sae_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=all)
