@@ -30,6 +30,11 @@ target_include_directories(sae_build_flags INTERFACE ${PROJECT_SOURCE_DIR})
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   target_compile_options(sae_build_flags INTERFACE -mpopcnt)
 endif()
+# Eigen's vectorised code is not the same arithmetic everywhere: its NEON multiply-add is fused and
+# its packet reductions sum in another order, so aarch64 and x86 disagreed in the last bits of the
+# pose-graph optimiser (engine/libm.md). Scalar Eigen gives the same bits on both. Every target
+# gets it (it changes Eigen's alignment, so all code must agree).
+target_compile_definitions(sae_build_flags INTERFACE EIGEN_DONT_VECTORIZE)
 if(SAE_SANITIZE)
   target_compile_options(sae_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=all)

@@ -92,6 +92,8 @@ Status Engine::configure(const EngineOptions& options) {
                     static_cast<std::size_t>(options.visual.perception.features.max_features)) +
                     saved_map_->features().size() * sizeof(Pose2));
   }
+  if (external_reservation_bytes_ > 0)
+    budget_.add(external_reservation_name_, external_reservation_bytes_);
   s = budget_.check();
   if (!s) return s;
 
@@ -451,6 +453,8 @@ void Engine::tick() {
   last_command_ = command;
   hash_.add_double(command.linear_m_s);
   hash_.add_double(command.angular_rad_s);
+  // The tick-end record's sub-hashes (tick_record.cpp) are the output hash's: charged with it.
+  record_tick_end(now_ns, command);
   charge(TickStage::motion, start);
 
   // A tick that ends after the next deadline on the HAL clock is an overrun.

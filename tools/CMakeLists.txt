@@ -6,7 +6,7 @@ if(SAE_ENGINE_ONLY)
 endif()
 # Everything, for tools, tests and benchmarks.
 add_library(sae_all INTERFACE)
-target_link_libraries(sae_all INTERFACE sae_engine sae_fsm sae_algos sae_platform_sim sae_platform_qcs605
+target_link_libraries(sae_all INTERFACE sae_engine sae_fsm sae_algos sae_platform_sim sae_platform_qcs605 sae_platform_replay
   sae_hal)
 
 add_subdirectory(common)
