@@ -312,17 +312,7 @@ void Engine::take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units) {
   hash_.add_double(pose_map_.x);
   hash_.add_double(pose_map_.y);
   hash_.add_double(pose_map_.yaw);
-  if (!changed.empty()) {
-    hash_.add_u64((static_cast<std::uint64_t>(changed.min_x) << 32) |
-                  static_cast<std::uint32_t>(changed.min_y));
-    hash_.add_u64((static_cast<std::uint64_t>(changed.max_x) << 32) |
-                  static_cast<std::uint32_t>(changed.max_y));
-    const auto row_cells = static_cast<std::size_t>(changed.max_x - changed.min_x + 1);
-    for (int y = changed.min_y; y <= changed.max_y; ++y)
-      hash_.add_floats(snapshot_.grid.cells().data() + snapshot_.grid.index({changed.min_x, y}),
-                       row_cells);
-    work_units += row_cells * static_cast<std::size_t>(changed.max_y - changed.min_y + 1);
-  }
+  work_units += hash_.add_cells(snapshot_.grid, changed);
   work_units += keyframes_.size();
 }
 

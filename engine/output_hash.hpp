@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <cstring>
 
+#include "algos/mapping/occupancy_grid.hpp"
+
 namespace sae::engine {
 
 class OutputHash {
@@ -33,6 +35,16 @@ class OutputHash {
       std::memcpy(&bits, values + i, sizeof bits);
       add_u64(bits);
     }
+  }
+  // The box's corners, then its cells row by row. Returns the cells folded (work units).
+  std::size_t add_cells(const algos::OccupancyGrid& grid, const algos::CellBox& box) {
+    if (box.empty()) return 0;
+    add_u64((static_cast<std::uint64_t>(box.min_x) << 32) | static_cast<std::uint32_t>(box.min_y));
+    add_u64((static_cast<std::uint64_t>(box.max_x) << 32) | static_cast<std::uint32_t>(box.max_y));
+    const auto row_cells = static_cast<std::size_t>(box.max_x - box.min_x + 1);
+    for (int y = box.min_y; y <= box.max_y; ++y)
+      add_floats(grid.cells().data() + grid.index({box.min_x, y}), row_cells);
+    return row_cells * static_cast<std::size_t>(box.max_y - box.min_y + 1);
   }
   std::uint64_t value() const { return state_; }
 

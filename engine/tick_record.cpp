@@ -33,18 +33,8 @@ void Engine::record_tick_end(hal::TimeNs now_ns, hal::VelocityCommand command) {
   // Grid: the cells the planners saw, folded once per snapshot (only the changed box is copied).
   if (snapshot_.sequence != hashed_snapshot_sequence_) {
     hashed_snapshot_sequence_ = snapshot_.sequence;
-    const algos::CellBox changed = snapshot_.changed;
     grid_hash_.add_u64(snapshot_.sequence);
-    if (!changed.empty()) {
-      grid_hash_.add_u64((static_cast<std::uint64_t>(changed.min_x) << 32) |
-                         static_cast<std::uint32_t>(changed.min_y));
-      grid_hash_.add_u64((static_cast<std::uint64_t>(changed.max_x) << 32) |
-                         static_cast<std::uint32_t>(changed.max_y));
-      const auto row_cells = static_cast<std::size_t>(changed.max_x - changed.min_x + 1);
-      for (int y = changed.min_y; y <= changed.max_y; ++y)
-        grid_hash_.add_floats(
-            snapshot_.grid.cells().data() + snapshot_.grid.index({changed.min_x, y}), row_cells);
-    }
+    grid_hash_.add_cells(snapshot_.grid, snapshot_.changed);
   }
 
   // SLAM: the graph's size, its corrections and the back-end's progress.
