@@ -194,7 +194,7 @@ std::uint64_t VisualFrontEnd::step(const algos::KeyframeStore& keyframes,
   ready_index_ = -1;
   std::uint64_t spent = 0;
   while (queued_ > 0) {
-    const std::uint64_t next = next_slice_work_units(keyframes);
+    const std::uint64_t next = next_slice_work_units();
     // reserve() checked that every slice fits the budget by itself.
     if (spent + next > options_.work_units_per_tick) break;
     spent += next;
@@ -210,8 +210,7 @@ std::uint64_t VisualFrontEnd::step(const algos::KeyframeStore& keyframes,
   return spent;
 }
 
-std::uint64_t VisualFrontEnd::next_slice_work_units(const algos::KeyframeStore& keyframes) const {
-  (void)keyframes;
+std::uint64_t VisualFrontEnd::next_slice_work_units() const {
   const std::size_t features = current_.size();
   switch (stage_) {
     case Stage::begin:

@@ -184,7 +184,7 @@ class VisualFrontEnd {
     std::uint32_t keyframe = 0;
     std::uint64_t taken_tick = 0;
   };
-  std::uint64_t next_slice_work_units(const algos::KeyframeStore& keyframes) const;
+  std::uint64_t next_slice_work_units() const;
   // Runs the next slice of the head capture; true when its keyframe is done.
   bool run_slice(const algos::KeyframeStore& keyframes, const algos::slam::PoseGraph& graph,
                  LoopClosureSink& sink);
