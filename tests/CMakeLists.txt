@@ -11,7 +11,7 @@ if(SAE_ENGINE_ONLY)
   target_include_directories(sae_catch_main_engine SYSTEM PUBLIC
     ${CMAKE_CURRENT_BINARY_DIR}/catch2-include)
   target_link_libraries(sae_catch_main_engine PUBLIC sae_engine sae_fsm sae_algos
-    sae_platform_qcs605 sae_hal)
+    sae_platform_qcs605 sae_platform_replay sae_hal)
   target_compile_definitions(sae_catch_main_engine PUBLIC SAE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   file(GLOB SAE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
   set(SAE_ALLOC_TEST_SOURCES "")
