@@ -1,3 +1,19 @@
+# Golden logs (tests/golden/): each replayed bit-exactly by sae-replay against its blessed line;
+# tests/golden/bless.sh re-records them when a change of behaviour is meant. In the engine-side
+# (cross) build they replay under the emulator: the same bits on aarch64.
+function(sae_add_golden_tests)
+file(GLOB SAE_GOLDEN_LOGS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/golden/*.log.tar.xz)
+foreach(archive ${SAE_GOLDEN_LOGS})
+  get_filename_component(file ${archive} NAME)
+  string(REPLACE ".log.tar.xz" "" name ${file})
+  add_test(NAME golden_${name} COMMAND ${CMAKE_COMMAND} -DREPLAY=$<TARGET_FILE:sae-replay>
+    -DARCHIVE=${archive} -DNAME=${name} -DEXPECTED=${CMAKE_CURRENT_SOURCE_DIR}/golden/${name}.expected
+    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/golden/${name} "-DEMULATOR=${CMAKE_CROSSCOMPILING_EMULATOR}"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/golden/replay_golden.cmake)
+  set_tests_properties(golden_${name} PROPERTIES LABELS golden)
+endforeach()
+endfunction()
+
 # The engine-side build (SAE_ENGINE_ONLY, e.g. the cross-aarch64 preset under qemu): the tests
 # whose sources use no simulator, no tool library and no OpenCV, with a Catch2 main of their own.
 # Catch2 is reached through a folder holding only its headers: its package points at /usr/include,
@@ -32,6 +48,7 @@ if(SAE_ENGINE_ONLY)
     endif()
     add_test(NAME ${name} COMMAND ${name})
   endforeach()
+  sae_add_golden_tests()
   return()
 endif()
 
@@ -73,15 +90,4 @@ if(NOT SAE_SANITIZE)
   endforeach()
 endif()
 
-# Golden logs (tests/golden/): each replayed bit-exactly by sae-replay against its blessed line;
-# tests/golden/bless.sh re-records them when a change of behaviour is meant.
-file(GLOB SAE_GOLDEN_LOGS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/golden/*.log.tar.xz)
-foreach(archive ${SAE_GOLDEN_LOGS})
-  get_filename_component(file ${archive} NAME)
-  string(REPLACE ".log.tar.xz" "" name ${file})
-  add_test(NAME golden_${name} COMMAND ${CMAKE_COMMAND} -DREPLAY=$<TARGET_FILE:sae-replay>
-    -DARCHIVE=${archive} -DNAME=${name} -DEXPECTED=${CMAKE_CURRENT_SOURCE_DIR}/golden/${name}.expected
-    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/golden/${name} "-DEMULATOR=${CMAKE_CROSSCOMPILING_EMULATOR}"
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/golden/replay_golden.cmake)
-  set_tests_properties(golden_${name} PROPERTIES LABELS golden)
-endforeach()
+sae_add_golden_tests()

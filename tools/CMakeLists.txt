@@ -2,6 +2,7 @@ if(SAE_ENGINE_ONLY)
   # The engine side: the device program and the OpenCV-free part of common only.
   add_subdirectory(common)
   add_subdirectory(sae-run)
+  add_subdirectory(sae-replay)  # the golden logs replay under qemu-aarch64 too
   return()
 endif()
 # Everything, for tools, tests and benchmarks.
