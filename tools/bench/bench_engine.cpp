@@ -21,6 +21,7 @@
 #include "platform/sim/world.hpp"
 #include "tools/bench/support.hpp"
 #include "tools/common/route.hpp"
+#include "tools/common/settings.hpp"
 
 namespace {
 // Passes the simulated camera through and measures its read(), where the simulator renders.
@@ -106,29 +107,16 @@ int run_mission(int argc, char** argv) {
     return 1;
   }
   const engine::EngineOptions options;
-  algos::OccupancyGrid geometry;  // start-up only: the snapshot geometry the planners size for
-  if (s = geometry.reserve(options.map); !s) {
-    std::fprintf(stderr, "bench_engine: %s\n", s.message().c_str());
-    return 1;
-  }
   fsm::SaeMission sae;
   fsm::FeMission fe;
   fsm::Mission* mission = nullptr;
-  if (strategy == "sae") {
-    fsm::SaeOptions o;
-    o.explorer.costmap.footprint_radius_m = sim_options.robot.footprint_radius_m;
-    o.max_discovery_s = std::min(o.max_discovery_s, duration_s);
-    s = sae.reserve(o, geometry);
-    mission = &sae;
-  } else {
-    fsm::FeMissionOptions o;
-    o.explorer.costmap.footprint_radius_m = sim_options.robot.footprint_radius_m;
-    o.max_exploration_s = duration_s;
-    s = fe.reserve(o, geometry);
-    mission = &fe;
-  }
-  if (!s) {
-    std::fprintf(stderr, "bench_engine: mission: %s\n", s.message().c_str());
+  fsm::SaeOptions sae_options;
+  sae_options.max_discovery_s = std::min(sae_options.max_discovery_s, duration_s);
+  if (s = tools::reserve_exploration_mission(strategy, options.map, sae_options,
+                                             sim_options.robot.footprint_radius_m, duration_s, sae,
+                                             fe, mission);
+      !s) {
+    std::fprintf(stderr, "bench_engine: %s\n", s.message().c_str());
     return 1;
   }
   engine::Engine engine(sim.hal(), *mission);

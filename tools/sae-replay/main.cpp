@@ -16,6 +16,7 @@
 #include "fsm/sae_mission.hpp"
 #include "platform/replay/log_reader.hpp"
 #include "platform/replay/replay_hal.hpp"
+#include "tools/common/settings.hpp"
 
 namespace {
 
@@ -171,23 +172,15 @@ int main(int argc, char** argv) {
   fsm::FeMission fe;
   fsm::SaeMission sae_mission;
   fsm::Mission* mission = nullptr;
-  algos::OccupancyGrid geometry;  // start-up only: the snapshot geometry the planners size for
   if (meta.mission.strategy == "route") {
     s = route.reserve(fsm::RouteOptions{});
     if (s) s = route.set_route(meta.mission.waypoints.data(), meta.mission.waypoints.size());
     mission = &route;
-  } else if (meta.mission.strategy == "sae") {
-    s = geometry.reserve(options.map);
-    sae_options.explorer.costmap.footprint_radius_m = meta.mission.footprint_radius_m;
-    if (s) s = sae_mission.reserve(sae_options, geometry);
-    mission = &sae_mission;
-  } else if (meta.mission.strategy == "fe") {
-    s = geometry.reserve(options.map);
-    fsm::FeMissionOptions fe_options;
-    fe_options.explorer.costmap.footprint_radius_m = meta.mission.footprint_radius_m;
-    fe_options.max_exploration_s = meta.mission.time_limit_s;
-    if (s) s = fe.reserve(fe_options, geometry);
-    mission = &fe;
+  } else if (meta.mission.strategy == "sae" || meta.mission.strategy == "fe") {
+    // SAE's discovery cap came with its recorded settings.
+    s = tools::reserve_exploration_mission(meta.mission.strategy, options.map, sae_options,
+                                           meta.mission.footprint_radius_m,
+                                           meta.mission.time_limit_s, sae_mission, fe, mission);
   } else {
     return cannot(path + ": mission record: strategy '" + meta.mission.strategy +
                   "' cannot be replayed (known: sae, fe, route)");

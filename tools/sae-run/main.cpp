@@ -242,24 +242,11 @@ int main(int argc, char** argv) {
   fsm::SaeMission sae_mission;
   fsm::FeMission fe_mission;
   fsm::Mission* mission = nullptr;
-  {
-    algos::OccupancyGrid geometry;
-    s = geometry.reserve(options.map);
-    if (!s) return fail(s.with_context("engine configuration"));
-    if (args.strategy == "sae") {
-      sae_options.explorer.costmap.footprint_radius_m = board.base.limits.footprint_radius_m;
-      sae_options.max_discovery_s = std::min(sae_options.max_discovery_s, args.duration_s);
-      s = sae_mission.reserve(sae_options, geometry);
-      mission = &sae_mission;
-    } else {
-      fsm::FeMissionOptions fe_options;
-      fe_options.explorer.costmap.footprint_radius_m = board.base.limits.footprint_radius_m;
-      fe_options.max_exploration_s = args.duration_s;
-      s = fe_mission.reserve(fe_options, geometry);
-      mission = &fe_mission;
-    }
-    if (!s) return fail(s.with_context(args.strategy + " mission"));
-  }
+  sae_options.max_discovery_s = std::min(sae_options.max_discovery_s, args.duration_s);
+  s = tools::reserve_exploration_mission(args.strategy, options.map, sae_options,
+                                         board.base.limits.footprint_radius_m, args.duration_s,
+                                         sae_mission, fe_mission, mission);
+  if (!s) return fail(s);
   engine::Engine engine(backend.hal(), *mission);
   s = engine.configure(options);
   if (!s) return fail(s.with_context("engine configuration"));

@@ -656,25 +656,12 @@ int main(int argc, char** argv) {
     s = route.set_route(tour.data(), tour.size());
     if (!s) return fail(s);
     mission = &route;
-  } else if (args.strategy == "sae") {
-    algos::OccupancyGrid geometry;  // start-up only: the snapshot geometry the planners size for
-    s = geometry.reserve(options.map);
-    if (!s) return fail(s.with_context("engine configuration"));
-    sae_options.explorer.costmap.footprint_radius_m = sim_options.robot.footprint_radius_m;
-    sae_options.max_discovery_s = std::min(sae_options.max_discovery_s, args.duration_s);
-    s = sae_mission.reserve(sae_options, geometry);
-    if (!s) return fail(s.with_context("sae mission"));
-    mission = &sae_mission;
   } else {
-    algos::OccupancyGrid geometry;  // start-up only: the snapshot geometry the planners size for
-    s = geometry.reserve(options.map);
-    if (!s) return fail(s.with_context("engine configuration"));
-    fsm::FeMissionOptions fe_options;
-    fe_options.explorer.costmap.footprint_radius_m = sim_options.robot.footprint_radius_m;
-    fe_options.max_exploration_s = args.duration_s;
-    s = fe.reserve(fe_options, geometry);
-    if (!s) return fail(s.with_context("fe mission"));
-    mission = &fe;
+    sae_options.max_discovery_s = std::min(sae_options.max_discovery_s, args.duration_s);
+    s = tools::reserve_exploration_mission(args.strategy, options.map, sae_options,
+                                           sim_options.robot.footprint_radius_m, args.duration_s,
+                                           sae_mission, fe, mission);
+    if (!s) return fail(s);
   }
 
   hal::Hal devices = sim.hal();
