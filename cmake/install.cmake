@@ -1,7 +1,9 @@
 # Install rules and the exported CMake package a firmware team consumes:
 #   find_package(sae 0.1 REQUIRED)
 #   target_link_libraries(firmware PRIVATE sae::engine sae::platform_qcs605)
-# sae::engine brings sae::fsm, sae::algos (and its families) and sae::hal. The project's warning
+#   #include "engine/sae_engine.hpp"   (the engine's public API; hal/ headers for backends)
+# sae::engine brings sae::fsm, sae::algos (and its families) and sae::hal as static libraries; of
+# their headers only the public ones are installed (below). The project's warning
 # flags (-Werror and friends) stay in this build tree: hal links sae_build_flags only as a
 # BUILD_INTERFACE, so the installed targets carry none of them. They do carry
 # -ffp-contract=off -fno-fast-math, which every translation unit compiling the engine's inline
@@ -23,12 +25,19 @@ target_compile_options(sae_hal INTERFACE "$<INSTALL_INTERFACE:-ffp-contract=off>
 
 install(TARGETS ${SAE_INSTALLED_TARGETS} EXPORT saeTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-foreach(folder hal algos fsm engine)
-  install(DIRECTORY ${PROJECT_SOURCE_DIR}/${folder} DESTINATION ${SAE_INSTALL_INCLUDEDIR}
-    FILES_MATCHING PATTERN "*.hpp")
-endforeach()
+# Only the public headers: hal/ (the interfaces a backend implements), the engine's public API
+# (engine/sae_engine.hpp and the value types it hands out) and the QCS605 backend's. The algorithm,
+# mission and engine-internal headers are not installed, so a firmware cannot come to depend on
+# them; their code is in the static libraries. Each public header reaches only these (CI's
+# example-firmware step checks that the example builds against them alone).
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/hal DESTINATION ${SAE_INSTALL_INCLUDEDIR}
+  FILES_MATCHING PATTERN "*.hpp")
+install(FILES ${PROJECT_SOURCE_DIR}/engine/sae_engine.hpp ${PROJECT_SOURCE_DIR}/engine/engine_types.hpp
+  ${PROJECT_SOURCE_DIR}/engine/tick_statistics.hpp ${PROJECT_SOURCE_DIR}/engine/log_histogram.hpp
+  DESTINATION ${SAE_INSTALL_INCLUDEDIR}/engine)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/platform/qcs605
-  DESTINATION ${SAE_INSTALL_INCLUDEDIR}/platform FILES_MATCHING PATTERN "*.hpp")
+  DESTINATION ${SAE_INSTALL_INCLUDEDIR}/platform FILES_MATCHING PATTERN "*.hpp"
+  PATTERN boards EXCLUDE)
 install(FILES ${PROJECT_SOURCE_DIR}/platform/qcs605/boards/qcs605-devkit.board
   DESTINATION ${CMAKE_INSTALL_DATADIR}/sae/boards)
 

@@ -5,6 +5,7 @@
 
 #include "engine/allocation_counter.hpp"
 #include "engine/engine.hpp"
+#include "engine/sae_engine.hpp"
 #include "fsm/fe_mission.hpp"
 #include "platform/qcs605/backend.hpp"
 #include "platform/sim/sim_backend.hpp"
@@ -43,5 +44,43 @@ TEST_CASE("zero heap allocations per tick on the QCS605 backend") {
   CHECK(sim.distance_travelled_m() > 3.0);
   CHECK(engine.keyframes().size() > 5);
   CHECK(engine.counters().depth_frames > 500);
+  CHECK(allocations == 0);
+}
+
+TEST_CASE("the public API (sae_engine.hpp) on the QCS605 backend: zero heap allocations per tick") {
+  // What a firmware main does (tools/example-firmware): settings, create (the start-up), ticks.
+  REQUIRE(engine::allocation_counting_enabled());
+  sim::World world;
+  REQUIRE(sim::generate_home(1, sim::HomeGeneratorOptions{}, world));
+  sim::SimBackend sim;
+  REQUIRE(sim.init(world, sim::SimOptions{}, 3));
+  test::SimulatedBoard simulated(sim);
+  qcs605::Qcs605Backend backend(simulated.kernel);
+  REQUIRE(backend.open(simulated.board));
+  engine::EngineSettings settings;
+  REQUIRE(settings.apply("engine.control_rate_hz", "10", "test"));
+  engine::MissionChoice choice;
+  choice.strategy = engine::Exploration::sae;
+  choice.footprint_radius_m = simulated.board.base.limits.footprint_radius_m;
+  choice.time_limit_s = 120.0;
+  std::unique_ptr<engine::SaeEngine> engine;
+  REQUIRE(engine::SaeEngine::create(backend.hal(), settings, choice, engine));
+  REQUIRE(engine->reserved_bytes() <= engine->budget_bytes());
+  engine->start();
+  hal::Clock& clock = backend.clock();
+  std::uint64_t allocations = 0;
+  for (int i = 0; i < 400; ++i) {
+    engine::AllocationScope scope;
+    engine->tick();
+    const engine::EngineReport report = engine->report();
+    if (i >= 50) allocations += scope.allocations();
+    if (report.mission_ended) break;
+    clock.sleep_until_ns(clock.now_ns() + hal::from_seconds(0.1));
+  }
+  const engine::EngineReport report = engine->report();
+  CHECK(report.state == engine::EngineState::running);
+  CHECK(report.distance_m > 1.0);
+  CHECK(engine->statistics().ticks() == 400);
+  CHECK(engine->counters().depth_frames > 300);
   CHECK(allocations == 0);
 }
