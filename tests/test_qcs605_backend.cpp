@@ -212,7 +212,7 @@ struct FakeBoard {
     board.imu.device_name = "bmi160";
     board.imu.dev_dir = folder.path() + "/dev";
     board.base = {
-        ptsname(master), 115200, 0.0001, 0.0001, 0.3, 0.25, {0.5, 2.0, 1.0, 4.0, 0.23, 0.17}};
+        ptsname(master), 115200, 0.0001, 0.0001, 0.3, 0.25, {0.5, 2.0, 1.0, 4.0, 0.23, 0.17}, {}};
     board.base_startup_timeout_s = 0.2;
   }
   ~FakeBoard() { ::close(master); }

@@ -249,6 +249,7 @@ TEST_CASE("odometry in split reads and among garbage and CRC errors becomes whee
   CHECK(drive.read_odometry(odometry) == hal::ReadResult::new_data);
   CHECK(odometry.left_wheel_m == 0.0);
   CHECK(odometry.right_wheel_m == 0.0);
+  const hal::TimeNs first_read_ns = clock.now;
   CHECK(drive.read_odometry(odometry) == hal::ReadResult::no_new_data);
 
   // Left wraps: 0x7FFFFFF0 -> 0x80000010 is +32 counts = 0.0032 m; right -100 -> 900 is
@@ -272,7 +273,11 @@ TEST_CASE("odometry in split reads and among garbage and CRC errors becomes whee
   CHECK(new_data == 1);
   CHECK(odometry.left_wheel_m == Approx(0.0032));
   CHECK(odometry.right_wheel_m == Approx(0.2));
-  CHECK(odometry.stamp_ns == clock.now);
+  // The MCU's stamp on the host's clock (mcu_clock.hpp): the first message (MCU time 0) anchored
+  // at its read time less its 18 bytes on the line at 115200 baud (1.5625 ms); the second, MCU
+  // time 5 us, read 41 ms later (41 bytes, one a ms), so the offset may rise by the skew bound,
+  // 500 ppm of 41 ms = 20.5 us: 5 us + 20.5 us after the anchor.
+  CHECK(odometry.stamp_ns == first_read_ns - 1'562'500 + 5'000 + 20'500);
   CHECK(drive.link_counters().crc_errors >= 1);
   CHECK(drive.link_counters().discarded_bytes >= 5);
   CHECK(drive.counters().odometry_messages == 2);

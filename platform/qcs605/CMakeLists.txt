@@ -11,6 +11,7 @@ add_library(sae_platform_qcs605 STATIC
   iio_imu.cpp
   mcu_protocol.cpp
   serial_port.cpp
+  mcu_clock.cpp
   base_drive.cpp
   board.cpp
   backend.cpp

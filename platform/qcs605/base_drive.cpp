@@ -23,7 +23,9 @@ Status SerialBaseOptions::validate() const {
   r.require_positive("base.max_angular_accel_rad_s2", limits.max_angular_accel_rad_s2, "rad/s2");
   r.require_positive("base.wheel_base_m", limits.wheel_base_m, "m");
   r.require_positive("base.footprint_radius_m", limits.footprint_radius_m, "m");
-  return r.status();
+  const Status s = r.status();
+  if (!s) return s;
+  return mcu_clock.validate();
 }
 
 SerialBaseDrive::~SerialBaseDrive() { stop_and_close(); }
@@ -40,6 +42,10 @@ Status SerialBaseDrive::open(const SerialBaseOptions& options) {
   silent_reported_ = false;
   have_ticks_ = false;
   left_ticks_ = right_ticks_ = 0;
+  // An odometry frame (header, 12-byte payload, CRC) on the line, 10 bits a byte (8N1): the least
+  // delay between the MCU's stamp and the host's read.
+  const std::int64_t frame_bits = 10 * (mcu::kHeaderBytes + mcu::kOdometryBytes + mcu::kCrcBytes);
+  mcu_clock_.configure(options.mcu_clock, frame_bits * 1'000'000'000 / options.baud);
   odometry_ = hal::WheelOdometry{};
   odometry_new_ = false;
   return Status::ok();
@@ -80,6 +86,23 @@ void SerialBaseDrive::command(const hal::VelocityCommand& command) {
        static_cast<std::uint16_t>(ttl_ms));
 }
 
+void SerialBaseDrive::update_ticks(const mcu::OdometryMessage& m, hal::TimeNs stamp_ns) {
+  if (have_ticks_) {
+    // Differences of wrapping 32-bit counters, taken in unsigned arithmetic.
+    left_ticks_ += static_cast<std::int32_t>(static_cast<std::uint32_t>(m.left_ticks) -
+                                             static_cast<std::uint32_t>(last_left_ticks_));
+    right_ticks_ += static_cast<std::int32_t>(static_cast<std::uint32_t>(m.right_ticks) -
+                                              static_cast<std::uint32_t>(last_right_ticks_));
+  }
+  last_left_ticks_ = m.left_ticks;
+  last_right_ticks_ = m.right_ticks;
+  have_ticks_ = true;
+  odometry_.stamp_ns = stamp_ns;
+  odometry_.left_wheel_m = static_cast<double>(left_ticks_) * options_.left_wheel_m_per_tick;
+  odometry_.right_wheel_m = static_cast<double>(right_ticks_) * options_.right_wheel_m_per_tick;
+  odometry_new_ = true;
+}
+
 void SerialBaseDrive::handle(const mcu::FrameParser::Frame& frame) {
   if (frame.type == mcu::kOdometry) {
     mcu::OdometryMessage m;
@@ -88,20 +111,20 @@ void SerialBaseDrive::handle(const mcu::FrameParser::Frame& frame) {
       return;
     }
     ++counters_.odometry_messages;
-    if (have_ticks_) {
-      // Differences of wrapping 32-bit counters, taken in unsigned arithmetic.
-      left_ticks_ += static_cast<std::int32_t>(static_cast<std::uint32_t>(m.left_ticks) -
-                                               static_cast<std::uint32_t>(last_left_ticks_));
-      right_ticks_ += static_cast<std::int32_t>(static_cast<std::uint32_t>(m.right_ticks) -
-                                                static_cast<std::uint32_t>(last_right_ticks_));
+    const McuClock::Result stamp = mcu_clock_.map(m.mcu_time_us, clock_.now_ns());
+    if (stamp.outcome == McuClock::Outcome::out_of_order) {
+      // Older counts than those already used would run the wheels backwards: dropped (the link
+      // is alive all the same).
+      ++counters_.odometry_out_of_order;
+    } else {
+      // The counts restart with the MCU: the first after a reboot is a new origin, so the
+      // distance stays continuous (the few counts before that first message are lost).
+      if (stamp.outcome == McuClock::Outcome::rebooted) {
+        ++counters_.mcu_reboots;
+        have_ticks_ = false;
+      }
+      update_ticks(m, stamp.host_stamp_ns);
     }
-    last_left_ticks_ = m.left_ticks;
-    last_right_ticks_ = m.right_ticks;
-    have_ticks_ = true;
-    odometry_.stamp_ns = clock_.now_ns();
-    odometry_.left_wheel_m = static_cast<double>(left_ticks_) * options_.left_wheel_m_per_tick;
-    odometry_.right_wheel_m = static_cast<double>(right_ticks_) * options_.right_wheel_m_per_tick;
-    odometry_new_ = true;
   } else if (frame.type == mcu::kStatus) {
     mcu::StatusMessage m;
     if (!mcu::decode_status(frame.payload, frame.length, m)) {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "hal/base_drive.hpp"
+#include "platform/qcs605/mcu_clock.hpp"
 #include "platform/qcs605/mcu_protocol.hpp"
 #include "platform/qcs605/serial_port.hpp"
 
@@ -20,6 +21,7 @@ struct SerialBaseOptions {
   double command_time_to_live_s = 0.3;  // the MCU stops this long after the last command
   double silence_timeout_s = 0.25;      // no valid frame from the MCU for this long: fault
   hal::BaseLimits limits;
+  McuClockOptions mcu_clock;  // odometry stamps mapped from the MCU's clock (mcu_clock.hpp)
 
   Status validate() const;
 };
@@ -32,8 +34,10 @@ struct SerialBaseCounters {
   std::uint64_t unknown_messages = 0;
   std::uint64_t bad_payloads = 0;  // a known type with the wrong length
   std::uint64_t read_errors = 0;
-  std::uint64_t silences = 0;        // times the MCU went silent past the timeout
-  std::uint64_t watchdog_stops = 0;  // status messages reporting the MCU's time-to-live stop
+  std::uint64_t silences = 0;               // times the MCU went silent past the timeout
+  std::uint64_t watchdog_stops = 0;         // status messages reporting the MCU's time-to-live stop
+  std::uint64_t odometry_out_of_order = 0;  // older MCU stamp than one already used: dropped
+  std::uint64_t mcu_reboots = 0;            // the MCU clock restarted: encoder counts re-origined
 };
 
 class SerialBaseDrive final : public hal::BaseDrive {
@@ -57,15 +61,18 @@ class SerialBaseDrive final : public hal::BaseDrive {
   std::uint16_t last_sequence_sent() const { return sequence_; }
   const SerialBaseCounters& counters() const { return counters_; }
   const mcu::ParserCounters& link_counters() const { return parser_.counters(); }
+  const McuClock& mcu_clock() const { return mcu_clock_; }
 
  private:
   void send(double linear_m_s, double angular_rad_s, std::uint16_t time_to_live_ms);
   void handle(const mcu::FrameParser::Frame& frame);
+  void update_ticks(const mcu::OdometryMessage& m, hal::TimeNs stamp_ns);
 
   SerialPort port_;
   const hal::Clock& clock_;
   SerialBaseOptions options_;
   mcu::FrameParser parser_;
+  McuClock mcu_clock_;
   std::uint16_t sequence_ = 0;
   bool open_ = false;
   bool heard_ = false;

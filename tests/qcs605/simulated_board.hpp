@@ -26,6 +26,7 @@ class SimulatedBoard {
   static constexpr double kGyroScale = 0.0001;  // rad/s per count
   static constexpr double kAccelScale = 0.001;  // m/s2 per count
   static constexpr double kMetresPerTick = 0.00001;
+  static constexpr std::int64_t kMcuBootedBeforeUs = 4'000'000'000;  // wraps 2^32 in ~5 min
 
   explicit SimulatedBoard(sim::SimBackend& sim) : kernel(folder.path() + "/sys"), sim_(sim) {
     hal::Hal devices = sim_.hal();
@@ -121,7 +122,10 @@ class SimulatedBoard {
           static_cast<std::int32_t>(std::lround(odometry.left_wheel_m / kMetresPerTick));
       const auto right =
           static_cast<std::int32_t>(std::lround(odometry.right_wheel_m / kMetresPerTick));
-      send(frame, qcs605::mcu::encode_odometry({0, left, right}, frame));
+      // The MCU's clock: microseconds since it booted, kMcuBootedBeforeUs before the simulation.
+      const auto mcu_time_us =
+          static_cast<std::uint32_t>(odometry.stamp_ns / 1000 + kMcuBootedBeforeUs);
+      send(frame, qcs605::mcu::encode_odometry({mcu_time_us, left, right}, frame));
     }
     std::uint8_t flags = devices.drive.bumper().pressed ? qcs605::mcu::kBumperPressed : 0;
     send(frame, qcs605::mcu::encode_status({0, flags, 0, command_.sequence}, frame));
