@@ -61,6 +61,11 @@ target_compile_definitions(sae_catch_main PUBLIC
   SAE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SAE_TOOLS_DIR="${PROJECT_BINARY_DIR}/bin")
 
+# sae-run with its kernel replaced by a stand-in (fake V4L2 nodes, the rest real), for
+# test_sae_run_signals: the device program end to end without cameras.
+add_executable(sae-run-stand-in ${PROJECT_SOURCE_DIR}/tools/sae-run/main.cpp qcs605/stand_in_kernel.cpp)
+target_link_libraries(sae-run-stand-in PRIVATE sae_tools_run sae_platform_qcs605)
+
 file(GLOB SAE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${SAE_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -71,6 +76,9 @@ foreach(src ${SAE_TEST_SOURCES})
     add_dependencies(${name} sae-eval sae-sim)
   endif()
   add_test(NAME ${name} COMMAND ${name})
+  if(name STREQUAL "test_sae_run_signals")
+    add_dependencies(${name} sae-run-stand-in)
+  endif()
   # Whole explorations (test_*_integration): minutes of simulated time each, run in the release
   # build; the sanitizer build leaves them out (ctest -LE integration) to stay within CI time.
   if(name MATCHES "_integration$")

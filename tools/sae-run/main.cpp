@@ -24,6 +24,7 @@
 #include "platform/qcs605/realtime.hpp"
 #include "tools/common/run_files.hpp"
 #include "tools/common/settings.hpp"
+#include "tools/sae-run/device_kernel.hpp"
 
 namespace {
 
@@ -229,7 +230,8 @@ int main(int argc, char** argv) {
   s = qcs605::load_board_file(args.board, board);
   if (!s) return fail(s);
 
-  qcs605::LinuxKernel kernel(board.sysfs_root);
+  const std::unique_ptr<qcs605::Kernel> device_kernel = tools::make_device_kernel(board);
+  qcs605::Kernel& kernel = *device_kernel;
   qcs605::Qcs605Backend backend(kernel);
   if (args.probe) return probe(backend, board);
 
