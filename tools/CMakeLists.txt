@@ -3,6 +3,9 @@ if(SAE_ENGINE_ONLY)
   add_subdirectory(common)
   add_subdirectory(sae-run)
   add_subdirectory(sae-replay)  # the golden logs replay under qemu-aarch64 too
+  if(SAE_BUILD_BENCHMARKS)
+    add_subdirectory(bench)  # bench_replay only
+  endif()
   return()
 endif()
 # Everything, for tools, tests and benchmarks.

@@ -5,6 +5,9 @@
 # OpenCV's image codecs pull in ~140 shared libraries and ~50 MB of resident memory.
 add_library(sae_tools_run STATIC settings.cpp run_files.cpp)
 target_link_libraries(sae_tools_run PUBLIC sae_engine sae_fsm sae_algos sae_hal)
+# sae_tools_replay: a replay log's configuration and mission rebuilt (sae-replay, bench_replay).
+add_library(sae_tools_replay STATIC replay_setup.cpp)
+target_link_libraries(sae_tools_replay PUBLIC sae_tools_run sae_platform_replay)
 if(SAE_ENGINE_ONLY)
   return()
 endif()

@@ -6,17 +6,13 @@
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <string>
 #include <vector>
 
 #include "engine/engine.hpp"
-#include "fsm/fe_mission.hpp"
-#include "fsm/route_mission.hpp"
-#include "fsm/sae_mission.hpp"
 #include "platform/replay/log_reader.hpp"
 #include "platform/replay/replay_hal.hpp"
-#include "tools/common/settings.hpp"
+#include "tools/common/replay_setup.hpp"
 
 namespace {
 
@@ -39,32 +35,6 @@ std::string hex(std::uint64_t v) {
   char text[32];
   std::snprintf(text, sizeof text, "0x%016" PRIx64, v);
   return text;
-}
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
-// Applies `key = value` lines; `where` names the record in messages.
-template <class Apply>
-Status apply_lines(const std::string& text, const std::string& where, Apply apply) {
-  std::size_t start = 0;
-  for (int line = 1; start < text.size(); ++line) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    const std::string content = trim(text.substr(start, end - start));
-    start = end + 1;
-    if (content.empty()) continue;
-    const auto eq = content.find('=');
-    const std::string at = where + " line " + std::to_string(line);
-    if (eq == std::string::npos) return Status::error(at + ": expected 'key = value'");
-    const Status s = apply(trim(content.substr(0, eq)), trim(content.substr(eq + 1)), at);
-    if (!s) return s;
-  }
-  return Status::ok();
 }
 
 // Compares each tick as it ends; stops the engine at a divergence or after the log's last tick.
@@ -120,14 +90,8 @@ int main(int argc, char** argv) {
   }
   const auto wall_start = std::chrono::steady_clock::now();  // the tool's speed report only
 
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) return cannot(path + ": cannot open");
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(in.tellg()));
-  in.seekg(0);
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size())))
-    return cannot(path + ": cannot read");
   replay::LogReader log;
-  Status s = log.open(std::move(bytes), path);
+  Status s = tools::open_replay_log(path, log);
   if (!s) return cannot(s.message());
   const replay::LogMetadata& meta = log.metadata();
   if (log.unknown_records() > 0)
@@ -146,49 +110,12 @@ int main(int argc, char** argv) {
 
   // The configuration and the mission, as recorded, then any --set.
   engine::EngineOptions options;
-  s = apply_lines(meta.config.engine_config, path + ": config record",
-                  [&](const std::string& k, const std::string& v, const std::string& at) {
-                    return engine::apply_config_value(k, v, options, at);
-                  });
+  tools::ReplayMission mission;
+  s = tools::configure_from_log(log, path, settings, options, mission);
   if (!s) return cannot(s.message());
-  fsm::SaeOptions sae_options;
-  if (meta.mission.strategy == "sae") {
-    s = apply_lines(meta.mission.settings, path + ": mission record",
-                    [&](const std::string& k, const std::string& v, const std::string& at) {
-                      return fsm::apply_sae_setting(k, v, sae_options, at);
-                    });
-    if (!s) return cannot(s.message());
-  }
-  for (const std::string& kv : settings) {
-    const auto eq = kv.find('=');
-    const std::string key = kv.substr(0, eq);
-    s = key.rfind("sae.", 0) == 0
-            ? fsm::apply_sae_setting(key, kv.substr(eq + 1), sae_options, "--set " + kv)
-            : engine::apply_config_value(key, kv.substr(eq + 1), options, "--set " + kv);
-    if (!s) return cannot(s.message());
-  }
-
-  fsm::RouteMission route;
-  fsm::FeMission fe;
-  fsm::SaeMission sae_mission;
-  fsm::Mission* mission = nullptr;
-  if (meta.mission.strategy == "route") {
-    s = route.reserve(fsm::RouteOptions{});
-    if (s) s = route.set_route(meta.mission.waypoints.data(), meta.mission.waypoints.size());
-    mission = &route;
-  } else if (meta.mission.strategy == "sae" || meta.mission.strategy == "fe") {
-    // SAE's discovery cap came with its recorded settings.
-    s = tools::reserve_exploration_mission(meta.mission.strategy, options.map, sae_options,
-                                           meta.mission.footprint_radius_m,
-                                           meta.mission.time_limit_s, sae_mission, fe, mission);
-  } else {
-    return cannot(path + ": mission record: strategy '" + meta.mission.strategy +
-                  "' cannot be replayed (known: sae, fe, route)");
-  }
-  if (!s) return cannot(s.with_context(path + ": mission record").message());
 
   replay::ReplayHal replay(log);
-  engine::Engine engine(replay.hal(), *mission);
+  engine::Engine engine(replay.hal(), *mission.mission);
   s = engine.configure(options);
   if (!s) return cannot(s.with_context(path + ": engine configuration").message());
   Comparer comparer(engine, replay, log);
