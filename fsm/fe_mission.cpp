@@ -186,6 +186,7 @@ Reply FeMission::exploring(const Event& e) {
 Reply FeMission::return_home(const Event& e) {
   if (e.signal == kSignalEntry) {
     home_plan_needed_ = true;
+    home_planning_ = false;
     goal_loop_.enter(explorer_, hal::to_seconds(input_->now_ns));
     return Reply::handled();
   }
@@ -198,17 +199,27 @@ Reply FeMission::return_home(const Event& e) {
     home_plan_needed_ = true;
   }
   if (!home_plan_needed_) return Reply::handled();
-  // Plan on a fresh snapshot only: the same map gives the same answer.
-  if (input_->snapshot == nullptr || input_->snapshot->sequence == 0 ||
-      input_->snapshot->sequence == home_snapshot_)
+  algos::SearchStatus s = algos::SearchStatus::idle;
+  if (!home_planning_) {
+    // Plan on a fresh snapshot only: the same map gives the same answer.
+    if (input_->snapshot == nullptr || input_->snapshot->sequence == 0 ||
+        input_->snapshot->sequence == home_snapshot_)
+      return Reply::handled();
+    home_snapshot_ = input_->snapshot->sequence;
+    if (++statistics_.home_attempts > static_cast<std::uint64_t>(options_.max_home_attempts)) {
+      termination_ = last_home_failure_;
+      return Reply::transition_to(kFailed, termination_);
+    }
+    // The plan spans ticks: its costmap update and search advance a slice per tick.
+    home_planning_ = true;
+    if (!explorer_.begin_plan(input_->snapshot->grid, input_->pose, Point2{0.0, 0.0}, work_units_,
+                              s))
+      return Reply::handled();
+  } else if (!explorer_.continue_plan(options_.goal_loop.search_expansions_per_tick, work_units_,
+                                      s)) {
     return Reply::handled();
-  home_snapshot_ = input_->snapshot->sequence;
-  if (++statistics_.home_attempts > static_cast<std::uint64_t>(options_.max_home_attempts)) {
-    termination_ = last_home_failure_;
-    return Reply::transition_to(kFailed, termination_);
   }
-  const algos::SearchStatus s =
-      explorer_.plan_to_noted(input_->snapshot->grid, input_->pose, Point2{0.0, 0.0}, work_units_);
+  home_planning_ = false;
   if (s != algos::SearchStatus::found) {
     last_home_failure_ = s == algos::SearchStatus::invalid_endpoint
                              ? "return home failed: home or robot cell not traversable"

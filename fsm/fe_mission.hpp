@@ -93,6 +93,7 @@ class FeMission final : public Mission {
   double start_s_ = -1.0;
   int look_arounds_ = 0;
   bool home_plan_needed_ = false;
+  bool home_planning_ = false;  // a sliced plan home is under way
   bool sent_look_around_ = false;
   std::uint64_t home_snapshot_ = 0;
   const char* last_home_failure_ = "return home failed";

@@ -196,6 +196,7 @@ ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid,
                                         const algos::PreviousGoal& previous, double now_s,
                                         std::uint64_t& work_units) {
   abandon_evaluation();  // a new evaluation replaces one in progress
+  abandon_plan();        // and a plan (the costmap is left consistent)
   algos::CellBox changed = given;
   changed.include(noted_changes_);
   noted_changes_ = algos::CellBox{};
@@ -322,47 +323,148 @@ algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid, 
 algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid,
                                               const algos::CellBox& given, const Pose2& robot,
                                               Point2 target, std::uint64_t& work_units) {
-  // A plan preempts an evaluation in progress; every update takes all the noted changes.
-  abandon_evaluation();
-  algos::CellBox changed = given;
-  changed.include(noted_changes_);
-  noted_changes_ = algos::CellBox{};
-  if (costmap_.update(grid, changed) != algos::Costmap::BuildResult::built)
-    return algos::SearchStatus::invalid_endpoint;
-  frontier_changes_.include(changed);
-  algos::SearchStatus status = search_to(grid, robot, target, work_units);
-  if (status == algos::SearchStatus::no_path && options_.relaxed_margin_m >= 0.0 &&
-      options_.relaxed_margin_m < options_.costmap.inflation_margin_m) {
-    // Recovery: the same search with the inflation margin shrunk (the bare footprint at 0). A
-    // gap a loop correction narrowed, or a spot the robot was driven into, can be passable for
-    // the footprint although the margin closes it. The motion planner still checks the live
-    // scan. The costmap is rebuilt twice (O(cells)); only a failed plan pays it.
-    if (costmap_.set_inflation_margin_m(options_.relaxed_margin_m) &&
-        costmap_.build(grid) == algos::Costmap::BuildResult::built) {
-      status = search_to(grid, robot, target, work_units);
-      if (status == algos::SearchStatus::found) ++relaxed_plans_;
-      work_units += 2 * costmap_.cell_count();
-    }
-    costmap_.set_inflation_margin_m(options_.costmap.inflation_margin_m);
-    costmap_.build(grid);
+  note_changes(given);
+  algos::SearchStatus status = algos::SearchStatus::idle;
+  if (begin_plan(grid, robot, target, work_units, status)) return status;
+  while (!continue_plan(options_.cost.max_expansions, work_units, status)) {
   }
   return status;
 }
 
-algos::SearchStatus FrontierExplorer::search_to(const algos::OccupancyGrid& grid,
-                                                const Pose2& robot, Point2 target,
-                                                std::uint64_t& work_units) {
-  const algos::CellIndex start = search_start(grid.cell_at(robot.position()));
-  algos::SearchStatus status = planner_.begin(costmap_, start, grid.cell_at(target));
-  while (status == algos::SearchStatus::running)
-    status = planner_.step(options_.cost.max_expansions);
-  work_units += planner_.expansions() + escape_queue_.size();
+bool FrontierExplorer::begin_plan(const algos::OccupancyGrid& grid, const Pose2& robot,
+                                  Point2 target, std::uint64_t& work_units,
+                                  algos::SearchStatus& status) {
+  // A plan preempts an evaluation in progress; every update takes all the noted changes.
+  abandon_evaluation();
+  abandon_plan();
+  const algos::CellBox changed = noted_changes_;
+  noted_changes_ = algos::CellBox{};
+  if (costmap_.begin_update(grid, changed) != algos::Costmap::BuildResult::built) {
+    status = algos::SearchStatus::invalid_endpoint;
+    return true;
+  }
+  plan_grid_ = &grid;
+  plan_robot_ = robot;
+  plan_target_ = target;
+  plan_changes_ = changed;
+  plan_result_ = algos::SearchStatus::idle;
+  plan_stage_ = PlanStage::update;
+  return continue_plan(options_.cost.max_expansions, work_units, status);
+}
+
+void FrontierExplorer::abandon_plan() {
+  switch (plan_stage_) {
+    case PlanStage::idle:
+    case PlanStage::search:
+      break;
+    case PlanStage::update:
+      // Its box goes back to the noted changes: the next update recomputes every cost it reaches.
+      noted_changes_.include(plan_changes_);
+      break;
+    case PlanStage::relaxed_update:
+    case PlanStage::relaxed_search:
+    case PlanStage::restore_update:
+      // The costs are relaxed or half rebuilt: the next update rebuilds them all.
+      costmap_.set_inflation_margin_m(options_.costmap.inflation_margin_m);
+      costmap_.invalidate();
+      break;
+  }
+  plan_stage_ = PlanStage::idle;
+}
+
+bool FrontierExplorer::start_plan_search(std::uint64_t& work_units, algos::SearchStatus& status) {
+  const algos::CellIndex start = search_start(plan_grid_->cell_at(plan_robot_.position()));
+  work_units += escape_queue_.size();
+  plan_expansions_before_ = 0;
+  status = planner_.begin(costmap_, start, plan_grid_->cell_at(plan_target_));
+  return status != algos::SearchStatus::running;
+}
+
+algos::SearchStatus FrontierExplorer::finish_plan_search(algos::SearchStatus status) {
   if (status != algos::SearchStatus::found) return status;
-  if (planner_.extract_path(grid.cell_at(target), cells_) != algos::PathResult::ok ||
+  if (planner_.extract_path(plan_grid_->cell_at(plan_target_), cells_) != algos::PathResult::ok ||
       !prepend_escape())
     return algos::SearchStatus::capacity_reached;
   resample_path();
   return status;
+}
+
+bool FrontierExplorer::start_rebuild(PlanStage stage) {
+  if (costmap_.begin_update(*plan_grid_, whole(*plan_grid_)) != algos::Costmap::BuildResult::built)
+    return false;
+  plan_stage_ = stage;
+  return true;
+}
+
+bool FrontierExplorer::search_ended(algos::SearchStatus status, algos::SearchStatus& out) {
+  if (plan_stage_ == PlanStage::search) {
+    status = finish_plan_search(status);
+    if (status == algos::SearchStatus::no_path && options_.relaxed_margin_m >= 0.0 &&
+        options_.relaxed_margin_m < options_.costmap.inflation_margin_m &&
+        costmap_.set_inflation_margin_m(options_.relaxed_margin_m)) {
+      // Recovery: the same search with the inflation margin shrunk (the bare footprint at 0). A
+      // gap a loop correction narrowed, or a spot the robot was driven into, can be passable for
+      // the footprint although the margin closes it. The motion planner still checks the live
+      // scan. The costmap is rebuilt twice, in slices; only a failed plan pays it.
+      plan_result_ = status;
+      if (start_rebuild(PlanStage::relaxed_update)) return false;
+      costmap_.set_inflation_margin_m(options_.costmap.inflation_margin_m);
+      costmap_.invalidate();
+    }
+    plan_stage_ = PlanStage::idle;
+    out = status;
+    return true;
+  }
+  // The relaxed search: its result stands once the margin is restored.
+  status = finish_plan_search(status);
+  if (status == algos::SearchStatus::found) ++relaxed_plans_;
+  plan_result_ = status;
+  costmap_.set_inflation_margin_m(options_.costmap.inflation_margin_m);
+  if (start_rebuild(PlanStage::restore_update)) return false;
+  costmap_.invalidate();
+  plan_stage_ = PlanStage::idle;
+  out = status;
+  return true;
+}
+
+bool FrontierExplorer::continue_plan(std::size_t max_expansions, std::uint64_t& work_units,
+                                     algos::SearchStatus& status) {
+  switch (plan_stage_) {
+    case PlanStage::idle:
+      status = algos::SearchStatus::idle;
+      return true;
+    case PlanStage::update:
+    case PlanStage::relaxed_update:
+    case PlanStage::restore_update: {
+      const std::uint64_t before = work_units;
+      if (!costmap_.step_update(*plan_grid_, options_.costmap_cells_per_step, work_units))
+        return false;
+      if (plan_stage_ == PlanStage::restore_update) {
+        plan_stage_ = PlanStage::idle;
+        status = plan_result_;
+        return true;
+      }
+      if (plan_stage_ == PlanStage::update) frontier_changes_.include(plan_changes_);
+      plan_stage_ =
+          plan_stage_ == PlanStage::update ? PlanStage::search : PlanStage::relaxed_search;
+      algos::SearchStatus s = algos::SearchStatus::idle;
+      if (start_plan_search(work_units, s)) return search_ended(s, status);
+      // What the update left of this call's max_expansions goes to the search (a plan after a
+      // small update, the usual case, ends in the call that begins it).
+      const std::uint64_t used = work_units - before;
+      if (used >= max_expansions) return false;
+      return continue_plan(max_expansions - static_cast<std::size_t>(used), work_units, status);
+    }
+    case PlanStage::search:
+    case PlanStage::relaxed_search: {
+      const algos::SearchStatus s = planner_.step(max_expansions);
+      work_units += planner_.expansions() - plan_expansions_before_;
+      plan_expansions_before_ = planner_.expansions();
+      if (s == algos::SearchStatus::running) return false;
+      return search_ended(s, status);
+    }
+  }
+  return true;
 }
 
 algos::BlacklistAddResult FrontierExplorer::blacklist_goal(const algos::OccupancyGrid& grid,

@@ -119,6 +119,22 @@ class FrontierExplorer {
   algos::SearchStatus plan_to(const algos::OccupancyGrid& grid, const algos::CellBox& changed,
                               const Pose2& robot, Point2 target, std::uint64_t& work_units);
 
+  // plan_to() sliced over ticks, as missions use it: begin_plan() preempts an evaluation, takes
+  // every noted change and starts the costmap update; each continue_plan() then does one slice:
+  // costmap_cells_per_step cells of the update, or max_expansions cells of the search, or of the
+  // relaxed retry's rebuild and search, or of the rebuild that restores the margin. Both return
+  // true once `status` holds the result (found: path() is the path). The grid must outlive the
+  // plan (the snapshot's does); changes made to it meanwhile are noted for the next update.
+  bool begin_plan(const algos::OccupancyGrid& grid, const Pose2& robot, Point2 target,
+                  std::uint64_t& work_units, algos::SearchStatus& status);
+  bool continue_plan(std::size_t max_expansions, std::uint64_t& work_units,
+                     algos::SearchStatus& status);
+  bool planning() const { return plan_stage_ != PlanStage::idle; }
+  // Drops a plan in progress; the costmap is left consistent (a margin relaxed for the retry is
+  // restored and the next update rebuilds every cell; an update's box goes back to the noted
+  // changes).
+  void abandon_plan();
+
   // Records a real failure at the goal (never for preempted or cancelled plans).
   algos::BlacklistAddResult blacklist_goal(const algos::OccupancyGrid& grid, Point2 where,
                                            double now_s);
@@ -159,8 +175,23 @@ class FrontierExplorer {
   // over a square window around the robot.
   algos::CellIndex search_start(algos::CellIndex robot_cell);
   bool prepend_escape();
-  algos::SearchStatus search_to(const algos::OccupancyGrid& grid, const Pose2& robot, Point2 target,
-                                std::uint64_t& work_units);
+  enum class PlanStage : std::uint8_t {
+    idle,
+    update,          // the costmap update that takes the noted changes
+    search,          // A* on the updated costmap
+    relaxed_update,  // the costmap rebuilt with relaxed_margin_m
+    relaxed_search,  // A* on it
+    restore_update,  // the costmap rebuilt with the configured margin (the result is known)
+  };
+  // Starts the search of the plan stage that follows a costmap update; true once the status is
+  // known without a search step (an endpoint refused).
+  bool start_plan_search(std::uint64_t& work_units, algos::SearchStatus& status);
+  // The path of a finished search (found), or the status it ended with.
+  algos::SearchStatus finish_plan_search(algos::SearchStatus status);
+  // A search of the plan ended with `status`: after the first one the relaxed retry starts (false)
+  // or the plan ends (true, `out` set); after the relaxed one the margin is restored.
+  bool search_ended(algos::SearchStatus status, algos::SearchStatus& out);
+  bool start_rebuild(PlanStage stage);
   FixedVector<algos::CellIndex> escape_cells_;
   FixedVector<std::int8_t> escape_parent_;  // per window cell: direction to its parent, -1 unseen
   FixedVector<std::uint32_t> escape_queue_;
@@ -181,6 +212,14 @@ class FrontierExplorer {
   std::size_t expansions_before_ = 0;
   algos::CellBox frontier_changes_;  // changes the frontier detector has not seen yet
   algos::CellBox noted_changes_;     // changes the costmap has not seen yet (note_changes())
+  // The plan in progress.
+  PlanStage plan_stage_ = PlanStage::idle;
+  const algos::OccupancyGrid* plan_grid_ = nullptr;
+  Pose2 plan_robot_;
+  Point2 plan_target_;
+  algos::CellBox plan_changes_;  // the box of the plan's costmap update
+  algos::SearchStatus plan_result_ = algos::SearchStatus::idle;  // known while restoring
+  std::size_t plan_expansions_before_ = 0;
 };
 
 }  // namespace sae::fsm

@@ -1,6 +1,7 @@
 #include "fsm/ggs_planner.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace sae::fsm {
 
@@ -11,6 +12,8 @@ const char* to_string(GgsOutcome outcome) {
   switch (outcome) {
     case GgsOutcome::planned:
       return "planned";
+    case GgsOutcome::running:
+      return "running";
     case GgsOutcome::not_reserved:
       return "not_reserved";
     case GgsOutcome::no_keyframes:
@@ -56,42 +59,52 @@ Status ReachableCells::reserve(std::size_t cell_count) {
 
 ReachableCells::FloodResult ReachableCells::flood(const Costmap& costmap, CellIndex start,
                                                   std::uint64_t& work_units) {
+  const FloodResult result = begin_flood(costmap, start, work_units);
+  if (result == FloodResult::flooded)
+    step_flood(std::numeric_limits<std::size_t>::max(), work_units);
+  return result;
+}
+
+ReachableCells::FloodResult ReachableCells::begin_flood(const Costmap& costmap, CellIndex start,
+                                                        std::uint64_t& work_units) {
   costmap_ = nullptr;
   reachable_count_ = 0;
+  queue_.clear();
+  head_ = 0;
   if (capacity_ == 0) return FloodResult::not_reserved;
   if (costmap.cell_count() != capacity_) return FloodResult::size_mismatch;
   if (!costmap.contains(start)) return FloodResult::start_outside;
   for (std::uint8_t& bits : visited_) bits = 0;
   work_units += visited_.size();
   costmap_ = &costmap;
-  queue_.clear();
-  const auto index = [&costmap](CellIndex c) {
-    return static_cast<std::uint32_t>(costmap.index(c));
-  };
-  const auto visit = [this](std::uint32_t i) {
-    visited_[i >> 3] = static_cast<std::uint8_t>(visited_[i >> 3] | (1u << (i & 7u)));
-  };
-  visit(index(start));
-  queue_.push_back(index(start));
+  const auto i = static_cast<std::uint32_t>(costmap.index(start));
+  visited_[i >> 3] = static_cast<std::uint8_t>(visited_[i >> 3] | (1u << (i & 7u)));
+  queue_.push_back(i);
   if (!costmap.lethal(start)) ++reachable_count_;
+  return FloodResult::flooded;
+}
+
+bool ReachableCells::step_flood(std::size_t max_cells, std::uint64_t& work_units) {
+  if (costmap_ == nullptr) return true;
+  const Costmap& costmap = *costmap_;
   static const int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   static const int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
-  for (std::size_t head = 0; head < queue_.size(); ++head) {
-    const CellIndex c = costmap.cell_of_index(queue_[head]);
+  for (std::size_t done = 0; head_ < queue_.size() && done < max_cells; ++head_, ++done) {
+    const CellIndex c = costmap.cell_of_index(queue_[head_]);
     ++work_units;
     for (int d = 0; d < 8; ++d) {
       const CellIndex n{c.x + kDx[d], c.y + kDy[d]};
       if (costmap.lethal(n)) continue;
       if (d >= 4 && (costmap.lethal({c.x + kDx[d], c.y}) || costmap.lethal({c.x, c.y + kDy[d]})))
         continue;
-      const std::uint32_t i = index(n);
+      const auto i = static_cast<std::uint32_t>(costmap.index(n));
       if ((visited_[i >> 3] >> (i & 7u)) & 1u) continue;
-      visit(i);
+      visited_[i >> 3] = static_cast<std::uint8_t>(visited_[i >> 3] | (1u << (i & 7u)));
       queue_.push_back(i);  // each cell at most once: the queue holds cell_count entries
       ++reachable_count_;
     }
   }
-  return FloodResult::flooded;
+  return head_ >= queue_.size();
 }
 
 bool ReachableCells::reachable(CellIndex c) const {
@@ -167,6 +180,15 @@ Status GgsPlanner::reserve(const GgsOptions& o, std::size_t cell_count) {
 
 GgsOutcome GgsPlanner::plan(const Costmap& costmap, const FixedVector<SnapshotKeyframe>& keyframes,
                             Point2 robot, std::uint64_t& work_units) {
+  GgsOutcome outcome = begin(costmap, keyframes, robot, work_units);
+  while (outcome == GgsOutcome::running)
+    outcome = step(std::numeric_limits<std::size_t>::max(), work_units);
+  return outcome;
+}
+
+GgsOutcome GgsPlanner::begin(const Costmap& costmap, const FixedVector<SnapshotKeyframe>& keyframes,
+                             Point2 robot, std::uint64_t& work_units) {
+  stage_ = Stage::idle;
   vertices_.clear();
   kept_.clear();
   route_.clear();
@@ -191,31 +213,44 @@ GgsOutcome GgsPlanner::plan(const Costmap& costmap, const FixedVector<SnapshotKe
   if (hull_.compute(points_) != algos::HullOutcome::ok) return GgsOutcome::hull_failed;
   work_units += points_.size();
 
-  const CellIndex robot_cell = costmap.cell_at(robot);
-  if (reachable_.flood(costmap, robot_cell, work_units) != ReachableCells::FloodResult::flooded)
+  if (reachable_.begin_flood(costmap, costmap.cell_at(robot), work_units) !=
+      ReachableCells::FloodResult::flooded)
     return GgsOutcome::robot_outside;
+  costmap_ = &costmap;
+  robot_ = robot;
+  next_vertex_ = 0;
+  any_reachable_ = false;
+  start_vertex_ = 0;
+  start_distance_m_ = 0.0;
+  stage_ = Stage::flooding;
+  return GgsOutcome::running;
+}
 
+GgsOutcome GgsPlanner::step(std::size_t max_cells, std::uint64_t& work_units) {
+  if (stage_ == Stage::flooding) {
+    if (reachable_.step_flood(max_cells, work_units)) stage_ = Stage::mapping;
+    return GgsOutcome::running;
+  }
+  if (stage_ != Stage::mapping) return GgsOutcome::not_reserved;
   // Map each vertex (counter-clockwise order) to its reachable goal.
-  bool any = false;
-  std::size_t start = 0;
-  double start_distance = 0.0;
-  for (std::size_t i = 0; i < hull_.size(); ++i) {
+  const std::uint64_t before = work_units;
+  while (next_vertex_ < hull_.size() && !vertices_.full() && work_units - before < max_cells) {
+    const std::size_t i = next_vertex_++;
     GgsVertex v;
     v.hull_point = hull_.vertex(i);
     v.keyframe_index = point_keyframe_[hull_.index(i)];
-    if (vertices_.full()) break;  // vertices beyond max_vertices are not considered
     CellIndex cell;
     // Prefer a cell with some clearance (the goal is driven to and from); else any reachable one.
     if (reachable_.nearest(v.hull_point, options_.snap_radius_m, cell, work_units,
                            options_.preferred_max_penalty) ||
         reachable_.nearest(v.hull_point, options_.snap_radius_m, cell, work_units)) {
-      v.goal = costmap.center_of(cell);
+      v.goal = costmap_->center_of(cell);
       v.status = GgsVertexStatus::kept;  // provisional: the skip pass below decides
-      const double d = distance(v.goal, robot);
-      if (!any || d < start_distance) {
-        any = true;
-        start = vertices_.size();
-        start_distance = d;
+      const double d = distance(v.goal, robot_);
+      if (!any_reachable_ || d < start_distance_m_) {
+        any_reachable_ = true;
+        start_vertex_ = vertices_.size();
+        start_distance_m_ = d;
       }
     } else {
       v.goal = v.hull_point;
@@ -223,8 +258,15 @@ GgsOutcome GgsPlanner::plan(const Costmap& costmap, const FixedVector<SnapshotKe
     }
     vertices_.push_back(v);
   }
-  if (!any) return GgsOutcome::no_reachable_vertex;
+  // Vertices beyond max_vertices are not considered.
+  if (next_vertex_ < hull_.size() && !vertices_.full()) return GgsOutcome::running;
+  stage_ = Stage::idle;
+  if (!any_reachable_) return GgsOutcome::no_reachable_vertex;
+  return finish_route();
+}
 
+GgsOutcome GgsPlanner::finish_route() {
+  const std::size_t start = start_vertex_;
   // Clockwise from the start vertex: decreasing counter-clockwise index.
   const std::size_t n = vertices_.size();
   for (std::size_t step = 0; step < n; ++step) {

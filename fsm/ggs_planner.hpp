@@ -33,6 +33,12 @@ class ReachableCells {
   // Work: one unit per cell visited.
   FloodResult flood(const algos::Costmap& costmap, algos::CellIndex start,
                     std::uint64_t& work_units);
+  // The same flood sliced: begin_flood() (flooded: started) then step_flood() visits at most
+  // `max_cells` cells per call and returns true once every reachable cell is found. The costmap
+  // must stay unchanged until then; queries before the end see the cells found so far.
+  FloodResult begin_flood(const algos::Costmap& costmap, algos::CellIndex start,
+                          std::uint64_t& work_units);
+  bool step_flood(std::size_t max_cells, std::uint64_t& work_units);
   bool reachable(algos::CellIndex c) const;
   // The reachable cell whose centre is nearest to `p` within radius_m (ties: lower row, then
   // lower column). False when there is none.
@@ -46,6 +52,7 @@ class ReachableCells {
   std::size_t capacity_ = 0;
   FixedVector<std::uint8_t> visited_;  // one bit per cell
   FixedVector<std::uint32_t> queue_;
+  std::size_t head_ = 0;  // queue_[head_ ..) are found but not yet expanded
   std::size_t reachable_count_ = 0;
 };
 
@@ -63,6 +70,7 @@ struct GgsOptions {
 
 enum class GgsOutcome : std::uint8_t {
   planned,  // route() holds at least one point
+  running,  // a sliced plan: call step() again
   not_reserved,
   no_keyframes,         // no finite keyframe position
   hull_failed,          // QuickHull refused the input
@@ -89,6 +97,16 @@ class GgsPlanner {
   // `costmap` must be built from the snapshot grid. Work units are added.
   GgsOutcome plan(const algos::Costmap& costmap, const FixedVector<SnapshotKeyframe>& keyframes,
                   Point2 robot, std::uint64_t& work_units);
+  // plan() sliced, as the mission runs it: begin() takes the keyframe positions and computes the
+  // hull (O(k log k) for k keyframes, one slice), then each step() does at most about `max_cells`
+  // cells of work: the flood of the reachable cells, then the hull vertices' goals (a whole
+  // vertex per step at least), then the route. Both return running until the outcome is known.
+  // The costmap must stay unchanged until then.
+  GgsOutcome begin(const algos::Costmap& costmap, const FixedVector<SnapshotKeyframe>& keyframes,
+                   Point2 robot, std::uint64_t& work_units);
+  GgsOutcome step(std::size_t max_cells, std::uint64_t& work_units);
+  bool planning() const { return stage_ != Stage::idle; }
+  void abandon() { stage_ = Stage::idle; }
 
   // Hull vertices counter-clockwise from the lowest, with what became of each.
   const FixedVector<GgsVertex>& vertices() const { return vertices_; }
@@ -113,6 +131,16 @@ class GgsPlanner {
   FixedVector<Point2> route_;
   std::size_t clockwise_points_ = 0;
   std::size_t keyframes_truncated_ = 0;
+  // The sliced plan in progress.
+  enum class Stage : std::uint8_t { idle, flooding, mapping };
+  GgsOutcome finish_route();
+  Stage stage_ = Stage::idle;
+  const algos::Costmap* costmap_ = nullptr;
+  Point2 robot_;
+  std::size_t next_vertex_ = 0;  // the next hull vertex to map to its goal
+  bool any_reachable_ = false;
+  std::size_t start_vertex_ = 0;  // index into vertices_ of the kept vertex nearest the robot
+  double start_distance_m_ = 0.0;
 };
 
 }  // namespace sae::fsm

@@ -173,6 +173,7 @@ void SaeMission::tick(const MissionInput& input, MotionPort& motion) {
   input_ = &input;
   motion_ = &motion;
   plans_this_tick_ = 0;
+  planning_slices_this_tick_ = 0;
   // Every snapshot's changes reach the planners' costmap, whichever tick they plan on.
   if (input.snapshot_is_new && input.snapshot != nullptr)
     explorer_.note_changes(input.snapshot->changed);
@@ -263,6 +264,7 @@ void SaeMission::update_reference() {
 // --- steps -------------------------------------------------------------------------------------
 
 void SaeMission::begin_step() {
+  travel_.abandon(explorer_);
   active_plan_id_ = 0;
   need_plan_ = true;
   step_failures_ = 0;
@@ -326,29 +328,29 @@ bool SaeMission::send_plan() {
   return true;
 }
 
-bool SaeMission::plan_path_to(Point2 target) {
-  // The explorer's costmap serves both: plan_to() builds it from this snapshot's grid, then a
-  // target that is lethal or unreachable is snapped to the nearest reachable cell on it.
+TravelSlice SaeMission::travel_slice() const {
+  TravelSlice slice;
+  slice.max_expansions = options_.goal_loop.search_expansions_per_tick;
+  slice.max_cells = options_.explorer.costmap_cells_per_step;
+  return slice;
+}
+
+bool SaeMission::take_planning_slice() {
+  if (planning_slices_this_tick_ > 0) return false;
+  ++planning_slices_this_tick_;
+  return true;
+}
+
+TravelPlanner::Progress SaeMission::plan_travel_slice() {
   const WorldSnapshot& snap = *input_->snapshot;
-  algos::SearchStatus status =
-      explorer_.plan_to_noted(snap.grid, input_->pose, target, statistics_.work_units);
-  if (status != algos::SearchStatus::found) {
-    const algos::Costmap& costmap = explorer_.costmap();
-    if (!costmap.built()) return false;
-    ReachableCells& reach = ggs_.reachable();
-    if (reach.flood(costmap, costmap.cell_at(input_->pose.position()), statistics_.work_units) !=
-        ReachableCells::FloodResult::flooded)
-      return false;
-    algos::CellIndex cell;
-    if (!reach.nearest(target, options_.ggs_snap_radius_m, cell, statistics_.work_units))
-      return false;
-    status = explorer_.plan_to_noted(snap.grid, input_->pose, costmap.center_of(cell),
-                                     statistics_.work_units);
-    if (status != algos::SearchStatus::found) return false;
+  const TravelPlanner::Progress progress = travel_.step(
+      explorer_, ggs_.reachable(), snap.grid, input_->pose, travel_slice(), statistics_.work_units);
+  if (progress == TravelPlanner::Progress::found) {
+    plan_.path.clear();
+    for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
+    if (plan_.path.empty()) return TravelPlanner::Progress::failed;
   }
-  plan_.path.clear();
-  for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
-  return !plan_.path.empty();
+  return progress;
 }
 
 SaeMission::StepResult SaeMission::on_plan_failure(int max_attempts) {
@@ -417,8 +419,15 @@ SaeMission::StepResult SaeMission::drive_travel(Point2 target, bool final_yaw, d
   }
   if (!need_plan_ || plans_this_tick_ > 0) return StepResult::running;
   const WorldSnapshot& snap = *input_->snapshot;
-  if (snap.sequence == 0 || snap.sequence == plan_snapshot_) return StepResult::running;
-  if (!plan_path_to(target)) {
+  if (!travel_.active()) {
+    if (snap.sequence == 0 || snap.sequence == plan_snapshot_) return StepResult::running;
+    travel_.begin(target, options_.ggs_snap_radius_m);
+  }
+  // The plan spans ticks, one slice each; the target of a step does not change meanwhile.
+  if (!take_planning_slice()) return StepResult::running;
+  const TravelPlanner::Progress progress = plan_travel_slice();
+  if (progress == TravelPlanner::Progress::running) return StepResult::running;
+  if (progress == TravelPlanner::Progress::failed) {
     // The same snapshot gives the same answer: retry on the next one.
     plan_snapshot_ = snap.sequence;
     ++statistics_.planning_failures;
@@ -749,6 +758,8 @@ Reply SaeMission::return_home_rotate(const Event& e) {
 Reply SaeMission::refinement(const Event& e) {
   if (e.signal == kSignalEntry && !resuming_) {
     route_planned_ = false;
+    route_stage_ = RouteStage::costmap;
+    route_started_ = false;
     leg_ = 0;
     if (input_ != nullptr && input_->snapshot != nullptr) {
       update_phase(statistics_.discovery, true);
@@ -766,15 +777,31 @@ Reply SaeMission::ggs_tour(const Event& e) {
   const bool clockwise = machine_.current_state() == kGgsClockwise;
   if (!route_planned_) {
     const WorldSnapshot& snap = *input_->snapshot;
-    if (snap.sequence == 0) return Reply::handled();
+    if (snap.sequence == 0 || !take_planning_slice()) return Reply::handled();
+    if (route_stage_ == RouteStage::costmap) {
+      // The explorer's costmap brought up to this snapshot (a trivial plan to the robot itself).
+      algos::SearchStatus status = algos::SearchStatus::idle;
+      const bool done = route_started_
+                            ? explorer_.continue_plan(options_.goal_loop.search_expansions_per_tick,
+                                                      statistics_.work_units, status)
+                            : explorer_.begin_plan(snap.grid, input_->pose, input_->pose.position(),
+                                                   statistics_.work_units, status);
+      route_started_ = true;
+      if (!done) return Reply::handled();
+      if (!explorer_.costmap().built()) return Reply::transition_to(kFinalReturn, "GGS: no route");
+      route_stage_ = RouteStage::ggs;
+      route_started_ = false;
+      return Reply::handled();
+    }
+    // The hull over this snapshot's keyframes, then the flood and the vertex goals in slices.
+    const GgsOutcome outcome =
+        route_started_ ? ggs_.step(options_.explorer.costmap_cells_per_step, statistics_.work_units)
+                       : ggs_.begin(explorer_.costmap(), snap.keyframes, input_->pose.position(),
+                                    statistics_.work_units);
+    route_started_ = true;
+    if (outcome == GgsOutcome::running) return Reply::handled();
     route_planned_ = true;
-    // Builds the explorer's costmap from this snapshot (a trivial search to the robot itself).
-    explorer_.plan_to_noted(snap.grid, input_->pose, input_->pose.position(),
-                            statistics_.work_units);
-    GgsOutcome outcome = GgsOutcome::robot_outside;
-    if (explorer_.costmap().built())
-      outcome = ggs_.plan(explorer_.costmap(), snap.keyframes, input_->pose.position(),
-                          statistics_.work_units);
+    route_stage_ = RouteStage::planned;
     if (outcome != GgsOutcome::planned) return Reply::transition_to(kFinalReturn, "GGS: no route");
   }
   const std::size_t end = clockwise ? ggs_.clockwise_points() : ggs_.route().size();

@@ -19,6 +19,7 @@
 #include "fsm/lighthouses.hpp"
 #include "fsm/mission.hpp"
 #include "fsm/sae_options.hpp"
+#include "fsm/travel_planner.hpp"
 
 namespace sae::fsm {
 
@@ -182,7 +183,10 @@ class SaeMission final : public Mission {
   bool plan_ended(algos::MotionOutcome& outcome);
   bool send_plan();
   bool path_clear();
-  bool plan_path_to(Point2 target);
+  // One slice of the step's travel plan, at most one per tick (the mission's per-tick bound).
+  TravelPlanner::Progress plan_travel_slice();
+  TravelSlice travel_slice() const;
+  bool take_planning_slice();
   void rotation_finished();
   bool rotation_snapshot_ready() const;
   Point2 home_position() const;
@@ -212,6 +216,7 @@ class SaeMission final : public Mission {
   const MissionInput* input_ = nullptr;
   MotionPort* motion_ = nullptr;
   int plans_this_tick_ = 0;
+  int planning_slices_this_tick_ = 0;  // sliced planning work done in this tick (at most one)
   bool started_ = false;
   double start_s_ = 0.0;
   hal::TimeNs last_now_ns_ = 0;
@@ -245,7 +250,12 @@ class SaeMission final : public Mission {
   // FE.
   FrontierGoalLoop goal_loop_;
 
-  // GGS.
+  TravelPlanner travel_;
+
+  // GGS: the route is planned in slices (the costmap update, then the GGS planner's own).
+  enum class RouteStage : std::uint8_t { costmap, ggs, planned };
+  RouteStage route_stage_ = RouteStage::costmap;
+  bool route_started_ = false;  // the current route stage was begun
   bool route_planned_ = false;
   std::size_t leg_ = 0;
 

@@ -149,6 +149,18 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   // anticlockwise (2.2,-1.8) (2.2,2.2) (-1.8,2.2) (-1.8,-1.8).
   const double expected[9][2] = {{-1.8, -1.8}, {-1.8, 2.2}, {2.2, 2.2},  {2.2, -1.8}, {-1.8, -1.8},
                                  {2.2, -1.8},  {2.2, 2.2},  {-1.8, 2.2}, {-1.8, -1.8}};
+  // The route is planned a slice per tick: the costmap brought up to this snapshot (in the tick
+  // that entered ggs_clockwise), then the hull with the start of the flood, the rest of the flood
+  // (this grid is small), the vertex goals with the route, and the first leg's plan in the 4th
+  // tick. No plan is sent meanwhile.
+  const std::size_t plans_before_route = rig.port.plans.size();
+  int route_ticks = 0;
+  while (rig.port.plans.size() == plans_before_route && route_ticks < 20) {
+    rig.tick();
+    ++route_ticks;
+    CHECK(rig.state() == SaeMission::kGgsClockwise);
+  }
+  CHECK(route_ticks == 4);
   for (int leg = 0; leg < 9; ++leg) {
     INFO("GGS leg " << leg);
     CHECK(rig.state() == (leg < 5 ? SaeMission::kGgsClockwise : SaeMission::kGgsAnticlockwise));

@@ -69,6 +69,12 @@ class Costmap {
   double resolution_m() const { return resolution_m_; }
   Point2 origin() const { return origin_; }
   bool built() const { return built_; }
+  // Forgets the costs: the next update() or begin_update() rebuilds every cell (a rebuild left
+  // half done, e.g. by a plan that was dropped, must not be taken for current costs).
+  void invalidate() {
+    built_ = false;
+    stage_ = UpdateStage::idle;
+  }
   std::size_t cell_count() const { return cost_.size(); }
 
   bool contains(CellIndex c) const { return c.x >= 0 && c.y >= 0 && c.x < width_ && c.y < height_; }

@@ -1,0 +1,316 @@
+// The planners' passes sliced over ticks (issue 13): a travel plan (costmap update, A*, the
+// relaxed retry and the rebuild that restores the margin), the flood of reachable cells and the
+// GGS route. Each is checked against an independent computation on seeded random grids: the
+// whole-grid costmap build, a textbook breadth-first flood, and the same planner run in one go,
+// and each slice's work is checked against the slice settings.
+#include <catch2/catch.hpp>
+#include <cstdint>
+#include <deque>
+#include <random>
+#include <vector>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/planning/astar.hpp"
+#include "algos/planning/costmap.hpp"
+#include "fsm/frontier_explorer.hpp"
+#include "fsm/ggs_planner.hpp"
+
+using namespace sae;
+
+namespace {
+
+constexpr int kWidth = 120;
+constexpr int kHeight = 90;
+
+// Free space with random wall segments, boxes and unknown patches (0.05 m cells).
+algos::OccupancyGrid random_grid(std::uint32_t seed) {
+  algos::OccupancyOptions o;
+  o.resolution_m = 0.05;
+  algos::OccupancyGrid g;
+  REQUIRE(g.reserve(o, kWidth, kHeight, Point2{0.0, 0.0}));
+  std::mt19937 rng(seed);
+  for (int y = 0; y < kHeight; ++y)
+    for (int x = 0; x < kWidth; ++x) g.set_log_odds({x, y}, -2.0f);
+  std::uniform_int_distribution<int> px(0, kWidth - 1), py(0, kHeight - 1), len(3, 40);
+  for (int k = 0; k < 14; ++k) {
+    const int x0 = px(rng), y0 = py(rng), l = len(rng);
+    const bool horizontal = (rng() & 1u) != 0;
+    for (int i = 0; i < l; ++i) {
+      const algos::CellIndex c =
+          horizontal ? algos::CellIndex{x0 + i, y0} : algos::CellIndex{x0, y0 + i};
+      if (g.contains(c)) g.set_log_odds(c, 2.0f);
+    }
+  }
+  for (int k = 0; k < 4; ++k) {
+    const int x0 = px(rng), y0 = py(rng), w = len(rng) / 3, h = len(rng) / 3;
+    const float value = k % 2 == 0 ? 2.0f : 0.0f;  // a box, or an unknown patch
+    for (int y = y0; y < y0 + h; ++y)
+      for (int x = x0; x < x0 + w; ++x)
+        if (g.contains({x, y})) g.set_log_odds({x, y}, value);
+  }
+  return g;
+}
+
+Point2 random_free_point(const algos::OccupancyGrid& g, const algos::Costmap& costmap,
+                         std::mt19937& rng) {
+  std::uniform_int_distribution<int> px(0, kWidth - 1), py(0, kHeight - 1);
+  for (int attempt = 0; attempt < 10000; ++attempt) {
+    const algos::CellIndex c{px(rng), py(rng)};
+    if (!costmap.lethal(c)) return g.center_of(c);
+  }
+  FAIL("no free cell");
+  return {};
+}
+
+void check_costs_equal(const algos::Costmap& got, const algos::Costmap& expected) {
+  REQUIRE(got.cell_count() == expected.cell_count());
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < got.cell_count(); ++i)
+    if (got.cost_at(i) != expected.cost_at(i)) ++differing;
+  CHECK(differing == 0);
+}
+
+struct Whole {
+  algos::SearchStatus status;
+  double length_m = 0.0;
+};
+
+// The oracle: the costmap built in one go and one A* on it (the robot's cell is never lethal
+// here, so no way out of the lethal band is involved).
+Whole whole_plan(const algos::OccupancyGrid& g, const algos::CostmapOptions& options, Point2 from,
+                 Point2 to) {
+  algos::Costmap costmap;
+  REQUIRE(costmap.reserve(options, g));
+  REQUIRE(costmap.build(g) == algos::Costmap::BuildResult::built);
+  algos::GridPlanner planner;
+  REQUIRE(planner.reserve(algos::AstarOptions{}, g.cell_count()));
+  algos::SearchStatus s = planner.begin(costmap, costmap.cell_at(from), costmap.cell_at(to));
+  while (s == algos::SearchStatus::running) s = planner.step(1000000);
+  Whole w;
+  w.status = s;
+  if (s == algos::SearchStatus::found)
+    w.length_m = planner.summarize_path(costmap.cell_at(to)).length_m;
+  return w;
+}
+
+}  // namespace
+
+TEST_CASE("a sliced plan finds the path of the whole plan, and no slice passes its settings") {
+  for (std::uint32_t seed = 1; seed <= 12; ++seed) {
+    const algos::OccupancyGrid g = random_grid(seed);
+    fsm::FrontierExplorerOptions options;
+    options.relaxed_margin_m = -1.0;
+    options.costmap_cells_per_step = 1000;
+    fsm::FrontierExplorer explorer;
+    REQUIRE(explorer.reserve(options, g));
+    algos::Costmap reference;
+    REQUIRE(reference.reserve(options.costmap, g));
+    REQUIRE(reference.build(g) == algos::Costmap::BuildResult::built);
+    std::mt19937 rng(seed * 7919u);
+    const std::size_t max_expansions = 1 + seed * 37;
+    // The escape window's breadth-first search is part of a search's start.
+    const std::size_t escape_window = 41 * 41;
+    for (int trial = 0; trial < 4; ++trial) {
+      const Point2 from = random_free_point(g, reference, rng);
+      const Point2 to = random_free_point(g, reference, rng);
+      const Whole expected = whole_plan(g, options.costmap, from, to);
+      std::uint64_t work = 0;
+      algos::SearchStatus status = algos::SearchStatus::idle;
+      bool done = explorer.begin_plan(g, Pose2{from.x, from.y, 0.0}, to, work, status);
+      std::size_t slices = 1;
+      while (!done) {
+        const std::uint64_t before = work;
+        done = explorer.continue_plan(max_expansions, work, status);
+        ++slices;
+        // A costmap slice stops after the whole row that reaches the limit; a search slice
+        // expands at most max_expansions cells.
+        CHECK(work - before <=
+              std::max<std::uint64_t>(options.costmap_cells_per_step + kWidth, max_expansions) +
+                  escape_window);
+        REQUIRE(slices < 1000000);
+      }
+      INFO("seed " << seed << " trial " << trial);
+      REQUIRE(status == expected.status);
+      if (trial == 0) CHECK(slices > 2);  // the first plan builds the whole costmap in slices
+      if (status != algos::SearchStatus::found) continue;
+      // The same search on the same costs: the same path (A* breaks ties deterministically).
+      CHECK(explorer.path_length_m() == expected.length_m);
+      REQUIRE(explorer.path().size() >= 1);
+      CHECK(distance(explorer.path()[0], g.center_of(g.cell_at(from))) < 1e-9);
+      CHECK(distance(explorer.path()[explorer.path().size() - 1], g.center_of(g.cell_at(to))) <
+            1e-9);
+    }
+    check_costs_equal(explorer.costmap(), reference);
+  }
+}
+
+TEST_CASE("a sliced plan's relaxed retry finds the door, then the margin is rebuilt in slices") {
+  // A wall across x = 2.0 m with a 0.4 m door (rows 16-23): lethal with the 0.05 m margin,
+  // passable for the 0.17 m footprint alone.
+  algos::OccupancyOptions o;
+  algos::OccupancyGrid g;
+  REQUIRE(g.reserve(o, 80, 40, Point2{0.0, 0.0}));
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 80; ++x)
+      g.set_log_odds({x, y}, x == 40 && (y < 16 || y > 23) ? 2.0f : -2.0f);
+  fsm::FrontierExplorerOptions options;
+  options.relaxed_margin_m = 0.0;
+  options.costmap_cells_per_step = 1000;
+  fsm::FrontierExplorer explorer;
+  REQUIRE(explorer.reserve(options, g));
+  std::uint64_t work = 0;
+  algos::SearchStatus status = algos::SearchStatus::idle;
+  bool done = explorer.begin_plan(g, Pose2{1.0, 1.0, 0.0}, Point2{3.0, 1.0}, work, status);
+  std::size_t slices = 1;
+  while (!done) {
+    done = explorer.continue_plan(50, work, status);
+    ++slices;
+  }
+  REQUIRE(status == algos::SearchStatus::found);
+  CHECK(explorer.relaxed_plans() == 1);
+  // Three costmap passes of 3200 cells at 1000 (+ a row of 80) per slice, and the searches.
+  CHECK(slices >= 3 * 3);
+  bool through_door = false;
+  for (const Point2& q : explorer.path())
+    through_door = through_door || (std::fabs(q.x - 2.0) < 0.1 && std::fabs(q.y - 1.0) < 0.05);
+  CHECK(through_door);
+  algos::Costmap reference;
+  REQUIRE(reference.reserve(options.costmap, g));
+  REQUIRE(reference.build(g) == algos::Costmap::BuildResult::built);
+  check_costs_equal(explorer.costmap(), reference);
+  CHECK(explorer.costmap().lethal(explorer.costmap().cell_at({2.025, 1.0})));
+}
+
+TEST_CASE("a plan dropped in any stage leaves a costmap the next plan makes current") {
+  algos::OccupancyOptions o;
+  algos::OccupancyGrid g;
+  REQUIRE(g.reserve(o, 80, 40, Point2{0.0, 0.0}));
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 80; ++x)
+      g.set_log_odds({x, y}, x == 40 && (y < 16 || y > 23) ? 2.0f : -2.0f);
+  algos::Costmap reference;
+  fsm::FrontierExplorerOptions options;
+  options.relaxed_margin_m = 0.0;
+  options.costmap_cells_per_step = 1000;
+  REQUIRE(reference.reserve(options.costmap, g));
+  // Drop after k slices, for every k up to the plan's end: in the update, the search, the
+  // relaxed rebuild, the relaxed search and the rebuild that restores the margin.
+  for (int drop_after = 0; drop_after < 40; ++drop_after) {
+    INFO("dropped after " << drop_after << " slices");
+    fsm::FrontierExplorer explorer;
+    REQUIRE(explorer.reserve(options, g));
+    algos::OccupancyGrid live = g;
+    std::uint64_t work = 0;
+    algos::SearchStatus status = algos::SearchStatus::idle;
+    bool done = explorer.begin_plan(live, Pose2{1.0, 1.0, 0.0}, Point2{3.0, 1.0}, work, status);
+    for (int k = 0; k < drop_after && !done; ++k) done = explorer.continue_plan(50, work, status);
+    // The map changes meanwhile (a new snapshot): a box in the middle becomes occupied.
+    for (int y = 5; y < 9; ++y)
+      for (int x = 10; x < 14; ++x) live.set_log_odds({x, y}, 2.0f);
+    explorer.note_changes(algos::CellBox{10, 5, 13, 8});
+    explorer.abandon_plan();
+    CHECK_FALSE(explorer.planning());
+    // The next plan (to a reachable point on this side of the wall) brings the costmap up to date.
+    done = explorer.begin_plan(live, Pose2{1.0, 1.0, 0.0}, Point2{0.3, 1.5}, work, status);
+    while (!done) done = explorer.continue_plan(50, work, status);
+    CHECK(status == algos::SearchStatus::found);
+    REQUIRE(reference.build(live) == algos::Costmap::BuildResult::built);
+    check_costs_equal(explorer.costmap(), reference);
+  }
+}
+
+TEST_CASE("the sliced flood finds exactly the cells a textbook breadth-first search reaches") {
+  for (std::uint32_t seed = 1; seed <= 10; ++seed) {
+    const algos::OccupancyGrid g = random_grid(100 + seed);
+    algos::Costmap costmap;
+    REQUIRE(costmap.reserve(algos::CostmapOptions{}, g));
+    REQUIRE(costmap.build(g) == algos::Costmap::BuildResult::built);
+    std::mt19937 rng(seed);
+    const algos::CellIndex start = costmap.cell_at(random_free_point(g, costmap, rng));
+    // Oracle: 8-connected over non-lethal cells, a diagonal step only when both orthogonal
+    // cells beside it are non-lethal.
+    std::vector<char> seen(g.cell_count(), 0);
+    std::deque<algos::CellIndex> queue{start};
+    seen[costmap.index(start)] = 1;
+    std::size_t expected_count = 1;
+    while (!queue.empty()) {
+      const algos::CellIndex c = queue.front();
+      queue.pop_front();
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (dx == 0 && dy == 0) continue;
+          const algos::CellIndex n{c.x + dx, c.y + dy};
+          if (!costmap.contains(n) || costmap.lethal(n) || seen[costmap.index(n)]) continue;
+          if (dx != 0 && dy != 0 &&
+              (costmap.lethal({c.x + dx, c.y}) || costmap.lethal({c.x, c.y + dy})))
+            continue;
+          seen[costmap.index(n)] = 1;
+          ++expected_count;
+          queue.push_back(n);
+        }
+    }
+    fsm::ReachableCells reach;
+    REQUIRE(reach.reserve(g.cell_count()));
+    std::uint64_t work = 0;
+    REQUIRE(reach.begin_flood(costmap, start, work) == fsm::ReachableCells::FloodResult::flooded);
+    const std::size_t slice = seed * 53;
+    std::size_t slices = 0;
+    for (;;) {
+      const std::uint64_t before = work;
+      const bool done = reach.step_flood(slice, work);
+      CHECK(work - before <= slice);
+      ++slices;
+      if (done) break;
+      REQUIRE(slices < 1000000);
+    }
+    CHECK(slices >= expected_count / slice);
+    CHECK(reach.reachable_count() == expected_count);
+    std::size_t differing = 0;
+    for (std::size_t i = 0; i < g.cell_count(); ++i)
+      if (reach.reachable(g.cell_of_index(i)) != (seen[i] != 0)) ++differing;
+    CHECK(differing == 0);
+  }
+}
+
+TEST_CASE("a GGS route planned in slices is the route planned in one go") {
+  for (std::uint32_t seed = 1; seed <= 8; ++seed) {
+    const algos::OccupancyGrid g = random_grid(200 + seed);
+    algos::Costmap costmap;
+    REQUIRE(costmap.reserve(algos::CostmapOptions{}, g));
+    REQUIRE(costmap.build(g) == algos::Costmap::BuildResult::built);
+    std::mt19937 rng(seed);
+    FixedVector<fsm::SnapshotKeyframe> keyframes(64);
+    for (std::uint32_t i = 0; i < 40; ++i) {
+      fsm::SnapshotKeyframe k;
+      k.id = i;
+      const Point2 p = random_free_point(g, costmap, rng);
+      k.pose = Pose2{p.x, p.y, 0.0};
+      keyframes.push_back(k);
+    }
+    const Point2 robot = keyframes[0].pose.position();
+    fsm::GgsOptions o;
+    o.snap_radius_m = 0.5;
+    o.vertex_skip_distance_m = 0.5;
+    fsm::GgsPlanner whole, sliced;
+    REQUIRE(whole.reserve(o, g.cell_count()));
+    REQUIRE(sliced.reserve(o, g.cell_count()));
+    std::uint64_t work_whole = 0, work_sliced = 0;
+    const fsm::GgsOutcome expected = whole.plan(costmap, keyframes, robot, work_whole);
+    fsm::GgsOutcome outcome = sliced.begin(costmap, keyframes, robot, work_sliced);
+    std::size_t slices = 0;
+    while (outcome == fsm::GgsOutcome::running) {
+      outcome = sliced.step(97, work_sliced);
+      REQUIRE(++slices < 1000000);
+    }
+    INFO("seed " << seed);
+    CHECK(outcome == expected);
+    CHECK(slices > 10);
+    CHECK(work_sliced == work_whole);
+    REQUIRE(sliced.route().size() == whole.route().size());
+    CHECK(sliced.clockwise_points() == whole.clockwise_points());
+    for (std::size_t i = 0; i < whole.route().size(); ++i) {
+      CHECK(sliced.route()[i].x == whole.route()[i].x);
+      CHECK(sliced.route()[i].y == whole.route()[i].y);
+    }
+  }
+}
