@@ -212,8 +212,8 @@ Reply FeMission::return_home(const Event& e) {
     }
     // The plan spans ticks: its costmap update and search advance a slice per tick.
     home_planning_ = true;
-    if (!explorer_.begin_plan(input_->snapshot->grid, input_->pose, Point2{0.0, 0.0}, work_units_,
-                              s))
+    if (!explorer_.begin_plan(input_->snapshot->grid, input_->pose, Point2{0.0, 0.0},
+                              options_.goal_loop.search_expansions_per_tick, work_units_, s))
       return Reply::handled();
   } else if (!explorer_.continue_plan(options_.goal_loop.search_expansions_per_tick, work_units_,
                                       s)) {

@@ -353,15 +353,16 @@ algos::SearchStatus FrontierExplorer::plan_to(const algos::OccupancyGrid& grid,
                                               Point2 target, std::uint64_t& work_units) {
   note_changes(given);
   algos::SearchStatus status = algos::SearchStatus::idle;
-  if (begin_plan(grid, robot, target, work_units, status)) return status;
+  if (begin_plan(grid, robot, target, options_.cost.max_expansions, work_units, status))
+    return status;
   while (!continue_plan(options_.cost.max_expansions, work_units, status)) {
   }
   return status;
 }
 
 bool FrontierExplorer::begin_plan(const algos::OccupancyGrid& grid, const Pose2& robot,
-                                  Point2 target, std::uint64_t& work_units,
-                                  algos::SearchStatus& status) {
+                                  Point2 target, std::size_t max_expansions,
+                                  std::uint64_t& work_units, algos::SearchStatus& status) {
   // A plan preempts an evaluation in progress; every update takes all the noted changes.
   abandon_evaluation();
   abandon_plan();
@@ -377,7 +378,7 @@ bool FrontierExplorer::begin_plan(const algos::OccupancyGrid& grid, const Pose2&
   plan_changes_ = changed;
   plan_result_ = algos::SearchStatus::idle;
   plan_stage_ = PlanStage::update;
-  return continue_plan(options_.cost.max_expansions, work_units, status);
+  return continue_plan(max_expansions, work_units, status);
 }
 
 void FrontierExplorer::abandon_plan() {

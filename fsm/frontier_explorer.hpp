@@ -128,7 +128,8 @@ class FrontierExplorer {
   // true once `status` holds the result (found: path() is the path). The grid must outlive the
   // plan (the snapshot's does); changes made to it meanwhile are noted for the next update.
   bool begin_plan(const algos::OccupancyGrid& grid, const Pose2& robot, Point2 target,
-                  std::uint64_t& work_units, algos::SearchStatus& status);
+                  std::size_t max_expansions, std::uint64_t& work_units,
+                  algos::SearchStatus& status);
   bool continue_plan(std::size_t max_expansions, std::uint64_t& work_units,
                      algos::SearchStatus& status);
   bool planning() const { return plan_stage_ != PlanStage::idle; }

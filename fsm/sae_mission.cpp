@@ -785,6 +785,7 @@ Reply SaeMission::ggs_tour(const Event& e) {
                             ? explorer_.continue_plan(options_.goal_loop.search_expansions_per_tick,
                                                       statistics_.work_units, status)
                             : explorer_.begin_plan(snap.grid, input_->pose, input_->pose.position(),
+                                                   options_.goal_loop.search_expansions_per_tick,
                                                    statistics_.work_units, status);
       route_started_ = true;
       if (!done) return Reply::handled();

@@ -28,9 +28,12 @@ TravelPlanner::Progress TravelPlanner::step(FrontierExplorer& explorer, Reachabl
       return Progress::failed;
     case Stage::plan:
     case Stage::snapped_plan: {
+      // A plan the explorer dropped meanwhile (an evaluation began) starts again.
+      if (started_ && !explorer.planning()) started_ = false;
       algos::SearchStatus status = algos::SearchStatus::idle;
       const bool done = started_ ? explorer.continue_plan(slice.max_expansions, work_units, status)
-                                 : explorer.begin_plan(grid, robot, target_, work_units, status);
+                                 : explorer.begin_plan(grid, robot, target_, slice.max_expansions,
+                                                       work_units, status);
       started_ = true;
       if (!done) return Progress::running;
       if (status == algos::SearchStatus::found) {

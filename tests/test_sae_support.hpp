@@ -80,7 +80,9 @@ struct SaeRig {
   void set_band_unknown(bool unknown) {
     for (int y = 1; y < 119; ++y)
       for (int x = 90; x < 119; ++x) snap.grid.set_log_odds({x, y}, unknown ? 0.0f : -2.0f);
+    grid_edited = true;
   }
+  bool grid_edited = true;  // the next snapshot marks the whole grid changed
   void add_keyframe(double x, double y, std::int32_t score = -1) {
     fsm::SnapshotKeyframe k;
     k.id = next_keyframe++;
@@ -92,8 +94,10 @@ struct SaeRig {
   void tick(double dt_s = 0.1) {
     t_s += dt_s;
     ++snap.sequence;
-    // The rig edits the grid without tracking which cells: each snapshot says all changed.
-    snap.changed = algos::CellBox{0, 0, 119, 119};
+    // The rig edits the grid without tracking which cells: a snapshot after an edit says all
+    // changed (the planners' costmap is then rebuilt in slices), the others nothing.
+    snap.changed = grid_edited ? algos::CellBox{0, 0, 119, 119} : algos::CellBox{};
+    grid_edited = false;
     snap.stamp_ns = hal::from_seconds(t_s);
     snap.robot_pose = pose;
     input.now_ns = snap.stamp_ns;

@@ -14,6 +14,7 @@
 #include "algos/planning/costmap.hpp"
 #include "fsm/frontier_explorer.hpp"
 #include "fsm/ggs_planner.hpp"
+#include "fsm/travel_planner.hpp"
 
 using namespace sae;
 
@@ -116,17 +117,20 @@ TEST_CASE("a sliced plan finds the path of the whole plan, and no slice passes i
       const Whole expected = whole_plan(g, options.costmap, from, to);
       std::uint64_t work = 0;
       algos::SearchStatus status = algos::SearchStatus::idle;
-      bool done = explorer.begin_plan(g, Pose2{from.x, from.y, 0.0}, to, work, status);
+      // A costmap slice stops after the whole row that reaches the limit; a search slice
+      // expands at most max_expansions cells; the first call is a slice like the others.
+      const std::uint64_t slice_bound =
+          std::max<std::uint64_t>(options.costmap_cells_per_step + kWidth, max_expansions) +
+          escape_window;
+      bool done =
+          explorer.begin_plan(g, Pose2{from.x, from.y, 0.0}, to, max_expansions, work, status);
+      CHECK(work <= slice_bound);
       std::size_t slices = 1;
       while (!done) {
         const std::uint64_t before = work;
         done = explorer.continue_plan(max_expansions, work, status);
         ++slices;
-        // A costmap slice stops after the whole row that reaches the limit; a search slice
-        // expands at most max_expansions cells.
-        CHECK(work - before <=
-              std::max<std::uint64_t>(options.costmap_cells_per_step + kWidth, max_expansions) +
-                  escape_window);
+        CHECK(work - before <= slice_bound);
         REQUIRE(slices < 1000000);
       }
       INFO("seed " << seed << " trial " << trial);
@@ -160,7 +164,7 @@ TEST_CASE("a sliced plan's relaxed retry finds the door, then the margin is rebu
   REQUIRE(explorer.reserve(options, g));
   std::uint64_t work = 0;
   algos::SearchStatus status = algos::SearchStatus::idle;
-  bool done = explorer.begin_plan(g, Pose2{1.0, 1.0, 0.0}, Point2{3.0, 1.0}, work, status);
+  bool done = explorer.begin_plan(g, Pose2{1.0, 1.0, 0.0}, Point2{3.0, 1.0}, 50, work, status);
   std::size_t slices = 1;
   while (!done) {
     done = explorer.continue_plan(50, work, status);
@@ -202,7 +206,7 @@ TEST_CASE("a plan dropped in any stage leaves a costmap the next plan makes curr
     algos::OccupancyGrid live = g;
     std::uint64_t work = 0;
     algos::SearchStatus status = algos::SearchStatus::idle;
-    bool done = explorer.begin_plan(live, Pose2{1.0, 1.0, 0.0}, Point2{3.0, 1.0}, work, status);
+    bool done = explorer.begin_plan(live, Pose2{1.0, 1.0, 0.0}, Point2{3.0, 1.0}, 50, work, status);
     for (int k = 0; k < drop_after && !done; ++k) done = explorer.continue_plan(50, work, status);
     // The map changes meanwhile (a new snapshot): a box in the middle becomes occupied.
     for (int y = 5; y < 9; ++y)
@@ -211,7 +215,7 @@ TEST_CASE("a plan dropped in any stage leaves a costmap the next plan makes curr
     explorer.abandon_plan();
     CHECK_FALSE(explorer.planning());
     // The next plan (to a reachable point on this side of the wall) brings the costmap up to date.
-    done = explorer.begin_plan(live, Pose2{1.0, 1.0, 0.0}, Point2{0.3, 1.5}, work, status);
+    done = explorer.begin_plan(live, Pose2{1.0, 1.0, 0.0}, Point2{0.3, 1.5}, 50, work, status);
     while (!done) done = explorer.continue_plan(50, work, status);
     CHECK(status == algos::SearchStatus::found);
     REQUIRE(reference.build(live) == algos::Costmap::BuildResult::built);
@@ -313,4 +317,59 @@ TEST_CASE("a GGS route planned in slices is the route planned in one go") {
       CHECK(sliced.route()[i].y == whole.route()[i].y);
     }
   }
+}
+
+TEST_CASE("a travel plan snaps an unreachable target and survives a plan dropped under it") {
+  // A free 4 m x 2 m room with a 0.6 m occupied block at (3.0, 1.0).
+  algos::OccupancyOptions o;
+  algos::OccupancyGrid g;
+  REQUIRE(g.reserve(o, 80, 40, Point2{0.0, 0.0}));
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 80; ++x)
+      g.set_log_odds({x, y}, x >= 54 && x < 66 && y >= 14 && y < 26 ? 2.0f : -2.0f);
+  fsm::FrontierExplorerOptions options;
+  options.costmap_cells_per_step = 1000;
+  fsm::FrontierExplorer explorer;
+  REQUIRE(explorer.reserve(options, g));
+  fsm::ReachableCells reach;
+  REQUIRE(reach.reserve(g.cell_count()));
+  fsm::TravelSlice slice;
+  slice.max_expansions = 100;
+  slice.max_cells = 500;
+  const Pose2 robot{0.5, 1.0, 0.0};
+  std::uint64_t work = 0;
+
+  // The target in the block's centre: no path; the nearest reachable cell within 1 m instead,
+  // just outside the lethal band (0.22 m) round the block: past its top or bottom face (its
+  // centre is 0.3 m from them, 0.3 m + 0.22 m + half a cell at most from the cell found).
+  fsm::TravelPlanner travel;
+  travel.begin(Point2{3.0, 1.0}, 1.0);
+  fsm::TravelPlanner::Progress p = fsm::TravelPlanner::Progress::running;
+  std::size_t steps = 0;
+  while (p == fsm::TravelPlanner::Progress::running && steps < 100000) {
+    p = travel.step(explorer, reach, g, robot, slice, work);
+    ++steps;
+  }
+  REQUIRE(p == fsm::TravelPlanner::Progress::found);
+  CHECK(travel.snapped_plans() == 1);
+  const Point2 end = explorer.path()[explorer.path().size() - 1];
+  CHECK(distance(end, Point2{3.0, 1.0}) <= 0.3 + 0.22 + 0.025 * std::sqrt(2.0) + 1e-9);
+  CHECK_FALSE(explorer.costmap().lethal(explorer.costmap().cell_at(end)));
+  CHECK(std::fabs(end.y - 1.0) > 0.3 + 0.22 - 1e-9);
+
+  // A plan to a reachable target, dropped under the travel planner after one slice (an
+  // evaluation began): the travel plan starts its plan again and still ends at the target.
+  slice.max_expansions = 10;
+  travel.begin(Point2{3.5, 1.9}, 1.0);
+  REQUIRE(travel.step(explorer, reach, g, robot, slice, work) ==
+          fsm::TravelPlanner::Progress::running);
+  REQUIRE(explorer.planning());
+  explorer.abandon_plan();
+  p = fsm::TravelPlanner::Progress::running;
+  for (steps = 0; p == fsm::TravelPlanner::Progress::running && steps < 100000; ++steps)
+    p = travel.step(explorer, reach, g, robot, slice, work);
+  REQUIRE(p == fsm::TravelPlanner::Progress::found);
+  CHECK(travel.snapped_plans() == 1);  // not snapped this time
+  const Point2 end2 = explorer.path()[explorer.path().size() - 1];
+  CHECK(distance(end2, g.center_of(g.cell_at({3.5, 1.9}))) < 1e-9);
 }
