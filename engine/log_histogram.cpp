@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hal/core/deterministic_math.hpp"
+
 namespace sae::engine {
 
 namespace {
 std::size_t bin_count(const LogHistogramOptions& options) {
-  const double steps = std::log(options.largest_value / options.smallest_value) /
-                       std::log1p(options.relative_resolution);
+  const double steps = sae::log(options.largest_value / options.smallest_value) /
+                       sae::log1p(options.relative_resolution);
   return static_cast<std::size_t>(std::ceil(steps)) + 3;
 }
 }  // namespace
@@ -32,8 +34,8 @@ std::size_t LogHistogram::bytes_required(const LogHistogramOptions& options) {
 Status LogHistogram::reserve(const LogHistogramOptions& options) {
   if (Status s = options.validate(); !s) return s;
   options_ = options;
-  log_smallest_ = std::log(options.smallest_value);
-  log_step_ = std::log1p(options.relative_resolution);
+  log_smallest_ = sae::log(options.smallest_value);
+  log_step_ = sae::log1p(options.relative_resolution);
   const std::size_t bins = bin_count(options);
   bins_.reserve_capacity(bins);
   bins_.resize(bins, 0);
@@ -55,7 +57,7 @@ void LogHistogram::record(double value) {
   ++count_;
   std::size_t bin = 0;
   if (value > 0.0) {
-    const double steps = (std::log(value) - log_smallest_) / log_step_;
+    const double steps = (sae::log(value) - log_smallest_) / log_step_;
     bin = steps <= 0.0 ? 1
                        : std::min(bins_.size() - 1, static_cast<std::size_t>(std::ceil(steps)) + 1);
   }
@@ -65,7 +67,7 @@ void LogHistogram::record(double value) {
 double LogHistogram::upper_edge(std::size_t bin) const {
   if (bin == 0) return 0.0;
   if (bin + 1 >= bins_.size()) return max_;
-  return std::exp(log_smallest_ + static_cast<double>(bin - 1) * log_step_);
+  return sae::exp(log_smallest_ + static_cast<double>(bin - 1) * log_step_);
 }
 
 double LogHistogram::quantile(double fraction) const {

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "algos/slam/marginals.hpp"
+#include "hal/core/deterministic_math.hpp"
 
 namespace sae::engine {
 
@@ -158,7 +159,7 @@ void VisualFrontEnd::keep_best_points(const algos::KeyframeFeatures& in,
 }
 
 Eigen::Matrix3d mount_adjoint(const Pose2& mount) {
-  const double c = std::cos(mount.yaw), s = std::sin(mount.yaw);
+  const auto [c, s] = sae::cos_sin(mount.yaw);
   Eigen::Matrix3d adjoint;
   adjoint << c, -s, mount.y, s, c, -mount.x, 0.0, 0.0, 1.0;
   return adjoint;
@@ -330,8 +331,8 @@ bool VisualFrontEnd::begin_search(std::size_t index, const algos::KeyframeStore&
     return false;
   const double reference_yaw = keyframes[static_cast<std::size_t>(reference)].pose.yaw;
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-  rotation.topLeftCorner<2, 2>() << std::cos(reference_yaw), -std::sin(reference_yaw),
-      std::sin(reference_yaw), std::cos(reference_yaw);
+  rotation.topLeftCorner<2, 2>() << sae::cos(reference_yaw), -sae::sin(reference_yaw),
+      sae::sin(reference_yaw), sae::cos(reference_yaw);
   const Eigen::Matrix3d map_covariance = rotation * local * rotation.transpose();
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c)
@@ -383,8 +384,8 @@ void VisualFrontEnd::finish_verification(std::size_t index, const algos::LoopClo
   const Pose2 error = predicted.between(measurement);
   const double from_yaw = keyframes[from].pose.yaw;
   Eigen::Matrix3d to_from = Eigen::Matrix3d::Identity();
-  to_from.topLeftCorner<2, 2>() << std::cos(from_yaw), std::sin(from_yaw), -std::sin(from_yaw),
-      std::cos(from_yaw);
+  to_from.topLeftCorner<2, 2>() << sae::cos(from_yaw), sae::sin(from_yaw), -sae::sin(from_yaw),
+      sae::cos(from_yaw);
   Eigen::Matrix3d spread = to_from * map_covariance * to_from.transpose() + measurement_covariance;
   spread = 0.5 * (spread + spread.transpose());
   spread(0, 0) += options_.consistency_floor_m * options_.consistency_floor_m;

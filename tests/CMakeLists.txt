@@ -11,6 +11,16 @@ foreach(archive ${SAE_GOLDEN_LOGS})
     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/golden/${name} "-DEMULATOR=${CMAKE_CROSSCOMPILING_EMULATOR}"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/golden/replay_golden.cmake)
   set_tests_properties(golden_${name} PROPERTIES LABELS golden)
+  # Again with glibc's baseline (non-FMA) variants of its math functions: the engine side calls
+  # none of them (engine/libm.md), so the bits must not change. x86 glibc only.
+  if(NOT CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+    add_test(NAME golden_${name}_without_fma COMMAND ${CMAKE_COMMAND} -DREPLAY=$<TARGET_FILE:sae-replay>
+      -DARCHIVE=${archive} -DNAME=${name} -DEXPECTED=${CMAKE_CURRENT_SOURCE_DIR}/golden/${name}.expected
+      -DWORK=${CMAKE_CURRENT_BINARY_DIR}/golden/${name}_without_fma "-DEMULATOR="
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/golden/replay_golden.cmake)
+    set_tests_properties(golden_${name}_without_fma PROPERTIES LABELS golden
+      ENVIRONMENT "GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-FMA4")
+  endif()
 endforeach()
 endfunction()
 
@@ -91,3 +101,11 @@ if(NOT SAE_SANITIZE)
 endif()
 
 sae_add_golden_tests()
+
+# The engine-side libraries call no C library function that is inexact by definition (sin, log,
+# ...: they call hal/core/deterministic_math.hpp's instead): nm over the built libraries.
+find_program(SAE_NM nm)
+if(SAE_NM)
+  add_test(NAME engine_libm_calls_exact COMMAND bash ${PROJECT_SOURCE_DIR}/tools/sae-replay/libm-calls.sh
+    --check ${PROJECT_BINARY_DIR})
+endif()

@@ -89,11 +89,20 @@ TEST_CASE("visual loop closures on a scripted tour are true and lower the final 
 TEST_CASE("a saved map loads into a new run, which relocalises against it correctly") {
   const std::string path = test::temporary_dir("saved-map") + "/home.saemap";
   engine::EngineOptions options;
+  // The saved run's keyframes: id, estimated pose (the saved map's frame) and true pose.
+  struct SavedKeyframe {
+    std::uint32_t id;
+    Pose2 estimate, truth;
+  };
+  std::vector<SavedKeyframe> saved;
   {
     test::SimulatedRobot robot;
     REQUIRE(robot.build(1, 4, 1.0, options));
     Run run;
     drive(robot, 300.0, run);
+    for (std::size_t i = 0; i < robot.engine->keyframes().size(); ++i)
+      saved.push_back({robot.engine->keyframes()[i].id, robot.engine->keyframes()[i].pose,
+                       run.keyframe_truth[i]});
     engine::SavedMapView view;
     view.grid = &robot.engine->map();
     view.keyframes = &robot.engine->keyframes();
@@ -107,7 +116,10 @@ TEST_CASE("a saved map loads into a new run, which relocalises against it correc
   REQUIRE(engine::load_map(path, map));
 
   // Another run seed (other sensor noise and drift), the same home: every relocalisation must give
-  // the true pose in the saved map's frame (anchored at the same home start).
+  // the true pose in the saved map's frame (anchored at the same home start). That frame is the
+  // saved run's estimate, off the truth by its own SLAM error (0.4 m at the end of its 300 s with
+  // drift), so the pose is checked against the matched saved keyframe's estimate composed with
+  // the true motion from it to the live keyframe: the relocaliser's error alone.
   test::SimulatedRobot robot;
   robot.engine.reset();
   REQUIRE(robot.build(1, 9, 1.0, options));
@@ -129,7 +141,16 @@ TEST_CASE("a saved map loads into a new run, which relocalises against it correc
                             << r.counters().failed << " failed");
   CHECK(r.counters().relocalised >= 5);
   for (const auto& event : r.events()) {
-    const Pose2 error = truth[event.keyframe].between(event.pose);
+    const SavedKeyframe* matched = nullptr;
+    for (const SavedKeyframe& k : saved)
+      if (k.id == event.saved_keyframe) matched = &k;
+    REQUIRE(matched != nullptr);
+    const Pose2 expected = matched->estimate.compose(matched->truth.between(truth[event.keyframe]));
+    const Pose2 error = expected.between(event.pose);
+    const Pose2 map_error = matched->truth.between(matched->estimate);
+    INFO("live keyframe " << event.keyframe << ", saved keyframe " << event.saved_keyframe << ", "
+                          << event.inliers << " inliers; the saved map is off the truth there by "
+                          << std::hypot(map_error.x, map_error.y) << " m");
     CHECK(std::hypot(error.x, error.y) <= 0.3);
     CHECK(std::fabs(wrap_angle(error.yaw)) <= 10.0 * kPi / 180.0);
   }

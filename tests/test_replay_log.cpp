@@ -66,7 +66,7 @@ SyntheticLog make_log(int ticks) {
   devices.depth.intrinsics = {4, 2, 2.0, 2.0, 1.5, 0.5};
   devices.stereo.intrinsics = {4, 2, 2.0, 2.0, 1.5, 0.5};
   b.add(devices);
-  b.add(RunRecord{7, "generated:1", "sim", 1.0, 30.0});
+  b.add(RunRecord{7, "generated:1", "sim", 1.0, 30.0, ""});
   for (int t = 1; t <= ticks; ++t) {
     b.add(ClockNowRecord{t * 100'000'000ll});
     hal::ImuSample samples[2];

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "hal/core/deterministic_math.hpp"
+
 namespace sae::algos {
 
 Status DeadReckoningOptions::validate() const {
@@ -121,8 +123,9 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
   const double turn = gyro_ok ? gyro_turn : encoder_turn;
   // Midpoint heading: exact for constant curvature to second order.
   const double mid_yaw = pose_.yaw + 0.5 * turn;
-  pose_.x += step_m * std::cos(mid_yaw);
-  pose_.y += step_m * std::sin(mid_yaw);
+  const CosSin heading = cos_sin(mid_yaw);
+  pose_.x += step_m * heading.cos;
+  pose_.y += step_m * heading.sin;
   pose_.yaw = wrap_angle(pose_.yaw + turn);
   distance_m_ += std::fabs(step_m);
   rotation_rad_ += std::fabs(turn);

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "hal/core/deterministic_math.hpp"
+
 namespace sae::algos {
 
 Status ScanOptions::validate() const {
@@ -35,9 +37,9 @@ Status ScanGeometry::configure(const hal::DepthSensorInfo& sensor, const ScanOpt
   inverse_cos_.reserve_capacity(beams);
   for (int u = 0; u < k.width_px; ++u) {
     // Image columns grow to the right, which is -y in the sensor frame.
-    const double bearing = std::atan2(k.cx_px - (u + 0.5), k.fx_px);
+    const double bearing = sae::atan2(k.cx_px - (u + 0.5), k.fx_px);
     bearing_rad_.push_back(bearing);
-    inverse_cos_.push_back(1.0 / std::cos(bearing));
+    inverse_cos_.push_back(1.0 / sae::cos(bearing));
   }
   return Status::ok();
 }
@@ -109,7 +111,8 @@ std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry,
       hit_at_end = false;
     }
     const double angle = sensor.yaw + geometry.bearing_rad(b);
-    const Point2 end_point{sensor.x + range * std::cos(angle), sensor.y + range * std::sin(angle)};
+    const CosSin direction = cos_sin(angle);
+    const Point2 end_point{sensor.x + range * direction.cos, sensor.y + range * direction.sin};
     const CellIndex end = grid.cell_at(end_point);
     grid.mark_dirty(start, end);
     // Bresenham from the sensor cell to the end cell; every cell before the end is a miss.

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "hal/core/deterministic_math.hpp"
+
 namespace sae::algos {
 
 namespace {
@@ -369,8 +371,9 @@ void MotionPlanner::build_local_field(const MotionInput& input) {
       const double range = static_cast<double>(input.ranges_m[beam]);
       if (!finite(range) || !(range > 0.0)) continue;
       const double bearing = geometry.bearing_rad(beam);
+      const CosSin direction = cos_sin(bearing);
       const Point2 in_base =
-          geometry.mount().transform({range * std::cos(bearing), range * std::sin(bearing)});
+          geometry.mount().transform({range * direction.cos, range * direction.sin});
       const Point2 in_map = scan_pose.transform(in_base);
       scan_points_.push_back(to_base.transform(in_map));
       add_site(in_map);
@@ -525,7 +528,7 @@ bool MotionPlanner::scan_clears(const MotionInput& input, Point2 point) const {
                               Point2{point.x - h, point.y + h}, Point2{point.x + h, point.y + h}}) {
     const Point2 local = to_sensor.transform(corner);
     if (!(local.x > 0.0)) return false;
-    const double bearing = std::atan2(local.y, local.x);
+    const double bearing = sae::atan2(local.y, local.x);
     if (bearing > left_rad || bearing < right_rad) return false;
     lo_rad = std::min(lo_rad, bearing);
     hi_rad = std::max(hi_rad, bearing);
@@ -740,12 +743,14 @@ hal::VelocityCommand MotionPlanner::dynamic_window(const MotionInput& input, Poi
         }
         if (std::fabs(w) > 1e-9) {
           const double next_yaw = yaw + w * step_s;
-          x += v / w * (std::sin(next_yaw) - std::sin(yaw));
-          y -= v / w * (std::cos(next_yaw) - std::cos(yaw));
+          const CosSin next = cos_sin(next_yaw), now = cos_sin(yaw);
+          x += v / w * (next.sin - now.sin);
+          y -= v / w * (next.cos - now.cos);
           yaw = next_yaw;
         } else {
-          x += v * step_s * std::cos(yaw);
-          y += v * step_s * std::sin(yaw);
+          const CosSin heading = cos_sin(yaw);
+          x += v * step_s * heading.cos;
+          y += v * step_s * heading.sin;
         }
         const double c = clearance_at({x, y});
         if (c < threshold_m) {
@@ -777,7 +782,7 @@ hal::VelocityCommand MotionPlanner::dynamic_window(const MotionInput& input, Poi
       double heading_error = 0.0;
       if (to_carrot_m > 0.1)
         heading_error =
-            std::fabs(wrap_angle(std::atan2(carrot.y - end.y, carrot.x - end.x) - end_yaw));
+            std::fabs(wrap_angle(sae::atan2(carrot.y - end.y, carrot.x - end.x) - end_yaw));
       const double excess_m = min_clearance - inflated_m;
       const double clearance_penalty = std::max(0.0, 1.0 - excess_m / options_.clearance_cap_m);
       const double blocked_fraction = 1.0 - static_cast<double>(free_steps) / steps;
@@ -913,7 +918,7 @@ hal::VelocityCommand MotionPlanner::follow_path(const MotionInput& input) {
   double heading_error = 0.0;
   if (distance(position, carrot) > 1e-6)
     heading_error =
-        wrap_angle(std::atan2(carrot.y - position.y, carrot.x - position.x) - input.pose.yaw);
+        wrap_angle(sae::atan2(carrot.y - position.y, carrot.x - position.x) - input.pose.yaw);
   status_.yaw_error_rad = heading_error;
   if (turning_ && std::fabs(heading_error) < options_.rotate_in_place_exit_rad) turning_ = false;
   if (!turning_ && std::fabs(heading_error) > options_.rotate_in_place_enter_rad) turning_ = true;
@@ -983,8 +988,10 @@ hal::VelocityCommand MotionPlanner::guard(const MotionInput& input, hal::Velocit
   double free_m = stopping_m;
   for (double s = std::min(step_m, stopping_m);; s = std::min(s + step_m, stopping_m)) {
     Point2 p{s, 0.0};
-    if (std::fabs(curvature) > 1e-9)
-      p = {std::sin(curvature * s) / curvature, (1.0 - std::cos(curvature * s)) / curvature};
+    if (std::fabs(curvature) > 1e-9) {
+      const CosSin turned = cos_sin(curvature * s);
+      p = {turned.sin / curvature, (1.0 - turned.cos) / curvature};
+    }
     bool hit = false;
     for (const Point2& q : scan_points_) {
       const double d2 = squared_distance(p, q);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "hal/core/deterministic_math.hpp"
 #include "hal/core/random.hpp"
 
 namespace sae::algos {
@@ -118,7 +119,11 @@ Status FeatureExtractor::configure(const FeatureExtractorOptions& options, int w
   // ORB's split of max_features over the levels: a geometric series in 1 / scale_factor, the
   // remainder to the coarsest level.
   const double factor = 1.0 / options.scale_factor;
-  double desired = options.max_features * (1.0 - factor) / (1.0 - std::pow(factor, levels_));
+  // factor^levels by repeated multiplication: exact by construction on every C library (pow is
+  // not, engine/libm.md).
+  double factor_to_levels = 1.0;
+  for (int l = 0; l < levels_; ++l) factor_to_levels *= factor;
+  double desired = options.max_features * (1.0 - factor) / (1.0 - factor_to_levels);
   int assigned = 0;
   std::size_t pyramid = 0, taps = 0;
   for (int l = 0; l < levels_; ++l) {
@@ -366,7 +371,7 @@ float FeatureExtractor::orientation_deg(const std::uint8_t* image, int stride, i
     m01 += dv * row_sum;
   }
   if (m10 == 0 && m01 == 0) return 0.0f;
-  double angle = std::atan2(static_cast<double>(m01), static_cast<double>(m10)) * 180.0 / kPiValue;
+  double angle = sae::atan2(static_cast<double>(m01), static_cast<double>(m10)) * 180.0 / kPiValue;
   if (angle < 0.0) angle += 360.0;
   if (angle >= 360.0) angle -= 360.0;
   return static_cast<float>(angle);
@@ -374,7 +379,7 @@ float FeatureExtractor::orientation_deg(const std::uint8_t* image, int stride, i
 
 void FeatureExtractor::describe(int stride, int u, int v, float angle_deg, Descriptor& out) const {
   const double angle = angle_deg * kPiValue / 180.0;
-  const double c = std::cos(angle), s = std::sin(angle);
+  const auto [c, s] = sae::cos_sin(angle);
   const std::uint16_t* centre = smoothed_.data() + static_cast<std::ptrdiff_t>(v) * stride + u;
   // Rotated sample offsets first (a simple loop the compiler vectorises), then the tests.
   // Round to nearest (halves up) without a library call or a sign branch: offsets are within

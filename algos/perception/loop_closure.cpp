@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "hal/core/deterministic_math.hpp"
 #include "hal/core/random.hpp"
 
 namespace sae::algos {
@@ -259,10 +260,10 @@ bool LoopClosureVerifier::ransac(std::size_t max_iterations) {
     if (la2 < separation2 || lb2 < separation2) continue;
     // A rigid motion keeps the distance between the two points.
     if (std::abs(std::sqrt(la2) - std::sqrt(lb2)) > 2.0 * options_.inlier_threshold_m) continue;
-    const double theta = std::atan2(dbx * day - dby * dax, dbx * dax + dby * day);
+    const double theta = sae::atan2(dbx * day - dby * dax, dbx * dax + dby * day);
     Rigid2 t;
-    t.c = std::cos(theta);
-    t.s = std::sin(theta);
+    t.c = sae::cos(theta);
+    t.s = sae::sin(theta);
     const double mx = 0.5 * (gi.ax + gj.ax), my = 0.5 * (gi.ay + gj.ay);
     const double bx = 0.5 * (gi.bx + gj.bx), by = 0.5 * (gi.by + gj.by);
     t.tx = mx - (t.c * bx - t.s * by);
@@ -288,7 +289,7 @@ LoopClosureResult LoopClosureVerifier::finish() {
     return result;
   }
   // Weighted Gauss-Newton on the Mahalanobis inliers; the inlier set is re-selected each step.
-  double theta = std::atan2(best_.s, best_.c);
+  double theta = sae::atan2(best_.s, best_.c);
   Rigid2 refined = best_;
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
   double chi2 = 0.0;
@@ -320,8 +321,8 @@ LoopClosureResult LoopClosureVerifier::finish() {
     refined.tx += step(0);
     refined.ty += step(1);
     theta += step(2);
-    refined.c = std::cos(theta);
-    refined.s = std::sin(theta);
+    refined.c = sae::cos(theta);
+    refined.s = sae::sin(theta);
   }
   staged_n_ = 0;
   result.inliers = m;

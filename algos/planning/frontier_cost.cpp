@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hal/core/deterministic_math.hpp"
+
 namespace sae::algos {
 
 Status FrontierCostOptions::validate() const {
@@ -211,9 +213,9 @@ void FrontierSelector::finish() {
         }
         const bool first_ok = distance(r, ahead) > 1e-9;
         const bool last_ok = distance(behind, vp) > 1e-9;
-        c.first_heading_rad = first_ok ? std::atan2(ahead.y - r.y, ahead.x - r.x) : robot.yaw;
+        c.first_heading_rad = first_ok ? sae::atan2(ahead.y - r.y, ahead.x - r.x) : robot.yaw;
         c.last_heading_rad =
-            last_ok ? std::atan2(vp.y - behind.y, vp.x - behind.x) : c.first_heading_rad;
+            last_ok ? sae::atan2(vp.y - behind.y, vp.x - behind.x) : c.first_heading_rad;
         c.turn_rad = turn_rad(robot.yaw, c.first_heading_rad, c.last_heading_rad, v.pose.yaw);
         c.switch_indicator =
             matches_previous(previous_goal, v, detector.frontier(v.frontier_index)) ? 0 : 1;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hal/core/deterministic_math.hpp"
+
 namespace sae::algos {
 
 Status ViewpointOptions::validate() const {
@@ -107,14 +109,14 @@ Status ViewpointGenerator::reserve(const ViewpointOptions& options, std::size_t 
     for (std::size_t a = 0; a < angles; ++a) {
       const double angle = 2.0 * kPi * static_cast<double>(a) / static_cast<double>(angles);
       pattern_.push_back(
-          {pick_radius * std::cos(angle), pick_radius * std::sin(angle), pick_radius, false});
+          {pick_radius * sae::cos(angle), pick_radius * sae::sin(angle), pick_radius, false});
     }
   }
   for (std::size_t k = 1; k <= fallback_rings; ++k) {
     const double radius = options.max_distance_m + static_cast<double>(k) * options.ring_step_m;
     for (std::size_t a = 0; a < angles; ++a) {
       const double angle = 2.0 * kPi * static_cast<double>(a) / static_cast<double>(angles);
-      pattern_.push_back({radius * std::cos(angle), radius * std::sin(angle), radius, true});
+      pattern_.push_back({radius * sae::cos(angle), radius * sae::sin(angle), radius, true});
     }
   }
   const int r = disc_radius_cells(options, resolution_m);
@@ -189,7 +191,7 @@ Viewpoint ViewpointGenerator::evaluate(const OccupancyGrid& grid, const Costmap&
     if (options_.unknown_clearance_m > 0.0 && !clear_of_unknown(grid, cell)) continue;
     any_clear = true;
     const Point2 p = grid.center_of(cell);
-    const double yaw = std::atan2(f.anchor.y - p.y, f.anchor.x - p.x);
+    const double yaw = sae::atan2(f.anchor.y - p.y, f.anchor.x - p.x);
     // Samples in range and field of view first (cheap): their count bounds the score, and only
     // a strictly higher score replaces the best, so lines of sight are traced only while the
     // candidate can still win. The result is the same as tracing every one.
@@ -198,7 +200,7 @@ Viewpoint ViewpointGenerator::evaluate(const OccupancyGrid& grid, const Costmap&
       const CellIndex target = detector.frontier_cell(f, (s * count) / samples);
       const Point2 q = grid.center_of(target);
       if (distance(p, q) > options_.sensor_range_m) continue;
-      if (std::fabs(wrap_angle(std::atan2(q.y - p.y, q.x - p.x) - yaw)) > half_fov) continue;
+      if (std::fabs(wrap_angle(sae::atan2(q.y - p.y, q.x - p.x) - yaw)) > half_fov) continue;
       in_view_.push_back(target);
     }
     if (!in_view_.empty()) any_in_view = true;

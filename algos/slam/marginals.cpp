@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include "hal/core/deterministic_math.hpp"
+
 namespace sae::algos::slam {
 
 namespace {
@@ -110,10 +112,10 @@ Status chain_covariance(const PoseGraph& graph, std::int32_t reference, std::int
     const Pose2& z = edge->measurement;
     const Eigen::LLT<Eigen::Matrix3d> llt(edge->information);
     const Eigen::Matrix3d edge_covariance = llt.solve(Eigen::Matrix3d::Identity());
-    const double cz = std::cos(z.yaw), sz = std::sin(z.yaw);
+    const auto [cz, sz] = sae::cos_sin(z.yaw);
     Eigen::Matrix3d g;
     g << cz, -sz, 0.0, sz, cz, 0.0, 0.0, 0.0, 1.0;
-    const double ca = std::cos(delta.yaw), sa = std::sin(delta.yaw);
+    const auto [ca, sa] = sae::cos_sin(delta.yaw);
     Eigen::Matrix3d ja, jb;
     ja << 1.0, 0.0, -sa * z.x - ca * z.y,  //
         0.0, 1.0, ca * z.x - sa * z.y,     //

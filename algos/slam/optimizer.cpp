@@ -8,6 +8,8 @@
 #include <limits>
 #include <string>
 
+#include "hal/core/deterministic_math.hpp"
+
 namespace sae::algos::slam {
 
 const char* to_string(OptimizerState state) {
@@ -51,8 +53,8 @@ Status OptimizerOptions::validate() const {
 
 void edge_error(const Pose2& xi, const Pose2& xj, const Pose2& z, Eigen::Vector3d* error,
                 Eigen::Matrix3d* jacobian_i, Eigen::Matrix3d* jacobian_j) {
-  const double ci = std::cos(xi.yaw), si = std::sin(xi.yaw);
-  const double cz = std::cos(z.yaw), sz = std::sin(z.yaw);
+  const auto [ci, si] = sae::cos_sin(xi.yaw);
+  const auto [cz, sz] = sae::cos_sin(z.yaw);
   const double dx = xj.x - xi.x, dy = xj.y - xi.y;
   // q = Ri^T (tj - ti): position of j in the frame of i.
   const double qx = ci * dx + si * dy;
@@ -104,7 +106,7 @@ void robust_rho(RobustKernel kernel, const OptimizerOptions& options, double s, 
     }
     case RobustKernel::cauchy: {
       const double c2 = options.cauchy_scale * options.cauchy_scale;
-      *rho = c2 * std::log1p(s / c2);
+      *rho = c2 * sae::log1p(s / c2);
       *weight = 1.0 / (1.0 + s / c2);
       return;
     }
@@ -274,13 +276,13 @@ Status initialize_rotation_first(PoseGraph& graph) {
   };
   // Rotations: residual r_j - Rz r_i with r = (cos, sin), weight Omega_thth.
   const Pose2 anchor_pose = graph.pose(static_cast<std::size_t>(anchor));
-  const Eigen::Vector2d r_anchor(std::cos(anchor_pose.yaw), std::sin(anchor_pose.yaw));
+  const Eigen::Vector2d r_anchor(sae::cos(anchor_pose.yaw), sae::sin(anchor_pose.yaw));
   for (std::size_t k = 0; k < graph.edge_count(); ++k) {
     const PoseEdge& e = graph.edge(k);
     const double kappa = e.information(2, 2);
     Eigen::Matrix2d rz;
-    rz << std::cos(e.measurement.yaw), -std::sin(e.measurement.yaw), std::sin(e.measurement.yaw),
-        std::cos(e.measurement.yaw);
+    rz << sae::cos(e.measurement.yaw), -sae::sin(e.measurement.yaw), sae::sin(e.measurement.yaw),
+        sae::cos(e.measurement.yaw);
     const int bi = block(e.from), bj = block(e.to);
     const Eigen::Matrix2d identity = kappa * Eigen::Matrix2d::Identity();
     if (bi >= 0) add2(bi, bi, identity);
@@ -309,7 +311,7 @@ Status initialize_rotation_first(PoseGraph& graph) {
       yaw[i] = anchor_pose.yaw;
     } else {
       const double c = rotations(2 * b), s = rotations(2 * b + 1);
-      yaw[i] = (c == 0.0 && s == 0.0) ? 0.0 : std::atan2(s, c);
+      yaw[i] = (c == 0.0 && s == 0.0) ? 0.0 : sae::atan2(s, c);
     }
     if (!std::isfinite(yaw[i])) {
       return Status::error("rotation initialisation: non-finite rotation for " +
@@ -324,8 +326,8 @@ Status initialize_rotation_first(PoseGraph& graph) {
     const PoseEdge& e = graph.edge(k);
     const double a_yaw = yaw[static_cast<std::size_t>(e.from)] + e.measurement.yaw;
     Eigen::Matrix2d m;
-    m << std::cos(a_yaw), std::sin(a_yaw), -std::sin(a_yaw), std::cos(a_yaw);
-    const double cz = std::cos(e.measurement.yaw), sz = std::sin(e.measurement.yaw);
+    m << sae::cos(a_yaw), sae::sin(a_yaw), -sae::sin(a_yaw), sae::cos(a_yaw);
+    const auto [cz, sz] = sae::cos_sin(e.measurement.yaw);
     const Eigen::Vector2d c0(-(cz * e.measurement.x + sz * e.measurement.y),
                              -(-sz * e.measurement.x + cz * e.measurement.y));
     const Eigen::Matrix2d w = e.information.topLeftCorner<2, 2>();

@@ -2,6 +2,8 @@
 // SE(2) pose: position in metres, heading in radians, counter-clockwise from +x.
 #include <cmath>
 
+#include "hal/core/deterministic_math.hpp"
+
 namespace sae {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -25,18 +27,18 @@ struct Pose2 {
 
   // this * other: `other` expressed in this frame, mapped to the parent frame.
   Pose2 compose(const Pose2& other) const {
-    const double c = std::cos(yaw), s = std::sin(yaw);
+    const auto [c, s] = sae::cos_sin(yaw);
     return {x + c * other.x - s * other.y, y + s * other.x + c * other.y,
             wrap_angle(yaw + other.yaw)};
   }
   Pose2 inverse() const {
-    const double c = std::cos(yaw), s = std::sin(yaw);
+    const auto [c, s] = sae::cos_sin(yaw);
     return {-(c * x + s * y), -(-s * x + c * y), wrap_angle(-yaw)};
   }
   // this^-1 * other: `other` expressed in this frame.
   Pose2 between(const Pose2& other) const { return inverse().compose(other); }
   Point2 transform(const Point2& p) const {
-    const double c = std::cos(yaw), s = std::sin(yaw);
+    const auto [c, s] = sae::cos_sin(yaw);
     return {x + c * p.x - s * p.y, y + s * p.x + c * p.y};
   }
   Point2 position() const { return {x, y}; }

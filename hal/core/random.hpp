@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "hal/core/deterministic_math.hpp"
+
 namespace sae {
 
 // SplitMix64: used to derive independent stream seeds from one run seed.
@@ -60,7 +62,7 @@ class Random {
       v = 2.0 * uniform() - 1.0;
       s = u * u + v * v;
     } while (s >= 1.0 || s == 0.0);
-    const double factor = std::sqrt(-2.0 * std::log(s) / s);
+    const double factor = std::sqrt(-2.0 * sae::log(s) / s);
     spare_ = v * factor;
     has_spare_ = true;
     return u * factor;

@@ -86,10 +86,11 @@ struct DevicesRecord {
 };
 struct RunRecord {
   std::uint64_t seed = 0;
-  std::string world;
-  std::string backend;
+  std::string world;    // the simulator's world; empty on a device
+  std::string backend;  // "sim", "qcs605"
   double drift = 0.0;
   double duration_s = 0.0;  // the limit given to Engine::run
+  std::string board;        // a device run: the board, every key as board_keys() lists them
 };
 struct ClockNowRecord {
   hal::TimeNs now_ns = 0;
@@ -202,6 +203,7 @@ void visit(V& v, RunRecord& r) {
   v.text("backend", r.backend);
   v.f64("drift", r.drift);
   v.f64("duration_s", r.duration_s);
+  v.text("board", r.board);
 }
 template <class V>
 void visit(V& v, ClockNowRecord& r) {
