@@ -7,9 +7,12 @@
 #include "engine/engine.hpp"
 #include "fsm/fe_mission.hpp"
 #include "platform/qcs605/backend.hpp"
+#include "platform/replay/recording_hal.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
 #include "tests/qcs605/simulated_board.hpp"
+#include "tests/support.hpp"
+#include "tools/sae-run/device_log.hpp"
 
 using namespace sae;
 
@@ -44,4 +47,43 @@ TEST_CASE("zero heap allocations per tick on the QCS605 backend") {
   CHECK(engine.keyframes().size() > 5);
   CHECK(engine.counters().depth_frames > 500);
   CHECK(allocations == 0);
+}
+
+TEST_CASE("zero heap allocations per tick on the QCS605 backend while sae-run records") {
+  REQUIRE(engine::allocation_counting_enabled());
+  sim::World world;
+  REQUIRE(sim::generate_home(1, sim::HomeGeneratorOptions{}, world));
+  sim::SimBackend sim;
+  REQUIRE(sim.init(world, sim::SimOptions{}, 3));
+  test::SimulatedBoard simulated(sim);
+  qcs605::Qcs605Backend backend(simulated.kernel);
+  REQUIRE(backend.open(simulated.board));
+  engine::EngineOptions options;
+  algos::OccupancyGrid geometry;
+  REQUIRE(geometry.reserve(options.map));
+  fsm::FeMissionOptions fe_options;
+  fe_options.explorer.costmap.footprint_radius_m = simulated.board.base.limits.footprint_radius_m;
+  fsm::FeMission mission;
+  REQUIRE(mission.reserve(fe_options, geometry));
+  replay::RecordingHal recording(backend.hal());
+  REQUIRE(recording.reserve(tools::device_recording_options(simulated.board)));
+  engine::Engine engine(recording.hal(), mission);
+  REQUIRE(engine.configure(options));
+  REQUIRE(recording.open(
+      test::temporary_dir("alloc-qcs605-recording") + "/run.log",
+      tools::device_log_metadata(options, "fe", fsm::SaeOptions{}, simulated.board, 65.0)));
+  engine.start();
+  hal::Clock& clock = backend.clock();
+  std::uint64_t allocations = 0;
+  for (int i = 0; i < 650; ++i) {
+    engine::AllocationScope scope;
+    engine.tick();
+    REQUIRE(recording.end_tick(engine.tick_end()));  // the ring drained to the file
+    if (i >= 50) allocations += scope.allocations();
+    clock.sleep_until_ns(clock.now_ns() + hal::from_seconds(0.1));
+  }
+  CHECK(engine.keyframes().size() > 5);
+  CHECK(recording.ring().dropped_records() == 0);
+  CHECK(allocations == 0);
+  REQUIRE(recording.close());
 }

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -22,8 +23,10 @@
 #include "platform/qcs605/board.hpp"
 #include "platform/qcs605/kernel.hpp"
 #include "platform/qcs605/realtime.hpp"
+#include "platform/replay/recording_hal.hpp"
 #include "tools/common/run_files.hpp"
 #include "tools/common/settings.hpp"
+#include "tools/sae-run/device_log.hpp"
 
 namespace {
 
@@ -31,7 +34,7 @@ using namespace sae;
 
 const char* kUsage =
     "usage: sae-run --board FILE [--config FILE] [--set KEY=VALUE]... [--strategy sae|fe]\n"
-    "               [--duration-s S] [--out DIR] [--quiet]\n"
+    "               [--duration-s S] [--out DIR] [--record FILE] [--quiet]\n"
     "       sae-run --board FILE --probe\n"
     "       sae-run --list-settings | --list-board-keys\n"
     "  --board FILE     the board file: device paths, mounts, calibration, limits\n"
@@ -41,6 +44,8 @@ const char* kUsage =
     "                   SAE mission)\n"
     "  --duration-s S   time limit (default 7200)\n"
     "  --out DIR        output folder (default out/run)\n"
+    "  --record FILE    write every HAL read and each tick's end to a replay log, to replay\n"
+    "                   on a desk with sae-replay\n"
     "SIGINT / SIGTERM stop the engine and send the base a zero command.\n";
 
 struct Arguments {
@@ -50,6 +55,7 @@ struct Arguments {
   std::string strategy = "sae";
   double duration_s = 7200.0;
   std::string out = "out/run";
+  std::string record;
   bool probe = false;
   bool quiet = false;
   bool list_settings = false;
@@ -91,6 +97,8 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       }
     } else if (flag == "--out") {
       if ((s = take("a folder"))) a.out = value;
+    } else if (flag == "--record") {
+      if ((s = take("a file"))) a.record = value;
     } else if (flag == "--probe") {
       a.probe = true;
     } else if (flag == "--quiet") {
@@ -247,9 +255,23 @@ int main(int argc, char** argv) {
                                          board.base.limits.footprint_radius_m, args.duration_s,
                                          sae_mission, fe_mission, mission);
   if (!s) return fail(s);
-  engine::Engine engine(backend.hal(), *mission);
+  // --record: every HAL call goes through the recorder's ring (in the engine's memory budget).
+  std::unique_ptr<replay::RecordingHal> recording;
+  if (!args.record.empty()) {
+    recording = std::make_unique<replay::RecordingHal>(backend.hal());
+    s = recording->reserve(tools::device_recording_options(board));
+    if (!s) return fail(s.with_context("--record"));
+  }
+  engine::Engine engine(recording ? recording->hal() : backend.hal(), *mission);
+  if (recording)
+    engine.add_external_reservation("recording ring", recording->ring().capacity_bytes());
   s = engine.configure(options);
   if (!s) return fail(s.with_context("engine configuration"));
+  if (recording) {
+    s = recording->open(args.record, tools::device_log_metadata(options, args.strategy, sae_options,
+                                                                board, args.duration_s));
+    if (!s) return fail(s.with_context("--record"));
+  }
 
   std::error_code ec;
   std::filesystem::create_directories(args.out, ec);
@@ -266,7 +288,15 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "[sae-run] board %s, strategy %s, at most %.0f s\n", board.name.c_str(),
                  args.strategy.c_str(), args.duration_s);
   engine.start();
-  engine.run(args.duration_s, &observer);
+  Status recorded;
+  if (recording) {
+    replay::RecordingObserver recording_observer(*recording, engine, &observer);
+    engine.run(args.duration_s, &recording_observer);
+    recorded = recording_observer.status;
+    if (recorded) recorded = recording->close();
+  } else {
+    engine.run(args.duration_s, &observer);
+  }
   // The engine's last command and the backend's zero command both stop the wheels; the MCU's
   // time to live would stop them anyway.
   backend.close();
@@ -318,5 +348,7 @@ int main(int argc, char** argv) {
   json.end_object().end_object();
   s = json.write(args.out + "/summary.json");
   if (!s) return fail(s);
+  // A failed recording fails the run, after the run's own outputs are written.
+  if (!recorded) return fail(recorded.with_context("--record"));
   return 0;
 }
