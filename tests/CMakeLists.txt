@@ -11,6 +11,16 @@ foreach(archive ${SAE_GOLDEN_LOGS})
     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/golden/${name} "-DEMULATOR=${CMAKE_CROSSCOMPILING_EMULATOR}"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/golden/replay_golden.cmake)
   set_tests_properties(golden_${name} PROPERTIES LABELS golden)
+  # Again with glibc's baseline (non-FMA) variants of its math functions: the engine side calls
+  # none of them (engine/libm.md), so the bits must not change. x86 glibc only.
+  if(NOT CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+    add_test(NAME golden_${name}_without_fma COMMAND ${CMAKE_COMMAND} -DREPLAY=$<TARGET_FILE:sae-replay>
+      -DARCHIVE=${archive} -DNAME=${name} -DEXPECTED=${CMAKE_CURRENT_SOURCE_DIR}/golden/${name}.expected
+      -DWORK=${CMAKE_CURRENT_BINARY_DIR}/golden/${name}_without_fma "-DEMULATOR="
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/golden/replay_golden.cmake)
+    set_tests_properties(golden_${name}_without_fma PROPERTIES LABELS golden
+      ENVIRONMENT "GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-FMA4")
+  endif()
 endforeach()
 endfunction()
 
@@ -64,7 +74,7 @@ target_compile_definitions(sae_catch_main PUBLIC
 # sae-run with its kernel replaced by a stand-in (fake V4L2 nodes, the rest real), for
 # test_sae_run_signals: the device program end to end without cameras.
 add_executable(sae-run-stand-in ${PROJECT_SOURCE_DIR}/tools/sae-run/main.cpp qcs605/stand_in_kernel.cpp)
-target_link_libraries(sae-run-stand-in PRIVATE sae_tools_run sae_platform_qcs605)
+target_link_libraries(sae-run-stand-in PRIVATE sae_tools_run sae_platform_qcs605 sae_run_device_log)
 
 file(GLOB SAE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${SAE_TEST_SOURCES})
@@ -74,6 +84,10 @@ foreach(src ${SAE_TEST_SOURCES})
   if(name STREQUAL "test_sae_eval")
     target_link_libraries(${name} PRIVATE sae_eval_core)
     add_dependencies(${name} sae-eval sae-sim)
+  endif()
+  if(name STREQUAL "test_qcs605_recording")
+    target_link_libraries(${name} PRIVATE sae_run_device_log)
+    add_dependencies(${name} sae-replay)
   endif()
   add_test(NAME ${name} COMMAND ${name})
   if(name STREQUAL "test_sae_run_signals")
@@ -94,8 +108,19 @@ if(NOT SAE_SANITIZE)
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE sae_catch_main sae_counting_new)
+    if(name STREQUAL "alloc_qcs605_end_to_end")
+      target_link_libraries(${name} PRIVATE sae_run_device_log)
+    endif()
     add_test(NAME ${name} COMMAND ${name})
   endforeach()
 endif()
 
 sae_add_golden_tests()
+
+# The engine-side libraries call no C library function that is inexact by definition (sin, log,
+# ...: they call hal/core/deterministic_math.hpp's instead): nm over the built libraries.
+find_program(SAE_NM nm)
+if(SAE_NM)
+  add_test(NAME engine_libm_calls_exact COMMAND bash ${PROJECT_SOURCE_DIR}/tools/sae-replay/libm-calls.sh
+    --check ${PROJECT_BINARY_DIR})
+endif()
