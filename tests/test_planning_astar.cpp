@@ -253,3 +253,75 @@ TEST_CASE("astar: max_nodes counts open cells; each cell is in the open list at 
     CHECK(s == SearchStatus::found);
   }
 }
+
+TEST_CASE("astar: the search stamps restart before they wrap and old marks never read as current") {
+  // A wall splits the grid: a search on the left settles only left cells. Searches on the right
+  // then must not see the left cells as settled, also across the restart of the stamps (the
+  // stamp and the step direction share one 32-bit word; without the restart the stamp of the
+  // search after the last one would alias the untouched mark 0).
+  OccupancyGrid g = make_grid(9, 5);
+  for (int y = 0; y < 5; ++y) g.set_log_odds({4, y}, 2.0f);
+  Costmap cm;
+  REQUIRE(cm.reserve(bare_options(), g));
+  REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+  GridPlanner p;
+  REQUIRE(p.reserve(AstarOptions{}, cm.cell_count()));
+  const auto run_field = [&](CellIndex start) {
+    SearchStatus s = p.begin_distance_field(cm, start);
+    while (s == SearchStatus::running) s = p.step(1000);
+    REQUIRE(s == SearchStatus::found);
+  };
+  const auto settled_count = [&](int x_begin, int x_end) {
+    int n = 0;
+    for (int y = 0; y < 5; ++y)
+      for (int x = x_begin; x < x_end; ++x) n += p.settled({x, y}) ? 1 : 0;
+    return n;
+  };
+  run_field({1, 2});
+  CHECK(settled_count(0, 4) == 20);
+  CHECK(settled_count(4, 9) == 0);
+  // The last search of an epoch uses the largest stamps the record holds.
+  p.set_search_id_for_testing(GridPlanner::kSearchesPerStampEpoch - 1);
+  run_field({1, 2});
+  CHECK(p.search_id() == GridPlanner::kSearchesPerStampEpoch);
+  CHECK(settled_count(0, 4) == 20);
+  CHECK(p.cost_units({3, 2}) == 2u * 1000u * 64u);
+  // The next search restarts the stamps: the left cells closed with the largest stamp are not
+  // settled in it, and its costs are those of a fresh planner.
+  run_field({7, 2});
+  CHECK(p.search_id() == 1u);
+  CHECK(settled_count(0, 4) == 0);
+  CHECK(settled_count(5, 9) == 20);
+  CHECK(p.cost_units({5, 0}) == 2u * 1414u * 64u);
+  REQUIRE(p.begin(cm, {8, 4}, {5, 0}) == SearchStatus::running);
+  CHECK(p.step(1000) == SearchStatus::found);
+  CHECK(p.cost_units({5, 0}) == (3u * 1414u + 1000u) * 64u);
+  CHECK_FALSE(p.settled({1, 2}));
+}
+
+TEST_CASE("astar: a cost beyond the 32-bit closed record stops the search with capacity_reached") {
+  // One row of unknown cells at the largest unknown factor: a straight step costs
+  // 1000 * (64 + 250) = 314 000 units, so 13 678 steps stay within 2^32 - 1 and 13 679 do not.
+  const int n = 13700;
+  OccupancyGrid g = make_grid(n, 1);
+  for (int x = 0; x < n; ++x) g.set_log_odds({x, 0}, 0.0f);
+  CostmapOptions co = bare_options();
+  co.unknown_factor = 3.9;
+  Costmap cm;
+  REQUIRE(cm.reserve(co, g));
+  REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+  REQUIRE(cm.cost({1, 0}) == 250);
+  GridPlanner p;
+  REQUIRE(p.reserve(AstarOptions{}, cm.cell_count()));
+  const std::uint64_t step = 1000u * (64u + 250u);
+  REQUIRE(step * 13678u <= 0xFFFFFFFFull);
+  REQUIRE(step * 13679u > 0xFFFFFFFFull);
+  REQUIRE(p.begin(cm, {0, 0}, {13678, 0}) == SearchStatus::running);
+  CHECK(p.step(100000) == SearchStatus::found);
+  CHECK(p.cost_units({13678, 0}) == step * 13678u);
+  CHECK(p.summarize_path({13678, 0}).cell_count == 13679u);
+  REQUIRE(p.begin(cm, {0, 0}, {13679, 0}) == SearchStatus::running);
+  CHECK(p.step(100000) == SearchStatus::capacity_reached);
+  CHECK_FALSE(p.settled({13679, 0}));
+  CHECK(p.settled({13678, 0}));
+}

@@ -6,11 +6,10 @@
 namespace sae::algos {
 
 namespace {
-// Neighbour order: 4 straight then 4 diagonal. Node::parent_direction stores the index of the step
-// that led into a cell, so the predecessor is cell - step.
+// Neighbour order: 4 straight then 4 diagonal. The low bits of Node::mark store the index of the
+// step that led into a cell, so the predecessor is cell - step.
 constexpr int kDx[8] = {1, -1, 0, 0, 1, -1, 1, -1};
 constexpr int kDy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
-constexpr std::uint8_t kNoParent = 255;
 
 // Min-heap order: smaller f first, then smaller h (deeper nodes first: fewer expansions on the
 // many ties of an open floor), then the smaller cell index, as one 128-bit key. A total order
@@ -58,8 +57,7 @@ const char* to_string(SearchStatus status) {
 }
 
 std::size_t GridPlanner::bytes_required(const AstarOptions& options, std::size_t cell_count) {
-  return cell_count * (sizeof(Node) + sizeof(std::uint32_t)) +
-         FixedVector<HeapEntry>::bytes_for(options.max_nodes);
+  return cell_count * sizeof(Node) + FixedVector<HeapEntry>::bytes_for(options.max_nodes);
 }
 
 Status GridPlanner::reserve(const AstarOptions& options, std::size_t cell_count) {
@@ -70,7 +68,6 @@ Status GridPlanner::reserve(const AstarOptions& options, std::size_t cell_count)
                          " must lie in [1, 2^32 - 2]");
   options_ = options;
   nodes_.assign(cell_count, Node{});
-  heap_position_.assign(cell_count, 0);
   heap_.reserve_capacity(options.max_nodes);
   search_id_ = 0;
   status_ = SearchStatus::idle;
@@ -120,38 +117,40 @@ SearchStatus GridPlanner::begin_search(const Costmap& costmap, CellIndex start, 
     return status_;
   }
   // Two stamps per search (open, closed); restart the stamps before they wrap.
-  if (search_id_ >= 0x7FFFFFFEu) {
-    for (Node& n : nodes_) n.stamp = 0;
+  if (search_id_ >= kSearchesPerStampEpoch) {
+    for (Node& n : nodes_) n.mark = 0;
     search_id_ = 0;
   }
   ++search_id_;
-  const auto s = static_cast<std::uint32_t>(costmap.index(start));
-  nodes_[s].parent_direction = kNoParent;
-  push(0, s, start.x, start.y);
+  start_cell_ = static_cast<std::uint32_t>(costmap.index(start));
+  push(0, heuristic(start.x, start.y), start_cell_, 0);
   status_ = SearchStatus::running;
   return status_;
 }
 
-inline void GridPlanner::place(std::size_t i, const HeapEntry& e) {
-  heap_[i] = e;
-  heap_position_[static_cast<std::uint32_t>(e.order)] = static_cast<std::uint32_t>(i);
+inline std::uint64_t GridPlanner::heuristic(int x, int y) const {
+  return field_mode_ ? 0 : octile_units(x - goal_.x, y - goal_.y);
 }
 
-inline bool GridPlanner::push(std::uint64_t g, std::uint32_t cell, int x, int y) {
-  const std::uint64_t h = field_mode_ ? 0 : octile_units(x - goal_.x, y - goal_.y);
+inline void GridPlanner::place(std::size_t i, const HeapEntry& e) {
+  heap_[i] = e;
+  nodes_[static_cast<std::uint32_t>(e.order)].value = static_cast<std::uint32_t>(i);
+}
+
+inline bool GridPlanner::push(std::uint64_t g, std::uint64_t h, std::uint32_t cell,
+                              std::uint32_t direction) {
   const std::uint64_t h_tie = std::min<std::uint64_t>(h >> 6, 0xFFFFFFFFu);
   const HeapEntry e{g + h, (h_tie << 32) | cell};
   Node& node = nodes_[cell];
   std::size_t i;
-  if (node.stamp == 2 * search_id_) {
+  if ((node.mark >> kDirectionBits) == open_stamp()) {
     // Already open with a larger g: decrease its key in place (a smaller key only moves up).
-    i = heap_position_[cell];
+    i = node.value;
   } else {
     if (!heap_.push_back(e)) return false;
     i = heap_.size() - 1;
   }
-  node.g = g;
-  node.stamp = 2 * search_id_;
+  node.mark = (open_stamp() << kDirectionBits) | direction;
   const HeapKey key = heap_key(e);
   while (i > 0) {
     const std::size_t parent = (i - 1) / kArity;
@@ -170,7 +169,8 @@ SearchStatus GridPlanner::step(std::size_t max_expansions) {
   const int width = map.width(), height = map.height();
   const std::uint8_t* cost = map.costs().data();
   Node* nodes = nodes_.data();
-  const std::uint32_t closed_stamp = 2 * search_id_ + 1;
+  const std::uint32_t closed_mark_base = closed_stamp() << kDirectionBits;
+  const std::uint32_t open_stamp_value = open_stamp();
   std::ptrdiff_t offset[8];
   for (int d = 0; d < 8; ++d) offset[d] = kDx[d] + static_cast<std::ptrdiff_t>(kDy[d]) * width;
   std::size_t budget = max_expansions;
@@ -242,15 +242,21 @@ SearchStatus GridPlanner::step(std::size_t max_expansions) {
     Node& top_node = nodes[top_cell];
     // Every open cell has exactly one entry (keys are decreased in place), so the top is never
     // a closed cell.
-    const std::uint64_t top_g = top_node.g;
-    top_node.stamp = closed_stamp;
+    const CellIndex c = map.cell_of_index(top_cell);
+    const std::uint64_t top_g = top.f - heuristic(c.x, c.y);
+    if (top_g > 0xFFFFFFFFu) {
+      // The closed record holds 32 bits of cost: leave the cell open and stop.
+      status_ = SearchStatus::capacity_reached;
+      return status_;
+    }
+    top_node.value = static_cast<std::uint32_t>(top_g);
+    top_node.mark = closed_mark_base | (top_node.mark & kDirectionMask);
     ++expansions_;
     --budget;
     if (!field_mode_ && top_cell == goal_cell) {
       status_ = SearchStatus::found;
       return status_;
     }
-    const CellIndex c = map.cell_of_index(top_cell);
     const bool interior = c.x > 0 && c.y > 0 && c.x < width - 1 && c.y < height - 1;
     // Lethal flags of the four straight neighbours: the diagonal steps' corner test reads them.
     bool straight_lethal[4] = {false, false, false, false};
@@ -276,14 +282,14 @@ SearchStatus GridPlanner::step(std::size_t max_expansions) {
         if (step_cost == kNoStep) continue;
         ni = static_cast<std::uint32_t>(map.index({nx, ny}));
       }
-      Node& neighbour = nodes[ni];
-      if (neighbour.stamp == closed_stamp) continue;
+      const Node& neighbour = nodes[ni];
+      const std::uint32_t neighbour_stamp = neighbour.mark >> kDirectionBits;
+      if (neighbour_stamp == open_stamp_value + 1) continue;  // closed
       const std::uint64_t g = top_g + step_cost;
-      if (neighbour.stamp == closed_stamp - 1 && neighbour.g <= g) continue;
-      const std::uint8_t previous_direction = neighbour.parent_direction;
-      neighbour.parent_direction = d;
-      if (!push(g, ni, nx, ny)) {
-        neighbour.parent_direction = previous_direction;
+      const std::uint64_t h = heuristic(nx, ny);
+      // An open cell's g is its entry's f minus the same heuristic: compare the f values.
+      if (neighbour_stamp == open_stamp_value && heap[neighbour.value].f <= g + h) continue;
+      if (!push(g, h, ni, d)) {
         status_ = SearchStatus::capacity_reached;
         return status_;
       }
@@ -301,7 +307,7 @@ bool GridPlanner::settled(CellIndex c) const {
 
 std::uint64_t GridPlanner::cost_units(CellIndex c) const {
   if (!settled(c)) return kNoStep;
-  return nodes_[costmap_->index(c)].g;
+  return nodes_[costmap_->index(c)].value;
 }
 
 double GridPlanner::cost_units_to_m(std::uint64_t units) const {
@@ -316,8 +322,8 @@ PathSummary GridPlanner::summarize_path(CellIndex target) const {
   const Costmap& map = *costmap_;
   std::size_t straight = 0, diagonal = 0, count = 1;
   std::uint32_t cell = static_cast<std::uint32_t>(map.index(target));
-  while (nodes_[cell].parent_direction != kNoParent) {
-    const std::uint8_t d = nodes_[cell].parent_direction;
+  while (cell != start_cell_) {
+    const std::uint32_t d = nodes_[cell].mark & kDirectionMask;
     if (d < 4)
       ++straight;
     else
@@ -329,7 +335,7 @@ PathSummary GridPlanner::summarize_path(CellIndex target) const {
   summary.cell_count = count;
   summary.length_m = map.resolution_m() * (static_cast<double>(straight) +
                                            std::sqrt(2.0) * static_cast<double>(diagonal));
-  summary.cost_units = nodes_[map.index(target)].g;
+  summary.cost_units = nodes_[map.index(target)].value;
   return summary;
 }
 
@@ -343,8 +349,8 @@ PathResult GridPlanner::extract_path(CellIndex target, FixedVector<CellIndex>& c
   for (std::size_t k = count; k-- > 0;) {
     const CellIndex c = map.cell_of_index(cell);
     cells[k] = c;
-    const std::uint8_t d = nodes_[cell].parent_direction;
-    if (d == kNoParent) break;
+    if (cell == start_cell_) break;
+    const std::uint32_t d = nodes_[cell].mark & kDirectionMask;
     cell = static_cast<std::uint32_t>(map.index({c.x - kDx[d], c.y - kDy[d]}));
   }
   return PathResult::ok;
@@ -360,8 +366,8 @@ PathResult GridPlanner::extract_path_points(CellIndex target, FixedVector<Point2
   for (std::size_t k = count; k-- > 0;) {
     const CellIndex c = map.cell_of_index(cell);
     points[k] = map.center_of(c);
-    const std::uint8_t d = nodes_[cell].parent_direction;
-    if (d == kNoParent) break;
+    if (cell == start_cell_) break;
+    const std::uint32_t d = nodes_[cell].mark & kDirectionMask;
     cell = static_cast<std::uint32_t>(map.index({c.x - kDx[d], c.y - kDy[d]}));
   }
   return PathResult::ok;

@@ -36,7 +36,7 @@ enum class SearchStatus : std::uint8_t {
   running,           // call step() again
   found,             // A*: goal reached; distance field: every reachable cell settled
   no_path,           // A*: the open list ran empty without reaching the goal
-  capacity_reached,  // max_nodes open-list entries used before the search finished
+  capacity_reached,  // max_nodes open-list entries used, or a settled cost above 2^32 - 1 units
   invalid_endpoint,  // start or goal outside the map, goal lethal, or start lethal when not allowed
 };
 const char* to_string(SearchStatus status);
@@ -94,13 +94,32 @@ class GridPlanner {
   static std::uint64_t path_cost_units(const Costmap& costmap, const FixedVector<CellIndex>& cells);
 
  private:
-  // Everything a search reads or writes per cell, in one 16-byte record: a neighbour visit touches
-  // one cache line instead of one per array.
+  // Everything a search keeps per cell, in one 8-byte record (a neighbour visit touches one cache
+  // line; 5 MB for a 640 000-cell map instead of 13):
+  //  - `value`: while the cell is open, its index in heap_ (its g is the entry's f minus the
+  //    heuristic, which is recomputed: no copy per cell); once closed, its g in cost units. A
+  //    settled g above 2^32 - 1 stops the search with capacity_reached (a path of thousands of
+  //    cells through maximum penalties; the homes we serve stay below 2^29).
+  //  - `mark`: the stamp (2 * search_id_: open, 2 * search_id_ + 1: closed, else untouched)
+  //    shifted left by kDirectionBits, below it the direction of the step that led into the cell
+  //    (meaningless for the start cell, which is recognised by its index).
   struct Node {
-    std::uint64_t g = 0;
-    std::uint32_t stamp = 0;  // 2 * search_id_: open, 2 * search_id_ + 1: closed, else untouched
-    std::uint8_t parent_direction = 255;  // 0..7, 255 = start
+    std::uint32_t value = 0;
+    std::uint32_t mark = 0;
   };
+  static constexpr std::uint32_t kDirectionBits = 3;
+  static constexpr std::uint32_t kDirectionMask = (1u << kDirectionBits) - 1;
+
+ public:
+  // Searches between two restarts of the stamps (the stamp takes 32 - kDirectionBits bits, two
+  // stamps per search). The restart rewrites every record once: O(cells), every 2^28 searches.
+  static constexpr std::uint32_t kSearchesPerStampEpoch = (1u << (31 - kDirectionBits)) - 1;
+  // Test seam: the number of searches begun since the last restart of the stamps, so a test can
+  // reach the restart without 2^28 searches. Must be < kSearchesPerStampEpoch.
+  void set_search_id_for_testing(std::uint32_t search_id) { search_id_ = search_id; }
+  std::uint32_t search_id() const { return search_id_; }
+
+ private:
   // Heap order: smaller f, then smaller h_tie, then smaller cell. `order` packs h_tie (high half)
   // and the cell (low half) so that the whole order is one 128-bit comparison (branch-free).
   struct HeapEntry {
@@ -108,21 +127,26 @@ class GridPlanner {
     std::uint64_t order = 0;  // (h / 64, saturated) << 32 | cell
   };
   SearchStatus begin_search(const Costmap& costmap, CellIndex start, CellIndex goal, bool field);
-  bool push(std::uint64_t g, std::uint32_t cell, int x, int y);
+  std::uint64_t heuristic(int x, int y) const;
+  // Opens the cell (or decreases its key) with cost g, heuristic h, reached by `direction`.
+  bool push(std::uint64_t g, std::uint64_t h, std::uint32_t cell, std::uint32_t direction);
   void place(std::size_t heap_index, const HeapEntry& entry);  // stores and records the position
-  bool open_mark(std::uint32_t cell) const { return nodes_[cell].stamp == 2 * search_id_; }
-  bool closed_mark(std::uint32_t cell) const { return nodes_[cell].stamp == 2 * search_id_ + 1; }
+  std::uint32_t open_stamp() const { return 2 * search_id_; }
+  std::uint32_t closed_stamp() const { return 2 * search_id_ + 1; }
+  bool closed_mark(std::uint32_t cell) const {
+    return (nodes_[cell].mark >> kDirectionBits) == closed_stamp();
+  }
 
   AstarOptions options_;
   const Costmap* costmap_ = nullptr;
   std::vector<Node> nodes_;
-  std::vector<std::uint32_t> heap_position_;  // per open cell: its index in heap_
   FixedVector<HeapEntry> heap_;
   std::uint32_t search_id_ = 0;
   SearchStatus status_ = SearchStatus::idle;
   bool field_mode_ = false;
   CellIndex start_;
   CellIndex goal_;
+  std::uint32_t start_cell_ = 0;
   std::size_t expansions_ = 0;
   std::size_t popped_ = 0;
 };
