@@ -142,3 +142,35 @@ TEST_CASE("costmap: options validation names the field") {
   CHECK_FALSE(cm.reserve(CostmapOptions{}, 0, 10, 0.05));
   CHECK(CostmapOptions{}.validate());
 }
+
+TEST_CASE(
+    "costmap: squared distances are exact up to a band of 255 cells, a wider band is refused") {
+  // At 1/32 m a band of 2 + 1 + 4.9375 m is 254 cells, so the transform saturates at 255 cells
+  // (255^2 = 65 025, the largest squared distance the 16-bit record holds).
+  const double res = 0.03125;
+  OccupancyGrid g = make_grid(600, 1, res);
+  g.set_log_odds({0, 0}, 2.0f);
+  CostmapOptions o;
+  o.footprint_radius_m = 2.0;
+  o.inflation_margin_m = 1.0;
+  o.gradient_distance_m = 4.9375;
+  Costmap cm;
+  REQUIRE(cm.reserve(o, g));
+  REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+  CHECK(cm.obstacle_distance_m({254, 0}) == 254 * res);
+  CHECK(cm.obstacle_distance_m({255, 0}) == 255 * res);
+  CHECK(cm.obstacle_distance_m({400, 0}) == 255 * res);  // saturated
+  CHECK(cm.cost({96, 0}) == Costmap::kLethal);           // 3.0 m: the lethal radius
+  CHECK(cm.cost({97, 0}) != Costmap::kLethal);
+  CHECK(cm.cost({400, 0}) == 0);
+  // The incremental update writes the same distances.
+  Costmap incremental;
+  REQUIRE(incremental.reserve(o, g));
+  REQUIRE(incremental.update(g, CellBox{0, 0, 599, 0}) == Costmap::BuildResult::built);
+  for (int x : {1, 96, 97, 200, 254, 255, 599})
+    CHECK(incremental.obstacle_distance_m({x, 0}) == cm.obstacle_distance_m({x, 0}));
+  o.gradient_distance_m = 5.0;  // 256 cells, saturating at 257
+  const Status refused = cm.reserve(o, g);
+  REQUIRE_FALSE(refused);
+  CHECK(refused.message().find("257 cells") != std::string::npos);
+}

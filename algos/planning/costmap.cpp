@@ -74,7 +74,7 @@ std::size_t Costmap::bytes_required(const CostmapOptions& options, int width_cel
   const std::size_t line = static_cast<std::size_t>(std::max(width_cells, height_cells)) + 1;
   const std::int64_t sat = saturation_cells(options, resolution_m);
   const std::size_t table = static_cast<std::size_t>(sat * sat) + 1;
-  return cells * (sizeof(std::uint8_t) + 2 * sizeof(std::int32_t)) + table +
+  return cells * (sizeof(std::uint8_t) + 2 * sizeof(std::uint16_t)) + table +
          line * (2 * sizeof(std::int64_t) + sizeof(std::int32_t) + sizeof(double)) + sizeof(double);
 }
 
@@ -91,6 +91,14 @@ Status Costmap::reserve(const CostmapOptions& options, int width_cells, int heig
                          std::to_string(width_cells) + " x " + std::to_string(height_cells) + ")");
   if (!(resolution_m > 0.0) || !std::isfinite(resolution_m))
     return Status::error("costmap: resolution_m must be > 0");
+  // Distances are kept per cell in 16 bits (squared, saturated): enough for a band of 255 cells.
+  const std::int64_t sat = saturation_cells(options, resolution_m);
+  if (sat * sat > kMaxSquaredDistance)
+    return Status::error(
+        "costmap: the distance band (footprint_radius_m + inflation_margin_m + "
+        "gradient_distance_m) is " +
+        std::to_string(sat) + " cells at a resolution of " + std::to_string(resolution_m) +
+        " m; at most 255 cells are supported");
   options_ = options;
   width_ = width_cells;
   height_ = height_cells;
@@ -178,15 +186,16 @@ Costmap::BuildResult Costmap::build(const OccupancyGrid& grid) {
       if (grid.state_at(i) == CellState::occupied) {
         d = 0;
       } else if (y > 0) {
-        d = std::min(sat_cells, squared_distance_[i - w] + 1);
+        d = std::min<std::int32_t>(sat_cells, squared_distance_[i - w] + 1);
       }
-      squared_distance_[i] = d;
+      squared_distance_[i] = static_cast<std::uint16_t>(d);
     }
   }
   for (std::size_t y = h - 1; y-- > 0;) {
     for (std::size_t x = 0; x < w; ++x) {
       const std::size_t i = y * w + x;
-      squared_distance_[i] = std::min(squared_distance_[i], squared_distance_[i + w] + 1);
+      squared_distance_[i] = static_cast<std::uint16_t>(
+          std::min<std::int32_t>(squared_distance_[i], squared_distance_[i + w] + 1));
     }
   }
 
@@ -199,13 +208,13 @@ Costmap::BuildResult Costmap::build(const OccupancyGrid& grid) {
   double* z = envelope_boundary_.data();
   std::int64_t* out = line_output_.data();
   for (std::size_t y = 0; y < h; ++y) {
-    std::int32_t* row = squared_distance_.data() + y * w;
+    std::uint16_t* row = squared_distance_.data() + y * w;
     for (std::size_t x = 0; x < w; ++x) {
       const std::int64_t g = row[x];
       f[x] = std::min<std::int64_t>(g * g, sat);
     }
     lower_envelope(f, w, sat, v, z, out);
-    for (std::size_t x = 0; x < w; ++x) row[x] = static_cast<std::int32_t>(out[x]);
+    for (std::size_t x = 0; x < w; ++x) row[x] = static_cast<std::uint16_t>(out[x]);
   }
 
   const std::uint8_t unknown_penalty =
@@ -276,8 +285,8 @@ bool Costmap::step_update(const OccupancyGrid& grid, std::size_t max_cells,
         if (grid.state_at(i) == CellState::occupied)
           d = 0;
         else if (y > in.min_y)
-          d = std::min(sat_cells, column_distance_[i - w] + 1);
-        column_distance_[i] = d;
+          d = std::min<std::int32_t>(sat_cells, column_distance_[i - w] + 1);
+        column_distance_[i] = static_cast<std::uint16_t>(d);
       }
       done += in_span;
       if (++next_row_ > in.max_y) {
@@ -289,7 +298,8 @@ bool Costmap::step_update(const OccupancyGrid& grid, std::size_t max_cells,
       if (y >= in.min_y) {
         for (int x = in.min_x; x <= in.max_x; ++x) {
           const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
-          column_distance_[i] = std::min(column_distance_[i], column_distance_[i + w] + 1);
+          column_distance_[i] = static_cast<std::uint16_t>(
+              std::min<std::int32_t>(column_distance_[i], column_distance_[i + w] + 1));
         }
         done += in_span;
       }
@@ -305,7 +315,7 @@ bool Costmap::step_update(const OccupancyGrid& grid, std::size_t max_cells,
       std::int64_t* out = line_output_.data();
       const std::uint8_t unknown_penalty =
           options_.unknown_traversable ? penalty_from_factor(options_.unknown_factor) : kLethal;
-      const std::int32_t* column =
+      const std::uint16_t* column =
           column_distance_.data() + static_cast<std::size_t>(y) * w + in.min_x;
       for (std::size_t x = 0; x < in_span; ++x) {
         const std::int64_t g = column[x];
@@ -314,7 +324,7 @@ bool Costmap::step_update(const OccupancyGrid& grid, std::size_t max_cells,
       lower_envelope(f, in_span, sat, v, z, out);
       for (int x = r.min_x; x <= r.max_x; ++x) {
         const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
-        squared_distance_[i] = static_cast<std::int32_t>(out[x - in.min_x]);
+        squared_distance_[i] = static_cast<std::uint16_t>(out[x - in.min_x]);
         std::uint8_t p =
             penalty_by_squared_distance_[static_cast<std::size_t>(squared_distance_[i])];
         if (p != kLethal && grid.state_at(i) == CellState::unknown)

@@ -33,6 +33,9 @@ class Costmap {
   static constexpr std::uint8_t kMaxPenalty = 254;
   // A penalty p multiplies a step's cost by (kPenaltyScale + p) / kPenaltyScale.
   static constexpr std::uint32_t kPenaltyScale = 64;
+  // Squared distances (cells^2) are stored in 16 bits: the band of footprint + margin + gradient
+  // may span at most 255 cells (12.7 m at 5 cm), which reserve() checks.
+  static constexpr std::int64_t kMaxSquaredDistance = 255 * 255;
 
   enum class BuildResult : std::uint8_t { built, not_reserved, size_mismatch };
 
@@ -117,13 +120,13 @@ class Costmap {
   double reserved_margin_m_ = 0.0;
   std::int64_t saturation_squared_cells_ = 0;  // squared distances are clamped here
   std::vector<std::uint8_t> cost_;
-  std::vector<std::int32_t> squared_distance_;             // cells^2, clamped at saturation
+  std::vector<std::uint16_t> squared_distance_;            // cells^2, clamped at saturation
   std::vector<std::uint8_t> penalty_by_squared_distance_;  // lookup, index = squared cells
   std::vector<std::int64_t> line_values_;                  // 1-D transform scratch
   std::vector<std::int32_t> envelope_vertex_;
   std::vector<double> envelope_boundary_;
   std::vector<std::int64_t> line_output_;
-  std::vector<std::int32_t> column_distance_;  // update(): column pass scratch, per cell
+  std::vector<std::uint16_t> column_distance_;  // update(): column pass scratch (cells), per cell
 };
 
 }  // namespace sae::algos
