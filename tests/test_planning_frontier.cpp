@@ -259,3 +259,75 @@ TEST_CASE("frontier: equals the brute-force definition on random grids, ordered"
   }
   CHECK(with_frontiers > 100);
 }
+
+TEST_CASE("frontier: a region larger than max_region_cells gives cell_capacity, searched in part") {
+  // R is the 8 free cells of the middle row; the unknown row above is one frontier of 8 cells,
+  // the one below another.
+  const std::vector<std::string> rows = {
+      "##########", "#????????#", "#........#", "#????????#", "##########",
+  };
+  OccupancyGrid g = grid_from(rows);
+  FrontierOptions o;
+  o.min_frontier_size_m = 0.1;
+  o.max_region_cells = 8;
+  FrontierDetector d;
+  REQUIRE(d.reserve(o, g.width(), g.height()));
+  REQUIRE(d.detect(g, {1, 2}) == FrontierStatus::ok);
+  CHECK(d.stats().outer_cells == 8);
+  CHECK(d.frontier_count() == 2);
+  CHECK(d.frontier(0).cell_count == 8);
+  // One cell short: the BFS from (1, 2) holds cells x = 1..7; x = 8 stays out of R, so each
+  // frontier is the 7 cells above and below the part searched.
+  o.max_region_cells = 7;
+  REQUIRE(d.reserve(o, g.width(), g.height()));
+  CHECK(d.detect(g, {1, 2}) == FrontierStatus::cell_capacity);
+  CHECK(d.stats().outer_cells == 7);
+  CHECK_FALSE(d.reachable({8, 2}));
+  CHECK(d.reachable({7, 2}));
+  REQUIRE(d.frontier_count() == 2);
+  CHECK(d.frontier(0).cell_count == 7);
+  CHECK(d.frontier(1).cell_count == 7);
+  // The outcome is not final: the next update searches again in full, with the same result.
+  CHECK(d.update(g, {1, 2}, CellBox{}) == FrontierStatus::cell_capacity);
+  CHECK(d.stats().full_detection);
+  FrontierOptions bad;
+  bad.max_region_cells = 0;
+  const Status s = bad.validate();
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("max_region_cells") != std::string::npos);
+}
+
+TEST_CASE("frontier: the one-byte inner BFS stamps are cleared when the generation wraps") {
+  // A detection at generation 1 stamps every frontier cell with 1; after generation 255 the next
+  // call clears the stamps and starts again at 1. Without the clearing it would see every cell
+  // stamped 1 by the first call as visited and find no frontier.
+  Random rng(7);
+  std::vector<std::string> rows(30, std::string(30, '?'));
+  for (auto& row : rows)
+    for (char& c : row) {
+      const double u = rng.uniform();
+      c = u < 0.6 ? '.' : u < 0.75 ? '#' : '?';
+    }
+  rows[15][15] = '.';
+  OccupancyGrid g = grid_from(rows);
+  FrontierOptions o;
+  o.min_frontier_size_m = 0.3;
+  FrontierDetector d;
+  REQUIRE(d.reserve(o, g.width(), g.height()));
+  const Groups expected = reference(g, {15, 15}, 3);
+  REQUIRE(expected.size() > 2);
+  REQUIRE(d.detect(g, {15, 15}) == FrontierStatus::ok);
+  REQUIRE(d.generation() == 1);
+  CHECK(groups_of(d, g) == expected);
+  d.set_generation_for_testing(254);
+  REQUIRE(d.detect(g, {15, 15}) == FrontierStatus::ok);
+  CHECK(d.generation() == 255);
+  CHECK(groups_of(d, g) == expected);
+  REQUIRE(d.detect(g, {15, 15}) == FrontierStatus::ok);
+  CHECK(d.generation() == 1);
+  CHECK(groups_of(d, g) == expected);
+  // The incremental path takes generations too.
+  REQUIRE(d.update(g, {15, 15}, CellBox{0, 0, 29, 29}) == FrontierStatus::ok);
+  CHECK(d.generation() == 2);
+  CHECK(groups_of(d, g) == expected);
+}

@@ -26,6 +26,9 @@ Status FrontierOptions::validate() const {
   report.require(max_frontier_cells >= 1 && max_frontier_cells <= (std::size_t{1} << 31),
                  "max_frontier_cells = " + std::to_string(max_frontier_cells) +
                      " must lie in [1, 2^31] cells");
+  report.require(
+      max_region_cells >= 1 && max_region_cells <= (std::size_t{1} << 31),
+      "max_region_cells = " + std::to_string(max_region_cells) + " must lie in [1, 2^31] cells");
   report.require_range("start_search_radius_m", start_search_radius_m, 0.0, 5.0, "m");
   return report.status();
 }
@@ -53,8 +56,8 @@ std::size_t FrontierDetector::bytes_required(const FrontierOptions& options, int
   if (width_cells <= 0 || height_cells <= 0) return 0;
   const std::size_t cells =
       static_cast<std::size_t>(width_cells) * static_cast<std::size_t>(height_cells);
-  return cells * (sizeof(std::int32_t) + sizeof(std::uint16_t) + sizeof(std::uint32_t) +
-                  sizeof(std::uint32_t)) +
+  return cells * (sizeof(std::int32_t) + sizeof(std::uint16_t) + sizeof(std::uint8_t)) +
+         FixedVector<std::uint32_t>::bytes_for(std::min(cells, options.max_region_cells)) +
          2 * FixedVector<CellIndex>::bytes_for(options.max_frontier_cells) +
          2 * FixedVector<Frontier>::bytes_for(options.max_frontiers);
 }
@@ -75,7 +78,7 @@ Status FrontierDetector::reserve(const FrontierOptions& options, int width_cells
   label_.assign(cells, kNoFrontier);
   visited_.assign(cells, 0);
   generation_ = 0;
-  queue_.reserve_capacity(cells);
+  queue_.reserve_capacity(std::min(cells, options.max_region_cells));
   pool_.reserve_capacity(options.max_frontier_cells);
   spare_pool_.reserve_capacity(options.max_frontier_cells);
   frontiers_.reserve_capacity(options.max_frontiers);
@@ -131,8 +134,8 @@ bool FrontierDetector::is_frontier_cell(const OccupancyGrid& grid, std::size_t i
 }
 
 void FrontierDetector::next_generation() {
-  if (generation_ == 0xFFFFFFFFu) {
-    std::fill(visited_.begin(), visited_.end(), 0u);
+  if (generation_ == 0xFFu) {
+    std::fill(visited_.begin(), visited_.end(), std::uint8_t{0});
     generation_ = 0;
   }
   ++generation_;
@@ -264,11 +267,13 @@ FrontierStatus FrontierDetector::detect(const OccupancyGrid& grid, CellIndex rob
 
   if (!find_start(grid, robot_cell, start_)) return finish(FrontierStatus::no_free_start);
 
-  // Outer BFS over R.
+  // Outer BFS over R. A region larger than the queue is searched as far as the queue holds
+  // (cells outside it stay out of R): cell_capacity, and the next call searches again in full.
+  FrontierStatus region_status = FrontierStatus::ok;
   queue_.clear();
   distance_[index(start_)] = 0;
   queue_.push_back(static_cast<std::uint32_t>(index(start_)));
-  for (std::size_t head = 0; head < queue_.size(); ++head) {
+  for (std::size_t head = 0; head < queue_.size() && region_status == FrontierStatus::ok; ++head) {
     const std::uint32_t i = queue_[head];
     const CellIndex c = cell_of(i);
     const std::int32_t next = distance_[i] + 1;
@@ -277,8 +282,11 @@ FrontierStatus FrontierDetector::detect(const OccupancyGrid& grid, CellIndex rob
       if (!contains(n)) continue;
       const std::size_t ni = index(n);
       if (distance_[ni] >= 0 || grid.state_at(ni) != CellState::free) continue;
+      if (!queue_.push_back(static_cast<std::uint32_t>(ni))) {
+        region_status = FrontierStatus::cell_capacity;
+        break;
+      }
       distance_[ni] = next;
-      queue_.push_back(static_cast<std::uint32_t>(ni));
     }
   }
   stats_.outer_cells = queue_.size();
@@ -306,6 +314,7 @@ FrontierStatus FrontierDetector::detect(const OccupancyGrid& grid, CellIndex rob
       }
     }
   }
+  if (status == FrontierStatus::ok) status = region_status;
   return finish(status);
 }
 
@@ -350,8 +359,8 @@ FrontierStatus FrontierDetector::update(const OccupancyGrid& grid, CellIndex rob
           if (dn >= 0 && (best < 0 || dn < best)) best = dn;
         }
         if (best < 0) continue;
+        if (!queue_.push_back(static_cast<std::uint32_t>(i))) return detect(grid, robot_cell);
         distance_[i] = best + 1;
-        queue_.push_back(static_cast<std::uint32_t>(i));
         grown.include(CellIndex{x, y});
       }
   }
@@ -364,8 +373,9 @@ FrontierStatus FrontierDetector::update(const OccupancyGrid& grid, CellIndex rob
       if (!contains(n)) continue;
       const std::size_t ni = index(n);
       if (distance_[ni] >= 0 || grid.state_at(ni) != CellState::free) continue;
+      // More new cells than the queue holds: the full search decides (and reports capacity).
+      if (!queue_.push_back(static_cast<std::uint32_t>(ni))) return detect(grid, robot_cell);
       distance_[ni] = next;
-      queue_.push_back(static_cast<std::uint32_t>(ni));
       grown.include(n);
     }
   }

@@ -33,7 +33,11 @@ struct FrontierOptions {
   double min_frontier_size_m = 0.3;        // smaller frontiers are dropped (cells x resolution)
   std::size_t max_frontiers = 64;          // frontiers kept per detection
   std::size_t max_frontier_cells = 16384;  // cells over all kept frontiers
-  double start_search_radius_m = 0.3;      // where to look for a free start cell
+  // Cells of R (the robot's free region) a search holds: its BFS queue. 262 144 cells are 655 m2
+  // of free floor at 5 cm, twice the largest home we serve (280 m2); a larger region gives
+  // cell_capacity with the frontiers of the part searched.
+  std::size_t max_region_cells = 262144;
+  double start_search_radius_m = 0.3;  // where to look for a free start cell
 
   Status validate() const;
 };
@@ -59,7 +63,7 @@ enum class FrontierStatus : std::uint8_t {
   ok,
   no_free_start,      // no free cell within start_search_radius_m of the robot: nothing found
   frontier_capacity,  // max_frontiers reached: the frontiers kept so far are returned
-  cell_capacity,      // max_frontier_cells (or the BFS queue) reached: partial result
+  cell_capacity,      // max_frontier_cells or max_region_cells reached: partial result
   not_reserved,
   size_mismatch,  // grid geometry differs from the reserved one
 };
@@ -133,8 +137,17 @@ class FrontierDetector {
   int start_radius_cells_ = 0;
   std::vector<std::int32_t> distance_;  // outer BFS distance, -1 = not in R
   std::vector<std::uint16_t> label_;    // frontier slot per cell
-  std::vector<std::uint32_t> visited_;  // inner BFS generation stamp
-  std::uint32_t generation_ = 0;
+  // Inner BFS generation stamp, one byte per cell: a detection or update takes a generation; after
+  // 255 of them the stamps are cleared (O(cells) once every 255 calls).
+  std::vector<std::uint8_t> visited_;
+  std::uint8_t generation_ = 0;
+
+ public:
+  // Test seam: the generation the next call starts from, to reach the clearing of the stamps.
+  void set_generation_for_testing(std::uint8_t generation) { generation_ = generation; }
+  std::uint8_t generation() const { return generation_; }
+
+ private:
   FixedVector<std::uint32_t> queue_;
   FixedVector<CellIndex> pool_;
   FixedVector<CellIndex> spare_pool_;
