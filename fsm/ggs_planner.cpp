@@ -1,5 +1,6 @@
 #include "fsm/ggs_planner.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace sae::fsm {
@@ -39,17 +40,19 @@ const char* to_string(GgsVertexStatus status) {
   return "?";
 }
 
-std::size_t ReachableCells::bytes_required(std::size_t cell_count) {
+std::size_t ReachableCells::bytes_required(std::size_t cell_count, std::size_t queue_cells) {
   return FixedVector<std::uint8_t>::bytes_for((cell_count + 7) / 8) +
-         FixedVector<std::uint32_t>::bytes_for(cell_count);
+         FixedVector<std::uint32_t>::bytes_for(std::min(cell_count, queue_cells));
 }
 
-Status ReachableCells::reserve(std::size_t cell_count) {
+Status ReachableCells::reserve(std::size_t cell_count, std::size_t queue_cells) {
   if (cell_count == 0) return Status::error("reachable cells: cell_count must be > 0");
+  if (queue_cells == 0) return Status::error("reachable cells: queue_cells must be > 0");
   capacity_ = cell_count;
   visited_.reserve_capacity((cell_count + 7) / 8);
   visited_.resize((cell_count + 7) / 8, 0u);
-  queue_.reserve_capacity(cell_count);
+  queue_.reserve_capacity(std::min(cell_count, queue_cells));
+  queue_.resize(std::min(cell_count, queue_cells), 0u);
   costmap_ = nullptr;
   return Status::ok();
 }
@@ -63,8 +66,9 @@ ReachableCells::FloodResult ReachableCells::flood(const Costmap& costmap, CellIn
   if (!costmap.contains(start)) return FloodResult::start_outside;
   for (std::uint8_t& bits : visited_) bits = 0;
   work_units += visited_.size();
-  costmap_ = &costmap;
-  queue_.clear();
+  // The FIFO ring: entries [head, head + count) modulo its size.
+  const std::size_t ring = queue_.size();
+  std::size_t head = 0, count = 0;
   const auto index = [&costmap](CellIndex c) {
     return static_cast<std::uint32_t>(costmap.index(c));
   };
@@ -72,12 +76,15 @@ ReachableCells::FloodResult ReachableCells::flood(const Costmap& costmap, CellIn
     visited_[i >> 3] = static_cast<std::uint8_t>(visited_[i >> 3] | (1u << (i & 7u)));
   };
   visit(index(start));
-  queue_.push_back(index(start));
+  queue_[0] = index(start);
+  count = 1;
   if (!costmap.lethal(start)) ++reachable_count_;
   static const int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   static const int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
-  for (std::size_t head = 0; head < queue_.size(); ++head) {
+  while (count > 0) {
     const CellIndex c = costmap.cell_of_index(queue_[head]);
+    head = head + 1 == ring ? 0 : head + 1;
+    --count;
     ++work_units;
     for (int d = 0; d < 8; ++d) {
       const CellIndex n{c.x + kDx[d], c.y + kDy[d]};
@@ -86,11 +93,18 @@ ReachableCells::FloodResult ReachableCells::flood(const Costmap& costmap, CellIn
         continue;
       const std::uint32_t i = index(n);
       if ((visited_[i >> 3] >> (i & 7u)) & 1u) continue;
+      if (count == ring) {
+        reachable_count_ = 0;
+        return FloodResult::queue_full;  // costmap_ stays null: nothing reads as reachable
+      }
       visit(i);
-      queue_.push_back(i);  // each cell at most once: the queue holds cell_count entries
+      const std::size_t tail = head + count;
+      queue_[tail >= ring ? tail - ring : tail] = i;
+      ++count;
       ++reachable_count_;
     }
   }
+  costmap_ = &costmap;
   return FloodResult::flooded;
 }
 

@@ -26,10 +26,22 @@ namespace sae::fsm {
 // robot may stand in the inflated band) but never reported reachable itself.
 class ReachableCells {
  public:
-  enum class FloodResult : std::uint8_t { flooded, start_outside, not_reserved, size_mismatch };
+  // queue_full: the flood's wavefront outgrew the queue; no cell reads as reachable.
+  enum class FloodResult : std::uint8_t {
+    flooded,
+    start_outside,
+    not_reserved,
+    size_mismatch,
+    queue_full
+  };
+  // The flood's FIFO is a ring: it holds the wavefront, not the region. 32 768 cells are 1.6 km
+  // of wavefront at 5 cm (an open 40 m x 40 m floor peaks near 0.3 km), so a home never fills
+  // it; it costs 128 KB instead of 4 bytes per cell (2.6 MB on the default grid).
+  static constexpr std::size_t kDefaultQueueCells = 32768;
 
-  static std::size_t bytes_required(std::size_t cell_count);
-  Status reserve(std::size_t cell_count);
+  static std::size_t bytes_required(std::size_t cell_count,
+                                    std::size_t queue_cells = kDefaultQueueCells);
+  Status reserve(std::size_t cell_count, std::size_t queue_cells = kDefaultQueueCells);
   // Work: one unit per cell visited.
   FloodResult flood(const algos::Costmap& costmap, algos::CellIndex start,
                     std::uint64_t& work_units);
@@ -45,7 +57,7 @@ class ReachableCells {
   const algos::Costmap* costmap_ = nullptr;
   std::size_t capacity_ = 0;
   FixedVector<std::uint8_t> visited_;  // one bit per cell
-  FixedVector<std::uint32_t> queue_;
+  FixedVector<std::uint32_t> queue_;   // ring, min(cell_count, queue_cells) entries
   std::size_t reachable_count_ = 0;
 };
 

@@ -335,3 +335,53 @@ TEST_CASE("SAE options: defaults valid, bad values named") {
   CHECK(s.message().find("T0_s") != std::string::npos);
   CHECK(s.message().find("uncertainty_threshold_m2") != std::string::npos);
 }
+
+TEST_CASE(
+    "reachable cells: the flood's ring queue holds the wavefront; a fuller one is queue_full") {
+  algos::CostmapOptions bare;
+  bare.footprint_radius_m = 0.01;
+  bare.inflation_margin_m = 0.0;
+  bare.gradient_distance_m = 0.0;
+  algos::OccupancyOptions go;
+  go.resolution_m = 0.05;
+  // A serpentine corridor: free rows y = 0, 2, ..., 20, walls between them open at x = 20 and
+  // x = 0 in turn. Every cell has one unvisited neighbour when it is expanded (diagonals cut
+  // no corners), so a ring of one entry floods all 11 x 21 + 10 = 241 free cells, wrapping at
+  // every step.
+  algos::OccupancyGrid snake;
+  REQUIRE(snake.reserve(go, 21, 21, Point2{0.0, 0.0}));
+  for (int y = 0; y < 21; ++y)
+    for (int x = 0; x < 21; ++x) {
+      const bool opening = (y % 4 == 1 && x == 20) || (y % 4 == 3 && x == 0);
+      snake.set_log_odds({x, y}, y % 2 == 0 || opening ? -2.0f : 2.0f);
+    }
+  algos::Costmap snake_costmap;
+  REQUIRE(snake_costmap.reserve(bare, snake));
+  REQUIRE(snake_costmap.build(snake) == algos::Costmap::BuildResult::built);
+  ReachableCells reach;
+  REQUIRE(reach.reserve(snake_costmap.cell_count(), 1));
+  std::uint64_t work = 0;
+  REQUIRE(reach.flood(snake_costmap, {0, 0}, work) == ReachableCells::FloodResult::flooded);
+  CHECK(reach.reachable_count() == 241);
+  CHECK(reach.reachable({0, 20}));
+  CHECK(reach.reachable({20, 1}));
+  CHECK_FALSE(reach.reachable({5, 1}));
+  // A corridor flooded from its middle: the start's expansion queues both neighbours, one more
+  // than a ring of one holds. Nothing reads as reachable then; a ring of two floods all 9.
+  algos::OccupancyGrid corridor;
+  REQUIRE(corridor.reserve(go, 9, 3, Point2{0.0, 0.0}));
+  for (int y = 0; y < 3; ++y)
+    for (int x = 0; x < 9; ++x) corridor.set_log_odds({x, y}, y == 1 ? -2.0f : 2.0f);
+  algos::Costmap corridor_costmap;
+  REQUIRE(corridor_costmap.reserve(bare, corridor));
+  REQUIRE(corridor_costmap.build(corridor) == algos::Costmap::BuildResult::built);
+  REQUIRE(reach.reserve(corridor_costmap.cell_count(), 1));
+  CHECK(reach.flood(corridor_costmap, {4, 1}, work) == ReachableCells::FloodResult::queue_full);
+  CHECK_FALSE(reach.reachable({4, 1}));
+  CHECK(reach.reachable_count() == 0);
+  REQUIRE(reach.reserve(corridor_costmap.cell_count(), 2));
+  CHECK(reach.flood(corridor_costmap, {4, 1}, work) == ReachableCells::FloodResult::flooded);
+  CHECK(reach.reachable_count() == 9);
+  CHECK(ReachableCells::bytes_required(640000) == 640000 / 8 + 32768 * 4);
+  CHECK_FALSE(reach.reserve(10, 0));
+}
