@@ -74,6 +74,7 @@ const Key kKeys[] = {
     {"slam.heading_sigma_per_rad", Kind::real, SAE_REAL(slam.heading_sigma_per_rad), nullptr},
     {"slam.heading_sigma_per_m", Kind::real, SAE_REAL(slam.heading_sigma_per_m), nullptr},
     {"slam.max_edges", Kind::count, nullptr, SAE_COUNT(slam.max_edges)},
+    {"slam.max_factor_blocks", Kind::count, nullptr, SAE_COUNT(slam.max_factor_blocks)},
     {"slam.rebuild_keyframes_per_tick", Kind::count, nullptr,
      SAE_COUNT(slam.rebuild_keyframes_per_tick)},
     {"slam.enabled", Kind::flag, SAE_FLAG(slam.enabled)},

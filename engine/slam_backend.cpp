@@ -22,6 +22,10 @@ Status SlamOptions::validate() const {
   report.require_range("slam.dcs_phi", dcs_phi, 1e-3, 1e9, "chi2");
   report.require(max_edges >= 1 && max_edges <= 10000000,
                  "slam.max_edges must be within [1, 10000000]");
+  report.require(max_factor_blocks >= max_edges && max_factor_blocks <= 2147483647u,
+                 "slam.max_factor_blocks = " + std::to_string(max_factor_blocks) +
+                     " must be within [slam.max_edges, 2^31 - 1] blocks (every edge is a block "
+                     "of the factor)");
   return report.status();
 }
 
@@ -33,6 +37,7 @@ std::size_t SlamBackend::bytes_required(const SlamOptions& options, std::size_t 
   algos::slam::OptimizerOptions optimizer;
   optimizer.max_nodes = keyframe_capacity;
   optimizer.max_edges = options.max_edges;
+  optimizer.max_factor_blocks = options.max_factor_blocks;
   return algos::slam::PoseGraph::bytes_required(graph) +
          algos::slam::Optimizer::bytes_required(optimizer) + grid_cells * sizeof(float);
 }
@@ -50,6 +55,7 @@ Status SlamBackend::reserve(const SlamOptions& options, std::size_t keyframe_cap
   algos::slam::OptimizerOptions optimizer;
   optimizer.max_nodes = keyframe_capacity;
   optimizer.max_edges = options.max_edges;
+  optimizer.max_factor_blocks = options.max_factor_blocks;
   optimizer.robust_kernel = options.loop_closure_kernel;
   optimizer.dcs_phi = options.dcs_phi;
   optimizer.robust_loop_closures_only = true;

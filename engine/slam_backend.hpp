@@ -28,7 +28,16 @@ struct SlamOptions {
   double heading_sigma_floor_rad = 0.002;
   int factorizations_per_tick = 1;              // optimiser work per tick
   std::size_t rebuild_keyframes_per_tick = 40;  // grid rebuild work per tick
-  std::size_t max_edges = 32768;
+  // Edge capacity of the pose graph (odometry + loop closures). A default-world SAE run has
+  // about one per keyframe (3 819 for 3 664 keyframes, seed 1), so 1.5 per keyframe slot of the
+  // 8 192 leaves room for a run twice as long with three times the closures. A full graph
+  // refuses the edge (refused_edges).
+  std::size_t max_edges = 12288;
+  // Off-diagonal 3x3 blocks of the factor L the optimiser may hold (76 bytes each). The default
+  // world's graph fills 9 788 (2.7 per node after AMD, seed 1); 49 152 is five times that (6 per
+  // keyframe slot). A factorisation that needs more is refused, counted in
+  // failed_optimisations, and leaves the map as it was.
+  std::size_t max_factor_blocks = 49152;
   // Robust kernel on loop closures, so one false closure cannot wreck the map. DCS with a phi
   // large enough that a true closure against accumulated drift (chi2 in the hundreds) keeps its
   // weight; phi = 1 (Agarwal et al.'s default for their information scale) discarded true closures
@@ -94,6 +103,9 @@ class SlamBackend {
   std::uint64_t failed_optimisations() const { return failed_optimisations_; }
   bool busy() const { return optimising_ || rebuilding_; }
   const algos::slam::PoseGraph& graph() const { return graph_; }
+  // The factor of the last factorisation (blocks of L) and its reserved capacity.
+  std::size_t factor_blocks() const { return optimizer_.factor_blocks(); }
+  std::size_t factor_block_capacity() const { return optimizer_.factor_block_capacity(); }
 
  private:
   Eigen::Matrix3d odometry_information(const Pose2& delta) const;

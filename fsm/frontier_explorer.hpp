@@ -126,6 +126,7 @@ class FrontierExplorer {
   const algos::FrontierDetector& detector() const { return detector_; }
   const algos::ViewpointGenerator& viewpoints() const { return viewpoint_generator_; }
   const algos::Costmap& costmap() const { return costmap_; }
+  const algos::GridPlanner& planner() const { return planner_; }
   const FrontierExplorerOptions& options() const { return options_; }
 
  private:

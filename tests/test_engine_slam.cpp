@@ -109,6 +109,61 @@ TEST_CASE("a loop closure to an unknown keyframe is refused") {
   CHECK(robot.engine->slam().loop_closures() == 0);
 }
 
+TEST_CASE("a factorisation beyond slam.max_factor_blocks is refused, counted, the map unchanged") {
+  // A loop closure from keyframe 1 to keyframe n - 1 makes a cycle of m = n - 1 free nodes (node
+  // 0 is the fixed anchor, outside the system): its factor holds the m edges plus at least m - 3
+  // fill blocks (a minimal triangulation of a cycle), 2m - 3 >= 75 for n >= 40, which 64 blocks
+  // cannot hold; 4096 can.
+  for (const std::size_t capacity : {std::size_t{64}, std::size_t{4096}}) {
+    test::SimulatedRobot robot;
+    engine::EngineOptions options;
+    options.visual.loop_closure_enabled = false;
+    options.slam.max_edges = 64;
+    options.slam.max_factor_blocks = capacity;
+    REQUIRE(robot.build(1, 1, 1.0, options));
+    robot.engine->start();
+    for (int tick = 0; tick < 6000 && robot.engine->keyframes().size() < 40; ++tick) {
+      robot.engine->tick();
+      robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+    }
+    const std::size_t n = robot.engine->keyframes().size();
+    REQUIRE(n >= 40);
+    REQUIRE(n <= 64);
+    const Pose2 first = robot.engine->keyframes()[1].pose;
+    const Pose2 last_before = robot.engine->keyframes()[n - 1].pose;
+    // A closure 0.3 m off the chain's estimate, so a successful optimisation moves the poses.
+    Pose2 z = first.between(last_before);
+    z.x += 0.3;
+    Eigen::Matrix3d information = Eigen::Matrix3d::Identity() * 400.0;
+    REQUIRE(robot.engine->add_loop_closure(1, n - 1, z, information) ==
+            engine::LoopClosureResult::added);
+    for (int tick = 0; tick < 200; ++tick) {
+      robot.engine->tick();
+      robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+      if (robot.engine->slam().optimisations() > 0 && !robot.engine->slam().busy()) break;
+    }
+    INFO("capacity " << capacity << ", factor blocks " << robot.engine->slam().factor_blocks());
+    CHECK(robot.engine->slam().optimisations() == 1);
+    CHECK(robot.engine->slam().factor_block_capacity() == capacity);
+    const Pose2 last_after = robot.engine->keyframes()[n - 1].pose;
+    const double moved_m = std::hypot(last_after.x - last_before.x, last_after.y - last_before.y);
+    if (capacity == 64) {
+      CHECK(robot.engine->slam().failed_optimisations() == 1);
+      CHECK(robot.engine->slam().rebuilds() == 0);
+      CHECK(moved_m < 0.05);  // only the live pose's own motion, never the correction
+    } else {
+      CHECK(robot.engine->slam().failed_optimisations() == 0);
+      CHECK(robot.engine->slam().factor_blocks() >= 2 * (n - 1) - 3);
+      CHECK(moved_m > 0.1);
+    }
+  }
+  engine::SlamOptions bad;
+  bad.max_factor_blocks = bad.max_edges - 1;
+  const Status s = bad.validate();
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("slam.max_factor_blocks") != std::string::npos);
+}
+
 namespace {
 // Turns in place (keyframes every 15 degrees) until told to end.
 class SpinMission final : public fsm::Mission {

@@ -70,6 +70,7 @@ Status GridPlanner::reserve(const AstarOptions& options, std::size_t cell_count)
   nodes_.assign(cell_count, Node{});
   heap_.reserve_capacity(options.max_nodes);
   search_id_ = 0;
+  peak_open_entries_ = 0;
   status_ = SearchStatus::idle;
   costmap_ = nullptr;
   return Status::ok();
@@ -149,6 +150,7 @@ inline bool GridPlanner::push(std::uint64_t g, std::uint64_t h, std::uint32_t ce
   } else {
     if (!heap_.push_back(e)) return false;
     i = heap_.size() - 1;
+    if (heap_.size() > peak_open_entries_) peak_open_entries_ = heap_.size();
   }
   node.mark = (open_stamp() << kDirectionBits) | direction;
   const HeapKey key = heap_key(e);

@@ -71,6 +71,9 @@ class GridPlanner {
   SearchStatus status() const { return status_; }
   std::size_t expansions() const { return expansions_; }
   std::size_t open_entries() const { return heap_.size(); }  // <= max_nodes
+  // The most open entries any search since reserve() held (how much of max_nodes is used).
+  std::size_t peak_open_entries() const { return peak_open_entries_; }
+  std::size_t open_list_capacity() const { return options_.max_nodes; }
   CellIndex start() const { return start_; }
   CellIndex goal() const { return goal_; }
 
@@ -149,6 +152,7 @@ class GridPlanner {
   std::uint32_t start_cell_ = 0;
   std::size_t expansions_ = 0;
   std::size_t popped_ = 0;
+  std::size_t peak_open_entries_ = 0;
 };
 
 }  // namespace sae::algos

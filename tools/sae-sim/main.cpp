@@ -890,7 +890,18 @@ int main(int argc, char** argv) {
       .value("gyro_bias_updates",
              static_cast<std::uint64_t>(engine.dead_reckoning().bias_updates()))
       .value("zero_velocity_holds", engine.counters().zero_velocity_holds)
-      .value("zero_velocity_holds_timed_out", engine.counters().zero_velocity_holds_timed_out);
+      .value("zero_velocity_holds_timed_out", engine.counters().zero_velocity_holds_timed_out)
+      .value("keyframes_refused_capacity", engine.counters().keyframes_refused_capacity);
+  // The back-end's capacities and how much of them the run used.
+  json.begin_object("slam")
+      .value("graph_nodes", static_cast<std::uint64_t>(engine.slam().graph().node_count()))
+      .value("graph_edges", static_cast<std::uint64_t>(engine.slam().graph().edge_count()))
+      .value("factor_blocks", static_cast<std::uint64_t>(engine.slam().factor_blocks()))
+      .value("factor_block_capacity",
+             static_cast<std::uint64_t>(engine.slam().factor_block_capacity()))
+      .value("refused_edges", engine.slam().refused_edges())
+      .value("failed_optimisations", engine.slam().failed_optimisations())
+      .end_object();
   write_visual_summary(json, engine, recorder.keyframe_truth, recorder.keyframe_distance_m);
   write_relocalisation_summary(json, engine, recorder.keyframe_truth, !args.load_map.empty());
   if (probe) {
@@ -930,6 +941,16 @@ int main(int argc, char** argv) {
     write_goal_statistics(json, fe.goal_statistics());
   }
   if (args.strategy == "sae") write_sae_summary(json, sae_mission);
+  if (args.strategy == "sae" || args.strategy == "fe") {
+    // How much of the explorer's per-search capacities the run used.
+    const fsm::FrontierExplorer& explorer =
+        args.strategy == "sae" ? sae_mission.explorer() : fe.explorer();
+    json.begin_object("planner")
+        .value("open_list_peak", static_cast<std::uint64_t>(explorer.planner().peak_open_entries()))
+        .value("open_list_capacity",
+               static_cast<std::uint64_t>(explorer.planner().open_list_capacity()))
+        .end_object();
+  }
   tools::write_tick_statistics(json, engine.statistics());
   json.value("tick_overruns", engine.statistics().overruns())
       .value("memory_reserved_bytes", static_cast<std::uint64_t>(engine.budget().total_bytes()))
