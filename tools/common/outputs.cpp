@@ -140,14 +140,16 @@ Status write_map_png(const std::string& path, const algos::OccupancyGrid& map,
 
   cv::Mat both;
   cv::hconcat(left.image, right.image, both);
+  // The engine is still resident here: the panels' copies would add to the run's peak memory.
+  left.image.release();
+  right.image.release();
   cv::line(both, {kPanelPixels, 0}, {kPanelPixels, kPanelPixels - 1}, cv::Scalar(60, 60, 60), 2);
   cv::putText(both, "believed map + trajectory", {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.7,
               cv::Scalar(40, 40, 40), 2);
   cv::putText(both, "ground truth + true trajectory (map frame)", {kPanelPixels + 10, 24},
               cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(40, 40, 40), 2);
-  cv::Mat rgb;
-  cv::cvtColor(both, rgb, cv::COLOR_BGR2RGB);
-  return write_png_rgb(path, rgb.data, rgb.cols, rgb.rows);
+  cv::cvtColor(both, both, cv::COLOR_BGR2RGB);
+  return write_png_rgb(path, both.data, both.cols, both.rows);
 }
 
 }  // namespace sae::tools

@@ -40,6 +40,7 @@ Status write_png_rgb(const std::string& path, const std::uint8_t* rgb, int width
   if (compress2(packed.data(), &packed_size, raw.data(), static_cast<uLong>(raw.size()), 6) != Z_OK)
     return Status::error(path + ": PNG compression failed");
   packed.resize(packed_size);
+  std::vector<std::uint8_t>().swap(raw);  // freed before the file is assembled (peak memory)
 
   std::vector<std::uint8_t> file = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
   std::vector<std::uint8_t> header;
