@@ -24,8 +24,10 @@ namespace sae::algos {
 
 struct AstarOptions {
   // Open-list capacity in cells (a cell is in the open list at most once: a better path to an open
-  // cell decreases its key in place); a full open list stops the search.
-  std::size_t max_nodes = 262144;
+  // cell decreases its key in place); a full open list stops the search. The open list is the
+  // search's wavefront, not its area: default-world SAE runs peak at 1 623-2 419 entries (seeds
+  // 1-3, summary.json planner.open_list_peak), so 32 768 (512 KB) leaves a factor 13.
+  std::size_t max_nodes = 32768;
   bool allow_lethal_start = true;  // accept a start cell inside the lethal band
 
   Status validate() const;
