@@ -36,6 +36,11 @@ Status VisualOptions::validate() const {
                  "visual.capture_slots must be in [1, 64]");
   report.require(ransac_iterations_per_slice >= 1 && ransac_iterations_per_slice <= 100000,
                  "visual.ransac_iterations_per_slice must be in [1, 100000]");
+  report.require_range("visual.cull_distance_m", cull_distance_m, 0.0, 10.0, "m");
+  report.require_range("visual.cull_angle_rad", cull_angle_rad, 0.0, 3.2, "rad");
+  report.require(cull_max_hamming <= 256, "visual.cull_max_hamming must be in [0, 256] bits");
+  report.require_range("visual.cull_shared_fraction", cull_shared_fraction, 0.0, 1.0,
+                       "(fraction of the stored features)");
   Status s = report.status();
   if (!s) return s;
   for (const Status& module : {perception.validate(), candidates.validate(), closure.validate()})
@@ -97,7 +102,8 @@ Status VisualFrontEnd::reserve(const VisualOptions& options, const hal::StereoCa
          kUnitsPerHypothesisMatch * options.ransac_iterations_per_slice * max_features,
          kUnitsPerRefinementMatch *
              static_cast<std::uint64_t>(options.closure.refinement_iterations + 1) * max_features,
-         kUnitsPerGatedSlot * options.store_capacity_keyframes});
+         kUnitsPerGatedSlot * options.store_capacity_keyframes,
+         store_work_units(options, max_features, options.store_capacity_keyframes)});
     if (largest > options.work_units_per_tick)
       return Status::error(
           "visual: visual.work_units_per_tick = " + std::to_string(options.work_units_per_tick) +
@@ -230,7 +236,7 @@ std::uint64_t VisualFrontEnd::next_slice_work_units() const {
              static_cast<std::uint64_t>(options_.closure.refinement_iterations + 1) *
              verifier_.staged_matches();
     case Stage::store:
-      return kUnitsPerStoredFeature * features;
+      return store_work_units(options_, features, store_.size());
   }
   return 0;
 }
@@ -298,7 +304,7 @@ bool VisualFrontEnd::run_slice(const algos::KeyframeStore& keyframes,
       finish_verification(index, verifier_.finish(), keyframes, sink);
       return false;
     case Stage::store:
-      store_current(index);
+      store_current(index, keyframes);
       return true;
   }
   return true;
@@ -418,8 +424,60 @@ void VisualFrontEnd::finish_verification(std::size_t index, const algos::LoopClo
   stage_ = Stage::store;
 }
 
-void VisualFrontEnd::store_current(std::size_t index) {
+std::size_t shared_features(const algos::KeyframeFeatures& a, const algos::KeyframeFeatures& b,
+                            int max_hamming) {
+  std::size_t shared = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (std::size_t j = 0; j < b.size(); ++j)
+      if (algos::hamming_distance(a.descriptor(i), b.descriptor(j)) <= max_hamming) {
+        ++shared;
+        break;
+      }
+  return shared;
+}
+
+std::uint64_t VisualFrontEnd::store_work_units(const VisualOptions& options, std::size_t features,
+                                               std::size_t stored_slots) {
+  std::uint64_t units = kUnitsPerStoredFeature * features;
+  // Culling: one pose test per stored slot, one descriptor matching with the nearest.
+  if (options.cull_distance_m > 0.0)
+    units += kUnitsPerGatedSlot * stored_slots + kUnitsPerDescriptorPair *
+                                                     std::min(features, options.stored_features) *
+                                                     options.stored_features;
+  return units;
+}
+
+bool VisualFrontEnd::redundant(std::size_t index, const algos::KeyframeStore& keyframes) {
+  if (options_.cull_distance_m <= 0.0 || compact_.size() == 0) return false;
+  const Pose2& here = keyframes[index].pose;
+  // The nearest stored keyframe within the distance and angle (ties: the lower slot).
+  std::size_t best_slot = 0;
+  double best_distance_m = 0.0;
+  bool found = false;
+  for (std::size_t slot = 0; slot < slot_keyframe_.size(); ++slot) {
+    const Pose2& there = keyframes[slot_keyframe_[slot]].pose;
+    const double d = std::hypot(there.x - here.x, there.y - here.y);
+    if (!(d <= options_.cull_distance_m)) continue;
+    if (!(std::fabs(wrap_angle(there.yaw - here.yaw)) <= options_.cull_angle_rad)) continue;
+    if (!found || d < best_distance_m) {
+      found = true;
+      best_distance_m = d;
+      best_slot = slot;
+    }
+  }
+  if (!found) return false;
+  const std::size_t shared = shared_features(compact_, store_.features(best_slot),
+                                             static_cast<int>(options_.cull_max_hamming));
+  return static_cast<double>(shared) >=
+         options_.cull_shared_fraction * static_cast<double>(compact_.size());
+}
+
+void VisualFrontEnd::store_current(std::size_t index, const algos::KeyframeStore& keyframes) {
   keep_best_points(current_, compact_);
+  if (redundant(index, keyframes)) {
+    ++counters_.culled;
+    return;
+  }
   if (store_.full()) {
     ++counters_.store_full;
     return;

@@ -44,7 +44,25 @@ struct VisualOptions {
   // and relocalisation use), best ORB response first. 160 keeps a verifiable set (min_inliers 25)
   // at a fifth of the memory of all 500.
   std::size_t stored_features = 160;
+  // Keyframe culling (after ORB-SLAM's): a keyframe adds no view when an already stored keyframe
+  // lies within cull_distance_m and cull_angle_rad of it (pose estimates) and shares at least
+  // cull_shared_fraction of its stored features (shared_features below: a descriptor within
+  // cull_max_hamming bits); such a keyframe is not stored (culled). Its own closure search
+  // still runs. Only the nearest stored keyframe within the distance and angle is compared (one
+  // matching per keyframe). cull_distance_m = 0 (the default) stores every keyframe.
+  // Off by default for now: default world, SAE, drift 1, seeds 1-3, culling at 1.0 m, 0.6 rad,
+  // 0.3 stored 864 / 909 / 844 keyframes (none refused; without it the 2048 slots are full and
+  // 1102 / 1061 / 994 keyframes are never stored), all three runs succeed with coverage
+  // 0.964 / 0.972 / 0.977 and map accuracy 0.841 / 0.939 / 0.927 (without: 0.950 / 0.974 / 0.963
+  // and 0.775 / 0.924 / 0.866), but the relocalisation test (test_engine_visual, a saved map
+  // loaded into a new run) then gets one relocalisation 0.53 m off (limit 0.3 m), also at
+  // 0.8 m, 0.5 rad, 0.4; with --load-map of the default world 2 of 142 relocalisations were
+  // false. The store would then need 1280 slots instead of 2048 (8.8 MB less).
   std::size_t store_capacity_keyframes = 2048;
+  double cull_distance_m = 0.0;
+  double cull_angle_rad = 0.6;           // 34 degrees
+  double cull_shared_fraction = 0.3;     // of the keyframe's stored features
+  std::size_t cull_max_hamming = 40;     // bits of 256
   std::size_t min_points_to_store = 25;  // keyframes with fewer stereo points cannot be verified
   // Candidates must lie this far back along the travelled path (odometry distance).
   double min_path_separation_m = 4.0;
@@ -108,6 +126,7 @@ struct VisualCounters {
   std::uint64_t bad_frames = 0;               // black, saturated, flat or wrongly sized
   std::uint64_t stored = 0;                   // keyframes kept in the feature store
   std::uint64_t store_full = 0;               // keyframes not kept: store at capacity
+  std::uint64_t culled = 0;                   // keyframes not kept: a stored one has the view
   std::uint64_t attempts = 0;                 // keyframes searched for a closure
   std::uint64_t candidates_found = 0;         // of those, with an appearance candidate
   std::uint64_t verifications = 0;            // RANSAC runs
@@ -121,6 +140,12 @@ struct VisualCounters {
 };
 
 // What the front-end asks of the back-end (the engine implements it).
+// Features of `a` whose descriptor lies within max_hamming bits of some descriptor of `b` (no
+// ratio test: the question is whether b sees the same points, not which match is unambiguous).
+// Work: |a| x |b| descriptor comparisons at most.
+std::size_t shared_features(const algos::KeyframeFeatures& a, const algos::KeyframeFeatures& b,
+                            int max_hamming);
+
 class LoopClosureSink {
  public:
   virtual ~LoopClosureSink() = default;
@@ -193,7 +218,11 @@ class VisualFrontEnd {
   void finish_verification(std::size_t index, const algos::LoopClosureResult& result,
                            const algos::KeyframeStore& keyframes, LoopClosureSink& sink);
   void keep_best_points(const algos::KeyframeFeatures& in, algos::KeyframeFeatures& out);
-  void store_current(std::size_t index);
+  void store_current(std::size_t index, const algos::KeyframeStore& keyframes);
+  // True when a stored keyframe already has this keyframe's view (see VisualOptions culling).
+  bool redundant(std::size_t index, const algos::KeyframeStore& keyframes);
+  static std::uint64_t store_work_units(const VisualOptions& options, std::size_t features,
+                                        std::size_t stored_slots);
 
   VisualOptions options_;
   hal::StereoCameraInfo camera_;

@@ -86,6 +86,79 @@ TEST_CASE("visual loop closures on a scripted tour are true and lower the final 
   CHECK(closed.pending_keyframes <= engine::VisualOptions{}.capture_slots);
 }
 
+TEST_CASE("shared features: a descriptor within max_hamming bits of any stored one, counted once") {
+  algos::KeyframeFeatures a, b;
+  a.reserve(4);
+  b.reserve(3);
+  const auto descriptor_with_bits = [](int bits) {
+    algos::Descriptor d;
+    for (int i = 0; i < bits; ++i)
+      d.bytes[i / 8] = static_cast<std::uint8_t>(d.bytes[i / 8] | (1u << (i % 8)));
+    return d;
+  };
+  // b: 0, 40 and 200 bits set (prefixes); a: 10, 41, 90 and 120 bits. Distances of a's to b's
+  // nearest: 10 (to 0), 1 (to 40), 50 (to 40), 80 (to 40 or 200).
+  for (int bits : {0, 40, 200}) REQUIRE(b.add(algos::Keypoint{}, descriptor_with_bits(bits)));
+  for (int bits : {10, 41, 90, 120}) REQUIRE(a.add(algos::Keypoint{}, descriptor_with_bits(bits)));
+  CHECK(engine::shared_features(a, b, 0) == 0);
+  CHECK(engine::shared_features(a, b, 1) == 1);
+  CHECK(engine::shared_features(a, b, 10) == 2);
+  CHECK(engine::shared_features(a, b, 49) == 2);
+  CHECK(engine::shared_features(a, b, 50) == 3);
+  CHECK(engine::shared_features(a, b, 80) == 4);
+  CHECK(engine::shared_features(b, a, 10) == 2);  // 0 -> 10, 40 -> 41; 200 is 80 from 120
+}
+
+TEST_CASE("keyframe culling: a second lap's keyframes add no view and are not stored") {
+  // The scripted tour twice: on the second lap the stored keyframes of the first see the same
+  // views, so culling stores far fewer keyframes; with cull_distance_m = 0 none is culled. A
+  // store of 16 slots fills: the rest is counted in store_full.
+  std::uint64_t stored_without = 0;
+  for (const double cull_distance_m : {0.0, 0.5}) {
+    test::SimulatedRobot robot;
+    engine::EngineOptions options;
+    options.visual.cull_distance_m = cull_distance_m;
+    options.visual.cull_angle_rad = 0.6;
+    options.visual.cull_shared_fraction = 0.3;
+    REQUIRE(robot.build(1, 3, 1.5, options));
+    std::vector<Point2> laps = robot.tour;
+    laps.insert(laps.end(), robot.tour.begin(), robot.tour.end());
+    REQUIRE(robot.route.set_route(laps.data(), laps.size()));
+    Run run;
+    drive(robot, 500.0, run);
+    const engine::VisualCounters& c = robot.engine->visual().counters();
+    INFO("cull_distance_m " << cull_distance_m << ": " << c.stored << " stored, " << c.culled
+                            << " culled of " << c.frames << " frames");
+    CHECK(c.store_full == 0);
+    CHECK(c.stored == robot.engine->visual().store().size());
+    if (cull_distance_m == 0.0) {
+      CHECK(c.culled == 0);
+      stored_without = c.stored;
+    } else {
+      CHECK(c.culled > 0);
+      CHECK(c.stored + c.culled <= stored_without + stored_without / 10);
+      CHECK(c.stored < stored_without * 3 / 4);
+    }
+  }
+  test::SimulatedRobot robot;
+  engine::EngineOptions options;
+  options.visual.store_capacity_keyframes = 16;
+  REQUIRE(robot.build(1, 3, 1.5, options));
+  Run run;
+  drive(robot, 200.0, run);
+  const engine::VisualCounters& c = robot.engine->visual().counters();
+  CHECK(c.stored == 16);
+  CHECK(robot.engine->visual().store().size() == 16);
+  CHECK(c.store_full > 0);
+  engine::VisualOptions bad;
+  bad.cull_shared_fraction = 1.5;
+  bad.cull_max_hamming = 300;
+  const Status s = bad.validate();
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("visual.cull_shared_fraction") != std::string::npos);
+  CHECK(s.message().find("visual.cull_max_hamming") != std::string::npos);
+}
+
 TEST_CASE("a saved map loads into a new run, which relocalises against it correctly") {
   const std::string path = test::temporary_dir("saved-map") + "/home.saemap";
   engine::EngineOptions options;

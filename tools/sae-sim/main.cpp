@@ -484,6 +484,7 @@ void write_visual_summary(tools::JsonWriter& json, const engine::Engine& engine,
       .value("bad_frames", c.bad_frames)
       .value("stored_keyframes", c.stored)
       .value("store_full", c.store_full)
+      .value("culled", c.culled)
       .value("attempts", c.attempts)
       .value("candidates_found", c.candidates_found)
       .value("verifications", c.verifications)
