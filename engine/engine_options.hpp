@@ -18,10 +18,10 @@ namespace sae::engine {
 struct EngineOptions {
   double control_rate_hz = 10.0;  // ticks per second: one drive command each
   double snapshot_rate_hz = 2.0;  // world snapshots per second (planners read only these)
-  // Every start-up reservation must fit. The default covers a 40 m x 40 m map at 5 cm with the
-  // frontier planners (~32 MB at that size), the SLAM back-end for 8192 keyframes (~28 MB), the
-  // visual front-end with 2048 stored keyframes (~24 MB) and a saved map to relocalise in
-  // (~31 MB): about 122 MiB at most, a sixteenth of the target's 2 GB.
+  // Every start-up reservation must fit. The defaults reserve 68.4 MB for a 40 m x 40 m map at
+  // 5 cm (the frontier planners 15.8 MB, the SLAM back-end for 8192 keyframes 14.8 MB, the visual
+  // front-end with 2048 stored keyframes 26.1 MB) and 97.3 MB with a saved map to relocalise in
+  // (28.5 MB more): within 128 MiB, a sixteenth of the target's 2 GB.
   std::size_t memory_budget_bytes = 128u << 20;
   std::size_t imu_batch_capacity = 64;  // IMU samples drained per tick
   double max_linear_m_s = 0.30;    // engine-side speed cap (the base clamps to its own limits too)
