@@ -1,5 +1,6 @@
 #include "fsm/ggs_planner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -42,17 +43,19 @@ const char* to_string(GgsVertexStatus status) {
   return "?";
 }
 
-std::size_t ReachableCells::bytes_required(std::size_t cell_count) {
+std::size_t ReachableCells::bytes_required(std::size_t cell_count, std::size_t queue_cells) {
   return FixedVector<std::uint8_t>::bytes_for((cell_count + 7) / 8) +
-         FixedVector<std::uint32_t>::bytes_for(cell_count);
+         FixedVector<std::uint32_t>::bytes_for(std::min(cell_count, queue_cells));
 }
 
-Status ReachableCells::reserve(std::size_t cell_count) {
+Status ReachableCells::reserve(std::size_t cell_count, std::size_t queue_cells) {
   if (cell_count == 0) return Status::error("reachable cells: cell_count must be > 0");
+  if (queue_cells == 0) return Status::error("reachable cells: queue_cells must be > 0");
   capacity_ = cell_count;
   visited_.reserve_capacity((cell_count + 7) / 8);
   visited_.resize((cell_count + 7) / 8, 0u);
-  queue_.reserve_capacity(cell_count);
+  queue_.reserve_capacity(std::min(cell_count, queue_cells));
+  queue_.resize(std::min(cell_count, queue_cells), 0u);
   costmap_ = nullptr;
   return Status::ok();
 }
@@ -60,37 +63,47 @@ Status ReachableCells::reserve(std::size_t cell_count) {
 ReachableCells::FloodResult ReachableCells::flood(const Costmap& costmap, CellIndex start,
                                                   std::uint64_t& work_units) {
   const FloodResult result = begin_flood(costmap, start, work_units);
-  if (result == FloodResult::flooded)
-    step_flood(std::numeric_limits<std::size_t>::max(), work_units);
-  return result;
+  if (result != FloodResult::flooded) return result;
+  step_flood(std::numeric_limits<std::size_t>::max(), work_units);
+  return result_;
 }
 
 ReachableCells::FloodResult ReachableCells::begin_flood(const Costmap& costmap, CellIndex start,
                                                         std::uint64_t& work_units) {
   costmap_ = nullptr;
+  flooding_ = nullptr;
   reachable_count_ = 0;
-  queue_.clear();
   head_ = 0;
-  if (capacity_ == 0) return FloodResult::not_reserved;
-  if (costmap.cell_count() != capacity_) return FloodResult::size_mismatch;
-  if (!costmap.contains(start)) return FloodResult::start_outside;
+  count_ = 0;
+  result_ = FloodResult::not_reserved;
+  if (capacity_ == 0) return result_;
+  result_ = FloodResult::size_mismatch;
+  if (costmap.cell_count() != capacity_) return result_;
+  result_ = FloodResult::start_outside;
+  if (!costmap.contains(start)) return result_;
   for (std::uint8_t& bits : visited_) bits = 0;
   work_units += visited_.size();
-  costmap_ = &costmap;
   const auto i = static_cast<std::uint32_t>(costmap.index(start));
   visited_[i >> 3] = static_cast<std::uint8_t>(visited_[i >> 3] | (1u << (i & 7u)));
-  queue_.push_back(i);
+  queue_[0] = i;
+  count_ = 1;
   if (!costmap.lethal(start)) ++reachable_count_;
-  return FloodResult::flooded;
+  flooding_ = &costmap;
+  result_ = FloodResult::flooded;
+  return result_;
 }
 
 bool ReachableCells::step_flood(std::size_t max_cells, std::uint64_t& work_units) {
-  if (costmap_ == nullptr) return true;
-  const Costmap& costmap = *costmap_;
+  if (flooding_ == nullptr) return true;
+  const Costmap& costmap = *flooding_;
   static const int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   static const int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
-  for (std::size_t done = 0; head_ < queue_.size() && done < max_cells; ++head_, ++done) {
+  // The FIFO ring: entries [head_, head_ + count_) modulo its size.
+  const std::size_t ring = queue_.size();
+  for (std::size_t done = 0; count_ > 0 && done < max_cells; ++done) {
     const CellIndex c = costmap.cell_of_index(queue_[head_]);
+    head_ = head_ + 1 == ring ? 0 : head_ + 1;
+    --count_;
     ++work_units;
     for (int d = 0; d < 8; ++d) {
       const CellIndex n{c.x + kDx[d], c.y + kDy[d]};
@@ -99,12 +112,24 @@ bool ReachableCells::step_flood(std::size_t max_cells, std::uint64_t& work_units
         continue;
       const auto i = static_cast<std::uint32_t>(costmap.index(n));
       if ((visited_[i >> 3] >> (i & 7u)) & 1u) continue;
+      if (count_ == ring) {
+        // The wavefront outgrew the ring: nothing reads as reachable.
+        reachable_count_ = 0;
+        flooding_ = nullptr;
+        result_ = FloodResult::queue_full;
+        return true;
+      }
       visited_[i >> 3] = static_cast<std::uint8_t>(visited_[i >> 3] | (1u << (i & 7u)));
-      queue_.push_back(i);  // each cell at most once: the queue holds cell_count entries
+      const std::size_t tail = head_ + count_;
+      queue_[tail >= ring ? tail - ring : tail] = i;
+      ++count_;
       ++reachable_count_;
     }
   }
-  return head_ >= queue_.size();
+  if (count_ > 0) return false;
+  costmap_ = flooding_;
+  flooding_ = nullptr;
+  return true;
 }
 
 bool ReachableCells::reachable(CellIndex c) const {
@@ -228,7 +253,12 @@ GgsOutcome GgsPlanner::begin(const Costmap& costmap, const FixedVector<SnapshotK
 
 GgsOutcome GgsPlanner::step(std::size_t max_cells, std::uint64_t& work_units) {
   if (stage_ == Stage::flooding) {
-    if (reachable_.step_flood(max_cells, work_units)) stage_ = Stage::mapping;
+    if (!reachable_.step_flood(max_cells, work_units)) return GgsOutcome::running;
+    if (reachable_.flood_result() != ReachableCells::FloodResult::flooded) {
+      stage_ = Stage::idle;
+      return GgsOutcome::robot_outside;  // as any failed flood (queue_full: see ReachableCells)
+    }
+    stage_ = Stage::mapping;
     return GgsOutcome::running;
   }
   if (stage_ != Stage::mapping) return GgsOutcome::not_reserved;

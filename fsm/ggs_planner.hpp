@@ -26,19 +26,33 @@ namespace sae::fsm {
 // robot may stand in the inflated band) but never reported reachable itself.
 class ReachableCells {
  public:
-  enum class FloodResult : std::uint8_t { flooded, start_outside, not_reserved, size_mismatch };
+  // queue_full: the flood's wavefront outgrew the queue; no cell reads as reachable.
+  enum class FloodResult : std::uint8_t {
+    flooded,
+    start_outside,
+    not_reserved,
+    size_mismatch,
+    queue_full
+  };
+  // The flood's FIFO is a ring: it holds the wavefront, not the region. 32 768 cells are 1.6 km
+  // of wavefront at 5 cm (an open 40 m x 40 m floor peaks near 0.3 km), so a home never fills
+  // it; it costs 128 KB instead of 4 bytes per cell (2.6 MB on the default grid).
+  static constexpr std::size_t kDefaultQueueCells = 32768;
 
-  static std::size_t bytes_required(std::size_t cell_count);
-  Status reserve(std::size_t cell_count);
+  static std::size_t bytes_required(std::size_t cell_count,
+                                    std::size_t queue_cells = kDefaultQueueCells);
+  Status reserve(std::size_t cell_count, std::size_t queue_cells = kDefaultQueueCells);
   // Work: one unit per cell visited.
   FloodResult flood(const algos::Costmap& costmap, algos::CellIndex start,
                     std::uint64_t& work_units);
   // The same flood sliced: begin_flood() (flooded: started) then step_flood() visits at most
-  // `max_cells` cells per call and returns true once every reachable cell is found. The costmap
-  // must stay unchanged until then; queries before the end see the cells found so far.
+  // `max_cells` cells per call and returns true once it has ended; flood_result() then says how
+  // (flooded or queue_full). The costmap must stay unchanged until then; no cell reads as
+  // reachable before the end.
   FloodResult begin_flood(const algos::Costmap& costmap, algos::CellIndex start,
                           std::uint64_t& work_units);
   bool step_flood(std::size_t max_cells, std::uint64_t& work_units);
+  FloodResult flood_result() const { return result_; }
   bool reachable(algos::CellIndex c) const;
   // The reachable cell whose centre is nearest to `p` within radius_m (ties: lower row, then
   // lower column). False when there is none.
@@ -51,8 +65,11 @@ class ReachableCells {
   const algos::Costmap* costmap_ = nullptr;
   std::size_t capacity_ = 0;
   FixedVector<std::uint8_t> visited_;  // one bit per cell
-  FixedVector<std::uint32_t> queue_;
-  std::size_t head_ = 0;  // queue_[head_ ..) are found but not yet expanded
+  FixedVector<std::uint32_t> queue_;   // ring, min(cell_count, queue_cells) entries
+  // The flood in progress: its costmap, and the ring's entries [head_, head_ + count_).
+  const algos::Costmap* flooding_ = nullptr;
+  std::size_t head_ = 0, count_ = 0;
+  FloodResult result_ = FloodResult::not_reserved;
   std::size_t reachable_count_ = 0;
 };
 
