@@ -220,12 +220,9 @@ ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid,
 void FrontierExplorer::abandon_evaluation() {
   // A costmap update left half done: its box goes back to the noted changes, so the next update
   // (of an evaluation or a plan) recomputes every cost it reaches.
-  if (evaluating_ && !searching_ && !frontiers_pending_ && !viewpoints_pending_)
-    noted_changes_.include(evaluation_changes_);
+  if (evaluating_ && !searching_) noted_changes_.include(evaluation_changes_);
   evaluating_ = false;
   searching_ = false;
-  frontiers_pending_ = false;
-  viewpoints_pending_ = false;
 }
 
 ExplorerOutcome FrontierExplorer::after_costmap(std::uint64_t& work_units) {
@@ -245,20 +242,7 @@ ExplorerOutcome FrontierExplorer::after_costmap(std::uint64_t& work_units) {
       detected == algos::FrontierStatus::size_mismatch)
     return ExplorerOutcome::not_ready;
   if (detector_.frontier_count() == 0) return ExplorerOutcome::no_frontier;
-  if (detector_.stats().full_detection &&
-      detector_.stats().outer_cells + detector_.stats().inner_cells >=
-          options_.costmap_cells_per_step / 4) {
-    // A full detection (a map rebuild, or the robot's region split) walks the whole free region:
-    // a large one ends its call, and the viewpoints and the search's start come in the next.
-    viewpoints_pending_ = true;
-    evaluating_ = true;
-    return ExplorerOutcome::not_ready;
-  }
-  return start_search(work_units);
-}
-
-ExplorerOutcome FrontierExplorer::start_search(std::uint64_t& work_units) {
-  viewpoint_generator_.generate(*grid_, costmap_, detector_);
+  viewpoint_generator_.generate(grid, costmap_, detector_);
   work_units += viewpoint_generator_.candidates_evaluated();
   // The search reads these members by reference until it finishes.
   const algos::CellIndex start = search_start(costmap_.cell_at(robot_.position()));
@@ -282,23 +266,11 @@ bool FrontierExplorer::continue_evaluation(std::size_t max_expansions, std::uint
     outcome = ExplorerOutcome::not_ready;
     return true;
   }
-  if (viewpoints_pending_) {
-    viewpoints_pending_ = false;
-    evaluating_ = false;
-    outcome = start_search(work_units);
-    return !evaluating_;
-  }
-  if (frontiers_pending_) {
-    frontiers_pending_ = false;
+  if (!searching_) {
+    // The costmap update is still running: one slice of it is this call's work.
+    if (!costmap_.step_update(*grid_, options_.costmap_cells_per_step, work_units)) return false;
     outcome = after_costmap(work_units);
     return !evaluating_;
-  }
-  if (!searching_) {
-    // The costmap update is still running: one slice of it is this call's work. An update that
-    // spans calls (a map rebuild) ends with its last slice; the frontiers come in the next call.
-    if (!costmap_.step_update(*grid_, options_.costmap_cells_per_step, work_units)) return false;
-    frontiers_pending_ = true;
-    return false;
   }
   const bool done = selector_.step(max_expansions);
   work_units += planner_.expansions() - expansions_before_;

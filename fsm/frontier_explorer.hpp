@@ -103,8 +103,6 @@ class FrontierExplorer {
   algos::SearchStatus plan_to_noted(const algos::OccupancyGrid& grid, const Pose2& robot,
                                     Point2 target, std::uint64_t& work_units);
   bool evaluating() const { return evaluating_; }
-  // The evaluation has reached its cost search (its next call is a search slice).
-  bool searching() const { return evaluating_ && searching_; }
   // Drops a sliced evaluation in progress (its inputs went stale); map work already done stays,
   // and a costmap update under way is finished first (the costmap must stay consistent).
   void abandon_evaluation();
@@ -156,8 +154,6 @@ class FrontierExplorer {
   ExplorerOutcome finish();
   // The evaluation's stages after the costmap update: frontiers, viewpoints, the search's start.
   ExplorerOutcome after_costmap(std::uint64_t& work_units);
-  // The viewpoints and the start of the cost search.
-  ExplorerOutcome start_search(std::uint64_t& work_units);
 
   FrontierExplorerOptions options_;
   std::uint64_t escapes_ = 0;
@@ -210,8 +206,6 @@ class FrontierExplorer {
   bool detected_once_ = false;
   bool evaluating_ = false;
   bool searching_ = false;  // the evaluation's cost search runs (its costmap update is done)
-  bool frontiers_pending_ = false;   // the costmap is done, the frontiers come in the next call
-  bool viewpoints_pending_ = false;  // a full detection is done, the viewpoints come next
   const algos::OccupancyGrid* grid_ = nullptr;
   algos::CellBox evaluation_changes_;  // the box of the evaluation's costmap update
   double evaluation_now_s_ = 0.0;

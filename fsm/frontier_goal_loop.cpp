@@ -78,11 +78,8 @@ GoalLoopAction FrontierGoalLoop::tick(FrontierExplorer& explorer, const algos::O
     ++statistics_.evaluations;
     const bool finished =
         explorer.begin_evaluation(grid, robot, previous_, now_s, work_units, result);
-    // The first search slice joins the tick that began the evaluation; a costmap rebuild or a
-    // full frontier detection is that tick's whole slice.
     if (!finished &&
-        (!explorer.searching() ||
-         !explorer.continue_evaluation(options_.search_expansions_per_tick, work_units, result)))
+        !explorer.continue_evaluation(options_.search_expansions_per_tick, work_units, result))
       return GoalLoopAction::none;
   }
   const double match_m = explorer.options().cost.goal_match_tolerance_m;
