@@ -457,7 +457,7 @@ bool VisualFrontEnd::redundant(std::size_t index, const algos::KeyframeStore& ke
   bool found = false;
   for (std::size_t slot = 0; slot < slot_keyframe_.size(); ++slot) {
     const Pose2& there = keyframes[slot_keyframe_[slot]].pose;
-    const double d = std::hypot(there.x - here.x, there.y - here.y);
+    const double d = length(there.x - here.x, there.y - here.y);
     if (!(d <= options_.cull_distance_m)) continue;
     if (!(std::fabs(wrap_angle(there.yaw - here.yaw)) <= options_.cull_angle_rad)) continue;
     if (!found || d < best_distance_m) {
