@@ -2,6 +2,7 @@
 // through the fake devices) allocates nothing after warm-up. Only the tick is counted: the fake
 // devices and the simulator behind them are the test's, not the product's.
 #include <catch2/catch.hpp>
+#include <memory>
 
 #include "engine/allocation_counter.hpp"
 #include "engine/engine.hpp"
@@ -17,22 +18,43 @@
 
 using namespace sae;
 
-TEST_CASE("zero heap allocations per tick on the QCS605 backend") {
-  REQUIRE(engine::allocation_counting_enabled());
+namespace {
+// Generated home 1 in the simulator behind the fake devices, and the QCS605 backend reading them.
+struct BoardRig {
   sim::World world;
-  REQUIRE(sim::generate_home(1, sim::HomeGeneratorOptions{}, world));
   sim::SimBackend sim;
-  REQUIRE(sim.init(world, sim::SimOptions{}, 3));
-  test::SimulatedBoard simulated(sim);
-  qcs605::Qcs605Backend backend(simulated.kernel);
-  REQUIRE(backend.open(simulated.board));
+  std::unique_ptr<test::SimulatedBoard> simulated;
+  std::unique_ptr<qcs605::Qcs605Backend> backend;
+  BoardRig() {
+    REQUIRE(sim::generate_home(1, sim::HomeGeneratorOptions{}, world));
+    REQUIRE(sim.init(world, sim::SimOptions{}, 3));
+    simulated = std::make_unique<test::SimulatedBoard>(sim);
+    backend = std::make_unique<qcs605::Qcs605Backend>(simulated->kernel);
+    REQUIRE(backend->open(simulated->board));
+  }
+};
+// An FE mission for the engine's default map and the board's footprint.
+struct FeRig {
   engine::EngineOptions options;
   algos::OccupancyGrid geometry;
-  REQUIRE(geometry.reserve(options.map));
-  fsm::FeMissionOptions fe_options;
-  fe_options.explorer.costmap.footprint_radius_m = simulated.board.base.limits.footprint_radius_m;
   fsm::FeMission mission;
-  REQUIRE(mission.reserve(fe_options, geometry));
+  explicit FeRig(const test::SimulatedBoard& simulated) {
+    REQUIRE(geometry.reserve(options.map));
+    fsm::FeMissionOptions fe_options;
+    fe_options.explorer.costmap.footprint_radius_m = simulated.board.base.limits.footprint_radius_m;
+    REQUIRE(mission.reserve(fe_options, geometry));
+  }
+};
+}  // namespace
+
+TEST_CASE("zero heap allocations per tick on the QCS605 backend") {
+  REQUIRE(engine::allocation_counting_enabled());
+  BoardRig rig;
+  test::SimulatedBoard& simulated = *rig.simulated;
+  qcs605::Qcs605Backend& backend = *rig.backend;
+  FeRig fe(simulated);
+  engine::EngineOptions& options = fe.options;
+  fsm::FeMission& mission = fe.mission;
   engine::Engine engine(backend.hal(), mission);
   REQUIRE(engine.configure(options));
   engine.start();
@@ -44,7 +66,7 @@ TEST_CASE("zero heap allocations per tick on the QCS605 backend") {
     if (i >= 50) allocations += scope.allocations();  // after calibration and the first plans
     clock.sleep_until_ns(clock.now_ns() + hal::from_seconds(0.1));
   }
-  CHECK(sim.distance_travelled_m() > 3.0);
+  CHECK(rig.sim.distance_travelled_m() > 3.0);
   CHECK(engine.keyframes().size() > 5);
   CHECK(engine.counters().depth_frames > 500);
   CHECK(allocations == 0);
@@ -53,13 +75,9 @@ TEST_CASE("zero heap allocations per tick on the QCS605 backend") {
 TEST_CASE("the public API (sae_engine.hpp) on the QCS605 backend: zero heap allocations per tick") {
   // What a firmware main does (tools/example-firmware): settings, create (the start-up), ticks.
   REQUIRE(engine::allocation_counting_enabled());
-  sim::World world;
-  REQUIRE(sim::generate_home(1, sim::HomeGeneratorOptions{}, world));
-  sim::SimBackend sim;
-  REQUIRE(sim.init(world, sim::SimOptions{}, 3));
-  test::SimulatedBoard simulated(sim);
-  qcs605::Qcs605Backend backend(simulated.kernel);
-  REQUIRE(backend.open(simulated.board));
+  BoardRig rig;
+  test::SimulatedBoard& simulated = *rig.simulated;
+  qcs605::Qcs605Backend& backend = *rig.backend;
   engine::EngineSettings settings;
   REQUIRE(settings.apply("engine.control_rate_hz", "10", "test"));
   engine::MissionChoice choice;
@@ -90,20 +108,12 @@ TEST_CASE("the public API (sae_engine.hpp) on the QCS605 backend: zero heap allo
 
 TEST_CASE("zero heap allocations per tick on the QCS605 backend while sae-run records") {
   REQUIRE(engine::allocation_counting_enabled());
-  sim::World world;
-  REQUIRE(sim::generate_home(1, sim::HomeGeneratorOptions{}, world));
-  sim::SimBackend sim;
-  REQUIRE(sim.init(world, sim::SimOptions{}, 3));
-  test::SimulatedBoard simulated(sim);
-  qcs605::Qcs605Backend backend(simulated.kernel);
-  REQUIRE(backend.open(simulated.board));
-  engine::EngineOptions options;
-  algos::OccupancyGrid geometry;
-  REQUIRE(geometry.reserve(options.map));
-  fsm::FeMissionOptions fe_options;
-  fe_options.explorer.costmap.footprint_radius_m = simulated.board.base.limits.footprint_radius_m;
-  fsm::FeMission mission;
-  REQUIRE(mission.reserve(fe_options, geometry));
+  BoardRig rig;
+  test::SimulatedBoard& simulated = *rig.simulated;
+  qcs605::Qcs605Backend& backend = *rig.backend;
+  FeRig fe(simulated);
+  engine::EngineOptions& options = fe.options;
+  fsm::FeMission& mission = fe.mission;
   replay::RecordingHal recording(backend.hal());
   REQUIRE(recording.reserve(tools::device_recording_options(simulated.board)));
   engine::Engine engine(recording.hal(), mission);
