@@ -185,12 +185,6 @@ bool FrontierExplorer::begin_evaluation(const algos::OccupancyGrid& grid, const 
   return begin_evaluation(grid, algos::CellBox{}, robot, previous, now_s, work_units, outcome);
 }
 
-algos::SearchStatus FrontierExplorer::plan_to_noted(const algos::OccupancyGrid& grid,
-                                                    const Pose2& robot, Point2 target,
-                                                    std::uint64_t& work_units) {
-  return plan_to(grid, algos::CellBox{}, robot, target, work_units);
-}
-
 ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid,
                                         const algos::CellBox& given, const Pose2& robot,
                                         const algos::PreviousGoal& previous, double now_s,

@@ -93,15 +93,13 @@ class FrontierExplorer {
                         std::uint64_t& work_units, ExplorerOutcome& outcome);
   bool continue_evaluation(std::size_t max_expansions, std::uint64_t& work_units,
                            ExplorerOutcome& outcome);
-  // Missions hand the explorer every snapshot's changed box; the two calls below then update
-  // the costmap and frontiers only where the map changed since their last update (a snapshot
-  // after a map rebuild marks the whole grid).
+  // Missions hand the explorer every snapshot's changed box; begin_evaluation() and begin_plan()
+  // then update the costmap and frontiers only where the map changed since their last update (a
+  // snapshot after a map rebuild marks the whole grid).
   void note_changes(const algos::CellBox& changed) { noted_changes_.include(changed); }
   bool begin_evaluation(const algos::OccupancyGrid& grid, const Pose2& robot,
                         const algos::PreviousGoal& previous, double now_s,
                         std::uint64_t& work_units, ExplorerOutcome& outcome);
-  algos::SearchStatus plan_to_noted(const algos::OccupancyGrid& grid, const Pose2& robot,
-                                    Point2 target, std::uint64_t& work_units);
   bool evaluating() const { return evaluating_; }
   // Drops a sliced evaluation in progress (its inputs went stale); map work already done stays,
   // and a costmap update under way is finished first (the costmap must stay consistent).
