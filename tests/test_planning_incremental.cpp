@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <tuple>
 #include <vector>
 
 #include "algos/mapping/occupancy_grid.hpp"
@@ -22,6 +23,22 @@ Groups groups_of(const FrontierDetector& d, const OccupancyGrid& g) {
     std::sort(cells.begin(), cells.end());
     out.push_back(cells);
   }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// What identifies a frontier and what is derived from its cells, sorted by identity. Centroid
+// and anchor are rounded to 1e-9 m: a carried-over frontier may have summed its cells in another
+// order.
+using FrontierSummary = std::tuple<std::uint32_t, std::uint32_t, long long, long long, long long,
+                                   long long, int, int, int, int>;
+std::vector<FrontierSummary> by_identity(const FrontierDetector& d) {
+  const auto nano = [](double v) { return std::llround(v * 1e9); };
+  std::vector<FrontierSummary> out;
+  for (const Frontier& f : d.frontiers())
+    out.emplace_back(f.min_cell_index, f.cell_count, nano(f.centroid.x), nano(f.centroid.y),
+                     nano(f.anchor.x), nano(f.anchor.y), f.bounds.min_x, f.bounds.min_y,
+                     f.bounds.max_x, f.bounds.max_y);
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -142,8 +159,9 @@ TEST_CASE("incremental frontier detection equals full detection while a robot sw
       REQUIRE(si == sf);
       REQUIRE(si == FrontierStatus::ok);
       REQUIRE(groups_of(incremental, map) == groups_of(full, map));
-      for (std::size_t i = 0; i < full.frontier_count(); ++i)
-        REQUIRE(incremental.frontier(i).min_cell_index == incremental.frontier(i).min_cell_index);
+      // Frontier by frontier against the full detection (the oracle), matched by identity
+      // (min_cell_index): the incremental list keeps carried-over frontiers in their old places.
+      REQUIRE(by_identity(incremental) == by_identity(full));
       ++updates;
       if (incremental.stats().full_detection) ++fallbacks;
       kept_total += static_cast<int>(incremental.stats().kept_frontiers);
@@ -191,6 +209,7 @@ TEST_CASE("incremental frontier detection equals full detection under random rec
                       y1 + static_cast<int>(rng.below(3))};
       REQUIRE(incremental.update(map, robot, changed) == full.detect(map, robot));
       REQUIRE(groups_of(incremental, map) == groups_of(full, map));
+      REQUIRE(by_identity(incremental) == by_identity(full));
     }
   }
 }
