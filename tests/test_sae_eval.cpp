@@ -311,9 +311,12 @@ TEST_CASE("sae-eval runs, records every outcome, resumes, shards and merges") {
   CHECK(test::number_after(read_text(dir + "/merged/summary.json"), "success_rate") ==
         Approx(0.25));
 
-  // Bad input: a missing worlds folder is a note and the rest runs; no world at all is refused.
+  // Bad input: a missing worlds folder is an error (exit 2, the README's table) and the rest
+  // runs; no world at all is refused. The same run without it exits 0: seed 1 succeeds.
+  CHECK(run(eval + " --generate 1 --seeds 1 --out " + dir + "/complete > /dev/null 2>&1") == 0);
   CHECK(run(eval + " --worlds " + dir + "/nowhere --generate 1 --seeds 1 --out " + dir +
-            "/partial > /dev/null 2>&1") == 0);
+            "/partial > /dev/null 2>&1") == 2);
+  CHECK(count_lines(dir + "/partial/results.jsonl") == 2);  // the rest ran: explore + relocalise
   CHECK(read_text(dir + "/partial/report.md").find("nowhere: no such folder") != std::string::npos);
   CHECK(run(eval + " --worlds " + dir + "/nowhere --out " + dir + "/none > /dev/null 2>&1") == 1);
   CHECK(run(test::tools_dir() + "/sae-eval --seeds x --out " + dir + "/bad > /dev/null 2>&1") == 1);

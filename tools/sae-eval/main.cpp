@@ -52,8 +52,8 @@ const char* const kUsage =
     "  --relocalisation-poses N  after each exploration, load its saved map in a new run and\n"
     "                      relocalise at the world's N fixed poses (default 50; 0: off)\n"
     "  --retry-errors      run again episodes recorded as errors (default: keep them)\n"
-    "Exit status: 0 when every episode ran (failures included), 2 when some are errors, 1 on bad\n"
-    "arguments.\n";
+    "Exit status: 0 when every episode ran (failures included), 2 when some are errors (a\n"
+    "--worlds folder that cannot be read is one), 1 on bad arguments or no world at all.\n";
 
 struct Arguments {
   std::vector<std::string> world_dirs;
@@ -403,8 +403,10 @@ std::size_t run_episodes(const Arguments& a, const std::vector<Episode>& todo,
   return errors;
 }
 
-int report(const Arguments& a, const std::vector<std::string>& notes_in,
-           const std::string& command) {
+// world_errors: --worlds folders that could not be read (each an error, as the README says: the
+// rest runs, and the exit status is 2).
+int report(const Arguments& a, const std::vector<std::string>& notes_in, const std::string& command,
+           std::size_t world_errors = 0) {
   std::vector<EpisodeResult> results;
   std::vector<std::string> notes = notes_in;
   const Status s = read_results(a.out + "/results.jsonl", results, notes);
@@ -433,7 +435,7 @@ int report(const Arguments& a, const std::vector<std::string>& notes_in,
         "pairs\n",
         agg.time_ratio, agg.time_ratio_without_ggs, agg.time_pairs);
   std::printf("wrote %s/summary.json and %s/report.md\n", a.out.c_str(), a.out.c_str());
-  return agg.errors.empty() ? 0 : 2;
+  return agg.errors.empty() && world_errors == 0 ? 0 : 2;
 }
 
 }  // namespace
@@ -497,10 +499,12 @@ int main(int argc, char** argv) {
   }
   std::vector<std::string> notes;
   std::vector<WorldSpec> worlds;
+  std::size_t world_errors = 0;
   for (const std::string& dir : a.world_dirs) {
     std::vector<std::string> skipped;
     const Status w = find_worlds(dir, worlds, skipped);
     if (!w) {
+      ++world_errors;
       notes.push_back("--worlds " + w.message());
       std::fprintf(stderr, "sae-eval: --worlds %s\n", w.message().c_str());
     }
@@ -579,5 +583,5 @@ int main(int argc, char** argv) {
                  a.out.c_str());
     return 130;
   }
-  return report(a, notes, command);
+  return report(a, notes, command, world_errors);
 }
