@@ -63,8 +63,10 @@ if(SAE_ENGINE_ONLY)
 endif()
 
 # Every tests/test_*.cpp is one Catch2 executable and one ctest test. Tests that read
-# ../shared/data skip with a message when it is absent.
-add_library(sae_catch_main STATIC catch_main.cpp support.cpp)
+# ../shared/data skip with a message when it is absent: the executable exits 77, which ctest
+# reports as skipped (SKIP_RETURN_CODE); with SAE_REQUIRE_SHARED_DATA=1 in the environment (CI
+# sets it when the data is there) a missing file fails instead (README.md in this folder).
+add_library(sae_catch_main STATIC catch_main_skips.cpp support.cpp)
 target_link_libraries(sae_catch_main PUBLIC Catch2::Catch2 sae_all sae_tools_common)
 target_compile_definitions(sae_catch_main PUBLIC
   SAE_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
@@ -90,6 +92,13 @@ foreach(src ${SAE_TEST_SOURCES})
     add_dependencies(${name} sae-replay)
   endif()
   add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
+  if(name STREQUAL "test_slam_graph_io")
+    add_dependencies(${name} sae-pgo)
+  endif()
+  if(name STREQUAL "test_support")
+    add_dependencies(${name} test_sim_world)
+  endif()
   if(name STREQUAL "test_sae_run_signals")
     add_dependencies(${name} sae-run-stand-in)
   endif()
@@ -112,6 +121,7 @@ if(NOT SAE_SANITIZE)
       target_link_libraries(${name} PRIVATE sae_run_device_log)
     endif()
     add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
   endforeach()
 endif()
 

@@ -17,12 +17,26 @@ std::string shared_data_dir() {
   return SAE_SHARED_DATA_DIR;
 }
 
+namespace {
+int g_skipped = 0;
+}
+
+bool shared_data_required() {
+  const char* env = std::getenv("SAE_REQUIRE_SHARED_DATA");
+  return env != nullptr && std::string(env) == "1";
+}
+
 bool shared_data_available(const std::string& relative) {
   const std::string path = shared_data_dir() + "/" + relative;
   if (std::filesystem::exists(path)) return true;
+  if (shared_data_required())
+    FAIL("shared dataset " << path << " is absent (SAE_REQUIRE_SHARED_DATA=1: it must be there)");
   std::printf("SKIPPED: shared dataset %s is absent\n", path.c_str());
+  ++g_skipped;
   return false;
 }
+
+int skipped_count() { return g_skipped; }
 
 std::string source_dir() { return SAE_SOURCE_DIR; }
 std::string tools_dir() { return SAE_TOOLS_DIR; }
@@ -49,7 +63,8 @@ std::string run_sae_sim_summary(const std::string& arguments, const std::string&
 
 double number_after(const std::string& json, const std::string& key) {
   const auto at = json.find("\"" + key + "\": ");
-  if (at == std::string::npos) return -1.0;
+  // A key that disappeared fails the test by name: no stand-in value for `<=` or `>=` to pass on.
+  if (at == std::string::npos) FAIL("summary has no key \"" << key << "\"");
   return std::atof(json.c_str() + at + key.size() + 4);
 }
 

@@ -7,8 +7,14 @@ namespace sae::test {
 
 // ../shared/data, or $SAE_SHARED_DATA when set.
 std::string shared_data_dir();
-// True when `relative` exists under shared_data_dir(); otherwise prints why the caller skips.
+// True when `relative` exists under shared_data_dir(). Otherwise: with SAE_REQUIRE_SHARED_DATA=1
+// the test fails naming the file; without, it prints why the caller skips and counts the skip, and
+// the executable then exits with kSkipReturnCode (ctest's SKIP_RETURN_CODE: reported as skipped,
+// never as passed), even when only one of its datasets is absent.
 bool shared_data_available(const std::string& relative);
+bool shared_data_required();
+int skipped_count();
+constexpr int kSkipReturnCode = 77;
 std::string source_dir();
 std::string tools_dir();
 // A fresh empty folder under the build tree for one test's outputs.
@@ -16,7 +22,7 @@ std::string temporary_dir(const std::string& name);
 // Runs `sae-sim <arguments> --quiet --out <fresh folder named name>`; requires exit 0 (Catch
 // REQUIRE) and returns summary.json's text.
 std::string run_sae_sim_summary(const std::string& arguments, const std::string& name);
-// The number after "key": in a summary.json text, or -1 when the key is absent.
+// The number after "key": in a summary.json text; a missing key fails the test (Catch FAIL).
 double number_after(const std::string& json, const std::string& key);
 // The number at a path of nested keys ({"tick_stage_work_units", "visual", "max"}): each key is
 // looked for after the previous one. NaN when any is absent, so every comparison fails.

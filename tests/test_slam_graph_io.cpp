@@ -178,10 +178,9 @@ TEST_CASE("g2o writer: round trip is bit-identical") {
 
 TEST_CASE("sae-pgo: one summary line, non-zero exit on bad input and bad flags") {
   const std::string tool = test::tools_dir() + "/sae-pgo";
-  if (!std::filesystem::exists(tool)) {
-    std::printf("SKIPPED: %s not built\n", tool.c_str());
-    return;
-  }
+  // Built with the tests (a dependency in tests/CMakeLists.txt): its absence is a failure.
+  INFO(tool << " not built");
+  REQUIRE(std::filesystem::exists(tool));
   const std::string dir = test::temporary_dir("slam_pgo");
   {
     std::ofstream f(dir + "/square.g2o");
