@@ -13,6 +13,8 @@ struct AllocationCounts {
 };
 
 bool allocation_counting_enabled();
+// True when malloc, calloc and realloc are counted as well (glibc, no AddressSanitizer).
+bool malloc_counting_enabled();
 AllocationCounts allocation_counts();
 
 // Counts the allocations made while it is alive.
