@@ -172,7 +172,13 @@ TEST_CASE("the paper's success rule and the failure classes") {
           R"({"success": false, "return_home_error_m": 0.2, "coverage": 0.95, "map_accuracy": 0.97})"),
       rule));
 
-  CHECK(failure_class(parse(R"({"termination": "keyframe capacity reached", "collisions": 2})"),
+  // The two capacity outcomes the code produces: FE's search capacity on the way home (its
+  // termination, fsm/fe_mission.cpp), and keyframes refused by a full store (a count only).
+  CHECK(failure_class(parse(R"({"termination": "exploration complete: no reachable frontier; )"
+                            R"(return home failed: search capacity reached", "collisions": 2})"),
+                      rule) == "capacity");
+  CHECK(failure_class(parse(R"({"termination": "time limit during exploration; time limit", )"
+                            R"("keyframes_refused_capacity": 265, "collisions": 2})"),
                       rule) == "capacity");
   CHECK(failure_class(parse(R"({"termination": "time limit", "collisions": 1})"), rule) ==
         "collision");
@@ -183,6 +189,19 @@ TEST_CASE("the paper's success rule and the failure classes") {
   CHECK(failure_class(parse(R"({"termination": "time limit during exploration; time limit"})"),
                       rule) == "timeout");
   CHECK(failure_class(parse(R"({"termination": "return home failed"})"), rule) == "stuck");
+}
+
+TEST_CASE("a run that really reaches the keyframe capacity is classed capacity") {
+  // sae-sim with room for 4 keyframes, 30 s of FE (about 1 s of CPU): the store fills in the first
+  // seconds and the run ends by its time limit.
+  const std::string summary_text = test::run_sae_sim_summary(
+      "--strategy fe --duration-s 30 --set keyframe.capacity=4", "eval-capacity");
+  const JsonValue summary = parse(summary_text);
+  CHECK(summary.string("termination", "") == "time limit during exploration; time limit");
+  CHECK(test::number_after(summary_text, "keyframes") == 4);
+  CHECK(test::number_after(summary_text, "keyframes_refused_capacity") > 0);
+  CHECK_FALSE(episode_succeeded(summary, SuccessRule{}));
+  CHECK(failure_class(summary, SuccessRule{}) == "capacity");
 }
 
 TEST_CASE("the aggregate: success rates, failure classes, the time ratio and Table I sums") {

@@ -193,7 +193,12 @@ bool episode_succeeded(const JsonValue& summary, const SuccessRule& rule) {
 
 std::string failure_class(const JsonValue& summary, const SuccessRule& rule) {
   const std::string termination = summary.string("termination", "");
-  if (termination.find("capacity") != std::string::npos) return "capacity";
+  // A capacity reached ends a mission in its termination ("return home failed: search capacity
+  // reached") or, for the keyframe store, shows only in the count of keyframes it refused: the
+  // run goes on without them and ends by time or drift.
+  if (termination.find("capacity") != std::string::npos ||
+      summary.number("keyframes_refused_capacity", 0.0) > 0.0)
+    return "capacity";
   if (summary.number("collisions", 0.0) > 0.0) return "collision";
   const bool pose_off = summary.number("online_pose_rmse_m", 0.0) > rule.drift_pose_error_m ||
                         summary.number("ate_rmse_m", 0.0) > rule.drift_pose_error_m;
