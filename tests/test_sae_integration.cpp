@@ -36,3 +36,48 @@ TEST_CASE(
   CHECK(number_after(summary, "exploration_time_s") >
         number_after(summary, "exploration_time_without_ggs_s"));
 }
+
+namespace {
+// summary.json's "output_hash": "<16 hex digits>" (the hash over every tick's outputs).
+std::string output_hash(const std::string& summary) {
+  const std::string key = "\"output_hash\": \"";
+  const auto at = summary.find(key);
+  INFO(summary);
+  REQUIRE(at != std::string::npos);
+  return summary.substr(at + key.size(), 16);
+}
+}  // namespace
+
+TEST_CASE("sae-sim gives the same output_hash in two processes, for fe and for sae") {
+  // 120 s of the default world each, about 2 s of CPU per run; each run is its own process.
+  const std::string fe_args = "--strategy fe --duration-s 120";
+  const std::string sae_args = "--strategy sae --duration-s 120";
+  const std::string fe = output_hash(test::run_sae_sim_summary(fe_args, "determinism-fe-1"));
+  CHECK(output_hash(test::run_sae_sim_summary(fe_args, "determinism-fe-2")) == fe);
+  const std::string sae = output_hash(test::run_sae_sim_summary(sae_args, "determinism-sae-1"));
+  CHECK(output_hash(test::run_sae_sim_summary(sae_args, "determinism-sae-2")) == sae);
+  // The hash does see the outputs: the two strategies drive differently.
+  CHECK(fe != sae);
+}
+
+TEST_CASE("under drift, SAE's loop closures keep its trajectory error below dead reckoning's") {
+  // 300 s of the default world at the default drift (--drift 1), seed 1, about 6 s of CPU per
+  // run. Without loop closures the pose graph holds only odometry edges, so its estimate is dead
+  // reckoning and its error grows with the distance driven; with them, every revisit of a
+  // lighthouse ties the keyframes back to the ones made there earlier. Measured on 37e2c64: ATE
+  // 0.064 m with closures (15 closures), 0.194 m without, FE 0.469 m.
+  const std::string base = "--strategy sae --drift 1 --seed 1 --duration-s 300";
+  const std::string with_closures = test::run_sae_sim_summary(base, "drift-sae");
+  const std::string without_closures =
+      test::run_sae_sim_summary(base + " --set visual.loop_closure_enabled=false", "drift-sae-dr");
+  const std::string fe =
+      test::run_sae_sim_summary("--strategy fe --drift 1 --seed 1 --duration-s 300", "drift-fe");
+  INFO(with_closures);
+  CHECK(number_after(with_closures, "lighthouse_count") >= 2);
+  CHECK(number_after(with_closures, "loop_closures") >= 5);
+  CHECK(number_after(with_closures, "loop_closures_false") == 0);
+  CHECK(number_after(without_closures, "loop_closures") == 0);
+  const double ate_m = number_after(with_closures, "ate_rmse_m");
+  CHECK(ate_m < 0.5 * number_after(without_closures, "ate_rmse_m"));
+  CHECK(ate_m < 0.5 * number_after(fe, "ate_rmse_m"));
+}
