@@ -1,10 +1,12 @@
 // No heap allocation in SaeMission::tick() after reserve(): a counting global operator new (the
 // EASTL test-allocator approach) around every tick of a full scripted run (home lighthouse, FE,
 // a lighthouse with a connect visit, a timer revisit, return home, GGS both ways, final return,
-// pause/resume and SafeStop). Built only without sanitizers (tests/alloc/), with sae_counting_new.
+// pause/resume and SafeStop). The same for FeMission::tick() through every FE state. Built only
+// without sanitizers (tests/alloc/), with sae_counting_new.
 #include <catch2/catch.hpp>
 
 #include "engine/allocation_counter.hpp"
+#include "fsm/fe_mission.hpp"
 #include "fsm/sae_mission.hpp"
 
 using namespace sae;
@@ -100,5 +102,78 @@ TEST_CASE("SaeMission::tick does not allocate after reserve") {
   CHECK(mission.state() == MissionState::succeeded);
   CHECK(mission.statistics().ggs_legs > 0);
   CHECK(mission.lighthouses().size() == 2);
+  CHECK(allocations == 0);
+}
+
+// Every FE state with its plans ending as scripted: the look-around, a goal that fails (its
+// viewpoint blacklisted), the next goal reached, the map completed, the way home, Done. The
+// engine-level tests (alloc_engine_tick, alloc_qcs605_end_to_end's FeRig) tick FE inside a
+// simulated run that never reaches a failed goal or home within their few hundred ticks.
+TEST_CASE("FeMission::tick does not allocate after reserve, through every state") {
+  REQUIRE(sae::engine::allocation_counting_enabled());
+  constexpr int kWidth = 200, kHeight = 120;  // 10 m x 6 m at 0.05 m, as in test_fe_mission
+  algos::OccupancyOptions go;
+  go.resolution_m = 0.05;
+  algos::OccupancyGrid geometry;
+  WorldSnapshot snap;
+  REQUIRE(geometry.reserve(go, kWidth, kHeight, Point2{-5.0, -3.0}));
+  REQUIRE(snap.grid.reserve(go, kWidth, kHeight, Point2{-5.0, -3.0}));
+  const auto fill = [&](bool bands_unknown) {
+    for (int y = 0; y < kHeight; ++y)
+      for (int x = 0; x < kWidth; ++x) {
+        const bool wall = x == 0 || y == 0 || x == kWidth - 1 || y == kHeight - 1;
+        const bool band = x < 20 || x >= 160;  // unknown east of 3 m and west of -4 m
+        snap.grid.set_log_odds({x, y}, wall ? 2.0f : (band && bands_unknown) ? 0.0f : -2.0f);
+      }
+    snap.changed = algos::CellBox{0, 0, kWidth - 1, kHeight - 1};
+  };
+  fill(true);
+  FeMissionOptions o;
+  FeMission mission;
+  REQUIRE(mission.reserve(o, geometry));
+  QuietPort port;
+  port.last.reserve(o.explorer.max_path_points);
+  MissionInput input;
+  Pose2 pose;
+  double t_s = 0.0;
+  std::uint64_t allocations = 0;
+  int ticks = 0;
+  bool failed_one = false, completed = false;
+  for (; ticks < 2000 && mission.state() == MissionState::running; ++ticks) {
+    if (ticks % 4 == 3 && port.status.outcome == algos::MotionOutcome::active) {
+      if (port.status.kind == algos::PlanKind::follow_path && !failed_one) {
+        port.end(algos::MotionOutcome::failed_blocked);
+        failed_one = true;
+      } else {
+        if (port.status.kind == algos::PlanKind::follow_path && !port.last.path.empty()) {
+          pose.x = port.last.path.back().x;
+          pose.y = port.last.path.back().y;
+        }
+        port.end(algos::MotionOutcome::reached);
+      }
+    }
+    if (!completed && mission.goal_statistics().goals_reached > 0) {
+      fill(false);
+      completed = true;
+    }
+    t_s += 0.1;
+    ++snap.sequence;
+    snap.stamp_ns = hal::from_seconds(t_s);
+    input.now_ns = snap.stamp_ns;
+    input.pose = pose;
+    input.snapshot = &snap;
+    input.snapshot_is_new = true;
+    input.motion = &port.status;
+    const std::uint64_t before = sae::engine::allocation_counts().allocations;
+    mission.tick(input, port);
+    allocations += sae::engine::allocation_counts().allocations - before;
+    snap.changed = algos::CellBox{};
+  }
+  INFO("ticks " << ticks << ", termination " << mission.termination());
+  CHECK(mission.state() == MissionState::succeeded);
+  CHECK(mission.statistics().look_arounds >= 1);
+  CHECK(mission.goal_statistics().goals_failed == 1);
+  CHECK(mission.goal_statistics().blacklisted >= 1);
+  CHECK(mission.goal_statistics().goals_reached >= 1);
   CHECK(allocations == 0);
 }
