@@ -1,10 +1,16 @@
 // Fuzzes the saved-map reader (load_map_bytes) on arbitrary bytes. abort() on any violated
 // invariant: a refusal names the input and leaves nothing loaded; an accepted map fits its
 // reserved capacities and holds only finite values.
+//
+// Each input is read twice: as it is (the CRC check refuses almost every mutation of a section),
+// and with every section's CRC recomputed by the harness, so that mutated payloads reach the
+// section parsers (grid, keyframes, graph, features) instead of stopping at the checksum.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include "engine/saved_map.hpp"
 
@@ -36,15 +42,41 @@ engine::LoadedMap& reserved_map() {
   return map;
 }
 
-}  // namespace
+std::uint64_t read_le(const std::vector<std::uint8_t>& b, std::size_t at, int bytes) {
+  std::uint64_t v = 0;
+  for (int i = bytes - 1; i >= 0; --i) v = v << 8 | b[at + static_cast<std::size_t>(i)];
+  return v;
+}
 
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+// The saved-map layout (engine/saved_map.cpp): "SAEMAP", u32 version, u32 section count, then
+// per section u32 tag, u64 payload length, the payload and a CRC-32 over tag, length and payload,
+// all little-endian. Rewrites each CRC that fits inside the buffer; stops at the first section
+// that does not (the reader refuses the file there anyway).
+void recompute_section_crcs(std::vector<std::uint8_t>& b) {
+  constexpr std::size_t kHeaderBytes = 6 + 4 + 4, kSectionHeaderBytes = 4 + 8, kCrcBytes = 4;
+  if (b.size() < kHeaderBytes) return;
+  const std::uint64_t sections = read_le(b, 10, 4);
+  std::size_t at = kHeaderBytes;
+  for (std::uint64_t i = 0; i < sections; ++i) {
+    if (b.size() - at < kSectionHeaderBytes) return;
+    const std::uint64_t length = read_le(b, at + 4, 8);
+    const std::size_t payload = at + kSectionHeaderBytes;
+    if (length > b.size() - payload || b.size() - payload - length < kCrcBytes) return;
+    const std::size_t end = payload + static_cast<std::size_t>(length);
+    const std::uint32_t crc = engine::crc32(b.data() + at, end - at);
+    for (std::size_t k = 0; k < kCrcBytes; ++k)
+      b[end + k] = static_cast<std::uint8_t>(crc >> (8 * k));
+    at = end + kCrcBytes;
+  }
+}
+
+void check_one(const std::uint8_t* data, std::size_t size) {
   engine::LoadedMap& map = reserved_map();
   const Status s = engine::load_map_bytes(data, size, "fuzz-input", map);
   if (!s) {
     require(!map.loaded());
     require(s.message().find("fuzz-input") != std::string::npos);
-    return 0;
+    return;
   }
   require(map.loaded());
   const engine::LoadedMapCapacities& c = map.capacities();
@@ -68,5 +100,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (std::size_t i = 0; i < f.size(); ++i)
       if (f.point(i).valid) require(std::isfinite(f.point(i).x_m) && std::isfinite(f.point(i).z_m));
   }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  check_one(data, size);
+  static std::vector<std::uint8_t> fixed;
+  fixed.assign(data, data + size);
+  recompute_section_crcs(fixed);
+  if (!std::equal(fixed.begin(), fixed.end(), data)) check_one(fixed.data(), fixed.size());
   return 0;
 }
