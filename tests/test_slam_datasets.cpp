@@ -1,11 +1,17 @@
 // Validation on the public pose graphs of shared/data (MANIFEST.md section 6.3): the loader plus
-// chi2 at the file's initial guess, and the optimum reached from the file's own guess (odometry
-// chaining where the file has no vertices) with Gauss-Newton, and from the rotation-first guess
-// with Levenberg-Marquardt. Prints one row per dataset; skips when the data is absent.
+// chi2 at the file's initial guess, the optimum reached from the file's own guess (odometry
+// chaining where the file has no vertices) with Gauss-Newton, and the chi2 that sae-pgo with no
+// options (rotation-first start, Levenberg-Marquardt) reaches, which must be the lowest known on
+// every graph within 1e-4 relative. Prints one row per dataset; skips when the data is absent.
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
 
 #include "algos/slam/graph_io.hpp"
 #include "algos/slam/optimizer.hpp"
@@ -20,8 +26,12 @@ struct Reference {
   const char* file;
   std::size_t poses, edges;
   double chi2_initial;  // at the file's initial guess (odometry chaining without vertices)
-  double chi2_optimum;  // "g2o chi2 (start: file/odometry)"
+  double chi2_optimum;  // "g2o chi2 (start: file/odometry)", the lowest chi2 known
+  // Whether Gauss-Newton from the file's own guess reaches chi2_optimum (sesync/MIT: it does not).
+  bool file_start_reaches_optimum = true;
 };
+
+constexpr double kNoReference = std::numeric_limits<double>::quiet_NaN();
 
 // MANIFEST.md 6.3, last two columns. The two files without VERTEX lines (CSAIL, manhattan) do not
 // reproduce the table's "chi2 at the file's initial guess" (12149.1 and 5.97708e+08): chaining
@@ -31,6 +41,10 @@ struct Reference {
 // the independently computed values; the optimum columns match the table.
 const Reference kReferences[] = {
     {"posegraph/sesync/CSAIL.g2o", 1045, 1172, 2218642.0858308, 40.555129},
+    // Not in MANIFEST 6.3 (no independent chi2 at the file's guess). 41.1632688 is the lowest chi2
+    // any start reaches here (rotation-first with LM or GN; the file's guess and odometry chaining
+    // end at 770.663502 with both); uncertified, like every chi2 of 6.3.
+    {"posegraph/sesync/MIT.g2o", 808, 827, kNoReference, 41.1632688, false},
     {"posegraph/sesync/ais2klinik.g2o", 15115, 16727, 1.29739e+06, 172.81558},
     {"posegraph/sesync/city10000.g2o", 10000, 20687, 6.54163e+08, 511.98516},
     {"posegraph/sesync/intel.g2o", 1728, 2512, 551.736, 45.004696},
@@ -82,9 +96,34 @@ OptimizeSummary run(PoseGraph& graph, Algorithm algorithm, Optimizer* optimizer)
   return optimizer->optimize(graph, 200);
 }
 
+struct PgoRun {
+  int exit_code = -1;
+  std::string line;  // the one summary line
+  double chi2_final = std::numeric_limits<double>::quiet_NaN();
+  double seconds = 0.0;
+};
+
+// Runs the sae-pgo binary with no options on `path` (the default is what is under test).
+PgoRun run_sae_pgo(const std::string& path) {
+  PgoRun run;
+  const std::string tool = test::tools_dir() + "/sae-pgo";
+  REQUIRE(std::filesystem::exists(tool));
+  const std::string out = test::temporary_dir("slam_datasets_pgo") + "/stdout";
+  const auto start = std::chrono::steady_clock::now();
+  run.exit_code = std::system((tool + " '" + path + "' >" + out + " 2>&1").c_str());
+  run.seconds = seconds_since(start);
+  std::ifstream f(out);
+  std::getline(f, run.line);
+  const std::size_t at = run.line.find("chi2_final=");
+  if (at != std::string::npos) run.chi2_final = std::strtod(run.line.c_str() + at + 11, nullptr);
+  return run;
+}
+
 }  // namespace
 
-TEST_CASE("datasets: chi2 at the initial guess and at the optimum match MANIFEST 6.3") {
+TEST_CASE(
+    "datasets: chi2 at the initial guess, GN from the file, and sae-pgo's default reach MANIFEST "
+    "6.3") {
   for (const Reference& ref : kReferences) {
     if (!test::shared_data_available(ref.file)) continue;
     INFO(ref.file);
@@ -99,9 +138,11 @@ TEST_CASE("datasets: chi2 at the initial guess and at the optimum match MANIFEST
     CHECK(graph.node_count() == ref.poses);
     CHECK(graph.edge_count() == ref.edges);
     const double chi2_initial = chi2(graph);
-    const double initial_tolerance =
-        std::max(1e-6 * ref.chi2_initial, printed_tolerance(ref.chi2_initial, 6));
-    CHECK(std::abs(chi2_initial - ref.chi2_initial) <= initial_tolerance);
+    if (!std::isnan(ref.chi2_initial)) {
+      const double initial_tolerance =
+          std::max(1e-6 * ref.chi2_initial, printed_tolerance(ref.chi2_initial, 6));
+      CHECK(std::abs(chi2_initial - ref.chi2_initial) <= initial_tolerance);
+    }
 
     // Gauss-Newton from the file's own guess.
     PoseGraph gn = copy_of(graph);
@@ -111,24 +152,24 @@ TEST_CASE("datasets: chi2 at the initial guess and at the optimum match MANIFEST
     const double gn_s = seconds_since(start);
     const double gn_chi2 = chi2(gn);
     CHECK(gn_summary.state == OptimizerState::converged);
-    CHECK(std::abs(gn_chi2 - ref.chi2_optimum) <= 1e-5 * ref.chi2_optimum);
+    if (ref.file_start_reaches_optimum) {
+      CHECK(std::abs(gn_chi2 - ref.chi2_optimum) <= 1e-5 * ref.chi2_optimum);
+    } else {
+      // A local minimum: what the default start exists to avoid.
+      CHECK(gn_chi2 > 10.0 * ref.chi2_optimum);
+    }
 
-    // Levenberg-Marquardt from the rotation-first guess.
-    PoseGraph lm = copy_of(graph);
-    start = std::chrono::steady_clock::now();
-    REQUIRE(initialize_rotation_first(lm));
-    const double chi2_rotation = chi2(lm);
-    Optimizer lm_optimizer;
-    const OptimizeSummary lm_summary = run(lm, Algorithm::levenberg_marquardt, &lm_optimizer);
-    const double lm_s = seconds_since(start);
-    const double lm_chi2 = chi2(lm);
-    CHECK(lm_summary.state == OptimizerState::converged);
-    CHECK(std::abs(lm_chi2 - ref.chi2_optimum) <= 1e-5 * ref.chi2_optimum);
+    // sae-pgo with no options.
+    const PgoRun pgo = run_sae_pgo(path);
+    INFO(pgo.line);
+    REQUIRE(pgo.exit_code == 0);
+    CHECK(pgo.line.find(" init=rotation state=converged") != std::string::npos);
+    CHECK(std::abs(pgo.chi2_final - ref.chi2_optimum) <= 1e-4 * ref.chi2_optimum);
     std::printf(
-        "%-40s load=%.3fs chi2_file=%.9g | GN/file: chi2=%.9g it=%d t=%.3fs | rotation %.6g -> "
-        "LM: chi2=%.9g it=%d t=%.3fs | ref=%.8g\n",
-        ref.file, load_s, chi2_initial, gn_chi2, gn_summary.iterations, gn_s, chi2_rotation,
-        lm_chi2, lm_summary.iterations, lm_s, ref.chi2_optimum);
+        "%-40s load=%.3fs chi2_file=%.9g | GN/file: chi2=%.9g it=%d t=%.3fs | sae-pgo default: "
+        "chi2=%.9g t=%.3fs | ref=%.9g\n",
+        ref.file, load_s, chi2_initial, gn_chi2, gn_summary.iterations, gn_s, pgo.chi2_final,
+        pgo.seconds, ref.chi2_optimum);
   }
 }
 

@@ -1,11 +1,20 @@
-// sae-pgo FILE [--out FILE] [--init odometry|rotation|file] [--robust none|huber|cauchy|dcs]
+// sae-pgo FILE [--out FILE] [--init rotation|file|odometry|best] [--robust none|huber|cauchy|dcs]
 //             [--max-iterations N] [--algorithm lm|gn]
 // Optimises a 2D pose graph (g2o or TORO) and prints exactly one line:
-// vertices=.. edges=.. chi2_initial=.. chi2_final=.. iterations=.. time_s=..
+// vertices=.. edges=.. chi2_initial=.. chi2_final=.. iterations=.. time_s=.. init=.. state=..
+//
+// The default start is the rotation-first (chordal) initialisation: from it Levenberg-Marquardt
+// reaches the lowest chi2 known on every shared 2D graph (tests/test_slam_datasets.cpp), while
+// from the file's own guess it stops in local minima on sesync/MIT (770.66 against 41.163) and
+// carlone/input_INTEL (13326 against 215.830). `--init best` runs the three starts and keeps the
+// lowest final chi2 (ties go to the earlier of rotation, file, odometry).
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "algos/slam/graph_io.hpp"
 #include "algos/slam/optimizer.hpp"
@@ -18,15 +27,74 @@ int fail(const std::string& message) {
 }
 
 const char* kUsage =
-    "usage: sae-pgo FILE [--out FILE] [--init odometry|rotation|file] "
-    "[--robust none|huber|cauchy|dcs] [--max-iterations N] [--algorithm lm|gn]";
+    "usage: sae-pgo FILE [--out FILE] [--init rotation|file|odometry|best] "
+    "[--robust none|huber|cauchy|dcs] [--max-iterations N] [--algorithm lm|gn]\n"
+    "  defaults: --init rotation --robust none --max-iterations 300 --algorithm lm";
+
+const char* state_name(sae::algos::slam::OptimizerState state) {
+  using sae::algos::slam::OptimizerState;
+  switch (state) {
+    case OptimizerState::converged:
+      return "converged";
+    case OptimizerState::stalled:
+      return "stalled";
+    case OptimizerState::running:
+      return "iteration_limit";
+    default:
+      return sae::algos::slam::to_string(state);
+  }
+}
+
+struct Outcome {
+  sae::algos::slam::PoseGraph graph;
+  sae::algos::slam::OptimizeSummary summary;
+  double chi2_initial = 0.0;
+  double chi2_final = 0.0;
+};
+
+// Copies `loaded`, applies the start `init` and optimises; a non-empty return is the error.
+std::string solve(const sae::algos::slam::PoseGraph& loaded, const std::string& init,
+                  const sae::algos::slam::OptimizerOptions& options, int max_iterations,
+                  Outcome* out) {
+  using namespace sae::algos::slam;
+  PoseGraphOptions capacity;
+  capacity.max_nodes = loaded.node_count();
+  capacity.max_edges = loaded.edge_count();
+  const sae::Status reserved_graph = out->graph.reserve(capacity);
+  if (!reserved_graph) return reserved_graph.message();
+  for (std::size_t i = 0; i < loaded.node_count(); ++i) {
+    const PoseNode& n = loaded.node(i);
+    out->graph.add_node(n.pose, n.timestamp_ns, n.phase, nullptr, n.external_id);
+  }
+  for (std::size_t k = 0; k < loaded.edge_count(); ++k) {
+    const PoseEdge& e = loaded.edge(k);
+    out->graph.add_edge(e.from, e.to, e.measurement, e.information, e.kind);
+  }
+  out->graph.set_anchor(loaded.anchor());
+  sae::Status initialised = sae::Status::ok();
+  if (init == "odometry") initialised = initialize_odometry(out->graph);
+  if (init == "rotation") initialised = initialize_rotation_first(out->graph);
+  if (!initialised) return initialised.message();
+  Optimizer optimizer;
+  const sae::Status reserved = optimizer.reserve(options);
+  if (!reserved) return reserved.message();
+  out->chi2_initial = chi2(out->graph);
+  out->summary = optimizer.optimize(out->graph, max_iterations);
+  if (out->summary.state == OptimizerState::invalid_graph ||
+      out->summary.state == OptimizerState::numerical_failure ||
+      out->summary.state == OptimizerState::capacity_reached) {
+    return optimizer.last_error();
+  }
+  out->chi2_final = chi2(out->graph);
+  return std::string();
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace sae::algos::slam;
-  std::string input, output, init = "file", robust = "none", algorithm = "lm";
-  long max_iterations = 100;
+  std::string input, output, init = "rotation", robust = "none", algorithm = "lm";
+  long max_iterations = 300;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&](const char* flag, std::string* out) {
@@ -62,8 +130,8 @@ int main(int argc, char** argv) {
     }
   }
   if (input.empty()) return fail(std::string("no input file\n") + kUsage);
-  if (init != "odometry" && init != "rotation" && init != "file") {
-    return fail("--init '" + init + "' must be odometry, rotation or file");
+  if (init != "odometry" && init != "rotation" && init != "file" && init != "best") {
+    return fail("--init '" + init + "' must be rotation, file, odometry or best");
   }
   OptimizerOptions options;
   if (robust == "none") {
@@ -90,31 +158,33 @@ int main(int argc, char** argv) {
   GraphFileInfo info;
   const sae::Status loaded = read_graph_file(input, GraphFileFormat::automatic, &graph, &info);
   if (!loaded) return fail(loaded.message());
-  sae::Status initialised = sae::Status::ok();
-  if (init == "odometry") initialised = initialize_odometry(graph);
-  if (init == "rotation") initialised = initialize_rotation_first(graph);
-  if (!initialised) return fail(initialised.with_context(input).message());
   options.max_nodes = graph.node_count();
   options.max_edges = graph.edge_count();
-  Optimizer optimizer;
-  const sae::Status reserved = optimizer.reserve(options);
-  if (!reserved) return fail(reserved.message());
-  const double chi2_initial = chi2(graph);
-  const OptimizeSummary summary = optimizer.optimize(graph, static_cast<int>(max_iterations));
-  if (summary.state == OptimizerState::invalid_graph ||
-      summary.state == OptimizerState::numerical_failure ||
-      summary.state == OptimizerState::capacity_reached) {
-    return fail(input + ": " + optimizer.last_error());
+  const std::vector<std::string> starts =
+      init == "best" ? std::vector<std::string>{"rotation", "file", "odometry"}
+                     : std::vector<std::string>{init};
+  std::unique_ptr<Outcome> best;
+  std::string best_init;
+  for (const std::string& start_name : starts) {
+    auto outcome = std::make_unique<Outcome>();
+    const std::string error =
+        solve(graph, start_name, options, static_cast<int>(max_iterations), outcome.get());
+    if (!error.empty()) return fail(input + ": " + error);
+    if (!best || outcome->chi2_final < best->chi2_final) {
+      best = std::move(outcome);
+      best_init = start_name;
+    }
   }
-  const double chi2_final = chi2(graph);
   const double time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!output.empty()) {
-    const sae::Status written = write_g2o(output, graph);
+    const sae::Status written = write_g2o(output, best->graph);
     if (!written) return fail(written.message());
   }
   std::printf(
-      "vertices=%zu edges=%zu chi2_initial=%.9g chi2_final=%.9g iterations=%d time_s=%.3f\n",
-      graph.node_count(), graph.edge_count(), chi2_initial, chi2_final, summary.iterations, time_s);
+      "vertices=%zu edges=%zu chi2_initial=%.9g chi2_final=%.9g iterations=%d time_s=%.3f "
+      "init=%s state=%s\n",
+      graph.node_count(), graph.edge_count(), best->chi2_initial, best->chi2_final,
+      best->summary.iterations, time_s, best_init.c_str(), state_name(best->summary.state));
   return 0;
 }
