@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -148,6 +149,27 @@ TEST_CASE("results.jsonl: records round-trip, a cut-off line is skipped, the lat
   CHECK(results.empty());
 }
 
+TEST_CASE("judge_success: every unmet condition is named with its figure; NaN never passes") {
+  const tools::SuccessRule rule;
+  tools::RunOutcome run;
+  run.mission_completed = true;
+  run.return_home_error_m = 0.5;  // the thresholds themselves pass
+  run.coverage = 0.90;
+  run.map_accuracy = 0.90;
+  tools::SuccessVerdict v = tools::judge_success(run, rule);
+  CHECK(v.success);
+  CHECK(v.failure_reason.empty());
+  run.mission_completed = false;
+  run.return_home_error_m = 0.75;
+  run.coverage = 0.5;
+  run.map_accuracy = std::nan("");
+  v = tools::judge_success(run, rule);
+  CHECK_FALSE(v.success);
+  CHECK(v.failure_reason ==
+        "mission not completed; return_home_error_m 0.7500 > 0.50; coverage 0.5000 < 0.90; "
+        "map_accuracy nan < 0.90");
+}
+
 TEST_CASE("the paper's success rule and the failure classes") {
   const SuccessRule rule;
   const std::string good =
@@ -171,6 +193,19 @@ TEST_CASE("the paper's success rule and the failure classes") {
       parse(
           R"({"success": false, "return_home_error_m": 0.2, "coverage": 0.95, "map_accuracy": 0.97})"),
       rule));
+
+  // Summaries from sae-sim since it applies the rule itself: "success" is the verdict and
+  // "mission_completed" the mission's own end, which is what the rule reads.
+  const std::string inaccurate =
+      R"({"success": false, "mission_completed": true, "return_home_error_m": 0.2,
+          "coverage": 0.95, "map_accuracy": 0.85, "map_accuracy_aligned": 0.99})";
+  const tools::SuccessVerdict v = episode_verdict(parse(inaccurate), rule);
+  CHECK_FALSE(v.success);
+  CHECK(v.failure_reason == "map_accuracy 0.8500 < 0.90");
+  CHECK(episode_verdict(parse(R"({"success": true, "mission_completed": true,
+      "return_home_error_m": 0.2, "coverage": 0.95, "map_accuracy": 0.97})"),
+                        rule)
+            .success);
 
   CHECK(failure_class(parse(R"({"termination": "keyframe capacity reached", "collisions": 2})"),
                       rule) == "capacity");

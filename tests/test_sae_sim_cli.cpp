@@ -3,12 +3,15 @@
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "algos/slam/graph_io.hpp"
 #include "tests/support.hpp"
+#include "tools/common/alignment.hpp"
 
 using namespace sae;
 
@@ -37,6 +40,27 @@ std::string read(const std::string& path) {
   ss << in.rdbuf();
   return ss.str();
 }
+
+struct TumPose {
+  double t = 0.0, x = 0.0, y = 0.0;
+};
+
+// The stamp and position of every line of a TUM file (`t x y z qx qy qz qw`), read on its own so
+// the check does not share the writer's code.
+std::vector<TumPose> read_tum(const std::string& path) {
+  std::vector<TumPose> out;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    TumPose p;
+    double z = 0.0, qx = 0.0, qy = 0.0, qz = 0.0, qw = 0.0;
+    fields >> p.t >> p.x >> p.y >> z >> qx >> qy >> qz >> qw;
+    REQUIRE_FALSE(fields.fail());
+    out.push_back(p);
+  }
+  return out;
+}
 }  // namespace
 
 TEST_CASE("sae-sim writes every output file of a run") {
@@ -45,7 +69,8 @@ TEST_CASE("sae-sim writes every output file of a run") {
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   for (const char* f :
-       {"map.png", "map.pgm", "map.yaml", "trajectory.tum", "trajectory_gt.tum", "summary.json"})
+       {"map.png", "map.pgm", "map.yaml", "trajectory.tum", "trajectory_gt.tum",
+        "keyframes_optimised.tum", "keyframes_gt.tum", "pose_graph.g2o", "summary.json"})
     CHECK(std::filesystem::file_size(out + "/" + f) > 0);
   const std::string summary = read(out + "/summary.json");
   for (const char* key :
@@ -61,6 +86,49 @@ TEST_CASE("sae-sim writes every output file of a run") {
   CHECK(std::count(tum.begin(), tum.end(), '\n') == 401);
   CHECK(read(out + "/map.pgm").rfind("P5", 0) == 0);
   CHECK(read(out + "/map.yaml").find("resolution: 0.050000") != std::string::npos);
+
+  // ate_rmse_m recomputed from the two keyframe files as evo_ape (tum, no alignment) does:
+  // poses matched by stamp, RMS of the position differences. With the similarity fitted to the
+  // files' positions, ate_rmse_aligned_m and the scale (evo_ape --align --correct_scale).
+  const std::vector<TumPose> estimate = read_tum(out + "/keyframes_optimised.tum");
+  const std::vector<TumPose> truth = read_tum(out + "/keyframes_gt.tum");
+  REQUIRE(estimate.size() == truth.size());
+  REQUIRE(static_cast<double>(estimate.size()) == test::number_after(summary, "keyframes"));
+  REQUIRE(estimate.size() >= 3);
+  double sum = 0.0;
+  std::vector<Point2> from, to;
+  for (std::size_t i = 0; i < estimate.size(); ++i) {
+    CHECK(estimate[i].t == truth[i].t);
+    if (i > 0) CHECK(estimate[i].t > estimate[i - 1].t);
+    sum += (estimate[i].x - truth[i].x) * (estimate[i].x - truth[i].x) +
+           (estimate[i].y - truth[i].y) * (estimate[i].y - truth[i].y);
+    from.push_back({estimate[i].x, estimate[i].y});
+    to.push_back({truth[i].x, truth[i].y});
+  }
+  const double ate_from_files = std::sqrt(sum / static_cast<double>(estimate.size()));
+  // The files print 6 decimals (half a micrometre of rounding per coordinate).
+  CHECK(std::abs(ate_from_files - test::number_after(summary, "ate_rmse_m")) < 2e-6);
+  CHECK(test::number_after(summary, "ate_rmse_m") > 0.0);
+  const tools::Similarity2 fit = tools::fit_similarity(from, to);
+  CHECK(std::abs(tools::rms_error_m(from, to, fit) -
+                 test::number_after(summary, "ate_rmse_aligned_m")) < 2e-6);
+  CHECK(test::number_after(summary, "ate_rmse_aligned_m") <= ate_from_files + 2e-6);
+  CHECK(std::abs(fit.scale - test::number_after(summary, "alignment_scale")) < 1e-4);
+
+  // The back-end's graph, readable by sae-pgo's reader: one vertex per keyframe.
+  algos::slam::PoseGraph graph;
+  algos::slam::GraphFileInfo info;
+  REQUIRE(algos::slam::read_graph_file(out + "/pose_graph.g2o",
+                                       algos::slam::GraphFileFormat::automatic, &graph, &info));
+  CHECK(static_cast<double>(graph.node_count()) == test::number_after(summary, "keyframes"));
+  CHECK(static_cast<double>(graph.edge_count()) ==
+        test::number_at(summary, {"slam", "graph_edges"}));
+
+  // 40 s is not a whole mission: success is false and says why, with the raw figures.
+  CHECK(summary.find("\"success\": false") != std::string::npos);
+  CHECK(summary.find("\"mission_completed\": false") != std::string::npos);
+  CHECK(summary.find("\"failure_reason\": \"mission not completed") != std::string::npos);
+  CHECK(test::number_after(summary, "map_accuracy_aligned") >= 0.0);
 }
 
 TEST_CASE("sae-sim refuses bad input with a message naming what and where") {

@@ -115,6 +115,21 @@ double map_accuracy(const sim::World& world, const algos::OccupancyGrid& map, in
   return occupied == 0 ? 1.0 : static_cast<double>(near_truth) / static_cast<double>(occupied);
 }
 
+double map_accuracy_aligned(const sim::World& world, const algos::OccupancyGrid& map,
+                            int tolerance_cells, const Similarity2& map_to_true_map) {
+  std::size_t occupied = 0, near_truth = 0;
+  const double tolerance_m = tolerance_cells * map.resolution_m();
+  for (std::size_t i = 0; i < map.cell_count(); ++i) {
+    if (map.state_at(i) != algos::CellState::occupied) continue;
+    ++occupied;
+    const Point2 p =
+        world.start.transform(map_to_true_map.apply(map.center_of(map.cell_of_index(i))));
+    if (world.distance_to_obstacle_m(p, tolerance_m + world.resolution_m) <= tolerance_m)
+      ++near_truth;
+  }
+  return occupied == 0 ? 1.0 : static_cast<double>(near_truth) / static_cast<double>(occupied);
+}
+
 std::vector<Pose2> fixed_test_poses(const sim::World& world, const ExplorableArea& area,
                                     std::size_t count, double clearance_m) {
   std::vector<std::size_t> candidates;

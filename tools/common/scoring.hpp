@@ -7,6 +7,7 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "hal/core/pose2.hpp"
 #include "platform/sim/world.hpp"
+#include "tools/common/alignment.hpp"
 
 namespace sae::tools {
 
@@ -36,6 +37,12 @@ double coverage(const sim::World& world, const ExplorableArea& area,
 
 // Fraction of occupied map cells within `tolerance_cells` map cells of a true obstacle.
 double map_accuracy(const sim::World& world, const algos::OccupancyGrid& map, int tolerance_cells);
+// The same with every occupied cell centre first moved by `map_to_true_map` (map frame -> the
+// true map frame, e.g. the similarity fitted from the final keyframe poses to the true ones), so
+// a map that is right up to scale, rotation and offset scores as right. The tolerance stays in
+// metres of the true frame.
+double map_accuracy_aligned(const sim::World& world, const algos::OccupancyGrid& map,
+                            int tolerance_cells, const Similarity2& map_to_true_map);
 // `count` test poses (world frame) for post-exploration relocalisation, fixed by the world alone
 // (seeded from its raster, like its appearance) so every map of that world is tested at the same
 // places: explorable cells with at least `clearance_m` to the nearest obstacle, drawn without

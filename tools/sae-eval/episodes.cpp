@@ -184,11 +184,17 @@ Status read_results(const std::string& path, std::vector<EpisodeResult>& out,
   return Status::ok();
 }
 
+tools::SuccessVerdict episode_verdict(const JsonValue& summary, const SuccessRule& rule) {
+  tools::RunOutcome run;
+  run.mission_completed = summary.boolean("mission_completed", summary.boolean("success", false));
+  run.return_home_error_m = summary.number("return_home_error_m", 1e9);
+  run.coverage = summary.number("coverage", 0.0);
+  run.map_accuracy = summary.number("map_accuracy", 0.0);
+  return tools::judge_success(run, rule);
+}
+
 bool episode_succeeded(const JsonValue& summary, const SuccessRule& rule) {
-  return summary.boolean("success", false) &&
-         summary.number("return_home_error_m", 1e9) <= rule.max_home_error_m &&
-         summary.number("coverage", 0.0) >= rule.min_coverage &&
-         summary.number("map_accuracy", 0.0) >= rule.min_map_accuracy;
+  return episode_verdict(summary, rule).success;
 }
 
 std::string failure_class(const JsonValue& summary, const SuccessRule& rule) {
@@ -224,6 +230,16 @@ void add(StrategyFigures& f, const EpisodeResult& r, const SuccessRule& rule) {
   const double n = static_cast<double>(f.episodes);
   f.mean_ate_rmse_m += (s.number("ate_rmse_m", 0.0) - f.mean_ate_rmse_m) / n;
   f.mean_coverage += (s.number("coverage", 0.0) - f.mean_coverage) / n;
+  f.mean_map_accuracy += (s.number("map_accuracy", 0.0) - f.mean_map_accuracy) / n;
+  if (s.find("map_accuracy_aligned") != nullptr) {
+    ++f.aligned_episodes;
+    const double m = static_cast<double>(f.aligned_episodes);
+    f.mean_map_accuracy_aligned +=
+        (s.number("map_accuracy_aligned", 0.0) - f.mean_map_accuracy_aligned) / m;
+    f.mean_ate_rmse_aligned_m +=
+        (s.number("ate_rmse_aligned_m", 0.0) - f.mean_ate_rmse_aligned_m) / m;
+    f.mean_alignment_scale += (s.number("alignment_scale", 1.0) - f.mean_alignment_scale) / m;
+  }
   f.collisions += static_cast<std::size_t>(std::max(0.0, s.number("collisions", 0.0)));
   if (episode_succeeded(s, rule)) {
     ++f.successes;

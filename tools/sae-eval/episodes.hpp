@@ -10,6 +10,7 @@
 
 #include "hal/core/status.hpp"
 #include "tools/common/json_reader.hpp"
+#include "tools/common/success_rule.hpp"
 
 namespace sae::tools::eval {
 
@@ -73,16 +74,13 @@ Status parse_result_line(const std::string& line, const std::string& where, Epis
 Status read_results(const std::string& path, std::vector<EpisodeResult>& out,
                     std::vector<std::string>& warnings);
 
-// The paper's success, against ground truth: exploration completed (the mission ended by
-// itself, not by the time limit), back within 0.5 m of home, coverage >= 0.90, map accuracy >=
-// 0.90.
-struct SuccessRule {
-  double max_home_error_m = 0.5;
-  double min_coverage = 0.90;
-  double min_map_accuracy = 0.90;
-  // A failure counts as drift-blocked when the pose the robot acted on was this far off.
-  double drift_pose_error_m = 0.30;
-};
+// The paper's success rule (tools/common/success_rule.hpp), the same function sae-sim writes
+// "success" with.
+using tools::SuccessRule;
+// The rule applied to a summary's figures: mission_completed (the "success" of summaries written
+// before that field existed, which meant the same), return_home_error_m, coverage and the raw
+// map_accuracy.
+tools::SuccessVerdict episode_verdict(const JsonValue& summary, const SuccessRule& rule);
 bool episode_succeeded(const JsonValue& summary, const SuccessRule& rule);
 // For a failed episode: capacity, collision, drift-blocked, timeout or stuck.
 std::string failure_class(const JsonValue& summary, const SuccessRule& rule);
@@ -95,6 +93,13 @@ struct StrategyFigures {
   double mean_exploration_time_s = 0.0;         // over successful episodes
   double mean_ate_rmse_m = 0.0;                 // over episodes with a summary
   double mean_coverage = 0.0;
+  double mean_map_accuracy = 0.0;  // raw (what success reads), over episodes with a summary
+  // After the best-fit similarity from the final keyframes to the true ones, over the episodes
+  // whose summary has these figures (aligned_episodes; summaries before them have none).
+  std::size_t aligned_episodes = 0;
+  double mean_map_accuracy_aligned = 0.0;
+  double mean_ate_rmse_aligned_m = 0.0;
+  double mean_alignment_scale = 0.0;
   std::size_t collisions = 0;
   // Post-exploration relocalisation on this strategy's saved maps: correct relocalisations and
   // poses tried, summed over the relocalisation tests.

@@ -30,6 +30,11 @@ void write_figures(JsonWriter& json, const char* key, const StrategyFigures& f) 
       .value("mean_exploration_time_s", f.mean_exploration_time_s)
       .value("mean_ate_rmse_m", f.mean_ate_rmse_m)
       .value("mean_coverage", f.mean_coverage)
+      .value("mean_map_accuracy", f.mean_map_accuracy)
+      .value("aligned_episodes", static_cast<std::uint64_t>(f.aligned_episodes))
+      .value("mean_map_accuracy_aligned", f.mean_map_accuracy_aligned)
+      .value("mean_ate_rmse_aligned_m", f.mean_ate_rmse_aligned_m)
+      .value("mean_alignment_scale", f.mean_alignment_scale)
       .value("collisions", static_cast<std::uint64_t>(f.collisions))
       .value("relocalisations", f.relocalisations)
       .value("relocalisations_wrong", f.relocalisations_wrong)
@@ -171,6 +176,23 @@ Status write_report(const ReportInputs& in, const std::string& dir) {
      << "** for the whole SAE mission; **"
      << (a.time_ratio_without_ggs > 0.0 ? fixed(a.time_ratio_without_ggs, 2) : std::string("n/a"))
      << "** for its discovery phase alone, without GGS (how the paper's 1.75x is measured)\n\n";
+
+  md << "## Map accuracy and ATE, raw and after a similarity alignment\n\n"
+        "Raw: the map and the final keyframes as the robot has them, in the map frame (success "
+        "reads these). Aligned: after the best-fit similarity (scale, rotation, translation; "
+        "Umeyama) from the final keyframe positions to the true ones, which removes what a "
+        "uniform scale error (a wheel-scale bias) does to the map. Means over the episodes with a "
+        "summary (aligned: over those whose summary has the aligned figures).\n\n"
+        "| strategy | map accuracy raw | map accuracy aligned | ATE raw (m) | ATE aligned (m) | "
+        "fitted scale | episodes (aligned) |\n|---|---|---|---|---|---|---|\n";
+  for (const std::string& s : strategies) {
+    const StrategyFigures& f = a.by_strategy.at(s);
+    md << "| " << s << " | " << fixed(f.mean_map_accuracy, 3) << " | "
+       << fixed(f.mean_map_accuracy_aligned, 3) << " | " << fixed(f.mean_ate_rmse_m, 3) << " | "
+       << fixed(f.mean_ate_rmse_aligned_m, 3) << " | " << fixed(f.mean_alignment_scale, 4) << " | "
+       << f.episodes << " (" << f.aligned_episodes << ") |\n";
+  }
+  md << "\n";
 
   md << "## Failures by class\n\n| strategy |";
   for (const char* c : kClasses) md << " " << c << " |";

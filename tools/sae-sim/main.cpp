@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "algos/slam/graph_io.hpp"
 #include "engine/engine.hpp"
 #include "fsm/fe_mission.hpp"
 #include "fsm/route_mission.hpp"
@@ -26,6 +27,7 @@
 #include "tools/common/route.hpp"
 #include "tools/common/scoring.hpp"
 #include "tools/common/settings.hpp"
+#include "tools/common/success_rule.hpp"
 
 namespace {
 
@@ -762,6 +764,24 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < engine.keyframes().size(); ++i)
     keyframe_estimate.push_back(engine.keyframes()[i].pose);
   const double ate = tools::ate_rmse_m(keyframe_estimate, recorder.keyframe_truth, Pose2{});
+  // The best-fit similarity from the final keyframe positions to the true ones: what the map and
+  // the trajectory are worth up to a uniform scale (a wheel-scale bias), a rotation and an offset.
+  // Reported beside the raw figures; success reads the raw ones.
+  std::vector<Point2> keyframe_positions, keyframe_true_positions;
+  std::vector<hal::TimeNs> keyframe_stamps;
+  const std::size_t scored_keyframes =
+      std::min(keyframe_estimate.size(), recorder.keyframe_truth.size());
+  for (std::size_t i = 0; i < scored_keyframes; ++i) {
+    keyframe_positions.push_back(keyframe_estimate[i].position());
+    keyframe_true_positions.push_back(recorder.keyframe_truth[i].position());
+    keyframe_stamps.push_back(engine.keyframes()[i].stamp_ns);
+  }
+  const tools::Similarity2 alignment =
+      tools::fit_similarity(keyframe_positions, keyframe_true_positions);
+  const double ate_aligned =
+      tools::rms_error_m(keyframe_positions, keyframe_true_positions, alignment);
+  const double accuracy_aligned =
+      tools::map_accuracy_aligned(sim.world(), engine.map(), 2, alignment);
   const double online_error =
       tools::ate_rmse_m(recorder.believed, recorder.truth, sim.true_start_pose());
 
@@ -824,6 +844,18 @@ int main(int argc, char** argv) {
     truth_map.push_back(sim.true_start_pose().inverse().compose(p));
   s = tools::write_tum(dir + "trajectory_gt.tum", recorder.stamps, truth_map);
   if (!s) return fail(s);
+  // The final, optimised keyframe poses and the true poses at the same keyframes (map frame, the
+  // keyframes' own stamps): `evo_ape tum keyframes_gt.tum keyframes_optimised.tum` gives
+  // ate_rmse_m, with `--align --correct_scale` ate_rmse_aligned_m.
+  s = tools::write_tum(dir + "keyframes_optimised.tum", keyframe_stamps,
+                       std::vector<Pose2>(keyframe_estimate.begin(),
+                                          keyframe_estimate.begin() +
+                                              static_cast<std::ptrdiff_t>(scored_keyframes)));
+  if (s) s = tools::write_tum(dir + "keyframes_gt.tum", keyframe_stamps, recorder.keyframe_truth);
+  // The back-end's pose graph as it ended (g2o), so sae-pgo can check the engine's optimum
+  // against the rotation-first start's.
+  if (s) s = algos::slam::write_g2o(dir + "pose_graph.g2o", engine.slam().graph());
+  if (!s) return fail(s);
 
   if (frame_recorder && !frame_recorder->status)
     return fail(frame_recorder->status.with_context("--save-frames"));
@@ -838,26 +870,34 @@ int main(int argc, char** argv) {
   }
   char hash[32];
   std::snprintf(hash, sizeof hash, "%016" PRIx64, engine.output_hash());
-  bool succeeded = engine.mission().state() == fsm::MissionState::succeeded;
+  bool mission_completed = engine.mission().state() == fsm::MissionState::succeeded;
   std::string termination =
       engine.mission().termination()[0] ? engine.mission().termination() : "time limit";
   if (args.strategy == "fe") {
     const std::string end = fe.exploration_end();
-    succeeded = succeeded && end.rfind("exploration complete", 0) == 0;
+    mission_completed = mission_completed && end.rfind("exploration complete", 0) == 0;
     termination =
         (end.empty() ? std::string("time limit during exploration") : end) + "; " + termination;
   }
   if (args.strategy == "sae") {
-    succeeded = succeeded && sae_mission.statistics().refinement.ended;
+    mission_completed = mission_completed && sae_mission.statistics().refinement.ended;
   }
   const Pose2 home_error = sim.true_start_pose().between(sim.true_pose());
+  tools::RunOutcome outcome;
+  outcome.mission_completed = mission_completed;
+  outcome.return_home_error_m = std::hypot(home_error.x, home_error.y);
+  outcome.coverage = coverage;
+  outcome.map_accuracy = accuracy;
+  const tools::SuccessVerdict verdict = tools::judge_success(outcome, tools::SuccessRule{});
   tools::JsonWriter json;
   json.begin_object()
       .value("world", world_name)
       .value("seed", args.seed)
       .value("strategy", args.strategy)
       .value("drift", args.drift)
-      .value("success", succeeded)
+      .value("success", verdict.success)
+      .value("failure_reason", verdict.failure_reason)
+      .value("mission_completed", mission_completed)
       .value("termination", termination)
       .value("world_start_x_m", sim.true_start_pose().x)
       .value("world_start_y_m", sim.true_start_pose().y)
@@ -868,7 +908,11 @@ int main(int argc, char** argv) {
       .value("explorable_area_m2", area.area_m2)
       .value("coverage", coverage)
       .value("map_accuracy", accuracy)
+      .value("map_accuracy_aligned", accuracy_aligned)
       .value("ate_rmse_m", ate)
+      .value("ate_rmse_aligned_m", ate_aligned)
+      .value("alignment_scale", alignment.scale)
+      .value("alignment_yaw_rad", alignment.yaw)
       .value("online_pose_rmse_m", online_error)
       .value("collisions", sim.collisions());
   json.begin_array("collision_events");
@@ -883,7 +927,7 @@ int main(int argc, char** argv) {
         .end_object();
   json.end_array()
       .value("path_length_m", sim.distance_travelled_m())
-      .value("return_home_error_m", std::hypot(home_error.x, home_error.y))
+      .value("return_home_error_m", outcome.return_home_error_m)
       .value("return_home_yaw_error_rad", std::fabs(home_error.yaw))
       .value("keyframes", static_cast<std::uint64_t>(engine.keyframes().size()))
       .value("loop_closures", engine.slam().loop_closures())

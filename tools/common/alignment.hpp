@@ -1,0 +1,30 @@
+#pragma once
+// Best-fit 2D similarity (scale, rotation, translation) between two point sets, Umeyama's closed
+// form (IEEE PAMI 13(4), 1991) without reflections: the scoring side's answer to "how good is the
+// map up to a uniform scale", which a wheel-scale bias produces and no loop closure can see.
+#include <cstddef>
+#include <vector>
+
+#include "hal/core/pose2.hpp"
+
+namespace sae::tools {
+
+// p -> scale * R(yaw) * p + (x, y).
+struct Similarity2 {
+  double scale = 1.0;
+  double yaw = 0.0;
+  double x = 0.0;
+  double y = 0.0;
+  Point2 apply(const Point2& p) const;
+};
+
+// The similarity that minimises sum |to_i - S(from_i)|^2 over the first min(sizes) pairs. Fewer
+// than two pairs, or every `from` point at one place, leave nothing to fit a scale or rotation
+// from: the result is then the translation between the means alone (scale 1, yaw 0).
+Similarity2 fit_similarity(const std::vector<Point2>& from, const std::vector<Point2>& to);
+
+// RMS of |to_i - S(from_i)| over the first min(sizes) pairs (0 for no pairs).
+double rms_error_m(const std::vector<Point2>& from, const std::vector<Point2>& to,
+                   const Similarity2& s);
+
+}  // namespace sae::tools
