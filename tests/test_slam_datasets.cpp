@@ -3,6 +3,7 @@
 // chaining where the file has no vertices) with Gauss-Newton, and the chi2 that sae-pgo with no
 // options (rotation-first start, Levenberg-Marquardt) reaches, which must be the lowest known on
 // every graph within 1e-4 relative. Prints one row per dataset; skips when the data is absent.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <fstream>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "algos/slam/graph_io.hpp"
 #include "algos/slam/optimizer.hpp"
@@ -198,6 +200,99 @@ TEST_CASE("datasets: LM damping on sesync/manhattan from odometry chaining") {
       CHECK(std::abs(chi2(graph) - 3549.0368) <= 1e-5 * 3549.0368);
     } else {
       CHECK(chi2(graph) > 10.0 * 3549.0368);
+    }
+  }
+}
+
+// The engine's back-end never starts over (engine/slam_backend.cpp): each keyframe enters at the
+// previous estimate composed with its odometry, each loop closure warm-starts Levenberg-
+// Marquardt from the current estimate, with the engine's options (DCS on loop closures, phi 100).
+// Replayed here on the mid-sized shared graphs (500-2000 poses; the larger ones take 15-20 s
+// each), keyframe by keyframe, optimising to convergence after each keyframe that brings a loop
+// closure (the engine merges closures that arrive during an optimisation, so it optimises at most
+// this often). It ends at the optimum on every one but sesync/MIT, where the closures of Killian
+// Court's long loops arrive against a drift so large that DCS (phi 100) takes them for outliers
+// and keeps them switched off: it ends at a robust cost of 636.59 (chi2 2.55e7) where the
+// rotation-first start, optimised with the same kernel, reaches 41.163, the optimum; without a
+// kernel the same replay reaches 41.163 too. So the warm start is a local minimum of the engine's
+// own cost there, and a rotation-first start in the back-end would find the lower one.
+TEST_CASE("datasets: the engine's incremental warm-started strategy, replayed on the graphs") {
+  for (const Reference& ref : kReferences) {
+    if (ref.poses < 500 || ref.poses > 2000) continue;
+    if (!test::shared_data_available(ref.file)) continue;
+    INFO(ref.file);
+    PoseGraph loaded;
+    GraphFileInfo info;
+    REQUIRE(read_graph_file(test::shared_data_dir() + "/" + ref.file, GraphFileFormat::automatic,
+                            &loaded, &info));
+    const std::size_t n = loaded.node_count();
+    std::vector<std::vector<std::size_t>> arriving(n);  // edges by their later node
+    std::vector<std::int32_t> odometry_edge(n, -1);
+    for (std::size_t k = 0; k < loaded.edge_count(); ++k) {
+      const PoseEdge& e = loaded.edge(k);
+      arriving[static_cast<std::size_t>(std::max(e.from, e.to))].push_back(k);
+      if (e.kind == EdgeKind::odometry && e.to == e.from + 1)
+        odometry_edge[static_cast<std::size_t>(e.to)] = static_cast<std::int32_t>(k);
+    }
+    const bool engine_reaches_optimum = ref.file_start_reaches_optimum;  // all but MIT
+    for (const bool with_kernel : {true, false}) {
+      if (!with_kernel && engine_reaches_optimum) continue;  // only MIT needs the contrast
+      PoseGraph graph;
+      PoseGraphOptions capacity;
+      capacity.max_nodes = n;
+      capacity.max_edges = loaded.edge_count();
+      REQUIRE(graph.reserve(capacity));
+      OptimizerOptions o;  // the engine's (engine/slam_backend.cpp, SlamOptions defaults)
+      o.max_nodes = n;
+      o.max_edges = loaded.edge_count();
+      o.robust_kernel = with_kernel ? RobustKernel::dcs : RobustKernel::none;
+      o.dcs_phi = 100.0;
+      o.robust_loop_closures_only = true;
+      o.relative_decrease_tolerance = 1e-9;
+      Optimizer optimizer;
+      REQUIRE(optimizer.reserve(o));
+      const auto start = std::chrono::steady_clock::now();
+      int optimisations = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        Pose2 pose = loaded.pose(0);
+        if (k > 0) {
+          REQUIRE(odometry_edge[k] >= 0);
+          pose = graph.pose(k - 1).compose(
+              loaded.edge(static_cast<std::size_t>(odometry_edge[k])).measurement);
+        }
+        graph.add_node(pose, 0, 0, nullptr, loaded.node(k).external_id);
+        bool closure = false;
+        for (std::size_t e : arriving[k]) {
+          const PoseEdge& edge = loaded.edge(e);
+          graph.add_edge(edge.from, edge.to, edge.measurement, edge.information, edge.kind);
+          closure = closure || edge.kind == EdgeKind::loop_closure;
+        }
+        if (closure) {
+          optimizer.optimize(graph, 100);
+          ++optimisations;
+        }
+      }
+      const OptimizeSummary last = optimizer.optimize(graph, 300);
+      const double seconds = seconds_since(start);
+      const double final_chi2 = chi2(graph);
+      std::printf("%-40s incremental, %s: chi2=%.9g optimisations=%d t=%.3fs | optimum=%.9g\n",
+                  ref.file, with_kernel ? "engine (DCS)" : "no kernel", final_chi2, optimisations,
+                  seconds, ref.chi2_optimum);
+      CHECK(last.state == OptimizerState::converged);
+      if (engine_reaches_optimum || !with_kernel) {
+        CHECK(std::abs(final_chi2 - ref.chi2_optimum) <= 1e-4 * ref.chi2_optimum);
+      } else {
+        CHECK(final_chi2 > 1000.0 * ref.chi2_optimum);
+        CHECK(optimizer.cost() > 10.0 * ref.chi2_optimum);
+        // The same kernel from the rotation-first start: the lower robust cost, the true map.
+        PoseGraph from_rotation = copy_of(loaded);
+        REQUIRE(initialize_rotation_first(from_rotation));
+        Optimizer rotation_optimizer;
+        REQUIRE(rotation_optimizer.reserve(o));
+        CHECK(rotation_optimizer.optimize(from_rotation, 300).state == OptimizerState::converged);
+        CHECK(std::abs(rotation_optimizer.cost() - ref.chi2_optimum) <= 1e-4 * ref.chi2_optimum);
+        CHECK(std::abs(chi2(from_rotation) - ref.chi2_optimum) <= 1e-4 * ref.chi2_optimum);
+      }
     }
   }
 }
