@@ -1,5 +1,5 @@
 // sae-pgo FILE [--out FILE] [--init rotation|file|odometry|best] [--robust none|huber|cauchy|dcs]
-//             [--max-iterations N] [--algorithm lm|gn]
+//             [--dcs-phi PHI] [--max-iterations N] [--algorithm lm|gn]
 // Optimises a 2D pose graph (g2o or TORO) and prints exactly one line:
 // vertices=.. edges=.. chi2_initial=.. chi2_final=.. iterations=.. time_s=.. init=.. state=..
 //
@@ -28,8 +28,9 @@ int fail(const std::string& message) {
 
 const char* kUsage =
     "usage: sae-pgo FILE [--out FILE] [--init rotation|file|odometry|best] "
-    "[--robust none|huber|cauchy|dcs] [--max-iterations N] [--algorithm lm|gn]\n"
-    "  defaults: --init rotation --robust none --max-iterations 300 --algorithm lm";
+    "[--robust none|huber|cauchy|dcs] [--dcs-phi PHI] [--max-iterations N] [--algorithm lm|gn]\n"
+    "  defaults: --init rotation --robust none --dcs-phi 1 --max-iterations 300 --algorithm lm\n"
+    "  (kernels act on loop closures only; the engine's back-end runs dcs with phi 100)";
 
 const char* state_name(sae::algos::slam::OptimizerState state) {
   using sae::algos::slam::OptimizerState;
@@ -95,6 +96,7 @@ int main(int argc, char** argv) {
   using namespace sae::algos::slam;
   std::string input, output, init = "rotation", robust = "none", algorithm = "lm";
   long max_iterations = 300;
+  double dcs_phi = 1.0;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&](const char* flag, std::string* out) {
@@ -104,13 +106,20 @@ int main(int argc, char** argv) {
       return true;
     };
     if (arg == "--out" || arg == "--init" || arg == "--robust" || arg == "--max-iterations" ||
-        arg == "--algorithm") {
+        arg == "--algorithm" || arg == "--dcs-phi") {
       std::string v;
       if (!value(arg.c_str(), &v)) return fail(arg + " needs a value\n" + kUsage);
       if (arg == "--out") output = v;
       if (arg == "--init") init = v;
       if (arg == "--robust") robust = v;
       if (arg == "--algorithm") algorithm = v;
+      if (arg == "--dcs-phi") {
+        char* end = nullptr;
+        dcs_phi = std::strtod(v.c_str(), &end);
+        if (v.empty() || *end != '\0' || !(dcs_phi >= 1e-3 && dcs_phi <= 1e9)) {
+          return fail("--dcs-phi '" + v + "' must be a number in [0.001, 1e9] (chi2 units)");
+        }
+      }
       if (arg == "--max-iterations") {
         char* end = nullptr;
         max_iterations = std::strtol(v.c_str(), &end, 10);
@@ -134,6 +143,7 @@ int main(int argc, char** argv) {
     return fail("--init '" + init + "' must be rotation, file, odometry or best");
   }
   OptimizerOptions options;
+  options.dcs_phi = dcs_phi;
   if (robust == "none") {
     options.robust_kernel = RobustKernel::none;
   } else if (robust == "huber") {
