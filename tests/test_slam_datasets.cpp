@@ -17,6 +17,7 @@
 
 #include "algos/slam/graph_io.hpp"
 #include "algos/slam/optimizer.hpp"
+#include "algos/slam/restarting_optimizer.hpp"
 #include "tests/support.hpp"
 
 using namespace sae;
@@ -161,6 +162,33 @@ TEST_CASE(
       CHECK(gn_chi2 > 10.0 * ref.chi2_optimum);
     }
 
+    // The optimiser's own rotation-first start (no allocation, one factorisation per phase, what
+    // the engine's back-end runs) equals initialize_rotation_first's.
+    {
+      PoseGraph reference = copy_of(graph);
+      REQUIRE(initialize_rotation_first(reference));
+      PoseGraph in_place = copy_of(graph);
+      OptimizerOptions o;
+      o.max_nodes = in_place.node_count();
+      o.max_edges = in_place.edge_count();
+      Optimizer optimizer;
+      REQUIRE(optimizer.reserve(o));
+      REQUIRE(optimizer.rotation_first_phase(in_place, 0));
+      REQUIRE(optimizer.rotation_first_phase(in_place, 1));
+      double worst_m = 0.0, worst_rad = 0.0;
+      for (std::size_t i = 0; i < graph.node_count(); ++i) {
+        const Pose2 a = reference.pose(i), b = in_place.pose(i);
+        worst_m = std::max(worst_m, std::hypot(a.x - b.x, a.y - b.y));
+        worst_rad = std::max(worst_rad, std::abs(wrap_angle(a.yaw - b.yaw)));
+      }
+      INFO("rotation-first in place: worst " << worst_m << " m, " << worst_rad << " rad");
+      // The translation system is ill-conditioned on some files (carlone/input_INTEL: 0.17 mm
+      // between the two factorisation orders) while the chi2 agrees to 1e-9.
+      CHECK(worst_m < 1e-3);
+      CHECK(worst_rad < 1e-9);
+      CHECK(std::abs(chi2(in_place) - chi2(reference)) <= 1e-9 * chi2(reference));
+    }
+
     // sae-pgo with no options.
     const PgoRun pgo = run_sae_pgo(path);
     INFO(pgo.line);
@@ -204,19 +232,20 @@ TEST_CASE("datasets: LM damping on sesync/manhattan from odometry chaining") {
   }
 }
 
-// The engine's back-end never starts over (engine/slam_backend.cpp): each keyframe enters at the
-// previous estimate composed with its odometry, each loop closure warm-starts Levenberg-
-// Marquardt from the current estimate, with the engine's options (DCS on loop closures, phi 100).
-// Replayed here on the mid-sized shared graphs (500-2000 poses; the larger ones take 15-20 s
-// each), keyframe by keyframe, optimising to convergence after each keyframe that brings a loop
-// closure (the engine merges closures that arrive during an optimisation, so it optimises at most
-// this often). It ends at the optimum on every one but sesync/MIT, where the closures of Killian
-// Court's long loops arrive against a drift so large that DCS (phi 100) takes them for outliers
-// and keeps them switched off: it ends at a robust cost of 636.59 (chi2 2.55e7) where the
-// rotation-first start, optimised with the same kernel, reaches 41.163, the optimum; without a
-// kernel the same replay reaches 41.163 too. So the warm start is a local minimum of the engine's
-// own cost there, and a rotation-first start in the back-end would find the lower one.
-TEST_CASE("datasets: the engine's incremental warm-started strategy, replayed on the graphs") {
+// The engine's back-end (engine/slam_backend.cpp) never starts over from scratch: each keyframe
+// enters at the previous estimate composed with its odometry, each loop closure warm-starts
+// Levenberg-Marquardt from the current estimate, with the engine's options (DCS on loop closures,
+// phi 100), one factorisation per tick. Replayed here on the mid-sized shared graphs (500-2000
+// poses; the larger ones take 15-20 s each), keyframe by keyframe, optimising to convergence
+// after each keyframe that brings a loop closure (the engine merges closures that arrive during
+// an optimisation, so it optimises at most this often).
+// Warm starts alone end at the optimum on every one but sesync/MIT: there the closures of Killian
+// Court's long loops arrive against a drift so large that DCS takes them for outliers and keeps
+// them switched off, ending at robust cost 636.59 (chi2 2.55e7), a local minimum of the engine's
+// own cost; without a kernel the same replay reaches 41.163. The back-end's RestartingOptimizer
+// sees the converged cost far above 3 (m - n + 1), tries the rotation-first start and keeps it:
+// 41.163, the optimum.
+TEST_CASE("datasets: the engine's back-end strategy, replayed keyframe by keyframe") {
   for (const Reference& ref : kReferences) {
     if (ref.poses < 500 || ref.poses > 2000) continue;
     if (!test::shared_data_available(ref.file)) continue;
@@ -234,9 +263,9 @@ TEST_CASE("datasets: the engine's incremental warm-started strategy, replayed on
       if (e.kind == EdgeKind::odometry && e.to == e.from + 1)
         odometry_edge[static_cast<std::size_t>(e.to)] = static_cast<std::int32_t>(k);
     }
-    const bool engine_reaches_optimum = ref.file_start_reaches_optimum;  // all but MIT
-    for (const bool with_kernel : {true, false}) {
-      if (!with_kernel && engine_reaches_optimum) continue;  // only MIT needs the contrast
+    const bool warm_reaches_optimum = ref.file_start_reaches_optimum;  // all but MIT
+    for (const bool with_restarts : {true, false}) {
+      if (!with_restarts && warm_reaches_optimum) continue;  // only MIT needs the contrast
       PoseGraph graph;
       PoseGraphOptions capacity;
       capacity.max_nodes = n;
@@ -245,12 +274,23 @@ TEST_CASE("datasets: the engine's incremental warm-started strategy, replayed on
       OptimizerOptions o;  // the engine's (engine/slam_backend.cpp, SlamOptions defaults)
       o.max_nodes = n;
       o.max_edges = loaded.edge_count();
-      o.robust_kernel = with_kernel ? RobustKernel::dcs : RobustKernel::none;
+      o.robust_kernel = RobustKernel::dcs;
       o.dcs_phi = 100.0;
       o.robust_loop_closures_only = true;
       o.relative_decrease_tolerance = 1e-9;
-      Optimizer optimizer;
-      REQUIRE(optimizer.reserve(o));
+      RestartOptions restart;
+      restart.enabled = with_restarts;
+      RestartingOptimizer optimizer;
+      REQUIRE(optimizer.reserve(o, restart));
+      // Slices of one factorisation until the state is no longer running, as the engine ticks.
+      auto optimise = [&] {
+        StepReport r;
+        for (int slice = 0; slice < 2000; ++slice) {
+          r = optimizer.step(graph, 1);
+          if (r.state != OptimizerState::running) break;
+        }
+        return r;
+      };
       const auto start = std::chrono::steady_clock::now();
       int optimisations = 0;
       for (std::size_t k = 0; k < n; ++k) {
@@ -268,30 +308,28 @@ TEST_CASE("datasets: the engine's incremental warm-started strategy, replayed on
           closure = closure || edge.kind == EdgeKind::loop_closure;
         }
         if (closure) {
-          optimizer.optimize(graph, 100);
+          optimise();
           ++optimisations;
         }
       }
-      const OptimizeSummary last = optimizer.optimize(graph, 300);
+      const StepReport last = optimise();
       const double seconds = seconds_since(start);
       const double final_chi2 = chi2(graph);
-      std::printf("%-40s incremental, %s: chi2=%.9g optimisations=%d t=%.3fs | optimum=%.9g\n",
-                  ref.file, with_kernel ? "engine (DCS)" : "no kernel", final_chi2, optimisations,
-                  seconds, ref.chi2_optimum);
+      std::printf(
+          "%-40s replay, %s: chi2=%.9g robust cost=%.9g optimisations=%d restarts %llu tried, "
+          "%llu kept t=%.3fs | optimum=%.9g\n",
+          ref.file, with_restarts ? "back-end" : "warm starts only", final_chi2, last.cost,
+          optimisations, static_cast<unsigned long long>(optimizer.restarts_tried()),
+          static_cast<unsigned long long>(optimizer.restarts_kept()), seconds, ref.chi2_optimum);
       CHECK(last.state == OptimizerState::converged);
-      if (engine_reaches_optimum || !with_kernel) {
+      if (with_restarts) {
         CHECK(std::abs(final_chi2 - ref.chi2_optimum) <= 1e-4 * ref.chi2_optimum);
+        if (warm_reaches_optimum) CHECK(optimizer.restarts_kept() == 0);
+        if (!warm_reaches_optimum) CHECK(optimizer.restarts_kept() >= 1);
       } else {
         CHECK(final_chi2 > 1000.0 * ref.chi2_optimum);
-        CHECK(optimizer.cost() > 10.0 * ref.chi2_optimum);
-        // The same kernel from the rotation-first start: the lower robust cost, the true map.
-        PoseGraph from_rotation = copy_of(loaded);
-        REQUIRE(initialize_rotation_first(from_rotation));
-        Optimizer rotation_optimizer;
-        REQUIRE(rotation_optimizer.reserve(o));
-        CHECK(rotation_optimizer.optimize(from_rotation, 300).state == OptimizerState::converged);
-        CHECK(std::abs(rotation_optimizer.cost() - ref.chi2_optimum) <= 1e-4 * ref.chi2_optimum);
-        CHECK(std::abs(chi2(from_rotation) - ref.chi2_optimum) <= 1e-4 * ref.chi2_optimum);
+        CHECK(last.cost > 10.0 * ref.chi2_optimum);
+        CHECK(optimizer.restarts_tried() == 0);
       }
     }
   }

@@ -1,7 +1,9 @@
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <vector>
 
 #include "algos/slam/optimizer.hpp"
+#include "algos/slam/restarting_optimizer.hpp"
 #include "tests/test_slam_synthetic.hpp"
 
 using namespace sae;
@@ -16,11 +18,11 @@ OptimizerOptions options_for(const PoseGraph& graph) {
   return o;
 }
 
-PoseGraph copy_of(const PoseGraph& graph) {
+PoseGraph copy_of(const PoseGraph& graph, std::size_t room = 0) {
   PoseGraph out;
   PoseGraphOptions o;
-  o.max_nodes = graph.node_capacity();
-  o.max_edges = graph.edge_capacity();
+  o.max_nodes = graph.node_capacity() + room;
+  o.max_edges = graph.edge_capacity() + room;
   out.reserve(o);
   for (std::size_t i = 0; i < graph.node_count(); ++i) {
     const PoseNode& n = graph.node(i);
@@ -420,4 +422,124 @@ TEST_CASE("linear solvers: 3x3-block LDL' and Eigen's simplicial LDL' agree") {
   REQUIRE(a.solve_information(rhs, &xa));
   REQUIRE(b.solve_information(rhs, &xb));
   CHECK((xa - xb).cwiseAbs().maxCoeff() < 1e-9 * xb.cwiseAbs().maxCoeff());
+}
+
+TEST_CASE("rotation-first in place: same start as initialize_rotation_first; phases checked") {
+  test::SyntheticOptions so;
+  so.nodes = 100;
+  so.side_steps = 10;
+  so.sigma_yaw_rad = 0.05;
+  so.heading_bias_rad = 0.08;
+  so.seed = 5;
+  test::SyntheticGraph s = test::make_synthetic(so);
+  PoseGraph reference = copy_of(s.graph), in_place = copy_of(s.graph, 1);
+  REQUIRE(initialize_rotation_first(reference));
+  Optimizer optimizer;
+  REQUIRE(optimizer.reserve(options_for(in_place)));
+  // Phase 1 first is refused and leaves the graph as it was.
+  const Pose2 before = in_place.pose(50);
+  CHECK_FALSE(optimizer.rotation_first_phase(in_place, 1));
+  CHECK(optimizer.last_error().find("phase 1 needs phase 0") != std::string::npos);
+  CHECK(in_place.pose(50).x == before.x);
+  REQUIRE(optimizer.rotation_first_phase(in_place, 0));
+  CHECK(in_place.pose(50).x == before.x);  // phase 0 keeps the angles to itself
+  REQUIRE(optimizer.rotation_first_phase(in_place, 1));
+  for (std::size_t i = 0; i < in_place.node_count(); ++i) {
+    CHECK(in_place.pose(i).x == Approx(reference.pose(i).x).margin(1e-9));
+    CHECK(in_place.pose(i).y == Approx(reference.pose(i).y).margin(1e-9));
+    CHECK(in_place.pose(i).yaw == Approx(reference.pose(i).yaw).margin(1e-12));
+  }
+  // A graph that grew between the phases is refused.
+  REQUIRE(optimizer.rotation_first_phase(in_place, 0));
+  const std::int32_t last = static_cast<std::int32_t>(in_place.node_count()) - 1;
+  REQUIRE(in_place.add_node(in_place.pose(static_cast<std::size_t>(last)), 0, 0) ==
+          GraphStatus::ok);
+  REQUIRE(in_place.add_edge(last, last + 1, Pose2{}, Eigen::Matrix3d::Identity(),
+                            EdgeKind::odometry) == GraphStatus::ok);
+  CHECK_FALSE(optimizer.rotation_first_phase(in_place, 1));
+}
+
+TEST_CASE("restarting optimiser: a warm start stuck under DCS is replaced by the rotation-first") {
+  // 8 rad of heading drift, every closure far off at the odometry start: DCS (phi 100, the
+  // engine's) switches the closures off and LM stays there.
+  test::SyntheticOptions so;
+  so.nodes = 100;
+  so.side_steps = 10;
+  so.sigma_yaw_rad = 0.05;
+  so.heading_bias_rad = 0.08;
+  so.seed = 5;
+  test::SyntheticGraph s = test::make_synthetic(so);
+  REQUIRE(initialize_odometry(s.graph));
+  OptimizerOptions o = options_for(s.graph);
+  o.robust_kernel = RobustKernel::dcs;
+  o.dcs_phi = 100.0;
+  const auto run = [](auto& optimizer, PoseGraph& graph) {
+    StepReport r;
+    for (int slice = 0; slice < 2000; ++slice) {
+      r = optimizer.step(graph, 1);
+      if (r.state != OptimizerState::running) break;
+    }
+    return r;
+  };
+  PoseGraph warm = copy_of(s.graph), restarted = copy_of(s.graph), reference = copy_of(s.graph);
+  Optimizer plain;
+  REQUIRE(plain.reserve(o));
+  const StepReport warm_end = run(plain, warm);
+  RestartingOptimizer restarting;
+  REQUIRE(restarting.reserve(o, RestartOptions{}));
+  const StepReport restarted_end = run(restarting, restarted);
+  REQUIRE(initialize_rotation_first(reference));
+  Optimizer from_rotation;
+  REQUIRE(from_rotation.reserve(o));
+  const StepReport reference_end = run(from_rotation, reference);
+  WARN("robust cost: warm " << warm_end.cost << ", restarting " << restarted_end.cost
+                            << ", rotation-first " << reference_end.cost);
+  CHECK(warm_end.cost > 10.0 * reference_end.cost);
+  CHECK(restarted_end.state == OptimizerState::converged);
+  CHECK(restarting.restarts_tried() == 1);
+  CHECK(restarting.restarts_kept() == 1);
+  CHECK(restarted_end.cost == Approx(reference_end.cost).epsilon(1e-9));
+  CHECK(chi2(restarted) == Approx(chi2(reference)).epsilon(1e-9));
+}
+
+TEST_CASE(
+    "restarting optimiser: a restart cut short by a new keyframe puts the warm optimum back") {
+  test::SyntheticOptions so;
+  so.nodes = 60;
+  so.side_steps = 10;
+  so.seed = 3;
+  test::SyntheticGraph s = test::make_synthetic(so);
+  REQUIRE(initialize_odometry(s.graph));
+  RestartOptions every;  // every optimum looks suspicious
+  every.cost_ratio = 0.0;
+  every.cost_margin = 0.0;
+  PoseGraph graph = copy_of(s.graph, 1);
+  RestartingOptimizer optimizer;
+  REQUIRE(optimizer.reserve(options_for(graph), every));
+  StepReport r;
+  do {
+    r = optimizer.step(graph, 1);
+  } while (!optimizer.restarting());
+  CHECK(r.state == OptimizerState::running);
+  std::vector<Pose2> warm_optimum;
+  for (std::size_t i = 0; i < graph.node_count(); ++i) warm_optimum.push_back(graph.pose(i));
+  r = optimizer.step(graph, 1);  // the rotation phase
+  REQUIRE(optimizer.rotations_solved());
+  const std::int32_t last = static_cast<std::int32_t>(graph.node_count()) - 1;
+  const Pose2 z{0.5, 0.0, 0.1};
+  REQUIRE(graph.add_node(Pose2{99.0, 99.0, 0.0}, 0, 0) == GraphStatus::ok);
+  REQUIRE(graph.add_edge(last, last + 1, z, Eigen::Matrix3d::Identity(), EdgeKind::odometry) ==
+          GraphStatus::ok);
+  r = optimizer.step(graph, 1);  // the translation phase refuses the grown graph
+  CHECK(r.state == OptimizerState::converged);
+  CHECK_FALSE(optimizer.restarting());
+  CHECK(optimizer.restarts_kept() == 0);
+  for (std::size_t i = 0; i < warm_optimum.size(); ++i) {
+    CHECK(graph.pose(i).x == warm_optimum[i].x);
+    CHECK(graph.pose(i).yaw == warm_optimum[i].yaw);
+  }
+  // The new keyframe is placed by its odometry from the restored previous one.
+  const Pose2 expected = warm_optimum.back().compose(z);
+  CHECK(graph.pose(static_cast<std::size_t>(last + 1)).x == expected.x);
+  CHECK(graph.pose(static_cast<std::size_t>(last + 1)).y == expected.y);
 }

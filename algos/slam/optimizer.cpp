@@ -905,6 +905,146 @@ OptimizeSummary Optimizer::optimize(PoseGraph& graph, int max_iterations) {
   return summary;
 }
 
+bool Optimizer::rotation_first_phase(PoseGraph& graph, int phase) {
+  // Errors go to last_error_ (reserved storage) so that no outcome allocates.
+  auto refuse = [this](const char* message) {
+    rotations_solved_ = false;
+    last_error_ = message;
+    return false;
+  };
+  if (!reserved_) return refuse("Optimizer::rotation_first_phase: reserve() was not called");
+  const bool same_graph = state_ != OptimizerState::idle &&
+                          state_ != OptimizerState::invalid_graph &&
+                          graph.node_count() == prepared_nodes_ &&
+                          graph.edge_count() == prepared_edges_ && graph.anchor() == anchor_;
+  if (phase == 0) {
+    rotations_solved_ = false;
+    if (!same_graph && !prepare_structure(graph)) return false;
+  } else if (phase != 1 || !same_graph || !rotations_solved_) {
+    return refuse(
+        "Optimizer::rotation_first_phase: phase 1 needs phase 0 on the same graph (nodes and "
+        "edges unchanged)");
+  }
+  const Eigen::Index size = 3 * variable_blocks_;
+  if (variable_blocks_ == 0) {
+    rotations_solved_ = phase == 0;
+    return true;
+  }
+  std::fill(h_values_.begin(), h_values_.end(), 0.0);
+  b_.head(size).setZero();
+  auto add_diagonal = [this](std::int32_t blk, const Eigen::Matrix2d& h) {
+    const auto b = static_cast<std::size_t>(blk);
+    for (std::size_t c = 0; c < 2; ++c) {
+      const auto base = static_cast<std::size_t>(outer_[3 * b + c] + 3 * degree_[b]);
+      for (std::size_t r = 0; r <= c; ++r)
+        h_values_[base + r] += h(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+    }
+  };
+  // h_ij: the (from, to) block; stored as (lo, hi) in the columns of hi like linearize() does.
+  auto add_off_diagonal = [this](std::size_t edge, std::int32_t bi, std::int32_t bj,
+                                 const Eigen::Matrix2d& h_ij) {
+    const Eigen::Matrix2d off = bi < bj ? h_ij : Eigen::Matrix2d(h_ij.transpose());
+    const auto p = static_cast<std::size_t>(edge_pair_[edge]);
+    const auto hi = static_cast<std::size_t>(std::max(bi, bj));
+    const auto rank = static_cast<std::int32_t>(p) - first_pair_[hi];
+    for (std::size_t col = 0; col < 2; ++col) {
+      const auto base = static_cast<std::size_t>(outer_[3 * hi + col] + 3 * rank);
+      for (std::size_t r = 0; r < 2; ++r)
+        h_values_[base + r] += off(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(col));
+    }
+  };
+  const Pose2 anchor_pose = graph.pose(static_cast<std::size_t>(anchor_));
+  const Eigen::Vector2d r_anchor(sae::cos(anchor_pose.yaw), sae::sin(anchor_pose.yaw));
+  const Eigen::Vector2d t_anchor(anchor_pose.x, anchor_pose.y);
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    const PoseEdge& e = graph.edge(k);
+    const std::int32_t bi = variable_block(e.from), bj = variable_block(e.to);
+    if (phase == 0) {
+      // Residual r_j - Rz r_i on r = (cos, sin), weight Omega_thth.
+      const double kappa = e.information(2, 2);
+      const auto [cz, sz] = sae::cos_sin(e.measurement.yaw);
+      Eigen::Matrix2d rz;
+      rz << cz, -sz, sz, cz;
+      const Eigen::Matrix2d identity = kappa * Eigen::Matrix2d::Identity();
+      if (bi >= 0) add_diagonal(bi, identity);
+      if (bj >= 0) add_diagonal(bj, identity);
+      if (bi >= 0 && bj >= 0) {
+        add_off_diagonal(k, bi, bj, -kappa * rz.transpose());
+      } else if (bi < 0 && bj >= 0) {
+        b_.segment<2>(3 * bj) += kappa * rz * r_anchor;
+      } else if (bi >= 0) {
+        b_.segment<2>(3 * bi) += kappa * rz.transpose() * r_anchor;
+      }
+      continue;
+    }
+    // Translations with the angles fixed: e_t = M (tj - ti) - Rz' tz, M = (Ri Rz)'.
+    const double a_yaw = candidate_[static_cast<std::size_t>(e.from)].yaw + e.measurement.yaw;
+    const auto [ca, sa] = sae::cos_sin(a_yaw);
+    Eigen::Matrix2d m;
+    m << ca, sa, -sa, ca;
+    const auto [cz, sz] = sae::cos_sin(e.measurement.yaw);
+    const Eigen::Vector2d c0(-(cz * e.measurement.x + sz * e.measurement.y),
+                             -(-sz * e.measurement.x + cz * e.measurement.y));
+    const Eigen::Matrix2d mtw = m.transpose() * e.information.topLeftCorner<2, 2>();
+    const Eigen::Matrix2d h = mtw * m;
+    if (bi >= 0) add_diagonal(bi, h);
+    if (bj >= 0) add_diagonal(bj, h);
+    if (bi >= 0 && bj >= 0) {
+      add_off_diagonal(k, bi, bj, -h);
+      b_.segment<2>(3 * bi) += mtw * c0;
+      b_.segment<2>(3 * bj) -= mtw * c0;
+    } else if (bi < 0 && bj >= 0) {
+      b_.segment<2>(3 * bj) -= mtw * (c0 - m * t_anchor);
+    } else if (bi >= 0) {
+      b_.segment<2>(3 * bi) += mtw * (c0 + m * t_anchor);
+    }
+  }
+  // The third unknown of every block is not part of these systems: 1 on its diagonal, 0 on the
+  // right, so it solves to 0 and the 3x3 block pattern serves unchanged.
+  for (std::int32_t blk = 0; blk < variable_blocks_; ++blk) {
+    const auto b = static_cast<std::size_t>(blk);
+    h_values_[static_cast<std::size_t>(outer_[3 * b + 2] + 3 * degree_[b] + 2)] = 1.0;
+  }
+  load_matrix(0.0);
+  if (!factorize()) {
+    return refuse(phase == 0 ? "rotation initialisation: the rotation system is singular"
+                             : "rotation initialisation: the translation system is singular");
+  }
+  solve_linear();
+  const std::size_t n = graph.node_count();
+  if (phase == 0) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int32_t b = variable_block(static_cast<std::int32_t>(i));
+      double yaw = anchor_pose.yaw;
+      if (b >= 0) {
+        const double c = dx_(3 * b), s = dx_(3 * b + 1);
+        yaw = (c == 0.0 && s == 0.0) ? 0.0 : sae::atan2(s, c);
+      }
+      if (!std::isfinite(yaw)) return refuse("rotation initialisation: a rotation is not finite");
+      candidate_[i].yaw = yaw;
+    }
+    rotations_solved_ = true;
+    return true;
+  }
+  rotations_solved_ = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t b = variable_block(static_cast<std::int32_t>(i));
+    if (b < 0) continue;
+    if (!std::isfinite(dx_(3 * b)) || !std::isfinite(dx_(3 * b + 1)))
+      return refuse("rotation initialisation: a translation is not finite");
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t b = variable_block(static_cast<std::int32_t>(i));
+    if (b < 0) continue;
+    graph.set_pose(i, {dx_(3 * b), dx_(3 * b + 1), wrap_angle(candidate_[i].yaw)});
+  }
+  // step() sees the new poses, copies them and restarts LM from them.
+  invalidate();
+  if (state_ == OptimizerState::converged || state_ == OptimizerState::stalled)
+    state_ = OptimizerState::running;
+  return true;
+}
+
 Status Optimizer::factorize_information(const PoseGraph& graph) {
   if (!prepare(graph)) return Status::error(last_error_);
   if (variable_blocks_ == 0) return Status::ok();

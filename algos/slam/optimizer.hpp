@@ -170,6 +170,14 @@ class Optimizer {
   StepReport step(PoseGraph& graph, int max_factorizations);
   // Runs step() until converged/stalled/failed or max_iterations accepted steps.
   OptimizeSummary optimize(PoseGraph& graph, int max_iterations);
+  // Rotation-first (chordal) initialisation in the optimiser's own reserved storage: the systems
+  // of initialize_rotation_first, solved with the optimiser's block pattern and factorisation, so
+  // it never allocates and costs one factorisation (one work unit) per phase. Phase 0 solves the
+  // rotations and keeps their angles; phase 1 solves the translations with them and writes every
+  // pose into the graph (the anchor keeps its pose). Phase 1 refuses a graph whose node or edge
+  // count changed since phase 0. Resets the LM state. False on an error (last_error() says
+  // which), the graph then unchanged; no outcome allocates.
+  bool rotation_first_phase(PoseGraph& graph, int phase);
   // Forces a relinearisation and resets LM (e.g. after set_options). Poses changed in the graph
   // are detected by step() itself (it compares them with its own copy, O(n)).
   void invalidate() {
@@ -242,6 +250,7 @@ class Optimizer {
 
   // Iteration state.
   std::vector<Pose2> estimate_, candidate_;
+  bool rotations_solved_ = false;  // rotation_first_phase(0) done, angles in candidate_[i].yaw
   bool linearized_ = false;
   bool converged_ = false;
   double cost_ = 0.0;

@@ -6,6 +6,7 @@
 
 #include "algos/slam/optimizer.hpp"
 #include "algos/slam/pose_graph.hpp"
+#include "algos/slam/restarting_optimizer.hpp"
 #include "engine/allocation_counter.hpp"
 #include "hal/core/random.hpp"
 #include "tests/engine_fixture.hpp"
@@ -141,4 +142,59 @@ TEST_CASE("optimiser: new loop closures and keyframes change the pattern without
     sum += d * d;
   }
   CHECK(std::sqrt(sum / static_cast<double>(graph.node_count())) < 0.3);
+}
+
+TEST_CASE("restarting optimiser: rotation-first restarts, kept or undone, allocate nothing") {
+  REQUIRE(engine::allocation_counting_enabled());
+  PoseGraphOptions graph_options;
+  graph_options.max_nodes = 400;
+  graph_options.max_edges = 1600;
+  PoseGraph graph;
+  REQUIRE(graph.reserve(graph_options));
+  OptimizerOptions options;
+  options.max_nodes = graph_options.max_nodes;
+  options.max_edges = graph_options.max_edges;
+  options.robust_kernel = RobustKernel::dcs;
+  options.dcs_phi = 100.0;
+  RestartOptions restart;
+  restart.cost_ratio = 0.0;  // every optimum looks suspicious: a restart after every closure
+  restart.cost_margin = 0.0;
+  RestartingOptimizer optimizer;
+  REQUIRE(optimizer.reserve(options, restart));
+  const auto run = [&] {
+    StepReport r;
+    for (int slice = 0; slice < 200; ++slice) {
+      r = optimizer.step(graph, 1);
+      if (r.state != OptimizerState::running) break;
+    }
+    return r;
+  };
+  Lap lap;
+  lap.truth.reserve(graph_options.max_nodes);
+  for (int k = 0; k < 100; ++k) lap.add_keyframe(graph);
+  lap.close_loop(graph, 0, 40);
+  REQUIRE(run().state == OptimizerState::converged);
+
+  engine::AllocationScope scope;
+  for (int round = 0; round < 6; ++round) {
+    for (int k = 0; k < 10; ++k) lap.add_keyframe(graph);
+    const std::size_t last = graph.node_count() - 1;
+    lap.close_loop(graph, last - 40, last);
+    lap.close_loop(graph, last - 80, last - 5);
+    CHECK(run().state == OptimizerState::converged);
+  }
+  // A keyframe arriving between the two phases of a restart: the restart is undone (the
+  // futile-restart guard may hold the next try back, so this round may not restart at all).
+  for (int k = 0; k < 5; ++k) lap.add_keyframe(graph);
+  lap.close_loop(graph, graph.node_count() - 41, graph.node_count() - 1);
+  StepReport r;
+  do {
+    r = optimizer.step(graph, 1);
+  } while (r.state == OptimizerState::running && !optimizer.rotations_solved());
+  if (optimizer.rotations_solved()) lap.add_keyframe(graph);
+  CHECK(run().state == OptimizerState::converged);
+  CHECK(scope.allocations() == 0);
+  CHECK(scope.bytes() == 0);
+  CHECK(optimizer.restarts_tried() >= 2);
+  WARN("restarts tried " << optimizer.restarts_tried() << ", kept " << optimizer.restarts_kept());
 }
