@@ -26,7 +26,9 @@ Status SlamOptions::validate() const {
                  "slam.max_factor_blocks = " + std::to_string(max_factor_blocks) +
                      " must be within [slam.max_edges, 2^31 - 1] blocks (every edge is a block "
                      "of the factor)");
-  return report.status();
+  const Status own = report.status();
+  if (!own) return own;
+  return restart.validate();
 }
 
 std::size_t SlamBackend::bytes_required(const SlamOptions& options, std::size_t keyframe_capacity,
@@ -39,7 +41,7 @@ std::size_t SlamBackend::bytes_required(const SlamOptions& options, std::size_t 
   optimizer.max_edges = options.max_edges;
   optimizer.max_factor_blocks = options.max_factor_blocks;
   return algos::slam::PoseGraph::bytes_required(graph) +
-         algos::slam::Optimizer::bytes_required(optimizer) + grid_cells * sizeof(float);
+         algos::slam::RestartingOptimizer::bytes_required(optimizer) + grid_cells * sizeof(float);
 }
 
 Status SlamBackend::reserve(const SlamOptions& options, std::size_t keyframe_capacity,
@@ -60,7 +62,7 @@ Status SlamBackend::reserve(const SlamOptions& options, std::size_t keyframe_cap
   optimizer.dcs_phi = options.dcs_phi;
   optimizer.robust_loop_closures_only = true;
   optimizer.relative_decrease_tolerance = 1e-9;
-  s = optimizer_.reserve(optimizer);
+  s = optimizer_.reserve(optimizer, options.restart);
   if (!s) return s;
   return rebuild_.reserve(map);
 }

@@ -14,6 +14,7 @@
 #include "algos/mapping/scan.hpp"
 #include "algos/slam/optimizer.hpp"
 #include "algos/slam/pose_graph.hpp"
+#include "algos/slam/restarting_optimizer.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::engine {
@@ -44,6 +45,11 @@ struct SlamOptions {
   // here.
   algos::slam::RobustKernel loop_closure_kernel = algos::slam::RobustKernel::dcs;
   double dcs_phi = 100.0;
+  // When a warm-started optimisation converges at a robust cost far above what the graph's size
+  // predicts (a local minimum: DCS switching off true closures against a large drift), the
+  // rotation-first start is tried too and the lower optimum kept (algos/slam/
+  // restarting_optimizer.hpp): two more factorisations, one per tick, and the optimisation from it.
+  algos::slam::RestartOptions restart;
 
   Status validate() const;
 };
@@ -104,15 +110,20 @@ class SlamBackend {
   bool busy() const { return optimising_ || rebuilding_; }
   const algos::slam::PoseGraph& graph() const { return graph_; }
   // The factor of the last factorisation (blocks of L) and its reserved capacity.
-  std::size_t factor_blocks() const { return optimizer_.factor_blocks(); }
-  std::size_t factor_block_capacity() const { return optimizer_.factor_block_capacity(); }
+  std::size_t factor_blocks() const { return optimizer_.optimizer().factor_blocks(); }
+  std::size_t factor_block_capacity() const {
+    return optimizer_.optimizer().factor_block_capacity();
+  }
+  // Rotation-first starts tried after a suspicious optimum, and kept because they ended lower.
+  std::uint64_t restarts_tried() const { return optimizer_.restarts_tried(); }
+  std::uint64_t restarts_kept() const { return optimizer_.restarts_kept(); }
 
  private:
   Eigen::Matrix3d odometry_information(const Pose2& delta) const;
 
   SlamOptions options_;
   algos::slam::PoseGraph graph_;
-  algos::slam::Optimizer optimizer_;
+  algos::slam::RestartingOptimizer optimizer_;
   algos::OccupancyGrid rebuild_;
   algos::GridRebuilder rebuilder_;
   Pose2 map_from_odometry_;

@@ -946,6 +946,8 @@ int main(int argc, char** argv) {
              static_cast<std::uint64_t>(engine.slam().factor_block_capacity()))
       .value("refused_edges", engine.slam().refused_edges())
       .value("failed_optimisations", engine.slam().failed_optimisations())
+      .value("restarts_tried", engine.slam().restarts_tried())
+      .value("restarts_kept", engine.slam().restarts_kept())
       .end_object();
   write_visual_summary(json, engine, recorder.keyframe_truth, recorder.keyframe_distance_m);
   write_relocalisation_summary(json, engine, recorder.keyframe_truth, !args.load_map.empty());
