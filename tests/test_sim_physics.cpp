@@ -197,7 +197,7 @@ TEST_CASE("odometry with drift 0 equals the truth; gyro integrates to the true h
 
 TEST_CASE("odometry and gyro drift at drift 1 match the documented defaults") {
   // Documented (README, OdometryNoiseOptions): distance error ~1.0 % (1-sigma) of distance;
-  // encoder heading error ~1 % per radian; gyro heading drift ~2.3 deg per minute (1-sigma).
+  // encoder heading error ~1.4 % per radian; gyro heading drift ~2.3 deg per minute (1-sigma).
   const int seeds = 40;
   std::vector<double> distance_error, turn_error, gyro_drift;
   for (int seed = 1; seed <= seeds; ++seed) {
@@ -255,12 +255,13 @@ TEST_CASE("odometry and gyro drift at drift 1 match the documented defaults") {
                gyro_rms = rms(gyro_drift);
   INFO("distance error rms " << distance_rms * 100 << " %, per-radian error rms " << turn_rms * 100
                              << " %, gyro drift rms " << gyro_rms << " deg/min");
-  // Expected: distance sqrt(1^2 + 0.2^2/2 + slip) ~ 1.02 %; turn ~1.0 %; gyro ~2.3 deg/min.
+  // Expected: distance sqrt(1^2 + 0.2^2/2 + slip) ~ 1.02 %; turn sqrt(1^2 + 1^2) ~ 1.4 % (wheel
+  // scale and track width, 1 % each); gyro ~2.3 deg/min.
   // Bounds allow the sampling spread of 40 seeds (chi distribution, +-25 % at 2 sigma).
   CHECK(distance_rms > 0.006);
   CHECK(distance_rms < 0.016);
-  CHECK(turn_rms > 0.006);
-  CHECK(turn_rms < 0.016);
+  CHECK(turn_rms > 0.010);
+  CHECK(turn_rms < 0.019);
   CHECK(gyro_rms > 1.2);
   CHECK(gyro_rms < 4.0);
 }

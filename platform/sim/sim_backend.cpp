@@ -34,6 +34,8 @@ Status SimOptions::validate() const {
   report.require_range("odometry.scale_error_sigma", odometry.scale_error_sigma, 0.0, 0.5, "");
   report.require_range("odometry.wheel_scale_error_sigma", odometry.wheel_scale_error_sigma, 0.0,
                        0.5, "");
+  report.require_range("odometry.track_width_error_sigma", odometry.track_width_error_sigma, 0.0,
+                       0.5, "");
   report.require_range("odometry.slip_sigma_m_per_sqrt_m", odometry.slip_sigma_m_per_sqrt_m, 0.0,
                        1.0, "m/sqrt(m)");
   report.require_range("gyro.white_noise_rad_s_per_sqrt_hz", gyro.white_noise_rad_s_per_sqrt_hz,
@@ -243,6 +245,9 @@ Status SimBackend::init(const World& world, const SimOptions& options, std::uint
       1.0 + common + calibration.normal() * options.odometry.wheel_scale_error_sigma * drift;
   right_scale_ =
       1.0 + common + calibration.normal() * options.odometry.wheel_scale_error_sigma * drift;
+  // Drawn after the wheel scales, so each seed keeps the wheel scales it had before.
+  track_width_scale_ =
+      1.0 + calibration.normal() * options.odometry.track_width_error_sigma * drift;
   encoder_random_.reseed(derive_seed(seed, static_cast<std::uint64_t>(SimStream::encoder_slip)));
   gyro_random_.reseed(derive_seed(seed, static_cast<std::uint64_t>(SimStream::gyro)));
   accel_random_.reseed(derive_seed(seed, static_cast<std::uint64_t>(SimStream::accel)));
@@ -418,7 +423,7 @@ void SimBackend::physics_step(double dt_s) {
   }
 
   // Encoders see the motion actually made, with per-run scale errors and white slip.
-  const double half_base = 0.5 * options_.robot.wheel_base_m;
+  const double half_base = 0.5 * options_.robot.wheel_base_m * track_width_scale_;
   const double left_true = linear_m - angle_rad * half_base;
   const double right_true = linear_m + angle_rad * half_base;
   const double slip = options_.odometry.slip_sigma_m_per_sqrt_m * options_.drift_scale;

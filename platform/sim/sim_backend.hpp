@@ -50,13 +50,17 @@ struct DriveLimitOptions {
 
 // Wheel-encoder error model. Defaults at drift_scale 1 (1-sigma):
 //  distance error ~1.0 % of distance travelled (per-run scale 1 %, per-wheel 0.2 %, slip
-//  5 mm/sqrt(m)); encoder-only heading error ~0.01 rad per radian turned, and over d metres
+//  5 mm/sqrt(m)); encoder-only heading error ~0.014 rad per radian turned (wheel scale and track
+//  width, 1 % each), and over d metres
 //  straight sqrt((0.012 d)^2 + 0.031^2 d) rad from the wheel difference and slip.
-//  (test_sim_physics measures 0.95 % per metre and 0.96 % per radian over 40 seeds.)
+//  (test_sim_physics bounds both over 40 seeds.)
 struct OdometryNoiseOptions {
   double scale_error_sigma = 0.01;         // per-run common wheel-radius error (fraction)
   double wheel_scale_error_sigma = 0.002;  // per-run independent error of each wheel (fraction)
   double slip_sigma_m_per_sqrt_m = 0.005;  // white slip on each increment: sigma*sqrt(|increment|)
+  // Per-run error of the effective track width (the wheels' contact points are not where the
+  // nominal wheel base says): scales the encoders' turn, not their distance.
+  double track_width_error_sigma = 0.01;  // fraction of robot.wheel_base_m
 };
 
 // Gyro (z axis) error model. Defaults at drift_scale 1: heading drift ~2-3 deg per minute (1-sigma)
@@ -244,6 +248,9 @@ class SimBackend {
   // Per-run calibration errors actually drawn (for tests of the noise model).
   double left_wheel_scale() const { return left_scale_; }
   double right_wheel_scale() const { return right_scale_; }
+  // True effective track width over the nominal robot.wheel_base_m.
+  double track_width_scale() const { return track_width_scale_; }
+  double gyro_scale() const { return gyro_scale_; }
   double gyro_bias_rad_s() const { return gyro_bias_rad_s_; }
 
   // Renders one planar depth scan (no noise) from a world-frame pose into ranges_m (width_px
@@ -305,6 +312,7 @@ class SimBackend {
   // Encoders.
   double left_scale_ = 1.0;
   double right_scale_ = 1.0;
+  double track_width_scale_ = 1.0;
   double left_wheel_m_ = 0.0;
   double right_wheel_m_ = 0.0;
   hal::TimeNs odometry_stamp_ns_ = 0;
