@@ -96,7 +96,9 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
   }
 
   double step_m = 0.0;
+  double raw_step_m = 0.0;
   double encoder_turn = 0.0;
+  double raw_encoder_turn = 0.0;
   double odometry_dt = 0.0;
   if (odometry_valid) {
     if (have_odometry_) {
@@ -106,8 +108,13 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
           std::fabs(dr) > options_.max_wheel_step_m) {
         health = DeadReckoningHealth::encoder_fault;
       } else {
-        step_m = 0.5 * (dl + dr);
-        encoder_turn = (dr - dl) / options_.wheel_base_m;
+        raw_step_m = 0.5 * (dl + dr);
+        raw_encoder_turn = (dr - dl) / options_.wheel_base_m;
+        const double left_m = dl / calibration_.left_wheel_scale;
+        const double right_m = dr / calibration_.right_wheel_scale;
+        step_m = 0.5 * (left_m + right_m);
+        encoder_turn =
+            (right_m - left_m) / (options_.wheel_base_m * calibration_.track_width_scale);
         odometry_dt = hal::to_seconds(odometry.stamp_ns - last_odometry_.stamp_ns);
       }
     }
@@ -118,15 +125,21 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
   }
   update_bias(odometry,
               odometry_valid && health != DeadReckoningHealth::encoder_fault && have_odometry_ &&
-                  step_m == 0.0 && encoder_turn == 0.0,
+                  raw_step_m == 0.0 && raw_encoder_turn == 0.0,
               gyro_ok ? samples : nullptr, gyro_ok ? count : 0);
-  const double turn = gyro_ok ? gyro_turn : encoder_turn;
+  const double turn = gyro_ok ? gyro_turn / calibration_.gyro_scale : encoder_turn;
   // Midpoint heading: exact for constant curvature to second order.
   const double mid_yaw = pose_.yaw + 0.5 * turn;
   const CosSin heading = cos_sin(mid_yaw);
   pose_.x += step_m * heading.cos;
   pose_.y += step_m * heading.sin;
   pose_.yaw = wrap_angle(pose_.yaw + turn);
+  const double raw_turn = gyro_ok ? gyro_turn : raw_encoder_turn;
+  const CosSin raw_heading = cos_sin(raw_pose_.yaw + 0.5 * raw_turn);
+  raw_pose_.x += raw_step_m * raw_heading.cos;
+  raw_pose_.y += raw_step_m * raw_heading.sin;
+  raw_pose_.yaw = wrap_angle(raw_pose_.yaw + raw_turn);
+  raw_distance_m_ += std::fabs(raw_step_m);
   distance_m_ += std::fabs(step_m);
   rotation_rad_ += std::fabs(turn);
   if (odometry_dt > 0.0) linear_velocity_m_s_ = step_m / odometry_dt;

@@ -6,6 +6,7 @@
 // exactly no motion), because a MEMS gyro's bias wanders during a run.
 #include <cstddef>
 
+#include "algos/estimation/odometry_calibrator.hpp"
 #include "hal/base_drive.hpp"
 #include "hal/core/pose2.hpp"
 #include "hal/core/status.hpp"
@@ -44,8 +45,19 @@ class DeadReckoning {
   DeadReckoningHealth update(const hal::WheelOdometry& odometry, bool odometry_valid,
                              const hal::ImuSample* samples, std::size_t count);
 
+  // The odometry calibration applied to every later update (encoder metres per true metre of
+  // each wheel, true over nominal track width, gyro radians per true radian); 1 = none.
+  void set_calibration(const OdometryCalibration& calibration) { calibration_ = calibration; }
+  const OdometryCalibration& calibration() const { return calibration_; }
+
   // Pose in the odometry frame (identity at start-up), and travelled distance / rotation.
   const Pose2& pose() const { return pose_; }
+  // The same integrated without the calibration (what the calibrator compares the scans with),
+  // its distance, and the encoders' last raw cumulative travel.
+  const Pose2& raw_pose() const { return raw_pose_; }
+  double raw_distance_m() const { return raw_distance_m_; }
+  double raw_left_wheel_m() const { return last_odometry_.left_wheel_m; }
+  double raw_right_wheel_m() const { return last_odometry_.right_wheel_m; }
   double distance_m() const { return distance_m_; }
   double rotation_rad() const { return rotation_rad_; }
   // Rates estimated over the last update.
@@ -57,7 +69,10 @@ class DeadReckoning {
                    const hal::ImuSample* samples, std::size_t count);
 
   DeadReckoningOptions options_;
+  OdometryCalibration calibration_;
   Pose2 pose_;
+  Pose2 raw_pose_;
+  double raw_distance_m_ = 0.0;
   bool have_odometry_ = false;
   hal::WheelOdometry last_odometry_;
   bool calibrated_ = false;
