@@ -6,6 +6,74 @@
 
 namespace sae::algos {
 
+namespace {
+
+// Solves the 3x3 system A x = b by Gaussian elimination with partial pivoting; false if singular.
+bool solve3(const double* a_in, const double* b_in, double* x) {
+  double a[3][4];
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) a[r][c] = a_in[3 * r + c];
+    a[r][3] = b_in[r];
+  }
+  for (int col = 0; col < 3; ++col) {
+    int pivot = col;
+    for (int r = col + 1; r < 3; ++r)
+      if (std::fabs(a[r][col]) > std::fabs(a[pivot][col])) pivot = r;
+    if (!(std::fabs(a[pivot][col]) > 1e-12)) return false;
+    if (pivot != col)
+      for (int c = 0; c < 4; ++c) {
+        const double t = a[col][c];
+        a[col][c] = a[pivot][c];
+        a[pivot][c] = t;
+      }
+    for (int r = col + 1; r < 3; ++r) {
+      const double f = a[r][col] / a[col][col];
+      for (int c = col; c < 4; ++c) a[r][c] -= f * a[col][c];
+    }
+  }
+  for (int r = 2; r >= 0; --r) {
+    double sum = a[r][3];
+    for (int c = r + 1; c < 3; ++c) sum -= a[r][c] * x[c];
+    x[r] = sum / a[r][r];
+  }
+  return true;
+}
+
+// Eigen-decomposition of the symmetric 2x2 [[a, b], [b, d]]: values l0 >= l1, unit vectors.
+void eigen2(double a, double b, double d, double* l, double* v0, double* v1) {
+  const double mean = 0.5 * (a + d);
+  const double half = 0.5 * (a - d);
+  const double radius = std::sqrt(half * half + b * b);
+  l[0] = mean + radius;
+  l[1] = mean - radius;
+  if (radius <= 1e-15 * (std::fabs(mean) + 1e-300)) {
+    v0[0] = 1.0, v0[1] = 0.0;
+  } else {
+    // (b, l0 - a) or (l0 - d, b): take the better conditioned.
+    double x = b, y = l[0] - a;
+    if (std::fabs(l[0] - d) > std::fabs(y)) {
+      x = l[0] - d;
+      y = b;
+    }
+    const double n = std::sqrt(x * x + y * y);
+    v0[0] = x / n, v0[1] = y / n;
+  }
+  v1[0] = -v0[1], v1[1] = v0[0];
+}
+
+// One scalar Kalman update with outlier gating; false when the innovation is rejected.
+bool scalar_update(double& x, double& p, double z, double r, double gate_sigma) {
+  const double innovation = z - x;
+  const double s = p + r;
+  if (innovation * innovation > gate_sigma * gate_sigma * s) return false;
+  const double k = p / s;
+  x += k * innovation;
+  p *= (1.0 - k);
+  return true;
+}
+
+}  // namespace
+
 Status OdometryCalibrationOptions::validate() const {
   ValidationReport report("odometry calibration");
   report.require(max_reference_back >= 1 && max_reference_back <= 16,
@@ -23,11 +91,17 @@ Status OdometryCalibrationOptions::validate() const {
   report.require_range("odometry_calibration.min_correspondence_m", min_correspondence_m, 0.005,
                        max_correspondence_m, "m");
   report.require(search_beams <= 32, "odometry_calibration.search_beams must be within [0, 32]");
-  report.require_range("odometry_calibration.normal_gap_m", normal_gap_m, 0.005, 1.0, "m");
+  report.require(normal_beams >= 2 && normal_beams <= 32,
+                 "odometry_calibration.normal_beams must be within [2, 32]");
+  report.require_range("odometry_calibration.normal_gap_m", normal_gap_m, 0.005, 2.0, "m");
+  report.require_range("odometry_calibration.max_normal_spread", max_normal_spread, 0.0, 1.0, "");
+  report.require_range("odometry_calibration.point_sigma_quadratic_per_m",
+                       point_sigma_quadratic_per_m, 0.0, 1.0, "1/m");
+  report.require_range("odometry_calibration.max_range_m", max_range_m, 0.1, 100.0, "m");
   report.require(min_inliers >= 3, "odometry_calibration.min_inliers must be at least 3");
   report.require_range("odometry_calibration.point_sigma_m", point_sigma_m, 1e-4, 1.0, "m");
-  report.require_range("odometry_calibration.max_residual_rms_m", max_residual_rms_m, 1e-4, 1.0,
-                       "m");
+  report.require_range("odometry_calibration.max_residual_rms_sigmas", max_residual_rms_sigmas, 0.1,
+                       100.0, "sigma");
   report.require_range("odometry_calibration.min_direction_share", min_direction_share, 0.0, 1.0,
                        "");
   report.require_range("odometry_calibration.min_interval_distance_m", min_interval_distance_m, 0.0,
@@ -122,7 +196,10 @@ void OdometryCalibrator::points_of(std::size_t slot_index, Point* out, bool with
     Point& p = out[b];
     p = Point{};
     const double range = ranges[b];
-    if (!(range > 0.0) || !std::isfinite(range)) continue;
+    if (!(range > 0.0) || !std::isfinite(range) || range > options_.max_range_m) continue;
+    const double sigma =
+        options_.point_sigma_m + options_.point_sigma_quadratic_per_m * range * range;
+    p.information = 1.0 / (sigma * sigma);
     const CosSin cs = cos_sin(bearing_rad_[b]);
     const Point2 base = mount_.transform(Point2{range * cs.cos, range * cs.sin});
     p.x = base.x;
@@ -131,22 +208,46 @@ void OdometryCalibrator::points_of(std::size_t slot_index, Point* out, bool with
   }
   if (!with_normals) return;
   const double gap2 = options_.normal_gap_m * options_.normal_gap_m;
-  const auto near = [&](std::size_t a, std::size_t b) {
-    const double dx = out[a].x - out[b].x, dy = out[a].y - out[b].y;
-    return out[a].valid && out[b].valid && dx * dx + dy * dy <= gap2;
-  };
+  const std::size_t k = options_.normal_beams;
   for (std::size_t b = 0; b < beams_; ++b) {
     if (!out[b].valid) continue;
-    const bool before = b > 0 && near(b - 1, b);
-    const bool after = b + 1 < beams_ && near(b + 1, b);
-    if (!before && !after) continue;
-    const std::size_t from = before ? b - 1 : b;
-    const std::size_t to = after ? b + 1 : b;
-    const double tx = out[to].x - out[from].x, ty = out[to].y - out[from].y;
-    const double norm = std::sqrt(tx * tx + ty * ty);
-    if (!(norm > 1e-9)) continue;
-    out[b].nx = -ty / norm;
-    out[b].ny = tx / norm;
+    const std::size_t first = b > k ? b - k : 0;
+    const std::size_t last = b + k < beams_ ? b + k : beams_ - 1;
+    double sx = 0.0, sy = 0.0;
+    std::size_t n = 0;
+    for (std::size_t i = first; i <= last; ++i) {
+      if (!out[i].valid) continue;
+      const double dx = out[i].x - out[b].x, dy = out[i].y - out[b].y;
+      if (dx * dx + dy * dy > gap2) continue;
+      sx += dx;
+      sy += dy;
+      ++n;
+    }
+    if (n < 4) continue;
+    const double mx = sx / static_cast<double>(n), my = sy / static_cast<double>(n);
+    double cxx = 0.0, cxy = 0.0, cyy = 0.0;
+    for (std::size_t i = first; i <= last; ++i) {
+      if (!out[i].valid) continue;
+      const double dx = out[i].x - out[b].x, dy = out[i].y - out[b].y;
+      if (dx * dx + dy * dy > gap2) continue;
+      cxx += (dx - mx) * (dx - mx);
+      cxy += (dx - mx) * (dy - my);
+      cyy += (dy - my) * (dy - my);
+    }
+    double l[2], along[2], across[2];
+    eigen2(cxx, cxy, cyy, l, along, across);
+    if (!(l[0] > 0.0) || l[1] > options_.max_normal_spread * options_.max_normal_spread * l[0])
+      continue;
+    out[b].nx = across[0];
+    out[b].ny = across[1];
+    out[b].lx = out[b].x + mx;
+    out[b].ly = out[b].y + my;
+    // The weight from the fitted line's range, so that it does not depend on this point's noise.
+    const Point2 sensor = mount_.inverse().transform(Point2{out[b].lx, out[b].ly});
+    const double range = length(sensor.x, sensor.y);
+    const double sigma =
+        options_.point_sigma_m + options_.point_sigma_quadratic_per_m * range * range;
+    out[b].information = 1.0 / (sigma * sigma);
   }
 }
 
@@ -198,12 +299,13 @@ std::uint64_t OdometryCalibrator::iterate(double gate_m) {
   for (double& h : hessian_) h = 0.0;
   for (double& g : gradient_) g = 0.0;
   residual_sum_ = 0.0;
+  weight_sum_ = 0.0;
   inliers_ = 0;
   std::uint64_t work = 0;
   const CosSin rot = cos_sin(estimate_.yaw);
   const Pose2 sensor_from_base = mount_.inverse();
   const double gate2 = gate_m * gate_m;
-  const double huber = options_.point_sigma_m;
+  const double huber_sigmas = 2.0;
   const std::size_t w = options_.search_beams;
   for (std::size_t b = 0; b < beams_; ++b) {
     const Point& q = current_points_[b];
@@ -232,86 +334,24 @@ std::uint64_t OdometryCalibrator::iterate(double gate_m) {
     }
     if (match == beams_) continue;
     const Point& p = reference_points_[match];
-    const double e = p.nx * (x - p.x) + p.ny * (y - p.y);
+    // The distance to the fitted line, not to the noisy point itself.
+    const double e = p.nx * (x - p.lx) + p.ny * (y - p.ly);
     const double j[3] = {p.nx, p.ny, -p.nx * oy + p.ny * ox};
-    const double weight = std::fabs(e) <= huber ? 1.0 : huber / std::fabs(e);
+    // Weighted by the noisier of the two points; Huber on the residual in sigmas.
+    const double information = p.information;
+    const double normalised = std::fabs(e) * std::sqrt(information);
+    const double weight =
+        information * (normalised <= huber_sigmas ? 1.0 : huber_sigmas / normalised);
+    weight_sum_ += information;
     for (int r = 0; r < 3; ++r) {
       gradient_[r] += weight * j[r] * e;
       for (int c = 0; c < 3; ++c) hessian_[3 * r + c] += weight * j[r] * j[c];
     }
-    residual_sum_ += e * e;
+    residual_sum_ += e * e * information;
     ++inliers_;
   }
   return work;
 }
-
-namespace {
-
-// Solves the 3x3 system A x = b by Gaussian elimination with partial pivoting; false if singular.
-bool solve3(const double* a_in, const double* b_in, double* x) {
-  double a[3][4];
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) a[r][c] = a_in[3 * r + c];
-    a[r][3] = b_in[r];
-  }
-  for (int col = 0; col < 3; ++col) {
-    int pivot = col;
-    for (int r = col + 1; r < 3; ++r)
-      if (std::fabs(a[r][col]) > std::fabs(a[pivot][col])) pivot = r;
-    if (!(std::fabs(a[pivot][col]) > 1e-12)) return false;
-    if (pivot != col)
-      for (int c = 0; c < 4; ++c) {
-        const double t = a[col][c];
-        a[col][c] = a[pivot][c];
-        a[pivot][c] = t;
-      }
-    for (int r = col + 1; r < 3; ++r) {
-      const double f = a[r][col] / a[col][col];
-      for (int c = col; c < 4; ++c) a[r][c] -= f * a[col][c];
-    }
-  }
-  for (int r = 2; r >= 0; --r) {
-    double sum = a[r][3];
-    for (int c = r + 1; c < 3; ++c) sum -= a[r][c] * x[c];
-    x[r] = sum / a[r][r];
-  }
-  return true;
-}
-
-// Eigen-decomposition of the symmetric 2x2 [[a, b], [b, d]]: values l0 >= l1, unit vectors.
-void eigen2(double a, double b, double d, double* l, double* v0, double* v1) {
-  const double mean = 0.5 * (a + d);
-  const double half = 0.5 * (a - d);
-  const double radius = std::sqrt(half * half + b * b);
-  l[0] = mean + radius;
-  l[1] = mean - radius;
-  if (radius <= 1e-15 * (std::fabs(mean) + 1e-300)) {
-    v0[0] = 1.0, v0[1] = 0.0;
-  } else {
-    // (b, l0 - a) or (l0 - d, b): take the better conditioned.
-    double x = b, y = l[0] - a;
-    if (std::fabs(l[0] - d) > std::fabs(y)) {
-      x = l[0] - d;
-      y = b;
-    }
-    const double n = std::sqrt(x * x + y * y);
-    v0[0] = x / n, v0[1] = y / n;
-  }
-  v1[0] = -v0[1], v1[1] = v0[0];
-}
-
-// One scalar Kalman update with outlier gating; false when the innovation is rejected.
-bool scalar_update(double& x, double& p, double z, double r, double gate_sigma) {
-  const double innovation = z - x;
-  const double s = p + r;
-  if (innovation * innovation > gate_sigma * gate_sigma * s) return false;
-  const double k = p / s;
-  x += k * innovation;
-  p *= (1.0 - k);
-  return true;
-}
-
-}  // namespace
 
 std::uint64_t OdometryCalibrator::step() {
   if (!options_.enabled || beams_ == 0) return 0;
@@ -355,15 +395,16 @@ void OdometryCalibrator::finish_match() {
   ++matches_;
   const double rms =
       inliers_ > 0 ? std::sqrt(residual_sum_ / static_cast<double>(inliers_)) : 1e300;
-  if (inliers_ < options_.min_inliers || rms > options_.max_residual_rms_m) {
+  if (inliers_ < options_.min_inliers || rms > options_.max_residual_rms_sigmas) {
     ++matches_rejected_;
     return;
   }
   last_match_ = estimate_;
   last_inliers_ = inliers_;
   const double* h = hessian_;
-  const double sigma2 = options_.point_sigma_m * options_.point_sigma_m *
-                        options_.measurement_inflation * options_.measurement_inflation;
+  // The Hessian is already information (1/sigma^2 weights); inflated since the points' errors
+  // are not independent.
+  const double sigma2 = options_.measurement_inflation * options_.measurement_inflation;
   // Translation information with the rotation marginalised out (the rotation is estimated too).
   double a = h[0], b = h[1], d = h[4];
   if (h[8] > 1e-12) {
@@ -373,7 +414,7 @@ void OdometryCalibrator::finish_match() {
   }
   double l[2], v0[2], v1[2];
   eigen2(a, b, d, l, v0, v1);
-  const double threshold = options_.min_direction_share * static_cast<double>(inliers_);
+  const double threshold = options_.min_direction_share * weight_sum_;
   double info[3] = {0.0, 0.0, 0.0};  // xx, xy, yy of the kept directions, 1/m^2
   const double* vectors[2] = {v0, v1};
   for (int i = 0; i < 2; ++i) {
@@ -449,7 +490,8 @@ void OdometryCalibrator::finish_match() {
     applied_.right_wheel_scale = wheels ? e.right_wheel_scale : mean;
     if (wheels) applied_.track_width_scale = e.track_width_scale;
   }
-  if (std::sqrt(gyro_p_) < options_.apply_sigma) applied_.gyro_scale = 1.0 / gyro_c_;
+  if (options_.apply_gyro_scale && std::sqrt(gyro_p_) < options_.apply_sigma)
+    applied_.gyro_scale = 1.0 / gyro_c_;
 }
 
 void OdometryCalibrator::update_wheels(const Record& from, const Record& to) {
@@ -457,9 +499,9 @@ void OdometryCalibrator::update_wheels(const Record& from, const Record& to) {
   const double right = to.raw_right_m - from.raw_right_m;
   const double travel = std::fabs(left) + std::fabs(right);
   if (!(travel > 1e-3) || !std::isfinite(travel)) return;
-  // Model: R - L = b_eff * turn + delta * distance, with the true turn from the calibrated gyro
-  // and the true distance from the distance scale.
-  const double turn = wrap_angle(to.raw_pose.yaw - from.raw_pose.yaw) * gyro_c_;
+  // Model: R - L = b_eff * turn + delta * distance, with the true turn from the gyro as the dead
+  // reckoning calibrates it and the true distance from the distance scale.
+  const double turn = wrap_angle(to.raw_pose.yaw - from.raw_pose.yaw) / applied_.gyro_scale;
   const double distance = 0.5 * (left + right) * distance_c_;
   const double hm[2] = {turn, distance};
   const double y = right - left;

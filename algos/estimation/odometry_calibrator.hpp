@@ -29,36 +29,47 @@
 namespace sae::algos {
 
 struct OdometryCalibrationOptions {
-  bool enabled = true;
+  bool enabled = false;
   // Reference choice: the oldest of the last max_reference_back keyframes whose raw motion to the
   // new one is within these bounds (a longer baseline measures the scale more precisely).
-  std::size_t max_reference_back = 3;     // keyframes
+  std::size_t max_reference_back = 5;     // keyframes
   double max_reference_turn_rad = 0.45;   // rad
-  double max_reference_distance_m = 1.2;  // m
+  double max_reference_distance_m = 1.5;  // m
   // ICP.
   std::size_t icp_iterations = 15;
   std::size_t iterations_per_tick = 5;
-  double max_correspondence_m = 0.20;  // first iteration's gate (m)
-  double min_correspondence_m = 0.05;  // last iteration's gate (m)
+  double max_correspondence_m = 0.10;  // first iteration's gate (m)
+  double min_correspondence_m = 0.03;  // last iteration's gate (m)
   std::size_t search_beams = 3;        // reference beams searched each side of the projection
-  double normal_gap_m = 0.10;          // neighbouring points farther apart give no normal (m)
-  std::size_t min_inliers = 40;        // fewer correspondences: the match is discarded
-  double point_sigma_m = 0.02;         // range noise of one point along its normal (m)
-  double max_residual_rms_m = 0.03;    // a worse fit is discarded (m)
+  // Reference normals: a line fitted to the points within normal_beams each side and within
+  // normal_gap_m of the centre point (at least 4 of them, flat enough).
+  std::size_t normal_beams = 6;
+  double normal_gap_m = 0.20;      // m
+  double max_normal_spread = 0.5;  // sigma across the line over sigma along it, at most
+  std::size_t min_inliers = 40;    // fewer correspondences: the match is discarded
+  // Range noise of a point, sigma = base + quadratic * range^2 (the depth sensor's): far points
+  // weigh less. point_sigma_m is also the Huber threshold on the residual.
+  double point_sigma_m = 0.005;                // m
+  double point_sigma_quadratic_per_m = 0.005;  // 1/m
+  double max_range_m = 3.5;                    // farther points are not matched (m)
+  double max_residual_rms_sigmas = 2.5;  // a worse fit (rms residual in point sigmas) is discarded
   // Degeneracy: a translation direction is constrained when its eigenvalue of the (rotation-
   // marginalised) information is at least this share of the inliers (1 = every normal along it).
   double min_direction_share = 0.08;
   // Filters.
   double min_interval_distance_m = 0.15;  // shorter raw translation: no distance update (m)
   double min_interval_turn_rad = 0.12;    // smaller raw turn: no gyro update (rad)
-  double measurement_inflation = 3.0;     // ICP's information is optimistic (correlated noise)
+  double measurement_inflation = 2.0;     // ICP's information is optimistic (correlated noise)
   double gyro_turn_sigma_rad = 0.002;     // turn noise of an interval besides the match (rad)
   double wheel_slip_sigma_m_per_sqrt_m = 0.005;  // encoder noise: sigma * sqrt(wheel travel)
   double prior_scale_sigma = 0.05;               // prior of each scale (fraction)
   double prior_track_width_sigma = 0.05;         // prior of the track width (fraction)
   double outlier_gate_sigma = 3.0;               // innovations beyond this many sigma are rejected
   double apply_sigma = 0.0015;                   // a figure is applied once its sigma is below this
-  double converged_sigma = 0.001;  // distance_m_at_first_converged: distance sigma below
+  // The gyro scale is estimated and reported, but applied only when set: its estimate is biased by
+  // up to 1 % on noisy scans (tests/test_odometry_calibration.cpp), five times the simulated error.
+  bool apply_gyro_scale = false;
+  double converged_sigma = 0.0015;  // distance_m_at_first_converged: wheel-scale sigma below this
 
   Status validate() const;
 };
@@ -129,6 +140,8 @@ class OdometryCalibrator {
   struct Point {
     double x = 0.0, y = 0.0;
     double nx = 0.0, ny = 0.0;  // unit normal; 0, 0: none
+    double lx = 0.0, ly = 0.0;  // a point of the fitted line (the window's mean)
+    double information = 0.0;   // 1 / sigma^2 along the beam (1/m^2)
     bool valid = false;
   };
   std::size_t slot(std::uint64_t sequence) const { return sequence % slots_; }
@@ -162,6 +175,7 @@ class OdometryCalibrator {
   double hessian_[9] = {};
   double gradient_[3] = {};
   double residual_sum_ = 0.0;
+  double weight_sum_ = 0.0;  // sum of 1 / sigma^2 of the inliers
   std::size_t inliers_ = 0;
 
   // Filters: distance scale c = true / raw (state and variance), gyro scale cg = true / raw, and
