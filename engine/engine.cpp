@@ -74,6 +74,8 @@ Status Engine::configure(const EngineOptions& options) {
               algos::KeyframeStore::bytes_required(options.keyframes, beams));
   budget_.add("depth frame", depth_pixels * sizeof(float));
   budget_.add("scan", 2 * beams * sizeof(float) + beams * 2 * sizeof(double));
+  budget_.add("odometry calibration",
+              algos::OdometryCalibrator::bytes_required(options.odometry_calibration, beams));
   budget_.add("imu batch", options.imu_batch_capacity * sizeof(hal::ImuSample));
   budget_.add("motion planner", algos::MotionPlanner::bytes_required(motion_options));
   budget_.add("mission", mission_.bytes_required());
@@ -109,6 +111,16 @@ Status Engine::configure(const EngineOptions& options) {
   if (!s) return s;
   ranges_.reserve_capacity(beams);
   ranges_.resize(beams, 0.0f);
+  {
+    FixedVector<double> bearings;
+    bearings.reserve_capacity(std::max<std::size_t>(beams, 1));
+    for (std::size_t b = 0; b < beams; ++b) bearings.push_back(scan_geometry_.bearing_rad(b));
+    algos::OdometryCalibrationOptions calibration = options.odometry_calibration;
+    if (beams < 2) calibration.enabled = false;
+    s = calibrator_.configure(calibration, beams, bearings.data(), scan_geometry_.mount(),
+                              limits_.wheel_base_m);
+    if (!s && calibration.enabled) return s;
+  }
   imu_batch_.reserve_capacity(options.imu_batch_capacity);
   imu_batch_.resize(options.imu_batch_capacity);
   s = motion_.reserve(motion_options);
@@ -268,6 +280,9 @@ void Engine::update_perception(hal::TimeNs now_ns) {
     k.odometry_pose = dead_reckoning_.pose();
     if (keyframes_.add(k, ranges_.data())) {
       keyframe_policy_.taken(pose_map_, now_ns);
+      calibrator_.add_keyframe(
+          ranges_.data(), dead_reckoning_.raw_pose(), dead_reckoning_.raw_left_wheel_m(),
+          dead_reckoning_.raw_right_wheel_m(), dead_reckoning_.raw_distance_m());
       add_keyframe();
     } else
       ++counters_.keyframes_refused_capacity;
@@ -382,6 +397,9 @@ void Engine::tick() {
     cost_.work(TickStage::relocaliser) +=
         relocaliser_.step(saved_map_->features(), saved_poses_.data());
   start = charge(TickStage::relocaliser, start);
+  cost_.work(TickStage::calibration) += calibrator_.step();
+  dead_reckoning_.set_calibration(calibrator_.calibration());
+  start = charge(TickStage::calibration, start);
   if (state_ == EngineState::calibrating && dead_reckoning_.calibrated())
     state_ = EngineState::running;
 

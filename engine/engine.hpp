@@ -8,6 +8,7 @@
 #include <string>
 
 #include "algos/estimation/dead_reckoning.hpp"
+#include "algos/estimation/odometry_calibrator.hpp"
 #include "algos/mapping/keyframe_store.hpp"
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
@@ -90,6 +91,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
                                      const Eigen::Matrix3d& information);
   double distance_m() const { return dead_reckoning_.distance_m(); }
   const algos::DeadReckoning& dead_reckoning() const { return dead_reckoning_; }
+  const algos::OdometryCalibrator& odometry_calibrator() const { return calibrator_; }
   const EngineOptions& options() const { return options_; }
 
  private:
@@ -146,6 +148,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
 
   // Perception.
   algos::DeadReckoning dead_reckoning_;
+  algos::OdometryCalibrator calibrator_;
   algos::ScanGeometry scan_geometry_;
   algos::ScanExtractor scan_extractor_;
   FixedVector<float> ranges_;

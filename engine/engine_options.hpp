@@ -44,6 +44,9 @@ struct EngineOptions {
   algos::KeyframePolicyOptions keyframe_policy;
   algos::KeyframeStoreOptions keyframes;
   algos::DeadReckoningOptions dead_reckoning;
+  // Wheel and gyro scale estimated from the keyframes' depth scans, applied to dead reckoning
+  // (and so to the odometry edges of the pose graph) once converged.
+  algos::OdometryCalibrationOptions odometry_calibration;
   SlamOptions slam;
   VisualOptions visual;
   RelocalisationOptions relocalisation;

@@ -20,6 +20,8 @@ const char* to_string(TickStage stage) {
       return "mission";
     case TickStage::motion:
       return "motion";
+    case TickStage::calibration:
+      return "calibration";
   }
   return "?";
 }

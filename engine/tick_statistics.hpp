@@ -21,8 +21,9 @@ enum class TickStage : std::uint8_t {
   snapshot,     // the world snapshot
   mission,      // the state machine and its planners
   motion,       // the local planner's command
+  calibration,  // odometry calibration: scan matching of keyframes, calibration filters
 };
-constexpr std::size_t kTickStageCount = 7;
+constexpr std::size_t kTickStageCount = 8;
 const char* to_string(TickStage stage);
 
 // One tick's figures, filled by the engine as the stages run.

@@ -893,6 +893,44 @@ int main(int argc, char** argv) {
       .value("zero_velocity_holds", engine.counters().zero_velocity_holds)
       .value("zero_velocity_holds_timed_out", engine.counters().zero_velocity_holds_timed_out)
       .value("keyframes_refused_capacity", engine.counters().keyframes_refused_capacity);
+  // The engine's odometry calibration next to the simulator's true values (read from the sim
+  // backend here, never by the engine). Scales are encoder (gyro) units per true unit.
+  {
+    const algos::OdometryCalibrator& calibrator = engine.odometry_calibrator();
+    const algos::OdometryCalibration estimate = calibrator.estimate();
+    const algos::OdometryCalibration& applied = calibrator.calibration();
+    const double true_mean = 0.5 * (sim.left_wheel_scale() + sim.right_wheel_scale());
+    const double estimated_mean = 0.5 * (estimate.left_wheel_scale + estimate.right_wheel_scale);
+    json.begin_object("odometry_calibration")
+        .value("enabled", engine.options().odometry_calibration.enabled)
+        .value("wheel_scale_left", estimate.left_wheel_scale)
+        .value("wheel_scale_right", estimate.right_wheel_scale)
+        .value("track_width_scale", estimate.track_width_scale)
+        .value("gyro_scale", estimate.gyro_scale)
+        .value("wheel_scale_sigma", calibrator.distance_scale_sigma())
+        .value("wheel_difference_sigma", calibrator.wheel_difference_sigma())
+        .value("gyro_scale_sigma", calibrator.gyro_scale_sigma())
+        .value("applied_wheel_scale_left", applied.left_wheel_scale)
+        .value("applied_wheel_scale_right", applied.right_wheel_scale)
+        .value("applied_track_width_scale", applied.track_width_scale)
+        .value("applied_gyro_scale", applied.gyro_scale)
+        .value("true_wheel_scale_left", sim.left_wheel_scale())
+        .value("true_wheel_scale_right", sim.right_wheel_scale())
+        .value("true_track_width_scale", sim.track_width_scale())
+        .value("true_gyro_scale", sim.gyro_scale())
+        .value("wheel_scale_error", estimated_mean / true_mean - 1.0)
+        .value("gyro_scale_error", estimate.gyro_scale / sim.gyro_scale() - 1.0)
+        .value("matches", calibrator.matches())
+        .value("matches_rejected", calibrator.matches_rejected())
+        .value("updates", calibrator.distance_updates())
+        .value("gyro_updates", calibrator.gyro_updates())
+        .value("wheel_updates", calibrator.wheel_updates())
+        .value("outliers", calibrator.outliers())
+        .value("degenerate_directions", calibrator.degenerate_directions())
+        .value("keyframes_skipped", calibrator.keyframes_skipped())
+        .value("distance_m_at_first_converged", calibrator.distance_m_at_first_converged())
+        .end_object();
+  }
   // The back-end's capacities and how much of them the run used.
   json.begin_object("slam")
       .value("graph_nodes", static_cast<std::uint64_t>(engine.slam().graph().node_count()))
