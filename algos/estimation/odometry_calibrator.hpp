@@ -29,7 +29,7 @@
 namespace sae::algos {
 
 struct OdometryCalibrationOptions {
-  bool enabled = false;
+  bool enabled = true;
   // Reference choice: the oldest of the last max_reference_back keyframes whose raw motion to the
   // new one is within these bounds (a longer baseline measures the scale more precisely).
   std::size_t max_reference_back = 5;     // keyframes

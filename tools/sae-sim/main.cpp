@@ -246,6 +246,18 @@ class Recorder final : public engine::TickObserver {
       keyframe_truth.push_back(sim_.true_start_pose().inverse().compose(sim_.true_pose()));
       keyframe_distance_m.push_back(engine_.distance_m());
     }
+    // The calibration estimate against the truth at fixed distances driven (the target is
+    // stated at 30 m).
+    while (calibration_checkpoint_ < kCalibrationCheckpoints &&
+           engine_.distance_m() >= kCalibrationCheckpointM[calibration_checkpoint_]) {
+      const algos::OdometryCalibration e = engine_.odometry_calibrator().estimate();
+      const double truth_mean = 0.5 * (sim_.left_wheel_scale() + sim_.right_wheel_scale());
+      calibration_at_distance.push_back(
+          {kCalibrationCheckpointM[calibration_checkpoint_],
+           0.5 * (e.left_wheel_scale + e.right_wheel_scale) / truth_mean - 1.0,
+           engine_.odometry_calibrator().distance_scale_sigma()});
+      ++calibration_checkpoint_;
+    }
     const double t = hal::to_seconds(now_ns);
     // Each new contact is kept with where it happened, so that a collision can be found on the
     // map and classified without rerunning.
@@ -271,6 +283,15 @@ class Recorder final : public engine::TickObserver {
     Pose2 believed;  // what the engine thought at that tick
   };
   static constexpr std::size_t kCollisionEventsKept = 16;
+  struct CalibrationCheckpoint {
+    double distance_m;
+    double wheel_scale_error;
+    double wheel_scale_sigma;
+  };
+  static constexpr std::size_t kCalibrationCheckpoints = 5;
+  static constexpr double kCalibrationCheckpointM[kCalibrationCheckpoints] = {10.0, 30.0, 60.0,
+                                                                              100.0, 200.0};
+  std::vector<CalibrationCheckpoint> calibration_at_distance;
   std::vector<CollisionEvent> collision_events;
   std::vector<hal::TimeNs> stamps;
   std::vector<Pose2> believed;
@@ -285,6 +306,7 @@ class Recorder final : public engine::TickObserver {
   bool quiet_;
   double next_report_s_ = 0.0;
   std::uint64_t collisions_seen_ = 0;
+  std::size_t calibration_checkpoint_ = 0;
 };
 
 // The relocalisation test's mission: the robot stands where it is put (no plan, zero commands).
@@ -928,8 +950,15 @@ int main(int argc, char** argv) {
         .value("outliers", calibrator.outliers())
         .value("degenerate_directions", calibrator.degenerate_directions())
         .value("keyframes_skipped", calibrator.keyframes_skipped())
-        .value("distance_m_at_first_converged", calibrator.distance_m_at_first_converged())
-        .end_object();
+        .value("distance_m_at_first_converged", calibrator.distance_m_at_first_converged());
+    json.begin_array("at_distance");
+    for (const auto& c : recorder.calibration_at_distance)
+      json.begin_object()
+          .value("distance_m", c.distance_m)
+          .value("wheel_scale_error", c.wheel_scale_error)
+          .value("wheel_scale_sigma", c.wheel_scale_sigma)
+          .end_object();
+    json.end_array().end_object();
   }
   // The back-end's capacities and how much of them the run used.
   json.begin_object("slam")
