@@ -248,6 +248,18 @@ class Recorder final : public engine::TickObserver {
       keyframe_truth.push_back(sim_.true_start_pose().inverse().compose(sim_.true_pose()));
       keyframe_distance_m.push_back(engine_.distance_m());
     }
+    // The calibration estimate against the truth at fixed distances driven (the target is
+    // stated at 30 m).
+    while (calibration_checkpoint_ < kCalibrationCheckpoints &&
+           engine_.distance_m() >= kCalibrationCheckpointM[calibration_checkpoint_]) {
+      const algos::OdometryCalibration e = engine_.odometry_calibrator().estimate();
+      const double truth_mean = 0.5 * (sim_.left_wheel_scale() + sim_.right_wheel_scale());
+      calibration_at_distance.push_back(
+          {kCalibrationCheckpointM[calibration_checkpoint_],
+           0.5 * (e.left_wheel_scale + e.right_wheel_scale) / truth_mean - 1.0,
+           engine_.odometry_calibrator().distance_scale_sigma()});
+      ++calibration_checkpoint_;
+    }
     const double t = hal::to_seconds(now_ns);
     // Each new contact is kept with where it happened, so that a collision can be found on the
     // map and classified without rerunning.
@@ -273,6 +285,15 @@ class Recorder final : public engine::TickObserver {
     Pose2 believed;  // what the engine thought at that tick
   };
   static constexpr std::size_t kCollisionEventsKept = 16;
+  struct CalibrationCheckpoint {
+    double distance_m;
+    double wheel_scale_error;
+    double wheel_scale_sigma;
+  };
+  static constexpr std::size_t kCalibrationCheckpoints = 5;
+  static constexpr double kCalibrationCheckpointM[kCalibrationCheckpoints] = {10.0, 30.0, 60.0,
+                                                                              100.0, 200.0};
+  std::vector<CalibrationCheckpoint> calibration_at_distance;
   std::vector<CollisionEvent> collision_events;
   std::vector<hal::TimeNs> stamps;
   std::vector<Pose2> believed;
@@ -287,6 +308,7 @@ class Recorder final : public engine::TickObserver {
   bool quiet_;
   double next_report_s_ = 0.0;
   std::uint64_t collisions_seen_ = 0;
+  std::size_t calibration_checkpoint_ = 0;
 };
 
 // The relocalisation test's mission: the robot stands where it is put (no plan, zero commands).
@@ -937,6 +959,51 @@ int main(int argc, char** argv) {
       .value("zero_velocity_holds", engine.counters().zero_velocity_holds)
       .value("zero_velocity_holds_timed_out", engine.counters().zero_velocity_holds_timed_out)
       .value("keyframes_refused_capacity", engine.counters().keyframes_refused_capacity);
+  // The engine's odometry calibration next to the simulator's true values (read from the sim
+  // backend here, never by the engine). Scales are encoder (gyro) units per true unit.
+  {
+    const algos::OdometryCalibrator& calibrator = engine.odometry_calibrator();
+    const algos::OdometryCalibration estimate = calibrator.estimate();
+    const algos::OdometryCalibration& applied = calibrator.calibration();
+    const double true_mean = 0.5 * (sim.left_wheel_scale() + sim.right_wheel_scale());
+    const double estimated_mean = 0.5 * (estimate.left_wheel_scale + estimate.right_wheel_scale);
+    json.begin_object("odometry_calibration")
+        .value("enabled", engine.options().odometry_calibration.enabled)
+        .value("wheel_scale_left", estimate.left_wheel_scale)
+        .value("wheel_scale_right", estimate.right_wheel_scale)
+        .value("track_width_scale", estimate.track_width_scale)
+        .value("gyro_scale", estimate.gyro_scale)
+        .value("wheel_scale_sigma", calibrator.distance_scale_sigma())
+        .value("wheel_difference_sigma", calibrator.wheel_difference_sigma())
+        .value("gyro_scale_sigma", calibrator.gyro_scale_sigma())
+        .value("applied_wheel_scale_left", applied.left_wheel_scale)
+        .value("applied_wheel_scale_right", applied.right_wheel_scale)
+        .value("applied_track_width_scale", applied.track_width_scale)
+        .value("applied_gyro_scale", applied.gyro_scale)
+        .value("true_wheel_scale_left", sim.left_wheel_scale())
+        .value("true_wheel_scale_right", sim.right_wheel_scale())
+        .value("true_track_width_scale", sim.track_width_scale())
+        .value("true_gyro_scale", sim.gyro_scale())
+        .value("wheel_scale_error", estimated_mean / true_mean - 1.0)
+        .value("gyro_scale_error", estimate.gyro_scale / sim.gyro_scale() - 1.0)
+        .value("matches", calibrator.matches())
+        .value("matches_rejected", calibrator.matches_rejected())
+        .value("updates", calibrator.distance_updates())
+        .value("gyro_updates", calibrator.gyro_updates())
+        .value("wheel_updates", calibrator.wheel_updates())
+        .value("outliers", calibrator.outliers())
+        .value("degenerate_directions", calibrator.degenerate_directions())
+        .value("keyframes_skipped", calibrator.keyframes_skipped())
+        .value("distance_m_at_first_converged", calibrator.distance_m_at_first_converged());
+    json.begin_array("at_distance");
+    for (const auto& c : recorder.calibration_at_distance)
+      json.begin_object()
+          .value("distance_m", c.distance_m)
+          .value("wheel_scale_error", c.wheel_scale_error)
+          .value("wheel_scale_sigma", c.wheel_scale_sigma)
+          .end_object();
+    json.end_array().end_object();
+  }
   // The back-end's capacities and how much of them the run used.
   json.begin_object("slam")
       .value("graph_nodes", static_cast<std::uint64_t>(engine.slam().graph().node_count()))
