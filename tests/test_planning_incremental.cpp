@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "algos/mapping/occupancy_grid.hpp"
@@ -118,7 +119,7 @@ TEST_CASE("incremental frontier detection equals full detection while a robot sw
   const CellIndex robot0 = map.cell_at(pose.position());
   REQUIRE(incremental.detect(map, robot0) == FrontierStatus::ok);
   Random rng(5);
-  int updates = 0, fallbacks = 0, kept_total = 0;
+  int updates = 0, fallbacks = 0, kept_total = 0, left_locally = 0;
   for (std::size_t w = 1; w < waypoints.size(); ++w) {
     const Point2 from = waypoints[w - 1], to = waypoints[w];
     const double heading = std::atan2(to.y - from.y, to.x - from.x);
@@ -146,12 +147,14 @@ TEST_CASE("incremental frontier detection equals full detection while a robot sw
         REQUIRE(incremental.frontier(i).min_cell_index == incremental.frontier(i).min_cell_index);
       ++updates;
       if (incremental.stats().full_detection) ++fallbacks;
+      if (incremental.stats().left_region > 0) ++left_locally;
       kept_total += static_cast<int>(incremental.stats().kept_frontiers);
     }
   }
-  INFO("updates " << updates << " fallbacks " << fallbacks << " kept " << kept_total);
+  INFO("updates " << updates << " fallbacks " << fallbacks << " kept " << kept_total
+                  << " left locally " << left_locally);
   CHECK(updates > 100);
-  CHECK(fallbacks > 0);            // the noise path ran
+  CHECK(left_locally > 0);         // the noise path ran: cells left R without a full detection
   CHECK(fallbacks < updates / 2);  // most updates were incremental
   CHECK(kept_total > updates);     // frontiers were carried over
   CHECK(full.frontier_count() > 0);
@@ -232,4 +235,144 @@ TEST_CASE("incremental update after a capacity outcome falls back to a full dete
   CHECK(d.stats().full_detection);
   REQUIRE(reference.detect(map, {20, 20}) == FrontierStatus::ok);
   CHECK(groups_of(d, map) == groups_of(reference, map));
+}
+
+namespace {
+// Rows of '.' free, '#' occupied, '?' unknown; row 0 is y = 0.
+OccupancyGrid grid_of(const std::vector<std::string>& rows) {
+  OccupancyGrid g = empty_map(static_cast<int>(rows[0].size()), static_cast<int>(rows.size()));
+  for (std::size_t y = 0; y < rows.size(); ++y)
+    for (std::size_t x = 0; x < rows[y].size(); ++x)
+      g.set_log_odds({static_cast<int>(x), static_cast<int>(y)}, rows[y][x] == '#'   ? 2.0f
+                                                                 : rows[y][x] == '.' ? -2.0f
+                                                                                     : 0.0f);
+  return g;
+}
+
+std::vector<bool> region_of(const FrontierDetector& d, const OccupancyGrid& g) {
+  std::vector<bool> out(g.cell_count());
+  for (std::size_t i = 0; i < g.cell_count(); ++i)
+    out[i] = d.reachable({static_cast<int>(i % static_cast<std::size_t>(g.width())),
+                          static_cast<int>(i / static_cast<std::size_t>(g.width()))});
+  return out;
+}
+}  // namespace
+
+TEST_CASE("cells that leave R are taken out in place while R holds together, else R is searched") {
+  // Two rooms joined by a two-cell door at x = 10; the right room's far end is unknown.
+  const std::vector<std::string> rows = {
+      "####################",   //
+      "#.........#......??#",   //
+      "#.........#......??#",   //
+      "#.........#......??#",   //
+      "#.................??#",  //
+      "#.................??#",  //
+      "#.........#......??#",   //
+      "#.........#......??#",   //
+      "####################",
+  };
+  OccupancyGrid map = grid_of(rows);
+  FrontierOptions o;
+  o.min_frontier_size_m = 0.1;
+  FrontierDetector incremental, full;
+  REQUIRE(incremental.reserve(o, map.width(), map.height()));
+  REQUIRE(full.reserve(o, map.width(), map.height()));
+  const CellIndex robot{3, 4};
+  REQUIRE(incremental.detect(map, robot) == FrontierStatus::ok);
+  REQUIRE(incremental.frontier_count() == 1);  // the unknown band, 7 rows tall
+  CHECK(incremental.reachable({15, 2}));
+
+  // A speck of noise in the left room: R holds together round it.
+  map.set_log_odds({5, 2}, 2.0f);
+  REQUIRE(incremental.update(map, robot, CellBox{5, 2, 5, 2}) == FrontierStatus::ok);
+  CHECK_FALSE(incremental.stats().full_detection);
+  CHECK(incremental.stats().left_region == 1);
+  CHECK_FALSE(incremental.reachable({5, 2}));
+  REQUIRE(full.detect(map, robot) == FrontierStatus::ok);
+  CHECK(groups_of(incremental, map) == groups_of(full, map));
+  CHECK(region_of(incremental, map) == region_of(full, map));
+
+  // The door closes: the right room, and with it the frontier, is cut off.
+  map.set_log_odds({10, 4}, 2.0f);
+  map.set_log_odds({10, 5}, 2.0f);
+  REQUIRE(incremental.update(map, robot, CellBox{10, 4, 10, 5}) == FrontierStatus::ok);
+  CHECK(incremental.stats().full_detection);
+  CHECK(incremental.stats().reason == FullDetectionReason::region_split);
+  CHECK_FALSE(incremental.reachable({15, 2}));
+  CHECK(incremental.frontier_count() == 0);
+  REQUIRE(full.detect(map, robot) == FrontierStatus::ok);
+  CHECK(groups_of(incremental, map) == groups_of(full, map));
+  CHECK(region_of(incremental, map) == region_of(full, map));
+
+  // One door cell opens again, then the half of R beside the robot's wall turns unknown: the door
+  // is a one-cell neck, and R still holds together through it.
+  map.set_log_odds({10, 5}, -2.0f);
+  REQUIRE(incremental.update(map, robot, CellBox{10, 5, 10, 5}) == FrontierStatus::ok);
+  CHECK(incremental.reachable({15, 2}));
+  map.set_log_odds({12, 6}, 0.0f);
+  map.set_log_odds({12, 7}, 0.0f);
+  REQUIRE(incremental.update(map, robot, CellBox{12, 6, 12, 7}) == FrontierStatus::ok);
+  CHECK_FALSE(incremental.stats().full_detection);
+  CHECK(incremental.stats().left_region == 2);
+  REQUIRE(full.detect(map, robot) == FrontierStatus::ok);
+  CHECK(groups_of(incremental, map) == groups_of(full, map));
+  CHECK(region_of(incremental, map) == region_of(full, map));
+}
+
+TEST_CASE("incremental detection equals full detection under random edits of every kind") {
+  // Boxes of cells set free, occupied or unknown at random, on random rooms: R grows, shrinks and
+  // splits. After every edit the incremental result must be the full detection's, frontier for
+  // frontier and cell for cell of R.
+  int left_locally = 0, splits = 0, incremental_updates = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    Random rng(seed);
+    const int w = 40 + static_cast<int>(rng.below(40)), h = 30 + static_cast<int>(rng.below(30));
+    OccupancyGrid map = empty_map(w, h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const bool border = x == 0 || y == 0 || x == w - 1 || y == h - 1;
+        map.set_log_odds({x, y}, border ? 2.0f : x < w / 2 ? -2.0f : 0.0f);
+      }
+    for (int k = 0; k < 6; ++k) {  // interior walls with gaps
+      const int x = 2 + static_cast<int>(rng.below(static_cast<std::uint64_t>(w - 4)));
+      for (int y = 1; y < h - 1; ++y)
+        if (rng.bernoulli(0.8)) map.set_log_odds({x, y}, 2.0f);
+    }
+    FrontierOptions o;
+    o.min_frontier_size_m = 0.1;
+    o.max_frontiers = 500;
+    o.max_frontier_cells = 20000;
+    o.split_check_margin_m = 0.05 * static_cast<double>(1 + rng.below(12));
+    FrontierDetector incremental, full;
+    REQUIRE(incremental.reserve(o, w, h));
+    REQUIRE(full.reserve(o, w, h));
+    const CellIndex robot{w / 4, h / 2};
+    map.set_log_odds(robot, -2.0f);
+    REQUIRE(incremental.detect(map, robot) == full.detect(map, robot));
+    for (int edit = 0; edit < 30; ++edit) {
+      const int x0 = 1 + static_cast<int>(rng.below(static_cast<std::uint64_t>(w - 2)));
+      const int y0 = 1 + static_cast<int>(rng.below(static_cast<std::uint64_t>(h - 2)));
+      const int x1 = std::min(w - 2, x0 + static_cast<int>(rng.below(6)));
+      const int y1 = std::min(h - 2, y0 + static_cast<int>(rng.below(6)));
+      const std::uint64_t kind = rng.below(3);
+      const float value = kind == 0 ? -2.0f : kind == 1 ? 2.0f : 0.0f;
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x)
+          if (!(CellIndex{x, y} == robot)) map.set_log_odds({x, y}, value);
+      INFO("seed " << seed << " edit " << edit);
+      const FrontierStatus si = incremental.update(map, robot, CellBox{x0, y0, x1, y1});
+      const FrontierStatus sf = full.detect(map, robot);
+      REQUIRE(si == sf);
+      REQUIRE(groups_of(incremental, map) == groups_of(full, map));
+      REQUIRE(region_of(incremental, map) == region_of(full, map));
+      if (!incremental.stats().full_detection) ++incremental_updates;
+      if (incremental.stats().left_region > 0) ++left_locally;
+      if (incremental.stats().reason == FullDetectionReason::region_split) ++splits;
+    }
+  }
+  INFO("incremental " << incremental_updates << " left locally " << left_locally << " splits "
+                      << splits);
+  CHECK(incremental_updates > 600);  // of 1200
+  CHECK(left_locally > 100);
+  CHECK(splits > 10);
 }

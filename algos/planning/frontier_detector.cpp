@@ -30,6 +30,14 @@ Status FrontierOptions::validate() const {
       max_region_cells >= 1 && max_region_cells <= (std::size_t{1} << 31),
       "max_region_cells = " + std::to_string(max_region_cells) + " must lie in [1, 2^31] cells");
   report.require_range("start_search_radius_m", start_search_radius_m, 0.0, 5.0, "m");
+  report.require_range("split_check_margin_m", split_check_margin_m, 0.0, 10.0, "m");
+  report.require(max_split_check_cells >= 1 && max_split_check_cells <= (std::size_t{1} << 31),
+                 "max_split_check_cells = " + std::to_string(max_split_check_cells) +
+                     " must lie in [1, 2^31] cells");
+  report.require(
+      max_incremental_box_cells >= 1 && max_incremental_box_cells <= (std::size_t{1} << 31),
+      "max_incremental_box_cells = " + std::to_string(max_incremental_box_cells) +
+          " must lie in [1, 2^31] cells");
   return report.status();
 }
 
@@ -47,6 +55,30 @@ const char* to_string(FrontierStatus status) {
       return "not_reserved";
     case FrontierStatus::size_mismatch:
       return "size_mismatch";
+  }
+  return "?";
+}
+
+const char* to_string(FullDetectionReason reason) {
+  switch (reason) {
+    case FullDetectionReason::none:
+      return "none";
+    case FullDetectionReason::requested:
+      return "requested";
+    case FullDetectionReason::first:
+      return "first";
+    case FullDetectionReason::after_capacity:
+      return "after_capacity";
+    case FullDetectionReason::region_split:
+      return "region_split";
+    case FullDetectionReason::split_window:
+      return "split_window";
+    case FullDetectionReason::large_change:
+      return "large_change";
+    case FullDetectionReason::region_queue:
+      return "region_queue";
+    case FullDetectionReason::start_outside:
+      return "start_outside";
   }
   return "?";
 }
@@ -249,81 +281,225 @@ FrontierStatus FrontierDetector::finish(FrontierStatus status) {
 }
 
 FrontierStatus FrontierDetector::detect(const OccupancyGrid& grid, CellIndex robot_cell) {
-  const FrontierStatus geometry = check_geometry(grid);
-  if (geometry != FrontierStatus::ok) return geometry;
+  FrontierStatus status = FrontierStatus::ok;
+  std::uint64_t work_units = 0;
+  if (begin_detect(grid, robot_cell, status)) return status;
+  while (!step(grid, static_cast<std::size_t>(-1), work_units, status)) {
+  }
+  return status;
+}
+
+FrontierStatus FrontierDetector::update(const OccupancyGrid& grid, CellIndex robot_cell,
+                                        CellBox changed) {
+  FrontierStatus status = FrontierStatus::ok;
+  std::uint64_t work_units = 0;
+  if (begin_update(grid, robot_cell, changed, status)) return status;
+  while (!step(grid, static_cast<std::size_t>(-1), work_units, status)) {
+  }
+  return status;
+}
+
+bool FrontierDetector::begin_detect(const OccupancyGrid& grid, CellIndex robot_cell,
+                                    FrontierStatus& status) {
   stats_ = FrontierStats{};
+  return start_full(grid, robot_cell, FullDetectionReason::requested, status);
+}
+
+bool FrontierDetector::start_full(const OccupancyGrid& grid, CellIndex robot_cell,
+                                  FullDetectionReason reason, FrontierStatus& status) {
+  phase_ = Phase::idle;
+  status = check_geometry(grid);
+  if (status != FrontierStatus::ok) return true;
+  // The stats of the incremental attempt that led here (its split check) are kept.
   stats_.full_detection = true;
+  stats_.reason = reason;
+  stats_.kept_frontiers = 0;
   const double res = grid.resolution_m();
   min_cells_ = std::max<std::uint32_t>(
       1, static_cast<std::uint32_t>(std::ceil(options_.min_frontier_size_m / res - 1e-9)));
   start_radius_cells_ = static_cast<int>(std::floor(options_.start_search_radius_m / res + 1e-9));
-
   for (const Frontier& f : frontiers_)
     for (std::uint32_t k = 0; k < f.cell_count; ++k)
       label_[index(pool_[f.first_cell + k])] = kNoFrontier;
   frontiers_.clear();
   pool_.clear();
-  std::fill(distance_.begin(), distance_.end(), -1);
-
-  if (!find_start(grid, robot_cell, start_)) return finish(FrontierStatus::no_free_start);
-
-  // Outer BFS over R. A region larger than the queue is searched as far as the queue holds
-  // (cells outside it stay out of R): cell_capacity, and the next call searches again in full.
-  FrontierStatus region_status = FrontierStatus::ok;
-  queue_.clear();
-  distance_[index(start_)] = 0;
-  queue_.push_back(static_cast<std::uint32_t>(index(start_)));
-  for (std::size_t head = 0; head < queue_.size() && region_status == FrontierStatus::ok; ++head) {
-    const std::uint32_t i = queue_[head];
-    const CellIndex c = cell_of(i);
-    const std::int32_t next = distance_[i] + 1;
-    for (int d = 0; d < 4; ++d) {
-      const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
-      if (!contains(n)) continue;
-      const std::size_t ni = index(n);
-      if (distance_[ni] >= 0 || grid.state_at(ni) != CellState::free) continue;
-      if (!queue_.push_back(static_cast<std::uint32_t>(ni))) {
-        region_status = FrontierStatus::cell_capacity;
-        break;
-      }
-      distance_[ni] = next;
-    }
+  // The start is chosen on the grid as it is now; the search follows in step().
+  if (!find_start(grid, robot_cell, start_)) {
+    std::fill(distance_.begin(), distance_.end(), -1);
+    status = finish(FrontierStatus::no_free_start);
+    return true;
   }
-  stats_.outer_cells = queue_.size();
+  phase_ = Phase::clearing;
+  phase_next_ = 0;
+  region_status_ = FrontierStatus::ok;
+  return false;
+}
 
-  // Inner BFS from every unknown 4-neighbour of R, in outer BFS order.
-  next_generation();
-  FrontierStatus status = FrontierStatus::ok;
-  for (std::size_t head = 0; head < queue_.size() && status == FrontierStatus::ok; ++head) {
-    const CellIndex c = cell_of(queue_[head]);
+bool FrontierDetector::step(const OccupancyGrid& grid, std::size_t max_work,
+                            std::uint64_t& work_units, FrontierStatus& status) {
+  if (phase_ == Phase::idle) {
+    status = last_status_;
+    return true;
+  }
+  status = check_geometry(grid);
+  if (status != FrontierStatus::ok) {
+    phase_ = Phase::idle;
+    return true;
+  }
+  std::size_t work = 0;
+  const auto spent = [&] { return work >= max_work; };
+  if (phase_ == Phase::clearing) {
+    // Resetting a distance is a store of four bytes: sixteen of them count as one cell of work.
+    const std::size_t cells = distance_.size();
+    const std::size_t chunk = max_work >= cells / 16 + 1 ? cells : max_work * 16;
+    const std::size_t end = std::min(cells, phase_next_ + chunk);
+    std::fill(distance_.begin() + static_cast<std::ptrdiff_t>(phase_next_),
+              distance_.begin() + static_cast<std::ptrdiff_t>(end), -1);
+    work += (end - phase_next_ + 15) / 16;
+    stats_.cleared_cells += end - phase_next_;
+    phase_next_ = end;
+    if (phase_next_ < cells) {
+      work_units += work;
+      return false;
+    }
+    queue_.clear();
+    distance_[index(start_)] = 0;
+    queue_.push_back(static_cast<std::uint32_t>(index(start_)));
+    phase_ = Phase::region;
+    phase_next_ = 0;
+  }
+  if (phase_ == Phase::region) {
+    // Outer BFS over R. A region larger than the queue is searched as far as the queue holds
+    // (cells outside it stay out of R): cell_capacity, and the next call searches again in full.
+    while (phase_next_ < queue_.size() && region_status_ == FrontierStatus::ok && !spent()) {
+      const std::uint32_t i = queue_[phase_next_++];
+      ++work;
+      const CellIndex c = cell_of(i);
+      const std::int32_t next = distance_[i] + 1;
+      for (int d = 0; d < 4; ++d) {
+        const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
+        if (!contains(n)) continue;
+        const std::size_t ni = index(n);
+        if (distance_[ni] >= 0 || grid.state_at(ni) != CellState::free) continue;
+        if (!queue_.push_back(static_cast<std::uint32_t>(ni))) {
+          region_status_ = FrontierStatus::cell_capacity;
+          break;
+        }
+        distance_[ni] = next;
+      }
+    }
+    stats_.outer_cells = queue_.size();
+    if (phase_next_ < queue_.size() && region_status_ == FrontierStatus::ok) {
+      work_units += work;
+      return false;
+    }
+    // Inner BFS from every unknown 4-neighbour of R, in outer BFS order.
+    next_generation();
+    phase_ = Phase::frontiers;
+    phase_next_ = 0;
+  }
+  // Frontier growth: one frontier at a time (a frontier holds at most max_frontier_cells).
+  FrontierStatus grown = FrontierStatus::ok;
+  while (phase_next_ < queue_.size() && grown == FrontierStatus::ok && !spent()) {
+    const CellIndex c = cell_of(queue_[phase_next_++]);
+    ++work;
     for (int d = 0; d < 4; ++d) {
       const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
       if (!contains(n)) continue;
       const std::size_t ni = index(n);
       if (visited_[ni] == generation_ || grid.state_at(ni) != CellState::unknown) continue;
       Frontier f;
+      const std::size_t inner_before = stats_.inner_cells;
       const GrowResult r = grow(grid, ni, pool_, f);
+      work += stats_.inner_cells - inner_before;
       if (r == GrowResult::capacity) {
-        status = FrontierStatus::cell_capacity;
+        grown = FrontierStatus::cell_capacity;
         break;
       }
       if (r == GrowResult::grown && !frontiers_.push_back(f)) {
         pool_.resize(f.first_cell);
-        status = FrontierStatus::frontier_capacity;
+        grown = FrontierStatus::frontier_capacity;
         break;
       }
     }
   }
-  if (status == FrontierStatus::ok) status = region_status;
-  return finish(status);
+  work_units += work;
+  if (phase_next_ < queue_.size() && grown == FrontierStatus::ok) return false;
+  phase_ = Phase::idle;
+  status = finish(grown != FrontierStatus::ok ? grown : region_status_);
+  return true;
 }
 
-FrontierStatus FrontierDetector::update(const OccupancyGrid& grid, CellIndex robot_cell,
-                                        CellBox changed) {
-  const FrontierStatus geometry = check_geometry(grid);
-  if (geometry != FrontierStatus::ok) return geometry;
-  if (!detected_ || needs_full_) return detect(grid, robot_cell);
+bool FrontierDetector::beside_leaving_cell(const OccupancyGrid& grid, CellIndex c) const {
+  for (int d = 0; d < 4; ++d) {
+    const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
+    if (contains(n) && leaves_region(grid, index(n))) return true;
+  }
+  return false;
+}
+
+bool FrontierDetector::region_still_connected(const OccupancyGrid& grid, const CellBox& box) {
+  // Any path through R that crossed the leaving cells enters and leaves them at cells of R beside
+  // them (the seeds); if the seeds connect to each other through what stays of R, so does every
+  // such path, and R stays one region. The search is confined to a window round the box.
+  CellBox window = box.expanded(split_margin_cells_);
+  window.min_x = std::max(window.min_x, 0);
+  window.min_y = std::max(window.min_y, 0);
+  window.max_x = std::min(window.max_x, width_ - 1);
+  window.max_y = std::min(window.max_y, height_ - 1);
+  CellBox seeds_box = box.expanded(1);
+  seeds_box.min_x = std::max(seeds_box.min_x, 0);
+  seeds_box.min_y = std::max(seeds_box.min_y, 0);
+  seeds_box.max_x = std::min(seeds_box.max_x, width_ - 1);
+  seeds_box.max_y = std::min(seeds_box.max_y, height_ - 1);
+  std::size_t seeds = 0;
+  std::size_t first_seed = 0;
+  for (int y = seeds_box.min_y; y <= seeds_box.max_y; ++y)
+    for (int x = seeds_box.min_x; x <= seeds_box.max_x; ++x) {
+      const std::size_t i = index({x, y});
+      if (!in_region_after(grid, i) || !beside_leaving_cell(grid, {x, y})) continue;
+      if (seeds == 0) first_seed = i;
+      ++seeds;
+    }
+  stats_.split_check_cells += static_cast<std::size_t>(seeds_box.max_x - seeds_box.min_x + 1) *
+                              static_cast<std::size_t>(seeds_box.max_y - seeds_box.min_y + 1);
+  if (seeds == 0) return false;  // R was nothing but the leaving cells
+  next_generation();
+  queue_.clear();
+  visited_[first_seed] = generation_;
+  queue_.push_back(static_cast<std::uint32_t>(first_seed));
+  std::size_t reached = 0;
+  for (std::size_t head = 0; head < queue_.size(); ++head) {
+    const std::uint32_t i = queue_[head];
+    const CellIndex c = cell_of(i);
+    if (seeds_box.contains(c) && beside_leaving_cell(grid, c) && ++reached == seeds) break;
+    for (int d = 0; d < 4; ++d) {
+      const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
+      if (!window.contains(n)) continue;
+      const std::size_t ni = index(n);
+      if (visited_[ni] == generation_ || !in_region_after(grid, ni)) continue;
+      visited_[ni] = generation_;
+      if (!queue_.push_back(static_cast<std::uint32_t>(ni))) {
+        stats_.split_check_cells += queue_.size();
+        return false;
+      }
+    }
+  }
+  stats_.split_check_cells += queue_.size();
+  return reached == seeds;
+}
+
+bool FrontierDetector::begin_update(const OccupancyGrid& grid, CellIndex robot_cell,
+                                    CellBox changed, FrontierStatus& status) {
+  status = check_geometry(grid);
+  if (status != FrontierStatus::ok) return true;
+  if (phase_ != Phase::idle) return false;
   stats_ = FrontierStats{};
+  if (!detected_) return start_full(grid, robot_cell, FullDetectionReason::first, status);
+  if (needs_full_) return start_full(grid, robot_cell, FullDetectionReason::after_capacity, status);
+  const double res = grid.resolution_m();
+  start_radius_cells_ = static_cast<int>(std::floor(options_.start_search_radius_m / res + 1e-9));
+  split_margin_cells_ = static_cast<int>(std::ceil(options_.split_check_margin_m / res - 1e-9));
 
   CellBox box = changed;
   if (!box.empty()) {
@@ -331,16 +507,36 @@ FrontierStatus FrontierDetector::update(const OccupancyGrid& grid, CellIndex rob
     box.min_y = std::max(box.min_y, 0);
     box.max_x = std::min(box.max_x, width_ - 1);
     box.max_y = std::min(box.max_y, height_ - 1);
+    const std::size_t box_cells = static_cast<std::size_t>(box.max_x - box.min_x + 1) *
+                                  static_cast<std::size_t>(box.max_y - box.min_y + 1);
+    if (box_cells > options_.max_incremental_box_cells)
+      return start_full(grid, robot_cell, FullDetectionReason::large_change, status);
   }
 
-  // A cell of R that is no longer free may have split R: only a full search can tell.
+  // Cells of R that are no longer free leave it, once R is shown to hold together without them.
   if (!box.empty()) {
+    CellBox leaving;
     for (int y = box.min_y; y <= box.max_y; ++y)
-      for (int x = box.min_x; x <= box.max_x; ++x) {
-        const std::size_t i = index({x, y});
-        if (distance_[i] >= 0 && grid.state_at(i) != CellState::free)
-          return detect(grid, robot_cell);
-      }
+      for (int x = box.min_x; x <= box.max_x; ++x)
+        if (leaves_region(grid, index({x, y}))) leaving.include(CellIndex{x, y});
+    stats_.split_check_cells += static_cast<std::size_t>(box.max_x - box.min_x + 1) *
+                                static_cast<std::size_t>(box.max_y - box.min_y + 1);
+    if (!leaving.empty()) {
+      const CellBox window = leaving.expanded(split_margin_cells_);
+      const std::size_t window_cells = static_cast<std::size_t>(window.max_x - window.min_x + 1) *
+                                       static_cast<std::size_t>(window.max_y - window.min_y + 1);
+      if (window_cells > options_.max_split_check_cells)
+        return start_full(grid, robot_cell, FullDetectionReason::split_window, status);
+      if (!region_still_connected(grid, leaving))
+        return start_full(grid, robot_cell, FullDetectionReason::region_split, status);
+      for (int y = leaving.min_y; y <= leaving.max_y; ++y)
+        for (int x = leaving.min_x; x <= leaving.max_x; ++x) {
+          const std::size_t i = index({x, y});
+          if (!leaves_region(grid, i)) continue;
+          distance_[i] = -1;
+          ++stats_.left_region;
+        }
+    }
   }
 
   // R only grows: flood from newly free cells of the box that touch R.
@@ -359,7 +555,8 @@ FrontierStatus FrontierDetector::update(const OccupancyGrid& grid, CellIndex rob
           if (dn >= 0 && (best < 0 || dn < best)) best = dn;
         }
         if (best < 0) continue;
-        if (!queue_.push_back(static_cast<std::uint32_t>(i))) return detect(grid, robot_cell);
+        if (!queue_.push_back(static_cast<std::uint32_t>(i)))
+          return start_full(grid, robot_cell, FullDetectionReason::region_queue, status);
         distance_[i] = best + 1;
         grown.include(CellIndex{x, y});
       }
@@ -374,7 +571,8 @@ FrontierStatus FrontierDetector::update(const OccupancyGrid& grid, CellIndex rob
       const std::size_t ni = index(n);
       if (distance_[ni] >= 0 || grid.state_at(ni) != CellState::free) continue;
       // More new cells than the queue holds: the full search decides (and reports capacity).
-      if (!queue_.push_back(static_cast<std::uint32_t>(ni))) return detect(grid, robot_cell);
+      if (!queue_.push_back(static_cast<std::uint32_t>(ni)))
+        return start_full(grid, robot_cell, FullDetectionReason::region_queue, status);
       distance_[ni] = next;
       grown.include(n);
     }
@@ -383,12 +581,15 @@ FrontierStatus FrontierDetector::update(const OccupancyGrid& grid, CellIndex rob
 
   CellIndex start;
   if (!find_start(grid, robot_cell, start) || distance_[index(start)] < 0)
-    return detect(grid, robot_cell);
+    return start_full(grid, robot_cell, FullDetectionReason::start_outside, status);
   start_ = start;
 
   CellBox affected = box;
   affected.include(grown);
-  if (affected.empty()) return finish(FrontierStatus::ok);
+  if (affected.empty()) {
+    status = finish(FrontierStatus::ok);
+    return true;
+  }
   // Frontier status can change within one cell of the changes; merging within two.
   CellBox reach = affected.expanded(2);
   reach.min_x = std::max(reach.min_x, 0);
@@ -418,32 +619,33 @@ FrontierStatus FrontierDetector::update(const OccupancyGrid& grid, CellIndex rob
   stats_.kept_frontiers = spare_frontiers_.size();
 
   next_generation();
-  FrontierStatus status = FrontierStatus::ok;
+  FrontierStatus grown_status = FrontierStatus::ok;
   const auto try_seed = [&](std::size_t i) {
     if (visited_[i] == generation_ || label_[i] != kNoFrontier) return;
     if (!is_frontier_cell(grid, i)) return;
     Frontier f;
     const GrowResult r = grow(grid, i, spare_pool_, f);
     if (r == GrowResult::capacity) {
-      status = FrontierStatus::cell_capacity;
+      grown_status = FrontierStatus::cell_capacity;
     } else if (r == GrowResult::grown && !spare_frontiers_.push_back(f)) {
       spare_pool_.resize(f.first_cell);
-      status = FrontierStatus::frontier_capacity;
+      grown_status = FrontierStatus::frontier_capacity;
     }
   };
-  for (int y = reach.min_y; y <= reach.max_y && status == FrontierStatus::ok; ++y)
-    for (int x = reach.min_x; x <= reach.max_x && status == FrontierStatus::ok; ++x)
+  for (int y = reach.min_y; y <= reach.max_y && grown_status == FrontierStatus::ok; ++y)
+    for (int x = reach.min_x; x <= reach.max_x && grown_status == FrontierStatus::ok; ++x)
       try_seed(index({x, y}));
   // Cells of dropped frontiers outside the region (they were unlabelled above).
   for (const Frontier& f : frontiers_) {
-    if (status != FrontierStatus::ok) break;
+    if (grown_status != FrontierStatus::ok) break;
     if (label_[index(pool_[f.first_cell])] != kNoFrontier) continue;
-    for (std::uint32_t k = 0; k < f.cell_count && status == FrontierStatus::ok; ++k)
+    for (std::uint32_t k = 0; k < f.cell_count && grown_status == FrontierStatus::ok; ++k)
       try_seed(index(pool_[f.first_cell + k]));
   }
   std::swap(pool_, spare_pool_);
   std::swap(frontiers_, spare_frontiers_);
-  return finish(status);
+  status = finish(grown_status);
+  return true;
 }
 
 }  // namespace sae::algos

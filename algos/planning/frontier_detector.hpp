@@ -17,8 +17,12 @@
 // The incremental update keeps frontiers whose cells are all more than two cells outside the
 // changed box (grown by the cells newly added to R), removes the others and re-grows frontiers
 // from the affected cells. BFS distances of kept cells are those of the search that produced them
-// (the robot may have moved since); newly reached cells get their neighbour's distance + 1. If a
-// cell of R stopped being free, R may have split and the update falls back to a full detection.
+// (the robot may have moved since); newly reached cells get their neighbour's distance + 1. Cells
+// of R that stopped being free (depth noise beside walls, mostly) leave R when a search through R
+// near them shows that the free cells beside them still connect to each other, so R cannot have
+// split; otherwise, and after a capacity outcome, the update falls back to a full detection.
+// A full detection can be spread over calls (begin_detect / step): a map rebuild makes the whole
+// free region new, which takes milliseconds, more than a tick's slice.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -38,6 +42,14 @@ struct FrontierOptions {
   // cell_capacity with the frontiers of the part searched.
   std::size_t max_region_cells = 262144;
   double start_search_radius_m = 0.3;  // where to look for a free start cell
+  // The split check searches R within the changed box grown by this margin: a wider detour round
+  // the cells that left R is not looked for, and gives a full detection.
+  double split_check_margin_m = 0.5;
+  // A split check whose window holds more cells goes to a full detection.
+  std::size_t max_split_check_cells = 65536;
+  // A changed box of more cells (a map rebuild changes the whole grid) goes to a full detection,
+  // which can be sliced, where an incremental update cannot.
+  std::size_t max_incremental_box_cells = 131072;
 
   Status validate() const;
 };
@@ -69,11 +81,29 @@ enum class FrontierStatus : std::uint8_t {
 };
 const char* to_string(FrontierStatus status);
 
+// Why a full detection ran.
+enum class FullDetectionReason : std::uint8_t {
+  none,            // the update was incremental
+  requested,       // detect() or begin_detect() was called
+  first,           // update() before any detection
+  after_capacity,  // the previous result was partial (a capacity outcome)
+  region_split,    // cells left R and the split check could not show R still connected
+  split_window,    // cells left R within a changed box too large for the split check
+  large_change,    // the changed box is larger than max_incremental_box_cells
+  region_queue,    // more newly reached cells than the queue holds
+  start_outside,   // the robot's start cell is not in R
+};
+const char* to_string(FullDetectionReason reason);
+
 struct FrontierStats {
-  std::size_t outer_cells = 0;     // cells taken into R by this call
-  std::size_t inner_cells = 0;     // cells visited by inner BFS (frontier growth)
-  std::size_t kept_frontiers = 0;  // incremental: frontiers carried over
-  bool full_detection = false;     // this call ran (or fell back to) a full detection
+  std::size_t outer_cells = 0;        // cells taken into R (a sliced detection: over all its calls)
+  std::size_t inner_cells = 0;        // cells visited by inner BFS (frontier growth)
+  std::size_t kept_frontiers = 0;     // incremental: frontiers carried over
+  std::size_t split_check_cells = 0;  // cells the split check visited
+  std::size_t left_region = 0;        // incremental: cells that left R
+  std::size_t cleared_cells = 0;      // full: cells whose distance was reset
+  bool full_detection = false;        // this call ran (or fell back to) a full detection
+  FullDetectionReason reason = FullDetectionReason::none;
 };
 
 class FrontierDetector {
@@ -86,11 +116,25 @@ class FrontierDetector {
                                     int height_cells);
   Status reserve(const FrontierOptions& options, int width_cells, int height_cells);
 
-  // Full detection from scratch.
+  // Full detection from scratch, in one call.
   FrontierStatus detect(const OccupancyGrid& grid, CellIndex robot_cell);
   // Incremental detection: `changed` must contain every cell whose state changed since the last
-  // detect()/update() (a superset is fine). Falls back to detect() when needed (see header).
+  // detection (a superset is fine). Falls back to a full detection when needed (see header).
   FrontierStatus update(const OccupancyGrid& grid, CellIndex robot_cell, CellBox changed);
+
+  // The same, sliced. begin_detect() and begin_update() return true when `status` holds the
+  // result; false when a full detection has begun: step() then advances it by about `max_work`
+  // cells per call (adding the cells it did to `work_units`) and returns true once it is done.
+  // The grid may change between steps (a new snapshot): the result then mixes the cell states
+  // seen at each step, and the changes must reach the next update's box, as any change does.
+  // While a detection runs, frontiers() is incomplete, and begin_update() returns false at once
+  // without taking `changed` (the caller keeps it for the next update).
+  bool begin_detect(const OccupancyGrid& grid, CellIndex robot_cell, FrontierStatus& status);
+  bool begin_update(const OccupancyGrid& grid, CellIndex robot_cell, CellBox changed,
+                    FrontierStatus& status);
+  bool step(const OccupancyGrid& grid, std::size_t max_work, std::uint64_t& work_units,
+            FrontierStatus& status);
+  bool detecting() const { return phase_ != Phase::idle; }
 
   const FrontierOptions& options() const { return options_; }
   std::size_t frontier_count() const { return frontiers_.size(); }
@@ -129,12 +173,32 @@ class FrontierDetector {
                   Frontier& out);
   FrontierStatus finish(FrontierStatus status);
   FrontierStatus check_geometry(const OccupancyGrid& grid) const;
+  // Starts a full detection (see begin_detect) for the given reason.
+  bool start_full(const OccupancyGrid& grid, CellIndex robot_cell, FullDetectionReason reason,
+                  FrontierStatus& status);
+  // True when the cells of R beside the cells that left R (in `box`) still connect through R
+  // within the box grown by the margin; the search's cells are added to the stats.
+  bool region_still_connected(const OccupancyGrid& grid, const CellBox& box);
+  bool in_region_after(const OccupancyGrid& grid, std::size_t i) const {
+    return distance_[i] >= 0 && grid.state_at(i) == CellState::free;
+  }
+  bool leaves_region(const OccupancyGrid& grid, std::size_t i) const {
+    return distance_[i] >= 0 && grid.state_at(i) != CellState::free;
+  }
+  bool beside_leaving_cell(const OccupancyGrid& grid, CellIndex c) const;
+
+  // A full detection in progress: reset the distances, search R, grow the frontiers.
+  enum class Phase : std::uint8_t { idle, clearing, region, frontiers };
+  Phase phase_ = Phase::idle;
+  std::size_t phase_next_ = 0;  // next cell to clear, or next queue entry to search or seed from
+  FrontierStatus region_status_ = FrontierStatus::ok;
 
   FrontierOptions options_;
   int width_ = 0;
   int height_ = 0;
   std::uint32_t min_cells_ = 1;
   int start_radius_cells_ = 0;
+  int split_margin_cells_ = 0;
   std::vector<std::int32_t> distance_;  // outer BFS distance, -1 = not in R
   std::vector<std::uint16_t> label_;    // frontier slot per cell
   // Inner BFS generation stamp, one byte per cell: a detection or update takes a generation; after
