@@ -230,6 +230,7 @@ Reply FeMission::return_home(const Event& e) {
   }
   last_home_failure_ = "return home failed: the motion planner could not follow the path home";
   home_plan_needed_ = false;
+  explorer_.start_path_at(input_->pose.position());  // the plan took ticks
   send_path(kHomePlanner, true, 0.0, options_.home_position_tolerance_m,
             options_.home_yaw_tolerance_rad);
   return Reply::handled();

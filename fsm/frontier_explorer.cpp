@@ -33,6 +33,8 @@ Status FrontierExplorerOptions::validate() const {
                  "relaxed_margin_m must be at most costmap.inflation_margin_m (negative: off)");
   report.require(costmap_cells_per_step >= 1000 && costmap_cells_per_step <= 1000000000,
                  "costmap_cells_per_step must be within [1000, 1e9] cells");
+  report.require(frontier_cells_per_step >= 100 && frontier_cells_per_step <= 1000000000,
+                 "frontier_cells_per_step must be within [100, 1e9] cells");
   report.require(max_path_points >= 2 && max_path_points <= 1000000,
                  "max_path_points must be within [2, 1000000]");
   return report.status();
@@ -171,6 +173,26 @@ void FrontierExplorer::resample_path() {
   }
 }
 
+void FrontierExplorer::start_path_at(Point2 robot) {
+  if (path_.size() < 2) return;
+  const double reach_m = distance(robot, path_[0]) + options_.path_spacing_m;
+  std::size_t nearest = 0;
+  double nearest_m = distance(robot, path_[0]);
+  double along_m = 0.0;
+  for (std::size_t i = 1; i + 1 < path_.size(); ++i) {
+    along_m += distance(path_[i], path_[i - 1]);
+    if (along_m > reach_m) break;
+    const double d = distance(robot, path_[i]);
+    if (d < nearest_m) {
+      nearest_m = d;
+      nearest = i;
+    }
+  }
+  if (nearest == 0) return;
+  for (std::size_t i = nearest; i < path_.size(); ++i) path_[i - nearest] = path_[i];
+  path_.resize(path_.size() - nearest);
+}
+
 bool FrontierExplorer::begin_evaluation(const algos::OccupancyGrid& grid,
                                         const algos::CellBox& changed, const Pose2& robot,
                                         const algos::PreviousGoal& previous, double now_s,
@@ -214,9 +236,12 @@ ExplorerOutcome FrontierExplorer::begin(const algos::OccupancyGrid& grid,
 void FrontierExplorer::abandon_evaluation() {
   // A costmap update left half done: its box goes back to the noted changes, so the next update
   // (of an evaluation or a plan) recomputes every cost it reaches.
-  if (evaluating_ && !searching_) noted_changes_.include(evaluation_changes_);
+  if (evaluating_ && !searching_ && !detecting_ && !viewpoints_pending_)
+    noted_changes_.include(evaluation_changes_);
   evaluating_ = false;
   searching_ = false;
+  detecting_ = false;
+  viewpoints_pending_ = false;
 }
 
 ExplorerOutcome FrontierExplorer::after_costmap(std::uint64_t& work_units) {
@@ -225,12 +250,53 @@ ExplorerOutcome FrontierExplorer::after_costmap(std::uint64_t& work_units) {
   const algos::CellIndex robot_cell = grid.cell_at(robot_.position());
   if (!grid.contains(robot_cell)) return ExplorerOutcome::not_ready;
   blacklist_.expire(grid, evaluation_now_s_);
-  const algos::FrontierStatus detected = detected_once_
-                                             ? detector_.update(grid, robot_cell, frontier_changes_)
-                                             : detector_.detect(grid, robot_cell);
+  ExplorerOutcome outcome = ExplorerOutcome::not_ready;
+  if (detector_.detecting()) {
+    // A detection an abandoned evaluation began goes on; the changes noted since wait for the
+    // next update.
+    evaluating_ = true;
+    detecting_ = true;
+    step_frontiers(work_units, outcome);
+    return outcome;
+  }
+  algos::FrontierStatus detected = algos::FrontierStatus::ok;
+  const bool done = detected_once_
+                        ? detector_.begin_update(grid, robot_cell, frontier_changes_, detected)
+                        : detector_.begin_detect(grid, robot_cell, detected);
   frontier_changes_ = algos::CellBox{};
   detected_once_ = true;
-  work_units += detector_.stats().outer_cells + detector_.stats().inner_cells;
+  const algos::FrontierStats& stats = detector_.stats();
+  work_units += stats.split_check_cells + (done ? stats.outer_cells + stats.inner_cells : 0);
+  if (!done) {
+    // A full detection: its first slice is this call's, the others come in the next calls.
+    evaluating_ = true;
+    detecting_ = true;
+    step_frontiers(work_units, outcome);
+    return outcome;
+  }
+  return after_frontiers(detected, work_units);
+}
+
+bool FrontierExplorer::step_frontiers(std::uint64_t& work_units, ExplorerOutcome& outcome) {
+  const std::uint64_t before = work_units;
+  algos::FrontierStatus detected = algos::FrontierStatus::ok;
+  if (!detector_.step(*grid_, options_.frontier_cells_per_step, work_units, detected)) return false;
+  detecting_ = false;
+  if (work_units - before >= options_.frontier_cells_per_step / 2) {
+    // The detection's last slice was a large one: the viewpoints come in the next call.
+    viewpoints_pending_ = true;
+    detection_status_ = detected;
+    return false;
+  }
+  evaluating_ = false;
+  outcome = after_frontiers(detected, work_units);
+  return !evaluating_;
+}
+
+ExplorerOutcome FrontierExplorer::after_frontiers(algos::FrontierStatus detected,
+                                                  std::uint64_t& work_units) {
+  const algos::OccupancyGrid& grid = *grid_;
+  evaluating_ = false;
   if (detected == algos::FrontierStatus::no_free_start ||
       detected == algos::FrontierStatus::not_reserved ||
       detected == algos::FrontierStatus::size_mismatch)
@@ -260,6 +326,12 @@ bool FrontierExplorer::continue_evaluation(std::size_t max_expansions, std::uint
     outcome = ExplorerOutcome::not_ready;
     return true;
   }
+  if (viewpoints_pending_) {
+    viewpoints_pending_ = false;
+    outcome = after_frontiers(detection_status_, work_units);
+    return !evaluating_;
+  }
+  if (detecting_) return step_frontiers(work_units, outcome);
   if (!searching_) {
     // The costmap update is still running: one slice of it is this call's work.
     if (!costmap_.step_update(*grid_, options_.costmap_cells_per_step, work_units)) return false;

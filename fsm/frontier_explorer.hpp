@@ -47,6 +47,10 @@ struct FrontierExplorerOptions {
   // A sliced evaluation updates the costmap this many cells per call (a map rebuild changes the
   // whole 640 k-cell grid: about 8 slices of ~1 ms here instead of one of ~8 ms).
   std::size_t costmap_cells_per_step = 80000;
+  // A full frontier detection (after a map rebuild, or when the robot's free region may have
+  // split) spreads its search over calls of about this many cells; it would take 3-4 ms here in
+  // one. The viewpoints then come in the call after the detection's last slice.
+  std::size_t frontier_cells_per_step = 20000;
 
   Status validate() const;
 };
@@ -101,6 +105,8 @@ class FrontierExplorer {
                         const algos::PreviousGoal& previous, double now_s,
                         std::uint64_t& work_units, ExplorerOutcome& outcome);
   bool evaluating() const { return evaluating_; }
+  // The evaluation has reached its cost search (its next call is a search slice).
+  bool searching() const { return evaluating_ && searching_; }
   // Drops a sliced evaluation in progress (its inputs went stale); map work already done stays,
   // and a costmap update under way is finished first (the costmap must stay consistent).
   void abandon_evaluation();
@@ -111,6 +117,12 @@ class FrontierExplorer {
   const algos::Selection& selection() const { return selection_; }
   // Map-frame waypoints from the robot to the goal, resampled at path_spacing_m.
   const FixedVector<Point2>& path() const { return path_; }
+  // A plan or an evaluation that spans ticks starts from where the robot was when it began; the
+  // robot may have driven a metre since (seen on aws_small_house: a path sent 1.3 m behind the
+  // robot turned it back into chair legs). This drops the waypoints the robot has already passed:
+  // those before the one nearest `robot` among the first stretch of the path no longer than the
+  // robot can have driven along it (its straight distance from the path's start, plus a margin).
+  void start_path_at(Point2 robot);
   double path_length_m() const { return path_length_m_; }
 
   // Path from the robot to `target` on the costmap of the last evaluate() (A*, full search).
@@ -152,6 +164,10 @@ class FrontierExplorer {
   ExplorerOutcome finish();
   // The evaluation's stages after the costmap update: frontiers, viewpoints, the search's start.
   ExplorerOutcome after_costmap(std::uint64_t& work_units);
+  // One slice of a full frontier detection; true when the evaluation's call is over.
+  bool step_frontiers(std::uint64_t& work_units, ExplorerOutcome& outcome);
+  // The viewpoints and the start of the cost search, once the frontiers are known.
+  ExplorerOutcome after_frontiers(algos::FrontierStatus detected, std::uint64_t& work_units);
 
   FrontierExplorerOptions options_;
   std::uint64_t escapes_ = 0;
@@ -204,6 +220,11 @@ class FrontierExplorer {
   bool detected_once_ = false;
   bool evaluating_ = false;
   bool searching_ = false;  // the evaluation's cost search runs (its costmap update is done)
+  // The costmap is done and a full frontier detection runs in slices (it outlives an abandoned
+  // evaluation: the next one carries it on).
+  bool detecting_ = false;
+  bool viewpoints_pending_ = false;  // the detection is done; the viewpoints come next
+  algos::FrontierStatus detection_status_ = algos::FrontierStatus::ok;
   const algos::OccupancyGrid* grid_ = nullptr;
   algos::CellBox evaluation_changes_;  // the box of the evaluation's costmap update
   double evaluation_now_s_ = 0.0;

@@ -78,8 +78,11 @@ GoalLoopAction FrontierGoalLoop::tick(FrontierExplorer& explorer, const algos::O
     ++statistics_.evaluations;
     const bool finished =
         explorer.begin_evaluation(grid, robot, previous_, now_s, work_units, result);
+    // The first search slice joins the tick that began the evaluation; a full frontier detection
+    // begun in it has its first slice in the next tick (the costmap slice was this one's).
     if (!finished &&
-        !explorer.continue_evaluation(options_.search_expansions_per_tick, work_units, result))
+        (!explorer.searching() ||
+         !explorer.continue_evaluation(options_.search_expansions_per_tick, work_units, result)))
       return GoalLoopAction::none;
   }
   const double match_m = explorer.options().cost.goal_match_tolerance_m;
@@ -100,6 +103,8 @@ GoalLoopAction FrontierGoalLoop::tick(FrontierExplorer& explorer, const algos::O
       if (has_goal_ && previous_.valid &&
           distance(previous_.viewpoint, explorer.goal().pose.position()) <= match_m)
         return GoalLoopAction::goal_kept;
+      // The evaluation began some ticks ago: the path starts where the robot is now.
+      explorer.start_path_at(robot.position());
       return GoalLoopAction::send_goal;
     }
     case ExplorerOutcome::no_frontier:

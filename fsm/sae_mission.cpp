@@ -346,6 +346,7 @@ TravelPlanner::Progress SaeMission::plan_travel_slice() {
   const TravelPlanner::Progress progress = travel_.step(
       explorer_, ggs_.reachable(), snap.grid, input_->pose, travel_slice(), statistics_.work_units);
   if (progress == TravelPlanner::Progress::found) {
+    explorer_.start_path_at(input_->pose.position());
     plan_.path.clear();
     for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
     if (plan_.path.empty()) return TravelPlanner::Progress::failed;

@@ -2,6 +2,8 @@
 // robot stands where the inflated map leaves it no step (a tight spot, or walls a correction moved
 // in around it).
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <vector>
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/costmap.hpp"
@@ -108,4 +110,33 @@ TEST_CASE(
     // Either way the costmap is back to the configured margin: the door centre is lethal again.
     CHECK(explorer.costmap().lethal(explorer.costmap().cell_at({2.025, 1.0})));
   }
+}
+
+TEST_CASE("a path sent ticks after its plan began starts where the robot has got to") {
+  // All free: the plan from (0.5, 1.0) to (3.5, 1.0) is the straight row of cell centres y = 1.025.
+  const algos::OccupancyGrid g = channel(-1, -1);
+  fsm::FrontierExplorerOptions options;
+  fsm::FrontierExplorer explorer;
+  REQUIRE(explorer.reserve(options, g));
+  std::uint64_t work = 0;
+  REQUIRE(explorer.plan_to(g, Pose2{0.5, 1.0, 0.0}, Point2{3.5, 1.0}, work) ==
+          algos::SearchStatus::found);
+  const std::vector<Point2> full(explorer.path().begin(), explorer.path().end());
+  REQUIRE(full.size() > 10);
+  CHECK(full.front().x == Approx(0.525));
+  // Still at the start: nothing is dropped.
+  explorer.start_path_at({0.5, 1.0});
+  CHECK(explorer.path().size() == full.size());
+  // 1.0 m on, 3 cm off the row: the path now begins at the waypoint nearest the robot, x = 1.5 m
+  // give or take half the 0.15 m spacing, and still ends at the goal.
+  explorer.start_path_at({1.5, 1.0});
+  REQUIRE(explorer.path().size() < full.size());
+  CHECK(std::abs(explorer.path()[0].x - 1.5) <= 0.08);
+  CHECK(explorer.path()[explorer.path().size() - 1].x == Approx(full.back().x));
+  // A robot beside the path's start, 0.4 m off it: the waypoints further along than the robot can
+  // have driven are not taken for it, whatever their distance.
+  REQUIRE(explorer.plan_to(g, Pose2{0.5, 1.0, 0.0}, Point2{3.5, 1.0}, work) ==
+          algos::SearchStatus::found);
+  explorer.start_path_at({0.52, 1.4});
+  CHECK(explorer.path().size() == full.size());
 }

@@ -59,6 +59,10 @@ struct SaeRig {
     o.gamma = 1.5;
     o.max_keyframes = 256;
     o.uncertainty_threshold_m2 = 0.25;
+    // The scripted transitions assume an evaluation ends in the tick that begins it; the first
+    // (full) frontier detection of this 14 400-cell grid would otherwise take two slices
+    // (test_sliced_planning covers the slices).
+    o.explorer.frontier_cells_per_step = 1000000;
     return o;
   }
 

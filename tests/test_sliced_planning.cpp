@@ -3,6 +3,7 @@
 // GGS route. Each is checked against an independent computation on seeded random grids: the
 // whole-grid costmap build, a textbook breadth-first flood, and the same planner run in one go,
 // and each slice's work is checked against the slice settings.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cstdint>
 #include <deque>
@@ -12,6 +13,7 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/astar.hpp"
 #include "algos/planning/costmap.hpp"
+#include "algos/planning/frontier_detector.hpp"
 #include "fsm/frontier_explorer.hpp"
 #include "fsm/ggs_planner.hpp"
 #include "fsm/travel_planner.hpp"
@@ -372,4 +374,186 @@ TEST_CASE("a travel plan snaps an unreachable target and survives a plan dropped
   CHECK(travel.snapped_plans() == 1);  // not snapped this time
   const Point2 end2 = explorer.path()[explorer.path().size() - 1];
   CHECK(distance(end2, g.center_of(g.cell_at({3.5, 1.9}))) < 1e-9);
+}
+
+namespace {
+struct DetectionResult {
+  algos::FrontierStatus status;
+  std::vector<std::vector<std::uint32_t>> frontiers;  // per frontier, in output order: its cells
+  std::vector<std::uint32_t> keys;      // per frontier: min cell index, BFS distance, reached-from
+  std::vector<std::int32_t> distances;  // per cell: the outer BFS distance (-1 outside R)
+};
+
+DetectionResult result_of(const algos::FrontierDetector& d, const algos::OccupancyGrid& g,
+                          algos::FrontierStatus status) {
+  DetectionResult r;
+  r.status = status;
+  for (const algos::Frontier& f : d.frontiers()) {
+    std::vector<std::uint32_t> cells;
+    for (std::size_t k = 0; k < f.cell_count; ++k)
+      cells.push_back(static_cast<std::uint32_t>(g.index(d.frontier_cell(f, k))));
+    std::sort(cells.begin(), cells.end());
+    r.frontiers.push_back(cells);
+    r.keys.push_back(f.min_cell_index);
+    r.keys.push_back(f.bfs_distance_cells);
+    r.keys.push_back(static_cast<std::uint32_t>(g.index(f.reached_from)));
+  }
+  for (std::size_t i = 0; i < g.cell_count(); ++i)
+    r.distances.push_back(
+        d.bfs_distance({static_cast<int>(i % kWidth), static_cast<int>(i / kWidth)}));
+  return r;
+}
+
+bool operator==(const DetectionResult& a, const DetectionResult& b) {
+  return a.status == b.status && a.frontiers == b.frontiers && a.keys == b.keys &&
+         a.distances == b.distances;
+}
+}  // namespace
+
+TEST_CASE("a full frontier detection in slices equals the detection in one call") {
+  algos::FrontierOptions options;
+  options.min_frontier_size_m = 0.1;
+  options.max_frontier_cells = 3000;
+  for (std::uint32_t seed = 1; seed <= 30; ++seed) {
+    const algos::OccupancyGrid g = random_grid(seed);
+    algos::Costmap costmap;
+    REQUIRE(costmap.reserve(algos::CostmapOptions{}, g));
+    REQUIRE(costmap.build(g) == algos::Costmap::BuildResult::built);
+    std::mt19937 rng(seed);
+    const algos::CellIndex robot = g.cell_at(random_free_point(g, costmap, rng));
+    algos::FrontierDetector whole;
+    REQUIRE(whole.reserve(options, kWidth, kHeight));
+    const DetectionResult expected = result_of(whole, g, whole.detect(g, robot));
+    for (const std::size_t max_work :
+         {std::size_t{1}, std::size_t{37}, std::size_t{600}, std::size_t{5000}}) {
+      INFO("seed " << seed << " slice " << max_work);
+      algos::FrontierDetector sliced;
+      REQUIRE(sliced.reserve(options, kWidth, kHeight));
+      algos::FrontierStatus status = algos::FrontierStatus::ok;
+      std::size_t steps = 0;
+      if (!sliced.begin_detect(g, robot, status)) {
+        bool done = false;
+        while (!done) {
+          std::uint64_t work = 0;
+          done = sliced.step(g, max_work, work, status);
+          ++steps;
+          // A slice stops once its work reaches max_work; a frontier is grown whole (at most
+          // max_frontier_cells cells), the one step it may overrun by.
+          REQUIRE(work <= max_work + 1 + options.max_frontier_cells);
+          REQUIRE(sliced.detecting() == !done);
+          REQUIRE(steps < 200000);
+        }
+      }
+      CHECK(result_of(sliced, g, status) == expected);
+      if (max_work == 1) CHECK(steps > 100);
+    }
+  }
+}
+
+TEST_CASE(
+    "a grid edited between the slices of a detection: the next update with the edits' box "
+    "equals a fresh full detection") {
+  algos::FrontierOptions options;
+  options.min_frontier_size_m = 0.1;
+  std::size_t edited_mid_detection = 0;
+  for (std::uint32_t seed = 1; seed <= 30; ++seed) {
+    algos::OccupancyGrid g = random_grid(100 + seed);
+    algos::Costmap costmap;
+    REQUIRE(costmap.reserve(algos::CostmapOptions{}, g));
+    REQUIRE(costmap.build(g) == algos::Costmap::BuildResult::built);
+    std::mt19937 rng(seed);
+    const algos::CellIndex robot = g.cell_at(random_free_point(g, costmap, rng));
+    algos::FrontierDetector sliced;
+    REQUIRE(sliced.reserve(options, kWidth, kHeight));
+    algos::FrontierStatus status = algos::FrontierStatus::ok;
+    algos::CellBox edits;
+    std::uniform_int_distribution<int> px(0, kWidth - 1), py(0, kHeight - 1), kind(0, 2);
+    if (!sliced.begin_detect(g, robot, status)) {
+      std::uint64_t work = 0;
+      while (!sliced.step(g, 400, work, status)) {
+        // A new snapshot lands between two slices: a few cells change state anywhere.
+        const algos::CellIndex c{px(rng), py(rng)};
+        if (c == robot) continue;
+        const int k = kind(rng);
+        g.set_log_odds(c, k == 0 ? -2.0f : k == 1 ? 2.0f : 0.0f);
+        edits.include(c);
+        ++edited_mid_detection;
+      }
+    }
+    INFO("seed " << seed);
+    const algos::FrontierStatus updated = sliced.update(g, robot, edits);
+    algos::FrontierDetector fresh;
+    REQUIRE(fresh.reserve(options, kWidth, kHeight));
+    const algos::FrontierStatus expected = fresh.detect(g, robot);
+    REQUIRE(updated == expected);
+    // Frontier cells and R must agree; BFS distances of kept cells may be those of the earlier
+    // search (see the detector's header), so only membership of R is compared.
+    const DetectionResult a = result_of(sliced, g, updated), b = result_of(fresh, g, expected);
+    std::vector<std::vector<std::uint32_t>> fa = a.frontiers, fb = b.frontiers;
+    std::sort(fa.begin(), fa.end());
+    std::sort(fb.begin(), fb.end());
+    CHECK(fa == fb);
+    for (std::size_t i = 0; i < a.distances.size(); ++i)
+      REQUIRE((a.distances[i] >= 0) == (b.distances[i] >= 0));
+  }
+  CHECK(edited_mid_detection > 100);
+}
+
+TEST_CASE(
+    "an evaluation whose frontier detection runs in slices chooses the goal of the "
+    "evaluation in one go, and no call passes its slices") {
+  std::size_t sliced_detections = 0;
+  for (std::uint32_t seed = 1; seed <= 12; ++seed) {
+    const algos::OccupancyGrid g = random_grid(200 + seed);
+    fsm::FrontierExplorerOptions whole_options;
+    whole_options.costmap_cells_per_step = 1000000000;
+    whole_options.frontier_cells_per_step = 1000000000;
+    fsm::FrontierExplorerOptions sliced_options;
+    sliced_options.costmap_cells_per_step = 1000;
+    sliced_options.frontier_cells_per_step = 100;
+    fsm::FrontierExplorer whole, sliced;
+    REQUIRE(whole.reserve(whole_options, g));
+    REQUIRE(sliced.reserve(sliced_options, g));
+    algos::Costmap reference;
+    REQUIRE(reference.reserve(whole_options.costmap, g));
+    REQUIRE(reference.build(g) == algos::Costmap::BuildResult::built);
+    std::mt19937 rng(seed * 104729u);
+    const Point2 at = random_free_point(g, reference, rng);
+    const Pose2 robot{at.x, at.y, 0.5};
+    std::uint64_t whole_work = 0;
+    const fsm::ExplorerOutcome expected =
+        whole.evaluate(g, robot, algos::PreviousGoal{}, 0.0, whole_work);
+
+    const std::size_t max_expansions = 500;
+    // Per call: a costmap slice (it ends with the row that reaches its limit), a detection slice
+    // (one frontier grown whole may overrun it), the viewpoints' candidates and the escape
+    // window's search when they follow in the same call, and a search slice.
+    const algos::FrontierOptions& fo = sliced_options.frontiers;
+    const std::uint64_t slice_bound =
+        sliced_options.costmap_cells_per_step + kWidth + sliced_options.frontier_cells_per_step +
+        1 + fo.max_frontier_cells + sliced_options.viewpoints.max_candidates_total + 41 * 41 +
+        max_expansions;
+    std::uint64_t work = 0;
+    fsm::ExplorerOutcome outcome = fsm::ExplorerOutcome::not_ready;
+    bool done = sliced.begin_evaluation(g, algos::CellBox{0, 0, kWidth - 1, kHeight - 1}, robot,
+                                        algos::PreviousGoal{}, 0.0, work, outcome);
+    CHECK(work <= slice_bound);
+    std::size_t calls = 1;
+    bool detection_sliced = false;
+    while (!done) {
+      detection_sliced = detection_sliced || sliced.detector().detecting();
+      const std::uint64_t before = work;
+      done = sliced.continue_evaluation(max_expansions, work, outcome);
+      ++calls;
+      CHECK(work - before <= slice_bound);
+      REQUIRE(calls < 100000);
+    }
+    INFO("seed " << seed);
+    REQUIRE(outcome == expected);
+    if (detection_sliced) ++sliced_detections;
+    if (outcome != fsm::ExplorerOutcome::selected) continue;
+    CHECK(distance(sliced.goal().pose.position(), whole.goal().pose.position()) < 1e-12);
+    CHECK(sliced.path_length_m() == whole.path_length_m());
+  }
+  CHECK(sliced_detections >= 10);
 }
