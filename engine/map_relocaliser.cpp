@@ -65,14 +65,16 @@ std::uint64_t MapRelocaliser::step(const algos::FeatureStore& saved, const Pose2
   const algos::RelocalisationResult result = relocaliser_.relocalise(query_, saved, next_slot_);
   const std::uint64_t work = options_.saved_keyframes_per_tick * query_.size();
   bool usable = result.found;
+  double sigma_m = 0.0, sigma_rad = 0.0;
   if (usable) {
     Eigen::Matrix3d covariance;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) covariance(r, c) = result.closure.covariance[r][c];
     const Eigen::Matrix3d adjoint = mount_adjoint(mount_);
     covariance = adjoint * covariance * adjoint.transpose();
-    usable = std::sqrt(covariance(0, 0) + covariance(1, 1)) <= options_.max_sigma_m &&
-             std::sqrt(covariance(2, 2)) <= options_.max_sigma_rad;
+    sigma_m = std::sqrt(covariance(0, 0) + covariance(1, 1));
+    sigma_rad = std::sqrt(covariance(2, 2));
+    usable = sigma_m <= options_.max_sigma_m && sigma_rad <= options_.max_sigma_rad;
     if (!usable) ++counters_.rejected_uncertain;
   }
   if (usable) {
@@ -85,6 +87,8 @@ std::uint64_t MapRelocaliser::step(const algos::FeatureStore& saved, const Pose2
                      .compose(result.closure.relative)
                      .compose(mount_.inverse());
     event.inliers = static_cast<std::uint32_t>(result.closure.inliers);
+    event.sigma_m = sigma_m;
+    event.sigma_rad = sigma_rad;
     if (!events_.push_back(event)) ++counters_.log_full;
     ++counters_.relocalised;
     busy_ = false;

@@ -35,6 +35,8 @@ struct RelocalisationEvent {
   std::uint32_t saved_keyframe = 0;  // id of the saved keyframe it matched
   Pose2 pose;                        // the live keyframe's base pose in the saved map frame
   std::uint32_t inliers = 0;
+  double sigma_m = 0.0;    // 1 sigma of the pose's position (base frame), from the verifier
+  double sigma_rad = 0.0;  // and of its heading
 };
 
 struct RelocalisationCounters {

@@ -173,7 +173,7 @@ Status write_features(const algos::FeatureStore* store, ByteWriter& w,
     max_features = std::max(max_features, store->features(i).size());
   // Each record is read back as load_map() will read it, so that a map that saves also loads.
   algos::KeyframeFeatures check;
-  check.reserve(max_features);
+  check.reserve(max_features, algos::Keypoints::dropped);
   for (std::size_t i = 0; i < keyframes; ++i) {
     const std::size_t start = w.size();
     algos::write_keyframe_record(store->keyframe_id(i), store->features(i), w);
@@ -483,7 +483,8 @@ std::size_t LoadedMap::bytes_required(const LoadedMapCapacities& capacities) {
          FixedVector<MapKeyframe>::bytes_for(capacities.max_keyframes) +
          algos::slam::PoseGraph::bytes_required(capacities.graph) +
          algos::FeatureStore::bytes_required(capacities.features) +
-         algos::KeyframeFeatures::bytes_required(capacities.features.max_features);
+         algos::KeyframeFeatures::bytes_required(capacities.features.max_features,
+                                                 algos::Keypoints::dropped);
 }
 
 Status LoadedMap::reserve(const LoadedMapCapacities& capacities) {
@@ -497,7 +498,7 @@ Status LoadedMap::reserve(const LoadedMapCapacities& capacities) {
   keyframes_.reserve_capacity(capacities.max_keyframes);
   if (const Status s = graph_.reserve(capacities.graph); !s) return s;
   if (const Status s = features_.reserve(capacities.features); !s) return s;
-  scratch_.reserve(capacities.features.max_features);
+  scratch_.reserve(capacities.features.max_features, algos::Keypoints::dropped);
   capacities_ = capacities;
   reserved_ = true;
   loaded_ = false;
@@ -588,6 +589,40 @@ LoadedMapCapacities loaded_map_capacities(const EngineOptions& options) {
   c.graph.max_edges = options.slam.max_edges;
   c.features.capacity_keyframes = options.visual.store_capacity_keyframes;
   c.features.max_features = options.visual.stored_features;
+  return c;
+}
+
+LoadedMapCapacities loaded_map_capacities(const EngineOptions& options, const std::uint8_t* data,
+                                          std::size_t size) {
+  LoadedMapCapacities c = loaded_map_capacities(options);
+  // Only the counts at the start of each section's payload are read; load_map() checks the rest
+  // (CRCs, order, values), and a count above the configured capacity keeps the capacity, so that
+  // load_map() refuses the file with the message naming it.
+  if (size < kFileHeaderBytes || std::memcmp(data, kMagic, sizeof kMagic) != 0) return c;
+  ByteReader r(data, size, sizeof kMagic);
+  std::uint32_t version = 0, sections = 0;
+  r.u32(version);
+  r.u32(sections);
+  if (version != kSavedMapFormatVersion) return c;
+  for (std::uint32_t i = 0; i < sections; ++i) {
+    std::uint32_t tag = 0;
+    std::uint64_t length = 0;
+    if (!r.u32(tag) || !r.u64(length) || length > r.remaining()) return c;
+    ByteReader payload(data, r.offset() + static_cast<std::size_t>(length), r.offset());
+    std::uint64_t first = 0, second = 0;
+    if (payload.u64(first)) {
+      if (tag == kKeyframesTag && first <= c.max_keyframes)
+        c.max_keyframes = static_cast<std::size_t>(first);
+      if (tag == kGraphTag && payload.u64(second) && first <= c.graph.max_nodes &&
+          second <= c.graph.max_edges) {
+        c.graph.max_nodes = std::max<std::size_t>(1, static_cast<std::size_t>(first));
+        c.graph.max_edges = static_cast<std::size_t>(second);
+      }
+      if (tag == kFeaturesTag && first <= c.features.capacity_keyframes)
+        c.features.capacity_keyframes = std::max<std::size_t>(1, static_cast<std::size_t>(first));
+    }
+    if (!r.skip(static_cast<std::size_t>(length) + kSectionTrailerBytes)) return c;
+  }
   return c;
 }
 

@@ -4,7 +4,8 @@
 // geometry and log-odds cells), the keyframes' map-frame poses and ids (not their scans), the pose
 // graph (nodes, edges with kind and information, anchor) and the keyframe features.
 //
-// Format version 1, every value little-endian and written field by field:
+// Format version 2 (version 1's feature records also held keypoints, which the store no longer
+// keeps; version 1 files are refused), every value little-endian and written field by field:
 //   "SAEMAP" | u32 format version | u32 section count | sections
 //   section: u32 tag | u64 payload bytes | payload | u32 CRC-32 (zlib polynomial) of tag, length
 //            and payload
@@ -38,7 +39,7 @@
 
 namespace sae::engine {
 
-constexpr std::uint32_t kSavedMapFormatVersion = 1;
+constexpr std::uint32_t kSavedMapFormatVersion = 2;
 
 // What save_map() writes, borrowed from the running engine. `grid` and `keyframes` are required;
 // a null `graph` or `features` is written as an empty section (a run without SLAM or camera).
@@ -104,6 +105,13 @@ class LoadedMap {
 // The capacities a map saved by an engine configured with `options` needs (its grid, keyframe and
 // edge capacities and its feature store).
 LoadedMapCapacities loaded_map_capacities(const EngineOptions& options);
+// The same, lowered to what the saved map in `data` holds (its keyframes, pose graph nodes and
+// edges, keyframes with features), so that a loaded map reserves what it needs and not a whole
+// run's capacities (a culled store of 932 keyframes reserves 932 slots, not 1280). A count above
+// the configured capacity, or bytes that are not a saved map of this version, keep the
+// configured capacities: load_map() then refuses the file and says why.
+LoadedMapCapacities loaded_map_capacities(const EngineOptions& options, const std::uint8_t* data,
+                                          std::size_t size);
 
 // Loads the saved map at `path` into `out` (reserved by the caller). On error `out` holds no map
 // (loaded() false) and the message names the file, the byte offset and what is wrong.

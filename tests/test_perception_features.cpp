@@ -107,7 +107,13 @@ TEST_CASE("feature store: fixed capacity, full and oversized are defined outcome
   algos::FeatureStore store;
   CHECK_FALSE(store.reserve({0, 500}));
   REQUIRE(store.reserve({2, 10}));
+  // A stored feature is its descriptor and point (32 + 20 bytes); the keypoint (20 bytes) is not
+  // stored.
+  CHECK(algos::KeyframeFeatures::bytes_required(10) == 10 * (20 + 32 + 20));
+  CHECK(algos::KeyframeFeatures::bytes_required(10, algos::Keypoints::dropped) == 10 * (32 + 20));
   CHECK(algos::FeatureStore::bytes_required({2, 10}) >=
+        2 * algos::KeyframeFeatures::bytes_required(10, algos::Keypoints::dropped));
+  CHECK(algos::FeatureStore::bytes_required({2, 10}) <
         2 * algos::KeyframeFeatures::bytes_required(10));
   algos::KeyframeFeatures f;
   f.reserve(20);
@@ -124,7 +130,14 @@ TEST_CASE("feature store: fixed capacity, full and oversized are defined outcome
   CHECK(store.features(0).size() == 5);
   CHECK(store.features(0).point(3).x_m == 2.5f);
   CHECK(store.features(0).valid_points() == 1);
+  CHECK(algos::hamming_distance(store.features(0).descriptor(4), d) == 0);
+  CHECK_FALSE(store.features(0).has_keypoints());
   CHECK(store.keyframe_id(0) == 7);
+  // Storage that keeps keypoints cannot be filled from a stored keyframe (it has none to give).
+  algos::KeyframeFeatures with_keypoints;
+  with_keypoints.reserve(10);
+  CHECK_FALSE(with_keypoints.copy_from(store.features(0)));
+  CHECK(with_keypoints.size() == 0);
   for (int i = 5; i < 15; ++i) REQUIRE(f.add(k, d));
   CHECK(store.add(8, f) == algos::StoreResult::too_many_features);  // 15 > 10 per slot
   f.clear();

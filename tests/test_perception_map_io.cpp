@@ -83,8 +83,6 @@ TEST_CASE("a saved feature store loads back identically") {
     const algos::KeyframeFeatures& b = loaded.features(i);
     REQUIRE(a.size() == b.size());
     for (std::size_t j = 0; j < a.size(); ++j) {
-      CHECK(a.keypoint(j).u_px == b.keypoint(j).u_px);
-      CHECK(a.keypoint(j).octave == b.keypoint(j).octave);
       CHECK(algos::hamming_distance(a.descriptor(j), b.descriptor(j)) == 0);
       CHECK(a.point(j).valid == b.point(j).valid);
       CHECK(a.point(j).x_m == b.point(j).x_m);
@@ -121,9 +119,9 @@ TEST_CASE("bad map files are refused with the file and the byte offset") {
   CHECK(s.message().find("bad.feat: byte 0: not a feature store") != std::string::npos);
 
   data = bytes;
-  data[8] = 2;  // version
+  data[8] = 1;  // version 1 (its records held keypoints)
   s = load(data);
-  CHECK(s.message().find("unsupported version 2") != std::string::npos);
+  CHECK(s.message().find("unsupported version 1 (expected 2)") != std::string::npos);
 
   data.assign(bytes.begin(), bytes.begin() + 12);
   s = load(data);
@@ -151,10 +149,10 @@ TEST_CASE("bad map files are refused with the file and the byte offset") {
   s = algos::load_feature_store(good, narrow);
   CHECK(s.message().find("exceed the store's slot size") != std::string::npos);
 
-  // A NaN depth in a valid point of keyframe 0, feature 0 (x_m sits after u, v, response, angle,
-  // octave and the descriptor: 24 header bytes + 8 keyframe bytes + 18 + 32).
+  // A NaN depth in a valid point of keyframe 0, feature 0 (x_m sits after the descriptor: 24
+  // header bytes + 8 keyframe bytes + 32).
   data = bytes;
-  const std::size_t x_offset = 24 + 8 + 18 + 32;
+  const std::size_t x_offset = 24 + 8 + 32;
   const float nan = std::nanf("");
   std::memcpy(&data[x_offset], &nan, 4);
   data[x_offset + 16] = 1;  // valid

@@ -260,11 +260,9 @@ void check_identical(const SmallMap& map, const LoadedMap& loaded) {
     const algos::KeyframeFeatures& y = map.features.features(k);
     REQUIRE(x.size() == y.size());
     for (std::size_t j = 0; j < x.size(); ++j) {
-      CHECK(same_bits(x.keypoint(j).u_px, y.keypoint(j).u_px));
-      CHECK(same_bits(x.keypoint(j).v_px, y.keypoint(j).v_px));
-      CHECK(same_bits(x.keypoint(j).response, y.keypoint(j).response));
-      CHECK(same_bits(x.keypoint(j).angle_deg, y.keypoint(j).angle_deg));
-      CHECK(x.keypoint(j).octave == y.keypoint(j).octave);
+      // The store keeps no keypoints (nothing reads them), so the file holds none.
+      CHECK_FALSE(x.has_keypoints());
+      CHECK_FALSE(y.has_keypoints());
       CHECK(std::memcmp(x.descriptor(j).bytes, y.descriptor(j).bytes, algos::kDescriptorBytes) ==
             0);
       CHECK(x.point(j).valid == y.point(j).valid);
@@ -301,15 +299,15 @@ TEST_CASE("a saved map loads back bit-identical, with the documented layout") {
   const std::vector<std::uint8_t> bytes = read_all(path);
 
   // Layout worked out from the format description: header 14; GRID 12 + 96 + 35 * 4 + 4;
-  // KEYF 12 + 8 + 3 * 37 + 4; GRPH 12 + 20 + 3 * 41 + 3 * 81 + 4; FEAT 12 + 8 + (8 + 3 * 67) +
-  // 8 + (8 + 2 * 67) + 4.
+  // KEYF 12 + 8 + 3 * 37 + 4; GRPH 12 + 20 + 3 * 41 + 3 * 81 + 4; FEAT 12 + 8 + (8 + 3 * 49) +
+  // 8 + (8 + 2 * 49) + 4 (a feature: 32 descriptor bytes, 4 f32 of the point, the valid flag).
   const std::size_t grid = 12 + 96 + 35 * 4 + 4;
   const std::size_t keyframes = 12 + 8 + 3 * 37 + 4;
   const std::size_t graph = 12 + 20 + 3 * 41 + 3 * 81 + 4;
-  const std::size_t features = 12 + 8 + (8 + 3 * 67) + 8 + (8 + 2 * 67) + 4;
+  const std::size_t features = 12 + 8 + (8 + 3 * 49) + 8 + (8 + 2 * 49) + 4;
   CHECK(bytes.size() == 14 + grid + keyframes + graph + features);
   CHECK(std::memcmp(bytes.data(), "SAEMAP", 6) == 0);
-  CHECK(get_u32(bytes, 6) == 1);
+  CHECK(get_u32(bytes, 6) == 2);
   CHECK(get_u32(bytes, 10) == 4);
   const std::vector<SectionSpan> spans = sections_of(bytes);
   REQUIRE(spans.size() == 4);
@@ -417,7 +415,7 @@ TEST_CASE("missing, foreign and other-version files are refused by name") {
   put_u32(data, 6, 7);
   write_all(bad, data);
   s = engine::load_map(bad, loaded);
-  CHECK(s.message() == bad + ": byte 6: format version 7, this build reads 1");
+  CHECK(s.message() == bad + ": byte 6: format version 7, this build reads 2");
   CHECK_FALSE(loaded.loaded());
 
   // Not reserved, and capacities that are themselves invalid.
@@ -539,6 +537,49 @@ TEST_CASE("a map larger than the reserved capacities is refused naming the capac
   CHECK(engine::load_map(path, exact));
 }
 
+TEST_CASE("a loaded map reserves what the file holds, within the configured capacities") {
+  SmallMap map;  // 3 keyframes, 3 graph nodes and 3 edges, 3 keyframes with features
+  const std::string path = test::temporary_dir("saved_map_fitted") + "/home.saemap";
+  REQUIRE(engine::save_map(map.view(), path));
+  const std::vector<std::uint8_t> bytes = read_all(path);
+  engine::EngineOptions options;
+  const LoadedMapCapacities configured = engine::loaded_map_capacities(options);
+  const LoadedMapCapacities fitted =
+      engine::loaded_map_capacities(options, bytes.data(), bytes.size());
+  CHECK(fitted.max_keyframes == 3);
+  CHECK(fitted.graph.max_nodes == 3);
+  CHECK(fitted.graph.max_edges == 3);
+  CHECK(fitted.features.capacity_keyframes == 3);
+  // What is not counted in the file stays as configured: the grid must match the configuration,
+  // a stored keyframe's features are up to visual.stored_features.
+  CHECK(fitted.max_grid_cells == configured.max_grid_cells);
+  CHECK(fitted.features.max_features == configured.features.max_features);
+  CHECK(LoadedMap::bytes_required(fitted) < LoadedMap::bytes_required(configured));
+  LoadedMap loaded;
+  REQUIRE(loaded.reserve(fitted));
+  CHECK(engine::load_map_bytes(bytes.data(), bytes.size(), "home.saemap", loaded));
+  // A count above the configuration keeps the configured capacity, so the load names it.
+  options.keyframes.capacity = 2;
+  const LoadedMapCapacities small =
+      engine::loaded_map_capacities(options, bytes.data(), bytes.size());
+  CHECK(small.max_keyframes == 2);
+  LoadedMap refused;
+  REQUIRE(refused.reserve(small));
+  CHECK(
+      contains(engine::load_map_bytes(bytes.data(), bytes.size(), "home.saemap", refused).message(),
+               "3 keyframes exceed the capacity max_keyframes (2)"));
+  // Bytes that are not a saved map of this version: the configured capacities.
+  std::vector<std::uint8_t> other = bytes;
+  other[6] = 1;  // format version 1
+  const LoadedMapCapacities unfitted =
+      engine::loaded_map_capacities(engine::EngineOptions{}, other.data(), other.size());
+  CHECK(unfitted.max_keyframes == configured.max_keyframes);
+  CHECK(unfitted.features.capacity_keyframes == configured.features.capacity_keyframes);
+  const std::uint8_t text[] = "hello";
+  CHECK(engine::loaded_map_capacities(engine::EngineOptions{}, text, sizeof text).max_keyframes ==
+        configured.max_keyframes);
+}
+
 TEST_CASE("non-finite cells and poses are refused on save and on load") {
   const std::string dir = test::temporary_dir("saved_map_nan");
   const std::string path = dir + "/home.saemap";
@@ -631,11 +672,11 @@ TEST_CASE("non-finite cells and poses are refused on save and on load") {
   put_u32(data, gr.payload + 16, 3);  // anchor 3 of 3 nodes
   CHECK(contains(load_edited(data, "GRPH"), "anchor 3 is not a node"));
 
-  // Keyframe 0, feature 0's point x (u, v, response, angle, octave, descriptor before it).
+  // Keyframe 0, feature 0's point x (the descriptor before it).
   const SectionSpan& ft = section(spans, "FEAT");
   const std::size_t feature0 = ft.payload + 8 + 8;
   data = bytes;
-  put_f32(data, feature0 + 18 + 32, nan);
+  put_f32(data, feature0 + 32, nan);
   CHECK(load_edited(data, "FEAT") ==
         "edited.saemap: byte " + std::to_string(feature0) +
             ": section FEAT: keyframe 0, feature 0: non-finite or invalid values");

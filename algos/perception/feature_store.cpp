@@ -11,15 +11,16 @@ Status FeatureStoreOptions::validate() const {
 }
 
 std::size_t FeatureStore::bytes_required(const FeatureStoreOptions& options) {
-  return options.capacity_keyframes * (KeyframeFeatures::bytes_required(options.max_features) +
-                                       sizeof(KeyframeFeatures) + sizeof(std::uint32_t));
+  return options.capacity_keyframes *
+         (KeyframeFeatures::bytes_required(options.max_features, Keypoints::dropped) +
+          sizeof(KeyframeFeatures) + sizeof(std::uint32_t));
 }
 
 Status FeatureStore::reserve(const FeatureStoreOptions& options) {
   if (Status s = options.validate(); !s) return s;
   slots_.clear();
   slots_.resize(options.capacity_keyframes);
-  for (KeyframeFeatures& slot : slots_) slot.reserve(options.max_features);
+  for (KeyframeFeatures& slot : slots_) slot.reserve(options.max_features, Keypoints::dropped);
   ids_.assign(options.capacity_keyframes, 0);
   size_ = 0;
   return Status::ok();

@@ -1,6 +1,7 @@
 #pragma once
 // Keyframe descriptors and 3D points in fixed-capacity storage: capacity_keyframes slots of
-// max_features features each, reserved in reserve(). Adding never allocates; a full store is a
+// max_features features each, reserved in reserve(). Keypoints are not stored (Keypoints::dropped:
+// nothing that reads a stored keyframe uses them). Adding never allocates; a full store is a
 // defined outcome.
 #include <cstddef>
 #include <cstdint>

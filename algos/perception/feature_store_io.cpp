@@ -11,9 +11,9 @@ namespace sae::algos {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'A', 'E', 'F', 'E', 'A', 'T', '1'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;
 constexpr std::size_t kHeaderBytes = 8 + 4 + 4 + 8;
-static_assert(kFeatureRecordBytes == 35 + kDescriptorBytes,
+static_assert(kFeatureRecordBytes == 17 + kDescriptorBytes,
               "feature record layout changed: bump kVersion");
 
 Status error_at(std::size_t offset, const std::string& what) {
@@ -40,12 +40,6 @@ void write_keyframe_record(std::uint32_t keyframe_id, const KeyframeFeatures& fe
   out.u32(keyframe_id);
   out.u32(static_cast<std::uint32_t>(features.size()));
   for (std::size_t j = 0; j < features.size(); ++j) {
-    const Keypoint& k = features.keypoint(j);
-    out.f32(k.u_px);
-    out.f32(k.v_px);
-    out.f32(k.response);
-    out.f32(k.angle_deg);
-    out.i16(k.octave);
     out.bytes(features.descriptor(j).bytes, kDescriptorBytes);
     const CameraPoint& p = features.point(j);
     out.f32(p.x_m);
@@ -60,6 +54,9 @@ Status read_keyframe_record(ByteReader& in, const std::string& which,
                             const std::string& capacity_name, std::uint32_t& keyframe_id,
                             KeyframeFeatures& features) {
   features.clear();
+  if (features.has_keypoints())
+    return error_at(in.offset(),
+                    which + ": read into storage that keeps keypoints (records hold none)");
   std::uint32_t count = 0;
   if (!in.u32(keyframe_id) || !in.u32(count)) return error_at(in.offset(), which + ": truncated");
   if (count > features.capacity())
@@ -72,16 +69,10 @@ Status read_keyframe_record(ByteReader& in, const std::string& which,
       return error_at(start, which + ", feature " + std::to_string(j) + ": " + what);
     };
     if (in.remaining() < kFeatureRecordBytes) return feature_error("truncated");
-    Keypoint k;
     Descriptor d;
     CameraPoint p;
     std::uint8_t valid = 0;
     // Cannot fail: the record length was checked above.
-    in.f32(k.u_px);
-    in.f32(k.v_px);
-    in.f32(k.response);
-    in.f32(k.angle_deg);
-    in.i16(k.octave);
     in.bytes(d.bytes, kDescriptorBytes);
     in.f32(p.x_m);
     in.f32(p.y_m);
@@ -90,11 +81,10 @@ Status read_keyframe_record(ByteReader& in, const std::string& which,
     in.u8(valid);
     if (valid > 1) return feature_error("valid flag not 0/1");
     p.valid = valid == 1;
-    if (!std::isfinite(k.u_px) || !std::isfinite(k.v_px) ||
-        (p.valid && (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(p.z_m) ||
-                     !(p.x_m > 0.0f) || !(p.disparity_px > 0.0f))))
+    if (p.valid && (!std::isfinite(p.x_m) || !std::isfinite(p.y_m) || !std::isfinite(p.z_m) ||
+                    !(p.x_m > 0.0f) || !(p.disparity_px > 0.0f)))
       return feature_error("non-finite or invalid values");
-    features.add(k, d);  // within capacity: count was checked
+    features.add(Keypoint{}, d);  // within capacity: count was checked; the keypoint is dropped
     features.point(features.size() - 1) = p;
   }
   return Status::ok();
@@ -132,7 +122,7 @@ Status load_feature_store(const std::string& path, FeatureStore& store) {
   std::uint64_t keyframes = 0;
   if (!r.u32(version)) return fail(error_at(r.offset(), "truncated header"));
   if (version != kVersion)
-    return fail(error_at(8, "unsupported version " + std::to_string(version) + " (expected 1)"));
+    return fail(error_at(8, "unsupported version " + std::to_string(version) + " (expected 2)"));
   if (!r.u32(max_features) || !r.u64(keyframes))
     return fail(error_at(r.offset(), "truncated header"));
   if (keyframes > store.capacity() - store.size())
@@ -140,7 +130,7 @@ Status load_feature_store(const std::string& path, FeatureStore& store) {
                          std::to_string(keyframes) + " keyframes do not fit the store (" +
                              std::to_string(store.capacity() - store.size()) + " slots free)"));
   KeyframeFeatures features;
-  features.reserve(max_features);
+  features.reserve(max_features, Keypoints::dropped);
   for (std::uint64_t i = 0; i < keyframes; ++i) {
     const std::size_t start = r.offset();
     const std::string which = "keyframe " + std::to_string(i);

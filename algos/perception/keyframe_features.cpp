@@ -20,14 +20,15 @@ const char* to_string(FrameCheck check) {
   return "unknown";
 }
 
-std::size_t KeyframeFeatures::bytes_required(std::size_t max_features) {
-  return FixedVector<Keypoint>::bytes_for(max_features) +
+std::size_t KeyframeFeatures::bytes_required(std::size_t max_features, Keypoints keypoints) {
+  return (keypoints == Keypoints::kept ? FixedVector<Keypoint>::bytes_for(max_features) : 0) +
          FixedVector<Descriptor>::bytes_for(max_features) +
          FixedVector<CameraPoint>::bytes_for(max_features);
 }
 
-void KeyframeFeatures::reserve(std::size_t max_features) {
-  keypoints_.reserve_capacity(max_features);
+void KeyframeFeatures::reserve(std::size_t max_features, Keypoints keypoints) {
+  keypoints_mode_ = keypoints;
+  keypoints_.reserve_capacity(keypoints == Keypoints::kept ? max_features : 0);
   descriptors_.reserve_capacity(max_features);
   points_.reserve_capacity(max_features);
   check = FrameCheck::ok;
@@ -41,8 +42,8 @@ void KeyframeFeatures::clear() {
 }
 
 bool KeyframeFeatures::add(const Keypoint& keypoint, const Descriptor& descriptor) {
-  if (keypoints_.full()) return false;
-  keypoints_.push_back(keypoint);
+  if (descriptors_.full()) return false;
+  if (has_keypoints()) keypoints_.push_back(keypoint);
   descriptors_.push_back(descriptor);
   points_.push_back(CameraPoint{});
   return true;
@@ -50,9 +51,9 @@ bool KeyframeFeatures::add(const Keypoint& keypoint, const Descriptor& descripto
 
 bool KeyframeFeatures::copy_from(const KeyframeFeatures& other) {
   clear();
-  if (other.size() > capacity()) return false;
+  if (other.size() > capacity() || (has_keypoints() && !other.has_keypoints())) return false;
   for (std::size_t i = 0; i < other.size(); ++i) {
-    keypoints_.push_back(other.keypoints_[i]);
+    if (has_keypoints()) keypoints_.push_back(other.keypoints_[i]);
     descriptors_.push_back(other.descriptors_[i]);
     points_.push_back(other.points_[i]);
   }

@@ -44,23 +44,33 @@ enum class FrameCheck : std::uint8_t {
 };
 const char* to_string(FrameCheck check);
 
+// Whether a KeyframeFeatures keeps its keypoints. Matching, verification and relocalisation read
+// only descriptors and 3D points, so the feature store keeps keypoints out (20 of a feature's
+// 72 bytes); the extractor's and the stereo matcher's buffers need them.
+enum class Keypoints : std::uint8_t { kept = 0, dropped };
+
 class KeyframeFeatures {
  public:
-  static std::size_t bytes_required(std::size_t max_features);
-  void reserve(std::size_t max_features);
+  static std::size_t bytes_required(std::size_t max_features,
+                                    Keypoints keypoints = Keypoints::kept);
+  void reserve(std::size_t max_features, Keypoints keypoints = Keypoints::kept);
 
   void clear();
-  // Adds one feature (point invalid); false at capacity.
+  // Adds one feature (point invalid; the keypoint is not kept when keypoints are dropped); false
+  // at capacity.
   bool add(const Keypoint& keypoint, const Descriptor& descriptor);
-  // Copies `other` into this one's reserved storage; false (and clears) when it does not fit.
+  // Copies `other` into this one's reserved storage (its keypoints only when this keeps them);
+  // false (and clears) when it does not fit or this keeps keypoints that `other` dropped.
   bool copy_from(const KeyframeFeatures& other);
 
-  std::size_t size() const { return keypoints_.size(); }
-  std::size_t capacity() const { return keypoints_.capacity(); }
+  std::size_t size() const { return descriptors_.size(); }
+  std::size_t capacity() const { return descriptors_.capacity(); }
+  bool has_keypoints() const { return keypoints_mode_ == Keypoints::kept; }
   // The paper's view score: the number of features detected in the keyframe.
-  std::size_t view_score() const { return keypoints_.size(); }
+  std::size_t view_score() const { return descriptors_.size(); }
   std::size_t valid_points() const;
 
+  // Only when has_keypoints().
   const Keypoint& keypoint(std::size_t i) const { return keypoints_[i]; }
   const Descriptor& descriptor(std::size_t i) const { return descriptors_[i]; }
   const CameraPoint& point(std::size_t i) const { return points_[i]; }
@@ -69,7 +79,8 @@ class KeyframeFeatures {
   FrameCheck check = FrameCheck::ok;  // outcome of the extraction that filled this
 
  private:
-  FixedVector<Keypoint> keypoints_;
+  Keypoints keypoints_mode_ = Keypoints::kept;
+  FixedVector<Keypoint> keypoints_;  // empty with no capacity when dropped
   FixedVector<Descriptor> descriptors_;
   FixedVector<CameraPoint> points_;
 };

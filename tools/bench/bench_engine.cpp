@@ -110,6 +110,12 @@ int run_mission(int argc, char** argv) {
   fsm::SaeMission sae;
   fsm::FeMission fe;
   fsm::Mission* mission = nullptr;
+  // The engine's own memory, counted by the counting operator new: what the missions, the engine's
+  // configuration and its ticks allocate (frees are not subtracted, so it bounds what the engine
+  // holds from above), plus the objects themselves. The simulator, the world and the C++ runtime
+  // are in peak memory (process RSS) only.
+  std::uint64_t engine_heap_bytes = 0;
+  const engine::AllocationScope mission_scope;
   fsm::SaeOptions sae_options;
   sae_options.max_discovery_s = std::min(sae_options.max_discovery_s, duration_s);
   if (s = tools::reserve_exploration_mission(strategy, options.map, sae_options,
@@ -124,6 +130,7 @@ int run_mission(int argc, char** argv) {
     std::fprintf(stderr, "bench_engine: %s\n", s.message().c_str());
     return 1;
   }
+  engine_heap_bytes += mission_scope.bytes();
   std::printf("mission %s, world %s (%.0f m2 free), seed %llu, drift %.2f\n", strategy.c_str(),
               !world_path.empty() ? world_path.c_str()
               : large             ? "generated:11 (250-280 m2)"
@@ -137,6 +144,7 @@ int run_mission(int argc, char** argv) {
   for (hal::TimeNs t = 0; t <= hal::from_seconds(duration_s); t += period) {
     const engine::AllocationScope scope;
     engine.tick();
+    engine_heap_bytes += scope.bytes();
     if (t > hal::from_seconds(5.0)) tick_allocations += scope.allocations();
     if (engine.state() == engine::EngineState::finished) break;
     sim.advance_to(t + period);
@@ -161,6 +169,13 @@ int run_mission(int argc, char** argv) {
   std::printf("reserved %zu bytes of a %zu byte budget; peak memory %llu bytes\n",
               engine.budget().total_bytes(), engine.budget().budget_bytes(),
               static_cast<unsigned long long>(bench::peak_memory_bytes()));
+  const std::uint64_t engine_bytes =
+      engine_heap_bytes + sizeof(engine::Engine) + sizeof(fsm::SaeMission) + sizeof(fsm::FeMission);
+  std::printf(
+      "engine memory %llu bytes (%.1f MiB): heap allocated by the missions, the engine's "
+      "configuration and its ticks (frees not subtracted) plus the objects; peak memory is the "
+      "whole process (simulator, world, C++ runtime too)\n",
+      static_cast<unsigned long long>(engine_bytes), static_cast<double>(engine_bytes) / 1048576.0);
   std::printf("%s", engine.budget().table().c_str());
   return 0;
 }

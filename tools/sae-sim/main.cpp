@@ -1,6 +1,7 @@
 // sae-sim: runs the engine on the desktop simulator over one world and writes the map picture,
 // the ROS map, both trajectories and summary.json.
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -191,10 +192,22 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
   return Status::ok();
 }
 
+// The whole process's peak resident memory: the engine and, beside it, the simulator (world,
+// renderer, ray caster), OpenCV and the C++ runtime, the tool's trajectories and outputs.
 std::uint64_t peak_memory_bytes() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024u;
+}
+
+// Resident memory now (Linux /proc/self/statm), 0 when unknown.
+std::uint64_t resident_memory_bytes() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (!f) return 0;
+  unsigned long long size_pages = 0, resident_pages = 0;
+  const int n = std::fscanf(f, "%llu %llu", &size_pages, &resident_pages);
+  std::fclose(f);
+  return n == 2 ? resident_pages * static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE)) : 0;
 }
 
 // A camera between the engine and the simulated one that also writes each delivered pair to
@@ -530,8 +543,12 @@ void write_relocalisation_summary(tools::JsonWriter& json, const engine::Engine&
                                   const std::vector<Pose2>& truth, bool map_loaded) {
   const engine::MapRelocaliser& r = engine.relocaliser();
   std::uint64_t false_relocalisations = 0;
+  double worst_error_m = 0.0, worst_error_rad = 0.0;
   for (const engine::RelocalisationEvent& event : r.events()) {
     if (event.keyframe >= truth.size()) continue;
+    const Pose2 error = truth[event.keyframe].between(event.pose);
+    worst_error_m = std::max(worst_error_m, std::hypot(error.x, error.y));
+    worst_error_rad = std::max(worst_error_rad, std::fabs(wrap_angle(error.yaw)));
     if (tools::pose_is_wrong(event.pose, truth[event.keyframe])) ++false_relocalisations;
   }
   json.value("map_loaded", map_loaded)
@@ -539,7 +556,28 @@ void write_relocalisation_summary(tools::JsonWriter& json, const engine::Engine&
       .value("relocalisations_false", false_relocalisations)
       .value("relocalisation_queries", r.counters().queries)
       .value("relocalisation_failures", r.counters().failed)
-      .value("relocalisation_rejected_uncertain", r.counters().rejected_uncertain);
+      .value("relocalisation_rejected_uncertain", r.counters().rejected_uncertain)
+      .value("relocalisation_worst_error_m", worst_error_m)
+      .value("relocalisation_worst_error_deg", worst_error_rad * 180.0 / kPi);
+  // The first false ones, to tell a wrong match (few inliers, large sigma) from a wrong map pose.
+  json.begin_array("relocalisation_false_events");
+  std::size_t listed = 0;
+  for (const engine::RelocalisationEvent& event : r.events()) {
+    if (event.keyframe >= truth.size() || listed == 16) continue;
+    if (!tools::pose_is_wrong(event.pose, truth[event.keyframe])) continue;
+    const Pose2 error = truth[event.keyframe].between(event.pose);
+    json.begin_object()
+        .value("keyframe", static_cast<std::uint64_t>(event.keyframe))
+        .value("saved_keyframe", static_cast<std::uint64_t>(event.saved_keyframe))
+        .value("inliers", static_cast<std::uint64_t>(event.inliers))
+        .value("sigma_m", event.sigma_m)
+        .value("sigma_deg", event.sigma_rad * 180.0 / kPi)
+        .value("error_m", std::hypot(error.x, error.y))
+        .value("error_deg", wrap_angle(error.yaw) * 180.0 / kPi)
+        .end_object();
+    ++listed;
+  }
+  json.end_array();
 }
 
 void write_phase(tools::JsonWriter& json, const char* name, const fsm::SaePhaseStatistics& phase) {
@@ -711,16 +749,38 @@ int main(int argc, char** argv) {
   engine::Engine engine(recording ? recording->hal() : tool_devices, *mission);
   if (recording)
     engine.add_external_reservation("recording ring", recording->ring().capacity_bytes());
+  // What the saved map and the engine's configuration make resident (every reservation is
+  // touched at start-up; the tick loop allocates nothing): the engine's own memory, apart from
+  // the simulator's and the tool's.
+  const std::uint64_t resident_before_engine = resident_memory_bytes();
   // The saved map lives as long as the engine (start-up: reserved and read before the run).
   engine::LoadedMap saved_map;
   if (!args.load_map.empty()) {
-    s = saved_map.reserve(engine::loaded_map_capacities(options));
+    // The file is read once; the map reserves what it holds (within the configured capacities)
+    // and the file's bytes are freed before the run.
+    std::vector<std::uint8_t> bytes;
+    if (std::FILE* file = std::fopen(args.load_map.c_str(), "rb")) {
+      std::uint8_t chunk[65536];
+      std::size_t n = 0;
+      while ((n = std::fread(chunk, 1, sizeof chunk, file)) > 0)
+        bytes.insert(bytes.end(), chunk, chunk + n);
+      const bool failed = std::ferror(file) != 0;
+      std::fclose(file);
+      if (failed) return fail(Status::error("--load-map: " + args.load_map + ": read failed"));
+    } else {
+      return fail(Status::error("--load-map: " + args.load_map + ": cannot open for reading"));
+    }
+    s = saved_map.reserve(engine::loaded_map_capacities(options, bytes.data(), bytes.size()));
     if (!s) return fail(s.with_context("--load-map"));
-    s = engine::load_map(args.load_map, saved_map);
+    s = engine::load_map_bytes(bytes.data(), bytes.size(), args.load_map, saved_map);
     if (!s) return fail(s.with_context("--load-map"));
+    std::vector<std::uint8_t>().swap(bytes);
     engine.set_saved_map(&saved_map);
   }
   s = engine.configure(options);
+  const std::uint64_t engine_resident_bytes = resident_memory_bytes() > resident_before_engine
+                                                  ? resident_memory_bytes() - resident_before_engine
+                                                  : 0;
   if (!s) return fail(s.with_context("engine configuration"));
   if (recording) {
     replay::LogMetadata metadata;
@@ -1070,6 +1130,7 @@ int main(int argc, char** argv) {
       .value("memory_reserved_bytes", static_cast<std::uint64_t>(engine.budget().total_bytes()))
       .value("memory_budget_bytes", static_cast<std::uint64_t>(engine.budget().budget_bytes()))
       .value("peak_memory_bytes", peak_memory_bytes())
+      .value("engine_resident_bytes", engine_resident_bytes)
       .value("output_hash", std::string(hash))
       .end_object();
   s = json.write(dir + "summary.json");
