@@ -372,21 +372,9 @@ bool FrontierDetector::step(const OccupancyGrid& grid, std::size_t max_work,
     // Outer BFS over R. A region larger than the queue is searched as far as the queue holds
     // (cells outside it stay out of R): cell_capacity, and the next call searches again in full.
     while (phase_next_ < queue_.size() && region_status_ == FrontierStatus::ok && !spent()) {
-      const std::uint32_t i = queue_[phase_next_++];
       ++work;
-      const CellIndex c = cell_of(i);
-      const std::int32_t next = distance_[i] + 1;
-      for (int d = 0; d < 4; ++d) {
-        const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
-        if (!contains(n)) continue;
-        const std::size_t ni = index(n);
-        if (distance_[ni] >= 0 || grid.state_at(ni) != CellState::free) continue;
-        if (!queue_.push_back(static_cast<std::uint32_t>(ni))) {
-          region_status_ = FrontierStatus::cell_capacity;
-          break;
-        }
-        distance_[ni] = next;
-      }
+      if (!expand_region(grid, queue_[phase_next_++], nullptr))
+        region_status_ = FrontierStatus::cell_capacity;
     }
     stats_.outer_cells = queue_.size();
     if (phase_next_ < queue_.size() && region_status_ == FrontierStatus::ok) {
@@ -427,6 +415,21 @@ bool FrontierDetector::step(const OccupancyGrid& grid, std::size_t max_work,
   if (phase_next_ < queue_.size() && grown == FrontierStatus::ok) return false;
   phase_ = Phase::idle;
   status = finish(grown != FrontierStatus::ok ? grown : region_status_);
+  return true;
+}
+
+bool FrontierDetector::expand_region(const OccupancyGrid& grid, std::uint32_t i, CellBox* grown) {
+  const CellIndex c = cell_of(i);
+  const std::int32_t next = distance_[i] + 1;
+  for (int d = 0; d < 4; ++d) {
+    const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
+    if (!contains(n)) continue;
+    const std::size_t ni = index(n);
+    if (distance_[ni] >= 0 || grid.state_at(ni) != CellState::free) continue;
+    if (!queue_.push_back(static_cast<std::uint32_t>(ni))) return false;
+    distance_[ni] = next;
+    if (grown != nullptr) grown->include(n);
+  }
   return true;
 }
 
@@ -562,20 +565,9 @@ bool FrontierDetector::begin_update(const OccupancyGrid& grid, CellIndex robot_c
       }
   }
   for (std::size_t head = 0; head < queue_.size(); ++head) {
-    const std::uint32_t i = queue_[head];
-    const CellIndex c = cell_of(i);
-    const std::int32_t next = distance_[i] + 1;
-    for (int d = 0; d < 4; ++d) {
-      const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
-      if (!contains(n)) continue;
-      const std::size_t ni = index(n);
-      if (distance_[ni] >= 0 || grid.state_at(ni) != CellState::free) continue;
-      // More new cells than the queue holds: the full search decides (and reports capacity).
-      if (!queue_.push_back(static_cast<std::uint32_t>(ni)))
-        return start_full(grid, robot_cell, FullDetectionReason::region_queue, status);
-      distance_[ni] = next;
-      grown.include(n);
-    }
+    // More new cells than the queue holds: the full search decides (and reports capacity).
+    if (!expand_region(grid, queue_[head], &grown))
+      return start_full(grid, robot_cell, FullDetectionReason::region_queue, status);
   }
   stats_.outer_cells = queue_.size();
 

@@ -186,6 +186,9 @@ class FrontierDetector {
     return distance_[i] >= 0 && grid.state_at(i) != CellState::free;
   }
   bool beside_leaving_cell(const OccupancyGrid& grid, CellIndex c) const;
+  // One outer BFS step: the free 4-neighbours of queued cell i not yet in R join it at i's
+  // distance + 1 (and `grown`, if given); false when the queue is full.
+  bool expand_region(const OccupancyGrid& grid, std::uint32_t i, CellBox* grown);
 
   // A full detection in progress: reset the distances, search R, grow the frontiers.
   enum class Phase : std::uint8_t { idle, clearing, region, frontiers };
