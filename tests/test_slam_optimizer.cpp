@@ -424,14 +424,22 @@ TEST_CASE("linear solvers: 3x3-block LDL' and Eigen's simplicial LDL' agree") {
   CHECK((xa - xb).cwiseAbs().maxCoeff() < 1e-9 * xb.cwiseAbs().maxCoeff());
 }
 
-TEST_CASE("rotation-first in place: same start as initialize_rotation_first; phases checked") {
+namespace {
+// 100 poses round a square with 8 rad of heading drift in all (0.08 rad a step, seed 5): the start
+// the rotation-first tests and the restart tests share.
+test::SyntheticGraph drifting_lap() {
   test::SyntheticOptions so;
   so.nodes = 100;
   so.side_steps = 10;
   so.sigma_yaw_rad = 0.05;
   so.heading_bias_rad = 0.08;
   so.seed = 5;
-  test::SyntheticGraph s = test::make_synthetic(so);
+  return test::make_synthetic(so);
+}
+}  // namespace
+
+TEST_CASE("rotation-first in place: same start as initialize_rotation_first; phases checked") {
+  test::SyntheticGraph s = drifting_lap();
   PoseGraph reference = copy_of(s.graph), in_place = copy_of(s.graph, 1);
   REQUIRE(initialize_rotation_first(reference));
   Optimizer optimizer;
@@ -462,13 +470,7 @@ TEST_CASE("rotation-first in place: same start as initialize_rotation_first; pha
 TEST_CASE("restarting optimiser: a warm start stuck under DCS is replaced by the rotation-first") {
   // 8 rad of heading drift, every closure far off at the odometry start: DCS (phi 100, the
   // engine's) switches the closures off and LM stays there.
-  test::SyntheticOptions so;
-  so.nodes = 100;
-  so.side_steps = 10;
-  so.sigma_yaw_rad = 0.05;
-  so.heading_bias_rad = 0.08;
-  so.seed = 5;
-  test::SyntheticGraph s = test::make_synthetic(so);
+  test::SyntheticGraph s = drifting_lap();
   REQUIRE(initialize_odometry(s.graph));
   OptimizerOptions o = options_for(s.graph);
   o.robust_kernel = RobustKernel::dcs;

@@ -86,20 +86,31 @@ StepReport run_to_convergence(Optimizer& optimizer, PoseGraph& graph) {
   return r;
 }
 
+// The graph both optimiser cases grow (400 nodes, 1600 edges) and the engine's kernel (DCS, phi
+// 100).
+PoseGraphOptions test_graph_options() {
+  PoseGraphOptions o;
+  o.max_nodes = 400;
+  o.max_edges = 1600;
+  return o;
+}
+OptimizerOptions dcs_options(const PoseGraphOptions& graph_options) {
+  OptimizerOptions o;
+  o.max_nodes = graph_options.max_nodes;
+  o.max_edges = graph_options.max_edges;
+  o.robust_kernel = RobustKernel::dcs;
+  o.dcs_phi = 100.0;
+  return o;
+}
+
 }  // namespace
 
 TEST_CASE("optimiser: new loop closures and keyframes change the pattern without allocating") {
   REQUIRE(engine::allocation_counting_enabled());
-  PoseGraphOptions graph_options;
-  graph_options.max_nodes = 400;
-  graph_options.max_edges = 1600;
+  const PoseGraphOptions graph_options = test_graph_options();
   PoseGraph graph;
   REQUIRE(graph.reserve(graph_options));
-  OptimizerOptions options;
-  options.max_nodes = graph_options.max_nodes;
-  options.max_edges = graph_options.max_edges;
-  options.robust_kernel = RobustKernel::dcs;
-  options.dcs_phi = 100.0;
+  OptimizerOptions options = dcs_options(graph_options);
   Optimizer optimizer;
   REQUIRE(optimizer.reserve(options));
   // A tight optimiser on the same graph: its capacity outcome must not allocate either.
@@ -146,16 +157,10 @@ TEST_CASE("optimiser: new loop closures and keyframes change the pattern without
 
 TEST_CASE("restarting optimiser: rotation-first restarts, kept or undone, allocate nothing") {
   REQUIRE(engine::allocation_counting_enabled());
-  PoseGraphOptions graph_options;
-  graph_options.max_nodes = 400;
-  graph_options.max_edges = 1600;
+  const PoseGraphOptions graph_options = test_graph_options();
   PoseGraph graph;
   REQUIRE(graph.reserve(graph_options));
-  OptimizerOptions options;
-  options.max_nodes = graph_options.max_nodes;
-  options.max_edges = graph_options.max_edges;
-  options.robust_kernel = RobustKernel::dcs;
-  options.dcs_phi = 100.0;
+  OptimizerOptions options = dcs_options(graph_options);
   RestartOptions restart;
   restart.cost_ratio = 0.0;  // every optimum looks suspicious: a restart after every closure
   restart.cost_margin = 0.0;
