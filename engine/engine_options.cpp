@@ -5,6 +5,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
+
+#include "hal/core/input_file.hpp"
 
 namespace sae::engine {
 
@@ -228,8 +231,11 @@ Status apply_config_value(const std::string& key, const std::string& value, Engi
 }
 
 Status apply_config_file(const std::string& path, EngineOptions& options) {
-  std::ifstream in(path);
-  if (!in) return Status::error(path + ": cannot open configuration file");
+  std::string text;
+  // A configuration is a few hundred lines; 16 MiB is far beyond any.
+  const Status read = read_input_file(path, 16u << 20, text);
+  if (!read) return read.with_context("configuration file");
+  std::istringstream in(text);
   std::string line;
   int number = 0;
   while (std::getline(in, line)) {

@@ -12,6 +12,7 @@
 
 #include "algos/perception/feature_store_io.hpp"
 #include "hal/core/byte_stream.hpp"
+#include "hal/core/input_file.hpp"
 
 namespace sae::engine {
 
@@ -36,6 +37,7 @@ constexpr std::uint32_t kGridTag = make_tag('G', 'R', 'I', 'D');
 constexpr std::uint32_t kKeyframesTag = make_tag('K', 'E', 'Y', 'F');
 constexpr std::uint32_t kGraphTag = make_tag('G', 'R', 'P', 'H');
 constexpr std::uint32_t kFeaturesTag = make_tag('F', 'E', 'A', 'T');
+constexpr std::uint32_t kOriginTag = make_tag('O', 'R', 'I', 'G');
 // The required sections in file order.
 constexpr std::array<std::uint32_t, 4> kSectionOrder = {kGridTag, kKeyframesTag, kGraphTag,
                                                         kFeaturesTag};
@@ -386,7 +388,8 @@ Status read_features(SectionReader& s, const LoadedMapCapacities& caps, algos::F
 Status load_sections(const std::uint8_t* data, std::size_t size, const LoadedMapCapacities& caps,
                      algos::OccupancyGrid& grid, FixedVector<MapKeyframe>& keyframes,
                      algos::slam::PoseGraph& graph, algos::FeatureStore& features,
-                     algos::KeyframeFeatures& scratch) {
+                     algos::KeyframeFeatures& scratch, std::string& origin) {
+  bool origin_seen = false;
   const auto error_at = [](std::size_t offset, const std::string& what) {
     return Status::error("byte " + std::to_string(offset) + ": " + what);
   };
@@ -445,6 +448,18 @@ Status load_sections(const std::uint8_t* data, std::size_t size, const LoadedMap
       if (!st) return st;
       if (s.in.remaining() != 0)
         return s.error(std::to_string(s.in.remaining()) + " unread bytes at the end");
+    } else if (tag == kOriginTag) {
+      SectionReader s(data, r.offset(), payload_end, tag);
+      if (origin_seen) return s.error("repeated");
+      origin_seen = true;
+      std::uint32_t bytes = 0;
+      if (!s.in.u32(bytes)) return s.error("truncated: no text length");
+      if (bytes > kMaxSavedMapOriginBytes)
+        return s.error("text of " + std::to_string(bytes) + " bytes, more than " +
+                       std::to_string(kMaxSavedMapOriginBytes));
+      if (const Status st = s.expect_remaining(bytes, "the origin text's"); !st) return st;
+      origin.resize(bytes);
+      if (bytes > 0) s.in.bytes(&origin[0], bytes);
     }
     r.skip(static_cast<std::size_t>(length) + kSectionTrailerBytes);
   }
@@ -512,10 +527,11 @@ void LoadedMap::clear() {
   graph_.clear();
   features_.clear();
   scratch_.clear();
+  origin_.clear();
   loaded_ = false;
 }
 
-Status save_map(const SavedMapView& map, const std::string& path) {
+Status save_map(const SavedMapView& map, const std::string& path, const std::string& origin) {
   const auto fail = [&](const Status& s) { return s.with_context(path + ": not saved"); };
   if (map.grid == nullptr) return fail(Status::error("no occupancy grid given"));
   if (map.keyframes == nullptr) return fail(Status::error("no keyframe store given"));
@@ -523,7 +539,7 @@ Status save_map(const SavedMapView& map, const std::string& path) {
   ByteWriter w(data);
   w.bytes(kMagic, sizeof kMagic);
   w.u32(kSavedMapFormatVersion);
-  w.u32(static_cast<std::uint32_t>(kSectionOrder.size()));
+  w.u32(static_cast<std::uint32_t>(kSectionOrder.size() + (origin.empty() ? 0 : 1)));
   std::size_t start = begin_section(w, kGridTag);
   if (const Status s = write_grid(*map.grid, w); !s) return fail(s);
   end_section(w, data, start);
@@ -536,6 +552,15 @@ Status save_map(const SavedMapView& map, const std::string& path) {
   start = begin_section(w, kFeaturesTag);
   if (const Status s = write_features(map.features, w, data); !s) return fail(s);
   end_section(w, data, start);
+  if (!origin.empty()) {
+    if (origin.size() > kMaxSavedMapOriginBytes)
+      return fail(Status::error("origin text of " + std::to_string(origin.size()) +
+                                " bytes, more than " + std::to_string(kMaxSavedMapOriginBytes)));
+    start = begin_section(w, kOriginTag);
+    w.u32(static_cast<std::uint32_t>(origin.size()));
+    w.bytes(origin.data(), origin.size());
+    end_section(w, data, start);
+  }
 
   const std::string temporary = path + ".tmp";
   {
@@ -562,8 +587,9 @@ Status load_map_bytes(const std::uint8_t* data, std::size_t size, const std::str
     return Status::error(name + ": the loaded map storage is not reserved (call reserve())");
   out.clear();
   static const std::uint8_t kEmpty[1] = {0};
-  const Status s = load_sections(size > 0 ? data : kEmpty, size, out.capacities_, out.grid_,
-                                 out.keyframes_, out.graph_, out.features_, out.scratch_);
+  const Status s =
+      load_sections(size > 0 ? data : kEmpty, size, out.capacities_, out.grid_, out.keyframes_,
+                    out.graph_, out.features_, out.scratch_, out.origin_);
   if (!s) {
     out.clear();
     return s.with_context(name);
@@ -573,11 +599,9 @@ Status load_map_bytes(const std::uint8_t* data, std::size_t size, const std::str
 }
 
 Status load_map(const std::string& path, LoadedMap& out) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) return Status::error(path + ": cannot open for reading");
-  const std::vector<std::uint8_t> data((std::istreambuf_iterator<char>(file)),
-                                       std::istreambuf_iterator<char>());
-  if (file.bad()) return Status::error(path + ": read failed");
+  std::vector<std::uint8_t> data;
+  const Status read = read_input_file(path, kMaxSavedMapBytes, data);
+  if (!read) return read;
   return load_map_bytes(data.data(), data.size(), path, out);
 }
 

@@ -19,6 +19,11 @@
 //           i64 external_id | u8 phase | per edge: i32 from, to | f64 x, y, yaw |
 //           f64 information I00 I01 I02 I11 I12 I22 (symmetric, (x, y, theta) order) | u8 kind
 //   "FEAT": u64 keyframes | keyframe records of algos/perception/feature_store_io.hpp
+// An optional section after them (a reader before it skips it as unknown):
+//   "ORIG": u32 bytes | text: where the map comes from, `key=value` lines the tool that saved it
+//           writes (world, world_hash, build, settings) and the tool that loads it compares, so
+//           that a map of another world, build or settings is refused instead of relocalised in
+//           (at most kMaxSavedMapOriginBytes)
 //
 // Saving and loading are start-up/shutdown operations (they allocate a file-sized buffer and
 // messages). Loading fills storage the caller reserved from LoadedMapCapacities: a file with more
@@ -40,6 +45,8 @@
 namespace sae::engine {
 
 constexpr std::uint32_t kSavedMapFormatVersion = 2;
+// The largest saved-map file a reader accepts (a default-capacity map is a few tens of MB).
+constexpr std::uint64_t kMaxSavedMapBytes = std::uint64_t{1} << 30;
 
 // What save_map() writes, borrowed from the running engine. `grid` and `keyframes` are required;
 // a null `graph` or `features` is written as an empty section (a run without SLAM or camera).
@@ -49,10 +56,12 @@ struct SavedMapView {
   const algos::slam::PoseGraph* graph = nullptr;
   const algos::FeatureStore* features = nullptr;
 };
+constexpr std::size_t kMaxSavedMapOriginBytes = 65536;
 
 // Writes `map` to `path` (through `path`.tmp and a rename, so that a failed save leaves an older
-// map intact). Refuses non-finite cells or poses: such a map could not be loaded again.
-Status save_map(const SavedMapView& map, const std::string& path);
+// map intact). Refuses non-finite cells or poses: such a map could not be loaded again. `origin`
+// is the "ORIG" section's text (empty: no such section).
+Status save_map(const SavedMapView& map, const std::string& path, const std::string& origin = "");
 
 struct LoadedMapCapacities {
   std::size_t max_grid_cells = 800 * 800;  // cells (the default 40 m x 40 m grid at 0.05 m)
@@ -87,6 +96,8 @@ class LoadedMap {
   const FixedVector<MapKeyframe>& keyframes() const { return keyframes_; }
   const algos::slam::PoseGraph& graph() const { return graph_; }
   const algos::FeatureStore& features() const { return features_; }
+  // The "ORIG" section's text; empty when the file has none.
+  const std::string& origin() const { return origin_; }
 
  private:
   friend Status load_map(const std::string& path, LoadedMap& out);
@@ -98,6 +109,7 @@ class LoadedMap {
   algos::slam::PoseGraph graph_;
   algos::FeatureStore features_;
   algos::KeyframeFeatures scratch_;  // one keyframe's features on their way into features_
+  std::string origin_;
   bool reserved_ = false;
   bool loaded_ = false;
 };

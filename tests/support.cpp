@@ -61,6 +61,24 @@ std::string run_sae_sim_summary(const std::string& arguments, const std::string&
   return ss.str();
 }
 
+ToolRun run_tool(const std::string& command_line) {
+  const std::string log = temporary_dir("tool-run") + "/log.txt";
+  const int status = std::system((command_line + " > " + log + " 2>&1").c_str());
+  ToolRun r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.output = ss.str();
+  return r;
+}
+
+void write_file(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << bytes;
+  REQUIRE(out.good());
+}
+
 double number_after(const std::string& json, const std::string& key) {
   const auto at = json.find("\"" + key + "\": ");
   // A key that disappeared fails the test by name: no stand-in value for `<=` or `>=` to pass on.

@@ -22,6 +22,14 @@ std::string temporary_dir(const std::string& name);
 // Runs `sae-sim <arguments> --quiet --out <fresh folder named name>`; requires exit 0 (Catch
 // REQUIRE) and returns summary.json's text.
 std::string run_sae_sim_summary(const std::string& arguments, const std::string& name);
+// A tool run as a user runs it: `command_line` through the shell, stdout and stderr together.
+struct ToolRun {
+  int exit_code = -1;  // -1 when the tool died of a signal (a crash is never a refusal)
+  std::string output;
+};
+ToolRun run_tool(const std::string& command_line);
+// Writes `bytes` to `path` (binary), replacing it.
+void write_file(const std::string& path, const std::string& bytes);
 // The number after "key": in a summary.json text; a missing key fails the test (Catch FAIL).
 double number_after(const std::string& json, const std::string& key);
 // The number at a path of nested keys ({"tick_stage_work_units", "visual", "max"}): each key is

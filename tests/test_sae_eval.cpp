@@ -14,7 +14,9 @@
 #include <sstream>
 
 #include "tests/support.hpp"
+#include "tools/common/exit_codes.hpp"
 #include "tools/common/json_reader.hpp"
+#include "tools/common/version.hpp"
 #include "tools/sae-eval/episodes.hpp"
 
 using namespace sae;
@@ -330,7 +332,8 @@ TEST_CASE("sae-eval runs, records every outcome, resumes, shards and merges") {
   const std::string eval = test::tools_dir() + "/sae-eval --sim " + fake +
                            " --strategies fe --seeds 4 --episode-timeout-s 1 -j 2";
   const std::string out = dir + "/run";
-  CHECK(run(eval + " --out " + out + " > " + dir + "/log.txt 2>&1") == 2);  // errors recorded
+  CHECK(run(eval + " --out " + out + " > " + dir + "/log.txt 2>&1") ==
+        tools::kExitFailed);  // errors recorded
   INFO(read_text(dir + "/log.txt"));
   // Four explorations, then the relocalisation test of the one that saved a map.
   CHECK(count_lines(out + "/results.jsonl") == 5);
@@ -348,30 +351,109 @@ TEST_CASE("sae-eval runs, records every outcome, resumes, shards and merges") {
   CHECK(std::filesystem::exists(out + "/success_by_world.png"));
 
   // A rerun finds every episode recorded and starts nothing; --retry-errors reruns the three.
-  CHECK(run(eval + " --out " + out + " > /dev/null 2>&1") == 2);
+  CHECK(run(eval + " --out " + out + " > /dev/null 2>&1") == tools::kExitFailed);
   CHECK(count_lines(dir + "/calls.txt") == 5);
-  CHECK(run(eval + " --retry-errors --out " + out + " > /dev/null 2>&1") == 2);
+  CHECK(run(eval + " --retry-errors --out " + out + " > /dev/null 2>&1") == tools::kExitFailed);
   CHECK(count_lines(dir + "/calls.txt") == 8);
   CHECK(count_lines(out + "/results.jsonl") == 8);
 
   // Two shards cover the set between them; the merge reports the same success rate.
-  CHECK(run(eval + " --shard 0/2 --out " + dir + "/s0 > /dev/null 2>&1") == 2);
-  CHECK(run(eval + " --shard 1/2 --out " + dir + "/s1 > /dev/null 2>&1") == 2);
+  CHECK(run(eval + " --shard 0/2 --out " + dir + "/s0 > /dev/null 2>&1") == tools::kExitFailed);
+  CHECK(run(eval + " --shard 1/2 --out " + dir + "/s1 > /dev/null 2>&1") == tools::kExitFailed);
   CHECK(count_lines(dir + "/s0/results.jsonl") == 3);  // seeds 1 and 3, and seed 1's test
   CHECK(count_lines(dir + "/s1/results.jsonl") == 2);
   CHECK(run(test::tools_dir() + "/sae-eval --merge --out " + dir + "/merged " + dir + "/s0 " + dir +
-            "/s1 > /dev/null 2>&1") == 2);
+            "/s1 > /dev/null 2>&1") == tools::kExitFailed);
   CHECK(count_lines(dir + "/merged/results.jsonl") == 5);
   CHECK(test::number_after(read_text(dir + "/merged/summary.json"), "success_rate") ==
         Approx(0.25));
 
-  // Bad input: a missing worlds folder is an error (exit 2, the README's table) and the rest
-  // runs; no world at all is refused. The same run without it exits 0: seed 1 succeeds.
+  // Bad input: a missing worlds folder is refused before any episode (exit 2), so that a
+  // mistyped folder never runs hours of a smaller set. The same run without it exits 0: seed 1
+  // succeeds.
   CHECK(run(eval + " --generate 1 --seeds 1 --out " + dir + "/complete > /dev/null 2>&1") == 0);
   CHECK(run(eval + " --worlds " + dir + "/nowhere --generate 1 --seeds 1 --out " + dir +
-            "/partial > /dev/null 2>&1") == 2);
-  CHECK(count_lines(dir + "/partial/results.jsonl") == 2);  // the rest ran: explore + relocalise
-  CHECK(read_text(dir + "/partial/report.md").find("nowhere: no such folder") != std::string::npos);
-  CHECK(run(eval + " --worlds " + dir + "/nowhere --out " + dir + "/none > /dev/null 2>&1") == 1);
-  CHECK(run(test::tools_dir() + "/sae-eval --seeds x --out " + dir + "/bad > /dev/null 2>&1") == 1);
+            "/partial > " + dir + "/partial.txt 2>&1") == tools::kExitBadInput);
+  CHECK(read_text(dir + "/partial.txt").find("nowhere: no such folder") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/partial/results.jsonl"));  // nothing ran
+  CHECK(run(eval + " --worlds " + dir + "/nowhere --out " + dir + "/none > /dev/null 2>&1") ==
+        tools::kExitBadInput);
+  CHECK(run(test::tools_dir() + "/sae-eval --seeds x --out " + dir + "/bad > /dev/null 2>&1") ==
+        tools::kExitBadInput);
+}
+
+TEST_CASE("sae-eval refuses before any episode what would make its figures wrong (exit 2)") {
+  const std::string dir = test::temporary_dir("eval-refuse");
+  // A stand-in for sae-sim whose every episode succeeds; each start is a line of calls.txt.
+  const std::string fake = dir + "/fake-sim.sh";
+  test::write_file(fake,
+                   "#!/bin/sh\nout=.\nwhile [ $# -gt 0 ]; do\n"
+                   "  case \"$1\" in --out) out=$2; shift;; esac; shift\ndone\n"
+                   "echo run >> " +
+                       dir +
+                       "/calls.txt\n"
+                       "printf '{\"success\": true, \"return_home_error_m\": 0.1, \"coverage\": "
+                       "0.95, \"map_accuracy\": 0.99, \"exploration_time_s\": 50}' > "
+                       "\"$out/summary.json\"\n");
+  REQUIRE(::chmod(fake.c_str(), 0755) == 0);
+  const std::string eval =
+      test::tools_dir() + "/sae-eval --sim " + fake + " --strategies fe --relocalisation-poses 0 ";
+  const auto calls = [&] { return count_lines(dir + "/calls.txt"); };
+  const auto refused = [&](const std::string& arguments, const std::string& message) {
+    const std::size_t before = calls();
+    const test::ToolRun r = test::run_tool(arguments);
+    INFO(arguments << "\n" << r.output);
+    CHECK(r.exit_code == tools::kExitBadInput);
+    CHECK(r.output.find(message) != std::string::npos);
+    CHECK(calls() == before);  // no episode started
+  };
+  REQUIRE(test::run_tool(eval + "--duration-s 100 --out " + dir + "/a").exit_code == 0);
+  REQUIRE(calls() == 1);
+  const std::string line = read_text(dir + "/a/results.jsonl");
+  CHECK(line.find("\"build\": \"" + tools::version_text() + "\"") != std::string::npos);
+  CHECK(line.find("\"settings\": \"duration_s=100; relocalisation_poses=0; set=\"") !=
+        std::string::npos);
+
+  // Resume: another time limit, another --set, another build.
+  refused(eval + "--duration-s 200 --out " + dir + "/a",
+          dir +
+              "/a/results.jsonl line 1: episode generated-1|1|1|fe was run with settings "
+              "'duration_s=100; relocalisation_poses=0; set=', this run's are 'duration_s=200;");
+  refused(eval + "--duration-s 100 --set motion.lookahead_m=0.5 --out " + dir + "/a",
+          "set=motion.lookahead_m=0.5'");
+  std::filesystem::create_directories(dir + "/b");
+  std::string other_build = line;
+  other_build.replace(other_build.find(tools::version_text()), tools::version_text().size(),
+                      "0.0.1 (another)");
+  test::write_file(dir + "/b/results.jsonl", other_build);
+  refused(eval + "--duration-s 100 --out " + dir + "/b",
+          "b/results.jsonl line 1: episode generated-1|1|1|fe was run by build '0.0.1 (another)'");
+
+  // Merge: shards with other settings, and a shard that is not there, are refused with nothing
+  // written; shards of one run merge.
+  REQUIRE(test::run_tool(eval + "--duration-s 200 --out " + dir + "/c").exit_code == 0);
+  const std::string merge = test::tools_dir() + "/sae-eval --merge --out " + dir + "/merged ";
+  refused(merge + dir + "/a " + dir + "/c", dir + "/c/results.jsonl line 1: episode");
+  CHECK_FALSE(std::filesystem::exists(dir + "/merged/results.jsonl"));
+  refused(merge + dir + "/a " + dir + "/nowhere",
+          "--merge: " + dir + "/nowhere/results.jsonl: cannot open: no such file");
+  REQUIRE(test::run_tool(eval + "--duration-s 100 --generate 2 --shard 1/2 --out " + dir + "/d")
+              .exit_code == 0);
+  CHECK(test::run_tool(merge + dir + "/a " + dir + "/d").exit_code == 0);
+  CHECK(count_lines(dir + "/merged/results.jsonl") == 2);
+
+  // Settings and maps that every episode would fail on, hours later.
+  refused(eval + "--set engine.warp_drive=1 --out " + dir + "/e",
+          "--set engine.warp_drive=1: unknown setting 'engine.warp_drive'");
+  refused(eval + "--set map.resolution_m=-1 --out " + dir + "/e", "--set: ");
+  std::filesystem::create_directories(dir + "/worlds/flat");
+  test::write_file(dir + "/worlds/flat/map.yaml", "image: map.pgm\nresolution: fast\n");
+  refused(eval + "--worlds " + dir + "/worlds --out " + dir + "/e",
+          "--worlds: world flat: " + dir + "/worlds/flat/map.yaml:2: key 'resolution'");
+  refused(test::tools_dir() + "/sae-eval --sim " + dir + " --out " + dir + "/e",
+          dir + ": not an executable sae-sim");  // a folder is "executable" to access(2)
+  test::write_file(dir + "/a-file", "x");
+  const test::ToolRun r = test::run_tool(eval + "--out " + dir + "/a-file");
+  CHECK(r.exit_code == tools::kExitRunError);
+  CHECK(r.output.find("--out " + dir + "/a-file: not a folder") != std::string::npos);
 }

@@ -1,6 +1,7 @@
 // Record and replay through the tools as a user runs them: sae-sim --record, then sae-replay on
 // the log as written, cut off, with a flipped byte, with a changed planner setting and with an
 // altered configuration record; each with its message and exit code.
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
@@ -12,6 +13,7 @@
 #include "platform/replay/log_reader.hpp"
 #include "platform/replay/record_ring.hpp"
 #include "tests/support.hpp"
+#include "tools/common/exit_codes.hpp"
 
 using namespace sae;
 
@@ -200,7 +202,46 @@ TEST_CASE("sae-sim --record refuses what it cannot record") {
   const std::string dir = test::temporary_dir("replay-refuse");
   const Result r = run(test::tools_dir() + "/sae-sim --duration-s 5 --quiet --out " + dir +
                        " --record " + dir + "/no/such/folder/run.log");
-  CHECK(r.exit_code == 1);
+  CHECK(r.exit_code == tools::kExitRunError);  // an output that cannot be written
   CHECK(r.output.find("--record: " + dir + "/no/such/folder/run.log: cannot create the log") !=
         std::string::npos);
+}
+
+TEST_CASE("sae-replay refuses what is not a log by name (exit 2), never crashes") {
+  const std::string dir = test::temporary_dir("replay-refuse-input");
+  std::filesystem::create_directories(dir + "/folder.log");
+  REQUIRE(::mkfifo((dir + "/pipe.log").c_str(), 0644) == 0);
+  const std::pair<std::string, std::string> refused[] = {
+      {dir + "/folder.log", dir + "/folder.log: a folder, not a file"},  // was std::bad_alloc
+      {"/dev/zero", "/dev/zero: a character device, not a file"},
+      {dir + "/pipe.log", dir + "/pipe.log: a FIFO (named pipe), not a file"},
+      {dir + "/absent.log", dir + "/absent.log: cannot open: no such file"}};
+  for (const auto& [file, message] : refused) {
+    const Result r = run_replay(file);
+    INFO(file << ": " << r.output);
+    CHECK(r.exit_code == tools::kExitBadInput);
+    CHECK(r.output.find(message) != std::string::npos);
+  }
+  // A log cut off inside its first tick has nothing to replay: refused, not "diverged".
+  record("--generate 1 --duration-s 2 --set visual.enabled=false", dir);
+  const std::vector<std::uint8_t> bytes = read_bytes(dir + "/run.log");
+  replay::LogReader whole;
+  REQUIRE(whole.open(bytes, "run.log"));
+  REQUIRE(whole.complete_ticks() > 2);
+  std::size_t cut = 0;
+  for (std::size_t n = bytes.size() / 2; n > 0; n /= 2) {
+    replay::LogReader part;
+    if (part.open(std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + n), "part") &&
+        part.truncated() && part.complete_ticks() == 0) {
+      cut = n;
+      break;
+    }
+  }
+  REQUIRE(cut > 0);
+  write_bytes(dir + "/first-tick.log",
+              std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + cut));
+  const Result r = run_replay(dir + "/first-tick.log");
+  INFO(r.output);
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find("before its first complete tick: nothing to replay") != std::string::npos);
 }

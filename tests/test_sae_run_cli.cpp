@@ -1,5 +1,6 @@
 // sae-run as a user runs it without the hardware: --probe lists every device with what is
 // missing and exits non-zero; bad arguments and bad board files are refused with what and where.
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
@@ -9,6 +10,7 @@
 
 #include "tests/qcs605/fake_kernel.hpp"
 #include "tests/support.hpp"
+#include "tools/common/exit_codes.hpp"
 
 using namespace sae;
 
@@ -59,7 +61,7 @@ TEST_CASE("sae-run --probe lists each device of the board and exits 1 when one i
                            Catch::Contains("5 of 5 devices missing or wrong"));
 }
 
-TEST_CASE("sae-run refuses bad arguments (exit 2) and bad board files (exit 1) by name") {
+TEST_CASE("sae-run refuses bad arguments and bad board files (exit 2) by name") {
   Result r = run("");
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::Contains("--board FILE is required"));
@@ -70,14 +72,42 @@ TEST_CASE("sae-run refuses bad arguments (exit 2) and bad board files (exit 1) b
   test::TemporaryFolder folder;
   folder.write("bad.board", "board.name = x\n\ndepth.width_px = -3\n");
   r = run("--board " + folder.path() + "/bad.board --probe");
-  CHECK(r.exit_code == 1);
+  CHECK(r.exit_code == tools::kExitBadInput);
   CHECK_THAT(r.output, Catch::Contains("bad.board:3: key 'depth.width_px': '-3'"));
 
   r = run("--board " + example_board() + " --set engine.no_such_key=1");
-  CHECK(r.exit_code == 1);
+  CHECK(r.exit_code == tools::kExitBadInput);
   CHECK_THAT(r.output, Catch::Contains("--set engine.no_such_key=1"));
 
   r = run("--list-board-keys");
   CHECK(r.exit_code == 0);
   CHECK_THAT(r.output, Catch::Contains("base.command_time_to_live_s = 0.3  # s"));
+}
+
+TEST_CASE(
+    "sae-run refuses a board or configuration that is not a file (exit 2) and checks --out "
+    "before the devices (exit 3)") {
+  test::TemporaryFolder folder;
+  folder.write("folder.board/x", "");
+  REQUIRE(::mkfifo((folder.path() + "/pipe.board").c_str(), 0644) == 0);
+  const std::pair<std::string, std::string> refused[] = {
+      {"--board " + folder.path() + "/folder.board --probe",
+       "board file: " + folder.path() + "/folder.board: a folder, not a file"},
+      {"--board /dev/zero --probe", "board file: /dev/zero: a character device, not a file"},
+      {"--board " + folder.path() + "/pipe.board --probe", "pipe.board: a FIFO (named pipe)"},
+      {"--board " + example_board() + " --config /dev/zero --probe",
+       "configuration file: /dev/zero: a character device, not a file"},
+      {"--board " + example_board() + " --config " + folder.path() + "/folder.board",
+       "configuration file: " + folder.path() + "/folder.board: a folder, not a file"}};
+  for (const auto& [arguments, message] : refused) {
+    const Result r = run(arguments);
+    INFO(arguments << "\n" << r.output);
+    CHECK(r.exit_code == tools::kExitBadInput);
+    CHECK_THAT(r.output, Catch::Contains(message));
+  }
+  folder.write("a-file", "x");
+  const Result r = run("--board " + example_board() + " --out " + folder.path() + "/a-file");
+  CHECK(r.exit_code == tools::kExitRunError);
+  CHECK_THAT(r.output, Catch::Contains("--out " + folder.path() + "/a-file: not a folder"));
+  CHECK_THAT(r.output, !Catch::Contains("/dev/video2"));  // refused before any device is opened
 }

@@ -1,5 +1,6 @@
 // sae-sim as a user runs it: outputs on success, a message naming what and where plus a non-zero
 // exit on bad input.
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <catch2/catch.hpp>
@@ -12,6 +13,8 @@
 #include "algos/slam/graph_io.hpp"
 #include "tests/support.hpp"
 #include "tools/common/alignment.hpp"
+#include "tools/common/exit_codes.hpp"
+#include "tools/common/version.hpp"
 
 using namespace sae;
 
@@ -181,7 +184,7 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
   // Saved maps: not a map, and a map cut short, are refused with what and where.
   std::ofstream(dir + "/notamap.saemap") << "hello, I am a text file\n";
   r = run("--load-map " + dir + "/notamap.saemap --duration-s 1 --quiet --out " + dir);
-  CHECK(r.exit_code == 1);
+  CHECK(r.exit_code == tools::kExitBadInput);
   CHECK(r.output.find("notamap.saemap") != std::string::npos);
   CHECK(r.output.find("byte 0: not a saved map") != std::string::npos);
   r = run("--duration-s 5 --quiet --save-map " + dir + "/whole.saemap --out " + dir);
@@ -190,7 +193,7 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
   REQUIRE(whole.size() > 1000);
   std::ofstream(dir + "/cut.saemap", std::ios::binary) << whole.substr(0, whole.size() / 2);
   r = run("--load-map " + dir + "/cut.saemap --duration-s 1 --quiet --out " + dir);
-  CHECK(r.exit_code == 1);
+  CHECK(r.exit_code == tools::kExitBadInput);
   CHECK(r.output.find("cut.saemap") != std::string::npos);
   r = run("--load-map " + dir + "/whole.saemap --duration-s 5 --quiet --out " + dir);
   CHECK(r.exit_code == 0);
@@ -200,10 +203,10 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
   CHECK(r.exit_code == 2);
   CHECK(r.output.find("--textures") != std::string::npos);
   r = run("--set visual.loop_closure_enabled=sometimes --quiet --out " + dir);
-  CHECK(r.exit_code == 1);
+  CHECK(r.exit_code == tools::kExitBadInput);
   CHECK(r.output.find("is not true or false") != std::string::npos);
   r = run("--set sae.gamma=fast --quiet --out " + dir);
-  CHECK(r.exit_code == 1);
+  CHECK(r.exit_code == tools::kExitBadInput);
   CHECK(r.output.find("sae.gamma") != std::string::npos);
 }
 
@@ -250,4 +253,117 @@ TEST_CASE("sae-sim relocalises at the world's fixed poses in a saved map") {
     outcomes[k] = places;
   }
   CHECK(outcomes[0] == outcomes[1]);
+}
+
+TEST_CASE("sae-sim refuses what is not a file, empty, cut off, extra or absurd, by name (exit 2)") {
+  const std::string dir = test::temporary_dir("cli-refuse");
+  const std::string sim =
+      test::tools_dir() + "/sae-sim --duration-s 1 --quiet --out " + dir + "/out ";
+  const auto refused = [&](const std::string& arguments, const std::string& message) {
+    const test::ToolRun r = test::run_tool(sim + arguments);
+    INFO(arguments << "\n" << r.output);
+    CHECK(r.exit_code == tools::kExitBadInput);
+    CHECK(r.output.find(message) != std::string::npos);
+  };
+  const std::string yaml_tail = "resolution: 0.05\norigin: [0, 0, 0]\n";
+  std::filesystem::create_directories(dir + "/folder.yaml");
+  REQUIRE(::mkfifo((dir + "/pipe.yaml").c_str(), 0644) == 0);
+  test::write_file(dir + "/device.yaml", "image: /dev/zero\n" + yaml_tail);
+  test::write_file(dir + "/image-folder.yaml", "image: folder.yaml\n" + yaml_tail);
+  test::write_file(dir + "/empty.yaml", "");
+  test::write_file(dir + "/empty.json", "");
+  test::write_file(dir + "/typo.yaml", "image: room.pgm\n" + yaml_tail + "ocupied_thresh: 0.6\n");
+  test::write_file(dir + "/extra.yaml", "image: extra.pgm\n" + yaml_tail);
+  test::write_file(dir + "/extra.pgm", "P5\n10 10\n255\n" + std::string(100, '\xfe') + "more");
+  test::write_file(dir + "/extra2.yaml", "image: extra2.pgm\n" + yaml_tail);
+  test::write_file(dir + "/extra2.pgm", "P2\n2 1\n255\n254 254 7\n");
+  test::write_file(dir + "/huge.yaml", "image: huge.pgm\n" + yaml_tail);
+  test::write_file(dir + "/huge.pgm", "P5\n100000 2000\n255\n");
+  // 1 km x 1 km at 0.05 m: 4e8 cells, which would take minutes and gigabytes before a tick.
+  test::write_file(dir + "/huge.json", "{\"verts\": [[0, 0], [1000, 0], [1000, 1000], [0, 1000]]}");
+
+  refused("--world " + dir + "/folder.yaml", dir + "/folder.yaml: a folder, not a file");
+  refused("--world " + dir + "/pipe.yaml", dir + "/pipe.yaml: a FIFO (named pipe), not a file");
+  refused("--world " + dir + "/device.yaml",
+          "device.yaml:1: image: /dev/zero: a character device, not a file");
+  refused("--world " + dir + "/image-folder.yaml", "image-folder.yaml:1: image: ");
+  refused("--world " + dir + "/empty.yaml", "empty.yaml: missing key 'image'");
+  refused("--world " + dir + "/empty.json", "empty.json:1:1: unexpected end of input");
+  refused("--world " + dir + "/typo.yaml", "typo.yaml:4: unknown key 'ocupied_thresh'");
+  refused("--world " + dir + "/extra.yaml", "extra.pgm: byte 113: 4 bytes after the raster");
+  refused("--world " + dir + "/extra2.yaml", "extra2.pgm: byte 19: data '7' after the 2 pixels");
+  refused("--world " + dir + "/huge.yaml",
+          "huge.pgm: image 100000 x 2000 pixels is more than the 16000000 cells");
+  refused("--world " + dir + "/huge.json", "more than the 16000000 cells a world may have");
+  refused("--config " + dir + "/folder.yaml", dir + "/folder.yaml: a folder, not a file");
+  refused("--config /dev/zero", "configuration file: /dev/zero: a character device, not a file");
+  refused("--load-map " + dir + "/folder.yaml", "--load-map: " + dir + "/folder.yaml: a folder");
+  refused("--load-map /dev/zero", "--load-map: /dev/zero: a character device, not a file");
+  refused("--load-map " + dir + "/pipe.yaml", "--load-map: " + dir + "/pipe.yaml: a FIFO");
+  refused("--load-map " + dir + "/empty.json", "byte 0: truncated header");
+}
+
+TEST_CASE("sae-sim checks its outputs before the run and writes its own outputs first (exit 3)") {
+  const std::string dir = test::temporary_dir("cli-outputs");
+  const std::string sim = test::tools_dir() + "/sae-sim --quiet ";
+  test::write_file(dir + "/a-file", "x");
+  test::ToolRun r = test::run_tool(sim + "--duration-s 1 --out " + dir + "/a-file");
+  CHECK(r.exit_code == tools::kExitRunError);
+  CHECK(r.output.find("--out " + dir + "/a-file: not a folder") != std::string::npos);
+  // A 600 s run would take minutes; refused at once, before the run, with nothing written.
+  r = test::run_tool(sim + "--duration-s 600 --out " + dir + "/run --save-map " + dir +
+                     "/no/such/folder/map.saemap");
+  CHECK(r.exit_code == tools::kExitRunError);
+  CHECK(r.output.find("--save-map " + dir + "/no/such/folder/map.saemap: its folder") !=
+        std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/run/summary.json"));
+  r = test::run_tool(sim + "--duration-s 1 --out " + dir + "/run --save-map " + dir);
+  CHECK(r.exit_code == tools::kExitRunError);
+  CHECK(r.output.find("--save-map " + dir + ": a folder, not a file") != std::string::npos);
+  r = test::run_tool(sim + "--duration-s 1 --out " + dir + "/run --save-frames " + dir + "/a-file");
+  CHECK(r.exit_code == tools::kExitRunError);
+  CHECK(r.output.find("--save-frames " + dir + "/a-file: not a folder") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/run/summary.json"));
+}
+
+TEST_CASE("every tool answers --help and --version with exit 0, and an unknown flag with exit 2") {
+  for (const char* tool : {"sae-sim", "sae-eval", "sae-run", "sae-replay", "sae-pgo"}) {
+    const std::string path = test::tools_dir() + "/" + tool;
+    test::ToolRun r = test::run_tool(path + " --version");
+    INFO(tool << ": " << r.output);
+    CHECK(r.exit_code == tools::kExitOk);
+    CHECK(r.output.rfind(std::string(tool) + " " + tools::version_text() + "\n", 0) == 0);
+    r = test::run_tool(path + " --help");
+    CHECK(r.exit_code == tools::kExitOk);
+    CHECK(r.output.find("usage: ") != std::string::npos);
+    CHECK(r.output.find("Exit status: 0 ") != std::string::npos);
+    r = test::run_tool(path + " --frobnicate");
+    CHECK(r.exit_code == tools::kExitBadInput);
+    CHECK(r.output.find("--frobnicate") != std::string::npos);
+  }
+}
+
+TEST_CASE("sae-sim --load-map refuses a map of another world or settings (exit 2)") {
+  const std::string dir = test::temporary_dir("cli-map-origin");
+  const std::string sim = test::tools_dir() + "/sae-sim --quiet --duration-s 3 ";
+  test::ToolRun r = test::run_tool(sim + "--generate 2 --save-map " + dir + "/home2.saemap --out " +
+                                   dir + "/save");
+  INFO(r.output);
+  REQUIRE(r.exit_code == tools::kExitOk);
+  r = test::run_tool(sim + "--generate 3 --load-map " + dir + "/home2.saemap --out " + dir + "/w");
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find("--load-map: " + dir +
+                      "/home2.saemap: a map of world generated:2 (raster ") != std::string::npos);
+  CHECK(r.output.find("this run's world is generated:3") != std::string::npos);
+  r = test::run_tool(sim + "--generate 2 --set map.log_odds_hit=0.9 --load-map " + dir +
+                     "/home2.saemap --out " + dir + "/s");
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find("home2.saemap: saved with settings 'map.resolution_m = 0.05") !=
+        std::string::npos);
+  CHECK(r.output.find("this run has 'map.resolution_m = 0.05") != std::string::npos);
+  CHECK(r.output.find("map.log_odds_hit = 0.9") != std::string::npos);
+  // The same world and settings load (another run seed is another run, not another map).
+  r = test::run_tool(sim + "--generate 2 --seed 5 --load-map " + dir + "/home2.saemap --out " +
+                     dir + "/ok");
+  CHECK(r.exit_code == tools::kExitOk);
 }

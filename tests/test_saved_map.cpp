@@ -401,7 +401,12 @@ TEST_CASE("missing, foreign and other-version files are refused by name") {
 
   Status s = engine::load_map(dir + "/absent.saemap", loaded);
   CHECK_FALSE(s);
-  CHECK(s.message() == dir + "/absent.saemap: cannot open for reading");
+  CHECK(s.message() == dir + "/absent.saemap: cannot open: no such file");
+  // A folder, or a device that never ends, where the map is expected: refused before reading.
+  s = engine::load_map(dir, loaded);
+  CHECK(s.message() == dir + ": a folder, not a file");
+  s = engine::load_map("/dev/zero", loaded);
+  CHECK(s.message() == "/dev/zero: a character device, not a file");
 
   std::vector<std::uint8_t> data = bytes;
   data[3] = 'F';  // "SAEFAP"

@@ -1,3 +1,5 @@
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -10,6 +12,7 @@
 #include "algos/slam/optimizer.hpp"
 #include "hal/core/random.hpp"
 #include "tests/support.hpp"
+#include "tools/common/exit_codes.hpp"
 
 using namespace sae;
 using namespace sae::algos::slam;
@@ -198,10 +201,11 @@ TEST_CASE("sae-pgo: one summary line, non-zero exit on bad input and bad flags")
     while (std::getline(o, line)) all += line + "\n";
     while (std::getline(e, line)) all += "ERR " + line + "\n";
     *out = all;
-    return rc;
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
   };
   std::string out;
-  CHECK(run(dir + "/square.g2o --out " + dir + "/opt.g2o --robust dcs --init rotation", &out) == 0);
+  CHECK(run(dir + "/square.g2o --out " + dir + "/opt.g2o --robust dcs --init rotation", &out) ==
+        tools::kExitOk);
   CHECK(out.rfind("vertices=3 edges=3 chi2_initial=", 0) == 0);
   CHECK(out.find("chi2_final=") != std::string::npos);
   CHECK(out.find("iterations=") != std::string::npos);
@@ -214,8 +218,37 @@ TEST_CASE("sae-pgo: one summary line, non-zero exit on bad input and bad flags")
   CHECK(out.find("--robust 'tukey'") != std::string::npos);
   CHECK(run(dir + "/square.g2o --max-iterations -3", &out) != 0);
   CHECK(run(dir + "/square.g2o --init", &out) != 0);
-  CHECK(run(dir + "/square.g2o --frobnicate", &out) != 0);
-  CHECK(run("", &out) != 0);
+  CHECK(run(dir + "/square.g2o --frobnicate", &out) == tools::kExitBadInput);
+  CHECK(run("", &out) == tools::kExitBadInput);
+  // What is not a graph file is refused by name (exit 2), never read: a folder, a device that
+  // never ends, an empty file, a record cut off, a record with an extra field.
+  std::filesystem::create_directories(dir + "/folder.g2o");
+  test::write_file(dir + "/empty.g2o", "");
+  test::write_file(dir + "/cut.g2o", "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0");
+  test::write_file(dir + "/extra.g2o",
+                   "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0 0 1 0 0 1 0 1 9\n");
+  test::write_file(dir + "/far.g2o",
+                   "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1e308 0 0\nEDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n");
+  test::write_file(dir + "/spin.g2o",
+                   "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0 1e5 1 0 0 1 0 1\n");
+  const std::pair<std::string, std::string> refused[] = {
+      {dir + "/folder.g2o", dir + "/folder.g2o: a folder, not a file"},
+      {"/dev/zero", "/dev/zero: a character device, not a file"},
+      {dir + "/empty.g2o", "empty.g2o: no VERTEX or EDGE records"},
+      {dir + "/cut.g2o", "cut.g2o:3: EDGE_SE2 needs 11 fields, found 4"},
+      {dir + "/extra.g2o", "extra.g2o:3: EDGE_SE2 needs 11 fields, found 12"},
+      {dir + "/far.g2o", "far.g2o:2: VERTEX_SE2: field 2 '1e308' is beyond 1e6 m"},
+      {dir + "/spin.g2o", "spin.g2o:3: EDGE_SE2: field 5 '1e5' is beyond 1e4 rad"}};
+  for (const auto& [file, message] : refused) {
+    INFO(file);
+    CHECK(run(file, &out) == tools::kExitBadInput);
+    CHECK(out.find(message) != std::string::npos);
+  }
+  // --out that cannot be written is found before the optimisation (exit 3), not after it.
+  CHECK(run(dir + "/square.g2o --out " + dir + "/no/such/folder/opt.g2o", &out) ==
+        tools::kExitRunError);
+  CHECK(out.find("--out " + dir + "/no/such/folder/opt.g2o: its folder") != std::string::npos);
+  CHECK(out.find("vertices=") == std::string::npos);
 }
 
 TEST_CASE("reader: mutated files never crash; every failure names the file") {

@@ -10,10 +10,14 @@
 #include <vector>
 
 #include "algos/slam/optimizer.hpp"
+#include "hal/core/input_file.hpp"
 
 namespace sae::algos::slam {
 
 namespace {
+
+constexpr double kMaxGraphTranslationM = 1e6;
+constexpr double kMaxGraphAngleRad = 1e4;
 
 struct VertexRecord {
   long long id;
@@ -126,6 +130,15 @@ Status read_graph_text(const std::string& text, const std::string& name, GraphFi
         return error(tag + ": field " + std::to_string(t) + " '" + tokens[t] + "' is not finite");
       }
     }
+    // Legal numbers, absurd as poses: the shared 2D graphs stay within 900 m and 5 rad; 1e6 m
+    // or 1e4 rad is a unit or format error, and far beyond it the optimiser's sums lose every
+    // digit (1e308 overflows).
+    for (std::size_t t = 0; t < 3; ++t) {
+      const double limit = t < 2 ? kMaxGraphTranslationM : kMaxGraphAngleRad;
+      if (std::abs(values[t]) > limit)
+        return error(tag + ": field " + std::to_string(first_number + t) + " '" +
+                     tokens[first_number + t] + "' is beyond " + (t < 2 ? "1e6 m" : "1e4 rad"));
+    }
     if (vertex) {
       vertices.push_back({id_a, {values[0], values[1], values[2]}, line_number});
       ++local.vertices;
@@ -222,12 +235,11 @@ Status read_graph_text(const std::string& text, const std::string& name, GraphFi
 
 Status read_graph_file(const std::string& path, GraphFileFormat format, PoseGraph* graph,
                        GraphFileInfo* info, const PoseGraphOptions& minimum) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) return Status::error(path + ": cannot open for reading");
-  std::ostringstream content;
-  content << file.rdbuf();
-  if (file.bad()) return Status::error(path + ": read error");
-  return read_graph_text(content.str(), path, format, graph, info, minimum);
+  std::string content;
+  // The largest shared 2D graphs are a few MB; 1 GiB is tens of millions of records.
+  const Status read = read_input_file(path, 1u << 30, content);
+  if (!read) return read;
+  return read_graph_text(content, path, format, graph, info, minimum);
 }
 
 Status write_g2o(const std::string& path, const PoseGraph& graph) {

@@ -7,6 +7,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "hal/core/input_file.hpp"
+
 namespace sae::qcs605 {
 
 namespace {
@@ -219,8 +221,10 @@ Status apply_board_value(const std::string& key, const std::string& value, Board
 }
 
 Status load_board_file(const std::string& path, BoardConfig& board) {
-  std::ifstream in(path);
-  if (!in) return Status::error(path + ": cannot open board file");
+  std::string text;
+  const Status read = read_input_file(path, 16u << 20, text);  // a board file is ~100 lines
+  if (!read) return read.with_context("board file");
+  std::istringstream in(text);
   std::string line;
   int number = 0;
   while (std::getline(in, line)) {

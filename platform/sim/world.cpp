@@ -139,6 +139,10 @@ Status World::validate() const {
   if (width <= 0 || height <= 0)
     return Status::error("world '" + name + "': empty raster (" + std::to_string(width) + " x " +
                          std::to_string(height) + " cells)");
+  if (static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) > kMaxWorldCells)
+    return Status::error("world '" + name + "': " + std::to_string(width) + " x " +
+                         std::to_string(height) + " cells, more than the " +
+                         std::to_string(kMaxWorldCells) + " cells a world may have");
   if (occupied.size() != static_cast<std::size_t>(width) * static_cast<std::size_t>(height))
     return Status::error("world '" + name + "': occupied has " + std::to_string(occupied.size()) +
                          " cells, expected width*height");

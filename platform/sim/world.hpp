@@ -18,6 +18,13 @@ struct RoomRegion {
   Point2 max;
 };
 
+// The most cells a world's raster may have: 16 M (4000 x 4000, 200 m x 200 m at 0.05 m), about
+// ten times the largest shared map (nav2_warehouse, 1.7 M). A world of this size costs the
+// simulator about 0.55 GB and 13 s before the first tick on this machine (the clearance transform
+// alone holds 12 bytes a cell); a larger raster is refused by every loader, the generator and
+// validate(), instead of running for minutes or exhausting the memory of a 2 GB machine.
+constexpr std::uint64_t kMaxWorldCells = 16000000;
+
 struct World {
   std::string name;
   double resolution_m = 0.05;  // truth raster cell size

@@ -10,19 +10,16 @@
 #include <memory>
 #include <sstream>
 
+#include "hal/core/input_file.hpp"
 #include "platform/sim/world.hpp"
 
 namespace sae::sim {
 namespace {
 
-bool read_file(const std::string& path, std::string& out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  out = buffer.str();
-  return true;
-}
+// Map text files are small; an image is at most kMaxWorldCells pixels of two bytes (P5 at
+// maxval > 255) plus its header, or about four times that as P2 text.
+constexpr std::uint64_t kMaxTextBytes = 64u << 20;
+constexpr std::uint64_t kMaxImageBytes = 8 * kMaxWorldCells + (1u << 20);
 
 std::string directory_of(const std::string& path) {
   const auto slash = path.find_last_of('/');
@@ -108,6 +105,13 @@ Status parse_map_yaml(const std::string& text, const std::string& path,
     if (entries.count(key))
       return Status::error(path + ":" + std::to_string(line_number) + ": duplicate key '" + key +
                            "' (first on line " + std::to_string(entries[key].line) + ")");
+    // A misspelt key would otherwise leave its default in force without a word.
+    static const char* const kKnown[] = {"image",           "resolution",  "origin", "negate",
+                                         "occupied_thresh", "free_thresh", "mode"};
+    if (std::find(std::begin(kKnown), std::end(kKnown), key) == std::end(kKnown))
+      return Status::error(path + ":" + std::to_string(line_number) + ": unknown key '" + key +
+                           "' (a map_server map has image, resolution, origin, negate, "
+                           "occupied_thresh, free_thresh and mode)");
     entries[key] = {value, line_number};
   }
   return Status::ok();
@@ -187,9 +191,11 @@ Status parse_pgm(const std::string& data, const std::string& path, PgmImage& ima
   image.width = values[0];
   image.height = values[1];
   image.max_value = values[2];
-  if (static_cast<long long>(image.width) * image.height > 200000000LL)
+  if (static_cast<std::uint64_t>(image.width) * static_cast<std::uint64_t>(image.height) >
+      kMaxWorldCells)
     return Status::error(path + ": image " + std::to_string(image.width) + " x " +
-                         std::to_string(image.height) + " is too large");
+                         std::to_string(image.height) + " pixels is more than the " +
+                         std::to_string(kMaxWorldCells) + " cells a world may have");
   const std::size_t count =
       static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
   image.pixels.assign(count, 0);
@@ -219,6 +225,11 @@ Status parse_pgm(const std::string& data, const std::string& path, PgmImage& ima
                              std::to_string(image.max_value));
       image.pixels[i] = v;
     }
+    if (data.size() - pos > need)
+      return Status::error(
+          path + ": byte " + std::to_string(pos + need) + ": " +
+          std::to_string(data.size() - pos - need) + " bytes after the raster (the header gives " +
+          std::to_string(image.width) + " x " + std::to_string(image.height) + " pixels)");
   } else {
     for (std::size_t i = 0; i < count; ++i) {
       if (!pgm_token(data, pos, token, offset))
@@ -234,6 +245,10 @@ Status parse_pgm(const std::string& data, const std::string& path, PgmImage& ima
       }
       image.pixels[i] = v;
     }
+    if (pgm_token(data, pos, token, offset))
+      return Status::error(path + ": byte " + std::to_string(offset) + ": data '" +
+                           token.substr(0, 16) + "' after the " + std::to_string(count) +
+                           " pixels the header gives");
   }
   return Status::ok();
 }
@@ -242,7 +257,8 @@ Status parse_pgm(const std::string& data, const std::string& path, PgmImage& ima
 
 Status load_ros_map(const std::string& yaml_path, World& out) {
   std::string text;
-  if (!read_file(yaml_path, text)) return Status::error(yaml_path + ": cannot open file");
+  Status read = read_input_file(yaml_path, kMaxTextBytes, text);
+  if (!read) return read;
   std::map<std::string, YamlEntry> entries;
   Status status = parse_map_yaml(text, yaml_path, entries);
   if (!status) return status;
@@ -306,9 +322,9 @@ Status load_ros_map(const std::string& yaml_path, World& out) {
   std::string image_path = image_it->second.value;
   if (image_path.front() != '/') image_path = directory_of(yaml_path) + image_path;
   std::string data;
-  if (!read_file(image_path, data))
-    return Status::error(yaml_path + ":" + std::to_string(image_it->second.line) +
-                         ": cannot open image '" + image_path + "'");
+  read = read_input_file(image_path, kMaxImageBytes, data);
+  if (!read)
+    return read.with_context(yaml_path + ":" + std::to_string(image_it->second.line) + ": image");
   PgmImage image;
   if (!(status = parse_pgm(data, image_path, image))) return status;
 
@@ -651,6 +667,14 @@ Status parse_houseexpo(const std::string& text, const std::string& source_name, 
     return Status::error(where(source_name, *verts) +
                          ": polygon is degenerate (smaller than 4 cells)");
   const double margin = 0.5;
+  const double cells = std::ceil((max_x - min_x + 2 * margin) / resolution_m) *
+                       std::ceil((max_y - min_y + 2 * margin) / resolution_m);
+  if (cells > static_cast<double>(kMaxWorldCells))
+    return Status::error(where(source_name, *verts) + ": the floor plan spans " +
+                         std::to_string(max_x - min_x) + " m x " + std::to_string(max_y - min_y) +
+                         " m, " + std::to_string(static_cast<std::uint64_t>(cells)) + " cells at " +
+                         std::to_string(resolution_m) + " m: more than the " +
+                         std::to_string(kMaxWorldCells) + " cells a world may have");
   World world;
   world.name = id;
   world.resolution_m = resolution_m;
@@ -689,7 +713,8 @@ Status parse_houseexpo(const std::string& text, const std::string& source_name, 
 
 Status load_houseexpo(const std::string& json_path, double resolution_m, World& out) {
   std::string text;
-  if (!read_file(json_path, text)) return Status::error(json_path + ": cannot open file");
+  const Status read = read_input_file(json_path, kMaxTextBytes, text);
+  if (!read) return read;
   return parse_houseexpo(text, json_path, resolution_m, out);
 }
 

@@ -3,8 +3,20 @@
 # OpenCV. sae_tools_common: scoring against simulator ground truth and the map picture; only
 # OpenCV's core and imgproc (drawing); PNG files are written with zlib directly, because
 # OpenCV's image codecs pull in ~140 shared libraries and ~50 MB of resident memory.
+# sae_tools_cli: what every tool's command line shares: exit_codes.hpp (the one exit-status
+# convention), --version (the project version and `git describe` at configure time, definitions
+# of version.cpp only) and the checks before a run (preflight.*). Standard library only.
+execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  OUTPUT_VARIABLE SAE_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT SAE_GIT_DESCRIBE)
+  set(SAE_GIT_DESCRIBE "unknown")
+endif()
+add_library(sae_tools_cli STATIC version.cpp preflight.cpp)
+target_link_libraries(sae_tools_cli PUBLIC sae_hal)
+set_source_files_properties(version.cpp PROPERTIES COMPILE_DEFINITIONS
+  "SAE_VERSION=\"${PROJECT_VERSION}\";SAE_GIT_DESCRIBE=\"${SAE_GIT_DESCRIBE}\";SAE_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\"")
 add_library(sae_tools_run STATIC settings.cpp run_files.cpp success_rule.cpp)
-target_link_libraries(sae_tools_run PUBLIC sae_engine sae_fsm sae_algos sae_hal)
+target_link_libraries(sae_tools_run PUBLIC sae_engine sae_fsm sae_algos sae_hal sae_tools_cli)
 # sae_tools_replay: a replay log's configuration and mission rebuilt (sae-replay, bench_replay).
 add_library(sae_tools_replay STATIC replay_setup.cpp)
 target_link_libraries(sae_tools_replay PUBLIC sae_tools_run sae_platform_replay)
@@ -13,6 +25,6 @@ if(SAE_ENGINE_ONLY)
 endif()
 find_package(ZLIB REQUIRED)
 add_library(sae_tools_common STATIC scoring.cpp alignment.cpp outputs.cpp route.cpp png.cpp
-  json_reader.cpp)
+  json_reader.cpp map_origin.cpp)
 target_link_libraries(sae_tools_common PUBLIC sae_tools_run sae_all opencv_core opencv_imgproc ZLIB::ZLIB)
 target_include_directories(sae_tools_common SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

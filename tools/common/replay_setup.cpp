@@ -3,6 +3,7 @@
 #include <fstream>
 
 #include "fsm/sae_options.hpp"
+#include "hal/core/input_file.hpp"
 #include "tools/common/settings.hpp"
 
 namespace sae::tools {
@@ -38,12 +39,11 @@ Status apply_lines(const std::string& text, const std::string& where, Apply appl
 }  // namespace
 
 Status open_replay_log(const std::string& path, replay::LogReader& log) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) return Status::error(path + ": cannot open");
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(in.tellg()));
-  in.seekg(0);
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size())))
-    return Status::error(path + ": cannot read");
+  std::vector<std::uint8_t> bytes;
+  // About 15 MB a minute with the camera: 4 GiB is over four hours, and more than a desk
+  // replays in memory.
+  const Status read = read_input_file(path, std::uint64_t{4} << 30, bytes);
+  if (!read) return read;
   return log.open(std::move(bytes), path);
 }
 

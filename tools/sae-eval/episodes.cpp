@@ -9,6 +9,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "hal/core/input_file.hpp"
 #include "tools/common/outputs.hpp"
 
 namespace sae::tools::eval {
@@ -98,8 +99,31 @@ Status find_worlds(const std::string& dir, std::vector<WorldSpec>& out,
   return Status::ok();
 }
 
+std::string identity_settings(double duration_s, std::size_t relocalisation_poses,
+                              const std::vector<std::string>& settings) {
+  char text[96];
+  std::snprintf(text, sizeof text, "duration_s=%.17g; relocalisation_poses=%zu; set=", duration_s,
+                relocalisation_poses);
+  std::string out = text;
+  for (std::size_t i = 0; i < settings.size(); ++i) out += (i ? "," : "") + settings[i];
+  return out;
+}
+
+Status check_identity(const RunIdentity& expected, const EpisodeResult& record,
+                      const std::string& where) {
+  if (!record.has_identity) return Status::ok();
+  if (record.identity.build != expected.build)
+    return Status::error(where + ": episode " + record.key() + " was run by build '" +
+                         record.identity.build + "', this run is build '" + expected.build + "'");
+  if (record.identity.settings != expected.settings)
+    return Status::error(where + ": episode " + record.key() + " was run with settings '" +
+                         record.identity.settings + "', this run's are '" + expected.settings +
+                         "'");
+  return Status::ok();
+}
+
 std::string result_line(const Episode& episode, bool ok, const std::string& message, double wall_s,
-                        const std::string& summary_json) {
+                        const std::string& summary_json, const RunIdentity* identity) {
   std::ostringstream line;
   char wall[32];
   std::snprintf(wall, sizeof wall, "%.3f", wall_s);
@@ -107,6 +131,9 @@ std::string result_line(const Episode& episode, bool ok, const std::string& mess
        << ", \"drift\": " << drift_text(episode.drift) << ", \"strategy\": \""
        << json_escape(episode.strategy) << "\", \"status\": \"" << (ok ? "ok" : "error")
        << "\", \"message\": \"" << json_escape(message) << "\", \"wall_s\": " << wall;
+  if (identity != nullptr)
+    line << ", \"build\": \"" << json_escape(identity->build) << "\", \"settings\": \""
+         << json_escape(identity->settings) << "\"";
   if (ok) {
     // One record per line: JSON strings cannot hold a raw newline, so every newline of the
     // summary is white space and may become a blank.
@@ -144,6 +171,16 @@ Status parse_result_line(const std::string& line, const std::string& where, Epis
   out.ok = status->as_string() == "ok";
   out.message = v.string("message", "");
   out.wall_s = v.number("wall_s", 0.0);
+  const JsonValue* build = v.find("build");
+  const JsonValue* settings = v.find("settings");
+  if ((build != nullptr) != (settings != nullptr) || (build != nullptr && !build->is_string()) ||
+      (settings != nullptr && !settings->is_string()))
+    return Status::error(where + ": a record needs both build and settings as strings, or neither");
+  if (build != nullptr) {
+    out.has_identity = true;
+    out.identity.build = build->as_string();
+    out.identity.settings = settings->as_string();
+  }
   if (out.ok) {
     const JsonValue* summary = v.find("summary");
     if (summary == nullptr || !summary->is_object())
@@ -156,12 +193,13 @@ Status parse_result_line(const std::string& line, const std::string& where, Epis
 Status read_results(const std::string& path, std::vector<EpisodeResult>& out,
                     std::vector<std::string>& warnings) {
   out.clear();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return Status::ok();
+  // Results files grow by ~10 KB an episode: 4 GiB is far beyond any set.
+  const Status readable = check_input_file(path, std::uint64_t{4} << 30);
+  if (!readable) return readable;
   std::ifstream in(path);
-  if (!in) {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) return Status::ok();
-    return Status::error(path + ": cannot open");
-  }
+  if (!in) return Status::error(path + ": cannot open");
   std::map<std::string, std::size_t> index;
   std::string line;
   for (std::size_t number = 1; std::getline(in, line); ++number) {
@@ -172,6 +210,7 @@ Status read_results(const std::string& path, std::vector<EpisodeResult>& out,
       warnings.push_back(s.message() + " (the episode will be run again)");
       continue;
     }
+    r.line = number;
     const auto found = index.find(r.key());
     if (found != index.end()) {
       out[found->second] = std::move(r);

@@ -52,6 +52,21 @@ std::vector<Episode> shard(const std::vector<Episode>& all, std::size_t index, s
 Status find_worlds(const std::string& dir, std::vector<WorldSpec>& out,
                    std::vector<std::string>& skipped);
 
+// What, besides an episode's key, decides its outcome: the build that ran it and the settings of
+// the run (time limit, every --set, the relocalisation pose count). Each results.jsonl line
+// records both; a resume or a merge refuses records whose identity is not the run's own, since an
+// aggregate over other settings or builds would be silently wrong.
+struct RunIdentity {
+  std::string build;     // tools::version_text() of the sae-eval that ran the episodes
+  std::string settings;  // "duration_s=7200; relocalisation_poses=50; set=k=v,k=v"
+  bool operator==(const RunIdentity& other) const {
+    return build == other.build && settings == other.settings;
+  }
+};
+// The settings text of a run (RunIdentity::settings).
+std::string identity_settings(double duration_s, std::size_t relocalisation_poses,
+                              const std::vector<std::string>& settings);
+
 // One line of results.jsonl.
 struct EpisodeResult {
   std::string world;
@@ -62,11 +77,19 @@ struct EpisodeResult {
   std::string message;  // why not, when !ok
   double wall_s = 0.0;
   JsonValue summary;  // sae-sim's summary.json (when ok)
+  bool has_identity = false;
+  RunIdentity identity;
+  std::size_t line = 0;  // in the file it was read from (read_results)
   std::string key() const;
 };
 
+// Refuses (naming `where`, the field and both values) a record made with another identity; a
+// record with none (written before identities were recorded) passes.
+Status check_identity(const RunIdentity& expected, const EpisodeResult& record,
+                      const std::string& where);
+
 std::string result_line(const Episode& episode, bool ok, const std::string& message, double wall_s,
-                        const std::string& summary_json);
+                        const std::string& summary_json, const RunIdentity* identity = nullptr);
 Status parse_result_line(const std::string& line, const std::string& where, EpisodeResult& out);
 
 // Reads results.jsonl. Lines that do not parse (a run cut off mid-write) are skipped and each is

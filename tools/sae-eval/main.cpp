@@ -17,12 +17,19 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "hal/core/input_file.hpp"
+#include "platform/sim/world.hpp"
+#include "tools/common/exit_codes.hpp"
+#include "tools/common/preflight.hpp"
+#include "tools/common/settings.hpp"
+#include "tools/common/version.hpp"
 #include "tools/sae-eval/episodes.hpp"
 #include "tools/sae-eval/report.hpp"
 
@@ -52,8 +59,12 @@ const char* const kUsage =
     "  --relocalisation-poses N  after each exploration, load its saved map in a new run and\n"
     "                      relocalise at the world's N fixed poses (default 50; 0: off)\n"
     "  --retry-errors      run again episodes recorded as errors (default: keep them)\n"
-    "Exit status: 0 when every episode ran (failures included), 2 when some are errors (a\n"
-    "--worlds folder that cannot be read is one), 1 on bad arguments or no world at all.\n";
+    "  --version           the version and the source tree it was built from\n"
+    "Exit status: 0 every episode ran (failed missions included), 1 some episodes are errors\n"
+    "(crashed, hung, refused by sae-sim; listed in the report), 2 refused before any episode:\n"
+    "bad arguments, a --worlds folder or map that does not load, a bad --set, results or shards\n"
+    "made by another build or with other settings; 3 the output folder cannot be written;\n"
+    "130 / 143 interrupted (the finished episodes are recorded).\n";
 
 struct Arguments {
   std::vector<std::string> world_dirs;
@@ -73,6 +84,7 @@ struct Arguments {
   bool report_only = false;
   std::vector<std::string> merge_dirs;
   std::string out;
+  RunIdentity identity;  // of this run's episodes: the build and the settings
 };
 
 bool parse_u64(const std::string& text, std::uint64_t& out) {
@@ -166,7 +178,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       if (a.out.empty()) return missing("a folder");
     } else if (flag == "-h" || flag == "--help") {
       std::fputs(kUsage, stdout);
-      std::exit(0);
+      std::exit(tools::kExitOk);
+    } else if (flag == "--version") {
+      tools::print_version("sae-eval");
+      std::exit(tools::kExitOk);
     } else if (a.merge && !flag.empty() && flag[0] != '-') {
       a.merge_dirs.push_back(flag);
     } else {
@@ -298,6 +313,27 @@ pid_t launch(const Arguments& a, const Episode& e, const std::string& dir) {
   std::_Exit(127);
 }
 
+// The settings every episode will get, applied as sae-sim applies them.
+Status check_run_inputs(const Arguments& a) {
+  engine::EngineOptions options;
+  fsm::SaeOptions sae_options;
+  Status s = tools::apply_run_settings("", a.settings, options, sae_options);
+  if (s) s = options.validate().with_context("--set");
+  if (s) s = sae_options.validate().with_context("--set");
+  return s;
+}
+
+// Every map of the set loads (generated homes are made by sae-sim itself).
+Status check_worlds_load(const std::vector<WorldSpec>& worlds) {
+  for (const WorldSpec& w : worlds) {
+    if (w.path.empty()) continue;
+    sim::World world;
+    const Status s = sim::load_world(w.path, world);
+    if (!s) return s.with_context("--worlds: world " + w.name);
+  }
+  return Status::ok();
+}
+
 // Runs `todo` with up to a.jobs at once; each finished episode is appended to `results`.
 std::size_t run_episodes(const Arguments& a, const std::vector<Episode>& todo,
                          ResultsFile& results) {
@@ -318,8 +354,8 @@ std::size_t run_episodes(const Arguments& a, const std::vector<Episode>& todo,
       std::filesystem::remove(dir + "/summary.json", ec);
       const pid_t pid = launch(a, e, dir);
       if (pid < 0) {
-        results.append(
-            result_line(e, false, std::string("cannot fork: ") + std::strerror(errno), 0.0, ""));
+        results.append(result_line(e, false, std::string("cannot fork: ") + std::strerror(errno),
+                                   0.0, "", &a.identity));
         ++finished;
         ++errors;
         continue;
@@ -382,7 +418,8 @@ std::size_t run_episodes(const Arguments& a, const std::vector<Episode>& todo,
           ok = true;
         }
       }
-      const Status w = results.append(result_line(r.episode, ok, message, wall, ok ? summary : ""));
+      const Status w =
+          results.append(result_line(r.episode, ok, message, wall, ok ? summary : "", &a.identity));
       if (!w) std::fprintf(stderr, "sae-eval: %s\n", w.message().c_str());
       ++finished;
       if (!ok) {
@@ -403,8 +440,7 @@ std::size_t run_episodes(const Arguments& a, const std::vector<Episode>& todo,
   return errors;
 }
 
-// world_errors: --worlds folders that could not be read (each an error, as the README says: the
-// rest runs, and the exit status is 2).
+// world_errors: errors outside results.jsonl, which make the exit status kExitFailed as well.
 int report(const Arguments& a, const std::vector<std::string>& notes_in, const std::string& command,
            std::size_t world_errors = 0) {
   std::vector<EpisodeResult> results;
@@ -412,7 +448,7 @@ int report(const Arguments& a, const std::vector<std::string>& notes_in, const s
   const Status s = read_results(a.out + "/results.jsonl", results, notes);
   if (!s) {
     std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
-    return 1;
+    return tools::kExitBadInput;
   }
   const SuccessRule rule;
   const Aggregate agg = aggregate(results, rule);
@@ -424,7 +460,7 @@ int report(const Arguments& a, const std::vector<std::string>& notes_in, const s
   for (const Status& w : {write_summary_json(in, a.out + "/summary.json"), write_report(in, a.out)})
     if (!w) {
       std::fprintf(stderr, "sae-eval: %s\n", w.message().c_str());
-      return 1;
+      return tools::kExitRunError;
     }
   for (const auto& [name, f] : agg.by_strategy)
     std::printf("%-6s episodes %zu  success %.3f  errors %zu\n", name.c_str(),
@@ -435,7 +471,7 @@ int report(const Arguments& a, const std::vector<std::string>& notes_in, const s
         "pairs\n",
         agg.time_ratio, agg.time_ratio_without_ggs, agg.time_pairs);
   std::printf("wrote %s/summary.json and %s/report.md\n", a.out.c_str(), a.out.c_str());
-  return agg.errors.empty() && world_errors == 0 ? 0 : 2;
+  return agg.errors.empty() && world_errors == 0 ? tools::kExitOk : tools::kExitFailed;
 }
 
 }  // namespace
@@ -445,15 +481,16 @@ int main(int argc, char** argv) {
   Status s = parse_arguments(argc, argv, a);
   if (!s) {
     std::fprintf(stderr, "sae-eval: %s\n%s", s.message().c_str(), kUsage);
-    return 1;
+    return tools::kExitBadInput;
   }
+  a.identity = {tools::version_text(),
+                identity_settings(a.duration_s, a.relocalise_poses, a.settings)};
   std::string command = "sae-eval";
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
-  std::error_code ec;
-  std::filesystem::create_directories(a.out, ec);
-  if (ec) {
-    std::fprintf(stderr, "sae-eval: %s: cannot create (%s)\n", a.out.c_str(), ec.message().c_str());
-    return 1;
+  s = tools::prepare_output_folder(a.out, "--out");
+  if (!s) {
+    std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
+    return tools::kExitRunError;
   }
   if (a.report_only) return report(a, {}, "");
   if (a.merge) {
@@ -461,20 +498,39 @@ int main(int argc, char** argv) {
     std::vector<std::string> notes;
     std::map<std::string, std::string> lines;
     std::vector<std::string> order;
+    std::optional<RunIdentity> merge_identity;
+    std::string merge_identity_where;
     for (const std::string& dir : a.merge_dirs) {
+      // A shard left out, or one made by another build or with other settings, would make the
+      // merged figures silently wrong: refused before anything is written.
+      const Status readable = check_input_file(dir + "/results.jsonl", std::uint64_t{4} << 30);
       std::ifstream in(dir + "/results.jsonl");
-      if (!in) {
-        notes.push_back(dir + "/results.jsonl: cannot open (shard left out)");
-        continue;
+      if (!readable || !in) {
+        std::fprintf(stderr, "sae-eval: --merge: %s\n",
+                     (readable ? Status::error(dir + "/results.jsonl: cannot open") : readable)
+                         .message()
+                         .c_str());
+        return tools::kExitBadInput;
       }
       std::string line;
       for (std::size_t n = 1; std::getline(in, line); ++n) {
         EpisodeResult r;
-        const Status p =
-            parse_result_line(line, dir + "/results.jsonl line " + std::to_string(n), r);
+        const std::string where = dir + "/results.jsonl line " + std::to_string(n);
+        const Status p = parse_result_line(line, where, r);
         if (!p) {
           if (line.find_first_not_of(" \t\r") != std::string::npos) notes.push_back(p.message());
           continue;
+        }
+        if (r.has_identity && !merge_identity) {
+          merge_identity = r.identity;
+          merge_identity_where = where;
+        }
+        const Status same =
+            merge_identity ? check_identity(*merge_identity, r, where) : Status::ok();
+        if (!same) {
+          std::fprintf(stderr, "sae-eval: --merge: %s (%s has the other)\n", same.message().c_str(),
+                       merge_identity_where.c_str());
+          return tools::kExitBadInput;
         }
         if (lines.find(r.key()) == lines.end()) order.push_back(r.key());
         lines[r.key()] = line;
@@ -485,17 +541,25 @@ int main(int argc, char** argv) {
     out.close();
     if (!out) {
       std::fprintf(stderr, "sae-eval: %s/results.jsonl: cannot write\n", a.out.c_str());
-      return 1;
+      return tools::kExitRunError;
     }
     for (const std::string& n : notes) std::fprintf(stderr, "sae-eval: %s\n", n.c_str());
     return report(a, notes, command);
   }
 
   if (a.sim.empty()) a.sim = self_dir(argv[0]) + "/sae-sim";
-  if (::access(a.sim.c_str(), X_OK) != 0) {
+  std::error_code regular;
+  if (!std::filesystem::is_regular_file(a.sim, regular) || ::access(a.sim.c_str(), X_OK) != 0) {
     std::fprintf(stderr, "sae-eval: %s: not an executable sae-sim (use --sim PATH)\n",
                  a.sim.c_str());
-    return 1;
+    return tools::kExitBadInput;
+  }
+  // Everything that can be checked is checked before the first episode: a bad --set or a map
+  // that does not load would otherwise fail every episode, hours later.
+  s = check_run_inputs(a);
+  if (!s) {
+    std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
+    return tools::kExitBadInput;
   }
   std::vector<std::string> notes;
   std::vector<WorldSpec> worlds;
@@ -504,9 +568,8 @@ int main(int argc, char** argv) {
     std::vector<std::string> skipped;
     const Status w = find_worlds(dir, worlds, skipped);
     if (!w) {
-      ++world_errors;
-      notes.push_back("--worlds " + w.message());
       std::fprintf(stderr, "sae-eval: --worlds %s\n", w.message().c_str());
+      return tools::kExitBadInput;
     }
     for (const std::string& k : skipped) {
       notes.push_back("--worlds " + k);
@@ -516,9 +579,10 @@ int main(int argc, char** argv) {
   for (std::uint64_t g = 1; g <= a.generate; ++g)
     worlds.push_back({"generated-" + std::to_string(g), "", g});
   if (a.world_dirs.empty() && a.generate == 0) worlds.push_back({"generated-1", "", 1});
-  if (worlds.empty()) {
-    std::fprintf(stderr, "sae-eval: no world to run (every --worlds folder failed)\n");
-    return 1;
+  s = check_worlds_load(worlds);
+  if (!s) {
+    std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
+    return tools::kExitBadInput;
   }
   const std::vector<Episode> all =
       shard(make_episodes(worlds, a.seeds, a.drifts, a.strategies), a.shard_index, a.shard_count);
@@ -526,9 +590,15 @@ int main(int argc, char** argv) {
   std::vector<EpisodeResult> previous;
   std::vector<std::string> warnings;
   s = read_results(a.out + "/results.jsonl", previous, warnings);
+  for (std::size_t i = 0; s && i < previous.size(); ++i)
+    s = check_identity(a.identity, previous[i],
+                       a.out + "/results.jsonl line " + std::to_string(previous[i].line));
   if (!s) {
-    std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
-    return 1;
+    std::fprintf(stderr,
+                 "sae-eval: %s (resume with the build and settings that made it, or use another "
+                 "--out)\n",
+                 s.message().c_str());
+    return tools::kExitBadInput;
   }
   for (const std::string& w : warnings) std::fprintf(stderr, "sae-eval: %s\n", w.c_str());
   std::set<std::string> done;
@@ -544,7 +614,7 @@ int main(int argc, char** argv) {
   s = results.open(a.out + "/results.jsonl");
   if (!s) {
     std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
-    return 1;
+    return tools::kExitRunError;
   }
   struct sigaction action {};
   action.sa_handler = on_signal;
@@ -558,7 +628,7 @@ int main(int argc, char** argv) {
     s = read_results(a.out + "/results.jsonl", recorded, ignored);
     if (!s) {
       std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
-      return 1;
+      return tools::kExitRunError;
     }
     std::set<std::string> explored, tested;
     for (const EpisodeResult& r : recorded) {
@@ -581,7 +651,7 @@ int main(int argc, char** argv) {
   if (g_interrupted) {
     std::fprintf(stderr, "sae-eval: interrupted; finished episodes are in %s/results.jsonl\n",
                  a.out.c_str());
-    return 130;
+    return tools::kExitInterruptedBase + SIGINT;
   }
   return report(a, notes, command, world_errors);
 }

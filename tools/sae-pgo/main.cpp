@@ -18,19 +18,25 @@
 
 #include "algos/slam/graph_io.hpp"
 #include "algos/slam/optimizer.hpp"
+#include "tools/common/exit_codes.hpp"
+#include "tools/common/preflight.hpp"
+#include "tools/common/version.hpp"
 
 namespace {
 
 int fail(const std::string& message) {
   std::fprintf(stderr, "sae-pgo: %s\n", message.c_str());
-  return 2;
+  return sae::tools::kExitBadInput;
 }
 
 const char* kUsage =
     "usage: sae-pgo FILE [--out FILE] [--init rotation|file|odometry|best] "
     "[--robust none|huber|cauchy|dcs] [--dcs-phi PHI] [--max-iterations N] [--algorithm lm|gn]\n"
     "  defaults: --init rotation --robust none --dcs-phi 1 --max-iterations 300 --algorithm lm\n"
-    "  (kernels act on loop closures only; the engine's back-end runs dcs with phi 100)";
+    "  (kernels act on loop closures only; the engine's back-end runs dcs with phi 100)\n"
+    "  --version: the version and the source tree it was built from\n"
+    "Exit status: 0 optimised (the line printed), 2 bad arguments or a graph file refused (the\n"
+    "message names the file and line), 3 the optimiser failed or --out cannot be written.";
 
 const char* state_name(sae::algos::slam::OptimizerState state) {
   using sae::algos::slam::OptimizerState;
@@ -129,7 +135,10 @@ int main(int argc, char** argv) {
       }
     } else if (arg == "--help" || arg == "-h") {
       std::printf("%s\n", kUsage);
-      return 0;
+      return sae::tools::kExitOk;
+    } else if (arg == "--version") {
+      sae::tools::print_version("sae-pgo");
+      return sae::tools::kExitOk;
     } else if (!arg.empty() && arg[0] == '-') {
       return fail("unknown flag '" + arg + "'\n" + kUsage);
     } else if (input.empty()) {
@@ -166,6 +175,14 @@ int main(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   PoseGraph graph;
   GraphFileInfo info;
+  // --out is checked before the optimisation, which can take minutes on a large graph.
+  if (!output.empty()) {
+    const sae::Status writable = sae::tools::check_output_file(output, "--out");
+    if (!writable) {
+      fail(writable.message());
+      return sae::tools::kExitRunError;
+    }
+  }
   const sae::Status loaded = read_graph_file(input, GraphFileFormat::automatic, &graph, &info);
   if (!loaded) return fail(loaded.message());
   options.max_nodes = graph.node_count();
@@ -179,7 +196,10 @@ int main(int argc, char** argv) {
     auto outcome = std::make_unique<Outcome>();
     const std::string error =
         solve(graph, start_name, options, static_cast<int>(max_iterations), outcome.get());
-    if (!error.empty()) return fail(input + ": " + error);
+    if (!error.empty()) {
+      fail(input + ": " + error);
+      return sae::tools::kExitRunError;
+    }
     if (!best || outcome->chi2_final < best->chi2_final) {
       best = std::move(outcome);
       best_init = start_name;
@@ -189,7 +209,10 @@ int main(int argc, char** argv) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!output.empty()) {
     const sae::Status written = write_g2o(output, best->graph);
-    if (!written) return fail(written.message());
+    if (!written) {
+      fail(written.message());
+      return sae::tools::kExitRunError;
+    }
   }
   std::printf(
       "vertices=%zu edges=%zu chi2_initial=%.9g chi2_final=%.9g iterations=%d time_s=%.3f "

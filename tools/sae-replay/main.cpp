@@ -12,7 +12,9 @@
 #include "engine/engine.hpp"
 #include "platform/replay/log_reader.hpp"
 #include "platform/replay/replay_hal.hpp"
+#include "tools/common/exit_codes.hpp"
 #include "tools/common/replay_setup.hpp"
+#include "tools/common/version.hpp"
 
 namespace {
 
@@ -23,12 +25,13 @@ const char* kUsage =
     "  replays a log written by sae-sim --record and compares every tick's end with it\n"
     "  --set KEY=VALUE  changes one engine or sae.* setting against the recorded configuration\n"
     "                   (the replay then shows where that change first alters a decision)\n"
-    "  exit 0: OK, 1: diverged, 2: the log cannot be replayed (unreadable, corrupted, bad\n"
-    "  arguments or configuration)\n";
+    "  --version        the version and the source tree it was built from\n"
+    "Exit status: 0 OK, 1 diverged, 2 the log cannot be replayed (not a file, unreadable,\n"
+    "corrupted, cut off before its first tick, bad arguments or configuration).\n";
 
 int cannot(const std::string& message) {
   std::fprintf(stderr, "sae-replay: %s\n", message.c_str());
-  return 2;
+  return tools::kExitBadInput;
 }
 
 std::string hex(std::uint64_t v) {
@@ -76,17 +79,20 @@ int main(int argc, char** argv) {
       quiet = true;
     } else if (a == "--help" || a == "-h") {
       std::fputs(kUsage, stdout);
-      return 0;
+      return tools::kExitOk;
+    } else if (a == "--version") {
+      tools::print_version("sae-replay");
+      return tools::kExitOk;
     } else if (!a.empty() && a[0] != '-' && path.empty()) {
       path = a;
     } else {
       std::fprintf(stderr, "sae-replay: unexpected argument '%s'\n%s", a.c_str(), kUsage);
-      return 2;
+      return tools::kExitBadInput;
     }
   }
   if (path.empty()) {
     std::fprintf(stderr, "sae-replay: no log given\n%s", kUsage);
-    return 2;
+    return tools::kExitBadInput;
   }
   const auto wall_start = std::chrono::steady_clock::now();  // the tool's speed report only
 
@@ -102,6 +108,9 @@ int main(int argc, char** argv) {
                  "sae-replay: %s: cut off at byte %zu in tick %" PRIu64
                  " (an incomplete record): replaying the %" PRIu64 " complete ticks before it\n",
                  path.c_str(), log.truncated_at(), log.truncated_in_tick(), log.complete_ticks());
+  if (log.truncated() && log.complete_ticks() == 0)
+    return cannot(path + ": cut off at byte " + std::to_string(log.truncated_at()) +
+                  " before its first complete tick: nothing to replay");
   if (log.dropped_at_tick() > 0)
     std::fprintf(stderr,
                  "sae-replay: %s: the recorder dropped %" PRIu64 " records in tick %" PRIu64
@@ -137,7 +146,7 @@ int main(int argc, char** argv) {
     else
       std::printf("; every sub-hash agrees at that tick");
     std::printf("\n");
-    return 1;
+    return tools::kExitFailed;
   }
   const engine::TickEnd& last = engine.tick_end();
   std::printf("OK %" PRIu64 " ticks, output_hash %016" PRIx64 "\n", replay.ticks_compared(),

@@ -24,8 +24,11 @@
 #include "platform/qcs605/kernel.hpp"
 #include "platform/qcs605/realtime.hpp"
 #include "platform/replay/recording_hal.hpp"
+#include "tools/common/exit_codes.hpp"
+#include "tools/common/preflight.hpp"
 #include "tools/common/run_files.hpp"
 #include "tools/common/settings.hpp"
+#include "tools/common/version.hpp"
 #include "tools/sae-run/device_kernel.hpp"
 #include "tools/sae-run/device_log.hpp"
 
@@ -47,7 +50,12 @@ const char* kUsage =
     "  --out DIR        output folder (default out/run)\n"
     "  --record FILE    write every HAL read and each tick's end to a replay log, to replay\n"
     "                   on a desk with sae-replay\n"
-    "SIGINT / SIGTERM stop the engine and send the base a zero command.\n";
+    "  --version        the version and the source tree it was built from\n"
+    "SIGINT / SIGTERM stop the engine and send the base a zero command.\n"
+    "Exit status: 0 the run ended (mission end, time limit, SIGINT / SIGTERM) and its outputs\n"
+    "are written; 1 --probe found a device missing or wrong; 2 bad arguments, board file or\n"
+    "settings (the message names the file and line or key); 3 a device that fails to open or\n"
+    "start, or an output or recording that cannot be written.\n";
 
 struct Arguments {
   std::string board;
@@ -110,7 +118,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       a.list_board_keys = true;
     } else if (flag == "--help" || flag == "-h") {
       std::fputs(kUsage, stdout);
-      std::exit(0);
+      std::exit(tools::kExitOk);
+    } else if (flag == "--version") {
+      tools::print_version("sae-run");
+      std::exit(tools::kExitOk);
     } else {
       return Status::error("unknown argument '" + flag + "'");
     }
@@ -138,7 +149,12 @@ Status install_stop_handlers() {
 
 int fail(const Status& s) {
   std::fprintf(stderr, "sae-run: %s\n", s.message().c_str());
-  return 1;
+  return tools::kExitBadInput;
+}
+// A device, the real-time set-up or an output failed.
+int fail_run(const Status& s) {
+  fail(s);
+  return tools::kExitRunError;
 }
 
 // Records the believed trajectory (reserved before the run: the tick loop allocates nothing),
@@ -210,7 +226,7 @@ int probe(qcs605::Qcs605Backend& backend, const qcs605::BoardConfig& board) {
   }
   if (missing == 0) std::printf("%s\n", s.message().c_str());
   std::printf("%d of %zu devices missing or wrong\n", missing, backend.devices().size());
-  return 1;
+  return tools::kExitFailed;
 }
 
 }  // namespace
@@ -220,7 +236,7 @@ int main(int argc, char** argv) {
   Status s = parse_arguments(argc, argv, args);
   if (!s) {
     std::fprintf(stderr, "sae-run: %s\n%s", s.message().c_str(), kUsage);
-    return 2;
+    return tools::kExitBadInput;
   }
   engine::EngineOptions options;
   fsm::SaeOptions sae_options;
@@ -243,10 +259,14 @@ int main(int argc, char** argv) {
   qcs605::Qcs605Backend backend(kernel);
   if (args.probe) return probe(backend, board);
 
+  // The output folder before the devices: a run's outputs are never lost to an error found late.
+  s = tools::prepare_output_folder(args.out, "--out");
+  if (s && !args.record.empty()) s = tools::check_output_file(args.record, "--record");
+  if (!s) return fail_run(s);
   s = install_stop_handlers();
-  if (!s) return fail(s);
+  if (!s) return fail_run(s);
   s = backend.open(board);
-  if (!s) return fail(s);
+  if (!s) return fail_run(s);
 
   // The mission, sized for the engine's map (start-up only).
   fsm::SaeMission sae_mission;
@@ -272,18 +292,14 @@ int main(int argc, char** argv) {
   if (recording) {
     s = recording->open(args.record, tools::device_log_metadata(options, args.strategy, sae_options,
                                                                 board, args.duration_s));
-    if (!s) return fail(s.with_context("--record"));
+    if (!s) return fail_run(s.with_context("--record"));
   }
-
-  std::error_code ec;
-  std::filesystem::create_directories(args.out, ec);
-  if (ec) return fail(Status::error(args.out + ": cannot create output folder: " + ec.message()));
 
   // Every reservation is made: lock the memory, pre-fault the stack, go real-time.
   qcs605::RealtimeReport realtime;
   s = qcs605::apply_realtime(kernel, board.realtime, realtime);
   if (!args.quiet) std::fprintf(stderr, "[sae-run] real-time set-up:\n%s", realtime.text().c_str());
-  if (!s) return fail(s);
+  if (!s) return fail_run(s);
 
   RunObserver observer(engine, backend, args.duration_s, args.quiet);
   if (!args.quiet)
@@ -312,7 +328,7 @@ int main(int argc, char** argv) {
                                                                 : "time limit";
   s = tools::write_ros_map(engine.map(), args.out + "/map.pgm", args.out + "/map.yaml");
   if (s) s = tools::write_tum(args.out + "/trajectory.tum", observer.stamps, observer.poses);
-  if (!s) return fail(s);
+  if (!s) return fail_run(s);
   const qcs605::FrameSourceCounters& depth = backend.depth_counters();
   const qcs605::StereoCounters& stereo = backend.stereo_counters();
   const qcs605::SerialBaseCounters& base = backend.drive().counters();
@@ -349,8 +365,8 @@ int main(int argc, char** argv) {
     json.value(step.step, step.tried ? (step.succeeded ? "ok" : step.detail) : "not tried");
   json.end_object().end_object();
   s = json.write(args.out + "/summary.json");
-  if (!s) return fail(s);
+  if (!s) return fail_run(s);
   // A failed recording fails the run, after the run's own outputs are written.
-  if (!recorded) return fail(recorded.with_context("--record"));
-  return 0;
+  if (!recorded) return fail_run(recorded.with_context("--record"));
+  return tools::kExitOk;
 }

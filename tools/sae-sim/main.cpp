@@ -20,15 +20,20 @@
 #include "fsm/fe_mission.hpp"
 #include "fsm/route_mission.hpp"
 #include "fsm/sae_mission.hpp"
+#include "hal/core/input_file.hpp"
 #include "platform/replay/recording_hal.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
+#include "tools/common/exit_codes.hpp"
+#include "tools/common/map_origin.hpp"
 #include "tools/common/outputs.hpp"
 #include "tools/common/png.hpp"
+#include "tools/common/preflight.hpp"
 #include "tools/common/route.hpp"
 #include "tools/common/scoring.hpp"
 #include "tools/common/settings.hpp"
 #include "tools/common/success_rule.hpp"
+#include "tools/common/version.hpp"
 
 namespace {
 
@@ -55,7 +60,11 @@ const char* kUsage =
     "  --relocalise-poses N  with --load-map: instead of exploring, set the robot down at N\n"
     "                   poses fixed by the world and count the relocalisations "
     "(relocalisation.png)\n"
-    "  --record FILE    write every HAL read and each tick's end to a replay log (sae-replay)\n";
+    "  --record FILE    write every HAL read and each tick's end to a replay log (sae-replay)\n"
+    "  --version        the version and the source tree it was built from\n"
+    "Exit status: 0 the run ended and its outputs are written (whatever the mission's outcome),\n"
+    "2 bad arguments or input (the message names the file and line, offset or key), 3 an output\n"
+    "that cannot be written (checked before the run; outputs written before the error stay).\n";
 
 struct Arguments {
   std::string world;
@@ -177,7 +186,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       a.list_settings = true;
     } else if (flag == "--help" || flag == "-h") {
       std::fputs(kUsage, stdout);
-      std::exit(0);
+      std::exit(tools::kExitOk);
+    } else if (flag == "--version") {
+      tools::print_version("sae-sim");
+      std::exit(tools::kExitOk);
     } else {
       return Status::error("unknown argument '" + flag + "'");
     }
@@ -658,7 +670,12 @@ void write_sae_summary(tools::JsonWriter& json, const fsm::SaeMission& sae) {
 
 int fail(const Status& s) {
   std::fprintf(stderr, "sae-sim: %s\n", s.message().c_str());
-  return 1;
+  return tools::kExitBadInput;
+}
+// An output that cannot be written.
+int fail_output(const Status& s) {
+  fail(s);
+  return tools::kExitRunError;
 }
 
 }  // namespace
@@ -668,7 +685,7 @@ int main(int argc, char** argv) {
   Status s = parse_arguments(argc, argv, args);
   if (!s) {
     std::fprintf(stderr, "sae-sim: %s\n%s", s.message().c_str(), kUsage);
-    return 2;
+    return tools::kExitBadInput;
   }
   engine::EngineOptions options;
   fsm::SaeOptions sae_options;
@@ -730,10 +747,8 @@ int main(int argc, char** argv) {
   hal::Hal devices = sim.hal();
   std::unique_ptr<FrameRecorder> frame_recorder;
   if (!args.save_frames.empty()) {
-    std::error_code made;
-    std::filesystem::create_directories(args.save_frames, made);
-    if (made)
-      return fail(Status::error(args.save_frames + ": cannot create folder: " + made.message()));
+    s = tools::prepare_output_folder(args.save_frames, "--save-frames");
+    if (!s) return fail_output(s);
     frame_recorder = std::make_unique<FrameRecorder>(devices.stereo, args.save_frames);
   }
   const hal::Hal tool_devices = frame_recorder ? hal::Hal{devices.clock, devices.depth, devices.imu,
@@ -759,20 +774,16 @@ int main(int argc, char** argv) {
     // The file is read once; the map reserves what it holds (within the configured capacities)
     // and the file's bytes are freed before the run.
     std::vector<std::uint8_t> bytes;
-    if (std::FILE* file = std::fopen(args.load_map.c_str(), "rb")) {
-      std::uint8_t chunk[65536];
-      std::size_t n = 0;
-      while ((n = std::fread(chunk, 1, sizeof chunk, file)) > 0)
-        bytes.insert(bytes.end(), chunk, chunk + n);
-      const bool failed = std::ferror(file) != 0;
-      std::fclose(file);
-      if (failed) return fail(Status::error("--load-map: " + args.load_map + ": read failed"));
-    } else {
-      return fail(Status::error("--load-map: " + args.load_map + ": cannot open for reading"));
-    }
+    s = read_input_file(args.load_map, engine::kMaxSavedMapBytes, bytes);
+    if (!s) return fail(s.with_context("--load-map"));
     s = saved_map.reserve(engine::loaded_map_capacities(options, bytes.data(), bytes.size()));
     if (!s) return fail(s.with_context("--load-map"));
     s = engine::load_map_bytes(bytes.data(), bytes.size(), args.load_map, saved_map);
+    // A map of another world, build or settings is refused, not relocalised in.
+    if (s)
+      s = tools::check_saved_map_origin(saved_map.origin(),
+                                        tools::saved_map_origin(sim.world(), world_name, options),
+                                        args.load_map);
     if (!s) return fail(s.with_context("--load-map"));
     std::vector<std::uint8_t>().swap(bytes);
     engine.set_saved_map(&saved_map);
@@ -797,12 +808,13 @@ int main(int argc, char** argv) {
     metadata.run.drift = args.drift;
     metadata.run.duration_s = args.duration_s;
     s = recording->open(args.record, metadata);
-    if (!s) return fail(s.with_context("--record"));
+    if (!s) return fail_output(s.with_context("--record"));
   }
 
-  std::error_code ec;
-  std::filesystem::create_directories(args.out, ec);
-  if (ec) return fail(Status::error(args.out + ": cannot create output folder: " + ec.message()));
+  // Every output is checked before the run, so that none is lost to an error found at its end.
+  s = tools::prepare_output_folder(args.out, "--out");
+  if (s && !args.save_map.empty()) s = tools::check_output_file(args.save_map, "--save-map");
+  if (!s) return fail_output(s);
 
   if (!args.quiet)
     std::fprintf(stderr,
@@ -810,6 +822,7 @@ int main(int argc, char** argv) {
                  world_name.c_str(), sim.world().free_area_m2(), args.seed, args.drift,
                  args.strategy.c_str());
   Recorder recorder(engine, sim, args.duration_s, args.quiet);
+  Status recorded;  // a failed recording fails the run after the run's own outputs are written
   engine.start();
   // The true explorable area: scoring after the run, and the relocalisation test's poses.
   const tools::ExplorableArea area = tools::explorable_area(sim.world(), tools::CoverageOptions{});
@@ -831,9 +844,8 @@ int main(int argc, char** argv) {
   } else if (recording) {
     replay::RecordingObserver recording_observer(*recording, engine, &recorder);
     engine.run(args.duration_s, &recording_observer);
-    s = recording_observer.status;
-    if (s) s = recording->close();
-    if (!s) return fail(s.with_context("--record"));
+    recorded = recording_observer.status;
+    if (recorded) recorded = recording->close();
   } else {
     engine.run(args.duration_s, &recorder);
   }
@@ -910,14 +922,14 @@ int main(int argc, char** argv) {
                                                      : tools::MapOverlay::PoseOutcome::correct});
     s = tools::write_map_png(dir + "relocalisation.png", saved_map.grid(), {}, sim.world(), {},
                              poses);
-    if (!s) return fail(s);
+    if (!s) return fail_output(s);
   }
   for (const Status& w :
        {tools::write_map_png(dir + "map.png", engine.map(), recorder.believed, sim.world(),
                              recorder.truth, overlay),
         tools::write_ros_map(engine.map(), dir + "map.pgm", dir + "map.yaml"),
         tools::write_tum(dir + "trajectory.tum", recorder.stamps, recorder.believed)}) {
-    if (!w) return fail(w);
+    if (!w) return fail_output(w);
   }
   // The true trajectory in the map frame (the true start pose), so both files compare directly.
   std::vector<Pose2> truth_map;
@@ -925,7 +937,7 @@ int main(int argc, char** argv) {
   for (const auto& p : recorder.truth)
     truth_map.push_back(sim.true_start_pose().inverse().compose(p));
   s = tools::write_tum(dir + "trajectory_gt.tum", recorder.stamps, truth_map);
-  if (!s) return fail(s);
+  if (!s) return fail_output(s);
   // The final, optimised keyframe poses and the true poses at the same keyframes (map frame, the
   // keyframes' own stamps): `evo_ape tum keyframes_gt.tum keyframes_optimised.tum` gives
   // ate_rmse_m, with `--align --correct_scale` ate_rmse_aligned_m.
@@ -937,19 +949,7 @@ int main(int argc, char** argv) {
   // The back-end's pose graph as it ended (g2o), so sae-pgo can check the engine's optimum
   // against the rotation-first start's.
   if (s) s = algos::slam::write_g2o(dir + "pose_graph.g2o", engine.slam().graph());
-  if (!s) return fail(s);
-
-  if (frame_recorder && !frame_recorder->status)
-    return fail(frame_recorder->status.with_context("--save-frames"));
-  if (!args.save_map.empty()) {
-    engine::SavedMapView view;
-    view.grid = &engine.map();
-    view.keyframes = &engine.keyframes();
-    view.graph = &engine.slam().graph();
-    view.features = &engine.visual().store();
-    s = engine::save_map(view, args.save_map);
-    if (!s) return fail(s.with_context("--save-map"));
-  }
+  if (!s) return fail_output(s);
   char hash[32];
   std::snprintf(hash, sizeof hash, "%016" PRIx64, engine.output_hash());
   bool mission_completed = engine.mission().state() == fsm::MissionState::succeeded;
@@ -1134,7 +1134,21 @@ int main(int argc, char** argv) {
       .value("output_hash", std::string(hash))
       .end_object();
   s = json.write(dir + "summary.json");
-  if (!s) return fail(s);
+  if (!s) return fail_output(s);
   if (!args.quiet) std::fputs(json.text().c_str(), stdout);
-  return 0;
+  // The optional outputs last: an error in one of them leaves the run's own outputs written.
+  if (!recorded) return fail_output(recorded.with_context("--record"));
+  if (frame_recorder && !frame_recorder->status)
+    return fail_output(frame_recorder->status.with_context("--save-frames"));
+  if (!args.save_map.empty()) {
+    engine::SavedMapView view;
+    view.grid = &engine.map();
+    view.keyframes = &engine.keyframes();
+    view.graph = &engine.slam().graph();
+    view.features = &engine.visual().store();
+    s = engine::save_map(view, args.save_map,
+                         tools::saved_map_origin(sim.world(), world_name, options));
+    if (!s) return fail_output(s.with_context("--save-map"));
+  }
+  return tools::kExitOk;
 }
