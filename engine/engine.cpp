@@ -219,6 +219,20 @@ bool Engine::add_visual_loop_closure(std::size_t from, std::size_t to, const Pos
          slam_.add_loop_closure(from, to, measurement, information) == LoopClosureResult::added;
 }
 
+void Engine::apply_relocalisation(const RelocalisationEvent& event) {
+  if (event.keyframe >= keyframes_.size()) return;
+  // The relocalised keyframe's pose in the saved map fixes the map <- odometry correction, as an
+  // optimisation after a loop closure does; the live pose moves with it.
+  const Pose2 before = pose_map_;
+  const Pose2 map_from_odometry =
+      event.pose.compose(keyframes_[event.keyframe].odometry_pose.inverse());
+  slam_.set_map_from_odometry(map_from_odometry);
+  pose_map_ = map_from_odometry.compose(dead_reckoning_.pose());
+  keyframes_[event.keyframe].pose = event.pose;
+  ++relocalisation_corrections_;
+  last_relocalisation_jump_m_ = std::hypot(pose_map_.x - before.x, pose_map_.y - before.y);
+}
+
 void Engine::set_uncertainty_reference(std::uint32_t keyframe_id) {
   uncertainty_reference_id_ = keyframe_id;
 }
@@ -387,15 +401,26 @@ void Engine::tick() {
   start = charge(TickStage::perception, start);
   cost_.work(TickStage::visual) += visual_.step(keyframes_, slam_.graph(), *this);
   std::size_t ready = 0;
-  if (saved_map_ != nullptr && visual_.features_ready(&ready) && !relocaliser_.busy())
-    relocaliser_.begin(static_cast<std::uint32_t>(ready), visual_.latest_features());
+  if (saved_map_ != nullptr && visual_.features_ready(&ready) && !relocaliser_.busy() &&
+      ready < keyframes_.size()) {
+    // The keyframe's pose as the engine believes it now (the correction of any relocalisation
+    // since it was taken included): the prior of a guided query.
+    const Pose2 predicted = slam_.map_from_odometry().compose(keyframes_[ready].odometry_pose);
+    relocaliser_.begin(static_cast<std::uint32_t>(ready), visual_.latest_features(), predicted,
+                       saved_map_->features(), saved_poses_.data());
+  }
   start = charge(TickStage::visual, start);
   if (options_.slam.enabled)
     slam_.step(keyframes_, scan_geometry_, grid_, cost_.work(TickStage::slam));
   start = charge(TickStage::slam, start);
-  if (saved_map_ != nullptr)
+  if (saved_map_ != nullptr) {
+    const std::uint64_t relocalised_before = relocaliser_.counters().relocalised;
     cost_.work(TickStage::relocaliser) +=
         relocaliser_.step(saved_map_->features(), saved_poses_.data());
+    if (options_.relocalisation.correct_pose &&
+        relocaliser_.counters().relocalised != relocalised_before)
+      apply_relocalisation(relocaliser_.last_event());
+  }
   start = charge(TickStage::relocaliser, start);
   cost_.work(TickStage::calibration) += calibrator_.step();
   dead_reckoning_.set_calibration(calibrator_.calibration());

@@ -82,6 +82,10 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   const SlamBackend& slam() const { return slam_; }
   const VisualFrontEnd& visual() const { return visual_; }
   const MapRelocaliser& relocaliser() const { return relocaliser_; }
+  // Relocalisations applied to the live pose (relocalisation.correct_pose) and how far the last
+  // one moved it.
+  std::uint64_t relocalisation_corrections() const { return relocalisation_corrections_; }
+  double last_relocalisation_jump_m() const { return last_relocalisation_jump_m_; }
   // The next depth frame becomes a keyframe whatever the keyframe policy says (a tool that sets
   // the robot down somewhere and asks where it is; with a loaded map the keyframe is relocalised).
   void request_keyframe() { keyframe_requested_ = true; }
@@ -103,6 +107,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   void update_perception(hal::TimeNs now_ns);
   void take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units);
   void add_keyframe();
+  void apply_relocalisation(const RelocalisationEvent& event);
   // Thread CPU time now, and the time this tick has spent inside HAL reads so far: a stage's own
   // time is the difference of two such marks less the HAL time between them.
   struct Mark {
@@ -162,6 +167,8 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   const LoadedMap* saved_map_ = nullptr;
   MapRelocaliser relocaliser_;
   FixedVector<Pose2> saved_poses_;  // per saved feature slot: its keyframe's map pose
+  std::uint64_t relocalisation_corrections_ = 0;
+  double last_relocalisation_jump_m_ = 0.0;
   std::uint32_t uncertainty_reference_id_ = 0;
   Pose2 pose_map_;
 

@@ -16,6 +16,12 @@ Status RelocalisationOptions::validate() const {
   report.require_range("relocalisation.max_sigma_rad", max_sigma_rad, 1e-4, 3.2, "rad");
   report.require(event_log_capacity >= 1 && event_log_capacity <= 1000000,
                  "relocalisation.event_log_capacity must be in [1, 1000000]");
+  report.require_range("relocalisation.prior_radius_m", prior_radius_m, 0.1, 100.0, "m");
+  report.require_range("relocalisation.prior_max_yaw_rad", prior_max_yaw_rad, 0.0, 3.2, "rad");
+  report.require(prior_candidates >= 1 && prior_candidates <= 4096,
+                 "relocalisation.prior_candidates must be in [1, 4096]");
+  report.require(lost_after_failed_queries >= 1 && lost_after_failed_queries <= 100000,
+                 "relocalisation.lost_after_failed_queries must be in [1, 100000]");
   return report.status();
 }
 
@@ -23,7 +29,8 @@ std::size_t MapRelocaliser::bytes_required(const RelocalisationOptions& options,
                                            std::size_t max_features) {
   return algos::KeyframeFeatures::bytes_required(max_features) +
          algos::LoopClosureVerifier::bytes_required(algos::LoopClosureOptions{}, max_features) +
-         options.event_log_capacity * sizeof(RelocalisationEvent);
+         options.event_log_capacity * sizeof(RelocalisationEvent) +
+         options.prior_candidates * (sizeof(std::uint32_t) + sizeof(double));
 }
 
 Status MapRelocaliser::reserve(const RelocalisationOptions& options,
@@ -39,8 +46,14 @@ Status MapRelocaliser::reserve(const RelocalisationOptions& options,
     return s.with_context("relocalisation");
   query_.reserve(max_features);
   events_.reserve_capacity(options.event_log_capacity);
+  candidates_.reserve_capacity(options.prior_candidates);
+  candidate_scores_.reserve_capacity(options.prior_candidates);
   mount_ = camera_mount;
   busy_ = false;
+  guided_ = false;
+  lost_ = false;
+  failed_guided_in_row_ = 0;
+  pending_work_ = 0;
   counters_ = RelocalisationCounters{};
   configured_ = true;
   return Status::ok();
@@ -51,19 +64,65 @@ bool MapRelocaliser::begin(std::uint32_t keyframe, const algos::KeyframeFeatures
   keyframe_ = keyframe;
   next_slot_ = 0;
   busy_ = true;
+  guided_ = false;
   ++counters_.queries;
+  ++counters_.full_queries;
+  return true;
+}
+
+bool MapRelocaliser::begin(std::uint32_t keyframe, const algos::KeyframeFeatures& features,
+                           const Pose2& predicted, const algos::FeatureStore& saved,
+                           const Pose2* saved_poses) {
+  if (!options_.guided_search || lost_) return begin(keyframe, features);
+  if (!configured_ || busy_ || !query_.copy_from(features)) return false;
+  // The nearest saved keyframes facing the same way, by position plus a metre per radian of
+  // heading; a bounded insertion into the sorted list (ties keep the lower slot: deterministic).
+  candidates_.clear();
+  candidate_scores_.clear();
+  for (std::size_t slot = 0; slot < saved.size(); ++slot) {
+    const Pose2& p = saved_poses[slot];
+    const double d = std::hypot(p.x - predicted.x, p.y - predicted.y);
+    const double dyaw = std::fabs(wrap_angle(p.yaw - predicted.yaw));
+    if (d > options_.prior_radius_m || dyaw > options_.prior_max_yaw_rad) continue;
+    const double score = d + dyaw;
+    std::size_t at = candidates_.size();
+    while (at > 0 && candidate_scores_[at - 1] > score) --at;
+    if (at >= options_.prior_candidates) continue;
+    if (candidates_.size() < options_.prior_candidates) {
+      candidates_.push_back(0);
+      candidate_scores_.push_back(0.0);
+    }
+    for (std::size_t i = candidates_.size() - 1; i > at; --i) {
+      candidates_[i] = candidates_[i - 1];
+      candidate_scores_[i] = candidate_scores_[i - 1];
+    }
+    candidates_[at] = static_cast<std::uint32_t>(slot);
+    candidate_scores_[at] = score;
+  }
+  pending_work_ += saved.size();
+  keyframe_ = keyframe;
+  next_slot_ = 0;
+  predicted_ = predicted;
+  guided_ = true;
+  busy_ = true;
+  ++counters_.queries;
+  ++counters_.guided_queries;
   return true;
 }
 
 std::uint64_t MapRelocaliser::step(const algos::FeatureStore& saved, const Pose2* saved_poses) {
   if (!busy_) return 0;
-  if (saved.size() == 0) {
-    busy_ = false;
-    ++counters_.failed;
-    return 0;
+  std::uint64_t work = pending_work_;
+  pending_work_ = 0;
+  if (saved.size() == 0 || (guided_ && candidates_.size() == 0)) {
+    finish(false);
+    return work;
   }
-  const algos::RelocalisationResult result = relocaliser_.relocalise(query_, saved, next_slot_);
-  const std::uint64_t work = options_.saved_keyframes_per_tick * query_.size();
+  const algos::RelocalisationResult result =
+      guided_ ? relocaliser_.relocalise_listed(query_, saved, candidates_.data(),
+                                               candidates_.size(), next_slot_)
+              : relocaliser_.relocalise(query_, saved, next_slot_);
+  work += options_.saved_keyframes_per_tick * query_.size();
   bool usable = result.found;
   double sigma_m = 0.0, sigma_rad = 0.0;
   if (usable) {
@@ -77,9 +136,9 @@ std::uint64_t MapRelocaliser::step(const algos::FeatureStore& saved, const Pose2
     usable = sigma_m <= options_.max_sigma_m && sigma_rad <= options_.max_sigma_rad;
     if (!usable) ++counters_.rejected_uncertain;
   }
+  RelocalisationEvent event;
   if (usable) {
     // Saved keyframe base -> its camera -> the query camera -> the query base.
-    RelocalisationEvent event;
     event.keyframe = keyframe_;
     event.saved_keyframe = saved.keyframe_id(result.slot);
     event.pose = saved_poses[result.slot]
@@ -89,17 +148,37 @@ std::uint64_t MapRelocaliser::step(const algos::FeatureStore& saved, const Pose2
     event.inliers = static_cast<std::uint32_t>(result.closure.inliers);
     event.sigma_m = sigma_m;
     event.sigma_rad = sigma_rad;
+    if (guided_ && std::hypot(event.pose.x - predicted_.x, event.pose.y - predicted_.y) >
+                       options_.prior_radius_m) {
+      ++counters_.rejected_far_from_prior;
+      usable = false;
+    }
+  }
+  if (usable) {
     if (!events_.push_back(event)) ++counters_.log_full;
+    last_event_ = event;
     ++counters_.relocalised;
-    busy_ = false;
+    finish(true);
     return work;
   }
   next_slot_ = result.next_slot;
-  if (next_slot_ == 0) {
-    busy_ = false;
-    ++counters_.failed;
-  }
+  if (next_slot_ == 0) finish(false);
   return work;
+}
+
+void MapRelocaliser::finish(bool relocalised) {
+  busy_ = false;
+  if (!relocalised) ++counters_.failed;
+  if (!options_.guided_search) return;
+  if (relocalised) {
+    lost_ = false;
+    failed_guided_in_row_ = 0;
+    return;
+  }
+  if (guided_ && ++failed_guided_in_row_ >= options_.lost_after_failed_queries && !lost_) {
+    lost_ = true;
+    ++counters_.lost_episodes;
+  }
 }
 
 }  // namespace sae::engine

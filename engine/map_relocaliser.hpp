@@ -4,6 +4,13 @@
 // a relocalisation and not a loop closure), a window of saved keyframes per tick, and the best
 // match of each window is verified geometrically. The first verified window ends the query; a
 // query that has seen every saved keyframe without one fails. One query runs at a time.
+//
+// Guided search (navigation on the saved map, issue 15): a query given the keyframe's predicted
+// pose looks first at the saved keyframes near it (within prior_radius_m and prior_max_yaw_rad,
+// nearest first, at most prior_candidates), and a pose it finds farther than prior_radius_m from
+// the prediction is refused (counted); the full search by appearance alone runs only when the
+// robot is lost: lost_after_failed_queries guided queries in a row without a relocalisation (or
+// no prior). A full search that relocalises ends the lost state.
 #include <cstddef>
 #include <cstdint>
 
@@ -26,6 +33,16 @@ struct RelocalisationOptions {
   double max_sigma_m = 0.10;
   double max_sigma_rad = 0.05;
   std::size_t event_log_capacity = 4096;  // relocalisations kept for reports
+  // Guided search (the header). 2.5 m / 1.0 rad: a narrow camera shares little of a view turned
+  // by more than ~60 degrees, and 2.5 m is several times the drift between relocalisations; 24
+  // candidates are 3 windows (0.3 s at 10 Hz), so a query ends before the next keyframe.
+  bool guided_search = false;
+  double prior_radius_m = 2.5;
+  double prior_max_yaw_rad = 1.0;
+  std::size_t prior_candidates = 24;
+  std::size_t lost_after_failed_queries = 6;
+  // The engine corrects the live pose with each relocalisation (as a loop closure does).
+  bool correct_pose = false;
 
   Status validate() const;
 };
@@ -45,6 +62,10 @@ struct RelocalisationCounters {
   std::uint64_t failed = 0;
   std::uint64_t rejected_uncertain = 0;  // verified matches too uncertain to use (query went on)
   std::uint64_t log_full = 0;
+  std::uint64_t guided_queries = 0;  // queries that searched near the predicted pose
+  std::uint64_t full_queries = 0;    // queries by appearance alone over the whole map
+  std::uint64_t rejected_far_from_prior = 0;
+  std::uint64_t lost_episodes = 0;  // times the robot became lost
 };
 
 class MapRelocaliser {
@@ -56,14 +77,27 @@ class MapRelocaliser {
   bool busy() const { return busy_; }
   // Starts a query for live keyframe `keyframe` (its features are copied); false while busy.
   bool begin(std::uint32_t keyframe, const algos::KeyframeFeatures& features);
+  // The same with the keyframe's predicted pose (map frame): a guided query unless lost (the
+  // header). `saved_poses` as for step(); the candidate selection is one pass over the saved
+  // keyframes, charged to the next step().
+  bool begin(std::uint32_t keyframe, const algos::KeyframeFeatures& features,
+             const Pose2& predicted, const algos::FeatureStore& saved, const Pose2* saved_poses);
+  // True after lost_after_failed_queries guided failures in a row, until a relocalisation.
+  bool lost() const { return lost_; }
+  // The query under way searches the candidates near the prediction.
+  bool guided() const { return guided_; }
   // One window of the saved map. Returns the work units spent. `saved_poses[slot]`: the map pose
   // of saved slot `slot`'s keyframe; `saved_ids[slot]`: its id.
   std::uint64_t step(const algos::FeatureStore& saved, const Pose2* saved_poses);
 
   const FixedVector<RelocalisationEvent>& events() const { return events_; }
+  // The newest relocalisation (kept also when the event log is full).
+  const RelocalisationEvent& last_event() const { return last_event_; }
   const RelocalisationCounters& counters() const { return counters_; }
 
  private:
+  void finish(bool relocalised);
+
   RelocalisationOptions options_;
   algos::Relocaliser relocaliser_;
   Pose2 mount_;
@@ -71,8 +105,16 @@ class MapRelocaliser {
   bool busy_ = false;
   std::uint32_t keyframe_ = 0;
   std::size_t next_slot_ = 0;
+  bool guided_ = false;
+  bool lost_ = false;
+  std::size_t failed_guided_in_row_ = 0;
+  Pose2 predicted_;
+  std::uint64_t pending_work_ = 0;
+  FixedVector<std::uint32_t> candidates_;  // guided query: saved slots, nearest first
+  FixedVector<double> candidate_scores_;
   algos::KeyframeFeatures query_;
   FixedVector<RelocalisationEvent> events_;
+  RelocalisationEvent last_event_;
   RelocalisationCounters counters_;
 };
 

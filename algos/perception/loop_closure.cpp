@@ -495,4 +495,29 @@ RelocalisationResult Relocaliser::relocalise(const KeyframeFeatures& current,
   return result;
 }
 
+RelocalisationResult Relocaliser::relocalise_listed(const KeyframeFeatures& current,
+                                                    const FeatureStore& store,
+                                                    const std::uint32_t* slots, std::size_t count,
+                                                    std::size_t first) {
+  RelocalisationResult result;
+  if (!configured_ || first >= count) return result;
+  const std::size_t last = std::min(count, first + options_.max_appearance_checks);
+  result.next_slot = last >= count ? 0 : last;
+  std::size_t best_matches = 0, best_slot = 0;
+  for (std::size_t i = first; i < last; ++i) {
+    if (slots[i] >= store.size()) continue;
+    const std::size_t matches = verifier_.match(current, store.features(slots[i]));
+    if (matches > best_matches) {
+      best_matches = matches;
+      best_slot = slots[i];
+    }
+  }
+  if (best_matches < options_.min_matches) return result;
+  result.closure = verifier_.verify(store.features(best_slot), current);
+  result.slot = best_slot;
+  result.matches = best_matches;
+  result.found = result.closure.accepted();
+  return result;
+}
+
 }  // namespace sae::algos

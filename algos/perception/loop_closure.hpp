@@ -213,6 +213,12 @@ class Relocaliser {
                    std::size_t max_features);
   RelocalisationResult relocalise(const KeyframeFeatures& current, const FeatureStore& store,
                                   std::size_t first_slot);
+  // The same over a list of slots (a pose-prior-guided search: the saved keyframes near the
+  // predicted pose, nearest first): a window of max_appearance_checks entries of `slots` from
+  // `first`; next_slot is then an index into the list (0 after its last entry).
+  RelocalisationResult relocalise_listed(const KeyframeFeatures& current, const FeatureStore& store,
+                                         const std::uint32_t* slots, std::size_t count,
+                                         std::size_t first);
 
  private:
   LoopCandidateOptions options_;
