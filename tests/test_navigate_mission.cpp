@@ -1,0 +1,279 @@
+// The navigation mission (fsm/navigate_mission.hpp) against a hand-worked trace: an empty 6 m x 6 m
+// room with walls, two goals, a scripted motion planner (a fake port that ends plans when told).
+// The trace: goal 0 reached; goal 1's leg blocked -> recovery turn (+2 pi at 0.5 rad/s) -> the leg
+// again -> reached; return home with heading 0 -> done. Then abandonment, SafeStop on repeated
+// failures and on invalid input, and the refusals.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "fsm/navigate_mission.hpp"
+
+using namespace sae;
+using namespace sae::fsm;
+
+namespace {
+
+struct ScriptedPort : MotionPort {
+  algos::MotionStatus status;
+  std::vector<algos::Plan> plans;
+  int cancels = 0;
+  void send(const algos::Plan& plan) override {
+    algos::Plan copy;
+    copy.reserve(plan.path.size() + 1);
+    copy.assign_from(plan);
+    plans.push_back(copy);
+    status.previous.plan_id = status.plan_id;
+    status.previous.outcome = status.outcome == algos::MotionOutcome::active
+                                  ? algos::MotionOutcome::preempted
+                                  : status.outcome;
+    status.plan_id = plan.plan_id;
+    status.kind = plan.kind;
+    status.outcome = algos::MotionOutcome::active;
+  }
+  void cancel() override {
+    ++cancels;
+    if (status.outcome == algos::MotionOutcome::active)
+      status.outcome = algos::MotionOutcome::cancelled;
+  }
+  void set_uncertainty_reference(std::uint32_t) override {}
+  void end(algos::MotionOutcome o) { status.outcome = o; }
+};
+
+struct Room {
+  algos::OccupancyGrid geometry;
+  WorldSnapshot snap;
+  Room() {
+    algos::OccupancyOptions go;
+    go.resolution_m = 0.05;
+    REQUIRE(geometry.reserve(go, 120, 120, Point2{-3.0, -3.0}));
+    REQUIRE(snap.grid.reserve(go, 120, 120, Point2{-3.0, -3.0}));
+    for (int y = 0; y < 120; ++y)
+      for (int x = 0; x < 120; ++x)
+        snap.grid.set_log_odds({x, y}, (x == 0 || y == 0 || x == 119 || y == 119) ? 2.0f : -2.0f);
+    snap.changed = algos::CellBox{0, 0, 119, 119};
+    snap.keyframes.reserve_capacity(4);
+  }
+};
+
+struct Driver {
+  NavigateMission& mission;
+  Room& room;
+  ScriptedPort port;
+  MissionInput input;
+  double t_s = 0.0;
+  Driver(NavigateMission& m, Room& r) : mission(m), room(r) {
+    input.snapshot = &room.snap;
+    input.motion = &port.status;
+  }
+  void tick() {
+    t_s += 0.1;
+    input.now_ns = hal::from_seconds(t_s);
+    // A new snapshot every tick (the planners retry a failed plan on a new one only).
+    ++room.snap.sequence;
+    room.snap.stamp_ns = input.now_ns;
+    input.snapshot_is_new = true;
+    mission.tick(input, port);
+  }
+  // Ticks until a new plan is sent (at most `limit` ticks); returns it.
+  const algos::Plan& next_plan(int limit = 50) {
+    const std::size_t before = port.plans.size();
+    for (int i = 0; i < limit && port.plans.size() == before; ++i) tick();
+    REQUIRE(port.plans.size() == before + 1);
+    return port.plans.back();
+  }
+};
+
+std::vector<std::string> reasons(const NavigateMission& m) {
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < m.transition_count(); ++i) {
+    const NavigateTransition& t = m.transition(i);
+    out.push_back(std::string(t.from == kTop ? "(start)" : m.state_name(t.from)) + " -> " +
+                  m.state_name(t.to) + ": " + t.reason);
+  }
+  return out;
+}
+
+NavigateOptions room_options() {
+  NavigateOptions o;
+  o.explorer.costmap.footprint_radius_m = 0.17;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("navigation: goals, a recovery turn, home, against a hand-worked trace") {
+  Room room;
+  NavigateMission mission;
+  REQUIRE(mission.reserve(room_options(), room.geometry));
+  const Point2 goals[2] = {{1.0, 0.0}, {1.0, 1.5}};
+  REQUIRE(mission.set_goals(goals, 2));
+  Driver d(mission, room);
+
+  // Goal 0: a path from the robot to (1, 0), no final turn, the goal tolerance.
+  const algos::Plan& p0 = d.next_plan();
+  CHECK(p0.kind == algos::PlanKind::follow_path);
+  CHECK(p0.planner_id == kNavigatePlannerGoal);
+  CHECK(!p0.final_yaw_rad.has_value());
+  CHECK(p0.position_tolerance_m == Approx(0.15));
+  REQUIRE(!p0.path.empty());
+  CHECK(std::hypot(p0.path.back().x - 1.0, p0.path.back().y - 0.0) < 0.05);
+  d.port.end(algos::MotionOutcome::reached);
+  d.input.pose = {1.0, 0.0, 0.0};
+
+  // Goal 1 in the same tick as the transition (steps chain until a plan is sent).
+  const algos::Plan& p1 = d.next_plan();
+  CHECK(p1.kind == algos::PlanKind::follow_path);
+  CHECK(std::hypot(p1.path.back().x - 1.0, p1.path.back().y - 1.5) < 0.05);
+  REQUIRE(mission.goal_records().size() == 1);
+  CHECK(mission.goal_records()[0].goal == 0);
+  CHECK(mission.goal_records()[0].outcome == GoalOutcome::reached);
+  CHECK(mission.goal_records()[0].attempts == 1);
+
+  // Blocked: a recovery turn of +2 pi at 0.5 rad/s, then the same leg again.
+  d.port.end(algos::MotionOutcome::failed_blocked);
+  const algos::Plan& turn = d.next_plan();
+  CHECK(turn.kind == algos::PlanKind::rotate_full_turn);
+  CHECK(turn.rotation_rad == Approx(2.0 * kPi));
+  CHECK(turn.rotation_rate_rad_s == Approx(0.5));
+  CHECK(turn.planner_id == kNavigatePlannerRecovery);
+  CHECK(mission.current_state() == NavigateMission::kRecover);
+  d.tick();
+  CHECK(mission.statistics().recovery_ticks >= 1);
+  d.port.end(algos::MotionOutcome::reached);
+  const algos::Plan& p1b = d.next_plan();
+  CHECK(p1b.kind == algos::PlanKind::follow_path);
+  CHECK(std::hypot(p1b.path.back().x - 1.0, p1b.path.back().y - 1.5) < 0.05);
+  d.port.end(algos::MotionOutcome::reached);
+  d.input.pose = {1.0, 1.5, 0.0};
+
+  // Home: heading 0 at the end, the home tolerance.
+  const algos::Plan& home = d.next_plan();
+  CHECK(home.kind == algos::PlanKind::follow_path);
+  CHECK(home.planner_id == kNavigatePlannerHome);
+  REQUIRE(home.final_yaw_rad.has_value());
+  CHECK(*home.final_yaw_rad == 0.0);
+  CHECK(std::hypot(home.path.back().x, home.path.back().y) < 0.05);
+  REQUIRE(mission.goal_records().size() == 2);
+  CHECK(mission.goal_records()[1].attempts == 2);
+  d.port.end(algos::MotionOutcome::reached);
+  d.tick();
+  CHECK(mission.state() == MissionState::succeeded);
+  CHECK(std::string(mission.termination()) == "navigation complete: home reached");
+
+  const std::vector<std::string> expected = {
+      "(start) -> to_goal: start",
+      "to_goal -> to_goal: goal reached: next goal",
+      "to_goal -> recover: leg failed: recovery turn",
+      "recover -> to_goal: recovery turn done: retry the leg",
+      "to_goal -> return_home: last goal reached: return home",
+      "return_home -> done: home reached",
+  };
+  CHECK(reasons(mission) == expected);
+  const NavigateStatistics& st = mission.statistics();
+  CHECK(st.goals_reached == 2);
+  CHECK(st.goals_abandoned == 0);
+  CHECK(st.recoveries == 1);
+  CHECK(st.motion_failures == 1);
+  CHECK(st.plans_sent == 5);
+  CHECK(st.home_reached);
+  // At most one plan per tick over the whole run: 5 plans, each from its own tick.
+  CHECK(d.port.plans.size() == 5);
+}
+
+TEST_CASE("navigation: a goal is abandoned after max_leg_attempts failures") {
+  Room room;
+  NavigateOptions o = room_options();
+  o.max_leg_attempts = 2;
+  NavigateMission mission;
+  REQUIRE(mission.reserve(o, room.geometry));
+  const Point2 goals[2] = {{1.0, 0.0}, {-1.0, 0.0}};
+  REQUIRE(mission.set_goals(goals, 2));
+  Driver d(mission, room);
+  d.next_plan();
+  d.port.end(algos::MotionOutcome::failed_timeout);
+  CHECK(d.next_plan().kind == algos::PlanKind::rotate_full_turn);
+  d.port.end(algos::MotionOutcome::reached);
+  d.next_plan();
+  d.port.end(algos::MotionOutcome::failed_no_progress);
+  // The second failure abandons goal 0: goal 1 next, no turn.
+  const algos::Plan& p = d.next_plan();
+  CHECK(p.kind == algos::PlanKind::follow_path);
+  CHECK(std::hypot(p.path.back().x + 1.0, p.path.back().y) < 0.05);
+  REQUIRE(mission.goal_records().size() == 1);
+  CHECK(mission.goal_records()[0].outcome == GoalOutcome::abandoned);
+  CHECK(mission.goal_records()[0].attempts == 2);
+  CHECK(mission.statistics().goals_abandoned == 1);
+  // Preempted by someone else is not a failure: the leg is re-planned, no turn.
+  d.port.end(algos::MotionOutcome::preempted);
+  CHECK(d.next_plan().kind == algos::PlanKind::follow_path);
+  CHECK(mission.statistics().motion_failures == 2);
+  CHECK(reasons(mission).back() == "to_goal -> to_goal: goal abandoned: next goal");
+}
+
+TEST_CASE("navigation: repeated motion failures end in SafeStop with one stop plan") {
+  Room room;
+  NavigateOptions o = room_options();
+  o.max_consecutive_motion_failures = 3;
+  o.max_leg_attempts = 10;
+  NavigateMission mission;
+  REQUIRE(mission.reserve(o, room.geometry));
+  const Point2 goal{1.0, 0.0};
+  REQUIRE(mission.set_goals(&goal, 1));
+  Driver d(mission, room);
+  d.next_plan();                                     // leg
+  d.port.end(algos::MotionOutcome::failed_blocked);  // 1
+  d.next_plan();                                     // turn
+  d.port.end(algos::MotionOutcome::failed_blocked);  // 2
+  d.next_plan();                                     // leg again
+  d.port.end(algos::MotionOutcome::failed_blocked);  // 3: stuck
+  const algos::Plan& stop = d.next_plan();
+  CHECK(stop.kind == algos::PlanKind::stop);
+  CHECK(mission.state() == MissionState::failed);
+  CHECK(std::string(mission.termination()) == "repeated motion failures");
+  for (int i = 0; i < 20; ++i) d.tick();
+  CHECK(d.port.plans.size() == 4);  // one stop plan only
+}
+
+TEST_CASE("navigation: invalid input ends in SafeStop after max_consecutive_invalid_inputs") {
+  Room room;
+  NavigateMission mission;
+  REQUIRE(mission.reserve(room_options(), room.geometry));
+  Driver d(mission, room);
+  d.tick();
+  d.input.pose.x = std::nan("");
+  for (int i = 0; i < 4; ++i) d.tick();
+  CHECK(mission.state() == MissionState::running);  // transients pass
+  d.tick();
+  CHECK(mission.state() == MissionState::failed);
+  CHECK(std::string(mission.termination()) == "invalid input: non-finite robot pose");
+}
+
+TEST_CASE("navigation: no goals goes straight home; refusals name the problem") {
+  Room room;
+  NavigateMission mission;
+  NavigateOptions bad = room_options();
+  bad.goal_tolerance_m = 0.0;
+  NavigateMission refused;
+  const Status s = refused.reserve(bad, room.geometry);
+  REQUIRE(!s);
+  CHECK(s.message().find("navigate.goal_tolerance_m") != std::string::npos);
+
+  NavigateOptions small = room_options();
+  small.max_goals = 1;
+  REQUIRE(mission.reserve(small, room.geometry));
+  const Point2 two[2] = {{1.0, 0.0}, {2.0, 0.0}};
+  const Status too_many = mission.set_goals(two, 2);
+  REQUIRE(!too_many);
+  CHECK(too_many.message().find("exceed navigate.max_goals (1)") != std::string::npos);
+  const Point2 nan_goal{std::nan(""), 0.0};
+  CHECK(!mission.set_goals(&nan_goal, 1));
+  REQUIRE(mission.set_goals(two, 0));
+  Driver d(mission, room);
+  d.input.pose = {1.0, 1.0, 0.5};
+  const algos::Plan& home = d.next_plan();
+  CHECK(home.planner_id == kNavigatePlannerHome);
+  CHECK(reasons(mission).back() == "to_goal -> return_home: no goals: return home");
+  CHECK(!mission.set_goals(two, 1));  // after the first tick
+}
