@@ -18,6 +18,7 @@
 #include "algos/slam/graph_io.hpp"
 #include "engine/engine.hpp"
 #include "fsm/fe_mission.hpp"
+#include "fsm/navigate_mission.hpp"
 #include "fsm/route_mission.hpp"
 #include "fsm/sae_mission.hpp"
 #include "platform/replay/recording_hal.hpp"
@@ -29,6 +30,7 @@
 #include "tools/common/scoring.hpp"
 #include "tools/common/settings.hpp"
 #include "tools/common/success_rule.hpp"
+#include "tools/sae-sim/navigation.hpp"
 
 namespace {
 
@@ -36,7 +38,8 @@ using namespace sae;
 
 const char* kUsage =
     "usage: sae-sim [--world FILE | --generate SEED] [--seed N] [--drift SCALE] [--duration-s S]\n"
-    "               [--strategy sae|fe|route] [--config FILE] [--set KEY=VALUE]... [--out DIR] "
+    "               [--strategy sae|fe|route|navigate] [--config FILE] [--set KEY=VALUE]... [--out "
+    "DIR] "
     "[--quiet]\n"
     "       sae-sim --list-settings\n"
     "  --world FILE     ROS map_server YAML or HouseExpo JSON (default: the generated home, seed "
@@ -55,6 +58,11 @@ const char* kUsage =
     "  --relocalise-poses N  with --load-map: instead of exploring, set the robot down at N\n"
     "                   poses fixed by the world and count the relocalisations "
     "(relocalisation.png)\n"
+    "  --strategy navigate  with --load-map: drive through the world's fixed poses (the\n"
+    "                   relocalisation test's) on the saved map, relocalising every keyframe\n"
+    "                   (guided by the predicted pose) and correcting the pose, then home\n"
+    "                   (summary.json \"navigation\", relocalisation_heatmap.png)\n"
+    "  --navigate-poses N  poses of --strategy navigate (default 50)\n"
     "  --record FILE    write every HAL read and each tick's end to a replay log (sae-replay)\n";
 
 struct Arguments {
@@ -74,6 +82,7 @@ struct Arguments {
   std::string load_map;
   std::string record;
   std::uint64_t relocalise_poses = 0;
+  std::uint64_t navigate_poses = 50;
   bool quiet = false;
   bool list_settings = false;
 };
@@ -122,8 +131,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       const char* v = need("NAME");
       if (!v) return Status::error("--strategy needs a name");
       a.strategy = v;
-      if (a.strategy != "route" && a.strategy != "fe" && a.strategy != "sae")
-        return Status::error("--strategy '" + a.strategy + "' is unknown (known: sae, fe, route)");
+      if (a.strategy != "route" && a.strategy != "fe" && a.strategy != "sae" &&
+          a.strategy != "navigate")
+        return Status::error("--strategy '" + a.strategy +
+                             "' is unknown (known: sae, fe, route, navigate)");
     } else if (flag == "--save-map") {
       const char* v = need("FILE");
       if (!v) return Status::error("--save-map needs a file");
@@ -155,6 +166,9 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       if (!parse_u64(need("N"), a.relocalise_poses) || a.relocalise_poses < 1 ||
           a.relocalise_poses > 10000)
         return Status::error("--relocalise-poses needs a pose count in [1, 10000]");
+    } else if (flag == "--navigate-poses") {
+      if (!parse_u64(need("N"), a.navigate_poses) || a.navigate_poses > 1000)
+        return Status::error("--navigate-poses needs a pose count in [0, 1000]");
     } else if (flag == "--record") {
       const char* v = need("FILE");
       if (!v) return Status::error("--record needs a file");
@@ -187,6 +201,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
   if (!a.record.empty() && !a.load_map.empty())
     return Status::error(
         "--record cannot record a run with --load-map (the log does not hold the map)");
+  if (a.strategy == "navigate" && a.load_map.empty())
+    return Status::error("--strategy navigate needs --load-map (the map to navigate on)");
+  if (a.strategy == "navigate" && a.relocalise_poses > 0)
+    return Status::error("give either --strategy navigate or --relocalise-poses, not both");
   if (a.relocalise_poses > 0 && a.load_map.empty())
     return Status::error("--relocalise-poses needs --load-map (the map to relocalise in)");
   return Status::ok();
@@ -702,6 +720,8 @@ int main(int argc, char** argv) {
   fsm::FeMission fe;
   fsm::SaeMission sae_mission;
   HoldMission hold;
+  fsm::NavigateMission navigate;
+  std::vector<Point2> navigate_goals;
   fsm::Mission* mission = nullptr;
   std::vector<Point2> tour;
   if (args.relocalise_poses > 0) {
@@ -710,6 +730,30 @@ int main(int argc, char** argv) {
     mission = &hold;
     options.visual.loop_closure_enabled = false;
     args.strategy = "relocalise";
+  } else if (args.strategy == "navigate") {
+    // Localisation against the saved map: guided relocalisation of every keyframe, applied to the
+    // pose; the live loop closures are off (a relocalisation is the closure here, and an
+    // optimisation of the live graph would undo the correction).
+    options.relocalisation.guided_search = true;
+    options.relocalisation.correct_pose = true;
+    options.visual.loop_closure_enabled = false;
+    fsm::NavigateOptions nav;
+    nav.explorer = sae_options.explorer;
+    nav.explorer.costmap.footprint_radius_m = sim_options.robot.footprint_radius_m;
+    algos::OccupancyGrid geometry;
+    s = geometry.reserve(options.map);
+    if (s) s = navigate.reserve(nav, geometry);
+    if (!s) return fail(s.with_context("navigate mission"));
+    // The relocalisation test's poses (world frame) in the map frame: the run starts at home.
+    const tools::ExplorableArea goal_area =
+        tools::explorable_area(sim.world(), tools::CoverageOptions{});
+    for (const Pose2& p : tools::fixed_test_poses(sim.world(), goal_area,
+                                                  static_cast<std::size_t>(args.navigate_poses),
+                                                  sim_options.robot.footprint_radius_m + 0.15))
+      navigate_goals.push_back(sim.true_start_pose().inverse().compose(p).position());
+    s = navigate.set_goals(navigate_goals.data(), navigate_goals.size());
+    if (!s) return fail(s);
+    mission = &navigate;
   } else if (args.strategy == "route") {
     s = route.reserve(fsm::RouteOptions{});
     if (!s) return fail(s);
@@ -814,6 +858,7 @@ int main(int argc, char** argv) {
   // The true explorable area: scoring after the run, and the relocalisation test's poses.
   const tools::ExplorableArea area = tools::explorable_area(sim.world(), tools::CoverageOptions{});
   std::unique_ptr<RelocalisationProbe> probe;
+  std::unique_ptr<tools::NavigationObserver> navigation;
   if (args.relocalise_poses > 0) {
     const std::vector<Pose2> poses =
         tools::fixed_test_poses(sim.world(), area, static_cast<std::size_t>(args.relocalise_poses),
@@ -828,6 +873,10 @@ int main(int argc, char** argv) {
                    1) +
                40.0);
     engine.run(30.0 + per_pose_s * static_cast<double>(poses.size()), probe.get());
+  } else if (args.strategy == "navigate") {
+    navigation = std::make_unique<tools::NavigationObserver>(engine, sim, navigate, recorder,
+                                                             navigate_goals);
+    engine.run(args.duration_s, navigation.get());
   } else if (recording) {
     replay::RecordingObserver recording_observer(*recording, engine, &recorder);
     engine.run(args.duration_s, &recording_observer);
@@ -912,6 +961,16 @@ int main(int argc, char** argv) {
                              poses);
     if (!s) return fail(s);
   }
+  if (navigation) {
+    std::vector<Pose2> route_map;
+    route_map.reserve(recorder.truth.size());
+    for (const auto& p : recorder.truth)
+      route_map.push_back(sim.true_start_pose().inverse().compose(p));
+    s = tools::write_relocalisation_heatmap(dir + "relocalisation_heatmap.png", saved_map.grid(),
+                                            route_map, engine.relocaliser(),
+                                            recorder.keyframe_truth, recorder.keyframe_distance_m);
+    if (!s) return fail(s);
+  }
   for (const Status& w :
        {tools::write_map_png(dir + "map.png", engine.map(), recorder.believed, sim.world(),
                              recorder.truth, overlay),
@@ -963,6 +1022,9 @@ int main(int argc, char** argv) {
   }
   if (args.strategy == "sae") {
     mission_completed = mission_completed && sae_mission.statistics().refinement.ended;
+  }
+  if (args.strategy == "navigate") {
+    mission_completed = mission_completed && navigate.statistics().home_reached;
   }
   const Pose2 home_error = sim.true_start_pose().between(sim.true_pose());
   tools::RunOutcome outcome;
@@ -1115,6 +1177,10 @@ int main(int argc, char** argv) {
     write_goal_statistics(json, fe.goal_statistics());
   }
   if (args.strategy == "sae") write_sae_summary(json, sae_mission);
+  if (navigation)
+    tools::write_navigation_summary(json, engine, navigate, *navigation, recorder.keyframe_truth,
+                                    recorder.keyframe_distance_m, outcome.return_home_error_m,
+                                    sim.collisions(), 1.0 / options.control_rate_hz);
   if (args.strategy == "sae" || args.strategy == "fe") {
     // How much of the explorer's per-search capacities the run used.
     const fsm::FrontierExplorer& explorer =
