@@ -121,6 +121,8 @@ const Key kKeys[] = {
      SAE_COUNT(relocalisation.prior_candidates)},
     {"relocalisation.lost_after_failed_queries", Kind::count, nullptr,
      SAE_COUNT(relocalisation.lost_after_failed_queries)},
+    {"relocalisation.lost_sweep_slots", Kind::count, nullptr,
+     SAE_COUNT(relocalisation.lost_sweep_slots)},
     {"relocalisation.correct_pose", Kind::flag, SAE_FLAG(relocalisation.correct_pose)},
     {"motion.safety_margin_m", Kind::real, SAE_REAL(motion.safety_margin_m), nullptr},
     {"motion.unobserved_margin_m", Kind::real, SAE_REAL(motion.unobserved_margin_m), nullptr},

@@ -22,6 +22,8 @@ Status RelocalisationOptions::validate() const {
                  "relocalisation.prior_candidates must be in [1, 4096]");
   report.require(lost_after_failed_queries >= 1 && lost_after_failed_queries <= 100000,
                  "relocalisation.lost_after_failed_queries must be in [1, 100000]");
+  report.require(lost_sweep_slots <= 1000000,
+                 "relocalisation.lost_sweep_slots must be in [0, 1000000]");
   return report.status();
 }
 
@@ -51,6 +53,9 @@ Status MapRelocaliser::reserve(const RelocalisationOptions& options,
   mount_ = camera_mount;
   busy_ = false;
   guided_ = false;
+  sweeping_ = false;
+  sweep_remaining_ = 0;
+  sweep_cursor_ = 0;
   lost_ = false;
   failed_guided_in_row_ = 0;
   pending_work_ = 0;
@@ -65,6 +70,7 @@ bool MapRelocaliser::begin(std::uint32_t keyframe, const algos::KeyframeFeatures
   next_slot_ = 0;
   busy_ = true;
   guided_ = false;
+  sweeping_ = false;
   ++counters_.queries;
   ++counters_.full_queries;
   return true;
@@ -73,7 +79,7 @@ bool MapRelocaliser::begin(std::uint32_t keyframe, const algos::KeyframeFeatures
 bool MapRelocaliser::begin(std::uint32_t keyframe, const algos::KeyframeFeatures& features,
                            const Pose2& predicted, const algos::FeatureStore& saved,
                            const Pose2* saved_poses) {
-  if (!options_.guided_search || lost_) return begin(keyframe, features);
+  if (!options_.guided_search) return begin(keyframe, features);
   if (!configured_ || busy_ || !query_.copy_from(features)) return false;
   // The nearest saved keyframes facing the same way, by position plus a metre per radian of
   // heading; a bounded insertion into the sorted list (ties keep the lower slot: deterministic).
@@ -104,9 +110,14 @@ bool MapRelocaliser::begin(std::uint32_t keyframe, const algos::KeyframeFeatures
   next_slot_ = 0;
   predicted_ = predicted;
   guided_ = true;
+  sweeping_ = false;
+  sweep_remaining_ = lost_ ? options_.lost_sweep_slots : 0;
   busy_ = true;
   ++counters_.queries;
-  ++counters_.guided_queries;
+  if (lost_)
+    ++counters_.lost_queries;
+  else
+    ++counters_.guided_queries;
   return true;
 }
 
@@ -114,14 +125,23 @@ std::uint64_t MapRelocaliser::step(const algos::FeatureStore& saved, const Pose2
   if (!busy_) return 0;
   std::uint64_t work = pending_work_;
   pending_work_ = 0;
-  if (saved.size() == 0 || (guided_ && candidates_.size() == 0)) {
+  if (saved.size() == 0) {
     finish(false);
     return work;
   }
+  if (guided_ && !sweeping_ && candidates_.size() == 0) {
+    if (sweep_remaining_ == 0) {
+      finish(false);
+      return work;
+    }
+    sweeping_ = true;
+  }
+  if (sweep_cursor_ >= saved.size()) sweep_cursor_ = 0;
   const algos::RelocalisationResult result =
-      guided_ ? relocaliser_.relocalise_listed(query_, saved, candidates_.data(),
-                                               candidates_.size(), next_slot_)
-              : relocaliser_.relocalise(query_, saved, next_slot_);
+      sweeping_ ? relocaliser_.relocalise(query_, saved, sweep_cursor_)
+      : guided_ ? relocaliser_.relocalise_listed(query_, saved, candidates_.data(),
+                                                 candidates_.size(), next_slot_)
+                : relocaliser_.relocalise(query_, saved, next_slot_);
   work += options_.saved_keyframes_per_tick * query_.size();
   bool usable = result.found;
   double sigma_m = 0.0, sigma_rad = 0.0;
@@ -148,8 +168,9 @@ std::uint64_t MapRelocaliser::step(const algos::FeatureStore& saved, const Pose2
     event.inliers = static_cast<std::uint32_t>(result.closure.inliers);
     event.sigma_m = sigma_m;
     event.sigma_rad = sigma_rad;
-    if (guided_ && std::hypot(event.pose.x - predicted_.x, event.pose.y - predicted_.y) >
-                       options_.prior_radius_m) {
+    if (guided_ && !sweeping_ &&
+        std::hypot(event.pose.x - predicted_.x, event.pose.y - predicted_.y) >
+            options_.prior_radius_m) {
       ++counters_.rejected_far_from_prior;
       usable = false;
     }
@@ -161,13 +182,26 @@ std::uint64_t MapRelocaliser::step(const algos::FeatureStore& saved, const Pose2
     finish(true);
     return work;
   }
+  if (sweeping_) {
+    sweep_cursor_ = result.next_slot;
+    const std::size_t window = options_.saved_keyframes_per_tick;
+    sweep_remaining_ = sweep_remaining_ > window ? sweep_remaining_ - window : 0;
+    if (sweep_remaining_ == 0) finish(false);
+    return work;
+  }
   next_slot_ = result.next_slot;
-  if (next_slot_ == 0) finish(false);
+  if (next_slot_ == 0) {
+    if (guided_ && sweep_remaining_ > 0)
+      sweeping_ = true;  // a lost query: on through the map in the next ticks
+    else
+      finish(false);
+  }
   return work;
 }
 
 void MapRelocaliser::finish(bool relocalised) {
   busy_ = false;
+  sweeping_ = false;
   if (!relocalised) ++counters_.failed;
   if (!options_.guided_search) return;
   if (relocalised) {

@@ -9,8 +9,11 @@
 // pose looks first at the saved keyframes near it (within prior_radius_m and prior_max_yaw_rad,
 // nearest first, at most prior_candidates), and a pose it finds farther than prior_radius_m from
 // the prediction is refused (counted); the full search by appearance alone runs only when the
-// robot is lost: lost_after_failed_queries guided queries in a row without a relocalisation (or
-// no prior). A full search that relocalises ends the lost state.
+// robot is lost: lost_after_failed_queries guided queries in a row without a relocalisation. A
+// lost query looks near the prediction first, then sweeps on through the whole map from where the
+// previous lost query stopped, lost_sweep_slots saved keyframes each (so that every keyframe is
+// still queried, and the sweeps of successive keyframes cover the whole map). A relocalisation
+// ends the lost state. A query without a prior (begin() without one) is a full search.
 #include <cstddef>
 #include <cstdint>
 
@@ -41,6 +44,9 @@ struct RelocalisationOptions {
   double prior_max_yaw_rad = 1.0;
   std::size_t prior_candidates = 24;
   std::size_t lost_after_failed_queries = 6;
+  // 96 saved keyframes are 12 windows: a lost query ends in about 1.5 s at 10 Hz, near the
+  // keyframe interval while driving, and the sweeps cover a 1000-keyframe map every ~11 keyframes.
+  std::size_t lost_sweep_slots = 96;
   // The engine corrects the live pose with each relocalisation (as a loop closure does).
   bool correct_pose = false;
 
@@ -63,7 +69,8 @@ struct RelocalisationCounters {
   std::uint64_t rejected_uncertain = 0;  // verified matches too uncertain to use (query went on)
   std::uint64_t log_full = 0;
   std::uint64_t guided_queries = 0;  // queries that searched near the predicted pose
-  std::uint64_t full_queries = 0;    // queries by appearance alone over the whole map
+  std::uint64_t full_queries = 0;    // full searches without a prior
+  std::uint64_t lost_queries = 0;    // guided queries with a sweep (the robot was lost)
   std::uint64_t rejected_far_from_prior = 0;
   std::uint64_t lost_episodes = 0;  // times the robot became lost
 };
@@ -106,6 +113,9 @@ class MapRelocaliser {
   std::uint32_t keyframe_ = 0;
   std::size_t next_slot_ = 0;
   bool guided_ = false;
+  bool sweeping_ = false;  // a lost query past its candidates, sweeping the map
+  std::size_t sweep_remaining_ = 0;
+  std::size_t sweep_cursor_ = 0;  // where the next sweep starts
   bool lost_ = false;
   std::size_t failed_guided_in_row_ = 0;
   Pose2 predicted_;

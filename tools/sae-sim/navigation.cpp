@@ -95,6 +95,7 @@ void write_navigation_summary(JsonWriter& json, const engine::Engine& engine,
       .value("relocalisation_corrections_applied", engine.relocalisation_corrections())
       .value("relocalisation_queries", r.counters().queries)
       .value("relocalisation_guided_queries", r.counters().guided_queries)
+      .value("relocalisation_lost_queries", r.counters().lost_queries)
       .value("relocalisation_full_queries", r.counters().full_queries)
       .value("relocalisation_failures", r.counters().failed)
       .value("relocalisation_rejected_far_from_prior", r.counters().rejected_far_from_prior)

@@ -1,0 +1,82 @@
+// Navigation on a saved map end to end (issue 15): sae-sim explores a small world with FE and
+// saves the map, then drives the world's first four fixed poses on it with --strategy navigate
+// (guided relocalisation of every keyframe, corrections applied to the pose) and comes home.
+// About 25 s of wall time in the release build.
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "tests/support.hpp"
+
+using namespace sae;
+
+namespace {
+struct Result {
+  int exit_code = -1;
+  std::string output;
+};
+
+Result run(const std::string& arguments) {
+  const std::string log = test::temporary_dir("navigate-log") + "/log.txt";
+  const std::string command = test::tools_dir() + "/sae-sim " + arguments + " > " + log + " 2>&1";
+  const int status = std::system(command.c_str());
+  Result r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.output = ss.str();
+  return r;
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+TEST_CASE("sae-sim --strategy navigate needs a saved map and says so") {
+  const Result r = run("--strategy navigate --quiet");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--strategy navigate needs --load-map") != std::string::npos);
+  const Result bad = run("--strategy navigate --navigate-poses x --quiet");
+  CHECK(bad.exit_code == 2);
+  CHECK(bad.output.find("--navigate-poses needs a pose count") != std::string::npos);
+}
+
+TEST_CASE("sae-sim navigates the world's fixed poses on a saved map and returns home") {
+  if (!test::shared_data_available("maps/ros/turtlebot3_world/map.yaml")) return;
+  const std::string world =
+      "--world " + test::shared_data_dir() + "/maps/ros/turtlebot3_world/map.yaml";
+  const std::string dir = test::temporary_dir("navigate");
+  Result r = run(world + " --strategy fe --drift 0 --duration-s 600 --quiet --save-map " + dir +
+                 "/map.saemap --out " + dir + "/explore");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const std::string out = dir + "/navigate";
+  r = run(world + " --strategy navigate --load-map " + dir +
+          "/map.saemap --navigate-poses 4 --quiet --out " + out);
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const std::string summary = read(out + "/summary.json");
+  INFO(summary);
+  CHECK(test::number_at(summary, {"navigation", "goals"}) == 4);
+  // Measured: all 4 within 0.15-0.19 m of the true goal, 17 relocalisations, 0 wrong.
+  CHECK(test::number_at(summary, {"navigation", "goals_reached"}) >= 3);
+  CHECK(test::number_at(summary, {"navigation", "relocalisations_correct"}) > 0);
+  CHECK(test::number_at(summary, {"navigation", "relocalisations_wrong"}) == 0);
+  CHECK(test::number_at(summary, {"navigation", "relocalisation_corrections_applied"}) ==
+        test::number_at(summary, {"navigation", "relocalisations"}));
+  CHECK(test::number_at(summary, {"navigation", "collisions"}) == 0);
+  CHECK(test::number_at(summary, {"navigation", "return_home_error_m"}) < 0.5);
+  CHECK(summary.find("\"home_reached\": true") != std::string::npos);
+  CHECK(summary.find("\"final_state\": \"done\"") != std::string::npos);
+  CHECK(std::filesystem::exists(out + "/relocalisation_heatmap.png"));
+  CHECK(std::filesystem::file_size(out + "/relocalisation_heatmap.png") > 100);
+}
