@@ -32,6 +32,9 @@ Status NavigateOptions::validate() const {
   report.require_range("navigate.home_tolerance_m", home_tolerance_m, 0.01, 2.0, "m");
   report.require_range("navigate.home_yaw_tolerance_rad", home_yaw_tolerance_rad, 0.01, 3.2, "rad");
   report.require_range("navigate.snap_radius_m", snap_radius_m, 0.0, 5.0, "m");
+  report.require_range("navigate.settle_s", settle_s, 0.0, 60.0, "s");
+  report.require_range("navigate.reapproach_margin_m", reapproach_margin_m, 0.0, 5.0, "m");
+  report.require(max_reapproaches >= 0, "navigate.max_reapproaches must be >= 0");
   report.require(max_leg_attempts >= 1, "navigate.max_leg_attempts must be >= 1");
   report.require(max_home_attempts >= 1, "navigate.max_home_attempts must be >= 1");
   report.require(max_consecutive_motion_failures >= 1,
@@ -50,6 +53,7 @@ Status NavigateOptions::validate() const {
 const StateSpec NavigateMission::kStates[kStateCount] = {
     {"navigation", kTop, kToGoal, &member_handler<&NavigateMission::navigation>},
     {"to_goal", kNavigation, kNoInitial, &member_handler<&NavigateMission::to_goal>},
+    {"settle", kNavigation, kNoInitial, &member_handler<&NavigateMission::settle>},
     {"recover", kNavigation, kNoInitial, &member_handler<&NavigateMission::recover>},
     {"return_home", kNavigation, kNoInitial, &member_handler<&NavigateMission::return_home>},
     {"done", kTop, kNoInitial, &member_handler<&NavigateMission::done>},
@@ -65,7 +69,7 @@ std::size_t NavigateMission::bytes_required(const NavigateOptions& o,
   return FrontierExplorer::bytes_required(o.explorer, g) +
          ReachableCells::bytes_required(g.cell_count()) + Hsm::bytes_required(machine_options()) +
          algos::Plan::bytes_required(o.explorer.max_path_points) +
-         FixedVector<Point2>::bytes_for(o.max_goals) +
+         FixedVector<Pose2>::bytes_for(o.max_goals) +
          FixedVector<NavigateGoalRecord>::bytes_for(o.max_goals + 1) +
          FixedVector<NavigateTransition>::bytes_for(o.transition_log_capacity);
 }
@@ -101,7 +105,7 @@ Status NavigateMission::reserve(const NavigateOptions& options,
   return Status::ok();
 }
 
-Status NavigateMission::set_goals(const Point2* goals, std::size_t count) {
+Status NavigateMission::set_goals(const Pose2* goals, std::size_t count) {
   if (bytes_ == 0) return Status::error("navigate mission: set_goals() before reserve()");
   if (started_) return Status::error("navigate mission: set_goals() after the first tick");
   if (count > goals_.capacity())
@@ -110,7 +114,7 @@ Status NavigateMission::set_goals(const Point2* goals, std::size_t count) {
                          ")");
   goals_.clear();
   for (std::size_t i = 0; i < count; ++i) {
-    if (!std::isfinite(goals[i].x) || !std::isfinite(goals[i].y))
+    if (!std::isfinite(goals[i].x) || !std::isfinite(goals[i].y) || !std::isfinite(goals[i].yaw))
       return Status::error("navigate mission: goal " + std::to_string(i) + " is not finite");
     goals_.push_back(goals[i]);
   }
@@ -263,7 +267,7 @@ bool NavigateMission::send_plan() {
   return true;
 }
 
-NavigateMission::StepResult NavigateMission::drive_travel(Point2 target, bool final_yaw,
+NavigateMission::StepResult NavigateMission::drive_travel(Point2 target, double yaw_rad,
                                                           double tolerance_m,
                                                           std::uint32_t planner_id) {
   MotionOutcome outcome;
@@ -300,10 +304,7 @@ NavigateMission::StepResult NavigateMission::drive_travel(Point2 target, bool fi
     plan_.path.clear();
     for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
     plan_.kind = PlanKind::follow_path;
-    if (final_yaw)
-      plan_.final_yaw_rad = 0.0;
-    else
-      plan_.final_yaw_rad.reset();
+    plan_.final_yaw_rad = yaw_rad;
     plan_.rotation_rad = 0.0;
     plan_.rotation_rate_rad_s = 0.0;
     plan_.position_tolerance_m = tolerance_m;
@@ -365,6 +366,7 @@ Reply NavigateMission::navigation(const Event& e) {
 
 Reply NavigateMission::next_goal(const char* next_reason, const char* home_reason) {
   leg_failures_ = 0;
+  reapproaches_ = 0;
   ++goal_;
   if (goal_ < goals_.size()) return Reply::transition_to(kToGoal, next_reason);
   return Reply::transition_to(kReturnHome, home_reason);
@@ -381,19 +383,14 @@ Reply NavigateMission::to_goal(const Event& e) {
   }
   if (e.signal != kTick) return Reply::unhandled();
   if (goal_ >= goals_.size()) return Reply::transition_to(kReturnHome, "no goals: return home");
+  const Pose2& goal = goals_[goal_];
   const StepResult r =
-      drive_travel(goals_[goal_], false, options_.goal_tolerance_m, kNavigatePlannerGoal);
+      drive_travel(goal.position(), goal.yaw, options_.goal_tolerance_m, kNavigatePlannerGoal);
   if (r == StepResult::running) return Reply::handled();
+  if (r == StepResult::done) return Reply::transition_to(kSettle, "at the goal: settle");
   NavigateGoalRecord record;
   record.goal = static_cast<std::uint32_t>(goal_);
   record.time_ns = input_->now_ns;
-  if (r == StepResult::done) {
-    record.outcome = GoalOutcome::reached;
-    record.attempts = static_cast<std::uint32_t>(leg_failures_ + 1);
-    records_.push_back(record);
-    ++statistics_.goals_reached;
-    return next_goal("goal reached: next goal", "last goal reached: return home");
-  }
   if (consecutive_failures_ >= options_.max_consecutive_motion_failures) return Reply::unhandled();
   if (++leg_failures_ < options_.max_leg_attempts)
     return Reply::transition_to(kRecover, "leg failed: recovery turn");
@@ -402,6 +399,39 @@ Reply NavigateMission::to_goal(const Event& e) {
   records_.push_back(record);
   ++statistics_.goals_abandoned;
   return next_goal("goal abandoned: next goal", "last goal abandoned: return home");
+}
+
+Reply NavigateMission::settle(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    settle_start_ns_ = input_ != nullptr ? input_->now_ns : 0;
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  if (hal::to_seconds(input_->now_ns - settle_start_ns_) < options_.settle_s)
+    return Reply::handled();
+  const bool home = goal_ >= goals_.size();
+  const Point2 target = home ? Point2{0.0, 0.0} : goals_[goal_].position();
+  const double tolerance_m = home ? options_.home_tolerance_m : options_.goal_tolerance_m;
+  const double off_m = std::hypot(input_->pose.x - target.x, input_->pose.y - target.y);
+  if (off_m > tolerance_m + options_.reapproach_margin_m &&
+      reapproaches_ < options_.max_reapproaches) {
+    ++reapproaches_;
+    ++statistics_.reapproaches;
+    return Reply::transition_to(home ? kReturnHome : kToGoal,
+                                "relocalised off the goal: approach again");
+  }
+  if (home) {
+    statistics_.home_reached = true;
+    return Reply::transition_to(kDone, "home reached");
+  }
+  NavigateGoalRecord record;
+  record.goal = static_cast<std::uint32_t>(goal_);
+  record.time_ns = input_->now_ns;
+  record.outcome = GoalOutcome::reached;
+  record.attempts = static_cast<std::uint32_t>(leg_failures_ + 1);
+  records_.push_back(record);
+  ++statistics_.goals_reached;
+  return next_goal("settled at the goal: next goal", "settled at the last goal: return home");
 }
 
 Reply NavigateMission::recover(const Event& e) {
@@ -430,12 +460,9 @@ Reply NavigateMission::return_home(const Event& e) {
   }
   if (e.signal != kTick) return Reply::unhandled();
   const StepResult r =
-      drive_travel(Point2{0.0, 0.0}, true, options_.home_tolerance_m, kNavigatePlannerHome);
+      drive_travel(Point2{0.0, 0.0}, 0.0, options_.home_tolerance_m, kNavigatePlannerHome);
   if (r == StepResult::running) return Reply::handled();
-  if (r == StepResult::done) {
-    statistics_.home_reached = true;
-    return Reply::transition_to(kDone, "home reached");
-  }
+  if (r == StepResult::done) return Reply::transition_to(kSettle, "at home: settle");
   if (consecutive_failures_ >= options_.max_consecutive_motion_failures) return Reply::unhandled();
   if (++leg_failures_ < options_.max_home_attempts)
     return Reply::transition_to(kRecover, "return home failed: recovery turn");

@@ -7,22 +7,31 @@
 // drives.
 //
 // State chart (hsm.hpp):
-//   navigation ─┬─ to_goal      travel to goal i (entry: a new travel step)
+//   navigation ─┬─ to_goal      travel to goal i, turning to its heading at the end (the turn
+//               │               makes keyframes there, so the relocaliser sees the goal)
+//               ├─ settle       stand settle_s at the goal (or home) for the relocalisations of
+//               │               the last keyframes; a corrected pose off the goal by more than
+//               │               reapproach_margin_m beyond the tolerance approaches again
 //               ├─ recover      a full in-place turn after a failed leg (new views for the
-//               │               relocaliser, a way out of a tight spot), then to_goal again
-//               └─ return_home  travel home, final heading 0
+//               │               relocaliser, a way out of a tight spot), then the leg again
+//               └─ return_home  travel home, final heading 0, then settle
 //   done          fault ─ safe_stop
 //
-// | from | to | reason |
-// |---|---|---|
-// | (start) | to_goal | `start` |
-// | to_goal | to_goal | `goal reached: next goal` / `goal abandoned: next goal` |
-// | to_goal | recover | `leg failed: recovery turn` |
-// | to_goal | return_home | `last goal reached: return home` / `last goal abandoned: return home` |
-// | recover | to_goal | `recovery turn done: retry the leg` / `recovery turn failed: retry the leg`
-// | | return_home | done / recover / safe_stop | `home reached` / `return home failed: recovery
-// turn` / `return home failed` | | to_goal | return_home | `no goals: return home` | | navigation |
-// safe_stop | `repeated motion failures`, `invalid input: ...` |
+// Transitions (from -> to: reason, exact text in the log):
+//   (start) -> to_goal: `start`
+//   to_goal -> settle: `at the goal: settle`
+//   to_goal -> recover: `leg failed: recovery turn`
+//   to_goal -> to_goal / return_home: `goal abandoned: next goal` /
+//       `last goal abandoned: return home` / `no goals: return home`
+//   settle -> to_goal: `settled at the goal: next goal`
+//   settle -> return_home: `settled at the last goal: return home`
+//   settle -> to_goal / return_home: `relocalised off the goal: approach again`
+//   settle -> done: `home reached`
+//   recover -> to_goal / return_home: `recovery turn done: retry the leg` /
+//       `recovery turn failed: retry the leg`
+//   return_home -> settle / recover / safe_stop: `at home: settle` /
+//       `return home failed: recovery turn` / `return home failed`
+//   navigation -> safe_stop: `repeated motion failures`, `invalid input: ...`
 //
 // A leg is a travel step: planned in slices (one per tick), the plan sent from where the robot has
 // got to; `reached` ends it, a failure (blocked, timeout, no progress, rejected, or no path on a
@@ -59,6 +68,12 @@ struct NavigateOptions {
   // within this (the goals keep clearance in the true world; the saved map's walls may be a few
   // cells off).
   double snap_radius_m = 0.6;
+  // Standing at a goal: the last keyframes' relocalisations arrive within ~1.5 s (a lost query's
+  // sweep); a correction that leaves the robot more than the margin beyond the tolerance off the
+  // goal sends it back, at most max_reapproaches times a goal.
+  double settle_s = 2.0;
+  double reapproach_margin_m = 0.10;
+  int max_reapproaches = 2;
   int max_leg_attempts = 3;  // failed plans of one leg before the goal is abandoned
   int max_home_attempts = 8;
   int max_consecutive_motion_failures = 12;  // in a row over all legs: the robot is stuck
@@ -94,6 +109,7 @@ struct NavigateStatistics {
   std::uint64_t motion_failures = 0;
   std::uint64_t planning_failures = 0;
   std::uint64_t recoveries = 0;
+  std::uint64_t reapproaches = 0;    // goals approached again after a correction at the goal
   std::uint64_t recovery_ticks = 0;  // ticks spent in recover
   std::uint64_t invalid_input_ticks = 0;
   std::uint64_t work_units = 0;
@@ -105,6 +121,7 @@ class NavigateMission final : public Mission {
   enum State : StateId {
     kNavigation,
     kToGoal,
+    kSettle,
     kRecover,
     kReturnHome,
     kDone,
@@ -118,8 +135,8 @@ class NavigateMission final : public Mission {
   static std::size_t bytes_required(const NavigateOptions& options,
                                     const algos::OccupancyGrid& geometry);
   // Start-up, after reserve() and before the first tick: the goals in the map frame (home is the
-  // map origin, where the run starts), in the order they are driven.
-  Status set_goals(const Point2* goals, std::size_t count);
+  // map origin, where the run starts), in the order they are driven; each is reached at its yaw.
+  Status set_goals(const Pose2* goals, std::size_t count);
 
   const char* name() const override { return "navigate"; }
   std::size_t bytes_required() const override { return bytes_; }
@@ -146,6 +163,7 @@ class NavigateMission final : public Mission {
 
   Reply navigation(const Event& e);
   Reply to_goal(const Event& e);
+  Reply settle(const Event& e);
   Reply recover(const Event& e);
   Reply return_home(const Event& e);
   Reply done(const Event& e);
@@ -159,7 +177,7 @@ class NavigateMission final : public Mission {
   bool plan_ended(algos::MotionOutcome& outcome);
   bool send_plan();
   bool path_clear();
-  StepResult drive_travel(Point2 target, bool final_yaw, double tolerance_m,
+  StepResult drive_travel(Point2 target, double yaw_rad, double tolerance_m,
                           std::uint32_t planner_id);
   StepResult drive_rotation();
   // After a failed leg or goal: the next goal, or home after the last.
@@ -172,7 +190,7 @@ class NavigateMission final : public Mission {
   TravelPlanner travel_;
   Hsm machine_;
   algos::Plan plan_;
-  FixedVector<Point2> goals_;
+  FixedVector<Pose2> goals_;
   FixedVector<NavigateGoalRecord> records_;
   FixedVector<NavigateTransition> log_;
   std::uint64_t log_dropped_ = 0;
@@ -194,6 +212,8 @@ class NavigateMission final : public Mission {
 
   std::size_t goal_ = 0;
   int leg_failures_ = 0;  // failed plans of the current leg (survives the recovery turn)
+  int reapproaches_ = 0;  // of the current goal
+  hal::TimeNs settle_start_ns_ = 0;
   int consecutive_failures_ = 0;
   std::uint32_t next_plan_id_ = 1;
   std::uint32_t active_plan_id_ = 0;

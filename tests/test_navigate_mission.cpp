@@ -1,8 +1,9 @@
 // The navigation mission (fsm/navigate_mission.hpp) against a hand-worked trace: an empty 6 m x 6 m
 // room with walls, two goals, a scripted motion planner (a fake port that ends plans when told).
-// The trace: goal 0 reached; goal 1's leg blocked -> recovery turn (+2 pi at 0.5 rad/s) -> the leg
-// again -> reached; return home with heading 0 -> done. Then abandonment, SafeStop on repeated
-// failures and on invalid input, and the refusals.
+// The trace: goal 0 reached at its heading, 2 s standing there (settle); goal 1's leg blocked ->
+// recovery turn (+2 pi at 0.5 rad/s) -> the leg again -> reached, settle; return home with heading
+// 0 -> settle -> done. Then a correction at the goal that sends the robot back, abandonment,
+// SafeStop on repeated failures and on invalid input, and the refusals.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <string>
@@ -107,22 +108,29 @@ TEST_CASE("navigation: goals, a recovery turn, home, against a hand-worked trace
   Room room;
   NavigateMission mission;
   REQUIRE(mission.reserve(room_options(), room.geometry));
-  const Point2 goals[2] = {{1.0, 0.0}, {1.0, 1.5}};
+  const Pose2 goals[2] = {{1.0, 0.0, 0.5}, {1.0, 1.5, -1.0}};
   REQUIRE(mission.set_goals(goals, 2));
   Driver d(mission, room);
 
-  // Goal 0: a path from the robot to (1, 0), no final turn, the goal tolerance.
+  // Goal 0: a path from the robot to (1, 0), then a turn to its heading, the goal tolerance.
   const algos::Plan& p0 = d.next_plan();
   CHECK(p0.kind == algos::PlanKind::follow_path);
   CHECK(p0.planner_id == kNavigatePlannerGoal);
-  CHECK(!p0.final_yaw_rad.has_value());
+  REQUIRE(p0.final_yaw_rad.has_value());
+  CHECK(*p0.final_yaw_rad == 0.5);
   CHECK(p0.position_tolerance_m == Approx(0.15));
   REQUIRE(!p0.path.empty());
   CHECK(std::hypot(p0.path.back().x - 1.0, p0.path.back().y - 0.0) < 0.05);
   d.port.end(algos::MotionOutcome::reached);
-  d.input.pose = {1.0, 0.0, 0.0};
+  d.input.pose = {1.0, 0.0, 0.5};
+  d.tick();
+  CHECK(mission.current_state() == NavigateMission::kSettle);
+  // settle_s = 2 s at 0.1 s a tick: 19 more ticks stand, the 20th takes goal 1.
+  for (int i = 0; i < 18; ++i) d.tick();
+  CHECK(mission.current_state() == NavigateMission::kSettle);
+  CHECK(mission.goal_records().empty());
 
-  // Goal 1 in the same tick as the transition (steps chain until a plan is sent).
+  // Goal 1 (the leg is planned in the ticks after the settle).
   const algos::Plan& p1 = d.next_plan();
   CHECK(p1.kind == algos::PlanKind::follow_path);
   CHECK(std::hypot(p1.path.back().x - 1.0, p1.path.back().y - 1.5) < 0.05);
@@ -146,9 +154,9 @@ TEST_CASE("navigation: goals, a recovery turn, home, against a hand-worked trace
   CHECK(p1b.kind == algos::PlanKind::follow_path);
   CHECK(std::hypot(p1b.path.back().x - 1.0, p1b.path.back().y - 1.5) < 0.05);
   d.port.end(algos::MotionOutcome::reached);
-  d.input.pose = {1.0, 1.5, 0.0};
+  d.input.pose = {1.0, 1.5, -1.0};
 
-  // Home: heading 0 at the end, the home tolerance.
+  // Home after the settle: heading 0 at the end, the home tolerance.
   const algos::Plan& home = d.next_plan();
   CHECK(home.kind == algos::PlanKind::follow_path);
   CHECK(home.planner_id == kNavigatePlannerHome);
@@ -158,17 +166,23 @@ TEST_CASE("navigation: goals, a recovery turn, home, against a hand-worked trace
   REQUIRE(mission.goal_records().size() == 2);
   CHECK(mission.goal_records()[1].attempts == 2);
   d.port.end(algos::MotionOutcome::reached);
+  d.input.pose = {0.05, 0.0, 0.0};
+  for (int i = 0; i < 20; ++i) d.tick();
+  CHECK(mission.state() == MissionState::running);  // settling at home
   d.tick();
   CHECK(mission.state() == MissionState::succeeded);
   CHECK(std::string(mission.termination()) == "navigation complete: home reached");
 
   const std::vector<std::string> expected = {
       "(start) -> to_goal: start",
-      "to_goal -> to_goal: goal reached: next goal",
+      "to_goal -> settle: at the goal: settle",
+      "settle -> to_goal: settled at the goal: next goal",
       "to_goal -> recover: leg failed: recovery turn",
       "recover -> to_goal: recovery turn done: retry the leg",
-      "to_goal -> return_home: last goal reached: return home",
-      "return_home -> done: home reached",
+      "to_goal -> settle: at the goal: settle",
+      "settle -> return_home: settled at the last goal: return home",
+      "return_home -> settle: at home: settle",
+      "settle -> done: home reached",
   };
   CHECK(reasons(mission) == expected);
   const NavigateStatistics& st = mission.statistics();
@@ -177,9 +191,37 @@ TEST_CASE("navigation: goals, a recovery turn, home, against a hand-worked trace
   CHECK(st.recoveries == 1);
   CHECK(st.motion_failures == 1);
   CHECK(st.plans_sent == 5);
+  CHECK(st.reapproaches == 0);
   CHECK(st.home_reached);
   // At most one plan per tick over the whole run: 5 plans, each from its own tick.
   CHECK(d.port.plans.size() == 5);
+}
+
+TEST_CASE("navigation: a correction at the goal sends the robot back, at most twice") {
+  Room room;
+  NavigateMission mission;
+  REQUIRE(mission.reserve(room_options(), room.geometry));
+  const Pose2 goal{1.0, 0.0, 0.0};
+  REQUIRE(mission.set_goals(&goal, 1));
+  Driver d(mission, room);
+  for (int approach = 0; approach < 3; ++approach) {
+    const algos::Plan& p = d.next_plan();
+    CHECK(p.planner_id == kNavigatePlannerGoal);
+    d.port.end(algos::MotionOutcome::reached);
+    // A relocalisation at the goal moved the believed pose 0.3 m away: beyond 0.15 + 0.10 m.
+    d.input.pose = {1.0, 0.3, 0.0};
+  }
+  // The third time the goal counts as reached (max_reapproaches = 2) and the robot goes home.
+  const algos::Plan& home = d.next_plan();
+  CHECK(home.planner_id == kNavigatePlannerHome);
+  CHECK(mission.statistics().reapproaches == 2);
+  REQUIRE(mission.goal_records().size() == 1);
+  CHECK(mission.goal_records()[0].outcome == GoalOutcome::reached);
+  const std::vector<std::string> log = reasons(mission);
+  REQUIRE(log.size() == 7);
+  CHECK(log[2] == "settle -> to_goal: relocalised off the goal: approach again");
+  CHECK(log[4] == "settle -> to_goal: relocalised off the goal: approach again");
+  CHECK(log[6] == "settle -> return_home: settled at the last goal: return home");
 }
 
 TEST_CASE("navigation: a goal is abandoned after max_leg_attempts failures") {
@@ -188,7 +230,7 @@ TEST_CASE("navigation: a goal is abandoned after max_leg_attempts failures") {
   o.max_leg_attempts = 2;
   NavigateMission mission;
   REQUIRE(mission.reserve(o, room.geometry));
-  const Point2 goals[2] = {{1.0, 0.0}, {-1.0, 0.0}};
+  const Pose2 goals[2] = {{1.0, 0.0, 0.0}, {-1.0, 0.0, 0.0}};
   REQUIRE(mission.set_goals(goals, 2));
   Driver d(mission, room);
   d.next_plan();
@@ -219,7 +261,7 @@ TEST_CASE("navigation: repeated motion failures end in SafeStop with one stop pl
   o.max_leg_attempts = 10;
   NavigateMission mission;
   REQUIRE(mission.reserve(o, room.geometry));
-  const Point2 goal{1.0, 0.0};
+  const Pose2 goal{1.0, 0.0, 0.0};
   REQUIRE(mission.set_goals(&goal, 1));
   Driver d(mission, room);
   d.next_plan();                                     // leg
@@ -263,11 +305,11 @@ TEST_CASE("navigation: no goals goes straight home; refusals name the problem") 
   NavigateOptions small = room_options();
   small.max_goals = 1;
   REQUIRE(mission.reserve(small, room.geometry));
-  const Point2 two[2] = {{1.0, 0.0}, {2.0, 0.0}};
+  const Pose2 two[2] = {{1.0, 0.0, 0.0}, {2.0, 0.0, 0.0}};
   const Status too_many = mission.set_goals(two, 2);
   REQUIRE(!too_many);
   CHECK(too_many.message().find("exceed navigate.max_goals (1)") != std::string::npos);
-  const Point2 nan_goal{std::nan(""), 0.0};
+  const Pose2 nan_goal{0.0, 0.0, std::nan("")};
   CHECK(!mission.set_goals(&nan_goal, 1));
   REQUIRE(mission.set_goals(two, 0));
   Driver d(mission, room);

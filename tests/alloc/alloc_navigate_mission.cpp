@@ -1,6 +1,7 @@
 // No heap allocation in NavigateMission::tick() after reserve() and set_goals(): a counting global
 // operator new around every tick of a scripted run through every state (goals reached, a blocked
-// leg and its recovery turn, an abandoned goal, home, done), and of a run that ends in SafeStop.
+// leg and its recovery turn, an abandoned goal, settling at goals and home, done), and of a run
+// that ends in SafeStop.
 // Built only without sanitizers (tests/alloc/), with sae_counting_new.
 #include <catch2/catch.hpp>
 #include <set>
@@ -82,7 +83,7 @@ TEST_CASE("NavigateMission::tick does not allocate after reserve") {
   NavigateOptions o;
   o.explorer.costmap.footprint_radius_m = 0.17;
   o.max_leg_attempts = 2;
-  const Point2 goals[6] = {{1, 0}, {1, 1}, {-1, 1}, {-1, -1}, {2, -2}, {0, 2}};
+  const Pose2 goals[6] = {{1, 0, 0}, {1, 1, 1}, {-1, 1, 2}, {-1, -1, 3}, {2, -2, -1}, {0, 2, 0}};
 
   NavigateMission mission;
   REQUIRE(mission.reserve(o, geometry));
@@ -93,6 +94,7 @@ TEST_CASE("NavigateMission::tick does not allocate after reserve") {
   CHECK(mission.state() == MissionState::succeeded);
   CHECK(visited.count(NavigateMission::kToGoal) == 1);
   CHECK(visited.count(NavigateMission::kRecover) == 1);
+  CHECK(visited.count(NavigateMission::kSettle) == 1);
   CHECK(visited.count(NavigateMission::kReturnHome) == 1);
   CHECK(mission.statistics().goals_abandoned >= 1);
   CHECK(plans == 9);  // 6 legs, goal 2 twice with a turn between, home

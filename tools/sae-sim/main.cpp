@@ -721,7 +721,7 @@ int main(int argc, char** argv) {
   fsm::SaeMission sae_mission;
   HoldMission hold;
   fsm::NavigateMission navigate;
-  std::vector<Point2> navigate_goals;
+  std::vector<Pose2> navigate_goals;
   fsm::Mission* mission = nullptr;
   std::vector<Point2> tour;
   if (args.relocalise_poses > 0) {
@@ -750,7 +750,7 @@ int main(int argc, char** argv) {
     for (const Pose2& p : tools::fixed_test_poses(sim.world(), goal_area,
                                                   static_cast<std::size_t>(args.navigate_poses),
                                                   sim_options.robot.footprint_radius_m + 0.15))
-      navigate_goals.push_back(sim.true_start_pose().inverse().compose(p).position());
+      navigate_goals.push_back(sim.true_start_pose().inverse().compose(p));
     s = navigate.set_goals(navigate_goals.data(), navigate_goals.size());
     if (!s) return fail(s);
     mission = &navigate;

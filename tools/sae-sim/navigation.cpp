@@ -13,10 +13,10 @@ namespace sae::tools {
 NavigationObserver::NavigationObserver(const engine::Engine& engine, const sim::SimBackend& sim,
                                        const fsm::NavigateMission& mission,
                                        engine::TickObserver& recorder,
-                                       const std::vector<Point2>& goals_map)
+                                       const std::vector<Pose2>& goals_map)
     : engine_(engine), sim_(sim), mission_(mission), recorder_(recorder) {
   goals.resize(goals_map.size());
-  for (std::size_t i = 0; i < goals_map.size(); ++i) goals[i].goal = goals_map[i];
+  for (std::size_t i = 0; i < goals_map.size(); ++i) goals[i].goal = goals_map[i].position();
 }
 
 void NavigationObserver::after_tick(hal::TimeNs now_ns) {
@@ -104,6 +104,7 @@ void write_navigation_summary(JsonWriter& json, const engine::Engine& engine,
       .value("time_lost_s", static_cast<double>(observer.lost_ticks) * period_s)
       .value("time_in_recovery_s", static_cast<double>(st.recovery_ticks) * period_s)
       .value("recoveries", st.recoveries)
+      .value("reapproaches", st.reapproaches)
       .value("plans_sent", st.plans_sent)
       .value("motion_failures", st.motion_failures)
       .value("planning_failures", st.planning_failures)

@@ -33,7 +33,7 @@ class NavigationObserver final : public engine::TickObserver {
  public:
   NavigationObserver(const engine::Engine& engine, const sim::SimBackend& sim,
                      const fsm::NavigateMission& mission, engine::TickObserver& recorder,
-                     const std::vector<Point2>& goals_map);
+                     const std::vector<Pose2>& goals_map);
   void after_tick(hal::TimeNs now_ns) override;
 
   std::vector<NavigationGoalResult> goals;
