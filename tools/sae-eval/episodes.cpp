@@ -43,6 +43,19 @@ Episode relocalisation_of(const Episode& exploration, const std::string& map_pat
   return e;
 }
 
+bool is_navigation(const std::string& strategy) { return strategy.rfind("nav-", 0) == 0; }
+bool is_map_test(const std::string& strategy) {
+  return is_relocalisation(strategy) || is_navigation(strategy);
+}
+
+Episode navigation_of(const Episode& exploration, const std::string& map_path, std::size_t poses) {
+  Episode e = exploration;
+  e.strategy = "nav-" + exploration.strategy;
+  e.load_map = map_path;
+  e.navigate_poses = poses;
+  return e;
+}
+
 std::vector<Episode> make_episodes(const std::vector<WorldSpec>& worlds, std::uint64_t seeds,
                                    const std::vector<double>& drifts,
                                    const std::vector<std::string>& strategies) {
@@ -225,6 +238,18 @@ void add_relocalisation(StrategyFigures& f, const EpisodeResult& r) {
   f.relocalisation_poses += test->number("poses", 0.0);
 }
 
+void add_navigation(StrategyFigures& f, const EpisodeResult& r) {
+  if (!r.ok) return;
+  const JsonValue* nav = r.summary.find("navigation");
+  if (nav == nullptr) return;
+  ++f.navigation_tests;
+  if (nav->boolean("success", false)) ++f.navigation_successes;
+  f.navigation_goals += nav->number("goals", 0.0);
+  f.navigation_goals_reached += nav->number("goals_reached", 0.0);
+  f.navigation_relocalisations += nav->number("relocalisations_correct", 0.0);
+  f.navigation_relocalisations_wrong += nav->number("relocalisations_wrong", 0.0);
+}
+
 void add(StrategyFigures& f, const EpisodeResult& r, const SuccessRule& rule) {
   if (!r.ok) {
     ++f.errors;
@@ -270,6 +295,14 @@ Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule
   };
   std::map<std::string, PairTimes> pair_times;
   for (const EpisodeResult& r : results) {
+    if (is_navigation(r.strategy)) {
+      const std::string base = r.strategy.substr(4);
+      add_navigation(a.by_strategy[base], r);
+      add_navigation(a.by_world[r.world][base], r);
+      add_navigation(a.by_drift[r.drift][base], r);
+      if (!r.ok) a.errors.push_back(r.key() + ": " + r.message);
+      continue;
+    }
     if (is_relocalisation(r.strategy)) {
       const std::string base = r.strategy.substr(6);
       add_relocalisation(a.by_strategy[base], r);

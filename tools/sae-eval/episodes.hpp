@@ -25,10 +25,13 @@ struct Episode {
   WorldSpec world;
   std::uint64_t seed = 1;
   double drift = 1.0;
-  std::string strategy;  // fe, sae, route; "reloc-<strategy>" for a relocalisation test
+  // fe, sae, route; "reloc-<strategy>" for a relocalisation test, "nav-<strategy>" for a
+  // navigation on the saved map (sae-sim --strategy navigate).
+  std::string strategy;
   // A relocalisation test: the saved map of the exploration episode, and the pose count.
   std::string load_map;
   std::size_t relocalise_poses = 0;
+  std::size_t navigate_poses = 0;
   std::string key() const;  // "world|seed|drift|strategy": the resume identity
 };
 
@@ -36,6 +39,11 @@ struct Episode {
 Episode relocalisation_of(const Episode& exploration, const std::string& map_path,
                           std::size_t poses);
 bool is_relocalisation(const std::string& strategy);
+// The navigation on the saved map of an exploration episode: its fixed poses driven in order.
+Episode navigation_of(const Episode& exploration, const std::string& map_path, std::size_t poses);
+bool is_navigation(const std::string& strategy);
+// A test run on an exploration's saved map (relocalisation or navigation), not an exploration.
+bool is_map_test(const std::string& strategy);
 
 // Every world x seed x drift x strategy, in that nesting order (stable across runs, so shards of
 // the same arguments partition the same list).
@@ -107,6 +115,14 @@ struct StrategyFigures {
   double relocalisation_poses = 0.0;
   double relocalisations_wrong = 0.0;
   std::size_t relocalisation_tests = 0;
+  // Navigation on this strategy's saved maps (summary.json "navigation"), summed over the runs; a
+  // navigation succeeds with >= 90 % of its goals reached and home within 0.5 m.
+  std::size_t navigation_tests = 0;
+  std::size_t navigation_successes = 0;
+  double navigation_goals = 0.0;
+  double navigation_goals_reached = 0.0;
+  double navigation_relocalisations = 0.0;  // correct ones
+  double navigation_relocalisations_wrong = 0.0;
   double success_rate() const {
     return episodes + errors == 0
                ? 0.0

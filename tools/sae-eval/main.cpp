@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -35,7 +36,7 @@ const char* const kUsage =
     "usage: sae-eval [--worlds DIR]... [--generate COUNT] [--seeds K] [--drift SCALE[,SCALE...]]\n"
     "                [--strategies fe,sae] [--duration-s S] [--episode-timeout-s S] [-j N]\n"
     "                [--shard I/N] [--sim PATH] [--set KEY=VALUE]... [--relocalisation-poses N]\n"
-    "                [--retry-errors] --out DIR\n"
+    "                [--navigation-poses N] [--retry-errors] --out DIR\n"
     "       sae-eval --merge --out DIR SHARD_DIR...   combine shards' results, then report\n"
     "       sae-eval --report --out DIR               report again from DIR/results.jsonl\n"
     "  --worlds DIR        every map under DIR (ROS map_server *.yaml, HouseExpo *.json)\n"
@@ -51,6 +52,9 @@ const char* const kUsage =
     "  --set KEY=VALUE     passed to every sae-sim run\n"
     "  --relocalisation-poses N  after each exploration, load its saved map in a new run and\n"
     "                      relocalise at the world's N fixed poses (default 50; 0: off)\n"
+    "  --navigation-poses N  after each exploration, load its saved map in a new run and\n"
+    "                      drive the world's N fixed poses in order, then home (sae-sim\n"
+    "                      --strategy navigate; default 0: off)\n"
     "  --retry-errors      run again episodes recorded as errors (default: keep them)\n"
     "Exit status: 0 when every episode ran (failures included), 2 when some are errors (a\n"
     "--worlds folder that cannot be read is one), 1 on bad arguments or no world at all.\n";
@@ -69,6 +73,7 @@ struct Arguments {
   std::vector<std::string> settings;
   bool retry_errors = false;
   std::size_t relocalise_poses = 50;
+  std::size_t navigate_poses = 0;
   bool merge = false;
   bool report_only = false;
   std::vector<std::string> merge_dirs;
@@ -155,6 +160,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       std::uint64_t n = 0;
       if (!parse_u64(need(), n) || n > 10000) return missing("a pose count in [0, 10000]");
       a.relocalise_poses = static_cast<std::size_t>(n);
+    } else if (flag == "--navigation-poses") {
+      std::uint64_t n = 0;
+      if (!parse_u64(need(), n) || n > 1000) return missing("a pose count in [0, 1000]");
+      a.navigate_poses = static_cast<std::size_t>(n);
     } else if (flag == "--retry-errors") {
       a.retry_errors = true;
     } else if (flag == "--merge") {
@@ -265,19 +274,30 @@ pid_t launch(const Arguments& a, const Episode& e, const std::string& dir) {
   }
   char drift[32], duration[32];
   std::snprintf(drift, sizeof drift, "%g", e.drift);
-  std::snprintf(duration, sizeof duration, "%g", a.duration_s);
+  // A navigation needs time for its route whatever the exploration limit is (about 60 s a pose
+  // on the default world): 120 s a pose and 300 s more.
+  const double duration_s =
+      is_navigation(e.strategy)
+          ? std::max(a.duration_s, 300.0 + 120.0 * static_cast<double>(e.navigate_poses))
+          : a.duration_s;
+  std::snprintf(duration, sizeof duration, "%g", duration_s);
   // A relocalisation test is another run of the same world: other sensor noise than the run
   // that made the map.
   const bool relocalisation = is_relocalisation(e.strategy);
-  const std::uint64_t run_seed = relocalisation ? e.seed + 1000 : e.seed;
+  const std::uint64_t run_seed = is_map_test(e.strategy) ? e.seed + 1000 : e.seed;
   args.insert(args.end(), {"--seed", std::to_string(run_seed), "--drift", drift, "--duration-s",
                            duration, "--out", dir, "--quiet"});
+  const bool navigation = is_navigation(e.strategy);
   if (relocalisation) {
     args.insert(args.end(), {"--load-map", e.load_map, "--relocalise-poses",
                              std::to_string(e.relocalise_poses)});
+  } else if (navigation) {
+    args.insert(args.end(), {"--strategy", "navigate", "--load-map", e.load_map, "--navigate-poses",
+                             std::to_string(e.navigate_poses)});
   } else {
     args.insert(args.end(), {"--strategy", e.strategy});
-    if (a.relocalise_poses > 0) args.insert(args.end(), {"--save-map", dir + "/map.saemap"});
+    if (a.relocalise_poses > 0 || a.navigate_poses > 0)
+      args.insert(args.end(), {"--save-map", dir + "/map.saemap"});
   }
   for (const std::string& s : a.settings) args.insert(args.end(), {"--set", s});
   const pid_t pid = ::fork();
@@ -551,7 +571,7 @@ int main(int argc, char** argv) {
   ::sigaction(SIGINT, &action, nullptr);
   ::sigaction(SIGTERM, &action, nullptr);
   run_episodes(a, todo, results);
-  if (!g_interrupted && a.relocalise_poses > 0) {
+  if (!g_interrupted && (a.relocalise_poses > 0 || a.navigate_poses > 0)) {
     // Second phase: the relocalisation test of every exploration that saved its map.
     std::vector<EpisodeResult> recorded;
     std::vector<std::string> ignored;
@@ -562,20 +582,25 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> explored, tested;
     for (const EpisodeResult& r : recorded) {
-      if (r.ok && !is_relocalisation(r.strategy)) explored.insert(r.key());
-      if (is_relocalisation(r.strategy) && (r.ok || !a.retry_errors)) tested.insert(r.key());
+      if (r.ok && !is_map_test(r.strategy)) explored.insert(r.key());
+      if (is_map_test(r.strategy) && (r.ok || !a.retry_errors)) tested.insert(r.key());
     }
     std::vector<Episode> tests;
     for (const Episode& e : all) {
-      if (is_relocalisation(e.strategy) || explored.count(e.key()) == 0) continue;
+      if (is_map_test(e.strategy) || explored.count(e.key()) == 0) continue;
       const std::string map = a.out + "/episodes/" + safe_name(e.key()) + "/map.saemap";
-      const Episode t = relocalisation_of(e, map, a.relocalise_poses);
-      if (tested.count(t.key()) != 0) continue;
       std::error_code exists;
       if (!std::filesystem::exists(map, exists)) continue;  // an older run that saved no map
-      tests.push_back(t);
+      if (a.relocalise_poses > 0) {
+        const Episode t = relocalisation_of(e, map, a.relocalise_poses);
+        if (tested.count(t.key()) == 0) tests.push_back(t);
+      }
+      if (a.navigate_poses > 0) {
+        const Episode t = navigation_of(e, map, a.navigate_poses);
+        if (tested.count(t.key()) == 0) tests.push_back(t);
+      }
     }
-    std::fprintf(stderr, "[sae-eval] %zu relocalisation tests to run\n", tests.size());
+    std::fprintf(stderr, "[sae-eval] %zu tests on saved maps to run\n", tests.size());
     run_episodes(a, tests, results);
   }
   if (g_interrupted) {

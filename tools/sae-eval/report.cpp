@@ -39,7 +39,13 @@ void write_figures(JsonWriter& json, const char* key, const StrategyFigures& f) 
       .value("relocalisations", f.relocalisations)
       .value("relocalisations_wrong", f.relocalisations_wrong)
       .value("relocalisation_poses", f.relocalisation_poses)
-      .value("relocalisation_tests", static_cast<std::uint64_t>(f.relocalisation_tests));
+      .value("relocalisation_tests", static_cast<std::uint64_t>(f.relocalisation_tests))
+      .value("navigation_tests", static_cast<std::uint64_t>(f.navigation_tests))
+      .value("navigation_successes", static_cast<std::uint64_t>(f.navigation_successes))
+      .value("navigation_goals", f.navigation_goals)
+      .value("navigation_goals_reached", f.navigation_goals_reached)
+      .value("navigation_relocalisations", f.navigation_relocalisations)
+      .value("navigation_relocalisations_wrong", f.navigation_relocalisations_wrong);
   json.begin_object("failures");
   for (const char* c : kClasses) {
     const auto it = f.failures.find(c);
@@ -272,6 +278,32 @@ Status write_report(const ReportInputs& in, const std::string& dir) {
     md << "\nSAE / FE correct relocalisations: **"
        << fixed(a.by_strategy.at("sae").relocalisations / a.by_strategy.at("fe").relocalisations, 2)
        << "**\n";
+
+  bool navigated = false;
+  for (const std::string& st : strategies) navigated |= a.by_strategy.at(st).navigation_tests > 0;
+  if (navigated) {
+    md << "\n## Navigation on the saved maps (issue 15)\n\nEach saved map is loaded in a new run "
+          "that drives the world's fixed poses in order and returns home, relocalising every "
+          "keyframe against the map (`sae-sim --strategy navigate`). A goal is reached within "
+          "0.3 m of the truth without a collision; a navigation succeeds with >= 90 % of its "
+          "goals reached and home within 0.5 m. Each run's `relocalisation_heatmap.png` is the "
+          "paper's Fig. 7.\n\n| strategy | runs | succeeded | goals | reached | "
+          "relocalisations | wrong |\n|---|---|---|---|---|---|---|\n";
+    for (const std::string& st : strategies) {
+      const StrategyFigures& f = a.by_strategy.at(st);
+      md << "| " << st << " | " << f.navigation_tests << " | " << f.navigation_successes << " | "
+         << fixed(f.navigation_goals, 0) << " | " << fixed(f.navigation_goals_reached, 0) << " | "
+         << fixed(f.navigation_relocalisations, 0) << " | "
+         << fixed(f.navigation_relocalisations_wrong, 0) << " |\n";
+    }
+    if (a.by_strategy.count("fe") != 0 && a.by_strategy.count("sae") != 0 &&
+        a.by_strategy.at("fe").navigation_relocalisations > 0)
+      md << "\nSAE / FE correct relocalisations along the route: **"
+         << fixed(a.by_strategy.at("sae").navigation_relocalisations /
+                      a.by_strategy.at("fe").navigation_relocalisations,
+                  2)
+         << "**\n";
+  }
 
   if (a.by_drift.size() > 1) {
     md << "\n## Success against odometry drift\n\n![success by drift](success_by_drift.png)\n\n"

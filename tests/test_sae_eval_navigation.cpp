@@ -1,0 +1,50 @@
+// sae-eval's navigation figures (issue 15): "nav-<strategy>" results (sae-sim --strategy navigate
+// on an exploration's saved map) are summed per strategy apart from the explorations, with their
+// successes (>= 90 % of goals reached and home within 0.5 m, as sae-sim judges them).
+#include <catch2/catch.hpp>
+
+#include "tools/sae-eval/episodes.hpp"
+
+using namespace sae;
+using namespace sae::tools::eval;
+
+TEST_CASE("the aggregate sums navigations on saved maps per strategy, apart from explorations") {
+  auto record = [](const std::string& strategy, const std::string& summary) {
+    EpisodeResult r;
+    REQUIRE(parse_result_line(
+        result_line({{"a", "", 1}, 1, 1.0, strategy, "", 0}, true, "", 1.0, summary), "t", r));
+    return r;
+  };
+  const std::string ok =
+      R"({"success": true, "return_home_error_m": 0.1, "coverage": 0.95, "map_accuracy": 0.95,
+          "exploration_time_s": 100, "ate_rmse_m": 0.2})";
+  std::vector<EpisodeResult> results = {
+      record("fe", ok), record("sae", ok),
+      record("nav-sae", R"({"navigation": {"goals": 50, "goals_reached": 47, "success": true,
+                            "relocalisations_correct": 120, "relocalisations_wrong": 1}})"),
+      record("nav-fe", R"({"navigation": {"goals": 50, "goals_reached": 30, "success": false,
+                           "relocalisations_correct": 60, "relocalisations_wrong": 0}})")};
+  const Aggregate a = aggregate(results, SuccessRule{});
+  const StrategyFigures& fe = a.by_strategy.at("fe");
+  const StrategyFigures& sae = a.by_strategy.at("sae");
+  CHECK(a.by_strategy.count("nav-fe") == 0);
+  CHECK(fe.episodes == 1);  // the navigation is not an exploration
+  CHECK(sae.episodes == 1);
+  CHECK(sae.navigation_tests == 1);
+  CHECK(sae.navigation_successes == 1);
+  CHECK(sae.navigation_goals == 50);
+  CHECK(sae.navigation_goals_reached == 47);
+  CHECK(sae.navigation_relocalisations == 120);
+  CHECK(sae.navigation_relocalisations_wrong == 1);
+  CHECK(fe.navigation_tests == 1);
+  CHECK(fe.navigation_successes == 0);
+  CHECK(fe.navigation_relocalisations == 60);
+  CHECK(is_map_test("nav-sae"));
+  CHECK(is_map_test("reloc-fe"));
+  CHECK_FALSE(is_map_test("sae"));
+  const Episode e = navigation_of({{"a", "", 1}, 3, 0.5, "sae", "", 0}, "m.saemap", 50);
+  CHECK(e.strategy == "nav-sae");
+  CHECK(e.navigate_poses == 50);
+  CHECK(e.load_map == "m.saemap");
+  CHECK(e.key() != Episode{{"a", "", 1}, 3, 0.5, "sae", "", 0}.key());
+}
