@@ -1,4 +1,5 @@
 #include <catch2/catch.hpp>
+#include <cmath>
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
@@ -171,4 +172,22 @@ TEST_CASE("a beam without a return never erases an obstacle the map holds (too n
   float through[9] = {2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f};
   for (int i = 0; i < 20; ++i) integrate_scan(g, geometry, Pose2{0.05, 0.05, 0.0}, through);
   CHECK(g.state(g.cell_at({1.05, 0.05})) == CellState::free);
+}
+
+TEST_CASE("cell_at saturates far outside the grid instead of overflowing an int") {
+  sae::algos::OccupancyOptions o;
+  o.resolution_m = 0.05;
+  sae::algos::OccupancyGrid grid;
+  REQUIRE(grid.reserve(o, 10, 10, sae::Point2{0.0, 0.0}));
+  // 2^30 cells: the saturation bound (cell_coordinate), worked out from the header's rule.
+  const int limit = 1 << 30;
+  const sae::algos::CellIndex far = grid.cell_at({-3.6e299, 1e300});
+  CHECK(far.x == -limit);
+  CHECK(far.y == limit);
+  CHECK_FALSE(grid.contains(far));
+  const sae::algos::CellIndex nan = grid.cell_at({std::nan(""), 0.26});
+  CHECK(nan.x == -limit);
+  CHECK(nan.y == 5);
+  CHECK(grid.cell_at({0.26, -0.01}).x == 5);
+  CHECK(grid.cell_at({0.26, -0.01}).y == -1);
 }

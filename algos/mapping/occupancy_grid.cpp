@@ -59,9 +59,17 @@ Status OccupancyGrid::reserve(const OccupancyOptions& options, int width_cells, 
   return Status::ok();
 }
 
+int cell_coordinate(double cells) {
+  constexpr double kLimit = 1073741824.0;
+  const double f = std::floor(cells);
+  if (!(f > -kLimit)) return -static_cast<int>(kLimit);
+  if (f > kLimit) return static_cast<int>(kLimit);
+  return static_cast<int>(f);
+}
+
 CellIndex OccupancyGrid::cell_at(Point2 p) const {
-  return {static_cast<int>(std::floor((p.x - origin_.x) / options_.resolution_m)),
-          static_cast<int>(std::floor((p.y - origin_.y) / options_.resolution_m))};
+  return {cell_coordinate((p.x - origin_.x) / options_.resolution_m),
+          cell_coordinate((p.y - origin_.y) / options_.resolution_m)};
 }
 
 Point2 OccupancyGrid::center_of(CellIndex c) const {

@@ -67,6 +67,11 @@ struct CellBox {
   }
 };
 
+// floor(cells) as an int. Far outside any grid (beyond 2^30 cells, or NaN) it saturates at
+// +-2^30, still outside and with room to step a few cells without overflowing: casting such a
+// double to int is undefined behaviour (fuzz_frontier_cost_ggs: a blacklist entry at -3.6e299 m).
+int cell_coordinate(double cells);
+
 class OccupancyGrid {
  public:
   OccupancyGrid() = default;

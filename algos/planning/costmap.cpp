@@ -154,8 +154,8 @@ bool Costmap::set_inflation_margin_m(double margin_m) {
 }
 
 CellIndex Costmap::cell_at(Point2 p) const {
-  return {static_cast<int>(std::floor((p.x - origin_.x) / resolution_m_)),
-          static_cast<int>(std::floor((p.y - origin_.y) / resolution_m_))};
+  return {cell_coordinate((p.x - origin_.x) / resolution_m_),
+          cell_coordinate((p.y - origin_.y) / resolution_m_)};
 }
 
 Point2 Costmap::center_of(CellIndex c) const {
