@@ -191,3 +191,25 @@ TEST_CASE("cell_at saturates far outside the grid instead of overflowing an int"
   CHECK(grid.cell_at({0.26, -0.01}).x == 5);
   CHECK(grid.cell_at({0.26, -0.01}).y == -1);
 }
+
+TEST_CASE("a depth sensor with a non-finite principal point or mount is refused") {
+  // A NaN cy reached an int cast in ScanExtractor::extract (fuzz_scan_odometry).
+  hal::DepthSensorInfo info;
+  info.intrinsics = {3, 1, 1.0, 1.0, 1.5, 0.0};
+  info.min_range_m = 0.1;
+  info.max_range_m = 3.0;
+  ScanGeometry geometry;
+  REQUIRE(geometry.configure(info, ScanOptions{}));
+  info.intrinsics.cy_px = std::nan("");
+  Status s = geometry.configure(info, ScanOptions{});
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("fx, cx and cy must be finite") != std::string::npos);
+  info.intrinsics.cy_px = 0.0;
+  info.intrinsics.cx_px = HUGE_VAL;
+  CHECK_FALSE(geometry.configure(info, ScanOptions{}));
+  info.intrinsics.cx_px = 1.5;
+  info.mount.yaw = std::nan("");
+  s = geometry.configure(info, ScanOptions{});
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("mount pose is not finite") != std::string::npos);
+}

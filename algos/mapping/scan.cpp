@@ -27,6 +27,13 @@ Status ScanGeometry::configure(const hal::DepthSensorInfo& sensor, const ScanOpt
   if (k.width_px <= 0 || k.height_px <= 0 || !(k.fx_px > 0.0))
     return Status::error(
         "scan: depth sensor intrinsics invalid (width, height and fx must be > 0)");
+  // A NaN principal point would reach an int cast in extract() (undefined behaviour; found by
+  // fuzz_scan_odometry), a NaN mount every scan endpoint.
+  if (!std::isfinite(k.fx_px) || !std::isfinite(k.cx_px) || !std::isfinite(k.cy_px))
+    return Status::error("scan: depth sensor intrinsics invalid (fx, cx and cy must be finite)");
+  if (!std::isfinite(sensor.mount.x) || !std::isfinite(sensor.mount.y) ||
+      !std::isfinite(sensor.mount.yaw))
+    return Status::error("scan: depth sensor mount pose is not finite");
   options_ = options;
   options_.min_range_m = std::max(options.min_range_m, sensor.min_range_m);
   options_.max_range_m = std::min(options.max_range_m, sensor.max_range_m);
@@ -58,8 +65,10 @@ std::size_t ScanExtractor::extract(const ScanGeometry& geometry, const hal::Dept
     return 0;
   }
   const int band = std::min(geometry.options().band_rows, frame.height_px);
-  const int centre =
-      std::clamp(static_cast<int>(geometry.intrinsics().cy_px), 0, frame.height_px - 1);
+  // Clamped as a double: the cast of a cy beyond the int range is undefined behaviour (a finite
+  // cy of -6.7e106, fuzz_scan_odometry); the same row as clamping after the cast otherwise.
+  const int centre = static_cast<int>(
+      std::clamp(geometry.intrinsics().cy_px, 0.0, static_cast<double>(frame.height_px - 1)));
   int first_row = std::clamp(centre - band / 2, 0, frame.height_px - band);
   const double min_r = geometry.options().min_range_m;
   const double max_r = geometry.options().max_range_m;
