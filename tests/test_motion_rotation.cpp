@@ -152,3 +152,22 @@ TEST_CASE("stop plan: brakes within the deceleration limit and ends reached at s
   CHECK(sim.ticks == 7);
   CHECK(sim.accel_violations == 0);
 }
+
+TEST_CASE("an absurdly long plan budget reads as very long, not as already timed out") {
+  // A finite timeout of 7e141 s (or the automatic one of a 1e300 rad turn) overflowed int64
+  // nanoseconds: undefined behaviour, on x86 INT64_MIN, so the plan timed out on its first tick
+  // (fuzz_motion_planner).
+  MotionSim sim;
+  sim.grid = test::make_free_grid(4.0, 4.0, 0.05);
+  REQUIRE(sim.planner.reserve(MotionOptions{}));
+  sim.pose = {2.0, 2.0, 0.0};
+  Plan given = full_turn(2.0 * kPi);
+  given.timeout_s = 7e141;
+  sim.planner.set_plan(given);
+  for (int i = 0; i < 5; ++i) sim.step();
+  CHECK(sim.planner.status().outcome == MotionOutcome::active);
+  sim.planner.set_plan(full_turn(1e300));
+  for (int i = 0; i < 5; ++i) sim.step();
+  CHECK(sim.planner.status().outcome == MotionOutcome::active);
+  CHECK(sim.planner.status().failure == MotionFailure::none);
+}

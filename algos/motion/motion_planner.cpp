@@ -14,6 +14,15 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 bool finite(double value) { return std::isfinite(value); }
 
+// A plan's time budget in nanoseconds, saturated: a finite but absurd timeout (7e141 s given, or
+// the automatic one of a 1e300 rad turn) must read as "very long"; hal::from_seconds() casts it
+// to int64, which is undefined behaviour beyond 292 years (found by fuzz_motion_planner).
+hal::TimeNs timeout_ns(double timeout_s) {
+  constexpr double kMaxSeconds = 9.2e9;  // 292 years, inside int64 nanoseconds
+  return timeout_s >= kMaxSeconds ? std::numeric_limits<hal::TimeNs>::max()
+                                  : hal::from_seconds(timeout_s);
+}
+
 double clamp(double value, double lo, double hi) { return std::min(std::max(value, lo), hi); }
 
 double squared_distance(Point2 a, Point2 b) {
@@ -1132,7 +1141,7 @@ hal::VelocityCommand MotionPlanner::update(const MotionInput& input) {
   }
 
   if (status_.outcome == MotionOutcome::active) {
-    if (input.now_ns - plan_start_ns_ > hal::from_seconds(status_.timeout_s)) {
+    if (input.now_ns - plan_start_ns_ > timeout_ns(status_.timeout_s)) {
       end_plan(MotionOutcome::failed_timeout, MotionFailure::timeout);
       command = brake(input);
     } else if (plan_.kind != PlanKind::stop && !check_progress()) {
