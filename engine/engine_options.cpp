@@ -212,7 +212,8 @@ Status apply_config_value(const std::string& key, const std::string& value, Engi
         return Status::error(where + ": value '" + value + "' for " + key +
                              " is not true or false");
     } else {
-      if (value.empty() || value[0] == '-')
+      // Decimal digits only: strtoull would skip leading blanks and wrap " -5" to 2^64 - 5.
+      if (value.empty() || value.find_first_not_of("0123456789") != std::string::npos)
         return Status::error(where + ": value '" + value + "' for " + key +
                              " is not a non-negative whole number");
       const unsigned long long v = std::strtoull(begin, &end, 10);

@@ -56,6 +56,19 @@ TEST_CASE("configuration errors name the file and line") {
 
   s = engine::apply_config_value("map.width_m", "inf", o, "--set");
   CHECK_FALSE(s);
+
+  // strtoull skips leading blanks and wraps a negative number: a --set value (not trimmed, unlike
+  // a file's) of " -5" read 18446744073709551611 without an error (found by fuzz_settings).
+  const std::size_t capacity = o.keyframes.capacity;
+  s = engine::apply_config_value("keyframe.capacity", " -5", o, "--set keyframe.capacity= -5");
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("value ' -5' for keyframe.capacity is not a non-negative whole number") !=
+        std::string::npos);
+  CHECK(o.keyframes.capacity == capacity);
+  CHECK_FALSE(engine::apply_config_value("keyframe.capacity", "+5", o, "--set"));
+  CHECK_FALSE(engine::apply_config_value("keyframe.capacity", "0x10", o, "--set"));
+  REQUIRE(engine::apply_config_value("keyframe.capacity", "4096", o, "--set"));
+  CHECK(o.keyframes.capacity == 4096);
 }
 
 TEST_CASE("an absurd value passes the parser but not validation") {
