@@ -192,7 +192,8 @@ Status parse_pgm(const std::string& data, const std::string& path, PgmImage& ima
                          std::to_string(image.height) + " is too large");
   const std::size_t count =
       static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
-  image.pixels.assign(count, 0);
+  // The raster's size is checked against the file before it is allocated: a 20-byte header
+  // claiming 14000 x 14000 pixels must not cost 800 MB (found by fuzz_world_loaders).
   if (binary) {
     // Exactly one whitespace byte separates maxval from the raster.
     if (pos >= data.size())
@@ -205,6 +206,7 @@ Status parse_pgm(const std::string& data, const std::string& path, PgmImage& ima
                            ": truncated data, raster needs " + std::to_string(need) +
                            " bytes from byte " + std::to_string(pos) + ", file has " +
                            std::to_string(data.size() - pos));
+    image.pixels.assign(count, 0);
     for (std::size_t i = 0; i < count; ++i) {
       int v = 0;
       if (bytes_per_pixel == 1) {
@@ -220,6 +222,13 @@ Status parse_pgm(const std::string& data, const std::string& path, PgmImage& ima
       image.pixels[i] = v;
     }
   } else {
+    // Each ASCII pixel takes a digit and a separator (the last one no separator).
+    if ((data.size() - pos + 1) / 2 < count)
+      return Status::error(path + ": byte " + std::to_string(data.size()) + ": truncated data, " +
+                           std::to_string(count) + " ASCII pixels cannot fit in the " +
+                           std::to_string(data.size() - pos) + " bytes from byte " +
+                           std::to_string(pos));
+    image.pixels.assign(count, 0);
     for (std::size_t i = 0; i < count; ++i) {
       if (!pgm_token(data, pos, token, offset))
         return Status::error(path + ": byte " + std::to_string(offset) +
