@@ -10,8 +10,16 @@ foreach(src ${SAE_FUZZ_SOURCES})
     set(libraries sae_eval_core)
   endif()
   # The saved-map reader is the engine's: no simulator or tool library to build for it.
-  if(name STREQUAL "fuzz_saved_map")
+  if(name STREQUAL "fuzz_saved_map" OR name STREQUAL "fuzz_saved_map_file")
     set(libraries sae_engine)
+  endif()
+  # The run settings are the tools' (the engine's and the SAE mission's keys).
+  if(name STREQUAL "fuzz_settings")
+    set(libraries sae_tools_run)
+  endif()
+  # The whole engine counts its tick loop's allocations with the counting operator new.
+  if(name STREQUAL "fuzz_engine")
+    set(libraries sae_all sae_counting_new)
   endif()
   if(SAE_BUILD_FUZZERS)
     add_executable(${name} ${src})

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine/saved_map.hpp"
+#include "fuzz/saved_map_crc.hpp"
 
 using namespace sae;
 
@@ -40,34 +41,6 @@ engine::LoadedMap& reserved_map() {
   }();
   require(reserved);
   return map;
-}
-
-std::uint64_t read_le(const std::vector<std::uint8_t>& b, std::size_t at, int bytes) {
-  std::uint64_t v = 0;
-  for (int i = bytes - 1; i >= 0; --i) v = v << 8 | b[at + static_cast<std::size_t>(i)];
-  return v;
-}
-
-// The saved-map layout (engine/saved_map.cpp): "SAEMAP", u32 version, u32 section count, then
-// per section u32 tag, u64 payload length, the payload and a CRC-32 over tag, length and payload,
-// all little-endian. Rewrites each CRC that fits inside the buffer; stops at the first section
-// that does not (the reader refuses the file there anyway).
-void recompute_section_crcs(std::vector<std::uint8_t>& b) {
-  constexpr std::size_t kHeaderBytes = 6 + 4 + 4, kSectionHeaderBytes = 4 + 8, kCrcBytes = 4;
-  if (b.size() < kHeaderBytes) return;
-  const std::uint64_t sections = read_le(b, 10, 4);
-  std::size_t at = kHeaderBytes;
-  for (std::uint64_t i = 0; i < sections; ++i) {
-    if (b.size() - at < kSectionHeaderBytes) return;
-    const std::uint64_t length = read_le(b, at + 4, 8);
-    const std::size_t payload = at + kSectionHeaderBytes;
-    if (length > b.size() - payload || b.size() - payload - length < kCrcBytes) return;
-    const std::size_t end = payload + static_cast<std::size_t>(length);
-    const std::uint32_t crc = engine::crc32(b.data() + at, end - at);
-    for (std::size_t k = 0; k < kCrcBytes; ++k)
-      b[end + k] = static_cast<std::uint8_t>(crc >> (8 * k));
-    at = end + kCrcBytes;
-  }
 }
 
 void check_one(const std::uint8_t* data, std::size_t size) {
@@ -108,7 +81,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   check_one(data, size);
   static std::vector<std::uint8_t> fixed;
   fixed.assign(data, data + size);
-  recompute_section_crcs(fixed);
+  fuzz::recompute_section_crcs(fixed);
   if (!std::equal(fixed.begin(), fixed.end(), data)) check_one(fixed.data(), fixed.size());
   return 0;
 }
