@@ -17,8 +17,9 @@ foreach(src ${SAE_FUZZ_SOURCES})
   if(name STREQUAL "fuzz_settings")
     set(libraries sae_tools_run)
   endif()
-  # The whole engine counts its tick loop's allocations with the counting operator new.
-  if(name STREQUAL "fuzz_engine")
+  # The whole engine counts its tick loop's allocations with the counting operator new; not in
+  # the gcc sanitizer build, where (as for tests/alloc) the allocation tests are left out.
+  if(name STREQUAL "fuzz_engine" AND (SAE_BUILD_FUZZERS OR NOT SAE_SANITIZE))
     set(libraries sae_all sae_counting_new)
   endif()
   if(SAE_BUILD_FUZZERS)
