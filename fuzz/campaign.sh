@@ -47,7 +47,7 @@ for name in "${targets[@]}"; do
   start=$SECONDS
   set +e
   "$build/bin/$name" "$work/$name/corpus" "$corpus" -runs="$runs" \
-    -max_total_time="$max_seconds" -artifact_prefix="$work/$name/artifacts/" \
+    -max_total_time="$max_seconds" -timeout=120 -artifact_prefix="$work/$name/artifacts/" \
     -print_final_stats=1 >"$log" 2>&1
   rc=$?
   set -e
