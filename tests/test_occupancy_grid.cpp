@@ -1,4 +1,5 @@
 #include <catch2/catch.hpp>
+#include <cmath>
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
@@ -171,4 +172,44 @@ TEST_CASE("a beam without a return never erases an obstacle the map holds (too n
   float through[9] = {2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f, 2.0f};
   for (int i = 0; i < 20; ++i) integrate_scan(g, geometry, Pose2{0.05, 0.05, 0.0}, through);
   CHECK(g.state(g.cell_at({1.05, 0.05})) == CellState::free);
+}
+
+TEST_CASE("cell_at saturates far outside the grid instead of overflowing an int") {
+  sae::algos::OccupancyOptions o;
+  o.resolution_m = 0.05;
+  sae::algos::OccupancyGrid grid;
+  REQUIRE(grid.reserve(o, 10, 10, sae::Point2{0.0, 0.0}));
+  // 2^30 cells: the saturation bound (cell_coordinate), worked out from the header's rule.
+  const int limit = 1 << 30;
+  const sae::algos::CellIndex far = grid.cell_at({-3.6e299, 1e300});
+  CHECK(far.x == -limit);
+  CHECK(far.y == limit);
+  CHECK_FALSE(grid.contains(far));
+  const sae::algos::CellIndex nan = grid.cell_at({std::nan(""), 0.26});
+  CHECK(nan.x == -limit);
+  CHECK(nan.y == 5);
+  CHECK(grid.cell_at({0.26, -0.01}).x == 5);
+  CHECK(grid.cell_at({0.26, -0.01}).y == -1);
+}
+
+TEST_CASE("a depth sensor with a non-finite principal point or mount is refused") {
+  // A NaN cy reached an int cast in ScanExtractor::extract (fuzz_scan_odometry).
+  hal::DepthSensorInfo info;
+  info.intrinsics = {3, 1, 1.0, 1.0, 1.5, 0.0};
+  info.min_range_m = 0.1;
+  info.max_range_m = 3.0;
+  ScanGeometry geometry;
+  REQUIRE(geometry.configure(info, ScanOptions{}));
+  info.intrinsics.cy_px = std::nan("");
+  Status s = geometry.configure(info, ScanOptions{});
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("fx, cx and cy must be finite") != std::string::npos);
+  info.intrinsics.cy_px = 0.0;
+  info.intrinsics.cx_px = HUGE_VAL;
+  CHECK_FALSE(geometry.configure(info, ScanOptions{}));
+  info.intrinsics.cx_px = 1.5;
+  info.mount.yaw = std::nan("");
+  s = geometry.configure(info, ScanOptions{});
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("mount pose is not finite") != std::string::npos);
 }
