@@ -66,36 +66,56 @@ Status Engine::configure(const EngineOptions& options) {
   const std::size_t grid_cells = grid_bytes / sizeof(float);
   const std::size_t depth_pixels = static_cast<std::size_t>(depth_info.intrinsics.width_px) *
                                    static_cast<std::size_t>(depth_info.intrinsics.height_px);
-  budget_ = MemoryBudget(options.memory_budget_bytes);
-  budget_.add("occupancy grid", grid_bytes);
-  budget_.add("world snapshot",
-              fsm::WorldSnapshot::bytes_required(grid_cells, options.keyframes.capacity));
-  budget_.add("keyframes with scans",
-              algos::KeyframeStore::bytes_required(options.keyframes, beams));
-  budget_.add("depth frame", depth_pixels * sizeof(float));
-  budget_.add("scan", 2 * beams * sizeof(float) + beams * 2 * sizeof(double));
-  budget_.add("odometry calibration",
-              algos::OdometryCalibrator::bytes_required(options.odometry_calibration, beams));
-  budget_.add("imu batch", options.imu_batch_capacity * sizeof(hal::ImuSample));
-  budget_.add("motion planner", algos::MotionPlanner::bytes_required(motion_options));
-  budget_.add("mission", mission_.bytes_required());
-  budget_.add("tick statistics", TickStatistics::bytes_required());
-  budget_.add("slam back-end (graph, optimiser, rebuild grid)",
-              SlamBackend::bytes_required(options.slam, options.keyframes.capacity, grid_cells));
   const hal::StereoCameraInfo camera = hal_.stereo.info();
-  budget_.add("visual front-end (capture slots, ORB, feature store, loop closure)",
-              VisualFrontEnd::bytes_required(options.visual, camera, options.keyframes.capacity));
-  if (saved_map_ != nullptr) {
-    budget_.add("saved map (held by the caller)",
-                LoadedMap::bytes_required(saved_map_->capacities()));
-    budget_.add("relocalisation",
-                MapRelocaliser::bytes_required(
-                    options.relocalisation,
-                    static_cast<std::size_t>(options.visual.perception.features.max_features)) +
-                    saved_map_->features().size() * sizeof(Pose2));
+  // With a saved map the live feature store keeps the slots the budget leaves after the map (at
+  // most visual.store_capacity_keyframes, at least visual.min_store_capacity_keyframes; below
+  // that the configuration is refused as over budget): the saved map already holds the home's
+  // views, which the relocaliser matches, so a live store as large as an exploring run's is not
+  // needed. Reached, it is store_full as in any run.
+  visual_options_ = options.visual;
+  const auto build_budget = [&] {
+    budget_ = MemoryBudget(options.memory_budget_bytes);
+    budget_.add("occupancy grid", grid_bytes);
+    budget_.add("world snapshot",
+                fsm::WorldSnapshot::bytes_required(grid_cells, options.keyframes.capacity));
+    budget_.add("keyframes with scans",
+                algos::KeyframeStore::bytes_required(options.keyframes, beams));
+    budget_.add("depth frame", depth_pixels * sizeof(float));
+    budget_.add("scan", 2 * beams * sizeof(float) + beams * 2 * sizeof(double));
+    budget_.add("odometry calibration",
+                algos::OdometryCalibrator::bytes_required(options.odometry_calibration, beams));
+    budget_.add("imu batch", options.imu_batch_capacity * sizeof(hal::ImuSample));
+    budget_.add("motion planner", algos::MotionPlanner::bytes_required(motion_options));
+    budget_.add("mission", mission_.bytes_required());
+    budget_.add("tick statistics", TickStatistics::bytes_required());
+    budget_.add("slam back-end (graph, optimiser, rebuild grid)",
+                SlamBackend::bytes_required(options.slam, options.keyframes.capacity, grid_cells));
+    budget_.add(
+        "visual front-end (capture slots, ORB, feature store, loop closure)",
+        VisualFrontEnd::bytes_required(visual_options_, camera, options.keyframes.capacity));
+    if (saved_map_ != nullptr) {
+      budget_.add("saved map (held by the caller)",
+                  LoadedMap::bytes_required(saved_map_->capacities()));
+      budget_.add("relocalisation",
+                  MapRelocaliser::bytes_required(
+                      options.relocalisation,
+                      static_cast<std::size_t>(options.visual.perception.features.max_features)) +
+                      saved_map_->features().size() * sizeof(Pose2));
+    }
+    if (external_reservation_bytes_ > 0)
+      budget_.add(external_reservation_name_, external_reservation_bytes_);
+  };
+  build_budget();
+  if (saved_map_ != nullptr && budget_.total_bytes() > budget_.budget_bytes()) {
+    const std::size_t over = budget_.total_bytes() - budget_.budget_bytes();
+    const std::size_t slot_bytes = VisualFrontEnd::bytes_per_store_slot(options.visual);
+    const std::size_t fewer = (over + slot_bytes - 1) / slot_bytes;
+    const std::size_t configured = options.visual.store_capacity_keyframes;
+    if (configured > fewer && configured - fewer >= options.visual.min_store_capacity_keyframes) {
+      visual_options_.store_capacity_keyframes = configured - fewer;
+      build_budget();
+    }
   }
-  if (external_reservation_bytes_ > 0)
-    budget_.add(external_reservation_name_, external_reservation_bytes_);
   s = budget_.check();
   if (!s) return s;
 
@@ -127,7 +147,7 @@ Status Engine::configure(const EngineOptions& options) {
   if (!s) return s;
   s = slam_.reserve(options.slam, options.keyframes.capacity, options.map);
   if (!s) return s;
-  s = visual_.reserve(options.visual, camera, options.keyframes.capacity);
+  s = visual_.reserve(visual_options_, camera, options.keyframes.capacity);
   if (!s) return s.with_context("stereo camera");
   if (saved_map_ != nullptr) {
     s = configure_saved_map(options, camera);

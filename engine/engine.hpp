@@ -128,6 +128,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   fsm::Mission& mission_;
   EngineOptions options_;
   MemoryBudget budget_{0};
+  VisualOptions visual_options_;  // options.visual, with the live store sized for a saved map
   EngineState state_ = EngineState::unconfigured;
   hal::TimeNs finishing_since_ns_ = 0;
   bool zero_velocity_holding_ = false;

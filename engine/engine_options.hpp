@@ -18,11 +18,12 @@ namespace sae::engine {
 struct EngineOptions {
   double control_rate_hz = 10.0;  // ticks per second: one drive command each
   double snapshot_rate_hz = 2.0;  // world snapshots per second (planners read only these)
-  // Every start-up reservation must fit. The defaults reserve 68.4 MB for a 40 m x 40 m map at
-  // 5 cm (the frontier planners 15.8 MB, the SLAM back-end for 8192 keyframes 14.8 MB, the visual
-  // front-end with 2048 stored keyframes 26.1 MB) and 97.3 MB with a saved map to relocalise in
-  // (28.5 MB more): within 128 MiB, a sixteenth of the target's 2 GB.
-  std::size_t memory_budget_bytes = 128u << 20;
+  // Every start-up reservation must fit, a thirty-second of the target's 2 GB. The defaults
+  // reserve 64.8 MB of its 67.1 MB for a 40 m x 40 m map at 5 cm (the frontier planners 15.8 MB,
+  // the SLAM back-end for 6144 keyframes 10.6 MB, the visual front-end with 3072 stored keyframes
+  // 28.2 MB). With a saved map to relocalise in, the live feature store gets what the budget
+  // leaves after the map (VisualOptions::min_store_capacity_keyframes).
+  std::size_t memory_budget_bytes = 64u << 20;
   std::size_t imu_batch_capacity = 64;  // IMU samples drained per tick
   double max_linear_m_s = 0.30;    // engine-side speed cap (the base clamps to its own limits too)
   double max_angular_rad_s = 1.0;  // engine-side turn-rate cap
@@ -42,7 +43,8 @@ struct EngineOptions {
   algos::OccupancyOptions map;
   algos::ScanOptions scan;
   algos::KeyframePolicyOptions keyframe_policy;
-  algos::KeyframeStoreOptions keyframes;
+  // 6144 keyframes: the 20-episode set's longest run (SAE, default world, seed 1) takes 3 524.
+  algos::KeyframeStoreOptions keyframes{6144};
   algos::DeadReckoningOptions dead_reckoning;
   // Wheel and gyro scale estimated from the keyframes' depth scans, applied to dead reckoning
   // (and so to the odometry edges of the pose graph) once converged.

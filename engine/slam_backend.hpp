@@ -30,15 +30,15 @@ struct SlamOptions {
   int factorizations_per_tick = 1;              // optimiser work per tick
   std::size_t rebuild_keyframes_per_tick = 40;  // grid rebuild work per tick
   // Edge capacity of the pose graph (odometry + loop closures). A default-world SAE run has
-  // about one per keyframe (3 819 for 3 664 keyframes, seed 1), so 1.5 per keyframe slot of the
-  // 8 192 leaves room for a run twice as long with three times the closures. A full graph
-  // refuses the edge (refused_edges).
-  std::size_t max_edges = 12288;
+  // about one per keyframe (3 721 for 3 524 keyframes, seed 1; the most on the 20-episode set),
+  // so 8 192 (4/3 per keyframe slot of the 6 144) leaves room for a run twice as long with twice
+  // the closures. A full graph refuses the edge (refused_edges).
+  std::size_t max_edges = 8192;
   // Off-diagonal 3x3 blocks of the factor L the optimiser may hold (76 bytes each). The default
-  // world's graph fills 9 788 (2.7 per node after AMD, seed 1); 49 152 is five times that (6 per
-  // keyframe slot). A factorisation that needs more is refused, counted in
-  // failed_optimisations, and leaves the map as it was.
-  std::size_t max_factor_blocks = 49152;
+  // world's graph fills 9 743 (2.8 per node after AMD, seed 1; the most on the 20-episode set);
+  // 24 576 is 2.5 times that (4 per keyframe slot). A factorisation that needs more is refused,
+  // counted in failed_optimisations, and leaves the map as it was.
+  std::size_t max_factor_blocks = 24576;
   // Robust kernel on loop closures, so one false closure cannot wreck the map. DCS with a phi
   // large enough that a true closure against accumulated drift (chi2 in the hundreds) keeps its
   // weight; phi = 1 (Agarwal et al.'s default for their information scale) discarded true closures

@@ -16,6 +16,10 @@ Status VisualOptions::validate() const {
                  "visual.stored_features must be in [1, 10000]");
   report.require(store_capacity_keyframes >= 1 && store_capacity_keyframes <= 1000000,
                  "visual.store_capacity_keyframes must be in [1, 1000000]");
+  report.require(
+      min_store_capacity_keyframes >= 1 && min_store_capacity_keyframes <= store_capacity_keyframes,
+      "visual.min_store_capacity_keyframes must be in [1, "
+      "visual.store_capacity_keyframes]");
   report.require(min_points_to_store >= 1, "visual.min_points_to_store must be >= 1");
   report.require_range("visual.min_path_separation_m", min_path_separation_m, 0.0, 1000.0, "m");
   report.require(max_verifications >= 1 && max_verifications <= 64,
@@ -42,6 +46,8 @@ Status VisualOptions::validate() const {
   report.require(cull_max_hamming <= 256, "visual.cull_max_hamming must be in [0, 256] bits");
   report.require_range("visual.cull_shared_fraction", cull_shared_fraction, 0.0, 1.0,
                        "(fraction of the stored features)");
+  report.require_range("visual.cull_from_fraction", cull_from_fraction, 0.0, 1.0,
+                       "(fraction of the store's slots)");
   Status s = report.status();
   if (!s) return s;
   for (const Status& module : {perception.validate(), candidates.validate(), closure.validate()})
@@ -86,6 +92,13 @@ std::size_t VisualFrontEnd::bytes_required(const VisualOptions& options,
          (options.enabled ? options.capture_slots * (2 * pixels + sizeof(Capture)) : 0);
 }
 
+std::size_t VisualFrontEnd::bytes_per_store_slot(const VisualOptions& options) {
+  algos::FeatureStoreOptions one;
+  one.capacity_keyframes = 1;
+  one.max_features = options.stored_features;
+  return algos::FeatureStore::bytes_required(one) + sizeof(std::uint32_t) + sizeof(Pose2);
+}
+
 Status VisualFrontEnd::reserve(const VisualOptions& options, const hal::StereoCameraInfo& camera,
                                std::size_t keyframe_capacity) {
   configured_ = false;
@@ -104,7 +117,8 @@ Status VisualFrontEnd::reserve(const VisualOptions& options, const hal::StereoCa
          kUnitsPerRefinementMatch *
              static_cast<std::uint64_t>(options.closure.refinement_iterations + 1) * max_features,
          kUnitsPerGatedSlot * options.store_capacity_keyframes,
-         store_work_units(options, max_features, options.store_capacity_keyframes)});
+         store_work_units(options, max_features, options.store_capacity_keyframes,
+                          options.store_capacity_keyframes)});
     if (largest > options.work_units_per_tick)
       return Status::error(
           "visual: visual.work_units_per_tick = " + std::to_string(options.work_units_per_tick) +
@@ -237,7 +251,7 @@ std::uint64_t VisualFrontEnd::next_slice_work_units() const {
              static_cast<std::uint64_t>(options_.closure.refinement_iterations + 1) *
              verifier_.staged_matches();
     case Stage::store:
-      return store_work_units(options_, features, store_.size());
+      return store_work_units(options_, features, store_.size(), store_.capacity());
   }
   return 0;
 }
@@ -437,11 +451,18 @@ std::size_t shared_features(const algos::KeyframeFeatures& a, const algos::Keyfr
   return shared;
 }
 
+bool VisualFrontEnd::culling(const VisualOptions& options, std::size_t stored_slots,
+                             std::size_t capacity) {
+  return options.cull_distance_m > 0.0 &&
+         !(static_cast<double>(stored_slots) <
+           options.cull_from_fraction * static_cast<double>(capacity));
+}
+
 std::uint64_t VisualFrontEnd::store_work_units(const VisualOptions& options, std::size_t features,
-                                               std::size_t stored_slots) {
+                                               std::size_t stored_slots, std::size_t capacity) {
   std::uint64_t units = kUnitsPerStoredFeature * features;
   // Culling: one pose test per stored slot, one descriptor matching with the nearest.
-  if (options.cull_distance_m > 0.0)
+  if (culling(options, stored_slots, capacity))
     units += kUnitsPerGatedSlot * stored_slots + kUnitsPerDescriptorPair *
                                                      std::min(features, options.stored_features) *
                                                      options.stored_features;
@@ -449,7 +470,7 @@ std::uint64_t VisualFrontEnd::store_work_units(const VisualOptions& options, std
 }
 
 bool VisualFrontEnd::redundant(std::size_t index, const algos::KeyframeStore& keyframes) {
-  if (options_.cull_distance_m <= 0.0 || compact_.size() == 0) return false;
+  if (!culling(options_, store_.size(), store_.capacity()) || compact_.size() == 0) return false;
   const Pose2& here = keyframes[index].pose;
   // The nearest stored keyframe within the distance and angle (ties: the lower slot).
   std::size_t best_slot = 0;

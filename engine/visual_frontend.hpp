@@ -49,21 +49,31 @@ struct VisualOptions {
   // cull_shared_fraction of its stored features (shared_features below: a descriptor within
   // cull_max_hamming bits); such a keyframe is not stored (culled). Its own closure search
   // still runs. Only the nearest stored keyframe within the distance and angle is compared (one
-  // matching per keyframe). cull_distance_m = 0 (the default) stores every keyframe.
-  // Off by default for now: default world, SAE, drift 1, seeds 1-3, culling at 1.0 m, 0.6 rad,
-  // 0.3 stored 864 / 909 / 844 keyframes (none refused; without it the 2048 slots are full and
-  // 1102 / 1061 / 994 keyframes are never stored), all three runs succeed with coverage
-  // 0.964 / 0.972 / 0.977 and map accuracy 0.841 / 0.939 / 0.927 (without: 0.950 / 0.974 / 0.963
-  // and 0.775 / 0.924 / 0.866), but the relocalisation test (test_engine_visual, a saved map
-  // loaded into a new run) then gets one relocalisation 0.53 m off (limit 0.3 m), also at
-  // 0.8 m, 0.5 rad, 0.4; with --load-map of the default world 2 of 142 relocalisations were
-  // false. The store would then need 1280 slots instead of 2048 (8.8 MB less).
-  std::size_t store_capacity_keyframes = 2048;
-  double cull_distance_m = 0.0;
-  double cull_angle_rad = 0.6;           // 34 degrees
-  double cull_shared_fraction = 0.3;     // of the keyframe's stored features
-  std::size_t cull_max_hamming = 40;     // bits of 256
-  std::size_t min_points_to_store = 25;  // keyframes with fewer stereo points cannot be verified
+  // matching per keyframe). cull_distance_m = 0 stores every keyframe.
+  // Culling starts once cull_from_fraction of the store's slots hold keyframes: until then
+  // every keyframe is stored, as it would be without culling, because culled views cost loop
+  // closures. Replayed on unculled runs, culling from the start at 1.0 m, 0.6 rad and 0.3 (first
+  // tried; FE's success on the 20-episode set fell from 0.6 to 0.2) would have dropped the stored
+  // keyframe of 12 of FE's 15 loop closures on generated-2 seed 1, 15 of 23 on generated-1
+  // seed 2 and 15 of 27 on generated-4 seed 2, and the neighbour it was culled against verified
+  // in its place for only 2, 0 and 3 of them: a closure's old keyframe is usually one that shares
+  // under 60 % with its nearest stored neighbour, so a 30 % threshold culls exactly the views
+  // revisits close against. At 0.5 m, 0.3 rad and 0.7 the replay keeps 15 of 15, 18 of 23 and 26
+  // of 27, yet culling from the start even at those values lost the default world's SAE run
+  // (map accuracy 0.838 against 0.902) and half of FE's closures on generated-1 seed 2. From two
+  // thirds of 3072 slots on, every run of the 20-episode set that stored at most 2048 keyframes
+  // (all but SAE's two on generated home 1) is as it was, and those two store the views that a
+  // full store of 2048 used to refuse, less the redundant ones.
+  std::size_t store_capacity_keyframes = 3072;
+  // With a saved map loaded the engine gives the live store only the slots the memory budget
+  // leaves after the map (Engine::configure), never fewer than this.
+  std::size_t min_store_capacity_keyframes = 64;
+  double cull_distance_m = 0.5;
+  double cull_angle_rad = 0.3;            // 17 degrees
+  double cull_shared_fraction = 0.7;      // of the keyframe's stored features
+  double cull_from_fraction = 2.0 / 3.0;  // of the store's slots filled before culling starts
+  std::size_t cull_max_hamming = 40;      // bits of 256
+  std::size_t min_points_to_store = 25;   // keyframes with fewer stereo points cannot be verified
   // Candidates must lie this far back along the travelled path (odometry distance).
   double min_path_separation_m = 4.0;
   std::size_t max_verifications = 2;  // RANSAC runs per keyframe, best appearance first
@@ -159,6 +169,8 @@ class VisualFrontEnd {
   static std::size_t bytes_required(const VisualOptions& options,
                                     const hal::StereoCameraInfo& camera,
                                     std::size_t keyframe_capacity);
+  // What one slot of the feature store adds to bytes_required().
+  static std::size_t bytes_per_store_slot(const VisualOptions& options);
   Status reserve(const VisualOptions& options, const hal::StereoCameraInfo& camera,
                  std::size_t keyframe_capacity);
 
@@ -221,8 +233,10 @@ class VisualFrontEnd {
   void store_current(std::size_t index, const algos::KeyframeStore& keyframes);
   // True when a stored keyframe already has this keyframe's view (see VisualOptions culling).
   bool redundant(std::size_t index, const algos::KeyframeStore& keyframes);
+  // Whether a keyframe is tested for culling with stored_slots of capacity filled.
+  static bool culling(const VisualOptions& options, std::size_t stored_slots, std::size_t capacity);
   static std::uint64_t store_work_units(const VisualOptions& options, std::size_t features,
-                                        std::size_t stored_slots);
+                                        std::size_t stored_slots, std::size_t capacity);
 
   VisualOptions options_;
   hal::StereoCameraInfo camera_;

@@ -116,6 +116,18 @@ TEST_CASE("a configuration over the memory budget is refused with every reservat
   CHECK(m.find("4194304") != std::string::npos);
 }
 
+TEST_CASE("the default configuration fits the default 64 MiB budget") {
+  test::SimulatedRobot robot;
+  REQUIRE(robot.build(1, 1, 1.0, engine::EngineOptions{}));
+  const engine::MemoryBudget& budget = robot.engine->budget();
+  CHECK(budget.budget_bytes() == 64u * 1024u * 1024u);
+  CHECK(budget.total_bytes() <= budget.budget_bytes());
+  // The store the default world's SAE run needs (2 724 keyframes stored, 386 culled after the
+  // first 2 048), with room to spare: no capacity fills on the 20-episode set.
+  CHECK(robot.engine->visual().store().capacity() == 3072);
+  CHECK(robot.engine->keyframes().capacity() == 6144);
+}
+
 TEST_CASE("memory budget arithmetic") {
   engine::MemoryBudget budget(1000);
   budget.add("a", 400);

@@ -1,6 +1,7 @@
 // The visual front-end inside the engine, scored against simulator ground truth: view scores
 // reach the snapshot, visual loop closures are true and lower the final trajectory error, a saved
 // map loads into a new run that relocalises against it, and bad saved maps are refused.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <vector>
@@ -111,15 +112,22 @@ TEST_CASE("shared features: a descriptor within max_hamming bits of any stored o
 
 TEST_CASE("keyframe culling: a second lap's keyframes add no view and are not stored") {
   // The scripted tour twice: on the second lap the stored keyframes of the first see the same
-  // views, so culling stores far fewer keyframes; with cull_distance_m = 0 none is culled. A
-  // store of 16 slots fills: the rest is counted in store_full.
+  // views, so culling stores far fewer keyframes; with cull_distance_m = 0 none is culled. Culling
+  // from the start (cull_from_fraction 0) and from half a store as large as the unculled run
+  // needs (the first half stored as without culling). A store of 16 slots fills: the rest is
+  // counted in store_full.
   std::uint64_t stored_without = 0;
-  for (const double cull_distance_m : {0.0, 0.5}) {
+  for (const double cull_from_fraction : {-1.0, 0.0, 0.5}) {
     test::SimulatedRobot robot;
     engine::EngineOptions options;
-    options.visual.cull_distance_m = cull_distance_m;
+    options.visual.cull_distance_m = cull_from_fraction < 0.0 ? 0.0 : 0.5;
     options.visual.cull_angle_rad = 0.6;
     options.visual.cull_shared_fraction = 0.3;
+    options.visual.cull_from_fraction = std::max(0.0, cull_from_fraction);
+    if (cull_from_fraction > 0.0) {
+      options.visual.store_capacity_keyframes = static_cast<std::size_t>(stored_without);
+      options.visual.min_store_capacity_keyframes = 1;
+    }
     REQUIRE(robot.build(1, 3, 1.5, options));
     std::vector<Point2> laps = robot.tour;
     laps.insert(laps.end(), robot.tour.begin(), robot.tour.end());
@@ -127,22 +135,28 @@ TEST_CASE("keyframe culling: a second lap's keyframes add no view and are not st
     Run run;
     drive(robot, 500.0, run);
     const engine::VisualCounters& c = robot.engine->visual().counters();
-    INFO("cull_distance_m " << cull_distance_m << ": " << c.stored << " stored, " << c.culled
-                            << " culled of " << c.frames << " frames");
+    INFO("cull_from_fraction " << cull_from_fraction << ": " << c.stored << " stored, " << c.culled
+                               << " culled of " << c.frames << " frames");
     CHECK(c.store_full == 0);
     CHECK(c.stored == robot.engine->visual().store().size());
-    if (cull_distance_m == 0.0) {
+    if (cull_from_fraction < 0.0) {
       CHECK(c.culled == 0);
       stored_without = c.stored;
-    } else {
+    } else if (cull_from_fraction == 0.0) {
       CHECK(c.culled > 0);
       CHECK(c.stored + c.culled <= stored_without + stored_without / 10);
       CHECK(c.stored < stored_without * 3 / 4);
+    } else {
+      // Nothing is culled before half the slots are taken, then the second lap is.
+      CHECK(c.culled > 0);
+      CHECK(c.stored >= stored_without / 2);
+      CHECK(c.stored < stored_without);
     }
   }
   test::SimulatedRobot robot;
   engine::EngineOptions options;
   options.visual.store_capacity_keyframes = 16;
+  options.visual.min_store_capacity_keyframes = 16;
   REQUIRE(robot.build(1, 3, 1.5, options));
   Run run;
   drive(robot, 200.0, run);
@@ -153,10 +167,86 @@ TEST_CASE("keyframe culling: a second lap's keyframes add no view and are not st
   engine::VisualOptions bad;
   bad.cull_shared_fraction = 1.5;
   bad.cull_max_hamming = 300;
+  bad.cull_from_fraction = -0.1;
   const Status s = bad.validate();
   REQUIRE_FALSE(s);
   CHECK(s.message().find("visual.cull_shared_fraction") != std::string::npos);
+  CHECK(s.message().find("visual.cull_from_fraction") != std::string::npos);
   CHECK(s.message().find("visual.cull_max_hamming") != std::string::npos);
+}
+
+TEST_CASE("with a saved map the live store gets the slots the budget leaves; less is refused") {
+  const std::string path = test::temporary_dir("saved-map-budget") + "/home.saemap";
+  engine::EngineOptions options;
+  std::size_t without_map_bytes = 0;
+  {
+    test::SimulatedRobot robot;
+    REQUIRE(robot.build(1, 4, 1.0, options));
+    Run run;
+    drive(robot, 60.0, run);
+    without_map_bytes = robot.engine->budget().total_bytes();
+    engine::SavedMapView view;
+    view.grid = &robot.engine->map();
+    view.keyframes = &robot.engine->keyframes();
+    view.graph = &robot.engine->slam().graph();
+    view.features = &robot.engine->visual().store();
+    REQUIRE(robot.engine->visual().store().size() > 10);
+    REQUIRE(engine::save_map(view, path));
+  }
+  engine::LoadedMap map;
+  REQUIRE(map.reserve(engine::loaded_map_capacities(options)));
+  REQUIRE(engine::load_map(path, map));
+  const std::size_t slot_bytes = engine::VisualFrontEnd::bytes_per_store_slot(options.visual);
+  // What the map adds: configured with a budget large enough for everything, the live store
+  // keeps every configured slot.
+  engine::EngineOptions roomy = options;
+  roomy.memory_budget_bytes = 1u << 30;
+  std::size_t map_bytes = 0;
+  {
+    test::SimulatedRobot robot;
+    REQUIRE(robot.build(1, 9, 1.0, roomy));
+    engine::Engine e(robot.sim.hal(), robot.route);
+    e.set_saved_map(&map);
+    REQUIRE(e.configure(roomy));
+    CHECK(e.visual().store().capacity() == options.visual.store_capacity_keyframes);
+    map_bytes = e.budget().total_bytes() - without_map_bytes;
+    CHECK(map_bytes > map.features().size() * slot_bytes);
+  }
+  // A budget 100.5 slots short of everything: the live store gives up 101 slots and fits.
+  engine::EngineOptions tight = options;
+  tight.memory_budget_bytes = without_map_bytes + map_bytes - 100 * slot_bytes - slot_bytes / 2;
+  {
+    test::SimulatedRobot robot;
+    REQUIRE(robot.build(1, 9, 1.0, roomy));
+    engine::Engine e(robot.sim.hal(), robot.route);
+    e.set_saved_map(&map);
+    REQUIRE(e.configure(tight));
+    CHECK(e.visual().store().capacity() == options.visual.store_capacity_keyframes - 101);
+    CHECK(e.budget().total_bytes() <= tight.memory_budget_bytes);
+    CHECK(e.budget().budget_bytes() - e.budget().total_bytes() < slot_bytes);
+  }
+  // Short by more than the store can give (it keeps visual.min_store_capacity_keyframes): refused
+  // over budget, the table listing the saved map.
+  engine::EngineOptions starved = options;
+  starved.memory_budget_bytes =
+      without_map_bytes + map_bytes -
+      (options.visual.store_capacity_keyframes - options.visual.min_store_capacity_keyframes + 1) *
+          slot_bytes;
+  {
+    test::SimulatedRobot robot;
+    REQUIRE(robot.build(1, 9, 1.0, roomy));
+    engine::Engine e(robot.sim.hal(), robot.route);
+    e.set_saved_map(&map);
+    const Status refused = e.configure(starved);
+    REQUIRE_FALSE(refused);
+    CHECK(refused.message().find("memory budget exceeded") != std::string::npos);
+    CHECK(refused.message().find("saved map") != std::string::npos);
+  }
+  engine::VisualOptions bad;
+  bad.min_store_capacity_keyframes = bad.store_capacity_keyframes + 1;
+  const Status s = bad.validate();
+  REQUIRE_FALSE(s);
+  CHECK(s.message().find("visual.min_store_capacity_keyframes") != std::string::npos);
 }
 
 TEST_CASE("a saved map loads into a new run, which relocalises against it correctly") {
