@@ -3,17 +3,21 @@
 //     (HAL reads, dead reckoning, scan extraction, occupancy update, keyframes, snapshot, mission,
 //     motion planner), its work units, allocations in the tick loop, and peak memory.
 //   bench_engine mission [--strategy sae|fe] [--world FILE | --generate N | --large] [--seed N]
-//     [--drift X] [--duration-s S]: a whole exploration mission (default: SAE on the default
-//     world, generated home 1, at drift 1): per stage of the tick, thread CPU ms and work units
-//     (median, p99, max), the time inside HAL reads apart, allocations per tick after warm-up,
-//     reserved and peak memory.
+//     [--drift X] [--duration-s S] [--save-map FILE] [--load-map FILE]: a whole exploration
+//     mission (default: SAE on the default world, generated home 1, at drift 1; --load-map: the
+//     mission run in a saved map, relocalising against it): per stage of the tick, thread CPU ms
+//     and work units (median, p99, max), the time inside HAL reads apart, allocations per tick
+//     after warm-up, and memory: the engine's reservation against its budget, the engine's own
+//     heap, and the process peak taken apart (runtime and libraries, simulator, engine).
 #include <cinttypes>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include "engine/allocation_counter.hpp"
 #include "engine/engine.hpp"
+#include "engine/saved_map.hpp"
 #include "fsm/fe_mission.hpp"
 #include "fsm/route_mission.hpp"
 #include "fsm/sae_mission.hpp"
@@ -52,7 +56,10 @@ void print_histogram(const char* name, const engine::HistogramSummary& s, const 
 }
 
 int run_mission(int argc, char** argv) {
-  std::string strategy = "sae", world_path;
+  // Before anything of the run exists: the C++ runtime and the shared libraries (OpenCV, linked
+  // for the simulator's renderer).
+  const std::uint64_t resident_at_start = bench::resident_memory_bytes();
+  std::string strategy = "sae", world_path, save_map_path, load_map_path;
   std::uint64_t generate = 1, seed = 1;
   bool large = false;
   double drift = 1.0, duration_s = 7200.0;
@@ -73,6 +80,10 @@ int run_mission(int argc, char** argv) {
       drift = std::atof(argv[++i]);
     else if (a == "--duration-s" && has_value)
       duration_s = std::atof(argv[++i]);
+    else if (a == "--save-map" && has_value)
+      save_map_path = argv[++i];
+    else if (a == "--load-map" && has_value)
+      load_map_path = argv[++i];
     else {
       std::fprintf(stderr, "bench_engine mission: unknown or incomplete argument '%s'\n",
                    a.c_str());
@@ -106,7 +117,24 @@ int run_mission(int argc, char** argv) {
     std::fprintf(stderr, "bench_engine: %s\n", s.message().c_str());
     return 1;
   }
+  const std::uint64_t resident_with_simulator = bench::resident_memory_bytes();
   const engine::EngineOptions options;
+  // The saved map's file is read before the engine's memory is counted and freed after loading,
+  // as sae-sim does: the map itself (reserved for what the file holds) is the engine's.
+  std::vector<std::uint8_t> map_file;
+  if (!load_map_path.empty()) {
+    std::FILE* file = std::fopen(load_map_path.c_str(), "rb");
+    if (file == nullptr) {
+      std::fprintf(stderr, "bench_engine: --load-map %s: cannot open for reading\n",
+                   load_map_path.c_str());
+      return 1;
+    }
+    std::uint8_t chunk[65536];
+    std::size_t n = 0;
+    while ((n = std::fread(chunk, 1, sizeof chunk, file)) > 0)
+      map_file.insert(map_file.end(), chunk, chunk + n);
+    std::fclose(file);
+  }
   fsm::SaeMission sae;
   fsm::FeMission fe;
   fsm::Mission* mission = nullptr;
@@ -126,12 +154,26 @@ int run_mission(int argc, char** argv) {
     return 1;
   }
   engine::Engine engine(sim.hal(), *mission);
+  engine::LoadedMap saved_map;
+  if (!load_map_path.empty()) {
+    if (s = saved_map.reserve(
+            engine::loaded_map_capacities(options, map_file.data(), map_file.size()));
+        s)
+      s = engine::load_map_bytes(map_file.data(), map_file.size(), load_map_path, saved_map);
+    if (!s) {
+      std::fprintf(stderr, "bench_engine: --load-map: %s\n", s.message().c_str());
+      return 1;
+    }
+    engine.set_saved_map(&saved_map);
+  }
   if (s = engine.configure(options); !s) {
     std::fprintf(stderr, "bench_engine: %s\n", s.message().c_str());
     return 1;
   }
   engine_heap_bytes += mission_scope.bytes();
-  std::printf("mission %s, world %s (%.0f m2 free), seed %llu, drift %.2f\n", strategy.c_str(),
+  std::vector<std::uint8_t>().swap(map_file);
+  std::printf("mission %s%s, world %s (%.0f m2 free), seed %llu, drift %.2f\n", strategy.c_str(),
+              load_map_path.empty() ? "" : " in a saved map",
               !world_path.empty() ? world_path.c_str()
               : large             ? "generated:11 (250-280 m2)"
                                   : ("generated:" + std::to_string(generate)).c_str(),
@@ -166,16 +208,50 @@ int run_mission(int argc, char** argv) {
       engine.mission().termination(), hal::to_seconds(sim.now_ns()));
   std::printf("allocations in ticks after warm-up: %llu\n",
               static_cast<unsigned long long>(tick_allocations));
-  std::printf("reserved %zu bytes of a %zu byte budget; peak memory %llu bytes\n",
-              engine.budget().total_bytes(), engine.budget().budget_bytes(),
-              static_cast<unsigned long long>(bench::peak_memory_bytes()));
-  const std::uint64_t engine_bytes =
-      engine_heap_bytes + sizeof(engine::Engine) + sizeof(fsm::SaeMission) + sizeof(fsm::FeMission);
+  const engine::VisualCounters& visual = engine.visual().counters();
   std::printf(
-      "engine memory %llu bytes (%.1f MiB): heap allocated by the missions, the engine's "
-      "configuration and its ticks (frees not subtracted) plus the objects; peak memory is the "
-      "whole process (simulator, world, C++ runtime too)\n",
-      static_cast<unsigned long long>(engine_bytes), static_cast<double>(engine_bytes) / 1048576.0);
+      "keyframes %zu of %zu; feature store %zu of %zu slots (store_full %llu, culled %llu); "
+      "keyframes_refused_capacity %llu; graph edges %zu\n",
+      engine.keyframes().size(), engine.keyframes().capacity(), engine.visual().store().size(),
+      engine.visual().store().capacity(), static_cast<unsigned long long>(visual.store_full),
+      static_cast<unsigned long long>(visual.culled),
+      static_cast<unsigned long long>(engine.counters().keyframes_refused_capacity),
+      engine.slam().graph().edge_count());
+  const std::uint64_t engine_bytes = engine_heap_bytes + sizeof(engine::Engine) +
+                                     sizeof(fsm::SaeMission) + sizeof(fsm::FeMission) +
+                                     sizeof(engine::LoadedMap);
+  const std::uint64_t peak = bench::peak_memory_bytes();
+  const auto mb = [](std::uint64_t bytes) { return static_cast<double>(bytes) / 1e6; };
+  std::printf("engine reserved %.2f MB (%.2f MiB) of a %.2f MB (%.0f MiB) budget\n",
+              mb(engine.budget().total_bytes()),
+              static_cast<double>(engine.budget().total_bytes()) / 1048576.0,
+              mb(engine.budget().budget_bytes()),
+              static_cast<double>(engine.budget().budget_bytes()) / 1048576.0);
+  std::printf(
+      "engine memory %.2f MB (%.2f MiB): heap allocated by the missions, the engine's "
+      "configuration, the saved map and the ticks (frees not subtracted) plus the objects\n",
+      mb(engine_bytes), static_cast<double>(engine_bytes) / 1048576.0);
+  const std::uint64_t simulator_bytes =
+      resident_with_simulator > resident_at_start ? resident_with_simulator - resident_at_start : 0;
+  const std::uint64_t others = resident_at_start + simulator_bytes;
+  // The counted heap never subtracts frees, so the process peak less what was resident before
+  // the engine existed bounds the engine's resident peak more tightly.
+  std::printf(
+      "process peak %.2f MB = runtime and libraries %.2f + simulator (world, renderer, ray "
+      "caster) %.2f + the engine and the tool's run-time buffers at most %.2f (%.2f MiB)\n",
+      mb(peak), mb(resident_at_start), mb(simulator_bytes), peak > others ? mb(peak - others) : 0.0,
+      peak > others ? static_cast<double>(peak - others) / 1048576.0 : 0.0);
+  if (!save_map_path.empty()) {
+    engine::SavedMapView view;
+    view.grid = &engine.map();
+    view.keyframes = &engine.keyframes();
+    view.graph = &engine.slam().graph();
+    view.features = &engine.visual().store();
+    if (s = engine::save_map(view, save_map_path); !s) {
+      std::fprintf(stderr, "bench_engine: --save-map: %s\n", s.message().c_str());
+      return 1;
+    }
+  }
   std::printf("%s", engine.budget().table().c_str());
   return 0;
 }

@@ -16,6 +16,8 @@ Summary summarize(std::vector<double> values);
 
 // Peak resident set size of this process so far (bytes).
 std::uint64_t peak_memory_bytes();
+// Resident set size of this process now (bytes; 0 where /proc/self/statm cannot be read).
+std::uint64_t resident_memory_bytes();
 
 // Prints "name: n=.. median=.. p99=.. max=.. unit" in one line.
 void print_row(const std::string& name, const Summary& s, const std::string& unit);
