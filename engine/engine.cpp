@@ -135,11 +135,51 @@ Status Engine::configure(const EngineOptions& options) {
   }
   s = statistics_.reserve();
   if (!s) return s;
+  s = check_tick_budgets(options, grid_cells, depth_pixels);
+  if (!s) return s;
 
   period_ns_ = hal::from_seconds(1.0 / options.control_rate_hz);
   snapshot_period_ns_ = hal::from_seconds(1.0 / options.snapshot_rate_hz);
   state_ = EngineState::ready;
   first_tick_ = true;
+  return Status::ok();
+}
+
+Status Engine::check_tick_budgets(const EngineOptions& options, std::size_t grid_cells,
+                                  std::size_t depth_pixels) {
+  // Each stage's most work in one tick, from its slice settings and capacities; a budget below
+  // it could not hold, so the configuration is refused rather than overrun in the field. The
+  // mission's planners (sliced by their own settings) and the visual pipeline (which slices
+  // itself against its budget) have no such bound here.
+  const std::size_t scan_cells =
+      algos::integrate_scan_work_bound(scan_geometry_, grid_.resolution_m());
+  std::array<std::uint64_t, kTickStageCount> bound{};
+  bound[static_cast<std::size_t>(TickStage::perception)] = depth_pixels + scan_cells;
+  bound[static_cast<std::size_t>(TickStage::slam)] =
+      options.slam.enabled ? SlamBackend::max_work_units_per_step(
+                                 options.slam, options.keyframes.capacity, scan_cells)
+                           : 0;
+  bound[static_cast<std::size_t>(TickStage::relocaliser)] =
+      saved_map_ != nullptr
+          ? MapRelocaliser::max_work_units_per_step(
+                options.relocalisation,
+                static_cast<std::size_t>(options.visual.perception.features.max_features))
+          : 0;
+  bound[static_cast<std::size_t>(TickStage::snapshot)] = grid_cells + options.keyframes.capacity;
+  bound[static_cast<std::size_t>(TickStage::motion)] = motion_.max_work_units_per_update();
+  bound[static_cast<std::size_t>(TickStage::calibration)] = calibrator_.max_work_units_per_step();
+  const auto budgets = stage_budgets(options.tick_budget, options.visual.work_units_per_tick);
+  ValidationReport report("tick budget");
+  for (std::size_t i = 0; i < kTickStageCount; ++i) {
+    const auto stage = static_cast<TickStage>(i);
+    report.require(bound[i] <= budgets[i],
+                   std::string(budget_key(stage)) + " = " + std::to_string(budgets[i]) +
+                       " work units is below the " + to_string(stage) +
+                       " stage's most work in one tick with these settings, " +
+                       std::to_string(bound[i]));
+  }
+  if (Status s = report.status(); !s) return s;
+  statistics_.set_budgets(budgets);
   return Status::ok();
 }
 

@@ -102,6 +102,8 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
                                const Eigen::Matrix3d& information) override;
   void update_perception(hal::TimeNs now_ns);
   void take_snapshot(hal::TimeNs now_ns, std::uint64_t& work_units);
+  Status check_tick_budgets(const EngineOptions& options, std::size_t grid_cells,
+                            std::size_t depth_pixels);
   void add_keyframe();
   // Thread CPU time now, and the time this tick has spent inside HAL reads so far: a stage's own
   // time is the difference of two such marks less the HAL time between them.

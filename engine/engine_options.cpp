@@ -27,7 +27,7 @@ Status EngineOptions::validate() const {
   for (const Status& module :
        {map.validate(), scan.validate(), keyframe_policy.validate(), keyframes.validate(),
         dead_reckoning.validate(), odometry_calibration.validate(), slam.validate(),
-        visual.validate(), relocalisation.validate(), motion.validate()})
+        visual.validate(), relocalisation.validate(), motion.validate(), tick_budget.validate()})
     if (!module) return module;
   return Status::ok();
 }
@@ -113,6 +113,19 @@ const Key kKeys[] = {
     {"relocalisation.max_sigma_m", Kind::real, SAE_REAL(relocalisation.max_sigma_m), nullptr},
     {"relocalisation.max_sigma_rad", Kind::real, SAE_REAL(relocalisation.max_sigma_rad), nullptr},
     {"relocalisation.min_matches", Kind::count, nullptr, SAE_COUNT(relocalisation.min_matches)},
+    {"tick_budget.perception_work_units", Kind::count, nullptr,
+     SAE_COUNT(tick_budget.perception_work_units)},
+    {"tick_budget.slam_work_units", Kind::count, nullptr, SAE_COUNT(tick_budget.slam_work_units)},
+    {"tick_budget.relocaliser_work_units", Kind::count, nullptr,
+     SAE_COUNT(tick_budget.relocaliser_work_units)},
+    {"tick_budget.snapshot_work_units", Kind::count, nullptr,
+     SAE_COUNT(tick_budget.snapshot_work_units)},
+    {"tick_budget.mission_work_units", Kind::count, nullptr,
+     SAE_COUNT(tick_budget.mission_work_units)},
+    {"tick_budget.motion_work_units", Kind::count, nullptr,
+     SAE_COUNT(tick_budget.motion_work_units)},
+    {"tick_budget.calibration_work_units", Kind::count, nullptr,
+     SAE_COUNT(tick_budget.calibration_work_units)},
     {"motion.safety_margin_m", Kind::real, SAE_REAL(motion.safety_margin_m), nullptr},
     {"motion.unobserved_margin_m", Kind::real, SAE_REAL(motion.unobserved_margin_m), nullptr},
     {"motion.lookahead_m", Kind::real, SAE_REAL(motion.lookahead_m), nullptr},

@@ -10,6 +10,7 @@
 #include "algos/motion/motion_planner.hpp"
 #include "engine/map_relocaliser.hpp"
 #include "engine/slam_backend.hpp"
+#include "engine/tick_budget.hpp"
 #include "engine/visual_frontend.hpp"
 #include "hal/core/status.hpp"
 
@@ -54,6 +55,8 @@ struct EngineOptions {
   // these and max_linear_m_s / max_angular_rad_s above), the footprint (from the base drive) and
   // the scan capacity (from the depth sensor); every other field is used as given.
   algos::MotionOptions motion;
+  // Work units per tick for each stage of the tick (engine/tick_budget.hpp).
+  TickBudgetOptions tick_budget;
 
   // Checks this struct and every module's options; the message names each bad field.
   Status validate() const;

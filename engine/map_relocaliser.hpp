@@ -59,6 +59,12 @@ class MapRelocaliser {
   // One window of the saved map. Returns the work units spent. `saved_poses[slot]`: the map pose
   // of saved slot `slot`'s keyframe; `saved_ids[slot]`: its id.
   std::uint64_t step(const algos::FeatureStore& saved, const Pose2* saved_poses);
+  // The most work units one step() counts: one window of saved_keyframes_per_tick saved
+  // keyframes against a query of at most `max_features` features.
+  static std::uint64_t max_work_units_per_step(const RelocalisationOptions& options,
+                                               std::size_t max_features) {
+    return static_cast<std::uint64_t>(options.saved_keyframes_per_tick) * max_features;
+  }
 
   const FixedVector<RelocalisationEvent>& events() const { return events_; }
   const RelocalisationCounters& counters() const { return counters_; }

@@ -133,6 +133,16 @@ LoopClosureResult SlamBackend::add_loop_closure(std::size_t from, std::size_t to
   return LoopClosureResult::added;
 }
 
+std::uint64_t SlamBackend::max_work_units_per_step(const SlamOptions& options,
+                                                   std::size_t keyframe_capacity,
+                                                   std::size_t scan_cells_bound) {
+  const std::uint64_t optimise =
+      static_cast<std::uint64_t>(std::max(options.factorizations_per_tick, 0)) * keyframe_capacity;
+  const std::uint64_t rebuild =
+      static_cast<std::uint64_t>(options.rebuild_keyframes_per_tick) * scan_cells_bound;
+  return std::max(optimise, rebuild);
+}
+
 bool SlamBackend::step(algos::KeyframeStore& keyframes, const algos::ScanGeometry& geometry,
                        algos::OccupancyGrid& live, std::uint64_t& work_units) {
   if (optimising_) {

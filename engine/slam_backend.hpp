@@ -68,6 +68,12 @@ class SlamBackend {
                                     std::size_t grid_cells);
   Status reserve(const SlamOptions& options, std::size_t keyframe_capacity,
                  const algos::OccupancyOptions& map);
+  // The most work units one step() counts: either factorizations_per_tick factorisations of a
+  // graph of at most `keyframe_capacity` nodes, or rebuild_keyframes_per_tick scans integrated
+  // into the rebuild grid (`scan_cells_bound` cells each at most).
+  static std::uint64_t max_work_units_per_step(const SlamOptions& options,
+                                               std::size_t keyframe_capacity,
+                                               std::size_t scan_cells_bound);
 
   // A new keyframe (already in the store at index `keyframe`), joined to the previous one by its
   // wheel odometry.

@@ -60,6 +60,7 @@ Status TickStatistics::reserve() {
     if (Status s = stage_work_units_[i].reserve(work_options()); !s) return s;
   }
   max_stage_work_units_.fill(0);
+  budget_overruns_.fill(0);
   max_work_units_ = 0;
   ticks_ = overruns_ = 0;
   return Status::ok();
@@ -77,6 +78,7 @@ void TickStatistics::record(const TickCost& cost) {
     stage_ms_[i].record(cost.stage_ms[i]);
     stage_work_units_[i].record(static_cast<double>(cost.stage_work_units[i]));
     max_stage_work_units_[i] = std::max(max_stage_work_units_[i], cost.stage_work_units[i]);
+    if (budgets_[i] > 0 && cost.stage_work_units[i] > budgets_[i]) ++budget_overruns_[i];
   }
 }
 

@@ -43,6 +43,10 @@ class TickStatistics {
  public:
   static std::size_t bytes_required();
   Status reserve();
+  // Each stage's work budget per tick (TickStage order); ticks above one are counted per stage.
+  void set_budgets(const std::array<std::uint64_t, kTickStageCount>& budgets) {
+    budgets_ = budgets;
+  }
   void record(const TickCost& cost);
 
   std::uint64_t ticks() const { return ticks_; }
@@ -51,6 +55,11 @@ class TickStatistics {
   std::uint64_t max_work_units() const { return max_work_units_; }
   std::uint64_t max_stage_work_units(TickStage stage) const {
     return max_stage_work_units_[static_cast<std::size_t>(stage)];
+  }
+  std::uint64_t budget(TickStage stage) const { return budgets_[static_cast<std::size_t>(stage)]; }
+  // Ticks in which the stage did more work than its budget.
+  std::uint64_t budget_overruns(TickStage stage) const {
+    return budget_overruns_[static_cast<std::size_t>(stage)];
   }
   HistogramSummary compute_ms() const { return compute_ms_.summary(); }
   HistogramSummary hal_read_ms() const { return hal_read_ms_.summary(); }
@@ -69,6 +78,8 @@ class TickStatistics {
   LogHistogram compute_ms_, hal_read_ms_, work_units_;
   std::array<LogHistogram, kTickStageCount> stage_ms_, stage_work_units_;
   std::array<std::uint64_t, kTickStageCount> max_stage_work_units_{};
+  std::array<std::uint64_t, kTickStageCount> budgets_{};  // 0: no budget
+  std::array<std::uint64_t, kTickStageCount> budget_overruns_{};
   std::uint64_t max_work_units_ = 0;
   std::uint64_t ticks_ = 0;
   std::uint64_t overruns_ = 0;

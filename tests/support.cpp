@@ -10,6 +10,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "engine/engine_options.hpp"
+
 namespace sae::test {
 
 std::string shared_data_dir() {
@@ -77,6 +79,20 @@ double number_at(const std::string& json, std::initializer_list<const char*> pat
     at += quoted.size();
   }
   return std::atof(json.c_str() + at);
+}
+
+void check_tick_budgets(const std::string& summary) {
+  const engine::EngineOptions defaults;
+  const auto budgets =
+      engine::stage_budgets(defaults.tick_budget, defaults.visual.work_units_per_tick);
+  for (std::size_t i = 0; i < engine::kTickStageCount; ++i) {
+    const char* stage = engine::to_string(static_cast<engine::TickStage>(i));
+    INFO("stage " << stage << ", budget " << budgets[i]);
+    CHECK(number_at(summary, {"tick_stage_work_budget", stage}) == static_cast<double>(budgets[i]));
+    CHECK(number_at(summary, {"tick_stage_work_units", stage, "max"}) <=
+          static_cast<double>(budgets[i]));
+    CHECK(number_at(summary, {"tick_stage_budget_overruns", stage}) == 0.0);
+  }
 }
 
 }  // namespace sae::test

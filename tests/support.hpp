@@ -27,5 +27,9 @@ double number_after(const std::string& json, const std::string& key);
 // The number at a path of nested keys ({"tick_stage_work_units", "visual", "max"}): each key is
 // looked for after the previous one. NaN when any is absent, so every comparison fails.
 double number_at(const std::string& json, std::initializer_list<const char*> path);
+// Real time, counted: in a whole run's summary, every stage's budget is the default
+// configuration's (engine/tick_budget.hpp, visual.work_units_per_tick), no tick's work in any
+// stage passed it (the largest tick at most the budget) and no overrun was counted.
+void check_tick_budgets(const std::string& summary);
 
 }  // namespace sae::test

@@ -116,6 +116,36 @@ TEST_CASE("a configuration over the memory budget is refused with every reservat
   CHECK(m.find("4194304") != std::string::npos);
 }
 
+TEST_CASE("a stage budget below the stage's most work in one tick is refused, naming both") {
+  // The default 40 m x 40 m map at 5 cm is 800 x 800 = 640000 cells, and the keyframe capacity is
+  // 8192: the snapshot hashes at most every cell (after a map rebuild) and lists every keyframe,
+  // 648192 work units. The motion planner's default local field is 80 x 80 cells (4 m square at
+  // 5 cm; cleared, swept twice and filled: 4 x 6400) and its dynamic window 7 speeds x 15 turn
+  // rates x 15 rollout steps (1.5 s at 0.1 s): 25600 + 1575 = 27175 work units.
+  struct Case {
+    std::size_t engine::TickBudgetOptions::*field;
+    std::size_t bound;
+    const char* key;
+  };
+  for (const Case& c : {Case{&engine::TickBudgetOptions::snapshot_work_units, 648192,
+                             "tick_budget.snapshot_work_units"},
+                        Case{&engine::TickBudgetOptions::motion_work_units, 27175,
+                             "tick_budget.motion_work_units"}}) {
+    INFO(c.key);
+    engine::EngineOptions options;
+    options.tick_budget.*c.field = c.bound - 1;
+    test::SimulatedRobot refused;
+    const Status s = refused.build(1, 1, 1.0, options);
+    REQUIRE_FALSE(s);
+    CHECK(s.message().find(std::string(c.key) + " = " + std::to_string(c.bound - 1)) !=
+          std::string::npos);
+    CHECK(s.message().find(std::to_string(c.bound)) != std::string::npos);
+    options.tick_budget.*c.field = c.bound;
+    test::SimulatedRobot accepted;
+    CHECK(accepted.build(1, 1, 1.0, options));
+  }
+}
+
 TEST_CASE("memory budget arithmetic") {
   engine::MemoryBudget budget(1000);
   budget.add("a", 400);

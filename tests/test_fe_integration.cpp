@@ -22,6 +22,7 @@ void check_explored(const std::string& summary) {
   CHECK(number_after(summary, "map_accuracy") >= 0.95);
   CHECK(number_after(summary, "return_home_error_m") <= 0.3);
   CHECK(number_after(summary, "collisions") == 0.0);
+  test::check_tick_budgets(summary);
 }
 }  // namespace
 

@@ -3,7 +3,6 @@
 // the final return home and ends Done; the map is scored against simulator ground truth.
 #include <catch2/catch.hpp>
 
-#include "engine/visual_frontend.hpp"
 #include "tests/support.hpp"
 
 using namespace sae;
@@ -27,10 +26,9 @@ TEST_CASE(
   CHECK(number_after(summary, "map_accuracy") >= 0.95);
   CHECK(number_after(summary, "return_home_error_m") <= 0.3);
   CHECK(number_after(summary, "collisions") == 0);
-  // Real time (counted, not timed): no tick's visual work passes its per-tick budget
-  // (visual.work_units_per_tick), however many keyframes a lighthouse spin makes.
-  CHECK(test::number_at(summary, {"tick_stage_work_units", "visual", "max"}) <=
-        static_cast<double>(engine::VisualOptions{}.work_units_per_tick));
+  // Real time (counted, not timed): no tick's work in any stage passes that stage's budget
+  // (the visual pipeline's however many keyframes a lighthouse spin makes).
+  test::check_tick_budgets(summary);
   CHECK(test::number_at(summary, {"visual", "skipped_busy"}) == 0);
   // GGS adds keyframes and loop closures after discovery (the paper's Table I).
   CHECK(number_after(summary, "exploration_time_s") >
@@ -80,4 +78,8 @@ TEST_CASE("under drift, SAE's loop closures keep its trajectory error below dead
   const double ate_m = number_after(with_closures, "ate_rmse_m");
   CHECK(ate_m < 0.5 * number_after(without_closures, "ate_rmse_m"));
   CHECK(ate_m < 0.5 * number_after(fe, "ate_rmse_m"));
+  // Under drift the back-end optimises and rebuilds the map after every closure: still within
+  // the slam, snapshot and every other stage's budget.
+  test::check_tick_budgets(with_closures);
+  test::check_tick_budgets(fe);
 }

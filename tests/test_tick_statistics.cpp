@@ -107,3 +107,28 @@ TEST_CASE("tick statistics keep each stage apart and sum the work units") {
   CHECK(mission.max == Approx(1.0));
   CHECK(statistics.hal_read_ms().median == Approx(2.0).epsilon(0.011));
 }
+
+TEST_CASE(
+    "a tick above a stage's budget is counted for that stage only, one at the budget is not") {
+  engine::TickStatistics statistics;
+  REQUIRE(statistics.reserve());
+  std::array<std::uint64_t, engine::kTickStageCount> budgets{};
+  budgets[static_cast<std::size_t>(engine::TickStage::visual)] = 1000;
+  budgets[static_cast<std::size_t>(engine::TickStage::motion)] = 100;
+  statistics.set_budgets(budgets);  // the other stages: no budget (0)
+  for (int tick = 1; tick <= 10; ++tick) {
+    engine::TickCost cost;
+    cost.work(engine::TickStage::visual) =
+        999 + static_cast<std::uint64_t>(tick % 3);  // 1000 1001 999
+    cost.work(engine::TickStage::motion) = 100;      // at the budget: never over
+    cost.work(engine::TickStage::slam) = 1000000;    // no budget: never counted
+    statistics.record(cost);
+  }
+  // Ticks 1..10 give tick % 3 = 1, 2, 0, 1, 2, 0, 1, 2, 0, 1: visual 1001 on ticks 2, 5 and 8.
+  CHECK(statistics.budget_overruns(engine::TickStage::visual) == 3);
+  CHECK(statistics.budget_overruns(engine::TickStage::motion) == 0);
+  CHECK(statistics.budget_overruns(engine::TickStage::slam) == 0);
+  CHECK(statistics.budget(engine::TickStage::visual) == 1000);
+  REQUIRE(statistics.reserve());  // a new run starts with no overruns
+  CHECK(statistics.budget_overruns(engine::TickStage::visual) == 0);
+}

@@ -353,6 +353,13 @@ std::uint64_t OdometryCalibrator::iterate(double gate_m) {
   return work;
 }
 
+std::uint64_t OdometryCalibrator::max_work_units_per_step() const {
+  if (!options_.enabled) return 0;
+  const auto beams = static_cast<std::uint64_t>(beams_);
+  return 2 * beams + static_cast<std::uint64_t>(options_.iterations_per_tick) * beams *
+                         (2 * static_cast<std::uint64_t>(options_.search_beams) + 2);
+}
+
 std::uint64_t OdometryCalibrator::step() {
   if (!options_.enabled || beams_ == 0) return 0;
   if (!matching_) {

@@ -99,6 +99,10 @@ class OdometryCalibrator {
                     double raw_right_m, double raw_distance_m);
   // One tick's slice of matching and filtering. Returns the work units done (point associations).
   std::uint64_t step();
+  // The most work units one step() counts once configured: the scan preparation (two passes
+  // over the beams) and iterations_per_tick ICP iterations, each beam compared with at most
+  // 2 * search_beams + 1 reference beams.
+  std::uint64_t max_work_units_per_step() const;
   bool busy() const { return matching_; }
 
   // The calibration to apply (figures not yet converged stay at their last applied value, 1 at

@@ -85,6 +85,15 @@ std::size_t ScanExtractor::extract(const ScanGeometry& geometry, const hal::Dept
   return valid;
 }
 
+std::size_t integrate_scan_work_bound(const ScanGeometry& geometry, double resolution_m) {
+  const double longest_m =
+      std::max(geometry.options().max_range_m, geometry.options().no_return_free_m);
+  // Bresenham visits max(|dx|, |dy|) cells before the end cell; each of |dx| and |dy| is at most
+  // longest_m / resolution_m + 1 once both ends are quantised to cells; then the end cell itself.
+  const auto steps = static_cast<std::size_t>(std::ceil(longest_m / resolution_m)) + 2;
+  return geometry.beam_count() * (steps + 1);
+}
+
 std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry,
                            const Pose2& base_pose, const float* ranges_m) {
   const Pose2 sensor = base_pose.compose(geometry.mount());

@@ -60,5 +60,9 @@ class ScanExtractor {
 // work unit of mapping); beams leaving the grid are clipped at its border.
 std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry,
                            const Pose2& base_pose, const float* ranges_m);
+// The most cells integrate_scan() can update for one scan of this geometry on a grid of this
+// resolution (its work-unit bound): every beam walks at most the longer of max_range_m and
+// no_return_free_m, one cell per step, plus the cell quantisation at both ends.
+std::size_t integrate_scan_work_bound(const ScanGeometry& geometry, double resolution_m);
 
 }  // namespace sae::algos

@@ -193,6 +193,15 @@ std::size_t MotionPlanner::bytes_required(const MotionOptions& options) {
          FixedVector<Point2>::bytes_for(options.max_scan_beams);
 }
 
+std::uint64_t MotionPlanner::max_work_units_per_update() const {
+  const auto side = static_cast<std::uint64_t>(field_cells_);
+  const int steps =
+      std::max(1, static_cast<int>(std::lround(options_.horizon_s / options_.sim_step_s)));
+  return 4 * side * side + static_cast<std::uint64_t>(options_.linear_samples) *
+                               static_cast<std::uint64_t>(options_.angular_samples) *
+                               static_cast<std::uint64_t>(steps);
+}
+
 Status MotionPlanner::reserve(const MotionOptions& options) {
   const Status valid = options.validate();
   if (!valid) return valid;

@@ -220,6 +220,10 @@ class MotionPlanner {
   static std::size_t bytes_required(const MotionOptions& options);
   // Start-up: validates the options and reserves every buffer. Resets to idle.
   Status reserve(const MotionOptions& options);
+  // The most work units one update() counts once reserved: the local clearance field's window
+  // (cleared, swept twice, filled) and the dynamic window's rollouts. The engine checks its motion
+  // stage budget against it at start-up.
+  std::uint64_t max_work_units_per_update() const;
 
   // Starts `plan` (copied, no allocation). An active plan ends as `preempted`. An invalid plan
   // ends at once as `rejected` with the reason in status().failure.

@@ -176,6 +176,16 @@ void write_tick_statistics(JsonWriter& json, const engine::TickStatistics& stati
     const auto stage = static_cast<engine::TickStage>(i);
     write_summary(json, engine::to_string(stage), statistics.stage_work_units(stage));
   }
+  json.end_object().begin_object("tick_stage_work_budget");
+  for (std::size_t i = 0; i < engine::kTickStageCount; ++i) {
+    const auto stage = static_cast<engine::TickStage>(i);
+    json.value(engine::to_string(stage), statistics.budget(stage));
+  }
+  json.end_object().begin_object("tick_stage_budget_overruns");
+  for (std::size_t i = 0; i < engine::kTickStageCount; ++i) {
+    const auto stage = static_cast<engine::TickStage>(i);
+    json.value(engine::to_string(stage), statistics.budget_overruns(stage));
+  }
   json.end_object();
 }
 

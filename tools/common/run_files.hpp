@@ -48,7 +48,8 @@ std::string json_escape(const std::string& s);
 
 // The engine's tick figures into `json`: tick_compute_ms (the engine's own work, HAL reads
 // excluded), hal_read_ms, tick_work_units (median / p99 / max each), and per stage
-// tick_stage_ms and tick_stage_work_units.
+// tick_stage_ms and tick_stage_work_units, each stage's tick_stage_work_budget and the ticks over
+// it (tick_stage_budget_overruns).
 void write_tick_statistics(JsonWriter& json, const engine::TickStatistics& statistics);
 
 }  // namespace sae::tools
