@@ -195,6 +195,7 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
   r = run("--load-map " + dir + "/whole.saemap --duration-s 5 --quiet --out " + dir);
   CHECK(r.exit_code == 0);
   CHECK(read(dir + "/summary.json").find("\"map_loaded\": true") != std::string::npos);
+  test::check_tick_budgets(read(dir + "/summary.json"));  // the relocaliser's among them
 
   r = run("--textures plaid");
   CHECK(r.exit_code == 2);
