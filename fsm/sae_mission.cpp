@@ -558,71 +558,61 @@ Reply SaeMission::new_lighthouse(const Event& e) {
                               "lighthouse created: connect to the nearest earlier lighthouse");
 }
 
-Reply SaeMission::connect_travel(const Event& e) {
+// Connect and revisit drive to a lighthouse and turn there the same way; they differ only in
+// which lighthouse, the ALC watch's kind and what a finished turn does.
+Reply SaeMission::lighthouse_travel(const Event& e, std::size_t lighthouse,
+                                    const char* failed_reason, StateId rotate_state,
+                                    const char* arrived_reason) {
   if (on_entry(e)) return Reply::handled();
   if (e.signal != kTick) return Reply::unhandled();
-  const StepResult r = drive_travel(lighthouses_[connect_to_].position, false, 0.0,
+  const StepResult r = drive_travel(lighthouses_[lighthouse].position, false, 0.0,
                                     options_.lighthouse_position_tolerance_m, kSaePlannerLighthouse,
                                     options_.max_step_attempts);
   if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
     return to_fault("repeated motion failures");
-  if (r == StepResult::abandoned)
-    return Reply::transition_to(kExploring, "connect travel failed: FE resumes");
-  if (r == StepResult::done)
-    return Reply::transition_to(kConnectRotate, "at the earlier lighthouse: rotate to connect");
+  if (r == StepResult::abandoned) return Reply::transition_to(kExploring, failed_reason);
+  if (r == StepResult::done) return Reply::transition_to(rotate_state, arrived_reason);
   return Reply::handled();
+}
+
+Reply SaeMission::lighthouse_rotate(const Event& e, VisitKind kind, std::size_t lighthouse,
+                                    const char* failed_reason, bool connect_when_done,
+                                    const char* done_reason) {
+  if (on_entry(e)) {
+    if (!resuming_ && input_ != nullptr)
+      alc_.begin_watch(kind, lighthouse, input_->snapshot->loop_closures, lighthouses_);
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  const StepResult r = drive_rotation(options_.lighthouse_rotation_rad());
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
+    return to_fault("repeated motion failures");
+  if (r == StepResult::running) return Reply::handled();
+  alc_.end_watch_rotation(now_s());
+  if (r == StepResult::abandoned) return Reply::transition_to(kExploring, failed_reason);
+  if (connect_when_done) lighthouses_.connect(connect_from_, connect_to_, now_s());
+  return Reply::transition_to(kExploring, done_reason);
+}
+
+Reply SaeMission::connect_travel(const Event& e) {
+  return lighthouse_travel(e, connect_to_, "connect travel failed: FE resumes", kConnectRotate,
+                           "at the earlier lighthouse: rotate to connect");
 }
 
 Reply SaeMission::connect_rotate(const Event& e) {
-  if (on_entry(e)) {
-    if (!resuming_ && input_ != nullptr)
-      alc_.begin_watch(VisitKind::connect, connect_to_, input_->snapshot->loop_closures,
-                       lighthouses_);
-    return Reply::handled();
-  }
-  if (e.signal != kTick) return Reply::unhandled();
-  const StepResult r = drive_rotation(options_.lighthouse_rotation_rad());
-  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
-    return to_fault("repeated motion failures");
-  if (r == StepResult::running) return Reply::handled();
-  alc_.end_watch_rotation(now_s());
-  if (r == StepResult::abandoned)
-    return Reply::transition_to(kExploring, "connect rotation failed: FE resumes");
-  lighthouses_.connect(connect_from_, connect_to_, now_s());
-  return Reply::transition_to(kExploring, "lighthouses connected: FE resumes");
+  return lighthouse_rotate(e, VisitKind::connect, connect_to_,
+                           "connect rotation failed: FE resumes", true,
+                           "lighthouses connected: FE resumes");
 }
 
 Reply SaeMission::revisit_travel(const Event& e) {
-  if (on_entry(e)) return Reply::handled();
-  if (e.signal != kTick) return Reply::unhandled();
-  const StepResult r = drive_travel(lighthouses_[revisit_target_].position, false, 0.0,
-                                    options_.lighthouse_position_tolerance_m, kSaePlannerLighthouse,
-                                    options_.max_step_attempts);
-  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
-    return to_fault("repeated motion failures");
-  if (r == StepResult::abandoned)
-    return Reply::transition_to(kExploring, "revisit travel failed: FE resumes");
-  if (r == StepResult::done)
-    return Reply::transition_to(kRevisitRotate, "at the lighthouse: rotate for a loop closure");
-  return Reply::handled();
+  return lighthouse_travel(e, revisit_target_, "revisit travel failed: FE resumes", kRevisitRotate,
+                           "at the lighthouse: rotate for a loop closure");
 }
 
 Reply SaeMission::revisit_rotate(const Event& e) {
-  if (on_entry(e)) {
-    if (!resuming_ && input_ != nullptr)
-      alc_.begin_watch(revisit_kind_, revisit_target_, input_->snapshot->loop_closures,
-                       lighthouses_);
-    return Reply::handled();
-  }
-  if (e.signal != kTick) return Reply::unhandled();
-  const StepResult r = drive_rotation(options_.lighthouse_rotation_rad());
-  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
-    return to_fault("repeated motion failures");
-  if (r == StepResult::running) return Reply::handled();
-  alc_.end_watch_rotation(now_s());
-  if (r == StepResult::abandoned)
-    return Reply::transition_to(kExploring, "revisit rotation failed: FE resumes");
-  return Reply::transition_to(kExploring, "revisit done: FE resumes");
+  return lighthouse_rotate(e, revisit_kind_, revisit_target_, "revisit rotation failed: FE resumes",
+                           false, "revisit done: FE resumes");
 }
 
 Reply SaeMission::exploring(const Event& e) {

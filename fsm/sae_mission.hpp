@@ -148,6 +148,11 @@ class SaeMission final : public Mission {
   Reply connect_rotate(const Event& e);
   Reply revisit_travel(const Event& e);
   Reply revisit_rotate(const Event& e);
+  Reply lighthouse_travel(const Event& e, std::size_t lighthouse, const char* failed_reason,
+                          StateId rotate_state, const char* arrived_reason);
+  Reply lighthouse_rotate(const Event& e, VisitKind kind, std::size_t lighthouse,
+                          const char* failed_reason, bool connect_when_done,
+                          const char* done_reason);
   Reply fe(const Event& e);
   Reply exploring(const Event& e);
   Reply return_home(const Event& e);
