@@ -49,6 +49,7 @@ Status OccupancyGrid::reserve(const OccupancyOptions& options, int width_cells, 
   options_ = options;
   width_ = width_cells;
   height_ = height_cells;
+  resolution_m_ = options.resolution_m;
   origin_ = origin;
   free_threshold_ = static_cast<float>(options.free_threshold);
   occupied_threshold_ = static_cast<float>(options.occupied_threshold);
@@ -57,16 +58,6 @@ Status OccupancyGrid::reserve(const OccupancyOptions& options, int width_cells, 
   cells_.assign(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_), 0.0f);
   dirty_ = CellBox{};
   return Status::ok();
-}
-
-CellIndex OccupancyGrid::cell_at(Point2 p) const {
-  return {static_cast<int>(std::floor((p.x - origin_.x) / options_.resolution_m)),
-          static_cast<int>(std::floor((p.y - origin_.y) / options_.resolution_m))};
-}
-
-Point2 OccupancyGrid::center_of(CellIndex c) const {
-  return {origin_.x + (c.x + 0.5) * options_.resolution_m,
-          origin_.y + (c.y + 0.5) * options_.resolution_m};
 }
 
 void OccupancyGrid::clear() {

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "algos/mapping/grid_geometry.hpp"
 #include "hal/core/pose2.hpp"
 #include "hal/core/status.hpp"
 
@@ -28,46 +29,7 @@ struct OccupancyOptions {
   Status validate() const;
 };
 
-struct CellIndex {
-  int x = 0;
-  int y = 0;
-  bool operator==(const CellIndex& o) const { return x == o.x && y == o.y; }
-  bool operator!=(const CellIndex& o) const { return !(*this == o); }
-};
-
-// Inclusive cell rectangle; empty when min > max.
-struct CellBox {
-  int min_x = 0;
-  int min_y = 0;
-  int max_x = -1;
-  int max_y = -1;
-  bool empty() const { return min_x > max_x || min_y > max_y; }
-  bool contains(CellIndex c) const {
-    return c.x >= min_x && c.x <= max_x && c.y >= min_y && c.y <= max_y;
-  }
-  void include(CellIndex c) {
-    if (empty()) {
-      min_x = max_x = c.x;
-      min_y = max_y = c.y;
-      return;
-    }
-    min_x = c.x < min_x ? c.x : min_x;
-    min_y = c.y < min_y ? c.y : min_y;
-    max_x = c.x > max_x ? c.x : max_x;
-    max_y = c.y > max_y ? c.y : max_y;
-  }
-  void include(const CellBox& other) {
-    if (other.empty()) return;
-    include(CellIndex{other.min_x, other.min_y});
-    include(CellIndex{other.max_x, other.max_y});
-  }
-  CellBox expanded(int cells) const {
-    if (empty()) return *this;
-    return {min_x - cells, min_y - cells, max_x + cells, max_y + cells};
-  }
-};
-
-class OccupancyGrid {
+class OccupancyGrid : public GridGeometry {
  public:
   OccupancyGrid() = default;
 
@@ -80,25 +42,7 @@ class OccupancyGrid {
   Status reserve(const OccupancyOptions& options, int width_cells, int height_cells, Point2 origin);
 
   const OccupancyOptions& options() const { return options_; }
-  int width() const { return width_; }
-  int height() const { return height_; }
-  double resolution_m() const { return options_.resolution_m; }
-  Point2 origin() const { return origin_; }
   std::size_t cell_count() const { return cells_.size(); }
-
-  bool contains(CellIndex c) const { return c.x >= 0 && c.y >= 0 && c.x < width_ && c.y < height_; }
-  std::size_t index(CellIndex c) const {
-    return static_cast<std::size_t>(c.y) * static_cast<std::size_t>(width_) +
-           static_cast<std::size_t>(c.x);
-  }
-  CellIndex cell_of_index(std::size_t i) const {
-    return {static_cast<int>(i % static_cast<std::size_t>(width_)),
-            static_cast<int>(i / static_cast<std::size_t>(width_))};
-  }
-  // Cell containing a map-frame point (may lie outside the grid: check contains()).
-  CellIndex cell_at(Point2 p) const;
-  // Map-frame centre of a cell.
-  Point2 center_of(CellIndex c) const;
 
   float log_odds(CellIndex c) const { return cells_[index(c)]; }
   float log_odds_at(std::size_t i) const { return cells_[i]; }
@@ -140,9 +84,6 @@ class OccupancyGrid {
 
  private:
   OccupancyOptions options_;
-  int width_ = 0;
-  int height_ = 0;
-  Point2 origin_;
   float free_threshold_ = 0.0f;
   float occupied_threshold_ = 0.0f;
   float log_odds_min_ = 0.0f;

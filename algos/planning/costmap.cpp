@@ -153,15 +153,6 @@ bool Costmap::set_inflation_margin_m(double margin_m) {
   return true;
 }
 
-CellIndex Costmap::cell_at(Point2 p) const {
-  return {static_cast<int>(std::floor((p.x - origin_.x) / resolution_m_)),
-          static_cast<int>(std::floor((p.y - origin_.y) / resolution_m_))};
-}
-
-Point2 Costmap::center_of(CellIndex c) const {
-  return {origin_.x + (c.x + 0.5) * resolution_m_, origin_.y + (c.y + 0.5) * resolution_m_};
-}
-
 double Costmap::obstacle_distance_m(CellIndex c) const {
   return std::sqrt(static_cast<double>(squared_distance_[index(c)])) * resolution_m_;
 }

@@ -27,7 +27,7 @@ struct CostmapOptions {
   Status validate() const;
 };
 
-class Costmap {
+class Costmap : public GridGeometry {
  public:
   static constexpr std::uint8_t kLethal = 255;
   static constexpr std::uint8_t kMaxPenalty = 254;
@@ -67,10 +67,6 @@ class Costmap {
   bool updating() const { return stage_ != UpdateStage::idle; }
 
   const CostmapOptions& options() const { return options_; }
-  int width() const { return width_; }
-  int height() const { return height_; }
-  double resolution_m() const { return resolution_m_; }
-  Point2 origin() const { return origin_; }
   bool built() const { return built_; }
   // Forgets the costs: the next update() or begin_update() rebuilds every cell (a rebuild left
   // half done, e.g. by a plan that was dropped, must not be taken for current costs).
@@ -79,18 +75,6 @@ class Costmap {
     stage_ = UpdateStage::idle;
   }
   std::size_t cell_count() const { return cost_.size(); }
-
-  bool contains(CellIndex c) const { return c.x >= 0 && c.y >= 0 && c.x < width_ && c.y < height_; }
-  std::size_t index(CellIndex c) const {
-    return static_cast<std::size_t>(c.y) * static_cast<std::size_t>(width_) +
-           static_cast<std::size_t>(c.x);
-  }
-  CellIndex cell_of_index(std::size_t i) const {
-    return {static_cast<int>(i % static_cast<std::size_t>(width_)),
-            static_cast<int>(i / static_cast<std::size_t>(width_))};
-  }
-  CellIndex cell_at(Point2 p) const;
-  Point2 center_of(CellIndex c) const;
 
   std::uint8_t cost(CellIndex c) const { return cost_[index(c)]; }
   std::uint8_t cost_at(std::size_t i) const { return cost_[i]; }
@@ -112,10 +96,6 @@ class Costmap {
 
  private:
   CostmapOptions options_;
-  int width_ = 0;
-  int height_ = 0;
-  double resolution_m_ = 0.0;
-  Point2 origin_;
   bool built_ = false;
   void compute_penalties();
   enum class UpdateStage : std::uint8_t { idle, columns_down, columns_up, rows };
