@@ -15,6 +15,9 @@ struct ImuSample {
 
 struct ImuInfo {
   double sample_rate_hz = 0.0;
+  // The gyro's full scale: a reading at +-this is at the rail (saturated), not a measurement.
+  // 0: not known (nothing is taken as saturated).
+  double gyro_full_scale_rad_s = 0.0;
 };
 
 class Imu {

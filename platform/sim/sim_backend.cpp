@@ -15,10 +15,6 @@ hal::TimeNs period_ns(double rate_hz) {
   return static_cast<hal::TimeNs>(std::llround(1e9 / rate_hz));
 }
 
-void require_window(ValidationReport& report, const char* field, const TimeWindow& window) {
-  report.require(std::isfinite(window.start_s) && std::isfinite(window.end_s),
-                 std::string(field) + " window must be finite (s)");
-}
 }  // namespace
 
 Status SimOptions::validate() const {
@@ -81,12 +77,9 @@ Status SimOptions::validate() const {
   if (Status r = stereo.renderer.validate(); !r)
     report.require(false, "stereo.renderer: " + r.message());
   report.require_range("physics_rate_hz", physics_rate_hz, 10.0, 10000.0, "Hz");
-  require_window(report, "faults.depth_blackout", faults.depth_blackout);
-  require_window(report, "faults.depth_fault", faults.depth_fault);
-  require_window(report, "faults.odometry_fault", faults.odometry_fault);
-  require_window(report, "faults.stereo_fault", faults.stereo_fault);
-  require_window(report, "faults.imu_dropout", faults.imu_dropout);
-  require_window(report, "faults.gyro_stuck", faults.gyro_stuck);
+  report.require_range("imu.gyro_full_scale_rad_s", imu.gyro_full_scale_rad_s, 0.1, 1000.0,
+                       "rad/s");
+  if (Status r = faults.validate(); !r) report.require(false, r.message());
   return report.status();
 }
 
@@ -95,13 +88,20 @@ Status SimOptions::validate() const {
 namespace detail {
 
 hal::TimeNs SimClock::now_ns() const { return backend_.now_ns_; }
-void SimClock::sleep_until_ns(hal::TimeNs deadline_ns) { backend_.advance_to(deadline_ns); }
+void SimClock::sleep_until_ns(hal::TimeNs deadline_ns) {
+  // The clock-jump fault lands the sleep past its deadline (only the engine's sleeps: tools that
+  // call advance_to() directly get the time they ask for).
+  backend_.advance_to(backend_.faults_.clock_target(backend_.now_ns_, deadline_ns));
+}
 
 hal::DepthSensorInfo SimDepth::info() const { return backend_.depth_info_; }
 hal::ReadResult SimDepth::read(hal::DepthFrame& frame) {
   SimBackend& b = backend_;
   if (!b.initialised_) return hal::ReadResult::fault;
-  if (b.options_.faults.depth_fault.contains(b.now_ns_)) return hal::ReadResult::fault;
+  if (b.options_.faults.depth_fault.contains(b.now_ns_)) {
+    ++b.faults_.counters().depth_fault_reads;
+    return hal::ReadResult::fault;
+  }
   if (b.depth_sequence_ == b.depth_read_sequence_) return hal::ReadResult::no_new_data;
   if (frame.depth_m.size() != b.depth_frame_.size()) return hal::ReadResult::fault;
   std::copy(b.depth_frame_.begin(), b.depth_frame_.end(), frame.depth_m.begin());
@@ -116,6 +116,7 @@ hal::ReadResult SimDepth::read(hal::DepthFrame& frame) {
 hal::ImuInfo SimImu::info() const {
   hal::ImuInfo info;
   info.sample_rate_hz = backend_.options_.imu.sample_rate_hz;
+  info.gyro_full_scale_rad_s = backend_.options_.imu.gyro_full_scale_rad_s;
   return info;
 }
 std::size_t SimImu::read(hal::ImuSample* out, std::size_t capacity) {
@@ -150,7 +151,10 @@ void SimDrive::command(const hal::VelocityCommand& command) {
 hal::ReadResult SimDrive::read_odometry(hal::WheelOdometry& odometry) {
   SimBackend& b = backend_;
   if (!b.initialised_) return hal::ReadResult::fault;
-  if (b.options_.faults.odometry_fault.contains(b.now_ns_)) return hal::ReadResult::fault;
+  if (b.options_.faults.odometry_fault.contains(b.now_ns_)) {
+    ++b.faults_.counters().odometry_fault_reads;
+    return hal::ReadResult::fault;
+  }
   if (b.odometry_stamp_ns_ == b.odometry_read_stamp_ns_) return hal::ReadResult::no_new_data;
   odometry.stamp_ns = b.odometry_stamp_ns_;
   odometry.left_wheel_m = b.left_wheel_m_;
@@ -168,8 +172,17 @@ hal::StereoCameraInfo SimStereo::info() const { return backend_.stereo_info_; }
 hal::ReadResult SimStereo::read(hal::StereoFrame& frame) {
   SimBackend& b = backend_;
   if (!b.initialised_ || !b.options_.stereo.enabled) return hal::ReadResult::no_new_data;
-  if (b.options_.faults.stereo_fault.contains(b.now_ns_)) return hal::ReadResult::fault;
+  if (b.options_.faults.stereo_fault.contains(b.now_ns_)) {
+    ++b.faults_.counters().stereo_fault_reads;
+    return hal::ReadResult::fault;
+  }
   if (b.now_ns_ < b.next_stereo_ns_) return hal::ReadResult::no_new_data;
+  if (b.faults_.drop_stereo_frame()) {
+    // The capture is lost; the next one is a frame period later.
+    ++b.faults_.counters().stereo_frames_dropped;
+    b.next_stereo_ns_ = (b.now_ns_ / b.stereo_period_ns_ + 1) * b.stereo_period_ns_;
+    return hal::ReadResult::no_new_data;
+  }
   const StereoSimOptions& s = b.options_.stereo;
   b.exposure_ = std::clamp(b.exposure_ + s.exposure_step_sigma * b.exposure_random_.normal(),
                            s.exposure_min, s.exposure_max);
@@ -252,6 +265,8 @@ Status SimBackend::init(const World& world, const SimOptions& options, std::uint
   gyro_random_.reseed(derive_seed(seed, static_cast<std::uint64_t>(SimStream::gyro)));
   accel_random_.reseed(derive_seed(seed, static_cast<std::uint64_t>(SimStream::accel)));
   depth_random_.reseed(derive_seed(seed, static_cast<std::uint64_t>(SimStream::depth)));
+  faults_.reset(options.faults, derive_seed(seed, static_cast<std::uint64_t>(SimStream::faults)));
+  kidnapped_ = false;
   gyro_bias_rad_s_ = gyro_random_.normal() * options.gyro.initial_bias_sigma_rad_s * drift;
   gyro_scale_ = 1.0 + gyro_random_.normal() * options.gyro.scale_error_sigma * drift;
 
@@ -328,7 +343,12 @@ void SimBackend::advance_to(hal::TimeNs t_ns) {
   const double dt_s = static_cast<double>(physics_period_ns_) * 1e-9;
   while (next_physics_ns_ <= t_ns) {
     const hal::TimeNs step_ns = next_physics_ns_;
-    physics_step(dt_s);
+    if (!kidnapped_ && options_.faults.kidnap_at_s >= 0.0 &&
+        step_ns >= hal::from_seconds(options_.faults.kidnap_at_s)) {
+      kidnapped_ = true;
+      kidnap();
+    }
+    physics_step(dt_s, step_ns);
     odometry_stamp_ns_ = step_ns;
     while (next_imu_ns_ <= step_ns) {
       sample_imu(step_ns);
@@ -381,7 +401,7 @@ bool SimBackend::footprint_free(const Pose2& pose) const {
   return world_.distance_to_obstacle_m(p, radius + world_.resolution_m) >= radius;
 }
 
-void SimBackend::physics_step(double dt_s) {
+void SimBackend::physics_step(double dt_s, hal::TimeNs step_ns) {
   const DriveLimitOptions& l = options_.limits;
   linear_m_s_ += clamp(target_.linear_m_s - linear_m_s_, -l.max_linear_accel_m_s2 * dt_s,
                        l.max_linear_accel_m_s2 * dt_s);
@@ -424,8 +444,14 @@ void SimBackend::physics_step(double dt_s) {
 
   // Encoders see the motion actually made, with per-run scale errors and white slip.
   const double half_base = 0.5 * options_.robot.wheel_base_m * track_width_scale_;
-  const double left_true = linear_m - angle_rad * half_base;
-  const double right_true = linear_m + angle_rad * half_base;
+  double left_true = linear_m - angle_rad * half_base;
+  double right_true = linear_m + angle_rad * half_base;
+  if (faults_.wheel_slips(step_ns, pose_.x, pose_.y)) {
+    // The slipping wheel turns wheel_slip_factor times as far as the ground it covers.
+    double& wheel = options_.faults.wheel_slip_wheel == 0 ? left_true : right_true;
+    if (wheel != 0.0) ++faults_.counters().wheel_slip_steps;
+    wheel *= options_.faults.wheel_slip_factor;
+  }
   const double slip = options_.odometry.slip_sigma_m_per_sqrt_m * options_.drift_scale;
   const double left_noise = encoder_random_.normal();
   const double right_noise = encoder_random_.normal();
@@ -458,14 +484,31 @@ void SimBackend::sample_imu(hal::TimeNs t_ns) {
   const double n0 = gyro_random_.normal(), n1 = gyro_random_.normal(), n2 = gyro_random_.normal();
   const double a0 = accel_random_.normal(), a1 = accel_random_.normal(),
                a2 = accel_random_.normal();
-  if (options_.faults.imu_dropout.contains(t_ns)) return;
+  const int spike = faults_.imu_spike();
+  if (options_.faults.imu_dropout.contains(t_ns)) {
+    ++faults_.counters().imu_samples_dropped;
+    return;
+  }
 
   hal::ImuSample sample;
   sample.stamp_ns = t_ns;
   sample.gyro_rad_s[0] = white * n0;
   sample.gyro_rad_s[1] = white * n1;
   double gyro_z = true_rate * (drift == 0.0 ? 1.0 : gyro_scale_) + gyro_bias_rad_s_ + white * n2;
-  if (options_.faults.gyro_stuck.contains(t_ns)) gyro_z = last_gyro_z_;
+  if (options_.faults.gyro_stuck.contains(t_ns)) {
+    gyro_z = last_gyro_z_;
+    ++faults_.counters().imu_samples_stuck;
+  }
+  if (spike != 0) {
+    gyro_z += spike * options_.faults.imu_spike_rad_s;
+    ++faults_.counters().imu_spikes;
+  }
+  const double rail = options_.imu.gyro_full_scale_rad_s;
+  if (options_.faults.imu_saturation.contains(t_ns)) gyro_z = gyro_z < 0.0 ? -rail : rail;
+  if (std::abs(gyro_z) >= rail) {
+    gyro_z = gyro_z < 0.0 ? -rail : rail;
+    ++faults_.counters().imu_samples_saturated;
+  }
   last_gyro_z_ = gyro_z;
   sample.gyro_rad_s[2] = gyro_z;
   const double sigma_a = options_.accel.white_noise_m_s2;
@@ -499,6 +542,26 @@ Status SimBackend::teleport(const Pose2& pose) {
   imu_last_linear_m_s_ = 0.0;
   in_contact_ = false;
   return Status::ok();
+}
+
+void SimBackend::kidnap() {
+  const double d = options_.faults.kidnap_distance_m;
+  const double c = std::cos(pose_.yaw), s = std::sin(pose_.yaw);
+  // Left, right, ahead, behind: the first place the footprint fits.
+  const double offsets[4][2] = {{-s * d, c * d}, {s * d, -c * d}, {c * d, s * d}, {-c * d, -s * d}};
+  for (const auto& offset : offsets) {
+    Pose2 target = pose_;
+    target.x += offset[0];
+    target.y += offset[1];
+    if (!footprint_free(target)) continue;
+    // Set down at rest; the heading is kept (the gyro's unwrapped yaw stays continuous).
+    pose_ = target;
+    linear_m_s_ = angular_rad_s_ = 0.0;
+    imu_last_linear_m_s_ = 0.0;
+    in_contact_ = false;
+    ++faults_.counters().kidnaps;
+    return;
+  }
 }
 
 double SimBackend::cast_ray(const Point2& from, double angle_rad, double max_range_m,
@@ -559,7 +622,17 @@ void SimBackend::render_depth(hal::TimeNs t_ns) {
   const DepthSimOptions& d = options_.depth;
   const Pose2 sensor = pose_.compose(d.mount);
   render_noiseless(sensor, depth_planar_.data());
-  const bool blackout = options_.faults.depth_blackout.contains(t_ns);
+  const FaultOptions& f = options_.faults;
+  // One draw each per frame, whether the faults are on or not.
+  const bool dropped = faults_.drop_depth_frame();
+  const bool max_range_drawn = faults_.max_range_depth_frame();
+  const bool blackout = f.depth_blackout.contains(t_ns) || dropped;
+  const bool max_range = !blackout && (f.depth_max_range.contains(t_ns) || max_range_drawn);
+  if (f.depth_blackout.contains(t_ns))
+    ++faults_.counters().depth_blackout_frames;
+  else if (dropped)
+    ++faults_.counters().depth_dropout_frames;
+  if (max_range) ++faults_.counters().depth_max_range_frames;
   for (int row = 0; row < d.height_px; ++row) {
     for (int c = 0; c < d.width_px; ++c) {
       // Draws happen for every pixel so that the stream does not depend on the scene.
@@ -567,7 +640,9 @@ void SimBackend::render_depth(hal::TimeNs t_ns) {
       const bool dropout = depth_random_.bernoulli(d.random_dropout_probability);
       const double z = depth_planar_[c];
       float value = 0.0f;
-      if (z > 0.0 && !dropout && !blackout) {
+      if (max_range) {
+        value = static_cast<float>(d.max_range_m);
+      } else if (z > 0.0 && !dropout && !blackout) {
         const double noisy = z + n * (d.noise_sigma_base_m + d.noise_sigma_quadratic_per_m * z * z);
         value = noisy > 0.0 ? static_cast<float>(noisy) : 0.0f;
       }

@@ -18,20 +18,11 @@
 #include "hal/core/random.hpp"
 #include "hal/core/status.hpp"
 #include "hal/hal.hpp"
+#include "platform/sim/fault_model.hpp"
 #include "platform/sim/stereo_renderer.hpp"
 #include "platform/sim/world.hpp"
 
 namespace sae::sim {
-
-// A closed-open window [start_s, end_s) of simulated time; empty when end_s <= start_s.
-struct TimeWindow {
-  double start_s = 0.0;
-  double end_s = 0.0;
-  bool contains(hal::TimeNs t_ns) const {
-    const double t = hal::to_seconds(t_ns);
-    return t >= start_s && t < end_s;
-  }
-};
 
 struct RobotOptions {
   double footprint_radius_m = 0.17;
@@ -93,6 +84,9 @@ struct DepthSimOptions {
 struct ImuSimOptions {
   double sample_rate_hz = 100.0;
   std::size_t queue_capacity = 64;  // samples; overflow drops the oldest and is counted
+  // Gyro full scale (500 deg/s, a common MEMS range): readings are clipped to +-this and the
+  // value is in ImuInfo, so a reader can tell a reading at the rail.
+  double gyro_full_scale_rad_s = 500.0 * kPi / 180.0;
 };
 
 struct StereoSimOptions {
@@ -109,15 +103,6 @@ struct StereoSimOptions {
   double exposure_min = 0.75;
   double exposure_max = 1.25;
   StereoRendererOptions renderer;
-};
-
-struct FaultOptions {
-  TimeWindow depth_blackout;  // frames delivered, all zeros
-  TimeWindow depth_fault;     // DepthSensor::read() returns fault
-  TimeWindow odometry_fault;  // BaseDrive::read_odometry() returns fault
-  TimeWindow stereo_fault;    // StereoCamera::read() returns fault
-  TimeWindow imu_dropout;     // no IMU samples are produced
-  TimeWindow gyro_stuck;      // gyro z repeats the last value from before the window
 };
 
 struct SimOptions {
@@ -145,6 +130,7 @@ enum class SimStream : std::uint64_t {
   depth = 5,
   stereo = 6,
   exposure = 7,
+  faults = 8,
 };
 
 class SimBackend;
@@ -242,6 +228,8 @@ class SimBackend {
   bool bumper_pressed() const;
   const SimOptions& options() const { return options_; }
   std::uint64_t imu_overflow_count() const { return imu_overflow_; }
+  // What the fault model injected so far (fault_model.hpp).
+  const FaultCounters& fault_counters() const { return faults_.counters(); }
   std::uint64_t depth_frames_rendered() const { return depth_sequence_; }
   std::uint32_t stereo_frames_rendered() const { return stereo_renderer_.frames_rendered(); }
   const StereoRenderer& stereo_renderer() const { return stereo_renderer_; }
@@ -267,7 +255,9 @@ class SimBackend {
   friend class detail::SimDrive;
   friend class detail::SimStereo;
 
-  void physics_step(double dt_s);
+  void physics_step(double dt_s, hal::TimeNs step_ns);
+  // The kidnap fault: the base set down kidnap_distance_m aside (fault_model.hpp).
+  void kidnap();
   bool footprint_free(const Pose2& pose) const;
   void sample_imu(hal::TimeNs t_ns);
   void render_depth(hal::TimeNs t_ns);
@@ -290,6 +280,8 @@ class SimBackend {
   Random gyro_random_;
   Random accel_random_;
   Random depth_random_;
+  FaultModel faults_;
+  bool kidnapped_ = false;
 
   hal::TimeNs now_ns_ = 0;
   hal::TimeNs physics_period_ns_ = 0;
