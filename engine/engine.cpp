@@ -38,6 +38,7 @@ Status Engine::configure(const EngineOptions& options) {
   if (!s) return s;
   options_ = options;
   const hal::DepthSensorInfo depth_info = hal_.depth.info();
+  depth_max_range_m_ = depth_info.max_range_m;
   s = scan_geometry_.configure(depth_info, options.scan);
   if (!s) return s.with_context("depth sensor");
   limits_ = hal_.drive.limits();
@@ -47,6 +48,8 @@ Status Engine::configure(const EngineOptions& options) {
 
   algos::DeadReckoningOptions dead_reckoning = options.dead_reckoning;
   dead_reckoning.wheel_base_m = limits_.wheel_base_m;
+  if (!(dead_reckoning.gyro_full_scale_rad_s > 0.0))
+    dead_reckoning.gyro_full_scale_rad_s = std::max(0.0, hal_.imu.info().gyro_full_scale_rad_s);
   s = dead_reckoning_.configure(dead_reckoning);
   if (!s) return s;
   s = keyframe_policy_.configure(options.keyframe_policy);
@@ -137,6 +140,10 @@ Status Engine::configure(const EngineOptions& options) {
   if (!s) return s;
 
   period_ns_ = hal::from_seconds(1.0 / options.control_rate_hz);
+  last_tick_ns_ = last_depth_ns_ = last_odometry_ns_ = last_imu_ns_ = -1;
+  watchdog_holding_ = false;
+  kidnap_scans_in_row_ = 0;
+  last_near_returns_ = 0.0;
   snapshot_period_ns_ = hal::from_seconds(1.0 / options.snapshot_rate_hz);
   state_ = EngineState::ready;
   first_tick_ = true;
@@ -244,10 +251,12 @@ void Engine::update_perception(hal::TimeNs now_ns) {
   const std::size_t imu_count =
       timed_read([this] { return hal_.imu.read(imu_batch_.data(), imu_batch_.size()); });
   counters_.imu_samples += imu_count;
+  if (imu_count > 0) last_imu_ns_ = now_ns;
   const hal::ReadResult odometry_result =
       timed_read([this] { return hal_.drive.read_odometry(odometry_); });
   if (odometry_result == hal::ReadResult::fault) ++counters_.odometry_faults;
   const bool odometry_valid = odometry_result == hal::ReadResult::new_data;
+  if (odometry_valid) last_odometry_ns_ = now_ns;
 
   if (!dead_reckoning_.calibrated()) {
     dead_reckoning_.calibrate(imu_batch_.data(), imu_count);
@@ -259,14 +268,20 @@ void Engine::update_perception(hal::TimeNs now_ns) {
     if (health == algos::DeadReckoningHealth::gyro_fault) ++counters_.gyro_faults;
     if (health == algos::DeadReckoningHealth::encoder_fault) ++counters_.encoder_faults;
   }
+  counters_.imu_samples_rejected = dead_reckoning_.gyro_samples_rejected();
+  counters_.imu_samples_saturated = dead_reckoning_.gyro_samples_saturated();
+  counters_.wheel_slip_detected = dead_reckoning_.wheel_slips();
   pose_map_ = slam_.map_from_odometry().compose(dead_reckoning_.pose());
 
   const hal::ReadResult depth_result = timed_read([this] { return hal_.depth.read(depth_frame_); });
   if (depth_result == hal::ReadResult::fault) ++counters_.depth_faults;
   if (depth_result != hal::ReadResult::new_data) return;
   ++counters_.depth_frames;
-  scan_extractor_.extract(scan_geometry_, depth_frame_, ranges_.data());
   work_units += depth_frame_.depth_m.size();
+  if (!depth_frame_usable()) return;
+  last_depth_ns_ = now_ns;
+  scan_extractor_.extract(scan_geometry_, depth_frame_, ranges_.data());
+  work_units += check_kidnap();
   have_scan_ = true;
   scan_pose_ = pose_map_;
   work_units += algos::integrate_scan(grid_, scan_geometry_, pose_map_, ranges_.data());
@@ -289,6 +304,95 @@ void Engine::update_perception(hal::TimeNs now_ns) {
   }
 }
 
+bool Engine::depth_frame_usable() {
+  // A burst of max-range readings says nothing about the scene (a real one never puts nearly
+  // every pixel at exactly the limit) and, integrated, would clear free space through walls: it
+  // is not used. A frame with no return at all can be real (everything beyond range, or at
+  // grazing incidence), so it is a dropout only when the last used frame saw enough near returns
+  // from about the same pose: walls within max range less 1 m do not vanish when the base has
+  // moved less than 0.5 m and turned less than 10 degrees.
+  const float max_range = static_cast<float>(depth_max_range_m_);
+  const float near_range = max_range - 1.0f;
+  std::size_t returns = 0, at_max = 0, near = 0;
+  for (const float z : depth_frame_.depth_m) {
+    if (!(z > 0.0f) || !std::isfinite(z)) continue;
+    ++returns;
+    if (max_range > 0.0f && z >= max_range) ++at_max;
+    if (z < near_range) ++near;
+  }
+  const double pixels = static_cast<double>(depth_frame_.depth_m.size());
+  if (returns == 0 && last_near_returns_ >= 0.2 * pixels) {
+    const Pose2 moved = last_returns_pose_.between(pose_map_);
+    if (std::hypot(moved.x, moved.y) < 0.5 && std::fabs(moved.yaw) < 10.0 * kPi / 180.0) {
+      ++counters_.depth_dropouts;
+      return false;
+    }
+  }
+  if (returns > 0 &&
+      static_cast<double>(at_max) >= options_.depth_max_range_reject_fraction * pixels) {
+    ++counters_.depth_frames_max_range;
+    return false;
+  }
+  last_near_returns_ = static_cast<double>(near);
+  last_returns_pose_ = pose_map_;
+  return true;
+}
+
+std::uint64_t Engine::check_kidnap() {
+  // Returns that land on confidently free cells: the scan disagrees with the map where it
+  // believes the robot is. Counted once per run of kidnap_scans such scans.
+  const Pose2 sensor = pose_map_.compose(scan_geometry_.mount());
+  const std::size_t beams = scan_geometry_.beam_count();
+  const float free_log_odds = static_cast<float>(options_.kidnap_free_log_odds);
+  std::size_t returns = 0, contradicted = 0;
+  for (std::size_t b = 0; b < beams; ++b) {
+    const double range = ranges_[b];
+    if (!(range > 0.0)) continue;
+    ++returns;
+    const CosSin direction = cos_sin(sensor.yaw + scan_geometry_.bearing_rad(b));
+    const algos::CellIndex cell =
+        grid_.cell_at(Point2{sensor.x + range * direction.cos, sensor.y + range * direction.sin});
+    if (grid_.contains(cell) && grid_.log_odds_at(grid_.index(cell)) < free_log_odds)
+      ++contradicted;
+  }
+  const bool contradicts =
+      returns >= options_.kidnap_min_returns &&
+      static_cast<double>(contradicted) >
+          options_.kidnap_contradiction_fraction * static_cast<double>(returns);
+  if (!contradicts) {
+    kidnap_scans_in_row_ = 0;
+  } else if (++kidnap_scans_in_row_ == options_.kidnap_scans) {
+    ++counters_.kidnap_detected;
+  }
+  return beams;
+}
+
+bool Engine::sensors_silent(hal::TimeNs now_ns) const {
+  const hal::TimeNs limit = hal::from_seconds(options_.sensor_watchdog_s);
+  const auto silent = [&](hal::TimeNs last) { return last < 0 || now_ns - last > limit; };
+  return silent(last_depth_ns_) || silent(last_odometry_ns_) || silent(last_imu_ns_);
+}
+
+void Engine::update_watchdog(hal::TimeNs now_ns) {
+  if (state_ != EngineState::running) {
+    // Only a running base is watched; a silent sensor at start-up holds the calibration anyway.
+    if (watchdog_holding_) motion_.hold_clock(now_ns - watchdog_start_ns_);
+    watchdog_holding_ = false;
+    return;
+  }
+  const bool silent = sensors_silent(now_ns);
+  if (silent && !watchdog_holding_) {
+    watchdog_holding_ = true;
+    watchdog_start_ns_ = now_ns;
+    ++counters_.watchdog_stops;
+  } else if (!silent && watchdog_holding_) {
+    watchdog_holding_ = false;
+    motion_.hold_clock(now_ns - watchdog_start_ns_);
+    ++counters_.watchdog_recoveries;
+  }
+  if (watchdog_holding_) ++counters_.watchdog_ticks;
+}
+
 void Engine::add_keyframe() {
   const std::size_t index = keyframes_.size() - 1;
   // The camera is read only on keyframes (the view score and loop closures need no other frames,
@@ -299,6 +403,8 @@ void Engine::add_keyframe() {
       slot != nullptr ? timed_read([this, slot] { return hal_.stereo.read(*slot); })
                       : hal::ReadResult::no_new_data;
   if (stereo_result == hal::ReadResult::fault) ++counters_.stereo_faults;
+  if (slot != nullptr && stereo_result != hal::ReadResult::new_data)
+    ++counters_.camera_frames_missing;
   visual_.keyframe_taken(index, stereo_result == hal::ReadResult::new_data,
                          dead_reckoning_.distance_m());
   if (options_.slam.enabled) slam_.add_keyframe(keyframes_, index);
@@ -381,6 +487,13 @@ void Engine::tick() {
   cost_ = TickCost{};
   const Mark tick_start = mark();
   const hal::TimeNs now_ns = timed_read([this] { return hal_.clock.now_ns(); });
+  if (last_tick_ns_ >= 0 && now_ns - last_tick_ns_ > period_ns_ + period_ns_ / 2) {
+    // The clock jumped: the processor was away (or the tick before overran) for whole periods.
+    ++counters_.clock_jumps;
+    counters_.ticks_missed += static_cast<std::uint64_t>((now_ns - last_tick_ns_) / period_ns_ - 1);
+  }
+  last_tick_ns_ = now_ns;
+  if (first_tick_) last_depth_ns_ = last_odometry_ns_ = last_imu_ns_ = now_ns;
 
   Mark start = mark();
   update_perception(now_ns);
@@ -436,8 +549,9 @@ void Engine::tick() {
   start = charge(TickStage::mission, start);
 
   if (options_.zero_velocity_period_s > 0.0) update_zero_velocity_hold(now_ns);
+  if (options_.sensor_watchdog_s > 0.0) update_watchdog(now_ns);
   hal::VelocityCommand command;
-  if (state_ == EngineState::running && zero_velocity_holding_) {
+  if (state_ == EngineState::running && (zero_velocity_holding_ || watchdog_holding_)) {
     command = brake();
   } else if (state_ == EngineState::running) {
     algos::MotionInput input;

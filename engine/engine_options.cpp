@@ -22,6 +22,13 @@ Status EngineOptions::validate() const {
   report.require_range("engine.finish_timeout_s", finish_timeout_s, 0.0, 3600.0, "s");
   report.require_range("engine.zero_velocity_period_s", zero_velocity_period_s, 0.0, 86400.0, "s");
   report.require_range("engine.zero_velocity_hold_max_s", zero_velocity_hold_max_s, 0.1, 60.0, "s");
+  report.require_range("engine.sensor_watchdog_s", sensor_watchdog_s, 0.0, 3600.0, "s");
+  report.require_range("engine.depth_max_range_reject_fraction", depth_max_range_reject_fraction,
+                       0.01, 1.0, "");
+  report.require_range("engine.kidnap_contradiction_fraction", kidnap_contradiction_fraction, 0.0,
+                       1.0, "");
+  report.require_range("engine.kidnap_free_log_odds", kidnap_free_log_odds, -100.0, 0.0, "");
+  report.require(kidnap_scans >= 1, "engine.kidnap_scans must be >= 1");
   Status s = report.status();
   if (!s) return s;
   for (const Status& module :
@@ -56,6 +63,14 @@ const Key kKeys[] = {
     {"engine.finish_timeout_s", Kind::real, SAE_REAL(finish_timeout_s), nullptr},
     {"engine.zero_velocity_period_s", Kind::real, SAE_REAL(zero_velocity_period_s), nullptr},
     {"engine.zero_velocity_hold_max_s", Kind::real, SAE_REAL(zero_velocity_hold_max_s), nullptr},
+    {"engine.sensor_watchdog_s", Kind::real, SAE_REAL(sensor_watchdog_s), nullptr},
+    {"engine.depth_max_range_reject_fraction", Kind::real,
+     SAE_REAL(depth_max_range_reject_fraction), nullptr},
+    {"engine.kidnap_contradiction_fraction", Kind::real, SAE_REAL(kidnap_contradiction_fraction),
+     nullptr},
+    {"engine.kidnap_free_log_odds", Kind::real, SAE_REAL(kidnap_free_log_odds), nullptr},
+    {"engine.kidnap_min_returns", Kind::count, nullptr, SAE_COUNT(kidnap_min_returns)},
+    {"engine.kidnap_scans", Kind::count, nullptr, SAE_COUNT(kidnap_scans)},
     {"map.resolution_m", Kind::real, SAE_REAL(map.resolution_m), nullptr},
     {"map.width_m", Kind::real, SAE_REAL(map.width_m), nullptr},
     {"map.height_m", Kind::real, SAE_REAL(map.height_m), nullptr},
@@ -96,6 +111,8 @@ const Key kKeys[] = {
     {"visual.cull_shared_fraction", Kind::real, SAE_REAL(visual.cull_shared_fraction), nullptr},
     {"visual.cull_max_hamming", Kind::count, nullptr, SAE_COUNT(visual.cull_max_hamming)},
     {"visual.min_path_separation_m", Kind::real, SAE_REAL(visual.min_path_separation_m), nullptr},
+    {"visual.test_wrong_candidate_fraction", Kind::real,
+     SAE_REAL(visual.test_wrong_candidate_fraction), nullptr},
     {"visual.max_verifications", Kind::count, nullptr, SAE_COUNT(visual.max_verifications)},
     {"visual.consistency_chi2", Kind::real, SAE_REAL(visual.consistency_chi2), nullptr},
     {"visual.keyframes_between_closures", Kind::count, nullptr,
@@ -117,6 +134,8 @@ const Key kKeys[] = {
     {"motion.unobserved_margin_m", Kind::real, SAE_REAL(motion.unobserved_margin_m), nullptr},
     {"motion.lookahead_m", Kind::real, SAE_REAL(motion.lookahead_m), nullptr},
     {"odometry.wheel_base_m", Kind::real, SAE_REAL(dead_reckoning.wheel_base_m), nullptr},
+    {"odometry.wheel_slip_turn_rad", Kind::real, SAE_REAL(dead_reckoning.wheel_slip_turn_rad),
+     nullptr},
     {"odometry.gyro_calibration_s", Kind::real, SAE_REAL(dead_reckoning.gyro_calibration_s),
      nullptr},
     {"odometry_calibration.enabled", Kind::flag, SAE_FLAG(odometry_calibration.enabled)},

@@ -38,6 +38,26 @@ struct EngineOptions {
   // zero_velocity_hold_max_s. The motion planner's clocks skip the hold. 0: never hold.
   double zero_velocity_period_s = 60.0;
   double zero_velocity_hold_max_s = 4.0;
+  // Sensor watchdog, in HAL-clock seconds: while running, when the depth sensor has given no
+  // usable frame, the encoders no new reading or the IMU no sample for longer than this, the
+  // engine brakes the base and holds it still (the mission goes on ticking, the motion planner's
+  // clocks skip the hold) until every one of them is back. 0.5 s is five depth frames at 10 Hz:
+  // at 0.3 m/s the base has gone 0.15 m on what it last saw, inside the planner's clearance.
+  // The camera is not watched: driving does not need it (it is read only on keyframes). 0: off.
+  double sensor_watchdog_s = 0.5;
+  // A depth frame with at least this fraction of its pixels at or beyond the sensor's maximum
+  // range is a burst of max-range readings (a real scene never puts every pixel at exactly the
+  // limit), and is not used; neither is a frame with no return at all (a dropout). 1: only a
+  // frame entirely at max range.
+  double depth_max_range_reject_fraction = 0.9;
+  // Kidnap check: a depth scan contradicts the map when more than kidnap_contradiction_fraction of
+  // its returns land on cells the map holds as confidently free (log odds below
+  // kidnap_free_log_odds) and at least kidnap_min_returns returned; kidnap_scans such scans in a
+  // row count one kidnap (the robot is not where it believes: moved, or lost). Counted only.
+  double kidnap_contradiction_fraction = 0.5;
+  double kidnap_free_log_odds = -2.0;
+  std::size_t kidnap_min_returns = 40;
+  std::size_t kidnap_scans = 5;
 
   algos::OccupancyOptions map;
   algos::ScanOptions scan;

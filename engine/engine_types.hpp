@@ -37,6 +37,19 @@ struct EngineCounters {
   std::uint64_t stereo_faults = 0;
   std::uint64_t zero_velocity_holds = 0;            // scheduled stops for a gyro bias update
   std::uint64_t zero_velocity_holds_timed_out = 0;  // of those, ended without one
+  // Faults detected (each also in summary.json under "faults"):
+  std::uint64_t camera_frames_missing = 0;   // keyframes whose camera read gave no new pair
+  std::uint64_t imu_samples_rejected = 0;    // gyro samples non-finite, implausible or saturated
+  std::uint64_t imu_samples_saturated = 0;   // of those, at the gyro's full scale
+  std::uint64_t depth_dropouts = 0;          // depth frames without a single return (not used)
+  std::uint64_t depth_frames_max_range = 0;  // depth frames mostly at max range (not used)
+  std::uint64_t wheel_slip_detected = 0;     // updates where the encoders' turn left the gyro's
+  std::uint64_t clock_jumps = 0;             // ticks that started more than 1.5 periods late
+  std::uint64_t ticks_missed = 0;            // control periods those jumps skipped
+  std::uint64_t kidnap_detected = 0;         // runs of depth scans that the map contradicts
+  std::uint64_t watchdog_stops = 0;          // base stopped: a sensor silent past the watchdog
+  std::uint64_t watchdog_recoveries = 0;     // every sensor back: driving resumed
+  std::uint64_t watchdog_ticks = 0;          // ticks held still by the watchdog
 };
 
 // Called after every tick of run() (the tools record trajectories and show progress here).

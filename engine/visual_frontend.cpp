@@ -21,6 +21,8 @@ Status VisualOptions::validate() const {
   report.require(max_verifications >= 1 && max_verifications <= 64,
                  "visual.max_verifications must be in [1, 64]");
   report.require_range("visual.consistency_chi2", consistency_chi2, 0.1, 1e6, "");
+  report.require_range("visual.test_wrong_candidate_fraction", test_wrong_candidate_fraction, 0.0,
+                       1.0, "");
   report.require_range("visual.max_closure_sigma_m", max_closure_sigma_m, 1e-4, 10.0, "m");
   report.require_range("visual.closure_covariance_scale", closure_covariance_scale, 1e-3, 1e6, "");
   report.require_range("visual.max_closure_sigma_rad", max_closure_sigma_rad, 1e-4, 3.2, "rad");
@@ -92,6 +94,7 @@ Status VisualFrontEnd::reserve(const VisualOptions& options, const hal::StereoCa
   if (Status s = options.validate(); !s) return s;
   options_ = options;
   camera_ = camera;
+  wrong_candidate_random_.reseed(0x5AE0F417u);
   const auto max_features = static_cast<std::size_t>(options.perception.features.max_features);
   if (options.enabled) {
     if (Status s = perception_.configure(options.perception, camera); !s)
@@ -290,14 +293,24 @@ bool VisualFrontEnd::run_slice(const algos::KeyframeStore& keyframes,
       verification_ = 0;
       stage_ = Stage::verify_begin;
       return false;
-    case Stage::verify_begin:
+    case Stage::verify_begin: {
       ++counters_.verifications;
+      // The test seam (VisualOptions::test_wrong_candidate_fraction): one draw per verification.
+      const bool swap = wrong_candidate_random_.bernoulli(options_.test_wrong_candidate_fraction);
+      const std::size_t eligible = slot_poses_.size();
+      verification_swapped_ = swap && eligible >= 2;
+      if (verification_swapped_) {
+        std::size_t& slot = candidates_[verification_].slot;
+        slot = (slot + eligible / 2) % eligible;
+        ++counters_.test_wrong_candidates;
+      }
       if (verifier_.begin(store_.features(candidates_[verification_].slot), current_)) {
         stage_ = Stage::verify_ransac;
         return false;
       }
       finish_verification(index, verifier_.staged_result(), keyframes, sink);
       return false;
+    }
     case Stage::verify_ransac:
       if (verifier_.ransac(options_.ransac_iterations_per_slice)) stage_ = Stage::verify_finish;
       return false;
@@ -420,6 +433,7 @@ void VisualFrontEnd::finish_verification(std::size_t index, const algos::LoopClo
   closure.inliers = static_cast<std::uint32_t>(result.inliers);
   closure.added = sink.add_visual_loop_closure(from, index, measurement, information);
   ++counters_.accepted;
+  if (verification_swapped_) ++counters_.test_wrong_candidates_accepted;
   if (!closures_.push_back(closure)) ++counters_.log_full;
   last_closure_index_ = static_cast<std::int64_t>(index);
   stage_ = Stage::store;

@@ -31,6 +31,7 @@
 #include "algos/slam/pose_graph.hpp"
 #include "fsm/world_snapshot.hpp"
 #include "hal/core/fixed_vector.hpp"
+#include "hal/core/random.hpp"
 #include "hal/core/status.hpp"
 #include "hal/stereo_camera.hpp"
 
@@ -99,6 +100,14 @@ struct VisualOptions {
   std::size_t work_units_per_tick = 2000000;
   std::size_t capture_slots = 6;
   std::size_t ransac_iterations_per_slice = 128;
+  // Test seam for the fault sweep, 0 in every real run: this fraction of the candidates handed to
+  // verification is swapped for another stored keyframe (half the eligible ones away along the
+  // path: another place), as a wrong appearance match would be. The swap is drawn from a fixed
+  // seed, so runs stay deterministic; nothing else reads it. The simulator cannot inject this
+  // honestly (a camera view that truly resembles another place is a property of the world), and
+  // ground truth never reaches the engine: the verifier has to reject these on geometry and
+  // consistency alone. Counted in VisualCounters::test_wrong_candidates and _accepted.
+  double test_wrong_candidate_fraction = 0.0;
 
   Status validate() const;
 };
@@ -134,9 +143,11 @@ struct VisualCounters {
   std::uint64_t rejected_consistency = 0;     // verified, but disagrees with the pose estimate
   std::uint64_t rejected_uncertain = 0;       // verified, but too uncertain to use
   std::uint64_t accepted = 0;
-  std::uint64_t log_full = 0;           // accepted closures not kept in the log
-  std::uint64_t slices = 0;             // pipeline slices run
-  std::uint64_t max_latency_ticks = 0;  // keyframe taken -> its pipeline done, worst case
+  std::uint64_t log_full = 0;               // accepted closures not kept in the log
+  std::uint64_t slices = 0;                 // pipeline slices run
+  std::uint64_t max_latency_ticks = 0;      // keyframe taken -> its pipeline done, worst case
+  std::uint64_t test_wrong_candidates = 0;  // swapped by the test seam
+  std::uint64_t test_wrong_candidates_accepted = 0;  // of those, accepted as closures
 };
 
 // What the front-end asks of the back-end (the engine implements it).
@@ -248,7 +259,9 @@ class VisualFrontEnd {
   // The head keyframe's progress.
   Stage stage_ = Stage::begin;
   std::size_t appearance_next_ = 0;
-  std::size_t verification_ = 0;          // candidate being verified
+  std::size_t verification_ = 0;       // candidate being verified
+  bool verification_swapped_ = false;  // by the wrong-candidate test seam
+  Random wrong_candidate_random_{0x5AE0F417u};
   double covariance_[3][3] = {};          // map-frame covariance of the head keyframe (search)
   std::int64_t last_closure_index_ = -1;  // keyframe of the last accepted closure
   std::int64_t ready_index_ = -1;

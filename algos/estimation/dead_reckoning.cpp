@@ -12,6 +12,8 @@ Status DeadReckoningOptions::validate() const {
   report.require_range("gyro_calibration_s", gyro_calibration_s, 0.0, 60.0, "s");
   report.require_range("max_wheel_step_m", max_wheel_step_m, 0.01, 10.0, "m");
   report.require_range("max_gyro_rate_rad_s", max_gyro_rate_rad_s, 0.1, 100.0, "rad/s");
+  report.require_range("gyro_full_scale_rad_s", gyro_full_scale_rad_s, 0.0, 1000.0, "rad/s");
+  report.require_range("wheel_slip_turn_rad", wheel_slip_turn_rad, 0.0, 10.0, "rad");
   report.require_range("stationary_settle_s", stationary_settle_s, 0.0, 60.0, "s");
   report.require_range("stationary_min_s", stationary_min_s, 0.0, 600.0, "s");
   return report.status();
@@ -30,7 +32,15 @@ bool DeadReckoning::calibrate(const hal::ImuSample* samples, std::size_t count) 
   if (calibrated_) return true;
   for (std::size_t i = 0; i < count; ++i) {
     const double rate = samples[i].gyro_rad_s[2];
-    if (!std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s) continue;
+    // Faulty samples (non-finite, implausible, at the rail) would bias the estimate for the
+    // whole run.
+    const bool saturated =
+        options_.gyro_full_scale_rad_s > 0.0 && std::fabs(rate) >= options_.gyro_full_scale_rad_s;
+    if (!std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s || saturated) {
+      ++gyro_samples_rejected_;
+      if (saturated) ++gyro_samples_saturated_;
+      continue;
+    }
     if (calibration_start_ns_ < 0) calibration_start_ns_ = samples[i].stamp_ns;
     calibration_sum_ += rate;
     ++calibration_count_;
@@ -80,12 +90,18 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
   double gyro_turn = 0.0;
   bool gyro_ok = count > 0;
   double gyro_dt = 0.0;
+  const double rail = options_.gyro_full_scale_rad_s;
   for (std::size_t i = 0; i < count; ++i) {
     const double rate = samples[i].gyro_rad_s[2];
-    if (!std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s) {
+    const bool saturated = rail > 0.0 && std::fabs(rate) >= rail;
+    if (!std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s || saturated) {
+      // The batch's heading comes from the encoders; the bad sample is counted and skipped.
       gyro_ok = false;
       health = DeadReckoningHealth::gyro_fault;
-      break;
+      ++gyro_samples_rejected_;
+      if (saturated) ++gyro_samples_saturated_;
+      if (samples[i].stamp_ns > last_gyro_stamp_ns_) last_gyro_stamp_ns_ = samples[i].stamp_ns;
+      continue;
     }
     if (last_gyro_stamp_ns_ >= 0 && samples[i].stamp_ns > last_gyro_stamp_ns_) {
       const double dt = hal::to_seconds(samples[i].stamp_ns - last_gyro_stamp_ns_);
@@ -128,6 +144,21 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
                   raw_step_m == 0.0 && raw_encoder_turn == 0.0,
               gyro_ok ? samples : nullptr, gyro_ok ? count : 0);
   const double turn = gyro_ok ? gyro_turn / calibration_.gyro_scale : encoder_turn;
+  if (gyro_ok && odometry_dt > 0.0 && options_.wheel_slip_turn_rad > 0.0 &&
+      std::fabs(encoder_turn - turn) > options_.wheel_slip_turn_rad) {
+    // One wheel disagrees with the gyro. Either wheel with the gyro's turn gives a translation;
+    // take the smaller (a slipping wheel over-counts; a stalled encoder then under-reads).
+    ++wheel_slips_;
+    const double half_turn_m = 0.5 * turn * options_.wheel_base_m * calibration_.track_width_scale;
+    const double left_m =
+        step_m - 0.5 * encoder_turn * options_.wheel_base_m * calibration_.track_width_scale;
+    const double right_m =
+        step_m + 0.5 * encoder_turn * options_.wheel_base_m * calibration_.track_width_scale;
+    const double step_from_left = left_m + half_turn_m;
+    const double step_from_right = right_m - half_turn_m;
+    step_m =
+        std::fabs(step_from_left) < std::fabs(step_from_right) ? step_from_left : step_from_right;
+  }
   // Midpoint heading: exact for constant curvature to second order.
   const double mid_yaw = pose_.yaw + 0.5 * turn;
   const CosSin heading = cos_sin(mid_yaw);

@@ -19,6 +19,16 @@ struct DeadReckoningOptions {
   double gyro_calibration_s = 1.0;    // stationary time averaged for the gyro bias (0: none)
   double max_wheel_step_m = 0.5;      // a larger encoder jump in one update is a fault
   double max_gyro_rate_rad_s = 10.0;  // a larger gyro reading is a fault
+  // The gyro's full scale (the engine sets it from hal::ImuInfo; 0: unknown): a reading at the
+  // rail is saturated and rejected like a fault, since the true rate may be anything beyond it.
+  double gyro_full_scale_rad_s = 0.0;
+  // A wheel slips (or its encoder stalls) when the encoders' turn over one update differs from
+  // the gyro's by more than this (radians; 0: never checked). A real turn agrees within about
+  // 1.5 % (track width and wheel scales) and gyro noise adds ~1e-3 rad a tick, so 0.02 rad is
+  // far outside both; a wheel counting double at 0.3 m/s gives 0.13 rad per 0.1 s tick. The
+  // update's translation is then taken from the wheel that agrees with the gyro and moved less
+  // (a slipping wheel over-counts).
+  double wheel_slip_turn_rad = 0.02;
   // Zero-velocity updates: after the encoders have read no motion for stationary_settle_s (the
   // base has stopped rocking), the bias is re-estimated as the mean gyro rate of the stationary
   // samples once they span stationary_min_s. 0 disables.
@@ -60,6 +70,11 @@ class DeadReckoning {
   double raw_right_wheel_m() const { return last_odometry_.right_wheel_m; }
   double distance_m() const { return distance_m_; }
   double rotation_rad() const { return rotation_rad_; }
+  // Faults seen: gyro samples rejected (non-finite or beyond max_gyro_rate_rad_s), of them at the
+  // rail (saturated), and updates where a wheel disagreed with the gyro (wheel_slip_turn_rad).
+  std::size_t gyro_samples_rejected() const { return gyro_samples_rejected_; }
+  std::size_t gyro_samples_saturated() const { return gyro_samples_saturated_; }
+  std::size_t wheel_slips() const { return wheel_slips_; }
   // Rates estimated over the last update.
   double linear_velocity_m_s() const { return linear_velocity_m_s_; }
   double angular_velocity_rad_s() const { return angular_velocity_rad_s_; }
@@ -91,6 +106,9 @@ class DeadReckoning {
   double rotation_rad_ = 0.0;
   double linear_velocity_m_s_ = 0.0;
   double angular_velocity_rad_s_ = 0.0;
+  std::size_t gyro_samples_rejected_ = 0;
+  std::size_t gyro_samples_saturated_ = 0;
+  std::size_t wheel_slips_ = 0;
 };
 
 }  // namespace sae::algos
