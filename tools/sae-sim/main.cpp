@@ -23,6 +23,7 @@
 #include "platform/replay/recording_hal.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
+#include "tools/common/fault_summary.hpp"
 #include "tools/common/outputs.hpp"
 #include "tools/common/png.hpp"
 #include "tools/common/route.hpp"
@@ -672,10 +673,14 @@ int main(int argc, char** argv) {
   }
   engine::EngineOptions options;
   fsm::SaeOptions sae_options;
+  sim::FaultOptions fault_options;  // sim.faults.* settings (tools/common/fault_summary.hpp)
+  s = tools::take_fault_settings(args.settings, fault_options);
+  if (!s) return fail(s);
   s = tools::apply_run_settings(args.config, args.settings, options, sae_options);
   if (!s) return fail(s);
   if (args.list_settings) {
     std::fputs(tools::run_setting_keys(options, sae_options).c_str(), stdout);
+    std::fputs(sim::fault_setting_keys(fault_options).c_str(), stdout);
     return 0;
   }
 
@@ -693,6 +698,7 @@ int main(int argc, char** argv) {
   sim::SimOptions sim_options;
   sim_options.drift_scale = args.drift;
   sim_options.stereo.renderer.texture_assignment = args.textures;
+  sim_options.faults = fault_options;
   sim::SimBackend sim;
   s = sim.init(world, sim_options, args.seed);
   if (!s) return fail(s.with_context("simulator"));
@@ -1077,6 +1083,7 @@ int main(int argc, char** argv) {
       .value("restarts_kept", engine.slam().restarts_kept())
       .end_object();
   write_visual_summary(json, engine, recorder.keyframe_truth, recorder.keyframe_distance_m);
+  tools::write_fault_summary(json, sim, engine);
   write_relocalisation_summary(json, engine, recorder.keyframe_truth, !args.load_map.empty());
   if (probe) {
     std::uint64_t correct = 0, wrong = 0, failed = 0, no_query = 0;
