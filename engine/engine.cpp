@@ -39,6 +39,7 @@ Status Engine::configure(const EngineOptions& options) {
   options_ = options;
   const hal::DepthSensorInfo depth_info = hal_.depth.info();
   depth_max_range_m_ = depth_info.max_range_m;
+  depth_min_range_m_ = depth_info.min_range_m;
   s = scan_geometry_.configure(depth_info, options.scan);
   if (!s) return s.with_context("depth sensor");
   limits_ = hal_.drive.limits();
@@ -142,8 +143,7 @@ Status Engine::configure(const EngineOptions& options) {
   period_ns_ = hal::from_seconds(1.0 / options.control_rate_hz);
   last_tick_ns_ = last_depth_ns_ = last_odometry_ns_ = last_imu_ns_ = -1;
   watchdog_holding_ = false;
-  kidnap_scans_in_row_ = 0;
-  last_near_returns_ = 0.0;
+  last_mid_returns_ = 0.0;
   snapshot_period_ns_ = hal::from_seconds(1.0 / options.snapshot_rate_hz);
   state_ = EngineState::ready;
   first_tick_ = true;
@@ -281,7 +281,6 @@ void Engine::update_perception(hal::TimeNs now_ns) {
   if (!depth_frame_usable()) return;
   last_depth_ns_ = now_ns;
   scan_extractor_.extract(scan_geometry_, depth_frame_, ranges_.data());
-  work_units += check_kidnap();
   have_scan_ = true;
   scan_pose_ = pose_map_;
   work_units += algos::integrate_scan(grid_, scan_geometry_, pose_map_, ranges_.data());
@@ -307,23 +306,25 @@ void Engine::update_perception(hal::TimeNs now_ns) {
 bool Engine::depth_frame_usable() {
   // A burst of max-range readings says nothing about the scene (a real one never puts nearly
   // every pixel at exactly the limit) and, integrated, would clear free space through walls: it
-  // is not used. A frame with no return at all can be real (everything beyond range, or at
-  // grazing incidence), so it is a dropout only when the last used frame saw enough near returns
-  // from about the same pose: walls within max range less 1 m do not vanish when the base has
-  // moved less than 0.5 m and turned less than 10 degrees.
+  // is not used. A frame with no return at all can be real (everything beyond range, at grazing
+  // incidence, or nearer than the minimum range when the base touches a wall), so it is a
+  // dropout only when the last used frame saw enough returns from 0.5 m beyond the minimum range
+  // to 1 m inside the maximum from about the same pose: such walls neither leave the range nor
+  // come under its minimum while the base moves less than 0.2 m and turns less than 10 degrees.
   const float max_range = static_cast<float>(depth_max_range_m_);
-  const float near_range = max_range - 1.0f;
-  std::size_t returns = 0, at_max = 0, near = 0;
+  const float mid_low = static_cast<float>(depth_min_range_m_ + 0.5);
+  const float mid_high = max_range - 1.0f;
+  std::size_t returns = 0, at_max = 0, mid = 0;
   for (const float z : depth_frame_.depth_m) {
     if (!(z > 0.0f) || !std::isfinite(z)) continue;
     ++returns;
     if (max_range > 0.0f && z >= max_range) ++at_max;
-    if (z < near_range) ++near;
+    if (z >= mid_low && z <= mid_high) ++mid;
   }
   const double pixels = static_cast<double>(depth_frame_.depth_m.size());
-  if (returns == 0 && last_near_returns_ >= 0.2 * pixels) {
+  if (returns == 0 && last_mid_returns_ >= 0.2 * pixels) {
     const Pose2 moved = last_returns_pose_.between(pose_map_);
-    if (std::hypot(moved.x, moved.y) < 0.5 && std::fabs(moved.yaw) < 10.0 * kPi / 180.0) {
+    if (std::hypot(moved.x, moved.y) < 0.2 && std::fabs(moved.yaw) < 10.0 * kPi / 180.0) {
       ++counters_.depth_dropouts;
       return false;
     }
@@ -333,38 +334,9 @@ bool Engine::depth_frame_usable() {
     ++counters_.depth_frames_max_range;
     return false;
   }
-  last_near_returns_ = static_cast<double>(near);
+  last_mid_returns_ = static_cast<double>(mid);
   last_returns_pose_ = pose_map_;
   return true;
-}
-
-std::uint64_t Engine::check_kidnap() {
-  // Returns that land on confidently free cells: the scan disagrees with the map where it
-  // believes the robot is. Counted once per run of kidnap_scans such scans.
-  const Pose2 sensor = pose_map_.compose(scan_geometry_.mount());
-  const std::size_t beams = scan_geometry_.beam_count();
-  const float free_log_odds = static_cast<float>(options_.kidnap_free_log_odds);
-  std::size_t returns = 0, contradicted = 0;
-  for (std::size_t b = 0; b < beams; ++b) {
-    const double range = ranges_[b];
-    if (!(range > 0.0)) continue;
-    ++returns;
-    const CosSin direction = cos_sin(sensor.yaw + scan_geometry_.bearing_rad(b));
-    const algos::CellIndex cell =
-        grid_.cell_at(Point2{sensor.x + range * direction.cos, sensor.y + range * direction.sin});
-    if (grid_.contains(cell) && grid_.log_odds_at(grid_.index(cell)) < free_log_odds)
-      ++contradicted;
-  }
-  const bool contradicts =
-      returns >= options_.kidnap_min_returns &&
-      static_cast<double>(contradicted) >
-          options_.kidnap_contradiction_fraction * static_cast<double>(returns);
-  if (!contradicts) {
-    kidnap_scans_in_row_ = 0;
-  } else if (++kidnap_scans_in_row_ == options_.kidnap_scans) {
-    ++counters_.kidnap_detected;
-  }
-  return beams;
 }
 
 bool Engine::sensors_silent(hal::TimeNs now_ns) const {

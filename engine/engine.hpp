@@ -105,8 +105,6 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   void add_keyframe();
   // The new depth frame is neither a dropout nor a burst of max-range readings (counted).
   bool depth_frame_usable();
-  // Counts a kidnap when the scans keep contradicting the map; returns its work units.
-  std::uint64_t check_kidnap();
   // The sensor watchdog (EngineOptions::sensor_watchdog_s): starts and ends the hold.
   bool sensors_silent(hal::TimeNs now_ns) const;
   void update_watchdog(hal::TimeNs now_ns);
@@ -142,18 +140,17 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   hal::TimeNs last_bias_update_ns_ = -1;  // -1: not running yet
   std::size_t bias_updates_seen_ = 0;
   bool keyframe_requested_ = false;
-  // Faults: the last tick's time, each sensor's last good data, the watchdog's hold, and the
-  // scans in a row that contradicted the map.
+  // Faults: the last tick's time, each sensor's last good data, the watchdog's hold.
   double depth_max_range_m_ = 0.0;  // the depth sensor's
+  double depth_min_range_m_ = 0.0;
   hal::TimeNs last_tick_ns_ = -1;
   hal::TimeNs last_depth_ns_ = -1;
   hal::TimeNs last_odometry_ns_ = -1;
   hal::TimeNs last_imu_ns_ = -1;
   bool watchdog_holding_ = false;
   hal::TimeNs watchdog_start_ns_ = 0;
-  std::size_t kidnap_scans_in_row_ = 0;
-  double last_near_returns_ = 0.0;  // returns nearer than max range less 1 m, last used frame
-  Pose2 last_returns_pose_;         // where that frame was taken
+  double last_mid_returns_ = 0.0;  // returns of the last used frame well inside the range
+  Pose2 last_returns_pose_;        // where that frame was taken
   hal::TimeNs period_ns_ = 0;
   hal::TimeNs snapshot_period_ns_ = 0;
   hal::TimeNs next_snapshot_ns_ = 0;

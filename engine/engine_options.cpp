@@ -25,10 +25,6 @@ Status EngineOptions::validate() const {
   report.require_range("engine.sensor_watchdog_s", sensor_watchdog_s, 0.0, 3600.0, "s");
   report.require_range("engine.depth_max_range_reject_fraction", depth_max_range_reject_fraction,
                        0.01, 1.0, "");
-  report.require_range("engine.kidnap_contradiction_fraction", kidnap_contradiction_fraction, 0.0,
-                       1.0, "");
-  report.require_range("engine.kidnap_free_log_odds", kidnap_free_log_odds, -100.0, 0.0, "");
-  report.require(kidnap_scans >= 1, "engine.kidnap_scans must be >= 1");
   Status s = report.status();
   if (!s) return s;
   for (const Status& module :
@@ -66,11 +62,6 @@ const Key kKeys[] = {
     {"engine.sensor_watchdog_s", Kind::real, SAE_REAL(sensor_watchdog_s), nullptr},
     {"engine.depth_max_range_reject_fraction", Kind::real,
      SAE_REAL(depth_max_range_reject_fraction), nullptr},
-    {"engine.kidnap_contradiction_fraction", Kind::real, SAE_REAL(kidnap_contradiction_fraction),
-     nullptr},
-    {"engine.kidnap_free_log_odds", Kind::real, SAE_REAL(kidnap_free_log_odds), nullptr},
-    {"engine.kidnap_min_returns", Kind::count, nullptr, SAE_COUNT(kidnap_min_returns)},
-    {"engine.kidnap_scans", Kind::count, nullptr, SAE_COUNT(kidnap_scans)},
     {"map.resolution_m", Kind::real, SAE_REAL(map.resolution_m), nullptr},
     {"map.width_m", Kind::real, SAE_REAL(map.width_m), nullptr},
     {"map.height_m", Kind::real, SAE_REAL(map.height_m), nullptr},
@@ -136,6 +127,8 @@ const Key kKeys[] = {
     {"odometry.wheel_base_m", Kind::real, SAE_REAL(dead_reckoning.wheel_base_m), nullptr},
     {"odometry.wheel_slip_turn_rad", Kind::real, SAE_REAL(dead_reckoning.wheel_slip_turn_rad),
      nullptr},
+    {"odometry.wheel_slip_updates", Kind::count, nullptr,
+     SAE_COUNT(dead_reckoning.wheel_slip_updates)},
     {"odometry.gyro_calibration_s", Kind::real, SAE_REAL(dead_reckoning.gyro_calibration_s),
      nullptr},
     {"odometry_calibration.enabled", Kind::flag, SAE_FLAG(odometry_calibration.enabled)},

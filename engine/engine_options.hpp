@@ -50,14 +50,6 @@ struct EngineOptions {
   // limit), and is not used; neither is a frame with no return at all (a dropout). 1: only a
   // frame entirely at max range.
   double depth_max_range_reject_fraction = 0.9;
-  // Kidnap check: a depth scan contradicts the map when more than kidnap_contradiction_fraction of
-  // its returns land on cells the map holds as confidently free (log odds below
-  // kidnap_free_log_odds) and at least kidnap_min_returns returned; kidnap_scans such scans in a
-  // row count one kidnap (the robot is not where it believes: moved, or lost). Counted only.
-  double kidnap_contradiction_fraction = 0.5;
-  double kidnap_free_log_odds = -2.0;
-  std::size_t kidnap_min_returns = 40;
-  std::size_t kidnap_scans = 5;
 
   algos::OccupancyOptions map;
   algos::ScanOptions scan;

@@ -46,7 +46,6 @@ struct EngineCounters {
   std::uint64_t wheel_slip_detected = 0;     // updates where the encoders' turn left the gyro's
   std::uint64_t clock_jumps = 0;             // ticks that started more than 1.5 periods late
   std::uint64_t ticks_missed = 0;            // control periods those jumps skipped
-  std::uint64_t kidnap_detected = 0;         // runs of depth scans that the map contradicts
   std::uint64_t watchdog_stops = 0;          // base stopped: a sensor silent past the watchdog
   std::uint64_t watchdog_recoveries = 0;     // every sensor back: driving resumed
   std::uint64_t watchdog_ticks = 0;          // ticks held still by the watchdog

@@ -14,6 +14,7 @@ Status DeadReckoningOptions::validate() const {
   report.require_range("max_gyro_rate_rad_s", max_gyro_rate_rad_s, 0.1, 100.0, "rad/s");
   report.require_range("gyro_full_scale_rad_s", gyro_full_scale_rad_s, 0.0, 1000.0, "rad/s");
   report.require_range("wheel_slip_turn_rad", wheel_slip_turn_rad, 0.0, 10.0, "rad");
+  report.require(wheel_slip_updates >= 1, "wheel_slip_updates must be >= 1");
   report.require_range("stationary_settle_s", stationary_settle_s, 0.0, 60.0, "s");
   report.require_range("stationary_min_s", stationary_min_s, 0.0, 600.0, "s");
   return report.status();
@@ -144,18 +145,19 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
                   raw_step_m == 0.0 && raw_encoder_turn == 0.0,
               gyro_ok ? samples : nullptr, gyro_ok ? count : 0);
   const double turn = gyro_ok ? gyro_turn / calibration_.gyro_scale : encoder_turn;
-  if (gyro_ok && odometry_dt > 0.0 && options_.wheel_slip_turn_rad > 0.0 &&
-      std::fabs(encoder_turn - turn) > options_.wheel_slip_turn_rad) {
-    // One wheel disagrees with the gyro. Either wheel with the gyro's turn gives a translation;
-    // take the smaller (a slipping wheel over-counts; a stalled encoder then under-reads).
+  const bool disagrees = gyro_ok && odometry_dt > 0.0 && options_.wheel_slip_turn_rad > 0.0 &&
+                         std::fabs(encoder_turn - turn) > options_.wheel_slip_turn_rad;
+  if (gyro_ok && odometry_dt > 0.0) slip_updates_in_row_ = disagrees ? slip_updates_in_row_ + 1 : 0;
+  if (disagrees && slip_updates_in_row_ >= options_.wheel_slip_updates) {
+    // One wheel keeps disagreeing with the gyro. Either wheel with the gyro's turn gives a
+    // translation; take the smaller (a slipping wheel over-counts; a stalled encoder then
+    // under-reads).
     ++wheel_slips_;
-    const double half_turn_m = 0.5 * turn * options_.wheel_base_m * calibration_.track_width_scale;
-    const double left_m =
-        step_m - 0.5 * encoder_turn * options_.wheel_base_m * calibration_.track_width_scale;
-    const double right_m =
-        step_m + 0.5 * encoder_turn * options_.wheel_base_m * calibration_.track_width_scale;
-    const double step_from_left = left_m + half_turn_m;
-    const double step_from_right = right_m - half_turn_m;
+    const double track_m = options_.wheel_base_m * calibration_.track_width_scale;
+    const double left_m = step_m - 0.5 * encoder_turn * track_m;
+    const double right_m = step_m + 0.5 * encoder_turn * track_m;
+    const double step_from_left = left_m + 0.5 * turn * track_m;
+    const double step_from_right = right_m - 0.5 * turn * track_m;
     step_m =
         std::fabs(step_from_left) < std::fabs(step_from_right) ? step_from_left : step_from_right;
   }

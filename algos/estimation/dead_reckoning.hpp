@@ -22,13 +22,16 @@ struct DeadReckoningOptions {
   // The gyro's full scale (the engine sets it from hal::ImuInfo; 0: unknown): a reading at the
   // rail is saturated and rejected like a fault, since the true rate may be anything beyond it.
   double gyro_full_scale_rad_s = 0.0;
-  // A wheel slips (or its encoder stalls) when the encoders' turn over one update differs from
-  // the gyro's by more than this (radians; 0: never checked). A real turn agrees within about
-  // 1.5 % (track width and wheel scales) and gyro noise adds ~1e-3 rad a tick, so 0.02 rad is
-  // far outside both; a wheel counting double at 0.3 m/s gives 0.13 rad per 0.1 s tick. The
-  // update's translation is then taken from the wheel that agrees with the gyro and moved less
-  // (a slipping wheel over-counts).
-  double wheel_slip_turn_rad = 0.02;
+  // A wheel slips (or its encoder stalls) when the encoders' turn over an update differs from
+  // the gyro's by more than wheel_slip_turn_rad (0: never checked) in wheel_slip_updates updates
+  // in a row. A real turn agrees within about 1.5 % (track width and wheel scales), gyro noise
+  // adds ~1e-3 rad a tick and the two sensors' sample times differ by up to 10 ms (0.01 rad at
+  // 1 rad/s); single-tick disagreements above 0.02 rad did occur in fault-free runs (3 in the
+  // default SAE mission), none three in a row. A wheel counting 1.5 x at 0.3 m/s gives 0.065 rad
+  // per 0.1 s tick, a stalled one 0.13 rad. The update's translation is then taken from the
+  // wheel that agrees with the gyro and moved less (a slipping wheel over-counts).
+  double wheel_slip_turn_rad = 0.03;
+  std::size_t wheel_slip_updates = 3;
   // Zero-velocity updates: after the encoders have read no motion for stationary_settle_s (the
   // base has stopped rocking), the bias is re-estimated as the mean gyro rate of the stationary
   // samples once they span stationary_min_s. 0 disables.
@@ -71,7 +74,7 @@ class DeadReckoning {
   double distance_m() const { return distance_m_; }
   double rotation_rad() const { return rotation_rad_; }
   // Faults seen: gyro samples rejected (non-finite or beyond max_gyro_rate_rad_s), of them at the
-  // rail (saturated), and updates where a wheel disagreed with the gyro (wheel_slip_turn_rad).
+  // rail (saturated), and updates corrected for a wheel disagreeing with the gyro.
   std::size_t gyro_samples_rejected() const { return gyro_samples_rejected_; }
   std::size_t gyro_samples_saturated() const { return gyro_samples_saturated_; }
   std::size_t wheel_slips() const { return wheel_slips_; }
@@ -109,6 +112,7 @@ class DeadReckoning {
   std::size_t gyro_samples_rejected_ = 0;
   std::size_t gyro_samples_saturated_ = 0;
   std::size_t wheel_slips_ = 0;
+  std::size_t slip_updates_in_row_ = 0;
 };
 
 }  // namespace sae::algos

@@ -54,7 +54,6 @@ void write_fault_summary(JsonWriter& json, const sim::SimBackend& sim,
       .value("depth_faults", c.depth_faults)
       .value("odometry_faults", c.odometry_faults)
       .value("wheel_slip_detected", c.wheel_slip_detected)
-      .value("kidnap_detected", c.kidnap_detected)
       .value("clock_jumps", c.clock_jumps)
       .value("ticks_missed", c.ticks_missed)
       .value("watchdog_stops", c.watchdog_stops)
