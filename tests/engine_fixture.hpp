@@ -18,13 +18,16 @@ struct SimulatedRobot {
   std::unique_ptr<engine::Engine> engine;
   std::vector<Point2> tour;
 
-  // A generated home, a scripted tour through it, the engine configured with `options`.
+  // A generated home, a scripted tour through it, the engine configured with `options`, the
+  // simulator injecting `faults`.
   Status build(std::uint64_t world_seed, std::uint64_t run_seed, double drift,
-               const engine::EngineOptions& options = engine::EngineOptions{}) {
+               const engine::EngineOptions& options = engine::EngineOptions{},
+               const sim::FaultOptions& faults = sim::FaultOptions{}) {
     Status s = sim::generate_home(world_seed, sim::HomeGeneratorOptions{}, world);
     if (!s) return s;
     sim::SimOptions sim_options;
     sim_options.drift_scale = drift;
+    sim_options.faults = faults;
     s = sim.init(world, sim_options, run_seed);
     if (!s) return s;
     s = route.reserve(fsm::RouteOptions{});

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "tools/sae-eval/episodes.hpp"
+#include "tools/sae-eval/fault_sweep.hpp"
 #include "tools/sae-eval/report.hpp"
 
 using namespace sae;
@@ -35,7 +36,7 @@ const char* const kUsage =
     "usage: sae-eval [--worlds DIR]... [--generate COUNT] [--seeds K] [--drift SCALE[,SCALE...]]\n"
     "                [--strategies fe,sae] [--duration-s S] [--episode-timeout-s S] [-j N]\n"
     "                [--shard I/N] [--sim PATH] [--set KEY=VALUE]... [--relocalisation-poses N]\n"
-    "                [--retry-errors] --out DIR\n"
+    "                [--retry-errors] [--faults FILE] --out DIR\n"
     "       sae-eval --merge --out DIR SHARD_DIR...   combine shards' results, then report\n"
     "       sae-eval --report --out DIR               report again from DIR/results.jsonl\n"
     "  --worlds DIR        every map under DIR (ROS map_server *.yaml, HouseExpo *.json)\n"
@@ -52,6 +53,10 @@ const char* const kUsage =
     "  --relocalisation-poses N  after each exploration, load its saved map in a new run and\n"
     "                      relocalise at the world's N fixed poses (default 50; 0: off)\n"
     "  --retry-errors      run again episodes recorded as errors (default: keep them)\n"
+    "  --faults FILE       the set once without faults (DIR/none/) and once with each fault line\n"
+    "                      of FILE (\"NAME KEY=VALUE...\", DIR/NAME/; tools/sae-eval/faults.txt),\n"
+    "                      then DIR/faults.md: success with and without each fault; with\n"
+    "                      --report, only the table again\n"
     "Exit status: 0 when every episode ran (failures included), 2 when some are errors (a\n"
     "--worlds folder that cannot be read is one), 1 on bad arguments or no world at all.\n";
 
@@ -68,6 +73,7 @@ struct Arguments {
   std::string sim;
   std::vector<std::string> settings;
   bool retry_errors = false;
+  std::string faults;  // --faults FILE
   std::size_t relocalise_poses = 50;
   bool merge = false;
   bool report_only = false;
@@ -155,6 +161,9 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       std::uint64_t n = 0;
       if (!parse_u64(need(), n) || n > 10000) return missing("a pose count in [0, 10000]");
       a.relocalise_poses = static_cast<std::size_t>(n);
+    } else if (flag == "--faults") {
+      a.faults = need();
+      if (a.faults.empty()) return missing("a fault file");
     } else if (flag == "--retry-errors") {
       a.retry_errors = true;
     } else if (flag == "--merge") {
@@ -438,60 +447,9 @@ int report(const Arguments& a, const std::vector<std::string>& notes_in, const s
   return agg.errors.empty() && world_errors == 0 ? 0 : 2;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  Arguments a;
-  Status s = parse_arguments(argc, argv, a);
-  if (!s) {
-    std::fprintf(stderr, "sae-eval: %s\n%s", s.message().c_str(), kUsage);
-    return 1;
-  }
-  std::string command = "sae-eval";
-  for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
-  std::error_code ec;
-  std::filesystem::create_directories(a.out, ec);
-  if (ec) {
-    std::fprintf(stderr, "sae-eval: %s: cannot create (%s)\n", a.out.c_str(), ec.message().c_str());
-    return 1;
-  }
-  if (a.report_only) return report(a, {}, "");
-  if (a.merge) {
-    // Every shard's records, latest per episode, into one results.jsonl.
-    std::vector<std::string> notes;
-    std::map<std::string, std::string> lines;
-    std::vector<std::string> order;
-    for (const std::string& dir : a.merge_dirs) {
-      std::ifstream in(dir + "/results.jsonl");
-      if (!in) {
-        notes.push_back(dir + "/results.jsonl: cannot open (shard left out)");
-        continue;
-      }
-      std::string line;
-      for (std::size_t n = 1; std::getline(in, line); ++n) {
-        EpisodeResult r;
-        const Status p =
-            parse_result_line(line, dir + "/results.jsonl line " + std::to_string(n), r);
-        if (!p) {
-          if (line.find_first_not_of(" \t\r") != std::string::npos) notes.push_back(p.message());
-          continue;
-        }
-        if (lines.find(r.key()) == lines.end()) order.push_back(r.key());
-        lines[r.key()] = line;
-      }
-    }
-    std::ofstream out(a.out + "/results.jsonl", std::ios::trunc);
-    for (const std::string& k : order) out << lines[k] << "\n";
-    out.close();
-    if (!out) {
-      std::fprintf(stderr, "sae-eval: %s/results.jsonl: cannot write\n", a.out.c_str());
-      return 1;
-    }
-    for (const std::string& n : notes) std::fprintf(stderr, "sae-eval: %s\n", n.c_str());
-    return report(a, notes, command);
-  }
-
-  if (a.sim.empty()) a.sim = self_dir(argv[0]) + "/sae-sim";
+// The eval set of `a` into a.out (the whole run of sae-eval without --faults).
+int run_eval(const Arguments& a, const std::string& command) {
+  Status s;
   if (::access(a.sim.c_str(), X_OK) != 0) {
     std::fprintf(stderr, "sae-eval: %s: not an executable sae-sim (use --sim PATH)\n",
                  a.sim.c_str());
@@ -584,4 +542,108 @@ int main(int argc, char** argv) {
     return 130;
   }
   return report(a, notes, command, world_errors);
+}
+
+// --faults FILE: the set without faults, then with each fault, each in its own folder; the table.
+int run_fault_sweep(const Arguments& a, const std::string& command) {
+  std::vector<FaultSet> sets;
+  const Status read = read_fault_sets(a.faults, sets);
+  if (!read) {
+    std::fprintf(stderr, "sae-eval: --faults %s\n", read.message().c_str());
+    return 1;
+  }
+  sets.insert(sets.begin(), FaultSet{"none", {}});
+  int status = 0;
+  std::vector<FaultRow> rows;
+  for (const FaultSet& set : sets) {
+    Arguments b = a;
+    b.out = a.out + "/" + set.name;
+    b.settings.insert(b.settings.end(), set.settings.begin(), set.settings.end());
+    if (!a.report_only) {
+      std::error_code ec;
+      std::filesystem::create_directories(b.out, ec);
+      std::fprintf(stderr, "[sae-eval] fault set %s\n", set.name.c_str());
+      const int code = run_eval(b, command + " (fault set " + set.name + ")");
+      if (g_interrupted) return 130;
+      if (code == 1) return 1;
+      if (code != 0) status = code;
+    }
+    std::vector<EpisodeResult> results;
+    std::vector<std::string> warnings;
+    const Status r = read_results(b.out + "/results.jsonl", results, warnings);
+    if (!r) {
+      std::fprintf(stderr, "sae-eval: %s\n", r.message().c_str());
+      return 1;
+    }
+    rows.push_back(fault_row(set.name, results, SuccessRule{}));
+  }
+  const std::string table = "# Fault sweep\n\n`" + command + "`\n\n" + fault_table(rows, 5.0);
+  std::ofstream out(a.out + "/faults.md", std::ios::trunc);
+  out << table;
+  out.close();
+  if (!out) {
+    std::fprintf(stderr, "sae-eval: %s/faults.md: cannot write\n", a.out.c_str());
+    return 1;
+  }
+  std::fputs(table.c_str(), stdout);
+  return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Arguments a;
+  Status s = parse_arguments(argc, argv, a);
+  if (!s) {
+    std::fprintf(stderr, "sae-eval: %s\n%s", s.message().c_str(), kUsage);
+    return 1;
+  }
+  std::string command = "sae-eval";
+  for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (ec) {
+    std::fprintf(stderr, "sae-eval: %s: cannot create (%s)\n", a.out.c_str(), ec.message().c_str());
+    return 1;
+  }
+  if (a.report_only && !a.faults.empty()) return run_fault_sweep(a, command);
+  if (a.report_only) return report(a, {}, "");
+  if (a.merge) {
+    // Every shard's records, latest per episode, into one results.jsonl.
+    std::vector<std::string> notes;
+    std::map<std::string, std::string> lines;
+    std::vector<std::string> order;
+    for (const std::string& dir : a.merge_dirs) {
+      std::ifstream in(dir + "/results.jsonl");
+      if (!in) {
+        notes.push_back(dir + "/results.jsonl: cannot open (shard left out)");
+        continue;
+      }
+      std::string line;
+      for (std::size_t n = 1; std::getline(in, line); ++n) {
+        EpisodeResult r;
+        const Status p =
+            parse_result_line(line, dir + "/results.jsonl line " + std::to_string(n), r);
+        if (!p) {
+          if (line.find_first_not_of(" \t\r") != std::string::npos) notes.push_back(p.message());
+          continue;
+        }
+        if (lines.find(r.key()) == lines.end()) order.push_back(r.key());
+        lines[r.key()] = line;
+      }
+    }
+    std::ofstream out(a.out + "/results.jsonl", std::ios::trunc);
+    for (const std::string& k : order) out << lines[k] << "\n";
+    out.close();
+    if (!out) {
+      std::fprintf(stderr, "sae-eval: %s/results.jsonl: cannot write\n", a.out.c_str());
+      return 1;
+    }
+    for (const std::string& n : notes) std::fprintf(stderr, "sae-eval: %s\n", n.c_str());
+    return report(a, notes, command);
+  }
+
+  if (a.sim.empty()) a.sim = self_dir(argv[0]) + "/sae-sim";
+  if (a.faults.empty()) return run_eval(a, command);
+  return run_fault_sweep(a, command);
 }
