@@ -15,6 +15,7 @@ Status DeadReckoningOptions::validate() const {
   report.require_range("gyro_full_scale_rad_s", gyro_full_scale_rad_s, 0.0, 1000.0, "rad/s");
   report.require_range("wheel_slip_turn_rad", wheel_slip_turn_rad, 0.0, 10.0, "rad");
   report.require(wheel_slip_updates >= 1, "wheel_slip_updates must be >= 1");
+  report.require_range("max_gyro_gap_s", max_gyro_gap_s, 0.0, 10.0, "s");
   report.require_range("stationary_settle_s", stationary_settle_s, 0.0, 60.0, "s");
   report.require_range("stationary_min_s", stationary_min_s, 0.0, 600.0, "s");
   return report.status();
@@ -29,17 +30,23 @@ Status DeadReckoning::configure(const DeadReckoningOptions& options) {
   return Status::ok();
 }
 
+bool DeadReckoning::gyro_saturated(double rate) const {
+  return options_.gyro_full_scale_rad_s > 0.0 && std::fabs(rate) >= options_.gyro_full_scale_rad_s;
+}
+bool DeadReckoning::gyro_sample_bad(double rate) const {
+  return !std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s ||
+         gyro_saturated(rate);
+}
+
 bool DeadReckoning::calibrate(const hal::ImuSample* samples, std::size_t count) {
   if (calibrated_) return true;
   for (std::size_t i = 0; i < count; ++i) {
     const double rate = samples[i].gyro_rad_s[2];
     // Faulty samples (non-finite, implausible, at the rail) would bias the estimate for the
     // whole run.
-    const bool saturated =
-        options_.gyro_full_scale_rad_s > 0.0 && std::fabs(rate) >= options_.gyro_full_scale_rad_s;
-    if (!std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s || saturated) {
+    if (gyro_sample_bad(rate)) {
       ++gyro_samples_rejected_;
-      if (saturated) ++gyro_samples_saturated_;
+      if (gyro_saturated(rate)) ++gyro_samples_saturated_;
       continue;
     }
     if (calibration_start_ns_ < 0) calibration_start_ns_ = samples[i].stamp_ns;
@@ -70,7 +77,7 @@ void DeadReckoning::update_bias(const hal::WheelOdometry& odometry, bool station
   const hal::TimeNs settled_ns =
       stationary_since_ns_ + hal::from_seconds(options_.stationary_settle_s);
   for (std::size_t i = 0; i < count; ++i) {
-    if (samples[i].stamp_ns < settled_ns) continue;
+    if (samples[i].stamp_ns < settled_ns || gyro_sample_bad(samples[i].gyro_rad_s[2])) continue;
     if (stationary_first_sample_ns_ < 0) stationary_first_sample_ns_ = samples[i].stamp_ns;
     stationary_sum_ += samples[i].gyro_rad_s[2];
     ++stationary_count_;
@@ -89,28 +96,30 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
   DeadReckoningHealth health = DeadReckoningHealth::ok;
   // Heading change from the gyro over this batch (rectangle rule on each sample interval).
   double gyro_turn = 0.0;
-  bool gyro_ok = count > 0;
+  // A bad sample (non-finite, implausible, at the rail) is skipped and the next good one spans
+  // its interval, so a lone spike costs nothing; a gap longer than max_gyro_gap_s is not bridged
+  // and the batch's heading comes from the encoders.
+  std::size_t good = 0;
+  bool long_gap = false;
   double gyro_dt = 0.0;
-  const double rail = options_.gyro_full_scale_rad_s;
   for (std::size_t i = 0; i < count; ++i) {
     const double rate = samples[i].gyro_rad_s[2];
-    const bool saturated = rail > 0.0 && std::fabs(rate) >= rail;
-    if (!std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s || saturated) {
-      // The batch's heading comes from the encoders; the bad sample is counted and skipped.
-      gyro_ok = false;
+    if (gyro_sample_bad(rate)) {
       health = DeadReckoningHealth::gyro_fault;
       ++gyro_samples_rejected_;
-      if (saturated) ++gyro_samples_saturated_;
-      if (samples[i].stamp_ns > last_gyro_stamp_ns_) last_gyro_stamp_ns_ = samples[i].stamp_ns;
+      if (gyro_saturated(rate)) ++gyro_samples_saturated_;
       continue;
     }
+    ++good;
     if (last_gyro_stamp_ns_ >= 0 && samples[i].stamp_ns > last_gyro_stamp_ns_) {
       const double dt = hal::to_seconds(samples[i].stamp_ns - last_gyro_stamp_ns_);
+      if (dt > options_.max_gyro_gap_s) long_gap = true;
       gyro_turn += (rate - gyro_bias_rad_s_) * dt;
       gyro_dt += dt;
     }
     last_gyro_stamp_ns_ = samples[i].stamp_ns;
   }
+  const bool gyro_ok = good > 0 && !long_gap;
 
   double step_m = 0.0;
   double raw_step_m = 0.0;

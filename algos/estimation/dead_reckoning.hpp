@@ -22,6 +22,10 @@ struct DeadReckoningOptions {
   // The gyro's full scale (the engine sets it from hal::ImuInfo; 0: unknown): a reading at the
   // rail is saturated and rejected like a fault, since the true rate may be anything beyond it.
   double gyro_full_scale_rad_s = 0.0;
+  // A rejected sample's interval is bridged by the next good sample's rate when the gap is at
+  // most this long (a lone spike at 100 Hz leaves 0.02 s); a longer gap (a saturated or silent
+  // spell) gives the batch's heading to the encoders.
+  double max_gyro_gap_s = 0.05;
   // A wheel slips (or its encoder stalls) when the encoders' turn over an update differs from
   // the gyro's by more than wheel_slip_turn_rad (0: never checked) in wheel_slip_updates updates
   // in a row. A real turn agrees within about 1.5 % (track width and wheel scales), gyro noise
@@ -83,6 +87,8 @@ class DeadReckoning {
   double angular_velocity_rad_s() const { return angular_velocity_rad_s_; }
 
  private:
+  bool gyro_saturated(double rate) const;
+  bool gyro_sample_bad(double rate) const;  // non-finite, implausible or saturated
   void update_bias(const hal::WheelOdometry& odometry, bool stationary,
                    const hal::ImuSample* samples, std::size_t count);
 
