@@ -25,6 +25,9 @@ Status EngineOptions::validate() const {
   report.require_range("engine.finish_timeout_s", finish_timeout_s, 0.0, 3600.0, "s");
   report.require_range("engine.zero_velocity_period_s", zero_velocity_period_s, 0.0, 86400.0, "s");
   report.require_range("engine.zero_velocity_hold_max_s", zero_velocity_hold_max_s, 0.1, 60.0, "s");
+  report.require_range("engine.sensor_watchdog_s", sensor_watchdog_s, 0.0, 3600.0, "s");
+  report.require_range("engine.depth_max_range_reject_fraction", depth_max_range_reject_fraction,
+                       0.01, 1.0, "");
   Status s = report.status();
   if (!s) return s;
   for (const Status& module :
@@ -59,6 +62,9 @@ const Key kKeys[] = {
     {"engine.finish_timeout_s", Kind::real, SAE_REAL(finish_timeout_s), nullptr},
     {"engine.zero_velocity_period_s", Kind::real, SAE_REAL(zero_velocity_period_s), nullptr},
     {"engine.zero_velocity_hold_max_s", Kind::real, SAE_REAL(zero_velocity_hold_max_s), nullptr},
+    {"engine.sensor_watchdog_s", Kind::real, SAE_REAL(sensor_watchdog_s), nullptr},
+    {"engine.depth_max_range_reject_fraction", Kind::real,
+     SAE_REAL(depth_max_range_reject_fraction), nullptr},
     {"map.resolution_m", Kind::real, SAE_REAL(map.resolution_m), nullptr},
     {"map.width_m", Kind::real, SAE_REAL(map.width_m), nullptr},
     {"map.height_m", Kind::real, SAE_REAL(map.height_m), nullptr},
@@ -102,6 +108,8 @@ const Key kKeys[] = {
     {"visual.cull_from_fraction", Kind::real, SAE_REAL(visual.cull_from_fraction), nullptr},
     {"visual.cull_max_hamming", Kind::count, nullptr, SAE_COUNT(visual.cull_max_hamming)},
     {"visual.min_path_separation_m", Kind::real, SAE_REAL(visual.min_path_separation_m), nullptr},
+    {"visual.test_wrong_candidate_fraction", Kind::real,
+     SAE_REAL(visual.test_wrong_candidate_fraction), nullptr},
     {"visual.max_verifications", Kind::count, nullptr, SAE_COUNT(visual.max_verifications)},
     {"visual.consistency_chi2", Kind::real, SAE_REAL(visual.consistency_chi2), nullptr},
     {"visual.keyframes_between_closures", Kind::count, nullptr,
@@ -147,6 +155,10 @@ const Key kKeys[] = {
     {"motion.unobserved_margin_m", Kind::real, SAE_REAL(motion.unobserved_margin_m), nullptr},
     {"motion.lookahead_m", Kind::real, SAE_REAL(motion.lookahead_m), nullptr},
     {"odometry.wheel_base_m", Kind::real, SAE_REAL(dead_reckoning.wheel_base_m), nullptr},
+    {"odometry.wheel_slip_turn_rad", Kind::real, SAE_REAL(dead_reckoning.wheel_slip_turn_rad),
+     nullptr},
+    {"odometry.wheel_slip_updates", Kind::count, nullptr,
+     SAE_COUNT(dead_reckoning.wheel_slip_updates)},
     {"odometry.gyro_calibration_s", Kind::real, SAE_REAL(dead_reckoning.gyro_calibration_s),
      nullptr},
     {"odometry_calibration.enabled", Kind::flag, SAE_FLAG(odometry_calibration.enabled)},

@@ -12,6 +12,10 @@ Status DeadReckoningOptions::validate() const {
   report.require_range("gyro_calibration_s", gyro_calibration_s, 0.0, 60.0, "s");
   report.require_range("max_wheel_step_m", max_wheel_step_m, 0.01, 10.0, "m");
   report.require_range("max_gyro_rate_rad_s", max_gyro_rate_rad_s, 0.1, 100.0, "rad/s");
+  report.require_range("gyro_full_scale_rad_s", gyro_full_scale_rad_s, 0.0, 1000.0, "rad/s");
+  report.require_range("wheel_slip_turn_rad", wheel_slip_turn_rad, 0.0, 10.0, "rad");
+  report.require(wheel_slip_updates >= 1, "wheel_slip_updates must be >= 1");
+  report.require_range("max_gyro_gap_s", max_gyro_gap_s, 0.0, 10.0, "s");
   report.require_range("stationary_settle_s", stationary_settle_s, 0.0, 60.0, "s");
   report.require_range("stationary_min_s", stationary_min_s, 0.0, 600.0, "s");
   return report.status();
@@ -26,11 +30,25 @@ Status DeadReckoning::configure(const DeadReckoningOptions& options) {
   return Status::ok();
 }
 
+bool DeadReckoning::gyro_saturated(double rate) const {
+  return options_.gyro_full_scale_rad_s > 0.0 && std::fabs(rate) >= options_.gyro_full_scale_rad_s;
+}
+bool DeadReckoning::gyro_sample_bad(double rate) const {
+  return !std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s ||
+         gyro_saturated(rate);
+}
+
 bool DeadReckoning::calibrate(const hal::ImuSample* samples, std::size_t count) {
   if (calibrated_) return true;
   for (std::size_t i = 0; i < count; ++i) {
     const double rate = samples[i].gyro_rad_s[2];
-    if (!std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s) continue;
+    // Faulty samples (non-finite, implausible, at the rail) would bias the estimate for the
+    // whole run.
+    if (gyro_sample_bad(rate)) {
+      ++gyro_samples_rejected_;
+      if (gyro_saturated(rate)) ++gyro_samples_saturated_;
+      continue;
+    }
     if (calibration_start_ns_ < 0) calibration_start_ns_ = samples[i].stamp_ns;
     calibration_sum_ += rate;
     ++calibration_count_;
@@ -59,7 +77,7 @@ void DeadReckoning::update_bias(const hal::WheelOdometry& odometry, bool station
   const hal::TimeNs settled_ns =
       stationary_since_ns_ + hal::from_seconds(options_.stationary_settle_s);
   for (std::size_t i = 0; i < count; ++i) {
-    if (samples[i].stamp_ns < settled_ns) continue;
+    if (samples[i].stamp_ns < settled_ns || gyro_sample_bad(samples[i].gyro_rad_s[2])) continue;
     if (stationary_first_sample_ns_ < 0) stationary_first_sample_ns_ = samples[i].stamp_ns;
     stationary_sum_ += samples[i].gyro_rad_s[2];
     ++stationary_count_;
@@ -78,22 +96,30 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
   DeadReckoningHealth health = DeadReckoningHealth::ok;
   // Heading change from the gyro over this batch (rectangle rule on each sample interval).
   double gyro_turn = 0.0;
-  bool gyro_ok = count > 0;
+  // A bad sample (non-finite, implausible, at the rail) is skipped and the next good one spans
+  // its interval, so a lone spike costs nothing; a gap longer than max_gyro_gap_s is not bridged
+  // and the batch's heading comes from the encoders.
+  std::size_t good = 0;
+  bool long_gap = false;
   double gyro_dt = 0.0;
   for (std::size_t i = 0; i < count; ++i) {
     const double rate = samples[i].gyro_rad_s[2];
-    if (!std::isfinite(rate) || std::fabs(rate) > options_.max_gyro_rate_rad_s) {
-      gyro_ok = false;
+    if (gyro_sample_bad(rate)) {
       health = DeadReckoningHealth::gyro_fault;
-      break;
+      ++gyro_samples_rejected_;
+      if (gyro_saturated(rate)) ++gyro_samples_saturated_;
+      continue;
     }
+    ++good;
     if (last_gyro_stamp_ns_ >= 0 && samples[i].stamp_ns > last_gyro_stamp_ns_) {
       const double dt = hal::to_seconds(samples[i].stamp_ns - last_gyro_stamp_ns_);
+      if (dt > options_.max_gyro_gap_s) long_gap = true;
       gyro_turn += (rate - gyro_bias_rad_s_) * dt;
       gyro_dt += dt;
     }
     last_gyro_stamp_ns_ = samples[i].stamp_ns;
   }
+  const bool gyro_ok = good > 0 && !long_gap;
 
   double step_m = 0.0;
   double raw_step_m = 0.0;
@@ -128,6 +154,22 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
                   raw_step_m == 0.0 && raw_encoder_turn == 0.0,
               gyro_ok ? samples : nullptr, gyro_ok ? count : 0);
   const double turn = gyro_ok ? gyro_turn / calibration_.gyro_scale : encoder_turn;
+  const bool disagrees = gyro_ok && odometry_dt > 0.0 && options_.wheel_slip_turn_rad > 0.0 &&
+                         std::fabs(encoder_turn - turn) > options_.wheel_slip_turn_rad;
+  if (gyro_ok && odometry_dt > 0.0) slip_updates_in_row_ = disagrees ? slip_updates_in_row_ + 1 : 0;
+  if (disagrees && slip_updates_in_row_ >= options_.wheel_slip_updates) {
+    // One wheel keeps disagreeing with the gyro. Either wheel with the gyro's turn gives a
+    // translation; take the smaller (a slipping wheel over-counts; a stalled encoder then
+    // under-reads).
+    ++wheel_slips_;
+    const double track_m = options_.wheel_base_m * calibration_.track_width_scale;
+    const double left_m = step_m - 0.5 * encoder_turn * track_m;
+    const double right_m = step_m + 0.5 * encoder_turn * track_m;
+    const double step_from_left = left_m + 0.5 * turn * track_m;
+    const double step_from_right = right_m - 0.5 * turn * track_m;
+    step_m =
+        std::fabs(step_from_left) < std::fabs(step_from_right) ? step_from_left : step_from_right;
+  }
   // Midpoint heading: exact for constant curvature to second order.
   const double mid_yaw = pose_.yaw + 0.5 * turn;
   const CosSin heading = cos_sin(mid_yaw);

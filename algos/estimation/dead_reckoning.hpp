@@ -19,6 +19,23 @@ struct DeadReckoningOptions {
   double gyro_calibration_s = 1.0;    // stationary time averaged for the gyro bias (0: none)
   double max_wheel_step_m = 0.5;      // a larger encoder jump in one update is a fault
   double max_gyro_rate_rad_s = 10.0;  // a larger gyro reading is a fault
+  // The gyro's full scale (the engine sets it from hal::ImuInfo; 0: unknown): a reading at the
+  // rail is saturated and rejected like a fault, since the true rate may be anything beyond it.
+  double gyro_full_scale_rad_s = 0.0;
+  // A rejected sample's interval is bridged by the next good sample's rate when the gap is at
+  // most this long (a lone spike at 100 Hz leaves 0.02 s); a longer gap (a saturated or silent
+  // spell) gives the batch's heading to the encoders.
+  double max_gyro_gap_s = 0.05;
+  // A wheel slips (or its encoder stalls) when the encoders' turn over an update differs from
+  // the gyro's by more than wheel_slip_turn_rad (0: never checked) in wheel_slip_updates updates
+  // in a row. A real turn agrees within about 1.5 % (track width and wheel scales), gyro noise
+  // adds ~1e-3 rad a tick and the two sensors' sample times differ by up to 10 ms (0.01 rad at
+  // 1 rad/s); single-tick disagreements above 0.02 rad did occur in fault-free runs (3 in the
+  // default SAE mission), none three in a row. A wheel counting 1.5 x at 0.3 m/s gives 0.065 rad
+  // per 0.1 s tick, a stalled one 0.13 rad. The update's translation is then taken from the
+  // wheel that agrees with the gyro and moved less (a slipping wheel over-counts).
+  double wheel_slip_turn_rad = 0.03;
+  std::size_t wheel_slip_updates = 3;
   // Zero-velocity updates: after the encoders have read no motion for stationary_settle_s (the
   // base has stopped rocking), the bias is re-estimated as the mean gyro rate of the stationary
   // samples once they span stationary_min_s. 0 disables.
@@ -60,11 +77,18 @@ class DeadReckoning {
   double raw_right_wheel_m() const { return last_odometry_.right_wheel_m; }
   double distance_m() const { return distance_m_; }
   double rotation_rad() const { return rotation_rad_; }
+  // Faults seen: gyro samples rejected (non-finite or beyond max_gyro_rate_rad_s), of them at the
+  // rail (saturated), and updates corrected for a wheel disagreeing with the gyro.
+  std::size_t gyro_samples_rejected() const { return gyro_samples_rejected_; }
+  std::size_t gyro_samples_saturated() const { return gyro_samples_saturated_; }
+  std::size_t wheel_slips() const { return wheel_slips_; }
   // Rates estimated over the last update.
   double linear_velocity_m_s() const { return linear_velocity_m_s_; }
   double angular_velocity_rad_s() const { return angular_velocity_rad_s_; }
 
  private:
+  bool gyro_saturated(double rate) const;
+  bool gyro_sample_bad(double rate) const;  // non-finite, implausible or saturated
   void update_bias(const hal::WheelOdometry& odometry, bool stationary,
                    const hal::ImuSample* samples, std::size_t count);
 
@@ -91,6 +115,10 @@ class DeadReckoning {
   double rotation_rad_ = 0.0;
   double linear_velocity_m_s_ = 0.0;
   double angular_velocity_rad_s_ = 0.0;
+  std::size_t gyro_samples_rejected_ = 0;
+  std::size_t gyro_samples_saturated_ = 0;
+  std::size_t wheel_slips_ = 0;
+  std::size_t slip_updates_in_row_ = 0;
 };
 
 }  // namespace sae::algos

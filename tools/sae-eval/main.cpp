@@ -32,6 +32,7 @@
 #include "tools/common/settings.hpp"
 #include "tools/common/version.hpp"
 #include "tools/sae-eval/episodes.hpp"
+#include "tools/sae-eval/fault_sweep.hpp"
 #include "tools/sae-eval/report.hpp"
 
 using namespace sae;
@@ -43,7 +44,7 @@ const char* const kUsage =
     "usage: sae-eval [--worlds DIR]... [--generate COUNT] [--seeds K] [--drift SCALE[,SCALE...]]\n"
     "                [--strategies fe,sae] [--duration-s S] [--episode-timeout-s S] [-j N]\n"
     "                [--shard I/N] [--sim PATH] [--set KEY=VALUE]... [--relocalisation-poses N]\n"
-    "                [--navigation-poses N] [--retry-errors] --out DIR\n"
+    "                [--navigation-poses N] [--retry-errors] [--faults FILE] --out DIR\n"
     "       sae-eval --merge --out DIR SHARD_DIR...   combine shards' results, then report\n"
     "       sae-eval --report --out DIR               report again from DIR/results.jsonl\n"
     "  --worlds DIR        every map under DIR (ROS map_server *.yaml, HouseExpo *.json)\n"
@@ -63,6 +64,10 @@ const char* const kUsage =
     "                      drive the world's N fixed poses in order, then home (sae-sim\n"
     "                      --strategy navigate; default 0: off)\n"
     "  --retry-errors      run again episodes recorded as errors (default: keep them)\n"
+    "  --faults FILE       the set once without faults (DIR/none/) and once with each fault line\n"
+    "                      of FILE (\"NAME KEY=VALUE...\", DIR/NAME/; tools/sae-eval/faults.txt),\n"
+    "                      then DIR/faults.md: success with and without each fault; with\n"
+    "                      --report, only the table again\n"
     "  --version           the version and the source tree it was built from\n"
     "Exit status: 0 every episode ran (failed missions included), 1 some episodes are errors\n"
     "(crashed, hung, refused by sae-sim; listed in the report), 2 refused before any episode:\n"
@@ -83,6 +88,7 @@ struct Arguments {
   std::string sim;
   std::vector<std::string> settings;
   bool retry_errors = false;
+  std::string faults;  // --faults FILE
   std::size_t relocalise_poses = 50;
   std::size_t navigate_poses = 0;
   bool merge = false;
@@ -172,6 +178,9 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       std::uint64_t n = 0;
       if (!parse_u64(need(), n) || n > 10000) return missing("a pose count in [0, 10000]");
       a.relocalise_poses = static_cast<std::size_t>(n);
+    } else if (flag == "--faults") {
+      a.faults = need();
+      if (a.faults.empty()) return missing("a fault file");
     } else if (flag == "--navigation-poses") {
       std::uint64_t n = 0;
       if (!parse_u64(need(), n) || n > 1000) return missing("a pose count in [0, 1000]");
@@ -494,80 +503,9 @@ int report(const Arguments& a, const std::vector<std::string>& notes_in, const s
   return agg.errors.empty() && world_errors == 0 ? tools::kExitOk : tools::kExitFailed;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  Arguments a;
-  Status s = parse_arguments(argc, argv, a);
-  if (!s) {
-    std::fprintf(stderr, "sae-eval: %s\n%s", s.message().c_str(), kUsage);
-    return tools::kExitBadInput;
-  }
-  a.identity = {tools::version_text(),
-                identity_settings(a.duration_s, a.relocalise_poses, a.settings)};
-  std::string command = "sae-eval";
-  for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
-  s = tools::prepare_output_folder(a.out, "--out");
-  if (!s) {
-    std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
-    return tools::kExitRunError;
-  }
-  if (a.report_only) return report(a, {}, "");
-  if (a.merge) {
-    // Every shard's records, latest per episode, into one results.jsonl.
-    std::vector<std::string> notes;
-    std::map<std::string, std::string> lines;
-    std::vector<std::string> order;
-    std::optional<RunIdentity> merge_identity;
-    std::string merge_identity_where;
-    for (const std::string& dir : a.merge_dirs) {
-      // A shard left out, or one made by another build or with other settings, would make the
-      // merged figures silently wrong: refused before anything is written.
-      const Status readable = check_input_file(dir + "/results.jsonl", std::uint64_t{4} << 30);
-      std::ifstream in(dir + "/results.jsonl");
-      if (!readable || !in) {
-        std::fprintf(stderr, "sae-eval: --merge: %s\n",
-                     (readable ? Status::error(dir + "/results.jsonl: cannot open") : readable)
-                         .message()
-                         .c_str());
-        return tools::kExitBadInput;
-      }
-      std::string line;
-      for (std::size_t n = 1; std::getline(in, line); ++n) {
-        EpisodeResult r;
-        const std::string where = dir + "/results.jsonl line " + std::to_string(n);
-        const Status p = parse_result_line(line, where, r);
-        if (!p) {
-          if (line.find_first_not_of(" \t\r") != std::string::npos) notes.push_back(p.message());
-          continue;
-        }
-        if (r.has_identity && !merge_identity) {
-          merge_identity = r.identity;
-          merge_identity_where = where;
-        }
-        const Status same =
-            merge_identity ? check_identity(*merge_identity, r, where) : Status::ok();
-        if (!same) {
-          std::fprintf(stderr, "sae-eval: --merge: %s (%s has the other)\n", same.message().c_str(),
-                       merge_identity_where.c_str());
-          return tools::kExitBadInput;
-        }
-        if (lines.find(r.key()) == lines.end()) order.push_back(r.key());
-        lines[r.key()] = line;
-      }
-    }
-    std::ofstream out(a.out + "/results.jsonl", std::ios::trunc);
-    for (const std::string& k : order) out << lines[k] << "\n";
-    out.close();
-    if (!out) {
-      std::fprintf(stderr, "sae-eval: %s/results.jsonl: cannot write\n", a.out.c_str());
-      return tools::kExitRunError;
-    }
-    for (const std::string& n : notes) std::fprintf(stderr, "sae-eval: %s\n", n.c_str());
-    return report(a, notes, command);
-  }
-
-  if (a.sim.empty()) a.sim = self_dir(argv[0]) + "/sae-sim";
+// The eval set of `a` into a.out (the whole run of sae-eval, once per fault set with --faults).
+int run_eval(const Arguments& a, const std::string& command) {
+  Status s;
   std::error_code regular;
   if (!std::filesystem::is_regular_file(a.sim, regular) || ::access(a.sim.c_str(), X_OK) != 0) {
     std::fprintf(stderr, "sae-eval: %s: not an executable sae-sim (use --sim PATH)\n",
@@ -679,4 +617,133 @@ int main(int argc, char** argv) {
     return tools::kExitInterruptedBase + SIGINT;
   }
   return report(a, notes, command, world_errors);
+}
+
+// --faults FILE: the set without faults, then with each fault, each in its own folder; the table.
+int run_fault_sweep(const Arguments& a, const std::string& command) {
+  std::vector<FaultSet> sets;
+  const Status read = read_fault_sets(a.faults, sets);
+  if (!read) {
+    std::fprintf(stderr, "sae-eval: --faults %s\n", read.message().c_str());
+    return tools::kExitBadInput;
+  }
+  sets.insert(sets.begin(), FaultSet{"none", {}});
+  int status = tools::kExitOk;
+  std::vector<FaultRow> rows;
+  for (const FaultSet& set : sets) {
+    Arguments b = a;
+    b.out = a.out + "/" + set.name;
+    b.settings.insert(b.settings.end(), set.settings.begin(), set.settings.end());
+    b.identity = {tools::version_text(),
+                  identity_settings(b.duration_s, b.relocalise_poses, b.settings)};
+    if (!a.report_only) {
+      const Status folder = tools::prepare_output_folder(b.out, "--out");
+      if (!folder) {
+        std::fprintf(stderr, "sae-eval: %s\n", folder.message().c_str());
+        return tools::kExitRunError;
+      }
+      std::fprintf(stderr, "[sae-eval] fault set %s\n", set.name.c_str());
+      const int code = run_eval(b, command + " (fault set " + set.name + ")");
+      if (g_interrupted) return code;
+      if (code == tools::kExitBadInput || code == tools::kExitRunError) return code;
+      if (code != tools::kExitOk) status = code;
+    }
+    std::vector<EpisodeResult> results;
+    std::vector<std::string> warnings;
+    const Status r = read_results(b.out + "/results.jsonl", results, warnings);
+    if (!r) {
+      std::fprintf(stderr, "sae-eval: %s\n", r.message().c_str());
+      return tools::kExitBadInput;
+    }
+    rows.push_back(fault_row(set.name, results, SuccessRule{}));
+  }
+  const std::string table = "# Fault sweep\n\n`" + command + "`\n\n" + fault_table(rows, 5.0);
+  std::ofstream out(a.out + "/faults.md", std::ios::trunc);
+  out << table;
+  out.close();
+  if (!out) {
+    std::fprintf(stderr, "sae-eval: %s/faults.md: cannot write\n", a.out.c_str());
+    return tools::kExitRunError;
+  }
+  std::fputs(table.c_str(), stdout);
+  return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Arguments a;
+  Status s = parse_arguments(argc, argv, a);
+  if (!s) {
+    std::fprintf(stderr, "sae-eval: %s\n%s", s.message().c_str(), kUsage);
+    return tools::kExitBadInput;
+  }
+  a.identity = {tools::version_text(),
+                identity_settings(a.duration_s, a.relocalise_poses, a.settings)};
+  std::string command = "sae-eval";
+  for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+  s = tools::prepare_output_folder(a.out, "--out");
+  if (!s) {
+    std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
+    return tools::kExitRunError;
+  }
+  if (a.report_only && !a.faults.empty()) return run_fault_sweep(a, command);
+  if (a.report_only) return report(a, {}, "");
+  if (a.merge) {
+    // Every shard's records, latest per episode, into one results.jsonl.
+    std::vector<std::string> notes;
+    std::map<std::string, std::string> lines;
+    std::vector<std::string> order;
+    std::optional<RunIdentity> merge_identity;
+    std::string merge_identity_where;
+    for (const std::string& dir : a.merge_dirs) {
+      // A shard left out, or one made by another build or with other settings, would make the
+      // merged figures silently wrong: refused before anything is written.
+      const Status readable = check_input_file(dir + "/results.jsonl", std::uint64_t{4} << 30);
+      std::ifstream in(dir + "/results.jsonl");
+      if (!readable || !in) {
+        std::fprintf(stderr, "sae-eval: --merge: %s\n",
+                     (readable ? Status::error(dir + "/results.jsonl: cannot open") : readable)
+                         .message()
+                         .c_str());
+        return tools::kExitBadInput;
+      }
+      std::string line;
+      for (std::size_t n = 1; std::getline(in, line); ++n) {
+        EpisodeResult r;
+        const std::string where = dir + "/results.jsonl line " + std::to_string(n);
+        const Status p = parse_result_line(line, where, r);
+        if (!p) {
+          if (line.find_first_not_of(" \t\r") != std::string::npos) notes.push_back(p.message());
+          continue;
+        }
+        if (r.has_identity && !merge_identity) {
+          merge_identity = r.identity;
+          merge_identity_where = where;
+        }
+        const Status same =
+            merge_identity ? check_identity(*merge_identity, r, where) : Status::ok();
+        if (!same) {
+          std::fprintf(stderr, "sae-eval: --merge: %s (%s has the other)\n", same.message().c_str(),
+                       merge_identity_where.c_str());
+          return tools::kExitBadInput;
+        }
+        if (lines.find(r.key()) == lines.end()) order.push_back(r.key());
+        lines[r.key()] = line;
+      }
+    }
+    std::ofstream out(a.out + "/results.jsonl", std::ios::trunc);
+    for (const std::string& k : order) out << lines[k] << "\n";
+    out.close();
+    if (!out) {
+      std::fprintf(stderr, "sae-eval: %s/results.jsonl: cannot write\n", a.out.c_str());
+      return tools::kExitRunError;
+    }
+    for (const std::string& n : notes) std::fprintf(stderr, "sae-eval: %s\n", n.c_str());
+    return report(a, notes, command);
+  }
+
+  if (a.sim.empty()) a.sim = self_dir(argv[0]) + "/sae-sim";
+  if (a.faults.empty()) return run_eval(a, command);
+  return run_fault_sweep(a, command);
 }
