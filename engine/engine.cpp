@@ -297,7 +297,7 @@ void Engine::apply_relocalisation(const RelocalisationEvent& event) {
   pose_map_ = map_from_odometry.compose(dead_reckoning_.pose());
   keyframes_[event.keyframe].pose = event.pose;
   ++relocalisation_corrections_;
-  last_relocalisation_jump_m_ = std::hypot(pose_map_.x - before.x, pose_map_.y - before.y);
+  last_relocalisation_jump_m_ = length(pose_map_.x - before.x, pose_map_.y - before.y);
 }
 
 void Engine::set_uncertainty_reference(std::uint32_t keyframe_id) {
@@ -398,7 +398,7 @@ bool Engine::depth_frame_usable() {
   const double pixels = static_cast<double>(depth_frame_.depth_m.size());
   if (returns == 0 && last_mid_returns_ >= 0.2 * pixels) {
     const Pose2 moved = last_returns_pose_.between(pose_map_);
-    if (std::hypot(moved.x, moved.y) < 0.2 && std::fabs(moved.yaw) < 10.0 * kPi / 180.0) {
+    if (length(moved.x, moved.y) < 0.2 && std::fabs(moved.yaw) < 10.0 * kPi / 180.0) {
       ++counters_.depth_dropouts;
       return false;
     }

@@ -87,7 +87,7 @@ bool MapRelocaliser::begin(std::uint32_t keyframe, const algos::KeyframeFeatures
   candidate_scores_.clear();
   for (std::size_t slot = 0; slot < saved.size(); ++slot) {
     const Pose2& p = saved_poses[slot];
-    const double d = std::hypot(p.x - predicted.x, p.y - predicted.y);
+    const double d = length(p.x - predicted.x, p.y - predicted.y);
     const double dyaw = std::fabs(wrap_angle(p.yaw - predicted.yaw));
     if (d > options_.prior_radius_m || dyaw > options_.prior_max_yaw_rad) continue;
     const double score = d + dyaw;
@@ -169,7 +169,7 @@ std::uint64_t MapRelocaliser::step(const algos::FeatureStore& saved, const Pose2
     event.sigma_m = sigma_m;
     event.sigma_rad = sigma_rad;
     if (guided_ && !sweeping_ &&
-        std::hypot(event.pose.x - predicted_.x, event.pose.y - predicted_.y) >
+        length(event.pose.x - predicted_.x, event.pose.y - predicted_.y) >
             options_.prior_radius_m) {
       ++counters_.rejected_far_from_prior;
       usable = false;

@@ -412,7 +412,7 @@ Reply NavigateMission::settle(const Event& e) {
   const bool home = goal_ >= goals_.size();
   const Point2 target = home ? Point2{0.0, 0.0} : goals_[goal_].position();
   const double tolerance_m = home ? options_.home_tolerance_m : options_.goal_tolerance_m;
-  const double off_m = std::hypot(input_->pose.x - target.x, input_->pose.y - target.y);
+  const double off_m = length(input_->pose.x - target.x, input_->pose.y - target.y);
   if (off_m > tolerance_m + options_.reapproach_margin_m &&
       reapproaches_ < options_.max_reapproaches) {
     ++reapproaches_;

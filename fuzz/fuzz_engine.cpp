@@ -244,6 +244,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.keyframes.capacity = 128;
   options.slam.max_edges = 512;
   options.visual.store_capacity_keyframes = 32;
+  options.visual.min_store_capacity_keyframes = 16;  // at most the store (64 by default)
   options.visual.enabled = (setup & 2u) != 0;
   options.zero_velocity_period_s = (setup & 4u) != 0 ? 5.0 : 0.0;
   fsm::SaeOptions sae_options;

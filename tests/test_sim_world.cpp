@@ -201,14 +201,18 @@ TEST_CASE("ROS map errors name the file and the line, byte or field") {
   message = load(yaml);
   CHECK(contains(message, "pixel 3 of 4 missing"));
 
-  // A header claiming 14000 x 14000 pixels with no raster behind it is refused before the raster
-  // is allocated (fuzz_world_loaders: 800 MB for a 20-byte file).
+  // A header claiming 3000 x 3000 pixels (within the world cell cap) with no raster behind it is
+  // refused before the raster is allocated (fuzz_world_loaders: 800 MB for a 20-byte file).
+  write_file(dir + "/bad.pgm", "P5\n3000 3000\n255\n\x01\x02");
+  message = load(yaml);
+  CHECK(contains(message, "needs 9000000 bytes"));
+  write_file(dir + "/bad.pgm", "P2\n3000 3000\n255\n1 2 3\n");
+  message = load(yaml);
+  CHECK(contains(message, "9000000 ASCII pixels cannot fit"));
+  // 14000 x 14000 is beyond the cap (16 M cells) whatever the file holds.
   write_file(dir + "/bad.pgm", "P5\n14000 14000\n255\n\x01\x02");
   message = load(yaml);
-  CHECK(contains(message, "needs 196000000 bytes"));
-  write_file(dir + "/bad.pgm", "P2\n14000 14000\n255\n1 2 3\n");
-  message = load(yaml);
-  CHECK(contains(message, "196000000 ASCII pixels cannot fit"));
+  CHECK(contains(message, "14000 x 14000 pixels is more than the 16000000 cells"));
 }
 
 TEST_CASE("ROS maps of the shared dataset load with the raster their PGM header declares") {
