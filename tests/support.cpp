@@ -1,6 +1,7 @@
 #include "tests/support.hpp"
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -64,7 +65,7 @@ std::string run_sae_sim_summary(const std::string& arguments, const std::string&
 }
 
 ToolRun run_tool(const std::string& command_line) {
-  const std::string log = temporary_dir("tool-run") + "/log.txt";
+  const std::string log = temporary_dir("tool-run-" + std::to_string(::getpid())) + "/log.txt";
   const int status = std::system((command_line + " > " + log + " 2>&1").c_str());
   ToolRun r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -73,6 +74,17 @@ ToolRun run_tool(const std::string& command_line) {
   ss << in.rdbuf();
   r.output = ss.str();
   return r;
+}
+
+ToolRun run_built_tool(const std::string& tool, const std::string& arguments) {
+  return run_tool(tools_dir() + "/" + tool + " " + arguments);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 void write_file(const std::string& path, const std::string& bytes) {

@@ -27,7 +27,13 @@ struct ToolRun {
   int exit_code = -1;  // -1 when the tool died of a signal (a crash is never a refusal)
   std::string output;
 };
+// The log goes to a folder of this process's own (its id in the name), so tests running at the
+// same time never share one.
 ToolRun run_tool(const std::string& command_line);
+// The same for one of the built tools: `<tools dir>/<tool> <arguments>`.
+ToolRun run_built_tool(const std::string& tool, const std::string& arguments);
+// The whole of a file ("" when it cannot be read).
+std::string read_file(const std::string& path);
 // Writes `bytes` to `path` (binary), replacing it.
 void write_file(const std::string& path, const std::string& bytes);
 // The number after "key": in a summary.json text; a missing key fails the test (Catch FAIL).

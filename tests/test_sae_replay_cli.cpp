@@ -19,22 +19,9 @@ using namespace sae;
 
 namespace {
 
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
+using Result = test::ToolRun;
 
-Result run(const std::string& command_line) {
-  const std::string log = test::temporary_dir("replay-cli-log") + "/log.txt";
-  const int status = std::system((command_line + " > " + log + " 2>&1").c_str());
-  Result r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.output = ss.str();
-  return r;
-}
+Result run(const std::string& command_line) { return test::run_tool(command_line); }
 
 std::vector<std::uint8_t> read_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -15,23 +15,9 @@
 using namespace sae;
 
 namespace {
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
+using Result = test::ToolRun;
 
-Result run(const std::string& arguments) {
-  const std::string log = test::temporary_dir("sae-run-cli") + "/log.txt";
-  const std::string command = test::tools_dir() + "/sae-run " + arguments + " > " + log + " 2>&1";
-  const int status = std::system(command.c_str());
-  Result r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.output = ss.str();
-  return r;
-}
+Result run(const std::string& arguments) { return test::run_built_tool("sae-run", arguments); }
 
 std::string example_board() {
   return test::source_dir() + "/platform/qcs605/boards/qcs605-devkit.board";

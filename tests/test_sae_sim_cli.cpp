@@ -19,30 +19,11 @@
 using namespace sae;
 
 namespace {
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
+using Result = test::ToolRun;
 
-Result run(const std::string& arguments) {
-  const std::string log = test::temporary_dir("cli-log") + "/log.txt";
-  const std::string command = test::tools_dir() + "/sae-sim " + arguments + " > " + log + " 2>&1";
-  const int status = std::system(command.c_str());
-  Result r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.output = ss.str();
-  return r;
-}
+Result run(const std::string& arguments) { return test::run_built_tool("sae-sim", arguments); }
 
-std::string read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string read(const std::string& path) { return test::read_file(path); }
 
 struct TumPose {
   double t = 0.0, x = 0.0, y = 0.0;
