@@ -1,5 +1,5 @@
 # The hierarchical state machine framework; the SAE mission machine is written on top of it.
-add_library(sae_fsm STATIC hsm.cpp)
+add_library(sae_fsm STATIC hsm.cpp mission.cpp)
 target_link_libraries(sae_fsm PUBLIC sae_algos)
 target_sources(sae_fsm PRIVATE route_mission.cpp)
 target_sources(sae_fsm PRIVATE frontier_explorer.cpp frontier_goal_loop.cpp)

@@ -51,4 +51,11 @@ class Mission {
   virtual std::uint64_t work_units() const { return 0; }
 };
 
+// Why a tick's input cannot be used, or nullptr when it can: no motion status or no snapshot, a
+// non-finite pose, time going backwards once started, or a snapshot grid of another geometry than
+// the one the mission reserved for. The reasons are the safe-stop reasons fsm/README.md lists.
+const char* mission_input_problem(const MissionInput& input, bool started, hal::TimeNs last_now_ns,
+                                  int grid_width, int grid_height, double grid_resolution_m,
+                                  Point2 grid_origin);
+
 }  // namespace sae::fsm

@@ -142,31 +142,10 @@ void SaeMission::dispatch(const Event& e) {
 }
 
 bool SaeMission::input_ok(const char*& why) const {
-  const MissionInput& in = *input_;
-  if (in.motion == nullptr) {
-    why = "invalid input: no motion status";
-    return false;
-  }
-  if (in.snapshot == nullptr) {
-    why = "invalid input: no world snapshot";
-    return false;
-  }
-  if (!std::isfinite(in.pose.x) || !std::isfinite(in.pose.y) || !std::isfinite(in.pose.yaw)) {
-    why = "invalid input: non-finite robot pose";
-    return false;
-  }
-  if (started_ && in.now_ns < last_now_ns_) {
-    why = "invalid input: time went backwards";
-    return false;
-  }
-  const algos::OccupancyGrid& g = in.snapshot->grid;
-  if (g.width() != grid_width_ || g.height() != grid_height_ ||
-      g.resolution_m() != grid_resolution_m_ || g.origin().x != grid_origin_.x ||
-      g.origin().y != grid_origin_.y) {
-    why = "invalid input: snapshot grid geometry differs from the one given to reserve()";
-    return false;
-  }
-  return true;
+  const char* problem = mission_input_problem(*input_, started_, last_now_ns_, grid_width_,
+                                              grid_height_, grid_resolution_m_, grid_origin_);
+  if (problem != nullptr) why = problem;
+  return problem == nullptr;
 }
 
 void SaeMission::tick(const MissionInput& input, MotionPort& motion) {
