@@ -90,17 +90,8 @@ void FeMission::send_path(std::uint32_t planner_id, bool final_yaw, double yaw, 
 }
 
 bool FeMission::plan_ended(algos::MotionOutcome& outcome) const {
-  const algos::MotionStatus& m = *input_->motion;
   if (active_plan_id_ == 0 || active_plan_id_ == handled_plan_id_) return false;
-  if (m.plan_id == active_plan_id_) {
-    outcome = m.outcome;
-    return outcome != algos::MotionOutcome::active && outcome != algos::MotionOutcome::idle;
-  }
-  if (m.previous.plan_id == active_plan_id_) {
-    outcome = m.previous.outcome;
-    return true;
-  }
-  return false;
+  return motion_plan_ended(*input_->motion, active_plan_id_, outcome);
 }
 
 Reply FeMission::discovery(const Event& e) {

@@ -4,6 +4,35 @@
 
 namespace sae::fsm {
 
+bool motion_plan_ended(const algos::MotionStatus& status, std::uint32_t plan_id,
+                       algos::MotionOutcome& outcome) {
+  if (status.plan_id == plan_id) {
+    outcome = status.outcome;
+    return outcome != algos::MotionOutcome::active && outcome != algos::MotionOutcome::idle;
+  }
+  if (status.previous.plan_id == plan_id) {
+    outcome = status.previous.outcome;
+    return true;
+  }
+  return false;
+}
+
+bool clear_path_start(const algos::OccupancyGrid& grid, algos::Plan& plan) {
+  std::size_t first = 0;
+  while (first < plan.path.size() &&
+         grid.state_or_unknown(grid.cell_at(plan.path[first])) == algos::CellState::occupied)
+    ++first;
+  if (first == plan.path.size()) return false;
+  for (std::size_t i = first; i < plan.path.size(); ++i)
+    if (grid.state_or_unknown(grid.cell_at(plan.path[i])) == algos::CellState::occupied)
+      return false;
+  if (first > 0) {
+    for (std::size_t i = first; i < plan.path.size(); ++i) plan.path[i - first] = plan.path[i];
+    plan.path.resize(plan.path.size() - first);
+  }
+  return true;
+}
+
 const char* mission_input_problem(const MissionInput& input, bool started, hal::TimeNs last_now_ns,
                                   int grid_width, int grid_height, double grid_resolution_m,
                                   Point2 grid_origin) {

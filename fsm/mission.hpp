@@ -51,6 +51,14 @@ class Mission {
   virtual std::uint64_t work_units() const { return 0; }
 };
 
+// Whether the motion planner has ended plan `plan_id` (in this status, or just before it:
+// status.previous), and with which outcome. Every mission reads its plans' ends this way.
+bool motion_plan_ended(const algos::MotionStatus& status, std::uint32_t plan_id,
+                       algos::MotionOutcome& outcome);
+// Drops the path's leading waypoints in occupied cells of `grid` (the robot stands in one); false
+// when none is left or a later waypoint is occupied: no plan enters an occupied cell.
+bool clear_path_start(const algos::OccupancyGrid& grid, algos::Plan& plan);
+
 // Why a tick's input cannot be used, or nullptr when it can: no motion status or no snapshot, a
 // non-finite pose, time going backwards once started, or a snapshot grid of another geometry than
 // the one the mission reserved for. The reasons are the safe-stop reasons fsm/README.md lists.

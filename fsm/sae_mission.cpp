@@ -264,37 +264,13 @@ bool SaeMission::on_entry(const Event& e) {
 }
 
 bool SaeMission::plan_ended(MotionOutcome& outcome) {
-  const algos::MotionStatus& m = *input_->motion;
-  if (active_plan_id_ == 0) return false;
-  if (m.plan_id == active_plan_id_) {
-    outcome = m.outcome;
-    if (outcome == MotionOutcome::active || outcome == MotionOutcome::idle) return false;
-  } else if (m.previous.plan_id == active_plan_id_) {
-    outcome = m.previous.outcome;
-  } else {
+  if (active_plan_id_ == 0 || !motion_plan_ended(*input_->motion, active_plan_id_, outcome))
     return false;
-  }
   active_plan_id_ = 0;
   return true;
 }
 
-bool SaeMission::path_clear() {
-  // Leading waypoints in occupied cells (the robot stands in one) are dropped; any other one
-  // refuses the plan: no plan enters an occupied cell of the snapshot.
-  const algos::OccupancyGrid& g = input_->snapshot->grid;
-  std::size_t first = 0;
-  while (first < plan_.path.size() &&
-         g.state_or_unknown(g.cell_at(plan_.path[first])) == algos::CellState::occupied)
-    ++first;
-  if (first == plan_.path.size()) return false;
-  for (std::size_t i = first; i < plan_.path.size(); ++i)
-    if (g.state_or_unknown(g.cell_at(plan_.path[i])) == algos::CellState::occupied) return false;
-  if (first > 0) {
-    for (std::size_t i = first; i < plan_.path.size(); ++i) plan_.path[i - first] = plan_.path[i];
-    plan_.path.resize(plan_.path.size() - first);
-  }
-  return true;
-}
+bool SaeMission::path_clear() { return clear_path_start(input_->snapshot->grid, plan_); }
 
 bool SaeMission::send_plan() {
   if (plans_this_tick_ > 0) return false;
