@@ -318,6 +318,15 @@ TEST_CASE("invalid plans are rejected with a reason and never start") {
   // The plan that was active when the bad one came is preempted, not failed.
   CHECK(planner.status().plans_ended >= 3);
 
+  // Finite but absurd: at 1e15 m a 5 cm step no longer changes an arc length, and the path
+  // scan once looped forever on such a plan (fuzz_motion_planner found it).
+  Plan far_point = test::make_path_plan({{0, 0}, {1.0e15, 1.0}});
+  planner.set_plan(far_point);
+  CHECK(planner.status().failure == MotionFailure::invalid_plan_value);
+  Plan just_inside = test::make_path_plan({{0, 0}, {-1.0e6, 1.0e6}});
+  planner.set_plan(just_inside);
+  CHECK(planner.status().outcome == MotionOutcome::active);
+
   Plan yawless;
   yawless.kind = PlanKind::rotate_to_yaw;
   planner.set_plan(yawless);

@@ -11,6 +11,10 @@ namespace sae::algos {
 namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
+// Waypoints farther than this from the map origin are refused (invalid_plan_value): a home's
+// map spans tens of metres, and at 1e6 m a 5 cm step still moves a double (its spacing there is
+// 1e-10 m), so no arc-length loop can stall on a step too small to count.
+constexpr double kMaxWaypointCoordinateM = 1.0e6;
 
 bool finite(double value) { return std::isfinite(value); }
 
@@ -248,7 +252,10 @@ MotionFailure MotionPlanner::check_plan(const Plan& plan) const {
       if (plan.path.empty()) return MotionFailure::empty_path;
       if (plan.path.size() > options_.path_capacity) return MotionFailure::path_capacity_exceeded;
       for (const Point2& waypoint : plan.path) {
-        if (!finite(waypoint.x) || !finite(waypoint.y)) return MotionFailure::invalid_plan_value;
+        if (!finite(waypoint.x) || !finite(waypoint.y) ||
+            std::fabs(waypoint.x) > kMaxWaypointCoordinateM ||
+            std::fabs(waypoint.y) > kMaxWaypointCoordinateM)
+          return MotionFailure::invalid_plan_value;
       }
       return MotionFailure::none;
     case PlanKind::rotate_to_yaw:
@@ -836,7 +843,11 @@ Point2 MotionPlanner::detour_carrot(Point2 position, Point2 carrot, double carro
   auto line_is_clear = [this, position, line_threshold_m](Point2 target) {
     const double length = distance(position, target);
     const double sample_m = options_.local_resolution_m;
-    for (double d = sample_m; d < length; d += sample_m) {
+    // Beyond the local field (a square of local_window_m centred on the robot) clearance_at
+    // reports far_m, which no threshold reaches: stopping at local_window_m changes no answer
+    // and keeps a far target from costing a sample per resolution step of its distance.
+    const double reach_m = std::min(length, options_.local_window_m);
+    for (double d = sample_m; d < reach_m; d += sample_m) {
       const double t = d / length;
       const Point2 p{position.x + t * (target.x - position.x),
                      position.y + t * (target.y - position.y)};
@@ -860,10 +871,14 @@ Point2 MotionPlanner::detour_carrot(Point2 position, Point2 carrot, double carro
       }
     }
   }
-  // No way beside it: aim at the first free point behind it.
+  // No way beside it: aim at the first free point behind it. The step count is capped as well
+  // as the arc length: far from the origin an arc length may be too large for a step to move it.
+  const int search_steps =
+      static_cast<int>(options_.carrot_search_m / options_.local_resolution_m) + 2;
+  int step = 0;
   for (double s = carrot_s + options_.local_resolution_m;
-       s <= std::min(total_m, carrot_s + options_.carrot_search_m);
-       s += options_.local_resolution_m) {
+       s <= std::min(total_m, carrot_s + options_.carrot_search_m) && step < search_steps;
+       s += options_.local_resolution_m, ++step) {
     const Point2 candidate = point_at_arc_length(s);
     if (clearance_at(candidate) >= inflated_m) return candidate;
   }
@@ -926,7 +941,13 @@ hal::VelocityCommand MotionPlanner::follow_path(const MotionInput& input) {
   // instead of at it (detour_carrot).
   bool path_obstructed = false;
   const double inflated_m = limits_.radius_m + options_.safety_margin_m;
-  for (double s = projection_s_m_; s <= carrot_s + 1e-9; s += options_.local_resolution_m) {
+  // Counted as well as measured: an arc length too large for one step to change (a plan far
+  // from the origin) must not turn this scan into an endless loop (a fuzzer found one).
+  const int obstruction_steps =
+      static_cast<int>(options_.lookahead_m / options_.local_resolution_m) + 2;
+  int obstruction_step = 0;
+  for (double s = projection_s_m_; s <= carrot_s + 1e-9 && obstruction_step < obstruction_steps;
+       s += options_.local_resolution_m, ++obstruction_step) {
     if (clearance_at(point_at_arc_length(s)) < inflated_m) {
       path_obstructed = true;
       break;

@@ -156,7 +156,8 @@ enum class MotionFailure : std::uint8_t {
   no_progress = 3,               // failed_no_progress
   empty_path = 4,                // rejected: follow_path without waypoints
   path_capacity_exceeded = 5,    // rejected: more waypoints than MotionOptions::path_capacity
-  invalid_plan_value = 6,        // rejected: NaN/inf waypoint, negative tolerance, missing yaw...
+  invalid_plan_value = 6,        // rejected: NaN/inf waypoint or one beyond 1e6 m, negative
+                                 // tolerance, missing yaw...
   not_reserved = 7,              // rejected: set_plan() before a successful reserve()
 };
 
