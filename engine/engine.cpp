@@ -568,6 +568,15 @@ void Engine::tick() {
   }
   start = charge(TickStage::relocaliser, start);
   cost_.work(TickStage::calibration) += calibrator_.step();
+  // A finished match becomes a pose-graph edge (keyframe indices are the calibrator's sequence
+  // numbers: every stored keyframe is handed to it, in order).
+  if (algos::ScanConstraint constraint; calibrator_.take_constraint(constraint) &&
+                                        options_.slam.enabled && options_.slam.scan_match_edges) {
+    const Eigen::Matrix3d information = Eigen::Map<const Eigen::Matrix3d>(constraint.information);
+    slam_.add_scan_constraint(static_cast<std::size_t>(constraint.reference),
+                              static_cast<std::size_t>(constraint.current), constraint.measurement,
+                              information);
+  }
   dead_reckoning_.set_calibration(calibrator_.calibration());
   start = charge(TickStage::calibration, start);
   if (state_ == EngineState::calibrating && dead_reckoning_.calibrated())

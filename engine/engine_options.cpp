@@ -88,6 +88,7 @@ const Key kKeys[] = {
     {"slam.rebuild_keyframes_per_tick", Kind::count, nullptr,
      SAE_COUNT(slam.rebuild_keyframes_per_tick)},
     {"slam.enabled", Kind::flag, SAE_FLAG(slam.enabled)},
+    {"slam.scan_match_edges", Kind::flag, SAE_FLAG(slam.scan_match_edges)},
     {"visual.enabled", Kind::flag, SAE_FLAG(visual.enabled)},
     {"visual.loop_closure_enabled", Kind::flag, SAE_FLAG(visual.loop_closure_enabled)},
     {"visual.work_units_per_tick", Kind::count, nullptr, SAE_COUNT(visual.work_units_per_tick)},
@@ -218,6 +219,12 @@ const Key kKeys[] = {
      nullptr},
     {"odometry_calibration.converged_sigma", Kind::real,
      SAE_REAL(odometry_calibration.converged_sigma), nullptr},
+    {"odometry_calibration.constraint_max_correction_m", Kind::real,
+     SAE_REAL(odometry_calibration.constraint_max_correction_m), nullptr},
+    {"odometry_calibration.constraint_max_correction_rad", Kind::real,
+     SAE_REAL(odometry_calibration.constraint_max_correction_rad), nullptr},
+    {"odometry_calibration.constraint_degenerate_sigma_m", Kind::real,
+     SAE_REAL(odometry_calibration.constraint_degenerate_sigma_m), nullptr},
 };
 #undef SAE_REAL
 #undef SAE_COUNT

@@ -345,10 +345,10 @@ Status read_graph(SectionReader& s, const LoadedMapCapacities& caps,
     s.in.f64(z.yaw);
     for (double& x : v) s.in.f64(x);
     s.in.u8(kind);
-    if (kind > 1)
-      return s.error_at(at + kEdgeBytes - 1, "edge " + std::to_string(i) + ": kind " +
-                                                 std::to_string(kind) +
-                                                 " is neither odometry (0) nor loop closure (1)");
+    if (kind > 2)
+      return s.error_at(at + kEdgeBytes - 1,
+                        "edge " + std::to_string(i) + ": kind " + std::to_string(kind) +
+                            " is none of odometry (0), loop closure (1), scan match (2)");
     Eigen::Matrix3d information;
     information << v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5];
     const algos::slam::GraphStatus added =

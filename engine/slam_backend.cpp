@@ -133,6 +133,24 @@ LoopClosureResult SlamBackend::add_loop_closure(std::size_t from, std::size_t to
   return LoopClosureResult::added;
 }
 
+LoopClosureResult SlamBackend::add_scan_constraint(std::size_t from, std::size_t to,
+                                                   const Pose2& measurement,
+                                                   const Eigen::Matrix3d& information) {
+  if (!options_.enabled || !options_.scan_match_edges) return LoopClosureResult::disabled;
+  if (from >= graph_.node_count() || to >= graph_.node_count() || from == to)
+    return LoopClosureResult::unknown_keyframe;
+  const algos::slam::GraphStatus s =
+      graph_.add_edge(static_cast<std::int32_t>(from), static_cast<std::int32_t>(to), measurement,
+                      information, algos::slam::EdgeKind::scan_match);
+  if (s == algos::slam::GraphStatus::edges_full) {
+    ++refused_edges_;
+    return LoopClosureResult::graph_full;
+  }
+  if (s != algos::slam::GraphStatus::ok) return LoopClosureResult::rejected;
+  ++scan_constraints_;
+  return LoopClosureResult::added;
+}
+
 std::uint64_t SlamBackend::max_work_units_per_step(const SlamOptions& options,
                                                    std::size_t keyframe_capacity,
                                                    std::size_t scan_cells_bound) {

@@ -50,6 +50,11 @@ struct SlamOptions {
   // rotation-first start is tried too and the lower optimum kept (algos/slam/
   // restarting_optimizer.hpp): two more factorisations, one per tick, and the optimisation from it.
   algos::slam::RestartOptions restart;
+  // Edges from the odometry calibrator's scan matches (nearby keyframes' depth scans, ICP) beside
+  // the odometry edges: metric where the wheels are not, robust like the loop closures. Off by
+  // default until the evaluation says it helps; each edge takes a slot of max_edges (about one
+  // per keyframe: raise max_edges and max_factor_blocks by half when turning it on).
+  bool scan_match_edges = false;
 
   Status validate() const;
 };
@@ -92,6 +97,12 @@ class SlamBackend {
   LoopClosureResult add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
                                      const Eigen::Matrix3d& information);
 
+  // A scan match between keyframes `from` and `to` (the pose of `to` in `from`'s frame): an edge
+  // beside the odometry when scan_match_edges is set. It waits for the next optimisation (a
+  // loop closure's); it starts none itself, since it corrects drift of a few centimetres only.
+  LoopClosureResult add_scan_constraint(std::size_t from, std::size_t to, const Pose2& measurement,
+                                        const Eigen::Matrix3d& information);
+
   // One tick of work: optimise, then correct keyframes and rebuild the grid. Returns true on the
   // tick the rebuilt grid replaced `live` (the caller marks it changed). Work units added.
   bool step(algos::KeyframeStore& keyframes, const algos::ScanGeometry& geometry,
@@ -109,6 +120,7 @@ class SlamBackend {
   double relative_position_variance_m2(std::size_t reference, std::size_t target) const;
 
   std::uint64_t loop_closures() const { return loop_closures_; }
+  std::uint64_t scan_constraints() const { return scan_constraints_; }
   std::uint64_t optimisations() const { return optimisations_; }
   std::uint64_t rebuilds() const { return rebuilds_; }
   std::uint64_t refused_edges() const { return refused_edges_; }
@@ -137,6 +149,7 @@ class SlamBackend {
   bool rebuilding_ = false;
   bool pending_ = false;  // a loop closure arrived during the current optimisation or rebuild
   std::uint64_t loop_closures_ = 0;
+  std::uint64_t scan_constraints_ = 0;
   std::uint64_t optimisations_ = 0;
   std::uint64_t rebuilds_ = 0;
   std::uint64_t refused_edges_ = 0;

@@ -91,6 +91,60 @@ TEST_CASE("loop closures from ground truth lower the trajectory error and rebuil
   CHECK(closed.final_error_m < open_loop.final_error_m);
 }
 
+TEST_CASE("scan-matched edges join nearby keyframes with their true relative pose") {
+  // The engine's own depth scans, ICP by the odometry calibrator, edges in the graph: each
+  // checked against the simulator's true poses of its two keyframes.
+  for (const bool enabled : {false, true}) {
+    test::SimulatedRobot robot;
+    engine::EngineOptions options;
+    options.slam.scan_match_edges = enabled;
+    REQUIRE(robot.build(1, 21, 1.0, options));
+    robot.engine->start();
+    std::vector<Pose2> true_keyframes;
+    for (int tick = 0; tick < 1200; ++tick) {
+      robot.engine->tick();
+      while (true_keyframes.size() < robot.engine->keyframes().size())
+        true_keyframes.push_back(robot.sim.true_pose());
+      robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+    }
+    const engine::SlamBackend& slam = robot.engine->slam();
+    const algos::slam::PoseGraph& graph = slam.graph();
+    std::size_t scan_edges = 0, consistent = 0;
+    double worst_chi2 = 0.0, chi2_sum = 0.0;
+    for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+      const algos::slam::PoseEdge& e = graph.edge(k);
+      if (e.kind != algos::slam::EdgeKind::scan_match) continue;
+      ++scan_edges;
+      REQUIRE(e.from < e.to);
+      REQUIRE(static_cast<std::size_t>(e.to) < true_keyframes.size());
+      const Pose2 truth = true_keyframes[static_cast<std::size_t>(e.from)].between(
+          true_keyframes[static_cast<std::size_t>(e.to)]);
+      const Eigen::Vector3d error(e.measurement.x - truth.x, e.measurement.y - truth.y,
+                                  wrap_angle(e.measurement.yaw - truth.yaw));
+      const double chi2 = error.dot(e.information * error);
+      worst_chi2 = std::max(worst_chi2, chi2);
+      chi2_sum += chi2;
+      // Beyond 16.3 a 3-dof chi2 falls with probability 0.001.
+      if (chi2 < 16.3) ++consistent;
+    }
+    INFO("scan edges " << scan_edges << ", mean chi2 " << chi2_sum / std::max<double>(1, scan_edges)
+                       << ", worst " << worst_chi2);
+    CHECK(scan_edges == slam.scan_constraints());
+    if (!enabled) {
+      CHECK(scan_edges == 0);
+      continue;
+    }
+    CHECK(scan_edges >= 20);
+    CHECK(robot.engine->odometry_calibrator().constraints() >= scan_edges);
+    // Each edge's error against the truth, weighed by its own information: consistent (a
+    // chi2 averaging near its 3 degrees of freedom, the inflation of 2 allowing for correlated
+    // noise), and no gross error, which would show as a chi2 in the hundreds.
+    CHECK(chi2_sum / static_cast<double>(scan_edges) < 9.0);
+    CHECK(consistent >= scan_edges * 95 / 100);
+    CHECK(worst_chi2 < 100.0);
+  }
+}
+
 TEST_CASE("a loop closure to an unknown keyframe is refused") {
   test::SimulatedRobot robot;
   REQUIRE(robot.build(1, 1, 1.0));

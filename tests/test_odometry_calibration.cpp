@@ -90,14 +90,20 @@ struct Drive {
   std::size_t max_ticks_per_keyframe = 0;
   double distance_true_m = 0.0;
 
+  std::vector<Pose2> keyframe_truth;        // true pose of each keyframe, in order
+  std::vector<ScanConstraint> constraints;  // every constraint offered, taken when it came
+
   void keyframe(OdometryCalibrator& calibrator) {
     float ranges[kBeams];
     cast(room, truth, bearing, range_sigma_m, noise, ranges);
+    keyframe_truth.push_back(truth);
     calibrator.add_keyframe(ranges, raw, raw_left, raw_right, raw_distance);
     std::size_t ticks = 0;
     do {
       max_step_work = std::max(max_step_work, calibrator.step());
       ++ticks;
+      ScanConstraint c;
+      if (calibrator.take_constraint(c)) constraints.push_back(c);
     } while (calibrator.busy());
     max_ticks_per_keyframe = std::max(max_ticks_per_keyframe, ticks);
     last_keyframe = truth;
@@ -289,4 +295,117 @@ TEST_CASE("dead reckoning applies the calibration to new motion and keeps the ra
   dr.update({hal::from_seconds(2.0), 1.02, 1.12}, true, nullptr, 0);
   CHECK(dr.pose().yaw == Approx((0.1 / 1.02) / 0.25));
   CHECK(dr.raw_pose().yaw == Approx(0.1 / 0.2));
+}
+
+// The translation information of a constraint with the rotation marginalised out, as its two
+// eigenvalues (strong first, 1/m^2) and the strong direction.
+struct Marginal {
+  double strong = 0.0, weak = 0.0;
+  double direction[2] = {1.0, 0.0};
+};
+Marginal marginal_translation(const double* I) {
+  const double a = I[0] - I[2] * I[6] / I[8], b = I[1] - I[2] * I[7] / I[8],
+               d = I[4] - I[5] * I[7] / I[8];
+  const double mean = 0.5 * (a + d), radius = std::sqrt(0.25 * (a - d) * (a - d) + b * b);
+  Marginal m;
+  m.strong = mean + radius;
+  m.weak = mean - radius;
+  double x = b, y = m.strong - a;
+  if (std::fabs(m.strong - d) > std::fabs(y)) x = m.strong - d, y = b;
+  const double n = std::hypot(x, y);
+  if (n > 0.0) m.direction[0] = x / n, m.direction[1] = y / n;
+  return m;
+}
+
+TEST_CASE(
+    "odometry calibrator: scan constraints hold the true relative pose within their information") {
+  OdometryCalibrator calibrator = configured();
+  Drive drive;
+  drive.room = room();
+  drive.left_scale = drive.right_scale = 1.0158;
+  drive.gyro_scale = 1.005;
+  laps(drive, calibrator, 2);
+  REQUIRE(calibrator.matches() >= 40);
+  CHECK(drive.constraints.size() == calibrator.constraints());
+  CHECK(calibrator.constraints() >= calibrator.matches() / 2);
+  double chi2_sum = 0.0;
+  std::size_t well_constrained = 0;
+  for (const ScanConstraint& c : drive.constraints) {
+    REQUIRE(c.reference < c.current);
+    REQUIRE(c.current < drive.keyframe_truth.size());
+    REQUIRE(c.current - c.reference <= 5);  // max_reference_back
+    const Pose2 truth = drive.keyframe_truth[c.reference].between(drive.keyframe_truth[c.current]);
+    const double e[3] = {c.measurement.x - truth.x, c.measurement.y - truth.y,
+                         wrap_angle(c.measurement.yaw - truth.yaw)};
+    const double* I = c.information;
+    // Exactly symmetric and positive definite (Sylvester's criterion).
+    CHECK(I[1] == I[3]);
+    CHECK(I[2] == I[6]);
+    CHECK(I[5] == I[7]);
+    CHECK(I[0] > 0.0);
+    CHECK(I[0] * I[4] - I[1] * I[3] > 0.0);
+    const double det = I[0] * (I[4] * I[8] - I[5] * I[7]) - I[1] * (I[3] * I[8] - I[5] * I[6]) +
+                       I[2] * (I[3] * I[7] - I[4] * I[6]);
+    CHECK(det > 0.0);
+    // Centimetre-level along what the match constrains, far inside the odometry's own error over
+    // the interval (1.58 % of up to 1.5 m is 2.4 cm, before the gyro's 0.5 %); a direction the
+    // scan leaves open holds at most the floor of information (sigma 1 m).
+    // Along the strong direction a few centimetres at most: under the odometry's own error over
+    // the interval (1.58 % of up to 1.5 m is 2.4 cm, before the gyro's 0.5 %). Views of one wall
+    // leave the rotation and the other direction coupled, so the rest is judged by the chi2.
+    const Marginal m = marginal_translation(I);
+    CHECK(std::fabs(e[0] * m.direction[0] + e[1] * m.direction[1]) < 0.025);
+    if (m.weak > 1.0 + 1e-6) ++well_constrained;
+    double chi2 = 0.0;
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) chi2 += e[r] * I[3 * r + k] * e[k];
+    // No gross error: beyond 16.3 a 3-dof chi2 falls with probability 0.001.
+    CHECK(chi2 < 16.3);
+    chi2_sum += chi2;
+  }
+  // Consistent information: the error's chi2 averages near the 3 degrees of freedom it would
+  // with exact information (the inflation makes it smaller, correlated range noise larger); an
+  // information 10 times too confident would put it near 30.
+  const double chi2_mean = chi2_sum / static_cast<double>(drive.constraints.size());
+  INFO("constraints " << drive.constraints.size() << " of " << calibrator.matches() << " matches, "
+                      << well_constrained << " in both directions, mean chi2 " << chi2_mean);
+  CHECK(chi2_mean < 9.0);
+}
+
+TEST_CASE("odometry calibrator: one wall's constraint holds the distance to it, not along it") {
+  {
+    // Driving at a wall 3 m ahead: x (toward it) and the rotation are measured, y is not.
+    OdometryCalibrator calibrator = configured();
+    Drive drive;
+    drive.room = {{3.0, -3.0, 3.0, 3.0}};
+    drive.left_scale = drive.right_scale = 1.0158;
+    drive.truth = {0.0, 0.0, 0.0};
+    drive.keyframe(calibrator);
+    drive.leg(calibrator, 2.0, 0.0);
+    REQUIRE(calibrator.matches() >= 5);
+    REQUIRE(drive.constraints.size() >= 5);
+    for (const ScanConstraint& c : drive.constraints) {
+      const Marginal m = marginal_translation(c.information);
+      // Toward the wall (x, within 8 degrees) the strong direction, sigma under 3 cm; along it
+      // the floor, 1 / (1 m)^2. The distance within 4 of its own sigmas.
+      CHECK(std::fabs(m.direction[0]) > 0.99);
+      CHECK(m.weak == Approx(1.0).epsilon(1e-6));
+      CHECK(m.strong > 1.0 / (0.03 * 0.03));
+      const Pose2 truth =
+          drive.keyframe_truth[c.reference].between(drive.keyframe_truth[c.current]);
+      CHECK(std::fabs(c.measurement.x - truth.x) < 4.0 / std::sqrt(m.strong));
+    }
+  }
+  {
+    // A gate of zero: every match moved the guess (the wheels are 1.58 % long), none is offered.
+    OdometryCalibrationOptions options;
+    options.constraint_max_correction_m = 0.0;
+    OdometryCalibrator calibrator = configured(options);
+    Drive drive;
+    drive.room = room();
+    drive.left_scale = drive.right_scale = 1.0158;
+    laps(drive, calibrator, 1);
+    CHECK(calibrator.matches() >= 20);
+    CHECK(calibrator.constraints() == 0);
+  }
 }

@@ -668,8 +668,11 @@ TEST_CASE("non-finite cells and poses are refused on save and on load") {
                  "byte " + std::to_string(edge2) +
                      ": section GRPH: edge 2 (2 -> 0): information matrix not positive definite"));
   data = bytes;
-  data[edge2 + 80] = 2;
-  CHECK(contains(load_edited(data, "GRPH"), "edge 2: kind 2 is neither"));
+  data[edge2 + 80] = 3;
+  CHECK(contains(load_edited(data, "GRPH"), "edge 2: kind 3 is none of"));
+  data = bytes;
+  data[edge2 + 80] = 2;  // a scan match: a kind of its own, loaded as it is
+  CHECK(load_edited(data, "GRPH").empty());
   data = bytes;
   put_u32(data, edge2 + 4, 9);  // edge 2 now ends at node 9
   CHECK(contains(load_edited(data, "GRPH"), "edge 2 (2 -> 9): edge endpoint is not a node"));

@@ -115,6 +115,12 @@ Status OdometryCalibrationOptions::validate() const {
   report.require_range("odometry_calibration.wheel_slip_sigma_m_per_sqrt_m",
                        wheel_slip_sigma_m_per_sqrt_m, 1e-5, 1.0, "m/sqrt(m)");
   report.require_range("odometry_calibration.prior_scale_sigma", prior_scale_sigma, 1e-4, 0.5, "");
+  report.require_range("odometry_calibration.constraint_max_correction_m",
+                       constraint_max_correction_m, 0.0, 1.0, "m");
+  report.require_range("odometry_calibration.constraint_max_correction_rad",
+                       constraint_max_correction_rad, 0.0, 1.0, "rad");
+  report.require_range("odometry_calibration.constraint_degenerate_sigma_m",
+                       constraint_degenerate_sigma_m, 0.01, 100.0, "m");
   report.require_range("odometry_calibration.prior_track_width_sigma", prior_track_width_sigma,
                        1e-4, 0.5, "");
   report.require_range("odometry_calibration.outlier_gate_sigma", outlier_gate_sigma, 1.0, 100.0,
@@ -437,6 +443,7 @@ void OdometryCalibrator::finish_match() {
   last_information_[0] = info[0];
   last_information_[1] = info[1];
   last_information_[2] = info[2];
+  offer_constraint(l, v1, threshold, sigma2);
 
   const Record& from = records_[slot(reference_)];
   const Record& to = records_[slot(current_)];
@@ -499,6 +506,65 @@ void OdometryCalibrator::finish_match() {
   }
   if (options_.apply_gyro_scale && std::sqrt(gyro_p_) < options_.apply_sigma)
     applied_.gyro_scale = 1.0 / gyro_c_;
+}
+
+void OdometryCalibrator::offer_constraint(const double* l, const double* weak, double threshold,
+                                          double sigma2) {
+  // l: eigenvalues (strong first) of the translation information with the rotation marginalised
+  // out, `weak` the eigenvector of l[1]. No constraint when even the strong direction is below
+  // the degeneracy threshold.
+  if (!(l[0] >= threshold) || !(l[0] > 0.0)) return;
+  double h[9];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) h[3 * r + c] = 0.5 * (hessian_[3 * r + c] + hessian_[3 * c + r]);
+  // A weak direction (a corridor seen along its axis) keeps only the floor of information
+  // (1 / constraint_degenerate_sigma_m^2 after the inflation): lowering the translation block
+  // along an eigenvector of the marginal lowers the marginal along it by as much and leaves the
+  // other direction, so the matrix stays positive definite and says next to nothing there.
+  const bool weak_kept = l[1] >= threshold;
+  if (!weak_kept) {
+    const double floor_h =
+        sigma2 / (options_.constraint_degenerate_sigma_m * options_.constraint_degenerate_sigma_m);
+    const double lower = l[1] - floor_h;
+    if (lower > 0.0) {
+      h[0] -= lower * weak[0] * weak[0];
+      h[1] -= lower * weak[0] * weak[1];
+      h[3] -= lower * weak[0] * weak[1];
+      h[4] -= lower * weak[1] * weak[1];
+    }
+  }
+  // The rotation must be held apart from the translation: its Schur complement positive.
+  const double det = h[0] * h[4] - h[1] * h[1];
+  if (!(det > 0.0)) return;
+  const double schur =
+      h[8] - (h[2] * (h[4] * h[2] - h[1] * h[5]) + h[5] * (h[0] * h[5] - h[1] * h[2])) / det;
+  if (!(schur > 1e-12)) return;
+  // How far the match moved the guess it started from (the raw delta with the current scale
+  // estimates), along the directions it constrains only: along a weak one ICP may slide freely.
+  const Pose2 guess{raw_delta_.x * distance_c_, raw_delta_.y * distance_c_,
+                    raw_delta_.yaw * gyro_c_};
+  double dx = estimate_.x - guess.x, dy = estimate_.y - guess.y;
+  if (!weak_kept) {
+    const double along = dx * weak[0] + dy * weak[1];
+    dx -= along * weak[0];
+    dy -= along * weak[1];
+  }
+  if (length(dx, dy) > options_.constraint_max_correction_m ||
+      std::fabs(wrap_angle(estimate_.yaw - guess.yaw)) > options_.constraint_max_correction_rad)
+    return;
+  constraint_.reference = reference_;
+  constraint_.current = current_;
+  constraint_.measurement = estimate_;
+  for (int i = 0; i < 9; ++i) constraint_.information[i] = h[i] / sigma2;
+  constraint_waiting_ = true;
+  ++constraints_;
+}
+
+bool OdometryCalibrator::take_constraint(ScanConstraint& out) {
+  if (!constraint_waiting_) return false;
+  out = constraint_;
+  constraint_waiting_ = false;
+  return true;
 }
 
 void OdometryCalibrator::update_wheels(const Record& from, const Record& to) {

@@ -70,8 +70,30 @@ struct OdometryCalibrationOptions {
   // up to 1 % on noisy scans (tests/test_odometry_calibration.cpp), five times the simulated error.
   bool apply_gyro_scale = false;
   double converged_sigma = 0.0015;  // distance_m_at_first_converged: wheel-scale sigma below this
+  // Scan constraints (take_constraint()): a finished match offered to the pose graph as an edge
+  // between its two keyframes. Only a match that constrains a translation direction and the
+  // rotation is offered, and only when it moved the odometry's guess by at most these (along what
+  // it constrains): ICP that slid into another wall's basin lands farther off than the odometry
+  // drifts over 1.5 m.
+  double constraint_max_correction_m = 0.10;    // m
+  double constraint_max_correction_rad = 0.05;  // rad
+  // A match constrained in one translation direction only (a corridor, one wall) is offered
+  // too, with the other direction's information lowered to this sigma: the odometry edge beside
+  // it then holds that direction.
+  double constraint_degenerate_sigma_m = 1.0;  // m
 
   Status validate() const;
+};
+
+// A scan match between two keyframes for the pose graph: the pose of keyframe `current` in the
+// frame of keyframe `reference` (the keyframes' sequence numbers: the order of add_keyframe
+// calls) and its information (x, y, yaw; row-major), the ICP Hessian in point sigmas deflated by
+// measurement_inflation squared.
+struct ScanConstraint {
+  std::uint64_t reference = 0;
+  std::uint64_t current = 0;
+  Pose2 measurement;
+  double information[9] = {};
 };
 
 // Calibration of the raw odometry: encoder metres per true metre of each wheel, the true effective
@@ -113,8 +135,13 @@ class OdometryCalibrator {
   double gyro_scale_sigma() const;
   double wheel_difference_sigma() const;
 
+  // The last finished match as a constraint, once: true and `out` filled when one is waiting
+  // (a later match replaces one not taken; the engine takes it the tick it finishes).
+  bool take_constraint(ScanConstraint& out);
+
   // Counters.
-  std::uint64_t matches() const { return matches_; }                    // ICP runs finished
+  std::uint64_t matches() const { return matches_; }          // ICP runs finished
+  std::uint64_t constraints() const { return constraints_; }  // matches offered as constraints
   std::uint64_t matches_rejected() const { return matches_rejected_; }  // too few inliers / bad fit
   std::uint64_t distance_updates() const { return distance_updates_; }
   std::uint64_t gyro_updates() const { return gyro_updates_; }
@@ -156,6 +183,7 @@ class OdometryCalibrator {
   void begin_match();
   void finish_match();
   void update_wheels(const Record& from, const Record& to);
+  void offer_constraint(const double* l, const double* weak, double threshold, double sigma2);
 
   OdometryCalibrationOptions options_;
   std::size_t beams_ = 0;
@@ -192,11 +220,13 @@ class OdometryCalibrator {
   double distance_at_converged_m_ = -1.0;
 
   Pose2 last_match_;
+  ScanConstraint constraint_;
+  bool constraint_waiting_ = false;
   double last_information_[3] = {};
   std::size_t last_inliers_ = 0;
   std::uint64_t matches_ = 0, matches_rejected_ = 0, distance_updates_ = 0, gyro_updates_ = 0,
                 wheel_updates_ = 0, outliers_ = 0, degenerate_directions_ = 0,
-                keyframes_skipped_ = 0;
+                keyframes_skipped_ = 0, constraints_ = 0;
 };
 
 }  // namespace sae::algos

@@ -612,9 +612,8 @@ double Optimizer::evaluate_cost(const PoseGraph& graph, const std::vector<Pose2>
     edge_error(poses[static_cast<std::size_t>(edge.from)], poses[static_cast<std::size_t>(edge.to)],
                edge.measurement, &e, nullptr, nullptr);
     const double s = e.dot(edge.information * e);
-    const bool robust =
-        options_.robust_kernel != RobustKernel::none &&
-        (!options_.robust_loop_closures_only || edge.kind == EdgeKind::loop_closure);
+    const bool robust = options_.robust_kernel != RobustKernel::none &&
+                        (!options_.robust_loop_closures_only || edge.kind != EdgeKind::odometry);
     double rho = s, weight = 1.0;
     if (robust) robust_rho(options_.robust_kernel, options_, s, &rho, &weight);
     total += rho;
@@ -643,9 +642,8 @@ void Optimizer::linearize(const PoseGraph& graph) {
                estimate_[static_cast<std::size_t>(edge.to)], edge.measurement, &e, &ji, &jj);
     const Eigen::Vector3d omega_e = edge.information * e;
     const double s = e.dot(omega_e);
-    const bool robust =
-        options_.robust_kernel != RobustKernel::none &&
-        (!options_.robust_loop_closures_only || edge.kind == EdgeKind::loop_closure);
+    const bool robust = options_.robust_kernel != RobustKernel::none &&
+                        (!options_.robust_loop_closures_only || edge.kind != EdgeKind::odometry);
     double rho = s, weight = 1.0;
     if (robust) robust_rho(options_.robust_kernel, options_, s, &rho, &weight);
     total += rho;

@@ -13,7 +13,9 @@
 
 namespace sae::algos::slam {
 
-enum class EdgeKind : std::uint8_t { odometry = 0, loop_closure = 1 };
+// odometry: consecutive keyframes' dead reckoning; loop_closure: a verified visual closure;
+// scan_match: two nearby keyframes' depth scans matched (ICP), added beside the odometry.
+enum class EdgeKind : std::uint8_t { odometry = 0, loop_closure = 1, scan_match = 2 };
 
 enum class GraphStatus : std::uint8_t {
   ok = 0,

@@ -1081,6 +1081,7 @@ int main(int argc, char** argv) {
       .value("return_home_yaw_error_rad", std::fabs(home_error.yaw))
       .value("keyframes", static_cast<std::uint64_t>(engine.keyframes().size()))
       .value("loop_closures", engine.slam().loop_closures())
+      .value("scan_constraints", engine.slam().scan_constraints())
       .value("map_rebuilds", engine.slam().rebuilds())
       .value("gyro_bias_updates",
              static_cast<std::uint64_t>(engine.dead_reckoning().bias_updates()))
@@ -1115,6 +1116,7 @@ int main(int argc, char** argv) {
         .value("wheel_scale_error", estimated_mean / true_mean - 1.0)
         .value("gyro_scale_error", estimate.gyro_scale / sim.gyro_scale() - 1.0)
         .value("matches", calibrator.matches())
+        .value("constraints_offered", calibrator.constraints())
         .value("matches_rejected", calibrator.matches_rejected())
         .value("updates", calibrator.distance_updates())
         .value("gyro_updates", calibrator.gyro_updates())
