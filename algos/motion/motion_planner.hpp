@@ -18,6 +18,7 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
+#include "algos/motion/local_clearance_field.hpp"
 #include "algos/motion/plan.hpp"
 #include "hal/base_drive.hpp"
 #include "hal/clock.hpp"
@@ -267,11 +268,6 @@ class MotionPlanner {
   void start_plan_clock(const MotionInput& input);
   void track_rotation(const MotionInput& input, double dt_s);
   void build_local_field(const MotionInput& input);
-  void add_unobserved_sites(const MotionInput& input);
-  bool scan_clears(const MotionInput& input, Point2 point) const;
-  void propagate_sites(FixedVector<std::int32_t>& field, const FixedVector<Point2>& sites) const;
-  double nearest_site_m(const FixedVector<std::int32_t>& field, const FixedVector<Point2>& sites,
-                        Point2 point, double half_cell_m) const;
   bool footprint_unobserved(Point2 centre) const;
   void update_path_projection(Point2 position);
   Point2 point_at_arc_length(double s_m) const;
@@ -320,16 +316,8 @@ class MotionPlanner {
   Pose2 backoff_start_;
   double recovery_progress_s_m_ = 0.0;
 
-  // Local clearance field: each cell holds the index of its nearest obstacle site (-1: none).
-  int field_cells_ = 0;  // per side
-  Point2 field_origin_;
-  FixedVector<std::int32_t> field_site_;
-  FixedVector<Point2> sites_;        // map frame
-  FixedVector<Point2> scan_points_;  // base frame of the current pose, for the collision guard
-  // Unobserved snapshot cells (their centres) in the same layout; half their cell size.
-  FixedVector<std::int32_t> unobserved_field_site_;
-  FixedVector<Point2> unobserved_sites_;
-  double unobserved_half_cell_m_ = 0.0;
+  // Rebuilt every tick around the robot (build_local_field).
+  LocalClearanceField field_;
 };
 
 }  // namespace sae::algos
