@@ -124,6 +124,7 @@ struct OptimizeSummary {
   OptimizerState state = OptimizerState::idle;
 };
 
+// edge_cost.cpp: the edge cost and the robust kernels.
 // g2o edge error and its Jacobians w.r.t. additive increments of (xi, yi, thi) and (xj, yj, thj).
 void edge_error(const Pose2& xi, const Pose2& xj, const Pose2& z, Eigen::Vector3d* error,
                 Eigen::Matrix3d* jacobian_i, Eigen::Matrix3d* jacobian_j);
@@ -133,6 +134,7 @@ double chi2(const PoseGraph& graph);
 void robust_rho(RobustKernel kernel, const OptimizerOptions& options, double squared_error,
                 double* rho, double* weight);
 
+// initial_guess.cpp and graph_connectivity.cpp: the start-up initial guesses and connectivity.
 // Start-up initial guesses (they allocate: call at load/relocalisation time, not per tick).
 // Odometry: keeps the anchor pose, chains edges k -> k+1 of kind odometry forward and backward
 // from it, then reaches any remaining node by breadth-first search over all edges.
@@ -151,6 +153,7 @@ constexpr std::size_t kFactorBlocksPerNode = 16;
 // The factor-block capacity the options resolve to.
 std::size_t factor_block_capacity_of(const OptimizerOptions& options);
 
+// optimizer.cpp: the Levenberg-Marquardt / Gauss-Newton loop.
 class Optimizer {
  public:
   // Every buffer reserve() makes, including the block solver's factor storage (and the Eigen
