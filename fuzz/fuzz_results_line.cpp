@@ -23,7 +23,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text(reinterpret_cast<const char*>(data), size);
   JsonValue any;
   const Status parsed = parse_json(text, any, "input");
-  if (!parsed) require(parsed.message().rfind("input: invalid JSON", 0) == 0);
+  if (!parsed)
+    require(parsed.message().rfind("input:", 0) == 0 &&
+            parsed.message().find("invalid JSON") != std::string::npos);
 
   eval::EpisodeResult record;
   const Status s = eval::parse_result_line(text, "results.jsonl line 1", record);

@@ -1,4 +1,5 @@
 if(NOT SAE_ENGINE_ONLY)
+  add_subdirectory(files)
   add_subdirectory(sim)
 endif()
 add_subdirectory(qcs605)

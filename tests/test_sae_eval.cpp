@@ -68,7 +68,7 @@ TEST_CASE("the JSON reader reads what sae-sim writes and names the place of an e
   Status s = parse_json("{\"a\": 1,\n \"b\": tru}", bad, "f.json");
   REQUIRE_FALSE(s);
   CHECK(s.message().find("f.json") != std::string::npos);
-  CHECK(s.message().find("line 2") != std::string::npos);
+  CHECK(s.message().find("f.json:2:") != std::string::npos);  // file:line:column
   CHECK_FALSE(parse_json("{\"a\": 1", bad, "cut"));
   CHECK_FALSE(parse_json("[1, 2] 3", bad, "trailing"));
   CHECK_FALSE(parse_json("1e999", bad, "overflow"));

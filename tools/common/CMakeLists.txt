@@ -25,6 +25,6 @@ if(SAE_ENGINE_ONLY)
 endif()
 find_package(ZLIB REQUIRED)
 add_library(sae_tools_common STATIC scoring.cpp alignment.cpp outputs.cpp route.cpp png.cpp
-  json_reader.cpp map_origin.cpp fault_summary.cpp)
-target_link_libraries(sae_tools_common PUBLIC sae_tools_run sae_all opencv_core opencv_imgproc ZLIB::ZLIB)
+  map_origin.cpp fault_summary.cpp)
+target_link_libraries(sae_tools_common PUBLIC sae_tools_run sae_all sae_platform_files opencv_core opencv_imgproc ZLIB::ZLIB)
 target_include_directories(sae_tools_common SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

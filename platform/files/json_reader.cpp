@@ -1,4 +1,4 @@
-#include "tools/common/json_reader.hpp"
+#include "platform/files/json_reader.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-namespace sae::tools {
+namespace sae::files {
 
 const JsonValue* JsonValue::find(const std::string& key) const {
   if (type_ != Type::object) return nullptr;
@@ -32,13 +32,14 @@ bool JsonValue::boolean(const std::string& key, bool fallback) const {
 
 class JsonParser {
  public:
-  JsonParser(const std::string& text, const std::string& where) : text_(text), where_(where) {}
+  JsonParser(const std::string& text, const std::string& where, const JsonReadOptions& options)
+      : text_(text), where_(where), options_(options) {}
 
   Status parse(JsonValue& out) {
     skip_space();
     if (!value(out, 0)) return error_;
     skip_space();
-    if (pos_ != text_.size()) return fail("unexpected text after the value");
+    if (pos_ != text_.size()) return fail("unexpected trailing characters after the value");
     return Status::ok();
   }
 
@@ -50,25 +51,24 @@ class JsonParser {
     return false;
   }
   Status fail(const std::string& what) const {
-    std::size_t line = 1, column = 1;
-    for (std::size_t i = 0; i < pos_ && i < text_.size(); ++i) {
-      if (text_[i] == '\n') {
-        ++line;
-        column = 1;
-      } else {
-        ++column;
-      }
-    }
     std::ostringstream m;
-    m << where_ << ": invalid JSON at line " << line << ", column " << column << " (byte " << pos_
-      << "): " << what;
+    m << where_ << ":" << line_ << ":" << column() << ": " << what << " (invalid JSON at byte "
+      << pos_ << ")";
     return Status::error(m.str());
   }
+  // Lines are counted here alone: white space is the only place a newline may stand (a string
+  // refuses control characters).
   void skip_space() {
     while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t' ||
-                                   text_[pos_] == '\n' || text_[pos_] == '\r'))
+                                   text_[pos_] == '\n' || text_[pos_] == '\r')) {
+      if (text_[pos_] == '\n') {
+        ++line_;
+        line_start_ = pos_ + 1;
+      }
       ++pos_;
+    }
   }
+  std::size_t column() const { return pos_ - line_start_ + 1; }
   bool literal(const char* word) {
     std::size_t n = 0;
     while (word[n] != '\0') ++n;
@@ -78,6 +78,9 @@ class JsonParser {
   }
   bool value(JsonValue& out, int depth) {
     if (depth > kMaxDepth) return fail_bool("nesting deeper than 64 levels");
+    out.offset_ = pos_;
+    out.line_ = line_;
+    out.column_ = column();
     if (pos_ >= text_.size()) return fail_bool("unexpected end of input");
     const char c = text_[pos_];
     if (c == '{') return object(out, depth);
@@ -111,15 +114,19 @@ class JsonParser {
       return pos_ > from;
     };
     if (text_[pos_] == '-') ++pos_;
-    if (!digits()) return fail_bool("a number needs digits");
+    // No leading zeros (RFC 8259): after a 0 the integer part ends.
+    if (pos_ < text_.size() && text_[pos_] == '0')
+      ++pos_;
+    else if (!digits())
+      return fail_bool("malformed number: digits expected");
     if (pos_ < text_.size() && text_[pos_] == '.') {
       ++pos_;
-      if (!digits()) return fail_bool("a decimal point needs digits after it");
+      if (!digits()) return fail_bool("malformed number: digit expected after '.'");
     }
     if (pos_ < text_.size() && (text_[pos_] == 'e' || text_[pos_] == 'E')) {
       ++pos_;
       if (pos_ < text_.size() && (text_[pos_] == '+' || text_[pos_] == '-')) ++pos_;
-      if (!digits()) return fail_bool("an exponent needs digits");
+      if (!digits()) return fail_bool("malformed number: exponent digits expected");
     }
     const std::string token = text_.substr(start, pos_ - start);
     errno = 0;
@@ -147,9 +154,10 @@ class JsonParser {
     ++pos_;  // opening quote
     out.clear();
     while (pos_ < text_.size()) {
-      const char c = text_[pos_++];
-      if (c == '"') return true;
+      const char c = text_[pos_];
       if (static_cast<unsigned char>(c) < 0x20) return fail_bool("control character in a string");
+      ++pos_;
+      if (c == '"') return true;
       if (c != '\\') {
         out += c;
         continue;
@@ -241,6 +249,10 @@ class JsonParser {
       std::string key;
       if (!string(key)) return false;
       skip_space();
+      if (options_.refuse_duplicate_keys) {
+        for (const auto& member : out.members_)
+          if (member.first == key) return fail_bool("duplicate key \"" + key + "\"");
+      }
       if (pos_ >= text_.size() || text_[pos_] != ':') return fail_bool("expected ':'");
       ++pos_;
       skip_space();
@@ -262,13 +274,16 @@ class JsonParser {
 
   const std::string& text_;
   const std::string& where_;
+  JsonReadOptions options_;
   std::size_t pos_ = 0;
+  std::size_t line_ = 1, line_start_ = 0;
   Status error_;
 };
 
-Status parse_json(const std::string& text, JsonValue& out, const std::string& where) {
+Status parse_json(const std::string& text, JsonValue& out, const std::string& where,
+                  const JsonReadOptions& options) {
   out = JsonValue();
-  JsonParser parser(text, where);
+  JsonParser parser(text, where, options);
   return parser.parse(out);
 }
 
@@ -281,4 +296,4 @@ Status read_json_file(const std::string& path, JsonValue& out) {
   return parse_json(text.str(), out, path);
 }
 
-}  // namespace sae::tools
+}  // namespace sae::files
