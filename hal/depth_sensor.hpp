@@ -4,20 +4,15 @@
 #include <cstdint>
 #include <vector>
 
+#include "hal/camera_intrinsics.hpp"
 #include "hal/clock.hpp"
 #include "hal/core/pose2.hpp"
 #include "hal/device.hpp"
 
 namespace sae::hal {
 
-struct DepthIntrinsics {
-  int width_px = 0;
-  int height_px = 0;
-  double fx_px = 0.0;
-  double fy_px = 0.0;
-  double cx_px = 0.0;
-  double cy_px = 0.0;
-};
+// The depth image's intrinsics: the same pinhole type as the stereo camera's.
+using DepthIntrinsics = CameraIntrinsics;
 
 struct DepthSensorInfo {
   DepthIntrinsics intrinsics;

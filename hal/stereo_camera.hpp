@@ -3,20 +3,12 @@
 #include <cstdint>
 #include <vector>
 
+#include "hal/camera_intrinsics.hpp"
 #include "hal/clock.hpp"
 #include "hal/core/pose2.hpp"
 #include "hal/device.hpp"
 
 namespace sae::hal {
-
-struct CameraIntrinsics {
-  int width_px = 0;
-  int height_px = 0;
-  double fx_px = 0.0;
-  double fy_px = 0.0;
-  double cx_px = 0.0;
-  double cy_px = 0.0;
-};
 
 struct StereoCameraInfo {
   CameraIntrinsics intrinsics;  // of each rectified image

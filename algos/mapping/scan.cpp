@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "algos/mapping/grid_line.hpp"
 #include "hal/core/deterministic_math.hpp"
 
 namespace sae::algos {
@@ -134,13 +135,10 @@ std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry,
     const CellIndex end = grid.cell_at(end_point);
     grid.mark_dirty(start, end);
     // Bresenham from the sensor cell to the end cell; every cell before the end is a miss.
-    int x = start.x, y = start.y;
-    const int dx = std::abs(end.x - x), dy = -std::abs(end.y - y);
-    const int sx = x < end.x ? 1 : -1, sy = y < end.y ? 1 : -1;
-    int err = dx + dy;
+    GridLine line(start, end);
     bool stopped = false;
-    while (!(x == end.x && y == end.y)) {
-      const CellIndex c{x, y};
+    while (!line.at_end()) {
+      const CellIndex c = line.cell();
       if (!grid.contains(c)) break;
       // A zero reading is also what the sensor gives for a surface nearer than its minimum range,
       // so a no-return beam must never erase an obstacle the map already holds: it stops at the
@@ -151,17 +149,9 @@ std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry,
       }
       grid.add_log_odds(grid.index(c), miss);
       ++updated;
-      const int e2 = 2 * err;
-      if (e2 >= dy) {
-        err += dy;
-        x += sx;
-      }
-      if (e2 <= dx) {
-        err += dx;
-        y += sy;
-      }
+      line.step();
     }
-    if (!stopped && x == end.x && y == end.y && grid.contains(end) &&
+    if (!stopped && line.at_end() && grid.contains(end) &&
         (hit_at_end || grid.log_odds_at(grid.index(end)) <= 0.0f)) {
       grid.add_log_odds(grid.index(end), hit_at_end ? hit : miss);
       ++updated;

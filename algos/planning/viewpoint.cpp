@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "algos/mapping/grid_line.hpp"
 #include "hal/core/deterministic_math.hpp"
 
 namespace sae::algos {
@@ -133,23 +134,12 @@ Status ViewpointGenerator::reserve(const ViewpointOptions& options, std::size_t 
 
 bool ViewpointGenerator::line_of_sight(const OccupancyGrid& grid, CellIndex from, CellIndex to) {
   // Bresenham; the end cells are not tested (the target is an unknown frontier cell).
-  int x = from.x, y = from.y;
-  const int dx = std::abs(to.x - from.x), dy = -std::abs(to.y - from.y);
-  const int sx = from.x < to.x ? 1 : -1, sy = from.y < to.y ? 1 : -1;
-  int err = dx + dy;
+  GridLine line(from, to);
   for (;;) {
-    if (x == to.x && y == to.y) return true;
-    const int e2 = 2 * err;
-    if (e2 >= dy) {
-      err += dy;
-      x += sx;
-    }
-    if (e2 <= dx) {
-      err += dx;
-      y += sy;
-    }
-    if (x == to.x && y == to.y) return true;
-    const CellIndex c{x, y};
+    if (line.at_end()) return true;
+    line.step();
+    if (line.at_end()) return true;
+    const CellIndex c = line.cell();
     if (!grid.contains(c) || grid.state(c) != CellState::free) return false;
   }
 }

@@ -293,6 +293,19 @@ bool Optimizer::prepare_structure(const PoseGraph& graph) {
   return true;
 }
 
+namespace {
+
+// The kernel's rho and weight for an edge of squared error s; they stay s and 1 on an edge the
+// options leave quadratic (no kernel, or an odometry edge with robust_loop_closures_only).
+void edge_kernel(const OptimizerOptions& options, const PoseEdge& edge, double s, double* rho,
+                 double* weight) {
+  const bool robust = options.robust_kernel != RobustKernel::none &&
+                      (!options.robust_loop_closures_only || edge.kind == EdgeKind::loop_closure);
+  if (robust) robust_rho(options.robust_kernel, options, s, rho, weight);
+}
+
+}  // namespace
+
 double Optimizer::evaluate_cost(const PoseGraph& graph, const std::vector<Pose2>& poses) const {
   double total = 0.0;
   Eigen::Vector3d e;
@@ -301,11 +314,8 @@ double Optimizer::evaluate_cost(const PoseGraph& graph, const std::vector<Pose2>
     edge_error(poses[static_cast<std::size_t>(edge.from)], poses[static_cast<std::size_t>(edge.to)],
                edge.measurement, &e, nullptr, nullptr);
     const double s = e.dot(edge.information * e);
-    const bool robust =
-        options_.robust_kernel != RobustKernel::none &&
-        (!options_.robust_loop_closures_only || edge.kind == EdgeKind::loop_closure);
     double rho = s, weight = 1.0;
-    if (robust) robust_rho(options_.robust_kernel, options_, s, &rho, &weight);
+    edge_kernel(options_, edge, s, &rho, &weight);
     total += rho;
   }
   return total;
@@ -332,11 +342,8 @@ void Optimizer::linearize(const PoseGraph& graph) {
                estimate_[static_cast<std::size_t>(edge.to)], edge.measurement, &e, &ji, &jj);
     const Eigen::Vector3d omega_e = edge.information * e;
     const double s = e.dot(omega_e);
-    const bool robust =
-        options_.robust_kernel != RobustKernel::none &&
-        (!options_.robust_loop_closures_only || edge.kind == EdgeKind::loop_closure);
     double rho = s, weight = 1.0;
-    if (robust) robust_rho(options_.robust_kernel, options_, s, &rho, &weight);
+    edge_kernel(options_, edge, s, &rho, &weight);
     total += rho;
     const Eigen::Matrix3d omega = weight * edge.information;
     const std::int32_t bi = variable_block(edge.from), bj = variable_block(edge.to);
