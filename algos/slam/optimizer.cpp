@@ -1,6 +1,8 @@
 // The Levenberg-Marquardt (and Gauss-Newton) loop of the optimiser: its reserved workspace, the
 // problem structure, linearisation, damping, factorisation and the anytime step. The edge cost
 // and kernels are in edge_cost.cpp, the start-up initial guesses in initial_guess.cpp.
+// Over 600 lines on purpose: every part is a member of the one Optimizer and works on its
+// reserved workspace and LM state; splitting it further would spread one class over files.
 #include "algos/slam/optimizer.hpp"
 
 #include <Eigen/SparseCholesky>
