@@ -1,3 +1,8 @@
+// The Levenberg-Marquardt (and Gauss-Newton) loop of the optimiser: its reserved workspace, the
+// problem structure, linearisation, damping, factorisation and the anytime step. The edge cost
+// and kernels are in edge_cost.cpp, the start-up initial guesses in initial_guess.cpp.
+// Over 600 lines on purpose: every part is a member of the one Optimizer and works on its
+// reserved workspace and LM state; splitting it further would spread one class over files.
 #include "algos/slam/optimizer.hpp"
 
 #include <Eigen/SparseCholesky>
@@ -8,6 +13,7 @@
 #include <limits>
 #include <string>
 
+#include "algos/slam/graph_connectivity.hpp"
 #include "hal/core/deterministic_math.hpp"
 
 namespace sae::algos::slam {
@@ -51,323 +57,8 @@ Status OptimizerOptions::validate() const {
   return report.status();
 }
 
-void edge_error(const Pose2& xi, const Pose2& xj, const Pose2& z, Eigen::Vector3d* error,
-                Eigen::Matrix3d* jacobian_i, Eigen::Matrix3d* jacobian_j) {
-  const auto [ci, si] = sae::cos_sin(xi.yaw);
-  const auto [cz, sz] = sae::cos_sin(z.yaw);
-  const double dx = xj.x - xi.x, dy = xj.y - xi.y;
-  // q = Ri^T (tj - ti): position of j in the frame of i.
-  const double qx = ci * dx + si * dy;
-  const double qy = -si * dx + ci * dy;
-  const double ux = qx - z.x, uy = qy - z.y;
-  (*error)(0) = cz * ux + sz * uy;
-  (*error)(1) = -sz * ux + cz * uy;
-  (*error)(2) = wrap_angle(xj.yaw - xi.yaw - z.yaw);
-  if (jacobian_i == nullptr || jacobian_j == nullptr) return;
-  // (Ri Rz)^T = [[c, s], [-s, c]] with c, s of (thi + thz), expanded to avoid another cos/sin.
-  const double c = ci * cz - si * sz, s = si * cz + ci * sz;
-  // d q / d thi = [qy, -qx]; rotate by Rz^T.
-  const double dqx = qy, dqy = -qx;
-  *jacobian_i << -c, -s, cz * dqx + sz * dqy,  //
-      s, -c, -sz * dqx + cz * dqy,             //
-      0.0, 0.0, -1.0;
-  *jacobian_j << c, s, 0.0,  //
-      -s, c, 0.0,            //
-      0.0, 0.0, 1.0;
-}
-
-double chi2(const PoseGraph& graph) {
-  double total = 0.0;
-  Eigen::Vector3d e;
-  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
-    const PoseEdge& edge = graph.edge(k);
-    edge_error(graph.pose(static_cast<std::size_t>(edge.from)),
-               graph.pose(static_cast<std::size_t>(edge.to)), edge.measurement, &e, nullptr,
-               nullptr);
-    total += e.dot(edge.information * e);
-  }
-  return total;
-}
-
-void robust_rho(RobustKernel kernel, const OptimizerOptions& options, double s, double* rho,
-                double* weight) {
-  switch (kernel) {
-    case RobustKernel::none:
-      break;
-    case RobustKernel::huber: {
-      const double d = options.huber_delta;
-      if (s > d * d) {
-        const double root = std::sqrt(s);
-        *rho = 2.0 * d * root - d * d;
-        *weight = d / root;
-        return;
-      }
-      break;
-    }
-    case RobustKernel::cauchy: {
-      const double c2 = options.cauchy_scale * options.cauchy_scale;
-      *rho = c2 * sae::log1p(s / c2);
-      *weight = 1.0 / (1.0 + s / c2);
-      return;
-    }
-    case RobustKernel::dcs: {
-      // Dynamic covariance scaling (Agarwal et al. 2013) in g2o's form: scale^2 weighting with
-      // scale = min(1, 2 phi / (phi + s)).
-      const double phi = options.dcs_phi;
-      if (s > phi) {
-        *rho = phi * (3.0 * s - phi) / (phi + s);
-        *weight = 4.0 * phi * phi / ((phi + s) * (phi + s));
-        return;
-      }
-      break;
-    }
-  }
-  *rho = s;
-  *weight = 1.0;
-}
-
-namespace {
-
-std::int32_t find_root(std::vector<std::int32_t>& parent, std::int32_t v) {
-  while (parent[static_cast<std::size_t>(v)] != v) {
-    const auto up = static_cast<std::size_t>(parent[static_cast<std::size_t>(v)]);
-    parent[static_cast<std::size_t>(v)] = parent[up];
-    v = parent[static_cast<std::size_t>(v)];
-  }
-  return v;
-}
-
-std::size_t components_with(const PoseGraph& graph, std::vector<std::int32_t>& parent,
-                            std::int32_t* unreached) {
-  const std::size_t n = graph.node_count();
-  parent.resize(n);
-  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::int32_t>(i);
-  std::size_t components = n;
-  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
-    const std::int32_t a = find_root(parent, graph.edge(k).from);
-    const std::int32_t b = find_root(parent, graph.edge(k).to);
-    if (a != b) {
-      parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
-      --components;
-    }
-  }
-  if (unreached != nullptr) {
-    *unreached = -1;
-    if (n > 0) {
-      const std::int32_t root = find_root(parent, graph.anchor());
-      for (std::size_t i = 0; i < n; ++i) {
-        if (find_root(parent, static_cast<std::int32_t>(i)) != root) {
-          *unreached = static_cast<std::int32_t>(i);
-          break;
-        }
-      }
-    }
-  }
-  return components;
-}
-
-std::string node_name(const PoseGraph& graph, std::int32_t node) {
-  return "node index " + std::to_string(node) + " (id " +
-         std::to_string(graph.node(static_cast<std::size_t>(node)).external_id) + ")";
-}
-
-Status disconnected_error(const PoseGraph& graph, std::size_t components, std::int32_t unreached) {
-  return Status::error("pose graph is disconnected: " + std::to_string(components) +
-                       " components; " + node_name(graph, unreached) +
-                       " has no path to the anchor " + node_name(graph, graph.anchor()) +
-                       " (add an edge or optimise each part as its own graph)");
-}
-
-}  // namespace
-
-std::size_t connected_components(const PoseGraph& graph, std::int32_t* unreached_node) {
-  std::vector<std::int32_t> parent;
-  return components_with(graph, parent, unreached_node);
-}
-
-Status initialize_odometry(PoseGraph& graph) {
-  const std::size_t n = graph.node_count();
-  if (n == 0) return Status::ok();
-  const auto anchor = static_cast<std::size_t>(graph.anchor());
-  std::vector<char> reached(n, 0);
-  std::vector<std::int32_t> chain_edge(n, -1);
-  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
-    const PoseEdge& e = graph.edge(k);
-    if (e.kind == EdgeKind::odometry && e.to == e.from + 1 &&
-        chain_edge[static_cast<std::size_t>(e.to)] < 0) {
-      chain_edge[static_cast<std::size_t>(e.to)] = static_cast<std::int32_t>(k);
-    }
-  }
-  reached[anchor] = 1;
-  for (std::size_t k = anchor + 1; k < n; ++k) {
-    if (chain_edge[k] < 0 || !reached[k - 1]) continue;
-    graph.set_pose(k, graph.pose(k - 1).compose(
-                          graph.edge(static_cast<std::size_t>(chain_edge[k])).measurement));
-    reached[k] = 1;
-  }
-  for (std::size_t k = anchor; k-- > 0;) {
-    if (chain_edge[k + 1] < 0 || !reached[k + 1]) continue;
-    graph.set_pose(
-        k, graph.pose(k + 1).compose(
-               graph.edge(static_cast<std::size_t>(chain_edge[k + 1])).measurement.inverse()));
-    reached[k] = 1;
-  }
-  // Breadth-first search over all edges for nodes the chain did not reach.
-  std::vector<std::int32_t> start(n + 1, 0), incident(2 * graph.edge_count());
-  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
-    ++start[static_cast<std::size_t>(graph.edge(k).from) + 1];
-    ++start[static_cast<std::size_t>(graph.edge(k).to) + 1];
-  }
-  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
-  std::vector<std::int32_t> fill(start.begin(), start.end() - 1);
-  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
-    incident[static_cast<std::size_t>(fill[static_cast<std::size_t>(graph.edge(k).from)]++)] =
-        static_cast<std::int32_t>(k);
-    incident[static_cast<std::size_t>(fill[static_cast<std::size_t>(graph.edge(k).to)]++)] =
-        static_cast<std::int32_t>(k);
-  }
-  std::vector<std::int32_t> queue;
-  queue.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (reached[i]) queue.push_back(static_cast<std::int32_t>(i));
-  }
-  for (std::size_t head = 0; head < queue.size(); ++head) {
-    const auto u = static_cast<std::size_t>(queue[head]);
-    for (std::int32_t p = start[u]; p < start[u + 1]; ++p) {
-      const PoseEdge& e =
-          graph.edge(static_cast<std::size_t>(incident[static_cast<std::size_t>(p)]));
-      const bool forward = static_cast<std::size_t>(e.from) == u;
-      const auto v = static_cast<std::size_t>(forward ? e.to : e.from);
-      if (reached[v]) continue;
-      graph.set_pose(v, graph.pose(u).compose(forward ? e.measurement : e.measurement.inverse()));
-      reached[v] = 1;
-      queue.push_back(static_cast<std::int32_t>(v));
-    }
-  }
-  if (queue.size() != n) {
-    std::int32_t unreached = -1;
-    const std::size_t components = connected_components(graph, &unreached);
-    return disconnected_error(graph, components, unreached);
-  }
-  return Status::ok();
-}
-
-Status initialize_rotation_first(PoseGraph& graph) {
-  const std::size_t n = graph.node_count();
-  if (n <= 1) return Status::ok();
-  std::int32_t unreached = -1;
-  const std::size_t components = connected_components(graph, &unreached);
-  if (components > 1) return disconnected_error(graph, components, unreached);
-  const std::int32_t anchor = graph.anchor();
-  auto block = [anchor](std::int32_t node) {
-    return node == anchor ? -1 : (node < anchor ? node : node - 1);
-  };
-  const auto unknowns = static_cast<int>(2 * (n - 1));
-  using Triplet = Eigen::Triplet<double>;
-  std::vector<Triplet> triplets;
-  triplets.reserve(8 * graph.edge_count() + 2);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(unknowns);
-  auto add2 = [&triplets](int row_block, int col_block, const Eigen::Matrix2d& m) {
-    for (int r = 0; r < 2; ++r) {
-      for (int c = 0; c < 2; ++c) {
-        if (m(r, c) != 0.0) triplets.emplace_back(2 * row_block + r, 2 * col_block + c, m(r, c));
-      }
-    }
-  };
-  // Rotations: residual r_j - Rz r_i with r = (cos, sin), weight Omega_thth.
-  const Pose2 anchor_pose = graph.pose(static_cast<std::size_t>(anchor));
-  const Eigen::Vector2d r_anchor(sae::cos(anchor_pose.yaw), sae::sin(anchor_pose.yaw));
-  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
-    const PoseEdge& e = graph.edge(k);
-    const double kappa = e.information(2, 2);
-    Eigen::Matrix2d rz;
-    rz << sae::cos(e.measurement.yaw), -sae::sin(e.measurement.yaw), sae::sin(e.measurement.yaw),
-        sae::cos(e.measurement.yaw);
-    const int bi = block(e.from), bj = block(e.to);
-    const Eigen::Matrix2d identity = kappa * Eigen::Matrix2d::Identity();
-    if (bi >= 0) add2(bi, bi, identity);
-    if (bj >= 0) add2(bj, bj, identity);
-    if (bi >= 0 && bj >= 0) {
-      add2(bi, bj, -kappa * rz.transpose());
-      add2(bj, bi, -kappa * rz);
-    } else if (bi < 0) {
-      rhs.segment<2>(2 * bj) += kappa * rz * r_anchor;
-    } else {
-      rhs.segment<2>(2 * bi) += kappa * rz.transpose() * r_anchor;
-    }
-  }
-  Eigen::SparseMatrix<double> a(unknowns, unknowns);
-  a.setFromTriplets(triplets.begin(), triplets.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> solver;
-  solver.compute(a);
-  if (solver.info() != Eigen::Success) {
-    return Status::error("rotation initialisation: the rotation system is singular");
-  }
-  const Eigen::VectorXd rotations = solver.solve(rhs);
-  std::vector<double> yaw(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const int b = block(static_cast<std::int32_t>(i));
-    if (b < 0) {
-      yaw[i] = anchor_pose.yaw;
-    } else {
-      const double c = rotations(2 * b), s = rotations(2 * b + 1);
-      yaw[i] = (c == 0.0 && s == 0.0) ? 0.0 : sae::atan2(s, c);
-    }
-    if (!std::isfinite(yaw[i])) {
-      return Status::error("rotation initialisation: non-finite rotation for " +
-                           node_name(graph, static_cast<std::int32_t>(i)));
-    }
-  }
-  // Translations with the rotations fixed: e_t = M (tj - ti) - Rz^T tz, M = (Ri Rz)^T.
-  triplets.clear();
-  rhs.setZero();
-  const Eigen::Vector2d t_anchor(anchor_pose.x, anchor_pose.y);
-  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
-    const PoseEdge& e = graph.edge(k);
-    const double a_yaw = yaw[static_cast<std::size_t>(e.from)] + e.measurement.yaw;
-    Eigen::Matrix2d m;
-    m << sae::cos(a_yaw), sae::sin(a_yaw), -sae::sin(a_yaw), sae::cos(a_yaw);
-    const auto [cz, sz] = sae::cos_sin(e.measurement.yaw);
-    const Eigen::Vector2d c0(-(cz * e.measurement.x + sz * e.measurement.y),
-                             -(-sz * e.measurement.x + cz * e.measurement.y));
-    const Eigen::Matrix2d w = e.information.topLeftCorner<2, 2>();
-    const Eigen::Matrix2d mtw = m.transpose() * w;
-    const Eigen::Matrix2d h = mtw * m;
-    const int bi = block(e.from), bj = block(e.to);
-    if (bi >= 0) add2(bi, bi, h);
-    if (bj >= 0) add2(bj, bj, h);
-    if (bi >= 0 && bj >= 0) {
-      add2(bi, bj, -h);
-      add2(bj, bi, -h);
-      rhs.segment<2>(2 * bi) += mtw * c0;
-      rhs.segment<2>(2 * bj) -= mtw * c0;
-    } else if (bi < 0) {
-      rhs.segment<2>(2 * bj) -= mtw * (c0 - m * t_anchor);
-    } else {
-      rhs.segment<2>(2 * bi) += mtw * (c0 + m * t_anchor);
-    }
-  }
-  a.setZero();
-  a.setFromTriplets(triplets.begin(), triplets.end());
-  solver.compute(a);
-  if (solver.info() != Eigen::Success) {
-    return Status::error("rotation initialisation: the translation system is singular");
-  }
-  const Eigen::VectorXd translations = solver.solve(rhs);
-  for (std::size_t i = 0; i < n; ++i) {
-    const int b = block(static_cast<std::int32_t>(i));
-    if (b < 0) continue;
-    const Pose2 p{translations(2 * b), translations(2 * b + 1), wrap_angle(yaw[i])};
-    if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
-      return Status::error("rotation initialisation: non-finite translation for " +
-                           node_name(graph, static_cast<std::int32_t>(i)));
-    }
-    graph.set_pose(i, p);
-  }
-  return Status::ok();
-}
-
-// ---------------------------------------------------------------------------------------------
+using detail::components_with;
+using detail::disconnected_error;
 
 namespace {
 // last_error_ is reserved for this many characters, so tick-path messages do not allocate.
@@ -604,6 +295,19 @@ bool Optimizer::prepare_structure(const PoseGraph& graph) {
   return true;
 }
 
+namespace {
+
+// The kernel's rho and weight for an edge of squared error s; they stay s and 1 on an edge the
+// options leave quadratic (no kernel, or an odometry edge with robust_loop_closures_only).
+void edge_kernel(const OptimizerOptions& options, const PoseEdge& edge, double s, double* rho,
+                 double* weight) {
+  const bool robust = options.robust_kernel != RobustKernel::none &&
+                      (!options.robust_loop_closures_only || edge.kind != EdgeKind::odometry);
+  if (robust) robust_rho(options.robust_kernel, options, s, rho, weight);
+}
+
+}  // namespace
+
 double Optimizer::evaluate_cost(const PoseGraph& graph, const std::vector<Pose2>& poses) const {
   double total = 0.0;
   Eigen::Vector3d e;
@@ -612,10 +316,8 @@ double Optimizer::evaluate_cost(const PoseGraph& graph, const std::vector<Pose2>
     edge_error(poses[static_cast<std::size_t>(edge.from)], poses[static_cast<std::size_t>(edge.to)],
                edge.measurement, &e, nullptr, nullptr);
     const double s = e.dot(edge.information * e);
-    const bool robust = options_.robust_kernel != RobustKernel::none &&
-                        (!options_.robust_loop_closures_only || edge.kind != EdgeKind::odometry);
     double rho = s, weight = 1.0;
-    if (robust) robust_rho(options_.robust_kernel, options_, s, &rho, &weight);
+    edge_kernel(options_, edge, s, &rho, &weight);
     total += rho;
   }
   return total;
@@ -642,10 +344,8 @@ void Optimizer::linearize(const PoseGraph& graph) {
                estimate_[static_cast<std::size_t>(edge.to)], edge.measurement, &e, &ji, &jj);
     const Eigen::Vector3d omega_e = edge.information * e;
     const double s = e.dot(omega_e);
-    const bool robust = options_.robust_kernel != RobustKernel::none &&
-                        (!options_.robust_loop_closures_only || edge.kind != EdgeKind::odometry);
     double rho = s, weight = 1.0;
-    if (robust) robust_rho(options_.robust_kernel, options_, s, &rho, &weight);
+    edge_kernel(options_, edge, s, &rho, &weight);
     total += rho;
     const Eigen::Matrix3d omega = weight * edge.information;
     const std::int32_t bi = variable_block(edge.from), bj = variable_block(edge.to);
