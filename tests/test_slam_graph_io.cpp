@@ -129,6 +129,18 @@ TEST_CASE("reader: bad input is an error naming file:line and the problem") {
   require_error(v01 + "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 -1\n",
                 "mem.g2o:3: EDGE_SE2 0 1: information matrix is not positive definite");
   require_error(v01 + "EDGE_SE2 0 1 1 0 0 1 2 0 1 0 1\n", "not positive definite");
+  // Finite and positive definite, but absurd: an entry of 1e300 (its square overflows in the
+  // normal equations), in either format, and a matrix whose eigenvalues span 1e20.
+  require_error(v01 + "EDGE_SE2 0 1 1 0 0 1e300 0 0 1e300 0 1e300\n",
+                "mem.g2o:3: EDGE_SE2 0 1: information field 6 '1e300' is beyond 1e15");
+  require_error(v01 + "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 2e15\n", "field 11 '2e15' is beyond 1e15");
+  require_error("VERTEX2 0 0 0 0\nVERTEX2 1 1 0 0\nEDGE2 0 1 1 0 0 1 0 1 -1e16 0 0\n",
+                "mem.g2o:3: EDGE2 0 1: information field 9 '-1e16' is beyond 1e15");
+  require_error(v01 + "EDGE_SE2 0 1 1 0 0 1e10 0 0 1e-10 0 1\n",
+                "mem.g2o:3: EDGE_SE2 0 1: information matrix is nearly singular (eigenvalues "
+                "1e-10 to 1e+10, a ratio under 1e-15)");
+  require_error(v01 + "EDGE_SE2 0 1 1 0 0 -5 0 0 1 0 1\n",
+                "mem.g2o:3: EDGE_SE2 0 1: information matrix is not positive definite");
   require_error(v01 + "EDGE_SE2 0 7 1 0 0 1 0 0 1 0 1\n",
                 "mem.g2o:3: edge 0 -> 7 references vertex id 7");
   require_error(v01 + "VERTEX_SE2 1 2 0 0\n",
@@ -231,6 +243,8 @@ TEST_CASE("sae-pgo: one summary line, non-zero exit on bad input and bad flags")
                    "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1e308 0 0\nEDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n");
   test::write_file(dir + "/spin.g2o",
                    "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0 1e5 1 0 0 1 0 1\n");
+  test::write_file(dir + "/heavy.g2o",
+                   "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0 0 1e300 0 0 1 0 1\n");
   const std::pair<std::string, std::string> refused[] = {
       {dir + "/folder.g2o", dir + "/folder.g2o: a folder, not a file"},
       {"/dev/zero", "/dev/zero: a character device, not a file"},
@@ -238,7 +252,9 @@ TEST_CASE("sae-pgo: one summary line, non-zero exit on bad input and bad flags")
       {dir + "/cut.g2o", "cut.g2o:3: EDGE_SE2 needs 11 fields, found 4"},
       {dir + "/extra.g2o", "extra.g2o:3: EDGE_SE2 needs 11 fields, found 12"},
       {dir + "/far.g2o", "far.g2o:2: VERTEX_SE2: field 2 '1e308' is beyond 1e6 m"},
-      {dir + "/spin.g2o", "spin.g2o:3: EDGE_SE2: field 5 '1e5' is beyond 1e4 rad"}};
+      {dir + "/spin.g2o", "spin.g2o:3: EDGE_SE2: field 5 '1e5' is beyond 1e4 rad"},
+      {dir + "/heavy.g2o",
+       "heavy.g2o:3: EDGE_SE2 0 1: information field 6 '1e300' is beyond 1e15"}};
   for (const auto& [file, message] : refused) {
     INFO(file);
     CHECK(run(file, &out) == tools::kExitBadInput);

@@ -1,5 +1,6 @@
 #include "algos/slam/graph_io.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -18,6 +19,12 @@ namespace {
 
 constexpr double kMaxGraphTranslationM = 1e6;
 constexpr double kMaxGraphAngleRad = 1e4;
+// Information entries: the shared graphs reach 2.7e12 (carlone INTEL) and their eigenvalues
+// span at most ~1e11; beyond 1e15, or a smallest eigenvalue under 1e-15 of the largest, the
+// optimiser's normal equations lose every digit of the weaker edges (1e300 squares to inf), so
+// such a matrix is a unit or format error, though finite and positive definite.
+constexpr double kMaxInformation = 1e15;
+constexpr double kMinInformationEigenvalueRatio = 1e-15;
 
 struct VertexRecord {
   long long id;
@@ -154,9 +161,24 @@ Status read_graph_text(const std::string& text, const std::string& name, GraphFi
     } else {  // I_xx I_xy I_yy I_tt I_xt I_yt
       m << in[0], in[1], in[4], in[1], in[2], in[5], in[4], in[5], in[3];
     }
+    for (std::size_t t = 3; t < 9; ++t)
+      if (std::abs(values[t]) > kMaxInformation)
+        return error(tag + " " + tokens[1] + " " + tokens[2] + ": information field " +
+                     std::to_string(first_number + t) + " '" + tokens[first_number + t] +
+                     "' is beyond 1e15");
     if (!information_is_valid(m)) {
       return error(tag + " " + tokens[1] + " " + tokens[2] +
                    ": information matrix is not positive definite");
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(m, Eigen::EigenvaluesOnly);
+    const Eigen::Vector3d lambda = eigen.eigenvalues();  // ascending
+    if (eigen.info() != Eigen::Success ||
+        !(lambda(0) >= kMinInformationEigenvalueRatio * lambda(2))) {
+      char span[96];
+      std::snprintf(span, sizeof span, "%.3g to %.3g", lambda(0), lambda(2));
+      return error(tag + " " + tokens[1] + " " + tokens[2] +
+                   ": information matrix is nearly singular (eigenvalues " + span +
+                   ", a ratio under 1e-15)");
     }
     edges.push_back(record);
     ++local.edges;
