@@ -452,6 +452,20 @@ TEST_CASE("sae-eval refuses before any episode what would make its figures wrong
           "--worlds: world flat: " + dir + "/worlds/flat/map.yaml:2: key 'resolution'");
   refused(test::tools_dir() + "/sae-eval --sim " + dir + " --out " + dir + "/e",
           dir + ": not an executable sae-sim");  // a folder is "executable" to access(2)
+
+  // Legal but absurd sets, named with the value and the limit: a count of homes or seeds over
+  // the cap, and a product of counts over the episode cap (this one would otherwise start
+  // 200 000 episodes, months of this machine).
+  refused(eval + "--generate 100001 --out " + dir + "/e",
+          "--generate 100001: more than the 100000 homes a set may have");
+  refused(eval + "--generate 1e3 --out " + dir + "/e",
+          "--generate '1e3': not a count of homes (a whole number)");
+  refused(eval + "--seeds 100001 --out " + dir + "/e",
+          "--seeds 100001: more than the 100000 run seeds a set may have");
+  refused(eval + "--generate 1000 --seeds 200 --out " + dir + "/e",
+          "the set is 200000 episodes (1000 worlds x 200 seeds x 1 drift levels x 1 strategies), "
+          "more than the 100000 a set may have");
+  CHECK_FALSE(std::filesystem::exists(dir + "/e/results.jsonl"));
   test::write_file(dir + "/a-file", "x");
   const test::ToolRun r = test::run_tool(eval + "--out " + dir + "/a-file");
   CHECK(r.exit_code == tools::kExitRunError);

@@ -98,6 +98,13 @@ struct Arguments {
   RunIdentity identity;  // of this run's episodes: the build and the settings
 };
 
+// Legal but absurd sets are refused before anything runs: an episode takes minutes of one core,
+// so 100 000 of them is months of this machine, and the episode list itself (about 200 bytes an
+// episode) would not fit in memory long before the product of the counts stops growing.
+constexpr std::uint64_t kMaxGeneratedHomes = 100000;
+constexpr std::uint64_t kMaxSeeds = 100000;
+constexpr double kMaxEpisodes = 100000.0;
+
 bool parse_u64(const std::string& text, std::uint64_t& out) {
   if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) return false;
   errno = 0;
@@ -128,11 +135,19 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       if (v.empty()) return missing("a folder");
       a.world_dirs.push_back(v);
     } else if (flag == "--generate") {
-      if (!parse_u64(need(), a.generate) || a.generate > 100000)
-        return missing("a count of homes in [0, 100000]");
+      const std::string v = need();
+      if (!parse_u64(v, a.generate))
+        return Status::error("--generate '" + v + "': not a count of homes (a whole number)");
+      if (a.generate > kMaxGeneratedHomes)
+        return Status::error("--generate " + v + ": more than the " +
+                             std::to_string(kMaxGeneratedHomes) + " homes a set may have");
     } else if (flag == "--seeds") {
-      if (!parse_u64(need(), a.seeds) || a.seeds < 1 || a.seeds > 100000)
-        return missing("a seed count in [1, 100000]");
+      const std::string v = need();
+      if (!parse_u64(v, a.seeds) || a.seeds < 1)
+        return Status::error("--seeds '" + v + "': not a seed count (a whole number >= 1)");
+      if (a.seeds > kMaxSeeds)
+        return Status::error("--seeds " + v + ": more than the " + std::to_string(kMaxSeeds) +
+                             " run seeds a set may have");
     } else if (flag == "--drift") {
       const std::string v = need();
       a.drifts.clear();
@@ -537,6 +552,18 @@ int run_eval(const Arguments& a, const std::string& command) {
   for (std::uint64_t g = 1; g <= a.generate; ++g)
     worlds.push_back({"generated-" + std::to_string(g), "", g});
   if (a.world_dirs.empty() && a.generate == 0) worlds.push_back({"generated-1", "", 1});
+  const double episodes = static_cast<double>(worlds.size()) * static_cast<double>(a.seeds) *
+                          static_cast<double>(a.drifts.size()) *
+                          static_cast<double>(a.strategies.size());
+  if (episodes > kMaxEpisodes) {
+    std::fprintf(stderr,
+                 "sae-eval: the set is %.0f episodes (%zu worlds x %llu seeds x %zu drift levels x "
+                 "%zu strategies), more than the %.0f a set may have (split it into sets of fewer "
+                 "worlds or seeds, each with its own --out)\n",
+                 episodes, worlds.size(), static_cast<unsigned long long>(a.seeds), a.drifts.size(),
+                 a.strategies.size(), kMaxEpisodes);
+    return tools::kExitBadInput;
+  }
   s = check_worlds_load(worlds);
   if (!s) {
     std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
