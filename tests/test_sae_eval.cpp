@@ -471,3 +471,95 @@ TEST_CASE("sae-eval refuses before any episode what would make its figures wrong
   CHECK(r.exit_code == tools::kExitRunError);
   CHECK(r.output.find("--out " + dir + "/a-file: not a folder") != std::string::npos);
 }
+
+TEST_CASE("sae-eval resume refuses results whose world file or saved map changed since (exit 2)") {
+  const std::string dir = test::temporary_dir("eval-inputs");
+  // A stand-in for sae-sim: an exploration succeeds and saves a map, a relocalisation test
+  // succeeds; each start is a line of calls.txt.
+  const std::string fake = dir + "/fake-sim.sh";
+  test::write_file(fake,
+                   "#!/bin/sh\nout=.; save=\nwhile [ $# -gt 0 ]; do\n"
+                   "  case \"$1\" in --out) out=$2; shift;; --save-map) save=$2; shift;; esac; "
+                   "shift\ndone\n"
+                   "echo run >> " +
+                       dir +
+                       "/calls.txt\n"
+                       "printf '{\"success\": true, \"return_home_error_m\": 0.1, \"coverage\": "
+                       "0.95, \"map_accuracy\": 0.99, \"exploration_time_s\": 50, "
+                       "\"relocalisation_test\": {\"poses\": 2, \"correct\": 2, \"wrong\": 0}}' > "
+                       "\"$out/summary.json\"\n"
+                       "if [ -n \"$save\" ]; then echo map > \"$save\"; fi\n");
+  REQUIRE(::chmod(fake.c_str(), 0755) == 0);
+  // A 20 x 20 room: walls round a free interior.
+  std::string raster = "P5 20 20 255\n";
+  for (int y = 0; y < 20; ++y)
+    for (int x = 0; x < 20; ++x) raster += (x == 0 || y == 0 || x == 19 || y == 19) ? '\0' : '\xfe';
+  std::filesystem::create_directories(dir + "/worlds/room");
+  const std::string yaml =
+      "image: map.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\n"
+      "free_thresh: 0.196\n";
+  test::write_file(dir + "/worlds/room/map.yaml", yaml);
+  test::write_file(dir + "/worlds/room/map.pgm", raster);
+  const std::string eval = test::tools_dir() + "/sae-eval --sim " + fake + " --worlds " + dir +
+                           "/worlds --strategies fe --relocalisation-poses 2 --out " + dir + "/a";
+  const auto calls = [&] { return count_lines(dir + "/calls.txt"); };
+  const test::ToolRun first = test::run_tool(eval);
+  INFO(first.output);
+  REQUIRE(first.exit_code == 0);
+  REQUIRE(calls() == 2);  // the exploration and its relocalisation test
+  const std::string results = read_text(dir + "/a/results.jsonl");
+  CHECK(results.find("\"world_file\": \"" + dir + "/worlds/room/map.yaml\", \"world_hash\": \"") !=
+        std::string::npos);
+  CHECK(results.find("\"map_file\": \"" + dir + "/a/episodes/room_1_1_fe/map.saemap\"") !=
+        std::string::npos);
+  // Unchanged inputs: the resume finds both recorded and runs nothing.
+  CHECK(test::run_tool(eval).exit_code == 0);
+  CHECK(calls() == 2);
+
+  // The saved map rewritten: the relocalisation test's record is refused, naming the map.
+  const std::string map = dir + "/a/episodes/room_1_1_fe/map.saemap";
+  test::write_file(map, "another map\n");
+  test::ToolRun r = test::run_tool(eval);
+  INFO(r.output);
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find(dir +
+                      "/a/results.jsonl line 2: episode room|1|1|reloc-fe ran on the saved "
+                      "map " +
+                      map + " (hash ") != std::string::npos);
+  CHECK(r.output.find("which has changed since (hash now ") != std::string::npos);
+  CHECK(calls() == 2);
+  test::write_file(map, "map\n");
+  REQUIRE(test::run_tool(eval).exit_code == 0);  // restored: accepted again
+
+  // The world's raster changed (one wall cell freed): every record of it is refused.
+  raster[std::string("P5 20 20 255\n").size() + 5] = '\xfe';
+  test::write_file(dir + "/worlds/room/map.pgm", raster);
+  r = test::run_tool(eval);
+  INFO(r.output);
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find(dir + "/a/results.jsonl line 1: episode room|1|1|fe ran on the world file " +
+                      dir + "/worlds/room/map.yaml (hash ") != std::string::npos);
+  CHECK(calls() == 2);
+  // The raster restored it is accepted; then the resolution changed in the YAML alone (the same
+  // cells, another world) is refused the same way.
+  raster[std::string("P5 20 20 255\n").size() + 5] = '\0';
+  test::write_file(dir + "/worlds/room/map.pgm", raster);
+  REQUIRE(test::run_tool(eval).exit_code == 0);
+  std::string coarse = yaml;
+  coarse.replace(coarse.find("0.1"), 3, "0.2");
+  test::write_file(dir + "/worlds/room/map.yaml", coarse);
+  r = test::run_tool(eval);
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find("ran on the world file") != std::string::npos);
+  CHECK(calls() == 2);
+  // A second set made on the changed world cannot be merged with the first.
+  const std::string other = eval.substr(0, eval.rfind("--out ")) + "--out " + dir + "/b";
+  REQUIRE(test::run_tool(other).exit_code == 0);
+  r = test::run_tool(test::tools_dir() + "/sae-eval --merge --out " + dir + "/merged " + dir +
+                     "/a " + dir + "/b");
+  INFO(r.output);
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find(dir + "/b/results.jsonl line 1: episode room|1|1|fe ran on the world file " +
+                      dir + "/worlds/room/map.yaml with hash ") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/merged/results.jsonl"));
+}

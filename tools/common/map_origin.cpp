@@ -10,8 +10,16 @@ namespace sae::tools {
 
 namespace {
 
-// FNV-1a over the raster's size, resolution, origin and cells: the same world file (or seed)
-// gives the same value on every machine.
+std::string value_of(const std::string& text, const std::string& key) {
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line))
+    if (line.compare(0, key.size() + 1, key + "=") == 0) return line.substr(key.size() + 1);
+  return "(none)";
+}
+
+}  // namespace
+
 std::uint64_t world_hash(const sim::World& world) {
   std::uint64_t h = 1469598103934665603ull;
   const auto add = [&h](const void* data, std::size_t n) {
@@ -25,16 +33,6 @@ std::uint64_t world_hash(const sim::World& world) {
   add(world.occupied.data(), world.occupied.size());
   return h;
 }
-
-std::string value_of(const std::string& text, const std::string& key) {
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line))
-    if (line.compare(0, key.size() + 1, key + "=") == 0) return line.substr(key.size() + 1);
-  return "(none)";
-}
-
-}  // namespace
 
 std::string saved_map_origin(const sim::World& world, const std::string& world_name,
                              const engine::EngineOptions& options) {

@@ -4,6 +4,7 @@
 // settings the map's content depends on (the map.* grid settings and the stored features per
 // keyframe). A map from another world would relocalise against places that are not there; one
 // from another build or settings may hold what this build reads differently.
+#include <cstdint>
 #include <string>
 
 #include "engine/engine_options.hpp"
@@ -11,6 +12,10 @@
 #include "platform/sim/world.hpp"
 
 namespace sae::tools {
+
+// FNV-1a over the raster's size, resolution, origin and cells: the same world file (or seed)
+// gives the same value on every machine, and any change of what a run sees changes it.
+std::uint64_t world_hash(const sim::World& world);
 
 // `key=value` lines: world, world_hash, build, settings.
 std::string saved_map_origin(const sim::World& world, const std::string& world_name,

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 #include <system_error>
+#include <tuple>
 
 #include "hal/core/input_file.hpp"
 #include "tools/common/outputs.hpp"
@@ -135,8 +136,44 @@ Status check_identity(const RunIdentity& expected, const EpisodeResult& record,
   return Status::ok();
 }
 
+std::string file_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  std::uint64_t h = 1469598103934665603ull;
+  char buffer[65536];
+  while (in) {
+    in.read(buffer, sizeof buffer);
+    const std::streamsize n = in.gcount();
+    for (std::streamsize i = 0; i < n; ++i)
+      h = (h ^ static_cast<unsigned char>(buffer[i])) * 1099511628211ull;
+  }
+  if (in.bad()) return "";
+  char text[24];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h));
+  return text;
+}
+
+Status check_inputs(const EpisodeInputs& recorded, const std::string& world_hash_now,
+                    const std::string& map_hash_now, const std::string& episode_key,
+                    const std::string& where) {
+  const auto check = [&](const char* what, const std::string& file, const std::string& hash,
+                         const std::string& now) {
+    if (file.empty() || hash == now) return Status::ok();
+    return Status::error(where + ": episode " + episode_key + " ran on " + what + " " + file +
+                         " (hash " + hash + "), which " +
+                         (now.empty() ? std::string("no longer loads")
+                                      : "has changed since (hash now " + now + ")") +
+                         ": its results would be mixed with results of another");
+  };
+  const Status world =
+      check("the world file", recorded.world_file, recorded.world_hash, world_hash_now);
+  if (!world) return world;
+  return check("the saved map", recorded.map_file, recorded.map_hash, map_hash_now);
+}
+
 std::string result_line(const Episode& episode, bool ok, const std::string& message, double wall_s,
-                        const std::string& summary_json, const RunIdentity* identity) {
+                        const std::string& summary_json, const RunIdentity* identity,
+                        const EpisodeInputs* inputs) {
   std::ostringstream line;
   char wall[32];
   std::snprintf(wall, sizeof wall, "%.3f", wall_s);
@@ -147,6 +184,12 @@ std::string result_line(const Episode& episode, bool ok, const std::string& mess
   if (identity != nullptr)
     line << ", \"build\": \"" << json_escape(identity->build) << "\", \"settings\": \""
          << json_escape(identity->settings) << "\"";
+  if (inputs != nullptr && !inputs->world_file.empty())
+    line << ", \"world_file\": \"" << json_escape(inputs->world_file) << "\", \"world_hash\": \""
+         << json_escape(inputs->world_hash) << "\"";
+  if (inputs != nullptr && !inputs->map_file.empty())
+    line << ", \"map_file\": \"" << json_escape(inputs->map_file) << "\", \"map_hash\": \""
+         << json_escape(inputs->map_hash) << "\"";
   if (ok) {
     // One record per line: JSON strings cannot hold a raw newline, so every newline of the
     // summary is white space and may become a blank.
@@ -193,6 +236,20 @@ Status parse_result_line(const std::string& line, const std::string& where, Epis
     out.has_identity = true;
     out.identity.build = build->as_string();
     out.identity.settings = settings->as_string();
+  }
+  for (const auto& [file_key, hash_key, file, hash] :
+       {std::make_tuple("world_file", "world_hash", &out.inputs.world_file, &out.inputs.world_hash),
+        std::make_tuple("map_file", "map_hash", &out.inputs.map_file, &out.inputs.map_hash)}) {
+    const JsonValue* f = v.find(file_key);
+    const JsonValue* h = v.find(hash_key);
+    if ((f != nullptr) != (h != nullptr) || (f != nullptr && !f->is_string()) ||
+        (h != nullptr && !h->is_string()))
+      return Status::error(where + ": a record needs both " + file_key + " and " + hash_key +
+                           " as strings, or neither");
+    if (f != nullptr) {
+      *file = f->as_string();
+      *hash = h->as_string();
+    }
   }
   if (out.ok) {
     const JsonValue* summary = v.find("summary");

@@ -75,6 +75,25 @@ struct RunIdentity {
 std::string identity_settings(double duration_s, std::size_t relocalisation_poses,
                               const std::vector<std::string>& settings);
 
+// The input files an episode ran on, each with a hash of what it held then: a world map (the
+// raster hash of tools::world_hash, over the YAML's scale and origin and the image's cells) and a
+// map test's saved map (file_hash of its bytes). Empty for what the episode did not read (a
+// generated home, an exploration's map). Each results.jsonl line records them; a resume re-hashes
+// the files and refuses records whose file has changed since, since the aggregate would mix
+// results of two worlds or two maps under one name.
+struct EpisodeInputs {
+  std::string world_file, world_hash;
+  std::string map_file, map_hash;
+};
+// FNV-1a of the file's bytes as 16 hex digits; empty if it cannot be read.
+std::string file_hash(const std::string& path);
+// Refuses (naming `where`, the episode, the file and both hashes) a record whose input hash is not
+// the file's hash now; `world_hash_now` and `map_hash_now` are the current ones (empty: the file
+// no longer loads). A record with no inputs (written before they were recorded) passes.
+Status check_inputs(const EpisodeInputs& recorded, const std::string& world_hash_now,
+                    const std::string& map_hash_now, const std::string& episode_key,
+                    const std::string& where);
+
 // One line of results.jsonl.
 struct EpisodeResult {
   std::string world;
@@ -87,6 +106,7 @@ struct EpisodeResult {
   JsonValue summary;  // sae-sim's summary.json (when ok)
   bool has_identity = false;
   RunIdentity identity;
+  EpisodeInputs inputs;
   std::size_t line = 0;  // in the file it was read from (read_results)
   std::string key() const;
 };
@@ -97,7 +117,8 @@ Status check_identity(const RunIdentity& expected, const EpisodeResult& record,
                       const std::string& where);
 
 std::string result_line(const Episode& episode, bool ok, const std::string& message, double wall_s,
-                        const std::string& summary_json, const RunIdentity* identity = nullptr);
+                        const std::string& summary_json, const RunIdentity* identity = nullptr,
+                        const EpisodeInputs* inputs = nullptr);
 Status parse_result_line(const std::string& line, const std::string& where, EpisodeResult& out);
 
 // Reads results.jsonl. Lines that do not parse (a run cut off mid-write) are skipped and each is

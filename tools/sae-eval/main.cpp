@@ -28,6 +28,7 @@
 #include "hal/core/input_file.hpp"
 #include "platform/sim/world.hpp"
 #include "tools/common/exit_codes.hpp"
+#include "tools/common/map_origin.hpp"
 #include "tools/common/preflight.hpp"
 #include "tools/common/settings.hpp"
 #include "tools/common/version.hpp"
@@ -299,6 +300,7 @@ struct Running {
   std::chrono::steady_clock::time_point start;
   bool killed = false;
   bool interrupted = false;  // killed because the run was interrupted: not recorded
+  EpisodeInputs inputs;      // as the episode started
 };
 
 volatile sig_atomic_t g_interrupted = 0;
@@ -367,19 +369,59 @@ Status check_run_inputs(const Arguments& a) {
   return s;
 }
 
-// Every map of the set loads (generated homes are made by sae-sim itself).
-Status check_worlds_load(const std::vector<WorldSpec>& worlds) {
+std::string world_hash_text(const sim::World& world) {
+  char text[24];
+  std::snprintf(text, sizeof text, "%016llx",
+                static_cast<unsigned long long>(tools::world_hash(world)));
+  return text;
+}
+
+// Every map of the set loads (generated homes are made by sae-sim itself); `hashes` gets each
+// map file's raster hash (EpisodeInputs).
+Status check_worlds_load(const std::vector<WorldSpec>& worlds,
+                         std::map<std::string, std::string>& hashes) {
   for (const WorldSpec& w : worlds) {
     if (w.path.empty()) continue;
     sim::World world;
     const Status s = sim::load_world(w.path, world);
     if (!s) return s.with_context("--worlds: world " + w.name);
+    hashes[w.path] = world_hash_text(world);
+  }
+  return Status::ok();
+}
+
+// A resume refuses records whose world file or saved map changed since they were made.
+Status check_recorded_inputs(const std::vector<EpisodeResult>& previous,
+                             std::map<std::string, std::string> world_hashes,
+                             const std::string& results_path) {
+  std::map<std::string, std::string> map_hashes;
+  for (const EpisodeResult& r : previous) {
+    std::string world_now, map_now;
+    if (!r.inputs.world_file.empty()) {
+      const auto found = world_hashes.find(r.inputs.world_file);
+      if (found != world_hashes.end()) {
+        world_now = found->second;
+      } else {  // a world no longer in the set: its records are still in the aggregate
+        sim::World world;
+        if (sim::load_world(r.inputs.world_file, world)) world_now = world_hash_text(world);
+        world_hashes[r.inputs.world_file] = world_now;
+      }
+    }
+    if (!r.inputs.map_file.empty()) {
+      const auto found = map_hashes.find(r.inputs.map_file);
+      map_now = found != map_hashes.end() ? found->second : file_hash(r.inputs.map_file);
+      map_hashes[r.inputs.map_file] = map_now;
+    }
+    const Status s = check_inputs(r.inputs, world_now, map_now, r.key(),
+                                  results_path + " line " + std::to_string(r.line));
+    if (!s) return s;
   }
   return Status::ok();
 }
 
 // Runs `todo` with up to a.jobs at once; each finished episode is appended to `results`.
 std::size_t run_episodes(const Arguments& a, const std::vector<Episode>& todo,
+                         const std::map<std::string, std::string>& world_hashes,
                          ResultsFile& results) {
   using clock = std::chrono::steady_clock;
   const auto begin = clock::now();
@@ -396,15 +438,25 @@ std::size_t run_episodes(const Arguments& a, const std::vector<Episode>& todo,
       std::error_code ec;
       std::filesystem::create_directories(dir, ec);
       std::filesystem::remove(dir + "/summary.json", ec);
+      EpisodeInputs inputs;
+      if (!e.world.path.empty()) {
+        const auto found = world_hashes.find(e.world.path);
+        inputs.world_file = e.world.path;
+        inputs.world_hash = found != world_hashes.end() ? found->second : "";
+      }
+      if (!e.load_map.empty()) {
+        inputs.map_file = e.load_map;
+        inputs.map_hash = file_hash(e.load_map);
+      }
       const pid_t pid = launch(a, e, dir);
       if (pid < 0) {
         results.append(result_line(e, false, std::string("cannot fork: ") + std::strerror(errno),
-                                   0.0, "", &a.identity));
+                                   0.0, "", &a.identity, &inputs));
         ++finished;
         ++errors;
         continue;
       }
-      running.push_back({pid, e, dir, clock::now(), false});
+      running.push_back({pid, e, dir, clock::now(), false, false, inputs});
     }
     bool any = false;
     for (std::size_t k = 0; k < running.size();) {
@@ -462,8 +514,8 @@ std::size_t run_episodes(const Arguments& a, const std::vector<Episode>& todo,
           ok = true;
         }
       }
-      const Status w =
-          results.append(result_line(r.episode, ok, message, wall, ok ? summary : "", &a.identity));
+      const Status w = results.append(
+          result_line(r.episode, ok, message, wall, ok ? summary : "", &a.identity, &r.inputs));
       if (!w) std::fprintf(stderr, "sae-eval: %s\n", w.message().c_str());
       ++finished;
       if (!ok) {
@@ -564,7 +616,8 @@ int run_eval(const Arguments& a, const std::string& command) {
                  a.strategies.size(), kMaxEpisodes);
     return tools::kExitBadInput;
   }
-  s = check_worlds_load(worlds);
+  std::map<std::string, std::string> world_hashes;
+  s = check_worlds_load(worlds, world_hashes);
   if (!s) {
     std::fprintf(stderr, "sae-eval: %s\n", s.message().c_str());
     return tools::kExitBadInput;
@@ -578,9 +631,11 @@ int run_eval(const Arguments& a, const std::string& command) {
   for (std::size_t i = 0; s && i < previous.size(); ++i)
     s = check_identity(a.identity, previous[i],
                        a.out + "/results.jsonl line " + std::to_string(previous[i].line));
+  if (s) s = check_recorded_inputs(previous, world_hashes, a.out + "/results.jsonl");
   if (!s) {
     std::fprintf(stderr,
-                 "sae-eval: %s (resume with the build and settings that made it, or use another "
+                 "sae-eval: %s (resume with the build, settings and input files that made it, or "
+                 "use another "
                  "--out)\n",
                  s.message().c_str());
     return tools::kExitBadInput;
@@ -605,7 +660,7 @@ int run_eval(const Arguments& a, const std::string& command) {
   action.sa_handler = on_signal;
   ::sigaction(SIGINT, &action, nullptr);
   ::sigaction(SIGTERM, &action, nullptr);
-  run_episodes(a, todo, results);
+  run_episodes(a, todo, world_hashes, results);
   if (!g_interrupted && (a.relocalise_poses > 0 || a.navigate_poses > 0)) {
     // Second phase: the relocalisation test of every exploration that saved its map.
     std::vector<EpisodeResult> recorded;
@@ -636,7 +691,7 @@ int run_eval(const Arguments& a, const std::string& command) {
       }
     }
     std::fprintf(stderr, "[sae-eval] %zu tests on saved maps to run\n", tests.size());
-    run_episodes(a, tests, results);
+    run_episodes(a, tests, world_hashes, results);
   }
   if (g_interrupted) {
     std::fprintf(stderr, "sae-eval: interrupted; finished episodes are in %s/results.jsonl\n",
@@ -723,6 +778,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> order;
     std::optional<RunIdentity> merge_identity;
     std::string merge_identity_where;
+    std::map<std::string, std::pair<std::string, std::string>> world_hashes;  // file: hash, where
     for (const std::string& dir : a.merge_dirs) {
       // A shard left out, or one made by another build or with other settings, would make the
       // merged figures silently wrong: refused before anything is written.
@@ -754,6 +810,20 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "sae-eval: --merge: %s (%s has the other)\n", same.message().c_str(),
                        merge_identity_where.c_str());
           return tools::kExitBadInput;
+        }
+        // Shards that ran one world file with different contents measured two worlds.
+        if (!r.inputs.world_file.empty()) {
+          const auto [first, inserted] =
+              world_hashes.insert({r.inputs.world_file, {r.inputs.world_hash, where}});
+          if (!inserted && first->second.first != r.inputs.world_hash) {
+            std::fprintf(stderr,
+                         "sae-eval: --merge: %s: episode %s ran on the world file %s with hash %s, "
+                         "%s on one with hash %s\n",
+                         where.c_str(), r.key().c_str(), r.inputs.world_file.c_str(),
+                         r.inputs.world_hash.c_str(), first->second.second.c_str(),
+                         first->second.first.c_str());
+            return tools::kExitBadInput;
+          }
         }
         if (lines.find(r.key()) == lines.end()) order.push_back(r.key());
         lines[r.key()] = line;
