@@ -171,3 +171,27 @@ TEST_CASE("generator options: validation names the field; narrow bounds still ho
     CHECK(world.free_area_m2() <= 110.0);
   }
 }
+
+TEST_CASE("generated homes: options that ask for more cells than a world may have are refused") {
+  // Legal one by one, absurd together: 900-1000 m^2 of floor at 0.01 m with a 5 m band outside
+  // is about 80 m x 14 m of house, a 9000 x 2400 raster (21 M cells, over the 16 M cap): refused
+  // before the raster is allocated, naming the size and the cap.
+  sae::sim::HomeGeneratorOptions options;
+  options.min_area_m2 = 900.0;
+  options.max_area_m2 = 1000.0;
+  options.resolution_m = 0.01;
+  options.outside_margin_m = 5.0;
+  REQUIRE(options.validate().is_ok());
+  World world;
+  const auto status = sae::sim::generate_home(1, options, world);
+  REQUIRE_FALSE(status.is_ok());
+  INFO(status.message());
+  CHECK(status.message().find("generate_home(seed 1): a ") == 0);
+  CHECK(status.message().find(" raster is more than the 16000000 cells a world may have "
+                              "(resolution_m 0.010000, max_area_m2 1000.000000)") !=
+        std::string::npos);
+  CHECK(world.occupied.empty());  // nothing was written into the output
+  // The same house at the default 0.05 m is 0.9 M cells: made.
+  options.resolution_m = 0.05;
+  CHECK(sae::sim::generate_home(1, options, world).is_ok());
+}

@@ -231,6 +231,28 @@ void fill_rect(World& world, const Rect& r, std::uint8_t value) {
   fill_box(world, {r.x0, r.y0}, {r.x1, r.y1}, value);
 }
 
+// The raster of a layout: its cells, before anything is allocated. Legal options can ask for
+// more than a world may have (1000 m^2 of a narrow house at 0.01 m is about 30 M cells).
+Status raster_size(const Layout& layout, const HomeGeneratorOptions& options, std::uint64_t seed,
+                   int& width, int& height) {
+  const double t = options.wall_thickness_m;
+  const double margin = options.outside_margin_m;
+  const double columns =
+      std::ceil((layout.width_m + 2 * (t + margin)) / options.resolution_m - 1e-9);
+  const double rows = std::ceil((layout.depth_m + 2 * (t + margin)) / options.resolution_m - 1e-9);
+  if (!(columns * rows <= static_cast<double>(kMaxWorldCells)))
+    return Status::error("generate_home(seed " + std::to_string(seed) + "): a " +
+                         std::to_string(static_cast<long long>(columns)) + " x " +
+                         std::to_string(static_cast<long long>(rows)) +
+                         " raster is more than the " + std::to_string(kMaxWorldCells) +
+                         " cells a world may have (resolution_m " +
+                         std::to_string(options.resolution_m) + ", max_area_m2 " +
+                         std::to_string(options.max_area_m2) + ")");
+  width = static_cast<int>(columns);
+  height = static_cast<int>(rows);
+  return Status::ok();
+}
+
 void rasterize(const Layout& layout, const HomeGeneratorOptions& options, World& world) {
   const double t = options.wall_thickness_m;
   const double margin = options.outside_margin_m;
@@ -316,6 +338,9 @@ Status generate_home(std::uint64_t seed, const HomeGeneratorOptions& options, Wo
     layout = make_layout(width, bottom_depth, top_depth, living_fraction, rooms_top, weights,
                          bathroom_width, options, detail);
     for (auto& room : layout.rooms) furnish(room, options, detail);
+    int columns = 0, rows = 0;
+    status = raster_size(layout, options, seed, columns, rows);
+    if (!status) return status;
     rasterize(layout, options, world);
     const double area = world.free_area_m2();
     if (std::abs(area - target_m2) < 0.01 * target_m2) break;
