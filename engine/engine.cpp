@@ -53,6 +53,8 @@ Status Engine::configure(const EngineOptions& options) {
     dead_reckoning.gyro_full_scale_rad_s = std::max(0.0, hal_.imu.info().gyro_full_scale_rad_s);
   s = dead_reckoning_.configure(dead_reckoning);
   if (!s) return s;
+  s = kidnap_detector_.configure(options.kidnap);
+  if (!s) return s;
   s = keyframe_policy_.configure(options.keyframe_policy);
   if (!s) return s;
 
@@ -181,7 +183,11 @@ Status Engine::check_tick_budgets(const EngineOptions& options, std::size_t grid
   const std::size_t scan_cells =
       algos::integrate_scan_work_bound(scan_geometry_, grid_.resolution_m());
   std::array<std::uint64_t, kTickStageCount> bound{};
-  bound[static_cast<std::size_t>(TickStage::perception)] = depth_pixels + scan_cells;
+  bound[static_cast<std::size_t>(TickStage::perception)] =
+      depth_pixels + scan_cells +
+      (options.kidnap.enabled
+           ? algos::scan_agreement_work_bound(scan_geometry_, options.scan_agreement)
+           : 0);
   bound[static_cast<std::size_t>(TickStage::slam)] =
       options.slam.enabled ? SlamBackend::max_work_units_per_step(
                                  options.slam, options.keyframes.capacity, scan_cells)
@@ -355,6 +361,15 @@ void Engine::update_perception(hal::TimeNs now_ns) {
   if (!depth_frame_usable()) return;
   last_depth_ns_ = now_ns;
   scan_extractor_.extract(scan_geometry_, depth_frame_, ranges_.data());
+  if (options_.kidnap.enabled) {
+    // Before the scan is integrated: does it still fit the map where the pose says it is taken?
+    // Counted only; nothing acts on it yet (a false detection must not change a run).
+    const algos::ScanAgreement agreement = algos::scan_agreement(
+        grid_, scan_geometry_, pose_map_, ranges_.data(), options_.scan_agreement);
+    work_units += agreement.work_units;
+    if (kidnap_detector_.update(agreement.judged, agreement.contradicting))
+      ++counters_.kidnaps_detected;
+  }
   have_scan_ = true;
   scan_pose_ = pose_map_;
   work_units += algos::integrate_scan(grid_, scan_geometry_, pose_map_, ranges_.data());

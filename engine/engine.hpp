@@ -8,10 +8,12 @@
 #include <string>
 
 #include "algos/estimation/dead_reckoning.hpp"
+#include "algos/estimation/kidnap_detector.hpp"
 #include "algos/estimation/odometry_calibrator.hpp"
 #include "algos/mapping/keyframe_store.hpp"
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
+#include "algos/mapping/scan_agreement.hpp"
 #include "algos/motion/motion_planner.hpp"
 #include "engine/engine_options.hpp"
 #include "engine/engine_types.hpp"
@@ -173,6 +175,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   // Perception.
   algos::DeadReckoning dead_reckoning_;
   algos::OdometryCalibrator calibrator_;
+  algos::KidnapDetector kidnap_detector_;
   algos::ScanGeometry scan_geometry_;
   algos::ScanExtractor scan_extractor_;
   FixedVector<float> ranges_;

@@ -32,8 +32,9 @@ Status EngineOptions::validate() const {
   if (!s) return s;
   for (const Status& module :
        {map.validate(), scan.validate(), keyframe_policy.validate(), keyframes.validate(),
-        dead_reckoning.validate(), odometry_calibration.validate(), slam.validate(),
-        visual.validate(), relocalisation.validate(), motion.validate(), tick_budget.validate()})
+        dead_reckoning.validate(), scan_agreement.validate(), kidnap.validate(),
+        odometry_calibration.validate(), slam.validate(), visual.validate(),
+        relocalisation.validate(), motion.validate(), tick_budget.validate()})
     if (!module) return module;
   return Status::ok();
 }
@@ -138,6 +139,15 @@ const Key kKeys[] = {
     {"relocalisation.lost_sweep_slots", Kind::count, nullptr,
      SAE_COUNT(relocalisation.lost_sweep_slots)},
     {"relocalisation.correct_pose", Kind::flag, SAE_FLAG(relocalisation.correct_pose)},
+    {"kidnap.enabled", Kind::flag, SAE_FLAG(kidnap.enabled)},
+    {"kidnap.tolerance_cells", Kind::count, nullptr, SAE_COUNT(scan_agreement.tolerance_cells)},
+    {"kidnap.confident_free_log_odds", Kind::real, SAE_REAL(scan_agreement.confident_free_log_odds),
+     nullptr},
+    {"kidnap.min_judged_beams", Kind::count, nullptr, SAE_COUNT(kidnap.min_judged_beams)},
+    {"kidnap.contradicting_fraction", Kind::real, SAE_REAL(kidnap.contradicting_fraction), nullptr},
+    {"kidnap.agreeing_fraction", Kind::real, SAE_REAL(kidnap.agreeing_fraction), nullptr},
+    {"kidnap.agreeing_scans", Kind::count, nullptr, SAE_COUNT(kidnap.agreeing_scans)},
+    {"kidnap.breaking_scans", Kind::count, nullptr, SAE_COUNT(kidnap.breaking_scans)},
     {"tick_budget.perception_work_units", Kind::count, nullptr,
      SAE_COUNT(tick_budget.perception_work_units)},
     {"tick_budget.slam_work_units", Kind::count, nullptr, SAE_COUNT(tick_budget.slam_work_units)},

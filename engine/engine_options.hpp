@@ -4,9 +4,11 @@
 #include <string>
 
 #include "algos/estimation/dead_reckoning.hpp"
+#include "algos/estimation/kidnap_detector.hpp"
 #include "algos/mapping/keyframe_store.hpp"
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
+#include "algos/mapping/scan_agreement.hpp"
 #include "algos/motion/motion_planner.hpp"
 #include "engine/map_relocaliser.hpp"
 #include "engine/slam_backend.hpp"
@@ -59,6 +61,11 @@ struct EngineOptions {
   // 6144 keyframes: the 20-episode set's longest run (SAE, default world, seed 1) takes 3 524.
   algos::KeyframeStoreOptions keyframes{6144};
   algos::DeadReckoningOptions dead_reckoning;
+  // Kidnap detection: each usable depth scan, before it is integrated, is judged against the map
+  // around the predicted pose (scan_agreement), and a sudden break of agreement is counted
+  // (kidnaps_detected). It does not act: a false detection must not change a fault-free run.
+  algos::ScanAgreementOptions scan_agreement;
+  algos::KidnapDetectorOptions kidnap;
   // Wheel and gyro scale estimated from the keyframes' depth scans, applied to dead reckoning
   // (and so to the odometry edges of the pose graph) once converged.
   algos::OdometryCalibrationOptions odometry_calibration;

@@ -49,6 +49,8 @@ struct EngineCounters {
   std::uint64_t watchdog_stops = 0;          // base stopped: a sensor silent past the watchdog
   std::uint64_t watchdog_recoveries = 0;     // every sensor back: driving resumed
   std::uint64_t watchdog_ticks = 0;          // ticks held still by the watchdog
+  std::uint64_t kidnaps_detected =
+      0;  // depth scans suddenly stopped fitting the map (counted only)
 };
 
 // Called after every tick of run() (the tools record trajectories and show progress here).

@@ -1,2 +1,2 @@
-add_library(sae_algos_estimation STATIC dead_reckoning.cpp odometry_calibrator.cpp)
+add_library(sae_algos_estimation STATIC dead_reckoning.cpp odometry_calibrator.cpp kidnap_detector.cpp)
 target_link_libraries(sae_algos_estimation PUBLIC sae_hal)

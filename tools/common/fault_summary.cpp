@@ -60,6 +60,7 @@ void write_fault_summary(JsonWriter& json, const sim::SimBackend& sim,
       .value("watchdog_recoveries", c.watchdog_recoveries)
       .value("watchdog_ticks", c.watchdog_ticks)
       .value("wrong_loop_candidates_accepted", v.test_wrong_candidates_accepted)
+      .value("kidnaps_detected", c.kidnaps_detected)
       .end_object();
   json.end_object();
 }
