@@ -350,6 +350,7 @@ void Engine::update_perception(hal::TimeNs now_ns) {
   }
   counters_.imu_samples_rejected = dead_reckoning_.gyro_samples_rejected();
   counters_.imu_samples_saturated = dead_reckoning_.gyro_samples_saturated();
+  counters_.imu_spikes_rejected = dead_reckoning_.gyro_samples_spiking();
   counters_.wheel_slip_detected = dead_reckoning_.wheel_slips();
   pose_map_ = slam_.map_from_odometry().compose(dead_reckoning_.pose());
 

@@ -38,10 +38,11 @@ struct EngineCounters {
   std::uint64_t zero_velocity_holds = 0;            // scheduled stops for a gyro bias update
   std::uint64_t zero_velocity_holds_timed_out = 0;  // of those, ended without one
   // Faults detected (each also in summary.json under "faults"):
-  std::uint64_t camera_frames_missing = 0;   // keyframes whose camera read gave no new pair
-  std::uint64_t imu_samples_rejected = 0;    // gyro samples non-finite, implausible or saturated
-  std::uint64_t imu_samples_saturated = 0;   // of those, at the gyro's full scale
-  std::uint64_t depth_dropouts = 0;          // depth frames without a single return (not used)
+  std::uint64_t camera_frames_missing = 0;  // keyframes whose camera read gave no new pair
+  std::uint64_t imu_samples_rejected = 0;   // gyro samples non-finite, implausible or saturated
+  std::uint64_t imu_samples_saturated = 0;  // of those, at the gyro's full scale
+  std::uint64_t imu_spikes_rejected = 0;    // of those, in range but a step the wheels did not make
+  std::uint64_t depth_dropouts = 0;         // depth frames without a single return (not used)
   std::uint64_t depth_frames_max_range = 0;  // depth frames mostly at max range (not used)
   std::uint64_t wheel_slip_detected = 0;     // updates where the encoders' turn left the gyro's
   std::uint64_t clock_jumps = 0;             // ticks that started more than 1.5 periods late

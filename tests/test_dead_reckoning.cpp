@@ -150,3 +150,107 @@ TEST_CASE("zero-velocity update: the bias is re-estimated while the base stands 
   }
   CHECK(off.gyro_bias_rad_s() == Approx(0.01));
 }
+
+namespace {
+// A 0.1 s batch of ten 100 Hz gyro samples from start_s + 0.01, each reading rate(i).
+template <typename Rate>
+std::vector<hal::ImuSample> batch(double start_s, Rate rate) {
+  std::vector<hal::ImuSample> out;
+  for (int i = 1; i <= 10; ++i) {
+    hal::ImuSample s;
+    s.stamp_ns = hal::from_seconds(start_s + 0.01 * i);
+    s.gyro_rad_s[2] = rate(i);
+    out.push_back(s);
+  }
+  return out;
+}
+// A base turning in place at 0.5 rad/s for 1 s: encoders (wheel base 0.2 m, +-0.05 m a second)
+// agree with the gyro; `spike(tick, i)` is added to sample i of batch `tick`.
+template <typename Spike>
+DeadReckoning turn_in_place(Spike spike, const DeadReckoningOptions& o) {
+  DeadReckoning dr;
+  REQUIRE(dr.configure(o));
+  dr.update(wheels(0.0, 0.0, 0.0), true, nullptr, 0);
+  for (int tick = 0; tick < 10; ++tick) {
+    const double t = 0.1 * tick;
+    const auto samples = batch(t, [&](int i) { return 0.5 + spike(tick, i); });
+    dr.update(wheels(t + 0.1, -0.005 * (tick + 1), 0.005 * (tick + 1)), true, samples.data(),
+              samples.size());
+  }
+  return dr;
+}
+}  // namespace
+
+TEST_CASE("gyro spikes inside the range, a step the wheels do not make, are rejected and counted") {
+  DeadReckoningOptions o;
+  o.wheel_base_m = 0.2;
+  o.gyro_calibration_s = 0.0;
+  o.gyro_full_scale_rad_s = 8.7;  // 500 deg/s: a 3 rad/s spike is well inside it
+  const DeadReckoning clean = turn_in_place([](int, int) { return 0.0; }, o);
+  CHECK(clean.gyro_samples_rejected() == 0);
+  CHECK(clean.gyro_samples_spiking() == 0);
+  // The first sample has no predecessor: 9.9 of the 10 intervals of 0.01 s integrate.
+  CHECK(clean.pose().yaw == Approx(0.5 * 0.99));
+
+  // Three lone spikes of +3 rad/s (and one of -3): each would add 0.03 rad of heading.
+  const DeadReckoning spiked = turn_in_place(
+      [](int tick, int i) {
+        if ((tick == 2 || tick == 5 || tick == 8) && i == 4) return 3.0;
+        if (tick == 7 && i == 9) return -3.0;
+        return 0.0;
+      },
+      o);
+  CHECK(spiked.gyro_samples_spiking() == 4);
+  CHECK(spiked.gyro_samples_rejected() == 4);
+  CHECK(spiked.gyro_samples_saturated() == 0);
+  // Bridged by the next sample at the same true rate: the heading is the clean run's.
+  CHECK(spiked.pose().yaw == Approx(clean.pose().yaw).epsilon(1e-12));
+
+  // Off, the same spikes are integrated: three of +0.03 rad and one of -0.03 rad.
+  DeadReckoningOptions off = o;
+  off.max_gyro_step_rad_s = 0.0;
+  const DeadReckoning unchecked = turn_in_place(
+      [](int tick, int i) {
+        if ((tick == 2 || tick == 5 || tick == 8) && i == 4) return 3.0;
+        if (tick == 7 && i == 9) return -3.0;
+        return 0.0;
+      },
+      off);
+  CHECK(unchecked.gyro_samples_spiking() == 0);
+  CHECK(unchecked.pose().yaw == Approx(clean.pose().yaw + 0.06));
+}
+
+TEST_CASE("a real step of the gyro rate is kept: the wheels make it too, or it lasts") {
+  DeadReckoningOptions o;
+  o.wheel_base_m = 0.2;
+  o.gyro_calibration_s = 0.0;
+  o.stationary_min_s = 0.0;
+  // A jolt: standing, then turning at 2.5 rad/s at once, the encoders turning with it
+  // (+-0.025 m in 0.1 s over a 0.2 m wheel base).
+  DeadReckoning dr;
+  REQUIRE(dr.configure(o));
+  dr.update(wheels(0.0, 0.0, 0.0), true, nullptr, 0);
+  auto samples = batch(0.0, [](int) { return 0.0; });
+  dr.update(wheels(0.1, 0.0, 0.0), true, samples.data(), samples.size());
+  samples = batch(0.1, [](int) { return 2.5; });
+  dr.update(wheels(0.2, -0.025, 0.025), true, samples.data(), samples.size());
+  CHECK(dr.gyro_samples_rejected() == 0);
+  CHECK(dr.pose().yaw == Approx(0.25));
+
+  // The encoders silent (no new reading): a lasting step of 3 rad/s is rejected three samples
+  // running (max_gyro_spike_samples), then accepted, and stays accepted.
+  DeadReckoning silent;
+  REQUIRE(silent.configure(o));
+  silent.update(wheels(0.0, 0.0, 0.0), true, nullptr, 0);
+  samples = batch(0.0, [](int) { return 0.0; });
+  silent.update(wheels(0.1, 0.0, 0.0), true, samples.data(), samples.size());
+  samples = batch(0.1, [](int) { return 3.0; });
+  silent.update(wheels(0.1, 0.0, 0.0), false, samples.data(), samples.size());
+  CHECK(silent.gyro_samples_spiking() == 3);
+  samples = batch(0.2, [](int) { return 3.0; });
+  silent.update(wheels(0.1, 0.0, 0.0), false, samples.data(), samples.size());
+  CHECK(silent.gyro_samples_spiking() == 3);
+  // The accepted samples from 0.14 s on: the first spans the 0.04 s since 0.10 s (within the
+  // 0.05 s bridge), so 0.1 s at 3 rad/s from 0.10 to 0.20 s and 0.1 s more.
+  CHECK(silent.pose().yaw == Approx(0.6));
+}

@@ -16,6 +16,9 @@ Status DeadReckoningOptions::validate() const {
   report.require_range("wheel_slip_turn_rad", wheel_slip_turn_rad, 0.0, 10.0, "rad");
   report.require(wheel_slip_updates >= 1, "wheel_slip_updates must be >= 1");
   report.require_range("max_gyro_gap_s", max_gyro_gap_s, 0.0, 10.0, "s");
+  report.require_range("max_gyro_step_rad_s", max_gyro_step_rad_s, 0.0, 100.0, "rad/s");
+  report.require(max_gyro_spike_samples >= 1 && max_gyro_spike_samples <= 1000,
+                 "max_gyro_spike_samples must be within [1, 1000]");
   report.require_range("stationary_settle_s", stationary_settle_s, 0.0, 60.0, "s");
   report.require_range("stationary_min_s", stationary_min_s, 0.0, 600.0, "s");
   return report.status();
@@ -38,21 +41,39 @@ bool DeadReckoning::gyro_sample_bad(double rate) const {
          gyro_saturated(rate);
 }
 
+double DeadReckoning::wheel_turn_rate(const hal::WheelOdometry& odometry,
+                                      bool odometry_valid) const {
+  if (!odometry_valid || !have_odometry_) return std::nan("");
+  const double dl = odometry.left_wheel_m - last_odometry_.left_wheel_m;
+  const double dr = odometry.right_wheel_m - last_odometry_.right_wheel_m;
+  const double dt = hal::to_seconds(odometry.stamp_ns - last_odometry_.stamp_ns);
+  if (!std::isfinite(dl) || !std::isfinite(dr) || std::fabs(dl) > options_.max_wheel_step_m ||
+      std::fabs(dr) > options_.max_wheel_step_m || !(dt > 0.0))
+    return std::nan("");
+  const double turn = (dr / calibration_.right_wheel_scale - dl / calibration_.left_wheel_scale) /
+                      (options_.wheel_base_m * calibration_.track_width_scale);
+  return turn / dt;
+}
+
 bool DeadReckoning::calibrate(const hal::ImuSample* samples, std::size_t count) {
   if (calibrated_) return true;
   for (std::size_t i = 0; i < count; ++i) {
     const double rate = samples[i].gyro_rad_s[2];
-    // Faulty samples (non-finite, implausible, at the rail) would bias the estimate for the
-    // whole run.
-    if (gyro_sample_bad(rate)) {
+    // Faulty samples (non-finite, implausible, at the rail, a spike: standing still the rate is
+    // a small bias) would bias the estimate for the whole run.
+    const bool spike = options_.max_gyro_step_rad_s > 0.0 && std::isfinite(rate) &&
+                       std::fabs(rate) > options_.max_gyro_step_rad_s;
+    if (gyro_sample_bad(rate) || spike) {
       ++gyro_samples_rejected_;
       if (gyro_saturated(rate)) ++gyro_samples_saturated_;
+      if (spike && !gyro_sample_bad(rate)) ++gyro_samples_spiking_;
       continue;
     }
     if (calibration_start_ns_ < 0) calibration_start_ns_ = samples[i].stamp_ns;
     calibration_sum_ += rate;
     ++calibration_count_;
     last_gyro_stamp_ns_ = samples[i].stamp_ns;
+    last_good_rate_rad_s_ = rate;
     if (hal::to_seconds(samples[i].stamp_ns - calibration_start_ns_) >=
         options_.gyro_calibration_s) {
       gyro_bias_rad_s_ = calibration_sum_ / static_cast<double>(calibration_count_);
@@ -77,7 +98,12 @@ void DeadReckoning::update_bias(const hal::WheelOdometry& odometry, bool station
   const hal::TimeNs settled_ns =
       stationary_since_ns_ + hal::from_seconds(options_.stationary_settle_s);
   for (std::size_t i = 0; i < count; ++i) {
-    if (samples[i].stamp_ns < settled_ns || gyro_sample_bad(samples[i].gyro_rad_s[2])) continue;
+    const double rate = samples[i].gyro_rad_s[2];
+    // Standing still the true rate is the bias: a sample a step away is a spike.
+    if (samples[i].stamp_ns < settled_ns || gyro_sample_bad(rate) ||
+        (options_.max_gyro_step_rad_s > 0.0 &&
+         std::fabs(rate - gyro_bias_rad_s_) > options_.max_gyro_step_rad_s))
+      continue;
     if (stationary_first_sample_ns_ < 0) stationary_first_sample_ns_ = samples[i].stamp_ns;
     stationary_sum_ += samples[i].gyro_rad_s[2];
     ++stationary_count_;
@@ -102,14 +128,30 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
   std::size_t good = 0;
   bool long_gap = false;
   double gyro_dt = 0.0;
+  const double wheel_rate =
+      options_.max_gyro_step_rad_s > 0.0 ? wheel_turn_rate(odometry, odometry_valid) : 0.0;
   for (std::size_t i = 0; i < count; ++i) {
     const double rate = samples[i].gyro_rad_s[2];
-    if (gyro_sample_bad(rate)) {
+    const bool bad = gyro_sample_bad(rate);
+    // A spike in range: a step from the last accepted sample that the wheels do not make.
+    const bool spike =
+        !bad && options_.max_gyro_step_rad_s > 0.0 &&
+        spikes_in_row_ < options_.max_gyro_spike_samples && last_gyro_stamp_ns_ >= 0 &&
+        samples[i].stamp_ns - last_gyro_stamp_ns_ <= hal::from_seconds(options_.max_gyro_gap_s) &&
+        std::fabs(rate - last_good_rate_rad_s_) > options_.max_gyro_step_rad_s &&
+        !(std::fabs(rate - gyro_bias_rad_s_ - wheel_rate) <= options_.max_gyro_step_rad_s);
+    if (bad || spike) {
       health = DeadReckoningHealth::gyro_fault;
       ++gyro_samples_rejected_;
-      if (gyro_saturated(rate)) ++gyro_samples_saturated_;
+      if (bad && gyro_saturated(rate)) ++gyro_samples_saturated_;
+      if (spike) {
+        ++gyro_samples_spiking_;
+        ++spikes_in_row_;
+      }
       continue;
     }
+    spikes_in_row_ = 0;
+    last_good_rate_rad_s_ = rate;
     ++good;
     if (last_gyro_stamp_ns_ >= 0 && samples[i].stamp_ns > last_gyro_stamp_ns_) {
       const double dt = hal::to_seconds(samples[i].stamp_ns - last_gyro_stamp_ns_);

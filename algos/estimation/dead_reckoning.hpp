@@ -26,6 +26,14 @@ struct DeadReckoningOptions {
   // most this long (a lone spike at 100 Hz leaves 0.02 s); a longer gap (a saturated or silent
   // spell) gives the batch's heading to the encoders.
   double max_gyro_gap_s = 0.05;
+  // A spike inside the range: a sample further than max_gyro_step_rad_s from the last accepted
+  // one (within max_gyro_gap_s before it) and from the encoders' turn rate over the update is
+  // rejected like a fault (0: never checked). The base turns at most 1 rad/s and its rate changes
+  // by hundredths of a rad/s between 100 Hz samples; a real jolt (a bump) moves the wheels too.
+  // After max_gyro_spike_samples such rejections in a row the next sample is accepted whatever
+  // it reads, so a true step (after a gap, say) cannot lock the gyro out.
+  double max_gyro_step_rad_s = 2.0;
+  std::size_t max_gyro_spike_samples = 3;
   // A wheel slips (or its encoder stalls) when the encoders' turn over an update differs from
   // the gyro's by more than wheel_slip_turn_rad (0: never checked) in wheel_slip_updates updates
   // in a row. A real turn agrees within about 1.5 % (track width and wheel scales), gyro noise
@@ -81,6 +89,8 @@ class DeadReckoning {
   // rail (saturated), and updates corrected for a wheel disagreeing with the gyro.
   std::size_t gyro_samples_rejected() const { return gyro_samples_rejected_; }
   std::size_t gyro_samples_saturated() const { return gyro_samples_saturated_; }
+  // Of the rejected, in range but a step from the last accepted sample and the encoders' rate.
+  std::size_t gyro_samples_spiking() const { return gyro_samples_spiking_; }
   std::size_t wheel_slips() const { return wheel_slips_; }
   // Rates estimated over the last update.
   double linear_velocity_m_s() const { return linear_velocity_m_s_; }
@@ -89,6 +99,8 @@ class DeadReckoning {
  private:
   bool gyro_saturated(double rate) const;
   bool gyro_sample_bad(double rate) const;  // non-finite, implausible or saturated
+  // The encoders' turn rate over this update (calibrated), or NaN when they give none.
+  double wheel_turn_rate(const hal::WheelOdometry& odometry, bool odometry_valid) const;
   void update_bias(const hal::WheelOdometry& odometry, bool stationary,
                    const hal::ImuSample* samples, std::size_t count);
 
@@ -117,6 +129,9 @@ class DeadReckoning {
   double angular_velocity_rad_s_ = 0.0;
   std::size_t gyro_samples_rejected_ = 0;
   std::size_t gyro_samples_saturated_ = 0;
+  std::size_t gyro_samples_spiking_ = 0;
+  std::size_t spikes_in_row_ = 0;
+  double last_good_rate_rad_s_ = 0.0;  // of the sample at last_gyro_stamp_ns_
   std::size_t wheel_slips_ = 0;
   std::size_t slip_updates_in_row_ = 0;
 };

@@ -48,6 +48,7 @@ void write_fault_summary(JsonWriter& json, const sim::SimBackend& sim,
       .value("stereo_faults", c.stereo_faults)
       .value("imu_samples_rejected", c.imu_samples_rejected)
       .value("imu_samples_saturated", c.imu_samples_saturated)
+      .value("imu_spikes_rejected", c.imu_spikes_rejected)
       .value("gyro_fault_ticks", c.gyro_faults)
       .value("depth_dropouts", c.depth_dropouts)
       .value("depth_frames_max_range", c.depth_frames_max_range)
