@@ -115,6 +115,19 @@ foreach(src ${SAE_TEST_SOURCES})
   endif()
 endforeach()
 
+# sae-eval's scale-out recipes (tools/sae-eval/scale-out: the Slurm job array and the Kubernetes
+# Indexed Job), run here with a stand-in sbatch and the manifest's pod commands, their merged
+# results checked against an unsharded run (scale_out/test_scale_out.py; about 15 s).
+find_program(SAE_PYTHON3 python3)
+if(SAE_PYTHON3)
+  add_test(NAME sae_eval_scale_out COMMAND ${SAE_PYTHON3}
+    ${CMAKE_CURRENT_SOURCE_DIR}/scale_out/test_scale_out.py $<TARGET_FILE_DIR:sae-eval>
+    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/scale_out)
+  set_tests_properties(sae_eval_scale_out PROPERTIES SKIP_RETURN_CODE 77)
+else()
+  message(WARNING "python3 not found: the scale-out test is not built (tools/setup-debian.sh installs it)")
+endif()
+
 # The allocation-counting tests replace the global operator new; malloc interposers fight
 # AddressSanitizer, so they are built only without sanitizers.
 if(NOT SAE_SANITIZE)

@@ -411,14 +411,17 @@ TEST_CASE("sae-eval refuses before any episode what would make its figures wrong
   REQUIRE(calls() == 1);
   const std::string line = read_text(dir + "/a/results.jsonl");
   CHECK(line.find("\"build\": \"" + tools::version_text() + "\"") != std::string::npos);
-  CHECK(line.find("\"settings\": \"duration_s=100; relocalisation_poses=0; set=\"") !=
-        std::string::npos);
+  CHECK(line.find("\"settings\": \"duration_s=100; relocalisation_poses=0; navigation_poses=0; "
+                  "set=\"") != std::string::npos);
 
   // Resume: another time limit, another --set, another build.
   refused(eval + "--duration-s 200 --out " + dir + "/a",
           dir +
               "/a/results.jsonl line 1: episode generated-1|1|1|fe was run with settings "
-              "'duration_s=100; relocalisation_poses=0; set=', this run's are 'duration_s=200;");
+              "'duration_s=100; relocalisation_poses=0; navigation_poses=0; set=', this run's are "
+              "'duration_s=200;");
+  refused(eval + "--duration-s 100 --navigation-poses 5 --out " + dir + "/a",
+          "this run's are 'duration_s=100; relocalisation_poses=0; navigation_poses=5; set='");
   refused(eval + "--duration-s 100 --set motion.lookahead_m=0.5 --out " + dir + "/a",
           "set=motion.lookahead_m=0.5'");
   std::filesystem::create_directories(dir + "/b");
@@ -439,6 +442,16 @@ TEST_CASE("sae-eval refuses before any episode what would make its figures wrong
           "--merge: " + dir + "/nowhere/results.jsonl: cannot open: no such file");
   REQUIRE(test::run_tool(eval + "--duration-s 100 --generate 2 --shard 1/2 --out " + dir + "/d")
               .exit_code == 0);
+  // A shard of the same settings made by another build (b holds a's line with another build,
+  // d's episode is generated-2): refused, whichever comes first, with nothing written.
+  refused(merge + dir + "/d " + dir + "/b",
+          dir +
+              "/b/results.jsonl line 1: episode generated-1|1|1|fe was run by build '0.0.1 "
+              "(another)', this run is build '" +
+              tools::version_text() + "'");
+  refused(merge + dir + "/b " + dir + "/d",
+          "was run by build '" + tools::version_text() + "', this run is build '0.0.1 (another)'");
+  CHECK_FALSE(std::filesystem::exists(dir + "/merged/results.jsonl"));
   CHECK(test::run_tool(merge + dir + "/a " + dir + "/d").exit_code == 0);
   CHECK(count_lines(dir + "/merged/results.jsonl") == 2);
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs everything sae needs to build and test on Debian 12 (run as root, or with sudo present).
 set -euo pipefail
-packages=(cmake ninja-build g++ clang clang-14 libclang-rt-14-dev libeigen3-dev libopencv-dev zlib1g-dev catch2)
+packages=(cmake ninja-build g++ clang clang-14 libclang-rt-14-dev libeigen3-dev libopencv-dev zlib1g-dev catch2
+  python3-yaml) # python3-yaml: the scale-out test reads the Kubernetes manifest (tests/scale_out)
 # --cross-aarch64: also the aarch64 cross compiler and qemu-user, for the cross-aarch64 preset.
 if [ "${1:-}" = "--cross-aarch64" ]; then
   packages+=(g++-aarch64-linux-gnu qemu-user)

@@ -113,10 +113,12 @@ Status find_worlds(const std::string& dir, std::vector<WorldSpec>& out,
 }
 
 std::string identity_settings(double duration_s, std::size_t relocalisation_poses,
+                              std::size_t navigation_poses,
                               const std::vector<std::string>& settings) {
-  char text[96];
-  std::snprintf(text, sizeof text, "duration_s=%.17g; relocalisation_poses=%zu; set=", duration_s,
-                relocalisation_poses);
+  char text[128];
+  std::snprintf(text, sizeof text,
+                "duration_s=%.17g; relocalisation_poses=%zu; navigation_poses=%zu; set=",
+                duration_s, relocalisation_poses, navigation_poses);
   std::string out = text;
   for (std::size_t i = 0; i < settings.size(); ++i) out += (i ? "," : "") + settings[i];
   return out;

@@ -65,14 +65,16 @@ Status find_worlds(const std::string& dir, std::vector<WorldSpec>& out,
 // records both; a resume or a merge refuses records whose identity is not the run's own, since an
 // aggregate over other settings or builds would be silently wrong.
 struct RunIdentity {
-  std::string build;     // tools::version_text() of the sae-eval that ran the episodes
-  std::string settings;  // "duration_s=7200; relocalisation_poses=50; set=k=v,k=v"
+  std::string build;  // tools::version_text() of the sae-eval that ran the episodes
+  // "duration_s=7200; relocalisation_poses=0; navigation_poses=50; set=k=v,k=v"
+  std::string settings;
   bool operator==(const RunIdentity& other) const {
     return build == other.build && settings == other.settings;
   }
 };
 // The settings text of a run (RunIdentity::settings).
 std::string identity_settings(double duration_s, std::size_t relocalisation_poses,
+                              std::size_t navigation_poses,
                               const std::vector<std::string>& settings);
 
 // One line of results.jsonl.

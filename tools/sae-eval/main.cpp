@@ -634,8 +634,8 @@ int run_fault_sweep(const Arguments& a, const std::string& command) {
     Arguments b = a;
     b.out = a.out + "/" + set.name;
     b.settings.insert(b.settings.end(), set.settings.begin(), set.settings.end());
-    b.identity = {tools::version_text(),
-                  identity_settings(b.duration_s, b.relocalise_poses, b.settings)};
+    b.identity = {tools::version_text(), identity_settings(b.duration_s, b.relocalise_poses,
+                                                           b.navigate_poses, b.settings)};
     if (!a.report_only) {
       const Status folder = tools::prepare_output_folder(b.out, "--out");
       if (!folder) {
@@ -679,7 +679,7 @@ int main(int argc, char** argv) {
     return tools::kExitBadInput;
   }
   a.identity = {tools::version_text(),
-                identity_settings(a.duration_s, a.relocalise_poses, a.settings)};
+                identity_settings(a.duration_s, a.relocalise_poses, a.navigate_poses, a.settings)};
   std::string command = "sae-eval";
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   s = tools::prepare_output_folder(a.out, "--out");
