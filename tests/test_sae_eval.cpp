@@ -329,8 +329,11 @@ TEST_CASE("sae-eval runs, records every outcome, resumes, shards and merges") {
            "esac\n";
   }
   REQUIRE(::chmod(fake.c_str(), 0755) == 0);
+  // The set-down relocalisation test (not the default), so that the map test of this stand-in
+  // is one relocalisation_test.
   const std::string eval = test::tools_dir() + "/sae-eval --sim " + fake +
-                           " --strategies fe --seeds 4 --episode-timeout-s 1 -j 2";
+                           " --strategies fe --seeds 4 --episode-timeout-s 1 -j 2"
+                           " --relocalisation-poses 50 --navigation-poses 0";
   const std::string out = dir + "/run";
   CHECK(run(eval + " --out " + out + " > " + dir + "/log.txt 2>&1") ==
         tools::kExitFailed);  // errors recorded
@@ -382,6 +385,71 @@ TEST_CASE("sae-eval runs, records every outcome, resumes, shards and merges") {
         tools::kExitBadInput);
 }
 
+TEST_CASE(
+    "by default sae-eval drives 50 poses on every saved map, and reports it beside the rule") {
+  const std::string dir = test::temporary_dir("eval-navigation");
+  // A stand-in for sae-sim that writes its arguments, one run a line, to calls.txt. Explorations
+  // succeed; navigations reach 46 of 50 goals (0.92 >= 0.90) and come home 0.2 m off on SAE's
+  // maps, 40 of 50 on FE's (0.80 < 0.90), relocalising 60 times on SAE's and 24 on FE's.
+  const std::string fake = dir + "/fake-sim.sh";
+  test::write_file(
+      fake, "#!/bin/sh\necho \"$*\" >> " + dir + "/calls.txt\n" + R"(out=.; save=; strategy=; load=
+while [ $# -gt 0 ]; do
+  case "$1" in --out) out=$2; shift;; --save-map) save=$2; shift;;
+    --strategy) strategy=$2; shift;; --load-map) load=$2; shift;; esac; shift
+done
+if [ "$strategy" = navigate ]; then
+  case $load in *_sae/*) g=46 r=60;; *) g=40 r=24;; esac
+  printf '{"navigation": {"goals": 50, "goals_reached": %s, "home_reached": true,
+    "return_home_error_m": 0.2, "success": false, "relocalisations_correct": %s,
+    "relocalisations_wrong": 1}}' $g $r > "$out/summary.json"
+  exit 0
+fi
+printf '{"success": true, "return_home_error_m": 0.1, "coverage": 0.95, "map_accuracy": 0.99,
+  "exploration_time_s": 50}' > "$out/summary.json"
+touch "$save"
+)");
+  REQUIRE(::chmod(fake.c_str(), 0755) == 0);
+  const test::ToolRun r = test::run_tool(test::tools_dir() + "/sae-eval --sim " + fake +
+                                         " --duration-s 100 -j 1 --out " + dir + "/run");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  std::vector<std::string> calls;
+  {
+    std::ifstream in(dir + "/calls.txt");
+    for (std::string line; std::getline(in, line);) calls.push_back(line);
+  }
+  // Two explorations that save their maps, then a navigation of 50 poses on each: no set-down.
+  REQUIRE(calls.size() == 4);
+  for (std::size_t k = 0; k < 2; ++k) {
+    CHECK(calls[k].find("--save-map") != std::string::npos);
+    CHECK(calls[k].find("--duration-s 100 ") != std::string::npos);
+  }
+  for (std::size_t k = 2; k < 4; ++k) {
+    INFO(calls[k]);
+    CHECK(calls[k].find("--strategy navigate --load-map") != std::string::npos);
+    CHECK(calls[k].find("--navigate-poses 50") != std::string::npos);
+    CHECK(calls[k].find("--duration-s 6300 ") != std::string::npos);  // 300 s + 120 s a pose
+    CHECK(calls[k].find("--relocalise-poses") == std::string::npos);
+  }
+  CHECK(read_text(dir + "/run/results.jsonl").find("navigation_poses=50") != std::string::npos);
+  // Judged from the figures, not the stand-in's "success": false.
+  const JsonValue summary = parse(read_text(dir + "/run/summary.json"));
+  const JsonValue& strategies = *summary.find("strategies");
+  CHECK(strategies.find("sae")->number("navigation_success_rate", -1) == 1.0);
+  CHECK(strategies.find("fe")->number("navigation_success_rate", -1) == 0.0);
+  CHECK(strategies.find("sae")->number("navigation_relocalisations", -1) == 60);
+  CHECK(summary.number("navigation_relocalisation_ratio", -1) == Approx(2.5));  // 60 / 24
+  CHECK(summary.find("navigation_rule")->number("min_goal_fraction", -1) == Approx(0.9));
+  const std::string report = read_text(dir + "/run/report.md");
+  CHECK(report.find("| navigation success |") != std::string::npos);
+  CHECK(report.find("| sae | 1 | 1.000 | 1.000 (1 of 1) |") != std::string::npos);
+  CHECK(report.find("| fe | 1 | 1.000 | 0.000 (0 of 1) |") != std::string::npos);
+  CHECK(report.find("along the route: **2.50**") != std::string::npos);
+  CHECK(report.find("set down") == std::string::npos);  // no set-down test ran
+  CHECK(r.output.find("navigation success 1.000 (1 of 1)") != std::string::npos);
+}
+
 TEST_CASE("sae-eval refuses before any episode what would make its figures wrong (exit 2)") {
   const std::string dir = test::temporary_dir("eval-refuse");
   // A stand-in for sae-sim whose every episode succeeds; each start is a line of calls.txt.
@@ -396,8 +464,8 @@ TEST_CASE("sae-eval refuses before any episode what would make its figures wrong
                        "0.95, \"map_accuracy\": 0.99, \"exploration_time_s\": 50}' > "
                        "\"$out/summary.json\"\n");
   REQUIRE(::chmod(fake.c_str(), 0755) == 0);
-  const std::string eval =
-      test::tools_dir() + "/sae-eval --sim " + fake + " --strategies fe --relocalisation-poses 0 ";
+  const std::string eval = test::tools_dir() + "/sae-eval --sim " + fake +
+                           " --strategies fe --relocalisation-poses 0 --navigation-poses 0 ";
   const auto calls = [&] { return count_lines(dir + "/calls.txt"); };
   const auto refused = [&](const std::string& arguments, const std::string& message) {
     const std::size_t before = calls();

@@ -3,9 +3,11 @@
 // successes (>= 90 % of goals reached and home within 0.5 m, as sae-sim judges them).
 #include <catch2/catch.hpp>
 
+#include "tools/common/json_reader.hpp"
 #include "tools/sae-eval/episodes.hpp"
 
 using namespace sae;
+using namespace sae::tools;
 using namespace sae::tools::eval;
 
 TEST_CASE("the aggregate sums navigations on saved maps per strategy, apart from explorations") {
@@ -21,8 +23,10 @@ TEST_CASE("the aggregate sums navigations on saved maps per strategy, apart from
   std::vector<EpisodeResult> results = {
       record("fe", ok), record("sae", ok),
       record("nav-sae", R"({"navigation": {"goals": 50, "goals_reached": 47, "success": true,
+                            "home_reached": true, "return_home_error_m": 0.1,
                             "relocalisations_correct": 120, "relocalisations_wrong": 1}})"),
       record("nav-fe", R"({"navigation": {"goals": 50, "goals_reached": 30, "success": false,
+                           "home_reached": true, "return_home_error_m": 0.1,
                            "relocalisations_correct": 60, "relocalisations_wrong": 0}})")};
   const Aggregate a = aggregate(results, SuccessRule{});
   const StrategyFigures& fe = a.by_strategy.at("fe");
@@ -39,6 +43,9 @@ TEST_CASE("the aggregate sums navigations on saved maps per strategy, apart from
   CHECK(fe.navigation_tests == 1);
   CHECK(fe.navigation_successes == 0);
   CHECK(fe.navigation_relocalisations == 60);
+  CHECK(a.navigation_relocalisation_ratio == Approx(2.0));  // 120 / 60
+  CHECK(sae.navigation_success_rate() == 1.0);
+  CHECK(fe.navigation_success_rate() == 0.0);
   CHECK(is_map_test("nav-sae"));
   CHECK(is_map_test("reloc-fe"));
   CHECK_FALSE(is_map_test("sae"));
@@ -47,4 +54,51 @@ TEST_CASE("the aggregate sums navigations on saved maps per strategy, apart from
   CHECK(e.navigate_poses == 50);
   CHECK(e.load_map == "m.saemap");
   CHECK(e.key() != Episode{{"a", "", 1}, 3, 0.5, "sae", "", 0}.key());
+}
+
+TEST_CASE("a navigation succeeds with >= 90 % of its goals and home within 0.5 m, errors fail") {
+  const NavigationRule rule;
+  const auto verdict = [&](const std::string& figures) {
+    JsonValue v;
+    REQUIRE(parse_json(figures, v, "t"));
+    return navigation_verdict(v, rule);
+  };
+  // 45 of 50 is 0.90 exactly: reached; 44 is 0.88.
+  CHECK(verdict(R"({"goals": 50, "goals_reached": 45, "home_reached": true,
+                    "return_home_error_m": 0.5})")
+            .success);
+  const tools::SuccessVerdict few = verdict(
+      R"({"goals": 50, "goals_reached": 44, "home_reached": true, "return_home_error_m": 0.1})");
+  CHECK_FALSE(few.success);
+  CHECK(few.failure_reason == "goals_reached_fraction 0.8800 < 0.90");
+  const tools::SuccessVerdict far = verdict(
+      R"({"goals": 50, "goals_reached": 50, "home_reached": false, "return_home_error_m": 0.51})");
+  CHECK(far.failure_reason == "home not reached; return_home_error_m 0.5100 > 0.50");
+  CHECK(verdict(R"({"goals": 0, "goals_reached": 0, "home_reached": true,
+                    "return_home_error_m": 0.0})")
+            .success);  // no goals: all of them reached
+  CHECK_FALSE(verdict(R"({"goals_reached": 3, "home_reached": true})").success);
+  CHECK_FALSE(verdict(R"({"goals": 5, "goals_reached": 6, "home_reached": true,
+                          "return_home_error_m": 0.0})")
+                  .success);
+  CHECK_FALSE(verdict(R"({"goals": 5, "goals_reached": 5, "home_reached": true})").success);
+
+  // A navigation that crashed counts as a failed one.
+  EpisodeResult crashed;
+  REQUIRE(parse_result_line(
+      result_line({{"a", "", 1}, 1, 1.0, "nav-sae", "", 0}, false, "crashed", 1.0, ""), "t",
+      crashed));
+  EpisodeResult reached;
+  REQUIRE(parse_result_line(
+      result_line({{"b", "", 1}, 1, 1.0, "nav-sae", "", 0}, true, "", 1.0,
+                  R"({"navigation": {"goals": 2, "goals_reached": 2, "home_reached": true,
+                      "return_home_error_m": 0.2}})"),
+      "t", reached));
+  const Aggregate a = aggregate({crashed, reached}, SuccessRule{}, rule);
+  const StrategyFigures& sae = a.by_strategy.at("sae");
+  CHECK(sae.navigation_tests == 1);
+  CHECK(sae.navigation_errors == 1);
+  CHECK(sae.navigation_success_rate() == 0.5);
+  CHECK(a.navigation_relocalisation_ratio == 0.0);  // no FE
+  CHECK(a.errors.size() == 1);
 }

@@ -32,4 +32,23 @@ SuccessVerdict judge_success(const RunOutcome& run, const SuccessRule& rule) {
   return v;
 }
 
+double goals_reached_fraction(const NavigationOutcome& run) {
+  return run.goals == 0 ? 1.0
+                        : static_cast<double>(run.goals_reached) / static_cast<double>(run.goals);
+}
+
+SuccessVerdict judge_navigation(const NavigationOutcome& run, const NavigationRule& rule) {
+  SuccessVerdict v;
+  const double fraction = goals_reached_fraction(run);
+  if (!(fraction >= rule.min_goal_fraction))
+    append(v.failure_reason,
+           unmet("goals_reached_fraction", fraction, "<", rule.min_goal_fraction));
+  if (!run.home_reached) append(v.failure_reason, "home not reached");
+  if (!(run.return_home_error_m <= rule.max_home_error_m))
+    append(v.failure_reason,
+           unmet("return_home_error_m", run.return_home_error_m, ">", rule.max_home_error_m));
+  v.success = v.failure_reason.empty();
+  return v;
+}
+
 }  // namespace sae::tools

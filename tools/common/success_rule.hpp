@@ -2,6 +2,7 @@
 // The paper's success rule, against ground truth, in one place: sae-sim writes it into
 // summary.json ("success", "failure_reason") and sae-eval scores every episode with it, so the two
 // tools can never disagree about a run.
+#include <cstdint>
 #include <string>
 
 namespace sae::tools {
@@ -34,5 +35,25 @@ struct SuccessVerdict {
 };
 
 SuccessVerdict judge_success(const RunOutcome& run, const SuccessRule& rule);
+
+// A navigation on a saved map (sae-sim --strategy navigate, issue 15) succeeds when at least
+// min_goal_fraction of its goals were reached (a route of no goals has reached them all) and it
+// came home, within max_home_error_m of the true home. sae-sim writes it into summary.json's
+// "navigation" and sae-eval judges each navigation's figures with it.
+struct NavigationRule {
+  double min_goal_fraction = 0.9;  // goals reached / goals
+  double max_home_error_m = 0.5;
+};
+
+struct NavigationOutcome {
+  std::uint64_t goals = 0;
+  std::uint64_t goals_reached = 0;  // within 0.3 m of the true goal, no collision on the leg
+  bool home_reached = false;        // the mission ended at home, not by the time limit
+  double return_home_error_m = 0.0;
+};
+
+// Empty failure_reason on success; otherwise each unmet condition in the order goals, home.
+SuccessVerdict judge_navigation(const NavigationOutcome& run, const NavigationRule& rule);
+double goals_reached_fraction(const NavigationOutcome& run);
 
 }  // namespace sae::tools

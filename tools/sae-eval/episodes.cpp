@@ -251,6 +251,19 @@ bool episode_succeeded(const JsonValue& summary, const SuccessRule& rule) {
   return episode_verdict(summary, rule).success;
 }
 
+tools::SuccessVerdict navigation_verdict(const JsonValue& navigation, const NavigationRule& rule) {
+  tools::NavigationOutcome run;
+  const double goals = navigation.number("goals", -1.0);
+  const double reached = navigation.number("goals_reached", -1.0);
+  if (!(goals >= 0.0 && reached >= 0.0 && reached <= goals && goals < 1e15))
+    return {false, "goals and goals_reached missing or out of range"};
+  run.goals = static_cast<std::uint64_t>(goals);
+  run.goals_reached = static_cast<std::uint64_t>(reached);
+  run.home_reached = navigation.boolean("home_reached", false);
+  run.return_home_error_m = navigation.number("return_home_error_m", 1e9);
+  return tools::judge_navigation(run, rule);
+}
+
 std::string failure_class(const JsonValue& summary, const SuccessRule& rule) {
   const std::string termination = summary.string("termination", "");
   // A capacity reached ends a mission in its termination ("return home failed: search capacity
@@ -279,12 +292,15 @@ void add_relocalisation(StrategyFigures& f, const EpisodeResult& r) {
   f.relocalisation_poses += test->number("poses", 0.0);
 }
 
-void add_navigation(StrategyFigures& f, const EpisodeResult& r) {
-  if (!r.ok) return;
+void add_navigation(StrategyFigures& f, const EpisodeResult& r, const NavigationRule& rule) {
+  if (!r.ok) {
+    ++f.navigation_errors;
+    return;
+  }
   const JsonValue* nav = r.summary.find("navigation");
   if (nav == nullptr) return;
   ++f.navigation_tests;
-  if (nav->boolean("success", false)) ++f.navigation_successes;
+  if (navigation_verdict(*nav, rule).success) ++f.navigation_successes;
   f.navigation_goals += nav->number("goals", 0.0);
   f.navigation_goals_reached += nav->number("goals_reached", 0.0);
   f.navigation_relocalisations += nav->number("relocalisations_correct", 0.0);
@@ -328,7 +344,8 @@ double phase_number(const JsonValue& summary, const char* phase, const char* fie
 }
 }  // namespace
 
-Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule& rule) {
+Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule& rule,
+                    const NavigationRule& navigation_rule) {
   Aggregate a;
   // world|seed|drift -> the successful runs' exploration times; 0 where that run did not succeed.
   struct PairTimes {
@@ -338,9 +355,9 @@ Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule
   for (const EpisodeResult& r : results) {
     if (is_navigation(r.strategy)) {
       const std::string base = r.strategy.substr(4);
-      add_navigation(a.by_strategy[base], r);
-      add_navigation(a.by_world[r.world][base], r);
-      add_navigation(a.by_drift[r.drift][base], r);
+      add_navigation(a.by_strategy[base], r, navigation_rule);
+      add_navigation(a.by_world[r.world][base], r, navigation_rule);
+      add_navigation(a.by_drift[r.drift][base], r, navigation_rule);
       if (!r.ok) a.errors.push_back(r.key() + ": " + r.message);
       continue;
     }
@@ -387,6 +404,15 @@ Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule
   a.time_ratio = fe_total > 0.0 ? sae_total / fe_total : 0.0;
   a.time_ratio_without_ggs =
       fe_total > 0.0 && every_discovery_time ? discovery_total / fe_total : 0.0;
+  const auto fe = a.by_strategy.find("fe");
+  const auto sae = a.by_strategy.find("sae");
+  if (fe != a.by_strategy.end() && sae != a.by_strategy.end()) {
+    if (fe->second.navigation_relocalisations > 0.0)
+      a.navigation_relocalisation_ratio =
+          sae->second.navigation_relocalisations / fe->second.navigation_relocalisations;
+    if (fe->second.relocalisations > 0.0)
+      a.relocalisation_ratio = sae->second.relocalisations / fe->second.relocalisations;
+  }
   return a;
 }
 

@@ -115,6 +115,11 @@ using tools::SuccessRule;
 // map_accuracy.
 tools::SuccessVerdict episode_verdict(const JsonValue& summary, const SuccessRule& rule);
 bool episode_succeeded(const JsonValue& summary, const SuccessRule& rule);
+// A navigation's success (tools/common/success_rule.hpp NavigationRule) judged from the figures of
+// its summary's "navigation" object: goals, goals_reached, home_reached, return_home_error_m (a
+// missing figure fails).
+using tools::NavigationRule;
+tools::SuccessVerdict navigation_verdict(const JsonValue& navigation, const NavigationRule& rule);
 // For a failed episode: capacity, collision, drift-blocked, timeout or stuck.
 std::string failure_class(const JsonValue& summary, const SuccessRule& rule);
 
@@ -141,13 +146,19 @@ struct StrategyFigures {
   double relocalisations_wrong = 0.0;
   std::size_t relocalisation_tests = 0;
   // Navigation on this strategy's saved maps (summary.json "navigation"), summed over the runs; a
-  // navigation succeeds with >= 90 % of its goals reached and home within 0.5 m.
-  std::size_t navigation_tests = 0;
+  // navigation succeeds with >= 90 % of its goals reached and home within 0.5 m (NavigationRule,
+  // judged by navigation_verdict). An error (a crash, a hang, a refusal) counts as a failure.
+  std::size_t navigation_tests = 0;  // with a summary
+  std::size_t navigation_errors = 0;
   std::size_t navigation_successes = 0;
   double navigation_goals = 0.0;
   double navigation_goals_reached = 0.0;
   double navigation_relocalisations = 0.0;  // correct ones
   double navigation_relocalisations_wrong = 0.0;
+  double navigation_success_rate() const {
+    const std::size_t runs = navigation_tests + navigation_errors;
+    return runs == 0 ? 0.0 : static_cast<double>(navigation_successes) / static_cast<double>(runs);
+  }
   double success_rate() const {
     return episodes + errors == 0
                ? 0.0
@@ -170,9 +181,14 @@ struct Aggregate {
   // The paper's Table I: SAE keyframes and loop closures per phase, summed over successful runs.
   double discovery_keyframes = 0.0, refinement_keyframes = 0.0;
   double discovery_loop_closures = 0.0, refinement_loop_closures = 0.0;
+  // SAE / FE correct relocalisations over all their saved maps: along the navigation route, and
+  // in the set-down test; 0 when FE has none (or either strategy is absent).
+  double navigation_relocalisation_ratio = 0.0;
+  double relocalisation_ratio = 0.0;
   std::vector<std::string> errors;  // "key: message"
 };
 
-Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule& rule);
+Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule& rule,
+                    const NavigationRule& navigation_rule = NavigationRule{});
 
 }  // namespace sae::tools::eval

@@ -43,8 +43,8 @@ namespace {
 const char* const kUsage =
     "usage: sae-eval [--worlds DIR]... [--generate COUNT] [--seeds K] [--drift SCALE[,SCALE...]]\n"
     "                [--strategies fe,sae] [--duration-s S] [--episode-timeout-s S] [-j N]\n"
-    "                [--shard I/N] [--sim PATH] [--set KEY=VALUE]... [--relocalisation-poses N]\n"
-    "                [--navigation-poses N] [--retry-errors] [--faults FILE] --out DIR\n"
+    "                [--shard I/N] [--sim PATH] [--set KEY=VALUE]... [--navigation-poses N]\n"
+    "                [--relocalisation-poses N] [--retry-errors] [--faults FILE] --out DIR\n"
     "       sae-eval --merge --out DIR SHARD_DIR...   combine shards' results, then report\n"
     "       sae-eval --report --out DIR               report again from DIR/results.jsonl\n"
     "  --worlds DIR        every map under DIR (ROS map_server *.yaml, HouseExpo *.json)\n"
@@ -58,11 +58,14 @@ const char* const kUsage =
     "  --shard I/N         run only episodes I, I+N, I+2N, ... (0 <= I < N), for job arrays\n"
     "  --sim PATH          the sae-sim program (default: beside this program)\n"
     "  --set KEY=VALUE     passed to every sae-sim run\n"
-    "  --relocalisation-poses N  after each exploration, load its saved map in a new run and\n"
-    "                      relocalise at the world's N fixed poses (default 50; 0: off)\n"
     "  --navigation-poses N  after each exploration, load its saved map in a new run and\n"
     "                      drive the world's N fixed poses in order, then home (sae-sim\n"
-    "                      --strategy navigate; default 0: off)\n"
+    "                      --strategy navigate; default 50; 0: off); navigation success\n"
+    "                      (>= 90 % of goals reached, home within 0.5 m) is reported beside\n"
+    "                      the map rule, with relocalisations along the route per strategy\n"
+    "  --relocalisation-poses N  after each exploration, load its saved map in a new run and\n"
+    "                      set the robot down at the world's N fixed poses, one relocalisation\n"
+    "                      each (the older test; default 0: off)\n"
     "  --retry-errors      run again episodes recorded as errors (default: keep them)\n"
     "  --faults FILE       the set once without faults (DIR/none/) and once with each fault line\n"
     "                      of FILE (\"NAME KEY=VALUE...\", DIR/NAME/; tools/sae-eval/faults.txt),\n"
@@ -89,8 +92,8 @@ struct Arguments {
   std::vector<std::string> settings;
   bool retry_errors = false;
   std::string faults;  // --faults FILE
-  std::size_t relocalise_poses = 50;
-  std::size_t navigate_poses = 0;
+  std::size_t relocalise_poses = 0;
+  std::size_t navigate_poses = 50;
   bool merge = false;
   bool report_only = false;
   std::vector<std::string> merge_dirs;
@@ -491,9 +494,19 @@ int report(const Arguments& a, const std::vector<std::string>& notes_in, const s
       std::fprintf(stderr, "sae-eval: %s\n", w.message().c_str());
       return tools::kExitRunError;
     }
-  for (const auto& [name, f] : agg.by_strategy)
-    std::printf("%-6s episodes %zu  success %.3f  errors %zu\n", name.c_str(),
-                f.episodes + f.errors, f.success_rate(), f.errors);
+  for (const auto& [name, f] : agg.by_strategy) {
+    std::printf("%-6s episodes %zu  success %.3f  errors %zu", name.c_str(), f.episodes + f.errors,
+                f.success_rate(), f.errors);
+    if (f.navigation_tests + f.navigation_errors > 0)
+      std::printf("  navigation success %.3f (%zu of %zu)  relocalisations %.0f (%.0f wrong)",
+                  f.navigation_success_rate(), f.navigation_successes,
+                  f.navigation_tests + f.navigation_errors, f.navigation_relocalisations,
+                  f.navigation_relocalisations_wrong);
+    std::printf("\n");
+  }
+  if (agg.navigation_relocalisation_ratio > 0.0)
+    std::printf("relocalisations along the route sae/fe %.3f\n",
+                agg.navigation_relocalisation_ratio);
   if (agg.time_pairs > 0)
     std::printf(
         "time ratio sae/fe %.3f (without GGS %.3f; 0: not in the summaries) over %zu "
@@ -580,7 +593,7 @@ int run_eval(const Arguments& a, const std::string& command) {
   ::sigaction(SIGTERM, &action, nullptr);
   run_episodes(a, todo, results);
   if (!g_interrupted && (a.relocalise_poses > 0 || a.navigate_poses > 0)) {
-    // Second phase: the relocalisation test of every exploration that saved its map.
+    // Second phase: on every exploration's saved map, the navigation and the set-down test.
     std::vector<EpisodeResult> recorded;
     std::vector<std::string> ignored;
     s = read_results(a.out + "/results.jsonl", recorded, ignored);

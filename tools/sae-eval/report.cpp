@@ -41,7 +41,9 @@ void write_figures(JsonWriter& json, const char* key, const StrategyFigures& f) 
       .value("relocalisation_poses", f.relocalisation_poses)
       .value("relocalisation_tests", static_cast<std::uint64_t>(f.relocalisation_tests))
       .value("navigation_tests", static_cast<std::uint64_t>(f.navigation_tests))
+      .value("navigation_errors", static_cast<std::uint64_t>(f.navigation_errors))
       .value("navigation_successes", static_cast<std::uint64_t>(f.navigation_successes))
+      .value("navigation_success_rate", f.navigation_success_rate())
       .value("navigation_goals", f.navigation_goals)
       .value("navigation_goals_reached", f.navigation_goals_reached)
       .value("navigation_relocalisations", f.navigation_relocalisations)
@@ -117,12 +119,18 @@ Status write_summary_json(const ReportInputs& in, const std::string& path) {
       .value("min_coverage", in.rule->min_coverage)
       .value("min_map_accuracy", in.rule->min_map_accuracy)
       .end_object();
+  json.begin_object("navigation_rule")
+      .value("min_goal_fraction", in.navigation_rule.min_goal_fraction)
+      .value("max_home_error_m", in.navigation_rule.max_home_error_m)
+      .end_object();
   json.begin_object("strategies");
   for (const auto& [name, figures] : a.by_strategy) write_figures(json, name.c_str(), figures);
   json.end_object();
   json.value("time_ratio", a.time_ratio)
       .value("time_ratio_without_ggs", a.time_ratio_without_ggs)
-      .value("time_ratio_pairs", static_cast<std::uint64_t>(a.time_pairs));
+      .value("time_ratio_pairs", static_cast<std::uint64_t>(a.time_pairs))
+      .value("navigation_relocalisation_ratio", a.navigation_relocalisation_ratio)
+      .value("relocalisation_ratio", a.relocalisation_ratio);
   json.begin_object("sae_phases")
       .value("discovery_keyframes", a.discovery_keyframes)
       .value("refinement_keyframes", a.refinement_keyframes)
@@ -164,14 +172,26 @@ Status write_report(const ReportInputs& in, const std::string& dir) {
      << fixed(in.rule->max_home_error_m, 2)
      << " m of home, coverage >= " << fixed(in.rule->min_coverage, 2)
      << " and map accuracy >= " << fixed(in.rule->min_map_accuracy, 2)
-     << ". Errors (a crash, a hang, a world that does not load) count as failures.\n\n";
+     << ". Navigation success (a map's worth as the robot lives in it): the run on the saved map "
+        "reached at least "
+     << fixed(100.0 * in.navigation_rule.min_goal_fraction, 0)
+     << " % of the world's fixed goals (each within 0.3 m of the truth, no collision on its leg) "
+        "and came home, within "
+     << fixed(in.navigation_rule.max_home_error_m, 2)
+     << " m. Errors (a crash, a hang, a world that does not load) count as failures.\n\n";
 
-  md << "## Overall\n\n| strategy | episodes | success rate | mean exploration time (s, successes) "
-        "| mean ATE (m) | mean coverage | collisions | errors "
-        "|\n|---|---|---|---|---|---|---|---|\n";
+  md << "## Overall\n\n| strategy | episodes | success rate | navigation success | mean "
+        "exploration time (s, successes) | mean ATE (m) | mean coverage | collisions | errors "
+        "|\n|---|---|---|---|---|---|---|---|---|\n";
   for (const std::string& s : strategies) {
     const StrategyFigures& f = a.by_strategy.at(s);
+    const std::size_t navigations = f.navigation_tests + f.navigation_errors;
     md << "| " << s << " | " << f.episodes + f.errors << " | " << fixed(f.success_rate(), 3)
+       << " | "
+       << (navigations == 0 ? std::string("-")
+                            : fixed(f.navigation_success_rate(), 3) + " (" +
+                                  std::to_string(f.navigation_successes) + " of " +
+                                  std::to_string(navigations) + ")")
        << " | " << fixed(f.mean_exploration_time_s, 1) << " | " << fixed(f.mean_ate_rmse_m, 3)
        << " | " << fixed(f.mean_coverage, 3) << " | " << f.collisions << " | " << f.errors
        << " |\n";
@@ -261,48 +281,51 @@ Status write_report(const ReportInputs& in, const std::string& dir) {
      << fixed(a.refinement_loop_closures, 0) << " ("
      << fixed(lc_total > 0 ? 100.0 * a.refinement_loop_closures / lc_total : 0.0, 1) << "%) |\n";
 
-  md << "\n## Post-exploration relocalisation (paper Fig. 7)\n\nEach saved map is loaded in a new "
-        "run and the robot is set down at the world's fixed test poses; a relocalisation is "
-        "correct when it lands within 0.3 m and 10 degrees of the truth. Each test's "
-        "`relocalisation.png` (in its episode folder) colours the poses: green correct, orange "
-        "wrong, red none.\n\n| strategy | tests | poses | correct | wrong "
-        "|\n|---|---|---|---|---|\n";
-  for (const std::string& st : strategies) {
-    const StrategyFigures& f = a.by_strategy.at(st);
-    md << "| " << st << " | " << f.relocalisation_tests << " | " << fixed(f.relocalisation_poses, 0)
-       << " | " << fixed(f.relocalisations, 0) << " | " << fixed(f.relocalisations_wrong, 0)
-       << " |\n";
+  bool set_down = false;
+  for (const std::string& st : strategies)
+    set_down |= a.by_strategy.at(st).relocalisation_tests > 0;
+  if (set_down) {
+    md << "\n## Post-exploration relocalisation, set down (--relocalisation-poses)\n\nEach saved "
+          "map is loaded in a new "
+          "run and the robot is set down at the world's fixed test poses; a relocalisation is "
+          "correct when it lands within 0.3 m and 10 degrees of the truth. Each test's "
+          "`relocalisation.png` (in its episode folder) colours the poses: green correct, orange "
+          "wrong, red none.\n\n| strategy | tests | poses | correct | wrong "
+          "|\n|---|---|---|---|---|\n";
+    for (const std::string& st : strategies) {
+      const StrategyFigures& f = a.by_strategy.at(st);
+      md << "| " << st << " | " << f.relocalisation_tests << " | "
+         << fixed(f.relocalisation_poses, 0) << " | " << fixed(f.relocalisations, 0) << " | "
+         << fixed(f.relocalisations_wrong, 0) << " |\n";
+    }
+    if (a.relocalisation_ratio > 0.0)
+      md << "\nSAE / FE correct relocalisations: **" << fixed(a.relocalisation_ratio, 2) << "**\n";
   }
-  if (a.by_strategy.count("fe") != 0 && a.by_strategy.count("sae") != 0 &&
-      a.by_strategy.at("fe").relocalisations > 0)
-    md << "\nSAE / FE correct relocalisations: **"
-       << fixed(a.by_strategy.at("sae").relocalisations / a.by_strategy.at("fe").relocalisations, 2)
-       << "**\n";
 
   bool navigated = false;
-  for (const std::string& st : strategies) navigated |= a.by_strategy.at(st).navigation_tests > 0;
+  for (const std::string& st : strategies)
+    navigated |= a.by_strategy.at(st).navigation_tests + a.by_strategy.at(st).navigation_errors > 0;
   if (navigated) {
     md << "\n## Navigation on the saved maps (issue 15)\n\nEach saved map is loaded in a new run "
           "that drives the world's fixed poses in order and returns home, relocalising every "
           "keyframe against the map (`sae-sim --strategy navigate`). A goal is reached within "
           "0.3 m of the truth without a collision; a navigation succeeds with >= 90 % of its "
           "goals reached and home within 0.5 m. Each run's `relocalisation_heatmap.png` is the "
-          "paper's Fig. 7.\n\n| strategy | runs | succeeded | goals | reached | "
-          "relocalisations | wrong |\n|---|---|---|---|---|---|---|\n";
+          "paper's Fig. 7 (the paper's relocalisations are these, counted along the route).\n\n"
+          "| strategy | runs | errors | succeeded | success rate | goals | reached | "
+          "relocalisations | wrong |\n|---|---|---|---|---|---|---|---|---|\n";
     for (const std::string& st : strategies) {
       const StrategyFigures& f = a.by_strategy.at(st);
-      md << "| " << st << " | " << f.navigation_tests << " | " << f.navigation_successes << " | "
-         << fixed(f.navigation_goals, 0) << " | " << fixed(f.navigation_goals_reached, 0) << " | "
-         << fixed(f.navigation_relocalisations, 0) << " | "
-         << fixed(f.navigation_relocalisations_wrong, 0) << " |\n";
+      md << "| " << st << " | " << f.navigation_tests + f.navigation_errors << " | "
+         << f.navigation_errors << " | " << f.navigation_successes << " | "
+         << fixed(f.navigation_success_rate(), 3) << " | " << fixed(f.navigation_goals, 0) << " | "
+         << fixed(f.navigation_goals_reached, 0) << " | " << fixed(f.navigation_relocalisations, 0)
+         << " | " << fixed(f.navigation_relocalisations_wrong, 0) << " |\n";
     }
-    if (a.by_strategy.count("fe") != 0 && a.by_strategy.count("sae") != 0 &&
-        a.by_strategy.at("fe").navigation_relocalisations > 0)
-      md << "\nSAE / FE correct relocalisations along the route: **"
-         << fixed(a.by_strategy.at("sae").navigation_relocalisations /
-                      a.by_strategy.at("fe").navigation_relocalisations,
-                  2)
-         << "**\n";
+    md << "\nSAE / FE correct relocalisations along the route: **"
+       << (a.navigation_relocalisation_ratio > 0.0 ? fixed(a.navigation_relocalisation_ratio, 2)
+                                                   : std::string("n/a"))
+       << "**\n";
   }
 
   if (a.by_drift.size() > 1) {

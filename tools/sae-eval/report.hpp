@@ -11,6 +11,7 @@ namespace sae::tools::eval {
 struct ReportInputs {
   const Aggregate* aggregate = nullptr;
   const SuccessRule* rule = nullptr;
+  NavigationRule navigation_rule;  // what the aggregate's navigation successes were judged by
   std::vector<std::string> notes;  // set-level problems (a missing worlds folder, bad lines)
   std::string command;             // how the set was run, for the report's header
 };

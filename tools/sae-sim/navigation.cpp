@@ -7,6 +7,7 @@
 
 #include "tools/common/png.hpp"
 #include "tools/common/scoring.hpp"
+#include "tools/common/success_rule.hpp"
 
 namespace sae::tools {
 
@@ -71,10 +72,10 @@ void write_navigation_summary(JsonWriter& json, const engine::Engine& engine,
   }
   const fsm::NavigateStatistics& st = mission.statistics();
   const std::size_t n = observer.goals.size();
-  const double fraction = n == 0 ? 1.0 : static_cast<double>(reached) / static_cast<double>(n);
-  const NavigationSuccessRule rule;
-  const bool success = fraction >= rule.min_goal_fraction && st.home_reached &&
-                       return_home_error_m <= rule.max_home_error_m;
+  const NavigationOutcome outcome{static_cast<std::uint64_t>(n), reached, st.home_reached,
+                                  return_home_error_m};
+  const double fraction = goals_reached_fraction(outcome);
+  const SuccessVerdict verdict = judge_navigation(outcome, NavigationRule{});
   json.begin_object("navigation")
       .value("goals", static_cast<std::uint64_t>(n))
       .value("goals_ended", ended)
@@ -85,7 +86,7 @@ void write_navigation_summary(JsonWriter& json, const engine::Engine& engine,
       .value("worst_goal_error_m", worst_goal_error_m)
       .value("home_reached", st.home_reached)
       .value("return_home_error_m", return_home_error_m)
-      .value("success", success)
+      .value("success", verdict.success)
       .value("success_rule", std::string(">= 90 % of goals reached and home within 0.5 m"))
       .value("collisions", collisions)
       .value("relocalisations", r.counters().relocalised)

@@ -49,11 +49,6 @@ class NavigationObserver final : public engine::TickObserver {
   std::uint64_t collisions_at_leg_start_ = 0;
 };
 
-struct NavigationSuccessRule {
-  double min_goal_fraction = 0.9;  // goals reached / goals
-  double max_home_error_m = 0.5;
-};
-
 // Writes the "navigation" object of summary.json. `keyframe_truth` / `keyframe_distance_m`: per
 // live keyframe, its true pose (map frame) and the distance driven when it was taken.
 void write_navigation_summary(JsonWriter& json, const engine::Engine& engine,
