@@ -366,6 +366,7 @@ void Engine::update_perception(hal::TimeNs now_ns) {
     k.stamp_ns = now_ns;
     k.pose = pose_map_;
     k.odometry_pose = dead_reckoning_.pose();
+    k.phase = static_cast<std::uint8_t>(mission_.keyframe_phase());
     if (keyframes_.add(k, ranges_.data())) {
       keyframe_policy_.taken(pose_map_, now_ns);
       calibrator_.add_keyframe(

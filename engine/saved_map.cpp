@@ -268,7 +268,13 @@ Status read_grid(SectionReader& s, const LoadedMapCapacities& caps, algos::Occup
   return Status::ok();
 }
 
-Status read_keyframes(SectionReader& s, const LoadedMapCapacities& caps,
+// Format 2 wrote a phase byte no engine set: its keyframes and graph nodes are read as phase none
+// (algos::KeyframePhase), whatever the byte.
+std::uint8_t phase_of(std::uint32_t version, std::uint8_t stored) {
+  return version < 3 ? static_cast<std::uint8_t>(algos::KeyframePhase::none) : stored;
+}
+
+Status read_keyframes(SectionReader& s, const LoadedMapCapacities& caps, std::uint32_t version,
                       FixedVector<MapKeyframe>& keyframes) {
   std::uint64_t count = 0;
   if (!s.in.u64(count)) return s.error("keyframe count truncated");
@@ -291,12 +297,18 @@ Status read_keyframes(SectionReader& s, const LoadedMapCapacities& caps,
     if (!finite_pose(k.pose))
       return s.error_at(start, "keyframe " + std::to_string(i) + " (id " + std::to_string(k.id) +
                                    ") pose is not finite");
+    if (version >= 3 && k.phase >= algos::kKeyframePhaseCount)
+      return s.error_at(start + 12, "keyframe " + std::to_string(i) + " (id " +
+                                        std::to_string(k.id) + ") phase " +
+                                        std::to_string(k.phase) +
+                                        " is not 0 (none), 1 (discovery) or 2 (refinement)");
+    k.phase = phase_of(version, k.phase);
     keyframes.push_back(k);  // within capacity: count was checked
   }
   return Status::ok();
 }
 
-Status read_graph(SectionReader& s, const LoadedMapCapacities& caps,
+Status read_graph(SectionReader& s, const LoadedMapCapacities& caps, std::uint32_t version,
                   algos::slam::PoseGraph& graph) {
   std::uint64_t nodes = 0, edges = 0;
   std::int32_t anchor = 0;
@@ -326,7 +338,7 @@ Status read_graph(SectionReader& s, const LoadedMapCapacities& caps,
     s.in.i64(external_id);
     s.in.u8(phase);
     const algos::slam::GraphStatus added =
-        graph.add_node(pose, timestamp_ns, phase, nullptr, external_id);
+        graph.add_node(pose, timestamp_ns, phase_of(version, phase), nullptr, external_id);
     if (added != algos::slam::GraphStatus::ok)
       return s.error_at(at, "node " + std::to_string(i) + ": " + algos::slam::to_string(added));
     // add_node wraps the heading; the saved value is restored bit for bit.
@@ -402,8 +414,9 @@ Status load_sections(const std::uint8_t* data, std::size_t size, const LoadedMap
   ByteReader r(data, size, sizeof kMagic);
   std::uint32_t version = 0, sections = 0;
   r.u32(version);
-  if (version != kSavedMapFormatVersion)
+  if (version != kSavedMapFormatVersion && version != kSavedMapOldestReadableVersion)
     return error_at(6, "format version " + std::to_string(version) + ", this build reads " +
+                           std::to_string(kSavedMapOldestReadableVersion) + " and " +
                            std::to_string(kSavedMapFormatVersion));
   r.u32(sections);
   std::size_t next_required = 0;
@@ -442,8 +455,8 @@ Status load_sections(const std::uint8_t* data, std::size_t size, const LoadedMap
       SectionReader s(data, r.offset(), payload_end, tag);
       Status st;
       if (tag == kGridTag) st = read_grid(s, caps, grid);
-      if (tag == kKeyframesTag) st = read_keyframes(s, caps, keyframes);
-      if (tag == kGraphTag) st = read_graph(s, caps, graph);
+      if (tag == kKeyframesTag) st = read_keyframes(s, caps, version, keyframes);
+      if (tag == kGraphTag) st = read_graph(s, caps, version, graph);
       if (tag == kFeaturesTag) st = read_features(s, caps, features, scratch);
       if (!st) return st;
       if (s.in.remaining() != 0)
@@ -627,7 +640,7 @@ LoadedMapCapacities loaded_map_capacities(const EngineOptions& options, const st
   std::uint32_t version = 0, sections = 0;
   r.u32(version);
   r.u32(sections);
-  if (version != kSavedMapFormatVersion) return c;
+  if (version != kSavedMapFormatVersion && version != kSavedMapOldestReadableVersion) return c;
   for (std::uint32_t i = 0; i < sections; ++i) {
     std::uint32_t tag = 0;
     std::uint64_t length = 0;

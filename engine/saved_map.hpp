@@ -4,8 +4,11 @@
 // geometry and log-odds cells), the keyframes' map-frame poses and ids (not their scans), the pose
 // graph (nodes, edges with kind and information, anchor) and the keyframe features.
 //
-// Format version 2 (version 1's feature records also held keypoints, which the store no longer
-// keeps; version 1 files are refused), every value little-endian and written field by field:
+// Format version 3, every value little-endian and written field by field. Version 3 gave the
+// keyframes' and graph nodes' phase byte its meaning (algos::KeyframePhase: 0 none, 1 discovery,
+// 2 refinement; a keyframe's other values are refused); version 2 files, whose phase byte no
+// engine set, are read with every phase none; version 1 files (their feature records also held
+// keypoints, which the store no longer keeps) are refused.
 //   "SAEMAP" | u32 format version | u32 section count | sections
 //   section: u32 tag | u64 payload bytes | payload | u32 CRC-32 (zlib polynomial) of tag, length
 //            and payload
@@ -44,7 +47,8 @@
 
 namespace sae::engine {
 
-constexpr std::uint32_t kSavedMapFormatVersion = 2;
+constexpr std::uint32_t kSavedMapFormatVersion = 3;
+constexpr std::uint32_t kSavedMapOldestReadableVersion = 2;  // read with every phase none
 // The largest saved-map file a reader accepts (a default-capacity map is a few tens of MB).
 constexpr std::uint64_t kMaxSavedMapBytes = std::uint64_t{1} << 30;
 
@@ -76,8 +80,8 @@ struct LoadedMapCapacities {
 struct MapKeyframe {
   std::uint32_t id = 0;
   std::int64_t stamp_ns = 0;
-  Pose2 pose;  // map frame
-  std::uint8_t phase = 0;
+  Pose2 pose;              // map frame
+  std::uint8_t phase = 0;  // algos::KeyframePhase it was taken in
 };
 
 // The storage a saved map is loaded into, reserved once at start-up.

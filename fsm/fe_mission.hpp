@@ -52,6 +52,8 @@ class FeMission final : public Mission {
   Status reserve(const FeMissionOptions& options, const algos::OccupancyGrid& geometry);
 
   const char* name() const override { return "fe"; }
+  // FE's whole exploration is discovery: it has no refinement.
+  algos::KeyframePhase keyframe_phase() const override { return algos::KeyframePhase::discovery; }
   std::uint64_t work_units() const override { return work_units_; }
   std::size_t bytes_required() const override;
   void tick(const MissionInput& input, MotionPort& motion) override;

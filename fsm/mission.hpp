@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "algos/mapping/keyframe_store.hpp"
 #include "algos/motion/motion_planner.hpp"
 #include "algos/motion/plan.hpp"
 #include "fsm/world_snapshot.hpp"
@@ -49,6 +50,10 @@ class Mission {
   // tick's growth to the mission stage of its tick accounting. A mission whose steps are O(1)
   // may keep the default.
   virtual std::uint64_t work_units() const { return 0; }
+  // The phase a keyframe taken now belongs to (saved with the map, so that relocalisations
+  // against it can be told apart by the phase that made the view). Read by the engine only to
+  // tag keyframes: no decision depends on it.
+  virtual algos::KeyframePhase keyframe_phase() const { return algos::KeyframePhase::none; }
 };
 
 // Whether the motion planner has ended plan `plan_id` (in this status, or just before it:

@@ -104,6 +104,11 @@ class SaeMission final : public Mission {
   Status reserve(const SaeOptions& options, const algos::OccupancyGrid& geometry);
 
   const char* name() const override { return "sae"; }
+  // Refinement from GGS's start to the end (final return included), as the phase statistics.
+  algos::KeyframePhase keyframe_phase() const override {
+    return statistics_.refinement.started ? algos::KeyframePhase::refinement
+                                          : algos::KeyframePhase::discovery;
+  }
   std::uint64_t work_units() const override { return statistics_.work_units; }
   std::size_t bytes_required() const override { return bytes_; }
   static std::size_t bytes_required(const SaeOptions& options,

@@ -93,6 +93,8 @@ TEST_CASE("FE: look around, the best frontier, a failed goal blacklisted, the ot
   rig.tick();
   CHECK(rig.state() == "look_around");
   CHECK(rig.mission.state() == MissionState::running);
+  // FE's keyframes all belong to discovery: it has no refinement.
+  CHECK(rig.mission.keyframe_phase() == algos::KeyframePhase::discovery);
   REQUIRE(rig.port.plans.size() == 1);
   CHECK(rig.port.last().kind == PlanKind::rotate_full_turn);
   CHECK(rig.port.last().rotation_rad == Approx(2.0 * kPi));

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "engine/engine_options.hpp"
+#include "engine/saved_map.hpp"
 #include "tests/support.hpp"
 
 using namespace sae;
@@ -40,6 +42,20 @@ TEST_CASE("sae-sim navigates the world's fixed poses on a saved map and returns 
                  "/map.saemap --out " + dir + "/explore");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
+  // Every keyframe of an FE map was taken in discovery (format 3 records the phase).
+  {
+    const std::string bytes = read(dir + "/map.saemap");
+    const auto* data = reinterpret_cast<const std::uint8_t*>(bytes.data());
+    engine::LoadedMap map;
+    REQUIRE(
+        map.reserve(engine::loaded_map_capacities(engine::EngineOptions{}, data, bytes.size())));
+    const Status loaded = engine::load_map(dir + "/map.saemap", map);
+    INFO(loaded.message());
+    REQUIRE(loaded);
+    REQUIRE(map.keyframes().size() > 10);
+    for (const engine::MapKeyframe& k : map.keyframes())
+      CHECK(k.phase == static_cast<std::uint8_t>(algos::KeyframePhase::discovery));
+  }
   const std::string out = dir + "/navigate";
   r = run(world + " --strategy navigate --load-map " + dir +
           "/map.saemap --navigate-poses 4 --quiet --out " + out);
@@ -52,6 +68,14 @@ TEST_CASE("sae-sim navigates the world's fixed poses on a saved map and returns 
   CHECK(test::number_at(summary, {"navigation", "goals_reached"}) >= 3);
   CHECK(test::number_at(summary, {"navigation", "relocalisations_correct"}) > 0);
   CHECK(test::number_at(summary, {"navigation", "relocalisations_wrong"}) == 0);
+  // By the saved keyframe's phase: an FE map's are all discovery.
+  CHECK(test::number_at(summary,
+                        {"navigation", "relocalisations_by_phase", "discovery", "correct"}) ==
+        test::number_at(summary, {"navigation", "relocalisations_correct"}));
+  CHECK(test::number_at(summary,
+                        {"navigation", "relocalisations_by_phase", "refinement", "correct"}) == 0);
+  CHECK(test::number_at(summary, {"navigation", "relocalisations_by_phase", "none", "correct"}) ==
+        0);
   CHECK(test::number_at(summary, {"navigation", "relocalisation_corrections_applied"}) ==
         test::number_at(summary, {"navigation", "relocalisations"}));
   CHECK(test::number_at(summary, {"navigation", "collisions"}) == 0);

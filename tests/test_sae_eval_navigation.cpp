@@ -24,7 +24,12 @@ TEST_CASE("the aggregate sums navigations on saved maps per strategy, apart from
       record("fe", ok), record("sae", ok),
       record("nav-sae", R"({"navigation": {"goals": 50, "goals_reached": 47, "success": true,
                             "home_reached": true, "return_home_error_m": 0.1,
-                            "relocalisations_correct": 120, "relocalisations_wrong": 1}})"),
+                            "relocalisations_correct": 120, "relocalisations_wrong": 1,
+                            "relocalisations_by_phase": {
+                              "none": {"correct": 0, "wrong": 0},
+                              "discovery": {"correct": 80, "wrong": 1},
+                              "refinement": {"correct": 40, "wrong": 0}}}})"),
+
       record("nav-fe", R"({"navigation": {"goals": 50, "goals_reached": 30, "success": false,
                            "home_reached": true, "return_home_error_m": 0.1,
                            "relocalisations_correct": 60, "relocalisations_wrong": 0}})")};
@@ -46,6 +51,27 @@ TEST_CASE("the aggregate sums navigations on saved maps per strategy, apart from
   CHECK(a.navigation_relocalisation_ratio == Approx(2.0));  // 120 / 60
   CHECK(sae.navigation_success_rate() == 1.0);
   CHECK(fe.navigation_success_rate() == 0.0);
+  // By the matched saved keyframe's phase (none, discovery, refinement); a summary without the
+  // split (FE's here, written before it) adds nothing to it.
+  CHECK(sae.navigation_relocalisations_by_phase[0] == 0);
+  CHECK(sae.navigation_relocalisations_by_phase[1] == 80);
+  CHECK(sae.navigation_relocalisations_by_phase[2] == 40);
+  CHECK(sae.navigation_relocalisations_wrong_by_phase[1] == 1);
+  CHECK(fe.navigation_relocalisations_by_phase[1] == 0);
+  EpisodeResult other;
+  REQUIRE(parse_result_line(
+      result_line({{"b", "", 1}, 1, 1.0, "nav-sae", "", 0}, true, "", 1.0,
+                  R"({"navigation": {"goals": 4, "goals_reached": 4, "home_reached": true,
+                      "return_home_error_m": 0.1, "relocalisations_correct": 10,
+                      "relocalisations_by_phase": {"discovery": {"correct": 3, "wrong": 0},
+                                                   "refinement": {"correct": 7, "wrong": 2}}}})"),
+      "t", other));
+  results.push_back(other);
+  const Aggregate both = aggregate(results, SuccessRule{});
+  CHECK(both.by_strategy.at("sae").navigation_relocalisations_by_phase[1] == 83);
+  CHECK(both.by_strategy.at("sae").navigation_relocalisations_by_phase[2] == 47);
+  CHECK(both.by_strategy.at("sae").navigation_relocalisations_wrong_by_phase[2] == 2);
+  CHECK(both.by_world.at("b").at("sae").navigation_relocalisations_by_phase[2] == 7);
   CHECK(is_map_test("nav-sae"));
   CHECK(is_map_test("reloc-fe"));
   CHECK_FALSE(is_map_test("sae"));

@@ -33,6 +33,7 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   rig.add_keyframe(0.0, 0.0);
   rig.tick();
   CHECK(rig.state() == SaeMission::kHomeLighthouse);
+  CHECK(rig.mission.keyframe_phase() == algos::KeyframePhase::discovery);
   REQUIRE(rig.port.plans.size() == 1);
   CHECK(rig.port.last().kind == PlanKind::rotate_full_turn);
   CHECK(rig.port.last().rotation_rad == Approx(4.0 * kPi));
@@ -126,6 +127,8 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
     rig.tick();
   }
   CHECK(rig.state() == SaeMission::kReturnHomeTravel);
+  // Keyframes of the return home still belong to discovery (as the phase statistics count them).
+  CHECK(rig.mission.keyframe_phase() == algos::KeyframePhase::discovery);
   CHECK(rig.port.last().planner_id == kSaePlannerHome);
   CHECK(distance(rig.port.last().path.back(), rig.mission.lighthouses()[0].position) < 0.05);
   // Keyframes at the corners of a 4 m square make the hull GGS tours.
@@ -139,6 +142,7 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   rig.reach();
   rig.tick();
   CHECK(rig.state() == SaeMission::kGgsClockwise);
+  CHECK(rig.mission.keyframe_phase() == algos::KeyframePhase::refinement);
   CHECK(rig.mission.statistics().discovery.ended);
   CHECK(rig.mission.statistics().discovery.keyframes == 11);  // 12 listed, 1 before the first tick
   CHECK(rig.mission.statistics().discovery.loop_closures == 1);
@@ -171,6 +175,7 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
     rig.tick();
   }
   CHECK(rig.state() == SaeMission::kFinalReturnTravel);
+  CHECK(rig.mission.keyframe_phase() == algos::KeyframePhase::refinement);
   REQUIRE(rig.port.last().final_yaw_rad.has_value());
   CHECK(*rig.port.last().final_yaw_rad == 0.0);
   rig.reach();

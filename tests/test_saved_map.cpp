@@ -307,7 +307,7 @@ TEST_CASE("a saved map loads back bit-identical, with the documented layout") {
   const std::size_t features = 12 + 8 + (8 + 3 * 49) + 8 + (8 + 2 * 49) + 4;
   CHECK(bytes.size() == 14 + grid + keyframes + graph + features);
   CHECK(std::memcmp(bytes.data(), "SAEMAP", 6) == 0);
-  CHECK(get_u32(bytes, 6) == 2);
+  CHECK(get_u32(bytes, 6) == 3);
   CHECK(get_u32(bytes, 10) == 4);
   const std::vector<SectionSpan> spans = sections_of(bytes);
   REQUIRE(spans.size() == 4);
@@ -420,8 +420,12 @@ TEST_CASE("missing, foreign and other-version files are refused by name") {
   put_u32(data, 6, 7);
   write_all(bad, data);
   s = engine::load_map(bad, loaded);
-  CHECK(s.message() == bad + ": byte 6: format version 7, this build reads 2");
+  CHECK(s.message() == bad + ": byte 6: format version 7, this build reads 2 and 3");
   CHECK_FALSE(loaded.loaded());
+  put_u32(data, 6, 1);  // feature records with keypoints
+  write_all(bad, data);
+  CHECK(engine::load_map(bad, loaded).message() ==
+        bad + ": byte 6: format version 1, this build reads 2 and 3");
 
   // Not reserved, and capacities that are themselves invalid.
   LoadedMap unreserved;
@@ -432,6 +436,53 @@ TEST_CASE("missing, foreign and other-version files are refused by name") {
   s = unreserved.reserve(zero);
   CHECK(contains(s.message(), "max_grid_cells = 0"));
   CHECK(contains(s.message(), "max_features"));
+}
+
+TEST_CASE("keyframe phases: format 3 keeps them and refuses unknown ones, format 2 reads none") {
+  SmallMap map;  // keyframes (and graph nodes) of phases 0, 1 and 2: none, discovery, refinement
+  const std::string dir = test::temporary_dir("saved_map_phases");
+  const std::string path = dir + "/home.saemap";
+  REQUIRE(engine::save_map(map.view(), path));
+  const std::vector<std::uint8_t> bytes = read_all(path);
+  LoadedMap loaded;
+  REQUIRE(loaded.reserve(small_capacities()));
+  REQUIRE(engine::load_map(path, loaded));
+  for (std::size_t k = 0; k < 3; ++k) {
+    CHECK(loaded.keyframes()[k].phase == k);
+    CHECK(loaded.graph().node(k).phase == k);
+  }
+
+  // A format 2 file (the same layout; its phase byte was never set by an engine): every phase
+  // none, whatever the byte, the rest as saved. The header is outside every CRC.
+  std::vector<std::uint8_t> old = bytes;
+  put_u32(old, 6, 2);
+  REQUIRE(engine::load_map_bytes(old.data(), old.size(), "old.saemap", loaded));
+  for (std::size_t k = 0; k < 3; ++k) {
+    CHECK(loaded.keyframes()[k].phase == static_cast<std::uint8_t>(algos::KeyframePhase::none));
+    CHECK(loaded.graph().node(k).phase == 0);
+    CHECK(loaded.keyframes()[k].id == map.keyframes[k].id);
+    CHECK(same_pose(loaded.keyframes()[k].pose, map.keyframes[k].pose));
+  }
+  CHECK(engine::loaded_map_capacities(engine::EngineOptions{}, old.data(), old.size())
+            .max_keyframes == 3);  // fitted to a format 2 file as well
+
+  // Format 3 with a phase beyond refinement: refused at the byte, keyframe 1's phase (KEYF
+  // payload: u64 count, then 37-byte records whose phase follows u32 id and i64 stamp).
+  std::vector<std::uint8_t> odd = bytes;
+  const SectionSpan keyf = section(sections_of(odd), "KEYF");
+  const std::size_t phase_byte = keyf.payload + 8 + 37 + 12;
+  REQUIRE(odd[phase_byte] == 1);
+  odd[phase_byte] = 3;
+  fix_crc(odd, keyf);
+  const Status s = engine::load_map_bytes(odd.data(), odd.size(), "odd.saemap", loaded);
+  CHECK(s.message() == "odd.saemap: byte " + std::to_string(phase_byte) +
+                           ": section KEYF: keyframe 1 (id 11) phase 3 is not 0 (none), 1 "
+                           "(discovery) or 2 (refinement)");
+  CHECK_FALSE(loaded.loaded());
+  // The same byte in a format 2 file is read as none.
+  put_u32(odd, 6, 2);
+  REQUIRE(engine::load_map_bytes(odd.data(), odd.size(), "odd.saemap", loaded));
+  CHECK(loaded.keyframes()[1].phase == 0);
 }
 
 TEST_CASE("every truncation of a saved map is refused") {

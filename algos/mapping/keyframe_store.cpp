@@ -5,6 +5,18 @@
 
 namespace sae::algos {
 
+const char* keyframe_phase_name(KeyframePhase phase) {
+  switch (phase) {
+    case KeyframePhase::discovery:
+      return "discovery";
+    case KeyframePhase::refinement:
+      return "refinement";
+    case KeyframePhase::none:
+      break;
+  }
+  return "none";
+}
+
 Status KeyframePolicyOptions::validate() const {
   ValidationReport report("keyframe policy");
   report.require_range("distance_m", distance_m, 0.01, 10.0, "m");

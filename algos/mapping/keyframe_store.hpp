@@ -26,12 +26,20 @@ struct KeyframeStoreOptions {
   Status validate() const;
 };
 
+// The mission phase a keyframe was taken in (Keyframe::phase, saved with the map): exploration's
+// discovery (FE's whole exploration, SAE's LH-ALC + FE and its return home) or SAE's refinement
+// (GGS and the final return); none for missions without phases (a route, a navigation) and for
+// keyframes of maps saved before phases were recorded (saved-map format 2).
+enum class KeyframePhase : std::uint8_t { none = 0, discovery = 1, refinement = 2 };
+constexpr std::uint8_t kKeyframePhaseCount = 3;
+const char* keyframe_phase_name(KeyframePhase phase);  // "none", "discovery", "refinement"
+
 struct Keyframe {
   std::uint32_t id = 0;
   hal::TimeNs stamp_ns = 0;
-  Pose2 pose;           // current best estimate, map frame (updated after optimisation)
-  Pose2 odometry_pose;  // dead-reckoned pose when it was taken
-  std::uint8_t phase = 0;
+  Pose2 pose;              // current best estimate, map frame (updated after optimisation)
+  Pose2 odometry_pose;     // dead-reckoned pose when it was taken
+  std::uint8_t phase = 0;  // a KeyframePhase
   std::uint32_t valid_beams = 0;
 };
 

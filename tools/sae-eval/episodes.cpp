@@ -282,6 +282,9 @@ std::string failure_class(const JsonValue& summary, const SuccessRule& rule) {
 }
 
 namespace {
+// algos::KeyframePhase's names, in its order (sae-sim's relocalisations_by_phase keys).
+const char* const kNavigationPhases[3] = {"none", "discovery", "refinement"};
+
 void add_relocalisation(StrategyFigures& f, const EpisodeResult& r) {
   if (!r.ok) return;  // listed with the errors; exploration figures stay as they are
   const JsonValue* test = r.summary.find("relocalisation_test");
@@ -305,6 +308,12 @@ void add_navigation(StrategyFigures& f, const EpisodeResult& r, const Navigation
   f.navigation_goals_reached += nav->number("goals_reached", 0.0);
   f.navigation_relocalisations += nav->number("relocalisations_correct", 0.0);
   f.navigation_relocalisations_wrong += nav->number("relocalisations_wrong", 0.0);
+  if (const JsonValue* by_phase = nav->find("relocalisations_by_phase"))
+    for (std::size_t p = 0; p < 3; ++p)
+      if (const JsonValue* phase = by_phase->find(kNavigationPhases[p])) {
+        f.navigation_relocalisations_by_phase[p] += phase->number("correct", 0.0);
+        f.navigation_relocalisations_wrong_by_phase[p] += phase->number("wrong", 0.0);
+      }
 }
 
 void add(StrategyFigures& f, const EpisodeResult& r, const SuccessRule& rule) {

@@ -155,6 +155,11 @@ struct StrategyFigures {
   double navigation_goals_reached = 0.0;
   double navigation_relocalisations = 0.0;  // correct ones
   double navigation_relocalisations_wrong = 0.0;
+  // The same split by the phase the matched saved keyframe was taken in (summary.json
+  // navigation.relocalisations_by_phase; index: algos::KeyframePhase none, discovery,
+  // refinement). Maps saved before phases were recorded give none.
+  double navigation_relocalisations_by_phase[3] = {0.0, 0.0, 0.0};
+  double navigation_relocalisations_wrong_by_phase[3] = {0.0, 0.0, 0.0};
   double navigation_success_rate() const {
     const std::size_t runs = navigation_tests + navigation_errors;
     return runs == 0 ? 0.0 : static_cast<double>(navigation_successes) / static_cast<double>(runs);

@@ -14,6 +14,8 @@ namespace sae::tools::eval {
 
 namespace {
 const char* const kClasses[] = {"capacity", "collision", "drift-blocked", "timeout", "stuck"};
+// The saved keyframes' phases (algos::KeyframePhase order), as the navigation summaries name them.
+const char* const kPhases[3] = {"none", "discovery", "refinement"};
 
 std::string fixed(double v, int digits) {
   char text[64];
@@ -48,6 +50,13 @@ void write_figures(JsonWriter& json, const char* key, const StrategyFigures& f) 
       .value("navigation_goals_reached", f.navigation_goals_reached)
       .value("navigation_relocalisations", f.navigation_relocalisations)
       .value("navigation_relocalisations_wrong", f.navigation_relocalisations_wrong);
+  json.begin_object("navigation_relocalisations_by_phase");
+  for (std::size_t p = 0; p < 3; ++p)
+    json.begin_object(kPhases[p])
+        .value("correct", f.navigation_relocalisations_by_phase[p])
+        .value("wrong", f.navigation_relocalisations_wrong_by_phase[p])
+        .end_object();
+  json.end_object();
   json.begin_object("failures");
   for (const char* c : kClasses) {
     const auto it = f.failures.find(c);
@@ -326,6 +335,22 @@ Status write_report(const ReportInputs& in, const std::string& dir) {
        << (a.navigation_relocalisation_ratio > 0.0 ? fixed(a.navigation_relocalisation_ratio, 2)
                                                    : std::string("n/a"))
        << "**\n";
+    md << "\nBy the phase the matched saved keyframe was taken in (what GGS's views in both "
+          "directions are worth): discovery is FE's whole exploration and SAE's LH-ALC + FE with "
+          "its return home, refinement SAE's GGS and final return; none, maps saved before "
+          "phases were recorded (format 2). Correct (wrong).\n\n| strategy | discovery | "
+          "refinement | none | refinement share |\n|---|---|---|---|---|\n";
+    for (const std::string& st : strategies) {
+      const StrategyFigures& f = a.by_strategy.at(st);
+      const double* c = f.navigation_relocalisations_by_phase;
+      const double* w = f.navigation_relocalisations_wrong_by_phase;
+      const double total = c[0] + c[1] + c[2];
+      md << "| " << st;
+      for (const std::size_t p : {1, 2, 0})
+        md << " | " << fixed(c[p], 0) << " (" << fixed(w[p], 0) << ")";
+      md << " | " << (total > 0 ? fixed(100.0 * c[2] / total, 1) + " %" : std::string("-"))
+         << " |\n";
+    }
   }
 
   if (a.by_drift.size() > 1) {

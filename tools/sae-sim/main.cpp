@@ -26,8 +26,8 @@
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
 #include "tools/common/exit_codes.hpp"
-#include "tools/common/map_origin.hpp"
 #include "tools/common/fault_summary.hpp"
+#include "tools/common/map_origin.hpp"
 #include "tools/common/outputs.hpp"
 #include "tools/common/png.hpp"
 #include "tools/common/preflight.hpp"
@@ -1185,9 +1185,10 @@ int main(int argc, char** argv) {
   }
   if (args.strategy == "sae") write_sae_summary(json, sae_mission);
   if (navigation)
-    tools::write_navigation_summary(json, engine, navigate, *navigation, recorder.keyframe_truth,
-                                    recorder.keyframe_distance_m, outcome.return_home_error_m,
-                                    sim.collisions(), 1.0 / options.control_rate_hz);
+    tools::write_navigation_summary(json, engine, saved_map, navigate, *navigation,
+                                    recorder.keyframe_truth, recorder.keyframe_distance_m,
+                                    outcome.return_home_error_m, sim.collisions(),
+                                    1.0 / options.control_rate_hz);
   if (args.strategy == "sae" || args.strategy == "fe") {
     // How much of the explorer's per-search capacities the run used.
     const fsm::FrontierExplorer& explorer =

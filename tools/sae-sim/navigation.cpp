@@ -40,22 +40,33 @@ void NavigationObserver::after_tick(hal::TimeNs now_ns) {
   }
 }
 
-void write_navigation_summary(JsonWriter& json, const engine::Engine& engine,
-                              const fsm::NavigateMission& mission,
-                              const NavigationObserver& observer,
-                              const std::vector<Pose2>& keyframe_truth,
-                              const std::vector<double>& keyframe_distance_m,
-                              double return_home_error_m, std::uint64_t collisions,
-                              double period_s) {
+void write_navigation_summary(
+    JsonWriter& json, const engine::Engine& engine, const engine::LoadedMap& saved_map,
+    const fsm::NavigateMission& mission, const NavigationObserver& observer,
+    const std::vector<Pose2>& keyframe_truth, const std::vector<double>& keyframe_distance_m,
+    double return_home_error_m, std::uint64_t collisions, double period_s) {
   const engine::MapRelocaliser& r = engine.relocaliser();
   std::uint64_t correct = 0, wrong = 0, stationary = 0;
+  // By the phase of the saved keyframe matched (its id; a matched id the map's keyframes do not
+  // hold would count as none, which a map written by save_map() never gives).
+  std::map<std::uint32_t, std::uint8_t> saved_phase;
+  for (const engine::MapKeyframe& k : saved_map.keyframes()) saved_phase[k.id] = k.phase;
+  std::uint64_t correct_by_phase[algos::kKeyframePhaseCount] = {};
+  std::uint64_t wrong_by_phase[algos::kKeyframePhaseCount] = {};
   double previous_distance_m = -1.0;
   for (const engine::RelocalisationEvent& e : r.events()) {
     if (e.keyframe >= keyframe_truth.size()) continue;
-    if (pose_is_wrong(e.pose, keyframe_truth[e.keyframe]))
+    const auto found = saved_phase.find(e.saved_keyframe);
+    const std::uint8_t phase =
+        found == saved_phase.end() || found->second >= algos::kKeyframePhaseCount ? 0
+                                                                                  : found->second;
+    if (pose_is_wrong(e.pose, keyframe_truth[e.keyframe])) {
       ++wrong;
-    else
+      ++wrong_by_phase[phase];
+    } else {
       ++correct;
+      ++correct_by_phase[phase];
+    }
     const double d = e.keyframe < keyframe_distance_m.size() ? keyframe_distance_m[e.keyframe] : 0;
     if (previous_distance_m >= 0.0 && d - previous_distance_m < 0.1) ++stationary;
     previous_distance_m = d;
@@ -92,8 +103,15 @@ void write_navigation_summary(JsonWriter& json, const engine::Engine& engine,
       .value("relocalisations", r.counters().relocalised)
       .value("relocalisations_correct", correct)
       .value("relocalisations_wrong", wrong)
-      .value("relocalisations_stationary_repeats", stationary)
-      .value("relocalisation_corrections_applied", engine.relocalisation_corrections())
+      .value("relocalisations_stationary_repeats", stationary);
+  json.begin_object("relocalisations_by_phase");
+  for (std::uint8_t p = 0; p < algos::kKeyframePhaseCount; ++p)
+    json.begin_object(algos::keyframe_phase_name(static_cast<algos::KeyframePhase>(p)))
+        .value("correct", correct_by_phase[p])
+        .value("wrong", wrong_by_phase[p])
+        .end_object();
+  json.end_object();
+  json.value("relocalisation_corrections_applied", engine.relocalisation_corrections())
       .value("relocalisation_queries", r.counters().queries)
       .value("relocalisation_guided_queries", r.counters().guided_queries)
       .value("relocalisation_lost_queries", r.counters().lost_queries)

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "engine/engine.hpp"
+#include "engine/saved_map.hpp"
 #include "fsm/navigate_mission.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "tools/common/run_files.hpp"
@@ -51,13 +52,13 @@ class NavigationObserver final : public engine::TickObserver {
 
 // Writes the "navigation" object of summary.json. `keyframe_truth` / `keyframe_distance_m`: per
 // live keyframe, its true pose (map frame) and the distance driven when it was taken.
-void write_navigation_summary(JsonWriter& json, const engine::Engine& engine,
-                              const fsm::NavigateMission& mission,
-                              const NavigationObserver& observer,
-                              const std::vector<Pose2>& keyframe_truth,
-                              const std::vector<double>& keyframe_distance_m,
-                              double return_home_error_m, std::uint64_t collisions,
-                              double period_s);
+// `saved_map`: the map navigated in, whose keyframes' phases split the relocalisations
+// ("relocalisations_by_phase": by the phase the matched saved keyframe was taken in).
+void write_navigation_summary(
+    JsonWriter& json, const engine::Engine& engine, const engine::LoadedMap& saved_map,
+    const fsm::NavigateMission& mission, const NavigationObserver& observer,
+    const std::vector<Pose2>& keyframe_truth, const std::vector<double>& keyframe_distance_m,
+    double return_home_error_m, std::uint64_t collisions, double period_s);
 
 // The paper's Fig. 7 on the saved map: the cells the robot truly drove through in light blue,
 // each relocalisation at its keyframe's true cell (0.25 m squares) shaded from light to dark blue
