@@ -52,12 +52,13 @@ TEST_CASE("the aggregate sums navigations on saved maps per strategy, apart from
   CHECK(sae.navigation_success_rate() == 1.0);
   CHECK(fe.navigation_success_rate() == 0.0);
   // By the matched saved keyframe's phase (none, discovery, refinement); a summary without the
-  // split (FE's here, written before it) adds nothing to it.
+  // split (FE's here, written before it) counts its relocalisations as none.
   CHECK(sae.navigation_relocalisations_by_phase[0] == 0);
   CHECK(sae.navigation_relocalisations_by_phase[1] == 80);
   CHECK(sae.navigation_relocalisations_by_phase[2] == 40);
   CHECK(sae.navigation_relocalisations_wrong_by_phase[1] == 1);
   CHECK(fe.navigation_relocalisations_by_phase[1] == 0);
+  CHECK(fe.navigation_relocalisations_by_phase[0] == 60);
   EpisodeResult other;
   REQUIRE(parse_result_line(
       result_line({{"b", "", 1}, 1, 1.0, "nav-sae", "", 0}, true, "", 1.0,

@@ -308,12 +308,17 @@ void add_navigation(StrategyFigures& f, const EpisodeResult& r, const Navigation
   f.navigation_goals_reached += nav->number("goals_reached", 0.0);
   f.navigation_relocalisations += nav->number("relocalisations_correct", 0.0);
   f.navigation_relocalisations_wrong += nav->number("relocalisations_wrong", 0.0);
-  if (const JsonValue* by_phase = nav->find("relocalisations_by_phase"))
+  if (const JsonValue* by_phase = nav->find("relocalisations_by_phase")) {
     for (std::size_t p = 0; p < 3; ++p)
       if (const JsonValue* phase = by_phase->find(kNavigationPhases[p])) {
         f.navigation_relocalisations_by_phase[p] += phase->number("correct", 0.0);
         f.navigation_relocalisations_wrong_by_phase[p] += phase->number("wrong", 0.0);
       }
+  } else {
+    // A summary written before the split: its phases are unknown, as a format 2 map's.
+    f.navigation_relocalisations_by_phase[0] += nav->number("relocalisations_correct", 0.0);
+    f.navigation_relocalisations_wrong_by_phase[0] += nav->number("relocalisations_wrong", 0.0);
+  }
 }
 
 void add(StrategyFigures& f, const EpisodeResult& r, const SuccessRule& rule) {

@@ -157,7 +157,8 @@ struct StrategyFigures {
   double navigation_relocalisations_wrong = 0.0;
   // The same split by the phase the matched saved keyframe was taken in (summary.json
   // navigation.relocalisations_by_phase; index: algos::KeyframePhase none, discovery,
-  // refinement). Maps saved before phases were recorded give none.
+  // refinement). Maps saved before phases were recorded give none, and so do the relocalisations
+  // of a summary written before the split.
   double navigation_relocalisations_by_phase[3] = {0.0, 0.0, 0.0};
   double navigation_relocalisations_wrong_by_phase[3] = {0.0, 0.0, 0.0};
   double navigation_success_rate() const {

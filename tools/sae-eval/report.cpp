@@ -338,17 +338,20 @@ Status write_report(const ReportInputs& in, const std::string& dir) {
     md << "\nBy the phase the matched saved keyframe was taken in (what GGS's views in both "
           "directions are worth): discovery is FE's whole exploration and SAE's LH-ALC + FE with "
           "its return home, refinement SAE's GGS and final return; none, maps saved before "
-          "phases were recorded (format 2). Correct (wrong).\n\n| strategy | discovery | "
-          "refinement | none | refinement share |\n|---|---|---|---|---|\n";
+          "phases were recorded (format 2) or runs whose summary has no split. Correct "
+          "(wrong).\n\n| strategy | discovery | "
+          "refinement | none | refinement share (of discovery + refinement) "
+          "|\n|---|---|---|---|---|\n";
     for (const std::string& st : strategies) {
       const StrategyFigures& f = a.by_strategy.at(st);
       const double* c = f.navigation_relocalisations_by_phase;
       const double* w = f.navigation_relocalisations_wrong_by_phase;
-      const double total = c[0] + c[1] + c[2];
+      const double known = c[1] + c[2];  // correct ones whose phase is recorded
       md << "| " << st;
-      for (const std::size_t p : {1, 2, 0})
+      const std::size_t order[3] = {1, 2, 0};  // discovery, refinement, none
+      for (const std::size_t p : order)
         md << " | " << fixed(c[p], 0) << " (" << fixed(w[p], 0) << ")";
-      md << " | " << (total > 0 ? fixed(100.0 * c[2] / total, 1) + " %" : std::string("-"))
+      md << " | " << (known > 0 ? fixed(100.0 * c[2] / known, 1) + " %" : std::string("-"))
          << " |\n";
     }
   }
