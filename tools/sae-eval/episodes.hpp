@@ -65,14 +65,16 @@ Status find_worlds(const std::string& dir, std::vector<WorldSpec>& out,
 // records both; a resume or a merge refuses records whose identity is not the run's own, since an
 // aggregate over other settings or builds would be silently wrong.
 struct RunIdentity {
-  std::string build;     // tools::version_text() of the sae-eval that ran the episodes
-  std::string settings;  // "duration_s=7200; relocalisation_poses=50; set=k=v,k=v"
+  std::string build;  // tools::version_text() of the sae-eval that ran the episodes
+  // "duration_s=7200; relocalisation_poses=0; navigation_poses=50; set=k=v,k=v"
+  std::string settings;
   bool operator==(const RunIdentity& other) const {
     return build == other.build && settings == other.settings;
   }
 };
 // The settings text of a run (RunIdentity::settings).
 std::string identity_settings(double duration_s, std::size_t relocalisation_poses,
+                              std::size_t navigation_poses,
                               const std::vector<std::string>& settings);
 
 // The input files an episode ran on, each with a hash of what it held then: a world map (the
@@ -134,6 +136,11 @@ using tools::SuccessRule;
 // map_accuracy.
 tools::SuccessVerdict episode_verdict(const JsonValue& summary, const SuccessRule& rule);
 bool episode_succeeded(const JsonValue& summary, const SuccessRule& rule);
+// A navigation's success (tools/common/success_rule.hpp NavigationRule) judged from the figures of
+// its summary's "navigation" object: goals, goals_reached, home_reached, return_home_error_m (a
+// missing figure fails).
+using tools::NavigationRule;
+tools::SuccessVerdict navigation_verdict(const JsonValue& navigation, const NavigationRule& rule);
 // For a failed episode: capacity, collision, drift-blocked, timeout or stuck.
 std::string failure_class(const JsonValue& summary, const SuccessRule& rule);
 
@@ -160,13 +167,25 @@ struct StrategyFigures {
   double relocalisations_wrong = 0.0;
   std::size_t relocalisation_tests = 0;
   // Navigation on this strategy's saved maps (summary.json "navigation"), summed over the runs; a
-  // navigation succeeds with >= 90 % of its goals reached and home within 0.5 m.
-  std::size_t navigation_tests = 0;
+  // navigation succeeds with >= 90 % of its goals reached and home within 0.5 m (NavigationRule,
+  // judged by navigation_verdict). An error (a crash, a hang, a refusal) counts as a failure.
+  std::size_t navigation_tests = 0;  // with a summary
+  std::size_t navigation_errors = 0;
   std::size_t navigation_successes = 0;
   double navigation_goals = 0.0;
   double navigation_goals_reached = 0.0;
   double navigation_relocalisations = 0.0;  // correct ones
   double navigation_relocalisations_wrong = 0.0;
+  // The same split by the phase the matched saved keyframe was taken in (summary.json
+  // navigation.relocalisations_by_phase; index: algos::KeyframePhase none, discovery,
+  // refinement). Maps saved before phases were recorded give none, and so do the relocalisations
+  // of a summary written before the split.
+  double navigation_relocalisations_by_phase[3] = {0.0, 0.0, 0.0};
+  double navigation_relocalisations_wrong_by_phase[3] = {0.0, 0.0, 0.0};
+  double navigation_success_rate() const {
+    const std::size_t runs = navigation_tests + navigation_errors;
+    return runs == 0 ? 0.0 : static_cast<double>(navigation_successes) / static_cast<double>(runs);
+  }
   double success_rate() const {
     return episodes + errors == 0
                ? 0.0
@@ -189,9 +208,14 @@ struct Aggregate {
   // The paper's Table I: SAE keyframes and loop closures per phase, summed over successful runs.
   double discovery_keyframes = 0.0, refinement_keyframes = 0.0;
   double discovery_loop_closures = 0.0, refinement_loop_closures = 0.0;
+  // SAE / FE correct relocalisations over all their saved maps: along the navigation route, and
+  // in the set-down test; 0 when FE has none (or either strategy is absent).
+  double navigation_relocalisation_ratio = 0.0;
+  double relocalisation_ratio = 0.0;
   std::vector<std::string> errors;  // "key: message"
 };
 
-Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule& rule);
+Aggregate aggregate(const std::vector<EpisodeResult>& results, const SuccessRule& rule,
+                    const NavigationRule& navigation_rule = NavigationRule{});
 
 }  // namespace sae::tools::eval

@@ -198,7 +198,7 @@ class NavigateStrategy final : public Strategy {
     mission_completed = mission_completed && navigate_.statistics().home_reached;
   }
   void write_summary(JsonWriter& json, const RunResult& result) const override {
-    write_navigation_summary(json, result.engine, navigate_, *navigation_,
+    write_navigation_summary(json, result.engine, result.saved_map, navigate_, *navigation_,
                              result.recorder.keyframe_truth, result.recorder.keyframe_distance_m,
                              result.return_home_error_m, result.sim.collisions(),
                              result.control_period_s);
