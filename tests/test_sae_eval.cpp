@@ -581,8 +581,9 @@ TEST_CASE("sae-eval resume refuses results whose world file or saved map changed
       "free_thresh: 0.196\n";
   test::write_file(dir + "/worlds/room/map.yaml", yaml);
   test::write_file(dir + "/worlds/room/map.pgm", raster);
-  const std::string eval = test::tools_dir() + "/sae-eval --sim " + fake + " --worlds " + dir +
-                           "/worlds --strategies fe --relocalisation-poses 2 --out " + dir + "/a";
+  const std::string eval =
+      test::tools_dir() + "/sae-eval --sim " + fake + " --worlds " + dir +
+      "/worlds --strategies fe --relocalisation-poses 2 --navigation-poses 0 --out " + dir + "/a";
   const auto calls = [&] { return count_lines(dir + "/calls.txt"); };
   const test::ToolRun first = test::run_tool(eval);
   INFO(first.output);
