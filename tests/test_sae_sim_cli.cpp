@@ -325,6 +325,23 @@ TEST_CASE("every tool answers --help and --version with exit 0, and an unknown f
   }
 }
 
+TEST_CASE(
+    "the tools' --version names the commit they were built from, not the one last configured") {
+  // The commit checked out now, as git names it (without -dirty: the tree may be edited after
+  // the build). The tools' build identity, which sae-eval's refusal of results from other
+  // builds compares, must carry it: it once came from configure time and went stale.
+  const test::ToolRun git = test::run_tool("git -C " + test::source_dir() + " describe --always");
+  const std::string version = tools::version_text();
+  INFO("git: " << git.output << "version: " << version);
+  if (git.exit_code != 0 || git.output.empty()) {
+    // No checkout (a source archive): the build says so instead of naming a commit.
+    CHECK(version.find("(unknown)") != std::string::npos);
+    return;
+  }
+  const std::string commit = git.output.substr(0, git.output.find_first_of("\n"));
+  CHECK(version.find("(" + commit) != std::string::npos);
+}
+
 TEST_CASE("sae-sim --load-map refuses a map of another world or settings (exit 2)") {
   const std::string dir = test::temporary_dir("cli-map-origin");
   const std::string sim = test::tools_dir() + "/sae-sim --quiet --duration-s 3 ";

@@ -4,17 +4,21 @@
 # OpenCV's core and imgproc (drawing); PNG files are written with zlib directly, because
 # OpenCV's image codecs pull in ~140 shared libraries and ~50 MB of resident memory.
 # sae_tools_cli: what every tool's command line shares: exit_codes.hpp (the one exit-status
-# convention), --version (the project version and `git describe` at configure time, definitions
-# of version.cpp only) and the checks before a run (preflight.*). Standard library only.
-execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-  OUTPUT_VARIABLE SAE_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT SAE_GIT_DESCRIBE)
-  set(SAE_GIT_DESCRIBE "unknown")
-endif()
+# convention), --version (the project version and the build type as definitions of version.cpp
+# only; `git describe` from a header written at build time, cmake/git_describe.cmake) and the
+# checks before a run (preflight.*). Standard library only.
+set(SAE_GIT_DESCRIBE_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/sae_git_describe.h)
+add_custom_target(sae_git_describe
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${SAE_GIT_DESCRIBE_HEADER}
+          -P ${PROJECT_SOURCE_DIR}/cmake/git_describe.cmake
+  BYPRODUCTS ${SAE_GIT_DESCRIBE_HEADER}
+  COMMENT "git describe for --version")
 add_library(sae_tools_cli STATIC version.cpp preflight.cpp)
+add_dependencies(sae_tools_cli sae_git_describe)
 target_link_libraries(sae_tools_cli PUBLIC sae_hal)
-set_source_files_properties(version.cpp PROPERTIES COMPILE_DEFINITIONS
-  "SAE_VERSION=\"${PROJECT_VERSION}\";SAE_GIT_DESCRIBE=\"${SAE_GIT_DESCRIBE}\";SAE_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\"")
+set_source_files_properties(version.cpp PROPERTIES
+  COMPILE_DEFINITIONS "SAE_VERSION=\"${PROJECT_VERSION}\";SAE_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\""
+  INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR}/generated)
 add_library(sae_tools_run STATIC settings.cpp run_files.cpp success_rule.cpp)
 target_link_libraries(sae_tools_run PUBLIC sae_engine sae_fsm sae_algos sae_hal sae_tools_cli)
 # sae_tools_replay: a replay log's configuration and mission rebuilt (sae-replay, bench_replay).

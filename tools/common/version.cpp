@@ -1,8 +1,13 @@
-// CMake passes the version and the git description as definitions of this file only, so that a
-// new commit recompiles one file.
+// CMake passes the version as a definition of this file only, and writes the git description
+// into a header at build time (cmake/git_describe.cmake), so that a new commit recompiles one
+// file and --version never names an older commit than the one built.
 #include "tools/common/version.hpp"
 
 #include <cstdio>
+
+#if __has_include("sae_git_describe.h")
+#include "sae_git_describe.h"
+#endif
 
 #ifndef SAE_VERSION
 #define SAE_VERSION "unknown"
