@@ -111,20 +111,29 @@ void SlamBackend::add_keyframe(const algos::KeyframeStore& keyframes, std::size_
   }
 }
 
-LoopClosureResult SlamBackend::add_loop_closure(std::size_t from, std::size_t to,
+LoopClosureResult SlamBackend::add_edge_between(std::size_t from, std::size_t to,
                                                 const Pose2& measurement,
-                                                const Eigen::Matrix3d& information) {
-  if (!options_.enabled) return LoopClosureResult::disabled;
+                                                const Eigen::Matrix3d& information,
+                                                algos::slam::EdgeKind kind) {
   if (from >= graph_.node_count() || to >= graph_.node_count() || from == to)
     return LoopClosureResult::unknown_keyframe;
   const algos::slam::GraphStatus s =
       graph_.add_edge(static_cast<std::int32_t>(from), static_cast<std::int32_t>(to), measurement,
-                      information, algos::slam::EdgeKind::loop_closure);
+                      information, kind);
   if (s == algos::slam::GraphStatus::edges_full) {
     ++refused_edges_;
     return LoopClosureResult::graph_full;
   }
-  if (s != algos::slam::GraphStatus::ok) return LoopClosureResult::rejected;
+  return s == algos::slam::GraphStatus::ok ? LoopClosureResult::added : LoopClosureResult::rejected;
+}
+
+LoopClosureResult SlamBackend::add_loop_closure(std::size_t from, std::size_t to,
+                                                const Pose2& measurement,
+                                                const Eigen::Matrix3d& information) {
+  if (!options_.enabled) return LoopClosureResult::disabled;
+  const LoopClosureResult added =
+      add_edge_between(from, to, measurement, information, algos::slam::EdgeKind::loop_closure);
+  if (added != LoopClosureResult::added) return added;
   ++loop_closures_;
   if (optimising_ || rebuilding_)
     pending_ = true;
@@ -137,18 +146,10 @@ LoopClosureResult SlamBackend::add_scan_constraint(std::size_t from, std::size_t
                                                    const Pose2& measurement,
                                                    const Eigen::Matrix3d& information) {
   if (!options_.enabled || !options_.scan_match_edges) return LoopClosureResult::disabled;
-  if (from >= graph_.node_count() || to >= graph_.node_count() || from == to)
-    return LoopClosureResult::unknown_keyframe;
-  const algos::slam::GraphStatus s =
-      graph_.add_edge(static_cast<std::int32_t>(from), static_cast<std::int32_t>(to), measurement,
-                      information, algos::slam::EdgeKind::scan_match);
-  if (s == algos::slam::GraphStatus::edges_full) {
-    ++refused_edges_;
-    return LoopClosureResult::graph_full;
-  }
-  if (s != algos::slam::GraphStatus::ok) return LoopClosureResult::rejected;
-  ++scan_constraints_;
-  return LoopClosureResult::added;
+  const LoopClosureResult added =
+      add_edge_between(from, to, measurement, information, algos::slam::EdgeKind::scan_match);
+  if (added == LoopClosureResult::added) ++scan_constraints_;
+  return added;
 }
 
 std::uint64_t SlamBackend::max_work_units_per_step(const SlamOptions& options,

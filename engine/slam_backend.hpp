@@ -137,6 +137,10 @@ class SlamBackend {
   std::uint64_t restarts_kept() const { return optimizer_.restarts_kept(); }
 
  private:
+  // An edge other than odometry between two keyframes already in the graph; counts a full graph.
+  LoopClosureResult add_edge_between(std::size_t from, std::size_t to, const Pose2& measurement,
+                                     const Eigen::Matrix3d& information,
+                                     algos::slam::EdgeKind kind);
   Eigen::Matrix3d odometry_information(const Pose2& delta) const;
 
   SlamOptions options_;
