@@ -327,19 +327,29 @@ TEST_CASE("every tool answers --help and --version with exit 0, and an unknown f
 
 TEST_CASE(
     "the tools' --version names the commit they were built from, not the one last configured") {
-  // The commit checked out now, as git names it (without -dirty: the tree may be edited after
-  // the build). The tools' build identity, which sae-eval's refusal of results from other
-  // builds compares, must carry it: it once came from configure time and went stale.
-  const test::ToolRun git = test::run_tool("git -C " + test::source_dir() + " describe --always");
+  // The description is written at build time into tools/common/generated/sae_git_describe.h of
+  // the build tree (cmake/git_describe.cmake); --version must report that one. It once came from
+  // configure time, so a build folder rebuilt after commits named an older commit, and sae-eval's
+  // refusal of results from another build compares that name.
+  const std::string header =
+      test::read_file(test::tools_dir() + "/../tools/common/generated/sae_git_describe.h");
+  const std::string key = "#define SAE_GIT_DESCRIBE \"";
+  const std::size_t at = header.find(key);
+  REQUIRE(at != std::string::npos);
+  const std::size_t begin = at + key.size();
+  const std::string built = header.substr(begin, header.find('"', begin) - begin);
+  REQUIRE(!built.empty());
   const std::string version = tools::version_text();
-  INFO("git: " << git.output << "version: " << version);
-  if (git.exit_code != 0 || git.output.empty()) {
-    // No checkout (a source archive): the build says so instead of naming a commit.
-    CHECK(version.find("(unknown)") != std::string::npos);
-    return;
-  }
-  const std::string commit = git.output.substr(0, git.output.find_first_of("\n"));
-  CHECK(version.find("(" + commit) != std::string::npos);
+  INFO("built from: " << built << ", version: " << version);
+  const std::string suffix = " (" + built + ")";
+  CHECK(version.size() > suffix.size());
+  CHECK(version.compare(version.size() - suffix.size(), suffix.size(), suffix) == 0);
+  // The checkout now, as git names it: another commit means these binaries were built before the
+  // last commit (rebuild to compare); said, not failed.
+  const test::ToolRun git = test::run_tool("git -C " + test::source_dir() + " describe --always");
+  if (git.exit_code == 0 && !git.output.empty() &&
+      built.rfind(git.output.substr(0, git.output.find('\n')), 0) != 0)
+    WARN("the checkout is at " << git.output << "the tools were built from " << built);
 }
 
 TEST_CASE("sae-sim --load-map refuses a map of another world or settings (exit 2)") {
