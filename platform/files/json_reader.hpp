@@ -3,8 +3,8 @@
 // strings (\u escapes as UTF-8), true/false/null. The tools read summary.json and results.jsonl
 // with it, the simulator's world loaders HouseExpo floor plans. Each value keeps where it
 // starts (byte offset, line, column), so a caller can name where a value is wrong, not only where
-// the syntax is; syntax errors read "WHERE:LINE:COLUMN: what (invalid JSON at byte N)". Nesting is bounded, so a
-// hostile file cannot exhaust the stack. Not for the engine: it allocates freely.
+// the syntax is; syntax errors read "WHERE:LINE:COLUMN: what (invalid JSON at byte N)". Nesting is
+// bounded, so a hostile file cannot exhaust the stack. Not for the engine: it allocates freely.
 #include <cstddef>
 #include <map>
 #include <memory>
