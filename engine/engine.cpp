@@ -589,7 +589,8 @@ void Engine::tick() {
   // numbers: every stored keyframe is handed to it, in order).
   if (algos::ScanConstraint constraint; calibrator_.take_constraint(constraint) &&
                                         options_.slam.enabled && options_.slam.scan_match_edges) {
-    const Eigen::Matrix3d information = Eigen::Map<const Eigen::Matrix3d>(constraint.information);
+    const Eigen::Matrix3d information =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(constraint.information);
     slam_.add_scan_constraint(static_cast<std::size_t>(constraint.reference),
                               static_cast<std::size_t>(constraint.current), constraint.measurement,
                               information);

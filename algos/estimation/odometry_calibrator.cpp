@@ -61,6 +61,13 @@ void eigen2(double a, double b, double d, double* l, double* v0, double* v1) {
   v1[0] = -v0[1], v1[1] = v0[0];
 }
 
+// The rotation's information with the translation marginalised out (the Schur complement of
+// the translation block of the row-major 3x3 `h`), for a translation block of determinant
+// `det` (> 0).
+double rotation_information(const double* h, double det) {
+  return h[8] - (h[2] * (h[4] * h[2] - h[1] * h[5]) + h[5] * (h[0] * h[5] - h[1] * h[2])) / det;
+}
+
 // One scalar Kalman update with outlier gating; false when the innovation is rejected.
 bool scalar_update(double& x, double& p, double z, double r, double gate_sigma) {
   const double innovation = z - x;
@@ -294,6 +301,7 @@ void OdometryCalibrator::begin_match() {
     reference_ = candidate;
     raw_delta_ = delta;
     estimate_ = {delta.x * distance_c_, delta.y * distance_c_, delta.yaw * gyro_c_};
+    match_guess_ = estimate_;
     iteration_ = 0;
     points_of(slot(reference_), reference_points_.data(), true);
     points_of(slot(current_), current_points_.data(), false);
@@ -480,9 +488,7 @@ void OdometryCalibrator::finish_match() {
     // Rotation information with the translation marginalised out.
     const double det = h[0] * h[4] - h[1] * h[1];
     if (det > 1e-12) {
-      const double hx = h[2], hy = h[5];
-      const double schur =
-          h[8] - (hx * (h[4] * hx - h[1] * hy) + hy * (h[0] * hy - h[1] * hx)) / det;
+      const double schur = rotation_information(h, det);
       if (schur > 1e-12) {
         const double variance =
             sigma2 / schur + options_.gyro_turn_sigma_rad * options_.gyro_turn_sigma_rad;
@@ -536,13 +542,10 @@ void OdometryCalibrator::offer_constraint(const double* l, const double* weak, d
   // The rotation must be held apart from the translation: its Schur complement positive.
   const double det = h[0] * h[4] - h[1] * h[1];
   if (!(det > 0.0)) return;
-  const double schur =
-      h[8] - (h[2] * (h[4] * h[2] - h[1] * h[5]) + h[5] * (h[0] * h[5] - h[1] * h[2])) / det;
-  if (!(schur > 1e-12)) return;
-  // How far the match moved the guess it started from (the raw delta with the current scale
-  // estimates), along the directions it constrains only: along a weak one ICP may slide freely.
-  const Pose2 guess{raw_delta_.x * distance_c_, raw_delta_.y * distance_c_,
-                    raw_delta_.yaw * gyro_c_};
+  if (!(rotation_information(h, det) > 1e-12)) return;
+  // How far the match moved the guess it started from, along the directions it constrains only:
+  // along a weak one ICP may slide freely.
+  const Pose2& guess = match_guess_;
   double dx = estimate_.x - guess.x, dy = estimate_.y - guess.y;
   if (!weak_kept) {
     const double along = dx * weak[0] + dy * weak[1];

@@ -203,6 +203,7 @@ class OdometryCalibrator {
   std::uint64_t current_ = 0, reference_ = 0;
   Pose2 raw_delta_;
   Pose2 estimate_;
+  Pose2 match_guess_;  // where the match started: the raw delta with the scale estimates then
   std::size_t iteration_ = 0;
   double hessian_[9] = {};
   double gradient_[3] = {};
