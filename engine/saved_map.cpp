@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <climits>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,89 @@
 #include "hal/core/input_file.hpp"
 
 namespace sae::engine {
+
+namespace detail {
+
+// The saved map's bytes as the loader reads them: a window at a time, at the file's offsets,
+// either from bytes already in memory or from the file itself. Reading the file a window at a
+// time holds at most one section other than the features (the grid's, a few MB) or one keyframe
+// record beside the map it fills, instead of a copy of a file of tens of MB (issue 13: the
+// --load-map run's peak memory). One loader over both keeps their messages identical.
+class MapBytes {
+ public:
+  virtual ~MapBytes() = default;
+  std::size_t size() const { return size_; }
+  // Points `out` at bytes [offset, offset + count) (within size()), with the file's offsets. The
+  // window stays valid until the next call.
+  virtual Status window(std::size_t offset, std::size_t count, ByteReader& out) = 0;
+
+ protected:
+  std::size_t size_ = 0;
+};
+
+class MemoryBytes final : public MapBytes {
+ public:
+  MemoryBytes(const std::uint8_t* data, std::size_t size) : data_(data) { size_ = size; }
+  Status window(std::size_t offset, std::size_t count, ByteReader& out) override {
+    out = ByteReader(data_, offset + count, offset);
+    return Status::ok();
+  }
+
+ private:
+  const std::uint8_t* data_;
+};
+
+class FileBytes final : public MapBytes {
+ public:
+  FileBytes() = default;
+  FileBytes(const FileBytes&) = delete;
+  FileBytes& operator=(const FileBytes&) = delete;
+  ~FileBytes() override {
+    if (file_ != nullptr) std::fclose(file_);
+  }
+
+  // A regular file of at most kMaxSavedMapBytes (check_input_file), opened for reading.
+  Status open(const std::string& path) {
+    std::uint64_t size = 0;
+    if (const Status s = check_input_file(path, kMaxSavedMapBytes, &size); !s) return s;
+    file_ = std::fopen(path.c_str(), "rb");
+    if (file_ == nullptr)
+      return Status::error(path + ": cannot open for reading (" + std::strerror(errno) + ")");
+    size_ = static_cast<std::size_t>(size);
+    return Status::ok();
+  }
+
+  Status window(std::size_t offset, std::size_t count, ByteReader& out) override {
+    if (buffer_.size() < count) buffer_.resize(count);
+    // kMaxSavedMapBytes (1 GiB) fits a long on every target, 32-bit ones included.
+    if (std::fseek(file_, static_cast<long>(offset), SEEK_SET) != 0)
+      return Status::error("byte " + std::to_string(offset) + ": cannot seek (" +
+                           std::strerror(errno) + ")");
+    const std::size_t read = count > 0 ? std::fread(buffer_.data(), 1, count, file_) : 0;
+    if (read != count) {
+      if (std::ferror(file_) != 0)
+        return Status::error("byte " + std::to_string(offset + read) + ": read error");
+      return Status::error("byte " + std::to_string(offset + read) +
+                           ": the file shrank while read (" + std::to_string(size_) +
+                           " bytes expected)");
+    }
+    out = ByteReader::window(buffer_.data(), count, offset);
+    return Status::ok();
+  }
+
+  // Whether the file now holds more than size() bytes (it grew while it was read).
+  bool grew() {
+    char extra = 0;
+    return std::fseek(file_, static_cast<long>(size_), SEEK_SET) == 0 &&
+           std::fread(&extra, 1, 1, file_) == 1;
+  }
+
+ private:
+  std::FILE* file_ = nullptr;
+  std::vector<std::uint8_t> buffer_;  // the current window
+};
+
+}  // namespace detail
 
 namespace {
 
@@ -190,13 +274,21 @@ Status write_features(const algos::FeatureStore* store, ByteWriter& w,
 
 // --- reading ---------------------------------------------------------------------------------
 
-// Reads one section's payload; errors name the byte offset and the section.
+using detail::FileBytes;
+using detail::MapBytes;
+using detail::MemoryBytes;
+
+// Reads one section's payload [begin, end) through windows of it; errors name the byte offset
+// and the section. remaining() is the payload's, whatever the current window holds.
 class SectionReader {
  public:
-  SectionReader(const std::uint8_t* data, std::size_t payload_begin, std::size_t payload_end,
-                std::uint32_t tag)
-      : in(data, payload_end, payload_begin), tag_(tag) {}
+  SectionReader(std::size_t payload_begin, std::size_t payload_end, std::uint32_t tag)
+      : in(nullptr, payload_begin, payload_begin), end_(payload_end), tag_(tag) {}
 
+  Status window(MapBytes& bytes, std::size_t offset, std::size_t count) {
+    return bytes.window(offset, count, in);
+  }
+  std::size_t remaining() const { return end_ - in.offset(); }
   Status error_at(std::size_t offset, const std::string& what) const {
     return Status::error("byte " + std::to_string(offset) + ": section " + tag_name(tag_) + ": " +
                          what);
@@ -204,15 +296,16 @@ class SectionReader {
   Status error(const std::string& what) const { return error_at(in.offset(), what); }
   // The payload must hold exactly `bytes` more bytes.
   Status expect_remaining(std::size_t bytes, const std::string& what) const {
-    if (in.remaining() == bytes) return Status::ok();
+    if (remaining() == bytes) return Status::ok();
     return error(what + " need " + std::to_string(bytes) + " bytes, the section holds " +
-                 std::to_string(in.remaining()));
+                 std::to_string(remaining()));
   }
   std::string section() const { return "section " + tag_name(tag_); }
 
   ByteReader in;
 
  private:
+  std::size_t end_;
   std::uint32_t tag_;
 };
 
@@ -223,9 +316,9 @@ Status capacity_error(const SectionReader& s, std::size_t offset, std::uint64_t 
 }
 
 Status read_grid(SectionReader& s, const LoadedMapCapacities& caps, algos::OccupancyGrid& grid) {
-  if (s.in.remaining() < kGridHeaderBytes)
+  if (s.remaining() < kGridHeaderBytes)
     return s.error("grid header needs " + std::to_string(kGridHeaderBytes) +
-                   " bytes, the section holds " + std::to_string(s.in.remaining()));
+                   " bytes, the section holds " + std::to_string(s.remaining()));
   algos::OccupancyOptions o;
   for (double* v : {&o.resolution_m, &o.width_m, &o.height_m, &o.log_odds_hit, &o.log_odds_miss,
                     &o.log_odds_min, &o.log_odds_max, &o.free_threshold, &o.occupied_threshold})
@@ -376,15 +469,32 @@ Status read_graph(SectionReader& s, const LoadedMapCapacities& caps, std::uint32
   return Status::ok();
 }
 
-Status read_features(SectionReader& s, const LoadedMapCapacities& caps, algos::FeatureStore& store,
-                     algos::KeyframeFeatures& scratch) {
+// Keyframe record by keyframe record: the features are most of a saved map's bytes, and a window
+// of one record is all that is held of them. A record's window reaches as far as its feature
+// count says (no further than the payload); a count above the capacity is refused after the
+// record's header, so its window holds only that.
+Status read_features(MapBytes& bytes, SectionReader& s, const LoadedMapCapacities& caps,
+                     algos::FeatureStore& store, algos::KeyframeFeatures& scratch) {
+  if (const Status st = s.window(bytes, s.in.offset(), std::min<std::size_t>(8, s.remaining()));
+      !st)
+    return st;
   std::uint64_t keyframes = 0;
   if (!s.in.u64(keyframes)) return s.error("keyframe count truncated");
   if (keyframes > caps.features.capacity_keyframes)
     return capacity_error(s, s.in.offset() - 8, keyframes, "keyframes with features",
                           "features.capacity_keyframes", caps.features.capacity_keyframes);
   for (std::uint64_t i = 0; i < keyframes; ++i) {
-    std::uint32_t id = 0;
+    const std::size_t at = s.in.offset();
+    const std::size_t left = s.remaining();
+    if (const Status st =
+            s.window(bytes, at, std::min(algos::kKeyframeRecordHeaderBytes, left));
+        !st)
+      return st;
+    std::uint32_t id = 0, count = 0;
+    std::size_t record_bytes = algos::kKeyframeRecordHeaderBytes;
+    if (s.in.u32(id) && s.in.u32(count) && count <= scratch.capacity())
+      record_bytes += std::size_t{count} * algos::kFeatureRecordBytes;
+    if (const Status st = s.window(bytes, at, std::min(record_bytes, left)); !st) return st;
     const Status read =
         algos::read_keyframe_record(s.in, s.section() + ": keyframe " + std::to_string(i),
                                     "the capacity features.max_features", id, scratch);
@@ -392,12 +502,42 @@ Status read_features(SectionReader& s, const LoadedMapCapacities& caps, algos::F
     if (store.add(id, scratch) != algos::StoreResult::stored)  // capacities match: cannot happen
       return s.error("keyframe " + std::to_string(i) + ": the feature store refused it");
   }
-  if (s.in.remaining() != 0)
-    return s.error(std::to_string(s.in.remaining()) + " bytes after the last keyframe record");
+  if (s.remaining() != 0)
+    return s.error(std::to_string(s.remaining()) + " bytes after the last keyframe record");
   return Status::ok();
 }
 
-Status load_sections(const std::uint8_t* data, std::size_t size, const LoadedMapCapacities& caps,
+// The most payload bytes a section may have and still be read within `caps` (its parser refuses
+// a longer one, after reading no further than this): the window the file is read through.
+std::size_t payload_limit(std::uint32_t tag, const LoadedMapCapacities& caps) {
+  if (tag == kGridTag) return kGridHeaderBytes + caps.max_grid_cells * sizeof(float);
+  if (tag == kKeyframesTag) return 8 + caps.max_keyframes * kKeyframeBytes;
+  if (tag == kGraphTag)
+    return 8 + 8 + 4 + caps.graph.max_nodes * kNodeBytes + caps.graph.max_edges * kEdgeBytes;
+  return 4 + kMaxSavedMapOriginBytes;  // kOriginTag
+}
+
+// The CRC of bytes [begin, end), read through windows of 64 KiB.
+Status crc_of(MapBytes& bytes, std::size_t begin, std::size_t end, std::uint32_t& crc) {
+  constexpr std::size_t kWindowBytes = 65536;
+  crc = 0;
+  for (std::size_t at = begin; at < end;) {
+    const std::size_t n = std::min(kWindowBytes, end - at);
+    ByteReader r;
+    if (const Status s = bytes.window(at, n, r); !s) return s;
+    std::uint8_t piece[4096];
+    for (std::size_t done = 0; done < n;) {
+      const std::size_t m = std::min(sizeof piece, n - done);
+      r.bytes(piece, m);
+      crc = crc32(piece, m, crc);
+      done += m;
+    }
+    at += n;
+  }
+  return Status::ok();
+}
+
+Status load_sections(MapBytes& bytes, const LoadedMapCapacities& caps,
                      algos::OccupancyGrid& grid, FixedVector<MapKeyframe>& keyframes,
                      algos::slam::PoseGraph& graph, algos::FeatureStore& features,
                      algos::KeyframeFeatures& scratch, std::string& origin) {
@@ -405,13 +545,17 @@ Status load_sections(const std::uint8_t* data, std::size_t size, const LoadedMap
   const auto error_at = [](std::size_t offset, const std::string& what) {
     return Status::error("byte " + std::to_string(offset) + ": " + what);
   };
+  const std::size_t size = bytes.size();
+  ByteReader r;
+  if (const Status s = bytes.window(0, std::min(size, kFileHeaderBytes), r); !s) return s;
+  char magic[sizeof kMagic] = {};
   const std::size_t magic_bytes = size < sizeof kMagic ? size : sizeof kMagic;
-  if (std::memcmp(data, kMagic, magic_bytes) != 0)
+  r.bytes(magic, magic_bytes);
+  if (std::memcmp(magic, kMagic, magic_bytes) != 0)
     return error_at(0, "not a saved map (magic \"SAEMAP\" expected)");
   if (size < kFileHeaderBytes)
     return error_at(size, "truncated header (" + std::to_string(kFileHeaderBytes) +
                               " bytes needed, the file has " + std::to_string(size) + ")");
-  ByteReader r(data, size, sizeof kMagic);
   std::uint32_t version = 0, sections = 0;
   r.u32(version);
   if (version != kSavedMapFormatVersion && version != kSavedMapOldestReadableVersion)
@@ -420,30 +564,36 @@ Status load_sections(const std::uint8_t* data, std::size_t size, const LoadedMap
                            std::to_string(kSavedMapFormatVersion));
   r.u32(sections);
   std::size_t next_required = 0;
+  std::size_t start = kFileHeaderBytes;  // of the next section
   for (std::uint32_t i = 0; i < sections; ++i) {
-    const std::size_t start = r.offset();
+    const std::size_t remaining = size - start;
+    if (const Status s = bytes.window(start, std::min(remaining, kSectionHeaderBytes), r); !s)
+      return s;
     std::uint32_t tag = 0;
     std::uint64_t length = 0;
     if (!r.u32(tag) || !r.u64(length))
       return error_at(start, "truncated: section " + std::to_string(i) + " of " +
                                  std::to_string(sections) + " needs a " +
                                  std::to_string(kSectionHeaderBytes) + "-byte header, " +
-                                 std::to_string(size - start) + " bytes remain");
+                                 std::to_string(remaining) + " bytes remain");
     const std::string name = "section " + tag_name(tag);
-    if (length > r.remaining() || r.remaining() - length < kSectionTrailerBytes)
+    const std::size_t payload_begin = start + kSectionHeaderBytes;
+    const std::size_t after_header = size - payload_begin;
+    if (length > after_header || after_header - length < kSectionTrailerBytes)
       return error_at(start, "truncated: " + name + " declares " + std::to_string(length) +
                                  " payload bytes and a 4-byte CRC, " +
-                                 std::to_string(r.remaining()) + " bytes remain");
-    const std::size_t payload_end = r.offset() + static_cast<std::size_t>(length);
-    ByteReader trailer(data, size, payload_end);
-    std::uint32_t stored_crc = 0;
-    trailer.u32(stored_crc);
-    const std::uint32_t computed_crc = crc32(data + start, payload_end - start);
+                                 std::to_string(after_header) + " bytes remain");
+    const std::size_t payload_end = payload_begin + static_cast<std::size_t>(length);
+    std::uint32_t computed_crc = 0, stored_crc = 0;
+    if (const Status s = crc_of(bytes, start, payload_end, computed_crc); !s) return s;
+    if (const Status s = bytes.window(payload_end, kSectionTrailerBytes, r); !s) return s;
+    r.u32(stored_crc);
     if (stored_crc != computed_crc)
       return error_at(start, name + ": CRC mismatch (stored " + hex32(stored_crc) + ", computed " +
                                  hex32(computed_crc) + "): the file is corrupt");
     const bool known =
         std::find(kSectionOrder.begin(), kSectionOrder.end(), tag) != kSectionOrder.end();
+    SectionReader s(payload_begin, payload_end, tag);
     if (known) {
       if (next_required >= kSectionOrder.size() || tag != kSectionOrder[next_required])
         return error_at(start, name + " is repeated or out of order (expected " +
@@ -452,38 +602,92 @@ Status load_sections(const std::uint8_t* data, std::size_t size, const LoadedMap
                                         : std::string("no more required sections")) +
                                    ")");
       ++next_required;
-      SectionReader s(data, r.offset(), payload_end, tag);
       Status st;
-      if (tag == kGridTag) st = read_grid(s, caps, grid);
-      if (tag == kKeyframesTag) st = read_keyframes(s, caps, version, keyframes);
-      if (tag == kGraphTag) st = read_graph(s, caps, version, graph);
-      if (tag == kFeaturesTag) st = read_features(s, caps, features, scratch);
+      if (tag == kFeaturesTag) {
+        st = read_features(bytes, s, caps, features, scratch);
+      } else {
+        st = s.window(bytes, payload_begin,
+                      std::min(static_cast<std::size_t>(length), payload_limit(tag, caps)));
+        if (st && tag == kGridTag) st = read_grid(s, caps, grid);
+        if (st && tag == kKeyframesTag) st = read_keyframes(s, caps, version, keyframes);
+        if (st && tag == kGraphTag) st = read_graph(s, caps, version, graph);
+      }
       if (!st) return st;
-      if (s.in.remaining() != 0)
-        return s.error(std::to_string(s.in.remaining()) + " unread bytes at the end");
+      if (s.remaining() != 0)
+        return s.error(std::to_string(s.remaining()) + " unread bytes at the end");
     } else if (tag == kOriginTag) {
-      SectionReader s(data, r.offset(), payload_end, tag);
       if (origin_seen) return s.error("repeated");
       origin_seen = true;
-      std::uint32_t bytes = 0;
-      if (!s.in.u32(bytes)) return s.error("truncated: no text length");
-      if (bytes > kMaxSavedMapOriginBytes)
-        return s.error("text of " + std::to_string(bytes) + " bytes, more than " +
+      if (const Status st = s.window(bytes, payload_begin,
+                                     std::min(static_cast<std::size_t>(length),
+                                              payload_limit(tag, caps)));
+          !st)
+        return st;
+      std::uint32_t text_bytes = 0;
+      if (!s.in.u32(text_bytes)) return s.error("truncated: no text length");
+      if (text_bytes > kMaxSavedMapOriginBytes)
+        return s.error("text of " + std::to_string(text_bytes) + " bytes, more than " +
                        std::to_string(kMaxSavedMapOriginBytes));
-      if (const Status st = s.expect_remaining(bytes, "the origin text's"); !st) return st;
-      origin.resize(bytes);
-      if (bytes > 0) s.in.bytes(&origin[0], bytes);
+      if (const Status st = s.expect_remaining(text_bytes, "the origin text's"); !st) return st;
+      origin.resize(text_bytes);
+      if (text_bytes > 0) s.in.bytes(&origin[0], text_bytes);
     }
-    r.skip(static_cast<std::size_t>(length) + kSectionTrailerBytes);
+    start = payload_end + kSectionTrailerBytes;
   }
   if (next_required < kSectionOrder.size())
-    return error_at(r.offset(), "section " + tag_name(kSectionOrder[next_required]) +
-                                    " is missing (the file has " + std::to_string(sections) +
-                                    " sections)");
-  if (r.remaining() != 0)
-    return error_at(r.offset(),
-                    std::to_string(r.remaining()) + " trailing bytes after the last section");
+    return error_at(start, "section " + tag_name(kSectionOrder[next_required]) +
+                               " is missing (the file has " + std::to_string(sections) +
+                               " sections)");
+  if (start != size)
+    return error_at(start, std::to_string(size - start) + " trailing bytes after the last section");
   return Status::ok();
+}
+
+// The capacities the counts at the start of each section's payload ask for; see the header.
+LoadedMapCapacities capacities_in(const EngineOptions& options, MapBytes& bytes) {
+  LoadedMapCapacities c = loaded_map_capacities(options);
+  // Only the counts at the start of each section's payload are read; load_map() checks the rest
+  // (CRCs, order, values), and a count above the configured capacity keeps the capacity, so that
+  // load_map() refuses the file with the message naming it.
+  const std::size_t size = bytes.size();
+  ByteReader r;
+  char magic[sizeof kMagic] = {};
+  if (size < kFileHeaderBytes || !bytes.window(0, kFileHeaderBytes, r) ||
+      !r.bytes(magic, sizeof magic) || std::memcmp(magic, kMagic, sizeof kMagic) != 0)
+    return c;
+  std::uint32_t version = 0, sections = 0;
+  r.u32(version);
+  r.u32(sections);
+  if (version != kSavedMapFormatVersion && version != kSavedMapOldestReadableVersion) return c;
+  std::size_t start = kFileHeaderBytes;
+  for (std::uint32_t i = 0; i < sections; ++i) {
+    std::uint32_t tag = 0;
+    std::uint64_t length = 0;
+    if (!bytes.window(start, std::min(size - start, kSectionHeaderBytes), r) || !r.u32(tag) ||
+        !r.u64(length) || length > size - start - kSectionHeaderBytes)
+      return c;
+    const std::size_t payload_begin = start + kSectionHeaderBytes;
+    ByteReader payload;
+    if (!bytes.window(payload_begin, std::min<std::size_t>(static_cast<std::size_t>(length), 16),
+                      payload))
+      return c;
+    std::uint64_t first = 0, second = 0;
+    if (payload.u64(first)) {
+      if (tag == kKeyframesTag && first <= c.max_keyframes)
+        c.max_keyframes = static_cast<std::size_t>(first);
+      if (tag == kGraphTag && payload.u64(second) && first <= c.graph.max_nodes &&
+          second <= c.graph.max_edges) {
+        c.graph.max_nodes = std::max<std::size_t>(1, static_cast<std::size_t>(first));
+        c.graph.max_edges = static_cast<std::size_t>(second);
+      }
+      if (tag == kFeaturesTag && first <= c.features.capacity_keyframes)
+        c.features.capacity_keyframes = std::max<std::size_t>(1, static_cast<std::size_t>(first));
+    }
+    const std::size_t after = size - payload_begin - static_cast<std::size_t>(length);
+    if (after < kSectionTrailerBytes) return c;
+    start = payload_begin + static_cast<std::size_t>(length) + kSectionTrailerBytes;
+  }
+  return c;
 }
 
 }  // namespace
@@ -594,28 +798,38 @@ Status save_map(const SavedMapView& map, const std::string& path, const std::str
   return Status::ok();
 }
 
+Status LoadedMap::load_from(detail::MapBytes& bytes, const std::string& name) {
+  clear();
+  const Status s = load_sections(bytes, capacities_, grid_, keyframes_, graph_, features_,
+                                 scratch_, origin_);
+  if (!s) {
+    clear();
+    return s.with_context(name);
+  }
+  loaded_ = true;
+  return Status::ok();
+}
+
 Status load_map_bytes(const std::uint8_t* data, std::size_t size, const std::string& name,
                       LoadedMap& out) {
   if (!out.reserved_)
     return Status::error(name + ": the loaded map storage is not reserved (call reserve())");
-  out.clear();
-  static const std::uint8_t kEmpty[1] = {0};
-  const Status s =
-      load_sections(size > 0 ? data : kEmpty, size, out.capacities_, out.grid_, out.keyframes_,
-                    out.graph_, out.features_, out.scratch_, out.origin_);
-  if (!s) {
-    out.clear();
-    return s.with_context(name);
-  }
-  out.loaded_ = true;
-  return Status::ok();
+  detail::MemoryBytes bytes(data, size);
+  return out.load_from(bytes, name);
 }
 
 Status load_map(const std::string& path, LoadedMap& out) {
-  std::vector<std::uint8_t> data;
-  const Status read = read_input_file(path, kMaxSavedMapBytes, data);
-  if (!read) return read;
-  return load_map_bytes(data.data(), data.size(), path, out);
+  detail::FileBytes bytes;
+  if (const Status s = bytes.open(path); !s) return s;
+  if (!out.reserved_)
+    return Status::error(path + ": the loaded map storage is not reserved (call reserve())");
+  if (const Status s = out.load_from(bytes, path); !s) return s;
+  if (bytes.grew()) {
+    out.clear();
+    return Status::error(path + ": the file grew while read (more than " +
+                         std::to_string(bytes.size()) + " bytes)");
+  }
+  return Status::ok();
 }
 
 LoadedMapCapacities loaded_map_capacities(const EngineOptions& options) {
@@ -631,36 +845,16 @@ LoadedMapCapacities loaded_map_capacities(const EngineOptions& options) {
 
 LoadedMapCapacities loaded_map_capacities(const EngineOptions& options, const std::uint8_t* data,
                                           std::size_t size) {
-  LoadedMapCapacities c = loaded_map_capacities(options);
-  // Only the counts at the start of each section's payload are read; load_map() checks the rest
-  // (CRCs, order, values), and a count above the configured capacity keeps the capacity, so that
-  // load_map() refuses the file with the message naming it.
-  if (size < kFileHeaderBytes || std::memcmp(data, kMagic, sizeof kMagic) != 0) return c;
-  ByteReader r(data, size, sizeof kMagic);
-  std::uint32_t version = 0, sections = 0;
-  r.u32(version);
-  r.u32(sections);
-  if (version != kSavedMapFormatVersion && version != kSavedMapOldestReadableVersion) return c;
-  for (std::uint32_t i = 0; i < sections; ++i) {
-    std::uint32_t tag = 0;
-    std::uint64_t length = 0;
-    if (!r.u32(tag) || !r.u64(length) || length > r.remaining()) return c;
-    ByteReader payload(data, r.offset() + static_cast<std::size_t>(length), r.offset());
-    std::uint64_t first = 0, second = 0;
-    if (payload.u64(first)) {
-      if (tag == kKeyframesTag && first <= c.max_keyframes)
-        c.max_keyframes = static_cast<std::size_t>(first);
-      if (tag == kGraphTag && payload.u64(second) && first <= c.graph.max_nodes &&
-          second <= c.graph.max_edges) {
-        c.graph.max_nodes = std::max<std::size_t>(1, static_cast<std::size_t>(first));
-        c.graph.max_edges = static_cast<std::size_t>(second);
-      }
-      if (tag == kFeaturesTag && first <= c.features.capacity_keyframes)
-        c.features.capacity_keyframes = std::max<std::size_t>(1, static_cast<std::size_t>(first));
-    }
-    if (!r.skip(static_cast<std::size_t>(length) + kSectionTrailerBytes)) return c;
-  }
-  return c;
+  MemoryBytes bytes(data, size);
+  return capacities_in(options, bytes);
+}
+
+Status loaded_map_capacities(const EngineOptions& options, const std::string& path,
+                             LoadedMapCapacities& out) {
+  FileBytes bytes;
+  if (const Status s = bytes.open(path); !s) return s;
+  out = capacities_in(options, bytes);
+  return Status::ok();
 }
 
 }  // namespace sae::engine

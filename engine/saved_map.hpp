@@ -28,8 +28,8 @@
 //           that a map of another world, build or settings is refused instead of relocalised in
 //           (at most kMaxSavedMapOriginBytes)
 //
-// Saving and loading are start-up/shutdown operations (they allocate a file-sized buffer and
-// messages). Loading fills storage the caller reserved from LoadedMapCapacities: a file with more
+// Saving and loading are start-up/shutdown operations (saving allocates a file-sized buffer,
+// loading from a path a window of at most one section other than the features, and messages). Loading fills storage the caller reserved from LoadedMapCapacities: a file with more
 // than that is refused with a message naming what exceeds which capacity. Every error names the
 // file and the byte offset (and the section), never a crash.
 #include <cstddef>
@@ -46,6 +46,10 @@
 #include "hal/core/status.hpp"
 
 namespace sae::engine {
+
+namespace detail {
+class MapBytes;  // the loader's source: bytes in memory or the file (saved_map.cpp)
+}  // namespace detail
 
 constexpr std::uint32_t kSavedMapFormatVersion = 3;
 constexpr std::uint32_t kSavedMapOldestReadableVersion = 2;  // read with every phase none
@@ -107,6 +111,9 @@ class LoadedMap {
   friend Status load_map(const std::string& path, LoadedMap& out);
   friend Status load_map_bytes(const std::uint8_t* data, std::size_t size, const std::string& name,
                                LoadedMap& out);
+  // Both read through this, so that a file and its bytes in memory give the same outcome and
+  // messages (`name` names the file in them).
+  Status load_from(detail::MapBytes& bytes, const std::string& name);
   LoadedMapCapacities capacities_;
   algos::OccupancyGrid grid_;
   FixedVector<MapKeyframe> keyframes_;
@@ -128,9 +135,15 @@ LoadedMapCapacities loaded_map_capacities(const EngineOptions& options);
 // configured capacities: load_map() then refuses the file and says why.
 LoadedMapCapacities loaded_map_capacities(const EngineOptions& options, const std::uint8_t* data,
                                           std::size_t size);
+// The same for the saved map at `path`, reading only the headers and counts; an error only when
+// the file cannot be opened or read (check_input_file's refusals).
+Status loaded_map_capacities(const EngineOptions& options, const std::string& path,
+                             LoadedMapCapacities& out);
 
-// Loads the saved map at `path` into `out` (reserved by the caller). On error `out` holds no map
-// (loaded() false) and the message names the file, the byte offset and what is wrong.
+// Loads the saved map at `path` into `out` (reserved by the caller), reading the file a piece at
+// a time (a section, or one keyframe record of the features) instead of holding a copy of it
+// beside the map. On error `out` holds no map (loaded() false) and the message names the file,
+// the byte offset and what is wrong.
 Status load_map(const std::string& path, LoadedMap& out);
 // The same on bytes already in memory; `name` stands for the file name in messages.
 Status load_map_bytes(const std::uint8_t* data, std::size_t size, const std::string& name,

@@ -502,6 +502,9 @@ TEST_CASE("every truncation of a saved map is refused") {
     INFO("prefix of " << n << " bytes: " << s.message());
     CHECK_FALSE(s);
     CHECK_FALSE(loaded.loaded());
+    // The file is read a window at a time, its bytes in memory all at once: one reader, the
+    // same refusal.
+    CHECK(engine::load_map_bytes(bytes.data(), n, cut, loaded).message() == s.message());
     CHECK(contains(s.message(), cut + ": byte "));
     if (n >= 6 && n < 14) CHECK(contains(s.message(), "truncated header"));
     // Cut inside a section: the message names that section (its header, once read, or its
@@ -532,12 +535,16 @@ TEST_CASE("any flipped byte is detected; a payload flip names its section's CRC"
   LoadedMap loaded;
   REQUIRE(loaded.reserve(small_capacities()));
   std::size_t refused = 0;
+  const std::string flipped = dir + "/flipped.saemap";
   for (std::size_t i = 0; i < bytes.size(); ++i) {
     std::vector<std::uint8_t> data = bytes;
     data[i] ^= 0x5A;
     const Status s = engine::load_map_bytes(data.data(), data.size(), "flipped.saemap", loaded);
     INFO("byte " << i << ": " << s.message());
     CHECK_FALSE(s);
+    write_all(flipped, data);
+    CHECK(engine::load_map(flipped, loaded).message() ==
+          flipped + s.message().substr(std::string("flipped.saemap").size()));
     refused += s ? 0 : 1;
     for (const SectionSpan& sp : spans)
       if (i >= sp.payload && i < sp.end())
@@ -631,6 +638,16 @@ TEST_CASE("a loaded map reserves what the file holds, within the configured capa
       engine::loaded_map_capacities(engine::EngineOptions{}, other.data(), other.size());
   CHECK(unfitted.max_keyframes == configured.max_keyframes);
   CHECK(unfitted.features.capacity_keyframes == configured.features.capacity_keyframes);
+  // From a path: the same capacities, and a path that is no saved-map file is refused by name.
+  const std::string folder = test::temporary_dir("saved_map_fitted_folder");
+  LoadedMapCapacities from_path;
+  REQUIRE(engine::loaded_map_capacities(engine::EngineOptions{}, path, from_path));
+  CHECK(from_path.max_keyframes == 3);
+  CHECK(from_path.graph.max_edges == 3);
+  CHECK(from_path.features.capacity_keyframes == 3);
+  const Status folder_status =
+      engine::loaded_map_capacities(engine::EngineOptions{}, folder, from_path);
+  CHECK(contains(folder_status.message(), folder + ": a folder, not a file"));
   const std::uint8_t text[] = "hello";
   CHECK(engine::loaded_map_capacities(engine::EngineOptions{}, text, sizeof text).max_keyframes ==
         configured.max_keyframes);

@@ -53,8 +53,18 @@ class ByteWriter {
 // fewer bytes remain than it needs, so a truncated file is a defined outcome.
 class ByteReader {
  public:
+  ByteReader() : ByteReader(nullptr, 0) {}
   ByteReader(const std::uint8_t* data, std::size_t end, std::size_t offset = 0)
       : data_(data), end_(end), offset_(offset < end ? offset : end) {}
+  // A reader over a piece of a larger file held in `bytes`: bytes[0, count) are the file's bytes
+  // [first_offset, first_offset + count), and offset() counts from the file's start, so that an
+  // error message names the same byte whether the file is read whole or a piece at a time.
+  static ByteReader window(const std::uint8_t* bytes, std::size_t count,
+                           std::size_t first_offset) {
+    ByteReader r(bytes, first_offset + count, first_offset);
+    r.base_ = first_offset;
+    return r;
+  }
 
   std::size_t offset() const { return offset_; }
   std::size_t end() const { return end_; }
@@ -62,7 +72,8 @@ class ByteReader {
 
   bool u8(std::uint8_t& v) {
     if (remaining() < 1) return false;
-    v = data_[offset_++];
+    v = data_[offset_ - base_];
+    ++offset_;
     return true;
   }
   bool u16(std::uint16_t& v) {
@@ -110,7 +121,7 @@ class ByteReader {
   }
   bool bytes(void* out, std::size_t n) {
     if (remaining() < n) return false;
-    if (n > 0) std::memcpy(out, data_ + offset_, n);
+    if (n > 0) std::memcpy(out, data_ + (offset_ - base_), n);
     offset_ += n;
     return true;
   }
@@ -124,13 +135,14 @@ class ByteReader {
   bool get(std::uint64_t& v, std::size_t n) {
     if (remaining() < n) return false;
     v = 0;
-    for (std::size_t i = n; i > 0; --i) v = (v << 8) | data_[offset_ + i - 1];
+    for (std::size_t i = n; i > 0; --i) v = (v << 8) | data_[offset_ - base_ + i - 1];
     offset_ += n;
     return true;
   }
-  const std::uint8_t* data_;
+  const std::uint8_t* data_;  // the byte at offset base_
   std::size_t end_;
   std::size_t offset_;
+  std::size_t base_ = 0;
 };
 
 }  // namespace sae

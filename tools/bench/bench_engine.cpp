@@ -119,22 +119,6 @@ int run_mission(int argc, char** argv) {
   }
   const std::uint64_t resident_with_simulator = bench::resident_memory_bytes();
   const engine::EngineOptions options;
-  // The saved map's file is read before the engine's memory is counted and freed after loading,
-  // as sae-sim does: the map itself (reserved for what the file holds) is the engine's.
-  std::vector<std::uint8_t> map_file;
-  if (!load_map_path.empty()) {
-    std::FILE* file = std::fopen(load_map_path.c_str(), "rb");
-    if (file == nullptr) {
-      std::fprintf(stderr, "bench_engine: --load-map %s: cannot open for reading\n",
-                   load_map_path.c_str());
-      return 1;
-    }
-    std::uint8_t chunk[65536];
-    std::size_t n = 0;
-    while ((n = std::fread(chunk, 1, sizeof chunk, file)) > 0)
-      map_file.insert(map_file.end(), chunk, chunk + n);
-    std::fclose(file);
-  }
   fsm::SaeMission sae;
   fsm::FeMission fe;
   fsm::Mission* mission = nullptr;
@@ -156,10 +140,12 @@ int run_mission(int argc, char** argv) {
   engine::Engine engine(sim.hal(), *mission);
   engine::LoadedMap saved_map;
   if (!load_map_path.empty()) {
-    if (s = saved_map.reserve(
-            engine::loaded_map_capacities(options, map_file.data(), map_file.size()));
-        s)
-      s = engine::load_map_bytes(map_file.data(), map_file.size(), load_map_path, saved_map);
+    // As sae-sim does: the map reserves what the file holds and is read from the file a piece at
+    // a time, so the window it is read through is counted in the engine's memory.
+    engine::LoadedMapCapacities capacities;
+    if (s = engine::loaded_map_capacities(options, load_map_path, capacities); s)
+      s = saved_map.reserve(capacities);
+    if (s) s = engine::load_map(load_map_path, saved_map);
     if (!s) {
       std::fprintf(stderr, "bench_engine: --load-map: %s\n", s.message().c_str());
       return 1;
@@ -171,7 +157,6 @@ int run_mission(int argc, char** argv) {
     return 1;
   }
   engine_heap_bytes += mission_scope.bytes();
-  std::vector<std::uint8_t>().swap(map_file);
   std::printf("mission %s%s, world %s (%.0f m2 free), seed %llu, drift %.2f\n", strategy.c_str(),
               load_map_path.empty() ? "" : " in a saved map",
               !world_path.empty() ? world_path.c_str()

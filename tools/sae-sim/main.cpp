@@ -85,20 +85,19 @@ struct Run {
 // Reads --load-map into run.saved_map and hands it to the engine; a map of another world, build
 // or settings is refused, not relocalised in.
 Status load_saved_map(const Arguments& args, Run& run) {
-  // The file is read once; the map reserves what it holds (within the configured capacities)
-  // and the file's bytes are freed before the run.
-  std::vector<std::uint8_t> bytes;
-  Status s = read_input_file(args.load_map, engine::kMaxSavedMapBytes, bytes);
+  // The map reserves what the file holds (within the configured capacities) and is read from the
+  // file a piece at a time: no copy of the file sits beside it (issue 13's --load-map peak).
+  engine::LoadedMapCapacities capacities;
+  Status s = engine::loaded_map_capacities(run.options, args.load_map, capacities);
   if (!s) return s;
-  s = run.saved_map.reserve(engine::loaded_map_capacities(run.options, bytes.data(), bytes.size()));
+  s = run.saved_map.reserve(capacities);
   if (!s) return s;
-  s = engine::load_map_bytes(bytes.data(), bytes.size(), args.load_map, run.saved_map);
+  s = engine::load_map(args.load_map, run.saved_map);
   if (s)
     s = tools::check_saved_map_origin(
         run.saved_map.origin(),
         tools::saved_map_origin(run.sim.world(), run.world_name, run.options), args.load_map);
   if (!s) return s;
-  std::vector<std::uint8_t>().swap(bytes);
   run.engine->set_saved_map(&run.saved_map);
   return Status::ok();
 }
