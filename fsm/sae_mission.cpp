@@ -659,15 +659,27 @@ Reply SaeMission::return_home(const Event& e) { return active_common(e); }
 // Travel home and rotate there: shared by ReturnHome and FinalReturn, which differ only in the
 // final yaw, the visit kind recorded for the loop-closure watch and where they go next.
 Reply SaeMission::home_travel(const Event& e, bool final_yaw, const char* failure,
-                              StateId rotate_state, const char* reached_reason) {
+                              StateId rotate_state, const char* reached_reason,
+                              bool refine_on_failure) {
   if (on_entry(e)) return Reply::handled();
   if (e.signal != kTick) return Reply::unhandled();
   const StepResult r =
       drive_travel(home_position(), final_yaw, 0.0, options_.home_position_tolerance_m,
                    kSaePlannerHome, options_.max_home_attempts);
-  if (consecutive_failures_ >= options_.max_consecutive_motion_failures)
-    return to_fault("repeated motion failures");
-  if (r == StepResult::abandoned) return to_fault(failure);
+  const bool stuck = consecutive_failures_ >= options_.max_consecutive_motion_failures;
+  if (stuck || r == StepResult::abandoned) {
+    // The return home between the phases only closes the loop at the home lighthouse; GGS's tour
+    // starts from wherever the robot is, leaves it elsewhere, and the final return then tries
+    // again from there (aws_bookstore seed 3 stopped 13.7 m from home with its map complete).
+    if (refine_on_failure) {
+      consecutive_failures_ = 0;
+      ++statistics_.home_returns_abandoned;
+      return Reply::transition_to(kRefinement, stuck ? "return home abandoned after repeated "
+                                                       "motion failures: refinement starts"
+                                                     : "return home abandoned: refinement starts");
+    }
+    return to_fault(stuck ? "repeated motion failures" : failure);
+  }
   if (r == StepResult::done) return Reply::transition_to(rotate_state, reached_reason);
   return Reply::handled();
 }
@@ -690,7 +702,7 @@ Reply SaeMission::home_rotate(const Event& e, VisitKind visit, StateId next_stat
 
 Reply SaeMission::return_home_travel(const Event& e) {
   return home_travel(e, false, "return home failed", kReturnHomeRotate,
-                     "home reached: rotate at the home lighthouse");
+                     "home reached: rotate at the home lighthouse", true);
 }
 
 Reply SaeMission::return_home_rotate(const Event& e) {
@@ -787,7 +799,7 @@ Reply SaeMission::final_return(const Event& e) { return active_common(e); }
 
 Reply SaeMission::final_return_travel(const Event& e) {
   return home_travel(e, true, "final return home failed", kFinalReturnRotate,
-                     "home reached: final rotation");
+                     "home reached: final rotation", false);
 }
 
 Reply SaeMission::final_return_rotate(const Event& e) {

@@ -57,6 +57,9 @@ struct SaeStatistics {
   std::uint64_t motion_failures = 0;
   std::uint64_t planning_failures = 0;  // no path / no reachable cell / path through an obstacle
   std::uint64_t steps_abandoned = 0;    // a travel or rotation given up after max_step_attempts
+  // Returns home between the phases given up (the robot could not get there): the refinement
+  // started from where the robot stood.
+  std::uint64_t home_returns_abandoned = 0;
   std::uint64_t lighthouses_without_keyframes = 0;
   std::uint64_t ggs_legs = 0;
   std::uint64_t ggs_legs_skipped = 0;
@@ -161,8 +164,10 @@ class SaeMission final : public Mission {
   Reply fe(const Event& e);
   Reply exploring(const Event& e);
   Reply return_home(const Event& e);
+  // `refine_on_failure`: a return home that cannot get there goes on to the refinement from
+  // where the robot stands instead of faulting (the final return still faults).
   Reply home_travel(const Event& e, bool final_yaw, const char* failure, StateId rotate_state,
-                    const char* reached_reason);
+                    const char* reached_reason, bool refine_on_failure);
   Reply home_rotate(const Event& e, VisitKind visit, StateId next_state, const char* done_reason,
                     const char* failed_reason);
   Reply return_home_travel(const Event& e);

@@ -121,6 +121,33 @@ TEST_CASE("without a way back, the backoff recovery is skipped and the plan fail
   CHECK(sim.min_clearance_m > 0.17);
 }
 
+TEST_CASE("pinned inside the inflation, a backoff that gets no closer is allowed") {
+  MotionSim sim;
+  sim.grid = corridor_world();
+  REQUIRE(sim.planner.reserve(MotionOptions{}));
+  // 0.18 m from the upper wall (lower face y = 2.6): inside the inflated footprint (0.17 +
+  // 0.05 m), as drift can draw a wall into it. A door 0.28 m ahead blocks the way on. The first
+  // recovery turns left, toward the wall, so backing off from there moves away from it.
+  sim.pose = {1.5, 2.42, 0.0};
+  sim.live.push_back({{1.78, 1.35}, {1.78, 2.65}});
+  sim.planner.set_plan(test::make_path_plan(test::straight_path({1.5, 2.42}, {4.0, 2.42})));
+  bool saw_backoff = false;
+  double backoff_start_x = 0.0, min_x = sim.pose.x;
+  while (sim.planner.status().outcome == MotionOutcome::active && sim.ticks < 1000) {
+    sim.step();
+    if (sim.planner.status().mode == MotionMode::recovery_backoff && !saw_backoff) {
+      saw_backoff = true;
+      backoff_start_x = sim.pose.x;
+    }
+    min_x = std::min(min_x, sim.pose.x);
+  }
+  // Reversing away from the wall: allowed (with the inflated footprint as the only bound it was
+  // refused, and the robot could never leave).
+  CHECK(saw_backoff);
+  CHECK(min_x < backoff_start_x - 0.1);
+  CHECK(sim.min_clearance_m > 0.17);
+}
+
 namespace {
 // The turtlebot3_world contact (sae issue 3) on a hand-built grid: the robot stands south-west of
 // a 0.375 x 0.325 m pillar whose cells nobody has looked at (unknown in the snapshot; only the

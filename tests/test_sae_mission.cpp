@@ -337,6 +337,61 @@ TEST_CASE("SAE: repeated motion failures end in SafeStop with the reason, and th
   CHECK(rig.port.plans.size() == plans);  // the stop is sent once
 }
 
+TEST_CASE("SAE: a return home that cannot get there starts the refinement; a final one faults") {
+  SaeOptions o = SaeRig::test_options();
+  o.max_consecutive_motion_failures = 3;
+  o.max_step_attempts = 10;
+  o.max_home_attempts = 10;
+  SaeRig rig(true, o);
+  rig.add_keyframe(0, 0);
+  rig.tick();
+  rig.reach();
+  rig.tick();
+  REQUIRE(rig.state() == SaeMission::kExploring);
+  rig.set_band_unknown(false);
+  for (int i = 0; i < 30 && rig.state() == SaeMission::kExploring; ++i) {
+    if (rig.port.status.outcome == MotionOutcome::active) rig.reach();
+    rig.tick();
+  }
+  REQUIRE(rig.state() == SaeMission::kReturnHomeTravel);
+  // Three plans home fail in a row (the robot is stuck on its way): not a fault, the refinement
+  // starts from here, with the failure count cleared for it.
+  // Each plan is ended as failed once it is being driven (a replan takes a few ticks of slices).
+  const auto fail_next_plan = [&rig] {
+    for (int i = 0; i < 20 && rig.port.status.outcome != MotionOutcome::active; ++i) rig.tick();
+    REQUIRE(rig.port.status.outcome == MotionOutcome::active);
+    rig.port.end(MotionOutcome::failed_blocked);
+    rig.tick();
+  };
+  for (int i = 0; i < 3; ++i) {
+    REQUIRE(rig.state() == SaeMission::kReturnHomeTravel);
+    fail_next_plan();
+  }
+  CHECK(rig.mission.statistics().motion_failures >= 3);
+  CHECK(rig.state() == SaeMission::kGgsClockwise);
+  CHECK(rig.mission.state() == MissionState::running);
+  CHECK(rig.mission.statistics().home_returns_abandoned == 1);
+  CHECK(std::string(rig.mission.transition(rig.mission.transition_count() - 1).reason) ==
+        "return home abandoned after repeated motion failures: refinement starts");
+  CHECK(rig.mission.statistics().discovery.ended);
+  // GGS tours from here (its legs reached), then the final return starts.
+  for (int i = 0; i < 100 && rig.state() != SaeMission::kFinalReturnTravel &&
+                  rig.state() != SaeMission::kSafeStop;
+       ++i) {
+    if (rig.port.status.outcome == MotionOutcome::active) rig.reach();
+    rig.tick();
+  }
+  REQUIRE(rig.state() == SaeMission::kFinalReturnTravel);
+  // The final return has nowhere else to go: three failures in a row stop the robot.
+  for (int i = 0; i < 3; ++i) {
+    REQUIRE(rig.state() == SaeMission::kFinalReturnTravel);
+    fail_next_plan();
+  }
+  CHECK(rig.state() == SaeMission::kSafeStop);
+  CHECK(std::string(rig.mission.termination()) == "repeated motion failures");
+  CHECK(rig.mission.statistics().home_returns_abandoned == 1);
+}
+
 TEST_CASE("SAE: a failed step is retried, then abandoned; preempted is not a failure") {
   SaeOptions o = SaeRig::test_options();
   o.max_step_attempts = 2;

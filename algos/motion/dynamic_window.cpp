@@ -34,8 +34,12 @@ hal::VelocityCommand MotionPlanner::turn_in_place(const MotionInput& input, doub
 }
 
 bool MotionPlanner::reverse_is_clear(const Pose2& pose) const {
-  // The depth camera looks forward; what is behind is known only from the map snapshot.
-  const double needed_m = limits_.radius_m + options_.safety_margin_m;
+  // The depth camera looks forward; what is behind is known only from the map snapshot. Inside
+  // the inflation already (the map drawn a few cm into the footprint by drift), backing off that
+  // gets no closer to anything is allowed, as the dynamic window allows such arcs: otherwise a
+  // robot pinned there cannot leave (aws_bookstore seed 3 failed every plan home, 8 in a row).
+  const double needed_m =
+      std::min(limits_.radius_m + options_.safety_margin_m, clearance_at(pose.position()) - 1e-3);
   const double step_m = 0.5 * options_.local_resolution_m;
   for (double s = step_m; s <= options_.backoff_distance_m + 1e-9; s += step_m) {
     const Point2 p = pose.transform({-s, 0.0});

@@ -196,6 +196,7 @@ void write_sae_summary(tools::JsonWriter& json, const fsm::SaeMission& sae) {
   json.value("ggs_legs", st.ggs_legs)
       .value("ggs_legs_skipped", st.ggs_legs_skipped)
       .value("steps_abandoned", st.steps_abandoned)
+      .value("home_returns_abandoned", st.home_returns_abandoned)
       .value("plans_sent", st.plans_sent)
       .value("motion_failures", st.motion_failures)
       .value("planning_failures", st.planning_failures)
