@@ -291,7 +291,10 @@ Status apply_config_value(const std::string& key, const std::string& value, Engi
                        "' (sae-sim --list-settings lists them)");
 }
 
-Status apply_config_file(const std::string& path, EngineOptions& options) {
+Status read_config_lines(
+    const std::string& path,
+    const std::function<Status(const std::string& key, const std::string& value,
+                               const std::string& where)>& apply) {
   std::string text;
   // A configuration is a few hundred lines; 16 MiB is far beyond any.
   const Status read = read_input_file(path, 16u << 20, text);
@@ -309,11 +312,17 @@ Status apply_config_file(const std::string& path, EngineOptions& options) {
     const auto eq = line.find('=');
     if (eq == std::string::npos)
       return Status::error(where + ": expected 'key = value', got '" + line + "'");
-    const Status s =
-        apply_config_value(trim(line.substr(0, eq)), trim(line.substr(eq + 1)), options, where);
+    const Status s = apply(trim(line.substr(0, eq)), trim(line.substr(eq + 1)), where);
     if (!s) return s;
   }
   return Status::ok();
+}
+
+Status apply_config_file(const std::string& path, EngineOptions& options) {
+  return read_config_lines(
+      path, [&options](const std::string& key, const std::string& value, const std::string& where) {
+        return apply_config_value(key, value, options, where);
+      });
 }
 
 namespace {

@@ -1,6 +1,7 @@
 #pragma once
 // Every setting and capacity of the engine in one place, with documented defaults and units.
 #include <cstddef>
+#include <functional>
 #include <string>
 
 #include "algos/estimation/dead_reckoning.hpp"
@@ -83,8 +84,16 @@ struct EngineOptions {
   Status validate() const;
 };
 
-// Reads `key = value` lines ('#' starts a comment) into options; keys are listed by
-// config_keys(). Errors name the file and line.
+// Reads a configuration file's `key = value` lines ('#' starts a comment, blank lines are skipped)
+// and hands each to `apply` with "path:line" to name it in messages; stops at the first error.
+// A start-up operation (it reads the file).
+Status read_config_lines(
+    const std::string& path,
+    const std::function<Status(const std::string& key, const std::string& value,
+                               const std::string& where)>& apply);
+// read_config_lines() into options, for the engine's keys (config_keys()); a mission's keys
+// (sae.*) go through EngineSettings::apply_file or tools::apply_run_settings, which route them.
+// Errors name the file and line.
 Status apply_config_file(const std::string& path, EngineOptions& options);
 // One setting, e.g. apply_config_value("map.resolution_m", "0.05", options, "--set").
 Status apply_config_value(const std::string& key, const std::string& value, EngineOptions& options,

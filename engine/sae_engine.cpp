@@ -25,7 +25,11 @@ EngineSettings& EngineSettings::operator=(const EngineSettings& other) {
 }
 
 Status EngineSettings::apply_file(const std::string& path) {
-  return apply_config_file(path, options_->engine);
+  // Every key --list-settings prints, the mission's (sae.*) as well as the engine's.
+  return read_config_lines(
+      path, [this](const std::string& key, const std::string& value, const std::string& where) {
+        return apply(key, value, where);
+      });
 }
 
 Status EngineSettings::apply(const std::string& key, const std::string& value,

@@ -553,6 +553,48 @@ TEST_CASE("sae-eval refuses before any episode what would make its figures wrong
   CHECK(r.output.find("--out " + dir + "/a-file: not a folder") != std::string::npos);
 }
 
+TEST_CASE(
+    "sae-eval --config: checked before any episode, passed on, its contents part of the run") {
+  const std::string dir = test::temporary_dir("eval-config");
+  // A stand-in for sae-sim that records its arguments and succeeds.
+  const std::string fake = dir + "/fake-sim.sh";
+  test::write_file(fake,
+                   "#!/bin/sh\necho \"$@\" >> " + dir +
+                       "/calls.txt\nout=.\nwhile [ $# -gt 0 ]; do\n"
+                       "  case \"$1\" in --out) out=$2; shift;; esac; shift\ndone\n"
+                       "printf '{\"success\": true, \"return_home_error_m\": 0.1, \"coverage\": "
+                       "0.95, \"map_accuracy\": 0.99, \"exploration_time_s\": 50}' > "
+                       "\"$out/summary.json\"\n");
+  REQUIRE(::chmod(fake.c_str(), 0755) == 0);
+  const std::string config = dir + "/halls.conf";
+  test::write_file(config, "# a hall\nmap.width_m = 72\nsae.max_discovery_s = 10800\n");
+  const std::string eval = test::tools_dir() + "/sae-eval --sim " + fake +
+                           " --strategies fe --relocalisation-poses 0 --navigation-poses 0 " +
+                           "--duration-s 100 --config " + config + " ";
+  REQUIRE(test::run_tool(eval + "--out " + dir + "/a").exit_code == 0);
+  const std::string calls = read_text(dir + "/calls.txt");
+  CHECK(calls.find("--config " + config) != std::string::npos);
+  const std::string line = read_text(dir + "/a/results.jsonl");
+  CHECK(line.find("set=config#") != std::string::npos);
+  // The same file resumes; a changed one is refused (its figures would mix two configurations).
+  CHECK(test::run_tool(eval + "--out " + dir + "/a").exit_code == 0);
+  test::write_file(config, "map.width_m = 64\n");
+  const test::ToolRun changed = test::run_tool(eval + "--out " + dir + "/a");
+  CHECK(changed.exit_code == tools::kExitBadInput);
+  CHECK(changed.output.find("was run with settings") != std::string::npos);
+  // A bad file is refused before any episode, naming the file and line.
+  test::write_file(config, "map.width_m = 72\nmap.width_m: wide\n");
+  const test::ToolRun bad = test::run_tool(eval + "--out " + dir + "/b");
+  INFO(bad.output);
+  CHECK(bad.exit_code == tools::kExitBadInput);
+  CHECK(bad.output.find(config + ":2") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/b/results.jsonl"));
+  const test::ToolRun missing = test::run_tool(eval.substr(0, eval.find("--config")) + "--config " +
+                                               dir + "/absent.conf --out " + dir + "/b");
+  CHECK(missing.exit_code == tools::kExitBadInput);
+  CHECK(missing.output.find(dir + "/absent.conf") != std::string::npos);
+}
+
 TEST_CASE("sae-eval resume refuses results whose world file or saved map changed since (exit 2)") {
   const std::string dir = test::temporary_dir("eval-inputs");
   // A stand-in for sae-sim: an exploration succeeds and saves a map, a relocalisation test

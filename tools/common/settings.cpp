@@ -4,20 +4,33 @@
 
 namespace sae::tools {
 
+namespace {
+
+// One key, the mission's (sae.*) or the engine's: the keys run_setting_keys() lists.
+Status apply_run_setting(const std::string& key, const std::string& value, const std::string& where,
+                         engine::EngineOptions& engine, fsm::SaeOptions& sae) {
+  return key.rfind("sae.", 0) == 0 ? fsm::apply_sae_setting(key, value, sae, where)
+                                   : engine::apply_config_value(key, value, engine, where);
+}
+
+}  // namespace
+
 Status apply_run_settings(const std::string& config_path, const std::vector<std::string>& settings,
                           engine::EngineOptions& engine, fsm::SaeOptions& sae) {
   if (!config_path.empty()) {
-    const Status s = engine::apply_config_file(config_path, engine);
+    // The file takes every key --set takes (it refused the sae.* ones before: issue 19).
+    const Status s = engine::read_config_lines(
+        config_path,
+        [&](const std::string& key, const std::string& value, const std::string& where) {
+          return apply_run_setting(key, value, where, engine, sae);
+        });
     if (!s) return s;
   }
   for (const std::string& kv : settings) {
     const auto eq = kv.find('=');
     if (eq == std::string::npos) return Status::error("--set " + kv + ": expected KEY=VALUE");
-    const std::string key = kv.substr(0, eq);
     const Status s =
-        key.rfind("sae.", 0) == 0
-            ? fsm::apply_sae_setting(key, kv.substr(eq + 1), sae, "--set " + kv)
-            : engine::apply_config_value(key, kv.substr(eq + 1), engine, "--set " + kv);
+        apply_run_setting(kv.substr(0, eq), kv.substr(eq + 1), "--set " + kv, engine, sae);
     if (!s) return s;
   }
   return Status::ok();

@@ -44,7 +44,8 @@ namespace {
 const char* const kUsage =
     "usage: sae-eval [--worlds DIR]... [--generate COUNT] [--seeds K] [--drift SCALE[,SCALE...]]\n"
     "                [--strategies fe,sae] [--duration-s S] [--episode-timeout-s S] [-j N]\n"
-    "                [--shard I/N] [--sim PATH] [--set KEY=VALUE]... [--navigation-poses N]\n"
+    "                [--shard I/N] [--sim PATH] [--config FILE] [--set KEY=VALUE]...\n"
+    "                [--navigation-poses N]\n"
     "                [--relocalisation-poses N] [--retry-errors] [--faults FILE] --out DIR\n"
     "       sae-eval --merge --out DIR SHARD_DIR...   combine shards' results, then report\n"
     "       sae-eval --report --out DIR               report again from DIR/results.jsonl\n"
@@ -58,7 +59,10 @@ const char* const kUsage =
     "  -j N                episodes at once (default 2)\n"
     "  --shard I/N         run only episodes I, I+N, I+2N, ... (0 <= I < N), for job arrays\n"
     "  --sim PATH          the sae-sim program (default: beside this program)\n"
-    "  --set KEY=VALUE     passed to every sae-sim run\n"
+    "  --config FILE       a settings file (sae-sim --config: key = value lines) passed to\n"
+    "                      every sae-sim run; checked before any runs, its contents part of the\n"
+    "                      run's identity (tools/sae-eval/configs/halls.conf: industrial halls)\n"
+    "  --set KEY=VALUE     passed to every sae-sim run (after --config)\n"
     "  --navigation-poses N  after each exploration, load its saved map in a new run and\n"
     "                      drive the world's N fixed poses in order, then home (sae-sim\n"
     "                      --strategy navigate; default 50; 0: off); navigation success\n"
@@ -90,6 +94,7 @@ struct Arguments {
   std::size_t jobs = 2;
   std::size_t shard_index = 0, shard_count = 1;
   std::string sim;
+  std::string config;  // --config FILE
   std::vector<std::string> settings;
   bool retry_errors = false;
   std::string faults;  // --faults FILE
@@ -189,6 +194,9 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
     } else if (flag == "--sim") {
       a.sim = need();
       if (a.sim.empty()) return missing("a program path");
+    } else if (flag == "--config") {
+      a.config = need();
+      if (a.config.empty()) return missing("a settings file");
     } else if (flag == "--set") {
       const std::string v = need();
       if (v.find('=') == std::string::npos) return missing("KEY=VALUE");
@@ -343,6 +351,7 @@ pid_t launch(const Arguments& a, const Episode& e, const std::string& dir) {
     if (a.relocalise_poses > 0 || a.navigate_poses > 0)
       args.insert(args.end(), {"--save-map", dir + "/map.saemap"});
   }
+  if (!a.config.empty()) args.insert(args.end(), {"--config", a.config});
   for (const std::string& s : a.settings) args.insert(args.end(), {"--set", s});
   const pid_t pid = ::fork();
   if (pid != 0) return pid;
@@ -366,10 +375,20 @@ pid_t launch(const Arguments& a, const Episode& e, const std::string& dir) {
 Status check_run_inputs(const Arguments& a) {
   engine::EngineOptions options;
   fsm::SaeOptions sae_options;
-  Status s = tools::apply_run_settings("", a.settings, options, sae_options);
-  if (s) s = options.validate().with_context("--set");
-  if (s) s = sae_options.validate().with_context("--set");
+  Status s = tools::apply_run_settings(a.config, a.settings, options, sae_options);
+  const char* what = a.config.empty() ? "--set" : "--config and --set";
+  if (s) s = options.validate().with_context(what);
+  if (s) s = sae_options.validate().with_context(what);
   return s;
+}
+
+// What the run's identity records of its settings: the --config file's contents (by hash, so a
+// changed file is refused at resume and merge, whatever its path) and the --set lines.
+std::vector<std::string> identity_settings_list(const Arguments& a) {
+  std::vector<std::string> out;
+  if (!a.config.empty()) out.push_back("config#" + file_hash(a.config));
+  out.insert(out.end(), a.settings.begin(), a.settings.end());
+  return out;
 }
 
 std::string world_hash_text(const sim::World& world) {
@@ -729,8 +748,9 @@ int run_fault_sweep(const Arguments& a, const std::string& command) {
     Arguments b = a;
     b.out = a.out + "/" + set.name;
     b.settings.insert(b.settings.end(), set.settings.begin(), set.settings.end());
-    b.identity = {tools::version_text(), identity_settings(b.duration_s, b.relocalise_poses,
-                                                           b.navigate_poses, b.settings)};
+    b.identity = {tools::version_text(),
+                  identity_settings(b.duration_s, b.relocalise_poses, b.navigate_poses,
+                                    identity_settings_list(b))};
     if (!a.report_only) {
       const Status folder = tools::prepare_output_folder(b.out, "--out");
       if (!folder) {
@@ -774,7 +794,8 @@ int main(int argc, char** argv) {
     return tools::kExitBadInput;
   }
   a.identity = {tools::version_text(),
-                identity_settings(a.duration_s, a.relocalise_poses, a.navigate_poses, a.settings)};
+                identity_settings(a.duration_s, a.relocalise_poses, a.navigate_poses,
+                                  identity_settings_list(a))};
   std::string command = "sae-eval";
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   s = tools::prepare_output_folder(a.out, "--out");
