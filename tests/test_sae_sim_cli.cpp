@@ -161,6 +161,23 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
   r = run("--config " + dir + "/bad.conf --quiet --out " + dir);
   CHECK(r.exit_code != 0);
   CHECK(r.output.find("bad.conf:2: unknown setting 'engine.warp_drive'") != std::string::npos);
+  // A file sets the mission's keys too, and names them as --set does.
+  std::ofstream(dir + "/mission.conf") << "sae.max_discovery_s = 10\nsae.beta = fast\n";
+  r = run("--config " + dir + "/mission.conf --quiet --out " + dir);
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find("mission.conf:2") != std::string::npos);
+  CHECK(r.output.find("sae.beta") != std::string::npos);
+  // The documented configuration for the industrial halls starts within its own budget (its
+  // 72 m map alone would exceed the home's 64 MiB).
+  r = run("--config " + test::source_dir() +
+          "/tools/sae-eval/configs/halls.conf --duration-s 1 --quiet --out " + dir + "/halls");
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  r = run("--config " + test::source_dir() +
+          "/tools/sae-eval/configs/halls.conf --set engine.memory_budget_bytes=67108864 "
+          "--duration-s 1 --quiet --out " +
+          dir + "/halls");
+  CHECK(r.output.find("memory budget exceeded") != std::string::npos);
 
   // Saved maps: not a map, and a map cut short, are refused with what and where.
   std::ofstream(dir + "/notamap.saemap") << "hello, I am a text file\n";
