@@ -526,7 +526,8 @@ TEST_CASE("sae-eval refuses before any episode what would make its figures wrong
   // Settings and maps that every episode would fail on, hours later.
   refused(eval + "--set engine.warp_drive=1 --out " + dir + "/e",
           "--set engine.warp_drive=1: unknown setting 'engine.warp_drive'");
-  refused(eval + "--set map.resolution_m=-1 --out " + dir + "/e", "--set: ");
+  refused(eval + "--set map.resolution_m=-1 --out " + dir + "/e",
+          "--set map.resolution_m=-1: occupancy grid options invalid: resolution_m = -1 m");
   std::filesystem::create_directories(dir + "/worlds/flat");
   test::write_file(dir + "/worlds/flat/map.yaml", "image: map.pgm\nresolution: fast\n");
   refused(eval + "--worlds " + dir + "/worlds --out " + dir + "/e",

@@ -167,6 +167,16 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
   CHECK(r.exit_code == tools::kExitBadInput);
   CHECK(r.output.find("mission.conf:2") != std::string::npos);
   CHECK(r.output.find("sae.beta") != std::string::npos);
+  // A value the options refuse is named by the key as typed and where, before the struct field
+  // the validation reports (beta_m_per_rad).
+  r = run("--set sae.beta=-1 --duration-s 1 --quiet --out " + dir);
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find("--set sae.beta=-1: ") != std::string::npos);
+  CHECK(r.output.find("beta_m_per_rad = -1 m/rad") != std::string::npos);
+  std::ofstream(dir + "/refused.conf") << "map.width_m = 30\nsae.beta = -2\n";
+  r = run("--config " + dir + "/refused.conf --duration-s 1 --quiet --out " + dir);
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find("refused.conf:2: sae.beta = -2: ") != std::string::npos);
   // The documented configuration for the industrial halls starts within its own budget (its
   // 72 m map alone would exceed the home's 64 MiB).
   r = run("--config " + test::source_dir() +
