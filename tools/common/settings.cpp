@@ -58,9 +58,11 @@ Status apply_run_settings(const std::string& config_path, const std::vector<std:
       return alone.with_context(
           a.where.rfind("--set ", 0) == 0 ? a.where : a.where + ": " + a.key + " = " + a.value);
   }
-  std::string keys;
-  for (const Applied& a : applied) keys += (keys.empty() ? "" : ", ") + a.key;
-  return valid.with_context("the settings " + (keys.empty() ? std::string("(none)") : keys) +
+  std::string named;
+  for (const Applied& a : applied)
+    named += (named.empty() ? "" : ", ") +
+             (a.where.rfind("--set ", 0) == 0 ? a.where : a.where + " (" + a.key + ")");
+  return valid.with_context("the settings " + (named.empty() ? std::string("(none)") : named) +
                             " together");
 }
 
