@@ -177,6 +177,14 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
   r = run("--config " + dir + "/refused.conf --duration-s 1 --quiet --out " + dir);
   CHECK(r.exit_code == tools::kExitBadInput);
   CHECK(r.output.find("refused.conf:2: sae.beta = -2: ") != std::string::npos);
+  // Two settings each valid alone that meet wrongly: both named, with where each was set.
+  r =
+      run("--set map.log_odds_max=0.5 --set map.occupied_threshold=0.6 --duration-s 1 --quiet "
+          "--out " +
+          dir);
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find("the settings --set map.log_odds_max=0.5, --set "
+                      "map.occupied_threshold=0.6 together: ") != std::string::npos);
   // The documented configuration for the industrial halls starts within its own budget (its
   // 72 m map alone would exceed the home's 64 MiB).
   r = run("--config " + test::source_dir() +
