@@ -1,6 +1,7 @@
 // The QCS605 board file, the clock, the real-time set-up and the backend as a whole (every device
 // faked: V4L2 nodes in the fake kernel, the IMU in a sysfs tree with a FIFO, the MCU on a pty).
 #include <fcntl.h>
+#include <poll.h>
 #include <stdlib.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -237,15 +238,24 @@ TEST_CASE("the backend opens every device of the board and hands out a HAL") {
   CHECK(hal.clock.now_ns() > 0);
   backend.close();
   // Closing stopped the base: the last frame on the line is a zero command with no time to live.
-  std::uint8_t bytes[256];
-  const ssize_t got = ::read(fake.master, bytes, sizeof bytes);
-  REQUIRE(got >= 14);
+  // A pseudo-terminal may hand the bytes over in more than one read (a loaded machine split them
+  // once): read until the line stays quiet for 200 ms.
   qcs605::mcu::FrameParser parser;
-  parser.feed(bytes, static_cast<std::size_t>(got));
   qcs605::mcu::FrameParser::Frame f;
   qcs605::mcu::VelocityCommandMessage last;
   bool any = false;
-  while (parser.next(f)) any = qcs605::mcu::decode_velocity(f.payload, f.length, last) || any;
+  std::size_t total = 0;
+  for (;;) {
+    pollfd ready{fake.master, POLLIN, 0};
+    if (::poll(&ready, 1, 200) <= 0) break;
+    std::uint8_t bytes[256];
+    const ssize_t got = ::read(fake.master, bytes, sizeof bytes);
+    if (got <= 0) break;
+    total += static_cast<std::size_t>(got);
+    parser.feed(bytes, static_cast<std::size_t>(got));
+    while (parser.next(f)) any = qcs605::mcu::decode_velocity(f.payload, f.length, last) || any;
+  }
+  REQUIRE(total >= 14);
   REQUIRE(any);
   CHECK(last.linear_mm_s == 0);
   CHECK(last.angular_mrad_s == 0);
