@@ -371,15 +371,11 @@ pid_t launch(const Arguments& a, const Episode& e, const std::string& dir) {
   std::_Exit(127);
 }
 
-// The settings every episode will get, applied as sae-sim applies them.
+// The settings every episode will get, applied and validated as sae-sim applies them.
 Status check_run_inputs(const Arguments& a) {
   engine::EngineOptions options;
   fsm::SaeOptions sae_options;
-  Status s = tools::apply_run_settings(a.config, a.settings, options, sae_options);
-  const char* what = a.config.empty() ? "--set" : "--config and --set";
-  if (s) s = options.validate().with_context(what);
-  if (s) s = sae_options.validate().with_context(what);
-  return s;
+  return tools::apply_run_settings(a.config, a.settings, options, sae_options);
 }
 
 // What the run's identity records of its settings: the --config file's contents (by hash, so a

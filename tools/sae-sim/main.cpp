@@ -14,7 +14,6 @@
 
 #include "algos/slam/graph_io.hpp"
 #include "engine/engine.hpp"
-#include "hal/core/input_file.hpp"
 #include "platform/replay/recording_hal.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
