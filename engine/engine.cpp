@@ -1,3 +1,7 @@
+// The tick loop: read the HAL, perceive, keyframes, snapshot, mission, motion, one command, in
+// that order, with the start-up that reserves every stage. Over 600 lines on purpose: it is the
+// one place the data flow is written down in order; each stage's work is in its own class
+// (visual_frontend, slam_backend, map_relocaliser, algos/*) and only called from here.
 #include "engine/engine.hpp"
 
 #include <Eigen/LU>

@@ -15,6 +15,7 @@
 #include "engine/slam_backend.hpp"
 #include "engine/tick_budget.hpp"
 #include "engine/visual_frontend.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::engine {
@@ -82,6 +83,9 @@ struct EngineOptions {
 
   // Checks this struct and every module's options; the message names each bad field.
   Status validate() const;
+  // Every key of the engine and its modules (engine.*, map.*, scan.*, ...), each module's
+  // declared by its options struct.
+  void declare_settings(SettingsScope root);
 };
 
 // Reads a configuration file's `key = value` lines ('#' starts a comment, blank lines are skipped)
@@ -91,17 +95,17 @@ Status read_config_lines(
     const std::string& path,
     const std::function<Status(const std::string& key, const std::string& value,
                                const std::string& where)>& apply);
-// read_config_lines() into options, for the engine's keys (config_keys()); a mission's keys
-// (sae.*) go through EngineSettings::apply_file or tools::apply_run_settings, which route them.
+// read_config_lines() into options, for the engine's keys alone; a run's file, which may hold the
+// mission's keys too, goes through run_settings.hpp (EngineSettings::apply_file and
+// tools::apply_run_settings do).
 // Errors name the file and line.
 Status apply_config_file(const std::string& path, EngineOptions& options);
 // One setting, e.g. apply_config_value("map.resolution_m", "0.05", options, "--set").
 Status apply_config_value(const std::string& key, const std::string& value, EngineOptions& options,
                           const std::string& where);
-// Every known key with its current value, one per line.
-std::string config_keys(const EngineOptions& options);
-// The same lines with every number exact (17 significant digits), so apply_config_value() on them
-// rebuilds these options bit for bit (what a replay log records).
+// Every key with its value, one `key = value` line each (the unit as a comment), every number in
+// the shortest form that reads back to the same bits: --list-settings prints it, a replay log
+// records it, and apply_config_file() on it rebuilds these options exactly.
 std::string config_text(const EngineOptions& options);
 
 }  // namespace sae::engine

@@ -215,4 +215,18 @@ void MapRelocaliser::finish(bool relocalised) {
   }
 }
 
+void RelocalisationOptions::declare_settings(SettingsScope scope) {
+  scope.count("saved_keyframes_per_tick", saved_keyframes_per_tick, "keyframes per tick");
+  scope.real("max_sigma_m", max_sigma_m, "m");
+  scope.real("max_sigma_rad", max_sigma_rad, "rad");
+  scope.count("min_matches", min_matches, "matches");
+  scope.flag("guided_search", guided_search);
+  scope.real("prior_radius_m", prior_radius_m, "m");
+  scope.real("prior_max_yaw_rad", prior_max_yaw_rad, "rad");
+  scope.count("prior_candidates", prior_candidates, "keyframes");
+  scope.count("lost_after_failed_queries", lost_after_failed_queries, "queries");
+  scope.count("lost_sweep_slots", lost_sweep_slots, "slots");
+  scope.flag("correct_pose", correct_pose);
+}
+
 }  // namespace sae::engine

@@ -22,6 +22,7 @@
 #include "algos/perception/loop_closure.hpp"
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/pose2.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::engine {
@@ -51,6 +52,8 @@ struct RelocalisationOptions {
   bool correct_pose = false;
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 struct RelocalisationEvent {

@@ -4,15 +4,16 @@
 
 #include "engine/engine.hpp"
 #include "engine/exploration_mission.hpp"
+#include "engine/run_settings.hpp"
 #include "fsm/fe_mission.hpp"
+#include "fsm/mission_options.hpp"
 #include "fsm/sae_mission.hpp"
-#include "fsm/sae_options.hpp"
 
 namespace sae::engine {
 
 struct EngineSettings::Options {
   EngineOptions engine;
-  fsm::SaeOptions sae;
+  fsm::MissionOptions mission;
 };
 
 EngineSettings::EngineSettings() : options_(std::make_unique<Options>()) {}
@@ -25,7 +26,7 @@ EngineSettings& EngineSettings::operator=(const EngineSettings& other) {
 }
 
 Status EngineSettings::apply_file(const std::string& path) {
-  // Every key --list-settings prints, the mission's (sae.*) as well as the engine's.
+  // Every key --list-settings prints, the mission's (explore.*, fe.*, sae.*) and the engine's.
   return read_config_lines(
       path, [this](const std::string& key, const std::string& value, const std::string& where) {
         return apply(key, value, where);
@@ -34,14 +35,18 @@ Status EngineSettings::apply_file(const std::string& path) {
 
 Status EngineSettings::apply(const std::string& key, const std::string& value,
                              const std::string& where) {
-  return key.rfind("sae.", 0) == 0 ? fsm::apply_sae_setting(key, value, options_->sae, where)
-                                   : apply_config_value(key, value, options_->engine, where);
+  return apply_run_setting(key, value, where, options_->engine, options_->mission);
 }
 
-Status EngineSettings::validate() const { return options_->engine.validate(); }
+Status EngineSettings::validate() const {
+  Status s = options_->engine.validate();
+  if (s) s = options_->mission.validate();
+  if (s) s = check_settings_together(options_->engine, options_->mission);
+  return s;
+}
 
 std::string EngineSettings::keys() const {
-  return config_keys(options_->engine) + fsm::sae_setting_keys(options_->sae);
+  return run_settings_text(options_->engine, options_->mission);
 }
 
 double EngineSettings::control_rate_hz() const { return options_->engine.control_rate_hz; }
@@ -62,15 +67,15 @@ Status SaeEngine::create(hal::Hal hal, const EngineSettings& settings, const Mis
   const EngineSettings::Options& options = *settings.options_;
   Status s = options.engine.validate();
   if (!s) return s.with_context("engine configuration");
+  s = check_settings_together(options.engine, options.mission);
+  if (!s) return s.with_context("configuration");
   if (!(choice.footprint_radius_m > 0.0))
     return Status::error("mission: footprint_radius_m must be > 0 m (the base's)");
   if (!(choice.time_limit_s > 0.0)) return Status::error("mission: time_limit_s must be > 0 s");
   auto parts = std::make_unique<Parts>();
-  fsm::SaeOptions sae_options = options.sae;
-  sae_options.max_discovery_s = std::min(sae_options.max_discovery_s, choice.time_limit_s);
   fsm::Mission* mission = nullptr;
   s = reserve_exploration_mission(choice.strategy == Exploration::sae ? "sae" : "fe",
-                                  options.engine.map, sae_options, choice.footprint_radius_m,
+                                  options.engine.map, options.mission, choice.footprint_radius_m,
                                   choice.time_limit_s, parts->sae, parts->fe, mission);
   if (!s) return s;
   parts->engine = std::make_unique<Engine>(hal, *mission);

@@ -22,8 +22,9 @@
 
 namespace sae::engine {
 
-// The engine's and the mission's settings, as sae-run takes them: engine keys (`sae-run
-// --list-settings` lists them with defaults and units) and `sae.*` keys for the SAE mission.
+// The engine's and the mission's settings, as sae-run takes them: one registry of the engine keys
+// and the mission's (explore.* for both explorations, fe.*, sae.*); `sae-run --list-settings`
+// lists them with defaults and units.
 class EngineSettings {
  public:
   EngineSettings();
@@ -31,13 +32,13 @@ class EngineSettings {
   EngineSettings(const EngineSettings& other);
   EngineSettings& operator=(const EngineSettings& other);
 
-  // `key = value` lines of engine keys ('#' comments); errors name the file and line.
+  // `key = value` lines of any keys ('#' comments); errors name the file and line.
   Status apply_file(const std::string& path);
   // One setting; `where` names it in errors (e.g. "--set map.resolution_m=0.05").
   Status apply(const std::string& key, const std::string& value, const std::string& where);
-  // Checks every engine setting; the message names each bad one.
+  // Checks every setting, and the ones that meet across modules; the message names each bad one.
   Status validate() const;
-  // Every key with its current value, one per line.
+  // Every key with its current value, one per line: a file apply_file() reads back unchanged.
   std::string keys() const;
   double control_rate_hz() const;
 

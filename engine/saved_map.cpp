@@ -1,3 +1,6 @@
+// The saved-map file format, writer and reader together, section by section (grid, keyframes,
+// pose graph, features, origin), with the CRC and the windowed reader. Over 600 lines on
+// purpose: one format in one file, so a change to a section's layout is made once on both sides.
 #include "engine/saved_map.hpp"
 
 #include <algorithm>
@@ -486,8 +489,7 @@ Status read_features(MapBytes& bytes, SectionReader& s, const LoadedMapCapacitie
   for (std::uint64_t i = 0; i < keyframes; ++i) {
     const std::size_t at = s.in.offset();
     const std::size_t left = s.remaining();
-    if (const Status st =
-            s.window(bytes, at, std::min(algos::kKeyframeRecordHeaderBytes, left));
+    if (const Status st = s.window(bytes, at, std::min(algos::kKeyframeRecordHeaderBytes, left));
         !st)
       return st;
     std::uint32_t id = 0, count = 0;
@@ -537,10 +539,10 @@ Status crc_of(MapBytes& bytes, std::size_t begin, std::size_t end, std::uint32_t
   return Status::ok();
 }
 
-Status load_sections(MapBytes& bytes, const LoadedMapCapacities& caps,
-                     algos::OccupancyGrid& grid, FixedVector<MapKeyframe>& keyframes,
-                     algos::slam::PoseGraph& graph, algos::FeatureStore& features,
-                     algos::KeyframeFeatures& scratch, std::string& origin) {
+Status load_sections(MapBytes& bytes, const LoadedMapCapacities& caps, algos::OccupancyGrid& grid,
+                     FixedVector<MapKeyframe>& keyframes, algos::slam::PoseGraph& graph,
+                     algos::FeatureStore& features, algos::KeyframeFeatures& scratch,
+                     std::string& origin) {
   bool origin_seen = false;
   const auto error_at = [](std::size_t offset, const std::string& what) {
     return Status::error("byte " + std::to_string(offset) + ": " + what);
@@ -618,9 +620,9 @@ Status load_sections(MapBytes& bytes, const LoadedMapCapacities& caps,
     } else if (tag == kOriginTag) {
       if (origin_seen) return s.error("repeated");
       origin_seen = true;
-      if (const Status st = s.window(bytes, payload_begin,
-                                     std::min(static_cast<std::size_t>(length),
-                                              payload_limit(tag, caps)));
+      if (const Status st =
+              s.window(bytes, payload_begin,
+                       std::min(static_cast<std::size_t>(length), payload_limit(tag, caps)));
           !st)
         return st;
       std::uint32_t text_bytes = 0;
@@ -800,8 +802,8 @@ Status save_map(const SavedMapView& map, const std::string& path, const std::str
 
 Status LoadedMap::load_from(detail::MapBytes& bytes, const std::string& name) {
   clear();
-  const Status s = load_sections(bytes, capacities_, grid_, keyframes_, graph_, features_,
-                                 scratch_, origin_);
+  const Status s =
+      load_sections(bytes, capacities_, grid_, keyframes_, graph_, features_, scratch_, origin_);
   if (!s) {
     clear();
     return s.with_context(name);

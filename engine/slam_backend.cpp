@@ -237,4 +237,15 @@ double SlamBackend::relative_position_variance_m2(std::size_t reference, std::si
   return covariance(0, 0) + covariance(1, 1);
 }
 
+void SlamOptions::declare_settings(SettingsScope scope) {
+  scope.real("translation_sigma_per_m", translation_sigma_per_m, "m per m");
+  scope.real("heading_sigma_per_rad", heading_sigma_per_rad, "rad per rad");
+  scope.real("heading_sigma_per_m", heading_sigma_per_m, "rad per m");
+  scope.count("max_edges", max_edges, "edges");
+  scope.count("max_factor_blocks", max_factor_blocks, "blocks");
+  scope.count("rebuild_keyframes_per_tick", rebuild_keyframes_per_tick, "keyframes per tick");
+  scope.flag("enabled", enabled);
+  scope.flag("scan_match_edges", scan_match_edges);
+}
+
 }  // namespace sae::engine

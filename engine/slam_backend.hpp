@@ -15,6 +15,7 @@
 #include "algos/slam/optimizer.hpp"
 #include "algos/slam/pose_graph.hpp"
 #include "algos/slam/restarting_optimizer.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::engine {
@@ -57,6 +58,8 @@ struct SlamOptions {
   bool scan_match_edges = false;
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 enum class LoopClosureResult : std::uint8_t {

@@ -53,4 +53,14 @@ const char* budget_key(TickStage stage) {
   return "?";
 }
 
+void TickBudgetOptions::declare_settings(SettingsScope scope) {
+  scope.count("perception_work_units", perception_work_units, "work units");
+  scope.count("slam_work_units", slam_work_units, "work units");
+  scope.count("relocaliser_work_units", relocaliser_work_units, "work units");
+  scope.count("snapshot_work_units", snapshot_work_units, "work units");
+  scope.count("mission_work_units", mission_work_units, "work units");
+  scope.count("motion_work_units", motion_work_units, "work units");
+  scope.count("calibration_work_units", calibration_work_units, "work units");
+}
+
 }  // namespace sae::engine

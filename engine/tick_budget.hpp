@@ -11,6 +11,7 @@
 #include <cstdint>
 
 #include "engine/tick_statistics.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::engine {
@@ -36,6 +37,8 @@ struct TickBudgetOptions {
   std::size_t calibration_work_units = 20000;
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 // The budget of each stage, in TickStage order (visual's from its own setting).

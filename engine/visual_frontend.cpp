@@ -524,4 +524,31 @@ void VisualFrontEnd::store_current(std::size_t index, const algos::KeyframeStore
   }
 }
 
+void VisualOptions::declare_settings(SettingsScope scope) {
+  perception.declare_settings(scope);  // visual.stereo_features_per_step, visual.max_features
+  candidates.declare_settings(scope);  // visual.gate_chi2, .max_appearance_checks, .min_matches
+  scope.flag("enabled", enabled);
+  scope.flag("loop_closure_enabled", loop_closure_enabled);
+  scope.count("work_units_per_tick", work_units_per_tick, "work units");
+  scope.count("capture_slots", capture_slots, "stereo pairs");
+  scope.count("ransac_iterations_per_slice", ransac_iterations_per_slice, "iterations");
+  scope.count("stored_features", stored_features, "features");
+  scope.count("store_capacity_keyframes", store_capacity_keyframes, "keyframes");
+  scope.count("min_store_capacity_keyframes", min_store_capacity_keyframes, "keyframes");
+  scope.count("min_points_to_store", min_points_to_store, "points");
+  scope.real("cull_distance_m", cull_distance_m, "m");
+  scope.real("cull_angle_rad", cull_angle_rad, "rad");
+  scope.real("cull_shared_fraction", cull_shared_fraction, "fraction");
+  scope.real("cull_from_fraction", cull_from_fraction, "fraction");
+  scope.count("cull_max_hamming", cull_max_hamming, "bits");
+  scope.real("min_path_separation_m", min_path_separation_m, "m");
+  scope.real("test_wrong_candidate_fraction", test_wrong_candidate_fraction, "fraction");
+  scope.count("max_verifications", max_verifications, "verifications");
+  scope.real("consistency_chi2", consistency_chi2, "chi2");
+  scope.count("keyframes_between_closures", keyframes_between_closures, "keyframes");
+  scope.real("max_closure_sigma_m", max_closure_sigma_m, "m");
+  scope.real("closure_covariance_scale", closure_covariance_scale, "factor");
+  scope.real("max_closure_sigma_rad", max_closure_sigma_rad, "rad");
+}
+
 }  // namespace sae::engine

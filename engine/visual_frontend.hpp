@@ -32,6 +32,7 @@
 #include "fsm/world_snapshot.hpp"
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/random.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 #include "hal/stereo_camera.hpp"
 
@@ -120,6 +121,8 @@ struct VisualOptions {
   double test_wrong_candidate_fraction = 0.0;
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 // One accepted visual loop closure (keyframe indices; measurement = pose of `to` in `from`).

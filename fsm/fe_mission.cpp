@@ -20,33 +20,36 @@ const StateSpec FeMission::kStates[kStateCount] = {
 };
 
 Status FeMissionOptions::validate() const {
-  Status s = explorer.validate();
-  if (!s) return s;
-  s = goal_loop.validate();
-  if (!s) return s;
   ValidationReport report("fe mission");
   report.require_range("max_exploration_s", max_exploration_s, 1.0, 1e6, "s");
-  report.require_range("home_position_tolerance_m", home_position_tolerance_m, 0.01, 2.0, "m");
-  report.require_range("home_yaw_tolerance_rad", home_yaw_tolerance_rad, 0.01, kPi, "rad");
-  report.require(max_home_attempts >= 1 && max_home_attempts <= 100,
-                 "max_home_attempts must be within [1, 100]");
-  report.require_range("goal_position_tolerance_m", goal_position_tolerance_m, 0.01, 2.0, "m");
+  report.require(look_arounds_before_giving_up >= 0 && look_arounds_before_giving_up <= 100,
+                 "look_arounds_before_giving_up must be within [0, 100] turns");
   return report.status();
+}
+
+void FeMissionOptions::declare_settings(SettingsScope scope) {
+  scope.real("max_exploration_s", max_exploration_s, "s");
+  scope.flag("initial_look_around", initial_look_around);
+  scope.integer("look_arounds_before_giving_up", look_arounds_before_giving_up, "turns");
 }
 
 FeMission::FeMission() : machine_(kStates, kStateCount, kDiscovery, this) {}
 
-Status FeMission::reserve(const FeMissionOptions& options, const algos::OccupancyGrid& geometry) {
-  Status s = options.validate();
+Status FeMission::reserve(const ExplorationOptions& exploration, const FeMissionOptions& options,
+                          const algos::OccupancyGrid& geometry) {
+  Status s = exploration.validate();
   if (!s) return s;
+  s = options.validate();
+  if (!s) return s;
+  exploration_ = exploration;
   options_ = options;
-  s = explorer_.reserve(options.explorer, geometry);
+  s = explorer_.reserve(exploration.explorer, geometry);
   if (!s) return s;
-  s = goal_loop_.configure(options.goal_loop);
+  s = goal_loop_.configure(exploration.goal_loop);
   if (!s) return s;
-  plan_.reserve(options.explorer.max_path_points);
-  bytes_ = FrontierExplorer::bytes_required(options.explorer, geometry) +
-           algos::Plan::bytes_required(options.explorer.max_path_points) +
+  plan_.reserve(exploration.explorer.max_path_points);
+  bytes_ = FrontierExplorer::bytes_required(exploration.explorer, geometry) +
+           algos::Plan::bytes_required(exploration.explorer.max_path_points) +
            Hsm::bytes_required(HsmOptions{});
   return machine_.start();
 }
@@ -156,7 +159,7 @@ Reply FeMission::exploring(const Event& e) {
     case GoalLoopAction::send_goal:
       look_arounds_ = 0;
       send_path(kFrontierPlanner, true, explorer_.goal().pose.yaw,
-                options_.goal_position_tolerance_m, 0.3);
+                exploration_.goal_position_tolerance_m, 0.3);
       goal_loop_.goal_sent(explorer_);
       return Reply::handled();
     case GoalLoopAction::exploration_complete:
@@ -197,17 +200,17 @@ Reply FeMission::return_home(const Event& e) {
         input_->snapshot->sequence == home_snapshot_)
       return Reply::handled();
     home_snapshot_ = input_->snapshot->sequence;
-    if (++statistics_.home_attempts > static_cast<std::uint64_t>(options_.max_home_attempts)) {
+    if (++statistics_.home_attempts > static_cast<std::uint64_t>(exploration_.max_home_attempts)) {
       termination_ = last_home_failure_;
       return Reply::transition_to(kFailed, termination_);
     }
     // The plan spans ticks: its costmap update and search advance a slice per tick.
     home_planning_ = true;
     if (!explorer_.begin_plan(input_->snapshot->grid, input_->pose, Point2{0.0, 0.0},
-                              options_.goal_loop.search_expansions_per_tick, work_units_, s))
+                              exploration_.goal_loop.search_expansions_per_tick, work_units_, s))
       return Reply::handled();
-  } else if (!explorer_.continue_plan(options_.goal_loop.search_expansions_per_tick, work_units_,
-                                      s)) {
+  } else if (!explorer_.continue_plan(exploration_.goal_loop.search_expansions_per_tick,
+                                      work_units_, s)) {
     return Reply::handled();
   }
   home_planning_ = false;
@@ -222,8 +225,8 @@ Reply FeMission::return_home(const Event& e) {
   last_home_failure_ = "return home failed: the motion planner could not follow the path home";
   home_plan_needed_ = false;
   explorer_.start_path_at(input_->pose.position());  // the plan took ticks
-  send_path(kHomePlanner, true, 0.0, options_.home_position_tolerance_m,
-            options_.home_yaw_tolerance_rad);
+  send_path(kHomePlanner, true, 0.0, exploration_.home_position_tolerance_m,
+            exploration_.home_yaw_tolerance_rad);
   return Reply::handled();
 }
 

@@ -6,27 +6,28 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "fsm/exploration_options.hpp"
 #include "fsm/frontier_explorer.hpp"
 #include "fsm/frontier_goal_loop.hpp"
 #include "fsm/hsm.hpp"
 #include "fsm/mission.hpp"
+#include "hal/core/settings_registry.hpp"
 
 namespace sae::fsm {
 
+// FE's own settings (fe.*); what it shares with SAE is ExplorationOptions (explore.*).
 struct FeMissionOptions {
-  FrontierExplorerOptions explorer;
-  GoalLoopOptions goal_loop;          // re-evaluation period, search slice, when to give up
-  double max_exploration_s = 3600.0;  // discovery ends (returning home) after this
+  // Discovery ends (returning home) after this; the run's duration caps it as well
+  // (engine/exploration_mission.hpp), so the default leaves the cap to the run.
+  double max_exploration_s = 1e6;
   // A narrow field of view sees little of its surroundings: discovery starts with a full turn in
   // place, and a turn is tried again before giving up on frontiers without a usable viewpoint.
   bool initial_look_around = true;
-  int look_arounds_before_giving_up = 1;
-  double home_position_tolerance_m = 0.20;  // inside the 0.3 m the issue asks for
-  double home_yaw_tolerance_rad = 0.20;     // inside 15 degrees
-  int max_home_attempts = 8;                // path plans toward home (each on a fresh snapshot)
-  double goal_position_tolerance_m = 0.25;
+  std::int32_t look_arounds_before_giving_up = 1;
 
   Status validate() const;
+  // fe.max_exploration_s, fe.initial_look_around, fe.look_arounds_before_giving_up.
+  void declare_settings(SettingsScope scope);
 };
 
 struct FeStatistics {
@@ -49,7 +50,12 @@ class FeMission final : public Mission {
   };
 
   FeMission();
-  Status reserve(const FeMissionOptions& options, const algos::OccupancyGrid& geometry);
+  Status reserve(const ExplorationOptions& exploration, const FeMissionOptions& options,
+                 const algos::OccupancyGrid& geometry);
+  // With the shared options at their defaults.
+  Status reserve(const FeMissionOptions& options, const algos::OccupancyGrid& geometry) {
+    return reserve(ExplorationOptions{}, options, geometry);
+  }
 
   const char* name() const override { return "fe"; }
   // FE's whole exploration is discovery: it has no refinement.
@@ -82,6 +88,7 @@ class FeMission final : public Mission {
   bool plan_ended(algos::MotionOutcome& outcome) const;
 
   static const StateSpec kStates[kStateCount];
+  ExplorationOptions exploration_;
   FeMissionOptions options_;
   FrontierExplorer explorer_;
   Hsm machine_;

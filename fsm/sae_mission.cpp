@@ -1,3 +1,8 @@
+// The SAE mission machine: its state table and every state's handler (Discovery{LH-ALC, FE},
+// ReturnHome, Refinement{GGS}, FinalReturn, Done, SafeStop) with the travel and rotation steps
+// they share. Over 600 lines on purpose: the handlers are members of the one SaeMission and work
+// on its private state (plan ids, travel, lighthouse markers); the planners they drive are in
+// their own files (lh_alc_planner, ggs_planner, travel_planner, frontier_goal_loop).
 #include "fsm/sae_mission.hpp"
 
 #include <cmath>
@@ -53,7 +58,8 @@ const StateSpec SaeMission::kStates[kStateCount] = {
 
 SaeMission::SaeMission() : machine_(kStates, kStateCount, kDiscovery, this, machine_options()) {}
 
-std::size_t SaeMission::bytes_required(const SaeOptions& o, const algos::OccupancyGrid& g) {
+std::size_t SaeMission::bytes_required(const ExplorationOptions& x, const SaeOptions& o,
+                                       const algos::OccupancyGrid& g) {
   GgsOptions go;
   go.max_points = o.max_keyframes;
   go.max_vertices = o.ggs_max_vertices;
@@ -61,27 +67,31 @@ std::size_t SaeMission::bytes_required(const SaeOptions& o, const algos::Occupan
   lo.max_lighthouses = o.max_lighthouses;
   lo.max_keyframes_per_lighthouse = o.max_keyframes_per_lighthouse;
   lo.max_connections = 2 * o.max_lighthouses;
-  return FrontierExplorer::bytes_required(o.explorer, g) +
+  return FrontierExplorer::bytes_required(x.explorer, g) +
          GgsPlanner::bytes_required(go, g.cell_count()) + LighthouseRegistry::bytes_required(lo) +
          Hsm::bytes_required(machine_options()) +
-         algos::Plan::bytes_required(o.explorer.max_path_points) +
+         algos::Plan::bytes_required(x.explorer.max_path_points) +
          FixedVector<SaeTransition>::bytes_for(o.transition_log_capacity);
 }
 
-Status SaeMission::reserve(const SaeOptions& options, const algos::OccupancyGrid& geometry) {
-  Status s = options.validate();
+Status SaeMission::reserve(const ExplorationOptions& exploration, const SaeOptions& options,
+                           const algos::OccupancyGrid& geometry) {
+  Status s = exploration.validate();
+  if (!s) return s.with_context("sae");
+  s = options.validate();
   if (!s) return s;
   if (geometry.cell_count() == 0)
     return Status::error("sae mission: the snapshot geometry grid is empty");
   if (machine_.started()) return Status::error("sae mission: reserve() called twice");
+  exploration_ = exploration;
   options_ = options;
   grid_width_ = geometry.width();
   grid_height_ = geometry.height();
   grid_resolution_m_ = geometry.resolution_m();
   grid_origin_ = geometry.origin();
-  s = explorer_.reserve(options.explorer, geometry);
+  s = explorer_.reserve(exploration.explorer, geometry);
   if (!s) return s.with_context("sae mission");
-  s = goal_loop_.configure(options.goal_loop);
+  s = goal_loop_.configure(exploration.goal_loop);
   if (!s) return s.with_context("sae mission");
   GgsOptions go;
   go.vertex_skip_distance_m = options.ggs_vertex_skip_distance_m;
@@ -97,9 +107,9 @@ Status SaeMission::reserve(const SaeOptions& options, const algos::OccupancyGrid
   s = lighthouses_.reserve(lo);
   if (!s) return s.with_context("sae mission");
   alc_.configure(options);
-  plan_.reserve(options.explorer.max_path_points);
+  plan_.reserve(exploration.explorer.max_path_points);
   log_.reserve_capacity(options.transition_log_capacity);
-  bytes_ = bytes_required(options, geometry);
+  bytes_ = bytes_required(exploration, options, geometry);
   machine_.set_trace_hook(&SaeMission::trace_hook, this);
   s = machine_.start();
   if (!s) return s.with_context("sae mission");
@@ -285,8 +295,8 @@ bool SaeMission::send_plan() {
 
 TravelSlice SaeMission::travel_slice() const {
   TravelSlice slice;
-  slice.max_expansions = options_.goal_loop.search_expansions_per_tick;
-  slice.max_cells = options_.explorer.costmap_cells_per_step;
+  slice.max_expansions = exploration_.goal_loop.search_expansions_per_tick;
+  slice.max_cells = exploration_.explorer.costmap_cells_per_step;
   return slice;
 }
 
@@ -398,7 +408,7 @@ SaeMission::StepResult SaeMission::drive_travel(Point2 target, bool final_yaw, d
   plan_.rotation_rad = 0.0;
   plan_.rotation_rate_rad_s = 0.0;
   plan_.position_tolerance_m = tolerance_m;
-  plan_.yaw_tolerance_rad = options_.home_yaw_tolerance_rad;
+  plan_.yaw_tolerance_rad = exploration_.home_yaw_tolerance_rad;
   plan_.timeout_s = 0.0;
   plan_.planner_id = planner_id;
   if (send_plan()) {
@@ -632,7 +642,7 @@ Reply SaeMission::exploring(const Event& e) {
       plan_.final_yaw_rad = explorer_.goal().pose.yaw;
       plan_.rotation_rad = 0.0;
       plan_.rotation_rate_rad_s = 0.0;
-      plan_.position_tolerance_m = options_.goal_position_tolerance_m;
+      plan_.position_tolerance_m = exploration_.goal_position_tolerance_m;
       plan_.yaw_tolerance_rad = options_.goal_yaw_tolerance_rad;
       plan_.timeout_s = 0.0;
       plan_.planner_id = kSaePlannerFrontier;
@@ -664,8 +674,8 @@ Reply SaeMission::home_travel(const Event& e, bool final_yaw, const char* failur
   if (on_entry(e)) return Reply::handled();
   if (e.signal != kTick) return Reply::unhandled();
   const StepResult r =
-      drive_travel(home_position(), final_yaw, 0.0, options_.home_position_tolerance_m,
-                   kSaePlannerHome, options_.max_home_attempts);
+      drive_travel(home_position(), final_yaw, 0.0, exploration_.home_position_tolerance_m,
+                   kSaePlannerHome, exploration_.max_home_attempts);
   const bool stuck = consecutive_failures_ >= options_.max_consecutive_motion_failures;
   if (stuck || r == StepResult::abandoned) {
     // The return home between the phases only closes the loop at the home lighthouse; GGS's tour
@@ -739,12 +749,13 @@ Reply SaeMission::ggs_tour(const Event& e) {
     if (route_stage_ == RouteStage::costmap) {
       // The explorer's costmap brought up to this snapshot (a trivial plan to the robot itself).
       algos::SearchStatus status = algos::SearchStatus::idle;
-      const bool done = route_started_
-                            ? explorer_.continue_plan(options_.goal_loop.search_expansions_per_tick,
-                                                      statistics_.work_units, status)
-                            : explorer_.begin_plan(snap.grid, input_->pose, input_->pose.position(),
-                                                   options_.goal_loop.search_expansions_per_tick,
-                                                   statistics_.work_units, status);
+      const bool done =
+          route_started_
+              ? explorer_.continue_plan(exploration_.goal_loop.search_expansions_per_tick,
+                                        statistics_.work_units, status)
+              : explorer_.begin_plan(snap.grid, input_->pose, input_->pose.position(),
+                                     exploration_.goal_loop.search_expansions_per_tick,
+                                     statistics_.work_units, status);
       route_started_ = true;
       if (!done) return Reply::handled();
       if (!explorer_.costmap().built()) return Reply::transition_to(kFinalReturn, "GGS: no route");
@@ -754,9 +765,10 @@ Reply SaeMission::ggs_tour(const Event& e) {
     }
     // The hull over this snapshot's keyframes, then the flood and the vertex goals in slices.
     const GgsOutcome outcome =
-        route_started_ ? ggs_.step(options_.explorer.costmap_cells_per_step, statistics_.work_units)
-                       : ggs_.begin(explorer_.costmap(), snap.keyframes, input_->pose.position(),
-                                    statistics_.work_units);
+        route_started_
+            ? ggs_.step(exploration_.explorer.costmap_cells_per_step, statistics_.work_units)
+            : ggs_.begin(explorer_.costmap(), snap.keyframes, input_->pose.position(),
+                         statistics_.work_units);
     route_started_ = true;
     if (outcome == GgsOutcome::running) return Reply::handled();
     route_planned_ = true;

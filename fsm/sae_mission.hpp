@@ -11,6 +11,7 @@
 #include <cstdint>
 
 #include "algos/motion/plan.hpp"
+#include "fsm/exploration_options.hpp"
 #include "fsm/frontier_explorer.hpp"
 #include "fsm/frontier_goal_loop.hpp"
 #include "fsm/ggs_planner.hpp"
@@ -104,7 +105,12 @@ class SaeMission final : public Mission {
 
   SaeMission();
   // Start-up: validates the options, reserves everything for snapshots of `geometry`'s grid.
-  Status reserve(const SaeOptions& options, const algos::OccupancyGrid& geometry);
+  Status reserve(const ExplorationOptions& exploration, const SaeOptions& options,
+                 const algos::OccupancyGrid& geometry);
+  // With the shared options at their defaults.
+  Status reserve(const SaeOptions& options, const algos::OccupancyGrid& geometry) {
+    return reserve(ExplorationOptions{}, options, geometry);
+  }
 
   const char* name() const override { return "sae"; }
   // Refinement from GGS's start to the end (final return included), as the phase statistics.
@@ -114,7 +120,8 @@ class SaeMission final : public Mission {
   }
   std::uint64_t work_units() const override { return statistics_.work_units; }
   std::size_t bytes_required() const override { return bytes_; }
-  static std::size_t bytes_required(const SaeOptions& options,
+  static std::size_t bytes_required(const ExplorationOptions& exploration,
+                                    const SaeOptions& options,
                                     const algos::OccupancyGrid& geometry);
   void tick(const MissionInput& input, MotionPort& motion) override;
   MissionState state() const override;
@@ -213,6 +220,7 @@ class SaeMission final : public Mission {
   double now_s() const;
 
   static const StateSpec kStates[kStateCount];
+  ExplorationOptions exploration_;
   SaeOptions options_;
   FrontierExplorer explorer_;
   GgsPlanner ggs_;

@@ -5,18 +5,16 @@
 #include <cstdint>
 #include <string>
 
-#include "fsm/frontier_explorer.hpp"
-#include "fsm/frontier_goal_loop.hpp"
+#include "hal/core/pose2.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::fsm {
 
+// SAE's own settings (sae.*). FE's part of SAE (section III.A: beta, zeta, the goal loop) and the
+// way home are ExplorationOptions (explore.*), shared with the FE mission.
 struct SaeOptions {
-  // FE (section III.A): beta is explorer.cost.beta_m_per_rad, zeta is explorer.cost.zeta_m.
-  FrontierExplorerOptions explorer;
-  GoalLoopOptions goal_loop;        // FE's re-evaluation period, search slice, when to give up
   double max_discovery_s = 3600.0;  // discovery ends (return home) after this
-  double goal_position_tolerance_m = 0.25;
   double goal_yaw_tolerance_rad = 0.30;
 
   // Lighthouses (III.B).
@@ -46,11 +44,6 @@ struct SaeOptions {
   std::size_t ggs_max_vertices = 256;
   double ggs_position_tolerance_m = 0.30;
 
-  // Home.
-  double home_position_tolerance_m = 0.20;
-  double home_yaw_tolerance_rad = 0.20;
-  int max_home_attempts = 8;  // path plans toward home before the mission faults
-
   // Failures and input.
   int max_step_attempts = 3;  // plans per step (travel leg, rotation) before skipping it
   int max_consecutive_motion_failures = 8;  // failed plans in a row (any planner) -> SafeStop
@@ -62,20 +55,12 @@ struct SaeOptions {
   int max_steps_per_tick = 4;  // tick events dispatched per tick when a step ends without a plan
 
   Status validate() const;
+  // The sae.* keys, with the paper's names (sae.view_score_threshold, sae.T0_s, sae.gamma,
+  // sae.uncertainty_threshold_m2, ...).
+  void declare_settings(SettingsScope scope);
   // Rotation of the home lighthouse: (lighthouse_turns + home_extra_turns) full turns.
   double home_rotation_rad() const;
   double lighthouse_rotation_rad() const;
 };
-
-// `sae.<name> = value` settings with the paper's names (sae.beta, sae.zeta,
-// sae.view_score_threshold, sae.T0_s, sae.gamma, sae.uncertainty_threshold_m2,
-// sae.lighthouse_spacing_m, sae.rotation_rate_rad_s, ...). Errors name `where` and the key; values
-// are checked later by validate().
-Status apply_sae_setting(const std::string& key, const std::string& value, SaeOptions& options,
-                         const std::string& where);
-// Every sae.* key with its current value, one per line.
-std::string sae_setting_keys(const SaeOptions& options);
-// The same lines with every number exact (17 significant digits), for replay logs.
-std::string sae_setting_text(const SaeOptions& options);
 
 }  // namespace sae::fsm

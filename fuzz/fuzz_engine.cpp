@@ -247,13 +247,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.visual.min_store_capacity_keyframes = 16;  // at most the store (64 by default)
   options.visual.enabled = (setup & 2u) != 0;
   options.zero_velocity_period_s = (setup & 4u) != 0 ? 5.0 : 0.0;
-  fsm::SaeOptions sae_options;
-  sae_options.max_keyframes = 128;
+  fsm::MissionOptions mission_options;
+  mission_options.sae.max_keyframes = 128;
   fsm::SaeMission sae;
   fsm::FeMission fe;
   fsm::Mission* mission = nullptr;
   require(static_cast<bool>(engine::reserve_exploration_mission(
-      (setup & 1u) != 0 ? "fe" : "sae", options.map, sae_options,
+      (setup & 1u) != 0 ? "fe" : "sae", options.map, mission_options,
       fake.state.base_limits.footprint_radius_m, 600.0, sae, fe, mission)));
   auto engine = std::make_unique<engine::Engine>(fake.hal(), *mission);
   const Status configured = engine->configure(options);

@@ -56,6 +56,7 @@ float value_of(unsigned code) { return code == 0 ? 0.0f : code == 2 ? 2.0f : -2.
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 37) return 0;
   SaeOptions options;
+  ExplorationOptions exploration;
   options.max_keyframes = 128;
   options.max_lighthouses = 1 + data[0] % 4;
   options.max_keyframes_per_lighthouse = 1 + data[0] % 8;
@@ -64,7 +65,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.max_consecutive_motion_failures = 2 + data[0] % 6;
   options.max_step_attempts = 1 + (data[0] >> 5);
   options.transition_log_capacity = 16;
-  options.explorer.max_path_points = 256;
+  exploration.explorer.max_path_points = 256;
   options.view_score_threshold = 200;
 
   algos::OccupancyOptions go;
@@ -83,7 +84,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   snap.keyframes.reserve_capacity(options.max_keyframes);
 
   SaeMission mission;
-  if (!mission.reserve(options, geometry)) std::abort();
+  if (!mission.reserve(exploration, options, geometry)) std::abort();
   Port port;
   MissionInput input;
   Pose2 pose;

@@ -31,7 +31,8 @@ struct FeRig {
   double t_s = 0.0;
   bool grid_edited = true;
 
-  explicit FeRig(const FeMissionOptions& options = FeMissionOptions{}) {
+  explicit FeRig(const FeMissionOptions& options = FeMissionOptions{},
+                 const ExplorationOptions& exploration = ExplorationOptions{}) {
     algos::OccupancyOptions go;
     go.resolution_m = 0.05;
     REQUIRE(geometry.reserve(go, kWidth, kHeight, Point2{-5.0, -3.0}));
@@ -41,7 +42,7 @@ struct FeRig {
         const bool wall = x == 0 || y == 0 || x == kWidth - 1 || y == kHeight - 1;
         snap.grid.set_log_odds({x, y}, wall ? 2.0f : -2.0f);
       }
-    REQUIRE(mission.reserve(options, geometry));
+    REQUIRE(mission.reserve(exploration, options, geometry));
   }
   // Inner cells in columns [x0, x1) unknown or free; column c spans x = -5 + 0.05 c m.
   void set_columns(int x0, int x1, bool unknown) {
@@ -159,9 +160,10 @@ TEST_CASE("FE: look around, the best frontier, a failed goal blacklisted, the ot
 
 TEST_CASE("FE: a way home the motion planner cannot follow fails the mission after the attempts") {
   FeMissionOptions options;
-  options.max_home_attempts = 2;
   options.initial_look_around = false;
-  FeRig rig(options);  // no unknown cell: no frontier at all
+  ExplorationOptions exploration;
+  exploration.max_home_attempts = 2;
+  FeRig rig(options, exploration);  // no unknown cell: no frontier at all
   rig.pose = {1.0, 1.0, 0.0};
   REQUIRE(rig.tick_until_plan(50));
   CHECK(rig.state() == "return_home");

@@ -33,10 +33,10 @@ TEST_CASE("the engine explores on the QCS605 backend fed by the simulator") {
   engine::EngineOptions options;
   algos::OccupancyGrid geometry;
   REQUIRE(geometry.reserve(options.map));
-  fsm::FeMissionOptions fe_options;
-  fe_options.explorer.costmap.footprint_radius_m = simulated.board.base.limits.footprint_radius_m;
+  fsm::ExplorationOptions exploration;
+  exploration.explorer.costmap.footprint_radius_m = simulated.board.base.limits.footprint_radius_m;
   fsm::FeMission mission;
-  REQUIRE(mission.reserve(fe_options, geometry));
+  REQUIRE(mission.reserve(exploration, fsm::FeMissionOptions{}, geometry));
   engine::Engine engine(backend.hal(), mission);
   REQUIRE(engine.configure(options));
   engine.start();

@@ -41,12 +41,11 @@ TEST_CASE("a run on the QCS605 backend recorded as sae-run --record replays bit 
   // As sae-run sets up an SAE run.
   const double duration_s = 45.0;
   engine::EngineOptions options;
-  fsm::SaeOptions sae_options;
-  sae_options.max_discovery_s = std::min(sae_options.max_discovery_s, duration_s);
+  const fsm::MissionOptions mission_options;
   fsm::SaeMission sae_mission;
   fsm::FeMission fe_mission;
   fsm::Mission* mission = nullptr;
-  REQUIRE(tools::reserve_exploration_mission("sae", options.map, sae_options,
+  REQUIRE(tools::reserve_exploration_mission("sae", options.map, mission_options,
                                              simulated.board.base.limits.footprint_radius_m,
                                              duration_s, sae_mission, fe_mission, mission));
   replay::RecordingHal recording(backend.hal());
@@ -56,8 +55,8 @@ TEST_CASE("a run on the QCS605 backend recorded as sae-run --record replays bit 
   REQUIRE(engine.configure(options));
   const std::string dir = test::temporary_dir("qcs605-recording");
   const std::string path = dir + "/device.log";
-  REQUIRE(recording.open(
-      path, tools::device_log_metadata(options, "sae", sae_options, simulated.board, duration_s)));
+  REQUIRE(recording.open(path, tools::device_log_metadata(options, "sae", mission_options,
+                                                          simulated.board, duration_s)));
   engine.start();
   replay::RecordingObserver observer(recording, engine, nullptr);
   engine.run(duration_s, &observer);

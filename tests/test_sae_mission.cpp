@@ -341,8 +341,9 @@ TEST_CASE("SAE: a return home that cannot get there starts the refinement; a fin
   SaeOptions o = SaeRig::test_options();
   o.max_consecutive_motion_failures = 3;
   o.max_step_attempts = 10;
-  o.max_home_attempts = 10;
-  SaeRig rig(true, o);
+  fsm::ExplorationOptions exploration = SaeRig::test_exploration();
+  exploration.max_home_attempts = 10;
+  SaeRig rig(true, o, exploration);
   rig.add_keyframe(0, 0);
   rig.tick();
   rig.reach();
@@ -446,5 +447,5 @@ TEST_CASE("SAE: reserve refuses bad options with the field named") {
   const Status s = m.reserve(o, g);
   REQUIRE_FALSE(s);
   CHECK(s.message().find("lighthouse_spacing_m") != std::string::npos);
-  CHECK(SaeMission::bytes_required(SaeOptions{}, g) > 0);
+  CHECK(SaeMission::bytes_required(ExplorationOptions{}, SaeOptions{}, g) > 0);
 }

@@ -162,21 +162,37 @@ TEST_CASE("sae-sim refuses bad input with a message naming what and where") {
   CHECK(r.exit_code != 0);
   CHECK(r.output.find("bad.conf:2: unknown setting 'engine.warp_drive'") != std::string::npos);
   // A file sets the mission's keys too, and names them as --set does.
-  std::ofstream(dir + "/mission.conf") << "sae.max_discovery_s = 10\nsae.beta = fast\n";
+  std::ofstream(dir + "/mission.conf") << "sae.max_discovery_s = 10\nexplore.beta = fast\n";
   r = run("--config " + dir + "/mission.conf --quiet --out " + dir);
   CHECK(r.exit_code == tools::kExitBadInput);
-  CHECK(r.output.find("mission.conf:2") != std::string::npos);
-  CHECK(r.output.find("sae.beta") != std::string::npos);
+  CHECK(r.output.find("mission.conf:2: value 'fast' for explore.beta is not a finite number") !=
+        std::string::npos);
   // A value the options refuse is named by the key as typed and where, before the struct field
   // the validation reports (beta_m_per_rad).
-  r = run("--set sae.beta=-1 --duration-s 1 --quiet --out " + dir);
+  r = run("--set explore.beta=-1 --duration-s 1 --quiet --out " + dir);
   CHECK(r.exit_code == tools::kExitBadInput);
-  CHECK(r.output.find("--set sae.beta=-1: ") != std::string::npos);
+  CHECK(r.output.find("--set explore.beta=-1: ") != std::string::npos);
   CHECK(r.output.find("beta_m_per_rad = -1 m/rad") != std::string::npos);
-  std::ofstream(dir + "/refused.conf") << "map.width_m = 30\nsae.beta = -2\n";
+  std::ofstream(dir + "/refused.conf") << "map.width_m = 30\nexplore.beta = -2\n";
   r = run("--config " + dir + "/refused.conf --duration-s 1 --quiet --out " + dir);
   CHECK(r.exit_code == tools::kExitBadInput);
-  CHECK(r.output.find("refused.conf:2: sae.beta = -2: ") != std::string::npos);
+  CHECK(r.output.find("refused.conf:2: explore.beta = -2: ") != std::string::npos);
+  // SAE's beta moved to explore.beta, which FE reads as well: the old key says where it went.
+  r = run("--set sae.beta=0.7 --duration-s 1 --quiet --out " + dir);
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find("--set sae.beta=0.7: setting 'sae.beta' is now 'explore.beta'") !=
+        std::string::npos);
+  // Valid alone, meaningless together across modules: no keyframe scores above the extractor's
+  // cap, so no lighthouse could be made.
+  r = run("--set sae.view_score_threshold=600 --duration-s 1 --quiet --out " + dir);
+  CHECK(r.exit_code == tools::kExitBadInput);
+  CHECK(r.output.find("--set sae.view_score_threshold=600: sae.view_score_threshold = 600 "
+                      "features is not below visual.max_features = 500") != std::string::npos);
+  r =
+      run("--set sae.view_score_threshold=600 --set visual.max_features=800 --duration-s 1 "
+          "--quiet --out " +
+          dir);
+  CHECK(r.exit_code == 0);
   // Two settings each valid alone that meet wrongly: both named, with where each was set.
   r =
       run("--set map.log_odds_max=0.5 --set map.occupied_threshold=0.6 --duration-s 1 --quiet "
@@ -410,4 +426,36 @@ TEST_CASE("sae-sim --load-map refuses a map of another world or settings (exit 2
   r = test::run_tool(sim + "--generate 2 --seed 5 --load-map " + dir + "/home2.saemap --out " +
                      dir + "/ok");
   CHECK(r.exit_code == tools::kExitOk);
+}
+
+TEST_CASE("sae-sim --list-settings prints a file that --config reads back unchanged") {
+  const std::string dir = test::temporary_dir("sae-sim-list-settings");
+  const Result defaults = run("--list-settings");
+  REQUIRE(defaults.exit_code == 0);
+  // Every kind of key is in it, FE's and the shared exploration's among them (issue 19).
+  for (const char* line : {"map.resolution_m = 0.05  # m\n", "keyframe.capacity = 6144  #",
+                           "visual.enabled = true\n", "explore.beta = 0.5  # m/rad\n",
+                           "fe.initial_look_around = true\n", "sae.T0_s = 120  # s\n"})
+    CHECK(defaults.output.find(line) != std::string::npos);
+  std::ofstream(dir + "/defaults.conf") << defaults.output;
+  const Result again = run("--config " + dir + "/defaults.conf --list-settings");
+  REQUIRE(again.exit_code == 0);
+  CHECK(again.output == defaults.output);
+
+  // Changed values through --set, printed, read back by --config: the same text again, and only
+  // the lines that were set differ from the defaults.
+  const Result changed =
+      run("--set explore.beta=0.3333333333333333 --set keyframe.capacity=4096 --set "
+          "slam.scan_match_edges=true --set sae.lighthouse_turns=2 --list-settings");
+  REQUIRE(changed.exit_code == 0);
+  CHECK(changed.output.find("explore.beta = 0.3333333333333333  # m/rad\n") != std::string::npos);
+  std::ofstream(dir + "/changed.conf") << changed.output;
+  const Result changed_again = run("--config " + dir + "/changed.conf --list-settings");
+  REQUIRE(changed_again.exit_code == 0);
+  CHECK(changed_again.output == changed.output);
+  std::istringstream a(defaults.output), b(changed.output);
+  std::string line_a, line_b;
+  int differing = 0;
+  while (std::getline(a, line_a) && std::getline(b, line_b)) differing += line_a != line_b;
+  CHECK(differing == 4);
 }

@@ -59,6 +59,10 @@ struct SaeRig {
     o.gamma = 1.5;
     o.max_keyframes = 256;
     o.uncertainty_threshold_m2 = 0.25;
+    return o;
+  }
+  static fsm::ExplorationOptions test_exploration() {
+    fsm::ExplorationOptions o;
     // The scripted transitions assume an evaluation ends in the tick that begins it; the first
     // (full) frontier detection of this 14 400-cell grid would otherwise take two slices
     // (test_sliced_planning covers the slices).
@@ -66,7 +70,8 @@ struct SaeRig {
     return o;
   }
 
-  explicit SaeRig(bool unknown_band = true, const fsm::SaeOptions& options = test_options()) {
+  explicit SaeRig(bool unknown_band = true, const fsm::SaeOptions& options = test_options(),
+                  const fsm::ExplorationOptions& exploration = test_exploration()) {
     algos::OccupancyOptions go;
     go.resolution_m = 0.05;
     if (!geometry.reserve(go, 120, 120, Point2{-3.0, -3.0})) throw 1;
@@ -78,7 +83,7 @@ struct SaeRig {
         snap.grid.set_log_odds({x, y}, wall ? 2.0f : -2.0f);
       }
     if (unknown_band) set_band_unknown(true);
-    if (!mission.reserve(options, geometry)) throw 3;
+    if (!mission.reserve(exploration, options, geometry)) throw 3;
   }
   // Cells with x > 1.5 m (inside the walls) unknown, or all free.
   void set_band_unknown(bool unknown) {

@@ -232,4 +232,13 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
   return health;
 }
 
+void DeadReckoningOptions::declare_settings(SettingsScope scope) {
+  scope.real("wheel_base_m", wheel_base_m, "m");
+  scope.real("max_gyro_step_rad_s", max_gyro_step_rad_s, "rad/s");
+  scope.count("max_gyro_spike_samples", max_gyro_spike_samples, "samples");
+  scope.real("wheel_slip_turn_rad", wheel_slip_turn_rad, "rad");
+  scope.count("wheel_slip_updates", wheel_slip_updates, "updates");
+  scope.real("gyro_calibration_s", gyro_calibration_s, "s");
+}
+
 }  // namespace sae::algos

@@ -9,6 +9,7 @@
 #include "algos/estimation/odometry_calibrator.hpp"
 #include "hal/base_drive.hpp"
 #include "hal/core/pose2.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 #include "hal/imu.hpp"
 
@@ -51,6 +52,8 @@ struct DeadReckoningOptions {
   double stationary_min_s = 0.5;
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 enum class DeadReckoningHealth { ok, encoder_fault, gyro_fault };

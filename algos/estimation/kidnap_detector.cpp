@@ -47,4 +47,13 @@ bool KidnapDetector::update(std::size_t judged, std::size_t contradicting) {
   return true;
 }
 
+void KidnapDetectorOptions::declare_settings(SettingsScope scope) {
+  scope.flag("enabled", enabled);
+  scope.count("min_judged_beams", min_judged_beams, "beams");
+  scope.real("contradicting_fraction", contradicting_fraction, "fraction");
+  scope.real("agreeing_fraction", agreeing_fraction, "fraction");
+  scope.count("agreeing_scans", agreeing_scans, "scans");
+  scope.count("breaking_scans", breaking_scans, "scans");
+}
+
 }  // namespace sae::algos

@@ -8,6 +8,7 @@
 // one kidnap counts once.
 #include <cstddef>
 
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::algos {
@@ -25,6 +26,8 @@ struct KidnapDetectorOptions {
   std::size_t breaking_scans = 1;
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 class KidnapDetector {

@@ -1,3 +1,7 @@
+// Online odometry calibration: each keyframe's scan matched to an earlier one by point-to-line
+// ICP in slices, the match's degeneracy test, and the filter that estimates the wheel scales,
+// track width and gyro scale from the matches. Over 600 lines on purpose: every part is a member
+// of the one OdometryCalibrator and shares its reserved scan slots and match state.
 #include "algos/estimation/odometry_calibrator.hpp"
 
 #include <cmath>
@@ -618,5 +622,40 @@ double OdometryCalibrator::distance_scale_sigma() const {
 }
 double OdometryCalibrator::gyro_scale_sigma() const { return std::sqrt(gyro_p_) / gyro_c_; }
 double OdometryCalibrator::wheel_difference_sigma() const { return std::sqrt(wheel_p_[2]); }
+
+void OdometryCalibrationOptions::declare_settings(SettingsScope scope) {
+  scope.flag("enabled", enabled);
+  scope.flag("apply_gyro_scale", apply_gyro_scale);
+  scope.count("max_reference_back", max_reference_back, "keyframes");
+  scope.real("max_reference_turn_rad", max_reference_turn_rad, "rad");
+  scope.real("max_reference_distance_m", max_reference_distance_m, "m");
+  scope.count("icp_iterations", icp_iterations, "iterations");
+  scope.count("iterations_per_tick", iterations_per_tick, "ICP iterations per tick");
+  scope.real("max_correspondence_m", max_correspondence_m, "m");
+  scope.real("min_correspondence_m", min_correspondence_m, "m");
+  scope.count("search_beams", search_beams, "beams");
+  scope.count("normal_beams", normal_beams, "beams");
+  scope.real("max_normal_spread", max_normal_spread, "");
+  scope.real("point_sigma_quadratic_per_m", point_sigma_quadratic_per_m, "m per m^2");
+  scope.real("max_range_m", max_range_m, "m");
+  scope.real("normal_gap_m", normal_gap_m, "m");
+  scope.count("min_inliers", min_inliers, "points");
+  scope.real("point_sigma_m", point_sigma_m, "m");
+  scope.real("max_residual_rms_sigmas", max_residual_rms_sigmas, "sigmas");
+  scope.real("min_direction_share", min_direction_share, "fraction");
+  scope.real("min_interval_distance_m", min_interval_distance_m, "m");
+  scope.real("min_interval_turn_rad", min_interval_turn_rad, "rad");
+  scope.real("measurement_inflation", measurement_inflation, "factor");
+  scope.real("gyro_turn_sigma_rad", gyro_turn_sigma_rad, "rad");
+  scope.real("wheel_slip_sigma_m_per_sqrt_m", wheel_slip_sigma_m_per_sqrt_m, "m per sqrt(m)");
+  scope.real("prior_scale_sigma", prior_scale_sigma, "fraction");
+  scope.real("prior_track_width_sigma", prior_track_width_sigma, "fraction");
+  scope.real("outlier_gate_sigma", outlier_gate_sigma, "sigmas");
+  scope.real("apply_sigma", apply_sigma, "fraction");
+  scope.real("converged_sigma", converged_sigma, "fraction");
+  scope.real("constraint_max_correction_m", constraint_max_correction_m, "m");
+  scope.real("constraint_max_correction_rad", constraint_max_correction_rad, "rad");
+  scope.real("constraint_degenerate_sigma_m", constraint_degenerate_sigma_m, "m");
+}
 
 }  // namespace sae::algos

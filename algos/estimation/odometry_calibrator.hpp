@@ -24,6 +24,7 @@
 
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/pose2.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::algos {
@@ -83,6 +84,8 @@ struct OdometryCalibrationOptions {
   double constraint_degenerate_sigma_m = 1.0;  // m
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 // A scan match between two keyframes for the pose graph: the pose of keyframe `current` in the

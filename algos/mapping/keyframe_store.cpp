@@ -94,4 +94,14 @@ bool GridRebuilder::step(OccupancyGrid& target, const KeyframeStore& keyframes,
   return !active_;
 }
 
+void KeyframePolicyOptions::declare_settings(SettingsScope scope) {
+  scope.real("distance_m", distance_m, "m");
+  scope.real("angle_rad", angle_rad, "rad");
+  scope.real("max_interval_s", max_interval_s, "s");
+}
+
+void KeyframeStoreOptions::declare_settings(SettingsScope scope) {
+  scope.count("capacity", capacity, "keyframes");
+}
+
 }  // namespace sae::algos

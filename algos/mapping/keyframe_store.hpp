@@ -9,6 +9,7 @@
 #include "algos/mapping/scan.hpp"
 #include "hal/clock.hpp"
 #include "hal/core/fixed_vector.hpp"
+#include "hal/core/settings_registry.hpp"
 
 namespace sae::algos {
 
@@ -18,12 +19,16 @@ struct KeyframePolicyOptions {
   double max_interval_s = 0.0;  // 0: no time-based keyframes
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 struct KeyframeStoreOptions {
   std::size_t capacity = 8192;  // keyframes
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 // The mission phase a keyframe was taken in (Keyframe::phase, saved with the map): exploration's

@@ -97,4 +97,16 @@ void OccupancyGrid::copy_cells_from(const OccupancyGrid& other) {
   std::copy(other.cells_.begin(), other.cells_.end(), cells_.begin());
 }
 
+void OccupancyOptions::declare_settings(SettingsScope scope) {
+  scope.real("resolution_m", resolution_m, "m");
+  scope.real("width_m", width_m, "m");
+  scope.real("height_m", height_m, "m");
+  scope.real("log_odds_hit", log_odds_hit, "log-odds");
+  scope.real("log_odds_miss", log_odds_miss, "log-odds");
+  scope.real("log_odds_min", log_odds_min, "log-odds");
+  scope.real("log_odds_max", log_odds_max, "log-odds");
+  scope.real("free_threshold", free_threshold, "log-odds");
+  scope.real("occupied_threshold", occupied_threshold, "log-odds");
+}
+
 }  // namespace sae::algos

@@ -9,6 +9,7 @@
 
 #include "algos/mapping/grid_geometry.hpp"
 #include "hal/core/pose2.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::algos {
@@ -27,6 +28,8 @@ struct OccupancyOptions {
   double occupied_threshold = 0.30;  // log odds above this: occupied (one hit suffices)
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 class OccupancyGrid : public GridGeometry {

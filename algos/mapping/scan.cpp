@@ -160,4 +160,9 @@ std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry,
   return updated;
 }
 
+void ScanOptions::declare_settings(SettingsScope scope) {
+  scope.real("min_range_m", min_range_m, "m");
+  scope.real("max_range_m", max_range_m, "m");
+}
+
 }  // namespace sae::algos

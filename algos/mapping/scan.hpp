@@ -12,6 +12,7 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "hal/core/fixed_vector.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/depth_sensor.hpp"
 
 namespace sae::algos {
@@ -24,6 +25,8 @@ struct ScanOptions {
   int no_return_neighbours = 3;   // beams each side whose returns bound that clearing
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 // Bearings of the beams (one per image column) and the sensor's mount. Computed once at start-up.

@@ -52,4 +52,9 @@ ScanAgreement scan_agreement(const OccupancyGrid& grid, const ScanGeometry& geom
   return out;
 }
 
+void ScanAgreementOptions::declare_settings(SettingsScope scope) {
+  scope.count("tolerance_cells", tolerance_cells, "cells");
+  scope.real("confident_free_log_odds", confident_free_log_odds, "log-odds");
+}
+
 }  // namespace sae::algos

@@ -12,6 +12,7 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
 #include "hal/core/pose2.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::algos {
@@ -21,6 +22,8 @@ struct ScanAgreementOptions {
   double confident_free_log_odds = -2.0;  // at or below: confidently free (5 clear passes)
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 struct ScanAgreement {

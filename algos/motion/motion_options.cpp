@@ -81,4 +81,10 @@ Status MotionOptions::validate() const {
   return r.status();
 }
 
+void MotionOptions::declare_settings(SettingsScope scope) {
+  scope.real("safety_margin_m", safety_margin_m, "m");
+  scope.real("unobserved_margin_m", unobserved_margin_m, "m");
+  scope.real("lookahead_m", lookahead_m, "m");
+}
+
 }  // namespace sae::algos

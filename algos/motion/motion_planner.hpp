@@ -24,6 +24,7 @@
 #include "hal/clock.hpp"
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/pose2.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::algos {
@@ -119,6 +120,8 @@ struct MotionOptions {
   double yaw_jump_rad = 0.30;
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 // The input of one control tick.

@@ -515,4 +515,8 @@ bool FeatureExtractor::extract_level(KeyframeFeatures& out) {
   return next_level_ >= levels_;
 }
 
+void FeatureExtractorOptions::declare_settings(SettingsScope scope) {
+  scope.integer("max_features", max_features, "features");
+}
+
 }  // namespace sae::algos

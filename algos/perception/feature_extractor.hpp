@@ -22,6 +22,7 @@
 
 #include "algos/perception/keyframe_features.hpp"
 #include "hal/core/fixed_vector.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::algos {
@@ -36,6 +37,8 @@ struct FeatureExtractorOptions {
   int min_contrast_dn = 16;    // images with max - min below this are rejected as flat
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 class FeatureExtractor {

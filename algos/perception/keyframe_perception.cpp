@@ -106,4 +106,9 @@ std::uint64_t KeyframePerception::max_step_work_units() const {
                    options_.stereo_features_per_step * stereo_.work_units_per_feature()});
 }
 
+void KeyframePerceptionOptions::declare_settings(SettingsScope scope) {
+  features.declare_settings(scope);
+  scope.count("stereo_features_per_step", stereo_features_per_step, "features");
+}
+
 }  // namespace sae::algos

@@ -6,6 +6,7 @@
 #include "algos/perception/feature_extractor.hpp"
 #include "algos/perception/keyframe_features.hpp"
 #include "algos/perception/stereo_matcher.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 #include "hal/stereo_camera.hpp"
 
@@ -20,6 +21,8 @@ struct KeyframePerceptionOptions {
   std::size_t stereo_features_per_step = 128;
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 class KeyframePerception {

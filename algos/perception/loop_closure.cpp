@@ -520,4 +520,10 @@ RelocalisationResult Relocaliser::relocalise_listed(const KeyframeFeatures& curr
   return result;
 }
 
+void LoopCandidateOptions::declare_settings(SettingsScope scope) {
+  scope.real("gate_chi2", gate_chi2, "chi2");
+  scope.count("max_appearance_checks", max_appearance_checks, "checks");
+  scope.count("min_matches", min_matches, "matches");
+}
+
 }  // namespace sae::algos

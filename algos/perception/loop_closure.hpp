@@ -22,6 +22,7 @@
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/pose2.hpp"
 #include "hal/core/random.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::algos {
@@ -142,6 +143,8 @@ struct LoopCandidateOptions {
   std::size_t max_candidates = 4;
 
   Status validate() const;
+  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  void declare_settings(SettingsScope scope);
 };
 
 struct LoopCandidate {

@@ -1,3 +1,7 @@
+// Wavefront frontier detection: the full detection in slices, the incremental update of the
+// frontiers inside a changed box, and the frontier clustering both share. Over 600 lines on
+// purpose: the two detections must agree cell for cell (tests compare them), so they share one
+// file's helpers and the detector's reserved queues.
 #include "algos/planning/frontier_detector.hpp"
 
 #include <algorithm>

@@ -12,6 +12,7 @@
 
 #include "algos/slam/optimizer.hpp"
 #include "hal/core/input_file.hpp"
+#include "hal/core/number_text.hpp"
 
 namespace sae::algos::slam {
 
@@ -66,18 +67,18 @@ class LineError {
   std::size_t line_;
 };
 
-bool parse_double(const std::string& token, double* value) {
-  errno = 0;
-  char* end = nullptr;
-  *value = std::strtod(token.c_str(), &end);
-  return end != token.c_str() && *end == '\0';
+// "inf" or "nan" (any case, any sign): a number, but not a finite one.
+bool names_non_finite(const std::string& token) {
+  std::string lower;
+  for (const char ch : token) lower += static_cast<char>(ch >= 'A' && ch <= 'Z' ? ch + 32 : ch);
+  return lower.find("inf") != std::string::npos || lower.find("nan") != std::string::npos;
 }
 
 bool parse_id(const std::string& token, long long* value) {
-  errno = 0;
-  char* end = nullptr;
-  *value = std::strtoll(token.c_str(), &end, 10);
-  return end != token.c_str() && *end == '\0' && errno == 0;
+  std::int64_t v = 0;
+  if (!parse_integer(token, v)) return false;
+  *value = v;
+  return true;
 }
 
 }  // namespace
@@ -130,11 +131,9 @@ Status read_graph_text(const std::string& text, const std::string& name, GraphFi
     double values[9] = {};
     for (std::size_t t = first_number; t < expected; ++t) {
       double& v = values[t - first_number];
-      if (!parse_double(tokens[t], &v)) {
-        return error(tag + ": field " + std::to_string(t) + " '" + tokens[t] + "' is not a number");
-      }
-      if (!std::isfinite(v)) {
-        return error(tag + ": field " + std::to_string(t) + " '" + tokens[t] + "' is not finite");
+      if (!parse_real(tokens[t], v)) {
+        return error(tag + ": field " + std::to_string(t) + " '" + tokens[t] +
+                     (names_non_finite(tokens[t]) ? "' is not finite" : "' is not a number"));
       }
     }
     // Legal numbers, absurd as poses: the shared 2D graphs stay within 900 m and 5 rad; 1e6 m

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "hal/core/number_text.hpp"
+
 namespace sae::files {
 
 const JsonValue* JsonValue::find(const std::string& key) const {
@@ -129,11 +131,8 @@ class JsonParser {
       if (!digits()) return fail_bool("malformed number: exponent digits expected");
     }
     const std::string token = text_.substr(start, pos_ - start);
-    errno = 0;
-    char* end = nullptr;
-    const double v = std::strtod(token.c_str(), &end);
-    if (end != token.c_str() + token.size() || !std::isfinite(v))
-      return fail_bool("number '" + token + "' is out of range");
+    double v = 0.0;
+    if (!parse_real(token, v)) return fail_bool("number '" + token + "' is out of range");
     out.type_ = JsonValue::Type::number;
     out.number_ = v;
     return true;

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "hal/core/input_file.hpp"
+#include "hal/core/number_text.hpp"
 
 namespace sae::qcs605 {
 
@@ -119,32 +120,11 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-bool parse_real(const std::string& text, double& out) {
-  if (text.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  out = std::strtod(text.c_str(), &end);
-  return *end == '\0' && errno == 0 && std::isfinite(out);
-}
-
 bool parse_count(const std::string& text, std::uint64_t& out) {
-  if (text.empty() || text[0] == '-' || text[0] == '+') return false;
-  char* end = nullptr;
-  errno = 0;
-  out = std::strtoull(text.c_str(), &end, 10);
-  return *end == '\0' && errno == 0 && out <= 0x7fffffffu;
-}
-
-std::string format_real(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.17g", v);
-  // %.17g prints 0.1 as 0.10000000000000001; take the shortest form that reads back exactly.
-  for (int precision = 1; precision < 17; ++precision) {
-    char shorter[32];
-    std::snprintf(shorter, sizeof shorter, "%.*g", precision, v);
-    if (std::strtod(shorter, nullptr) == v) return shorter;
-  }
-  return buffer;
+  std::size_t v = 0;
+  if (!sae::parse_count(text, v) || v > 0x7fffffffu) return false;
+  out = v;
+  return true;
 }
 
 }  // namespace

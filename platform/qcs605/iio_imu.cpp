@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "hal/core/number_text.hpp"
+
 namespace sae::qcs605 {
 
 namespace {
@@ -105,10 +107,7 @@ Status IioImu::read_number(const std::string& name, double& value) {
   Status s = read_attribute(name, text);
   if (!s) return s;
   text = trimmed(text);
-  char* end = nullptr;
-  value = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0' || !std::isfinite(value))
-    return Status::error(name + " holds '" + text + "', not a number");
+  if (!parse_real(text, value)) return Status::error(name + " holds '" + text + "', not a number");
   return Status::ok();
 }
 
@@ -147,10 +146,11 @@ Status IioImu::open(const IioImuOptions& options) {
     if (!s) return fail(s.message());
     s = read_attribute("scan_elements/in_" + channel + "_index", text);
     if (!s) return fail(s.message());
-    char* end = nullptr;
     text = trimmed(text);
-    c.index = static_cast<int>(std::strtol(text.c_str(), &end, 10));
-    if (text.empty() || *end != '\0')
+    std::int64_t index = -1;
+    const bool is_index = parse_integer(text, index, 0, 1023);
+    c.index = static_cast<int>(index);
+    if (!is_index)
       return fail("scan_elements/in_" + channel + "_index holds '" + text + "', not an index");
   }
   std::string missing;

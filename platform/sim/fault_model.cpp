@@ -1,9 +1,7 @@
 #include "platform/sim/fault_model.hpp"
 
-#include <cerrno>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
+#include <string>
 
 namespace sae::sim {
 
@@ -14,53 +12,14 @@ void require_window(ValidationReport& report, const char* field, const TimeWindo
                  std::string("faults.") + field + " window must be finite (s)");
 }
 
-// The fault keys: a name and where its double lives.
-struct FaultKey {
-  const char* name;
-  double* (*field)(FaultOptions&);
-};
-
-// clang-format off
-#define SAE_FAULT_WINDOW(member) \
-  FaultKey{#member ".start_s", [](FaultOptions& o) { return &o.member.start_s; }}, \
-  FaultKey{#member ".end_s", [](FaultOptions& o) { return &o.member.end_s; }}
-#define SAE_FAULT_VALUE(member) FaultKey{#member, [](FaultOptions& o) { return &o.member; }}
-// clang-format on
-
-const FaultKey kFaultKeys[] = {
-    SAE_FAULT_WINDOW(depth_blackout),
-    SAE_FAULT_WINDOW(depth_fault),
-    SAE_FAULT_VALUE(depth_dropout_probability),
-    SAE_FAULT_WINDOW(depth_max_range),
-    SAE_FAULT_VALUE(depth_max_range_probability),
-    SAE_FAULT_WINDOW(odometry_fault),
-    SAE_FAULT_WINDOW(wheel_slip),
-    SAE_FAULT_VALUE(wheel_slip_region.min_x_m),
-    SAE_FAULT_VALUE(wheel_slip_region.min_y_m),
-    SAE_FAULT_VALUE(wheel_slip_region.max_x_m),
-    SAE_FAULT_VALUE(wheel_slip_region.max_y_m),
-    SAE_FAULT_VALUE(wheel_slip_factor),
-    SAE_FAULT_WINDOW(stereo_fault),
-    SAE_FAULT_VALUE(stereo_drop_probability),
-    SAE_FAULT_WINDOW(imu_dropout),
-    SAE_FAULT_WINDOW(gyro_stuck),
-    SAE_FAULT_VALUE(imu_spike_probability),
-    SAE_FAULT_VALUE(imu_spike_rad_s),
-    SAE_FAULT_WINDOW(imu_saturation),
-    SAE_FAULT_VALUE(kidnap_at_s),
-    SAE_FAULT_VALUE(kidnap_distance_m),
-    SAE_FAULT_WINDOW(clock_jump),
-    SAE_FAULT_VALUE(clock_jump_every_s),
-    SAE_FAULT_VALUE(clock_jump_s),
-};
-#undef SAE_FAULT_WINDOW
-#undef SAE_FAULT_VALUE
-
-std::string number_text(double v) {
-  char buffer[40];
-  std::snprintf(buffer, sizeof buffer, "%.17g", v);
-  return buffer;
+void declare_window(SettingsScope scope, const char* name, TimeWindow& window) {
+  const std::string start = std::string(name) + ".start_s";
+  const std::string end = std::string(name) + ".end_s";
+  scope.real(start.c_str(), window.start_s, "s");
+  scope.real(end.c_str(), window.end_s, "s");
 }
+
+const char* const kWheelNames[] = {"left", "right"};
 
 }  // namespace
 
@@ -122,42 +81,46 @@ hal::TimeNs FaultModel::clock_target(hal::TimeNs now_ns, hal::TimeNs deadline_ns
   return target;
 }
 
+void FaultOptions::declare_settings(SettingsScope scope) {
+  declare_window(scope, "depth_blackout", depth_blackout);
+  declare_window(scope, "depth_fault", depth_fault);
+  scope.real("depth_dropout_probability", depth_dropout_probability, "probability");
+  declare_window(scope, "depth_max_range", depth_max_range);
+  scope.real("depth_max_range_probability", depth_max_range_probability, "probability");
+  declare_window(scope, "odometry_fault", odometry_fault);
+  declare_window(scope, "wheel_slip", wheel_slip);
+  scope.real("wheel_slip_region.min_x_m", wheel_slip_region.min_x_m, "m");
+  scope.real("wheel_slip_region.min_y_m", wheel_slip_region.min_y_m, "m");
+  scope.real("wheel_slip_region.max_x_m", wheel_slip_region.max_x_m, "m");
+  scope.real("wheel_slip_region.max_y_m", wheel_slip_region.max_y_m, "m");
+  scope.real("wheel_slip_factor", wheel_slip_factor, "factor");
+  scope.choice("wheel_slip_wheel", wheel_slip_wheel, kWheelNames, 2);
+  declare_window(scope, "stereo_fault", stereo_fault);
+  scope.real("stereo_drop_probability", stereo_drop_probability, "probability");
+  declare_window(scope, "imu_dropout", imu_dropout);
+  declare_window(scope, "gyro_stuck", gyro_stuck);
+  scope.real("imu_spike_probability", imu_spike_probability, "probability");
+  scope.real("imu_spike_rad_s", imu_spike_rad_s, "rad/s");
+  declare_window(scope, "imu_saturation", imu_saturation);
+  scope.real("kidnap_at_s", kidnap_at_s, "s");
+  scope.real("kidnap_distance_m", kidnap_distance_m, "m");
+  declare_window(scope, "clock_jump", clock_jump);
+  scope.real("clock_jump_every_s", clock_jump_every_s, "s");
+  scope.real("clock_jump_s", clock_jump_s, "s");
+}
+
 Status apply_fault_setting(const std::string& key, const std::string& value, FaultOptions& options,
                            const std::string& where) {
-  if (key == "wheel_slip_wheel") {
-    if (value == "0" || value == "left")
-      options.wheel_slip_wheel = 0;
-    else if (value == "1" || value == "right")
-      options.wheel_slip_wheel = 1;
-    else
-      return Status::error(where + ": value '" + value +
-                           "' for sim.faults.wheel_slip_wheel is not left, right, 0 or 1");
-    return Status::ok();
-  }
-  for (const FaultKey& k : kFaultKeys) {
-    if (key != k.name) continue;
-    const char* begin = value.c_str();
-    char* end = nullptr;
-    errno = 0;
-    const double v = std::strtod(begin, &end);
-    if (value.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
-      return Status::error(where + ": value '" + value + "' for sim.faults." + key +
-                           " is not a finite number");
-    *k.field(options) = v;
-    return Status::ok();
-  }
-  return Status::error(where + ": unknown key sim.faults." + key +
-                       " (sae-sim --list-settings lists every key)");
+  SettingsRegistry registry;
+  options.declare_settings(registry.root().scope("sim").scope("faults"));
+  return registry.apply("sim.faults." + key, value, where);
 }
 
 std::string fault_setting_keys(const FaultOptions& options) {
   FaultOptions copy = options;
-  std::string out;
-  for (const FaultKey& k : kFaultKeys)
-    out += std::string("sim.faults.") + k.name + " = " + number_text(*k.field(copy)) + "\n";
-  out += std::string("sim.faults.wheel_slip_wheel = ") +
-         (options.wheel_slip_wheel == 0 ? "left" : "right") + "\n";
-  return out;
+  SettingsRegistry registry;
+  copy.declare_settings(registry.root().scope("sim").scope("faults"));
+  return registry.text();
 }
 
 }  // namespace sae::sim

@@ -10,6 +10,7 @@
 
 #include "hal/clock.hpp"
 #include "hal/core/random.hpp"
+#include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::sim {
@@ -49,7 +50,7 @@ struct FaultOptions {
   TimeWindow wheel_slip;
   RegionBox wheel_slip_region;
   double wheel_slip_factor = 2.0;
-  int wheel_slip_wheel = 0;  // 0 left, 1 right
+  std::int32_t wheel_slip_wheel = 0;  // 0 left, 1 right
   // Stereo camera.
   TimeWindow stereo_fault;               // StereoCamera::read() returns fault (a blackout)
   double stereo_drop_probability = 0.0;  // per due capture: the frame is lost (no_new_data)
@@ -71,6 +72,8 @@ struct FaultOptions {
   double clock_jump_s = 0.5;
 
   Status validate() const;
+  // The sim.faults.* keys (windows as NAME.start_s and NAME.end_s).
+  void declare_settings(SettingsScope scope);
 };
 
 // What was injected, counted by the device models.

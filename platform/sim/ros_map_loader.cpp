@@ -11,6 +11,7 @@
 #include <string>
 
 #include "hal/core/input_file.hpp"
+#include "hal/core/number_text.hpp"
 #include "platform/sim/world.hpp"
 #include "platform/sim/world_loader_support.hpp"
 
@@ -36,14 +37,7 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-bool parse_double(const std::string& text, double& value) {
-  const std::string t = trim(text);
-  if (t.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  value = std::strtod(t.c_str(), &end);
-  return errno == 0 && end == t.c_str() + t.size() && std::isfinite(value);
-}
+bool parse_double(const std::string& text, double& value) { return parse_real(trim(text), value); }
 
 struct YamlEntry {
   std::string value;

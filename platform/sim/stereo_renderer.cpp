@@ -1,3 +1,6 @@
+// The simulated stereo camera's images: the world's wall and furniture heights, the texture class
+// of each wall face, a ray cast per image column, and each eye's image with noise and
+// auto-exposure. Just over 600 lines: one renderer, whose parts all work on its reserved layers.
 #include "platform/sim/stereo_renderer.hpp"
 
 #include <algorithm>

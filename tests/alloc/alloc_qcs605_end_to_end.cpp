@@ -40,9 +40,10 @@ struct FeRig {
   fsm::FeMission mission;
   explicit FeRig(const test::SimulatedBoard& simulated) {
     REQUIRE(geometry.reserve(options.map));
-    fsm::FeMissionOptions fe_options;
-    fe_options.explorer.costmap.footprint_radius_m = simulated.board.base.limits.footprint_radius_m;
-    REQUIRE(mission.reserve(fe_options, geometry));
+    fsm::ExplorationOptions exploration;
+    exploration.explorer.costmap.footprint_radius_m =
+        simulated.board.base.limits.footprint_radius_m;
+    REQUIRE(mission.reserve(exploration, fsm::FeMissionOptions{}, geometry));
   }
 };
 }  // namespace
@@ -120,7 +121,7 @@ TEST_CASE("zero heap allocations per tick on the QCS605 backend while sae-run re
   REQUIRE(engine.configure(options));
   REQUIRE(recording.open(
       test::temporary_dir("alloc-qcs605-recording") + "/run.log",
-      tools::device_log_metadata(options, "fe", fsm::SaeOptions{}, simulated.board, 65.0)));
+      tools::device_log_metadata(options, "fe", fsm::MissionOptions{}, simulated.board, 65.0)));
   engine.start();
   hal::Clock& clock = backend.clock();
   std::uint64_t allocations = 0;

@@ -55,11 +55,12 @@ TEST_CASE("SaeMission::tick does not allocate after reserve") {
   o.T0_s = 30.0;
   o.max_keyframes = 256;
   o.max_discovery_s = 150.0;  // discovery ends on time (the scripted map never changes)
-  o.goal_loop.unreachable_evaluations_to_end = 1000;
+  ExplorationOptions exploration;
+  exploration.goal_loop.unreachable_evaluations_to_end = 1000;
   SaeMission mission;
-  REQUIRE(mission.reserve(o, geometry));
+  REQUIRE(mission.reserve(exploration, o, geometry));
   QuietPort port;
-  port.last.reserve(o.explorer.max_path_points);
+  port.last.reserve(exploration.explorer.max_path_points);
   MissionInput input;
   Pose2 pose;
   std::uint32_t id = 0;
@@ -128,11 +129,11 @@ TEST_CASE("FeMission::tick does not allocate after reserve, through every state"
     snap.changed = algos::CellBox{0, 0, kWidth - 1, kHeight - 1};
   };
   fill(true);
-  FeMissionOptions o;
+  const ExplorationOptions exploration;
   FeMission mission;
-  REQUIRE(mission.reserve(o, geometry));
+  REQUIRE(mission.reserve(exploration, FeMissionOptions{}, geometry));
   QuietPort port;
-  port.last.reserve(o.explorer.max_path_points);
+  port.last.reserve(exploration.explorer.max_path_points);
   MissionInput input;
   Pose2 pose;
   double t_s = 0.0;

@@ -128,9 +128,8 @@ int run_mission(int argc, char** argv) {
   // are in peak memory (process RSS) only.
   std::uint64_t engine_heap_bytes = 0;
   const engine::AllocationScope mission_scope;
-  fsm::SaeOptions sae_options;
-  sae_options.max_discovery_s = std::min(sae_options.max_discovery_s, duration_s);
-  if (s = tools::reserve_exploration_mission(strategy, options.map, sae_options,
+  const fsm::MissionOptions mission_options;
+  if (s = tools::reserve_exploration_mission(strategy, options.map, mission_options,
                                              sim_options.robot.footprint_radius_m, duration_s, sae,
                                              fe, mission);
       !s) {

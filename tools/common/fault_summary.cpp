@@ -2,24 +2,6 @@
 
 namespace sae::tools {
 
-Status take_fault_settings(std::vector<std::string>& settings, sim::FaultOptions& faults) {
-  static const std::string prefix = "sim.faults.";
-  std::vector<std::string> rest;
-  for (const std::string& kv : settings) {
-    if (kv.rfind(prefix, 0) != 0) {
-      rest.push_back(kv);
-      continue;
-    }
-    const auto eq = kv.find('=');
-    if (eq == std::string::npos) return Status::error("--set " + kv + ": expected KEY=VALUE");
-    const Status s = sim::apply_fault_setting(kv.substr(prefix.size(), eq - prefix.size()),
-                                              kv.substr(eq + 1), faults, "--set " + kv);
-    if (!s) return s;
-  }
-  settings = rest;
-  return faults.validate();
-}
-
 void write_fault_summary(JsonWriter& json, const sim::SimBackend& sim,
                          const engine::Engine& engine) {
   const sim::FaultCounters& f = sim.fault_counters();

@@ -2,7 +2,8 @@
 
 #include <fstream>
 
-#include "fsm/sae_options.hpp"
+#include "engine/run_settings.hpp"
+#include "fsm/mission_options.hpp"
 #include "hal/core/input_file.hpp"
 #include "tools/common/settings.hpp"
 
@@ -24,7 +25,10 @@ Status apply_lines(const std::string& text, const std::string& where, Apply appl
   for (int line = 1; start < text.size(); ++line) {
     std::size_t end = text.find('\n', start);
     if (end == std::string::npos) end = text.size();
-    const std::string content = trim(text.substr(start, end - start));
+    std::string content = text.substr(start, end - start);
+    const auto hash = content.find('#');  // the unit comments of SettingsRegistry::text()
+    if (hash != std::string::npos) content.resize(hash);
+    content = trim(content);
     start = end + 1;
     if (content.empty()) continue;
     const auto eq = content.find('=');
@@ -51,25 +55,24 @@ Status configure_from_log(const replay::LogReader& log, const std::string& path,
                           const std::vector<std::string>& settings, engine::EngineOptions& options,
                           ReplayMission& mission) {
   const replay::LogMetadata& meta = log.metadata();
-  Status s = apply_lines(meta.config.engine_config, path + ": config record",
-                         [&](const std::string& k, const std::string& v, const std::string& at) {
-                           return engine::apply_config_value(k, v, options, at);
-                         });
+  fsm::MissionOptions mission_options;
+  SettingsRegistry registry;
+  engine::declare_run_settings(options, mission_options, registry);
+  // A log recorded before a key was renamed names the old key.
+  registry.follow_renamed_keys();
+  const auto apply = [&registry](const std::string& k, const std::string& v,
+                                 const std::string& at) { return registry.apply(k, v, at); };
+  Status s = apply_lines(meta.config.engine_config, path + ": config record", apply);
   if (!s) return s;
-  fsm::SaeOptions sae_options;
-  if (meta.mission.strategy == "sae") {
-    s = apply_lines(meta.mission.settings, path + ": mission record",
-                    [&](const std::string& k, const std::string& v, const std::string& at) {
-                      return fsm::apply_sae_setting(k, v, sae_options, at);
-                    });
-    if (!s) return s;
-  }
+  // FE's settings were not recorded before FE had keys: those logs replay with its defaults.
+  s = apply_lines(meta.mission.settings, path + ": mission record", apply);
+  if (!s) return s;
+  SettingsRegistry typed;  // what the user types now: a renamed key is refused with its new name
+  engine::declare_run_settings(options, mission_options, typed);
   for (const std::string& kv : settings) {
     const auto eq = kv.find('=');
-    const std::string key = kv.substr(0, eq);
-    s = key.rfind("sae.", 0) == 0
-            ? fsm::apply_sae_setting(key, kv.substr(eq + 1), sae_options, "--set " + kv)
-            : engine::apply_config_value(key, kv.substr(eq + 1), options, "--set " + kv);
+    if (eq == std::string::npos) return Status::error("--set " + kv + ": expected KEY=VALUE");
+    s = typed.apply(kv.substr(0, eq), kv.substr(eq + 1), "--set " + kv);
     if (!s) return s;
   }
 
@@ -80,7 +83,7 @@ Status configure_from_log(const replay::LogReader& log, const std::string& path,
     mission.mission = &mission.route;
   } else if (meta.mission.strategy == "sae" || meta.mission.strategy == "fe") {
     // SAE's discovery cap came with its recorded settings.
-    s = reserve_exploration_mission(meta.mission.strategy, options.map, sae_options,
+    s = reserve_exploration_mission(meta.mission.strategy, options.map, mission_options,
                                     meta.mission.footprint_radius_m, meta.mission.time_limit_s,
                                     mission.sae, mission.fe, mission.mission);
   } else {

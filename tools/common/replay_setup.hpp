@@ -24,8 +24,8 @@ struct ReplayMission {
 
 // Reads the whole file into `log` (errors name the path).
 Status open_replay_log(const std::string& path, replay::LogReader& log);
-// The recorded configuration with `settings` ("KEY=VALUE", sae.* keys for SAE) applied on top,
-// and the recorded mission reserved; errors name the log's record and line, or the setting.
+// The recorded configuration with `settings` ("KEY=VALUE", any key of the run's registry) applied
+// on top, and the recorded mission reserved; errors name the log's record and line, or the setting.
 Status configure_from_log(const replay::LogReader& log, const std::string& path,
                           const std::vector<std::string>& settings, engine::EngineOptions& options,
                           ReplayMission& mission);

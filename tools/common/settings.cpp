@@ -1,22 +1,24 @@
 #include "tools/common/settings.hpp"
 
 #include "engine/exploration_mission.hpp"
+#include "engine/run_settings.hpp"
 
 namespace sae::tools {
 
 namespace {
 
-// One key, the mission's (sae.*) or the engine's: the keys run_setting_keys() lists.
-Status apply_run_setting(const std::string& key, const std::string& value, const std::string& where,
-                         engine::EngineOptions& engine, fsm::SaeOptions& sae) {
-  return key.rfind("sae.", 0) == 0 ? fsm::apply_sae_setting(key, value, sae, where)
-                                   : engine::apply_config_value(key, value, engine, where);
+Status validate_run(const engine::EngineOptions& engine, const fsm::MissionOptions& mission) {
+  Status s = engine.validate();
+  if (s) s = mission.validate();
+  if (s) s = engine::check_settings_together(engine, mission);
+  return s;
 }
 
 }  // namespace
 
 Status apply_run_settings(const std::string& config_path, const std::vector<std::string>& settings,
-                          engine::EngineOptions& engine, fsm::SaeOptions& sae) {
+                          engine::EngineOptions& engine, fsm::MissionOptions& mission,
+                          const ToolSettings& tool) {
   // What was typed, in order, so that options the validation refuses are named by the key, its
   // value and where it was set, not only by the struct field (issue 19).
   struct Applied {
@@ -24,10 +26,13 @@ Status apply_run_settings(const std::string& config_path, const std::vector<std:
   };
   std::vector<Applied> applied;
   const engine::EngineOptions engine_before = engine;
-  const fsm::SaeOptions sae_before = sae;
+  const fsm::MissionOptions mission_before = mission;
+  SettingsRegistry registry;
+  engine::declare_run_settings(engine, mission, registry);
+  if (tool.declare) tool.declare(registry.root());
   const auto apply = [&](const std::string& key, const std::string& value,
                          const std::string& where) {
-    const Status s = apply_run_setting(key, value, where, engine, sae);
+    const Status s = registry.apply(key, value, where);
     if (s) applied.push_back({key, value, where});
     return s;
   };
@@ -42,17 +47,19 @@ Status apply_run_settings(const std::string& config_path, const std::vector<std:
     const Status s = apply(kv.substr(0, eq), kv.substr(eq + 1), "--set " + kv);
     if (!s) return s;
   }
-  Status valid = engine.validate();
-  if (valid) valid = sae.validate();
+  if (tool.validate) {
+    const Status s = tool.validate();
+    if (!s) return s;
+  }
+  const Status valid = validate_run(engine, mission);
   if (valid) return valid;
   // The first setting that the options it started from refuse on its own is the one to name; a
   // refusal that no single setting makes comes from settings that meet (named together).
   for (const Applied& a : applied) {
     engine::EngineOptions one_engine = engine_before;
-    fsm::SaeOptions one_sae = sae_before;
-    apply_run_setting(a.key, a.value, a.where, one_engine, one_sae);
-    Status alone = one_engine.validate();
-    if (alone) alone = one_sae.validate();
+    fsm::MissionOptions one_mission = mission_before;
+    engine::apply_run_setting(a.key, a.value, a.where, one_engine, one_mission);
+    const Status alone = validate_run(one_engine, one_mission);
     // "--set KEY=VALUE" already says what was typed; a file's line is named with it.
     if (!alone)
       return alone.with_context(
@@ -66,16 +73,22 @@ Status apply_run_settings(const std::string& config_path, const std::vector<std:
                             " together");
 }
 
-std::string run_setting_keys(const engine::EngineOptions& engine, const fsm::SaeOptions& sae) {
-  return engine::config_keys(engine) + fsm::sae_setting_keys(sae);
+std::string run_setting_keys(const engine::EngineOptions& engine,
+                             const fsm::MissionOptions& mission, const ToolSettings& tool) {
+  engine::EngineOptions engine_copy = engine;
+  fsm::MissionOptions mission_copy = mission;
+  SettingsRegistry registry;
+  engine::declare_run_settings(engine_copy, mission_copy, registry);
+  if (tool.declare) tool.declare(registry.root());
+  return registry.text();
 }
 
 Status reserve_exploration_mission(const std::string& strategy, const algos::OccupancyOptions& map,
-                                   fsm::SaeOptions sae_options, double footprint_radius_m,
-                                   double fe_time_limit_s, fsm::SaeMission& sae, fsm::FeMission& fe,
+                                   const fsm::MissionOptions& options, double footprint_radius_m,
+                                   double time_limit_s, fsm::SaeMission& sae, fsm::FeMission& fe,
                                    fsm::Mission*& mission) {
-  return engine::reserve_exploration_mission(strategy, map, sae_options, footprint_radius_m,
-                                             fe_time_limit_s, sae, fe, mission);
+  return engine::reserve_exploration_mission(strategy, map, options, footprint_radius_m,
+                                             time_limit_s, sae, fe, mission);
 }
 
 }  // namespace sae::tools

@@ -1,30 +1,41 @@
 #pragma once
 // The settings of a run, shared by every tool that runs the engine (sae-sim, sae-run): a
-// configuration file of `key = value` lines, then each --set KEY=VALUE in order; keys starting
-// with "sae." set the SAE mission, every other key the engine.
+// configuration file of `key = value` lines, then each --set KEY=VALUE in order, into one registry
+// of the engine's and the mission's keys (engine/run_settings.hpp).
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "engine/engine_options.hpp"
 #include "fsm/fe_mission.hpp"
+#include "fsm/mission_options.hpp"
 #include "fsm/sae_mission.hpp"
-#include "fsm/sae_options.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::tools {
 
+// A tool's own keys beside the run's (sae-sim: the simulator's sim.faults.*), declared into the
+// same registry, so that --set, --config and --list-settings treat them alike.
+struct ToolSettings {
+  std::function<void(SettingsScope root)> declare;  // binds the tool's options
+  std::function<Status()> validate;
+};
+
 // `config_path` may be empty (no file). Errors name the file and line, or the --set argument.
 Status apply_run_settings(const std::string& config_path, const std::vector<std::string>& settings,
-                          engine::EngineOptions& engine, fsm::SaeOptions& sae);
-// Every engine and SAE key with its current value, one per line (--list-settings).
-std::string run_setting_keys(const engine::EngineOptions& engine, const fsm::SaeOptions& sae);
+                          engine::EngineOptions& engine, fsm::MissionOptions& mission,
+                          const ToolSettings& tool = {});
+// Every key with its current value, one per line (--list-settings): a configuration file that
+// --config reads back to the same options.
+std::string run_setting_keys(const engine::EngineOptions& engine,
+                             const fsm::MissionOptions& mission, const ToolSettings& tool = {});
 
 // The exploration mission of a run, "sae" or "fe" (any other strategy is refused), reserved for
-// snapshots of the engine's map with the base's footprint; fe_time_limit_s caps FE's exploration
-// (SAE's cap is max_discovery_s in its options). `mission` points at the one reserved.
+// snapshots of the engine's map with the base's footprint; time_limit_s, the run's, caps FE's
+// exploration and SAE's discovery. `mission` points at the one reserved.
 Status reserve_exploration_mission(const std::string& strategy, const algos::OccupancyOptions& map,
-                                   fsm::SaeOptions sae_options, double footprint_radius_m,
-                                   double fe_time_limit_s, fsm::SaeMission& sae, fsm::FeMission& fe,
+                                   const fsm::MissionOptions& options, double footprint_radius_m,
+                                   double time_limit_s, fsm::SaeMission& sae, fsm::FeMission& fe,
                                    fsm::Mission*& mission);
 
 }  // namespace sae::tools

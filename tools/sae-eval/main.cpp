@@ -26,6 +26,8 @@
 #include <vector>
 
 #include "hal/core/input_file.hpp"
+#include "hal/core/number_text.hpp"
+#include "platform/sim/fault_model.hpp"
 #include "platform/sim/world.hpp"
 #include "tools/common/exit_codes.hpp"
 #include "tools/common/map_origin.hpp"
@@ -115,17 +117,12 @@ constexpr std::uint64_t kMaxSeeds = 100000;
 constexpr double kMaxEpisodes = 100000.0;
 
 bool parse_u64(const std::string& text, std::uint64_t& out) {
-  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) return false;
-  errno = 0;
-  out = std::strtoull(text.c_str(), nullptr, 10);
-  return errno == 0;
+  std::size_t v = 0;
+  if (!parse_count(text, v)) return false;
+  out = v;
+  return true;
 }
-bool parse_double(const std::string& text, double& out) {
-  char* end = nullptr;
-  errno = 0;
-  out = std::strtod(text.c_str(), &end);
-  return !text.empty() && end == text.c_str() + text.size() && errno == 0 && std::isfinite(out);
-}
+bool parse_double(const std::string& text, double& out) { return parse_real(text, out); }
 std::vector<std::string> split(const std::string& text, char sep) {
   std::vector<std::string> out;
   std::string item;
@@ -374,8 +371,14 @@ pid_t launch(const Arguments& a, const Episode& e, const std::string& dir) {
 // The settings every episode will get, applied and validated as sae-sim applies them.
 Status check_run_inputs(const Arguments& a) {
   engine::EngineOptions options;
-  fsm::SaeOptions sae_options;
-  return tools::apply_run_settings(a.config, a.settings, options, sae_options);
+  fsm::MissionOptions mission_options;
+  sim::FaultOptions fault_options;  // sae-sim's own sim.faults.* keys
+  tools::ToolSettings faults;
+  faults.declare = [&fault_options](SettingsScope root) {
+    fault_options.declare_settings(root.scope("sim").scope("faults"));
+  };
+  faults.validate = [&fault_options] { return fault_options.validate(); };
+  return tools::apply_run_settings(a.config, a.settings, options, mission_options, faults);
 }
 
 // What the run's identity records of its settings: the --config file's contents (by hash, so a

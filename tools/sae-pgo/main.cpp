@@ -18,6 +18,7 @@
 
 #include "algos/slam/graph_io.hpp"
 #include "algos/slam/optimizer.hpp"
+#include "hal/core/number_text.hpp"
 #include "tools/common/exit_codes.hpp"
 #include "tools/common/preflight.hpp"
 #include "tools/common/version.hpp"
@@ -120,16 +121,15 @@ int main(int argc, char** argv) {
       if (arg == "--robust") robust = v;
       if (arg == "--algorithm") algorithm = v;
       if (arg == "--dcs-phi") {
-        char* end = nullptr;
-        dcs_phi = std::strtod(v.c_str(), &end);
-        if (v.empty() || *end != '\0' || !(dcs_phi >= 1e-3 && dcs_phi <= 1e9)) {
+        if (!sae::parse_real(v, dcs_phi) || !(dcs_phi >= 1e-3 && dcs_phi <= 1e9)) {
           return fail("--dcs-phi '" + v + "' must be a number in [0.001, 1e9] (chi2 units)");
         }
       }
       if (arg == "--max-iterations") {
-        char* end = nullptr;
-        max_iterations = std::strtol(v.c_str(), &end, 10);
-        if (v.empty() || *end != '\0' || max_iterations < 0 || max_iterations > 1000000) {
+        std::int64_t n = -1;
+        const bool ok = sae::parse_integer(v, n, 0, 1000000);
+        max_iterations = static_cast<decltype(max_iterations)>(n);
+        if (!ok) {
           return fail("--max-iterations '" + v + "' must be an integer in [0, 1000000]");
         }
       }

@@ -21,13 +21,13 @@ replay::RecordingOptions device_recording_options(const qcs605::BoardConfig& boa
 
 replay::LogMetadata device_log_metadata(const engine::EngineOptions& options,
                                         const std::string& strategy,
-                                        const fsm::SaeOptions& sae_options,
+                                        const fsm::MissionOptions& mission_options,
                                         const qcs605::BoardConfig& board, double duration_s) {
   replay::LogMetadata metadata;
   metadata.build = replay::this_build();
   metadata.config.engine_config = engine::config_text(options);
   metadata.mission.strategy = strategy;
-  if (strategy == "sae") metadata.mission.settings = fsm::sae_setting_text(sae_options);
+  metadata.mission.settings = fsm::mission_settings_text(mission_options);
   metadata.mission.footprint_radius_m = board.base.limits.footprint_radius_m;
   metadata.mission.time_limit_s = duration_s;
   metadata.run.backend = "qcs605";

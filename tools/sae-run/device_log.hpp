@@ -6,7 +6,7 @@
 #include <string>
 
 #include "engine/engine_options.hpp"
-#include "fsm/sae_options.hpp"
+#include "fsm/mission_options.hpp"
 #include "platform/qcs605/board.hpp"
 #include "platform/replay/log_format.hpp"
 #include "platform/replay/recording_hal.hpp"
@@ -17,7 +17,7 @@ replay::RecordingOptions device_recording_options(const qcs605::BoardConfig& boa
 
 replay::LogMetadata device_log_metadata(const engine::EngineOptions& options,
                                         const std::string& strategy,
-                                        const fsm::SaeOptions& sae_options,
+                                        const fsm::MissionOptions& mission_options,
                                         const qcs605::BoardConfig& board, double duration_s);
 
 }  // namespace sae::tools

@@ -19,6 +19,7 @@
 #include "engine/engine.hpp"
 #include "fsm/fe_mission.hpp"
 #include "fsm/sae_mission.hpp"
+#include "hal/core/number_text.hpp"
 #include "platform/qcs605/backend.hpp"
 #include "platform/qcs605/board.hpp"
 #include "platform/qcs605/kernel.hpp"
@@ -98,10 +99,7 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       }
     } else if (flag == "--duration-s") {
       if ((s = take("seconds"))) {
-        char* end = nullptr;
-        errno = 0;
-        a.duration_s = std::strtod(value, &end);
-        if (*end != '\0' || errno != 0 || !(a.duration_s > 0.0) || a.duration_s > 1e6)
+        if (!parse_real(value, a.duration_s) || !(a.duration_s > 0.0) || a.duration_s > 1e6)
           return Status::error("--duration-s needs a number of seconds in (0, 1e6]");
       }
     } else if (flag == "--out") {
@@ -239,11 +237,11 @@ int main(int argc, char** argv) {
     return tools::kExitBadInput;
   }
   engine::EngineOptions options;
-  fsm::SaeOptions sae_options;
-  s = tools::apply_run_settings(args.config, args.settings, options, sae_options);
+  fsm::MissionOptions mission_options;
+  s = tools::apply_run_settings(args.config, args.settings, options, mission_options);
   if (!s) return fail(s);
   if (args.list_settings) {
-    std::fputs(tools::run_setting_keys(options, sae_options).c_str(), stdout);
+    std::fputs(tools::run_setting_keys(options, mission_options).c_str(), stdout);
     return 0;
   }
   qcs605::BoardConfig board;
@@ -272,8 +270,7 @@ int main(int argc, char** argv) {
   fsm::SaeMission sae_mission;
   fsm::FeMission fe_mission;
   fsm::Mission* mission = nullptr;
-  sae_options.max_discovery_s = std::min(sae_options.max_discovery_s, args.duration_s);
-  s = tools::reserve_exploration_mission(args.strategy, options.map, sae_options,
+  s = tools::reserve_exploration_mission(args.strategy, options.map, mission_options,
                                          board.base.limits.footprint_radius_m, args.duration_s,
                                          sae_mission, fe_mission, mission);
   if (!s) return fail(s);
@@ -290,8 +287,9 @@ int main(int argc, char** argv) {
   s = engine.configure(options);
   if (!s) return fail(s.with_context("engine configuration"));
   if (recording) {
-    s = recording->open(args.record, tools::device_log_metadata(options, args.strategy, sae_options,
-                                                                board, args.duration_s));
+    s = recording->open(args.record,
+                        tools::device_log_metadata(options, args.strategy, mission_options, board,
+                                                   args.duration_s));
     if (!s) return fail_run(s.with_context("--record"));
   }
 

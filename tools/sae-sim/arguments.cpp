@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "hal/core/number_text.hpp"
 #include "tools/common/exit_codes.hpp"
 #include "tools/common/version.hpp"
 
@@ -47,18 +48,13 @@ const char* const kUsage =
 namespace {
 
 bool parse_u64(const char* text, std::uint64_t& out) {
-  if (!text || !*text || *text == '-') return false;
-  char* end = nullptr;
-  errno = 0;
-  out = std::strtoull(text, &end, 10);
-  return *end == '\0' && errno == 0;
+  std::size_t v = 0;
+  if (text == nullptr || !parse_count(text, v)) return false;
+  out = v;
+  return true;
 }
 bool parse_double(const char* text, double& out) {
-  if (!text || !*text) return false;
-  char* end = nullptr;
-  errno = 0;
-  out = std::strtod(text, &end);
-  return *end == '\0' && errno == 0 && std::isfinite(out);
+  return text != nullptr && parse_real(text, out);
 }
 
 }  // namespace

@@ -66,7 +66,7 @@ int fail_output(const Status& s) {
 // Everything a run holds, alive from its set-up to its last output.
 struct Run {
   engine::EngineOptions options;
-  fsm::SaeOptions sae_options;
+  fsm::MissionOptions mission_options;
   sim::World world;
   std::string world_name;
   sim::SimOptions sim_options;
@@ -122,8 +122,9 @@ int set_up_run(const Arguments& args, sim::FaultOptions fault_options, Run& run)
   if (!s) return fail(s.with_context("simulator"));
 
   run.strategy = make_strategy(args);
-  StrategySetup setup{run.options,     run.sae_options,    run.sim, run.sim_options, run.world_name,
-                      args.duration_s, args.navigate_poses};
+  StrategySetup setup{run.options,        run.mission_options, run.sim,
+                      run.sim_options,    run.world_name,      args.duration_s,
+                      args.navigate_poses};
   s = run.strategy->set_up(setup);
   if (!s) return fail(s);
 
@@ -445,14 +446,17 @@ int main(int argc, char** argv) {
     return tools::kExitBadInput;
   }
   Run run;
-  sim::FaultOptions fault_options;  // sim.faults.* settings (tools/common/fault_summary.hpp)
-  s = tools::take_fault_settings(args.settings, fault_options);
-  if (!s) return fail(s);
-  s = tools::apply_run_settings(args.config, args.settings, run.options, run.sae_options);
+  sim::FaultOptions fault_options;  // the simulator's sim.faults.* keys, beside the run's
+  tools::ToolSettings faults;
+  faults.declare = [&fault_options](SettingsScope root) {
+    fault_options.declare_settings(root.scope("sim").scope("faults"));
+  };
+  faults.validate = [&fault_options] { return fault_options.validate(); };
+  s = tools::apply_run_settings(args.config, args.settings, run.options, run.mission_options,
+                                faults);
   if (!s) return fail(s);
   if (args.list_settings) {
-    std::fputs(tools::run_setting_keys(run.options, run.sae_options).c_str(), stdout);
-    std::fputs(sim::fault_setting_keys(fault_options).c_str(), stdout);
+    std::fputs(tools::run_setting_keys(run.options, run.mission_options, faults).c_str(), stdout);
     return 0;
   }
   const int set_up = set_up_run(args, fault_options, run);

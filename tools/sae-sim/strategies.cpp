@@ -40,12 +40,13 @@ namespace {
 class ExplorationStrategy : public Strategy {
  public:
   Status set_up(StrategySetup& setup) override {
-    setup.sae_options.max_discovery_s =
-        std::min(setup.sae_options.max_discovery_s, setup.duration_s);
-    return reserve_exploration_mission(name(), setup.options.map, setup.sae_options,
+    // What a replay log records for the mission: every explore.*, fe.* and sae.* value.
+    settings_ = fsm::mission_settings_text(setup.mission_options);
+    return reserve_exploration_mission(name(), setup.options.map, setup.mission_options,
                                        setup.sim_options.robot.footprint_radius_m, setup.duration_s,
                                        sae_, fe_, mission_);
   }
+  std::string mission_settings() const override { return settings_; }
   fsm::Mission& mission() override { return *mission_; }
   void add_to_overlay(const engine::Engine& engine, MapOverlay& overlay) const override {
     const auto& detector = explorer().detector();
@@ -71,17 +72,12 @@ class ExplorationStrategy : public Strategy {
   fsm::SaeMission sae_;
   fsm::FeMission fe_;
   fsm::Mission* mission_ = nullptr;
+  std::string settings_;
 };
 
 class SaeStrategy final : public ExplorationStrategy {
  public:
   const char* name() const override { return "sae"; }
-  std::string mission_settings() const override { return settings_; }
-  Status set_up(StrategySetup& setup) override {
-    const Status s = ExplorationStrategy::set_up(setup);
-    settings_ = fsm::sae_setting_text(setup.sae_options);
-    return s;
-  }
   void add_to_overlay(const engine::Engine& engine, MapOverlay& overlay) const override {
     const auto& lighthouses = sae_.lighthouses();
     for (std::size_t i = 0; i < lighthouses.size(); ++i)
@@ -163,7 +159,7 @@ class NavigateStrategy final : public Strategy {
     setup.options.relocalisation.correct_pose = true;
     setup.options.visual.loop_closure_enabled = false;
     fsm::NavigateOptions nav;
-    nav.explorer = setup.sae_options.explorer;
+    nav.explorer = setup.mission_options.exploration.explorer;
     nav.explorer.costmap.footprint_radius_m = setup.sim_options.robot.footprint_radius_m;
     algos::OccupancyGrid geometry;
     Status s = geometry.reserve(setup.options.map);

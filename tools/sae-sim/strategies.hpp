@@ -11,6 +11,7 @@
 #include "engine/engine.hpp"
 #include "engine/saved_map.hpp"
 #include "fsm/mission.hpp"
+#include "fsm/mission_options.hpp"
 #include "fsm/sae_mission.hpp"
 #include "platform/replay/recording_hal.hpp"
 #include "platform/sim/sim_backend.hpp"
@@ -25,7 +26,7 @@ namespace sae::tools::sae_sim {
 // What a strategy reads, and may adjust, before the engine is built.
 struct StrategySetup {
   engine::EngineOptions& options;
-  fsm::SaeOptions& sae_options;
+  fsm::MissionOptions& mission_options;
   const sim::SimBackend& sim;
   const sim::SimOptions& sim_options;
   const std::string& world_name;
