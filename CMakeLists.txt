@@ -60,6 +60,12 @@ if(NOT SAE_ENGINE_ONLY)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
 endif()
 
+# The dependency rule (hal <- algos <- fsm <- engine <- platform, tools; no OpenCV on the engine
+# side), checked on every build: a header included against it fails the build, naming file:line.
+add_custom_target(check_layers ALL
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P
+          ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake
+  COMMENT "Checking the dependency rule between the top folders" VERBATIM)
 add_subdirectory(hal)
 add_subdirectory(algos)
 add_subdirectory(fsm)

@@ -1,6 +1,15 @@
 # Golden logs (tests/golden/): each replayed bit-exactly by sae-replay against its blessed line;
 # tests/golden/bless.sh re-records them when a change of behaviour is meant. In the engine-side
 # (cross) build they replay under the emulator: the same bits on aarch64.
+# The dependency rule's checker (cmake/check_layers.cmake, run by every build on the tree) finds
+# the violations planted in tests/layers/: an include upward and OpenCV on the engine side.
+function(sae_add_layer_rule_test)
+  add_test(NAME dependency_rule_checker COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/layers -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
+  set_tests_properties(dependency_rule_checker PROPERTIES PASS_REGULAR_EXPRESSION
+    "algos/upward.cpp:5: #include \"engine/engine.hpp\" \\(algos/ may not include engine/\\).*fsm/upward.hpp:2: #include \"platform/sim/world.hpp\" \\(fsm/ may not include platform/\\).*engine/with_opencv.hpp:3: #include <opencv2/core.hpp> \\(the engine side may not include OpenCV\\)")
+endfunction()
+
 function(sae_add_golden_tests)
 file(GLOB SAE_GOLDEN_LOGS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/golden/*.log.tar.xz)
 foreach(archive ${SAE_GOLDEN_LOGS})
@@ -59,6 +68,7 @@ if(SAE_ENGINE_ONLY)
     add_test(NAME ${name} COMMAND ${name})
   endforeach()
   sae_add_golden_tests()
+  sae_add_layer_rule_test()
   return()
 endif()
 
@@ -145,6 +155,7 @@ if(NOT SAE_SANITIZE)
 endif()
 
 sae_add_golden_tests()
+sae_add_layer_rule_test()
 
 # The engine-side libraries call no C library function that is inexact by definition (sin, log,
 # ...: they call hal/core/deterministic_math.hpp's instead): nm over the built libraries.

@@ -1,0 +1,2 @@
+// Allowed: hal/ includes only hal/.
+#include "hal/core/status.hpp"
