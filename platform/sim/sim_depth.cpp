@@ -1,0 +1,122 @@
+// The simulated depth sensor: its HAL face (SimDepth) and its model, ray casting through the
+// world raster with range noise, dropouts and the fault windows (SimBackend::render_depth).
+#include <algorithm>
+#include <cmath>
+
+#include "platform/sim/sim_backend.hpp"
+
+namespace sae::sim {
+
+namespace detail {
+
+hal::DepthSensorInfo SimDepth::info() const { return backend_.depth_info_; }
+hal::ReadResult SimDepth::read(hal::DepthFrame& frame) {
+  SimBackend& b = backend_;
+  if (!b.initialised_) return hal::ReadResult::fault;
+  if (b.options_.faults.depth_fault.contains(b.now_ns_)) {
+    ++b.faults_.counters().depth_fault_reads;
+    return hal::ReadResult::fault;
+  }
+  if (b.depth_sequence_ == b.depth_read_sequence_) return hal::ReadResult::no_new_data;
+  if (frame.depth_m.size() != b.depth_frame_.size()) return hal::ReadResult::fault;
+  std::copy(b.depth_frame_.begin(), b.depth_frame_.end(), frame.depth_m.begin());
+  frame.width_px = b.depth_info_.intrinsics.width_px;
+  frame.height_px = b.depth_info_.intrinsics.height_px;
+  frame.stamp_ns = b.depth_stamp_ns_;
+  frame.sequence = b.depth_sequence_;
+  b.depth_read_sequence_ = b.depth_sequence_;
+  return hal::ReadResult::new_data;
+}
+
+}  // namespace detail
+
+double SimBackend::cast_ray(const Point2& from, double angle_rad, double max_range_m,
+                            double& incidence_rad) const {
+  // Amanatides-Woo traversal in cell units.
+  const double res = world_.resolution_m;
+  const double dx = std::cos(angle_rad), dy = std::sin(angle_rad);
+  const double gx = (from.x - world_.origin.x) / res, gy = (from.y - world_.origin.y) / res;
+  int column = static_cast<int>(std::floor(gx)), row = static_cast<int>(std::floor(gy));
+  incidence_rad = 0.0;
+  if (world_.occupied_cell(column, row)) return 0.0;
+  const int step_x = dx > 0 ? 1 : -1, step_y = dy > 0 ? 1 : -1;
+  const double inf = std::numeric_limits<double>::infinity();
+  const double delta_x = dx != 0.0 ? std::abs(1.0 / dx) : inf;
+  const double delta_y = dy != 0.0 ? std::abs(1.0 / dy) : inf;
+  double t_x = dx != 0.0 ? (dx > 0 ? (column + 1 - gx) : (gx - column)) * delta_x : inf;
+  double t_y = dy != 0.0 ? (dy > 0 ? (row + 1 - gy) : (gy - row)) * delta_y : inf;
+  const double max_t = max_range_m / res;
+  while (true) {
+    double t = 0.0;
+    bool crossed_x = false;
+    if (t_x < t_y) {
+      t = t_x;
+      column += step_x;
+      t_x += delta_x;
+      crossed_x = true;
+    } else {
+      t = t_y;
+      row += step_y;
+      t_y += delta_y;
+    }
+    if (t > max_t) return -1.0;
+    if (world_.occupied_cell(column, row)) {
+      // The face normal is along x for an x crossing, along y otherwise.
+      incidence_rad = std::acos(std::min(1.0, crossed_x ? std::abs(dx) : std::abs(dy)));
+      return t * res;
+    }
+  }
+}
+
+void SimBackend::render_noiseless(const Pose2& sensor_pose, float* depth_z_m) const {
+  const DepthSimOptions& d = options_.depth;
+  if (!initialised_) return;  // the ray table exists only after init()
+  for (int c = 0; c < d.width_px; ++c) {
+    const double relative = depth_ray_angle_[c];
+    const double cos_relative = std::cos(relative);
+    double incidence = 0.0;
+    const double range = cast_ray(sensor_pose.position(), sensor_pose.yaw + relative,
+                                  d.max_range_m / cos_relative, incidence);
+    const double z = range * cos_relative;
+    const bool valid = range >= 0.0 && z >= d.min_range_m && z <= d.max_range_m &&
+                       incidence <= d.grazing_dropout_angle_rad;
+    depth_z_m[c] = valid ? static_cast<float>(z) : 0.0f;
+  }
+}
+
+void SimBackend::render_depth(hal::TimeNs t_ns) {
+  const DepthSimOptions& d = options_.depth;
+  const Pose2 sensor = pose_.compose(d.mount);
+  render_noiseless(sensor, depth_planar_.data());
+  const FaultOptions& f = options_.faults;
+  // One draw each per frame, whether the faults are on or not.
+  const bool dropped = faults_.drop_depth_frame();
+  const bool max_range_drawn = faults_.max_range_depth_frame();
+  const bool blackout = f.depth_blackout.contains(t_ns) || dropped;
+  const bool max_range = !blackout && (f.depth_max_range.contains(t_ns) || max_range_drawn);
+  if (f.depth_blackout.contains(t_ns))
+    ++faults_.counters().depth_blackout_frames;
+  else if (dropped)
+    ++faults_.counters().depth_dropout_frames;
+  if (max_range) ++faults_.counters().depth_max_range_frames;
+  for (int row = 0; row < d.height_px; ++row) {
+    for (int c = 0; c < d.width_px; ++c) {
+      // Draws happen for every pixel so that the stream does not depend on the scene.
+      const double n = depth_random_.normal();
+      const bool dropout = depth_random_.bernoulli(d.random_dropout_probability);
+      const double z = depth_planar_[c];
+      float value = 0.0f;
+      if (max_range) {
+        value = static_cast<float>(d.max_range_m);
+      } else if (z > 0.0 && !dropout && !blackout) {
+        const double noisy = z + n * (d.noise_sigma_base_m + d.noise_sigma_quadratic_per_m * z * z);
+        value = noisy > 0.0 ? static_cast<float>(noisy) : 0.0f;
+      }
+      depth_frame_[static_cast<std::size_t>(row) * d.width_px + c] = value;
+    }
+  }
+  depth_stamp_ns_ = t_ns;
+  ++depth_sequence_;
+}
+
+}  // namespace sae::sim
