@@ -36,9 +36,9 @@ Status reserve_exploration_mission(const std::string& strategy, const algos::Occ
 
 Status check_settings_together(const EngineOptions& engine, const fsm::MissionOptions& mission) {
   const int max_features = engine.visual.perception.features.max_features;
-  if (mission.sae.view_score_threshold >= max_features)
+  if (mission.sae.alc.view_score_threshold >= max_features)
     return Status::error(
-        "sae.view_score_threshold = " + std::to_string(mission.sae.view_score_threshold) +
+        "sae.view_score_threshold = " + std::to_string(mission.sae.alc.view_score_threshold) +
         " features is not below visual.max_features = " + std::to_string(max_features) +
         ": a keyframe scores at most the features kept, so no lighthouse would "
         "ever be made");

@@ -18,8 +18,34 @@ const char* to_string(AlcTrigger trigger) {
   return "?";
 }
 
-void LhAlcPlanner::configure(const SaeOptions& options) {
-  *this = LhAlcPlanner{};  // start-up only (SaeOptions holds no heap storage)
+Status LhAlcOptions::validate() const {
+  ValidationReport r("lh-alc");
+  r.require(view_score_threshold >= 0,
+            "view_score_threshold must be >= 0 features (-1 is the "
+            "'not scored' marker of the snapshot)");
+  r.require_range("lighthouse_spacing_m", lighthouse_spacing_m, 0.1, 100.0, "m");
+  r.require_range("T0_s", T0_s, 1.0, 1e6, "s");
+  r.require_range("gamma", gamma, 1.0, 10.0, "(factor)");
+  r.require(std::isfinite(uncertainty_threshold_m2) && uncertainty_threshold_m2 > 0.0,
+            "uncertainty_threshold_m2 must be finite and > 0 m^2");
+  r.require_range("uncertainty_rearm_fraction", uncertainty_rearm_fraction, 0.0, 1.0, "(fraction)");
+  r.require_range("min_uncertainty_interval_s", min_uncertainty_interval_s, 0.0, 1e6, "s");
+  r.require_range("loop_closure_window_s", loop_closure_window_s, 0.0, 600.0, "s");
+  return r.status();
+}
+
+void LhAlcOptions::declare_settings(SettingsScope scope) {
+  scope.integer("view_score_threshold", view_score_threshold, "features");
+  scope.real("lighthouse_spacing_m", lighthouse_spacing_m, "m");
+  scope.real("T0_s", T0_s, "s");
+  scope.real("gamma", gamma, "factor");
+  scope.real("uncertainty_threshold_m2", uncertainty_threshold_m2, "m^2");
+  scope.real("min_uncertainty_interval_s", min_uncertainty_interval_s, "s");
+  scope.real("loop_closure_window_s", loop_closure_window_s, "s");
+}
+
+void LhAlcPlanner::configure(const LhAlcOptions& options) {
+  *this = LhAlcPlanner{};  // start-up only (the options hold no heap storage)
   options_ = options;
 }
 

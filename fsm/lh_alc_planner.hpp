@@ -20,10 +20,28 @@
 #include <cstdint>
 
 #include "fsm/lighthouses.hpp"
-#include "fsm/sae_options.hpp"
 #include "fsm/world_snapshot.hpp"
+#include "hal/core/settings_registry.hpp"
+#include "hal/core/status.hpp"
 
 namespace sae::fsm {
+
+// LH-ALC's own parameters (paper III.B-C), part of SaeOptions, keys under sae.* by the paper's
+// names. Defaults and the reason for each are in fsm/README.md ("SAE parameters").
+struct LhAlcOptions {
+  std::int32_t view_score_threshold = 450;  // features; a keyframe scoring above it qualifies
+  double lighthouse_spacing_m = 5.0;        // no new lighthouse within this of an existing one
+  double T0_s = 120.0;                      // first timer interval
+  double gamma = 1.5;  // interval k is gamma^k * T0, measured from the previous ALC trigger
+  double uncertainty_threshold_m2 = 0.5;  // relative position variance that triggers a revisit
+  // After a trigger, re-armed once the variance falls to this fraction of the threshold.
+  double uncertainty_rearm_fraction = 0.5;
+  double min_uncertainty_interval_s = 60.0;  // uncertainty triggers at most this often
+  double loop_closure_window_s = 10.0;  // a loop closure this soon after a revisit rotation counts
+
+  Status validate() const;
+  void declare_settings(SettingsScope scope);
+};
 
 enum class AlcTrigger : std::uint8_t { none, view_score, uncertainty, timer };
 const char* to_string(AlcTrigger trigger);
@@ -58,7 +76,7 @@ struct AlcStatistics {
 
 class LhAlcPlanner {
  public:
-  void configure(const SaeOptions& options);
+  void configure(const LhAlcOptions& options);
   // The timer origin (mission start).
   void start(double now_s);
 
@@ -90,7 +108,7 @@ class LhAlcPlanner {
  private:
   void resolve(bool followed, LighthouseRegistry& registry);
 
-  SaeOptions options_;
+  LhAlcOptions options_;
   bool seen_any_ = false;
   std::uint32_t newest_seen_ = 0;
   double next_deadline_s_ = 0.0;

@@ -56,19 +56,35 @@ const StateSpec SaeMission::kStates[kStateCount] = {
     {"safe_stop", kFault, kNoInitial, &member_handler<&SaeMission::safe_stop>},
 };
 
-SaeMission::SaeMission() : machine_(kStates, kStateCount, kDiscovery, this, machine_options()) {}
+namespace {
 
-std::size_t SaeMission::bytes_required(const ExplorationOptions& x, const SaeOptions& o,
-                                       const algos::OccupancyGrid& g) {
+// The planners' options from SAE's, in one place for the reservation and its size.
+GgsOptions ggs_options(const SaeOptions& o) {
   GgsOptions go;
+  go.vertex_skip_distance_m = o.ggs_vertex_skip_distance_m;
+  go.snap_radius_m = o.ggs_snap_radius_m;
   go.max_points = o.max_keyframes;
   go.max_vertices = o.ggs_max_vertices;
+  return go;
+}
+
+LighthouseOptions lighthouse_options(const SaeOptions& o) {
   LighthouseOptions lo;
   lo.max_lighthouses = o.max_lighthouses;
   lo.max_keyframes_per_lighthouse = o.max_keyframes_per_lighthouse;
   lo.max_connections = 2 * o.max_lighthouses;
+  return lo;
+}
+
+}  // namespace
+
+SaeMission::SaeMission() : machine_(kStates, kStateCount, kDiscovery, this, machine_options()) {}
+
+std::size_t SaeMission::bytes_required(const ExplorationOptions& x, const SaeOptions& o,
+                                       const algos::OccupancyGrid& g) {
   return FrontierExplorer::bytes_required(x.explorer, g) +
-         GgsPlanner::bytes_required(go, g.cell_count()) + LighthouseRegistry::bytes_required(lo) +
+         GgsPlanner::bytes_required(ggs_options(o), g.cell_count()) +
+         LighthouseRegistry::bytes_required(lighthouse_options(o)) +
          Hsm::bytes_required(machine_options()) +
          algos::Plan::bytes_required(x.explorer.max_path_points) +
          FixedVector<SaeTransition>::bytes_for(o.transition_log_capacity);
@@ -93,20 +109,11 @@ Status SaeMission::reserve(const ExplorationOptions& exploration, const SaeOptio
   if (!s) return s.with_context("sae mission");
   s = goal_loop_.configure(exploration.goal_loop);
   if (!s) return s.with_context("sae mission");
-  GgsOptions go;
-  go.vertex_skip_distance_m = options.ggs_vertex_skip_distance_m;
-  go.snap_radius_m = options.ggs_snap_radius_m;
-  go.max_points = options.max_keyframes;
-  go.max_vertices = options.ggs_max_vertices;
-  s = ggs_.reserve(go, geometry.cell_count());
+  s = ggs_.reserve(ggs_options(options), geometry.cell_count());
   if (!s) return s.with_context("sae mission");
-  LighthouseOptions lo;
-  lo.max_lighthouses = options.max_lighthouses;
-  lo.max_keyframes_per_lighthouse = options.max_keyframes_per_lighthouse;
-  lo.max_connections = 2 * options.max_lighthouses;
-  s = lighthouses_.reserve(lo);
+  s = lighthouses_.reserve(lighthouse_options(options));
   if (!s) return s.with_context("sae mission");
-  alc_.configure(options);
+  alc_.configure(options.alc);
   plan_.reserve(exploration.explorer.max_path_points);
   log_.reserve_capacity(options.transition_log_capacity);
   bytes_ = bytes_required(exploration, options, geometry);

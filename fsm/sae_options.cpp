@@ -5,13 +5,11 @@
 namespace sae::fsm {
 
 Status SaeOptions::validate() const {
+  const Status a = alc.validate();
+  if (!a) return a.with_context("sae mission");
   ValidationReport r("sae mission");
   r.require_range("max_discovery_s", max_discovery_s, 1.0, 1e6, "s");
   r.require_range("goal_yaw_tolerance_rad", goal_yaw_tolerance_rad, 0.01, kPi, "rad");
-  r.require(view_score_threshold >= 0,
-            "view_score_threshold must be >= 0 features (-1 is the "
-            "'not scored' marker of the snapshot)");
-  r.require_range("lighthouse_spacing_m", lighthouse_spacing_m, 0.1, 100.0, "m");
   r.require(max_lighthouses >= 1 && max_lighthouses <= 4096,
             "max_lighthouses must be within [1, 4096]");
   r.require(max_keyframes_per_lighthouse >= 1 && max_keyframes_per_lighthouse <= 4096,
@@ -25,13 +23,6 @@ Status SaeOptions::validate() const {
   r.require_range("lighthouse_position_tolerance_m", lighthouse_position_tolerance_m, 0.01, 2.0,
                   "m");
   r.require_range("snapshot_wait_s", snapshot_wait_s, 0.0, 60.0, "s");
-  r.require_range("T0_s", T0_s, 1.0, 1e6, "s");
-  r.require_range("gamma", gamma, 1.0, 10.0, "(factor)");
-  r.require(std::isfinite(uncertainty_threshold_m2) && uncertainty_threshold_m2 > 0.0,
-            "uncertainty_threshold_m2 must be finite and > 0 m^2");
-  r.require_range("uncertainty_rearm_fraction", uncertainty_rearm_fraction, 0.0, 1.0, "(fraction)");
-  r.require_range("min_uncertainty_interval_s", min_uncertainty_interval_s, 0.0, 1e6, "s");
-  r.require_range("loop_closure_window_s", loop_closure_window_s, 0.0, 600.0, "s");
   r.require_range("ggs_vertex_skip_distance_m", ggs_vertex_skip_distance_m, 0.0, 100.0, "m");
   r.require_range("ggs_snap_radius_m", ggs_snap_radius_m, 0.0, 20.0, "m");
   r.require(ggs_max_vertices >= 1 && ggs_max_vertices <= 65536,
@@ -66,16 +57,10 @@ void SaeOptions::declare_settings(SettingsScope scope) {
   scope.renamed("reevaluation_period_s", "explore.reevaluation_period_s");
   scope.renamed("home_position_tolerance_m", "explore.home_position_tolerance_m");
   scope.real("max_discovery_s", max_discovery_s, "s");
-  scope.integer("view_score_threshold", view_score_threshold, "features");
-  scope.real("lighthouse_spacing_m", lighthouse_spacing_m, "m");
+  alc.declare_settings(scope);
   scope.integer("lighthouse_turns", lighthouse_turns, "turns");
   scope.integer("home_extra_turns", home_extra_turns, "turns");
   scope.real("rotation_rate_rad_s", rotation_rate_rad_s, "rad/s");
-  scope.real("T0_s", T0_s, "s");
-  scope.real("gamma", gamma, "factor");
-  scope.real("uncertainty_threshold_m2", uncertainty_threshold_m2, "m^2");
-  scope.real("min_uncertainty_interval_s", min_uncertainty_interval_s, "s");
-  scope.real("loop_closure_window_s", loop_closure_window_s, "s");
   scope.real("ggs_vertex_skip_distance_m", ggs_vertex_skip_distance_m, "m");
   scope.real("ggs_snap_radius_m", ggs_snap_radius_m, "m");
 }

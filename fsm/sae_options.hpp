@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "fsm/lh_alc_planner.hpp"
 #include "hal/core/pose2.hpp"
 #include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
@@ -17,9 +18,10 @@ struct SaeOptions {
   double max_discovery_s = 3600.0;  // discovery ends (return home) after this
   double goal_yaw_tolerance_rad = 0.30;
 
+  // LH-ALC's decisions (III.B-C): when a lighthouse is made, when one is revisited.
+  LhAlcOptions alc;
+
   // Lighthouses (III.B).
-  std::int32_t view_score_threshold = 450;  // features; a keyframe scoring above it qualifies
-  double lighthouse_spacing_m = 5.0;        // no new lighthouse within this of an existing one
   std::size_t max_lighthouses = 64;
   std::size_t max_keyframes_per_lighthouse = 64;
   int lighthouse_turns = 1;          // full in-place turns that make (or revisit) a lighthouse
@@ -28,15 +30,6 @@ struct SaeOptions {
   double rotation_yaw_tolerance_rad = 0.10;
   double lighthouse_position_tolerance_m = 0.30;  // arrival at a lighthouse
   double snapshot_wait_s = 2.0;  // wait this long for a snapshot taken after a rotation ended
-
-  // LH-ALC (III.C).
-  double T0_s = 120.0;  // first timer interval
-  double gamma = 1.5;   // interval k is gamma^k * T0, measured from the previous ALC trigger
-  double uncertainty_threshold_m2 = 0.5;  // relative position variance that triggers a revisit
-  // After a trigger, re-armed once the variance falls to this fraction of the threshold.
-  double uncertainty_rearm_fraction = 0.5;
-  double min_uncertainty_interval_s = 60.0;  // uncertainty triggers at most this often
-  double loop_closure_window_s = 10.0;  // a loop closure this soon after a revisit rotation counts
 
   // GGS (III.D).
   double ggs_vertex_skip_distance_m = 1.0;  // hull vertices closer than this to a kept one skipped

@@ -60,13 +60,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.max_keyframes = 128;
   options.max_lighthouses = 1 + data[0] % 4;
   options.max_keyframes_per_lighthouse = 1 + data[0] % 8;
-  options.lighthouse_spacing_m = 0.3 + 0.1 * (data[0] % 5);
-  options.T0_s = 5.0 + (data[0] >> 4);
+  options.alc.lighthouse_spacing_m = 0.3 + 0.1 * (data[0] % 5);
+  options.alc.T0_s = 5.0 + (data[0] >> 4);
   options.max_consecutive_motion_failures = 2 + data[0] % 6;
   options.max_step_attempts = 1 + (data[0] >> 5);
   options.transition_log_capacity = 16;
   exploration.explorer.max_path_points = 256;
-  options.view_score_threshold = 200;
+  options.alc.view_score_threshold = 200;
 
   algos::OccupancyOptions go;
   go.resolution_m = 0.1;

@@ -244,7 +244,7 @@ TEST_CASE("settings valid alone but meaningless together are refused where the m
   engine::EngineOptions engine;
   fsm::MissionOptions mission;
   REQUIRE(engine::check_settings_together(engine, mission));
-  mission.sae.view_score_threshold = 500;  // the extractor keeps at most 500 features
+  mission.sae.alc.view_score_threshold = 500;  // the extractor keeps at most 500 features
   const Status s = engine::check_settings_together(engine, mission);
   REQUIRE_FALSE(s);
   CHECK(s.message().find("sae.view_score_threshold = 500 features is not below "

@@ -443,7 +443,7 @@ TEST_CASE("SAE: reserve refuses bad options with the field named") {
   algos::OccupancyOptions go;
   REQUIRE(g.reserve(go, 20, 20, Point2{0, 0}));
   SaeOptions o;
-  o.lighthouse_spacing_m = 0.0;
+  o.alc.lighthouse_spacing_m = 0.0;
   const Status s = m.reserve(o, g);
   REQUIRE_FALSE(s);
   CHECK(s.message().find("lighthouse_spacing_m") != std::string::npos);

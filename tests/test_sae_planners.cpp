@@ -97,7 +97,7 @@ TEST_CASE("lighthouse registry: a rotation without keyframes is placed at the fa
 }
 
 TEST_CASE("LH-ALC timer fires at T0, then gamma*T0 after the previous trigger") {
-  SaeOptions o;
+  LhAlcOptions o;
   o.T0_s = 100.0;
   o.gamma = 1.5;
   LhAlcPlanner p;
@@ -124,7 +124,7 @@ TEST_CASE("LH-ALC timer fires at T0, then gamma*T0 after the previous trigger") 
 }
 
 TEST_CASE("LH-ALC uncertainty: above threshold against the requested reference; NaN never") {
-  SaeOptions o;
+  LhAlcOptions o;
   o.uncertainty_threshold_m2 = 0.25;
   o.uncertainty_rearm_fraction = 0.5;
   o.min_uncertainty_interval_s = 30.0;
@@ -163,7 +163,7 @@ TEST_CASE("LH-ALC uncertainty: above threshold against the requested reference; 
 }
 
 TEST_CASE("LH-ALC view score: only new keyframes above the threshold, spacing respected") {
-  SaeOptions o;
+  LhAlcOptions o;
   o.view_score_threshold = 300;
   o.lighthouse_spacing_m = 1.0;
   LhAlcPlanner p;
@@ -192,7 +192,7 @@ TEST_CASE("LH-ALC view score: only new keyframes above the threshold, spacing re
 }
 
 TEST_CASE("LH-ALC loop-closure watch: during the rotation or within the window") {
-  SaeOptions o;
+  LhAlcOptions o;
   o.loop_closure_window_s = 10.0;
   LhAlcPlanner p;
   p.configure(o);
@@ -326,9 +326,9 @@ TEST_CASE("SAE options: defaults valid, bad values named") {
   SaeOptions o;
   CHECK(o.validate());
   CHECK(o.home_rotation_rad() == Approx(4.0 * kPi));
-  o.gamma = 0.5;
-  o.T0_s = -1.0;
-  o.uncertainty_threshold_m2 = std::numeric_limits<double>::quiet_NaN();
+  o.alc.gamma = 0.5;
+  o.alc.T0_s = -1.0;
+  o.alc.uncertainty_threshold_m2 = std::numeric_limits<double>::quiet_NaN();
   const Status s = o.validate();
   REQUIRE_FALSE(s);
   CHECK(s.message().find("gamma") != std::string::npos);

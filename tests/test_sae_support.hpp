@@ -53,12 +53,12 @@ struct SaeRig {
 
   static fsm::SaeOptions test_options() {
     fsm::SaeOptions o;
-    o.view_score_threshold = 300;  // the scripted keyframes score 400 and 500 to qualify
-    o.lighthouse_spacing_m = 1.0;
-    o.T0_s = 100.0;
-    o.gamma = 1.5;
+    o.alc.view_score_threshold = 300;  // the scripted keyframes score 400 and 500 to qualify
+    o.alc.lighthouse_spacing_m = 1.0;
+    o.alc.T0_s = 100.0;
+    o.alc.gamma = 1.5;
     o.max_keyframes = 256;
-    o.uncertainty_threshold_m2 = 0.25;
+    o.alc.uncertainty_threshold_m2 = 0.25;
     return o;
   }
   static fsm::ExplorationOptions test_exploration() {

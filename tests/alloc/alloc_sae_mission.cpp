@@ -50,9 +50,9 @@ TEST_CASE("SaeMission::tick does not allocate after reserve") {
                                                                                 : -2.0f);
   snap.keyframes.reserve_capacity(256);
   SaeOptions o;
-  o.view_score_threshold = 300;  // the keyframe at tick 30 scores 400 to qualify
-  o.lighthouse_spacing_m = 1.0;
-  o.T0_s = 30.0;
+  o.alc.view_score_threshold = 300;  // the keyframe at tick 30 scores 400 to qualify
+  o.alc.lighthouse_spacing_m = 1.0;
+  o.alc.T0_s = 30.0;
   o.max_keyframes = 256;
   o.max_discovery_s = 150.0;  // discovery ends on time (the scripted map never changes)
   ExplorationOptions exploration;
