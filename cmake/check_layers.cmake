@@ -1,5 +1,5 @@
 # The dependency rule, checked on every build (the target check_layers): hal <- algos <- fsm <-
-# engine <- platform, tools. A file may include the project's headers only from its own layer and
+# engine <- platform, tools, and inside fsm/ hsm <- planners <- missions. A file may include the project's headers only from its own layer and
 # those below it; the engine side (hal, algos, fsm, engine, platform/qcs605, platform/replay,
 # platform/files) includes no OpenCV, so it cross-builds with Eigen and the standard library.
 # Run: cmake -DSOURCE_DIR=<tree> -P cmake/check_layers.cmake (exits non-zero, listing every
@@ -17,6 +17,10 @@ set(allowed_engine "hal;algos;fsm;engine")
 set(allowed_platform "hal;algos;fsm;engine;platform")
 set(allowed_tools "hal;algos;fsm;engine;platform;tools")
 set(engine_side "hal;algos;fsm;engine;platform/qcs605;platform/replay;platform/files")
+# Inside fsm/: hsm <- planners <- missions.
+set(allowed_fsm_hsm "hsm")
+set(allowed_fsm_planners "hsm;planners")
+set(allowed_fsm_missions "hsm;planners;missions")
 # The benchmarks run the tests' synthetic pose graphs (tests/test_slam_synthetic.hpp).
 set(allowed_tools_bench "tests")
 
@@ -47,6 +51,16 @@ foreach(layer hal algos fsm engine platform tools)
         endif()
         if(found EQUAL -1)
           set(bad "${layer}/ may not include ${CMAKE_MATCH_1}/")
+        endif()
+        set(included "${CMAKE_MATCH_1}")
+        if(NOT bad AND included STREQUAL "fsm" AND source MATCHES "^fsm/([a-z_]+)/")
+          set(sublayer "${CMAKE_MATCH_1}")
+          if(DEFINED allowed_fsm_${sublayer} AND line MATCHES "^#include \"fsm/([a-z_]+)/")
+            list(FIND allowed_fsm_${sublayer} "${CMAKE_MATCH_1}" found)
+            if(found EQUAL -1)
+              set(bad "fsm/${sublayer}/ may not include fsm/${CMAKE_MATCH_1}/")
+            endif()
+          endif()
         endif()
       elseif(opencv_refused AND line MATCHES "^#include <opencv")
         set(bad "the engine side may not include OpenCV")

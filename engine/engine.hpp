@@ -25,8 +25,8 @@
 #include "engine/tick_record.hpp"
 #include "engine/tick_statistics.hpp"
 #include "engine/visual_frontend.hpp"
-#include "fsm/mission.hpp"
-#include "fsm/world_snapshot.hpp"
+#include "fsm/missions/mission.hpp"
+#include "fsm/planners/world_snapshot.hpp"
 #include "hal/core/fixed_vector.hpp"
 #include "hal/hal.hpp"
 

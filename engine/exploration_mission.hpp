@@ -5,9 +5,9 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "engine/engine_options.hpp"
-#include "fsm/fe_mission.hpp"
-#include "fsm/mission_options.hpp"
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
+#include "fsm/missions/mission_options.hpp"
+#include "fsm/missions/sae_mission.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::engine {

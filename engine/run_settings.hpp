@@ -5,7 +5,7 @@
 #include <string>
 
 #include "engine/engine_options.hpp"
-#include "fsm/mission_options.hpp"
+#include "fsm/missions/mission_options.hpp"
 #include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 

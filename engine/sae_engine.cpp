@@ -5,9 +5,9 @@
 #include "engine/engine.hpp"
 #include "engine/exploration_mission.hpp"
 #include "engine/run_settings.hpp"
-#include "fsm/fe_mission.hpp"
-#include "fsm/mission_options.hpp"
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
+#include "fsm/missions/mission_options.hpp"
+#include "fsm/missions/sae_mission.hpp"
 
 namespace sae::engine {
 

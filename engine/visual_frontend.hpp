@@ -29,7 +29,7 @@
 #include "algos/perception/keyframe_perception.hpp"
 #include "algos/perception/loop_closure.hpp"
 #include "algos/slam/pose_graph.hpp"
-#include "fsm/world_snapshot.hpp"
+#include "fsm/planners/world_snapshot.hpp"
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/random.hpp"
 #include "hal/core/settings_registry.hpp"

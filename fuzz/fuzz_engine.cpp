@@ -25,8 +25,8 @@
 #include "engine/allocation_counter.hpp"
 #include "engine/engine.hpp"
 #include "engine/exploration_mission.hpp"
-#include "fsm/fe_mission.hpp"
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
+#include "fsm/missions/sae_mission.hpp"
 #include "fuzz/fuzz_input.hpp"
 #include "hal/hal.hpp"
 

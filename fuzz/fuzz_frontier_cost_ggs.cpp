@@ -24,7 +24,7 @@
 #include "algos/planning/frontier_cost.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
-#include "fsm/ggs_planner.hpp"
+#include "fsm/planners/ggs_planner.hpp"
 #include "fuzz/fuzz_input.hpp"
 
 using namespace sae;

@@ -15,7 +15,7 @@
 #include <limits>
 #include <vector>
 
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/sae_mission.hpp"
 
 using namespace sae;
 using namespace sae::fsm;

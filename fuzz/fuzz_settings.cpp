@@ -16,7 +16,7 @@
 
 #include "engine/engine_options.hpp"
 #include "engine/run_settings.hpp"
-#include "fsm/mission_options.hpp"
+#include "fsm/missions/mission_options.hpp"
 #include "fuzz/fuzz_input.hpp"
 #include "tools/common/settings.hpp"
 

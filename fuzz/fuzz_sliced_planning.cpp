@@ -16,9 +16,9 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/costmap.hpp"
-#include "fsm/frontier_explorer.hpp"
-#include "fsm/ggs_planner.hpp"
-#include "fsm/travel_planner.hpp"
+#include "fsm/planners/frontier_explorer.hpp"
+#include "fsm/planners/ggs_planner.hpp"
+#include "fsm/planners/travel_planner.hpp"
 
 using namespace sae;
 

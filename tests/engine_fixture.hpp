@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "engine/engine.hpp"
-#include "fsm/route_mission.hpp"
+#include "fsm/missions/route_mission.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
 #include "tools/common/route.hpp"

@@ -7,7 +7,7 @@
 #include "engine/engine_options.hpp"
 #include "engine/exploration_mission.hpp"
 #include "engine/run_settings.hpp"
-#include "fsm/mission_options.hpp"
+#include "fsm/missions/mission_options.hpp"
 #include "hal/core/number_text.hpp"
 #include "hal/core/settings_registry.hpp"
 #include "tests/support.hpp"

@@ -1,13 +1,14 @@
 // The FE mission (fsm/fe_mission) on a scripted snapshot: a 10 m x 6 m room at 0.05 m, walls on
 // the border, the robot at the centre, unknown bands that make frontiers, and the fake motion port
 // of tests/test_sae_support.hpp deciding how each plan ends. What each step expects follows from
-// the state chart in fsm/fe_mission.hpp and the README's FE description: a full turn first, one
-// viewpoint per frontier chosen by cost, a failed goal blacklisted, home when no frontier is left.
+// the state chart in fsm/missions/fe_mission.hpp and the README's FE description: a full turn
+// first, one viewpoint per frontier chosen by cost, a failed goal blacklisted, home when no
+// frontier is left.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <string>
 
-#include "fsm/fe_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
 #include "tests/test_sae_support.hpp"
 
 using namespace sae;
@@ -16,7 +17,7 @@ using sae::algos::MotionOutcome;
 using sae::algos::PlanKind;
 
 namespace {
-constexpr std::uint32_t kFrontierPlanner = 2;  // fsm/fe_mission.cpp's planner ids
+constexpr std::uint32_t kFrontierPlanner = 2;  // fsm/missions/fe_mission.cpp's planner ids
 constexpr std::uint32_t kHomePlanner = 3;
 
 constexpr int kWidth = 200, kHeight = 120;

@@ -7,7 +7,7 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/costmap.hpp"
-#include "fsm/frontier_explorer.hpp"
+#include "fsm/planners/frontier_explorer.hpp"
 
 using namespace sae;
 

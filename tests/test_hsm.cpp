@@ -1,4 +1,4 @@
-// Tests of the hierarchical state machine framework (fsm/hsm.hpp).
+// Tests of the hierarchical state machine framework (fsm/hsm/hsm.hpp).
 //
 // The golden trace uses Samek's canonical test machine "qhsmtst" (PSiCC2, ch. 2; QP/C++
 // examples/workstation/qhsmtst): states s{s1{s11}, s2{s21{s211}}}, events A..I, a guard flag foo.
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "fsm/hsm.hpp"
+#include "fsm/hsm/hsm.hpp"
 #include "hal/core/random.hpp"
 
 using sae::fsm::Event;

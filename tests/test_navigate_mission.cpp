@@ -1,15 +1,15 @@
-// The navigation mission (fsm/navigate_mission.hpp) against a hand-worked trace: an empty 6 m x 6 m
-// room with walls, two goals, a scripted motion planner (a fake port that ends plans when told).
-// The trace: goal 0 reached at its heading, 2 s standing there (settle); goal 1's leg blocked ->
-// recovery turn (+2 pi at 0.5 rad/s) -> the leg again -> reached, settle; return home with heading
-// 0 -> settle -> done. Then a correction at the goal that sends the robot back, abandonment,
-// SafeStop on repeated failures and on invalid input, and the refusals.
+// The navigation mission (fsm/missions/navigate_mission.hpp) against a hand-worked trace: an empty
+// 6 m x 6 m room with walls, two goals, a scripted motion planner (a fake port that ends plans when
+// told). The trace: goal 0 reached at its heading, 2 s standing there (settle); goal 1's leg
+// blocked -> recovery turn (+2 pi at 0.5 rad/s) -> the leg again -> reached, settle; return home
+// with heading 0 -> settle -> done. Then a correction at the goal that sends the robot back,
+// abandonment, SafeStop on repeated failures and on invalid input, and the refusals.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <string>
 #include <vector>
 
-#include "fsm/navigate_mission.hpp"
+#include "fsm/missions/navigate_mission.hpp"
 
 using namespace sae;
 using namespace sae::fsm;

@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "engine/engine.hpp"
-#include "fsm/fe_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
 #include "platform/qcs605/backend.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"

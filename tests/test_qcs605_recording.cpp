@@ -13,8 +13,8 @@
 #include <sstream>
 
 #include "engine/engine.hpp"
-#include "fsm/fe_mission.hpp"
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
+#include "fsm/missions/sae_mission.hpp"
 #include "platform/qcs605/backend.hpp"
 #include "platform/replay/log_reader.hpp"
 #include "platform/replay/recording_hal.hpp"

@@ -6,10 +6,10 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/costmap.hpp"
-#include "fsm/ggs_planner.hpp"
-#include "fsm/lh_alc_planner.hpp"
-#include "fsm/lighthouses.hpp"
-#include "fsm/sae_options.hpp"
+#include "fsm/missions/sae_options.hpp"
+#include "fsm/planners/ggs_planner.hpp"
+#include "fsm/planners/lh_alc_planner.hpp"
+#include "fsm/planners/lighthouses.hpp"
 
 using namespace sae;
 using namespace sae::fsm;

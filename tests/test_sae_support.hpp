@@ -6,7 +6,7 @@
 #include <cmath>
 #include <vector>
 
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/sae_mission.hpp"
 
 namespace sae::test {
 

@@ -14,9 +14,9 @@
 #include "algos/planning/astar.hpp"
 #include "algos/planning/costmap.hpp"
 #include "algos/planning/frontier_detector.hpp"
-#include "fsm/frontier_explorer.hpp"
-#include "fsm/ggs_planner.hpp"
-#include "fsm/travel_planner.hpp"
+#include "fsm/planners/frontier_explorer.hpp"
+#include "fsm/planners/ggs_planner.hpp"
+#include "fsm/planners/travel_planner.hpp"
 
 using namespace sae;
 

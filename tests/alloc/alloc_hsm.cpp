@@ -3,7 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include "engine/allocation_counter.hpp"
-#include "fsm/hsm.hpp"
+#include "fsm/hsm/hsm.hpp"
 
 using namespace sae;
 using namespace sae::fsm;

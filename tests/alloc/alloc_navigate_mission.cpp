@@ -7,7 +7,7 @@
 #include <set>
 
 #include "engine/allocation_counter.hpp"
-#include "fsm/navigate_mission.hpp"
+#include "fsm/missions/navigate_mission.hpp"
 
 using namespace sae;
 using namespace sae::fsm;

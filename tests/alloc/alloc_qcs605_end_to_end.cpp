@@ -7,7 +7,7 @@
 #include "engine/allocation_counter.hpp"
 #include "engine/engine.hpp"
 #include "engine/sae_engine.hpp"
-#include "fsm/fe_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
 #include "platform/qcs605/backend.hpp"
 #include "platform/replay/recording_hal.hpp"
 #include "platform/sim/sim_backend.hpp"

@@ -6,7 +6,7 @@
 
 #include "engine/allocation_counter.hpp"
 #include "engine/engine.hpp"
-#include "fsm/route_mission.hpp"
+#include "fsm/missions/route_mission.hpp"
 #include "platform/replay/recording_hal.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "tests/support.hpp"

@@ -6,8 +6,8 @@
 #include <catch2/catch.hpp>
 
 #include "engine/allocation_counter.hpp"
-#include "fsm/fe_mission.hpp"
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
+#include "fsm/missions/sae_mission.hpp"
 
 using namespace sae;
 using namespace sae::fsm;

@@ -3,7 +3,7 @@
 #include <fstream>
 
 #include "engine/run_settings.hpp"
-#include "fsm/mission_options.hpp"
+#include "fsm/missions/mission_options.hpp"
 #include "hal/core/input_file.hpp"
 #include "tools/common/settings.hpp"
 

@@ -6,9 +6,9 @@
 #include <vector>
 
 #include "engine/engine_options.hpp"
-#include "fsm/fe_mission.hpp"
-#include "fsm/route_mission.hpp"
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
+#include "fsm/missions/route_mission.hpp"
+#include "fsm/missions/sae_mission.hpp"
 #include "hal/core/status.hpp"
 #include "platform/replay/log_reader.hpp"
 

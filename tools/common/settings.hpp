@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "engine/engine_options.hpp"
-#include "fsm/fe_mission.hpp"
-#include "fsm/mission_options.hpp"
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
+#include "fsm/missions/mission_options.hpp"
+#include "fsm/missions/sae_mission.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae::tools {

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "engine/engine_options.hpp"
-#include "fsm/mission_options.hpp"
+#include "fsm/missions/mission_options.hpp"
 #include "platform/qcs605/board.hpp"
 #include "platform/replay/log_format.hpp"
 #include "platform/replay/recording_hal.hpp"

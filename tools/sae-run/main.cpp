@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "engine/engine.hpp"
-#include "fsm/fe_mission.hpp"
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
+#include "fsm/missions/sae_mission.hpp"
 #include "hal/core/number_text.hpp"
 #include "platform/qcs605/backend.hpp"
 #include "platform/qcs605/board.hpp"

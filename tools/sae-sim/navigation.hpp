@@ -10,7 +10,7 @@
 
 #include "engine/engine.hpp"
 #include "engine/saved_map.hpp"
-#include "fsm/navigate_mission.hpp"
+#include "fsm/missions/navigate_mission.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "tools/common/run_files.hpp"
 

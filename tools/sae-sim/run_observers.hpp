@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "engine/engine.hpp"
-#include "fsm/mission.hpp"
+#include "fsm/missions/mission.hpp"
 #include "hal/stereo_camera.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "tools/common/png.hpp"

@@ -5,8 +5,8 @@
 #include <vector>
 
 #include "engine/engine.hpp"
-#include "fsm/frontier_goal_loop.hpp"
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/sae_mission.hpp"
+#include "fsm/planners/frontier_goal_loop.hpp"
 #include "hal/core/pose2.hpp"
 #include "tools/common/run_files.hpp"
 

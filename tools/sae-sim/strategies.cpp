@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cstdint>
 
-#include "fsm/fe_mission.hpp"
-#include "fsm/navigate_mission.hpp"
-#include "fsm/route_mission.hpp"
+#include "fsm/missions/fe_mission.hpp"
+#include "fsm/missions/navigate_mission.hpp"
+#include "fsm/missions/route_mission.hpp"
 #include "tools/common/route.hpp"
 #include "tools/common/settings.hpp"
 #include "tools/sae-sim/navigation.hpp"

@@ -10,9 +10,9 @@
 
 #include "engine/engine.hpp"
 #include "engine/saved_map.hpp"
-#include "fsm/mission.hpp"
-#include "fsm/mission_options.hpp"
-#include "fsm/sae_mission.hpp"
+#include "fsm/missions/mission.hpp"
+#include "fsm/missions/mission_options.hpp"
+#include "fsm/missions/sae_mission.hpp"
 #include "platform/replay/recording_hal.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "tools/common/outputs.hpp"

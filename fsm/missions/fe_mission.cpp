@@ -1,0 +1,250 @@
+#include "fsm/missions/fe_mission.hpp"
+
+#include <cmath>
+
+namespace sae::fsm {
+
+namespace {
+constexpr Signal kTick = kFirstUserSignal;
+constexpr std::uint32_t kFrontierPlanner = 2;
+constexpr std::uint32_t kHomePlanner = 3;
+}  // namespace
+
+const StateSpec FeMission::kStates[kStateCount] = {
+    {"discovery", kTop, kLookAround, &member_handler<&FeMission::discovery>},
+    {"look_around", kDiscovery, kNoInitial, &member_handler<&FeMission::look_around>},
+    {"exploring", kDiscovery, kNoInitial, &member_handler<&FeMission::exploring>},
+    {"return_home", kTop, kNoInitial, &member_handler<&FeMission::return_home>},
+    {"done", kTop, kNoInitial, &member_handler<&FeMission::done>},
+    {"failed", kTop, kNoInitial, &member_handler<&FeMission::failed>},
+};
+
+Status FeMissionOptions::validate() const {
+  ValidationReport report("fe mission");
+  report.require_range("max_exploration_s", max_exploration_s, 1.0, 1e6, "s");
+  report.require(look_arounds_before_giving_up >= 0 && look_arounds_before_giving_up <= 100,
+                 "look_arounds_before_giving_up must be within [0, 100] turns");
+  return report.status();
+}
+
+void FeMissionOptions::declare_settings(SettingsScope scope) {
+  scope.real("max_exploration_s", max_exploration_s, "s");
+  scope.flag("initial_look_around", initial_look_around);
+  scope.integer("look_arounds_before_giving_up", look_arounds_before_giving_up, "turns");
+}
+
+FeMission::FeMission() : machine_(kStates, kStateCount, kDiscovery, this) {}
+
+Status FeMission::reserve(const ExplorationOptions& exploration, const FeMissionOptions& options,
+                          const algos::OccupancyGrid& geometry) {
+  Status s = exploration.validate();
+  if (!s) return s;
+  s = options.validate();
+  if (!s) return s;
+  exploration_ = exploration;
+  options_ = options;
+  s = explorer_.reserve(exploration.explorer, geometry);
+  if (!s) return s;
+  s = goal_loop_.configure(exploration.goal_loop);
+  if (!s) return s;
+  plan_.reserve(exploration.explorer.max_path_points);
+  bytes_ = FrontierExplorer::bytes_required(exploration.explorer, geometry) +
+           algos::Plan::bytes_required(exploration.explorer.max_path_points) +
+           Hsm::bytes_required(HsmOptions{});
+  return machine_.start();
+}
+
+std::size_t FeMission::bytes_required() const { return bytes_; }
+
+MissionState FeMission::state() const {
+  if (machine_.is_in(kDone)) return MissionState::succeeded;
+  if (machine_.is_in(kFailed)) return MissionState::failed;
+  return MissionState::running;
+}
+
+void FeMission::tick(const MissionInput& input, MotionPort& motion) {
+  input_ = &input;
+  motion_ = &motion;
+  if (start_s_ < 0.0) start_s_ = hal::to_seconds(input.now_ns);
+  // Every snapshot's changes reach the planners, whichever tick they evaluate on.
+  if (input.snapshot_is_new && input.snapshot != nullptr)
+    explorer_.note_changes(input.snapshot->changed);
+  machine_.dispatch(Event::of(kTick));
+  input_ = nullptr;
+  motion_ = nullptr;
+}
+
+void FeMission::send_path(std::uint32_t planner_id, bool final_yaw, double yaw, double tolerance_m,
+                          double yaw_tolerance) {
+  plan_.kind = algos::PlanKind::follow_path;
+  plan_.path.clear();
+  for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
+  if (final_yaw)
+    plan_.final_yaw_rad = yaw;
+  else
+    plan_.final_yaw_rad.reset();
+  plan_.position_tolerance_m = tolerance_m;
+  plan_.yaw_tolerance_rad = yaw_tolerance;
+  plan_.timeout_s = 0.0;
+  plan_.plan_id = next_plan_id_++;
+  plan_.planner_id = planner_id;
+  active_plan_id_ = plan_.plan_id;
+  motion_->send(plan_);
+}
+
+bool FeMission::plan_ended(algos::MotionOutcome& outcome) const {
+  if (active_plan_id_ == 0 || active_plan_id_ == handled_plan_id_) return false;
+  return motion_plan_ended(*input_->motion, active_plan_id_, outcome);
+}
+
+Reply FeMission::discovery(const Event& e) {
+  if (e.signal == kSignalExit)
+    statistics_.exploration_time_s = hal::to_seconds(input_->now_ns) - start_s_;
+  return Reply::unhandled();
+}
+
+Reply FeMission::look_around(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    sent_look_around_ = false;
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  if (!options_.initial_look_around && statistics_.look_arounds == 0 && look_arounds_ == 0)
+    return Reply::transition_to(kExploring, "look-around disabled");
+  if (!sent_look_around_) {
+    plan_.kind = algos::PlanKind::rotate_full_turn;
+    plan_.path.clear();
+    plan_.final_yaw_rad.reset();
+    plan_.rotation_rad = 2.0 * kPi;
+    plan_.rotation_rate_rad_s = 0.0;
+    plan_.yaw_tolerance_rad = 0.1;
+    plan_.timeout_s = 0.0;
+    plan_.plan_id = next_plan_id_++;
+    plan_.planner_id = kFrontierPlanner;
+    active_plan_id_ = plan_.plan_id;
+    motion_->send(plan_);
+    sent_look_around_ = true;
+    ++statistics_.look_arounds;
+    return Reply::handled();
+  }
+  algos::MotionOutcome outcome;
+  if (plan_ended(outcome)) {
+    handled_plan_id_ = active_plan_id_;
+    goal_loop_.enter(explorer_, hal::to_seconds(input_->now_ns));
+    return Reply::transition_to(kExploring, "looked around");
+  }
+  return Reply::handled();
+}
+
+Reply FeMission::exploring(const Event& e) {
+  if (e.signal != kTick) return Reply::unhandled();
+  const double now_s = hal::to_seconds(input_->now_ns);
+  if (now_s - start_s_ >= options_.max_exploration_s) {
+    exploration_end_ = "exploration time limit";
+    return Reply::transition_to(kReturnHome, exploration_end_);
+  }
+  algos::MotionOutcome outcome;
+  if (plan_ended(outcome)) {
+    handled_plan_id_ = active_plan_id_;
+    goal_loop_.plan_ended(outcome, explorer_, input_->snapshot->grid, now_s);
+  }
+  const bool may_plan = input_->snapshot != nullptr && input_->snapshot->sequence != 0;
+  switch (goal_loop_.tick(explorer_, input_->snapshot->grid, input_->pose, now_s, may_plan,
+                          work_units_)) {
+    case GoalLoopAction::none:
+      return Reply::handled();
+    case GoalLoopAction::goal_kept:
+      look_arounds_ = 0;
+      return Reply::handled();
+    case GoalLoopAction::send_goal:
+      look_arounds_ = 0;
+      send_path(kFrontierPlanner, true, explorer_.goal().pose.yaw,
+                exploration_.goal_position_tolerance_m, 0.3);
+      goal_loop_.goal_sent(explorer_);
+      return Reply::handled();
+    case GoalLoopAction::exploration_complete:
+      exploration_end_ = "exploration complete: no reachable frontier";
+      return Reply::transition_to(kReturnHome, exploration_end_);
+    case GoalLoopAction::frontiers_unreachable:
+      if (look_arounds_ < options_.look_arounds_before_giving_up) {
+        ++look_arounds_;
+        goal_loop_.reset_unreachable();
+        return Reply::transition_to(kLookAround, "no usable frontier: look around");
+      }
+      exploration_end_ = "exploration complete: remaining frontiers unreachable";
+      return Reply::transition_to(kReturnHome, exploration_end_);
+  }
+  return Reply::handled();
+}
+
+Reply FeMission::return_home(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    home_plan_needed_ = true;
+    home_planning_ = false;
+    goal_loop_.enter(explorer_, hal::to_seconds(input_->now_ns));
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  algos::MotionOutcome outcome;
+  if (plan_ended(outcome)) {
+    handled_plan_id_ = active_plan_id_;
+    if (outcome == algos::MotionOutcome::reached)
+      return Reply::transition_to(kDone, "returned home");
+    home_plan_needed_ = true;
+  }
+  if (!home_plan_needed_) return Reply::handled();
+  algos::SearchStatus s = algos::SearchStatus::idle;
+  if (!home_planning_) {
+    // Plan on a fresh snapshot only: the same map gives the same answer.
+    if (input_->snapshot == nullptr || input_->snapshot->sequence == 0 ||
+        input_->snapshot->sequence == home_snapshot_)
+      return Reply::handled();
+    home_snapshot_ = input_->snapshot->sequence;
+    if (++statistics_.home_attempts > static_cast<std::uint64_t>(exploration_.max_home_attempts)) {
+      termination_ = last_home_failure_;
+      return Reply::transition_to(kFailed, termination_);
+    }
+    // The plan spans ticks: its costmap update and search advance a slice per tick.
+    home_planning_ = true;
+    if (!explorer_.begin_plan(input_->snapshot->grid, input_->pose, Point2{0.0, 0.0},
+                              exploration_.goal_loop.search_expansions_per_tick, work_units_, s))
+      return Reply::handled();
+  } else if (!explorer_.continue_plan(exploration_.goal_loop.search_expansions_per_tick,
+                                      work_units_, s)) {
+    return Reply::handled();
+  }
+  home_planning_ = false;
+  if (s != algos::SearchStatus::found) {
+    last_home_failure_ = s == algos::SearchStatus::invalid_endpoint
+                             ? "return home failed: home or robot cell not traversable"
+                         : s == algos::SearchStatus::capacity_reached
+                             ? "return home failed: search capacity reached"
+                             : "return home failed: no path home";
+    return Reply::handled();
+  }
+  last_home_failure_ = "return home failed: the motion planner could not follow the path home";
+  home_plan_needed_ = false;
+  explorer_.start_path_at(input_->pose.position());  // the plan took ticks
+  send_path(kHomePlanner, true, 0.0, exploration_.home_position_tolerance_m,
+            exploration_.home_yaw_tolerance_rad);
+  return Reply::handled();
+}
+
+Reply FeMission::done(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    termination_ = "returned home";
+    if (input_) statistics_.finished_time_s = hal::to_seconds(input_->now_ns) - start_s_;
+    return Reply::handled();
+  }
+  return e.signal == kTick ? Reply::handled() : Reply::unhandled();
+}
+
+Reply FeMission::failed(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    if (input_) statistics_.finished_time_s = hal::to_seconds(input_->now_ns) - start_s_;
+    return Reply::handled();
+  }
+  return e.signal == kTick ? Reply::handled() : Reply::unhandled();
+}
+
+}  // namespace sae::fsm

@@ -1,0 +1,462 @@
+#include "fsm/missions/navigate_mission.hpp"
+
+#include <cmath>
+
+namespace sae::fsm {
+
+namespace {
+using algos::MotionOutcome;
+using algos::PlanKind;
+
+bool is_failure(MotionOutcome o) {
+  return o == MotionOutcome::failed_blocked || o == MotionOutcome::failed_timeout ||
+         o == MotionOutcome::failed_no_progress || o == MotionOutcome::rejected;
+}
+
+HsmOptions machine_options() {
+  HsmOptions o;
+  o.max_nesting_depth = 3;
+  o.event_queue_capacity = 4;
+  return o;
+}
+}  // namespace
+
+Status NavigateOptions::validate() const {
+  ValidationReport report("navigate");
+  if (Status s = explorer.validate(); !s) report.require(false, s.message());
+  report.require(search_expansions_per_tick >= 1,
+                 "navigate.search_expansions_per_tick must be >= 1");
+  report.require(max_goals >= 1 && max_goals <= 100000,
+                 "navigate.max_goals must be in [1, 100000]");
+  report.require_range("navigate.goal_tolerance_m", goal_tolerance_m, 0.01, 2.0, "m");
+  report.require_range("navigate.home_tolerance_m", home_tolerance_m, 0.01, 2.0, "m");
+  report.require_range("navigate.home_yaw_tolerance_rad", home_yaw_tolerance_rad, 0.01, 3.2, "rad");
+  report.require_range("navigate.snap_radius_m", snap_radius_m, 0.0, 5.0, "m");
+  report.require_range("navigate.settle_s", settle_s, 0.0, 60.0, "s");
+  report.require_range("navigate.reapproach_margin_m", reapproach_margin_m, 0.0, 5.0, "m");
+  report.require(max_reapproaches >= 0, "navigate.max_reapproaches must be >= 0");
+  report.require(max_leg_attempts >= 1, "navigate.max_leg_attempts must be >= 1");
+  report.require(max_home_attempts >= 1, "navigate.max_home_attempts must be >= 1");
+  report.require(max_consecutive_motion_failures >= 1,
+                 "navigate.max_consecutive_motion_failures must be >= 1");
+  report.require(max_consecutive_invalid_inputs >= 1,
+                 "navigate.max_consecutive_invalid_inputs must be >= 1");
+  report.require_range("navigate.recovery_rotation_rad", recovery_rotation_rad, 0.1, 8.0 * kPi,
+                       "rad");
+  report.require_range("navigate.rotation_rate_rad_s", rotation_rate_rad_s, 0.05, 3.0, "rad/s");
+  report.require(max_steps_per_tick >= 1 && max_steps_per_tick <= 16,
+                 "navigate.max_steps_per_tick must be in [1, 16]");
+  report.require(transition_log_capacity >= 1, "navigate.transition_log_capacity must be >= 1");
+  return report.status();
+}
+
+const StateSpec NavigateMission::kStates[kStateCount] = {
+    {"navigation", kTop, kToGoal, &member_handler<&NavigateMission::navigation>},
+    {"to_goal", kNavigation, kNoInitial, &member_handler<&NavigateMission::to_goal>},
+    {"settle", kNavigation, kNoInitial, &member_handler<&NavigateMission::settle>},
+    {"recover", kNavigation, kNoInitial, &member_handler<&NavigateMission::recover>},
+    {"return_home", kNavigation, kNoInitial, &member_handler<&NavigateMission::return_home>},
+    {"done", kTop, kNoInitial, &member_handler<&NavigateMission::done>},
+    {"fault", kTop, kSafeStop, &member_handler<&NavigateMission::fault>},
+    {"safe_stop", kFault, kNoInitial, &member_handler<&NavigateMission::safe_stop>},
+};
+
+NavigateMission::NavigateMission()
+    : machine_(kStates, kStateCount, kNavigation, this, machine_options()) {}
+
+std::size_t NavigateMission::bytes_required(const NavigateOptions& o,
+                                            const algos::OccupancyGrid& g) {
+  return FrontierExplorer::bytes_required(o.explorer, g) +
+         ReachableCells::bytes_required(g.cell_count()) + Hsm::bytes_required(machine_options()) +
+         algos::Plan::bytes_required(o.explorer.max_path_points) +
+         FixedVector<Pose2>::bytes_for(o.max_goals) +
+         FixedVector<NavigateGoalRecord>::bytes_for(o.max_goals + 1) +
+         FixedVector<NavigateTransition>::bytes_for(o.transition_log_capacity);
+}
+
+Status NavigateMission::reserve(const NavigateOptions& options,
+                                const algos::OccupancyGrid& geometry) {
+  Status s = options.validate();
+  if (!s) return s;
+  if (geometry.cell_count() == 0)
+    return Status::error("navigate mission: the snapshot geometry grid is empty");
+  if (bytes_ != 0) return Status::error("navigate mission: reserve() called twice");
+  options_ = options;
+  grid_width_ = geometry.width();
+  grid_height_ = geometry.height();
+  grid_resolution_m_ = geometry.resolution_m();
+  grid_origin_ = geometry.origin();
+  s = explorer_.reserve(options.explorer, geometry);
+  if (!s) return s.with_context("navigate mission");
+  s = reachable_.reserve(geometry.cell_count());
+  if (!s) return s.with_context("navigate mission");
+  plan_.reserve(options.explorer.max_path_points);
+  goals_.reserve_capacity(options.max_goals);
+  records_.reserve_capacity(options.max_goals + 1);
+  log_.reserve_capacity(options.transition_log_capacity);
+  bytes_ = bytes_required(options, geometry);
+  machine_.set_trace_hook(&NavigateMission::trace_hook, this);
+  s = machine_.start();
+  if (!s) return s.with_context("navigate mission");
+  NavigateTransition t;
+  t.to = machine_.current_state();
+  t.reason = "start";
+  log_.push_back(t);
+  return Status::ok();
+}
+
+Status NavigateMission::set_goals(const Pose2* goals, std::size_t count) {
+  if (bytes_ == 0) return Status::error("navigate mission: set_goals() before reserve()");
+  if (started_) return Status::error("navigate mission: set_goals() after the first tick");
+  if (count > goals_.capacity())
+    return Status::error("navigate mission: " + std::to_string(count) +
+                         " goals exceed navigate.max_goals (" + std::to_string(goals_.capacity()) +
+                         ")");
+  goals_.clear();
+  for (std::size_t i = 0; i < count; ++i) {
+    if (!std::isfinite(goals[i].x) || !std::isfinite(goals[i].y) || !std::isfinite(goals[i].yaw))
+      return Status::error("navigate mission: goal " + std::to_string(i) + " is not finite");
+    goals_.push_back(goals[i]);
+  }
+  return Status::ok();
+}
+
+MissionState NavigateMission::state() const {
+  if (machine_.is_in(kDone)) return MissionState::succeeded;
+  if (machine_.is_in(kFault)) return MissionState::failed;
+  return MissionState::running;
+}
+
+void NavigateMission::trace_hook(void* context, const TraceRecord& record) {
+  auto* self = static_cast<NavigateMission*>(context);
+  if (record.kind != TraceKind::transition) return;
+  NavigateTransition t;
+  t.time_ns = self->input_ ? self->input_->now_ns : 0;
+  t.from = self->machine_.current_state();
+  t.to = record.target;
+  t.reason = record.reason;
+  if (!self->log_.push_back(t)) ++self->log_dropped_;
+}
+
+void NavigateMission::dispatch(const Event& e) {
+  const std::size_t before = log_.size();
+  const std::uint64_t transitions = machine_.transition_count();
+  machine_.dispatch(e);
+  if (machine_.transition_count() != transitions && log_.size() > before)
+    log_.back().to = machine_.current_state();
+}
+
+bool NavigateMission::input_ok(const char*& why) const {
+  const char* problem = mission_input_problem(*input_, started_, last_now_ns_, grid_width_,
+                                              grid_height_, grid_resolution_m_, grid_origin_);
+  if (problem != nullptr) why = problem;
+  return problem == nullptr;
+}
+
+void NavigateMission::tick(const MissionInput& input, MotionPort& motion) {
+  input_ = &input;
+  motion_ = &motion;
+  plans_this_tick_ = 0;
+  planned_this_tick_ = false;
+  if (!machine_.started()) {
+    fault_reason_ = termination_ = "not reserved";
+    input_ = nullptr;
+    motion_ = nullptr;
+    return;
+  }
+  if (input.snapshot_is_new && input.snapshot != nullptr)
+    explorer_.note_changes(input.snapshot->changed);
+  const char* why = "";
+  if (!input_ok(why)) {
+    ++statistics_.invalid_input_ticks;
+    if (state() == MissionState::running &&
+        ++invalid_ticks_ >= options_.max_consecutive_invalid_inputs) {
+      fault_reason_ = why;
+      dispatch(Event::of(kFaultSignal));
+    }
+    input_ = nullptr;
+    motion_ = nullptr;
+    return;
+  }
+  invalid_ticks_ = 0;
+  started_ = true;
+  last_now_ns_ = input.now_ns;
+  if (machine_.is_in(kRecover)) ++statistics_.recovery_ticks;
+  for (int step = 0; step < options_.max_steps_per_tick; ++step) {
+    const std::uint64_t before = machine_.transition_count();
+    dispatch(Event::of(kTick));
+    if (machine_.transition_count() == before || plans_this_tick_ > 0 ||
+        state() != MissionState::running)
+      break;
+  }
+  input_ = nullptr;
+  motion_ = nullptr;
+}
+
+// --- steps -------------------------------------------------------------------------------------
+
+void NavigateMission::begin_step() {
+  travel_.abandon(explorer_);
+  active_plan_id_ = 0;
+  need_plan_ = true;
+  plan_snapshot_ = 0;
+}
+
+bool NavigateMission::plan_ended(MotionOutcome& outcome) {
+  if (active_plan_id_ == 0 || !motion_plan_ended(*input_->motion, active_plan_id_, outcome))
+    return false;
+  active_plan_id_ = 0;
+  return true;
+}
+
+bool NavigateMission::path_clear() { return clear_path_start(input_->snapshot->grid, plan_); }
+
+bool NavigateMission::send_plan() {
+  if (plans_this_tick_ > 0) return false;
+  if (plan_.kind == PlanKind::follow_path && !path_clear()) return false;
+  plan_.plan_id = next_plan_id_++;
+  active_plan_id_ = plan_.plan_id;
+  ++plans_this_tick_;
+  ++statistics_.plans_sent;
+  motion_->send(plan_);
+  return true;
+}
+
+NavigateMission::StepResult NavigateMission::drive_travel(Point2 target, double yaw_rad,
+                                                          double tolerance_m,
+                                                          std::uint32_t planner_id) {
+  MotionOutcome outcome;
+  if (plan_ended(outcome)) {
+    if (outcome == MotionOutcome::reached) {
+      consecutive_failures_ = 0;
+      return StepResult::done;
+    }
+    if (is_failure(outcome)) {
+      ++statistics_.motion_failures;
+      ++consecutive_failures_;
+      return StepResult::failed;
+    }
+    need_plan_ = true;  // preempted or cancelled by someone else: not a failure
+  }
+  if (!need_plan_ || plans_this_tick_ > 0) return StepResult::running;
+  const WorldSnapshot& snap = *input_->snapshot;
+  if (!travel_.active()) {
+    // The same snapshot gives the same answer: a failed plan is retried on a new one only.
+    if (snap.sequence == 0 || snap.sequence == plan_snapshot_) return StepResult::running;
+    travel_.begin(target, options_.snap_radius_m);
+  }
+  if (planned_this_tick_) return StepResult::running;
+  planned_this_tick_ = true;
+  TravelSlice slice;
+  slice.max_expansions = options_.search_expansions_per_tick;
+  slice.max_cells = options_.explorer.costmap_cells_per_step;
+  const TravelPlanner::Progress progress =
+      travel_.step(explorer_, reachable_, snap.grid, input_->pose, slice, statistics_.work_units);
+  if (progress == TravelPlanner::Progress::running) return StepResult::running;
+  bool sent = false;
+  if (progress == TravelPlanner::Progress::found) {
+    explorer_.start_path_at(input_->pose.position());
+    plan_.path.clear();
+    for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
+    plan_.kind = PlanKind::follow_path;
+    plan_.final_yaw_rad = yaw_rad;
+    plan_.rotation_rad = 0.0;
+    plan_.rotation_rate_rad_s = 0.0;
+    plan_.position_tolerance_m = tolerance_m;
+    plan_.yaw_tolerance_rad = options_.home_yaw_tolerance_rad;
+    plan_.timeout_s = 0.0;
+    plan_.planner_id = planner_id;
+    sent = !plan_.path.empty() && send_plan();
+  }
+  if (!sent) {
+    plan_snapshot_ = snap.sequence;
+    ++statistics_.planning_failures;
+    if (active_plan_id_ == 0) motion_->cancel();
+    return StepResult::failed;
+  }
+  need_plan_ = false;
+  return StepResult::running;
+}
+
+NavigateMission::StepResult NavigateMission::drive_rotation() {
+  MotionOutcome outcome;
+  if (plan_ended(outcome)) {
+    if (outcome == MotionOutcome::reached) {
+      rotation_sign_ = -rotation_sign_;
+      return StepResult::done;
+    }
+    if (is_failure(outcome)) {
+      ++statistics_.motion_failures;
+      ++consecutive_failures_;
+      rotation_sign_ = -rotation_sign_;
+      return StepResult::failed;
+    }
+    need_plan_ = true;
+  }
+  if (!need_plan_) return StepResult::running;
+  plan_.kind = PlanKind::rotate_full_turn;
+  plan_.path.clear();
+  plan_.final_yaw_rad.reset();
+  // Alternate directions, as the SAE mission's turns: a gyro scale error cancels between turns.
+  plan_.rotation_rad = rotation_sign_ * options_.recovery_rotation_rad;
+  plan_.rotation_rate_rad_s = options_.rotation_rate_rad_s;
+  plan_.yaw_tolerance_rad = 0.1;
+  plan_.position_tolerance_m = 0.1;
+  plan_.timeout_s = 0.0;
+  plan_.planner_id = kNavigatePlannerRecovery;
+  if (send_plan()) need_plan_ = false;
+  return StepResult::running;
+}
+
+// --- states ------------------------------------------------------------------------------------
+
+Reply NavigateMission::navigation(const Event& e) {
+  if (e.signal == kFaultSignal) return Reply::transition_to(kSafeStop, fault_reason_);
+  if (e.signal == kTick && consecutive_failures_ >= options_.max_consecutive_motion_failures) {
+    fault_reason_ = "repeated motion failures";
+    return Reply::transition_to(kSafeStop, "repeated motion failures");
+  }
+  return Reply::unhandled();
+}
+
+Reply NavigateMission::next_goal(const char* next_reason, const char* home_reason) {
+  leg_failures_ = 0;
+  reapproaches_ = 0;
+  ++goal_;
+  if (goal_ < goals_.size()) return Reply::transition_to(kToGoal, next_reason);
+  return Reply::transition_to(kReturnHome, home_reason);
+}
+
+Reply NavigateMission::to_goal(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    begin_step();
+    return Reply::handled();
+  }
+  if (e.signal == kSignalExit) {
+    travel_.abandon(explorer_);
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  if (goal_ >= goals_.size()) return Reply::transition_to(kReturnHome, "no goals: return home");
+  const Pose2& goal = goals_[goal_];
+  const StepResult r =
+      drive_travel(goal.position(), goal.yaw, options_.goal_tolerance_m, kNavigatePlannerGoal);
+  if (r == StepResult::running) return Reply::handled();
+  if (r == StepResult::done) return Reply::transition_to(kSettle, "at the goal: settle");
+  NavigateGoalRecord record;
+  record.goal = static_cast<std::uint32_t>(goal_);
+  record.time_ns = input_->now_ns;
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures) return Reply::unhandled();
+  if (++leg_failures_ < options_.max_leg_attempts)
+    return Reply::transition_to(kRecover, "leg failed: recovery turn");
+  record.outcome = GoalOutcome::abandoned;
+  record.attempts = static_cast<std::uint32_t>(leg_failures_);
+  records_.push_back(record);
+  ++statistics_.goals_abandoned;
+  return next_goal("goal abandoned: next goal", "last goal abandoned: return home");
+}
+
+Reply NavigateMission::settle(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    settle_start_ns_ = input_ != nullptr ? input_->now_ns : 0;
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  if (hal::to_seconds(input_->now_ns - settle_start_ns_) < options_.settle_s)
+    return Reply::handled();
+  const bool home = goal_ >= goals_.size();
+  const Point2 target = home ? Point2{0.0, 0.0} : goals_[goal_].position();
+  const double tolerance_m = home ? options_.home_tolerance_m : options_.goal_tolerance_m;
+  const double off_m = length(input_->pose.x - target.x, input_->pose.y - target.y);
+  if (off_m > tolerance_m + options_.reapproach_margin_m &&
+      reapproaches_ < options_.max_reapproaches) {
+    ++reapproaches_;
+    ++statistics_.reapproaches;
+    return Reply::transition_to(home ? kReturnHome : kToGoal,
+                                "relocalised off the goal: approach again");
+  }
+  if (home) {
+    statistics_.home_reached = true;
+    return Reply::transition_to(kDone, "home reached");
+  }
+  NavigateGoalRecord record;
+  record.goal = static_cast<std::uint32_t>(goal_);
+  record.time_ns = input_->now_ns;
+  record.outcome = GoalOutcome::reached;
+  record.attempts = static_cast<std::uint32_t>(leg_failures_ + 1);
+  records_.push_back(record);
+  ++statistics_.goals_reached;
+  return next_goal("settled at the goal: next goal", "settled at the last goal: return home");
+}
+
+Reply NavigateMission::recover(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    begin_step();
+    ++statistics_.recoveries;
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  const StepResult r = drive_rotation();
+  if (r == StepResult::running) return Reply::handled();
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures) return Reply::unhandled();
+  const StateId back = goal_ < goals_.size() ? kToGoal : kReturnHome;
+  return Reply::transition_to(back, r == StepResult::done ? "recovery turn done: retry the leg"
+                                                          : "recovery turn failed: retry the leg");
+}
+
+Reply NavigateMission::return_home(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    begin_step();
+    return Reply::handled();
+  }
+  if (e.signal == kSignalExit) {
+    travel_.abandon(explorer_);
+    return Reply::handled();
+  }
+  if (e.signal != kTick) return Reply::unhandled();
+  const StepResult r =
+      drive_travel(Point2{0.0, 0.0}, 0.0, options_.home_tolerance_m, kNavigatePlannerHome);
+  if (r == StepResult::running) return Reply::handled();
+  if (r == StepResult::done) return Reply::transition_to(kSettle, "at home: settle");
+  if (consecutive_failures_ >= options_.max_consecutive_motion_failures) return Reply::unhandled();
+  if (++leg_failures_ < options_.max_home_attempts)
+    return Reply::transition_to(kRecover, "return home failed: recovery turn");
+  fault_reason_ = "return home failed";
+  return Reply::transition_to(kSafeStop, "return home failed");
+}
+
+Reply NavigateMission::done(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    termination_ = "navigation complete: home reached";
+    return Reply::handled();
+  }
+  return e.signal == kTick ? Reply::handled() : Reply::unhandled();
+}
+
+Reply NavigateMission::fault(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    termination_ = fault_reason_[0] ? fault_reason_ : "fault";
+    return Reply::handled();
+  }
+  return e.signal == kTick || e.signal == kFaultSignal ? Reply::handled() : Reply::unhandled();
+}
+
+Reply NavigateMission::safe_stop(const Event& e) {
+  if (e.signal == kSignalEntry) {
+    travel_.abandon(explorer_);
+    if (motion_ != nullptr) motion_->cancel();
+    stop_sent_ = false;
+    return Reply::handled();
+  }
+  if (e.signal == kTick && !stop_sent_) {
+    plan_.kind = PlanKind::stop;
+    plan_.path.clear();
+    plan_.final_yaw_rad.reset();
+    plan_.planner_id = kNavigatePlannerRecovery;
+    if (send_plan()) stop_sent_ = true;
+    return Reply::handled();
+  }
+  return Reply::unhandled();
+}
+
+}  // namespace sae::fsm

@@ -1,0 +1,68 @@
+#include "fsm/missions/sae_options.hpp"
+
+#include <cmath>
+
+namespace sae::fsm {
+
+Status SaeOptions::validate() const {
+  const Status a = alc.validate();
+  if (!a) return a.with_context("sae mission");
+  ValidationReport r("sae mission");
+  r.require_range("max_discovery_s", max_discovery_s, 1.0, 1e6, "s");
+  r.require_range("goal_yaw_tolerance_rad", goal_yaw_tolerance_rad, 0.01, kPi, "rad");
+  r.require(max_lighthouses >= 1 && max_lighthouses <= 4096,
+            "max_lighthouses must be within [1, 4096]");
+  r.require(max_keyframes_per_lighthouse >= 1 && max_keyframes_per_lighthouse <= 4096,
+            "max_keyframes_per_lighthouse must be within [1, 4096]");
+  r.require(lighthouse_turns >= 1 && lighthouse_turns <= 4,
+            "lighthouse_turns must be within [1, 4] turns");
+  r.require(home_extra_turns >= 0 && home_extra_turns <= 4,
+            "home_extra_turns must be within [0, 4] turns");
+  r.require_range("rotation_rate_rad_s", rotation_rate_rad_s, 0.05, 3.0, "rad/s");
+  r.require_range("rotation_yaw_tolerance_rad", rotation_yaw_tolerance_rad, 0.01, 1.0, "rad");
+  r.require_range("lighthouse_position_tolerance_m", lighthouse_position_tolerance_m, 0.01, 2.0,
+                  "m");
+  r.require_range("snapshot_wait_s", snapshot_wait_s, 0.0, 60.0, "s");
+  r.require_range("ggs_vertex_skip_distance_m", ggs_vertex_skip_distance_m, 0.0, 100.0, "m");
+  r.require_range("ggs_snap_radius_m", ggs_snap_radius_m, 0.0, 20.0, "m");
+  r.require(ggs_max_vertices >= 1 && ggs_max_vertices <= 65536,
+            "ggs_max_vertices must be within [1, 65536]");
+  r.require_range("ggs_position_tolerance_m", ggs_position_tolerance_m, 0.01, 2.0, "m");
+  r.require(max_step_attempts >= 1 && max_step_attempts <= 100,
+            "max_step_attempts must be within [1, 100]");
+  r.require(max_consecutive_motion_failures >= 1 && max_consecutive_motion_failures <= 1000,
+            "max_consecutive_motion_failures must be within [1, 1000]");
+  r.require(max_consecutive_invalid_inputs >= 1 && max_consecutive_invalid_inputs <= 1000,
+            "max_consecutive_invalid_inputs must be within [1, 1000] ticks");
+  r.require(max_keyframes >= 1 && max_keyframes <= 16777216,
+            "max_keyframes must be within [1, 16777216]");
+  r.require(transition_log_capacity >= 1 && transition_log_capacity <= 1000000,
+            "transition_log_capacity must be within [1, 1000000] entries");
+  r.require(max_steps_per_tick >= 1 && max_steps_per_tick <= 16,
+            "max_steps_per_tick must be within [1, 16]");
+  return r.status();
+}
+
+double SaeOptions::home_rotation_rad() const {
+  return 2.0 * kPi * static_cast<double>(lighthouse_turns + home_extra_turns);
+}
+double SaeOptions::lighthouse_rotation_rad() const {
+  return 2.0 * kPi * static_cast<double>(lighthouse_turns);
+}
+
+void SaeOptions::declare_settings(SettingsScope scope) {
+  // Moved to explore.* (issue 19): FE reads them as well.
+  scope.renamed("beta", "explore.beta");
+  scope.renamed("zeta", "explore.zeta");
+  scope.renamed("reevaluation_period_s", "explore.reevaluation_period_s");
+  scope.renamed("home_position_tolerance_m", "explore.home_position_tolerance_m");
+  scope.real("max_discovery_s", max_discovery_s, "s");
+  alc.declare_settings(scope);
+  scope.integer("lighthouse_turns", lighthouse_turns, "turns");
+  scope.integer("home_extra_turns", home_extra_turns, "turns");
+  scope.real("rotation_rate_rad_s", rotation_rate_rad_s, "rad/s");
+  scope.real("ggs_vertex_skip_distance_m", ggs_vertex_skip_distance_m, "m");
+  scope.real("ggs_snap_radius_m", ggs_snap_radius_m, "m");
+}
+
+}  // namespace sae::fsm
