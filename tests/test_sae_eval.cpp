@@ -89,6 +89,13 @@ TEST_CASE("episodes: worlds x seeds x drifts x strategies, and shards partition 
   for (std::size_t i = 0; i < 5; ++i)
     for (const Episode& e : shard(all, i, 5)) CHECK(seen.insert(e.key()).second);
   CHECK(seen.size() == all.size());
+  // A world x seed x drift stays in one shard with both strategies: 12 such runs over 5 shards,
+  // runs 0, 5, 10 in shard 0 (a|1|0, a|3|1, generated-1|3|0), worked out from the nesting order.
+  const auto first = shard(all, 0, 5);
+  REQUIRE(first.size() == 6);
+  const char* expected[] = {"a|1|0|fe",  "a|1|0|sae",          "a|3|1|fe",
+                            "a|3|1|sae", "generated-1|3|0|fe", "generated-1|3|0|sae"};
+  for (std::size_t k = 0; k < 6; ++k) CHECK(first[k].key() == expected[k]);
 }
 
 TEST_CASE("worlds: maps are found, images without a map_server YAML are listed as not run") {
@@ -210,7 +217,8 @@ TEST_CASE("the paper's success rule and the failure classes") {
             .success);
 
   // The two capacity outcomes the code produces: FE's search capacity on the way home (its
-  // termination, fsm/fe_mission.cpp), and keyframes refused by a full store (a count only).
+  // termination, fsm/missions/fe_mission.cpp), and keyframes refused by a full store (a count
+  // only).
   CHECK(failure_class(parse(R"({"termination": "exploration complete: no reachable frontier; )"
                             R"(return home failed: search capacity reached", "collisions": 2})"),
                       rule) == "capacity");

@@ -71,7 +71,13 @@ std::vector<Episode> make_episodes(const std::vector<WorldSpec>& worlds, std::ui
 
 std::vector<Episode> shard(const std::vector<Episode>& all, std::size_t index, std::size_t count) {
   std::vector<Episode> out;
-  for (std::size_t i = index; i < all.size(); i += count) out.push_back(all[i]);
+  std::size_t group = 0;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    if (i > 0 && (all[i].world.name != all[i - 1].world.name || all[i].seed != all[i - 1].seed ||
+                  all[i].drift != all[i - 1].drift))
+      ++group;
+    if (group % count == index) out.push_back(all[i]);
+  }
   return out;
 }
 

@@ -50,7 +50,9 @@ bool is_map_test(const std::string& strategy);
 std::vector<Episode> make_episodes(const std::vector<WorldSpec>& worlds, std::uint64_t seeds,
                                    const std::vector<double>& drifts,
                                    const std::vector<std::string>& strategies);
-// Shard `index` of `count` (0 <= index < count): every count-th episode from index.
+// Shard `index` of `count` (0 <= index < count): every count-th world x seed x drift from index,
+// with all its strategies, so that a shard's own report compares FE and SAE on the same runs (an
+// episode-wise split put a world-seed's FE and SAE in different shards: no pair to compare).
 std::vector<Episode> shard(const std::vector<Episode>& all, std::size_t index, std::size_t count);
 
 // Map files under `dir` (recursively): ROS map_server *.yaml and HouseExpo *.json, sorted by path.
