@@ -99,7 +99,7 @@ Status Engine::configure(const EngineOptions& options) {
     budget_.add("mission", mission_.bytes_required());
     budget_.add("tick statistics", TickStatistics::bytes_required());
     budget_.add("slam back-end (graph, optimiser, rebuild grid)",
-                SlamBackend::bytes_required(options.slam, options.keyframes.capacity, grid_cells));
+                algos::slam::SlamBackend::bytes_required(options.slam, options.keyframes.capacity, grid_cells));
     budget_.add(
         "visual front-end (capture slots, ORB, feature store, loop closure)",
         VisualFrontEnd::bytes_required(visual_options_, camera, options.keyframes.capacity));
@@ -193,7 +193,7 @@ Status Engine::check_tick_budgets(const EngineOptions& options, std::size_t grid
            ? algos::scan_agreement_work_bound(scan_geometry_, options.scan_agreement)
            : 0);
   bound[static_cast<std::size_t>(TickStage::slam)] =
-      options.slam.enabled ? SlamBackend::max_work_units_per_step(
+      options.slam.enabled ? algos::slam::SlamBackend::max_work_units_per_step(
                                  options.slam, options.keyframes.capacity, scan_cells)
                            : 0;
   bound[static_cast<std::size_t>(TickStage::relocaliser)] =
@@ -284,7 +284,7 @@ void Engine::send(const algos::Plan& plan) {
   motion_.set_plan(plan);
 }
 void Engine::cancel() { motion_.cancel(); }
-LoopClosureResult Engine::add_loop_closure(std::size_t from, std::size_t to,
+algos::slam::LoopClosureResult Engine::add_loop_closure(std::size_t from, std::size_t to,
                                            const Pose2& measurement,
                                            const Eigen::Matrix3d& information) {
   return slam_.add_loop_closure(from, to, measurement, information);
@@ -293,7 +293,7 @@ LoopClosureResult Engine::add_loop_closure(std::size_t from, std::size_t to,
 bool Engine::add_visual_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
                                      const Eigen::Matrix3d& information) {
   return options_.slam.enabled &&
-         slam_.add_loop_closure(from, to, measurement, information) == LoopClosureResult::added;
+         slam_.add_loop_closure(from, to, measurement, information) == algos::slam::LoopClosureResult::added;
 }
 
 void Engine::apply_relocalisation(const RelocalisationEvent& event) {

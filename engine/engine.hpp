@@ -21,7 +21,7 @@
 #include "engine/memory_budget.hpp"
 #include "engine/output_hash.hpp"
 #include "engine/saved_map.hpp"
-#include "engine/slam_backend.hpp"
+#include "algos/slam/slam_backend.hpp"
 #include "engine/tick_record.hpp"
 #include "engine/tick_statistics.hpp"
 #include "engine/visual_frontend.hpp"
@@ -81,7 +81,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   // The last tick's end: its number, states, command, output hash and sub-hashes (tick_record.hpp).
   const TickEnd& tick_end() const { return tick_end_; }
   hal::VelocityCommand last_command() const { return last_command_; }
-  const SlamBackend& slam() const { return slam_; }
+  const algos::slam::SlamBackend& slam() const { return slam_; }
   const VisualFrontEnd& visual() const { return visual_; }
   const MapRelocaliser& relocaliser() const { return relocaliser_; }
   // Relocalisations applied to the live pose (relocalisation.correct_pose) and how far the last
@@ -93,7 +93,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   void request_keyframe() { keyframe_requested_ = true; }
   // A verified loop closure between two keyframes (indices into keyframes()): the pose of `to` in
   // the frame of `from`. The visual front-end calls this; tests may inject closures.
-  LoopClosureResult add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
+  algos::slam::LoopClosureResult add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
                                      const Eigen::Matrix3d& information);
   double distance_m() const { return dead_reckoning_.distance_m(); }
   const algos::DeadReckoning& dead_reckoning() const { return dead_reckoning_; }
@@ -184,7 +184,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   algos::OccupancyGrid grid_;
   algos::KeyframeStore keyframes_;
   algos::KeyframePolicy keyframe_policy_;
-  SlamBackend slam_;
+  algos::slam::SlamBackend slam_;
   VisualFrontEnd visual_;
   const LoadedMap* saved_map_ = nullptr;
   MapRelocaliser relocaliser_;

@@ -12,7 +12,7 @@
 #include "algos/mapping/scan_agreement.hpp"
 #include "algos/motion/motion_planner.hpp"
 #include "engine/map_relocaliser.hpp"
-#include "engine/slam_backend.hpp"
+#include "algos/slam/slam_backend.hpp"
 #include "engine/tick_budget.hpp"
 #include "engine/visual_frontend.hpp"
 #include "hal/core/settings_registry.hpp"
@@ -71,7 +71,7 @@ struct EngineOptions {
   // Wheel and gyro scale estimated from the keyframes' depth scans, applied to dead reckoning
   // (and so to the odometry edges of the pose graph) once converged.
   algos::OdometryCalibrationOptions odometry_calibration;
-  SlamOptions slam;
+  algos::slam::SlamOptions slam;
   VisualOptions visual;
   RelocalisationOptions relocalisation;
   // The local planner. The engine overrides the control period, the speed caps (the smaller of

@@ -107,7 +107,7 @@ TEST_CASE("scan-matched edges join nearby keyframes with their true relative pos
         true_keyframes.push_back(robot.sim.true_pose());
       robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
     }
-    const engine::SlamBackend& slam = robot.engine->slam();
+    const algos::slam::SlamBackend& slam = robot.engine->slam();
     const algos::slam::PoseGraph& graph = slam.graph();
     std::size_t scan_edges = 0, consistent = 0;
     double worst_chi2 = 0.0, chi2_sum = 0.0;
@@ -153,13 +153,13 @@ TEST_CASE("a loop closure to an unknown keyframe is refused") {
   REQUIRE(n >= 2);
   const Eigen::Matrix3d information = Eigen::Matrix3d::Identity();
   CHECK(robot.engine->add_loop_closure(0, n + 10, Pose2{}, information) ==
-        engine::LoopClosureResult::unknown_keyframe);
+        algos::slam::LoopClosureResult::unknown_keyframe);
   CHECK(robot.engine->add_loop_closure(1, 1, Pose2{}, information) ==
-        engine::LoopClosureResult::unknown_keyframe);
+        algos::slam::LoopClosureResult::unknown_keyframe);
   Eigen::Matrix3d not_positive = Eigen::Matrix3d::Identity();
   not_positive(2, 2) = -1.0;
   CHECK(robot.engine->add_loop_closure(0, 1, Pose2{}, not_positive) ==
-        engine::LoopClosureResult::rejected);
+        algos::slam::LoopClosureResult::rejected);
   CHECK(robot.engine->slam().loop_closures() == 0);
 }
 
@@ -190,7 +190,7 @@ TEST_CASE("a factorisation beyond slam.max_factor_blocks is refused, counted, th
     z.x += 0.3;
     Eigen::Matrix3d information = Eigen::Matrix3d::Identity() * 400.0;
     REQUIRE(robot.engine->add_loop_closure(1, n - 1, z, information) ==
-            engine::LoopClosureResult::added);
+            algos::slam::LoopClosureResult::added);
     for (int tick = 0; tick < 200; ++tick) {
       robot.engine->tick();
       robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
@@ -211,7 +211,7 @@ TEST_CASE("a factorisation beyond slam.max_factor_blocks is refused, counted, th
       CHECK(moved_m > 0.1);
     }
   }
-  engine::SlamOptions bad;
+  algos::slam::SlamOptions bad;
   bad.max_factor_blocks = bad.max_edges - 1;
   const Status s = bad.validate();
   REQUIRE_FALSE(s);
@@ -273,7 +273,7 @@ FinishRun end_with_a_correction_pending(double finish_timeout_s) {
     if (!mission.done && engine.keyframes().size() >= 30) {
       Eigen::Matrix3d information = Eigen::Matrix3d::Identity() * 1e4;
       REQUIRE(engine.add_loop_closure(0, 29, truth[0].between(truth[29]), information) ==
-              engine::LoopClosureResult::added);
+              algos::slam::LoopClosureResult::added);
       mission.done = true;
       run.rebuilds_when_ended = engine.slam().rebuilds();
     } else if (engine.state() == engine::EngineState::finishing) {

@@ -232,7 +232,7 @@ TEST_CASE("datasets: LM damping on sesync/manhattan from odometry chaining") {
   }
 }
 
-// The engine's back-end (engine/slam_backend.cpp) never starts over from scratch: each keyframe
+// The engine's back-end (algos/slam/slam_backend.cpp) never starts over from scratch: each keyframe
 // enters at the previous estimate composed with its odometry, each loop closure warm-starts
 // Levenberg-Marquardt from the current estimate, with the engine's options (DCS on loop closures,
 // phi 100), one factorisation per tick. Replayed here on the mid-sized shared graphs (500-2000
@@ -271,7 +271,7 @@ TEST_CASE("datasets: the engine's back-end strategy, replayed keyframe by keyfra
       capacity.max_nodes = n;
       capacity.max_edges = loaded.edge_count();
       REQUIRE(graph.reserve(capacity));
-      OptimizerOptions o;  // the engine's (engine/slam_backend.cpp, SlamOptions defaults)
+      OptimizerOptions o;  // the engine's (algos/slam/slam_backend.cpp, SlamOptions defaults)
       o.max_nodes = n;
       o.max_edges = loaded.edge_count();
       o.robust_kernel = RobustKernel::dcs;

@@ -1,4 +1,4 @@
-#include "engine/slam_backend.hpp"
+#include "algos/slam/slam_backend.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include "algos/slam/marginals.hpp"
 
-namespace sae::engine {
+namespace sae::algos::slam {
 
 Status SlamOptions::validate() const {
   ValidationReport report("slam");
@@ -248,4 +248,4 @@ void SlamOptions::declare_settings(SettingsScope scope) {
   scope.flag("scan_match_edges", scan_match_edges);
 }
 
-}  // namespace sae::engine
+}  // namespace sae::algos::slam

@@ -18,7 +18,7 @@
 #include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
-namespace sae::engine {
+namespace sae::algos::slam {
 
 struct SlamOptions {
   bool enabled = true;
@@ -163,4 +163,4 @@ class SlamBackend {
   std::uint64_t failed_optimisations_ = 0;
 };
 
-}  // namespace sae::engine
+}  // namespace sae::algos::slam
