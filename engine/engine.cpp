@@ -99,15 +99,16 @@ Status Engine::configure(const EngineOptions& options) {
     budget_.add("mission", mission_.bytes_required());
     budget_.add("tick statistics", TickStatistics::bytes_required());
     budget_.add("slam back-end (graph, optimiser, rebuild grid)",
-                algos::slam::SlamBackend::bytes_required(options.slam, options.keyframes.capacity, grid_cells));
+                algos::slam::SlamBackend::bytes_required(options.slam, options.keyframes.capacity,
+                                                         grid_cells));
     budget_.add(
         "visual front-end (capture slots, ORB, feature store, loop closure)",
-        VisualFrontEnd::bytes_required(visual_options_, camera, options.keyframes.capacity));
+        algos::VisualFrontEnd::bytes_required(visual_options_, camera, options.keyframes.capacity));
     if (saved_map_ != nullptr) {
       budget_.add("saved map (held by the caller)",
                   LoadedMap::bytes_required(saved_map_->capacities()));
       budget_.add("relocalisation",
-                  MapRelocaliser::bytes_required(
+                  algos::MapRelocaliser::bytes_required(
                       options.relocalisation,
                       static_cast<std::size_t>(options.visual.perception.features.max_features)) +
                       saved_map_->features().size() * sizeof(Pose2));
@@ -118,7 +119,7 @@ Status Engine::configure(const EngineOptions& options) {
   build_budget();
   if (saved_map_ != nullptr && budget_.total_bytes() > budget_.budget_bytes()) {
     const std::size_t over = budget_.total_bytes() - budget_.budget_bytes();
-    const std::size_t slot_bytes = VisualFrontEnd::bytes_per_store_slot(options.visual);
+    const std::size_t slot_bytes = algos::VisualFrontEnd::bytes_per_store_slot(options.visual);
     const std::size_t fewer = (over + slot_bytes - 1) / slot_bytes;
     const std::size_t configured = options.visual.store_capacity_keyframes;
     if (configured > fewer && configured - fewer >= options.visual.min_store_capacity_keyframes) {
@@ -198,7 +199,7 @@ Status Engine::check_tick_budgets(const EngineOptions& options, std::size_t grid
                            : 0;
   bound[static_cast<std::size_t>(TickStage::relocaliser)] =
       saved_map_ != nullptr
-          ? MapRelocaliser::max_work_units_per_step(
+          ? algos::MapRelocaliser::max_work_units_per_step(
                 options.relocalisation,
                 static_cast<std::size_t>(options.visual.perception.features.max_features))
           : 0;
@@ -285,18 +286,18 @@ void Engine::send(const algos::Plan& plan) {
 }
 void Engine::cancel() { motion_.cancel(); }
 algos::slam::LoopClosureResult Engine::add_loop_closure(std::size_t from, std::size_t to,
-                                           const Pose2& measurement,
-                                           const Eigen::Matrix3d& information) {
+                                                        const Pose2& measurement,
+                                                        const Eigen::Matrix3d& information) {
   return slam_.add_loop_closure(from, to, measurement, information);
 }
 
 bool Engine::add_visual_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
                                      const Eigen::Matrix3d& information) {
-  return options_.slam.enabled &&
-         slam_.add_loop_closure(from, to, measurement, information) == algos::slam::LoopClosureResult::added;
+  return options_.slam.enabled && slam_.add_loop_closure(from, to, measurement, information) ==
+                                      algos::slam::LoopClosureResult::added;
 }
 
-void Engine::apply_relocalisation(const RelocalisationEvent& event) {
+void Engine::apply_relocalisation(const algos::RelocalisationEvent& event) {
   if (event.keyframe >= keyframes_.size()) return;
   // The relocalised keyframe's pose in the saved map fixes the map <- odometry correction, as an
   // optimisation after a loop closure does; the live pose moves with it.
@@ -464,7 +465,7 @@ void Engine::add_keyframe() {
   const std::size_t index = keyframes_.size() - 1;
   // The camera is read only on keyframes (the view score and loop closures need no other frames,
   // and the simulated camera renders only what is read), straight into the visual pipeline's
-  // capture slot; its features follow a slice per tick in VisualFrontEnd::step().
+  // capture slot; its features follow a slice per tick in algos::VisualFrontEnd::step().
   hal::StereoFrame* slot = options_.visual.enabled ? visual_.capture_slot() : nullptr;
   const hal::ReadResult stereo_result =
       slot != nullptr ? timed_read([this, slot] { return hal_.stereo.read(*slot); })

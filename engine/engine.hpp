@@ -15,16 +15,16 @@
 #include "algos/mapping/scan.hpp"
 #include "algos/mapping/scan_agreement.hpp"
 #include "algos/motion/motion_planner.hpp"
+#include "algos/perception/map_relocaliser.hpp"
+#include "algos/perception/visual_frontend.hpp"
+#include "algos/slam/slam_backend.hpp"
 #include "engine/engine_options.hpp"
 #include "engine/engine_types.hpp"
-#include "engine/map_relocaliser.hpp"
 #include "engine/memory_budget.hpp"
 #include "engine/output_hash.hpp"
 #include "engine/saved_map.hpp"
-#include "algos/slam/slam_backend.hpp"
 #include "engine/tick_record.hpp"
 #include "engine/tick_statistics.hpp"
-#include "engine/visual_frontend.hpp"
 #include "fsm/missions/mission.hpp"
 #include "fsm/planners/world_snapshot.hpp"
 #include "hal/core/fixed_vector.hpp"
@@ -32,7 +32,7 @@
 
 namespace sae::engine {
 
-class Engine : private fsm::MotionPort, private LoopClosureSink {
+class Engine : private fsm::MotionPort, private algos::LoopClosureSink {
  public:
   Engine(hal::Hal hal, fsm::Mission& mission);
 
@@ -82,8 +82,8 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   const TickEnd& tick_end() const { return tick_end_; }
   hal::VelocityCommand last_command() const { return last_command_; }
   const algos::slam::SlamBackend& slam() const { return slam_; }
-  const VisualFrontEnd& visual() const { return visual_; }
-  const MapRelocaliser& relocaliser() const { return relocaliser_; }
+  const algos::VisualFrontEnd& visual() const { return visual_; }
+  const algos::MapRelocaliser& relocaliser() const { return relocaliser_; }
   // Relocalisations applied to the live pose (relocalisation.correct_pose) and how far the last
   // one moved it.
   std::uint64_t relocalisation_corrections() const { return relocalisation_corrections_; }
@@ -93,8 +93,9 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   void request_keyframe() { keyframe_requested_ = true; }
   // A verified loop closure between two keyframes (indices into keyframes()): the pose of `to` in
   // the frame of `from`. The visual front-end calls this; tests may inject closures.
-  algos::slam::LoopClosureResult add_loop_closure(std::size_t from, std::size_t to, const Pose2& measurement,
-                                     const Eigen::Matrix3d& information);
+  algos::slam::LoopClosureResult add_loop_closure(std::size_t from, std::size_t to,
+                                                  const Pose2& measurement,
+                                                  const Eigen::Matrix3d& information);
   double distance_m() const { return dead_reckoning_.distance_m(); }
   const algos::DeadReckoning& dead_reckoning() const { return dead_reckoning_; }
   const algos::OdometryCalibrator& odometry_calibrator() const { return calibrator_; }
@@ -111,7 +112,7 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   Status check_tick_budgets(const EngineOptions& options, std::size_t grid_cells,
                             std::size_t depth_pixels);
   void add_keyframe();
-  void apply_relocalisation(const RelocalisationEvent& event);
+  void apply_relocalisation(const algos::RelocalisationEvent& event);
   // The new depth frame is neither a dropout nor a burst of max-range readings (counted).
   bool depth_frame_usable();
   // The sensor watchdog (EngineOptions::sensor_watchdog_s): starts and ends the hold.
@@ -142,7 +143,8 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   fsm::Mission& mission_;
   EngineOptions options_;
   MemoryBudget budget_{0};
-  VisualOptions visual_options_;  // options.visual, with the live store sized for a saved map
+  algos::VisualOptions
+      visual_options_;  // options.visual, with the live store sized for a saved map
   EngineState state_ = EngineState::unconfigured;
   hal::TimeNs finishing_since_ns_ = 0;
   bool zero_velocity_holding_ = false;
@@ -185,9 +187,9 @@ class Engine : private fsm::MotionPort, private LoopClosureSink {
   algos::KeyframeStore keyframes_;
   algos::KeyframePolicy keyframe_policy_;
   algos::slam::SlamBackend slam_;
-  VisualFrontEnd visual_;
+  algos::VisualFrontEnd visual_;
   const LoadedMap* saved_map_ = nullptr;
-  MapRelocaliser relocaliser_;
+  algos::MapRelocaliser relocaliser_;
   FixedVector<Pose2> saved_poses_;  // per saved feature slot: its keyframe's map pose
   std::uint64_t relocalisation_corrections_ = 0;
   double last_relocalisation_jump_m_ = 0.0;

@@ -11,10 +11,10 @@
 #include "algos/mapping/scan.hpp"
 #include "algos/mapping/scan_agreement.hpp"
 #include "algos/motion/motion_planner.hpp"
-#include "engine/map_relocaliser.hpp"
+#include "algos/perception/map_relocaliser.hpp"
+#include "algos/perception/visual_frontend.hpp"
 #include "algos/slam/slam_backend.hpp"
 #include "engine/tick_budget.hpp"
-#include "engine/visual_frontend.hpp"
 #include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
@@ -27,7 +27,7 @@ struct EngineOptions {
   // reserve 64.8 MB of its 67.1 MB for a 40 m x 40 m map at 5 cm (the frontier planners 15.8 MB,
   // the SLAM back-end for 6144 keyframes 10.6 MB, the visual front-end with 3072 stored keyframes
   // 28.2 MB). With a saved map to relocalise in, the live feature store gets what the budget
-  // leaves after the map (VisualOptions::min_store_capacity_keyframes).
+  // leaves after the map (algos::VisualOptions::min_store_capacity_keyframes).
   std::size_t memory_budget_bytes = 64u << 20;
   std::size_t imu_batch_capacity = 64;  // IMU samples drained per tick
   double max_linear_m_s = 0.30;    // engine-side speed cap (the base clamps to its own limits too)
@@ -72,8 +72,8 @@ struct EngineOptions {
   // (and so to the odometry edges of the pose graph) once converged.
   algos::OdometryCalibrationOptions odometry_calibration;
   algos::slam::SlamOptions slam;
-  VisualOptions visual;
-  RelocalisationOptions relocalisation;
+  algos::VisualOptions visual;
+  algos::RelocalisationOptions relocalisation;
   // The local planner. The engine overrides the control period, the speed caps (the smaller of
   // these and max_linear_m_s / max_angular_rad_s above), the footprint (from the base drive) and
   // the scan capacity (from the depth sensor); every other field is used as given.

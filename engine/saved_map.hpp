@@ -29,9 +29,10 @@
 //           (at most kMaxSavedMapOriginBytes)
 //
 // Saving and loading are start-up/shutdown operations (saving allocates a file-sized buffer,
-// loading from a path a window of at most one section other than the features, and messages). Loading fills storage the caller reserved from LoadedMapCapacities: a file with more
-// than that is refused with a message naming what exceeds which capacity. Every error names the
-// file and the byte offset (and the section), never a crash.
+// loading from a path a window of at most one section other than the features, and messages).
+// Loading fills storage the caller reserved from LoadedMapCapacities: a file with more than that is
+// refused with a message naming what exceeds which capacity. Every error names the file and the
+// byte offset (and the section), never a crash.
 #include <cstddef>
 #include <cstdint>
 #include <string>

@@ -84,7 +84,7 @@ TEST_CASE("visual loop closures on a scripted tour are true and lower the final 
   // Every keyframe is scored but those the pipeline still held when the run stopped: at most
   // one per capture slot, the newest ones.
   CHECK(closed.scored_keyframes + closed.pending_keyframes == closed.keyframe_truth.size());
-  CHECK(closed.pending_keyframes <= engine::VisualOptions{}.capture_slots);
+  CHECK(closed.pending_keyframes <= algos::VisualOptions{}.capture_slots);
 }
 
 TEST_CASE("shared features: a descriptor within max_hamming bits of any stored one, counted once") {
@@ -101,13 +101,13 @@ TEST_CASE("shared features: a descriptor within max_hamming bits of any stored o
   // nearest: 10 (to 0), 1 (to 40), 50 (to 40), 80 (to 40 or 200).
   for (int bits : {0, 40, 200}) REQUIRE(b.add(algos::Keypoint{}, descriptor_with_bits(bits)));
   for (int bits : {10, 41, 90, 120}) REQUIRE(a.add(algos::Keypoint{}, descriptor_with_bits(bits)));
-  CHECK(engine::shared_features(a, b, 0) == 0);
-  CHECK(engine::shared_features(a, b, 1) == 1);
-  CHECK(engine::shared_features(a, b, 10) == 2);
-  CHECK(engine::shared_features(a, b, 49) == 2);
-  CHECK(engine::shared_features(a, b, 50) == 3);
-  CHECK(engine::shared_features(a, b, 80) == 4);
-  CHECK(engine::shared_features(b, a, 10) == 2);  // 0 -> 10, 40 -> 41; 200 is 80 from 120
+  CHECK(algos::shared_features(a, b, 0) == 0);
+  CHECK(algos::shared_features(a, b, 1) == 1);
+  CHECK(algos::shared_features(a, b, 10) == 2);
+  CHECK(algos::shared_features(a, b, 49) == 2);
+  CHECK(algos::shared_features(a, b, 50) == 3);
+  CHECK(algos::shared_features(a, b, 80) == 4);
+  CHECK(algos::shared_features(b, a, 10) == 2);  // 0 -> 10, 40 -> 41; 200 is 80 from 120
 }
 
 TEST_CASE("keyframe culling: a second lap's keyframes add no view and are not stored") {
@@ -134,7 +134,7 @@ TEST_CASE("keyframe culling: a second lap's keyframes add no view and are not st
     REQUIRE(robot.route.set_route(laps.data(), laps.size()));
     Run run;
     drive(robot, 500.0, run);
-    const engine::VisualCounters& c = robot.engine->visual().counters();
+    const algos::VisualCounters& c = robot.engine->visual().counters();
     INFO("cull_from_fraction " << cull_from_fraction << ": " << c.stored << " stored, " << c.culled
                                << " culled of " << c.frames << " frames");
     CHECK(c.store_full == 0);
@@ -160,11 +160,11 @@ TEST_CASE("keyframe culling: a second lap's keyframes add no view and are not st
   REQUIRE(robot.build(1, 3, 1.5, options));
   Run run;
   drive(robot, 200.0, run);
-  const engine::VisualCounters& c = robot.engine->visual().counters();
+  const algos::VisualCounters& c = robot.engine->visual().counters();
   CHECK(c.stored == 16);
   CHECK(robot.engine->visual().store().size() == 16);
   CHECK(c.store_full > 0);
-  engine::VisualOptions bad;
+  algos::VisualOptions bad;
   bad.cull_shared_fraction = 1.5;
   bad.cull_max_hamming = 300;
   bad.cull_from_fraction = -0.1;
@@ -196,7 +196,7 @@ TEST_CASE("with a saved map the live store gets the slots the budget leaves; les
   engine::LoadedMap map;
   REQUIRE(map.reserve(engine::loaded_map_capacities(options)));
   REQUIRE(engine::load_map(path, map));
-  const std::size_t slot_bytes = engine::VisualFrontEnd::bytes_per_store_slot(options.visual);
+  const std::size_t slot_bytes = algos::VisualFrontEnd::bytes_per_store_slot(options.visual);
   // What the map adds: configured with a budget large enough for everything, the live store
   // keeps every configured slot.
   engine::EngineOptions roomy = options;
@@ -242,7 +242,7 @@ TEST_CASE("with a saved map the live store gets the slots the budget leaves; les
     CHECK(refused.message().find("memory budget exceeded") != std::string::npos);
     CHECK(refused.message().find("saved map") != std::string::npos);
   }
-  engine::VisualOptions bad;
+  algos::VisualOptions bad;
   bad.min_store_capacity_keyframes = bad.store_capacity_keyframes + 1;
   const Status s = bad.validate();
   REQUIRE_FALSE(s);

@@ -219,7 +219,7 @@ TEST_CASE("wrong loop-closure candidates handed to verification are all rejected
   laps.insert(laps.end(), robot.tour.begin(), robot.tour.end());
   REQUIRE(robot.route.set_route(laps.data(), laps.size()));
   robot.engine->run(700.0);
-  const engine::VisualCounters& v = robot.engine->visual().counters();
+  const algos::VisualCounters& v = robot.engine->visual().counters();
   INFO("verifications " << v.verifications << ", swapped " << v.test_wrong_candidates
                         << ", accepted " << v.accepted);
   CHECK(v.test_wrong_candidates >= 3);

@@ -1,12 +1,12 @@
-// The guided relocalisation of engine/map_relocaliser.hpp (issue 15) without a match: which saved
-// keyframes a query looks at (counted in windows of saved_keyframes_per_tick = 8 per step), the
-// lost state after lost_after_failed_queries guided failures, and a lost query's sweep of
-// lost_sweep_slots more saved keyframes that goes on from where the previous one stopped.
-// Saved keyframe i stands at (0.5 i, 0); 0..19 face +x, 20..39 face -x. The query's descriptors
-// are the complement of the saved ones, so no window has a match and every query fails.
+// The guided relocalisation of algos/perception/map_relocaliser.hpp (issue 15) without a match:
+// which saved keyframes a query looks at (counted in windows of saved_keyframes_per_tick = 8 per
+// step), the lost state after lost_after_failed_queries guided failures, and a lost query's sweep
+// of lost_sweep_slots more saved keyframes that goes on from where the previous one stopped. Saved
+// keyframe i stands at (0.5 i, 0); 0..19 face +x, 20..39 face -x. The query's descriptors are the
+// complement of the saved ones, so no window has a match and every query fails.
 #include <catch2/catch.hpp>
 
-#include "engine/map_relocaliser.hpp"
+#include "algos/perception/map_relocaliser.hpp"
 
 using namespace sae;
 
@@ -30,9 +30,9 @@ algos::KeyframeFeatures features(std::uint8_t byte) {
 struct Fixture {
   algos::FeatureStore store;
   Pose2 poses[kSaved];
-  engine::MapRelocaliser relocaliser;
+  algos::MapRelocaliser relocaliser;
   algos::KeyframeFeatures query = features(0xFF);
-  explicit Fixture(engine::RelocalisationOptions o) {
+  explicit Fixture(algos::RelocalisationOptions o) {
     algos::FeatureStoreOptions so;
     so.capacity_keyframes = kSaved;
     so.max_features = 64;
@@ -56,8 +56,8 @@ struct Fixture {
   }
 };
 
-engine::RelocalisationOptions guided() {
-  engine::RelocalisationOptions o;
+algos::RelocalisationOptions guided() {
+  algos::RelocalisationOptions o;
   o.guided_search = true;
   return o;
 }
@@ -79,7 +79,7 @@ TEST_CASE("a guided query looks at the saved keyframes near the prediction, faci
 }
 
 TEST_CASE("the candidate list keeps the nearest prior_candidates") {
-  engine::RelocalisationOptions o = guided();
+  algos::RelocalisationOptions o = guided();
   o.prior_radius_m = 50.0;
   o.prior_max_yaw_rad = 3.2;  // every keyframe qualifies
   o.prior_candidates = 20;
@@ -107,7 +107,7 @@ TEST_CASE("after lost_after_failed_queries guided failures a query also sweeps t
 }
 
 TEST_CASE("without guided_search the prior is ignored: the full search of every saved keyframe") {
-  Fixture f(engine::RelocalisationOptions{});
+  Fixture f(algos::RelocalisationOptions{});
   CHECK(f.query_at({100.0, 0.0, 0.0}) == 5);  // 40 keyframes, 5 windows
   CHECK(f.relocaliser.counters().full_queries == 1);
   CHECK(f.relocaliser.counters().guided_queries == 0);
@@ -116,12 +116,12 @@ TEST_CASE("without guided_search the prior is ignored: the full search of every 
 }
 
 TEST_CASE("the guided options are validated by name") {
-  engine::RelocalisationOptions o;
+  algos::RelocalisationOptions o;
   o.prior_candidates = 0;
   const Status s = o.validate();
   REQUIRE(!s);
   CHECK(s.message().find("relocalisation.prior_candidates") != std::string::npos);
-  o = engine::RelocalisationOptions{};
+  o = algos::RelocalisationOptions{};
   o.prior_radius_m = 0.0;
   CHECK(o.validate().message().find("relocalisation.prior_radius_m") != std::string::npos);
 }

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "algos/mapping/occupancy_grid.hpp"
+#include "algos/perception/view_score.hpp"
 #include "hal/clock.hpp"
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/pose2.hpp"
@@ -21,7 +22,8 @@ struct SnapshotKeyframe {
   // (a few ticks after the keyframe).
   std::int32_t view_score = -1;
 };
-constexpr std::int32_t kViewScorePending = -2;
+constexpr std::int32_t kViewScorePending =
+    algos::kViewScorePending;  // algos/perception/view_score.hpp
 
 struct WorldSnapshot {
   std::uint64_t sequence = 0;  // 0: no snapshot taken yet

@@ -192,7 +192,7 @@ int run_mission(int argc, char** argv) {
       engine.mission().termination(), hal::to_seconds(sim.now_ns()));
   std::printf("allocations in ticks after warm-up: %llu\n",
               static_cast<unsigned long long>(tick_allocations));
-  const engine::VisualCounters& visual = engine.visual().counters();
+  const algos::VisualCounters& visual = engine.visual().counters();
   std::printf(
       "keyframes %zu of %zu; feature store %zu of %zu slots (store_full %llu, culled %llu); "
       "keyframes_refused_capacity %llu; graph edges %zu\n",

@@ -6,7 +6,7 @@ void write_fault_summary(JsonWriter& json, const sim::SimBackend& sim,
                          const engine::Engine& engine) {
   const sim::FaultCounters& f = sim.fault_counters();
   const engine::EngineCounters& c = engine.counters();
-  const engine::VisualCounters& v = engine.visual().counters();
+  const algos::VisualCounters& v = engine.visual().counters();
   json.begin_object("faults");
   json.begin_object("injected")
       .value("depth_blackout_frames", f.depth_blackout_frames)

@@ -45,7 +45,7 @@ void write_navigation_summary(
     const fsm::NavigateMission& mission, const NavigationObserver& observer,
     const std::vector<Pose2>& keyframe_truth, const std::vector<double>& keyframe_distance_m,
     double return_home_error_m, std::uint64_t collisions, double period_s) {
-  const engine::MapRelocaliser& r = engine.relocaliser();
+  const algos::MapRelocaliser& r = engine.relocaliser();
   std::uint64_t correct = 0, wrong = 0, stationary = 0;
   // By the phase of the saved keyframe matched (its id; a matched id the map's keyframes do not
   // hold would count as none, which a map written by save_map() never gives).
@@ -54,7 +54,7 @@ void write_navigation_summary(
   std::uint64_t correct_by_phase[algos::kKeyframePhaseCount] = {};
   std::uint64_t wrong_by_phase[algos::kKeyframePhaseCount] = {};
   double previous_distance_m = -1.0;
-  for (const engine::RelocalisationEvent& e : r.events()) {
+  for (const algos::RelocalisationEvent& e : r.events()) {
     if (e.keyframe >= keyframe_truth.size()) continue;
     const auto found = saved_phase.find(e.saved_keyframe);
     const std::uint8_t phase =
@@ -157,7 +157,7 @@ void write_navigation_summary(
 
 Status write_relocalisation_heatmap(const std::string& path, const algos::OccupancyGrid& map,
                                     const std::vector<Pose2>& route_map,
-                                    const engine::MapRelocaliser& relocaliser,
+                                    const algos::MapRelocaliser& relocaliser,
                                     const std::vector<Pose2>& keyframe_truth,
                                     const std::vector<double>& keyframe_distance_m) {
   const int w = map.width(), h = map.height();
@@ -211,7 +211,7 @@ Status write_relocalisation_heatmap(const std::string& path, const algos::Occupa
   std::map<std::pair<int, int>, std::pair<int, bool>> squares;
   double previous_distance_m = -1.0;
   int most = 1;
-  for (const engine::RelocalisationEvent& e : relocaliser.events()) {
+  for (const algos::RelocalisationEvent& e : relocaliser.events()) {
     if (e.keyframe >= keyframe_truth.size()) continue;
     const algos::CellIndex c = map.cell_at(keyframe_truth[e.keyframe].position());
     const std::pair<int, int> key{c.x / square, c.y / square};

@@ -66,7 +66,7 @@ void write_navigation_summary(
 // driven since the previous one) in red.
 Status write_relocalisation_heatmap(const std::string& path, const algos::OccupancyGrid& map,
                                     const std::vector<Pose2>& route_map,
-                                    const engine::MapRelocaliser& relocaliser,
+                                    const algos::MapRelocaliser& relocaliser,
                                     const std::vector<Pose2>& keyframe_truth,
                                     const std::vector<double>& keyframe_distance_m);
 

@@ -164,7 +164,7 @@ class RelocalisationProbe final : public engine::TickObserver {
   void after_tick(hal::TimeNs now_ns) override {
     recorder_.after_tick(now_ns);
     if (engine_.state() != engine::EngineState::running) return;  // calibrating first
-    const engine::MapRelocaliser& relocaliser = engine_.relocaliser();
+    const algos::MapRelocaliser& relocaliser = engine_.relocaliser();
     switch (phase_) {
       case Phase::place: {
         if (next_ >= poses_.size()) {

@@ -17,12 +17,12 @@ namespace sae::tools::sae_sim {
 // keyframes_between_closures, so recall counts attempts, not every keyframe).
 void write_visual_summary(tools::JsonWriter& json, const engine::Engine& engine,
                           const std::vector<Pose2>& truth, const std::vector<double>& distance_m) {
-  const engine::VisualFrontEnd& visual = engine.visual();
-  const engine::VisualCounters& c = visual.counters();
+  const algos::VisualFrontEnd& visual = engine.visual();
+  const algos::VisualCounters& c = visual.counters();
   std::uint64_t false_closures = 0;
   double worst_m = 0.0, worst_rad = 0.0;
   std::vector<char> closed(truth.size(), 0);
-  for (const engine::VisualLoopClosure& closure : visual.closures()) {
+  for (const algos::VisualLoopClosure& closure : visual.closures()) {
     if (closure.from >= truth.size() || closure.to >= truth.size()) continue;
     const Pose2 error = truth[closure.from].between(truth[closure.to]).between(closure.measurement);
     const double e_m = std::hypot(error.x, error.y), e_rad = std::fabs(wrap_angle(error.yaw));
@@ -125,10 +125,10 @@ void write_visual_summary(tools::JsonWriter& json, const engine::Engine& engine,
 // degrees.
 void write_relocalisation_summary(tools::JsonWriter& json, const engine::Engine& engine,
                                   const std::vector<Pose2>& truth, bool map_loaded) {
-  const engine::MapRelocaliser& r = engine.relocaliser();
+  const algos::MapRelocaliser& r = engine.relocaliser();
   std::uint64_t false_relocalisations = 0;
   double worst_error_m = 0.0, worst_error_rad = 0.0;
-  for (const engine::RelocalisationEvent& event : r.events()) {
+  for (const algos::RelocalisationEvent& event : r.events()) {
     if (event.keyframe >= truth.size()) continue;
     const Pose2 error = truth[event.keyframe].between(event.pose);
     worst_error_m = std::max(worst_error_m, std::hypot(error.x, error.y));
@@ -146,7 +146,7 @@ void write_relocalisation_summary(tools::JsonWriter& json, const engine::Engine&
   // The first false ones, to tell a wrong match (few inliers, large sigma) from a wrong map pose.
   json.begin_array("relocalisation_false_events");
   std::size_t listed = 0;
-  for (const engine::RelocalisationEvent& event : r.events()) {
+  for (const algos::RelocalisationEvent& event : r.events()) {
     if (event.keyframe >= truth.size() || listed == 16) continue;
     if (!tools::pose_is_wrong(event.pose, truth[event.keyframe])) continue;
     const Pose2 error = truth[event.keyframe].between(event.pose);

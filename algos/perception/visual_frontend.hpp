@@ -7,7 +7,7 @@
 // features are stored for later closures and relocalisation. A tick does slices until the next
 // would pass visual.work_units_per_tick; the largest slice is checked against that budget at
 // start-up, so no tick's visual work exceeds it. Results arrive a few ticks after the keyframe:
-// its view score reads fsm::kViewScorePending until then, and nothing waits for it.
+// its view score reads kViewScorePending until then, and nothing waits for it.
 //
 // A loop closure needs three things to agree: the pose estimate (the candidate lies inside a
 // Mahalanobis gate grown with the odometry uncertainty since the last closure), appearance (enough
@@ -28,15 +28,15 @@
 #include "algos/perception/feature_store.hpp"
 #include "algos/perception/keyframe_perception.hpp"
 #include "algos/perception/loop_closure.hpp"
+#include "algos/perception/view_score.hpp"
 #include "algos/slam/pose_graph.hpp"
-#include "fsm/planners/world_snapshot.hpp"
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/random.hpp"
 #include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 #include "hal/stereo_camera.hpp"
 
-namespace sae::engine {
+namespace sae::algos {
 
 struct VisualOptions {
   bool enabled = true;               // read the camera on keyframes (view scores)
@@ -207,7 +207,7 @@ class VisualFrontEnd {
   }
 
   // The paper's view score of keyframe `index`: features detected, -1 without an image,
-  // fsm::kViewScorePending while it is being extracted.
+  // kViewScorePending while it is being extracted.
   int view_score(std::size_t index) const {
     return index < view_scores_.size() ? view_scores_[index] : -1;
   }
@@ -285,4 +285,4 @@ class VisualFrontEnd {
   VisualCounters counters_;
 };
 
-}  // namespace sae::engine
+}  // namespace sae::algos

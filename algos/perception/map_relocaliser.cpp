@@ -1,11 +1,11 @@
-#include "engine/map_relocaliser.hpp"
+#include "algos/perception/map_relocaliser.hpp"
 
 #include <Eigen/Core>
 #include <cmath>
 
-#include "engine/visual_frontend.hpp"
+#include "algos/perception/visual_frontend.hpp"
 
-namespace sae::engine {
+namespace sae::algos {
 
 Status RelocalisationOptions::validate() const {
   ValidationReport report("relocalisation");
@@ -229,4 +229,4 @@ void RelocalisationOptions::declare_settings(SettingsScope scope) {
   scope.flag("correct_pose", correct_pose);
 }
 
-}  // namespace sae::engine
+}  // namespace sae::algos

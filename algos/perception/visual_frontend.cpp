@@ -1,4 +1,4 @@
-#include "engine/visual_frontend.hpp"
+#include "algos/perception/visual_frontend.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -8,7 +8,7 @@
 #include "algos/slam/marginals.hpp"
 #include "hal/core/deterministic_math.hpp"
 
-namespace sae::engine {
+namespace sae::algos {
 
 Status VisualOptions::validate() const {
   ValidationReport report("visual");
@@ -209,7 +209,7 @@ void VisualFrontEnd::keyframe_taken(std::size_t index, bool captured, double pat
   capture.taken_tick = tick_;
   ++queued_;
   ++counters_.frames;
-  view_scores_.push_back(fsm::kViewScorePending);
+  view_scores_.push_back(kViewScorePending);
 }
 
 std::uint64_t VisualFrontEnd::step(const algos::KeyframeStore& keyframes,
@@ -551,4 +551,4 @@ void VisualOptions::declare_settings(SettingsScope scope) {
   scope.real("max_closure_sigma_rad", max_closure_sigma_rad, "rad");
 }
 
-}  // namespace sae::engine
+}  // namespace sae::algos

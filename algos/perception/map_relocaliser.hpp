@@ -25,7 +25,7 @@
 #include "hal/core/settings_registry.hpp"
 #include "hal/core/status.hpp"
 
-namespace sae::engine {
+namespace sae::algos {
 
 struct RelocalisationOptions {
   std::size_t saved_keyframes_per_tick = 8;  // appearance work per tick (one window)
@@ -137,4 +137,4 @@ class MapRelocaliser {
   RelocalisationCounters counters_;
 };
 
-}  // namespace sae::engine
+}  // namespace sae::algos
