@@ -61,18 +61,11 @@ void reapply(const std::string& text, engine::EngineOptions& engine, fsm::Missio
 }
 
 bool is_count_key(const std::string& key) {
-  // Count keys print as digits only (so may some reals, whose defaults are whole: they are
-  // refused negative by validate() alike, or print a sign).
-  std::istringstream in(engine::run_settings_text(engine::EngineOptions{}, fsm::MissionOptions{}));
-  std::string line;
-  while (std::getline(in, line)) {
-    std::string line_key;
-    const std::string value = value_of_line(line, line_key);
-    if (line_key != key) continue;
-    return value != "true" && value != "false" &&
-           value.find_first_not_of("0123456789") == std::string::npos;
-  }
-  return false;
+  engine::EngineOptions engine;
+  fsm::MissionOptions mission;
+  SettingsRegistry registry;
+  engine::declare_run_settings(engine, mission, registry);
+  return std::string(registry.kind_of(key)) == "count";
 }
 
 }  // namespace

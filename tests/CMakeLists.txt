@@ -7,7 +7,7 @@ function(sae_add_layer_rule_test)
   add_test(NAME dependency_rule_checker COMMAND ${CMAKE_COMMAND}
     -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/layers -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)
   set_tests_properties(dependency_rule_checker PROPERTIES PASS_REGULAR_EXPRESSION
-    "algos/upward.cpp:5: #include \"engine/engine.hpp\" \\(algos/ may not include engine/\\).*fsm/planners/upward.hpp:2: #include \"fsm/missions/sae_options.hpp\" \\(fsm/planners/ may not include fsm/missions/\\).*fsm/upward.hpp:2: #include \"platform/sim/world.hpp\" \\(fsm/ may not include platform/\\).*engine/with_opencv.hpp:3: #include <opencv2/core.hpp> \\(the engine side may not include OpenCV\\)")
+    "algos/upward.cpp:5: #include \"engine/engine.hpp\" \\(algos/ may not include engine/\\).*fsm/planners/upward.hpp:2: #include \"fsm/missions/sae_options.hpp\" \\(fsm/planners/ may not include fsm/missions/\\).*fsm/upward.hpp:2: #include \"platform/sim/world.hpp\" \\(fsm/ may not include platform/\\).*engine/with_opencv.hpp:3: #include <opencv2/core.hpp> \\(the engine side may not include OpenCV\\).*platform/qcs605/upward.cpp:4: #include \"platform/sim/world.hpp\" \\(platform/qcs605/ may not include platform/sim/\\).*platform/qcs605/upward.cpp:5: +# +include \"opencv2/core.hpp\" \\(the engine side may not include OpenCV\\)")
 endfunction()
 
 function(sae_add_golden_tests)

@@ -195,6 +195,13 @@ TEST_CASE("the settings registry: scopes, kinds, renamed keys, text that reads b
   REQUIRE(registry.apply("outer.old_width_m", "3", "log line 2"));
   CHECK(o.inner.width_m == 3.0);
 
+  CHECK(registry.missing_rename_target().empty());
+  SettingsRegistry dangling;
+  dangling.root().renamed("gone", "nowhere");
+  CHECK(dangling.missing_rename_target() == "gone");
+  dangling.follow_renamed_keys();
+  CHECK(dangling.apply("gone", "1", "log").message() == "log: setting 'gone' is now 'nowhere'");
+
   Outer twice;
   SettingsRegistry duplicated;
   twice.declare_settings(duplicated.root());
@@ -208,6 +215,9 @@ TEST_CASE("every key of a run is declared once, and its text is a file that read
   SettingsRegistry registry;
   engine::declare_run_settings(engine, mission, registry);
   CHECK(registry.duplicate_key().empty());
+  CHECK(registry.missing_rename_target().empty());
+  CHECK(std::string(registry.kind_of("sae.beta")) == "renamed");
+  CHECK(std::string(registry.kind_of("sae.lighthouse_turns")) == "integer");
   // The keys the issue names: FE's own, the shared beta, the extractor's cap.
   for (const char* key : {"explore.beta", "explore.zeta", "fe.max_exploration_s",
                           "fe.initial_look_around", "sae.T0_s", "visual.max_features",

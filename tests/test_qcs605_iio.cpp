@@ -280,3 +280,23 @@ TEST_CASE("a missing device, channel or timestamp clock is refused with what and
   CHECK(index_of(kernel2.sysfs_writes, "bus/iio/devices/iio:device1/buffer/enable=1") ==
         kernel2.sysfs_writes.size());
 }
+
+TEST_CASE("the kernel's mount matrix is read as three rows of three numbers, anything else named") {
+  qcs605::Matrix3 m{};
+  // The form the IIO ABI documents (in_mount_matrix), blanks and a trailing newline allowed.
+  REQUIRE(qcs605::parse_iio_mount_matrix("0, 1, 0; -1, 0, 0; 0, 0, 1\n", m));
+  const double expected[9] = {0, 1, 0, -1, 0, 0, 0, 0, 1};
+  for (int i = 0; i < 9; ++i) CHECK(m[static_cast<std::size_t>(i)] == expected[i]);
+  REQUIRE(qcs605::parse_iio_mount_matrix("0.5,0,0;0,0.5,0;0,0,-1e0", m));
+  CHECK(m[0] == 0.5);
+  CHECK(m[8] == -1.0);
+  for (const char* bad :
+       {"", "1, 0, 0; 0, 1, 0", "1, 0, 0; 0, 1, 0; 0, 0", "1, 0; 0, 1, 0; 0, 0, 1, 0",
+        "1, 0, 0; 0, 1, 0; 0, 0, 1; 0", "1, 0, 0; 0, 1, 0; 0, 0, x", "nan, 0, 0; 0, 1, 0; 0, 0, 1",
+        "1 0 0; 0 1 0; 0 0 1", "1, 0, 0, 0; 1, 0; 0, 0, 1"}) {
+    INFO(bad);
+    const Status s = qcs605::parse_iio_mount_matrix(bad, m);
+    REQUIRE_FALSE(s);
+    CHECK(s.message().find("is not 'a, b, c; d, e, f; g, h, i'") != std::string::npos);
+  }
+}

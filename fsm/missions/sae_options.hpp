@@ -1,5 +1,6 @@
 #pragma once
-// Every parameter of the SAE mission (paper sections III.B-E), with the paper's names and units.
+// The SAE mission's own parameters (paper sections III.B-E), with the paper's names and units;
+// LH-ALC's decisions are LhAlcOptions (held here as `alc`), FE's part ExplorationOptions.
 // Defaults and the reason for each are in fsm/README.md ("SAE parameters").
 #include <cstddef>
 #include <cstdint>

@@ -39,6 +39,32 @@ const SettingsRegistry::Entry* SettingsRegistry::find(const std::string& key) co
   return nullptr;
 }
 
+std::string SettingsRegistry::missing_rename_target() const {
+  for (const Entry& e : entries_)
+    if (e.kind == Kind::renamed && !contains(e.unit)) return e.key;
+  return "";
+}
+
+const char* SettingsRegistry::kind_of(const std::string& key) const {
+  const Entry* e = find(key);
+  if (e == nullptr) return "";
+  switch (e->kind) {
+    case Kind::real:
+      return "real";
+    case Kind::count:
+      return "count";
+    case Kind::integer:
+      return "integer";
+    case Kind::flag:
+      return "flag";
+    case Kind::choice:
+      return "choice";
+    case Kind::renamed:
+      return "renamed";
+  }
+  return "";
+}
+
 bool SettingsRegistry::contains(const std::string& key) const {
   const Entry* e = find(key);
   return e != nullptr && e->kind != Kind::renamed;
@@ -85,7 +111,11 @@ Status SettingsRegistry::apply(const std::string& key, const std::string& value,
       break;
     }
     case Kind::renamed:
-      if (follow_renamed_ && e->unit != key) return apply(e->unit, value, where);
+      if (follow_renamed_) {
+        // One step only: a rename's target is a declared key of another kind, never a rename.
+        const Entry* target = find(e->unit);
+        if (target != nullptr && target->kind != Kind::renamed) return apply(e->unit, value, where);
+      }
       return Status::error(where + ": setting '" + key + "' is now '" + e->unit + "'");
   }
   return Status::ok();

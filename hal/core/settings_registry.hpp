@@ -49,6 +49,10 @@ class SettingsRegistry {
   // the options' validate()'s to check.
   Status apply(const std::string& key, const std::string& value, const std::string& where) const;
   bool contains(const std::string& key) const;
+  // "real", "count", "integer", "flag", "choice", "renamed", or "" for an unknown key.
+  const char* kind_of(const std::string& key) const;
+  // Empty, or the first renamed key whose new key is not declared (a programming error).
+  std::string missing_rename_target() const;
   // Every key in declaration order, one "key = value" line each (the unit as a comment), each
   // number in the shortest form that reads back to the same bits: a configuration file.
   std::string text() const;

@@ -42,16 +42,26 @@ constexpr const char* kChannelNames[] = {"anglvel_x", "anglvel_y", "anglvel_z", 
 
 Status parse_iio_mount_matrix(const std::string& text, Matrix3& matrix) {
   const std::string t = trimmed(text);
+  // Three rows split by ';', three numbers each split by ',', blanks around each allowed; the
+  // numbers through the project's one parser (sscanf's %lf reads the C locale's decimal point).
   double v[9];
-  int used = 0;
-  if (std::sscanf(t.c_str(), "%lf , %lf , %lf ; %lf , %lf , %lf ; %lf , %lf , %lf%n", &v[0], &v[1],
-                  &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8], &used) != 9 ||
-      static_cast<std::size_t>(used) != t.size())
-    return Status::error("mount matrix '" + t + "' is not 'a, b, c; d, e, f; g, h, i'");
-  for (int i = 0; i < 9; ++i) {
-    if (!std::isfinite(v[i])) return Status::error("mount matrix '" + t + "' is not finite");
-    matrix[static_cast<std::size_t>(i)] = v[i];
+  std::size_t count = 0, start = 0;
+  for (int row = 0; row < 3; ++row) {
+    const std::size_t row_end = row < 2 ? t.find(';', start) : t.size();
+    if (row_end == std::string::npos) break;
+    std::size_t cell = start;
+    for (int column = 0; column < 3; ++column) {
+      const std::size_t end = column < 2 ? t.find(',', cell) : row_end;
+      if (end == std::string::npos || end > row_end) break;
+      if (!parse_real(trimmed(t.substr(cell, end - cell)), v[count])) break;
+      ++count;
+      cell = end + 1;
+    }
+    start = row_end + 1;
   }
+  if (count != 9)
+    return Status::error("mount matrix '" + t + "' is not 'a, b, c; d, e, f; g, h, i'");
+  for (int i = 0; i < 9; ++i) matrix[static_cast<std::size_t>(i)] = v[i];
   return Status::ok();
 }
 

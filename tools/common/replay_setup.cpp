@@ -82,7 +82,7 @@ Status configure_from_log(const replay::LogReader& log, const std::string& path,
       s = mission.route.set_route(meta.mission.waypoints.data(), meta.mission.waypoints.size());
     mission.mission = &mission.route;
   } else if (meta.mission.strategy == "sae" || meta.mission.strategy == "fe") {
-    // SAE's discovery cap came with its recorded settings.
+    // The recorded settings, capped by the recorded time limit as the run was.
     s = reserve_exploration_mission(meta.mission.strategy, options.map, mission_options,
                                     meta.mission.footprint_radius_m, meta.mission.time_limit_s,
                                     mission.sae, mission.fe, mission.mission);

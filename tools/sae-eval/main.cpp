@@ -128,7 +128,12 @@ std::vector<std::string> split(const std::string& text, char sep) {
   std::vector<std::string> out;
   std::string item;
   std::istringstream in(text);
-  while (std::getline(in, item, sep)) out.push_back(item);
+  // Blanks around an item are not part of it ("--drift '0, 1'").
+  while (std::getline(in, item, sep)) {
+    const auto b = item.find_first_not_of(" \t");
+    const auto e = item.find_last_not_of(" \t");
+    out.push_back(b == std::string::npos ? std::string() : item.substr(b, e - b + 1));
+  }
   return out;
 }
 
