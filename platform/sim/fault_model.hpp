@@ -129,8 +129,9 @@ class FaultModel {
   hal::TimeNs jump_ns_ = 0;
 };
 
-// `--set sim.faults.KEY=VALUE`: the fault keys of FaultOptions (windows as KEY.start_s and
-// KEY.end_s, the region as wheel_slip_region.min_x_m ...). Errors name `where` and the key.
+// One fault key without its "sim.faults." prefix, through a registry over declare_settings (the
+// tools declare the keys into the run's registry instead; this serves a caller with fault options
+// alone). Errors name `where` and the key.
 Status apply_fault_setting(const std::string& key, const std::string& value, FaultOptions& options,
                            const std::string& where);
 // Every fault key with its current value, one per line, each prefixed "sim.faults.".

@@ -75,12 +75,7 @@ Status apply_run_settings(const std::string& config_path, const std::vector<std:
 
 std::string run_setting_keys(const engine::EngineOptions& engine,
                              const fsm::MissionOptions& mission, const ToolSettings& tool) {
-  engine::EngineOptions engine_copy = engine;
-  fsm::MissionOptions mission_copy = mission;
-  SettingsRegistry registry;
-  engine::declare_run_settings(engine_copy, mission_copy, registry);
-  if (tool.declare) tool.declare(registry.root());
-  return registry.text();
+  return engine::run_settings_text(engine, mission, tool.declare);
 }
 
 Status reserve_exploration_mission(const std::string& strategy, const algos::OccupancyOptions& map,
