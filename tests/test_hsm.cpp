@@ -619,58 +619,149 @@ TEST_CASE("event payloads round-trip plain data") {
   CHECK(g.keyframe == 17);
 }
 
-TEST_CASE("pause and resume to the exact leaf, the pattern the SAE machine uses") {
-  // Mission{Discovery{Lighthouse, Frontier}, ReturnHome}, Paused. Pause remembers the leaf;
-  // resume transitions back to it (deep history written by hand, no initial drill on a leaf).
+TEST_CASE("deep history: resume returns to the exact leaf, the pattern the SAE machine uses") {
+  // active{discovery{lighthouse, frontier}, return_home} with deep history, paused. Expected
+  // traces written by hand from QP's deep-history rule (qhsm_tran_hist): a transition to history
+  // enters, from the least common ancestor down, the innermost state active when the composite
+  // was last exited, with no initial drill below a leaf; before any exit it is an ordinary
+  // transition to the composite (its initial drill).
   struct Robot {
-    enum : StateId { mission, discovery, lighthouse, frontier, return_home, paused };
-    enum : Signal { kPause, kResume, kFrontierDone, kLighthouseDue };
+    enum : StateId { active, discovery, lighthouse, frontier, return_home, paused };
+    enum : Signal { kPause, kResume, kFrontierDone, kLighthouseDue, kHome };
     Hsm* machine = nullptr;
-    StateId resume_to = kTop;
-    Reply on_mission(const Event& e) {
-      if (e.signal == kPause) {
-        resume_to = machine->current_state();
-        return Reply::transition_to(paused, "operator pause");
-      }
-      return Reply::unhandled();
+    std::string entries_by_history;  // entries that saw entering_by_history()
+    void note_entry(const char* name) {
+      if (machine->entering_by_history()) entries_by_history += std::string(name) + ";";
+    }
+    Reply on_active(const Event& e) {
+      if (e.signal == sae::fsm::kSignalEntry) note_entry("active");
+      if (e.signal == kPause) return Reply::transition_to(paused, "operator pause");
+      if (e.signal == kHome) return Reply::transition_to(return_home, "home");
+      return e.signal < 0 ? Reply::handled() : Reply::unhandled();
     }
     Reply on_discovery(const Event& e) {
+      if (e.signal == sae::fsm::kSignalEntry) note_entry("discovery");
       if (e.signal == kLighthouseDue) return Reply::transition_to(lighthouse, "lighthouse due");
-      return Reply::unhandled();
+      return e.signal < 0 ? Reply::handled() : Reply::unhandled();
     }
     Reply on_lighthouse(const Event& e) {
+      if (e.signal == sae::fsm::kSignalEntry) note_entry("lighthouse");
       if (e.signal == kFrontierDone) return Reply::transition_to(frontier, "spin finished");
-      return Reply::unhandled();
+      return e.signal < 0 ? Reply::handled() : Reply::unhandled();
+    }
+    Reply on_frontier(const Event& e) {
+      if (e.signal == sae::fsm::kSignalEntry) note_entry("frontier");
+      return e.signal < 0 ? Reply::handled() : Reply::unhandled();
+    }
+    Reply on_return_home(const Event& e) {
+      if (e.signal == sae::fsm::kSignalEntry) note_entry("return_home");
+      return e.signal < 0 ? Reply::handled() : Reply::unhandled();
     }
     Reply on_paused(const Event& e) {
-      if (e.signal == kResume) return Reply::transition_to(resume_to, "operator resume");
-      return Reply::unhandled();
+      if (e.signal == sae::fsm::kSignalEntry) note_entry("paused");
+      if (e.signal == kResume) return Reply::transition_to_history(active, "operator resume");
+      return e.signal < 0 ? Reply::handled() : Reply::unhandled();
     }
   };
   static constexpr StateSpec kRobot[] = {
-      {"mission", kTop, Robot::discovery, &sae::fsm::member_handler<&Robot::on_mission>},
-      {"discovery", Robot::mission, Robot::frontier,
+      {"active", kTop, Robot::discovery, &sae::fsm::member_handler<&Robot::on_active>, true},
+      {"discovery", Robot::active, Robot::frontier,
        &sae::fsm::member_handler<&Robot::on_discovery>},
       {"lighthouse", Robot::discovery, kNoInitial,
        &sae::fsm::member_handler<&Robot::on_lighthouse>},
-      {"frontier", Robot::discovery, kNoInitial, nullptr},
-      {"return_home", Robot::mission, kNoInitial, nullptr},
+      {"frontier", Robot::discovery, kNoInitial, &sae::fsm::member_handler<&Robot::on_frontier>},
+      {"return_home", Robot::active, kNoInitial, &sae::fsm::member_handler<&Robot::on_return_home>},
       {"paused", kTop, kNoInitial, &sae::fsm::member_handler<&Robot::on_paused>},
   };
+  const char* const kNames[] = {"PAUSE", "RESUME", "FRONTIER_DONE", "LIGHTHOUSE_DUE", "HOME"};
   Robot robot;
-  Hsm machine(kRobot, 6, Robot::mission, &robot);
+  Hsm machine(kRobot, 6, Robot::active, &robot);
   robot.machine = &machine;
-  REQUIRE(machine.start().is_ok());
-  CHECK(machine.current_state() == Robot::frontier);
-  machine.dispatch(Event::of(Robot::kLighthouseDue));
-  CHECK(machine.current_state() == Robot::lighthouse);
-  machine.dispatch(Event::of(Robot::kPause));
-  CHECK(machine.current_state() == Robot::paused);
-  CHECK_FALSE(machine.is_in(Robot::mission));
-  machine.dispatch(Event::of(Robot::kResume));
-  CHECK(machine.current_state() == Robot::lighthouse);  // not the initial frontier
-  CHECK(machine.is_in(Robot::discovery));
-  CHECK(std::string(machine.last_transition().reason) == "operator resume");
+  TraceText trace;
+  trace.machine = &machine;
+  trace.signal_names = kNames;
+  machine.set_trace_hook(&TraceText::hook, &trace);
+
+  SECTION("history before any exit: the composite's initial drill") {
+    // A machine that starts in paused has never left active.
+    Robot fresh_robot;
+    Hsm fresh(kRobot, 6, Robot::paused, &fresh_robot);
+    fresh_robot.machine = &fresh;
+    TraceText fresh_trace;
+    fresh_trace.machine = &fresh;
+    fresh_trace.signal_names = kNames;
+    fresh.set_trace_hook(&TraceText::hook, &fresh_trace);
+    REQUIRE(fresh.start().is_ok());
+    CHECK(fresh.history_of(Robot::active) == kTop);
+    fresh_trace.take();
+    fresh.dispatch(Event::of(Robot::kResume));
+    CHECK(fresh_trace.take() ==
+          "paused-RESUME;paused-EXIT;active-ENTRY;active-INIT;discovery-ENTRY;discovery-INIT;"
+          "frontier-ENTRY;");
+    CHECK(fresh.current_state() == Robot::frontier);
+    CHECK(fresh_robot.entries_by_history == "active;discovery;frontier;");
+    CHECK_FALSE(fresh.entering_by_history());
+  }
+
+  SECTION("pause in a nested leaf, resume to that leaf without the initial drills") {
+    REQUIRE(machine.start().is_ok());
+    CHECK(trace.take() ==
+          "top-INIT;active-ENTRY;active-INIT;discovery-ENTRY;discovery-INIT;frontier-ENTRY;");
+    machine.dispatch(Event::of(Robot::kLighthouseDue));
+    CHECK(trace.take() == "discovery-LIGHTHOUSE_DUE;frontier-EXIT;lighthouse-ENTRY;");
+    machine.dispatch(Event::of(Robot::kPause));
+    CHECK(trace.take() == "active-PAUSE;lighthouse-EXIT;discovery-EXIT;active-EXIT;paused-ENTRY;");
+    CHECK(machine.history_of(Robot::active) == Robot::lighthouse);
+    CHECK_FALSE(machine.is_in(Robot::active));
+    CHECK(robot.entries_by_history.empty());
+    machine.dispatch(Event::of(Robot::kResume));
+    CHECK(trace.take() ==
+          "paused-RESUME;paused-EXIT;active-ENTRY;discovery-ENTRY;lighthouse-ENTRY;");
+    CHECK(machine.current_state() == Robot::lighthouse);  // not the initial frontier
+    CHECK(robot.entries_by_history == "active;discovery;lighthouse;");
+    CHECK_FALSE(machine.entering_by_history());
+    CHECK(std::string(machine.last_transition().reason) == "operator resume");
+    CHECK(machine.last_transition().to == Robot::lighthouse);
+
+    // Ordinary transitions afterwards do not see the flag; a later pause records the new leaf.
+    robot.entries_by_history.clear();
+    machine.dispatch(Event::of(Robot::kHome));
+    CHECK(machine.current_state() == Robot::return_home);
+    machine.dispatch(Event::of(Robot::kPause));
+    machine.dispatch(Event::of(Robot::kResume));
+    CHECK(machine.current_state() == Robot::return_home);
+    CHECK(robot.entries_by_history == "active;return_home;");
+  }
+
+  SECTION("a history transition to a state without deep history is a handler error") {
+    struct Bad {
+      Reply on_a(const Event& e) {
+        if (e.signal == 0) return Reply::transition_to_history(1, "no history here");
+        return Reply::unhandled();
+      }
+    };
+    static constexpr StateSpec kBad[] = {
+        {"a", kTop, kNoInitial, &sae::fsm::member_handler<&Bad::on_a>},
+        {"b", kTop, kNoInitial, nullptr},
+    };
+    Bad bad;
+    Hsm bad_machine(kBad, 2, 0, &bad);
+    REQUIRE(bad_machine.start().is_ok());
+    CHECK(bad_machine.dispatch(Event::of(0)).outcome == EventOutcome::handler_error);
+    CHECK(bad_machine.current_state() == 0);
+    CHECK(bad_machine.handler_error_count() == 1);
+  }
+
+  SECTION("start() refuses deep history on a state without substates") {
+    static constexpr StateSpec kLeafHistory[] = {
+        {"a", kTop, kNoInitial, nullptr, true},
+    };
+    int unused = 0;
+    Hsm leaf_machine(kLeafHistory, 1, 0, &unused);
+    const auto status = leaf_machine.start();
+    REQUIRE_FALSE(status.is_ok());
+    CHECK_THAT(status.message(), Catch::Contains("'a'") && Catch::Contains("deep history"));
+  }
 }
 
 TEST_CASE("bytes_required covers the queue and the path scratch") {

@@ -176,6 +176,18 @@ Status Hsm::validate_table() const {
           ", which is not one of its substates");
     }
   }
+  std::size_t history_states = 0;
+  for (std::size_t i = 0; i < state_count_; ++i) {
+    if (!states_[i].deep_history) continue;
+    ++history_states;
+    bool has_substate = false;
+    for (std::size_t j = 0; j < state_count_ && !has_substate; ++j)
+      has_substate = states_[j].parent == i;
+    if (!has_substate) add(describe(states_, i) + " has deep history but no substates to remember");
+  }
+  if (history_states > kMaxHistoryStates)
+    add(std::to_string(history_states) + " states have deep history; at most " +
+        std::to_string(kMaxHistoryStates) + " may");
   if (initial_state_ >= state_count_)
     add("the machine's initial state index " + std::to_string(initial_state_) +
         " is outside the table of " + std::to_string(state_count_) + " states");
@@ -195,6 +207,14 @@ Status Hsm::start() {
   queue_.resize(options_.event_queue_capacity);
   queue_head_ = 0;
   queue_count_ = 0;
+
+  history_count_ = 0;
+  for (std::size_t i = 0; i < state_count_; ++i) {
+    if (!states_[i].deep_history) continue;
+    history_state_[history_count_] = static_cast<StateId>(i);
+    history_leaf_[history_count_] = kTop;
+    ++history_count_;
+  }
 
   started_ = true;
   dispatching_ = true;
@@ -267,6 +287,12 @@ bool Hsm::is_in(StateId state) const {
   return false;
 }
 
+StateId Hsm::history_of(StateId composite) const {
+  for (std::size_t i = 0; i < history_count_; ++i)
+    if (history_state_[i] == composite) return history_leaf_[i];
+  return kTop;
+}
+
 const char* Hsm::name_of(StateId state) const {
   if (state == kTop) return "top";
   if (states_ == nullptr || state >= state_count_ || states_[state].name == nullptr) return "?";
@@ -290,7 +316,7 @@ EventOutcome Hsm::process(const Event& event) {
     trace(TraceKind::handled, source, event.signal);
     return EventOutcome::handled;
   }
-  if (reply.target >= state_count_) {
+  if (reply.target >= state_count_ || (reply.to_history && !states_[reply.target].deep_history)) {
     ++handler_errors_;
     trace(TraceKind::handler_error, source, event.signal, reply.target, reply.reason);
     return EventOutcome::handler_error;
@@ -302,7 +328,12 @@ EventOutcome Hsm::process(const Event& event) {
 
 void Hsm::take_transition(StateId source, const Reply& reply, Signal signal) {
   const StateId from = current_;
-  const StateId target = reply.target;
+  StateId target = reply.target;
+  if (reply.to_history) {
+    const StateId leaf = history_of(reply.target);
+    if (leaf != kTop) target = leaf;
+    entering_by_history_ = true;
+  }
   for (StateId s = current_; s != source; s = parent_of(s)) exit(s);
 
   if (target == source) {
@@ -319,6 +350,7 @@ void Hsm::take_transition(StateId source, const Reply& reply, Signal signal) {
   }
   current_ = target;
   drill_initial();
+  entering_by_history_ = false;
 
   ++transitions_;
   last_transition_.signal = signal;
@@ -343,6 +375,10 @@ void Hsm::enter(StateId state) {
 void Hsm::exit(StateId state) {
   trace(TraceKind::exit, state, kSignalExit);
   call_reserved(state, kExitEvent);
+  // current_ is still the innermost state of the configuration being left: exits run first.
+  if (states_[state].deep_history)
+    for (std::size_t i = 0; i < history_count_; ++i)
+      if (history_state_[i] == state) history_leaf_[i] = current_;
 }
 
 void Hsm::drill_initial() {

@@ -17,6 +17,10 @@
 //   - target is a descendant of the handling state: the handling state is not exited;
 //   - otherwise exit up to the least common ancestor and enter down to the target;
 //   - finally the target's initial transitions are followed down to a state without one.
+//   - a transition to history (Reply::transition_to_history) goes to the innermost state that was
+//     active when the composite state was last exited (QP's deep history, qhsm_tran_hist), or to
+//     the composite and its initial transitions when it was never exited; the entries taken on
+//     the way see entering_by_history() true, so that they can keep the progress they had.
 //
 // Run to completion: an event, its exit/entry chain and the initial drills finish before the next
 // event starts. Events posted by handlers go to a fixed-capacity FIFO processed after the current
@@ -89,6 +93,7 @@ struct Reply {
   Kind kind = Kind::unhandled;
   StateId target = kTop;
   const char* reason = "";
+  bool to_history = false;  // target is a composite with deep history: go to its last leaf
 
   // The event climbs to the parent state.
   static Reply unhandled() { return Reply{}; }
@@ -96,7 +101,14 @@ struct Reply {
   // `reason` must be a string literal (or otherwise outlive the machine): it is stored as a
   // pointer in the transition log, never copied.
   static Reply transition_to(StateId target_state, const char* reason_literal = "") {
-    return Reply{Kind::transition, target_state, reason_literal == nullptr ? "" : reason_literal};
+    return Reply{Kind::transition, target_state, reason_literal == nullptr ? "" : reason_literal,
+                 false};
+  }
+  // To the innermost state active when `composite` (a state with deep_history) was last exited.
+  static Reply transition_to_history(StateId composite, const char* reason_literal = "") {
+    Reply reply = transition_to(composite, reason_literal);
+    reply.to_history = true;
+    return reply;
   }
 };
 
@@ -108,7 +120,12 @@ struct StateSpec {
   StateId parent = kTop;         // kTop for a top-level state
   StateId initial = kNoInitial;  // a strict descendant, or kNoInitial
   Handler handler = nullptr;     // nullptr: the state handles nothing itself
+  // The machine remembers the innermost active state when this state is exited, for
+  // Reply::transition_to_history. At most kMaxHistoryStates states of a table may have it.
+  bool deep_history = false;
 };
+
+constexpr std::size_t kMaxHistoryStates = 8;
 
 // Adapts a member function `Reply Owner::fn(const Event&)` to a Handler, the machine's context
 // being the Owner: StateSpec{"idle", kTop, kNoInitial, &member_handler<&Robot::idle>}.
@@ -214,6 +231,11 @@ class Hsm {
   bool is_in(StateId state) const;
   StateId current_state() const { return current_; }
   bool started() const { return started_; }
+  // True while the entries and initial drills of a transition to history run.
+  bool entering_by_history() const { return entering_by_history_; }
+  // The innermost state recorded when `composite` was last exited (kTop: never exited, or not a
+  // state with deep history).
+  StateId history_of(StateId composite) const;
   const char* name_of(StateId state) const;
   std::size_t state_count() const { return state_count_; }
 
@@ -252,7 +274,13 @@ class Hsm {
 
   bool started_ = false;
   bool dispatching_ = false;
+  bool entering_by_history_ = false;
   StateId current_ = kTop;
+
+  // Deep history: the states that have it (in table order) and their last active leaf.
+  StateId history_state_[kMaxHistoryStates] = {};
+  StateId history_leaf_[kMaxHistoryStates] = {};
+  std::size_t history_count_ = 0;
 
   FixedVector<StateId> path_;  // entry path scratch, capacity max_nesting_depth
   FixedVector<Event> queue_;   // ring buffer storage, size event_queue_capacity
