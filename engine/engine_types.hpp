@@ -11,6 +11,9 @@ namespace sae::engine {
 // finishing: the mission has ended and the base is held still while the SLAM back-end completes
 // the optimisation and map rebuild it has in hand (bounded by EngineOptions::finish_timeout_s), so
 // the map handed over agrees with the final pose graph.
+// The engine's life cycle. A plain enum, not the HSM: every transition is a call from the
+// integrator (configure, start, pause, stop, finish) checked in that call against one state, with
+// no hierarchy, no events of its own and nothing that waits; the tick only reads it.
 enum class EngineState {
   unconfigured,
   ready,

@@ -9,5 +9,5 @@ add_library(sae_fsm STATIC
   planners/lh_alc_planner.cpp planners/ggs_planner.cpp planners/travel_planner.cpp
   missions/mission.cpp missions/route_mission.cpp missions/exploration_options.cpp
   missions/fe_mission.cpp missions/sae_options.cpp missions/sae_mission.cpp
-  missions/navigate_mission.cpp missions/mission_options.cpp)
+  missions/navigate_mission.cpp missions/mission_options.cpp missions/mission_machine.cpp)
 target_link_libraries(sae_fsm PUBLIC sae_algos)

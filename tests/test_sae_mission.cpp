@@ -213,6 +213,16 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
       "final_return_rotate -> done : final global correction at home\n";
   CHECK(log_text(rig.mission) == golden);
   CHECK(rig.mission.transitions_dropped() == 0);
+
+  // The event each transition was taken on, from the script: a step ends on the end of its plan
+  // (the rig stamps each snapshot at the tick's time, so a turn's keyframes are ready at once),
+  // LH-ALC preempts FE with its triggers, and FE's own end comes from its tick's goal loop.
+  std::string events;
+  for (std::size_t i = 0; i < rig.mission.transition_count(); ++i)
+    events += std::string(rig.mission.signal_name(rig.mission.transition(i).signal)) + " ";
+  CHECK(events ==
+        "start plan_ended alc_triggered plan_ended plan_ended plan_ended alc_triggered plan_ended "
+        "plan_ended tick plan_ended plan_ended plan_ended plan_ended plan_ended plan_ended ");
 }
 
 TEST_CASE("SAE: at most one plan per tick across a whole run") {
@@ -305,6 +315,13 @@ TEST_CASE("SAE: pause and resume restore the exact leaf and re-issue its plan") 
   CHECK(std::string(rig.mission.transition(n - 2).reason) == "pause command");
   CHECK(std::string(rig.mission.transition(n - 1).reason) == "resume command");
   CHECK(rig.mission.transition(n - 1).to == SaeMission::kConnectTravel);
+  // The pause is taken by `active` for every state inside it; the resume by history.
+  CHECK(std::string(rig.mission.signal_name(rig.mission.transition(n - 2).signal)) == "pause");
+  CHECK(rig.mission.transition(n - 2).source == SaeMission::kActive);
+  CHECK(rig.mission.transition(n - 2).from == SaeMission::kConnectTravel);
+  CHECK(std::string(rig.mission.signal_name(rig.mission.transition(n - 1).signal)) == "resume");
+  CHECK(rig.mission.transition(n - 1).source == SaeMission::kPaused);
+  CHECK(rig.mission.machine().history_of(SaeMission::kActive) == SaeMission::kConnectTravel);
   // The connect visit completes as usual.
   rig.reach();
   rig.tick();

@@ -165,7 +165,10 @@ enum class MotionFailure : std::uint8_t {
   not_reserved = 7,              // rejected: set_plan() before a successful reserve()
 };
 
-// What the planner is doing this tick (for logs and tests).
+// What the planner is doing this tick (for logs and tests). A mode computed afresh each tick from
+// the plan and the robot's situation, not a state machine: the planner is in algos/, below fsm/'s
+// HSM (rule 5), and its modes have no entry or exit actions; what persists between ticks (the
+// recovery's phase, the progress watch) is explicit state of the plan lifecycle.
 enum class MotionMode : std::uint8_t {
   idle = 0,               // no active plan: braking to / holding standstill
   following = 1,          // dynamic window along the path

@@ -5,7 +5,6 @@
 namespace sae::fsm {
 
 namespace {
-constexpr Signal kTick = kFirstUserSignal;
 constexpr std::uint32_t kFrontierPlanner = 2;
 constexpr std::uint32_t kHomePlanner = 3;
 }  // namespace
@@ -33,7 +32,12 @@ void FeMissionOptions::declare_settings(SettingsScope scope) {
   scope.integer("look_arounds_before_giving_up", look_arounds_before_giving_up, "turns");
 }
 
-FeMission::FeMission() : machine_(kStates, kStateCount, kDiscovery, this) {}
+// One event a tick (a state entered this tick acts on the next), as FE has always stepped.
+constexpr int kFeStepsPerTick = 1;
+constexpr int kFeMaxConsecutiveInvalidInputs = 5;
+constexpr std::size_t kFeTransitionLogCapacity = 256;
+
+FeMission::FeMission() : MissionMachine(kStates, kStateCount, kDiscovery, HsmOptions{}) {}
 
 Status FeMission::reserve(const ExplorationOptions& exploration, const FeMissionOptions& options,
                           const algos::OccupancyGrid& geometry) {
@@ -47,31 +51,36 @@ Status FeMission::reserve(const ExplorationOptions& exploration, const FeMission
   if (!s) return s;
   s = goal_loop_.configure(exploration.goal_loop);
   if (!s) return s;
-  plan_.reserve(exploration.explorer.max_path_points);
-  bytes_ = FrontierExplorer::bytes_required(exploration.explorer, geometry) +
-           algos::Plan::bytes_required(exploration.explorer.max_path_points) +
-           Hsm::bytes_required(HsmOptions{});
-  return machine_.start();
+  bytes_ =
+      FrontierExplorer::bytes_required(exploration.explorer, geometry) +
+      machine_bytes(HsmOptions{}, kFeTransitionLogCapacity, exploration.explorer.max_path_points);
+  Frame frame;
+  frame.done_state = kDone;
+  frame.fault_state = kFailed;
+  frame.max_steps_per_tick = kFeStepsPerTick;
+  frame.max_consecutive_invalid_inputs = kFeMaxConsecutiveInvalidInputs;
+  frame.transition_log_capacity = kFeTransitionLogCapacity;
+  frame.max_path_points = exploration.explorer.max_path_points;
+  s = start_machine(frame, geometry);
+  if (!s) return s.with_context("fe mission");
+  return Status::ok();
 }
 
 std::size_t FeMission::bytes_required() const { return bytes_; }
 
-MissionState FeMission::state() const {
-  if (machine_.is_in(kDone)) return MissionState::succeeded;
-  if (machine_.is_in(kFailed)) return MissionState::failed;
-  return MissionState::running;
+void FeMission::on_first_tick() { start_s_ = now_s(); }
+
+bool FeMission::post_mission_events() {
+  return exploring_armed_ && now_s() - start_s_ >= options_.max_exploration_s &&
+         dispatch(Event::of(kExplorationTimeUp));
 }
 
-void FeMission::tick(const MissionInput& input, MotionPort& motion) {
-  input_ = &input;
-  motion_ = &motion;
-  if (start_s_ < 0.0) start_s_ = hal::to_seconds(input.now_ns);
-  // Every snapshot's changes reach the planners, whichever tick they evaluate on.
-  if (input.snapshot_is_new && input.snapshot != nullptr)
-    explorer_.note_changes(input.snapshot->changed);
-  machine_.dispatch(Event::of(kTick));
-  input_ = nullptr;
-  motion_ = nullptr;
+void FeMission::send_planned(std::uint32_t planner_id) {
+  plan_.plan_id = next_plan_id_++;
+  plan_.planner_id = planner_id;
+  active_plan_id_ = plan_.plan_id;
+  ++statistics_.plans_sent;
+  motion_->send(plan_);
 }
 
 void FeMission::send_path(std::uint32_t planner_id, bool final_yaw, double yaw, double tolerance_m,
@@ -86,27 +95,26 @@ void FeMission::send_path(std::uint32_t planner_id, bool final_yaw, double yaw, 
   plan_.position_tolerance_m = tolerance_m;
   plan_.yaw_tolerance_rad = yaw_tolerance;
   plan_.timeout_s = 0.0;
-  plan_.plan_id = next_plan_id_++;
-  plan_.planner_id = planner_id;
-  active_plan_id_ = plan_.plan_id;
-  motion_->send(plan_);
-}
-
-bool FeMission::plan_ended(algos::MotionOutcome& outcome) const {
-  if (active_plan_id_ == 0 || active_plan_id_ == handled_plan_id_) return false;
-  return motion_plan_ended(*input_->motion, active_plan_id_, outcome);
+  send_planned(planner_id);
 }
 
 Reply FeMission::discovery(const Event& e) {
-  if (e.signal == kSignalExit)
-    statistics_.exploration_time_s = hal::to_seconds(input_->now_ns) - start_s_;
+  if (e.signal == kSignalExit) statistics_.exploration_time_s = now_s() - start_s_;
+  if (e.signal == kFaultSignal) return Reply::transition_to(kFailed, fault_reason_);
   return Reply::unhandled();
 }
 
 Reply FeMission::look_around(const Event& e) {
   if (e.signal == kSignalEntry) {
+    // A goal plan may still run until the turn preempts it: only the turn's end is this state's.
+    active_plan_id_ = 0;
     sent_look_around_ = false;
     return Reply::handled();
+  }
+  if (e.signal == kPlanEnded) {
+    // Only the turn is in flight here: whatever its end, the frontiers are looked at again.
+    goal_loop_.enter(explorer_, now_s());
+    return Reply::transition_to(kExploring, "looked around");
   }
   if (e.signal != kTick) return Reply::unhandled();
   if (!options_.initial_look_around && statistics_.look_arounds == 0 && look_arounds_ == 0)
@@ -119,35 +127,28 @@ Reply FeMission::look_around(const Event& e) {
     plan_.rotation_rate_rad_s = 0.0;
     plan_.yaw_tolerance_rad = 0.1;
     plan_.timeout_s = 0.0;
-    plan_.plan_id = next_plan_id_++;
-    plan_.planner_id = kFrontierPlanner;
-    active_plan_id_ = plan_.plan_id;
-    motion_->send(plan_);
+    send_planned(kFrontierPlanner);
     sent_look_around_ = true;
     ++statistics_.look_arounds;
-    return Reply::handled();
-  }
-  algos::MotionOutcome outcome;
-  if (plan_ended(outcome)) {
-    handled_plan_id_ = active_plan_id_;
-    goal_loop_.enter(explorer_, hal::to_seconds(input_->now_ns));
-    return Reply::transition_to(kExploring, "looked around");
   }
   return Reply::handled();
 }
 
 Reply FeMission::exploring(const Event& e) {
-  if (e.signal != kTick) return Reply::unhandled();
-  const double now_s = hal::to_seconds(input_->now_ns);
-  if (now_s - start_s_ >= options_.max_exploration_s) {
+  if (e.signal == kSignalEntry || e.signal == kSignalExit) {
+    exploring_armed_ = e.signal == kSignalEntry;
+    return Reply::handled();
+  }
+  if (e.signal == kExplorationTimeUp) {
     exploration_end_ = "exploration time limit";
     return Reply::transition_to(kReturnHome, exploration_end_);
   }
-  algos::MotionOutcome outcome;
-  if (plan_ended(outcome)) {
-    handled_plan_id_ = active_plan_id_;
-    goal_loop_.plan_ended(outcome, explorer_, input_->snapshot->grid, now_s);
+  if (e.signal == kPlanEnded) {
+    goal_loop_.plan_ended(plan_outcome(e), explorer_, snapshot().grid, now_s());
+    return Reply::handled();
   }
+  if (e.signal != kTick) return Reply::unhandled();
+  const double now_s = this->now_s();
   const bool may_plan = input_->snapshot != nullptr && input_->snapshot->sequence != 0;
   switch (goal_loop_.tick(explorer_, input_->snapshot->grid, input_->pose, now_s, may_plan,
                           work_units_)) {
@@ -181,17 +182,17 @@ Reply FeMission::return_home(const Event& e) {
   if (e.signal == kSignalEntry) {
     home_plan_needed_ = true;
     home_planning_ = false;
-    goal_loop_.enter(explorer_, hal::to_seconds(input_->now_ns));
+    goal_loop_.enter(explorer_, now_s());
+    return Reply::handled();
+  }
+  if (e.signal == kFaultSignal) return Reply::transition_to(kFailed, fault_reason_);
+  if (e.signal == kPlanEnded) {
+    if (plan_outcome(e) == algos::MotionOutcome::reached)
+      return Reply::transition_to(kDone, "returned home");
+    home_plan_needed_ = true;
     return Reply::handled();
   }
   if (e.signal != kTick) return Reply::unhandled();
-  algos::MotionOutcome outcome;
-  if (plan_ended(outcome)) {
-    handled_plan_id_ = active_plan_id_;
-    if (outcome == algos::MotionOutcome::reached)
-      return Reply::transition_to(kDone, "returned home");
-    home_plan_needed_ = true;
-  }
   if (!home_plan_needed_) return Reply::handled();
   algos::SearchStatus s = algos::SearchStatus::idle;
   if (!home_planning_) {
@@ -233,7 +234,7 @@ Reply FeMission::return_home(const Event& e) {
 Reply FeMission::done(const Event& e) {
   if (e.signal == kSignalEntry) {
     termination_ = "returned home";
-    if (input_) statistics_.finished_time_s = hal::to_seconds(input_->now_ns) - start_s_;
+    if (input_) statistics_.finished_time_s = now_s() - start_s_;
     return Reply::handled();
   }
   return e.signal == kTick ? Reply::handled() : Reply::unhandled();
@@ -241,10 +242,11 @@ Reply FeMission::done(const Event& e) {
 
 Reply FeMission::failed(const Event& e) {
   if (e.signal == kSignalEntry) {
-    if (input_) statistics_.finished_time_s = hal::to_seconds(input_->now_ns) - start_s_;
+    if (termination_[0] == '\0') termination_ = fault_reason_;
+    if (input_) statistics_.finished_time_s = now_s() - start_s_;
     return Reply::handled();
   }
-  return e.signal == kTick ? Reply::handled() : Reply::unhandled();
+  return e.signal == kTick || e.signal == kFaultSignal ? Reply::handled() : Reply::unhandled();
 }
 
 }  // namespace sae::fsm

@@ -6,10 +6,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "fsm/hsm/hsm.hpp"
 #include "fsm/missions/exploration_options.hpp"
-#include "fsm/missions/mission.hpp"
-#include "fsm/planners/frontier_explorer.hpp"
+#include "fsm/missions/mission_machine.hpp"
 #include "fsm/planners/frontier_goal_loop.hpp"
 #include "hal/core/settings_registry.hpp"
 
@@ -30,14 +28,15 @@ struct FeMissionOptions {
   void declare_settings(SettingsScope scope);
 };
 
-struct FeStatistics {
+// Plans sent and invalid input ticks are the StepStatistics (FE's goals: goal_statistics()).
+struct FeStatistics : StepStatistics {
   std::uint64_t home_attempts = 0;
   std::uint64_t look_arounds = 0;
   double exploration_time_s = 0.0;  // start to the end of discovery
   double finished_time_s = 0.0;
 };
 
-class FeMission final : public Mission {
+class FeMission final : public MissionMachine {
  public:
   enum State : StateId {
     kDiscovery = 0,
@@ -62,16 +61,16 @@ class FeMission final : public Mission {
   algos::KeyframePhase keyframe_phase() const override { return algos::KeyframePhase::discovery; }
   std::uint64_t work_units() const override { return work_units_; }
   std::size_t bytes_required() const override;
-  void tick(const MissionInput& input, MotionPort& motion) override;
-  MissionState state() const override;
-  const char* termination() const override { return termination_; }
+  const char* signal_name(Signal signal) const override {
+    return signal == kExplorationTimeUp ? "exploration_time_up"
+                                        : MissionMachine::signal_name(signal);
+  }
   // Why discovery ended ("" while exploring).
   const char* exploration_end() const { return exploration_end_; }
 
   const FeStatistics& statistics() const { return statistics_; }
   const GoalLoopStatistics& goal_statistics() const { return goal_loop_.statistics(); }
   const FrontierExplorer& explorer() const { return explorer_; }
-  const Hsm& machine() const { return machine_; }
   bool has_goal() const { return goal_loop_.has_goal(); }
   const algos::Viewpoint& goal() const { return explorer_.goal(); }
 
@@ -83,22 +82,22 @@ class FeMission final : public Mission {
   Reply done(const Event& e);
   Reply failed(const Event& e);
 
+  enum Signals : Signal { kExplorationTimeUp = kFirstMissionSignal };
+
+  StepStatistics& step_statistics() override { return statistics_; }
+  void on_first_tick() override;
+  bool post_mission_events() override;
+  // FE's plans go out as planned: its paths start where the robot stands, and it keeps the
+  // planner's path (no clear_path_start, unlike the SAE and navigation steps).
+  void send_planned(std::uint32_t planner_id);
   void send_path(std::uint32_t planner_id, bool final_yaw, double yaw, double tolerance_m,
                  double yaw_tolerance);
-  bool plan_ended(algos::MotionOutcome& outcome) const;
 
   static const StateSpec kStates[kStateCount];
   ExplorationOptions exploration_;
   FeMissionOptions options_;
-  FrontierExplorer explorer_;
-  Hsm machine_;
-  algos::Plan plan_;
-  const MissionInput* input_ = nullptr;
-  MotionPort* motion_ = nullptr;
-  std::uint32_t next_plan_id_ = 1;
-  std::uint32_t active_plan_id_ = 0;
-  std::uint32_t handled_plan_id_ = 0;
   FrontierGoalLoop goal_loop_;
+  bool exploring_armed_ = false;  // exploring is active: its time limit is checked
   double start_s_ = -1.0;
   int look_arounds_ = 0;
   bool home_plan_needed_ = false;
@@ -106,7 +105,6 @@ class FeMission final : public Mission {
   bool sent_look_around_ = false;
   std::uint64_t home_snapshot_ = 0;
   const char* last_home_failure_ = "return home failed";
-  const char* termination_ = "";
   const char* exploration_end_ = "";
   std::uint64_t work_units_ = 0;
   std::size_t bytes_ = 0;

@@ -8,11 +8,6 @@ namespace {
 using algos::MotionOutcome;
 using algos::PlanKind;
 
-bool is_failure(MotionOutcome o) {
-  return o == MotionOutcome::failed_blocked || o == MotionOutcome::failed_timeout ||
-         o == MotionOutcome::failed_no_progress || o == MotionOutcome::rejected;
-}
-
 HsmOptions machine_options() {
   HsmOptions o;
   o.max_nesting_depth = 3;
@@ -62,16 +57,15 @@ const StateSpec NavigateMission::kStates[kStateCount] = {
 };
 
 NavigateMission::NavigateMission()
-    : machine_(kStates, kStateCount, kNavigation, this, machine_options()) {}
+    : MissionMachine(kStates, kStateCount, kNavigation, machine_options()) {}
 
 std::size_t NavigateMission::bytes_required(const NavigateOptions& o,
                                             const algos::OccupancyGrid& g) {
   return FrontierExplorer::bytes_required(o.explorer, g) +
-         ReachableCells::bytes_required(g.cell_count()) + Hsm::bytes_required(machine_options()) +
-         algos::Plan::bytes_required(o.explorer.max_path_points) +
+         ReachableCells::bytes_required(g.cell_count()) +
+         machine_bytes(machine_options(), o.transition_log_capacity, o.explorer.max_path_points) +
          FixedVector<Pose2>::bytes_for(o.max_goals) +
-         FixedVector<NavigateGoalRecord>::bytes_for(o.max_goals + 1) +
-         FixedVector<NavigateTransition>::bytes_for(o.transition_log_capacity);
+         FixedVector<NavigateGoalRecord>::bytes_for(o.max_goals + 1);
 }
 
 Status NavigateMission::reserve(const NavigateOptions& options,
@@ -82,26 +76,22 @@ Status NavigateMission::reserve(const NavigateOptions& options,
     return Status::error("navigate mission: the snapshot geometry grid is empty");
   if (bytes_ != 0) return Status::error("navigate mission: reserve() called twice");
   options_ = options;
-  grid_width_ = geometry.width();
-  grid_height_ = geometry.height();
-  grid_resolution_m_ = geometry.resolution_m();
-  grid_origin_ = geometry.origin();
   s = explorer_.reserve(options.explorer, geometry);
   if (!s) return s.with_context("navigate mission");
   s = reachable_.reserve(geometry.cell_count());
   if (!s) return s.with_context("navigate mission");
-  plan_.reserve(options.explorer.max_path_points);
   goals_.reserve_capacity(options.max_goals);
   records_.reserve_capacity(options.max_goals + 1);
-  log_.reserve_capacity(options.transition_log_capacity);
   bytes_ = bytes_required(options, geometry);
-  machine_.set_trace_hook(&NavigateMission::trace_hook, this);
-  s = machine_.start();
+  Frame frame;
+  frame.done_state = kDone;
+  frame.fault_state = kFault;
+  frame.max_steps_per_tick = options.max_steps_per_tick;
+  frame.max_consecutive_invalid_inputs = options.max_consecutive_invalid_inputs;
+  frame.transition_log_capacity = options.transition_log_capacity;
+  frame.max_path_points = options.explorer.max_path_points;
+  s = start_machine(frame, geometry);
   if (!s) return s.with_context("navigate mission");
-  NavigateTransition t;
-  t.to = machine_.current_state();
-  t.reason = "start";
-  log_.push_back(t);
   return Status::ok();
 }
 
@@ -121,132 +111,46 @@ Status NavigateMission::set_goals(const Pose2* goals, std::size_t count) {
   return Status::ok();
 }
 
-MissionState NavigateMission::state() const {
-  if (machine_.is_in(kDone)) return MissionState::succeeded;
-  if (machine_.is_in(kFault)) return MissionState::failed;
-  return MissionState::running;
-}
-
-void NavigateMission::trace_hook(void* context, const TraceRecord& record) {
-  auto* self = static_cast<NavigateMission*>(context);
-  if (record.kind != TraceKind::transition) return;
-  NavigateTransition t;
-  t.time_ns = self->input_ ? self->input_->now_ns : 0;
-  t.from = self->machine_.current_state();
-  t.to = record.target;
-  t.reason = record.reason;
-  if (!self->log_.push_back(t)) ++self->log_dropped_;
-}
-
-void NavigateMission::dispatch(const Event& e) {
-  const std::size_t before = log_.size();
-  const std::uint64_t transitions = machine_.transition_count();
-  machine_.dispatch(e);
-  if (machine_.transition_count() != transitions && log_.size() > before)
-    log_.back().to = machine_.current_state();
-}
-
-bool NavigateMission::input_ok(const char*& why) const {
-  const char* problem = mission_input_problem(*input_, started_, last_now_ns_, grid_width_,
-                                              grid_height_, grid_resolution_m_, grid_origin_);
-  if (problem != nullptr) why = problem;
-  return problem == nullptr;
-}
-
-void NavigateMission::tick(const MissionInput& input, MotionPort& motion) {
-  input_ = &input;
-  motion_ = &motion;
-  plans_this_tick_ = 0;
-  planned_this_tick_ = false;
-  if (!machine_.started()) {
-    fault_reason_ = termination_ = "not reserved";
-    input_ = nullptr;
-    motion_ = nullptr;
-    return;
-  }
-  if (input.snapshot_is_new && input.snapshot != nullptr)
-    explorer_.note_changes(input.snapshot->changed);
-  const char* why = "";
-  if (!input_ok(why)) {
-    ++statistics_.invalid_input_ticks;
-    if (state() == MissionState::running &&
-        ++invalid_ticks_ >= options_.max_consecutive_invalid_inputs) {
-      fault_reason_ = why;
-      dispatch(Event::of(kFaultSignal));
-    }
-    input_ = nullptr;
-    motion_ = nullptr;
-    return;
-  }
-  invalid_ticks_ = 0;
-  started_ = true;
-  last_now_ns_ = input.now_ns;
+void NavigateMission::before_steps() {
   if (machine_.is_in(kRecover)) ++statistics_.recovery_ticks;
-  for (int step = 0; step < options_.max_steps_per_tick; ++step) {
-    const std::uint64_t before = machine_.transition_count();
-    dispatch(Event::of(kTick));
-    if (machine_.transition_count() == before || plans_this_tick_ > 0 ||
-        state() != MissionState::running)
-      break;
-  }
-  input_ = nullptr;
-  motion_ = nullptr;
 }
 
 // --- steps -------------------------------------------------------------------------------------
 
 void NavigateMission::begin_step() {
   travel_.abandon(explorer_);
-  active_plan_id_ = 0;
-  need_plan_ = true;
-  plan_snapshot_ = 0;
+  reset_plan_step();
 }
 
-bool NavigateMission::plan_ended(MotionOutcome& outcome) {
-  if (active_plan_id_ == 0 || !motion_plan_ended(*input_->motion, active_plan_id_, outcome))
-    return false;
-  active_plan_id_ = 0;
-  return true;
-}
-
-bool NavigateMission::path_clear() { return clear_path_start(input_->snapshot->grid, plan_); }
-
-bool NavigateMission::send_plan() {
-  if (plans_this_tick_ > 0) return false;
-  if (plan_.kind == PlanKind::follow_path && !path_clear()) return false;
-  plan_.plan_id = next_plan_id_++;
-  active_plan_id_ = plan_.plan_id;
-  ++plans_this_tick_;
-  ++statistics_.plans_sent;
-  motion_->send(plan_);
-  return true;
-}
-
-NavigateMission::StepResult NavigateMission::drive_travel(Point2 target, double yaw_rad,
-                                                          double tolerance_m,
-                                                          std::uint32_t planner_id) {
-  MotionOutcome outcome;
-  if (plan_ended(outcome)) {
-    if (outcome == MotionOutcome::reached) {
+NavigateMission::StepResult NavigateMission::step_plan_ended(MotionOutcome outcome, bool rotation) {
+  if (outcome == MotionOutcome::reached) {
+    if (rotation)
+      rotation_sign_ = -rotation_sign_;
+    else
       consecutive_failures_ = 0;
-      return StepResult::done;
-    }
-    if (is_failure(outcome)) {
-      ++statistics_.motion_failures;
-      ++consecutive_failures_;
-      return StepResult::failed;
-    }
-    need_plan_ = true;  // preempted or cancelled by someone else: not a failure
+    return StepResult::done;
   }
+  if (is_motion_failure(outcome)) {
+    ++statistics_.motion_failures;
+    ++consecutive_failures_;
+    if (rotation) rotation_sign_ = -rotation_sign_;
+    return StepResult::failed;
+  }
+  need_plan_ = true;  // preempted or cancelled by someone else: not a failure
+  return StepResult::running;
+}
+
+NavigateMission::StepResult NavigateMission::travel_tick(Point2 target, double yaw_rad,
+                                                         double tolerance_m,
+                                                         std::uint32_t planner_id) {
   if (!need_plan_ || plans_this_tick_ > 0) return StepResult::running;
-  const WorldSnapshot& snap = *input_->snapshot;
+  const WorldSnapshot& snap = snapshot();
   if (!travel_.active()) {
     // The same snapshot gives the same answer: a failed plan is retried on a new one only.
     if (snap.sequence == 0 || snap.sequence == plan_snapshot_) return StepResult::running;
     travel_.begin(target, options_.snap_radius_m);
   }
-  if (planned_this_tick_) return StepResult::running;
-  planned_this_tick_ = true;
+  if (!take_planning_slice()) return StepResult::running;
   TravelSlice slice;
   slice.max_expansions = options_.search_expansions_per_tick;
   slice.max_cells = options_.explorer.costmap_cells_per_step;
@@ -256,16 +160,7 @@ NavigateMission::StepResult NavigateMission::drive_travel(Point2 target, double 
   bool sent = false;
   if (progress == TravelPlanner::Progress::found) {
     explorer_.start_path_at(input_->pose.position());
-    plan_.path.clear();
-    for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
-    plan_.kind = PlanKind::follow_path;
-    plan_.final_yaw_rad = yaw_rad;
-    plan_.rotation_rad = 0.0;
-    plan_.rotation_rate_rad_s = 0.0;
-    plan_.position_tolerance_m = tolerance_m;
-    plan_.yaw_tolerance_rad = options_.home_yaw_tolerance_rad;
-    plan_.timeout_s = 0.0;
-    plan_.planner_id = planner_id;
+    set_path_plan(true, yaw_rad, tolerance_m, options_.home_yaw_tolerance_rad, planner_id);
     sent = !plan_.path.empty() && send_plan();
   }
   if (!sent) {
@@ -278,33 +173,22 @@ NavigateMission::StepResult NavigateMission::drive_travel(Point2 target, double 
   return StepResult::running;
 }
 
-NavigateMission::StepResult NavigateMission::drive_rotation() {
-  MotionOutcome outcome;
-  if (plan_ended(outcome)) {
-    if (outcome == MotionOutcome::reached) {
-      rotation_sign_ = -rotation_sign_;
-      return StepResult::done;
-    }
-    if (is_failure(outcome)) {
-      ++statistics_.motion_failures;
-      ++consecutive_failures_;
-      rotation_sign_ = -rotation_sign_;
-      return StepResult::failed;
-    }
-    need_plan_ = true;
-  }
-  if (!need_plan_) return StepResult::running;
-  plan_.kind = PlanKind::rotate_full_turn;
-  plan_.path.clear();
-  plan_.final_yaw_rad.reset();
+NavigateMission::StepResult NavigateMission::travel_event(const Event& e, Point2 target,
+                                                          double yaw_rad, double tolerance_m,
+                                                          std::uint32_t planner_id, bool& handled) {
+  handled = e.signal == kPlanEnded || e.signal == kTick;
+  if (e.signal == kPlanEnded) return step_plan_ended(plan_outcome(e), false);
+  if (e.signal == kTick) return travel_tick(target, yaw_rad, tolerance_m, planner_id);
+  return StepResult::running;
+}
+
+NavigateMission::StepResult NavigateMission::rotation_event(const Event& e, bool& handled) {
+  handled = e.signal == kPlanEnded || e.signal == kTick;
+  if (e.signal == kPlanEnded) return step_plan_ended(plan_outcome(e), true);
   // Alternate directions, as the SAE mission's turns: a gyro scale error cancels between turns.
-  plan_.rotation_rad = rotation_sign_ * options_.recovery_rotation_rad;
-  plan_.rotation_rate_rad_s = options_.rotation_rate_rad_s;
-  plan_.yaw_tolerance_rad = 0.1;
-  plan_.position_tolerance_m = 0.1;
-  plan_.timeout_s = 0.0;
-  plan_.planner_id = kNavigatePlannerRecovery;
-  if (send_plan()) need_plan_ = false;
+  if (e.signal == kTick && need_plan_)
+    send_rotation(options_.recovery_rotation_rad, options_.rotation_rate_rad_s, 0.1,
+                  kNavigatePlannerRecovery);
   return StepResult::running;
 }
 
@@ -312,7 +196,8 @@ NavigateMission::StepResult NavigateMission::drive_rotation() {
 
 Reply NavigateMission::navigation(const Event& e) {
   if (e.signal == kFaultSignal) return Reply::transition_to(kSafeStop, fault_reason_);
-  if (e.signal == kTick && consecutive_failures_ >= options_.max_consecutive_motion_failures) {
+  if ((e.signal == kTick || e.signal == kPlanEnded) &&
+      consecutive_failures_ >= options_.max_consecutive_motion_failures) {
     fault_reason_ = "repeated motion failures";
     return Reply::transition_to(kSafeStop, "repeated motion failures");
   }
@@ -336,11 +221,14 @@ Reply NavigateMission::to_goal(const Event& e) {
     travel_.abandon(explorer_);
     return Reply::handled();
   }
-  if (e.signal != kTick) return Reply::unhandled();
-  if (goal_ >= goals_.size()) return Reply::transition_to(kReturnHome, "no goals: return home");
+  if (e.signal == kTick && goal_ >= goals_.size())
+    return Reply::transition_to(kReturnHome, "no goals: return home");
+  if (goal_ >= goals_.size()) return Reply::unhandled();
   const Pose2& goal = goals_[goal_];
-  const StepResult r =
-      drive_travel(goal.position(), goal.yaw, options_.goal_tolerance_m, kNavigatePlannerGoal);
+  bool handled = false;
+  const StepResult r = travel_event(e, goal.position(), goal.yaw, options_.goal_tolerance_m,
+                                    kNavigatePlannerGoal, handled);
+  if (!handled) return Reply::unhandled();
   if (r == StepResult::running) return Reply::handled();
   if (r == StepResult::done) return Reply::transition_to(kSettle, "at the goal: settle");
   NavigateGoalRecord record;
@@ -395,8 +283,9 @@ Reply NavigateMission::recover(const Event& e) {
     ++statistics_.recoveries;
     return Reply::handled();
   }
-  if (e.signal != kTick) return Reply::unhandled();
-  const StepResult r = drive_rotation();
+  bool handled = false;
+  const StepResult r = rotation_event(e, handled);
+  if (!handled) return Reply::unhandled();
   if (r == StepResult::running) return Reply::handled();
   if (consecutive_failures_ >= options_.max_consecutive_motion_failures) return Reply::unhandled();
   const StateId back = goal_ < goals_.size() ? kToGoal : kReturnHome;
@@ -413,9 +302,10 @@ Reply NavigateMission::return_home(const Event& e) {
     travel_.abandon(explorer_);
     return Reply::handled();
   }
-  if (e.signal != kTick) return Reply::unhandled();
-  const StepResult r =
-      drive_travel(Point2{0.0, 0.0}, 0.0, options_.home_tolerance_m, kNavigatePlannerHome);
+  bool handled = false;
+  const StepResult r = travel_event(e, Point2{0.0, 0.0}, 0.0, options_.home_tolerance_m,
+                                    kNavigatePlannerHome, handled);
+  if (!handled) return Reply::unhandled();
   if (r == StepResult::running) return Reply::handled();
   if (r == StepResult::done) return Reply::transition_to(kSettle, "at home: settle");
   if (consecutive_failures_ >= options_.max_consecutive_motion_failures) return Reply::unhandled();

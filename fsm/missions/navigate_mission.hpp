@@ -37,15 +37,14 @@
 // got to; `reached` ends it, a failure (blocked, timeout, no progress, rejected, or no path on a
 // new snapshot) is retried after a recovery turn up to `max_leg_attempts` times, then the goal is
 // abandoned (counted) and the next one taken; `preempted`/`cancelled` by someone else re-plans.
+// Driven by events (mission_machine.hpp): kPlanEnded when a leg's or a turn's plan ends, kTick
+// for the planning slices, the settling time and the plans to send.
 // No heap after reserve() (tests/alloc/alloc_navigate_mission.cpp).
 #include <cstddef>
 #include <cstdint>
 
-#include "fsm/hsm/hsm.hpp"
-#include "fsm/missions/mission.hpp"
-#include "fsm/planners/frontier_explorer.hpp"
+#include "fsm/missions/mission_machine.hpp"
 #include "fsm/planners/ggs_planner.hpp"
-#include "fsm/planners/travel_planner.hpp"
 #include "hal/core/fixed_vector.hpp"
 #include "hal/core/status.hpp"
 
@@ -95,28 +94,20 @@ struct NavigateGoalRecord {
   std::uint32_t attempts = 0;
 };
 
-struct NavigateTransition {
-  hal::TimeNs time_ns = 0;
-  StateId from = kTop;
-  StateId to = kTop;
-  const char* reason = "";
-};
+using NavigateTransition = MissionTransition;
 
-struct NavigateStatistics {
+// Plans sent, motion and planning failures and invalid input ticks are the StepStatistics.
+struct NavigateStatistics : StepStatistics {
   std::uint64_t goals_reached = 0;
   std::uint64_t goals_abandoned = 0;
-  std::uint64_t plans_sent = 0;
-  std::uint64_t motion_failures = 0;
-  std::uint64_t planning_failures = 0;
   std::uint64_t recoveries = 0;
   std::uint64_t reapproaches = 0;    // goals approached again after a correction at the goal
   std::uint64_t recovery_ticks = 0;  // ticks spent in recover
-  std::uint64_t invalid_input_ticks = 0;
   std::uint64_t work_units = 0;
   bool home_reached = false;
 };
 
-class NavigateMission final : public Mission {
+class NavigateMission final : public MissionMachine {
  public:
   enum State : StateId {
     kNavigation,
@@ -140,25 +131,15 @@ class NavigateMission final : public Mission {
 
   const char* name() const override { return "navigate"; }
   std::size_t bytes_required() const override { return bytes_; }
-  void tick(const MissionInput& input, MotionPort& motion) override;
-  MissionState state() const override;
-  const char* termination() const override { return termination_; }
   std::uint64_t work_units() const override { return statistics_.work_units; }
 
-  StateId current_state() const { return machine_.current_state(); }
-  const char* state_name(StateId s) const { return machine_.name_of(s); }
   std::size_t goal_count() const { return goals_.size(); }
   std::size_t current_goal() const { return goal_; }
   const FixedVector<NavigateGoalRecord>& goal_records() const { return records_; }
-  std::size_t transition_count() const { return log_.size(); }
-  const NavigateTransition& transition(std::size_t i) const { return log_[i]; }
-  std::uint64_t transitions_dropped() const { return log_dropped_; }
   const NavigateStatistics& statistics() const { return statistics_; }
-  const char* fault_reason() const { return fault_reason_; }
   const FrontierExplorer& explorer() const { return explorer_; }
 
  private:
-  enum Signals : Signal { kTick = kFirstUserSignal, kFaultSignal };
   enum class StepResult : std::uint8_t { running, done, failed };
 
   Reply navigation(const Event& e);
@@ -170,56 +151,30 @@ class NavigateMission final : public Mission {
   Reply fault(const Event& e);
   Reply safe_stop(const Event& e);
 
-  void dispatch(const Event& e);
-  static void trace_hook(void* context, const TraceRecord& record);
-  bool input_ok(const char*& why) const;
+  StepStatistics& step_statistics() override { return statistics_; }
+  void before_steps() override;
   void begin_step();
-  bool plan_ended(algos::MotionOutcome& outcome);
-  bool send_plan();
-  bool path_clear();
-  StepResult drive_travel(Point2 target, double yaw_rad, double tolerance_m,
-                          std::uint32_t planner_id);
-  StepResult drive_rotation();
+  // A leg's or a turn's events: kPlanEnded and kTick (`handled` false for the others).
+  StepResult travel_event(const Event& e, Point2 target, double yaw_rad, double tolerance_m,
+                          std::uint32_t planner_id, bool& handled);
+  StepResult rotation_event(const Event& e, bool& handled);
+  StepResult travel_tick(Point2 target, double yaw_rad, double tolerance_m,
+                         std::uint32_t planner_id);
+  StepResult step_plan_ended(algos::MotionOutcome outcome, bool rotation);
   // After a failed leg or goal: the next goal, or home after the last.
   Reply next_goal(const char* next_reason, const char* home_reason);
 
   static const StateSpec kStates[kStateCount];
   NavigateOptions options_;
-  FrontierExplorer explorer_;
   ReachableCells reachable_;
-  TravelPlanner travel_;
-  Hsm machine_;
-  algos::Plan plan_;
   FixedVector<Pose2> goals_;
   FixedVector<NavigateGoalRecord> records_;
-  FixedVector<NavigateTransition> log_;
-  std::uint64_t log_dropped_ = 0;
   std::size_t bytes_ = 0;
-  int grid_width_ = 0, grid_height_ = 0;
-  double grid_resolution_m_ = 0.0;
-  Point2 grid_origin_;
-
-  const MissionInput* input_ = nullptr;
-  MotionPort* motion_ = nullptr;
-  int plans_this_tick_ = 0;
-  bool planned_this_tick_ = false;
-  bool started_ = false;
-  hal::TimeNs last_now_ns_ = 0;
-  int invalid_ticks_ = 0;
-  const char* fault_reason_ = "";
-  const char* termination_ = "";
-  bool stop_sent_ = false;
 
   std::size_t goal_ = 0;
   int leg_failures_ = 0;  // failed plans of the current leg (survives the recovery turn)
   int reapproaches_ = 0;  // of the current goal
   hal::TimeNs settle_start_ns_ = 0;
-  int consecutive_failures_ = 0;
-  std::uint32_t next_plan_id_ = 1;
-  std::uint32_t active_plan_id_ = 0;
-  bool need_plan_ = true;
-  std::uint64_t plan_snapshot_ = 0;  // snapshot of the last planning failure
-  double rotation_sign_ = 1.0;
   NavigateStatistics statistics_;
 };
 

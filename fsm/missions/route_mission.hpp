@@ -1,6 +1,9 @@
 #pragma once
 // A scripted route: follow a fixed list of map-frame waypoints, then stop. Used by sae-sim before
 // the explorer lands and by tests; a failed leg is retried from the nearest waypoint ahead.
+// Not on the HSM (unlike the SAE, FE and navigation missions): it has one state that acts
+// (following) and two ends, no hierarchy, pause or events beyond the plan's end, so a state
+// variable says all a state chart would, in fewer lines than its table.
 #include <cstddef>
 
 #include "fsm/missions/mission.hpp"

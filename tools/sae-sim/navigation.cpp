@@ -147,9 +147,9 @@ void write_navigation_summary(
   for (std::size_t i = 0; i < mission.transition_count() && i < 256; ++i) {
     const fsm::NavigateTransition& t = mission.transition(i);
     char line[256];
-    std::snprintf(line, sizeof line, "%.1f s %s -> %s: %s", hal::to_seconds(t.time_ns),
+    std::snprintf(line, sizeof line, "%.1f s %s -> %s [%s]: %s", hal::to_seconds(t.time_ns),
                   t.from == fsm::kTop ? "(start)" : mission.state_name(t.from),
-                  mission.state_name(t.to), t.reason);
+                  mission.state_name(t.to), mission.signal_name(t.signal), t.reason);
     json.value(nullptr, std::string(line));
   }
   json.end_array().end_object();

@@ -233,8 +233,9 @@ void write_sae_summary(tools::JsonWriter& json, const fsm::SaeMission& sae) {
   for (std::size_t i = 0; i < sae.transition_count(); ++i) {
     const fsm::SaeTransition& t = sae.transition(i);
     char line[256];
-    std::snprintf(line, sizeof line, "%.1f s %s -> %s: %s", hal::to_seconds(t.time_ns),
-                  sae.state_name(t.from), sae.state_name(t.to), t.reason);
+    std::snprintf(line, sizeof line, "%.1f s %s -> %s [%s]: %s", hal::to_seconds(t.time_ns),
+                  sae.state_name(t.from), sae.state_name(t.to), sae.signal_name(t.signal),
+                  t.reason);
     json.value(nullptr, std::string(line));
   }
   json.end_array();
