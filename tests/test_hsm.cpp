@@ -649,14 +649,12 @@ TEST_CASE("deep history: resume returns to the exact leaf, the pattern the SAE m
       if (e.signal == kFrontierDone) return Reply::transition_to(frontier, "spin finished");
       return e.signal < 0 ? Reply::handled() : Reply::unhandled();
     }
-    Reply on_frontier(const Event& e) {
-      if (e.signal == sae::fsm::kSignalEntry) note_entry("frontier");
+    Reply on_leaf(const char* name, const Event& e) {
+      if (e.signal == sae::fsm::kSignalEntry) note_entry(name);
       return e.signal < 0 ? Reply::handled() : Reply::unhandled();
     }
-    Reply on_return_home(const Event& e) {
-      if (e.signal == sae::fsm::kSignalEntry) note_entry("return_home");
-      return e.signal < 0 ? Reply::handled() : Reply::unhandled();
-    }
+    Reply on_frontier(const Event& e) { return on_leaf("frontier", e); }
+    Reply on_return_home(const Event& e) { return on_leaf("return_home", e); }
     Reply on_paused(const Event& e) {
       if (e.signal == sae::fsm::kSignalEntry) note_entry("paused");
       if (e.signal == kResume) return Reply::transition_to_history(active, "operator resume");

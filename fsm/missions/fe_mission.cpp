@@ -54,14 +54,9 @@ Status FeMission::reserve(const ExplorationOptions& exploration, const FeMission
   bytes_ =
       FrontierExplorer::bytes_required(exploration.explorer, geometry) +
       machine_bytes(HsmOptions{}, kFeTransitionLogCapacity, exploration.explorer.max_path_points);
-  Frame frame;
-  frame.done_state = kDone;
-  frame.fault_state = kFailed;
-  frame.max_steps_per_tick = kFeStepsPerTick;
-  frame.max_consecutive_invalid_inputs = kFeMaxConsecutiveInvalidInputs;
-  frame.transition_log_capacity = kFeTransitionLogCapacity;
-  frame.max_path_points = exploration.explorer.max_path_points;
-  s = start_machine(frame, geometry);
+  s = start_machine(Frame{kDone, kFailed, kFeStepsPerTick, kFeMaxConsecutiveInvalidInputs,
+                          kFeTransitionLogCapacity, exploration.explorer.max_path_points},
+                    geometry);
   if (!s) return s.with_context("fe mission");
   return Status::ok();
 }

@@ -7,6 +7,13 @@ bool is_motion_failure(algos::MotionOutcome o) {
          o == algos::MotionOutcome::failed_no_progress || o == algos::MotionOutcome::rejected;
 }
 
+HsmOptions mission_machine_options(std::size_t max_nesting_depth) {
+  HsmOptions o;
+  o.max_nesting_depth = max_nesting_depth;
+  o.event_queue_capacity = 4;
+  return o;
+}
+
 const char* MissionMachine::signal_name(Signal signal) const {
   switch (signal) {
     case kSignalInit:

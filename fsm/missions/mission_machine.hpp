@@ -57,6 +57,9 @@ struct StepStatistics {
 };
 
 bool is_motion_failure(algos::MotionOutcome outcome);
+// A mission machine's HSM options: its nesting depth, and a queue of 4 (the missions post from
+// the tick, not from handlers, so events never wait in it for long).
+HsmOptions mission_machine_options(std::size_t max_nesting_depth);
 
 class MissionMachine : public Mission {
  public:

@@ -8,12 +8,7 @@ namespace {
 using algos::MotionOutcome;
 using algos::PlanKind;
 
-HsmOptions machine_options() {
-  HsmOptions o;
-  o.max_nesting_depth = 3;
-  o.event_queue_capacity = 4;
-  return o;
-}
+HsmOptions machine_options() { return mission_machine_options(3); }
 }  // namespace
 
 Status NavigateOptions::validate() const {
@@ -83,14 +78,10 @@ Status NavigateMission::reserve(const NavigateOptions& options,
   goals_.reserve_capacity(options.max_goals);
   records_.reserve_capacity(options.max_goals + 1);
   bytes_ = bytes_required(options, geometry);
-  Frame frame;
-  frame.done_state = kDone;
-  frame.fault_state = kFault;
-  frame.max_steps_per_tick = options.max_steps_per_tick;
-  frame.max_consecutive_invalid_inputs = options.max_consecutive_invalid_inputs;
-  frame.transition_log_capacity = options.transition_log_capacity;
-  frame.max_path_points = options.explorer.max_path_points;
-  s = start_machine(frame, geometry);
+  s = start_machine(
+      Frame{kDone, kFault, options.max_steps_per_tick, options.max_consecutive_invalid_inputs,
+            options.transition_log_capacity, options.explorer.max_path_points},
+      geometry);
   if (!s) return s.with_context("navigate mission");
   return Status::ok();
 }
@@ -138,6 +129,12 @@ NavigateMission::StepResult NavigateMission::step_plan_ended(MotionOutcome outco
   }
   need_plan_ = true;  // preempted or cancelled by someone else: not a failure
   return StepResult::running;
+}
+
+bool NavigateMission::leg_boundary(const Event& e) {
+  if (e.signal == kSignalEntry) begin_step();
+  if (e.signal == kSignalExit) travel_.abandon(explorer_);
+  return e.signal == kSignalEntry || e.signal == kSignalExit;
 }
 
 NavigateMission::StepResult NavigateMission::travel_tick(Point2 target, double yaw_rad,
@@ -213,14 +210,7 @@ Reply NavigateMission::next_goal(const char* next_reason, const char* home_reaso
 }
 
 Reply NavigateMission::to_goal(const Event& e) {
-  if (e.signal == kSignalEntry) {
-    begin_step();
-    return Reply::handled();
-  }
-  if (e.signal == kSignalExit) {
-    travel_.abandon(explorer_);
-    return Reply::handled();
-  }
+  if (leg_boundary(e)) return Reply::handled();
   if (e.signal == kTick && goal_ >= goals_.size())
     return Reply::transition_to(kReturnHome, "no goals: return home");
   if (goal_ >= goals_.size()) return Reply::unhandled();
@@ -294,14 +284,7 @@ Reply NavigateMission::recover(const Event& e) {
 }
 
 Reply NavigateMission::return_home(const Event& e) {
-  if (e.signal == kSignalEntry) {
-    begin_step();
-    return Reply::handled();
-  }
-  if (e.signal == kSignalExit) {
-    travel_.abandon(explorer_);
-    return Reply::handled();
-  }
+  if (leg_boundary(e)) return Reply::handled();
   bool handled = false;
   const StepResult r = travel_event(e, Point2{0.0, 0.0}, 0.0, options_.home_tolerance_m,
                                     kNavigatePlannerHome, handled);

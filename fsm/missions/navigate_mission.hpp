@@ -154,6 +154,8 @@ class NavigateMission final : public MissionMachine {
   StepStatistics& step_statistics() override { return statistics_; }
   void before_steps() override;
   void begin_step();
+  // A leg's entry (a new step) and exit (its sliced plan dropped); true for those two signals.
+  bool leg_boundary(const Event& e);
   // A leg's or a turn's events: kPlanEnded and kTick (`handled` false for the others).
   StepResult travel_event(const Event& e, Point2 target, double yaw_rad, double tolerance_m,
                           std::uint32_t planner_id, bool& handled);

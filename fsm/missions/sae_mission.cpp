@@ -13,43 +13,38 @@ namespace {
 using algos::MotionOutcome;
 using algos::PlanKind;
 
-HsmOptions machine_options() {
-  HsmOptions o;
-  o.max_nesting_depth = 4;
-  o.event_queue_capacity = 4;
-  return o;
-}
+HsmOptions machine_options() { return mission_machine_options(4); }
+}  // namespace
+
+namespace {
+using S = SaeMission;
 }  // namespace
 
 const StateSpec SaeMission::kStates[kStateCount] = {
-    {"active", kTop, kDiscovery, &member_handler<&SaeMission::active>, true},
-    {"discovery", kActive, kLhAlc, &member_handler<&SaeMission::discovery>},
+    {"active", kTop, kDiscovery, &member_handler<&S::active>, true},
+    {"discovery", kActive, kLhAlc, &member_handler<&S::discovery>},
     {"lh_alc", kDiscovery, kHomeLighthouse, nullptr},
-    {"home_lighthouse", kLhAlc, kNoInitial, &member_handler<&SaeMission::home_lighthouse>},
-    {"new_lighthouse", kLhAlc, kNoInitial, &member_handler<&SaeMission::new_lighthouse>},
-    {"connect_travel", kLhAlc, kNoInitial, &member_handler<&SaeMission::connect_travel>},
-    {"connect_rotate", kLhAlc, kNoInitial, &member_handler<&SaeMission::connect_rotate>},
-    {"revisit_travel", kLhAlc, kNoInitial, &member_handler<&SaeMission::revisit_travel>},
-    {"revisit_rotate", kLhAlc, kNoInitial, &member_handler<&SaeMission::revisit_rotate>},
+    {"home_lighthouse", kLhAlc, kNoInitial, &member_handler<&S::home_lighthouse>},
+    {"new_lighthouse", kLhAlc, kNoInitial, &member_handler<&S::new_lighthouse>},
+    {"connect_travel", kLhAlc, kNoInitial, &member_handler<&S::connect_travel>},
+    {"connect_rotate", kLhAlc, kNoInitial, &member_handler<&S::connect_rotate>},
+    {"revisit_travel", kLhAlc, kNoInitial, &member_handler<&S::revisit_travel>},
+    {"revisit_rotate", kLhAlc, kNoInitial, &member_handler<&S::revisit_rotate>},
     {"fe", kDiscovery, kExploring, nullptr},
-    {"exploring", kFe, kNoInitial, &member_handler<&SaeMission::exploring>},
+    {"exploring", kFe, kNoInitial, &member_handler<&S::exploring>},
     {"return_home", kActive, kReturnHomeTravel, nullptr},
-    {"return_home_travel", kReturnHome, kNoInitial,
-     &member_handler<&SaeMission::return_home_travel>},
-    {"return_home_rotate", kReturnHome, kNoInitial,
-     &member_handler<&SaeMission::return_home_rotate>},
-    {"refinement", kActive, kGgsClockwise, &member_handler<&SaeMission::refinement>},
-    {"ggs_clockwise", kRefinement, kNoInitial, &member_handler<&SaeMission::ggs_tour>},
-    {"ggs_anticlockwise", kRefinement, kNoInitial, &member_handler<&SaeMission::ggs_tour>},
+    {"return_home_travel", kReturnHome, kNoInitial, &member_handler<&S::return_home_travel>},
+    {"return_home_rotate", kReturnHome, kNoInitial, &member_handler<&S::return_home_rotate>},
+    {"refinement", kActive, kGgsClockwise, &member_handler<&S::refinement>},
+    {"ggs_clockwise", kRefinement, kNoInitial, &member_handler<&S::ggs_tour>},
+    {"ggs_anticlockwise", kRefinement, kNoInitial, &member_handler<&S::ggs_tour>},
     {"final_return", kActive, kFinalReturnTravel, nullptr},
-    {"final_return_travel", kFinalReturn, kNoInitial,
-     &member_handler<&SaeMission::final_return_travel>},
-    {"final_return_rotate", kFinalReturn, kNoInitial,
-     &member_handler<&SaeMission::final_return_rotate>},
-    {"done", kTop, kNoInitial, &member_handler<&SaeMission::done>},
-    {"paused", kTop, kNoInitial, &member_handler<&SaeMission::paused>},
-    {"fault", kTop, kSafeStop, &member_handler<&SaeMission::fault>},
-    {"safe_stop", kFault, kNoInitial, &member_handler<&SaeMission::safe_stop>},
+    {"final_return_travel", kFinalReturn, kNoInitial, &member_handler<&S::final_return_travel>},
+    {"final_return_rotate", kFinalReturn, kNoInitial, &member_handler<&S::final_return_rotate>},
+    {"done", kTop, kNoInitial, &member_handler<&S::done>},
+    {"paused", kTop, kNoInitial, &member_handler<&S::paused>},
+    {"fault", kTop, kSafeStop, &member_handler<&S::fault>},
+    {"safe_stop", kFault, kNoInitial, &member_handler<&S::safe_stop>},
 };
 
 namespace {
@@ -105,14 +100,10 @@ Status SaeMission::reserve(const ExplorationOptions& exploration, const SaeOptio
   if (!s) return s.with_context("sae mission");
   alc_.configure(options.alc);
   bytes_ = bytes_required(exploration, options, geometry);
-  Frame frame;
-  frame.done_state = kDone;
-  frame.fault_state = kFault;
-  frame.max_steps_per_tick = options.max_steps_per_tick;
-  frame.max_consecutive_invalid_inputs = options.max_consecutive_invalid_inputs;
-  frame.transition_log_capacity = options.transition_log_capacity;
-  frame.max_path_points = exploration.explorer.max_path_points;
-  s = start_machine(frame, geometry);
+  s = start_machine(
+      Frame{kDone, kFault, options.max_steps_per_tick, options.max_consecutive_invalid_inputs,
+            options.transition_log_capacity, exploration.explorer.max_path_points},
+      geometry);
   if (!s) return s.with_context("sae mission");
   return Status::ok();
 }
@@ -286,6 +277,12 @@ SaeMission::StepEvent SaeMission::rotation_event(const Event& e, double rotation
   return StepEvent::result;
 }
 
+bool SaeMission::step_answers(StepEvent step_event, Reply& answer) {
+  if (step_event == StepEvent::result) return false;
+  answer = step_event == StepEvent::other ? Reply::unhandled() : Reply::handled();
+  return true;
+}
+
 SaeMission::StepResult SaeMission::travel_plan_ended(MotionOutcome outcome, int max_attempts) {
   if (outcome == MotionOutcome::reached) {
     consecutive_failures_ = 0;
@@ -398,8 +395,8 @@ Reply SaeMission::home_lighthouse(const Event& e) {
   if (snapshot().sequence == 0) return Reply::handled();
   if (!rotation_done_) {
     StepResult r = StepResult::running;
-    if (rotation_event(e, options_.home_rotation_rad(), r) == StepEvent::retrying)
-      return Reply::handled();
+    Reply answer;
+    if (step_answers(rotation_event(e, options_.home_rotation_rad(), r), answer)) return answer;
     if (stuck()) return to_fault("repeated motion failures");
     if (r == StepResult::running) return Reply::handled();
     rotation_finished();
@@ -428,8 +425,9 @@ Reply SaeMission::new_lighthouse(const Event& e) {
   if (e.signal != kTick && e.signal != kPlanEnded) return Reply::unhandled();
   if (!rotation_done_) {
     StepResult r = StepResult::running;
-    if (rotation_event(e, options_.lighthouse_rotation_rad(), r) == StepEvent::retrying)
-      return Reply::handled();
+    Reply answer;
+    if (step_answers(rotation_event(e, options_.lighthouse_rotation_rad(), r), answer))
+      return answer;
     if (stuck()) return to_fault("repeated motion failures");
     if (r == StepResult::running) return Reply::handled();
     if (r == StepResult::abandoned)
@@ -458,45 +456,37 @@ Reply SaeMission::lighthouse_travel(const Event& e, std::size_t lighthouse,
                                     const char* arrived_reason) {
   if (on_entry(e)) return Reply::handled();
   StepResult r = StepResult::running;
-  switch (travel_event(e, lighthouses_[lighthouse].position, false, 0.0,
-                       options_.lighthouse_position_tolerance_m, kSaePlannerLighthouse,
-                       options_.max_step_attempts, r)) {
-    case StepEvent::other:
-      return Reply::unhandled();
-    case StepEvent::retrying:
-      return Reply::handled();
-    case StepEvent::result:
-      break;
-  }
+  Reply answer;
+  if (step_answers(travel_event(e, lighthouses_[lighthouse].position, false, 0.0,
+                                options_.lighthouse_position_tolerance_m, kSaePlannerLighthouse,
+                                options_.max_step_attempts, r),
+                   answer))
+    return answer;
   if (stuck()) return to_fault("repeated motion failures");
   if (r == StepResult::abandoned) return Reply::transition_to(kExploring, failed_reason);
   if (r == StepResult::done) return Reply::transition_to(rotate_state, arrived_reason);
   return Reply::handled();
 }
 
+// A full turn at a lighthouse with its loop-closure watch: the connect and revisit turns, and
+// the turns at home after the returns (home is lighthouse 0).
 Reply SaeMission::lighthouse_rotate(const Event& e, VisitKind kind, std::size_t lighthouse,
-                                    const char* failed_reason, bool connect_when_done,
-                                    const char* done_reason) {
+                                    StateId next_state, const char* done_reason,
+                                    const char* failed_reason, bool connect_when_done) {
   if (on_entry(e)) {
     if (!machine_.entering_by_history() && have_snapshot())
       alc_.begin_watch(kind, lighthouse, snapshot().loop_closures, lighthouses_);
     return Reply::handled();
   }
   StepResult r = StepResult::running;
-  switch (rotation_event(e, options_.lighthouse_rotation_rad(), r)) {
-    case StepEvent::other:
-      return Reply::unhandled();
-    case StepEvent::retrying:
-      return Reply::handled();
-    case StepEvent::result:
-      break;
-  }
+  Reply answer;
+  if (step_answers(rotation_event(e, options_.lighthouse_rotation_rad(), r), answer)) return answer;
   if (stuck()) return to_fault("repeated motion failures");
   if (r == StepResult::running) return Reply::handled();
   alc_.end_watch_rotation(now_s());
-  if (r == StepResult::abandoned) return Reply::transition_to(kExploring, failed_reason);
-  if (connect_when_done) lighthouses_.connect(connect_from_, connect_to_, now_s());
-  return Reply::transition_to(kExploring, done_reason);
+  if (r == StepResult::done && connect_when_done)
+    lighthouses_.connect(connect_from_, connect_to_, now_s());
+  return Reply::transition_to(next_state, r == StepResult::done ? done_reason : failed_reason);
 }
 
 Reply SaeMission::connect_travel(const Event& e) {
@@ -505,9 +495,9 @@ Reply SaeMission::connect_travel(const Event& e) {
 }
 
 Reply SaeMission::connect_rotate(const Event& e) {
-  return lighthouse_rotate(e, VisitKind::connect, connect_to_,
-                           "connect rotation failed: FE resumes", true,
-                           "lighthouses connected: FE resumes");
+  return lighthouse_rotate(e, VisitKind::connect, connect_to_, kExploring,
+                           "lighthouses connected: FE resumes",
+                           "connect rotation failed: FE resumes", true);
 }
 
 Reply SaeMission::revisit_travel(const Event& e) {
@@ -516,8 +506,9 @@ Reply SaeMission::revisit_travel(const Event& e) {
 }
 
 Reply SaeMission::revisit_rotate(const Event& e) {
-  return lighthouse_rotate(e, revisit_kind_, revisit_target_, "revisit rotation failed: FE resumes",
-                           false, "revisit done: FE resumes");
+  return lighthouse_rotate(e, revisit_kind_, revisit_target_, kExploring,
+                           "revisit done: FE resumes", "revisit rotation failed: FE resumes",
+                           false);
 }
 
 Reply SaeMission::exploring(const Event& e) {
@@ -610,15 +601,12 @@ Reply SaeMission::home_travel(const Event& e, bool final_yaw, const char* failur
                               bool refine_on_failure) {
   if (on_entry(e)) return Reply::handled();
   StepResult r = StepResult::running;
-  switch (travel_event(e, home_position(), final_yaw, 0.0, exploration_.home_position_tolerance_m,
-                       kSaePlannerHome, exploration_.max_home_attempts, r)) {
-    case StepEvent::other:
-      return Reply::unhandled();
-    case StepEvent::retrying:
-      return Reply::handled();
-    case StepEvent::result:
-      break;
-  }
+  Reply answer;
+  if (step_answers(
+          travel_event(e, home_position(), final_yaw, 0.0, exploration_.home_position_tolerance_m,
+                       kSaePlannerHome, exploration_.max_home_attempts, r),
+          answer))
+    return answer;
   const bool is_stuck = stuck();
   if (is_stuck || r == StepResult::abandoned) {
     // The return home between the phases only closes the loop at the home lighthouse; GGS's tour
@@ -638,37 +626,15 @@ Reply SaeMission::home_travel(const Event& e, bool final_yaw, const char* failur
   return Reply::handled();
 }
 
-Reply SaeMission::home_rotate(const Event& e, VisitKind visit, StateId next_state,
-                              const char* done_reason, const char* failed_reason) {
-  if (on_entry(e)) {
-    if (!machine_.entering_by_history() && have_snapshot())
-      alc_.begin_watch(visit, 0, snapshot().loop_closures, lighthouses_);
-    return Reply::handled();
-  }
-  StepResult r = StepResult::running;
-  switch (rotation_event(e, options_.lighthouse_rotation_rad(), r)) {
-    case StepEvent::other:
-      return Reply::unhandled();
-    case StepEvent::retrying:
-      return Reply::handled();
-    case StepEvent::result:
-      break;
-  }
-  if (stuck()) return to_fault("repeated motion failures");
-  if (r == StepResult::running) return Reply::handled();
-  alc_.end_watch_rotation(now_s());
-  return Reply::transition_to(next_state, r == StepResult::done ? done_reason : failed_reason);
-}
-
 Reply SaeMission::return_home_travel(const Event& e) {
   return home_travel(e, false, "return home failed", kReturnHomeRotate,
                      "home reached: rotate at the home lighthouse", true);
 }
 
 Reply SaeMission::return_home_rotate(const Event& e) {
-  return home_rotate(e, VisitKind::home_return, kRefinement,
-                     "at the home lighthouse: refinement starts",
-                     "home rotation failed: refinement starts");
+  return lighthouse_rotate(e, VisitKind::home_return, 0, kRefinement,
+                           "at the home lighthouse: refinement starts",
+                           "home rotation failed: refinement starts", false);
 }
 
 // --- Refinement --------------------------------------------------------------------------------
@@ -783,8 +749,8 @@ Reply SaeMission::final_return_travel(const Event& e) {
 }
 
 Reply SaeMission::final_return_rotate(const Event& e) {
-  return home_rotate(e, VisitKind::final_return, kDone, "final global correction at home",
-                     "final rotation failed: done at home");
+  return lighthouse_rotate(e, VisitKind::final_return, 0, kDone, "final global correction at home",
+                           "final rotation failed: done at home", false);
 }
 
 Reply SaeMission::done(const Event& e) {

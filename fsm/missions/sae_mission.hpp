@@ -156,8 +156,8 @@ class SaeMission final : public MissionMachine {
   Reply lighthouse_travel(const Event& e, std::size_t lighthouse, const char* failed_reason,
                           StateId rotate_state, const char* arrived_reason);
   Reply lighthouse_rotate(const Event& e, VisitKind kind, std::size_t lighthouse,
-                          const char* failed_reason, bool connect_when_done,
-                          const char* done_reason);
+                          StateId next_state, const char* done_reason, const char* failed_reason,
+                          bool connect_when_done);
   Reply exploring(const Event& e);
   Reply explore_plan_ended(algos::MotionOutcome outcome);
   Reply explore_tick();
@@ -166,8 +166,6 @@ class SaeMission final : public MissionMachine {
   // where the robot stands instead of faulting (the final return still faults).
   Reply home_travel(const Event& e, bool final_yaw, const char* failure, StateId rotate_state,
                     const char* reached_reason, bool refine_on_failure);
-  Reply home_rotate(const Event& e, VisitKind visit, StateId next_state, const char* done_reason,
-                    const char* failed_reason);
   Reply return_home_travel(const Event& e);
   Reply return_home_rotate(const Event& e);
   Reply refinement(const Event& e);
@@ -197,6 +195,8 @@ class SaeMission final : public MissionMachine {
   StepEvent travel_event(const Event& e, Point2 target, bool final_yaw, double yaw_rad,
                          double tolerance_m, std::uint32_t planner_id, int max_attempts,
                          StepResult& result);
+  // True when the handler answers `answer` now (not the step's signal, or a retry).
+  static bool step_answers(StepEvent step_event, Reply& answer);
   StepResult rotation_plan_ended(algos::MotionOutcome outcome);
   StepResult travel_plan_ended(algos::MotionOutcome outcome, int max_attempts);
   StepResult travel_tick(Point2 target, bool final_yaw, double yaw_rad, double tolerance_m,
