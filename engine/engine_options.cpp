@@ -1,8 +1,6 @@
 #include "engine/engine_options.hpp"
 
-#include <sstream>
-
-#include "hal/core/input_file.hpp"
+#include "hal/core/key_value_text.hpp"
 
 namespace sae::engine {
 
@@ -63,17 +61,6 @@ void EngineOptions::declare_settings(SettingsScope root) {
   odometry_calibration.declare_settings(root.scope("odometry_calibration"));
 }
 
-namespace {
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
-}  // namespace
-
 Status apply_config_value(const std::string& key, const std::string& value, EngineOptions& options,
                           const std::string& where) {
   SettingsRegistry registry;
@@ -81,31 +68,9 @@ Status apply_config_value(const std::string& key, const std::string& value, Engi
   return registry.apply(key, value, where);
 }
 
-Status read_config_lines(
-    const std::string& path,
-    const std::function<Status(const std::string& key, const std::string& value,
-                               const std::string& where)>& apply) {
-  std::string text;
+Status read_config_lines(const std::string& path, const KeyValueApply& apply) {
   // A configuration is a few hundred lines; 16 MiB is far beyond any.
-  const Status read = read_input_file(path, 16u << 20, text);
-  if (!read) return read.with_context("configuration file");
-  std::istringstream in(text);
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    line = trim(line);
-    if (line.empty()) continue;
-    const std::string where = path + ":" + std::to_string(number);
-    const auto eq = line.find('=');
-    if (eq == std::string::npos)
-      return Status::error(where + ": expected 'key = value', got '" + line + "'");
-    const Status s = apply(trim(line.substr(0, eq)), trim(line.substr(eq + 1)), where);
-    if (!s) return s;
-  }
-  return Status::ok();
+  return apply_key_value_file(path, 16u << 20, "configuration file", apply);
 }
 
 Status apply_config_file(const std::string& path, EngineOptions& options) {

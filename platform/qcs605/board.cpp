@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "hal/core/input_file.hpp"
+#include "hal/core/key_value_text.hpp"
 #include "hal/core/number_text.hpp"
 
 namespace sae::qcs605 {
@@ -113,13 +113,6 @@ const Key kKeys[] = {
 #undef SAE_TEXT
 #undef SAE_COUNT
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
 bool parse_count(const std::string& text, std::uint64_t& out) {
   std::size_t v = 0;
   if (!sae::parse_count(text, v) || v > 0x7fffffffu) return false;
@@ -175,7 +168,7 @@ Status apply_board_value(const std::string& key, const std::string& value, Board
       std::string item;
       while (std::getline(in, item, ',')) {
         std::uint64_t cpu = 0;
-        if (!parse_count(trim(item), cpu) || cpu >= CPU_SETSIZE)
+        if (!parse_count(trim_blanks(item), cpu) || cpu >= CPU_SETSIZE)
           return bad("is not a comma-separated list of CPU ids");
         board.realtime.cpus.push_back(static_cast<int>(cpu));
       }
@@ -201,26 +194,13 @@ Status apply_board_value(const std::string& key, const std::string& value, Board
 }
 
 Status load_board_file(const std::string& path, BoardConfig& board) {
-  std::string text;
-  const Status read = read_input_file(path, 16u << 20, text);  // a board file is ~100 lines
-  if (!read) return read.with_context("board file");
-  std::istringstream in(text);
-  std::string line;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    line = trim(line);
-    if (line.empty()) continue;
-    const std::string where = path + ":" + std::to_string(number);
-    const auto eq = line.find('=');
-    if (eq == std::string::npos)
-      return Status::error(where + ": expected 'key = value', got '" + line + "'");
-    Status s = apply_board_value(trim(line.substr(0, eq)), trim(line.substr(eq + 1)), board, where);
-    if (!s) return s;
-  }
-  if (in.bad()) return Status::error(path + ": read error");
+  // A board file is ~100 lines.
+  const Status s = apply_key_value_file(
+      path, 16u << 20, "board file",
+      [&board](const std::string& key, const std::string& value, const std::string& where) {
+        return apply_board_value(key, value, board, where);
+      });
+  if (!s) return s;
   return board.validate().with_context(path);
 }
 

@@ -5,42 +5,10 @@
 #include "engine/run_settings.hpp"
 #include "fsm/missions/mission_options.hpp"
 #include "hal/core/input_file.hpp"
+#include "hal/core/key_value_text.hpp"
 #include "tools/common/settings.hpp"
 
 namespace sae::tools {
-
-namespace {
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
-// Applies `key = value` lines; `where` names the record in messages.
-template <class Apply>
-Status apply_lines(const std::string& text, const std::string& where, Apply apply) {
-  std::size_t start = 0;
-  for (int line = 1; start < text.size(); ++line) {
-    std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) end = text.size();
-    std::string content = text.substr(start, end - start);
-    const auto hash = content.find('#');  // the unit comments of SettingsRegistry::text()
-    if (hash != std::string::npos) content.resize(hash);
-    content = trim(content);
-    start = end + 1;
-    if (content.empty()) continue;
-    const auto eq = content.find('=');
-    const std::string at = where + " line " + std::to_string(line);
-    if (eq == std::string::npos) return Status::error(at + ": expected 'key = value'");
-    const Status s = apply(trim(content.substr(0, eq)), trim(content.substr(eq + 1)), at);
-    if (!s) return s;
-  }
-  return Status::ok();
-}
-
-}  // namespace
 
 Status open_replay_log(const std::string& path, replay::LogReader& log) {
   std::vector<std::uint8_t> bytes;
@@ -62,10 +30,16 @@ Status configure_from_log(const replay::LogReader& log, const std::string& path,
   registry.follow_renamed_keys();
   const auto apply = [&registry](const std::string& k, const std::string& v,
                                  const std::string& at) { return registry.apply(k, v, at); };
-  Status s = apply_lines(meta.config.engine_config, path + ": config record", apply);
+  // The records hold SettingsRegistry::text(): `key = value` lines with the units as comments.
+  const auto record_lines = [&path](const char* record) {
+    return [where = path + ": " + record](int line) {
+      return where + " line " + std::to_string(line);
+    };
+  };
+  Status s = apply_key_value_text(meta.config.engine_config, record_lines("config record"), apply);
   if (!s) return s;
   // FE's settings were not recorded before FE had keys: those logs replay with its defaults.
-  s = apply_lines(meta.mission.settings, path + ": mission record", apply);
+  s = apply_key_value_text(meta.mission.settings, record_lines("mission record"), apply);
   if (!s) return s;
   SettingsRegistry typed;  // what the user types now: a renamed key is refused with its new name
   engine::declare_run_settings(options, mission_options, typed);
