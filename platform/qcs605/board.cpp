@@ -41,6 +41,16 @@ struct Key {
         [](BoardConfig& b, std::uint64_t v) { b.field = static_cast<type>(v); }   \
   }
 
+// A camera's pinhole and its mount on the base: the same keys under depth.* and stereo.*.
+#define SAE_PINHOLE(device, intrinsics)                  \
+  SAE_REAL(device ".fx_px", "px", intrinsics.fx_px),     \
+      SAE_REAL(device ".fy_px", "px", intrinsics.fy_px), \
+      SAE_REAL(device ".cx_px", "px", intrinsics.cx_px), \
+      SAE_REAL(device ".cy_px", "px", intrinsics.cy_px)
+#define SAE_MOUNT(device, mount)                                                            \
+  SAE_REAL(device ".mount_x_m", "m", mount.x), SAE_REAL(device ".mount_y_m", "m", mount.y), \
+      SAE_REAL(device ".mount_yaw_rad", "rad", mount.yaw)
+
 const Key kKeys[] = {
     SAE_TEXT("board.name", name),
     SAE_TEXT("sysfs_root", sysfs_root),
@@ -52,16 +62,11 @@ const Key kKeys[] = {
     SAE_TEXT("depth.device", depth.device),
     SAE_COUNT("depth.width_px", "px", depth.info.intrinsics.width_px, int),
     SAE_COUNT("depth.height_px", "px", depth.info.intrinsics.height_px, int),
-    SAE_REAL("depth.fx_px", "px", depth.info.intrinsics.fx_px),
-    SAE_REAL("depth.fy_px", "px", depth.info.intrinsics.fy_px),
-    SAE_REAL("depth.cx_px", "px", depth.info.intrinsics.cx_px),
-    SAE_REAL("depth.cy_px", "px", depth.info.intrinsics.cy_px),
+    SAE_PINHOLE("depth", depth.info.intrinsics),
     SAE_REAL("depth.min_range_m", "m", depth.info.min_range_m),
     SAE_REAL("depth.max_range_m", "m", depth.info.max_range_m),
     SAE_REAL("depth.frame_rate_hz", "Hz", depth.info.frame_rate_hz),
-    SAE_REAL("depth.mount_x_m", "m", depth.info.mount.x),
-    SAE_REAL("depth.mount_y_m", "m", depth.info.mount.y),
-    SAE_REAL("depth.mount_yaw_rad", "rad", depth.info.mount.yaw),
+    SAE_MOUNT("depth", depth.info.mount),
     SAE_REAL("depth.depth_unit_m", "m per count", depth.depth_unit_m),
     SAE_COUNT("depth.buffers", "buffers", depth.buffers, std::uint32_t),
 
@@ -71,15 +76,10 @@ const Key kKeys[] = {
     SAE_TEXT("stereo.device", stereo.device),
     SAE_COUNT("stereo.width_px", "px (of each image)", stereo.info.intrinsics.width_px, int),
     SAE_COUNT("stereo.height_px", "px", stereo.info.intrinsics.height_px, int),
-    SAE_REAL("stereo.fx_px", "px", stereo.info.intrinsics.fx_px),
-    SAE_REAL("stereo.fy_px", "px", stereo.info.intrinsics.fy_px),
-    SAE_REAL("stereo.cx_px", "px", stereo.info.intrinsics.cx_px),
-    SAE_REAL("stereo.cy_px", "px", stereo.info.intrinsics.cy_px),
+    SAE_PINHOLE("stereo", stereo.info.intrinsics),
     SAE_REAL("stereo.baseline_m", "m", stereo.info.baseline_m),
     SAE_REAL("stereo.frame_rate_hz", "Hz", stereo.info.frame_rate_hz),
-    SAE_REAL("stereo.mount_x_m", "m", stereo.info.mount.x),
-    SAE_REAL("stereo.mount_y_m", "m", stereo.info.mount.y),
-    SAE_REAL("stereo.mount_yaw_rad", "rad", stereo.info.mount.yaw),
+    SAE_MOUNT("stereo", stereo.info.mount),
     SAE_REAL("stereo.pairing_tolerance_s", "s", stereo.pairing_tolerance_s),
     SAE_COUNT("stereo.buffers", "buffers", stereo.buffers, std::uint32_t),
 
@@ -109,6 +109,8 @@ const Key kKeys[] = {
     SAE_REAL("base.footprint_radius_m", "m", base.limits.footprint_radius_m),
 };
 
+#undef SAE_MOUNT
+#undef SAE_PINHOLE
 #undef SAE_REAL
 #undef SAE_TEXT
 #undef SAE_COUNT
@@ -241,6 +243,23 @@ std::string board_keys(const BoardConfig& board) {
   return out;
 }
 
+namespace {
+
+// A camera's pinhole under `device` ("depth", "stereo"): an image of 1 to 4096 px a side, focal
+// lengths above 0, the principal point on the image.
+void require_pinhole(ValidationReport& r, const std::string& device,
+                     const hal::CameraIntrinsics& k) {
+  const auto key = [&device](const char* name) { return device + "." + name; };
+  r.require_range(key("width_px").c_str(), k.width_px, 1, 4096, "px");
+  r.require_range(key("height_px").c_str(), k.height_px, 1, 4096, "px");
+  r.require_positive(key("fx_px").c_str(), k.fx_px, "px");
+  r.require_positive(key("fy_px").c_str(), k.fy_px, "px");
+  r.require_range(key("cx_px").c_str(), k.cx_px, 0, k.width_px, "px");
+  r.require_range(key("cy_px").c_str(), k.cy_px, 0, k.height_px, "px");
+}
+
+}  // namespace
+
 Status BoardConfig::validate() const {
   ValidationReport r("board");
   const auto device_set = [&](const char* key, const std::string& value) {
@@ -250,13 +269,7 @@ Status BoardConfig::validate() const {
   r.require(s.is_ok(), s.message());
 
   device_set("depth.device", depth.device);
-  const hal::DepthIntrinsics& d = depth.info.intrinsics;
-  r.require_range("depth.width_px", d.width_px, 1, 4096, "px");
-  r.require_range("depth.height_px", d.height_px, 1, 4096, "px");
-  r.require_positive("depth.fx_px", d.fx_px, "px");
-  r.require_positive("depth.fy_px", d.fy_px, "px");
-  r.require_range("depth.cx_px", d.cx_px, 0, d.width_px, "px");
-  r.require_range("depth.cy_px", d.cy_px, 0, d.height_px, "px");
+  require_pinhole(r, "depth", depth.info.intrinsics);
   r.require_positive("depth.max_range_m", depth.info.max_range_m, "m");
   r.require_range("depth.min_range_m", depth.info.min_range_m, 0, depth.info.max_range_m, "m");
   r.require_positive("depth.frame_rate_hz", depth.info.frame_rate_hz, "Hz");
@@ -271,13 +284,7 @@ Status BoardConfig::validate() const {
   } else {
     device_set("stereo.device", stereo.device);
   }
-  const hal::CameraIntrinsics& c = stereo.info.intrinsics;
-  r.require_range("stereo.width_px", c.width_px, 1, 4096, "px");
-  r.require_range("stereo.height_px", c.height_px, 1, 4096, "px");
-  r.require_positive("stereo.fx_px", c.fx_px, "px");
-  r.require_positive("stereo.fy_px", c.fy_px, "px");
-  r.require_range("stereo.cx_px", c.cx_px, 0, c.width_px, "px");
-  r.require_range("stereo.cy_px", c.cy_px, 0, c.height_px, "px");
+  require_pinhole(r, "stereo", stereo.info.intrinsics);
   r.require_positive("stereo.baseline_m", stereo.info.baseline_m, "m");
   r.require_positive("stereo.frame_rate_hz", stereo.info.frame_rate_hz, "Hz");
   r.require_range("stereo.pairing_tolerance_s", stereo.pairing_tolerance_s, 0.0, 0.1, "s");
