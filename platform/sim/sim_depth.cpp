@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "platform/sim/sim_backend.hpp"
+#include "platform/sim/world_ray.hpp"
 
 namespace sae::sim {
 
@@ -32,38 +33,18 @@ hal::ReadResult SimDepth::read(hal::DepthFrame& frame) {
 
 double SimBackend::cast_ray(const Point2& from, double angle_rad, double max_range_m,
                             double& incidence_rad) const {
-  // Amanatides-Woo traversal in cell units.
-  const double res = world_.resolution_m;
   const double dx = std::cos(angle_rad), dy = std::sin(angle_rad);
-  const double gx = (from.x - world_.origin.x) / res, gy = (from.y - world_.origin.y) / res;
-  int column = static_cast<int>(std::floor(gx)), row = static_cast<int>(std::floor(gy));
+  WorldRay ray(world_, from, dx, dy);
   incidence_rad = 0.0;
-  if (world_.occupied_cell(column, row)) return 0.0;
-  const int step_x = dx > 0 ? 1 : -1, step_y = dy > 0 ? 1 : -1;
-  const double inf = std::numeric_limits<double>::infinity();
-  const double delta_x = dx != 0.0 ? std::abs(1.0 / dx) : inf;
-  const double delta_y = dy != 0.0 ? std::abs(1.0 / dy) : inf;
-  double t_x = dx != 0.0 ? (dx > 0 ? (column + 1 - gx) : (gx - column)) * delta_x : inf;
-  double t_y = dy != 0.0 ? (dy > 0 ? (row + 1 - gy) : (gy - row)) * delta_y : inf;
-  const double max_t = max_range_m / res;
+  if (world_.occupied_cell(ray.column(), ray.row())) return 0.0;
+  const double max_t = max_range_m / world_.resolution_m;
   while (true) {
-    double t = 0.0;
-    bool crossed_x = false;
-    if (t_x < t_y) {
-      t = t_x;
-      column += step_x;
-      t_x += delta_x;
-      crossed_x = true;
-    } else {
-      t = t_y;
-      row += step_y;
-      t_y += delta_y;
-    }
+    const double t = ray.step();
     if (t > max_t) return -1.0;
-    if (world_.occupied_cell(column, row)) {
+    if (world_.occupied_cell(ray.column(), ray.row())) {
       // The face normal is along x for an x crossing, along y otherwise.
-      incidence_rad = std::acos(std::min(1.0, crossed_x ? std::abs(dx) : std::abs(dy)));
-      return t * res;
+      incidence_rad = std::acos(std::min(1.0, ray.crossed_x() ? std::abs(dx) : std::abs(dy)));
+      return t * world_.resolution_m;
     }
   }
 }

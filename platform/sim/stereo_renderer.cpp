@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "platform/sim/world_ray.hpp"
+
 namespace sae::sim {
 
 namespace {
@@ -377,18 +379,12 @@ TextureClass StereoRenderer::wall_class(const Point2& front, std::uint64_t face_
 }
 
 int StereoRenderer::cast(const Point2& from, double dir_x, double dir_y, Layer* layers) const {
-  // Amanatides-Woo traversal in cell units; the direction's component along the optical axis is
-  // 1, so the ray parameter times the resolution is the depth z of the hit.
+  // The direction's component along the optical axis is 1, so the ray parameter times the
+  // resolution is the depth z of the hit.
   const double res = world_.resolution_m;
-  const double gx = (from.x - world_.origin.x) / res, gy = (from.y - world_.origin.y) / res;
-  int column = static_cast<int>(std::floor(gx)), row = static_cast<int>(std::floor(gy));
-  if (world_.occupied_cell(column, row)) return 0;
-  const int step_x = dir_x > 0 ? 1 : -1, step_y = dir_y > 0 ? 1 : -1;
-  const double inf = std::numeric_limits<double>::infinity();
-  const double delta_x = dir_x != 0.0 ? std::abs(1.0 / dir_x) : inf;
-  const double delta_y = dir_y != 0.0 ? std::abs(1.0 / dir_y) : inf;
-  double t_x = dir_x != 0.0 ? (dir_x > 0 ? (column + 1 - gx) : (gx - column)) * delta_x : inf;
-  double t_y = dir_y != 0.0 ? (dir_y > 0 ? (row + 1 - gy) : (gy - row)) * delta_y : inf;
+  WorldRay ray(world_, from, dir_x, dir_y);
+  if (world_.occupied_cell(ray.column(), ray.row())) return 0;
+  const int step_x = ray.step_x(), step_y = ray.step_y();
   const double max_t = options_.max_range_m / res;
   const double period = options_.texture_period_x_m;
   const auto wrap_x = [&](double x) {
@@ -397,19 +393,9 @@ int StereoRenderer::cast(const Point2& from, double dir_x, double dir_y, Layer* 
   int count = 0;
   float top_m = 0.0f;
   while (count < options_.max_layers_per_ray) {
-    double t = 0.0;
-    bool crossed_x = false;
-    if (t_x < t_y) {
-      t = t_x;
-      column += step_x;
-      t_x += delta_x;
-      crossed_x = true;
-    } else {
-      t = t_y;
-      row += step_y;
-      t_y += delta_y;
-    }
+    const double t = ray.step();
     if (t > max_t) break;
+    const int column = ray.column(), row = ray.row();
     const bool inside = world_.in_bounds(column, row);
     const std::size_t cell = inside ? world_.index(column, row) : 0;
     const float height = inside ? height_m_[cell] : static_cast<float>(options_.wall_height_m);
@@ -419,7 +405,7 @@ int StereoRenderer::cast(const Point2& from, double dir_x, double dir_y, Layer* 
     const double hit_x = from.x + dir_x * depth, hit_y = from.y + dir_y * depth;
     std::uint64_t key = 0;
     Point2 front;
-    if (crossed_x) {
+    if (ray.crossed_x()) {
       const double line_x = world_.origin.x + res * (step_x > 0 ? column : column + 1);
       key = hash_combine(hash_combine(1, static_cast<std::uint64_t>(step_x > 0 ? 1 : 2)),
                          static_cast<std::uint64_t>(std::llround(wrap_x(line_x) / res)));
