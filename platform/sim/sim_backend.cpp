@@ -14,6 +14,19 @@ hal::TimeNs period_ns(double rate_hz) {
   return static_cast<hal::TimeNs>(std::llround(1e9 / rate_hz));
 }
 
+// The simulated cameras' pinhole (the depth sensor's and each stereo image's): square pixels,
+// pixel centres at integer coordinates, the outer pixel edges exactly on the FoV edges.
+hal::CameraIntrinsics pinhole_from_fov(int width_px, int height_px, double horizontal_fov_rad) {
+  hal::CameraIntrinsics k;
+  k.width_px = width_px;
+  k.height_px = height_px;
+  k.fx_px = 0.5 * width_px / std::tan(0.5 * horizontal_fov_rad);
+  k.fy_px = k.fx_px;
+  k.cx_px = 0.5 * (width_px - 1);
+  k.cy_px = 0.5 * (height_px - 1);
+  return k;
+}
+
 }  // namespace
 
 Status SimOptions::validate() const {
@@ -104,13 +117,7 @@ hal::Hal SimBackend::hal() { return hal::Hal{clock_, depth_, imu_, drive_, stere
 
 hal::StereoCameraInfo stereo_camera_info(const StereoSimOptions& s) {
   hal::StereoCameraInfo info;
-  // The same pinhole model as the depth sensor's (pixel centres at integer coordinates).
-  info.intrinsics.width_px = s.width_px;
-  info.intrinsics.height_px = s.height_px;
-  info.intrinsics.fx_px = 0.5 * s.width_px / std::tan(0.5 * s.horizontal_fov_rad);
-  info.intrinsics.fy_px = info.intrinsics.fx_px;
-  info.intrinsics.cx_px = 0.5 * (s.width_px - 1);
-  info.intrinsics.cy_px = 0.5 * (s.height_px - 1);
+  info.intrinsics = pinhole_from_fov(s.width_px, s.height_px, s.horizontal_fov_rad);
   info.baseline_m = s.baseline_m;
   info.mount = s.mount;
   info.frame_rate_hz = s.frame_rate_hz;
@@ -198,13 +205,7 @@ Status SimBackend::init(const World& world, const SimOptions& options, std::uint
 
   const DepthSimOptions& d = options.depth;
   depth_info_ = hal::DepthSensorInfo{};
-  depth_info_.intrinsics.width_px = d.width_px;
-  depth_info_.intrinsics.height_px = d.height_px;
-  // Pixel centres at integer coordinates; the outer pixel edges lie exactly on the FoV edges.
-  depth_info_.intrinsics.fx_px = 0.5 * d.width_px / std::tan(0.5 * d.horizontal_fov_rad);
-  depth_info_.intrinsics.fy_px = depth_info_.intrinsics.fx_px;
-  depth_info_.intrinsics.cx_px = 0.5 * (d.width_px - 1);
-  depth_info_.intrinsics.cy_px = 0.5 * (d.height_px - 1);
+  depth_info_.intrinsics = pinhole_from_fov(d.width_px, d.height_px, d.horizontal_fov_rad);
   depth_info_.min_range_m = d.min_range_m;
   depth_info_.max_range_m = d.max_range_m;
   depth_info_.mount = d.mount;
