@@ -472,52 +472,55 @@ Status Relocaliser::configure(const LoopCandidateOptions& candidates,
   return Status::ok();
 }
 
-RelocalisationResult Relocaliser::relocalise(const KeyframeFeatures& current,
-                                             const FeatureStore& store, std::size_t first_slot) {
+namespace {
+
+// The appearance check over candidates [first, first + max_appearance_checks) of `count`, the
+// stored slot of candidate i being slot_of(i), then the geometric check of the best-matched one.
+// next_slot is the candidate after the window (0 after the last).
+template <class SlotOf>
+RelocalisationResult relocalise_window(LoopClosureVerifier& verifier,
+                                       const LoopCandidateOptions& options,
+                                       const KeyframeFeatures& current, const FeatureStore& store,
+                                       std::size_t count, std::size_t first, SlotOf slot_of) {
   RelocalisationResult result;
-  if (!configured_ || first_slot >= store.size()) return result;
-  const std::size_t last = std::min(store.size(), first_slot + options_.max_appearance_checks);
-  result.next_slot = last >= store.size() ? 0 : last;
+  if (first >= count) return result;
+  const std::size_t last = std::min(count, first + options.max_appearance_checks);
+  result.next_slot = last >= count ? 0 : last;
   std::size_t best_matches = 0, best_slot = 0;
-  for (std::size_t slot = first_slot; slot < last; ++slot) {
-    const std::size_t matches = verifier_.match(current, store.features(slot));
+  for (std::size_t i = first; i < last; ++i) {
+    const std::size_t slot = slot_of(i);
+    if (slot >= store.size()) continue;
+    const std::size_t matches = verifier.match(current, store.features(slot));
     if (matches > best_matches) {
       best_matches = matches;
       best_slot = slot;
     }
   }
-  if (best_matches < options_.min_matches) return result;
+  if (best_matches < options.min_matches) return result;
   // verify(a, b) gives b in a's frame: the current camera in the stored keyframe's frame.
-  result.closure = verifier_.verify(store.features(best_slot), current);
+  result.closure = verifier.verify(store.features(best_slot), current);
   result.slot = best_slot;
   result.matches = best_matches;
   result.found = result.closure.accepted();
   return result;
 }
 
+}  // namespace
+
+RelocalisationResult Relocaliser::relocalise(const KeyframeFeatures& current,
+                                             const FeatureStore& store, std::size_t first_slot) {
+  if (!configured_) return RelocalisationResult{};
+  return relocalise_window(verifier_, options_, current, store, store.size(), first_slot,
+                           [](std::size_t slot) { return slot; });
+}
+
 RelocalisationResult Relocaliser::relocalise_listed(const KeyframeFeatures& current,
                                                     const FeatureStore& store,
                                                     const std::uint32_t* slots, std::size_t count,
                                                     std::size_t first) {
-  RelocalisationResult result;
-  if (!configured_ || first >= count) return result;
-  const std::size_t last = std::min(count, first + options_.max_appearance_checks);
-  result.next_slot = last >= count ? 0 : last;
-  std::size_t best_matches = 0, best_slot = 0;
-  for (std::size_t i = first; i < last; ++i) {
-    if (slots[i] >= store.size()) continue;
-    const std::size_t matches = verifier_.match(current, store.features(slots[i]));
-    if (matches > best_matches) {
-      best_matches = matches;
-      best_slot = slots[i];
-    }
-  }
-  if (best_matches < options_.min_matches) return result;
-  result.closure = verifier_.verify(store.features(best_slot), current);
-  result.slot = best_slot;
-  result.matches = best_matches;
-  result.found = result.closure.accepted();
-  return result;
+  if (!configured_) return RelocalisationResult{};
+  return relocalise_window(verifier_, options_, current, store, count, first,
+                           [slots](std::size_t i) { return std::size_t{slots[i]}; });
 }
 
 void LoopCandidateOptions::declare_settings(SettingsScope scope) {
