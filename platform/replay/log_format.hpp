@@ -235,32 +235,34 @@ void visit(V& v, OdometryReadRecord& r) {
   v.f64("left_wheel_m", r.odometry.left_wheel_m);
   v.f64("right_wheel_m", r.odometry.right_wheel_m);
 }
+// A frame read: the result, then, with new data only (the engine reads a frame only then), the
+// frame's stamp, sequence and size; false when nothing more of the frame is written.
+template <class V, class Frame>
+bool visit_frame_head(V& v, std::uint8_t& result, Frame* frame) {
+  v.u8("result", result);
+  if (!V::kSchema && result != static_cast<std::uint8_t>(hal::ReadResult::new_data)) return false;
+  v.i64("stamp_ns", frame->stamp_ns);
+  v.u32("sequence", frame->sequence);
+  v.i32("width_px", frame->width_px);
+  v.i32("height_px", frame->height_px);
+  return true;
+}
+template <class Frame>
+std::size_t frame_pixels(const Frame& frame) {
+  return static_cast<std::size_t>(frame.width_px) * static_cast<std::size_t>(frame.height_px);
+}
 template <class V>
 void visit(V& v, DepthReadRecord& r) {
-  v.u8("result", r.result);
-  if (!V::kSchema && r.result != static_cast<std::uint8_t>(hal::ReadResult::new_data)) return;
-  hal::DepthFrame& f = *r.frame;
-  v.i64("stamp_ns", f.stamp_ns);
-  v.u32("sequence", f.sequence);
-  v.i32("width_px", f.width_px);
-  v.i32("height_px", f.height_px);
-  v.floats("depth_m", f.depth_m,
-           static_cast<std::size_t>(f.width_px) * static_cast<std::size_t>(f.height_px));
+  if (!visit_frame_head(v, r.result, r.frame)) return;
+  v.floats("depth_m", r.frame->depth_m, frame_pixels(*r.frame));
 }
 template <class V>
 void visit(V& v, StereoReadRecord& r) {
-  v.u8("result", r.result);
-  if (!V::kSchema && r.result != static_cast<std::uint8_t>(hal::ReadResult::new_data)) return;
+  if (!visit_frame_head(v, r.result, r.frame)) return;
   hal::StereoFrame& f = *r.frame;
-  v.i64("stamp_ns", f.stamp_ns);
-  v.u32("sequence", f.sequence);
-  v.i32("width_px", f.width_px);
-  v.i32("height_px", f.height_px);
   v.f64("exposure", f.exposure);
-  const std::size_t pixels =
-      static_cast<std::size_t>(f.width_px) * static_cast<std::size_t>(f.height_px);
-  v.bytes("left", f.left, pixels);
-  v.bytes("right", f.right, pixels);
+  v.bytes("left", f.left, frame_pixels(f));
+  v.bytes("right", f.right, frame_pixels(f));
 }
 template <class V>
 void visit(V& v, BumperRecord& r) {

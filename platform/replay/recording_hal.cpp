@@ -28,21 +28,27 @@ class RecordingClock final : public hal::Clock {
   RecordRing& ring_;
 };
 
-class RecordingDepth final : public hal::DepthSensor {
+// The depth sensor and the stereo camera: a read is recorded with its frame.
+template <class Device, class Info, class Frame, class Record>
+class RecordingFrameDevice final : public Device {
  public:
-  RecordingDepth(hal::DepthSensor& inner, RecordRing& ring) : inner_(inner), ring_(ring) {}
-  hal::DepthSensorInfo info() const override { return inner_.info(); }
-  hal::ReadResult read(hal::DepthFrame& frame) override {
+  RecordingFrameDevice(Device& inner, RecordRing& ring) : inner_(inner), ring_(ring) {}
+  Info info() const override { return inner_.info(); }
+  hal::ReadResult read(Frame& frame) override {
     const hal::ReadResult result = inner_.read(frame);
-    DepthReadRecord r{code(result), &frame};
+    Record r{code(result), &frame};
     ring_.write(r);
     return result;
   }
 
  private:
-  hal::DepthSensor& inner_;
+  Device& inner_;
   RecordRing& ring_;
 };
+using RecordingDepth =
+    RecordingFrameDevice<hal::DepthSensor, hal::DepthSensorInfo, hal::DepthFrame, DepthReadRecord>;
+using RecordingStereo = RecordingFrameDevice<hal::StereoCamera, hal::StereoCameraInfo,
+                                             hal::StereoFrame, StereoReadRecord>;
 
 class RecordingImu final : public hal::Imu {
  public:
@@ -88,22 +94,6 @@ class RecordingDrive final : public hal::BaseDrive {
 
  private:
   hal::BaseDrive& inner_;
-  RecordRing& ring_;
-};
-
-class RecordingStereo final : public hal::StereoCamera {
- public:
-  RecordingStereo(hal::StereoCamera& inner, RecordRing& ring) : inner_(inner), ring_(ring) {}
-  hal::StereoCameraInfo info() const override { return inner_.info(); }
-  hal::ReadResult read(hal::StereoFrame& frame) override {
-    const hal::ReadResult result = inner_.read(frame);
-    StereoReadRecord r{code(result), &frame};
-    ring_.write(r);
-    return result;
-  }
-
- private:
-  hal::StereoCamera& inner_;
   RecordRing& ring_;
 };
 

@@ -39,21 +39,29 @@ class ReplayClock final : public hal::Clock {
   ReplayHal& replay_;
 };
 
-class ReplayDepth final : public hal::DepthSensor {
+// The depth sensor and the stereo camera: a read takes its record, frame and all, from the log.
+template <class Device, class Info, class Frame, class Record>
+class ReplayFrameDevice final : public Device {
  public:
-  ReplayDepth(ReplayHal& replay, const hal::DepthSensorInfo& info) : replay_(replay), info_(info) {}
-  hal::DepthSensorInfo info() const override { return info_; }
-  hal::ReadResult read(hal::DepthFrame& frame) override {
-    const LogEntry* e = replay_.expect(RecordType::depth_read, "depth.read");
-    DepthReadRecord r{1, &frame};
+  ReplayFrameDevice(ReplayHal& replay, const Info& info, const char* call)
+      : replay_(replay), info_(info), call_(call) {}
+  Info info() const override { return info_; }
+  hal::ReadResult read(Frame& frame) override {
+    Record r{1, &frame};
+    const LogEntry* e = replay_.expect(type_of(r), call_);
     if (e == nullptr || !replay_.take(*e, r)) return hal::ReadResult::no_new_data;
     return result_of(r.result);
   }
 
  private:
   ReplayHal& replay_;
-  hal::DepthSensorInfo info_;
+  Info info_;
+  const char* call_;  // "depth.read": how a divergence names the call
 };
+using ReplayDepth =
+    ReplayFrameDevice<hal::DepthSensor, hal::DepthSensorInfo, hal::DepthFrame, DepthReadRecord>;
+using ReplayStereo =
+    ReplayFrameDevice<hal::StereoCamera, hal::StereoCameraInfo, hal::StereoFrame, StereoReadRecord>;
 
 class ReplayImu final : public hal::Imu {
  public:
@@ -109,32 +117,15 @@ class ReplayDrive final : public hal::BaseDrive {
   hal::BaseLimits limits_;
 };
 
-class ReplayStereo final : public hal::StereoCamera {
- public:
-  ReplayStereo(ReplayHal& replay, const hal::StereoCameraInfo& info)
-      : replay_(replay), info_(info) {}
-  hal::StereoCameraInfo info() const override { return info_; }
-  hal::ReadResult read(hal::StereoFrame& frame) override {
-    const LogEntry* e = replay_.expect(RecordType::stereo_read, "stereo.read");
-    StereoReadRecord r{1, &frame};
-    if (e == nullptr || !replay_.take(*e, r)) return hal::ReadResult::no_new_data;
-    return result_of(r.result);
-  }
-
- private:
-  ReplayHal& replay_;
-  hal::StereoCameraInfo info_;
-};
-
 }  // namespace
 
 struct ReplayHal::Devices {
   Devices(ReplayHal& replay, const DevicesRecord& d)
       : clock(replay),
-        depth(replay, d.depth),
+        depth(replay, d.depth, "depth.read"),
         imu(replay, d.imu),
         drive(replay, d.limits),
-        stereo(replay, d.stereo) {}
+        stereo(replay, d.stereo, "stereo.read") {}
   ReplayClock clock;
   ReplayDepth depth;
   ReplayImu imu;
