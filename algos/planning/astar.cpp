@@ -341,16 +341,18 @@ PathSummary GridPlanner::summarize_path(CellIndex target) const {
   return summary;
 }
 
-PathResult GridPlanner::extract_path(CellIndex target, FixedVector<CellIndex>& cells) const {
-  cells.clear();
+template <class T, class ToOutput>
+PathResult GridPlanner::extract(CellIndex target, FixedVector<T>& out,
+                                const ToOutput& to_output) const {
+  out.clear();
   if (!settled(target)) return PathResult::not_reached;
   const Costmap& map = *costmap_;
   const std::size_t count = summarize_path(target).cell_count;
-  if (!cells.resize(count)) return PathResult::capacity;
+  if (!out.resize(count)) return PathResult::capacity;
   std::uint32_t cell = static_cast<std::uint32_t>(map.index(target));
   for (std::size_t k = count; k-- > 0;) {
     const CellIndex c = map.cell_of_index(cell);
-    cells[k] = c;
+    out[k] = to_output(c);
     if (cell == start_cell_) break;
     const std::uint32_t d = nodes_[cell].mark & kDirectionMask;
     cell = static_cast<std::uint32_t>(map.index({c.x - kDx[d], c.y - kDy[d]}));
@@ -358,21 +360,12 @@ PathResult GridPlanner::extract_path(CellIndex target, FixedVector<CellIndex>& c
   return PathResult::ok;
 }
 
+PathResult GridPlanner::extract_path(CellIndex target, FixedVector<CellIndex>& cells) const {
+  return extract(target, cells, [](CellIndex c) { return c; });
+}
+
 PathResult GridPlanner::extract_path_points(CellIndex target, FixedVector<Point2>& points) const {
-  points.clear();
-  if (!settled(target)) return PathResult::not_reached;
-  const Costmap& map = *costmap_;
-  const std::size_t count = summarize_path(target).cell_count;
-  if (!points.resize(count)) return PathResult::capacity;
-  std::uint32_t cell = static_cast<std::uint32_t>(map.index(target));
-  for (std::size_t k = count; k-- > 0;) {
-    const CellIndex c = map.cell_of_index(cell);
-    points[k] = map.center_of(c);
-    if (cell == start_cell_) break;
-    const std::uint32_t d = nodes_[cell].mark & kDirectionMask;
-    cell = static_cast<std::uint32_t>(map.index({c.x - kDx[d], c.y - kDy[d]}));
-  }
-  return PathResult::ok;
+  return extract(target, points, [this](CellIndex c) { return costmap_->center_of(c); });
 }
 
 double GridPlanner::path_length_m(const FixedVector<CellIndex>& cells, double resolution_m) {

@@ -132,6 +132,9 @@ class GridPlanner {
     std::uint64_t order = 0;  // (h / 64, saturated) << 32 | cell
   };
   SearchStatus begin_search(const Costmap& costmap, CellIndex start, CellIndex goal, bool field);
+  // The settled path to `target` walked back from it to the start, out[k] = to_output(cell k).
+  template <class T, class ToOutput>
+  PathResult extract(CellIndex target, FixedVector<T>& out, const ToOutput& to_output) const;
   std::uint64_t heuristic(int x, int y) const;
   // Opens the cell (or decreases its key) with cost g, heuristic h, reached by `direction`.
   bool push(std::uint64_t g, std::uint64_t h, std::uint32_t cell, std::uint32_t direction);
