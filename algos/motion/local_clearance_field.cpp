@@ -55,16 +55,7 @@ void LocalClearanceField::build_obstacles(const Pose2& pose, const LiveScan& sca
 
   // One site per cell (the first one seen; scan before map so the live view wins): this bounds
   // the site count by the cell count, so the site buffer can never overflow.
-  auto add_site = [this, side, resolution](Point2 point) {
-    const double fx = std::floor((point.x - origin_.x) / resolution);
-    const double fy = std::floor((point.y - origin_.y) / resolution);
-    if (fx < 0.0 || fy < 0.0 || fx >= side || fy >= side) return;
-    const std::size_t cell = static_cast<std::size_t>(fy) * static_cast<std::size_t>(side) +
-                             static_cast<std::size_t>(fx);
-    if (field_site_[cell] >= 0) return;
-    if (!sites_.push_back(point)) return;
-    field_site_[cell] = static_cast<std::int32_t>(sites_.size() - 1);
-  };
+  const auto add_obstacle_site = [this](Point2 point) { add_site(point, field_site_, sites_); };
 
   if (scan.ranges_m != nullptr && scan.geometry != nullptr) {
     const ScanGeometry& geometry = *scan.geometry;
@@ -78,7 +69,7 @@ void LocalClearanceField::build_obstacles(const Pose2& pose, const LiveScan& sca
           geometry.mount().transform({range * direction.cos, range * direction.sin});
       const Point2 in_map = scan.pose.transform(in_base);
       scan_points_.push_back(to_base.transform(in_map));
-      add_site(in_map);
+      add_obstacle_site(in_map);
     }
   }
 
@@ -90,12 +81,24 @@ void LocalClearanceField::build_obstacles(const Pose2& pose, const LiveScan& sca
     const int x1 = std::min(high.x, grid->width() - 1), y1 = std::min(high.y, grid->height() - 1);
     for (int y = y0; y <= y1; ++y) {
       for (int x = x0; x <= x1; ++x) {
-        if (grid->state({x, y}) == CellState::occupied) add_site(grid->center_of({x, y}));
+        if (grid->state({x, y}) == CellState::occupied) add_obstacle_site(grid->center_of({x, y}));
       }
     }
   }
 
   propagate_sites(field_site_, sites_);
+}
+
+void LocalClearanceField::add_site(Point2 point, FixedVector<std::int32_t>& field,
+                                   FixedVector<Point2>& sites) const {
+  const double fx = std::floor((point.x - origin_.x) / resolution_m_);
+  const double fy = std::floor((point.y - origin_.y) / resolution_m_);
+  if (fx < 0.0 || fy < 0.0 || fx >= side_ || fy >= side_) return;
+  const std::size_t cell =
+      static_cast<std::size_t>(fy) * static_cast<std::size_t>(side_) + static_cast<std::size_t>(fx);
+  if (field[cell] >= 0) return;
+  if (!sites.push_back(point)) return;
+  field[cell] = static_cast<std::int32_t>(sites.size() - 1);
 }
 
 void LocalClearanceField::propagate_sites(FixedVector<std::int32_t>& field,
@@ -164,8 +167,6 @@ void LocalClearanceField::build_unobserved(bool enabled, Point2 position, const 
   std::fill(unobserved_field_site_.begin(), unobserved_field_site_.end(), -1);
   unobserved_sites_.clear();
   if (!enabled || grid == nullptr || grid->cell_count() == 0) return;
-  const int side = side_;
-  const double resolution = resolution_m_;
   const double half_cell_m = 0.5 * grid->resolution_m();
   unobserved_half_cell_m_ = half_cell_m;
   // Only cells a rollout or the backoff can reach matter; farther ones would only cost work.
@@ -184,14 +185,7 @@ void LocalClearanceField::build_unobserved(bool enabled, Point2 position, const 
       // Under the footprint now: the robot stands there, so it is free whatever the map says.
       if (square_m < footprint_m || square_m > reach_m) continue;
       if (scan_clears(scan, c)) continue;
-      const double fx = std::floor((c.x - origin_.x) / resolution);
-      const double fy = std::floor((c.y - origin_.y) / resolution);
-      if (fx < 0.0 || fy < 0.0 || fx >= side || fy >= side) continue;
-      const std::size_t cell = static_cast<std::size_t>(fy) * static_cast<std::size_t>(side) +
-                               static_cast<std::size_t>(fx);
-      if (unobserved_field_site_[cell] >= 0) continue;
-      if (!unobserved_sites_.push_back(c)) continue;
-      unobserved_field_site_[cell] = static_cast<std::int32_t>(unobserved_sites_.size() - 1);
+      add_site(c, unobserved_field_site_, unobserved_sites_);
     }
   }
   propagate_sites(unobserved_field_site_, unobserved_sites_);

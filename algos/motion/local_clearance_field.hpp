@@ -63,6 +63,10 @@ class LocalClearanceField {
 
  private:
   bool scan_clears(const LiveScan& scan, Point2 point) const;
+  // Adds `point` (map frame) to `sites` unless it lies outside the window or its cell of `field`
+  // has a site already (the first one seen stays): one site per cell at most, so `sites` never
+  // outgrows its capacity of one per cell.
+  void add_site(Point2 point, FixedVector<std::int32_t>& field, FixedVector<Point2>& sites) const;
   void propagate_sites(FixedVector<std::int32_t>& field, const FixedVector<Point2>& sites) const;
   double nearest_site_m(const FixedVector<std::int32_t>& field, const FixedVector<Point2>& sites,
                         Point2 point, double half_cell_m) const;
