@@ -209,41 +209,42 @@ class JsonParser {
     }
     return fail_bool("unterminated string");
   }
-  bool array(JsonValue& out, int depth) {
+  // The elements of an array or the members of an object, after its opening bracket: each read
+  // by `element`, separated by ',' up to `close`; `kind` ("array") names it in messages.
+  template <class Element>
+  bool elements(char close, const char* kind, const Element& element) {
     ++pos_;
-    out.type_ = JsonValue::Type::array;
     skip_space();
-    if (pos_ < text_.size() && text_[pos_] == ']') {
+    if (pos_ < text_.size() && text_[pos_] == close) {
       ++pos_;
       return true;
     }
     for (;;) {
       skip_space();
-      out.items_.emplace_back();
-      if (!value(out.items_.back(), depth + 1)) return false;
+      if (!element()) return false;
       skip_space();
-      if (pos_ >= text_.size()) return fail_bool("unterminated array");
+      if (pos_ >= text_.size()) return fail_bool(std::string("unterminated ") + kind);
       if (text_[pos_] == ',') {
         ++pos_;
         continue;
       }
-      if (text_[pos_] == ']') {
+      if (text_[pos_] == close) {
         ++pos_;
         return true;
       }
-      return fail_bool("expected ',' or ']' in an array");
+      return fail_bool(std::string("expected ',' or '") + close + "' in an " + kind);
     }
   }
+  bool array(JsonValue& out, int depth) {
+    out.type_ = JsonValue::Type::array;
+    return elements(']', "array", [&] {
+      out.items_.emplace_back();
+      return value(out.items_.back(), depth + 1);
+    });
+  }
   bool object(JsonValue& out, int depth) {
-    ++pos_;
     out.type_ = JsonValue::Type::object;
-    skip_space();
-    if (pos_ < text_.size() && text_[pos_] == '}') {
-      ++pos_;
-      return true;
-    }
-    for (;;) {
-      skip_space();
+    return elements('}', "object", [&] {
       if (pos_ >= text_.size() || text_[pos_] != '"') return fail_bool("expected a member name");
       std::string key;
       if (!string(key)) return false;
@@ -256,19 +257,8 @@ class JsonParser {
       ++pos_;
       skip_space();
       out.members_.emplace_back(std::move(key), JsonValue());
-      if (!value(out.members_.back().second, depth + 1)) return false;
-      skip_space();
-      if (pos_ >= text_.size()) return fail_bool("unterminated object");
-      if (text_[pos_] == ',') {
-        ++pos_;
-        continue;
-      }
-      if (text_[pos_] == '}') {
-        ++pos_;
-        return true;
-      }
-      return fail_bool("expected ',' or '}' in an object");
-    }
+      return value(out.members_.back().second, depth + 1);
+    });
   }
 
   const std::string& text_;
