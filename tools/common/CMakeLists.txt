@@ -4,7 +4,8 @@
 # OpenCV's core and imgproc (drawing); PNG files are written with zlib directly, because
 # OpenCV's image codecs pull in ~140 shared libraries and ~50 MB of resident memory.
 # sae_tools_cli: what every tool's command line shares: exit_codes.hpp (the one exit-status
-# convention), --version (the project version and the build type as definitions of version.cpp
+# convention), command_line.* (a flag's value, --help, --version and an unknown flag, a refused
+# command line), --version (the project version and the build type as definitions of version.cpp
 # only; `git describe` from a header written at build time, cmake/git_describe.cmake) and the
 # checks before a run (preflight.*). Standard library only.
 set(SAE_GIT_DESCRIBE_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/sae_git_describe.h)
@@ -13,7 +14,7 @@ add_custom_target(sae_git_describe
           -P ${PROJECT_SOURCE_DIR}/cmake/git_describe.cmake
   BYPRODUCTS ${SAE_GIT_DESCRIBE_HEADER}
   COMMENT "git describe for --version")
-add_library(sae_tools_cli STATIC version.cpp preflight.cpp)
+add_library(sae_tools_cli STATIC version.cpp preflight.cpp command_line.cpp)
 add_dependencies(sae_tools_cli sae_git_describe)
 target_link_libraries(sae_tools_cli PUBLIC sae_hal)
 set_source_files_properties(version.cpp PROPERTIES

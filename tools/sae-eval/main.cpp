@@ -29,6 +29,7 @@
 #include "hal/core/number_text.hpp"
 #include "platform/sim/fault_model.hpp"
 #include "platform/sim/world.hpp"
+#include "tools/common/command_line.hpp"
 #include "tools/common/exit_codes.hpp"
 #include "tools/common/map_origin.hpp"
 #include "tools/common/preflight.hpp"
@@ -224,16 +225,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
     } else if (flag == "--out") {
       a.out = need();
       if (a.out.empty()) return missing("a folder");
-    } else if (flag == "-h" || flag == "--help") {
-      std::fputs(kUsage, stdout);
-      std::exit(tools::kExitOk);
-    } else if (flag == "--version") {
-      tools::print_version("sae-eval");
-      std::exit(tools::kExitOk);
     } else if (a.merge && !flag.empty() && flag[0] != '-') {
       a.merge_dirs.push_back(flag);
     } else {
-      return Status::error("unknown argument '" + flag + "'");
+      return tools::answer_common_flag(flag, "sae-eval", kUsage);
     }
   }
   if (a.out.empty()) return Status::error("--out DIR is required");
@@ -794,10 +789,7 @@ int run_fault_sweep(const Arguments& a, const std::string& command) {
 int main(int argc, char** argv) {
   Arguments a;
   Status s = parse_arguments(argc, argv, a);
-  if (!s) {
-    std::fprintf(stderr, "sae-eval: %s\n%s", s.message().c_str(), kUsage);
-    return tools::kExitBadInput;
-  }
+  if (!s) return tools::refuse_command_line("sae-eval", s, kUsage);
   a.identity = {tools::version_text(),
                 identity_settings(a.duration_s, a.relocalise_poses, a.navigate_poses,
                                   identity_settings_list(a))};

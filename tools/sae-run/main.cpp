@@ -25,11 +25,11 @@
 #include "platform/qcs605/kernel.hpp"
 #include "platform/qcs605/realtime.hpp"
 #include "platform/replay/recording_hal.hpp"
+#include "tools/common/command_line.hpp"
 #include "tools/common/exit_codes.hpp"
 #include "tools/common/preflight.hpp"
 #include "tools/common/run_files.hpp"
 #include "tools/common/settings.hpp"
-#include "tools/common/version.hpp"
 #include "tools/sae-run/device_kernel.hpp"
 #include "tools/sae-run/device_log.hpp"
 
@@ -75,11 +75,9 @@ struct Arguments {
 Status parse_arguments(int argc, char** argv, Arguments& a) {
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
-    const char* value = i + 1 < argc ? argv[i + 1] : nullptr;
-    const auto take = [&](const char* what) -> Status {
-      if (!value) return Status::error(flag + " needs " + what);
-      ++i;
-      return Status::ok();
+    std::string value;
+    const auto take = [&](const char* what) {
+      return tools::take_flag_value(argc, argv, i, what, value);
     };
     Status s;
     if (flag == "--board") {
@@ -88,7 +86,7 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       if ((s = take("a file"))) a.config = value;
     } else if (flag == "--set") {
       if ((s = take("KEY=VALUE"))) {
-        if (!std::strchr(value, '=')) return Status::error("--set needs KEY=VALUE");
+        if (value.find('=') == std::string::npos) return Status::error("--set needs KEY=VALUE");
         a.settings.push_back(value);
       }
     } else if (flag == "--strategy") {
@@ -114,14 +112,8 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       a.list_settings = true;
     } else if (flag == "--list-board-keys") {
       a.list_board_keys = true;
-    } else if (flag == "--help" || flag == "-h") {
-      std::fputs(kUsage, stdout);
-      std::exit(tools::kExitOk);
-    } else if (flag == "--version") {
-      tools::print_version("sae-run");
-      std::exit(tools::kExitOk);
     } else {
-      return Status::error("unknown argument '" + flag + "'");
+      return tools::answer_common_flag(flag, "sae-run", kUsage);
     }
     if (!s) return s;
   }
@@ -232,10 +224,7 @@ int probe(qcs605::Qcs605Backend& backend, const qcs605::BoardConfig& board) {
 int main(int argc, char** argv) {
   Arguments args;
   Status s = parse_arguments(argc, argv, args);
-  if (!s) {
-    std::fprintf(stderr, "sae-run: %s\n%s", s.message().c_str(), kUsage);
-    return tools::kExitBadInput;
-  }
+  if (!s) return tools::refuse_command_line("sae-run", s, kUsage);
   engine::EngineOptions options;
   fsm::MissionOptions mission_options;
   s = tools::apply_run_settings(args.config, args.settings, options, mission_options);

@@ -7,8 +7,7 @@
 #include <cstring>
 
 #include "hal/core/number_text.hpp"
-#include "tools/common/exit_codes.hpp"
-#include "tools/common/version.hpp"
+#include "tools/common/command_line.hpp"
 
 namespace sae::tools::sae_sim {
 
@@ -68,9 +67,7 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       return argv[++i];
     };
     if (flag == "--world") {
-      const char* v = need("FILE");
-      if (!v) return Status::error("--world needs a file");
-      a.world = v;
+      if (Status s = take_flag_value(argc, argv, i, "a file", a.world); !s) return s;
     } else if (flag == "--generate") {
       if (!parse_u64(need("SEED"), a.generate_seed))
         return Status::error("--generate needs a non-negative whole number");
@@ -85,21 +82,15 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       if (!parse_double(need("S"), a.duration_s) || a.duration_s <= 0.0 || a.duration_s > 1e6)
         return Status::error("--duration-s needs a number of seconds in (0, 1e6]");
     } else if (flag == "--strategy") {
-      const char* v = need("NAME");
-      if (!v) return Status::error("--strategy needs a name");
-      a.strategy = v;
+      if (Status s = take_flag_value(argc, argv, i, "a name", a.strategy); !s) return s;
       if (a.strategy != "route" && a.strategy != "fe" && a.strategy != "sae" &&
           a.strategy != "navigate")
         return Status::error("--strategy '" + a.strategy +
                              "' is unknown (known: sae, fe, route, navigate)");
     } else if (flag == "--save-map") {
-      const char* v = need("FILE");
-      if (!v) return Status::error("--save-map needs a file");
-      a.save_map = v;
+      if (Status s = take_flag_value(argc, argv, i, "a file", a.save_map); !s) return s;
     } else if (flag == "--save-frames") {
-      const char* v = need("DIR");
-      if (!v) return Status::error("--save-frames needs a folder");
-      a.save_frames = v;
+      if (Status s = take_flag_value(argc, argv, i, "a folder", a.save_frames); !s) return s;
     } else if (flag == "--textures") {
       const char* v = need("KIND");
       const std::string kind = v ? v : "";
@@ -116,9 +107,7 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       else
         return Status::error("--textures needs automatic, seeded, rich, medium or bare");
     } else if (flag == "--load-map") {
-      const char* v = need("FILE");
-      if (!v) return Status::error("--load-map needs a file");
-      a.load_map = v;
+      if (Status s = take_flag_value(argc, argv, i, "a file", a.load_map); !s) return s;
     } else if (flag == "--relocalise-poses") {
       if (!parse_u64(need("N"), a.relocalise_poses) || a.relocalise_poses < 1 ||
           a.relocalise_poses > 10000)
@@ -127,33 +116,21 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       if (!parse_u64(need("N"), a.navigate_poses) || a.navigate_poses > 1000)
         return Status::error("--navigate-poses needs a pose count in [0, 1000]");
     } else if (flag == "--record") {
-      const char* v = need("FILE");
-      if (!v) return Status::error("--record needs a file");
-      a.record = v;
+      if (Status s = take_flag_value(argc, argv, i, "a file", a.record); !s) return s;
     } else if (flag == "--config") {
-      const char* v = need("FILE");
-      if (!v) return Status::error("--config needs a file");
-      a.config = v;
+      if (Status s = take_flag_value(argc, argv, i, "a file", a.config); !s) return s;
     } else if (flag == "--set") {
       const char* v = need("KEY=VALUE");
       if (!v || !std::strchr(v, '=')) return Status::error("--set needs KEY=VALUE");
       a.settings.push_back(v);
     } else if (flag == "--out") {
-      const char* v = need("DIR");
-      if (!v) return Status::error("--out needs a folder");
-      a.out = v;
+      if (Status s = take_flag_value(argc, argv, i, "a folder", a.out); !s) return s;
     } else if (flag == "--quiet") {
       a.quiet = true;
     } else if (flag == "--list-settings") {
       a.list_settings = true;
-    } else if (flag == "--help" || flag == "-h") {
-      std::fputs(kUsage, stdout);
-      std::exit(tools::kExitOk);
-    } else if (flag == "--version") {
-      tools::print_version("sae-sim");
-      std::exit(tools::kExitOk);
     } else {
-      return Status::error("unknown argument '" + flag + "'");
+      return answer_common_flag(flag, "sae-sim", kUsage);
     }
   }
   if (a.generate && !a.world.empty())

@@ -17,6 +17,7 @@
 #include "platform/replay/recording_hal.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
+#include "tools/common/command_line.hpp"
 #include "tools/common/exit_codes.hpp"
 #include "tools/common/fault_summary.hpp"
 #include "tools/common/map_origin.hpp"
@@ -441,10 +442,7 @@ int run_and_write(const Arguments& args, Run& run) {
 int main(int argc, char** argv) {
   Arguments args;
   Status s = parse_arguments(argc, argv, args);
-  if (!s) {
-    std::fprintf(stderr, "sae-sim: %s\n%s", s.message().c_str(), kUsage);
-    return tools::kExitBadInput;
-  }
+  if (!s) return tools::refuse_command_line("sae-sim", s, kUsage);
   Run run;
   sim::FaultOptions fault_options;  // the simulator's sim.faults.* keys, beside the run's
   tools::ToolSettings faults;
