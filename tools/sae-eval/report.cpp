@@ -108,6 +108,20 @@ Status bar_chart(const std::string& path, const std::string& title,
   return write_png_rgb(path, rgb.data, rgb.cols, rgb.rows);
 }
 
+// A Markdown table's first two rows: "| first | c1 | c2 |" and its "|---|...|" rule.
+template <class Columns>
+void table_head(std::ostream& md, const char* first, const Columns& columns) {
+  md << "| " << first << " |";
+  std::size_t count = 0;
+  for (const auto& c : columns) {
+    md << " " << c << " |";
+    ++count;
+  }
+  md << "\n|---|";
+  for (std::size_t i = 0; i < count; ++i) md << "---|";
+  md << "\n";
+}
+
 std::vector<std::string> strategies_of(const Aggregate& a) {
   std::vector<std::string> out;
   for (const auto& [name, figures] : a.by_strategy) out.push_back(name);
@@ -229,11 +243,8 @@ Status write_report(const ReportInputs& in, const std::string& dir) {
   }
   md << "\n";
 
-  md << "## Failures by class\n\n| strategy |";
-  for (const char* c : kClasses) md << " " << c << " |";
-  md << "\n|---|";
-  for (std::size_t i = 0; i < sizeof kClasses / sizeof kClasses[0]; ++i) md << "---|";
-  md << "\n";
+  md << "## Failures by class\n\n";
+  table_head(md, "strategy", kClasses);
   for (const std::string& s : strategies) {
     const StrategyFigures& f = a.by_strategy.at(s);
     md << "| " << s << " |";
@@ -250,11 +261,8 @@ Status write_report(const ReportInputs& in, const std::string& dir) {
      << " m off, or the map is inaccurate), timeout (the time limit ended it), stuck "
         "(everything else: frontiers left unreachable, the way home not found).\n\n";
 
-  md << "## Success by world\n\n![success by world](success_by_world.png)\n\n| world |";
-  for (const std::string& s : strategies) md << " " << s << " |";
-  md << "\n|---|";
-  for (std::size_t i = 0; i < strategies.size(); ++i) md << "---|";
-  md << "\n";
+  md << "## Success by world\n\n![success by world](success_by_world.png)\n\n";
+  table_head(md, "world", strategies);
   std::vector<std::string> worlds;
   std::vector<std::vector<double>> world_rates(strategies.size());
   for (const auto& [world, by] : a.by_world) {
@@ -357,12 +365,8 @@ Status write_report(const ReportInputs& in, const std::string& dir) {
   }
 
   if (a.by_drift.size() > 1) {
-    md << "\n## Success against odometry drift\n\n![success by drift](success_by_drift.png)\n\n"
-          "| drift |";
-    for (const std::string& st : strategies) md << " " << st << " |";
-    md << "\n|---|";
-    for (std::size_t i = 0; i < strategies.size(); ++i) md << "---|";
-    md << "\n";
+    md << "\n## Success against odometry drift\n\n![success by drift](success_by_drift.png)\n\n";
+    table_head(md, "drift", strategies);
     std::vector<std::string> levels;
     std::vector<std::vector<double>> rates(strategies.size());
     for (const auto& [drift, by] : a.by_drift) {
