@@ -49,15 +49,7 @@ Similarity2 fit_similarity(const std::vector<Point2>& from, const std::vector<Po
 
 double rms_error_m(const std::vector<Point2>& from, const std::vector<Point2>& to,
                    const Similarity2& s) {
-  const std::size_t n = std::min(from.size(), to.size());
-  if (n == 0) return 0.0;
-  double sum = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Point2 p = s.apply(from[i]);
-    const double dx = to[i].x - p.x, dy = to[i].y - p.y;
-    sum += dx * dx + dy * dy;
-  }
-  return std::sqrt(sum / static_cast<double>(n));
+  return rms_distance_m(to, from, [&s](const Point2& p) { return s.apply(p); });
 }
 
 }  // namespace sae::tools

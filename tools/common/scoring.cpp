@@ -5,6 +5,7 @@
 
 #include "hal/core/random.hpp"
 #include "platform/sim/stereo_renderer.hpp"
+#include "tools/common/alignment.hpp"
 
 namespace sae::tools {
 
@@ -173,16 +174,9 @@ std::vector<Point2> false_occupied_cells(const sim::World& world, const algos::O
 
 double ate_rmse_m(const std::vector<Pose2>& believed_map, const std::vector<Pose2>& true_world,
                   const Pose2& true_start_world) {
-  const std::size_t n = std::min(believed_map.size(), true_world.size());
-  if (n == 0) return 0.0;
   const Pose2 to_map = true_start_world.inverse();
-  double sum = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Pose2 t = to_map.compose(true_world[i]);
-    const double dx = believed_map[i].x - t.x, dy = believed_map[i].y - t.y;
-    sum += dx * dx + dy * dy;
-  }
-  return std::sqrt(sum / static_cast<double>(n));
+  return rms_distance_m(believed_map, true_world,
+                        [&to_map](const Pose2& t) { return to_map.compose(t); });
 }
 
 bool pose_is_wrong(const Pose2& estimate, const Pose2& truth) {
