@@ -87,31 +87,32 @@ void JsonWriter::key(const char* k) {
   }
   if (k) text_ += "\"" + json_escape(k) + "\": ";
 }
-JsonWriter& JsonWriter::begin_object(const char* k) {
+void JsonWriter::open(const char* k, char bracket) {
   key(k);
-  text_ += "{";
+  text_ += bracket;
   first_.push_back(true);
+}
+void JsonWriter::close(char bracket) {
+  const bool empty = first_.back();
+  first_.pop_back();
+  if (!empty) text_ += "\n" + std::string(2 * first_.size(), ' ');
+  text_ += bracket;
+}
+JsonWriter& JsonWriter::begin_object(const char* k) {
+  open(k, '{');
   return *this;
 }
 JsonWriter& JsonWriter::end_object() {
-  const bool empty = first_.back();
-  first_.pop_back();
-  if (!empty) text_ += "\n" + std::string(2 * first_.size(), ' ');
-  text_ += "}";
-  if (first_.empty()) text_ += "\n";
+  close('}');
+  if (first_.empty()) text_ += "\n";  // the end of the document
   return *this;
 }
 JsonWriter& JsonWriter::begin_array(const char* k) {
-  key(k);
-  text_ += "[";
-  first_.push_back(true);
+  open(k, '[');
   return *this;
 }
 JsonWriter& JsonWriter::end_array() {
-  const bool empty = first_.back();
-  first_.pop_back();
-  if (!empty) text_ += "\n" + std::string(2 * first_.size(), ' ');
-  text_ += "]";
+  close(']');
   return *this;
 }
 JsonWriter& JsonWriter::value(const char* k, double v) {

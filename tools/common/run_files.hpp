@@ -40,6 +40,9 @@ class JsonWriter {
 
  private:
   void key(const char* k);
+  // An object or an array: '{' / '[' after its key, and its closing '}' / ']'.
+  void open(const char* k, char bracket);
+  void close(char bracket);
   std::string text_;
   std::vector<bool> first_;
 };
