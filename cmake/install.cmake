@@ -11,9 +11,9 @@
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-set(SAE_INSTALLED_TARGETS sae_hal sae_algos_estimation sae_algos_geometry sae_algos_mapping
-  sae_algos_motion sae_algos_perception sae_algos_planning sae_algos_slam sae_algos sae_fsm
-  sae_engine sae_platform_qcs605)
+set(SAE_INSTALLED_TARGETS sae_hal sae_algos_estimation sae_algos_geometry sae_algos_map_file
+  sae_algos_mapping sae_algos_motion sae_algos_perception sae_algos_planning sae_algos_slam
+  sae_algos sae_fsm sae_engine sae_platform_qcs605)
 foreach(target ${SAE_INSTALLED_TARGETS})
   string(REGEX REPLACE "^sae_" "" export_name ${target})
   set_target_properties(${target} PROPERTIES EXPORT_NAME ${export_name})

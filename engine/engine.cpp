@@ -106,7 +106,7 @@ Status Engine::configure(const EngineOptions& options) {
         algos::VisualFrontEnd::bytes_required(visual_options_, camera, options.keyframes.capacity));
     if (saved_map_ != nullptr) {
       budget_.add("saved map (held by the caller)",
-                  LoadedMap::bytes_required(saved_map_->capacities()));
+                  algos::map_file::LoadedMap::bytes_required(saved_map_->capacities()));
       budget_.add("relocalisation",
                   algos::MapRelocaliser::bytes_required(
                       options.relocalisation,
@@ -223,7 +223,7 @@ Status Engine::check_tick_budgets(const EngineOptions& options, std::size_t grid
 
 Status Engine::configure_saved_map(const EngineOptions& options,
                                    const hal::StereoCameraInfo& camera) {
-  const LoadedMap& map = *saved_map_;
+  const algos::map_file::LoadedMap& map = *saved_map_;
   if (!map.loaded()) return Status::error("saved map: nothing loaded");
   const algos::OccupancyGrid& saved = map.grid();
   if (saved.width() != grid_.width() || saved.height() != grid_.height() ||
@@ -243,7 +243,7 @@ Status Engine::configure_saved_map(const EngineOptions& options,
     const std::uint32_t id = map.features().keyframe_id(slot);
     Pose2 pose;
     bool found = false;
-    for (const MapKeyframe& k : map.keyframes())
+    for (const algos::map_file::MapKeyframe& k : map.keyframes())
       if (k.id == id) {
         pose = k.pose;
         found = true;

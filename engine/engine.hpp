@@ -10,6 +10,7 @@
 #include "algos/estimation/dead_reckoning.hpp"
 #include "algos/estimation/kidnap_detector.hpp"
 #include "algos/estimation/odometry_calibrator.hpp"
+#include "algos/map_file/loaded_map.hpp"
 #include "algos/mapping/keyframe_store.hpp"
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
@@ -22,7 +23,6 @@
 #include "engine/engine_types.hpp"
 #include "engine/memory_budget.hpp"
 #include "engine/output_hash.hpp"
-#include "engine/saved_map.hpp"
 #include "engine/tick_record.hpp"
 #include "engine/tick_statistics.hpp"
 #include "fsm/missions/mission.hpp"
@@ -40,7 +40,7 @@ class Engine : private fsm::MotionPort, private algos::LoopClosureSink {
   // (saved maps are anchored at the home start pose, where runs start), the live grid starts as
   // its grid, and every keyframe is relocalised against its keyframes by appearance alone (a
   // window per tick), which is counted. The map must outlive the engine.
-  void set_saved_map(const LoadedMap* map) { saved_map_ = map; }
+  void set_saved_map(const algos::map_file::LoadedMap* map) { saved_map_ = map; }
   // Validates the options, lists every reservation against the budget (refusing a configuration
   // over budget with the full table) and reserves all storage.
   Status configure(const EngineOptions& options);
@@ -188,7 +188,7 @@ class Engine : private fsm::MotionPort, private algos::LoopClosureSink {
   algos::KeyframePolicy keyframe_policy_;
   algos::slam::SlamBackend slam_;
   algos::VisualFrontEnd visual_;
-  const LoadedMap* saved_map_ = nullptr;
+  const algos::map_file::LoadedMap* saved_map_ = nullptr;
   algos::MapRelocaliser relocaliser_;
   FixedVector<Pose2> saved_poses_;  // per saved feature slot: its keyframe's map pose
   std::uint64_t relocalisation_corrections_ = 0;

@@ -9,7 +9,8 @@ foreach(src ${SAE_FUZZ_SOURCES})
   if(name STREQUAL "fuzz_results_line")
     set(libraries sae_eval_core)
   endif()
-  # The saved-map reader is the engine's: no simulator or tool library to build for it.
+  # The saved-map reader (algos/map_file) and the engine's capacities that size a map opened as
+  # sae-sim does: no simulator or tool library to build for them.
   if(name STREQUAL "fuzz_saved_map" OR name STREQUAL "fuzz_saved_map_file")
     set(libraries sae_engine)
   endif()

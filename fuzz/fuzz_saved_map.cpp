@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/saved_map.hpp"
+#include "algos/map_file/loaded_map.hpp"
 #include "fuzz/saved_map_crc.hpp"
 
 using namespace sae;
@@ -27,10 +27,10 @@ bool finite(const Pose2& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.yaw);
 }
 
-engine::LoadedMap& reserved_map() {
-  static engine::LoadedMap map;
+algos::map_file::LoadedMap& reserved_map() {
+  static algos::map_file::LoadedMap map;
   static const bool reserved = [] {
-    engine::LoadedMapCapacities capacities;
+    algos::map_file::LoadedMapCapacities capacities;
     capacities.max_grid_cells = 160 * 160;
     capacities.max_keyframes = 256;
     capacities.graph.max_nodes = 256;
@@ -44,15 +44,15 @@ engine::LoadedMap& reserved_map() {
 }
 
 void check_one(const std::uint8_t* data, std::size_t size) {
-  engine::LoadedMap& map = reserved_map();
-  const Status s = engine::load_map_bytes(data, size, "fuzz-input", map);
+  algos::map_file::LoadedMap& map = reserved_map();
+  const Status s = algos::map_file::load_map_bytes(data, size, "fuzz-input", map);
   if (!s) {
     require(!map.loaded());
     require(s.message().find("fuzz-input") != std::string::npos);
     return;
   }
   require(map.loaded());
-  const engine::LoadedMapCapacities& c = map.capacities();
+  const algos::map_file::LoadedMapCapacities& c = map.capacities();
   require(static_cast<std::size_t>(map.grid().width()) *
               static_cast<std::size_t>(map.grid().height()) <=
           c.max_grid_cells);

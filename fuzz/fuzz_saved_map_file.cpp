@@ -1,5 +1,5 @@
 // Fuzzes a saved map opened from a path, as sae-sim --load-map does: the file's bytes size the
-// reservation (loaded_map_capacities on the bytes, within a small engine's configured
+// reservation (fitted_capacities on the bytes, within a small engine's configured
 // capacities), then load_map() reads the file. Each input is written to a scratch file twice: as
 // it is, and with every section's CRC recomputed (so mutated payloads reach the parsers).
 // abort() on any violated invariant:
@@ -12,8 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "algos/map_file/loaded_map.hpp"
 #include "engine/engine_options.hpp"
-#include "engine/saved_map.hpp"
+#include "engine/loaded_map_capacities.hpp"
 #include "fuzz/fuzz_input.hpp"
 #include "fuzz/saved_map_crc.hpp"
 
@@ -45,9 +46,10 @@ std::string replace_all(std::string text, const std::string& from, const std::st
 
 void check_one(const std::vector<std::uint8_t>& bytes) {
   const std::string path = fuzz::write_scratch_file("map.saemap", bytes.data(), bytes.size());
-  const engine::LoadedMapCapacities configured = engine::loaded_map_capacities(small_engine());
-  const engine::LoadedMapCapacities c =
-      engine::loaded_map_capacities(small_engine(), bytes.data(), bytes.size());
+  const algos::map_file::LoadedMapCapacities configured =
+      engine::loaded_map_capacities(small_engine());
+  const algos::map_file::LoadedMapCapacities c =
+      algos::map_file::fitted_capacities(configured, bytes.data(), bytes.size());
   require(c.max_grid_cells <= configured.max_grid_cells);
   require(c.max_keyframes <= configured.max_keyframes);
   require(c.graph.max_nodes <= configured.graph.max_nodes);
@@ -56,12 +58,12 @@ void check_one(const std::vector<std::uint8_t>& bytes) {
   require(c.features.max_features <= configured.features.max_features);
   require(static_cast<bool>(c.validate()));
 
-  engine::LoadedMap from_file, from_bytes;
+  algos::map_file::LoadedMap from_file, from_bytes;
   require(static_cast<bool>(from_file.reserve(c)));
   require(static_cast<bool>(from_bytes.reserve(c)));
-  const Status file_status = engine::load_map(path, from_file);
+  const Status file_status = algos::map_file::load_map(path, from_file);
   const Status bytes_status =
-      engine::load_map_bytes(bytes.data(), bytes.size(), "fuzz-bytes", from_bytes);
+      algos::map_file::load_map_bytes(bytes.data(), bytes.size(), "fuzz-bytes", from_bytes);
   require(static_cast<bool>(file_status) == static_cast<bool>(bytes_status));
   if (!file_status) {
     require(!from_file.loaded());

@@ -6,7 +6,9 @@
 #include <cmath>
 #include <vector>
 
-#include "engine/saved_map.hpp"
+#include "algos/map_file/loaded_map.hpp"
+#include "algos/map_file/saved_map.hpp"
+#include "engine/loaded_map_capacities.hpp"
 #include "tests/engine_fixture.hpp"
 #include "tests/support.hpp"
 #include "tools/common/scoring.hpp"
@@ -185,17 +187,17 @@ TEST_CASE("with a saved map the live store gets the slots the budget leaves; les
     Run run;
     drive(robot, 60.0, run);
     without_map_bytes = robot.engine->budget().total_bytes();
-    engine::SavedMapView view;
+    algos::map_file::SavedMapView view;
     view.grid = &robot.engine->map();
     view.keyframes = &robot.engine->keyframes();
     view.graph = &robot.engine->slam().graph();
     view.features = &robot.engine->visual().store();
     REQUIRE(robot.engine->visual().store().size() > 10);
-    REQUIRE(engine::save_map(view, path));
+    REQUIRE(algos::map_file::save_map(view, path));
   }
-  engine::LoadedMap map;
+  algos::map_file::LoadedMap map;
   REQUIRE(map.reserve(engine::loaded_map_capacities(options)));
-  REQUIRE(engine::load_map(path, map));
+  REQUIRE(algos::map_file::load_map(path, map));
   const std::size_t slot_bytes = algos::VisualFrontEnd::bytes_per_store_slot(options.visual);
   // What the map adds: configured with a budget large enough for everything, the live store
   // keeps every configured slot.
@@ -266,17 +268,17 @@ TEST_CASE("a saved map loads into a new run, which relocalises against it correc
     for (std::size_t i = 0; i < robot.engine->keyframes().size(); ++i)
       saved.push_back({robot.engine->keyframes()[i].id, robot.engine->keyframes()[i].pose,
                        run.keyframe_truth[i]});
-    engine::SavedMapView view;
+    algos::map_file::SavedMapView view;
     view.grid = &robot.engine->map();
     view.keyframes = &robot.engine->keyframes();
     view.graph = &robot.engine->slam().graph();
     view.features = &robot.engine->visual().store();
     REQUIRE(robot.engine->visual().store().size() > 50);
-    REQUIRE(engine::save_map(view, path));
+    REQUIRE(algos::map_file::save_map(view, path));
   }
-  engine::LoadedMap map;
+  algos::map_file::LoadedMap map;
   REQUIRE(map.reserve(engine::loaded_map_capacities(options)));
-  REQUIRE(engine::load_map(path, map));
+  REQUIRE(algos::map_file::load_map(path, map));
 
   // Another run seed (other sensor noise and drift), the same home: every relocalisation must give
   // the true pose in the saved map's frame (anchored at the same home start). That frame is the

@@ -10,8 +10,9 @@
 #include <fstream>
 #include <sstream>
 
+#include "algos/map_file/loaded_map.hpp"
 #include "engine/engine_options.hpp"
-#include "engine/saved_map.hpp"
+#include "engine/loaded_map_capacities.hpp"
 #include "tests/support.hpp"
 
 using namespace sae;
@@ -46,14 +47,14 @@ TEST_CASE("sae-sim navigates the world's fixed poses on a saved map and returns 
   {
     const std::string bytes = read(dir + "/map.saemap");
     const auto* data = reinterpret_cast<const std::uint8_t*>(bytes.data());
-    engine::LoadedMap map;
-    REQUIRE(
-        map.reserve(engine::loaded_map_capacities(engine::EngineOptions{}, data, bytes.size())));
-    const Status loaded = engine::load_map(dir + "/map.saemap", map);
+    algos::map_file::LoadedMap map;
+    REQUIRE(map.reserve(algos::map_file::fitted_capacities(
+        engine::loaded_map_capacities(engine::EngineOptions{}), data, bytes.size())));
+    const Status loaded = algos::map_file::load_map(dir + "/map.saemap", map);
     INFO(loaded.message());
     REQUIRE(loaded);
     REQUIRE(map.keyframes().size() > 10);
-    for (const engine::MapKeyframe& k : map.keyframes())
+    for (const algos::map_file::MapKeyframe& k : map.keyframes())
       CHECK(k.phase == static_cast<std::uint8_t>(algos::KeyframePhase::discovery));
   }
   const std::string out = dir + "/navigate";

@@ -11,13 +11,17 @@
 #include <string>
 #include <vector>
 
-#include "engine/saved_map.hpp"
+#include "algos/map_file/crc32.hpp"
+#include "algos/map_file/loaded_map.hpp"
+#include "algos/map_file/saved_map.hpp"
+#include "engine/loaded_map_capacities.hpp"
 #include "hal/core/random.hpp"
 #include "tests/support.hpp"
 
 using namespace sae;
-using engine::LoadedMap;
-using engine::LoadedMapCapacities;
+namespace map_file = sae::algos::map_file;
+using map_file::LoadedMap;
+using map_file::LoadedMapCapacities;
 
 namespace {
 
@@ -181,7 +185,7 @@ struct SmallMap {
       REQUIRE(features.add(static_cast<std::uint32_t>(10 + k), f) == algos::StoreResult::stored);
     }
   }
-  engine::SavedMapView view() const { return {&grid, &keyframes, &graph, &features}; }
+  map_file::SavedMapView view() const { return {&grid, &keyframes, &graph, &features}; }
 };
 
 LoadedMapCapacities small_capacities() {
@@ -278,24 +282,24 @@ void check_identical(const SmallMap& map, const LoadedMap& loaded) {
 
 TEST_CASE("crc32 matches zlib and the published check value") {
   const char* check = "123456789";
-  CHECK(engine::crc32(reinterpret_cast<const std::uint8_t*>(check), 9) == 0xCBF43926u);
-  CHECK(engine::crc32(nullptr, 0) == 0u);
+  CHECK(map_file::crc32(reinterpret_cast<const std::uint8_t*>(check), 9) == 0xCBF43926u);
+  CHECK(map_file::crc32(nullptr, 0) == 0u);
   Random random(7);
   std::vector<std::uint8_t> data(1000);
   for (std::uint8_t& b : data) b = static_cast<std::uint8_t>(random.below(256));
   for (std::size_t n : {1u, 2u, 63u, 1000u})
-    CHECK(engine::crc32(data.data(), n) ==
+    CHECK(map_file::crc32(data.data(), n) ==
           static_cast<std::uint32_t>(::crc32(0L, data.data(), static_cast<uInt>(n))));
   // Continuing from an earlier CRC equals one pass over the whole.
-  CHECK(engine::crc32(data.data() + 400, 600, engine::crc32(data.data(), 400)) ==
-        engine::crc32(data.data(), 1000));
+  CHECK(map_file::crc32(data.data() + 400, 600, map_file::crc32(data.data(), 400)) ==
+        map_file::crc32(data.data(), 1000));
 }
 
 TEST_CASE("a saved map loads back bit-identical, with the documented layout") {
   SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_round_trip");
   const std::string path = dir + "/home.saemap";
-  REQUIRE(engine::save_map(map.view(), path));
+  REQUIRE(map_file::save_map(map.view(), path));
   const std::vector<std::uint8_t> bytes = read_all(path);
 
   // Layout worked out from the format description: header 14; GRID 12 + 96 + 35 * 4 + 4;
@@ -329,7 +333,7 @@ TEST_CASE("a saved map loads back bit-identical, with the documented layout") {
   REQUIRE(loaded.reserve(small_capacities()));
   const float* storage = loaded.grid().cells().data();
   const std::size_t storage_capacity = loaded.grid().cells().capacity();
-  REQUIRE(engine::load_map(path, loaded));
+  REQUIRE(map_file::load_map(path, loaded));
   check_identical(map, loaded);
   // The geometry came from the file, the storage is the one reserved up front.
   CHECK(loaded.grid().cells().data() == storage);
@@ -341,9 +345,9 @@ TEST_CASE("a saved map loads back bit-identical, with the documented layout") {
 
   // Loading again into the same storage gives the same map; the same map saves to the same
   // bytes (determinism).
-  REQUIRE(engine::load_map(path, loaded));
+  REQUIRE(map_file::load_map(path, loaded));
   check_identical(map, loaded);
-  REQUIRE(engine::save_map(map.view(), dir + "/again.saemap"));
+  REQUIRE(map_file::save_map(map.view(), dir + "/again.saemap"));
   CHECK(read_all(dir + "/again.saemap") == bytes);
 }
 
@@ -364,7 +368,7 @@ TEST_CASE("a larger random grid and a map without graph or features round-trip")
     REQUIRE(keyframes.add(kf, &range));
   }
   const std::string path = test::temporary_dir("saved_map_large") + "/large.saemap";
-  REQUIRE(engine::save_map({&grid, &keyframes, nullptr, nullptr}, path));
+  REQUIRE(map_file::save_map({&grid, &keyframes, nullptr, nullptr}, path));
   LoadedMap loaded;
   LoadedMapCapacities capacities;
   capacities.max_grid_cells = 213 * 97;
@@ -372,7 +376,7 @@ TEST_CASE("a larger random grid and a map without graph or features round-trip")
   capacities.graph = {1, 0};
   capacities.features = {1, 1};
   REQUIRE(loaded.reserve(capacities));
-  REQUIRE(engine::load_map(path, loaded));
+  REQUIRE(map_file::load_map(path, loaded));
   REQUIRE(loaded.grid().cell_count() == grid.cell_count());
   CHECK(loaded.grid().width() == 213);
   CHECK(std::memcmp(loaded.grid().cells().data(), grid.cells().data(),
@@ -393,43 +397,43 @@ TEST_CASE("missing, foreign and other-version files are refused by name") {
   SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_foreign");
   const std::string good = dir + "/good.saemap";
-  REQUIRE(engine::save_map(map.view(), good));
+  REQUIRE(map_file::save_map(map.view(), good));
   const std::vector<std::uint8_t> bytes = read_all(good);
   LoadedMap loaded;
   REQUIRE(loaded.reserve(small_capacities()));
   const std::string bad = dir + "/bad.saemap";
 
-  Status s = engine::load_map(dir + "/absent.saemap", loaded);
+  Status s = map_file::load_map(dir + "/absent.saemap", loaded);
   CHECK_FALSE(s);
   CHECK(s.message() == dir + "/absent.saemap: cannot open: no such file");
   // A folder, or a device that never ends, where the map is expected: refused before reading.
-  s = engine::load_map(dir, loaded);
+  s = map_file::load_map(dir, loaded);
   CHECK(s.message() == dir + ": a folder, not a file");
-  s = engine::load_map("/dev/zero", loaded);
+  s = map_file::load_map("/dev/zero", loaded);
   CHECK(s.message() == "/dev/zero: a character device, not a file");
 
   std::vector<std::uint8_t> data = bytes;
   data[3] = 'F';  // "SAEFAP"
   write_all(bad, data);
-  s = engine::load_map(bad, loaded);
+  s = map_file::load_map(bad, loaded);
   CHECK(s.message() == bad + ": byte 0: not a saved map (magic \"SAEMAP\" expected)");
   write_all(bad, read_all(test::source_dir() + "/tests/test_saved_map.cpp"));
-  CHECK(contains(engine::load_map(bad, loaded).message(), "not a saved map"));
+  CHECK(contains(map_file::load_map(bad, loaded).message(), "not a saved map"));
 
   data = bytes;
   put_u32(data, 6, 7);
   write_all(bad, data);
-  s = engine::load_map(bad, loaded);
+  s = map_file::load_map(bad, loaded);
   CHECK(s.message() == bad + ": byte 6: format version 7, this build reads 2 and 3");
   CHECK_FALSE(loaded.loaded());
   put_u32(data, 6, 1);  // feature records with keypoints
   write_all(bad, data);
-  CHECK(engine::load_map(bad, loaded).message() ==
+  CHECK(map_file::load_map(bad, loaded).message() ==
         bad + ": byte 6: format version 1, this build reads 2 and 3");
 
   // Not reserved, and capacities that are themselves invalid.
   LoadedMap unreserved;
-  CHECK(contains(engine::load_map(good, unreserved).message(), "not reserved"));
+  CHECK(contains(map_file::load_map(good, unreserved).message(), "not reserved"));
   LoadedMapCapacities zero = small_capacities();
   zero.max_grid_cells = 0;
   zero.features.max_features = 0;
@@ -442,11 +446,11 @@ TEST_CASE("keyframe phases: format 3 keeps them and refuses unknown ones, format
   SmallMap map;  // keyframes (and graph nodes) of phases 0, 1 and 2: none, discovery, refinement
   const std::string dir = test::temporary_dir("saved_map_phases");
   const std::string path = dir + "/home.saemap";
-  REQUIRE(engine::save_map(map.view(), path));
+  REQUIRE(map_file::save_map(map.view(), path));
   const std::vector<std::uint8_t> bytes = read_all(path);
   LoadedMap loaded;
   REQUIRE(loaded.reserve(small_capacities()));
-  REQUIRE(engine::load_map(path, loaded));
+  REQUIRE(map_file::load_map(path, loaded));
   for (std::size_t k = 0; k < 3; ++k) {
     CHECK(loaded.keyframes()[k].phase == k);
     CHECK(loaded.graph().node(k).phase == k);
@@ -456,14 +460,15 @@ TEST_CASE("keyframe phases: format 3 keeps them and refuses unknown ones, format
   // none, whatever the byte, the rest as saved. The header is outside every CRC.
   std::vector<std::uint8_t> old = bytes;
   put_u32(old, 6, 2);
-  REQUIRE(engine::load_map_bytes(old.data(), old.size(), "old.saemap", loaded));
+  REQUIRE(map_file::load_map_bytes(old.data(), old.size(), "old.saemap", loaded));
   for (std::size_t k = 0; k < 3; ++k) {
     CHECK(loaded.keyframes()[k].phase == static_cast<std::uint8_t>(algos::KeyframePhase::none));
     CHECK(loaded.graph().node(k).phase == 0);
     CHECK(loaded.keyframes()[k].id == map.keyframes[k].id);
     CHECK(same_pose(loaded.keyframes()[k].pose, map.keyframes[k].pose));
   }
-  CHECK(engine::loaded_map_capacities(engine::EngineOptions{}, old.data(), old.size())
+  CHECK(map_file::fitted_capacities(engine::loaded_map_capacities(engine::EngineOptions{}),
+                                    old.data(), old.size())
             .max_keyframes == 3);  // fitted to a format 2 file as well
 
   // Format 3 with a phase beyond refinement: refused at the byte, keyframe 1's phase (KEYF
@@ -474,14 +479,14 @@ TEST_CASE("keyframe phases: format 3 keeps them and refuses unknown ones, format
   REQUIRE(odd[phase_byte] == 1);
   odd[phase_byte] = 3;
   fix_crc(odd, keyf);
-  const Status s = engine::load_map_bytes(odd.data(), odd.size(), "odd.saemap", loaded);
+  const Status s = map_file::load_map_bytes(odd.data(), odd.size(), "odd.saemap", loaded);
   CHECK(s.message() == "odd.saemap: byte " + std::to_string(phase_byte) +
                            ": section KEYF: keyframe 1 (id 11) phase 3 is not 0 (none), 1 "
                            "(discovery) or 2 (refinement)");
   CHECK_FALSE(loaded.loaded());
   // The same byte in a format 2 file is read as none.
   put_u32(odd, 6, 2);
-  REQUIRE(engine::load_map_bytes(odd.data(), odd.size(), "odd.saemap", loaded));
+  REQUIRE(map_file::load_map_bytes(odd.data(), odd.size(), "odd.saemap", loaded));
   CHECK(loaded.keyframes()[1].phase == 0);
 }
 
@@ -489,7 +494,7 @@ TEST_CASE("every truncation of a saved map is refused") {
   SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_truncated");
   const std::string good = dir + "/good.saemap";
-  REQUIRE(engine::save_map(map.view(), good));
+  REQUIRE(map_file::save_map(map.view(), good));
   const std::vector<std::uint8_t> bytes = read_all(good);
   const std::vector<SectionSpan> spans = sections_of(bytes);
   LoadedMap loaded;
@@ -498,13 +503,13 @@ TEST_CASE("every truncation of a saved map is refused") {
   std::size_t refused = 0;
   for (std::size_t n = 0; n < bytes.size(); ++n) {
     write_all(cut, std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + n));
-    const Status s = engine::load_map(cut, loaded);
+    const Status s = map_file::load_map(cut, loaded);
     INFO("prefix of " << n << " bytes: " << s.message());
     CHECK_FALSE(s);
     CHECK_FALSE(loaded.loaded());
     // The file is read a window at a time, its bytes in memory all at once: one reader, the
     // same refusal.
-    CHECK(engine::load_map_bytes(bytes.data(), n, cut, loaded).message() == s.message());
+    CHECK(map_file::load_map_bytes(bytes.data(), n, cut, loaded).message() == s.message());
     CHECK(contains(s.message(), cut + ": byte "));
     if (n >= 6 && n < 14) CHECK(contains(s.message(), "truncated header"));
     // Cut inside a section: the message names that section (its header, once read, or its
@@ -516,20 +521,20 @@ TEST_CASE("every truncation of a saved map is refused") {
   CHECK(refused == bytes.size());
   // The complete file still loads (the loop above did not pass by never succeeding).
   write_all(cut, bytes);
-  CHECK(engine::load_map(cut, loaded));
+  CHECK(map_file::load_map(cut, loaded));
   // One byte more is refused too.
   std::vector<std::uint8_t> longer = bytes;
   longer.push_back(0);
   write_all(cut, longer);
   CHECK(contains(
-      engine::load_map(cut, loaded).message(),
+      map_file::load_map(cut, loaded).message(),
       "byte " + std::to_string(bytes.size()) + ": 1 trailing bytes after the last section"));
 }
 
 TEST_CASE("any flipped byte is detected; a payload flip names its section's CRC") {
   SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_flipped");
-  REQUIRE(engine::save_map(map.view(), dir + "/good.saemap"));
+  REQUIRE(map_file::save_map(map.view(), dir + "/good.saemap"));
   const std::vector<std::uint8_t> bytes = read_all(dir + "/good.saemap");
   const std::vector<SectionSpan> spans = sections_of(bytes);
   LoadedMap loaded;
@@ -539,11 +544,11 @@ TEST_CASE("any flipped byte is detected; a payload flip names its section's CRC"
   for (std::size_t i = 0; i < bytes.size(); ++i) {
     std::vector<std::uint8_t> data = bytes;
     data[i] ^= 0x5A;
-    const Status s = engine::load_map_bytes(data.data(), data.size(), "flipped.saemap", loaded);
+    const Status s = map_file::load_map_bytes(data.data(), data.size(), "flipped.saemap", loaded);
     INFO("byte " << i << ": " << s.message());
     CHECK_FALSE(s);
     write_all(flipped, data);
-    CHECK(engine::load_map(flipped, loaded).message() ==
+    CHECK(map_file::load_map(flipped, loaded).message() ==
           flipped + s.message().substr(std::string("flipped.saemap").size()));
     refused += s ? 0 : 1;
     for (const SectionSpan& sp : spans)
@@ -558,11 +563,11 @@ TEST_CASE("a map larger than the reserved capacities is refused naming the capac
   SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_capacity");
   const std::string path = dir + "/home.saemap";
-  REQUIRE(engine::save_map(map.view(), path));
+  REQUIRE(map_file::save_map(map.view(), path));
   const auto load_with = [&](const LoadedMapCapacities& capacities) {
     LoadedMap loaded;
     REQUIRE(loaded.reserve(capacities));
-    const Status s = engine::load_map(path, loaded);
+    const Status s = map_file::load_map(path, loaded);
     CHECK_FALSE(loaded.loaded());
     CHECK(loaded.keyframes().size() == 0);
     CHECK(loaded.graph().node_count() == 0);
@@ -597,18 +602,18 @@ TEST_CASE("a map larger than the reserved capacities is refused naming the capac
   // Exactly the map's sizes are enough.
   LoadedMap exact;
   REQUIRE(exact.reserve(small_capacities()));
-  CHECK(engine::load_map(path, exact));
+  CHECK(map_file::load_map(path, exact));
 }
 
 TEST_CASE("a loaded map reserves what the file holds, within the configured capacities") {
   SmallMap map;  // 3 keyframes, 3 graph nodes and 3 edges, 3 keyframes with features
   const std::string path = test::temporary_dir("saved_map_fitted") + "/home.saemap";
-  REQUIRE(engine::save_map(map.view(), path));
+  REQUIRE(map_file::save_map(map.view(), path));
   const std::vector<std::uint8_t> bytes = read_all(path);
   engine::EngineOptions options;
   const LoadedMapCapacities configured = engine::loaded_map_capacities(options);
   const LoadedMapCapacities fitted =
-      engine::loaded_map_capacities(options, bytes.data(), bytes.size());
+      map_file::fitted_capacities(configured, bytes.data(), bytes.size());
   CHECK(fitted.max_keyframes == 3);
   CHECK(fitted.graph.max_nodes == 3);
   CHECK(fitted.graph.max_edges == 3);
@@ -620,37 +625,39 @@ TEST_CASE("a loaded map reserves what the file holds, within the configured capa
   CHECK(LoadedMap::bytes_required(fitted) < LoadedMap::bytes_required(configured));
   LoadedMap loaded;
   REQUIRE(loaded.reserve(fitted));
-  CHECK(engine::load_map_bytes(bytes.data(), bytes.size(), "home.saemap", loaded));
+  CHECK(map_file::load_map_bytes(bytes.data(), bytes.size(), "home.saemap", loaded));
   // A count above the configuration keeps the configured capacity, so the load names it.
   options.keyframes.capacity = 2;
-  const LoadedMapCapacities small =
-      engine::loaded_map_capacities(options, bytes.data(), bytes.size());
+  const LoadedMapCapacities small = map_file::fitted_capacities(
+      engine::loaded_map_capacities(options), bytes.data(), bytes.size());
   CHECK(small.max_keyframes == 2);
   LoadedMap refused;
   REQUIRE(refused.reserve(small));
-  CHECK(
-      contains(engine::load_map_bytes(bytes.data(), bytes.size(), "home.saemap", refused).message(),
-               "3 keyframes exceed the capacity max_keyframes (2)"));
+  CHECK(contains(
+      map_file::load_map_bytes(bytes.data(), bytes.size(), "home.saemap", refused).message(),
+      "3 keyframes exceed the capacity max_keyframes (2)"));
   // Bytes that are not a saved map of this version: the configured capacities.
   std::vector<std::uint8_t> other = bytes;
   other[6] = 1;  // format version 1
-  const LoadedMapCapacities unfitted =
-      engine::loaded_map_capacities(engine::EngineOptions{}, other.data(), other.size());
+  const LoadedMapCapacities unfitted = map_file::fitted_capacities(
+      engine::loaded_map_capacities(engine::EngineOptions{}), other.data(), other.size());
   CHECK(unfitted.max_keyframes == configured.max_keyframes);
   CHECK(unfitted.features.capacity_keyframes == configured.features.capacity_keyframes);
   // From a path: the same capacities, and a path that is no saved-map file is refused by name.
   const std::string folder = test::temporary_dir("saved_map_fitted_folder");
   LoadedMapCapacities from_path;
-  REQUIRE(engine::loaded_map_capacities(engine::EngineOptions{}, path, from_path));
+  REQUIRE(map_file::fitted_capacities(engine::loaded_map_capacities(engine::EngineOptions{}), path,
+                                      from_path));
   CHECK(from_path.max_keyframes == 3);
   CHECK(from_path.graph.max_edges == 3);
   CHECK(from_path.features.capacity_keyframes == 3);
-  const Status folder_status =
-      engine::loaded_map_capacities(engine::EngineOptions{}, folder, from_path);
+  const Status folder_status = map_file::fitted_capacities(
+      engine::loaded_map_capacities(engine::EngineOptions{}), folder, from_path);
   CHECK(contains(folder_status.message(), folder + ": a folder, not a file"));
   const std::uint8_t text[] = "hello";
-  CHECK(engine::loaded_map_capacities(engine::EngineOptions{}, text, sizeof text).max_keyframes ==
-        configured.max_keyframes);
+  CHECK(map_file::fitted_capacities(engine::loaded_map_capacities(engine::EngineOptions{}), text,
+                                    sizeof text)
+            .max_keyframes == configured.max_keyframes);
 }
 
 TEST_CASE("non-finite cells and poses are refused on save and on load") {
@@ -661,18 +668,18 @@ TEST_CASE("non-finite cells and poses are refused on save and on load") {
   {
     SmallMap map;
     map.grid.set_log_odds({3, 2}, nan);
-    const Status s = engine::save_map(map.view(), path);
+    const Status s = map_file::save_map(map.view(), path);
     CHECK(s.message() == path + ": not saved: occupancy grid cell (3, 2) log odds is not finite");
     CHECK_FALSE(std::ifstream(path).good());
   }
   {
     SmallMap map;
     map.keyframes[1].pose.y = inf;
-    CHECK(contains(engine::save_map(map.view(), path).message(),
+    CHECK(contains(map_file::save_map(map.view(), path).message(),
                    "keyframe 1 (id 11) pose is not finite"));
     SmallMap other;
     other.graph.set_pose(0, {std::nan(""), 0.0, 0.0});
-    CHECK(contains(engine::save_map(other.view(), path).message(),
+    CHECK(contains(map_file::save_map(other.view(), path).message(),
                    "pose graph node 0 pose is not finite"));
     // A valid point behind the camera could not be loaded: refused on save already.
     algos::FeatureStore behind;
@@ -683,20 +690,21 @@ TEST_CASE("non-finite cells and poses are refused on save and on load") {
     REQUIRE(f.add(keypoint(3.0f, 4.0f, 0.5f, 0, 0.0f), algos::Descriptor{}));
     f.point(1) = {-1.0f, 0.0f, 0.0f, 2.0f, true};
     REQUIRE(behind.add(5, f) == algos::StoreResult::stored);
-    CHECK(engine::save_map({&other.grid, &other.keyframes, nullptr, &behind}, path).message() ==
+    CHECK(map_file::save_map({&other.grid, &other.keyframes, nullptr, &behind}, path).message() ==
           path + ": not saved: feature store slot 0, feature 1: non-finite or invalid values");
-    CHECK(contains(engine::save_map({nullptr, &other.keyframes, nullptr, nullptr}, path).message(),
-                   "no occupancy grid"));
+    CHECK(
+        contains(map_file::save_map({nullptr, &other.keyframes, nullptr, nullptr}, path).message(),
+                 "no occupancy grid"));
   }
   SmallMap map;
-  REQUIRE(engine::save_map(map.view(), path));
+  REQUIRE(map_file::save_map(map.view(), path));
   const std::vector<std::uint8_t> bytes = read_all(path);
   const std::vector<SectionSpan> spans = sections_of(bytes);
   LoadedMap loaded;
   REQUIRE(loaded.reserve(small_capacities()));
   const auto load_edited = [&](std::vector<std::uint8_t>& data, const std::string& tag) {
     fix_crc(data, section(sections_of(data), tag));
-    return engine::load_map_bytes(data.data(), data.size(), "edited.saemap", loaded).message();
+    return map_file::load_map_bytes(data.data(), data.size(), "edited.saemap", loaded).message();
   };
   // Cell (3, 2) = index 17, after the 96-byte grid header.
   const SectionSpan& grid = section(spans, "GRID");
@@ -758,19 +766,19 @@ TEST_CASE("non-finite cells and poses are refused on save and on load") {
             ": section FEAT: keyframe 0, feature 0: non-finite or invalid values");
   CHECK_FALSE(loaded.loaded());
   // And the unedited bytes still load into the same storage.
-  CHECK(engine::load_map_bytes(bytes.data(), bytes.size(), "good", loaded));
+  CHECK(map_file::load_map_bytes(bytes.data(), bytes.size(), "good", loaded));
 }
 
 TEST_CASE("section table: unknown sections are skipped, missing or repeated ones refused") {
   SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_sections");
-  REQUIRE(engine::save_map(map.view(), dir + "/good.saemap"));
+  REQUIRE(map_file::save_map(map.view(), dir + "/good.saemap"));
   const std::vector<std::uint8_t> bytes = read_all(dir + "/good.saemap");
   const std::vector<SectionSpan> spans = sections_of(bytes);
   LoadedMap loaded;
   REQUIRE(loaded.reserve(small_capacities()));
   const auto load = [&](const std::vector<std::uint8_t>& data) {
-    return engine::load_map_bytes(data.data(), data.size(), "t.saemap", loaded);
+    return map_file::load_map_bytes(data.data(), data.size(), "t.saemap", loaded);
   };
 
   // A later writer's extra section "NOTE" (5 payload bytes) between GRPH and FEAT.
@@ -814,7 +822,7 @@ TEST_CASE("section table: unknown sections are skipped, missing or repeated ones
 TEST_CASE("random payload corruption behind a matching CRC is refused or loaded, never a crash") {
   SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_random");
-  REQUIRE(engine::save_map(map.view(), dir + "/good.saemap"));
+  REQUIRE(map_file::save_map(map.view(), dir + "/good.saemap"));
   const std::vector<std::uint8_t> bytes = read_all(dir + "/good.saemap");
   const std::vector<SectionSpan> spans = sections_of(bytes);
   LoadedMap loaded;
@@ -828,7 +836,7 @@ TEST_CASE("random payload corruption behind a matching CRC is refused or loaded,
     for (std::uint64_t e = 0; e < edits; ++e)
       data[s.payload + random.below(s.length)] = static_cast<std::uint8_t>(random.below(256));
     fix_crc(data, s);
-    const Status st = engine::load_map_bytes(data.data(), data.size(), "r.saemap", loaded);
+    const Status st = map_file::load_map_bytes(data.data(), data.size(), "r.saemap", loaded);
     INFO("trial " << trial << ": " << st.message());
     CHECK(loaded.loaded() == st.is_ok());
     if (!st) {

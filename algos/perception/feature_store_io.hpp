@@ -2,7 +2,7 @@
 // Saving and loading a FeatureStore (the visual part of a saved map), so that a later run can
 // relocalise against it. Binary, little-endian, versioned:
 //   "SAEFEAT1" | u32 version (2) | u32 max_features | u64 keyframes | keyframe records.
-// A keyframe record (shared with the saved-map file, engine/saved_map.hpp):
+// A keyframe record (shared with the saved-map file, algos/map_file/map_format.hpp):
 //   u32 id | u32 features | per feature: 32 descriptor bytes | f32 x, y, z, disparity | u8 valid.
 // Version 1 also held each feature's keypoint (f32 u, v, response, angle | i16 octave); the store
 // no longer keeps keypoints (nothing that reads a stored keyframe uses them), so version 2 has

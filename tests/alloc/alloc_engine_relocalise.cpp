@@ -4,7 +4,10 @@
 // loads it and is counted over 1500 ticks after warm-up.
 #include <catch2/catch.hpp>
 
+#include "algos/map_file/loaded_map.hpp"
+#include "algos/map_file/saved_map.hpp"
 #include "engine/allocation_counter.hpp"
+#include "engine/loaded_map_capacities.hpp"
 #include "tests/engine_fixture.hpp"
 #include "tests/support.hpp"
 
@@ -22,16 +25,16 @@ TEST_CASE("zero heap allocations per tick while relocalising in a saved map with
       robot.engine->tick();
       robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
     }
-    engine::SavedMapView view;
+    algos::map_file::SavedMapView view;
     view.grid = &robot.engine->map();
     view.keyframes = &robot.engine->keyframes();
     view.graph = &robot.engine->slam().graph();
     view.features = &robot.engine->visual().store();
-    REQUIRE(engine::save_map(view, path));
+    REQUIRE(algos::map_file::save_map(view, path));
   }
-  engine::LoadedMap map;
+  algos::map_file::LoadedMap map;
   REQUIRE(map.reserve(engine::loaded_map_capacities(options)));
-  REQUIRE(engine::load_map(path, map));
+  REQUIRE(algos::map_file::load_map(path, map));
 
   options.relocalisation.guided_search = true;
   options.relocalisation.correct_pose = true;

@@ -9,8 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "algos/map_file/loaded_map.hpp"
+#include "algos/map_file/saved_map.hpp"
 #include "engine/allocation_counter.hpp"
-#include "engine/saved_map.hpp"
+#include "engine/loaded_map_capacities.hpp"
 #include "hal/core/input_file.hpp"
 #include "tests/support.hpp"
 
@@ -76,27 +78,28 @@ TEST_CASE("a saved map loads from its path through a window, not a copy of the f
   std::uint64_t file_bytes = 0;
   {
     const FeatureHeavyMap map;
-    REQUIRE(engine::save_map({&map.grid, &map.keyframes, &map.graph, &map.features}, path));
+    REQUIRE(
+        algos::map_file::save_map({&map.grid, &map.keyframes, &map.graph, &map.features}, path));
   }
-  REQUIRE(check_input_file(path, engine::kMaxSavedMapBytes, &file_bytes));
+  REQUIRE(check_input_file(path, algos::map_file::kMaxSavedMapBytes, &file_bytes));
   const std::uint64_t record_bytes = 8 + kFeatures * (algos::kDescriptorBytes + 17);
   const std::uint64_t grid_section_bytes = 96 + kGridCells * 4;
-  // The layout of engine/saved_map.hpp: the features are nearly all of the file.
+  // The layout of algos/map_file/map_format.hpp: the features are nearly all of the file.
   REQUIRE(file_bytes > kKeyframes * record_bytes);
 
-  engine::LoadedMapCapacities capacities;
+  algos::map_file::LoadedMapCapacities capacities;
   capacities.max_grid_cells = kGridCells;
   capacities.max_keyframes = kKeyframes;
   capacities.graph = {kKeyframes, kKeyframes};
   capacities.features = {kKeyframes, kFeatures};
-  engine::LoadedMap loaded;
+  algos::map_file::LoadedMap loaded;
   REQUIRE(loaded.reserve(capacities));
 
   std::uint64_t streamed_bytes = 0;
   Status streamed;
   {
     const engine::AllocationScope scope;
-    streamed = engine::load_map(path, loaded);
+    streamed = algos::map_file::load_map(path, loaded);
     streamed_bytes = scope.bytes();
   }
   REQUIRE(streamed);
@@ -116,8 +119,8 @@ TEST_CASE("a saved map loads from its path through a window, not a copy of the f
   {
     const engine::AllocationScope scope;
     std::vector<std::uint8_t> bytes;
-    REQUIRE(read_input_file(path, engine::kMaxSavedMapBytes, bytes));
-    REQUIRE(engine::load_map_bytes(bytes.data(), bytes.size(), path, loaded));
+    REQUIRE(read_input_file(path, algos::map_file::kMaxSavedMapBytes, bytes));
+    REQUIRE(algos::map_file::load_map_bytes(bytes.data(), bytes.size(), path, loaded));
     copied_bytes = scope.bytes();
   }
   CHECK(copied_bytes >= file_bytes);
@@ -127,17 +130,18 @@ TEST_CASE("a saved map loads from its path through a window, not a copy of the f
   engine::EngineOptions options;
   options.keyframes.capacity = 4 * kKeyframes;
   options.visual.store_capacity_keyframes = 2 * kKeyframes;
-  engine::LoadedMapCapacities from_path;
+  algos::map_file::LoadedMapCapacities from_path;
   std::uint64_t capacity_bytes = 0;
   {
     const engine::AllocationScope scope;
-    REQUIRE(engine::loaded_map_capacities(options, path, from_path));
+    REQUIRE(algos::map_file::fitted_capacities(engine::loaded_map_capacities(options), path,
+                                               from_path));
     capacity_bytes = scope.bytes();
   }
   std::vector<std::uint8_t> bytes;
-  REQUIRE(read_input_file(path, engine::kMaxSavedMapBytes, bytes));
-  const engine::LoadedMapCapacities from_bytes =
-      engine::loaded_map_capacities(options, bytes.data(), bytes.size());
+  REQUIRE(read_input_file(path, algos::map_file::kMaxSavedMapBytes, bytes));
+  const algos::map_file::LoadedMapCapacities from_bytes = algos::map_file::fitted_capacities(
+      engine::loaded_map_capacities(options), bytes.data(), bytes.size());
   CHECK(from_path.max_keyframes == kKeyframes);
   CHECK(from_path.max_keyframes == from_bytes.max_keyframes);
   CHECK(from_path.graph.max_nodes == from_bytes.graph.max_nodes);

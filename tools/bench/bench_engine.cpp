@@ -15,9 +15,11 @@
 #include <string>
 #include <vector>
 
+#include "algos/map_file/loaded_map.hpp"
+#include "algos/map_file/saved_map.hpp"
 #include "engine/allocation_counter.hpp"
 #include "engine/engine.hpp"
-#include "engine/saved_map.hpp"
+#include "engine/loaded_map_capacities.hpp"
 #include "fsm/missions/fe_mission.hpp"
 #include "fsm/missions/route_mission.hpp"
 #include "fsm/missions/sae_mission.hpp"
@@ -137,14 +139,16 @@ int run_mission(int argc, char** argv) {
     return 1;
   }
   engine::Engine engine(sim.hal(), *mission);
-  engine::LoadedMap saved_map;
+  algos::map_file::LoadedMap saved_map;
   if (!load_map_path.empty()) {
     // As sae-sim does: the map reserves what the file holds and is read from the file a piece at
     // a time, so the window it is read through is counted in the engine's memory.
-    engine::LoadedMapCapacities capacities;
-    if (s = engine::loaded_map_capacities(options, load_map_path, capacities); s)
+    algos::map_file::LoadedMapCapacities capacities;
+    if (s = algos::map_file::fitted_capacities(engine::loaded_map_capacities(options),
+                                               load_map_path, capacities);
+        s)
       s = saved_map.reserve(capacities);
-    if (s) s = engine::load_map(load_map_path, saved_map);
+    if (s) s = algos::map_file::load_map(load_map_path, saved_map);
     if (!s) {
       std::fprintf(stderr, "bench_engine: --load-map: %s\n", s.message().c_str());
       return 1;
@@ -203,7 +207,7 @@ int run_mission(int argc, char** argv) {
       engine.slam().graph().edge_count());
   const std::uint64_t engine_bytes = engine_heap_bytes + sizeof(engine::Engine) +
                                      sizeof(fsm::SaeMission) + sizeof(fsm::FeMission) +
-                                     sizeof(engine::LoadedMap);
+                                     sizeof(algos::map_file::LoadedMap);
   const std::uint64_t peak = bench::peak_memory_bytes();
   const auto mb = [](std::uint64_t bytes) { return static_cast<double>(bytes) / 1e6; };
   std::printf("engine reserved %.2f MB (%.2f MiB) of a %.2f MB (%.0f MiB) budget\n",
@@ -226,12 +230,12 @@ int run_mission(int argc, char** argv) {
       mb(peak), mb(resident_at_start), mb(simulator_bytes), peak > others ? mb(peak - others) : 0.0,
       peak > others ? static_cast<double>(peak - others) / 1048576.0 : 0.0);
   if (!save_map_path.empty()) {
-    engine::SavedMapView view;
+    algos::map_file::SavedMapView view;
     view.grid = &engine.map();
     view.keyframes = &engine.keyframes();
     view.graph = &engine.slam().graph();
     view.features = &engine.visual().store();
-    if (s = engine::save_map(view, save_map_path); !s) {
+    if (s = algos::map_file::save_map(view, save_map_path); !s) {
       std::fprintf(stderr, "bench_engine: --save-map: %s\n", s.message().c_str());
       return 1;
     }

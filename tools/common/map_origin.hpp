@@ -1,7 +1,7 @@
 #pragma once
-// Where a saved map comes from (the "ORIG" section of engine/saved_map.hpp), as sae-sim writes and
-// checks it: the world (its name, and a hash of its raster that decides), the build, and the
-// settings the map's content depends on (the map.* grid settings and the stored features per
+// Where a saved map comes from (the "ORIG" section of algos/map_file/map_format.hpp), as sae-sim
+// writes and checks it: the world (its name, and a hash of its raster that decides), the build, and
+// the settings the map's content depends on (the map.* grid settings and the stored features per
 // keyframe). A map from another world would relocalise against places that are not there; one
 // from another build or settings may hold what this build reads differently.
 #include <cstdint>

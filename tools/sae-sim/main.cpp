@@ -12,8 +12,11 @@
 #include <string>
 #include <vector>
 
+#include "algos/map_file/loaded_map.hpp"
+#include "algos/map_file/saved_map.hpp"
 #include "algos/slam/graph_io.hpp"
 #include "engine/engine.hpp"
+#include "engine/loaded_map_capacities.hpp"
 #include "platform/replay/recording_hal.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
@@ -76,7 +79,7 @@ struct Run {
   // --record: every HAL call goes through the recorder's ring (in the engine's memory budget).
   std::unique_ptr<replay::RecordingHal> recording;
   // The saved map lives as long as the engine (start-up: reserved and read before the run).
-  engine::LoadedMap saved_map;
+  algos::map_file::LoadedMap saved_map;
   std::unique_ptr<engine::Engine> engine;
   std::uint64_t engine_resident_bytes = 0;
 };
@@ -86,12 +89,13 @@ struct Run {
 Status load_saved_map(const Arguments& args, Run& run) {
   // The map reserves what the file holds (within the configured capacities) and is read from the
   // file a piece at a time: no copy of the file sits beside it (issue 13's --load-map peak).
-  engine::LoadedMapCapacities capacities;
-  Status s = engine::loaded_map_capacities(run.options, args.load_map, capacities);
+  algos::map_file::LoadedMapCapacities capacities;
+  Status s = algos::map_file::fitted_capacities(engine::loaded_map_capacities(run.options),
+                                                args.load_map, capacities);
   if (!s) return s;
   s = run.saved_map.reserve(capacities);
   if (!s) return s;
-  s = engine::load_map(args.load_map, run.saved_map);
+  s = algos::map_file::load_map(args.load_map, run.saved_map);
   if (s)
     s = tools::check_saved_map_origin(
         run.saved_map.origin(),
@@ -190,7 +194,7 @@ int run_and_write(const Arguments& args, Run& run) {
   engine::Engine& engine = *run.engine;
   sim::SimBackend& sim = run.sim;
   const engine::EngineOptions& options = run.options;
-  const engine::LoadedMap& saved_map = run.saved_map;
+  const algos::map_file::LoadedMap& saved_map = run.saved_map;
   const std::string& world_name = run.world_name;
   Strategy& strategy = *run.strategy;
   Status s;
@@ -424,13 +428,13 @@ int run_and_write(const Arguments& args, Run& run) {
   if (run.frame_recorder && !run.frame_recorder->status)
     return fail_output(run.frame_recorder->status.with_context("--save-frames"));
   if (!args.save_map.empty()) {
-    engine::SavedMapView view;
+    algos::map_file::SavedMapView view;
     view.grid = &engine.map();
     view.keyframes = &engine.keyframes();
     view.graph = &engine.slam().graph();
     view.features = &engine.visual().store();
-    s = engine::save_map(view, args.save_map,
-                         tools::saved_map_origin(sim.world(), world_name, options));
+    s = algos::map_file::save_map(view, args.save_map,
+                                  tools::saved_map_origin(sim.world(), world_name, options));
     if (!s) return fail_output(s.with_context("--save-map"));
   }
   return tools::kExitOk;

@@ -41,7 +41,7 @@ void NavigationObserver::after_tick(hal::TimeNs now_ns) {
 }
 
 void write_navigation_summary(
-    JsonWriter& json, const engine::Engine& engine, const engine::LoadedMap& saved_map,
+    JsonWriter& json, const engine::Engine& engine, const algos::map_file::LoadedMap& saved_map,
     const fsm::NavigateMission& mission, const NavigationObserver& observer,
     const std::vector<Pose2>& keyframe_truth, const std::vector<double>& keyframe_distance_m,
     double return_home_error_m, std::uint64_t collisions, double period_s) {
@@ -50,7 +50,7 @@ void write_navigation_summary(
   // By the phase of the saved keyframe matched (its id; a matched id the map's keyframes do not
   // hold would count as none, which a map written by save_map() never gives).
   std::map<std::uint32_t, std::uint8_t> saved_phase;
-  for (const engine::MapKeyframe& k : saved_map.keyframes()) saved_phase[k.id] = k.phase;
+  for (const algos::map_file::MapKeyframe& k : saved_map.keyframes()) saved_phase[k.id] = k.phase;
   std::uint64_t correct_by_phase[algos::kKeyframePhaseCount] = {};
   std::uint64_t wrong_by_phase[algos::kKeyframePhaseCount] = {};
   double previous_distance_m = -1.0;

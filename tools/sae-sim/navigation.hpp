@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "algos/map_file/loaded_map.hpp"
 #include "engine/engine.hpp"
-#include "engine/saved_map.hpp"
 #include "fsm/missions/navigate_mission.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "tools/common/run_files.hpp"
@@ -55,7 +55,7 @@ class NavigationObserver final : public engine::TickObserver {
 // `saved_map`: the map navigated in, whose keyframes' phases split the relocalisations
 // ("relocalisations_by_phase": by the phase the matched saved keyframe was taken in).
 void write_navigation_summary(
-    JsonWriter& json, const engine::Engine& engine, const engine::LoadedMap& saved_map,
+    JsonWriter& json, const engine::Engine& engine, const algos::map_file::LoadedMap& saved_map,
     const fsm::NavigateMission& mission, const NavigationObserver& observer,
     const std::vector<Pose2>& keyframe_truth, const std::vector<double>& keyframe_distance_m,
     double return_home_error_m, std::uint64_t collisions, double period_s);

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "algos/map_file/loaded_map.hpp"
 #include "engine/engine.hpp"
-#include "engine/saved_map.hpp"
 #include "fsm/missions/mission.hpp"
 #include "fsm/missions/mission_options.hpp"
 #include "fsm/missions/sae_mission.hpp"
@@ -42,7 +42,7 @@ struct RunContext {
   const engine::EngineOptions& options;
   Recorder& recorder;
   const ExplorableArea& area;  // the true explorable area
-  const engine::LoadedMap& saved_map;
+  const algos::map_file::LoadedMap& saved_map;
   double duration_s;
   replay::RecordingHal* recording;  // --record, else nullptr
 };
@@ -52,7 +52,7 @@ struct RunResult {
   const engine::Engine& engine;
   const sim::SimBackend& sim;
   const Recorder& recorder;
-  const engine::LoadedMap& saved_map;
+  const algos::map_file::LoadedMap& saved_map;
   double return_home_error_m;
   double control_period_s;
 };
