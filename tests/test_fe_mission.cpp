@@ -182,3 +182,33 @@ TEST_CASE("FE: a way home the motion planner cannot follow fails the mission aft
         "return home failed: the motion planner could not follow the path home");
   CHECK(rig.mission.statistics().home_attempts == 3);
 }
+
+TEST_CASE("FE: a goal plan that ends after discovery does not count as the way home") {
+  // Discovery can end while a goal plan still runs (the exploration time limit: a run's duration
+  // sets it); the home plan then takes a tick or more to make, and the goal plan may end
+  // meanwhile. That end is the goal's, not home's: FE goes on planning home and is done only when
+  // home is reached.
+  FeMissionOptions options;
+  options.max_exploration_s = 5.0;
+  FeRig rig(options);
+  rig.set_columns(160, kWidth - 1, true);
+  rig.tick();
+  rig.reach();  // the look-around
+  REQUIRE(rig.tick_until_plan(50));
+  REQUIRE(rig.state() == "exploring");
+  const std::uint32_t goal_plan = rig.port.last().plan_id;
+  for (int i = 0; i < 100 && rig.state() == "exploring"; ++i) rig.tick();
+  REQUIRE(rig.state() == "return_home");
+  CHECK(std::string(rig.mission.exploration_end()) == "exploration time limit");
+  REQUIRE(rig.port.last().plan_id == goal_plan);  // the home plan is not sent yet
+  rig.reach();                                    // the goal plan ends, reached
+  REQUIRE(rig.tick_until_plan(50));
+  CHECK(rig.state() == "return_home");
+  CHECK(rig.mission.state() == MissionState::running);
+  CHECK(rig.port.last().planner_id == kHomePlanner);
+  CHECK(distance(rig.port.last().path.back(), {0.0, 0.0}) < 0.05);
+  rig.reach();
+  rig.tick();
+  CHECK(rig.state() == "done");
+  CHECK(std::string(rig.mission.termination()) == "returned home");
+}

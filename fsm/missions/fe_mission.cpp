@@ -175,6 +175,9 @@ Reply FeMission::exploring(const Event& e) {
 
 Reply FeMission::return_home(const Event& e) {
   if (e.signal == kSignalEntry) {
+    // A goal plan may still run until the plan home preempts it (discovery's time limit ends it
+    // under way): its end is not the way home's.
+    active_plan_id_ = 0;
     home_plan_needed_ = true;
     home_planning_ = false;
     goal_loop_.enter(explorer_, now_s());
