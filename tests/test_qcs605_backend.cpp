@@ -1,10 +1,7 @@
 // The QCS605 board file, the clock, the real-time set-up and the backend as a whole (every device
 // faked: V4L2 nodes in the fake kernel, the IMU in a sysfs tree with a FIFO, the MCU on a pty).
-#include <fcntl.h>
 #include <poll.h>
-#include <stdlib.h>
 #include <sys/mman.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
@@ -14,6 +11,7 @@
 #include "platform/qcs605/board.hpp"
 #include "platform/qcs605/clock.hpp"
 #include "platform/qcs605/realtime.hpp"
+#include "tests/qcs605/board_devices.hpp"
 #include "tests/qcs605/fake_kernel.hpp"
 
 using namespace sae;
@@ -171,33 +169,15 @@ struct FakeBoard {
   test::TemporaryFolder folder;
   test::FakeKernel kernel{folder.path() + "/sys"};
   qcs605::BoardConfig board;
-  int master = -1;
+  test::PseudoTerminal mcu_line;
+  int master = mcu_line.master;
 
   FakeBoard() {
-    const std::string d = "sys/bus/iio/devices/iio:device0";
-    folder.write(d + "/name", "bmi160\n");
-    folder.write(d + "/buffer/enable", "0\n");
-    folder.write(d + "/buffer/length", "2\n");
-    folder.write(d + "/current_timestamp_clock", "realtime\n");
-    folder.write(d + "/in_anglvel_scale", "0.001\n");
-    folder.write(d + "/in_accel_scale", "0.01\n");
-    const char* names[] = {"anglvel_x", "anglvel_y", "anglvel_z", "accel_x",
-                           "accel_y",   "accel_z",   "timestamp"};
-    for (int i = 0; i < 7; ++i) {
-      const std::string e = d + "/scan_elements/in_" + names[i];
-      folder.write(e + "_en", "0\n");
-      folder.write(e + "_index", std::to_string(i) + "\n");
-      folder.write(e + "_type", i < 6 ? "le:s16/16>>0\n" : "le:s64/64>>0\n");
-    }
-    mkdir((folder.path() + "/dev").c_str(), 0755);
-    REQUIRE(mkfifo((folder.path() + "/dev/iio:device0").c_str(), 0600) == 0);
+    REQUIRE(test::write_six_axis_imu(folder, "bmi160", "0.001", "0.01"));
     kernel.add_v4l2("/fake/video2");
     kernel.add_v4l2("/fake/video4");
     kernel.add_v4l2("/fake/video5");
-    master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
-    REQUIRE(master >= 0);
-    REQUIRE(grantpt(master) == 0);
-    REQUIRE(unlockpt(master) == 0);
+    REQUIRE(mcu_line.is_open());
 
     board.name = "fake";
     board.sysfs_root = folder.path() + "/sys";
@@ -212,11 +192,9 @@ struct FakeBoard {
     board.stereo.info.frame_rate_hz = 10.0;
     board.imu.device_name = "bmi160";
     board.imu.dev_dir = folder.path() + "/dev";
-    board.base = {
-        ptsname(master), 115200, 0.0001, 0.0001, 0.3, 0.25, {0.5, 2.0, 1.0, 4.0, 0.23, 0.17}, {}};
+    board.base = {mcu_line.slave, 115200, 0.0001, 0.0001, 0.3, 0.25, test::test_base_limits(), {}};
     board.base_startup_timeout_s = 0.2;
   }
-  ~FakeBoard() { ::close(master); }
 };
 
 }  // namespace

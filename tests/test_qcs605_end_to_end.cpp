@@ -64,7 +64,7 @@ TEST_CASE("the engine explores on the QCS605 backend fed by the simulator") {
   CHECK(backend.imu().counters().dropped_overflow == 0);
   CHECK(backend.drive().counters().silences == 0);
   CHECK(simulated.imu_write_failures == 0);
-  CHECK(simulated.mcu_write_failures == 0);
+  CHECK(simulated.mcu_write_failures() == 0);
   CHECK(simulated.commands_executed > 0.9 * duration_s * 10.0);
 
   // The robot moved, and the engine knows where it is: the map frame is the true start pose.

@@ -11,6 +11,7 @@
 
 #include "platform/qcs605/iio_imu.hpp"
 #include "platform/qcs605/iio_scan.hpp"
+#include "tests/qcs605/board_devices.hpp"
 #include "tests/qcs605/fake_kernel.hpp"
 
 using namespace sae;
@@ -90,34 +91,28 @@ namespace {
 // 64-bit timestamp last. Another IIO device (a magnetometer) sits beside it.
 struct ImuTree {
   test::TemporaryFolder folder;
-  std::string device = "sys/bus/iio/devices/iio:device1";
-  std::string fifo;
+  test::FakeIioDevice imu{folder, "iio:device1"};
+  std::string device = imu.sysfs_dir();
+  std::string fifo = imu.fifo_path();
 
   ImuTree() {
-    folder.write("sys/bus/iio/devices/iio:device0/name", "ak8975\n");
-    folder.write(device + "/name", "bmi160\n");
-    folder.write(device + "/buffer/enable", "1\n");  // left enabled by an earlier run
-    folder.write(device + "/buffer/length", "2\n");
-    folder.write(device + "/current_timestamp_clock", "realtime\n");
-    folder.write(device + "/sampling_frequency", "100\n");
-    folder.write(device + "/in_anglvel_scale", "0.001000\n");
-    folder.write(device + "/in_accel_scale", "0.000598\n");
-    folder.write(device + "/in_anglvel_mount_matrix", "0, -1, 0; 1, 0, 0; 0, 0, 1\n");
+    test::FakeIioDevice(folder, "iio:device0").attribute("name", "ak8975");
+    imu.attribute("name", "bmi160");
+    imu.attribute("buffer/enable", "1");  // left enabled by an earlier run
+    imu.attribute("buffer/length", "2");
+    imu.attribute("current_timestamp_clock", "realtime");
+    imu.attribute("sampling_frequency", "100");
+    imu.attribute("in_anglvel_scale", "0.001000");
+    imu.attribute("in_accel_scale", "0.000598");
+    imu.attribute("in_anglvel_mount_matrix", "0, -1, 0; 1, 0, 0; 0, 0, 1");
     const char* axes[] = {"x", "y", "z"};
     for (int i = 0; i < 3; ++i) {
-      element(std::string("anglvel_") + axes[i], i, "be:s12/16>>4");
-      element(std::string("accel_") + axes[i], 3 + i, "le:s16/16>>0");
+      imu.element(std::string("anglvel_") + axes[i], i, "be:s12/16>>4", true);
+      imu.element(std::string("accel_") + axes[i], 3 + i, "le:s16/16>>0", true);
     }
-    element("temp", 6, "le:s16/16>>0");
-    element("timestamp", 7, "le:s64/64>>0");
-    mkdir((folder.path() + "/dev").c_str(), 0755);
-    fifo = folder.path() + "/dev/iio:device1";
-    REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
-  }
-  void element(const std::string& name, int index, const char* type) {
-    folder.write(device + "/scan_elements/in_" + name + "_en", "1\n");
-    folder.write(device + "/scan_elements/in_" + name + "_index", std::to_string(index) + "\n");
-    folder.write(device + "/scan_elements/in_" + name + "_type", std::string(type) + "\n");
+    imu.element("temp", 6, "le:s16/16>>0", true);
+    imu.element("timestamp", 7, "le:s64/64>>0", true);
+    REQUIRE(imu.make_fifo());
   }
   qcs605::IioImuOptions options() const {
     qcs605::IioImuOptions o;

@@ -22,6 +22,7 @@
 #include "hal/core/random.hpp"
 #include "platform/qcs605/base_drive.hpp"
 #include "platform/qcs605/mcu_protocol.hpp"
+#include "tests/qcs605/board_devices.hpp"
 #include "tests/qcs605/fake_kernel.hpp"
 
 using namespace sae;
@@ -34,24 +35,11 @@ constexpr hal::TimeNs kUs = 1'000;
 constexpr hal::TimeNs kWireNs = 1'562'500;  // 18 bytes x 10 bits at 115200 baud
 constexpr double kSkewBound = 500e-6;       // McuClockOptions::max_skew_ppm's default
 
-class ManualClock final : public hal::Clock {
- public:
-  hal::TimeNs now_ns() const override { return now; }
-  void sleep_until_ns(hal::TimeNs deadline_ns) override { now = std::max(now, deadline_ns); }
-  hal::TimeNs now = 0;
-};
+using test::ManualClock;
 
-struct PtyPair {
-  int master = -1;
-  std::string slave;
-  PtyPair() {
-    master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
-    REQUIRE(master >= 0);
-    REQUIRE(grantpt(master) == 0);
-    REQUIRE(unlockpt(master) == 0);
-    slave = ptsname(master);
-  }
-  ~PtyPair() { ::close(master); }
+// A pty whose master side the test's fake MCU writes.
+struct PtyPair : test::PseudoTerminal {
+  PtyPair() { REQUIRE(is_open()); }
 };
 
 // The host's driver on the slave side of a pty and the fake MCU's writes on the master side.
@@ -60,6 +48,7 @@ struct Link {
   test::FakeKernel kernel;
   ManualClock clock;
   qcs605::SerialBaseDrive drive{kernel, clock};
+  test::FakeMcu mcu{pty.master};
 
   Link() {
     qcs605::SerialBaseOptions o;
@@ -67,18 +56,11 @@ struct Link {
     o.baud = 115200;
     o.left_wheel_m_per_tick = o.right_wheel_m_per_tick = 0.001;
     o.silence_timeout_s = 60.0;  // the tests read at their own pace
-    o.limits.max_linear_m_s = 0.5;
-    o.limits.max_angular_rad_s = 2.0;
-    o.limits.max_linear_accel_m_s2 = 1.0;
-    o.limits.max_angular_accel_rad_s2 = 4.0;
-    o.limits.wheel_base_m = 0.23;
-    o.limits.footprint_radius_m = 0.17;
+    o.limits = test::test_base_limits();
     REQUIRE(drive.open(o));
   }
   void send(std::uint32_t mcu_time_us, std::int32_t ticks) {
-    std::uint8_t frame[mcu::kMaxFrameBytes];
-    const std::size_t n = mcu::encode_odometry({mcu_time_us, ticks, ticks}, frame);
-    REQUIRE(::write(pty.master, frame, n) == static_cast<ssize_t>(n));
+    REQUIRE(mcu.send_odometry(mcu_time_us, ticks, ticks));
   }
   // Reads at host time `now_ns`; the odometry the HAL returns, if new.
   bool read(hal::TimeNs now_ns, hal::WheelOdometry& odometry) {

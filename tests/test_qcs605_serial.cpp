@@ -12,6 +12,7 @@
 
 #include "platform/qcs605/base_drive.hpp"
 #include "platform/qcs605/mcu_protocol.hpp"
+#include "tests/qcs605/board_devices.hpp"
 #include "tests/qcs605/fake_kernel.hpp"
 
 using namespace sae;
@@ -86,83 +87,14 @@ TEST_CASE("the parser resynchronises after garbage, false sync bytes and a corru
 
 namespace {
 
-class ManualClock final : public hal::Clock {
- public:
-  hal::TimeNs now_ns() const override { return now; }
-  void sleep_until_ns(hal::TimeNs deadline_ns) override { now = std::max(now, deadline_ns); }
-  hal::TimeNs now = 1'000'000'000;
-};
+using test::FakeMcu;
+using test::ManualClock;
 
 constexpr hal::TimeNs kMs = 1'000'000;
 
-// The MCU side, as platform/qcs605/README.md describes it: executes the newest command (higher
-// sequence, modulo 2^16) until its time to live runs out, then stops the wheels.
-class FakeMcu {
- public:
-  explicit FakeMcu(int master) : master_(master) {}
-  void receive(hal::TimeNs now) {
-    std::uint8_t chunk[256];
-    for (;;) {
-      const ssize_t got = ::read(master_, chunk, sizeof chunk);
-      if (got <= 0) break;
-      std::size_t offset = 0;
-      while (offset < static_cast<std::size_t>(got)) {
-        offset += parser_.feed(chunk + offset, static_cast<std::size_t>(got) - offset);
-        mcu::FrameParser::Frame f;
-        while (parser_.next(f)) {
-          mcu::VelocityCommandMessage m;
-          if (f.type != mcu::kVelocityCommand || !mcu::decode_velocity(f.payload, f.length, m))
-            continue;
-          if (have_command_ && static_cast<std::int16_t>(m.sequence - command_.sequence) <= 0)
-            continue;  // older or repeated
-          command_ = m;
-          have_command_ = true;
-          received_at_ = now;
-          commands.push_back(m);
-        }
-      }
-    }
-  }
-  // The wheel speed the MCU drives at time `now`.
-  std::int16_t linear_mm_s(hal::TimeNs now) const {
-    if (!have_command_ || now - received_at_ > command_.time_to_live_ms * kMs) return 0;
-    return command_.linear_mm_s;
-  }
-  bool watchdog_stopped(hal::TimeNs now) const {
-    return have_command_ && now - received_at_ > command_.time_to_live_ms * kMs;
-  }
-  void send(const std::uint8_t* bytes, std::size_t n) {
-    REQUIRE(::write(master_, bytes, n) == static_cast<ssize_t>(n));
-  }
-  void send_odometry(std::int32_t left, std::int32_t right) {
-    std::uint8_t frame[mcu::kMaxFrameBytes];
-    send(frame, mcu::encode_odometry({0, left, right}, frame));
-  }
-  void send_status(std::uint8_t flags) {
-    std::uint8_t frame[mcu::kMaxFrameBytes];
-    send(frame, mcu::encode_status({0, flags, 0, command_.sequence}, frame));
-  }
-  std::vector<mcu::VelocityCommandMessage> commands;
-
- private:
-  int master_;
-  mcu::FrameParser parser_;
-  mcu::VelocityCommandMessage command_;
-  bool have_command_ = false;
-  hal::TimeNs received_at_ = 0;
-};
-
-struct PtyPair {
-  int master = -1;
-  std::string slave;
-  PtyPair() {
-    master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
-    REQUIRE(master >= 0);
-    REQUIRE(grantpt(master) == 0);
-    REQUIRE(unlockpt(master) == 0);
-    slave = ptsname(master);
-  }
-  ~PtyPair() { ::close(master); }
+// A pty whose master side the test's fake MCU holds.
+struct PtyPair : test::PseudoTerminal {
+  PtyPair() { REQUIRE(is_open()); }
 };
 
 qcs605::SerialBaseOptions base_options(const std::string& device) {
@@ -173,22 +105,29 @@ qcs605::SerialBaseOptions base_options(const std::string& device) {
   o.right_wheel_m_per_tick = 0.0002;
   o.command_time_to_live_s = 0.3;
   o.silence_timeout_s = 0.25;
-  o.limits.max_linear_m_s = 0.5;
-  o.limits.max_angular_rad_s = 2.0;
-  o.limits.max_linear_accel_m_s2 = 1.0;
-  o.limits.max_angular_accel_rad_s2 = 4.0;
-  o.limits.wheel_base_m = 0.23;
-  o.limits.footprint_radius_m = 0.17;
+  o.limits = test::test_base_limits();
   return o;
 }
 
-}  // namespace
-
-TEST_CASE("commands reach the MCU clamped, numbered, with their time to live; exit sends zero") {
+// The host's driver on the slave side of a pty, the fake MCU on the master side.
+struct Line {
   PtyPair pty;
   test::FakeKernel kernel;
-  ManualClock clock;
-  FakeMcu mcu_side(pty.master);
+  ManualClock clock{1'000'000'000};
+  FakeMcu mcu_side{pty.master};
+};
+
+// The same with the driver open on the line.
+struct OpenLine : Line {
+  qcs605::SerialBaseDrive drive{kernel, clock};
+  OpenLine() { REQUIRE(drive.open(base_options(pty.slave))); }
+};
+
+}  // namespace
+
+TEST_CASE_METHOD(Line,
+                 "commands reach the MCU clamped, numbered, with their time to live; exit sends "
+                 "zero") {
   {
     qcs605::SerialBaseDrive drive(kernel, clock);
     REQUIRE(drive.open(base_options(pty.slave)));
@@ -196,56 +135,46 @@ TEST_CASE("commands reach the MCU clamped, numbered, with their time to live; ex
     drive.command({3.0, 9.0});           // beyond the limits: 0.5 m/s, 2 rad/s
     drive.command({std::nan(""), 1.0});  // not finite: linear 0
     mcu_side.receive(clock.now);
-    REQUIRE(mcu_side.commands.size() == 3);
-    CHECK(mcu_side.commands[0].sequence == 1);
-    CHECK(mcu_side.commands[0].linear_mm_s == 250);
-    CHECK(mcu_side.commands[0].angular_mrad_s == -500);
-    CHECK(mcu_side.commands[0].time_to_live_ms == 300);
-    CHECK(mcu_side.commands[1].sequence == 2);
-    CHECK(mcu_side.commands[1].linear_mm_s == 500);
-    CHECK(mcu_side.commands[1].angular_mrad_s == 2000);
-    CHECK(mcu_side.commands[2].linear_mm_s == 0);
-    CHECK(mcu_side.commands[2].angular_mrad_s == 1000);
+    REQUIRE(mcu_side.executed_commands.size() == 3);
+    CHECK(mcu_side.executed_commands[0].sequence == 1);
+    CHECK(mcu_side.executed_commands[0].linear_mm_s == 250);
+    CHECK(mcu_side.executed_commands[0].angular_mrad_s == -500);
+    CHECK(mcu_side.executed_commands[0].time_to_live_ms == 300);
+    CHECK(mcu_side.executed_commands[1].sequence == 2);
+    CHECK(mcu_side.executed_commands[1].linear_mm_s == 500);
+    CHECK(mcu_side.executed_commands[1].angular_mrad_s == 2000);
+    CHECK(mcu_side.executed_commands[2].linear_mm_s == 0);
+    CHECK(mcu_side.executed_commands[2].angular_mrad_s == 1000);
   }
   // The drive's destructor stopped the base: a zero command that stops at once.
   mcu_side.receive(clock.now);
-  REQUIRE(mcu_side.commands.size() == 4);
-  CHECK(mcu_side.commands[3].sequence == 4);
-  CHECK(mcu_side.commands[3].linear_mm_s == 0);
-  CHECK(mcu_side.commands[3].angular_mrad_s == 0);
-  CHECK(mcu_side.commands[3].time_to_live_ms == 0);
+  REQUIRE(mcu_side.executed_commands.size() == 4);
+  CHECK(mcu_side.executed_commands[3].sequence == 4);
+  CHECK(mcu_side.executed_commands[3].linear_mm_s == 0);
+  CHECK(mcu_side.executed_commands[3].angular_mrad_s == 0);
+  CHECK(mcu_side.executed_commands[3].time_to_live_ms == 0);
 }
 
-TEST_CASE("a host that stops commanding lets the MCU's time to live stop the wheels") {
-  PtyPair pty;
-  test::FakeKernel kernel;
-  ManualClock clock;
-  FakeMcu mcu_side(pty.master);
-  qcs605::SerialBaseDrive drive(kernel, clock);
-  REQUIRE(drive.open(base_options(pty.slave)));
+TEST_CASE_METHOD(OpenLine,
+                 "a host that stops commanding lets the MCU's time to live stop the wheels") {
   drive.command({0.3, 0.0});
   mcu_side.receive(clock.now);
   const hal::TimeNs sent = clock.now;
   CHECK(mcu_side.linear_mm_s(sent + 299 * kMs) == 300);
   CHECK(mcu_side.linear_mm_s(sent + 301 * kMs) == 0);
   // The MCU reports the stop; the host counts it.
-  mcu_side.send_status(mcu::kWatchdogStopped);
+  REQUIRE(mcu_side.send_status(mcu::kWatchdogStopped));
   drive.poll();
   CHECK(drive.counters().watchdog_stops == 1);
 }
 
-TEST_CASE("odometry in split reads and among garbage and CRC errors becomes wheel metres") {
-  PtyPair pty;
-  test::FakeKernel kernel;
-  ManualClock clock;
-  FakeMcu mcu_side(pty.master);
-  qcs605::SerialBaseDrive drive(kernel, clock);
-  REQUIRE(drive.open(base_options(pty.slave)));
+TEST_CASE_METHOD(OpenLine,
+                 "odometry in split reads and among garbage and CRC errors becomes wheel metres") {
   hal::WheelOdometry odometry;
   // Nothing heard yet: the link is not proven, so odometry is a fault.
   CHECK(drive.read_odometry(odometry) == hal::ReadResult::fault);
 
-  mcu_side.send_odometry(0x7FFFFFF0, -100);  // the first counts are the origin
+  REQUIRE(mcu_side.send_odometry(0, 0x7FFFFFF0, -100));  // the first counts are the origin
   CHECK(drive.read_odometry(odometry) == hal::ReadResult::new_data);
   CHECK(odometry.left_wheel_m == 0.0);
   CHECK(odometry.right_wheel_m == 0.0);
@@ -264,7 +193,7 @@ TEST_CASE("odometry in split reads and among garbage and CRC errors becomes whee
   stream.insert(stream.end(), frame, frame + n);
   int new_data = 0;
   for (const std::uint8_t byte : stream) {
-    mcu_side.send(&byte, 1);
+    REQUIRE(mcu_side.send(&byte, 1));
     clock.now += kMs;
     const hal::ReadResult r = drive.read_odometry(odometry);
     REQUIRE(r != hal::ReadResult::fault);
@@ -283,18 +212,13 @@ TEST_CASE("odometry in split reads and among garbage and CRC errors becomes whee
   CHECK(drive.counters().odometry_messages == 2);
 }
 
-TEST_CASE("bumper from the status message, and a silent MCU is a fault until heard again") {
-  PtyPair pty;
-  test::FakeKernel kernel;
-  ManualClock clock;
-  FakeMcu mcu_side(pty.master);
-  qcs605::SerialBaseDrive drive(kernel, clock);
-  REQUIRE(drive.open(base_options(pty.slave)));
+TEST_CASE_METHOD(OpenLine,
+                 "bumper from the status message, and a silent MCU is a fault until heard again") {
   hal::WheelOdometry odometry;
-  mcu_side.send_status(mcu::kBumperPressed);
+  REQUIRE(mcu_side.send_status(mcu::kBumperPressed));
   CHECK(drive.read_odometry(odometry) == hal::ReadResult::no_new_data);
   CHECK(drive.bumper().pressed);
-  mcu_side.send_status(0);
+  REQUIRE(mcu_side.send_status(0));
   drive.poll();
   CHECK_FALSE(drive.bumper().pressed);
 
@@ -304,16 +228,16 @@ TEST_CASE("bumper from the status message, and a silent MCU is a fault until hea
   CHECK(drive.read_odometry(odometry) == hal::ReadResult::fault);
   CHECK(drive.read_odometry(odometry) == hal::ReadResult::fault);
   CHECK(drive.counters().silences == 1);
-  mcu_side.send_status(0);
+  REQUIRE(mcu_side.send_status(0));
   CHECK(drive.read_odometry(odometry) == hal::ReadResult::no_new_data);
   // A motor fault reported by the MCU is a fault of the odometry too.
-  mcu_side.send_status(mcu::kMotorFault);
+  REQUIRE(mcu_side.send_status(mcu::kMotorFault));
   CHECK(drive.read_odometry(odometry) == hal::ReadResult::fault);
 }
 
 TEST_CASE("a serial device that is missing or not a tty is refused by name") {
   test::FakeKernel kernel;
-  ManualClock clock;
+  ManualClock clock(1'000'000'000);
   qcs605::SerialBaseDrive drive(kernel, clock);
   Status s = drive.open(base_options("/nonexistent/ttyHS1"));
   REQUIRE_FALSE(s);

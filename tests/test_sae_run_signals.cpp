@@ -9,7 +9,6 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <stdlib.h>
-#include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -21,6 +20,7 @@
 #include <vector>
 
 #include "platform/qcs605/mcu_protocol.hpp"
+#include "tests/qcs605/board_devices.hpp"
 #include "tests/qcs605/fake_kernel.hpp"
 #include "tests/support.hpp"
 
@@ -38,32 +38,12 @@ std::int64_t monotonic_ns() {
 // The devices of the board: the IIO tree and FIFO, the pty, and the board file naming them.
 struct FakeBoard {
   test::TemporaryFolder folder;
-  int master = -1;
-  std::string fifo;
+  test::PseudoTerminal mcu_line;
+  std::string fifo = test::FakeIioDevice(folder, "iio:device0").fifo_path();
   FakeBoard() {
-    const std::string d = "sys/bus/iio/devices/iio:device0";
-    folder.write(d + "/name", "bmi160\n");
-    folder.write(d + "/buffer/enable", "0\n");
-    folder.write(d + "/buffer/length", "2\n");
-    folder.write(d + "/current_timestamp_clock", "realtime\n");
-    folder.write(d + "/in_anglvel_scale", "0.0001\n");
-    folder.write(d + "/in_accel_scale", "0.001\n");
-    const char* names[] = {"anglvel_x", "anglvel_y", "anglvel_z", "accel_x",
-                           "accel_y",   "accel_z",   "timestamp"};
-    for (int i = 0; i < 7; ++i) {
-      const std::string e = d + "/scan_elements/in_" + names[i];
-      folder.write(e + "_en", "0\n");
-      folder.write(e + "_index", std::to_string(i) + "\n");
-      folder.write(e + "_type", i < 6 ? "le:s16/16>>0\n" : "le:s64/64>>0\n");
-    }
-    ::mkdir((folder.path() + "/dev").c_str(), 0755);
-    fifo = folder.path() + "/dev/iio:device0";
-    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
-    master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
-    REQUIRE(master >= 0);
-    REQUIRE(grantpt(master) == 0);
-    REQUIRE(unlockpt(master) == 0);
-    const std::string slave = ptsname(master);
+    REQUIRE(test::write_six_axis_imu(folder, "bmi160", "0.0001", "0.001"));
+    REQUIRE(mcu_line.is_open());
+    const std::string& slave = mcu_line.slave;
     folder.write("test.board",
                  "board.name = signal-test\n"
                  "realtime.policy = off\n"
@@ -109,13 +89,12 @@ struct FakeBoard {
                      "base.wheel_base_m = 0.23\n"
                      "base.footprint_radius_m = 0.17\n");
   }
-  ~FakeBoard() { ::close(master); }
 };
 
 // The motor MCU and the IMU, from the test's side.
 class Devices {
  public:
-  explicit Devices(FakeBoard& board) : board_(board) {}
+  explicit Devices(FakeBoard& board) : mcu(board.mcu_line.master), board_(board) {}
   ~Devices() {
     if (imu_writer_ >= 0) ::close(imu_writer_);
   }
@@ -123,68 +102,29 @@ class Devices {
   // every command the host sent so far decoded.
   void step() {
     const std::int64_t now = monotonic_ns();
-    std::uint8_t frame[mcu::kMaxFrameBytes];
     const auto mcu_us = static_cast<std::uint32_t>(now / 1000);
-    send(frame, mcu::encode_odometry({mcu_us, 1000, 1000}, frame));
-    send(frame, mcu::encode_status({mcu_us / 1000, 0, 0, last_sequence_}, frame));
+    mcu.send_odometry(mcu_us, 1000, 1000);
+    mcu.send_status(mcu_us / 1000, 0, mcu.received.empty() ? 0 : mcu.received.back().sequence);
     if (imu_writer_ < 0) imu_writer_ = ::open(board_.fifo.c_str(), O_WRONLY | O_NONBLOCK);
     if (imu_writer_ >= 0) {
-      std::uint8_t scans[4 * 24] = {};
-      for (int k = 0; k < 4; ++k) {
-        std::uint8_t* scan = scans + 24 * k;
-        const std::int16_t accel_z = 9810;  // 9.81 m/s2 at 0.001 per count
-        scan[10] = static_cast<std::uint8_t>(accel_z & 0xFF);
-        scan[11] = static_cast<std::uint8_t>(accel_z >> 8);
-        const auto stamp = static_cast<std::uint64_t>(now - (3 - k) * 5'000'000);
-        for (int b = 0; b < 8; ++b) scan[16 + b] = static_cast<std::uint8_t>(stamp >> (8 * b));
-      }
+      std::uint8_t scans[4 * test::kSixAxisScanBytes];
+      const std::int16_t still[6] = {0, 0, 0, 0, 0, 9810};  // 9.81 m/s2 at 0.001 per count
+      for (int k = 0; k < 4; ++k)
+        test::encode_six_axis_scan(still, now - (3 - k) * 5'000'000,
+                                   scans + test::kSixAxisScanBytes * k);
       if (::write(imu_writer_, scans, sizeof scans) < 0) ++imu_write_failures;
     }
     receive();
   }
-  void receive() {
-    std::uint8_t chunk[256];
-    for (;;) {
-      const ssize_t got = ::read(board_.master, chunk, sizeof chunk);
-      if (got <= 0) break;  // nothing more, or the host closed its side (EIO)
-      std::size_t offset = 0;
-      while (offset < static_cast<std::size_t>(got)) {
-        offset += parser_.feed(chunk + offset, static_cast<std::size_t>(got) - offset);
-        mcu::FrameParser::Frame f;
-        while (parser_.next(f)) {  // only frames whose CRC-16 matched
-          mcu::VelocityCommandMessage m;
-          if (f.type != mcu::kVelocityCommand || !mcu::decode_velocity(f.payload, f.length, m))
-            continue;
-          commands.push_back(m);
-          last_sequence_ = m.sequence;
-        }
-      }
-    }
-  }
-  std::vector<mcu::VelocityCommandMessage> commands;
+  // Every command the host wrote so far, into mcu.received (only frames whose CRC-16 matched).
+  void receive() { mcu.receive(monotonic_ns()); }
+  test::FakeMcu mcu;
   int imu_write_failures = 0;
 
  private:
-  void send(const std::uint8_t* bytes, std::size_t n) {
-    if (::write(board_.master, bytes, n) != static_cast<ssize_t>(n)) ++mcu_write_failures_;
-  }
   FakeBoard& board_;
   int imu_writer_ = -1;
-  mcu::FrameParser parser_;
-  std::uint16_t last_sequence_ = 0;
-  int mcu_write_failures_ = 0;
 };
-
-std::string read_text(const std::string& path) {
-  std::string text;
-  FILE* f = std::fopen(path.c_str(), "r");
-  if (!f) return "<missing>";
-  char chunk[512];
-  std::size_t n;
-  while ((n = std::fread(chunk, 1, sizeof chunk, f)) > 0) text.append(chunk, n);
-  std::fclose(f);
-  return text;
-}
 
 }  // namespace
 
@@ -221,7 +161,7 @@ TEST_CASE("sae-run stops the base with a zero command on SIGINT and SIGTERM, wri
     pid_t done = 0;
     while (done == 0 && monotonic_ns() - start < 60'000'000'000) {
       devices.step();
-      if (!signalled && devices.commands.size() >= 20) {
+      if (!signalled && devices.mcu.received.size() >= 20) {
         REQUIRE(::kill(child, stop_signal) == 0);
         signalled = true;
       }
@@ -231,32 +171,32 @@ TEST_CASE("sae-run stops the base with a zero command on SIGINT and SIGTERM, wri
     if (done == 0) {
       ::kill(child, SIGKILL);
       ::waitpid(child, &status, 0);
-      FAIL("sae-run did not exit within 60 s; its output:\n" << read_text(log));
+      FAIL("sae-run did not exit within 60 s; its output:\n" << board.folder.read("log.txt"));
     }
     devices.receive();  // what the host wrote last, before it closed the line
-    INFO("sae-run's output:\n" << read_text(log));
+    INFO("sae-run's output:\n" << board.folder.read("log.txt"));
     CHECK(signalled);
     REQUIRE(WIFEXITED(status));
     CHECK(WEXITSTATUS(status) == 0);
-    REQUIRE(devices.commands.size() >= 21);
-    const mcu::VelocityCommandMessage& last = devices.commands.back();
+    REQUIRE(devices.mcu.received.size() >= 21);
+    const mcu::VelocityCommandMessage& last = devices.mcu.received.back();
     CHECK(last.linear_mm_s == 0);
     CHECK(last.angular_mrad_s == 0);
     CHECK(last.time_to_live_ms == 0);  // stop at once, not after the usual 300 ms
     // The commands before it were the ticks': numbered one after another, with the time to live.
-    for (std::size_t i = 1; i < devices.commands.size(); ++i)
-      CHECK(devices.commands[i].sequence == devices.commands[i - 1].sequence + 1);
-    CHECK(devices.commands[devices.commands.size() - 2].time_to_live_ms == 300);
+    for (std::size_t i = 1; i < devices.mcu.received.size(); ++i)
+      CHECK(devices.mcu.received[i].sequence == devices.mcu.received[i - 1].sequence + 1);
+    CHECK(devices.mcu.received[devices.mcu.received.size() - 2].time_to_live_ms == 300);
 
-    const std::string summary = read_text(out + "/summary.json");
+    const std::string summary = board.folder.read("out/summary.json");
     CHECK_THAT(summary,
                Catch::Contains(std::string("\"termination\": \"") + strsignal(stop_signal) + "\""));
     CHECK_THAT(summary, Catch::Contains("\"board\": \"signal-test\""));
     // The devices were read: depth frames and IMU samples came through the drivers.
     CHECK_THAT(summary,
                !Catch::Contains("\"depth_frames\": 0,") && !Catch::Contains("\"imu_samples\": 0,"));
-    CHECK_THAT(read_text(out + "/map.yaml"), Catch::Contains("map.pgm"));
-    CHECK(read_text(out + "/map.pgm").rfind("P5", 0) == 0);
-    CHECK(read_text(out + "/trajectory.tum") != "<missing>");
+    CHECK_THAT(board.folder.read("out/map.yaml"), Catch::Contains("map.pgm"));
+    CHECK(board.folder.read("out/map.pgm").rfind("P5", 0) == 0);
+    CHECK(board.folder.read("out/trajectory.tum") != "<missing>");
   }
 }

@@ -1,8 +1,6 @@
 // The QCS605 drivers allocate nothing per read once open: V4L2 depth and stereo frames from a
 // fake V4L2 kernel, IMU samples from a FIFO, odometry and commands over a pty.
 #include <fcntl.h>
-#include <stdlib.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
@@ -13,6 +11,7 @@
 #include "platform/qcs605/iio_imu.hpp"
 #include "platform/qcs605/stereo_camera.hpp"
 #include "platform/qcs605/v4l2_capture.hpp"
+#include "tests/qcs605/board_devices.hpp"
 #include "tests/qcs605/fake_kernel.hpp"
 
 using namespace sae;
@@ -67,23 +66,7 @@ TEST_CASE("V4L2 depth and stereo reads allocate nothing") {
 
 TEST_CASE("IIO IMU reads and serial base commands and odometry allocate nothing") {
   test::TemporaryFolder folder;
-  const std::string d = "sys/bus/iio/devices/iio:device0";
-  folder.write(d + "/name", "imu\n");
-  folder.write(d + "/buffer/enable", "0\n");
-  folder.write(d + "/buffer/length", "2\n");
-  folder.write(d + "/current_timestamp_clock", "realtime\n");
-  folder.write(d + "/in_anglvel_scale", "0.001\n");
-  folder.write(d + "/in_accel_scale", "0.01\n");
-  const char* names[] = {"anglvel_x", "anglvel_y", "anglvel_z", "accel_x",
-                         "accel_y",   "accel_z",   "timestamp"};
-  for (int i = 0; i < 7; ++i) {
-    const std::string e = d + "/scan_elements/in_" + names[i];
-    folder.write(e + "_en", "0\n");
-    folder.write(e + "_index", std::to_string(i) + "\n");
-    folder.write(e + "_type", i < 6 ? "le:s16/16>>0\n" : "le:s64/64>>0\n");
-  }
-  mkdir((folder.path() + "/dev").c_str(), 0755);
-  REQUIRE(mkfifo((folder.path() + "/dev/iio:device0").c_str(), 0600) == 0);
+  REQUIRE(test::write_six_axis_imu(folder, "imu", "0.001", "0.01"));
   test::FakeKernel kernel(folder.path() + "/sys");
   qcs605::IioImu imu(kernel);
   qcs605::IioImuOptions imu_options;
@@ -93,20 +76,15 @@ TEST_CASE("IIO IMU reads and serial base commands and odometry allocate nothing"
   const int writer = ::open((folder.path() + "/dev/iio:device0").c_str(), O_WRONLY | O_NONBLOCK);
   REQUIRE(writer >= 0);
 
-  const int master = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
-  REQUIRE(master >= 0);
-  REQUIRE(grantpt(master) == 0);
-  REQUIRE(unlockpt(master) == 0);
-  struct StepClock final : hal::Clock {
-    hal::TimeNs now_ns() const override { return now; }
-    void sleep_until_ns(hal::TimeNs t) override { now = t; }
-    hal::TimeNs now = 1;
-  } clock;
+  test::PseudoTerminal mcu_line;
+  REQUIRE(mcu_line.is_open());
+  const int master = mcu_line.master;
+  test::ManualClock clock(1);
   qcs605::SerialBaseDrive drive(kernel, clock);
   qcs605::SerialBaseOptions base;
-  base.device = ptsname(master);
+  base.device = mcu_line.slave;
   base.left_wheel_m_per_tick = base.right_wheel_m_per_tick = 0.001;
-  base.limits = {0.5, 2.0, 1.0, 4.0, 0.23, 0.17};
+  base.limits = test::test_base_limits();
   REQUIRE(drive.open(base));
 
   std::uint64_t allocations = 0;
@@ -114,12 +92,12 @@ TEST_CASE("IIO IMU reads and serial base commands and odometry allocate nothing"
   int odometry_messages = 0;
   hal::ImuSample out[16];
   hal::WheelOdometry odometry;
-  std::uint8_t scan[24] = {};
+  const std::int16_t still[6] = {};
+  std::uint8_t scan[test::kSixAxisScanBytes];
   std::uint8_t frame[qcs605::mcu::kMaxFrameBytes], sink[256];
   for (int i = 0; i < 50; ++i) {
     for (int k = 0; k < 4; ++k) {
-      const std::int64_t stamp = 1000 * (4 * i + k + 1);
-      for (int b = 0; b < 8; ++b) scan[16 + b] = static_cast<std::uint8_t>(stamp >> (8 * b));
+      test::encode_six_axis_scan(still, 1000 * (4 * i + k + 1), scan);
       REQUIRE(::write(writer, scan, sizeof scan) == 24);
     }
     const std::size_t n = qcs605::mcu::encode_odometry({0, i, -i}, frame);
@@ -137,5 +115,4 @@ TEST_CASE("IIO IMU reads and serial base commands and odometry allocate nothing"
   CHECK(odometry_messages == 50);
   CHECK(allocations == 0);
   ::close(writer);
-  ::close(master);
 }
