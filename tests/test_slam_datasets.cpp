@@ -19,6 +19,7 @@
 #include "algos/slam/optimizer.hpp"
 #include "algos/slam/restarting_optimizer.hpp"
 #include "tests/support.hpp"
+#include "tests/test_slam_synthetic.hpp"
 
 using namespace sae;
 using namespace sae::algos::slam;
@@ -73,27 +74,8 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-PoseGraph copy_of(const PoseGraph& graph) {
-  PoseGraph out;
-  PoseGraphOptions o;
-  o.max_nodes = graph.node_capacity();
-  o.max_edges = graph.edge_capacity();
-  out.reserve(o);
-  for (std::size_t i = 0; i < graph.node_count(); ++i) {
-    const PoseNode& n = graph.node(i);
-    out.add_node(n.pose, n.timestamp_ns, n.phase, nullptr, n.external_id);
-  }
-  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
-    const PoseEdge& e = graph.edge(k);
-    out.add_edge(e.from, e.to, e.measurement, e.information, e.kind);
-  }
-  return out;
-}
-
 OptimizeSummary run(PoseGraph& graph, Algorithm algorithm, Optimizer* optimizer) {
-  OptimizerOptions o;
-  o.max_nodes = graph.node_count();
-  o.max_edges = graph.edge_count();
+  OptimizerOptions o = test::options_for_size(graph);
   o.algorithm = algorithm;
   REQUIRE(optimizer->reserve(o));
   return optimizer->optimize(graph, 200);
@@ -148,7 +130,7 @@ TEST_CASE(
     }
 
     // Gauss-Newton from the file's own guess.
-    PoseGraph gn = copy_of(graph);
+    PoseGraph gn = test::copy_of(graph);
     Optimizer gn_optimizer;
     start = std::chrono::steady_clock::now();
     const OptimizeSummary gn_summary = run(gn, Algorithm::gauss_newton, &gn_optimizer);
@@ -165,12 +147,10 @@ TEST_CASE(
     // The optimiser's own rotation-first start (no allocation, one factorisation per phase, what
     // the engine's back-end runs) equals initialize_rotation_first's.
     {
-      PoseGraph reference = copy_of(graph);
+      PoseGraph reference = test::copy_of(graph);
       REQUIRE(initialize_rotation_first(reference));
-      PoseGraph in_place = copy_of(graph);
-      OptimizerOptions o;
-      o.max_nodes = in_place.node_count();
-      o.max_edges = in_place.edge_count();
+      PoseGraph in_place = test::copy_of(graph);
+      OptimizerOptions o = test::options_for_size(in_place);
       Optimizer optimizer;
       REQUIRE(optimizer.reserve(o));
       REQUIRE(optimizer.rotation_first_phase(in_place, 0));
@@ -214,10 +194,8 @@ TEST_CASE("datasets: LM damping on sesync/manhattan from odometry chaining") {
   REQUIRE(read_graph_file(test::shared_data_dir() + "/" + file, GraphFileFormat::automatic, &loaded,
                           &info));
   for (bool marquardt : {false, true}) {
-    PoseGraph graph = copy_of(loaded);
-    OptimizerOptions o;
-    o.max_nodes = graph.node_count();
-    o.max_edges = graph.edge_count();
+    PoseGraph graph = test::copy_of(loaded);
+    OptimizerOptions o = test::options_for_size(graph);
     o.lm_marquardt_scaling = marquardt;
     o.lm_initial_lambda_scale = marquardt ? 1e-8 : 1e-5;
     Optimizer optimizer;

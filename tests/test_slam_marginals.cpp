@@ -39,9 +39,7 @@ TEST_CASE("marginals: pure odometry chain, worked out by hand") {
   REQUIRE(chain_covariance(graph, 1, 3, &chain));
   CHECK((chain - expected_13).cwiseAbs().maxCoeff() < 1e-15);
 
-  OptimizerOptions o;
-  o.max_nodes = graph.node_capacity();
-  o.max_edges = graph.edge_capacity();
+  OptimizerOptions o = test::options_for_capacity(graph);
   Optimizer optimizer;
   REQUIRE(optimizer.reserve(o));
   Marginals marginals;
@@ -61,9 +59,7 @@ TEST_CASE("marginals: a loop closure shrinks the exact covariance below the chai
   so.nodes = 41;
   so.loop_closures = false;
   test::SyntheticGraph s = test::make_synthetic(so);
-  OptimizerOptions o;
-  o.max_nodes = s.graph.node_capacity();
-  o.max_edges = s.graph.edge_capacity();
+  OptimizerOptions o = test::options_for_capacity(s.graph);
   Optimizer optimizer;
   REQUIRE(optimizer.reserve(o));
   REQUIRE(optimizer.optimize(s.graph, 50).state == OptimizerState::converged);

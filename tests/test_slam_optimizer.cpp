@@ -9,34 +9,6 @@
 using namespace sae;
 using namespace sae::algos::slam;
 
-namespace {
-
-OptimizerOptions options_for(const PoseGraph& graph) {
-  OptimizerOptions o;
-  o.max_nodes = graph.node_capacity();
-  o.max_edges = graph.edge_capacity();
-  return o;
-}
-
-PoseGraph copy_of(const PoseGraph& graph, std::size_t room = 0) {
-  PoseGraph out;
-  PoseGraphOptions o;
-  o.max_nodes = graph.node_capacity() + room;
-  o.max_edges = graph.edge_capacity() + room;
-  out.reserve(o);
-  for (std::size_t i = 0; i < graph.node_count(); ++i) {
-    const PoseNode& n = graph.node(i);
-    out.add_node(n.pose, n.timestamp_ns, n.phase, nullptr, n.external_id);
-  }
-  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
-    const PoseEdge& e = graph.edge(k);
-    out.add_edge(e.from, e.to, e.measurement, e.information, e.kind);
-  }
-  return out;
-}
-
-}  // namespace
-
 TEST_CASE("edge error: g2o convention worked out by hand") {
   // X1 = (1, 0, 0) seen from X0 = identity, measured Z = (1.1, 0, 0.1):
   // Z^-1 X1 = (R(-0.1) (1, 0) - R(-0.1) (1.1, 0), -0.1) = (-0.1 cos 0.1, 0.1 sin 0.1, -0.1).
@@ -135,8 +107,8 @@ TEST_CASE("optimiser: a noise-free graph is recovered exactly from a perturbed s
     REQUIRE(exact.add_edge(e.from, e.to, z, e.information, e.kind) == GraphStatus::ok);
   }
   for (Algorithm algorithm : {Algorithm::gauss_newton, Algorithm::levenberg_marquardt}) {
-    PoseGraph g = copy_of(exact);
-    OptimizerOptions o = options_for(g);
+    PoseGraph g = test::copy_of(exact);
+    OptimizerOptions o = test::options_for_capacity(g);
     o.algorithm = algorithm;
     Optimizer optimizer;
     REQUIRE(optimizer.reserve(o));
@@ -157,10 +129,10 @@ TEST_CASE("optimiser: anytime slices give bit-identical results to one full run"
   so.nodes = 80;
   so.sigma_yaw_rad = 0.03;
   test::SyntheticGraph s = test::make_synthetic(so);
-  PoseGraph full = copy_of(s.graph), sliced = copy_of(s.graph);
+  PoseGraph full = test::copy_of(s.graph), sliced = test::copy_of(s.graph);
   Optimizer a, b;
-  REQUIRE(a.reserve(options_for(full)));
-  REQUIRE(b.reserve(options_for(sliced)));
+  REQUIRE(a.reserve(test::options_for_capacity(full)));
+  REQUIRE(b.reserve(test::options_for_capacity(sliced)));
   const OptimizeSummary summary = a.optimize(full, 100);
   REQUIRE(summary.state == OptimizerState::converged);
   CHECK(summary.iterations >= 3);
@@ -198,7 +170,7 @@ TEST_CASE(
   so.heading_bias_rad = 0.01;
   test::SyntheticGraph s = test::make_synthetic(so);
   Optimizer optimizer;
-  REQUIRE(optimizer.reserve(options_for(s.graph)));
+  REQUIRE(optimizer.reserve(test::options_for_capacity(s.graph)));
   REQUIRE(optimizer.optimize(s.graph, 50).state == OptimizerState::converged);
   // Odometry only: the optimum is the chained odometry, chi2 = 0.
   CHECK(optimizer.cost() < 1e-12);
@@ -227,10 +199,10 @@ TEST_CASE(
   CHECK(optimizer.analyze_count() == analyses + 1);
   CHECK(test::position_rmse(s.graph, s.truth) < 0.5 * drift_before);
   // Same result as optimising the extended graph from scratch (odometry start).
-  PoseGraph fresh = copy_of(s.graph);
+  PoseGraph fresh = test::copy_of(s.graph);
   REQUIRE(initialize_odometry(fresh));
   Optimizer other;
-  REQUIRE(other.reserve(options_for(fresh)));
+  REQUIRE(other.reserve(test::options_for_capacity(fresh)));
   REQUIRE(other.optimize(fresh, 100).state == OptimizerState::converged);
   CHECK(chi2(fresh) == Approx(chi2(s.graph)).epsilon(1e-8));
 }
@@ -240,14 +212,14 @@ TEST_CASE("optimiser: a grossly wrong loop closure is neutralised by DCS and Cau
   so.nodes = 60;
   so.extra_edge_capacity = 4;
   test::SyntheticGraph s = test::make_synthetic(so);
-  PoseGraph clean = copy_of(s.graph);
+  PoseGraph clean = test::copy_of(s.graph);
   // The false closure claims that node 12 (at (2, 5)... a far corner) is at node 47's place.
   const int i = 12, j = 47;
   REQUIRE(distance(s.truth[i].position(), s.truth[j].position()) > 3.0);
   REQUIRE(s.graph.add_edge(i, j, {0.0, 0.0, 0.0}, s.graph.edge(0).information,
                            EdgeKind::loop_closure) == GraphStatus::ok);
   auto solve = [](PoseGraph g, RobustKernel kernel) {
-    OptimizerOptions o = options_for(g);
+    OptimizerOptions o = test::options_for_capacity(g);
     o.robust_kernel = kernel;
     Optimizer optimizer;
     optimizer.reserve(o);
@@ -258,10 +230,11 @@ TEST_CASE("optimiser: a grossly wrong loop closure is neutralised by DCS and Cau
   const PoseGraph reference = solve(clean, RobustKernel::none);
   const double rmse_clean = test::position_rmse(reference, s.truth);
   const double rmse_plain =
-      test::position_rmse(solve(copy_of(s.graph), RobustKernel::none), s.truth);
-  const double rmse_dcs = test::position_rmse(solve(copy_of(s.graph), RobustKernel::dcs), s.truth);
+      test::position_rmse(solve(test::copy_of(s.graph), RobustKernel::none), s.truth);
+  const double rmse_dcs =
+      test::position_rmse(solve(test::copy_of(s.graph), RobustKernel::dcs), s.truth);
   const double rmse_cauchy =
-      test::position_rmse(solve(copy_of(s.graph), RobustKernel::cauchy), s.truth);
+      test::position_rmse(solve(test::copy_of(s.graph), RobustKernel::cauchy), s.truth);
   WARN("rmse clean " << rmse_clean << " plain " << rmse_plain << " dcs " << rmse_dcs << " cauchy "
                      << rmse_cauchy);
   CHECK(rmse_clean < 0.1);
@@ -278,11 +251,11 @@ TEST_CASE("initial guesses: rotation-first reaches the optimum where GN from odo
   so.heading_bias_rad = 0.08;  // 8 rad of heading drift over the run
   so.seed = 5;
   test::SyntheticGraph s = test::make_synthetic(so);
-  PoseGraph from_odometry = copy_of(s.graph), from_rotation = copy_of(s.graph);
+  PoseGraph from_odometry = test::copy_of(s.graph), from_rotation = test::copy_of(s.graph);
   REQUIRE(initialize_odometry(from_odometry));
   REQUIRE(initialize_rotation_first(from_rotation));
   auto run = [](PoseGraph& g, Algorithm algorithm) {
-    OptimizerOptions o = options_for(g);
+    OptimizerOptions o = test::options_for_capacity(g);
     o.algorithm = algorithm;
     Optimizer optimizer;
     optimizer.reserve(o);
@@ -343,7 +316,7 @@ TEST_CASE("optimiser: same inputs give bit-identical outputs") {
   test::SyntheticGraph s1 = test::make_synthetic(so);
   test::SyntheticGraph s2 = test::make_synthetic(so);
   for (auto* g : {&s1.graph, &s2.graph}) {
-    OptimizerOptions o = options_for(*g);
+    OptimizerOptions o = test::options_for_capacity(*g);
     o.robust_kernel = RobustKernel::dcs;
     Optimizer optimizer;
     REQUIRE(optimizer.reserve(o));
@@ -390,11 +363,11 @@ TEST_CASE("linear solvers: 3x3-block LDL' and Eigen's simplicial LDL' agree") {
   so.nodes = 120;
   so.sigma_yaw_rad = 0.02;
   test::SyntheticGraph s = test::make_synthetic(so);
-  PoseGraph block = copy_of(s.graph), eigen = copy_of(s.graph);
+  PoseGraph block = test::copy_of(s.graph), eigen = test::copy_of(s.graph);
   for (auto [graph, solver] :
        {std::pair<PoseGraph*, LinearSolver>{&block, LinearSolver::block_ldlt},
         std::pair<PoseGraph*, LinearSolver>{&eigen, LinearSolver::eigen_ldlt}}) {
-    OptimizerOptions o = options_for(*graph);
+    OptimizerOptions o = test::options_for_capacity(*graph);
     o.linear_solver = solver;
     o.algorithm = Algorithm::gauss_newton;
     Optimizer optimizer;
@@ -408,7 +381,7 @@ TEST_CASE("linear solvers: 3x3-block LDL' and Eigen's simplicial LDL' agree") {
   }
   // Both solve H x = e_k to the same columns (the marginals' building block).
   Optimizer a, b;
-  OptimizerOptions oa = options_for(block), ob = options_for(block);
+  OptimizerOptions oa = test::options_for_capacity(block), ob = test::options_for_capacity(block);
   oa.linear_solver = LinearSolver::block_ldlt;
   ob.linear_solver = LinearSolver::eigen_ldlt;
   REQUIRE(a.reserve(oa));
@@ -440,10 +413,10 @@ test::SyntheticGraph drifting_lap() {
 
 TEST_CASE("rotation-first in place: same start as initialize_rotation_first; phases checked") {
   test::SyntheticGraph s = drifting_lap();
-  PoseGraph reference = copy_of(s.graph), in_place = copy_of(s.graph, 1);
+  PoseGraph reference = test::copy_of(s.graph), in_place = test::copy_of(s.graph, 1);
   REQUIRE(initialize_rotation_first(reference));
   Optimizer optimizer;
-  REQUIRE(optimizer.reserve(options_for(in_place)));
+  REQUIRE(optimizer.reserve(test::options_for_capacity(in_place)));
   // Phase 1 first is refused and leaves the graph as it was.
   const Pose2 before = in_place.pose(50);
   CHECK_FALSE(optimizer.rotation_first_phase(in_place, 1));
@@ -472,7 +445,7 @@ TEST_CASE("restarting optimiser: a warm start stuck under DCS is replaced by the
   // engine's) switches the closures off and LM stays there.
   test::SyntheticGraph s = drifting_lap();
   REQUIRE(initialize_odometry(s.graph));
-  OptimizerOptions o = options_for(s.graph);
+  OptimizerOptions o = test::options_for_capacity(s.graph);
   o.robust_kernel = RobustKernel::dcs;
   o.dcs_phi = 100.0;
   const auto run = [](auto& optimizer, PoseGraph& graph) {
@@ -483,7 +456,8 @@ TEST_CASE("restarting optimiser: a warm start stuck under DCS is replaced by the
     }
     return r;
   };
-  PoseGraph warm = copy_of(s.graph), restarted = copy_of(s.graph), reference = copy_of(s.graph);
+  PoseGraph warm = test::copy_of(s.graph), restarted = test::copy_of(s.graph),
+            reference = test::copy_of(s.graph);
   Optimizer plain;
   REQUIRE(plain.reserve(o));
   const StepReport warm_end = run(plain, warm);
@@ -515,9 +489,9 @@ TEST_CASE(
   RestartOptions every;  // every optimum looks suspicious
   every.cost_ratio = 0.0;
   every.cost_margin = 0.0;
-  PoseGraph graph = copy_of(s.graph, 1);
+  PoseGraph graph = test::copy_of(s.graph, 1);
   RestartingOptimizer optimizer;
-  REQUIRE(optimizer.reserve(options_for(graph), every));
+  REQUIRE(optimizer.reserve(test::options_for_capacity(graph), every));
   StepReport r;
   do {
     r = optimizer.step(graph, 1);

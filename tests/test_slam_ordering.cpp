@@ -86,23 +86,6 @@ std::size_t brute_force_fill(std::int32_t n, const std::vector<std::uint64_t>& p
   return fill;
 }
 
-PoseGraph copy_of(const PoseGraph& graph) {
-  PoseGraph out;
-  PoseGraphOptions o;
-  o.max_nodes = graph.node_capacity();
-  o.max_edges = graph.edge_capacity();
-  out.reserve(o);
-  for (std::size_t i = 0; i < graph.node_count(); ++i) {
-    const PoseNode& n = graph.node(i);
-    out.add_node(n.pose, n.timestamp_ns, n.phase, nullptr, n.external_id);
-  }
-  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
-    const PoseEdge& e = graph.edge(k);
-    out.add_edge(e.from, e.to, e.measurement, e.information, e.kind);
-  }
-  return out;
-}
-
 }  // namespace
 
 TEST_CASE("block ordering: the same permutation as Eigen's AMD on the same pattern") {
@@ -173,9 +156,7 @@ TEST_CASE("optimiser: a factor beyond max_factor_blocks is capacity_reached, pos
   so.nodes = 80;
   so.sigma_yaw_rad = 0.03;
   test::SyntheticGraph s = test::make_synthetic(so);
-  OptimizerOptions o;
-  o.max_nodes = s.graph.node_capacity();
-  o.max_edges = s.graph.edge_capacity();
+  OptimizerOptions o = test::options_for_capacity(s.graph);
   // What the full graph needs, measured on a roomy optimiser.
   Optimizer roomy;
   REQUIRE(roomy.reserve(o));
@@ -216,8 +197,8 @@ TEST_CASE("optimiser: a factor beyond max_factor_blocks is capacity_reached, pos
   o.max_factor_blocks = needed;
   Optimizer exact;
   REQUIRE(exact.reserve(o));
-  PoseGraph a = copy_of(s.graph);
-  PoseGraph b = copy_of(s.graph);
+  PoseGraph a = test::copy_of(s.graph);
+  PoseGraph b = test::copy_of(s.graph);
   REQUIRE(exact.optimize(a, 100).state == OptimizerState::converged);
   REQUIRE(roomy.optimize(b, 100).state == OptimizerState::converged);
   for (std::size_t i = 0; i < a.node_count(); ++i) {

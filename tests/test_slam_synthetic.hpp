@@ -1,11 +1,15 @@
 #pragma once
 // Synthetic SE(2) pose graphs with known ground truth for the SLAM tests and benchmark: a robot
 // drives a rectangular loop repeatedly (1 m steps, 90 degree turns at the corners); odometry and
-// loop closures are the true relative poses plus Gaussian noise from sae::Random.
+// loop closures are the true relative poses plus Gaussian noise from sae::Random. Also the graph
+// copies and optimiser sizes the SLAM tests and benchmark share.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
+#include "algos/slam/optimizer.hpp"
 #include "algos/slam/pose_graph.hpp"
 #include "hal/core/random.hpp"
 
@@ -87,6 +91,44 @@ inline double position_rmse(const algos::slam::PoseGraph& graph, const std::vect
     sum += d * d;
   }
   return std::sqrt(sum / static_cast<double>(truth.size()));
+}
+
+// A copy of `graph` with room for `room` more nodes and edges: its first `nodes` nodes (all by
+// default) and the edges between them.
+inline algos::slam::PoseGraph copy_of(const algos::slam::PoseGraph& graph, std::size_t room = 0,
+                                      std::size_t nodes = std::numeric_limits<std::size_t>::max()) {
+  algos::slam::PoseGraph out;
+  algos::slam::PoseGraphOptions o;
+  o.max_nodes = graph.node_capacity() + room;
+  o.max_edges = graph.edge_capacity() + room;
+  out.reserve(o);
+  nodes = std::min(nodes, graph.node_count());
+  for (std::size_t i = 0; i < nodes; ++i) {
+    const algos::slam::PoseNode& n = graph.node(i);
+    out.add_node(n.pose, n.timestamp_ns, n.phase, nullptr, n.external_id);
+  }
+  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
+    const algos::slam::PoseEdge& e = graph.edge(k);
+    if (static_cast<std::size_t>(std::max(e.from, e.to)) >= nodes) continue;
+    out.add_edge(e.from, e.to, e.measurement, e.information, e.kind);
+  }
+  return out;
+}
+
+// An optimiser sized for every node and edge `graph` has room for.
+inline algos::slam::OptimizerOptions options_for_capacity(const algos::slam::PoseGraph& graph) {
+  algos::slam::OptimizerOptions o;
+  o.max_nodes = graph.node_capacity();
+  o.max_edges = graph.edge_capacity();
+  return o;
+}
+
+// An optimiser sized for the nodes and edges `graph` holds now.
+inline algos::slam::OptimizerOptions options_for_size(const algos::slam::PoseGraph& graph) {
+  algos::slam::OptimizerOptions o;
+  o.max_nodes = graph.node_count();
+  o.max_edges = graph.edge_count();
+  return o;
 }
 
 }  // namespace sae::test

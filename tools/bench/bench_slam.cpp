@@ -28,23 +28,38 @@ double cpu_time_ms() {
   return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
 }
 
-PoseGraph copy_of(const PoseGraph& graph, std::size_t nodes, std::size_t max_endpoint) {
-  PoseGraph out;
-  PoseGraphOptions o;
-  o.max_nodes = graph.node_capacity();
-  o.max_edges = graph.edge_capacity();
-  out.reserve(o);
-  for (std::size_t i = 0; i < nodes; ++i) {
-    const PoseNode& n = graph.node(i);
-    out.add_node(n.pose, n.timestamp_ns, n.phase, nullptr, n.external_id);
+// What 1-factorisation slices cost until the optimiser converges after one change, over many
+// changes: each slice's wall and CPU time and heap allocations, and the slices each change took.
+struct SliceCosts {
+  std::vector<double> wall_ms, cpu_ms, allocations, slices_per_update;
+
+  // Runs slices on `graph` until converged (50 at most), recording each.
+  void converge(Optimizer& optimizer, PoseGraph& graph) {
+    int slices = 0;
+    StepReport r;
+    do {
+      engine::AllocationScope scope;
+      const double t0 = bench::host_time_ms();
+      const double c0 = cpu_time_ms();
+      r = optimizer.step(graph, 1);
+      const double cpu = cpu_time_ms() - c0, wall = bench::host_time_ms() - t0;
+      // Read before the bookkeeping below grows its own vectors.
+      const auto counted = static_cast<double>(scope.allocations());
+      cpu_ms.push_back(cpu);
+      wall_ms.push_back(wall);
+      allocations.push_back(counted);
+      ++slices;
+    } while (r.state == OptimizerState::running && slices < 50);
+    slices_per_update.push_back(slices);
   }
-  for (std::size_t k = 0; k < graph.edge_count(); ++k) {
-    const PoseEdge& e = graph.edge(k);
-    if (static_cast<std::size_t>(std::max(e.from, e.to)) > max_endpoint) continue;
-    out.add_edge(e.from, e.to, e.measurement, e.information, e.kind);
+
+  void print(const std::string& label) const {
+    bench::print_row(label + ": slice", bench::summarize(wall_ms), "ms");
+    bench::print_row(label + ": slice CPU", bench::summarize(cpu_ms), "ms");
+    bench::print_row(label + ": allocations/slice", bench::summarize(allocations), "allocations");
+    bench::print_row(label + ": slices to converge", bench::summarize(slices_per_update), "slices");
   }
-  return out;
-}
+};
 
 void datasets() {
   struct Entry {
@@ -92,9 +107,7 @@ void datasets() {
         ok = false;
         break;
       }
-      OptimizerOptions o;
-      o.max_nodes = graph.node_count();
-      o.max_edges = graph.edge_count();
+      OptimizerOptions o = test::options_for_size(graph);
       o.algorithm = entry.rotation ? Algorithm::levenberg_marquardt : Algorithm::gauss_newton;
       o.linear_solver = entry.eigen ? LinearSolver::eigen_ldlt : LinearSolver::block_ldlt;
       Optimizer optimizer;
@@ -131,10 +144,8 @@ void datasets() {
 template <typename LoopPair>
 void incremental_on(const PoseGraph& source, std::size_t base, std::size_t added,
                     const std::string& label, LoopPair loop_pair) {
-  PoseGraph graph = copy_of(source, base, base - 1);
-  OptimizerOptions o;
-  o.max_nodes = graph.node_capacity();
-  o.max_edges = graph.edge_capacity();
+  PoseGraph graph = test::copy_of(source, 0, base);
+  OptimizerOptions o = test::options_for_capacity(graph);
   o.algorithm = Algorithm::gauss_newton;
   Optimizer optimizer;
   optimizer.reserve(o);
@@ -146,8 +157,7 @@ void incremental_on(const PoseGraph& source, std::size_t base, std::size_t added
       "iterations, chi2 %.6g\n",
       label.c_str(), graph.node_count(), graph.edge_count(), bench::host_time_ms() - t0,
       summary.iterations, summary.cost_final);
-  std::vector<double> slice_ms, slice_allocations, slices_per_update, loop_slice_ms,
-      loop_slice_allocations, loop_slices_per_update, slice_cpu_ms, loop_slice_cpu_ms;
+  SliceCosts new_keyframe, loop_closure;
   for (std::size_t k = base; k < base + added && k < source.node_count(); ++k) {
     // New keyframe at its odometry guess, with every edge of the source that ends at it.
     Pose2 guess = graph.pose(k - 1);
@@ -165,57 +175,17 @@ void incremental_on(const PoseGraph& source, std::size_t base, std::size_t added
         graph.add_edge(e.from, e.to, e.measurement, e.information, e.kind);
       }
     }
-    int slices = 0;
-    StepReport r;
-    do {
-      engine::AllocationScope scope;
-      t0 = bench::host_time_ms();
-      const double c0 = cpu_time_ms();
-      r = optimizer.step(graph, 1);
-      const double cpu_ms = cpu_time_ms() - c0, wall_ms = bench::host_time_ms() - t0;
-      // Read before the bookkeeping below grows its own vectors.
-      const auto allocations = static_cast<double>(scope.allocations());
-      slice_cpu_ms.push_back(cpu_ms);
-      slice_ms.push_back(wall_ms);
-      slice_allocations.push_back(allocations);
-      ++slices;
-    } while (r.state == OptimizerState::running && slices < 50);
-    slices_per_update.push_back(slices);
+    new_keyframe.converge(optimizer, graph);
   }
   for (int trial = 0; trial < 20; ++trial) {
     std::int32_t i = 0, j = 0;
     Pose2 z;
     loop_pair(graph, trial, &i, &j, &z);
     graph.add_edge(i, j, z, graph.edge(0).information, EdgeKind::loop_closure);
-    StepReport r;
-    int slices = 0;
-    do {
-      engine::AllocationScope scope;
-      t0 = bench::host_time_ms();
-      const double c0 = cpu_time_ms();
-      r = optimizer.step(graph, 1);
-      const double cpu_ms = cpu_time_ms() - c0, wall_ms = bench::host_time_ms() - t0;
-      // Read before the bookkeeping below grows its own vectors.
-      const auto allocations = static_cast<double>(scope.allocations());
-      loop_slice_cpu_ms.push_back(cpu_ms);
-      loop_slice_ms.push_back(wall_ms);
-      loop_slice_allocations.push_back(allocations);
-      ++slices;
-    } while (r.state == OptimizerState::running && slices < 50);
-    loop_slices_per_update.push_back(slices);
+    loop_closure.converge(optimizer, graph);
   }
-  bench::print_row(label + " new keyframe: slice", bench::summarize(slice_ms), "ms");
-  bench::print_row(label + " new keyframe: slice CPU", bench::summarize(slice_cpu_ms), "ms");
-  bench::print_row(label + " new keyframe: allocations/slice", bench::summarize(slice_allocations),
-                   "allocations");
-  bench::print_row(label + " new keyframe: slices to converge", bench::summarize(slices_per_update),
-                   "slices");
-  bench::print_row(label + " loop closure: slice", bench::summarize(loop_slice_ms), "ms");
-  bench::print_row(label + " loop closure: slice CPU", bench::summarize(loop_slice_cpu_ms), "ms");
-  bench::print_row(label + " loop closure: allocations/slice",
-                   bench::summarize(loop_slice_allocations), "allocations");
-  bench::print_row(label + " loop closure: slices to converge",
-                   bench::summarize(loop_slices_per_update), "slices");
+  new_keyframe.print(label + " new keyframe");
+  loop_closure.print(label + " loop closure");
   std::printf(
       "# symbolic analyses over the run: %d; factor %zu blocks (%.2f per edge) of %zu reserved\n",
       optimizer.analyze_count(), optimizer.factor_blocks(),
@@ -261,9 +231,7 @@ void marginals() {
   PoseGraph graph;
   GraphFileInfo info;
   if (!read_graph_file(path, GraphFileFormat::automatic, &graph, &info)) return;
-  OptimizerOptions o;
-  o.max_nodes = graph.node_count();
-  o.max_edges = graph.edge_count();
+  OptimizerOptions o = test::options_for_size(graph);
   o.algorithm = Algorithm::gauss_newton;
   Optimizer optimizer;
   optimizer.reserve(o);
