@@ -12,6 +12,7 @@
 #include "algos/planning/costmap.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -19,19 +20,6 @@ using namespace sae::algos;
 namespace {
 void require(bool condition) {
   if (!condition) std::abort();
-}
-
-using Groups = std::vector<std::vector<std::size_t>>;
-Groups groups_of(const FrontierDetector& d, const OccupancyGrid& g) {
-  Groups out;
-  for (const Frontier& f : d.frontiers()) {
-    std::vector<std::size_t> cells;
-    for (std::size_t k = 0; k < f.cell_count; ++k) cells.push_back(g.index(d.frontier_cell(f, k)));
-    std::sort(cells.begin(), cells.end());
-    out.push_back(cells);
-  }
-  std::sort(out.begin(), out.end());
-  return out;
 }
 
 float value_of(unsigned code) { return code == 0 ? 0.0f : code == 2 ? 2.0f : -2.0f; }
@@ -117,7 +105,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const FrontierStatus si = incremental.update(grid, robot, CellBox{x0, y0, x1, y1});
     const FrontierStatus sf = full.detect(grid, robot);
     require(si == sf);
-    if (sf == FrontierStatus::ok) require(groups_of(incremental, grid) == groups_of(full, grid));
+    if (sf == FrontierStatus::ok)
+      require(test::frontier_groups(incremental, grid) == test::frontier_groups(full, grid));
   }
   return 0;
 }

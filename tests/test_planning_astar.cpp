@@ -7,21 +7,12 @@
 #include "algos/planning/astar.hpp"
 #include "algos/planning/costmap.hpp"
 #include "hal/core/random.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
 
 namespace {
-OccupancyGrid make_grid(int w, int h, double res = 0.05) {
-  OccupancyOptions o;
-  o.resolution_m = res;
-  OccupancyGrid g;
-  REQUIRE(g.reserve(o, w, h, Point2{0.0, 0.0}));
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) g.set_log_odds({x, y}, -2.0f);
-  return g;
-}
-
 // Costmap without inflation: obstacles are lethal cells, nothing else.
 CostmapOptions bare_options() {
   CostmapOptions o;
@@ -65,7 +56,7 @@ std::vector<std::uint64_t> reference_dijkstra(const Costmap& cm, CellIndex start
 }  // namespace
 
 TEST_CASE("astar: straight corridor, cost and length by hand") {
-  OccupancyGrid g = make_grid(12, 3);
+  OccupancyGrid g = test::free_grid(12, 3);
   Costmap cm;
   REQUIRE(cm.reserve(bare_options(), g));
   REQUIRE(cm.build(g) == Costmap::BuildResult::built);
@@ -90,7 +81,7 @@ TEST_CASE("astar: straight corridor, cost and length by hand") {
 TEST_CASE("astar: no corner cutting between diagonal obstacles") {
   // . #
   // # .   from (0,1) to (1,0) the only diagonal squeezes between two lethal cells.
-  OccupancyGrid g = make_grid(2, 2);
+  OccupancyGrid g = test::free_grid(2, 2);
   g.set_log_odds({1, 1}, 2.0f);
   g.set_log_odds({0, 0}, 2.0f);
   Costmap cm;
@@ -104,7 +95,7 @@ TEST_CASE("astar: no corner cutting between diagonal obstacles") {
 }
 
 TEST_CASE("astar: invalid endpoints and capacity are distinct outcomes") {
-  OccupancyGrid g = make_grid(30, 30);
+  OccupancyGrid g = test::free_grid(30, 30);
   for (int y = 0; y < 25; ++y) g.set_log_odds({15, y}, 2.0f);
   Costmap cm;
   REQUIRE(cm.reserve(bare_options(), g));
@@ -141,7 +132,7 @@ TEST_CASE("astar and distance field are optimal against a plain Dijkstra on rand
   for (int trial = 0; trial < 300; ++trial) {
     const int w = 3 + static_cast<int>(rng.below(22));
     const int h = 3 + static_cast<int>(rng.below(22));
-    OccupancyGrid g = make_grid(w, h);
+    OccupancyGrid g = test::free_grid(w, h);
     const double density = rng.uniform(0.0, 0.4);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
@@ -208,7 +199,7 @@ TEST_CASE("astar: max_nodes counts open cells; each cell is in the open list at 
   // list peaks when the wavefront is the outer ring, 4 (n - 1) cells (worked out by hand: every
   // ring-k cell is first reached from ring k - 1 with its final cost, so no cell is open twice).
   for (int n : {5, 9, 11}) {
-    OccupancyGrid g = make_grid(n, n);
+    OccupancyGrid g = test::free_grid(n, n);
     Costmap cm;
     REQUIRE(cm.reserve(bare_options(), g));
     REQUIRE(cm.build(g) == Costmap::BuildResult::built);
@@ -229,7 +220,7 @@ TEST_CASE("astar: max_nodes counts open cells; each cell is in the open list at 
   Random rng(3);
   for (int trial = 0; trial < 30; ++trial) {
     const int w = 12, h = 10;
-    OccupancyGrid g = make_grid(w, h);
+    OccupancyGrid g = test::free_grid(w, h);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x)
         if (rng.uniform(0.0, 1.0) < 0.12) g.set_log_odds({x, y}, 3.0f);
@@ -259,7 +250,7 @@ TEST_CASE("astar: the search stamps restart before they wrap and old marks never
   // then must not see the left cells as settled, also across the restart of the stamps (the
   // stamp and the step direction share one 32-bit word; without the restart the stamp of the
   // search after the last one would alias the untouched mark 0).
-  OccupancyGrid g = make_grid(9, 5);
+  OccupancyGrid g = test::free_grid(9, 5);
   for (int y = 0; y < 5; ++y) g.set_log_odds({4, y}, 2.0f);
   Costmap cm;
   REQUIRE(cm.reserve(bare_options(), g));
@@ -303,7 +294,7 @@ TEST_CASE("astar: a cost beyond the 32-bit closed record stops the search with c
   // One row of unknown cells at the largest unknown factor: a straight step costs
   // 1000 * (64 + 250) = 314 000 units, so 13 678 steps stay within 2^32 - 1 and 13 679 do not.
   const int n = 13700;
-  OccupancyGrid g = make_grid(n, 1);
+  OccupancyGrid g = test::free_grid(n, 1);
   for (int x = 0; x < n; ++x) g.set_log_odds({x, 0}, 0.0f);
   CostmapOptions co = bare_options();
   co.unknown_factor = 3.9;

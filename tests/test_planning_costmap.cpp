@@ -6,24 +6,13 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/costmap.hpp"
 #include "hal/core/random.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
 
-namespace {
-OccupancyGrid make_grid(int w, int h, double res = 0.05) {
-  OccupancyOptions o;
-  o.resolution_m = res;
-  OccupancyGrid g;
-  REQUIRE(g.reserve(o, w, h, Point2{0.0, 0.0}));
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) g.set_log_odds({x, y}, -2.0f);
-  return g;
-}
-}  // namespace
-
 TEST_CASE("costmap: one obstacle, lethal disc and gradient by hand") {
-  OccupancyGrid g = make_grid(41, 41);
+  OccupancyGrid g = test::free_grid(41, 41);
   g.set_log_odds({20, 20}, 2.0f);
   Costmap cm;
   REQUIRE(cm.reserve(CostmapOptions{}, g));
@@ -49,7 +38,7 @@ TEST_CASE("costmap: distance transform equals brute force on random grids") {
   for (int trial = 0; trial < 40; ++trial) {
     const int w = 5 + static_cast<int>(rng.below(40));
     const int h = 5 + static_cast<int>(rng.below(40));
-    OccupancyGrid g = make_grid(w, h);
+    OccupancyGrid g = test::free_grid(w, h);
     const double density = rng.uniform(0.0, 0.08);
     std::vector<CellIndex> obstacles;
     for (int y = 0; y < h; ++y)
@@ -91,7 +80,7 @@ TEST_CASE("costmap: distance transform equals brute force on random grids") {
 }
 
 TEST_CASE("costmap: unknown cells penalised or forbidden") {
-  OccupancyGrid g = make_grid(30, 30);
+  OccupancyGrid g = test::free_grid(30, 30);
   g.set_log_odds({3, 3}, 0.0f);
   Costmap cm;
   CostmapOptions o;
@@ -108,7 +97,7 @@ TEST_CASE("costmap: unknown cells penalised or forbidden") {
 }
 
 TEST_CASE("costmap: rebuild reuses its storage, geometry mismatch is refused") {
-  OccupancyGrid g = make_grid(50, 40);
+  OccupancyGrid g = test::free_grid(50, 40);
   Costmap cm;
   Costmap unreserved;
   CHECK(unreserved.build(g) == Costmap::BuildResult::not_reserved);
@@ -124,7 +113,7 @@ TEST_CASE("costmap: rebuild reuses its storage, geometry mismatch is refused") {
   g.set_log_odds({10, 10}, -2.0f);
   REQUIRE(cm.build(g) == Costmap::BuildResult::built);
   CHECK(cm.cost({10, 10}) == 0);
-  OccupancyGrid other = make_grid(51, 40);
+  OccupancyGrid other = test::free_grid(51, 40);
   CHECK(cm.build(other) == Costmap::BuildResult::size_mismatch);
   CHECK(Costmap::bytes_required(CostmapOptions{}, 50, 40, 0.05) >= 50 * 40 * 5);
 }
@@ -148,7 +137,7 @@ TEST_CASE(
   // At 1/32 m a band of 2 + 1 + 4.9375 m is 254 cells, so the transform saturates at 255 cells
   // (255^2 = 65 025, the largest squared distance the 16-bit record holds).
   const double res = 0.03125;
-  OccupancyGrid g = make_grid(600, 1, res);
+  OccupancyGrid g = test::free_grid(600, 1, res);
   g.set_log_odds({0, 0}, 2.0f);
   CostmapOptions o;
   o.footprint_radius_m = 2.0;

@@ -7,39 +7,13 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "hal/core/random.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
 
 namespace {
-// '#' occupied, '.' free, '?' unknown; row r of the picture is y = r.
-OccupancyGrid grid_from(const std::vector<std::string>& rows, double res = 0.1) {
-  OccupancyOptions o;
-  o.resolution_m = res;
-  OccupancyGrid g;
-  const int w = static_cast<int>(rows[0].size()), h = static_cast<int>(rows.size());
-  REQUIRE(g.reserve(o, w, h, Point2{0.0, 0.0}));
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const char c = rows[static_cast<std::size_t>(y)][static_cast<std::size_t>(x)];
-      g.set_log_odds({x, y}, c == '#' ? 2.0f : c == '.' ? -2.0f : 0.0f);
-    }
-  return g;
-}
-
-using Groups = std::vector<std::vector<std::size_t>>;
-
-Groups groups_of(const FrontierDetector& d, const OccupancyGrid& g) {
-  Groups out;
-  for (const Frontier& f : d.frontiers()) {
-    std::vector<std::size_t> cells;
-    for (std::size_t k = 0; k < f.cell_count; ++k) cells.push_back(g.index(d.frontier_cell(f, k)));
-    std::sort(cells.begin(), cells.end());
-    out.push_back(cells);
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
+using Groups = test::FrontierGroups;
 
 // Brute-force reference straight from the definitions in frontier_detector.hpp.
 Groups reference(const OccupancyGrid& g, CellIndex start, std::size_t min_cells) {
@@ -103,7 +77,7 @@ TEST_CASE("frontier: hand-made room, two frontiers, unreachable pocket ignored")
       "#..?######",  // y = 5: a free pocket behind the wall, not reachable
       "##########",  // y = 6
   };
-  OccupancyGrid g = grid_from(rows);
+  OccupancyGrid g = test::grid_from(rows, 0.1);
   FrontierDetector d;
   FrontierOptions o;
   o.min_frontier_size_m = 0.1;  // one cell at 0.1 m
@@ -144,7 +118,7 @@ TEST_CASE("frontier: the anchor of a ring round an open space lies on the ring")
       "?????????", "?????????", "??.....??", "??.....??", "??.....??",
       "??.....??", "??.....??", "?????????", "?????????",
   };
-  OccupancyGrid g = grid_from(rows);
+  OccupancyGrid g = test::grid_from(rows, 0.1);
   FrontierDetector d;
   FrontierOptions o;
   o.min_frontier_size_m = 0.1;
@@ -169,7 +143,7 @@ TEST_CASE("frontier: start from the nearest free cell when the robot cell is not
       "#.#.#",
       "#####",
   };
-  OccupancyGrid g = grid_from(rows);
+  OccupancyGrid g = test::grid_from(rows, 0.1);
   FrontierDetector d;
   FrontierOptions o;
   o.min_frontier_size_m = 0.1;
@@ -195,7 +169,7 @@ TEST_CASE("frontier: capacities are reported") {
       "...........",
       "...........",
   };
-  OccupancyGrid g = grid_from(rows);
+  OccupancyGrid g = test::grid_from(rows, 0.1);
   FrontierOptions o;
   o.min_frontier_size_m = 0.1;
   FrontierDetector d;
@@ -211,7 +185,7 @@ TEST_CASE("frontier: capacities are reported") {
   REQUIRE(d.reserve(o, g.width(), g.height()));
   CHECK(d.detect(g, {5, 2}) == FrontierStatus::cell_capacity);
   CHECK(d.frontier_count() == 2);
-  OccupancyGrid other = grid_from({"...", "..."});
+  OccupancyGrid other = test::grid_from({"...", "..."}, 0.1);
   CHECK(d.detect(other, {1, 1}) == FrontierStatus::size_mismatch);
   FrontierDetector unreserved;
   CHECK(unreserved.detect(g, {1, 1}) == FrontierStatus::not_reserved);
@@ -241,9 +215,9 @@ TEST_CASE("frontier: equals the brute-force definition on random grids, ordered"
       }
     const int rx = static_cast<int>(rng.below(40)), ry = static_cast<int>(rng.below(40));
     rows[static_cast<std::size_t>(ry)][static_cast<std::size_t>(rx)] = '.';
-    OccupancyGrid g = grid_from(rows);
+    OccupancyGrid g = test::grid_from(rows, 0.1);
     REQUIRE(d.detect(g, {rx, ry}) == FrontierStatus::ok);
-    REQUIRE(groups_of(d, g) == reference(g, {rx, ry}, 3));
+    REQUIRE(test::frontier_groups(d, g) == reference(g, {rx, ry}, 3));
     if (d.frontier_count() > 0) ++with_frontiers;
     for (std::size_t i = 1; i < d.frontier_count(); ++i) {
       const Frontier& a = d.frontier(i - 1);
@@ -266,7 +240,7 @@ TEST_CASE("frontier: a region larger than max_region_cells gives cell_capacity, 
   const std::vector<std::string> rows = {
       "##########", "#????????#", "#........#", "#????????#", "##########",
   };
-  OccupancyGrid g = grid_from(rows);
+  OccupancyGrid g = test::grid_from(rows, 0.1);
   FrontierOptions o;
   o.min_frontier_size_m = 0.1;
   o.max_region_cells = 8;
@@ -309,7 +283,7 @@ TEST_CASE("frontier: the one-byte inner BFS stamps are cleared when the generati
       c = u < 0.6 ? '.' : u < 0.75 ? '#' : '?';
     }
   rows[15][15] = '.';
-  OccupancyGrid g = grid_from(rows);
+  OccupancyGrid g = test::grid_from(rows, 0.1);
   FrontierOptions o;
   o.min_frontier_size_m = 0.3;
   FrontierDetector d;
@@ -318,16 +292,16 @@ TEST_CASE("frontier: the one-byte inner BFS stamps are cleared when the generati
   REQUIRE(expected.size() > 2);
   REQUIRE(d.detect(g, {15, 15}) == FrontierStatus::ok);
   REQUIRE(d.generation() == 1);
-  CHECK(groups_of(d, g) == expected);
+  CHECK(test::frontier_groups(d, g) == expected);
   d.set_generation_for_testing(254);
   REQUIRE(d.detect(g, {15, 15}) == FrontierStatus::ok);
   CHECK(d.generation() == 255);
-  CHECK(groups_of(d, g) == expected);
+  CHECK(test::frontier_groups(d, g) == expected);
   REQUIRE(d.detect(g, {15, 15}) == FrontierStatus::ok);
   CHECK(d.generation() == 1);
-  CHECK(groups_of(d, g) == expected);
+  CHECK(test::frontier_groups(d, g) == expected);
   // The incremental path takes generations too.
   REQUIRE(d.update(g, {15, 15}, CellBox{0, 0, 29, 29}) == FrontierStatus::ok);
   CHECK(d.generation() == 2);
-  CHECK(groups_of(d, g) == expected);
+  CHECK(test::frontier_groups(d, g) == expected);
 }

@@ -9,25 +9,12 @@
 #include "algos/planning/frontier_detector.hpp"
 #include "hal/core/pose2.hpp"
 #include "hal/core/random.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
 
 namespace {
-using Groups = std::vector<std::vector<std::size_t>>;
-
-Groups groups_of(const FrontierDetector& d, const OccupancyGrid& g) {
-  Groups out;
-  for (const Frontier& f : d.frontiers()) {
-    std::vector<std::size_t> cells;
-    for (std::size_t k = 0; k < f.cell_count; ++k) cells.push_back(g.index(d.frontier_cell(f, k)));
-    std::sort(cells.begin(), cells.end());
-    out.push_back(cells);
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
 // What identifies a frontier and what is derived from its cells, sorted by identity. Centroid
 // and anchor are rounded to 1e-9 m: a carried-over frontier may have summed its cells in another
 // order.
@@ -76,44 +63,17 @@ struct World {
   }
 };
 
-// Casts a fan of beams (narrow FoV) into the map; returns the box of touched cells.
+// A fan of narrow-FoV beams from `pose` that maps `world` into `map`; the box of touched cells.
 CellBox scan(OccupancyGrid& map, const World& world, const Pose2& pose, double fov_rad,
              double range_m, int beams) {
-  CellBox box;
-  const double res = map.resolution_m();
-  for (int b = 0; b < beams; ++b) {
-    const double a = pose.yaw - 0.5 * fov_rad + fov_rad * (b + 0.5) / beams;
-    const int steps = static_cast<int>(range_m / (0.5 * res));
-    CellIndex last{-1, -1};
-    for (int s = 0; s <= steps; ++s) {
-      const double r = s * 0.5 * res;
-      const CellIndex c = map.cell_at({pose.x + r * std::cos(a), pose.y + r * std::sin(a)});
-      if (c == last) continue;
-      last = c;
-      if (!map.contains(c)) break;
-      box.include(c);
-      if (world.at(c.x, c.y)) {
-        map.set_log_odds(c, 2.0f);
-        break;
-      }
-      map.set_log_odds(c, -2.0f);
-    }
-  }
-  return box;
-}
-
-OccupancyGrid empty_map(int w, int h) {
-  OccupancyOptions o;
-  o.resolution_m = 0.05;
-  OccupancyGrid g;
-  REQUIRE(g.reserve(o, w, h, Point2{0.0, 0.0}));
-  return g;
+  return test::cast_beams(
+      map, [&world](CellIndex c) { return world.at(c.x, c.y); }, pose, fov_rad, range_m, beams);
 }
 }  // namespace
 
 TEST_CASE("incremental frontier detection equals full detection while a robot sweeps a home") {
   const World world;
-  OccupancyGrid map = empty_map(world.w, world.h);
+  OccupancyGrid map = test::unknown_grid(world.w, world.h);
   FrontierOptions o;
   o.min_frontier_size_m = 0.3;
   o.max_frontiers = 200;
@@ -159,7 +119,7 @@ TEST_CASE("incremental frontier detection equals full detection while a robot sw
       const FrontierStatus sf = full.detect(map, robot);
       REQUIRE(si == sf);
       REQUIRE(si == FrontierStatus::ok);
-      REQUIRE(groups_of(incremental, map) == groups_of(full, map));
+      REQUIRE(test::frontier_groups(incremental, map) == test::frontier_groups(full, map));
       // Frontier by frontier against the full detection (the oracle), matched by identity
       // (min_cell_index): the incremental list keeps carried-over frontiers in their old places.
       REQUIRE(by_identity(incremental) == by_identity(full));
@@ -186,7 +146,7 @@ TEST_CASE("incremental frontier detection equals full detection under random rec
   o.max_frontiers = 500;
   o.max_frontier_cells = 5000;
   for (int run = 0; run < 8; ++run) {
-    OccupancyGrid map = empty_map(w, h);
+    OccupancyGrid map = test::unknown_grid(w, h);
     FrontierDetector incremental, full;
     REQUIRE(incremental.reserve(o, w, h));
     REQUIRE(full.reserve(o, w, h));
@@ -211,29 +171,29 @@ TEST_CASE("incremental frontier detection equals full detection under random rec
       CellBox changed{x0 - static_cast<int>(rng.below(3)), y0, x1,
                       y1 + static_cast<int>(rng.below(3))};
       REQUIRE(incremental.update(map, robot, changed) == full.detect(map, robot));
-      REQUIRE(groups_of(incremental, map) == groups_of(full, map));
+      REQUIRE(test::frontier_groups(incremental, map) == test::frontier_groups(full, map));
       REQUIRE(by_identity(incremental) == by_identity(full));
     }
   }
 }
 
 TEST_CASE("incremental update with an empty box keeps the frontiers") {
-  OccupancyGrid map = empty_map(20, 20);
+  OccupancyGrid map = test::unknown_grid(20, 20);
   for (int y = 5; y <= 15; ++y)
     for (int x = 5; x <= 15; ++x) map.set_log_odds({x, y}, -2.0f);
   FrontierDetector d;
   REQUIRE(d.reserve(FrontierOptions{}, 20, 20));
   REQUIRE(d.detect(map, {10, 10}) == FrontierStatus::ok);
-  const Groups before = groups_of(d, map);
+  const test::FrontierGroups before = test::frontier_groups(d, map);
   REQUIRE(before.size() == 1);  // the square's ring of 44 cells... 8-connected through corners
   CHECK(before[0].size() == 44);
   REQUIRE(d.update(map, {10, 10}, CellBox{}) == FrontierStatus::ok);
   CHECK_FALSE(d.stats().full_detection);
-  CHECK(groups_of(d, map) == before);
+  CHECK(test::frontier_groups(d, map) == before);
 }
 
 TEST_CASE("incremental update after a capacity outcome falls back to a full detection") {
-  OccupancyGrid map = empty_map(40, 40);
+  OccupancyGrid map = test::unknown_grid(40, 40);
   for (int y = 15; y <= 25; ++y)
     for (int x = 15; x <= 25; ++x) map.set_log_odds({x, y}, -2.0f);
   FrontierOptions o;
@@ -253,21 +213,10 @@ TEST_CASE("incremental update after a capacity outcome falls back to a full dete
   REQUIRE(d.update(map, {20, 20}, CellBox{13, 13, 27, 27}) == FrontierStatus::ok);
   CHECK(d.stats().full_detection);
   REQUIRE(reference.detect(map, {20, 20}) == FrontierStatus::ok);
-  CHECK(groups_of(d, map) == groups_of(reference, map));
+  CHECK(test::frontier_groups(d, map) == test::frontier_groups(reference, map));
 }
 
 namespace {
-// Rows of '.' free, '#' occupied, '?' unknown; row 0 is y = 0.
-OccupancyGrid grid_of(const std::vector<std::string>& rows) {
-  OccupancyGrid g = empty_map(static_cast<int>(rows[0].size()), static_cast<int>(rows.size()));
-  for (std::size_t y = 0; y < rows.size(); ++y)
-    for (std::size_t x = 0; x < rows[y].size(); ++x)
-      g.set_log_odds({static_cast<int>(x), static_cast<int>(y)}, rows[y][x] == '#'   ? 2.0f
-                                                                 : rows[y][x] == '.' ? -2.0f
-                                                                                     : 0.0f);
-  return g;
-}
-
 std::vector<bool> region_of(const FrontierDetector& d, const OccupancyGrid& g) {
   std::vector<bool> out(g.cell_count());
   for (std::size_t i = 0; i < g.cell_count(); ++i)
@@ -290,7 +239,7 @@ TEST_CASE("cells that leave R are taken out in place while R holds together, els
       "#.........#......??#",   //
       "####################",
   };
-  OccupancyGrid map = grid_of(rows);
+  OccupancyGrid map = test::grid_from(rows, 0.05);
   FrontierOptions o;
   o.min_frontier_size_m = 0.1;
   FrontierDetector incremental, full;
@@ -308,7 +257,7 @@ TEST_CASE("cells that leave R are taken out in place while R holds together, els
   CHECK(incremental.stats().left_region == 1);
   CHECK_FALSE(incremental.reachable({5, 2}));
   REQUIRE(full.detect(map, robot) == FrontierStatus::ok);
-  CHECK(groups_of(incremental, map) == groups_of(full, map));
+  CHECK(test::frontier_groups(incremental, map) == test::frontier_groups(full, map));
   CHECK(region_of(incremental, map) == region_of(full, map));
 
   // The door closes: the right room, and with it the frontier, is cut off.
@@ -320,7 +269,7 @@ TEST_CASE("cells that leave R are taken out in place while R holds together, els
   CHECK_FALSE(incremental.reachable({15, 2}));
   CHECK(incremental.frontier_count() == 0);
   REQUIRE(full.detect(map, robot) == FrontierStatus::ok);
-  CHECK(groups_of(incremental, map) == groups_of(full, map));
+  CHECK(test::frontier_groups(incremental, map) == test::frontier_groups(full, map));
   CHECK(region_of(incremental, map) == region_of(full, map));
 
   // One door cell opens again, then the half of R beside the robot's wall turns unknown: the door
@@ -334,7 +283,7 @@ TEST_CASE("cells that leave R are taken out in place while R holds together, els
   CHECK_FALSE(incremental.stats().full_detection);
   CHECK(incremental.stats().left_region == 2);
   REQUIRE(full.detect(map, robot) == FrontierStatus::ok);
-  CHECK(groups_of(incremental, map) == groups_of(full, map));
+  CHECK(test::frontier_groups(incremental, map) == test::frontier_groups(full, map));
   CHECK(region_of(incremental, map) == region_of(full, map));
 }
 
@@ -346,7 +295,7 @@ TEST_CASE("incremental detection equals full detection under random edits of eve
   for (std::uint64_t seed = 1; seed <= 40; ++seed) {
     Random rng(seed);
     const int w = 40 + static_cast<int>(rng.below(40)), h = 30 + static_cast<int>(rng.below(30));
-    OccupancyGrid map = empty_map(w, h);
+    OccupancyGrid map = test::unknown_grid(w, h);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
         const bool border = x == 0 || y == 0 || x == w - 1 || y == h - 1;
@@ -382,7 +331,7 @@ TEST_CASE("incremental detection equals full detection under random edits of eve
       const FrontierStatus si = incremental.update(map, robot, CellBox{x0, y0, x1, y1});
       const FrontierStatus sf = full.detect(map, robot);
       REQUIRE(si == sf);
-      REQUIRE(groups_of(incremental, map) == groups_of(full, map));
+      REQUIRE(test::frontier_groups(incremental, map) == test::frontier_groups(full, map));
       REQUIRE(region_of(incremental, map) == region_of(full, map));
       if (!incremental.stats().full_detection) ++incremental_updates;
       if (incremental.stats().left_region > 0) ++left_locally;

@@ -19,6 +19,7 @@
 #include "algos/planning/viewpoint.hpp"
 #include "engine/allocation_counter.hpp"
 #include "hal/core/pose2.hpp"
+#include "tests/test_planning_grids.hpp"
 #include "tools/bench/support.hpp"
 
 using namespace sae;
@@ -63,28 +64,10 @@ struct Home {
   }
 };
 
+// One 60-degree, 4 m, 60-beam depth scan of the home from `pose` into `map`.
 CellBox scan(OccupancyGrid& map, const Home& home, const Pose2& pose) {
-  CellBox box;
-  const double fov = 60.0 * kPi / 180.0, range = 4.0, res = map.resolution_m();
-  const int beams = 60;
-  for (int b = 0; b < beams; ++b) {
-    const double a = pose.yaw - 0.5 * fov + fov * (b + 0.5) / beams;
-    CellIndex last{-1, -1};
-    for (int s = 0; s <= static_cast<int>(range / (0.5 * res)); ++s) {
-      const double r = s * 0.5 * res;
-      const CellIndex c = map.cell_at({pose.x + r * std::cos(a), pose.y + r * std::sin(a)});
-      if (c == last) continue;
-      last = c;
-      if (!map.contains(c)) break;
-      box.include(c);
-      if (home.at(c)) {
-        map.set_log_odds(c, 2.0f);
-        break;
-      }
-      map.set_log_odds(c, -2.0f);
-    }
-  }
-  return box;
+  return test::cast_beams(
+      map, [&home](CellIndex c) { return home.at(c); }, pose, 60.0 * kPi / 180.0, 4.0, 60);
 }
 
 std::vector<Pose2> tour() {

@@ -1,0 +1,96 @@
+#pragma once
+// Occupancy grids for the planning tests, fuzzers and benchmark: unknown, free or drawn from a
+// picture, a fan of narrow-FoV beams that maps a hidden world into a grid, and the frontier
+// detector's groups as sorted cell indices (the form the tests compare against references).
+// Header-only and without Catch, so the fuzzers and benchmarks can use it; a grid that cannot be
+// reserved throws (a test fails with the message).
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "algos/mapping/occupancy_grid.hpp"
+#include "algos/planning/frontier_detector.hpp"
+#include "hal/core/pose2.hpp"
+
+namespace sae::test {
+
+// A `width` x `height` cell grid at `resolution_m` with its corner at (0, 0), every cell unknown.
+inline algos::OccupancyGrid unknown_grid(int width, int height, double resolution_m = 0.05) {
+  algos::OccupancyOptions o;
+  o.resolution_m = resolution_m;
+  algos::OccupancyGrid grid;
+  if (!grid.reserve(o, width, height, Point2{0.0, 0.0}))
+    throw std::runtime_error("test grid: cannot reserve " + std::to_string(width) + " x " +
+                             std::to_string(height) + " cells");
+  return grid;
+}
+
+// The same with every cell free (log-odds -2).
+inline algos::OccupancyGrid free_grid(int width, int height, double resolution_m = 0.05) {
+  algos::OccupancyGrid grid = unknown_grid(width, height, resolution_m);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) grid.set_log_odds({x, y}, -2.0f);
+  return grid;
+}
+
+// A grid drawn as rows of text: '#' occupied (+2), '.' free (-2), anything else unknown; row r of
+// the picture is y = r.
+inline algos::OccupancyGrid grid_from(const std::vector<std::string>& rows, double resolution_m) {
+  const int width = static_cast<int>(rows[0].size()), height = static_cast<int>(rows.size());
+  algos::OccupancyGrid grid = unknown_grid(width, height, resolution_m);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const char c = rows[static_cast<std::size_t>(y)][static_cast<std::size_t>(x)];
+      grid.set_log_odds({x, y}, c == '#' ? 2.0f : c == '.' ? -2.0f : 0.0f);
+    }
+  return grid;
+}
+
+// Casts `beams` beams over `fov_rad` around the pose's heading, `range_m` long, into `map`: each
+// cell a beam crosses becomes free until it reaches one where `occupied(cell)` holds, which
+// becomes occupied and stops it. Returns the box of the cells touched.
+template <typename Occupied>
+algos::CellBox cast_beams(algos::OccupancyGrid& map, const Occupied& occupied, const Pose2& pose,
+                          double fov_rad, double range_m, int beams) {
+  algos::CellBox box;
+  const double res = map.resolution_m();
+  for (int b = 0; b < beams; ++b) {
+    const double a = pose.yaw - 0.5 * fov_rad + fov_rad * (b + 0.5) / beams;
+    const int steps = static_cast<int>(range_m / (0.5 * res));
+    algos::CellIndex last{-1, -1};
+    for (int s = 0; s <= steps; ++s) {
+      const double r = s * 0.5 * res;
+      const algos::CellIndex c = map.cell_at({pose.x + r * std::cos(a), pose.y + r * std::sin(a)});
+      if (c == last) continue;
+      last = c;
+      if (!map.contains(c)) break;
+      box.include(c);
+      if (occupied(c)) {
+        map.set_log_odds(c, 2.0f);
+        break;
+      }
+      map.set_log_odds(c, -2.0f);
+    }
+  }
+  return box;
+}
+
+// The detector's frontiers as their cells' grid indices, each frontier sorted, then the list.
+using FrontierGroups = std::vector<std::vector<std::size_t>>;
+inline FrontierGroups frontier_groups(const algos::FrontierDetector& detector,
+                                      const algos::OccupancyGrid& grid) {
+  FrontierGroups out;
+  for (const algos::Frontier& f : detector.frontiers()) {
+    std::vector<std::size_t> cells;
+    for (std::size_t k = 0; k < f.cell_count; ++k)
+      cells.push_back(grid.index(detector.frontier_cell(f, k)));
+    std::sort(cells.begin(), cells.end());
+    out.push_back(cells);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace sae::test
