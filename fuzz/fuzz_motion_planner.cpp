@@ -22,31 +22,13 @@
 #include "algos/mapping/scan.hpp"
 #include "algos/motion/motion_planner.hpp"
 #include "fuzz/fuzz_input.hpp"
+#include "tests/test_motion_support.hpp"
 
 using namespace sae;
 using namespace sae::algos;
 using sae::fuzz::require;
 
 namespace {
-
-ScanGeometry make_geometry() {
-  hal::DepthSensorInfo info;
-  info.intrinsics.width_px = 64;
-  info.intrinsics.height_px = 8;
-  info.intrinsics.fx_px = 32.0 / std::tan(30.0 * kPi / 180.0);
-  info.intrinsics.fy_px = info.intrinsics.fx_px;
-  info.intrinsics.cx_px = 32.0;
-  info.intrinsics.cy_px = 4.0;
-  info.min_range_m = 0.1;
-  info.max_range_m = 4.0;
-  info.mount = Pose2{0.1, 0.0, 0.0};
-  info.frame_rate_hz = 10.0;
-  ScanOptions options;
-  options.min_range_m = 0.1;
-  ScanGeometry geometry;
-  require(static_cast<bool>(geometry.configure(info, options)));
-  return geometry;
-}
 
 // Distance from p to the nearest occupied cell (as a square); +inf when none.
 double clearance(const OccupancyGrid& grid, Point2 p) {
@@ -135,7 +117,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
   fuzz::FuzzInput events(in.rest(), usable);
 
-  static const ScanGeometry geometry = make_geometry();
+  // 64 beams over 60 degrees (tests/test_motion_support.hpp's sensor, narrower).
+  static const ScanGeometry geometry = [] {
+    ScanGeometry g;
+    require(test::configure_test_geometry(64, 8, g));
+    return g;
+  }();
   MotionOptions mo;
   mo.path_capacity = 64;
   mo.max_scan_beams = 64;
@@ -177,14 +164,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     if ((e & 0xc0u) == 0xc0u) now_ns += hal::from_seconds(events.real(0.0, 5.0));
 
-    MotionInput input;
-    input.now_ns = now_ns;
-    input.pose = pose;
-    input.measured_velocity = reported;
-    input.limits = limits;
-    input.ranges_m = ranges.data();
-    input.scan_geometry = &geometry;
-    input.grid = &grid;
+    const MotionInput input =
+        test::motion_input(now_ns, pose, reported, limits, ranges.data(), geometry, &grid);
     const MotionStatus before = planner.status();
     const hal::VelocityCommand cmd = planner.update(input);
     const MotionStatus& after = planner.status();
@@ -212,16 +193,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     // Exact unicycle integration of the command over one control period.
     const double dt_s = mo.control_period_s;
-    const double v = cmd.linear_m_s, wr = cmd.angular_rad_s;
-    if (std::fabs(wr) > 1e-12) {
-      const double yaw1 = pose.yaw + wr * dt_s;
-      pose.x += v / wr * (std::sin(yaw1) - std::sin(pose.yaw));
-      pose.y -= v / wr * (std::cos(yaw1) - std::cos(pose.yaw));
-      pose.yaw = wrap_angle(yaw1);
-    } else {
-      pose.x += v * dt_s * std::cos(pose.yaw);
-      pose.y += v * dt_s * std::sin(pose.yaw);
-    }
+    pose = test::unicycle_step(pose, cmd.linear_m_s, cmd.angular_rad_s, dt_s);
     measured = cmd;
     now_ns += hal::from_seconds(dt_s);
     if (honest) require(clearance(grid, pose.position()) >= floor_m);

@@ -92,24 +92,69 @@ inline hal::BaseLimits test_limits() {
   return l;
 }
 
-// 160 beams over a 60-degree field of view, mounted 0.1 m ahead of the base centre.
-inline algos::ScanGeometry test_geometry() {
+// A depth sensor of `width_px` x `height_px` over a 60-degree horizontal field of view (square
+// pixels, principal point in the middle), 0.1 to 4 m, mounted 0.1 m ahead of the base centre,
+// 10 Hz: one beam per column.
+inline hal::DepthSensorInfo test_depth_info(int width_px, int height_px) {
   hal::DepthSensorInfo info;
-  info.intrinsics.width_px = 160;
-  info.intrinsics.height_px = 120;
-  info.intrinsics.fx_px = 80.0 / std::tan(30.0 * kPi / 180.0);
+  info.intrinsics.width_px = width_px;
+  info.intrinsics.height_px = height_px;
+  info.intrinsics.fx_px = 0.5 * width_px / std::tan(30.0 * kPi / 180.0);
   info.intrinsics.fy_px = info.intrinsics.fx_px;
-  info.intrinsics.cx_px = 80.0;
-  info.intrinsics.cy_px = 60.0;
+  info.intrinsics.cx_px = 0.5 * width_px;
+  info.intrinsics.cy_px = 0.5 * height_px;
   info.min_range_m = 0.1;
   info.max_range_m = 4.0;
   info.mount = Pose2{0.1, 0.0, 0.0};
   info.frame_rate_hz = 10.0;
+  return info;
+}
+
+// The scan of a test_depth_info sensor with returns from 0.1 m; false if it does not configure.
+inline bool configure_test_geometry(int width_px, int height_px, algos::ScanGeometry& geometry) {
   algos::ScanOptions options;
   options.min_range_m = 0.1;
+  return static_cast<bool>(geometry.configure(test_depth_info(width_px, height_px), options));
+}
+
+// 160 beams over a 60-degree field of view, mounted 0.1 m ahead of the base centre.
+inline algos::ScanGeometry test_geometry() {
   algos::ScanGeometry geometry;
-  (void)geometry.configure(info, options);
+  (void)configure_test_geometry(160, 120, geometry);
   return geometry;
+}
+
+// The planner's input for one tick: the pose, the measured velocity, the base's limits, the scan
+// (`ranges_m`, one per beam of `geometry`) and the snapshot grid (none: nullptr).
+inline algos::MotionInput motion_input(hal::TimeNs now_ns, const Pose2& pose,
+                                       const hal::VelocityCommand& measured,
+                                       const hal::BaseLimits& limits, const float* ranges_m,
+                                       const algos::ScanGeometry& geometry,
+                                       const algos::OccupancyGrid* grid) {
+  algos::MotionInput in;
+  in.now_ns = now_ns;
+  in.pose = pose;
+  in.measured_velocity = measured;
+  in.limits = limits;
+  in.ranges_m = ranges_m;
+  in.scan_geometry = &geometry;
+  in.grid = grid;
+  return in;
+}
+
+// Exact unicycle integration: `pose` after driving at `linear_m_s` and `angular_rad_s` for `dt_s`.
+inline Pose2 unicycle_step(Pose2 pose, double linear_m_s, double angular_rad_s, double dt_s) {
+  const double v = linear_m_s, w = angular_rad_s;
+  if (std::fabs(w) > 1e-12) {
+    const double yaw1 = pose.yaw + w * dt_s;
+    pose.x += v / w * (std::sin(yaw1) - std::sin(pose.yaw));
+    pose.y -= v / w * (std::cos(yaw1) - std::cos(pose.yaw));
+    pose.yaw = wrap_angle(yaw1);
+  } else {
+    pose.x += v * dt_s * std::cos(pose.yaw);
+    pose.y += v * dt_s * std::sin(pose.yaw);
+  }
+  return pose;
 }
 
 struct MotionSim {
@@ -179,14 +224,8 @@ struct MotionSim {
   hal::VelocityCommand step() {
     cast_scan();
     if (map_live) algos::integrate_scan(grid, geometry, pose, ranges.data());
-    algos::MotionInput in;
-    in.now_ns = now_ns;
-    in.pose = pose;
-    in.measured_velocity = velocity;
-    in.limits = limits;
-    in.ranges_m = ranges.data();
-    in.scan_geometry = &geometry;
-    in.grid = give_grid ? &grid : nullptr;
+    const algos::MotionInput in = motion_input(now_ns, pose, velocity, limits, ranges.data(),
+                                               geometry, give_grid ? &grid : nullptr);
     const std::uint64_t emergencies = planner.status().emergency_stops;
     const hal::VelocityCommand cmd = planner.update(in);
     commands.push_back(cmd);
@@ -203,17 +242,9 @@ struct MotionSim {
                            limits.max_angular_accel_rad_s2 * dt_s + 1e-9))
       ++accel_violations;
     // Exact unicycle integration of the (possibly slipping) executed command.
-    double v = stuck ? 0.0 : slip * cmd.linear_m_s;
-    double w = stuck ? 0.0 : slip * cmd.angular_rad_s;
-    if (std::fabs(w) > 1e-12) {
-      const double yaw1 = pose.yaw + w * dt_s;
-      pose.x += v / w * (std::sin(yaw1) - std::sin(pose.yaw));
-      pose.y -= v / w * (std::cos(yaw1) - std::cos(pose.yaw));
-      pose.yaw = wrap_angle(yaw1);
-    } else {
-      pose.x += v * dt_s * std::cos(pose.yaw);
-      pose.y += v * dt_s * std::sin(pose.yaw);
-    }
+    const double v = stuck ? 0.0 : slip * cmd.linear_m_s;
+    const double w = stuck ? 0.0 : slip * cmd.angular_rad_s;
+    pose = unicycle_step(pose, v, w, dt_s);
     integrated_yaw_rad += w * dt_s;
     velocity = {v, w};
     now_ns += hal::from_seconds(dt_s);

@@ -12,6 +12,7 @@
 #include "algos/motion/motion_planner.hpp"
 #include "engine/allocation_counter.hpp"
 #include "hal/core/random.hpp"
+#include "tests/test_motion_support.hpp"
 #include "tools/bench/support.hpp"
 
 namespace {
@@ -78,14 +79,8 @@ struct Bench {
     for (int tick = 0; tick < max_ticks; ++tick) {
       if (planner.status().outcome != MotionOutcome::active) break;
       cast_scan();
-      MotionInput in;
-      in.now_ns = now_ns;
-      in.pose = pose;
-      in.measured_velocity = velocity;
-      in.limits = limits;
-      in.ranges_m = ranges.data();
-      in.scan_geometry = &geometry;
-      in.grid = &grid;
+      const MotionInput in =
+          test::motion_input(now_ns, pose, velocity, limits, ranges.data(), geometry, &grid);
       const engine::AllocationScope scope;
       const double start = bench::host_time_ms();
       const double cpu_start = thread_cpu_ms();
@@ -94,15 +89,7 @@ struct Bench {
       samples_ms.push_back(bench::host_time_ms() - start);
       allocations += scope.allocations();
       const double dt = 0.1;
-      if (std::fabs(cmd.angular_rad_s) > 1e-12) {
-        const double yaw1 = pose.yaw + cmd.angular_rad_s * dt;
-        pose.x += cmd.linear_m_s / cmd.angular_rad_s * (std::sin(yaw1) - std::sin(pose.yaw));
-        pose.y -= cmd.linear_m_s / cmd.angular_rad_s * (std::cos(yaw1) - std::cos(pose.yaw));
-        pose.yaw = wrap_angle(yaw1);
-      } else {
-        pose.x += cmd.linear_m_s * dt * std::cos(pose.yaw);
-        pose.y += cmd.linear_m_s * dt * std::sin(pose.yaw);
-      }
+      pose = test::unicycle_step(pose, cmd.linear_m_s, cmd.angular_rad_s, dt);
       velocity = cmd;
       now_ns += hal::from_seconds(dt);
     }
@@ -147,7 +134,7 @@ int main() {
   sensor.mount = Pose2{0.1, 0.0, 0.0};
   ScanOptions scan_options;
   if (!bench.geometry.configure(sensor, scan_options)) return 1;
-  bench.limits = {0.4, 1.5, 0.5, 1.5, 0.23, 0.17};
+  bench.limits = test::test_limits();
 
   MotionOptions options;
   MotionPlanner planner;
