@@ -50,11 +50,6 @@ using namespace sae;
 
 namespace {
 
-void print_histogram(const char* name, const engine::HistogramSummary& s, const char* unit) {
-  std::printf("%-44s n=%-6llu median=%-10.4g p99=%-10.4g max=%-10.4g %s\n", name,
-              static_cast<unsigned long long>(s.count), s.median, s.p99, s.max, unit);
-}
-
 int run_mission(int argc, char** argv) {
   // Before anything of the run exists: the C++ runtime and the shared libraries (OpenCV, linked
   // for the simulator's renderer).
@@ -176,15 +171,7 @@ int run_mission(int argc, char** argv) {
     sim.advance_to(t + period);
   }
   const engine::TickStatistics& st = engine.statistics();
-  print_histogram("tick, engine's own work (thread CPU)", st.compute_ms(), "ms");
-  print_histogram("HAL reads (simulator: ray casts, render)", st.hal_read_ms(), "ms");
-  print_histogram("tick work", st.work_units(), "work units");
-  for (std::size_t i = 0; i < engine::kTickStageCount; ++i) {
-    const auto stage = static_cast<engine::TickStage>(i);
-    const std::string name = std::string("  ") + engine::to_string(stage);
-    print_histogram((name + " (thread CPU)").c_str(), st.stage_ms(stage), "ms");
-    print_histogram((name + " (work)").c_str(), st.stage_work_units(stage), "work units");
-  }
+  bench::print_tick_statistics(st, "HAL reads (simulator: ray casts, render)");
   std::printf(
       "ticks %llu, overruns %llu, mission %s (%s), %.0f s simulated\n",
       static_cast<unsigned long long>(st.ticks()), static_cast<unsigned long long>(st.overruns()),

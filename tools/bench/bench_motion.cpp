@@ -1,7 +1,6 @@
 // Motion planner cost per control tick: update() with a 160-beam live scan and a 20 m x 14 m
 // (280 m^2) snapshot grid at 0.05 m, following a 25 m path through a door and past clutter, and
 // spinning a full turn. Heap allocations inside set_plan() and update() are counted (must be 0).
-#include <time.h>
 
 #include <cmath>
 #include <cstdio>
@@ -18,14 +17,6 @@
 namespace {
 
 using namespace sae;
-
-// Thread CPU time: on a shared, loaded host the wall-clock tail is mostly preemption; this one
-// is not (benchmarks only, never in engine decisions).
-double thread_cpu_ms() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
-}
 using namespace sae::algos;
 
 void fill_box(OccupancyGrid& grid, double x0, double y0, double x1, double y1) {
@@ -83,9 +74,9 @@ struct Bench {
           test::motion_input(now_ns, pose, velocity, limits, ranges.data(), geometry, &grid);
       const engine::AllocationScope scope;
       const double start = bench::host_time_ms();
-      const double cpu_start = thread_cpu_ms();
+      const double cpu_start = bench::thread_cpu_time_ms();
       const hal::VelocityCommand cmd = planner.update(in);
-      cpu_ms.push_back(thread_cpu_ms() - cpu_start);
+      cpu_ms.push_back(bench::thread_cpu_time_ms() - cpu_start);
       samples_ms.push_back(bench::host_time_ms() - start);
       allocations += scope.allocations();
       const double dt = 0.1;

@@ -23,11 +23,6 @@ namespace {
 
 using namespace sae;
 
-void print_histogram(const char* name, const engine::HistogramSummary& s, const char* unit) {
-  std::printf("%-40s n=%-6llu median=%-10.4g p99=%-10.4g max=%-10.4g %s\n", name,
-              static_cast<unsigned long long>(s.count), s.median, s.p99, s.max, unit);
-}
-
 // Feeds the replay tick by tick and counts the allocations of each tick after warm-up: the
 // counter is read at the end of every tick, so each count covers one whole iteration of run()
 // (the sleep to the next deadline and the tick).
@@ -104,15 +99,7 @@ int main(int argc, char** argv) {
   if (!replay.corruption()) return fail(replay.corruption().message());
 
   const engine::TickStatistics& st = engine.statistics();
-  print_histogram("tick, engine's own work (thread CPU)", st.compute_ms(), "ms");
-  print_histogram("HAL reads (replay: log decoding)", st.hal_read_ms(), "ms");
-  print_histogram("tick work", st.work_units(), "work units");
-  for (std::size_t i = 0; i < engine::kTickStageCount; ++i) {
-    const auto stage = static_cast<engine::TickStage>(i);
-    const std::string name = std::string("  ") + engine::to_string(stage);
-    print_histogram((name + " (thread CPU)").c_str(), st.stage_ms(stage), "ms");
-    print_histogram((name + " (work)").c_str(), st.stage_work_units(stage), "work units");
-  }
+  bench::print_tick_statistics(st, "HAL reads (replay: log decoding)");
   std::printf("ticks %" PRIu64 ", overruns %" PRIu64 ", replay %s (%" PRIu64 " ticks compared)\n",
               st.ticks(), st.overruns(), replay.diverged() ? "DIVERGED" : "matched the log",
               replay.ticks_compared());

@@ -1,7 +1,6 @@
 // SLAM back-end: per public dataset the load time, time to the optimum, iterations, chi2 and peak
 // memory; the per-slice cost (time, heap allocations) of incremental updates on a ~6000-keyframe
 // synthetic graph; exact vs chain-compounded marginals on a dataset. Prints, never asserts.
-#include <time.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -20,14 +19,6 @@ using namespace sae::algos::slam;
 
 namespace {
 
-// Thread CPU time: the machine is shared, so wall time per slice is inflated by other processes;
-// both are printed.
-double cpu_time_ms() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
-}
-
 // What 1-factorisation slices cost until the optimiser converges after one change, over many
 // changes: each slice's wall and CPU time and heap allocations, and the slices each change took.
 struct SliceCosts {
@@ -40,9 +31,9 @@ struct SliceCosts {
     do {
       engine::AllocationScope scope;
       const double t0 = bench::host_time_ms();
-      const double c0 = cpu_time_ms();
+      const double c0 = bench::thread_cpu_time_ms();
       r = optimizer.step(graph, 1);
-      const double cpu = cpu_time_ms() - c0, wall = bench::host_time_ms() - t0;
+      const double cpu = bench::thread_cpu_time_ms() - c0, wall = bench::host_time_ms() - t0;
       // Read before the bookkeeping below grows its own vectors.
       const auto counted = static_cast<double>(scope.allocations());
       cpu_ms.push_back(cpu);
@@ -113,10 +104,10 @@ void datasets() {
       Optimizer optimizer;
       optimizer.reserve(o);
       t0 = bench::host_time_ms();
-      const double c0 = cpu_time_ms();
+      const double c0 = bench::thread_cpu_time_ms();
       if (entry.rotation) initialize_rotation_first(graph);
       const OptimizeSummary summary = optimizer.optimize(graph, 200);
-      optimize_cpu_ms.push_back(cpu_time_ms() - c0);
+      optimize_cpu_ms.push_back(bench::thread_cpu_time_ms() - c0);
       optimize_ms.push_back(bench::host_time_ms() - t0);
       chi2_final = chi2(graph);
       iterations = summary.iterations;

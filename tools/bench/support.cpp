@@ -66,4 +66,21 @@ std::string shared_data_dir() {
   return SAE_SHARED_DATA_DIR;
 }
 
+void print_histogram(const char* name, const engine::HistogramSummary& s, const char* unit) {
+  std::printf("%-44s n=%-6llu median=%-10.4g p99=%-10.4g max=%-10.4g %s\n", name,
+              static_cast<unsigned long long>(s.count), s.median, s.p99, s.max, unit);
+}
+
+void print_tick_statistics(const engine::TickStatistics& statistics, const char* hal_reads) {
+  print_histogram("tick, engine's own work (thread CPU)", statistics.compute_ms(), "ms");
+  print_histogram(hal_reads, statistics.hal_read_ms(), "ms");
+  print_histogram("tick work", statistics.work_units(), "work units");
+  for (std::size_t i = 0; i < engine::kTickStageCount; ++i) {
+    const auto stage = static_cast<engine::TickStage>(i);
+    const std::string name = std::string("  ") + engine::to_string(stage);
+    print_histogram((name + " (thread CPU)").c_str(), statistics.stage_ms(stage), "ms");
+    print_histogram((name + " (work)").c_str(), statistics.stage_work_units(stage), "work units");
+  }
+}
+
 }  // namespace sae::bench

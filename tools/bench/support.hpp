@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "engine/tick_statistics.hpp"
+
 namespace sae::bench {
 
 struct Summary {
@@ -29,5 +31,11 @@ double host_time_ms();
 double thread_cpu_time_ms();
 
 std::string shared_data_dir();
+
+// Prints "name n=.. median=.. p99=.. max=.. unit" for one of the engine's histograms.
+void print_histogram(const char* name, const engine::HistogramSummary& s, const char* unit);
+// Prints what a run's ticks cost: the engine's own work, the HAL reads (`hal_reads` says what
+// they were in this run), the work units, then each stage's thread CPU time and work units.
+void print_tick_statistics(const engine::TickStatistics& statistics, const char* hal_reads);
 
 }  // namespace sae::bench
