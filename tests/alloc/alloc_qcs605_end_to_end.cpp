@@ -46,6 +46,21 @@ struct FeRig {
     REQUIRE(mission.reserve(exploration, fsm::FeMissionOptions{}, geometry));
   }
 };
+// Runs up to `ticks` ticks 0.1 s apart on the backend's clock and returns the heap allocations
+// counted inside the ticks after the first 50 (calibration and the first plans). `tick` runs one
+// tick and returns false to stop after it.
+template <typename Tick>
+std::uint64_t allocations_after_warm_up(hal::Clock& clock, int ticks, Tick tick) {
+  std::uint64_t allocations = 0;
+  for (int i = 0; i < ticks; ++i) {
+    engine::AllocationScope scope;
+    const bool go_on = tick();
+    if (i >= 50) allocations += scope.allocations();
+    if (!go_on) break;
+    clock.sleep_until_ns(clock.now_ns() + hal::from_seconds(0.1));
+  }
+  return allocations;
+}
 }  // namespace
 
 TEST_CASE("zero heap allocations per tick on the QCS605 backend") {
@@ -59,14 +74,10 @@ TEST_CASE("zero heap allocations per tick on the QCS605 backend") {
   engine::Engine engine(backend.hal(), mission);
   REQUIRE(engine.configure(options));
   engine.start();
-  hal::Clock& clock = backend.clock();
-  std::uint64_t allocations = 0;
-  for (int i = 0; i < 650; ++i) {
-    engine::AllocationScope scope;
+  const std::uint64_t allocations = allocations_after_warm_up(backend.clock(), 650, [&] {
     engine.tick();
-    if (i >= 50) allocations += scope.allocations();  // after calibration and the first plans
-    clock.sleep_until_ns(clock.now_ns() + hal::from_seconds(0.1));
-  }
+    return true;
+  });
   CHECK(rig.sim.distance_travelled_m() > 3.0);
   CHECK(engine.keyframes().size() > 5);
   CHECK(engine.counters().depth_frames > 500);
@@ -89,16 +100,10 @@ TEST_CASE("the public API (sae_engine.hpp) on the QCS605 backend: zero heap allo
   REQUIRE(engine::SaeEngine::create(backend.hal(), settings, choice, engine));
   REQUIRE(engine->reserved_bytes() <= engine->budget_bytes());
   engine->start();
-  hal::Clock& clock = backend.clock();
-  std::uint64_t allocations = 0;
-  for (int i = 0; i < 400; ++i) {
-    engine::AllocationScope scope;
+  const std::uint64_t allocations = allocations_after_warm_up(backend.clock(), 400, [&] {
     engine->tick();
-    const engine::EngineReport report = engine->report();
-    if (i >= 50) allocations += scope.allocations();
-    if (report.mission_ended) break;
-    clock.sleep_until_ns(clock.now_ns() + hal::from_seconds(0.1));
-  }
+    return !engine->report().mission_ended;
+  });
   const engine::EngineReport report = engine->report();
   CHECK(report.state == engine::EngineState::running);
   CHECK(report.distance_m > 1.0);
@@ -123,15 +128,11 @@ TEST_CASE("zero heap allocations per tick on the QCS605 backend while sae-run re
       test::temporary_dir("alloc-qcs605-recording") + "/run.log",
       tools::device_log_metadata(options, "fe", fsm::MissionOptions{}, simulated.board, 65.0)));
   engine.start();
-  hal::Clock& clock = backend.clock();
-  std::uint64_t allocations = 0;
-  for (int i = 0; i < 650; ++i) {
-    engine::AllocationScope scope;
+  const std::uint64_t allocations = allocations_after_warm_up(backend.clock(), 650, [&] {
     engine.tick();
     REQUIRE(recording.end_tick(engine.tick_end()));  // the ring drained to the file
-    if (i >= 50) allocations += scope.allocations();
-    clock.sleep_until_ns(clock.now_ns() + hal::from_seconds(0.1));
-  }
+    return true;
+  });
   CHECK(engine.keyframes().size() > 5);
   CHECK(recording.ring().dropped_records() == 0);
   CHECK(allocations == 0);
