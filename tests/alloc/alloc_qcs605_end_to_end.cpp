@@ -19,13 +19,15 @@
 using namespace sae;
 
 namespace {
-// Generated home 1 in the simulator behind the fake devices, and the QCS605 backend reading them.
+// Generated home 1 in the simulator behind the fake devices, and the QCS605 backend reading them
+// (with the counting operator new linked: the tests count allocations).
 struct BoardRig {
   sim::World world;
   sim::SimBackend sim;
   std::unique_ptr<test::SimulatedBoard> simulated;
   std::unique_ptr<qcs605::Qcs605Backend> backend;
   BoardRig() {
+    REQUIRE(engine::allocation_counting_enabled());
     REQUIRE(sim::generate_home(1, sim::HomeGeneratorOptions{}, world));
     REQUIRE(sim.init(world, sim::SimOptions{}, 3));
     simulated = std::make_unique<test::SimulatedBoard>(sim);
@@ -33,16 +35,16 @@ struct BoardRig {
     REQUIRE(backend->open(simulated->board));
   }
 };
-// An FE mission for the engine's default map and the board's footprint.
-struct FeRig {
+// The same with an FE mission for the engine's default map and the board's footprint.
+struct FeBoardRig : BoardRig {
   engine::EngineOptions options;
   algos::OccupancyGrid geometry;
   fsm::FeMission mission;
-  explicit FeRig(const test::SimulatedBoard& simulated) {
+  FeBoardRig() {
     REQUIRE(geometry.reserve(options.map));
     fsm::ExplorationOptions exploration;
     exploration.explorer.costmap.footprint_radius_m =
-        simulated.board.base.limits.footprint_radius_m;
+        simulated->board.base.limits.footprint_radius_m;
     REQUIRE(mission.reserve(exploration, fsm::FeMissionOptions{}, geometry));
   }
 };
@@ -63,44 +65,35 @@ std::uint64_t allocations_after_warm_up(hal::Clock& clock, int ticks, Tick tick)
 }
 }  // namespace
 
-TEST_CASE("zero heap allocations per tick on the QCS605 backend") {
-  REQUIRE(engine::allocation_counting_enabled());
-  BoardRig rig;
-  test::SimulatedBoard& simulated = *rig.simulated;
-  qcs605::Qcs605Backend& backend = *rig.backend;
-  FeRig fe(simulated);
-  engine::EngineOptions& options = fe.options;
-  fsm::FeMission& mission = fe.mission;
-  engine::Engine engine(backend.hal(), mission);
+TEST_CASE_METHOD(FeBoardRig, "zero heap allocations per tick on the QCS605 backend") {
+  engine::Engine engine(backend->hal(), mission);
   REQUIRE(engine.configure(options));
   engine.start();
-  const std::uint64_t allocations = allocations_after_warm_up(backend.clock(), 650, [&] {
+  const std::uint64_t allocations = allocations_after_warm_up(backend->clock(), 650, [&] {
     engine.tick();
     return true;
   });
-  CHECK(rig.sim.distance_travelled_m() > 3.0);
+  CHECK(sim.distance_travelled_m() > 3.0);
   CHECK(engine.keyframes().size() > 5);
   CHECK(engine.counters().depth_frames > 500);
   CHECK(allocations == 0);
 }
 
-TEST_CASE("the public API (sae_engine.hpp) on the QCS605 backend: zero heap allocations per tick") {
+TEST_CASE_METHOD(BoardRig,
+                 "the public API (sae_engine.hpp) on the QCS605 backend: zero heap allocations "
+                 "per tick") {
   // What a firmware main does (tools/example-firmware): settings, create (the start-up), ticks.
-  REQUIRE(engine::allocation_counting_enabled());
-  BoardRig rig;
-  test::SimulatedBoard& simulated = *rig.simulated;
-  qcs605::Qcs605Backend& backend = *rig.backend;
   engine::EngineSettings settings;
   REQUIRE(settings.apply("engine.control_rate_hz", "10", "test"));
   engine::MissionChoice choice;
   choice.strategy = engine::Exploration::sae;
-  choice.footprint_radius_m = simulated.board.base.limits.footprint_radius_m;
+  choice.footprint_radius_m = simulated->board.base.limits.footprint_radius_m;
   choice.time_limit_s = 120.0;
   std::unique_ptr<engine::SaeEngine> engine;
-  REQUIRE(engine::SaeEngine::create(backend.hal(), settings, choice, engine));
+  REQUIRE(engine::SaeEngine::create(backend->hal(), settings, choice, engine));
   REQUIRE(engine->reserved_bytes() <= engine->budget_bytes());
   engine->start();
-  const std::uint64_t allocations = allocations_after_warm_up(backend.clock(), 400, [&] {
+  const std::uint64_t allocations = allocations_after_warm_up(backend->clock(), 400, [&] {
     engine->tick();
     return !engine->report().mission_ended;
   });
@@ -112,23 +105,17 @@ TEST_CASE("the public API (sae_engine.hpp) on the QCS605 backend: zero heap allo
   CHECK(allocations == 0);
 }
 
-TEST_CASE("zero heap allocations per tick on the QCS605 backend while sae-run records") {
-  REQUIRE(engine::allocation_counting_enabled());
-  BoardRig rig;
-  test::SimulatedBoard& simulated = *rig.simulated;
-  qcs605::Qcs605Backend& backend = *rig.backend;
-  FeRig fe(simulated);
-  engine::EngineOptions& options = fe.options;
-  fsm::FeMission& mission = fe.mission;
-  replay::RecordingHal recording(backend.hal());
-  REQUIRE(recording.reserve(tools::device_recording_options(simulated.board)));
+TEST_CASE_METHOD(FeBoardRig,
+                 "zero heap allocations per tick on the QCS605 backend while sae-run records") {
+  replay::RecordingHal recording(backend->hal());
+  REQUIRE(recording.reserve(tools::device_recording_options(simulated->board)));
   engine::Engine engine(recording.hal(), mission);
   REQUIRE(engine.configure(options));
   REQUIRE(recording.open(
       test::temporary_dir("alloc-qcs605-recording") + "/run.log",
-      tools::device_log_metadata(options, "fe", fsm::MissionOptions{}, simulated.board, 65.0)));
+      tools::device_log_metadata(options, "fe", fsm::MissionOptions{}, simulated->board, 65.0)));
   engine.start();
-  const std::uint64_t allocations = allocations_after_warm_up(backend.clock(), 650, [&] {
+  const std::uint64_t allocations = allocations_after_warm_up(backend->clock(), 650, [&] {
     engine.tick();
     REQUIRE(recording.end_tick(engine.tick_end()));  // the ring drained to the file
     return true;
