@@ -31,13 +31,23 @@ std::vector<std::uint8_t> filled(std::size_t bytes, std::uint8_t value) {
 
 constexpr std::int64_t kMs = 1'000'000;
 
-}  // namespace
-
-TEST_CASE("a capture node is opened with the format asked and every granted buffer queued") {
+// A fake capture node /dev/video0 and a capture on it, not open yet.
+struct Node {
   test::FakeKernel kernel;
   test::FakeV4l2Device& node = kernel.add_v4l2("/dev/video0");
-  V4l2Capture capture(kernel);
-  REQUIRE(capture.open(grey_options("/dev/video0", 8, 4)));
+  V4l2Capture capture{kernel};
+  FrameView frame;
+};
+
+// The same, opened for 8 x 4 GREY frames in 4 buffers.
+struct OpenNode : Node {
+  OpenNode() { REQUIRE(capture.open(grey_options("/dev/video0", 8, 4))); }
+};
+
+}  // namespace
+
+TEST_CASE_METHOD(OpenNode,
+                 "a capture node is opened with the format asked and every granted buffer queued") {
   CHECK(node.streaming);
   CHECK(node.width == 8);
   CHECK(node.height == 4);
@@ -49,10 +59,7 @@ TEST_CASE("a capture node is opened with the format asked and every granted buff
   CHECK(node.unmapped == 4);
 }
 
-TEST_CASE("fewer buffers than asked are used when enough, refused below the minimum") {
-  test::FakeKernel kernel;
-  test::FakeV4l2Device& node = kernel.add_v4l2("/dev/video0");
-  V4l2Capture capture(kernel);
+TEST_CASE_METHOD(Node, "fewer buffers than asked are used when enough, refused below the minimum") {
   node.max_buffers = 3;
   REQUIRE(capture.open(grey_options("/dev/video0", 8, 4)));
   CHECK(capture.buffers_granted() == 3);
@@ -66,10 +73,7 @@ TEST_CASE("fewer buffers than asked are used when enough, refused below the mini
   CHECK_FALSE(capture.is_open());
 }
 
-TEST_CASE("a driver that changes the format is refused with what it gave") {
-  test::FakeKernel kernel;
-  test::FakeV4l2Device& node = kernel.add_v4l2("/dev/video0");
-  V4l2Capture capture(kernel);
+TEST_CASE_METHOD(Node, "a driver that changes the format is refused with what it gave") {
   node.give_width = 640;
   node.give_height = 480;
   Status s = capture.open(grey_options("/dev/video0", 320, 240));
@@ -127,12 +131,7 @@ TEST_CASE("a multi-planar node (one plane, as Qualcomm's camss) streams like a s
   CHECK(node.unmapped == 4);
 }
 
-TEST_CASE("each read keeps the newest frame and gives every older one back") {
-  test::FakeKernel kernel;
-  test::FakeV4l2Device& node = kernel.add_v4l2("/dev/video0");
-  V4l2Capture capture(kernel);
-  REQUIRE(capture.open(grey_options("/dev/video0", 8, 4)));
-  FrameView frame;
+TEST_CASE_METHOD(OpenNode, "each read keeps the newest frame and gives every older one back") {
   // Nothing captured yet: DQBUF answers EAGAIN at once.
   CHECK(capture.latest(frame) == hal::ReadResult::no_new_data);
 
@@ -161,12 +160,7 @@ TEST_CASE("each read keeps the newest frame and gives every older one back") {
   CHECK(capture.counters().delivered == 38);
 }
 
-TEST_CASE("sequence gaps count as drops, across the 32-bit wrap") {
-  test::FakeKernel kernel;
-  test::FakeV4l2Device& node = kernel.add_v4l2("/dev/video0");
-  V4l2Capture capture(kernel);
-  REQUIRE(capture.open(grey_options("/dev/video0", 8, 4)));
-  FrameView frame;
+TEST_CASE_METHOD(OpenNode, "sequence gaps count as drops, across the 32-bit wrap") {
   node.capture(10, 1 * kMs, filled(32, 0));
   REQUIRE(capture.latest(frame) == hal::ReadResult::new_data);
   node.capture(15, 2 * kMs, filled(32, 0));  // 11, 12, 13, 14 never arrived
@@ -180,12 +174,8 @@ TEST_CASE("sequence gaps count as drops, across the 32-bit wrap") {
   CHECK(capture.counters().dropped == 4u + 0xFFFFFFEEu + 2u);
 }
 
-TEST_CASE("frames flagged as errors or short are skipped and their buffers given back") {
-  test::FakeKernel kernel;
-  test::FakeV4l2Device& node = kernel.add_v4l2("/dev/video0");
-  V4l2Capture capture(kernel);
-  REQUIRE(capture.open(grey_options("/dev/video0", 8, 4)));
-  FrameView frame;
+TEST_CASE_METHOD(OpenNode,
+                 "frames flagged as errors or short are skipped and their buffers given back") {
   node.capture(0, 1 * kMs, filled(32, 5), V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | V4L2_BUF_FLAG_ERROR);
   CHECK(capture.latest(frame) == hal::ReadResult::no_new_data);
   CHECK(capture.counters().error_frames == 1);
@@ -202,12 +192,8 @@ TEST_CASE("frames flagged as errors or short are skipped and their buffers given
   CHECK(capture.counters().error_frames == 2);
 }
 
-TEST_CASE("a stream not stamped with CLOCK_MONOTONIC, or going back in time, is refused") {
-  test::FakeKernel kernel;
-  test::FakeV4l2Device& node = kernel.add_v4l2("/dev/video0");
-  V4l2Capture capture(kernel);
-  REQUIRE(capture.open(grey_options("/dev/video0", 8, 4)));
-  FrameView frame;
+TEST_CASE_METHOD(OpenNode,
+                 "a stream not stamped with CLOCK_MONOTONIC, or going back in time, is refused") {
   node.capture(0, 1 * kMs, filled(32, 0), V4L2_BUF_FLAG_TIMESTAMP_COPY);
   CHECK(capture.latest(frame) == hal::ReadResult::fault);
   CHECK(capture.counters().clock_faults == 1);
