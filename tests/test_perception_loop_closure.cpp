@@ -17,17 +17,25 @@ namespace {
 // The simulator's default camera: 320 x 240 px, 70 degrees, 6 cm baseline.
 hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
 
-// Renders views of one world and turns them into keyframe features.
+// Renders views of one world whose walls all have the texture `textures` (repeating every
+// `texture_period_x_m` along x; 0: never), turns them into keyframe features, and has a verifier
+// for loop closures between them (500 features a view).
 struct Viewer {
   hal::StereoCameraInfo camera = default_camera();
   sim::StereoRenderer renderer;
   algos::KeyframePerception perception;
   hal::StereoFrame frame;
+  algos::LoopClosureVerifier verifier;
 
-  Viewer(const sim::World& world, const sim::StereoRendererOptions& options, std::uint64_t seed) {
+  Viewer(const sim::World& world, sim::TextureAssignment textures, std::uint64_t seed,
+         double texture_period_x_m = 0.0) {
+    sim::StereoRendererOptions options;
+    options.texture_assignment = textures;
+    options.texture_period_x_m = texture_period_x_m;
     REQUIRE(renderer.init(world, camera, options, seed));
     REQUIRE(perception.configure({}, camera));
     frame.allocate(camera.intrinsics);
+    REQUIRE(verifier.configure({}, 500));
   }
   void view(const Pose2& pose, algos::KeyframeFeatures& out) {
     REQUIRE(renderer.render(pose, 1.0, frame) == sim::RenderResult::rendered);
@@ -46,11 +54,9 @@ double degrees(double rad) { return rad * 180.0 / kPi; }
 }  // namespace
 
 TEST_CASE("two views of a rich wall 0.3 m / 10 degrees apart give the true relative pose") {
-  sim::StereoRendererOptions options;
-  options.texture_assignment = sim::TextureAssignment::all_rich;
-  Viewer viewer(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), options, 21);
-  algos::LoopClosureVerifier verifier;
-  REQUIRE(verifier.configure({}, 500));
+  Viewer viewer(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), sim::TextureAssignment::all_rich,
+                21);
+  algos::LoopClosureVerifier& verifier = viewer.verifier;
   algos::KeyframeFeatures a = reserved(), b = reserved();
   const double ten = 10.0 * kPi / 180.0;
   // Pairs: (A, offset of B in A's frame), B about 0.3 m and 10 degrees from A, wall 2-3 m ahead.
@@ -90,11 +96,9 @@ TEST_CASE("two views of a rich wall 0.3 m / 10 degrees apart give the true relat
 TEST_CASE("views of the same corridor in opposite directions are rejected") {
   // 12 m x 1.2 m corridor, every wall rich (the hardest case for a false match). At the same
   // place facing +x and -x the camera sees disjoint parts of the side walls and the two ends.
-  sim::StereoRendererOptions options;
-  options.texture_assignment = sim::TextureAssignment::all_rich;
-  Viewer viewer(sim::make_rectangle_room(12.0, 1.2, 0.05, 0.1), options, 22);
-  algos::LoopClosureVerifier verifier;
-  REQUIRE(verifier.configure({}, 500));
+  Viewer viewer(sim::make_rectangle_room(12.0, 1.2, 0.05, 0.1), sim::TextureAssignment::all_rich,
+                22);
+  algos::LoopClosureVerifier& verifier = viewer.verifier;
   algos::KeyframeFeatures forward = reserved(), backward = reserved(), again = reserved();
   for (const double x : {3.0, 6.0, 9.0}) {
     viewer.view({x, 0.6, 0.0}, forward);
@@ -113,11 +117,9 @@ TEST_CASE("views of the same corridor in opposite directions are rejected") {
 }
 
 TEST_CASE("bare walls give no loop closure") {
-  sim::StereoRendererOptions options;
-  options.texture_assignment = sim::TextureAssignment::all_bare;
-  Viewer viewer(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), options, 23);
-  algos::LoopClosureVerifier verifier;
-  REQUIRE(verifier.configure({}, 500));
+  Viewer viewer(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), sim::TextureAssignment::all_bare,
+                23);
+  algos::LoopClosureVerifier& verifier = viewer.verifier;
   algos::KeyframeFeatures a = reserved(), b = reserved();
   const Pose2 pose_a{7.5, 5.0, 0.0};
   viewer.view(pose_a, a);
@@ -132,12 +134,9 @@ TEST_CASE("bare walls give no loop closure") {
 TEST_CASE("a repeated texture fools appearance; the Mahalanobis gate stops the false match") {
   // A 20 m x 4 m room whose textures repeat every 10 m along x: facing the y = 4 m wall from
   // x = 3 and from x = 13 the camera sees the same picture.
-  sim::StereoRendererOptions options;
-  options.texture_assignment = sim::TextureAssignment::all_rich;
-  options.texture_period_x_m = 10.0;
-  Viewer viewer(sim::make_rectangle_room(20.0, 4.0, 0.05, 0.1), options, 24);
-  algos::LoopClosureVerifier verifier;
-  REQUIRE(verifier.configure({}, 500));
+  Viewer viewer(sim::make_rectangle_room(20.0, 4.0, 0.05, 0.1), sim::TextureAssignment::all_rich,
+                24, 10.0);
+  algos::LoopClosureVerifier& verifier = viewer.verifier;
   const Pose2 here{13.0, 1.5, kPi / 2}, elsewhere{3.0, 1.5, kPi / 2};
   const Pose2 nearby = here.compose({0.2, -0.1, 0.12});
   algos::KeyframeFeatures current = reserved(), twin = reserved(), neighbour = reserved();
@@ -189,9 +188,8 @@ TEST_CASE("a repeated texture fools appearance; the Mahalanobis gate stops the f
 }
 
 TEST_CASE("candidates inside the gate are ranked by appearance; bad covariances are refused") {
-  sim::StereoRendererOptions options;
-  options.texture_assignment = sim::TextureAssignment::all_rich;
-  Viewer viewer(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), options, 25);
+  Viewer viewer(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), sim::TextureAssignment::all_rich,
+                25);
   const Pose2 here{6.0, 5.0, 0.0};
   // Slot 0: same view 0.4 m back; slot 1: same place facing away; slot 2: same view, 0.1 m off;
   // slot 3: far away (outside the gate).
@@ -270,11 +268,9 @@ TEST_CASE("loop-closure options are validated") {
 }
 
 TEST_CASE("an exposure change between the two views does not stop the loop closure") {
-  sim::StereoRendererOptions options;
-  options.texture_assignment = sim::TextureAssignment::all_rich;
-  Viewer viewer(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), options, 26);
-  algos::LoopClosureVerifier verifier;
-  REQUIRE(verifier.configure({}, 500));
+  Viewer viewer(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), sim::TextureAssignment::all_rich,
+                26);
+  algos::LoopClosureVerifier& verifier = viewer.verifier;
   algos::KeyframeFeatures a = reserved(), b = reserved();
   const Pose2 pose_a{7.5, 5.0, 0.0}, pose_b = pose_a.compose({-0.2, 0.22, 10.0 * kPi / 180.0});
   REQUIRE(viewer.renderer.render(pose_a, 1.0, viewer.frame) == sim::RenderResult::rendered);
@@ -291,9 +287,8 @@ TEST_CASE("an exposure change between the two views does not stop the loop closu
 TEST_CASE("staged extraction and verification give the same bits whatever the slice size") {
   // The visual pipeline spreads ORB levels, stereo batches and RANSAC over ticks; slicing must
   // not change a single bit of the result. One-shot calls are the reference.
-  sim::StereoRendererOptions options;
-  options.texture_assignment = sim::TextureAssignment::all_rich;
-  Viewer viewer(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), options, 21);
+  Viewer viewer(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), sim::TextureAssignment::all_rich,
+                21);
   algos::KeyframePerceptionOptions fine;
   fine.stereo_features_per_step = 7;  // many small stereo batches
   algos::KeyframePerception staged;
@@ -315,8 +310,7 @@ TEST_CASE("staged extraction and verification give the same bits whatever the sl
     CHECK(staged_b.point(i).x_m == b.point(i).x_m);
     CHECK(staged_b.point(i).y_m == b.point(i).y_m);
   }
-  algos::LoopClosureVerifier verifier;
-  REQUIRE(verifier.configure({}, 500));
+  algos::LoopClosureVerifier& verifier = viewer.verifier;
   const algos::LoopClosureResult once = verifier.verify(a, b);
   REQUIRE(once.accepted());
   for (std::size_t slice : {std::size_t{1}, std::size_t{13}, std::size_t{100000}}) {
