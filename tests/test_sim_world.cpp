@@ -5,6 +5,9 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "hal/core/random.hpp"
 #include "platform/sim/world.hpp"
@@ -140,79 +143,49 @@ TEST_CASE("ROS map errors name the file and the line, byte or field") {
   CHECK(contains(message, "absent.yaml"));
   CHECK(contains(message, "cannot open"));
 
-  message = load("image: tiny.pgm\norigin: [0, 0, 0]\n");
-  CHECK(contains(message, "m.yaml"));
-  CHECK(contains(message, "missing key 'resolution'"));
+  // Each map file and the parts its error message must name.
+  const std::vector<std::pair<std::string, std::vector<std::string>>> bad_yaml = {
+      {"image: tiny.pgm\norigin: [0, 0, 0]\n", {"m.yaml", "missing key 'resolution'"}},
+      {"image: tiny.pgm\nresolution: 0.05\n", {"missing key 'origin'"}},
+      {"image: tiny.pgm\nresolution: 0.0x5\norigin: [0, 0, 0]\n",
+       {"m.yaml:2", "malformed number '0.0x5'"}},
+      {"image: tiny.pgm\nresolution: -0.05\norigin: [0, 0, 0]\n", {"m.yaml:2", "resolution"}},
+      {"image: tiny.pgm\nresolution: 5000\norigin: [0, 0, 0]\n", {"m.yaml:2"}},
+      {"# header\nimage: tiny.pgm\nresolution: 0.05\norigin: [0, zero, 0]\n",
+       {"m.yaml:4", "origin value 1"}},
+      {"image: tiny.pgm\nresolution: 0.05\norigin: [0, 0]\n", {"origin needs 3 values"}},
+      {"image: tiny.pgm\nresolution: 0.05\nnot a key value line\norigin: [0, 0, 0]\n",
+       {"m.yaml:3"}},
+      {"image: missing.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n", {"m.yaml:1", "missing.pgm"}},
+      {"image: tiny.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\n", {"m.yaml:4", "mode"}},
+  };
+  for (const auto& [yaml, expected] : bad_yaml) {
+    INFO(yaml);
+    message = load(yaml);
+    for (const std::string& part : expected) CHECK(contains(message, part));
+  }
 
-  message = load("image: tiny.pgm\nresolution: 0.05\n");
-  CHECK(contains(message, "missing key 'origin'"));
-
-  message = load("image: tiny.pgm\nresolution: 0.0x5\norigin: [0, 0, 0]\n");
-  CHECK(contains(message, "m.yaml:2"));
-  CHECK(contains(message, "malformed number '0.0x5'"));
-
-  message = load("image: tiny.pgm\nresolution: -0.05\norigin: [0, 0, 0]\n");
-  CHECK(contains(message, "m.yaml:2"));
-  CHECK(contains(message, "resolution"));
-
-  message = load("image: tiny.pgm\nresolution: 5000\norigin: [0, 0, 0]\n");
-  CHECK(contains(message, "m.yaml:2"));
-
-  message = load("# header\nimage: tiny.pgm\nresolution: 0.05\norigin: [0, zero, 0]\n");
-  CHECK(contains(message, "m.yaml:4"));
-  CHECK(contains(message, "origin value 1"));
-
-  message = load("image: tiny.pgm\nresolution: 0.05\norigin: [0, 0]\n");
-  CHECK(contains(message, "origin needs 3 values"));
-
-  message = load("image: tiny.pgm\nresolution: 0.05\nnot a key value line\norigin: [0, 0, 0]\n");
-  CHECK(contains(message, "m.yaml:3"));
-
-  message = load("image: missing.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n");
-  CHECK(contains(message, "m.yaml:1"));
-  CHECK(contains(message, "missing.pgm"));
-
-  message = load("image: tiny.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\n");
-  CHECK(contains(message, "m.yaml:4"));
-  CHECK(contains(message, "mode"));
-
-  const std::string yaml = "image: bad.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n";
-  write_file(dir + "/bad.pgm", "P6\n6 4\n255\n");
-  message = load(yaml);
-  CHECK(contains(message, "bad.pgm: byte 0"));
-  CHECK(contains(message, "bad magic"));
-
-  write_file(dir + "/bad.pgm", std::string("P5\n6 4\n255\n") + std::string(10, '\xfe'));
-  message = load(yaml);
-  CHECK(contains(message, "bad.pgm"));
-  CHECK(contains(message, "truncated data"));
-  CHECK(contains(message, "needs 24 bytes"));
-
-  write_file(dir + "/bad.pgm", "P5\n6 four\n255\n");
-  message = load(yaml);
-  CHECK(contains(message, "byte 5"));
-  CHECK(contains(message, "height"));
-
-  write_file(dir + "/bad.pgm", "P5\n6 4\n");
-  message = load(yaml);
-  CHECK(contains(message, "missing maxval"));
-
-  write_file(dir + "/bad.pgm", "P2\n2 2\n255\n1 2 3\n");
-  message = load(yaml);
-  CHECK(contains(message, "pixel 3 of 4 missing"));
-
-  // A header claiming 3000 x 3000 pixels (within the world cell cap) with no raster behind it is
-  // refused before the raster is allocated (fuzz_world_loaders: 800 MB for a 20-byte file).
-  write_file(dir + "/bad.pgm", "P5\n3000 3000\n255\n\x01\x02");
-  message = load(yaml);
-  CHECK(contains(message, "needs 9000000 bytes"));
-  write_file(dir + "/bad.pgm", "P2\n3000 3000\n255\n1 2 3\n");
-  message = load(yaml);
-  CHECK(contains(message, "9000000 ASCII pixels cannot fit"));
-  // 14000 x 14000 is beyond the cap (16 M cells) whatever the file holds.
-  write_file(dir + "/bad.pgm", "P5\n14000 14000\n255\n\x01\x02");
-  message = load(yaml);
-  CHECK(contains(message, "14000 x 14000 pixels is more than the 16000000 cells"));
+  // Each image behind a good map file and the parts its error message must name. The last three
+  // claim rasters within the world cell cap (3000 x 3000) with no pixels behind them, refused
+  // before the raster is allocated (fuzz_world_loaders: 800 MB for a 20-byte file), and one
+  // beyond the cap (16 M cells) whatever the file holds.
+  const std::vector<std::pair<std::string, std::vector<std::string>>> bad_pgm = {
+      {"P6\n6 4\n255\n", {"bad.pgm: byte 0", "bad magic"}},
+      {std::string("P5\n6 4\n255\n") + std::string(10, '\xfe'),
+       {"bad.pgm", "truncated data", "needs 24 bytes"}},
+      {"P5\n6 four\n255\n", {"byte 5", "height"}},
+      {"P5\n6 4\n", {"missing maxval"}},
+      {"P2\n2 2\n255\n1 2 3\n", {"pixel 3 of 4 missing"}},
+      {"P5\n3000 3000\n255\n\x01\x02", {"needs 9000000 bytes"}},
+      {"P2\n3000 3000\n255\n1 2 3\n", {"9000000 ASCII pixels cannot fit"}},
+      {"P5\n14000 14000\n255\n\x01\x02", {"14000 x 14000 pixels is more than the 16000000 cells"}},
+  };
+  for (const auto& [pgm, expected] : bad_pgm) {
+    INFO(pgm.substr(0, 24));
+    write_file(dir + "/bad.pgm", pgm);
+    message = load("image: bad.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n");
+    for (const std::string& part : expected) CHECK(contains(message, part));
+  }
 }
 
 TEST_CASE("ROS maps of the shared dataset load with the raster their PGM header declares") {
