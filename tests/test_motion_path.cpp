@@ -32,9 +32,7 @@ TEST_CASE("motion options: validation names the field, reserve refuses, bytes by
 
 TEST_CASE("straight path: reached within tolerance, limits held on every tick") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {1.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(6.0, 4.0, {1.0, 2.0, 0.0}));
   sim.planner.set_plan(test::make_path_plan(test::straight_path({1.0, 2.0}, {4.0, 2.0})));
   REQUIRE(sim.planner.status().outcome == MotionOutcome::active);
   CHECK(sim.planner.status().timeout_s == Approx(20.0 + 3.0 / 0.1));
@@ -64,9 +62,7 @@ TEST_CASE("straight path: reached within tolerance, limits held on every tick") 
 
 TEST_CASE("straight path with a final yaw: turns in place to it at the rotation rate") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {1.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(6.0, 4.0, {1.0, 2.0, 0.0}));
   Plan plan = test::make_path_plan(test::straight_path({1.0, 2.0}, {3.0, 2.0}));
   plan.final_yaw_rad = 0.5 * kPi;
   sim.planner.set_plan(plan);
@@ -136,9 +132,7 @@ TEST_CASE("L-shaped path through a doorway: reached without touching occupied ce
 
 TEST_CASE("a heading error above 60 degrees turns in place before driving") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {1.0, 2.0, kPi};  // facing away from the path
+  REQUIRE(sim.set_up(6.0, 4.0, {1.0, 2.0, kPi}));  // facing away from the path
   sim.planner.set_plan(test::make_path_plan(test::straight_path({1.0, 2.0}, {3.0, 2.0})));
   sim.step();
   CHECK(sim.planner.status().mode == MotionMode::turning_to_path);
@@ -181,9 +175,7 @@ TEST_CASE("same inputs give bit-identical commands") {
 
 TEST_CASE("slipping wheels: the automatic timeout scales with path length") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {1.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(6.0, 4.0, {1.0, 2.0, 0.0}));
   sim.slip = 0.2;  // moves, so progress is made, but far too slowly
   sim.planner.set_plan(test::make_path_plan(test::straight_path({1.0, 2.0}, {5.0, 2.0})));
   const double expected_timeout_s = 20.0 + 4.0 / 0.1;
@@ -200,9 +192,7 @@ TEST_CASE("slipping wheels: the automatic timeout scales with path length") {
 
 TEST_CASE("an explicit plan timeout wins over the automatic one") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {1.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(6.0, 4.0, {1.0, 2.0, 0.0}));
   Plan plan = test::make_path_plan(test::straight_path({1.0, 2.0}, {5.0, 2.0}));
   plan.timeout_s = 3.0;
   sim.planner.set_plan(plan);
@@ -251,9 +241,7 @@ TEST_CASE("a hold by the engine is not counted against the plan's progress windo
 
 TEST_CASE("new plan while active: the old one ends preempted, never failed; cancel -> cancelled") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {1.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(6.0, 4.0, {1.0, 2.0, 0.0}));
   sim.planner.set_plan(test::make_path_plan(test::straight_path({1.0, 2.0}, {5.0, 2.0}), 11));
   for (int i = 0; i < 30; ++i) sim.step();
   REQUIRE(sim.planner.status().outcome == MotionOutcome::active);
@@ -341,9 +329,7 @@ TEST_CASE("invalid plans are rejected with a reason and never start") {
 
 TEST_CASE("invalid tick input: stand still and count it") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {1.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(6.0, 4.0, {1.0, 2.0, 0.0}));
   sim.planner.set_plan(test::make_path_plan(test::straight_path({1.0, 2.0}, {5.0, 2.0})));
   for (int i = 0; i < 5; ++i) sim.step();
   algos::MotionInput in;

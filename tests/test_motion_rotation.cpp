@@ -20,9 +20,7 @@ Plan full_turn(double rotation_rad, double rate_rad_s = 0.0) {
 
 TEST_CASE("rotate_full_turn accumulates 2*pi of measured rotation and ends reached") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(4.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {2.0, 2.0, 0.3};
+  REQUIRE(sim.set_up(4.0, 4.0, {2.0, 2.0, 0.3}));
   sim.planner.set_plan(full_turn(2.0 * kPi));
   CHECK(sim.planner.status().timeout_s == Approx(20.0 + 2.0 * (2.0 * kPi / 0.5)));
   double max_rate = 0.0;
@@ -47,9 +45,7 @@ TEST_CASE("rotate_full_turn accumulates 2*pi of measured rotation and ends reach
 
 TEST_CASE("rotate_full_turn: two clockwise turns at a plan-given rate") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(4.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {2.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(4.0, 4.0, {2.0, 2.0, 0.0}));
   sim.planner.set_plan(full_turn(-4.0 * kPi, 0.6));
   double max_rate = 0.0;
   while (sim.planner.status().outcome == MotionOutcome::active && sim.ticks < 1000) {
@@ -64,9 +60,7 @@ TEST_CASE("rotate_full_turn: two clockwise turns at a plan-given rate") {
 
 TEST_CASE("a 60-second slow spin is progress, not no-progress") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(4.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {2.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(4.0, 4.0, {2.0, 2.0, 0.0}));
   // 2*pi at 0.1 rad/s: 62.8 s without any translation, four 15 s progress windows.
   sim.planner.set_plan(full_turn(2.0 * kPi, 0.1));
   sim.run(2000);
@@ -79,9 +73,7 @@ TEST_CASE("a 60-second slow spin is progress, not no-progress") {
 
 TEST_CASE("a spin whose base does not turn fails as no-progress after the window") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(4.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {2.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(4.0, 4.0, {2.0, 2.0, 0.0}));
   sim.stuck = true;
   sim.planner.set_plan(full_turn(2.0 * kPi, 0.1));
   sim.run(2000);
@@ -91,9 +83,7 @@ TEST_CASE("a spin whose base does not turn fails as no-progress after the window
 
 TEST_CASE("an estimator yaw jump (loop closure) is not counted as rotation") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(4.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {2.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(4.0, 4.0, {2.0, 2.0, 0.0}));
   sim.planner.set_plan(full_turn(2.0 * kPi));
   for (int i = 0; i < 40; ++i) sim.step();
   sim.pose.yaw = wrap_angle(sim.pose.yaw + 1.0);  // the map frame pose corrects by 1 rad
@@ -114,9 +104,7 @@ TEST_CASE("rotate_to_yaw picks the shorter direction") {
                         {3.0, -3.0, 2.0 * kPi - 6.0}};
   for (const Case& c : cases) {
     MotionSim sim;
-    sim.grid = test::make_free_grid(4.0, 4.0, 0.05);
-    REQUIRE(sim.planner.reserve(MotionOptions{}));
-    sim.pose = {2.0, 2.0, c.start_rad};
+    REQUIRE(sim.set_up(4.0, 4.0, {2.0, 2.0, c.start_rad}));
     Plan plan;
     plan.kind = PlanKind::rotate_to_yaw;
     plan.final_yaw_rad = c.target_rad;
@@ -137,9 +125,7 @@ TEST_CASE("rotate_to_yaw picks the shorter direction") {
 
 TEST_CASE("stop plan: brakes within the deceleration limit and ends reached at standstill") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {1.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(6.0, 4.0, {1.0, 2.0, 0.0}));
   sim.velocity = {0.3, 0.4};
   Plan plan;
   plan.kind = PlanKind::stop;
@@ -158,9 +144,7 @@ TEST_CASE("an absurdly long plan budget reads as very long, not as already timed
   // nanoseconds: undefined behaviour, on x86 INT64_MIN, so the plan timed out on its first tick
   // (fuzz_motion_planner).
   MotionSim sim;
-  sim.grid = test::make_free_grid(4.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {2.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(4.0, 4.0, {2.0, 2.0, 0.0}));
   Plan given = full_turn(2.0 * kPi);
   given.timeout_s = 7e141;
   sim.planner.set_plan(given);

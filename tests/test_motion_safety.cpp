@@ -313,9 +313,7 @@ TEST_CASE("scan endpoints are placed from the scan pose and the sensor mount") {
 
 TEST_CASE("without a plan the planner is idle and brakes whatever the base does") {
   MotionSim sim;
-  sim.grid = test::make_free_grid(6.0, 4.0, 0.05);
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {1.0, 2.0, 0.0};
+  REQUIRE(sim.set_up(6.0, 4.0, {1.0, 2.0, 0.0}));
   sim.velocity = {0.2, -0.3};
   CHECK(sim.planner.status().outcome == MotionOutcome::idle);
   for (int i = 0; i < 6; ++i) sim.step();

@@ -252,6 +252,15 @@ struct MotionSim {
     return cmd;
   }
 
+  // A free grid of `width_m` x `height_m` at 5 cm, the planner reserved with `options` and the
+  // base at `start`: the set-up most tests begin with.
+  Status set_up(double width_m, double height_m, const Pose2& start,
+                const algos::MotionOptions& options = algos::MotionOptions{}) {
+    grid = make_free_grid(width_m, height_m, 0.05);
+    pose = start;
+    return planner.reserve(options);
+  }
+
   // Steps until the plan is no longer active (or max_ticks). Returns the ticks run.
   std::size_t run(std::size_t max_ticks) {
     std::size_t n = 0;
