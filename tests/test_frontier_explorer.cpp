@@ -8,6 +8,7 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/costmap.hpp"
 #include "fsm/planners/frontier_explorer.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 
@@ -83,12 +84,7 @@ TEST_CASE(
     "a plan the margin closes is tried again on the bare footprint, then the margin returns") {
   // A wall across x = 2.0 m with a 0.4 m door (rows 16-23): the door's centre cells are 0.2 m
   // from the jambs, lethal with the 0.05 m margin, passable for the 0.17 m footprint.
-  algos::OccupancyOptions o;
-  algos::OccupancyGrid g;
-  REQUIRE(g.reserve(o, 80, 40, Point2{0.0, 0.0}));
-  for (int y = 0; y < 40; ++y)
-    for (int x = 0; x < 80; ++x)
-      g.set_log_odds({x, y}, x == 40 && (y < 16 || y > 23) ? 2.0f : -2.0f);
+  algos::OccupancyGrid g = test::door_grid();
   for (const double relaxed : {-1.0, 0.0}) {
     fsm::FrontierExplorerOptions options;
     options.relaxed_margin_m = relaxed;

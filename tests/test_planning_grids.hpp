@@ -48,6 +48,17 @@ inline algos::OccupancyGrid grid_from(const std::vector<std::string>& rows, doub
   return grid;
 }
 
+// 4 m x 2 m at 5 cm, all free but a wall across x = 2.0 m (column 40) with a 0.4 m door in
+// rows 16-23: the door's centre cells are 0.2 m from the jambs, lethal with a 0.05 m margin on
+// the 0.17 m footprint, passable for the footprint alone.
+inline algos::OccupancyGrid door_grid() {
+  algos::OccupancyGrid grid = unknown_grid(80, 40, algos::OccupancyOptions{}.resolution_m);
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 80; ++x)
+      grid.set_log_odds({x, y}, x == 40 && (y < 16 || y > 23) ? 2.0f : -2.0f);
+  return grid;
+}
+
 // Casts `beams` beams over `fov_rad` around the pose's heading, `range_m` long, into `map`: each
 // cell a beam crosses becomes free until it reaches one where `occupied(cell)` holds, which
 // becomes occupied and stops it. Returns the box of the cells touched.

@@ -17,6 +17,7 @@
 #include "fsm/planners/frontier_explorer.hpp"
 #include "fsm/planners/ggs_planner.hpp"
 #include "fsm/planners/travel_planner.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 
@@ -96,18 +97,6 @@ Whole whole_plan(const algos::OccupancyGrid& g, const algos::CostmapOptions& opt
   return w;
 }
 
-// 4 m x 2 m with a wall across x = 2.0 m and a 0.4 m door (rows 16-23): the door is lethal with
-// the 0.05 m margin, passable for the 0.17 m footprint alone (the relaxed retry's case).
-algos::OccupancyGrid door_grid() {
-  algos::OccupancyOptions o;
-  algos::OccupancyGrid g;
-  REQUIRE(g.reserve(o, 80, 40, Point2{0.0, 0.0}));
-  for (int y = 0; y < 40; ++y)
-    for (int x = 0; x < 80; ++x)
-      g.set_log_odds({x, y}, x == 40 && (y < 16 || y > 23) ? 2.0f : -2.0f);
-  return g;
-}
-
 }  // namespace
 
 TEST_CASE("a sliced plan finds the path of the whole plan, and no slice passes its settings") {
@@ -163,7 +152,7 @@ TEST_CASE("a sliced plan finds the path of the whole plan, and no slice passes i
 }
 
 TEST_CASE("a sliced plan's relaxed retry finds the door, then the margin is rebuilt in slices") {
-  const algos::OccupancyGrid g = door_grid();
+  const algos::OccupancyGrid g = test::door_grid();
   fsm::FrontierExplorerOptions options;
   options.relaxed_margin_m = 0.0;
   options.costmap_cells_per_step = 1000;
@@ -193,7 +182,7 @@ TEST_CASE("a sliced plan's relaxed retry finds the door, then the margin is rebu
 }
 
 TEST_CASE("a plan dropped in any stage leaves a costmap the next plan makes current") {
-  const algos::OccupancyGrid g = door_grid();
+  const algos::OccupancyGrid g = test::door_grid();
   algos::Costmap reference;
   fsm::FrontierExplorerOptions options;
   options.relaxed_margin_m = 0.0;

@@ -20,6 +20,21 @@ namespace {
 // The simulator's default camera: 320 x 240 px, 70 degrees, 6 cm baseline.
 hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
 
+// The default camera in a 10 m x 10 m room (5 cm cells, 10 cm walls) whose walls all have
+// `textures`, rendering with run seed `seed` into a frame of its size.
+struct TexturedRoom {
+  hal::StereoCameraInfo camera = default_camera();
+  sim::World room = sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1);
+  sim::StereoRenderer renderer;
+  hal::StereoFrame frame;
+  TexturedRoom(sim::TextureAssignment textures, std::uint64_t seed) {
+    sim::StereoRendererOptions options;
+    options.texture_assignment = textures;
+    REQUIRE(renderer.init(room, camera, options, seed));
+    frame.allocate(camera.intrinsics);
+  }
+};
+
 std::vector<std::uint8_t> noiseless(sim::StereoRenderer& renderer, const Pose2& pose) {
   std::vector<std::uint8_t> image(320 * 240);
   REQUIRE(renderer.render_noiseless(pose, image.data()) == sim::RenderResult::rendered);
@@ -99,14 +114,10 @@ TEST_CASE("a wall at a known distance spans the rows of its projection") {
 }
 
 TEST_CASE("stereo disparity of a textured wall is fx * B / Z") {
-  const hal::StereoCameraInfo camera = default_camera();
-  sim::StereoRendererOptions options;
-  options.texture_assignment = sim::TextureAssignment::all_rich;
-  const sim::World room = sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1);
-  sim::StereoRenderer renderer;
-  REQUIRE(renderer.init(room, camera, options, 3));
-  hal::StereoFrame frame;
-  frame.allocate(camera.intrinsics);
+  TexturedRoom view(sim::TextureAssignment::all_rich, 3);
+  const hal::StereoCameraInfo& camera = view.camera;
+  sim::StereoRenderer& renderer = view.renderer;
+  hal::StereoFrame& frame = view.frame;
   for (const double z : {1.0, 2.0, 3.5}) {
     REQUIRE(renderer.render({10.0 - z, 5.0, 0.0}, 1.0, frame) == sim::RenderResult::rendered);
     const double expected = camera.intrinsics.fx_px * camera.baseline_m / z;
@@ -151,14 +162,9 @@ TEST_CASE("rendering is deterministic for a seed and allocation-free sized") {
 }
 
 TEST_CASE("exposure scales the image and sensor noise is about the configured sigma") {
-  const hal::StereoCameraInfo camera = default_camera();
-  sim::StereoRendererOptions options;
-  options.texture_assignment = sim::TextureAssignment::all_bare;
-  const sim::World room = sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1);
-  sim::StereoRenderer renderer;
-  REQUIRE(renderer.init(room, camera, options, 5));
-  hal::StereoFrame frame;
-  frame.allocate(camera.intrinsics);
+  TexturedRoom view(sim::TextureAssignment::all_bare, 5);
+  sim::StereoRenderer& renderer = view.renderer;
+  hal::StereoFrame& frame = view.frame;
   const Pose2 pose{7.0, 5.0, 0.0};
   const std::vector<std::uint8_t> clean = noiseless(renderer, pose);
   REQUIRE(renderer.render(pose, 1.0, frame) == sim::RenderResult::rendered);
