@@ -14,6 +14,7 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/astar.hpp"
 #include "algos/planning/costmap.hpp"
+#include "fuzz/fuzz_grid.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -66,14 +67,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   go.resolution_m = 0.05;
   OccupancyGrid grid;
   if (!grid.reserve(go, w, h, Point2{0.0, 0.0})) std::abort();
-  std::size_t bit = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const std::size_t byte = 8 + bit / 8;
-      const unsigned code = byte < size ? (data[byte] >> (bit % 8)) & 3u : 1u;
-      bit += 2;
-      grid.set_log_odds({x, y}, code == 0 ? 0.0f : code == 2 ? 2.0f : -2.0f);
-    }
+  fuzz::fill_grid_from_bits(grid, data + 8, size - 8, 1u);
   CostmapOptions co;
   co.footprint_radius_m = 0.01 + 0.02 * (data[6] % 8);
   co.inflation_margin_m = 0.0;

@@ -12,6 +12,7 @@
 #include "algos/planning/costmap.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
+#include "fuzz/fuzz_grid.hpp"
 #include "tests/test_planning_grids.hpp"
 
 using namespace sae;
@@ -22,7 +23,6 @@ void require(bool condition) {
   if (!condition) std::abort();
 }
 
-float value_of(unsigned code) { return code == 0 ? 0.0f : code == 2 ? 2.0f : -2.0f; }
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -33,16 +33,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   go.resolution_m = 0.05;
   OccupancyGrid grid;
   if (!grid.reserve(go, w, h, Point2{0.0, 0.0})) std::abort();
-  std::size_t bit = 0;
-  const std::uint8_t* cells = data + 10;
-  const std::size_t cell_bytes = size - 10;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const std::size_t byte = bit / 8;
-      const unsigned code = byte < cell_bytes ? (cells[byte] >> (bit % 8)) & 3u : 0u;
-      bit += 2;
-      grid.set_log_odds({x, y}, value_of(code));
-    }
+  fuzz::fill_grid_from_bits(grid, data + 10, size - 10, 0u);
 
   FrontierOptions fo;
   fo.min_frontier_size_m = 0.05 * (data[4] % 8);
@@ -101,7 +92,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const int x1 = std::min(w - 1, x0 + data[7] % 8), y1 = std::min(h - 1, y0 + data[8] % 8);
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x)
-        grid.set_log_odds({x, y}, value_of((data[9] >> ((x + y) % 4 * 2)) & 3u));
+        grid.set_log_odds({x, y}, fuzz::cell_log_odds((data[9] >> ((x + y) % 4 * 2)) & 3u));
     const FrontierStatus si = incremental.update(grid, robot, CellBox{x0, y0, x1, y1});
     const FrontierStatus sf = full.detect(grid, robot);
     require(si == sf);

@@ -25,6 +25,7 @@
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
 #include "fsm/planners/ggs_planner.hpp"
+#include "fuzz/fuzz_grid.hpp"
 #include "fuzz/fuzz_input.hpp"
 
 using namespace sae;
@@ -59,14 +60,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (Point2& p : keyframe_points)
     p = {in.real_or_raw(-0.5, wm + 0.5), in.real_or_raw(-0.5, hm + 0.5)};
   const std::size_t slice = 1 + in.u8() % 64;
-  const std::uint8_t* cells = in.rest();
-  const std::size_t cell_bytes = in.remaining();
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const std::size_t bit = static_cast<std::size_t>(y * w + x) * 2;
-      const unsigned code = bit / 8 < cell_bytes ? (cells[bit / 8] >> (bit % 8)) & 3u : 1u;
-      grid.set_log_odds({x, y}, code == 0 ? 0.0f : code == 2 ? 2.0f : -2.0f);
-    }
+  fuzz::fill_grid_from_bits(grid, in.rest(), in.remaining(), 1u);
 
   // Blacklist.
   BlacklistOptions bo;

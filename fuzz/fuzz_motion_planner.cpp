@@ -21,6 +21,7 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
 #include "algos/motion/motion_planner.hpp"
+#include "fuzz/fuzz_grid.hpp"
 #include "fuzz/fuzz_input.hpp"
 #include "tests/test_motion_support.hpp"
 
@@ -107,14 +108,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // can grow without shifting the map.
   const std::size_t cell_bytes = static_cast<std::size_t>((w * h + 3) / 4);
   const std::size_t usable = in.remaining() > cell_bytes ? in.remaining() - cell_bytes : 0;
-  const std::uint8_t* cells = in.rest() + usable;
-  const std::size_t have_cells = in.remaining() - usable;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const std::size_t bit = static_cast<std::size_t>(y * w + x) * 2;
-      const unsigned code = bit / 8 < have_cells ? (cells[bit / 8] >> (bit % 8)) & 3u : 1u;
-      grid.set_log_odds({x, y}, code == 0 ? 0.0f : code == 2 ? 2.0f : -2.0f);
-    }
+  fuzz::fill_grid_from_bits(grid, in.rest() + usable, in.remaining() - usable, 1u);
   fuzz::FuzzInput events(in.rest(), usable);
 
   // 64 beams over 60 degrees (tests/test_motion_support.hpp's sensor, narrower).

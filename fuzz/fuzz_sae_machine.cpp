@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "fsm/missions/sae_mission.hpp"
+#include "fuzz/fuzz_grid.hpp"
 
 using namespace sae;
 using namespace sae::fsm;
@@ -50,7 +51,6 @@ struct Port : MotionPort {
 };
 
 constexpr int kSide = 24;
-float value_of(unsigned code) { return code == 0 ? 0.0f : code == 2 ? 2.0f : -2.0f; }
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -79,7 +79,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (int x = 0; x < kSide; ++x) {
       const int block = (y / 2) * (kSide / 2) + x / 2;
       const unsigned code = (data[1 + block / 4] >> (2 * (block % 4))) & 3u;
-      snap.grid.set_log_odds({x, y}, value_of(code));
+      snap.grid.set_log_odds({x, y}, fuzz::cell_log_odds(code));
     }
   snap.keyframes.reserve_capacity(options.max_keyframes);
 

@@ -19,6 +19,7 @@
 #include "fsm/planners/frontier_explorer.hpp"
 #include "fsm/planners/ggs_planner.hpp"
 #include "fsm/planners/travel_planner.hpp"
+#include "fuzz/fuzz_grid.hpp"
 
 using namespace sae;
 
@@ -42,14 +43,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   go.resolution_m = 0.05;
   algos::OccupancyGrid grid;
   require(static_cast<bool>(grid.reserve(go, w, h, Point2{0.0, 0.0})));
-  std::size_t bit = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const std::size_t byte = 10 + bit / 8;
-      const unsigned code = byte < size ? (data[byte] >> (bit % 8)) & 3u : 1u;
-      bit += 2;
-      grid.set_log_odds({x, y}, code == 0 ? 0.0f : code == 2 ? 2.0f : -2.0f);
-    }
+  fuzz::fill_grid_from_bits(grid, data + 10, size - 10, 1u);
   const Point2 robot = grid.center_of({data[2] % w, data[3] % h});
   const Point2 target = grid.center_of({data[4] % w, data[5] % h});
   const std::size_t max_expansions = 1 + data[6] % 200;
