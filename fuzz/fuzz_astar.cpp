@@ -63,11 +63,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const int w = 1 + data[0] % 24, h = 1 + data[1] % 24;
   const CellIndex start{data[2] % w, data[3] % h};
   const CellIndex goal{data[4] % w, data[5] % h};
-  OccupancyOptions go;
-  go.resolution_m = 0.05;
-  OccupancyGrid grid;
-  if (!grid.reserve(go, w, h, Point2{0.0, 0.0})) std::abort();
-  fuzz::fill_grid_from_bits(grid, data + 8, size - 8, 1u);
+  OccupancyGrid grid = fuzz::grid_from_bits(w, h, data + 8, size - 8, 1u);
   CostmapOptions co;
   co.footprint_radius_m = 0.01 + 0.02 * (data[6] % 8);
   co.inflation_margin_m = 0.0;

@@ -29,11 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size < 10) return 0;
   const int w = 2 + data[0] % 31, h = 2 + data[1] % 31;
   const CellIndex robot{data[2] % w, data[3] % h};
-  OccupancyOptions go;
-  go.resolution_m = 0.05;
-  OccupancyGrid grid;
-  if (!grid.reserve(go, w, h, Point2{0.0, 0.0})) std::abort();
-  fuzz::fill_grid_from_bits(grid, data + 10, size - 10, 0u);
+  OccupancyGrid grid = fuzz::grid_from_bits(w, h, data + 10, size - 10, 0u);
 
   FrontierOptions fo;
   fo.min_frontier_size_m = 0.05 * (data[4] % 8);

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "algos/mapping/occupancy_grid.hpp"
+#include "fuzz/fuzz_input.hpp"
 
 namespace sae::fuzz {
 
@@ -23,6 +24,17 @@ inline void fill_grid_from_bits(algos::OccupancyGrid& grid, const std::uint8_t* 
       const unsigned code = bit / 8 < count ? (cells[bit / 8] >> (bit % 8)) & 3u : missing;
       grid.set_log_odds({x, y}, cell_log_odds(code));
     }
+}
+
+// A `w` x `h` grid of 5 cm cells with its corner at (0, 0), filled as above.
+inline algos::OccupancyGrid grid_from_bits(int w, int h, const std::uint8_t* cells,
+                                           std::size_t count, unsigned missing) {
+  algos::OccupancyOptions o;
+  o.resolution_m = 0.05;
+  algos::OccupancyGrid grid;
+  require(static_cast<bool>(grid.reserve(o, w, h, Point2{0.0, 0.0})));
+  fill_grid_from_bits(grid, cells, count, missing);
+  return grid;
 }
 
 }  // namespace sae::fuzz

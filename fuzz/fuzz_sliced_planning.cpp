@@ -39,11 +39,7 @@ bool costs_equal(const algos::Costmap& a, const algos::Costmap& b) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 10) return 0;
   const int w = 8 + data[0] % 57, h = 8 + data[1] % 57;
-  algos::OccupancyOptions go;
-  go.resolution_m = 0.05;
-  algos::OccupancyGrid grid;
-  require(static_cast<bool>(grid.reserve(go, w, h, Point2{0.0, 0.0})));
-  fuzz::fill_grid_from_bits(grid, data + 10, size - 10, 1u);
+  const algos::OccupancyGrid grid = fuzz::grid_from_bits(w, h, data + 10, size - 10, 1u);
   const Point2 robot = grid.center_of({data[2] % w, data[3] % h});
   const Point2 target = grid.center_of({data[4] % w, data[5] % h});
   const std::size_t max_expansions = 1 + data[6] % 200;
