@@ -27,7 +27,8 @@ set(allowed_platform_qcs605 "hal;platform/qcs605")
 set(allowed_platform_files "hal;platform/files")
 set(allowed_platform_sim "hal;algos;platform/sim;platform/files")
 set(allowed_platform_replay "hal;engine;platform/replay")
-# The benchmarks run the tests' synthetic pose graphs (tests/test_slam_synthetic.hpp).
+# tools/bench/ may include tests/: the benchmarks build their inputs with the tests' header-only
+# fixtures (test_slam_synthetic.hpp, test_planning_grids.hpp, test_motion_support.hpp).
 set(allowed_tools_bench "tests")
 
 set(violations "")
