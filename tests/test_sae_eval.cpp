@@ -185,23 +185,17 @@ TEST_CASE("the paper's success rule and the failure classes") {
       R"({"success": true, "return_home_error_m": 0.2, "coverage": 0.95, "map_accuracy": 0.97,
           "collisions": 0, "termination": "exploration complete", "ate_rmse_m": 0.05})";
   CHECK(episode_succeeded(parse(good), rule));
-  // Each condition on its own makes a failure.
-  CHECK_FALSE(episode_succeeded(
-      parse(
-          R"({"success": true, "return_home_error_m": 0.6, "coverage": 0.95, "map_accuracy": 0.97})"),
-      rule));
-  CHECK_FALSE(episode_succeeded(
-      parse(
-          R"({"success": true, "return_home_error_m": 0.2, "coverage": 0.89, "map_accuracy": 0.97})"),
-      rule));
-  CHECK_FALSE(episode_succeeded(
-      parse(
-          R"({"success": true, "return_home_error_m": 0.2, "coverage": 0.95, "map_accuracy": 0.85})"),
-      rule));
-  CHECK_FALSE(episode_succeeded(
-      parse(
-          R"({"success": false, "return_home_error_m": 0.2, "coverage": 0.95, "map_accuracy": 0.97})"),
-      rule));
+  // Each condition on its own makes a failure: the return home, the coverage, the map accuracy,
+  // the run's own verdict.
+  const char* failing[] = {
+      R"({"success": true, "return_home_error_m": 0.6, "coverage": 0.95, "map_accuracy": 0.97})",
+      R"({"success": true, "return_home_error_m": 0.2, "coverage": 0.89, "map_accuracy": 0.97})",
+      R"({"success": true, "return_home_error_m": 0.2, "coverage": 0.95, "map_accuracy": 0.85})",
+      R"({"success": false, "return_home_error_m": 0.2, "coverage": 0.95, "map_accuracy": 0.97})"};
+  for (const char* summary : failing) {
+    INFO(summary);
+    CHECK_FALSE(episode_succeeded(parse(summary), rule));
+  }
 
   // Summaries from sae-sim since it applies the rule itself: "success" is the verdict and
   // "mission_completed" the mission's own end, which is what the rule reads.
