@@ -12,6 +12,8 @@
 #include "algos/planning/costmap.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
+#include "fuzz/fuzz_grid.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -21,40 +23,13 @@ void require(bool condition) {
   if (!condition) std::abort();
 }
 
-using Groups = std::vector<std::vector<std::size_t>>;
-Groups groups_of(const FrontierDetector& d, const OccupancyGrid& g) {
-  Groups out;
-  for (const Frontier& f : d.frontiers()) {
-    std::vector<std::size_t> cells;
-    for (std::size_t k = 0; k < f.cell_count; ++k) cells.push_back(g.index(d.frontier_cell(f, k)));
-    std::sort(cells.begin(), cells.end());
-    out.push_back(cells);
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
-float value_of(unsigned code) { return code == 0 ? 0.0f : code == 2 ? 2.0f : -2.0f; }
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 10) return 0;
   const int w = 2 + data[0] % 31, h = 2 + data[1] % 31;
   const CellIndex robot{data[2] % w, data[3] % h};
-  OccupancyOptions go;
-  go.resolution_m = 0.05;
-  OccupancyGrid grid;
-  if (!grid.reserve(go, w, h, Point2{0.0, 0.0})) std::abort();
-  std::size_t bit = 0;
-  const std::uint8_t* cells = data + 10;
-  const std::size_t cell_bytes = size - 10;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const std::size_t byte = bit / 8;
-      const unsigned code = byte < cell_bytes ? (cells[byte] >> (bit % 8)) & 3u : 0u;
-      bit += 2;
-      grid.set_log_odds({x, y}, value_of(code));
-    }
+  OccupancyGrid grid = fuzz::grid_from_bits(w, h, data + 10, size - 10, 0u);
 
   FrontierOptions fo;
   fo.min_frontier_size_m = 0.05 * (data[4] % 8);
@@ -113,11 +88,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const int x1 = std::min(w - 1, x0 + data[7] % 8), y1 = std::min(h - 1, y0 + data[8] % 8);
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x)
-        grid.set_log_odds({x, y}, value_of((data[9] >> ((x + y) % 4 * 2)) & 3u));
+        grid.set_log_odds({x, y}, fuzz::cell_log_odds((data[9] >> ((x + y) % 4 * 2)) & 3u));
     const FrontierStatus si = incremental.update(grid, robot, CellBox{x0, y0, x1, y1});
     const FrontierStatus sf = full.detect(grid, robot);
     require(si == sf);
-    if (sf == FrontierStatus::ok) require(groups_of(incremental, grid) == groups_of(full, grid));
+    if (sf == FrontierStatus::ok)
+      require(test::frontier_groups(incremental, grid) == test::frontier_groups(full, grid));
   }
   return 0;
 }

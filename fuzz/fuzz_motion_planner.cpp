@@ -21,32 +21,15 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
 #include "algos/motion/motion_planner.hpp"
+#include "fuzz/fuzz_grid.hpp"
 #include "fuzz/fuzz_input.hpp"
+#include "tests/test_motion_support.hpp"
 
 using namespace sae;
 using namespace sae::algos;
 using sae::fuzz::require;
 
 namespace {
-
-ScanGeometry make_geometry() {
-  hal::DepthSensorInfo info;
-  info.intrinsics.width_px = 64;
-  info.intrinsics.height_px = 8;
-  info.intrinsics.fx_px = 32.0 / std::tan(30.0 * kPi / 180.0);
-  info.intrinsics.fy_px = info.intrinsics.fx_px;
-  info.intrinsics.cx_px = 32.0;
-  info.intrinsics.cy_px = 4.0;
-  info.min_range_m = 0.1;
-  info.max_range_m = 4.0;
-  info.mount = Pose2{0.1, 0.0, 0.0};
-  info.frame_rate_hz = 10.0;
-  ScanOptions options;
-  options.min_range_m = 0.1;
-  ScanGeometry geometry;
-  require(static_cast<bool>(geometry.configure(info, options)));
-  return geometry;
-}
 
 // Distance from p to the nearest occupied cell (as a square); +inf when none.
 double clearance(const OccupancyGrid& grid, Point2 p) {
@@ -125,17 +108,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // can grow without shifting the map.
   const std::size_t cell_bytes = static_cast<std::size_t>((w * h + 3) / 4);
   const std::size_t usable = in.remaining() > cell_bytes ? in.remaining() - cell_bytes : 0;
-  const std::uint8_t* cells = in.rest() + usable;
-  const std::size_t have_cells = in.remaining() - usable;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const std::size_t bit = static_cast<std::size_t>(y * w + x) * 2;
-      const unsigned code = bit / 8 < have_cells ? (cells[bit / 8] >> (bit % 8)) & 3u : 1u;
-      grid.set_log_odds({x, y}, code == 0 ? 0.0f : code == 2 ? 2.0f : -2.0f);
-    }
+  fuzz::fill_grid_from_bits(grid, in.rest() + usable, in.remaining() - usable, 1u);
   fuzz::FuzzInput events(in.rest(), usable);
 
-  static const ScanGeometry geometry = make_geometry();
+  // 64 beams over 60 degrees (tests/test_motion_support.hpp's sensor, narrower).
+  static const ScanGeometry geometry = [] {
+    ScanGeometry g;
+    require(test::configure_test_geometry(64, 8, g));
+    return g;
+  }();
   MotionOptions mo;
   mo.path_capacity = 64;
   mo.max_scan_beams = 64;
@@ -177,14 +158,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     if ((e & 0xc0u) == 0xc0u) now_ns += hal::from_seconds(events.real(0.0, 5.0));
 
-    MotionInput input;
-    input.now_ns = now_ns;
-    input.pose = pose;
-    input.measured_velocity = reported;
-    input.limits = limits;
-    input.ranges_m = ranges.data();
-    input.scan_geometry = &geometry;
-    input.grid = &grid;
+    const MotionInput input =
+        test::motion_input(now_ns, pose, reported, limits, ranges.data(), geometry, &grid);
     const MotionStatus before = planner.status();
     const hal::VelocityCommand cmd = planner.update(input);
     const MotionStatus& after = planner.status();
@@ -212,16 +187,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     // Exact unicycle integration of the command over one control period.
     const double dt_s = mo.control_period_s;
-    const double v = cmd.linear_m_s, wr = cmd.angular_rad_s;
-    if (std::fabs(wr) > 1e-12) {
-      const double yaw1 = pose.yaw + wr * dt_s;
-      pose.x += v / wr * (std::sin(yaw1) - std::sin(pose.yaw));
-      pose.y -= v / wr * (std::cos(yaw1) - std::cos(pose.yaw));
-      pose.yaw = wrap_angle(yaw1);
-    } else {
-      pose.x += v * dt_s * std::cos(pose.yaw);
-      pose.y += v * dt_s * std::sin(pose.yaw);
-    }
+    pose = test::unicycle_step(pose, cmd.linear_m_s, cmd.angular_rad_s, dt_s);
     measured = cmd;
     now_ns += hal::from_seconds(dt_s);
     if (honest) require(clearance(grid, pose.position()) >= floor_m);
