@@ -27,8 +27,8 @@
 #include "engine/tick_statistics.hpp"
 #include "fsm/missions/mission.hpp"
 #include "fsm/planners/world_snapshot.hpp"
-#include "hal/core/fixed_vector.hpp"
 #include "hal/hal.hpp"
+#include "hal/support/fixed_vector.hpp"
 
 namespace sae::engine {
 

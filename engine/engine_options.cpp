@@ -1,6 +1,6 @@
 #include "engine/engine_options.hpp"
 
-#include "hal/core/key_value_text.hpp"
+#include "hal/support/key_value_text.hpp"
 
 namespace sae::engine {
 

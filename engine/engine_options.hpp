@@ -15,8 +15,8 @@
 #include "algos/perception/visual_frontend.hpp"
 #include "algos/slam/slam_backend.hpp"
 #include "engine/tick_budget.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::engine {
 

@@ -7,8 +7,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::engine {
 

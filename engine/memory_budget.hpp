@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::engine {
 

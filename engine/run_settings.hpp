@@ -7,8 +7,8 @@
 
 #include "engine/engine_options.hpp"
 #include "fsm/missions/mission_options.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::engine {
 

@@ -16,9 +16,9 @@
 
 #include "engine/engine_types.hpp"
 #include "engine/tick_statistics.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/status.hpp"
 #include "hal/hal.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::engine {
 

@@ -11,8 +11,8 @@
 #include <cstdint>
 
 #include "engine/tick_statistics.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::engine {
 
@@ -37,7 +37,7 @@ struct TickBudgetOptions {
   std::size_t calibration_work_units = 20000;
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

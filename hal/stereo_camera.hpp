@@ -5,8 +5,8 @@
 
 #include "hal/camera_intrinsics.hpp"
 #include "hal/clock.hpp"
-#include "hal/core/pose2.hpp"
 #include "hal/device.hpp"
+#include "hal/support/pose2.hpp"
 
 namespace sae::hal {
 

@@ -158,7 +158,7 @@ sae_add_golden_tests()
 sae_add_layer_rule_test()
 
 # The engine-side libraries call no C library function that is inexact by definition (sin, log,
-# ...: they call hal/core/deterministic_math.hpp's instead): nm over the built libraries.
+# ...: they call hal/support/deterministic_math.hpp's instead): nm over the built libraries.
 find_program(SAE_NM nm)
 if(SAE_NM)
   add_test(NAME engine_libm_calls_exact COMMAND bash ${PROJECT_SOURCE_DIR}/tools/sae-replay/libm-calls.sh

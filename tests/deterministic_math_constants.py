@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Prints the constants of hal/core/deterministic_math.cpp, each a correctly rounded double (hex),
+"""Prints the constants of hal/support/deterministic_math.cpp, each a correctly rounded double (hex),
 computed with mpmath at 1400 bits: pi/2 in 33-bit parts, the bits of 2/pi for Payne-Hanek,
 atan(k/8) in two parts, ln 2 split for exact k * ln2_hi, and the Taylor coefficients.
 Run it to check the source's literals: python3 tests/deterministic_math_constants.py"""

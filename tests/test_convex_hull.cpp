@@ -7,7 +7,7 @@
 
 #include "algos/geometry/convex_hull.hpp"
 #include "algos/geometry/orientation.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 
 using sae::Point2;
 using sae::algos::ConvexHull;

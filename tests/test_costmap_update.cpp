@@ -2,7 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include "algos/planning/costmap.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 
 using namespace sae;
 using namespace sae::algos;

@@ -1,4 +1,4 @@
-// sae's own sin, cos, atan2, log, log1p and exp (hal/core/deterministic_math.hpp) against an
+// sae's own sin, cos, atan2, log, log1p and exp (hal/support/deterministic_math.hpp) against an
 // independent oracle: the C library's long double functions (80-bit extended on x86, 128-bit quad
 // on aarch64; either has 11 or more bits beyond double, enough to measure the error in ULPs of
 // the double result), on seeded random arguments over the ranges the engine uses and far beyond,
@@ -9,14 +9,14 @@
 #include <cstring>
 #include <limits>
 
-#include "hal/core/deterministic_math.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/deterministic_math.hpp"
+#include "hal/support/random.hpp"
 
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-// The bound hal/core/deterministic_math.hpp promises; measured worst cases are 0.77-0.86 ULP.
+// The bound hal/support/deterministic_math.hpp promises; measured worst cases are 0.77-0.86 ULP.
 constexpr double kMaxUlp = 1.0;
 
 std::uint64_t bits(double x) {

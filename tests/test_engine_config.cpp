@@ -8,8 +8,8 @@
 #include "engine/exploration_mission.hpp"
 #include "engine/run_settings.hpp"
 #include "fsm/missions/mission_options.hpp"
-#include "hal/core/number_text.hpp"
-#include "hal/core/settings_registry.hpp"
+#include "hal/support/number_text.hpp"
+#include "hal/support/settings_registry.hpp"
 #include "tests/support.hpp"
 
 using namespace sae;

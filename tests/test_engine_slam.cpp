@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "tests/engine_fixture.hpp"
 
 using namespace sae;

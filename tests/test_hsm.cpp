@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "fsm/hsm/hsm.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 
 using sae::fsm::Event;
 using sae::fsm::EventOutcome;

@@ -1,7 +1,7 @@
 // Collision safety, blocked handling and the local clearance field of the motion planner.
 #include <catch2/catch.hpp>
 
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "test_motion_support.hpp"
 
 using namespace sae;

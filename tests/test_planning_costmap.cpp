@@ -5,7 +5,7 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/costmap.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "tests/test_planning_grids.hpp"
 
 using namespace sae;

@@ -12,7 +12,7 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/frontier_detector.hpp"
-#include "hal/core/pose2.hpp"
+#include "hal/support/pose2.hpp"
 
 namespace sae::test {
 

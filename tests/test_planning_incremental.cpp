@@ -7,8 +7,8 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/frontier_detector.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/random.hpp"
 #include "tests/test_planning_grids.hpp"
 
 using namespace sae;

@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "platform/qcs605/base_drive.hpp"
 #include "platform/qcs605/mcu_protocol.hpp"
 #include "tests/qcs605/board_devices.hpp"

@@ -15,7 +15,7 @@
 #include "algos/map_file/loaded_map.hpp"
 #include "algos/map_file/saved_map.hpp"
 #include "engine/loaded_map_capacities.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "tests/support.hpp"
 
 using namespace sae;

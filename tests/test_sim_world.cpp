@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "platform/sim/world.hpp"
 #include "tests/support.hpp"
 

@@ -10,7 +10,7 @@
 
 #include "algos/slam/graph_io.hpp"
 #include "algos/slam/optimizer.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "tests/support.hpp"
 #include "tools/common/exit_codes.hpp"
 

@@ -10,7 +10,7 @@
 #include "algos/slam/block_ldlt.hpp"
 #include "algos/slam/block_ordering.hpp"
 #include "algos/slam/optimizer.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "tests/test_slam_synthetic.hpp"
 
 using namespace sae;

@@ -11,7 +11,7 @@
 
 #include "algos/slam/optimizer.hpp"
 #include "algos/slam/pose_graph.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 
 namespace sae::test {
 

@@ -8,7 +8,7 @@
 
 #include "engine/log_histogram.hpp"
 #include "engine/tick_statistics.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 
 using namespace sae;
 

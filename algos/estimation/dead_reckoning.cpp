@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 
 namespace sae::algos {
 

@@ -8,10 +8,10 @@
 
 #include "algos/estimation/odometry_calibrator.hpp"
 #include "hal/base_drive.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
 #include "hal/imu.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 
@@ -52,7 +52,7 @@ struct DeadReckoningOptions {
   double stationary_min_s = 0.5;
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

@@ -8,8 +8,8 @@
 // one kidnap counts once.
 #include <cstddef>
 
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 
@@ -26,7 +26,7 @@ struct KidnapDetectorOptions {
   std::size_t breaking_scans = 1;
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

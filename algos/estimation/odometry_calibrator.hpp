@@ -22,10 +22,10 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 
@@ -84,7 +84,7 @@ struct OdometryCalibrationOptions {
   double constraint_degenerate_sigma_m = 1.0;  // m
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

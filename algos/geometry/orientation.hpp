@@ -8,7 +8,7 @@
 // Why exact: hull and visibility code that decides "left of / on / right of" with rounded cross
 // products can disagree with itself on near-collinear input (keyframes along a corridor) and
 // produce non-convex or non-enclosing output.
-#include "hal/core/pose2.hpp"
+#include "hal/support/pose2.hpp"
 
 namespace sae::algos {
 

@@ -6,7 +6,7 @@
 
 #include "algos/map_file/map_bytes.hpp"
 #include "algos/map_file/map_format.hpp"
-#include "hal/core/byte_stream.hpp"
+#include "hal/support/byte_stream.hpp"
 
 namespace sae::algos::map_file {
 

@@ -4,7 +4,7 @@
 #include <cstring>
 
 #include "algos/map_file/map_format.hpp"
-#include "hal/core/input_file.hpp"
+#include "hal/support/input_file.hpp"
 
 namespace sae::algos::map_file::detail {
 

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/byte_stream.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/byte_stream.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos::map_file::detail {
 

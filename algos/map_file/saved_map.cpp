@@ -6,7 +6,7 @@
 
 #include "algos/map_file/section_framing.hpp"
 #include "algos/map_file/sections.hpp"
-#include "hal/core/byte_stream.hpp"
+#include "hal/support/byte_stream.hpp"
 
 namespace sae::algos::map_file {
 

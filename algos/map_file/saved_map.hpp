@@ -8,7 +8,7 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/perception/feature_store.hpp"
 #include "algos/slam/pose_graph.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos::map_file {
 

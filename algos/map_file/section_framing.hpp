@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "algos/map_file/map_bytes.hpp"
-#include "hal/core/byte_stream.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/byte_stream.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos::map_file::detail {
 

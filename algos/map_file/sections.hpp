@@ -15,10 +15,10 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/perception/feature_store.hpp"
 #include "algos/slam/pose_graph.hpp"
-#include "hal/core/byte_stream.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/byte_stream.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos::map_file::detail {
 

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstddef>
 
-#include "hal/core/pose2.hpp"
+#include "hal/support/pose2.hpp"
 
 namespace sae::algos {
 

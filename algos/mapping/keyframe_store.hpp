@@ -8,8 +8,8 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
 #include "hal/clock.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/settings_registry.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/settings_registry.hpp"
 
 namespace sae::algos {
 
@@ -19,7 +19,7 @@ struct KeyframePolicyOptions {
   double max_interval_s = 0.0;  // 0: no time-based keyframes
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 
@@ -27,7 +27,7 @@ struct KeyframeStoreOptions {
   std::size_t capacity = 8192;  // keyframes
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

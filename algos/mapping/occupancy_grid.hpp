@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "algos/mapping/grid_geometry.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 
@@ -28,7 +28,7 @@ struct OccupancyOptions {
   double occupied_threshold = 0.30;  // log odds above this: occupied (one hit suffices)
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

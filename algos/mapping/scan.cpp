@@ -5,7 +5,7 @@
 #include <cstdlib>
 
 #include "algos/mapping/grid_line.hpp"
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 
 namespace sae::algos {
 

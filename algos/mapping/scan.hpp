@@ -11,9 +11,9 @@
 #include <cstddef>
 
 #include "algos/mapping/occupancy_grid.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/settings_registry.hpp"
 #include "hal/depth_sensor.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/settings_registry.hpp"
 
 namespace sae::algos {
 
@@ -25,7 +25,7 @@ struct ScanOptions {
   int no_return_neighbours = 3;   // beams each side whose returns bound that clearing
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

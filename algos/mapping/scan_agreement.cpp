@@ -1,6 +1,6 @@
 #include "algos/mapping/scan_agreement.hpp"
 
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 
 namespace sae::algos {
 

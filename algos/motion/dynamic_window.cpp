@@ -5,7 +5,7 @@
 
 #include "algos/motion/motion_math.hpp"
 #include "algos/motion/motion_planner.hpp"
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 
 namespace sae::algos {
 

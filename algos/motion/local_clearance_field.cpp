@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "algos/motion/motion_math.hpp"
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 
 namespace sae::algos {
 

@@ -14,8 +14,8 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/pose2.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/pose2.hpp"
 
 namespace sae::algos {
 

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <limits>
 
-#include "hal/core/deterministic_math.hpp"
-#include "hal/core/pose2.hpp"
+#include "hal/support/deterministic_math.hpp"
+#include "hal/support/pose2.hpp"
 
 namespace sae::algos::motion_detail {
 

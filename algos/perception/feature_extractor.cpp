@@ -4,8 +4,8 @@
 #include <cmath>
 #include <cstring>
 
-#include "hal/core/deterministic_math.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/deterministic_math.hpp"
+#include "hal/support/random.hpp"
 
 namespace sae::algos {
 

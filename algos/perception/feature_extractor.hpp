@@ -21,9 +21,9 @@
 #include <vector>
 
 #include "algos/perception/keyframe_features.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 
@@ -37,7 +37,7 @@ struct FeatureExtractorOptions {
   int min_contrast_dn = 16;    // images with max - min below this are rejected as flat
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

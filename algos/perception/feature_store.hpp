@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "algos/perception/keyframe_features.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "algos/perception/feature_store.hpp"
-#include "hal/core/byte_stream.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/byte_stream.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 

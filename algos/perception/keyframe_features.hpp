@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <cstring>
 
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 

@@ -6,9 +6,9 @@
 #include "algos/perception/feature_extractor.hpp"
 #include "algos/perception/keyframe_features.hpp"
 #include "algos/perception/stereo_matcher.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
 #include "hal/stereo_camera.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 
@@ -21,7 +21,7 @@ struct KeyframePerceptionOptions {
   std::size_t stereo_features_per_step = 128;
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <limits>
 
-#include "hal/core/deterministic_math.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/deterministic_math.hpp"
+#include "hal/support/random.hpp"
 
 namespace sae::algos {
 

@@ -19,11 +19,11 @@
 
 #include "algos/perception/feature_store.hpp"
 #include "algos/perception/keyframe_features.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/random.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/random.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 
@@ -143,7 +143,7 @@ struct LoopCandidateOptions {
   std::size_t max_candidates = 4;
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

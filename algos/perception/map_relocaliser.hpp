@@ -20,10 +20,10 @@
 #include "algos/perception/feature_store.hpp"
 #include "algos/perception/keyframe_features.hpp"
 #include "algos/perception/loop_closure.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 
@@ -52,7 +52,7 @@ struct RelocalisationOptions {
   bool correct_pose = false;
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

@@ -9,8 +9,8 @@
 #include <cstdint>
 
 #include "algos/perception/keyframe_features.hpp"
-#include "hal/core/status.hpp"
 #include "hal/stereo_camera.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 

@@ -30,11 +30,11 @@
 #include "algos/perception/loop_closure.hpp"
 #include "algos/perception/view_score.hpp"
 #include "algos/slam/pose_graph.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/random.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
 #include "hal/stereo_camera.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/random.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 
@@ -121,7 +121,7 @@ struct VisualOptions {
   double test_wrong_candidate_fraction = 0.0;
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

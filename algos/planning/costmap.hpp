@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "algos/mapping/occupancy_grid.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 
 namespace sae::algos {
 

@@ -24,9 +24,9 @@
 #include "algos/planning/costmap.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 

@@ -28,8 +28,8 @@
 #include <vector>
 
 #include "algos/mapping/occupancy_grid.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 

@@ -20,9 +20,9 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/costmap.hpp"
 #include "algos/planning/frontier_detector.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos {
 

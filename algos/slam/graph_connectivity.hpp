@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "algos/slam/pose_graph.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos::slam::detail {
 

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "algos/slam/optimizer.hpp"
-#include "hal/core/input_file.hpp"
-#include "hal/core/number_text.hpp"
+#include "hal/support/input_file.hpp"
+#include "hal/support/number_text.hpp"
 
 namespace sae::algos::slam {
 

@@ -19,7 +19,7 @@
 #include <string>
 
 #include "algos/slam/pose_graph.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos::slam {
 

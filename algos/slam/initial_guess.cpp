@@ -7,7 +7,7 @@
 
 #include "algos/slam/graph_connectivity.hpp"
 #include "algos/slam/optimizer.hpp"
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 
 namespace sae::algos::slam {
 

@@ -11,7 +11,7 @@
 
 #include "algos/slam/optimizer.hpp"
 #include "algos/slam/pose_graph.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos::slam {
 

@@ -14,7 +14,7 @@
 #include <string>
 
 #include "algos/slam/graph_connectivity.hpp"
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 
 namespace sae::algos::slam {
 

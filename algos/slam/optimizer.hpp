@@ -30,7 +30,7 @@
 
 #include "algos/slam/block_ldlt.hpp"
 #include "algos/slam/pose_graph.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos::slam {
 

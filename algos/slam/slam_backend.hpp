@@ -15,8 +15,8 @@
 #include "algos/slam/optimizer.hpp"
 #include "algos/slam/pose_graph.hpp"
 #include "algos/slam/restarting_optimizer.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::algos::slam {
 
@@ -58,7 +58,7 @@ struct SlamOptions {
   bool scan_match_edges = false;
 
   Status validate() const;
-  // Its keys, under the scope its owner gives (hal/core/settings_registry.hpp).
+  // Its keys, under the scope its owner gives (hal/support/settings_registry.hpp).
   void declare_settings(SettingsScope scope);
 };
 

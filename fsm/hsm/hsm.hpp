@@ -34,8 +34,8 @@
 #include <cstring>
 #include <type_traits>
 
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::fsm {
 

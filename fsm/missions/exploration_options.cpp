@@ -1,6 +1,6 @@
 #include "fsm/missions/exploration_options.hpp"
 
-#include "hal/core/pose2.hpp"
+#include "hal/support/pose2.hpp"
 
 namespace sae::fsm {
 

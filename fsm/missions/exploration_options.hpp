@@ -3,8 +3,8 @@
 // and SAE alike from the `explore.*` keys, so that a beta tuned for one is the beta of both.
 #include "fsm/planners/frontier_explorer.hpp"
 #include "fsm/planners/frontier_goal_loop.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::fsm {
 

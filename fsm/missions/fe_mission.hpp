@@ -9,7 +9,7 @@
 #include "fsm/missions/exploration_options.hpp"
 #include "fsm/missions/mission_machine.hpp"
 #include "fsm/planners/frontier_goal_loop.hpp"
-#include "hal/core/settings_registry.hpp"
+#include "hal/support/settings_registry.hpp"
 
 namespace sae::fsm {
 

@@ -10,7 +10,7 @@
 #include "algos/motion/plan.hpp"
 #include "fsm/planners/world_snapshot.hpp"
 #include "hal/clock.hpp"
-#include "hal/core/pose2.hpp"
+#include "hal/support/pose2.hpp"
 
 namespace sae::fsm {
 

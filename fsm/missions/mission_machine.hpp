@@ -25,8 +25,8 @@
 #include "fsm/missions/mission.hpp"
 #include "fsm/planners/frontier_explorer.hpp"
 #include "fsm/planners/travel_planner.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::fsm {
 

@@ -7,8 +7,8 @@
 #include "fsm/missions/exploration_options.hpp"
 #include "fsm/missions/fe_mission.hpp"
 #include "fsm/missions/sae_options.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::fsm {
 

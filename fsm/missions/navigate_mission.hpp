@@ -45,8 +45,8 @@
 
 #include "fsm/missions/mission_machine.hpp"
 #include "fsm/planners/ggs_planner.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::fsm {
 

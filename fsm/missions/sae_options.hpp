@@ -7,9 +7,9 @@
 #include <string>
 
 #include "fsm/planners/lh_alc_planner.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::fsm {
 

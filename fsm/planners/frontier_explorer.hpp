@@ -14,8 +14,8 @@
 #include "algos/planning/frontier_cost.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::fsm {
 

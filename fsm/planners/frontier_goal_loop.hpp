@@ -11,7 +11,7 @@
 #include "algos/motion/motion_planner.hpp"
 #include "algos/planning/frontier_cost.hpp"
 #include "fsm/planners/frontier_explorer.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::fsm {
 

@@ -16,8 +16,8 @@
 #include "algos/geometry/convex_hull.hpp"
 #include "algos/planning/costmap.hpp"
 #include "fsm/planners/world_snapshot.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::fsm {
 

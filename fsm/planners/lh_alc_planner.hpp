@@ -21,8 +21,8 @@
 
 #include "fsm/planners/lighthouses.hpp"
 #include "fsm/planners/world_snapshot.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::fsm {
 

@@ -9,8 +9,8 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/perception/view_score.hpp"
 #include "hal/clock.hpp"
-#include "hal/core/fixed_vector.hpp"
-#include "hal/core/pose2.hpp"
+#include "hal/support/fixed_vector.hpp"
+#include "hal/support/pose2.hpp"
 
 namespace sae::fsm {
 

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "hal/core/number_text.hpp"
+#include "hal/support/number_text.hpp"
 
 namespace sae::files {
 

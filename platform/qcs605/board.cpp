@@ -7,8 +7,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "hal/core/key_value_text.hpp"
-#include "hal/core/number_text.hpp"
+#include "hal/support/key_value_text.hpp"
+#include "hal/support/number_text.hpp"
 
 namespace sae::qcs605 {
 

@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "hal/core/number_text.hpp"
+#include "hal/support/number_text.hpp"
 
 namespace sae::qcs605 {
 

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/status.hpp"
 #include "hal/imu.hpp"
+#include "hal/support/status.hpp"
 #include "platform/qcs605/iio_scan.hpp"
 #include "platform/qcs605/kernel.hpp"
 

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::qcs605 {
 

@@ -32,7 +32,7 @@
 #include <cstdint>
 
 #include "hal/clock.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::qcs605 {
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 #include "platform/qcs605/kernel.hpp"
 
 namespace sae::qcs605 {

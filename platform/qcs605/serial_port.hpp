@@ -3,7 +3,7 @@
 // non-blocking, so neither a read nor a write can stall the tick.
 #include <string>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 #include "platform/qcs605/kernel.hpp"
 
 namespace sae::qcs605 {

@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <string>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 #include "platform/qcs605/frame_source.hpp"
 #include "platform/qcs605/kernel.hpp"
 

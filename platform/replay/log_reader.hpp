@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/byte_stream.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/byte_stream.hpp"
+#include "hal/support/status.hpp"
 #include "platform/replay/log_format.hpp"
 
 namespace sae::replay {

@@ -10,7 +10,7 @@
 #include <cstring>
 #include <vector>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 #include "platform/replay/crc32c.hpp"
 #include "platform/replay/log_format.hpp"
 

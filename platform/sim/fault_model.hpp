@@ -9,9 +9,9 @@
 #include <string>
 
 #include "hal/clock.hpp"
-#include "hal/core/random.hpp"
-#include "hal/core/settings_registry.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/random.hpp"
+#include "hal/support/settings_registry.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::sim {
 

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "platform/sim/world.hpp"
 
 namespace sae::sim {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/input_file.hpp"
+#include "hal/support/input_file.hpp"
 #include "platform/files/json_reader.hpp"
 #include "platform/sim/world.hpp"
 #include "platform/sim/world_loader_support.hpp"

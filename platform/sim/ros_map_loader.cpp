@@ -10,8 +10,8 @@
 #include <sstream>
 #include <string>
 
-#include "hal/core/input_file.hpp"
-#include "hal/core/number_text.hpp"
+#include "hal/support/input_file.hpp"
+#include "hal/support/number_text.hpp"
 #include "platform/sim/world.hpp"
 #include "platform/sim/world_loader_support.hpp"
 

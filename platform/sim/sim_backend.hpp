@@ -14,10 +14,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "hal/core/pose2.hpp"
-#include "hal/core/random.hpp"
-#include "hal/core/status.hpp"
 #include "hal/hal.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/random.hpp"
+#include "hal/support/status.hpp"
 #include "platform/sim/fault_model.hpp"
 #include "platform/sim/stereo_renderer.hpp"
 #include "platform/sim/world.hpp"

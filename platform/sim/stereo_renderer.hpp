@@ -23,10 +23,10 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/pose2.hpp"
-#include "hal/core/random.hpp"
-#include "hal/core/status.hpp"
 #include "hal/stereo_camera.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/random.hpp"
+#include "hal/support/status.hpp"
 #include "platform/sim/textures.hpp"
 #include "platform/sim/world.hpp"
 

@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/pose2.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::sim {
 

@@ -13,7 +13,7 @@
 #include "algos/map_file/saved_map.hpp"
 #include "engine/allocation_counter.hpp"
 #include "engine/loaded_map_capacities.hpp"
-#include "hal/core/input_file.hpp"
+#include "hal/support/input_file.hpp"
 #include "tests/support.hpp"
 
 using namespace sae;

@@ -8,7 +8,7 @@
 #include "algos/slam/pose_graph.hpp"
 #include "algos/slam/restarting_optimizer.hpp"
 #include "engine/allocation_counter.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "tests/engine_fixture.hpp"
 
 using namespace sae;

@@ -10,7 +10,7 @@
 #include "algos/mapping/scan.hpp"
 #include "algos/motion/motion_planner.hpp"
 #include "engine/allocation_counter.hpp"
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "tests/test_motion_support.hpp"
 #include "tools/bench/support.hpp"
 

@@ -18,7 +18,7 @@
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
 #include "engine/allocation_counter.hpp"
-#include "hal/core/pose2.hpp"
+#include "hal/support/pose2.hpp"
 #include "tests/test_planning_grids.hpp"
 #include "tools/bench/support.hpp"
 

@@ -7,7 +7,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "hal/core/pose2.hpp"
+#include "hal/support/pose2.hpp"
 
 namespace sae::tools {
 

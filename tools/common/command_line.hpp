@@ -4,7 +4,7 @@
 // refuses a command line. Each tool keeps its own flags and their checks.
 #include <string>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::tools {
 

@@ -4,7 +4,7 @@
 // keys are sim::FaultOptions::declare_settings', applied with the run's (tools/common/settings).
 
 #include "engine/engine.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "tools/common/run_files.hpp"
 

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "engine/engine_options.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 #include "platform/sim/world.hpp"
 
 namespace sae::tools {

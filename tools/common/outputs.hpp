@@ -8,8 +8,8 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "hal/clock.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/status.hpp"
 #include "platform/sim/world.hpp"
 #include "tools/common/run_files.hpp"
 

@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <string>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::tools {
 

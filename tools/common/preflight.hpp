@@ -5,7 +5,7 @@
 // through a file); start-up only.
 #include <string>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::tools {
 

@@ -4,8 +4,8 @@
 
 #include "engine/run_settings.hpp"
 #include "fsm/missions/mission_options.hpp"
-#include "hal/core/input_file.hpp"
-#include "hal/core/key_value_text.hpp"
+#include "hal/support/input_file.hpp"
+#include "hal/support/key_value_text.hpp"
 #include "tools/common/settings.hpp"
 
 namespace sae::tools {

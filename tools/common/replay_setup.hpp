@@ -9,7 +9,7 @@
 #include "fsm/missions/fe_mission.hpp"
 #include "fsm/missions/route_mission.hpp"
 #include "fsm/missions/sae_mission.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 #include "platform/replay/log_reader.hpp"
 
 namespace sae::tools {

@@ -4,7 +4,7 @@
 // map-frame waypoints. The engine's algorithms never see the world itself.
 #include <vector>
 
-#include "hal/core/pose2.hpp"
+#include "hal/support/pose2.hpp"
 #include "platform/sim/world.hpp"
 
 namespace sae::tools {

@@ -9,8 +9,8 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "engine/tick_statistics.hpp"
 #include "hal/clock.hpp"
-#include "hal/core/pose2.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/pose2.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::tools {
 

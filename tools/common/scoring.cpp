@@ -3,7 +3,7 @@
 #include <cmath>
 #include <deque>
 
-#include "hal/core/random.hpp"
+#include "hal/support/random.hpp"
 #include "platform/sim/stereo_renderer.hpp"
 #include "tools/common/alignment.hpp"
 

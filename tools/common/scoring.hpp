@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "algos/mapping/occupancy_grid.hpp"
-#include "hal/core/pose2.hpp"
+#include "hal/support/pose2.hpp"
 #include "platform/sim/world.hpp"
 #include "tools/common/alignment.hpp"
 

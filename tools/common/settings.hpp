@@ -10,7 +10,7 @@
 #include "fsm/missions/fe_mission.hpp"
 #include "fsm/missions/mission_options.hpp"
 #include "fsm/missions/sae_mission.hpp"
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae::tools {
 

@@ -10,7 +10,7 @@
 #include <system_error>
 #include <tuple>
 
-#include "hal/core/input_file.hpp"
+#include "hal/support/input_file.hpp"
 #include "tools/common/outputs.hpp"
 
 namespace sae::tools::eval {

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 #include "tools/common/json_reader.hpp"
 #include "tools/common/success_rule.hpp"
 

@@ -25,8 +25,8 @@
 #include <thread>
 #include <vector>
 
-#include "hal/core/input_file.hpp"
-#include "hal/core/number_text.hpp"
+#include "hal/support/input_file.hpp"
+#include "hal/support/number_text.hpp"
 #include "platform/sim/fault_model.hpp"
 #include "platform/sim/world.hpp"
 #include "tools/common/command_line.hpp"

@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 #include "tools/sae-eval/episodes.hpp"
 
 namespace sae::tools::eval {

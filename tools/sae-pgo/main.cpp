@@ -18,7 +18,7 @@
 
 #include "algos/slam/graph_io.hpp"
 #include "algos/slam/optimizer.hpp"
-#include "hal/core/number_text.hpp"
+#include "hal/support/number_text.hpp"
 #include "tools/common/exit_codes.hpp"
 #include "tools/common/preflight.hpp"
 #include "tools/common/version.hpp"

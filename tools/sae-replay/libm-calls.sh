@@ -4,7 +4,7 @@
 #   tools/sae-replay/libm-calls.sh [BUILD_DIR]     (default build/release)
 #   tools/sae-replay/libm-calls.sh --check [BUILD_DIR]
 # --check exits 1 naming every function that is not exact by its definition (engine/libm.md): the
-# engine side must call sae's own (hal/core/deterministic_math.hpp) for those.
+# engine side must call sae's own (hal/support/deterministic_math.hpp) for those.
 set -euo pipefail
 check=
 if [[ "${1:-}" == "--check" ]]; then
@@ -33,7 +33,7 @@ if [[ -n "$check" ]]; then
   if [[ -n "$bad" ]]; then
     echo "libm-calls.sh: the engine side calls C library functions that are not exact:" $bad >&2
     echo "  use sae::sin, sae::cos, sae::cos_sin, sae::atan2, sae::log, sae::log1p, sae::exp" \
-      "(hal/core/deterministic_math.hpp); engine/libm.md says why" >&2
+      "(hal/support/deterministic_math.hpp); engine/libm.md says why" >&2
     exit 1
   fi
   echo "libm-calls.sh: only exact functions"

@@ -19,7 +19,7 @@
 #include "engine/engine.hpp"
 #include "fsm/missions/fe_mission.hpp"
 #include "fsm/missions/sae_mission.hpp"
-#include "hal/core/number_text.hpp"
+#include "hal/support/number_text.hpp"
 #include "platform/qcs605/backend.hpp"
 #include "platform/qcs605/board.hpp"
 #include "platform/qcs605/kernel.hpp"

@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "hal/core/number_text.hpp"
+#include "hal/support/number_text.hpp"
 #include "tools/common/command_line.hpp"
 
 namespace sae::tools::sae_sim {

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 #include "platform/sim/stereo_renderer.hpp"
 
 namespace sae::tools::sae_sim {

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <string>
 
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 #include "tools/common/scoring.hpp"
 
 namespace sae::tools::sae_sim {

@@ -7,7 +7,7 @@
 #include "engine/engine.hpp"
 #include "fsm/missions/sae_mission.hpp"
 #include "fsm/planners/frontier_goal_loop.hpp"
-#include "hal/core/pose2.hpp"
+#include "hal/support/pose2.hpp"
 #include "tools/common/run_files.hpp"
 
 namespace sae::tools::sae_sim {

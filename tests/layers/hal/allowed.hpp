@@ -1,2 +1,2 @@
 // Allowed: hal/ includes only hal/.
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"

@@ -7,7 +7,7 @@
 #include <functional>
 #include <string>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae {
 

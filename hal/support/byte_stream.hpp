@@ -59,8 +59,7 @@ class ByteReader {
   // A reader over a piece of a larger file held in `bytes`: bytes[0, count) are the file's bytes
   // [first_offset, first_offset + count), and offset() counts from the file's start, so that an
   // error message names the same byte whether the file is read whole or a piece at a time.
-  static ByteReader window(const std::uint8_t* bytes, std::size_t count,
-                           std::size_t first_offset) {
+  static ByteReader window(const std::uint8_t* bytes, std::size_t count, std::size_t first_offset) {
     ByteReader r(bytes, first_offset + count, first_offset);
     r.base_ = first_offset;
     return r;

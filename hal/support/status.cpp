@@ -1,4 +1,4 @@
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 #include <cmath>
 #include <cstdio>

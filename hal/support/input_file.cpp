@@ -1,4 +1,4 @@
-#include "hal/core/input_file.hpp"
+#include "hal/support/input_file.hpp"
 
 #include <cerrno>
 #include <cstdio>

@@ -1,4 +1,4 @@
-#include "hal/core/number_text.hpp"
+#include "hal/support/number_text.hpp"
 
 #include <charconv>
 #include <cmath>

@@ -1,6 +1,6 @@
-#include "hal/core/settings_registry.hpp"
+#include "hal/support/settings_registry.hpp"
 
-#include "hal/core/number_text.hpp"
+#include "hal/support/number_text.hpp"
 
 namespace sae {
 

@@ -1,6 +1,6 @@
-#include "hal/core/key_value_text.hpp"
+#include "hal/support/key_value_text.hpp"
 
-#include "hal/core/input_file.hpp"
+#include "hal/support/input_file.hpp"
 
 namespace sae {
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/core/status.hpp"
+#include "hal/support/status.hpp"
 
 namespace sae {
 
@@ -44,7 +44,7 @@ class SettingsRegistry {
  public:
   SettingsScope root() { return SettingsScope(*this, ""); }
 
-  // One setting: the value is parsed by the field's kind (hal/core/number_text.hpp) and stored;
+  // One setting: the value is parsed by the field's kind (hal/support/number_text.hpp) and stored;
   // errors name `where` ("file.conf:3", "--set k=v"), the key and what was expected. Ranges are
   // the options' validate()'s to check.
   Status apply(const std::string& key, const std::string& value, const std::string& where) const;

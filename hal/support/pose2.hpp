@@ -2,7 +2,7 @@
 // SE(2) pose: position in metres, heading in radians, counter-clockwise from +x.
 #include <cmath>
 
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 
 namespace sae {
 

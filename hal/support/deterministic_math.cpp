@@ -1,4 +1,4 @@
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 
 #include <cstdint>
 #include <cstring>

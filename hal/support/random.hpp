@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "hal/core/deterministic_math.hpp"
+#include "hal/support/deterministic_math.hpp"
 
 namespace sae {
 
