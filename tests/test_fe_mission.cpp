@@ -53,16 +53,7 @@ struct FeRig {
   }
   void tick(double dt_s = 0.1) {
     t_s += dt_s;
-    ++snap.sequence;
-    snap.changed = grid_edited ? algos::CellBox{0, 0, kWidth - 1, kHeight - 1} : algos::CellBox{};
-    grid_edited = false;
-    snap.stamp_ns = hal::from_seconds(t_s);
-    snap.robot_pose = pose;
-    input.now_ns = snap.stamp_ns;
-    input.pose = pose;
-    input.snapshot = &snap;
-    input.snapshot_is_new = true;
-    input.motion = &port.status;
+    test::script_tick(t_s, pose, grid_edited, snap, input, port);
     mission.tick(input, port);
   }
   // Ticks until a new plan is sent or `ticks` pass; true when one was.
@@ -71,14 +62,7 @@ struct FeRig {
     for (int i = 0; i < ticks && port.plans.size() == before; ++i) tick();
     return port.plans.size() > before;
   }
-  void reach() {
-    if (port.status.kind == PlanKind::follow_path && !port.last().path.empty()) {
-      pose.x = port.last().path.back().x;
-      pose.y = port.last().path.back().y;
-      if (port.last().final_yaw_rad) pose.yaw = *port.last().final_yaw_rad;
-    }
-    port.end(MotionOutcome::reached);
-  }
+  void reach() { test::reach_plan(port, pose); }
   std::string state() const { return mission.machine().name_of(mission.machine().current_state()); }
 };
 }  // namespace

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "fsm/missions/navigate_mission.hpp"
+#include "tests/mission_room.hpp"
 
 using namespace sae;
 using namespace sae::fsm;
@@ -46,14 +47,7 @@ struct Room {
   algos::OccupancyGrid geometry;
   WorldSnapshot snap;
   Room() {
-    algos::OccupancyOptions go;
-    go.resolution_m = 0.05;
-    REQUIRE(geometry.reserve(go, 120, 120, Point2{-3.0, -3.0}));
-    REQUIRE(snap.grid.reserve(go, 120, 120, Point2{-3.0, -3.0}));
-    for (int y = 0; y < 120; ++y)
-      for (int x = 0; x < 120; ++x)
-        snap.grid.set_log_odds({x, y}, (x == 0 || y == 0 || x == 119 || y == 119) ? 2.0f : -2.0f);
-    snap.changed = algos::CellBox{0, 0, 119, 119};
+    REQUIRE(test::build_room(geometry, snap));
     snap.keyframes.reserve_capacity(4);
   }
 };

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "fsm/missions/sae_mission.hpp"
+#include "tests/mission_room.hpp"
 
 namespace sae::test {
 
@@ -40,6 +41,35 @@ struct FakePort : fsm::MotionPort {
   const algos::Plan& last() const { return plans.back(); }
 };
 
+// One scripted tick's input: the snapshot fresh and stamped now, the robot at `pose`; `edited`
+// (the rig changed the grid without tracking which cells) marks the whole grid changed, so the
+// planners' costmap is rebuilt in slices, and is cleared.
+inline void script_tick(double t_s, const Pose2& pose, bool& edited, fsm::WorldSnapshot& snap,
+                        fsm::MissionInput& input, FakePort& port) {
+  ++snap.sequence;
+  snap.changed = edited ? algos::CellBox{0, 0, snap.grid.width() - 1, snap.grid.height() - 1}
+                        : algos::CellBox{};
+  edited = false;
+  snap.stamp_ns = hal::from_seconds(t_s);
+  snap.robot_pose = pose;
+  input.now_ns = snap.stamp_ns;
+  input.pose = pose;
+  input.snapshot = &snap;
+  input.snapshot_is_new = true;
+  input.motion = &port.status;
+}
+
+// The current plan is reached; a follow_path puts the robot at its last waypoint.
+inline void reach_plan(FakePort& port, Pose2& pose) {
+  if (port.status.kind == algos::PlanKind::follow_path && !port.last().path.empty()) {
+    const Point2 p = port.last().path.back();
+    pose.x = p.x;
+    pose.y = p.y;
+    if (port.last().final_yaw_rad) pose.yaw = *port.last().final_yaw_rad;
+  }
+  port.end(algos::MotionOutcome::reached);
+}
+
 struct SaeRig {
   algos::OccupancyGrid geometry;
   fsm::WorldSnapshot snap;
@@ -72,17 +102,8 @@ struct SaeRig {
 
   explicit SaeRig(bool unknown_band = true, const fsm::SaeOptions& options = test_options(),
                   const fsm::ExplorationOptions& exploration = test_exploration()) {
-    algos::OccupancyOptions go;
-    go.resolution_m = 0.05;
-    if (!geometry.reserve(go, 120, 120, Point2{-3.0, -3.0})) throw 1;
-    if (!snap.grid.reserve(go, 120, 120, Point2{-3.0, -3.0})) throw 2;
+    if (!build_room(geometry, snap, unknown_band ? 90 : kRoomNoUnknown)) throw 1;
     snap.keyframes.reserve_capacity(options.max_keyframes);
-    for (int y = 0; y < 120; ++y)
-      for (int x = 0; x < 120; ++x) {
-        const bool wall = x == 0 || y == 0 || x == 119 || y == 119;
-        snap.grid.set_log_odds({x, y}, wall ? 2.0f : -2.0f);
-      }
-    if (unknown_band) set_band_unknown(true);
     if (!mission.reserve(exploration, options, geometry)) throw 3;
   }
   // Cells with x > 1.5 m (inside the walls) unknown, or all free.
@@ -102,32 +123,12 @@ struct SaeRig {
   // One 0.1 s tick with a fresh snapshot.
   void tick(double dt_s = 0.1) {
     t_s += dt_s;
-    ++snap.sequence;
-    // The rig edits the grid without tracking which cells: a snapshot after an edit says all
-    // changed (the planners' costmap is then rebuilt in slices), the others nothing.
-    snap.changed = grid_edited ? algos::CellBox{0, 0, 119, 119} : algos::CellBox{};
-    grid_edited = false;
-    snap.stamp_ns = hal::from_seconds(t_s);
-    snap.robot_pose = pose;
-    input.now_ns = snap.stamp_ns;
-    input.pose = pose;
-    input.snapshot = &snap;
-    input.snapshot_is_new = true;
-    input.motion = &port.status;
+    script_tick(t_s, pose, grid_edited, snap, input, port);
     plans_before_tick = port.plans.size();
     mission.tick(input, port);
   }
   std::size_t plans_this_tick() const { return port.plans.size() - plans_before_tick; }
-  // The current plan is reached; a follow_path puts the robot at its last waypoint.
-  void reach() {
-    if (port.status.kind == algos::PlanKind::follow_path && !port.last().path.empty()) {
-      const Point2 p = port.last().path.back();
-      pose.x = p.x;
-      pose.y = p.y;
-      if (port.last().final_yaw_rad) pose.yaw = *port.last().final_yaw_rad;
-    }
-    port.end(algos::MotionOutcome::reached);
-  }
+  void reach() { reach_plan(port, pose); }
   fsm::StateId state() const { return mission.current_state(); }
   const char* name() const { return mission.state_name(mission.current_state()); }
 };

@@ -8,6 +8,7 @@
 
 #include "engine/allocation_counter.hpp"
 #include "fsm/missions/navigate_mission.hpp"
+#include "tests/mission_room.hpp"
 
 using namespace sae;
 using namespace sae::fsm;
@@ -69,16 +70,9 @@ std::uint64_t run(NavigateMission& mission, WorldSnapshot& snap, bool fail_every
 
 TEST_CASE("NavigateMission::tick does not allocate after reserve") {
   REQUIRE(sae::engine::allocation_counting_enabled());
-  algos::OccupancyOptions go;
-  go.resolution_m = 0.05;
   algos::OccupancyGrid geometry;
   WorldSnapshot snap;
-  REQUIRE(geometry.reserve(go, 120, 120, Point2{-3.0, -3.0}));
-  REQUIRE(snap.grid.reserve(go, 120, 120, Point2{-3.0, -3.0}));
-  for (int y = 0; y < 120; ++y)
-    for (int x = 0; x < 120; ++x)
-      snap.grid.set_log_odds({x, y}, (x == 0 || y == 0 || x == 119 || y == 119) ? 2.0f : -2.0f);
-  snap.changed = algos::CellBox{0, 0, 119, 119};
+  REQUIRE(sae::test::build_room(geometry, snap));
   snap.keyframes.reserve_capacity(4);
   NavigateOptions o;
   o.explorer.costmap.footprint_radius_m = 0.17;

@@ -8,6 +8,7 @@
 #include "engine/allocation_counter.hpp"
 #include "fsm/missions/fe_mission.hpp"
 #include "fsm/missions/sae_mission.hpp"
+#include "tests/mission_room.hpp"
 
 using namespace sae;
 using namespace sae::fsm;
@@ -37,17 +38,9 @@ struct QuietPort : MotionPort {
 
 TEST_CASE("SaeMission::tick does not allocate after reserve") {
   REQUIRE(sae::engine::allocation_counting_enabled());
-  algos::OccupancyOptions go;
-  go.resolution_m = 0.05;
   algos::OccupancyGrid geometry;
   WorldSnapshot snap;
-  REQUIRE(geometry.reserve(go, 120, 120, Point2{-3.0, -3.0}));
-  REQUIRE(snap.grid.reserve(go, 120, 120, Point2{-3.0, -3.0}));
-  for (int y = 0; y < 120; ++y)
-    for (int x = 0; x < 120; ++x)
-      snap.grid.set_log_odds({x, y}, (x == 0 || y == 0 || x == 119 || y == 119) ? 2.0f
-                                     : x >= 90                                  ? 0.0f
-                                                                                : -2.0f);
+  REQUIRE(sae::test::build_room(geometry, snap, 90));
   snap.keyframes.reserve_capacity(256);
   SaeOptions o;
   o.alc.view_score_threshold = 300;  // the keyframe at tick 30 scores 400 to qualify
