@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "algos/estimation/dead_reckoning.hpp"
+#include "tests/dead_reckoning_cases.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -14,10 +15,7 @@ hal::WheelOdometry wheels(double t_s, double left_m, double right_m) {
 }  // namespace
 
 TEST_CASE("encoder-only dead reckoning: straight line and a constant-curvature arc by hand") {
-  DeadReckoningOptions o;
-  o.wheel_base_m = 0.2;
-  o.gyro_calibration_s = 0.0;
-  o.max_wheel_step_m = 2.0;
+  DeadReckoningOptions o = test::by_hand_dead_reckoning();
   DeadReckoning dr;
   REQUIRE(dr.configure(o));
   REQUIRE(dr.calibrated());

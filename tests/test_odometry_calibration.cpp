@@ -8,6 +8,7 @@
 
 #include "algos/estimation/dead_reckoning.hpp"
 #include "algos/estimation/odometry_calibrator.hpp"
+#include "tests/dead_reckoning_cases.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -273,10 +274,7 @@ TEST_CASE("odometry calibrator: a wall ahead constrains the forward motion") {
 }
 
 TEST_CASE("dead reckoning applies the calibration to new motion and keeps the raw pose") {
-  DeadReckoningOptions o;
-  o.wheel_base_m = 0.2;
-  o.gyro_calibration_s = 0.0;
-  o.max_wheel_step_m = 2.0;
+  DeadReckoningOptions o = test::by_hand_dead_reckoning();
   DeadReckoning dr;
   REQUIRE(dr.configure(o));
   dr.update({0, 0.0, 0.0}, true, nullptr, 0);

@@ -286,16 +286,7 @@ TEST_CASE("SAE: relative uncertainty above the threshold preempts FE; NaN does n
 
 TEST_CASE("SAE: pause and resume restore the exact leaf and re-issue its plan") {
   SaeRig rig;
-  rig.add_keyframe(0, 0);
-  rig.tick();
-  rig.reach();
-  rig.tick();
-  rig.pose = {1.2, 0.5, 0.0};
-  rig.add_keyframe(1.2, 0.5, 400);
-  rig.tick();
-  rig.add_keyframe(1.2, 0.55);
-  rig.reach();
-  rig.tick();
+  rig.script_to_connect_travel();
   REQUIRE(rig.state() == SaeMission::kConnectTravel);
   const std::size_t plans = rig.port.plans.size();
   const int cancels = rig.port.cancels;
@@ -414,16 +405,7 @@ TEST_CASE("SAE: a failed step is retried, then abandoned; preempted is not a fai
   SaeOptions o = SaeRig::test_options();
   o.max_step_attempts = 2;
   SaeRig rig(true, o);
-  rig.add_keyframe(0, 0);
-  rig.tick();
-  rig.reach();
-  rig.tick();
-  rig.pose = {1.2, 0.5, 0.0};
-  rig.add_keyframe(1.2, 0.5, 400);
-  rig.tick();
-  rig.add_keyframe(1.2, 0.55);
-  rig.reach();
-  rig.tick();
+  rig.script_to_connect_travel();
   REQUIRE(rig.state() == SaeMission::kConnectTravel);
   rig.port.end(MotionOutcome::preempted);  // replaced by someone else: re-issued, not counted
   rig.tick();

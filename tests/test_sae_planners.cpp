@@ -96,18 +96,31 @@ TEST_CASE("lighthouse registry: a rotation without keyframes is placed at the fa
   CHECK(find_keyframe(kfs, 5) == -1);
 }
 
+namespace {
+// An LH-ALC planner started at `start_s`, an empty lighthouse registry and a snapshot holding
+// `first` (room for 8 keyframes): the LH-ALC cases' common start.
+struct AlcBench {
+  LhAlcPlanner planner;
+  LighthouseRegistry registry;
+  WorldSnapshot snapshot;
+  AlcBench(const LhAlcOptions& options, double start_s, const SnapshotKeyframe& first) {
+    planner.configure(options);
+    planner.start(start_s);
+    REQUIRE(registry.reserve(LighthouseOptions{}));
+    snapshot.keyframes.reserve_capacity(8);
+    snapshot.keyframes.push_back(first);
+  }
+};
+}  // namespace
+
 TEST_CASE("LH-ALC timer fires at T0, then gamma*T0 after the previous trigger") {
   LhAlcOptions o;
   o.T0_s = 100.0;
   o.gamma = 1.5;
-  LhAlcPlanner p;
-  p.configure(o);
-  p.start(10.0);
-  LighthouseRegistry r;
-  REQUIRE(r.reserve(LighthouseOptions{}));
-  WorldSnapshot s;
-  s.keyframes.reserve_capacity(8);
-  s.keyframes.push_back(kf(0, 0, 0));
+  AlcBench bench(o, 10.0, kf(0, 0, 0));
+  LhAlcPlanner& p = bench.planner;
+  LighthouseRegistry& r = bench.registry;
+  WorldSnapshot& s = bench.snapshot;
   s.sequence = 1;
   // No lighthouse: nothing to revisit even when due.
   CHECK(p.evaluate(s, 200.0, r, false, 0).trigger == AlcTrigger::none);
@@ -128,14 +141,10 @@ TEST_CASE("LH-ALC uncertainty: above threshold against the requested reference; 
   o.uncertainty_threshold_m2 = 0.25;
   o.uncertainty_rearm_fraction = 0.5;
   o.min_uncertainty_interval_s = 30.0;
-  LhAlcPlanner p;
-  p.configure(o);
-  p.start(0.0);
-  LighthouseRegistry r;
-  REQUIRE(r.reserve(LighthouseOptions{}));
-  WorldSnapshot s;
-  s.keyframes.reserve_capacity(8);
-  s.keyframes.push_back(kf(0, 0, 0));
+  AlcBench bench(o, 0.0, kf(0, 0, 0));
+  LhAlcPlanner& p = bench.planner;
+  LighthouseRegistry& r = bench.registry;
+  WorldSnapshot& s = bench.snapshot;
   REQUIRE(r.add(s.keyframes, -1, {0, 0}, 0.0) == LighthouseAddResult::added);
   s.uncertainty_reference_id = 0;
   s.relative_position_variance_m2 = std::numeric_limits<double>::quiet_NaN();
@@ -166,14 +175,10 @@ TEST_CASE("LH-ALC view score: only new keyframes above the threshold, spacing re
   LhAlcOptions o;
   o.view_score_threshold = 300;
   o.lighthouse_spacing_m = 1.0;
-  LhAlcPlanner p;
-  p.configure(o);
-  p.start(0.0);
-  LighthouseRegistry r;
-  REQUIRE(r.reserve(LighthouseOptions{}));
-  WorldSnapshot s;
-  s.keyframes.reserve_capacity(8);
-  s.keyframes.push_back(kf(0, 0, 0, 900));
+  AlcBench bench(o, 0.0, kf(0, 0, 0, 900));
+  LhAlcPlanner& p = bench.planner;
+  LighthouseRegistry& r = bench.registry;
+  WorldSnapshot& s = bench.snapshot;
   REQUIRE(r.add(s.keyframes, -1, {0, 0}, 0.0) == LighthouseAddResult::added);
   p.mark_seen(s);
   CHECK(p.evaluate(s, 1.0, r, false, 0).trigger == AlcTrigger::none);  // id 0 already seen

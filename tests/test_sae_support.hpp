@@ -129,6 +129,20 @@ struct SaeRig {
   }
   std::size_t plans_this_tick() const { return port.plans.size() - plans_before_tick; }
   void reach() { reach_plan(port, pose); }
+  // The home lighthouse's turns, then a keyframe scoring 400 at (1.2, 0.5): a new lighthouse
+  // there, whose turn ends with the robot on its way back to connect to home (connect_travel).
+  void script_to_connect_travel() {
+    add_keyframe(0, 0);
+    tick();
+    reach();
+    tick();
+    pose = {1.2, 0.5, 0.0};
+    add_keyframe(1.2, 0.5, 400);
+    tick();
+    add_keyframe(1.2, 0.55);
+    reach();
+    tick();
+  }
   fsm::StateId state() const { return mission.current_state(); }
   const char* name() const { return mission.state_name(mission.current_state()); }
 };

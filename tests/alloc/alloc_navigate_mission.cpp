@@ -8,32 +8,14 @@
 
 #include "engine/allocation_counter.hpp"
 #include "fsm/missions/navigate_mission.hpp"
+#include "tests/alloc/quiet_port.hpp"
 #include "tests/mission_room.hpp"
 
 using namespace sae;
 using namespace sae::fsm;
 
 namespace {
-// Keeps only the last plan, in reserved storage.
-struct QuietPort : MotionPort {
-  algos::MotionStatus status;
-  algos::Plan last;
-  std::uint64_t plans = 0;
-  void send(const algos::Plan& plan) override {
-    last.assign_from(plan);
-    ++plans;
-    status.previous.plan_id = status.plan_id;
-    status.previous.outcome = status.outcome;
-    status.plan_id = plan.plan_id;
-    status.kind = plan.kind;
-    status.outcome = algos::MotionOutcome::active;
-  }
-  void cancel() override {
-    if (status.outcome == algos::MotionOutcome::active)
-      status.outcome = algos::MotionOutcome::cancelled;
-  }
-  void set_uncertainty_reference(std::uint32_t) override {}
-};
+using sae::test::QuietPort;
 
 std::uint64_t run(NavigateMission& mission, WorldSnapshot& snap, bool fail_everything,
                   std::uint64_t& plans, std::set<StateId>* visited) {

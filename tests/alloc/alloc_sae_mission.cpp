@@ -8,32 +8,14 @@
 #include "engine/allocation_counter.hpp"
 #include "fsm/missions/fe_mission.hpp"
 #include "fsm/missions/sae_mission.hpp"
+#include "tests/alloc/quiet_port.hpp"
 #include "tests/mission_room.hpp"
 
 using namespace sae;
 using namespace sae::fsm;
 
 namespace {
-// A port that never allocates: it keeps only the last plan (assign_from into reserved storage).
-struct QuietPort : MotionPort {
-  algos::MotionStatus status;
-  algos::Plan last;
-  void send(const algos::Plan& plan) override {
-    last.assign_from(plan);
-    status.plan_id = plan.plan_id;
-    status.kind = plan.kind;
-    status.outcome = algos::MotionOutcome::active;
-  }
-  void cancel() override {
-    if (status.outcome == algos::MotionOutcome::active) end(algos::MotionOutcome::cancelled);
-  }
-  void set_uncertainty_reference(std::uint32_t) override {}
-  void end(algos::MotionOutcome o) {
-    status.outcome = o;
-    status.previous.plan_id = status.plan_id;
-    status.previous.outcome = o;
-  }
-};
+using sae::test::QuietPort;
 }  // namespace
 
 TEST_CASE("SaeMission::tick does not allocate after reserve") {
