@@ -2,23 +2,19 @@
 
 #include <cmath>
 
+#include "hal/core/declared_ranges.hpp"
 #include "hal/core/deterministic_math.hpp"
 
 namespace sae::algos {
 
 Status DeadReckoningOptions::validate() const {
   ValidationReport report("dead reckoning");
-  report.require_range("wheel_base_m", wheel_base_m, 0.05, 2.0, "m");
-  report.require_range("gyro_calibration_s", gyro_calibration_s, 0.0, 60.0, "s");
+  check_declared_ranges(*this, report, "");
+  // The fields no key sets.
   report.require_range("max_wheel_step_m", max_wheel_step_m, 0.01, 10.0, "m");
   report.require_range("max_gyro_rate_rad_s", max_gyro_rate_rad_s, 0.1, 100.0, "rad/s");
   report.require_range("gyro_full_scale_rad_s", gyro_full_scale_rad_s, 0.0, 1000.0, "rad/s");
-  report.require_range("wheel_slip_turn_rad", wheel_slip_turn_rad, 0.0, 10.0, "rad");
-  report.require(wheel_slip_updates >= 1, "wheel_slip_updates must be >= 1");
   report.require_range("max_gyro_gap_s", max_gyro_gap_s, 0.0, 10.0, "s");
-  report.require_range("max_gyro_step_rad_s", max_gyro_step_rad_s, 0.0, 100.0, "rad/s");
-  report.require(max_gyro_spike_samples >= 1 && max_gyro_spike_samples <= 1000,
-                 "max_gyro_spike_samples must be within [1, 1000]");
   report.require_range("stationary_settle_s", stationary_settle_s, 0.0, 60.0, "s");
   report.require_range("stationary_min_s", stationary_min_s, 0.0, 600.0, "s");
   return report.status();
@@ -233,12 +229,12 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
 }
 
 void DeadReckoningOptions::declare_settings(SettingsScope scope) {
-  scope.real("wheel_base_m", wheel_base_m, "m");
-  scope.real("max_gyro_step_rad_s", max_gyro_step_rad_s, "rad/s");
-  scope.count("max_gyro_spike_samples", max_gyro_spike_samples, "samples");
-  scope.real("wheel_slip_turn_rad", wheel_slip_turn_rad, "rad");
-  scope.count("wheel_slip_updates", wheel_slip_updates, "updates");
-  scope.real("gyro_calibration_s", gyro_calibration_s, "s");
+  scope.real("wheel_base_m", wheel_base_m, "m", {0.05, 2.0});
+  scope.real("max_gyro_step_rad_s", max_gyro_step_rad_s, "rad/s", {0.0, 100.0});
+  scope.count("max_gyro_spike_samples", max_gyro_spike_samples, "samples", {1, 1000});
+  scope.real("wheel_slip_turn_rad", wheel_slip_turn_rad, "rad", {0.0, 10.0});
+  scope.count("wheel_slip_updates", wheel_slip_updates, "updates", Range::at_least(1));
+  scope.real("gyro_calibration_s", gyro_calibration_s, "s", {0.0, 60.0});
 }
 
 }  // namespace sae::algos

@@ -1,16 +1,14 @@
 #include "algos/estimation/kidnap_detector.hpp"
 
+#include "hal/core/declared_ranges.hpp"
+
 namespace sae::algos {
 
 Status KidnapDetectorOptions::validate() const {
   ValidationReport report("kidnap detector");
-  report.require(min_judged_beams >= 1, "min_judged_beams must be >= 1");
-  report.require_range("contradicting_fraction", contradicting_fraction, 0.01, 1.0, "");
-  report.require_range("agreeing_fraction", agreeing_fraction, 0.0, contradicting_fraction, "");
-  report.require(agreeing_scans >= 1 && agreeing_scans <= 100000,
-                 "agreeing_scans must be within [1, 100000]");
-  report.require(breaking_scans >= 1 && breaking_scans <= 100000,
-                 "breaking_scans must be within [1, 100000]");
+  check_declared_ranges(*this, report, "");
+  report.require_range("agreeing_fraction", agreeing_fraction, 0.0, contradicting_fraction,
+                       "fraction");
   return report.status();
 }
 
@@ -49,11 +47,11 @@ bool KidnapDetector::update(std::size_t judged, std::size_t contradicting) {
 
 void KidnapDetectorOptions::declare_settings(SettingsScope scope) {
   scope.flag("enabled", enabled);
-  scope.count("min_judged_beams", min_judged_beams, "beams");
-  scope.real("contradicting_fraction", contradicting_fraction, "fraction");
-  scope.real("agreeing_fraction", agreeing_fraction, "fraction");
-  scope.count("agreeing_scans", agreeing_scans, "scans");
-  scope.count("breaking_scans", breaking_scans, "scans");
+  scope.count("min_judged_beams", min_judged_beams, "beams", Range::at_least(1));
+  scope.real("contradicting_fraction", contradicting_fraction, "fraction", {0.01, 1.0});
+  scope.real("agreeing_fraction", agreeing_fraction, "fraction");  // [0, contradicting_fraction]
+  scope.count("agreeing_scans", agreeing_scans, "scans", {1, 100000});
+  scope.count("breaking_scans", breaking_scans, "scans", {1, 100000});
 }
 
 }  // namespace sae::algos

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "hal/core/declared_ranges.hpp"
 #include "hal/core/deterministic_math.hpp"
 
 namespace sae::algos {
@@ -87,57 +88,9 @@ bool scalar_update(double& x, double& p, double z, double r, double gate_sigma) 
 
 Status OdometryCalibrationOptions::validate() const {
   ValidationReport report("odometry calibration");
-  report.require(max_reference_back >= 1 && max_reference_back <= 16,
-                 "odometry_calibration.max_reference_back must be within [1, 16] keyframes");
-  report.require_range("odometry_calibration.max_reference_turn_rad", max_reference_turn_rad, 0.01,
-                       1.5, "rad");
-  report.require_range("odometry_calibration.max_reference_distance_m", max_reference_distance_m,
-                       0.05, 5.0, "m");
-  report.require(icp_iterations >= 1 && icp_iterations <= 100,
-                 "odometry_calibration.icp_iterations must be within [1, 100]");
-  report.require(iterations_per_tick >= 1 && iterations_per_tick <= 100,
-                 "odometry_calibration.iterations_per_tick must be within [1, 100]");
-  report.require_range("odometry_calibration.max_correspondence_m", max_correspondence_m, 0.005,
-                       2.0, "m");
+  check_declared_ranges(*this, report, "odometry_calibration");
   report.require_range("odometry_calibration.min_correspondence_m", min_correspondence_m, 0.005,
                        max_correspondence_m, "m");
-  report.require(search_beams <= 32, "odometry_calibration.search_beams must be within [0, 32]");
-  report.require(normal_beams >= 2 && normal_beams <= 32,
-                 "odometry_calibration.normal_beams must be within [2, 32]");
-  report.require_range("odometry_calibration.normal_gap_m", normal_gap_m, 0.005, 2.0, "m");
-  report.require_range("odometry_calibration.max_normal_spread", max_normal_spread, 0.0, 1.0, "");
-  report.require_range("odometry_calibration.point_sigma_quadratic_per_m",
-                       point_sigma_quadratic_per_m, 0.0, 1.0, "1/m");
-  report.require_range("odometry_calibration.max_range_m", max_range_m, 0.1, 100.0, "m");
-  report.require(min_inliers >= 3, "odometry_calibration.min_inliers must be at least 3");
-  report.require_range("odometry_calibration.point_sigma_m", point_sigma_m, 1e-4, 1.0, "m");
-  report.require_range("odometry_calibration.max_residual_rms_sigmas", max_residual_rms_sigmas, 0.1,
-                       100.0, "sigma");
-  report.require_range("odometry_calibration.min_direction_share", min_direction_share, 0.0, 1.0,
-                       "");
-  report.require_range("odometry_calibration.min_interval_distance_m", min_interval_distance_m, 0.0,
-                       5.0, "m");
-  report.require_range("odometry_calibration.min_interval_turn_rad", min_interval_turn_rad, 0.0,
-                       1.5, "rad");
-  report.require_range("odometry_calibration.measurement_inflation", measurement_inflation, 1.0,
-                       100.0, "");
-  report.require_range("odometry_calibration.gyro_turn_sigma_rad", gyro_turn_sigma_rad, 0.0, 1.0,
-                       "rad");
-  report.require_range("odometry_calibration.wheel_slip_sigma_m_per_sqrt_m",
-                       wheel_slip_sigma_m_per_sqrt_m, 1e-5, 1.0, "m/sqrt(m)");
-  report.require_range("odometry_calibration.prior_scale_sigma", prior_scale_sigma, 1e-4, 0.5, "");
-  report.require_range("odometry_calibration.constraint_max_correction_m",
-                       constraint_max_correction_m, 0.0, 1.0, "m");
-  report.require_range("odometry_calibration.constraint_max_correction_rad",
-                       constraint_max_correction_rad, 0.0, 1.0, "rad");
-  report.require_range("odometry_calibration.constraint_degenerate_sigma_m",
-                       constraint_degenerate_sigma_m, 0.01, 100.0, "m");
-  report.require_range("odometry_calibration.prior_track_width_sigma", prior_track_width_sigma,
-                       1e-4, 0.5, "");
-  report.require_range("odometry_calibration.outlier_gate_sigma", outlier_gate_sigma, 1.0, 100.0,
-                       "sigma");
-  report.require_range("odometry_calibration.apply_sigma", apply_sigma, 0.0, 0.5, "");
-  report.require_range("odometry_calibration.converged_sigma", converged_sigma, 0.0, 0.5, "");
   return report.status();
 }
 
@@ -626,36 +579,37 @@ double OdometryCalibrator::wheel_difference_sigma() const { return std::sqrt(whe
 void OdometryCalibrationOptions::declare_settings(SettingsScope scope) {
   scope.flag("enabled", enabled);
   scope.flag("apply_gyro_scale", apply_gyro_scale);
-  scope.count("max_reference_back", max_reference_back, "keyframes");
-  scope.real("max_reference_turn_rad", max_reference_turn_rad, "rad");
-  scope.real("max_reference_distance_m", max_reference_distance_m, "m");
-  scope.count("icp_iterations", icp_iterations, "iterations");
-  scope.count("iterations_per_tick", iterations_per_tick, "ICP iterations per tick");
-  scope.real("max_correspondence_m", max_correspondence_m, "m");
-  scope.real("min_correspondence_m", min_correspondence_m, "m");
-  scope.count("search_beams", search_beams, "beams");
-  scope.count("normal_beams", normal_beams, "beams");
-  scope.real("max_normal_spread", max_normal_spread, "");
-  scope.real("point_sigma_quadratic_per_m", point_sigma_quadratic_per_m, "m per m^2");
-  scope.real("max_range_m", max_range_m, "m");
-  scope.real("normal_gap_m", normal_gap_m, "m");
-  scope.count("min_inliers", min_inliers, "points");
-  scope.real("point_sigma_m", point_sigma_m, "m");
-  scope.real("max_residual_rms_sigmas", max_residual_rms_sigmas, "sigmas");
-  scope.real("min_direction_share", min_direction_share, "fraction");
-  scope.real("min_interval_distance_m", min_interval_distance_m, "m");
-  scope.real("min_interval_turn_rad", min_interval_turn_rad, "rad");
-  scope.real("measurement_inflation", measurement_inflation, "factor");
-  scope.real("gyro_turn_sigma_rad", gyro_turn_sigma_rad, "rad");
-  scope.real("wheel_slip_sigma_m_per_sqrt_m", wheel_slip_sigma_m_per_sqrt_m, "m per sqrt(m)");
-  scope.real("prior_scale_sigma", prior_scale_sigma, "fraction");
-  scope.real("prior_track_width_sigma", prior_track_width_sigma, "fraction");
-  scope.real("outlier_gate_sigma", outlier_gate_sigma, "sigmas");
-  scope.real("apply_sigma", apply_sigma, "fraction");
-  scope.real("converged_sigma", converged_sigma, "fraction");
-  scope.real("constraint_max_correction_m", constraint_max_correction_m, "m");
-  scope.real("constraint_max_correction_rad", constraint_max_correction_rad, "rad");
-  scope.real("constraint_degenerate_sigma_m", constraint_degenerate_sigma_m, "m");
+  scope.count("max_reference_back", max_reference_back, "keyframes", {1, 16});
+  scope.real("max_reference_turn_rad", max_reference_turn_rad, "rad", {0.01, 1.5});
+  scope.real("max_reference_distance_m", max_reference_distance_m, "m", {0.05, 5.0});
+  scope.count("icp_iterations", icp_iterations, "iterations", {1, 100});
+  scope.count("iterations_per_tick", iterations_per_tick, "ICP iterations per tick", {1, 100});
+  scope.real("max_correspondence_m", max_correspondence_m, "m", {0.005, 2.0});
+  scope.real("min_correspondence_m", min_correspondence_m, "m");  // [0.005, max_correspondence_m]
+  scope.count("search_beams", search_beams, "beams", {0, 32});
+  scope.count("normal_beams", normal_beams, "beams", {2, 32});
+  scope.real("max_normal_spread", max_normal_spread, "", {0.0, 1.0});
+  scope.real("point_sigma_quadratic_per_m", point_sigma_quadratic_per_m, "m per m^2", {0.0, 1.0});
+  scope.real("max_range_m", max_range_m, "m", {0.1, 100.0});
+  scope.real("normal_gap_m", normal_gap_m, "m", {0.005, 2.0});
+  scope.count("min_inliers", min_inliers, "points", Range::at_least(3));
+  scope.real("point_sigma_m", point_sigma_m, "m", {1e-4, 1.0});
+  scope.real("max_residual_rms_sigmas", max_residual_rms_sigmas, "sigmas", {0.1, 100.0});
+  scope.real("min_direction_share", min_direction_share, "fraction", {0.0, 1.0});
+  scope.real("min_interval_distance_m", min_interval_distance_m, "m", {0.0, 5.0});
+  scope.real("min_interval_turn_rad", min_interval_turn_rad, "rad", {0.0, 1.5});
+  scope.real("measurement_inflation", measurement_inflation, "factor", {1.0, 100.0});
+  scope.real("gyro_turn_sigma_rad", gyro_turn_sigma_rad, "rad", {0.0, 1.0});
+  scope.real("wheel_slip_sigma_m_per_sqrt_m", wheel_slip_sigma_m_per_sqrt_m, "m per sqrt(m)",
+             {1e-5, 1.0});
+  scope.real("prior_scale_sigma", prior_scale_sigma, "fraction", {1e-4, 0.5});
+  scope.real("prior_track_width_sigma", prior_track_width_sigma, "fraction", {1e-4, 0.5});
+  scope.real("outlier_gate_sigma", outlier_gate_sigma, "sigmas", {1.0, 100.0});
+  scope.real("apply_sigma", apply_sigma, "fraction", {0.0, 0.5});
+  scope.real("converged_sigma", converged_sigma, "fraction", {0.0, 0.5});
+  scope.real("constraint_max_correction_m", constraint_max_correction_m, "m", {0.0, 1.0});
+  scope.real("constraint_max_correction_rad", constraint_max_correction_rad, "rad", {0.0, 1.0});
+  scope.real("constraint_degenerate_sigma_m", constraint_degenerate_sigma_m, "m", {0.01, 100.0});
 }
 
 }  // namespace sae::algos

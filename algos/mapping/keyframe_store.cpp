@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hal/core/declared_ranges.hpp"
+
 namespace sae::algos {
 
 const char* keyframe_phase_name(KeyframePhase phase) {
@@ -19,16 +21,13 @@ const char* keyframe_phase_name(KeyframePhase phase) {
 
 Status KeyframePolicyOptions::validate() const {
   ValidationReport report("keyframe policy");
-  report.require_range("distance_m", distance_m, 0.01, 10.0, "m");
-  report.require_range("angle_rad", angle_rad, 0.01, kPi, "rad");
-  report.require_range("max_interval_s", max_interval_s, 0.0, 3600.0, "s");
+  check_declared_ranges(*this, report, "");
   return report.status();
 }
 
 Status KeyframeStoreOptions::validate() const {
   ValidationReport report("keyframe store");
-  report.require(capacity >= 2 && capacity <= 1000000,
-                 "capacity = " + std::to_string(capacity) + " keyframes is outside [2, 1000000]");
+  check_declared_ranges(*this, report, "");
   return report.status();
 }
 
@@ -95,13 +94,13 @@ bool GridRebuilder::step(OccupancyGrid& target, const KeyframeStore& keyframes,
 }
 
 void KeyframePolicyOptions::declare_settings(SettingsScope scope) {
-  scope.real("distance_m", distance_m, "m");
-  scope.real("angle_rad", angle_rad, "rad");
-  scope.real("max_interval_s", max_interval_s, "s");
+  scope.real("distance_m", distance_m, "m", {0.01, 10.0});
+  scope.real("angle_rad", angle_rad, "rad", {0.01, kPi});
+  scope.real("max_interval_s", max_interval_s, "s", {0.0, 3600.0});
 }
 
 void KeyframeStoreOptions::declare_settings(SettingsScope scope) {
-  scope.count("capacity", capacity, "keyframes");
+  scope.count("capacity", capacity, "keyframes", {2, 1000000});
 }
 
 }  // namespace sae::algos

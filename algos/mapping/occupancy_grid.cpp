@@ -3,17 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hal/core/declared_ranges.hpp"
+
 namespace sae::algos {
 
 Status OccupancyOptions::validate() const {
   ValidationReport report("occupancy grid");
-  report.require_range("resolution_m", resolution_m, 0.005, 1.0, "m");
-  report.require_range("width_m", width_m, 1.0, 500.0, "m");
-  report.require_range("height_m", height_m, 1.0, 500.0, "m");
-  report.require_range("log_odds_hit", log_odds_hit, 0.01, 10.0, "log-odds");
-  report.require_range("log_odds_miss", log_odds_miss, -10.0, -0.01, "log-odds");
-  report.require_range("log_odds_min", log_odds_min, -50.0, -0.01, "log-odds");
-  report.require_range("log_odds_max", log_odds_max, 0.01, 50.0, "log-odds");
+  check_declared_ranges(*this, report, "");
   report.require(free_threshold < 0.0 && free_threshold > log_odds_min,
                  "free_threshold must lie in (log_odds_min, 0)");
   report.require(occupied_threshold > 0.0 && occupied_threshold < log_odds_max,
@@ -98,15 +94,15 @@ void OccupancyGrid::copy_cells_from(const OccupancyGrid& other) {
 }
 
 void OccupancyOptions::declare_settings(SettingsScope scope) {
-  scope.real("resolution_m", resolution_m, "m");
-  scope.real("width_m", width_m, "m");
-  scope.real("height_m", height_m, "m");
-  scope.real("log_odds_hit", log_odds_hit, "log-odds");
-  scope.real("log_odds_miss", log_odds_miss, "log-odds");
-  scope.real("log_odds_min", log_odds_min, "log-odds");
-  scope.real("log_odds_max", log_odds_max, "log-odds");
-  scope.real("free_threshold", free_threshold, "log-odds");
-  scope.real("occupied_threshold", occupied_threshold, "log-odds");
+  scope.real("resolution_m", resolution_m, "m", {0.005, 1.0});
+  scope.real("width_m", width_m, "m", {1.0, 500.0});
+  scope.real("height_m", height_m, "m", {1.0, 500.0});
+  scope.real("log_odds_hit", log_odds_hit, "log-odds", {0.01, 10.0});
+  scope.real("log_odds_miss", log_odds_miss, "log-odds", {-10.0, -0.01});
+  scope.real("log_odds_min", log_odds_min, "log-odds", {-50.0, -0.01});
+  scope.real("log_odds_max", log_odds_max, "log-odds", {0.01, 50.0});
+  scope.real("free_threshold", free_threshold, "log-odds");          // (log_odds_min, 0)
+  scope.real("occupied_threshold", occupied_threshold, "log-odds");  // (0, log_odds_max)
 }
 
 }  // namespace sae::algos

@@ -5,15 +5,15 @@
 #include <cstdlib>
 
 #include "algos/mapping/grid_line.hpp"
+#include "hal/core/declared_ranges.hpp"
 #include "hal/core/deterministic_math.hpp"
 
 namespace sae::algos {
 
 Status ScanOptions::validate() const {
   ValidationReport report("scan");
+  check_declared_ranges(*this, report, "");
   report.require(band_rows >= 1 && band_rows <= 64, "band_rows must be within [1, 64]");
-  report.require_range("min_range_m", min_range_m, 0.0, 10.0, "m");
-  report.require_range("max_range_m", max_range_m, 0.1, 30.0, "m");
   report.require(min_range_m < max_range_m, "min_range_m must be below max_range_m");
   report.require_range("no_return_free_m", no_return_free_m, 0.0, 30.0, "m");
   report.require(no_return_neighbours >= 0 && no_return_neighbours <= 64,
@@ -161,8 +161,8 @@ std::size_t integrate_scan(OccupancyGrid& grid, const ScanGeometry& geometry,
 }
 
 void ScanOptions::declare_settings(SettingsScope scope) {
-  scope.real("min_range_m", min_range_m, "m");
-  scope.real("max_range_m", max_range_m, "m");
+  scope.real("min_range_m", min_range_m, "m", {0.0, 10.0});
+  scope.real("max_range_m", max_range_m, "m", {0.1, 30.0});
 }
 
 }  // namespace sae::algos

@@ -1,14 +1,13 @@
 #include "algos/mapping/scan_agreement.hpp"
 
+#include "hal/core/declared_ranges.hpp"
 #include "hal/core/deterministic_math.hpp"
 
 namespace sae::algos {
 
 Status ScanAgreementOptions::validate() const {
   ValidationReport report("scan agreement");
-  report.require(tolerance_cells <= 10,
-                 "tolerance_cells " + std::to_string(tolerance_cells) + " is outside [0, 10]");
-  report.require_range("confident_free_log_odds", confident_free_log_odds, -100.0, 0.0, "");
+  check_declared_ranges(*this, report, "");
   return report.status();
 }
 
@@ -53,8 +52,8 @@ ScanAgreement scan_agreement(const OccupancyGrid& grid, const ScanGeometry& geom
 }
 
 void ScanAgreementOptions::declare_settings(SettingsScope scope) {
-  scope.count("tolerance_cells", tolerance_cells, "cells");
-  scope.real("confident_free_log_odds", confident_free_log_odds, "log-odds");
+  scope.count("tolerance_cells", tolerance_cells, "cells", {0, 10});
+  scope.real("confident_free_log_odds", confident_free_log_odds, "log-odds", {-100.0, 0.0});
 }
 
 }  // namespace sae::algos

@@ -3,6 +3,7 @@
 
 #include "algos/motion/motion_math.hpp"
 #include "algos/motion/motion_planner.hpp"
+#include "hal/core/declared_ranges.hpp"
 
 namespace sae::algos {
 
@@ -10,6 +11,7 @@ using motion_detail::finite;
 
 Status MotionOptions::validate() const {
   ValidationReport r("motion planner");
+  check_declared_ranges(*this, r, "");
   r.require(path_capacity >= 1 && path_capacity <= (1u << 20),
             "path_capacity must be within [1, 1048576] waypoints");
   r.require(max_scan_beams >= 1 && max_scan_beams <= 8192,
@@ -27,12 +29,10 @@ Status MotionOptions::validate() const {
   r.require(angular_samples >= 3 && angular_samples <= 101,
             "angular_samples must be within [3, 101]");
   r.require_range("footprint_radius_m", footprint_radius_m, 0.01, 2.0, "m");
-  r.require_range("safety_margin_m", safety_margin_m, 0.0, 1.0, "m");
   r.require_range("stop_margin_m", stop_margin_m, 0.0, 0.5, "m");
   r.require_range("clearance_cap_m", clearance_cap_m, 0.01, 2.0, "m");
   r.require(finite(unobserved_margin_m) && unobserved_margin_m <= 0.5,
             "unobserved_margin_m must be a finite number of metres at most 0.5 (negative: off)");
-  r.require_range("lookahead_m", lookahead_m, 0.05, 5.0, "m");
   r.require_range("projection_search_m", projection_search_m, 0.1, 20.0, "m");
   r.require_range("rotate_in_place_enter_rad", rotate_in_place_enter_rad, 0.1, kPi, "rad");
   r.require_range("rotate_in_place_exit_rad", rotate_in_place_exit_rad, 0.01, kPi, "rad");
@@ -82,9 +82,9 @@ Status MotionOptions::validate() const {
 }
 
 void MotionOptions::declare_settings(SettingsScope scope) {
-  scope.real("safety_margin_m", safety_margin_m, "m");
-  scope.real("unobserved_margin_m", unobserved_margin_m, "m");
-  scope.real("lookahead_m", lookahead_m, "m");
+  scope.real("safety_margin_m", safety_margin_m, "m", {0.0, 1.0});
+  scope.real("unobserved_margin_m", unobserved_margin_m, "m");  // finite, at most 0.5; < 0: off
+  scope.real("lookahead_m", lookahead_m, "m", {0.05, 5.0});
 }
 
 }  // namespace sae::algos

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "hal/core/declared_ranges.hpp"
 #include "hal/core/deterministic_math.hpp"
 #include "hal/core/random.hpp"
 
@@ -49,7 +50,7 @@ int detection_border(const FeatureExtractorOptions& options) {
 
 Status FeatureExtractorOptions::validate() const {
   ValidationReport report("FeatureExtractor");
-  report.require(max_features >= 1 && max_features <= 10000, "max_features must be in [1, 10000]");
+  check_declared_ranges(*this, report, "");
   report.require_range("scale_factor", scale_factor, 1.01, 4.0, "");
   report.require(pyramid_levels >= 1 && pyramid_levels <= FeatureExtractor::kMaxLevels,
                  "pyramid_levels must be in [1, 16]");
@@ -516,7 +517,7 @@ bool FeatureExtractor::extract_level(KeyframeFeatures& out) {
 }
 
 void FeatureExtractorOptions::declare_settings(SettingsScope scope) {
-  scope.integer("max_features", max_features, "features");
+  scope.integer("max_features", max_features, "features", {1, 10000});
 }
 
 }  // namespace sae::algos

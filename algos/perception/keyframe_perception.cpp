@@ -2,11 +2,22 @@
 
 #include <algorithm>
 
+#include "hal/core/declared_ranges.hpp"
+
 namespace sae::algos {
 
+namespace {
+// The keys of the struct itself, beside its extractor's.
+void declare_own_settings(KeyframePerceptionOptions& options, SettingsScope scope) {
+  scope.count("stereo_features_per_step", options.stereo_features_per_step, "features",
+              {1, 100000});
+}
+}  // namespace
+
 Status KeyframePerceptionOptions::validate() const {
-  if (stereo_features_per_step < 1 || stereo_features_per_step > 100000)
-    return Status::error("perception: stereo_features_per_step must be in [1, 100000]");
+  ValidationReport report("perception");
+  check_declared_ranges(*this, declare_own_settings, report, "");
+  if (Status s = report.status(); !s) return s;
   if (Status s = features.validate(); !s) return s;
   return stereo.validate();
 }
@@ -108,7 +119,7 @@ std::uint64_t KeyframePerception::max_step_work_units() const {
 
 void KeyframePerceptionOptions::declare_settings(SettingsScope scope) {
   features.declare_settings(scope);
-  scope.count("stereo_features_per_step", stereo_features_per_step, "features");
+  declare_own_settings(*this, scope);
 }
 
 }  // namespace sae::algos

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "hal/core/declared_ranges.hpp"
 #include "hal/core/deterministic_math.hpp"
 #include "hal/core/random.hpp"
 
@@ -360,12 +361,9 @@ LoopClosureResult LoopClosureVerifier::finish() {
 
 Status LoopCandidateOptions::validate() const {
   ValidationReport report("LoopCandidates");
-  report.require_positive("gate_chi2", gate_chi2, "");
+  check_declared_ranges(*this, report, "");
   report.require_range("view_radius_m", view_radius_m, 0.0, 100.0, "m");
   report.require_range("view_angle_rad", view_angle_rad, 0.0, 10.0, "rad");
-  report.require(max_appearance_checks >= 1 && max_appearance_checks <= 100000,
-                 "max_appearance_checks must be in [1, 100000]");
-  report.require(min_matches >= 1, "min_matches must be >= 1");
   report.require(max_candidates >= 1 && max_candidates <= max_appearance_checks,
                  "max_candidates must be in [1, max_appearance_checks]");
   return report.status();
@@ -524,9 +522,9 @@ RelocalisationResult Relocaliser::relocalise_listed(const KeyframeFeatures& curr
 }
 
 void LoopCandidateOptions::declare_settings(SettingsScope scope) {
-  scope.real("gate_chi2", gate_chi2, "chi2");
-  scope.count("max_appearance_checks", max_appearance_checks, "checks");
-  scope.count("min_matches", min_matches, "matches");
+  scope.real("gate_chi2", gate_chi2, "chi2", Range::positive());
+  scope.count("max_appearance_checks", max_appearance_checks, "checks", {1, 100000});
+  scope.count("min_matches", min_matches, "matches", Range::at_least(1));
 }
 
 }  // namespace sae::algos

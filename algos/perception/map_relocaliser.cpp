@@ -4,26 +4,15 @@
 #include <cmath>
 
 #include "algos/perception/visual_frontend.hpp"
+#include "hal/core/declared_ranges.hpp"
 
 namespace sae::algos {
 
 Status RelocalisationOptions::validate() const {
   ValidationReport report("relocalisation");
-  report.require(saved_keyframes_per_tick >= 1 && saved_keyframes_per_tick <= 4096,
-                 "relocalisation.saved_keyframes_per_tick must be in [1, 4096]");
-  report.require(min_matches >= 3, "relocalisation.min_matches must be >= 3");
-  report.require_range("relocalisation.max_sigma_m", max_sigma_m, 1e-4, 10.0, "m");
-  report.require_range("relocalisation.max_sigma_rad", max_sigma_rad, 1e-4, 3.2, "rad");
+  check_declared_ranges(*this, report, "relocalisation");
   report.require(event_log_capacity >= 1 && event_log_capacity <= 1000000,
-                 "relocalisation.event_log_capacity must be in [1, 1000000]");
-  report.require_range("relocalisation.prior_radius_m", prior_radius_m, 0.1, 100.0, "m");
-  report.require_range("relocalisation.prior_max_yaw_rad", prior_max_yaw_rad, 0.0, 3.2, "rad");
-  report.require(prior_candidates >= 1 && prior_candidates <= 4096,
-                 "relocalisation.prior_candidates must be in [1, 4096]");
-  report.require(lost_after_failed_queries >= 1 && lost_after_failed_queries <= 100000,
-                 "relocalisation.lost_after_failed_queries must be in [1, 100000]");
-  report.require(lost_sweep_slots <= 1000000,
-                 "relocalisation.lost_sweep_slots must be in [0, 1000000]");
+                 "relocalisation.event_log_capacity must be in [1, 1000000]");  // not a key
   return report.status();
 }
 
@@ -216,16 +205,17 @@ void MapRelocaliser::finish(bool relocalised) {
 }
 
 void RelocalisationOptions::declare_settings(SettingsScope scope) {
-  scope.count("saved_keyframes_per_tick", saved_keyframes_per_tick, "keyframes per tick");
-  scope.real("max_sigma_m", max_sigma_m, "m");
-  scope.real("max_sigma_rad", max_sigma_rad, "rad");
-  scope.count("min_matches", min_matches, "matches");
+  scope.count("saved_keyframes_per_tick", saved_keyframes_per_tick, "keyframes per tick",
+              {1, 4096});
+  scope.real("max_sigma_m", max_sigma_m, "m", {1e-4, 10.0});
+  scope.real("max_sigma_rad", max_sigma_rad, "rad", {1e-4, 3.2});
+  scope.count("min_matches", min_matches, "matches", Range::at_least(3));
   scope.flag("guided_search", guided_search);
-  scope.real("prior_radius_m", prior_radius_m, "m");
-  scope.real("prior_max_yaw_rad", prior_max_yaw_rad, "rad");
-  scope.count("prior_candidates", prior_candidates, "keyframes");
-  scope.count("lost_after_failed_queries", lost_after_failed_queries, "queries");
-  scope.count("lost_sweep_slots", lost_sweep_slots, "slots");
+  scope.real("prior_radius_m", prior_radius_m, "m", {0.1, 100.0});
+  scope.real("prior_max_yaw_rad", prior_max_yaw_rad, "rad", {0.0, 3.2});
+  scope.count("prior_candidates", prior_candidates, "keyframes", {1, 4096});
+  scope.count("lost_after_failed_queries", lost_after_failed_queries, "queries", {1, 100000});
+  scope.count("lost_sweep_slots", lost_sweep_slots, "slots", {0, 1000000});
   scope.flag("correct_pose", correct_pose);
 }
 

@@ -6,50 +6,55 @@
 #include <cmath>
 
 #include "algos/slam/marginals.hpp"
+#include "hal/core/declared_ranges.hpp"
 #include "hal/core/deterministic_math.hpp"
 
 namespace sae::algos {
 
+namespace {
+// The keys of the visual options themselves, beside those of the perception and the loop
+// candidates they hold.
+void declare_own_settings(VisualOptions& o, SettingsScope scope) {
+  scope.flag("enabled", o.enabled);
+  scope.flag("loop_closure_enabled", o.loop_closure_enabled);
+  scope.count("work_units_per_tick", o.work_units_per_tick, "work units", {1000, 1e12});
+  scope.count("capture_slots", o.capture_slots, "stereo pairs", {1, 64});
+  scope.count("ransac_iterations_per_slice", o.ransac_iterations_per_slice, "iterations",
+              {1, 100000});
+  scope.count("stored_features", o.stored_features, "features", {1, 10000});
+  scope.count("store_capacity_keyframes", o.store_capacity_keyframes, "keyframes", {1, 1000000});
+  // [1, store_capacity_keyframes]
+  scope.count("min_store_capacity_keyframes", o.min_store_capacity_keyframes, "keyframes");
+  scope.count("min_points_to_store", o.min_points_to_store, "points", Range::at_least(1));
+  scope.real("cull_distance_m", o.cull_distance_m, "m", {0.0, 10.0});
+  scope.real("cull_angle_rad", o.cull_angle_rad, "rad", {0.0, 3.2});
+  scope.real("cull_shared_fraction", o.cull_shared_fraction, "fraction", {0.0, 1.0});
+  scope.real("cull_from_fraction", o.cull_from_fraction, "fraction", {0.0, 1.0});
+  scope.count("cull_max_hamming", o.cull_max_hamming, "bits", {0, 256});
+  scope.real("min_path_separation_m", o.min_path_separation_m, "m", {0.0, 1000.0});
+  scope.real("test_wrong_candidate_fraction", o.test_wrong_candidate_fraction, "fraction",
+             {0.0, 1.0});
+  scope.count("max_verifications", o.max_verifications, "verifications", {1, 64});
+  scope.real("consistency_chi2", o.consistency_chi2, "chi2", {0.1, 1e6});
+  scope.count("keyframes_between_closures", o.keyframes_between_closures, "keyframes", {0, 1000});
+  scope.real("max_closure_sigma_m", o.max_closure_sigma_m, "m", {1e-4, 10.0});
+  scope.real("closure_covariance_scale", o.closure_covariance_scale, "factor", {1e-3, 1e6});
+  scope.real("max_closure_sigma_rad", o.max_closure_sigma_rad, "rad", {1e-4, 3.2});
+}
+}  // namespace
+
 Status VisualOptions::validate() const {
   ValidationReport report("visual");
-  report.require(stored_features >= 1 && stored_features <= 10000,
-                 "visual.stored_features must be in [1, 10000]");
-  report.require(store_capacity_keyframes >= 1 && store_capacity_keyframes <= 1000000,
-                 "visual.store_capacity_keyframes must be in [1, 1000000]");
+  check_declared_ranges(*this, declare_own_settings, report, "visual");
   report.require(
       min_store_capacity_keyframes >= 1 && min_store_capacity_keyframes <= store_capacity_keyframes,
       "visual.min_store_capacity_keyframes must be in [1, "
       "visual.store_capacity_keyframes]");
-  report.require(min_points_to_store >= 1, "visual.min_points_to_store must be >= 1");
-  report.require_range("visual.min_path_separation_m", min_path_separation_m, 0.0, 1000.0, "m");
-  report.require(max_verifications >= 1 && max_verifications <= 64,
-                 "visual.max_verifications must be in [1, 64]");
-  report.require_range("visual.consistency_chi2", consistency_chi2, 0.1, 1e6, "");
-  report.require_range("visual.test_wrong_candidate_fraction", test_wrong_candidate_fraction, 0.0,
-                       1.0, "");
-  report.require_range("visual.max_closure_sigma_m", max_closure_sigma_m, 1e-4, 10.0, "m");
-  report.require_range("visual.closure_covariance_scale", closure_covariance_scale, 1e-3, 1e6, "");
-  report.require_range("visual.max_closure_sigma_rad", max_closure_sigma_rad, 1e-4, 3.2, "rad");
+  // The fields no key sets.
   report.require_range("visual.consistency_floor_m", consistency_floor_m, 0.0, 100.0, "m");
   report.require_range("visual.consistency_floor_rad", consistency_floor_rad, 0.0, 10.0, "rad");
-  report.require(keyframes_between_closures <= 1000,
-                 "visual.keyframes_between_closures must be <= 1000");
   report.require(closure_log_capacity >= 1 && closure_log_capacity <= 1000000,
                  "visual.closure_log_capacity must be in [1, 1000000]");
-  report.require(stored_features <= 65535, "visual.stored_features must fit 16 bits");
-  report.require(work_units_per_tick >= 1000 && work_units_per_tick <= 1000000000000ull,
-                 "visual.work_units_per_tick must be in [1000, 1e12]");
-  report.require(capture_slots >= 1 && capture_slots <= 64,
-                 "visual.capture_slots must be in [1, 64]");
-  report.require(ransac_iterations_per_slice >= 1 && ransac_iterations_per_slice <= 100000,
-                 "visual.ransac_iterations_per_slice must be in [1, 100000]");
-  report.require_range("visual.cull_distance_m", cull_distance_m, 0.0, 10.0, "m");
-  report.require_range("visual.cull_angle_rad", cull_angle_rad, 0.0, 3.2, "rad");
-  report.require(cull_max_hamming <= 256, "visual.cull_max_hamming must be in [0, 256] bits");
-  report.require_range("visual.cull_shared_fraction", cull_shared_fraction, 0.0, 1.0,
-                       "(fraction of the stored features)");
-  report.require_range("visual.cull_from_fraction", cull_from_fraction, 0.0, 1.0,
-                       "(fraction of the store's slots)");
   Status s = report.status();
   if (!s) return s;
   for (const Status& module : {perception.validate(), candidates.validate(), closure.validate()})
@@ -527,28 +532,7 @@ void VisualFrontEnd::store_current(std::size_t index, const algos::KeyframeStore
 void VisualOptions::declare_settings(SettingsScope scope) {
   perception.declare_settings(scope);  // visual.stereo_features_per_step, visual.max_features
   candidates.declare_settings(scope);  // visual.gate_chi2, .max_appearance_checks, .min_matches
-  scope.flag("enabled", enabled);
-  scope.flag("loop_closure_enabled", loop_closure_enabled);
-  scope.count("work_units_per_tick", work_units_per_tick, "work units");
-  scope.count("capture_slots", capture_slots, "stereo pairs");
-  scope.count("ransac_iterations_per_slice", ransac_iterations_per_slice, "iterations");
-  scope.count("stored_features", stored_features, "features");
-  scope.count("store_capacity_keyframes", store_capacity_keyframes, "keyframes");
-  scope.count("min_store_capacity_keyframes", min_store_capacity_keyframes, "keyframes");
-  scope.count("min_points_to_store", min_points_to_store, "points");
-  scope.real("cull_distance_m", cull_distance_m, "m");
-  scope.real("cull_angle_rad", cull_angle_rad, "rad");
-  scope.real("cull_shared_fraction", cull_shared_fraction, "fraction");
-  scope.real("cull_from_fraction", cull_from_fraction, "fraction");
-  scope.count("cull_max_hamming", cull_max_hamming, "bits");
-  scope.real("min_path_separation_m", min_path_separation_m, "m");
-  scope.real("test_wrong_candidate_fraction", test_wrong_candidate_fraction, "fraction");
-  scope.count("max_verifications", max_verifications, "verifications");
-  scope.real("consistency_chi2", consistency_chi2, "chi2");
-  scope.count("keyframes_between_closures", keyframes_between_closures, "keyframes");
-  scope.real("max_closure_sigma_m", max_closure_sigma_m, "m");
-  scope.real("closure_covariance_scale", closure_covariance_scale, "factor");
-  scope.real("max_closure_sigma_rad", max_closure_sigma_rad, "rad");
+  declare_own_settings(*this, scope);
 }
 
 }  // namespace sae::algos

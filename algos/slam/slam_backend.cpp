@@ -5,23 +5,18 @@
 #include <limits>
 
 #include "algos/slam/marginals.hpp"
+#include "hal/core/declared_ranges.hpp"
 
 namespace sae::algos::slam {
 
 Status SlamOptions::validate() const {
   ValidationReport report("slam");
-  report.require_range("slam.translation_sigma_per_m", translation_sigma_per_m, 1e-5, 1.0, "m/m");
-  report.require_range("slam.heading_sigma_per_rad", heading_sigma_per_rad, 1e-5, 1.0, "rad/rad");
-  report.require_range("slam.heading_sigma_per_m", heading_sigma_per_m, 0.0, 1.0, "rad/m");
+  check_declared_ranges(*this, report, "slam");
   report.require_range("slam.translation_sigma_floor_m", translation_sigma_floor_m, 1e-6, 1.0, "m");
   report.require_range("slam.heading_sigma_floor_rad", heading_sigma_floor_rad, 1e-6, 1.0, "rad");
   report.require(factorizations_per_tick >= 1 && factorizations_per_tick <= 100,
                  "slam.factorizations_per_tick must be within [1, 100]");
-  report.require(rebuild_keyframes_per_tick >= 1 && rebuild_keyframes_per_tick <= 100000,
-                 "slam.rebuild_keyframes_per_tick must be within [1, 100000]");
   report.require_range("slam.dcs_phi", dcs_phi, 1e-3, 1e9, "chi2");
-  report.require(max_edges >= 1 && max_edges <= 10000000,
-                 "slam.max_edges must be within [1, 10000000]");
   report.require(max_factor_blocks >= max_edges && max_factor_blocks <= 2147483647u,
                  "slam.max_factor_blocks = " + std::to_string(max_factor_blocks) +
                      " must be within [slam.max_edges, 2^31 - 1] blocks (every edge is a block "
@@ -238,12 +233,13 @@ double SlamBackend::relative_position_variance_m2(std::size_t reference, std::si
 }
 
 void SlamOptions::declare_settings(SettingsScope scope) {
-  scope.real("translation_sigma_per_m", translation_sigma_per_m, "m per m");
-  scope.real("heading_sigma_per_rad", heading_sigma_per_rad, "rad per rad");
-  scope.real("heading_sigma_per_m", heading_sigma_per_m, "rad per m");
-  scope.count("max_edges", max_edges, "edges");
-  scope.count("max_factor_blocks", max_factor_blocks, "blocks");
-  scope.count("rebuild_keyframes_per_tick", rebuild_keyframes_per_tick, "keyframes per tick");
+  scope.real("translation_sigma_per_m", translation_sigma_per_m, "m per m", {1e-5, 1.0});
+  scope.real("heading_sigma_per_rad", heading_sigma_per_rad, "rad per rad", {1e-5, 1.0});
+  scope.real("heading_sigma_per_m", heading_sigma_per_m, "rad per m", {0.0, 1.0});
+  scope.count("max_edges", max_edges, "edges", {1, 10000000});
+  scope.count("max_factor_blocks", max_factor_blocks, "blocks");  // [max_edges, 2^31 - 1]
+  scope.count("rebuild_keyframes_per_tick", rebuild_keyframes_per_tick, "keyframes per tick",
+              {1, 100000});
   scope.flag("enabled", enabled);
   scope.flag("scan_match_edges", scan_match_edges);
 }

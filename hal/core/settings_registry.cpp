@@ -4,28 +4,27 @@
 
 namespace sae {
 
-SettingsScope SettingsScope::scope(const char* name) const {
-  return SettingsScope(*registry_, prefix_ + name + ".");
+void SettingsRegistry::real(const char* prefix, const char* name, double& field, const char* unit,
+                            const Range&) {
+  add({std::string(prefix) + name, Kind::real, &field, unit});
 }
-
-void SettingsScope::real(const char* name, double& field, const char* unit) {
-  registry_->add({key(name), SettingsRegistry::Kind::real, &field, unit});
+void SettingsRegistry::count(const char* prefix, const char* name, std::size_t& field,
+                             const char* unit, const Range&) {
+  add({std::string(prefix) + name, Kind::count, &field, unit});
 }
-void SettingsScope::count(const char* name, std::size_t& field, const char* unit) {
-  registry_->add({key(name), SettingsRegistry::Kind::count, &field, unit});
+void SettingsRegistry::integer(const char* prefix, const char* name, std::int32_t& field,
+                               const char* unit, const Range&) {
+  add({std::string(prefix) + name, Kind::integer, &field, unit});
 }
-void SettingsScope::integer(const char* name, std::int32_t& field, const char* unit) {
-  registry_->add({key(name), SettingsRegistry::Kind::integer, &field, unit});
+void SettingsRegistry::flag(const char* prefix, const char* name, bool& field) {
+  add({std::string(prefix) + name, Kind::flag, &field, ""});
 }
-void SettingsScope::flag(const char* name, bool& field) {
-  registry_->add({key(name), SettingsRegistry::Kind::flag, &field, ""});
+void SettingsRegistry::choice(const char* prefix, const char* name, std::int32_t& field,
+                              const char* const* names, std::size_t name_count) {
+  add({std::string(prefix) + name, Kind::choice, &field, "", names, name_count});
 }
-void SettingsScope::choice(const char* name, std::int32_t& field, const char* const* names,
-                           std::size_t name_count) {
-  registry_->add({key(name), SettingsRegistry::Kind::choice, &field, "", names, name_count});
-}
-void SettingsScope::renamed(const char* old_name, const char* new_key) {
-  registry_->add({key(old_name), SettingsRegistry::Kind::renamed, nullptr, new_key});
+void SettingsRegistry::renamed(const char* prefix, const char* old_name, const char* new_key) {
+  add({std::string(prefix) + old_name, Kind::renamed, nullptr, new_key});
 }
 
 void SettingsRegistry::add(Entry entry) {

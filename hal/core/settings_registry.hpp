@@ -1,52 +1,27 @@
 #pragma once
-// Settings by key. Each options struct declares its keys beside its fields, with their units, in
-// a `declare_settings(SettingsScope)` next to its validate() (as a nav2 plugin declares its
-// parameters under its own namespace); whoever holds a set of options builds a registry over
-// them, applies `key = value` text from the command line and configuration files alike, and
-// writes them back as text that reads back to the same bits. Start-up only: it allocates.
+// Settings by key. Each options struct declares its keys beside its fields, with their units and
+// ranges, in a `declare_settings(SettingsScope)` next to its validate() (as a nav2 plugin declares
+// its parameters under its own namespace; hal/core/settings_scope.hpp); whoever holds a set of
+// options builds a registry over them, applies `key = value` text from the command line and
+// configuration files alike, and writes them back as text that reads back to the same bits.
+// Start-up only: it allocates.
 #include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "hal/core/settings_scope.hpp"
 #include "hal/core/status.hpp"
 
 namespace sae {
 
-class SettingsRegistry;
-
-// Where a struct's keys go: "map." for the occupancy grid's, "" at the top.
-class SettingsScope {
+class SettingsRegistry : private SettingsVisitor {
  public:
-  SettingsScope(SettingsRegistry& registry, std::string prefix)
-      : registry_(&registry), prefix_(std::move(prefix)) {}
-
-  // The keys of a struct inside this one: scope("kidnap") declares "kidnap.<name>".
-  SettingsScope scope(const char* name) const;
-
-  void real(const char* name, double& field, const char* unit);
-  void count(const char* name, std::size_t& field, const char* unit);
-  void integer(const char* name, std::int32_t& field, const char* unit);
-  void flag(const char* name, bool& field);
-  // One of `names` (or its index), stored as the index: `names` must outlive the registry.
-  void choice(const char* name, std::int32_t& field, const char* const* names,
-              std::size_t name_count);
-  // A key that was renamed: a setting of the old name is refused, naming the new key.
-  void renamed(const char* old_name, const char* new_key);
-
- private:
-  std::string key(const char* name) const { return prefix_ + name; }
-  SettingsRegistry* registry_;
-  std::string prefix_;
-};
-
-class SettingsRegistry {
- public:
-  SettingsScope root() { return SettingsScope(*this, ""); }
+  SettingsScope root() { return SettingsScope(*this); }
 
   // One setting: the value is parsed by the field's kind (hal/core/number_text.hpp) and stored;
   // errors name `where` ("file.conf:3", "--set k=v"), the key and what was expected. Ranges are
-  // the options' validate()'s to check.
+  // the options' validate()'s to check (hal/core/declared_ranges.hpp).
   Status apply(const std::string& key, const std::string& value, const std::string& where) const;
   bool contains(const std::string& key) const;
   // "real", "count", "integer", "flag", "choice", "renamed", or "" for an unknown key.
@@ -64,7 +39,17 @@ class SettingsRegistry {
   const std::string& duplicate_key() const { return duplicate_key_; }
 
  private:
-  friend class SettingsScope;
+  void real(const char* prefix, const char* name, double& field, const char* unit,
+            const Range& range) override;
+  void count(const char* prefix, const char* name, std::size_t& field, const char* unit,
+             const Range& range) override;
+  void integer(const char* prefix, const char* name, std::int32_t& field, const char* unit,
+               const Range& range) override;
+  void flag(const char* prefix, const char* name, bool& field) override;
+  void choice(const char* prefix, const char* name, std::int32_t& field, const char* const* names,
+              std::size_t name_count) override;
+  void renamed(const char* prefix, const char* old_name, const char* new_key) override;
+
   enum class Kind { real, count, integer, flag, choice, renamed };
   struct Entry {
     std::string key;
