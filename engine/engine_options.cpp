@@ -1,26 +1,33 @@
 #include "engine/engine_options.hpp"
 
+#include "hal/core/declared_ranges.hpp"
 #include "hal/core/key_value_text.hpp"
 
 namespace sae::engine {
 
+namespace {
+// The engine.* keys, beside those of the modules the engine options hold.
+void declare_engine_settings(EngineOptions& o, SettingsScope engine) {
+  engine.real("control_rate_hz", o.control_rate_hz, "Hz", {1.0, 100.0});
+  engine.real("snapshot_rate_hz", o.snapshot_rate_hz, "Hz");  // [0.1, control_rate_hz]
+  engine.count("memory_budget_bytes", o.memory_budget_bytes, "bytes",
+               {1u << 20, std::size_t{2} << 30});
+  engine.count("imu_batch_capacity", o.imu_batch_capacity, "samples", {1, 100000});
+  engine.real("max_linear_m_s", o.max_linear_m_s, "m/s", {0.01, 3.0});
+  engine.real("max_angular_rad_s", o.max_angular_rad_s, "rad/s", {0.05, 10.0});
+  engine.real("finish_timeout_s", o.finish_timeout_s, "s", {0.0, 3600.0});
+  engine.real("zero_velocity_period_s", o.zero_velocity_period_s, "s", {0.0, 86400.0});
+  engine.real("zero_velocity_hold_max_s", o.zero_velocity_hold_max_s, "s", {0.1, 60.0});
+  engine.real("sensor_watchdog_s", o.sensor_watchdog_s, "s", {0.0, 3600.0});
+  engine.real("depth_max_range_reject_fraction", o.depth_max_range_reject_fraction, "fraction",
+              {0.01, 1.0});
+}
+}  // namespace
+
 Status EngineOptions::validate() const {
   ValidationReport report("engine");
-  report.require_range("engine.control_rate_hz", control_rate_hz, 1.0, 100.0, "Hz");
+  check_declared_ranges(*this, declare_engine_settings, report, "engine");
   report.require_range("engine.snapshot_rate_hz", snapshot_rate_hz, 0.1, control_rate_hz, "Hz");
-  report.require(memory_budget_bytes >= (1u << 20) && memory_budget_bytes <= (std::size_t{2} << 30),
-                 "engine.memory_budget_bytes = " + std::to_string(memory_budget_bytes) +
-                     " bytes is outside [1 MiB, 2 GiB]");
-  report.require(imu_batch_capacity >= 1 && imu_batch_capacity <= 100000,
-                 "engine.imu_batch_capacity must be within [1, 100000] samples");
-  report.require_range("engine.max_linear_m_s", max_linear_m_s, 0.01, 3.0, "m/s");
-  report.require_range("engine.max_angular_rad_s", max_angular_rad_s, 0.05, 10.0, "rad/s");
-  report.require_range("engine.finish_timeout_s", finish_timeout_s, 0.0, 3600.0, "s");
-  report.require_range("engine.zero_velocity_period_s", zero_velocity_period_s, 0.0, 86400.0, "s");
-  report.require_range("engine.zero_velocity_hold_max_s", zero_velocity_hold_max_s, 0.1, 60.0, "s");
-  report.require_range("engine.sensor_watchdog_s", sensor_watchdog_s, 0.0, 3600.0, "s");
-  report.require_range("engine.depth_max_range_reject_fraction", depth_max_range_reject_fraction,
-                       0.01, 1.0, "");
   Status s = report.status();
   if (!s) return s;
   for (const Status& module :
@@ -33,18 +40,7 @@ Status EngineOptions::validate() const {
 }
 
 void EngineOptions::declare_settings(SettingsScope root) {
-  SettingsScope engine = root.scope("engine");
-  engine.real("control_rate_hz", control_rate_hz, "Hz");
-  engine.real("snapshot_rate_hz", snapshot_rate_hz, "Hz");
-  engine.count("memory_budget_bytes", memory_budget_bytes, "bytes");
-  engine.count("imu_batch_capacity", imu_batch_capacity, "samples");
-  engine.real("max_linear_m_s", max_linear_m_s, "m/s");
-  engine.real("max_angular_rad_s", max_angular_rad_s, "rad/s");
-  engine.real("finish_timeout_s", finish_timeout_s, "s");
-  engine.real("zero_velocity_period_s", zero_velocity_period_s, "s");
-  engine.real("zero_velocity_hold_max_s", zero_velocity_hold_max_s, "s");
-  engine.real("sensor_watchdog_s", sensor_watchdog_s, "s");
-  engine.real("depth_max_range_reject_fraction", depth_max_range_reject_fraction, "fraction");
+  declare_engine_settings(*this, root.scope("engine"));
   map.declare_settings(root.scope("map"));
   scan.declare_settings(root.scope("scan"));
   keyframe_policy.declare_settings(root.scope("keyframe"));

@@ -2,18 +2,14 @@
 
 #include <string>
 
+#include "hal/core/declared_ranges.hpp"
+
 namespace sae::engine {
 
 Status TickBudgetOptions::validate() const {
+  // The visual front-end's budget is validated with the visual options.
   ValidationReport report("tick budget");
-  const auto budgets = stage_budgets(*this, 1);
-  for (std::size_t i = 0; i < kTickStageCount; ++i) {
-    const auto stage = static_cast<TickStage>(i);
-    if (stage == TickStage::visual) continue;  // validated with the visual options
-    report.require(budgets[i] >= 1 && budgets[i] <= 1000000000000ull,
-                   std::string(budget_key(stage)) + " = " + std::to_string(budgets[i]) +
-                       " work units is outside [1, 1e12]");
-  }
+  check_declared_ranges(*this, report, "tick_budget");
   return report.status();
 }
 
@@ -54,13 +50,14 @@ const char* budget_key(TickStage stage) {
 }
 
 void TickBudgetOptions::declare_settings(SettingsScope scope) {
-  scope.count("perception_work_units", perception_work_units, "work units");
-  scope.count("slam_work_units", slam_work_units, "work units");
-  scope.count("relocaliser_work_units", relocaliser_work_units, "work units");
-  scope.count("snapshot_work_units", snapshot_work_units, "work units");
-  scope.count("mission_work_units", mission_work_units, "work units");
-  scope.count("motion_work_units", motion_work_units, "work units");
-  scope.count("calibration_work_units", calibration_work_units, "work units");
+  const Range budget{1, 1e12};
+  scope.count("perception_work_units", perception_work_units, "work units", budget);
+  scope.count("slam_work_units", slam_work_units, "work units", budget);
+  scope.count("relocaliser_work_units", relocaliser_work_units, "work units", budget);
+  scope.count("snapshot_work_units", snapshot_work_units, "work units", budget);
+  scope.count("mission_work_units", mission_work_units, "work units", budget);
+  scope.count("motion_work_units", motion_work_units, "work units", budget);
+  scope.count("calibration_work_units", calibration_work_units, "work units", budget);
 }
 
 }  // namespace sae::engine

@@ -2,8 +2,10 @@
 // settings parser, and that the random faults draw from their own stream (a fault-free run's
 // sensor data does not change when a fault's probability does elsewhere).
 #include <catch2/catch.hpp>
+#include <limits>
 
 #include "platform/sim/sim_backend.hpp"
+#include "tests/declared_range_list.hpp"
 
 using namespace sae;
 
@@ -53,7 +55,13 @@ TEST_CASE("fault settings: every key parses, bad ones are refused with the key n
   options.stereo_drop_probability = 1.5;
   const Status invalid = options.validate();
   CHECK(!invalid);
-  CHECK(invalid.message().find("stereo_drop_probability") != std::string::npos);
+  CHECK(invalid.message() ==
+        "FaultOptions options invalid: sim.faults.stereo_drop_probability = 1.5 probability is "
+        "outside [0, 1] probability");
+  options.stereo_drop_probability = 0.1;
+  options.gyro_stuck.end_s = std::numeric_limits<double>::infinity();
+  CHECK(options.validate().message() ==
+        "FaultOptions options invalid: sim.faults.gyro_stuck window must be finite (s)");
   // Every listed key reads back.
   const std::string keys = sim::fault_setting_keys(sim::FaultOptions{});
   CHECK(keys.find("sim.faults.clock_jump.start_s = 0") != std::string::npos);
@@ -93,4 +101,21 @@ TEST_CASE("random faults draw from their own stream: other sensors' data is unch
   CHECK(run(0.5, depth_faulty, gyro_faulty) > 20);
   CHECK(depth_clean == depth_faulty);
   CHECK(gyro_clean == gyro_faulty);
+}
+
+TEST_CASE("every range the fault settings declare is enforced by validate(), naming the key") {
+  test::DeclaredRangeList ranges;
+  sim::FaultOptions defaults;
+  defaults.declare_settings(SettingsScope(ranges).scope("sim").scope("faults"));
+  REQUIRE(defaults.validate());
+  CHECK(ranges.settings().size() == 9);
+  for (const test::OutOfRangeSetting& setting : ranges.settings()) {
+    INFO(setting.key << " = " << setting.value);
+    sim::FaultOptions options;
+    REQUIRE(sim::apply_fault_setting(setting.key.substr(std::string("sim.faults.").size()),
+                                     setting.value, options, "test"));
+    const Status s = options.validate();
+    REQUIRE_FALSE(s);
+    CHECK(s.message().find(setting.key + " = " + setting.value) != std::string::npos);
+  }
 }

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "hal/core/declared_ranges.hpp"
+
 namespace sae::fsm {
 
 namespace {
@@ -20,16 +22,14 @@ const StateSpec FeMission::kStates[kStateCount] = {
 
 Status FeMissionOptions::validate() const {
   ValidationReport report("fe mission");
-  report.require_range("max_exploration_s", max_exploration_s, 1.0, 1e6, "s");
-  report.require(look_arounds_before_giving_up >= 0 && look_arounds_before_giving_up <= 100,
-                 "look_arounds_before_giving_up must be within [0, 100] turns");
+  check_declared_ranges(*this, report, "");
   return report.status();
 }
 
 void FeMissionOptions::declare_settings(SettingsScope scope) {
-  scope.real("max_exploration_s", max_exploration_s, "s");
+  scope.real("max_exploration_s", max_exploration_s, "s", {1.0, 1e6});
   scope.flag("initial_look_around", initial_look_around);
-  scope.integer("look_arounds_before_giving_up", look_arounds_before_giving_up, "turns");
+  scope.integer("look_arounds_before_giving_up", look_arounds_before_giving_up, "turns", {0, 100});
 }
 
 // One event a tick (a state entered this tick acts on the next), as FE has always stepped.

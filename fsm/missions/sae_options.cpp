@@ -2,29 +2,25 @@
 
 #include <cmath>
 
+#include "hal/core/declared_ranges.hpp"
+
 namespace sae::fsm {
 
 Status SaeOptions::validate() const {
   const Status a = alc.validate();
   if (!a) return a.with_context("sae mission");
   ValidationReport r("sae mission");
-  r.require_range("max_discovery_s", max_discovery_s, 1.0, 1e6, "s");
+  check_declared_ranges(*this, r, "");  // the LH-ALC's keys as well, valid by now
+  // The fields no key sets.
   r.require_range("goal_yaw_tolerance_rad", goal_yaw_tolerance_rad, 0.01, kPi, "rad");
   r.require(max_lighthouses >= 1 && max_lighthouses <= 4096,
             "max_lighthouses must be within [1, 4096]");
   r.require(max_keyframes_per_lighthouse >= 1 && max_keyframes_per_lighthouse <= 4096,
             "max_keyframes_per_lighthouse must be within [1, 4096]");
-  r.require(lighthouse_turns >= 1 && lighthouse_turns <= 4,
-            "lighthouse_turns must be within [1, 4] turns");
-  r.require(home_extra_turns >= 0 && home_extra_turns <= 4,
-            "home_extra_turns must be within [0, 4] turns");
-  r.require_range("rotation_rate_rad_s", rotation_rate_rad_s, 0.05, 3.0, "rad/s");
   r.require_range("rotation_yaw_tolerance_rad", rotation_yaw_tolerance_rad, 0.01, 1.0, "rad");
   r.require_range("lighthouse_position_tolerance_m", lighthouse_position_tolerance_m, 0.01, 2.0,
                   "m");
   r.require_range("snapshot_wait_s", snapshot_wait_s, 0.0, 60.0, "s");
-  r.require_range("ggs_vertex_skip_distance_m", ggs_vertex_skip_distance_m, 0.0, 100.0, "m");
-  r.require_range("ggs_snap_radius_m", ggs_snap_radius_m, 0.0, 20.0, "m");
   r.require(ggs_max_vertices >= 1 && ggs_max_vertices <= 65536,
             "ggs_max_vertices must be within [1, 65536]");
   r.require_range("ggs_position_tolerance_m", ggs_position_tolerance_m, 0.01, 2.0, "m");
@@ -56,13 +52,13 @@ void SaeOptions::declare_settings(SettingsScope scope) {
   scope.renamed("zeta", "explore.zeta");
   scope.renamed("reevaluation_period_s", "explore.reevaluation_period_s");
   scope.renamed("home_position_tolerance_m", "explore.home_position_tolerance_m");
-  scope.real("max_discovery_s", max_discovery_s, "s");
+  scope.real("max_discovery_s", max_discovery_s, "s", {1.0, 1e6});
   alc.declare_settings(scope);
-  scope.integer("lighthouse_turns", lighthouse_turns, "turns");
-  scope.integer("home_extra_turns", home_extra_turns, "turns");
-  scope.real("rotation_rate_rad_s", rotation_rate_rad_s, "rad/s");
-  scope.real("ggs_vertex_skip_distance_m", ggs_vertex_skip_distance_m, "m");
-  scope.real("ggs_snap_radius_m", ggs_snap_radius_m, "m");
+  scope.integer("lighthouse_turns", lighthouse_turns, "turns", {1, 4});
+  scope.integer("home_extra_turns", home_extra_turns, "turns", {0, 4});
+  scope.real("rotation_rate_rad_s", rotation_rate_rad_s, "rad/s", {0.05, 3.0});
+  scope.real("ggs_vertex_skip_distance_m", ggs_vertex_skip_distance_m, "m", {0.0, 100.0});
+  scope.real("ggs_snap_radius_m", ggs_snap_radius_m, "m", {0.0, 20.0});
 }
 
 }  // namespace sae::fsm

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "hal/core/declared_ranges.hpp"
+
 namespace sae::fsm {
 
 const char* to_string(AlcTrigger trigger) {
@@ -20,28 +22,24 @@ const char* to_string(AlcTrigger trigger) {
 
 Status LhAlcOptions::validate() const {
   ValidationReport r("lh-alc");
+  // Written out rather than declared as a range: the message says why -1 is refused.
   r.require(view_score_threshold >= 0,
             "view_score_threshold must be >= 0 features (-1 is the "
             "'not scored' marker of the snapshot)");
-  r.require_range("lighthouse_spacing_m", lighthouse_spacing_m, 0.1, 100.0, "m");
-  r.require_range("T0_s", T0_s, 1.0, 1e6, "s");
-  r.require_range("gamma", gamma, 1.0, 10.0, "(factor)");
-  r.require(std::isfinite(uncertainty_threshold_m2) && uncertainty_threshold_m2 > 0.0,
-            "uncertainty_threshold_m2 must be finite and > 0 m^2");
-  r.require_range("uncertainty_rearm_fraction", uncertainty_rearm_fraction, 0.0, 1.0, "(fraction)");
-  r.require_range("min_uncertainty_interval_s", min_uncertainty_interval_s, 0.0, 1e6, "s");
-  r.require_range("loop_closure_window_s", loop_closure_window_s, 0.0, 600.0, "s");
+  check_declared_ranges(*this, r, "");
+  r.require_range("uncertainty_rearm_fraction", uncertainty_rearm_fraction, 0.0, 1.0,
+                  "(fraction)");  // not a key
   return r.status();
 }
 
 void LhAlcOptions::declare_settings(SettingsScope scope) {
-  scope.integer("view_score_threshold", view_score_threshold, "features");
-  scope.real("lighthouse_spacing_m", lighthouse_spacing_m, "m");
-  scope.real("T0_s", T0_s, "s");
-  scope.real("gamma", gamma, "factor");
-  scope.real("uncertainty_threshold_m2", uncertainty_threshold_m2, "m^2");
-  scope.real("min_uncertainty_interval_s", min_uncertainty_interval_s, "s");
-  scope.real("loop_closure_window_s", loop_closure_window_s, "s");
+  scope.integer("view_score_threshold", view_score_threshold, "features");  // >= 0: validate()
+  scope.real("lighthouse_spacing_m", lighthouse_spacing_m, "m", {0.1, 100.0});
+  scope.real("T0_s", T0_s, "s", {1.0, 1e6});
+  scope.real("gamma", gamma, "factor", {1.0, 10.0});
+  scope.real("uncertainty_threshold_m2", uncertainty_threshold_m2, "m^2", Range::positive());
+  scope.real("min_uncertainty_interval_s", min_uncertainty_interval_s, "s", {0.0, 1e6});
+  scope.real("loop_closure_window_s", loop_closure_window_s, "s", {0.0, 600.0});
 }
 
 void LhAlcPlanner::configure(const LhAlcOptions& options) {

@@ -22,6 +22,7 @@ class Range {
   static constexpr Range positive() { return Range(Kind::positive, 0.0); }
   static constexpr Range at_least(double min) { return Range(Kind::at_least, min); }
 
+  bool checked() const { return kind_ != Kind::any; }
   bool is_positive() const { return kind_ == Kind::positive; }
   bool is_at_least() const { return kind_ == Kind::at_least; }
   double min() const { return min_; }
@@ -68,24 +69,25 @@ class SettingsScope {
   SettingsScope scope(const char* name) const;
 
   // A number key; `range` is what validate() accepts of it.
-  void real(const char* name, double& field, const char* unit, Range range = Range::any()) {
+  void real(const char* name, double& field, const char* unit, Range range = Range::any()) const {
     visitor_->real(prefix_, name, field, unit, range);
   }
-  void count(const char* name, std::size_t& field, const char* unit, Range range = Range::any()) {
+  void count(const char* name, std::size_t& field, const char* unit,
+             Range range = Range::any()) const {
     visitor_->count(prefix_, name, field, unit, range);
   }
   void integer(const char* name, std::int32_t& field, const char* unit,
-               Range range = Range::any()) {
+               Range range = Range::any()) const {
     visitor_->integer(prefix_, name, field, unit, range);
   }
-  void flag(const char* name, bool& field) { visitor_->flag(prefix_, name, field); }
+  void flag(const char* name, bool& field) const { visitor_->flag(prefix_, name, field); }
   // One of `names` (or its index), stored as the index: `names` must outlive the registry.
   void choice(const char* name, std::int32_t& field, const char* const* names,
-              std::size_t name_count) {
+              std::size_t name_count) const {
     visitor_->choice(prefix_, name, field, names, name_count);
   }
   // A key that was renamed: a setting of the old name is refused, naming the new key.
-  void renamed(const char* old_name, const char* new_key) {
+  void renamed(const char* old_name, const char* new_key) const {
     visitor_->renamed(prefix_, old_name, new_key);
   }
 

@@ -3,20 +3,21 @@
 #include <cmath>
 #include <string>
 
+#include "hal/core/declared_ranges.hpp"
+
 namespace sae::sim {
 
 namespace {
 
 void require_window(ValidationReport& report, const char* field, const TimeWindow& window) {
   report.require(std::isfinite(window.start_s) && std::isfinite(window.end_s),
-                 std::string("faults.") + field + " window must be finite (s)");
+                 std::string("sim.faults.") + field + " window must be finite (s)");
 }
 
 void declare_window(SettingsScope scope, const char* name, TimeWindow& window) {
-  const std::string start = std::string(name) + ".start_s";
-  const std::string end = std::string(name) + ".end_s";
-  scope.real(start.c_str(), window.start_s, "s");
-  scope.real(end.c_str(), window.end_s, "s");
+  const SettingsScope times = scope.scope(name);
+  times.real("start_s", window.start_s, "s");  // finite: require_window
+  times.real("end_s", window.end_s, "s");
 }
 
 const char* const kWheelNames[] = {"left", "right"};
@@ -35,23 +36,15 @@ Status FaultOptions::validate() const {
   require_window(report, "gyro_stuck", gyro_stuck);
   require_window(report, "imu_saturation", imu_saturation);
   require_window(report, "clock_jump", clock_jump);
-  report.require_range("faults.depth_dropout_probability", depth_dropout_probability, 0.0, 1.0, "");
-  report.require_range("faults.depth_max_range_probability", depth_max_range_probability, 0.0, 1.0,
-                       "");
-  report.require_range("faults.stereo_drop_probability", stereo_drop_probability, 0.0, 1.0, "");
-  report.require_range("faults.imu_spike_probability", imu_spike_probability, 0.0, 1.0, "");
-  report.require_range("faults.imu_spike_rad_s", imu_spike_rad_s, 0.0, 1000.0, "rad/s");
-  report.require_range("faults.wheel_slip_factor", wheel_slip_factor, 0.0, 10.0, "");
+  check_declared_ranges(*this, report, "sim.faults");
   report.require(wheel_slip_wheel == 0 || wheel_slip_wheel == 1,
-                 "faults.wheel_slip_wheel must be 0 (left) or 1 (right)");
+                 "sim.faults.wheel_slip_wheel must be 0 (left) or 1 (right)");
   report.require(
       std::isfinite(wheel_slip_region.min_x_m) && std::isfinite(wheel_slip_region.min_y_m) &&
           std::isfinite(wheel_slip_region.max_x_m) && std::isfinite(wheel_slip_region.max_y_m),
-      "faults.wheel_slip_region must be finite (m)");
-  report.require(std::isfinite(kidnap_at_s), "faults.kidnap_at_s must be finite (s; < 0: never)");
-  report.require_range("faults.kidnap_distance_m", kidnap_distance_m, 0.0, 10.0, "m");
-  report.require_range("faults.clock_jump_every_s", clock_jump_every_s, 0.01, 3600.0, "s");
-  report.require_range("faults.clock_jump_s", clock_jump_s, 0.0, 60.0, "s");
+      "sim.faults.wheel_slip_region must be finite (m)");
+  report.require(std::isfinite(kidnap_at_s),
+                 "sim.faults.kidnap_at_s must be finite (s; < 0: never)");
   return report.status();
 }
 
@@ -84,29 +77,31 @@ hal::TimeNs FaultModel::clock_target(hal::TimeNs now_ns, hal::TimeNs deadline_ns
 void FaultOptions::declare_settings(SettingsScope scope) {
   declare_window(scope, "depth_blackout", depth_blackout);
   declare_window(scope, "depth_fault", depth_fault);
-  scope.real("depth_dropout_probability", depth_dropout_probability, "probability");
+  const Range probability{0.0, 1.0};
+  scope.real("depth_dropout_probability", depth_dropout_probability, "probability", probability);
   declare_window(scope, "depth_max_range", depth_max_range);
-  scope.real("depth_max_range_probability", depth_max_range_probability, "probability");
+  scope.real("depth_max_range_probability", depth_max_range_probability, "probability",
+             probability);
   declare_window(scope, "odometry_fault", odometry_fault);
   declare_window(scope, "wheel_slip", wheel_slip);
   scope.real("wheel_slip_region.min_x_m", wheel_slip_region.min_x_m, "m");
   scope.real("wheel_slip_region.min_y_m", wheel_slip_region.min_y_m, "m");
   scope.real("wheel_slip_region.max_x_m", wheel_slip_region.max_x_m, "m");
   scope.real("wheel_slip_region.max_y_m", wheel_slip_region.max_y_m, "m");
-  scope.real("wheel_slip_factor", wheel_slip_factor, "factor");
+  scope.real("wheel_slip_factor", wheel_slip_factor, "factor", {0.0, 10.0});
   scope.choice("wheel_slip_wheel", wheel_slip_wheel, kWheelNames, 2);
   declare_window(scope, "stereo_fault", stereo_fault);
-  scope.real("stereo_drop_probability", stereo_drop_probability, "probability");
+  scope.real("stereo_drop_probability", stereo_drop_probability, "probability", probability);
   declare_window(scope, "imu_dropout", imu_dropout);
   declare_window(scope, "gyro_stuck", gyro_stuck);
-  scope.real("imu_spike_probability", imu_spike_probability, "probability");
-  scope.real("imu_spike_rad_s", imu_spike_rad_s, "rad/s");
+  scope.real("imu_spike_probability", imu_spike_probability, "probability", probability);
+  scope.real("imu_spike_rad_s", imu_spike_rad_s, "rad/s", {0.0, 1000.0});
   declare_window(scope, "imu_saturation", imu_saturation);
   scope.real("kidnap_at_s", kidnap_at_s, "s");
-  scope.real("kidnap_distance_m", kidnap_distance_m, "m");
+  scope.real("kidnap_distance_m", kidnap_distance_m, "m", {0.0, 10.0});
   declare_window(scope, "clock_jump", clock_jump);
-  scope.real("clock_jump_every_s", clock_jump_every_s, "s");
-  scope.real("clock_jump_s", clock_jump_s, "s");
+  scope.real("clock_jump_every_s", clock_jump_every_s, "s", {0.01, 3600.0});
+  scope.real("clock_jump_s", clock_jump_s, "s", {0.0, 60.0});
 }
 
 Status apply_fault_setting(const std::string& key, const std::string& value, FaultOptions& options,
