@@ -13,7 +13,7 @@ namespace sae {
 
 // What validate() accepts of a number setting: anything (what is not checked, or is checked by
 // validate() itself beside other fields), a finite value within [min, max] (both inclusive), one
-// of at least `min`, or one above zero. Set values are only checked by validate(): a
+// of at least `min`, or one above zero. Only validate() checks: setting a value does not, as a
 // file may set two related keys in either order.
 class Range {
  public:
@@ -60,7 +60,7 @@ class SettingsVisitor {
 class SettingsScope {
  public:
   // Longer key prefixes than this are a programming error (scope() aborts on one, so the first
-  // test that declares it finds it); today's longest is "sim.faults.wheel_slip_region.".
+  // test that declares it finds it); today's longest, "sim.faults.depth_max_range.", has 27.
   static constexpr std::size_t kMaxPrefixLength = 63;
 
   explicit SettingsScope(SettingsVisitor& visitor) : visitor_(&visitor) {}

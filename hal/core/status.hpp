@@ -41,10 +41,18 @@ class ValidationReport {
       problems_ += problem;
     }
   }
-  // Checks lo <= value <= hi (both inclusive) and names the field and the unit.
-  void require_range(const char* field, double value, double lo, double hi, const char* unit);
+  // How a check writes the numbers it names: as reals (0.005, 1e+06) or as whole numbers, for
+  // counts (1000000).
+  enum class Numbers { real, whole };
+  // Checks lo <= value <= hi (both inclusive) and finite, and names the field and the unit.
+  void require_range(const char* field, double value, double lo, double hi, const char* unit,
+                     Numbers numbers = Numbers::real);
+  // Checks value >= lo and finite.
+  void require_at_least(const char* field, double value, double lo, const char* unit,
+                        Numbers numbers = Numbers::real);
   // Checks value > 0 and finite.
-  void require_positive(const char* field, double value, const char* unit);
+  void require_positive(const char* field, double value, const char* unit,
+                        Numbers numbers = Numbers::real);
 
   Status status() const {
     if (problems_.empty()) return Status::ok();
