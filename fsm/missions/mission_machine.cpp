@@ -199,6 +199,15 @@ void MissionMachine::set_path_plan(bool final_yaw, double yaw_rad, double positi
   plan_.planner_id = planner_id;
 }
 
+void MissionMachine::send_stop_once(std::uint32_t planner_id) {
+  if (stop_sent_ || input_ == nullptr) return;
+  plan_.kind = algos::PlanKind::stop;
+  plan_.path.clear();
+  plan_.final_yaw_rad.reset();
+  plan_.planner_id = planner_id;
+  if (send_plan()) stop_sent_ = true;
+}
+
 bool MissionMachine::take_planning_slice() {
   if (planning_slices_this_tick_ > 0) return false;
   ++planning_slices_this_tick_;

@@ -127,6 +127,8 @@ class MissionMachine : public Mission {
   static algos::MotionOutcome plan_outcome(const Event& e) {
     return e.payload_as<algos::MotionOutcome>();
   }
+  // SafeStop's one stop plan (sent on the first tick it can be; stop_sent_ then holds).
+  void send_stop_once(std::uint32_t planner_id);
   // One sliced planning step a tick, whichever state asks first.
   bool take_planning_slice();
   double now_s() const { return input_ ? hal::to_seconds(input_->now_ns) : 0.0; }

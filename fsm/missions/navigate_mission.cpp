@@ -6,7 +6,6 @@ namespace sae::fsm {
 
 namespace {
 using algos::MotionOutcome;
-using algos::PlanKind;
 
 HsmOptions machine_options() { return mission_machine_options(3); }
 }  // namespace
@@ -322,11 +321,7 @@ Reply NavigateMission::safe_stop(const Event& e) {
     return Reply::handled();
   }
   if (e.signal == kTick && !stop_sent_) {
-    plan_.kind = PlanKind::stop;
-    plan_.path.clear();
-    plan_.final_yaw_rad.reset();
-    plan_.planner_id = kNavigatePlannerRecovery;
-    if (send_plan()) stop_sent_ = true;
+    send_stop_once(kNavigatePlannerRecovery);
     return Reply::handled();
   }
   return Reply::unhandled();

@@ -11,7 +11,6 @@ namespace sae::fsm {
 
 namespace {
 using algos::MotionOutcome;
-using algos::PlanKind;
 
 HsmOptions machine_options() { return mission_machine_options(4); }
 }  // namespace
@@ -798,13 +797,7 @@ Reply SaeMission::fault(const Event& e) {
 
 Reply SaeMission::safe_stop(const Event& e) {
   if (e.signal != kTick) return Reply::unhandled();
-  if (!stop_sent_ && input_ != nullptr) {
-    plan_.kind = PlanKind::stop;
-    plan_.path.clear();
-    plan_.final_yaw_rad.reset();
-    plan_.planner_id = kSaePlannerSafety;
-    if (send_plan()) stop_sent_ = true;
-  }
+  send_stop_once(kSaePlannerSafety);
   return Reply::handled();
 }
 
