@@ -10,29 +10,13 @@
 #include <limits>
 
 #include "engine/host_timer.hpp"
+#include "hal/support/enum_name.hpp"
 
 namespace sae::engine {
 
 const char* to_string(EngineState state) {
-  switch (state) {
-    case EngineState::unconfigured:
-      return "unconfigured";
-    case EngineState::ready:
-      return "ready";
-    case EngineState::calibrating:
-      return "calibrating";
-    case EngineState::running:
-      return "running";
-    case EngineState::paused:
-      return "paused";
-    case EngineState::stopped:
-      return "stopped";
-    case EngineState::finishing:
-      return "finishing";
-    case EngineState::finished:
-      return "finished";
-  }
-  return "?";
+  return enum_name(state, {"unconfigured", "ready", "calibrating", "running", "paused", "stopped",
+                           "finishing", "finished"});
 }
 
 Engine::Engine(hal::Hal hal, fsm::Mission& mission) : hal_(hal), mission_(mission) {}

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "hal/support/declared_ranges.hpp"
+#include "hal/support/enum_name.hpp"
 
 namespace sae::engine {
 
@@ -28,25 +29,10 @@ std::array<std::uint64_t, kTickStageCount> stage_budgets(const TickBudgetOptions
 }
 
 const char* budget_key(TickStage stage) {
-  switch (stage) {
-    case TickStage::perception:
-      return "tick_budget.perception_work_units";
-    case TickStage::visual:
-      return "visual.work_units_per_tick";
-    case TickStage::slam:
-      return "tick_budget.slam_work_units";
-    case TickStage::relocaliser:
-      return "tick_budget.relocaliser_work_units";
-    case TickStage::snapshot:
-      return "tick_budget.snapshot_work_units";
-    case TickStage::mission:
-      return "tick_budget.mission_work_units";
-    case TickStage::motion:
-      return "tick_budget.motion_work_units";
-    case TickStage::calibration:
-      return "tick_budget.calibration_work_units";
-  }
-  return "?";
+  return enum_name(stage, {"tick_budget.perception_work_units", "visual.work_units_per_tick",
+                           "tick_budget.slam_work_units", "tick_budget.relocaliser_work_units",
+                           "tick_budget.snapshot_work_units", "tick_budget.mission_work_units",
+                           "tick_budget.motion_work_units", "tick_budget.calibration_work_units"});
 }
 
 void TickBudgetOptions::declare_settings(SettingsScope scope) {

@@ -2,28 +2,13 @@
 
 #include <algorithm>
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::engine {
 
 const char* to_string(TickStage stage) {
-  switch (stage) {
-    case TickStage::perception:
-      return "perception";
-    case TickStage::visual:
-      return "visual";
-    case TickStage::slam:
-      return "slam";
-    case TickStage::relocaliser:
-      return "relocaliser";
-    case TickStage::snapshot:
-      return "snapshot";
-    case TickStage::mission:
-      return "mission";
-    case TickStage::motion:
-      return "motion";
-    case TickStage::calibration:
-      return "calibration";
-  }
-  return "?";
+  return enum_name(stage, {"perception", "visual", "slam", "relocaliser", "snapshot", "mission",
+                           "motion", "calibration"});
 }
 
 std::uint64_t TickCost::work_units() const {

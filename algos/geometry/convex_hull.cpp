@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "algos/geometry/orientation.hpp"
+#include "hal/support/enum_name.hpp"
 
 namespace sae::algos {
 
@@ -23,17 +24,7 @@ bool right_of(const Point2& from, const Point2& to, const Point2& p) {
 }  // namespace
 
 const char* to_string(HullOutcome outcome) {
-  switch (outcome) {
-    case HullOutcome::ok:
-      return "ok";
-    case HullOutcome::not_reserved:
-      return "not_reserved";
-    case HullOutcome::too_many_points:
-      return "too_many_points";
-    case HullOutcome::invalid_point:
-      return "invalid_point";
-  }
-  return "?";
+  return enum_name(outcome, {"ok", "not_reserved", "too_many_points", "invalid_point"});
 }
 
 Status ConvexHullOptions::validate() const {

@@ -7,6 +7,7 @@
 
 #include "algos/motion/motion_math.hpp"
 #include "hal/support/deterministic_math.hpp"
+#include "hal/support/enum_name.hpp"
 
 namespace sae::algos {
 
@@ -31,71 +32,24 @@ hal::TimeNs timeout_ns(double timeout_s) {
 using namespace motion_detail;
 
 const char* to_string(MotionOutcome outcome) {
-  switch (outcome) {
-    case MotionOutcome::idle:
-      return "idle";
-    case MotionOutcome::active:
-      return "active";
-    case MotionOutcome::reached:
-      return "reached";
-    case MotionOutcome::failed_blocked:
-      return "failed_blocked";
-    case MotionOutcome::failed_timeout:
-      return "failed_timeout";
-    case MotionOutcome::failed_no_progress:
-      return "failed_no_progress";
-    case MotionOutcome::preempted:
-      return "preempted";
-    case MotionOutcome::cancelled:
-      return "cancelled";
-    case MotionOutcome::rejected:
-      return "rejected";
-  }
-  return "unknown";
+  return enum_name(outcome,
+                   {"idle", "active", "reached", "failed_blocked", "failed_timeout",
+                    "failed_no_progress", "preempted", "cancelled", "rejected"},
+                   "unknown");
 }
 
 const char* to_string(MotionFailure failure) {
-  switch (failure) {
-    case MotionFailure::none:
-      return "none";
-    case MotionFailure::no_admissible_trajectory:
-      return "no_admissible_trajectory";
-    case MotionFailure::timeout:
-      return "timeout";
-    case MotionFailure::no_progress:
-      return "no_progress";
-    case MotionFailure::empty_path:
-      return "empty_path";
-    case MotionFailure::path_capacity_exceeded:
-      return "path_capacity_exceeded";
-    case MotionFailure::invalid_plan_value:
-      return "invalid_plan_value";
-    case MotionFailure::not_reserved:
-      return "not_reserved";
-  }
-  return "unknown";
+  return enum_name(failure,
+                   {"none", "no_admissible_trajectory", "timeout", "no_progress", "empty_path",
+                    "path_capacity_exceeded", "invalid_plan_value", "not_reserved"},
+                   "unknown");
 }
 
 const char* to_string(MotionMode mode) {
-  switch (mode) {
-    case MotionMode::idle:
-      return "idle";
-    case MotionMode::following:
-      return "following";
-    case MotionMode::turning_to_path:
-      return "turning_to_path";
-    case MotionMode::final_rotation:
-      return "final_rotation";
-    case MotionMode::rotating:
-      return "rotating";
-    case MotionMode::stopping:
-      return "stopping";
-    case MotionMode::recovery_rotation:
-      return "recovery_rotation";
-    case MotionMode::recovery_backoff:
-      return "recovery_backoff";
-  }
-  return "unknown";
+  return enum_name(mode,
+                   {"idle", "following", "turning_to_path", "final_rotation", "rotating",
+                    "stopping", "recovery_rotation", "recovery_backoff"},
+                   "unknown");
 }
 
 std::size_t MotionPlanner::bytes_required(const MotionOptions& options) {

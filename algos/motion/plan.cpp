@@ -1,19 +1,11 @@
 #include "algos/motion/plan.hpp"
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::algos {
 
 const char* to_string(PlanKind kind) {
-  switch (kind) {
-    case PlanKind::follow_path:
-      return "follow_path";
-    case PlanKind::rotate_to_yaw:
-      return "rotate_to_yaw";
-    case PlanKind::rotate_full_turn:
-      return "rotate_full_turn";
-    case PlanKind::stop:
-      return "stop";
-  }
-  return "unknown";
+  return enum_name(kind, {"follow_path", "rotate_to_yaw", "rotate_full_turn", "stop"}, "unknown");
 }
 
 bool Plan::assign_from(const Plan& other) {

@@ -2,22 +2,13 @@
 
 #include <cstring>
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::algos {
 
 const char* to_string(FrameCheck check) {
-  switch (check) {
-    case FrameCheck::ok:
-      return "ok";
-    case FrameCheck::not_configured:
-      return "not_configured";
-    case FrameCheck::empty_image:
-      return "empty_image";
-    case FrameCheck::size_mismatch:
-      return "size_mismatch";
-    case FrameCheck::no_contrast:
-      return "no_contrast";
-  }
-  return "unknown";
+  return enum_name(check, {"ok", "not_configured", "empty_image", "size_mismatch", "no_contrast"},
+                   "unknown");
 }
 
 std::size_t KeyframeFeatures::bytes_required(std::size_t max_features, Keypoints keypoints) {

@@ -7,6 +7,7 @@
 
 #include "hal/support/declared_ranges.hpp"
 #include "hal/support/deterministic_math.hpp"
+#include "hal/support/enum_name.hpp"
 #include "hal/support/random.hpp"
 
 namespace sae::algos {
@@ -21,19 +22,10 @@ bool usable(const CameraPoint& p, double max_range_m) {
 }  // namespace
 
 const char* to_string(LoopClosureOutcome outcome) {
-  switch (outcome) {
-    case LoopClosureOutcome::accepted:
-      return "accepted";
-    case LoopClosureOutcome::too_few_points:
-      return "too_few_points";
-    case LoopClosureOutcome::too_few_matches:
-      return "too_few_matches";
-    case LoopClosureOutcome::too_few_inliers:
-      return "too_few_inliers";
-    case LoopClosureOutcome::not_configured:
-      return "not_configured";
-  }
-  return "unknown";
+  return enum_name(
+      outcome,
+      {"accepted", "too_few_points", "too_few_matches", "too_few_inliers", "not_configured"},
+      "unknown");
 }
 
 Status LoopClosureOptions::validate() const {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::algos {
 
 namespace {
@@ -39,21 +41,8 @@ Status AstarOptions::validate() const {
 }
 
 const char* to_string(SearchStatus status) {
-  switch (status) {
-    case SearchStatus::idle:
-      return "idle";
-    case SearchStatus::running:
-      return "running";
-    case SearchStatus::found:
-      return "found";
-    case SearchStatus::no_path:
-      return "no_path";
-    case SearchStatus::capacity_reached:
-      return "capacity_reached";
-    case SearchStatus::invalid_endpoint:
-      return "invalid_endpoint";
-  }
-  return "?";
+  return enum_name(status,
+                   {"idle", "running", "found", "no_path", "capacity_reached", "invalid_endpoint"});
 }
 
 std::size_t GridPlanner::bytes_required(const AstarOptions& options, std::size_t cell_count) {

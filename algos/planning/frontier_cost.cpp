@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "hal/support/deterministic_math.hpp"
+#include "hal/support/enum_name.hpp"
 
 namespace sae::algos {
 
@@ -19,39 +20,13 @@ Status FrontierCostOptions::validate() const {
 }
 
 const char* to_string(CandidateOutcome outcome) {
-  switch (outcome) {
-    case CandidateOutcome::selectable:
-      return "selectable";
-    case CandidateOutcome::no_viewpoint:
-      return "no_viewpoint";
-    case CandidateOutcome::blacklisted:
-      return "blacklisted";
-    case CandidateOutcome::no_path:
-      return "no_path";
-    case CandidateOutcome::capacity_reached:
-      return "capacity_reached";
-  }
-  return "?";
+  return enum_name(outcome,
+                   {"selectable", "no_viewpoint", "blacklisted", "no_path", "capacity_reached"});
 }
 
 const char* to_string(SelectionOutcome outcome) {
-  switch (outcome) {
-    case SelectionOutcome::selected:
-      return "selected";
-    case SelectionOutcome::no_frontier:
-      return "no_frontier";
-    case SelectionOutcome::no_valid_viewpoint:
-      return "no_valid_viewpoint";
-    case SelectionOutcome::all_blacklisted:
-      return "all_blacklisted";
-    case SelectionOutcome::no_path:
-      return "no_path";
-    case SelectionOutcome::capacity_reached:
-      return "capacity_reached";
-    case SelectionOutcome::invalid_robot:
-      return "invalid_robot";
-  }
-  return "?";
+  return enum_name(outcome, {"selected", "no_frontier", "no_valid_viewpoint", "all_blacklisted",
+                             "no_path", "capacity_reached", "invalid_robot"});
 }
 
 std::size_t FrontierSelector::bytes_required(const FrontierCostOptions& options,

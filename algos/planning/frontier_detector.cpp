@@ -8,6 +8,8 @@
 #include <cmath>
 #include <utility>
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::algos {
 
 namespace {
@@ -46,45 +48,13 @@ Status FrontierOptions::validate() const {
 }
 
 const char* to_string(FrontierStatus status) {
-  switch (status) {
-    case FrontierStatus::ok:
-      return "ok";
-    case FrontierStatus::no_free_start:
-      return "no_free_start";
-    case FrontierStatus::frontier_capacity:
-      return "frontier_capacity";
-    case FrontierStatus::cell_capacity:
-      return "cell_capacity";
-    case FrontierStatus::not_reserved:
-      return "not_reserved";
-    case FrontierStatus::size_mismatch:
-      return "size_mismatch";
-  }
-  return "?";
+  return enum_name(status, {"ok", "no_free_start", "frontier_capacity", "cell_capacity",
+                            "not_reserved", "size_mismatch"});
 }
 
 const char* to_string(FullDetectionReason reason) {
-  switch (reason) {
-    case FullDetectionReason::none:
-      return "none";
-    case FullDetectionReason::requested:
-      return "requested";
-    case FullDetectionReason::first:
-      return "first";
-    case FullDetectionReason::after_capacity:
-      return "after_capacity";
-    case FullDetectionReason::region_split:
-      return "region_split";
-    case FullDetectionReason::split_window:
-      return "split_window";
-    case FullDetectionReason::large_change:
-      return "large_change";
-    case FullDetectionReason::region_queue:
-      return "region_queue";
-    case FullDetectionReason::start_outside:
-      return "start_outside";
-  }
-  return "?";
+  return enum_name(reason, {"none", "requested", "first", "after_capacity", "region_split",
+                            "split_window", "large_change", "region_queue", "start_outside"});
 }
 
 std::size_t FrontierDetector::bytes_required(const FrontierOptions& options, int width_cells,

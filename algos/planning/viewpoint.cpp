@@ -5,6 +5,7 @@
 
 #include "algos/mapping/grid_line.hpp"
 #include "hal/support/deterministic_math.hpp"
+#include "hal/support/enum_name.hpp"
 
 namespace sae::algos {
 
@@ -33,21 +34,8 @@ Status ViewpointOptions::validate() const {
 }
 
 const char* to_string(ViewpointStatus status) {
-  switch (status) {
-    case ViewpointStatus::valid:
-      return "valid";
-    case ViewpointStatus::not_reachable:
-      return "not_reachable";
-    case ViewpointStatus::no_clearance:
-      return "no_clearance";
-    case ViewpointStatus::out_of_range:
-      return "out_of_range";
-    case ViewpointStatus::no_line_of_sight:
-      return "no_line_of_sight";
-    case ViewpointStatus::capacity:
-      return "capacity";
-  }
-  return "?";
+  return enum_name(status, {"valid", "not_reachable", "no_clearance", "out_of_range",
+                            "no_line_of_sight", "capacity"});
 }
 
 namespace {

@@ -15,27 +15,15 @@
 
 #include "algos/slam/graph_connectivity.hpp"
 #include "hal/support/deterministic_math.hpp"
+#include "hal/support/enum_name.hpp"
 
 namespace sae::algos::slam {
 
 const char* to_string(OptimizerState state) {
-  switch (state) {
-    case OptimizerState::idle:
-      return "idle";
-    case OptimizerState::running:
-      return "running";
-    case OptimizerState::converged:
-      return "converged";
-    case OptimizerState::stalled:
-      return "stalled";
-    case OptimizerState::invalid_graph:
-      return "invalid_graph";
-    case OptimizerState::numerical_failure:
-      return "numerical_failure";
-    case OptimizerState::capacity_reached:
-      return "capacity_reached";
-  }
-  return "unknown";
+  return enum_name(state,
+                   {"idle", "running", "converged", "stalled", "invalid_graph", "numerical_failure",
+                    "capacity_reached"},
+                   "unknown");
 }
 
 Status OptimizerOptions::validate() const {

@@ -4,28 +4,17 @@
 #include <cmath>
 #include <string>
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::algos::slam {
 
 const char* to_string(GraphStatus status) {
-  switch (status) {
-    case GraphStatus::ok:
-      return "ok";
-    case GraphStatus::nodes_full:
-      return "node capacity reached";
-    case GraphStatus::edges_full:
-      return "edge capacity reached";
-    case GraphStatus::missing_node:
-      return "edge endpoint is not a node";
-    case GraphStatus::self_loop:
-      return "edge connects a node to itself";
-    case GraphStatus::non_finite:
-      return "non-finite value";
-    case GraphStatus::not_positive_definite:
-      return "information matrix not positive definite";
-    case GraphStatus::not_reserved:
-      return "graph not reserved";
-  }
-  return "unknown";
+  return enum_name(
+      status,
+      {"ok", "node capacity reached", "edge capacity reached", "edge endpoint is not a node",
+       "edge connects a node to itself", "non-finite value",
+       "information matrix not positive definite", "graph not reserved"},
+      "unknown");
 }
 
 Status PoseGraphOptions::validate() const {

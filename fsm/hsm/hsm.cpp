@@ -2,6 +2,8 @@
 
 #include <string>
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::fsm {
 
 namespace {
@@ -19,47 +21,13 @@ std::string describe(const StateSpec* states, std::size_t index) {
 }  // namespace
 
 const char* to_string(TraceKind kind) {
-  switch (kind) {
-    case TraceKind::entry:
-      return "ENTRY";
-    case TraceKind::exit:
-      return "EXIT";
-    case TraceKind::init:
-      return "INIT";
-    case TraceKind::handled:
-      return "handled";
-    case TraceKind::transition:
-      return "transition";
-    case TraceKind::ignored:
-      return "ignored";
-    case TraceKind::queue_overflow:
-      return "queue_overflow";
-    case TraceKind::handler_error:
-      return "handler_error";
-  }
-  return "?";
+  return enum_name(kind, {"ENTRY", "EXIT", "INIT", "handled", "transition", "ignored",
+                          "queue_overflow", "handler_error"});
 }
 
 const char* to_string(EventOutcome outcome) {
-  switch (outcome) {
-    case EventOutcome::handled:
-      return "handled";
-    case EventOutcome::transitioned:
-      return "transitioned";
-    case EventOutcome::ignored:
-      return "ignored";
-    case EventOutcome::queued:
-      return "queued";
-    case EventOutcome::queue_full:
-      return "queue_full";
-    case EventOutcome::not_started:
-      return "not_started";
-    case EventOutcome::reserved_signal:
-      return "reserved_signal";
-    case EventOutcome::handler_error:
-      return "handler_error";
-  }
-  return "?";
+  return enum_name(outcome, {"handled", "transitioned", "ignored", "queued", "queue_full",
+                             "not_started", "reserved_signal", "handler_error"});
 }
 
 Status HsmOptions::validate() const {

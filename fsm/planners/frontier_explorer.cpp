@@ -4,20 +4,12 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::fsm {
 
 const char* to_string(ExplorerOutcome outcome) {
-  switch (outcome) {
-    case ExplorerOutcome::selected:
-      return "selected";
-    case ExplorerOutcome::no_frontier:
-      return "no_frontier";
-    case ExplorerOutcome::unreachable:
-      return "unreachable";
-    case ExplorerOutcome::not_ready:
-      return "not_ready";
-  }
-  return "?";
+  return enum_name(outcome, {"selected", "no_frontier", "unreachable", "not_ready"});
 }
 
 Status FrontierExplorerOptions::validate() const {

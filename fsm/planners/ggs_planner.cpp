@@ -4,43 +4,20 @@
 #include <cmath>
 #include <limits>
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::fsm {
 
 using algos::CellIndex;
 using algos::Costmap;
 
 const char* to_string(GgsOutcome outcome) {
-  switch (outcome) {
-    case GgsOutcome::planned:
-      return "planned";
-    case GgsOutcome::running:
-      return "running";
-    case GgsOutcome::not_reserved:
-      return "not_reserved";
-    case GgsOutcome::no_keyframes:
-      return "no_keyframes";
-    case GgsOutcome::hull_failed:
-      return "hull_failed";
-    case GgsOutcome::robot_outside:
-      return "robot_outside";
-    case GgsOutcome::no_reachable_vertex:
-      return "no_reachable_vertex";
-  }
-  return "?";
+  return enum_name(outcome, {"planned", "running", "not_reserved", "no_keyframes", "hull_failed",
+                             "robot_outside", "no_reachable_vertex"});
 }
 
 const char* to_string(GgsVertexStatus status) {
-  switch (status) {
-    case GgsVertexStatus::kept:
-      return "kept";
-    case GgsVertexStatus::skipped_close:
-      return "skipped_close";
-    case GgsVertexStatus::unreachable:
-      return "unreachable";
-    case GgsVertexStatus::capacity:
-      return "capacity";
-  }
-  return "?";
+  return enum_name(status, {"kept", "skipped_close", "unreachable", "capacity"});
 }
 
 std::size_t ReachableCells::bytes_required(std::size_t cell_count, std::size_t queue_cells) {

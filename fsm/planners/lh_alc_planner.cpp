@@ -3,21 +3,12 @@
 #include <cmath>
 
 #include "hal/support/declared_ranges.hpp"
+#include "hal/support/enum_name.hpp"
 
 namespace sae::fsm {
 
 const char* to_string(AlcTrigger trigger) {
-  switch (trigger) {
-    case AlcTrigger::none:
-      return "none";
-    case AlcTrigger::view_score:
-      return "view_score";
-    case AlcTrigger::uncertainty:
-      return "uncertainty";
-    case AlcTrigger::timer:
-      return "timer";
-  }
-  return "?";
+  return enum_name(trigger, {"none", "view_score", "uncertainty", "timer"});
 }
 
 Status LhAlcOptions::validate() const {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::fsm {
 
 namespace {
@@ -9,17 +11,7 @@ bool finite(const Pose2& p) { return std::isfinite(p.x) && std::isfinite(p.y); }
 }  // namespace
 
 const char* to_string(LighthouseAddResult result) {
-  switch (result) {
-    case LighthouseAddResult::added:
-      return "added";
-    case LighthouseAddResult::added_fallback:
-      return "added_fallback";
-    case LighthouseAddResult::capacity_reached:
-      return "capacity_reached";
-    case LighthouseAddResult::not_reserved:
-      return "not_reserved";
-  }
-  return "?";
+  return enum_name(result, {"added", "added_fallback", "capacity_reached", "not_reserved"});
 }
 
 Status LighthouseOptions::validate() const {

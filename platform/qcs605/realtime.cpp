@@ -4,6 +4,8 @@
 
 #include <cstring>
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::qcs605 {
 
 bool parse_realtime_policy(const std::string& text, RealtimePolicy& policy) {
@@ -19,15 +21,7 @@ bool parse_realtime_policy(const std::string& text, RealtimePolicy& policy) {
 }
 
 const char* realtime_policy_name(RealtimePolicy policy) {
-  switch (policy) {
-    case RealtimePolicy::off:
-      return "off";
-    case RealtimePolicy::best_effort:
-      return "best_effort";
-    case RealtimePolicy::required:
-      return "required";
-  }
-  return "?";
+  return enum_name(policy, {"off", "best_effort", "required"});
 }
 
 Status RealtimeOptions::validate() const {

@@ -2,18 +2,12 @@
 
 #include <cmath>
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::sim {
 
 const char* to_string(TextureClass texture_class) {
-  switch (texture_class) {
-    case TextureClass::rich:
-      return "rich";
-    case TextureClass::medium:
-      return "medium";
-    case TextureClass::bare:
-      return "bare";
-  }
-  return "unknown";
+  return enum_name(texture_class, {"rich", "medium", "bare"}, "unknown");
 }
 
 std::uint64_t hash_combine(std::uint64_t a, std::uint64_t b) {
