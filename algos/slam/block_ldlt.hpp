@@ -24,26 +24,32 @@ enum class AnalyzeResult : std::uint8_t {
 
 // x = C^-1 b and x = C'^-1 b for a lower-triangular 3x3 C with a positive diagonal, by plain
 // substitution: Eigen's triangularView<>::solve() on fixed 3x3 operands goes through its general
-// blocked triangular solver, which took a quarter of the factorisation time.
-template <typename Rhs>
-Rhs lower_solve(const Eigen::Matrix3d& c, const Rhs& b) {
+// blocked triangular solver, which took a quarter of the factorisation time. One substitution
+// serves both: forward through C's rows, or backward through C' (row r of C' is column r of C).
+// Each row subtracts the solved entries in increasing index order, as the written-out sums did.
+template <bool Transposed, typename Rhs>
+Rhs lower_substitute(const Eigen::Matrix3d& c, const Rhs& b) {
   Rhs x;
   for (Eigen::Index j = 0; j < b.cols(); ++j) {
-    x(0, j) = b(0, j) / c(0, 0);
-    x(1, j) = (b(1, j) - c(1, 0) * x(0, j)) / c(1, 1);
-    x(2, j) = (b(2, j) - c(2, 0) * x(0, j) - c(2, 1) * x(1, j)) / c(2, 2);
+    for (int step = 0; step < 3; ++step) {
+      const int r = Transposed ? 2 - step : step;
+      const int solved_begin = Transposed ? r + 1 : 0;
+      const int solved_end = Transposed ? 3 : r;
+      double rest = b(r, j);
+      for (int k = solved_begin; k < solved_end; ++k)
+        rest -= (Transposed ? c(k, r) : c(r, k)) * x(k, j);
+      x(r, j) = rest / c(r, r);
+    }
   }
   return x;
 }
 template <typename Rhs>
+Rhs lower_solve(const Eigen::Matrix3d& c, const Rhs& b) {
+  return lower_substitute<false>(c, b);
+}
+template <typename Rhs>
 Rhs lower_transpose_solve(const Eigen::Matrix3d& c, const Rhs& b) {
-  Rhs x;
-  for (Eigen::Index j = 0; j < b.cols(); ++j) {
-    x(2, j) = b(2, j) / c(2, 2);
-    x(1, j) = (b(1, j) - c(2, 1) * x(2, j)) / c(1, 1);
-    x(0, j) = (b(0, j) - c(1, 0) * x(1, j) - c(2, 0) * x(2, j)) / c(0, 0);
-  }
-  return x;
+  return lower_substitute<true>(c, b);
 }
 
 class BlockLdlt {

@@ -28,10 +28,7 @@ const char* to_string(OptimizerState state) {
 
 Status OptimizerOptions::validate() const {
   ValidationReport report("Optimizer");
-  report.require(max_nodes >= 1 && max_nodes <= (std::size_t{1} << 28),
-                 "max_nodes=" + std::to_string(max_nodes) + " must be in [1, 2^28]");
-  report.require(max_edges <= (std::size_t{1} << 28),
-                 "max_edges=" + std::to_string(max_edges) + " must be in [0, 2^28]");
+  require_graph_capacity(report, max_nodes, max_edges, 28);
   report.require(max_factor_blocks <= (std::size_t{1} << 31) - 1,
                  "max_factor_blocks=" + std::to_string(max_factor_blocks) +
                      " must be in [0, 2^31 - 1] (0: 16 x max_nodes)");

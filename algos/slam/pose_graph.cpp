@@ -17,12 +17,19 @@ const char* to_string(GraphStatus status) {
       "unknown");
 }
 
+void require_graph_capacity(ValidationReport& report, std::size_t max_nodes, std::size_t max_edges,
+                            int limit_bits) {
+  const std::size_t limit = std::size_t{1} << limit_bits;
+  const std::string limit_text = "2^" + std::to_string(limit_bits);
+  report.require(max_nodes >= 1 && max_nodes <= limit,
+                 "max_nodes=" + std::to_string(max_nodes) + " must be in [1, " + limit_text + "]");
+  report.require(max_edges <= limit,
+                 "max_edges=" + std::to_string(max_edges) + " must be in [0, " + limit_text + "]");
+}
+
 Status PoseGraphOptions::validate() const {
   ValidationReport report("PoseGraph");
-  report.require(max_nodes >= 1 && max_nodes <= (std::size_t{1} << 30),
-                 "max_nodes=" + std::to_string(max_nodes) + " must be in [1, 2^30]");
-  report.require(max_edges <= (std::size_t{1} << 30),
-                 "max_edges=" + std::to_string(max_edges) + " must be in [0, 2^30]");
+  require_graph_capacity(report, max_nodes, max_edges, 30);
   return report.status();
 }
 

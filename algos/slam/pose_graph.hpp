@@ -35,6 +35,11 @@ struct PoseGraphOptions {
   Status validate() const;
 };
 
+// The graph capacities a validate() checks (the pose graph's, the optimiser's): max_nodes within
+// [1, 2^limit_bits] and max_edges within [0, 2^limit_bits].
+void require_graph_capacity(ValidationReport& report, std::size_t max_nodes, std::size_t max_edges,
+                            int limit_bits);
+
 struct PoseNode {
   Pose2 pose;                     // current estimate in the map frame (m, m, rad)
   std::int64_t timestamp_ns = 0;  // keyframe time
