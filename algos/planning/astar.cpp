@@ -127,6 +127,17 @@ inline void GridPlanner::place(std::size_t i, const HeapEntry& e) {
   nodes_[static_cast<std::uint32_t>(e.order)].value = static_cast<std::uint32_t>(i);
 }
 
+inline void GridPlanner::sift_up(std::size_t i, const HeapEntry& e) {
+  const HeapKey key = heap_key(e);
+  while (i > 0) {
+    const std::size_t parent = (i - 1) / kArity;
+    if (!(key < heap_key(heap_[parent]))) break;
+    place(i, heap_[parent]);
+    i = parent;
+  }
+  place(i, e);
+}
+
 inline bool GridPlanner::push(std::uint64_t g, std::uint64_t h, std::uint32_t cell,
                               std::uint32_t direction) {
   const std::uint64_t h_tie = std::min<std::uint64_t>(h >> 6, 0xFFFFFFFFu);
@@ -142,14 +153,7 @@ inline bool GridPlanner::push(std::uint64_t g, std::uint64_t h, std::uint32_t ce
     if (heap_.size() > peak_open_entries_) peak_open_entries_ = heap_.size();
   }
   node.mark = (open_stamp() << kDirectionBits) | direction;
-  const HeapKey key = heap_key(e);
-  while (i > 0) {
-    const std::size_t parent = (i - 1) / kArity;
-    if (!(key < heap_key(heap_[parent]))) break;
-    place(i, heap_[parent]);
-    i = parent;
-  }
-  place(i, e);
+  sift_up(i, e);
   return true;
 }
 
@@ -209,14 +213,7 @@ SearchStatus GridPlanner::step(std::size_t max_expansions) {
         place(i, heap[best]);
         i = best;
       }
-      const HeapKey last_key = heap_key(last);
-      while (i > 0) {
-        const std::size_t parent = (i - 1) / kArity;
-        if (!(last_key < heap_key(heap[parent]))) break;
-        place(i, heap[parent]);
-        i = parent;
-      }
-      place(i, last);
+      sift_up(i, last);
     }
     const std::uint32_t top_cell = static_cast<std::uint32_t>(top.order);
     if (n > 0) {

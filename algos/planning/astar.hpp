@@ -139,6 +139,8 @@ class GridPlanner {
   // Opens the cell (or decreases its key) with cost g, heuristic h, reached by `direction`.
   bool push(std::uint64_t g, std::uint64_t h, std::uint32_t cell, std::uint32_t direction);
   void place(std::size_t heap_index, const HeapEntry& entry);  // stores and records the position
+  // Puts `entry` at heap_index, or higher where its parents have larger keys (they move down).
+  void sift_up(std::size_t heap_index, const HeapEntry& entry);
   std::uint32_t open_stamp() const { return 2 * search_id_; }
   std::uint32_t closed_stamp() const { return 2 * search_id_ + 1; }
   bool closed_mark(std::uint32_t cell) const {

@@ -131,7 +131,7 @@ bool FrontierDetector::find_start(const OccupancyGrid& grid, CellIndex robot_cel
 
 bool FrontierDetector::is_frontier_cell(const OccupancyGrid& grid, std::size_t i) const {
   if (grid.state_at(i) != CellState::unknown) return false;
-  const CellIndex c = cell_of(i);
+  const CellIndex c = cell_of_index(i);
   for (int d = 0; d < 4; ++d) {
     const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
     if (contains(n) && distance_[index(n)] >= 0) return true;
@@ -151,7 +151,7 @@ FrontierDetector::GrowResult FrontierDetector::grow(const OccupancyGrid& grid, s
                                                     FixedVector<CellIndex>& pool, Frontier& out) {
   const std::size_t first = pool.size();
   visited_[seed] = generation_;
-  if (!pool.push_back(cell_of(seed))) return GrowResult::capacity;
+  if (!pool.push_back(cell_of_index(seed))) return GrowResult::capacity;
   // The pool segment itself is the inner BFS queue.
   for (std::size_t k = first; k < pool.size(); ++k) {
     const CellIndex c = pool[k];
@@ -230,7 +230,7 @@ FrontierDetector::GrowResult FrontierDetector::grow(const OccupancyGrid& grid, s
   out.anchor = {grid.origin().x + (anchor_cell.x + 0.5) * res,
                 grid.origin().y + (anchor_cell.y + 0.5) * res};
   out.size_m = n * res;
-  out.reached_from = cell_of(best_from);
+  out.reached_from = cell_of_index(best_from);
   out.bfs_distance_cells = static_cast<std::uint32_t>(best_distance);
   out.min_cell_index = min_index;
   out.bounds = bounds;
@@ -363,7 +363,7 @@ bool FrontierDetector::step(const OccupancyGrid& grid, std::size_t max_work,
   // Frontier growth: one frontier at a time (a frontier holds at most max_frontier_cells).
   FrontierStatus grown = FrontierStatus::ok;
   while (phase_next_ < queue_.size() && grown == FrontierStatus::ok && !spent()) {
-    const CellIndex c = cell_of(queue_[phase_next_++]);
+    const CellIndex c = cell_of_index(queue_[phase_next_++]);
     ++work;
     for (int d = 0; d < 4; ++d) {
       const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
@@ -393,7 +393,7 @@ bool FrontierDetector::step(const OccupancyGrid& grid, std::size_t max_work,
 }
 
 bool FrontierDetector::expand_region(const OccupancyGrid& grid, std::uint32_t i, CellBox* grown) {
-  const CellIndex c = cell_of(i);
+  const CellIndex c = cell_of_index(i);
   const std::int32_t next = distance_[i] + 1;
   for (int d = 0; d < 4; ++d) {
     const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};
@@ -448,7 +448,7 @@ bool FrontierDetector::region_still_connected(const OccupancyGrid& grid, const C
   std::size_t reached = 0;
   for (std::size_t head = 0; head < queue_.size(); ++head) {
     const std::uint32_t i = queue_[head];
-    const CellIndex c = cell_of(i);
+    const CellIndex c = cell_of_index(i);
     if (seeds_box.contains(c) && beside_leaving_cell(grid, c) && ++reached == seeds) break;
     for (int d = 0; d < 4; ++d) {
       const CellIndex n{c.x + kDx4[d], c.y + kDy4[d]};

@@ -106,7 +106,9 @@ struct FrontierStats {
   FullDetectionReason reason = FullDetectionReason::none;
 };
 
-class FrontierDetector {
+// The detector's per-cell arrays are row-major over a grid of the occupancy grid's size, so its
+// cell arithmetic is GridGeometry's (only the size is set: the detector works in cells).
+class FrontierDetector : private GridGeometry {
  public:
   static constexpr std::uint16_t kNoFrontier = 0xFFFF;
 
@@ -151,19 +153,10 @@ class FrontierDetector {
   CellIndex start_cell() const { return start_; }
   FrontierStatus last_status() const { return last_status_; }
   const FrontierStats& stats() const { return stats_; }
-  int width() const { return width_; }
-  int height() const { return height_; }
+  using GridGeometry::height;
+  using GridGeometry::width;
 
  private:
-  bool contains(CellIndex c) const { return c.x >= 0 && c.y >= 0 && c.x < width_ && c.y < height_; }
-  std::size_t index(CellIndex c) const {
-    return static_cast<std::size_t>(c.y) * static_cast<std::size_t>(width_) +
-           static_cast<std::size_t>(c.x);
-  }
-  CellIndex cell_of(std::size_t i) const {
-    return {static_cast<int>(i % static_cast<std::size_t>(width_)),
-            static_cast<int>(i / static_cast<std::size_t>(width_))};
-  }
   bool find_start(const OccupancyGrid& grid, CellIndex robot_cell, CellIndex& start) const;
   bool is_frontier_cell(const OccupancyGrid& grid, std::size_t i) const;
   void next_generation();
@@ -197,8 +190,6 @@ class FrontierDetector {
   FrontierStatus region_status_ = FrontierStatus::ok;
 
   FrontierOptions options_;
-  int width_ = 0;
-  int height_ = 0;
   std::uint32_t min_cells_ = 1;
   int start_radius_cells_ = 0;
   int split_margin_cells_ = 0;
