@@ -12,8 +12,8 @@ namespace sae::algos {
 using namespace motion_detail;
 
 hal::VelocityCommand MotionPlanner::brake(const MotionInput& input) const {
-  const double dv = limits_.linear_accel_m_s2 * dt_window_s_;
-  const double dw = limits_.angular_accel_rad_s2 * dt_window_s_;
+  const double dv = limits_.max_linear_accel_m_s2 * dt_window_s_;
+  const double dw = limits_.max_angular_accel_rad_s2 * dt_window_s_;
   return {approach(input.measured_velocity.linear_m_s, 0.0, dv),
           approach(input.measured_velocity.angular_rad_s, 0.0, dw)};
 }
@@ -24,12 +24,12 @@ hal::VelocityCommand MotionPlanner::turn_in_place(const MotionInput& input, doub
   // Decelerating profile: sqrt(a * e) stops within half the remaining angle, e / period lands on
   // the target in one tick instead of overshooting it.
   const double magnitude =
-      std::min({rate, std::sqrt(limits_.angular_accel_rad_s2 * std::fabs(error_rad)),
+      std::min({rate, std::sqrt(limits_.max_angular_accel_rad_s2 * std::fabs(error_rad)),
                 std::fabs(error_rad) / options_.control_period_s});
   const double target = error_rad >= 0.0 ? magnitude : -magnitude;
   hal::VelocityCommand command = brake(input);
   command.angular_rad_s = approach(input.measured_velocity.angular_rad_s, target,
-                                   limits_.angular_accel_rad_s2 * dt_window_s_);
+                                   limits_.max_angular_accel_rad_s2 * dt_window_s_);
   return command;
 }
 
@@ -38,8 +38,8 @@ bool MotionPlanner::reverse_is_clear(const Pose2& pose) const {
   // the inflation already (the map drawn a few cm into the footprint by drift), backing off that
   // gets no closer to anything is allowed, as the dynamic window allows such arcs: otherwise a
   // robot pinned there cannot leave (aws_bookstore seed 3 failed every plan home, 8 in a row).
-  const double needed_m =
-      std::min(limits_.radius_m + options_.safety_margin_m, clearance_at(pose.position()) - 1e-3);
+  const double needed_m = std::min(limits_.footprint_radius_m + options_.safety_margin_m,
+                                   clearance_at(pose.position()) - 1e-3);
   const double step_m = 0.5 * options_.local_resolution_m;
   for (double s = step_m; s <= options_.backoff_distance_m + 1e-9; s += step_m) {
     const Point2 p = pose.transform({-s, 0.0});
@@ -52,8 +52,8 @@ hal::VelocityCommand MotionPlanner::dynamic_window(const MotionInput& input, Poi
                                                    double speed_cap_m_s, bool path_obstructed) {
   const double v0 = input.measured_velocity.linear_m_s;
   const double w0 = input.measured_velocity.angular_rad_s;
-  const double linear_accel = limits_.linear_accel_m_s2;
-  const double angular_accel = limits_.angular_accel_rad_s2;
+  const double linear_accel = limits_.max_linear_accel_m_s2;
+  const double angular_accel = limits_.max_angular_accel_rad_s2;
   // Targets are sampled over what the base can reach within window_s, not within one tick: a
   // one-tick window only offers arcs that barely bend, so the planner never commits to a swerve.
   // Each candidate is rolled out with the acceleration ramp toward its target, and the command
@@ -67,7 +67,7 @@ hal::VelocityCommand MotionPlanner::dynamic_window(const MotionInput& input, Poi
   if (window.angular_hi < window.angular_lo) window.angular_lo = window.angular_hi;
 
   const Pose2 pose = input.pose;
-  const double inflated_m = limits_.radius_m + options_.safety_margin_m;
+  const double inflated_m = limits_.footprint_radius_m + options_.safety_margin_m;
   // Inside the inflation already (a wall drawn close by the map, a person stepping near): accept
   // rollouts that get no closer, so the robot can leave instead of freezing.
   const double threshold_m = std::min(inflated_m, clearance_at(pose.position()) - 1e-3);
@@ -180,9 +180,9 @@ hal::VelocityCommand MotionPlanner::guard(const MotionInput& input, hal::Velocit
   if (!(v > 0.0) || field_.scan_points().empty()) return command;
   // Distance to stop from v: one tick of reaction plus braking at the linear acceleration limit.
   const double reaction_s = options_.control_period_s;
-  const double accel = limits_.linear_accel_m_s2;
+  const double accel = limits_.max_linear_accel_m_s2;
   const double stopping_m = v * reaction_s + v * v / (2.0 * accel);
-  const double contact_m = limits_.radius_m + options_.stop_margin_m;
+  const double contact_m = limits_.footprint_radius_m + options_.stop_margin_m;
   const double curvature = command.angular_rad_s / v;
   const double step_m = 0.5 * options_.local_resolution_m;
   double free_m = stopping_m;

@@ -93,7 +93,7 @@ void MotionPlanner::build_local_field(const MotionInput& input) {
   field_.build_obstacles(input.pose, scan, input.grid);
   field_.build_unobserved(
       !(options_.unobserved_margin_m < 0.0), input.pose.position(), scan, input.grid,
-      limits_.radius_m + options_.unobserved_margin_m,
+      limits_.footprint_radius_m + options_.unobserved_margin_m,
       std::max(limits_.max_linear_m_s * options_.horizon_s, options_.backoff_distance_m));
   status_.work_units += field_.work_units_per_build();
 }
@@ -106,7 +106,8 @@ double MotionPlanner::unobserved_clearance_at(Point2 point) const {
 
 bool MotionPlanner::footprint_unobserved(Point2 centre) const {
   if (!field_.has_unobserved()) return false;
-  return field_.unobserved_clearance_at(centre) < limits_.radius_m + options_.unobserved_margin_m;
+  return field_.unobserved_clearance_at(centre) <
+         limits_.footprint_radius_m + options_.unobserved_margin_m;
 }
 
 MotionFailure MotionPlanner::check_plan(const Plan& plan) const {
@@ -295,12 +296,10 @@ hal::VelocityCommand MotionPlanner::update(const MotionInput& input) {
   last_time_ns_ = input.now_ns;
   have_last_time_ = true;
   dt_window_s_ = dt_s;
+  limits_ = l;
   limits_.max_linear_m_s = std::min(options_.max_linear_m_s, l.max_linear_m_s);
   limits_.max_angular_rad_s = std::min(options_.max_angular_rad_s, l.max_angular_rad_s);
-  limits_.linear_accel_m_s2 = l.max_linear_accel_m_s2;
-  limits_.angular_accel_rad_s2 = l.max_angular_accel_rad_s2;
-  limits_.radius_m =
-      l.footprint_radius_m > 0.0 ? l.footprint_radius_m : options_.footprint_radius_m;
+  if (!(l.footprint_radius_m > 0.0)) limits_.footprint_radius_m = options_.footprint_radius_m;
 
   track_rotation(input, dt_s);
   build_local_field(input);
@@ -317,19 +316,12 @@ hal::VelocityCommand MotionPlanner::update(const MotionInput& input) {
     case PlanKind::follow_path:
       command = follow_path(input);
       break;
-    case PlanKind::rotate_to_yaw: {
-      const double error = wrap_angle(*plan_.final_yaw_rad - input.pose.yaw);
-      status_.yaw_error_rad = error;
-      if (std::fabs(error) <= plan_.yaw_tolerance_rad) {
-        end_plan(MotionOutcome::reached, MotionFailure::none);
-        command = brake(input);
-      } else {
-        command = turn_in_place(input, error, plan_rate_rad_s());
-      }
-      break;
-    }
+    case PlanKind::rotate_to_yaw:
     case PlanKind::rotate_full_turn: {
-      const double rest = plan_.rotation_rad - status_.accumulated_rotation_rad;
+      // What is left to turn: to the final yaw, or of the full turn since the plan started.
+      const double rest = plan_.kind == PlanKind::rotate_to_yaw
+                              ? wrap_angle(*plan_.final_yaw_rad - input.pose.yaw)
+                              : plan_.rotation_rad - status_.accumulated_rotation_rad;
       status_.yaw_error_rad = rest;
       if (std::fabs(rest) <= plan_.yaw_tolerance_rad) {
         end_plan(MotionOutcome::reached, MotionFailure::none);

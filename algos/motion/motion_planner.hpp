@@ -258,13 +258,6 @@ class MotionPlanner {
   double unobserved_clearance_at(Point2 point) const;
 
  private:
-  struct Limits {
-    double max_linear_m_s = 0.0;
-    double max_angular_rad_s = 0.0;
-    double linear_accel_m_s2 = 0.0;
-    double angular_accel_rad_s2 = 0.0;
-    double radius_m = 0.0;
-  };
   struct Window {
     double linear_lo = 0.0, linear_hi = 0.0, angular_lo = 0.0, angular_hi = 0.0;
   };
@@ -297,8 +290,9 @@ class MotionPlanner {
   FixedVector<double> cumulative_m_;  // arc length at each waypoint
   MotionStatus status_;
 
-  // Per-tick context.
-  Limits limits_;
+  // Per-tick context: the base's limits with the speeds capped by the options, and the options'
+  // footprint where the base gives none.
+  hal::BaseLimits limits_;
   double dt_window_s_ = 0.0;
   double best_target_linear_m_s_ = 0.0;  // target speed of the last dynamic-window choice
 

@@ -163,7 +163,7 @@ hal::VelocityCommand MotionPlanner::follow_path(const MotionInput& input) {
   if (status_.mode == MotionMode::recovery_backoff) {
     const double moved = distance(position, backoff_start_.position());
     if (moved < options_.backoff_distance_m && reverse_is_clear(input.pose)) {
-      const double dv = limits_.linear_accel_m_s2 * dt_window_s_;
+      const double dv = limits_.max_linear_accel_m_s2 * dt_window_s_;
       hal::VelocityCommand command = brake(input);
       command.linear_m_s =
           approach(input.measured_velocity.linear_m_s, -options_.backoff_speed_m_s, dv);
@@ -181,7 +181,7 @@ hal::VelocityCommand MotionPlanner::follow_path(const MotionInput& input) {
   // An obstacle the scan or snapshot shows on the path before the carrot: aim beside or past it
   // instead of at it (detour_carrot).
   bool path_obstructed = false;
-  const double inflated_m = limits_.radius_m + options_.safety_margin_m;
+  const double inflated_m = limits_.footprint_radius_m + options_.safety_margin_m;
   // Counted as well as measured: an arc length too large for one step to change (a plan far
   // from the origin) must not turn this scan into an endless loop (a fuzzer found one).
   const int obstruction_steps =
@@ -245,7 +245,7 @@ hal::VelocityCommand MotionPlanner::follow_path(const MotionInput& input) {
     recovery_progress_s_m_ = projection_s_m_;
     hal::VelocityCommand reverse = brake(input);
     reverse.linear_m_s = approach(input.measured_velocity.linear_m_s, -options_.backoff_speed_m_s,
-                                  limits_.linear_accel_m_s2 * dt_window_s_);
+                                  limits_.max_linear_accel_m_s2 * dt_window_s_);
     return reverse;
   }
   end_plan(MotionOutcome::failed_blocked, MotionFailure::no_admissible_trajectory);
