@@ -4,19 +4,12 @@
 #include <cmath>
 
 #include "hal/support/declared_ranges.hpp"
+#include "hal/support/enum_name.hpp"
 
 namespace sae::algos {
 
 const char* keyframe_phase_name(KeyframePhase phase) {
-  switch (phase) {
-    case KeyframePhase::discovery:
-      return "discovery";
-    case KeyframePhase::refinement:
-      return "refinement";
-    case KeyframePhase::none:
-      break;
-  }
-  return "none";
+  return enum_name(phase, {"none", "discovery", "refinement"}, "none");
 }
 
 Status KeyframePolicyOptions::validate() const {
