@@ -12,12 +12,12 @@ namespace sae::algos {
 
 Status ScanOptions::validate() const {
   ValidationReport report("scan");
+  constexpr auto whole = ValidationReport::Numbers::whole;  // counts
   check_declared_ranges(*this, report, "");
-  report.require(band_rows >= 1 && band_rows <= 64, "band_rows must be within [1, 64]");
+  report.require_range("band_rows", band_rows, 1, 64, "", whole);
   report.require(min_range_m < max_range_m, "min_range_m must be below max_range_m");
   report.require_range("no_return_free_m", no_return_free_m, 0.0, 30.0, "m");
-  report.require(no_return_neighbours >= 0 && no_return_neighbours <= 64,
-                 "no_return_neighbours must be within [0, 64] beams");
+  report.require_range("no_return_neighbours", no_return_neighbours, 0, 64, "beams", whole);
   return report.status();
 }
 

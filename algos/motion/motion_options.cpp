@@ -11,11 +11,10 @@ using motion_detail::finite;
 
 Status MotionOptions::validate() const {
   ValidationReport r("motion planner");
+  constexpr auto whole = ValidationReport::Numbers::whole;  // counts
   check_declared_ranges(*this, r, "");
-  r.require(path_capacity >= 1 && path_capacity <= (1u << 20),
-            "path_capacity must be within [1, 1048576] waypoints");
-  r.require(max_scan_beams >= 1 && max_scan_beams <= 8192,
-            "max_scan_beams must be within [1, 8192] beams");
+  r.require_range("path_capacity", path_capacity, 1, 1u << 20, "waypoints", whole);
+  r.require_range("max_scan_beams", max_scan_beams, 1, 8192, "beams", whole);
   r.require_range("control_period_s", control_period_s, 0.005, 1.0, "s");
   r.require_range("max_linear_m_s", max_linear_m_s, 0.01, 5.0, "m/s");
   r.require_range("max_angular_rad_s", max_angular_rad_s, 0.05, 10.0, "rad/s");
@@ -25,9 +24,8 @@ Status MotionOptions::validate() const {
   r.require_range("sim_step_s", sim_step_s, 0.01, 0.5, "s");
   r.require(!(horizon_s / sim_step_s > 200.0), "horizon_s / sim_step_s must be at most 200 steps");
   r.require(sim_step_s <= horizon_s, "sim_step_s must not exceed horizon_s");
-  r.require(linear_samples >= 2 && linear_samples <= 51, "linear_samples must be within [2, 51]");
-  r.require(angular_samples >= 3 && angular_samples <= 101,
-            "angular_samples must be within [3, 101]");
+  r.require_range("linear_samples", linear_samples, 2, 51, "", whole);
+  r.require_range("angular_samples", angular_samples, 3, 101, "", whole);
   r.require_range("footprint_radius_m", footprint_radius_m, 0.01, 2.0, "m");
   r.require_range("stop_margin_m", stop_margin_m, 0.0, 0.5, "m");
   r.require_range("clearance_cap_m", clearance_cap_m, 0.01, 2.0, "m");
@@ -54,8 +52,8 @@ Status MotionOptions::validate() const {
   r.require(blocked_speed_m_s < min_approach_speed_m_s,
             "blocked_speed_m_s must be below min_approach_speed_m_s (else every goal approach "
             "counts as blocked)");
-  r.require(blocked_ticks_before_recovery >= 1 && blocked_ticks_before_recovery <= 10000,
-            "blocked_ticks_before_recovery must be within [1, 10000] ticks");
+  r.require_range("blocked_ticks_before_recovery", blocked_ticks_before_recovery, 1, 10000, "ticks",
+                  whole);
   r.require_range("recovery_rotation_rad", recovery_rotation_rad, 0.0, 2.0 * kPi, "rad");
   r.require_range("backoff_distance_m", backoff_distance_m, 0.0, 2.0, "m");
   r.require_range("backoff_speed_m_s", backoff_speed_m_s, 0.005, 1.0, "m/s");

@@ -50,17 +50,16 @@ int detection_border(const FeatureExtractorOptions& options) {
 
 Status FeatureExtractorOptions::validate() const {
   ValidationReport report("FeatureExtractor");
+  constexpr auto whole = ValidationReport::Numbers::whole;  // counts
   check_declared_ranges(*this, report, "");
   report.require_range("scale_factor", scale_factor, 1.01, 4.0, "");
-  report.require(pyramid_levels >= 1 && pyramid_levels <= FeatureExtractor::kMaxLevels,
-                 "pyramid_levels must be in [1, 16]");
-  report.require(patch_size_px >= 3 && patch_size_px <= 63, "patch_size_px must be in [3, 63] px");
+  report.require_range("pyramid_levels", pyramid_levels, 1, FeatureExtractor::kMaxLevels, "",
+                       whole);
+  report.require_range("patch_size_px", patch_size_px, 3, 63, "px", whole);
   report.require(edge_threshold_px >= patch_size_px && edge_threshold_px <= 100,
                  "edge_threshold_px must be in [patch_size_px, 100] px");
-  report.require(fast_threshold_dn >= 1 && fast_threshold_dn <= 255,
-                 "fast_threshold_dn must be in [1, 255] grey levels");
-  report.require(min_contrast_dn >= 0 && min_contrast_dn <= 255,
-                 "min_contrast_dn must be in [0, 255] grey levels");
+  report.require_range("fast_threshold_dn", fast_threshold_dn, 1, 255, "grey levels", whole);
+  report.require_range("min_contrast_dn", min_contrast_dn, 0, 255, "grey levels", whole);
   return report.status();
 }
 

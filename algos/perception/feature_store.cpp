@@ -4,9 +4,9 @@ namespace sae::algos {
 
 Status FeatureStoreOptions::validate() const {
   ValidationReport report("FeatureStore");
-  report.require(capacity_keyframes >= 1 && capacity_keyframes <= 1000000,
-                 "capacity_keyframes must be in [1, 1000000]");
-  report.require(max_features >= 1 && max_features <= 10000, "max_features must be in [1, 10000]");
+  constexpr auto whole = ValidationReport::Numbers::whole;  // counts
+  report.require_range("capacity_keyframes", capacity_keyframes, 1, 1000000, "", whole);
+  report.require_range("max_features", max_features, 1, 10000, "", whole);
   return report.status();
 }
 

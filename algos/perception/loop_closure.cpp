@@ -30,13 +30,12 @@ const char* to_string(LoopClosureOutcome outcome) {
 
 Status LoopClosureOptions::validate() const {
   ValidationReport report("LoopClosure");
+  constexpr auto whole = ValidationReport::Numbers::whole;  // counts
   report.require_range("ratio_test", ratio_test, 0.1, 1.0, "");
-  report.require(max_hamming_distance >= 0 && max_hamming_distance <= 256,
-                 "max_hamming_distance must be in [0, 256] bits");
-  report.require(ransac_iterations >= 1 && ransac_iterations <= 100000,
-                 "ransac_iterations must be in [1, 100000]");
+  report.require_range("max_hamming_distance", max_hamming_distance, 0, 256, "bits", whole);
+  report.require_range("ransac_iterations", ransac_iterations, 1, 100000, "", whole);
   report.require_positive("inlier_threshold_m", inlier_threshold_m, "m");
-  report.require(min_inliers >= 3 && min_inliers <= 10000, "min_inliers must be in [3, 10000]");
+  report.require_range("min_inliers", min_inliers, 3, 10000, "", whole);
   report.require_positive("max_point_range_m", max_point_range_m, "m");
   report.require_range("min_pair_separation_m", min_pair_separation_m, 0.0, 100.0, "m");
   report.require_positive("min_sigma_xy_m", min_sigma_xy_m, "m");
@@ -44,8 +43,7 @@ Status LoopClosureOptions::validate() const {
   report.require_positive("sigma_bearing_rad", sigma_bearing_rad, "rad");
   report.require_positive("min_point_sigma_m", min_point_sigma_m, "m");
   report.require_positive("inlier_chi2", inlier_chi2, "");
-  report.require(refinement_iterations >= 0 && refinement_iterations <= 100,
-                 "refinement_iterations must be in [0, 100]");
+  report.require_range("refinement_iterations", refinement_iterations, 0, 100, "", whole);
   report.require_positive("min_sigma_yaw_rad", min_sigma_yaw_rad, "rad");
   return report.status();
 }

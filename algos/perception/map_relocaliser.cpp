@@ -10,9 +10,11 @@ namespace sae::algos {
 
 Status RelocalisationOptions::validate() const {
   ValidationReport report("relocalisation");
+  constexpr auto whole = ValidationReport::Numbers::whole;  // counts
   check_declared_ranges(*this, report, "relocalisation");
-  report.require(event_log_capacity >= 1 && event_log_capacity <= 1000000,
-                 "relocalisation.event_log_capacity must be in [1, 1000000]");  // not a key
+  // Not a key.
+  report.require_range("relocalisation.event_log_capacity", event_log_capacity, 1, 1000000, "",
+                       whole);
   return report.status();
 }
 

@@ -8,12 +8,11 @@ namespace sae::algos {
 
 Status StereoMatcherOptions::validate() const {
   ValidationReport report("StereoMatcher");
-  report.require(min_disparity_px >= 1 && min_disparity_px <= 1024,
-                 "min_disparity_px must be in [1, 1024] px");
+  constexpr auto whole = ValidationReport::Numbers::whole;  // counts
+  report.require_range("min_disparity_px", min_disparity_px, 1, 1024, "px", whole);
   report.require(max_disparity_px > min_disparity_px + 2 && max_disparity_px <= 1024,
                  "max_disparity_px must be in (min_disparity_px + 2, 1024] px");
-  report.require(block_radius_px >= 1 && block_radius_px <= 15,
-                 "block_radius_px must be in [1, 15] px");
+  report.require_range("block_radius_px", block_radius_px, 1, 15, "px", whole);
   report.require_range("uniqueness_ratio", uniqueness_ratio, 0.1, 1.0, "");
   report.require_range("max_rms_difference_dn", max_rms_difference_dn, 0.0, 255.0, "grey levels");
   report.require_range("min_block_stddev_dn", min_block_stddev_dn, 0.0, 255.0, "grey levels");

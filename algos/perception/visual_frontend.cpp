@@ -45,6 +45,7 @@ void declare_own_settings(VisualOptions& o, SettingsScope scope) {
 
 Status VisualOptions::validate() const {
   ValidationReport report("visual");
+  constexpr auto whole = ValidationReport::Numbers::whole;  // counts
   check_declared_ranges(*this, declare_own_settings, report, "visual");
   report.require(
       min_store_capacity_keyframes >= 1 && min_store_capacity_keyframes <= store_capacity_keyframes,
@@ -53,8 +54,7 @@ Status VisualOptions::validate() const {
   // The fields no key sets.
   report.require_range("visual.consistency_floor_m", consistency_floor_m, 0.0, 100.0, "m");
   report.require_range("visual.consistency_floor_rad", consistency_floor_rad, 0.0, 10.0, "rad");
-  report.require(closure_log_capacity >= 1 && closure_log_capacity <= 1000000,
-                 "visual.closure_log_capacity must be in [1, 1000000]");
+  report.require_range("visual.closure_log_capacity", closure_log_capacity, 1, 1000000, "", whole);
   Status s = report.status();
   if (!s) return s;
   for (const Status& module : {perception.validate(), candidates.validate(), closure.validate()})

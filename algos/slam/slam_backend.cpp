@@ -11,11 +11,11 @@ namespace sae::algos::slam {
 
 Status SlamOptions::validate() const {
   ValidationReport report("slam");
+  constexpr auto whole = ValidationReport::Numbers::whole;  // counts
   check_declared_ranges(*this, report, "slam");
   report.require_range("slam.translation_sigma_floor_m", translation_sigma_floor_m, 1e-6, 1.0, "m");
   report.require_range("slam.heading_sigma_floor_rad", heading_sigma_floor_rad, 1e-6, 1.0, "rad");
-  report.require(factorizations_per_tick >= 1 && factorizations_per_tick <= 100,
-                 "slam.factorizations_per_tick must be within [1, 100]");
+  report.require_range("slam.factorizations_per_tick", factorizations_per_tick, 1, 100, "", whole);
   report.require_range("slam.dcs_phi", dcs_phi, 1e-3, 1e9, "chi2");
   report.require(max_factor_blocks >= max_edges && max_factor_blocks <= 2147483647u,
                  "slam.max_factor_blocks = " + std::to_string(max_factor_blocks) +
