@@ -12,6 +12,13 @@ namespace {
 hal::WheelOdometry wheels(double t_s, double left_m, double right_m) {
   return {hal::from_seconds(t_s), left_m, right_m};
 }
+// The by-hand cases' 0.2 m wheel base, the gyro bias estimated over `gyro_calibration_s`.
+DeadReckoningOptions small_base(double gyro_calibration_s) {
+  DeadReckoningOptions o;
+  o.wheel_base_m = 0.2;
+  o.gyro_calibration_s = gyro_calibration_s;
+  return o;
+}
 }  // namespace
 
 TEST_CASE("encoder-only dead reckoning: straight line and a constant-curvature arc by hand") {
@@ -34,11 +41,8 @@ TEST_CASE("encoder-only dead reckoning: straight line and a constant-curvature a
 }
 
 TEST_CASE("gyro heading with the bias estimated while standing still") {
-  DeadReckoningOptions o;
-  o.wheel_base_m = 0.2;
-  o.gyro_calibration_s = 1.0;
   DeadReckoning dr;
-  REQUIRE(dr.configure(o));
+  REQUIRE(dr.configure(small_base(1.0)));
   std::vector<hal::ImuSample> samples;
   // 1.0 s of stationary samples at 100 Hz reading a 0.01 rad/s bias.
   for (int i = 0; i <= 100; ++i) {
@@ -88,9 +92,7 @@ TEST_CASE("implausible encoder and gyro readings are faults, not motion") {
 }
 
 TEST_CASE("zero-velocity update: the bias is re-estimated while the base stands still later") {
-  DeadReckoningOptions o;
-  o.wheel_base_m = 0.2;
-  o.gyro_calibration_s = 1.0;
+  DeadReckoningOptions o = small_base(1.0);
   o.stationary_settle_s = 0.3;
   o.stationary_min_s = 0.5;
   DeadReckoning dr;
@@ -180,9 +182,7 @@ DeadReckoning turn_in_place(Spike spike, const DeadReckoningOptions& o) {
 }  // namespace
 
 TEST_CASE("gyro spikes inside the range, a step the wheels do not make, are rejected and counted") {
-  DeadReckoningOptions o;
-  o.wheel_base_m = 0.2;
-  o.gyro_calibration_s = 0.0;
+  DeadReckoningOptions o = small_base(0.0);
   o.gyro_full_scale_rad_s = 8.7;  // 500 deg/s: a 3 rad/s spike is well inside it
   const DeadReckoning clean = turn_in_place([](int, int) { return 0.0; }, o);
   CHECK(clean.gyro_samples_rejected() == 0);
@@ -191,13 +191,12 @@ TEST_CASE("gyro spikes inside the range, a step the wheels do not make, are reje
   CHECK(clean.pose().yaw == Approx(0.5 * 0.99));
 
   // Three lone spikes of +3 rad/s (and one of -3): each would add 0.03 rad of heading.
-  const DeadReckoning spiked = turn_in_place(
-      [](int tick, int i) {
-        if ((tick == 2 || tick == 5 || tick == 8) && i == 4) return 3.0;
-        if (tick == 7 && i == 9) return -3.0;
-        return 0.0;
-      },
-      o);
+  const auto lone_spikes = [](int tick, int i) {
+    if ((tick == 2 || tick == 5 || tick == 8) && i == 4) return 3.0;
+    if (tick == 7 && i == 9) return -3.0;
+    return 0.0;
+  };
+  const DeadReckoning spiked = turn_in_place(lone_spikes, o);
   CHECK(spiked.gyro_samples_spiking() == 4);
   CHECK(spiked.gyro_samples_rejected() == 4);
   CHECK(spiked.gyro_samples_saturated() == 0);
@@ -207,21 +206,13 @@ TEST_CASE("gyro spikes inside the range, a step the wheels do not make, are reje
   // Off, the same spikes are integrated: three of +0.03 rad and one of -0.03 rad.
   DeadReckoningOptions off = o;
   off.max_gyro_step_rad_s = 0.0;
-  const DeadReckoning unchecked = turn_in_place(
-      [](int tick, int i) {
-        if ((tick == 2 || tick == 5 || tick == 8) && i == 4) return 3.0;
-        if (tick == 7 && i == 9) return -3.0;
-        return 0.0;
-      },
-      off);
+  const DeadReckoning unchecked = turn_in_place(lone_spikes, off);
   CHECK(unchecked.gyro_samples_spiking() == 0);
   CHECK(unchecked.pose().yaw == Approx(clean.pose().yaw + 0.06));
 }
 
 TEST_CASE("a real step of the gyro rate is kept: the wheels make it too, or it lasts") {
-  DeadReckoningOptions o;
-  o.wheel_base_m = 0.2;
-  o.gyro_calibration_s = 0.0;
+  DeadReckoningOptions o = small_base(0.0);
   o.stationary_min_s = 0.0;
   // A jolt: standing, then turning at 2.5 rad/s at once, the encoders turning with it
   // (+-0.025 m in 0.1 s over a 0.2 m wheel base).

@@ -10,6 +10,7 @@
 #include "algos/map_file/saved_map.hpp"
 #include "engine/loaded_map_capacities.hpp"
 #include "tests/engine_fixture.hpp"
+#include "tests/refusal_check.hpp"
 #include "tests/support.hpp"
 #include "tools/common/scoring.hpp"
 
@@ -170,11 +171,9 @@ TEST_CASE("keyframe culling: a second lap's keyframes add no view and are not st
   bad.cull_shared_fraction = 1.5;
   bad.cull_max_hamming = 300;
   bad.cull_from_fraction = -0.1;
-  const Status s = bad.validate();
-  REQUIRE_FALSE(s);
-  CHECK(s.message().find("visual.cull_shared_fraction") != std::string::npos);
-  CHECK(s.message().find("visual.cull_from_fraction") != std::string::npos);
-  CHECK(s.message().find("visual.cull_max_hamming") != std::string::npos);
+  test::check_refusal_names(
+      bad.validate(),
+      {"visual.cull_shared_fraction", "visual.cull_from_fraction", "visual.cull_max_hamming"});
 }
 
 TEST_CASE("with a saved map the live store gets the slots the budget leaves; less is refused") {

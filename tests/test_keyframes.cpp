@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "algos/mapping/keyframe_store.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -45,12 +46,7 @@ TEST_CASE("keyframe store keeps scans and refuses past its capacity") {
 }
 
 TEST_CASE("rebuilding the grid from keyframes at corrected poses, in slices") {
-  OccupancyOptions grid_options;
-  grid_options.resolution_m = 0.1;
-  grid_options.width_m = 6.0;
-  grid_options.height_m = 6.0;
-  OccupancyGrid grid;
-  REQUIRE(grid.reserve(grid_options));
+  OccupancyGrid grid = test::centred_grid(0.1, 6.0, 6.0);
 
   hal::DepthSensorInfo info;
   info.intrinsics = {1, 1, 1.0, 1.0, 0.5, 0.0};  // one beam straight ahead

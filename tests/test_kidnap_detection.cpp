@@ -8,6 +8,7 @@
 #include "algos/estimation/kidnap_detector.hpp"
 #include "algos/mapping/scan.hpp"
 #include "algos/mapping/scan_agreement.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -42,12 +43,7 @@ struct Fan {
 // A 5 cm grid whose wall at x = 2 m was seen six times from the origin: the cells before it are
 // confidently free (6 x -0.4 = -2.4), the wall occupied.
 OccupancyGrid mapped_wall(const Fan& fan) {
-  OccupancyOptions o;
-  o.resolution_m = 0.05;
-  o.width_m = 8.0;
-  o.height_m = 8.0;
-  OccupancyGrid grid;
-  REQUIRE(grid.reserve(o));
+  OccupancyGrid grid = test::centred_grid(0.05, 8.0, 8.0);
   const std::vector<float> ranges = fan.wall_ranges(2.0, 0.0);
   for (int k = 0; k < 6; ++k)
     integrate_scan(grid, fan.geometry, Pose2{0.0, 0.0, 0.0}, ranges.data());

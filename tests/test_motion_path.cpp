@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "test_motion_support.hpp"
+#include "tests/refusal_check.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -13,10 +14,7 @@ TEST_CASE("motion options: validation names the field, reserve refuses, bytes by
   REQUIRE(o.validate());
   o.horizon_s = -1.0;
   o.lookahead_m = 100.0;
-  const Status s = o.validate();
-  REQUIRE_FALSE(s);
-  CHECK(s.message().find("horizon_s = -1 s") != std::string::npos);
-  CHECK(s.message().find("lookahead_m = 100 m") != std::string::npos);
+  test::check_refusal_names(o.validate(), {"horizon_s = -1 s", "lookahead_m = 100 m"});
   MotionPlanner planner;
   CHECK_FALSE(planner.reserve(o));
 

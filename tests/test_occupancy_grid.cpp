@@ -3,17 +3,14 @@
 
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/mapping/scan.hpp"
+#include "tests/refusal_check.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
 
 TEST_CASE("grid geometry: start pose at the centre, cell lookups by hand") {
-  OccupancyOptions o;
-  o.resolution_m = 0.5;
-  o.width_m = 4.0;
-  o.height_m = 2.0;
-  OccupancyGrid g;
-  REQUIRE(g.reserve(o));
+  const OccupancyGrid g = test::centred_grid(0.5, 4.0, 2.0);
   REQUIRE(g.width() == 8);
   REQUIRE(g.height() == 4);
   CHECK(g.origin().x == Approx(-2.0));
@@ -23,7 +20,7 @@ TEST_CASE("grid geometry: start pose at the centre, cell lookups by hand") {
   CHECK(g.center_of({0, 0}).x == Approx(-1.75));
   CHECK(g.center_of({0, 0}).y == Approx(-0.75));
   CHECK(g.state({0, 0}) == CellState::unknown);
-  CHECK(OccupancyGrid::bytes_required(o) == 32 * sizeof(float));
+  CHECK(OccupancyGrid::bytes_required(g.options()) == 32 * sizeof(float));
 }
 
 TEST_CASE("log-odds updates clamp and classify through the thresholds") {
@@ -47,21 +44,13 @@ TEST_CASE("options validation names the field, value and range") {
   OccupancyOptions o;
   o.resolution_m = -1.0;
   o.width_m = 1e6;
-  const Status s = o.validate();
-  REQUIRE_FALSE(s);
-  CHECK(s.message().find("resolution_m = -1 m") != std::string::npos);
-  CHECK(s.message().find("width_m = 1e+06 m") != std::string::npos);
+  test::check_refusal_names(o.validate(), {"resolution_m = -1 m", "width_m = 1e+06 m"});
   OccupancyGrid g;
   CHECK_FALSE(g.reserve(o));
 }
 
 TEST_CASE("a scan straight ahead frees the cells before the wall and marks the wall") {
-  OccupancyOptions o;
-  o.resolution_m = 0.1;
-  o.width_m = 4.0;
-  o.height_m = 4.0;
-  OccupancyGrid g;
-  REQUIRE(g.reserve(o));
+  OccupancyGrid g = test::centred_grid(0.1, 4.0, 4.0);
 
   hal::DepthSensorInfo info;
   info.intrinsics = {3, 1, 1.0, 1.0, 1.5, 0.0};  // three columns, bearings atan(1), 0, -atan(1)
@@ -102,16 +91,11 @@ namespace {
 // A 10 m x 10 m grid at 0.1 m and nine beams over a narrow fan (fx large: every bearing within
 // 0.5 degrees of the axis), no-return clearing 2.5 m bounded by 3 neighbours each side.
 struct NarrowFan {
-  OccupancyGrid g;
+  OccupancyGrid g = test::centred_grid(0.1, 10.0, 10.0);
   hal::DepthSensorInfo info;
   ScanOptions so;
   ScanGeometry geometry;
   explicit NarrowFan(double min_range_m) {
-    OccupancyOptions o;
-    o.resolution_m = 0.1;
-    o.width_m = 10.0;
-    o.height_m = 10.0;
-    REQUIRE(g.reserve(o));
     info.intrinsics = {9, 1, 1000.0, 1000.0, 4.5, 0.0};
     info.min_range_m = min_range_m;
     info.max_range_m = 4.0;

@@ -8,6 +8,7 @@
 #include "algos/planning/frontier_cost.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
+#include "tests/refusal_check.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -184,10 +185,7 @@ TEST_CASE("frontier cost: turn formula and options") {
   CHECK(o.validate());
   o.beta_m_per_rad = -1.0;
   o.zeta_m = std::nan("");
-  const Status s = o.validate();
-  REQUIRE_FALSE(s);
-  CHECK(s.message().find("beta_m_per_rad") != std::string::npos);
-  CHECK(s.message().find("zeta_m") != std::string::npos);
+  test::check_refusal_names(o.validate(), {"beta_m_per_rad", "zeta_m"});
 }
 
 TEST_CASE("frontier cost: sliced selection equals the one-call selection") {

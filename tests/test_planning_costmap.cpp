@@ -6,6 +6,7 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/costmap.hpp"
 #include "hal/support/random.hpp"
+#include "tests/refusal_check.hpp"
 #include "tests/test_planning_grids.hpp"
 
 using namespace sae;
@@ -122,10 +123,7 @@ TEST_CASE("costmap: options validation names the field") {
   CostmapOptions o;
   o.footprint_radius_m = -0.1;
   o.unknown_factor = std::nan("");
-  const Status s = o.validate();
-  REQUIRE_FALSE(s);
-  CHECK(s.message().find("footprint_radius_m") != std::string::npos);
-  CHECK(s.message().find("unknown_factor") != std::string::npos);
+  test::check_refusal_names(o.validate(), {"footprint_radius_m", "unknown_factor"});
   Costmap cm;
   CHECK_FALSE(cm.reserve(o, 10, 10, 0.05));
   CHECK_FALSE(cm.reserve(CostmapOptions{}, 0, 10, 0.05));

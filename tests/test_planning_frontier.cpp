@@ -7,6 +7,7 @@
 #include "algos/mapping/occupancy_grid.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "hal/support/random.hpp"
+#include "tests/refusal_check.hpp"
 #include "tests/test_planning_grids.hpp"
 
 using namespace sae;
@@ -192,10 +193,7 @@ TEST_CASE("frontier: capacities are reported") {
   FrontierOptions bad;
   bad.max_frontiers = 0;
   bad.min_frontier_size_m = -1.0;
-  const Status s = bad.validate();
-  REQUIRE_FALSE(s);
-  CHECK(s.message().find("max_frontiers") != std::string::npos);
-  CHECK(s.message().find("min_frontier_size_m") != std::string::npos);
+  test::check_refusal_names(bad.validate(), {"max_frontiers", "min_frontier_size_m"});
 }
 
 TEST_CASE("frontier: equals the brute-force definition on random grids, ordered") {

@@ -1,9 +1,10 @@
 #pragma once
-// Occupancy grids for the planning tests, fuzzers and benchmark: unknown, free or drawn from a
-// picture, a fan of narrow-FoV beams that maps a hidden world into a grid, and the frontier
-// detector's groups as sorted cell indices (the form the tests compare against references).
-// Header-only and without Catch, so the fuzzers and benchmarks can use it; a grid that cannot be
-// reserved throws (a test fails with the message).
+// Occupancy grids for the mapping and planning tests, fuzzers and benchmark: unknown (placed by
+// metres round the start pose, or by cells from a corner), free or drawn from a picture, a fan of
+// narrow-FoV beams that maps a hidden world into a grid, and the frontier detector's groups as
+// sorted cell indices (the form the tests compare against references). Header-only and without
+// Catch, so the fuzzers and benchmarks can use it; a grid that cannot be reserved throws (a test
+// fails with the message).
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -24,6 +25,20 @@ inline algos::OccupancyGrid unknown_grid(int width, int height, double resolutio
   if (!grid.reserve(o, width, height, Point2{0.0, 0.0}))
     throw std::runtime_error("test grid: cannot reserve " + std::to_string(width) + " x " +
                              std::to_string(height) + " cells");
+  return grid;
+}
+
+// A grid of `width_m` x `height_m` at `resolution_m` centred on the start pose (the origin), every
+// cell unknown: the placement OccupancyGrid::reserve(options) gives the engine's map.
+inline algos::OccupancyGrid centred_grid(double resolution_m, double width_m, double height_m) {
+  algos::OccupancyOptions o;
+  o.resolution_m = resolution_m;
+  o.width_m = width_m;
+  o.height_m = height_m;
+  algos::OccupancyGrid grid;
+  if (!grid.reserve(o))
+    throw std::runtime_error("test grid: cannot reserve " + std::to_string(width_m) + " m x " +
+                             std::to_string(height_m) + " m");
   return grid;
 }
 
