@@ -1,9 +1,14 @@
 #pragma once
-// A simulated robot with an engine and a scripted route, shared by the engine tests.
+// A simulated robot with an engine and a scripted route, shared by the engine tests: built in
+// one call, stepped a tick at a time, its map saved and loaded as navigation loads it.
 #include <memory>
+#include <string>
 #include <vector>
 
+#include "algos/map_file/loaded_map.hpp"
+#include "algos/map_file/saved_map.hpp"
 #include "engine/engine.hpp"
+#include "engine/loaded_map_capacities.hpp"
 #include "fsm/missions/route_mission.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
@@ -38,6 +43,37 @@ struct SimulatedRobot {
     engine = std::make_unique<engine::Engine>(sim.hal(), route);
     return engine->configure(options);
   }
+
+  // One tick of `driven` (an engine on this robot's hal), then the simulated clock 0.1 s on.
+  void step(engine::Engine& driven) {
+    driven.tick();
+    sim.advance_to(sim.now_ns() + hal::from_seconds(0.1));
+  }
+  // `ticks` ticks of the robot's own engine.
+  void step(int ticks = 1) {
+    for (int i = 0; i < ticks; ++i) step(*engine);
+  }
+
+  // The engine's map as a saved map holds it: grid, keyframes, pose graph and feature store.
+  algos::map_file::SavedMapView map_view() const {
+    return {&engine->map(), &engine->keyframes(), &engine->slam().graph(),
+            &engine->visual().store()};
+  }
 };
+
+// Reserves `map` for what an engine configured with `options` saves, and loads `path` into it.
+inline Status load_engine_map(const std::string& path, const engine::EngineOptions& options,
+                              algos::map_file::LoadedMap& map) {
+  const Status reserved = map.reserve(engine::loaded_map_capacities(options));
+  if (!reserved) return reserved;
+  return algos::map_file::load_map(path, map);
+}
+
+// Configures `driven` with `options` on the saved `map`, as navigation starts.
+inline Status configure_on_map(engine::Engine& driven, const algos::map_file::LoadedMap& map,
+                               const engine::EngineOptions& options) {
+  driven.set_saved_map(&map);
+  return driven.configure(options);
+}
 
 }  // namespace sae::test

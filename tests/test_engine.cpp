@@ -41,15 +41,11 @@ TEST_CASE("the gyro is calibrated standing still before the mission moves the ro
   robot.engine->start();
   CHECK(robot.engine->state() == engine::EngineState::calibrating);
   for (int i = 0; i < 10; ++i) {
-    robot.engine->tick();
-    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+    robot.step();
     CHECK(robot.engine->last_command().linear_m_s == 0.0);
     CHECK(robot.engine->last_command().angular_rad_s == 0.0);
   }
-  for (int i = 0; i < 5; ++i) {
-    robot.engine->tick();
-    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
-  }
+  robot.step(5);
   CHECK(robot.engine->state() == engine::EngineState::running);
   CHECK(robot.sim.distance_travelled_m() == 0.0);
 }
@@ -58,32 +54,26 @@ TEST_CASE("pause holds the robot still, resume carries on, stop ends the run") {
   test::SimulatedRobot robot;
   REQUIRE(robot.build(1, 2, 1.0));
   robot.engine->start();
-  const auto step = [&](int ticks) {
-    for (int i = 0; i < ticks; ++i) {
-      robot.engine->tick();
-      robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
-    }
-  };
   // 15 s: long enough to be under way (the start is slow: the unobserved-space check holds the
   // robot back until it has looked at the cells beside it).
-  step(150);
+  robot.step(150);
   REQUIRE(robot.sim.distance_travelled_m() > 0.5);
   robot.engine->pause();
   CHECK(robot.engine->state() == engine::EngineState::paused);
-  step(20);  // braking: the base decelerates within its limits
+  robot.step(20);  // braking: the base decelerates within its limits
   const double held = robot.sim.distance_travelled_m();
-  step(50);
+  robot.step(50);
   CHECK(robot.sim.distance_travelled_m() == Approx(held).margin(1e-9));
   CHECK(robot.engine->last_command().linear_m_s == 0.0);
   robot.engine->resume();
-  step(100);
+  robot.step(100);
   CHECK(robot.sim.distance_travelled_m() > held + 0.5);
   robot.engine->stop();
   CHECK(robot.engine->state() == engine::EngineState::stopped);
   const auto ticks = robot.engine->statistics().ticks();
   robot.engine->run(100.0);  // returns at once
   CHECK(robot.engine->statistics().ticks() == ticks);
-  step(1);  // a stopped engine still ticks perception and commands standstill
+  robot.step(1);  // a stopped engine still ticks perception and commands standstill
   CHECK(robot.engine->last_command().linear_m_s == 0.0);
   CHECK(robot.engine->last_command().angular_rad_s == 0.0);
 }
@@ -200,21 +190,15 @@ TEST_CASE("a requested keyframe is taken on the next depth frame, standing still
   test::SimulatedRobot robot;
   REQUIRE(robot.build(1, 2, 0.0));
   robot.engine->start();
-  const auto step = [&](int ticks) {
-    for (int i = 0; i < ticks; ++i) {
-      robot.engine->tick();
-      robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
-    }
-  };
   robot.engine->pause();  // stands still: the keyframe policy never fires after the first
-  step(30);
+  robot.step(30);
   const std::size_t before = robot.engine->keyframes().size();
-  step(10);
+  robot.step(10);
   CHECK(robot.engine->keyframes().size() == before);
   robot.engine->request_keyframe();
-  step(2);
+  robot.step(2);
   CHECK(robot.engine->keyframes().size() == before + 1);
-  step(10);
+  robot.step(10);
   CHECK(robot.engine->keyframes().size() == before + 1);  // one request, one keyframe
 }
 

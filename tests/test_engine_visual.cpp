@@ -8,7 +8,6 @@
 
 #include "algos/map_file/loaded_map.hpp"
 #include "algos/map_file/saved_map.hpp"
-#include "engine/loaded_map_capacities.hpp"
 #include "tests/engine_fixture.hpp"
 #include "tests/refusal_check.hpp"
 #include "tests/support.hpp"
@@ -186,17 +185,11 @@ TEST_CASE("with a saved map the live store gets the slots the budget leaves; les
     Run run;
     drive(robot, 60.0, run);
     without_map_bytes = robot.engine->budget().total_bytes();
-    algos::map_file::SavedMapView view;
-    view.grid = &robot.engine->map();
-    view.keyframes = &robot.engine->keyframes();
-    view.graph = &robot.engine->slam().graph();
-    view.features = &robot.engine->visual().store();
     REQUIRE(robot.engine->visual().store().size() > 10);
-    REQUIRE(algos::map_file::save_map(view, path));
+    REQUIRE(algos::map_file::save_map(robot.map_view(), path));
   }
   algos::map_file::LoadedMap map;
-  REQUIRE(map.reserve(engine::loaded_map_capacities(options)));
-  REQUIRE(algos::map_file::load_map(path, map));
+  REQUIRE(test::load_engine_map(path, options, map));
   const std::size_t slot_bytes = algos::VisualFrontEnd::bytes_per_store_slot(options.visual);
   // What the map adds: configured with a budget large enough for everything, the live store
   // keeps every configured slot.
@@ -207,8 +200,7 @@ TEST_CASE("with a saved map the live store gets the slots the budget leaves; les
     test::SimulatedRobot robot;
     REQUIRE(robot.build(1, 9, 1.0, roomy));
     engine::Engine e(robot.sim.hal(), robot.route);
-    e.set_saved_map(&map);
-    REQUIRE(e.configure(roomy));
+    REQUIRE(test::configure_on_map(e, map, roomy));
     CHECK(e.visual().store().capacity() == options.visual.store_capacity_keyframes);
     map_bytes = e.budget().total_bytes() - without_map_bytes;
     CHECK(map_bytes > map.features().size() * slot_bytes);
@@ -220,8 +212,7 @@ TEST_CASE("with a saved map the live store gets the slots the budget leaves; les
     test::SimulatedRobot robot;
     REQUIRE(robot.build(1, 9, 1.0, roomy));
     engine::Engine e(robot.sim.hal(), robot.route);
-    e.set_saved_map(&map);
-    REQUIRE(e.configure(tight));
+    REQUIRE(test::configure_on_map(e, map, tight));
     CHECK(e.visual().store().capacity() == options.visual.store_capacity_keyframes - 101);
     CHECK(e.budget().total_bytes() <= tight.memory_budget_bytes);
     CHECK(e.budget().budget_bytes() - e.budget().total_bytes() < slot_bytes);
@@ -237,17 +228,12 @@ TEST_CASE("with a saved map the live store gets the slots the budget leaves; les
     test::SimulatedRobot robot;
     REQUIRE(robot.build(1, 9, 1.0, roomy));
     engine::Engine e(robot.sim.hal(), robot.route);
-    e.set_saved_map(&map);
-    const Status refused = e.configure(starved);
-    REQUIRE_FALSE(refused);
-    CHECK(refused.message().find("memory budget exceeded") != std::string::npos);
-    CHECK(refused.message().find("saved map") != std::string::npos);
+    test::check_refusal_names(test::configure_on_map(e, map, starved),
+                              {"memory budget exceeded", "saved map"});
   }
   algos::VisualOptions bad;
   bad.min_store_capacity_keyframes = bad.store_capacity_keyframes + 1;
-  const Status s = bad.validate();
-  REQUIRE_FALSE(s);
-  CHECK(s.message().find("visual.min_store_capacity_keyframes") != std::string::npos);
+  test::check_refusal_names(bad.validate(), {"visual.min_store_capacity_keyframes"});
 }
 
 TEST_CASE("a saved map loads into a new run, which relocalises against it correctly") {
@@ -267,17 +253,11 @@ TEST_CASE("a saved map loads into a new run, which relocalises against it correc
     for (std::size_t i = 0; i < robot.engine->keyframes().size(); ++i)
       saved.push_back({robot.engine->keyframes()[i].id, robot.engine->keyframes()[i].pose,
                        run.keyframe_truth[i]});
-    algos::map_file::SavedMapView view;
-    view.grid = &robot.engine->map();
-    view.keyframes = &robot.engine->keyframes();
-    view.graph = &robot.engine->slam().graph();
-    view.features = &robot.engine->visual().store();
     REQUIRE(robot.engine->visual().store().size() > 50);
-    REQUIRE(algos::map_file::save_map(view, path));
+    REQUIRE(algos::map_file::save_map(robot.map_view(), path));
   }
   algos::map_file::LoadedMap map;
-  REQUIRE(map.reserve(engine::loaded_map_capacities(options)));
-  REQUIRE(algos::map_file::load_map(path, map));
+  REQUIRE(test::load_engine_map(path, options, map));
 
   // Another run seed (other sensor noise and drift), the same home: every relocalisation must give
   // the true pose in the saved map's frame (anchored at the same home start). That frame is the
@@ -288,8 +268,7 @@ TEST_CASE("a saved map loads into a new run, which relocalises against it correc
   robot.engine.reset();
   REQUIRE(robot.build(1, 9, 1.0, options));
   engine::Engine relocalising(robot.sim.hal(), robot.route);
-  relocalising.set_saved_map(&map);
-  REQUIRE(relocalising.configure(options));
+  REQUIRE(test::configure_on_map(relocalising, map, options));
   // The live grid starts as the saved one.
   CHECK(relocalising.map().cells() == map.grid().cells());
   relocalising.start();
@@ -327,13 +306,9 @@ TEST_CASE("a saved map loads into a new run, which relocalises against it correc
     test::SimulatedRobot robot3;
     REQUIRE(robot3.build(1, 9, 1.0, options));
     engine::Engine refusing(robot3.sim.hal(), robot3.route);
-    refusing.set_saved_map(&map);
-    REQUIRE(refusing.configure(strict));
+    REQUIRE(test::configure_on_map(refusing, map, strict));
     refusing.start();
-    for (int tick = 0; tick < 2000; ++tick) {
-      refusing.tick();
-      robot3.sim.advance_to(robot3.sim.now_ns() + hal::from_seconds(0.1));
-    }
+    for (int tick = 0; tick < 2000; ++tick) robot3.step(refusing);
     const auto& c = refusing.relocaliser().counters();
     CHECK(c.relocalised == 0);
     CHECK(c.rejected_uncertain > 0);
@@ -346,9 +321,6 @@ TEST_CASE("a saved map loads into a new run, which relocalises against it correc
   test::SimulatedRobot robot2;
   REQUIRE(robot2.build(1, 9, 1.0, options));
   engine::Engine mismatched(robot2.sim.hal(), robot2.route);
-  mismatched.set_saved_map(&map);
-  const Status refused = mismatched.configure(other);
-  REQUIRE_FALSE(refused);
-  CHECK(refused.message().find("saved map") != std::string::npos);
-  CHECK(refused.message().find("map.* settings") != std::string::npos);
+  test::check_refusal_names(test::configure_on_map(mismatched, map, other),
+                            {"saved map", "map.* settings"});
 }

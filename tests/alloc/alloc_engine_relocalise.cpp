@@ -4,10 +4,7 @@
 // loads it and is counted over 1500 ticks after warm-up.
 #include <catch2/catch.hpp>
 
-#include "algos/map_file/loaded_map.hpp"
-#include "algos/map_file/saved_map.hpp"
 #include "engine/allocation_counter.hpp"
-#include "engine/loaded_map_capacities.hpp"
 #include "tests/engine_fixture.hpp"
 #include "tests/support.hpp"
 
@@ -21,20 +18,11 @@ TEST_CASE("zero heap allocations per tick while relocalising in a saved map with
     test::SimulatedRobot robot;
     REQUIRE(robot.build(1, 4, 1.0, options));
     robot.engine->start();
-    for (int tick = 0; tick < 2000; ++tick) {
-      robot.engine->tick();
-      robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
-    }
-    algos::map_file::SavedMapView view;
-    view.grid = &robot.engine->map();
-    view.keyframes = &robot.engine->keyframes();
-    view.graph = &robot.engine->slam().graph();
-    view.features = &robot.engine->visual().store();
-    REQUIRE(algos::map_file::save_map(view, path));
+    robot.step(2000);
+    REQUIRE(algos::map_file::save_map(robot.map_view(), path));
   }
   algos::map_file::LoadedMap map;
-  REQUIRE(map.reserve(engine::loaded_map_capacities(options)));
-  REQUIRE(algos::map_file::load_map(path, map));
+  REQUIRE(test::load_engine_map(path, options, map));
 
   options.relocalisation.guided_search = true;
   options.relocalisation.correct_pose = true;
@@ -42,16 +30,11 @@ TEST_CASE("zero heap allocations per tick while relocalising in a saved map with
   test::SimulatedRobot robot;
   REQUIRE(robot.build(1, 9, 1.0, options));
   engine::Engine navigating(robot.sim.hal(), robot.route);
-  navigating.set_saved_map(&map);
-  REQUIRE(navigating.configure(options));
+  REQUIRE(test::configure_on_map(navigating, map, options));
   navigating.start();
-  const auto step = [&] {
-    navigating.tick();
-    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
-  };
-  for (int i = 0; i < 50; ++i) step();
+  for (int i = 0; i < 50; ++i) robot.step(navigating);
   engine::AllocationScope scope;
-  for (int i = 0; i < 1500; ++i) step();
+  for (int i = 0; i < 1500; ++i) robot.step(navigating);
   // Read before any INFO or CHECK: Catch's messages allocate.
   const std::uint64_t allocations = scope.allocations(), bytes = scope.bytes();
   const auto& c = navigating.relocaliser().counters();

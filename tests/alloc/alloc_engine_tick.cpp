@@ -12,13 +12,9 @@ TEST_CASE("zero heap allocations per tick after warm-up") {
   test::SimulatedRobot robot;
   REQUIRE(robot.build(1, 5, 1.0));
   robot.engine->start();
-  const auto step = [&] {
-    robot.engine->tick();
-    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
-  };
-  for (int i = 0; i < 50; ++i) step();  // warm-up: calibration, first plan, first snapshots
+  robot.step(50);  // warm-up: calibration, first plan, first snapshots
   engine::AllocationScope scope;
-  for (int i = 0; i < 3000; ++i) step();  // 5 minutes of driving, mapping, keyframes, snapshots
+  robot.step(3000);  // 5 minutes of driving, mapping, keyframes, snapshots
   CHECK(robot.sim.distance_travelled_m() > 20.0);
   CHECK(robot.engine->keyframes().size() > 50);
   CHECK(scope.allocations() == 0);

@@ -17,22 +17,18 @@ TEST_CASE("loop closures, optimisation and map rebuild inside the tick loop allo
   test::SimulatedRobot robot;
   REQUIRE(robot.build(1, 6, 1.0));
   robot.engine->start();
-  const auto step = [&] {
-    robot.engine->tick();
-    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
-  };
-  for (int i = 0; i < 600; ++i) step();
+  robot.step(600);
   REQUIRE(robot.engine->keyframes().size() > 60);
   Eigen::Matrix3d information = Eigen::Matrix3d::Identity() * 400.0;
   // Warm-up closure: the optimiser sizes its workspace for the graph's pattern.
   robot.engine->add_loop_closure(0, robot.engine->keyframes().size() - 1, Pose2{}, information);
-  for (int i = 0; i < 300; ++i) step();
+  robot.step(300);
   REQUIRE(robot.engine->slam().rebuilds() == 1);
   engine::AllocationScope scope;
   for (int k = 0; k < 3; ++k) {
     const std::size_t n = robot.engine->keyframes().size();
     robot.engine->add_loop_closure(n / 2, n - 1, Pose2{}, information);
-    for (int i = 0; i < 200; ++i) step();
+    robot.step(200);
   }
   CHECK(robot.engine->slam().rebuilds() == 4);
   CHECK(scope.allocations() == 0);
