@@ -27,6 +27,7 @@
 #include "engine/exploration_mission.hpp"
 #include "fsm/missions/fe_mission.hpp"
 #include "fsm/missions/sae_mission.hpp"
+#include "fuzz/fuzz_engine_options.hpp"
 #include "fuzz/fuzz_input.hpp"
 #include "hal/hal.hpp"
 
@@ -238,12 +239,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const int ticks = 20 + (data[1] | data[2] << 8) % 101;
 
   FuzzHal fake(in);
-  engine::EngineOptions options;
-  options.map.width_m = 8.0;
-  options.map.height_m = 8.0;
-  options.keyframes.capacity = 128;
-  options.slam.max_edges = 512;
-  options.visual.store_capacity_keyframes = 32;
+  engine::EngineOptions options = fuzz::small_engine_options(128, 32);
   options.visual.min_store_capacity_keyframes = 16;  // at most the store (64 by default)
   options.visual.enabled = (setup & 2u) != 0;
   options.zero_velocity_period_s = (setup & 4u) != 0 ? 5.0 : 0.0;

@@ -13,17 +13,12 @@
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
 #include "fuzz/fuzz_grid.hpp"
+#include "fuzz/fuzz_input.hpp"
 #include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
-
-namespace {
-void require(bool condition) {
-  if (!condition) std::abort();
-}
-
-}  // namespace
+using sae::fuzz::require;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 10) return 0;

@@ -36,10 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size < 12) return 0;
   fuzz::FuzzInput in(data, size);
   const int w = 4 + in.u8() % 45, h = 4 + in.u8() % 45;
-  OccupancyOptions go;
-  go.resolution_m = 0.05;
-  OccupancyGrid grid;
-  require(static_cast<bool>(grid.reserve(go, w, h, Point2{0.0, 0.0})));
+  OccupancyGrid grid = fuzz::unknown_grid(w, h);
   const double wm = w * 0.05, hm = h * 0.05;
   const Pose2 robot{in.real(0.0, wm), in.real(0.0, hm), in.real(-kPi, kPi)};
   const std::uint8_t opts = in.u8();

@@ -26,13 +26,19 @@ inline void fill_grid_from_bits(algos::OccupancyGrid& grid, const std::uint8_t* 
     }
 }
 
-// A `w` x `h` grid of 5 cm cells with its corner at (0, 0), filled as above.
-inline algos::OccupancyGrid grid_from_bits(int w, int h, const std::uint8_t* cells,
-                                           std::size_t count, unsigned missing) {
+// A `w` x `h` grid of 5 cm cells with its corner at (0, 0), every cell unknown.
+inline algos::OccupancyGrid unknown_grid(int w, int h) {
   algos::OccupancyOptions o;
   o.resolution_m = 0.05;
   algos::OccupancyGrid grid;
   require(static_cast<bool>(grid.reserve(o, w, h, Point2{0.0, 0.0})));
+  return grid;
+}
+
+// The same, filled as above.
+inline algos::OccupancyGrid grid_from_bits(int w, int h, const std::uint8_t* cells,
+                                           std::size_t count, unsigned missing) {
+  algos::OccupancyGrid grid = unknown_grid(w, h);
   fill_grid_from_bits(grid, cells, count, missing);
   return grid;
 }

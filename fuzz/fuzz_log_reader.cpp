@@ -24,6 +24,27 @@ void decode_or_refuse(const LogReader& log, const LogEntry& e, R& record) {
   if (!s) require(s.message().find("fuzz-input") != std::string::npos);
 }
 
+// The same into a fresh record of a type that needs no storage of the caller's.
+template <class R>
+void decode_fresh_or_refuse(const LogReader& log, const LogEntry& e) {
+  R record;
+  decode_or_refuse(log, e, record);
+}
+
+// The per-tick records that need no storage of the caller's, by type.
+struct FreshDecoder {
+  RecordType type;
+  void (*decode)(const LogReader&, const LogEntry&);
+};
+constexpr FreshDecoder kFreshDecoders[] = {
+    {RecordType::clock_now, decode_fresh_or_refuse<ClockNowRecord>},
+    {RecordType::clock_sleep, decode_fresh_or_refuse<ClockSleepRecord>},
+    {RecordType::odometry_read, decode_fresh_or_refuse<OdometryReadRecord>},
+    {RecordType::bumper, decode_fresh_or_refuse<BumperRecord>},
+    {RecordType::command, decode_fresh_or_refuse<CommandRecord>},
+    {RecordType::tick_end, decode_fresh_or_refuse<TickEndRecord>},
+};
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -52,57 +73,26 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::vector<hal::ImuSample> samples(256);
   for (const LogEntry& e : log.entries()) {
     require(is_known_record_type(e.type));
-    switch (static_cast<RecordType>(e.type)) {
-      case RecordType::clock_now: {
-        ClockNowRecord r;
-        decode_or_refuse(log, e, r);
-        break;
-      }
-      case RecordType::clock_sleep: {
-        ClockSleepRecord r;
-        decode_or_refuse(log, e, r);
-        break;
-      }
-      case RecordType::imu_read: {
-        ImuReadRecord r;
-        r.samples = samples.data();
-        r.samples_capacity = samples.size();
-        decode_or_refuse(log, e, r);
-        require(r.count <= samples.size() || !log.decode(e, r));
-        break;
-      }
-      case RecordType::odometry_read: {
-        OdometryReadRecord r;
-        decode_or_refuse(log, e, r);
-        break;
-      }
-      case RecordType::depth_read: {
-        DepthReadRecord r{1, &depth};
-        decode_or_refuse(log, e, r);
-        break;
-      }
-      case RecordType::stereo_read: {
-        StereoReadRecord r{1, &stereo};
-        decode_or_refuse(log, e, r);
-        break;
-      }
-      case RecordType::bumper: {
-        BumperRecord r;
-        decode_or_refuse(log, e, r);
-        break;
-      }
-      case RecordType::command: {
-        CommandRecord r;
-        decode_or_refuse(log, e, r);
-        break;
-      }
-      case RecordType::tick_end: {
-        TickEndRecord r;
-        decode_or_refuse(log, e, r);
-        break;
-      }
-      default:
-        std::abort();  // metadata and markers are never indexed as tick records
+    const RecordType type = static_cast<RecordType>(e.type);
+    if (type == RecordType::imu_read) {
+      ImuReadRecord r;
+      r.samples = samples.data();
+      r.samples_capacity = samples.size();
+      decode_or_refuse(log, e, r);
+      require(r.count <= samples.size() || !log.decode(e, r));
+    } else if (type == RecordType::depth_read) {
+      DepthReadRecord r{1, &depth};
+      decode_or_refuse(log, e, r);
+    } else if (type == RecordType::stereo_read) {
+      StereoReadRecord r{1, &stereo};
+      decode_or_refuse(log, e, r);
+    } else {
+      const FreshDecoder* decoder = nullptr;
+      for (const FreshDecoder& d : kFreshDecoders)
+        if (d.type == type) decoder = &d;
+      // Metadata and markers are never indexed as tick records.
+      if (decoder == nullptr) std::abort();
+      decoder->decode(log, e);
     }
   }
   return 0;

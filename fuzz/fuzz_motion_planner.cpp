@@ -91,10 +91,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size < 16) return 0;
   fuzz::FuzzInput in(data, size);
   const int w = 8 + in.u8() % 41, h = 8 + in.u8() % 41;
-  OccupancyOptions go;
-  go.resolution_m = 0.05;
-  OccupancyGrid grid;
-  require(static_cast<bool>(grid.reserve(go, w, h, Point2{0.0, 0.0})));
+  OccupancyGrid grid = fuzz::unknown_grid(w, h);
   Pose2 pose{in.real(0.0, w * 0.05), in.real(0.0, h * 0.05), in.real(-kPi, kPi)};
   hal::BaseLimits limits;
   limits.max_linear_m_s = in.real(0.05, 0.6);

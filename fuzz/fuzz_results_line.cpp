@@ -7,17 +7,13 @@
 #include <string>
 #include <vector>
 
+#include "fuzz/fuzz_input.hpp"
 #include "tools/common/json_reader.hpp"
 #include "tools/sae-eval/episodes.hpp"
 
 using namespace sae;
 using namespace sae::tools;
-
-namespace {
-void require(bool condition) {
-  if (!condition) std::abort();
-}
-}  // namespace
+using sae::fuzz::require;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

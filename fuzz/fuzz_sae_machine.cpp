@@ -21,10 +21,9 @@
 using namespace sae;
 using namespace sae::fsm;
 
+using sae::fuzz::require;
+
 namespace {
-void require(bool condition) {
-  if (!condition) std::abort();
-}
 
 struct Port : MotionPort {
   algos::MotionStatus status;

@@ -15,6 +15,7 @@
 #include "algos/map_file/loaded_map.hpp"
 #include "engine/engine_options.hpp"
 #include "engine/loaded_map_capacities.hpp"
+#include "fuzz/fuzz_engine_options.hpp"
 #include "fuzz/fuzz_input.hpp"
 #include "fuzz/saved_map_crc.hpp"
 
@@ -25,12 +26,7 @@ namespace {
 
 const engine::EngineOptions& small_engine() {
   static const engine::EngineOptions options = [] {
-    engine::EngineOptions o;
-    o.map.width_m = 8.0;
-    o.map.height_m = 8.0;
-    o.keyframes.capacity = 256;
-    o.slam.max_edges = 1024;
-    o.visual.store_capacity_keyframes = 16;
+    engine::EngineOptions o = fuzz::small_engine_options(256, 16);
     o.visual.stored_features = 160;
     return o;
   }();
