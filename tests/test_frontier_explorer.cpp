@@ -16,10 +16,7 @@ namespace {
 // 4 m x 2 m at 5 cm, all free, with a channel between two wall rows from x = 1.5 m to 2.5 m.
 // `lower_row` and `upper_row` are the wall rows (cell centres at y = 0.025 + 0.05 * row).
 algos::OccupancyGrid channel(int lower_row, int upper_row) {
-  algos::OccupancyOptions o;
-  o.resolution_m = 0.05;
-  algos::OccupancyGrid g;
-  REQUIRE(g.reserve(o, 80, 40, Point2{0.0, 0.0}));
+  algos::OccupancyGrid g = test::unknown_grid(80, 40);
   for (int y = 0; y < 40; ++y)
     for (int x = 0; x < 80; ++x) {
       const bool wall = (y == lower_row || y == upper_row) && x >= 30 && x < 50;

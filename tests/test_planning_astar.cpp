@@ -22,6 +22,13 @@ CostmapOptions bare_options() {
   return o;
 }
 
+// A free `width` x `height` grid with a wall in column `wall_x` over rows 0 to `wall_rows` - 1.
+OccupancyGrid walled_grid(int width, int height, int wall_x, int wall_rows) {
+  OccupancyGrid g = test::free_grid(width, height);
+  for (int y = 0; y < wall_rows; ++y) g.set_log_odds({wall_x, y}, 2.0f);
+  return g;
+}
+
 // Independent reference: textbook O(n^2) Dijkstra written from the cost rules in astar.hpp.
 std::vector<std::uint64_t> reference_dijkstra(const Costmap& cm, CellIndex start) {
   const int w = cm.width(), h = cm.height();
@@ -58,8 +65,7 @@ std::vector<std::uint64_t> reference_dijkstra(const Costmap& cm, CellIndex start
 TEST_CASE("astar: straight corridor, cost and length by hand") {
   OccupancyGrid g = test::free_grid(12, 3);
   Costmap cm;
-  REQUIRE(cm.reserve(bare_options(), g));
-  REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+  REQUIRE(test::build_costmap(cm, g, bare_options()));
   GridPlanner p;
   REQUIRE(p.reserve(AstarOptions{}, cm.cell_count()));
   REQUIRE(p.begin(cm, {1, 1}, {11, 1}) == SearchStatus::running);
@@ -85,8 +91,7 @@ TEST_CASE("astar: no corner cutting between diagonal obstacles") {
   g.set_log_odds({1, 1}, 2.0f);
   g.set_log_odds({0, 0}, 2.0f);
   Costmap cm;
-  REQUIRE(cm.reserve(bare_options(), g));
-  REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+  REQUIRE(test::build_costmap(cm, g, bare_options()));
   CHECK(GridPlanner::step_cost_units(cm, {0, 1}, {1, 0}) == GridPlanner::kNoStep);
   GridPlanner p;
   REQUIRE(p.reserve(AstarOptions{}, cm.cell_count()));
@@ -95,11 +100,9 @@ TEST_CASE("astar: no corner cutting between diagonal obstacles") {
 }
 
 TEST_CASE("astar: invalid endpoints and capacity are distinct outcomes") {
-  OccupancyGrid g = test::free_grid(30, 30);
-  for (int y = 0; y < 25; ++y) g.set_log_odds({15, y}, 2.0f);
+  OccupancyGrid g = walled_grid(30, 30, 15, 25);
   Costmap cm;
-  REQUIRE(cm.reserve(bare_options(), g));
-  REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+  REQUIRE(test::build_costmap(cm, g, bare_options()));
   GridPlanner p;
   AstarOptions o;
   o.max_nodes = 20;
@@ -148,8 +151,7 @@ TEST_CASE("astar and distance field are optimal against a plain Dijkstra on rand
     co.gradient_max_factor = rng.uniform(0.0, 3.0);
     co.unknown_factor = rng.uniform(0.0, 3.0);
     Costmap cm;
-    REQUIRE(cm.reserve(co, g));
-    REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+    REQUIRE(test::build_costmap(cm, g, co));
     const CellIndex s{static_cast<int>(rng.below(static_cast<std::uint64_t>(w))),
                       static_cast<int>(rng.below(static_cast<std::uint64_t>(h)))};
     const CellIndex t{static_cast<int>(rng.below(static_cast<std::uint64_t>(w))),
@@ -201,8 +203,7 @@ TEST_CASE("astar: max_nodes counts open cells; each cell is in the open list at 
   for (int n : {5, 9, 11}) {
     OccupancyGrid g = test::free_grid(n, n);
     Costmap cm;
-    REQUIRE(cm.reserve(bare_options(), g));
-    REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+    REQUIRE(test::build_costmap(cm, g, bare_options()));
     const std::size_t ring = static_cast<std::size_t>(4 * (n - 1));
     for (std::size_t capacity : {ring - 1, ring}) {
       AstarOptions o;
@@ -227,8 +228,7 @@ TEST_CASE("astar: max_nodes counts open cells; each cell is in the open list at 
     CostmapOptions co = bare_options();
     co.gradient_distance_m = 0.15;
     Costmap cm;
-    REQUIRE(cm.reserve(co, g));
-    REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+    REQUIRE(test::build_costmap(cm, g, co));
     GridPlanner p;
     REQUIRE(p.reserve(AstarOptions{}, cm.cell_count()));
     const CellIndex start{static_cast<int>(rng.uniform(0.0, w)),
@@ -250,11 +250,9 @@ TEST_CASE("astar: the search stamps restart before they wrap and old marks never
   // then must not see the left cells as settled, also across the restart of the stamps (the
   // stamp and the step direction share one 32-bit word; without the restart the stamp of the
   // search after the last one would alias the untouched mark 0).
-  OccupancyGrid g = test::free_grid(9, 5);
-  for (int y = 0; y < 5; ++y) g.set_log_odds({4, y}, 2.0f);
+  OccupancyGrid g = walled_grid(9, 5, 4, 5);
   Costmap cm;
-  REQUIRE(cm.reserve(bare_options(), g));
-  REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+  REQUIRE(test::build_costmap(cm, g, bare_options()));
   GridPlanner p;
   REQUIRE(p.reserve(AstarOptions{}, cm.cell_count()));
   const auto run_field = [&](CellIndex start) {
@@ -299,8 +297,7 @@ TEST_CASE("astar: a cost beyond the 32-bit closed record stops the search with c
   CostmapOptions co = bare_options();
   co.unknown_factor = 3.9;
   Costmap cm;
-  REQUIRE(cm.reserve(co, g));
-  REQUIRE(cm.build(g) == Costmap::BuildResult::built);
+  REQUIRE(test::build_costmap(cm, g, co));
   REQUIRE(cm.cost({1, 0}) == 250);
   GridPlanner p;
   REQUIRE(p.reserve(AstarOptions{}, cm.cell_count()));

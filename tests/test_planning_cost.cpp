@@ -9,6 +9,7 @@
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
 #include "tests/refusal_check.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -33,8 +34,7 @@ struct Scene {
       for (int x = 20; x < 180; ++x) grid.set_log_odds({x, y}, -2.0f);
     if (wall)
       for (int y = 0; y < 100; ++y) grid.set_log_odds({120, y}, 2.0f);
-    REQUIRE(costmap.reserve(CostmapOptions{}, grid));
-    REQUIRE(costmap.build(grid) == Costmap::BuildResult::built);
+    REQUIRE(test::build_costmap(costmap, grid));
     REQUIRE(detector.reserve(FrontierOptions{}, 200, 100));
     REQUIRE(detector.detect(grid, {100, 50}) == FrontierStatus::ok);
     REQUIRE(planner.reserve(AstarOptions{}, costmap.cell_count()));

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "algos/mapping/occupancy_grid.hpp"
+#include "algos/planning/costmap.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "hal/support/pose2.hpp"
 
@@ -72,6 +73,13 @@ inline algos::OccupancyGrid door_grid() {
     for (int x = 0; x < 80; ++x)
       grid.set_log_odds({x, y}, x == 40 && (y < 16 || y > 23) ? 2.0f : -2.0f);
   return grid;
+}
+
+// Reserves `costmap` for `grid` with `options` and builds it whole; true when both succeed.
+inline bool build_costmap(algos::Costmap& costmap, const algos::OccupancyGrid& grid,
+                          const algos::CostmapOptions& options = algos::CostmapOptions{}) {
+  return costmap.reserve(options, grid) &&
+         costmap.build(grid) == algos::Costmap::BuildResult::built;
 }
 
 // Casts `beams` beams over `fov_rad` around the pose's heading, `range_m` long, into `map`: each

@@ -6,6 +6,7 @@
 #include "algos/planning/costmap.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -32,8 +33,7 @@ struct Pipeline {
   void run(const OccupancyGrid& g, CellIndex robot,
            const ViewpointOptions& vo = ViewpointOptions{}) {
     REQUIRE(detector.reserve(FrontierOptions{}, g.width(), g.height()));
-    REQUIRE(costmap.reserve(CostmapOptions{}, g));
-    REQUIRE(costmap.build(g) == Costmap::BuildResult::built);
+    REQUIRE(test::build_costmap(costmap, g));
     REQUIRE(generator.reserve(vo, FrontierOptions{}.max_frontiers, g.resolution_m()));
     REQUIRE(detector.detect(g, robot) == FrontierStatus::ok);
     generator.generate(g, costmap, detector);

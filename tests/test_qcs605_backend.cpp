@@ -6,6 +6,7 @@
 
 #include <catch2/catch.hpp>
 #include <fstream>
+#include <utility>
 
 #include "platform/qcs605/backend.hpp"
 #include "platform/qcs605/board.hpp"
@@ -13,6 +14,7 @@
 #include "platform/qcs605/realtime.hpp"
 #include "tests/qcs605/board_devices.hpp"
 #include "tests/qcs605/fake_kernel.hpp"
+#include "tests/refusal_check.hpp"
 
 using namespace sae;
 
@@ -56,24 +58,20 @@ TEST_CASE("the example board file loads and sets what it says") {
 TEST_CASE("board file errors name the file, the line and the key") {
   test::TemporaryFolder folder;
   qcs605::BoardConfig board;
-  Status s = qcs605::load_board_file(write_board(folder, "# c\n\ndepth.width_px = wide\n"), board);
-  REQUIRE_FALSE(s);
-  CHECK_THAT(s.message(), Catch::Contains("test.board:3: key 'depth.width_px': 'wide'"));
-  s = qcs605::load_board_file(write_board(folder, "depth.devise = /dev/video0\n"), board);
-  REQUIRE_FALSE(s);
-  CHECK_THAT(s.message(), Catch::Contains("test.board:1: unknown key 'depth.devise'"));
-  s = qcs605::load_board_file(write_board(folder, "realtime.policy = maybe\n"), board);
-  REQUIRE_FALSE(s);
-  CHECK_THAT(s.message(), Catch::Contains("test.board:1: key 'realtime.policy'"));
-  s = qcs605::load_board_file(write_board(folder, "imu.mount_matrix = 1 0 0 0 1 0 0 0\n"), board);
-  REQUIRE_FALSE(s);
-  CHECK_THAT(s.message(), Catch::Contains("9 numbers"));
-  s = qcs605::load_board_file(write_board(folder, "base.device\n"), board);
-  REQUIRE_FALSE(s);
-  CHECK_THAT(s.message(), Catch::Contains("test.board:1: expected 'key = value'"));
-  s = qcs605::load_board_file(folder.path() + "/absent.board", board);
-  REQUIRE_FALSE(s);
-  CHECK_THAT(s.message(), Catch::Contains("absent.board: cannot open"));
+  // Each board file's text and what its refusal says.
+  const std::pair<const char*, const char*> refused[] = {
+      {"# c\n\ndepth.width_px = wide\n", "test.board:3: key 'depth.width_px': 'wide'"},
+      {"depth.devise = /dev/video0\n", "test.board:1: unknown key 'depth.devise'"},
+      {"realtime.policy = maybe\n", "test.board:1: key 'realtime.policy'"},
+      {"imu.mount_matrix = 1 0 0 0 1 0 0 0\n", "9 numbers"},
+      {"base.device\n", "test.board:1: expected 'key = value'"},
+  };
+  for (const auto& [text, message] : refused) {
+    INFO(text);
+    test::check_refusal_names(qcs605::load_board_file(write_board(folder, text), board), {message});
+  }
+  test::check_refusal_names(qcs605::load_board_file(folder.path() + "/absent.board", board),
+                            {"absent.board: cannot open"});
 }
 
 TEST_CASE("a board without its devices is refused with every missing key") {

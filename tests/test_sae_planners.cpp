@@ -10,6 +10,7 @@
 #include "fsm/planners/ggs_planner.hpp"
 #include "fsm/planners/lh_alc_planner.hpp"
 #include "fsm/planners/lighthouses.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::fsm;
@@ -347,22 +348,18 @@ TEST_CASE(
   bare.footprint_radius_m = 0.01;
   bare.inflation_margin_m = 0.0;
   bare.gradient_distance_m = 0.0;
-  algos::OccupancyOptions go;
-  go.resolution_m = 0.05;
   // A serpentine corridor: free rows y = 0, 2, ..., 20, walls between them open at x = 20 and
   // x = 0 in turn. Every cell has one unvisited neighbour when it is expanded (diagonals cut
   // no corners), so a ring of one entry floods all 11 x 21 + 10 = 241 free cells, wrapping at
   // every step.
-  algos::OccupancyGrid snake;
-  REQUIRE(snake.reserve(go, 21, 21, Point2{0.0, 0.0}));
+  algos::OccupancyGrid snake = test::unknown_grid(21, 21);
   for (int y = 0; y < 21; ++y)
     for (int x = 0; x < 21; ++x) {
       const bool opening = (y % 4 == 1 && x == 20) || (y % 4 == 3 && x == 0);
       snake.set_log_odds({x, y}, y % 2 == 0 || opening ? -2.0f : 2.0f);
     }
   algos::Costmap snake_costmap;
-  REQUIRE(snake_costmap.reserve(bare, snake));
-  REQUIRE(snake_costmap.build(snake) == algos::Costmap::BuildResult::built);
+  REQUIRE(test::build_costmap(snake_costmap, snake, bare));
   ReachableCells reach;
   REQUIRE(reach.reserve(snake_costmap.cell_count(), 1));
   std::uint64_t work = 0;
@@ -373,13 +370,11 @@ TEST_CASE(
   CHECK_FALSE(reach.reachable({5, 1}));
   // A corridor flooded from its middle: the start's expansion queues both neighbours, one more
   // than a ring of one holds. Nothing reads as reachable then; a ring of two floods all 9.
-  algos::OccupancyGrid corridor;
-  REQUIRE(corridor.reserve(go, 9, 3, Point2{0.0, 0.0}));
+  algos::OccupancyGrid corridor = test::unknown_grid(9, 3);
   for (int y = 0; y < 3; ++y)
     for (int x = 0; x < 9; ++x) corridor.set_log_odds({x, y}, y == 1 ? -2.0f : 2.0f);
   algos::Costmap corridor_costmap;
-  REQUIRE(corridor_costmap.reserve(bare, corridor));
-  REQUIRE(corridor_costmap.build(corridor) == algos::Costmap::BuildResult::built);
+  REQUIRE(test::build_costmap(corridor_costmap, corridor, bare));
   REQUIRE(reach.reserve(corridor_costmap.cell_count(), 1));
   CHECK(reach.flood(corridor_costmap, {4, 1}, work) == ReachableCells::FloodResult::queue_full);
   CHECK_FALSE(reach.reachable({4, 1}));

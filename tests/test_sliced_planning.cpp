@@ -28,13 +28,8 @@ constexpr int kHeight = 90;
 
 // Free space with random wall segments, boxes and unknown patches (0.05 m cells).
 algos::OccupancyGrid random_grid(std::uint32_t seed) {
-  algos::OccupancyOptions o;
-  o.resolution_m = 0.05;
-  algos::OccupancyGrid g;
-  REQUIRE(g.reserve(o, kWidth, kHeight, Point2{0.0, 0.0}));
+  algos::OccupancyGrid g = test::free_grid(kWidth, kHeight);
   std::mt19937 rng(seed);
-  for (int y = 0; y < kHeight; ++y)
-    for (int x = 0; x < kWidth; ++x) g.set_log_odds({x, y}, -2.0f);
   std::uniform_int_distribution<int> px(0, kWidth - 1), py(0, kHeight - 1), len(3, 40);
   for (int k = 0; k < 14; ++k) {
     const int x0 = px(rng), y0 = py(rng), l = len(rng);
@@ -66,6 +61,18 @@ Point2 random_free_point(const algos::OccupancyGrid& g, const algos::Costmap& co
   return {};
 }
 
+// A random_grid, its costmap (default options) and the generator a case draws its free points
+// from.
+struct RandomWorld {
+  algos::OccupancyGrid grid;
+  algos::Costmap costmap;
+  std::mt19937 rng;
+  RandomWorld(std::uint32_t grid_seed, std::uint32_t point_seed)
+      : grid(random_grid(grid_seed)), rng(point_seed) {
+    REQUIRE(test::build_costmap(costmap, grid));
+  }
+};
+
 void check_costs_equal(const algos::Costmap& got, const algos::Costmap& expected) {
   REQUIRE(got.cell_count() == expected.cell_count());
   std::size_t differing = 0;
@@ -84,8 +91,7 @@ struct Whole {
 Whole whole_plan(const algos::OccupancyGrid& g, const algos::CostmapOptions& options, Point2 from,
                  Point2 to) {
   algos::Costmap costmap;
-  REQUIRE(costmap.reserve(options, g));
-  REQUIRE(costmap.build(g) == algos::Costmap::BuildResult::built);
+  REQUIRE(test::build_costmap(costmap, g, options));
   algos::GridPlanner planner;
   REQUIRE(planner.reserve(algos::AstarOptions{}, g.cell_count()));
   algos::SearchStatus s = planner.begin(costmap, costmap.cell_at(from), costmap.cell_at(to));
@@ -108,8 +114,7 @@ TEST_CASE("a sliced plan finds the path of the whole plan, and no slice passes i
     fsm::FrontierExplorer explorer;
     REQUIRE(explorer.reserve(options, g));
     algos::Costmap reference;
-    REQUIRE(reference.reserve(options.costmap, g));
-    REQUIRE(reference.build(g) == algos::Costmap::BuildResult::built);
+    REQUIRE(test::build_costmap(reference, g, options.costmap));
     std::mt19937 rng(seed * 7919u);
     const std::size_t max_expansions = 1 + seed * 37;
     // The escape window's breadth-first search is part of a search's start.
@@ -175,8 +180,7 @@ TEST_CASE("a sliced plan's relaxed retry finds the door, then the margin is rebu
     through_door = through_door || (std::fabs(q.x - 2.0) < 0.1 && std::fabs(q.y - 1.0) < 0.05);
   CHECK(through_door);
   algos::Costmap reference;
-  REQUIRE(reference.reserve(options.costmap, g));
-  REQUIRE(reference.build(g) == algos::Costmap::BuildResult::built);
+  REQUIRE(test::build_costmap(reference, g, options.costmap));
   check_costs_equal(explorer.costmap(), reference);
   CHECK(explorer.costmap().lethal(explorer.costmap().cell_at({2.025, 1.0})));
 }
@@ -216,11 +220,8 @@ TEST_CASE("a plan dropped in any stage leaves a costmap the next plan makes curr
 
 TEST_CASE("the sliced flood finds exactly the cells a textbook breadth-first search reaches") {
   for (std::uint32_t seed = 1; seed <= 10; ++seed) {
-    const algos::OccupancyGrid g = random_grid(100 + seed);
-    algos::Costmap costmap;
-    REQUIRE(costmap.reserve(algos::CostmapOptions{}, g));
-    REQUIRE(costmap.build(g) == algos::Costmap::BuildResult::built);
-    std::mt19937 rng(seed);
+    RandomWorld world(100 + seed, seed);
+    auto& [g, costmap, rng] = world;
     const algos::CellIndex start = costmap.cell_at(random_free_point(g, costmap, rng));
     // Oracle: 8-connected over non-lethal cells, a diagonal step only when both orthogonal
     // cells beside it are non-lethal.
@@ -269,11 +270,8 @@ TEST_CASE("the sliced flood finds exactly the cells a textbook breadth-first sea
 
 TEST_CASE("a GGS route planned in slices is the route planned in one go") {
   for (std::uint32_t seed = 1; seed <= 8; ++seed) {
-    const algos::OccupancyGrid g = random_grid(200 + seed);
-    algos::Costmap costmap;
-    REQUIRE(costmap.reserve(algos::CostmapOptions{}, g));
-    REQUIRE(costmap.build(g) == algos::Costmap::BuildResult::built);
-    std::mt19937 rng(seed);
+    RandomWorld world(200 + seed, seed);
+    auto& [g, costmap, rng] = world;
     FixedVector<fsm::SnapshotKeyframe> keyframes(64);
     for (std::uint32_t i = 0; i < 40; ++i) {
       fsm::SnapshotKeyframe k;
@@ -404,11 +402,8 @@ TEST_CASE("a full frontier detection in slices equals the detection in one call"
   options.min_frontier_size_m = 0.1;
   options.max_frontier_cells = 3000;
   for (std::uint32_t seed = 1; seed <= 30; ++seed) {
-    const algos::OccupancyGrid g = random_grid(seed);
-    algos::Costmap costmap;
-    REQUIRE(costmap.reserve(algos::CostmapOptions{}, g));
-    REQUIRE(costmap.build(g) == algos::Costmap::BuildResult::built);
-    std::mt19937 rng(seed);
+    RandomWorld world(seed, seed);
+    auto& [g, costmap, rng] = world;
     const algos::CellIndex robot = g.cell_at(random_free_point(g, costmap, rng));
     algos::FrontierDetector whole;
     REQUIRE(whole.reserve(options, kWidth, kHeight));
@@ -446,11 +441,8 @@ TEST_CASE(
   options.min_frontier_size_m = 0.1;
   std::size_t edited_mid_detection = 0;
   for (std::uint32_t seed = 1; seed <= 30; ++seed) {
-    algos::OccupancyGrid g = random_grid(100 + seed);
-    algos::Costmap costmap;
-    REQUIRE(costmap.reserve(algos::CostmapOptions{}, g));
-    REQUIRE(costmap.build(g) == algos::Costmap::BuildResult::built);
-    std::mt19937 rng(seed);
+    RandomWorld world(100 + seed, seed);
+    auto& [g, costmap, rng] = world;
     const algos::CellIndex robot = g.cell_at(random_free_point(g, costmap, rng));
     algos::FrontierDetector sliced;
     REQUIRE(sliced.reserve(options, kWidth, kHeight));
@@ -504,8 +496,7 @@ TEST_CASE(
     REQUIRE(whole.reserve(whole_options, g));
     REQUIRE(sliced.reserve(sliced_options, g));
     algos::Costmap reference;
-    REQUIRE(reference.reserve(whole_options.costmap, g));
-    REQUIRE(reference.build(g) == algos::Costmap::BuildResult::built);
+    REQUIRE(test::build_costmap(reference, g, whole_options.costmap));
     std::mt19937 rng(seed * 104729u);
     const Point2 at = random_free_point(g, reference, rng);
     const Pose2 robot{at.x, at.y, 0.5};
