@@ -125,10 +125,7 @@ TEST_CASE("optimiser: a noise-free graph is recovered exactly from a perturbed s
 }
 
 TEST_CASE("optimiser: anytime slices give bit-identical results to one full run") {
-  test::SyntheticOptions so;
-  so.nodes = 80;
-  so.sigma_yaw_rad = 0.03;
-  test::SyntheticGraph s = test::make_synthetic(so);
+  test::SyntheticGraph s = test::heading_noise_loop(80, 0.03);
   PoseGraph full = test::copy_of(s.graph), sliced = test::copy_of(s.graph);
   Optimizer a, b;
   REQUIRE(a.reserve(test::options_for_capacity(full)));
@@ -243,14 +240,22 @@ TEST_CASE("optimiser: a grossly wrong loop closure is neutralised by DCS and Cau
   CHECK(rmse_cauchy < rmse_clean + 0.02);
 }
 
-TEST_CASE("initial guesses: rotation-first reaches the optimum where GN from odometry does not") {
+namespace {
+// 100 poses round a square with 8 rad of heading drift in all (0.08 rad a step, seed 5): the start
+// the rotation-first tests and the restart tests share.
+test::SyntheticGraph drifting_lap() {
   test::SyntheticOptions so;
   so.nodes = 100;
   so.side_steps = 10;
   so.sigma_yaw_rad = 0.05;
-  so.heading_bias_rad = 0.08;  // 8 rad of heading drift over the run
+  so.heading_bias_rad = 0.08;
   so.seed = 5;
-  test::SyntheticGraph s = test::make_synthetic(so);
+  return test::make_synthetic(so);
+}
+}  // namespace
+
+TEST_CASE("initial guesses: rotation-first reaches the optimum where GN from odometry does not") {
+  test::SyntheticGraph s = drifting_lap();
   PoseGraph from_odometry = test::copy_of(s.graph), from_rotation = test::copy_of(s.graph);
   REQUIRE(initialize_odometry(from_odometry));
   REQUIRE(initialize_rotation_first(from_rotation));
@@ -359,10 +364,7 @@ TEST_CASE("optimiser: degenerate sizes and a non-zero anchor") {
 }
 
 TEST_CASE("linear solvers: 3x3-block LDL' and Eigen's simplicial LDL' agree") {
-  test::SyntheticOptions so;
-  so.nodes = 120;
-  so.sigma_yaw_rad = 0.02;
-  test::SyntheticGraph s = test::make_synthetic(so);
+  test::SyntheticGraph s = test::heading_noise_loop(120, 0.02);
   PoseGraph block = test::copy_of(s.graph), eigen = test::copy_of(s.graph);
   for (auto [graph, solver] :
        {std::pair<PoseGraph*, LinearSolver>{&block, LinearSolver::block_ldlt},
@@ -396,20 +398,6 @@ TEST_CASE("linear solvers: 3x3-block LDL' and Eigen's simplicial LDL' agree") {
   REQUIRE(b.solve_information(rhs, &xb));
   CHECK((xa - xb).cwiseAbs().maxCoeff() < 1e-9 * xb.cwiseAbs().maxCoeff());
 }
-
-namespace {
-// 100 poses round a square with 8 rad of heading drift in all (0.08 rad a step, seed 5): the start
-// the rotation-first tests and the restart tests share.
-test::SyntheticGraph drifting_lap() {
-  test::SyntheticOptions so;
-  so.nodes = 100;
-  so.side_steps = 10;
-  so.sigma_yaw_rad = 0.05;
-  so.heading_bias_rad = 0.08;
-  so.seed = 5;
-  return test::make_synthetic(so);
-}
-}  // namespace
 
 TEST_CASE("rotation-first in place: same start as initialize_rotation_first; phases checked") {
   test::SyntheticGraph s = drifting_lap();

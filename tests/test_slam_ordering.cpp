@@ -152,10 +152,7 @@ TEST_CASE("block LDL': factor size equals brute-force elimination; beyond capaci
 
 TEST_CASE("optimiser: a factor beyond max_factor_blocks is capacity_reached, poses unchanged") {
   // 5 x 5 square driven 4 times: each revisit closes a loop and fills the factor in.
-  test::SyntheticOptions so;
-  so.nodes = 80;
-  so.sigma_yaw_rad = 0.03;
-  test::SyntheticGraph s = test::make_synthetic(so);
+  test::SyntheticGraph s = test::heading_noise_loop(80, 0.03);
   OptimizerOptions o = test::options_for_capacity(s.graph);
   // What the full graph needs, measured on a roomy optimiser.
   Optimizer roomy;

@@ -84,6 +84,14 @@ inline SyntheticGraph make_synthetic(const SyntheticOptions& o) {
   return s;
 }
 
+// `nodes` poses of the default loop with `sigma_yaw_rad` of heading noise.
+inline SyntheticGraph heading_noise_loop(int nodes, double sigma_yaw_rad) {
+  SyntheticOptions o;
+  o.nodes = nodes;
+  o.sigma_yaw_rad = sigma_yaw_rad;
+  return make_synthetic(o);
+}
+
 inline double position_rmse(const algos::slam::PoseGraph& graph, const std::vector<Pose2>& truth) {
   double sum = 0.0;
   for (std::size_t i = 0; i < truth.size(); ++i) {
