@@ -6,16 +6,14 @@
 #include "algos/perception/loop_closure.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
+#include "tests/test_stereo_support.hpp"
 
 using namespace sae;
 
 namespace {
 
-// The simulator's default camera: 320 x 240 px, 70 degrees, 6 cm baseline.
-hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
-
 struct Fixture {
-  hal::StereoCameraInfo camera = default_camera();
+  hal::StereoCameraInfo camera = test::default_camera();
   algos::KeyframePerception perception;
   algos::KeyframeFeatures features;
   hal::StereoFrame good;

@@ -8,22 +8,14 @@
 #include "algos/perception/keyframe_perception.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
+#include "tests/test_stereo_support.hpp"
 
 using namespace sae;
 
-namespace {
-
-// The simulator's default camera: 320 x 240 px, 70 degrees, 6 cm baseline.
-hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
-
-}  // namespace
-
 TEST_CASE("stereo points of a frontal rich wall lie on the wall") {
-  const hal::StereoCameraInfo camera = default_camera();
-  sim::StereoRendererOptions options;
-  options.texture_assignment = sim::TextureAssignment::all_rich;
+  const hal::StereoCameraInfo camera = test::default_camera();
   sim::StereoRenderer renderer;
-  REQUIRE(renderer.init(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), camera, options, 8));
+  REQUIRE(test::init_rich_room(renderer, camera, 8));
   algos::KeyframePerception perception;
   REQUIRE(perception.configure({}, camera));
   algos::KeyframeFeatures features;
@@ -65,9 +57,8 @@ TEST_CASE("stereo points of a frontal rich wall lie on the wall") {
 }
 
 TEST_CASE("the number of features is bounded and extraction is deterministic") {
-  const hal::StereoCameraInfo camera = default_camera();
-  sim::World home;
-  REQUIRE(sim::generate_home(3, {}, home));
+  const hal::StereoCameraInfo camera = test::default_camera();
+  const sim::World home = test::generated_home(3);
   sim::StereoRenderer renderer;
   REQUIRE(renderer.init(home, camera, {}, 9));
   hal::StereoFrame frame;
@@ -169,7 +160,7 @@ TEST_CASE("perception options are validated with the field named") {
   stereo.max_depth_m = std::nan("");
   CHECK_FALSE(stereo.validate());
   algos::KeyframePerception perception;
-  hal::StereoCameraInfo camera = default_camera();
+  hal::StereoCameraInfo camera = test::default_camera();
   camera.baseline_m = 0.0;
   CHECK_FALSE(perception.configure({}, camera));
 }

@@ -9,19 +9,17 @@
 #include "algos/perception/loop_closure.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
+#include "tests/test_stereo_support.hpp"
 
 using namespace sae;
 
 namespace {
 
-// The simulator's default camera: 320 x 240 px, 70 degrees, 6 cm baseline.
-hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
-
 // Renders views of one world whose walls all have the texture `textures` (repeating every
 // `texture_period_x_m` along x; 0: never), turns them into keyframe features, and has a verifier
 // for loop closures between them (500 features a view).
 struct Viewer {
-  hal::StereoCameraInfo camera = default_camera();
+  hal::StereoCameraInfo camera = test::default_camera();
   sim::StereoRenderer renderer;
   algos::KeyframePerception perception;
   hal::StereoFrame frame;

@@ -12,13 +12,11 @@
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
 #include "tests/support.hpp"
+#include "tests/test_stereo_support.hpp"
 
 using namespace sae;
 
 namespace {
-
-// The simulator's default camera: 320 x 240 px, 70 degrees, 6 cm baseline.
-hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
 
 std::vector<unsigned char> read_all(const std::string& path) {
   std::vector<unsigned char> data;
@@ -39,7 +37,7 @@ void write_all(const std::string& path, const std::vector<unsigned char>& data) 
 
 // A lighthouse of 8 views at the start of a generated home.
 struct MapFixture {
-  hal::StereoCameraInfo camera = default_camera();
+  hal::StereoCameraInfo camera = test::default_camera();
   sim::World home;
   sim::StereoRenderer renderer;
   algos::KeyframePerception perception;

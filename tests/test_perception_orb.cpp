@@ -11,22 +11,18 @@
 #include "algos/perception/feature_extractor.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
+#include "tests/test_stereo_support.hpp"
 
 using namespace sae;
 
 namespace {
 
-constexpr int kWidth = 320, kHeight = 240;
-
-// The simulator's default camera: 320 x 240 px (kWidth x kHeight), 70 degrees, 6 cm baseline.
-hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
+constexpr int kWidth = 320, kHeight = 240;  // the default camera's size (test::default_camera)
 
 std::vector<std::uint8_t> rich_wall(double distance_m, double yaw_rad) {
-  const hal::StereoCameraInfo camera = default_camera();
-  sim::StereoRendererOptions options;
-  options.texture_assignment = sim::TextureAssignment::all_rich;
+  const hal::StereoCameraInfo camera = test::default_camera();
   sim::StereoRenderer renderer;
-  REQUIRE(renderer.init(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), camera, options, 31));
+  REQUIRE(test::init_rich_room(renderer, camera, 31));
   hal::StereoFrame frame;
   frame.allocate(camera.intrinsics);
   REQUIRE(renderer.render({10.0 - distance_m, 5.0, yaw_rad}, 1.0, frame) ==

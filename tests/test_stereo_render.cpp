@@ -12,18 +12,16 @@
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
 #include "tests/support.hpp"
+#include "tests/test_stereo_support.hpp"
 
 using namespace sae;
 
 namespace {
 
-// The simulator's default camera: 320 x 240 px, 70 degrees, 6 cm baseline.
-hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
-
 // The default camera in a 10 m x 10 m room (5 cm cells, 10 cm walls) whose walls all have
 // `textures`, rendering with run seed `seed` into a frame of its size.
 struct TexturedRoom {
-  hal::StereoCameraInfo camera = default_camera();
+  hal::StereoCameraInfo camera = test::default_camera();
   sim::World room = sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1);
   sim::StereoRenderer renderer;
   hal::StereoFrame frame;
@@ -67,7 +65,7 @@ double median(std::vector<double> values) {
 }  // namespace
 
 TEST_CASE("a wall at a known distance spans the rows of its projection") {
-  const hal::StereoCameraInfo camera = default_camera();
+  const hal::StereoCameraInfo camera = test::default_camera();
   sim::StereoRendererOptions options;
   options.rays_per_column = 1;
   options.texture_assignment = sim::TextureAssignment::all_rich;
@@ -130,9 +128,8 @@ TEST_CASE("stereo disparity of a textured wall is fx * B / Z") {
 }
 
 TEST_CASE("rendering is deterministic for a seed and allocation-free sized") {
-  const hal::StereoCameraInfo camera = default_camera();
-  sim::World home;
-  REQUIRE(sim::generate_home(2, {}, home));
+  const hal::StereoCameraInfo camera = test::default_camera();
+  const sim::World home = test::generated_home(2);
   sim::StereoRenderer a, b, c;
   REQUIRE(a.init(home, camera, {}, 11));
   REQUIRE(b.init(home, camera, {}, 11));
@@ -183,7 +180,7 @@ TEST_CASE("exposure scales the image and sensor noise is about the configured si
 }
 
 TEST_CASE("cell heights: walls are full height, free-standing and flush furniture is low") {
-  const hal::StereoCameraInfo camera = default_camera();
+  const hal::StereoCameraInfo camera = test::default_camera();
   // No rooms: heights come from the opening. An interior wall 0.1 m thick at x in [5, 5.1) from
   // y = 0 to 4 m, a box flush against its +x side, a free-standing table.
   sim::World room = sim::make_rectangle_room(10.0, 6.0, 0.05, 0.1);
@@ -236,9 +233,8 @@ TEST_CASE("cell heights: walls are full height, free-standing and flush furnitur
 }
 
 TEST_CASE("generated homes: furniture from rooms, wall classes from room kinds") {
-  const hal::StereoCameraInfo camera = default_camera();
-  sim::World home;
-  REQUIRE(sim::generate_home(1, {}, home));
+  const hal::StereoCameraInfo camera = test::default_camera();
+  const sim::World home = test::generated_home(1);
   sim::StereoRenderer renderer;
   REQUIRE(renderer.init(home, camera, {}, 1));
   CHECK(renderer.furniture_blobs() >= 5);
@@ -278,7 +274,7 @@ TEST_CASE("generated homes: furniture from rooms, wall classes from room kinds")
 }
 
 TEST_CASE("texture classes give very different ORB counts") {
-  const hal::StereoCameraInfo camera = default_camera();
+  const hal::StereoCameraInfo camera = test::default_camera();
   const sim::World room = sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1);
   algos::FeatureExtractor extractor;
   REQUIRE(extractor.configure({}, 320, 240));
@@ -323,7 +319,7 @@ TEST_CASE("renderer options are validated and PGM frames are written") {
   options.seeded_medium_probability = 0.5;
   CHECK_FALSE(options.validate());
 
-  const hal::StereoCameraInfo camera = default_camera();
+  const hal::StereoCameraInfo camera = test::default_camera();
   sim::World empty;
   sim::StereoRenderer renderer;
   CHECK_FALSE(renderer.init(empty, camera, {}, 1));
@@ -355,7 +351,7 @@ TEST_CASE("renderer options are validated and PGM frames are written") {
 }
 
 TEST_CASE("maps without rooms get a seeded mix of texture classes per face segment") {
-  const hal::StereoCameraInfo camera = default_camera();
+  const hal::StereoCameraInfo camera = test::default_camera();
   sim::World room = sim::make_rectangle_room(12.0, 12.0, 0.05, 0.1);
   room.rooms.clear();  // like a ROS map
   int counts[3] = {};
@@ -381,9 +377,8 @@ TEST_CASE("maps without rooms get a seeded mix of texture classes per face segme
 }
 
 TEST_CASE("the appearance belongs to the world: the same for every run seed, another when asked") {
-  const hal::StereoCameraInfo camera = default_camera();
-  sim::World home;
-  REQUIRE(sim::generate_home(2, {}, home));
+  const hal::StereoCameraInfo camera = test::default_camera();
+  const sim::World home = test::generated_home(2);
   sim::StereoRenderer a, b, c;
   REQUIRE(a.init(home, camera, {}, 11));
   REQUIRE(b.init(home, camera, {}, 12));

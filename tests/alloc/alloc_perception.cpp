@@ -11,6 +11,7 @@
 #include "engine/allocation_counter.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
+#include "tests/test_stereo_support.hpp"
 
 using namespace sae;
 
@@ -18,14 +19,10 @@ namespace {
 
 std::uint64_t allocations_so_far() { return engine::allocation_counts().allocations; }
 
-// The simulator's default camera: 320 x 240 px, 70 degrees, 6 cm baseline.
-hal::StereoCameraInfo default_camera() { return sim::stereo_camera_info(sim::StereoSimOptions{}); }
-
 // Rendered before counting starts: views of a generated home and of a rich-walled room.
 std::vector<hal::StereoFrame> rendered_frames(const hal::StereoCameraInfo& camera) {
   std::vector<hal::StereoFrame> frames;
-  sim::World home;
-  REQUIRE(sim::generate_home(2, {}, home));
+  const sim::World home = test::generated_home(2);
   sim::StereoRenderer renderer;
   REQUIRE(renderer.init(home, camera, {}, 3));
   const double yaws[] = {0.0, 1.6, 3.1, -1.6};
@@ -35,10 +32,8 @@ std::vector<hal::StereoFrame> rendered_frames(const hal::StereoCameraInfo& camer
     REQUIRE(renderer.render({home.start.x, home.start.y, yaw}, 1.0, frames.back()) ==
             sim::RenderResult::rendered);
   }
-  sim::StereoRendererOptions rich;
-  rich.texture_assignment = sim::TextureAssignment::all_rich;
   sim::StereoRenderer room;
-  REQUIRE(room.init(sim::make_rectangle_room(10.0, 10.0, 0.05, 0.1), camera, rich, 4));
+  REQUIRE(test::init_rich_room(room, camera, 4));
   for (const double distance : {1.0, 2.5}) {
     frames.emplace_back();
     frames.back().allocate(camera.intrinsics);
@@ -57,7 +52,7 @@ TEST_CASE("the counter sees an allocation") {
 }
 
 TEST_CASE("feature extraction and keyframe perception allocate nothing after the warm-up") {
-  const hal::StereoCameraInfo camera = default_camera();
+  const hal::StereoCameraInfo camera = test::default_camera();
   const std::vector<hal::StereoFrame> frames = rendered_frames(camera);
   hal::StereoFrame flat = frames[0];
   std::fill(flat.left.begin(), flat.left.end(), 128);
