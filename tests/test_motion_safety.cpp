@@ -16,14 +16,20 @@ algos::OccupancyGrid corridor_world() {
   test::fill_box(g, 0.0, 2.6, 8.0, 2.7);
   return g;
 }
-}  // namespace
 
-TEST_CASE("an obstacle appearing in the live scan stops the robot; recovery fails -> blocked") {
-  MotionSim sim;
+// `sim` in the corridor at (0.5, 2.0) facing +x, the planner reserved with the default options
+// and following the centre line to x = 6 m.
+void start_down_corridor(MotionSim& sim) {
   sim.grid = corridor_world();
   REQUIRE(sim.planner.reserve(MotionOptions{}));
   sim.pose = {0.5, 2.0, 0.0};
   sim.planner.set_plan(test::make_path_plan(test::straight_path({0.5, 2.0}, {6.0, 2.0})));
+}
+}  // namespace
+
+TEST_CASE("an obstacle appearing in the live scan stops the robot; recovery fails -> blocked") {
+  MotionSim sim;
+  start_down_corridor(sim);
   // Drive until x >= 1.0 at full speed, then a door closes across the whole corridor at x = 2.0.
   while (sim.pose.x < 1.0 && sim.ticks < 200) sim.step();
   REQUIRE(sim.velocity.linear_m_s > 0.25);
@@ -54,10 +60,7 @@ TEST_CASE("an obstacle appearing in the live scan stops the robot; recovery fail
 
 TEST_CASE("an obstacle closer than the stopping distance: the guard cuts speed at once") {
   MotionSim sim;
-  sim.grid = corridor_world();
-  REQUIRE(sim.planner.reserve(MotionOptions{}));
-  sim.pose = {0.5, 2.0, 0.0};
-  sim.planner.set_plan(test::make_path_plan(test::straight_path({0.5, 2.0}, {6.0, 2.0})));
+  start_down_corridor(sim);
   while (sim.velocity.linear_m_s < 0.29 && sim.ticks < 200) sim.step();
   REQUIRE(sim.velocity.linear_m_s >= 0.29);
   // A person steps in 0.25 m ahead of the base centre: stopping from 0.3 m/s needs

@@ -155,6 +155,16 @@ OdometryCalibrator configured(OdometryCalibrationOptions options = {}) {
 }
 
 // Laps of a 3.6 x 1.6 m rectangle inside the room, anticlockwise, from (1.2, 1.2).
+// A drive round room() with both wheels reading `wheel_scale` times the true distance and the
+// gyro `gyro_scale` times the true rate.
+Drive room_drive(double wheel_scale, double gyro_scale = 1.0) {
+  Drive drive;
+  drive.room = room();
+  drive.left_scale = drive.right_scale = wheel_scale;
+  drive.gyro_scale = gyro_scale;
+  return drive;
+}
+
 void laps(Drive& drive, OdometryCalibrator& calibrator, int count, bool from_start = true) {
   if (from_start) {
     drive.truth = {1.2, 1.2, 0.0};
@@ -176,9 +186,7 @@ void laps(Drive& drive, OdometryCalibrator& calibrator, int count, bool from_sta
 
 TEST_CASE("odometry calibrator: a wheel scale of +1.58 % is found within 0.3 % after 30 m") {
   OdometryCalibrator calibrator = configured();
-  Drive drive;
-  drive.room = room();
-  drive.left_scale = drive.right_scale = 1.0158;
+  Drive drive = room_drive(1.0158);
   laps(drive, calibrator, 3);  // 3 x 10.4 m
   REQUIRE(drive.distance_true_m >= 30.0);
   const OdometryCalibration e = calibrator.estimate();
@@ -206,10 +214,7 @@ TEST_CASE("odometry calibrator: a wheel scale of +1.58 % is found within 0.3 % a
 
 TEST_CASE("odometry calibrator: a wheel scale of -0.92 % and a gyro scale of +0.5 %") {
   OdometryCalibrator calibrator = configured();
-  Drive drive;
-  drive.room = room();
-  drive.left_scale = drive.right_scale = 0.9908;
-  drive.gyro_scale = 1.005;
+  Drive drive = room_drive(0.9908, 1.005);
   laps(drive, calibrator, 3);
   const OdometryCalibration e = calibrator.estimate();
   const double mean = 0.5 * (e.left_wheel_scale + e.right_wheel_scale);
@@ -318,10 +323,7 @@ Marginal marginal_translation(const double* I) {
 TEST_CASE(
     "odometry calibrator: scan constraints hold the true relative pose within their information") {
   OdometryCalibrator calibrator = configured();
-  Drive drive;
-  drive.room = room();
-  drive.left_scale = drive.right_scale = 1.0158;
-  drive.gyro_scale = 1.005;
+  Drive drive = room_drive(1.0158, 1.005);
   laps(drive, calibrator, 2);
   REQUIRE(calibrator.matches() >= 40);
   CHECK(drive.constraints.size() == calibrator.constraints());

@@ -38,7 +38,7 @@ void write_all(const std::string& path, const std::vector<unsigned char>& data) 
 // A lighthouse of 8 views at the start of a generated home.
 struct MapFixture {
   hal::StereoCameraInfo camera = test::default_camera();
-  sim::World home;
+  sim::World home = test::generated_home(1);
   sim::StereoRenderer renderer;
   algos::KeyframePerception perception;
   algos::FeatureStore store;
@@ -46,7 +46,6 @@ struct MapFixture {
   algos::KeyframeFeatures features;
   Pose2 poses[8];
   MapFixture() {
-    REQUIRE(sim::generate_home(1, {}, home));
     REQUIRE(renderer.init(home, camera, {}, 41));
     REQUIRE(perception.configure({}, camera));
     REQUIRE(store.reserve({16, 500}));
@@ -63,6 +62,12 @@ struct MapFixture {
     REQUIRE(renderer.render(pose, 1.0, frame) == sim::RenderResult::rendered);
     perception.process(frame, features);
   }
+  // Saves the store to `path` and loads it back into `loaded`, reserved as the store is.
+  void save_and_load(const std::string& path, algos::FeatureStore& loaded) const {
+    REQUIRE(algos::save_feature_store(store, path));
+    REQUIRE(loaded.reserve({16, 500}));
+    REQUIRE(algos::load_feature_store(path, loaded));
+  }
 };
 
 }  // namespace
@@ -70,10 +75,8 @@ struct MapFixture {
 TEST_CASE("a saved feature store loads back identically") {
   MapFixture f;
   const std::string path = test::temporary_dir("perception_map_io") + "/map.feat";
-  REQUIRE(algos::save_feature_store(f.store, path));
   algos::FeatureStore loaded;
-  REQUIRE(loaded.reserve({16, 500}));
-  REQUIRE(algos::load_feature_store(path, loaded));
+  f.save_and_load(path, loaded);
   REQUIRE(loaded.size() == f.store.size());
   for (std::size_t i = 0; i < loaded.size(); ++i) {
     CHECK(loaded.keyframe_id(i) == f.store.keyframe_id(i));
@@ -160,11 +163,8 @@ TEST_CASE("bad map files are refused with the file and the byte offset") {
 
 TEST_CASE("relocalisation against a loaded map finds the view and the pose") {
   MapFixture f;
-  const std::string path = test::temporary_dir("perception_reloc") + "/map.feat";
-  REQUIRE(algos::save_feature_store(f.store, path));
   algos::FeatureStore map;
-  REQUIRE(map.reserve({16, 500}));
-  REQUIRE(algos::load_feature_store(path, map));
+  f.save_and_load(test::temporary_dir("perception_reloc") + "/map.feat", map);
   algos::LoopCandidateOptions window;
   window.max_appearance_checks = 3;  // scan the 8 keyframes in three calls
   window.max_candidates = 1;

@@ -30,6 +30,12 @@ SimOptions instant_options() {
 
 World open_room() { return sae::sim::make_rectangle_room(20.0, 20.0, 0.05, 0.1); }
 
+// `sim` in a room of 4 m x 4 m inside, its lower-left inner corner at (0, 0) (the wall faces at
+// x, y = 0 and 4), the robot starting at (2, 2) facing +x; instant_options, run seed 1.
+bool init_small_room(SimBackend& sim) {
+  return sim.init(sae::sim::make_rectangle_room(4.0, 4.0, 0.05, 0.1), instant_options(), 1).is_ok();
+}
+
 void drive(SimBackend& sim, double linear_m_s, double angular_rad_s, double seconds) {
   auto hal = sim.hal();
   hal.drive.command({linear_m_s, angular_rad_s});
@@ -126,9 +132,7 @@ TEST_CASE("drive limits: commands are clamped and acceleration is limited") {
 
 TEST_CASE("collision: the robot stops at the wall, counts one contact, bumper pressed") {
   SimBackend sim;
-  // Interior 4 x 4 m; start (2, 2) facing +x; the wall face is x = 4.
-  REQUIRE(
-      sim.init(sae::sim::make_rectangle_room(4.0, 4.0, 0.05, 0.1), instant_options(), 1).is_ok());
+  REQUIRE(init_small_room(sim));  // the wall ahead faces x = 4
   auto hal = sim.hal();
   drive(sim, 0.3, 0.0, 10.0);
   CHECK(sim.true_pose().x == Approx(4.0 - 0.17).margin(0.001));
@@ -443,9 +447,7 @@ TEST_CASE("init and options: bad values are reported by name") {
 
 TEST_CASE("teleport: the robot is set down at rest where asked, unseen by the encoders") {
   SimBackend sim;
-  // Interior 4 x 4 m with its lower-left inner corner at (0, 0); start (2, 2).
-  REQUIRE(
-      sim.init(sae::sim::make_rectangle_room(4.0, 4.0, 0.05, 0.1), instant_options(), 1).is_ok());
+  REQUIRE(init_small_room(sim));
   auto hal = sim.hal();
   drive(sim, 0.3, 0.0, 1.0);
   sae::hal::WheelOdometry before;

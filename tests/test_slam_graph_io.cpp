@@ -11,6 +11,7 @@
 #include "algos/slam/graph_io.hpp"
 #include "algos/slam/optimizer.hpp"
 #include "hal/support/random.hpp"
+#include "tests/refusal_check.hpp"
 #include "tests/support.hpp"
 #include "tools/common/exit_codes.hpp"
 
@@ -32,6 +33,14 @@ void require_error(const std::string& text, const std::string& fragment) {
   REQUIRE_FALSE(s);
   INFO(s.message());
   CHECK(s.message().find(fragment) != std::string::npos);
+}
+
+// The information both example files give their first edge: g2o's upper triangle 10 1 2 20 3 30,
+// TORO's I_xx I_xy I_yy I_tt I_xt I_yt 10 1 20 30 2 3.
+Eigen::Matrix3d first_edge_information() {
+  Eigen::Matrix3d information;
+  information << 10, 1, 2, 1, 20, 3, 2, 3, 30;
+  return information;
 }
 
 }  // namespace
@@ -63,9 +72,7 @@ TEST_CASE("g2o reader: vertices, edges, information upper triangle, kinds") {
   CHECK(e.from == 0);
   CHECK(e.to == 1);
   CHECK(e.kind == EdgeKind::odometry);
-  Eigen::Matrix3d expected;
-  expected << 10, 1, 2, 1, 20, 3, 2, 3, 30;
-  CHECK(e.information == expected);
+  CHECK(e.information == first_edge_information());
   CHECK(graph.edge(1).kind == EdgeKind::loop_closure);  // ids 1 -> 5
   CHECK(graph.edge(1).to == 2);
 }
@@ -82,14 +89,10 @@ TEST_CASE("TORO reader: information order I_xx I_xy I_yy I_tt I_xt I_yt, unknown
   REQUIRE(read(text, &graph, &info));
   CHECK(info.format == GraphFileFormat::toro);
   CHECK(info.skipped_records == 2);
-  Eigen::Matrix3d expected;
-  expected << 10, 1, 2, 1, 20, 3, 2, 3, 30;
-  CHECK(graph.edge(0).information == expected);
+  CHECK(graph.edge(0).information == first_edge_information());
   // A TORO tag is refused when the file is explicitly read as g2o.
   PoseGraph other;
-  const Status s = read(text, &other, &info, GraphFileFormat::g2o);
-  REQUIRE_FALSE(s);
-  CHECK(s.message().find("mem.g2o:1:") != std::string::npos);
+  test::check_refusal_names(read(text, &other, &info, GraphFileFormat::g2o), {"mem.g2o:1:"});
 }
 
 TEST_CASE("reader: a file without vertices is chained from odometry") {
