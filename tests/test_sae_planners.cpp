@@ -119,9 +119,7 @@ TEST_CASE("LH-ALC timer fires at T0, then gamma*T0 after the previous trigger") 
   o.T0_s = 100.0;
   o.gamma = 1.5;
   AlcBench bench(o, 10.0, kf(0, 0, 0));
-  LhAlcPlanner& p = bench.planner;
-  LighthouseRegistry& r = bench.registry;
-  WorldSnapshot& s = bench.snapshot;
+  auto& [p, r, s] = bench;
   s.sequence = 1;
   // No lighthouse: nothing to revisit even when due.
   CHECK(p.evaluate(s, 200.0, r, false, 0).trigger == AlcTrigger::none);
@@ -143,9 +141,7 @@ TEST_CASE("LH-ALC uncertainty: above threshold against the requested reference; 
   o.uncertainty_rearm_fraction = 0.5;
   o.min_uncertainty_interval_s = 30.0;
   AlcBench bench(o, 0.0, kf(0, 0, 0));
-  LhAlcPlanner& p = bench.planner;
-  LighthouseRegistry& r = bench.registry;
-  WorldSnapshot& s = bench.snapshot;
+  auto& [p, r, s] = bench;
   REQUIRE(r.add(s.keyframes, -1, {0, 0}, 0.0) == LighthouseAddResult::added);
   s.uncertainty_reference_id = 0;
   s.relative_position_variance_m2 = std::numeric_limits<double>::quiet_NaN();
@@ -177,9 +173,7 @@ TEST_CASE("LH-ALC view score: only new keyframes above the threshold, spacing re
   o.view_score_threshold = 300;
   o.lighthouse_spacing_m = 1.0;
   AlcBench bench(o, 0.0, kf(0, 0, 0, 900));
-  LhAlcPlanner& p = bench.planner;
-  LighthouseRegistry& r = bench.registry;
-  WorldSnapshot& s = bench.snapshot;
+  auto& [p, r, s] = bench;
   REQUIRE(r.add(s.keyframes, -1, {0, 0}, 0.0) == LighthouseAddResult::added);
   p.mark_seen(s);
   CHECK(p.evaluate(s, 1.0, r, false, 0).trigger == AlcTrigger::none);  // id 0 already seen

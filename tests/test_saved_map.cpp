@@ -278,6 +278,21 @@ void check_identical(const SmallMap& map, const LoadedMap& loaded) {
   }
 }
 
+// A SmallMap and the file it is saved to, `path`: the file's bytes and their section table read back, and a map reserved
+// with small_capacities() to load them (or edits of them) into.
+struct SavedSmallMap {
+  SmallMap map;
+  std::vector<std::uint8_t> bytes;
+  std::vector<SectionSpan> spans;
+  LoadedMap loaded;
+  explicit SavedSmallMap(const std::string& path) {
+    REQUIRE(map_file::save_map(map.view(), path));
+    bytes = read_all(path);
+    spans = sections_of(bytes);
+    REQUIRE(loaded.reserve(small_capacities()));
+  }
+};
+
 }  // namespace
 
 TEST_CASE("crc32 matches zlib and the published check value") {
@@ -394,41 +409,37 @@ TEST_CASE("a larger random grid and a map without graph or features round-trip")
 }
 
 TEST_CASE("missing, foreign and other-version files are refused by name") {
-  SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_foreign");
   const std::string good = dir + "/good.saemap";
-  REQUIRE(map_file::save_map(map.view(), good));
-  const std::vector<std::uint8_t> bytes = read_all(good);
-  LoadedMap loaded;
-  REQUIRE(loaded.reserve(small_capacities()));
+  SavedSmallMap saved(good);
   const std::string bad = dir + "/bad.saemap";
 
-  Status s = map_file::load_map(dir + "/absent.saemap", loaded);
+  Status s = map_file::load_map(dir + "/absent.saemap", saved.loaded);
   CHECK_FALSE(s);
   CHECK(s.message() == dir + "/absent.saemap: cannot open: no such file");
   // A folder, or a device that never ends, where the map is expected: refused before reading.
-  s = map_file::load_map(dir, loaded);
+  s = map_file::load_map(dir, saved.loaded);
   CHECK(s.message() == dir + ": a folder, not a file");
-  s = map_file::load_map("/dev/zero", loaded);
+  s = map_file::load_map("/dev/zero", saved.loaded);
   CHECK(s.message() == "/dev/zero: a character device, not a file");
 
-  std::vector<std::uint8_t> data = bytes;
+  std::vector<std::uint8_t> data = saved.bytes;
   data[3] = 'F';  // "SAEFAP"
   write_all(bad, data);
-  s = map_file::load_map(bad, loaded);
+  s = map_file::load_map(bad, saved.loaded);
   CHECK(s.message() == bad + ": byte 0: not a saved map (magic \"SAEMAP\" expected)");
   write_all(bad, read_all(test::source_dir() + "/tests/test_saved_map.cpp"));
-  CHECK(contains(map_file::load_map(bad, loaded).message(), "not a saved map"));
+  CHECK(contains(map_file::load_map(bad, saved.loaded).message(), "not a saved map"));
 
-  data = bytes;
+  data = saved.bytes;
   put_u32(data, 6, 7);
   write_all(bad, data);
-  s = map_file::load_map(bad, loaded);
+  s = map_file::load_map(bad, saved.loaded);
   CHECK(s.message() == bad + ": byte 6: format version 7, this build reads 2 and 3");
-  CHECK_FALSE(loaded.loaded());
+  CHECK_FALSE(saved.loaded.loaded());
   put_u32(data, 6, 1);  // feature records with keypoints
   write_all(bad, data);
-  CHECK(map_file::load_map(bad, loaded).message() ==
+  CHECK(map_file::load_map(bad, saved.loaded).message() ==
         bad + ": byte 6: format version 1, this build reads 2 and 3");
 
   // Not reserved, and capacities that are themselves invalid.
@@ -491,72 +502,64 @@ TEST_CASE("keyframe phases: format 3 keeps them and refuses unknown ones, format
 }
 
 TEST_CASE("every truncation of a saved map is refused") {
-  SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_truncated");
   const std::string good = dir + "/good.saemap";
-  REQUIRE(map_file::save_map(map.view(), good));
-  const std::vector<std::uint8_t> bytes = read_all(good);
-  const std::vector<SectionSpan> spans = sections_of(bytes);
-  LoadedMap loaded;
-  REQUIRE(loaded.reserve(small_capacities()));
+  SavedSmallMap saved(good);
   const std::string cut = dir + "/cut.saemap";
   std::size_t refused = 0;
-  for (std::size_t n = 0; n < bytes.size(); ++n) {
-    write_all(cut, std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + n));
-    const Status s = map_file::load_map(cut, loaded);
+  for (std::size_t n = 0; n < saved.bytes.size(); ++n) {
+    write_all(cut, std::vector<std::uint8_t>(saved.bytes.begin(), saved.bytes.begin() + n));
+    const Status s = map_file::load_map(cut, saved.loaded);
     INFO("prefix of " << n << " bytes: " << s.message());
     CHECK_FALSE(s);
-    CHECK_FALSE(loaded.loaded());
+    CHECK_FALSE(saved.loaded.loaded());
     // The file is read a window at a time, its bytes in memory all at once: one reader, the
     // same refusal.
-    CHECK(map_file::load_map_bytes(bytes.data(), n, cut, loaded).message() == s.message());
+    CHECK(map_file::load_map_bytes(saved.bytes.data(), n, cut, saved.loaded).message() ==
+          s.message());
     CHECK(contains(s.message(), cut + ": byte "));
     if (n >= 6 && n < 14) CHECK(contains(s.message(), "truncated header"));
     // Cut inside a section: the message names that section (its header, once read, or its
     // position in the table).
-    for (const SectionSpan& sp : spans)
+    for (const SectionSpan& sp : saved.spans)
       if (n >= sp.start + 12 && n < sp.end()) CHECK(contains(s.message(), "section " + sp.tag));
     refused += s ? 0 : 1;
   }
-  CHECK(refused == bytes.size());
+  CHECK(refused == saved.bytes.size());
   // The complete file still loads (the loop above did not pass by never succeeding).
-  write_all(cut, bytes);
-  CHECK(map_file::load_map(cut, loaded));
+  write_all(cut, saved.bytes);
+  CHECK(map_file::load_map(cut, saved.loaded));
   // One byte more is refused too.
-  std::vector<std::uint8_t> longer = bytes;
+  std::vector<std::uint8_t> longer = saved.bytes;
   longer.push_back(0);
   write_all(cut, longer);
   CHECK(contains(
-      map_file::load_map(cut, loaded).message(),
-      "byte " + std::to_string(bytes.size()) + ": 1 trailing bytes after the last section"));
+      map_file::load_map(cut, saved.loaded).message(),
+      "byte " + std::to_string(saved.bytes.size()) + ": 1 trailing bytes after the last section"));
 }
 
 TEST_CASE("any flipped byte is detected; a payload flip names its section's CRC") {
-  SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_flipped");
-  REQUIRE(map_file::save_map(map.view(), dir + "/good.saemap"));
-  const std::vector<std::uint8_t> bytes = read_all(dir + "/good.saemap");
-  const std::vector<SectionSpan> spans = sections_of(bytes);
-  LoadedMap loaded;
-  REQUIRE(loaded.reserve(small_capacities()));
+  SavedSmallMap saved(dir + "/good.saemap");
   std::size_t refused = 0;
   const std::string flipped = dir + "/flipped.saemap";
-  for (std::size_t i = 0; i < bytes.size(); ++i) {
-    std::vector<std::uint8_t> data = bytes;
+  for (std::size_t i = 0; i < saved.bytes.size(); ++i) {
+    std::vector<std::uint8_t> data = saved.bytes;
     data[i] ^= 0x5A;
-    const Status s = map_file::load_map_bytes(data.data(), data.size(), "flipped.saemap", loaded);
+    const Status s =
+        map_file::load_map_bytes(data.data(), data.size(), "flipped.saemap", saved.loaded);
     INFO("byte " << i << ": " << s.message());
     CHECK_FALSE(s);
     write_all(flipped, data);
-    CHECK(map_file::load_map(flipped, loaded).message() ==
+    CHECK(map_file::load_map(flipped, saved.loaded).message() ==
           flipped + s.message().substr(std::string("flipped.saemap").size()));
     refused += s ? 0 : 1;
-    for (const SectionSpan& sp : spans)
+    for (const SectionSpan& sp : saved.spans)
       if (i >= sp.payload && i < sp.end())
         CHECK(contains(s.message(), "flipped.saemap: byte " + std::to_string(sp.start) +
                                         ": section " + sp.tag + ": CRC mismatch"));
   }
-  CHECK(refused == bytes.size());
+  CHECK(refused == saved.bytes.size());
 }
 
 TEST_CASE("a map larger than the reserved capacities is refused naming the capacity") {
@@ -696,149 +699,138 @@ TEST_CASE("non-finite cells and poses are refused on save and on load") {
         contains(map_file::save_map({nullptr, &other.keyframes, nullptr, nullptr}, path).message(),
                  "no occupancy grid"));
   }
-  SmallMap map;
-  REQUIRE(map_file::save_map(map.view(), path));
-  const std::vector<std::uint8_t> bytes = read_all(path);
-  const std::vector<SectionSpan> spans = sections_of(bytes);
-  LoadedMap loaded;
-  REQUIRE(loaded.reserve(small_capacities()));
+  SavedSmallMap saved(path);
   const auto load_edited = [&](std::vector<std::uint8_t>& data, const std::string& tag) {
     fix_crc(data, section(sections_of(data), tag));
-    return map_file::load_map_bytes(data.data(), data.size(), "edited.saemap", loaded).message();
+    return map_file::load_map_bytes(data.data(), data.size(), "edited.saemap", saved.loaded)
+        .message();
   };
   // Cell (3, 2) = index 17, after the 96-byte grid header.
-  const SectionSpan& grid = section(spans, "GRID");
-  std::vector<std::uint8_t> data = bytes;
+  const SectionSpan& grid = section(saved.spans, "GRID");
+  std::vector<std::uint8_t> data = saved.bytes;
   const std::size_t cell = grid.payload + 96 + 17 * 4;
   put_f32(data, cell, nan);
   CHECK(load_edited(data, "GRID") == "edited.saemap: byte " + std::to_string(cell) +
                                          ": section GRID: cell (3, 2) log odds is not finite");
-  data = bytes;
+  data = saved.bytes;
   put_f32(data, cell, std::numeric_limits<float>::infinity());
   CHECK(contains(load_edited(data, "GRID"), "cell (3, 2) log odds is not finite"));
   // The origin (after the nine options and the two cell counts).
-  data = bytes;
+  data = saved.bytes;
   put_f64(data, grid.payload + 80, inf);
   CHECK(contains(load_edited(data, "GRID"), "section GRID: grid origin is not finite"));
   // Options that do not validate: log_odds_hit (the fourth option) negative.
-  data = bytes;
+  data = saved.bytes;
   put_f64(data, grid.payload + 24, -1.0);
   CHECK(contains(load_edited(data, "GRID"), "log_odds_hit"));
 
   // Keyframe 1's y: payload + 8 (count) + 37 (keyframe 0) + 4 + 8 + 1 + 8.
-  const SectionSpan& kf = section(spans, "KEYF");
-  data = bytes;
+  const SectionSpan& kf = section(saved.spans, "KEYF");
+  data = saved.bytes;
   put_f64(data, kf.payload + 8 + 37 + 21, inf);
   CHECK(load_edited(data, "KEYF") == "edited.saemap: byte " + std::to_string(kf.payload + 8 + 37) +
                                          ": section KEYF: keyframe 1 (id 11) pose is not finite");
 
   // Node 0's yaw, and edge 2's information made indefinite, and an unknown edge kind.
-  const SectionSpan& gr = section(spans, "GRPH");
-  data = bytes;
+  const SectionSpan& gr = section(saved.spans, "GRPH");
+  data = saved.bytes;
   put_f64(data, gr.payload + 20 + 16, std::nan(""));
   CHECK(contains(load_edited(data, "GRPH"), "section GRPH: node 0: non-finite value"));
   const std::size_t edge2 = gr.payload + 20 + 3 * 41 + 2 * 81;
-  data = bytes;
+  data = saved.bytes;
   put_f64(data, edge2 + 8 + 24, -50.0);  // I00
   CHECK(contains(load_edited(data, "GRPH"),
                  "byte " + std::to_string(edge2) +
                      ": section GRPH: edge 2 (2 -> 0): information matrix not positive definite"));
-  data = bytes;
+  data = saved.bytes;
   data[edge2 + 80] = 3;
   CHECK(contains(load_edited(data, "GRPH"), "edge 2: kind 3 is none of"));
-  data = bytes;
+  data = saved.bytes;
   data[edge2 + 80] = 2;  // a scan match: a kind of its own, loaded as it is
   CHECK(load_edited(data, "GRPH").empty());
-  data = bytes;
+  data = saved.bytes;
   put_u32(data, edge2 + 4, 9);  // edge 2 now ends at node 9
   CHECK(contains(load_edited(data, "GRPH"), "edge 2 (2 -> 9): edge endpoint is not a node"));
-  data = bytes;
+  data = saved.bytes;
   put_u32(data, gr.payload + 16, 3);  // anchor 3 of 3 nodes
   CHECK(contains(load_edited(data, "GRPH"), "anchor 3 is not a node"));
 
   // Keyframe 0, feature 0's point x (the descriptor before it).
-  const SectionSpan& ft = section(spans, "FEAT");
+  const SectionSpan& ft = section(saved.spans, "FEAT");
   const std::size_t feature0 = ft.payload + 8 + 8;
-  data = bytes;
+  data = saved.bytes;
   put_f32(data, feature0 + 32, nan);
   CHECK(load_edited(data, "FEAT") ==
         "edited.saemap: byte " + std::to_string(feature0) +
             ": section FEAT: keyframe 0, feature 0: non-finite or invalid values");
-  CHECK_FALSE(loaded.loaded());
+  CHECK_FALSE(saved.loaded.loaded());
   // And the unedited bytes still load into the same storage.
-  CHECK(map_file::load_map_bytes(bytes.data(), bytes.size(), "good", loaded));
+  CHECK(map_file::load_map_bytes(saved.bytes.data(), saved.bytes.size(), "good", saved.loaded));
 }
 
 TEST_CASE("section table: unknown sections are skipped, missing or repeated ones refused") {
-  SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_sections");
-  REQUIRE(map_file::save_map(map.view(), dir + "/good.saemap"));
-  const std::vector<std::uint8_t> bytes = read_all(dir + "/good.saemap");
-  const std::vector<SectionSpan> spans = sections_of(bytes);
-  LoadedMap loaded;
-  REQUIRE(loaded.reserve(small_capacities()));
+  SavedSmallMap saved(dir + "/good.saemap");
   const auto load = [&](const std::vector<std::uint8_t>& data) {
-    return map_file::load_map_bytes(data.data(), data.size(), "t.saemap", loaded);
+    return map_file::load_map_bytes(data.data(), data.size(), "t.saemap", saved.loaded);
   };
 
   // A later writer's extra section "NOTE" (5 payload bytes) between GRPH and FEAT.
   std::vector<std::uint8_t> extra = {'N', 'O', 'T', 'E', 5,   0,   0, 0, 0, 0, 0,
                                      0,   'h', 'e', 'l', 'l', 'o', 0, 0, 0, 0};
   put_u32(extra, 17, static_cast<std::uint32_t>(::crc32(0L, extra.data(), 17)));
-  std::vector<std::uint8_t> data(bytes.begin(), bytes.begin() + spans[3].start);
+  std::vector<std::uint8_t> data(saved.bytes.begin(), saved.bytes.begin() + saved.spans[3].start);
   data.insert(data.end(), extra.begin(), extra.end());
-  data.insert(data.end(), bytes.begin() + spans[3].start, bytes.end());
+  data.insert(data.end(), saved.bytes.begin() + saved.spans[3].start, saved.bytes.end());
   put_u32(data, 10, 5);
   REQUIRE(load(data));
-  check_identical(map, loaded);
+  check_identical(saved.map, saved.loaded);
   // Its CRC is still checked.
-  data[spans[3].start + 14] ^= 1;
+  data[saved.spans[3].start + 14] ^= 1;
   CHECK(contains(load(data).message(), "section NOTE: CRC mismatch"));
 
   // FEAT dropped: missing.
-  data.assign(bytes.begin(), bytes.begin() + spans[3].start);
+  data.assign(saved.bytes.begin(), saved.bytes.begin() + saved.spans[3].start);
   put_u32(data, 10, 3);
-  CHECK(load(data).message() == "t.saemap: byte " + std::to_string(spans[3].start) +
+  CHECK(load(data).message() == "t.saemap: byte " + std::to_string(saved.spans[3].start) +
                                     ": section FEAT is missing (the file has 3 sections)");
   // KEYF twice.
-  data.assign(bytes.begin(), bytes.begin() + spans[2].start);
-  data.insert(data.end(), bytes.begin() + spans[1].start, bytes.begin() + spans[1].end());
+  data.assign(saved.bytes.begin(), saved.bytes.begin() + saved.spans[2].start);
+  data.insert(data.end(), saved.bytes.begin() + saved.spans[1].start,
+              saved.bytes.begin() + saved.spans[1].end());
   put_u32(data, 10, 3);
   CHECK(contains(load(data).message(),
                  "section KEYF is repeated or out of order (expected section GRPH)"));
   // A declared count larger than the sections present reads as truncated.
-  data = bytes;
+  data = saved.bytes;
   put_u32(data, 10, 6);
   CHECK(contains(load(data).message(), "truncated: section 4 of 6"));
   // A payload length that disagrees with the contents (CRC made to match).
-  data = bytes;
-  data.insert(data.begin() + static_cast<std::ptrdiff_t>(spans[1].payload + spans[1].length), 0);
-  data[spans[1].start + 4] = static_cast<std::uint8_t>(spans[1].length + 1);
+  data = saved.bytes;
+  data.insert(
+      data.begin() + static_cast<std::ptrdiff_t>(saved.spans[1].payload + saved.spans[1].length),
+      0);
+  data[saved.spans[1].start + 4] = static_cast<std::uint8_t>(saved.spans[1].length + 1);
   fix_crc(data, sections_of(data)[1]);
   CHECK(contains(load(data).message(),
                  "section KEYF: 3 keyframes need 111 bytes, the section holds 112"));
 }
 
 TEST_CASE("random payload corruption behind a matching CRC is refused or loaded, never a crash") {
-  SmallMap map;
   const std::string dir = test::temporary_dir("saved_map_random");
-  REQUIRE(map_file::save_map(map.view(), dir + "/good.saemap"));
-  const std::vector<std::uint8_t> bytes = read_all(dir + "/good.saemap");
-  const std::vector<SectionSpan> spans = sections_of(bytes);
-  LoadedMap loaded;
-  REQUIRE(loaded.reserve(small_capacities()));
+  SavedSmallMap saved(dir + "/good.saemap");
   Random random(99);
   std::size_t refused = 0;
   for (int trial = 0; trial < 4000; ++trial) {
-    std::vector<std::uint8_t> data = bytes;
-    const SectionSpan& s = spans[random.below(spans.size())];
+    std::vector<std::uint8_t> data = saved.bytes;
+    const SectionSpan& s = saved.spans[random.below(saved.spans.size())];
     const std::uint64_t edits = 1 + random.below(4);
     for (std::uint64_t e = 0; e < edits; ++e)
       data[s.payload + random.below(s.length)] = static_cast<std::uint8_t>(random.below(256));
     fix_crc(data, s);
-    const Status st = map_file::load_map_bytes(data.data(), data.size(), "r.saemap", loaded);
+    const Status st = map_file::load_map_bytes(data.data(), data.size(), "r.saemap", saved.loaded);
     INFO("trial " << trial << ": " << st.message());
-    CHECK(loaded.loaded() == st.is_ok());
+    CHECK(saved.loaded.loaded() == st.is_ok());
     if (!st) {
       CHECK(contains(st.message(), "r.saemap: byte "));
       CHECK(contains(st.message(), "section " + s.tag));

@@ -25,6 +25,19 @@ Status read(const std::string& text, PoseGraph* graph, GraphFileInfo* info,
   return read_graph_text(text, "mem.g2o", format, graph, info);
 }
 
+// A graph and what its reader said of it.
+struct ReadGraph {
+  PoseGraph graph;
+  GraphFileInfo info;
+};
+
+// Reads `text` (the format told by its tags), requiring it to be accepted.
+ReadGraph read_accepted(const std::string& text) {
+  ReadGraph read_back;
+  REQUIRE(read(text, &read_back.graph, &read_back.info));
+  return read_back;
+}
+
 void require_error(const std::string& text, const std::string& fragment) {
   PoseGraph graph;
   GraphFileInfo info;
@@ -55,9 +68,7 @@ TEST_CASE("g2o reader: vertices, edges, information upper triangle, kinds") {
       "EDGE_SE2 0 1 1.5 0.25 0.1 10 1 2 20 3 30\n"
       "EDGE_SE2 1 5 0.5 0.75 -0.6 1 0 0 1 0 1\n"
       "FIX 0\n";
-  PoseGraph graph;
-  GraphFileInfo info;
-  REQUIRE(read(text, &graph, &info));
+  auto [graph, info] = read_accepted(text);
   CHECK(info.format == GraphFileFormat::g2o);
   CHECK(info.vertices == 3);
   CHECK(info.edges == 2);
@@ -84,9 +95,7 @@ TEST_CASE("TORO reader: information order I_xx I_xy I_yy I_tt I_xt I_yt, unknown
       "EDGE2 0 1 1 0 0 10 1 20 30 2 3\n"
       "EQUIV 0 1\n"
       "EQUIV 1 0\n";
-  PoseGraph graph;
-  GraphFileInfo info;
-  REQUIRE(read(text, &graph, &info));
+  auto [graph, info] = read_accepted(text);
   CHECK(info.format == GraphFileFormat::toro);
   CHECK(info.skipped_records == 2);
   CHECK(graph.edge(0).information == first_edge_information());
@@ -105,9 +114,7 @@ TEST_CASE("reader: a file without vertices is chained from odometry") {
                 "EDGE_SE2 2 3 1 0 %.17g 1 0 0 1 0 1\n"
                 "EDGE_SE2 3 0 1 0 %.17g 1 0 0 1 0 1\n",
                 h, h, h, h);
-  PoseGraph graph;
-  GraphFileInfo info;
-  REQUIRE(read(buffer, &graph, &info));
+  auto [graph, info] = read_accepted(buffer);
   CHECK_FALSE(info.has_vertices);
   REQUIRE(graph.node_count() == 4);
   CHECK(graph.pose(0).x == 0.0);
@@ -173,9 +180,7 @@ TEST_CASE("g2o writer: round trip is bit-identical") {
       "VERTEX_SE2 3 0.1 0.2 0.3\n"
       "VERTEX_SE2 4 1.123456789012345 -2.5 3.0\n"
       "EDGE_SE2 3 4 0.333333333333333 0.1 -0.2 11 0.5 0.25 12 0.125 13\n";
-  PoseGraph graph;
-  GraphFileInfo info;
-  REQUIRE(read(text, &graph, &info));
+  auto [graph, info] = read_accepted(text);
   const std::string dir = test::temporary_dir("slam_graph_io");
   const std::string path = dir + "/out.g2o";
   REQUIRE(write_g2o(path, graph));
