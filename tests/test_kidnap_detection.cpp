@@ -23,12 +23,7 @@ struct Fan {
     info.intrinsics = {31, 1, 30.0, 30.0, 15.5, 0.0};
     info.min_range_m = 0.1;
     info.max_range_m = 4.0;
-    ScanOptions so;
-    so.band_rows = 1;
-    so.min_range_m = 0.1;
-    so.max_range_m = 4.0;
-    so.no_return_free_m = 0.0;
-    REQUIRE(geometry.configure(info, so));
+    REQUIRE(geometry.configure(info, test::one_row_scan(info)));
     REQUIRE(geometry.beam_count() == 31);
   }
   // Ranges to a wall across the view at x = wall_x_m, seen from (x_m, 0) facing +x.

@@ -56,13 +56,8 @@ TEST_CASE("a scan straight ahead frees the cells before the wall and marks the w
   info.intrinsics = {3, 1, 1.0, 1.0, 1.5, 0.0};  // three columns, bearings atan(1), 0, -atan(1)
   info.min_range_m = 0.1;
   info.max_range_m = 3.0;
-  ScanOptions so;
-  so.band_rows = 1;
-  so.min_range_m = 0.1;
-  so.max_range_m = 3.0;
-  so.no_return_free_m = 0.0;  // no-return beams are tested below
   ScanGeometry geometry;
-  REQUIRE(geometry.configure(info, so));
+  REQUIRE(geometry.configure(info, test::one_row_scan(info)));  // no-return beams: tested below
   REQUIRE(geometry.beam_count() == 3);
   CHECK(geometry.bearing_rad(0) == Approx(std::atan(1.0)));
   CHECK(geometry.bearing_rad(1) == Approx(0.0));

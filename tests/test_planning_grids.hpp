@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "algos/mapping/occupancy_grid.hpp"
+#include "algos/mapping/scan.hpp"
 #include "algos/planning/costmap.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "hal/support/pose2.hpp"
@@ -73,6 +74,17 @@ inline algos::OccupancyGrid door_grid() {
     for (int x = 0; x < 80; ++x)
       grid.set_log_odds({x, y}, x == 40 && (y < 16 || y > 23) ? 2.0f : -2.0f);
   return grid;
+}
+
+// The scan of a one-row depth sensor over the sensor's own range, a beam without a return
+// clearing nothing: every cell a scan changes is one a beam reached.
+inline algos::ScanOptions one_row_scan(const hal::DepthSensorInfo& info) {
+  algos::ScanOptions o;
+  o.band_rows = 1;
+  o.min_range_m = info.min_range_m;
+  o.max_range_m = info.max_range_m;
+  o.no_return_free_m = 0.0;
+  return o;
 }
 
 // Reserves `costmap` for `grid` with `options` and builds it whole; true when both succeed.
