@@ -3,6 +3,7 @@
 // the state chart in fsm/README.md, not recorded from the implementation.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <string>
 #include <vector>
@@ -24,6 +25,17 @@ std::string log_text(const SaeMission& m) {
         std::string(m.state_name(t.from)) + " -> " + m.state_name(t.to) + " : " + t.reason + "\n";
   }
   return out;
+}
+
+// Reaches the current plan and runs a tick, once for each of `states`: the mission must then be
+// in that state.
+void reach_through(SaeRig& rig, std::initializer_list<StateId> states) {
+  for (const StateId expected : states) {
+    rig.reach();
+    rig.tick();
+    INFO("expected " << rig.mission.state_name(expected));
+    CHECK(rig.state() == expected);
+  }
 }
 }  // namespace
 
@@ -136,12 +148,7 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   rig.add_keyframe(2.2, -1.8);
   rig.add_keyframe(2.2, 2.2);
   rig.add_keyframe(-1.8, 2.2);
-  rig.reach();
-  rig.tick();
-  CHECK(rig.state() == SaeMission::kReturnHomeRotate);
-  rig.reach();
-  rig.tick();
-  CHECK(rig.state() == SaeMission::kGgsClockwise);
+  reach_through(rig, {SaeMission::kReturnHomeRotate, SaeMission::kGgsClockwise});
   CHECK(rig.mission.keyframe_phase() == algos::KeyframePhase::refinement);
   CHECK(rig.mission.statistics().discovery.ended);
   CHECK(rig.mission.statistics().discovery.keyframes == 11);  // 12 listed, 1 before the first tick
@@ -178,12 +185,7 @@ TEST_CASE("SAE: the full scripted run, with the golden transition log") {
   CHECK(rig.mission.keyframe_phase() == algos::KeyframePhase::refinement);
   REQUIRE(rig.port.last().final_yaw_rad.has_value());
   CHECK(*rig.port.last().final_yaw_rad == 0.0);
-  rig.reach();
-  rig.tick();
-  CHECK(rig.state() == SaeMission::kFinalReturnRotate);
-  rig.reach();
-  rig.tick();
-  CHECK(rig.state() == SaeMission::kDone);
+  reach_through(rig, {SaeMission::kFinalReturnRotate, SaeMission::kDone});
   CHECK(rig.mission.state() == MissionState::succeeded);
   CHECK(std::string(rig.mission.termination()) == "mission complete");
   CHECK(rig.mission.statistics().ggs_legs == 9);
@@ -242,10 +244,7 @@ TEST_CASE("SAE: at most one plan per tick across a whole run") {
 TEST_CASE(
     "SAE: with view_score = -1 and NaN uncertainty only home exists and the timer drives ALC") {
   SaeRig rig;
-  rig.add_keyframe(0, 0);
-  rig.tick();
-  rig.reach();
-  rig.tick();
+  rig.script_to_exploring();
   REQUIRE(rig.state() == SaeMission::kExploring);
   rig.snap.relative_position_variance_m2 = std::numeric_limits<double>::quiet_NaN();
   rig.snap.uncertainty_reference_id = 0;
@@ -262,10 +261,7 @@ TEST_CASE(
 
 TEST_CASE("SAE: relative uncertainty above the threshold preempts FE; NaN does not") {
   SaeRig rig;
-  rig.add_keyframe(0, 0);
-  rig.tick();
-  rig.reach();
-  rig.tick();
+  rig.script_to_exploring();
   REQUIRE(rig.state() == SaeMission::kExploring);
   rig.pose = {1.0, 0.0, 0.0};
   rig.snap.uncertainty_reference_id = 0;
@@ -352,10 +348,7 @@ TEST_CASE("SAE: a return home that cannot get there starts the refinement; a fin
   fsm::ExplorationOptions exploration = SaeRig::test_exploration();
   exploration.max_home_attempts = 10;
   SaeRig rig(true, o, exploration);
-  rig.add_keyframe(0, 0);
-  rig.tick();
-  rig.reach();
-  rig.tick();
+  rig.script_to_exploring();
   REQUIRE(rig.state() == SaeMission::kExploring);
   rig.set_band_unknown(false);
   for (int i = 0; i < 30 && rig.state() == SaeMission::kExploring; ++i) {

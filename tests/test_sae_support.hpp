@@ -129,13 +129,17 @@ struct SaeRig {
   }
   std::size_t plans_this_tick() const { return port.plans.size() - plans_before_tick; }
   void reach() { reach_plan(port, pose); }
-  // The home lighthouse's turns, then a keyframe scoring 400 at (1.2, 0.5): a new lighthouse
-  // there, whose turn ends with the robot on its way back to connect to home (connect_travel).
-  void script_to_connect_travel() {
+  // The home keyframe at the origin and the home lighthouse's turns: the mission then explores.
+  void script_to_exploring() {
     add_keyframe(0, 0);
     tick();
     reach();
     tick();
+  }
+  // The home lighthouse's turns, then a keyframe scoring 400 at (1.2, 0.5): a new lighthouse
+  // there, whose turn ends with the robot on its way back to connect to home (connect_travel).
+  void script_to_connect_travel() {
+    script_to_exploring();
     pose = {1.2, 0.5, 0.0};
     add_keyframe(1.2, 0.5, 400);
     tick();
