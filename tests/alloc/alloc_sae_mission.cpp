@@ -16,6 +16,30 @@ using namespace sae::fsm;
 
 namespace {
 using sae::test::QuietPort;
+
+// The running plan is reached; a follow_path puts the robot at its last waypoint.
+void reach(QuietPort& port, Pose2& pose) {
+  if (port.status.kind == algos::PlanKind::follow_path && !port.last.path.empty()) {
+    pose.x = port.last.path.back().x;
+    pose.y = port.last.path.back().y;
+  }
+  port.end(algos::MotionOutcome::reached);
+}
+
+// One scripted tick at `t_s`: the snapshot takes the next sequence number and that stamp, `input`
+// points at it and the port with the robot at `pose`. Returns the allocations the tick made.
+std::uint64_t counted_tick(Mission& mission, double t_s, const Pose2& pose, WorldSnapshot& snap,
+                           MissionInput& input, QuietPort& port) {
+  ++snap.sequence;
+  snap.stamp_ns = hal::from_seconds(t_s);
+  input.now_ns = snap.stamp_ns;
+  input.pose = pose;
+  input.snapshot = &snap;
+  input.motion = &port.status;
+  const std::uint64_t before = sae::engine::allocation_counts().allocations;
+  mission.tick(input, port);
+  return sae::engine::allocation_counts().allocations - before;
+}
 }  // namespace
 
 TEST_CASE("SaeMission::tick does not allocate after reserve") {
@@ -53,26 +77,12 @@ TEST_CASE("SaeMission::tick does not allocate after reserve") {
       if (ticks > 250 && ticks < 262) k.pose = {corners[ticks % 4][0], corners[ticks % 4][1], 0.0};
       snap.keyframes.push_back(k);
     }
-    if (ticks % 4 == 3 && port.status.outcome == algos::MotionOutcome::active) {
-      if (port.status.kind == algos::PlanKind::follow_path && !port.last.path.empty()) {
-        pose.x = port.last.path.back().x;
-        pose.y = port.last.path.back().y;
-      }
-      port.end(algos::MotionOutcome::reached);
-    }
+    if (ticks % 4 == 3 && port.status.outcome == algos::MotionOutcome::active) reach(port, pose);
     if (ticks == 60) mission.pause();
     if (ticks == 70) mission.resume();
     if (ticks % 50 == 0) ++snap.loop_closures;
     t_s += 0.5;
-    ++snap.sequence;
-    snap.stamp_ns = hal::from_seconds(t_s);
-    input.now_ns = snap.stamp_ns;
-    input.pose = pose;
-    input.snapshot = &snap;
-    input.motion = &port.status;
-    const std::uint64_t before = sae::engine::allocation_counts().allocations;
-    mission.tick(input, port);
-    allocations += sae::engine::allocation_counts().allocations - before;
+    allocations += counted_tick(mission, t_s, pose, snap, input, port);
   }
   INFO("ticks " << ticks << ", final state " << mission.state_name(mission.current_state()));
   CHECK(mission.state() == MissionState::succeeded);
@@ -110,6 +120,7 @@ TEST_CASE("FeMission::tick does not allocate after reserve, through every state"
   QuietPort port;
   port.last.reserve(exploration.explorer.max_path_points);
   MissionInput input;
+  input.snapshot_is_new = true;  // every tick's snapshot is new (the mission only reads it)
   Pose2 pose;
   double t_s = 0.0;
   std::uint64_t allocations = 0;
@@ -121,11 +132,7 @@ TEST_CASE("FeMission::tick does not allocate after reserve, through every state"
         port.end(algos::MotionOutcome::failed_blocked);
         failed_one = true;
       } else {
-        if (port.status.kind == algos::PlanKind::follow_path && !port.last.path.empty()) {
-          pose.x = port.last.path.back().x;
-          pose.y = port.last.path.back().y;
-        }
-        port.end(algos::MotionOutcome::reached);
+        reach(port, pose);
       }
     }
     if (!completed && mission.goal_statistics().goals_reached > 0) {
@@ -133,16 +140,7 @@ TEST_CASE("FeMission::tick does not allocate after reserve, through every state"
       completed = true;
     }
     t_s += 0.1;
-    ++snap.sequence;
-    snap.stamp_ns = hal::from_seconds(t_s);
-    input.now_ns = snap.stamp_ns;
-    input.pose = pose;
-    input.snapshot = &snap;
-    input.snapshot_is_new = true;
-    input.motion = &port.status;
-    const std::uint64_t before = sae::engine::allocation_counts().allocations;
-    mission.tick(input, port);
-    allocations += sae::engine::allocation_counts().allocations - before;
+    allocations += counted_tick(mission, t_s, pose, snap, input, port);
     snap.changed = algos::CellBox{};
   }
   INFO("ticks " << ticks << ", termination " << mission.termination());
