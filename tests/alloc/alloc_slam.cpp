@@ -73,23 +73,18 @@ struct Lap {
   }
 };
 
-StepReport run_to_convergence(Optimizer& optimizer, PoseGraph& graph) {
+// Steps `optimizer` a slice at a time until it stops running, for at most `max_slices` slices.
+template <typename AnyOptimizer>
+StepReport run_to_convergence(AnyOptimizer& optimizer, PoseGraph& graph, int max_slices) {
   StepReport r;
-  for (int slice = 0; slice < 100; ++slice) {
+  for (int slice = 0; slice < max_slices; ++slice) {
     r = optimizer.step(graph, 1);
     if (r.state != OptimizerState::running) break;
   }
   return r;
 }
 
-// The graph both optimiser cases grow (400 nodes, 1600 edges) and the engine's kernel (DCS, phi
-// 100).
-PoseGraphOptions test_graph_options() {
-  PoseGraphOptions o;
-  o.max_nodes = 400;
-  o.max_edges = 1600;
-  return o;
-}
+// The engine's kernel (DCS, phi 100) on an optimiser sized for the graph.
 OptimizerOptions dcs_options(const PoseGraphOptions& graph_options) {
   OptimizerOptions o;
   o.max_nodes = graph_options.max_nodes;
@@ -99,37 +94,57 @@ OptimizerOptions dcs_options(const PoseGraphOptions& graph_options) {
   return o;
 }
 
+// The graph both optimiser cases grow (400 nodes, 1600 edges), the laps that grow it and the
+// options of an optimiser for it with the engine's kernel.
+struct LapGraph {
+  PoseGraphOptions options;
+  PoseGraph graph;
+  Lap lap;
+  OptimizerOptions dcs;
+  LapGraph() {
+    options.max_nodes = 400;
+    options.max_edges = 1600;
+    REQUIRE(graph.reserve(options));
+    lap.truth.reserve(options.max_nodes);
+    dcs = dcs_options(options);
+  }
+  // Two and a half laps of odometry (100 keyframes) and a warm-up closure.
+  void start() {
+    for (int k = 0; k < 100; ++k) lap.add_keyframe(graph);
+    lap.close_loop(graph, 0, 40);
+  }
+  // Ten keyframes more, closed to the same place one lap earlier and to one two laps earlier.
+  void add_round() {
+    for (int k = 0; k < 10; ++k) lap.add_keyframe(graph);
+    const std::size_t last = graph.node_count() - 1;
+    lap.close_loop(graph, last - 40, last);
+    lap.close_loop(graph, last - 80, last - 5);
+  }
+};
+
 }  // namespace
 
 TEST_CASE("optimiser: new loop closures and keyframes change the pattern without allocating") {
   REQUIRE(engine::allocation_counting_enabled());
-  const PoseGraphOptions graph_options = test_graph_options();
-  PoseGraph graph;
-  REQUIRE(graph.reserve(graph_options));
-  OptimizerOptions options = dcs_options(graph_options);
+  LapGraph grown;
+  PoseGraph& graph = grown.graph;
   Optimizer optimizer;
-  REQUIRE(optimizer.reserve(options));
+  REQUIRE(optimizer.reserve(grown.dcs));
   // A tight optimiser on the same graph: its capacity outcome must not allocate either.
-  OptimizerOptions tight_options = options;
+  OptimizerOptions tight_options = grown.dcs;
   tight_options.max_factor_blocks = 150;
   Optimizer tight;
   REQUIRE(tight.reserve(tight_options));
 
-  Lap lap;
-  lap.truth.reserve(graph_options.max_nodes);
-  for (int k = 0; k < 100; ++k) lap.add_keyframe(graph);  // two and a half laps of odometry
-  lap.close_loop(graph, 0, 40);                           // warm-up closure
-  REQUIRE(run_to_convergence(optimizer, graph).state == OptimizerState::converged);
+  grown.start();
+  REQUIRE(run_to_convergence(optimizer, graph, 100).state == OptimizerState::converged);
   const int analyses = optimizer.analyze_count();
-  const double error_before = distance(graph.pose(99).position(), lap.truth[99].position());
+  const double error_before = distance(graph.pose(99).position(), grown.lap.truth[99].position());
 
   engine::AllocationScope scope;
   for (int round = 0; round < 6; ++round) {
-    for (int k = 0; k < 10; ++k) lap.add_keyframe(graph);
-    const std::size_t last = graph.node_count() - 1;
-    lap.close_loop(graph, last - 40, last);  // the same place one lap earlier
-    lap.close_loop(graph, last - 80, last - 5);
-    CHECK(run_to_convergence(optimizer, graph).state == OptimizerState::converged);
+    grown.add_round();
+    CHECK(run_to_convergence(optimizer, graph, 100).state == OptimizerState::converged);
   }
   const StepReport refused = tight.step(graph, 1);
   const std::uint64_t allocations = scope.allocations();
@@ -139,13 +154,13 @@ TEST_CASE("optimiser: new loop closures and keyframes change the pattern without
   CHECK(optimizer.analyze_count() >= analyses + 6);
   CHECK(refused.state == OptimizerState::capacity_reached);
   CHECK(tight.last_error().find("max_factor_blocks is 150") != std::string::npos);
-  const double error_after = distance(graph.pose(99).position(), lap.truth[99].position());
+  const double error_after = distance(graph.pose(99).position(), grown.lap.truth[99].position());
   WARN("keyframe 99 position error " << error_before << " m -> " << error_after << " m, factor "
                                      << optimizer.factor_blocks() << " blocks");
   CHECK(graph.node_count() == 160);
   double sum = 0.0;
   for (std::size_t i = 0; i < graph.node_count(); ++i) {
-    const double d = distance(graph.pose(i).position(), lap.truth[i].position());
+    const double d = distance(graph.pose(i).position(), grown.lap.truth[i].position());
     sum += d * d;
   }
   CHECK(std::sqrt(sum / static_cast<double>(graph.node_count())) < 0.3);
@@ -153,46 +168,31 @@ TEST_CASE("optimiser: new loop closures and keyframes change the pattern without
 
 TEST_CASE("restarting optimiser: rotation-first restarts, kept or undone, allocate nothing") {
   REQUIRE(engine::allocation_counting_enabled());
-  const PoseGraphOptions graph_options = test_graph_options();
-  PoseGraph graph;
-  REQUIRE(graph.reserve(graph_options));
-  OptimizerOptions options = dcs_options(graph_options);
+  LapGraph grown;
+  PoseGraph& graph = grown.graph;
   RestartOptions restart;
   restart.cost_ratio = 0.0;  // every optimum looks suspicious: a restart after every closure
   restart.cost_margin = 0.0;
   RestartingOptimizer optimizer;
-  REQUIRE(optimizer.reserve(options, restart));
-  const auto run = [&] {
-    StepReport r;
-    for (int slice = 0; slice < 200; ++slice) {
-      r = optimizer.step(graph, 1);
-      if (r.state != OptimizerState::running) break;
-    }
-    return r;
-  };
-  Lap lap;
-  lap.truth.reserve(graph_options.max_nodes);
-  for (int k = 0; k < 100; ++k) lap.add_keyframe(graph);
-  lap.close_loop(graph, 0, 40);
+  REQUIRE(optimizer.reserve(grown.dcs, restart));
+  const auto run = [&] { return run_to_convergence(optimizer, graph, 200); };
+  grown.start();
   REQUIRE(run().state == OptimizerState::converged);
 
   engine::AllocationScope scope;
   for (int round = 0; round < 6; ++round) {
-    for (int k = 0; k < 10; ++k) lap.add_keyframe(graph);
-    const std::size_t last = graph.node_count() - 1;
-    lap.close_loop(graph, last - 40, last);
-    lap.close_loop(graph, last - 80, last - 5);
+    grown.add_round();
     CHECK(run().state == OptimizerState::converged);
   }
   // A keyframe arriving between the two phases of a restart: the restart is undone (the
   // futile-restart guard may hold the next try back, so this round may not restart at all).
-  for (int k = 0; k < 5; ++k) lap.add_keyframe(graph);
-  lap.close_loop(graph, graph.node_count() - 41, graph.node_count() - 1);
+  for (int k = 0; k < 5; ++k) grown.lap.add_keyframe(graph);
+  grown.lap.close_loop(graph, graph.node_count() - 41, graph.node_count() - 1);
   StepReport r;
   do {
     r = optimizer.step(graph, 1);
   } while (r.state == OptimizerState::running && !optimizer.rotations_solved());
-  if (optimizer.rotations_solved()) lap.add_keyframe(graph);
+  if (optimizer.rotations_solved()) grown.lap.add_keyframe(graph);
   CHECK(run().state == OptimizerState::converged);
   CHECK(scope.allocations() == 0);
   CHECK(scope.bytes() == 0);
