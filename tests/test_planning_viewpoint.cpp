@@ -39,6 +39,13 @@ struct Pipeline {
     generator.generate(g, costmap, detector);
     REQUIRE(generator.viewpoints().size() == detector.frontier_count());
   }
+  // The same where the grid has exactly one frontier: its viewpoint.
+  const Viewpoint& run_one(const OccupancyGrid& g, CellIndex robot,
+                           const ViewpointOptions& vo = ViewpointOptions{}) {
+    run(g, robot, vo);
+    REQUIRE(detector.frontier_count() == 1);
+    return generator.viewpoints()[0];
+  }
 };
 }  // namespace
 
@@ -87,9 +94,7 @@ TEST_CASE("viewpoint: reasons when no candidate is valid") {
       return (x >= 47 && x <= 52 && y >= 47 && y <= 52) ? 'f' : 'u';
     });
     Pipeline p;
-    p.run(g, {50, 50});
-    REQUIRE(p.detector.frontier_count() == 1);
-    CHECK(p.generator.viewpoints()[0].status == ViewpointStatus::not_reachable);
+    CHECK(p.run_one(g, {50, 50}).status == ViewpointStatus::not_reachable);
   }
   SECTION("no clearance: a corridor 8 cells wide is lethal everywhere") {
     const OccupancyGrid g = paint(200, 20, [](int x, int y) {
@@ -97,9 +102,7 @@ TEST_CASE("viewpoint: reasons when no candidate is valid") {
       return x < 150 ? 'f' : 'u';
     });
     Pipeline p;
-    p.run(g, {20, 8});
-    REQUIRE(p.detector.frontier_count() == 1);
-    CHECK(p.generator.viewpoints()[0].status == ViewpointStatus::no_clearance);
+    CHECK(p.run_one(g, {20, 8}).status == ViewpointStatus::no_clearance);
   }
   SECTION("no longer out of range: the ring round an open disc, seen from its middle") {
     // Rings around the centroid (the disc's middle) would all be farther than the 1 m sensor
@@ -161,9 +164,7 @@ TEST_CASE("viewpoint: fallback rings beyond the preferred band when the band has
     return (y >= 5 && y <= 35 && x >= 1) ? 'f' : 'o';
   });
   Pipeline p;
-  p.run(g, {50, 20});
-  REQUIRE(p.detector.frontier_count() == 1);
-  const Viewpoint& v = p.generator.viewpoints()[0];
+  const Viewpoint& v = p.run_one(g, {50, 20});
   REQUIRE(v.status == ViewpointStatus::valid);
   CHECK(v.distance_to_centroid_m > 2.0);
   CHECK(v.distance_to_centroid_m <= 3.5 + 0.05);
