@@ -14,6 +14,7 @@
 #include "engine/engine_options.hpp"
 #include "engine/loaded_map_capacities.hpp"
 #include "tests/support.hpp"
+#include "tests/turtlebot_map.hpp"
 
 using namespace sae;
 
@@ -35,14 +36,10 @@ TEST_CASE("sae-sim --strategy navigate needs a saved map and says so") {
 }
 
 TEST_CASE("sae-sim navigates the world's fixed poses on a saved map and returns home") {
-  if (!test::shared_data_available("maps/ros/turtlebot3_world/map.yaml")) return;
-  const std::string world =
-      "--world " + test::shared_data_dir() + "/maps/ros/turtlebot3_world/map.yaml";
+  if (!test::shared_data_available(test::kTurtlebotWorld)) return;
+  const std::string world = test::turtlebot_world_argument();
   const std::string dir = test::temporary_dir("navigate");
-  Result r = run(world + " --strategy fe --drift 0 --duration-s 600 --quiet --save-map " + dir +
-                 "/map.saemap --out " + dir + "/explore");
-  INFO(r.output);
-  REQUIRE(r.exit_code == 0);
+  test::explore_and_save_turtlebot_map(dir);
   // Every keyframe of an FE map was taken in discovery (format 3 records the phase).
   {
     const std::string bytes = read(dir + "/map.saemap");
@@ -58,8 +55,8 @@ TEST_CASE("sae-sim navigates the world's fixed poses on a saved map and returns 
       CHECK(k.phase == static_cast<std::uint8_t>(algos::KeyframePhase::discovery));
   }
   const std::string out = dir + "/navigate";
-  r = run(world + " --strategy navigate --load-map " + dir +
-          "/map.saemap --navigate-poses 4 --quiet --out " + out);
+  const Result r = run(world + " --strategy navigate --load-map " + dir +
+                       "/map.saemap --navigate-poses 4 --quiet --out " + out);
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   const std::string summary = read(out + "/summary.json");

@@ -12,6 +12,7 @@
 
 #include "algos/slam/graph_io.hpp"
 #include "tests/support.hpp"
+#include "tests/turtlebot_map.hpp"
 #include "tools/common/alignment.hpp"
 #include "tools/common/exit_codes.hpp"
 #include "tools/common/version.hpp"
@@ -255,20 +256,17 @@ TEST_CASE("sae-sim runs on the AWS small-house ROS map") {
 
 TEST_CASE("sae-sim relocalises at the world's fixed poses in a saved map") {
   CHECK(run("--relocalise-poses 5 --quiet").output.find("needs --load-map") != std::string::npos);
-  if (!test::shared_data_available("maps/ros/turtlebot3_world/map.yaml")) return;
-  const std::string world =
-      "--world " + test::shared_data_dir() + "/maps/ros/turtlebot3_world/map.yaml";
+  if (!test::shared_data_available(test::kTurtlebotWorld)) return;
+  const std::string world = test::turtlebot_world_argument();
   const std::string dir = test::temporary_dir("cli-reloc");
-  Result r = run(world + " --strategy fe --drift 0 --duration-s 600 --quiet --save-map " + dir +
-                 "/map.saemap --out " + dir + "/explore");
-  INFO(r.output);
-  REQUIRE(r.exit_code == 0);
+  test::explore_and_save_turtlebot_map(dir);
   // Two tests of the same map with other run seeds: the poses belong to the world, so both
   // place the robot at the same ten places.
   std::string outcomes[2];
   for (int k = 0; k < 2; ++k) {
     const std::string out = dir + "/reloc" + std::to_string(k);
-    r = run(world + " --load-map " + dir + "/map.saemap --relocalise-poses 10 --seed " +
+    const Result r =
+        run(world + " --load-map " + dir + "/map.saemap --relocalise-poses 10 --seed " +
             std::to_string(7 + k) + " --quiet --out " + out);
     REQUIRE(r.exit_code == 0);
     const std::string summary = read(out + "/summary.json");
