@@ -11,13 +11,12 @@
 #include "engine/allocation_counter.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
+#include "tests/alloc/counter_check.hpp"
 #include "tests/test_stereo_support.hpp"
 
 using namespace sae;
 
 namespace {
-
-std::uint64_t allocations_so_far() { return engine::allocation_counts().allocations; }
 
 // Rendered before counting starts: views of a generated home and of a rich-walled room.
 std::vector<hal::StereoFrame> rendered_frames(const hal::StereoCameraInfo& camera) {
@@ -44,12 +43,6 @@ std::vector<hal::StereoFrame> rendered_frames(const hal::StereoCameraInfo& camer
 }
 
 }  // namespace
-
-TEST_CASE("the counter sees an allocation") {
-  const std::uint64_t before = allocations_so_far();
-  auto p = std::make_unique<int>(3);
-  CHECK(allocations_so_far() == before + 1);
-}
 
 TEST_CASE("feature extraction and keyframe perception allocate nothing after the warm-up") {
   const hal::StereoCameraInfo camera = test::default_camera();
@@ -80,7 +73,7 @@ TEST_CASE("feature extraction and keyframe perception allocate nothing after the
     extractor.extract(frames[0].left.data(), 320, 240, features);
 
     std::size_t total_features = 0, saturated = 0;
-    const std::uint64_t before = allocations_so_far();
+    const std::uint64_t before = test::allocations_so_far();
     for (int round = 0; round < 3; ++round) {
       for (const hal::StereoFrame& frame : frames) {
         total_features += extractor.extract(frame.left.data(), 320, 240, features);
@@ -93,7 +86,7 @@ TEST_CASE("feature extraction and keyframe perception allocate nothing after the
       extractor.extract(frames[1].left.data(), 160, 240, features);
       extractor.extract(nullptr, 320, 240, features);
     }
-    const std::uint64_t allocations = allocations_so_far() - before;
+    const std::uint64_t allocations = test::allocations_so_far() - before;
     INFO("pyramid_levels " << options.features.pyramid_levels);
     CHECK(allocations == 0u);
     CHECK(saturated >= 3u);  // the rich wall saturates max_features

@@ -10,16 +10,7 @@
 
 #include "engine/allocation_counter.hpp"
 #include "platform/sim/sim_backend.hpp"
-
-namespace {
-std::uint64_t allocations_so_far() { return sae::engine::allocation_counts().allocations; }
-}  // namespace
-
-TEST_CASE("the counter sees an allocation") {
-  const std::uint64_t before = allocations_so_far();
-  auto p = std::make_unique<int>(3);
-  CHECK(allocations_so_far() == before + 1);
-}
+#include "tests/alloc/counter_check.hpp"
 
 TEST_CASE("no heap allocation in hal calls after init, through collisions and faults") {
   sae::sim::World world;
@@ -40,7 +31,7 @@ TEST_CASE("no heap allocation in hal calls after init, through collisions and fa
   sae::hal::ImuSample samples[4];
   sae::hal::WheelOdometry odometry;
   std::uint64_t new_data = 0;
-  const std::uint64_t before = allocations_so_far();
+  const std::uint64_t before = sae::test::allocations_so_far();
   for (int tick = 0; tick < 600; ++tick) {
     const bool bumped = hal.drive.bumper().pressed;
     hal.drive.command({bumped ? 0.0 : 0.3, bumped ? 1.0 : 0.3 * ((tick / 30) % 3 - 1)});
@@ -52,7 +43,7 @@ TEST_CASE("no heap allocation in hal calls after init, through collisions and fa
     (void)hal.depth.info();
     (void)hal.drive.limits();
   }
-  const std::uint64_t allocations = allocations_so_far() - before;
+  const std::uint64_t allocations = sae::test::allocations_so_far() - before;
   CHECK(allocations == 0u);
   CHECK(new_data > 600u * 5u);
   CHECK(sim.collisions() > 0u);  // the contact path ran
