@@ -53,6 +53,25 @@ int run(const std::string& command) {
   REQUIRE(WIFEXITED(status));
   return WEXITSTATUS(status);
 }
+
+// Writes `dir`/fake-sim.sh, a stand-in for sae-sim: each start appends a line "run" to
+// `dir`/calls.txt and writes `summary` as the run's summary.json; `saves_map`: a --save-map path
+// gets the text "map". Returns the script's path.
+std::string write_counting_fake_sim(const std::string& dir, const std::string& summary,
+                                    bool saves_map) {
+  const std::string fake = dir + "/fake-sim.sh";
+  const std::string variables = saves_map ? "out=.; save=" : "out=.";
+  const std::string cases =
+      saves_map ? "--out) out=$2; shift;; --save-map) save=$2; shift;;" : "--out) out=$2; shift;;";
+  const std::string save = saves_map ? "if [ -n \"$save\" ]; then echo map > \"$save\"; fi\n" : "";
+  test::write_file(fake, "#!/bin/sh\n" + variables + "\nwhile [ $# -gt 0 ]; do\n  case \"$1\" in " +
+                             cases + " esac; shift\ndone\necho run >> " + dir +
+                             "/calls.txt\nprintf '" + summary + "' > \"$out/summary.json\"\n" +
+                             save);
+  REQUIRE(::chmod(fake.c_str(), 0755) == 0);
+  return fake;
+}
+
 }  // namespace
 
 TEST_CASE("the JSON reader reads what sae-sim writes and names the place of an error") {
@@ -455,17 +474,11 @@ touch "$save"
 TEST_CASE("sae-eval refuses before any episode what would make its figures wrong (exit 2)") {
   const std::string dir = test::temporary_dir("eval-refuse");
   // A stand-in for sae-sim whose every episode succeeds; each start is a line of calls.txt.
-  const std::string fake = dir + "/fake-sim.sh";
-  test::write_file(fake,
-                   "#!/bin/sh\nout=.\nwhile [ $# -gt 0 ]; do\n"
-                   "  case \"$1\" in --out) out=$2; shift;; esac; shift\ndone\n"
-                   "echo run >> " +
-                       dir +
-                       "/calls.txt\n"
-                       "printf '{\"success\": true, \"return_home_error_m\": 0.1, \"coverage\": "
-                       "0.95, \"map_accuracy\": 0.99, \"exploration_time_s\": 50}' > "
-                       "\"$out/summary.json\"\n");
-  REQUIRE(::chmod(fake.c_str(), 0755) == 0);
+  const std::string fake = write_counting_fake_sim(
+      dir,
+      "{\"success\": true, \"return_home_error_m\": 0.1, \"coverage\": 0.95, \"map_accuracy\": "
+      "0.99, \"exploration_time_s\": 50}",
+      false);
   const std::string eval = test::tools_dir() + "/sae-eval --sim " + fake +
                            " --strategies fe --relocalisation-poses 0 --navigation-poses 0 ";
   const auto calls = [&] { return count_lines(dir + "/calls.txt"); };
@@ -602,20 +615,12 @@ TEST_CASE("sae-eval resume refuses results whose world file or saved map changed
   const std::string dir = test::temporary_dir("eval-inputs");
   // A stand-in for sae-sim: an exploration succeeds and saves a map, a relocalisation test
   // succeeds; each start is a line of calls.txt.
-  const std::string fake = dir + "/fake-sim.sh";
-  test::write_file(fake,
-                   "#!/bin/sh\nout=.; save=\nwhile [ $# -gt 0 ]; do\n"
-                   "  case \"$1\" in --out) out=$2; shift;; --save-map) save=$2; shift;; esac; "
-                   "shift\ndone\n"
-                   "echo run >> " +
-                       dir +
-                       "/calls.txt\n"
-                       "printf '{\"success\": true, \"return_home_error_m\": 0.1, \"coverage\": "
-                       "0.95, \"map_accuracy\": 0.99, \"exploration_time_s\": 50, "
-                       "\"relocalisation_test\": {\"poses\": 2, \"correct\": 2, \"wrong\": 0}}' > "
-                       "\"$out/summary.json\"\n"
-                       "if [ -n \"$save\" ]; then echo map > \"$save\"; fi\n");
-  REQUIRE(::chmod(fake.c_str(), 0755) == 0);
+  const std::string fake = write_counting_fake_sim(
+      dir,
+      "{\"success\": true, \"return_home_error_m\": 0.1, \"coverage\": 0.95, \"map_accuracy\": "
+      "0.99, \"exploration_time_s\": 50, \"relocalisation_test\": {\"poses\": 2, \"correct\": "
+      "2, \"wrong\": 0}}",
+      true);
   // A 20 x 20 room: walls round a free interior.
   std::string raster = "P5 20 20 255\n";
   for (int y = 0; y < 20; ++y)
