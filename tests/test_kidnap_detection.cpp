@@ -8,6 +8,7 @@
 #include "algos/estimation/kidnap_detector.hpp"
 #include "algos/mapping/scan.hpp"
 #include "algos/mapping/scan_agreement.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -22,12 +23,7 @@ struct Fan {
     info.intrinsics = {31, 1, 30.0, 30.0, 15.5, 0.0};
     info.min_range_m = 0.1;
     info.max_range_m = 4.0;
-    ScanOptions so;
-    so.band_rows = 1;
-    so.min_range_m = 0.1;
-    so.max_range_m = 4.0;
-    so.no_return_free_m = 0.0;
-    REQUIRE(geometry.configure(info, so));
+    REQUIRE(geometry.configure(info, test::one_row_scan(info)));
     REQUIRE(geometry.beam_count() == 31);
   }
   // Ranges to a wall across the view at x = wall_x_m, seen from (x_m, 0) facing +x.
@@ -42,12 +38,7 @@ struct Fan {
 // A 5 cm grid whose wall at x = 2 m was seen six times from the origin: the cells before it are
 // confidently free (6 x -0.4 = -2.4), the wall occupied.
 OccupancyGrid mapped_wall(const Fan& fan) {
-  OccupancyOptions o;
-  o.resolution_m = 0.05;
-  o.width_m = 8.0;
-  o.height_m = 8.0;
-  OccupancyGrid grid;
-  REQUIRE(grid.reserve(o));
+  OccupancyGrid grid = test::centred_grid(0.05, 8.0, 8.0);
   const std::vector<float> ranges = fan.wall_ranges(2.0, 0.0);
   for (int k = 0; k < 6; ++k)
     integrate_scan(grid, fan.geometry, Pose2{0.0, 0.0, 0.0}, ranges.data());

@@ -8,6 +8,8 @@
 #include "algos/planning/frontier_cost.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "algos/planning/viewpoint.hpp"
+#include "tests/refusal_check.hpp"
+#include "tests/test_planning_grids.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -32,8 +34,7 @@ struct Scene {
       for (int x = 20; x < 180; ++x) grid.set_log_odds({x, y}, -2.0f);
     if (wall)
       for (int y = 0; y < 100; ++y) grid.set_log_odds({120, y}, 2.0f);
-    REQUIRE(costmap.reserve(CostmapOptions{}, grid));
-    REQUIRE(costmap.build(grid) == Costmap::BuildResult::built);
+    REQUIRE(test::build_costmap(costmap, grid));
     REQUIRE(detector.reserve(FrontierOptions{}, 200, 100));
     REQUIRE(detector.detect(grid, {100, 50}) == FrontierStatus::ok);
     REQUIRE(planner.reserve(AstarOptions{}, costmap.cell_count()));
@@ -184,10 +185,7 @@ TEST_CASE("frontier cost: turn formula and options") {
   CHECK(o.validate());
   o.beta_m_per_rad = -1.0;
   o.zeta_m = std::nan("");
-  const Status s = o.validate();
-  REQUIRE_FALSE(s);
-  CHECK(s.message().find("beta_m_per_rad") != std::string::npos);
-  CHECK(s.message().find("zeta_m") != std::string::npos);
+  test::check_refusal_names(o.validate(), {"beta_m_per_rad", "zeta_m"});
 }
 
 TEST_CASE("frontier cost: sliced selection equals the one-call selection") {

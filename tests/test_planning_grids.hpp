@@ -1,9 +1,10 @@
 #pragma once
-// Occupancy grids for the planning tests, fuzzers and benchmark: unknown, free or drawn from a
-// picture, a fan of narrow-FoV beams that maps a hidden world into a grid, and the frontier
-// detector's groups as sorted cell indices (the form the tests compare against references).
-// Header-only and without Catch, so the fuzzers and benchmarks can use it; a grid that cannot be
-// reserved throws (a test fails with the message).
+// Occupancy grids for the mapping and planning tests, fuzzers and benchmark: unknown (placed by
+// metres round the start pose, or by cells from a corner), free or drawn from a picture, a fan of
+// narrow-FoV beams that maps a hidden world into a grid, and the frontier detector's groups as
+// sorted cell indices (the form the tests compare against references). Header-only and without
+// Catch, so the fuzzers and benchmarks can use it; a grid that cannot be reserved throws (a test
+// fails with the message).
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -11,6 +12,8 @@
 #include <vector>
 
 #include "algos/mapping/occupancy_grid.hpp"
+#include "algos/mapping/scan.hpp"
+#include "algos/planning/costmap.hpp"
 #include "algos/planning/frontier_detector.hpp"
 #include "hal/support/pose2.hpp"
 
@@ -24,6 +27,20 @@ inline algos::OccupancyGrid unknown_grid(int width, int height, double resolutio
   if (!grid.reserve(o, width, height, Point2{0.0, 0.0}))
     throw std::runtime_error("test grid: cannot reserve " + std::to_string(width) + " x " +
                              std::to_string(height) + " cells");
+  return grid;
+}
+
+// A grid of `width_m` x `height_m` at `resolution_m` centred on the start pose (the origin), every
+// cell unknown: the placement OccupancyGrid::reserve(options) gives the engine's map.
+inline algos::OccupancyGrid centred_grid(double resolution_m, double width_m, double height_m) {
+  algos::OccupancyOptions o;
+  o.resolution_m = resolution_m;
+  o.width_m = width_m;
+  o.height_m = height_m;
+  algos::OccupancyGrid grid;
+  if (!grid.reserve(o))
+    throw std::runtime_error("test grid: cannot reserve " + std::to_string(width_m) + " m x " +
+                             std::to_string(height_m) + " m");
   return grid;
 }
 
@@ -57,6 +74,24 @@ inline algos::OccupancyGrid door_grid() {
     for (int x = 0; x < 80; ++x)
       grid.set_log_odds({x, y}, x == 40 && (y < 16 || y > 23) ? 2.0f : -2.0f);
   return grid;
+}
+
+// The scan of a one-row depth sensor over the sensor's own range, a beam without a return
+// clearing nothing: every cell a scan changes is one a beam reached.
+inline algos::ScanOptions one_row_scan(const hal::DepthSensorInfo& info) {
+  algos::ScanOptions o;
+  o.band_rows = 1;
+  o.min_range_m = info.min_range_m;
+  o.max_range_m = info.max_range_m;
+  o.no_return_free_m = 0.0;
+  return o;
+}
+
+// Reserves `costmap` for `grid` with `options` and builds it whole; true when both succeed.
+inline bool build_costmap(algos::Costmap& costmap, const algos::OccupancyGrid& grid,
+                          const algos::CostmapOptions& options = algos::CostmapOptions{}) {
+  return costmap.reserve(options, grid) &&
+         costmap.build(grid) == algos::Costmap::BuildResult::built;
 }
 
 // Casts `beams` beams over `fov_rad` around the pose's heading, `range_m` long, into `map`: each

@@ -11,6 +11,7 @@
 #include "algos/slam/graph_io.hpp"
 #include "algos/slam/optimizer.hpp"
 #include "hal/support/random.hpp"
+#include "tests/refusal_check.hpp"
 #include "tests/support.hpp"
 #include "tools/common/exit_codes.hpp"
 
@@ -24,6 +25,19 @@ Status read(const std::string& text, PoseGraph* graph, GraphFileInfo* info,
   return read_graph_text(text, "mem.g2o", format, graph, info);
 }
 
+// A graph and what its reader said of it.
+struct ReadGraph {
+  PoseGraph graph;
+  GraphFileInfo info;
+};
+
+// Reads `text` (the format told by its tags), requiring it to be accepted.
+ReadGraph read_accepted(const std::string& text) {
+  ReadGraph read_back;
+  REQUIRE(read(text, &read_back.graph, &read_back.info));
+  return read_back;
+}
+
 void require_error(const std::string& text, const std::string& fragment) {
   PoseGraph graph;
   GraphFileInfo info;
@@ -32,6 +46,14 @@ void require_error(const std::string& text, const std::string& fragment) {
   REQUIRE_FALSE(s);
   INFO(s.message());
   CHECK(s.message().find(fragment) != std::string::npos);
+}
+
+// The information both example files give their first edge: g2o's upper triangle 10 1 2 20 3 30,
+// TORO's I_xx I_xy I_yy I_tt I_xt I_yt 10 1 20 30 2 3.
+Eigen::Matrix3d first_edge_information() {
+  Eigen::Matrix3d information;
+  information << 10, 1, 2, 1, 20, 3, 2, 3, 30;
+  return information;
 }
 
 }  // namespace
@@ -46,9 +68,7 @@ TEST_CASE("g2o reader: vertices, edges, information upper triangle, kinds") {
       "EDGE_SE2 0 1 1.5 0.25 0.1 10 1 2 20 3 30\n"
       "EDGE_SE2 1 5 0.5 0.75 -0.6 1 0 0 1 0 1\n"
       "FIX 0\n";
-  PoseGraph graph;
-  GraphFileInfo info;
-  REQUIRE(read(text, &graph, &info));
+  auto [graph, info] = read_accepted(text);
   CHECK(info.format == GraphFileFormat::g2o);
   CHECK(info.vertices == 3);
   CHECK(info.edges == 2);
@@ -63,9 +83,7 @@ TEST_CASE("g2o reader: vertices, edges, information upper triangle, kinds") {
   CHECK(e.from == 0);
   CHECK(e.to == 1);
   CHECK(e.kind == EdgeKind::odometry);
-  Eigen::Matrix3d expected;
-  expected << 10, 1, 2, 1, 20, 3, 2, 3, 30;
-  CHECK(e.information == expected);
+  CHECK(e.information == first_edge_information());
   CHECK(graph.edge(1).kind == EdgeKind::loop_closure);  // ids 1 -> 5
   CHECK(graph.edge(1).to == 2);
 }
@@ -77,19 +95,13 @@ TEST_CASE("TORO reader: information order I_xx I_xy I_yy I_tt I_xt I_yt, unknown
       "EDGE2 0 1 1 0 0 10 1 20 30 2 3\n"
       "EQUIV 0 1\n"
       "EQUIV 1 0\n";
-  PoseGraph graph;
-  GraphFileInfo info;
-  REQUIRE(read(text, &graph, &info));
+  auto [graph, info] = read_accepted(text);
   CHECK(info.format == GraphFileFormat::toro);
   CHECK(info.skipped_records == 2);
-  Eigen::Matrix3d expected;
-  expected << 10, 1, 2, 1, 20, 3, 2, 3, 30;
-  CHECK(graph.edge(0).information == expected);
+  CHECK(graph.edge(0).information == first_edge_information());
   // A TORO tag is refused when the file is explicitly read as g2o.
   PoseGraph other;
-  const Status s = read(text, &other, &info, GraphFileFormat::g2o);
-  REQUIRE_FALSE(s);
-  CHECK(s.message().find("mem.g2o:1:") != std::string::npos);
+  test::check_refusal_names(read(text, &other, &info, GraphFileFormat::g2o), {"mem.g2o:1:"});
 }
 
 TEST_CASE("reader: a file without vertices is chained from odometry") {
@@ -102,9 +114,7 @@ TEST_CASE("reader: a file without vertices is chained from odometry") {
                 "EDGE_SE2 2 3 1 0 %.17g 1 0 0 1 0 1\n"
                 "EDGE_SE2 3 0 1 0 %.17g 1 0 0 1 0 1\n",
                 h, h, h, h);
-  PoseGraph graph;
-  GraphFileInfo info;
-  REQUIRE(read(buffer, &graph, &info));
+  auto [graph, info] = read_accepted(buffer);
   CHECK_FALSE(info.has_vertices);
   REQUIRE(graph.node_count() == 4);
   CHECK(graph.pose(0).x == 0.0);
@@ -170,9 +180,7 @@ TEST_CASE("g2o writer: round trip is bit-identical") {
       "VERTEX_SE2 3 0.1 0.2 0.3\n"
       "VERTEX_SE2 4 1.123456789012345 -2.5 3.0\n"
       "EDGE_SE2 3 4 0.333333333333333 0.1 -0.2 11 0.5 0.25 12 0.125 13\n";
-  PoseGraph graph;
-  GraphFileInfo info;
-  REQUIRE(read(text, &graph, &info));
+  auto [graph, info] = read_accepted(text);
   const std::string dir = test::temporary_dir("slam_graph_io");
   const std::string path = dir + "/out.g2o";
   REQUIRE(write_g2o(path, graph));
