@@ -13,29 +13,29 @@ HsmOptions machine_options() { return mission_machine_options(3); }
 Status NavigateOptions::validate() const {
   ValidationReport report("navigate");
   if (Status s = explorer.validate(); !s) report.require(false, s.message());
-  report.require(search_expansions_per_tick >= 1,
-                 "navigate.search_expansions_per_tick must be >= 1");
-  report.require(max_goals >= 1 && max_goals <= 100000,
-                 "navigate.max_goals must be in [1, 100000]");
+  const auto whole = ValidationReport::Numbers::whole;
+  report.require_at_least("navigate.search_expansions_per_tick", search_expansions_per_tick, 1,
+                          "cells", whole);
+  report.require_range("navigate.max_goals", max_goals, 1, 100000, "goals", whole);
   report.require_range("navigate.goal_tolerance_m", goal_tolerance_m, 0.01, 2.0, "m");
   report.require_range("navigate.home_tolerance_m", home_tolerance_m, 0.01, 2.0, "m");
   report.require_range("navigate.home_yaw_tolerance_rad", home_yaw_tolerance_rad, 0.01, 3.2, "rad");
   report.require_range("navigate.snap_radius_m", snap_radius_m, 0.0, 5.0, "m");
   report.require_range("navigate.settle_s", settle_s, 0.0, 60.0, "s");
   report.require_range("navigate.reapproach_margin_m", reapproach_margin_m, 0.0, 5.0, "m");
-  report.require(max_reapproaches >= 0, "navigate.max_reapproaches must be >= 0");
-  report.require(max_leg_attempts >= 1, "navigate.max_leg_attempts must be >= 1");
-  report.require(max_home_attempts >= 1, "navigate.max_home_attempts must be >= 1");
-  report.require(max_consecutive_motion_failures >= 1,
-                 "navigate.max_consecutive_motion_failures must be >= 1");
-  report.require(max_consecutive_invalid_inputs >= 1,
-                 "navigate.max_consecutive_invalid_inputs must be >= 1");
+  report.require_at_least("navigate.max_reapproaches", max_reapproaches, 0, "", whole);
+  report.require_at_least("navigate.max_leg_attempts", max_leg_attempts, 1, "", whole);
+  report.require_at_least("navigate.max_home_attempts", max_home_attempts, 1, "", whole);
+  report.require_at_least("navigate.max_consecutive_motion_failures",
+                          max_consecutive_motion_failures, 1, "", whole);
+  report.require_at_least("navigate.max_consecutive_invalid_inputs", max_consecutive_invalid_inputs,
+                          1, "ticks", whole);
   report.require_range("navigate.recovery_rotation_rad", recovery_rotation_rad, 0.1, 8.0 * kPi,
                        "rad");
   report.require_range("navigate.rotation_rate_rad_s", rotation_rate_rad_s, 0.05, 3.0, "rad/s");
-  report.require(max_steps_per_tick >= 1 && max_steps_per_tick <= 16,
-                 "navigate.max_steps_per_tick must be in [1, 16]");
-  report.require(transition_log_capacity >= 1, "navigate.transition_log_capacity must be >= 1");
+  report.require_range("navigate.max_steps_per_tick", max_steps_per_tick, 1, 16, "", whole);
+  report.require_at_least("navigate.transition_log_capacity", transition_log_capacity, 1, "entries",
+                          whole);
   return report.status();
 }
 

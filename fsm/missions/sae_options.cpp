@@ -12,30 +12,24 @@ Status SaeOptions::validate() const {
   ValidationReport r("sae mission");
   check_declared_ranges(*this, r, "");  // the LH-ALC's keys as well, valid by now
   // The fields no key sets.
+  const auto whole = ValidationReport::Numbers::whole;
   r.require_range("goal_yaw_tolerance_rad", goal_yaw_tolerance_rad, 0.01, kPi, "rad");
-  r.require(max_lighthouses >= 1 && max_lighthouses <= 4096,
-            "max_lighthouses must be within [1, 4096]");
-  r.require(max_keyframes_per_lighthouse >= 1 && max_keyframes_per_lighthouse <= 4096,
-            "max_keyframes_per_lighthouse must be within [1, 4096]");
+  r.require_range("max_lighthouses", max_lighthouses, 1, 4096, "", whole);
+  r.require_range("max_keyframes_per_lighthouse", max_keyframes_per_lighthouse, 1, 4096, "", whole);
   r.require_range("rotation_yaw_tolerance_rad", rotation_yaw_tolerance_rad, 0.01, 1.0, "rad");
   r.require_range("lighthouse_position_tolerance_m", lighthouse_position_tolerance_m, 0.01, 2.0,
                   "m");
   r.require_range("snapshot_wait_s", snapshot_wait_s, 0.0, 60.0, "s");
-  r.require(ggs_max_vertices >= 1 && ggs_max_vertices <= 65536,
-            "ggs_max_vertices must be within [1, 65536]");
+  r.require_range("ggs_max_vertices", ggs_max_vertices, 1, 65536, "", whole);
   r.require_range("ggs_position_tolerance_m", ggs_position_tolerance_m, 0.01, 2.0, "m");
-  r.require(max_step_attempts >= 1 && max_step_attempts <= 100,
-            "max_step_attempts must be within [1, 100]");
-  r.require(max_consecutive_motion_failures >= 1 && max_consecutive_motion_failures <= 1000,
-            "max_consecutive_motion_failures must be within [1, 1000]");
-  r.require(max_consecutive_invalid_inputs >= 1 && max_consecutive_invalid_inputs <= 1000,
-            "max_consecutive_invalid_inputs must be within [1, 1000] ticks");
-  r.require(max_keyframes >= 1 && max_keyframes <= 16777216,
-            "max_keyframes must be within [1, 16777216]");
-  r.require(transition_log_capacity >= 1 && transition_log_capacity <= 1000000,
-            "transition_log_capacity must be within [1, 1000000] entries");
-  r.require(max_steps_per_tick >= 1 && max_steps_per_tick <= 16,
-            "max_steps_per_tick must be within [1, 16]");
+  r.require_range("max_step_attempts", max_step_attempts, 1, 100, "", whole);
+  r.require_range("max_consecutive_motion_failures", max_consecutive_motion_failures, 1, 1000, "",
+                  whole);
+  r.require_range("max_consecutive_invalid_inputs", max_consecutive_invalid_inputs, 1, 1000,
+                  "ticks", whole);
+  r.require_range("max_keyframes", max_keyframes, 1, 16777216, "", whole);
+  r.require_range("transition_log_capacity", transition_log_capacity, 1, 1000000, "entries", whole);
+  r.require_range("max_steps_per_tick", max_steps_per_tick, 1, 16, "", whole);
   return r.status();
 }
 

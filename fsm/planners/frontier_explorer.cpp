@@ -23,12 +23,11 @@ Status FrontierExplorerOptions::validate() const {
   report.require_range("escape_radius_m", escape_radius_m, 0.0, 3.0, "m");
   report.require(std::isfinite(relaxed_margin_m) && relaxed_margin_m <= costmap.inflation_margin_m,
                  "relaxed_margin_m must be at most costmap.inflation_margin_m (negative: off)");
-  report.require(costmap_cells_per_step >= 1000 && costmap_cells_per_step <= 1000000000,
-                 "costmap_cells_per_step must be within [1000, 1e9] cells");
-  report.require(frontier_cells_per_step >= 100 && frontier_cells_per_step <= 1000000000,
-                 "frontier_cells_per_step must be within [100, 1e9] cells");
-  report.require(max_path_points >= 2 && max_path_points <= 1000000,
-                 "max_path_points must be within [2, 1000000]");
+  const auto whole = ValidationReport::Numbers::whole;
+  report.require_range("costmap_cells_per_step", costmap_cells_per_step, 1000, 1e9, "cells", whole);
+  report.require_range("frontier_cells_per_step", frontier_cells_per_step, 100, 1e9, "cells",
+                       whole);
+  report.require_range("max_path_points", max_path_points, 2, 1000000, "", whole);
   return report.status();
 }
 

@@ -16,12 +16,10 @@ const char* to_string(LighthouseAddResult result) {
 
 Status LighthouseOptions::validate() const {
   ValidationReport r("lighthouses");
-  r.require(max_lighthouses >= 1 && max_lighthouses <= 4096,
-            "max_lighthouses must be within [1, 4096]");
-  r.require(max_keyframes_per_lighthouse >= 1 && max_keyframes_per_lighthouse <= 4096,
-            "max_keyframes_per_lighthouse must be within [1, 4096]");
-  r.require(max_connections >= 1 && max_connections <= 65536,
-            "max_connections must be within [1, 65536]");
+  const auto whole = ValidationReport::Numbers::whole;
+  r.require_range("max_lighthouses", max_lighthouses, 1, 4096, "", whole);
+  r.require_range("max_keyframes_per_lighthouse", max_keyframes_per_lighthouse, 1, 4096, "", whole);
+  r.require_range("max_connections", max_connections, 1, 65536, "", whole);
   return r.status();
 }
 
