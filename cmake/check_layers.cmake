@@ -31,6 +31,15 @@ set(allowed_platform_replay "hal;engine;platform/replay")
 # fixtures (test_slam_synthetic.hpp, test_planning_grids.hpp, test_motion_support.hpp).
 set(allowed_tools_bench "tests")
 
+# A backend's or an fsm sublayer's rule: `bad` (the caller's) becomes `problem` when `target` is
+# not in the list named `allowed`.
+function(refuse_unless_allowed allowed target problem)
+  list(FIND ${allowed} "${target}" found)
+  if(found EQUAL -1)
+    set(bad "${problem}" PARENT_SCOPE)
+  endif()
+endfunction()
+
 set(violations "")
 foreach(layer hal algos fsm engine platform tools)
   file(GLOB_RECURSE sources RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/${layer}/*.cpp
@@ -70,19 +79,15 @@ foreach(layer hal algos fsm engine platform tools)
             set(target "platform/${CMAKE_MATCH_1}")
           endif()
           if(DEFINED allowed_platform_${backend})
-            list(FIND allowed_platform_${backend} "${target}" found)
-            if(found EQUAL -1)
-              set(bad "platform/${backend}/ may not include ${target}/")
-            endif()
+            refuse_unless_allowed(allowed_platform_${backend} "${target}"
+                                  "platform/${backend}/ may not include ${target}/")
           endif()
         endif()
         if(NOT bad AND included STREQUAL "fsm" AND source MATCHES "^fsm/([a-z_]+)/")
           set(sublayer "${CMAKE_MATCH_1}")
           if(DEFINED allowed_fsm_${sublayer} AND normal MATCHES "^#include \"fsm/([a-z_]+)/")
-            list(FIND allowed_fsm_${sublayer} "${CMAKE_MATCH_1}" found)
-            if(found EQUAL -1)
-              set(bad "fsm/${sublayer}/ may not include fsm/${CMAKE_MATCH_1}/")
-            endif()
+            refuse_unless_allowed(allowed_fsm_${sublayer} "${CMAKE_MATCH_1}"
+                                  "fsm/${sublayer}/ may not include fsm/${CMAKE_MATCH_1}/")
           endif()
         endif()
       endif()
