@@ -1,5 +1,6 @@
 #include "hal/support/settings_registry.hpp"
 
+#include "hal/support/enum_name.hpp"
 #include "hal/support/number_text.hpp"
 
 namespace sae {
@@ -47,21 +48,7 @@ std::string SettingsRegistry::missing_rename_target() const {
 const char* SettingsRegistry::kind_of(const std::string& key) const {
   const Entry* e = find(key);
   if (e == nullptr) return "";
-  switch (e->kind) {
-    case Kind::real:
-      return "real";
-    case Kind::count:
-      return "count";
-    case Kind::integer:
-      return "integer";
-    case Kind::flag:
-      return "flag";
-    case Kind::choice:
-      return "choice";
-    case Kind::renamed:
-      return "renamed";
-  }
-  return "";
+  return enum_name(e->kind, {"real", "count", "integer", "flag", "choice", "renamed"}, "");
 }
 
 bool SettingsRegistry::contains(const std::string& key) const {
