@@ -4,39 +4,34 @@
 
 namespace sae::replay {
 
+namespace {
+struct RecordTypeName {
+  RecordType type;
+  const char* name;
+};
+// In RecordType's order.
+constexpr RecordTypeName kRecordTypeNames[] = {
+    {RecordType::build, "build"},
+    {RecordType::config, "config"},
+    {RecordType::mission, "mission"},
+    {RecordType::devices, "devices"},
+    {RecordType::run, "run"},
+    {RecordType::clock_now, "clock_now"},
+    {RecordType::clock_sleep, "clock_sleep"},
+    {RecordType::imu_read, "imu_read"},
+    {RecordType::odometry_read, "odometry_read"},
+    {RecordType::depth_read, "depth_read"},
+    {RecordType::stereo_read, "stereo_read"},
+    {RecordType::bumper, "bumper"},
+    {RecordType::command, "command"},
+    {RecordType::tick_end, "tick_end"},
+    {RecordType::dropped, "dropped"},
+};
+}  // namespace
+
 const char* record_type_name(std::uint16_t type) {
-  switch (static_cast<RecordType>(type)) {
-    case RecordType::build:
-      return "build";
-    case RecordType::config:
-      return "config";
-    case RecordType::mission:
-      return "mission";
-    case RecordType::devices:
-      return "devices";
-    case RecordType::run:
-      return "run";
-    case RecordType::clock_now:
-      return "clock_now";
-    case RecordType::clock_sleep:
-      return "clock_sleep";
-    case RecordType::imu_read:
-      return "imu_read";
-    case RecordType::odometry_read:
-      return "odometry_read";
-    case RecordType::depth_read:
-      return "depth_read";
-    case RecordType::stereo_read:
-      return "stereo_read";
-    case RecordType::bumper:
-      return "bumper";
-    case RecordType::command:
-      return "command";
-    case RecordType::tick_end:
-      return "tick_end";
-    case RecordType::dropped:
-      return "dropped";
-  }
+  for (const RecordTypeName& known : kRecordTypeNames)
+    if (static_cast<std::uint16_t>(known.type) == type) return known.name;
   return "unknown";
 }
 
