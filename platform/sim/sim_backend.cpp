@@ -108,6 +108,12 @@ void SimClock::sleep_until_ns(hal::TimeNs deadline_ns) {
 
 }  // namespace detail
 
+bool SimBackend::read_fails(const TimeWindow& window, std::uint64_t& fault_reads) {
+  if (!window.contains(now_ns_)) return false;
+  ++fault_reads;
+  return true;
+}
+
 // ------------------------------------------------------------------------------------------------
 
 SimBackend::SimBackend()

@@ -139,56 +139,50 @@ class SimBackend;
 hal::StereoCameraInfo stereo_camera_info(const StereoSimOptions& stereo);
 
 namespace detail {
-class SimClock final : public hal::Clock {
+// What every simulated device holds: the backend whose state it reads and drives (each device is
+// a friend of the backend).
+class SimDevice {
  public:
-  explicit SimClock(SimBackend& backend) : backend_(backend) {}
+  explicit SimDevice(SimBackend& backend) : backend_(backend) {}
+
+ protected:
+  SimBackend& backend_;
+};
+class SimClock final : public hal::Clock, SimDevice {
+ public:
+  using SimDevice::SimDevice;
   hal::TimeNs now_ns() const override;
   void sleep_until_ns(hal::TimeNs deadline_ns) override;
-
- private:
-  SimBackend& backend_;
 };
-class SimDepth final : public hal::DepthSensor {
+class SimDepth final : public hal::DepthSensor, SimDevice {
  public:
-  explicit SimDepth(SimBackend& backend) : backend_(backend) {}
+  using SimDevice::SimDevice;
   hal::DepthSensorInfo info() const override;
   hal::ReadResult read(hal::DepthFrame& frame) override;
-
- private:
-  SimBackend& backend_;
 };
-class SimImu final : public hal::Imu {
+class SimImu final : public hal::Imu, SimDevice {
  public:
-  explicit SimImu(SimBackend& backend) : backend_(backend) {}
+  using SimDevice::SimDevice;
   hal::ImuInfo info() const override;
   std::size_t read(hal::ImuSample* out, std::size_t capacity) override;
-
- private:
-  SimBackend& backend_;
 };
-class SimDrive final : public hal::BaseDrive {
+class SimDrive final : public hal::BaseDrive, SimDevice {
  public:
-  explicit SimDrive(SimBackend& backend) : backend_(backend) {}
+  using SimDevice::SimDevice;
   hal::BaseLimits limits() const override;
   void command(const hal::VelocityCommand& command) override;
   hal::ReadResult read_odometry(hal::WheelOdometry& odometry) override;
   hal::BumperState bumper() const override;
-
- private:
-  SimBackend& backend_;
 };
 // A camera that captures at frame_rate_hz: read() delivers a new pair when a capture time has
 // passed since the last read (rendered then, at the current truth pose, so an engine that reads
 // only on keyframes pays only for those), else no_new_data; fault inside
 // FaultOptions::stereo_fault.
-class SimStereo final : public hal::StereoCamera {
+class SimStereo final : public hal::StereoCamera, SimDevice {
  public:
-  explicit SimStereo(SimBackend& backend) : backend_(backend) {}
+  using SimDevice::SimDevice;
   hal::StereoCameraInfo info() const override;
   hal::ReadResult read(hal::StereoFrame& frame) override;
-
- private:
-  SimBackend& backend_;
 };
 }  // namespace detail
 
@@ -255,6 +249,8 @@ class SimBackend {
   friend class detail::SimDrive;
   friend class detail::SimStereo;
 
+  // A read at a time inside the device's fault window fails: counted in `fault_reads`, true.
+  bool read_fails(const TimeWindow& window, std::uint64_t& fault_reads);
   void physics_step(double dt_s, hal::TimeNs step_ns);
   // The kidnap fault: the base set down kidnap_distance_m aside (fault_model.hpp).
   void kidnap();

@@ -35,11 +35,9 @@ void SimDrive::command(const hal::VelocityCommand& command) {
 }
 hal::ReadResult SimDrive::read_odometry(hal::WheelOdometry& odometry) {
   SimBackend& b = backend_;
-  if (!b.initialised_) return hal::ReadResult::fault;
-  if (b.options_.faults.odometry_fault.contains(b.now_ns_)) {
-    ++b.faults_.counters().odometry_fault_reads;
+  if (!b.initialised_ ||
+      b.read_fails(b.options_.faults.odometry_fault, b.faults_.counters().odometry_fault_reads))
     return hal::ReadResult::fault;
-  }
   if (b.odometry_stamp_ns_ == b.odometry_read_stamp_ns_) return hal::ReadResult::no_new_data;
   odometry.stamp_ns = b.odometry_stamp_ns_;
   odometry.left_wheel_m = b.left_wheel_m_;

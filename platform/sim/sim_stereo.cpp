@@ -12,10 +12,8 @@ hal::StereoCameraInfo SimStereo::info() const { return backend_.stereo_info_; }
 hal::ReadResult SimStereo::read(hal::StereoFrame& frame) {
   SimBackend& b = backend_;
   if (!b.initialised_ || !b.options_.stereo.enabled) return hal::ReadResult::no_new_data;
-  if (b.options_.faults.stereo_fault.contains(b.now_ns_)) {
-    ++b.faults_.counters().stereo_fault_reads;
+  if (b.read_fails(b.options_.faults.stereo_fault, b.faults_.counters().stereo_fault_reads))
     return hal::ReadResult::fault;
-  }
   if (b.now_ns_ < b.next_stereo_ns_) return hal::ReadResult::no_new_data;
   if (b.faults_.drop_stereo_frame()) {
     // The capture is lost; the next one is a frame period later.
