@@ -1,6 +1,7 @@
 #pragma once
 // The pinhole intrinsics of one image (the depth image, each rectified stereo image): one type for
 // every camera the HAL describes.
+#include <cstddef>
 
 namespace sae::hal {
 
@@ -11,6 +12,10 @@ struct CameraIntrinsics {
   double fy_px = 0.0;
   double cx_px = 0.0;
   double cy_px = 0.0;
+
+  std::size_t pixel_count() const {
+    return static_cast<std::size_t>(width_px) * static_cast<std::size_t>(height_px);
+  }
 };
 
 }  // namespace sae::hal

@@ -7,6 +7,7 @@
 #include "hal/camera_intrinsics.hpp"
 #include "hal/clock.hpp"
 #include "hal/device.hpp"
+#include "hal/image_frame.hpp"
 #include "hal/support/pose2.hpp"
 
 namespace sae::hal {
@@ -24,21 +25,12 @@ struct DepthSensorInfo {
   double frame_rate_hz = 0.0;
 };
 
-struct DepthFrame {
-  TimeNs stamp_ns = 0;
-  std::uint32_t sequence = 0;
-  int width_px = 0;
-  int height_px = 0;
-  // Row-major, width_px * height_px values; storage reserved once by allocate().
+// The image: width_px * height_px depths, row-major.
+struct DepthFrame : ImageFrameHead {
+  // Storage reserved once by allocate().
   std::vector<float> depth_m;
 
-  void allocate(const DepthIntrinsics& intrinsics) {
-    depth_m.assign(static_cast<std::size_t>(intrinsics.width_px) *
-                       static_cast<std::size_t>(intrinsics.height_px),
-                   0.0f);
-    width_px = intrinsics.width_px;
-    height_px = intrinsics.height_px;
-  }
+  void allocate(const DepthIntrinsics& intrinsics) { depth_m.assign(take_size(intrinsics), 0.0f); }
   float at(int row, int column) const {
     return depth_m[static_cast<std::size_t>(row) * static_cast<std::size_t>(width_px) +
                    static_cast<std::size_t>(column)];

@@ -6,6 +6,7 @@
 #include "hal/camera_intrinsics.hpp"
 #include "hal/clock.hpp"
 #include "hal/device.hpp"
+#include "hal/image_frame.hpp"
 #include "hal/support/pose2.hpp"
 
 namespace sae::hal {
@@ -17,22 +18,16 @@ struct StereoCameraInfo {
   double frame_rate_hz = 0.0;
 };
 
-struct StereoFrame {
-  TimeNs stamp_ns = 0;
-  std::uint32_t sequence = 0;
-  int width_px = 0;
-  int height_px = 0;
-  double exposure = 1.0;            // relative exposure the frame was taken with
-  std::vector<std::uint8_t> left;   // row-major width_px * height_px
+// Both images: width_px * height_px pixels each, row-major.
+struct StereoFrame : ImageFrameHead {
+  double exposure = 1.0;  // relative exposure the frame was taken with
+  std::vector<std::uint8_t> left;
   std::vector<std::uint8_t> right;  // same size as left
 
   void allocate(const CameraIntrinsics& intrinsics) {
-    const auto pixels = static_cast<std::size_t>(intrinsics.width_px) *
-                        static_cast<std::size_t>(intrinsics.height_px);
+    const std::size_t pixels = take_size(intrinsics);
     left.assign(pixels, 0);
     right.assign(pixels, 0);
-    width_px = intrinsics.width_px;
-    height_px = intrinsics.height_px;
   }
 };
 

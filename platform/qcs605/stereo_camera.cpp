@@ -5,19 +5,12 @@
 
 namespace sae::qcs605 {
 
-namespace {
-std::size_t pixel_count(const hal::CameraIntrinsics& intrinsics) {
-  return static_cast<std::size_t>(intrinsics.width_px) *
-         static_cast<std::size_t>(intrinsics.height_px);
-}
-}  // namespace
-
 Qcs605StereoCamera::Qcs605StereoCamera(FrameSource& left, FrameSource& right,
                                        const hal::StereoCameraInfo& info,
                                        hal::TimeNs pairing_tolerance_ns)
     : left_(&left), right_(&right), info_(info), tolerance_ns_(pairing_tolerance_ns) {
-  staged_left_.pixels.assign(pixel_count(info.intrinsics), 0);
-  staged_right_.pixels.assign(pixel_count(info.intrinsics), 0);
+  staged_left_.pixels.assign(info.intrinsics.pixel_count(), 0);
+  staged_right_.pixels.assign(info.intrinsics.pixel_count(), 0);
 }
 
 Qcs605StereoCamera::Qcs605StereoCamera(FrameSource& side_by_side, const hal::StereoCameraInfo& info)
@@ -51,7 +44,7 @@ hal::ReadResult Qcs605StereoCamera::stage(FrameSource& source, Staged& staged) {
 }
 
 hal::ReadResult Qcs605StereoCamera::read(hal::StereoFrame& frame) {
-  const std::size_t pixels = pixel_count(info_.intrinsics);
+  const std::size_t pixels = info_.intrinsics.pixel_count();
   if (frame.left.size() != pixels || frame.right.size() != pixels) {
     ++counters_.size_mismatches;
     return hal::ReadResult::fault;

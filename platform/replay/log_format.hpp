@@ -247,22 +247,18 @@ bool visit_frame_head(V& v, std::uint8_t& result, Frame* frame) {
   v.i32("height_px", frame->height_px);
   return true;
 }
-template <class Frame>
-std::size_t frame_pixels(const Frame& frame) {
-  return static_cast<std::size_t>(frame.width_px) * static_cast<std::size_t>(frame.height_px);
-}
 template <class V>
 void visit(V& v, DepthReadRecord& r) {
   if (!visit_frame_head(v, r.result, r.frame)) return;
-  v.floats("depth_m", r.frame->depth_m, frame_pixels(*r.frame));
+  v.floats("depth_m", r.frame->depth_m, r.frame->pixel_count());
 }
 template <class V>
 void visit(V& v, StereoReadRecord& r) {
   if (!visit_frame_head(v, r.result, r.frame)) return;
   hal::StereoFrame& f = *r.frame;
   v.f64("exposure", f.exposure);
-  v.bytes("left", f.left, frame_pixels(f));
-  v.bytes("right", f.right, frame_pixels(f));
+  v.bytes("left", f.left, f.pixel_count());
+  v.bytes("right", f.right, f.pixel_count());
 }
 template <class V>
 void visit(V& v, BumperRecord& r) {

@@ -149,8 +149,7 @@ Status StereoRenderer::init(const World& world, const hal::StereoCameraInfo& cam
     }
     floor_albedo_[static_cast<std::size_t>(v)] = static_cast<float>(albedo);
   }
-  accumulator_.assign(static_cast<std::size_t>(k.width_px) * static_cast<std::size_t>(k.height_px),
-                      0.0f);
+  accumulator_.assign(k.pixel_count(), 0.0f);
   layers_.assign(static_cast<std::size_t>(options_.max_layers_per_ray), Layer{});
   sequence_ = 0;
   initialised_ = true;
@@ -510,7 +509,7 @@ RenderResult StereoRenderer::render(const Pose2& left_camera_pose, double exposu
                                     hal::StereoFrame& frame) {
   if (!initialised_) return RenderResult::not_initialised;
   const hal::CameraIntrinsics& k = camera_.intrinsics;
-  const std::size_t pixels = static_cast<std::size_t>(k.width_px) * k.height_px;
+  const std::size_t pixels = k.pixel_count();
   if (frame.width_px != k.width_px || frame.height_px != k.height_px ||
       frame.left.size() != pixels || frame.right.size() != pixels)
     return RenderResult::wrong_frame_size;
@@ -541,8 +540,7 @@ RenderResult StereoRenderer::render(const Pose2& left_camera_pose, double exposu
 RenderResult StereoRenderer::render_noiseless(const Pose2& camera_pose, std::uint8_t* image) {
   if (!initialised_) return RenderResult::not_initialised;
   render_image(camera_pose, accumulator_.data());
-  const std::size_t pixels =
-      static_cast<std::size_t>(camera_.intrinsics.width_px) * camera_.intrinsics.height_px;
+  const std::size_t pixels = camera_.intrinsics.pixel_count();
   for (std::size_t i = 0; i < pixels; ++i)
     image[i] = static_cast<std::uint8_t>(
         std::lround(std::min(255.0f, std::max(0.0f, accumulator_[i] * 255.0f))));
