@@ -26,6 +26,7 @@
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/world.hpp"
 #include "tools/bench/support.hpp"
+#include "tools/common/process_memory.hpp"
 #include "tools/common/route.hpp"
 #include "tools/common/settings.hpp"
 
@@ -55,7 +56,7 @@ namespace {
 int run_mission(int argc, char** argv) {
   // Before anything of the run exists: the C++ runtime and the shared libraries (OpenCV, linked
   // for the simulator's renderer).
-  const std::uint64_t resident_at_start = bench::resident_memory_bytes();
+  const std::uint64_t resident_at_start = tools::resident_memory_bytes();
   std::string strategy = "sae", world_path, save_map_path, load_map_path;
   std::uint64_t generate = 1, seed = 1;
   bool large = false;
@@ -114,7 +115,7 @@ int run_mission(int argc, char** argv) {
     std::fprintf(stderr, "bench_engine: %s\n", s.message().c_str());
     return 1;
   }
-  const std::uint64_t resident_with_simulator = bench::resident_memory_bytes();
+  const std::uint64_t resident_with_simulator = tools::resident_memory_bytes();
   const engine::EngineOptions options;
   fsm::SaeMission sae;
   fsm::FeMission fe;
@@ -195,7 +196,7 @@ int run_mission(int argc, char** argv) {
   const std::uint64_t engine_bytes = engine_heap_bytes + sizeof(engine::Engine) +
                                      sizeof(fsm::SaeMission) + sizeof(fsm::FeMission) +
                                      sizeof(algos::map_file::LoadedMap);
-  const std::uint64_t peak = bench::peak_memory_bytes();
+  const std::uint64_t peak = tools::peak_memory_bytes();
   const auto mb = [](std::uint64_t bytes) { return static_cast<double>(bytes) / 1e6; };
   std::printf("engine reserved %.2f MB (%.2f MiB) of a %.2f MB (%.0f MiB) budget\n",
               mb(engine.budget().total_bytes()),
@@ -306,6 +307,6 @@ int main(int argc, char** argv) {
   std::printf("allocations in ticks after warm-up: %" PRIu64 "\n", tick_allocations);
   std::printf("reserved %zu bytes of a %zu byte budget; peak memory %" PRIu64 " bytes\n",
               engine.budget().total_bytes(), engine.budget().budget_bytes(),
-              bench::peak_memory_bytes());
+              tools::peak_memory_bytes());
   return 0;
 }

@@ -13,6 +13,7 @@
 #include "hal/support/random.hpp"
 #include "tests/test_motion_support.hpp"
 #include "tools/bench/support.hpp"
+#include "tools/common/process_memory.hpp"
 
 namespace {
 
@@ -181,6 +182,6 @@ int main() {
       static_cast<unsigned long long>(spin_allocations),
       engine::allocation_counting_enabled() ? "on" : "off");
   std::printf("peak memory %.1f MiB\n",
-              static_cast<double>(bench::peak_memory_bytes()) / (1024.0 * 1024.0));
+              static_cast<double>(tools::peak_memory_bytes()) / (1024.0 * 1024.0));
   return 0;
 }

@@ -14,6 +14,7 @@
 #include "platform/sim/sim_backend.hpp"
 #include "platform/sim/stereo_renderer.hpp"
 #include "tools/bench/support.hpp"
+#include "tools/common/process_memory.hpp"
 
 using namespace sae;
 
@@ -164,6 +165,6 @@ int main() {
     bench::print_row(label, bench::summarize(class_points), "points");
   }
   std::printf("peak memory: %.1f MiB\n",
-              static_cast<double>(bench::peak_memory_bytes()) / (1024.0 * 1024.0));
+              static_cast<double>(tools::peak_memory_bytes()) / (1024.0 * 1024.0));
   return 0;
 }

@@ -21,6 +21,7 @@
 #include "hal/support/pose2.hpp"
 #include "tests/test_planning_grids.hpp"
 #include "tools/bench/support.hpp"
+#include "tools/common/process_memory.hpp"
 
 using namespace sae;
 using namespace sae::algos;
@@ -274,6 +275,6 @@ int main(int argc, char** argv) {
   bench::print_row("A* path length", bench::summarize(astar_length_m), "m");
   bench::print_row("A* expansions", bench::summarize(expansions), "cells");
   alloc_row("A*", astar_alloc);
-  std::printf("peak memory %.1f MB\n", static_cast<double>(bench::peak_memory_bytes()) / 1e6);
+  std::printf("peak memory %.1f MB\n", static_cast<double>(tools::peak_memory_bytes()) / 1e6);
   return 0;
 }

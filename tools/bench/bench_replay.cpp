@@ -17,6 +17,7 @@
 #include "platform/replay/log_reader.hpp"
 #include "platform/replay/replay_hal.hpp"
 #include "tools/bench/support.hpp"
+#include "tools/common/process_memory.hpp"
 #include "tools/common/replay_setup.hpp"
 
 namespace {
@@ -107,6 +108,6 @@ int main(int argc, char** argv) {
               observer.tick_allocations);
   std::printf("reserved %zu bytes of a %zu byte budget; peak memory %" PRIu64 " bytes\n",
               engine.budget().total_bytes(), engine.budget().budget_bytes(),
-              bench::peak_memory_bytes());
+              tools::peak_memory_bytes());
   return replay.diverged() ? 1 : 0;
 }

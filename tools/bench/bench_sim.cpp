@@ -6,6 +6,7 @@
 #include "engine/allocation_counter.hpp"
 #include "platform/sim/sim_backend.hpp"
 #include "tools/bench/support.hpp"
+#include "tools/common/process_memory.hpp"
 
 int main() {
   sae::sim::HomeGeneratorOptions home;
@@ -70,6 +71,6 @@ int main() {
   std::printf("distance %.1f m, collisions %llu, depth checksum %.3f\n", sim.distance_travelled_m(),
               static_cast<unsigned long long>(sim.collisions()), depth_checksum);
   std::printf("peak memory: %.1f MiB\n",
-              static_cast<double>(sae::bench::peak_memory_bytes()) / (1024.0 * 1024.0));
+              static_cast<double>(sae::tools::peak_memory_bytes()) / (1024.0 * 1024.0));
   return 0;
 }

@@ -13,6 +13,7 @@
 #include "engine/allocation_counter.hpp"
 #include "tests/test_slam_synthetic.hpp"
 #include "tools/bench/support.hpp"
+#include "tools/common/process_memory.hpp"
 
 using namespace sae;
 using namespace sae::algos::slam;
@@ -125,7 +126,7 @@ void datasets() {
         entry.file, entry.rotation ? "LM+rot" : (entry.eigen ? "GN/eig" : "GN"), load.median,
         opt.median, opt.max, cpu.median, iterations, factorizations, chi2_final, factor_blocks,
         static_cast<double>(factor_blocks) / static_cast<double>(std::max<std::size_t>(edges, 1)),
-        static_cast<double>(bench::peak_memory_bytes()) / 1048576.0);
+        static_cast<double>(tools::peak_memory_bytes()) / 1048576.0);
   }
 }
 

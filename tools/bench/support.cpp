@@ -1,8 +1,6 @@
 #include "tools/bench/support.hpp"
 
-#include <sys/resource.h>
 #include <time.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -26,23 +24,6 @@ Summary summarize(std::vector<double> values) {
   s.p99 = values[std::min(p99_index, values.size() - 1)];
   s.mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
   return s;
-}
-
-std::uint64_t peak_memory_bytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024u;
-}
-
-std::uint64_t resident_memory_bytes() {
-  std::FILE* file = std::fopen("/proc/self/statm", "r");
-  if (file == nullptr) return 0;
-  unsigned long long size_pages = 0, resident_pages = 0;
-  const int read = std::fscanf(file, "%llu %llu", &size_pages, &resident_pages);
-  std::fclose(file);
-  if (read != 2) return 0;
-  return static_cast<std::uint64_t>(resident_pages) *
-         static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE));
 }
 
 void print_row(const std::string& name, const Summary& s, const std::string& unit) {

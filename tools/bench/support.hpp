@@ -1,6 +1,7 @@
 #pragma once
-// Shared by the benchmark programs: sample statistics, peak memory, allocation counts, and one
-// printed row per measurement. Benchmarks print figures; they never assert on time.
+// Shared by the benchmark programs: sample statistics, allocation counts, and one printed row per
+// measurement (the process's memory: tools/common/process_memory.hpp). Benchmarks print figures;
+// they never assert on time.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -15,11 +16,6 @@ struct Summary {
   double min = 0.0, median = 0.0, p99 = 0.0, max = 0.0, mean = 0.0;
 };
 Summary summarize(std::vector<double> values);
-
-// Peak resident set size of this process so far (bytes).
-std::uint64_t peak_memory_bytes();
-// Resident set size of this process now (bytes; 0 where /proc/self/statm cannot be read).
-std::uint64_t resident_memory_bytes();
 
 // Prints "name: n=.. median=.. p99=.. max=.. unit" in one line.
 void print_row(const std::string& name, const Summary& s, const std::string& unit);

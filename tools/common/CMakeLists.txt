@@ -14,7 +14,7 @@ add_custom_target(sae_git_describe
           -P ${PROJECT_SOURCE_DIR}/cmake/git_describe.cmake
   BYPRODUCTS ${SAE_GIT_DESCRIBE_HEADER}
   COMMENT "git describe for --version")
-add_library(sae_tools_cli STATIC version.cpp preflight.cpp command_line.cpp)
+add_library(sae_tools_cli STATIC version.cpp preflight.cpp command_line.cpp process_memory.cpp)
 add_dependencies(sae_tools_cli sae_git_describe)
 target_link_libraries(sae_tools_cli PUBLIC sae_hal)
 set_source_files_properties(version.cpp PROPERTIES

@@ -1,9 +1,6 @@
 // sae-sim: runs the engine on the desktop simulator over one world and writes the map picture,
 // the ROS map, both trajectories and summary.json. The command line is arguments.cpp, what
 // differs between the strategies strategies.cpp; here the run is set up, run and scored.
-#include <sys/resource.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cinttypes>
 #include <cmath>
@@ -26,6 +23,7 @@
 #include "tools/common/map_origin.hpp"
 #include "tools/common/outputs.hpp"
 #include "tools/common/preflight.hpp"
+#include "tools/common/process_memory.hpp"
 #include "tools/common/scoring.hpp"
 #include "tools/common/settings.hpp"
 #include "tools/common/success_rule.hpp"
@@ -39,22 +37,13 @@ namespace {
 using namespace sae;
 using namespace sae::tools::sae_sim;
 
-// The whole process's peak resident memory: the engine and, beside it, the simulator (world,
-// renderer, ray caster), OpenCV and the C++ runtime, the tool's trajectories and outputs.
-std::uint64_t peak_memory_bytes() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024u;
-}
-
-// Resident memory now (Linux /proc/self/statm), 0 when unknown.
-std::uint64_t resident_memory_bytes() {
-  std::FILE* f = std::fopen("/proc/self/statm", "r");
-  if (!f) return 0;
-  unsigned long long size_pages = 0, resident_pages = 0;
-  const int n = std::fscanf(f, "%llu %llu", &size_pages, &resident_pages);
-  std::fclose(f);
-  return n == 2 ? resident_pages * static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE)) : 0;
+// An odometry calibration's four scales, each key after `prefix` ("applied_wheel_scale_left").
+void write_calibration_scales(tools::JsonWriter& json, const std::string& prefix,
+                              const algos::OdometryCalibration& scales) {
+  json.value((prefix + "wheel_scale_left").c_str(), scales.left_wheel_scale)
+      .value((prefix + "wheel_scale_right").c_str(), scales.right_wheel_scale)
+      .value((prefix + "track_width_scale").c_str(), scales.track_width_scale)
+      .value((prefix + "gyro_scale").c_str(), scales.gyro_scale);
 }
 
 int fail(const Status& s) {
@@ -156,14 +145,14 @@ int set_up_run(const Arguments& args, sim::FaultOptions fault_options, Run& run)
   // What the saved map and the engine's configuration make resident (every reservation is
   // touched at start-up; the tick loop allocates nothing): the engine's own memory, apart from
   // the simulator's and the tool's.
-  const std::uint64_t resident_before_engine = resident_memory_bytes();
+  const std::uint64_t resident_before_engine = tools::resident_memory_bytes();
   if (!args.load_map.empty()) {
     s = load_saved_map(args, run);
     if (!s) return fail(s.with_context("--load-map"));
   }
   s = engine.configure(run.options);
-  run.engine_resident_bytes = resident_memory_bytes() > resident_before_engine
-                                  ? resident_memory_bytes() - resident_before_engine
+  run.engine_resident_bytes = tools::resident_memory_bytes() > resident_before_engine
+                                  ? tools::resident_memory_bytes() - resident_before_engine
                                   : 0;
   if (!s) return fail(s.with_context("engine configuration"));
   if (run.recording) {
@@ -357,27 +346,23 @@ int run_and_write(const Arguments& args, Run& run) {
     const algos::OdometryCalibrator& calibrator = engine.odometry_calibrator();
     const algos::OdometryCalibration estimate = calibrator.estimate();
     const algos::OdometryCalibration& applied = calibrator.calibration();
-    const double true_mean = 0.5 * (sim.left_wheel_scale() + sim.right_wheel_scale());
+    algos::OdometryCalibration truth;
+    truth.left_wheel_scale = sim.left_wheel_scale();
+    truth.right_wheel_scale = sim.right_wheel_scale();
+    truth.track_width_scale = sim.track_width_scale();
+    truth.gyro_scale = sim.gyro_scale();
+    const double true_mean = 0.5 * (truth.left_wheel_scale + truth.right_wheel_scale);
     const double estimated_mean = 0.5 * (estimate.left_wheel_scale + estimate.right_wheel_scale);
     json.begin_object("odometry_calibration")
-        .value("enabled", engine.options().odometry_calibration.enabled)
-        .value("wheel_scale_left", estimate.left_wheel_scale)
-        .value("wheel_scale_right", estimate.right_wheel_scale)
-        .value("track_width_scale", estimate.track_width_scale)
-        .value("gyro_scale", estimate.gyro_scale)
-        .value("wheel_scale_sigma", calibrator.distance_scale_sigma())
+        .value("enabled", engine.options().odometry_calibration.enabled);
+    write_calibration_scales(json, "", estimate);
+    json.value("wheel_scale_sigma", calibrator.distance_scale_sigma())
         .value("wheel_difference_sigma", calibrator.wheel_difference_sigma())
-        .value("gyro_scale_sigma", calibrator.gyro_scale_sigma())
-        .value("applied_wheel_scale_left", applied.left_wheel_scale)
-        .value("applied_wheel_scale_right", applied.right_wheel_scale)
-        .value("applied_track_width_scale", applied.track_width_scale)
-        .value("applied_gyro_scale", applied.gyro_scale)
-        .value("true_wheel_scale_left", sim.left_wheel_scale())
-        .value("true_wheel_scale_right", sim.right_wheel_scale())
-        .value("true_track_width_scale", sim.track_width_scale())
-        .value("true_gyro_scale", sim.gyro_scale())
-        .value("wheel_scale_error", estimated_mean / true_mean - 1.0)
-        .value("gyro_scale_error", estimate.gyro_scale / sim.gyro_scale() - 1.0)
+        .value("gyro_scale_sigma", calibrator.gyro_scale_sigma());
+    write_calibration_scales(json, "applied_", applied);
+    write_calibration_scales(json, "true_", truth);
+    json.value("wheel_scale_error", estimated_mean / true_mean - 1.0)
+        .value("gyro_scale_error", estimate.gyro_scale / truth.gyro_scale - 1.0)
         .value("matches", calibrator.matches())
         .value("constraints_offered", calibrator.constraints())
         .value("matches_rejected", calibrator.matches_rejected())
@@ -417,7 +402,9 @@ int run_and_write(const Arguments& args, Run& run) {
   json.value("tick_overruns", engine.statistics().overruns())
       .value("memory_reserved_bytes", static_cast<std::uint64_t>(engine.budget().total_bytes()))
       .value("memory_budget_bytes", static_cast<std::uint64_t>(engine.budget().budget_bytes()))
-      .value("peak_memory_bytes", peak_memory_bytes())
+      // The whole process's: the engine and, beside it, the simulator (world, renderer, ray
+      // caster), OpenCV and the C++ runtime, the tool's trajectories and outputs.
+      .value("peak_memory_bytes", tools::peak_memory_bytes())
       .value("engine_resident_bytes", run.engine_resident_bytes)
       .value("output_hash", std::string(hash))
       .end_object();
