@@ -1,7 +1,10 @@
 #include "tools/common/settings.hpp"
 
+#include <cstdio>
+
 #include "engine/exploration_mission.hpp"
 #include "engine/run_settings.hpp"
+#include "tools/common/exit_codes.hpp"
 
 namespace sae::tools {
 
@@ -76,6 +79,20 @@ Status apply_run_settings(const std::string& config_path, const std::vector<std:
 std::string run_setting_keys(const engine::EngineOptions& engine,
                              const fsm::MissionOptions& mission, const ToolSettings& tool) {
   return engine::run_settings_text(engine, mission, tool.declare);
+}
+
+std::optional<int> settle_run_settings(const char* tool, const std::string& config_path,
+                                       const std::vector<std::string>& settings, bool list_settings,
+                                       engine::EngineOptions& engine, fsm::MissionOptions& mission,
+                                       const ToolSettings& tool_settings) {
+  const Status s = apply_run_settings(config_path, settings, engine, mission, tool_settings);
+  if (!s) {
+    std::fprintf(stderr, "%s: %s\n", tool, s.message().c_str());
+    return kExitBadInput;
+  }
+  if (!list_settings) return std::nullopt;
+  std::fputs(run_setting_keys(engine, mission, tool_settings).c_str(), stdout);
+  return kExitOk;
 }
 
 Status reserve_exploration_mission(const std::string& strategy, const algos::OccupancyOptions& map,

@@ -3,6 +3,7 @@
 // configuration file of `key = value` lines, then each --set KEY=VALUE in order, into one registry
 // of the engine's and the mission's keys (engine/run_settings.hpp).
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,14 @@ Status apply_run_settings(const std::string& config_path, const std::vector<std:
 // --config reads back to the same options.
 std::string run_setting_keys(const engine::EngineOptions& engine,
                              const fsm::MissionOptions& mission, const ToolSettings& tool = {});
+
+// The settings step of a tool's main: apply_run_settings (a refusal printed as "tool: message" on
+// stderr: kExitBadInput), then with `list_settings` every key on stdout (run_setting_keys:
+// kExitOk). The exit status main returns then; none when the run goes on.
+std::optional<int> settle_run_settings(const char* tool, const std::string& config_path,
+                                       const std::vector<std::string>& settings, bool list_settings,
+                                       engine::EngineOptions& engine, fsm::MissionOptions& mission,
+                                       const ToolSettings& tool_settings = {});
 
 // The exploration mission of a run, "sae" or "fe" (any other strategy is refused), reserved for
 // snapshots of the engine's map with the base's footprint; time_limit_s, the run's, caps FE's

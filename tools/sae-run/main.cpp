@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -227,12 +228,9 @@ int main(int argc, char** argv) {
   if (!s) return tools::refuse_command_line("sae-run", s, kUsage);
   engine::EngineOptions options;
   fsm::MissionOptions mission_options;
-  s = tools::apply_run_settings(args.config, args.settings, options, mission_options);
-  if (!s) return fail(s);
-  if (args.list_settings) {
-    std::fputs(tools::run_setting_keys(options, mission_options).c_str(), stdout);
-    return 0;
-  }
+  if (const std::optional<int> exit_status = tools::settle_run_settings(
+          "sae-run", args.config, args.settings, args.list_settings, options, mission_options))
+    return *exit_status;
   qcs605::BoardConfig board;
   if (args.list_board_keys) {
     std::fputs(qcs605::board_keys(board).c_str(), stdout);

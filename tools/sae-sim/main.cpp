@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -441,13 +442,10 @@ int main(int argc, char** argv) {
     fault_options.declare_settings(root.scope("sim").scope("faults"));
   };
   faults.validate = [&fault_options] { return fault_options.validate(); };
-  s = tools::apply_run_settings(args.config, args.settings, run.options, run.mission_options,
-                                faults);
-  if (!s) return fail(s);
-  if (args.list_settings) {
-    std::fputs(tools::run_setting_keys(run.options, run.mission_options, faults).c_str(), stdout);
-    return 0;
-  }
+  if (const std::optional<int> exit_status =
+          tools::settle_run_settings("sae-sim", args.config, args.settings, args.list_settings,
+                                     run.options, run.mission_options, faults))
+    return *exit_status;
   const int set_up = set_up_run(args, fault_options, run);
   if (set_up != tools::kExitOk) return set_up;
   return run_and_write(args, run);
