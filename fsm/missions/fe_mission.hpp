@@ -62,8 +62,7 @@ class FeMission final : public MissionMachine {
   std::uint64_t work_units() const override { return work_units_; }
   std::size_t bytes_required() const override;
   const char* signal_name(Signal signal) const override {
-    return signal == kExplorationTimeUp ? "exploration_time_up"
-                                        : MissionMachine::signal_name(signal);
+    return own_signal_name(signal, {"exploration_time_up"});
   }
   // Why discovery ended ("" while exploring).
   const char* exploration_end() const { return exploration_end_; }

@@ -1,5 +1,7 @@
 #include "fsm/missions/mission_machine.hpp"
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::fsm {
 
 bool is_motion_failure(algos::MotionOutcome o) {
@@ -15,18 +17,8 @@ HsmOptions mission_machine_options(std::size_t max_nesting_depth) {
 }
 
 const char* MissionMachine::signal_name(Signal signal) const {
-  switch (signal) {
-    case kSignalInit:
-      return "start";
-    case kTick:
-      return "tick";
-    case kPlanEnded:
-      return "plan_ended";
-    case kFaultSignal:
-      return "fault";
-    default:
-      return "?";
-  }
+  if (signal == kSignalInit) return "start";
+  return enum_name(static_cast<MissionSignal>(signal), {"tick", "plan_ended", "fault"});
 }
 
 MissionMachine::MissionMachine(const StateSpec* states, std::size_t state_count,
@@ -212,6 +204,27 @@ bool MissionMachine::take_planning_slice() {
   if (planning_slices_this_tick_ > 0) return false;
   ++planning_slices_this_tick_;
   return true;
+}
+
+TravelPlanner::Progress MissionMachine::step_travel_plan(Point2 target, double snap_radius_m,
+                                                         ReachableCells& reachable,
+                                                         const TravelSlice& slice,
+                                                         std::uint64_t& work_units) {
+  if (!need_plan_ || plans_this_tick_ > 0) return TravelPlanner::Progress::running;
+  const WorldSnapshot& snap = snapshot();
+  if (!travel_.active()) {
+    if (snap.sequence == 0 || snap.sequence == plan_snapshot_)
+      return TravelPlanner::Progress::running;
+    travel_.begin(target, snap_radius_m);
+  }
+  // The plan spans ticks, one slice each; the target of a step does not change meanwhile.
+  if (!take_planning_slice()) return TravelPlanner::Progress::running;
+  return travel_.step(explorer_, reachable, snap.grid, input_->pose, slice, work_units);
+}
+
+void MissionMachine::travel_plan_failed() {
+  plan_snapshot_ = snapshot().sequence;
+  ++step_statistics().planning_failures;
 }
 
 }  // namespace sae::fsm

@@ -123,6 +123,14 @@ class MissionMachine : public Mission {
   // The explorer's path into plan_ as a path to follow.
   void set_path_plan(bool final_yaw, double yaw_rad, double position_tolerance_m,
                      double yaw_tolerance_rad, std::uint32_t planner_id);
+  // The name of one of the mission's own signals, `names` in the order of its signals from
+  // kFirstMissionSignal; the machine's names (signal_name) for the others.
+  template <std::size_t N>
+  const char* own_signal_name(Signal signal, const char* const (&names)[N]) const {
+    const std::size_t index = static_cast<std::size_t>(signal - kFirstMissionSignal);
+    return signal >= kFirstMissionSignal && index < N ? names[index]
+                                                      : MissionMachine::signal_name(signal);
+  }
   // The kPlanEnded event's outcome.
   static algos::MotionOutcome plan_outcome(const Event& e) {
     return e.payload_as<algos::MotionOutcome>();
@@ -131,6 +139,15 @@ class MissionMachine : public Mission {
   void send_stop_once(std::uint32_t planner_id);
   // One sliced planning step a tick, whichever state asks first.
   bool take_planning_slice();
+  // A travel step's planning on kTick, a slice a tick while a plan is wanted and none was sent
+  // this tick: begins the plan to `target` on a snapshot newer than the last failure's and steps
+  // it. `running` while there is nothing to act on yet.
+  TravelPlanner::Progress step_travel_plan(Point2 target, double snap_radius_m,
+                                           ReachableCells& reachable, const TravelSlice& slice,
+                                           std::uint64_t& work_units);
+  // A travel plan that could not be made or sent: counted, and tried again on a new snapshot only
+  // (the same snapshot gives the same answer).
+  void travel_plan_failed();
   double now_s() const { return input_ ? hal::to_seconds(input_->now_ns) : 0.0; }
   const WorldSnapshot& snapshot() const { return *input_->snapshot; }
   bool have_snapshot() const { return input_ != nullptr && input_->snapshot != nullptr; }

@@ -139,19 +139,11 @@ bool NavigateMission::leg_boundary(const Event& e) {
 NavigateMission::StepResult NavigateMission::travel_tick(Point2 target, double yaw_rad,
                                                          double tolerance_m,
                                                          std::uint32_t planner_id) {
-  if (!need_plan_ || plans_this_tick_ > 0) return StepResult::running;
-  const WorldSnapshot& snap = snapshot();
-  if (!travel_.active()) {
-    // The same snapshot gives the same answer: a failed plan is retried on a new one only.
-    if (snap.sequence == 0 || snap.sequence == plan_snapshot_) return StepResult::running;
-    travel_.begin(target, options_.snap_radius_m);
-  }
-  if (!take_planning_slice()) return StepResult::running;
   TravelSlice slice;
   slice.max_expansions = options_.search_expansions_per_tick;
   slice.max_cells = options_.explorer.costmap_cells_per_step;
   const TravelPlanner::Progress progress =
-      travel_.step(explorer_, reachable_, snap.grid, input_->pose, slice, statistics_.work_units);
+      step_travel_plan(target, options_.snap_radius_m, reachable_, slice, statistics_.work_units);
   if (progress == TravelPlanner::Progress::running) return StepResult::running;
   bool sent = false;
   if (progress == TravelPlanner::Progress::found) {
@@ -160,8 +152,7 @@ NavigateMission::StepResult NavigateMission::travel_tick(Point2 target, double y
     sent = !plan_.path.empty() && send_plan();
   }
   if (!sent) {
-    plan_snapshot_ = snap.sequence;
-    ++statistics_.planning_failures;
+    travel_plan_failed();
     if (active_plan_id_ == 0) motion_->cancel();
     return StepResult::failed;
   }

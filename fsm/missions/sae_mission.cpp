@@ -108,20 +108,8 @@ Status SaeMission::reserve(const ExplorationOptions& exploration, const SaeOptio
 }
 
 const char* SaeMission::signal_name(Signal signal) const {
-  switch (signal) {
-    case kPause:
-      return "pause";
-    case kResume:
-      return "resume";
-    case kSnapshotNew:
-      return "snapshot_new";
-    case kDiscoveryTimeUp:
-      return "discovery_time_up";
-    case kAlcTriggered:
-      return "alc_triggered";
-    default:
-      return MissionMachine::signal_name(signal);
-  }
+  return own_signal_name(signal,
+                         {"pause", "resume", "snapshot_new", "discovery_time_up", "alc_triggered"});
 }
 
 void SaeMission::on_first_tick() {
@@ -223,10 +211,9 @@ TravelSlice SaeMission::travel_slice() const {
   return slice;
 }
 
-TravelPlanner::Progress SaeMission::plan_travel_slice() {
-  const TravelPlanner::Progress progress =
-      travel_.step(explorer_, ggs_.reachable(), snapshot().grid, input_->pose, travel_slice(),
-                   statistics_.work_units);
+TravelPlanner::Progress SaeMission::plan_travel_slice(Point2 target) {
+  const TravelPlanner::Progress progress = step_travel_plan(
+      target, options_.ggs_snap_radius_m, ggs_.reachable(), travel_slice(), statistics_.work_units);
   if (progress == TravelPlanner::Progress::found) {
     explorer_.start_path_at(input_->pose.position());
     if (explorer_.path().empty()) return TravelPlanner::Progress::failed;
@@ -299,20 +286,10 @@ SaeMission::StepResult SaeMission::travel_plan_ended(MotionOutcome outcome, int 
 SaeMission::StepResult SaeMission::travel_tick(Point2 target, bool final_yaw, double yaw_rad,
                                                double tolerance_m, std::uint32_t planner_id,
                                                int max_attempts) {
-  if (!need_plan_ || plans_this_tick_ > 0) return StepResult::running;
-  const WorldSnapshot& snap = snapshot();
-  if (!travel_.active()) {
-    if (snap.sequence == 0 || snap.sequence == plan_snapshot_) return StepResult::running;
-    travel_.begin(target, options_.ggs_snap_radius_m);
-  }
-  // The plan spans ticks, one slice each; the target of a step does not change meanwhile.
-  if (!take_planning_slice()) return StepResult::running;
-  const TravelPlanner::Progress progress = plan_travel_slice();
+  const TravelPlanner::Progress progress = plan_travel_slice(target);
   if (progress == TravelPlanner::Progress::running) return StepResult::running;
   if (progress == TravelPlanner::Progress::failed) {
-    // The same snapshot gives the same answer: retry on the next one.
-    plan_snapshot_ = snap.sequence;
-    ++statistics_.planning_failures;
+    travel_plan_failed();
     if (active_plan_id_ == 0) motion_->cancel();
     return on_plan_failure(max_attempts);
   }
@@ -320,8 +297,7 @@ SaeMission::StepResult SaeMission::travel_tick(Point2 target, bool final_yaw, do
   if (send_plan()) {
     need_plan_ = false;
   } else {
-    plan_snapshot_ = snap.sequence;
-    ++statistics_.planning_failures;
+    travel_plan_failed();
     return on_plan_failure(max_attempts);
   }
   return StepResult::running;

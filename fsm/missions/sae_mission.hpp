@@ -137,6 +137,7 @@ class SaeMission final : public MissionMachine {
   // What a step made of an event: not one of its signals, a plan end it retries on the next
   // kTick (no check yet, as a retry may still be sent this tick), or a result to act on.
   enum class StepEvent : std::uint8_t { other, retrying, result };
+  // In signal_name's order.
   enum Signals : Signal {
     kPause = kFirstMissionSignal,
     kResume,
@@ -203,8 +204,9 @@ class SaeMission final : public MissionMachine {
                          std::uint32_t planner_id, int max_attempts);
   StepResult on_plan_failure(int max_attempts);
   bool stuck() const { return consecutive_failures_ >= options_.max_consecutive_motion_failures; }
-  // One slice of the step's travel plan, at most one per tick (the mission's per-tick bound).
-  TravelPlanner::Progress plan_travel_slice();
+  // One slice of the step's travel plan to `target`, at most one per tick (the mission's per-tick
+  // bound); `found` with a path from where the robot has got to.
+  TravelPlanner::Progress plan_travel_slice(Point2 target);
   TravelSlice travel_slice() const;
   void rotation_finished();
   bool rotation_snapshot_ready() const;
