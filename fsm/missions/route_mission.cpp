@@ -7,9 +7,9 @@ namespace sae::fsm {
 
 Status RouteOptions::validate() const {
   ValidationReport report("route");
-  report.require(capacity >= 1 && capacity <= 1000000,
-                 "capacity must be within [1, 1000000] waypoints");
-  report.require(max_retries >= 0 && max_retries <= 100, "max_retries must be within [0, 100]");
+  const auto whole = ValidationReport::Numbers::whole;
+  report.require_range("capacity", capacity, 1, 1000000, "waypoints", whole);
+  report.require_range("max_retries", max_retries, 0, 100, "", whole);
   report.require_range("goal_tolerance_m", goal_tolerance_m, 0.01, 5.0, "m");
   return report.status();
 }

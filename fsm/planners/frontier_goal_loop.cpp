@@ -5,10 +5,11 @@ namespace sae::fsm {
 Status GoalLoopOptions::validate() const {
   ValidationReport report("goal loop");
   report.require_range("reevaluation_period_s", reevaluation_period_s, 0.05, 60.0, "s");
-  report.require(search_expansions_per_tick >= 1 && search_expansions_per_tick <= 100000000,
-                 "search_expansions_per_tick must be within [1, 1e8] cells");
-  report.require(unreachable_evaluations_to_end >= 1 && unreachable_evaluations_to_end <= 1000,
-                 "unreachable_evaluations_to_end must be within [1, 1000]");
+  const auto whole = ValidationReport::Numbers::whole;
+  report.require_range("search_expansions_per_tick", search_expansions_per_tick, 1, 1e8, "cells",
+                       whole);
+  report.require_range("unreachable_evaluations_to_end", unreachable_evaluations_to_end, 1, 1000,
+                       "", whole);
   return report.status();
 }
 
