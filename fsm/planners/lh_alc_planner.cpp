@@ -117,6 +117,24 @@ void LhAlcPlanner::accept(AlcTrigger trigger, double now_s) {
   next_deadline_s_ = now_s + interval_s_;
 }
 
+namespace {
+// The statistics' count of the visits of `kind`'s group (connections, ALC revisits, returns home):
+// of those begun, or with `followed` of those a loop closure followed.
+std::uint64_t& visit_count(AlcStatistics& statistics, VisitKind kind, bool followed) {
+  switch (kind) {
+    case VisitKind::connect:
+      return followed ? statistics.connect_with_loop_closure : statistics.connect_visits;
+    case VisitKind::alc_timer:
+    case VisitKind::alc_uncertainty:
+      return followed ? statistics.with_loop_closure : statistics.revisits_completed;
+    case VisitKind::home_return:
+    case VisitKind::final_return:
+      break;
+  }
+  return followed ? statistics.home_with_loop_closure : statistics.home_visits;
+}
+}  // namespace
+
 void LhAlcPlanner::begin_watch(VisitKind kind, std::size_t lighthouse, std::uint64_t loop_closures,
                                LighthouseRegistry& registry) {
   if (watch_active_) resolve(false, registry);  // the old window is cut short: not followed
@@ -126,19 +144,7 @@ void LhAlcPlanner::begin_watch(VisitKind kind, std::size_t lighthouse, std::uint
   watch_baseline_ = loop_closures;
   watch_rotation_ended_ = false;
   if (lighthouse < registry.size()) registry.record_revisit(lighthouse);
-  switch (kind) {
-    case VisitKind::connect:
-      ++statistics_.connect_visits;
-      break;
-    case VisitKind::alc_timer:
-    case VisitKind::alc_uncertainty:
-      ++statistics_.revisits_completed;
-      break;
-    case VisitKind::home_return:
-    case VisitKind::final_return:
-      ++statistics_.home_visits;
-      break;
-  }
+  ++visit_count(statistics_, kind, false);
 }
 
 void LhAlcPlanner::end_watch_rotation(double now_s) {
@@ -164,19 +170,7 @@ void LhAlcPlanner::resolve(bool followed, LighthouseRegistry& registry) {
   watch_active_ = false;
   if (!followed) return;
   if (watch_lighthouse_ < registry.size()) registry.record_revisit_loop_closure(watch_lighthouse_);
-  switch (watch_kind_) {
-    case VisitKind::connect:
-      ++statistics_.connect_with_loop_closure;
-      break;
-    case VisitKind::alc_timer:
-    case VisitKind::alc_uncertainty:
-      ++statistics_.with_loop_closure;
-      break;
-    case VisitKind::home_return:
-    case VisitKind::final_return:
-      ++statistics_.home_with_loop_closure;
-      break;
-  }
+  ++visit_count(statistics_, watch_kind_, true);
 }
 
 }  // namespace sae::fsm
