@@ -268,6 +268,20 @@ double log_positive(double x, double tail) {
   return dk * kLn2Hi + (f - (half_f_squared - (s * (half_f_squared + r) + (dk * kLn2Lo + tail))));
 }
 
+// sin(r + quadrant * pi / 2), r = r.hi + r.lo within [-pi / 4, pi / 4].
+double sin_in_quadrant(const Reduced& r, unsigned quadrant) {
+  switch (quadrant % 4) {
+    case 0:
+      return sin_kernel(r.hi, r.lo);
+    case 1:
+      return cos_kernel(r.hi, r.lo);
+    case 2:
+      return -sin_kernel(r.hi, r.lo);
+    default:
+      return -cos_kernel(r.hi, r.lo);
+  }
+}
+
 }  // namespace
 
 CosSin cos_sin(double angle_rad) {
@@ -295,16 +309,7 @@ double sin(double angle_rad) {
   if (a < 0x1p-27) return angle_rad;
   if (a <= kQuarterPi) return sin_kernel(angle_rad, 0.0);
   const Reduced r = reduce(angle_rad);
-  switch (r.quadrant) {
-    case 0:
-      return sin_kernel(r.hi, r.lo);
-    case 1:
-      return cos_kernel(r.hi, r.lo);
-    case 2:
-      return -sin_kernel(r.hi, r.lo);
-    default:
-      return -cos_kernel(r.hi, r.lo);
-  }
+  return sin_in_quadrant(r, r.quadrant);
 }
 
 double cos(double angle_rad) {
@@ -312,17 +317,9 @@ double cos(double angle_rad) {
   if (!(a < kInfinity)) return kNaN;
   if (a < 0x1p-27) return 1.0;
   if (a <= kQuarterPi) return cos_kernel(angle_rad, 0.0);
+  // cos(x) = sin(x + pi / 2): one quadrant on.
   const Reduced r = reduce(angle_rad);
-  switch (r.quadrant) {
-    case 0:
-      return cos_kernel(r.hi, r.lo);
-    case 1:
-      return -sin_kernel(r.hi, r.lo);
-    case 2:
-      return -cos_kernel(r.hi, r.lo);
-    default:
-      return sin_kernel(r.hi, r.lo);
-  }
+  return sin_in_quadrant(r, r.quadrant + 1);
 }
 
 double atan2(double y, double x) {
