@@ -74,17 +74,24 @@ void TextureSampler::init_layer(Layer& layer, std::uint64_t key, double cell_wid
   layer.cached = false;
 }
 
+bool TextureSampler::Layer::enter_row(double height_m, double& row_fraction) {
+  const double v = height_m / cell_height_m;
+  const double cv = std::floor(v);
+  row_fraction = v - cv;
+  const std::int64_t row = static_cast<std::int64_t>(cv);
+  if (cached && row == cached_row) return false;
+  cached = true;
+  cached_row = row;
+  return true;
+}
+
 // One optional axis-aligned rectangle per grid cell. Rectangles keep a margin to the cell border
 // so their corners are distinct (FAST needs corners, not touching edges).
 bool TextureSampler::sample(Layer& layer, double height_m, float& tone) {
-  const double v = height_m / layer.cell_height_m;
-  const double cv = std::floor(v);
-  const std::int64_t row = static_cast<std::int64_t>(cv);
-  if (!layer.cached || row != layer.cached_row) {
-    layer.cached = true;
-    layer.cached_row = row;
+  double fv = 0.0;
+  if (layer.enter_row(height_m, fv)) {
     layer.active = false;
-    const std::uint64_t h = cell_hash(layer.key, layer.column, row);
+    const std::uint64_t h = cell_hash(layer.key, layer.column, layer.cached_row);
     if (hash_unit(h) < layer.probability) {
       const std::uint64_t h2 = hash_combine(h, 1);
       const double u0 = 0.08 + 0.30 * hash_unit(h2);
@@ -99,25 +106,20 @@ bool TextureSampler::sample(Layer& layer, double height_m, float& tone) {
     }
   }
   if (!layer.active) return false;
-  const double fv = v - cv;
   if (fv < layer.v0 || fv > layer.v1) return false;
   tone = layer.tone;
   return true;
 }
 
 float TextureSampler::medium(double height_m) {
-  const double v = height_m / coarse_.cell_height_m;
-  const double cv = std::floor(v);
-  const std::int64_t row = static_cast<std::int64_t>(cv);
-  if (!coarse_.cached || row != coarse_.cached_row) {
-    coarse_.cached = true;
-    coarse_.cached_row = row;
-    const std::uint64_t h = cell_hash(coarse_.key, coarse_.column, row);
+  double fv = 0.0;
+  if (coarse_.enter_row(height_m, fv)) {
+    const std::uint64_t h = cell_hash(coarse_.key, coarse_.column, coarse_.cached_row);
     coarse_.active = hash_unit(h) < coarse_.probability;
     coarse_.tone = static_cast<float>(0.3 + 0.6 * hash_unit(hash_combine(h, 3)));
   }
   if (!coarse_.active) return base_;
-  const double fu = coarse_.along_fraction, fv = v - cv;
+  const double fu = coarse_.along_fraction;
   if (fu < 0.2 || fu > 0.8 || fv < 0.2 || fv > 0.8) return base_;
   if (fu < 0.26 || fu > 0.74 || fv < 0.26 || fv > 0.74) return 0.12f;
   return coarse_.tone;

@@ -46,6 +46,10 @@ class TextureSampler {
     bool active = false;  // this cell has a rectangle that covers along_fraction
     double v0 = 0.0, v1 = 0.0;
     float tone = 0.0f;
+
+    // The row of cells at `height_m` becomes the cached one, with the height's fraction within
+    // it; true when it was not cached yet (its rectangle is to be drawn).
+    bool enter_row(double height_m, double& row_fraction);
   };
   void init_layer(Layer& layer, std::uint64_t key, double cell_width_m, double cell_height_m,
                   double probability);
