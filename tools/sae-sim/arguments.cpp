@@ -56,6 +56,27 @@ bool parse_double(const char* text, double& out) {
   return text != nullptr && parse_real(text, out);
 }
 
+// The flags that name a file or a folder, each into its field ("--out needs a folder").
+struct NameFlag {
+  const char* flag;
+  const char* what;
+  std::string Arguments::*field;
+};
+const NameFlag kNameFlags[] = {
+    {"--world", "a file", &Arguments::world},
+    {"--out", "a folder", &Arguments::out},
+    {"--save-map", "a file", &Arguments::save_map},
+    {"--save-frames", "a folder", &Arguments::save_frames},
+    {"--load-map", "a file", &Arguments::load_map},
+    {"--record", "a file", &Arguments::record},
+    {"--config", "a file", &Arguments::config},
+};
+const NameFlag* name_flag(const std::string& flag) {
+  for (const NameFlag& f : kNameFlags)
+    if (flag == f.flag) return &f;
+  return nullptr;
+}
+
 }  // namespace
 
 Status parse_arguments(int argc, char** argv, Arguments& a) {
@@ -66,8 +87,8 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       (void)what;
       return argv[++i];
     };
-    if (flag == "--world") {
-      if (Status s = take_flag_value(argc, argv, i, "a file", a.world); !s) return s;
+    if (const NameFlag* named = name_flag(flag)) {
+      if (Status s = take_flag_value(argc, argv, i, named->what, a.*named->field); !s) return s;
     } else if (flag == "--generate") {
       if (!parse_u64(need("SEED"), a.generate_seed))
         return Status::error("--generate needs a non-negative whole number");
@@ -87,10 +108,6 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
           a.strategy != "navigate")
         return Status::error("--strategy '" + a.strategy +
                              "' is unknown (known: sae, fe, route, navigate)");
-    } else if (flag == "--save-map") {
-      if (Status s = take_flag_value(argc, argv, i, "a file", a.save_map); !s) return s;
-    } else if (flag == "--save-frames") {
-      if (Status s = take_flag_value(argc, argv, i, "a folder", a.save_frames); !s) return s;
     } else if (flag == "--textures") {
       const char* v = need("KIND");
       const std::string kind = v ? v : "";
@@ -106,8 +123,6 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
         a.textures = sim::TextureAssignment::all_bare;
       else
         return Status::error("--textures needs automatic, seeded, rich, medium or bare");
-    } else if (flag == "--load-map") {
-      if (Status s = take_flag_value(argc, argv, i, "a file", a.load_map); !s) return s;
     } else if (flag == "--relocalise-poses") {
       if (!parse_u64(need("N"), a.relocalise_poses) || a.relocalise_poses < 1 ||
           a.relocalise_poses > 10000)
@@ -115,16 +130,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
     } else if (flag == "--navigate-poses") {
       if (!parse_u64(need("N"), a.navigate_poses) || a.navigate_poses > 1000)
         return Status::error("--navigate-poses needs a pose count in [0, 1000]");
-    } else if (flag == "--record") {
-      if (Status s = take_flag_value(argc, argv, i, "a file", a.record); !s) return s;
-    } else if (flag == "--config") {
-      if (Status s = take_flag_value(argc, argv, i, "a file", a.config); !s) return s;
     } else if (flag == "--set") {
       const char* v = need("KEY=VALUE");
       if (!v || !std::strchr(v, '=')) return Status::error("--set needs KEY=VALUE");
       a.settings.push_back(v);
-    } else if (flag == "--out") {
-      if (Status s = take_flag_value(argc, argv, i, "a folder", a.out); !s) return s;
     } else if (flag == "--quiet") {
       a.quiet = true;
     } else if (flag == "--list-settings") {
