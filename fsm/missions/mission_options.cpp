@@ -15,11 +15,6 @@ void MissionOptions::declare_settings(SettingsScope root) {
   sae.declare_settings(root.scope("sae"));
 }
 
-std::string mission_settings_text(const MissionOptions& options) {
-  MissionOptions copy = options;
-  SettingsRegistry registry;
-  copy.declare_settings(registry.root());
-  return registry.text();
-}
+std::string mission_settings_text(const MissionOptions& options) { return settings_text(options); }
 
 }  // namespace sae::fsm

@@ -67,4 +67,13 @@ class SettingsRegistry : private SettingsVisitor {
   bool follow_renamed_ = false;
 };
 
+// Every key `options.declare_settings` declares with its value, as SettingsRegistry::text() writes
+// them (a configuration file that reads back to the same options).
+template <class Options>
+std::string settings_text(Options options) {
+  SettingsRegistry registry;
+  options.declare_settings(registry.root());  // binds the copy: the text reads, it never writes
+  return registry.text();
+}
+
 }  // namespace sae
