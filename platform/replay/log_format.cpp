@@ -87,11 +87,8 @@ std::string make_schema() {
   std::string text = "record: u16 type, u16 header check, u32 length, payload, u32 crc32c\n";
   hal::DepthFrame depth;
   hal::StereoFrame stereo;
-  add(text, BuildRecord{});
-  add(text, ConfigRecord{});
-  add(text, MissionRecord{});
-  add(text, DevicesRecord{});
-  add(text, RunRecord{});
+  LogMetadata metadata;
+  for_each_record(metadata, [&text](auto& record) { add(text, record); });
   add(text, ClockNowRecord{});
   add(text, ClockSleepRecord{});
   add(text, ImuReadRecord{});

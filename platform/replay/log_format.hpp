@@ -299,6 +299,15 @@ struct LogMetadata {
   DevicesRecord devices;
   RunRecord run;
 };
+// Calls `f` on each metadata record, in the order a log holds them.
+template <class F>
+void for_each_record(LogMetadata& metadata, F&& f) {
+  f(metadata.build);
+  f(metadata.config);
+  f(metadata.mission);
+  f(metadata.devices);
+  f(metadata.run);
+}
 // This build's commit (at configure time), compiler, target and flags.
 BuildRecord this_build();
 

@@ -52,7 +52,6 @@ Status LogReader::open(std::vector<std::uint8_t> bytes, const std::string& name)
                          " (record layouts changed since it was recorded; record it again)");
 
   bool seen[6] = {false, false, false, false, false, false};
-  const char* metadata_names[6] = {"", "build", "config", "mission", "devices", "run"};
   bool indexing = true;
   std::uint64_t tick = 1;
   std::size_t offset = kLogHeaderBytes;
@@ -98,36 +97,22 @@ Status LogReader::open(std::vector<std::uint8_t> bytes, const std::string& name)
       continue;
     }
     Status s = Status::ok();
-    switch (static_cast<RecordType>(e.type)) {
-      case RecordType::build:
-        s = decode(e, metadata_.build);
-        break;
-      case RecordType::config:
-        s = decode(e, metadata_.config);
-        break;
-      case RecordType::mission:
-        s = decode(e, metadata_.mission);
-        break;
-      case RecordType::devices:
-        s = decode(e, metadata_.devices);
-        break;
-      case RecordType::run:
-        s = decode(e, metadata_.run);
-        break;
-      case RecordType::dropped: {
-        DroppedRecord d;
-        s = decode(e, d);
-        dropped_records_ += d.records;
-        if (dropped_at_tick_ == 0) dropped_at_tick_ = tick;
-        indexing = false;
-        break;
-      }
-      default: {
-        for (int m = 1; m <= 5; ++m)
-          if (!seen[m])
-            return Status::error(where(e) + ": a tick record before the " + metadata_names[m] +
-                                 " record");
-        if (!indexing) break;
+    if (is_metadata) {
+      for_each_record(metadata_, [&](auto& record) {
+        if (static_cast<std::uint16_t>(type_of(record)) == e.type) s = decode(e, record);
+      });
+    } else if (e.type == static_cast<std::uint16_t>(RecordType::dropped)) {
+      DroppedRecord d;
+      s = decode(e, d);
+      dropped_records_ += d.records;
+      if (dropped_at_tick_ == 0) dropped_at_tick_ = tick;
+      indexing = false;
+    } else {
+      for (int m = 1; m <= 5; ++m)
+        if (!seen[m])
+          return Status::error(where(e) + ": a tick record before the " +
+                               record_type_name(static_cast<std::uint16_t>(m)) + " record");
+      if (indexing) {
         entries_.push_back(e);
         if (e.type == static_cast<std::uint16_t>(RecordType::tick_end)) {
           tick_ends_.push_back(entries_.size() - 1);
@@ -142,8 +127,10 @@ Status LogReader::open(std::vector<std::uint8_t> bytes, const std::string& name)
     if (!seen[m]) {
       if (truncated_)
         return Status::error(name + ": cut off at byte " + std::to_string(truncated_at_) +
-                             " before its " + metadata_names[m] + " record");
-      return Status::error(name + ": the log has no " + std::string(metadata_names[m]) + " record");
+                             " before its " + record_type_name(static_cast<std::uint16_t>(m)) +
+                             " record");
+      return Status::error(name + ": the log has no " +
+                           record_type_name(static_cast<std::uint16_t>(m)) + " record");
     }
   if (truncated_) truncated_tick_ = tick;
   if (!complete()) {

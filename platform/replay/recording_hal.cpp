@@ -169,10 +169,9 @@ Status RecordingHal::open(const std::string& path, LogMetadata metadata) {
   metadata.devices.stereo = inner_.stereo.info();
   metadata.devices.imu = inner_.imu.info();
   metadata.devices.limits = inner_.drive.limits();
-  if (!ring_.write(metadata.build) || !ring_.write(metadata.config) ||
-      !ring_.write(metadata.mission) || !ring_.write(metadata.devices) ||
-      !ring_.write(metadata.run))
-    return Status::error(path + ": the metadata does not fit the recording ring");
+  bool fits = true;
+  for_each_record(metadata, [this, &fits](auto& record) { fits = fits && ring_.write(record); });
+  if (!fits) return Status::error(path + ": the metadata does not fit the recording ring");
   return end_tick_drain();
 }
 
