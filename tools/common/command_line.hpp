@@ -2,6 +2,7 @@
 // What the tools' command lines share: a flag's value taken with the error that names a missing
 // one, the flags every tool answers alike (--help, --version, an unknown one), and how main
 // refuses a command line. Each tool keeps its own flags and their checks.
+#include <cstddef>
 #include <string>
 
 #include "hal/support/status.hpp"
@@ -16,6 +17,29 @@ Status take_flag_value(int argc, char** argv, int& i, const char* what, std::str
 // --version prints `tool`'s version and exits kExitOk; any other flag is refused ("unknown
 // argument '--x'").
 Status answer_common_flag(const std::string& flag, const char* tool, const char* usage);
+
+// Flags as table rows, for a tool's arguments struct: one that takes a file's or a folder's name
+// into a text field, {"--out", "a folder", &Arguments::out} (take_flag_value's "--out needs a
+// folder" when it is the last argument), and a switch that sets a field, {"--quiet",
+// &Arguments::quiet}.
+template <class Arguments>
+struct NameFlag {
+  const char* flag;
+  const char* what;
+  std::string Arguments::*field;
+};
+template <class Arguments>
+struct SwitchFlag {
+  const char* flag;
+  bool Arguments::*field;
+};
+// The row of `table` for `flag`, or nullptr.
+template <class Row, std::size_t N>
+const Row* find_flag(const Row (&table)[N], const std::string& flag) {
+  for (const Row& row : table)
+    if (flag == row.flag) return &row;
+  return nullptr;
+}
 
 // main's answer to a refused command line: "tool: message" and `usage` on stderr; returns
 // kExitBadInput for main to return.

@@ -73,6 +73,19 @@ struct Arguments {
   bool list_board_keys = false;
 };
 
+const tools::NameFlag<Arguments> kNameFlags[] = {
+    {"--board", "a file", &Arguments::board},
+    {"--config", "a file", &Arguments::config},
+    {"--out", "a folder", &Arguments::out},
+    {"--record", "a file", &Arguments::record},
+};
+const tools::SwitchFlag<Arguments> kSwitches[] = {
+    {"--probe", &Arguments::probe},
+    {"--quiet", &Arguments::quiet},
+    {"--list-settings", &Arguments::list_settings},
+    {"--list-board-keys", &Arguments::list_board_keys},
+};
+
 Status parse_arguments(int argc, char** argv, Arguments& a) {
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
@@ -81,10 +94,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       return tools::take_flag_value(argc, argv, i, what, value);
     };
     Status s;
-    if (flag == "--board") {
-      if ((s = take("a file"))) a.board = value;
-    } else if (flag == "--config") {
-      if ((s = take("a file"))) a.config = value;
+    if (const auto* named = tools::find_flag(kNameFlags, flag)) {
+      if ((s = take(named->what))) a.*named->field = value;
+    } else if (const auto* on = tools::find_flag(kSwitches, flag)) {
+      a.*on->field = true;
     } else if (flag == "--set") {
       if ((s = take("KEY=VALUE"))) {
         if (value.find('=') == std::string::npos) return Status::error("--set needs KEY=VALUE");
@@ -101,18 +114,6 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
         if (!parse_real(value, a.duration_s) || !(a.duration_s > 0.0) || a.duration_s > 1e6)
           return Status::error("--duration-s needs a number of seconds in (0, 1e6]");
       }
-    } else if (flag == "--out") {
-      if ((s = take("a folder"))) a.out = value;
-    } else if (flag == "--record") {
-      if ((s = take("a file"))) a.record = value;
-    } else if (flag == "--probe") {
-      a.probe = true;
-    } else if (flag == "--quiet") {
-      a.quiet = true;
-    } else if (flag == "--list-settings") {
-      a.list_settings = true;
-    } else if (flag == "--list-board-keys") {
-      a.list_board_keys = true;
     } else {
       return tools::answer_common_flag(flag, "sae-run", kUsage);
     }

@@ -56,13 +56,7 @@ bool parse_double(const char* text, double& out) {
   return text != nullptr && parse_real(text, out);
 }
 
-// The flags that name a file or a folder, each into its field ("--out needs a folder").
-struct NameFlag {
-  const char* flag;
-  const char* what;
-  std::string Arguments::*field;
-};
-const NameFlag kNameFlags[] = {
+const NameFlag<Arguments> kNameFlags[] = {
     {"--world", "a file", &Arguments::world},
     {"--out", "a folder", &Arguments::out},
     {"--save-map", "a file", &Arguments::save_map},
@@ -71,11 +65,10 @@ const NameFlag kNameFlags[] = {
     {"--record", "a file", &Arguments::record},
     {"--config", "a file", &Arguments::config},
 };
-const NameFlag* name_flag(const std::string& flag) {
-  for (const NameFlag& f : kNameFlags)
-    if (flag == f.flag) return &f;
-  return nullptr;
-}
+const SwitchFlag<Arguments> kSwitches[] = {
+    {"--quiet", &Arguments::quiet},
+    {"--list-settings", &Arguments::list_settings},
+};
 
 }  // namespace
 
@@ -87,8 +80,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       (void)what;
       return argv[++i];
     };
-    if (const NameFlag* named = name_flag(flag)) {
+    if (const auto* named = find_flag(kNameFlags, flag)) {
       if (Status s = take_flag_value(argc, argv, i, named->what, a.*named->field); !s) return s;
+    } else if (const auto* on = find_flag(kSwitches, flag)) {
+      a.*on->field = true;
     } else if (flag == "--generate") {
       if (!parse_u64(need("SEED"), a.generate_seed))
         return Status::error("--generate needs a non-negative whole number");
@@ -134,10 +129,6 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       const char* v = need("KEY=VALUE");
       if (!v || !std::strchr(v, '=')) return Status::error("--set needs KEY=VALUE");
       a.settings.push_back(v);
-    } else if (flag == "--quiet") {
-      a.quiet = true;
-    } else if (flag == "--list-settings") {
-      a.list_settings = true;
     } else {
       return answer_common_flag(flag, "sae-sim", kUsage);
     }
