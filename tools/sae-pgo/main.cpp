@@ -39,18 +39,10 @@ const char* kUsage =
     "Exit status: 0 optimised (the line printed), 2 bad arguments or a graph file refused (the\n"
     "message names the file and line), 3 the optimiser failed or --out cannot be written.";
 
+// The optimiser's names, but for a run the iteration limit ended (still `running` then).
 const char* state_name(sae::algos::slam::OptimizerState state) {
-  using sae::algos::slam::OptimizerState;
-  switch (state) {
-    case OptimizerState::converged:
-      return "converged";
-    case OptimizerState::stalled:
-      return "stalled";
-    case OptimizerState::running:
-      return "iteration_limit";
-    default:
-      return sae::algos::slam::to_string(state);
-  }
+  return state == sae::algos::slam::OptimizerState::running ? "iteration_limit"
+                                                            : sae::algos::slam::to_string(state);
 }
 
 struct Outcome {
