@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 
 #include "platform/sim/world_ray.hpp"
 
@@ -349,9 +350,11 @@ bool StereoRenderer::is_furniture(int column, int row) const {
          furniture_class_[world_.index(column, row)] != kNotFurniture;
 }
 
-TextureClass StereoRenderer::wall_class(const Point2& front, std::uint64_t face_key,
-                                        double along_m) const {
-  switch (options_.texture_assignment) {
+namespace {
+// The class of every face, walls and furniture alike, under an all_* assignment; none under
+// automatic and seeded.
+std::optional<TextureClass> assigned_to_all(TextureAssignment assignment) {
+  switch (assignment) {
     case TextureAssignment::all_rich:
       return TextureClass::rich;
     case TextureAssignment::all_medium:
@@ -359,14 +362,22 @@ TextureClass StereoRenderer::wall_class(const Point2& front, std::uint64_t face_
     case TextureAssignment::all_bare:
       return TextureClass::bare;
     case TextureAssignment::automatic:
-      for (const RoomClass& room : room_classes_)
-        if (front.x >= room.min.x && front.x < room.max.x && front.y >= room.min.y &&
-            front.y < room.max.y)
-          return room.texture_class;
-      break;
     case TextureAssignment::seeded:
       break;
   }
+  return std::nullopt;
+}
+}  // namespace
+
+TextureClass StereoRenderer::wall_class(const Point2& front, std::uint64_t face_key,
+                                        double along_m) const {
+  if (const std::optional<TextureClass> all = assigned_to_all(options_.texture_assignment))
+    return *all;
+  if (options_.texture_assignment == TextureAssignment::automatic)
+    for (const RoomClass& room : room_classes_)
+      if (front.x >= room.min.x && front.x < room.max.x && front.y >= room.min.y &&
+          front.y < room.max.y)
+        return room.texture_class;
   const std::int64_t segment =
       static_cast<std::int64_t>(std::floor(along_m / options_.face_segment_m));
   const double u =
@@ -424,19 +435,8 @@ int StereoRenderer::cast(const Point2& from, double dir_x, double dir_y, Layer* 
     const std::uint8_t furniture = inside ? furniture_class_[cell] : kNotFurniture;
     if (furniture != kNotFurniture) {
       key = hash_combine(key, 99);
-      switch (options_.texture_assignment) {
-        case TextureAssignment::all_rich:
-          layer.texture_class = TextureClass::rich;
-          break;
-        case TextureAssignment::all_medium:
-          layer.texture_class = TextureClass::medium;
-          break;
-        case TextureAssignment::all_bare:
-          layer.texture_class = TextureClass::bare;
-          break;
-        default:
-          layer.texture_class = static_cast<TextureClass>(furniture);
-      }
+      layer.texture_class = assigned_to_all(options_.texture_assignment)
+                                .value_or(static_cast<TextureClass>(furniture));
     } else {
       layer.texture_class = wall_class(front, key, layer.along_m);
     }
