@@ -1,5 +1,6 @@
 #include "platform/sim/fault_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -52,12 +53,12 @@ void FaultModel::reset(const FaultOptions& options, std::uint64_t stream_seed) {
   options_ = options;
   random_.reseed(stream_seed);
   counters_ = FaultCounters{};
-  jump_every_ns_ = hal::from_seconds(options.clock_jump_every_s);
+  jump_times_.period_ns = hal::from_seconds(options.clock_jump_every_s);
   jump_ns_ = hal::from_seconds(options.clock_jump_s);
-  if (options.clock_jump.empty() || jump_ns_ <= 0 || jump_every_ns_ <= 0) {
-    next_jump_ns_ = jump_end_ns_ = 0;
+  if (options.clock_jump.empty() || jump_ns_ <= 0 || jump_times_.period_ns <= 0) {
+    jump_times_.next_ns = jump_end_ns_ = 0;
   } else {
-    next_jump_ns_ = hal::from_seconds(options.clock_jump.start_s);
+    jump_times_.next_ns = hal::from_seconds(options.clock_jump.start_s);
     jump_end_ns_ = hal::from_seconds(options.clock_jump.end_s);
   }
 }
@@ -65,12 +66,13 @@ void FaultModel::reset(const FaultOptions& options, std::uint64_t stream_seed) {
 hal::TimeNs FaultModel::clock_target(hal::TimeNs now_ns, hal::TimeNs deadline_ns) {
   // Jump times are start, start + every, ... before end; one jump per sleep at most (a jump that
   // lands past later jump times consumes them: the processor was away for all of them).
-  if (next_jump_ns_ >= jump_end_ns_) return deadline_ns;
-  while (next_jump_ns_ < jump_end_ns_ && next_jump_ns_ <= now_ns) next_jump_ns_ += jump_every_ns_;
-  if (next_jump_ns_ >= jump_end_ns_ || next_jump_ns_ > deadline_ns) return deadline_ns;
+  if (jump_times_.next_ns >= jump_end_ns_) return deadline_ns;
+  // The jump times gone by, up to the last one inside the window.
+  jump_times_.pass_all(std::min(now_ns, jump_end_ns_ - 1));
+  if (jump_times_.next_ns >= jump_end_ns_ || jump_times_.next_ns > deadline_ns) return deadline_ns;
   ++counters_.clock_jumps;
   const hal::TimeNs target = deadline_ns + jump_ns_;
-  while (next_jump_ns_ <= target) next_jump_ns_ += jump_every_ns_;
+  jump_times_.pass_all(target);
   return target;
 }
 

@@ -12,6 +12,7 @@
 #include "hal/support/random.hpp"
 #include "hal/support/settings_registry.hpp"
 #include "hal/support/status.hpp"
+#include "platform/sim/time_grid.hpp"
 
 namespace sae::sim {
 
@@ -123,9 +124,8 @@ class FaultModel {
   FaultOptions options_;
   Random random_;
   FaultCounters counters_;
-  hal::TimeNs next_jump_ns_ = 0;
+  TimeGrid jump_times_;  // every clock_jump_every_s from the window's start
   hal::TimeNs jump_end_ns_ = 0;
-  hal::TimeNs jump_every_ns_ = 0;
   hal::TimeNs jump_ns_ = 0;
 };
 

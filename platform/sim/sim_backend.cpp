@@ -10,10 +10,6 @@
 namespace sae::sim {
 
 namespace {
-hal::TimeNs period_ns(double rate_hz) {
-  return static_cast<hal::TimeNs>(std::llround(1e9 / rate_hz));
-}
-
 // The simulated cameras' pinhole (the depth sensor's and each stereo image's): square pixels,
 // pixel centres at integer coordinates, the outer pixel edges exactly on the FoV edges.
 hal::CameraIntrinsics pinhole_from_fov(int width_px, int height_px, double horizontal_fov_rad) {
@@ -182,12 +178,9 @@ Status SimBackend::init(const World& world, const SimOptions& options, std::uint
   gyro_scale_ = 1.0 + gyro_random_.normal() * options.gyro.scale_error_sigma * drift;
 
   now_ns_ = 0;
-  physics_period_ns_ = period_ns(options.physics_rate_hz);
-  imu_period_ns_ = period_ns(options.imu.sample_rate_hz);
-  depth_period_ns_ = period_ns(options.depth.frame_rate_hz);
-  next_physics_ns_ = physics_period_ns_;
-  next_imu_ns_ = imu_period_ns_;
-  next_depth_ns_ = depth_period_ns_;
+  physics_times_ = TimeGrid::at_rate(options.physics_rate_hz);
+  imu_times_ = TimeGrid::at_rate(options.imu.sample_rate_hz);
+  depth_times_ = TimeGrid::at_rate(options.depth.frame_rate_hz);
 
   pose_ = world_.start;
   pose_.yaw = wrap_angle(pose_.yaw);
@@ -227,8 +220,8 @@ Status SimBackend::init(const World& world, const SimOptions& options, std::uint
 
   const StereoSimOptions& s = options.stereo;
   stereo_info_ = stereo_camera_info(s);
-  stereo_period_ns_ = period_ns(s.frame_rate_hz);
-  next_stereo_ns_ = 0;
+  stereo_times_ = TimeGrid::at_rate(s.frame_rate_hz);
+  stereo_times_.next_ns = 0;  // the first capture is due at once
   exposure_ = 1.0;
   exposure_random_.reseed(derive_seed(seed, static_cast<std::uint64_t>(SimStream::exposure)));
   if (s.enabled) {
@@ -245,9 +238,9 @@ Status SimBackend::init(const World& world, const SimOptions& options, std::uint
 
 void SimBackend::advance_to(hal::TimeNs t_ns) {
   if (!initialised_ || t_ns <= now_ns_) return;
-  const double dt_s = static_cast<double>(physics_period_ns_) * 1e-9;
-  while (next_physics_ns_ <= t_ns) {
-    const hal::TimeNs step_ns = next_physics_ns_;
+  const double dt_s = static_cast<double>(physics_times_.period_ns) * 1e-9;
+  while (physics_times_.next_ns <= t_ns) {
+    const hal::TimeNs step_ns = physics_times_.next_ns;
     if (!kidnapped_ && options_.faults.kidnap_at_s >= 0.0 &&
         step_ns >= hal::from_seconds(options_.faults.kidnap_at_s)) {
       kidnapped_ = true;
@@ -255,15 +248,9 @@ void SimBackend::advance_to(hal::TimeNs t_ns) {
     }
     physics_step(dt_s, step_ns);
     odometry_stamp_ns_ = step_ns;
-    while (next_imu_ns_ <= step_ns) {
-      sample_imu(step_ns);
-      next_imu_ns_ += imu_period_ns_;
-    }
-    while (next_depth_ns_ <= step_ns) {
-      render_depth(step_ns);
-      next_depth_ns_ += depth_period_ns_;
-    }
-    next_physics_ns_ += physics_period_ns_;
+    while (imu_times_.pass(step_ns)) sample_imu(step_ns);
+    while (depth_times_.pass(step_ns)) render_depth(step_ns);
+    physics_times_.next_ns += physics_times_.period_ns;
   }
   now_ns_ = t_ns;
 }

@@ -20,6 +20,7 @@
 #include "hal/support/status.hpp"
 #include "platform/sim/fault_model.hpp"
 #include "platform/sim/stereo_renderer.hpp"
+#include "platform/sim/time_grid.hpp"
 #include "platform/sim/world.hpp"
 
 namespace sae::sim {
@@ -280,12 +281,9 @@ class SimBackend {
   bool kidnapped_ = false;
 
   hal::TimeNs now_ns_ = 0;
-  hal::TimeNs physics_period_ns_ = 0;
-  hal::TimeNs next_physics_ns_ = 0;
-  hal::TimeNs imu_period_ns_ = 0;
-  hal::TimeNs next_imu_ns_ = 0;
-  hal::TimeNs depth_period_ns_ = 0;
-  hal::TimeNs next_depth_ns_ = 0;
+  TimeGrid physics_times_;
+  TimeGrid imu_times_;
+  TimeGrid depth_times_;
 
   // Truth state.
   Pose2 pose_;
@@ -331,8 +329,7 @@ class SimBackend {
   StereoRenderer stereo_renderer_;
   Random exposure_random_;
   double exposure_ = 1.0;
-  hal::TimeNs stereo_period_ns_ = 0;
-  hal::TimeNs next_stereo_ns_ = 0;
+  TimeGrid stereo_times_;
 };
 
 }  // namespace sae::sim

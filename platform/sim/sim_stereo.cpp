@@ -14,11 +14,11 @@ hal::ReadResult SimStereo::read(hal::StereoFrame& frame) {
   if (!b.initialised_ || !b.options_.stereo.enabled) return hal::ReadResult::no_new_data;
   if (b.read_fails(b.options_.faults.stereo_fault, b.faults_.counters().stereo_fault_reads))
     return hal::ReadResult::fault;
-  if (b.now_ns_ < b.next_stereo_ns_) return hal::ReadResult::no_new_data;
+  if (b.now_ns_ < b.stereo_times_.next_ns) return hal::ReadResult::no_new_data;
   if (b.faults_.drop_stereo_frame()) {
     // The capture is lost; the next one is a frame period later.
     ++b.faults_.counters().stereo_frames_dropped;
-    b.next_stereo_ns_ = (b.now_ns_ / b.stereo_period_ns_ + 1) * b.stereo_period_ns_;
+    b.stereo_times_.move_past(b.now_ns_);
     return hal::ReadResult::no_new_data;
   }
   const StereoSimOptions& s = b.options_.stereo;
@@ -29,7 +29,7 @@ hal::ReadResult SimStereo::read(hal::StereoFrame& frame) {
     return hal::ReadResult::fault;  // frame not allocated to the camera size
   frame.stamp_ns = b.now_ns_;
   // The next capture is the first frame-grid time after now.
-  b.next_stereo_ns_ = (b.now_ns_ / b.stereo_period_ns_ + 1) * b.stereo_period_ns_;
+  b.stereo_times_.move_past(b.now_ns_);
   return hal::ReadResult::new_data;
 }
 
