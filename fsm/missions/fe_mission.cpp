@@ -80,16 +80,7 @@ void FeMission::send_planned(std::uint32_t planner_id) {
 
 void FeMission::send_path(std::uint32_t planner_id, bool final_yaw, double yaw, double tolerance_m,
                           double yaw_tolerance) {
-  plan_.kind = algos::PlanKind::follow_path;
-  plan_.path.clear();
-  for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
-  if (final_yaw)
-    plan_.final_yaw_rad = yaw;
-  else
-    plan_.final_yaw_rad.reset();
-  plan_.position_tolerance_m = tolerance_m;
-  plan_.yaw_tolerance_rad = yaw_tolerance;
-  plan_.timeout_s = 0.0;
+  set_follow_path(final_yaw, yaw, tolerance_m, yaw_tolerance);
   send_planned(planner_id);
 }
 

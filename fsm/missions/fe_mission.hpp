@@ -87,7 +87,8 @@ class FeMission final : public MissionMachine {
   void on_first_tick() override;
   bool post_mission_events() override;
   // FE's plans go out as planned: its paths start where the robot stands, and it keeps the
-  // planner's path (no clear_path_start, unlike the SAE and navigation steps).
+  // planner's path (no clear_path_start, unlike the SAE and navigation steps) and the plan's
+  // turn fields as its look-around left them (the plan is part of the mission hash).
   void send_planned(std::uint32_t planner_id);
   void send_path(std::uint32_t planner_id, bool final_yaw, double yaw, double tolerance_m,
                  double yaw_tolerance);

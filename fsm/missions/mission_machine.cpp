@@ -174,8 +174,8 @@ void MissionMachine::send_rotation(double rotation_rad, double rate_rad_s, doubl
   if (send_plan()) need_plan_ = false;
 }
 
-void MissionMachine::set_path_plan(bool final_yaw, double yaw_rad, double position_tolerance_m,
-                                   double yaw_tolerance_rad, std::uint32_t planner_id) {
+void MissionMachine::set_follow_path(bool final_yaw, double yaw_rad, double position_tolerance_m,
+                                     double yaw_tolerance_rad) {
   plan_.kind = algos::PlanKind::follow_path;
   plan_.path.clear();
   for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
@@ -183,11 +183,16 @@ void MissionMachine::set_path_plan(bool final_yaw, double yaw_rad, double positi
     plan_.final_yaw_rad = yaw_rad;
   else
     plan_.final_yaw_rad.reset();
-  plan_.rotation_rad = 0.0;
-  plan_.rotation_rate_rad_s = 0.0;
   plan_.position_tolerance_m = position_tolerance_m;
   plan_.yaw_tolerance_rad = yaw_tolerance_rad;
   plan_.timeout_s = 0.0;
+}
+
+void MissionMachine::set_path_plan(bool final_yaw, double yaw_rad, double position_tolerance_m,
+                                   double yaw_tolerance_rad, std::uint32_t planner_id) {
+  set_follow_path(final_yaw, yaw_rad, position_tolerance_m, yaw_tolerance_rad);
+  plan_.rotation_rad = 0.0;
+  plan_.rotation_rate_rad_s = 0.0;
   plan_.planner_id = planner_id;
 }
 

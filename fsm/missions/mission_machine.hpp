@@ -120,7 +120,10 @@ class MissionMachine : public Mission {
   // A full in-place turn; `need_plan_` cleared when sent.
   void send_rotation(double rotation_rad, double rate_rad_s, double yaw_tolerance_rad,
                      std::uint32_t planner_id);
-  // The explorer's path into plan_ as a path to follow.
+  // The explorer's path into plan_ as a path to follow, the turn fields left as they are.
+  void set_follow_path(bool final_yaw, double yaw_rad, double position_tolerance_m,
+                       double yaw_tolerance_rad);
+  // set_follow_path, with no turn, for `planner_id`.
   void set_path_plan(bool final_yaw, double yaw_rad, double position_tolerance_m,
                      double yaw_tolerance_rad, std::uint32_t planner_id);
   // The name of one of the mission's own signals, `names` in the order of its signals from
