@@ -11,7 +11,7 @@
 #include "hal/imu.hpp"
 #include "hal/support/status.hpp"
 #include "platform/qcs605/iio_scan.hpp"
-#include "platform/qcs605/kernel.hpp"
+#include "platform/qcs605/kernel_node.hpp"
 
 namespace sae::qcs605 {
 
@@ -41,12 +41,10 @@ struct ImuCounters {
   std::uint64_t read_errors = 0;
 };
 
-class IioImu final : public hal::Imu {
+class IioImu final : public hal::Imu, KernelNode {
  public:
-  explicit IioImu(Kernel& kernel) : kernel_(kernel) {}
+  using KernelNode::KernelNode;
   ~IioImu() override;
-  IioImu(const IioImu&) = delete;
-  IioImu& operator=(const IioImu&) = delete;
 
   Status open(const IioImuOptions& options);
   void close();
@@ -67,11 +65,9 @@ class IioImu final : public hal::Imu {
   void drain();
   void decode(const std::uint8_t* scan);
 
-  Kernel& kernel_;
   IioImuOptions options_;
   std::string device_folder_;  // "bus/iio/devices/iio:device0"
   std::string node_;           // "/dev/iio:device0"
-  int fd_ = -1;
   bool enabled_ = false;
   std::array<IioScanChannel, kChannels> channels_{};
   std::size_t scan_bytes_ = 0;

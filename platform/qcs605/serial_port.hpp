@@ -4,19 +4,17 @@
 #include <string>
 
 #include "hal/support/status.hpp"
-#include "platform/qcs605/kernel.hpp"
+#include "platform/qcs605/kernel_node.hpp"
 
 namespace sae::qcs605 {
 
 // The termios speed constant for a baud rate (B115200 for 115200), or 0 if there is none.
 speed_t baud_constant(int baud);
 
-class SerialPort {
+class SerialPort : KernelNode {
  public:
-  explicit SerialPort(Kernel& kernel) : kernel_(kernel) {}
+  using KernelNode::KernelNode;
   ~SerialPort() { close(); }
-  SerialPort(const SerialPort&) = delete;
-  SerialPort& operator=(const SerialPort&) = delete;
 
   Status open(const std::string& device, int baud);
   void close();
@@ -25,10 +23,6 @@ class SerialPort {
   long read(void* buffer, std::size_t bytes);
   // Bytes written (possibly fewer than asked when the line's buffer is full), or -errno.
   long write(const void* buffer, std::size_t bytes);
-
- private:
-  Kernel& kernel_;
-  int fd_ = -1;
 };
 
 }  // namespace sae::qcs605

@@ -12,7 +12,7 @@
 
 #include "hal/support/status.hpp"
 #include "platform/qcs605/frame_source.hpp"
-#include "platform/qcs605/kernel.hpp"
+#include "platform/qcs605/kernel_node.hpp"
 
 namespace sae::qcs605 {
 
@@ -31,14 +31,12 @@ struct V4l2CaptureOptions {
 std::string fourcc_text(std::uint32_t fourcc);
 int bytes_per_pixel(std::uint32_t fourcc);  // 0 for a format this backend does not read
 
-class V4l2Capture final : public FrameSource {
+class V4l2Capture final : public FrameSource, KernelNode {
  public:
   static constexpr std::uint32_t kMaxBuffers = 16;
 
-  explicit V4l2Capture(Kernel& kernel) : kernel_(kernel) {}
+  using KernelNode::KernelNode;
   ~V4l2Capture() override;
-  V4l2Capture(const V4l2Capture&) = delete;
-  V4l2Capture& operator=(const V4l2Capture&) = delete;
 
   // Opens the node, checks it streams video capture, sets and checks the format, maps the
   // buffers, queues them and starts streaming. Errors name the device and what it answered.
@@ -63,9 +61,7 @@ class V4l2Capture final : public FrameSource {
   void prepare(v4l2_buffer& buffer, v4l2_plane& plane, std::uint32_t index) const;
   bool queue(std::uint32_t index);
 
-  Kernel& kernel_;
   V4l2CaptureOptions options_;
-  int fd_ = -1;
   bool multiplanar_ = false;
   std::uint32_t buffer_type_ = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   bool streaming_ = false;
