@@ -1,5 +1,7 @@
 #include "fsm/missions/mission_machine.hpp"
 
+#include "hal/support/enum_name.hpp"
+
 namespace sae::fsm {
 
 bool is_motion_failure(algos::MotionOutcome o) {
@@ -15,18 +17,8 @@ HsmOptions mission_machine_options(std::size_t max_nesting_depth) {
 }
 
 const char* MissionMachine::signal_name(Signal signal) const {
-  switch (signal) {
-    case kSignalInit:
-      return "start";
-    case kTick:
-      return "tick";
-    case kPlanEnded:
-      return "plan_ended";
-    case kFaultSignal:
-      return "fault";
-    default:
-      return "?";
-  }
+  if (signal == kSignalInit) return "start";
+  return enum_name(static_cast<MissionSignal>(signal), {"tick", "plan_ended", "fault"});
 }
 
 MissionMachine::MissionMachine(const StateSpec* states, std::size_t state_count,
@@ -182,8 +174,8 @@ void MissionMachine::send_rotation(double rotation_rad, double rate_rad_s, doubl
   if (send_plan()) need_plan_ = false;
 }
 
-void MissionMachine::set_path_plan(bool final_yaw, double yaw_rad, double position_tolerance_m,
-                                   double yaw_tolerance_rad, std::uint32_t planner_id) {
+void MissionMachine::set_follow_path(bool final_yaw, double yaw_rad, double position_tolerance_m,
+                                     double yaw_tolerance_rad) {
   plan_.kind = algos::PlanKind::follow_path;
   plan_.path.clear();
   for (const Point2& p : explorer_.path()) plan_.path.push_back(p);
@@ -191,11 +183,16 @@ void MissionMachine::set_path_plan(bool final_yaw, double yaw_rad, double positi
     plan_.final_yaw_rad = yaw_rad;
   else
     plan_.final_yaw_rad.reset();
-  plan_.rotation_rad = 0.0;
-  plan_.rotation_rate_rad_s = 0.0;
   plan_.position_tolerance_m = position_tolerance_m;
   plan_.yaw_tolerance_rad = yaw_tolerance_rad;
   plan_.timeout_s = 0.0;
+}
+
+void MissionMachine::set_path_plan(bool final_yaw, double yaw_rad, double position_tolerance_m,
+                                   double yaw_tolerance_rad, std::uint32_t planner_id) {
+  set_follow_path(final_yaw, yaw_rad, position_tolerance_m, yaw_tolerance_rad);
+  plan_.rotation_rad = 0.0;
+  plan_.rotation_rate_rad_s = 0.0;
   plan_.planner_id = planner_id;
 }
 
@@ -212,6 +209,27 @@ bool MissionMachine::take_planning_slice() {
   if (planning_slices_this_tick_ > 0) return false;
   ++planning_slices_this_tick_;
   return true;
+}
+
+TravelPlanner::Progress MissionMachine::step_travel_plan(Point2 target, double snap_radius_m,
+                                                         ReachableCells& reachable,
+                                                         const TravelSlice& slice,
+                                                         std::uint64_t& work_units) {
+  if (!need_plan_ || plans_this_tick_ > 0) return TravelPlanner::Progress::running;
+  const WorldSnapshot& snap = snapshot();
+  if (!travel_.active()) {
+    if (snap.sequence == 0 || snap.sequence == plan_snapshot_)
+      return TravelPlanner::Progress::running;
+    travel_.begin(target, snap_radius_m);
+  }
+  // The plan spans ticks, one slice each; the target of a step does not change meanwhile.
+  if (!take_planning_slice()) return TravelPlanner::Progress::running;
+  return travel_.step(explorer_, reachable, snap.grid, input_->pose, slice, work_units);
+}
+
+void MissionMachine::travel_plan_failed() {
+  plan_snapshot_ = snapshot().sequence;
+  ++step_statistics().planning_failures;
 }
 
 }  // namespace sae::fsm

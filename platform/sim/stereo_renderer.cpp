@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 
 #include "platform/sim/world_ray.hpp"
 
@@ -149,8 +150,7 @@ Status StereoRenderer::init(const World& world, const hal::StereoCameraInfo& cam
     }
     floor_albedo_[static_cast<std::size_t>(v)] = static_cast<float>(albedo);
   }
-  accumulator_.assign(static_cast<std::size_t>(k.width_px) * static_cast<std::size_t>(k.height_px),
-                      0.0f);
+  accumulator_.assign(k.pixel_count(), 0.0f);
   layers_.assign(static_cast<std::size_t>(options_.max_layers_per_ray), Layer{});
   sequence_ = 0;
   initialised_ = true;
@@ -350,9 +350,11 @@ bool StereoRenderer::is_furniture(int column, int row) const {
          furniture_class_[world_.index(column, row)] != kNotFurniture;
 }
 
-TextureClass StereoRenderer::wall_class(const Point2& front, std::uint64_t face_key,
-                                        double along_m) const {
-  switch (options_.texture_assignment) {
+namespace {
+// The class of every face, walls and furniture alike, under an all_* assignment; none under
+// automatic and seeded.
+std::optional<TextureClass> assigned_to_all(TextureAssignment assignment) {
+  switch (assignment) {
     case TextureAssignment::all_rich:
       return TextureClass::rich;
     case TextureAssignment::all_medium:
@@ -360,14 +362,22 @@ TextureClass StereoRenderer::wall_class(const Point2& front, std::uint64_t face_
     case TextureAssignment::all_bare:
       return TextureClass::bare;
     case TextureAssignment::automatic:
-      for (const RoomClass& room : room_classes_)
-        if (front.x >= room.min.x && front.x < room.max.x && front.y >= room.min.y &&
-            front.y < room.max.y)
-          return room.texture_class;
-      break;
     case TextureAssignment::seeded:
       break;
   }
+  return std::nullopt;
+}
+}  // namespace
+
+TextureClass StereoRenderer::wall_class(const Point2& front, std::uint64_t face_key,
+                                        double along_m) const {
+  if (const std::optional<TextureClass> all = assigned_to_all(options_.texture_assignment))
+    return *all;
+  if (options_.texture_assignment == TextureAssignment::automatic)
+    for (const RoomClass& room : room_classes_)
+      if (front.x >= room.min.x && front.x < room.max.x && front.y >= room.min.y &&
+          front.y < room.max.y)
+        return room.texture_class;
   const std::int64_t segment =
       static_cast<std::int64_t>(std::floor(along_m / options_.face_segment_m));
   const double u =
@@ -425,19 +435,8 @@ int StereoRenderer::cast(const Point2& from, double dir_x, double dir_y, Layer* 
     const std::uint8_t furniture = inside ? furniture_class_[cell] : kNotFurniture;
     if (furniture != kNotFurniture) {
       key = hash_combine(key, 99);
-      switch (options_.texture_assignment) {
-        case TextureAssignment::all_rich:
-          layer.texture_class = TextureClass::rich;
-          break;
-        case TextureAssignment::all_medium:
-          layer.texture_class = TextureClass::medium;
-          break;
-        case TextureAssignment::all_bare:
-          layer.texture_class = TextureClass::bare;
-          break;
-        default:
-          layer.texture_class = static_cast<TextureClass>(furniture);
-      }
+      layer.texture_class = assigned_to_all(options_.texture_assignment)
+                                .value_or(static_cast<TextureClass>(furniture));
     } else {
       layer.texture_class = wall_class(front, key, layer.along_m);
     }
@@ -510,7 +509,7 @@ RenderResult StereoRenderer::render(const Pose2& left_camera_pose, double exposu
                                     hal::StereoFrame& frame) {
   if (!initialised_) return RenderResult::not_initialised;
   const hal::CameraIntrinsics& k = camera_.intrinsics;
-  const std::size_t pixels = static_cast<std::size_t>(k.width_px) * k.height_px;
+  const std::size_t pixels = k.pixel_count();
   if (frame.width_px != k.width_px || frame.height_px != k.height_px ||
       frame.left.size() != pixels || frame.right.size() != pixels)
     return RenderResult::wrong_frame_size;
@@ -541,8 +540,7 @@ RenderResult StereoRenderer::render(const Pose2& left_camera_pose, double exposu
 RenderResult StereoRenderer::render_noiseless(const Pose2& camera_pose, std::uint8_t* image) {
   if (!initialised_) return RenderResult::not_initialised;
   render_image(camera_pose, accumulator_.data());
-  const std::size_t pixels =
-      static_cast<std::size_t>(camera_.intrinsics.width_px) * camera_.intrinsics.height_px;
+  const std::size_t pixels = camera_.intrinsics.pixel_count();
   for (std::size_t i = 0; i < pixels; ++i)
     image[i] = static_cast<std::uint8_t>(
         std::lround(std::min(255.0f, std::max(0.0f, accumulator_[i] * 255.0f))));

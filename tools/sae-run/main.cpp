@@ -13,6 +13,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -72,6 +73,19 @@ struct Arguments {
   bool list_board_keys = false;
 };
 
+const tools::NameFlag<Arguments> kNameFlags[] = {
+    {"--board", "a file", &Arguments::board},
+    {"--config", "a file", &Arguments::config},
+    {"--out", "a folder", &Arguments::out},
+    {"--record", "a file", &Arguments::record},
+};
+const tools::SwitchFlag<Arguments> kSwitches[] = {
+    {"--probe", &Arguments::probe},
+    {"--quiet", &Arguments::quiet},
+    {"--list-settings", &Arguments::list_settings},
+    {"--list-board-keys", &Arguments::list_board_keys},
+};
+
 Status parse_arguments(int argc, char** argv, Arguments& a) {
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
@@ -80,10 +94,10 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
       return tools::take_flag_value(argc, argv, i, what, value);
     };
     Status s;
-    if (flag == "--board") {
-      if ((s = take("a file"))) a.board = value;
-    } else if (flag == "--config") {
-      if ((s = take("a file"))) a.config = value;
+    if (const auto* named = tools::find_flag(kNameFlags, flag)) {
+      if ((s = take(named->what))) a.*named->field = value;
+    } else if (const auto* on = tools::find_flag(kSwitches, flag)) {
+      a.*on->field = true;
     } else if (flag == "--set") {
       if ((s = take("KEY=VALUE"))) {
         if (value.find('=') == std::string::npos) return Status::error("--set needs KEY=VALUE");
@@ -100,18 +114,6 @@ Status parse_arguments(int argc, char** argv, Arguments& a) {
         if (!parse_real(value, a.duration_s) || !(a.duration_s > 0.0) || a.duration_s > 1e6)
           return Status::error("--duration-s needs a number of seconds in (0, 1e6]");
       }
-    } else if (flag == "--out") {
-      if ((s = take("a folder"))) a.out = value;
-    } else if (flag == "--record") {
-      if ((s = take("a file"))) a.record = value;
-    } else if (flag == "--probe") {
-      a.probe = true;
-    } else if (flag == "--quiet") {
-      a.quiet = true;
-    } else if (flag == "--list-settings") {
-      a.list_settings = true;
-    } else if (flag == "--list-board-keys") {
-      a.list_board_keys = true;
     } else {
       return tools::answer_common_flag(flag, "sae-run", kUsage);
     }
@@ -227,12 +229,9 @@ int main(int argc, char** argv) {
   if (!s) return tools::refuse_command_line("sae-run", s, kUsage);
   engine::EngineOptions options;
   fsm::MissionOptions mission_options;
-  s = tools::apply_run_settings(args.config, args.settings, options, mission_options);
-  if (!s) return fail(s);
-  if (args.list_settings) {
-    std::fputs(tools::run_setting_keys(options, mission_options).c_str(), stdout);
-    return 0;
-  }
+  if (const std::optional<int> exit_status = tools::settle_run_settings(
+          "sae-run", args.config, args.settings, args.list_settings, options, mission_options))
+    return *exit_status;
   qcs605::BoardConfig board;
   if (args.list_board_keys) {
     std::fputs(qcs605::board_keys(board).c_str(), stdout);
