@@ -157,15 +157,8 @@ void MotionPlanner::set_plan(const Plan& plan) {
   status_.plan_id = plan.plan_id;
   status_.planner_id = plan.planner_id;
   status_.kind = plan.kind;
-  status_.elapsed_s = 0.0;
-  status_.remaining_m = 0.0;
-  status_.yaw_error_rad = 0.0;
-  status_.accumulated_rotation_rad = 0.0;
-  status_.absolute_rotation_rad = 0.0;
-  status_.blocked_ticks = 0;
-  status_.recovery_stage = 0;
-  status_.admissible_candidates = 0;
-  status_.forward_candidates = 0;
+  // The counters, the last ended plan and the last tick's unobserved stops carry on.
+  static_cast<PlanProgress&>(status_) = PlanProgress{};
   const MotionFailure failure = check_plan(plan);
   if (failure != MotionFailure::none) {
     end_plan(MotionOutcome::rejected, failure);

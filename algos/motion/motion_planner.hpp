@@ -193,16 +193,9 @@ struct PlanRecord {
   hal::TimeNs ended_ns = 0;  // stamp of the last update() before it ended
 };
 
-struct MotionStatus {
-  // The current (most recent) plan.
-  MotionOutcome outcome = MotionOutcome::idle;
-  MotionFailure failure = MotionFailure::none;
-  MotionMode mode = MotionMode::idle;
-  PlanKind kind = PlanKind::stop;
-  std::uint32_t plan_id = 0;
-  std::uint32_t planner_id = 0;
+// How far the current plan has come: each plan starts from these zeros (MotionPlanner::set_plan).
+struct PlanProgress {
   double elapsed_s = 0.0;
-  double timeout_s = 0.0;
   double remaining_m = 0.0;               // along the path to the goal (follow_path)
   double yaw_error_rad = 0.0;             // to the goal yaw / remaining turn (rotation phases)
   double accumulated_rotation_rad = 0.0;  // signed, since the plan started
@@ -211,7 +204,18 @@ struct MotionStatus {
   int recovery_stage = 0;                 // 0 none used, 1 turned, 2 backed off
   std::size_t admissible_candidates = 0;  // last dynamic-window tick
   std::size_t forward_candidates = 0;     // admissible with v >= blocked_speed_m_s
-  std::size_t unobserved_stops = 0;       // rollouts stopped by unobserved space, last tick
+};
+
+struct MotionStatus : PlanProgress {
+  // The current (most recent) plan, beside its progress.
+  MotionOutcome outcome = MotionOutcome::idle;
+  MotionFailure failure = MotionFailure::none;
+  MotionMode mode = MotionMode::idle;
+  PlanKind kind = PlanKind::stop;
+  std::uint32_t plan_id = 0;
+  std::uint32_t planner_id = 0;
+  double timeout_s = 0.0;
+  std::size_t unobserved_stops = 0;  // rollouts stopped by unobserved space, last tick
   // Counters since reserve().
   std::uint64_t ticks = 0;
   std::uint64_t emergency_stops = 0;      // collision guard cut speed faster than the decel limit
