@@ -76,11 +76,6 @@ Status apply_config_file(const std::string& path, EngineOptions& options) {
       });
 }
 
-std::string config_text(const EngineOptions& options) {
-  EngineOptions copy = options;
-  SettingsRegistry registry;
-  copy.declare_settings(registry.root());
-  return registry.text();
-}
+std::string config_text(const EngineOptions& options) { return settings_text(options); }
 
 }  // namespace sae::engine
