@@ -106,16 +106,6 @@ void fix_crc(std::vector<std::uint8_t>& d, const SectionSpan& s) {
   put_u32(d, s.payload + s.length, static_cast<std::uint32_t>(crc));
 }
 
-algos::Keypoint keypoint(float u, float v, float response, std::int16_t octave, float angle) {
-  algos::Keypoint k;
-  k.u_px = u;
-  k.v_px = v;
-  k.response = response;
-  k.octave = octave;
-  k.angle_deg = angle;
-  return k;
-}
-
 // A small hand-built map: 7 x 5 grid, 3 keyframes, a 3-node graph with a loop closure, features
 // of 3 keyframes (3, 0 and 2 features).
 struct SmallMap {
@@ -175,8 +165,8 @@ struct SmallMap {
         algos::Descriptor d;
         for (std::size_t b = 0; b < algos::kDescriptorBytes; ++b)
           d.bytes[b] = static_cast<std::uint8_t>(31 * k + 7 * j + static_cast<int>(b) * 13);
-        REQUIRE(f.add(keypoint(10.5f + j, 20.25f * k, 0.001f * (j + 1),
-                               static_cast<std::int16_t>(j - 1), 359.5f - j),
+        REQUIRE(f.add(algos::Keypoint{10.5f + j, 20.25f * k, 0.001f * (j + 1),
+                                      static_cast<std::int16_t>(j - 1), 359.5f - j},
                       d));
         algos::CameraPoint& p = f.point(f.size() - 1);
         p.valid = j != 1;
@@ -278,8 +268,8 @@ void check_identical(const SmallMap& map, const LoadedMap& loaded) {
   }
 }
 
-// A SmallMap and the file it is saved to, `path`: the file's bytes and their section table read back, and a map reserved
-// with small_capacities() to load them (or edits of them) into.
+// A SmallMap and the file it is saved to, `path`: the file's bytes and their section table read
+// back, and a map reserved with small_capacities() to load them (or edits of them) into.
 struct SavedSmallMap {
   SmallMap map;
   std::vector<std::uint8_t> bytes;
@@ -689,8 +679,8 @@ TEST_CASE("non-finite cells and poses are refused on save and on load") {
     REQUIRE(behind.reserve({1, 2}));
     algos::KeyframeFeatures f;
     f.reserve(2);
-    REQUIRE(f.add(keypoint(1.0f, 2.0f, 0.5f, 0, 0.0f), algos::Descriptor{}));
-    REQUIRE(f.add(keypoint(3.0f, 4.0f, 0.5f, 0, 0.0f), algos::Descriptor{}));
+    REQUIRE(f.add(algos::Keypoint{1.0f, 2.0f, 0.5f, 0, 0.0f}, algos::Descriptor{}));
+    REQUIRE(f.add(algos::Keypoint{3.0f, 4.0f, 0.5f, 0, 0.0f}, algos::Descriptor{}));
     f.point(1) = {-1.0f, 0.0f, 0.0f, 2.0f, true};
     REQUIRE(behind.add(5, f) == algos::StoreResult::stored);
     CHECK(map_file::save_map({&other.grid, &other.keyframes, nullptr, &behind}, path).message() ==
