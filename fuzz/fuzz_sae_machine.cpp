@@ -13,10 +13,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
-#include <vector>
 
 #include "fsm/missions/sae_mission.hpp"
 #include "fuzz/fuzz_grid.hpp"
+#include "tests/alloc/quiet_port.hpp"
 
 using namespace sae;
 using namespace sae::fsm;
@@ -24,31 +24,6 @@ using namespace sae::fsm;
 using sae::fuzz::require;
 
 namespace {
-
-struct Port : MotionPort {
-  algos::MotionStatus status;
-  std::vector<algos::Plan> sent;  // this tick's plans
-  std::uint64_t total = 0;
-  void send(const algos::Plan& plan) override {
-    if (status.outcome == algos::MotionOutcome::active) end(algos::MotionOutcome::preempted);
-    status.plan_id = plan.plan_id;
-    status.kind = plan.kind;
-    status.outcome = algos::MotionOutcome::active;
-    sent.push_back(plan);
-    ++total;
-  }
-  void cancel() override {
-    if (status.outcome == algos::MotionOutcome::active) end(algos::MotionOutcome::cancelled);
-  }
-  void set_uncertainty_reference(std::uint32_t) override {}
-  void end(algos::MotionOutcome outcome) {
-    status.outcome = outcome;
-    status.previous.plan_id = status.plan_id;
-    status.previous.kind = status.kind;
-    status.previous.outcome = outcome;
-  }
-};
-
 constexpr int kSide = 24;
 }  // namespace
 
@@ -84,7 +59,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   SaeMission mission;
   if (!mission.reserve(exploration, options, geometry)) std::abort();
-  Port port;
+  test::QuietPort port;
+  // Beyond the mission's plans (exploration.explorer.max_path_points waypoints at most), so the
+  // last plan sent is always copied whole.
+  port.last.reserve(4096);
   MissionInput input;
   Pose2 pose;
   double t_s = 0.0;
@@ -133,7 +111,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     input.snapshot = &snap;
     input.snapshot_is_new = true;
     input.motion = &port.status;
-    port.sent.clear();
+    const std::uint64_t plans_before = port.plans;
 
     mission.tick(input, port);
     snap.changed = algos::CellBox{};
@@ -145,17 +123,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     require(s != SaeMission::kDiscovery && s != SaeMission::kLhAlc && s != SaeMission::kFe &&
             s != SaeMission::kReturnHome && s != SaeMission::kRefinement &&
             s != SaeMission::kFinalReturn && s != SaeMission::kFault);
-    require(port.sent.size() <= 1);
-    for (const algos::Plan& plan : port.sent) {
-      if (plan.kind != algos::PlanKind::follow_path) continue;
-      require(!plan.path.empty());
-      for (const Point2& p : plan.path) {
+    require(port.plans - plans_before <= 1);
+    if (port.plans > plans_before && port.last.kind == algos::PlanKind::follow_path) {
+      require(!port.last.path.empty());
+      for (const Point2& p : port.last.path) {
         require(std::isfinite(p.x) && std::isfinite(p.y));
         require(snap.grid.state_or_unknown(snap.grid.cell_at(p)) != algos::CellState::occupied);
       }
     }
     const SaeStatistics& st = mission.statistics();
-    require(st.plans_sent == port.total);
+    require(st.plans_sent == port.plans);
     require(mission.lighthouses().size() <= options.max_lighthouses);
     for (std::size_t i = 0; i < mission.lighthouses().size(); ++i) {
       const Lighthouse& l = mission.lighthouses()[i];
@@ -175,7 +152,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::fprintf(stderr,
                "ticks %llu state %s plans %llu lighthouses %zu transitions %zu termination '%s'\n",
                static_cast<unsigned long long>(ticks), mission.state_name(mission.current_state()),
-               static_cast<unsigned long long>(port.total), mission.lighthouses().size(),
+               static_cast<unsigned long long>(port.plans), mission.lighthouses().size(),
                mission.transition_count(), mission.termination());
 #endif
   return 0;

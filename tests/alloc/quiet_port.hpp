@@ -1,7 +1,8 @@
 #pragma once
-// The mission allocation tests' motion port: it never allocates (the last plan is copied into
-// reserved storage with assign_from) and reports plans as the motion planner does: a plan sent
-// while another runs ends that one (preempted), and an ended plan stays readable as `previous`.
+// The motion port of the mission allocation tests and of the SAE mission fuzzer: it never
+// allocates (the last plan is copied into reserved storage with assign_from) and reports plans as
+// the motion planner does: a plan sent while another runs ends that one (preempted), and an ended
+// plan stays readable as `previous`.
 #include <cstdint>
 
 #include "algos/motion/plan.hpp"
