@@ -2,6 +2,7 @@
 // load errors (each must name what is wrong and where).
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -33,6 +34,13 @@ std::string small_pgm_p5(const unsigned char (&pixels)[4][6]) {
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 6; ++c) s += static_cast<char>(pixels[r][c]);
   return s;
+}
+
+// A 6 x 4 P5 image, every pixel free (254).
+std::string free_pgm_p5() {
+  unsigned char pixels[4][6];
+  std::memset(pixels, 254, sizeof pixels);
+  return small_pgm_p5(pixels);
 }
 
 const char* kGoodYaml =
@@ -128,11 +136,7 @@ TEST_CASE("ROS map: a hand-written P5 map loads flipped, thresholded, unknown = 
 
 TEST_CASE("ROS map errors name the file and the line, byte or field") {
   const std::string dir = sae::test::temporary_dir("sim-world-ros-errors");
-  const unsigned char pixels[4][6] = {{254, 254, 254, 254, 254, 254},
-                                      {254, 254, 254, 254, 254, 254},
-                                      {254, 254, 254, 254, 254, 254},
-                                      {254, 254, 254, 254, 254, 254}};
-  write_file(dir + "/tiny.pgm", small_pgm_p5(pixels));
+  write_file(dir + "/tiny.pgm", free_pgm_p5());
   World world;
   const auto load = [&](const std::string& yaml) {
     write_file(dir + "/m.yaml", yaml);
