@@ -66,6 +66,19 @@ Groups reference(const OccupancyGrid& g, CellIndex start, std::size_t min_cells)
   std::sort(out.begin(), out.end());
   return out;
 }
+// `rows` at 0.1 m and a frontier detector reserved for that grid, keeping frontiers of one cell
+// and more; a test that changes `options` reserves again.
+struct DetectorOnRows {
+  OccupancyGrid grid;
+  FrontierOptions options;
+  FrontierDetector detector;
+  explicit DetectorOnRows(const std::vector<std::string>& rows) : grid(test::grid_from(rows, 0.1)) {
+    options.min_frontier_size_m = 0.1;  // one cell at 0.1 m
+    reserve();
+  }
+  void reserve() { REQUIRE(detector.reserve(options, grid.width(), grid.height())); }
+};
+
 }  // namespace
 
 TEST_CASE("frontier: hand-made room, two frontiers, unreachable pocket ignored") {
@@ -78,11 +91,8 @@ TEST_CASE("frontier: hand-made room, two frontiers, unreachable pocket ignored")
       "#..?######",  // y = 5: a free pocket behind the wall, not reachable
       "##########",  // y = 6
   };
-  OccupancyGrid g = test::grid_from(rows, 0.1);
-  FrontierDetector d;
-  FrontierOptions o;
-  o.min_frontier_size_m = 0.1;  // one cell at 0.1 m
-  REQUIRE(d.reserve(o, g.width(), g.height()));
+  DetectorOnRows rig(rows);
+  auto& [g, o, d] = rig;
   REQUIRE(d.detect(g, {4, 2}) == FrontierStatus::ok);
   // Frontier cells: y = 0, x = 0..9 minus (0,0) and (9,0)? (0,0) has no R neighbour ((0,1) is
   // unknown, (1,0) is unknown), (9,0) has (9,1) = occupied: so x = 1..8 on row 0, plus (0,1).
@@ -107,7 +117,7 @@ TEST_CASE("frontier: hand-made room, two frontiers, unreachable pocket ignored")
 
   // Minimum size filter: 1.0 m needs 10 cells, the frontier has 9.
   o.min_frontier_size_m = 1.0;
-  REQUIRE(d.reserve(o, g.width(), g.height()));
+  rig.reserve();
   REQUIRE(d.detect(g, {4, 2}) == FrontierStatus::ok);
   CHECK(d.frontier_count() == 0);
 }
@@ -119,11 +129,8 @@ TEST_CASE("frontier: the anchor of a ring round an open space lies on the ring")
       "?????????", "?????????", "??.....??", "??.....??", "??.....??",
       "??.....??", "??.....??", "?????????", "?????????",
   };
-  OccupancyGrid g = test::grid_from(rows, 0.1);
-  FrontierDetector d;
-  FrontierOptions o;
-  o.min_frontier_size_m = 0.1;
-  REQUIRE(d.reserve(o, g.width(), g.height()));
+  DetectorOnRows rig(rows);
+  auto& [g, o, d] = rig;
   REQUIRE(d.detect(g, {4, 4}) == FrontierStatus::ok);
   REQUIRE(d.frontier_count() == 1);
   const Frontier& f = d.frontier(0);
@@ -144,12 +151,10 @@ TEST_CASE("frontier: start from the nearest free cell when the robot cell is not
       "#.#.#",
       "#####",
   };
-  OccupancyGrid g = test::grid_from(rows, 0.1);
-  FrontierDetector d;
-  FrontierOptions o;
-  o.min_frontier_size_m = 0.1;
+  DetectorOnRows rig(rows);
+  auto& [g, o, d] = rig;
   o.start_search_radius_m = 0.15;  // one cell
-  REQUIRE(d.reserve(o, g.width(), g.height()));
+  rig.reserve();
   REQUIRE(d.detect(g, {2, 2}) == FrontierStatus::ok);  // (2,2) occupied
   // Candidates at distance 1: (2,1) free (index 7), (1,2) free (11), (3,2) free (13): (2,1).
   CHECK(d.start_cell() == CellIndex{2, 1});
@@ -158,7 +163,7 @@ TEST_CASE("frontier: start from the nearest free cell when the robot cell is not
   // are walls too: no free start.
   CHECK(d.detect(g, {2, 3}) == FrontierStatus::no_free_start);
   o.start_search_radius_m = 0.0;
-  REQUIRE(d.reserve(o, g.width(), g.height()));
+  rig.reserve();
   CHECK(d.detect(g, {2, 2}) == FrontierStatus::no_free_start);
   CHECK(d.frontier_count() == 0);
 }
@@ -170,20 +175,17 @@ TEST_CASE("frontier: capacities are reported") {
       "...........",
       "...........",
   };
-  OccupancyGrid g = test::grid_from(rows, 0.1);
-  FrontierOptions o;
-  o.min_frontier_size_m = 0.1;
-  FrontierDetector d;
-  REQUIRE(d.reserve(o, g.width(), g.height()));
+  DetectorOnRows rig(rows);
+  auto& [g, o, d] = rig;
   REQUIRE(d.detect(g, {5, 2}) == FrontierStatus::ok);
   REQUIRE(d.frontier_count() == 4);
   o.max_frontiers = 3;
-  REQUIRE(d.reserve(o, g.width(), g.height()));
+  rig.reserve();
   CHECK(d.detect(g, {5, 2}) == FrontierStatus::frontier_capacity);
   CHECK(d.frontier_count() == 3);
   o.max_frontiers = 10;
   o.max_frontier_cells = 5;
-  REQUIRE(d.reserve(o, g.width(), g.height()));
+  rig.reserve();
   CHECK(d.detect(g, {5, 2}) == FrontierStatus::cell_capacity);
   CHECK(d.frontier_count() == 2);
   OccupancyGrid other = test::grid_from({"...", "..."}, 0.1);
@@ -238,12 +240,10 @@ TEST_CASE("frontier: a region larger than max_region_cells gives cell_capacity, 
   const std::vector<std::string> rows = {
       "##########", "#????????#", "#........#", "#????????#", "##########",
   };
-  OccupancyGrid g = test::grid_from(rows, 0.1);
-  FrontierOptions o;
-  o.min_frontier_size_m = 0.1;
+  DetectorOnRows rig(rows);
+  auto& [g, o, d] = rig;
   o.max_region_cells = 8;
-  FrontierDetector d;
-  REQUIRE(d.reserve(o, g.width(), g.height()));
+  rig.reserve();
   REQUIRE(d.detect(g, {1, 2}) == FrontierStatus::ok);
   CHECK(d.stats().outer_cells == 8);
   CHECK(d.frontier_count() == 2);
@@ -251,7 +251,7 @@ TEST_CASE("frontier: a region larger than max_region_cells gives cell_capacity, 
   // One cell short: the BFS from (1, 2) holds cells x = 1..7; x = 8 stays out of R, so each
   // frontier is the 7 cells above and below the part searched.
   o.max_region_cells = 7;
-  REQUIRE(d.reserve(o, g.width(), g.height()));
+  rig.reserve();
   CHECK(d.detect(g, {1, 2}) == FrontierStatus::cell_capacity);
   CHECK(d.stats().outer_cells == 7);
   CHECK_FALSE(d.reachable({8, 2}));
