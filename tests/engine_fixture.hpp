@@ -23,11 +23,12 @@ struct SimulatedRobot {
   std::unique_ptr<engine::Engine> engine;
   std::vector<Point2> tour;
 
-  // A generated home, a scripted tour through it, the engine configured with `options`, the
-  // simulator injecting `faults`.
+  // A generated home, a scripted tour through it, the engine configured with `options` (on
+  // `saved_map`, as navigation starts, when there is one), the simulator injecting `faults`.
   Status build(std::uint64_t world_seed, std::uint64_t run_seed, double drift,
                const engine::EngineOptions& options = engine::EngineOptions{},
-               const sim::FaultOptions& faults = sim::FaultOptions{}) {
+               const sim::FaultOptions& faults = sim::FaultOptions{},
+               const algos::map_file::LoadedMap* saved_map = nullptr) {
     Status s = sim::generate_home(world_seed, sim::HomeGeneratorOptions{}, world);
     if (!s) return s;
     sim::SimOptions sim_options;
@@ -41,6 +42,7 @@ struct SimulatedRobot {
     s = route.set_route(tour.data(), tour.size());
     if (!s) return s;
     engine = std::make_unique<engine::Engine>(sim.hal(), route);
+    if (saved_map != nullptr) engine->set_saved_map(saved_map);
     return engine->configure(options);
   }
 
@@ -67,13 +69,6 @@ inline Status load_engine_map(const std::string& path, const engine::EngineOptio
   const Status reserved = map.reserve(engine::loaded_map_capacities(options));
   if (!reserved) return reserved;
   return algos::map_file::load_map(path, map);
-}
-
-// Configures `driven` with `options` on the saved `map`, as navigation starts.
-inline Status configure_on_map(engine::Engine& driven, const algos::map_file::LoadedMap& map,
-                               const engine::EngineOptions& options) {
-  driven.set_saved_map(&map);
-  return driven.configure(options);
 }
 
 }  // namespace sae::test

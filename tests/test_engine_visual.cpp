@@ -198,9 +198,8 @@ TEST_CASE("with a saved map the live store gets the slots the budget leaves; les
   std::size_t map_bytes = 0;
   {
     test::SimulatedRobot robot;
-    REQUIRE(robot.build(1, 9, 1.0, roomy));
-    engine::Engine e(robot.sim.hal(), robot.route);
-    REQUIRE(test::configure_on_map(e, map, roomy));
+    REQUIRE(robot.build(1, 9, 1.0, roomy, sim::FaultOptions{}, &map));
+    const engine::Engine& e = *robot.engine;
     CHECK(e.visual().store().capacity() == options.visual.store_capacity_keyframes);
     map_bytes = e.budget().total_bytes() - without_map_bytes;
     CHECK(map_bytes > map.features().size() * slot_bytes);
@@ -210,9 +209,8 @@ TEST_CASE("with a saved map the live store gets the slots the budget leaves; les
   tight.memory_budget_bytes = without_map_bytes + map_bytes - 100 * slot_bytes - slot_bytes / 2;
   {
     test::SimulatedRobot robot;
-    REQUIRE(robot.build(1, 9, 1.0, roomy));
-    engine::Engine e(robot.sim.hal(), robot.route);
-    REQUIRE(test::configure_on_map(e, map, tight));
+    REQUIRE(robot.build(1, 9, 1.0, tight, sim::FaultOptions{}, &map));
+    const engine::Engine& e = *robot.engine;
     CHECK(e.visual().store().capacity() == options.visual.store_capacity_keyframes - 101);
     CHECK(e.budget().total_bytes() <= tight.memory_budget_bytes);
     CHECK(e.budget().budget_bytes() - e.budget().total_bytes() < slot_bytes);
@@ -226,9 +224,7 @@ TEST_CASE("with a saved map the live store gets the slots the budget leaves; les
           slot_bytes;
   {
     test::SimulatedRobot robot;
-    REQUIRE(robot.build(1, 9, 1.0, roomy));
-    engine::Engine e(robot.sim.hal(), robot.route);
-    test::check_refusal_names(test::configure_on_map(e, map, starved),
+    test::check_refusal_names(robot.build(1, 9, 1.0, starved, sim::FaultOptions{}, &map),
                               {"memory budget exceeded", "saved map"});
   }
   algos::VisualOptions bad;
@@ -265,10 +261,8 @@ TEST_CASE("a saved map loads into a new run, which relocalises against it correc
   // drift), so the pose is checked against the matched saved keyframe's estimate composed with
   // the true motion from it to the live keyframe: the relocaliser's error alone.
   test::SimulatedRobot robot;
-  robot.engine.reset();
-  REQUIRE(robot.build(1, 9, 1.0, options));
-  engine::Engine relocalising(robot.sim.hal(), robot.route);
-  REQUIRE(test::configure_on_map(relocalising, map, options));
+  REQUIRE(robot.build(1, 9, 1.0, options, sim::FaultOptions{}, &map));
+  engine::Engine& relocalising = *robot.engine;
   // The live grid starts as the saved one.
   CHECK(relocalising.map().cells() == map.grid().cells());
   relocalising.start();
@@ -304,9 +298,8 @@ TEST_CASE("a saved map loads into a new run, which relocalises against it correc
     engine::EngineOptions strict = options;
     strict.relocalisation.max_sigma_m = 1e-4;
     test::SimulatedRobot robot3;
-    REQUIRE(robot3.build(1, 9, 1.0, options));
-    engine::Engine refusing(robot3.sim.hal(), robot3.route);
-    REQUIRE(test::configure_on_map(refusing, map, strict));
+    REQUIRE(robot3.build(1, 9, 1.0, strict, sim::FaultOptions{}, &map));
+    engine::Engine& refusing = *robot3.engine;
     refusing.start();
     for (int tick = 0; tick < 2000; ++tick) robot3.step(refusing);
     const auto& c = refusing.relocaliser().counters();
@@ -319,8 +312,6 @@ TEST_CASE("a saved map loads into a new run, which relocalises against it correc
   engine::EngineOptions other = options;
   other.map.resolution_m = 0.1;
   test::SimulatedRobot robot2;
-  REQUIRE(robot2.build(1, 9, 1.0, options));
-  engine::Engine mismatched(robot2.sim.hal(), robot2.route);
-  test::check_refusal_names(test::configure_on_map(mismatched, map, other),
+  test::check_refusal_names(robot2.build(1, 9, 1.0, other, sim::FaultOptions{}, &map),
                             {"saved map", "map.* settings"});
 }

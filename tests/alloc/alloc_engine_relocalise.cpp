@@ -28,13 +28,12 @@ TEST_CASE("zero heap allocations per tick while relocalising in a saved map with
   options.relocalisation.correct_pose = true;
   options.visual.loop_closure_enabled = false;
   test::SimulatedRobot robot;
-  REQUIRE(robot.build(1, 9, 1.0, options));
-  engine::Engine navigating(robot.sim.hal(), robot.route);
-  REQUIRE(test::configure_on_map(navigating, map, options));
+  REQUIRE(robot.build(1, 9, 1.0, options, sim::FaultOptions{}, &map));
+  engine::Engine& navigating = *robot.engine;
   navigating.start();
-  for (int i = 0; i < 50; ++i) robot.step(navigating);
+  robot.step(50);
   engine::AllocationScope scope;
-  for (int i = 0; i < 1500; ++i) robot.step(navigating);
+  robot.step(1500);
   // Read before any INFO or CHECK: Catch's messages allocate.
   const std::uint64_t allocations = scope.allocations(), bytes = scope.bytes();
   const auto& c = navigating.relocaliser().counters();
