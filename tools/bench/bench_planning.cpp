@@ -29,35 +29,32 @@ using namespace sae::algos;
 namespace {
 constexpr int kWidth = 400, kHeight = 280;  // 20 m x 14 m
 
+// Cells x0..x1, y0..y1 (inclusive).
+struct Box {
+  int x0, y0, x1, y1;
+};
+
 struct Home {
   std::vector<char> occupied = std::vector<char>(static_cast<std::size_t>(kWidth * kHeight), 0);
-  void box(int x0, int y0, int x1, int y1, char v) {
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) occupied[static_cast<std::size_t>(y * kWidth + x)] = v;
+  void box(const Box& b, char v) {
+    for (int y = b.y0; y <= b.y1; ++y)
+      for (int x = b.x0; x <= b.x1; ++x) occupied[static_cast<std::size_t>(y * kWidth + x)] = v;
   }
   Home() {
-    box(0, 0, kWidth - 1, 2, 1);
-    box(0, kHeight - 3, kWidth - 1, kHeight - 1, 1);
-    box(0, 0, 2, kHeight - 1, 1);
-    box(kWidth - 3, 0, kWidth - 1, kHeight - 1, 1);
-    box(130, 0, 132, kHeight - 1, 1);  // x = 6.5 m
-    box(265, 0, 267, kHeight - 1, 1);  // x = 13.25 m
-    box(0, 139, kWidth - 1, 141, 1);   // y = 7 m
-    // Doors (0.9 m).
-    box(130, 60, 132, 77, 0);
-    box(130, 200, 132, 217, 0);
-    box(265, 90, 267, 107, 0);
-    box(265, 180, 267, 197, 0);
-    box(50, 139, 67, 141, 0);
-    box(190, 139, 207, 141, 0);
-    box(320, 139, 337, 141, 0);
-    // Furniture.
-    box(40, 30, 80, 50, 1);
-    box(160, 170, 230, 185, 1);
-    box(300, 40, 310, 100, 1);
-    box(20, 220, 35, 260, 1);
-    box(330, 230, 380, 250, 1);
-    box(200, 60, 215, 75, 1);
+    // The outer walls, then the inner ones at x = 6.5 m, x = 13.25 m and y = 7 m.
+    const Box walls[] = {{0, 0, kWidth - 1, 2},      {0, kHeight - 3, kWidth - 1, kHeight - 1},
+                         {0, 0, 2, kHeight - 1},     {kWidth - 3, 0, kWidth - 1, kHeight - 1},
+                         {130, 0, 132, kHeight - 1}, {265, 0, 267, kHeight - 1},
+                         {0, 139, kWidth - 1, 141}};
+    // Doors (0.9 m) through the inner walls.
+    const Box doors[] = {{130, 60, 132, 77},   {130, 200, 132, 217}, {265, 90, 267, 107},
+                         {265, 180, 267, 197}, {50, 139, 67, 141},   {190, 139, 207, 141},
+                         {320, 139, 337, 141}};
+    const Box furniture[] = {{40, 30, 80, 50},   {160, 170, 230, 185}, {300, 40, 310, 100},
+                             {20, 220, 35, 260}, {330, 230, 380, 250}, {200, 60, 215, 75}};
+    for (const Box& b : walls) box(b, 1);
+    for (const Box& b : doors) box(b, 0);
+    for (const Box& b : furniture) box(b, 1);
   }
   bool at(CellIndex c) const {
     return c.x < 0 || c.y < 0 || c.x >= kWidth || c.y >= kHeight ||
