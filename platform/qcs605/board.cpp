@@ -41,11 +41,14 @@ struct Key {
         [](BoardConfig& b, std::uint64_t v) { b.field = static_cast<type>(v); }   \
   }
 
-// A camera's pinhole and its mount on the base: the same keys under depth.* and stereo.*.
-#define SAE_PINHOLE(device, intrinsics)                  \
-  SAE_REAL(device ".fx_px", "px", intrinsics.fx_px),     \
-      SAE_REAL(device ".fy_px", "px", intrinsics.fy_px), \
-      SAE_REAL(device ".cx_px", "px", intrinsics.cx_px), \
+// A camera's intrinsics (its image size and pinhole) and its mount on the base: the same keys
+// under depth.* and stereo.*.
+#define SAE_INTRINSICS(device, intrinsics, width_unit)                 \
+  SAE_COUNT(device ".width_px", width_unit, intrinsics.width_px, int), \
+      SAE_COUNT(device ".height_px", "px", intrinsics.height_px, int), \
+      SAE_REAL(device ".fx_px", "px", intrinsics.fx_px),               \
+      SAE_REAL(device ".fy_px", "px", intrinsics.fy_px),               \
+      SAE_REAL(device ".cx_px", "px", intrinsics.cx_px),               \
       SAE_REAL(device ".cy_px", "px", intrinsics.cy_px)
 #define SAE_MOUNT(device, mount)                                                            \
   SAE_REAL(device ".mount_x_m", "m", mount.x), SAE_REAL(device ".mount_y_m", "m", mount.y), \
@@ -60,9 +63,7 @@ const Key kKeys[] = {
     SAE_COUNT("realtime.prefault_stack_bytes", "bytes", realtime.prefault_stack_bytes, std::size_t),
 
     SAE_TEXT("depth.device", depth.device),
-    SAE_COUNT("depth.width_px", "px", depth.info.intrinsics.width_px, int),
-    SAE_COUNT("depth.height_px", "px", depth.info.intrinsics.height_px, int),
-    SAE_PINHOLE("depth", depth.info.intrinsics),
+    SAE_INTRINSICS("depth", depth.info.intrinsics, "px"),
     SAE_REAL("depth.min_range_m", "m", depth.info.min_range_m),
     SAE_REAL("depth.max_range_m", "m", depth.info.max_range_m),
     SAE_REAL("depth.frame_rate_hz", "Hz", depth.info.frame_rate_hz),
@@ -74,9 +75,7 @@ const Key kKeys[] = {
     SAE_TEXT("stereo.left_device", stereo.left_device),
     SAE_TEXT("stereo.right_device", stereo.right_device),
     SAE_TEXT("stereo.device", stereo.device),
-    SAE_COUNT("stereo.width_px", "px (of each image)", stereo.info.intrinsics.width_px, int),
-    SAE_COUNT("stereo.height_px", "px", stereo.info.intrinsics.height_px, int),
-    SAE_PINHOLE("stereo", stereo.info.intrinsics),
+    SAE_INTRINSICS("stereo", stereo.info.intrinsics, "px (of each image)"),
     SAE_REAL("stereo.baseline_m", "m", stereo.info.baseline_m),
     SAE_REAL("stereo.frame_rate_hz", "Hz", stereo.info.frame_rate_hz),
     SAE_MOUNT("stereo", stereo.info.mount),
@@ -110,7 +109,7 @@ const Key kKeys[] = {
 };
 
 #undef SAE_MOUNT
-#undef SAE_PINHOLE
+#undef SAE_INTRINSICS
 #undef SAE_REAL
 #undef SAE_TEXT
 #undef SAE_COUNT
