@@ -4,9 +4,9 @@
 #include <cstdint>
 #include <vector>
 
+#include "hal/camera.hpp"
 #include "hal/camera_intrinsics.hpp"
 #include "hal/clock.hpp"
-#include "hal/device.hpp"
 #include "hal/image_frame.hpp"
 #include "hal/support/pose2.hpp"
 
@@ -37,12 +37,6 @@ struct DepthFrame : ImageFrameHead {
   }
 };
 
-class DepthSensor {
- public:
-  virtual ~DepthSensor() = default;
-  virtual DepthSensorInfo info() const = 0;
-  // Fills `frame` (already allocated for info().intrinsics) with the newest frame.
-  virtual ReadResult read(DepthFrame& frame) = 0;
-};
+class DepthSensor : public Camera<DepthSensorInfo, DepthFrame> {};
 
 }  // namespace sae::hal

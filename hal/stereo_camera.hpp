@@ -3,9 +3,9 @@
 #include <cstdint>
 #include <vector>
 
+#include "hal/camera.hpp"
 #include "hal/camera_intrinsics.hpp"
 #include "hal/clock.hpp"
-#include "hal/device.hpp"
 #include "hal/image_frame.hpp"
 #include "hal/support/pose2.hpp"
 
@@ -31,11 +31,6 @@ struct StereoFrame : ImageFrameHead {
   }
 };
 
-class StereoCamera {
- public:
-  virtual ~StereoCamera() = default;
-  virtual StereoCameraInfo info() const = 0;
-  virtual ReadResult read(StereoFrame& frame) = 0;
-};
+class StereoCamera : public Camera<StereoCameraInfo, StereoFrame> {};
 
 }  // namespace sae::hal
