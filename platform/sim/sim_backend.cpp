@@ -110,6 +110,10 @@ bool SimBackend::read_fails(const TimeWindow& window, std::uint64_t& fault_reads
   return true;
 }
 
+bool SimBackend::read_refused(const TimeWindow& window, std::uint64_t& fault_reads) {
+  return !initialised_ || read_fails(window, fault_reads);
+}
+
 // ------------------------------------------------------------------------------------------------
 
 SimBackend::SimBackend()

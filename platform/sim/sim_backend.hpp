@@ -252,6 +252,9 @@ class SimBackend {
 
   // A read at a time inside the device's fault window fails: counted in `fault_reads`, true.
   bool read_fails(const TimeWindow& window, std::uint64_t& fault_reads);
+  // read_fails, and a read before init() fails as well (the depth and odometry reads; the stereo
+  // camera delivers nothing then instead).
+  bool read_refused(const TimeWindow& window, std::uint64_t& fault_reads);
   void physics_step(double dt_s, hal::TimeNs step_ns);
   // The kidnap fault: the base set down kidnap_distance_m aside (fault_model.hpp).
   void kidnap();

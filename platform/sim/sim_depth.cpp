@@ -13,8 +13,7 @@ namespace detail {
 hal::DepthSensorInfo SimDepth::info() const { return backend_.depth_info_; }
 hal::ReadResult SimDepth::read(hal::DepthFrame& frame) {
   SimBackend& b = backend_;
-  if (!b.initialised_ ||
-      b.read_fails(b.options_.faults.depth_fault, b.faults_.counters().depth_fault_reads))
+  if (b.read_refused(b.options_.faults.depth_fault, b.faults_.counters().depth_fault_reads))
     return hal::ReadResult::fault;
   if (b.depth_sequence_ == b.depth_read_sequence_) return hal::ReadResult::no_new_data;
   if (frame.depth_m.size() != b.depth_frame_.size()) return hal::ReadResult::fault;

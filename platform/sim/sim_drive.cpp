@@ -35,8 +35,7 @@ void SimDrive::command(const hal::VelocityCommand& command) {
 }
 hal::ReadResult SimDrive::read_odometry(hal::WheelOdometry& odometry) {
   SimBackend& b = backend_;
-  if (!b.initialised_ ||
-      b.read_fails(b.options_.faults.odometry_fault, b.faults_.counters().odometry_fault_reads))
+  if (b.read_refused(b.options_.faults.odometry_fault, b.faults_.counters().odometry_fault_reads))
     return hal::ReadResult::fault;
   if (b.odometry_stamp_ns_ == b.odometry_read_stamp_ns_) return hal::ReadResult::no_new_data;
   odometry.stamp_ns = b.odometry_stamp_ns_;
