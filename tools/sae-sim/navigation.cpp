@@ -8,6 +8,7 @@
 #include "tools/common/png.hpp"
 #include "tools/common/scoring.hpp"
 #include "tools/common/success_rule.hpp"
+#include "tools/sae-sim/run_summary.hpp"
 
 namespace sae::tools {
 
@@ -123,11 +124,8 @@ void write_navigation_summary(
       .value("time_lost_s", static_cast<double>(observer.lost_ticks) * period_s)
       .value("time_in_recovery_s", static_cast<double>(st.recovery_ticks) * period_s)
       .value("recoveries", st.recoveries)
-      .value("reapproaches", st.reapproaches)
-      .value("plans_sent", st.plans_sent)
-      .value("motion_failures", st.motion_failures)
-      .value("planning_failures", st.planning_failures)
-      .value("final_state", std::string(mission.state_name(mission.current_state())));
+      .value("reapproaches", st.reapproaches);
+  sae_sim::write_step_statistics(json, st, mission);
   json.begin_array("goal_results");
   for (const NavigationGoalResult& g : observer.goals) {
     json.begin_object()

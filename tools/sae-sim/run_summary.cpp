@@ -186,6 +186,14 @@ void write_goal_statistics(tools::JsonWriter& json, const fsm::GoalLoopStatistic
       .value("evaluations", st.evaluations);
 }
 
+void write_step_statistics(tools::JsonWriter& json, const fsm::StepStatistics& st,
+                           const fsm::MissionMachine& mission) {
+  json.value("plans_sent", st.plans_sent)
+      .value("motion_failures", st.motion_failures)
+      .value("planning_failures", st.planning_failures)
+      .value("final_state", std::string(mission.state_name(mission.current_state())));
+}
+
 void write_sae_summary(tools::JsonWriter& json, const fsm::SaeMission& sae) {
   const fsm::SaeStatistics& st = sae.statistics();
   const fsm::AlcStatistics& alc = sae.alc_statistics();
@@ -196,12 +204,9 @@ void write_sae_summary(tools::JsonWriter& json, const fsm::SaeMission& sae) {
   json.value("ggs_legs", st.ggs_legs)
       .value("ggs_legs_skipped", st.ggs_legs_skipped)
       .value("steps_abandoned", st.steps_abandoned)
-      .value("home_returns_abandoned", st.home_returns_abandoned)
-      .value("plans_sent", st.plans_sent)
-      .value("motion_failures", st.motion_failures)
-      .value("planning_failures", st.planning_failures)
-      .value("final_state", std::string(sae.state_name(sae.current_state())))
-      .value("lighthouse_count", static_cast<std::uint64_t>(lighthouses.size()));
+      .value("home_returns_abandoned", st.home_returns_abandoned);
+  write_step_statistics(json, st, sae);
+  json.value("lighthouse_count", static_cast<std::uint64_t>(lighthouses.size()));
   json.begin_array("lighthouses");
   for (std::size_t i = 0; i < lighthouses.size(); ++i) {
     const fsm::Lighthouse& l = lighthouses[i];

@@ -21,6 +21,10 @@ void write_relocalisation_summary(tools::JsonWriter& json, const engine::Engine&
                                   const std::vector<Pose2>& truth, bool map_loaded);
 // The goal loop's counters (FE and SAE).
 void write_goal_statistics(tools::JsonWriter& json, const fsm::GoalLoopStatistics& st);
+// A mission machine's plan counts and the state it ended in (plans_sent, motion_failures,
+// planning_failures, final_state): the SAE and the navigation summaries write the same keys.
+void write_step_statistics(tools::JsonWriter& json, const fsm::StepStatistics& st,
+                           const fsm::MissionMachine& mission);
 // SAE's exploration times, goals, lighthouses, ALC, transitions and phases.
 void write_sae_summary(tools::JsonWriter& json, const fsm::SaeMission& sae);
 
