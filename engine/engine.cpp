@@ -458,7 +458,7 @@ void Engine::add_keyframe() {
   if (slot != nullptr && stereo_result != hal::ReadResult::new_data)
     ++counters_.camera_frames_missing;
   visual_.keyframe_taken(index, stereo_result == hal::ReadResult::new_data,
-                         dead_reckoning_.distance_m());
+                         dead_reckoning_.distance_m(), dead_reckoning_.rotation_rad());
   if (options_.slam.enabled) slam_.add_keyframe(keyframes_, index);
 }
 

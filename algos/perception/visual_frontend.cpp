@@ -32,6 +32,7 @@ void declare_own_settings(VisualOptions& o, SettingsScope scope) {
   scope.real("cull_from_fraction", o.cull_from_fraction, "fraction", {0.0, 1.0});
   scope.count("cull_max_hamming", o.cull_max_hamming, "bits", {0, 256});
   scope.real("min_path_separation_m", o.min_path_separation_m, "m", {0.0, 1000.0});
+  scope.real("min_turn_separation_rad", o.min_turn_separation_rad, "rad", {0.0, 1000.0});
   scope.real("test_wrong_candidate_fraction", o.test_wrong_candidate_fraction, "fraction",
              {0.0, 1.0});
   scope.count("max_verifications", o.max_verifications, "verifications", {1, 64});
@@ -92,7 +93,7 @@ std::size_t VisualFrontEnd::bytes_required(const VisualOptions& options,
          algos::FeatureStore::bytes_required(store) +
          2 * algos::LoopClosureVerifier::bytes_required(options.closure, max_features) +
          options.store_capacity_keyframes * (sizeof(std::uint32_t) + sizeof(Pose2)) +
-         keyframe_capacity * (sizeof(std::int32_t) + sizeof(double)) +
+         keyframe_capacity * (sizeof(std::int32_t) + 2 * sizeof(double)) +
          max_features * sizeof(std::uint16_t) +
          options.closure_log_capacity * sizeof(VisualLoopClosure) +
          options.candidates.max_candidates * sizeof(algos::LoopCandidate) +
@@ -149,6 +150,7 @@ Status VisualFrontEnd::reserve(const VisualOptions& options, const hal::StereoCa
   slot_poses_.reserve_capacity(options.store_capacity_keyframes);
   view_scores_.reserve_capacity(keyframe_capacity);
   path_distance_m_.reserve_capacity(keyframe_capacity);
+  path_rotation_rad_.reserve_capacity(keyframe_capacity);
   order_.reserve_capacity(max_features);
   closures_.reserve_capacity(options.closure_log_capacity);
   captures_.clear();
@@ -198,9 +200,11 @@ hal::StereoFrame* VisualFrontEnd::capture_slot() {
   return &captures_[(head_ + queued_) % captures_.size()].frame;
 }
 
-void VisualFrontEnd::keyframe_taken(std::size_t index, bool captured, double path_distance_m) {
+void VisualFrontEnd::keyframe_taken(std::size_t index, bool captured, double path_distance_m,
+                                    double path_rotation_rad) {
   if (!configured_ || index != view_scores_.size()) return;
   path_distance_m_.push_back(path_distance_m);
+  path_rotation_rad_.push_back(path_rotation_rad);
   if (!captured || capture_slot() == nullptr) {
     if (options_.enabled && queued_ >= captures_.size())
       ++counters_.skipped_busy;
@@ -351,12 +355,22 @@ bool VisualFrontEnd::begin_search(std::size_t index, const algos::KeyframeStore&
           static_cast<std::int64_t>(options_.keyframes_between_closures))
     return false;
   // Slots are in keyframe order, so the eligible ones (far enough back along the path) are a
-  // prefix.
+  // prefix. Only while none is far enough back (the turn at home, before the robot has gone
+  // anywhere) are those far enough back in turning eligible instead: later, a lighthouse's own
+  // earlier keyframes would take the verifications (and the pause after a closure) from the
+  // older keyframes its revisit is for.
   const double here_m = path_distance_m_[index];
   std::size_t eligible = 0;
   while (eligible < slot_keyframe_.size() &&
          here_m - path_distance_m_[slot_keyframe_[eligible]] >= options_.min_path_separation_m)
     ++eligible;
+  if (eligible == 0 && options_.min_turn_separation_rad > 0.0) {
+    const double here_rad = path_rotation_rad_[index];
+    while (eligible < slot_keyframe_.size() &&
+           here_rad - path_rotation_rad_[slot_keyframe_[eligible]] >=
+               options_.min_turn_separation_rad)
+      ++eligible;
+  }
   if (eligible == 0) return false;
   ++counters_.attempts;
 

@@ -78,6 +78,11 @@ struct VisualOptions {
   std::size_t min_points_to_store = 25;   // keyframes with fewer stereo points cannot be verified
   // Candidates must lie this far back along the travelled path (odometry distance).
   double min_path_separation_m = 4.0;
+  // While no candidate is that far back (the turn at home that starts a mission), those this
+  // much turning back instead (odometry rotation, either direction): the end of the turn sees its
+  // start again from the same place, and that closure is what measures the gyro's error over the
+  // turn; without it the turn's heading error stays in the whole map. 0 = distance only.
+  double min_turn_separation_rad = 5.5;
   std::size_t max_verifications = 2;  // RANSAC runs per keyframe, best appearance first
   // The verified transform must agree with the pose-graph prediction within this chi2 (3 dof)
   // under the odometry chain covariance plus the measurement covariance.
@@ -192,7 +197,8 @@ class VisualFrontEnd {
   // camera is off or every slot still waits). Then keyframe_taken() with whether the slot now
   // holds the pair; path_distance_m is the odometry distance travelled so far.
   hal::StereoFrame* capture_slot();
-  void keyframe_taken(std::size_t index, bool captured, double path_distance_m);
+  void keyframe_taken(std::size_t index, bool captured, double path_distance_m,
+                      double path_rotation_rad);
   // One tick of pipeline work, at most options().work_units_per_tick. Returns the work units.
   std::uint64_t step(const algos::KeyframeStore& keyframes, const algos::slam::PoseGraph& graph,
                      LoopClosureSink& sink);
@@ -266,6 +272,7 @@ class VisualFrontEnd {
   FixedVector<Pose2> slot_poses_;
   FixedVector<std::int32_t> view_scores_;  // per keyframe index
   FixedVector<double> path_distance_m_;    // per keyframe index
+  FixedVector<double> path_rotation_rad_;  // per keyframe index
   FixedVector<std::uint16_t> order_;       // scratch for keep_best_points
   FixedVector<VisualLoopClosure> closures_;
   // Capture ring: queued_ keyframes from head_ on.
