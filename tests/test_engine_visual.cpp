@@ -8,6 +8,7 @@
 
 #include "algos/map_file/loaded_map.hpp"
 #include "algos/map_file/saved_map.hpp"
+#include "fsm/missions/sae_options.hpp"
 #include "tests/engine_fixture.hpp"
 #include "tests/refusal_check.hpp"
 #include "tests/support.hpp"
@@ -87,6 +88,191 @@ TEST_CASE("visual loop closures on a scripted tour are true and lower the final 
   // one per capture slot, the newest ones.
   CHECK(closed.scored_keyframes + closed.pending_keyframes == closed.keyframe_truth.size());
   CHECK(closed.pending_keyframes <= algos::VisualOptions{}.capture_slots);
+}
+
+namespace {
+
+// The SAE mission's first act, a turn in place at home, then optionally a drive along a path and
+// a second turn where it ends: plans sent one after another, each once the last is reached.
+class TurnsAndTravel final : public fsm::Mission {
+ public:
+  TurnsAndTravel(double first_turn_rad, const std::vector<Point2>& travel, double second_turn_rad)
+      : first_turn_rad_(first_turn_rad), travel_(travel), second_turn_rad_(second_turn_rad) {
+    plan_.reserve(travel_.size());
+  }
+  const char* name() const override { return "turns and travel"; }
+  std::size_t bytes_required() const override { return 0; }
+  void tick(const fsm::MissionInput& input, fsm::MotionPort& motion) override {
+    if (input.motion == nullptr || state_ != fsm::MissionState::running) return;
+    algos::MotionOutcome outcome;
+    if (plan_.plan_id != 0) {
+      if (!fsm::motion_plan_ended(*input.motion, plan_.plan_id, outcome)) return;
+      if (outcome != algos::MotionOutcome::reached) {
+        state_ = fsm::MissionState::failed;
+        return;
+      }
+    }
+    const std::uint32_t step = plan_.plan_id;  // plans done so far
+    if (step == 0 || (step == 2 && !travel_.empty())) {
+      plan_.kind = algos::PlanKind::rotate_full_turn;
+      plan_.path.clear();
+      plan_.rotation_rad = step == 0 ? first_turn_rad_ : second_turn_rad_;
+      plan_.rotation_rate_rad_s = fsm::SaeOptions{}.rotation_rate_rad_s;
+    } else if (step == 1 && !travel_.empty()) {
+      plan_.kind = algos::PlanKind::follow_path;
+      plan_.path.clear();
+      for (const Point2& p : travel_) plan_.path.push_back(p);
+    } else {
+      state_ = fsm::MissionState::succeeded;
+      return;
+    }
+    plan_.plan_id = step + 1;
+    motion.send(plan_);
+  }
+  fsm::MissionState state() const override { return state_; }
+  const char* termination() const override { return ""; }
+  std::uint32_t plans_sent() const { return plan_.plan_id; }
+
+ private:
+  double first_turn_rad_;
+  std::vector<Point2> travel_;
+  double second_turn_rad_;
+  algos::Plan plan_;
+  fsm::MissionState state_ = fsm::MissionState::running;
+};
+
+struct TurnRun {
+  std::size_t keyframes = 0;
+  std::size_t closures = 0;
+  std::size_t false_closures = 0;
+  double home_turn_heading_error_rad = 0.0;  // optimised, at the home turn's last keyframe
+  double gyro_scale = 1.0;                   // the simulator's, for the expected open-loop error
+  double closest_pair_rotation_rad = 0.0;    // the least true turning between a closure's keyframes
+  std::size_t closures_within_second_turn = 0;  // both after the home turn, at one place
+};
+
+// Within one travel keyframe's spacing of each other (0.4 m at the travel's end).
+constexpr double kSamePlaceM = 0.5;
+
+// Generated home 1, drift 3: two turns at home, then (travel_m > 0) the scripted tour's first
+// travel_m metres and one turn there; then 20 s standing for the pipeline and the optimiser.
+// Each tick the robot's true pose is recorded for every new keyframe.
+TurnRun turns(double min_turn_separation_rad, std::uint64_t run_seed, double travel_m = 0.0,
+              double min_path_separation_m = algos::VisualOptions{}.min_path_separation_m) {
+  test::SimulatedRobot robot;
+  engine::EngineOptions options;
+  options.visual.min_turn_separation_rad = min_turn_separation_rad;
+  options.visual.min_path_separation_m = min_path_separation_m;
+  REQUIRE(robot.build(1, run_seed, 3.0, options));
+  const double home_turn_rad = fsm::SaeOptions{}.home_rotation_rad();
+  std::vector<Point2> travel;
+  for (double length_m = 0.0; travel.size() < robot.tour.size() && length_m < travel_m;) {
+    if (!travel.empty())
+      length_m += std::hypot(robot.tour[travel.size()].x - travel.back().x,
+                             robot.tour[travel.size()].y - travel.back().y);
+    travel.push_back(robot.tour[travel.size()]);
+  }
+  TurnsAndTravel mission(home_turn_rad, travel, 2.0 * kPi);
+  robot.engine = std::make_unique<engine::Engine>(robot.sim.hal(), mission);
+  REQUIRE(robot.engine->configure(options));
+  robot.engine->start();
+  std::vector<Pose2> truth;  // per keyframe, map frame
+  std::size_t home_turn_keyframes = 0;
+  int standing_ticks = 0;
+  for (int tick = 0; tick < 6000 && standing_ticks < 200; ++tick) {
+    // The truth of a keyframe is the pose at the tick that took it, before the clock moves on.
+    robot.engine->tick();
+    while (truth.size() < robot.engine->keyframes().size())
+      truth.push_back(robot.sim.true_start_pose().between(robot.sim.true_pose()));
+    robot.sim.advance_to(robot.sim.now_ns() + hal::from_seconds(0.1));
+    if (mission.plans_sent() <= 1) home_turn_keyframes = truth.size();
+    if (mission.state() != fsm::MissionState::running) ++standing_ticks;
+  }
+  REQUIRE(mission.state() == fsm::MissionState::succeeded);
+  TurnRun out;
+  out.gyro_scale = robot.sim.gyro_scale();
+  const auto& keyframes = robot.engine->keyframes();
+  out.keyframes = keyframes.size();
+  REQUIRE(home_turn_keyframes >= 2);
+  const std::size_t last_of_turn = home_turn_keyframes - 1;
+  out.home_turn_heading_error_rad =
+      std::abs(wrap_angle(keyframes[last_of_turn].pose.yaw - truth[last_of_turn].yaw));
+  // The true rotation turned up to each keyframe, unwrapped (keyframes are well under pi apart).
+  std::vector<double> turned_rad(out.keyframes, 0.0);
+  for (std::size_t i = 1; i < out.keyframes; ++i)
+    turned_rad[i] = turned_rad[i - 1] + wrap_angle(truth[i].yaw - truth[i - 1].yaw);
+  out.closest_pair_rotation_rad = 1e9;
+  for (const auto& closure : robot.engine->visual().closures()) {
+    ++out.closures;
+    const Pose2 relative = truth[closure.from].between(truth[closure.to]);
+    if (tools::pose_is_wrong(closure.measurement, relative)) ++out.false_closures;
+    out.closest_pair_rotation_rad = std::min(
+        out.closest_pair_rotation_rad, std::abs(turned_rad[closure.to] - turned_rad[closure.from]));
+    // A closure of the second turn with itself: both keyframes after the home turn, at one place
+    // (the travel's last keyframe stands next to where the turn is made).
+    if (closure.from >= home_turn_keyframes && std::hypot(relative.x, relative.y) < kSamePlaceM)
+      ++out.closures_within_second_turn;
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("the turn at home closes with its own start and takes the gyro's error out") {
+  // A turn in place travels no distance, so by distance alone (min_turn_separation_rad = 0) no
+  // keyframe of the home turn is ever a candidate for another, and the gyro's error over the
+  // turn stays in every later heading. With candidates also eligible after 5.5 rad of turning
+  // while none is far enough back along the path, the end of the turn closes with its start.
+  const std::uint64_t run_seed = GENERATE(1, 3, 4);
+  const TurnRun distance_only = turns(0.0, run_seed);
+  const TurnRun by_turn = turns(algos::VisualOptions{}.min_turn_separation_rad, run_seed);
+  const double scale_error_rad =
+      std::abs(distance_only.gyro_scale - 1.0) * fsm::SaeOptions{}.home_rotation_rad();
+  INFO("seed " << run_seed << ", gyro scale " << distance_only.gyro_scale << " (" << scale_error_rad
+               << " rad over the turn): heading error at its end "
+               << distance_only.home_turn_heading_error_rad << " rad by distance only, "
+               << by_turn.home_turn_heading_error_rad << " rad by turn, with " << by_turn.closures
+               << " closures (" << by_turn.false_closures << " false) of " << by_turn.keyframes
+               << " keyframes");
+  CHECK(algos::VisualOptions{}.min_turn_separation_rad == 5.5);
+  CHECK(distance_only.closures == 0);
+  if (run_seed == 1) {
+    // Seed 1 draws a gyro scale error of -1.2 % (drift 3): 0.15 rad over two turns, far above
+    // what the bias leaves after the engine's standstill estimate, so the open-loop run shows
+    // the scale's error.
+    REQUIRE(scale_error_rad > 0.1);
+    CHECK(distance_only.home_turn_heading_error_rad > 0.7 * scale_error_rad);
+    CHECK(distance_only.home_turn_heading_error_rad < 1.3 * scale_error_rad);
+  }
+  CHECK(by_turn.closures >= 1);
+  CHECK(by_turn.false_closures == 0);
+  // Closures pair keyframes one turn apart; the ones after the last closure keep part of the
+  // error, and the optimiser weighs the closures against the odometry: at least a 70 % cut.
+  CHECK(by_turn.home_turn_heading_error_rad < 0.3 * distance_only.home_turn_heading_error_rad);
+  if (run_seed == 1)
+    CHECK(by_turn.home_turn_heading_error_rad < 0.15 * distance_only.home_turn_heading_error_rad);
+  // Every closure joins keyframes at least 5.5 rad of turning apart (true rotation; the
+  // odometry's differs from it by the gyro's error, under 0.2 rad here).
+  CHECK(by_turn.closest_pair_rotation_rad > 5.3);
+}
+
+TEST_CASE("a turn after travelling closes with older keyframes only, never with itself") {
+  // Once keyframes lie min_path_separation_m back along the path, only they are candidates: a
+  // lighthouse's own earlier keyframes, one full turn back, are not (they would take the
+  // verifications from the older ones). 6 m of the tour, then one turn.
+  const TurnRun run = turns(algos::VisualOptions{}.min_turn_separation_rad, 1, 6.0);
+  INFO(run.closures << " closures (" << run.false_closures << " false), "
+                    << run.closures_within_second_turn << " within the second turn");
+  CHECK(run.closures >= 1);  // the home turn's, at least
+  CHECK(run.false_closures == 0);
+  CHECK(run.closures_within_second_turn == 0);
+  // The check can see it: with no keyframe ever far enough back along the path
+  // (min_path_separation_m 1000 m), turning decides every time, and the same turn closes with
+  // itself.
+  const TurnRun turning_always =
+      turns(algos::VisualOptions{}.min_turn_separation_rad, 1, 6.0, 1000.0);
+  CHECK(turning_always.closures_within_second_turn >= 1);
+  CHECK(turning_always.false_closures == 0);
 }
 
 TEST_CASE("shared features: a descriptor within max_hamming bits of any stored one, counted once") {
