@@ -243,3 +243,69 @@ TEST_CASE("a real step of the gyro rate is kept: the wheels make it too, or it l
   // 0.05 s bridge), so 0.1 s at 3 rad/s from 0.10 to 0.20 s and 0.1 s more.
   CHECK(silent.pose().yaw == Approx(0.6));
 }
+
+namespace {
+// A 3 s turn in place at 0.5 rad/s (30 updates of 0.1 s; wheel base 0.2 m, so each encoder moves
+// 0.005 m an update), the gyro reading the true rate; the left encoder reads `left_scale` of its
+// travel, and from update `stall_from` on stays where it is.
+DeadReckoning turn_with_left_encoder(double left_scale, int stall_from,
+                                     const DeadReckoningOptions& o) {
+  DeadReckoning dr;
+  REQUIRE(dr.configure(o));
+  dr.update(wheels(0.0, 0.0, 0.0), true, nullptr, 0);
+  double left_m = 0.0;
+  for (int tick = 0; tick < 30; ++tick) {
+    const double t = 0.1 * tick;
+    if (tick < stall_from) left_m -= 0.005 * left_scale;
+    const auto samples = batch(t, [](int) { return 0.5; });
+    dr.update(wheels(t + 0.1, left_m, 0.005 * (tick + 1)), true, samples.data(), samples.size());
+  }
+  return dr;
+}
+}  // namespace
+
+TEST_CASE("a stalled encoder in a slow turn in place is caught by the summed disagreement") {
+  DeadReckoningOptions o = small_base(0.0);
+  // Stalled from update 10: the encoders then turn 0.025 rad an update against the gyro's 0.05,
+  // under the 0.03 rad tick threshold, and each update moves the base centre by half the right
+  // wheel's 0.005 m although it turns in place.
+  DeadReckoningOptions tick_rule_only = o;
+  tick_rule_only.wheel_slip_window_turn_rad = 0.0;
+  const DeadReckoning unguarded = turn_with_left_encoder(1.0, 10, tick_rule_only);
+  CHECK(unguarded.wheel_slips() == 0);
+  CHECK(unguarded.distance_m() == Approx(20 * 0.0025));
+
+  // Summed over the last 10 updates the disagreement is 0.025, 0.05 and 0.075 rad after the
+  // first three stalled updates: over 0.06 at the third. From then on each update's translation
+  // comes from the right wheel with the gyro's turn, 0.005 - 0.05 * 0.1 = 0: only the first two
+  // stalled updates' 0.0025 m each go through.
+  const DeadReckoning guarded = turn_with_left_encoder(1.0, 10, o);
+  CHECK(guarded.wheel_slips() == 18);
+  CHECK(guarded.distance_m() == Approx(0.005).margin(1e-9));
+  CHECK(guarded.pose().yaw == Approx(unguarded.pose().yaw).epsilon(1e-12));  // the gyro's
+
+  // Driving straight at 0.2 m/s with the left encoder frozen from update 10: the encoders turn
+  // 0.1 rad an update (the tick rule); the frozen one is the wrong one, so each update moves
+  // 0.02 m as the right wheel says, not the 0.01 m of their mean nor the 0 of the smaller.
+  {
+    DeadReckoning straight;
+    REQUIRE(straight.configure(o));
+    straight.update(wheels(0.0, 0.0, 0.0), true, nullptr, 0);
+    for (int tick = 0; tick < 30; ++tick) {
+      const double t = 0.1 * tick;
+      const auto samples = batch(t, [](int) { return 0.0; });
+      straight.update(wheels(t + 0.1, 0.02 * std::min(tick + 1, 10), 0.02 * (tick + 1)), true,
+                      samples.data(), samples.size());
+    }
+    // The tick rule would need 3 updates in a row; the window's sum passes 0.06 rad with the
+    // first (0.1 rad), so every stalled update is corrected.
+    CHECK(straight.wheel_slips() == 20);
+    CHECK(straight.distance_m() == Approx(30 * 0.02));
+    CHECK(straight.pose().y == Approx(0.0).margin(1e-12));
+  }
+
+  // A fault-free turn whose left wheel reads 1.5 % over (its scale not yet calibrated): 0.000375
+  // rad an update against the gyro, 0.00375 rad over the window, never a slip.
+  const DeadReckoning scaled = turn_with_left_encoder(1.015, 1000, o);
+  CHECK(scaled.wheel_slips() == 0);
+}

@@ -104,7 +104,9 @@ TEST_CASE("a slipping wheel is detected against the gyro and its distance correc
   faults.wheel_slip = {20.0, 50.0};
   faults.wheel_slip_factor = 2.0;
   engine::EngineOptions unguarded;
-  unguarded.dead_reckoning.wheel_slip_turn_rad = 0.0;  // detection off: the slip goes through
+  // Detection off (per tick and summed): the slip goes through.
+  unguarded.dead_reckoning.wheel_slip_turn_rad = 0.0;
+  unguarded.dead_reckoning.wheel_slip_window_turn_rad = 0.0;
   FaultRun guarded_run(faults, 60.0);
   FaultRun unguarded_run(faults, 60.0, unguarded);
   const auto distance_error = [](const FaultRun& r) {
@@ -118,7 +120,8 @@ TEST_CASE("a slipping wheel is detected against the gyro and its distance correc
   CHECK(guarded_run.injected().wheel_slip_steps > 1000);
   CHECK(guarded_run.injected().wheel_slip_steps <= 6000);
   CHECK(guarded_run.counters().wheel_slip_detected > 50);
-  CHECK(guarded_run.counters().wheel_slip_detected <= 300);
+  // The summed rule can flag up to its 10-update window after the slip ends.
+  CHECK(guarded_run.counters().wheel_slip_detected <= 300 + 10);
   CHECK(unguarded_run.counters().wheel_slip_detected == 0);
   // One wheel counting double adds half of its travel to the distance: metres over 30 s.
   CHECK(distance_error(unguarded_run) > 1.0);

@@ -164,6 +164,7 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
   double encoder_turn = 0.0;
   double raw_encoder_turn = 0.0;
   double odometry_dt = 0.0;
+  bool left_frozen = false, right_frozen = false;  // one encoder read no motion, the other some
   if (odometry_valid) {
     if (have_odometry_) {
       const double dl = odometry.left_wheel_m - last_odometry_.left_wheel_m;
@@ -174,6 +175,8 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
       } else {
         raw_step_m = 0.5 * (dl + dr);
         raw_encoder_turn = (dr - dl) / options_.wheel_base_m;
+        left_frozen = dl == 0.0 && dr != 0.0;
+        right_frozen = dr == 0.0 && dl != 0.0;
         const double left_m = dl / calibration_.left_wheel_scale;
         const double right_m = dr / calibration_.right_wheel_scale;
         step_m = 0.5 * (left_m + right_m);
@@ -194,19 +197,39 @@ DeadReckoningHealth DeadReckoning::update(const hal::WheelOdometry& odometry, bo
   const double turn = gyro_ok ? gyro_turn / calibration_.gyro_scale : encoder_turn;
   const bool disagrees = gyro_ok && odometry_dt > 0.0 && options_.wheel_slip_turn_rad > 0.0 &&
                          std::fabs(encoder_turn - turn) > options_.wheel_slip_turn_rad;
-  if (gyro_ok && odometry_dt > 0.0) slip_updates_in_row_ = disagrees ? slip_updates_in_row_ + 1 : 0;
-  if (disagrees && slip_updates_in_row_ >= options_.wheel_slip_updates) {
+  const bool compared = gyro_ok && odometry_dt > 0.0;
+  if (compared) slip_updates_in_row_ = disagrees ? slip_updates_in_row_ + 1 : 0;
+  bool window_disagrees = false;
+  if (compared && options_.wheel_slip_window_turn_rad > 0.0) {
+    const std::size_t window = options_.wheel_slip_window_updates;
+    slip_window_[slip_window_next_] = encoder_turn - turn;
+    slip_window_next_ = (slip_window_next_ + 1) % window;
+    if (slip_window_count_ < window) ++slip_window_count_;
+    // Summed afresh in slot order each update (at most 64 terms), so nothing accumulates
+    // rounding and the sum is the same on every platform.
+    double sum_rad = 0.0;
+    for (std::size_t i = 0; i < slip_window_count_; ++i) sum_rad += slip_window_[i];
+    window_disagrees =
+        slip_window_count_ == window && std::fabs(sum_rad) > options_.wheel_slip_window_turn_rad;
+  }
+  if ((disagrees && slip_updates_in_row_ >= options_.wheel_slip_updates) || window_disagrees) {
     // One wheel keeps disagreeing with the gyro. Either wheel with the gyro's turn gives a
-    // translation; take the smaller (a slipping wheel over-counts; a stalled encoder then
-    // under-reads).
+    // translation. An encoder that reads no motion at all while the other moves has stalled
+    // (a wheel in motion always counts something): the other one is right. Otherwise take the
+    // smaller (a slipping wheel over-counts).
     ++wheel_slips_;
     const double track_m = options_.wheel_base_m * calibration_.track_width_scale;
     const double left_m = step_m - 0.5 * encoder_turn * track_m;
     const double right_m = step_m + 0.5 * encoder_turn * track_m;
     const double step_from_left = left_m + 0.5 * turn * track_m;
     const double step_from_right = right_m - 0.5 * turn * track_m;
-    step_m =
-        std::fabs(step_from_left) < std::fabs(step_from_right) ? step_from_left : step_from_right;
+    if (left_frozen)
+      step_m = step_from_right;
+    else if (right_frozen)
+      step_m = step_from_left;
+    else
+      step_m =
+          std::fabs(step_from_left) < std::fabs(step_from_right) ? step_from_left : step_from_right;
   }
   // Midpoint heading: exact for constant curvature to second order.
   const double mid_yaw = pose_.yaw + 0.5 * turn;
@@ -234,6 +257,9 @@ void DeadReckoningOptions::declare_settings(SettingsScope scope) {
   scope.count("max_gyro_spike_samples", max_gyro_spike_samples, "samples", {1, 1000});
   scope.real("wheel_slip_turn_rad", wheel_slip_turn_rad, "rad", {0.0, 10.0});
   scope.count("wheel_slip_updates", wheel_slip_updates, "updates", Range::at_least(1));
+  scope.count("wheel_slip_window_updates", wheel_slip_window_updates, "updates",
+              {1, kMaxWheelSlipWindowUpdates});
+  scope.real("wheel_slip_window_turn_rad", wheel_slip_window_turn_rad, "rad", {0.0, 10.0});
   scope.real("gyro_calibration_s", gyro_calibration_s, "s", {0.0, 60.0});
 }
 

@@ -4,6 +4,7 @@
 // differential when the IMU gives nothing. The gyro bias is estimated while the base stands still
 // at start-up, and again whenever it stands still later (zero-velocity update: the encoders read
 // exactly no motion), because a MEMS gyro's bias wanders during a run.
+#include <array>
 #include <cstddef>
 
 #include "algos/estimation/odometry_calibrator.hpp"
@@ -45,6 +46,18 @@ struct DeadReckoningOptions {
   // wheel that agrees with the gyro and moved less (a slipping wheel over-counts).
   double wheel_slip_turn_rad = 0.03;
   std::size_t wheel_slip_updates = 3;
+  // Slower slips: the encoders' and the gyro's turns summed over the last wheel_slip_window_updates
+  // updates differ by more than wheel_slip_window_turn_rad (0: never checked). In a turn in place
+  // at 0.5 rad/s a stalled encoder reads half the turn, 0.025 rad a tick, and a wheel counting
+  // 1.5 x on a rug 0.0125 rad: both under the tick threshold, yet each puts a false translation
+  // into every tick (0.25 m over a 10 s stall, measured). Summed, they pass 0.06 rad within 3 and
+  // 5 updates. A fault-free turn's scale and track-width errors (1.5 %) sum to 0.0075 rad over 10
+  // updates and the sample-time offsets telescope to about one tick's; yet fault-free runs did
+  // reach 0.04 (the default world, seed 2: 7 updates over it in 240 s, none over 0.06). The
+  // update's translation is then corrected as above.
+  std::size_t wheel_slip_window_updates = 10;
+  double wheel_slip_window_turn_rad = 0.06;
+  static constexpr std::size_t kMaxWheelSlipWindowUpdates = 64;
   // Zero-velocity updates: after the encoders have read no motion for stationary_settle_s (the
   // base has stopped rocking), the bias is re-estimated as the mean gyro rate of the stationary
   // samples once they span stationary_min_s. 0 disables.
@@ -137,6 +150,11 @@ class DeadReckoning {
   double last_good_rate_rad_s_ = 0.0;  // of the sample at last_gyro_stamp_ns_
   std::size_t wheel_slips_ = 0;
   std::size_t slip_updates_in_row_ = 0;
+  // The last wheel_slip_window_updates disagreements (encoder turn - gyro turn), a ring, and
+  // their sum.
+  std::array<double, DeadReckoningOptions::kMaxWheelSlipWindowUpdates> slip_window_{};
+  std::size_t slip_window_next_ = 0;
+  std::size_t slip_window_count_ = 0;
 };
 
 }  // namespace sae::algos
