@@ -266,11 +266,13 @@ DeadReckoning turn_with_left_encoder(double left_scale, int stall_from,
 
 TEST_CASE("a stalled encoder in a slow turn in place is caught by the summed disagreement") {
   DeadReckoningOptions o = small_base(0.0);
+  o.wheel_slip_window_turn_rad = 0.06;  // off by default (DeadReckoningOptions)
   // Stalled from update 10: the encoders then turn 0.025 rad an update against the gyro's 0.05,
   // under the 0.03 rad tick threshold, and each update moves the base centre by half the right
   // wheel's 0.005 m although it turns in place.
   DeadReckoningOptions tick_rule_only = o;
   tick_rule_only.wheel_slip_window_turn_rad = 0.0;
+  CHECK(DeadReckoningOptions{}.wheel_slip_window_turn_rad == 0.0);
   const DeadReckoning unguarded = turn_with_left_encoder(1.0, 10, tick_rule_only);
   CHECK(unguarded.wheel_slips() == 0);
   CHECK(unguarded.distance_m() == Approx(20 * 0.0025));

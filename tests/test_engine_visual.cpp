@@ -153,6 +153,9 @@ struct TurnRun {
 
 // Within one travel keyframe's spacing of each other (0.4 m at the travel's end).
 constexpr double kSamePlaceM = 0.5;
+// The separation the simulator's full set was run with (visual.min_turn_separation_rad; off by
+// default, see VisualOptions).
+constexpr double kTurnSeparationRad = 5.5;
 
 // Generated home 1, drift 3: two turns at home, then (travel_m > 0) the scripted tour's first
 // travel_m metres and one turn there; then 20 s standing for the pipeline and the optimiser.
@@ -225,7 +228,7 @@ TEST_CASE("the turn at home closes with its own start and takes the gyro's error
   // while none is far enough back along the path, the end of the turn closes with its start.
   const std::uint64_t run_seed = GENERATE(1, 3, 4);
   const TurnRun distance_only = turns(0.0, run_seed);
-  const TurnRun by_turn = turns(algos::VisualOptions{}.min_turn_separation_rad, run_seed);
+  const TurnRun by_turn = turns(kTurnSeparationRad, run_seed);
   const double scale_error_rad =
       std::abs(distance_only.gyro_scale - 1.0) * fsm::SaeOptions{}.home_rotation_rad();
   INFO("seed " << run_seed << ", gyro scale " << distance_only.gyro_scale << " (" << scale_error_rad
@@ -234,7 +237,7 @@ TEST_CASE("the turn at home closes with its own start and takes the gyro's error
                << by_turn.home_turn_heading_error_rad << " rad by turn, with " << by_turn.closures
                << " closures (" << by_turn.false_closures << " false) of " << by_turn.keyframes
                << " keyframes");
-  CHECK(algos::VisualOptions{}.min_turn_separation_rad == 5.5);
+  CHECK(algos::VisualOptions{}.min_turn_separation_rad == 0.0);  // off unless set
   CHECK(distance_only.closures == 0);
   if (run_seed == 1) {
     // Seed 1 draws a gyro scale error of -1.2 % (drift 3): 0.15 rad over two turns, far above
@@ -260,7 +263,7 @@ TEST_CASE("a turn after travelling closes with older keyframes only, never with 
   // Once keyframes lie min_path_separation_m back along the path, only they are candidates: a
   // lighthouse's own earlier keyframes, one full turn back, are not (they would take the
   // verifications from the older ones). 6 m of the tour, then one turn.
-  const TurnRun run = turns(algos::VisualOptions{}.min_turn_separation_rad, 1, 6.0);
+  const TurnRun run = turns(kTurnSeparationRad, 1, 6.0);
   INFO(run.closures << " closures (" << run.false_closures << " false), "
                     << run.closures_within_second_turn << " within the second turn");
   CHECK(run.closures >= 1);  // the home turn's, at least
@@ -269,8 +272,7 @@ TEST_CASE("a turn after travelling closes with older keyframes only, never with 
   // The check can see it: with no keyframe ever far enough back along the path
   // (min_path_separation_m 1000 m), turning decides every time, and the same turn closes with
   // itself.
-  const TurnRun turning_always =
-      turns(algos::VisualOptions{}.min_turn_separation_rad, 1, 6.0, 1000.0);
+  const TurnRun turning_always = turns(kTurnSeparationRad, 1, 6.0, 1000.0);
   CHECK(turning_always.closures_within_second_turn >= 1);
   CHECK(turning_always.false_closures == 0);
 }

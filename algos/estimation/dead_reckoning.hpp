@@ -53,10 +53,12 @@ struct DeadReckoningOptions {
   // into every tick (0.25 m over a 10 s stall, measured). Summed, they pass 0.06 rad within 3 and
   // 5 updates. A fault-free turn's scale and track-width errors (1.5 %) sum to 0.0075 rad over 10
   // updates and the sample-time offsets telescope to about one tick's; yet fault-free runs did
-  // reach 0.04 (the default world, seed 2: 7 updates over it in 240 s, none over 0.06). The
-  // update's translation is then corrected as above.
+  // reach 0.04 (the default world, seed 2: 7 updates over it in 240 s, none over 0.06), and at
+  // 0.06 it still corrects updates in 114 of the full set's 174 fault-free episodes, which the
+  // tick rule alone never does: off (0) by default until that is understood. The update's
+  // translation is then corrected as above.
   std::size_t wheel_slip_window_updates = 10;
-  double wheel_slip_window_turn_rad = 0.06;
+  double wheel_slip_window_turn_rad = 0.0;
   static constexpr std::size_t kMaxWheelSlipWindowUpdates = 64;
   // Zero-velocity updates: after the encoders have read no motion for stationary_settle_s (the
   // base has stopped rocking), the bias is re-estimated as the mean gyro rate of the stationary

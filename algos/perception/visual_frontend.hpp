@@ -80,9 +80,12 @@ struct VisualOptions {
   double min_path_separation_m = 4.0;
   // While no candidate is that far back (the turn at home that starts a mission), those this
   // much turning back instead (odometry rotation, either direction): the end of the turn sees its
-  // start again from the same place, and that closure is what measures the gyro's error over the
-  // turn; without it the turn's heading error stays in the whole map. 0 = distance only.
-  double min_turn_separation_rad = 5.5;
+  // start again from the same place, and that closure measures the gyro's error over the turn,
+  // which otherwise stays in the whole map. 0 = distance only, the default: on the QCS605
+  // backend test_qcs605_end_to_end's home turn closed 7.5 degrees wrong (not yet explained; the
+  // likely cause is a pair captured before its keyframe's pose, which in a turn at 0.5 rad/s is
+  // 0.05 rad per 0.1 s). 5.5 gave SAE 87 of 87 in the simulator (README).
+  double min_turn_separation_rad = 0.0;
   std::size_t max_verifications = 2;  // RANSAC runs per keyframe, best appearance first
   // The verified transform must agree with the pose-graph prediction within this chi2 (3 dof)
   // under the odometry chain covariance plus the measurement covariance.
