@@ -152,8 +152,7 @@ class DeadReckoning {
   double last_good_rate_rad_s_ = 0.0;  // of the sample at last_gyro_stamp_ns_
   std::size_t wheel_slips_ = 0;
   std::size_t slip_updates_in_row_ = 0;
-  // The last wheel_slip_window_updates disagreements (encoder turn - gyro turn), a ring, and
-  // their sum.
+  // The last wheel_slip_window_updates disagreements (encoder turn - gyro turn), a ring.
   std::array<double, DeadReckoningOptions::kMaxWheelSlipWindowUpdates> slip_window_{};
   std::size_t slip_window_next_ = 0;
   std::size_t slip_window_count_ = 0;
