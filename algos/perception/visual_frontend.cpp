@@ -359,18 +359,17 @@ bool VisualFrontEnd::begin_search(std::size_t index, const algos::KeyframeStore&
   // anywhere) are those far enough back in turning eligible instead: later, a lighthouse's own
   // earlier keyframes would take the verifications (and the pause after a closure) from the
   // older keyframes its revisit is for.
-  const double here_m = path_distance_m_[index];
-  std::size_t eligible = 0;
-  while (eligible < slot_keyframe_.size() &&
-         here_m - path_distance_m_[slot_keyframe_[eligible]] >= options_.min_path_separation_m)
-    ++eligible;
-  if (eligible == 0 && options_.min_turn_separation_rad > 0.0) {
-    const double here_rad = path_rotation_rad_[index];
-    while (eligible < slot_keyframe_.size() &&
-           here_rad - path_rotation_rad_[slot_keyframe_[eligible]] >=
-               options_.min_turn_separation_rad)
-      ++eligible;
-  }
+  // The slots at least `separation` back in `travelled` (per keyframe, non-decreasing).
+  const auto eligible_prefix = [&](const FixedVector<double>& travelled, double separation) {
+    std::size_t n = 0;
+    while (n < slot_keyframe_.size() &&
+           travelled[index] - travelled[slot_keyframe_[n]] >= separation)
+      ++n;
+    return n;
+  };
+  std::size_t eligible = eligible_prefix(path_distance_m_, options_.min_path_separation_m);
+  if (eligible == 0 && options_.min_turn_separation_rad > 0.0)
+    eligible = eligible_prefix(path_rotation_rad_, options_.min_turn_separation_rad);
   if (eligible == 0) return false;
   ++counters_.attempts;
 

@@ -198,7 +198,8 @@ class VisualFrontEnd {
 
   // The keyframe tick. capture_slot(): where to read the keyframe's stereo pair (nullptr: the
   // camera is off or every slot still waits). Then keyframe_taken() with whether the slot now
-  // holds the pair; path_distance_m is the odometry distance travelled so far.
+  // holds the pair; path_distance_m and path_rotation_rad are the odometry distance travelled and
+  // rotation turned (either direction) so far.
   hal::StereoFrame* capture_slot();
   void keyframe_taken(std::size_t index, bool captured, double path_distance_m,
                       double path_rotation_rad);
