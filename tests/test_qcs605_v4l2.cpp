@@ -160,6 +160,51 @@ TEST_CASE_METHOD(OpenNode, "each read keeps the newest frame and gives every old
   CHECK(capture.counters().delivered == 38);
 }
 
+TEST_CASE_METHOD(OpenNode,
+                 "read seldom, a node fills its buffers and loses newer frames unless drained") {
+  // 10 frames at 10 Hz and no read: the 4 buffers hold frames 0-3, the driver drops 4-9 (a real
+  // driver with no buffer queued does the same), and the next read delivers frame 3, 0.6 s old.
+  for (std::uint32_t i = 0; i < 10; ++i)
+    node.capture(i, (100 + 100 * static_cast<std::int64_t>(i)) * kMs, filled(32, 1));
+  CHECK(node.frames_lost_no_buffer == 6);
+  REQUIRE(capture.latest(frame) == hal::ReadResult::new_data);
+  CHECK(frame.sequence == 3);
+  CHECK(frame.stamp_ns == 400 * kMs);
+
+  // Drained after every frame (what the backend does between ticks): the read after 10 more
+  // frames delivers the last one, nothing is lost, and only one buffer is ever kept back.
+  for (std::uint32_t i = 10; i < 20; ++i) {
+    node.capture(i, (100 + 100 * static_cast<std::int64_t>(i)) * kMs, filled(32, 2));
+    capture.drain();
+    CHECK(node.queued.size() == 3);
+  }
+  CHECK(node.frames_lost_no_buffer == 6);
+  REQUIRE(capture.latest(frame) == hal::ReadResult::new_data);
+  CHECK(frame.sequence == 19);
+  CHECK(frame.stamp_ns == 2000 * kMs);
+  CHECK(frame.data[0] == 2);
+  // The drops counted are the 6 the driver lost before, seen as the gap from 3 to 10.
+  CHECK(capture.counters().dropped == 6);
+  // A drained frame is handed out once.
+  capture.drain();
+  CHECK(capture.latest(frame) == hal::ReadResult::no_new_data);
+  CHECK(node.queued.size() == 4);
+}
+
+TEST_CASE_METHOD(OpenNode, "a fault found while draining is reported by the next read") {
+  node.capture(0, 50 * kMs, filled(32, 0));
+  capture.drain();
+  node.capture(1, 40 * kMs, filled(32, 0));  // back in time
+  capture.drain();
+  CHECK(capture.counters().clock_faults == 1);
+  // Neither the frame before the fault nor the faulty one is delivered.
+  CHECK(capture.latest(frame) == hal::ReadResult::fault);
+  CHECK(node.queued.size() == 4);
+  node.capture(2, 60 * kMs, filled(32, 3));
+  REQUIRE(capture.latest(frame) == hal::ReadResult::new_data);
+  CHECK(frame.sequence == 2);
+}
+
 TEST_CASE_METHOD(OpenNode, "sequence gaps count as drops, across the 32-bit wrap") {
   node.capture(10, 1 * kMs, filled(32, 0));
   REQUIRE(capture.latest(frame) == hal::ReadResult::new_data);

@@ -99,10 +99,18 @@ Status Qcs605Backend::open(const BoardConfig& board) {
   else
     stereo_ = std::make_unique<Qcs605StereoCamera>(stereo_left_capture_, board.stereo.info);
   open_ = true;
+  clock_.set_before_sleep(this);
   return Status::ok();
 }
 
+void Qcs605Backend::before_sleep() {
+  depth_capture_.drain();
+  stereo_left_capture_.drain();
+  stereo_right_capture_.drain();
+}
+
 void Qcs605Backend::close() {
+  clock_.set_before_sleep(nullptr);
   drive_.stop_and_close();
   imu_.close();
   depth_capture_.close();

@@ -24,7 +24,7 @@ struct DeviceReport {
   Status status;
 };
 
-class Qcs605Backend {
+class Qcs605Backend final : private BeforeSleep {
  public:
   explicit Qcs605Backend(Kernel& kernel);
   ~Qcs605Backend();
@@ -45,9 +45,18 @@ class Qcs605Backend {
   SerialBaseDrive& drive() { return drive_; }
   IioImu& imu() { return imu_; }
   const FrameSourceCounters& depth_counters() const { return depth_capture_.counters(); }
+  // The stereo pair's left node (or its one side-by-side node).
+  const FrameSourceCounters& stereo_left_counters() const {
+    return stereo_left_capture_.counters();
+  }
   const StereoCounters& stereo_counters() const;
 
  private:
+  // Between ticks: every camera source is drained to its newest frame (FrameSource::drain), so
+  // the stereo pair read on a keyframe is the camera's newest, not one from just after the last
+  // keyframe.
+  void before_sleep() override;
+
   Kernel& kernel_;
   BoardConfig board_;
   MonotonicClock clock_;

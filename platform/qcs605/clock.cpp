@@ -12,6 +12,7 @@ hal::TimeNs MonotonicClock::now_ns() const {
 }
 
 void MonotonicClock::sleep_until_ns(hal::TimeNs deadline_ns) {
+  if (before_sleep_) before_sleep_->before_sleep();
   const timespec deadline = to_timespec(deadline_ns);
   while (kernel_.clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, deadline) == EINTR)
     ++interrupted_sleeps_;

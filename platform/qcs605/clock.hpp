@@ -7,9 +7,20 @@
 
 namespace sae::qcs605 {
 
+// Work the backend does between ticks, at the start of each sleep: the one thread has no other
+// moment to keep its devices' queues flowing (an RTOS idle hook, or AP_HAL's timer processes
+// without their thread).
+class BeforeSleep {
+ public:
+  virtual ~BeforeSleep() = default;
+  virtual void before_sleep() = 0;
+};
+
 class MonotonicClock final : public hal::Clock {
  public:
   explicit MonotonicClock(Kernel& kernel) : kernel_(kernel) {}
+  // Called at the start of every sleep_until_ns (nullptr: none).
+  void set_before_sleep(BeforeSleep* work) { before_sleep_ = work; }
   hal::TimeNs now_ns() const override;
   // Sleeps until the deadline; a signal that interrupts the sleep (EINTR) resumes it to the same
   // absolute deadline.
@@ -19,6 +30,7 @@ class MonotonicClock final : public hal::Clock {
 
  private:
   Kernel& kernel_;
+  BeforeSleep* before_sleep_ = nullptr;
   std::uint64_t interrupted_sleeps_ = 0;
 };
 

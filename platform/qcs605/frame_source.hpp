@@ -10,7 +10,7 @@
 
 namespace sae::qcs605 {
 
-// A view of one frame inside the source's own buffer, valid until the next latest() call.
+// A view of one frame inside the source's own buffer, valid until the next latest() or drain().
 struct FrameView {
   const std::uint8_t* data = nullptr;
   std::size_t bytes = 0;  // bytes of image data delivered
@@ -38,6 +38,12 @@ class FrameSource {
   // Takes every frame that has arrived and keeps the newest: new_data with `frame` set,
   // no_new_data when none arrived, fault when the source failed or its newest frame is unusable.
   virtual hal::ReadResult latest(FrameView& frame) = 0;
+  // Takes every frame that has arrived and keeps only the newest for the next latest(), without
+  // handing anything out. A V4L2 driver with no buffer queued drops the frames that arrive, so a
+  // source read only now and then (the stereo pair, on keyframes) would otherwise fill its
+  // buffers with the frames just after the last read and deliver those, seconds old, on the
+  // next: the backend drains every source between ticks (Qcs605Backend::before_sleep).
+  virtual void drain() = 0;
   virtual const FrameSourceCounters& counters() const = 0;
 };
 

@@ -173,6 +173,8 @@ void V4l2Capture::close() {
   fd_ = -1;
   buffer_count_ = 0;
   held_ = -1;
+  pending_ = Pending{};
+  fault_pending_ = false;
   have_sequence_ = have_stamp_ = false;
 }
 
@@ -199,17 +201,13 @@ bool V4l2Capture::queue(std::uint32_t index) {
   return true;
 }
 
-hal::ReadResult V4l2Capture::latest(FrameView& frame) {
-  if (fd_ < 0) return hal::ReadResult::fault;
+void V4l2Capture::drain() {
+  if (fd_ < 0) return;
   if (held_ >= 0) {
     queue(static_cast<std::uint32_t>(held_));
     held_ = -1;
   }
   bool failed = false;
-  struct Newest {
-    std::uint32_t index = 0, sequence = 0, bytes = 0;
-  } newest;
-  bool have_newest = false;
   for (;;) {
     v4l2_buffer buffer{};
     v4l2_plane plane{};
@@ -230,6 +228,7 @@ hal::ReadResult V4l2Capture::latest(FrameView& frame) {
     have_sequence_ = true;
 
     bool usable = true;
+    hal::TimeNs stamp_ns = 0;
     if (buffer.flags & V4L2_BUF_FLAG_ERROR) {
       ++counters_.error_frames;
       usable = false;
@@ -242,9 +241,8 @@ hal::ReadResult V4l2Capture::latest(FrameView& frame) {
       usable = false;
     }
     if (usable) {
-      const hal::TimeNs stamp_ns =
-          static_cast<hal::TimeNs>(buffer.timestamp.tv_sec) * hal::kNsPerSecond +
-          static_cast<hal::TimeNs>(buffer.timestamp.tv_usec) * 1000;
+      stamp_ns = static_cast<hal::TimeNs>(buffer.timestamp.tv_sec) * hal::kNsPerSecond +
+                 static_cast<hal::TimeNs>(buffer.timestamp.tv_usec) * 1000;
       if (have_stamp_ && stamp_ns <= last_stamp_ns_) {
         ++counters_.clock_faults;
         failed = true;
@@ -258,28 +256,40 @@ hal::ReadResult V4l2Capture::latest(FrameView& frame) {
       queue(buffer.index);
       continue;
     }
-    if (have_newest) {
-      queue(newest.index);
+    if (pending_.valid) {
+      queue(pending_.index);
       ++counters_.skipped_for_newer;
     }
-    newest = {buffer.index, buffer.sequence, multiplanar_ ? plane.bytesused : buffer.bytesused};
-    have_newest = true;
+    pending_ = {true, buffer.index, buffer.sequence,
+                multiplanar_ ? plane.bytesused : buffer.bytesused, stamp_ns};
   }
   if (failed) {
     // A stream stamped by another clock or out of order cannot be placed on the engine's time
-    // line, and a failing queue cannot be trusted: no frame of this read is handed out.
-    if (have_newest) queue(newest.index);
+    // line, and a failing queue cannot be trusted: no frame taken before the failure is handed
+    // out, and the next latest() reports the fault.
+    if (pending_.valid) queue(pending_.index);
+    pending_ = Pending{};
+    fault_pending_ = true;
+  }
+}
+
+hal::ReadResult V4l2Capture::latest(FrameView& frame) {
+  if (fd_ < 0) return hal::ReadResult::fault;
+  drain();
+  if (fault_pending_) {
+    fault_pending_ = false;
     return hal::ReadResult::fault;
   }
-  if (!have_newest) return hal::ReadResult::no_new_data;
-  held_ = static_cast<int>(newest.index);
-  frame.data = static_cast<const std::uint8_t*>(mappings_[newest.index].address);
-  frame.bytes = newest.bytes;
+  if (!pending_.valid) return hal::ReadResult::no_new_data;
+  held_ = static_cast<int>(pending_.index);
+  frame.data = static_cast<const std::uint8_t*>(mappings_[pending_.index].address);
+  frame.bytes = pending_.bytes;
   frame.width_px = options_.width_px;
   frame.height_px = options_.height_px;
   frame.stride_bytes = stride_bytes_;
-  frame.stamp_ns = last_stamp_ns_;
-  frame.sequence = newest.sequence;
+  frame.stamp_ns = pending_.stamp_ns;
+  frame.sequence = pending_.sequence;
+  pending_ = Pending{};
   ++counters_.delivered;
   return hal::ReadResult::new_data;
 }

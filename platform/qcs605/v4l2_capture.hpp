@@ -1,9 +1,9 @@
 #pragma once
 // V4L2 streaming capture from one capture node (single-planar, or multi-planar with one plane as
-// Qualcomm's camss exposes): memory-mapped buffers, the newest
-// frame kept on each read (DQBUF until EAGAIN, every older one handed straight back), drops
-// counted from sequence gaps, frames the driver flags as corrupted skipped, and CLOCK_MONOTONIC
-// timestamps required (the engine's clock; a stream stamped otherwise is refused).
+// Qualcomm's camss exposes): memory-mapped buffers, the newest frame kept on each read or drain
+// (DQBUF until EAGAIN, every older one handed straight back), drops counted from sequence gaps,
+// frames the driver flags as corrupted skipped, and CLOCK_MONOTONIC timestamps required (the
+// engine's clock; a stream stamped otherwise is refused).
 #include <linux/videodev2.h>
 
 #include <array>
@@ -45,6 +45,7 @@ class V4l2Capture final : public FrameSource, KernelNode {
   bool is_open() const { return fd_ >= 0; }
 
   hal::ReadResult latest(FrameView& frame) override;
+  void drain() override;
   const FrameSourceCounters& counters() const override { return counters_; }
 
   std::uint32_t buffers_granted() const { return buffer_count_; }
@@ -69,7 +70,14 @@ class V4l2Capture final : public FrameSource, KernelNode {
   std::uint32_t buffer_count_ = 0;
   std::size_t stride_bytes_ = 0;
   std::size_t frame_bytes_ = 0;
-  int held_ = -1;  // the buffer handed out by the last latest(), given back on the next
+  int held_ = -1;  // the buffer handed out by the last latest(), given back on the next call
+  // The newest frame dequeued and not yet handed out (its buffer is held, not queued).
+  struct Pending {
+    bool valid = false;
+    std::uint32_t index = 0, sequence = 0, bytes = 0;
+    hal::TimeNs stamp_ns = 0;
+  } pending_;
+  bool fault_pending_ = false;  // a drain() failed; the next latest() answers fault
   bool have_sequence_ = false;
   std::uint32_t last_sequence_ = 0;
   hal::TimeNs last_stamp_ns_ = 0;
