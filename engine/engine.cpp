@@ -144,6 +144,10 @@ Status Engine::configure(const EngineOptions& options) {
   if (!s) return s;
   s = visual_.reserve(visual_options_, camera, options.keyframes.capacity);
   if (!s) return s.with_context("stereo camera");
+  if (!(camera.frame_rate_hz > 0.0) || !std::isfinite(camera.frame_rate_hz))
+    return Status::error("stereo camera: frame_rate_hz " + std::to_string(camera.frame_rate_hz) +
+                         " must be positive");
+  max_pair_age_ns_ = hal::from_seconds(options.visual.max_pair_age_frames / camera.frame_rate_hz);
   if (saved_map_ != nullptr) {
     s = configure_saved_map(options, camera);
     if (!s) return s;
@@ -457,8 +461,21 @@ void Engine::add_keyframe() {
   if (stereo_result == hal::ReadResult::fault) ++counters_.stereo_faults;
   if (slot != nullptr && stereo_result != hal::ReadResult::new_data)
     ++counters_.camera_frames_missing;
-  visual_.keyframe_taken(index, stereo_result == hal::ReadResult::new_data,
-                         dead_reckoning_.distance_m(), dead_reckoning_.rotation_rad());
+  // The pair is placed at the keyframe's pose, which is the tick's: a pair from another time
+  // (a camera queue that stopped delivering its newest frame) would put its view where it was
+  // not taken, and a loop closure through it would be off by the motion in between.
+  bool pair_usable = stereo_result == hal::ReadResult::new_data;
+  if (pair_usable) {
+    const hal::TimeNs stamp_ns = keyframes_[index].stamp_ns;
+    const hal::TimeNs skew_ns =
+        slot->stamp_ns > stamp_ns ? slot->stamp_ns - stamp_ns : stamp_ns - slot->stamp_ns;
+    if (skew_ns > max_pair_age_ns_) {
+      ++counters_.camera_pairs_stale;
+      pair_usable = false;
+    }
+  }
+  visual_.keyframe_taken(index, pair_usable, dead_reckoning_.distance_m(),
+                         dead_reckoning_.rotation_rad());
   if (options_.slam.enabled) slam_.add_keyframe(keyframes_, index);
 }
 

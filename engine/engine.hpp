@@ -164,6 +164,7 @@ class Engine : private fsm::MotionPort, private algos::LoopClosureSink {
   double last_mid_returns_ = 0.0;  // returns of the last used frame well inside the range
   Pose2 last_returns_pose_;        // where that frame was taken
   hal::TimeNs period_ns_ = 0;
+  hal::TimeNs max_pair_age_ns_ = 0;  // visual.max_pair_age_frames of the stereo camera's period
   hal::TimeNs snapshot_period_ns_ = 0;
   hal::TimeNs next_snapshot_ns_ = 0;
   bool first_tick_ = true;

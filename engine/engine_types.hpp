@@ -42,6 +42,7 @@ struct EngineCounters {
   std::uint64_t zero_velocity_holds_timed_out = 0;  // of those, ended without one
   // Faults detected (each also in summary.json under "faults"):
   std::uint64_t camera_frames_missing = 0;  // keyframes whose camera read gave no new pair
+  std::uint64_t camera_pairs_stale = 0;     // keyframes whose pair was too far from their time
   std::uint64_t imu_samples_rejected = 0;   // gyro samples non-finite, implausible or saturated
   std::uint64_t imu_samples_saturated = 0;  // of those, at the gyro's full scale
   std::uint64_t imu_spikes_rejected = 0;    // of those, in range but a step the wheels did not make

@@ -277,6 +277,65 @@ TEST_CASE("a turn after travelling closes with older keyframes only, never with 
   CHECK(turning_always.false_closures == 0);
 }
 
+namespace {
+// The simulator's camera with every pair's stamp moved `age_s` into the past, as a camera queue
+// that stopped delivering its newest frame hands out older ones.
+class AgedStereo final : public hal::StereoCamera {
+ public:
+  AgedStereo(hal::StereoCamera& camera, double age_s)
+      : camera_(camera), age_ns_(hal::from_seconds(age_s)) {}
+  hal::StereoCameraInfo info() const override { return camera_.info(); }
+  hal::ReadResult read(hal::StereoFrame& frame) override {
+    const hal::ReadResult result = camera_.read(frame);
+    if (result == hal::ReadResult::new_data) frame.stamp_ns -= age_ns_;
+    return result;
+  }
+
+ private:
+  hal::StereoCamera& camera_;
+  hal::TimeNs age_ns_;
+};
+
+struct AgedRun {
+  std::uint64_t stale = 0, missing = 0, frames = 0;
+  std::size_t keyframes = 0;
+};
+
+// The scripted tour for 20 s with the camera's pairs `age_s` old.
+AgedRun aged_pairs(double age_s) {
+  test::SimulatedRobot robot;
+  REQUIRE(robot.build(1, 1, 0.0));
+  const hal::Hal real = robot.sim.hal();
+  AgedStereo aged(real.stereo, age_s);
+  engine::Engine engine(hal::Hal{real.clock, real.depth, real.imu, real.drive, aged}, robot.route);
+  REQUIRE(engine.configure(engine::EngineOptions{}));
+  engine.start();
+  for (int tick = 0; tick < 200; ++tick) robot.step(engine);
+  return {engine.counters().camera_pairs_stale, engine.counters().camera_frames_missing,
+          engine.visual().counters().frames, engine.keyframes().size()};
+}
+}  // namespace
+
+TEST_CASE("a stereo pair from another time than its keyframe is not used") {
+  // The simulator's camera runs at 10 Hz and visual.max_pair_age_frames is 1.5: a pair may be
+  // 0.15 s from its keyframe's tick.
+  REQUIRE(algos::VisualOptions{}.max_pair_age_frames == 1.5);
+  REQUIRE(sim::SimOptions{}.stereo.frame_rate_hz == 10.0);
+  const AgedRun fresh = aged_pairs(0.0), within = aged_pairs(0.14), stale = aged_pairs(0.16);
+  INFO(fresh.keyframes << " keyframes; pairs used fresh " << fresh.frames << ", 0.14 s old "
+                       << within.frames << ", 0.16 s old " << stale.frames);
+  REQUIRE(fresh.keyframes >= 10);
+  CHECK(fresh.missing == 0);
+  CHECK(fresh.stale == 0);
+  CHECK(fresh.frames == fresh.keyframes);
+  CHECK(within.stale == 0);
+  CHECK(within.frames == within.keyframes);
+  // Every pair read, none used: the keyframes keep no view (and make no closure).
+  CHECK(stale.missing == 0);
+  CHECK(stale.stale == stale.keyframes);
+  CHECK(stale.frames == 0);
+}
+
 TEST_CASE("shared features: a descriptor within max_hamming bits of any stored one, counted once") {
   algos::KeyframeFeatures a, b;
   a.reserve(4);

@@ -5,6 +5,7 @@
 // any driver would show here.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <vector>
 
 #include "engine/engine.hpp"
 #include "fsm/missions/fe_mission.hpp"
@@ -15,6 +16,24 @@
 #include "tools/common/scoring.hpp"
 
 using namespace sae;
+
+namespace {
+// The true pose (map frame) of each keyframe, taken at the tick that made it.
+class KeyframeTruth final : public engine::TickObserver {
+ public:
+  KeyframeTruth(const sim::SimBackend& sim, const engine::Engine& engine)
+      : sim_(sim), engine_(engine) {}
+  void after_tick(hal::TimeNs) override {
+    while (truth.size() < engine_.keyframes().size())
+      truth.push_back(sim_.true_start_pose().between(sim_.true_pose()));
+  }
+  std::vector<Pose2> truth;
+
+ private:
+  const sim::SimBackend& sim_;
+  const engine::Engine& engine_;
+};
+}  // namespace
 
 TEST_CASE("the engine explores on the QCS605 backend fed by the simulator") {
   sim::World world;
@@ -41,7 +60,8 @@ TEST_CASE("the engine explores on the QCS605 backend fed by the simulator") {
   REQUIRE(engine.configure(options));
   engine.start();
   const double duration_s = 90.0;
-  engine.run(duration_s);
+  KeyframeTruth keyframe_truth(sim, engine);
+  engine.run(duration_s, &keyframe_truth);
   backend.close();
 
   // The devices delivered without loss or fault.
@@ -61,6 +81,11 @@ TEST_CASE("the engine explores on the QCS605 backend fed by the simulator") {
   CHECK(backend.stereo_counters().pairs > 0);
   CHECK(backend.stereo_counters().worst_skew_ns == 0);
   CHECK(backend.stereo_counters().skew_rejected == 0);
+  // Read only on keyframes, yet drained between ticks: no frame was lost for want of a buffer,
+  // and every pair the engine read was the camera's newest, at its keyframe's time.
+  CHECK(backend.stereo_left_counters().dropped == 0);
+  CHECK(engine.counters().camera_frames_missing == 0);
+  CHECK(engine.counters().camera_pairs_stale == 0);
   CHECK(backend.imu().counters().dropped_overflow == 0);
   CHECK(backend.drive().counters().silences == 0);
   CHECK(simulated.imu_write_failures == 0);

@@ -33,6 +33,7 @@ void declare_own_settings(VisualOptions& o, SettingsScope scope) {
   scope.count("cull_max_hamming", o.cull_max_hamming, "bits", {0, 256});
   scope.real("min_path_separation_m", o.min_path_separation_m, "m", {0.0, 1000.0});
   scope.real("min_turn_separation_rad", o.min_turn_separation_rad, "rad", {0.0, 1000.0});
+  scope.real("max_pair_age_frames", o.max_pair_age_frames, "frame periods", {0.5, 1000.0});
   scope.real("test_wrong_candidate_fraction", o.test_wrong_candidate_fraction, "fraction",
              {0.0, 1.0});
   scope.count("max_verifications", o.max_verifications, "verifications", {1, 64});

@@ -82,10 +82,14 @@ struct VisualOptions {
   // much turning back instead (odometry rotation, either direction): the end of the turn sees its
   // start again from the same place, and that closure measures the gyro's error over the turn,
   // which otherwise stays in the whole map. 0 = distance only, the default: on the QCS605
-  // backend test_qcs605_end_to_end's home turn closed 7.5 degrees wrong (not yet explained; the
-  // likely cause is a pair captured before its keyframe's pose, which in a turn at 0.5 rad/s is
-  // 0.05 rad per 0.1 s). 5.5 gave SAE 87 of 87 in the simulator (README).
+  // backend test_qcs605_end_to_end's home turn closed 7.5 degrees wrong, through pairs 0.3-4.7 s
+  // older than their keyframes (qcs605: cameras drained between ticks; max_pair_age_frames).
   double min_turn_separation_rad = 0.0;
+  // A keyframe's stereo pair older (or newer) than this many of the camera's frame periods
+  // against the keyframe's time is not used (EngineCounters::camera_pairs_stale): the keyframe's
+  // pose is the tick's, and the pair is placed there. A camera that delivers its newest frame is
+  // always within one period; the margin covers jitter in its stamps.
+  double max_pair_age_frames = 1.5;
   std::size_t max_verifications = 2;  // RANSAC runs per keyframe, best appearance first
   // The verified transform must agree with the pose-graph prediction within this chi2 (3 dof)
   // under the odometry chain covariance plus the measurement covariance.

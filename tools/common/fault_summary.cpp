@@ -27,6 +27,7 @@ void write_fault_summary(JsonWriter& json, const sim::SimBackend& sim,
       .end_object();
   json.begin_object("detected")
       .value("camera_frames_missing", c.camera_frames_missing)
+      .value("camera_pairs_stale", c.camera_pairs_stale)
       .value("stereo_faults", c.stereo_faults)
       .value("imu_samples_rejected", c.imu_samples_rejected)
       .value("imu_samples_saturated", c.imu_samples_saturated)
