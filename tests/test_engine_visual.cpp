@@ -153,8 +153,8 @@ struct TurnRun {
 
 // Within one travel keyframe's spacing of each other (0.4 m at the travel's end).
 constexpr double kSamePlaceM = 0.5;
-// The separation the simulator's full set was run with (visual.min_turn_separation_rad; off by
-// default, see VisualOptions).
+// The separation the simulator's full set was run with (visual.min_turn_separation_rad, the
+// default).
 constexpr double kTurnSeparationRad = 5.5;
 
 // Generated home 1, drift 3: two turns at home, then (travel_m > 0) the scripted tour's first
@@ -237,7 +237,7 @@ TEST_CASE("the turn at home closes with its own start and takes the gyro's error
                << by_turn.home_turn_heading_error_rad << " rad by turn, with " << by_turn.closures
                << " closures (" << by_turn.false_closures << " false) of " << by_turn.keyframes
                << " keyframes");
-  CHECK(algos::VisualOptions{}.min_turn_separation_rad == 0.0);  // off unless set
+  CHECK(algos::VisualOptions{}.min_turn_separation_rad == kTurnSeparationRad);  // on by default
   CHECK(distance_only.closures == 0);
   if (run_seed == 1) {
     // Seed 1 draws a gyro scale error of -1.2 % (drift 3): 0.15 rad over two turns, far above

@@ -102,6 +102,22 @@ TEST_CASE("the engine explores on the QCS605 backend fed by the simulator") {
   CHECK(std::fabs(wrap_angle(truth.yaw - believed.yaw)) < 2.0 * kPi / 180.0);
   CHECK(engine.keyframes().size() >= 3);
   CHECK(engine.visual().counters().frames > 0);
+  // The turn at home closes with its own start (visual.min_turn_separation_rad): with drift 0
+  // every closure must measure the true relative pose. A pair older than its keyframe once made
+  // this one 7.5 degrees wrong.
+  REQUIRE(keyframe_truth.truth.size() == engine.keyframes().size());
+  CHECK(engine.visual().closures().size() >= 1);
+  for (const auto& closure : engine.visual().closures()) {
+    const Pose2 relative =
+        keyframe_truth.truth[closure.from].between(keyframe_truth.truth[closure.to]);
+    INFO("closure " << closure.from << " -> " << closure.to << ": measured "
+                    << closure.measurement.x << " " << closure.measurement.y << " "
+                    << closure.measurement.yaw << ", true " << relative.x << " " << relative.y
+                    << " " << relative.yaw);
+    CHECK(std::hypot(closure.measurement.x - relative.x, closure.measurement.y - relative.y) <
+          0.05);
+    CHECK(std::fabs(wrap_angle(closure.measurement.yaw - relative.yaw)) < 0.02);
+  }
   // Depth in metres along the right axis, mounted where the board says: the map's walls are on
   // the true walls.
   CHECK(tools::map_accuracy(sim.world(), engine.map(), 2) > 0.9);

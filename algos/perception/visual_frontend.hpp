@@ -81,10 +81,12 @@ struct VisualOptions {
   // While no candidate is that far back (the turn at home that starts a mission), those this
   // much turning back instead (odometry rotation, either direction): the end of the turn sees its
   // start again from the same place, and that closure measures the gyro's error over the turn,
-  // which otherwise stays in the whole map. 0 = distance only, the default: on the QCS605
-  // backend test_qcs605_end_to_end's home turn closed 7.5 degrees wrong, through pairs 0.3-4.7 s
-  // older than their keyframes (qcs605: cameras drained between ticks; max_pair_age_frames).
-  double min_turn_separation_rad = 0.0;
+  // which otherwise stays in the whole map. 0 = distance only. On the QCS605 backend the home
+  // turn once closed 7.5 degrees wrong: the stereo nodes, read only on keyframes, had filled
+  // their buffers with frames from just after the last read, so every pair was 0.3-4.7 s older
+  // than its keyframe's pose (in a turn at 0.5 rad/s, 0.15 rad). The backend now drains its
+  // cameras between ticks and the engine refuses a stale pair (max_pair_age_frames).
+  double min_turn_separation_rad = 5.5;
   // A keyframe's stereo pair older (or newer) than this many of the camera's frame periods
   // against the keyframe's time is not used (EngineCounters::camera_pairs_stale): the keyframe's
   // pose is the tick's, and the pair is placed there. A camera that delivers its newest frame is
