@@ -144,10 +144,13 @@ Status Engine::configure(const EngineOptions& options) {
   if (!s) return s;
   s = visual_.reserve(visual_options_, camera, options.keyframes.capacity);
   if (!s) return s.with_context("stereo camera");
-  if (!(camera.frame_rate_hz > 0.0) || !std::isfinite(camera.frame_rate_hz))
-    return Status::error("stereo camera: frame_rate_hz " + std::to_string(camera.frame_rate_hz) +
-                         " must be positive");
-  max_pair_age_ns_ = hal::from_seconds(options.visual.max_pair_age_frames / camera.frame_rate_hz);
+  // The stale-pair rule needs the camera's period; without the camera nothing is read.
+  if (options.visual.enabled) {
+    if (!(camera.frame_rate_hz > 0.0) || !std::isfinite(camera.frame_rate_hz))
+      return Status::error("stereo camera: frame_rate_hz " + std::to_string(camera.frame_rate_hz) +
+                           " must be positive");
+    max_pair_age_ns_ = hal::from_seconds(options.visual.max_pair_age_frames / camera.frame_rate_hz);
+  }
   if (saved_map_ != nullptr) {
     s = configure_saved_map(options, camera);
     if (!s) return s;

@@ -55,8 +55,10 @@ struct DeadReckoningOptions {
   // updates and the sample-time offsets telescope to about one tick's; yet fault-free runs did
   // reach 0.04 (the default world, seed 2: 7 updates over it in 240 s, none over 0.06), and at
   // 0.06 it still corrects updates in 114 of the full set's 174 fault-free episodes, which the
-  // tick rule alone never does: off (0) by default until that is understood. The update's
-  // translation is then corrected as above.
+  // tick rule alone never does: the simulator's white wheel slip (5 mm/sqrt(m) per wheel) sums
+  // to 0.017 rad (1 sigma) over 10 updates at 0.3 m/s, so 0.06 is only 3.6 sigma
+  // (docs/fault-sweep.md). Off (0) by default until the threshold follows the wheels' travel in
+  // the window. The update's translation is then corrected as above.
   std::size_t wheel_slip_window_updates = 10;
   double wheel_slip_window_turn_rad = 0.0;
   static constexpr std::size_t kMaxWheelSlipWindowUpdates = 64;
